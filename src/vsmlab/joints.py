@@ -1,0 +1,167 @@
+"""Joint types: passive, series elastic (SEA) and antagonistic variable impedance (VIA).
+
+Sign conventions (SPEC section 1): a spring's deflection is joint coordinate minus motor position,
+``gamma = q - m``.  An SEA has one spring: torque ``s(gamma)``, stiffness ``s'(gamma)``.  A VIA has two
+antagonistic springs with deflections ``gamma_1 = q - m_1`` and ``gamma_2 = m_2 - q``: net torque
+``s(gamma_1) - s(gamma_2)``, stiffness ``s'(gamma_1) + s'(gamma_2)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import JointError
+from .springs import SpringLaw, paper_spring
+
+__all__ = ["Joint", "Passive", "SEA", "VIA", "joint_from_name", "JOINT_KINDS"]
+
+
+class Joint:
+    """Base class of joint types.
+
+    Attributes
+    ----------
+    kind : str
+        ``"passive"``, ``"sea"`` or ``"via"``.
+    actuated : bool
+        Whether the joint carries a motor-spring module (contributes a row to ``A``).
+    n_springs : int
+        Number of springs in the joint (0, 1 or 2).
+    symbol : str
+        The paper's hat notation in ASCII: ``""``, ``"^"`` or ``"^2"``.
+    """
+
+    kind = "joint"
+    actuated = False
+    n_springs = 0
+    symbol = ""
+
+    def torque_capacity(self) -> float:
+        """Largest net torque magnitude the joint can hold within the deflection bounds."""
+        return 0.0
+
+
+@dataclass(frozen=True)
+class Passive(Joint):
+    """An unactuated revolute joint: no torque, zero stiffness."""
+
+    kind = "passive"
+
+
+@dataclass(frozen=True)
+class SEA(Joint):
+    """A series elastic actuator: motor in series with one spring.
+
+    Parameters
+    ----------
+    spring : SpringLaw, optional
+        The spring law (default: the paper's law).
+    """
+
+    spring: SpringLaw = field(default_factory=paper_spring)
+    kind = "sea"
+    actuated = True
+    n_springs = 1
+    symbol = "^"
+
+    def __post_init__(self):
+        if not isinstance(self.spring, SpringLaw):
+            raise JointError(f"SEA needs a SpringLaw, got {type(self.spring).__name__}")
+
+    def torque(self, gamma):
+        """Joint torque ``s(gamma)``; ``gamma`` array-like, shape (...)."""
+        return self.spring.torque(gamma)
+
+    def stiffness(self, gamma):
+        """Joint stiffness ``s'(gamma)``; ``gamma`` array-like, shape (...)."""
+        return self.spring.stiffness(gamma)
+
+    def torque_capacity(self) -> float:
+        return self.spring.torque_max
+
+
+@dataclass(frozen=True)
+class VIA(Joint):
+    """A variable impedance actuator: two antagonistic SEAs on one joint, both with the same law.
+
+    Parameters
+    ----------
+    spring : SpringLaw, optional
+        The law of both springs (default: the paper's law).
+    """
+
+    spring: SpringLaw = field(default_factory=paper_spring)
+    kind = "via"
+    actuated = True
+    n_springs = 2
+    symbol = "^2"
+
+    def __post_init__(self):
+        if not isinstance(self.spring, SpringLaw):
+            raise JointError(f"VIA needs a SpringLaw, got {type(self.spring).__name__}")
+
+    def torque(self, gamma1, gamma2):
+        """Net torque ``s(gamma1) - s(gamma2)``; arrays of one shape (...)."""
+        return self.spring.torque(gamma1) - self.spring.torque(gamma2)
+
+    def stiffness(self, gamma1, gamma2):
+        """Joint stiffness ``s'(gamma1) + s'(gamma2)``; arrays of one shape (...)."""
+        return self.spring.stiffness(gamma1) + self.spring.stiffness(gamma2)
+
+    def torque_capacity(self) -> float:
+        return 2.0 * self.spring.torque_max
+
+    def cocontraction_interval(self, tau):
+        """Range of ``gamma1`` that holds net torque ``tau`` with both ``|gamma_k| <= gamma_max``.
+
+        Parameters
+        ----------
+        tau : array-like, shape (...)
+            Net joint torques, ``|tau| <= 2 s(gamma_max)``.
+
+        Returns
+        -------
+        lo, hi : ndarray, shape (...)
+        """
+        tau = np.asarray(tau, dtype=float)
+        tmax = self.spring.torque_max
+        lo = self.spring.inverse(np.maximum(-tmax, tau - tmax), clip=True)
+        hi = self.spring.inverse(np.minimum(tmax, tau + tmax), clip=True)
+        return lo, hi
+
+    def antagonist(self, tau, gamma1):
+        """Deflection ``gamma2`` of the second spring for net torque ``tau`` and ``gamma1``.
+
+        Parameters
+        ----------
+        tau, gamma1 : array-like, shape (...)
+
+        Returns
+        -------
+        gamma2 : ndarray, shape (...)
+        """
+        return self.spring.inverse(self.spring.torque(gamma1) - np.asarray(tau, dtype=float), clip=True)
+
+
+#: Joint kinds by name, as used in mechanism files.
+JOINT_KINDS = {"passive": Passive, "sea": SEA, "via": VIA}
+
+
+def joint_from_name(kind: str, spring: SpringLaw | None = None) -> Joint:
+    """Build a joint from its kind name (``passive``, ``sea``, ``via``) and, if actuated, its spring.
+
+    Raises
+    ------
+    JointError
+        For an unknown kind, or a spring given to a passive joint.
+    """
+    key = str(kind).strip().lower()
+    if key not in JOINT_KINDS:
+        raise JointError(f"unknown joint type {kind!r}; allowed: passive, sea, via")
+    if key == "passive":
+        if spring is not None:
+            raise JointError("a passive joint has no spring")
+        return Passive()
+    return JOINT_KINDS[key](spring if spring is not None else paper_spring())

@@ -1,0 +1,406 @@
+"""Batched kinematics: leg inverse/forward kinematics, leg Jacobians, ``A = d q_a / d x``, the constraint
+Jacobian, the condition index and the Hessians of the actuated coordinates (SPEC sections 2 and 3).
+
+Every function is batch-first: poses have shape ``(..., 2)`` (or ``(N, 2)`` in a :class:`Configuration`)
+and no function loops over poses in Python.  Loops over legs or actuated coordinates (a handful) are fine.
+
+Conventions for leg ``i`` with base ``B``, links ``r`` and ``l``::
+
+    x = B + r (cos theta, sin theta) + l (cos(theta + phi), sin(theta + phi))
+
+Elbow solution 1 has ``phi in [0, pi]``, solution 2 ``phi in [-pi, 0]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError, SingularPoseError, UnreachablePoseError
+from .mechanism import Mechanism, parse_solution
+
+__all__ = [
+    "CONDITION_CUTOFF",
+    "Configuration",
+    "configure",
+    "leg_inverse_kinematics",
+    "leg_forward_kinematics",
+    "leg_jacobian",
+    "inverse_2x2",
+    "condition_index",
+    "constraint_jacobian",
+    "actuated_hessians",
+    "as_poses",
+]
+
+#: The paper's singularity filter: poses with ``1 / cond_2(A^T A)`` below this are discarded.
+CONDITION_CUTOFF = 1e-4
+#: Reachability slack: ``|cos phi| <= 1 + REACH_TOL`` counts as reachable (round-off at the boundary).
+REACH_TOL = 1e-12
+
+
+def as_poses(x) -> np.ndarray:
+    """Validate poses: a float array of shape ``(..., 2)`` with finite entries.
+
+    Raises
+    ------
+    InputError
+        If the last axis is not 2 or an entry is NaN or infinite.
+    """
+    try:
+        x = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"poses must be numbers of shape (..., 2), got {x!r}") from None
+    if x.ndim == 0 or x.shape[-1] != 2:
+        raise InputError(f"poses must have shape (..., 2), got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError("poses contain NaN or infinite values; every coordinate must be finite")
+    return x
+
+
+def leg_inverse_kinematics(base, r, l, x, elbow):
+    """Inverse kinematics of 2R legs.
+
+    Parameters
+    ----------
+    base : array-like, shape (..., 2)
+        Base points ``B``.
+    r, l : array-like, shape (...)
+        Link lengths.
+    x : array-like, shape (..., 2)
+        End-effector positions (broadcast against ``base``).
+    elbow : array-like of int, shape (...)
+        Elbow solution, 1 (``sin phi >= 0``) or 2 (``sin phi <= 0``).
+
+    Returns
+    -------
+    theta, phi : ndarray, shape (...)
+        Joint angles; NaN where the leg cannot reach.
+    reachable : ndarray of bool, shape (...)
+        ``|r - l| <= |x - B| <= r + l``.
+    """
+    base = np.asarray(base, dtype=float)
+    x = np.asarray(x, dtype=float)
+    r = np.asarray(r, dtype=float)
+    l = np.asarray(l, dtype=float)
+    d = x - base
+    rho2 = d[..., 0] ** 2 + d[..., 1] ** 2
+    c = (rho2 - r * r - l * l) / (2.0 * r * l)
+    reachable = np.abs(c) <= 1.0 + REACH_TOL
+    sign = np.where(np.asarray(elbow) == 1, 1.0, -1.0)
+    phi = sign * np.arccos(np.clip(c, -1.0, 1.0))
+    theta = np.arctan2(d[..., 1], d[..., 0]) - np.arctan2(l * np.sin(phi), r + l * np.cos(phi))
+    theta = np.where(reachable, theta, np.nan)
+    phi = np.where(reachable, phi, np.nan)
+    return theta, phi, reachable
+
+
+def leg_forward_kinematics(base, r, l, theta, phi):
+    """Forward kinematics of 2R legs.
+
+    Parameters
+    ----------
+    base : array-like, shape (..., 2)
+    r, l, theta, phi : array-like, shape (...)
+
+    Returns
+    -------
+    x : ndarray, shape (..., 2)
+        End-effector positions.
+    elbow : ndarray, shape (..., 2)
+        Elbow positions ``E = B + r (cos theta, sin theta)``.
+    """
+    base = np.asarray(base, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    phi = np.asarray(phi, dtype=float)
+    r = np.asarray(r, dtype=float)
+    l = np.asarray(l, dtype=float)
+    elbow = base + np.stack([r * np.cos(theta), r * np.sin(theta)], axis=-1)
+    x = elbow + np.stack([l * np.cos(theta + phi), l * np.sin(theta + phi)], axis=-1)
+    return x, elbow
+
+
+def leg_jacobian(r, l, theta, phi):
+    """Leg Jacobians ``J = d x / d(theta, phi)``, ``det J = r l sin(phi)``.
+
+    Parameters
+    ----------
+    r, l, theta, phi : array-like, shape (...)
+
+    Returns
+    -------
+    J : ndarray, shape (..., 2, 2)
+        Column 0 is ``d x / d theta``, column 1 is ``d x / d phi``.
+    """
+    theta = np.asarray(theta, dtype=float)
+    phi = np.asarray(phi, dtype=float)
+    r = np.asarray(r, dtype=float)
+    l = np.asarray(l, dtype=float)
+    tp = theta + phi
+    ls, lc = l * np.sin(tp), l * np.cos(tp)
+    J = np.empty(np.broadcast(theta, r).shape + (2, 2))
+    J[..., 0, 0] = -r * np.sin(theta) - ls
+    J[..., 1, 0] = r * np.cos(theta) + lc
+    J[..., 0, 1] = -ls
+    J[..., 1, 1] = lc
+    return J
+
+
+def inverse_2x2(M):
+    """Closed-form inverses of 2x2 matrices; ``inf``/``nan`` where singular (no warning).
+
+    Parameters
+    ----------
+    M : array-like, shape (..., 2, 2)
+
+    Returns
+    -------
+    ndarray, shape (..., 2, 2)
+    """
+    M = np.asarray(M, dtype=float)
+    det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
+    out = np.empty_like(M)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / det
+        out[..., 0, 0] = M[..., 1, 1] * inv
+        out[..., 1, 1] = M[..., 0, 0] * inv
+        out[..., 0, 1] = -M[..., 0, 1] * inv
+        out[..., 1, 0] = -M[..., 1, 0] * inv
+    return out
+
+
+def condition_index(A):
+    """Condition index ``c = 1 / cond_2(A^T A) = lambda_min / lambda_max`` (SPEC section 3).
+
+    Parameters
+    ----------
+    A : array-like, shape (..., p, 2)
+
+    Returns
+    -------
+    c : ndarray, shape (...)
+        In ``[0, 1]``; 0 where ``A`` is not finite (a singular leg) or rank-deficient.
+    """
+    A = np.asarray(A, dtype=float)
+    with np.errstate(invalid="ignore", over="ignore"):
+        # entries of the symmetric 2x2 matrix A^T A = [[a, b], [b, d]]
+        a = np.sum(A[..., 0] ** 2, axis=-1)
+        b = np.sum(A[..., 0] * A[..., 1], axis=-1)
+        d = np.sum(A[..., 1] ** 2, axis=-1)
+        half_tr = 0.5 * (a + d)
+        disc = np.sqrt(np.maximum(0.25 * (a - d) ** 2 + b * b, 0.0))
+        lmax = half_tr + disc
+        det = a * d - b * b
+        c = np.where(lmax > 0, np.maximum(det, 0.0) / (lmax * lmax), 0.0)
+    return np.where(np.isfinite(c), np.clip(c, 0.0, 1.0), 0.0)
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """A mechanism solved at a batch of poses: inverse kinematics and Jacobians, computed once.
+
+    Attributes
+    ----------
+    mechanism : Mechanism
+    solution : tuple of int, length n
+    x : ndarray, shape (N, 2)
+        Poses.
+    theta, phi : ndarray, shape (N, n)
+        Joint angles of every leg (NaN where a leg cannot reach).
+    leg_reachable : ndarray of bool, shape (N, n)
+    leg_jacobian : ndarray, shape (N, n, 2, 2)
+    leg_inverse : ndarray, shape (N, n, 2, 2)
+        ``J_i^-1`` (non-finite where a leg is singular).
+    A : ndarray, shape (N, p, 2)
+        ``d q_a / d x``: rows of the ``J_i^-1`` of the actuated coordinates.
+    condition : ndarray, shape (N,)
+        Condition index; 0 where unreachable or singular.
+    valid : ndarray of bool, shape (N,)
+        Reachable by every leg and ``condition >= condition_cutoff``.
+    condition_cutoff : float
+    """
+
+    mechanism: Mechanism
+    solution: tuple
+    x: np.ndarray
+    theta: np.ndarray
+    phi: np.ndarray
+    leg_reachable: np.ndarray
+    leg_jacobian: np.ndarray
+    leg_inverse: np.ndarray
+    A: np.ndarray
+    condition: np.ndarray
+    valid: np.ndarray
+    condition_cutoff: float = CONDITION_CUTOFF
+
+    @property
+    def n_poses(self) -> int:
+        return self.x.shape[0]
+
+    @property
+    def reachable(self) -> np.ndarray:
+        """Reachable by every leg, shape (N,)."""
+        return np.all(self.leg_reachable, axis=1)
+
+    @property
+    def joint_angles(self) -> np.ndarray:
+        """All joint coordinates ``(theta_i, phi_i)``, shape (N, n, 2)."""
+        return np.stack([self.theta, self.phi], axis=-1)
+
+    @property
+    def q_actuated(self) -> np.ndarray:
+        """The actuated coordinates ``q_a``, shape (N, p)."""
+        q = self.joint_angles
+        return np.stack([q[:, c.leg, c.joint_index] for c in self.mechanism.actuated], axis=-1)
+
+    def subset(self, mask) -> "Configuration":
+        """The configuration restricted to the poses selected by a boolean mask or index array."""
+        return Configuration(
+            self.mechanism, self.solution, self.x[mask], self.theta[mask], self.phi[mask],
+            self.leg_reachable[mask], self.leg_jacobian[mask], self.leg_inverse[mask], self.A[mask],
+            self.condition[mask], self.valid[mask], self.condition_cutoff)
+
+
+def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CONDITION_CUTOFF,
+              strict: bool = False) -> Configuration:
+    """Solve inverse kinematics and compute the Jacobians of a mechanism at a batch of poses.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+    x : array-like, shape (N, 2) or (2,)
+        Poses.
+    solution : sequence of int, length n
+        Kinematic solution ``(s_1, ..., s_n)``.
+    condition_cutoff : float, optional
+        Threshold of the singularity filter (default :data:`CONDITION_CUTOFF`).
+    strict : bool, optional
+        Raise instead of masking when a pose is unreachable or singular.
+
+    Returns
+    -------
+    Configuration
+
+    Raises
+    ------
+    UnreachablePoseError
+        With ``strict``, naming the first leg that cannot reach and by how much.
+    SingularPoseError
+        With ``strict``, when the condition index is below the cut-off.
+    """
+    sol = parse_solution(solution, mechanism.n_legs)
+    x = as_poses(x).reshape(-1, 2)
+    bases, r, l = mechanism.bases, mechanism.r, mechanism.l
+    elbow = np.asarray(sol)
+    theta, phi, reach = leg_inverse_kinematics(bases[None], r[None], l[None], x[:, None, :], elbow[None])
+    J = leg_jacobian(r[None], l[None], theta, phi)
+    Jinv = inverse_2x2(J)
+    A = np.stack([Jinv[:, c.leg, c.joint_index, :] for c in mechanism.actuated], axis=1)
+    cond = np.where(np.all(reach, axis=1), condition_index(A), 0.0)
+    valid = np.all(reach, axis=1) & (cond >= condition_cutoff)
+    if strict:
+        _raise_if_invalid(mechanism, x, reach, cond, condition_cutoff)
+    return Configuration(mechanism, sol, x, theta, phi, reach, J, Jinv, A, cond, valid, condition_cutoff)
+
+
+def _raise_if_invalid(mechanism, x, reach, cond, cutoff):
+    for k in range(x.shape[0]):
+        for i, leg in enumerate(mechanism.legs):
+            if not reach[k, i]:
+                dist = float(np.hypot(*(x[k] - np.asarray(leg.base))))
+                lo, hi = abs(leg.r - leg.l), leg.r + leg.l
+                by = dist - hi if dist > hi else lo - dist
+                where = "too far from" if dist > hi else "too close to"
+                raise UnreachablePoseError(
+                    f"pose ({x[k, 0]:.6g}, {x[k, 1]:.6g}) is outside the workspace: it is {dist:.6g} from the "
+                    f"base of leg {i + 1}, {by:.3g} {where} it; leg {i + 1} reaches distances "
+                    f"[{lo:.6g}, {hi:.6g}]")
+        if cond[k] < cutoff:
+            raise SingularPoseError(
+                f"pose ({x[k, 0]:.6g}, {x[k, 1]:.6g}) is singular: condition index {cond[k]:.3g} is below the "
+                f"cut-off {cutoff:g}; choose a pose away from the singularity or another solution")
+
+
+def constraint_jacobian(config: Configuration):
+    """The paper's constraint Jacobian ``J = -J_x^+ J_q`` (2 x p), SPEC section 3.
+
+    Constraints: a leg with only its base actuated gives ``|x - E_i(theta_i)| - l_i = 0``; a leg with only
+    its elbow actuated gives ``|x - B_i| - rho_i(phi_i) = 0``; a leg with both gives ``x - F_i = 0``.
+
+    Parameters
+    ----------
+    config : Configuration
+
+    Returns
+    -------
+    J : ndarray, shape (N, 2, p)
+        Satisfies ``J A = I``.
+    """
+    mech = config.mechanism
+    N, p = config.n_poses, mech.p
+    col = {(c.leg, c.joint_index): k for k, c in enumerate(mech.actuated)}
+    Jx_rows, Jq_rows = [], []
+    for i, leg in enumerate(mech.legs):
+        act = [j for j in (0, 1) if (i, j) in col]
+        if not act:
+            continue
+        th, ph = config.theta[:, i], config.phi[:, i]
+        xb = config.x - np.asarray(leg.base)
+        if len(act) == 2:
+            for m in range(2):
+                jx = np.zeros((N, 2))
+                jx[:, m] = 1.0
+                jq = np.zeros((N, p))
+                jq[:, col[(i, 0)]] = -config.leg_jacobian[:, i, m, 0]
+                jq[:, col[(i, 1)]] = -config.leg_jacobian[:, i, m, 1]
+                Jx_rows.append(jx)
+                Jq_rows.append(jq)
+        elif act == [0]:
+            E = np.asarray(leg.base) + leg.r * np.stack([np.cos(th), np.sin(th)], axis=-1)
+            u = (config.x - E) / leg.l
+            dE = leg.r * np.stack([-np.sin(th), np.cos(th)], axis=-1)
+            jq = np.zeros((N, p))
+            jq[:, col[(i, 0)]] = -np.sum(u * dE, axis=-1)
+            Jx_rows.append(u)
+            Jq_rows.append(jq)
+        else:
+            rho = np.linalg.norm(xb, axis=-1)
+            jq = np.zeros((N, p))
+            jq[:, col[(i, 1)]] = leg.r * leg.l * np.sin(ph) / rho
+            Jx_rows.append(xb / rho[:, None])
+            Jq_rows.append(jq)
+    Jx = np.stack(Jx_rows, axis=1)  # (N, m, 2)
+    Jq = np.stack(Jq_rows, axis=1)  # (N, m, p)
+    G = inverse_2x2(np.einsum("nmi,nmj->nij", Jx, Jx))
+    Jx_pinv = np.einsum("nij,nmj->nim", G, Jx)
+    return -np.einsum("nim,nmp->nip", Jx_pinv, Jq)
+
+
+def actuated_hessians(config: Configuration):
+    """Hessians ``H_j = d^2 q_j / d x^2`` of the actuated coordinates as functions of the pose.
+
+    From ``F_i(q_i(x)) = x``: ``d^2 q / dx_a dx_b = -J^-1 (d^2 F / dq_c dq_d) (J^-1)_ca (J^-1)_db``.
+
+    Parameters
+    ----------
+    config : Configuration
+
+    Returns
+    -------
+    H : ndarray, shape (N, p, 2, 2)
+        Symmetric in the last two axes.
+    """
+    mech = config.mechanism
+    l = mech.l[None, :]
+    tp = config.theta + config.phi
+    distal = l[..., None] * np.stack([np.cos(tp), np.sin(tp)], axis=-1)  # (N, n, 2)
+    reach = config.x[:, None, :] - mech.bases[None]  # F - B
+    T = np.empty(config.theta.shape + (2, 2, 2))  # (N, n, m, c, d)
+    T[..., :, 0, 0] = -reach
+    T[..., :, 0, 1] = -distal
+    T[..., :, 1, 0] = -distal
+    T[..., :, 1, 1] = -distal
+    Jinv = config.leg_inverse
+    H = -np.einsum("nikm,nimcd,nica,nidb->nikab", Jinv, T, Jinv, Jinv, optimize=True)
+    return np.stack([H[:, c.leg, c.joint_index] for c in mech.actuated], axis=1)

@@ -1,0 +1,181 @@
+"""Stiffness metrics: the stiffness variation ``sv``, the work space stiffness metric ``wssm`` and whole
+tables over designs and kinematic solutions (SPEC section 7).
+
+``sv(x) = ln det K_max - ln det K_min`` (natural log).  ``wssm`` is the mean of ``sv`` over the workspace
+of one kinematic solution: on the uniform grid the integral ratio of the paper is the mean.  A cell whose
+workspace is empty has ``wssm = None`` and 0 points: it is never averaged.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .designs import DESIGN_IDS, design
+from .mechanism import Mechanism, parse_solution
+from .optimisation import StiffnessRange, stiffness_range
+from .workspace import DEFAULT_RESOLUTION, Workspace, workspace
+
+__all__ = ["WssmResult", "wssm", "stiffness_table", "TableRow", "StiffnessTable"]
+
+
+@dataclass(frozen=True)
+class WssmResult:
+    """The work space stiffness metric of one mechanism and kinematic solution.
+
+    Attributes
+    ----------
+    mechanism : Mechanism
+    solution : tuple of int
+    wssm : float or None
+        Mean of ``sv`` over the workspace; None when the workspace is empty.
+    points : int
+        Number of workspace grid points.
+    area : float
+        Workspace area (points times cell area).
+    workspace : Workspace
+    range : StiffnessRange
+        Per-point minimum and maximum stiffness.
+    infeasible : int
+        Points where the springs cannot balance the load (excluded from the mean).
+    """
+
+    mechanism: Mechanism
+    solution: tuple
+    wssm: float | None
+    points: int
+    area: float
+    workspace: Workspace = field(repr=False)
+    range: StiffnessRange = field(repr=False)
+    infeasible: int = 0
+
+    @property
+    def sv(self) -> np.ndarray:
+        """``sv`` at the workspace points, shape (M,)."""
+        return self.range.sv
+
+
+def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION, space: str = "consistent",
+         load=None, geometric: bool = False, method: str = "auto", progress: bool = False) -> WssmResult:
+    """The work space stiffness metric of one kinematic solution.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+    solution : sequence of int
+    resolution : int, optional
+        Grid points per axis (default 201).
+    space : {"consistent", "paper"}
+    load : array-like, shape (2,), optional
+    geometric : bool, optional
+    method : {"auto", "exact", "general"}
+    progress : bool, optional
+
+    Returns
+    -------
+    WssmResult
+    """
+    sol = parse_solution(solution, mechanism.n_legs)
+    ws = workspace(mechanism, sol, resolution)
+    rng = stiffness_range(ws.config, load=load, space=space, geometric=geometric, method=method, progress=progress)
+    ok = rng.feasible & np.isfinite(rng.sv)
+    value = float(np.mean(rng.sv[ok])) if np.any(ok) else None
+    return WssmResult(mechanism, sol, value, ws.n_points, ws.area, ws, rng, int(np.sum(~rng.feasible)))
+
+
+@dataclass(frozen=True)
+class TableRow:
+    """One cell of a stiffness table: a design and a kinematic solution."""
+
+    design: str
+    solution: tuple
+    wssm: float | None
+    points: int
+    area: float
+    seconds: float = 0.0
+
+    def as_dict(self) -> dict:
+        return {"design": self.design, "solution": list(self.solution),
+                "wssm": None if self.wssm is None else round(float(self.wssm), 6),
+                "points": int(self.points), "area": round(float(self.area), 8)}
+
+
+@dataclass(frozen=True)
+class StiffnessTable:
+    """A table of ``wssm`` over designs and kinematic solutions (the paper's Table 1 layout).
+
+    Attributes
+    ----------
+    geometry : tuple of float
+        ``(r, l, e)``.
+    resolution : int
+    preload_space : str
+    rows : tuple of TableRow
+        Designs in the given order, solutions in the paper's column order.
+    seconds : float
+        Wall time of the whole table.
+    """
+
+    geometry: tuple
+    resolution: int
+    preload_space: str
+    rows: tuple
+    seconds: float
+
+    def cell(self, design_id: str, solution) -> TableRow:
+        sol = tuple(int(s) for s in solution)
+        for row in self.rows:
+            if row.design == design_id and row.solution == sol:
+                return row
+        raise KeyError(f"no cell {design_id} {sol}")
+
+    def designs(self) -> list:
+        return list(dict.fromkeys(r.design for r in self.rows))
+
+    def as_dict(self) -> dict:
+        r, l, e = self.geometry
+        return {"geometry": {"r": r, "l": l, "e": e}, "resolution": self.resolution,
+                "preload_space": self.preload_space, "rows": [row.as_dict() for row in self.rows]}
+
+
+def stiffness_table(designs=DESIGN_IDS, *, r: float = 0.5, l: float = 0.25, e: float = 0.5,
+                    resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", spring=None,
+                    mechanisms: dict | None = None, progress: bool = False) -> StiffnessTable:
+    """``wssm`` for every design and kinematic solution: the paper's Table 1 for one geometry.
+
+    Parameters
+    ----------
+    designs : sequence of str, optional
+        Design ids (default all six, in the paper's order).
+    r, l, e : float, optional
+        Geometry (default the paper's geometry A).
+    resolution : int, optional
+    space : {"consistent", "paper"}
+    spring : SpringLaw, optional
+        Law of every spring (default the paper's).
+    mechanisms : dict of str to Mechanism, optional
+        Use these mechanisms instead of building designs (keys become the row names).
+    progress : bool, optional
+        Progress bar on stderr over the cells (only on a terminal, only after a second).
+
+    Returns
+    -------
+    StiffnessTable
+    """
+    t_start = time.perf_counter()
+    mechs = dict(mechanisms) if mechanisms is not None else {
+        d: design(d, r=r, l=l, e=e, spring=spring) for d in designs}
+    cells = [(name, m, sol) for name, m in mechs.items() for sol in m.solutions()]
+    iterator = cells
+    if progress:
+        from tqdm import tqdm
+        iterator = tqdm(cells, desc="wssm cells", unit="cell", disable=None, delay=1.0, leave=False)
+    rows = []
+    for name, m, sol in iterator:
+        t0 = time.perf_counter()
+        res = wssm(m, sol, resolution=resolution, space=space)
+        rows.append(TableRow(name, sol, res.wssm, res.points, res.area, time.perf_counter() - t0))
+    return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
+                          time.perf_counter() - t_start)

@@ -1,0 +1,485 @@
+"""The stiffness range that redundant actuation can reach: max and min of ``ln det K_x`` (SPEC section 6).
+
+At each pose the joint torques are ``tau = tau_0 + N u`` (:mod:`vsmlab.preload`); an SEA then has
+deflection ``gamma = s^-1(tau)`` and a VIA holds its torque with a free co-contraction.  Every spring stays
+inside ``|gamma| <= gamma_max``.  Two paths compute the extremes:
+
+``exact`` (vectorised over all poses at once)
+    For zero load, no geometric term, stiffening springs (``s'`` non-decreasing in ``|gamma|``), a preload
+    space of dimension 0, 1 or 2, and VIAs only where there is no preload space.  ``det K_x`` is then
+    non-decreasing in every joint stiffness (Cauchy-Binet: ``det = sum_{i<j} k_i k_j m_ij^2``) and every
+    ``k_j`` is non-decreasing in ``|tau_j|``, so along every ray from ``u = 0`` the determinant grows: the
+    minimum is at ``u = 0`` with zero co-contraction and the maximum is on the boundary of the feasible set.
+    In 1-D that is an end of the feasible interval; in 2-D the maximum is searched on every edge of the
+    feasible polygon (vertices included), by a dense sample of each edge followed by golden-section
+    refinement around the best sample.
+``general`` (one SciPy SLSQP problem per pose, several starts)
+    For loads, the geometric term, any spring law, VIAs inside a preload space and preload spaces of any
+    dimension.  Starts are the best of a random sample of the feasible set.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog, minimize
+
+from .errors import OptionError
+from .joints import VIA
+from .kinematics import Configuration, actuated_hessians
+from .preload import PreloadSpace, as_load, net_force, preload_space
+from .stiffness import cartesian_stiffness, det_congruence, lndet_2x2, pair_minors
+
+__all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS"]
+
+METHODS = ("auto", "exact", "general")
+#: Samples per polygon edge in the exact 2-D search, endpoints included.
+EDGE_SAMPLES = 33
+#: Golden-section iterations refining the best edge sample (bracket shrinks by 0.618 per iteration).
+GOLDEN_ITERATIONS = 48
+#: Relative slack on the torque bounds when checking feasibility of a candidate.
+BOUND_RTOL = 1e-9
+_GOLD = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+@dataclass(frozen=True)
+class StiffnessExtreme:
+    """One extreme (the minimum or the maximum) of the Cartesian stiffness at every pose.
+
+    Attributes
+    ----------
+    lndet : ndarray, shape (N,)
+        ``ln det K_x``; NaN where infeasible, ``-inf`` where ``K_x`` is not positive definite.
+    K : ndarray, shape (N, 2, 2)
+        Cartesian stiffness.
+    torque : ndarray, shape (N, p)
+        Net joint torques of the actuated coordinates.
+    deflection : ndarray, shape (N, n_springs)
+        Spring deflections in the order of ``Mechanism.spring_labels``.
+    preload : ndarray, shape (N, d)
+        Preload coordinates ``u``.
+    residual_force : ndarray, shape (N, 2)
+        ``A^T tau - f``: the net end-effector force the torques leave unbalanced (zero for the
+        consistent preload space; the ``paper`` space generally leaves one).
+    """
+
+    lndet: np.ndarray
+    K: np.ndarray
+    torque: np.ndarray
+    deflection: np.ndarray
+    preload: np.ndarray
+    residual_force: np.ndarray
+
+
+@dataclass(frozen=True)
+class StiffnessRange:
+    """Minimum and maximum Cartesian stiffness at a batch of poses.
+
+    Attributes
+    ----------
+    x : ndarray, shape (N, 2)
+    solution : tuple of int
+    preload_space : str
+    load : ndarray, shape (2,)
+    geometric : bool
+        Whether the geometric term ``sum_j tau_j H_j`` is included.
+    method : str
+        ``"exact"`` or ``"general"``.
+    feasible : ndarray of bool, shape (N,)
+        Whether the springs can balance the load at the pose.
+    minimum, maximum : StiffnessExtreme
+    """
+
+    x: np.ndarray
+    solution: tuple
+    preload_space: str
+    load: np.ndarray
+    geometric: bool
+    method: str
+    feasible: np.ndarray
+    minimum: StiffnessExtreme
+    maximum: StiffnessExtreme
+
+    @property
+    def sv(self) -> np.ndarray:
+        """Stiffness variation ``ln det K_max - ln det K_min``, shape (N,)."""
+        return self.maximum.lndet - self.minimum.lndet
+
+
+# --------------------------------------------------------------------------------------------------
+# joint stiffness as a function of joint torque
+# --------------------------------------------------------------------------------------------------
+def _spring_groups(mech):
+    """Group actuated coordinates by spring law, so each law is evaluated once on all its columns."""
+    groups = {}
+    for k, c in enumerate(mech.actuated):
+        groups.setdefault(c.joint.spring, []).append(k)
+    return [(s, np.array(cols)) for s, cols in groups.items()]
+
+
+def _sea_state(groups, tau):
+    """Deflections and stiffnesses of SEA coordinates holding torques ``tau``, shape (..., p)."""
+    gamma = np.empty_like(tau)
+    k = np.empty_like(tau)
+    for spring, cols in groups:
+        g = spring.inverse(tau[..., cols], clip=True)
+        gamma[..., cols] = g
+        k[..., cols] = spring.stiffness(g)
+    return gamma, k
+
+
+def _caps(mech):
+    return np.array([c.joint.torque_capacity() for c in mech.actuated])
+
+
+def exact_path_applies(mech, space_dim: int, load, geometric: bool) -> tuple:
+    """Whether the exact vectorised path is valid, and why not.
+
+    Returns
+    -------
+    ok : bool
+    reason : str
+        Empty when ``ok``.
+    """
+    if np.any(as_load(load) != 0):
+        return False, "a load is applied"
+    if geometric:
+        return False, "the geometric stiffness term is included"
+    if not all(c.joint.spring.is_stiffening for c in mech.actuated):
+        return False, "a spring's stiffness is not non-decreasing in |gamma|"
+    if space_dim > 2:
+        return False, f"the preload space has dimension {space_dim} > 2"
+    if mech.has_via and space_dim > 0:
+        return False, "a VIA joint lies in a preload space"
+    return True, ""
+
+
+# --------------------------------------------------------------------------------------------------
+# exact path
+# --------------------------------------------------------------------------------------------------
+def _exact(config: Configuration, space: PreloadSpace):
+    mech = config.mechanism
+    A = config.A
+    N, p = A.shape[0], A.shape[1]
+    d = space.dim
+    groups = _spring_groups(mech)
+    pairs, m2 = pair_minors(A)
+
+    def lndet_of_u(u):
+        tau = space.torques(u)
+        _, k = _sea_state(groups, tau)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.log(det_congruence(m2, k, pairs))
+
+    u_min = np.zeros((N, d))
+    if d == 0:
+        u_max = np.zeros((N, 0))
+    elif d == 1:
+        a = space.basis[..., 0] / _caps(mech)
+        t = 1.0 / np.max(np.abs(a), axis=1)
+        cand = np.stack([t, -t], axis=1)[..., None]  # (N, 2, 1)
+        f = lndet_of_u(cand)
+        u_max = cand[np.arange(N), np.argmax(f, axis=1)]
+    elif d == 2:
+        u_max = _exact_polygon_max(space, mech, lndet_of_u)
+    else:  # pragma: no cover - guarded by exact_path_applies
+        raise OptionError("the exact path handles preload spaces of dimension <= 2")
+    return u_min, u_max
+
+
+def _exact_polygon_max(space, mech, lndet_of_u):
+    """Global maximiser on the boundary of ``{u : |a_j . u| <= 1}`` (``a_j = N_j / cap_j``), shape (N, 2).
+
+    By the central symmetry of the objective (odd laws: ``k(-tau) = k(tau)``) only the edges on the lines
+    ``a_j . u = +1`` are searched; their mirror images give the same values.
+    """
+    a = space.basis / _caps(mech)[None, :, None]  # (N, p, 2)
+    N, p, _ = a.shape
+    norm = np.linalg.norm(a, axis=-1)  # (N, p)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u0 = a / (norm * norm)[..., None]  # foot of the line a_j . u = 1
+        direction = np.stack([-a[..., 1], a[..., 0]], axis=-1) / norm[..., None]
+    alpha = np.einsum("nid,njd->nji", a, u0)  # constraint i along edge j at t = 0
+    beta = np.einsum("nid,njd->nji", a, direction)  # rate of change along edge j
+    flat = np.abs(beta) <= 1e-14
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lo = np.where(beta > 0, (-1.0 - alpha) / beta, (1.0 - alpha) / beta)
+        hi = np.where(beta > 0, (1.0 - alpha) / beta, (-1.0 - alpha) / beta)
+    inside = np.abs(alpha) <= 1.0 + 1e-12
+    lo = np.where(flat, np.where(inside, -np.inf, np.inf), lo)
+    hi = np.where(flat, np.where(inside, np.inf, -np.inf), hi)
+    tlo = np.max(lo, axis=-1)  # (N, p)
+    thi = np.min(hi, axis=-1)
+    edge = (norm > 0) & np.isfinite(tlo) & np.isfinite(thi) & (tlo <= thi)
+    tlo = np.where(edge, tlo, 0.0)
+    thi = np.where(edge, thi, 0.0)
+
+    def f_at(t):  # t shape (N, p, S) -> ln det (N, p, S), -inf on missing edges
+        u = u0[:, :, None, :] + t[..., None] * direction[:, :, None, :]
+        u = np.where(edge[:, :, None, None], u, 0.0)
+        val = lndet_of_u(u.reshape(N, -1, 2)).reshape(t.shape)
+        return np.where(edge[..., None], val, -np.inf)
+
+    s = np.linspace(0.0, 1.0, EDGE_SAMPLES)
+    t = tlo[..., None] + (thi - tlo)[..., None] * s  # (N, p, S)
+    fs = f_at(t)
+    b = np.argmax(fs, axis=-1)  # (N, p)
+    best_t = np.take_along_axis(t, b[..., None], -1)[..., 0]
+    best_f = np.take_along_axis(fs, b[..., None], -1)[..., 0]
+    # golden section on the bracket [t_{b-1}, t_{b+1}] around the best sample of every edge
+    left = np.take_along_axis(t, np.maximum(b - 1, 0)[..., None], -1)[..., 0]
+    right = np.take_along_axis(t, np.minimum(b + 1, EDGE_SAMPLES - 1)[..., None], -1)[..., 0]
+    c = right - _GOLD * (right - left)
+    dd = left + _GOLD * (right - left)
+    fc = f_at(c[..., None])[..., 0]
+    fd = f_at(dd[..., None])[..., 0]
+    for _ in range(GOLDEN_ITERATIONS):
+        go_left = fc > fd
+        right = np.where(go_left, dd, right)
+        left = np.where(go_left, left, c)
+        new_c = right - _GOLD * (right - left)
+        new_d = left + _GOLD * (right - left)
+        # reuse the surviving interior point, evaluate one new point per edge
+        probe = np.where(go_left, new_c, new_d)
+        fp = f_at(probe[..., None])[..., 0]
+        fd, dd, fc, c = (np.where(go_left, fc, fp), np.where(go_left, c, new_d),
+                         np.where(go_left, fp, fd), np.where(go_left, new_c, dd))
+    for tt, ff in ((c, fc), (dd, fd)):
+        better = ff > best_f
+        best_t = np.where(better, tt, best_t)
+        best_f = np.where(better, ff, best_f)
+    j = np.argmax(best_f, axis=1)  # best edge per pose
+    rows = np.arange(N)
+    return u0[rows, j] + best_t[rows, j][:, None] * direction[rows, j]
+
+
+# --------------------------------------------------------------------------------------------------
+# evaluation of a preload choice (shared by both paths)
+# --------------------------------------------------------------------------------------------------
+def _evaluate(mech, A, space_basis, t0, u, lam, hessians=None):
+    """Torques, deflections, stiffness of preload ``u`` (N, S, d) and co-contractions ``lam`` (N, S, v).
+
+    Returns
+    -------
+    tau : (N, S, p), gamma : (N, S, n_springs), K : (N, S, 2, 2), lndet : (N, S)
+    """
+    tau = t0[:, None, :] + np.einsum("npd,nsd->nsp", space_basis, u)
+    coords = mech.actuated
+    gam_cols, k_cols = [], []
+    v = 0
+    for j, c in enumerate(coords):
+        spring = c.joint.spring
+        tj = tau[..., j]
+        if isinstance(c.joint, VIA):
+            lo, hi = c.joint.cocontraction_interval(np.clip(tj, -c.joint.torque_capacity(), c.joint.torque_capacity()))
+            g1 = lo + lam[..., v] * (hi - lo)
+            g2 = c.joint.antagonist(tj, g1)
+            v += 1
+            gam_cols += [g1, g2]
+            k_cols.append(spring.stiffness(g1) + spring.stiffness(g2))
+        else:
+            g = spring.inverse(tj, clip=True)
+            gam_cols.append(g)
+            k_cols.append(spring.stiffness(g))
+    k = np.stack(k_cols, axis=-1)
+    gamma = np.stack(gam_cols, axis=-1)
+    K = np.einsum("npi,nsp,npj->nsij", A, k, A)
+    if hessians is not None:
+        K = K + np.einsum("nsp,npij->nsij", tau, hessians)
+        K = 0.5 * (K + np.swapaxes(K, -1, -2))
+    return tau, gamma, K, lndet_2x2(K)
+
+
+def _extreme(mech, config, space, u, lam, hessians):
+    tau, gamma, K, ld = _evaluate(mech, config.A, space.basis, space.particular, u[:, None], lam[:, None], hessians)
+    tau, gamma, K, ld = tau[:, 0], gamma[:, 0], K[:, 0], ld[:, 0]
+    resid = net_force(config.A, tau) - space.load
+    return StiffnessExtreme(ld, K, tau, gamma, u, resid)
+
+
+# --------------------------------------------------------------------------------------------------
+# general path
+# --------------------------------------------------------------------------------------------------
+def _general(config, space, hessians, starts, rng, progress):
+    mech = config.mechanism
+    N, p = config.A.shape[:2]
+    d = space.dim
+    nv = sum(isinstance(c.joint, VIA) for c in mech.actuated)
+    caps = _caps(mech)
+    feasible = np.zeros(N, dtype=bool)
+    out = {s: (np.full((N, d), np.nan), np.full((N, nv), np.nan)) for s in ("min", "max")}
+    n_samples = 256 if d + nv > 0 else 1
+
+    iterator = range(N)
+    if progress:
+        from tqdm import tqdm
+        iterator = tqdm(iterator, desc="optimising poses", unit="pose", disable=None, delay=1.0, leave=False)
+    for n in iterator:
+        A_n = config.A[n:n + 1]
+        B_n = space.basis[n:n + 1]
+        t0_n = space.particular[n:n + 1]
+        H_n = None if hessians is None else hessians[n:n + 1]
+        Bm = space.basis[n]
+        t0 = space.particular[n]
+
+        def evaluate(Z):
+            Z = np.atleast_2d(Z)
+            ld = _evaluate(mech, A_n, B_n, t0_n, Z[None, :, :d], Z[None, :, d:], H_n)[3][0]
+            return np.where(np.isfinite(ld), ld, -1e3)
+
+        def torque_slack(Z):
+            tau = t0 + Bm @ Z[:d]
+            return np.concatenate([caps - tau, caps + tau])
+
+        slack_jac = np.zeros((2 * p, d + nv))
+        slack_jac[:p, :d] = -Bm
+        slack_jac[p:, :d] = Bm
+
+        # random sample of the feasible set, for starts
+        radius = float(np.linalg.norm(caps) + np.linalg.norm(t0))
+        if d > 0:
+            dirs = rng.normal(size=(n_samples, d))
+            dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+            U = dirs * (radius * rng.random((n_samples, 1)) ** (1.0 / d))
+        else:
+            U = np.zeros((n_samples, 0))
+        L = rng.random((n_samples, nv))
+        Z = np.concatenate([U, L], axis=1)
+        tau_s = t0 + U @ Bm.T
+        ok = np.all(np.abs(tau_s) <= caps * (1 + BOUND_RTOL), axis=1)
+        Z = Z[ok]
+        if Z.shape[0] == 0:
+            centre = _chebyshev_centre(Bm, t0, caps)
+            if centre is None:
+                continue
+            Z = np.concatenate([centre, rng.random(nv)])[None]
+        if d > 0:  # zero preload is a natural start when feasible
+            z0 = np.concatenate([np.zeros(d), np.full(nv, 0.5)])
+            if np.all(torque_slack(z0) >= 0):
+                Z = np.concatenate([z0[None], Z], axis=0)
+        feasible[n] = True
+        vals = evaluate(Z)
+        bounds = [(None, None)] * d + [(0.0, 1.0)] * nv
+        cons = [{"type": "ineq", "fun": torque_slack, "jac": lambda z, J=slack_jac: J}] if d > 0 else []
+        for sense, sign in (("max", -1.0), ("min", 1.0)):
+            order = np.argsort(sign * vals)[:starts]
+            best_z, best_v = Z[order[0]], vals[order[0]]
+            if d + nv > 0:
+                for z_start in Z[order]:
+                    res = minimize(lambda z: sign * evaluate(z)[0], z_start, method="SLSQP", bounds=bounds,
+                                   constraints=cons, options={"ftol": 1e-13, "maxiter": 300})
+                    z = res.x
+                    if d > 0 and np.any(torque_slack(z) < -BOUND_RTOL * np.max(caps)):
+                        continue
+                    if nv:
+                        z = np.concatenate([z[:d], np.clip(z[d:], 0.0, 1.0)])
+                    val = evaluate(z)[0]
+                    if sign * val < sign * best_v:
+                        best_z, best_v = z, val
+            out[sense][0][n] = best_z[:d]
+            out[sense][1][n] = best_z[d:]
+    return feasible, out
+
+
+def _chebyshev_centre(B, t0, caps):
+    """A point deep inside ``{u : |t0 + B u| <= caps}``, or None when the set is empty (linprog)."""
+    p, d = B.shape
+    # maximise s subject to  B u + s <= caps - t0  and  -B u + s <= caps + t0
+    A_ub = np.block([[B, np.ones((p, 1))], [-B, np.ones((p, 1))]])
+    b_ub = np.concatenate([caps - t0, caps + t0])
+    c = np.zeros(d + 1)
+    c[-1] = -1.0
+    res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=[(None, None)] * d + [(None, None)], method="highs")
+    if res.status != 0 or -res.fun < -1e-12 * np.max(caps):
+        return None
+    return res.x[:d]
+
+
+# --------------------------------------------------------------------------------------------------
+# public entry point
+# --------------------------------------------------------------------------------------------------
+def stiffness_range(config: Configuration, *, load=None, space: str = "consistent", geometric: bool = False,
+                    method: str = "auto", starts: int = 4, seed: int = 0, progress: bool = False) -> StiffnessRange:
+    """Maximise and minimise ``ln det K_x`` at every pose of a configuration (SPEC section 6).
+
+    Parameters
+    ----------
+    config : Configuration
+        Poses with inverse kinematics solved (:func:`vsmlab.kinematics.configure`).  Poses that are not
+        ``config.valid`` get NaN results.
+    load : array-like, shape (2,), optional
+        External force on the end-effector (default zero).
+    space : {"consistent", "paper"}
+        Preload space (SPEC section 5).
+    geometric : bool, optional
+        Include the load-dependent term ``sum_j tau_j H_j`` (off by default, as in the paper).
+    method : {"auto", "exact", "general"}
+        ``auto`` takes the exact path whenever it applies (see :func:`exact_path_applies`).
+    starts : int, optional
+        Starts per pose and extreme of the general path.
+    seed : int, optional
+        Seed of the general path's random starts.
+    progress : bool, optional
+        Show a progress bar on stderr (general path; only on a terminal, only after a second).
+
+    Returns
+    -------
+    StiffnessRange
+    """
+    if method not in METHODS:
+        raise OptionError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
+    mech = config.mechanism
+    f = as_load(load)
+    sp = preload_space(config, space, f)
+    ok, why = exact_path_applies(mech, sp.dim, f, geometric)
+    if method == "exact" and not ok:
+        raise OptionError(f"the exact path does not apply here: {why}; use method='general' or 'auto'")
+    use_exact = ok and method != "general"
+    N = config.n_poses
+    d = sp.dim
+    nv = sum(isinstance(c.joint, VIA) for c in mech.actuated)
+    valid = config.valid
+    sub = config.subset(valid)
+    sub_space = PreloadSpace(sp.kind, sp.basis[valid], sp.particular[valid], f)
+    hessians = actuated_hessians(sub) if geometric else None
+    if use_exact:
+        u_min, u_max = _exact(sub, sub_space)
+        lam_min = np.zeros((sub.n_poses, nv))
+        lam_min_mid = np.full((sub.n_poses, nv), 0.5)  # zero co-contraction holds zero torque at mid-interval
+        lam_max = np.ones((sub.n_poses, nv))
+        lam_min = lam_min_mid if nv else lam_min
+        feas = np.ones(sub.n_poses, dtype=bool)
+    else:
+        rng = np.random.default_rng(seed)
+        feas, res = _general(sub, sub_space, hessians, max(1, int(starts)), rng, progress)
+        u_min, lam_min = res["min"]
+        u_max, lam_max = res["max"]
+    extremes = []
+    for u, lam in ((u_min, lam_min), (u_max, lam_max)):
+        u = np.where(feas[:, None], u, 0.0)
+        lam = np.where(feas[:, None], lam, 0.5)
+        e = _extreme(mech, sub, sub_space, u, lam, hessians)
+        extremes.append(_scatter(e, valid & _expand(valid, feas), valid, N))
+    feasible = _expand(valid, feas)
+    return StiffnessRange(config.x, config.solution, sp.kind, f, bool(geometric),
+                          "exact" if use_exact else "general", feasible, extremes[0], extremes[1])
+
+
+def _expand(valid, sub_values):
+    out = np.zeros(valid.shape, dtype=bool)
+    out[valid] = sub_values
+    return out
+
+
+def _scatter(e: StiffnessExtreme, keep, valid, N) -> StiffnessExtreme:
+    """Place results of the valid subset into arrays over all N poses, NaN elsewhere."""
+    fields = {}
+    for name in ("lndet", "K", "torque", "deflection", "preload", "residual_force"):
+        v = getattr(e, name)
+        full = np.full((N,) + v.shape[1:], np.nan)
+        full[valid] = v
+        full[~keep] = np.nan
+        fields[name] = full
+    return StiffnessExtreme(**fields)

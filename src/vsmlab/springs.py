@@ -1,0 +1,450 @@
+"""Nonlinear spring laws: torque, stiffness, energy and exact inverse, all vectorised.
+
+A spring law maps a deflection ``gamma`` to a torque ``s(gamma)``.  vsmlab needs laws that are *odd*
+(``s(-gamma) = -s(gamma)``), *strictly increasing* with positive stiffness ``s'(gamma) > 0`` and finite on
+``[-gamma_max, gamma_max]``.  Every law is checked when it is built (:meth:`SpringLaw.validate`), so an
+invalid law fails at once with a message that names the property it violates.
+
+The inverse ``s^-1(tau)`` is computed by interpolation in a table of the law (2049 nodes on
+``[0, gamma_max]``) followed by safeguarded Newton steps; it is exact to about 1e-13 relative and has no
+Python loop over elements.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, fields
+from typing import Callable
+
+import numpy as np
+
+from .errors import SpringLawError
+
+__all__ = [
+    "SpringLaw",
+    "SineCubicSpring",
+    "LinearSpring",
+    "CubicSpring",
+    "ExponentialSpring",
+    "CallableSpring",
+    "paper_spring",
+    "spring_from_spec",
+    "SPRING_KINDS",
+]
+
+#: Number of deflection samples used to validate a law and to seed its inverse.
+_TABLE_SIZE = 2049
+#: Relative tolerance of the oddness check ``|s(-g) + s(g)| <= tol * max|s|``.
+_ODD_RTOL = 1e-9
+#: Relative tolerance of the check that ``stiffness`` is the derivative of ``torque``.
+_DERIVATIVE_RTOL = 1e-4
+#: Relative slack of the stiffening check (``s'`` non-decreasing in ``|gamma|``).
+_STIFFENING_RTOL = 1e-10
+
+# 20-point Gauss-Legendre rule on [0, 1], for the energy of laws without a closed form.
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(20)
+_GL_NODES = 0.5 * (_GL_NODES + 1.0)
+_GL_WEIGHTS = 0.5 * _GL_WEIGHTS
+
+
+class SpringLaw(ABC):
+    """Base class of an odd, strictly increasing spring law ``tau = s(gamma)``.
+
+    Subclasses are frozen dataclasses that hold their parameters and ``gamma_max``; they implement
+    :meth:`torque` and :meth:`stiffness` and may override :meth:`curvature`, :meth:`energy` and
+    :meth:`inverse` with closed forms.
+
+    Attributes
+    ----------
+    gamma_max : float
+        Largest admissible deflection magnitude (rad), ``|gamma| <= gamma_max``.
+    """
+
+    gamma_max: float
+    #: Short name of the law's kind, used in files and on the command line.
+    kind: str = "custom"
+
+    # -- construction -------------------------------------------------------------------------------
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                if not math.isfinite(value):
+                    raise SpringLawError(
+                        f"{type(self).__name__}: parameter {f.name}={value!r} is not finite; "
+                        "every spring parameter must be a finite number")
+        if not (isinstance(self.gamma_max, (int, float)) and self.gamma_max > 0):
+            raise SpringLawError(
+                f"{type(self).__name__}: gamma_max={self.gamma_max!r} must be a positive finite number")
+        self.validate()
+        g = np.linspace(0.0, float(self.gamma_max), _TABLE_SIZE)
+        object.__setattr__(self, "_table_gamma", g)
+        object.__setattr__(self, "_table_torque", np.asarray(self.torque(g), dtype=float))
+        k = np.asarray(self.stiffness(g), dtype=float)
+        stiffening = bool(np.all(np.diff(k) >= -_STIFFENING_RTOL * np.max(np.abs(k))))
+        object.__setattr__(self, "_stiffening", stiffening)
+
+    def validate(self) -> None:
+        """Check that the law is finite, odd, strictly increasing and that ``stiffness = d torque``.
+
+        Raises
+        ------
+        SpringLawError
+            Naming the first property that fails and where.
+        """
+        name = type(self).__name__
+        gmax = float(self.gamma_max)
+        g = np.linspace(0.0, gmax, _TABLE_SIZE)
+        with np.errstate(all="ignore"):
+            s = np.asarray(self.torque(g), dtype=float)
+            s_neg = np.asarray(self.torque(-g), dtype=float)
+            k = np.asarray(self.stiffness(g), dtype=float)
+        if s.shape != g.shape or k.shape != g.shape:
+            raise SpringLawError(f"{name}: torque and stiffness must return arrays of the input's shape")
+        bad = ~(np.isfinite(s) & np.isfinite(s_neg) & np.isfinite(k))
+        if bad.any():
+            raise SpringLawError(
+                f"{name}: torque or stiffness is not finite at gamma={g[np.argmax(bad)]:.6g}; "
+                f"the law must be finite on [-gamma_max, gamma_max] = [-{gmax:.6g}, {gmax:.6g}]")
+        scale = max(float(np.max(np.abs(s))), 1e-300)
+        odd_err = np.abs(s + s_neg)
+        if np.max(odd_err) > _ODD_RTOL * scale:
+            i = int(np.argmax(odd_err))
+            raise SpringLawError(
+                f"{name}: the law is not odd: s({g[i]:.6g}) = {s[i]:.6g} but s({-g[i]:.6g}) = {s_neg[i]:.6g}; "
+                "a spring law must satisfy s(-gamma) = -s(gamma)")
+        if np.any(k <= 0.0):
+            i = int(np.argmax(k <= 0.0))
+            raise SpringLawError(
+                f"{name}: the stiffness s'(gamma) = {k[i]:.6g} at gamma={g[i]:.6g} is not positive; "
+                "a spring law must be strictly increasing with s' > 0 on [0, gamma_max]")
+        if np.any(np.diff(s) <= 0.0):
+            i = int(np.argmax(np.diff(s) <= 0.0))
+            raise SpringLawError(
+                f"{name}: the law is not strictly increasing near gamma={g[i]:.6g}; "
+                "a spring law must be strictly increasing on [0, gamma_max]")
+        # stiffness must be the derivative of torque: compare with a central difference
+        h = gmax * 1e-6
+        gm = g[1:-1]
+        with np.errstate(all="ignore"):
+            fd = (np.asarray(self.torque(gm + h)) - np.asarray(self.torque(gm - h))) / (2 * h)
+        kk = k[1:-1]
+        rel = np.abs(fd - kk) / np.maximum(np.abs(kk), 1e-300)
+        if rel.size and np.max(rel) > _DERIVATIVE_RTOL:
+            i = int(np.argmax(rel))
+            raise SpringLawError(
+                f"{name}: stiffness({gm[i]:.6g}) = {kk[i]:.6g} is not the derivative of torque "
+                f"(finite difference {fd[i]:.6g}); stiffness must be d torque / d gamma")
+
+    # -- the law ------------------------------------------------------------------------------------
+    @abstractmethod
+    def torque(self, gamma):
+        """Spring torque ``s(gamma)``.
+
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+            Deflections (rad).
+
+        Returns
+        -------
+        tau : ndarray, shape (...)
+        """
+
+    @abstractmethod
+    def stiffness(self, gamma):
+        """Spring stiffness ``s'(gamma)``.
+
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+
+        Returns
+        -------
+        k : ndarray, shape (...)
+        """
+
+    def curvature(self, gamma):
+        """Second derivative ``s''(gamma)`` (central difference of :meth:`stiffness` by default).
+
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        gamma = np.asarray(gamma, dtype=float)
+        h = 1e-5 * float(self.gamma_max)
+        return (self.stiffness(gamma + h) - self.stiffness(gamma - h)) / (2 * h)
+
+    def energy(self, gamma):
+        """Spring energy ``U(gamma) = integral_0^gamma s``, with ``U(0) = 0``.
+
+        The default is a 20-point Gauss-Legendre rule, exact for polynomial laws up to degree 39.
+
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        gamma = np.asarray(gamma, dtype=float)
+        t = gamma[..., None] * _GL_NODES
+        return gamma * np.sum(self.torque(t) * _GL_WEIGHTS, axis=-1)
+
+    @property
+    def torque_max(self) -> float:
+        """``s(gamma_max)``: the largest torque magnitude one spring can hold."""
+        return float(self._table_torque[-1])
+
+    @property
+    def is_stiffening(self) -> bool:
+        """Whether ``s'`` is non-decreasing in ``|gamma|`` on ``[0, gamma_max]`` (sampled check).
+
+        For such laws with zero load the minimum Cartesian stiffness is at zero preload and the
+        maximum is on the boundary of the feasible set, which the exact optimiser relies on.
+        """
+        return self._stiffening
+
+    def inverse(self, tau, *, clip: bool = False):
+        """Deflection ``gamma = s^-1(tau)``.
+
+        Parameters
+        ----------
+        tau : array-like, shape (...)
+            Torques; ``|tau| <= torque_max``.
+        clip : bool, optional
+            Clip ``|tau|`` to ``torque_max`` instead of raising (for values that overshoot by round-off).
+
+        Returns
+        -------
+        gamma : ndarray, shape (...)
+
+        Raises
+        ------
+        SpringLawError
+            If some ``|tau|`` exceeds ``torque_max`` (by more than a relative 1e-12) and ``clip`` is False.
+        """
+        tau = np.asarray(tau, dtype=float)
+        a = np.abs(tau)
+        tmax = self.torque_max
+        if not clip:
+            if np.any(~np.isfinite(tau)):
+                raise SpringLawError(f"{type(self).__name__}.inverse: torque is not finite")
+            if np.any(a > tmax * (1 + 1e-12)):
+                raise SpringLawError(
+                    f"{type(self).__name__}.inverse: torque {float(np.max(a)):.6g} exceeds the largest the "
+                    f"spring can hold, s(gamma_max) = {tmax:.6g}")
+        a = np.minimum(a, tmax)
+        g = self._inverse_abs(a)
+        return np.copysign(g, tau)
+
+    def _inverse_abs(self, a):
+        """``s^-1`` for ``0 <= a <= torque_max``: table interpolation, then safeguarded Newton."""
+        gmax = float(self.gamma_max)
+        g = np.interp(a, self._table_torque, self._table_gamma)
+        for _ in range(50):
+            step = (self.torque(g) - a) / self.stiffness(g)
+            g = np.clip(g - step, 0.0, gmax)
+            if not np.any(np.abs(step) > 1e-15 * gmax):
+                break
+        return g
+
+    # -- description ---------------------------------------------------------------------------------
+    def params(self) -> dict:
+        """Parameters of the law as a plain dict (``kind`` plus the dataclass fields)."""
+        out = {"kind": self.kind}
+        for f in fields(self):
+            out[f.name] = getattr(self, f.name)
+        return out
+
+    def describe(self) -> str:
+        """One-line human description of the law."""
+        return f"{self.kind}({', '.join(f'{k}={v:g}' for k, v in self.params().items() if k != 'kind')})"
+
+
+@dataclass(frozen=True)
+class SineCubicSpring(SpringLaw):
+    """``s(gamma) = a sin(gamma) + b gamma^3``: the paper's law for ``a = 5, b = 1, gamma_max = pi``.
+
+    See SPEC section 8 and erratum 9.1: the paper prints a product, the sum is what it means.
+    """
+
+    a: float = 5.0
+    b: float = 1.0
+    gamma_max: float = math.pi
+    kind = "sine-cubic"
+
+    def torque(self, gamma):
+        gamma = np.asarray(gamma, dtype=float)
+        return self.a * np.sin(gamma) + self.b * gamma**3
+
+    def stiffness(self, gamma):
+        gamma = np.asarray(gamma, dtype=float)
+        return self.a * np.cos(gamma) + 3.0 * self.b * gamma**2
+
+    def curvature(self, gamma):
+        gamma = np.asarray(gamma, dtype=float)
+        return -self.a * np.sin(gamma) + 6.0 * self.b * gamma
+
+    def energy(self, gamma):
+        gamma = np.asarray(gamma, dtype=float)
+        return self.a * (1.0 - np.cos(gamma)) + 0.25 * self.b * gamma**4
+
+
+@dataclass(frozen=True)
+class LinearSpring(SpringLaw):
+    """``s(gamma) = k gamma``: a linear spring (its joint stiffness cannot be varied)."""
+
+    k: float = 5.0
+    gamma_max: float = math.pi
+    kind = "linear"
+
+    def torque(self, gamma):
+        return self.k * np.asarray(gamma, dtype=float)
+
+    def stiffness(self, gamma):
+        return np.full_like(np.asarray(gamma, dtype=float), self.k)
+
+    def curvature(self, gamma):
+        return np.zeros_like(np.asarray(gamma, dtype=float))
+
+    def energy(self, gamma):
+        return 0.5 * self.k * np.asarray(gamma, dtype=float) ** 2
+
+    def _inverse_abs(self, a):
+        return a / self.k
+
+
+@dataclass(frozen=True)
+class CubicSpring(SpringLaw):
+    """``s(gamma) = k1 gamma + k3 gamma^3``: a polynomial hardening spring."""
+
+    k1: float = 5.0
+    k3: float = 1.0
+    gamma_max: float = math.pi
+    kind = "cubic"
+
+    def torque(self, gamma):
+        gamma = np.asarray(gamma, dtype=float)
+        return self.k1 * gamma + self.k3 * gamma**3
+
+    def stiffness(self, gamma):
+        gamma = np.asarray(gamma, dtype=float)
+        return self.k1 + 3.0 * self.k3 * gamma**2
+
+    def curvature(self, gamma):
+        return 6.0 * self.k3 * np.asarray(gamma, dtype=float)
+
+    def energy(self, gamma):
+        gamma = np.asarray(gamma, dtype=float)
+        return 0.5 * self.k1 * gamma**2 + 0.25 * self.k3 * gamma**4
+
+
+@dataclass(frozen=True)
+class ExponentialSpring(SpringLaw):
+    """``s(gamma) = k sinh(a gamma)``: an exponentially hardening spring (qbmove-type VIA element)."""
+
+    k: float = 1.0
+    a: float = 1.0
+    gamma_max: float = math.pi
+    kind = "exponential"
+
+    def torque(self, gamma):
+        return self.k * np.sinh(self.a * np.asarray(gamma, dtype=float))
+
+    def stiffness(self, gamma):
+        return self.k * self.a * np.cosh(self.a * np.asarray(gamma, dtype=float))
+
+    def curvature(self, gamma):
+        return self.k * self.a**2 * np.sinh(self.a * np.asarray(gamma, dtype=float))
+
+    def energy(self, gamma):
+        return self.k / self.a * (np.cosh(self.a * np.asarray(gamma, dtype=float)) - 1.0)
+
+    def _inverse_abs(self, a):
+        return np.arcsinh(a / self.k) / self.a
+
+
+@dataclass(frozen=True)
+class CallableSpring(SpringLaw):
+    """A law given by Python callables (vectorised NumPy functions), validated like the built-ins.
+
+    Parameters
+    ----------
+    torque_fn : callable
+        ``torque_fn(gamma) -> tau``, vectorised.
+    stiffness_fn : callable
+        ``stiffness_fn(gamma) -> d tau / d gamma``, vectorised.
+    gamma_max : float
+    name : str, optional
+    """
+
+    torque_fn: Callable = None
+    stiffness_fn: Callable = None
+    gamma_max: float = math.pi
+    name: str = "callable"
+    kind = "callable"
+
+    def __post_init__(self):
+        if not callable(self.torque_fn) or not callable(self.stiffness_fn):
+            raise SpringLawError("CallableSpring needs callables torque_fn and stiffness_fn")
+        super().__post_init__()
+
+    def torque(self, gamma):
+        return np.asarray(self.torque_fn(np.asarray(gamma, dtype=float)), dtype=float)
+
+    def stiffness(self, gamma):
+        return np.asarray(self.stiffness_fn(np.asarray(gamma, dtype=float)), dtype=float)
+
+    def params(self) -> dict:
+        return {"kind": self.kind, "name": self.name, "gamma_max": self.gamma_max}
+
+    def describe(self) -> str:
+        return f"callable({self.name}, gamma_max={self.gamma_max:g})"
+
+
+def paper_spring() -> SineCubicSpring:
+    """The paper's spring law (SPEC section 8): ``s = 5 sin(gamma) + gamma^3``, ``gamma_max = pi``."""
+    return SineCubicSpring(a=5.0, b=1.0, gamma_max=math.pi)
+
+
+#: Built-in law kinds by name, as used in mechanism files and on the command line.
+SPRING_KINDS = {
+    "sine-cubic": SineCubicSpring,
+    "paper": SineCubicSpring,
+    "linear": LinearSpring,
+    "cubic": CubicSpring,
+    "exponential": ExponentialSpring,
+}
+
+
+def spring_from_spec(spec: dict) -> SpringLaw:
+    """Build a built-in law from a dict such as ``{"kind": "cubic", "k1": 5, "k3": 1, "gamma_max": 3}``.
+
+    Raises
+    ------
+    SpringLawError
+        For an unknown kind, unknown or non-numeric parameters, or an invalid law.
+    """
+    spec = dict(spec)
+    kind = spec.pop("kind", "sine-cubic")
+    if kind not in SPRING_KINDS:
+        raise SpringLawError(
+            f"unknown spring kind {kind!r}; allowed: {', '.join(sorted(SPRING_KINDS))}")
+    cls = SPRING_KINDS[kind]
+    allowed = {f.name for f in fields(cls)}
+    unknown = set(spec) - allowed
+    if unknown:
+        raise SpringLawError(
+            f"spring kind {kind!r} has no parameter(s) {', '.join(sorted(unknown))}; "
+            f"allowed: {', '.join(sorted(allowed))}")
+    for key, value in spec.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SpringLawError(f"spring parameter {key}={value!r} must be a number")
+    return cls(**{k: float(v) for k, v in spec.items()})
