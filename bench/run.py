@@ -1,0 +1,543 @@
+"""``make bench``: time vsmlab's stiffness optimiser against a per-pose SLSQP baseline.
+
+Sections (``--only`` picks some; all by default):
+
+``per-pose``
+    The same seeded random sample of 200 workspace poses (N = 201 grid, geometry A, solution all 1s) of
+    ``3R^RR`` and ``4R^RR``: time per pose of the baseline (``bench/baseline.py``, one SLSQP problem per
+    pose, 3 random starts) and of ``vsmlab.optimisation.stiffness_range`` on the whole batch divided by the
+    batch size; their ratio; the largest ``ln det`` gaps (ours minus theirs for the maximum, theirs minus
+    ours for the minimum; a gap below ``-GAP_TOL`` means vsmlab is worse than the baseline and is flagged).
+``table``
+    Wall time of ``stiffness_table`` (all designs, all solutions, N = 201) for geometries A and B and each
+    preload space; the consistent table is checked against ``tests/data/table1_consistent.json``.
+``scaling``
+    ``workspace`` + ``stiffness_range`` of ``4R^RR`` at N = 101, 201, 401, 801: time against the number of
+    poses, time per pose, and the fitted exponent of ``time ~ poses^k`` (k = 1 is linear growth).
+
+Timings are medians of repeats; expensive measurements stop repeating once their time budget is spent.
+The full run writes ``bench/results.json`` atomically and prints a Markdown summary on stdout.  When the
+output file already exists it is read first and the summary shows the previous run beside this one
+("before" and "after" of a speed change); ``--compare FILE`` picks another file, ``--no-compare`` none.
+Nothing here asserts an absolute time: the issue's goals are printed for information only.  The exit status
+is 1 when vsmlab ends below the baseline optimum at some pose (a correctness bug), 0 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import importlib.util
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import vsmlab
+from vsmlab.cli import atomic_write
+from vsmlab.designs import DESIGN_IDS, PAPER_GEOMETRIES, design
+from vsmlab.kinematics import configure
+from vsmlab.metrics import stiffness_table
+from vsmlab.optimisation import stiffness_range
+from vsmlab.workspace import workspace
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+DEFAULT_OUTPUT = HERE / "results.json"
+REFERENCE_TABLE = ROOT / "tests" / "data" / "table1_consistent.json"
+SECTIONS = ("per-pose", "table", "scaling")
+#: A ``ln det`` gap below ``-GAP_TOL`` means vsmlab's optimum is worse than the baseline's.
+GAP_TOL = 1e-6
+PER_POSE_DESIGNS = ("3R^RR", "4R^RR")
+SCALING_DESIGN = "4R^RR"
+SPACES = ("consistent", "paper")
+#: The goals of issue 5, printed beside the measurements (never asserted).
+GOALS = {"table_consistent_both_s": 1.0, "per_pose_ratio": 1000.0}
+
+
+def _load_baseline():
+    spec = importlib.util.spec_from_file_location("vsmlab_bench_baseline", HERE / "baseline.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+baseline = _load_baseline()
+
+
+# --------------------------------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------------------------------
+def timed(fn, *, repeats: int, budget: float):
+    """Run ``fn`` up to ``repeats`` times; stop early when another run would exceed ``budget`` seconds.
+
+    Returns
+    -------
+    median : float
+        Median wall time in seconds.
+    times : list of float
+        All wall times.
+    result
+        What the last call returned.
+    """
+    times, result = [], None
+    for _ in range(max(1, int(repeats))):
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+        if sum(times) + times[-1] > budget:
+            break
+    return statistics.median(times), times, result
+
+
+def _clean(obj):
+    """JSON-safe copy: NaN and infinities become None, NumPy scalars become Python numbers."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def _git(*args):
+    try:
+        out = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() if out.returncode == 0 else None
+
+
+def machine_info() -> dict:
+    """Machine, interpreter and library versions, date and commit of this run."""
+    import scipy
+
+    try:
+        affinity = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        affinity = os.cpu_count()
+    status = _git("status", "--porcelain", "--untracked-files=no", "--", "src")
+    return {
+        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "cpu_count": os.cpu_count(),
+        "cpus_available": affinity,
+        "load_average_start": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "vsmlab": vsmlab.__version__,
+        "git_commit": _git("rev-parse", "HEAD"),
+        "src_modified": None if status is None else bool(status),
+        "thread_env": {k: os.environ[k] for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+                       if k in os.environ},
+    }
+
+
+# --------------------------------------------------------------------------------------------------
+# sections
+# --------------------------------------------------------------------------------------------------
+def per_pose_section(cfg: dict, log) -> dict:
+    """Baseline vs vsmlab on the same sample of poses of every design in ``PER_POSE_DESIGNS``."""
+    r, l, e = PAPER_GEOMETRIES["A"]
+    out = {"geometry": "A", "resolution": cfg["pp_resolution"], "poses": cfg["poses"], "seed": cfg["seed"],
+           "starts": cfg["starts"], "gap_tol": GAP_TOL, "designs": {}}
+    for did in PER_POSE_DESIGNS:
+        mech = design(did, r=r, l=l, e=e)
+        sol = (1,) * mech.n_legs
+        ws = workspace(mech, sol, cfg["pp_resolution"])
+        n = min(cfg["poses"], ws.n_points)
+        idx = np.sort(np.random.default_rng(cfg["seed"]).choice(ws.n_points, size=n, replace=False))
+        conf = configure(mech, ws.points[idx], sol)
+        log(f"per-pose {did}: vsmlab on {n} poses")
+        ours_t, ours_all, ours = timed(lambda: stiffness_range(conf), repeats=max(cfg["repeats"], 5), budget=10.0)
+        full_t, full_all, _ = timed(lambda: stiffness_range(ws.config), repeats=cfg["repeats"], budget=10.0)
+        log(f"per-pose {did}: baseline SLSQP on {n} poses ({cfg['baseline_repeats']}x)")
+        base_times, base = [], None
+        for _ in range(cfg["baseline_repeats"]):
+            base = baseline.baseline_range(conf, starts=cfg["starts"], seed=cfg["seed"])
+            base_times.append(base.seconds)
+        base_t = statistics.median(base_times)
+        gap_max = ours.maximum.lndet - base.lndet_max  # ours minus theirs
+        gap_min = base.lndet_min - ours.minimum.lndet  # theirs minus ours
+        both = np.concatenate([gap_max, gap_min])
+        out["designs"][did] = {
+            "solution": list(sol),
+            "workspace_points": ws.n_points,
+            "poses": n,
+            "ours_batch_seconds": ours_t,
+            "ours_batch_seconds_all": ours_all,
+            "ours_per_pose_s": ours_t / n,
+            "ours_full_workspace_points": ws.n_points,
+            "ours_full_workspace_seconds": full_t,
+            "ours_full_workspace_per_pose_s": full_t / ws.n_points,
+            "baseline_seconds": base_t,
+            "baseline_seconds_all": base_times,
+            "baseline_per_pose_s": base_t / n,
+            "ratio": (base_t / n) / (ours_t / n),
+            "ratio_full_workspace": (base_t / n) / (full_t / ws.n_points),
+            "gap_max": {"worst": float(np.nanmin(gap_max)), "largest": float(np.nanmax(gap_max)),
+                        "poses_ours_worse": int(np.sum(gap_max < -GAP_TOL)),
+                        "poses_baseline_worse": int(np.sum(gap_max > GAP_TOL))},
+            "gap_min": {"worst": float(np.nanmin(gap_min)), "largest": float(np.nanmax(gap_min)),
+                        "poses_ours_worse": int(np.sum(gap_min < -GAP_TOL)),
+                        "poses_baseline_worse": int(np.sum(gap_min > GAP_TOL))},
+            "worst_gap": float(np.nanmin(both)),
+            "flag": bool(np.nanmin(both) < -GAP_TOL),
+            "baseline_unsolved_poses": int(np.sum(~np.isfinite(base.lndet_max) | ~np.isfinite(base.lndet_min))),
+            "baseline_failed_starts": int(np.sum(base.failed_starts)),
+            "baseline_max_violation": float(np.nanmax(base.violation)) if np.any(np.isfinite(base.violation))
+            else None,
+            "mean_sv_ours": float(np.nanmean(ours.sv)),
+            "mean_sv_baseline": float(np.nanmean(base.sv)),
+        }
+    return out
+
+
+def _reference_wssm():
+    if not REFERENCE_TABLE.exists():
+        return {}
+    data = json.loads(REFERENCE_TABLE.read_text())
+    ref = {}
+    for g in data.get("geometries", []):
+        for row in g["rows"]:
+            ref[(g["name"], row["design"], tuple(row["solution"]))] = row["wssm"]
+    return ref
+
+
+def table_section(cfg: dict, log) -> dict:
+    """Wall time of whole tables, both paper geometries, for each preload space."""
+    ref = _reference_wssm() if cfg["table_resolution"] == 201 else {}
+    out = {"resolution": cfg["table_resolution"], "designs": list(DESIGN_IDS), "spaces": {}}
+    for space in SPACES:
+        entry = {"geometries": {}}
+        for gname, (r, l, e) in PAPER_GEOMETRIES.items():
+            log(f"table {space} geometry {gname}")
+            med, times, tab = timed(
+                lambda: stiffness_table(DESIGN_IDS, r=r, l=l, e=e, resolution=cfg["table_resolution"], space=space),
+                repeats=cfg["repeats"], budget=cfg["table_budget"])
+            rows = [row.as_dict() for row in tab.rows]
+            poses = int(sum(row.points for row in tab.rows))
+            g = {"seconds": med, "seconds_all": times, "cells": len(rows), "poses": poses,
+                 "per_pose_s": med / poses if poses else None, "rows": rows}
+            if space == "consistent" and ref:
+                diffs = [abs(row.wssm - ref[(gname, row.design, row.solution)]) for row in tab.rows
+                         if row.wssm is not None and (gname, row.design, row.solution) in ref]
+                g["max_abs_diff_vs_reference"] = max(diffs) if diffs else None
+                g["reference_cells_compared"] = len(diffs)
+            entry["geometries"][gname] = g
+        entry["both_seconds"] = sum(g["seconds"] for g in entry["geometries"].values())
+        out["spaces"][space] = entry
+    return out
+
+
+def scaling_section(cfg: dict, log) -> dict:
+    """``workspace`` + ``stiffness_range`` of one design against the grid resolution."""
+    r, l, e = PAPER_GEOMETRIES["A"]
+    mech = design(SCALING_DESIGN, r=r, l=l, e=e)
+    sol = (1,) * mech.n_legs
+    rows = []
+    for res in cfg["scaling_resolutions"]:
+        log(f"scaling {SCALING_DESIGN} N={res}")
+        parts = []
+
+        def run():
+            t0 = time.perf_counter()
+            ws = workspace(mech, sol, res)
+            t1 = time.perf_counter()
+            stiffness_range(ws.config)
+            parts.append((t1 - t0, time.perf_counter() - t1))
+            return ws.n_points
+
+        med, times, n = timed(run, repeats=cfg["repeats"], budget=cfg["scaling_budget"])
+        rows.append({"resolution": res, "poses": n, "seconds": med, "seconds_all": times,
+                     "workspace_seconds": statistics.median(p[0] for p in parts),
+                     "stiffness_range_seconds": statistics.median(p[1] for p in parts),
+                     "per_pose_s": med / n if n else None})
+    ok = [row for row in rows if row["poses"]]
+    fit = last2 = None
+    if len(ok) >= 2:
+        fit = float(np.polyfit(np.log([row["poses"] for row in ok]), np.log([row["seconds"] for row in ok]), 1)[0])
+        a, b = ok[-2], ok[-1]
+        last2 = float(math.log(b["seconds"] / a["seconds"]) / math.log(b["poses"] / a["poses"]))
+    return {"design": SCALING_DESIGN, "geometry": "A", "solution": list(sol), "rows": rows,
+            "exponent_fit": fit, "exponent_last_two": last2}
+
+
+# --------------------------------------------------------------------------------------------------
+# comparison with a previous run
+# --------------------------------------------------------------------------------------------------
+def flat_timings(results: dict) -> dict:
+    """The headline timings of a results dict, ``{label: seconds}`` (labels stable across runs)."""
+    flat = {}
+    pp = results.get("per_pose")
+    if pp:
+        for did, d in pp["designs"].items():
+            flat[f"per-pose {did}: baseline s/pose"] = d["baseline_per_pose_s"]
+            flat[f"per-pose {did}: vsmlab s/pose ({d['poses']} poses)"] = d["ours_per_pose_s"]
+            flat[f"per-pose {did}: vsmlab s/pose (workspace)"] = d["ours_full_workspace_per_pose_s"]
+    tb = results.get("table")
+    if tb:
+        for space, s in tb["spaces"].items():
+            for g, v in s["geometries"].items():
+                flat[f"table N={tb['resolution']} {space} {g}"] = v["seconds"]
+            flat[f"table N={tb['resolution']} {space} both"] = s["both_seconds"]
+    sc = results.get("scaling")
+    if sc:
+        for row in sc["rows"]:
+            flat[f"scaling {sc['design']} N={row['resolution']}"] = row["seconds"]
+    return flat
+
+
+def wssm_changes(before: dict, after: dict):
+    """Largest ``|wssm_after - wssm_before|`` over table cells present in both runs, and the cell count."""
+    tb, ta = before.get("table"), after.get("table")
+    if not tb or not ta or tb.get("resolution") != ta.get("resolution"):
+        return None, 0
+    worst, count = 0.0, 0
+    for space, s in ta["spaces"].items():
+        for g, v in s["geometries"].items():
+            old = tb["spaces"].get(space, {}).get("geometries", {}).get(g)
+            if not old:
+                continue
+            prev = {(r["design"], tuple(r["solution"])): r["wssm"] for r in old["rows"]}
+            for r in v["rows"]:
+                w0 = prev.get((r["design"], tuple(r["solution"])))
+                if w0 is None or r["wssm"] is None:
+                    continue
+                worst = max(worst, abs(r["wssm"] - w0))
+                count += 1
+    return worst, count
+
+
+# --------------------------------------------------------------------------------------------------
+# summary
+# --------------------------------------------------------------------------------------------------
+def fmt_time(seconds) -> str:
+    """Seconds in a readable unit: ``'1.23 s'``, ``'45.6 ms'``, ``'7.89 µs'``."""
+    if seconds is None or not math.isfinite(seconds):
+        return "-"
+    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6), ("ns", 1e-9)):
+        if abs(seconds) >= scale or unit == "ns":
+            return f"{seconds / scale:.3g} {unit}"
+    return f"{seconds:.3g} s"  # pragma: no cover
+
+
+def _ratio(x) -> str:
+    if x is None or not math.isfinite(x):
+        return "-"
+    return f"{x:,.0f}x" if x >= 100 else f"{x:.3g}x"
+
+
+def summary(results: dict, previous: dict | None = None, previous_name: str | None = None) -> str:
+    """The Markdown summary of a results dict (and of the comparison with ``previous``)."""
+    m = results["machine"]
+    lines = ["# vsmlab benchmark", "",
+             f"{m['date']} · commit {str(m['git_commit'])[:10]}{' (src modified)' if m['src_modified'] else ''} · "
+             f"{m['cpu_count']} cores ({m['cpus_available']} available) · load average at start "
+             f"{', '.join(f'{v:.2f}' for v in m['load_average_start'] or [])} · Python {m['python']} · "
+             f"NumPy {m['numpy']} · SciPy {m['scipy']} · vsmlab {m['vsmlab']}"
+             f"{' · QUICK run (smaller sizes)' if results['config']['quick'] else ''}", ""]
+    pp = results.get("per_pose")
+    if pp:
+        lines += [f"## Per pose against the SLSQP baseline ({pp['poses']} seeded random poses of the "
+                  f"N = {pp['resolution']} workspace, geometry {pp['geometry']}, solution all 1s, "
+                  f"{pp['starts']} starts)", "",
+                  "| design | baseline / pose | vsmlab / pose (batch) | ratio | vsmlab / pose (whole workspace) "
+                  "| ratio | worst gap max | worst gap min | baseline below global max |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for did, d in pp["designs"].items():
+            lines.append(
+                f"| `{did}` | {fmt_time(d['baseline_per_pose_s'])} | {fmt_time(d['ours_per_pose_s'])} "
+                f"({d['poses']}) | {_ratio(d['ratio'])} | {fmt_time(d['ours_full_workspace_per_pose_s'])} "
+                f"({d['ours_full_workspace_points']}) | {_ratio(d['ratio_full_workspace'])} | "
+                f"{d['gap_max']['worst']:+.2e} | {d['gap_min']['worst']:+.2e} | "
+                f"{d['gap_max']['poses_baseline_worse']} of {d['poses']} (by up to {d['gap_max']['largest']:.3g}) |")
+        lines += ["", "Gaps are ours minus theirs for the maximum and theirs minus ours for the minimum: >= 0 "
+                  f"means vsmlab is at least as good; below -{GAP_TOL:g} is flagged."]
+        for did, d in pp["designs"].items():
+            if d["flag"]:
+                lines.append(f"**FLAG: `{did}`: vsmlab is below the baseline optimum (worst gap "
+                             f"{d['worst_gap']:+.3e}; max: {d['gap_max']['poses_ours_worse']} poses, "
+                             f"min: {d['gap_min']['poses_ours_worse']} poses).**")
+            if d["baseline_unsolved_poses"]:
+                lines.append(f"Note: the baseline found no feasible end point at {d['baseline_unsolved_poses']} "
+                             f"poses of `{did}`.")
+        lines.append("")
+    tb = results.get("table")
+    if tb:
+        lines += [f"## Table 1 (N = {tb['resolution']}, all 6 designs and every kinematic solution)", "",
+                  "| preload space | geometry A | geometry B | both | poses (both) | per pose | "
+                  "max abs diff vs reference |", "|---|---|---|---|---|---|---|"]
+        for space, s in tb["spaces"].items():
+            ga, gb = s["geometries"]["A"], s["geometries"]["B"]
+            poses = ga["poses"] + gb["poses"]
+            diffs = [g.get("max_abs_diff_vs_reference") for g in (ga, gb)]
+            diff = "-" if any(v is None for v in diffs) else f"{max(diffs):.1e}"
+            lines.append(f"| {space} | {fmt_time(ga['seconds'])} (x{len(ga['seconds_all'])}) | "
+                         f"{fmt_time(gb['seconds'])} (x{len(gb['seconds_all'])}) | {fmt_time(s['both_seconds'])} | "
+                         f"{poses:,} | {fmt_time(s['both_seconds'] / poses if poses else None)} | {diff} |")
+        lines += ["", "(xR: median of R repeats.)", ""]
+    sc = results.get("scaling")
+    if sc:
+        lines += [f"## Scaling: workspace + stiffness_range of `{sc['design']}` (geometry A, solution all 1s)", "",
+                  "| N | poses | total | workspace | stiffness_range | per pose |", "|---|---|---|---|---|---|"]
+        for row in sc["rows"]:
+            lines.append(f"| {row['resolution']} | {row['poses']:,} | {fmt_time(row['seconds'])} "
+                         f"(x{len(row['seconds_all'])}) | {fmt_time(row['workspace_seconds'])} | "
+                         f"{fmt_time(row['stiffness_range_seconds'])} | {fmt_time(row['per_pose_s'])} |")
+        if sc["exponent_fit"] is not None:
+            lines += ["", f"time ~ poses^k: k = {sc['exponent_fit']:.2f} fitted over all rows, "
+                          f"{sc['exponent_last_two']:.2f} between the two largest (k = 1: linear growth)."]
+        lines.append("")
+    # goals of the issue, for information
+    goal_lines = []
+    if tb and tb["resolution"] == 201 and "consistent" in tb["spaces"]:
+        t = tb["spaces"]["consistent"]["both_seconds"]
+        goal_lines.append(f"- Table 1, consistent, both geometries, N = 201: {fmt_time(t)} "
+                          f"(goal <= {GOALS['table_consistent_both_s']:g} s: "
+                          f"{'met' if t <= GOALS['table_consistent_both_s'] else 'not met'})")
+    if pp:
+        worst = min(d["ratio"] for d in pp["designs"].values())
+        flagged = any(d["flag"] for d in pp["designs"].values())
+        goal_lines.append(f"- Per pose: smallest ratio {_ratio(worst)} (goal >= {GOALS['per_pose_ratio']:,.0f}x: "
+                          f"{'met' if worst >= GOALS['per_pose_ratio'] else 'not met'}); never below the baseline "
+                          f"optimum: {'NO (flagged above)' if flagged else 'yes'}")
+    if sc and sc["exponent_last_two"] is not None:
+        goal_lines.append(f"- Linear growth: k = {sc['exponent_last_two']:.2f} between the two largest grids")
+    if goal_lines:
+        lines += ["## Goals of issue 5 (information, not assertions)", ""] + goal_lines + [""]
+    if previous is not None:
+        before, after = flat_timings(previous), flat_timings(results)
+        pm = previous.get("machine", {})
+        lines += [f"## Against the previous run ({previous_name}: {pm.get('date')}, commit "
+                  f"{str(pm.get('git_commit'))[:10]}{' (src modified)' if pm.get('src_modified') else ''})", "",
+                  "| measurement | before | after | speed-up |", "|---|---|---|---|"]
+        common = [k for k in after if k in before and before[k] and after[k]]
+        for k in common:
+            lines.append(f"| {k} | {fmt_time(before[k])} | {fmt_time(after[k])} | {before[k] / after[k]:.3g}x |")
+        if not common:
+            lines.append("| (no measurement in common) | | | |")
+        worst, count = wssm_changes(previous, results)
+        if count:
+            lines += ["", f"Largest change of a Table 1 wssm against the previous run: {worst:.2e} "
+                          f"({count} cells compared)."]
+        lines.append("")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------------------
+# command line
+# --------------------------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="bench/run.py", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--only", action="append", choices=SECTIONS, metavar="SECTION",
+                   help=f"run only this section (repeatable): {', '.join(SECTIONS)}")
+    p.add_argument("--quick", action="store_true",
+                   help="small sizes for a smoke test (20 poses, N = 41 table, N = 41..161 scaling, 1 repeat)")
+    p.add_argument("--output", metavar="FILE",
+                   help=f"results file (default {DEFAULT_OUTPUT.relative_to(ROOT)} for a full run; quick and "
+                        "--only runs write nothing unless given)")
+    p.add_argument("--compare", metavar="FILE",
+                   help="previous results to compare with (default: the output file, if it exists)")
+    p.add_argument("--no-compare", action="store_true", help="do not compare with a previous run")
+    p.add_argument("--repeats", type=int, default=None, help="repeats per measurement (default 3; quick 1)")
+    p.add_argument("--baseline-repeats", type=int, default=None,
+                   help="timed runs of the baseline per design (default 2; quick 1)")
+    p.add_argument("--poses", type=int, default=None, help="poses of the per-pose comparison (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the pose sample and the baseline starts")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    return p
+
+
+def _positive(name, value):
+    if value is not None and value < 1:
+        raise SystemExit(f"bench/run.py: error: {name} must be a positive integer, got {value}")
+    return value
+
+
+def run_config(args) -> dict:
+    """Sizes of every measurement, from the command line."""
+    quick = bool(args.quick)
+    return {
+        "quick": quick,
+        "sections": list(dict.fromkeys(args.only)) if args.only else list(SECTIONS),
+        "repeats": _positive("--repeats", args.repeats) or (1 if quick else 3),
+        "baseline_repeats": _positive("--baseline-repeats", args.baseline_repeats) or (1 if quick else 2),
+        "poses": _positive("--poses", args.poses) or (20 if quick else 200),
+        "seed": int(args.seed),
+        "starts": 3,
+        "pp_resolution": 201,
+        "table_resolution": 41 if quick else 201,
+        "table_budget": 5.0 if quick else 20.0,
+        "scaling_resolutions": [41, 81, 161] if quick else [101, 201, 401, 801],
+        "scaling_budget": 5.0 if quick else 30.0,
+    }
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    cfg = run_config(args)
+    full = not cfg["quick"] and cfg["sections"] == list(SECTIONS)
+    output = Path(args.output) if args.output else (DEFAULT_OUTPUT if full else None)
+    compare = None if args.no_compare else (Path(args.compare) if args.compare else output)
+    previous = None
+    if compare is not None and compare.exists():
+        try:
+            previous = json.loads(compare.read_text())
+        except (OSError, ValueError) as exc:
+            if args.compare:
+                raise SystemExit(f"bench/run.py: error: cannot read --compare {compare}: {exc}") from None
+            previous = None
+    elif args.compare:
+        raise SystemExit(f"bench/run.py: error: --compare {compare}: no such file")
+
+    t_start = time.perf_counter()
+
+    def log(msg):
+        if not args.quiet:
+            print(f"[{time.perf_counter() - t_start:7.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    results = {"machine": machine_info(), "config": cfg}
+    if "per-pose" in cfg["sections"]:
+        results["per_pose"] = per_pose_section(cfg, log)
+    if "table" in cfg["sections"]:
+        results["table"] = table_section(cfg, log)
+    if "scaling" in cfg["sections"]:
+        results["scaling"] = scaling_section(cfg, log)
+    results["machine"]["load_average_end"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
+    results["total_seconds"] = time.perf_counter() - t_start
+    log("done")
+
+    text = summary(results, previous, str(compare) if previous is not None else None)
+    text += f"\nTotal bench time {fmt_time(results['total_seconds'])}.\n"
+    if output is not None:
+        with atomic_write(output) as fh:
+            json.dump(_clean(results), fh, indent=1, allow_nan=False)
+            fh.write("\n")
+        text += f"Results written to {output}.\n"
+    print(text)
+    flagged = any(d["flag"] for d in results.get("per_pose", {}).get("designs", {}).values())
+    return 1 if flagged else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
