@@ -8,7 +8,9 @@ workspace is empty has ``wssm = None`` and 0 points: it is never averaged.
 
 from __future__ import annotations
 
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,7 +18,7 @@ import numpy as np
 from .designs import DESIGN_IDS, design
 from .mechanism import Mechanism, parse_solution
 from .optimisation import StiffnessRange, stiffness_range
-from .workspace import DEFAULT_RESOLUTION, Workspace, workspace
+from .workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
 
 __all__ = ["WssmResult", "wssm", "stiffness_table", "TableRow", "StiffnessTable"]
 
@@ -58,7 +60,8 @@ class WssmResult:
 
 
 def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION, space: str = "consistent",
-         load=None, geometric: bool = False, method: str = "auto", progress: bool = False) -> WssmResult:
+         load=None, geometric: bool = False, method: str = "auto", progress: bool = False,
+         grid: Grid | None = None) -> WssmResult:
     """The work space stiffness metric of one kinematic solution.
 
     Parameters
@@ -72,13 +75,16 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
     geometric : bool, optional
     method : {"auto", "exact", "general"}
     progress : bool, optional
+    grid : Grid, optional
+        The mechanism's :func:`~vsmlab.workspace.reachable_grid`, shared between solutions.
 
     Returns
     -------
     WssmResult
     """
     sol = parse_solution(solution, mechanism.n_legs)
-    ws = workspace(mechanism, sol, resolution)
+    ws = workspace(mechanism, sol, resolution, grid=grid)
+    # an empty workspace is a valid answer (wssm None, 0 points), never averaged
     rng = stiffness_range(ws.config, load=load, space=space, geometric=geometric, method=method, progress=progress)
     ok = rng.feasible & np.isfinite(rng.sv)
     value = float(np.mean(rng.sv[ok])) if np.any(ok) else None
@@ -142,7 +148,8 @@ class StiffnessTable:
 
 def stiffness_table(designs=DESIGN_IDS, *, r: float = 0.5, l: float = 0.25, e: float = 0.5,
                     resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", spring=None,
-                    mechanisms: dict | None = None, progress: bool = False) -> StiffnessTable:
+                    mechanisms: dict | None = None, progress: bool = False,
+                    workers: int | None = None) -> StiffnessTable:
     """``wssm`` for every design and kinematic solution: the paper's Table 1 for one geometry.
 
     Parameters
@@ -159,6 +166,9 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = 0.5, l: float = 0.25, e: f
         Use these mechanisms instead of building designs (keys become the row names).
     progress : bool, optional
         Progress bar on stderr over the cells (only on a terminal, only after a second).
+    workers : int, optional
+        Threads computing cells at once (default: the number of cores).  NumPy releases the GIL in its
+        array loops, so cells run in parallel; the results do not depend on the number of workers.
 
     Returns
     -------
@@ -167,15 +177,22 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = 0.5, l: float = 0.25, e: f
     t_start = time.perf_counter()
     mechs = dict(mechanisms) if mechanisms is not None else {
         d: design(d, r=r, l=l, e=e, spring=spring) for d in designs}
+    grids = {name: reachable_grid(m, resolution) for name, m in mechs.items()}
     cells = [(name, m, sol) for name, m in mechs.items() for sol in m.solutions()]
-    iterator = cells
-    if progress:
-        from tqdm import tqdm
-        iterator = tqdm(cells, desc="wssm cells", unit="cell", disable=None, delay=1.0, leave=False)
-    rows = []
-    for name, m, sol in iterator:
+
+    def cell(item):
+        name, m, sol = item
         t0 = time.perf_counter()
-        res = wssm(m, sol, resolution=resolution, space=space)
-        rows.append(TableRow(name, sol, res.wssm, res.points, res.area, time.perf_counter() - t0))
+        res = wssm(m, sol, resolution=resolution, space=space, grid=grids[name])
+        return TableRow(name, sol, res.wssm, res.points, res.area, time.perf_counter() - t0)
+
+    n_workers = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
+    with ThreadPoolExecutor(max_workers=n_workers) as pool:
+        results = pool.map(cell, cells)  # in order of the cells
+        if progress:
+            from tqdm import tqdm
+            results = tqdm(results, total=len(cells), desc="wssm cells", unit="cell", disable=None, delay=1.0,
+                           leave=False)
+        rows = list(results)
     return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
                           time.perf_counter() - t_start)

@@ -20,7 +20,6 @@ inside ``|gamma| <= gamma_max``.  Two paths compute the extremes:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,13 +34,12 @@ from .stiffness import cartesian_stiffness, det_congruence, lndet_2x2, pair_mino
 __all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS"]
 
 METHODS = ("auto", "exact", "general")
-#: Samples per polygon edge in the exact 2-D search, endpoints included.
-EDGE_SAMPLES = 33
-#: Golden-section iterations refining the best edge sample (bracket shrinks by 0.618 per iteration).
-GOLDEN_ITERATIONS = 48
+#: Samples per polygon edge in the exact 2-D search, endpoints (the polygon's vertices) included.
+EDGE_SAMPLES = 9
+#: Illinois (regula falsi) iterations on the slope of ``det K`` in an interval that holds a local maximum.
+REFINE_ITERATIONS = 12
 #: Relative slack on the torque bounds when checking feasibility of a candidate.
 BOUND_RTOL = 1e-9
-_GOLD = (math.sqrt(5.0) - 1.0) / 2.0
 
 
 @dataclass(frozen=True)
@@ -160,49 +158,71 @@ def exact_path_applies(mech, space_dim: int, load, geometric: bool) -> tuple:
 # exact path
 # --------------------------------------------------------------------------------------------------
 def _exact(config: Configuration, space: PreloadSpace):
+    """Preload coordinates of the minimum (``u = 0``) and of the global maximum, both shape (N, d)."""
     mech = config.mechanism
     A = config.A
-    N, p = A.shape[0], A.shape[1]
+    N = A.shape[0]
     d = space.dim
-    groups = _spring_groups(mech)
-    pairs, m2 = pair_minors(A)
-
-    def lndet_of_u(u):
-        tau = space.torques(u)
-        _, k = _sea_state(groups, tau)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.log(det_congruence(m2, k, pairs))
-
     u_min = np.zeros((N, d))
-    if d == 0:
-        u_max = np.zeros((N, 0))
-    elif d == 1:
+    if d == 0 or N == 0:
+        return u_min, np.zeros((N, d))
+    pairs, m2 = pair_minors(A)
+    groups = [(spring.torque_stiffness_table(), cols) for spring, cols in _spring_groups(mech)]
+    if d == 1:
+        # the maximum is at an end of the feasible interval; both ends are evaluated
         a = space.basis[..., 0] / _caps(mech)
         t = 1.0 / np.max(np.abs(a), axis=1)
-        cand = np.stack([t, -t], axis=1)[..., None]  # (N, 2, 1)
-        f = lndet_of_u(cand)
-        u_max = cand[np.arange(N), np.argmax(f, axis=1)]
-    elif d == 2:
-        u_max = _exact_polygon_max(space, mech, lndet_of_u)
-    else:  # pragma: no cover - guarded by exact_path_applies
-        raise OptionError("the exact path handles preload spaces of dimension <= 2")
-    return u_min, u_max
+        cand = np.stack([t, -t], axis=1)  # (N, 2)
+        k, _ = _table_state(groups, space.basis[:, None, :, 0] * cand[..., None])
+        f = det_congruence(m2, k, pairs)
+        return u_min, cand[np.arange(N), np.argmax(f, axis=1)][:, None]
+    if d == 2:
+        return u_min, _exact_polygon_max(space, mech, groups, pairs, m2)
+    raise OptionError("the exact path handles preload spaces of dimension <= 2")  # pragma: no cover
 
 
-def _exact_polygon_max(space, mech, lndet_of_u):
-    """Global maximiser on the boundary of ``{u : |a_j . u| <= 1}`` (``a_j = N_j / cap_j``), shape (N, 2).
+def _table_state(groups, tau):
+    """Joint stiffness and its torque derivative from the Hermite tables, ``tau`` shape (..., p)."""
+    k = np.empty_like(tau)
+    dk = np.empty_like(tau)
+    for table, cols in groups:
+        k[..., cols], dk[..., cols] = table(tau[..., cols])
+    return k, dk
 
-    By the central symmetry of the objective (odd laws: ``k(-tau) = k(tau)``) only the edges on the lines
-    ``a_j . u = +1`` are searched; their mirror images give the same values.
+
+def _det_and_slope(m2, pairs, k, dk):
+    """``D = det K`` and ``dD/dt`` from stiffnesses ``k`` and their rates ``dk`` along an edge, (N, ..., p)."""
+    m2 = m2.reshape(m2.shape[:1] + (1,) * (k.ndim - 2) + m2.shape[1:])
+    D = 0.0
+    dD = 0.0
+    for q, (i, j) in enumerate(pairs):
+        w = m2[..., q]
+        D = D + k[..., i] * k[..., j] * w
+        dD = dD + (dk[..., i] * k[..., j] + k[..., i] * dk[..., j]) * w
+    return D, dD
+
+
+def _exact_polygon_max(space, mech, groups, pairs, m2):
+    """Global maximiser of ``det K`` on the boundary of ``{u : |a_j . u| <= 1}``, ``a_j = N_j / cap_j``.
+
+    Returns shape (N, 2).  By the central symmetry of the objective (odd laws: ``k(-tau) = k(tau)``) only the
+    edges on the lines ``a_j . u = +1`` are searched; their mirror images give the same values.
+
+    Each edge is sampled at :data:`EDGE_SAMPLES` points (its two vertices included).  Between two samples
+    the derivative of ``det K`` along the edge tells where a local maximum lies (slope from + to -); such an
+    interval is refined only if its upper bound (every joint stiffness at the larger of its two end values:
+    ``det`` is monotone in each ``k`` and ``k`` is monotone in ``|tau|``) beats the best sample, by the
+    Illinois variant of regula falsi on the slope.  All of it is batched over poses.
     """
-    a = space.basis / _caps(mech)[None, :, None]  # (N, p, 2)
+    basis = space.basis
+    a = basis / _caps(mech)[None, :, None]  # (N, p, 2)
     N, p, _ = a.shape
     norm = np.linalg.norm(a, axis=-1)  # (N, p)
     with np.errstate(divide="ignore", invalid="ignore"):
         u0 = a / (norm * norm)[..., None]  # foot of the line a_j . u = 1
         direction = np.stack([-a[..., 1], a[..., 0]], axis=-1) / norm[..., None]
     alpha = np.einsum("nid,njd->nji", a, u0)  # constraint i along edge j at t = 0
-    beta = np.einsum("nid,njd->nji", a, direction)  # rate of change along edge j
+    beta = np.einsum("nid,njd->nji", a, direction)  # its rate of change along edge j
     flat = np.abs(beta) <= 1e-14
     with np.errstate(divide="ignore", invalid="ignore"):
         lo = np.where(beta > 0, (-1.0 - alpha) / beta, (1.0 - alpha) / beta)
@@ -215,44 +235,71 @@ def _exact_polygon_max(space, mech, lndet_of_u):
     edge = (norm > 0) & np.isfinite(tlo) & np.isfinite(thi) & (tlo <= thi)
     tlo = np.where(edge, tlo, 0.0)
     thi = np.where(edge, thi, 0.0)
+    u0 = np.where(edge[..., None], u0, 0.0)
+    direction = np.where(edge[..., None], direction, 0.0)
+    tau0 = np.einsum("npd,njd->njp", basis, u0)  # torques along edge j: tau0 + t * dtau
+    dtau = np.einsum("npd,njd->njp", basis, direction)
 
-    def f_at(t):  # t shape (N, p, S) -> ln det (N, p, S), -inf on missing edges
-        u = u0[:, :, None, :] + t[..., None] * direction[:, :, None, :]
-        u = np.where(edge[:, :, None, None], u, 0.0)
-        val = lndet_of_u(u.reshape(N, -1, 2)).reshape(t.shape)
-        return np.where(edge[..., None], val, -np.inf)
+    def evaluate(j_idx, t):
+        """det and slope at parameter t (N, C) on edges j_idx (N, C)."""
+        rows = np.arange(N)[:, None]
+        tau = tau0[rows, j_idx] + t[..., None] * dtau[rows, j_idx]
+        k, dk = _table_state(groups, tau)
+        return _det_and_slope(m2, pairs, k, dk * dtau[rows, j_idx]), k
 
-    s = np.linspace(0.0, 1.0, EDGE_SAMPLES)
-    t = tlo[..., None] + (thi - tlo)[..., None] * s  # (N, p, S)
-    fs = f_at(t)
-    b = np.argmax(fs, axis=-1)  # (N, p)
-    best_t = np.take_along_axis(t, b[..., None], -1)[..., 0]
-    best_f = np.take_along_axis(fs, b[..., None], -1)[..., 0]
-    # golden section on the bracket [t_{b-1}, t_{b+1}] around the best sample of every edge
-    left = np.take_along_axis(t, np.maximum(b - 1, 0)[..., None], -1)[..., 0]
-    right = np.take_along_axis(t, np.minimum(b + 1, EDGE_SAMPLES - 1)[..., None], -1)[..., 0]
-    c = right - _GOLD * (right - left)
-    dd = left + _GOLD * (right - left)
-    fc = f_at(c[..., None])[..., 0]
-    fd = f_at(dd[..., None])[..., 0]
-    for _ in range(GOLDEN_ITERATIONS):
-        go_left = fc > fd
-        right = np.where(go_left, dd, right)
-        left = np.where(go_left, left, c)
-        new_c = right - _GOLD * (right - left)
-        new_d = left + _GOLD * (right - left)
-        # reuse the surviving interior point, evaluate one new point per edge
-        probe = np.where(go_left, new_c, new_d)
-        fp = f_at(probe[..., None])[..., 0]
-        fd, dd, fc, c = (np.where(go_left, fc, fp), np.where(go_left, c, new_d),
-                         np.where(go_left, fp, fd), np.where(go_left, new_c, dd))
-    for tt, ff in ((c, fc), (dd, fd)):
-        better = ff > best_f
-        best_t = np.where(better, tt, best_t)
-        best_f = np.where(better, ff, best_f)
-    j = np.argmax(best_f, axis=1)  # best edge per pose
+    S = EDGE_SAMPLES
+    t = tlo[..., None] + (thi - tlo)[..., None] * np.linspace(0.0, 1.0, S)  # (N, p, S)
+    tau = tau0[:, :, None, :] + t[..., None] * dtau[:, :, None, :]  # (N, p, S, p)
+    k, dk = _table_state(groups, tau)
+    D, dD = _det_and_slope(m2, pairs, k, dk * dtau[:, :, None, :])
+    D = np.where(edge[..., None], D, -np.inf)
+    flat_D = D.reshape(N, -1)
+    best = np.argmax(flat_D, axis=1)
+    best_D = flat_D[np.arange(N), best]
+    best_j, best_s = np.divmod(best, S)
+    best_t = t[np.arange(N), best_j, best_s]
+
+    # intervals that hold a local maximum and whose upper bound beats the best sample
+    rise = (dD[..., :-1] > 0) & (dD[..., 1:] <= 0) & edge[..., None]
+    k_hi = np.maximum(k[..., :-1, :], k[..., 1:, :])
+    ub = det_congruence(m2, k_hi.reshape(N, -1, p), pairs).reshape(rise.shape)
+    cand = rise & (ub > best_D[:, None, None] * (1.0 + 1e-14))
+    cand = cand.reshape(N, -1)
+    while np.any(cand):
+        n_c = int(np.max(np.sum(cand, axis=1)))
+        width = min(n_c, 4)
+        order = np.argsort(~cand, axis=1, kind="stable")[:, :width]  # first candidates of every pose
+        active = np.take_along_axis(cand, order, axis=1)
+        j_idx, s_idx = np.divmod(order, S - 1)
+        rows = np.arange(N)[:, None]
+        left = t[rows, j_idx, s_idx]
+        right = t[rows, j_idx, s_idx + 1]
+        g_left = dD[rows, j_idx, s_idx]
+        g_right = dD[rows, j_idx, s_idx + 1]
+        side = np.zeros(left.shape)
+        root = left
+        for _ in range(REFINE_ITERATIONS):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                root = (left * g_right - right * g_left) / (g_right - g_left)
+            root = np.where(np.isfinite(root), np.clip(root, left, right), 0.5 * (left + right))
+            (_, g_root), _ = evaluate(j_idx, root)
+            go_right = g_root > 0  # the maximum lies to the right of root
+            left = np.where(go_right, root, left)
+            g_left = np.where(go_right, g_root, np.where(side < 0, 0.5 * g_left, g_left))
+            right = np.where(go_right, right, root)
+            g_right = np.where(go_right, np.where(side > 0, 0.5 * g_right, g_right), g_root)
+            side = np.where(go_right, 1.0, -1.0)
+        (D_root, _), _ = evaluate(j_idx, root)
+        D_root = np.where(active, D_root, -np.inf)
+        c = np.argmax(D_root, axis=1)
+        D_c = D_root[np.arange(N), c]
+        better = D_c > best_D
+        best_D = np.where(better, D_c, best_D)
+        best_t = np.where(better, root[np.arange(N), c], best_t)
+        best_j = np.where(better, j_idx[np.arange(N), c], best_j)
+        np.put_along_axis(cand, order, False, axis=1)
     rows = np.arange(N)
-    return u0[rows, j] + best_t[rows, j][:, None] * direction[rows, j]
+    return u0[rows, best_j] + best_t[:, None] * direction[rows, best_j]
 
 
 # --------------------------------------------------------------------------------------------------

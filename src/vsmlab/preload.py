@@ -48,7 +48,8 @@ def null_space(M):
     -------
     basis : ndarray, shape (N, p, p - 2)
         Orthonormal columns with ``M @ basis = 0``.  For ``p = 3`` the closed form
-        ``m_1 x m_2 / |m_1 x m_2|`` is used; otherwise an SVD.
+        ``m_1 x m_2 / |m_1 x m_2|`` is used; otherwise Gram-Schmidt with pivoting on the projector onto
+        ``ker(M)``.
     """
     M = np.asarray(M, dtype=float)
     N, _, p = M.shape
@@ -58,8 +59,20 @@ def null_space(M):
         n = np.cross(M[:, 0, :], M[:, 1, :])
         n /= np.linalg.norm(n, axis=-1, keepdims=True)
         return n[:, :, None]
-    _, _, vh = np.linalg.svd(M, full_matrices=True)
-    return np.swapaxes(vh[:, 2:, :], -1, -2)
+    # Gram-Schmidt with pivoting on the columns of the projector P = I - M^T (M M^T)^-1 M onto ker(M):
+    # elementwise over the batch, much faster than a batched SVD of small matrices.
+    G = inverse_2x2(np.einsum("nip,njp->nij", M, M))
+    P = np.eye(p)[None] - np.einsum("nip,nij,njq->npq", M, G, M)
+    cols = np.swapaxes(P, -1, -2).copy()  # (N, p candidates, p)
+    basis = np.empty((N, p, p - 2))
+    rows = np.arange(N)
+    for k in range(p - 2):
+        norms = np.linalg.norm(cols, axis=-1)
+        best = np.argmax(norms, axis=1)
+        v = cols[rows, best] / norms[rows, best][:, None]
+        basis[:, :, k] = v
+        cols -= np.einsum("ncp,np->nc", cols, v)[..., None] * v[:, None, :]
+    return basis
 
 
 def particular_torque(A, load):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Callable
 
 import numpy as np
@@ -28,6 +28,7 @@ __all__ = [
     "CubicSpring",
     "ExponentialSpring",
     "CallableSpring",
+    "MeasuredSpring",
     "paper_spring",
     "spring_from_spec",
     "SPRING_KINDS",
@@ -244,6 +245,31 @@ class SpringLaw(ABC):
         g = self._inverse_abs(a)
         return np.copysign(g, tau)
 
+    def stiffness_at_torque(self, tau):
+        """Stiffness ``kappa(tau) = s'(s^-1(tau))`` of the spring while it holds torque ``tau`` (exact).
+
+        Parameters
+        ----------
+        tau : array-like, shape (...)
+            ``|tau| <= torque_max``.
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        return self.stiffness(self.inverse(tau))
+
+    def torque_stiffness_table(self) -> "TorqueStiffnessTable":
+        """A fast cubic-Hermite table of ``kappa(tau)`` and ``d kappa / d tau`` (built once, then cached).
+
+        Used by the optimiser's inner search; see :class:`TorqueStiffnessTable` for its accuracy.
+        """
+        table = self.__dict__.get("_kappa_table")
+        if table is None:
+            table = TorqueStiffnessTable(self)
+            object.__setattr__(self, "_kappa_table", table)
+        return table
+
     def _inverse_abs(self, a):
         """``s^-1`` for ``0 <= a <= torque_max``: table interpolation, then safeguarded Newton."""
         gmax = float(self.gamma_max)
@@ -438,6 +464,8 @@ def spring_from_spec(spec: dict) -> SpringLaw:
         raise SpringLawError(
             f"unknown spring kind {kind!r}; allowed: {', '.join(sorted(SPRING_KINDS))}")
     cls = SPRING_KINDS[kind]
+    if hasattr(cls, "from_spec"):  # laws with non-numeric parameters (MeasuredSpring)
+        return cls.from_spec(spec)
     allowed = {f.name for f in fields(cls)}
     unknown = set(spec) - allowed
     if unknown:
@@ -448,3 +476,216 @@ def spring_from_spec(spec: dict) -> SpringLaw:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SpringLawError(f"spring parameter {key}={value!r} must be a number")
     return cls(**{k: float(v) for k, v in spec.items()})
+
+
+class TorqueStiffnessTable:
+    """Piecewise cubic Hermite table of ``kappa(tau) = s'(s^-1(tau))`` on ``[0, torque_max]``.
+
+    Node values are exact (``s^-1`` by Newton) and node slopes are ``d kappa / d tau = s''(gamma) / s'(gamma)``,
+    so the interpolant is C1 with error ``O(h^4)``; with the default 4097 nodes it is below 1e-10 relative for
+    the paper's law (checked in the tests).  The law is odd, so ``kappa`` is even and ``d kappa / d tau`` odd.
+
+    Parameters
+    ----------
+    spring : SpringLaw
+    nodes : int, optional
+    """
+
+    def __init__(self, spring: SpringLaw, nodes: int = 4097):
+        tmax = spring.torque_max
+        tau = np.linspace(0.0, tmax, nodes)
+        gamma = spring.inverse(tau, clip=True)
+        y = spring.stiffness(gamma)
+        m = spring.curvature(gamma) / y
+        h = tau[1] - tau[0]
+        y0, y1, m0, m1 = y[:-1], y[1:], h * m[:-1], h * m[1:]
+        # coefficients of y(t) = c0 + c1 t + c2 t^2 + c3 t^3 on each interval, t in [0, 1]
+        c2 = 3.0 * (y1 - y0) - 2.0 * m0 - m1
+        c3 = 2.0 * (y0 - y1) + m0 + m1
+        # value and (scaled) slope coefficients, kept as separate contiguous arrays for np.take
+        self._coef = (y0, m0, c2, c3, 2.0 * c2, 3.0 * c3)
+        self._inv_h = 1.0 / h
+        self._last = nodes - 2
+        self.torque_max = tmax
+
+    def __call__(self, tau):
+        """``kappa(tau)`` and ``d kappa / d tau``.
+
+        Parameters
+        ----------
+        tau : ndarray, shape (...)
+            Clipped to ``|tau| <= torque_max``.
+
+        Returns
+        -------
+        k, dk : ndarray, shape (...)
+        """
+        t = np.abs(tau)
+        t *= self._inv_h
+        np.minimum(t, self._last + 1.0, out=t)
+        cell = np.floor(t)
+        np.minimum(cell, float(self._last), out=cell)
+        t -= cell  # position inside the cell, in [0, 1]; float arithmetic avoids slow int/float casts
+        i = cell.astype(np.intp)
+        c0, c1, c2, c3, c2x2, c3x3 = self._coef
+        k = np.take(c3, i)
+        k *= t
+        k += np.take(c2, i)
+        k *= t
+        c1i = np.take(c1, i)
+        k += c1i
+        k *= t
+        k += np.take(c0, i)
+        dk = np.take(c3x3, i)
+        dk *= t
+        dk += np.take(c2x2, i)
+        dk *= t
+        dk += c1i
+        dk *= self._inv_h
+        np.copysign(dk, tau, out=dk)
+        return k, dk
+
+
+@dataclass(frozen=True)
+class MeasuredSpring(SpringLaw):
+    """A law measured at sample deflections, interpolated monotonically with SciPy's PCHIP.
+
+    ``torque`` is the :class:`scipy.interpolate.PchipInterpolator` of the samples, ``stiffness`` and
+    ``curvature`` are its first and second derivatives (C1, piecewise quadratic and piecewise linear).  PCHIP
+    keeps strictly increasing samples strictly increasing and never overshoots them.  If every sample has
+    ``gamma >= 0`` the law is odd-extended, ``s(-gamma) = -s(gamma)``: the interpolant is built on
+    ``[0, gamma_max]`` (``(0, 0)`` is added if ``gamma = 0`` is not sampled) and mirrored, which keeps
+    ``s'`` even and C1 at 0.  Two-sided samples are interpolated as given and must then be odd themselves
+    (checked by :meth:`SpringLaw.validate`).  The law is validated like every other law.
+
+    Parameters
+    ----------
+    gamma_data : sequence of float, shape (m,)
+        Sample deflections (rad), strictly increasing, ``m >= 2``.
+    torque_data : sequence of float, shape (m,)
+        Torques at the samples, strictly increasing (0 at ``gamma = 0``).
+    gamma_max : float, optional
+        Largest admissible ``|gamma|``; default and upper bound the largest sampled ``|gamma|`` (for
+        two-sided samples the smaller of the two ends): a measured law is never extrapolated.
+    source : str, optional
+        Where the samples came from (e.g. a CSV path), for messages and files; not compared.
+    """
+
+    gamma_data: tuple = ()
+    torque_data: tuple = ()
+    gamma_max: float = None
+    source: str = field(default="", compare=False)
+    kind = "measured"
+
+    def __post_init__(self):
+        from scipy.interpolate import PchipInterpolator
+        try:
+            g = np.asarray(self.gamma_data, dtype=float)
+            t = np.asarray(self.torque_data, dtype=float)
+        except (TypeError, ValueError):
+            raise SpringLawError("MeasuredSpring: gamma_data and torque_data must be sequences of numbers") from None
+        where = f" (from {self.source})" if self.source else ""
+        if g.ndim != 1 or t.shape != g.shape:
+            raise SpringLawError(
+                f"MeasuredSpring{where}: gamma_data and torque_data must be 1-D of one length, got shapes "
+                f"{g.shape} and {t.shape}")
+        if g.size < 2 or not (np.all(np.isfinite(g)) and np.all(np.isfinite(t))):
+            raise SpringLawError(f"MeasuredSpring{where}: needs at least 2 finite samples, got {g.size}")
+        if np.any(np.diff(g) <= 0):
+            i = int(np.argmax(np.diff(g) <= 0)) + 1
+            raise SpringLawError(
+                f"MeasuredSpring{where}: deflections must be strictly increasing; sample {i + 1} "
+                f"(gamma={g[i]:.6g}) does not exceed sample {i} (gamma={g[i - 1]:.6g})")
+        if np.any(np.diff(t) <= 0):
+            i = int(np.argmax(np.diff(t) <= 0)) + 1
+            raise SpringLawError(
+                f"MeasuredSpring{where}: the torque is not monotone: sample {i + 1} (gamma={g[i]:.6g}, "
+                f"torque={t[i]:.6g}) does not exceed sample {i} (torque={t[i - 1]:.6g}); a spring law must "
+                "be strictly increasing")
+        object.__setattr__(self, "gamma_data", tuple(float(v) for v in g))
+        object.__setattr__(self, "torque_data", tuple(float(v) for v in t))
+        one_sided = bool(g[0] >= 0.0)
+        if one_sided:
+            if g[0] == 0.0 and t[0] != 0.0:
+                raise SpringLawError(
+                    f"MeasuredSpring{where}: the torque at gamma=0 is {t[0]:.6g}; an odd law has s(0) = 0")
+            if g[0] > 0.0:
+                g, t = np.concatenate([[0.0], g]), np.concatenate([[0.0], t])
+                if t[1] <= 0.0:
+                    raise SpringLawError(
+                        f"MeasuredSpring{where}: the first torque {t[1]:.6g} must be positive: the law is "
+                        "odd-extended through s(0) = 0 and must be strictly increasing")
+            if g.size < 2:
+                raise SpringLawError(f"MeasuredSpring{where}: needs a sample with gamma > 0")
+            g_end = float(g[-1])
+        else:
+            g_end = float(min(-g[0], g[-1]))
+            if g_end <= 0.0:
+                raise SpringLawError(
+                    f"MeasuredSpring{where}: two-sided samples must span gamma = 0, got [{g[0]:.6g}, {g[-1]:.6g}]")
+        gmax = g_end if self.gamma_max is None else self.gamma_max
+        if isinstance(gmax, bool) or not isinstance(gmax, (int, float)) or not (0.0 < gmax <= g_end * (1 + 1e-12)):
+            raise SpringLawError(
+                f"MeasuredSpring{where}: gamma_max={gmax!r} must be a number in (0, {g_end:.6g}], the largest "
+                "sampled |gamma|: a measured law is not extrapolated")
+        object.__setattr__(self, "gamma_max", float(min(gmax, g_end)))
+        p = PchipInterpolator(g, t, extrapolate=True)
+        object.__setattr__(self, "_one_sided", one_sided)
+        object.__setattr__(self, "_pchip", (p, p.derivative(1), p.derivative(2), p.antiderivative()))
+        super().__post_init__()
+
+    @classmethod
+    def from_spec(cls, spec: dict) -> "MeasuredSpring":
+        """Build from ``{"gamma": [...], "torque": [...], "gamma_max": g, "source": s}`` (gamma_max, source
+        optional), as :func:`spring_from_spec` passes for ``kind = "measured"``."""
+        spec = dict(spec)
+        allowed = {"gamma", "torque", "gamma_max", "source"}
+        unknown = set(spec) - allowed
+        if unknown or "gamma" not in spec or "torque" not in spec:
+            raise SpringLawError(
+                "a measured spring needs keys gamma and torque (sample lists) and may have gamma_max and "
+                f"source; got {', '.join(sorted(spec)) or 'none'}")
+        return cls(spec["gamma"], spec["torque"], spec.get("gamma_max"), spec.get("source", ""))
+
+    def _eval(self, which: int, gamma, odd: bool):
+        gamma = np.asarray(gamma, dtype=float)
+        f = self._pchip[which]
+        if not self._one_sided:
+            return np.asarray(f(gamma), dtype=float)
+        v = np.asarray(f(np.abs(gamma)), dtype=float)
+        return np.sign(gamma) * v if odd else v
+
+    def torque(self, gamma):
+        return self._eval(0, gamma, odd=True)
+
+    def stiffness(self, gamma):
+        return self._eval(1, gamma, odd=False)
+
+    def curvature(self, gamma):
+        gamma = np.asarray(gamma, dtype=float)
+        if not self._one_sided:
+            return np.asarray(self._pchip[2](gamma), dtype=float)
+        return np.sign(gamma) * np.asarray(self._pchip[2](np.abs(gamma)), dtype=float)
+
+    def energy(self, gamma):
+        """Exact energy from the PCHIP's antiderivative, ``U(0) = 0`` (even for odd-extended laws)."""
+        gamma = np.asarray(gamma, dtype=float)
+        P = self._pchip[3]
+        x = np.abs(gamma) if self._one_sided else gamma
+        return np.asarray(P(x) - P(0.0), dtype=float)
+
+    @property
+    def odd_extended(self) -> bool:
+        """Whether only ``gamma >= 0`` was sampled and the law is the odd extension of the samples."""
+        return self._one_sided
+
+    def params(self) -> dict:
+        return {"kind": self.kind, "source": self.source, "samples": len(self.gamma_data),
+                "gamma_max": self.gamma_max}
+
+    def describe(self) -> str:
+        src = f"{self.source}, " if self.source else ""
+        return f"measured({src}{len(self.gamma_data)} samples, gamma_max={self.gamma_max:g})"
+
+
+SPRING_KINDS["measured"] = MeasuredSpring

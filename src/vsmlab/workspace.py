@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ResolutionError
+from .errors import EmptyWorkspaceError, ResolutionError
 from .kinematics import CONDITION_CUTOFF, Configuration, configure
 from .mechanism import Mechanism, parse_solution
 
-__all__ = ["Workspace", "workspace", "grid_axes", "check_resolution", "MIN_RESOLUTION", "MAX_RESOLUTION",
+__all__ = ["Workspace", "workspace", "Grid", "reachable_grid", "grid_axes", "check_resolution", "MIN_RESOLUTION", "MAX_RESOLUTION",
            "DEFAULT_RESOLUTION"]
 
 DEFAULT_RESOLUTION = 201
@@ -111,6 +111,26 @@ class Workspace:
     def resolution(self) -> int:
         return int(self.xs.size)
 
+    def require_points(self) -> "Workspace":
+        """Return ``self`` if the workspace has a point; for results that need one (maps, drawings).
+
+        Raises
+        ------
+        EmptyWorkspaceError
+            Saying plainly that the workspace is empty and why (legs that can never meet, or every
+            common point filtered as singular), with the geometry to change.
+        """
+        if self.n_points > 0:
+            return self
+        from .kinematics import disjoint_legs
+        why = disjoint_legs(self.mechanism)
+        if why is None:
+            why = (f"no point of the {self.resolution}x{self.resolution} grid is reached by every leg with "
+                   f"solution {list(self.solution)} and passes the condition filter")
+        raise EmptyWorkspaceError(
+            f"the workspace of {self.mechanism.name} with solution {list(self.solution)} is empty: {why}; "
+            "there is nothing to compute or draw (try another solution, a finer grid or other lengths)")
+
     def to_grid(self, values, fill=np.nan) -> np.ndarray:
         """Scatter per-point values, shape (M, ...), back onto the grid, shape (R, R, ...)."""
         values = np.asarray(values)
@@ -119,8 +139,41 @@ class Workspace:
         return out
 
 
+@dataclass(frozen=True)
+class Grid:
+    """The workspace grid of a mechanism and which of its points every leg reaches (any solution).
+
+    Attributes
+    ----------
+    xs, ys : ndarray, shape (R,)
+    points : ndarray, shape (R * R, 2)
+        Row-major: ``points[iy * R + ix] = (xs[ix], ys[iy])``.
+    reachable : ndarray of bool, shape (R * R,)
+        ``|r_i - l_i| <= |x - B_i| <= r_i + l_i`` for every leg (the same for every kinematic solution).
+    """
+
+    xs: np.ndarray
+    ys: np.ndarray
+    points: np.ndarray
+    reachable: np.ndarray
+
+
+def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION) -> Grid:
+    """The grid of SPEC section 7 with the annulus test of every leg, shared by all kinematic solutions."""
+    xs, ys = grid_axes(mechanism, resolution)
+    X, Y = np.meshgrid(xs, ys)
+    pts = np.stack([X.ravel(), Y.ravel()], axis=-1)
+    lo = np.abs(mechanism.r - mechanism.l) * (1 - 1e-12)
+    hi = (mechanism.r + mechanism.l) * (1 + 1e-12)
+    near = np.ones(pts.shape[0], dtype=bool)
+    for (bx, by), a, b in zip(mechanism.bases, lo, hi):  # a loop over legs, not points
+        d2 = (pts[:, 0] - bx) ** 2 + (pts[:, 1] - by) ** 2
+        near &= (d2 >= a * a) & (d2 <= b * b)
+    return Grid(xs, ys, pts, near)
+
+
 def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTION, *,
-              condition_cutoff: float = CONDITION_CUTOFF) -> Workspace:
+              condition_cutoff: float = CONDITION_CUTOFF, grid: Grid | None = None) -> Workspace:
     """Grid points of the workspace of one kinematic solution (SPEC section 7).
 
     Parameters
@@ -130,24 +183,23 @@ def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTI
     resolution : int, optional
         Points per axis, both ends included (default 201).
     condition_cutoff : float, optional
+    grid : Grid, optional
+        The mechanism's :func:`reachable_grid` at this resolution, to share between solutions.
 
     Returns
     -------
     Workspace
     """
     sol = parse_solution(solution, mechanism.n_legs)
-    xs, ys = grid_axes(mechanism, resolution)
-    X, Y = np.meshgrid(xs, ys)
-    pts = np.stack([X.ravel(), Y.ravel()], axis=-1)
-    # cheap annulus test first, so that Jacobians are only computed where every leg reaches
-    d = np.linalg.norm(pts[:, None, :] - mechanism.bases[None], axis=-1)
-    lo = np.abs(mechanism.r - mechanism.l)
-    hi = mechanism.r + mechanism.l
-    near = np.all((d >= lo * (1 - 1e-12)) & (d <= hi * (1 + 1e-12)), axis=1)
-    cfg = configure(mechanism, pts[near], sol, condition_cutoff=condition_cutoff)
-    keep = np.flatnonzero(near)[cfg.valid]
-    mask = np.zeros(pts.shape[0], dtype=bool)
+    if grid is None:
+        grid = reachable_grid(mechanism, resolution)
+    xs, ys = grid.xs, grid.ys
+    # Jacobians are only computed where every leg reaches
+    cfg = configure(mechanism, grid.points[grid.reachable], sol, condition_cutoff=condition_cutoff)
+    keep = np.flatnonzero(grid.reachable)[cfg.valid]
+    mask = np.zeros(grid.points.shape[0], dtype=bool)
     mask[keep] = True
     dx = xs[1] - xs[0]
     dy = ys[1] - ys[0]
-    return Workspace(mechanism, sol, xs, ys, mask.reshape(X.shape), cfg.subset(cfg.valid), float(dx * dy))
+    return Workspace(mechanism, sol, xs, ys, mask.reshape(ys.size, xs.size), cfg.subset(cfg.valid),
+                     float(dx * dy))
