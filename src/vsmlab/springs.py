@@ -542,7 +542,7 @@ class TorqueStiffnessTable:
         dk *= t
         dk += c1i
         dk *= self._inv_h
-        np.copysign(dk, tau, out=dk)
+        dk *= np.sign(tau)  # kappa is even, so its slope is odd (and 0 at tau = 0)
         return k, dk
 
 
