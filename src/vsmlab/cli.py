@@ -32,9 +32,20 @@ __all__ = ["main", "atomic_write", "build_parser"]
 # helpers shared by the sub-commands
 # --------------------------------------------------------------------------------------------------
 class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line on stderr and exit status 2."""
+    """An ArgumentParser whose errors are one line on stderr and exit status 2.
+
+    Values that start with a minus and a digit (``--at -0.4,0.1``, ``--geometry -1,1,1``) are values, not
+    options: argparse's own test accepts only single negative numbers, not comma-separated lists.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        import re
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def error(self, message):
+        if "expected one argument" in message:  # a value that argparse still took for an option
+            message += " (attach a value that starts with '-' with '=', e.g. --at=-0.5,0.1)"
         self.exit(2, f"vsmlab: error: {message} (see '{self.prog} --help')\n")
 
 
@@ -78,6 +89,8 @@ def atomic_write(path, mode: str = "w"):
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise OptionError(f"cannot write {path!r}: folder {folder!r} does not exist")
+    if os.path.isdir(path):
+        raise OptionError(f"cannot write {path!r}: it is a folder; give a file name")
     try:
         fd, tmp = tempfile.mkstemp(prefix=".vsmlab-", suffix=".tmp", dir=folder)
     except OSError as exc:
@@ -85,7 +98,10 @@ def atomic_write(path, mode: str = "w"):
     try:
         with os.fdopen(fd, mode) as fh:
             yield fh
-        os.replace(tmp, path)
+        try:
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise OptionError(f"cannot write {path!r}: {exc.strerror}") from None
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
@@ -199,10 +215,17 @@ def _cmd_table(args):
     check_resolution(args.resolution)
     table = stiffness_table(designs, r=r, l=l, e=e, resolution=args.resolution, space=args.preload_space,
                             progress=True)
+    empty = {}
     for row in table.rows:
         if row.wssm is None:
-            print(f"vsmlab: warning: {row.design} solution {list(row.solution)} has an empty workspace "
-                  "(wssm null, 0 points)", file=sys.stderr)
+            empty.setdefault(row.design, []).append("".join(map(str, row.solution)))
+    if empty:  # one line however many cells are empty
+        n_sol = {d: sum(r.design == d for r in table.rows) for d in empty}
+        parts = [f"{d} (all {n_sol[d]} solutions)" if len(s) == n_sol[d] else f"{d} (solutions {', '.join(s)})"
+                 for d, s in empty.items()]
+        n_empty = sum(len(s) for s in empty.values())
+        print(f"vsmlab: warning: empty workspace (wssm null, 0 points) in {n_empty} of {len(table.rows)} "
+              f"cells: {'; '.join(parts)}", file=sys.stderr)
     _emit(format_table(table, args.format), args.output)
     return 0
 
@@ -236,8 +259,18 @@ def _cmd_point(args):
                       "deflection": ext.deflection[0].tolist(),
                       "residual_force": ext.residual_force[0].tolist()}
     data["sv"] = float(res.sv[0])
+    # ln det K_x is -inf where K_x is not positive definite (possible with the geometric term): said plainly,
+    # and null in JSON (which has no infinities), never a silent NaN.
+    not_pd = [name for name in ("min", "max") if not math.isfinite(data[name]["lndet"])]
+    if not_pd:
+        print(f"vsmlab: warning: K_x at the {' and '.join(not_pd)} is not positive definite (ln det K_x = "
+              f"{data[not_pd[0]]['lndet']}), so sv is undefined (null); this happens with "
+              "--geometric-stiffness when a preload makes the pose unstable", file=sys.stderr)
+        for name in not_pd:
+            data[name]["lndet"] = None
+        data["sv"] = None
     if args.format == "json":
-        _emit(json.dumps(data, indent=1) + "\n", None)
+        _emit(json.dumps(data, indent=1, allow_nan=False) + "\n", None)
         return 0
     out = [f"{mech.name}  solution {list(sol)}  at ({x[0]:g}, {x[1]:g})  load ({res.load[0]:g}, {res.load[1]:g})",
            f"preload space {res.preload_space}, geometric term {'on' if res.geometric else 'off'}, "
@@ -246,14 +279,15 @@ def _cmd_point(args):
     for name in ("min", "max"):
         d = data[name]
         K = np.asarray(d["K"])
-        out.append(f"{name}: ln det K_x = {d['lndet']:.6f}")
+        out.append(f"{name}: ln det K_x = " + ("undefined (K_x not positive definite)" if d["lndet"] is None
+                                                else f"{d['lndet']:.6f}"))
         out.append(f"  K_x = [[{K[0, 0]:.6g}, {K[0, 1]:.6g}], [{K[1, 0]:.6g}, {K[1, 1]:.6g}]]")
         out.append("  torques:     " + ", ".join(f"{c}={t:.6g}" for c, t in zip(coords, d["torque"])))
         out.append("  deflections: " + ", ".join(f"{c}={g:.6g}" for c, g in zip(labels, d["deflection"])))
         if res.preload_space == "paper":
             rf = d["residual_force"]
             out.append(f"  residual end-effector force of the preload: ({rf[0]:.6g}, {rf[1]:.6g})")
-    out.append(f"sv = {data['sv']:.6f}")
+    out.append("sv = undefined" if data["sv"] is None else f"sv = {data['sv']:.6f}")
     _emit("\n".join(out) + "\n", None)
     return 0
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, SingularPoseError, UnreachablePoseError
+from .errors import EmptyWorkspaceError, InputError, SingularPoseError, UnreachablePoseError
 from .mechanism import Mechanism, parse_solution
 
 __all__ = [
@@ -32,6 +32,7 @@ __all__ = [
     "constraint_jacobian",
     "actuated_hessians",
     "as_poses",
+    "disjoint_legs",
 ]
 
 #: The paper's singularity filter: poses with ``1 / cond_2(A^T A)`` below this are discarded.
@@ -57,6 +58,40 @@ def as_poses(x) -> np.ndarray:
     if not np.all(np.isfinite(x)):
         raise InputError("poses contain NaN or infinite values; every coordinate must be finite")
     return x
+
+
+def disjoint_legs(mechanism: Mechanism):
+    """Why no pose can be reached by every leg, judged pair by pair, or None.
+
+    Leg ``i`` reaches the annulus ``a_i <= |x - B_i| <= b_i`` (``a_i = |r_i - l_i|``, ``b_i = r_i + l_i``).
+    Two annuli with centres ``d`` apart meet iff ``d <= b_i + b_j`` and ``d >= a_i - b_j`` and
+    ``d >= a_j - b_i``.  A pair that fails makes the workspace of every kinematic solution empty
+    (a sufficient test: three or more legs can miss a common point although every pair meets).
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+
+    Returns
+    -------
+    str or None
+        A sentence naming the first pair of legs that can never meet and by how much, else None.
+    """
+    bases, r, l = mechanism.bases, mechanism.r, mechanism.l
+    a, b = np.abs(r - l), r + l
+    n = mechanism.n_legs
+    for i in range(n):
+        for j in range(i + 1, n):
+            d = float(np.hypot(*(bases[i] - bases[j])))
+            if d > b[i] + b[j]:
+                return (f"legs {i + 1} and {j + 1} can never meet: their bases are {d:.6g} apart, but together "
+                        f"they reach at most r+l of both = {b[i] + b[j]:.6g} ({d - b[i] - b[j]:.3g} short)")
+            for k, m in ((i, j), (j, i)):
+                if d < a[k] - b[m]:
+                    return (f"legs {i + 1} and {j + 1} can never meet: leg {m + 1} reaches at most {b[m]:.6g} "
+                            f"from its base, {d:.6g} from the base of leg {k + 1}, which cannot reach closer "
+                            f"than |r-l| = {a[k]:.6g} to its own base")
+    return None
 
 
 def leg_inverse_kinematics(base, r, l, x, elbow):
@@ -288,6 +323,8 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
         With ``strict``, naming the first leg that cannot reach and by how much.
     SingularPoseError
         With ``strict``, when the condition index is below the cut-off.
+    EmptyWorkspaceError
+        With ``strict``, when two legs can never meet (:func:`disjoint_legs`), whatever the pose.
     """
     sol = parse_solution(solution, mechanism.n_legs)
     x = as_poses(x).reshape(-1, 2)
@@ -300,6 +337,11 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
     cond = np.where(np.all(reach, axis=1), condition_index(A), 0.0)
     valid = np.all(reach, axis=1) & (cond >= condition_cutoff)
     if strict:
+        why = disjoint_legs(mechanism)
+        if why is not None:
+            raise EmptyWorkspaceError(
+                f"the workspace of {mechanism.name} is empty, so no pose can be analysed: {why}; "
+                "lengthen r or l, or move the bases closer")
         _raise_if_invalid(mechanism, x, reach, cond, condition_cutoff)
     return Configuration(mechanism, sol, x, theta, phi, reach, J, Jinv, A, cond, valid, condition_cutoff)
 
