@@ -15,7 +15,8 @@ inside ``|gamma| <= gamma_max``.  Two paths compute the extremes:
     refinement around the best sample.
 ``general`` (one SciPy SLSQP problem per pose, several starts)
     For loads, the geometric term, any spring law, VIAs inside a preload space and preload spaces of any
-    dimension.  Starts are the best of a random sample of the feasible set.
+    dimension.  Starts are the best, mutually distant points of a random sample of the feasible set and of
+    its boundary.
 """
 
 from __future__ import annotations
@@ -357,7 +358,8 @@ def _general(config, space, hessians, starts, rng, progress):
     caps = _caps(mech)
     feasible = np.zeros(N, dtype=bool)
     out = {s: (np.full((N, d), np.nan), np.full((N, nv), np.nan)) for s in ("min", "max")}
-    n_samples = 256 if d + nv > 0 else 1
+    n_samples = 192 if d + nv > 0 else 1
+    scale = 0.0
 
     iterator = range(N)
     if progress:
@@ -384,34 +386,37 @@ def _general(config, space, hessians, starts, rng, progress):
         slack_jac[:p, :d] = -Bm
         slack_jac[p:, :d] = Bm
 
-        # random sample of the feasible set, for starts
-        radius = float(np.linalg.norm(caps) + np.linalg.norm(t0))
-        if d > 0:
-            dirs = rng.normal(size=(n_samples, d))
-            dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
-            U = dirs * (radius * rng.random((n_samples, 1)) ** (1.0 / d))
+        # starts: a feasible centre, random points on the boundary of the feasible set (seen from the
+        # centre, where maxima lie for stiffening laws) and inside it
+        z_mid = np.full(nv, 0.5)
+        if d == 0:
+            if np.any(np.abs(t0) > caps * (1 + BOUND_RTOL)):
+                continue
+            centre = np.zeros(0)
+            Z = np.concatenate([np.zeros((n_samples, 0)), rng.random((n_samples, nv))], axis=1)
         else:
-            U = np.zeros((n_samples, 0))
-        L = rng.random((n_samples, nv))
-        Z = np.concatenate([U, L], axis=1)
-        tau_s = t0 + U @ Bm.T
-        ok = np.all(np.abs(tau_s) <= caps * (1 + BOUND_RTOL), axis=1)
-        Z = Z[ok]
-        if Z.shape[0] == 0:
-            centre = _chebyshev_centre(Bm, t0, caps)
+            centre = np.zeros(d) if np.all(np.abs(t0) <= caps) else _chebyshev_centre(Bm, t0, caps)
             if centre is None:
                 continue
-            Z = np.concatenate([centre, rng.random(nv)])[None]
-        if d > 0:  # zero preload is a natural start when feasible
-            z0 = np.concatenate([np.zeros(d), np.full(nv, 0.5)])
-            if np.all(torque_slack(z0) >= 0):
-                Z = np.concatenate([z0[None], Z], axis=0)
+            dirs = rng.normal(size=(n_samples, d))
+            dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+            tau_c = t0 + Bm @ centre
+            w = dirs @ Bm.T  # (S, p): torque change per unit step
+            with np.errstate(divide="ignore", invalid="ignore"):
+                reach = np.where(np.abs(w) > 0, (caps - np.sign(w) * tau_c) / np.abs(w), np.inf)
+            t_max = np.min(reach, axis=1) * (1.0 - 1e-12)
+            edge_pts = centre + dirs * t_max[:, None]
+            inner = centre + dirs * (t_max * rng.random(n_samples) ** (1.0 / d))[:, None]
+            U = np.concatenate([centre[None], edge_pts, inner], axis=0)
+            L = np.concatenate([z_mid[None], rng.random((U.shape[0] - 1, nv))], axis=0)
+            Z = np.concatenate([U, L], axis=1)
+            scale = float(np.median(t_max))
         feasible[n] = True
         vals = evaluate(Z)
         bounds = [(None, None)] * d + [(0.0, 1.0)] * nv
         cons = [{"type": "ineq", "fun": torque_slack, "jac": lambda z, J=slack_jac: J}] if d > 0 else []
         for sense, sign in (("max", -1.0), ("min", 1.0)):
-            order = np.argsort(sign * vals)[:starts]
+            order = _diverse_best(Z[:, :d], sign * vals, starts, 0.1 * scale if d else 0.0)
             best_z, best_v = Z[order[0]], vals[order[0]]
             if d + nv > 0:
                 for z_start in Z[order]:
@@ -428,6 +433,18 @@ def _general(config, space, hessians, starts, rng, progress):
             out[sense][0][n] = best_z[:d]
             out[sense][1][n] = best_z[d:]
     return feasible, out
+
+
+def _diverse_best(U, cost, k, separation):
+    """Indices of up to ``k`` lowest-cost samples that lie at least ``separation`` apart in ``U``."""
+    order = np.argsort(cost)
+    picked = [order[0]]
+    for i in order[1:]:
+        if len(picked) == k:
+            break
+        if separation <= 0 or np.min(np.linalg.norm(U[picked] - U[i], axis=1)) >= separation:
+            picked.append(i)
+    return np.array(picked)
 
 
 def _chebyshev_centre(B, t0, caps):
