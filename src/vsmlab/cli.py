@@ -209,12 +209,22 @@ def _cmd_table(args):
     from .metrics import stiffness_table
     from .workspace import check_resolution
     r, l, e = parse_geometry(args.geometry)
-    designs = args.design or list(DESIGN_IDS)
+    designs = args.design or ([] if args.mechanism else list(DESIGN_IDS))
     for d in designs:
         design(d)  # unknown ids fail before any work
     check_resolution(args.resolution)
+    mechanisms = None
+    if args.mechanism:  # user-defined mechanism files, after the designs
+        from .files import load_mechanism
+        mechanisms = {d: design(d, r=r, l=l, e=e) for d in designs}
+        for path in args.mechanism:
+            m = load_mechanism(path)
+            if m.name in mechanisms:
+                raise OptionError(f"--mechanism {path}: a row named {m.name!r} is already in the table; "
+                                  "give the file another name = \"...\"")
+            mechanisms[m.name] = m
     table = stiffness_table(designs, r=r, l=l, e=e, resolution=args.resolution, space=args.preload_space,
-                            progress=True)
+                            mechanisms=mechanisms, progress=True)
     empty = {}
     for row in table.rows:
         if row.wssm is None:
@@ -311,6 +321,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="link lengths and base radius (default: the paper's geometry A, 0.5,0.25,0.5)")
     p.add_argument("--design", action="append", metavar="ID",
                    help=f"design id (repeatable; default all six): {', '.join(DESIGN_IDS)}")
+    p.add_argument("--mechanism", action="append", metavar="FILE.toml",
+                   help="a mechanism file (repeatable), a row named by the file's name; --geometry does not "
+                   "apply to it; without --design only the files are tabulated")
     p.add_argument("--resolution", type=int, default=201, metavar="N", help="grid points per axis (default 201)")
     p.add_argument("--preload-space", choices=PRELOAD_SPACES, default="consistent",
                    help="ker(A^T) (consistent, default) or the paper's ker(J)")

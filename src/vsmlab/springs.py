@@ -555,8 +555,10 @@ class MeasuredSpring(SpringLaw):
     keeps strictly increasing samples strictly increasing and never overshoots them.  If every sample has
     ``gamma >= 0`` the law is odd-extended, ``s(-gamma) = -s(gamma)``: the interpolant is built on
     ``[0, gamma_max]`` (``(0, 0)`` is added if ``gamma = 0`` is not sampled) and mirrored, which keeps
-    ``s'`` even and C1 at 0.  Two-sided samples are interpolated as given and must then be odd themselves
-    (checked by :meth:`SpringLaw.validate`).  The law is validated like every other law.
+    ``s'`` even and C1 at 0 (and keeps a stiffening law stiffening, which PCHIP through mirrored samples
+    would not quite do at 0).  Two-sided samples with mirrored deflections and opposite torques are treated
+    as their ``gamma >= 0`` half; other two-sided samples are interpolated as given and must then be odd
+    themselves (checked by :meth:`SpringLaw.validate`).  The law is validated like every other law.
 
     Parameters
     ----------
@@ -604,6 +606,12 @@ class MeasuredSpring(SpringLaw):
                 "be strictly increasing")
         object.__setattr__(self, "gamma_data", tuple(float(v) for v in g))
         object.__setattr__(self, "torque_data", tuple(float(v) for v in t))
+        if g[0] < 0.0 and g.size % 2 == 1 and np.allclose(
+                -g[::-1], g, rtol=0, atol=1e-12 * float(np.max(np.abs(g)))) and np.allclose(
+                -t[::-1], t, rtol=0, atol=1e-12 * float(np.max(np.abs(t)))):
+            # odd samples on both sides (to round-off): interpolate the gamma >= 0 half and odd-extend it
+            g, t = g[g.size // 2:].copy(), t[t.size // 2:].copy()
+            g[0], t[0] = 0.0, 0.0
         one_sided = bool(g[0] >= 0.0)
         if one_sided:
             if g[0] == 0.0 and t[0] != 0.0:
@@ -676,7 +684,7 @@ class MeasuredSpring(SpringLaw):
 
     @property
     def odd_extended(self) -> bool:
-        """Whether only ``gamma >= 0`` was sampled and the law is the odd extension of the samples."""
+        """Whether the law is the odd extension of the PCHIP through the samples with ``gamma >= 0``."""
         return self._one_sided
 
     def params(self) -> dict:

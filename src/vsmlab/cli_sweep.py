@@ -1,0 +1,156 @@
+"""The ``vsmlab sweep`` sub-command: design sweeps over (r, l, e) on Dask (see :mod:`vsmlab.sweep`)."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+
+import numpy as np
+
+from .designs import DESIGN_IDS
+from .errors import OptionError
+from .preload import PRELOAD_SPACES
+
+__all__ = ["register", "parse_range"]
+
+
+def parse_range(text, what: str) -> tuple:
+    """``"A:B:N"`` (N equally spaced values from A to B), ``"V"`` or ``"V1,V2,..."`` -> tuple of float.
+
+    Raises
+    ------
+    OptionError
+        Unless every value is a positive finite number and N a positive integer.
+    """
+    s = str(text).strip()
+    try:
+        if ":" in s:
+            parts = s.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            a, b = float(parts[0]), float(parts[1])
+            n = int(parts[2])
+            if n < 1 or (n == 1 and a != b):
+                raise OptionError(f"{what} {text!r}: N={n} must be a positive integer (N = 1 needs A = B)")
+            values = tuple(float(v) for v in np.linspace(a, b, n))
+        else:
+            values = tuple(float(v) for v in s.split(",") if v.strip())
+    except ValueError:
+        raise OptionError(f"{what} {text!r} must be A:B:N (N values from A to B), a number, or comma-separated "
+                          "numbers") from None
+    if not values:
+        raise OptionError(f"{what} {text!r} has no values")
+    for v in values:
+        if not (math.isfinite(v) and v > 0):
+            raise OptionError(f"{what} {text!r}: every value must be a positive finite number, got {v:g}")
+    return values
+
+
+def _parse_solutions(text):
+    s = str(text).strip()
+    if s == "all":
+        return "all"
+    sols = [p for p in s.split(";") if p.strip()]
+    if not sols:
+        raise OptionError(f"--solutions {text!r} must be 'all' or solutions such as '1,1,1;2,1,1'")
+    return sols
+
+
+def _cmd_sweep(args):
+    from .files import load_mechanism
+    from .sweep import plot_sweep, save_figure, sweep
+    from .workspace import check_resolution
+
+    if args.mechanism and args.designs:
+        raise OptionError("give design ids or --mechanism FILE, not both")
+    if args.mechanism:
+        target = load_mechanism(args.mechanism)
+        e_default = "1"
+    else:
+        if not args.designs:
+            raise OptionError(f"a design id is needed (or 'all', or --mechanism FILE): {', '.join(DESIGN_IDS)}")
+        ids = list(DESIGN_IDS) if args.designs == ["all"] else args.designs
+        from .designs import design_info
+        target = [design_info(d).id for d in ids]  # unknown ids fail before any work
+        e_default = "0.5"
+    r = parse_range(args.r, "--r")
+    l = parse_range(args.l, "--l")
+    e = parse_range(args.e if args.e is not None else e_default, "--e")
+    resolution = check_resolution(args.resolution)
+    plot = None if args.no_plot else (args.plot or os.path.splitext(args.output)[0] + ".png")
+    if plot is not None and os.path.splitext(plot)[1].lower() not in (".png", ".pdf", ".svg"):
+        raise OptionError(f"--plot {plot!r}: the extension must be .png, .pdf or .svg")
+    scheduler = args.scheduler
+    if scheduler is not None and scheduler != "serial" and "://" not in scheduler:
+        raise OptionError(f"--scheduler {scheduler!r} must be an address such as tcp://host:8786, or serial")
+    if args.workers is not None and args.workers < 1:
+        raise OptionError(f"--workers {args.workers} must be a positive integer")
+    try:
+        result = sweep(target, r=r, l=l, e=e, solutions=_parse_solutions(args.solutions), resolution=resolution,
+                       space=args.preload_space, output=args.output, scheduler=scheduler, n_workers=args.workers,
+                       progress=True)
+    except KeyboardInterrupt:
+        print(f"vsmlab: sweep interrupted; finished rows are in {args.output}, run the same command again to "
+              "resume", file=sys.stderr)
+        return 130
+    print(f"wrote {args.output}", file=sys.stderr)
+    if plot is not None:
+        save_figure(plot_sweep(result), plot)
+        print(f"wrote {plot}", file=sys.stderr)
+    n_geo = len(r) * len(l) * len(e)
+    lines = [f"sweep: {len(result.designs())} design(s) x {n_geo} geometries, {len(result.rows)} rows "
+             f"({result.computed} computed, {result.skipped} resumed from {args.output}) in {result.seconds:.1f} s "
+             f"on {result.scheduler}; N = {result.resolution}, preload space {result.space}"]
+    if args.mechanism:
+        lines.append("r, l, e are scale factors of the mechanism file's link lengths and base offsets")
+    lines.append("best geometry per design (largest wssm over geometries and solutions):")
+    width = max([len(d) for d in result.designs()] + [6])
+    lines.append(f"{'design':<{width}} {'r':>7} {'l':>7} {'e':>7} {'solution':>9} {'wssm':>7} {'points':>7} "
+                 f"{'area':>8}")
+    best = result.best()
+    for d in result.designs():
+        b = best.get(d)
+        if b is None:
+            lines.append(f"{d:<{width}}   (every workspace empty)")
+            continue
+        lines.append(f"{d:<{width}} {b.r:>7.4g} {b.l:>7.4g} {b.e:>7.4g} {'-'.join(map(str, b.solution)):>9} "
+                     f"{b.wssm:>7.4f} {b.points:>7d} {b.area:>8.4f}")
+    empty = sum(row.wssm is None for row in result.rows)
+    if empty:
+        lines.append(f"{empty} row(s) have an empty workspace (wssm empty in the CSV)")
+    sys.stdout.write("\n".join(lines) + "\n")
+    return 0
+
+
+def register(sub) -> None:
+    """Add the ``sweep`` sub-command to an argparse sub-parsers object."""
+    p = sub.add_parser(
+        "sweep", help="wssm and workspace area over a grid of geometries (r, l, e), on Dask",
+        description="Compute wssm and the workspace area for every geometry and kinematic solution, one CSV row "
+        "each, on a Dask cluster (by default a local one with one worker process per core).  Rows are "
+        "appended to --output as they finish; running the same command again resumes, skipping the rows "
+        "already in the file.  A plot shows wssm of the best solution over (r, l) per design and the Pareto "
+        "front of wssm against area.")
+    p.add_argument("designs", nargs="*", metavar="DESIGN",
+                   help=f"design ids, or 'all': {', '.join(DESIGN_IDS)}")
+    p.add_argument("--mechanism", metavar="FILE.toml",
+                   help="a mechanism file instead of design ids; then --r and --l are FACTORS that multiply every "
+                   "leg's r and l, and --e a factor scaling the bases about their centroid (1 = as in the file)")
+    p.add_argument("--r", required=True, metavar="A:B:N",
+                   help="proximal link lengths: A:B:N (N values from A to B), a value, or V1,V2,...")
+    p.add_argument("--l", required=True, metavar="A:B:N", help="distal link lengths, as --r")
+    p.add_argument("--e", metavar="A:B:N", help="base circle radius, as --r (default 0.5; 1 for --mechanism)")
+    p.add_argument("--solutions", default="all", metavar="all|S;S",
+                   help="kinematic solutions: all (default) or e.g. '1,1,1;2,1,1' (leg 1 first)")
+    p.add_argument("--resolution", type=int, default=201, metavar="N", help="grid points per axis (default 201)")
+    p.add_argument("--preload-space", choices=PRELOAD_SPACES, default="consistent")
+    p.add_argument("--output", default="sweep.csv", metavar="PATH",
+                   help="CSV the rows are appended to; an existing one is resumed (default sweep.csv)")
+    p.add_argument("--plot", metavar="PATH", help="plot file, .png/.pdf/.svg (default: --output with .png)")
+    p.add_argument("--no-plot", action="store_true", help="do not write the plot")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="address of a running Dask scheduler (tcp://host:port), or 'serial' for no Dask; default "
+                   "a new local cluster")
+    p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster (default: cores)")
+    p.set_defaults(func=_cmd_sweep)

@@ -1,0 +1,508 @@
+"""User-defined mechanisms and measured springs from files: TOML mechanism files and CSV spring laws.
+
+A mechanism file (TOML, read with :mod:`tomllib`) lists the legs and the spring law of every actuated
+joint.  Laws are built-in ones with their parameters (:func:`vsmlab.springs.spring_from_spec`) or measured
+ones from a CSV of deflection and torque, interpolated monotonically by
+:class:`~vsmlab.springs.MeasuredSpring` (SciPy's PCHIP).  A law can be named once in ``[springs]`` and
+referred to by name, or given inline::
+
+    name = "3R^RR"                       # optional, default: the file name without .toml
+    spring = "paper"                     # optional default law of every actuated joint
+
+    [springs.paper]                      # named laws
+    kind = "sine-cubic"                  # one of: sine-cubic (paper), linear, cubic, exponential, measured
+    a = 5.0
+    b = 1.0
+    gamma_max = 3.141592653589793
+
+    [springs.bench]
+    kind = "measured"
+    csv = "paper_spring.csv"             # path relative to this file; or gamma = [...] and torque = [...]
+
+    [[legs]]                             # one table per leg, in order
+    base = [0.0, 0.5]                    # base joint position [x, y]
+    r = 0.5                              # proximal link length
+    l = 0.25                             # distal link length
+    base_joint = "sea"                   # passive, sea or via
+    elbow_joint = "passive"
+    base_spring = "bench"                # law of an actuated joint: a name from [springs] or an inline table
+
+A spring CSV has two columns, deflection (rad) and torque, one sample a line, sorted by strictly
+increasing deflection with strictly increasing torque; an optional header line and ``#`` comment lines
+are skipped.  If only ``gamma >= 0`` is given the law is odd-extended.
+
+Every problem is a :class:`~vsmlab.errors.FileFormatError` whose message names the file, the key (or CSV
+line) and what was expected.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import tomllib
+
+import numpy as np
+
+from .errors import FileFormatError, VsmlabError
+from .joints import SEA, VIA, Passive, joint_from_name
+from .mechanism import Leg, Mechanism
+from .springs import SPRING_KINDS, CallableSpring, MeasuredSpring, SpringLaw, paper_spring, spring_from_spec
+
+__all__ = ["load_mechanism", "dump_mechanism", "mechanism_to_toml", "mechanism_from_dict",
+           "load_spring_csv", "read_spring_csv", "write_spring_csv"]
+
+_TOP_KEYS = ("name", "description", "spring", "springs", "legs")
+_LEG_KEYS = ("base", "r", "l", "base_joint", "elbow_joint", "base_spring", "elbow_spring")
+_JOINTS = ("passive", "sea", "via")
+
+
+def _type_name(value) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array",
+            dict: "a table"}.get(type(value), type(value).__name__)
+
+
+class _Where:
+    """Builds error messages that name the file and the key."""
+
+    def __init__(self, path):
+        self.path = os.fspath(path)
+
+    def error(self, key: str, expected: str, value=None, *, got: bool = True) -> FileFormatError:
+        msg = f"{self.path}: {key}: {expected}"
+        if got:
+            msg += f", got {value!r} ({_type_name(value)})"
+        return FileFormatError(msg)
+
+
+# --------------------------------------------------------------------------------------------------
+# spring CSV files
+# --------------------------------------------------------------------------------------------------
+def read_spring_csv(path) -> tuple:
+    """Read the samples of a measured spring law from a CSV file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Two columns, deflection (rad) and torque; optional header line; ``#`` lines and blank lines skipped.
+
+    Returns
+    -------
+    gamma, torque : ndarray, shape (m,)
+        Samples in file order, deflection strictly increasing, torque strictly increasing.
+
+    Raises
+    ------
+    FileFormatError
+        If the file cannot be read, a line has not exactly two numbers, or the samples are not sorted by
+        strictly increasing deflection, or the torque is not strictly increasing (non-monotone law).
+    """
+    path = os.fspath(path)
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            lines = list(csv.reader(fh))
+    except OSError as exc:
+        raise FileFormatError(f"cannot read spring CSV {path!r}: {exc.strerror}") from None
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise FileFormatError(f"{path}: not a text CSV file ({exc})") from None
+    gamma, torque, line_no = [], [], []
+    header_allowed = True
+    for i, row in enumerate(lines, start=1):
+        cells = [c.strip() for c in row]
+        if not cells or all(c == "" for c in cells) or cells[0].startswith("#"):
+            continue
+        if len(cells) != 2:
+            raise FileFormatError(
+                f"{path}: line {i}: expected 2 columns (deflection, torque), got {len(cells)}: {','.join(row)!r}")
+        try:
+            g, t = float(cells[0]), float(cells[1])
+        except ValueError:
+            if header_allowed:  # the first non-comment line may be a header
+                header_allowed = False
+                continue
+            raise FileFormatError(
+                f"{path}: line {i}: expected two numbers (deflection, torque), got {','.join(row)!r}") from None
+        header_allowed = False
+        if not (math.isfinite(g) and math.isfinite(t)):
+            raise FileFormatError(f"{path}: line {i}: deflection and torque must be finite, got {g!r}, {t!r}")
+        if gamma and g <= gamma[-1]:
+            raise FileFormatError(
+                f"{path}: line {i}: deflection {g:g} is not greater than {gamma[-1]:g} on line {line_no[-1]}; "
+                "rows must be sorted by strictly increasing deflection")
+        if torque and t <= torque[-1]:
+            raise FileFormatError(
+                f"{path}: line {i}: the law is not monotone: torque {t:g} at deflection {g:g} is not greater "
+                f"than {torque[-1]:g} at {gamma[-1]:g} (line {line_no[-1]}); a spring law must be strictly "
+                "increasing")
+        gamma.append(g)
+        torque.append(t)
+        line_no.append(i)
+    if len(gamma) < 2:
+        raise FileFormatError(f"{path}: expected at least 2 samples (deflection, torque), got {len(gamma)}")
+    return np.array(gamma), np.array(torque)
+
+
+def load_spring_csv(path, gamma_max: float | None = None) -> MeasuredSpring:
+    """A :class:`~vsmlab.springs.MeasuredSpring` from a CSV file of deflection and torque.
+
+    Parameters
+    ----------
+    path : str or path-like
+        See :func:`read_spring_csv`.
+    gamma_max : float, optional
+        Deflection bound; default the largest sampled ``|gamma|``.
+
+    Returns
+    -------
+    MeasuredSpring
+
+    Raises
+    ------
+    FileFormatError
+        For an unreadable or malformed file, or samples that do not make a valid law (not odd, stiffness
+        not positive, ...), naming the file.
+    """
+    gamma, torque = read_spring_csv(path)
+    try:
+        return MeasuredSpring(gamma, torque, gamma_max, source=os.fspath(path))
+    except VsmlabError as exc:
+        raise FileFormatError(f"{os.fspath(path)}: not a valid spring law: {exc}") from None
+
+
+def write_spring_csv(spring: SpringLaw, path, samples: int = 201) -> None:
+    """Sample a law on ``[0, gamma_max]`` and write it as a spring CSV (header ``gamma,torque``).
+
+    Parameters
+    ----------
+    spring : SpringLaw
+    path : str or path-like
+    samples : int, optional
+        Number of equally spaced deflections, both ends included.
+    """
+    from .cli import atomic_write
+    g = np.linspace(0.0, float(spring.gamma_max), int(samples))
+    t = np.asarray(spring.torque(g), dtype=float)
+    with atomic_write(path) as fh:
+        fh.write(f"# {spring.describe()} sampled at {int(samples)} deflections on [0, gamma_max]\n")
+        fh.write("gamma,torque\n")
+        for a, b in zip(g, t):
+            fh.write(f"{float(a)!r},{float(b)!r}\n")
+
+
+# --------------------------------------------------------------------------------------------------
+# reading mechanism files
+# --------------------------------------------------------------------------------------------------
+def _number(where, key, value, *, positive=False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise where.error(key, "expected a finite number", value)
+    if positive and value <= 0:
+        raise where.error(key, "expected a positive number", value)
+    return float(value)
+
+
+def _spring_from_table(where, key, table, base_dir) -> SpringLaw:
+    if not isinstance(table, dict):
+        raise where.error(key, "expected a spring table (kind = ..., parameters)", table)
+    if "kind" not in table:
+        raise where.error(key, f"missing key 'kind' (one of: {', '.join(sorted(SPRING_KINDS))})", got=False)
+    kind = table["kind"]
+    if not isinstance(kind, str) or kind not in SPRING_KINDS:
+        raise where.error(f"{key}.kind", f"expected one of {', '.join(sorted(SPRING_KINDS))}", kind)
+    spec = dict(table)
+    if kind == "measured":
+        allowed = {"kind", "csv", "gamma", "torque", "gamma_max"}
+        unknown = sorted(set(spec) - allowed)
+        if unknown:
+            raise where.error(key, f"unknown key(s) {', '.join(unknown)} for a measured spring; allowed: "
+                              "kind, csv (a file) or gamma and torque (arrays), gamma_max", got=False)
+        gmax = spec.get("gamma_max")
+        if gmax is not None:
+            gmax = _number(where, f"{key}.gamma_max", gmax, positive=True)
+        if "csv" in spec:
+            if "gamma" in spec or "torque" in spec:
+                raise where.error(key, "give either csv or gamma and torque, not both", got=False)
+            rel = spec["csv"]
+            if not isinstance(rel, str) or not rel:
+                raise where.error(f"{key}.csv", "expected a path (string) relative to the mechanism file", rel)
+            csv_path = os.path.normpath(os.path.join(base_dir, rel))
+            try:
+                return load_spring_csv(csv_path, gamma_max=gmax)
+            except FileFormatError as exc:
+                raise FileFormatError(f"{where.path}: {key}.csv: {exc}") from None
+        for k in ("gamma", "torque"):
+            if k not in spec:
+                raise where.error(key, f"missing key {k!r}: a measured spring needs csv = \"file.csv\" or "
+                                  "arrays gamma and torque", got=False)
+            arr = spec[k]
+            if not isinstance(arr, list) or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) for v in arr):
+                raise where.error(f"{key}.{k}", "expected an array of numbers", arr)
+        try:
+            return MeasuredSpring(spec["gamma"], spec["torque"], gmax, source="")
+        except VsmlabError as exc:
+            raise FileFormatError(f"{where.path}: {key}: not a valid spring law: {exc}") from None
+    try:
+        return spring_from_spec(spec)
+    except VsmlabError as exc:
+        raise FileFormatError(f"{where.path}: {key}: {exc}") from None
+
+
+def _resolve_spring(where, key, value, named, base_dir):
+    if isinstance(value, str):
+        if value not in named:
+            defined = ", ".join(sorted(named)) or "none"
+            raise where.error(key, f"expected the name of a law in [springs] (defined: {defined}) or an inline "
+                              "table", value)
+        return named[value]
+    return _spring_from_table(where, key, value, base_dir)
+
+
+def mechanism_from_dict(data: dict, *, source="<dict>", base_dir: str = ".") -> Mechanism:
+    """Build a mechanism from the parsed content of a mechanism file (see the module docstring).
+
+    Parameters
+    ----------
+    data : dict
+        As returned by :func:`tomllib.load`.
+    source : str, optional
+        File name used in error messages.
+    base_dir : str, optional
+        Folder that relative CSV paths are resolved against.
+
+    Returns
+    -------
+    Mechanism
+
+    Raises
+    ------
+    FileFormatError
+        Naming the file, the key and what was expected.
+    """
+    where = _Where(source)
+    if not isinstance(data, dict):
+        raise where.error("top level", "expected a table", data)
+    unknown = sorted(set(data) - set(_TOP_KEYS))
+    if unknown:
+        raise where.error(f"key {unknown[0]!r}", f"unknown top-level key; allowed: {', '.join(_TOP_KEYS)}",
+                          got=False)
+    stem = os.path.splitext(os.path.basename(str(source)))[0]
+    name = data.get("name", stem)
+    if not isinstance(name, str) or not name.strip():
+        raise where.error("name", "expected a non-empty string", name)
+    if "description" in data and not isinstance(data["description"], str):
+        raise where.error("description", "expected a string", data["description"])
+    named = {}
+    springs = data.get("springs", {})
+    if not isinstance(springs, dict):
+        raise where.error("springs", "expected a table of named spring laws ([springs.NAME])", springs)
+    for sname, table in springs.items():
+        named[sname] = _spring_from_table(where, f"springs.{sname}", table, base_dir)
+    default = None
+    if "spring" in data:
+        default = _resolve_spring(where, "spring", data["spring"], named, base_dir)
+    if "legs" not in data:
+        raise where.error("legs", "missing key: expected at least 2 [[legs]] tables", got=False)
+    legs_data = data["legs"]
+    if not isinstance(legs_data, list) or not all(isinstance(t, dict) for t in legs_data):
+        raise where.error("legs", "expected an array of [[legs]] tables", legs_data)
+    if len(legs_data) < 2:
+        raise where.error("legs", f"expected at least 2 [[legs]] tables, got {len(legs_data)}", got=False)
+    legs = []
+    for i, leg in enumerate(legs_data, start=1):
+        at = f"[[legs]] #{i}"
+        unknown = sorted(set(leg) - set(_LEG_KEYS))
+        if unknown:
+            raise where.error(f"{at}.{unknown[0]}", f"unknown key; allowed: {', '.join(_LEG_KEYS)}", got=False)
+        for key in ("base", "r", "l", "base_joint", "elbow_joint"):
+            if key not in leg:
+                raise where.error(f"{at}.{key}", "missing key" + {
+                    "base": ": expected the base position [x, y]", "r": ": expected the proximal link length",
+                    "l": ": expected the distal link length",
+                    "base_joint": ": expected one of passive, sea, via",
+                    "elbow_joint": ": expected one of passive, sea, via"}[key], got=False)
+        base = leg["base"]
+        if not isinstance(base, list) or len(base) != 2:
+            raise where.error(f"{at}.base", "expected an array of two numbers [x, y]", base)
+        bx = _number(where, f"{at}.base[1]", base[0])
+        by = _number(where, f"{at}.base[2]", base[1])
+        r = _number(where, f"{at}.r", leg["r"], positive=True)
+        l = _number(where, f"{at}.l", leg["l"], positive=True)
+        joints = []
+        for part in ("base", "elbow"):
+            kind = leg[f"{part}_joint"]
+            if not isinstance(kind, str) or kind.strip().lower() not in _JOINTS:
+                raise where.error(f"{at}.{part}_joint", "unknown joint type: expected one of passive, sea, via",
+                                  kind)
+            kind = kind.strip().lower()
+            skey = f"{part}_spring"
+            if kind == "passive":
+                if skey in leg:
+                    raise where.error(f"{at}.{skey}", f"a passive joint has no spring: remove {skey} or make "
+                                      f"{part}_joint sea or via", got=False)
+                joints.append(Passive())
+                continue
+            if skey in leg:
+                spring = _resolve_spring(where, f"{at}.{skey}", leg[skey], named, base_dir)
+            elif default is not None:
+                spring = default
+            else:
+                raise where.error(f"{at}.{skey}", f"missing key: the {kind} joint needs a spring law (a name "
+                                  "from [springs] or an inline table), or give a top-level spring", got=False)
+            joints.append(joint_from_name(kind, spring))
+        try:
+            legs.append(Leg((bx, by), r, l, joints[0], joints[1]))
+        except VsmlabError as exc:
+            raise FileFormatError(f"{where.path}: {at}: {exc}") from None
+    try:
+        return Mechanism(tuple(legs), name.strip())
+    except VsmlabError as exc:
+        raise FileFormatError(f"{where.path}: {exc}") from None
+
+
+def load_mechanism(path) -> Mechanism:
+    """Read a mechanism file (TOML).
+
+    Parameters
+    ----------
+    path : str or path-like
+        See the module docstring for the format; CSV paths inside are relative to this file.
+
+    Returns
+    -------
+    Mechanism
+        Named by the file's ``name`` (default: the file name without ``.toml``).
+
+    Raises
+    ------
+    FileFormatError
+        If the file cannot be read, is not valid TOML (the message has tomllib's line and column), or a key
+        is missing, of the wrong type or has a value outside what is allowed.
+    """
+    path = os.fspath(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except OSError as exc:
+        raise FileFormatError(f"cannot read mechanism file {path!r}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise FileFormatError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise FileFormatError(f"{path}: not valid TOML: not UTF-8 text ({exc.reason})") from None
+    return mechanism_from_dict(data, source=path, base_dir=os.path.dirname(os.path.abspath(path)))
+
+
+# --------------------------------------------------------------------------------------------------
+# writing mechanism files
+# --------------------------------------------------------------------------------------------------
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float, np.floating, np.integer)):
+        f = float(v)
+        if not math.isfinite(f):
+            raise FileFormatError(f"cannot write the non-finite number {f!r} to a mechanism file")
+        return repr(f)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise FileFormatError(f"cannot write {v!r} ({type(v).__name__}) to a mechanism file")
+
+
+def _spring_table(spring: SpringLaw, folder: str) -> list:
+    """TOML lines (``key = value``) of one law."""
+    if isinstance(spring, CallableSpring) or spring.kind not in SPRING_KINDS:
+        raise FileFormatError(
+            f"cannot write the spring {spring.describe()} to a mechanism file: only built-in laws "
+            f"({', '.join(sorted(k for k in SPRING_KINDS if k != 'paper'))}) can be written")
+    if isinstance(spring, MeasuredSpring):
+        lines = ['kind = "measured"']
+        if spring.source and os.path.isfile(spring.source):
+            lines.append(f"csv = {_toml_value(os.path.relpath(os.path.abspath(spring.source), folder))}")
+        else:
+            lines.append(f"gamma = {_toml_value(spring.gamma_data)}")
+            lines.append(f"torque = {_toml_value(spring.torque_data)}")
+        lines.append(f"gamma_max = {_toml_value(spring.gamma_max)}")
+        return lines
+    params = spring.params()
+    lines = [f"kind = {_toml_value(params.pop('kind'))}"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in params.items()]
+    return lines
+
+
+def mechanism_to_toml(mech: Mechanism, folder: str = ".", description: str | None = None) -> str:
+    """The text of a mechanism file for ``mech`` (see the module docstring).
+
+    Parameters
+    ----------
+    mech : Mechanism
+    folder : str, optional
+        Folder the file will live in (CSV paths of measured laws are written relative to it).
+    description : str, optional
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    FileFormatError
+        For a law that cannot be written (a :class:`~vsmlab.springs.CallableSpring`).
+    """
+    laws = []  # distinct laws in order of first use, compared by value
+    for c in mech.actuated:
+        if c.joint.spring not in laws:
+            laws.append(c.joint.spring)
+    names = []
+    for law in laws:
+        if law == paper_spring():
+            base = "paper"
+        elif isinstance(law, MeasuredSpring) and law.source:
+            base = os.path.splitext(os.path.basename(law.source))[0].replace(" ", "_")
+        else:
+            base = law.kind
+        n, j = base, 1
+        while n in names:
+            j += 1
+            n = f"{base}{j}"
+        names.append(n)
+    folder = os.path.abspath(folder)
+    out = [f"# vsmlab mechanism file: {mech.symbol}", f"name = {_toml_value(mech.name)}"]
+    if description:
+        out.append(f"description = {_toml_value(description)}")
+    for law, n in zip(laws, names):
+        out += ["", f"[springs.{n}]"] + _spring_table(law, folder)
+    for leg in mech.legs:
+        out += ["", "[[legs]]", f"base = {_toml_value(list(leg.base))}", f"r = {_toml_value(leg.r)}",
+                f"l = {_toml_value(leg.l)}"]
+        for part, joint in (("base", leg.base_joint), ("elbow", leg.elbow_joint)):
+            out.append(f"{part}_joint = {_toml_value(joint.kind)}")
+            if isinstance(joint, (SEA, VIA)):
+                out.append(f"{part}_spring = {_toml_value(names[laws.index(joint.spring)])}")
+    return "\n".join(out) + "\n"
+
+
+def dump_mechanism(mech: Mechanism, path, *, description: str | None = None) -> None:
+    """Write ``mech`` as a mechanism file (TOML), atomically; :func:`load_mechanism` reads it back equal.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        Built-in laws are written with their parameters; measured laws as a CSV path relative to ``path``
+        when they came from a CSV file that still exists, else as inline sample arrays.
+    path : str or path-like
+    description : str, optional
+        A one-line description stored in the file.
+
+    Raises
+    ------
+    FileFormatError
+        For a law that cannot be written (a :class:`~vsmlab.springs.CallableSpring`).
+    OptionError
+        If the folder of ``path`` does not exist.
+    """
+    from .cli import atomic_write
+    path = os.fspath(path)
+    text = mechanism_to_toml(mech, os.path.dirname(os.path.abspath(path)), description)
+    with atomic_write(path) as fh:
+        fh.write(text)

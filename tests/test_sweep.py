@@ -1,0 +1,295 @@
+"""Design sweeps: serial and on a real Dask LocalCluster, worker loss, resuming, CSV, plot and CLI."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import time
+from pathlib import Path
+
+import distributed
+import numpy as np
+import pytest
+
+from vsmlab.cli import main
+from vsmlab.cli_sweep import parse_range
+from vsmlab.designs import design
+from vsmlab.errors import FileFormatError, OptionError, SolutionError, UnknownDesignError
+from vsmlab.files import load_mechanism
+from vsmlab.metrics import wssm
+from vsmlab.sweep import (CSV_COLUMNS, SweepRow, pareto_front, plot_sweep, read_sweep_csv, save_figure,
+                          scaled_mechanism, sweep)
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+RES = 21
+DESIGNS = ["3R^RR", "R^R^R+R^RR"]
+R = [0.4, 0.5]
+L = [0.25, 0.3]
+
+
+@pytest.fixture(scope="module")
+def client():
+    """A real LocalCluster of 2 single-threaded worker processes, shared by the tests of this module."""
+    import logging
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       silence_logs=logging.ERROR)
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def serial():
+    return sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler="serial")
+
+
+def csv_keys(path):
+    rows, _ = read_sweep_csv(path)
+    return [r.key for r in rows]
+
+
+# --------------------------------------------------------------------------------------------------
+# serial sweeps
+# --------------------------------------------------------------------------------------------------
+def test_serial_sweep_has_one_row_per_geometry_and_solution(serial):
+    assert len(serial.rows) == 2 * 2 * (8 + 4) and serial.computed == 48 and serial.skipped == 0
+    assert len({r.key for r in serial.rows}) == len(serial.rows)
+    assert serial.designs() == DESIGNS
+    row = next(r for r in serial.rows if r.design == "3R^RR" and r.r == 0.5 and r.l == 0.3 and r.solution == (2, 1, 1))
+    ref = wssm(design("3R^RR", r=0.5, l=0.3, e=0.5), (2, 1, 1), resolution=RES)
+    assert row.wssm == ref.wssm and row.points == ref.points and row.area == ref.area
+
+
+def test_best_and_pareto(serial):
+    best = serial.best()
+    assert set(best) == set(DESIGNS)
+    for d, b in best.items():
+        assert b.wssm == max(r.wssm for r in serial.rows if r.design == d and r.wssm is not None)
+    front = serial.pareto("3R^RR")
+    assert len(front) >= 1
+    areas = [r.area for r in front]
+    ws = [r.wssm for r in front]
+    assert areas == sorted(areas) and ws == sorted(ws, reverse=True)
+    rows = [r for r in serial.rows if r.design == "3R^RR" and r.wssm is not None]
+    for r in rows:  # nothing dominates a front row, and every other row is dominated or equal
+        assert not any(o.area > f.area and o.wssm > f.wssm for f in front for o in rows)
+        assert r in front or any(f.area >= r.area and f.wssm >= r.wssm for f in front)
+
+
+def test_pareto_front_of_random_rows():
+    rng = np.random.default_rng(0)
+    rows = [SweepRow("d", 1.0, 1.0, 1.0, (1, 1), float(w), 10, float(a)) for w, a in rng.uniform(0, 1, (200, 2))]
+    front = pareto_front(rows)
+    brute = [r for r in rows if not any(o.area >= r.area and o.wssm >= r.wssm and o is not r for o in rows)]
+    assert sorted(front, key=lambda r: r.area) == sorted(brute, key=lambda r: r.area)
+
+
+def test_as_array_is_a_structured_array(serial):
+    arr = serial.as_array()
+    assert arr.shape == (48,) and set(CSV_COLUMNS[:9]) == set(arr.dtype.names)
+    assert arr["design"][0] == "3R^RR" and arr["solution"][0] == "1-1-1"
+    np.testing.assert_array_equal(arr["wssm"], [np.nan if r.wssm is None else r.wssm for r in serial.rows])
+
+
+def test_empty_workspace_rows_have_no_wssm(tmp_path):
+    res = sweep("3R^RR", r=[0.2], l=[0.1], resolution=RES, scheduler="serial", output=tmp_path / "e.csv")
+    assert all(r.wssm is None and r.points == 0 for r in res.rows)
+    back, _ = read_sweep_csv(tmp_path / "e.csv")
+    assert [r.wssm for r in back] == [None] * 8
+    assert res.best() == {}
+
+
+def test_mechanism_sweep_scales_the_legs():
+    mech = load_mechanism(EXAMPLES / "3RhRR.toml")
+    res = sweep(mech, r=[0.8, 1.0], l=[1.2], solutions=[(1, 1, 1)], resolution=RES, scheduler="serial")
+    assert [(r.r, r.l, r.e) for r in res.rows] == [(0.8, 1.2, 1.0), (1.0, 1.2, 1.0)]
+    ref = wssm(design("3R^RR", r=0.4, l=0.3), (1, 1, 1), resolution=RES)
+    assert res.rows[0].wssm == pytest.approx(ref.wssm, abs=1e-12) and res.rows[0].points == ref.points
+    scaled = scaled_mechanism(mech, 1.0, 1.0, 0.5)
+    np.testing.assert_allclose(scaled.bases, 0.5 * mech.bases, atol=1e-15)
+
+
+def _factory(r, l, e):
+    return design("2R^R^R", r=r, l=l, e=e).transformed(rotation=0.3)
+
+
+def test_factory_sweep_and_solution_lists():
+    res = sweep(_factory, r=[0.5], l=[0.25], solutions="1,1;2,2", resolution=RES, scheduler="serial")
+    assert [r.solution for r in res.rows] == [(1, 1), (2, 2)] and res.rows[0].design == "2R^R^R"
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    (dict(r=[0.5, -1.0]), OptionError, "positive"),
+    (dict(r=["a"]), OptionError, "numbers"),
+    (dict(solutions=[(1, 1)]), SolutionError, "3 legs"),
+    (dict(space="other"), OptionError, "preload space"),
+    (dict(resolution=1), Exception, "resolution"),
+])
+def test_sweep_rejects_bad_arguments(kwargs, error, match):
+    args = dict(r=[0.5], l=[0.25], resolution=RES, scheduler="serial")
+    args.update(kwargs)
+    with pytest.raises(error, match=match):
+        sweep("3R^RR", **args)
+
+
+def test_unknown_design_fails_before_any_work():
+    with pytest.raises(UnknownDesignError, match="allowed"):
+        sweep(["3R^RR", "5R^RR"], r=[0.5], l=[0.25], scheduler="serial")
+
+
+# --------------------------------------------------------------------------------------------------
+# on a real LocalCluster
+# --------------------------------------------------------------------------------------------------
+def test_cluster_sweep_equals_the_serial_result(client, serial, tmp_path):
+    res = sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler=client, output=tmp_path / "s.csv")
+    assert res.computed == 48 and res.scheduler.startswith("client")
+    assert res.rows == serial.rows  # wssm, points, area and keys, to the last bit
+    keys = csv_keys(tmp_path / "s.csv")
+    assert sorted(keys) == sorted(r.key for r in serial.rows)
+
+
+def test_interrupted_sweep_resumes_without_recomputing(client, serial, tmp_path):
+    out = tmp_path / "r.csv"
+
+    class Stop(Exception):
+        pass
+
+    seen = []
+
+    def stop_after_7(row):
+        seen.append(row)
+        if len(seen) == 7:
+            raise Stop
+
+    with pytest.raises(Stop):
+        sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler=client, output=out, callback=stop_after_7)
+    first = out.read_text()
+    assert len(csv_keys(out)) == 7
+    with open(out, "a") as fh:  # a run killed while writing its 8th line
+        fh.write("3R^RR,0.5,0.3,0.5,1-1")
+    recomputed = []
+    res = sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler=client, output=out, callback=recomputed.append)
+    assert res.skipped == 7 and res.computed == 41 and len(recomputed) == 41
+    assert not {r.key for r in recomputed} & {r.key for r in seen}
+    assert out.read_text().startswith(first)  # the finished rows were kept as they were
+    keys = csv_keys(out)
+    assert len(keys) == 48 and len(set(keys)) == 48
+    assert res.rows == serial.rows
+    again = sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler="serial", output=out)
+    assert again.computed == 0 and again.skipped == 48 and again.rows == serial.rows
+
+
+def _worker_removals(dask_scheduler):
+    return [e for _, e in dask_scheduler.get_events("all") if isinstance(e, dict)
+            and e.get("action") == "remove-worker"]
+
+
+def test_sweep_survives_a_killed_worker(client, tmp_path):
+    """SIGKILL one worker of the cluster after the 3rd row: every row is still written, exactly once."""
+    designs = ["4R^RR", "2R^R^R"]
+    kw = dict(r=[0.45, 0.5], l=[0.25, 0.3], resolution=RES)
+    reference = sweep(designs, scheduler="serial", **kw)
+    out = tmp_path / "k.csv"
+    pids = client.run(os.getpid)  # worker address -> process id (processes this test started)
+    victim = sorted(pids.values())[0]
+    written, killed_at = [], []
+
+    def kill_one(row):
+        written.append(row)
+        if len(written) == 3:
+            os.kill(victim, signal.SIGKILL)
+            killed_at.append(len(csv_keys(out)))
+
+    removals = len(client.run_on_scheduler(_worker_removals))
+    res = sweep(designs, scheduler=client, output=out, callback=kill_one, **kw)
+    total = len(reference.rows)
+    assert killed_at and killed_at[0] < total  # the kill happened in the middle of the sweep
+    assert len(client.run_on_scheduler(_worker_removals)) == removals + 1  # and the scheduler lost a worker
+    keys = csv_keys(out)
+    assert len(keys) == total and len(set(keys)) == total
+    assert res.rows == reference.rows
+    deadline = time.time() + 30  # the nanny restarts the worker; leave the cluster whole for later tests
+    while time.time() < deadline and len(client.scheduler_info()["workers"]) < 2:
+        time.sleep(0.2)
+    assert victim not in client.run(os.getpid).values()
+
+
+def test_resume_refuses_other_settings_and_foreign_files(tmp_path):
+    out = tmp_path / "x.csv"
+    sweep("3R^RR", r=[0.5], l=[0.25], resolution=RES, scheduler="serial", output=out)
+    with pytest.raises(OptionError, match="resolution 21"):
+        sweep("3R^RR", r=[0.5], l=[0.25], resolution=RES + 2, scheduler="serial", output=out)
+    other = tmp_path / "other.csv"
+    other.write_text("a,b\n1,2\n")
+    with pytest.raises(FileFormatError, match="not a vsmlab sweep file"):
+        sweep("3R^RR", r=[0.5], l=[0.25], resolution=RES, scheduler="serial", output=other)
+
+
+# --------------------------------------------------------------------------------------------------
+# plot and CLI
+# --------------------------------------------------------------------------------------------------
+def test_plot_has_a_panel_per_design_and_a_pareto_panel(serial, tmp_path):
+    fig = plot_sweep(serial)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles[:2] == DESIGNS and any("Pareto" in t for t in titles)
+    save_figure(fig, tmp_path / "p.png")
+    assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(OptionError, match="extension"):
+        save_figure(fig, tmp_path / "p.bmp")
+    assert not (tmp_path / "p.bmp").exists()
+
+
+@pytest.mark.parametrize("text, values", [
+    ("0.3:0.6:4", (0.3, 0.4, 0.5, 0.6)),
+    ("0.5", (0.5,)),
+    ("0.25,0.5", (0.25, 0.5)),
+    ("0.5:0.5:1", (0.5,)),
+])
+def test_parse_range(text, values):
+    np.testing.assert_allclose(parse_range(text, "--r"), values, rtol=1e-15)
+
+
+@pytest.mark.parametrize("text", ["0.3:0.6", "0.3:0.6:0", "a:b:3", "0.3:0.6:2.5", "-1:1:3", "0.2:0.3:1", ""])
+def test_parse_range_rejects(text):
+    with pytest.raises(OptionError):
+        parse_range(text, "--r")
+
+
+def test_cli_sweep_writes_csv_and_plot_and_resumes(client, tmp_path, capsys):
+    out = tmp_path / "cli.csv"
+    argv = ["sweep", "3R^RR", "--r", "0.4,0.5", "--l", "0.3", "--resolution", str(RES), "--output", str(out),
+            "--scheduler", client.scheduler.address]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "16 computed, 0 resumed" in text and "best geometry per design" in text
+    assert (tmp_path / "cli.png").read_bytes()[:4] == b"\x89PNG"
+    with open(out) as fh:
+        assert len(list(csv.reader(fh))) == 17
+    assert main(argv[:-2] + ["--scheduler", "serial", "--no-plot"]) == 0
+    assert "0 computed, 16 resumed" in capsys.readouterr().out
+
+
+def test_cli_sweep_with_a_mechanism_file(tmp_path, capsys):
+    out = tmp_path / "m.csv"
+    assert main(["sweep", "--mechanism", str(EXAMPLES / "3RhRR.toml"), "--r", "1", "--l", "0.8:1.2:2",
+                 "--solutions", "1,1,1;2,2,2", "--resolution", str(RES), "--output", str(out), "--scheduler",
+                 "serial", "--plot", str(tmp_path / "m.svg")]) == 0
+    assert "scale factors" in capsys.readouterr().out
+    assert len(csv_keys(out)) == 4 and (tmp_path / "m.svg").exists()
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["sweep", "3R^RR", "--r", "0.3:0.6", "--l", "0.3"], "A:B:N"),
+    (["sweep", "3R^RR", "--r", "0.5", "--l", "0.3", "--solutions", "1,1"], "3 legs"),
+    (["sweep", "9R^RR", "--r", "0.5", "--l", "0.3"], "unknown design"),
+    (["sweep", "--r", "0.5", "--l", "0.3"], "design id is needed"),
+    (["sweep", "3R^RR", "--r", "0.5", "--l", "0.3", "--scheduler", "localhost"], "tcp://"),
+    (["sweep", "3R^RR", "--r", "0.5", "--l", "0.3", "--plot", "x.jpg"], "extension"),
+])
+def test_cli_sweep_errors_are_one_line(tmp_path, capsys, argv, match):
+    status = main(argv + ["--output", str(tmp_path / "z.csv"), "--resolution", str(RES)])
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and err.startswith("vsmlab: error:") and match in err
+    assert not (tmp_path / "z.csv").exists()
