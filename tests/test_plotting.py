@@ -136,7 +136,10 @@ def test_figure4_shares_one_colour_scale():
     both = np.concatenate([ref.range.minimum.lndet, ref.range.maximum.lndet])
     clims = [ax.images[0].get_clim() for ax in img_axes]
     assert clims[0] == clims[1]
-    np.testing.assert_allclose(clims[0], (np.nanmin(both), np.nanmax(both)))
+    both = both[np.isfinite(both)]
+    np.testing.assert_allclose(clims[0], np.percentile(both, plotting.FIGURE4_PERCENTILES))
+    assert np.min(both) <= clims[0][0] < clims[0][1] <= np.max(both)
+    assert np.mean((both >= clims[0][0]) & (both <= clims[0][1])) >= 0.98
     left = np.ma.filled(img_axes[0].images[0].get_array().astype(float), np.nan)
     right = np.ma.filled(img_axes[1].images[0].get_array().astype(float), np.nan)
     np.testing.assert_allclose(left[ref.workspace.mask], ref.range.minimum.lndet)

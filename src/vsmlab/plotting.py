@@ -60,6 +60,8 @@ FIGURE_FORMATS = ("png", "svg", "pdf")
 ELLIPSE_GRID = 10
 #: Largest ellipse semi-axis as a fraction of the sub-grid spacing.
 ELLIPSE_FILL = 0.46
+#: Percentiles of the pooled values that bound the shared colour scale of :func:`figure4`.
+FIGURE4_PERCENTILES = (0.5, 99.5)
 
 _SEA_COLOUR = "tab:blue"
 _VIA_COLOUR = "tab:red"
@@ -392,7 +394,10 @@ def figure4(r: float = 0.4, l: float = 0.4, e: float = 0.5, solution=(1, 1, 1, 1
             resolution: int = DEFAULT_RESOLUTION) -> Figure:
     """The paper's Figure 4: minimised (left) and maximised (right) ``ln det K_x`` of ``4R^RR``.
 
-    Both panels share one colour scale and one colour bar.
+    Both panels share one colour scale and one colour bar.  The scale spans the central
+    :data:`FIGURE4_PERCENTILES` of the values of both panels (a few poses at the workspace boundary, where a
+    leg is stretched, are far stiffer and would wash out the rest); the pointed ends of the colour bar mark
+    the clipped tails.
 
     Parameters
     ----------
@@ -410,7 +415,14 @@ def figure4(r: float = 0.4, l: float = 0.4, e: float = 0.5, solution=(1, 1, 1, 1
     hi = rng.maximum.lndet
     both = np.concatenate([lo, hi])
     both = both[np.isfinite(both)]
-    vmin, vmax = (float(both.min()), float(both.max())) if both.size else (None, None)
+    # a few poses with a stretched leg are far stiffer than the rest: the scale spans the central
+    # FIGURE4_PERCENTILES of both panels' values, and the colour bar's pointed ends show the clipped tails
+    vmin, vmax = ((float(np.percentile(both, FIGURE4_PERCENTILES[0])),
+                   float(np.percentile(both, FIGURE4_PERCENTILES[1]))) if both.size else (None, None))
+    extend = "neither"
+    if both.size:
+        extend = {(False, False): "neither", (True, False): "min", (False, True): "max",
+                  (True, True): "both"}[(bool(both.min() < vmin), bool(both.max() > vmax))]
     fig = Figure(figsize=(11.5, 5.0), layout="constrained")
     axes = fig.subplots(1, 2, sharex=True, sharey=True)
     for ax, vals, name in ((axes[0], lo, "minimised"), (axes[1], hi, "maximised")):
@@ -418,7 +430,7 @@ def figure4(r: float = 0.4, l: float = 0.4, e: float = 0.5, solution=(1, 1, 1, 1
                  title=f"{name} $\\ln\\det K_x$ (mean {np.nanmean(vals[np.isfinite(vals)]):.2f})")
     axes[1].set_ylabel("")
     fig.colorbar(axes[0].images[0], ax=list(axes), label=r"$\ln\det K_x$ (one scale for both panels)",
-                 shrink=0.92)
+                 shrink=0.92, extend=extend)
     fig.suptitle(f"4R^RR ({DESIGNS['4R^RR'].latex}): r={r:g}, l={l:g}, e={e:g}, solution "
                  f"{_solution_text(ws.solution)} of 16, N={ws.resolution}")
     return fig
