@@ -85,6 +85,16 @@ def test_plot_map_draws_values_on_the_grid(mapped):
     assert np.all((near & far)[horizontal])
 
 
+def test_plot_map_constant_values_get_a_readable_scale():
+    # a VIA-only design: sv is ln((3 pi^2 - 5) / 5) everywhere, up to round-off
+    ws, values, label, _ = plotting.map_quantity(design("R^2RR+R^RR"), (1, 1), "sv", RES)
+    assert np.ptp(values) < 1e-9
+    fig = plotting.plot_map(ws, values, label=label)
+    lo, hi = fig.axes[0].images[0].get_clim()
+    assert lo < values.min() and hi > values.max() and hi - lo >= 1e-3
+    assert fig.axes[1].yaxis.get_major_formatter().get_useOffset() is False
+
+
 def test_plot_map_rejects_misaligned_values(mapped):
     _, _, (ws, values, label, rng), _ = mapped
     with pytest.raises(InputError, match="one per workspace point"):
@@ -95,36 +105,60 @@ def test_plot_map_rejects_misaligned_values(mapped):
         plotting.plot_map(ws, values, label=label, ellipses=stiffness_range(other.config))
 
 
-def test_ellipses_follow_eigen_decomposition(mapped):
-    _, _, (ws, values, label, rng), _ = mapped
+def _ellipse_data(c, index, ext):
+    offs = c.get_offsets()
+    w = c.get_widths() if hasattr(c, "get_widths") else 2 * c._widths
+    h = c.get_heights() if hasattr(c, "get_heights") else 2 * c._heights
+    ang = np.radians(c.get_angles() if hasattr(c, "get_angles") else c._angles)
+    ks = np.array([index[tuple(p)] for p in np.round(offs, 12)])
+    return offs, w, h, ang, ks, np.linalg.eigvalsh(ext.K[ks])
+
+
+@pytest.mark.parametrize("design_id,geometry,sol", [("3R^RR", (0.4, 0.4, 0.5), (1, 2, 1)),
+                                                    ("R^R^R+R^RR", (0.5, 0.25, 0.5), (2, 1)),
+                                                    ("2R^2RR", (0.5, 0.25, 0.5), (1, 1))])
+def test_ellipses_follow_eigen_decomposition(design_id, geometry, sol):
+    mech = design(design_id, *geometry)
+    ws, values, label, rng = plotting.map_quantity(mech, sol, "sv", 51)
     fig = plotting.plot_map(ws, values, label=label, ellipses=rng)
     ax = fig.axes[0]
     colls = {c.get_gid(): c for c in ax.collections if isinstance(c, EllipseCollection)}
-    assert set(colls) == {"ellipses-min", "ellipses-max"}
+    assert {"ellipses-min", "ellipses-max"} <= set(colls) <= {"ellipses-min", "ellipses-max",
+                                                             "ellipses-min-shrunk", "ellipses-max-shrunk"}
     index = {tuple(p): k for k, p in enumerate(np.round(ws.points, 12))}
-    scale = None
-    for name, ext in (("min", rng.minimum), ("max", rng.maximum)):
-        c = colls[f"ellipses-{name}"]
-        offs = c.get_offsets()
-        assert 20 <= len(offs) <= 12 * 12
-        w = c.get_widths() if hasattr(c, "get_widths") else 2 * c._widths
-        h = c.get_heights() if hasattr(c, "get_heights") else 2 * c._heights
-        ang = np.radians(c.get_angles() if hasattr(c, "get_angles") else c._angles)
-        ks = np.array([index[tuple(p)] for p in np.round(offs, 12)])
-        lam = np.linalg.eigvalsh(ext.K[ks])  # ascending
+    offsets = np.concatenate([c.get_offsets() for c in colls.values()])
+    spacing = min(np.min(np.diff(np.unique(offsets[:, 0]))), np.min(np.diff(np.unique(offsets[:, 1]))))
+    scales, majors, n = [], [], {}
+    for gid, c in colls.items():
+        ext = rng.minimum if gid.startswith("ellipses-min") else rng.maximum
+        offs, w, h, ang, ks, lam = _ellipse_data(c, index, ext)
+        n[gid] = len(offs)
+        # shape: axis ratio sqrt(lambda_min / lambda_max), major axis along the top eigenvector
         np.testing.assert_allclose(h / w, np.sqrt(lam[:, 0] / lam[:, 1]), rtol=1e-9)
-        s = w / np.sqrt(lam[:, 1])
-        np.testing.assert_allclose(s, s[0], rtol=1e-9)  # one scale for all ellipses ...
-        scale = s[0] if scale is None else scale
-        np.testing.assert_allclose(s[0], scale, rtol=1e-9)  # ... min and max alike
         major = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
         Kv = np.einsum("nij,nj->ni", ext.K[ks], major)
         np.testing.assert_allclose(Kv, lam[:, 1:] * major, rtol=1e-7, atol=1e-7 * lam[:, 1:].max())
-    # the biggest semi-axis fills ELLIPSE_FILL of the sub-grid spacing
-    offs = colls["ellipses-max"].get_offsets()
-    spacing = min(np.min(np.diff(np.unique(offs[:, 0]))), np.min(np.diff(np.unique(offs[:, 1]))))
-    wmax = max(np.max(colls[k].get_widths()) for k in colls)
-    assert wmax / 2 == pytest.approx(plotting.ELLIPSE_FILL * spacing, rel=1e-9)
+        s = w / np.sqrt(lam[:, 1])
+        if gid.endswith("shrunk"):  # shrunk exactly to the cap, and only those above it
+            np.testing.assert_allclose(w / 2, plotting.ELLIPSE_CAP * spacing, rtol=1e-9)
+            assert c.get_linestyle()[0][1] is not None  # dashed
+        else:
+            assert np.all(w / 2 <= plotting.ELLIPSE_CAP * spacing * (1 + 1e-9))
+            scales.append(s)
+            majors.append(np.sqrt(lam[:, 1]))
+        if gid.endswith("shrunk"):
+            shrunk_s = s
+    scale = np.concatenate(scales)
+    np.testing.assert_allclose(scale, scale[0], rtol=1e-9)  # one scale for min and max alike
+    if "shrunk_s" in locals():
+        assert np.all(shrunk_s < scale[0])
+    # the scale puts the ELLIPSE_PERCENTILE of all semi-major axes at ELLIPSE_FILL of the spacing
+    all_major = np.concatenate([_ellipse_data(c, index, rng.minimum if g.startswith("ellipses-min")
+                                              else rng.maximum)[5][:, 1] for g, c in colls.items()]) ** 0.5
+    ref = np.percentile(all_major, plotting.ELLIPSE_PERCENTILE)
+    assert scale[0] / 2 * ref == pytest.approx(plotting.ELLIPSE_FILL * spacing, rel=1e-9)
+    assert n["ellipses-min"] + n.get("ellipses-min-shrunk", 0) == n["ellipses-max"] + n.get("ellipses-max-shrunk", 0)
+    assert 12 <= n["ellipses-max"] + n.get("ellipses-max-shrunk", 0) <= 12 * 12
 
 
 def test_figure4_shares_one_colour_scale():

@@ -42,7 +42,7 @@ from .workspace import DEFAULT_RESOLUTION, Workspace, check_resolution, workspac
 __all__ = [
     "QUANTITIES", "QUANTITY_LABELS", "FIGURE_FORMATS", "plot_map", "map_quantity", "map_figure", "figure4",
     "draw_mechanism", "well_conditioned_pose", "design_overview", "base_geometry_figure", "save_figure",
-    "figure_format",
+    "figure_format", "map_title",
 ]
 
 #: Quantities that :func:`map_quantity` can map.
@@ -58,8 +58,13 @@ QUANTITY_LABELS = {
 FIGURE_FORMATS = ("png", "svg", "pdf")
 #: Points per axis of the coarse sub-grid on which stiffness ellipses are drawn.
 ELLIPSE_GRID = 10
-#: Largest ellipse semi-axis as a fraction of the sub-grid spacing.
-ELLIPSE_FILL = 0.46
+#: Ellipse scale: the :data:`ELLIPSE_PERCENTILE` of the semi-major axes (pooled over the min and max
+#: ellipses) is drawn as this fraction of the sub-grid spacing.
+ELLIPSE_FILL = 0.4
+ELLIPSE_PERCENTILE = 90.0
+#: Largest drawn semi-major axis as a fraction of the sub-grid spacing; bigger ellipses are shrunk to it
+#: (shape kept) and drawn dashed.
+ELLIPSE_CAP = 0.5
 #: Percentiles of the pooled values that bound the shared colour scale of :func:`figure4`.
 FIGURE4_PERCENTILES = (0.5, 99.5)
 
@@ -178,8 +183,10 @@ def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis
         Per-point stiffness range of the same points (``ellipses.x`` equal to ``ws.points``): its minimum
         and maximum ``K_x`` are drawn as stiffness ellipses on a coarse sub-grid of about
         :data:`ELLIPSE_GRID` points per axis.  Semi-axes lie along the eigenvectors with lengths
-        proportional to the square roots of the eigenvalues, on one scale for all ellipses, normalised so
-        the largest semi-axis is :data:`ELLIPSE_FILL` of the sub-grid spacing.
+        proportional to the square roots of the eigenvalues, on one scale for all ellipses: the
+        :data:`ELLIPSE_PERCENTILE` percentile of the semi-major axes is drawn as :data:`ELLIPSE_FILL` of the
+        sub-grid spacing.  The few ellipses (near singular poses) that would then exceed
+        :data:`ELLIPSE_CAP` of the spacing are shrunk to it, shape kept, and drawn dashed.
     colorbar : bool, optional
         Add the colour bar (default True; :func:`figure4` adds one shared bar instead).
     legend : bool, optional
@@ -210,6 +217,9 @@ def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis
         vmax = float(np.max(finite)) if vmax is None else vmax
     else:
         vmin, vmax = (0.0, 1.0) if vmin is None or vmax is None else (vmin, vmax)
+    if vmax - vmin <= 1e-9 * max(1.0, abs(vmax)):  # constant up to round-off (e.g. a VIA-only design's sv)
+        half = max(0.01 * abs(vmax), 1e-3)
+        vmin, vmax = vmin - half, vmax + half
     extent = (xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2)
     im = ax.imshow(grid, origin="lower", extent=extent, cmap=cmap, vmin=vmin, vmax=vmax,
                    interpolation="nearest", zorder=1)
@@ -247,7 +257,8 @@ def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis
     if legend:
         ax.legend(handles=handles, loc="upper right", fontsize="x-small", framealpha=0.9, facecolor="0.82")
     if colorbar:
-        fig.colorbar(im, ax=ax, label=label, shrink=0.9)
+        cb = fig.colorbar(im, ax=ax, label=label, shrink=0.9)
+        cb.formatter.set_useOffset(False)
     return fig
 
 
@@ -307,19 +318,31 @@ def _draw_ellipses(ax, ws: Workspace, rng: StiffnessRange):
     for ext, colour, name in ((rng.minimum, "white", "min"), (rng.maximum, "red", "max")):
         major, minor, angle, ok = _ellipse_axes(ext.K[sel])
         sets.append((major, minor, angle, ok, colour, name))
-    biggest = max((np.max(s[0][s[3]]) for s in sets if np.any(s[3])), default=0.0)
-    if biggest <= 0:
+    pooled = np.concatenate([s[0][s[3]] for s in sets])
+    if pooled.size == 0 or np.max(pooled) <= 0:
         return []
-    scale = ELLIPSE_FILL * spacing / biggest
+    # one scale for all ellipses, set by a high percentile so that a few near-singular poses do not shrink
+    # the rest to dots; the few that would exceed the cap are shrunk to it (shape kept) and drawn dashed
+    scale = ELLIPSE_FILL * spacing / float(np.percentile(pooled, ELLIPSE_PERCENTILE))
+    cap = ELLIPSE_CAP * spacing
     handles = []
+    any_shrunk = False
     for major, minor, angle, ok, colour, name in sets:
-        coll = EllipseCollection(2 * scale * major[ok], 2 * scale * minor[ok], angle[ok], units="xy",
-                                 offsets=pts[ok], offset_transform=ax.transData, facecolors="none",
-                                 edgecolors=colour, linewidths=1.0, zorder=5)
-        coll.set_gid(f"ellipses-{name}")
-        ax.add_collection(coll)
+        w, h = 2 * scale * major, 2 * scale * minor
+        shrink = np.minimum(1.0, 2 * cap / np.where(w > 0, w, 1.0))
+        for part, style in ((ok & (shrink == 1.0), "solid"), (ok & (shrink < 1.0), "dashed")):
+            if not np.any(part):
+                continue
+            coll = EllipseCollection(w[part] * shrink[part], h[part] * shrink[part], angle[part], units="xy",
+                                     offsets=pts[part], offset_transform=ax.transData, facecolors="none",
+                                     edgecolors=colour, linewidths=1.0, linestyles=style, zorder=5)
+            coll.set_gid(f"ellipses-{name}" + ("-shrunk" if style == "dashed" else ""))
+            ax.add_collection(coll)
+            any_shrunk |= style == "dashed"
         handles.append(Line2D([], [], ls="", marker="o", mfc="none", mec=colour, ms=8,
                               label=f"{name} $K_x$ ellipse"))
+    if any_shrunk:
+        handles.append(Line2D([], [], color="0.2", ls="--", lw=1.0, label="ellipse shrunk to fit"))
     ax.plot(pts[:, 0], pts[:, 1], ".", color="k", ms=1.5, zorder=5)
     return handles
 
