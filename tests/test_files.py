@@ -233,7 +233,7 @@ BAD_FILES = [
     # wrong types
     (GOOD.replace("r = 0.5\nl = 0.25\nbase_joint = \"sea\"\nelbow_joint = \"passive\"\n[[legs]]\nbase = [0.5",
                   "r = \"0.5\"\nl = 0.25\nbase_joint = \"sea\"\nelbow_joint = \"passive\"\n[[legs]]\nbase = [0.5"),
-     None, ["[[legs]] #1.r", "expected a finite number", "'0.5' (a string)"]),
+     None, ["[[legs]] #1.r", "expected a positive number", "'0.5' (a string)"]),
     (GOOD.replace("base = [0.5, 0.0]", "base = [0.5]"), None, ["[[legs]] #2.base", "two numbers [x, y]"]),
     (GOOD.replace("base = [0.5, 0.0]", 'base = [0.5, "up"]'), None, ["[[legs]] #2.base[2]", "(a string)"]),
     (GOOD.replace("l = 0.25", "l = -0.25", 1), None, ["[[legs]] #1.l", "expected a positive number"]),
@@ -274,9 +274,15 @@ BAD_FILES = [
     ('spring = {kind = "measured", gamma = [0, 1, 2]}\n' + LEG1 + LEG2, None, ["missing key 'torque'"]),
     ('spring = {kind = "measured", gamma = [0, 1, 2], torque = [0, "a", 2]}\n' + LEG1 + LEG2, None,
      ["spring.torque", "array of numbers"]),
-
 ]
-BAD_IDS = ['missing-r', 'missing-legs', 'missing-spring', 'missing-elbow-joint', 'missing-kind', 'r-string', 'base-short', 'base-string', 'l-negative', 'legs-int', 'param-string', 'unknown-joint', 'unknown-kind', 'unknown-spring-name', 'unknown-leg-key', 'unknown-top-key', 'spring-on-passive', 'invalid-law', 'one-leg', 'same-base', 'one-actuated', 'bad-toml', 'csv-non-monotone', 'csv-unsorted', 'csv-3-columns', 'csv-not-number', 'csv-offset', 'csv-missing', 'csv-extrapolate', 'csv-and-arrays', 'arrays-missing-torque', 'arrays-bad-type']
+BAD_IDS = [
+    "missing-r", "missing-legs", "missing-spring", "missing-elbow-joint", "missing-kind", "r-string",
+    "base-short", "base-string", "l-negative", "legs-int", "param-string", "unknown-joint", "unknown-kind",
+    "unknown-spring-name", "unknown-leg-key", "unknown-top-key", "spring-on-passive", "invalid-law",
+    "one-leg", "same-base", "one-actuated", "bad-toml", "csv-non-monotone", "csv-unsorted", "csv-3-columns",
+    "csv-not-number", "csv-offset", "csv-missing", "csv-extrapolate", "csv-and-arrays",
+    "arrays-missing-torque", "arrays-bad-type",
+]
 
 
 @pytest.mark.parametrize("text, csv_text, expected", BAD_FILES, ids=BAD_IDS)

@@ -78,6 +78,16 @@ def test_best_and_pareto(serial):
         assert r in front or any(f.area >= r.area and f.wssm >= r.wssm for f in front)
 
 
+def test_ties_go_to_the_largest_area():
+    """A VIA-only design has one wssm for every geometry (up to round-off): best and front are the largest area."""
+    res = sweep("2R^2RR", r=[0.4, 0.5], l=[0.25, 0.3], resolution=RES, scheduler="serial")
+    ws = [r.wssm for r in res.rows]
+    assert max(ws) - min(ws) < 1e-9
+    largest = max(r.area for r in res.rows)
+    assert res.best()["2R^2RR"].area == largest
+    assert [r.area for r in res.pareto("2R^2RR")] == [largest]
+
+
 def test_pareto_front_of_random_rows():
     rng = np.random.default_rng(0)
     rows = [SweepRow("d", 1.0, 1.0, 1.0, (1, 1), float(w), 10, float(a)) for w, a in rng.uniform(0, 1, (200, 2))]

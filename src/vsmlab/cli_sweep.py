@@ -59,7 +59,7 @@ def _parse_solutions(text):
 
 def _cmd_sweep(args):
     from .files import load_mechanism
-    from .sweep import plot_sweep, save_figure, sweep
+    from .sweep import TIE, plot_sweep, save_figure, sweep
     from .workspace import check_resolution
 
     if args.mechanism and args.designs:
@@ -114,8 +114,11 @@ def _cmd_sweep(args):
         if b is None:
             lines.append(f"{d:<{width}}   (every workspace empty)")
             continue
+        ws = [row.wssm for row in result.rows if row.design == d and row.wssm is not None]
+        tie = "  (same wssm for every geometry and solution: the largest area is shown)" if (
+            len(ws) > 1 and max(ws) - min(ws) <= TIE) else ""
         lines.append(f"{d:<{width}} {b.r:>7.4g} {b.l:>7.4g} {b.e:>7.4g} {'-'.join(map(str, b.solution)):>9} "
-                     f"{b.wssm:>7.4f} {b.points:>7d} {b.area:>8.4f}")
+                     f"{b.wssm:>7.4f} {b.points:>7d} {b.area:>8.4f}{tie}")
     empty = sum(row.wssm is None for row in result.rows)
     if empty:
         lines.append(f"{empty} row(s) have an empty workspace (wssm empty in the CSV)")

@@ -194,7 +194,7 @@ def write_spring_csv(spring: SpringLaw, path, samples: int = 201) -> None:
 # --------------------------------------------------------------------------------------------------
 def _number(where, key, value, *, positive=False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise where.error(key, "expected a finite number", value)
+        raise where.error(key, "expected a positive number" if positive else "expected a finite number", value)
     if positive and value <= 0:
         raise where.error(key, "expected a positive number", value)
     return float(value)

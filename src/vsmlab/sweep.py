@@ -25,13 +25,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .designs import DESIGN_IDS, design, design_info
-from .errors import FileFormatError, OptionError, VsmlabError
+from .errors import FileFormatError, OptionError
 from .mechanism import Leg, Mechanism, parse_solution
 from .preload import PRELOAD_SPACES
 from .workspace import DEFAULT_RESOLUTION, check_resolution
 
 __all__ = ["SweepRow", "SweepResult", "sweep", "scaled_mechanism", "read_sweep_csv", "plot_sweep",
            "save_figure", "pareto_front", "CSV_COLUMNS"]
+
+#: ``wssm`` values closer than this count as equal when picking the best row and the Pareto front.
+TIE = 1e-9
 
 #: Columns of a sweep CSV file, in order.
 CSV_COLUMNS = ("design", "r", "l", "e", "solution", "wssm", "points", "area", "seconds", "resolution", "space")
@@ -145,15 +148,22 @@ class SweepResult:
         """The row of largest ``wssm`` per design (over geometries and solutions); designs without any
         non-empty workspace are left out.
 
+        ``wssm`` values within :data:`TIE` of the largest count as equal (a VIA-only design has the same
+        ``wssm`` for every geometry, up to round-off); among them the row with the largest area wins.
+
         Returns
         -------
         dict of str to SweepRow
         """
+        top = {}
+        for row in self.rows:
+            if row.wssm is not None:
+                top[row.design] = max(top.get(row.design, -math.inf), row.wssm)
         out = {}
         for row in self.rows:
-            if row.wssm is None:
+            if row.wssm is None or row.wssm < top[row.design] - TIE:
                 continue
-            if row.design not in out or row.wssm > out[row.design].wssm:
+            if row.design not in out or row.area > out[row.design].area:
                 out[row.design] = row
         return out
 
@@ -180,6 +190,8 @@ class SweepResult:
 def pareto_front(rows) -> tuple:
     """The non-dominated rows when both ``area`` and ``wssm`` are maximised, by increasing area.
 
+    ``wssm`` values closer than :data:`TIE` count as equal.
+
     Parameters
     ----------
     rows : sequence of SweepRow
@@ -191,8 +203,8 @@ def pareto_front(rows) -> tuple:
     """
     rows = sorted(rows, key=lambda r: (-r.area, -r.wssm))
     front, best = [], -math.inf
-    for r in rows:  # by decreasing area: keep a row if its wssm beats every larger-area row
-        if r.wssm > best:
+    for r in rows:  # by decreasing area: keep a row if its wssm beats every larger-area row by > TIE
+        if r.wssm > best + TIE:
             front.append(r)
             best = r.wssm
     return tuple(reversed(front))
@@ -547,10 +559,10 @@ def plot_sweep(result: SweepResult, *, title: str | None = None):
     """A figure of a sweep: ``wssm`` over ``(r, l)`` per design and the Pareto front of ``wssm`` against area.
 
     Each design panel shows, for every ``(r, l)``, the *best* kinematic solution's ``wssm`` (the largest
-    over solutions and, if several ``e`` were swept, over ``e``); the best cell of the panel is starred and
-    blank cells have empty workspaces.  All design panels share one colour scale.  The last panel shows
-    every row as a point (area, ``wssm``) and, per design, the Pareto front (no other row of the design
-    has both a larger area and a larger ``wssm``).
+    over solutions and, if several ``e`` were swept, over ``e``); the cell of :meth:`SweepResult.best` is
+    starred (ties go to the larger area) and blank cells have empty workspaces.  All design panels share
+    one colour scale.  The last panel shows every row as a point (area, ``wssm``) and, per design, the
+    Pareto front (no other row of the design has both a larger area and a larger ``wssm``).
 
     Parameters
     ----------
@@ -574,6 +586,7 @@ def plot_sweep(result: SweepResult, *, title: str | None = None):
     if vmax <= vmin:
         vmin, vmax = vmin - 0.5, vmax + 0.5
     mesh = None
+    best = result.best()
     for ax, d in zip(axes, designs):
         rows = [r for r in result.rows if r.design == d]
         rs = sorted({r.r for r in rows})
@@ -592,8 +605,8 @@ def plot_sweep(result: SweepResult, *, title: str | None = None):
         ax.set_xlabel("r")
         ax.set_ylabel("l")
         ax.set_title(d, fontsize=10)
-        if np.isfinite(grid).any():
-            i, j = np.unravel_index(np.nanargmax(grid), grid.shape)
+        if d in best:
+            i, j = ls.index(best[d].l), rs.index(best[d].r)
             ax.plot([j + 0.32], [i + 0.3], marker="*", color="white", markeredgecolor="black", markersize=11)
             if grid.size <= 64:
                 for (ii, jj), v in np.ndenumerate(grid):
