@@ -16,9 +16,10 @@ Sections (``--only`` picks some; all by default):
     poses, time per pose, and the fitted exponent of ``time ~ poses^k`` (k = 1 is linear growth).
 
 Timings are medians of repeats; expensive measurements stop repeating once their time budget is spent.
-The full run writes ``bench/results.json`` atomically and prints a Markdown summary on stdout.  When the
-output file already exists it is read first and the summary shows the previous run beside this one
-("before" and "after" of a speed change); ``--compare FILE`` picks another file, ``--no-compare`` none.
+The full run writes ``bench/results.json`` atomically and prints a Markdown summary on stdout.  The summary
+ends with this run beside earlier ones: ``bench/results_before.json`` (the code before the speed work) and
+the output file's previous contents (the last run), when they exist; ``--compare FILE`` (repeatable) picks
+other files, ``--no-compare`` none.
 Nothing here asserts an absolute time: the issue's goals are printed for information only.  The exit status
 is 1 when vsmlab ends below the baseline optimum at some pose (a correctness bug), 0 otherwise.
 """
@@ -51,6 +52,8 @@ from vsmlab.workspace import workspace
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 DEFAULT_OUTPUT = HERE / "results.json"
+#: Results of the code before the speed work of issue 5, compared with by default.
+BEFORE_RESULTS = HERE / "results_before.json"
 REFERENCE_TABLE = ROOT / "tests" / "data" / "table1_consistent.json"
 SECTIONS = ("per-pose", "table", "scaling")
 #: A ``ln det`` gap below ``-GAP_TOL`` means vsmlab's optimum is worse than the baseline's.
@@ -76,7 +79,7 @@ baseline = _load_baseline()
 # --------------------------------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------------------------------
-def timed(fn, *, repeats: int, budget: float):
+def timed(fn, *, repeats: int, budget: float = math.inf):
     """Run ``fn`` up to ``repeats`` times; stop early when another run would exceed ``budget`` seconds.
 
     Returns
@@ -85,17 +88,21 @@ def timed(fn, *, repeats: int, budget: float):
         Median wall time in seconds.
     times : list of float
         All wall times.
+    cpu : float
+        Median CPU time of this process in seconds (less sensitive than wall time to other jobs on a
+        shared machine; it sums over threads if NumPy's BLAS uses several).
     result
         What the last call returned.
     """
-    times, result = [], None
+    times, cpus, result = [], [], None
     for _ in range(max(1, int(repeats))):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         result = fn()
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
         if sum(times) + times[-1] > budget:
             break
-    return statistics.median(times), times, result
+    return statistics.median(times), times, statistics.median(cpus), result
 
 
 def _clean(obj):
@@ -167,14 +174,13 @@ def per_pose_section(cfg: dict, log) -> dict:
         idx = np.sort(np.random.default_rng(cfg["seed"]).choice(ws.n_points, size=n, replace=False))
         conf = configure(mech, ws.points[idx], sol)
         log(f"per-pose {did}: vsmlab on {n} poses")
-        ours_t, ours_all, ours = timed(lambda: stiffness_range(conf), repeats=max(cfg["repeats"], 5), budget=10.0)
-        full_t, full_all, _ = timed(lambda: stiffness_range(ws.config), repeats=cfg["repeats"], budget=10.0)
+        ours_t, ours_all, ours_c, ours = timed(lambda: stiffness_range(conf), repeats=max(cfg["repeats"], 5),
+                                               budget=10.0)
+        full_t, full_all, full_c, _ = timed(lambda: stiffness_range(ws.config), repeats=cfg["repeats"], budget=10.0)
         log(f"per-pose {did}: baseline SLSQP on {n} poses ({cfg['baseline_repeats']}x)")
-        base_times, base = [], None
-        for _ in range(cfg["baseline_repeats"]):
-            base = baseline.baseline_range(conf, starts=cfg["starts"], seed=cfg["seed"])
-            base_times.append(base.seconds)
-        base_t = statistics.median(base_times)
+        base_t, base_times, base_c, base = timed(
+            lambda: baseline.baseline_range(conf, starts=cfg["starts"], seed=cfg["seed"]),
+            repeats=cfg["baseline_repeats"])
         gap_max = ours.maximum.lndet - base.lndet_max  # ours minus theirs
         gap_min = base.lndet_min - ours.minimum.lndet  # theirs minus ours
         both = np.concatenate([gap_max, gap_min])
@@ -185,13 +191,17 @@ def per_pose_section(cfg: dict, log) -> dict:
             "ours_batch_seconds": ours_t,
             "ours_batch_seconds_all": ours_all,
             "ours_per_pose_s": ours_t / n,
+            "ours_per_pose_cpu_s": ours_c / n,
             "ours_full_workspace_points": ws.n_points,
             "ours_full_workspace_seconds": full_t,
             "ours_full_workspace_per_pose_s": full_t / ws.n_points,
+            "ours_full_workspace_per_pose_cpu_s": full_c / ws.n_points,
             "baseline_seconds": base_t,
             "baseline_seconds_all": base_times,
             "baseline_per_pose_s": base_t / n,
-            "ratio": (base_t / n) / (ours_t / n),
+            "baseline_per_pose_cpu_s": base_c / n,
+            "ratio": base_t / ours_t,
+            "ratio_cpu": base_c / ours_c if ours_c > 0 else None,
             "ratio_full_workspace": (base_t / n) / (full_t / ws.n_points),
             "gap_max": {"worst": float(np.nanmin(gap_max)), "largest": float(np.nanmax(gap_max)),
                         "poses_ours_worse": int(np.sum(gap_max < -GAP_TOL)),
@@ -230,12 +240,12 @@ def table_section(cfg: dict, log) -> dict:
         entry = {"geometries": {}}
         for gname, (r, l, e) in PAPER_GEOMETRIES.items():
             log(f"table {space} geometry {gname}")
-            med, times, tab = timed(
+            med, times, cpu, tab = timed(
                 lambda: stiffness_table(DESIGN_IDS, r=r, l=l, e=e, resolution=cfg["table_resolution"], space=space),
                 repeats=cfg["repeats"], budget=cfg["table_budget"])
             rows = [row.as_dict() for row in tab.rows]
             poses = int(sum(row.points for row in tab.rows))
-            g = {"seconds": med, "seconds_all": times, "cells": len(rows), "poses": poses,
+            g = {"seconds": med, "seconds_all": times, "cpu_seconds": cpu, "cells": len(rows), "poses": poses,
                  "per_pose_s": med / poses if poses else None, "rows": rows}
             if space == "consistent" and ref:
                 diffs = [abs(row.wssm - ref[(gname, row.design, row.solution)]) for row in tab.rows
@@ -244,6 +254,7 @@ def table_section(cfg: dict, log) -> dict:
                 g["reference_cells_compared"] = len(diffs)
             entry["geometries"][gname] = g
         entry["both_seconds"] = sum(g["seconds"] for g in entry["geometries"].values())
+        entry["both_cpu_seconds"] = sum(g["cpu_seconds"] for g in entry["geometries"].values())
         out["spaces"][space] = entry
     return out
 
@@ -266,8 +277,8 @@ def scaling_section(cfg: dict, log) -> dict:
             parts.append((t1 - t0, time.perf_counter() - t1))
             return ws.n_points
 
-        med, times, n = timed(run, repeats=cfg["repeats"], budget=cfg["scaling_budget"])
-        rows.append({"resolution": res, "poses": n, "seconds": med, "seconds_all": times,
+        med, times, cpu, n = timed(run, repeats=cfg["repeats"], budget=cfg["scaling_budget"])
+        rows.append({"resolution": res, "poses": n, "seconds": med, "seconds_all": times, "cpu_seconds": cpu,
                      "workspace_seconds": statistics.median(p[0] for p in parts),
                      "stiffness_range_seconds": statistics.median(p[1] for p in parts),
                      "per_pose_s": med / n if n else None})
@@ -285,24 +296,27 @@ def scaling_section(cfg: dict, log) -> dict:
 # comparison with a previous run
 # --------------------------------------------------------------------------------------------------
 def flat_timings(results: dict) -> dict:
-    """The headline timings of a results dict, ``{label: seconds}`` (labels stable across runs)."""
+    """The headline timings of a results dict, ``{label: (wall seconds, CPU seconds)}`` (labels stable across
+    runs; CPU None when the run did not record it)."""
     flat = {}
     pp = results.get("per_pose")
     if pp:
         for did, d in pp["designs"].items():
-            flat[f"per-pose {did}: baseline s/pose"] = d["baseline_per_pose_s"]
-            flat[f"per-pose {did}: vsmlab s/pose ({d['poses']} poses)"] = d["ours_per_pose_s"]
-            flat[f"per-pose {did}: vsmlab s/pose (workspace)"] = d["ours_full_workspace_per_pose_s"]
+            flat[f"per-pose {did}: baseline s/pose ({d['poses']} poses)"] = (d["baseline_per_pose_s"], d.get("baseline_per_pose_cpu_s"))
+            flat[f"per-pose {did}: vsmlab s/pose ({d['poses']} poses)"] = (d["ours_per_pose_s"],
+                                                                          d.get("ours_per_pose_cpu_s"))
+            flat[f"per-pose {did}: vsmlab s/pose (workspace)"] = (d["ours_full_workspace_per_pose_s"],
+                                                                 d.get("ours_full_workspace_per_pose_cpu_s"))
     tb = results.get("table")
     if tb:
         for space, s in tb["spaces"].items():
             for g, v in s["geometries"].items():
-                flat[f"table N={tb['resolution']} {space} {g}"] = v["seconds"]
-            flat[f"table N={tb['resolution']} {space} both"] = s["both_seconds"]
+                flat[f"table N={tb['resolution']} {space} {g}"] = (v["seconds"], v.get("cpu_seconds"))
+            flat[f"table N={tb['resolution']} {space} both"] = (s["both_seconds"], s.get("both_cpu_seconds"))
     sc = results.get("scaling")
     if sc:
         for row in sc["rows"]:
-            flat[f"scaling {sc['design']} N={row['resolution']}"] = row["seconds"]
+            flat[f"scaling {sc['design']} N={row['resolution']}"] = (row["seconds"], row.get("cpu_seconds"))
     return flat
 
 
@@ -346,8 +360,16 @@ def _ratio(x) -> str:
     return f"{x:,.0f}x" if x >= 100 else f"{x:.3g}x"
 
 
-def summary(results: dict, previous: dict | None = None, previous_name: str | None = None) -> str:
-    """The Markdown summary of a results dict (and of the comparison with ``previous``)."""
+def summary(results: dict, previous=()) -> str:
+    """The Markdown summary of a results dict, and of its comparison with earlier runs.
+
+    Parameters
+    ----------
+    results : dict
+        What :func:`main` writes to ``results.json``.
+    previous : sequence of (str, dict)
+        Earlier results to compare with, each with the name of its file.
+    """
     m = results["machine"]
     lines = ["# vsmlab benchmark", "",
              f"{m['date']} · commit {str(m['git_commit'])[:10]}{' (src modified)' if m['src_modified'] else ''} · "
@@ -355,22 +377,31 @@ def summary(results: dict, previous: dict | None = None, previous_name: str | No
              f"{', '.join(f'{v:.2f}' for v in m['load_average_start'] or [])} · Python {m['python']} · "
              f"NumPy {m['numpy']} · SciPy {m['scipy']} · vsmlab {m['vsmlab']}"
              f"{' · QUICK run (smaller sizes)' if results['config']['quick'] else ''}", ""]
+    if results.get("label"):
+        lines += [f"Label: {results['label']}", ""]
+    load = m.get("load_average_start") or []
+    if load and m.get("cpus_available") and load[0] > 0.75 * m["cpus_available"]:
+        lines += [f"**The machine was busy (load average {load[0]:.2f} on {m['cpus_available']} cores at the start): "
+                  "wall times are inflated by other jobs; the CPU-time columns are the steadier comparison.**", ""]
     pp = results.get("per_pose")
     if pp:
         lines += [f"## Per pose against the SLSQP baseline ({pp['poses']} seeded random poses of the "
                   f"N = {pp['resolution']} workspace, geometry {pp['geometry']}, solution all 1s, "
                   f"{pp['starts']} starts)", "",
                   "| design | baseline / pose | vsmlab / pose (batch) | ratio | vsmlab / pose (whole workspace) "
-                  "| ratio | worst gap max | worst gap min | baseline below global max |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "| ratio | ratio (CPU time) | worst gap max | worst gap min | baseline below global max |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for did, d in pp["designs"].items():
             lines.append(
                 f"| `{did}` | {fmt_time(d['baseline_per_pose_s'])} | {fmt_time(d['ours_per_pose_s'])} "
                 f"({d['poses']}) | {_ratio(d['ratio'])} | {fmt_time(d['ours_full_workspace_per_pose_s'])} "
                 f"({d['ours_full_workspace_points']}) | {_ratio(d['ratio_full_workspace'])} | "
+                f"{_ratio(d.get('ratio_cpu'))} | "
                 f"{d['gap_max']['worst']:+.2e} | {d['gap_min']['worst']:+.2e} | "
                 f"{d['gap_max']['poses_baseline_worse']} of {d['poses']} (by up to {d['gap_max']['largest']:.3g}) |")
-        lines += ["", "Gaps are ours minus theirs for the maximum and theirs minus ours for the minimum: >= 0 "
+        lines += ["", "Ratios: baseline time per pose over vsmlab's (the batch of the same poses; the whole workspace); "
+                  "the CPU-time ratio is for the batch.", "",
+                  "Gaps are ours minus theirs for the maximum and theirs minus ours for the minimum: >= 0 "
                   f"means vsmlab is at least as good; below -{GAP_TOL:g} is flagged."]
         for did, d in pp["designs"].items():
             if d["flag"]:
@@ -384,8 +415,8 @@ def summary(results: dict, previous: dict | None = None, previous_name: str | No
     tb = results.get("table")
     if tb:
         lines += [f"## Table 1 (N = {tb['resolution']}, all 6 designs and every kinematic solution)", "",
-                  "| preload space | geometry A | geometry B | both | poses (both) | per pose | "
-                  "max abs diff vs reference |", "|---|---|---|---|---|---|---|"]
+                  "| preload space | geometry A | geometry B | both | both (CPU time) | poses (both) | per pose | "
+                  "max abs diff vs reference |", "|---|---|---|---|---|---|---|---|"]
         for space, s in tb["spaces"].items():
             ga, gb = s["geometries"]["A"], s["geometries"]["B"]
             poses = ga["poses"] + gb["poses"]
@@ -393,8 +424,12 @@ def summary(results: dict, previous: dict | None = None, previous_name: str | No
             diff = "-" if any(v is None for v in diffs) else f"{max(diffs):.1e}"
             lines.append(f"| {space} | {fmt_time(ga['seconds'])} (x{len(ga['seconds_all'])}) | "
                          f"{fmt_time(gb['seconds'])} (x{len(gb['seconds_all'])}) | {fmt_time(s['both_seconds'])} | "
+                         f"{fmt_time(s.get('both_cpu_seconds'))} | "
                          f"{poses:,} | {fmt_time(s['both_seconds'] / poses if poses else None)} | {diff} |")
-        lines += ["", "(xR: median of R repeats.)", ""]
+        lines += ["", "(xR: median of R repeats.)"]
+        if tb["resolution"] != 201:
+            lines.append("The reference check needs N = 201.")
+        lines.append("")
     sc = results.get("scaling")
     if sc:
         lines += [f"## Scaling: workspace + stiffness_range of `{sc['design']}` (geometry A, solution all 1s)", "",
@@ -424,20 +459,24 @@ def summary(results: dict, previous: dict | None = None, previous_name: str | No
         goal_lines.append(f"- Linear growth: k = {sc['exponent_last_two']:.2f} between the two largest grids")
     if goal_lines:
         lines += ["## Goals of issue 5 (information, not assertions)", ""] + goal_lines + [""]
-    if previous is not None:
+    for previous_name, previous in previous:
         before, after = flat_timings(previous), flat_timings(results)
-        pm = previous.get("machine", {})
-        lines += [f"## Against the previous run ({previous_name}: {pm.get('date')}, commit "
-                  f"{str(pm.get('git_commit'))[:10]}{' (src modified)' if pm.get('src_modified') else ''})", "",
-                  "| measurement | before | after | speed-up |", "|---|---|---|---|"]
-        common = [k for k in after if k in before and before[k] and after[k]]
-        for k in common:
-            lines.append(f"| {k} | {fmt_time(before[k])} | {fmt_time(after[k])} | {before[k] / after[k]:.3g}x |")
+        common = [k for k in after if k in before and before[k][0] and after[k][0]]
         if not common:
-            lines.append("| (no measurement in common) | | | |")
+            lines += [f"(Nothing in common to compare with {previous_name}.)", ""]
+            continue
+        pm = previous.get("machine", {})
+        label = f"; {previous['label']}" if previous.get("label") else ""
+        lines += [f"## Against {previous_name} ({pm.get('date')}, commit "
+                  f"{str(pm.get('git_commit'))[:10]}{' (src modified)' if pm.get('src_modified') else ''}{label})", "",
+                  "| measurement | before | after | speed-up | speed-up (CPU time) |", "|---|---|---|---|---|"]
+        for k in common:
+            (b, bc), (a, ac) = before[k], after[k]
+            cpu = f"{bc / ac:.3g}x" if bc and ac else "-"
+            lines.append(f"| {k} | {fmt_time(b)} | {fmt_time(a)} | {b / a:.3g}x | {cpu} |")
         worst, count = wssm_changes(previous, results)
         if count:
-            lines += ["", f"Largest change of a Table 1 wssm against the previous run: {worst:.2e} "
+            lines += ["", f"Largest change of a Table 1 wssm against {previous_name}: {worst:.2e} "
                           f"({count} cells compared)."]
         lines.append("")
     return "\n".join(lines)
@@ -456,14 +495,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output", metavar="FILE",
                    help=f"results file (default {DEFAULT_OUTPUT.relative_to(ROOT)} for a full run; quick and "
                         "--only runs write nothing unless given)")
-    p.add_argument("--compare", metavar="FILE",
-                   help="previous results to compare with (default: the output file, if it exists)")
+    p.add_argument("--compare", metavar="FILE", action="append",
+                   help=f"earlier results to compare with (repeatable; default: "
+                        f"{BEFORE_RESULTS.relative_to(ROOT)} and the output file, those that exist)")
     p.add_argument("--no-compare", action="store_true", help="do not compare with a previous run")
     p.add_argument("--repeats", type=int, default=None, help="repeats per measurement (default 3; quick 1)")
     p.add_argument("--baseline-repeats", type=int, default=None,
                    help="timed runs of the baseline per design (default 2; quick 1)")
     p.add_argument("--poses", type=int, default=None, help="poses of the per-pose comparison (default 200)")
     p.add_argument("--seed", type=int, default=0, help="seed of the pose sample and the baseline starts")
+    p.add_argument("--label", default=None,
+                   help="free text recorded with the results and shown in the summary (e.g. what code was measured)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
 
@@ -498,17 +540,29 @@ def main(argv=None) -> int:
     cfg = run_config(args)
     full = not cfg["quick"] and cfg["sections"] == list(SECTIONS)
     output = Path(args.output) if args.output else (DEFAULT_OUTPUT if full else None)
-    compare = None if args.no_compare else (Path(args.compare) if args.compare else output)
-    previous = None
-    if compare is not None and compare.exists():
+    if args.no_compare:
+        compare = []
+    elif args.compare:
+        compare = [Path(c) for c in args.compare]
+    else:
+        compare = [c for c in (BEFORE_RESULTS, output) if c is not None and c.exists()]
+    previous = []
+    for c in dict.fromkeys(c.resolve() for c in compare):
         try:
-            previous = json.loads(compare.read_text())
+            data = json.loads(c.read_text())
         except (OSError, ValueError) as exc:
             if args.compare:
-                raise SystemExit(f"bench/run.py: error: cannot read --compare {compare}: {exc}") from None
-            previous = None
-    elif args.compare:
-        raise SystemExit(f"bench/run.py: error: --compare {compare}: no such file")
+                raise SystemExit(f"bench/run.py: error: cannot read --compare {c}: {exc}") from None
+            continue
+        if not isinstance(data, dict) or "machine" not in data:
+            if args.compare:
+                raise SystemExit(f"bench/run.py: error: --compare {c}: not a bench results file")
+            continue
+        try:
+            name = str(c.relative_to(ROOT))
+        except ValueError:
+            name = str(c)
+        previous.append((name, data))
 
     t_start = time.perf_counter()
 
@@ -516,7 +570,7 @@ def main(argv=None) -> int:
         if not args.quiet:
             print(f"[{time.perf_counter() - t_start:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
-    results = {"machine": machine_info(), "config": cfg}
+    results = {"machine": machine_info(), "label": args.label, "config": cfg}
     if "per-pose" in cfg["sections"]:
         results["per_pose"] = per_pose_section(cfg, log)
     if "table" in cfg["sections"]:
@@ -527,7 +581,7 @@ def main(argv=None) -> int:
     results["total_seconds"] = time.perf_counter() - t_start
     log("done")
 
-    text = summary(results, previous, str(compare) if previous is not None else None)
+    text = summary(results, previous)
     text += f"\nTotal bench time {fmt_time(results['total_seconds'])}.\n"
     if output is not None:
         with atomic_write(output) as fh:
