@@ -5,6 +5,7 @@ A correctness check of both, not a timing check: at a few random workspace poses
 """
 
 import importlib.util
+import json
 import sys
 from pathlib import Path
 
@@ -70,3 +71,20 @@ def test_baseline_rejects_via_designs():
     cfg = configure(mech, [[0.0, 0.1]], (1, 1))
     with pytest.raises(OptionError, match="SEA joints only"):
         baseline.baseline_range(cfg)
+
+
+def test_bench_harness_quick_run(tmp_path, capsys):
+    """``bench/run.py`` runs end to end on small sizes and writes valid JSON (no timing is checked)."""
+    spec = importlib.util.spec_from_file_location("vsmlab_bench_run", BENCH / "run.py")
+    run = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(run)
+    out = tmp_path / "results.json"
+    status = run.main(["--quick", "--only", "per-pose", "--only", "scaling", "--poses", "3", "--no-compare",
+                       "--quiet", "--output", str(out)])
+    text = capsys.readouterr().out
+    assert status == 0
+    assert "## Per pose against the SLSQP baseline" in text and "## Scaling" in text and "FLAG" not in text
+    data = json.loads(out.read_text())
+    assert set(data["per_pose"]["designs"]) == {"3R^RR", "4R^RR"}
+    assert all(d["worst_gap"] >= -run.GAP_TOL for d in data["per_pose"]["designs"].values())
+    assert [row["resolution"] for row in data["scaling"]["rows"]] == [41, 81, 161]
