@@ -393,6 +393,18 @@ def _compute(mech: Mechanism, solution: tuple, resolution: int, space: str) -> t
     return res.wssm, int(res.points), float(res.area), time.perf_counter() - t0
 
 
+def dask_setup(worker) -> None:
+    """Dask preload hook of the workers of our own LocalCluster: ignore SIGINT.
+
+    Ctrl-C in a terminal reaches the whole process group; the client then stops the sweep and closes the
+    cluster, instead of every worker printing a KeyboardInterrupt traceback.
+    """
+    import signal
+    import threading
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _client_for(scheduler, n_workers):
     """``(client, cluster or None, label, owned)`` for a scheduler option."""
     try:
@@ -413,7 +425,7 @@ def _client_for(scheduler, n_workers):
     if n < 1:
         raise OptionError(f"n_workers={n_workers!r} must be a positive integer")
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+                           silence_logs=logging.ERROR, preload=["vsmlab.sweep"])
     return Client(cluster), cluster, f"LocalCluster({n} workers)", True
 
 
