@@ -35,8 +35,10 @@ from .stiffness import cartesian_stiffness, det_congruence, lndet_2x2, pair_mino
 __all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS"]
 
 METHODS = ("auto", "exact", "general")
-#: Samples per polygon edge in the exact 2-D search, endpoints (the polygon's vertices) included.
-EDGE_SAMPLES = 9
+#: Samples per polygon edge in the exact 2-D search, endpoints (the polygon's vertices) included.  On all
+#: 75,848 grid poses (N = 201) of 2R^R^R and 4R^RR, both geometries, 5 already match a 360-ray boundary scan
+#: refined locally (3 do not: 5e-4 below it); 7 keeps a margin.
+EDGE_SAMPLES = 7
 #: Illinois (regula falsi) iterations on the slope of ``det K`` in an interval that holds a local maximum.
 REFINE_ITERATIONS = 12
 #: Relative slack on the torque bounds when checking feasibility of a candidate.
