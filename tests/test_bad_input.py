@@ -164,10 +164,78 @@ CLI_CASES = [
 ]
 
 
-@pytest.mark.parametrize("argv, status, expect", [c[1:] for c in CLI_CASES], ids=[c[0] for c in CLI_CASES])
+# mechanism files for the --mechanism cases, written into the test's folder
+_LEGS = """
+[[legs]]
+base = [-0.5, 0.0]
+r = {r1}
+l = {l}
+base_joint = "sea"
+elbow_joint = "passive"
+[[legs]]
+base = [0.5, {y2}]
+r = {r2}
+l = {l}
+base_joint = "sea"
+elbow_joint = "passive"
+"""
+FIXTURES = {
+    "nan.toml": 'name = "nan"\nspring = { kind = "paper" }\n' + _LEGS.format(r1="nan", r2=0.5, l=0.25, y2=0.0),
+    "inf.toml": 'name = "inf"\nspring = { kind = "paper" }\n' + _LEGS.format(r1=0.5, r2=0.5, l=0.25, y2="inf"),
+    "far.toml": 'name = "far"\nspring = { kind = "paper" }\n' + _LEGS.format(r1=0.1, r2=0.1, l=0.1, y2=0.0),
+    "soft.toml": 'name = "soft"\nspring = { kind = "sine-cubic", a = 5.0, b = 0.0 }\n'
+                 + _LEGS.format(r1=0.5, r2=0.5, l=0.25, y2=0.0),
+    "broken.toml": "this is = not toml [",
+    "existing.txt": "keep me\n",
+}
+
+# the commands of the other modules (vsmlab map, draw, sweep; mechanism files)
+EXTENSION_CASES = [
+    ("map-empty-workspace", ["map", "2R^R^R", "--geometry", SHORT, "--resolution", "21", "--output", "m.png"], 1,
+     "no workspace point"),
+    ("map-resolution-1", ["map", "2R^R^R", "--resolution", "1", "--output", "m.png"], 2, "too small"),
+    ("map-resolution-1e6", ["map", "4R^RR", "--resolution", "1000000", "--output", "m.png"], 2, "GiB"),
+    ("map-extension", ["map", "2R^R^R", "--resolution", "21", "--output", "m.gif"], 2, "allowed: .png"),
+    ("map-folder-missing", ["map", "2R^R^R", "--resolution", "21", "--output", "nodir/m.png"], 2, "does not exist"),
+    ("map-data-extension", ["map", "2R^R^R", "--resolution", "21", "--output", "m.png", "--data", "m.txt"], 2,
+     "allowed: .csv, .npz"),
+    ("map-dpi-0", ["map", "2R^R^R", "--resolution", "21", "--dpi", "0", "--output", "m.png"], 2, "positive"),
+    ("map-quantity", ["map", "2R^R^R", "--quantity", "volume", "--output", "m.png"], 2, "invalid choice"),
+    ("map-solution-3", ["map", "2R^R^R", "--solution", "1,3", "--output", "m.png"], 2, "must be 1 or 2"),
+    ("draw-outside", ["draw", "2R^R^R", "--at", "5,5", "--output", "d.png"], 2, "outside the workspace"),
+    ("draw-empty-workspace", ["draw", "2R^R^R", "--geometry", SHORT, "--output", "d.png"], 1, "no workspace point"),
+    ("draw-extension", ["draw", "2R^R^R", "--output", "d.txt"], 2, "allowed: .png"),
+    ("draw-no-design", ["draw", "--output", "d.png"], 2, "a design id is needed"),
+    ("sweep-l-zero", ["sweep", "2R^R^R", "--r", "0.5", "--l", "0:1:3", "--scheduler", "serial", "--output", "s.csv",
+                      "--no-plot"], 2, "positive finite"),
+    ("sweep-l-nan", ["sweep", "2R^R^R", "--r", "0.5", "--l", "nan", "--scheduler", "serial", "--output", "s.csv",
+                     "--no-plot"], 2, "positive finite"),
+    ("sweep-range-malformed", ["sweep", "2R^R^R", "--r", "1:0.5:x", "--l", "0.25", "--scheduler", "serial",
+                               "--output", "s.csv", "--no-plot"], 2, "A:B:N"),
+    ("sweep-solution-3", ["sweep", "2R^R^R", "--r", "0.5", "--l", "0.25", "--solutions", "1,3", "--scheduler",
+                          "serial", "--output", "s.csv", "--no-plot"], 2, "must be 1 or 2"),
+    ("sweep-resolution-1", ["sweep", "2R^R^R", "--r", "0.5", "--l", "0.25", "--resolution", "1", "--scheduler",
+                            "serial", "--output", "s.csv", "--no-plot"], 2, "too small"),
+    ("sweep-unknown-design", ["sweep", "nope", "--r", "0.5", "--l", "0.25", "--scheduler", "serial", "--output",
+                              "s.csv", "--no-plot"], 2, "unknown design"),
+    ("file-missing", ["point", "--mechanism", "missing.toml", "--at", "0,0"], 2, "cannot read mechanism file"),
+    ("file-is-a-folder", ["table", "--mechanism", ".", "--resolution", "21"], 2, "cannot read mechanism file"),
+    ("file-not-toml", ["point", "--mechanism", "broken.toml", "--at", "0,0"], 2, "not valid TOML"),
+    ("file-length-nan", ["point", "--mechanism", "nan.toml", "--at", "0,0"], 2, "#1.r"),
+    ("file-base-inf", ["map", "--mechanism", "inf.toml", "--output", "m.png"], 2, "finite"),
+    ("file-non-monotone-spring", ["point", "--mechanism", "soft.toml", "--at", "0,0.5"], 2, "is not positive"),
+    ("file-legs-never-meet", ["point", "--mechanism", "far.toml", "--at", "0,0"], 1, "can never meet"),
+    ("file-legs-never-meet-map", ["map", "--mechanism", "far.toml", "--resolution", "21", "--output", "m.png"], 1,
+     "no workspace point"),
+]
+
+
+@pytest.mark.parametrize("argv, status, expect", [c[1:] for c in CLI_CASES + EXTENSION_CASES],
+                         ids=[c[0] for c in CLI_CASES + EXTENSION_CASES])
 def test_cli_bad_input(argv, status, expect, tmp_path, monkeypatch, capsys):
+    for name, text in FIXTURES.items():
+        (tmp_path / name).write_text(text)
     existing = tmp_path / "existing.txt"
-    existing.write_text("keep me\n")
     subs = {"{out}": str(tmp_path / "out.txt"), "{dir}": str(tmp_path), "{file}": str(existing)}
     argv = [subs.get(a, a) for a in argv]
     argv = [a.replace("{dir}", str(tmp_path)).replace("{file}", str(existing)) for a in argv]
@@ -178,11 +246,11 @@ def test_cli_bad_input(argv, status, expect, tmp_path, monkeypatch, capsys):
     assert_one_error_line(err, expect)
     assert out == ""
     assert listing(tmp_path) == before, "the run left a file behind"
-    assert existing.read_text() == "keep me\n"
+    assert all((tmp_path / name).read_text() == text for name, text in FIXTURES.items())
 
 
 def test_battery_is_large_enough():
-    assert len(CLI_CASES) >= 30
+    assert len(CLI_CASES) >= 30 and len(EXTENSION_CASES) >= 20
     assert {c[2] for c in CLI_CASES} == {1, 2}
 
 
@@ -214,6 +282,16 @@ def test_table_over_geometry_whose_legs_never_meet(tmp_path, capsys):
     assert len(data["rows"]) == 4 + 8
     assert all(row["wssm"] is None and row["points"] == 0 and row["area"] == 0 for row in data["rows"])
     assert sorted(os.listdir(tmp_path)) == ["table.json"]  # no temporary file left
+
+
+def test_sweep_over_geometry_whose_legs_never_meet(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    rc, out, err = run_main(["sweep", "2R^R^R", "--r", "0.1", "--l", "0.1,0.2", "--resolution", "21",
+                             "--scheduler", "serial", "--output", "s.csv", "--no-plot"], capsys)
+    assert rc == 0 and "Traceback" not in err
+    import csv
+    rows = list(csv.DictReader((tmp_path / "s.csv").open()))
+    assert len(rows) == 8 and all(row["wssm"] == "" and row["points"] == "0" for row in rows)
 
 
 def test_table_text_says_empty(capsys):
