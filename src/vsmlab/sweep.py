@@ -1,9 +1,9 @@
 """Design sweeps: ``wssm`` and workspace area over a grid of geometries, on Dask or serially.
 
-One row per design, geometry ``(r, l, e)`` and kinematic solution.  Rows are computed as independent
-tasks on a :mod:`dask.distributed` cluster (by default a ``LocalCluster`` with one single-threaded worker
-process per core, or an existing cluster given by its scheduler address) and appended to a CSV file as they
-finish, one flushed line each.  A re-run with the same output file resumes: rows already in the file
+One row per design, geometry ``(r, l, e)`` and kinematic solution.  Rows are computed in independent
+tasks (a few solutions of one geometry each) on a :mod:`dask.distributed` cluster (by default a
+``LocalCluster`` with one single-threaded worker process per core, or an existing cluster given by its
+scheduler address) and appended to a CSV file as their task finishes, one flushed line each.  A re-run with the same output file resumes: rows already in the file
 (keyed by design, r, l, e and solution) are read back instead of computed.  If a worker dies, the
 scheduler re-runs its tasks elsewhere; each row is still written once.
 
@@ -386,11 +386,30 @@ def _open_output(output, resolution, space):
 # computing
 # --------------------------------------------------------------------------------------------------
 def _compute(mech: Mechanism, solution: tuple, resolution: int, space: str) -> tuple:
-    """One row's numbers: ``(wssm or None, points, area, seconds)`` (runs on a worker)."""
+    """One row's numbers: ``(wssm or None, points, area, seconds)``."""
     from .metrics import wssm
     t0 = time.perf_counter()
     res = wssm(mech, solution, resolution=resolution, space=space)
     return res.wssm, int(res.points), float(res.area), time.perf_counter() - t0
+
+
+def _compute_many(mech: Mechanism, solutions: list, resolution: int, space: str) -> list:
+    """One Dask task: the rows of several solutions of one mechanism (runs on a worker)."""
+    return [_compute(mech, sol, resolution, space) for sol in solutions]
+
+
+def _batches(todo: list, n_slots: int) -> list:
+    """Group the rows to compute into tasks: consecutive rows of one mechanism (geometry), at most
+    ``ceil(rows / (16 n_slots))`` per task, so that a big sweep has few tasks (Dask costs about a
+    millisecond a task, a row at N = 101 about ten) and a small one still spreads over every worker."""
+    size = max(1, math.ceil(len(todo) / (16 * max(1, n_slots))))
+    groups = []
+    for task in todo:
+        if groups and groups[-1][-1][1] is task[1] and len(groups[-1]) < size:
+            groups[-1].append(task)
+        else:
+            groups.append([task])
+    return groups
 
 
 def dask_setup(worker) -> None:
@@ -537,14 +556,17 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
         elif todo:
             from distributed import as_completed
             client, cluster, label, owned = _client_for(scheduler, n_workers)
-            futures, task_of = [], {}
+            futures, group_of = [], {}
             try:
-                for task in todo:
-                    fut = client.submit(_compute, task[1], task[2], resolution, space, pure=False)
+                slots = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
+                for group in _batches(todo, slots):
+                    fut = client.submit(_compute_many, group[0][1], [t[2] for t in group], resolution, space,
+                                        pure=False)
                     futures.append(fut)
-                    task_of[fut.key] = task
+                    group_of[fut.key] = group
                 for fut in as_completed(futures):
-                    record(task_of[fut.key], fut.result())
+                    for task, values in zip(group_of[fut.key], fut.result()):
+                        record(task, values)
             finally:
                 pending = [f for f in futures if not f.done()]
                 if pending and not owned:
