@@ -508,6 +508,10 @@ API_CASES = [
      SingularPoseError, "singular"),
     ("pose-legs-never-meet", lambda: configure(design("3R^RR", r=0.1, l=0.1), [[0, 0]], (1, 1, 1), strict=True),
      EmptyWorkspaceError, "can never meet"),
+    ("cutoff-nan", lambda: configure(design("4R^RR"), [[0, 0]], (1, 1, 1, 1), condition_cutoff=math.nan),
+     InputError, "must be a number in [0, 1)"),
+    ("cutoff-one", lambda: workspace(design("4R^RR"), (1, 1, 1, 1), resolution=21, condition_cutoff=1.0),
+     InputError, "in [0, 1)"),
     # spring laws: non-monotone, even, non-finite, wrong derivative, beyond the domain
     ("law-non-monotone", lambda: SineCubicSpring(a=5.0, b=0.0), SpringLawError, "is not positive"),
     ("law-decreasing", lambda: LinearSpring(k=-1.0), SpringLawError, "strictly increasing"),

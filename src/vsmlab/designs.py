@@ -89,6 +89,21 @@ def design(design_id: str, r: float = 0.5, l: float = 0.25, e: float = 0.5,
     Returns
     -------
     Mechanism
+
+    Raises
+    ------
+    UnknownDesignError
+        For an id not in :data:`DESIGN_IDS`.
+    GeometryError
+        For a length or radius that is not a positive finite number.
+
+    Notes
+    -----
+    A geometry whose legs can never share a point (e.g. ``r + l < e`` for two legs) is *built*: tables and
+    sweeps over geometry then give null cells instead of failing.  Every result that needs a pose raises
+    :class:`~vsmlab.errors.EmptyWorkspaceError` saying which legs cannot meet
+    (:func:`vsmlab.kinematics.disjoint_legs`, ``configure(..., strict=True)``,
+    :meth:`vsmlab.workspace.Workspace.require_points`).
     """
     info = design_info(design_id)
     spring = paper_spring() if spring is None else spring

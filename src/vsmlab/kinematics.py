@@ -328,6 +328,13 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
     """
     sol = parse_solution(solution, mechanism.n_legs)
     x = as_poses(x).reshape(-1, 2)
+    try:
+        cutoff_ok = 0.0 <= float(condition_cutoff) < 1.0  # False for NaN
+    except (TypeError, ValueError):
+        cutoff_ok = False
+    if not cutoff_ok:
+        raise InputError(f"condition_cutoff={condition_cutoff!r} must be a number in [0, 1) (default "
+                         f"{CONDITION_CUTOFF:g}); the condition index lies in [0, 1]")
     bases, r, l = mechanism.bases, mechanism.r, mechanism.l
     elbow = np.asarray(sol)
     theta, phi, reach = leg_inverse_kinematics(bases[None], r[None], l[None], x[:, None, :], elbow[None])
