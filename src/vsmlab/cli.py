@@ -96,6 +96,9 @@ def atomic_write(path, mode: str = "w"):
     except OSError as exc:
         raise OptionError(f"cannot write {path!r}: {exc.strerror}") from None
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the permissions open() would
         with os.fdopen(fd, mode) as fh:
             yield fh
         try:

@@ -236,73 +236,63 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
     tlo = np.max(lo, axis=-1)  # (N, p)
     thi = np.min(hi, axis=-1)
     edge = (norm > 0) & np.isfinite(tlo) & np.isfinite(thi) & (tlo <= thi)
-    tlo = np.where(edge, tlo, 0.0)
-    thi = np.where(edge, thi, 0.0)
-    u0 = np.where(edge[..., None], u0, 0.0)
-    direction = np.where(edge[..., None], direction, 0.0)
-    tau0 = np.einsum("npd,njd->njp", basis, u0)  # torques along edge j: tau0 + t * dtau
-    dtau = np.einsum("npd,njd->njp", basis, direction)
+    # from here on a flat list of the E edges that exist, grouped by pose (C order of the (N, p) mask)
+    pose, j = np.nonzero(edge)
+    tlo, thi = tlo[pose, j], thi[pose, j]
+    u0, direction = u0[pose, j], direction[pose, j]  # (E, 2)
+    tau0 = np.einsum("epd,ed->ep", basis[pose], u0)  # torques along an edge: tau0 + t * dtau, (E, p)
+    dtau = np.einsum("epd,ed->ep", basis[pose], direction)
+    m2e = m2[pose]  # (E, P)
 
-    def evaluate(j_idx, t):
-        """det and slope at parameter t (N, C) on edges j_idx (N, C)."""
-        rows = np.arange(N)[:, None]
-        tau = tau0[rows, j_idx] + t[..., None] * dtau[rows, j_idx]
-        k, dk = _table_state(groups, tau)
-        return _det_and_slope(m2, pairs, k, dk * dtau[rows, j_idx]), k
+    def slope_and_det(e, t):
+        """det K and its derivative along the edge at parameter t, for edges e; shapes (C,)."""
+        k, dk = _table_state(groups, tau0[e] + t[:, None] * dtau[e])
+        return _det_and_slope(m2e[e], pairs, k, dk * dtau[e])
 
     S = EDGE_SAMPLES
-    t = tlo[..., None] + (thi - tlo)[..., None] * np.linspace(0.0, 1.0, S)  # (N, p, S)
-    tau = tau0[:, :, None, :] + t[..., None] * dtau[:, :, None, :]  # (N, p, S, p)
-    k, dk = _table_state(groups, tau)
-    D, dD = _det_and_slope(m2, pairs, k, dk * dtau[:, :, None, :])
-    D = np.where(edge[..., None], D, -np.inf)
-    flat_D = D.reshape(N, -1)
-    best = np.argmax(flat_D, axis=1)
-    best_D = flat_D[np.arange(N), best]
-    best_j, best_s = np.divmod(best, S)
-    best_t = t[np.arange(N), best_j, best_s]
+    t = tlo[:, None] + (thi - tlo)[:, None] * np.linspace(0.0, 1.0, S)  # (E, S)
+    k, dk = _table_state(groups, tau0[:, None, :] + t[..., None] * dtau[:, None, :])  # (E, S, p)
+    D, dD = _det_and_slope(m2e, pairs, k, dk * dtau[:, None, :])  # (E, S)
 
-    # intervals that hold a local maximum and whose upper bound beats the best sample
-    rise = (dD[..., :-1] > 0) & (dD[..., 1:] <= 0) & edge[..., None]
-    k_hi = np.maximum(k[..., :-1, :], k[..., 1:, :])
-    ub = det_congruence(m2, k_hi.reshape(N, -1, p), pairs).reshape(rise.shape)
-    cand = rise & (ub > best_D[:, None, None] * (1.0 + 1e-14))
-    cand = cand.reshape(N, -1)
-    while np.any(cand):
-        n_c = int(np.max(np.sum(cand, axis=1)))
-        width = min(n_c, 4)
-        order = np.argsort(~cand, axis=1, kind="stable")[:, :width]  # first candidates of every pose
-        active = np.take_along_axis(cand, order, axis=1)
-        j_idx, s_idx = np.divmod(order, S - 1)
-        rows = np.arange(N)[:, None]
-        left = t[rows, j_idx, s_idx]
-        right = t[rows, j_idx, s_idx + 1]
-        g_left = dD[rows, j_idx, s_idx]
-        g_right = dD[rows, j_idx, s_idx + 1]
+    # best sample of every pose: the sample's det, edge and parameter
+    s_best = np.argmax(D, axis=1)
+    cand_D = D[np.arange(pose.size), s_best]
+    cand_t = t[np.arange(pose.size), s_best]
+    cand_e = np.arange(pose.size)
+    best_D = np.full(N, -np.inf)
+    np.maximum.at(best_D, pose, cand_D)
+
+    # intervals that hold a local maximum and whose upper bound beats the best sample of their pose
+    rise = (dD[:, :-1] > 0) & (dD[:, 1:] <= 0)
+    ub = det_congruence(m2e, np.maximum(k[:, :-1, :], k[:, 1:, :]), pairs)  # (E, S - 1)
+    e_idx, s_idx = np.nonzero(rise & (ub > best_D[pose][:, None] * (1.0 + 1e-14)))
+    if e_idx.size:
+        left, right = t[e_idx, s_idx], t[e_idx, s_idx + 1]
+        g_left, g_right = dD[e_idx, s_idx], dD[e_idx, s_idx + 1]
         side = np.zeros(left.shape)
         root = left
         for _ in range(REFINE_ITERATIONS):
             with np.errstate(divide="ignore", invalid="ignore"):
                 root = (left * g_right - right * g_left) / (g_right - g_left)
             root = np.where(np.isfinite(root), np.clip(root, left, right), 0.5 * (left + right))
-            (_, g_root), _ = evaluate(j_idx, root)
+            g_root = slope_and_det(e_idx, root)[1]
             go_right = g_root > 0  # the maximum lies to the right of root
             left = np.where(go_right, root, left)
             g_left = np.where(go_right, g_root, np.where(side < 0, 0.5 * g_left, g_left))
             right = np.where(go_right, right, root)
             g_right = np.where(go_right, np.where(side > 0, 0.5 * g_right, g_right), g_root)
             side = np.where(go_right, 1.0, -1.0)
-        (D_root, _), _ = evaluate(j_idx, root)
-        D_root = np.where(active, D_root, -np.inf)
-        c = np.argmax(D_root, axis=1)
-        D_c = D_root[np.arange(N), c]
-        better = D_c > best_D
-        best_D = np.where(better, D_c, best_D)
-        best_t = np.where(better, root[np.arange(N), c], best_t)
-        best_j = np.where(better, j_idx[np.arange(N), c], best_j)
-        np.put_along_axis(cand, order, False, axis=1)
-    rows = np.arange(N)
-    return u0[rows, best_j] + best_t[:, None] * direction[rows, best_j]
+        cand_D = np.concatenate([cand_D, slope_and_det(e_idx, root)[0]])
+        cand_t = np.concatenate([cand_t, root])
+        cand_e = np.concatenate([cand_e, e_idx])
+    # the best candidate of every pose: sort by pose, then by decreasing det, and take the first
+    cand_pose = pose[cand_e]
+    order = np.lexsort((-cand_D, cand_pose))
+    first = order[np.r_[True, cand_pose[order][1:] != cand_pose[order][:-1]]]
+    u_max = np.zeros((N, 2))
+    e_best = cand_e[first]
+    u_max[cand_pose[first]] = u0[e_best] + cand_t[first][:, None] * direction[e_best]
+    return u_max
 
 
 # --------------------------------------------------------------------------------------------------
@@ -335,11 +325,21 @@ def _evaluate(mech, A, space_basis, t0, u, lam, hessians=None):
             k_cols.append(spring.stiffness(g))
     k = np.stack(k_cols, axis=-1)
     gamma = np.stack(gam_cols, axis=-1)
-    K = np.einsum("npi,nsp,npj->nsij", A, k, A)
+    K = _congruence(A, k)
     if hessians is not None:
         K = K + np.einsum("nsp,npij->nsij", tau, hessians)
         K = 0.5 * (K + np.swapaxes(K, -1, -2))
     return tau, gamma, K, lndet_2x2(K)
+
+
+def _congruence(A, k):
+    """``A^T diag(k) A`` for A (N, p, 2) and k (N, S, p) -> (N, S, 2, 2), without a 3-operand einsum."""
+    a0, a1 = A[:, None, :, 0], A[:, None, :, 1]
+    K = np.empty(k.shape[:2] + (2, 2))
+    K[..., 0, 0] = np.sum(k * a0 * a0, axis=-1)
+    K[..., 0, 1] = K[..., 1, 0] = np.sum(k * a0 * a1, axis=-1)
+    K[..., 1, 1] = np.sum(k * a1 * a1, axis=-1)
+    return K
 
 
 def _extreme(mech, config, space, u, lam, hessians):

@@ -61,8 +61,8 @@ def null_space(M):
         return n[:, :, None]
     # Gram-Schmidt with pivoting on the columns of the projector P = I - M^T (M M^T)^-1 M onto ker(M):
     # elementwise over the batch, much faster than a batched SVD of small matrices.
-    G = inverse_2x2(np.einsum("nip,njp->nij", M, M))
-    P = np.eye(p)[None] - np.einsum("nip,nij,njq->npq", M, G, M)
+    G = inverse_2x2(M @ np.swapaxes(M, -1, -2))
+    P = np.eye(p)[None] - np.swapaxes(M, -1, -2) @ (G @ M)
     cols = np.swapaxes(P, -1, -2).copy()  # (N, p candidates, p)
     basis = np.empty((N, p, p - 2))
     rows = np.arange(N)
@@ -89,6 +89,8 @@ def particular_torque(A, load):
     """
     A = np.asarray(A, dtype=float)
     f = np.broadcast_to(np.asarray(load, dtype=float), A.shape[:1] + (2,))
+    if not np.any(f):
+        return np.zeros(A.shape[:2])
     G = inverse_2x2(np.einsum("npi,npj->nij", A, A))
     return np.einsum("npi,nij,nj->np", A, G, f)
 

@@ -40,6 +40,8 @@ _TABLE_SIZE = 2049
 _ODD_RTOL = 1e-9
 #: Relative tolerance of the check that ``stiffness`` is the derivative of ``torque``.
 _DERIVATIVE_RTOL = 1e-4
+#: Nodes of the Hermite table of ``s^-1`` on uniform torques that seeds Newton's method.
+_INVERSE_NODES = 4097
 #: Relative slack of the stiffening check (``s'`` non-decreasing in ``|gamma|``).
 _STIFFENING_RTOL = 1e-10
 
@@ -85,6 +87,13 @@ class SpringLaw(ABC):
         k = np.asarray(self.stiffness(g), dtype=float)
         stiffening = bool(np.all(np.diff(k) >= -_STIFFENING_RTOL * np.max(np.abs(k))))
         object.__setattr__(self, "_stiffening", stiffening)
+        # Newton's error after a step of size h is about (|s''| / 2 s') h^2: bound the factor on the table
+        curv = np.abs(np.asarray(self.curvature(g), dtype=float))
+        object.__setattr__(self, "_newton_factor", float(np.max(curv) / (2.0 * np.min(k))))
+        # a cubic Hermite table of s^-1 on uniform torques seeds Newton to ~1e-12, so one step suffices
+        tau_u = np.linspace(0.0, self.torque_max, _INVERSE_NODES)
+        g_u = self._newton(tau_u, np.interp(tau_u, self._table_torque, g))
+        object.__setattr__(self, "_inverse_table", _UniformHermite(tau_u, g_u, 1.0 / self.stiffness(g_u)))
 
     def validate(self) -> None:
         """Check that the law is finite, odd, strictly increasing and that ``stiffness = d torque``.
@@ -271,13 +280,18 @@ class SpringLaw(ABC):
         return table
 
     def _inverse_abs(self, a):
-        """``s^-1`` for ``0 <= a <= torque_max``: table interpolation, then safeguarded Newton."""
+        """``s^-1`` for ``0 <= a <= torque_max``: Hermite table, then safeguarded Newton."""
+        return self._newton(a, self._inverse_table(a))
+
+    def _newton(self, a, g):
+        """Newton iterations for ``s(g) = a`` from ``g``, until the next error (estimated from the last
+        step and the law's curvature) is below 1e-16 gamma_max."""
         gmax = float(self.gamma_max)
-        g = np.interp(a, self._table_torque, self._table_gamma)
         for _ in range(50):
             step = (self.torque(g) - a) / self.stiffness(g)
             g = np.clip(g - step, 0.0, gmax)
-            if not np.any(np.abs(step) > 1e-15 * gmax):
+            h = float(np.max(np.abs(step))) if step.size else 0.0
+            if h <= 1e-15 * gmax or self._newton_factor * h * h <= 1e-16 * gmax:
                 break
         return g
 
@@ -476,6 +490,26 @@ def spring_from_spec(spec: dict) -> SpringLaw:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SpringLawError(f"spring parameter {key}={value!r} must be a number")
     return cls(**{k: float(v) for k, v in spec.items()})
+
+
+class _UniformHermite:
+    """A cubic Hermite interpolant with values ``y`` and slopes ``m`` on uniform nodes ``x`` (x[0] = 0)."""
+
+    def __init__(self, x, y, m):
+        h = x[1] - x[0]
+        y0, y1, m0, m1 = y[:-1], y[1:], h * m[:-1], h * m[1:]
+        self._coef = (y0, m0, 3.0 * (y1 - y0) - 2.0 * m0 - m1, 2.0 * (y0 - y1) + m0 + m1)
+        self._inv_h = 1.0 / h
+        self._last = x.size - 2
+
+    def __call__(self, a):
+        t = np.asarray(a, dtype=float) * self._inv_h
+        t = np.minimum(t, self._last + 1.0)
+        cell = np.minimum(np.floor(t), float(self._last))
+        t = t - cell
+        i = cell.astype(np.intp)
+        c0, c1, c2, c3 = self._coef
+        return np.take(c0, i) + t * (np.take(c1, i) + t * (np.take(c2, i) + t * np.take(c3, i)))
 
 
 class TorqueStiffnessTable:
