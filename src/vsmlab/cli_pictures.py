@@ -118,7 +118,7 @@ def _cmd_draw(args):
 
 def register(sub):
     """Add the ``map`` and ``draw`` sub-commands to an argparse sub-parsers object."""
-    from .plotting import QUANTITIES
+    from .metrics import MAP_QUANTITIES as QUANTITIES  # not from plotting: Matplotlib is slow to import
 
     p = sub.add_parser("map", help="heat map of a stiffness quantity over the workspace (PNG, SVG or PDF)",
                        description="Heat map of a quantity over the workspace of one kinematic solution, with "

@@ -20,7 +20,10 @@ from .mechanism import Mechanism, parse_solution
 from .optimisation import StiffnessRange, stiffness_range
 from .workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
 
-__all__ = ["WssmResult", "wssm", "stiffness_table", "TableRow", "StiffnessTable"]
+#: Per-point quantities that maps show: minimised / maximised ``ln det K_x``, ``sv``, condition index.
+MAP_QUANTITIES = ("lndet-min", "lndet-max", "sv", "condition")
+
+__all__ = ["MAP_QUANTITIES", "WssmResult", "wssm", "stiffness_table", "TableRow", "StiffnessTable"]
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog, minimize
 
 from .errors import OptionError
 from .joints import VIA
@@ -353,6 +352,7 @@ def _extreme(mech, config, space, u, lam, hessians):
 # general path
 # --------------------------------------------------------------------------------------------------
 def _general(config, space, hessians, starts, rng, progress):
+    from scipy.optimize import minimize  # imported here: SciPy's optimiser costs 0.7 s at start-up
     mech = config.mechanism
     N, p = config.A.shape[:2]
     d = space.dim
@@ -451,6 +451,7 @@ def _diverse_best(U, cost, k, separation):
 
 def _chebyshev_centre(B, t0, caps):
     """A point deep inside ``{u : |t0 + B u| <= caps}``, or None when the set is empty (linprog)."""
+    from scipy.optimize import linprog
     p, d = B.shape
     # maximise s subject to  B u + s <= caps - t0  and  -B u + s <= caps + t0
     A_ub = np.block([[B, np.ones((p, 1))], [-B, np.ones((p, 1))]])

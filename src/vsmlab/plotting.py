@@ -35,6 +35,7 @@ from .errors import EmptyWorkspaceError, InputError, OptionError
 from .joints import SEA, VIA
 from .kinematics import as_poses, configure, leg_forward_kinematics
 from .mechanism import Mechanism, parse_solution, symmetric_bases
+from .metrics import MAP_QUANTITIES
 from .optimisation import StiffnessRange, stiffness_range
 from .stiffness import eig_2x2
 from .workspace import DEFAULT_RESOLUTION, Workspace, check_resolution, workspace
@@ -46,7 +47,7 @@ __all__ = [
 ]
 
 #: Quantities that :func:`map_quantity` can map.
-QUANTITIES = ("lndet-min", "lndet-max", "sv", "condition")
+QUANTITIES = MAP_QUANTITIES
 #: Colour-bar labels of the quantities.
 QUANTITY_LABELS = {
     "lndet-min": r"minimised $\ln\det K_x$",
