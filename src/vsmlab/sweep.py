@@ -443,8 +443,13 @@ def _client_for(scheduler, n_workers):
     n = int(n_workers) if n_workers else (os.cpu_count() or 1)
     if n < 1:
         raise OptionError(f"n_workers={n_workers!r} must be a positive integer")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR, preload=["vsmlab.sweep"])
+    import dask
+    # Dask starts workers with MALLOC_TRIM_THRESHOLD_=65536, which returns memory to the OS after every
+    # large temporary; for these NumPy-heavy rows that made a worker about 40 % slower than the same code
+    # in-process (4R^RR, N = 201).  Our own workers keep glibc's default.
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR, preload=["vsmlab.sweep"])
     return Client(cluster), cluster, f"LocalCluster({n} workers)", True
 
 
