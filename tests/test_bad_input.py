@@ -140,7 +140,7 @@ CLI_CASES = [
     ("pose-letters", ["point", "4R^RR", "--at", "x,y"], 2, "must be 2 comma-separated numbers"),
     ("pose-missing", ["point", "4R^RR"], 2, "--at"),
     # loads
-    ("load-beyond-capacity", ["point", "4R^RR", "--at", "0,0", "--load", "1e6,0"], 1, "beyond what the springs"),
+    ("load-beyond-capacity", ["point", "4R^RR", "--at", "0,0", "--load", "1e6,0"], 1, "capacity (leg1.base 31.0063"),
     ("load-beyond-capacity-via", ["point", "2R^2RR", "--at", "0,0.4", "--load", "0,-1e4"], 1, "beyond"),
     ("load-nan", ["point", "4R^RR", "--at", "0,0", "--load", "nan,0"], 2, "--load 'nan,0' must be finite"),
     ("load-three-numbers", ["point", "4R^RR", "--at", "0,0", "--load", "1,2,3"], 2, "got 3"),

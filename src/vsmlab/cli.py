@@ -258,9 +258,11 @@ def _cmd_point(args):
                           progress=True)
     if not res.feasible[0]:
         from .errors import LoadCapacityError
+        caps = ", ".join(f"{c.label} {c.joint.torque_capacity():.6g}" for c in mech.actuated)
         raise LoadCapacityError(
             f"load {list(load)} at pose {list(x)} is beyond what the springs can balance within "
-            "|gamma| <= gamma_max")
+            f"|gamma| <= gamma_max: no preload keeps every joint torque within its capacity ({caps}); "
+            "reduce the load or choose another pose")
     labels = mech.spring_labels
     coords = [c.label for c in mech.actuated]
     data = {"design": mech.name, "solution": list(sol), "x": list(x),
