@@ -603,3 +603,17 @@ def test_singular_poses_are_filtered_not_nan():
     ws = workspace(mech, (1, 1), resolution=41)
     assert np.all(ws.config.condition >= 1e-4)
     assert np.all(np.isfinite(wssm(mech, (1, 1), resolution=41).sv))
+
+
+@pytest.mark.parametrize("load, geometric", [(None, False), ((10.0, 0.0), True), ((1e6, 0.0), False)])
+def test_every_workspace_point_is_accounted_for(load, geometric):
+    """No silent NaN in wssm: every point is averaged, infeasible (load beyond capacity) or undefined
+    (an extreme K_x not positive definite, with the geometric term)."""
+    w = wssm(design("3R^RR"), (1, 1, 1), resolution=15, load=load, geometric=geometric)
+    finite = int(np.sum(w.range.feasible & np.isfinite(w.sv)))
+    assert finite + w.infeasible + w.undefined == w.points > 0
+    assert (w.wssm is None) == (finite == 0)
+    if w.wssm is not None:
+        assert w.wssm == pytest.approx(float(np.mean(w.sv[np.isfinite(w.sv)])))
+    if load is None:
+        assert w.undefined == 0 and w.infeasible == 0

@@ -45,6 +45,9 @@ class WssmResult:
         Per-point minimum and maximum stiffness.
     infeasible : int
         Points where the springs cannot balance the load (excluded from the mean).
+    undefined : int
+        Feasible points where ``sv`` is not finite because an extreme ``K_x`` is not positive definite
+        (possible with the geometric term); excluded from the mean and counted here, never silent.
     """
 
     mechanism: Mechanism
@@ -55,6 +58,7 @@ class WssmResult:
     workspace: Workspace = field(repr=False)
     range: StiffnessRange = field(repr=False)
     infeasible: int = 0
+    undefined: int = 0
 
     @property
     def sv(self) -> np.ndarray:
@@ -91,7 +95,8 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
     rng = stiffness_range(ws.config, load=load, space=space, geometric=geometric, method=method, progress=progress)
     ok = rng.feasible & np.isfinite(rng.sv)
     value = float(np.mean(rng.sv[ok])) if np.any(ok) else None
-    return WssmResult(mechanism, sol, value, ws.n_points, ws.area, ws, rng, int(np.sum(~rng.feasible)))
+    return WssmResult(mechanism, sol, value, ws.n_points, ws.area, ws, rng, int(np.sum(~rng.feasible)),
+                      int(np.sum(rng.feasible & ~np.isfinite(rng.sv))))
 
 
 @dataclass(frozen=True)
