@@ -279,6 +279,8 @@ def parse_solution(solution, n_legs: int) -> tuple:
             raise SolutionError(f"solution {solution!r} must be a sequence of 1s and 2s") from None
     out = []
     for p in parts:
+        if isinstance(p, (bool, np.bool_)):
+            raise SolutionError(f"solution {solution!r}: entry {p!r} must be 1 or 2 (elbow solution of a leg)")
         try:
             v = int(p)
             ok = float(p) == v

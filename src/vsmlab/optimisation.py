@@ -494,7 +494,15 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     Returns
     -------
     StiffnessRange
+
+    Notes
+    -----
+    With the geometric term a preload can make ``K_x`` indefinite (the internal forces destabilise the
+    mechanism).  The minimum then reports ``ln det = -inf`` (and ``sv = inf``): the stiffness can be driven to
+    zero and past it, which is the honest answer, not a failed optimisation.
     """
+    if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 1:
+        raise OptionError(f"starts={starts!r} must be a positive integer (starts per pose of the general path)")
     if method not in METHODS:
         raise OptionError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
     mech = config.mechanism
