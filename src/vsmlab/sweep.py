@@ -668,7 +668,7 @@ def plot_sweep(result: SweepResult, *, title: str | None = None):
     ax.set_ylabel("wssm")
     ax.set_title("Pareto front: wssm against area", fontsize=10)
     if designs:
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)  # keeps the points visible
     es = sorted({r.e for r in result.rows})
     fig.suptitle(title or (f"sweep, N = {result.resolution}, preload space {result.space}, "
                            f"e = {', '.join(f'{v:.3g}' for v in es)}"), fontsize=11)
