@@ -1,15 +1,32 @@
-"""vsmlab: stiffness analysis and design of planar variable stiffness mechanisms."""
+"""vsmlab: stiffness analysis and design of planar variable stiffness mechanisms.
+
+The main entry points, from what a mechanism is to what it can do:
+
+- :func:`design` (the paper's six designs) or :class:`Mechanism` / :class:`Leg` (your own), or
+  :func:`load_mechanism` (a TOML file);
+- :func:`configure`: inverse kinematics and Jacobians at a batch of poses;
+- :func:`cartesian_stiffness`: ``K_x = A^T K_q A`` (plus the optional geometric term);
+- :func:`stiffness_range`: the minimum and maximum ``ln det K_x`` the preload can reach at each pose;
+- :func:`wssm`, :func:`stiffness_table`: the paper's stiffness variation metric and its Table 1;
+- :func:`sweep`: ``wssm`` and workspace area over grids of geometries, on Dask.
+
+(``vsmlab.sweep`` is the function; its module stays importable as ``from vsmlab.sweep import ...``.)
+"""
 
 from importlib.metadata import PackageNotFoundError, version as _version
 
 from .designs import DESIGN_IDS, PAPER_GEOMETRIES, design
 from .errors import VsmlabError
+from .files import dump_mechanism, load_mechanism
 from .joints import SEA, VIA, Passive
 from .kinematics import Configuration, configure
 from .mechanism import Leg, Mechanism, solutions, symmetric_bases
-from .springs import (CubicSpring, ExponentialSpring, LinearSpring, SineCubicSpring, SpringLaw,
+from .metrics import StiffnessTable, WssmResult, stiffness_table, wssm
+from .optimisation import StiffnessExtreme, StiffnessRange, stiffness_range
+from .springs import (CubicSpring, ExponentialSpring, LinearSpring, MeasuredSpring, SineCubicSpring, SpringLaw,
                       paper_spring)
 from .stiffness import cartesian_stiffness
+from .sweep import sweep
 from .workspace import Workspace, workspace
 
 try:
@@ -18,8 +35,9 @@ except PackageNotFoundError:  # running from a source tree without installation
     __version__ = "0.0.0+unknown"
 
 __all__ = [
-    "DESIGN_IDS", "PAPER_GEOMETRIES", "design", "VsmlabError", "SEA", "VIA", "Passive", "Configuration",
-    "configure", "Leg", "Mechanism", "solutions", "symmetric_bases", "CubicSpring", "ExponentialSpring",
-    "LinearSpring", "SineCubicSpring", "SpringLaw", "paper_spring", "cartesian_stiffness", "Workspace",
-    "workspace", "__version__",
+    "DESIGN_IDS", "PAPER_GEOMETRIES", "design", "VsmlabError", "dump_mechanism", "load_mechanism", "SEA", "VIA",
+    "Passive", "Configuration", "configure", "Leg", "Mechanism", "solutions", "symmetric_bases", "StiffnessTable",
+    "WssmResult", "stiffness_table", "wssm", "StiffnessExtreme", "StiffnessRange", "stiffness_range",
+    "CubicSpring", "ExponentialSpring", "LinearSpring", "MeasuredSpring", "SineCubicSpring", "SpringLaw",
+    "paper_spring", "cartesian_stiffness", "sweep", "Workspace", "workspace", "__version__",
 ]

@@ -352,16 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _register_extensions(sub):
-    """Sub-commands that live in their own modules (pictures, report, sweeps)."""
-    import importlib
-    for module in ("vsmlab.cli_pictures", "vsmlab.cli_report", "vsmlab.cli_sweep"):
-        try:
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name != module:
-                raise
-            continue
-        mod.register(sub)
+    """Sub-commands that live in their own modules: pictures (map, draw), the report, sweeps."""
+    from . import cli_pictures, cli_report, cli_sweep
+    for module in (cli_pictures, cli_report, cli_sweep):
+        module.register(sub)
 
 
 def main(argv=None) -> int:
