@@ -297,8 +297,53 @@ class Configuration:
             self.condition[mask], self.valid[mask], self.condition_cutoff)
 
 
+@dataclass(frozen=True)
+class LegSolutions:
+    """Both elbow solutions of every leg at a batch of poses, to share between kinematic solutions.
+
+    Attributes
+    ----------
+    x : ndarray, shape (N, 2)
+    theta, phi : ndarray, shape (2, N, n)
+        Index 0 is elbow solution 1, index 1 is elbow solution 2.
+    reachable : ndarray of bool, shape (N, n)
+    jacobian, inverse : ndarray, shape (2, N, n, 2, 2)
+    """
+
+    x: np.ndarray
+    theta: np.ndarray
+    phi: np.ndarray
+    reachable: np.ndarray
+    jacobian: np.ndarray
+    inverse: np.ndarray
+
+    def select(self, solution):
+        """Joint angles, Jacobians and their inverses of one kinematic solution, each (N, n, ...)."""
+        pick = np.asarray(solution) - 1  # (n,): which elbow of each leg
+        legs = np.arange(pick.size)
+        return (self.theta[pick, :, legs].T, self.phi[pick, :, legs].T,
+                np.moveaxis(self.jacobian[pick, :, legs], 0, 1), np.moveaxis(self.inverse[pick, :, legs], 0, 1))
+
+
+def solve_legs(mechanism: Mechanism, x) -> LegSolutions:
+    """Inverse kinematics and leg Jacobians of both elbow solutions of every leg (see :class:`LegSolutions`).
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+    x : array-like, shape (N, 2)
+    """
+    x = as_poses(x).reshape(-1, 2)
+    bases, r, l = mechanism.bases, mechanism.r, mechanism.l
+    elbow = np.array([1, 2])[:, None, None]
+    theta, phi, reach = leg_inverse_kinematics(bases[None, None], r[None, None], l[None, None],
+                                               x[None, :, None, :], elbow)
+    J = leg_jacobian(r[None, None], l[None, None], theta, phi)
+    return LegSolutions(x, theta, phi, reach[0], J, inverse_2x2(J))
+
+
 def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CONDITION_CUTOFF,
-              strict: bool = False) -> Configuration:
+              strict: bool = False, legs: LegSolutions | None = None) -> Configuration:
     """Solve inverse kinematics and compute the Jacobians of a mechanism at a batch of poses.
 
     Parameters
@@ -325,9 +370,17 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
         With ``strict``, when the condition index is below the cut-off.
     EmptyWorkspaceError
         With ``strict``, when two legs can never meet (:func:`disjoint_legs`), whatever the pose.
+
+    Other Parameters
+    ----------------
+    legs : LegSolutions, optional
+        Both elbow solutions at the same poses (:func:`solve_legs`), so that the inverse kinematics of the
+        2^n kinematic solutions is solved once; ``x`` must be ``legs.x``.
     """
     sol = parse_solution(solution, mechanism.n_legs)
     x = as_poses(x).reshape(-1, 2)
+    if legs is not None and legs.x.shape != x.shape:
+        raise InputError("configure: legs were solved at other poses than x")
     try:
         cutoff_ok = 0.0 <= float(condition_cutoff) < 1.0  # False for NaN
     except (TypeError, ValueError):
@@ -336,10 +389,14 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
         raise InputError(f"condition_cutoff={condition_cutoff!r} must be a number in [0, 1) (default "
                          f"{CONDITION_CUTOFF:g}); the condition index lies in [0, 1]")
     bases, r, l = mechanism.bases, mechanism.r, mechanism.l
-    elbow = np.asarray(sol)
-    theta, phi, reach = leg_inverse_kinematics(bases[None], r[None], l[None], x[:, None, :], elbow[None])
-    J = leg_jacobian(r[None], l[None], theta, phi)
-    Jinv = inverse_2x2(J)
+    if legs is None:
+        elbow = np.asarray(sol)
+        theta, phi, reach = leg_inverse_kinematics(bases[None], r[None], l[None], x[:, None, :], elbow[None])
+        J = leg_jacobian(r[None], l[None], theta, phi)
+        Jinv = inverse_2x2(J)
+    else:
+        theta, phi, J, Jinv = legs.select(sol)
+        reach = legs.reachable
     A = np.stack([Jinv[:, c.leg, c.joint_index, :] for c in mechanism.actuated], axis=1)
     cond = np.where(np.all(reach, axis=1), condition_index(A), 0.0)
     valid = np.all(reach, axis=1) & (cond >= condition_cutoff)

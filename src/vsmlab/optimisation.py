@@ -39,7 +39,8 @@ METHODS = ("auto", "exact", "general")
 #: refined locally (3 do not: 5e-4 below it); 7 keeps a margin.
 EDGE_SAMPLES = 7
 #: Illinois (regula falsi) iterations on the slope of ``det K`` in an interval that holds a local maximum.
-REFINE_ITERATIONS = 12
+#: Over the 2-D cells of Table 1, 4 iterations come within 1e-11 and 5 within 1e-14 of 40; 8 keeps a margin.
+REFINE_ITERATIONS = 8
 #: Relative slack on the torque bounds when checking feasibility of a candidate.
 BOUND_RTOL = 1e-9
 
@@ -341,6 +342,15 @@ def _congruence(A, k):
     return K
 
 
+def _unloaded_minimum(mech, config, d):
+    """The minimum of the exact path: no preload, no co-contraction, every spring at zero deflection."""
+    N = config.n_poses
+    k0 = np.array([c.joint.n_springs * float(c.joint.spring.stiffness(0.0)) for c in mech.actuated])
+    K = _congruence(config.A, np.broadcast_to(k0, (N, 1, k0.size)))[:, 0]
+    return StiffnessExtreme(lndet_2x2(K), K, np.zeros((N, mech.p)), np.zeros((N, len(mech.spring_labels))),
+                            np.zeros((N, d)), np.zeros((N, 2)))
+
+
 def _extreme(mech, config, space, u, lam, hessians):
     tau, gamma, K, ld = _evaluate(mech, config.A, space.basis, space.particular, u[:, None], lam[:, None], hessians)
     tau, gamma, K, ld = tau[:, 0], gamma[:, 0], K[:, 0], ld[:, 0]
@@ -521,22 +531,20 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     hessians = actuated_hessians(sub) if geometric else None
     if use_exact:
         u_min, u_max = _exact(sub, sub_space)
-        lam_min = np.zeros((sub.n_poses, nv))
-        lam_min_mid = np.full((sub.n_poses, nv), 0.5)  # zero co-contraction holds zero torque at mid-interval
-        lam_max = np.ones((sub.n_poses, nv))
-        lam_min = lam_min_mid if nv else lam_min
         feas = np.ones(sub.n_poses, dtype=bool)
+        # zero preload, zero co-contraction: every spring undeflected (no spring inverse needed)
+        minimum = _unloaded_minimum(mech, sub, d)
+        # the maximum co-contracts every VIA fully (lam = 1: both springs at gamma_max)
+        maximum = _extreme(mech, sub, sub_space, u_max, np.ones((sub.n_poses, nv)), hessians)
     else:
         rng = np.random.default_rng(seed)
-        feas, res = _general(sub, sub_space, hessians, max(1, int(starts)), rng, progress)
-        u_min, lam_min = res["min"]
-        u_max, lam_max = res["max"]
-    extremes = []
-    for u, lam in ((u_min, lam_min), (u_max, lam_max)):
-        u = np.where(feas[:, None], u, 0.0)
-        lam = np.where(feas[:, None], lam, 0.5)
-        e = _extreme(mech, sub, sub_space, u, lam, hessians)
-        extremes.append(_scatter(e, valid & _expand(valid, feas), valid, N))
+        feas, res = _general(sub, sub_space, hessians, int(starts), rng, progress)
+        minimum, maximum = (
+            _extreme(mech, sub, sub_space, np.where(feas[:, None], u, 0.0), np.where(feas[:, None], lam, 0.5),
+                     hessians)
+            for u, lam in (res["min"], res["max"]))
+    keep = valid & _expand(valid, feas)
+    extremes = [_scatter(e, keep, valid, N) for e in (minimum, maximum)]
     feasible = _expand(valid, feas)
     return StiffnessRange(config.x, config.solution, sp.kind, f, bool(geometric),
                           "exact" if use_exact else "general", feasible, extremes[0], extremes[1])

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import EmptyWorkspaceError, ResolutionError
-from .kinematics import CONDITION_CUTOFF, Configuration, configure
+from .kinematics import CONDITION_CUTOFF, Configuration, LegSolutions, configure, solve_legs
 from .mechanism import Mechanism, parse_solution
 
 __all__ = ["Workspace", "workspace", "Grid", "reachable_grid", "grid_axes", "check_resolution", "MIN_RESOLUTION", "MAX_RESOLUTION",
@@ -150,12 +150,15 @@ class Grid:
         Row-major: ``points[iy * R + ix] = (xs[ix], ys[iy])``.
     reachable : ndarray of bool, shape (R * R,)
         ``|r_i - l_i| <= |x - B_i| <= r_i + l_i`` for every leg (the same for every kinematic solution).
+    legs : LegSolutions
+        Both elbow solutions of every leg at the reachable points, shared by all kinematic solutions.
     """
 
     xs: np.ndarray
     ys: np.ndarray
     points: np.ndarray
     reachable: np.ndarray
+    legs: LegSolutions
 
 
 def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION) -> Grid:
@@ -169,7 +172,7 @@ def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION) -
     for (bx, by), a, b in zip(mechanism.bases, lo, hi):  # a loop over legs, not points
         d2 = (pts[:, 0] - bx) ** 2 + (pts[:, 1] - by) ** 2
         near &= (d2 >= a * a) & (d2 <= b * b)
-    return Grid(xs, ys, pts, near)
+    return Grid(xs, ys, pts, near, solve_legs(mechanism, pts[near]))
 
 
 def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTION, *,
@@ -195,7 +198,7 @@ def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTI
         grid = reachable_grid(mechanism, resolution)
     xs, ys = grid.xs, grid.ys
     # Jacobians are only computed where every leg reaches
-    cfg = configure(mechanism, grid.points[grid.reachable], sol, condition_cutoff=condition_cutoff)
+    cfg = configure(mechanism, grid.legs.x, sol, condition_cutoff=condition_cutoff, legs=grid.legs)
     keep = np.flatnonzero(grid.reachable)[cfg.valid]
     mask = np.zeros(grid.points.shape[0], dtype=bool)
     mask[keep] = True
