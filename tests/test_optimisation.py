@@ -211,3 +211,31 @@ def test_four_dimensional_preload_space_general_path():
     assert res.method == "general" and res.minimum.preload.shape == (cfg.n_poses, 4)
     np.testing.assert_allclose(res.minimum.preload, 0.0, atol=1e-5)
     assert np.all(res.sv > 0.5)
+
+
+def test_exact_path_with_different_springs_per_joint():
+    """Two laws in one mechanism: the exact path evaluates each joint with its own law (spring groups)."""
+    base = design("4R^RR", 0.4, 0.4, 0.5)
+    laws = [SineCubicSpring(), CubicSpring(k1=3.0, k3=2.0, gamma_max=2.5)]
+    legs = tuple(Leg(leg.base, leg.r, leg.l, SEA(laws[i % 2]), Passive()) for i, leg in enumerate(base.legs))
+    mech = Mechanism(legs, "4R^RR, two laws")
+    cfg = _workspace_poses(mech, (2, 1, 2, 1), 6, np.random.default_rng(10), resolution=101)
+    a = stiffness_range(cfg, method="exact")
+    b = stiffness_range(cfg, method="general")
+    np.testing.assert_allclose(b.maximum.lndet, a.maximum.lndet, atol=1e-6)
+    np.testing.assert_allclose(b.minimum.lndet, a.minimum.lndet, atol=1e-6)
+    scan, *_ = _boundary_scan_laws(cfg, laws, 720)
+    assert np.all(scan <= a.maximum.lndet + 1e-9)
+
+
+def _boundary_scan_laws(cfg, laws, n_rays):
+    sp = preload_space(cfg)
+    springs = [c.joint.spring for c in cfg.mechanism.actuated]
+    caps = np.array([s.torque_max for s in springs])
+    pairs, m2 = pair_minors(cfg.A)
+    ang = np.linspace(0.0, 2 * np.pi, n_rays, endpoint=False)
+    dirs = np.stack([np.cos(ang), np.sin(ang)], -1)
+    tau = np.einsum("npd,sd->nsp", sp.basis, dirs)
+    tau *= (1.0 / np.max(np.abs(tau) / caps, axis=-1))[..., None]
+    k = np.stack([s.stiffness(s.inverse(tau[..., i], clip=True)) for i, s in enumerate(springs)], axis=-1)
+    return np.log(det_congruence(m2, k, pairs)).max(axis=1), None

@@ -242,17 +242,62 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
     u0, direction = u0[pose, j], direction[pose, j]  # (E, 2)
     tau0 = np.einsum("epd,ed->ep", basis[pose], u0)  # torques along an edge: tau0 + t * dtau, (E, p)
     dtau = np.einsum("epd,ed->ep", basis[pose], direction)
-    m2e = m2[pose]  # (E, P)
+    # On edge j joint j holds its full torque: its stiffness is the constant kappa(cap_j) and it drops out of
+    # the search.  Only the other p - 1 joints are evaluated; the minors are split into the pairs among
+    # them and the pairs with joint j:  det = sum_{a<b} k_a k_b m_ab^2 + k_j sum_a k_a m_aj^2.
+    others = np.array([[i for i in range(p) if i != jj] for jj in range(p)], dtype=np.intp)  # (p, p - 1)
+    q_of = {pair: q for q, pair in enumerate(pairs)}
+    sub_pairs = [(a, b) for a in range(p - 1) for b in range(a + 1, p - 1)]
+    sub_q = np.array([[q_of[tuple(sorted((o[a], o[b])))] for a, b in sub_pairs] for o in others], dtype=np.intp)
+    cross_q = np.array([[q_of[tuple(sorted((o[a], jj)))] for a in range(p - 1)] for jj, o in enumerate(others)],
+                       dtype=np.intp)
+    cols = others[j]  # (E, p - 1)
+    tau0 = np.take_along_axis(tau0, cols, axis=1)
+    dtau = np.take_along_axis(dtau, cols, axis=1)
+    m2e = m2[pose]
+    m2_sub = np.take_along_axis(m2e, sub_q[j], axis=1)  # (E, P')
+    m2_cross = np.take_along_axis(m2e, cross_q[j], axis=1)  # (E, p - 1)
+    k_cap = np.array([float(c.joint.spring.stiffness(c.joint.spring.gamma_max)) for c in mech.actuated])[j]
+    spring_of = np.empty(p, dtype=np.intp)
+    for g, (_, gcols) in enumerate(groups):
+        spring_of[gcols] = g
+    col_group = spring_of[cols]  # (E, p - 1)
+
+    def stiffness(e, tau):
+        """kappa and d kappa / d tau of the p - 1 free joints of edges e, tau shape (C, [S,] p - 1)."""
+        if len(groups) == 1:
+            return groups[0][0](tau)
+        k = np.empty_like(tau)
+        dk = np.empty_like(tau)
+        g_of = col_group[e] if tau.ndim == 2 else col_group[e][:, None, :]
+        for g, (table, _) in enumerate(groups):
+            m = np.broadcast_to(g_of == g, tau.shape)
+            k[m], dk[m] = table(tau[m])
+        return k, dk
+
+    def det_and_slope(e, k, dk):
+        """det K and its rate along the edge from the free joints' k and rates dk, shape (C, [S,] p - 1)."""
+        ms, mc, kc = m2_sub[e], m2_cross[e], k_cap[e]
+        if k.ndim == 3:
+            ms, mc, kc = ms[:, None, :], mc[:, None, :], kc[:, None]
+        D = kc * np.sum(k * mc, axis=-1)
+        dD = kc * np.sum(dk * mc, axis=-1) if dk is not None else None
+        for q, (a, b) in enumerate(sub_pairs):
+            D = D + k[..., a] * k[..., b] * ms[..., q]
+            if dk is not None:
+                dD = dD + (dk[..., a] * k[..., b] + k[..., a] * dk[..., b]) * ms[..., q]
+        return D, dD
 
     def slope_and_det(e, t):
         """det K and its derivative along the edge at parameter t, for edges e; shapes (C,)."""
-        k, dk = _table_state(groups, tau0[e] + t[:, None] * dtau[e])
-        return _det_and_slope(m2e[e], pairs, k, dk * dtau[e])
+        k, dk = stiffness(e, tau0[e] + t[:, None] * dtau[e])
+        return det_and_slope(e, k, dk * dtau[e])
 
     S = EDGE_SAMPLES
+    every = np.arange(pose.size)
     t = tlo[:, None] + (thi - tlo)[:, None] * np.linspace(0.0, 1.0, S)  # (E, S)
-    k, dk = _table_state(groups, tau0[:, None, :] + t[..., None] * dtau[:, None, :])  # (E, S, p)
-    D, dD = _det_and_slope(m2e, pairs, k, dk * dtau[:, None, :])  # (E, S)
+    k, dk = stiffness(every, tau0[:, None, :] + t[..., None] * dtau[:, None, :])  # (E, S, p - 1)
+    D, dD = det_and_slope(every, k, dk * dtau[:, None, :])  # (E, S)
 
     # best sample of every pose: the sample's det, edge and parameter
     s_best = np.argmax(D, axis=1)
@@ -264,7 +309,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
 
     # intervals that hold a local maximum and whose upper bound beats the best sample of their pose
     rise = (dD[:, :-1] > 0) & (dD[:, 1:] <= 0)
-    ub = det_congruence(m2e, np.maximum(k[:, :-1, :], k[:, 1:, :]), pairs)  # (E, S - 1)
+    ub = det_and_slope(every, np.maximum(k[:, :-1, :], k[:, 1:, :]), None)[0]  # (E, S - 1)
     e_idx, s_idx = np.nonzero(rise & (ub > best_D[pose][:, None] * (1.0 + 1e-14)))
     if e_idx.size:
         left, right = t[e_idx, s_idx], t[e_idx, s_idx + 1]
