@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .joints import VIA
 from .mechanism import Mechanism
 
 __all__ = [
@@ -140,6 +139,14 @@ def _split(mech: Mechanism, deflections):
         col += n
 
 
+def _per_joint(mech: Mechanism, deflections, quantity: str):
+    """``joint.torque`` or ``joint.stiffness`` of every actuated joint from its springs' deflections
+    (one argument for an SEA, two for a VIA), stacked to shape (..., p)."""
+    g = np.asarray(deflections, dtype=float)
+    return np.stack([getattr(joint, quantity)(*np.moveaxis(cols, -1, 0)) for _, joint, cols in _split(mech, g)],
+                    axis=-1)
+
+
 def joint_torque(mech: Mechanism, deflections):
     """Net joint torques of the actuated coordinates from the spring deflections.
 
@@ -153,11 +160,7 @@ def joint_torque(mech: Mechanism, deflections):
     -------
     tau : ndarray, shape (..., p)
     """
-    g = np.asarray(deflections, dtype=float)
-    out = []
-    for _, joint, cols in _split(mech, g):
-        out.append(joint.torque(cols[..., 0], cols[..., 1]) if isinstance(joint, VIA) else joint.torque(cols[..., 0]))
-    return np.stack(out, axis=-1)
+    return _per_joint(mech, deflections, "torque")
 
 
 def joint_stiffness(mech: Mechanism, deflections):
@@ -172,12 +175,7 @@ def joint_stiffness(mech: Mechanism, deflections):
     -------
     k : ndarray, shape (..., p)
     """
-    g = np.asarray(deflections, dtype=float)
-    out = []
-    for _, joint, cols in _split(mech, g):
-        out.append(joint.stiffness(cols[..., 0], cols[..., 1]) if isinstance(joint, VIA)
-                   else joint.stiffness(cols[..., 0]))
-    return np.stack(out, axis=-1)
+    return _per_joint(mech, deflections, "stiffness")
 
 
 def spring_energy(mech: Mechanism, deflections):
