@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
-import importlib.util
 import json
 import math
 import os
@@ -65,15 +64,8 @@ SPACES = ("consistent", "paper")
 GOALS = {"table_consistent_both_s": 1.0, "per_pose_ratio": 1000.0}
 
 
-def _load_baseline():
-    spec = importlib.util.spec_from_file_location("vsmlab_bench_baseline", HERE / "baseline.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-baseline = _load_baseline()
+sys.path.insert(0, str(HERE))  # bench/ is a folder of scripts, not a package
+import baseline  # noqa: E402
 
 
 # --------------------------------------------------------------------------------------------------

@@ -22,15 +22,8 @@ BENCH = Path(__file__).resolve().parents[1] / "bench"
 TOL = 1e-6
 
 
-def _baseline():
-    spec = importlib.util.spec_from_file_location("vsmlab_bench_baseline", BENCH / "baseline.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-baseline = _baseline()
+sys.path.insert(0, str(BENCH))  # bench/ is a folder of scripts, not a package
+import baseline  # noqa: E402
 
 
 @pytest.mark.parametrize("design_id,geometry", [("3R^RR", (0.5, 0.25, 0.5)), ("4R^RR", (0.5, 0.25, 0.5)),
