@@ -102,3 +102,20 @@ def test_point_text_with_load_and_geometric_term(capsys):
 def test_point_paper_space_reports_residual_force(capsys):
     code, out, _ = run(capsys, "point", "2R^R^R", "--at", "0.0,0.1", "--preload-space", "paper")
     assert code == 0 and "residual end-effector force" in out
+
+
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_geometry_with_mechanism_file_is_an_error(capsys):
+    code, out, err = run(capsys, "point", "--mechanism", str(EXAMPLES / "3RhRR.toml"), "--geometry", "0.4,0.4,0.5",
+                         "--at", "0,0.05")
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "--geometry sets the lengths of a paper design" in err
+
+
+def test_table_of_mechanism_files_has_no_design_geometry_in_its_title(capsys):
+    code, out, _ = run(capsys, "table", "--mechanism", str(EXAMPLES / "3RhRR.toml"), "--resolution", "31")
+    assert code == 0
+    assert out.splitlines()[0].startswith("wssm by design and kinematic solution: mechanism files, N=31")
+    assert "r=0.5" not in out.splitlines()[0]

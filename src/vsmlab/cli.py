@@ -25,7 +25,10 @@ from .errors import FileFormatError, OptionError, VsmlabError
 from .mechanism import parse_solution, solutions
 from .preload import PRELOAD_SPACES
 
-__all__ = ["main", "atomic_write", "build_parser"]
+__all__ = ["main", "atomic_write", "build_parser", "DEFAULT_GEOMETRY"]
+
+#: The paper's geometry A, the default of every --geometry option.
+DEFAULT_GEOMETRY = "0.5,0.25,0.5"
 
 
 # --------------------------------------------------------------------------------------------------
@@ -125,8 +128,9 @@ def _add_mechanism_args(p, with_design=True):
     if with_design:
         p.add_argument("design", nargs="?", help=f"design id, one of: {', '.join(DESIGN_IDS)}")
     p.add_argument("--mechanism", metavar="FILE.toml", help="a user-defined mechanism file instead of a design id")
-    p.add_argument("--geometry", metavar="R,L,E", default="0.5,0.25,0.5",
-                   help="link lengths r, l and base radius e of a paper design (default 0.5,0.25,0.5)")
+    p.add_argument("--geometry", metavar="R,L,E", default=None,
+                   help=f"link lengths r, l and base radius e of a paper design (default {DEFAULT_GEOMETRY}); "
+                   "a mechanism file sets its own")
 
 
 def _mechanism_from_args(args):
@@ -134,11 +138,14 @@ def _mechanism_from_args(args):
     if getattr(args, "mechanism", None):
         if getattr(args, "design", None):
             raise OptionError("give either a design id or --mechanism FILE, not both")
+        if getattr(args, "geometry", None) is not None:
+            raise OptionError("--geometry sets the lengths of a paper design; a --mechanism file has its own "
+                              "(edit the file, or scale it with vsmlab sweep --mechanism)")
         from .files import load_mechanism  # user-defined mechanism files
         return load_mechanism(args.mechanism)
     if not getattr(args, "design", None):
         raise OptionError(f"a design id is needed, one of: {', '.join(DESIGN_IDS)} (or --mechanism FILE)")
-    r, l, e = parse_geometry(args.geometry)
+    r, l, e = parse_geometry(args.geometry or DEFAULT_GEOMETRY)
     return design(args.design, r=r, l=l, e=e)
 
 
@@ -172,8 +179,11 @@ def _column_labels(n_max: int):
     return ["".join(str(s) for s in sol) for sol in solutions(n_max)]
 
 
-def format_table(table, fmt: str) -> str:
-    """Lay a :class:`~vsmlab.metrics.StiffnessTable` out as text, Markdown, CSV or JSON."""
+def format_table(table, fmt: str, *, show_geometry: bool = True) -> str:
+    """Lay a :class:`~vsmlab.metrics.StiffnessTable` out as text, Markdown, CSV or JSON.
+
+    ``show_geometry=False`` leaves the paper-design geometry out of the title (a table of mechanism files
+    only, whose lengths are their own)."""
     if fmt == "json":
         return json.dumps(table.as_dict(), indent=1) + "\n"
     if fmt == "csv":
@@ -190,7 +200,8 @@ def format_table(table, fmt: str) -> str:
     for row in table.rows:
         grid[row.design].append("empty" if row.wssm is None else f"{row.wssm:.3f}")
     r, l, e = table.geometry
-    title = (f"wssm by design and kinematic solution: r={r:g} l={l:g} e={e:g}, N={table.resolution}, "
+    where = f"r={r:g} l={l:g} e={e:g}, " if show_geometry else "mechanism files, "
+    title = (f"wssm by design and kinematic solution: {where}N={table.resolution}, "
              f"preload space {table.preload_space}")
     if fmt == "markdown":
         out = [f"**{title}** (solutions leg 1 first)", "",
@@ -239,7 +250,7 @@ def _cmd_table(args):
         n_empty = sum(len(s) for s in empty.values())
         print(f"vsmlab: warning: empty workspace (wssm null, 0 points) in {n_empty} of {len(table.rows)} "
               f"cells: {'; '.join(parts)}", file=sys.stderr)
-    _emit(format_table(table, args.format), args.output)
+    _emit(format_table(table, args.format, show_geometry=bool(designs)), args.output)
     return 0
 
 

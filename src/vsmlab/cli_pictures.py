@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from .cli import _add_mechanism_args, _mechanism_from_args, _solution_from_args, atomic_write, parse_pair
-from .cli import parse_geometry
+from .cli import DEFAULT_GEOMETRY, parse_geometry
 from .errors import OptionError
 from .preload import PRELOAD_SPACES
 
@@ -104,7 +104,7 @@ def _cmd_draw(args):
                                           ("--solution", args.solution), ("--at", args.at)) if given]
         if extra:
             raise OptionError(f"--{mode} draws a fixed sheet; do not give {' or '.join(extra)}")
-        r, l, e = parse_geometry(args.geometry)
+        r, l, e = parse_geometry(args.geometry or DEFAULT_GEOMETRY)
         fig = design_overview(r=r, l=l, e=e) if mode == "overview" else base_geometry_figure(e=e)
     else:
         at = parse_pair(args.at, "--at") if args.at else None
