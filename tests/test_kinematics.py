@@ -3,11 +3,10 @@
 import numpy as np
 import pytest
 
-import vsmlab
 from vsmlab.designs import DESIGN_IDS, design
 from vsmlab.kinematics import (actuated_hessians, condition_index, configure, constraint_jacobian,
-                               leg_forward_kinematics, leg_inverse_kinematics, leg_jacobian)
-from vsmlab.joints import SEA, VIA, Passive
+                               leg_forward_kinematics, leg_inverse_kinematics)
+from vsmlab.joints import SEA, Passive
 from vsmlab.mechanism import Leg, Mechanism, solutions, symmetric_bases
 from vsmlab.workspace import workspace
 

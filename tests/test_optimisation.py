@@ -178,8 +178,6 @@ def test_non_stiffening_law_uses_general_path_and_finds_interior_minimum():
     cfg = _workspace_poses(mech, (1, 1, 1), 4, np.random.default_rng(7), resolution=61)
     res = stiffness_range(cfg)
     assert res.method == "general"
-    zero = stiffness_range(cfg, method="general", starts=1)
-    sp = preload_space(cfg)
     pairs, m2 = pair_minors(cfg.A)
     s = mech.actuated[0].joint.spring
     ld0 = np.log(det_congruence(m2, np.full((cfg.n_poses, 3), s.stiffness(0.0)), pairs))

@@ -92,7 +92,7 @@ def random_feasible_deflections(cfg, space, rng, n):
     ``tau = tau_0 + N u`` inside the torque capacities, SEA deflection ``s^-1(tau)``, VIA co-contraction
     anywhere in its interval.  A third of the samples lie on the boundary of the feasible set."""
     mech = cfg.mechanism
-    N, p, d = cfg.n_poses, mech.p, space.dim
+    N, d = cfg.n_poses, space.dim
     caps = np.array([c.joint.torque_capacity() for c in mech.actuated])
     if d:
         w = rng.normal(size=(N, n, d))

@@ -15,13 +15,12 @@ import math
 import os
 import sys
 import tempfile
-import time
 
 import numpy as np
 
 from . import __version__
-from .designs import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, design
-from .errors import FileFormatError, OptionError, VsmlabError
+from .designs import DESIGN_IDS, DESIGNS, design
+from .errors import OptionError, VsmlabError
 from .mechanism import parse_solution, solutions
 from .preload import PRELOAD_SPACES
 

@@ -29,7 +29,7 @@ from .errors import OptionError
 from .joints import VIA
 from .kinematics import Configuration, actuated_hessians
 from .preload import PreloadSpace, as_load, net_force, preload_space
-from .stiffness import cartesian_stiffness, det_congruence, lndet_2x2, pair_minors
+from .stiffness import det_congruence, lndet_2x2, pair_minors
 
 __all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS"]
 
@@ -120,17 +120,6 @@ def _spring_groups(mech):
     return [(s, np.array(cols)) for s, cols in groups.items()]
 
 
-def _sea_state(groups, tau):
-    """Deflections and stiffnesses of SEA coordinates holding torques ``tau``, shape (..., p)."""
-    gamma = np.empty_like(tau)
-    k = np.empty_like(tau)
-    for spring, cols in groups:
-        g = spring.inverse(tau[..., cols], clip=True)
-        gamma[..., cols] = g
-        k[..., cols] = spring.stiffness(g)
-    return gamma, k
-
-
 def _caps(mech):
     return np.array([c.joint.torque_capacity() for c in mech.actuated])
 
@@ -191,18 +180,6 @@ def _table_state(groups, tau):
     for table, cols in groups:
         k[..., cols], dk[..., cols] = table(tau[..., cols])
     return k, dk
-
-
-def _det_and_slope(m2, pairs, k, dk):
-    """``D = det K`` and ``dD/dt`` from stiffnesses ``k`` and their rates ``dk`` along an edge, (N, ..., p)."""
-    m2 = m2.reshape(m2.shape[:1] + (1,) * (k.ndim - 2) + m2.shape[1:])
-    D = 0.0
-    dD = 0.0
-    for q, (i, j) in enumerate(pairs):
-        w = m2[..., q]
-        D = D + k[..., i] * k[..., j] * w
-        dD = dD + (dk[..., i] * k[..., j] + k[..., i] * dk[..., j]) * w
-    return D, dD
 
 
 def _exact_polygon_max(space, mech, groups, pairs, m2):
@@ -588,9 +565,8 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
             _extreme(mech, sub, sub_space, np.where(feas[:, None], u, 0.0), np.where(feas[:, None], lam, 0.5),
                      hessians)
             for u, lam in (res["min"], res["max"]))
-    keep = valid & _expand(valid, feas)
-    extremes = [_scatter(e, keep, valid, N) for e in (minimum, maximum)]
-    feasible = _expand(valid, feas)
+    feasible = _expand(valid, feas)  # valid and feasible
+    extremes = [_scatter(e, feasible, valid, N) for e in (minimum, maximum)]
     return StiffnessRange(config.x, config.solution, sp.kind, f, bool(geometric),
                           "exact" if use_exact else "general", feasible, extremes[0], extremes[1])
 

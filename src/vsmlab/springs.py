@@ -493,23 +493,53 @@ def spring_from_spec(spec: dict) -> SpringLaw:
 
 
 class _UniformHermite:
-    """A cubic Hermite interpolant with values ``y`` and slopes ``m`` on uniform nodes ``x`` (x[0] = 0)."""
+    """A cubic Hermite interpolant with values ``y`` and slopes ``m`` on uniform nodes ``x`` (x[0] = 0),
+    evaluated at ``0 <= a`` (clipped to the last node)."""
 
     def __init__(self, x, y, m):
         h = x[1] - x[0]
         y0, y1, m0, m1 = y[:-1], y[1:], h * m[:-1], h * m[1:]
-        self._coef = (y0, m0, 3.0 * (y1 - y0) - 2.0 * m0 - m1, 2.0 * (y0 - y1) + m0 + m1)
+        # coefficients of y(t) = c0 + c1 t + c2 t^2 + c3 t^3 on each interval, t in [0, 1], and the slope's
+        # 2 c2, 3 c3: separate contiguous arrays for np.take
+        c2 = 3.0 * (y1 - y0) - 2.0 * m0 - m1
+        c3 = 2.0 * (y0 - y1) + m0 + m1
+        self._coef = (y0, m0, c2, c3, 2.0 * c2, 3.0 * c3)
         self._inv_h = 1.0 / h
         self._last = x.size - 2
 
+    def _locate(self, a):
+        """Cell index and position in the cell, in [0, 1]; float arithmetic avoids slow int/float casts."""
+        t = np.asarray(a, dtype=float) * self._inv_h  # a new array, then worked on in place
+        np.minimum(t, self._last + 1.0, out=t)
+        cell = np.floor(t)
+        np.minimum(cell, float(self._last), out=cell)
+        t -= cell
+        return cell.astype(np.intp), t
+
     def __call__(self, a):
-        t = np.asarray(a, dtype=float) * self._inv_h
-        t = np.minimum(t, self._last + 1.0)
-        cell = np.minimum(np.floor(t), float(self._last))
-        t = t - cell
-        i = cell.astype(np.intp)
-        c0, c1, c2, c3 = self._coef
+        i, t = self._locate(a)
+        c0, c1, c2, c3 = self._coef[:4]
         return np.take(c0, i) + t * (np.take(c1, i) + t * (np.take(c2, i) + t * np.take(c3, i)))
+
+    def value_and_slope(self, a):
+        """Value and derivative at ``a``, Horner's scheme in place."""
+        i, t = self._locate(a)
+        c0, c1, c2, c3, c2x2, c3x3 = self._coef
+        y = np.take(c3, i)
+        y *= t
+        y += np.take(c2, i)
+        y *= t
+        c1i = np.take(c1, i)
+        y += c1i
+        y *= t
+        y += np.take(c0, i)
+        dy = np.take(c3x3, i)
+        dy *= t
+        dy += np.take(c2x2, i)
+        dy *= t
+        dy += c1i
+        dy *= self._inv_h
+        return y, dy
 
 
 class TorqueStiffnessTable:
@@ -526,21 +556,11 @@ class TorqueStiffnessTable:
     """
 
     def __init__(self, spring: SpringLaw, nodes: int = 4097):
-        tmax = spring.torque_max
-        tau = np.linspace(0.0, tmax, nodes)
+        self.torque_max = spring.torque_max
+        tau = np.linspace(0.0, self.torque_max, nodes)
         gamma = spring.inverse(tau, clip=True)
-        y = spring.stiffness(gamma)
-        m = spring.curvature(gamma) / y
-        h = tau[1] - tau[0]
-        y0, y1, m0, m1 = y[:-1], y[1:], h * m[:-1], h * m[1:]
-        # coefficients of y(t) = c0 + c1 t + c2 t^2 + c3 t^3 on each interval, t in [0, 1]
-        c2 = 3.0 * (y1 - y0) - 2.0 * m0 - m1
-        c3 = 2.0 * (y0 - y1) + m0 + m1
-        # value and (scaled) slope coefficients, kept as separate contiguous arrays for np.take
-        self._coef = (y0, m0, c2, c3, 2.0 * c2, 3.0 * c3)
-        self._inv_h = 1.0 / h
-        self._last = nodes - 2
-        self.torque_max = tmax
+        k = spring.stiffness(gamma)
+        self._table = _UniformHermite(tau, k, spring.curvature(gamma) / k)
 
     def __call__(self, tau):
         """``kappa(tau)`` and ``d kappa / d tau``.
@@ -554,28 +574,7 @@ class TorqueStiffnessTable:
         -------
         k, dk : ndarray, shape (...)
         """
-        t = np.abs(tau)
-        t *= self._inv_h
-        np.minimum(t, self._last + 1.0, out=t)
-        cell = np.floor(t)
-        np.minimum(cell, float(self._last), out=cell)
-        t -= cell  # position inside the cell, in [0, 1]; float arithmetic avoids slow int/float casts
-        i = cell.astype(np.intp)
-        c0, c1, c2, c3, c2x2, c3x3 = self._coef
-        k = np.take(c3, i)
-        k *= t
-        k += np.take(c2, i)
-        k *= t
-        c1i = np.take(c1, i)
-        k += c1i
-        k *= t
-        k += np.take(c0, i)
-        dk = np.take(c3x3, i)
-        dk *= t
-        dk += np.take(c2x2, i)
-        dk *= t
-        dk += c1i
-        dk *= self._inv_h
+        k, dk = self._table.value_and_slope(np.abs(tau))
         dk *= np.sign(tau)  # kappa is even, so its slope is odd (and 0 at tau = 0)
         return k, dk
 
