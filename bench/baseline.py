@@ -29,7 +29,7 @@ import scipy.linalg
 from scipy.optimize import minimize
 
 from vsmlab.errors import OptionError
-from vsmlab.joints import SEA
+from vsmlab.model import SEA
 
 __all__ = ["BaselinePose", "BaselineRange", "solve_pose", "baseline_range", "FEASIBILITY_TOL"]
 

@@ -41,12 +41,12 @@ from pathlib import Path
 import numpy as np
 
 import vsmlab
-from vsmlab.cli import atomic_write
-from vsmlab.designs import DESIGN_IDS, PAPER_GEOMETRIES, design
-from vsmlab.kinematics import configure
-from vsmlab.metrics import stiffness_table
-from vsmlab.optimisation import stiffness_range
-from vsmlab.workspace import workspace
+from vsmlab.io import atomic_write
+from vsmlab.model import DESIGN_IDS, PAPER_GEOMETRIES, design
+from vsmlab.analysis import configure
+from vsmlab.analysis import stiffness_table
+from vsmlab.analysis import stiffness_range
+from vsmlab.analysis import workspace
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent

@@ -5,7 +5,7 @@ Run:  .venv/bin/python examples/custom_mechanism.py
 
 import vsmlab
 from vsmlab import SEA, VIA, Leg, Mechanism, Passive
-from vsmlab.springs import CubicSpring
+from vsmlab.model import CubicSpring
 
 hard = CubicSpring(k1=4.0, k3=2.0, gamma_max=2.0)
 legs = (

@@ -25,9 +25,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vsmlab import cli
-from vsmlab.cli import atomic_write, main
-from vsmlab.designs import design
+from vsmlab.cli import _main as cli
+from vsmlab.io import atomic_write
+from vsmlab.cli import main
+from vsmlab.model import design
 from vsmlab.errors import (
     ComputationError,
     EmptyWorkspaceError,
@@ -44,13 +45,13 @@ from vsmlab.errors import (
     UnreachablePoseError,
     VsmlabError,
 )
-from vsmlab.joints import SEA, VIA, Passive, joint_from_name
-from vsmlab.kinematics import configure, disjoint_legs
-from vsmlab.mechanism import Leg, Mechanism, parse_solution, symmetric_bases
-from vsmlab.metrics import stiffness_table, wssm
-from vsmlab.optimisation import stiffness_range
-from vsmlab.preload import preload_space
-from vsmlab.springs import (
+from vsmlab.model import SEA, VIA, Passive, joint_from_name
+from vsmlab.analysis import configure, disjoint_legs
+from vsmlab.model import Leg, Mechanism, parse_solution, symmetric_bases
+from vsmlab.analysis import stiffness_table, wssm
+from vsmlab.analysis import stiffness_range
+from vsmlab.analysis import preload_space
+from vsmlab.model import (
     CallableSpring,
     CubicSpring,
     ExponentialSpring,
@@ -59,7 +60,7 @@ from vsmlab.springs import (
     paper_spring,
     spring_from_spec,
 )
-from vsmlab.workspace import check_resolution, workspace
+from vsmlab.analysis import check_resolution, workspace
 
 # a geometry whose legs can never meet: bases 2e = 1 apart (n = 2), reach r + l = 0.2 each
 SHORT = "0.1,0.1,0.5"
@@ -369,12 +370,12 @@ def test_atomic_write_leaves_nothing_on_error(tmp_path):
 
 
 def test_interrupted_table_leaves_no_file(tmp_path, monkeypatch, capsys):
-    import vsmlab.metrics
+    import vsmlab.analysis
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(vsmlab.metrics, "stiffness_table", interrupted)
+    monkeypatch.setattr(vsmlab.analysis, "stiffness_table", interrupted)
     rc, out, err = run_main(["table", *SMALL, "--output", str(tmp_path / "t.txt")], capsys)
     assert rc == 130 and err.strip() == "vsmlab: interrupted"
     assert listing(tmp_path) == {}

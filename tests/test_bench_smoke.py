@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vsmlab.designs import design
+from vsmlab.model import design
 from vsmlab.errors import OptionError
-from vsmlab.kinematics import configure
-from vsmlab.optimisation import stiffness_range
-from vsmlab.workspace import workspace
+from vsmlab.analysis import configure
+from vsmlab.analysis import stiffness_range
+from vsmlab.analysis import workspace
 
 BENCH = Path(__file__).resolve().parents[1] / "bench"
 TOL = 1e-6

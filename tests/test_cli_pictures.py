@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from vsmlab.cli import main
-from vsmlab.designs import design
-from vsmlab.metrics import wssm
+from vsmlab.model import design
+from vsmlab.analysis import wssm
 
 RES = "41"
 

@@ -9,16 +9,16 @@ import numpy as np
 import pytest
 
 from vsmlab.cli import main
-from vsmlab.designs import DESIGN_IDS, design
+from vsmlab.model import DESIGN_IDS, design
 from vsmlab.errors import FileFormatError, SpringLawError
-from vsmlab.files import (dump_mechanism, load_mechanism, load_spring_csv, mechanism_to_toml, read_spring_csv,
+from vsmlab.io import (dump_mechanism, load_mechanism, load_spring_csv, mechanism_to_toml, read_spring_csv,
                           write_spring_csv)
-from vsmlab.joints import SEA, VIA, Passive
-from vsmlab.kinematics import configure
-from vsmlab.mechanism import Leg, Mechanism
-from vsmlab.metrics import wssm
-from vsmlab.optimisation import stiffness_range
-from vsmlab.springs import (CallableSpring, CubicSpring, ExponentialSpring, MeasuredSpring, SpringLaw,
+from vsmlab.model import SEA, VIA, Passive
+from vsmlab.analysis import configure
+from vsmlab.model import Leg, Mechanism
+from vsmlab.analysis import wssm
+from vsmlab.analysis import stiffness_range
+from vsmlab.model import (CallableSpring, CubicSpring, ExponentialSpring, MeasuredSpring, SpringLaw,
                             paper_spring, spring_from_spec)
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from vsmlab.designs import DESIGN_IDS, design
-from vsmlab.kinematics import (actuated_hessians, condition_index, configure, constraint_jacobian,
+from vsmlab.model import DESIGN_IDS, design
+from vsmlab.analysis import (actuated_hessians, condition_index, configure, constraint_jacobian,
                                leg_forward_kinematics, leg_inverse_kinematics)
-from vsmlab.joints import SEA, Passive
-from vsmlab.mechanism import Leg, Mechanism, solutions, symmetric_bases
-from vsmlab.workspace import workspace
+from vsmlab.model import SEA, Passive
+from vsmlab.model import Leg, Mechanism, solutions, symmetric_bases
+from vsmlab.analysis import workspace
 
 GEOMETRIES = [(0.5, 0.25, 0.5), (0.4, 0.4, 0.5)]
 

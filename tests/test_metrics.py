@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vsmlab.designs import DESIGN_IDS, PAPER_GEOMETRIES, design
-from vsmlab.metrics import stiffness_table, wssm
+from vsmlab.model import DESIGN_IDS, PAPER_GEOMETRIES, design
+from vsmlab.analysis import stiffness_table, wssm
 
 DATA = Path(__file__).parent / "data"
 CONSISTENT = json.loads((DATA / "table1_consistent.json").read_text())

@@ -7,16 +7,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vsmlab.designs import design
+from vsmlab.model import design
 from vsmlab.errors import OptionError
-from vsmlab.joints import SEA, VIA, Passive
-from vsmlab.kinematics import configure
-from vsmlab.mechanism import Leg, Mechanism
-from vsmlab.optimisation import exact_path_applies, stiffness_range
-from vsmlab.preload import net_force, preload_space
-from vsmlab.springs import CubicSpring, SineCubicSpring
-from vsmlab.stiffness import det_congruence, pair_minors
-from vsmlab.workspace import workspace
+from vsmlab.model import SEA, VIA, Passive
+from vsmlab.analysis import configure
+from vsmlab.model import Leg, Mechanism
+from vsmlab.analysis import exact_path_applies, stiffness_range
+from vsmlab.analysis import net_force, preload_space
+from vsmlab.model import CubicSpring, SineCubicSpring
+from vsmlab.analysis import det_congruence, pair_minors
+from vsmlab.analysis import workspace
 
 DATA = Path(__file__).parent / "data"
 POINTS = json.loads((DATA / "points_consistent.json").read_text())["points"]

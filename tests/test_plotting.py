@@ -12,14 +12,14 @@ from matplotlib.collections import EllipseCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrowPatch
 
-from vsmlab import plotting
-from vsmlab.designs import DESIGN_IDS, DESIGNS, design
+from vsmlab.viz import _plotting as plotting
+from vsmlab.model import DESIGN_IDS, DESIGNS, design
 from vsmlab.errors import InputError, OptionError, UnreachablePoseError
-from vsmlab.joints import SEA, VIA
-from vsmlab.kinematics import configure, leg_forward_kinematics
-from vsmlab.mechanism import symmetric_bases
-from vsmlab.metrics import wssm
-from vsmlab.workspace import workspace
+from vsmlab.model import SEA, VIA
+from vsmlab.analysis import configure, leg_forward_kinematics
+from vsmlab.model import symmetric_bases
+from vsmlab.analysis import wssm
+from vsmlab.analysis import workspace
 
 RES = 41
 
@@ -100,7 +100,7 @@ def test_plot_map_rejects_misaligned_values(mapped):
     with pytest.raises(InputError, match="one per workspace point"):
         plotting.plot_map(ws, values[:-1], label=label)
     other = workspace(design("3R^RR", r=0.4, l=0.4, e=0.5), (1, 2, 1), RES - 10)
-    from vsmlab.optimisation import stiffness_range
+    from vsmlab.analysis import stiffness_range
     with pytest.raises(InputError, match="workspace points"):
         plotting.plot_map(ws, values, label=label, ellipses=stiffness_range(other.config))
 
@@ -317,8 +317,8 @@ def test_save_figure_rejects_bad_dpi(tmp_path, small_fig, dpi):
 
 
 def test_import_keeps_the_users_backend():
-    code = ("import matplotlib, sys; matplotlib.use('svg'); import vsmlab.plotting as P; "
-            "from vsmlab.designs import design; P.draw_mechanism(design('2R^2RR')); "
+    code = ("import matplotlib, sys; matplotlib.use('svg'); import vsmlab.viz as P; "
+            "from vsmlab.model import design; P.draw_mechanism(design('2R^2RR')); "
             "print(matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["svg", "False"]

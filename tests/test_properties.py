@@ -21,19 +21,19 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from vsmlab.designs import DESIGN_IDS, design
-from vsmlab.joints import VIA
-from vsmlab.kinematics import (
+from vsmlab.model import DESIGN_IDS, design
+from vsmlab.model import VIA
+from vsmlab.analysis import (
     actuated_hessians,
     configure,
     constraint_jacobian,
     leg_forward_kinematics,
     leg_jacobian,
 )
-from vsmlab.metrics import wssm
-from vsmlab.optimisation import stiffness_range
-from vsmlab.preload import preload_space
-from vsmlab.stiffness import cartesian_stiffness, joint_stiffness, joint_torque, lndet_2x2
+from vsmlab.analysis import wssm
+from vsmlab.analysis import stiffness_range
+from vsmlab.analysis import preload_space
+from vsmlab.analysis import cartesian_stiffness, joint_stiffness, joint_torque, lndet_2x2
 
 FAST = settings(max_examples=60, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])

@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from vsmlab import report
+from vsmlab.report import _report as report
 from vsmlab.cli import main
-from vsmlab.designs import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, design
-from vsmlab.metrics import StiffnessTable
-from vsmlab.optimisation import stiffness_range
-from vsmlab.workspace import workspace
+from vsmlab.model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, design
+from vsmlab.analysis import StiffnessTable
+from vsmlab.analysis import stiffness_range
+from vsmlab.analysis import workspace
 
 DATA = Path(__file__).parent / "data"
 RES = 21  # fast; the report's logic does not depend on the resolution

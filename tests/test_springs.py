@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from vsmlab.errors import SpringLawError
-from vsmlab.springs import (CallableSpring, CubicSpring, ExponentialSpring, LinearSpring, SineCubicSpring,
+from vsmlab.model import (CallableSpring, CubicSpring, ExponentialSpring, LinearSpring, SineCubicSpring,
                             paper_spring, spring_from_spec)
 
 LAWS = [paper_spring(), LinearSpring(k=3.0), CubicSpring(k1=2.0, k3=0.5, gamma_max=2.0),

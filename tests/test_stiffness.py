@@ -6,13 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from vsmlab.designs import DESIGN_IDS, design
-from vsmlab.joints import VIA
-from vsmlab.kinematics import actuated_hessians, configure
-from vsmlab.springs import paper_spring
-from vsmlab.stiffness import (cartesian_stiffness, det_congruence, joint_stiffness, joint_torque, lndet_2x2,
+from vsmlab.model import DESIGN_IDS, design
+from vsmlab.model import VIA
+from vsmlab.analysis import actuated_hessians, configure
+from vsmlab.model import paper_spring
+from vsmlab.analysis import (cartesian_stiffness, det_congruence, joint_stiffness, joint_torque, lndet_2x2,
                               pair_minors, spring_energy)
-from vsmlab.workspace import workspace
+from vsmlab.analysis import workspace
 
 K_RATIO = (3 * math.pi**2 - 5) / 5
 

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from vsmlab.cli import main
-from vsmlab.cli_sweep import parse_range
-from vsmlab.designs import design
+from vsmlab.cli._sweep import parse_range
+from vsmlab.model import design
 from vsmlab.errors import FileFormatError, OptionError, SolutionError, UnknownDesignError
-from vsmlab.files import load_mechanism
-from vsmlab.metrics import wssm
-from vsmlab.sweep import (CSV_COLUMNS, SweepRow, pareto_front, plot_sweep, read_sweep_csv, save_figure,
+from vsmlab.io import load_mechanism
+from vsmlab.analysis import wssm
+from vsmlab.sweeps import (CSV_COLUMNS, SweepRow, pareto_front, plot_sweep, read_sweep_csv, save_figure,
                           scaled_mechanism, sweep)
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -90,7 +90,7 @@ def test_ties_go_to_the_largest_area():
 
 @pytest.mark.parametrize("n_geometries, n_slots, size", [(16, 2, 4), (1, 2, 1), (40, 2, 8), (3, 64, 1)])
 def test_batches_group_rows_of_one_geometry(n_geometries, n_slots, size):
-    from vsmlab.sweep import _batches
+    from vsmlab.sweeps._sweep import _batches
     mechs = [design("3R^RR", r=0.3 + 0.01 * k) for k in range(n_geometries)]
     todo = [(("3R^RR", k, s), m, s, None) for k, m in enumerate(mechs) for s in m.solutions()]
     groups = _batches(todo, n_slots)

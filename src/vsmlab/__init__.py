@@ -10,24 +10,18 @@ The main entry points, from what a mechanism is to what it can do:
 - :func:`wssm`, :func:`stiffness_table`: the paper's stiffness variation metric and its Table 1;
 - :func:`sweep`: ``wssm`` and workspace area over grids of geometries, on Dask.
 
-(``vsmlab.sweep`` is the function; its module stays importable as ``from vsmlab.sweep import ...``.)
 """
 
 from importlib.metadata import PackageNotFoundError, version as _version
 
-from .designs import DESIGN_IDS, PAPER_GEOMETRIES, design
+from .analysis import (Configuration, StiffnessExtreme, StiffnessRange, StiffnessTable, Workspace, WssmResult,
+                       cartesian_stiffness, configure, stiffness_range, stiffness_table, workspace, wssm)
 from .errors import VsmlabError
-from .files import dump_mechanism, load_mechanism
-from .joints import SEA, VIA, Passive
-from .kinematics import Configuration, configure
-from .mechanism import Leg, Mechanism, solutions, symmetric_bases
-from .metrics import StiffnessTable, WssmResult, stiffness_table, wssm
-from .optimisation import StiffnessExtreme, StiffnessRange, stiffness_range
-from .springs import (CubicSpring, ExponentialSpring, LinearSpring, MeasuredSpring, SineCubicSpring, SpringLaw,
-                      paper_spring)
-from .stiffness import cartesian_stiffness
-from .sweep import sweep
-from .workspace import Workspace, workspace
+from .io import dump_mechanism, load_mechanism
+from .model import (DESIGN_IDS, PAPER_GEOMETRIES, SEA, VIA, CubicSpring, ExponentialSpring, Leg, LinearSpring,
+                    MeasuredSpring, Mechanism, Passive, SineCubicSpring, SpringLaw, design, paper_spring, solutions,
+                    symmetric_bases)
+from .sweeps import sweep
 
 try:
     __version__ = _version("vsmlab")

@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import SpringLawError
+from ..errors import SpringLawError
 
 __all__ = [
     "SpringLaw",

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import JointError
-from .springs import SpringLaw, paper_spring
+from ..errors import JointError
+from ._springs import SpringLaw, paper_spring
 
 __all__ = ["Joint", "Passive", "SEA", "VIA", "joint_from_name", "JOINT_KINDS"]
 

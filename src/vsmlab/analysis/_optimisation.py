@@ -25,11 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import OptionError
-from .joints import VIA
-from .kinematics import Configuration, actuated_hessians
-from .preload import PreloadSpace, as_load, net_force, preload_space
-from .stiffness import det_congruence, lndet_2x2, pair_minors
+from ..errors import OptionError
+from ..model._joints import VIA
+from ._kinematics import Configuration, actuated_hessians
+from ._preload import PreloadSpace, as_load, net_force, preload_space
+from ._stiffness import det_congruence, lndet_2x2, pair_minors
 
 __all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS"]
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mechanism import Mechanism
+from ..model._mechanism import Mechanism
 
 __all__ = [
     "cartesian_stiffness",

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .errors import UnknownDesignError
-from .joints import SEA, VIA, Passive
-from .mechanism import Leg, Mechanism, symmetric_bases
-from .springs import SpringLaw, paper_spring
+from ..errors import UnknownDesignError
+from ._joints import SEA, VIA, Passive
+from ._mechanism import Leg, Mechanism, symmetric_bases
+from ._springs import SpringLaw, paper_spring
 
 __all__ = ["DESIGN_IDS", "DesignInfo", "DESIGNS", "design", "design_info", "PAPER_GEOMETRIES"]
 

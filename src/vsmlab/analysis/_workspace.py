@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import EmptyWorkspaceError, ResolutionError
-from .kinematics import CONDITION_CUTOFF, Configuration, LegSolutions, configure, solve_legs
-from .mechanism import Mechanism, parse_solution
+from ..errors import EmptyWorkspaceError, ResolutionError
+from ._kinematics import CONDITION_CUTOFF, Configuration, LegSolutions, configure, solve_legs
+from ..model._mechanism import Mechanism, parse_solution
 
 __all__ = ["Workspace", "workspace", "Grid", "reachable_grid", "grid_axes", "check_resolution", "MIN_RESOLUTION", "MAX_RESOLUTION",
            "DEFAULT_RESOLUTION"]
@@ -122,7 +122,7 @@ class Workspace:
         """
         if self.n_points > 0:
             return self
-        from .kinematics import disjoint_legs
+        from ._kinematics import disjoint_legs
         why = disjoint_legs(self.mechanism)
         if why is None:
             why = (f"no point of the {self.resolution}x{self.resolution} grid is reached by every leg with "

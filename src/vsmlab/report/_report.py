@@ -35,13 +35,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .designs import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, design
-from .errors import FileFormatError, OptionError
-from .kinematics import CONDITION_CUTOFF
-from .mechanism import solutions
-from .metrics import StiffnessTable, TableRow, stiffness_table, wssm
-from .springs import paper_spring
-from .workspace import DEFAULT_RESOLUTION, check_resolution
+from ..model._designs import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, design
+from ..errors import FileFormatError, OptionError
+from ..analysis._kinematics import CONDITION_CUTOFF
+from ..model._mechanism import solutions
+from ..analysis._metrics import StiffnessTable, TableRow, stiffness_table, wssm
+from ..model._springs import paper_spring
+from ..analysis._workspace import DEFAULT_RESOLUTION, check_resolution
 
 __all__ = ["ReportResult", "Conclusion", "Difference", "NetForce", "write_report", "prepare_output_dir",
            "paper_table1", "compare_tables", "check_conclusions", "paper_preload_net_force", "DIFF_THRESHOLD",
@@ -600,7 +600,7 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
         ctx["total"] = total_so_far
         md_text = _markdown(ctx)
         html_text = _html(ctx)
-        from .cli import atomic_write
+        from ..io._atomic import atomic_write
         with atomic_write(md_path) as fh:
             fh.write(md_text)
         with atomic_write(html_path) as fh:
@@ -635,7 +635,7 @@ def _draw_figures(out: Path, n: int, clock: _Clock) -> list:
     """Draw and save the figures; returns dicts with path, title, caption."""
     from matplotlib.figure import Figure
 
-    from . import plotting
+    from ..viz import _plotting as plotting
 
     figs = []
 

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import sys
 
-from .workspace import DEFAULT_RESOLUTION, check_resolution
+from ..analysis import DEFAULT_RESOLUTION, check_resolution
 
 __all__ = ["register"]
 
 
 def _cmd_reproduce(args):
-    from .report import prepare_output_dir, write_report
+    from ..report import prepare_output_dir, write_report
     n = check_resolution(args.resolution)
     prepare_output_dir(args.output)  # a bad folder fails before any work, with one error line
     print(f"vsmlab reproduce: computing Table 1 (2 geometries x 2 preload spaces, N = {n}) and the figures "

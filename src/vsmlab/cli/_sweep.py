@@ -8,9 +8,9 @@ import sys
 
 import numpy as np
 
-from .designs import DESIGN_IDS
-from .errors import OptionError
-from .preload import PRELOAD_SPACES
+from ..model import DESIGN_IDS
+from ..errors import OptionError
+from ..analysis import PRELOAD_SPACES
 
 __all__ = ["register", "parse_range"]
 
@@ -58,9 +58,10 @@ def _parse_solutions(text):
 
 
 def _cmd_sweep(args):
-    from .files import load_mechanism
-    from .sweep import TIE, plot_sweep, save_figure, sweep
-    from .workspace import check_resolution
+    from ..io import load_mechanism
+    from ..sweeps import plot_sweep, save_figure, sweep
+    from ..sweeps._sweep import TIE
+    from ..analysis import check_resolution
 
     if args.mechanism and args.designs:
         raise OptionError("give design ids or --mechanism FILE, not both")
@@ -71,7 +72,7 @@ def _cmd_sweep(args):
         if not args.designs:
             raise OptionError(f"a design id is needed (or 'all', or --mechanism FILE): {', '.join(DESIGN_IDS)}")
         ids = list(DESIGN_IDS) if args.designs == ["all"] else args.designs
-        from .designs import design_info
+        from ..model import design_info
         target = [design_info(d).id for d in ids]  # unknown ids fail before any work
         e_default = "0.5"
     r = parse_range(args.r, "--r")

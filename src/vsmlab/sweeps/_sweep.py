@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .designs import DESIGN_IDS, design, design_info
-from .errors import FileFormatError, OptionError
-from .mechanism import Leg, Mechanism, parse_solution
-from .preload import PRELOAD_SPACES
-from .workspace import DEFAULT_RESOLUTION, check_resolution
+from ..model._designs import DESIGN_IDS, design, design_info
+from ..errors import FileFormatError, OptionError
+from ..model._mechanism import Leg, Mechanism, parse_solution
+from ..analysis._preload import PRELOAD_SPACES
+from ..analysis._workspace import DEFAULT_RESOLUTION, check_resolution
 
 __all__ = ["SweepRow", "SweepResult", "sweep", "scaled_mechanism", "read_sweep_csv", "plot_sweep",
            "save_figure", "pareto_front", "CSV_COLUMNS"]
@@ -180,7 +180,7 @@ class SweepResult:
 
     def to_csv(self, path) -> None:
         """Write all rows (in sweep order) to ``path`` atomically."""
-        from .cli import atomic_write
+        from ..io._atomic import atomic_write
         with atomic_write(path) as fh:
             fh.write(",".join(CSV_COLUMNS) + "\n")
             for row in self.rows:
@@ -387,7 +387,7 @@ def _open_output(output, resolution, space):
 # --------------------------------------------------------------------------------------------------
 def _compute(mech: Mechanism, solution: tuple, resolution: int, space: str) -> tuple:
     """One row's numbers: ``(wssm or None, points, area, seconds)``."""
-    from .metrics import wssm
+    from ..analysis._metrics import wssm
     t0 = time.perf_counter()
     res = wssm(mech, solution, resolution=resolution, space=space)
     return res.wssm, int(res.points), float(res.area), time.perf_counter() - t0
@@ -449,7 +449,7 @@ def _client_for(scheduler, n_workers):
     # in-process (4R^RR, N = 201).  Our own workers keep glibc's default.
     with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR, preload=["vsmlab.sweep"])
+                               silence_logs=logging.ERROR, preload=["vsmlab.sweeps._sweep"])
     return Client(cluster), cluster, f"LocalCluster({n} workers)", True
 
 
@@ -677,7 +677,7 @@ def plot_sweep(result: SweepResult, *, title: str | None = None):
 
 def save_figure(fig, path) -> None:
     """Write a Matplotlib figure atomically; the format comes from the extension (png, pdf, svg)."""
-    from .cli import atomic_write
+    from ..io._atomic import atomic_write
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower().lstrip(".")
     if ext not in ("png", "pdf", "svg"):

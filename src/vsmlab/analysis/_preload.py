@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, OptionError
-from .kinematics import Configuration, constraint_jacobian, inverse_2x2
+from ..errors import InputError, OptionError
+from ._kinematics import Configuration, constraint_jacobian, inverse_2x2
 
 __all__ = ["PRELOAD_SPACES", "PreloadSpace", "preload_space", "null_space", "particular_torque", "net_force",
            "as_load"]

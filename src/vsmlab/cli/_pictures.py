@@ -12,10 +12,10 @@ import sys
 
 import numpy as np
 
-from .cli import _add_mechanism_args, _mechanism_from_args, _solution_from_args, atomic_write, parse_pair
-from .cli import DEFAULT_GEOMETRY, parse_geometry
-from .errors import OptionError
-from .preload import PRELOAD_SPACES
+from ._main import _add_mechanism_args, _mechanism_from_args, _solution_from_args, atomic_write, parse_pair
+from ._main import DEFAULT_GEOMETRY, parse_geometry
+from ..errors import OptionError
+from ..analysis import PRELOAD_SPACES
 
 __all__ = ["register", "DATA_FORMATS", "write_map_data"]
 
@@ -69,8 +69,8 @@ def write_map_data(path, ws, values, quantity: str):
 
 
 def _cmd_map(args):
-    from .plotting import figure_format, map_quantity, map_title, plot_map, save_figure
-    from .workspace import check_resolution
+    from ..viz import figure_format, map_quantity, map_title, plot_map, save_figure
+    from ..analysis import check_resolution
     figure_format(args.output)
     _check_folder(args.output, "--output")
     if args.data:
@@ -93,7 +93,7 @@ def _cmd_map(args):
 
 
 def _cmd_draw(args):
-    from .plotting import base_geometry_figure, design_overview, draw_mechanism, figure_format, save_figure
+    from ..viz import base_geometry_figure, design_overview, draw_mechanism, figure_format, save_figure
     mode = "overview" if args.overview else "base-geometry" if args.base_geometry else "mechanism"
     output = args.output or {"overview": "overview.png", "base-geometry": "base_geometry.png",
                              "mechanism": "mechanism.png"}[mode]
@@ -118,7 +118,7 @@ def _cmd_draw(args):
 
 def register(sub):
     """Add the ``map`` and ``draw`` sub-commands to an argparse sub-parsers object."""
-    from .metrics import MAP_QUANTITIES as QUANTITIES  # not from plotting: Matplotlib is slow to import
+    from ..analysis import MAP_QUANTITIES as QUANTITIES  # not from plotting: Matplotlib is slow to import
 
     p = sub.add_parser("map", help="heat map of a stiffness quantity over the workspace (PNG, SVG or PDF)",
                        description="Heat map of a quantity over the workspace of one kinematic solution, with "

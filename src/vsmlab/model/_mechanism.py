@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import GeometryError, JointError, SolutionError
-from .joints import SEA, VIA, Joint, Passive
+from ..errors import GeometryError, JointError, SolutionError
+from ._joints import SEA, VIA, Joint, Passive
 
 __all__ = ["Leg", "Mechanism", "ActuatedCoordinate", "symmetric_bases", "solutions", "parse_solution"]
 

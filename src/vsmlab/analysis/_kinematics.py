@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import EmptyWorkspaceError, InputError, SingularPoseError, UnreachablePoseError
-from .mechanism import Mechanism, parse_solution
+from ..errors import EmptyWorkspaceError, InputError, SingularPoseError, UnreachablePoseError
+from ..model._mechanism import Mechanism, parse_solution
 
 __all__ = [
     "CONDITION_CUTOFF",

@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .designs import DESIGN_IDS, design
-from .mechanism import Mechanism, parse_solution
-from .optimisation import StiffnessRange, stiffness_range
-from .workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
+from ..model._designs import DESIGN_IDS, design
+from ..model._mechanism import Mechanism, parse_solution
+from ._optimisation import StiffnessRange, stiffness_range
+from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
 
 #: Per-point quantities that maps show: minimised / maximised ``ln det K_x``, ``sv``, condition index.
 MAP_QUANTITIES = ("lndet-min", "lndet-max", "sv", "condition")

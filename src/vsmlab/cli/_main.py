@@ -8,23 +8,22 @@ computation that failed; ``--debug`` shows the traceback instead.  Output files 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import io
 import json
 import math
 import os
 import sys
-import tempfile
 
 import numpy as np
 
-from . import __version__
-from .designs import DESIGN_IDS, DESIGNS, design
-from .errors import OptionError, VsmlabError
-from .mechanism import parse_solution, solutions
-from .preload import PRELOAD_SPACES
+from .. import __version__
+from ..model import DESIGN_IDS, DESIGNS, design
+from ..errors import OptionError, VsmlabError
+from ..io import atomic_write
+from ..model import parse_solution, solutions
+from ..analysis import PRELOAD_SPACES
 
-__all__ = ["main", "atomic_write", "build_parser", "DEFAULT_GEOMETRY"]
+__all__ = ["main", "build_parser", "DEFAULT_GEOMETRY"]
 
 #: The paper's geometry A, the default of every --geometry option.
 DEFAULT_GEOMETRY = "0.5,0.25,0.5"
@@ -78,41 +77,6 @@ def parse_pair(text, what: str) -> tuple:
     return _floats(text, 2, what)
 
 
-@contextlib.contextmanager
-def atomic_write(path, mode: str = "w"):
-    """Open a temporary file next to ``path`` for writing; rename it to ``path`` only on success.
-
-    Raises
-    ------
-    OptionError
-        If the folder of ``path`` does not exist or is not writable.
-    """
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise OptionError(f"cannot write {path!r}: folder {folder!r} does not exist")
-    if os.path.isdir(path):
-        raise OptionError(f"cannot write {path!r}: it is a folder; give a file name")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".vsmlab-", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise OptionError(f"cannot write {path!r}: {exc.strerror}") from None
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the permissions open() would
-        with os.fdopen(fd, mode) as fh:
-            yield fh
-        try:
-            os.replace(tmp, path)
-        except OSError as exc:
-            raise OptionError(f"cannot write {path!r}: {exc.strerror}") from None
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
 def _emit(text: str, output: str | None):
     """Write text to ``output`` atomically, or to stdout."""
     if output:
@@ -140,7 +104,7 @@ def _mechanism_from_args(args):
         if getattr(args, "geometry", None) is not None:
             raise OptionError("--geometry sets the lengths of a paper design; a --mechanism file has its own "
                               "(edit the file, or scale it with vsmlab sweep --mechanism)")
-        from .files import load_mechanism  # user-defined mechanism files
+        from ..io import load_mechanism  # user-defined mechanism files
         return load_mechanism(args.mechanism)
     if not getattr(args, "design", None):
         raise OptionError(f"a design id is needed, one of: {', '.join(DESIGN_IDS)} (or --mechanism FILE)")
@@ -219,8 +183,8 @@ def format_table(table, fmt: str, *, show_geometry: bool = True) -> str:
 
 
 def _cmd_table(args):
-    from .metrics import stiffness_table
-    from .workspace import check_resolution
+    from ..analysis import stiffness_table
+    from ..analysis import check_resolution
     r, l, e = parse_geometry(args.geometry)
     designs = args.design or ([] if args.mechanism else list(DESIGN_IDS))
     for d in designs:
@@ -228,7 +192,7 @@ def _cmd_table(args):
     check_resolution(args.resolution)
     mechanisms = None
     if args.mechanism:  # user-defined mechanism files, after the designs
-        from .files import load_mechanism
+        from ..io import load_mechanism
         mechanisms = {d: design(d, r=r, l=l, e=e) for d in designs}
         for path in args.mechanism:
             m = load_mechanism(path)
@@ -257,8 +221,8 @@ def _cmd_table(args):
 # point
 # --------------------------------------------------------------------------------------------------
 def _cmd_point(args):
-    from .kinematics import configure
-    from .optimisation import stiffness_range
+    from ..analysis import configure
+    from ..analysis import stiffness_range
     mech = _mechanism_from_args(args)
     sol = _solution_from_args(args, mech)
     x = parse_pair(args.at, "--at")
@@ -267,7 +231,7 @@ def _cmd_point(args):
     res = stiffness_range(cfg, load=load, space=args.preload_space, geometric=args.geometric_stiffness,
                           progress=True)
     if not res.feasible[0]:
-        from .errors import LoadCapacityError
+        from ..errors import LoadCapacityError
         caps = ", ".join(f"{c.label} {c.joint.torque_capacity():.6g}" for c in mech.actuated)
         raise LoadCapacityError(
             f"load {list(load)} at pose {list(x)} is beyond what the springs can balance within "
@@ -363,7 +327,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _register_extensions(sub):
     """Sub-commands that live in their own modules: pictures (map, draw), the report, sweeps."""
-    from . import cli_pictures, cli_report, cli_sweep
+    from . import _pictures as cli_pictures
+    from . import _reproduce as cli_report
+    from . import _sweep as cli_sweep
     for module in (cli_pictures, cli_report, cli_sweep):
         module.register(sub)
 

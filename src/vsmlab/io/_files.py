@@ -44,10 +44,10 @@ import tomllib
 
 import numpy as np
 
-from .errors import FileFormatError, VsmlabError
-from .joints import SEA, VIA, Passive, joint_from_name
-from .mechanism import Leg, Mechanism
-from .springs import SPRING_KINDS, CallableSpring, MeasuredSpring, SpringLaw, paper_spring, spring_from_spec
+from ..errors import FileFormatError, VsmlabError
+from ..model._joints import SEA, VIA, Passive, joint_from_name
+from ..model._mechanism import Leg, Mechanism
+from ..model._springs import SPRING_KINDS, CallableSpring, MeasuredSpring, SpringLaw, paper_spring, spring_from_spec
 
 __all__ = ["load_mechanism", "dump_mechanism", "mechanism_to_toml", "mechanism_from_dict",
            "load_spring_csv", "read_spring_csv", "write_spring_csv"]
@@ -179,7 +179,7 @@ def write_spring_csv(spring: SpringLaw, path, samples: int = 201) -> None:
     samples : int, optional
         Number of equally spaced deflections, both ends included.
     """
-    from .cli import atomic_write
+    from ._atomic import atomic_write
     g = np.linspace(0.0, float(spring.gamma_max), int(samples))
     t = np.asarray(spring.torque(g), dtype=float)
     with atomic_write(path) as fh:
@@ -501,7 +501,7 @@ def dump_mechanism(mech: Mechanism, path, *, description: str | None = None) -> 
     OptionError
         If the folder of ``path`` does not exist.
     """
-    from .cli import atomic_write
+    from ._atomic import atomic_write
     path = os.fspath(path)
     text = mechanism_to_toml(mech, os.path.dirname(os.path.abspath(path)), description)
     with atomic_write(path) as fh:

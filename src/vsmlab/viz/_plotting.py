@@ -30,15 +30,15 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, FancyArrowPatch, Polygon
 from matplotlib.path import Path
 
-from .designs import DESIGN_IDS, DESIGNS, design
-from .errors import EmptyWorkspaceError, InputError, OptionError
-from .joints import SEA, VIA
-from .kinematics import as_poses, configure, leg_forward_kinematics
-from .mechanism import Mechanism, parse_solution, symmetric_bases
-from .metrics import MAP_QUANTITIES
-from .optimisation import StiffnessRange, stiffness_range
-from .stiffness import eig_2x2
-from .workspace import DEFAULT_RESOLUTION, Workspace, check_resolution, workspace
+from ..model._designs import DESIGN_IDS, DESIGNS, design
+from ..errors import EmptyWorkspaceError, InputError, OptionError
+from ..model._joints import SEA, VIA
+from ..analysis._kinematics import as_poses, configure, leg_forward_kinematics
+from ..model._mechanism import Mechanism, parse_solution, symmetric_bases
+from ..analysis._metrics import MAP_QUANTITIES
+from ..analysis._optimisation import StiffnessRange, stiffness_range
+from ..analysis._stiffness import eig_2x2
+from ..analysis._workspace import DEFAULT_RESOLUTION, Workspace, check_resolution, workspace
 
 __all__ = [
     "QUANTITIES", "QUANTITY_LABELS", "FIGURE_FORMATS", "plot_map", "map_quantity", "map_figure", "figure4",
@@ -845,7 +845,7 @@ def save_figure(fig: Figure, path, dpi: int = 150):
         dpi_ok = False
     if not dpi_ok:
         raise OptionError(f"dpi {dpi!r} must be a positive number")
-    from .cli import atomic_write  # the one atomic writer of the package
+    from ..io._atomic import atomic_write  # the one atomic writer of the package
     with atomic_write(path, "wb") as fh:
         fig.savefig(fh, format=fmt, dpi=float(dpi), metadata=_METADATA[fmt])
     return os.fspath(path)

@@ -1,0 +1,12 @@
+"""What a mechanism does: kinematics, workspace, Cartesian stiffness, preload spaces, the stiffness
+optimum, metrics (sv, wssm, Table 1).
+"""
+
+from ._kinematics import (CONDITION_CUTOFF, Configuration, configure, leg_inverse_kinematics, leg_forward_kinematics, leg_jacobian, inverse_2x2, condition_index, constraint_jacobian, actuated_hessians, as_poses, disjoint_legs)
+from ._metrics import (MAP_QUANTITIES, WssmResult, wssm, stiffness_table, TableRow, StiffnessTable)
+from ._optimisation import (StiffnessExtreme, StiffnessRange, stiffness_range, exact_path_applies, METHODS)
+from ._preload import (PRELOAD_SPACES, PreloadSpace, preload_space, null_space, particular_torque, net_force, as_load)
+from ._stiffness import (cartesian_stiffness, det_2x2, lndet_2x2, det_congruence, pair_minors, joint_torque, joint_stiffness, spring_energy, eig_2x2)
+from ._workspace import (Workspace, workspace, Grid, reachable_grid, grid_axes, check_resolution, MIN_RESOLUTION, MAX_RESOLUTION, DEFAULT_RESOLUTION)
+
+__all__ = ['CONDITION_CUTOFF', 'Configuration', 'configure', 'leg_inverse_kinematics', 'leg_forward_kinematics', 'leg_jacobian', 'inverse_2x2', 'condition_index', 'constraint_jacobian', 'actuated_hessians', 'as_poses', 'disjoint_legs', 'MAP_QUANTITIES', 'WssmResult', 'wssm', 'stiffness_table', 'TableRow', 'StiffnessTable', 'StiffnessExtreme', 'StiffnessRange', 'stiffness_range', 'exact_path_applies', 'METHODS', 'PRELOAD_SPACES', 'PreloadSpace', 'preload_space', 'null_space', 'particular_torque', 'net_force', 'as_load', 'cartesian_stiffness', 'det_2x2', 'lndet_2x2', 'det_congruence', 'pair_minors', 'joint_torque', 'joint_stiffness', 'spring_energy', 'eig_2x2', 'Workspace', 'workspace', 'Grid', 'reachable_grid', 'grid_axes', 'check_resolution', 'MIN_RESOLUTION', 'MAX_RESOLUTION', 'DEFAULT_RESOLUTION']
