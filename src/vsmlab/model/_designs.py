@@ -11,14 +11,28 @@ from dataclasses import dataclass
 from ..errors import UnknownDesignError
 from ._joints import SEA, VIA, Passive
 from ._mechanism import Leg, Mechanism, symmetric_bases
-from ._springs import SpringLaw, paper_spring
+from ._closed_form_springs import paper_spring
+from ._spring_law import SpringLaw
 
-__all__ = ["DESIGN_IDS", "DesignInfo", "DESIGNS", "design", "design_info", "PAPER_GEOMETRIES"]
+__all__ = ["DEFAULT_GEOMETRY", "DEFAULT_RESOLUTION", "DESIGN_IDS", "DesignInfo", "DESIGNS", "design", "design_info", "PAPER_GEOMETRIES"]
 
 
 @dataclass(frozen=True)
 class DesignInfo:
-    """Description of a paper design: id, LaTeX name, joint kinds per leg, and the paper's group."""
+    r"""Description of a paper design: id, LaTeX name, joint kinds per leg, and the paper's group.
+
+    Attributes
+    ----------
+    id : str
+        ASCII id, one of :data:`DESIGN_IDS` (``^`` is the paper's hat, ``^2`` a VIA).
+    latex : str
+        The name in LaTeX math, e.g. ``$2\hat{R}^2RR$``, for figures.
+    legs : tuple of (str, str)
+        Per leg, the kinds of base and elbow joint: ``"passive"``, ``"sea"`` or ``"via"``.
+    group : str
+        The paper's grouping of designs: ``"VIA in the base"``, ``"activated passive joints"`` or
+        ``"additional legs"``.
+    """
 
     id: str
     latex: str
@@ -27,17 +41,36 @@ class DesignInfo:
 
     @property
     def n_legs(self) -> int:
+        """Number of legs.
+
+        Returns
+        -------
+        int
+        """
         return len(self.legs)
 
     @property
     def p(self) -> int:
+        """Number of actuated coordinates (a VIA counts once).
+
+        Returns
+        -------
+        int
+        """
         return sum(k != "passive" for leg in self.legs for k in leg)
 
     @property
     def n_motors(self) -> int:
+        """Number of motors (a VIA counts twice).
+
+        Returns
+        -------
+        int
+        """
         return sum({"passive": 0, "sea": 1, "via": 2}[k] for leg in self.legs for k in leg)
 
 
+#: The paper's six designs by id, in the paper's row order (SPEC section 1).
 DESIGNS = {
     d.id: d
     for d in (
@@ -55,15 +88,35 @@ DESIGN_IDS = tuple(DESIGNS)
 
 #: The two geometries of the paper's Table 1: name -> (r, l, e).
 PAPER_GEOMETRIES = {"A": (0.5, 0.25, 0.5), "B": (0.4, 0.4, 0.5)}
+#: The geometry ``(r, l, e)`` of a design when none is given, everywhere: the paper's geometry A.
+DEFAULT_GEOMETRY = PAPER_GEOMETRIES["A"]
+#: Workspace grid points per axis when none is given, as in the paper's tables (SPEC section 7).
+DEFAULT_RESOLUTION = 201
 
 
 def design_info(design_id: str) -> DesignInfo:
     """The :class:`DesignInfo` of a paper design.
 
+    Parameters
+    ----------
+    design_id : str
+        One of :data:`DESIGN_IDS`; surrounding blanks are ignored.
+
+    Returns
+    -------
+    DesignInfo
+
     Raises
     ------
     UnknownDesignError
         For an id that is not one of :data:`DESIGN_IDS`.
+
+    Examples
+    --------
+    >>> from vsmlab.model import design_info
+    >>> info = design_info("2R^2RR")
+    >>> info.n_legs, info.p, info.n_motors, info.group
+    (2, 2, 4, 'VIA in the base')
     """
     key = str(design_id).strip()
     if key not in DESIGNS:
@@ -71,24 +124,29 @@ def design_info(design_id: str) -> DesignInfo:
     return DESIGNS[key]
 
 
-def design(design_id: str, r: float = 0.5, l: float = 0.25, e: float = 0.5,
+def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
+           e: float = DEFAULT_GEOMETRY[2],
            spring: SpringLaw | None = None) -> Mechanism:
     """Build one of the paper's six designs.
 
     Parameters
     ----------
     design_id : str
-        One of :data:`DESIGN_IDS`.
+        One of :data:`DESIGN_IDS`: ``"R^2RR+R^RR"``, ``"2R^2RR"``, ``"R^R^R+R^RR"``, ``"2R^R^R"``,
+        ``"3R^RR"``, ``"4R^RR"``.
     r, l : float, optional
-        Proximal and distal link lengths of every leg (default: the paper's geometry A).
+        Proximal and distal link lengths of every leg (default: the paper's geometry A, ``r = 0.5``,
+        ``l = 0.25``; geometry B is ``r = l = 0.4``, see :data:`PAPER_GEOMETRIES`).
     e : float, optional
-        Radius of the base circle.
+        Radius of the base circle (default 0.5: lengths are normalised to the circle's diameter).
     spring : SpringLaw, optional
-        Law of every spring (default :func:`~vsmlab.springs.paper_spring`).
+        Law of every spring (default :func:`~vsmlab.model.paper_spring`).
 
     Returns
     -------
     Mechanism
+        Named ``design_id``, with bases from :func:`symmetric_bases` (leg 1 at ``(-e, 0)`` for two legs,
+        at ``(0, e)`` for three or four).
 
     Raises
     ------
@@ -97,13 +155,34 @@ def design(design_id: str, r: float = 0.5, l: float = 0.25, e: float = 0.5,
     GeometryError
         For a length or radius that is not a positive finite number.
 
+    See Also
+    --------
+    Mechanism : A mechanism of your own.
+    vsmlab.configure : Kinematics at a batch of poses.
+    vsmlab.wssm : The stiffness variation metric of one kinematic solution.
+
     Notes
     -----
     A geometry whose legs can never share a point (e.g. ``r + l < e`` for two legs) is *built*: tables and
     sweeps over geometry then give null cells instead of failing.  Every result that needs a pose raises
     :class:`~vsmlab.errors.EmptyWorkspaceError` saying which legs cannot meet
-    (:func:`vsmlab.kinematics.disjoint_legs`, ``configure(..., strict=True)``,
-    :meth:`vsmlab.workspace.Workspace.require_points`).
+    (:func:`vsmlab.analysis.disjoint_legs`, ``configure(..., strict=True)``,
+    :meth:`vsmlab.analysis.Workspace.require_points`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import vsmlab
+    >>> mech = vsmlab.design("3R^RR")
+    >>> mech.n_legs, mech.p, mech.n_motors, mech.null_dim
+    (3, 3, 3, 1)
+    >>> print(np.round(mech.bases, 4))
+    [[ 0.     0.5  ]
+     [-0.433 -0.25 ]
+     [ 0.433 -0.25 ]]
+    >>> via = vsmlab.design("R^2RR+R^RR", r=0.4, l=0.4)  # geometry B
+    >>> via.spring_labels
+    ('leg1.base.1', 'leg1.base.2', 'leg2.base')
     """
     info = design_info(design_id)
     spring = paper_spring() if spring is None else spring

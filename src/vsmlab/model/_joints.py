@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import JointError
-from ._springs import SpringLaw, paper_spring
+from ._closed_form_springs import paper_spring
+from ._spring_law import SpringLaw
 
 __all__ = ["Joint", "Passive", "SEA", "VIA", "joint_from_name", "JOINT_KINDS"]
 
@@ -39,13 +40,22 @@ class Joint:
     symbol = ""
 
     def torque_capacity(self) -> float:
-        """Largest net torque magnitude the joint can hold within the deflection bounds."""
+        """Largest net torque magnitude the joint can hold within the deflection bounds.
+
+        Returns
+        -------
+        float
+            0 for a passive joint, ``s(gamma_max)`` for an SEA, ``2 s(gamma_max)`` for a VIA.
+        """
         return 0.0
 
 
 @dataclass(frozen=True)
 class Passive(Joint):
-    """An unactuated revolute joint: no torque, zero stiffness."""
+    """An unactuated revolute joint: no torque, zero stiffness.
+
+    It contributes no row to ``A``: only actuated joints are coordinates of the stiffness model.
+    """
 
     kind = "passive"
 
@@ -54,10 +64,23 @@ class Passive(Joint):
 class SEA(Joint):
     """A series elastic actuator: motor in series with one spring.
 
+    The spring's deflection is ``gamma = q - m`` (joint coordinate minus motor position); the joint holds
+    torque ``tau = s(gamma)`` with stiffness ``k = s'(gamma)``, ``|gamma| <= gamma_max``.
+
     Parameters
     ----------
     spring : SpringLaw, optional
-        The spring law (default: the paper's law).
+        The spring law (default: the paper's law, :func:`paper_spring`).
+
+    Raises
+    ------
+    JointError
+        If ``spring`` is not a :class:`SpringLaw`.
+
+    See Also
+    --------
+    VIA : Two antagonistic springs on one joint.
+    Leg : Where joints are used.
     """
 
     spring: SpringLaw = field(default_factory=paper_spring)
@@ -67,29 +90,73 @@ class SEA(Joint):
     symbol = "^"
 
     def __post_init__(self):
+        """Check that ``spring`` is a :class:`SpringLaw`."""
         if not isinstance(self.spring, SpringLaw):
             raise JointError(f"SEA needs a SpringLaw, got {type(self.spring).__name__}")
 
     def torque(self, gamma):
-        """Joint torque ``s(gamma)``; ``gamma`` array-like, shape (...)."""
+        """Joint torque ``s(gamma)``.
+
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+            Spring deflections (rad).
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
         return self.spring.torque(gamma)
 
     def stiffness(self, gamma):
-        """Joint stiffness ``s'(gamma)``; ``gamma`` array-like, shape (...)."""
+        """Joint stiffness ``s'(gamma)``.
+
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+            Spring deflections (rad).
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
         return self.spring.stiffness(gamma)
 
     def torque_capacity(self) -> float:
+        """Largest torque magnitude the joint can hold, ``s(gamma_max)``.
+
+        Returns
+        -------
+        float
+        """
         return self.spring.torque_max
 
 
 @dataclass(frozen=True)
 class VIA(Joint):
-    """A variable impedance actuator: two antagonistic SEAs on one joint, both with the same law.
+    r"""A variable impedance actuator: two antagonistic SEAs on one joint, both with the same law.
+
+    Deflections ``gamma_1 = q - m_1`` and ``gamma_2 = m_2 - q``; net torque and stiffness
+
+    .. math:: \tau = s(\gamma_1) - s(\gamma_2), \qquad k = s'(\gamma_1) + s'(\gamma_2),
+
+    each ``|gamma_k| <= gamma_max``.  At a given net torque the co-contraction (``gamma_1`` within
+    :meth:`cocontraction_interval`) sets the stiffness; at zero torque the springs co-contract,
+    ``gamma_1 = gamma_2``.
 
     Parameters
     ----------
     spring : SpringLaw, optional
-        The law of both springs (default: the paper's law).
+        The law of both springs (default: the paper's law, :func:`paper_spring`).
+
+    Raises
+    ------
+    JointError
+        If ``spring`` is not a :class:`SpringLaw`.
+
+    See Also
+    --------
+    SEA : One spring.
     """
 
     spring: SpringLaw = field(default_factory=paper_spring)
@@ -99,18 +166,45 @@ class VIA(Joint):
     symbol = "^2"
 
     def __post_init__(self):
+        """Check that ``spring`` is a :class:`SpringLaw`."""
         if not isinstance(self.spring, SpringLaw):
             raise JointError(f"VIA needs a SpringLaw, got {type(self.spring).__name__}")
 
     def torque(self, gamma1, gamma2):
-        """Net torque ``s(gamma1) - s(gamma2)``; arrays of one shape (...)."""
+        """Net joint torque ``s(gamma1) - s(gamma2)``.
+
+        Parameters
+        ----------
+        gamma1, gamma2 : array-like, shape (...)
+            Deflections of the first and second spring (rad), broadcast together.
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
         return self.spring.torque(gamma1) - self.spring.torque(gamma2)
 
     def stiffness(self, gamma1, gamma2):
-        """Joint stiffness ``s'(gamma1) + s'(gamma2)``; arrays of one shape (...)."""
+        """Joint stiffness ``s'(gamma1) + s'(gamma2)``.
+
+        Parameters
+        ----------
+        gamma1, gamma2 : array-like, shape (...)
+            Deflections of the first and second spring (rad), broadcast together.
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
         return self.spring.stiffness(gamma1) + self.spring.stiffness(gamma2)
 
     def torque_capacity(self) -> float:
+        """Largest net torque magnitude the joint can hold, ``2 s(gamma_max)``.
+
+        Returns
+        -------
+        float
+        """
         return 2.0 * self.spring.torque_max
 
     def cocontraction_interval(self, tau):
@@ -119,11 +213,19 @@ class VIA(Joint):
         Parameters
         ----------
         tau : array-like, shape (...)
-            Net joint torques, ``|tau| <= 2 s(gamma_max)``.
+            Net joint torques, ``|tau| <= 2 s(gamma_max)``; at least 1-D (the spring inverse fails on 0-d
+            input).
 
         Returns
         -------
         lo, hi : ndarray, shape (...)
+            Smallest and largest ``gamma1``: ``s(gamma1) - tau`` must lie in ``[-s(gamma_max), s(gamma_max)]``,
+            so ``lo = s^-1(max(-s(gamma_max), tau - s(gamma_max)))`` and
+            ``hi = s^-1(min(s(gamma_max), tau + s(gamma_max)))``.
+
+        See Also
+        --------
+        antagonist : The matching ``gamma2``.
         """
         tau = np.asarray(tau, dtype=float)
         tmax = self.spring.torque_max
@@ -136,11 +238,15 @@ class VIA(Joint):
 
         Parameters
         ----------
-        tau, gamma1 : array-like, shape (...)
+        tau : array-like, shape (...)
+            Net joint torques.
+        gamma1 : array-like, shape (...)
+            Deflections of the first spring, within :meth:`cocontraction_interval` of ``tau``.
 
         Returns
         -------
         gamma2 : ndarray, shape (...)
+            ``s^-1(s(gamma1) - tau)``, clipped to ``[-gamma_max, gamma_max]``.
         """
         return self.spring.inverse(self.spring.torque(gamma1) - np.asarray(tau, dtype=float), clip=True)
 
@@ -151,6 +257,18 @@ JOINT_KINDS = {"passive": Passive, "sea": SEA, "via": VIA}
 
 def joint_from_name(kind: str, spring: SpringLaw | None = None) -> Joint:
     """Build a joint from its kind name (``passive``, ``sea``, ``via``) and, if actuated, its spring.
+
+    Parameters
+    ----------
+    kind : str
+        ``"passive"``, ``"sea"`` or ``"via"``; case and surrounding blanks are ignored.
+    spring : SpringLaw, optional
+        Law of an SEA or VIA (default the paper's); must be None for a passive joint.
+
+    Returns
+    -------
+    Joint
+        A :class:`Passive`, :class:`SEA` or :class:`VIA`.
 
     Raises
     ------

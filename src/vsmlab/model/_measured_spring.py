@@ -1,0 +1,260 @@
+"""Measured spring laws: samples of deflection and torque, interpolated monotonically (PCHIP)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import SpringLawError
+from ._spring_law import SpringLaw
+
+__all__ = ["MeasuredSpring"]
+
+
+@dataclass(frozen=True)
+class MeasuredSpring(SpringLaw):
+    """A law measured at sample deflections, interpolated monotonically with SciPy's PCHIP.
+
+    ``torque`` is the :class:`scipy.interpolate.PchipInterpolator` of the samples, ``stiffness`` and
+    ``curvature`` are its first and second derivatives (C1, piecewise quadratic and piecewise linear).  PCHIP
+    keeps strictly increasing samples strictly increasing and never overshoots them.  If every sample has
+    ``gamma >= 0`` the law is odd-extended, ``s(-gamma) = -s(gamma)``: the interpolant is built on
+    ``[0, gamma_max]`` (``(0, 0)`` is added if ``gamma = 0`` is not sampled) and mirrored, which keeps
+    ``s'`` even and C1 at 0 (and keeps a stiffening law stiffening, which PCHIP through mirrored samples
+    would not quite do at 0).  Two-sided samples with mirrored deflections and opposite torques are treated
+    as their ``gamma >= 0`` half; other two-sided samples are interpolated as given and must then be odd
+    themselves (checked by :meth:`SpringLaw.validate`).  The law is validated like every other law.
+
+    Parameters
+    ----------
+    gamma_data : sequence of float, shape (m,)
+        Sample deflections (rad), strictly increasing, ``m >= 2``.
+    torque_data : sequence of float, shape (m,)
+        Torques at the samples, strictly increasing (0 at ``gamma = 0``).
+    gamma_max : float, optional
+        Largest admissible ``|gamma|``; default and upper bound the largest sampled ``|gamma|`` (for
+        two-sided samples the smaller of the two ends): a measured law is never extrapolated.
+    source : str, optional
+        Where the samples came from (e.g. a CSV path), for messages and files; not compared.
+
+    Raises
+    ------
+    SpringLawError
+        If the samples are not 1-D of one length, fewer than 2, not finite, not strictly increasing in
+        deflection or torque, one-sided with ``s(0) != 0`` or a non-positive first torque, two-sided without
+        spanning 0, if ``gamma_max`` is outside ``(0, largest sampled |gamma|]``, or if the interpolant is not
+        a valid law (e.g. two-sided samples that are not odd).
+
+    See Also
+    --------
+    vsmlab.io.load_spring_csv : A measured law from a CSV file.
+    scipy.interpolate.PchipInterpolator : The interpolant.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from vsmlab import MeasuredSpring
+    >>> g = np.linspace(0.0, 1.0, 11)
+    >>> s = MeasuredSpring(g, 5 * g + g ** 3, source="bench")
+    >>> s.odd_extended, s.gamma_max, s.describe()
+    (True, 1.0, 'measured(bench, 11 samples, gamma_max=1)')
+    >>> print(np.round(s.torque([-0.5, 0.5]), 4))
+    [-2.625  2.625]
+    """
+
+    gamma_data: tuple = ()
+    torque_data: tuple = ()
+    gamma_max: float = None
+    source: str = field(default="", compare=False)
+    kind = "measured"
+
+    def __post_init__(self):
+        """Check and normalise the samples, build the PCHIP, then validate the law (see the class)."""
+        from scipy.interpolate import PchipInterpolator
+        try:
+            g = np.asarray(self.gamma_data, dtype=float)
+            t = np.asarray(self.torque_data, dtype=float)
+        except (TypeError, ValueError):
+            raise SpringLawError("MeasuredSpring: gamma_data and torque_data must be sequences of numbers") from None
+        where = f" (from {self.source})" if self.source else ""
+        if g.ndim != 1 or t.shape != g.shape:
+            raise SpringLawError(
+                f"MeasuredSpring{where}: gamma_data and torque_data must be 1-D of one length, got shapes "
+                f"{g.shape} and {t.shape}")
+        if g.size < 2 or not (np.all(np.isfinite(g)) and np.all(np.isfinite(t))):
+            raise SpringLawError(f"MeasuredSpring{where}: needs at least 2 finite samples, got {g.size}")
+        if np.any(np.diff(g) <= 0):
+            i = int(np.argmax(np.diff(g) <= 0)) + 1
+            raise SpringLawError(
+                f"MeasuredSpring{where}: deflections must be strictly increasing; sample {i + 1} "
+                f"(gamma={g[i]:.6g}) does not exceed sample {i} (gamma={g[i - 1]:.6g})")
+        if np.any(np.diff(t) <= 0):
+            i = int(np.argmax(np.diff(t) <= 0)) + 1
+            raise SpringLawError(
+                f"MeasuredSpring{where}: the torque is not monotone: sample {i + 1} (gamma={g[i]:.6g}, "
+                f"torque={t[i]:.6g}) does not exceed sample {i} (torque={t[i - 1]:.6g}); a spring law must "
+                "be strictly increasing")
+        object.__setattr__(self, "gamma_data", tuple(float(v) for v in g))
+        object.__setattr__(self, "torque_data", tuple(float(v) for v in t))
+        if g[0] < 0.0 and g.size % 2 == 1 and np.allclose(
+                -g[::-1], g, rtol=0, atol=1e-12 * float(np.max(np.abs(g)))) and np.allclose(
+                -t[::-1], t, rtol=0, atol=1e-12 * float(np.max(np.abs(t)))):
+            # odd samples on both sides (to round-off): interpolate the gamma >= 0 half and odd-extend it
+            g, t = g[g.size // 2:].copy(), t[t.size // 2:].copy()
+            g[0], t[0] = 0.0, 0.0
+        one_sided = bool(g[0] >= 0.0)
+        if one_sided:
+            if g[0] == 0.0 and t[0] != 0.0:
+                raise SpringLawError(
+                    f"MeasuredSpring{where}: the torque at gamma=0 is {t[0]:.6g}; an odd law has s(0) = 0")
+            if g[0] > 0.0:
+                g, t = np.concatenate([[0.0], g]), np.concatenate([[0.0], t])
+                if t[1] <= 0.0:
+                    raise SpringLawError(
+                        f"MeasuredSpring{where}: the first torque {t[1]:.6g} must be positive: the law is "
+                        "odd-extended through s(0) = 0 and must be strictly increasing")
+            if g.size < 2:
+                raise SpringLawError(f"MeasuredSpring{where}: needs a sample with gamma > 0")
+            g_end = float(g[-1])
+        else:
+            g_end = float(min(-g[0], g[-1]))
+            if g_end <= 0.0:
+                raise SpringLawError(
+                    f"MeasuredSpring{where}: two-sided samples must span gamma = 0, got [{g[0]:.6g}, {g[-1]:.6g}]")
+        gmax = g_end if self.gamma_max is None else self.gamma_max
+        if isinstance(gmax, bool) or not isinstance(gmax, (int, float)) or not (0.0 < gmax <= g_end * (1 + 1e-12)):
+            raise SpringLawError(
+                f"MeasuredSpring{where}: gamma_max={gmax!r} must be a number in (0, {g_end:.6g}], the largest "
+                "sampled |gamma|: a measured law is not extrapolated")
+        object.__setattr__(self, "gamma_max", float(min(gmax, g_end)))
+        p = PchipInterpolator(g, t, extrapolate=True)
+        object.__setattr__(self, "_one_sided", one_sided)
+        object.__setattr__(self, "_pchip", (p, p.derivative(1), p.derivative(2), p.antiderivative()))
+        super().__post_init__()
+
+    @classmethod
+    def from_spec(cls, spec: dict) -> "MeasuredSpring":
+        """Build a measured law from a spec dict, as :func:`spring_from_spec` passes for ``kind = "measured"``.
+
+        Parameters
+        ----------
+        spec : dict
+            ``{"gamma": [...], "torque": [...], "gamma_max": g, "source": s}``; ``gamma_max`` and ``source``
+            are optional, ``kind`` must already be removed.
+
+        Returns
+        -------
+        MeasuredSpring
+
+        Raises
+        ------
+        SpringLawError
+            For a missing ``gamma`` or ``torque``, an unknown key, or samples that do not make a valid law.
+        """
+        spec = dict(spec)
+        allowed = {"gamma", "torque", "gamma_max", "source"}
+        unknown = set(spec) - allowed
+        if unknown or "gamma" not in spec or "torque" not in spec:
+            raise SpringLawError(
+                "a measured spring needs keys gamma and torque (sample lists) and may have gamma_max and "
+                f"source; got {', '.join(sorted(spec)) or 'none'}")
+        return cls(spec["gamma"], spec["torque"], spec.get("gamma_max"), spec.get("source", ""))
+
+    def _eval(self, which: int, gamma, odd: bool):
+        """PCHIP piece ``which`` (0 value, 1 slope) at ``gamma``, mirrored (odd or even) if one-sided."""
+        gamma = np.asarray(gamma, dtype=float)
+        f = self._pchip[which]
+        if not self._one_sided:
+            return np.asarray(f(gamma), dtype=float)
+        v = np.asarray(f(np.abs(gamma)), dtype=float)
+        return np.sign(gamma) * v if odd else v
+
+    def torque(self, gamma):
+        """Torque: the PCHIP of the samples (odd-extended if one-sided).
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+            Deflections (rad), within ``[-gamma_max, gamma_max]`` (the PCHIP is not meant for extrapolation).
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        return self._eval(0, gamma, odd=True)
+
+    def stiffness(self, gamma):
+        """Stiffness: the PCHIP's first derivative (even, C0 piecewise quadratic).
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+            Deflections (rad), within ``[-gamma_max, gamma_max]`` (the PCHIP is not meant for extrapolation).
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        return self._eval(1, gamma, odd=False)
+
+    def curvature(self, gamma):
+        """Curvature: the PCHIP's second derivative (odd, piecewise linear, may jump at samples).
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+            Deflections (rad), within ``[-gamma_max, gamma_max]`` (the PCHIP is not meant for extrapolation).
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        gamma = np.asarray(gamma, dtype=float)
+        if not self._one_sided:
+            return np.asarray(self._pchip[2](gamma), dtype=float)
+        return np.sign(gamma) * np.asarray(self._pchip[2](np.abs(gamma)), dtype=float)
+
+    def energy(self, gamma):
+        """Exact energy from the PCHIP's antiderivative, ``U(0) = 0`` (even for odd-extended laws).
+        Parameters
+        ----------
+        gamma : array-like, shape (...)
+            Deflections (rad), within ``[-gamma_max, gamma_max]`` (the PCHIP is not meant for extrapolation).
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        gamma = np.asarray(gamma, dtype=float)
+        P = self._pchip[3]
+        x = np.abs(gamma) if self._one_sided else gamma
+        return np.asarray(P(x) - P(0.0), dtype=float)
+
+    @property
+    def odd_extended(self) -> bool:
+        """Whether the law is the odd extension of the PCHIP through the samples with ``gamma >= 0``.
+
+        Returns
+        -------
+        bool
+            True for one-sided samples and for two-sided samples that are odd (to round-off).
+        """
+        return self._one_sided
+
+    def params(self) -> dict:
+        """Kind, source, number of samples and ``gamma_max`` (for descriptions, not a spec to rebuild from).
+
+        Returns
+        -------
+        dict
+        """
+        return {"kind": self.kind, "source": self.source, "samples": len(self.gamma_data),
+                "gamma_max": self.gamma_max}
+
+    def describe(self) -> str:
+        """One-line description, ``measured(SOURCE, M samples, gamma_max=G)``.
+
+        Returns
+        -------
+        str
+        """
+        src = f"{self.source}, " if self.source else ""
+        return f"measured({src}{len(self.gamma_data)} samples, gamma_max={self.gamma_max:g})"
