@@ -24,6 +24,7 @@ __all__ = [
     "FileFormatError",
     "OptionError",
     "ResolutionError",
+    "MissingDependencyError",
 ]
 
 
@@ -94,3 +95,7 @@ class OptionError(InputError):
 
 class ResolutionError(InputError):
     """A grid resolution outside the allowed range."""
+
+
+class MissingDependencyError(InputError, ImportError):
+    """An optional dependency of the feature asked for is not installed; the message names the extra."""

@@ -1,5 +1,7 @@
-"""Batched kinematics: leg inverse/forward kinematics, leg Jacobians, ``A = d q_a / d x``, the constraint
-Jacobian, the condition index and the Hessians of the actuated coordinates (SPEC sections 2 and 3).
+"""Batched kinematics of planar parallel mechanisms: inverse kinematics, Jacobians, condition index, Hessians.
+
+Leg inverse/forward kinematics, leg Jacobians, ``A = d q_a / d x``, the constraint Jacobian, the condition
+index and the Hessians of the actuated coordinates (SPEC sections 2 and 3).
 
 Every function is batch-first: poses have shape ``(..., 2)`` (or ``(N, 2)`` in a :class:`Configuration`)
 and no function loops over poses in Python.  Loops over legs or actuated coordinates (a handful) are fine.
@@ -18,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import EmptyWorkspaceError, InputError, SingularPoseError, UnreachablePoseError
-from ..model._mechanism import Mechanism, parse_solution
+from ..model import Mechanism, parse_solution
 
 __all__ = [
     "CONDITION_CUTOFF",
@@ -35,19 +37,31 @@ __all__ = [
     "disjoint_legs",
 ]
 
-#: The paper's singularity filter: poses with ``1 / cond_2(A^T A)`` below this are discarded.
+#: The paper's singularity filter: poses with ``1 / cond_2(A^T A)`` below this are discarded (SPEC section 3).
 CONDITION_CUTOFF = 1e-4
-#: Reachability slack: ``|cos phi| <= 1 + REACH_TOL`` counts as reachable (round-off at the boundary).
+#: Reachability slack: ``|cos phi| <= 1 + REACH_TOL`` counts as reachable.  Grid points on the boundary
+#: circles ``|x - B| = r + l`` or ``|r - l|`` give ``|cos phi| = 1`` up to a few ulps (~1e-16); 1e-12 keeps
+#: them, while any pose really outside is off by far more.
 REACH_TOL = 1e-12
 
 
 def as_poses(x) -> np.ndarray:
     """Validate poses: a float array of shape ``(..., 2)`` with finite entries.
 
+    Parameters
+    ----------
+    x : array-like, shape (..., 2)
+        End-effector positions ``(x, y)``.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        ``x`` as a float array (not copied if it already is one).
+
     Raises
     ------
     InputError
-        If the last axis is not 2 or an entry is NaN or infinite.
+        If ``x`` is not numeric, the last axis is not 2, or an entry is NaN or infinite.
     """
     try:
         x = np.asarray(x, dtype=float)
@@ -71,11 +85,22 @@ def disjoint_legs(mechanism: Mechanism):
     Parameters
     ----------
     mechanism : Mechanism
+        Any mechanism.
 
     Returns
     -------
     str or None
         A sentence naming the first pair of legs that can never meet and by how much, else None.
+
+    Examples
+    --------
+    >>> import vsmlab
+    >>> from vsmlab.analysis import disjoint_legs
+    >>> disjoint_legs(vsmlab.design("2R^R^R")) is None
+    True
+    >>> print(disjoint_legs(vsmlab.design("2R^R^R", r=0.2, l=0.2)))  # doctest: +NORMALIZE_WHITESPACE
+    legs 1 and 2 can never meet: their bases are 1 apart, but together they reach at most r+l of both = 0.8
+    (0.2 short)
     """
     bases, r, l = mechanism.bases, mechanism.r, mechanism.l
     a, b = np.abs(r - l), r + l
@@ -97,6 +122,9 @@ def disjoint_legs(mechanism: Mechanism):
 def leg_inverse_kinematics(base, r, l, x, elbow):
     """Inverse kinematics of 2R legs.
 
+    With ``d = x - B`` and ``c = (|d|^2 - r^2 - l^2) / (2 r l)``, ``phi = +-arccos(c)`` (``+`` for elbow 1) and
+    ``theta = atan2(d_y, d_x) - atan2(l sin phi, r + l cos phi)``.
+
     Parameters
     ----------
     base : array-like, shape (..., 2)
@@ -111,9 +139,22 @@ def leg_inverse_kinematics(base, r, l, x, elbow):
     Returns
     -------
     theta, phi : ndarray, shape (...)
-        Joint angles; NaN where the leg cannot reach.
+        Joint angles (rad): ``theta`` absolute, ``phi`` relative to the proximal link, in ``[-pi, pi]``;
+        NaN where the leg cannot reach.
     reachable : ndarray of bool, shape (...)
-        ``|r - l| <= |x - B| <= r + l``.
+        ``|r - l| <= |x - B| <= r + l`` (with a slack of :data:`REACH_TOL` on ``|cos phi|``).
+
+    See Also
+    --------
+    leg_forward_kinematics : The inverse map.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from vsmlab.analysis import leg_inverse_kinematics
+    >>> theta, phi, ok = leg_inverse_kinematics((0.0, 0.0), 0.5, 0.5, [[0.5, 0.5], [2.0, 0.0]], 1)
+    >>> print(np.round(theta, 4), np.round(phi, 4), ok)
+    [ 0. nan] [1.5708    nan] [ True False]
     """
     base = np.asarray(base, dtype=float)
     x = np.asarray(x, dtype=float)
@@ -137,12 +178,16 @@ def leg_forward_kinematics(base, r, l, theta, phi):
     Parameters
     ----------
     base : array-like, shape (..., 2)
-    r, l, theta, phi : array-like, shape (...)
+        Base points ``B``.
+    r, l : array-like, shape (...)
+        Proximal and distal link lengths.
+    theta, phi : array-like, shape (...)
+        Absolute proximal angle and relative elbow angle (rad).
 
     Returns
     -------
     x : ndarray, shape (..., 2)
-        End-effector positions.
+        End-effector positions ``E + l (cos(theta + phi), sin(theta + phi))``.
     elbow : ndarray, shape (..., 2)
         Elbow positions ``E = B + r (cos theta, sin theta)``.
     """
@@ -157,11 +202,19 @@ def leg_forward_kinematics(base, r, l, theta, phi):
 
 
 def leg_jacobian(r, l, theta, phi):
-    """Leg Jacobians ``J = d x / d(theta, phi)``, ``det J = r l sin(phi)``.
+    r"""Leg Jacobians ``J = d x / d(theta, phi)``, ``det J = r l sin(phi)``.
+
+    .. math::
+
+        J = \begin{pmatrix} -r \sin\theta - l \sin(\theta + \phi) & -l \sin(\theta + \phi) \\
+                             r \cos\theta + l \cos(\theta + \phi) &  l \cos(\theta + \phi) \end{pmatrix}
 
     Parameters
     ----------
-    r, l, theta, phi : array-like, shape (...)
+    r, l : array-like, shape (...)
+        Proximal and distal link lengths.
+    theta, phi : array-like, shape (...)
+        Joint angles (rad).
 
     Returns
     -------
@@ -188,10 +241,12 @@ def inverse_2x2(M):
     Parameters
     ----------
     M : array-like, shape (..., 2, 2)
+        Matrices.
 
     Returns
     -------
     ndarray, shape (..., 2, 2)
+        ``adj(M) / det M``; non-finite where ``det M = 0`` (or where ``M`` has NaN entries).
     """
     M = np.asarray(M, dtype=float)
     det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
@@ -206,11 +261,16 @@ def inverse_2x2(M):
 
 
 def condition_index(A):
-    """Condition index ``c = 1 / cond_2(A^T A) = lambda_min / lambda_max`` (SPEC section 3).
+    r"""Condition index ``c = 1 / cond_2(A^T A) = lambda_min / lambda_max`` (SPEC section 3).
+
+    For the symmetric 2x2 matrix ``A^T A`` the eigenvalues are closed-form, so
+
+    .. math:: c = \frac{\lambda_{\min}}{\lambda_{\max}} = \frac{\det(A^T A)}{\lambda_{\max}^2}.
 
     Parameters
     ----------
     A : array-like, shape (..., p, 2)
+        ``d q_a / d x`` at each pose.
 
     Returns
     -------
@@ -271,26 +331,58 @@ class Configuration:
 
     @property
     def n_poses(self) -> int:
+        """Number of poses ``N``.
+
+        Returns
+        -------
+        int
+        """
         return self.x.shape[0]
 
     @property
     def reachable(self) -> np.ndarray:
-        """Reachable by every leg, shape (N,)."""
+        """Whether every leg reaches each pose.
+
+        Returns
+        -------
+        ndarray of bool, shape (N,)
+        """
         return np.all(self.leg_reachable, axis=1)
 
     @property
     def joint_angles(self) -> np.ndarray:
-        """All joint coordinates ``(theta_i, phi_i)``, shape (N, n, 2)."""
+        """All joint coordinates ``(theta_i, phi_i)``.
+
+        Returns
+        -------
+        ndarray, shape (N, n, 2)
+        """
         return np.stack([self.theta, self.phi], axis=-1)
 
     @property
     def q_actuated(self) -> np.ndarray:
-        """The actuated coordinates ``q_a``, shape (N, p)."""
+        """The actuated coordinates ``q_a``, in the order of ``mechanism.actuated``.
+
+        Returns
+        -------
+        ndarray, shape (N, p)
+        """
         q = self.joint_angles
         return np.stack([q[:, c.leg, c.joint_index] for c in self.mechanism.actuated], axis=-1)
 
     def subset(self, mask) -> "Configuration":
-        """The configuration restricted to the poses selected by a boolean mask or index array."""
+        """The configuration restricted to some of its poses.
+
+        Parameters
+        ----------
+        mask : array-like of bool, shape (N,), or array-like of int
+            A boolean mask or an index array over the poses.
+
+        Returns
+        -------
+        Configuration
+            Same mechanism, solution and cut-off; every per-pose array indexed by ``mask``.
+        """
         return Configuration(
             self.mechanism, self.solution, self.x[mask], self.theta[mask], self.phi[mask],
             self.leg_reachable[mask], self.leg_jacobian[mask], self.leg_inverse[mask], self.A[mask],
@@ -318,7 +410,18 @@ class LegSolutions:
     inverse: np.ndarray
 
     def select(self, solution):
-        """Joint angles, Jacobians and their inverses of one kinematic solution, each (N, n, ...)."""
+        """Joint angles, Jacobians and their inverses of one kinematic solution.
+
+        Parameters
+        ----------
+        solution : sequence of int, shape (n,)
+            A validated kinematic solution (entries 1 or 2).
+
+        Returns
+        -------
+        theta, phi : ndarray, shape (N, n)
+        jacobian, inverse : ndarray, shape (N, n, 2, 2)
+        """
         pick = np.asarray(solution) - 1  # (n,): which elbow of each leg
         legs = np.arange(pick.size)
         return (self.theta[pick, :, legs].T, self.phi[pick, :, legs].T,
@@ -326,12 +429,24 @@ class LegSolutions:
 
 
 def solve_legs(mechanism: Mechanism, x) -> LegSolutions:
-    """Inverse kinematics and leg Jacobians of both elbow solutions of every leg (see :class:`LegSolutions`).
+    """Inverse kinematics and leg Jacobians of both elbow solutions of every leg.
 
     Parameters
     ----------
     mechanism : Mechanism
+        The mechanism whose legs are solved.
     x : array-like, shape (N, 2)
+        Poses (any shape ``(..., 2)`` is flattened to ``(N, 2)``).
+
+    Returns
+    -------
+    LegSolutions
+        Shared by the ``2^n`` kinematic solutions (``configure(..., legs=...)``).
+
+    Raises
+    ------
+    InputError
+        If ``x`` is not a finite array of shape ``(..., 2)``.
     """
     x = as_poses(x).reshape(-1, 2)
     bases, r, l = mechanism.bases, mechanism.r, mechanism.l
@@ -346,24 +461,42 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
               strict: bool = False, legs: LegSolutions | None = None) -> Configuration:
     """Solve inverse kinematics and compute the Jacobians of a mechanism at a batch of poses.
 
+    For each leg ``i`` the leg Jacobian ``J_i = d x / d(theta_i, phi_i)`` is inverted in closed form; the rows
+    of ``J_i^-1`` that belong to actuated coordinates make ``A = d q_a / d x`` (p x 2), and the condition
+    index ``c = 1 / cond_2(A^T A)`` marks the poses kept by the paper's filter (SPEC section 3).
+
     Parameters
     ----------
     mechanism : Mechanism
+        The mechanism (:func:`~vsmlab.model.design`, :class:`~vsmlab.model.Mechanism` or a file).
     x : array-like, shape (N, 2) or (2,)
-        Poses.
-    solution : sequence of int, length n
-        Kinematic solution ``(s_1, ..., s_n)``.
+        Poses; any shape ``(..., 2)`` is flattened to ``(N, 2)``.
+    solution : sequence of int or str, length n
+        Kinematic solution ``(s_1, ..., s_n)``, each 1 (``sin phi_i >= 0``) or 2; or ``"1,2,1"``.
     condition_cutoff : float, optional
-        Threshold of the singularity filter (default :data:`CONDITION_CUTOFF`).
+        Threshold of the singularity filter in ``[0, 1)`` (default :data:`CONDITION_CUTOFF`, 1e-4).
     strict : bool, optional
-        Raise instead of masking when a pose is unreachable or singular.
+        Raise instead of masking when a pose is unreachable or singular (default False).
 
     Returns
     -------
     Configuration
+        Joint angles, Jacobians, ``A`` (shape (N, p, 2)), condition index and the ``valid`` mask.  Poses that
+        a leg cannot reach have NaN angles and condition 0.
+
+    Other Parameters
+    ----------------
+    legs : LegSolutions, optional
+        Both elbow solutions at the same poses (:func:`solve_legs`), so that the inverse kinematics of the
+        2^n kinematic solutions is solved once; ``x`` must be ``legs.x``.
 
     Raises
     ------
+    SolutionError
+        If ``solution`` does not have ``n`` entries of 1 or 2.
+    InputError
+        If ``x`` is not a finite array of shape ``(..., 2)``, ``condition_cutoff`` is not in ``[0, 1)``, or
+        ``legs`` were solved at other poses.
     UnreachablePoseError
         With ``strict``, naming the first leg that cannot reach and by how much.
     SingularPoseError
@@ -371,11 +504,28 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
     EmptyWorkspaceError
         With ``strict``, when two legs can never meet (:func:`disjoint_legs`), whatever the pose.
 
-    Other Parameters
-    ----------------
-    legs : LegSolutions, optional
-        Both elbow solutions at the same poses (:func:`solve_legs`), so that the inverse kinematics of the
-        2^n kinematic solutions is solved once; ``x`` must be ``legs.x``.
+    See Also
+    --------
+    vsmlab.cartesian_stiffness : ``K_x = A^T K_q A`` from ``Configuration.A``.
+    vsmlab.stiffness_range : The extreme stiffnesses at these poses.
+    vsmlab.workspace : The poses of a grid that pass the filter.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import vsmlab
+    >>> mech = vsmlab.design("3R^RR")
+    >>> cfg = vsmlab.configure(mech, [[0.0, 0.0], [0.2, 0.1], [2.0, 0.0]], (1, 1, 1))
+    >>> cfg.A.shape
+    (3, 3, 2)
+    >>> cfg.valid
+    array([ True,  True, False])
+    >>> print(np.round(cfg.condition, 4))  # isotropic at the centre; (2, 0) is out of reach
+    [1.     0.0375 0.    ]
+    >>> vsmlab.configure(mech, [2.0, 0.0], (1, 1, 1), strict=True)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    vsmlab.errors.UnreachablePoseError: pose (2, 0) is outside the workspace: ...
     """
     sol = parse_solution(solution, mechanism.n_legs)
     x = as_poses(x).reshape(-1, 2)
@@ -411,6 +561,7 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
 
 
 def _raise_if_invalid(mechanism, x, reach, cond, cutoff):
+    """Raise for the first pose that a leg cannot reach or that fails the condition filter."""
     for k in range(x.shape[0]):
         for i, leg in enumerate(mechanism.legs):
             if not reach[k, i]:
@@ -429,14 +580,20 @@ def _raise_if_invalid(mechanism, x, reach, cond, cutoff):
 
 
 def constraint_jacobian(config: Configuration):
-    """The paper's constraint Jacobian ``J = -J_x^+ J_q`` (2 x p), SPEC section 3.
+    r"""The paper's constraint Jacobian ``J = -J_x^+ J_q`` (2 x p), SPEC section 3.
+
+    From constraints ``g(x, q_a) = 0`` with ``J_x = dg / dx`` and ``J_q = dg / dq_a``,
+
+    .. math:: J = -J_x^+ J_q = -(J_x^T J_x)^{-1} J_x^T J_q.
 
     Constraints: a leg with only its base actuated gives ``|x - E_i(theta_i)| - l_i = 0``; a leg with only
     its elbow actuated gives ``|x - B_i| - rho_i(phi_i) = 0``; a leg with both gives ``x - F_i = 0``.
+    Its kernel is the ``paper`` preload space (:func:`~vsmlab.analysis.preload_space`).
 
     Parameters
     ----------
     config : Configuration
+        Poses with inverse kinematics solved (every leg reaching).
 
     Returns
     -------
@@ -484,18 +641,30 @@ def constraint_jacobian(config: Configuration):
 
 
 def actuated_hessians(config: Configuration):
-    """Hessians ``H_j = d^2 q_j / d x^2`` of the actuated coordinates as functions of the pose.
+    r"""Hessians ``H_j = d^2 q_j / d x^2`` of the actuated coordinates as functions of the pose.
 
-    From ``F_i(q_i(x)) = x``: ``d^2 q / dx_a dx_b = -J^-1 (d^2 F / dq_c dq_d) (J^-1)_ca (J^-1)_db``.
+    Differentiating ``F_i(q_i(x)) = x`` twice (summation over repeated indices ``m, c, d``):
+
+    .. math::
+
+        \frac{\partial^2 q_k}{\partial x_a \partial x_b}
+            = -(J^{-1})_{km} \frac{\partial^2 F_m}{\partial q_c \partial q_d} (J^{-1})_{ca} (J^{-1})_{db}.
+
+    They enter the geometric stiffness term ``sum_j tau_j H_j`` (SPEC section 4).
 
     Parameters
     ----------
     config : Configuration
+        Poses with inverse kinematics solved.
 
     Returns
     -------
     H : ndarray, shape (N, p, 2, 2)
         Symmetric in the last two axes.
+
+    See Also
+    --------
+    cartesian_stiffness : Takes ``hessians=H`` with ``tau``.
     """
     mech = config.mechanism
     l = mech.l[None, :]

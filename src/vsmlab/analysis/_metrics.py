@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model._designs import DESIGN_IDS, design
-from ..model._mechanism import Mechanism, parse_solution
+from .._shared import check_progress, report_progress
+from ..model import DEFAULT_GEOMETRY, DESIGN_IDS, design
+from ..model import Mechanism, parse_solution
 from ._optimisation import StiffnessRange, stiffness_range
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
 
@@ -67,7 +68,7 @@ class WssmResult:
 
 
 def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION, space: str = "consistent",
-         load=None, geometric: bool = False, method: str = "auto", progress: bool = False,
+         load=None, geometric: bool = False, method: str = "auto", progress=None,
          grid: Grid | None = None) -> WssmResult:
     """The work space stiffness metric of one kinematic solution.
 
@@ -81,7 +82,8 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
     load : array-like, shape (2,), optional
     geometric : bool, optional
     method : {"auto", "exact", "general"}
-    progress : bool, optional
+    progress : callable, optional
+        ``progress(done, total, what)``, passed on to :func:`stiffness_range`.
     grid : Grid, optional
         The mechanism's :func:`~vsmlab.workspace.reachable_grid`, shared between solutions.
 
@@ -154,9 +156,10 @@ class StiffnessTable:
                 "preload_space": self.preload_space, "rows": [row.as_dict() for row in self.rows]}
 
 
-def stiffness_table(designs=DESIGN_IDS, *, r: float = 0.5, l: float = 0.25, e: float = 0.5,
+def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
+                    e: float = DEFAULT_GEOMETRY[2],
                     resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", spring=None,
-                    mechanisms: dict | None = None, progress: bool = False,
+                    mechanisms: dict | None = None, progress=None,
                     workers: int | None = None) -> StiffnessTable:
     """``wssm`` for every design and kinematic solution: the paper's Table 1 for one geometry.
 
@@ -172,8 +175,8 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = 0.5, l: float = 0.25, e: f
         Law of every spring (default the paper's).
     mechanisms : dict of str to Mechanism, optional
         Use these mechanisms instead of building designs (keys become the row names).
-    progress : bool, optional
-        Progress bar on stderr over the cells (only on a terminal, only after a second).
+    progress : callable, optional
+        ``progress(done, total, "wssm cells")``, called before the first cell and after each one.
     workers : int, optional
         Threads computing cells at once (default: the number of cores).  NumPy releases the GIL in its
         array loops, so cells run in parallel; the results do not depend on the number of workers.
@@ -183,6 +186,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = 0.5, l: float = 0.25, e: f
     StiffnessTable
     """
     t_start = time.perf_counter()
+    progress = check_progress(progress)
     mechs = dict(mechanisms) if mechanisms is not None else {
         d: design(d, r=r, l=l, e=e, spring=spring) for d in designs}
     grids = {name: reachable_grid(m, resolution) for name, m in mechs.items()}
@@ -196,11 +200,10 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = 0.5, l: float = 0.25, e: f
 
     n_workers = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
     with ThreadPoolExecutor(max_workers=n_workers) as pool:
-        results = pool.map(cell, cells)  # in order of the cells
-        if progress:
-            from tqdm import tqdm
-            results = tqdm(results, total=len(cells), desc="wssm cells", unit="cell", disable=None, delay=1.0,
-                           leave=False)
-        rows = list(results)
+        rows = []
+        report_progress(progress, 0, len(cells), "wssm cells")
+        for row in pool.map(cell, cells):  # in order of the cells
+            rows.append(row)
+            report_progress(progress, len(rows), len(cells), "wssm cells")
     return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
                           time.perf_counter() - t_start)

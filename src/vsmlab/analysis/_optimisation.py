@@ -25,8 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._shared import check_progress, report_progress
 from ..errors import OptionError
-from ..model._joints import VIA
+from ..model import VIA
 from ._kinematics import Configuration, actuated_hessians
 from ._preload import PreloadSpace, as_load, net_force, preload_space
 from ._stiffness import det_congruence, lndet_2x2, pair_minors
@@ -395,11 +396,10 @@ def _general(config, space, hessians, starts, rng, progress):
     n_samples = 192 if d + nv > 0 else 1
     scale = 0.0
 
-    iterator = range(N)
-    if progress:
-        from tqdm import tqdm
-        iterator = tqdm(iterator, desc="optimising poses", unit="pose", disable=None, delay=1.0, leave=False)
-    for n in iterator:
+    report_progress(progress, 0, N, "optimising poses")
+    for n in range(N):
+        if n:
+            report_progress(progress, n, N, "optimising poses")
         A_n = config.A[n:n + 1]
         B_n = space.basis[n:n + 1]
         t0_n = space.particular[n:n + 1]
@@ -466,6 +466,7 @@ def _general(config, space, hessians, starts, rng, progress):
                         best_z, best_v = z, val
             out[sense][0][n] = best_z[:d]
             out[sense][1][n] = best_z[d:]
+    report_progress(progress, N, N, "optimising poses")
     return feasible, out
 
 
@@ -500,7 +501,7 @@ def _chebyshev_centre(B, t0, caps):
 # public entry point
 # --------------------------------------------------------------------------------------------------
 def stiffness_range(config: Configuration, *, load=None, space: str = "consistent", geometric: bool = False,
-                    method: str = "auto", starts: int = 4, seed: int = 0, progress: bool = False) -> StiffnessRange:
+                    method: str = "auto", starts: int = 4, seed: int = 0, progress=None) -> StiffnessRange:
     """Maximise and minimise ``ln det K_x`` at every pose of a configuration (SPEC section 6).
 
     Parameters
@@ -520,8 +521,8 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         Starts per pose and extreme of the general path.
     seed : int, optional
         Seed of the general path's random starts.
-    progress : bool, optional
-        Show a progress bar on stderr (general path; only on a terminal, only after a second).
+    progress : callable, optional
+        ``progress(done, total, "optimising poses")``, called by the per-pose general path.
 
     Returns
     -------
@@ -537,6 +538,7 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         raise OptionError(f"starts={starts!r} must be a positive integer (starts per pose of the general path)")
     if method not in METHODS:
         raise OptionError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
+    progress = check_progress(progress)
     mech = config.mechanism
     f = as_load(load)
     sp = preload_space(config, space, f)

@@ -1,7 +1,10 @@
-"""Preload spaces and particular solutions of the joint torques (SPEC section 5).
+r"""Preload spaces and particular solutions of the joint torques (SPEC section 5).
 
-Joint torques that balance an external end-effector force ``f`` are ``tau = A^+T f + N u``.  ``N`` is a
-basis of the preload space:
+Joint torques that balance an external end-effector force ``f`` (``f = A^T tau``) are
+
+.. math:: \tau = A^{+T} f + N u, \qquad A^{+T} = A (A^T A)^{-1},
+
+with ``u`` in ``R^(p-2)``.  ``N`` is a basis of the preload space:
 
 * ``consistent`` (default): ``ker(A^T)``, self-equilibrated: ``A^T N u = 0``, the preload leaves no net
   force on the end-effector;
@@ -21,11 +24,28 @@ from ._kinematics import Configuration, constraint_jacobian, inverse_2x2
 __all__ = ["PRELOAD_SPACES", "PreloadSpace", "preload_space", "null_space", "particular_torque", "net_force",
            "as_load"]
 
+#: The preload spaces by name: ``consistent`` (``ker(A^T)``, the default) and ``paper`` (``ker(J)``).
 PRELOAD_SPACES = ("consistent", "paper")
 
 
 def as_load(load) -> np.ndarray:
-    """Validate an end-effector load: ``None`` (zero) or two finite numbers; returns shape (2,)."""
+    """Validate an end-effector load: ``None`` (zero) or two finite numbers.
+
+    Parameters
+    ----------
+    load : array-like, shape (2,), or None
+        External force ``(fx, fy)`` on the end-effector; None means no load.
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        The load as floats (zeros for None).
+
+    Raises
+    ------
+    InputError
+        If ``load`` is not two finite numbers.
+    """
     if load is None:
         return np.zeros(2)
     try:
@@ -43,13 +63,15 @@ def null_space(M):
     Parameters
     ----------
     M : array-like, shape (N, 2, p)
+        Full-rank matrices (``A^T`` or the constraint Jacobian), ``p >= 2``.
 
     Returns
     -------
     basis : ndarray, shape (N, p, p - 2)
-        Orthonormal columns with ``M @ basis = 0``.  For ``p = 3`` the closed form
+        Orthonormal columns with ``M @ basis = 0``.  For ``p = 2`` it is empty; for ``p = 3`` the closed form
         ``m_1 x m_2 / |m_1 x m_2|`` is used; otherwise Gram-Schmidt with pivoting on the projector onto
-        ``ker(M)``.
+        ``ker(M)``.  The sign (and for ``p > 3`` the choice) of the basis is arbitrary but deterministic.
+        Rank-deficient ``M`` gives NaN columns (for ``p = 3`` with NumPy's invalid-value RuntimeWarning).
     """
     M = np.asarray(M, dtype=float)
     N, _, p = M.shape
@@ -81,11 +103,14 @@ def particular_torque(A, load):
     Parameters
     ----------
     A : array-like, shape (N, p, 2)
+        ``d q_a / d x``.
     load : array-like, shape (2,) or (N, 2)
+        End-effector force ``f``, one for all poses or one per pose.
 
     Returns
     -------
     tau : ndarray, shape (N, p)
+        The torques of least norm with ``A^T tau = f``; zeros when the load is zero.
     """
     A = np.asarray(A, dtype=float)
     f = np.broadcast_to(np.asarray(load, dtype=float), A.shape[:1] + (2,))
@@ -96,7 +121,34 @@ def particular_torque(A, load):
 
 
 def net_force(A, tau):
-    """End-effector force ``A^T tau`` that joint torques exert, shape (N, ..., p) -> (N, ..., 2)."""
+    """End-effector force ``A^T tau`` that joint torques exert.
+
+    Parameters
+    ----------
+    A : array-like, shape (N, p, 2)
+        ``d q_a / d x``.
+    tau : array-like, shape (N, ..., p)
+        Joint torques; middle axes (e.g. candidates per pose) broadcast.
+
+    Returns
+    -------
+    ndarray, shape (N, ..., 2)
+        ``A^T tau``: zero for a self-equilibrated preload.
+
+    Examples
+    --------
+    The ``paper`` preload leaves a net force where the ``consistent`` one leaves none:
+
+    >>> import numpy as np
+    >>> import vsmlab
+    >>> from vsmlab.analysis import net_force, preload_space
+    >>> cfg = vsmlab.configure(vsmlab.design("3R^RR"), [[0.2, 0.1]], (1, 1, 1))
+    >>> for kind in ("consistent", "paper"):
+    ...     space = preload_space(cfg, kind)
+    ...     print(kind, np.round(np.abs(net_force(cfg.A, space.torques([[1.0]]))), 4))
+    consistent [[0. 0.]]
+    paper [[0.6894 0.9231]]
+    """
     A = np.asarray(A, dtype=float)
     tau = np.asarray(tau, dtype=float)
     A = A.reshape(A.shape[:1] + (1,) * (tau.ndim - 2) + A.shape[1:])
@@ -116,6 +168,7 @@ class PreloadSpace:
     particular : ndarray, shape (N, p)
         ``tau_0 = A^+T f``.
     load : ndarray, shape (2,)
+        The external force ``f`` that ``tau_0`` balances.
     """
 
     kind: str
@@ -125,10 +178,26 @@ class PreloadSpace:
 
     @property
     def dim(self) -> int:
+        """Dimension ``d = p - 2`` of the preload space.
+
+        Returns
+        -------
+        int
+        """
         return int(self.basis.shape[-1])
 
     def torques(self, u):
-        """Torques for preload coordinates ``u``, shape (N, ..., d) -> (N, ..., p)."""
+        """Torques ``tau_0 + N u`` for preload coordinates ``u``.
+
+        Parameters
+        ----------
+        u : array-like, shape (N, ..., d)
+            Preload coordinates per pose; middle axes (candidates) broadcast.
+
+        Returns
+        -------
+        ndarray, shape (N, ..., p)
+        """
         u = np.asarray(u, dtype=float)
         b = self.basis.reshape(self.basis.shape[:1] + (1,) * (u.ndim - 2) + self.basis.shape[1:])
         t0 = self.particular.reshape(self.particular.shape[:1] + (1,) * (u.ndim - 2) + self.particular.shape[1:])
@@ -141,13 +210,29 @@ def preload_space(config: Configuration, kind: str = "consistent", load=None) ->
     Parameters
     ----------
     config : Configuration
-    kind : {"consistent", "paper"}
+        Poses with inverse kinematics solved (valid poses; singular ones give NaN bases).
+    kind : {"consistent", "paper"}, optional
+        ``consistent`` (default): ``N`` spans ``ker(A^T)``, self-equilibrated.  ``paper``: ``N`` spans
+        ``ker(J)`` of the constraint Jacobian (:func:`~vsmlab.analysis.constraint_jacobian`).
     load : array-like, shape (2,), optional
         External force on the end-effector that the springs balance (default zero).
 
     Returns
     -------
     PreloadSpace
+        Basis ``N`` (shape (N, p, p - 2)) and particular torques ``A^+T f`` (shape (N, p)).
+
+    Raises
+    ------
+    OptionError
+        For an unknown ``kind``.
+    InputError
+        If ``load`` is not two finite numbers.
+
+    See Also
+    --------
+    net_force : The force a preload leaves on the end-effector.
+    vsmlab.stiffness_range : Optimises the stiffness over this space.
     """
     if kind not in PRELOAD_SPACES:
         raise OptionError(f"unknown preload space {kind!r}; allowed: {', '.join(PRELOAD_SPACES)}")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model._mechanism import Mechanism
+from ..model import Mechanism
 
 __all__ = [
     "cartesian_stiffness",
@@ -25,23 +25,57 @@ __all__ = [
 
 
 def cartesian_stiffness(A, k, *, tau=None, hessians=None):
-    """Cartesian stiffness ``K_x = A^T diag(k) A (+ sum_j tau_j H_j)``.
+    r"""Cartesian stiffness ``K_x = A^T diag(k) A (+ sum_j tau_j H_j)``.
+
+    The conservative congruence transformation of SPEC section 4, with the optional load-dependent
+    (geometric) term:
+
+    .. math:: K_x = A^T \operatorname{diag}(k) A + \sum_j \tau_j H_j
+
+    where ``A = d q_a / d x`` and ``H_j = d^2 q_j / d x^2``.  The paper drops the second term (the motors
+    keep the configuration), so it is added only when both ``tau`` and ``hessians`` are given.
 
     Parameters
     ----------
     A : array-like, shape (N, p, 2)
-        ``d q_a / d x``.
-    k : array-like, shape (N, p) or (p,)
-        Joint stiffnesses of the actuated coordinates.
+        ``d q_a / d x`` (``Configuration.A``).
+    k : array-like, shape (N, p) or (p,) or scalar
+        Joint stiffnesses of the actuated coordinates (broadcast to ``(N, p)``).
     tau : array-like, shape (N, p), optional
         Joint torques; with ``hessians``, adds the geometric term.
     hessians : array-like, shape (N, p, 2, 2), optional
-        ``H_j = d^2 q_j / d x^2`` (:func:`vsmlab.kinematics.actuated_hessians`).
+        ``H_j = d^2 q_j / d x^2`` (:func:`vsmlab.analysis.actuated_hessians`).
 
     Returns
     -------
     K : ndarray, shape (N, 2, 2)
-        Symmetric.
+        Symmetric (the geometric term is symmetrised against round-off).
+
+    Raises
+    ------
+    ValueError
+        If only one of ``tau`` and ``hessians`` is given (a plain ``ValueError``, not a vsmlab error).
+
+    See Also
+    --------
+    vsmlab.configure : Computes ``A`` at a batch of poses.
+    vsmlab.stiffness_range : The extremes of ``ln det K_x`` over the preload.
+    lndet_2x2 : ``ln det K_x``.
+
+    Examples
+    --------
+    At the centre of ``3R^RR`` with unloaded springs of the paper (``s'(0) = 5``) the stiffness is
+    isotropic:
+
+    >>> import numpy as np
+    >>> import vsmlab
+    >>> cfg = vsmlab.configure(vsmlab.design("3R^RR"), [[0.0, 0.0], [0.2, 0.1]], (1, 1, 1))
+    >>> K = vsmlab.cartesian_stiffness(cfg.A, 5.0)
+    >>> print(np.round(K[0], 4))
+    [[32.  0.]
+     [ 0. 32.]]
+    >>> print(np.round(np.linalg.eigvalsh(K[1]), 4))
+    [  4.4238 118.0573]
     """
     A = np.asarray(A, dtype=float)
     k = np.broadcast_to(np.asarray(k, dtype=float), A.shape[:-1])
@@ -55,13 +89,36 @@ def cartesian_stiffness(A, k, *, tau=None, hessians=None):
 
 
 def det_2x2(K):
-    """Determinants of 2x2 matrices, shape (..., 2, 2) -> (...)."""
+    """Determinants of 2x2 matrices in closed form.
+
+    Parameters
+    ----------
+    K : array-like, shape (..., 2, 2)
+        Matrices.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``K_00 K_11 - K_01 K_10``.
+    """
     K = np.asarray(K, dtype=float)
     return K[..., 0, 0] * K[..., 1, 1] - K[..., 0, 1] * K[..., 1, 0]
 
 
 def lndet_2x2(K):
-    """``ln det K`` of 2x2 matrices, ``-inf`` where ``det K <= 0``; shape (..., 2, 2) -> (...)."""
+    """``ln det K`` of 2x2 matrices, ``-inf`` where ``det K <= 0``.
+
+    Parameters
+    ----------
+    K : array-like, shape (..., 2, 2)
+        Stiffness matrices.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        Natural log of the determinant; ``-inf`` where ``K`` is not positive definite (no warning), NaN
+        where ``K`` has NaN entries.
+    """
     d = det_2x2(K)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(d > 0, np.log(np.where(d > 0, d, 1.0)), -np.inf)
@@ -73,12 +130,18 @@ def pair_minors(A):
     Parameters
     ----------
     A : array-like, shape (N, p, 2)
+        ``d q_a / d x``; row ``A_i`` belongs to actuated coordinate ``i``.
 
     Returns
     -------
-    pairs : list of (i, j)
+    pairs : list of (int, int)
+        The ``P = p (p - 1) / 2`` index pairs ``(i, j)``, ``i < j``, in lexicographic order.
     m2 : ndarray, shape (N, P)
-        ``P = p (p - 1) / 2`` squared minors in the order of ``pairs``.
+        Squared minors ``(A_i0 A_j1 - A_i1 A_j0)^2`` in the order of ``pairs``.
+
+    See Also
+    --------
+    det_congruence : Uses them.
     """
     A = np.asarray(A, dtype=float)
     p = A.shape[-2]
@@ -90,7 +153,11 @@ def pair_minors(A):
 
 
 def det_congruence(m2, k, pairs):
-    """``det(A^T diag(k) A) = sum_{i<j} k_i k_j m_ij^2`` (Cauchy-Binet), without forming ``K``.
+    r"""``det(A^T diag(k) A) = sum_{i<j} k_i k_j m_ij^2`` (Cauchy-Binet), without forming ``K``.
+
+    .. math:: \det K = \det(A^T \operatorname{diag}(k) A) = \sum_{i<j} k_i k_j m_{ij}^2
+
+    The determinant is thus non-decreasing in every ``k_i >= 0``, which the exact optimiser relies on.
 
     Parameters
     ----------
@@ -98,11 +165,25 @@ def det_congruence(m2, k, pairs):
         From :func:`pair_minors`.
     k : array-like, shape (N, ..., p)
         Joint stiffnesses; middle axes broadcast (e.g. candidates per pose).
-    pairs : list of (i, j)
+    pairs : list of (int, int)
+        From :func:`pair_minors`, matching the columns of ``m2``.
 
     Returns
     -------
     det : ndarray, shape (N, ...)
+        ``det K`` for every pose and candidate.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import vsmlab
+    >>> from vsmlab.analysis import det_congruence, pair_minors
+    >>> cfg = vsmlab.configure(vsmlab.design("3R^RR"), [[0.2, 0.1]], (1, 1, 1))
+    >>> pairs, m2 = pair_minors(cfg.A)
+    >>> k = np.array([5.0, 7.0, 9.0])
+    >>> K = vsmlab.cartesian_stiffness(cfg.A, k)
+    >>> bool(np.isclose(det_congruence(m2, k[None], pairs)[0], np.linalg.det(K[0])))
+    True
     """
     k = np.asarray(k, dtype=float)
     m2 = np.asarray(m2, dtype=float)
@@ -119,19 +200,38 @@ def eig_2x2(K):
     Parameters
     ----------
     K : array-like, shape (..., 2, 2)
+        Symmetric matrices (only the lower triangle is used, as by :func:`numpy.linalg.eigh`).
 
     Returns
     -------
     w : ndarray, shape (..., 2)
+        Eigenvalues, ascending: the smallest and largest stiffness over end-effector directions.
     v : ndarray, shape (..., 2, 2)
-        Columns are unit eigenvectors.
+        Columns are unit eigenvectors, ``v[..., :, i]`` for ``w[..., i]``.
     """
     w, v = np.linalg.eigh(np.asarray(K, dtype=float))
     return w, v
 
 
 def _split(mech: Mechanism, deflections):
-    """Yield (coordinate index, joint, deflection columns) for the flat spring deflection array."""
+    """Yield (coordinate index, joint, deflection columns) for the flat spring deflection array.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        Sets the order: one column per SEA, two per VIA, as in ``mech.spring_labels``.
+    deflections : ndarray, shape (..., n_springs)
+        Spring deflections.
+
+    Yields
+    ------
+    k : int
+        Index of the actuated coordinate.
+    joint : Joint
+        Its joint.
+    cols : ndarray, shape (..., 1) or (..., 2)
+        Its springs' deflections.
+    """
     col = 0
     for k, c in enumerate(mech.actuated):
         n = c.joint.n_springs
@@ -140,8 +240,21 @@ def _split(mech: Mechanism, deflections):
 
 
 def _per_joint(mech: Mechanism, deflections, quantity: str):
-    """``joint.torque`` or ``joint.stiffness`` of every actuated joint from its springs' deflections
-    (one argument for an SEA, two for a VIA), stacked to shape (..., p)."""
+    """``joint.torque`` or ``joint.stiffness`` of every actuated joint from its springs' deflections.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    deflections : array-like, shape (..., n_springs)
+        In the order of ``mech.spring_labels``.
+    quantity : {"torque", "stiffness"}
+        The joint method to call (one argument for an SEA, two for a VIA).
+
+    Returns
+    -------
+    ndarray, shape (..., p)
+    """
     g = np.asarray(deflections, dtype=float)
     return np.stack([getattr(joint, quantity)(*np.moveaxis(cols, -1, 0)) for _, joint, cols in _split(mech, g)],
                     axis=-1)
@@ -150,15 +263,23 @@ def _per_joint(mech: Mechanism, deflections, quantity: str):
 def joint_torque(mech: Mechanism, deflections):
     """Net joint torques of the actuated coordinates from the spring deflections.
 
+    For an SEA ``tau = s(gamma)``; for a VIA ``tau = s(gamma_1) - s(gamma_2)``.
+
     Parameters
     ----------
     mech : Mechanism
+        The mechanism.
     deflections : array-like, shape (..., n_springs)
         In the order of ``mech.spring_labels`` (a VIA has ``gamma_1`` then ``gamma_2``).
 
     Returns
     -------
     tau : ndarray, shape (..., p)
+        Net torques in the order of ``mech.actuated``.
+
+    See Also
+    --------
+    joint_stiffness : The matching stiffnesses.
     """
     return _per_joint(mech, deflections, "torque")
 
@@ -166,29 +287,49 @@ def joint_torque(mech: Mechanism, deflections):
 def joint_stiffness(mech: Mechanism, deflections):
     """Joint stiffnesses of the actuated coordinates from the spring deflections.
 
+    For an SEA ``k = s'(gamma)``; for a VIA ``k = s'(gamma_1) + s'(gamma_2)``.
+
     Parameters
     ----------
     mech : Mechanism
+        The mechanism.
     deflections : array-like, shape (..., n_springs)
+        In the order of ``mech.spring_labels``.
 
     Returns
     -------
     k : ndarray, shape (..., p)
+        Joint stiffnesses in the order of ``mech.actuated``, the ``k`` of :func:`cartesian_stiffness`.
+
+    Examples
+    --------
+    A VIA whose springs co-contract equally holds no torque but is stiffer than at rest:
+
+    >>> import numpy as np
+    >>> import vsmlab
+    >>> from vsmlab.analysis import joint_stiffness, joint_torque
+    >>> mech = vsmlab.design("R^2RR+R^RR")
+    >>> gamma = np.array([0.5, 0.5, 0.0])  # leg1.base.1, leg1.base.2, leg2.base
+    >>> print(joint_torque(mech, gamma), np.round(joint_stiffness(mech, gamma), 4))
+    [0. 0.] [10.2758  5.    ]
     """
     return _per_joint(mech, deflections, "stiffness")
 
 
 def spring_energy(mech: Mechanism, deflections):
-    """Total energy stored in the springs.
+    """Total energy stored in the springs, ``U = sum_j U_j(gamma_j)``.
 
     Parameters
     ----------
     mech : Mechanism
+        The mechanism.
     deflections : array-like, shape (..., n_springs)
+        In the order of ``mech.spring_labels``.
 
     Returns
     -------
     U : ndarray, shape (...)
+        Sum of every spring's :meth:`~vsmlab.model.SpringLaw.energy`.
     """
     g = np.asarray(deflections, dtype=float)
     total = 0.0

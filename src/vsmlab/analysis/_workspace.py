@@ -13,26 +13,38 @@ import numpy as np
 
 from ..errors import EmptyWorkspaceError, ResolutionError
 from ._kinematics import CONDITION_CUTOFF, Configuration, LegSolutions, configure, solve_legs
-from ..model._mechanism import Mechanism, parse_solution
+from ..model import DEFAULT_RESOLUTION, Mechanism, parse_solution
 
 __all__ = ["Workspace", "workspace", "Grid", "reachable_grid", "grid_axes", "check_resolution", "MIN_RESOLUTION", "MAX_RESOLUTION",
            "DEFAULT_RESOLUTION"]
 
-DEFAULT_RESOLUTION = 201
+#: Smallest grid resolution per axis: both ends of each axis (a grid cell needs two points per axis).
 MIN_RESOLUTION = 2
 #: Largest grid resolution per axis (16 million grid points).  Beyond it memory runs out on a laptop.
 MAX_RESOLUTION = 4001
-#: Bytes per reachable pose held while computing (Jacobians, Hessian-free), for the estimate in errors.
+#: Bytes per reachable pose held while computing (Jacobians, Hessian-free), for the estimate in errors:
+#: 150 float64 values per pose (leg angles, Jacobians and inverses of both elbow solutions, ``A``, work
+#: arrays).  Only the message uses it; the limit is :data:`MAX_RESOLUTION`.
 _BYTES_PER_POSE = 1200
 
 
 def check_resolution(resolution) -> int:
     """Validate a grid resolution: an integer in ``[MIN_RESOLUTION, MAX_RESOLUTION]``.
 
+    Parameters
+    ----------
+    resolution : int
+        Grid points per axis, both ends included; an integral float (``41.0``) is accepted.
+
+    Returns
+    -------
+    int
+
     Raises
     ------
     ResolutionError
-        With the allowed range and, for large values, the memory the grid would need.
+        If it is not an integer, or is outside ``[2, 4001]``: with the allowed range and, for large values,
+        the memory the grid would need.
     """
     try:
         n = int(resolution)
@@ -56,9 +68,22 @@ def check_resolution(resolution) -> int:
 def grid_axes(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION):
     """The x and y axes of the workspace grid.
 
+    Parameters
+    ----------
+    mechanism : Mechanism
+        Sets the centre (the bases' centroid ``c``) and half-width ``h`` (:attr:`Mechanism.half_width`).
+    resolution : int, optional
+        Points per axis, both ends included (default 201).
+
     Returns
     -------
     xs, ys : ndarray, shape (resolution,)
+        ``numpy.linspace(c - h, c + h, resolution)`` in x and in y.
+
+    Raises
+    ------
+    ResolutionError
+        For a resolution outside ``[MIN_RESOLUTION, MAX_RESOLUTION]``.
     """
     n = check_resolution(resolution)
     c = mechanism.centroid
@@ -82,6 +107,10 @@ class Workspace:
         The kept points (``config.x`` has shape (M, 2), in row-major order of ``mask``).
     cell_area : float
         Area of one grid cell.
+
+    See Also
+    --------
+    workspace : Builds it.
     """
 
     mechanism: Mechanism
@@ -94,25 +123,51 @@ class Workspace:
 
     @property
     def points(self) -> np.ndarray:
-        """The kept poses, shape (M, 2)."""
+        """The kept poses.
+
+        Returns
+        -------
+        ndarray, shape (M, 2)
+        """
         return self.config.x
 
     @property
     def n_points(self) -> int:
-        """Number of kept grid points ``M``."""
+        """Number of kept grid points ``M``.
+
+        Returns
+        -------
+        int
+        """
         return int(self.config.n_poses)
 
     @property
     def area(self) -> float:
-        """Workspace area: points times cell area."""
+        """Workspace area: points times cell area.
+
+        Returns
+        -------
+        float
+        """
         return self.n_points * self.cell_area
 
     @property
     def resolution(self) -> int:
+        """Grid points per axis ``R``.
+
+        Returns
+        -------
+        int
+        """
         return int(self.xs.size)
 
     def require_points(self) -> "Workspace":
         """Return ``self`` if the workspace has a point; for results that need one (maps, drawings).
+
+        Returns
+        -------
+        Workspace
+            ``self``.
 
         Raises
         ------
@@ -132,7 +187,20 @@ class Workspace:
             "there is nothing to compute or draw (try another solution, a finer grid or other lengths)")
 
     def to_grid(self, values, fill=np.nan) -> np.ndarray:
-        """Scatter per-point values, shape (M, ...), back onto the grid, shape (R, R, ...)."""
+        """Scatter per-point values back onto the grid.
+
+        Parameters
+        ----------
+        values : array-like, shape (M, ...)
+            One value (or array) per kept point, in the order of :attr:`points`.
+        fill : float, optional
+            Value of grid points outside the workspace (default NaN).
+
+        Returns
+        -------
+        ndarray, shape (R, R, ...)
+            Float array indexed ``[iy, ix]`` like :attr:`mask`.
+        """
         values = np.asarray(values)
         out = np.full(self.mask.shape + values.shape[1:], fill, dtype=float)
         out[self.mask] = values
@@ -162,10 +230,29 @@ class Grid:
 
 
 def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION) -> Grid:
-    """The grid of SPEC section 7 with the annulus test of every leg, shared by all kinematic solutions."""
+    """The grid of SPEC section 7 with the annulus test of every leg, shared by all kinematic solutions.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+        The mechanism.
+    resolution : int, optional
+        Points per axis, both ends included (default 201).
+
+    Returns
+    -------
+    Grid
+        The grid points, which of them every leg reaches, and both elbow solutions of every leg there.
+
+    Raises
+    ------
+    ResolutionError
+        For a resolution outside ``[MIN_RESOLUTION, MAX_RESOLUTION]``.
+    """
     xs, ys = grid_axes(mechanism, resolution)
     X, Y = np.meshgrid(xs, ys)
     pts = np.stack([X.ravel(), Y.ravel()], axis=-1)
+    # a relative slack of 1e-12 keeps points on the boundary circles despite round-off (cf. REACH_TOL)
     lo = np.abs(mechanism.r - mechanism.l) * (1 - 1e-12)
     hi = (mechanism.r + mechanism.l) * (1 + 1e-12)
     near = np.ones(pts.shape[0], dtype=bool)
@@ -179,19 +266,53 @@ def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTI
               condition_cutoff: float = CONDITION_CUTOFF, grid: Grid | None = None) -> Workspace:
     """Grid points of the workspace of one kinematic solution (SPEC section 7).
 
+    The grid is the square of half-width ``h = max_i(|B_i - c| + r_i + l_i)`` about the bases' centroid ``c``,
+    ``resolution`` points per axis; the workspace keeps the points that every leg reaches and whose
+    condition index is at least ``condition_cutoff``.
+
     Parameters
     ----------
     mechanism : Mechanism
-    solution : sequence of int
+        The mechanism.
+    solution : sequence of int or str
+        Kinematic solution ``(s_1, ..., s_n)``, entries 1 or 2.
     resolution : int, optional
         Points per axis, both ends included (default 201).
     condition_cutoff : float, optional
+        Threshold of the singularity filter (default :data:`~vsmlab.analysis.CONDITION_CUTOFF`, 1e-4).
     grid : Grid, optional
-        The mechanism's :func:`reachable_grid` at this resolution, to share between solutions.
+        The mechanism's :func:`reachable_grid` at this resolution, to share between solutions; when given,
+        ``resolution`` is ignored.
 
     Returns
     -------
     Workspace
+        Possibly empty (``n_points == 0``); :meth:`Workspace.require_points` raises for an empty one.
+
+    Raises
+    ------
+    SolutionError
+        If ``solution`` does not have ``n`` entries of 1 or 2.
+    ResolutionError
+        For a resolution outside ``[MIN_RESOLUTION, MAX_RESOLUTION]``.
+    InputError
+        If ``condition_cutoff`` is not in ``[0, 1)``.
+
+    See Also
+    --------
+    vsmlab.stiffness_range : The stiffness range at ``Workspace.config``.
+    vsmlab.wssm : The mean stiffness variation over the workspace.
+
+    Examples
+    --------
+    >>> import vsmlab
+    >>> ws = vsmlab.workspace(vsmlab.design("2R^R^R"), (1, 2), resolution=41)
+    >>> ws.mask.shape, ws.n_points, ws.points.shape
+    ((41, 41), 91, (91, 2))
+    >>> round(ws.cell_area, 6), round(ws.area, 4)
+    (0.003906, 0.3555)
+    >>> ws.to_grid(ws.config.condition).shape  # per-point values back on the grid, NaN outside
+    (41, 41)
     """
     sol = parse_solution(solution, mechanism.n_legs)
     if grid is None:

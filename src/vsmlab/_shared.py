@@ -1,0 +1,96 @@
+"""Small helpers shared by every layer of vsmlab, under public names.
+
+This module sits at the bottom of the package, beside :mod:`vsmlab.errors`: it imports nothing else of
+vsmlab, and nothing in it knows about the command line.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+__all__ = ["SOLUTION_STYLES", "solution_text", "ProgressCallback", "check_progress", "report_progress"]
+
+#: The ways vsmlab writes a kinematic solution, by name: ``compact`` (table columns, ``111``), ``dashed`` (CSV
+#: cells and sweep keys, ``1-1-1``), ``list`` (the report, ``[1, 1, 1]``) and ``bracketed`` (figure titles,
+#: ``[1,1,1]``).
+SOLUTION_STYLES = {
+    "compact": ("", "", ""),
+    "dashed": ("", "-", ""),
+    "list": ("[", ", ", "]"),
+    "bracketed": ("[", ",", "]"),
+}
+
+#: A progress callback: ``progress(done, total, what)`` is called with ``done = 0`` before the first unit of
+#: work named ``what`` and after every unit, ``done = total`` last.
+ProgressCallback = Callable[[int, int, str], None]
+
+
+def solution_text(solution, style: str = "compact") -> str:
+    """A kinematic solution as text.
+
+    Parameters
+    ----------
+    solution : sequence of int, shape (n_legs,)
+        Elbow of each leg, 1 or 2, leg 1 first.
+    style : {"compact", "dashed", "list", "bracketed"}, optional
+        See :data:`SOLUTION_STYLES`.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> solution_text((1, 2, 1))
+    '121'
+    >>> solution_text((1, 2, 1), "dashed")
+    '1-2-1'
+    >>> solution_text((1, 2, 1), "list")
+    '[1, 2, 1]'
+    """
+    try:
+        start, sep, end = SOLUTION_STYLES[style]
+    except KeyError:
+        raise ValueError(f"unknown solution style {style!r}; allowed: {', '.join(SOLUTION_STYLES)}") from None
+    return start + sep.join(str(int(s)) for s in solution) + end
+
+
+def check_progress(progress) -> Optional[ProgressCallback]:
+    """Check a ``progress`` argument: None (or False) for none, else a callable ``progress(done, total, what)``.
+
+    Parameters
+    ----------
+    progress : callable or None
+
+    Returns
+    -------
+    callable or None
+
+    Raises
+    ------
+    TypeError
+        For anything else (``True`` included: the library draws no progress bar itself; pass a callback, for
+        example one that updates a ``tqdm`` bar).
+    """
+    if progress is None or progress is False:
+        return None
+    if not callable(progress):
+        raise TypeError(f"progress must be None or a callable progress(done, total, what), got {progress!r}; "
+                        "the library draws no progress bar itself: pass a callback (e.g. one updating a tqdm bar)")
+    return progress
+
+
+def report_progress(progress: Optional[ProgressCallback], done: int, total: int, what: str) -> None:
+    """Call ``progress(done, total, what)`` if a callback was given.
+
+    Parameters
+    ----------
+    progress : callable or None
+        As returned by :func:`check_progress`.
+    done, total : int
+        Units of work finished so far, and in all.
+    what : str
+        What the units are, e.g. ``"wssm cells"``.
+    """
+    if progress is not None:
+        progress(int(done), int(total), what)

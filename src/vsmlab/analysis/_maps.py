@@ -1,0 +1,148 @@
+"""Per-point quantities over a workspace, the numbers behind the maps of :mod:`vsmlab.viz`.
+
+Public functions
+----------------
+check_quantity         the canonical name of a map quantity, or OptionError
+map_quantity           ``lndet-min``, ``lndet-max``, ``sv`` or ``condition`` over a workspace
+well_conditioned_pose  a well-conditioned pose near the workspace centre (the default pose of a schematic)
+
+No Matplotlib here: this module only computes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._shared import solution_text
+from ..errors import EmptyWorkspaceError, OptionError
+from ..model import Mechanism, parse_solution
+from ._kinematics import leg_forward_kinematics
+from ._metrics import MAP_QUANTITIES
+from ._optimisation import stiffness_range
+from ._workspace import DEFAULT_RESOLUTION, check_resolution, workspace
+
+__all__ = ["QUANTITY_LABELS", "check_quantity", "map_quantity", "well_conditioned_pose"]
+
+#: Colour-bar labels of the quantities of :data:`MAP_QUANTITIES`.
+QUANTITY_LABELS = {
+    "lndet-min": r"minimised $\ln\det K_x$",
+    "lndet-max": r"maximised $\ln\det K_x$",
+    "sv": r"stiffness variation $sv = \ln\det K_{x,\max} - \ln\det K_{x,\min}$",
+    "condition": r"condition index $1/\mathrm{cond}(A^T A)$",
+}
+
+
+def check_quantity(quantity) -> str:
+    """The canonical name of a map quantity (case and surrounding blanks ignored).
+
+    Parameters
+    ----------
+    quantity : str
+        One of :data:`MAP_QUANTITIES`: ``"lndet-min"``, ``"lndet-max"``, ``"sv"``, ``"condition"``.
+
+    Returns
+    -------
+    str
+        The quantity, lower case and stripped.
+
+    Raises
+    ------
+    OptionError
+        For any other value, listing the allowed ones.
+    """
+    q = str(quantity).strip().lower()
+    if q not in MAP_QUANTITIES:
+        raise OptionError(f"unknown quantity {quantity!r}; allowed: {', '.join(MAP_QUANTITIES)}")
+    return q
+
+
+def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEFAULT_RESOLUTION,
+                 space: str = "consistent"):
+    """A quantity over the workspace of one kinematic solution.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    solution : sequence of int, shape (n_legs,)
+    quantity : {"lndet-min", "lndet-max", "sv", "condition"}
+        Minimised or maximised ``ln det K_x``, the stiffness variation ``sv`` or the condition index
+        ``1 / cond(A^T A)`` (``ws.config.condition``).
+    resolution : int, optional
+        Grid points per axis (default 201).
+    space : {"consistent", "paper"}
+        Preload space of the optimisation.
+
+    Returns
+    -------
+    ws : Workspace
+        With ``M`` points: ``ws.points`` has shape (M, 2).
+    values : ndarray, shape (M,)
+        The quantity at ``ws.points``.
+    label : str
+        Colour-bar label of the quantity (:data:`QUANTITY_LABELS`).
+    range : StiffnessRange
+        The stiffness range at ``ws.points`` (also for ``condition``, so ellipses can be drawn).
+
+    Raises
+    ------
+    OptionError
+        For an unknown quantity.
+    EmptyWorkspaceError
+        If no grid point is in the workspace.
+    """
+    q = check_quantity(quantity)
+    sol = parse_solution(solution, mech.n_legs)
+    ws = workspace(mech, sol, check_resolution(resolution))
+    if ws.n_points == 0:
+        raise EmptyWorkspaceError(
+            f"{mech.name} solution {solution_text(sol, 'bracketed')} has no workspace point on the "
+            f"{ws.resolution}x{ws.resolution} grid; try another solution, other link lengths or a finer resolution")
+    rng = stiffness_range(ws.config, space=space)
+    values = {"lndet-min": rng.minimum.lndet, "lndet-max": rng.maximum.lndet, "sv": rng.sv,
+              "condition": ws.config.condition}[q]
+    return ws, np.array(values, dtype=float), QUANTITY_LABELS[q], rng
+
+
+def well_conditioned_pose(mech: Mechanism, solution=None, resolution: int = 41) -> np.ndarray:
+    """A well-conditioned pose near the workspace centre, the default pose of :func:`vsmlab.viz.draw_mechanism`.
+
+    Among the points of a coarse workspace grid whose condition index is at least half the best (and, where
+    there are such points, whose joints are at least ``0.6 min(r, l)`` apart, so the drawing is legible),
+    the one closest to the centroid of the bases.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    solution : sequence of int, shape (n_legs,), optional
+        Default all 1.
+    resolution : int, optional
+        Points per axis of the coarse grid (default 41).
+
+    Returns
+    -------
+    x : ndarray, shape (2,)
+
+    Raises
+    ------
+    EmptyWorkspaceError
+        If the coarse grid has no workspace point.
+    """
+    sol = parse_solution([1] * mech.n_legs if solution is None else solution, mech.n_legs)
+    ws = workspace(mech, sol, resolution)
+    if ws.n_points == 0:
+        raise EmptyWorkspaceError(
+            f"{mech.name} solution {solution_text(sol, 'bracketed')} has no workspace point on a "
+            f"{resolution}x{resolution} grid; give the pose explicitly")
+    cfg = ws.config
+    good = cfg.condition >= 0.5 * cfg.condition.max()
+    # keep the drawing legible: no two joints (elbows, end-effector, bases) nearly on top of each other
+    _, elbows = leg_forward_kinematics(mech.bases[None], mech.r[None], mech.l[None], cfg.theta, cfg.phi)
+    joints = np.concatenate([elbows, cfg.x[:, None, :], np.broadcast_to(mech.bases, elbows.shape)], axis=1)
+    d = np.linalg.norm(joints[:, :, None, :] - joints[:, None, :, :], axis=-1)
+    d[:, np.arange(d.shape[1]), np.arange(d.shape[1])] = np.inf
+    clear = np.min(d, axis=(1, 2)) >= 0.6 * float(min(mech.r.min(), mech.l.min()))
+    if np.any(good & clear):
+        good &= clear
+    pts = ws.points[good]
+    k = int(np.argmin(np.linalg.norm(pts - mech.centroid, axis=1)))
+    return pts[k].copy()
