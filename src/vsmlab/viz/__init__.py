@@ -1,8 +1,28 @@
-"""Matplotlib figures: maps, stiffness ellipses, schematics, the paper's figures.
+"""Matplotlib figures: maps, stiffness ellipses, schematics, the paper's figures, the sweep plot.
 
-Matplotlib is imported only in this subpackage.
+Matplotlib is imported only in this subpackage; it imports the model, the analysis and the file writers,
+never the command line, the report or the sweeps.  Every function builds
+:class:`matplotlib.figure.Figure` objects directly (no ``pyplot`` and its global state), so it works
+headless and never changes the backend a user chose.  A function that takes ``ax=`` draws into that axes
+and returns the figure it belongs to; without it, a new figure is made.
+
+Modules: ``_figure`` (figure files), ``_maps`` (workspace maps and stiffness ellipses), ``_schematics``
+(mechanism schematics, the paper's Figures 1 and 3), ``_paper_figures`` (the paper's Figure 4),
+``_sweep_plot`` (the figure of a design sweep).  :func:`map_quantity`, :func:`well_conditioned_pose`,
+``QUANTITIES`` and ``QUANTITY_LABELS`` are computed in :mod:`vsmlab.analysis` and re-exported here.
 """
 
-from ._plotting import (QUANTITIES, QUANTITY_LABELS, FIGURE_FORMATS, plot_map, map_quantity, map_figure, figure4, draw_mechanism, well_conditioned_pose, design_overview, base_geometry_figure, save_figure, figure_format, map_title)
+from ..analysis import MAP_QUANTITIES as QUANTITIES
+from ..analysis import QUANTITY_LABELS, map_quantity, well_conditioned_pose
+from ._figure import FIGURE_FORMATS, figure_format, save_figure
+from ._maps import map_figure, map_title, plot_map
+from ._paper_figures import figure4
+from ._schematics import base_geometry_figure, design_overview, draw_mechanism
+from ._sweep_plot import plot_sweep
+from ._sv_maps import sv_maps_figure
 
-__all__ = ['QUANTITIES', 'QUANTITY_LABELS', 'FIGURE_FORMATS', 'plot_map', 'map_quantity', 'map_figure', 'figure4', 'draw_mechanism', 'well_conditioned_pose', 'design_overview', 'base_geometry_figure', 'save_figure', 'figure_format', 'map_title']
+__all__ = [
+    "QUANTITIES", "QUANTITY_LABELS", "FIGURE_FORMATS", "plot_map", "map_quantity", "map_figure", "figure4",
+    "draw_mechanism", "well_conditioned_pose", "design_overview", "base_geometry_figure", "save_figure",
+    "figure_format", "map_title", "plot_sweep", "sv_maps_figure",
+]

@@ -1,0 +1,105 @@
+"""The stiffness variation ``sv`` of several designs side by side, on one colour scale (a report figure).
+
+Public functions
+----------------
+sv_maps_figure  a grid of ``sv`` maps, one panel per design, one shared colour bar
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..errors import InputError
+
+__all__ = ["sv_maps_figure"]
+
+#: Panels per row of :func:`sv_maps_figure` and the size of one panel in inches (width, height).
+_COLUMNS = 3
+_PANEL_SIZE = (5.0, 4.8)
+
+
+def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int, space: str = "consistent",
+                   geometry: str | None = None):
+    """Maps of ``sv`` over the workspace of several designs at one geometry, on one colour scale.
+
+    Each design is mapped at its kinematic solution all 1s; the panels are laid out three per row, each
+    titled with its design and mean ``sv`` (``wssm``), and share one colour bar whose range is that of all
+    finite values of all panels.
+
+    Parameters
+    ----------
+    design_ids : sequence of str
+        The designs (ids of :data:`vsmlab.model.DESIGN_IDS`), one panel each, in order.
+    r, l, e : float
+        Geometry: link lengths and base radius.
+    resolution : int
+        Grid points per axis of every workspace.
+    space : {"consistent", "paper"}, optional
+        Preload space of the optimisation.
+    geometry : str, optional
+        Name of the geometry (e.g. ``"A"``), shown in the figure title.
+
+    Returns
+    -------
+    fig : Figure
+        The figure; panel ``i`` is ``fig.axes[i]`` and its heat map ``fig.axes[i].images[0]``.
+    vmin, vmax : float
+        The shared colour range (0, 1 when no panel has a finite value).
+
+    Raises
+    ------
+    InputError
+        If ``design_ids`` is empty.
+    UnknownDesignError
+        For an unknown design id.
+    EmptyWorkspaceError
+        If a design has no workspace point at solution all 1s.
+    ResolutionError
+        If ``resolution`` is out of range.
+
+    See Also
+    --------
+    vsmlab.analysis.map_quantity : the values of one panel.
+    plot_map : draws one panel.
+    """
+    from ..analysis import map_quantity
+    from ..model import design
+    from . import plot_map
+
+    ids = list(design_ids)
+    if not ids:
+        raise InputError("sv_maps_figure needs at least one design")
+    maps = []
+    for d in ids:
+        mech = design(d, r=r, l=l, e=e)
+        ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", resolution=resolution, space=space)
+        maps.append((d, ws, values, label))
+    finite = np.concatenate([np.asarray(v, dtype=float)[np.isfinite(v)] for _, _, v, _ in maps])
+    vmin, vmax = (float(np.min(finite)), float(np.max(finite))) if finite.size else (0.0, 1.0)
+    ncols = min(_COLUMNS, len(maps))
+    nrows = math.ceil(len(maps) / _COLUMNS)
+    fig = Figure(figsize=(_PANEL_SIZE[0] * ncols, _PANEL_SIZE[1] * nrows), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    used = list(axes[:len(maps)])
+    for ax in axes[len(maps):]:
+        ax.set_axis_off()
+    for ax, (d, ws, values, label) in zip(used, maps):
+        wssm_txt = f"{float(np.mean(values[np.isfinite(values)])):.3f}" if np.any(np.isfinite(values)) else "-"
+        plot_map(ws, values, label=label, ax=ax, vmin=vmin, vmax=vmax, colorbar=False, legend=ax is used[0],
+                 title=f"{d}, solution {'1' * len(ws.solution)}: mean sv {wssm_txt}")
+    shared = f" (one scale for all {_count_word(len(maps))})" if len(maps) > 1 else ""
+    fig.colorbar(used[0].images[0], ax=used, label=maps[0][3] + shared, shrink=0.9)
+    name = f", geometry {geometry}" if geometry else ""
+    fig.suptitle(f"sv over the workspace{name}: r={r:g}, l={l:g}, e={e:g}, solution all 1s, {space} preload, "
+                 f"N={resolution}")
+    return fig, vmin, vmax
+
+
+def _count_word(n: int) -> str:
+    """``6`` -> ``"six"`` (up to twelve), otherwise the digits."""
+    words = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "eleven",
+             "twelve")
+    return words[n] if 0 <= n < len(words) else str(n)
