@@ -1,0 +1,239 @@
+"""Writing the reproduction report: compute, draw, build the document, render, write (issue 4).
+
+:func:`write_report` computes Table 1 (:func:`vsmlab.analysis.stiffness_table`) for both paper geometries
+(:data:`vsmlab.model.PAPER_GEOMETRIES`) under both preload spaces (``consistent`` and ``paper``), compares
+them with the paper and checks its design conclusions (:mod:`vsmlab.analysis`), measures the net force the
+``paper`` preload leaves, draws the figures (:mod:`vsmlab.viz`), builds one document
+(:func:`~vsmlab.report.build_document`) and writes it as ``report.md`` and as a self-contained
+``report.html`` next to the PNG files.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..analysis import (DEFAULT_RESOLUTION, OURS_CONSISTENT, OURS_PAPER, PAPER_SOURCE, check_conclusions,
+                        check_resolution, compare_tables, paper_preload_net_force, paper_table1, stiffness_table)
+from ..errors import OptionError
+from ..io import atomic_write
+from ..model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, solutions
+from ._document import Figure, build_document
+from ._render import render_html, render_markdown
+
+__all__ = ["ReportResult", "write_report", "prepare_output_dir", "SV_MAP_GEOMETRY"]
+
+#: The geometry of the figure of the ``sv`` maps of the six designs.
+SV_MAP_GEOMETRY = "A"
+
+
+@dataclass(frozen=True)
+class ReportResult:
+    """What :func:`write_report` wrote and computed.
+
+    Parameters
+    ----------
+    out_dir, markdown, html : Path
+        The output folder and the two report files.
+    figures : tuple of Path
+        The PNG files.
+    timings : tuple of (str, float)
+        Wall time in seconds of each step, in order.
+    total_seconds : float
+        Wall time of the whole call.
+    resolution : int
+        Grid points per axis of every workspace.
+    tables : dict
+        ``tables[space][geometry]`` -> :class:`~vsmlab.analysis.StiffnessTable`, space in
+        ``("consistent", "paper")``, geometry in ``("A", "B")``.
+    paper : dict
+        ``paper[geometry]`` -> the paper's Table 1 (:func:`~vsmlab.analysis.paper_table1`).
+    differences : tuple of Difference
+        Both of our sources against the paper.
+    conclusions : tuple of Conclusion
+        The paper's, then ours with each preload space.
+    net_forces : tuple of NetForce
+        Of the ``paper`` preload, one per geometry and design.
+
+    See Also
+    --------
+    write_report : makes it.
+    """
+
+    out_dir: Path
+    markdown: Path
+    html: Path
+    figures: tuple
+    timings: tuple
+    total_seconds: float
+    resolution: int
+    tables: dict = field(repr=False)
+    paper: dict = field(repr=False)
+    differences: tuple = field(repr=False)
+    conclusions: tuple = field(repr=False)
+    net_forces: tuple = field(repr=False)
+
+
+class _Clock:
+    """Wall time of named steps: ``with clock.step(name): ...`` appends ``(name, seconds)`` to ``steps``."""
+
+    def __init__(self):
+        self.steps = []
+
+    @contextlib.contextmanager
+    def step(self, name):
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.steps.append((name, time.perf_counter() - t0))
+
+
+def prepare_output_dir(out_dir) -> Path:
+    """Create the output folder if missing and check that it is a writable folder.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The folder.
+
+    Returns
+    -------
+    Path
+        The folder, existing and writable.
+
+    Raises
+    ------
+    OptionError
+        If it exists and is not a folder, cannot be created, or is not writable.
+
+    See Also
+    --------
+    write_report : calls it first.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise OptionError(f"output {str(out)!r} exists and is not a folder; give a folder for the report")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OptionError(f"cannot create output folder {str(out)!r}: {exc.strerror}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise OptionError(f"output folder {str(out)!r} is not writable")
+    return out
+
+
+def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progress: bool = False) -> ReportResult:
+    """Compute everything, draw the figures and write ``report.md`` and ``report.html`` into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path, optional
+        Output folder (created if missing, default ``out``).
+    resolution : int, optional
+        Grid points per axis of every workspace (default 201, as the paper's tables).
+    progress : bool, optional
+        Progress bars on stderr over the table cells (only on a terminal).
+
+    Returns
+    -------
+    ReportResult
+        The files written and everything computed.
+
+    Raises
+    ------
+    OptionError
+        If ``out_dir`` cannot be created or is not a folder.
+    ResolutionError
+        If ``resolution`` is out of range.
+
+    See Also
+    --------
+    build_document, render_markdown, render_html : the steps after the computation.
+    vsmlab.analysis.compare_tables, vsmlab.analysis.check_conclusions : the comparison with the paper.
+    """
+    t_start = time.perf_counter()
+    n = check_resolution(resolution)
+    out = prepare_output_dir(out_dir)
+    clock = _Clock()
+    paper = paper_table1()
+    tables = {"consistent": {}, "paper": {}}
+    cells = sum(len(solutions(DESIGNS[d].n_legs)) for d in DESIGN_IDS)
+    for space in ("consistent", "paper"):
+        for g, (r, l, e) in PAPER_GEOMETRIES.items():
+            with clock.step(f"Table 1, geometry {g}, {space} preload ({cells} cells)"):
+                tables[space][g] = stiffness_table(DESIGN_IDS, r=r, l=l, e=e, resolution=n, space=space,
+                                                   progress=progress)
+    with clock.step("conclusions and differences"):
+        conclusions = (check_conclusions(paper, source=PAPER_SOURCE)
+                       + check_conclusions(tables["consistent"], source=OURS_CONSISTENT)
+                       + check_conclusions(tables["paper"], source=OURS_PAPER))
+        differences = (compare_tables(tables["consistent"], paper, source=OURS_CONSISTENT)
+                       + compare_tables(tables["paper"], paper, source=OURS_PAPER))
+    with clock.step("net force of the paper preload (solution all 1s, 12 workspaces)"):
+        net = paper_preload_net_force(DESIGN_IDS, resolution=n)
+    figures = tuple(_draw_figures(out, n, clock))
+    with clock.step("write report.md and report.html"):
+        md_path, html_path = out / "report.md", out / "report.html"
+        # the timing table inside the files lists every step up to here; the write itself is in the result
+        doc = build_document(resolution=n, tables=tables, paper=paper, conclusions=conclusions,
+                             differences=differences, net_forces=net, figures=figures, timings=tuple(clock.steps),
+                             total_seconds=time.perf_counter() - t_start)
+        for path, text in ((md_path, render_markdown(doc)), (html_path, render_html(doc))):
+            with atomic_write(path) as fh:
+                fh.write(text)
+        for path in [md_path, html_path] + [f.path for f in figures]:
+            _make_readable(path)
+    return ReportResult(out, md_path, html_path, tuple(f.path for f in figures), tuple(clock.steps),
+                        time.perf_counter() - t_start, n, tables, paper, differences, conclusions, net)
+
+
+def _make_readable(path: Path):
+    """Give an output file the permissions of a normally created file (temporary files are 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        os.chmod(path, 0o666 & ~umask)
+    except OSError:
+        pass
+
+
+def _draw_figures(out: Path, n: int, clock: _Clock) -> list:
+    """Draw and save the figures into ``out``; returns their document nodes, in order."""
+    from .. import viz  # Matplotlib is imported only when figures are drawn
+
+    figs = []
+
+    def save(fig, name, title, caption):
+        path = out / name
+        viz.save_figure(fig, path)
+        figs.append(Figure(title, caption, path))
+
+    rB, lB, eB = PAPER_GEOMETRIES["B"]
+    with clock.step("Figure 4 (4R^RR, geometry B, solution 1111)"):
+        save(viz.figure4(r=rB, l=lB, e=eB, solution=(1, 1, 1, 1), resolution=n), "figure4.png",
+             "Figure 4: minimised and maximised ln det K_x of 4R^RR",
+             f"4R^RR, r = {rB:g}, l = {lB:g}, e = {eB:g} (geometry B), kinematic solution [1, 1, 1, 1], N = {n}, "
+             "consistent preload: minimised (left) and maximised (right) ln det K_x on one colour scale, "
+             "as the paper's Figure 4.")
+    rA, lA, eA = PAPER_GEOMETRIES["A"]
+    with clock.step("design overview and base geometry"):
+        save(viz.design_overview(rA, lA, eA), "design_overview.png", "The six designs (the paper's Figure 1)",
+             f"All six designs drawn at geometry A (r = {rA:g}, l = {lA:g}, e = {eA:g}); single arrow: SEA, "
+             "double arrow: VIA.")
+        save(viz.base_geometry_figure(eA), "base_geometry.png", "Base geometry (the paper's Figure 3)",
+             f"Bases on the circle of radius e = {eA:g} about the workspace origin, for 2, 3 and 4 legs, with the "
+             "parameters r, l and e.")
+    g = SV_MAP_GEOMETRY
+    rS, lS, eS = PAPER_GEOMETRIES[g]
+    with clock.step(f"sv maps of the six designs (geometry {g}, solution all 1s)"):
+        fig, vmin, vmax = viz.sv_maps_figure(DESIGN_IDS, r=rS, l=lS, e=eS, resolution=n, space="consistent",
+                                             geometry=g)
+        save(fig, f"sv_maps_{g}.png", "Stiffness variation sv of every design",
+             f"sv = ln det K_max - ln det K_min over the workspace of each design, geometry {g} "
+             f"(r = {rS:g}, l = {lS:g}, e = {eS:g}), kinematic solution all 1s, consistent preload, N = {n}, "
+             f"one colour scale for all six ({vmin:.2f} to {vmax:.2f}).")
+    return figs
