@@ -1,0 +1,136 @@
+"""Design sweeps on a real Dask LocalCluster: the same rows as in-process, resuming, worker loss, the CLI.
+
+Dask is the optional ``sweep`` extra: these tests need it (CI installs every extra, so none is skipped there).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import time
+
+import pytest
+
+distributed = pytest.importorskip("distributed", reason="the sweep extra (Dask) is not installed")
+
+from vsmlab.cli import main  # noqa: E402
+from vsmlab.sweeps import read_sweep_csv, sweep  # noqa: E402
+
+RES = 21
+DESIGNS = ["3R^RR", "R^R^R+R^RR"]
+R = [0.4, 0.5]
+L = [0.25, 0.3]
+
+
+@pytest.fixture(scope="module")
+def client():
+    """A real LocalCluster of 2 single-threaded worker processes, shared by the tests of this module."""
+    import logging
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       silence_logs=logging.ERROR)
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def serial():
+    return sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler="serial")
+
+
+def csv_keys(path):
+    rows, _ = read_sweep_csv(path)
+    return [r.key for r in rows]
+
+
+# --------------------------------------------------------------------------------------------------
+# on a real LocalCluster
+# --------------------------------------------------------------------------------------------------
+def test_cluster_sweep_equals_the_serial_result(client, serial, tmp_path):
+    res = sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler=client, output=tmp_path / "s.csv")
+    assert res.computed == 48 and res.scheduler.startswith("client")
+    assert res.rows == serial.rows  # wssm, points, area and keys, to the last bit
+    keys = csv_keys(tmp_path / "s.csv")
+    assert sorted(keys) == sorted(r.key for r in serial.rows)
+
+
+def test_interrupted_sweep_resumes_without_recomputing(client, serial, tmp_path):
+    out = tmp_path / "r.csv"
+
+    class Stop(Exception):
+        pass
+
+    seen = []
+
+    def stop_after_7(row):
+        seen.append(row)
+        if len(seen) == 7:
+            raise Stop
+
+    with pytest.raises(Stop):
+        sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler=client, output=out, callback=stop_after_7)
+    first = out.read_text()
+    assert len(csv_keys(out)) == 7
+    with open(out, "a") as fh:  # a run killed while writing its 8th line
+        fh.write("3R^RR,0.5,0.3,0.5,1-1")
+    recomputed = []
+    res = sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler=client, output=out, callback=recomputed.append)
+    assert res.skipped == 7 and res.computed == 41 and len(recomputed) == 41
+    assert not {r.key for r in recomputed} & {r.key for r in seen}
+    assert out.read_text().startswith(first)  # the finished rows were kept as they were
+    keys = csv_keys(out)
+    assert len(keys) == 48 and len(set(keys)) == 48
+    assert res.rows == serial.rows
+    again = sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler="serial", output=out)
+    assert again.computed == 0 and again.skipped == 48 and again.rows == serial.rows
+
+
+def _worker_removals(dask_scheduler):
+    return [e for _, e in dask_scheduler.get_events("all") if isinstance(e, dict)
+            and e.get("action") == "remove-worker"]
+
+
+def test_sweep_survives_a_killed_worker(client, tmp_path):
+    """SIGKILL one worker of the cluster after the 3rd row: every row is still written, exactly once."""
+    designs = ["4R^RR", "2R^R^R"]
+    kw = dict(r=[0.45, 0.5], l=[0.25, 0.3], resolution=RES)
+    reference = sweep(designs, scheduler="serial", **kw)
+    out = tmp_path / "k.csv"
+    pids = client.run(os.getpid)  # worker address -> process id (processes this test started)
+    victim = sorted(pids.values())[0]
+    written, killed_at = [], []
+
+    def kill_one(row):
+        written.append(row)
+        if len(written) == 3:
+            os.kill(victim, signal.SIGKILL)
+            killed_at.append(len(csv_keys(out)))
+
+    removals = len(client.run_on_scheduler(_worker_removals))
+    res = sweep(designs, scheduler=client, output=out, callback=kill_one, **kw)
+    total = len(reference.rows)
+    assert killed_at and killed_at[0] < total  # the kill happened in the middle of the sweep
+    assert len(client.run_on_scheduler(_worker_removals)) == removals + 1  # and the scheduler lost a worker
+    keys = csv_keys(out)
+    assert len(keys) == total and len(set(keys)) == total
+    assert res.rows == reference.rows
+    deadline = time.time() + 30  # the nanny restarts the worker; leave the cluster whole for later tests
+    while time.time() < deadline and len(client.scheduler_info()["workers"]) < 2:
+        time.sleep(0.2)
+    assert victim not in client.run(os.getpid).values()
+
+
+def test_cli_sweep_writes_csv_and_plot_and_resumes(client, tmp_path, capsys):
+    out = tmp_path / "cli.csv"
+    argv = ["sweep", "3R^RR", "--r", "0.4,0.5", "--l", "0.3", "--resolution", str(RES), "--output", str(out),
+            "--scheduler", client.scheduler.address]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "16 computed, 0 resumed" in text and "best geometry per design" in text
+    assert (tmp_path / "cli.png").read_bytes()[:4] == b"\x89PNG"
+    with open(out) as fh:
+        assert len(list(csv.reader(fh))) == 17
+    assert main(argv[:-2] + ["--scheduler", "serial", "--no-plot"]) == 0
+    assert "0 computed, 16 resumed" in capsys.readouterr().out
