@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import sys
 
-from ..analysis import DEFAULT_RESOLUTION, check_resolution
+from ..analysis import check_resolution
+from ._options import add_resolution_arg
+from ._progress import TqdmProgress
 
 __all__ = ["register"]
 
@@ -18,7 +20,7 @@ def _cmd_reproduce(args):
     prepare_output_dir(args.output)  # a bad folder fails before any work, with one error line
     print(f"vsmlab reproduce: computing Table 1 (2 geometries x 2 preload spaces, N = {n}) and the figures "
           f"into {args.output}/ ...", file=sys.stderr)
-    res = write_report(args.output, resolution=n, progress=True)
+    res = write_report(args.output, resolution=n, progress=TqdmProgress())
     for name, seconds in res.timings:
         print(f"  {seconds:7.2f} s  {name}", file=sys.stderr)
     print(f"  {res.total_seconds:7.2f} s  total", file=sys.stderr)
@@ -37,6 +39,5 @@ def register(sub):
                                    "geometry and sv maps, and write report.md, report.html (images embedded) and "
                                    "the PNG figures into the output folder.")
     p.add_argument("--output", metavar="DIR", default="out", help="output folder (default out/, created if missing)")
-    p.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION, metavar="N",
-                   help=f"grid points per axis of every workspace (default {DEFAULT_RESOLUTION})")
+    add_resolution_arg(p, what="grid points per axis of every workspace")
     p.set_defaults(func=_cmd_reproduce)

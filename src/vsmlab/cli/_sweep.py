@@ -1,4 +1,4 @@
-"""The ``vsmlab sweep`` sub-command: design sweeps over (r, l, e) on Dask (see :mod:`vsmlab.sweep`)."""
+"""The ``vsmlab sweep`` sub-command: design sweeps over (r, l, e) on Dask (see :mod:`vsmlab.sweeps`)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,10 @@ import sys
 
 import numpy as np
 
-from ..model import DESIGN_IDS
 from ..errors import OptionError
-from ..analysis import PRELOAD_SPACES
+from ..model import DEFAULT_GEOMETRY, DESIGN_IDS
+from ._options import add_preload_space_arg, add_resolution_arg, require_extra
+from ._progress import TqdmProgress
 
 __all__ = ["register", "parse_range"]
 
@@ -59,8 +60,8 @@ def _parse_solutions(text):
 
 def _cmd_sweep(args):
     from ..io import load_mechanism
-    from ..sweeps import plot_sweep, save_figure, sweep
-    from ..sweeps._sweep import TIE
+    from ..sweeps import TIE, sweep
+    from ..viz import figure_format, plot_sweep, save_figure
     from ..analysis import check_resolution
 
     if args.mechanism and args.designs:
@@ -74,23 +75,25 @@ def _cmd_sweep(args):
         ids = list(DESIGN_IDS) if args.designs == ["all"] else args.designs
         from ..model import design_info
         target = [design_info(d).id for d in ids]  # unknown ids fail before any work
-        e_default = "0.5"
+        e_default = f"{DEFAULT_GEOMETRY[2]:g}"
     r = parse_range(args.r, "--r")
     l = parse_range(args.l, "--l")
     e = parse_range(args.e if args.e is not None else e_default, "--e")
     resolution = check_resolution(args.resolution)
     plot = None if args.no_plot else (args.plot or os.path.splitext(args.output)[0] + ".png")
-    if plot is not None and os.path.splitext(plot)[1].lower() not in (".png", ".pdf", ".svg"):
-        raise OptionError(f"--plot {plot!r}: the extension must be .png, .pdf or .svg")
+    if plot is not None:
+        figure_format(plot)  # the one check of figure extensions: .png, .svg or .pdf
     scheduler = args.scheduler
     if scheduler is not None and scheduler != "serial" and "://" not in scheduler:
         raise OptionError(f"--scheduler {scheduler!r} must be an address such as tcp://host:8786, or serial")
     if args.workers is not None and args.workers < 1:
         raise OptionError(f"--workers {args.workers} must be a positive integer")
+    if scheduler != "serial":  # before any work: a core-only install has no Dask
+        require_extra("distributed", command="sweep", what="Dask", extra="sweep")
     try:
         result = sweep(target, r=r, l=l, e=e, solutions=_parse_solutions(args.solutions), resolution=resolution,
                        space=args.preload_space, output=args.output, scheduler=scheduler, n_workers=args.workers,
-                       progress=True)
+                       progress=TqdmProgress())
     except KeyboardInterrupt:
         print(f"vsmlab: sweep interrupted; finished rows are in {args.output}, run the same command again to "
               "resume", file=sys.stderr)
@@ -147,8 +150,8 @@ def register(sub) -> None:
     p.add_argument("--e", metavar="A:B:N", help="base circle radius, as --r (default 0.5; 1 for --mechanism)")
     p.add_argument("--solutions", default="all", metavar="all|S;S",
                    help="kinematic solutions: all (default) or e.g. '1,1,1;2,1,1' (leg 1 first)")
-    p.add_argument("--resolution", type=int, default=201, metavar="N", help="grid points per axis (default 201)")
-    p.add_argument("--preload-space", choices=PRELOAD_SPACES, default="consistent")
+    add_resolution_arg(p)
+    add_preload_space_arg(p)
     p.add_argument("--output", default="sweep.csv", metavar="PATH",
                    help="CSV the rows are appended to; an existing one is resumed (default sweep.csv)")
     p.add_argument("--plot", metavar="PATH", help="plot file, .png/.pdf/.svg (default: --output with .png)")

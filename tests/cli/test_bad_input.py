@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vsmlab.cli import _main as cli
+from vsmlab.cli import _tables as cli
 from vsmlab.io import atomic_write
 from vsmlab.cli import main
 from vsmlab.model import design
@@ -70,16 +70,6 @@ SMALL = ["--resolution", "21", "--design", "4R^RR"]
 # --------------------------------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------------------------------
-def run_main(argv, capsys):
-    """Run the CLI in-process; returns (exit status, stdout, stderr)."""
-    try:
-        rc = main(argv)
-    except SystemExit as exc:  # argparse errors exit from inside parse_args
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
 def listing(folder: Path) -> dict:
     """Every file under ``folder`` (hidden ones too) with its size: to prove nothing was left behind."""
     return {str(p.relative_to(folder)): p.stat().st_size for p in folder.rglob("*")}
@@ -233,7 +223,7 @@ EXTENSION_CASES = [
 
 @pytest.mark.parametrize("argv, status, expect", [c[1:] for c in CLI_CASES + EXTENSION_CASES],
                          ids=[c[0] for c in CLI_CASES + EXTENSION_CASES])
-def test_cli_bad_input(argv, status, expect, tmp_path, monkeypatch, capsys):
+def test_cli_bad_input(run_cli, argv, status, expect, tmp_path, monkeypatch):
     for name, text in FIXTURES.items():
         (tmp_path / name).write_text(text)
     existing = tmp_path / "existing.txt"
@@ -242,7 +232,7 @@ def test_cli_bad_input(argv, status, expect, tmp_path, monkeypatch, capsys):
     argv = [a.replace("{dir}", str(tmp_path)).replace("{file}", str(existing)) for a in argv]
     monkeypatch.chdir(tmp_path)
     before = listing(tmp_path)
-    rc, out, err = run_main(argv, capsys)
+    rc, out, err = run_cli(*argv)
     assert rc == status, (rc, err)
     assert_one_error_line(err, expect)
     assert out == ""
@@ -269,10 +259,10 @@ def test_exit_status_follows_the_error_class():
 # --------------------------------------------------------------------------------------------------
 # edge cases that are not errors, and atomic output
 # --------------------------------------------------------------------------------------------------
-def test_table_over_geometry_whose_legs_never_meet(tmp_path, capsys):
+def test_table_over_geometry_whose_legs_never_meet(run_cli, tmp_path):
     out = tmp_path / "table.json"
-    rc, stdout, err = run_main(["table", "--geometry", SHORT, "--design", "2R^R^R", "--design", "3R^RR",
-                                "--resolution", "21", "--format", "json", "--output", str(out)], capsys)
+    rc, stdout, err = run_cli(*["table", "--geometry", SHORT, "--design", "2R^R^R", "--design", "3R^RR",
+                                "--resolution", "21", "--format", "json", "--output", str(out)])
     assert rc == 0
     lines = [ln for ln in err.splitlines() if ln.startswith("vsmlab:")]
     warnings = [ln for ln in lines if ln.startswith("vsmlab: warning:")]
@@ -285,18 +275,18 @@ def test_table_over_geometry_whose_legs_never_meet(tmp_path, capsys):
     assert sorted(os.listdir(tmp_path)) == ["table.json"]  # no temporary file left
 
 
-def test_sweep_over_geometry_whose_legs_never_meet(tmp_path, monkeypatch, capsys):
+def test_sweep_over_geometry_whose_legs_never_meet(run_cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    rc, out, err = run_main(["sweep", "2R^R^R", "--r", "0.1", "--l", "0.1,0.2", "--resolution", "21",
-                             "--scheduler", "serial", "--output", "s.csv", "--no-plot"], capsys)
+    rc, out, err = run_cli(*["sweep", "2R^R^R", "--r", "0.1", "--l", "0.1,0.2", "--resolution", "21",
+                             "--scheduler", "serial", "--output", "s.csv", "--no-plot"])
     assert rc == 0 and "Traceback" not in err
     import csv
     rows = list(csv.DictReader((tmp_path / "s.csv").open()))
     assert len(rows) == 8 and all(row["wssm"] == "" and row["points"] == "0" for row in rows)
 
 
-def test_table_text_says_empty(capsys):
-    rc, stdout, err = run_main(["table", "--geometry", SHORT, "--design", "2R^R^R", "--resolution", "21"], capsys)
+def test_table_text_says_empty(run_cli):
+    rc, stdout, err = run_cli(*["table", "--geometry", SHORT, "--design", "2R^R^R", "--resolution", "21"])
     assert rc == 0
     assert stdout.count("empty") == 4  # one per cell, never a number
     assert err.count("\n") == 1
@@ -369,35 +359,35 @@ def test_atomic_write_leaves_nothing_on_error(tmp_path):
     assert target.read_text() == "whole" and listing(tmp_path) == {"result.txt": 5}
 
 
-def test_interrupted_table_leaves_no_file(tmp_path, monkeypatch, capsys):
+def test_interrupted_table_leaves_no_file(run_cli, tmp_path, monkeypatch):
     import vsmlab.analysis
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(vsmlab.analysis, "stiffness_table", interrupted)
-    rc, out, err = run_main(["table", *SMALL, "--output", str(tmp_path / "t.txt")], capsys)
+    rc, out, err = run_cli(*["table", *SMALL, "--output", str(tmp_path / "t.txt")])
     assert rc == 130 and err.strip() == "vsmlab: interrupted"
     assert listing(tmp_path) == {}
 
 
-def test_internal_error_is_one_line_too(monkeypatch, capsys, tmp_path):
+def test_internal_error_is_one_line_too(run_cli, monkeypatch, tmp_path):
     def broken(*args, **kwargs):
         raise ZeroDivisionError("a bug\nsecond line")
 
     monkeypatch.setattr(cli, "format_table", broken)
-    rc, out, err = run_main(["table", *SMALL, "--output", str(tmp_path / "t.txt")], capsys)
+    rc, out, err = run_cli(*["table", *SMALL, "--output", str(tmp_path / "t.txt")])
     assert rc == 1
     assert err.count("\n") == 1 and "internal error: ZeroDivisionError: a bug" in err and "--debug" in err
     assert listing(tmp_path) == {}
 
 
-def test_point_with_indefinite_stiffness_is_said_plainly(capsys):
+def test_point_with_indefinite_stiffness_is_said_plainly(run_cli):
     """With the geometric term a preload can make K_x indefinite: ln det is undefined, never a silent NaN,
     and the JSON stays valid (null, not -Infinity)."""
     import json
-    rc, out, err = run_main(["point", "4R^RR", "--at", "0,0", "--load", "20,0", "--geometric-stiffness",
-                             "--format", "json"], capsys)
+    rc, out, err = run_cli(*["point", "4R^RR", "--at", "0,0", "--load", "20,0", "--geometric-stiffness",
+                             "--format", "json"])
     assert rc == 0
     data = json.loads(out, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
     undefined = [name for name in ("min", "max") if data[name]["lndet"] is None]

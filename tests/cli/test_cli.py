@@ -9,18 +9,12 @@ import pytest
 from vsmlab.cli import main
 
 
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_designs_lists_the_six(capsys):
-    code, out, _ = run(capsys, "designs")
+def test_designs_lists_the_six(run_cli):
+    code, out, _ = run_cli("designs")
     assert code == 0
     for d in ["R^2RR+R^RR", "2R^2RR", "R^R^R+R^RR", "2R^R^R", "3R^RR", "4R^RR"]:
         assert d in out
-    code, out, _ = run(capsys, "designs", "--format", "json")
+    code, out, _ = run_cli("designs", "--format", "json")
     data = json.loads(out)
     assert [d["p"] for d in data] == [2, 2, 3, 4, 3, 4] and [d["motors"] for d in data] == [3, 4, 3, 4, 3, 4]
 
@@ -34,8 +28,8 @@ def test_version_and_help():
         assert cmd in out.stdout
 
 
-def test_table_json_contract(capsys):
-    code, out, _ = run(capsys, "table", "--format", "json", "--resolution", "41", "--design", "2R^R^R",
+def test_table_json_contract(run_cli):
+    code, out, _ = run_cli("table", "--format", "json", "--resolution", "41", "--design", "2R^R^R",
                        "--design", "3R^RR")
     assert code == 0
     data = json.loads(out)
@@ -48,8 +42,8 @@ def test_table_json_contract(capsys):
         assert isinstance(r["wssm"], float) and r["points"] > 0
 
 
-def test_table_text_and_markdown_layout(capsys):
-    code, out, _ = run(capsys, "table", "--geometry", "0.4,0.4,0.5", "--resolution", "31", "--design", "4R^RR",
+def test_table_text_and_markdown_layout(run_cli):
+    code, out, _ = run_cli("table", "--geometry", "0.4,0.4,0.5", "--resolution", "31", "--design", "4R^RR",
                        "--design", "2R^2RR")
     assert code == 0
     lines = out.splitlines()
@@ -58,21 +52,21 @@ def test_table_text_and_markdown_layout(capsys):
                                   "1212", "2212", "1122", "2122", "1222", "2222"]
     via = next(l for l in lines if l.startswith("2R^2RR")).split()
     assert via[1:5] == ["3.187"] * 4 and via[5:] == ["-"] * 12
-    code, out, _ = run(capsys, "table", "--format", "markdown", "--resolution", "31", "--design", "3R^RR")
+    code, out, _ = run_cli("table", "--format", "markdown", "--resolution", "31", "--design", "3R^RR")
     assert "| 3R^RR |" in out and out.count("|---") == 9
 
 
-def test_table_paper_space_and_output_file(capsys, tmp_path):
+def test_table_paper_space_and_output_file(run_cli, tmp_path):
     path = tmp_path / "t.csv"
-    code, _, err = run(capsys, "table", "--preload-space", "paper", "--format", "csv", "--resolution", "31",
+    code, _, err = run_cli("table", "--preload-space", "paper", "--format", "csv", "--resolution", "31",
                        "--design", "R^R^R+R^RR", "--output", str(path))
     assert code == 0 and "wrote" in err
     rows = path.read_text().splitlines()
     assert rows[0] == "design,solution,wssm,points,area" and len(rows) == 5
 
 
-def test_table_empty_cells_warn_and_are_null(capsys):
-    code, out, err = run(capsys, "table", "--geometry", "0.1,0.1,0.5", "--design", "3R^RR", "--resolution", "21",
+def test_table_empty_cells_warn_and_are_null(run_cli):
+    code, out, err = run_cli("table", "--geometry", "0.1,0.1,0.5", "--design", "3R^RR", "--resolution", "21",
                          "--format", "json")
     assert code == 0
     data = json.loads(out)
@@ -80,8 +74,8 @@ def test_table_empty_cells_warn_and_are_null(capsys):
     assert "empty workspace" in err and len(err.strip().splitlines()) >= 1
 
 
-def test_point_json(capsys):
-    code, out, _ = run(capsys, "point", "4R^RR", "--geometry", "0.4,0.4,0.5", "--solution", "1,1,1,1",
+def test_point_json(run_cli):
+    code, out, _ = run_cli("point", "4R^RR", "--geometry", "0.4,0.4,0.5", "--solution", "1,1,1,1",
                        "--at", "0.169,0.247", "--format", "json")
     assert code == 0
     d = json.loads(out)
@@ -92,30 +86,30 @@ def test_point_json(capsys):
     assert len(d["max"]["torque"]) == 4 and len(d["max"]["deflection"]) == 4
 
 
-def test_point_text_with_load_and_geometric_term(capsys):
-    code, out, _ = run(capsys, "point", "2R^2RR", "--at", "0.05,0.1", "--solution", "1,2", "--load", "2,1",
+def test_point_text_with_load_and_geometric_term(run_cli):
+    code, out, _ = run_cli("point", "2R^2RR", "--at", "0.05,0.1", "--solution", "1,2", "--load", "2,1",
                        "--geometric-stiffness")
     assert code == 0
     assert "method general" in out and "geometric term on" in out and "leg1.base.2" in out
 
 
-def test_point_paper_space_reports_residual_force(capsys):
-    code, out, _ = run(capsys, "point", "2R^R^R", "--at", "0.0,0.1", "--preload-space", "paper")
+def test_point_paper_space_reports_residual_force(run_cli):
+    code, out, _ = run_cli("point", "2R^R^R", "--at", "0.0,0.1", "--preload-space", "paper")
     assert code == 0 and "residual end-effector force" in out
 
 
-EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[2] / "examples"
 
 
-def test_geometry_with_mechanism_file_is_an_error(capsys):
-    code, out, err = run(capsys, "point", "--mechanism", str(EXAMPLES / "3RhRR.toml"), "--geometry", "0.4,0.4,0.5",
+def test_geometry_with_mechanism_file_is_an_error(run_cli):
+    code, out, err = run_cli("point", "--mechanism", str(EXAMPLES / "3RhRR.toml"), "--geometry", "0.4,0.4,0.5",
                          "--at", "0,0.05")
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and "--geometry sets the lengths of a paper design" in err
 
 
-def test_table_of_mechanism_files_has_no_design_geometry_in_its_title(capsys):
-    code, out, _ = run(capsys, "table", "--mechanism", str(EXAMPLES / "3RhRR.toml"), "--resolution", "31")
+def test_table_of_mechanism_files_has_no_design_geometry_in_its_title(run_cli):
+    code, out, _ = run_cli("table", "--mechanism", str(EXAMPLES / "3RhRR.toml"), "--resolution", "31")
     assert code == 0
     assert out.splitlines()[0].startswith("wssm by design and kinematic solution: mechanism files, N=31")
     assert "r=0.5" not in out.splitlines()[0]

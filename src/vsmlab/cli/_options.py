@@ -1,0 +1,163 @@
+"""Options shared by the sub-commands, each declared once, and the parsing of their values.
+
+Every ``add_*`` function adds one option (or one group of options that belong together) to an argparse
+parser; the matching ``*_from_args`` function turns the parsed text into library values, raising
+:class:`~vsmlab.errors.OptionError` with a message that names the option and what is allowed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import math
+import re
+import sys
+
+from ..analysis import PRELOAD_SPACES
+from ..errors import MissingDependencyError, OptionError
+from ..io import atomic_write
+from ..model import DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, design, parse_solution
+
+__all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
+           "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args",
+           "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra"]
+
+#: The default of every ``--geometry`` option, as text: the paper's geometry A.
+DEFAULT_GEOMETRY_TEXT = ",".join(f"{v:g}" for v in DEFAULT_GEOMETRY)
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line on stderr and exit status 2.
+
+    Values that start with a minus and a digit (``--at -0.4,0.1``, ``--geometry -1,1,1``) are values, not
+    options: argparse's own test accepts only single negative numbers, not comma-separated lists.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
+
+    def error(self, message):
+        if "expected one argument" in message:  # a value that argparse still took for an option
+            message += " (attach a value that starts with '-' with '=', e.g. --at=-0.5,0.1)"
+        self.exit(2, f"vsmlab: error: {message} (see '{self.prog} --help')\n")
+
+
+# --------------------------------------------------------------------------------------------------
+# values
+# --------------------------------------------------------------------------------------------------
+def parse_floats(text: str, n: int, what: str) -> tuple:
+    """``"a,b,..."`` -> a tuple of ``n`` finite floats (``;`` also separates).
+
+    Raises
+    ------
+    OptionError
+        Naming ``what`` (the option) unless there are exactly ``n`` finite numbers.
+    """
+    parts = [p for p in str(text).replace(";", ",").split(",") if p.strip() != ""]
+    try:
+        vals = tuple(float(p) for p in parts)
+    except ValueError:
+        raise OptionError(f"{what} {text!r} must be {n} comma-separated numbers") from None
+    if len(vals) != n:
+        raise OptionError(f"{what} {text!r} must be {n} comma-separated numbers, got {len(vals)}")
+    if not all(math.isfinite(v) for v in vals):
+        raise OptionError(f"{what} {text!r} must be finite numbers")
+    return vals
+
+
+def parse_geometry(text) -> tuple:
+    """``"R,L,E"`` -> ``(r, l, e)``; each must be a positive finite number."""
+    r, l, e = parse_floats(text, 3, "--geometry")
+    for name, v in (("r", r), ("l", l), ("e", e)):
+        if v <= 0:
+            raise OptionError(f"--geometry {text!r}: {name}={v:g} must be positive")
+    return r, l, e
+
+
+def parse_pair(text, what: str) -> tuple:
+    """``"X,Y"`` -> ``(x, y)``."""
+    return parse_floats(text, 2, what)
+
+
+def emit(text: str, output: str | None) -> None:
+    """Write ``text`` to the file ``output`` atomically (and say so on stderr), or to stdout."""
+    if output:
+        with atomic_write(output) as fh:
+            fh.write(text)
+        print(f"wrote {output}", file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+
+
+# --------------------------------------------------------------------------------------------------
+# options
+# --------------------------------------------------------------------------------------------------
+def add_design_args(p, *, with_design: bool = True) -> None:
+    """The positional design id, ``--mechanism FILE`` and ``--geometry R,L,E`` of a one-mechanism command."""
+    if with_design:
+        p.add_argument("design", nargs="?", help=f"design id, one of: {', '.join(DESIGN_IDS)}")
+    p.add_argument("--mechanism", metavar="FILE.toml", help="a user-defined mechanism file instead of a design id")
+    p.add_argument("--geometry", metavar="R,L,E", default=None,
+                   help=f"link lengths r, l and base radius e of a paper design (default {DEFAULT_GEOMETRY_TEXT}); "
+                   "a mechanism file sets its own")
+
+
+def mechanism_from_args(args):
+    """The mechanism named by ``design`` or ``--mechanism`` (see :func:`add_design_args`)."""
+    if getattr(args, "mechanism", None):
+        if getattr(args, "design", None):
+            raise OptionError("give either a design id or --mechanism FILE, not both")
+        if getattr(args, "geometry", None) is not None:
+            raise OptionError("--geometry sets the lengths of a paper design; a --mechanism file has its own "
+                              "(edit the file, or scale it with vsmlab sweep --mechanism)")
+        from ..io import load_mechanism
+        return load_mechanism(args.mechanism)
+    if not getattr(args, "design", None):
+        raise OptionError(f"a design id is needed, one of: {', '.join(DESIGN_IDS)} (or --mechanism FILE)")
+    r, l, e = parse_geometry(args.geometry or DEFAULT_GEOMETRY_TEXT)
+    return design(args.design, r=r, l=l, e=e)
+
+
+def add_solution_arg(p) -> None:
+    """``--solution S1,S2,...``: one kinematic solution."""
+    p.add_argument("--solution", metavar="S1,S2,...", help="kinematic solution, leg 1 first (default all 1)")
+
+
+def solution_from_args(args, mech) -> tuple:
+    """The ``--solution`` of ``mech`` (default all 1)."""
+    if args.solution is None:
+        return tuple([1] * mech.n_legs)
+    return parse_solution(args.solution, mech.n_legs)
+
+
+def add_preload_space_arg(p) -> None:
+    """``--preload-space consistent|paper``."""
+    p.add_argument("--preload-space", choices=PRELOAD_SPACES, default="consistent",
+                   help="ker(A^T) (consistent, default) or the paper's ker(J)")
+
+
+def add_resolution_arg(p, *, default: int = DEFAULT_RESOLUTION, what: str = "grid points per axis") -> None:
+    """``--resolution N``."""
+    p.add_argument("--resolution", type=int, default=default, metavar="N", help=f"{what} (default {default})")
+
+
+def add_dpi_arg(p) -> None:
+    """``--dpi N`` of PNG output."""
+    p.add_argument("--dpi", type=int, default=150, help="resolution of PNG output (default 150)")
+
+
+def require_extra(module: str, *, command: str, what: str, extra: str) -> None:
+    """Fail in one line, before any work, if the optional dependency ``module`` is not installed.
+
+    Raises
+    ------
+    MissingDependencyError
+        ``vsmlab COMMAND needs WHAT: pip install "vsmlab[EXTRA]"``.
+    """
+    try:
+        found = importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        found = False
+    if not found:
+        raise MissingDependencyError(f'vsmlab {command} needs {what}: pip install "vsmlab[{extra}]"')
