@@ -17,7 +17,10 @@ $(STAMP): $(PY) pyproject.toml
 
 install: $(STAMP)
 
+# lint-imports checks the layer contract of pyproject.toml ([tool.importlinter]) before the tests run;
+# pytest runs the tests and the doctests of src/vsmlab (testpaths and addopts in pyproject.toml).
 test: $(STAMP)
+	$(VENV)/bin/lint-imports
 	$(PY) -m pytest -q
 
 reproduce: $(STAMP)
