@@ -29,7 +29,23 @@ __all__ = [
 
 
 class VsmlabError(Exception):
-    """Base class of every error raised by vsmlab on bad input or failed computation."""
+    """Base class of every error raised by vsmlab on bad input or failed computation.
+
+    Attributes
+    ----------
+    exit_status : int
+        Exit status of the command line for this error (class attribute): 2 for an :class:`InputError`,
+        1 for a :class:`ComputationError`.
+
+    Examples
+    --------
+    >>> import vsmlab
+    >>> try:
+    ...     vsmlab.design("5R^RR")
+    ... except vsmlab.VsmlabError as exc:
+    ...     print(type(exc).__name__, isinstance(exc, KeyError), exc.exit_status)
+    UnknownDesignError True 2
+    """
 
     exit_status = 1
 
@@ -47,22 +63,40 @@ class ComputationError(VsmlabError, RuntimeError):
 
 
 class GeometryError(InputError):
-    """Invalid geometry: non-positive or non-finite length, coincident bases, no common workspace."""
+    """Invalid geometry: non-positive or non-finite length, coincident bases, too few legs.
+
+    Raised by :class:`~vsmlab.model.Leg`, :class:`~vsmlab.model.Mechanism`, :func:`~vsmlab.model.design` and
+    :func:`~vsmlab.model.symmetric_bases`.  A geometry whose legs cannot meet is *not* this error: it is
+    accepted and its results raise :class:`EmptyWorkspaceError`.
+    """
 
 
 class UnknownDesignError(InputError, KeyError):
-    """A design id that vsmlab does not know."""
+    """A design id that vsmlab does not know (not one of :data:`vsmlab.DESIGN_IDS`)."""
 
     def __str__(self):  # KeyError would quote the message
+        """The message unquoted (``KeyError.__str__`` would show its ``repr``).
+
+        Returns
+        -------
+        str
+        """
         return str(self.args[0]) if self.args else ""
 
 
 class SolutionError(InputError):
-    """A kinematic solution vector of wrong length or with entries other than 1 and 2."""
+    """A kinematic solution vector of wrong length or with entries other than 1 and 2.
+
+    Raised by :func:`~vsmlab.model.parse_solution`, so by every function that takes a ``solution``.
+    """
 
 
 class SpringLawError(InputError):
-    """A spring law that is not odd, not strictly increasing, not finite, or used outside its domain."""
+    """A spring law that is not odd, not strictly increasing, not finite, or used outside its domain.
+
+    Raised when a law is built (:func:`~vsmlab.model.validate_spring_law`) and by
+    :meth:`~vsmlab.model.SpringLaw.inverse` for a torque beyond ``s(gamma_max)``.
+    """
 
 
 class JointError(InputError):
@@ -70,11 +104,11 @@ class JointError(InputError):
 
 
 class UnreachablePoseError(InputError):
-    """A pose that one of the legs cannot reach."""
+    """A pose that one of the legs cannot reach (``configure(..., strict=True)``)."""
 
 
 class SingularPoseError(ComputationError):
-    """A pose at or too close to a singularity (condition index below the cut-off)."""
+    """A pose at or too close to a singularity (condition index below the cut-off, ``strict=True``)."""
 
 
 class LoadCapacityError(ComputationError):
@@ -82,19 +116,23 @@ class LoadCapacityError(ComputationError):
 
 
 class EmptyWorkspaceError(ComputationError):
-    """A workspace with no point that every leg reaches and that passes the condition filter."""
+    """A workspace with no point that every leg reaches and that passes the condition filter.
+
+    Raised by :meth:`~vsmlab.analysis.Workspace.require_points` and ``configure(..., strict=True)``;
+    :func:`~vsmlab.analysis.wssm` and the tables report an empty workspace as ``wssm = None`` instead.
+    """
 
 
 class FileFormatError(InputError):
-    """A malformed mechanism, spring or data file."""
+    """A malformed mechanism, spring or data file; the message names the file and the key or line."""
 
 
 class OptionError(InputError):
-    """A malformed or inconsistent option value."""
+    """A malformed or inconsistent option value (an unknown preload space or method, an unwritable path)."""
 
 
 class ResolutionError(InputError):
-    """A grid resolution outside the allowed range."""
+    """A grid resolution outside the allowed range ``[MIN_RESOLUTION, MAX_RESOLUTION] = [2, 4001]``."""
 
 
 class MissingDependencyError(InputError, ImportError):

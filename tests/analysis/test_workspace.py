@@ -11,7 +11,7 @@ from vsmlab.analysis import (CONDITION_CUTOFF, DEFAULT_RESOLUTION, MAX_RESOLUTIO
                              check_resolution, configure, grid_axes, leg_forward_kinematics, reachable_grid,
                              workspace)
 from vsmlab.errors import EmptyWorkspaceError, InputError, ResolutionError
-from vsmlab.model import DESIGN_IDS, PAPER_GEOMETRIES, SEA, Leg, Mechanism, Passive, design
+from vsmlab.model import DESIGN_IDS, PAPER_GEOMETRIES, SEA, Leg, Mechanism, design
 
 N = 41  # grid points per axis in these tests: small and odd (the centre is a grid point)
 

@@ -27,7 +27,6 @@ import pytest
 
 from vsmlab.cli import _tables as cli
 from vsmlab.io import atomic_write
-from vsmlab.cli import main
 from vsmlab.model import design
 from vsmlab.errors import (
     ComputationError,

@@ -6,7 +6,6 @@ import sys
 
 import pytest
 
-from vsmlab.cli import main
 
 
 def test_designs_lists_the_six(run_cli):

@@ -331,42 +331,22 @@ class Configuration:
 
     @property
     def n_poses(self) -> int:
-        """Number of poses ``N``.
-
-        Returns
-        -------
-        int
-        """
+        """Number of poses ``N``."""
         return self.x.shape[0]
 
     @property
     def reachable(self) -> np.ndarray:
-        """Whether every leg reaches each pose.
-
-        Returns
-        -------
-        ndarray of bool, shape (N,)
-        """
+        """Whether every leg reaches each pose."""
         return np.all(self.leg_reachable, axis=1)
 
     @property
     def joint_angles(self) -> np.ndarray:
-        """All joint coordinates ``(theta_i, phi_i)``.
-
-        Returns
-        -------
-        ndarray, shape (N, n, 2)
-        """
+        """All joint coordinates ``(theta_i, phi_i)``."""
         return np.stack([self.theta, self.phi], axis=-1)
 
     @property
     def q_actuated(self) -> np.ndarray:
-        """The actuated coordinates ``q_a``, in the order of ``mechanism.actuated``.
-
-        Returns
-        -------
-        ndarray, shape (N, p)
-        """
+        """The actuated coordinates ``q_a``, in the order of ``mechanism.actuated``."""
         q = self.joint_angles
         return np.stack([q[:, c.leg, c.joint_index] for c in self.mechanism.actuated], axis=-1)
 

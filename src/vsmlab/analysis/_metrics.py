@@ -1,5 +1,6 @@
-"""Stiffness metrics: the stiffness variation ``sv``, the work space stiffness metric ``wssm`` and whole
-tables over designs and kinematic solutions (SPEC section 7).
+"""Stiffness metrics: the stiffness variation ``sv``, the work space stiffness metric ``wssm``, Table 1.
+
+Whole tables run over designs and kinematic solutions (SPEC section 7).
 
 ``sv(x) = ln det K_max - ln det K_min`` (natural log).  ``wssm`` is the mean of ``sv`` over the workspace
 of one kinematic solution: on the uniform grid the integral ratio of the paper is the mean.  A cell whose
@@ -34,7 +35,9 @@ class WssmResult:
     Attributes
     ----------
     mechanism : Mechanism
+        The mechanism, as given to :func:`wssm`.
     solution : tuple of int
+        Elbow of each leg, 1 or 2, leg 1 first.
     wssm : float or None
         Mean of ``sv`` over the workspace; None when the workspace is empty.
     points : int
@@ -49,6 +52,10 @@ class WssmResult:
     undefined : int
         Feasible points where ``sv`` is not finite because an extreme ``K_x`` is not positive definite
         (possible with the geometric term); excluded from the mean and counted here, never silent.
+
+    See Also
+    --------
+    wssm : Builds it.
     """
 
     mechanism: Mechanism
@@ -63,33 +70,80 @@ class WssmResult:
 
     @property
     def sv(self) -> np.ndarray:
-        """``sv`` at the workspace points, shape (M,)."""
+        """``sv`` at the workspace points, in the order of ``workspace.points``."""
         return self.range.sv
 
 
 def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION, space: str = "consistent",
          load=None, geometric: bool = False, method: str = "auto", progress=None,
          grid: Grid | None = None) -> WssmResult:
-    """The work space stiffness metric of one kinematic solution.
+    r"""The work space stiffness metric of one kinematic solution.
+
+    .. math::
+
+        \mathrm{wssm} = \frac{\int_W sv \, dV}{\int_W dV}, \qquad
+        sv(x) = \ln\det K_{x,\max} - \ln\det K_{x,\min}
+
+    over the workspace ``W`` of the solution (:func:`workspace`).  On the uniform grid the ratio of
+    integrals is the mean of ``sv`` over the workspace points.
 
     Parameters
     ----------
     mechanism : Mechanism
-    solution : sequence of int
+        A paper :func:`~vsmlab.model.design` or a mechanism of your own.
+    solution : sequence of int or str
+        Kinematic solution ``(s_1, ..., s_n)``, entries 1 or 2.
     resolution : int, optional
-        Grid points per axis (default 201).
-    space : {"consistent", "paper"}
+        Grid points per axis (default 201; entries move by about 0.01 between 201 and 301).
+    space : {"consistent", "paper"}, optional
+        Preload space (SPEC section 5), default ``consistent``.
     load : array-like, shape (2,), optional
+        External force on the end-effector (default zero).
     geometric : bool, optional
-    method : {"auto", "exact", "general"}
+        Include the geometric stiffness term (default False, as in the paper).
+    method : {"auto", "exact", "general"}, optional
+        Optimisation path of :func:`stiffness_range`.
     progress : callable, optional
         ``progress(done, total, what)``, passed on to :func:`stiffness_range`.
     grid : Grid, optional
-        The mechanism's :func:`~vsmlab.workspace.reachable_grid`, shared between solutions.
+        The mechanism's :func:`~vsmlab.analysis.reachable_grid`, shared between solutions.
 
     Returns
     -------
     WssmResult
+        ``wssm`` (None for an empty workspace, which is not an error), the number of points, the area, and
+        the per-point workspace and stiffness range.
+
+    Raises
+    ------
+    SolutionError
+        If ``solution`` does not have ``n`` entries of 1 or 2.
+    ResolutionError
+        For a resolution outside ``[2, 4001]``.
+    OptionError
+        For an unknown ``space`` or ``method``, or ``method="exact"`` where it does not apply.
+    InputError
+        If ``load`` is not two finite numbers.
+
+    See Also
+    --------
+    stiffness_table : ``wssm`` over designs and solutions (Table 1).
+    stiffness_range : The per-pose extremes.
+
+    Examples
+    --------
+    >>> import vsmlab
+    >>> res = vsmlab.wssm(vsmlab.design("3R^RR"), (1, 1, 1), resolution=21)
+    >>> round(res.wssm, 4), res.points, round(res.area, 4)
+    (1.8721, 13, 0.2031)
+    >>> res.sv.shape, res.infeasible, res.undefined
+    ((13,), 0, 0)
+
+    Legs that cannot meet give an empty workspace, not an error:
+
+    >>> empty = vsmlab.wssm(vsmlab.design("2R^R^R", r=0.2, l=0.2), (1, 1), resolution=21)
+    >>> empty.wssm, empty.points
+    (None, 0)
     """
     sol = parse_solution(solution, mechanism.n_legs)
     ws = workspace(mechanism, sol, resolution, grid=grid)
@@ -103,7 +157,23 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
 
 @dataclass(frozen=True)
 class TableRow:
-    """One cell of a stiffness table: a design and a kinematic solution."""
+    """One cell of a stiffness table: a design and a kinematic solution.
+
+    Attributes
+    ----------
+    design : str
+        Design id (or the key of a user mechanism).
+    solution : tuple of int
+        Kinematic solution.
+    wssm : float or None
+        None for an empty workspace.
+    points : int
+        Workspace grid points.
+    area : float
+        Workspace area.
+    seconds : float
+        Wall time of the cell.
+    """
 
     design: str
     solution: tuple
@@ -113,6 +183,13 @@ class TableRow:
     seconds: float = 0.0
 
     def as_dict(self) -> dict:
+        """The cell as JSON-ready values (``wssm`` rounded to 6 decimals, ``area`` to 8; no timing).
+
+        Returns
+        -------
+        dict
+            Keys ``design``, ``solution`` (a list), ``wssm``, ``points``, ``area``.
+        """
         return {"design": self.design, "solution": list(self.solution),
                 "wssm": None if self.wssm is None else round(float(self.wssm), 6),
                 "points": int(self.points), "area": round(float(self.area), 8)}
@@ -132,6 +209,10 @@ class StiffnessTable:
         Designs in the given order, solutions in the paper's column order.
     seconds : float
         Wall time of the whole table.
+
+    See Also
+    --------
+    stiffness_table : Builds it.
     """
 
     geometry: tuple
@@ -141,6 +222,24 @@ class StiffnessTable:
     seconds: float
 
     def cell(self, design_id: str, solution) -> TableRow:
+        """The cell of one design and kinematic solution.
+
+        Parameters
+        ----------
+        design_id : str
+            A row name of the table.
+        solution : sequence of int
+            Kinematic solution.
+
+        Returns
+        -------
+        TableRow
+
+        Raises
+        ------
+        KeyError
+            If the table has no such cell (a plain ``KeyError``).
+        """
         sol = tuple(int(s) for s in solution)
         for row in self.rows:
             if row.design == design_id and row.solution == sol:
@@ -148,9 +247,23 @@ class StiffnessTable:
         raise KeyError(f"no cell {design_id} {sol}")
 
     def designs(self) -> list:
+        """The design names of the table, in order, each once.
+
+        Returns
+        -------
+        list of str
+        """
         return list(dict.fromkeys(r.design for r in self.rows))
 
     def as_dict(self) -> dict:
+        """The table as JSON-ready values (no timings), as the command line writes tables to JSON.
+
+        Returns
+        -------
+        dict
+            Keys ``geometry`` (``r``, ``l``, ``e``), ``resolution``, ``preload_space`` and ``rows``
+            (:meth:`TableRow.as_dict` of each cell).
+        """
         r, l, e = self.geometry
         return {"geometry": {"r": r, "l": l, "e": e}, "resolution": self.resolution,
                 "preload_space": self.preload_space, "rows": [row.as_dict() for row in self.rows]}
@@ -168,13 +281,17 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     designs : sequence of str, optional
         Design ids (default all six, in the paper's order).
     r, l, e : float, optional
-        Geometry (default the paper's geometry A).
+        Geometry (default the paper's geometry A, ``r = 0.5, l = 0.25, e = 0.5``).
     resolution : int, optional
-    space : {"consistent", "paper"}
+        Grid points per axis (default 201).
+    space : {"consistent", "paper"}, optional
+        Preload space (default ``consistent``).
     spring : SpringLaw, optional
         Law of every spring (default the paper's).
     mechanisms : dict of str to Mechanism, optional
-        Use these mechanisms instead of building designs (keys become the row names).
+        Use these mechanisms instead of building designs (keys become the row names); ``designs``,
+        ``r``, ``l``, ``e`` and ``spring`` are then not used, though ``(r, l, e)`` is still recorded as the
+        table's ``geometry``.
     progress : callable, optional
         ``progress(done, total, "wssm cells")``, called before the first cell and after each one.
     workers : int, optional
@@ -184,6 +301,44 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     Returns
     -------
     StiffnessTable
+        One :class:`TableRow` per design and kinematic solution, designs in the given order, solutions in
+        the paper's column order (``s_1`` fastest).
+
+    Raises
+    ------
+    UnknownDesignError, GeometryError
+        For a design id that is not one of :data:`~vsmlab.model.DESIGN_IDS`, or a length that is not a
+        positive finite number.
+    ResolutionError
+        For a resolution outside ``[2, 4001]``.
+    OptionError
+        For an unknown ``space``.
+    TypeError
+        If ``progress`` is neither None nor callable.
+
+    See Also
+    --------
+    wssm : One cell.
+    vsmlab.sweep : The same over grids of geometries.
+
+    Examples
+    --------
+    The VIA rows do not depend on the solution (SPEC erratum 9.2); the paper prints 1.59 and 3.19:
+
+    >>> import vsmlab
+    >>> table = vsmlab.stiffness_table(["R^2RR+R^RR", "2R^2RR"], resolution=21, workers=1)
+    >>> for row in table.rows:
+    ...     print(row.design, row.solution, round(row.wssm, 4), row.points)
+    R^2RR+R^RR (1, 1) 1.5937 22
+    R^2RR+R^RR (2, 1) 1.5937 20
+    R^2RR+R^RR (1, 2) 1.5937 20
+    R^2RR+R^RR (2, 2) 1.5937 22
+    2R^2RR (1, 1) 3.1873 22
+    2R^2RR (2, 1) 3.1873 20
+    2R^2RR (1, 2) 3.1873 20
+    2R^2RR (2, 2) 3.1873 22
+    >>> round(table.cell("2R^2RR", (2, 1)).wssm, 4)
+    3.1873
     """
     t_start = time.perf_counter()
     progress = check_progress(progress)
@@ -193,6 +348,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     cells = [(name, m, sol) for name, m in mechs.items() for sol in m.solutions()]
 
     def cell(item):
+        """One :class:`TableRow` from ``(name, mechanism, solution)``, timed."""
         name, m, sol = item
         t0 = time.perf_counter()
         res = wssm(m, sol, resolution=resolution, space=space, grid=grids[name])

@@ -1,6 +1,6 @@
 """The stiffness range that redundant actuation can reach: max and min of ``ln det K_x`` (SPEC section 6).
 
-At each pose the joint torques are ``tau = tau_0 + N u`` (:mod:`vsmlab.preload`); an SEA then has
+At each pose the joint torques are ``tau = tau_0 + N u`` (:func:`~vsmlab.analysis.preload_space`); an SEA then has
 deflection ``gamma = s^-1(tau)`` and a VIA holds its torque with a free co-contraction.  Every spring stays
 inside ``|gamma| <= gamma_max``.  Two paths compute the extremes:
 
@@ -34,6 +34,7 @@ from ._stiffness import det_congruence, lndet_2x2, pair_minors
 
 __all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS"]
 
+#: The optimisation paths by name (see the module docstring); ``auto`` takes ``exact`` whenever it applies.
 METHODS = ("auto", "exact", "general")
 #: Samples per polygon edge in the exact 2-D search, endpoints (the polygon's vertices) included.  On all
 #: 75,848 grid poses (N = 201) of 2R^R^R and 4R^RR, both geometries, 5 already match a 360-ray boundary scan
@@ -42,7 +43,9 @@ EDGE_SAMPLES = 7
 #: Illinois (regula falsi) iterations on the slope of ``det K`` in an interval that holds a local maximum.
 #: Over the 2-D cells of Table 1, 4 iterations come within 1e-11 and 5 within 1e-14 of 40; 8 keeps a margin.
 REFINE_ITERATIONS = 8
-#: Relative slack on the torque bounds when checking feasibility of a candidate.
+#: Relative slack on the torque bounds when checking feasibility of a candidate: SLSQP satisfies its
+#: inequality constraints only to about its tolerance times the torque scale, and torques at ``s(gamma_max)``
+#: are recomputed through ``s^-1``; 1e-9 absorbs both and is far below any meaningful violation.
 BOUND_RTOL = 1e-9
 
 
@@ -92,6 +95,11 @@ class StiffnessRange:
     feasible : ndarray of bool, shape (N,)
         Whether the springs can balance the load at the pose.
     minimum, maximum : StiffnessExtreme
+        The preload (and co-contraction) that minimises / maximises ``ln det K_x`` at each pose.
+
+    See Also
+    --------
+    stiffness_range : Builds it.
     """
 
     x: np.ndarray
@@ -106,7 +114,10 @@ class StiffnessRange:
 
     @property
     def sv(self) -> np.ndarray:
-        """Stiffness variation ``ln det K_max - ln det K_min``, shape (N,)."""
+        r"""Stiffness variation ``sv = ln det K_max - ln det K_min`` at each pose (SPEC section 7).
+
+        .. math:: sv(x) = \ln\det K_{x,\max} - \ln\det K_{x,\min}
+        """
         return self.maximum.lndet - self.minimum.lndet
 
 
@@ -114,7 +125,18 @@ class StiffnessRange:
 # joint stiffness as a function of joint torque
 # --------------------------------------------------------------------------------------------------
 def _spring_groups(mech):
-    """Group actuated coordinates by spring law, so each law is evaluated once on all its columns."""
+    """Group actuated coordinates by spring law, so each law is evaluated once on all its columns.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+
+    Returns
+    -------
+    list of (SpringLaw, ndarray of int)
+        Each distinct law (compared by value) with the indices of its actuated coordinates.
+    """
     groups = {}
     for k, c in enumerate(mech.actuated):
         groups.setdefault(c.joint.spring, []).append(k)
@@ -122,17 +144,48 @@ def _spring_groups(mech):
 
 
 def _caps(mech):
+    """Torque capacity of every actuated joint, shape (p,): ``s(gamma_max)``, twice that for a VIA."""
     return np.array([c.joint.torque_capacity() for c in mech.actuated])
 
 
 def exact_path_applies(mech, space_dim: int, load, geometric: bool) -> tuple:
     """Whether the exact vectorised path is valid, and why not.
 
+    The exact path needs zero load, no geometric term, stiffening springs (``SpringLaw.is_stiffening``), a
+    preload space of dimension at most 2, and no VIA when the preload space is not trivial.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    space_dim : int
+        Dimension of the preload space (``PreloadSpace.dim``, ``p - 2``).
+    load : array-like, shape (2,), or None
+        End-effector load.
+    geometric : bool
+        Whether the geometric stiffness term is included.
+
     Returns
     -------
     ok : bool
+        Whether :func:`stiffness_range` can take the exact path.
     reason : str
-        Empty when ``ok``.
+        The first condition that fails, e.g. ``"a load is applied"``; empty when ``ok``.
+
+    Raises
+    ------
+    InputError
+        If ``load`` is not None or two finite numbers.
+
+    Examples
+    --------
+    >>> import vsmlab
+    >>> from vsmlab.analysis import exact_path_applies
+    >>> mech = vsmlab.design("3R^RR")
+    >>> exact_path_applies(mech, 1, None, False)
+    (True, '')
+    >>> exact_path_applies(mech, 1, [1.0, 0.0], False)
+    (False, 'a load is applied')
     """
     if np.any(as_load(load) != 0):
         return False, "a load is applied"
@@ -151,7 +204,19 @@ def exact_path_applies(mech, space_dim: int, load, geometric: bool) -> tuple:
 # exact path
 # --------------------------------------------------------------------------------------------------
 def _exact(config: Configuration, space: PreloadSpace):
-    """Preload coordinates of the minimum (``u = 0``) and of the global maximum, both shape (N, d)."""
+    """Preload coordinates of the minimum (``u = 0``) and of the global maximum.
+
+    Parameters
+    ----------
+    config : Configuration
+        Valid poses only.
+    space : PreloadSpace
+        At the same poses, of dimension 0, 1 or 2.
+
+    Returns
+    -------
+    u_min, u_max : ndarray, shape (N, d)
+    """
     mech = config.mechanism
     A = config.A
     N = A.shape[0]
@@ -175,7 +240,20 @@ def _exact(config: Configuration, space: PreloadSpace):
 
 
 def _table_state(groups, tau):
-    """Joint stiffness and its torque derivative from the Hermite tables, ``tau`` shape (..., p)."""
+    """Joint stiffness and its torque derivative from the Hermite tables.
+
+    Parameters
+    ----------
+    groups : list of (TorqueStiffnessTable, ndarray of int)
+        One table per distinct law with its columns.
+    tau : ndarray, shape (..., p)
+        Joint torques.
+
+    Returns
+    -------
+    k, dk : ndarray, shape (..., p)
+        ``kappa(tau)`` and ``d kappa / d tau``.
+    """
     k = np.empty_like(tau)
     dk = np.empty_like(tau)
     for table, cols in groups:
@@ -194,6 +272,22 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
     interval is refined only if its upper bound (every joint stiffness at the larger of its two end values:
     ``det`` is monotone in each ``k`` and ``k`` is monotone in ``|tau|``) beats the best sample, by the
     Illinois variant of regula falsi on the slope.  All of it is batched over poses.
+
+    Parameters
+    ----------
+    space : PreloadSpace
+        Of dimension 2, at N poses.
+    mech : Mechanism
+        The mechanism.
+    groups : list of (TorqueStiffnessTable, ndarray of int)
+        From :func:`_spring_groups`, with each law's table.
+    pairs, m2 : list of (int, int), ndarray, shape (N, P)
+        From :func:`~vsmlab.analysis.pair_minors`.
+
+    Returns
+    -------
+    ndarray, shape (N, 2)
+        The maximising preload coordinates ``u``.
     """
     basis = space.basis
     a = basis / _caps(mech)[None, :, None]  # (N, p, 2)
@@ -204,6 +298,8 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
         direction = np.stack([-a[..., 1], a[..., 0]], axis=-1) / norm[..., None]
     alpha = np.einsum("nid,njd->nji", a, u0)  # constraint i along edge j at t = 0
     beta = np.einsum("nid,njd->nji", a, direction)  # its rate of change along edge j
+    # a constraint whose rate along the edge is below 1e-14 (|a| and |direction| are O(1)) is parallel to it:
+    # it then holds along the whole edge or nowhere, decided by its value at t = 0 with a 1e-12 slack
     flat = np.abs(beta) <= 1e-14
     with np.errstate(divide="ignore", invalid="ignore"):
         lo = np.where(beta > 0, (-1.0 - alpha) / beta, (1.0 - alpha) / beta)
@@ -242,7 +338,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
     col_group = spring_of[cols]  # (E, p - 1)
 
     def stiffness(e, tau):
-        """kappa and d kappa / d tau of the p - 1 free joints of edges e, tau shape (C, [S,] p - 1)."""
+        """Joint stiffness kappa and d kappa / d tau of the p - 1 free joints of edges e, tau (C, [S,] p - 1)."""
         if len(groups) == 1:
             return groups[0][0](tau)
         k = np.empty_like(tau)
@@ -254,7 +350,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
         return k, dk
 
     def det_and_slope(e, k, dk):
-        """det K and its rate along the edge from the free joints' k and rates dk, shape (C, [S,] p - 1)."""
+        """The determinant and its rate along the edge from the free joints' k and rates dk, (C, [S,] p - 1)."""
         ms, mc, kc = m2_sub[e], m2_cross[e], k_cap[e]
         if k.ndim == 3:
             ms, mc, kc = ms[:, None, :], mc[:, None, :], kc[:, None]
@@ -267,7 +363,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
         return D, dD
 
     def slope_and_det(e, t):
-        """det K and its derivative along the edge at parameter t, for edges e; shapes (C,)."""
+        """The determinant and its derivative along the edge at parameter t, for edges e; shapes (C,)."""
         k, dk = stiffness(e, tau0[e] + t[:, None] * dtau[e])
         return det_and_slope(e, k, dk * dtau[e])
 
@@ -288,6 +384,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
     # intervals that hold a local maximum and whose upper bound beats the best sample of their pose
     rise = (dD[:, :-1] > 0) & (dD[:, 1:] <= 0)
     ub = det_and_slope(every, np.maximum(k[:, :-1, :], k[:, 1:, :]), None)[0]  # (E, S - 1)
+    # an interval is refined only if its bound beats the best sample by more than round-off (1e-14 relative)
     e_idx, s_idx = np.nonzero(rise & (ub > best_D[pose][:, None] * (1.0 + 1e-14)))
     if e_idx.size:
         left, right = t[e_idx, s_idx], t[e_idx, s_idx + 1]
@@ -322,11 +419,32 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
 # evaluation of a preload choice (shared by both paths)
 # --------------------------------------------------------------------------------------------------
 def _evaluate(mech, A, space_basis, t0, u, lam, hessians=None):
-    """Torques, deflections, stiffness of preload ``u`` (N, S, d) and co-contractions ``lam`` (N, S, v).
+    """Torques, deflections and stiffness of preload choices ``u`` with VIA co-contractions ``lam``.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    A : ndarray, shape (N, p, 2)
+        ``d q_a / d x``.
+    space_basis : ndarray, shape (N, p, d)
+        Preload basis ``N``.
+    t0 : ndarray, shape (N, p)
+        Particular torques ``tau_0``.
+    u : ndarray, shape (N, S, d)
+        ``S`` preload choices per pose.
+    lam : ndarray, shape (N, S, v)
+        Co-contraction of each of the ``v`` VIAs in ``[0, 1]``: 0 is the least ``gamma_1`` of
+        :meth:`~vsmlab.model.VIA.cocontraction_interval`, 1 the largest.
+    hessians : ndarray, shape (N, p, 2, 2), optional
+        Adds the geometric term when given.
 
     Returns
     -------
-    tau : (N, S, p), gamma : (N, S, n_springs), K : (N, S, 2, 2), lndet : (N, S)
+    tau : ndarray, shape (N, S, p)
+    gamma : ndarray, shape (N, S, n_springs)
+    K : ndarray, shape (N, S, 2, 2)
+    lndet : ndarray, shape (N, S)
     """
     tau = t0[:, None, :] + np.einsum("npd,nsd->nsp", space_basis, u)
     coords = mech.actuated
@@ -356,7 +474,17 @@ def _evaluate(mech, A, space_basis, t0, u, lam, hessians=None):
 
 
 def _congruence(A, k):
-    """``A^T diag(k) A`` for A (N, p, 2) and k (N, S, p) -> (N, S, 2, 2), without a 3-operand einsum."""
+    """``A^T diag(k) A`` for every pose and candidate, without a 3-operand einsum.
+
+    Parameters
+    ----------
+    A : ndarray, shape (N, p, 2)
+    k : ndarray, shape (N, S, p)
+
+    Returns
+    -------
+    ndarray, shape (N, S, 2, 2)
+    """
     a0, a1 = A[:, None, :, 0], A[:, None, :, 1]
     K = np.empty(k.shape[:2] + (2, 2))
     K[..., 0, 0] = np.sum(k * a0 * a0, axis=-1)
@@ -366,7 +494,20 @@ def _congruence(A, k):
 
 
 def _unloaded_minimum(mech, config, d):
-    """The minimum of the exact path: no preload, no co-contraction, every spring at zero deflection."""
+    """The minimum of the exact path: no preload, no co-contraction, every spring at zero deflection.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    config : Configuration
+        Valid poses.
+    d : int
+        Preload space dimension.
+
+    Returns
+    -------
+    StiffnessExtreme
+    """
     N = config.n_poses
     k0 = np.array([c.joint.n_springs * float(c.joint.spring.stiffness(0.0)) for c in mech.actuated])
     K = _congruence(config.A, np.broadcast_to(k0, (N, 1, k0.size)))[:, 0]
@@ -375,6 +516,7 @@ def _unloaded_minimum(mech, config, d):
 
 
 def _extreme(mech, config, space, u, lam, hessians):
+    """The :class:`StiffnessExtreme` of one preload choice ``u`` (N, d) and co-contraction ``lam`` (N, v)."""
     tau, gamma, K, ld = _evaluate(mech, config.A, space.basis, space.particular, u[:, None], lam[:, None], hessians)
     tau, gamma, K, ld = tau[:, 0], gamma[:, 0], K[:, 0], ld[:, 0]
     resid = net_force(config.A, tau) - space.load
@@ -385,6 +527,15 @@ def _extreme(mech, config, space, u, lam, hessians):
 # general path
 # --------------------------------------------------------------------------------------------------
 def _general(config, space, hessians, starts, rng, progress):
+    """Per-pose SLSQP from several starts for the minimum and maximum.
+
+    Returns
+    -------
+    feasible : ndarray of bool, shape (N,)
+    out : dict
+        ``out["min"]`` and ``out["max"]``: preload coordinates (N, d) and co-contractions (N, v), NaN where
+        infeasible.
+    """
     from scipy.optimize import minimize  # imported here: SciPy's optimiser costs 0.7 s at start-up
     mech = config.mechanism
     N, p = config.A.shape[:2]
@@ -393,6 +544,8 @@ def _general(config, space, hessians, starts, rng, progress):
     caps = _caps(mech)
     feasible = np.zeros(N, dtype=bool)
     out = {s: (np.full((N, d), np.nan), np.full((N, nv), np.nan)) for s in ("min", "max")}
+    # random samples per pose from which the starts are picked: enough to cover the boundary of a 2-D
+    # feasible polygon at a few degrees, and a one-off cost next to the SLSQP runs
     n_samples = 192 if d + nv > 0 else 1
     scale = 0.0
 
@@ -410,6 +563,7 @@ def _general(config, space, hessians, starts, rng, progress):
         def evaluate(Z):
             Z = np.atleast_2d(Z)
             ld = _evaluate(mech, A_n, B_n, t0_n, Z[None, :, :d], Z[None, :, d:], H_n)[3][0]
+            # ln det of a non-positive-definite K is -inf; -1e3 (det ~ 1e-434) keeps SLSQP's arithmetic finite
             return np.where(np.isfinite(ld), ld, -1e3)
 
         def torque_slack(Z):
@@ -471,7 +625,24 @@ def _general(config, space, hessians, starts, rng, progress):
 
 
 def _diverse_best(U, cost, k, separation):
-    """Indices of up to ``k`` lowest-cost samples that lie at least ``separation`` apart in ``U``."""
+    """Indices of up to ``k`` lowest-cost samples that lie at least ``separation`` apart in ``U``.
+
+    Parameters
+    ----------
+    U : ndarray, shape (S, d)
+        Sample points.
+    cost : ndarray, shape (S,)
+        Lower is better.
+    k : int
+        Largest number of indices.
+    separation : float
+        Least distance between picked samples; 0 or less picks the ``k`` best.
+
+    Returns
+    -------
+    ndarray of int, shape (<= k,)
+        Best first.
+    """
     order = np.argsort(cost)
     picked = [order[0]]
     for i in order[1:]:
@@ -483,7 +654,23 @@ def _diverse_best(U, cost, k, separation):
 
 
 def _chebyshev_centre(B, t0, caps):
-    """A point deep inside ``{u : |t0 + B u| <= caps}``, or None when the set is empty (linprog)."""
+    """A point deep inside ``{u : |t0 + B u| <= caps}``, or None when the set is empty (linprog).
+
+    Parameters
+    ----------
+    B : ndarray, shape (p, d)
+        Preload basis at one pose.
+    t0 : ndarray, shape (p,)
+        Particular torques.
+    caps : ndarray, shape (p,)
+        Torque capacities.
+
+    Returns
+    -------
+    ndarray, shape (d,) or None
+        The Chebyshev centre of the feasible polytope (in the max-norm on torques); None if the best depth
+        is below ``-1e-12 max(caps)``, i.e. the load cannot be balanced beyond round-off.
+    """
     from scipy.optimize import linprog
     p, d = B.shape
     # maximise s subject to  B u + s <= caps - t0  and  -B u + s <= caps + t0
@@ -502,37 +689,82 @@ def _chebyshev_centre(B, t0, caps):
 # --------------------------------------------------------------------------------------------------
 def stiffness_range(config: Configuration, *, load=None, space: str = "consistent", geometric: bool = False,
                     method: str = "auto", starts: int = 4, seed: int = 0, progress=None) -> StiffnessRange:
-    """Maximise and minimise ``ln det K_x`` at every pose of a configuration (SPEC section 6).
+    r"""Maximise and minimise ``ln det K_x`` at every pose of a configuration (SPEC section 6).
+
+    At each pose the torques are ``tau = A^+T f + N u`` and every spring must stay within
+    ``|gamma| <= gamma_max``; over the preload ``u`` and the VIA co-contractions this finds
+
+    .. math::
+
+        \min_{u, \lambda} \ln\det K_x \quad\text{and}\quad \max_{u, \lambda} \ln\det K_x, \qquad
+        K_x = A^T \operatorname{diag}(k(u, \lambda)) A \; \Big(+ \sum_j \tau_j H_j\Big).
 
     Parameters
     ----------
     config : Configuration
-        Poses with inverse kinematics solved (:func:`vsmlab.kinematics.configure`).  Poses that are not
+        Poses with inverse kinematics solved (:func:`vsmlab.configure`).  Poses that are not
         ``config.valid`` get NaN results.
     load : array-like, shape (2,), optional
         External force on the end-effector (default zero).
-    space : {"consistent", "paper"}
-        Preload space (SPEC section 5).
+    space : {"consistent", "paper"}, optional
+        Preload space (SPEC section 5), default ``consistent``.
     geometric : bool, optional
         Include the load-dependent term ``sum_j tau_j H_j`` (off by default, as in the paper).
-    method : {"auto", "exact", "general"}
-        ``auto`` takes the exact path whenever it applies (see :func:`exact_path_applies`).
+    method : {"auto", "exact", "general"}, optional
+        ``auto`` (default) takes the exact path whenever it applies (see :func:`exact_path_applies`).
     starts : int, optional
-        Starts per pose and extreme of the general path.
+        Starts per pose and extreme of the general path (default 4).
     seed : int, optional
-        Seed of the general path's random starts.
+        Seed of the general path's random starts (default 0): results are deterministic.
     progress : callable, optional
         ``progress(done, total, "optimising poses")``, called by the per-pose general path.
 
     Returns
     -------
     StiffnessRange
+        Per pose: feasibility, both extremes (``ln det K_x``, ``K_x``, torques, deflections, preload,
+        residual force) and ``sv``.
+
+    Raises
+    ------
+    OptionError
+        For an unknown ``method`` or ``space``, ``starts`` not a positive integer, or ``method="exact"``
+        where the exact path does not apply (the message says why).
+    InputError
+        If ``load`` is not two finite numbers.
+
+    See Also
+    --------
+    exact_path_applies : When the fast exact path is taken.
+    vsmlab.wssm : The mean of ``sv`` over a workspace.
 
     Notes
     -----
     With the geometric term a preload can make ``K_x`` indefinite (the internal forces destabilise the
     mechanism).  The minimum then reports ``ln det = -inf`` (and ``sv = inf``): the stiffness can be driven to
     zero and past it, which is the honest answer, not a failed optimisation.
+
+    With a load the general path runs one SLSQP problem per pose and extreme (tens of milliseconds each);
+    the exact path handles thousands of poses in milliseconds.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import vsmlab
+    >>> cfg = vsmlab.configure(vsmlab.design("3R^RR"), [[0.0, 0.0], [0.2, 0.1]], (1, 1, 1))
+    >>> rng = vsmlab.stiffness_range(cfg)
+    >>> rng.method, rng.feasible
+    ('exact', array([ True,  True]))
+    >>> print(np.round(rng.minimum.lndet, 4), np.round(rng.maximum.lndet, 4))
+    [6.9315 6.2582] [10.1188  8.0312]
+    >>> print(np.round(rng.sv, 4))
+    [3.1873 1.773 ]
+
+    With one VIA and no preload space, ``sv = ln((3 pi^2 - 5) / 5)`` at every pose (SPEC erratum 9.2):
+
+    >>> cfg = vsmlab.configure(vsmlab.design("R^2RR+R^RR"), [[0.0, 0.3]], (1, 1))
+    >>> print(np.round(vsmlab.stiffness_range(cfg).sv, 4))
+    [1.5937]
     """
     if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 1:
         raise OptionError(f"starts={starts!r} must be a positive integer (starts per pose of the general path)")
@@ -574,6 +806,7 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
 
 
 def _expand(valid, sub_values):
+    """Boolean array over all poses: ``sub_values`` at the ``valid`` ones, False elsewhere."""
     out = np.zeros(valid.shape, dtype=bool)
     out[valid] = sub_values
     return out

@@ -97,12 +97,12 @@ class Conclusion:
 
 @dataclass(frozen=True)
 class Difference:
-    """One cell of ours against the paper's printed value.
+    """One cell of ours against the paper's printed value (two decimals).
 
     Parameters
     ----------
     geometry : str
-        Geometry name, e.g. ``"A"``.
+        ``"A"`` or ``"B"``, a key of :data:`~vsmlab.model.PAPER_GEOMETRIES`.
     source : str
         Label of our numbers, e.g. :data:`OURS_CONSISTENT`.
     design : str
@@ -173,7 +173,8 @@ class DifferenceSummary:
 
 @dataclass(frozen=True)
 class NetForce:
-    """The end-effector force the ``paper`` preload leaves at the maximum-stiffness solution.
+    """The end-effector force that the ``paper`` preload leaves at the maximum-stiffness solution, over a
+    workspace.
 
     Parameters
     ----------

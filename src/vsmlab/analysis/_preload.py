@@ -44,7 +44,7 @@ def as_load(load) -> np.ndarray:
     Raises
     ------
     InputError
-        If ``load`` is not two finite numbers.
+        If ``load`` is neither None nor two finite numbers ``(fx, fy)``.
     """
     if load is None:
         return np.zeros(2)
@@ -178,12 +178,7 @@ class PreloadSpace:
 
     @property
     def dim(self) -> int:
-        """Dimension ``d = p - 2`` of the preload space.
-
-        Returns
-        -------
-        int
-        """
+        """Dimension ``d = p - 2`` of the preload space."""
         return int(self.basis.shape[-1])
 
     def torques(self, u):
@@ -227,7 +222,7 @@ def preload_space(config: Configuration, kind: str = "consistent", load=None) ->
     OptionError
         For an unknown ``kind``.
     InputError
-        If ``load`` is not two finite numbers.
+        If ``load`` is neither None nor two finite numbers ``(fx, fy)``.
 
     See Also
     --------

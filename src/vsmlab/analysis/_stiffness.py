@@ -94,7 +94,7 @@ def det_2x2(K):
     Parameters
     ----------
     K : array-like, shape (..., 2, 2)
-        Matrices.
+        Matrices, a batch of any leading shape.
 
     Returns
     -------
@@ -292,9 +292,8 @@ def joint_stiffness(mech: Mechanism, deflections):
     Parameters
     ----------
     mech : Mechanism
-        The mechanism.
     deflections : array-like, shape (..., n_springs)
-        In the order of ``mech.spring_labels``.
+        As for :func:`joint_torque`.
 
     Returns
     -------
@@ -317,19 +316,10 @@ def joint_stiffness(mech: Mechanism, deflections):
 
 
 def spring_energy(mech: Mechanism, deflections):
-    """Total energy stored in the springs, ``U = sum_j U_j(gamma_j)``.
+    """Total energy ``U = sum_j U_j(gamma_j)``, shape (...), stored in the springs of ``mech`` at the
+    deflections ``gamma``, shape (..., n_springs), ordered as ``mech.spring_labels``.
 
-    Parameters
-    ----------
-    mech : Mechanism
-        The mechanism.
-    deflections : array-like, shape (..., n_springs)
-        In the order of ``mech.spring_labels``.
-
-    Returns
-    -------
-    U : ndarray, shape (...)
-        Sum of every spring's :meth:`~vsmlab.model.SpringLaw.energy`.
+    Each ``U_j`` is the spring's :meth:`~vsmlab.model.SpringLaw.energy`.
     """
     g = np.asarray(deflections, dtype=float)
     total = 0.0

@@ -123,42 +123,22 @@ class Workspace:
 
     @property
     def points(self) -> np.ndarray:
-        """The kept poses.
-
-        Returns
-        -------
-        ndarray, shape (M, 2)
-        """
+        """The kept poses."""
         return self.config.x
 
     @property
     def n_points(self) -> int:
-        """Number of kept grid points ``M``.
-
-        Returns
-        -------
-        int
-        """
+        """Number of kept grid points ``M``."""
         return int(self.config.n_poses)
 
     @property
     def area(self) -> float:
-        """Workspace area: points times cell area.
-
-        Returns
-        -------
-        float
-        """
+        """Workspace area: points times cell area."""
         return self.n_points * self.cell_area
 
     @property
     def resolution(self) -> int:
-        """Grid points per axis ``R``.
-
-        Returns
-        -------
-        int
-        """
+        """Grid points per axis ``R``."""
         return int(self.xs.size)
 
     def require_points(self) -> "Workspace":

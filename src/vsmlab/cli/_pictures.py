@@ -70,16 +70,23 @@ def _cmd_draw(args):
     return 0
 
 
-def register(sub):
-    """Add the ``map`` and ``draw`` sub-commands to an argparse sub-parsers object."""
-    from ..analysis import MAP_QUANTITIES as QUANTITIES  # not from plotting: Matplotlib is slow to import
-
-    p = sub.add_parser("map", help="heat map of a stiffness quantity over the workspace (PNG, SVG or PDF)",
-                       description="Heat map of a quantity over the workspace of one kinematic solution, with "
-                       "the bases, the base circle and the workspace outline; optionally the min and max "
-                       "stiffness ellipses on a coarse sub-grid, and the numbers behind the picture.")
+def _picture_parser(sub, name: str, **texts):
+    """A picture sub-command: one mechanism and solution (:func:`add_design_args`), and ``--dpi``."""
+    p = sub.add_parser(name, **texts)
     add_design_args(p)
     add_solution_arg(p)
+    add_dpi_arg(p)
+    return p
+
+
+def register(sub):
+    """Add the ``map`` and ``draw`` sub-commands to an argparse sub-parsers object."""
+    from ..analysis import MAP_QUANTITIES as QUANTITIES  # not from the viz facade: Matplotlib is slow to import
+
+    p = _picture_parser(sub, "map", help="heat map of a stiffness quantity over the workspace (PNG, SVG or PDF)",
+                        description="Heat map of a quantity over the workspace of one kinematic solution, with "
+                        "the bases, the base circle and the workspace outline; optionally the min and max "
+                        "stiffness ellipses on a coarse sub-grid, and the numbers behind the picture.")
     p.add_argument("--quantity", choices=QUANTITIES, default="sv",
                    help="minimised or maximised ln det K_x, the stiffness variation sv (default), or the "
                    "condition index")
@@ -92,15 +99,12 @@ def register(sub):
     p.add_argument("--data", metavar="FILE",
                    help="also write the numbers behind the picture: .csv (x,y,value per workspace point) or "
                    ".npz (also the grid axes and the mask)")
-    add_dpi_arg(p)
     p.set_defaults(func=_cmd_map)
 
-    p = sub.add_parser("draw", help="schematic of a design at a pose; or --overview (all six), --base-geometry",
-                       description="A schematic of a mechanism at a pose (SEA: single arrow, VIA: double "
-                       "arrow, as in the paper's Figure 1); --overview draws all six designs, --base-geometry "
-                       "the base layouts of the paper's Figure 3.")
-    add_design_args(p)
-    add_solution_arg(p)
+    p = _picture_parser(sub, "draw", help="schematic of a design at a pose; or --overview (all six), --base-geometry",
+                        description="A schematic of a mechanism at a pose (SEA: single arrow, VIA: double "
+                        "arrow, as in the paper's Figure 1); --overview draws all six designs, --base-geometry "
+                        "the base layouts of the paper's Figure 3.")
     p.add_argument("--at", metavar="X,Y",
                    help="end-effector position (default a well-conditioned pose near the workspace centre)")
     mode = p.add_mutually_exclusive_group()
@@ -110,5 +114,4 @@ def register(sub):
     p.add_argument("--output", metavar="FILE",
                    help="picture file: .png, .svg or .pdf (default mechanism.png, overview.png or "
                    "base_geometry.png)")
-    add_dpi_arg(p)
     p.set_defaults(func=_cmd_draw)

@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 
+from .._shared import solution_text
 from ..errors import OptionError
 from ..model import DEFAULT_GEOMETRY, DESIGN_IDS
 from ._options import add_preload_space_arg, add_resolution_arg, require_extra
@@ -121,7 +122,7 @@ def _cmd_sweep(args):
         ws = [row.wssm for row in result.rows if row.design == d and row.wssm is not None]
         tie = "  (same wssm for every geometry and solution: the largest area is shown)" if (
             len(ws) > 1 and max(ws) - min(ws) <= TIE) else ""
-        lines.append(f"{d:<{width}} {b.r:>7.4g} {b.l:>7.4g} {b.e:>7.4g} {'-'.join(map(str, b.solution)):>9} "
+        lines.append(f"{d:<{width}} {b.r:>7.4g} {b.l:>7.4g} {b.e:>7.4g} {solution_text(b.solution, 'dashed'):>9} "
                      f"{b.wssm:>7.4f} {b.points:>7d} {b.area:>8.4f}{tie}")
     empty = sum(row.wssm is None for row in result.rows)
     if empty:

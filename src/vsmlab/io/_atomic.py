@@ -13,12 +13,40 @@ __all__ = ["atomic_write"]
 
 @contextlib.contextmanager
 def atomic_write(path, mode: str = "w"):
-    """Open a temporary file next to ``path`` for writing; rename it to ``path`` only on success.
+    r"""Open a temporary file next to ``path`` for writing; rename it to ``path`` only on success.
+
+    A reader never sees a half-written file: the data goes to a hidden ``.vsmlab-*.tmp`` file in the same
+    folder, which replaces ``path`` (``os.replace``) when the ``with`` block ends without an exception and is
+    removed otherwise.  The new file gets the permissions ``open`` would give it (``0o666`` minus the umask).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file to write.
+    mode : str, optional
+        Mode for :func:`os.fdopen`: ``"w"`` (text, default) or ``"wb"`` (binary).
+
+    Yields
+    ------
+    file object
+        The open temporary file.
 
     Raises
     ------
     OptionError
-        If the folder of ``path`` does not exist or is not writable.
+        If the folder of ``path`` does not exist, ``path`` is a folder, or the temporary file cannot be
+        created or renamed (e.g. the folder is not writable).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from vsmlab.io import atomic_write
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = os.path.join(folder, "out.txt")
+    ...     with atomic_write(path) as fh:
+    ...         _ = fh.write("done\n")
+    ...     print(open(path).read().strip(), os.listdir(folder))
+    done ['out.txt']
     """
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))

@@ -23,21 +23,9 @@ DATA_FORMATS = ("csv", "npz")
 
 
 def map_data_format(path) -> str:
-    """The map-data format named by a file's extension.
+    """The format (one of :data:`DATA_FORMATS`) that the extension of ``path`` names.
 
-    Parameters
-    ----------
-    path : str or os.PathLike
-
-    Returns
-    -------
-    str
-        One of :data:`DATA_FORMATS`.
-
-    Raises
-    ------
-    OptionError
-        For any other extension, listing the allowed ones.
+    Raises :class:`~vsmlab.errors.OptionError` for any other extension: see :func:`check_extension`.
     """
     return check_extension(path, DATA_FORMATS, "map data")
 

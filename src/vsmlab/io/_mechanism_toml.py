@@ -1,9 +1,9 @@
 """User-defined mechanisms and measured springs from files: TOML mechanism files and CSV spring laws.
 
 A mechanism file (TOML, read with :mod:`tomllib`) lists the legs and the spring law of every actuated
-joint.  Laws are built-in ones with their parameters (:func:`vsmlab.springs.spring_from_spec`) or measured
+joint.  Laws are built-in ones with their parameters (:func:`vsmlab.model.spring_from_spec`) or measured
 ones from a CSV of deflection and torque, interpolated monotonically by
-:class:`~vsmlab.springs.MeasuredSpring` (SciPy's PCHIP).  A law can be named once in ``[springs]`` and
+:class:`~vsmlab.model.MeasuredSpring` (SciPy's PCHIP).  A law can be named once in ``[springs]`` and
 referred to by name, or given inline::
 
     name = "3R^RR"                       # optional, default: the file name without .toml
@@ -53,6 +53,7 @@ _JOINTS = ("passive", "sea", "via")
 
 
 def _type_name(value) -> str:
+    """The TOML type of a parsed value in words (``"a table"``, ``"an array"``, ...), for messages."""
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array",
             dict: "a table"}.get(type(value), type(value).__name__)
 
@@ -64,6 +65,7 @@ class _Where:
         self.path = os.fspath(path)
 
     def error(self, key: str, expected: str, value=None, *, got: bool = True) -> FileFormatError:
+        """``FileFormatError("PATH: KEY: EXPECTED, got VALUE (TYPE)")``; without ``got`` the value is left out."""
         msg = f"{self.path}: {key}: {expected}"
         if got:
             msg += f", got {value!r} ({_type_name(value)})"
@@ -71,6 +73,7 @@ class _Where:
 
 
 def _number(where, key, value, *, positive=False) -> float:
+    """``value`` as a float if it is a finite (and, with ``positive``, positive) number, else an error."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise where.error(key, "expected a positive number" if positive else "expected a finite number", value)
     if positive and value <= 0:
@@ -79,6 +82,7 @@ def _number(where, key, value, *, positive=False) -> float:
 
 
 def _spring_from_table(where, key, table, base_dir) -> SpringLaw:
+    """The law of a spring table (built-in kind with parameters, or measured from CSV or inline arrays)."""
     if not isinstance(table, dict):
         raise where.error(key, "expected a spring table (kind = ..., parameters)", table)
     if "kind" not in table:
@@ -126,6 +130,7 @@ def _spring_from_table(where, key, table, base_dir) -> SpringLaw:
 
 
 def _resolve_spring(where, key, value, named, base_dir):
+    """A law given by name (a key of ``named``, the ``[springs]`` table) or as an inline table."""
     if isinstance(value, str):
         if value not in named:
             defined = ", ".join(sorted(named)) or "none"
@@ -150,11 +155,40 @@ def mechanism_from_dict(data: dict, *, source="<dict>", base_dir: str = ".") -> 
     Returns
     -------
     Mechanism
+        Named by ``data["name"]``, default the file name of ``source`` without its extension.
 
     Raises
     ------
     FileFormatError
-        Naming the file, the key and what was expected.
+        Naming the file, the key and what was expected; errors of the model (an invalid spring law, a
+        bad geometry, too few actuated joints) are re-raised as this, with the file name.
+
+    See Also
+    --------
+    load_mechanism : Reads the file first.
+
+    Examples
+    --------
+    >>> import tomllib
+    >>> from vsmlab.io import mechanism_from_dict
+    >>> text = '''
+    ... spring = {kind = "cubic", k1 = 2.0, k3 = 0.5}
+    ... [[legs]]
+    ... base = [-0.5, 0.0]
+    ... r = 0.6
+    ... l = 0.6
+    ... base_joint = "via"
+    ... elbow_joint = "passive"
+    ... [[legs]]
+    ... base = [0.5, 0.0]
+    ... r = 0.6
+    ... l = 0.6
+    ... base_joint = "sea"
+    ... elbow_joint = "passive"
+    ... '''
+    >>> mech = mechanism_from_dict(tomllib.loads(text), source="pair.toml")
+    >>> mech.name, mech.symbol, mech.n_motors
+    ('pair', 'R^2RR+R^RR', 3)
     """
     where = _Where(source)
     if not isinstance(data, dict):
@@ -255,6 +289,25 @@ def load_mechanism(path) -> Mechanism:
     FileFormatError
         If the file cannot be read, is not valid TOML (the message has tomllib's line and column), or a key
         is missing, of the wrong type or has a value outside what is allowed.
+
+    See Also
+    --------
+    dump_mechanism : Writes a mechanism file.
+    mechanism_from_dict : The same from parsed TOML.
+
+    Examples
+    --------
+    Write a mechanism to a temporary folder and read it back:
+
+    >>> import os, tempfile
+    >>> import vsmlab
+    >>> mech = vsmlab.design("3R^RR")
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = os.path.join(folder, "three_legs.toml")
+    ...     vsmlab.dump_mechanism(mech, path, description="the paper's 3-leg design")
+    ...     loaded = vsmlab.load_mechanism(path)
+    >>> loaded == mech, loaded.name, loaded.p
+    (True, '3R^RR', 3)
     """
     path = os.fspath(path)
     try:
@@ -273,6 +326,7 @@ def load_mechanism(path) -> Mechanism:
 # writing mechanism files
 # --------------------------------------------------------------------------------------------------
 def _toml_value(v) -> str:
+    """A Python value (bool, number, str, list) as TOML text; numbers by ``repr``, so they read back exact."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (int, float, np.floating, np.integer)):
@@ -288,7 +342,24 @@ def _toml_value(v) -> str:
 
 
 def _spring_table(spring: SpringLaw, folder: str) -> list:
-    """TOML lines (``key = value``) of one law."""
+    """TOML lines (``key = value``) of one law.
+
+    Parameters
+    ----------
+    spring : SpringLaw
+        A built-in or measured law.
+    folder : str
+        Folder of the mechanism file, for the relative CSV path of a measured law.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    FileFormatError
+        For a :class:`~vsmlab.model.CallableSpring` or a law of an unknown kind.
+    """
     if isinstance(spring, CallableSpring) or spring.kind not in SPRING_KINDS:
         raise FileFormatError(
             f"cannot write the spring {spring.describe()} to a mechanism file: only built-in laws "
@@ -311,21 +382,27 @@ def _spring_table(spring: SpringLaw, folder: str) -> list:
 def mechanism_to_toml(mech: Mechanism, folder: str = ".", description: str | None = None) -> str:
     """The text of a mechanism file for ``mech`` (see the module docstring).
 
+    Every distinct law (compared by value) is written once in ``[springs]``, named ``paper`` for the paper's
+    law, after the CSV file for a measured law, and after its kind otherwise (``cubic``, ``cubic2``, ...).
+
     Parameters
     ----------
     mech : Mechanism
+        The mechanism to describe.
     folder : str, optional
         Folder the file will live in (CSV paths of measured laws are written relative to it).
     description : str, optional
+        A one-line description stored in the file.
 
     Returns
     -------
     str
+        TOML text that :func:`load_mechanism` reads back to an equal mechanism.
 
     Raises
     ------
     FileFormatError
-        For a law that cannot be written (a :class:`~vsmlab.springs.CallableSpring`).
+        For a law that cannot be written (a :class:`~vsmlab.model.CallableSpring`), or a non-finite number.
     """
     laws = []  # distinct laws in order of first use, compared by value
     for c in mech.actuated:
@@ -369,15 +446,21 @@ def dump_mechanism(mech: Mechanism, path, *, description: str | None = None) -> 
         Built-in laws are written with their parameters; measured laws as a CSV path relative to ``path``
         when they came from a CSV file that still exists, else as inline sample arrays.
     path : str or path-like
+        The file to write (``.toml``); replaced if it exists.
     description : str, optional
         A one-line description stored in the file.
 
     Raises
     ------
     FileFormatError
-        For a law that cannot be written (a :class:`~vsmlab.springs.CallableSpring`).
+        For a law that cannot be written (a :class:`~vsmlab.model.CallableSpring`).
     OptionError
-        If the folder of ``path`` does not exist.
+        If the folder of ``path`` does not exist, ``path`` is a folder, or the file cannot be written.
+
+    See Also
+    --------
+    load_mechanism : Reads it back (example there).
+    mechanism_to_toml : The text without writing it.
     """
 
     path = os.fspath(path)

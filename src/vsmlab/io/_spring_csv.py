@@ -86,7 +86,7 @@ def read_spring_csv(path) -> tuple:
 
 
 def load_spring_csv(path, gamma_max: float | None = None) -> MeasuredSpring:
-    """A :class:`~vsmlab.springs.MeasuredSpring` from a CSV file of deflection and torque.
+    """A :class:`~vsmlab.model.MeasuredSpring` from a CSV file of deflection and torque.
 
     Parameters
     ----------
@@ -98,12 +98,29 @@ def load_spring_csv(path, gamma_max: float | None = None) -> MeasuredSpring:
     Returns
     -------
     MeasuredSpring
+        With ``source`` the path, odd-extended if every sample has ``gamma >= 0``.
 
     Raises
     ------
     FileFormatError
         For an unreadable or malformed file, or samples that do not make a valid law (not odd, stiffness
-        not positive, ...), naming the file.
+        not positive, ``gamma_max`` beyond the samples, ...), naming the file.
+
+    See Also
+    --------
+    write_spring_csv : Writes such a file.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import vsmlab
+    >>> from vsmlab.io import load_spring_csv, write_spring_csv
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = os.path.join(folder, "bench.csv")
+    ...     write_spring_csv(vsmlab.paper_spring(), path, samples=101)
+    ...     law = load_spring_csv(path)
+    >>> law.odd_extended, round(law.torque_max, 4), round(float(law.stiffness([0.0])[0]), 3)
+    (True, 31.0063, 5.0)
     """
     gamma, torque = read_spring_csv(path)
     try:
@@ -118,9 +135,20 @@ def write_spring_csv(spring: SpringLaw, path, samples: int = 201) -> None:
     Parameters
     ----------
     spring : SpringLaw
+        The law to sample.
     path : str or path-like
+        The file to write; replaced if it exists (written atomically).
     samples : int, optional
-        Number of equally spaced deflections, both ends included.
+        Number of equally spaced deflections, both ends included (default 201).
+
+    Raises
+    ------
+    OptionError
+        If the folder of ``path`` does not exist, ``path`` is a folder, or the file cannot be written.
+
+    See Also
+    --------
+    load_spring_csv : Reads it back as a :class:`~vsmlab.model.MeasuredSpring`.
     """
 
     g = np.linspace(0.0, float(spring.gamma_max), int(samples))

@@ -29,7 +29,9 @@ def geometry_text(v: float) -> str:
 
 @dataclass(frozen=True)
 class SweepRow:
-    """One row of a sweep: a design, a geometry and a kinematic solution.
+    """One row of a sweep: a design, a geometry and a kinematic solution, with the numbers computed for them.
+
+    Written by :meth:`csv_line` and :func:`write_sweep_csv`, read back by :func:`read_sweep_csv`.
 
     Attributes
     ----------

@@ -76,58 +76,22 @@ class SineCubicSpring(SpringLaw):
     kind = "sine-cubic"
 
     def torque(self, gamma):
-        """Torque ``a sin(gamma) + b gamma^3``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Torque ``a sin(gamma) + b gamma^3``; see :meth:`SpringLaw.torque` for the arrays."""
         gamma = np.asarray(gamma, dtype=float)
         return self.a * np.sin(gamma) + self.b * gamma**3
 
     def stiffness(self, gamma):
-        """Stiffness ``a cos(gamma) + 3 b gamma^2``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Stiffness ``a cos(gamma) + 3 b gamma^2``; see :meth:`SpringLaw.stiffness` for the arrays."""
         gamma = np.asarray(gamma, dtype=float)
         return self.a * np.cos(gamma) + 3.0 * self.b * gamma**2
 
     def curvature(self, gamma):
-        """Curvature ``-a sin(gamma) + 6 b gamma`` (closed form).
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Curvature ``-a sin(gamma) + 6 b gamma`` (closed form); see :meth:`SpringLaw.curvature` for the arrays."""
         gamma = np.asarray(gamma, dtype=float)
         return -self.a * np.sin(gamma) + 6.0 * self.b * gamma
 
     def energy(self, gamma):
-        """Energy ``a (1 - cos(gamma)) + b gamma^4 / 4`` (closed form).
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Energy ``a (1 - cos(gamma)) + b gamma^4 / 4`` (closed form); see :meth:`SpringLaw.energy` for the arrays."""
         gamma = np.asarray(gamma, dtype=float)
         return self.a * (1.0 - np.cos(gamma)) + 0.25 * self.b * gamma**4
 
@@ -157,55 +121,19 @@ class LinearSpring(SpringLaw):
     kind = "linear"
 
     def torque(self, gamma):
-        """Torque ``k gamma``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Torque ``k gamma``; see :meth:`SpringLaw.torque` for the arrays."""
         return self.k * np.asarray(gamma, dtype=float)
 
     def stiffness(self, gamma):
-        """Stiffness ``k``, broadcast to the shape of ``gamma``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Stiffness ``k``, broadcast to the shape of ``gamma``; see :meth:`SpringLaw.stiffness` for the arrays."""
         return np.full_like(np.asarray(gamma, dtype=float), self.k)
 
     def curvature(self, gamma):
-        """Curvature, zero.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Curvature, zero; see :meth:`SpringLaw.curvature` for the arrays."""
         return np.zeros_like(np.asarray(gamma, dtype=float))
 
     def energy(self, gamma):
-        """Energy ``k gamma^2 / 2``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Energy ``k gamma^2 / 2``; see :meth:`SpringLaw.energy` for the arrays."""
         return 0.5 * self.k * np.asarray(gamma, dtype=float) ** 2
 
     def _inverse_abs(self, a):
@@ -233,63 +161,27 @@ class CubicSpring(SpringLaw):
         ``[0, gamma_max]``.
     """
 
+    kind = "cubic"
     k1: float = 5.0
     k3: float = 1.0
     gamma_max: float = math.pi
-    kind = "cubic"
 
     def torque(self, gamma):
-        """Torque ``k1 gamma + k3 gamma^3``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Torque ``k1 gamma + k3 gamma^3``; see :meth:`SpringLaw.torque` for the arrays."""
         gamma = np.asarray(gamma, dtype=float)
-        return self.k1 * gamma + self.k3 * gamma**3
+        return gamma * (self.k1 + self.k3 * gamma * gamma)
 
     def stiffness(self, gamma):
-        """Stiffness ``k1 + 3 k3 gamma^2``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Stiffness ``k1 + 3 k3 gamma^2``; see :meth:`SpringLaw.stiffness` for the arrays."""
         gamma = np.asarray(gamma, dtype=float)
         return self.k1 + 3.0 * self.k3 * gamma**2
 
     def curvature(self, gamma):
-        """Curvature ``6 k3 gamma``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Curvature ``6 k3 gamma``; see :meth:`SpringLaw.curvature` for the arrays."""
         return 6.0 * self.k3 * np.asarray(gamma, dtype=float)
 
     def energy(self, gamma):
-        """Energy ``k1 gamma^2 / 2 + k3 gamma^4 / 4``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Energy ``k1 gamma^2 / 2 + k3 gamma^4 / 4``; see :meth:`SpringLaw.energy` for the arrays."""
         gamma = np.asarray(gamma, dtype=float)
         return 0.5 * self.k1 * gamma**2 + 0.25 * self.k3 * gamma**4
 
@@ -319,55 +211,19 @@ class ExponentialSpring(SpringLaw):
     kind = "exponential"
 
     def torque(self, gamma):
-        """Torque ``k sinh(a gamma)``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Torque ``k sinh(a gamma)``; see :meth:`SpringLaw.torque` for the arrays."""
         return self.k * np.sinh(self.a * np.asarray(gamma, dtype=float))
 
     def stiffness(self, gamma):
-        """Stiffness ``k a cosh(a gamma)``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Stiffness ``k a cosh(a gamma)``; see :meth:`SpringLaw.stiffness` for the arrays."""
         return self.k * self.a * np.cosh(self.a * np.asarray(gamma, dtype=float))
 
     def curvature(self, gamma):
-        """Curvature ``k a^2 sinh(a gamma)``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Curvature ``k a^2 sinh(a gamma)``; see :meth:`SpringLaw.curvature` for the arrays."""
         return self.k * self.a**2 * np.sinh(self.a * np.asarray(gamma, dtype=float))
 
     def energy(self, gamma):
-        """Energy ``(k / a) (cosh(a gamma) - 1)``.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Energy ``(k / a) (cosh(a gamma) - 1)``; see :meth:`SpringLaw.energy` for the arrays."""
         return self.k / self.a * (np.cosh(self.a * np.asarray(gamma, dtype=float)) - 1.0)
 
     def _inverse_abs(self, a):
@@ -408,34 +264,17 @@ class CallableSpring(SpringLaw):
     kind = "callable"
 
     def __post_init__(self):
+        """Check that both functions are callable, then validate the law like every other."""
         if not callable(self.torque_fn) or not callable(self.stiffness_fn):
             raise SpringLawError("CallableSpring needs callables torque_fn and stiffness_fn")
         super().__post_init__()
 
     def torque(self, gamma):
-        """Torque ``torque_fn(gamma)`` as a float array.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Torque ``torque_fn(gamma)`` as a float array; see :meth:`SpringLaw.torque` for the arrays."""
         return np.asarray(self.torque_fn(np.asarray(gamma, dtype=float)), dtype=float)
 
     def stiffness(self, gamma):
-        """Stiffness ``stiffness_fn(gamma)`` as a float array.
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Stiffness ``stiffness_fn(gamma)`` as a float array; see :meth:`SpringLaw.stiffness` for the arrays."""
         return np.asarray(self.stiffness_fn(np.asarray(gamma, dtype=float)), dtype=float)
 
     def params(self) -> dict:

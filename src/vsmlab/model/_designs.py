@@ -41,32 +41,17 @@ class DesignInfo:
 
     @property
     def n_legs(self) -> int:
-        """Number of legs.
-
-        Returns
-        -------
-        int
-        """
+        """Number of legs."""
         return len(self.legs)
 
     @property
     def p(self) -> int:
-        """Number of actuated coordinates (a VIA counts once).
-
-        Returns
-        -------
-        int
-        """
+        """Number of actuated coordinates (a VIA counts once)."""
         return sum(k != "passive" for leg in self.legs for k in leg)
 
     @property
     def n_motors(self) -> int:
-        """Number of motors (a VIA counts twice).
-
-        Returns
-        -------
-        int
-        """
+        """Number of motors (a VIA counts twice)."""
         return sum({"passive": 0, "sea": 1, "via": 2}[k] for leg in self.legs for k in leg)
 
 

@@ -61,7 +61,20 @@ class Passive(Joint):
 
 
 @dataclass(frozen=True)
-class SEA(Joint):
+class _SprungJoint(Joint):
+    """An actuated joint with one spring law (an SEA's spring, both springs of a VIA), checked when built."""
+
+    spring: SpringLaw = field(default_factory=paper_spring)
+    actuated = True
+
+    def __post_init__(self):
+        """Check that ``spring`` is a :class:`SpringLaw`."""
+        if not isinstance(self.spring, SpringLaw):
+            raise JointError(f"{type(self).__name__} needs a SpringLaw, got {type(self.spring).__name__}")
+
+
+@dataclass(frozen=True)
+class SEA(_SprungJoint):
     """A series elastic actuator: motor in series with one spring.
 
     The spring's deflection is ``gamma = q - m`` (joint coordinate minus motor position); the joint holds
@@ -83,43 +96,16 @@ class SEA(Joint):
     Leg : Where joints are used.
     """
 
-    spring: SpringLaw = field(default_factory=paper_spring)
     kind = "sea"
-    actuated = True
     n_springs = 1
     symbol = "^"
 
-    def __post_init__(self):
-        """Check that ``spring`` is a :class:`SpringLaw`."""
-        if not isinstance(self.spring, SpringLaw):
-            raise JointError(f"SEA needs a SpringLaw, got {type(self.spring).__name__}")
-
     def torque(self, gamma):
-        """Joint torque ``s(gamma)``.
-
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Spring deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Joint torque ``s(gamma)`` at spring deflections ``gamma`` (rad, any shape; the result has its shape)."""
         return self.spring.torque(gamma)
 
     def stiffness(self, gamma):
-        """Joint stiffness ``s'(gamma)``.
-
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Spring deflections (rad).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Joint stiffness ``s'(gamma)`` at spring deflections ``gamma`` (rad, any shape)."""
         return self.spring.stiffness(gamma)
 
     def torque_capacity(self) -> float:
@@ -133,7 +119,7 @@ class SEA(Joint):
 
 
 @dataclass(frozen=True)
-class VIA(Joint):
+class VIA(_SprungJoint):
     r"""A variable impedance actuator: two antagonistic SEAs on one joint, both with the same law.
 
     Deflections ``gamma_1 = q - m_1`` and ``gamma_2 = m_2 - q``; net torque and stiffness
@@ -147,28 +133,17 @@ class VIA(Joint):
     Parameters
     ----------
     spring : SpringLaw, optional
-        The law of both springs (default: the paper's law, :func:`paper_spring`).
-
-    Raises
-    ------
-    JointError
-        If ``spring`` is not a :class:`SpringLaw`.
+        The law of both springs (default: the paper's law, :func:`paper_spring`); a
+        :class:`~vsmlab.errors.JointError` if it is not a :class:`SpringLaw`.
 
     See Also
     --------
     SEA : One spring.
     """
 
-    spring: SpringLaw = field(default_factory=paper_spring)
     kind = "via"
-    actuated = True
     n_springs = 2
     symbol = "^2"
-
-    def __post_init__(self):
-        """Check that ``spring`` is a :class:`SpringLaw`."""
-        if not isinstance(self.spring, SpringLaw):
-            raise JointError(f"VIA needs a SpringLaw, got {type(self.spring).__name__}")
 
     def torque(self, gamma1, gamma2):
         """Net joint torque ``s(gamma1) - s(gamma2)``.
@@ -185,17 +160,7 @@ class VIA(Joint):
         return self.spring.torque(gamma1) - self.spring.torque(gamma2)
 
     def stiffness(self, gamma1, gamma2):
-        """Joint stiffness ``s'(gamma1) + s'(gamma2)``.
-
-        Parameters
-        ----------
-        gamma1, gamma2 : array-like, shape (...)
-            Deflections of the first and second spring (rad), broadcast together.
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Joint stiffness ``s'(gamma1) + s'(gamma2)``, with the deflections as in :meth:`torque`."""
         return self.spring.stiffness(gamma1) + self.spring.stiffness(gamma2)
 
     def torque_capacity(self) -> float:
@@ -213,8 +178,7 @@ class VIA(Joint):
         Parameters
         ----------
         tau : array-like, shape (...)
-            Net joint torques, ``|tau| <= 2 s(gamma_max)``; at least 1-D (the spring inverse fails on 0-d
-            input).
+            Net joint torques, ``|tau| <= 2 s(gamma_max)``.
 
         Returns
         -------

@@ -171,41 +171,20 @@ class MeasuredSpring(SpringLaw):
         return np.sign(gamma) * v if odd else v
 
     def torque(self, gamma):
-        """Torque: the PCHIP of the samples (odd-extended if one-sided).
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad), within ``[-gamma_max, gamma_max]`` (the PCHIP is not meant for extrapolation).
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Torque: the PCHIP of the samples (odd-extended if one-sided); see :meth:`SpringLaw.torque` for the arrays."""
         return self._eval(0, gamma, odd=True)
 
     def stiffness(self, gamma):
         """Stiffness: the PCHIP's first derivative (even, C0 piecewise quadratic).
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad), within ``[-gamma_max, gamma_max]`` (the PCHIP is not meant for extrapolation).
 
-        Returns
-        -------
-        ndarray, shape (...)
+        See :meth:`SpringLaw.stiffness` for the arrays.
         """
         return self._eval(1, gamma, odd=False)
 
     def curvature(self, gamma):
         """Curvature: the PCHIP's second derivative (odd, piecewise linear, may jump at samples).
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad), within ``[-gamma_max, gamma_max]`` (the PCHIP is not meant for extrapolation).
 
-        Returns
-        -------
-        ndarray, shape (...)
+        See :meth:`SpringLaw.curvature` for the arrays.
         """
         gamma = np.asarray(gamma, dtype=float)
         if not self._one_sided:
@@ -214,14 +193,8 @@ class MeasuredSpring(SpringLaw):
 
     def energy(self, gamma):
         """Exact energy from the PCHIP's antiderivative, ``U(0) = 0`` (even for odd-extended laws).
-        Parameters
-        ----------
-        gamma : array-like, shape (...)
-            Deflections (rad), within ``[-gamma_max, gamma_max]`` (the PCHIP is not meant for extrapolation).
 
-        Returns
-        -------
-        ndarray, shape (...)
+        See :meth:`SpringLaw.energy` for the arrays.
         """
         gamma = np.asarray(gamma, dtype=float)
         P = self._pchip[3]
@@ -230,13 +203,7 @@ class MeasuredSpring(SpringLaw):
 
     @property
     def odd_extended(self) -> bool:
-        """Whether the law is the odd extension of the PCHIP through the samples with ``gamma >= 0``.
-
-        Returns
-        -------
-        bool
-            True for one-sided samples and for two-sided samples that are odd (to round-off).
-        """
+        """Whether the law is the odd extension of the PCHIP through the samples with ``gamma >= 0``."""
         return self._one_sided
 
     def params(self) -> dict:

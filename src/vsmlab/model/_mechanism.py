@@ -90,23 +90,12 @@ class Leg:
 
     @property
     def joints(self) -> tuple:
-        """The leg's two joints, ``(base_joint, elbow_joint)``.
-
-        Returns
-        -------
-        tuple of Joint
-        """
+        """The leg's two joints, ``(base_joint, elbow_joint)``."""
         return (self.base_joint, self.elbow_joint)
 
     @property
     def symbol(self) -> str:
-        """The leg in the paper's notation, e.g. ``R^RR`` or ``R^2RR``.
-
-        Returns
-        -------
-        str
-            ``^`` marks an SEA, ``^2`` a VIA (the paper's hat).
-        """
+        """The leg in the paper's notation, e.g. ``R^RR`` or ``R^2RR``."""
         return f"R{self.base_joint.symbol}R{self.elbow_joint.symbol}R"
 
 
@@ -130,12 +119,7 @@ class ActuatedCoordinate:
 
     @property
     def label(self) -> str:
-        """Label of the coordinate, e.g. ``leg1.base`` or ``leg2.elbow`` (legs counted from 1).
-
-        Returns
-        -------
-        str
-        """
+        """Label of the coordinate, e.g. ``leg1.base`` or ``leg2.elbow`` (legs counted from 1)."""
         return f"leg{self.leg + 1}.{'base' if self.joint_index == 0 else 'elbow'}"
 
 
@@ -223,127 +207,63 @@ class Mechanism:
     # -- geometry -----------------------------------------------------------------------------------
     @property
     def n_legs(self) -> int:
-        """Number of legs ``n``.
-
-        Returns
-        -------
-        int
-        """
+        """Number of legs ``n``."""
         return len(self.legs)
 
     @property
     def bases(self) -> np.ndarray:
-        """Base points ``B_i`` of the legs.
-
-        Returns
-        -------
-        ndarray, shape (n, 2)
-            A new array, leg 1 first.
-        """
+        """Base points ``B_i`` of the legs."""
         return np.array([leg.base for leg in self.legs], dtype=float)
 
     @property
     def r(self) -> np.ndarray:
-        """Proximal link lengths ``r_i``.
-
-        Returns
-        -------
-        ndarray, shape (n,)
-        """
+        """Proximal link lengths ``r_i``."""
         return np.array([leg.r for leg in self.legs], dtype=float)
 
     @property
     def l(self) -> np.ndarray:
-        """Distal link lengths ``l_i``.
-
-        Returns
-        -------
-        ndarray, shape (n,)
-        """
+        """Distal link lengths ``l_i``."""
         return np.array([leg.l for leg in self.legs], dtype=float)
 
     @property
     def centroid(self) -> np.ndarray:
-        """Centroid ``c`` of the bases, the centre of the workspace grid.
-
-        Returns
-        -------
-        ndarray, shape (2,)
-        """
+        """Centroid ``c`` of the bases, the centre of the workspace grid."""
         return self.bases.mean(axis=0)
 
     @property
     def half_width(self) -> float:
-        """Half-width ``h = max_i(|B_i - c| + r_i + l_i)`` of the workspace square (SPEC section 7).
-
-        Returns
-        -------
-        float
-            Every reachable pose lies in the square of half-width ``h`` about :attr:`centroid`.
-        """
+        """Half-width ``h = max_i(|B_i - c| + r_i + l_i)`` of the workspace square (SPEC section 7)."""
         return float(np.max(np.linalg.norm(self.bases - self.centroid, axis=1) + self.r + self.l))
 
     # -- actuation ----------------------------------------------------------------------------------
     @property
     def actuated(self) -> tuple:
-        """The actuated coordinates in order (leg by leg, base before elbow).
-
-        Returns
-        -------
-        tuple of ActuatedCoordinate
-            Length :attr:`p`; row ``j`` of ``A`` belongs to coordinate ``j``.
-        """
+        """The actuated coordinates in order (leg by leg, base before elbow)."""
         return self._coords
 
     @property
     def p(self) -> int:
-        """Number of actuated coordinates ``p`` (a VIA counts once).
-
-        Returns
-        -------
-        int
-        """
+        """Number of actuated coordinates ``p`` (a VIA counts once)."""
         return len(self._coords)
 
     @property
     def null_dim(self) -> int:
-        """Dimension ``p - 2`` of the self-equilibrated preload space.
-
-        Returns
-        -------
-        int
-        """
+        """Dimension ``p - 2`` of the self-equilibrated preload space."""
         return self.p - 2
 
     @property
     def n_motors(self) -> int:
-        """Number of motor-spring modules (a VIA counts twice).
-
-        Returns
-        -------
-        int
-        """
+        """Number of motor-spring modules (a VIA counts twice)."""
         return sum(c.joint.n_springs for c in self._coords)
 
     @property
     def has_via(self) -> bool:
-        """Whether any actuated joint is a VIA.
-
-        Returns
-        -------
-        bool
-        """
+        """Whether any actuated joint is a VIA."""
         return any(isinstance(c.joint, VIA) for c in self._coords)
 
     @property
     def spring_labels(self) -> tuple:
-        """One label per spring, in the order of deflection arrays (a VIA gives ``.1`` and ``.2``).
-
-        Returns
-        -------
-        tuple of str
-            Length :attr:`n_motors`, e.g. ``('leg1.base.1', 'leg1.base.2', 'leg2.base')``.
-        """
+        """One label per spring, in the order of deflection arrays (a VIA gives ``.1`` and ``.2``)."""
         out = []
         for c in self._coords:
             if isinstance(c.joint, VIA):
@@ -357,10 +277,6 @@ class Mechanism:
         """The mechanism in the paper's notation with grouped equal legs, e.g. ``2R^R^R`` or ``R^2RR+R^RR``.
 
         Consecutive legs with the same joints are grouped (``3R^RR``); the link lengths are not part of it.
-
-        Returns
-        -------
-        str
         """
         groups = []
         for sym, it in itertools.groupby(leg.symbol for leg in self.legs):

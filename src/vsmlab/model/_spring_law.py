@@ -57,10 +57,10 @@ class SpringLaw(ABC):
 
     See Also
     --------
-    SineCubicSpring, LinearSpring, CubicSpring, ExponentialSpring : closed-form laws.
-    MeasuredSpring : a law from measured samples.
-    CallableSpring : a law from Python callables.
-    validate_spring_law : the checks run on construction.
+    SineCubicSpring, LinearSpring, CubicSpring, ExponentialSpring : Closed-form laws.
+    MeasuredSpring : A law from measured samples.
+    CallableSpring : A law from Python callables.
+    validate_spring_law : The checks run on construction.
 
     Notes
     -----
@@ -74,6 +74,13 @@ class SpringLaw(ABC):
 
     # -- construction -------------------------------------------------------------------------------
     def __post_init__(self):
+        """Validate the law and build its tables (torque samples, stiffening flag, inverse table).
+
+        Raises
+        ------
+        SpringLawError
+            From :func:`check_spring_parameters` or :meth:`validate`.
+        """
         check_spring_parameters(self)
         self.validate()
         g = np.linspace(0.0, float(self.gamma_max), VALIDATION_SAMPLES)
@@ -95,11 +102,7 @@ class SpringLaw(ABC):
         Raises
         ------
         SpringLawError
-            Naming the first property that fails and where.
-
-        See Also
-        --------
-        validate_spring_law : The checks themselves.
+            From :func:`validate_spring_law`, which does the checks.
         """
         validate_spring_law(self)
 
@@ -143,7 +146,7 @@ class SpringLaw(ABC):
         Parameters
         ----------
         gamma : array-like, shape (...)
-            Deflections (rad).
+            Deflections (rad), as for :meth:`torque`.
 
         Returns
         -------
@@ -164,11 +167,11 @@ class SpringLaw(ABC):
         Parameters
         ----------
         gamma : array-like, shape (...)
-            Deflections (rad).
+            Deflections in radians.
 
         Returns
         -------
-        ndarray, shape (...)
+        U : ndarray, shape (...)
             Energies, even in ``gamma`` and non-negative.
         """
         gamma = np.asarray(gamma, dtype=float)
@@ -177,12 +180,7 @@ class SpringLaw(ABC):
 
     @property
     def torque_max(self) -> float:
-        """The largest torque magnitude one spring can hold, ``s(gamma_max)``.
-
-        Returns
-        -------
-        float
-        """
+        """The largest torque magnitude one spring can hold, ``s(gamma_max)``."""
         return float(self._table_torque[-1])
 
     @property
@@ -226,11 +224,6 @@ class SpringLaw(ABC):
         SpringLawError
             If ``clip`` is False and some ``tau`` is not finite, or some ``|tau|`` exceeds ``torque_max`` by more
             than a relative 1e-12 (the slack absorbs round-off of torques computed as ``s(gamma_max)``).
-
-        Notes
-        -----
-        Pass an array (or a list), not a bare scalar: laws that use the Hermite table (all but
-        :class:`LinearSpring` and :class:`ExponentialSpring`) fail on 0-d input.
         """
         tau = np.asarray(tau, dtype=float)
         a = np.abs(tau)

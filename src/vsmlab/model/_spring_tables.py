@@ -24,9 +24,8 @@ class UniformHermite:
 
     Notes
     -----
-    Arguments must be arrays of at least one dimension: a 0-d argument fails in ``_locate`` (``out=`` of a
-    NumPy scalar).  Negative arguments are not checked and give wrong values (they index the last cell):
-    callers pass magnitudes.
+    Negative arguments are not checked and give wrong values (they index the last cell): callers pass
+    magnitudes.
     """
 
     def __init__(self, x, y, m):
@@ -53,17 +52,7 @@ class UniformHermite:
         return cell.astype(np.intp).reshape(a.shape), t.reshape(a.shape)
 
     def __call__(self, a):
-        """Values of the interpolant.
-
-        Parameters
-        ----------
-        a : ndarray, shape (...)
-            Arguments, ``a >= 0``.
-
-        Returns
-        -------
-        ndarray, shape (...)
-        """
+        """Values of the interpolant at ``a >= 0``, an array of any shape (the result has its shape)."""
         i, t = self._locate(a)
         c0, c1, c2, c3 = self._coef[:4]
         return np.take(c0, i) + t * (np.take(c1, i) + t * (np.take(c2, i) + t * np.take(c3, i)))
@@ -138,7 +127,7 @@ class TorqueStiffnessTable:
         Parameters
         ----------
         tau : ndarray, shape (...)
-            Joint torques, at least 1-D; ``|tau|`` is clamped to ``torque_max``.
+            Joint torques; ``|tau|`` is clamped to ``torque_max``.
 
         Returns
         -------

@@ -29,6 +29,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from .._shared import solution_text
 from ..analysis import (CONDITION_CUTOFF, DIFF_THRESHOLD, OURS_CONSISTENT, OURS_PAPER, PAPER_PROVENANCE,
                         PAPER_SOURCE, Difference, summarise_differences, via_variation)
 from ..model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, paper_spring, solutions
@@ -147,7 +148,7 @@ class Cell:
 
 def _cells(*parts) -> tuple:
     """Cells from strings and spans, one cell each."""
-    return tuple(p if isinstance(p, Cell) else Cell(_spans(p)) for p in parts)
+    return tuple(Cell(_spans(p)) if not isinstance(p, Cell) else p for p in parts)
 
 
 @dataclass(frozen=True)
@@ -174,6 +175,8 @@ class Row:
 @dataclass(frozen=True)
 class Table:
     """A table with one header row.
+
+    Its cells hold spans; a marked cell is highlighted (bold in Markdown).
 
     Parameters
     ----------
@@ -245,7 +248,7 @@ class ConclusionGroup:
 
 @dataclass(frozen=True)
 class Conclusions:
-    """The paper's conclusions with their verdicts.
+    """The paper's conclusions with their verdicts, grouped for the report.
 
     Parameters
     ----------
@@ -265,10 +268,12 @@ class Conclusions:
 class Figure:
     """A figure file with its title and caption.
 
+    The file is a PNG that :func:`~vsmlab.viz.save_figure` wrote; the HTML embeds it.
+
     Parameters
     ----------
     title : str
-        Shown as its heading.
+        Shown as the figure's heading, above it.
     caption : str
         The caption.
     path : Path
@@ -480,7 +485,7 @@ def _table1_rows(g, tables, paper) -> tuple:
 
 
 def _geometry(g, r, l, e, n, tables, paper) -> Section:
-    cols = ["".join(map(str, c)) for c in solutions(4)]
+    cols = [solution_text(c) for c in solutions(4)]
     tab = tables["consistent"][g]
     areas = tuple(Row(_cells(d, *(f"{row.points} / {row.area:.4f}" for row in tab.rows if row.design == d)))
                   for d in DESIGN_IDS)

@@ -89,7 +89,7 @@ def render_html(doc: Document) -> str:
     OSError
         If a figure file cannot be read.
     jinja2.TemplateError
-        If the packaged template is missing or broken (an installation problem).
+        As for :func:`render_markdown`.
 
     See Also
     --------

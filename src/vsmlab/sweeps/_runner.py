@@ -295,7 +295,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
         (``r`` and ``l`` multiply every leg's link lengths, ``e`` scales the bases about their centroid); or
         a factory ``f(r=, l=, e=) -> Mechanism`` (called here; the mechanisms are sent to the workers).
     r, l, e : float or array-like of float, shape (n_r,), (n_l,), (n_e,), optional
-        Values swept (every combination).  Defaults: the paper's geometry A (0.5, 0.25, 0.5) for design ids
+        Values swept (every combination).  Defaults: the paper's geometry A (``DEFAULT_GEOMETRY``) for design ids
         and factories, 1 (the mechanism as given) for a Mechanism.
     solutions : "all" or sequence of solutions, optional
         ``"all"`` (every ``2^n`` solution), or solutions such as ``[(1, 1, 1), (2, 1, 1)]`` or

@@ -47,21 +47,12 @@ def _figure_axes(ax, figsize):
 
 
 def figure_format(path) -> str:
-    """The figure format named by a file's extension.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-
-    Returns
-    -------
-    str
-        One of :data:`FIGURE_FORMATS`.
+    """The figure format (one of :data:`FIGURE_FORMATS`) named by the extension of ``path``, a str or path.
 
     Raises
     ------
     OptionError
-        For any other extension, listing the allowed ones.
+        For another extension (see :func:`vsmlab.io.check_extension`), naming the allowed ones.
     """
     return check_extension(path, FIGURE_FORMATS, "a figure")
 

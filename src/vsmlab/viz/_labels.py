@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._shared import solution_text
 from ..model import DESIGNS, Mechanism
 
 
@@ -25,7 +26,7 @@ def _geometry_text(mech: Mechanism) -> str:
 
 def _solution_text(solution) -> str:
     """A kinematic solution, shape (n_legs,), as in figure titles: ``[1,2,1]``."""
-    return "[" + ",".join(str(int(s)) for s in solution) + "]"
+    return solution_text(solution, "bracketed")
 
 
 def _display_name(mech: Mechanism) -> str:

@@ -286,10 +286,8 @@ def map_figure(mech: Mechanism, solution, quantity: str = "sv", *, resolution: i
 
     Raises
     ------
-    OptionError
-        For an unknown quantity.
-    EmptyWorkspaceError
-        If no grid point is in the workspace.
+    OptionError, EmptyWorkspaceError
+        As :func:`~vsmlab.analysis.map_quantity`.
     """
     ws, values, label, rng = map_quantity(mech, solution, quantity, resolution, space)
     return plot_map(ws, values, label=label, title=title or map_title(mech, ws.solution, quantity, values),
