@@ -316,10 +316,19 @@ def joint_stiffness(mech: Mechanism, deflections):
 
 
 def spring_energy(mech: Mechanism, deflections):
-    """Total energy ``U = sum_j U_j(gamma_j)``, shape (...), stored in the springs of ``mech`` at the
-    deflections ``gamma``, shape (..., n_springs), ordered as ``mech.spring_labels``.
+    """Total energy stored in the springs, ``U = sum_j U_j(gamma_j)``.
 
-    Each ``U_j`` is the spring's :meth:`~vsmlab.model.SpringLaw.energy`.
+    Parameters
+    ----------
+    mech : Mechanism
+        Whose springs, in the order of ``mech.spring_labels``.
+    deflections : array-like, shape (..., n_springs)
+        One deflection (rad) per spring.
+
+    Returns
+    -------
+    U : ndarray, shape (...)
+        Each ``U_j`` is the spring's :meth:`~vsmlab.model.SpringLaw.energy`.
     """
     g = np.asarray(deflections, dtype=float)
     total = 0.0

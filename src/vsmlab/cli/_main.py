@@ -21,6 +21,12 @@ __all__ = ["main", "build_parser"]
 # parser and entry point
 # --------------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
+    """The ``vsmlab`` argument parser with every sub-command.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     parser = Parser(prog="vsmlab", description="Stiffness analysis and design of planar variable stiffness "
                      "mechanisms (Stoeffler, Kumar, Mueller: A Comparative Study on 2-DOF VSMs).")
     parser.add_argument("--version", action="version", version=f"vsmlab {__version__}")
@@ -39,7 +45,19 @@ def _register_commands(sub):
 
 
 def main(argv=None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``vsmlab`` (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0, 2 for bad input, 1 for a computation that failed (:class:`~vsmlab.errors.VsmlabError`
+        subclasses say which), 130 when interrupted.
+    """
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     # --debug is accepted anywhere on the line, also after the sub-command

@@ -23,9 +23,18 @@ DATA_FORMATS = ("csv", "npz")
 
 
 def map_data_format(path) -> str:
-    """The format (one of :data:`DATA_FORMATS`) that the extension of ``path`` names.
+    """The format that the extension of a map-data file names.
 
-    Raises :class:`~vsmlab.errors.OptionError` for any other extension: see :func:`check_extension`.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Where the numbers are to be written.
+
+    Returns
+    -------
+    {"csv", "npz"}
+        One of :data:`DATA_FORMATS`; anything else raises :class:`~vsmlab.errors.OptionError`
+        (:func:`check_extension`).
     """
     return check_extension(path, DATA_FORMATS, "map data")
 

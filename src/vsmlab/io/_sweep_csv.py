@@ -23,7 +23,18 @@ CSV_COLUMNS = ("design", "r", "l", "e", "solution", "wssm", "points", "area", "s
 
 
 def geometry_text(v: float) -> str:
-    """A geometry value as written to the CSV and compared when resuming (10 significant digits)."""
+    """A geometry value as written to the CSV and compared when resuming.
+
+    Parameters
+    ----------
+    v : float
+        A length or scale factor.
+
+    Returns
+    -------
+    str
+        ``v`` to 10 significant digits.
+    """
     return f"{float(v):.10g}"
 
 
@@ -66,7 +77,19 @@ class SweepRow:
         return (self.design, geometry_text(self.r), geometry_text(self.l), geometry_text(self.e), solution_text(self.solution, "dashed"))
 
     def csv_line(self, resolution: int, space: str) -> str:
-        """The row as one CSV line (with its newline); floats are written exactly (``repr``)."""
+        """The row as one CSV line (with its newline); floats are written exactly (``repr``).
+
+        Parameters
+        ----------
+        resolution : int
+            Grid points per axis of the sweep, written in every row.
+        space : str
+            Its preload space.
+
+        Returns
+        -------
+        str
+        """
         w = "" if self.wssm is None else repr(float(self.wssm))
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerow(

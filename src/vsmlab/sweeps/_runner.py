@@ -71,14 +71,22 @@ class SweepResult:
     scheduler: str = "serial"
 
     def designs(self) -> list:
-        """Design names in sweep order."""
+        """Design names in sweep order.
+
+        Returns
+        -------
+        list of str
+        """
         return list(dict.fromkeys(r.design for r in self.rows))
 
     def as_array(self) -> np.ndarray:
         """The rows as a NumPy structured array, shape (n_rows,); ``wssm`` is NaN where empty.
 
-        Fields: ``design`` (str), ``r``, ``l``, ``e`` (float), ``solution`` (str such as ``"1-2-1"``),
-        ``wssm``, ``area``, ``seconds`` (float), ``points`` (int).
+        Returns
+        -------
+        ndarray, shape (n_rows,)
+            Fields ``design`` (str), ``r``, ``l``, ``e`` (float), ``solution`` (str such as ``"1-2-1"``),
+            ``wssm``, ``area``, ``seconds`` (float), ``points`` (int).
         """
         width = max([len(r.design) for r in self.rows] + [1])
         swidth = max([len(_dashed(r.solution)) for r in self.rows] + [1])
@@ -118,12 +126,23 @@ class SweepResult:
         ----------
         design_name : str, optional
             Only this design's rows (default all rows together).
+
+        Returns
+        -------
+        tuple of SweepRow
+            See :func:`pareto_front`.
         """
         rows = [r for r in self.rows if r.wssm is not None and (design_name is None or r.design == design_name)]
         return pareto_front(rows)
 
     def to_csv(self, path) -> None:
-        """Write all rows (in sweep order) to ``path`` atomically."""
+        """Write all rows (in sweep order) atomically.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The CSV file (:func:`~vsmlab.io.write_sweep_csv`).
+        """
         write_sweep_csv(self.rows, path, self.resolution, self.space)
 
 

@@ -47,7 +47,17 @@ def _figure_axes(ax, figsize):
 
 
 def figure_format(path) -> str:
-    """The figure format (one of :data:`FIGURE_FORMATS`) named by the extension of ``path``, a str or path.
+    """The figure format named by a file's extension.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The figure file.
+
+    Returns
+    -------
+    {"png", "svg", "pdf"}
+        One of :data:`FIGURE_FORMATS`.
 
     Raises
     ------
