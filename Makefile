@@ -17,11 +17,12 @@ $(STAMP): $(PY) pyproject.toml
 
 install: $(STAMP)
 
-# lint-imports checks the layer contract of pyproject.toml ([tool.importlinter]) before the tests run;
-# pytest runs the tests and the doctests of src/vsmlab (testpaths and addopts in pyproject.toml).
+# lint-imports checks the layer contracts of pyproject.toml ([tool.importlinter]) before anything else runs;
+# then the doctests (the Examples sections of src/vsmlab) and the test suite.
 test: $(STAMP)
 	$(VENV)/bin/lint-imports
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q src/vsmlab
+	$(PY) -m pytest -q tests
 
 reproduce: $(STAMP)
 	$(VENV)/bin/vsmlab reproduce --output $(OUT)
