@@ -6,9 +6,11 @@ vsmlab, and nothing in it knows about the command line.
 
 from __future__ import annotations
 
+import sys
+import time
 from typing import Callable, Optional
 
-__all__ = ["SOLUTION_STYLES", "solution_text", "ProgressCallback", "check_progress", "report_progress"]
+__all__ = ["SOLUTION_STYLES", "solution_text", "ProgressCallback", "TextProgress", "check_progress", "report_progress"]
 
 #: The ways vsmlab writes a kinematic solution, by name: ``compact`` (table columns, ``111``), ``dashed`` (CSV
 #: cells and sweep keys, ``1-1-1``), ``list`` (the report, ``[1, 1, 1]``) and ``bracketed`` (figure titles,
@@ -55,12 +57,50 @@ def solution_text(solution, style: str = "compact") -> str:
     return start + sep.join(str(int(s)) for s in solution) + end
 
 
-def check_progress(progress) -> Optional[ProgressCallback]:
-    """Check a ``progress`` argument: None (or False) for none, else a callable ``progress(done, total, what)``.
+class TextProgress:
+    """The progress callback behind ``progress=True``: one line on stderr, only on a terminal, only after a second.
+
+    ``\r{what}: {done}/{total}`` is rewritten in place and erased when the work is done.  (The command line
+    draws tqdm bars instead; the library itself depends on no progress-bar package.)
 
     Parameters
     ----------
-    progress : callable or None
+    delay : float, optional
+        Seconds of work before the line first appears (default 1).
+    stream : file, optional
+        Default ``sys.stderr``.
+    """
+
+    def __init__(self, delay: float = 1.0, stream=None):
+        self._delay = float(delay)
+        self._stream = stream if stream is not None else sys.stderr
+        self._start = {}
+        self._shown = False
+
+    def __call__(self, done: int, total: int, what: str) -> None:
+        now = time.monotonic()
+        start = self._start.setdefault(what, now)
+        tty = getattr(self._stream, "isatty", lambda: False)()
+        if done >= total:
+            self._start.pop(what, None)
+            if self._shown:
+                self._stream.write("\r\x1b[K")
+                self._stream.flush()
+                self._shown = False
+        elif tty and now - start >= self._delay:
+            self._stream.write(f"\r{what}: {done}/{total}")
+            self._stream.flush()
+            self._shown = True
+
+
+def check_progress(progress) -> Optional[ProgressCallback]:
+    """Check a ``progress`` argument.
+
+    Parameters
+    ----------
+    progress : callable, bool or None
+        None or False for none; True for a :class:`TextProgress` line on stderr; or a callable
+        ``progress(done, total, what)``.
 
     Returns
     -------
@@ -69,14 +109,14 @@ def check_progress(progress) -> Optional[ProgressCallback]:
     Raises
     ------
     TypeError
-        For anything else (``True`` included: the library draws no progress bar itself; pass a callback, for
-        example one that updates a ``tqdm`` bar).
+        For anything else.
     """
     if progress is None or progress is False:
         return None
+    if progress is True:
+        return TextProgress()
     if not callable(progress):
-        raise TypeError(f"progress must be None or a callable progress(done, total, what), got {progress!r}; "
-                        "the library draws no progress bar itself: pass a callback (e.g. one updating a tqdm bar)")
+        raise TypeError(f"progress must be None, True or a callable progress(done, total, what), got {progress!r}")
     return progress
 
 

@@ -103,8 +103,9 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
         Include the geometric stiffness term (default False, as in the paper).
     method : {"auto", "exact", "general"}, optional
         Optimisation path of :func:`stiffness_range`.
-    progress : callable, optional
-        ``progress(done, total, what)``, passed on to :func:`stiffness_range`.
+    progress : callable or bool, optional
+        ``progress(done, total, what)``, passed on to :func:`stiffness_range`. True shows a line on stderr
+        (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
     grid : Grid, optional
         The mechanism's :func:`~vsmlab.analysis.reachable_grid`, shared between solutions.
 
@@ -292,8 +293,9 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         Use these mechanisms instead of building designs (keys become the row names); ``designs``,
         ``r``, ``l``, ``e`` and ``spring`` are then not used, though ``(r, l, e)`` is still recorded as the
         table's ``geometry``.
-    progress : callable, optional
-        ``progress(done, total, "wssm cells")``, called before the first cell and after each one.
+    progress : callable or bool, optional
+        ``progress(done, total, "wssm cells")``, called before the first cell and after each one. True shows a line on stderr
+        (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
     workers : int, optional
         Threads computing cells at once (default: the number of cores).  NumPy releases the GIL in its
         array loops, so cells run in parallel; the results do not depend on the number of workers.
@@ -314,7 +316,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     OptionError
         For an unknown ``space``.
     TypeError
-        If ``progress`` is neither None nor callable.
+        If ``progress`` is neither None, a bool nor callable.
 
     See Also
     --------

@@ -716,8 +716,9 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         Starts per pose and extreme of the general path (default 4).
     seed : int, optional
         Seed of the general path's random starts (default 0): results are deterministic.
-    progress : callable, optional
-        ``progress(done, total, "optimising poses")``, called by the per-pose general path.
+    progress : callable or bool, optional
+        ``progress(done, total, "optimising poses")``, called by the per-pose general path. True shows a line on stderr
+        (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
 
     Returns
     -------

@@ -332,9 +332,10 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
         a connected ``Client``.
     n_workers : int, optional
         Workers of the new LocalCluster (default: the number of cores).
-    progress : callable, optional
+    progress : callable or bool, optional
         ``progress(done, total, "sweep rows")``, called once with the rows resumed from ``output`` and after
-        every row computed.
+        every row computed. True shows a line on stderr
+        (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
     callback : callable, optional
         Called as ``callback(row)`` with each newly computed :class:`SweepRow` after it is written.  An
         exception raised by it stops the sweep (the rows written so far stay in ``output``).

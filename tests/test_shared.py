@@ -1,0 +1,71 @@
+"""vsmlab._shared: the solution notation and the progress callbacks shared by every layer."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from vsmlab import design, stiffness_table
+from vsmlab._shared import TextProgress, check_progress, report_progress, solution_text
+
+
+@pytest.mark.parametrize("style, text", [("compact", "121"), ("dashed", "1-2-1"), ("list", "[1, 2, 1]"),
+                                         ("bracketed", "[1,2,1]")])
+def test_solution_text(style, text):
+    assert solution_text((1, 2, 1), style) == text
+
+
+def test_solution_text_rejects_an_unknown_style():
+    with pytest.raises(ValueError, match="allowed: compact, dashed, list, bracketed"):
+        solution_text((1, 2), "roman")
+
+
+def test_check_progress():
+    assert check_progress(None) is None and check_progress(False) is None
+    assert isinstance(check_progress(True), TextProgress)
+    def callback(done, total, what):
+        pass
+
+    assert check_progress(callback) is callback
+    with pytest.raises(TypeError, match="progress must be None, True or a callable"):
+        check_progress(3)
+
+
+class _Tty(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_text_progress_writes_only_on_a_terminal_and_erases_itself():
+    tty, pipe = _Tty(), io.StringIO()
+    for stream in (tty, pipe):
+        bar = TextProgress(delay=0.0, stream=stream)
+        for done in range(4):
+            bar(done, 3, "cells")
+    assert "cells: 2/3" in tty.getvalue() and tty.getvalue().endswith("\r\x1b[K")
+    assert pipe.getvalue() == ""
+
+
+def test_text_progress_waits_for_its_delay():
+    tty = _Tty()
+    bar = TextProgress(delay=3600.0, stream=tty)
+    bar(0, 2, "rows")
+    bar(1, 2, "rows")
+    bar(2, 2, "rows")
+    assert tty.getvalue() == ""
+
+
+def test_report_progress_calls_back_and_accepts_none():
+    calls = []
+    report_progress(lambda *a: calls.append(a), 1, 2, "x")
+    report_progress(None, 1, 2, "x")
+    assert calls == [(1, 2, "x")]
+
+
+def test_stiffness_table_reports_every_cell_in_order():
+    calls = []
+    mech = design("3R^RR")
+    stiffness_table(mechanisms={"a": mech}, resolution=15, progress=lambda *a: calls.append(a), workers=2)
+    assert calls[0] == (0, 8, "wssm cells") and calls[-1] == (8, 8, "wssm cells")
+    assert [c[0] for c in calls] == list(range(9))
