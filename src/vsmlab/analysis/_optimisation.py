@@ -21,13 +21,15 @@ inside ``|gamma| <= gamma_max``.  Two paths compute the extremes:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .._shared import check_progress, report_progress
 from ..errors import OptionError
 from ..model import VIA
+from ._branch_and_bound import DEFAULT_TOLERANCE, branch_and_bound
+from ._joint_tables import joint_tables, via_optimum
 from ._kinematics import Configuration, actuated_hessians
 from ._preload import PreloadSpace, as_load, net_force, preload_space
 from ._stiffness import det_congruence, lndet_2x2, pair_minors
@@ -43,6 +45,12 @@ EDGE_SAMPLES = 7
 #: Illinois (regula falsi) iterations on the slope of ``det K`` in an interval that holds a local maximum.
 #: Over the 2-D cells of Table 1, 4 iterations come within 1e-11 and 5 within 1e-14 of 40; 8 keeps a margin.
 REFINE_ITERATIONS = 8
+#: Halvings of the edge intervals whose bound is not yet within the tolerance of the best value (each halves
+#: an interval: 40 take it to 1e-12 of the edge, far below the tolerance).
+CERTIFY_ITERATIONS = 40
+#: Relative error of the Hermite tables of ``kappa`` (below 1e-10 for the paper's law, tested): the edge
+#: bounds are raised by it so that they stay bounds.
+TABLE_RTOL = 1e-9
 #: Relative slack on the torque bounds when checking feasibility of a candidate: SLSQP satisfies its
 #: inequality constraints only to about its tolerance times the torque scale, and torques at ``s(gamma_max)``
 #: are recomputed through ``s^-1``; 1e-9 absorbs both and is far below any meaningful violation.
@@ -68,6 +76,11 @@ class StiffnessExtreme:
     residual_force : ndarray, shape (N, 2)
         ``A^T tau - f``: the net end-effector force the torques leave unbalanced (zero for the
         consistent preload space; the ``paper`` space generally leaves one).
+    bound : ndarray, shape (N,)
+        Certificate: an upper bound of the true maximum, or a lower bound of the true minimum, of
+        ``ln det K_x`` (equal to ``lndet`` where the extreme is known exactly).
+    gap : ndarray, shape (N,)
+        ``|bound - lndet|``: the true extreme lies within it (0 where known exactly).
     """
 
     lndet: np.ndarray
@@ -76,6 +89,8 @@ class StiffnessExtreme:
     deflection: np.ndarray
     preload: np.ndarray
     residual_force: np.ndarray
+    bound: np.ndarray = None
+    gap: np.ndarray = None
 
 
 @dataclass(frozen=True)
@@ -95,7 +110,10 @@ class StiffnessRange:
     feasible : ndarray of bool, shape (N,)
         Whether the springs can balance the load at the pose.
     minimum, maximum : StiffnessExtreme
-        The preload (and co-contraction) that minimises / maximises ``ln det K_x`` at each pose.
+        The preload (and co-contraction) that minimises / maximises ``ln det K_x`` at each pose, each with
+        its certificate (``bound``, ``gap``).
+    certified : ndarray of bool, shape (N,)
+        Both extremes are certified to within the tolerance (or proved infeasible).
 
     See Also
     --------
@@ -111,12 +129,25 @@ class StiffnessRange:
     feasible: np.ndarray
     minimum: StiffnessExtreme
     maximum: StiffnessExtreme
+    certified: np.ndarray = None
+
+    @property
+    def gap(self) -> np.ndarray:
+        """The larger of the two extremes' gaps at each pose, shape (N,): ``sv`` is within it."""
+        return np.fmax(self.minimum.gap, self.maximum.gap)
 
     @property
     def sv(self) -> np.ndarray:
         r"""Stiffness variation ``sv = ln det K_max - ln det K_min`` at each pose (SPEC section 7).
 
         .. math:: sv(x) = \ln\det K_{x,\max} - \ln\det K_{x,\min}
+
+        One meaning of "undefined", everywhere: where an extreme ``K_x`` is not positive definite (possible
+        only with the geometric term) its ``lndet`` is ``-inf``, so ``sv = +inf`` where the minimum is not
+        positive definite (the preload can drive the stiffness to zero and past it), and NaN where the maximum
+        is not either.  NaN also marks an infeasible pose (``feasible`` False) and a pose outside the
+        workspace.  ``vsmlab point`` prints the same (``sv = inf (undefined: K_x not positive definite ...)``)
+        and writes ``null`` with ``"positive_definite": false`` in JSON.
         """
         return self.maximum.lndet - self.minimum.lndet
 
@@ -203,7 +234,7 @@ def exact_path_applies(mech, space_dim: int, load, geometric: bool) -> tuple:
 # --------------------------------------------------------------------------------------------------
 # exact path
 # --------------------------------------------------------------------------------------------------
-def _exact(config: Configuration, space: PreloadSpace):
+def _exact(config: Configuration, space: PreloadSpace, tol: float = DEFAULT_TOLERANCE):
     """Preload coordinates of the minimum (``u = 0``) and of the global maximum.
 
     Parameters
@@ -216,6 +247,8 @@ def _exact(config: Configuration, space: PreloadSpace):
     Returns
     -------
     u_min, u_max : ndarray, shape (N, d)
+    gap : ndarray, shape (N,)
+        Certificate of the maximum: the true ``ln det`` maximum is at most this above the one of ``u_max``.
     """
     mech = config.mechanism
     A = config.A
@@ -223,7 +256,7 @@ def _exact(config: Configuration, space: PreloadSpace):
     d = space.dim
     u_min = np.zeros((N, d))
     if d == 0 or N == 0:
-        return u_min, np.zeros((N, d))
+        return u_min, np.zeros((N, d)), np.zeros(N)
     pairs, m2 = pair_minors(A)
     groups = [(spring.torque_stiffness_table(), cols) for spring, cols in _spring_groups(mech)]
     if d == 1:
@@ -233,10 +266,17 @@ def _exact(config: Configuration, space: PreloadSpace):
         cand = np.stack([t, -t], axis=1)  # (N, 2)
         k, _ = _table_state(groups, space.basis[:, None, :, 0] * cand[..., None])
         f = det_congruence(m2, k, pairs)
-        return u_min, cand[np.arange(N), np.argmax(f, axis=1)][:, None]
+        # exact: det K grows along every ray from u = 0, so the larger end is the maximum (gap 0)
+        return u_min, cand[np.arange(N), np.argmax(f, axis=1)][:, None], np.zeros(N)
     if d == 2:
-        return u_min, _exact_polygon_max(space, mech, groups, pairs, m2)
+        return (u_min,) + _exact_polygon_max(space, mech, groups, pairs, m2, tol)
     raise OptionError("the exact path handles preload spaces of dimension <= 2")  # pragma: no cover
+
+
+def _interval_mul(alo, ahi, blo, bhi):
+    """Interval product ``[alo, ahi] * [blo, bhi]``, elementwise."""
+    p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
+    return np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)), np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
 
 
 def _table_state(groups, tau):
@@ -261,7 +301,7 @@ def _table_state(groups, tau):
     return k, dk
 
 
-def _exact_polygon_max(space, mech, groups, pairs, m2):
+def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     """Global maximiser of ``det K`` on the boundary of ``{u : |a_j . u| <= 1}``, ``a_j = N_j / cap_j``.
 
     Returns shape (N, 2).  By the central symmetry of the objective (odd laws: ``k(-tau) = k(tau)``) only the
@@ -284,10 +324,16 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
     pairs, m2 : list of (int, int), ndarray, shape (N, P)
         From :func:`~vsmlab.analysis.pair_minors`.
 
+    tol : float
+        Certificate tolerance in ``ln det``.
+
     Returns
     -------
-    ndarray, shape (N, 2)
+    u_max : ndarray, shape (N, 2)
         The maximising preload coordinates ``u``.
+    gap : ndarray, shape (N,)
+        The certificate: no edge interval's bound exceeds the best ``ln det`` by more (intervals are halved
+        until they do not, at most :data:`CERTIFY_ITERATIONS` times).
     """
     basis = space.basis
     a = basis / _caps(mech)[None, :, None]  # (N, p, 2)
@@ -405,6 +451,73 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
         cand_D = np.concatenate([cand_D, slope_and_det(e_idx, root)[0]])
         cand_t = np.concatenate([cand_t, root])
         cand_e = np.concatenate([cand_e, e_idx])
+    # certificate: every sample interval's bound (each joint at the larger |tau| of its two ends) must be within
+    # tol of the best det of its pose; intervals whose bound is not are halved, their midpoints evaluated
+    best_D = np.full(N, -np.inf)
+    np.maximum.at(best_D, pose[cand_e], cand_D)
+    seg_e = np.repeat(every, S - 1)
+    seg_a, seg_b = t[:, :-1].ravel(), t[:, 1:].ravel()
+    k_a, k_b = k[:, :-1, :].reshape(-1, p - 1), k[:, 1:, :].reshape(-1, p - 1)
+    enc_tables = joint_tables(mech)[0]
+    free_tables = [enc_tables[i] for i in range(p)]
+
+    def chord_bound(e, ta, tb, Da, Db):
+        """A second bound of det on intervals [ta, tb] of edges e: the larger end value plus the chord term
+        (b - a)(D'max - D'min)/4, with D' enclosed by interval arithmetic on the tables' enclosures."""
+        tau_a = tau0[e] + ta[:, None] * dtau[e]
+        tau_b = tau0[e] + tb[:, None] * dtau[e]
+        lo_t, hi_t = np.minimum(tau_a, tau_b), np.maximum(tau_a, tau_b)
+        jc = cols[e]  # the free joints of each edge, (C, p - 1)
+        if all(t is free_tables[0] for t in free_tables):  # one law for every joint: one call
+            klo, khi, slo, shi = free_tables[0].bounds(lo_t, hi_t)
+        else:
+            klo = np.empty(lo_t.shape)
+            khi, slo, shi = np.empty_like(klo), np.empty_like(klo), np.empty_like(klo)
+            for i in range(p):
+                m = jc == i
+                if np.any(m):
+                    klo[m], khi[m], slo[m], shi[m] = free_tables[i].bounds(lo_t[m], hi_t[m])
+        dk_lo, dk_hi = _interval_mul(slo, shi, dtau[e], dtau[e])  # d k / d t
+        ms, mc, kc = m2_sub[e], m2_cross[e], k_cap[e]
+        d_lo, d_hi = _interval_mul(dk_lo, dk_hi, mc, mc)
+        d_lo, d_hi = kc * d_lo.sum(axis=-1), kc * d_hi.sum(axis=-1)
+        for q, (a, b) in enumerate(sub_pairs):
+            x = _interval_mul(dk_lo[:, a], dk_hi[:, a], klo[:, b], khi[:, b])
+            y = _interval_mul(klo[:, a], khi[:, a], dk_lo[:, b], dk_hi[:, b])
+            d_lo = d_lo + (x[0] + y[0]) * ms[:, q]
+            d_hi = d_hi + (x[1] + y[1]) * ms[:, q]
+        return np.maximum(Da, Db) + 0.25 * (tb - ta) * (d_hi - d_lo)
+
+    seg_D_a, seg_D_b = D[:, :-1].ravel(), D[:, 1:].ravel()
+    seg_ub = ub.ravel() * (1.0 + TABLE_RTOL)
+    settled = np.full(N, -np.inf)
+    for _ in range(CERTIFY_ITERATIONS):
+        open_ = np.log(seg_ub) > np.log(best_D[pose[seg_e]]) + tol
+        # the chord bound costs more: only where the monotone bound leaves an interval open
+        if np.any(open_):
+            tight = chord_bound(seg_e[open_], seg_a[open_], seg_b[open_], seg_D_a[open_], seg_D_b[open_])
+            seg_ub[open_] = np.minimum(seg_ub[open_], tight * (1.0 + TABLE_RTOL))
+            open_[open_] = np.log(seg_ub[open_]) > np.log(best_D[pose[seg_e[open_]]]) + tol
+        np.maximum.at(settled, pose[seg_e[~open_]], seg_ub[~open_])
+        if not np.any(open_):
+            seg_e = seg_e[:0]
+            break
+        seg_e, seg_a, seg_b, k_a, k_b = seg_e[open_], seg_a[open_], seg_b[open_], k_a[open_], k_b[open_]
+        seg_D_a, seg_D_b = seg_D_a[open_], seg_D_b[open_]
+        mid = 0.5 * (seg_a + seg_b)
+        k_m, _ = stiffness(seg_e, tau0[seg_e] + mid[:, None] * dtau[seg_e])
+        D_m = det_and_slope(seg_e, k_m, None)[0]
+        cand_D = np.concatenate([cand_D, D_m])
+        cand_t = np.concatenate([cand_t, mid])
+        cand_e = np.concatenate([cand_e, seg_e])
+        np.maximum.at(best_D, pose[seg_e], D_m)
+        seg_e = np.concatenate([seg_e, seg_e])
+        seg_a, seg_b = np.concatenate([seg_a, mid]), np.concatenate([mid, seg_b])
+        k_a, k_b = np.concatenate([k_a, k_m]), np.concatenate([k_m, k_b])
+        seg_D_a, seg_D_b = np.concatenate([seg_D_a, D_m]), np.concatenate([D_m, seg_D_b])
+        seg_ub = det_and_slope(seg_e, np.maximum(k_a, k_b), None)[0] * (1.0 + TABLE_RTOL)
+    else:
+        np.maximum.at(settled, pose[seg_e], seg_ub)
     # the best candidate of every pose: sort by pose, then by decreasing det, and take the first
     cand_pose = pose[cand_e]
     order = np.lexsort((-cand_D, cand_pose))
@@ -412,7 +525,9 @@ def _exact_polygon_max(space, mech, groups, pairs, m2):
     u_max = np.zeros((N, 2))
     e_best = cand_e[first]
     u_max[cand_pose[first]] = u0[e_best] + cand_t[first][:, None] * direction[e_best]
-    return u_max
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gap = np.maximum(np.log(np.maximum(settled, best_D)) - np.log(best_D), 0.0)
+    return u_max, np.where(np.isfinite(gap), gap, 0.0)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -524,171 +639,102 @@ def _extreme(mech, config, space, u, lam, hessians):
 
 
 # --------------------------------------------------------------------------------------------------
-# general path
+# certified path (branch and bound)
 # --------------------------------------------------------------------------------------------------
-def _general(config, space, hessians, starts, rng, progress):
-    """Per-pose SLSQP from several starts for the minimum and maximum.
+def _certified(config, space, hessians, tol, progress):
+    """Both extremes by the certified branch and bound (:mod:`vsmlab.analysis._branch_and_bound`).
 
     Returns
     -------
     feasible : ndarray of bool, shape (N,)
-    out : dict
-        ``out["min"]`` and ``out["max"]``: preload coordinates (N, d) and co-contractions (N, v), NaN where
-        infeasible.
+    extremes : dict
+        ``extremes["min"]``, ``extremes["max"]``: :class:`StiffnessExtreme` at the N poses.
+    certified : ndarray of bool, shape (N,)
     """
-    from scipy.optimize import minimize  # imported here: SciPy's optimiser costs 0.7 s at start-up
     mech = config.mechanism
-    N, p = config.A.shape[:2]
+    N = config.n_poses
     d = space.dim
-    nv = sum(isinstance(c.joint, VIA) for c in mech.actuated)
-    caps = _caps(mech)
-    feasible = np.zeros(N, dtype=bool)
-    out = {s: (np.full((N, d), np.nan), np.full((N, nv), np.nan)) for s in ("min", "max")}
-    # random samples per pose from which the starts are picked: enough to cover the boundary of a 2-D
-    # feasible polygon at a few degrees, and a one-off cost next to the SLSQP runs
-    n_samples = 192 if d + nv > 0 else 1
-    scale = 0.0
-
-    report_progress(progress, 0, N, "optimising poses")
-    for n in range(N):
-        if n:
-            report_progress(progress, n, N, "optimising poses")
-        A_n = config.A[n:n + 1]
-        B_n = space.basis[n:n + 1]
-        t0_n = space.particular[n:n + 1]
-        H_n = None if hessians is None else hessians[n:n + 1]
-        Bm = space.basis[n]
-        t0 = space.particular[n]
-
-        def evaluate(Z):
-            Z = np.atleast_2d(Z)
-            ld = _evaluate(mech, A_n, B_n, t0_n, Z[None, :, :d], Z[None, :, d:], H_n)[3][0]
-            # ln det of a non-positive-definite K is -inf; -1e3 (det ~ 1e-434) keeps SLSQP's arithmetic finite
-            return np.where(np.isfinite(ld), ld, -1e3)
-
-        def torque_slack(Z):
-            tau = t0 + Bm @ Z[:d]
-            return np.concatenate([caps - tau, caps + tau])
-
-        slack_jac = np.zeros((2 * p, d + nv))
-        slack_jac[:p, :d] = -Bm
-        slack_jac[p:, :d] = Bm
-
-        # starts: a feasible centre, random points on the boundary of the feasible set (seen from the
-        # centre, where maxima lie for stiffening laws) and inside it
-        z_mid = np.full(nv, 0.5)
+    for_max, for_min, caps = joint_tables(mech)
+    out = {}
+    feasible = np.ones(N, dtype=bool)
+    certified = np.ones(N, dtype=bool)
+    for step, (sense, tables) in enumerate((("max", for_max), ("min", for_min))):
+        report_progress(progress, step, 2, "extremes")
         if d == 0:
-            if np.any(np.abs(t0) > caps * (1 + BOUND_RTOL)):
-                continue
-            centre = np.zeros(0)
-            Z = np.concatenate([np.zeros((n_samples, 0)), rng.random((n_samples, nv))], axis=1)
+            u = np.zeros((N, 0))
+            ok = np.all(np.abs(space.particular) <= caps * (1.0 + BOUND_RTOL), axis=1)
+            e = _choice(mech, config, space, u, sense, hessians)
+            value, bound, gap = e.lndet, e.lndet, np.zeros(N)
+            cert = np.ones(N, dtype=bool)
         else:
-            centre = np.zeros(d) if np.all(np.abs(t0) <= caps) else _chebyshev_centre(Bm, t0, caps)
-            if centre is None:
-                continue
-            dirs = rng.normal(size=(n_samples, d))
-            dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
-            tau_c = t0 + Bm @ centre
-            w = dirs @ Bm.T  # (S, p): torque change per unit step
-            with np.errstate(divide="ignore", invalid="ignore"):
-                reach = np.where(np.abs(w) > 0, (caps - np.sign(w) * tau_c) / np.abs(w), np.inf)
-            t_max = np.min(reach, axis=1) * (1.0 - 1e-12)
-            edge_pts = centre + dirs * t_max[:, None]
-            inner = centre + dirs * (t_max * rng.random(n_samples) ** (1.0 / d))[:, None]
-            U = np.concatenate([centre[None], edge_pts, inner], axis=0)
-            L = np.concatenate([z_mid[None], rng.random((U.shape[0] - 1, nv))], axis=0)
-            Z = np.concatenate([U, L], axis=1)
-            scale = float(np.median(t_max))
-        feasible[n] = True
-        vals = evaluate(Z)
-        bounds = [(None, None)] * d + [(0.0, 1.0)] * nv
-        cons = [{"type": "ineq", "fun": torque_slack, "jac": lambda z, J=slack_jac: J}] if d > 0 else []
-        for sense, sign in (("max", -1.0), ("min", 1.0)):
-            order = _diverse_best(Z[:, :d], sign * vals, starts, 0.1 * scale if d else 0.0)
-            best_z, best_v = Z[order[0]], vals[order[0]]
-            if d + nv > 0:
-                for z_start in Z[order]:
-                    res = minimize(lambda z: sign * evaluate(z)[0], z_start, method="SLSQP", bounds=bounds,
-                                   constraints=cons, options={"ftol": 1e-13, "maxiter": 300})
-                    z = res.x
-                    if d > 0 and np.any(torque_slack(z) < -BOUND_RTOL * np.max(caps)):
-                        continue
-                    if nv:
-                        z = np.concatenate([z[:d], np.clip(z[d:], 0.0, 1.0)])
-                    val = evaluate(z)[0]
-                    if sign * val < sign * best_v:
-                        best_z, best_v = z, val
-            out[sense][0][n] = best_z[:d]
-            out[sense][1][n] = best_z[d:]
-    report_progress(progress, N, N, "optimising poses")
-    return feasible, out
+            res = branch_and_bound(config.A, space.basis, space.particular, caps, tables, sense=sense,
+                                   hessians=hessians, tol=tol)
+            ok = res.feasible
+            u = np.where(ok[:, None], res.u, 0.0)
+            e = _choice(mech, config, space, u, sense, hessians)
+            # the exact value at the incumbent (tables agree to ~1e-10); an unbounded minimum stays -inf
+            value = np.where(np.isneginf(res.value), -np.inf, e.lndet)
+            bound = res.bound
+            with np.errstate(invalid="ignore"):
+                gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, np.abs(bound - value))
+            cert = res.certified & ((gap <= tol * (1.0 + 1e-6)) | ~ok)
+        out[sense] = StiffnessExtreme(value, e.K, e.torque, e.deflection, u, e.residual_force, bound, gap)
+        feasible &= ok
+        certified &= cert
+    report_progress(progress, 2, 2, "extremes")
+    return feasible, out, certified
 
 
-def _diverse_best(U, cost, k, separation):
-    """Indices of up to ``k`` lowest-cost samples that lie at least ``separation`` apart in ``U``.
+def _choice(mech, config, space, u, sense, hessians):
+    """The exact stiffness of preload ``u`` (N, d) with every VIA at its best co-contraction for ``sense``.
 
-    Parameters
-    ----------
-    U : ndarray, shape (S, d)
-        Sample points.
-    cost : ndarray, shape (S,)
-        Lower is better.
-    k : int
-        Largest number of indices.
-    separation : float
-        Least distance between picked samples; 0 or less picks the ``k`` best.
-
-    Returns
-    -------
-    ndarray of int, shape (<= k,)
-        Best first.
+    SEAs: ``gamma = s^-1(tau)``.  VIAs: the first spring's torque that maximises or minimises the joint
+    stiffness at the joint's net torque (:func:`~vsmlab.analysis._joint_tables.via_optimum`).
     """
-    order = np.argsort(cost)
-    picked = [order[0]]
-    for i in order[1:]:
-        if len(picked) == k:
-            break
-        if separation <= 0 or np.min(np.linalg.norm(U[picked] - U[i], axis=1)) >= separation:
-            picked.append(i)
-    return np.array(picked)
+    tau = space.particular + np.einsum("npd,nd->np", space.basis, u)
+    cols, k_cols = [], []
+    for j, c in enumerate(mech.actuated):
+        spring = c.joint.spring
+        tj = np.clip(tau[:, j], -c.joint.torque_capacity(), c.joint.torque_capacity())
+        if isinstance(c.joint, VIA):
+            _, t1, _ = via_optimum(_kappa_of(mech, j), tj, sense)
+            g1 = spring.inverse(t1, clip=True)
+            g2 = spring.inverse(t1 - np.abs(tj), clip=True)
+            flip = tj < 0
+            g1, g2 = np.where(flip, -g1, g1), np.where(flip, -g2, g2)
+            cols += [g1, g2]
+            k_cols.append(spring.stiffness(g1) + spring.stiffness(g2))
+        else:
+            g = spring.inverse(tj, clip=True)
+            cols.append(g)
+            k_cols.append(spring.stiffness(g))
+    k = np.stack(k_cols, axis=-1)
+    gamma = np.stack(cols, axis=-1) if cols else np.zeros((tau.shape[0], 0))
+    K = _congruence(config.A, k[:, None, :])[:, 0]
+    if hessians is not None:
+        K = K + np.einsum("np,npij->nij", tau, hessians)
+        K = 0.5 * (K + np.swapaxes(K, -1, -2))
+    resid = net_force(config.A, tau) - space.load
+    e = np.full(tau.shape[0], np.nan)
+    return StiffnessExtreme(lndet_2x2(K), K, tau, gamma, u, resid, e, e)
 
 
-def _chebyshev_centre(B, t0, caps):
-    """A point deep inside ``{u : |t0 + B u| <= caps}``, or None when the set is empty (linprog).
-
-    Parameters
-    ----------
-    B : ndarray, shape (p, d)
-        Preload basis at one pose.
-    t0 : ndarray, shape (p,)
-        Particular torques.
-    caps : ndarray, shape (p,)
-        Torque capacities.
-
-    Returns
-    -------
-    ndarray, shape (d,) or None
-        The Chebyshev centre of the feasible polytope (in the max-norm on torques); None if the best depth
-        is below ``-1e-12 max(caps)``, i.e. the load cannot be balanced beyond round-off.
-    """
-    from scipy.optimize import linprog
-    p, d = B.shape
-    # maximise s subject to  B u + s <= caps - t0  and  -B u + s <= caps + t0
-    A_ub = np.block([[B, np.ones((p, 1))], [-B, np.ones((p, 1))]])
-    b_ub = np.concatenate([caps - t0, caps + t0])
-    c = np.zeros(d + 1)
-    c[-1] = -1.0
-    res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=[(None, None)] * d + [(None, None)], method="highs")
-    if res.status != 0 or -res.fun < -1e-12 * np.max(caps):
-        return None
-    return res.x[:d]
+def _kappa_of(mech, j):
+    """The kappa table of actuated coordinate ``j``'s spring law."""
+    from ._joint_tables import _LAW_TABLES, TABLE_CELLS, _sea_table
+    built = _LAW_TABLES.setdefault(TABLE_CELLS, {})
+    key = ("sea", mech.actuated[j].joint.spring)
+    if key not in built:
+        built[key] = _sea_table(mech.actuated[j].joint.spring, TABLE_CELLS)
+    return built[key]
 
 
 # --------------------------------------------------------------------------------------------------
 # public entry point
 # --------------------------------------------------------------------------------------------------
 def stiffness_range(config: Configuration, *, load=None, space: str = "consistent", geometric: bool = False,
-                    method: str = "auto", starts: int = 4, seed: int = 0, progress=None) -> StiffnessRange:
+                    method: str = "auto", starts: int = 4, seed: int = 0, progress=None,
+                    tol: float = DEFAULT_TOLERANCE) -> StiffnessRange:
     r"""Maximise and minimise ``ln det K_x`` at every pose of a configuration (SPEC section 6).
 
     At each pose the torques are ``tau = A^+T f + N u`` and every spring must stay within
@@ -742,8 +788,11 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     Notes
     -----
     With the geometric term a preload can make ``K_x`` indefinite (the internal forces destabilise the
-    mechanism).  The minimum then reports ``ln det = -inf`` (and ``sv = inf``): the stiffness can be driven to
-    zero and past it, which is the honest answer, not a failed optimisation.
+    mechanism).  The minimum then reports ``ln det = -inf`` (and ``sv = +inf``): the stiffness can be driven to
+    zero and past it, which is the honest answer, not a failed optimisation.  This is the one meaning of an
+    undefined ``sv`` (see :attr:`StiffnessRange.sv`): ``-inf`` / ``+inf``, never a NaN for a feasible pose whose
+    maximum is positive definite; ``vsmlab point`` says "sv = inf (undefined: K_x not positive definite at the
+    min)" and writes ``null`` with ``"positive_definite": false`` in JSON, which has no infinities.
 
     With a load the general path runs one SLSQP problem per pose and extreme (tens of milliseconds each);
     the exact path handles thousands of poses in milliseconds.
@@ -787,23 +836,25 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     sub_space = PreloadSpace(sp.kind, sp.basis[valid], sp.particular[valid], f)
     hessians = actuated_hessians(sub) if geometric else None
     if use_exact:
-        u_min, u_max = _exact(sub, sub_space)
+        u_min, u_max, gap_max = _exact(sub, sub_space, tol)
         feas = np.ones(sub.n_poses, dtype=bool)
         # zero preload, zero co-contraction: every spring undeflected (no spring inverse needed)
         minimum = _unloaded_minimum(mech, sub, d)
+        minimum = replace(minimum, bound=minimum.lndet, gap=np.zeros(sub.n_poses))
         # the maximum co-contracts every VIA fully (lam = 1: both springs at gamma_max)
         maximum = _extreme(mech, sub, sub_space, u_max, np.ones((sub.n_poses, nv)), hessians)
+        maximum = replace(maximum, bound=maximum.lndet + gap_max, gap=gap_max)
+        cert = gap_max <= tol * (1.0 + 1e-6)
     else:
-        rng = np.random.default_rng(seed)
-        feas, res = _general(sub, sub_space, hessians, int(starts), rng, progress)
-        minimum, maximum = (
-            _extreme(mech, sub, sub_space, np.where(feas[:, None], u, 0.0), np.where(feas[:, None], lam, 0.5),
-                     hessians)
-            for u, lam in (res["min"], res["max"]))
+        feas, res, cert = _certified(sub, sub_space, hessians, tol, progress)
+        minimum, maximum = res["min"], res["max"]
     feasible = _expand(valid, feas)  # valid and feasible
     extremes = [_scatter(e, feasible, valid, N) for e in (minimum, maximum)]
+    certified = np.zeros(N, dtype=bool)
+    certified[valid] = cert
+    certified[~valid] = True  # nothing to optimise at a pose outside the workspace
     return StiffnessRange(config.x, config.solution, sp.kind, f, bool(geometric),
-                          "exact" if use_exact else "general", feasible, extremes[0], extremes[1])
+                          "exact" if use_exact else "general", feasible, extremes[0], extremes[1], certified)
 
 
 def _expand(valid, sub_values):
@@ -816,7 +867,7 @@ def _expand(valid, sub_values):
 def _scatter(e: StiffnessExtreme, keep, valid, N) -> StiffnessExtreme:
     """Place results of the valid subset into arrays over all N poses, NaN elsewhere."""
     fields = {}
-    for name in ("lndet", "K", "torque", "deflection", "preload", "residual_force"):
+    for name in ("lndet", "K", "torque", "deflection", "preload", "residual_force", "bound", "gap"):
         v = getattr(e, name)
         full = np.full((N,) + v.shape[1:], np.nan)
         full[valid] = v

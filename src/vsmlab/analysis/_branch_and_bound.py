@@ -1,0 +1,452 @@
+r"""A certified, batched branch and bound for the extremes of ``ln det K_x`` over the feasible preload set.
+
+At one pose the joint torques are ``tau = tau_0 + N u`` with ``u`` in ``R^d`` (``d <= 4``), and the feasible
+set is the polytope ``F = {u : |tau_j(u)| <= cap_j}``.  Every joint stiffness is a function of its own torque,
+``k_j = g_j(tau_j)`` (:mod:`vsmlab.analysis._joint_tables`; a VIA's free co-contraction is already optimised
+into ``g_j``), and
+
+.. math:: K_x(u) = A^T \operatorname{diag}(k(u)) A \;\Big(+ \sum_j \tau_j(u) H_j\Big), \qquad
+          f(u) = \ln\det K_x(u).
+
+The search keeps boxes of ``u`` for all poses in flat arrays (pose index, lower and upper corners), so that
+every level is a few NumPy passes over all boxes of all poses.  Per box:
+
+- the torque range is exact (``tau`` is affine in ``u``); a box that violates a torque bound everywhere holds
+  no feasible point and is dropped;
+- joint stiffness ranges come from the tables' enclosures;
+- *natural bounds*: without the geometric term ``det K = sum_{i<j} k_i k_j m_ij^2`` (Cauchy-Binet) is
+  non-decreasing in every ``k_j``, so it lies between its values at the lower and the upper stiffnesses; with
+  it, interval arithmetic on the entries of ``K`` bounds ``det K``, and tells boxes where ``K`` is surely
+  positive definite, surely not, or may be either;
+- *centred bounds*: ``f(u) = f(c) + grad f(xi) . (u - c)`` for some ``xi`` in the box (``c`` its centre), with
+  an interval enclosure of ``grad f`` over the box (the tables enclose ``g'`` too).  These shrink with the
+  square of the box near a stationary point, where natural bounds shrink only linearly;
+- the centre, when feasible, is a candidate: its value updates the pose's incumbent.
+
+A box is dropped once its bound cannot beat the incumbent by more than the tolerance; the others are halved
+along their widest side.  A pose stops when no box is left (its gap is then at most the tolerance) or when a
+level budget is reached; its *gap* is the largest bound left (or dropped within the tolerance) minus the
+incumbent, a certificate that the true extreme lies within it.
+
+With the geometric term ``K_x`` can be indefinite.  Extremes are taken over the positive definite part of
+``F``: the maximum ignores the rest; the minimum is ``-inf`` as soon as ``F`` holds both a positive definite
+and a not positive definite point (between them ``det K_x`` falls to 0 on positive definite matrices).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS"]
+
+#: Default tolerance of the certificate: the gap in ``ln det K_x`` at which a pose stops.
+DEFAULT_TOLERANCE = 1e-6
+#: Default budget of halvings per pose and preload dimension: every level halves one side of the surviving
+#: boxes, and 40 halvings take a side to 1e-12 of the torque range, below the tables' resolution.
+DEFAULT_LEVELS = 40
+#: Largest number of live boxes (over all poses of a batch); beyond it the poses are searched in chunks.
+_MAX_BOXES = 400_000
+_TRACE = None  # a list to append the live boxes of every level to (development aid)
+
+
+@dataclass(frozen=True)
+class BranchAndBoundResult:
+    """The certified extreme at every pose of a batch.
+
+    Attributes
+    ----------
+    value : ndarray, shape (N,)
+        The best ``ln det K_x`` found (the incumbent); NaN where no feasible point was found, ``-inf`` for
+        a minimum that is unbounded below (see the module docstring) or a maximum with no positive definite
+        ``K_x``.
+    u : ndarray, shape (N, d)
+        Its preload coordinates (NaN where infeasible).
+    bound : ndarray, shape (N,)
+        An upper bound of the true maximum, or a lower bound of the true minimum.
+    gap : ndarray, shape (N,)
+        ``|bound - value|`` (0 where both are ``-inf``); the true extreme lies within it.
+    feasible : ndarray of bool, shape (N,)
+        A feasible point was found.
+    certified : ndarray of bool, shape (N,)
+        The search finished within its budget: the gap is at most the tolerance, or the pose is proved
+        infeasible.
+    boxes : int
+        Boxes evaluated over the whole batch.
+    """
+
+    value: np.ndarray
+    u: np.ndarray
+    bound: np.ndarray
+    gap: np.ndarray
+    feasible: np.ndarray
+    certified: np.ndarray
+    boxes: int
+
+
+def _groups(tables):
+    """Columns of each distinct table: ``[(table, cols)]``."""
+    seen = {}
+    for j, t in enumerate(tables):
+        seen.setdefault(id(t), (t, []))[1].append(j)
+    return [(t, np.array(cols, dtype=np.intp)) for t, cols in seen.values()]
+
+
+def _stiffness(groups, shape, fn):
+    """Apply ``fn(table, cols)`` -> tuple of arrays (..., len(cols)) per group into full (..., p) arrays."""
+    outs = None
+    for table, cols in groups:
+        vals = fn(table, cols)
+        if outs is None:
+            outs = [np.empty(shape) for _ in vals]
+        for o, v in zip(outs, vals):
+            o[..., cols] = v
+    return outs
+
+
+def _imul(alo, ahi, blo, bhi):
+    """Interval product ``[alo, ahi] * [blo, bhi]``."""
+    p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
+    return np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)), np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
+
+
+def _isq(lo, hi):
+    """Interval square."""
+    a, b = lo * lo, hi * hi
+    return np.where((lo <= 0) & (hi >= 0), 0.0, np.minimum(a, b)), np.maximum(a, b)
+
+
+def _signed_sum(klo, khi, w):
+    """Range of ``sum_j k_j w_j`` for ``k_j`` in ``[klo_j, khi_j]`` and fixed signed weights ``w``."""
+    return (np.sum(np.where(w >= 0, klo, khi) * w, axis=-1), np.sum(np.where(w >= 0, khi, klo) * w, axis=-1))
+
+
+class _Problem:
+    """The data of one batch of poses, and the evaluation of boxes and points."""
+
+    def __init__(self, A, basis, tau0, caps, tables, hessians):
+        self.A = A
+        self.basis = basis
+        self.abs_basis = np.abs(basis)
+        self.tau0 = tau0
+        self.caps = caps
+        self.groups = _groups(tables)
+        self.N, self.p, self.d = basis.shape
+        a0, a1 = A[..., 0], A[..., 1]
+        self.w = (a0 * a0, a0 * a1, a1 * a1)  # (N, p) each: K entries per unit joint stiffness
+        self.pairs = [(i, j) for i in range(self.p) for j in range(i + 1, self.p)]
+        self.m2 = np.stack([(a0[:, i] * a1[:, j] - a0[:, j] * a1[:, i]) ** 2 for i, j in self.pairs], axis=-1) \
+            if self.pairs else np.zeros((self.N, 0))
+        self.geometric = hessians is not None
+        if self.geometric:
+            H = np.stack([hessians[..., 0, 0], hessians[..., 0, 1], hessians[..., 1, 1]], axis=-1)  # (N, p, 3)
+            self.G0 = np.einsum("np,npe->ne", tau0, H)  # (N, 3)
+            self.Gu = np.einsum("npa,npe->nae", basis, H)  # (N, d, 3)
+
+    # -- torques --------------------------------------------------------------------------------------
+    def torques(self, pose, c):
+        return self.tau0[pose] + np.einsum("bpa,ba->bp", self.basis[pose], c)
+
+    # -- points ---------------------------------------------------------------------------------------
+    def value(self, pose, u):
+        """``ln det K_x`` at points (clipped torques), whether they are feasible, and whether K is PD."""
+        tau = self.torques(pose, u)
+        feasible = np.all(np.abs(tau) <= self.caps, axis=-1)
+        tau_c = np.clip(tau, -self.caps, self.caps)
+        k = _stiffness(self.groups, tau.shape, lambda t, cols: (t.value_and_slope(tau_c[..., cols])[0],))[0]
+        return self._lndet(pose, k, u) + (feasible,)
+
+    def _entries(self, pose, k, u):
+        w0, w1, w2 = (x[pose] for x in self.w)
+        K = [np.sum(k * w0, axis=-1), np.sum(k * w1, axis=-1), np.sum(k * w2, axis=-1)]
+        if self.geometric:
+            G = self.G0[pose] + np.einsum("ba,bae->be", u, self.Gu[pose])
+            K = [K[0] + G[:, 0], K[1] + G[:, 1], K[2] + G[:, 2]]
+        return K
+
+    def _lndet(self, pose, k, u):
+        if not self.geometric:
+            D = self._det(pose, k, k)
+            with np.errstate(divide="ignore"):
+                return np.log(D), np.ones(D.shape, dtype=bool)
+        K11, K12, K22 = self._entries(pose, k, u)
+        det = K11 * K22 - K12 * K12
+        pd = (K11 > 0) & (det > 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(pd, np.log(np.where(pd, det, 1.0)), -np.inf), pd
+
+    def _det(self, pose, klo, khi):
+        """Cauchy-Binet ``sum_{i<j} k_i k_j m_ij^2`` with ``k_i`` from ``klo`` and ``k_j`` from ``khi``."""
+        m2 = self.m2[pose]
+        D = np.zeros(klo.shape[:-1])
+        for q, (i, j) in enumerate(self.pairs):
+            D = D + klo[..., i] * khi[..., j] * m2[..., q]
+        return D
+
+    # -- boxes ----------------------------------------------------------------------------------------
+    def boxes(self, pose, lo, hi):
+        """Bounds of ``f`` over boxes; see the module docstring.
+
+        Returns
+        -------
+        keep : ndarray of bool, shape (B,)
+            The box may hold a feasible point.
+        f_lo, f_hi : ndarray, shape (B,)
+            Bounds of ``f`` over the positive definite feasible points of the box (``-inf`` / ``-inf`` where
+            it has none; ``f_lo = -inf`` where it may hold both kinds).
+        centre : ndarray, shape (B, d)
+        f_c, feas_c, pd_c : ndarray, shape (B,)
+            The centre's value, feasibility and definiteness.
+        no_pd : ndarray of bool, shape (B,)
+            The box surely holds no positive definite point.
+        """
+        caps = self.caps
+        lo, hi = self.contract(pose, lo, hi)
+        c = 0.5 * (lo + hi)
+        r = 0.5 * (hi - lo)
+        tc = self.torques(pose, c)
+        tr = np.einsum("bpa,ba->bp", self.abs_basis[pose], r)
+        keep = ~np.any((tc - tr > caps * (1 + 1e-12)) | (tc + tr < -caps * (1 + 1e-12)), axis=-1) & np.all(lo <= hi, axis=-1)
+        clipped = (tc - tr < -caps) | (tc + tr > caps)
+        tl = np.maximum(tc - tr, -caps)
+        th = np.minimum(tc + tr, caps)
+        tcc = np.clip(tc, -caps, caps)
+        feas_c = np.all(np.abs(tc) <= caps, axis=-1)
+        shape = tc.shape
+
+        def per_table(t, cols):
+            klo, khi, slo, shi = t.bounds(tl[..., cols], th[..., cols], clipped[..., cols])
+            kc = t.value_and_slope(tcc[..., cols])[0]
+            return klo, khi, slo, shi, kc
+
+        klo, khi, slo, shi, kc = _stiffness(self.groups, shape, per_table)
+        klo = np.maximum(klo, 0.0)
+        f_c, pd_c = self._lndet(pose, kc, c)
+        basis = self.basis[pose]  # (B, p, d)
+        # d k_j / d u_a in [slo_j, shi_j] * N_ja
+        dk_lo, dk_hi = _imul(slo[..., None], shi[..., None], basis, basis)  # (B, p, d)
+        if not self.geometric:
+            D_lo = self._det(pose, klo, klo)
+            D_hi = self._det(pose, khi, khi)
+            # d D / d k_j = sum_{i != j} k_i m_ij^2
+            m2 = self.m2[pose]
+            E_lo = np.zeros(shape)
+            E_hi = np.zeros(shape)
+            for q, (i, j) in enumerate(self.pairs):
+                E_lo[:, i] += klo[:, j] * m2[:, q]
+                E_lo[:, j] += klo[:, i] * m2[:, q]
+                E_hi[:, i] += khi[:, j] * m2[:, q]
+                E_hi[:, j] += khi[:, i] * m2[:, q]
+            g_lo, g_hi = _imul(E_lo[..., None], E_hi[..., None], dk_lo, dk_hi)
+            g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)  # d D / d u, (B, d)
+            with np.errstate(divide="ignore"):
+                inv_lo, inv_hi = 1.0 / D_hi, 1.0 / D_lo
+                f_lo, f_hi = np.log(D_lo), np.log(D_hi)
+            g_lo, g_hi = _imul(g_lo, g_hi, inv_lo[:, None], inv_hi[:, None])
+            certain_pd = np.ones(shape[0], dtype=bool)
+            no_pd = np.zeros(shape[0], dtype=bool)
+        else:
+            w0, w1, w2 = (x[pose] for x in self.w)
+            Gc = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
+            Gr = np.einsum("ba,bae->be", r, np.abs(self.Gu[pose]))
+            K11 = np.sum(klo * w0, axis=-1) + Gc[:, 0] - Gr[:, 0], np.sum(khi * w0, axis=-1) + Gc[:, 0] + Gr[:, 0]
+            K22 = np.sum(klo * w2, axis=-1) + Gc[:, 2] - Gr[:, 2], np.sum(khi * w2, axis=-1) + Gc[:, 2] + Gr[:, 2]
+            k12 = _signed_sum(klo, khi, w1)
+            K12 = k12[0] + Gc[:, 1] - Gr[:, 1], k12[1] + Gc[:, 1] + Gr[:, 1]
+            P = _imul(*K11, *K22)
+            S = _isq(*K12)
+            det_lo, det_hi = P[0] - S[1], P[1] - S[0]
+            certain_pd = (K11[0] > 0) & (det_lo > 0)
+            no_pd = (K11[1] <= 0) | (K22[1] <= 0) | (det_hi <= 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                f_hi = np.where(no_pd, -np.inf, np.log(np.maximum(det_hi, 0.0)))
+                f_lo = np.where(certain_pd, np.log(np.where(certain_pd, det_lo, 1.0)), -np.inf)
+            # d f / d u_a = (K22 M11 - 2 K12 M12 + K11 M22) / det on surely positive definite boxes
+            Gu = self.Gu[pose]  # (B, d, 3)
+            M = []
+            for e, w in enumerate((w0, w1, w2)):
+                m_lo, m_hi = _imul(dk_lo, dk_hi, w[..., None], w[..., None])
+                M.append((m_lo.sum(axis=1) + Gu[..., e], m_hi.sum(axis=1) + Gu[..., e]))
+            t1 = _imul(K22[0][:, None], K22[1][:, None], *M[0])
+            t2 = _imul(K12[0][:, None], K12[1][:, None], *M[1])
+            t3 = _imul(K11[0][:, None], K11[1][:, None], *M[2])
+            num_lo, num_hi = t1[0] - 2 * t2[1] + t3[0], t1[1] - 2 * t2[0] + t3[1]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv = np.where(certain_pd, 1.0 / np.where(certain_pd, det_hi, 1.0), 0.0), \
+                    np.where(certain_pd, 1.0 / np.where(certain_pd, det_lo, 1.0), 0.0)
+            g_lo, g_hi = _imul(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
+        slope = np.maximum(np.abs(g_lo), np.abs(g_hi))  # (B, d)
+        spread = np.sum(slope * r, axis=-1)
+        usable = certain_pd & np.isfinite(f_c) & np.all(np.isfinite(slope), axis=-1)
+        with np.errstate(invalid="ignore"):
+            f_hi = np.where(usable, np.minimum(f_hi, f_c + spread), f_hi)
+            f_lo = np.where(usable, np.maximum(f_lo, f_c - spread), f_lo)
+        return keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi
+
+    def contract(self, pose, lo, hi):
+        """Shrink boxes towards their feasible part: each torque bound ``|tau_j| <= cap_j`` limits each
+        coordinate given the ranges of the others (one pass, valid for every feasible point of the box).
+
+        Returns
+        -------
+        lo, hi : ndarray, shape (B, d)
+            ``lo > hi`` somewhere where the box holds no feasible point.
+        """
+        Nb = self.basis[pose]  # (B, p, d)
+        c = 0.5 * (lo + hi)
+        r = 0.5 * (hi - lo)
+        tc = self.torques(pose, c)
+        tr = np.einsum("bpa,ba->bp", self.abs_basis[pose], r)
+        # the range of tau_j without coordinate a: [tc - tr + |N_ja| r_a - N_ja c_a, ... ]
+        own_c = Nb * c[:, None, :]
+        own_r = np.abs(Nb) * r[:, None, :]
+        rest_lo = (tc - tr)[..., None] + own_r - own_c
+        rest_hi = (tc + tr)[..., None] - own_r - own_c
+        caps = self.caps[None, :, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a = (-caps - rest_hi) / Nb  # N_ja u_a >= -cap - rest_hi
+            b = (caps - rest_lo) / Nb  # N_ja u_a <= cap - rest_lo
+        pos = Nb > 0
+        neg = Nb < 0
+        new_lo = np.max(np.where(pos, a, np.where(neg, b, -np.inf)), axis=1)
+        new_hi = np.min(np.where(pos, b, np.where(neg, a, np.inf)), axis=1)
+        return np.maximum(lo, new_lo), np.minimum(hi, new_hi)
+
+
+def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None, tol: float = DEFAULT_TOLERANCE,
+                     levels: int | None = None, max_boxes: int = _MAX_BOXES) -> BranchAndBoundResult:
+    """The certified maximum or minimum of ``ln det K_x`` over the feasible preload set at every pose.
+
+    Parameters
+    ----------
+    A : ndarray, shape (N, p, 2)
+        ``d q_a / d x`` at valid poses.
+    basis : ndarray, shape (N, p, d)
+        Preload basis ``N``, ``1 <= d``.
+    tau0 : ndarray, shape (N, p)
+        Particular torques.
+    caps : ndarray, shape (p,)
+        Torque capacity of every joint.
+    tables : list of EvenFunctionTable, length p
+        Joint stiffness of every joint as a function of its torque (for this sense).
+    sense : {"max", "min"}
+    hessians : ndarray, shape (N, p, 2, 2), optional
+        The Hessians ``H_j`` of the geometric term, when it is included.
+    tol : float, optional
+        Gap in ``ln det`` at which a pose stops (default :data:`DEFAULT_TOLERANCE`).
+    levels : int, optional
+        Halvings per pose (default :data:`DEFAULT_LEVELS` times ``d``).
+    max_boxes : int, optional
+        Live boxes per batch; more poses are searched in chunks.
+
+    Returns
+    -------
+    BranchAndBoundResult
+    """
+    N, p, d = basis.shape
+    if N == 0:
+        e = np.zeros(0)
+        return BranchAndBoundResult(e, np.zeros((0, d)), e, e, e.astype(bool), e.astype(bool), 0)
+    # a few hundred boxes per pose at the widest level: chunks keep the live boxes below max_boxes
+    chunk = max(1, int(max_boxes // (64 * 2 ** d)))
+    if N > chunk:
+        parts = [branch_and_bound(A[i:i + chunk], basis[i:i + chunk], tau0[i:i + chunk], caps, tables, sense=sense,
+                                  hessians=None if hessians is None else hessians[i:i + chunk], tol=tol,
+                                  levels=levels, max_boxes=max_boxes) for i in range(0, N, chunk)]
+        return BranchAndBoundResult(*(np.concatenate([getattr(r, f) for r in parts]) for f in
+                                      ("value", "u", "bound", "gap", "feasible", "certified")),
+                                    sum(r.boxes for r in parts))
+    prob = _Problem(A, basis, tau0, caps, tables, hessians)
+    sign = 1.0 if sense == "max" else -1.0
+    levels = DEFAULT_LEVELS * d if levels is None else int(levels)
+    # the initial box: u = P (tau - tau0) with P = N^+, for tau in the torque box |tau| <= caps
+    NtN = np.einsum("npa,npb->nab", basis, basis)
+    P = np.linalg.solve(NtN, np.swapaxes(basis, 1, 2))  # (N, d, p)
+    centre = -np.einsum("nap,np->na", P, tau0)
+    half = np.einsum("nap,p->na", np.abs(P), caps) * (1.0 + 1e-12)
+    pose = np.arange(N)
+    lo, hi = centre - half, centre + half
+    scale = np.max(half, axis=1)  # for the split rule: widths relative to the initial box
+
+    best = np.full(N, -np.inf)  # incumbent score (sign * f)
+    best_u = np.full((N, d), np.nan)
+    found = np.zeros(N, dtype=bool)
+    found_pd = np.zeros(N, dtype=bool)
+    found_nonpd = np.zeros(N, dtype=bool)
+    settled = np.full(N, -np.inf)  # largest optimistic score of boxes dropped within the tolerance
+    evaluated = 0
+    for level in range(levels + 1):
+        if pose.size == 0:
+            break
+        evaluated += pose.size
+        if _TRACE is not None:
+            _TRACE.append(pose.size)
+        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi = prob.boxes(pose, lo, hi)
+        # candidates: feasible centres
+        fc_ok = feas_c & keep
+        found_any = np.zeros(N, dtype=bool)
+        found_any[pose[fc_ok]] = True
+        found |= found_any
+        np.logical_or.at(found_pd, pose[fc_ok & pd_c], True)
+        np.logical_or.at(found_nonpd, pose[fc_ok & ~pd_c], True)
+        score = np.where(fc_ok & pd_c, sign * f_c, -np.inf)
+        upd = np.full(N, -np.inf)
+        np.maximum.at(upd, pose, score)
+        better = upd > best
+        if np.any(better):
+            # the box of the best new score of each improved pose
+            order = np.lexsort((-score, pose))
+            first = order[np.r_[True, pose[order][1:] != pose[order][:-1]]]
+            win = first[better[pose[first]]]
+            best[pose[win]] = score[win]
+            best_u[pose[win]] = c[win]
+        # optimistic score of each box over its positive definite feasible points
+        opt = f_hi if sign > 0 else -f_lo
+        if prob.geometric and sign < 0:
+            opt = np.where(no_pd, -np.inf, opt)  # no positive definite point: nothing to minimise there
+        # +inf stays: a box that may hold both definite and indefinite K_x is searched on (minimum)
+        alive = keep & ~np.isnan(opt) & (opt > -np.inf)
+        if prob.geometric and sign < 0:
+            done = found_pd & found_nonpd  # the minimum is -inf, certified
+            alive &= ~done[pose]
+        # a box that cannot beat the incumbent by more than tol is settled
+        small = alive & (opt <= best[pose] + tol)
+        np.maximum.at(settled, pose[small], opt[small])
+        alive &= ~small
+        if level == levels or not np.any(alive):
+            pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
+            break
+        pose, lo, hi = pose[alive], lo[alive], hi[alive]
+        # split along the widest side (relative to the initial box)
+        width = (hi - lo) / scale[pose][:, None]
+        axis = np.argmax(width, axis=1)
+        rows = np.arange(pose.size)
+        mid = 0.5 * (lo[rows, axis] + hi[rows, axis])
+        lo2, hi2 = lo.copy(), hi.copy()
+        hi[rows, axis] = mid
+        lo2[rows, axis] = mid
+        pose = np.concatenate([pose, pose])
+        lo = np.concatenate([lo, lo2])
+        hi = np.concatenate([hi, hi2])
+    else:  # pragma: no cover - the loop always breaks
+        opt_left = np.zeros(0)
+    remaining = np.full(N, -np.inf)
+    np.maximum.at(remaining, pose, opt_left)
+    open_ = np.zeros(N, dtype=bool)
+    open_[pose] = True
+    bound_score = np.maximum(np.maximum(settled, remaining), best)
+    value = sign * best
+    bound = sign * bound_score
+    if prob.geometric and sign < 0:
+        unbounded = found_pd & found_nonpd
+        value = np.where(unbounded, -np.inf, value)
+        bound = np.where(unbounded, -np.inf, bound)
+        open_ &= ~unbounded
+    feasible = found
+    value = np.where(feasible, value, np.nan)
+    with np.errstate(invalid="ignore"):
+        gap = np.where(feasible, np.abs(bound - value), np.nan)
+    gap = np.where(np.isinf(value) & np.isinf(bound), 0.0, gap)
+    certified = ~open_ & (feasible | ~open_)
+    return BranchAndBoundResult(value, best_u, bound, gap, feasible, certified, evaluated)

@@ -1,0 +1,399 @@
+r"""Joint stiffness as a function of joint torque, tabulated with enclosures for certified bounds.
+
+The certified optimiser (:mod:`vsmlab.analysis._branch_and_bound`) needs, for every actuated joint, its
+stiffness ``g(tau)`` as a function of the net joint torque, its slope ``g'(tau)``, and *enclosures*: for any
+torque interval, a lower and an upper bound of ``g`` and of ``g'`` over it.  Spring laws are odd, so every
+``g`` here is even in ``tau``; a table covers ``t = |tau|`` in ``[0, cap]``:
+
+- an SEA: ``g = kappa(t) = s'(s^{-1}(t))``, ``cap = s(gamma_max)``;
+- a VIA, whose co-contraction is free: the largest and the smallest stiffness that it can have while holding
+  net torque ``t`` with both springs within ``gamma_max``,
+
+  .. math:: g_{\max}(t) = \max_{t_1} \kappa(t_1) + \kappa(t_1 - t), \qquad
+            g_{\min}(t) = \min_{t_1} \kappa(t_1) + \kappa(t_1 - t), \qquad |t_1|, |t_1 - t| \le s(\gamma_{max}),
+
+  ``cap = 2 s(gamma_max)``.  ``det K_x`` is non-decreasing in every joint stiffness (and so is it on positive
+  definite ``K_x`` with the geometric term), so the maximum of ``ln det K_x`` takes ``g_max`` and the minimum
+  ``g_min``: the co-contraction leaves the search.
+
+Node values and slopes are exact (spring inverses by Newton).  A cell's enclosure is the range of its two
+node values widened by a bound of how far the function can leave the chord between them,
+``h max|g''| / 8`` per unit slope change; ``|g''|`` is estimated from the slope changes of the cell and its
+neighbours with a factor 2 of safety, and every enclosure is checked at build time against exact values at
+four points inside every cell (widened further where one falls outside).  Queries over a torque interval take
+the minimum and maximum over the cells it covers, in O(1) with sparse tables.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import VIA
+
+__all__ = ["EvenFunctionTable", "joint_tables", "TABLE_CELLS"]
+
+#: Cells of every table on ``[0, cap]``.  With 4096 cells the enclosures of the paper's law are about
+#: 1e-7 wide (relative), far inside the optimiser's default tolerance of 1e-6 in ``ln det``.
+TABLE_CELLS = 4096
+#: Check points inside every cell when a table is built (exact evaluations).
+_CHECKS = 4
+#: Samples of the co-contraction ``t_1`` per torque node for a VIA law that is not stiffening.
+_VIA_SAMPLES = 513
+#: Cells of a VIA table found by sampling (each node costs a sample of the co-contraction).
+_VIA_CELLS = 1024
+
+
+class EvenFunctionTable:
+    """An even function ``g(tau)`` tabulated on ``|tau|`` in ``[0, cap]``, with value and slope enclosures.
+
+    Parameters
+    ----------
+    cap : float
+        Largest ``|tau|`` of the table (torques beyond are clipped to it).
+    values : ndarray, shape (M + 1,)
+        ``g`` at the nodes ``t_i = i cap / M``.
+    slopes : ndarray, shape (M + 1,)
+        ``g'`` at the nodes (derivative with respect to ``t = |tau|``).
+    exact : callable, optional
+        ``exact(t) -> (g, g')`` for arrays of ``t`` in ``[0, cap]``: used to check the enclosures at
+        :data:`_CHECKS` points inside every cell when the table is built.
+    slack : ndarray, shape (M + 1,), optional
+        How far the true function may lie beyond the node values (for values found by sampling): the value
+        enclosures are widened by it.
+    """
+
+    def __init__(self, cap: float, values, slopes, exact=None, slack=None):
+        self.cap = float(cap)
+        g = np.asarray(values, dtype=float)
+        dg = np.asarray(slopes, dtype=float)
+        M = g.size - 1
+        self.cells = M
+        self.h = self.cap / M
+        self._g, self._dg = g, dg
+        jump = np.abs(np.diff(dg))  # slope change over each cell, (M,)
+        near = np.maximum(jump, np.maximum(np.r_[jump[1:], 0.0], np.r_[0.0, jump[:-1]]))
+        # a function whose slope changes by J over a cell of width h leaves its chord by at most h J / 8 when
+        # g'' is constant; 2 near (the largest change of the cell and its neighbours) allows g'' to vary
+        wid_g = 2.0 * self.h * near / 8.0
+        wid_dg = 2.0 * near / 2.0
+        # a bound of |g''| on the smooth pieces of each cell, for slope bounds of intervals below a cell
+        m2 = 2.0 * near / self.h
+        cell_slack = np.zeros(M)
+        if slack is not None:
+            slack = np.asarray(slack, dtype=float)
+            cell_slack = np.maximum(slack[:-1], slack[1:])
+            wid_g = wid_g + cell_slack
+        lo_g = np.minimum(g[:-1], g[1:]) - wid_g
+        hi_g = np.maximum(g[:-1], g[1:]) + wid_g
+        lo_dg = np.minimum(dg[:-1], dg[1:]) - wid_dg
+        hi_dg = np.maximum(dg[:-1], dg[1:]) + wid_dg
+        herr = np.zeros(M)
+        dherr = np.zeros(M)
+        if exact is not None:
+            frac = (np.arange(1, _CHECKS + 1) / (_CHECKS + 1.0))
+            t = (np.arange(M)[:, None] + frac[None, :]) * self.h
+            ge, dge = exact(np.minimum(t, self.cap))
+            ge, dge = np.asarray(ge), np.asarray(dge)
+            # where a check point falls outside, widen that cell's enclosure to twice the excess
+            lo_g = np.minimum(lo_g, np.min(ge, axis=1) - np.maximum(0.0, lo_g - np.min(ge, axis=1)))
+            hi_g = np.maximum(hi_g, np.max(ge, axis=1) + np.maximum(0.0, np.max(ge, axis=1) - hi_g))
+            lo_dg = np.minimum(lo_dg, np.min(dge, axis=1) - np.maximum(0.0, lo_dg - np.min(dge, axis=1)))
+            hi_dg = np.maximum(hi_dg, np.max(dge, axis=1) + np.maximum(0.0, np.max(dge, axis=1) - hi_dg))
+            # the Hermite interpolant's error inside each cell, from the same points (twice the largest seen)
+            gi, dgi = self.value_and_slope(t)
+            herr = 2.0 * np.max(np.abs(gi - ge), axis=1)
+            dherr = 2.0 * np.max(np.abs(dgi - dge), axis=1)
+            # |g''| seen between the check points (and the nodes), doubled
+            tt = np.concatenate([np.arange(M)[:, None] * self.h, t, (np.arange(M)[:, None] + 1) * self.h], axis=1)
+            dd = np.concatenate([dg[:-1, None], dge, dg[1:, None]], axis=1)
+            m2 = np.maximum(m2, 2.0 * np.max(np.abs(np.diff(dd, axis=1)) / np.diff(tt, axis=1), axis=1))
+        # plus round-off of the interpolation formula itself
+        self._herr = herr + cell_slack + 1e-13 * np.maximum(np.abs(g[:-1]), np.abs(g[1:]))
+        self._dherr = dherr + 1e-13 * np.maximum(np.abs(dg[:-1]), np.abs(dg[1:])) + 1e-13 * np.max(np.abs(dg))
+        self._tables = tuple(_sparse(a, fn) for a, fn in ((lo_g, np.minimum), (hi_g, np.maximum),
+                                                            (lo_dg, np.minimum), (hi_dg, np.maximum),
+                                                            (self._herr, np.maximum), (m2, np.maximum),
+                                                            (self._dherr, np.maximum)))
+        self._log2 = np.zeros(M + 1, dtype=np.intp)
+        self._log2[2:] = np.floor(np.log2(np.arange(2, M + 1))).astype(np.intp)
+        self.max_width = float(np.max(hi_g - lo_g))
+
+    # -- values -------------------------------------------------------------------------------------
+    def value_and_slope(self, tau):
+        """``g(tau)`` and ``dg/dtau`` by cubic Hermite interpolation between the exact nodes.
+
+        Parameters
+        ----------
+        tau : ndarray, shape (...)
+            Signed torques; ``|tau|`` beyond ``cap`` is clipped.
+
+        Returns
+        -------
+        g, dg : ndarray, shape (...)
+            ``dg`` is with respect to the signed ``tau`` (odd).
+        """
+        t = np.minimum(np.abs(tau), self.cap) / self.h
+        i = np.minimum(np.floor(t), self.cells - 1).astype(np.intp)
+        x = t - i
+        g0, g1 = self._g[i], self._g[i + 1]
+        m0, m1 = self._dg[i] * self.h, self._dg[i + 1] * self.h
+        x2 = x * x
+        x3 = x2 * x
+        g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+        dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1)
+        return g, dg / self.h * np.sign(tau)
+
+    # -- enclosures ---------------------------------------------------------------------------------
+    def _query(self, which: int, a, b):
+        """Min (tables 0, 2) or max (1, 3, 4) of a cell table over the cells covering ``[a, b]``, ``0 <= a <= b``."""
+        ia = np.minimum((a / self.h).astype(np.intp), self.cells - 1)
+        ib = np.minimum((b / self.h).astype(np.intp), self.cells - 1)
+        level = self._log2[ib - ia + 1]
+        table = self._tables[which]
+        x, y = table[level, ia], table[level, ib - (1 << level) + 1]
+        return np.minimum(x, y) if which in (0, 2) else np.maximum(x, y)
+
+    def slope_spread(self, lo, hi):
+        """Width of an enclosure of ``dg/dtau`` over signed intervals ``[lo, hi]`` (cells' ranges only)."""
+        lo = np.clip(lo, -self.cap, self.cap)
+        hi = np.clip(hi, -self.cap, self.cap)
+        cross = (lo <= 0) & (hi >= 0)
+        a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+        b = np.maximum(np.abs(lo), np.abs(hi))
+        s_lo, s_hi = self._query(2, a, b), self._query(3, a, b)
+        # across 0 the signed slope spans [-max, max] of both sides
+        return np.where(cross, 2.0 * np.maximum(np.abs(s_lo), np.abs(s_hi)), s_hi - s_lo)
+
+    def _slope_range(self, a, b, ga_slope, gb_slope):
+        """Enclosure of ``g'`` over ``[a, b]`` (``0 <= a <= b``): cells' ranges, tightened below a cell's width by
+        the interpolated slopes at the ends and the pieces' curvature bound."""
+        spread = self._query(5, a, b) * (b - a) + self._query(6, a, b)
+        lo = np.maximum(self._query(2, a, b), np.minimum(ga_slope, gb_slope) - spread)
+        hi = np.minimum(self._query(3, a, b), np.maximum(ga_slope, gb_slope) + spread)
+        return lo, hi
+
+    def bounds(self, lo, hi, clipped=None):
+        """Enclosures of ``g`` and of ``dg/dtau`` over signed torque intervals ``[lo, hi]``.
+
+        Values: the tighter of the cells' ranges over ``|tau|`` and the chord bound from the interpolated
+        values at the interval's ends, ``[min(g_a, g_b) - delta, max(g_a, g_b) + delta]`` with
+        ``delta = (b - a) (g'_max - g'_min) / 4`` (a function whose slope stays within ``[g'_min, g'_max]``
+        leaves its chord by at most that) plus the interpolation error; the second keeps shrinking below a
+        cell's width.  Slopes: likewise from the ends' slopes and a bound of ``|g''|`` on each cell.
+
+        Parameters
+        ----------
+        lo, hi : ndarray, shape (...)
+            ``lo <= hi``; clipped to ``[-cap, cap]``.
+        clipped : ndarray of bool, shape (...), optional
+            Where the unclipped interval reached beyond ``cap``: the clipped function is flat there, so 0 is
+            added to the slope enclosure.
+
+        Returns
+        -------
+        glo, ghi, dlo, dhi : ndarray, shape (...)
+        """
+        lo = np.clip(lo, -self.cap, self.cap)
+        hi = np.clip(hi, -self.cap, self.cap)
+        cross = (lo <= 0) & (hi >= 0)
+        a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+        b = np.maximum(np.abs(lo), np.abs(hi))
+        ga, sa = self.value_and_slope(a)
+        gb, sb = self.value_and_slope(b)
+        # slopes with respect to t = |tau| over [a, b]
+        s_lo, s_hi = self._slope_range(a, b, sa, sb)
+        delta = 0.25 * (b - a) * (s_hi - s_lo) + self._query(4, a, b)
+        glo = np.maximum(self._query(0, a, b), np.minimum(ga, gb) - delta)
+        ghi = np.minimum(self._query(1, a, b), np.maximum(ga, gb) + delta)
+        # d g / d tau = sign(tau) g'(|tau|): the enclosure over [a, b] maps to the positive or negative side
+        pos = lo >= 0
+        neg = hi <= 0
+        # an interval across 0 covers [0, -lo] on the left and [0, hi] on the right: the union of both signs
+        # of g' over [0, b] is within [-max|g'|, max|g'|]; use the enclosure over [0, b] for both
+        dlo = np.where(pos, s_lo, np.where(neg, -s_hi, np.minimum(-s_hi, s_lo)))
+        dhi = np.where(pos, s_hi, np.where(neg, -s_lo, np.maximum(s_hi, -s_lo)))
+        if clipped is not None:
+            dlo = np.where(clipped, np.minimum(dlo, 0.0), dlo)
+            dhi = np.where(clipped, np.maximum(dhi, 0.0), dhi)
+        return glo, ghi, dlo, dhi
+
+
+def _sparse(values, fn):
+    """Sparse table for range-min (``fn = np.minimum``) or range-max queries, shape (levels, M)."""
+    M = values.size
+    levels = [values]
+    step = 1
+    while 2 * step <= M:
+        prev = levels[-1]
+        nxt = prev.copy()
+        nxt[:M - step] = fn(prev[:M - step], prev[step:])
+        levels.append(nxt)
+        step *= 2
+    return np.stack(levels)
+
+
+# --------------------------------------------------------------------------------------------------
+# builders
+# --------------------------------------------------------------------------------------------------
+def _kappa_exact(spring):
+    """``t -> (kappa(t), kappa'(t))`` with exact spring inverses, for ``0 <= t <= s(gamma_max)``."""
+
+    def exact(t):
+        gamma = spring.inverse(np.asarray(t, dtype=float), clip=True)
+        k = spring.stiffness(gamma)
+        return k, spring.curvature(gamma) / k
+
+    return exact
+
+
+def _sea_table(spring, cells):
+    cap = spring.torque_max
+    exact = _kappa_exact(spring)
+    t = np.linspace(0.0, cap, cells + 1)
+    g, dg = exact(t)
+    return EvenFunctionTable(cap, g, dg, exact)
+
+
+def via_optimum(kappa_table, tau, sense: str):
+    """The largest or smallest stiffness of a VIA holding net torque ``tau``, and the first spring's torque.
+
+    The first spring's torque ``t_1`` ranges over ``[|tau| - T, T]`` (both springs within ``gamma_max``);
+    the sum ``kappa(t_1) + kappa(t_1 - |tau|)`` is sampled at :data:`_VIA_SAMPLES` points and the best sample
+    refined by golden sections.  (No closed form holds in general: for the paper's law ``kappa`` is concave
+    near ``T``, so near ``|tau| = 2T`` the largest sum is inside the interval, not at an end.)
+
+    Parameters
+    ----------
+    kappa_table : EvenFunctionTable
+        ``kappa`` of the VIA's spring law.
+    tau : ndarray, shape (n,)
+        Net joint torques, ``|tau| <= 2 T``.
+    sense : {"max", "min"}
+
+    Returns
+    -------
+    g : ndarray, shape (n,)
+        The stiffness (achievable: it is the sum at ``t_1``).
+    t1 : ndarray, shape (n,)
+        The first spring's torque for ``tau >= 0``; for ``tau < 0`` the mirror ``-t1`` holds ``-tau``.
+    seg_bound : ndarray, shape (n,)
+        A bound that no ``t_1`` passes: the least (``min``) or largest (``max``) chord bound over the sample
+        intervals.
+    """
+    T = kappa_table.cap
+    t = np.minimum(np.abs(np.asarray(tau, dtype=float)), 2.0 * T)
+    sign = 1.0 if sense == "min" else -1.0
+    s = np.linspace(0.0, 1.0, _VIA_SAMPLES)
+    t1 = (t[:, None] - T) + s[None, :] * (2.0 * T - t)[:, None]
+    rows = np.arange(t.size)
+
+    def total(x, shift):
+        return kappa_table.value_and_slope(x)[0] + kappa_table.value_and_slope(x - shift)[0]
+
+    h = total(t1, t[:, None])
+    a1, b1 = t1[:, :-1], t1[:, 1:]
+    delta = 0.25 * (b1 - a1) * (kappa_table.slope_spread(a1, b1) + kappa_table.slope_spread(a1 - t[:, None],
+                                                                                              b1 - t[:, None]))
+    if sign > 0:
+        seg = np.min(np.minimum(h[:, :-1], h[:, 1:]) - delta, axis=1)
+    else:
+        seg = np.max(np.maximum(h[:, :-1], h[:, 1:]) + delta, axis=1)
+    j = np.argmin(sign * h, axis=1)
+    a = t1[rows, np.maximum(j - 1, 0)]
+    b = t1[rows, np.minimum(j + 1, _VIA_SAMPLES - 1)]
+    ratio = 0.5 * (np.sqrt(5.0) - 1.0)
+    for _ in range(40):  # golden sections: 40 shrink the bracket by 1e-8
+        c = b - ratio * (b - a)
+        e = a + ratio * (b - a)
+        left = sign * total(c, t) < sign * total(e, t)
+        b = np.where(left, e, b)
+        a = np.where(left, a, c)
+    x = 0.5 * (a + b)
+    g = total(x, t)
+    better = sign * g < sign * h[rows, j]
+    return np.where(better, g, h[rows, j]), np.where(better, x, t1[rows, j]), seg
+
+
+def _via_tables(spring, cells, kappa_table):
+    """The ``g_max`` and ``g_min`` tables of a VIA with law ``spring`` (see :func:`via_optimum`).
+
+    Node values are achievable optima; the enclosures are widened by the slack between a node's value and
+    the chord bound over all sample intervals, and checked at points inside every cell against
+    :func:`via_optimum` itself (the optimum can switch between an end and the inside of the interval, a
+    kink the interpolation does not follow).
+    """
+    T = spring.torque_max
+    cap = 2.0 * T
+    t = np.linspace(0.0, cap, min(cells, _VIA_CELLS) + 1)
+    out = []
+    for sense in ("max", "min"):
+        g, t1, seg = via_optimum(kappa_table, t, sense)
+        slack = np.abs(seg - g)
+        # the optimal value moves with t by the partial derivative (envelope theorem): -kappa'(t_1 - t)
+        slope = -kappa_table.value_and_slope(t1 - t)[1]
+
+        def exact(tt, sense=sense):
+            tt = np.asarray(tt, dtype=float)
+            gg, x, _ = via_optimum(kappa_table, tt.ravel(), sense)
+            dd = -kappa_table.value_and_slope(x - tt.ravel())[1]
+            return gg.reshape(tt.shape), dd.reshape(tt.shape)
+
+        out.append(EvenFunctionTable(cap, g, slope, exact, slack=slack))
+    return out[0], out[1]
+
+
+def joint_tables(mech, cells: int = TABLE_CELLS):
+    """The stiffness tables of every actuated coordinate of a mechanism, for the maximum and the minimum.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    cells : int, optional
+        Cells per table (default :data:`TABLE_CELLS`).
+
+    Returns
+    -------
+    for_max, for_min : list of EvenFunctionTable, length p
+        One table per actuated coordinate (shared between coordinates with the same joint type and law);
+        an SEA has the same table in both lists.
+    caps : ndarray, shape (p,)
+        Torque capacity of every coordinate.
+    """
+    cache = _table_cache(mech)
+    key = ("tables", cells)
+    if key in cache:
+        return cache[key]
+    built = _LAW_TABLES.setdefault(cells, {})
+    for_max, for_min = [], []
+    for c in mech.actuated:
+        spring = c.joint.spring
+        sea_key = ("sea", spring)
+        if sea_key not in built:
+            built[sea_key] = _sea_table(spring, cells)
+        if isinstance(c.joint, VIA):
+            via_key = ("via", spring)
+            if via_key not in built:
+                built[via_key] = _via_tables(spring, cells, built[sea_key])
+            gmax, gmin = built[via_key]
+            for_max.append(gmax)
+            for_min.append(gmin)
+        else:
+            for_max.append(built[sea_key])
+            for_min.append(built[sea_key])
+    caps = np.array([c.joint.torque_capacity() for c in mech.actuated])
+    cache[key] = (for_max, for_min, caps)
+    return cache[key]
+
+
+#: Tables by spring law (laws are frozen dataclasses, equal by value): built once per process and law.
+_LAW_TABLES: dict = {}
+
+
+def _table_cache(mech) -> dict:
+    """A per-mechanism cache (mechanisms are frozen, so their tables never change)."""
+    cache = mech.__dict__.get("_joint_table_cache")
+    if cache is None:
+        cache = {}
+        object.__setattr__(mech, "_joint_table_cache", cache)
+    return cache
