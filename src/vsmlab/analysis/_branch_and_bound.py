@@ -48,7 +48,6 @@ DEFAULT_TOLERANCE = 1e-6
 DEFAULT_LEVELS = 40
 #: Largest number of live boxes (over all poses of a batch); beyond it the poses are searched in chunks.
 _MAX_BOXES = 400_000
-_TRACE = None  # a list to append the live boxes of every level to (development aid)
 
 
 @dataclass(frozen=True)
@@ -62,7 +61,8 @@ class BranchAndBoundResult:
         a minimum that is unbounded below (see the module docstring) or a maximum with no positive definite
         ``K_x``.
     u : ndarray, shape (N, d)
-        Its preload coordinates (NaN where infeasible).
+        Its preload coordinates (NaN where infeasible); for a minimum that is unbounded below, a feasible
+        point where ``K_x`` is not positive definite.
     bound : ndarray, shape (N,)
         An upper bound of the true maximum, or a lower bound of the true minimum.
     gap : ndarray, shape (N,)
@@ -154,7 +154,7 @@ class _Problem:
         tau = self.torques(pose, u)
         feasible = np.all(np.abs(tau) <= self.caps, axis=-1)
         tau_c = np.clip(tau, -self.caps, self.caps)
-        k = _stiffness(self.groups, tau.shape, lambda t, cols: (t.value_and_slope(tau_c[..., cols])[0],))[0]
+        k = _stiffness(self.groups, tau.shape, lambda t, cols: (t.point(tau_c[..., cols])[0],))[0]
         return self._lndet(pose, k, u) + (feasible,)
 
     def _entries(self, pose, k, u):
@@ -217,12 +217,14 @@ class _Problem:
 
         def per_table(t, cols):
             klo, khi, slo, shi = t.bounds(tl[..., cols], th[..., cols], clipped[..., cols])
-            kc = t.value_and_slope(tcc[..., cols])[0]
-            return klo, khi, slo, shi, kc
+            kc = t.point(tcc[..., cols])[0]
+            return klo, khi, slo, shi, kc, t.value_error(tcc[..., cols])
 
-        klo, khi, slo, shi, kc = _stiffness(self.groups, shape, per_table)
+        klo, khi, slo, shi, kc, kerr = _stiffness(self.groups, shape, per_table)
         klo = np.maximum(klo, 0.0)
         f_c, pd_c = self._lndet(pose, kc, c)
+        # the centre's value is interpolated: its enclosure (for the centred bounds) covers the tables' error
+        f_c_lo, f_c_hi = self._lndet(pose, np.maximum(kc - kerr, 0.0), c)[0], self._lndet(pose, kc + kerr, c)[0]
         basis = self.basis[pose]  # (B, p, d)
         # d k_j / d u_a in [slo_j, shi_j] * N_ja
         dk_lo, dk_hi = _imul(slo[..., None], shi[..., None], basis, basis)  # (B, p, d)
@@ -278,10 +280,10 @@ class _Problem:
             g_lo, g_hi = _imul(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
         slope = np.maximum(np.abs(g_lo), np.abs(g_hi))  # (B, d)
         spread = np.sum(slope * r, axis=-1)
-        usable = certain_pd & np.isfinite(f_c) & np.all(np.isfinite(slope), axis=-1)
+        usable = certain_pd & np.isfinite(f_c_lo) & np.isfinite(f_c_hi) & np.all(np.isfinite(slope), axis=-1)
         with np.errstate(invalid="ignore"):
-            f_hi = np.where(usable, np.minimum(f_hi, f_c + spread), f_hi)
-            f_lo = np.where(usable, np.maximum(f_lo, f_c - spread), f_lo)
+            f_hi = np.where(usable, np.minimum(f_hi, f_c_hi + spread), f_hi)
+            f_lo = np.where(usable, np.maximum(f_lo, f_c_lo - spread), f_lo)
         return keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi
 
     def contract(self, pose, lo, hi):
@@ -374,14 +376,15 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     found = np.zeros(N, dtype=bool)
     found_pd = np.zeros(N, dtype=bool)
     found_nonpd = np.zeros(N, dtype=bool)
+    nonpd_u = np.full((N, d), np.nan)  # a feasible point where K_x is not positive definite
     settled = np.full(N, -np.inf)  # largest optimistic score of boxes dropped within the tolerance
+    frozen = np.full(N, -np.inf)  # largest optimistic score of boxes left when a pose ran out of budget
+    is_frozen = np.zeros(N, dtype=bool)
     evaluated = 0
     for level in range(levels + 1):
         if pose.size == 0:
             break
         evaluated += pose.size
-        if _TRACE is not None:
-            _TRACE.append(pose.size)
         keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi = prob.boxes(pose, lo, hi)
         # candidates: feasible centres
         fc_ok = feas_c & keep
@@ -389,6 +392,8 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         found_any[pose[fc_ok]] = True
         found |= found_any
         np.logical_or.at(found_pd, pose[fc_ok & pd_c], True)
+        new_nonpd = fc_ok & ~pd_c & ~found_nonpd[pose]
+        nonpd_u[pose[new_nonpd]] = c[new_nonpd]
         np.logical_or.at(found_nonpd, pose[fc_ok & ~pd_c], True)
         score = np.where(fc_ok & pd_c, sign * f_c, -np.inf)
         upd = np.full(N, -np.inf)
@@ -417,7 +422,20 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         if level == levels or not np.any(alive):
             pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
             break
-        pose, lo, hi = pose[alive], lo[alive], hi[alive]
+        pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
+        if 2 * pose.size > max_boxes:
+            # budget: the poses with the most boxes stop here (their boxes' bounds stay in the certificate)
+            count = np.bincount(pose, minlength=N)
+            order = np.argsort(-count)
+            frozen_total = np.cumsum(count[order])
+            stop = order[: int(np.searchsorted(frozen_total, pose.size - max_boxes // 4)) + 1]
+            halt = np.isin(pose, stop)
+            np.maximum.at(frozen, pose[halt], opt[halt])
+            is_frozen[stop] = True
+            pose, lo, hi = pose[~halt], lo[~halt], hi[~halt]
+            if pose.size == 0:
+                opt_left = np.zeros(0)
+                break
         # split along the widest side (relative to the initial box)
         width = (hi - lo) / scale[pose][:, None]
         axis = np.argmax(width, axis=1)
@@ -435,11 +453,14 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     np.maximum.at(remaining, pose, opt_left)
     open_ = np.zeros(N, dtype=bool)
     open_[pose] = True
-    bound_score = np.maximum(np.maximum(settled, remaining), best)
+    open_ |= is_frozen
+    bound_score = np.maximum(np.maximum(np.maximum(settled, remaining), frozen), best)
     value = sign * best
     bound = sign * bound_score
     if prob.geometric and sign < 0:
         unbounded = found_pd & found_nonpd
+        # the minimum's witness is a feasible point whose K_x is not positive definite
+        best_u = np.where(unbounded[:, None], nonpd_u, best_u)
         value = np.where(unbounded, -np.inf, value)
         bound = np.where(unbounded, -np.inf, bound)
         open_ &= ~unbounded

@@ -35,8 +35,10 @@ __all__ = ["EvenFunctionTable", "joint_tables", "TABLE_CELLS"]
 #: Cells of every table on ``[0, cap]``.  With 4096 cells the enclosures of the paper's law are about
 #: 1e-7 wide (relative), far inside the optimiser's default tolerance of 1e-6 in ``ln det``.
 TABLE_CELLS = 4096
-#: Check points inside every cell when a table is built (exact evaluations).
-_CHECKS = 4
+#: Check points inside every cell when a table is built (exact evaluations): 16 for a spring's kappa, 4 for
+#: the sampled VIA tables (each of their evaluations samples the co-contraction).
+_CHECKS = 16
+_VIA_CHECKS = 4
 #: Samples of the co-contraction ``t_1`` per torque node for a VIA law that is not stiffening.
 _VIA_SAMPLES = 513
 #: Cells of a VIA table found by sampling (each node costs a sample of the co-contraction).
@@ -60,9 +62,16 @@ class EvenFunctionTable:
     slack : ndarray, shape (M + 1,), optional
         How far the true function may lie beyond the node values (for values found by sampling): the value
         enclosures are widened by it.
+    checks : int, optional
+        Check points per cell for ``exact``.
+    exact_points : bool, optional
+        Evaluate point values (:meth:`point`) with ``exact`` instead of the interpolant: no interpolation
+        error at the points the optimiser's bounds start from (a measured law's kinks make the interpolant's
+        error ~1e-7 there).
     """
 
-    def __init__(self, cap: float, values, slopes, exact=None, slack=None):
+    def __init__(self, cap: float, values, slopes, exact=None, slack=None, checks: int = _CHECKS,
+                 exact_points: bool = False):
         self.cap = float(cap)
         g = np.asarray(values, dtype=float)
         dg = np.asarray(slopes, dtype=float)
@@ -70,6 +79,7 @@ class EvenFunctionTable:
         self.cells = M
         self.h = self.cap / M
         self._g, self._dg = g, dg
+        self._exact = exact if exact_points else None
         jump = np.abs(np.diff(dg))  # slope change over each cell, (M,)
         near = np.maximum(jump, np.maximum(np.r_[jump[1:], 0.0], np.r_[0.0, jump[:-1]]))
         # a function whose slope changes by J over a cell of width h leaves its chord by at most h J / 8 when
@@ -90,7 +100,7 @@ class EvenFunctionTable:
         herr = np.zeros(M)
         dherr = np.zeros(M)
         if exact is not None:
-            frac = (np.arange(1, _CHECKS + 1) / (_CHECKS + 1.0))
+            frac = (np.arange(1, checks + 1) / (checks + 1.0))
             t = (np.arange(M)[:, None] + frac[None, :]) * self.h
             ge, dge = exact(np.minimum(t, self.cap))
             ge, dge = np.asarray(ge), np.asarray(dge)
@@ -101,13 +111,17 @@ class EvenFunctionTable:
             hi_dg = np.maximum(hi_dg, np.max(dge, axis=1) + np.maximum(0.0, np.max(dge, axis=1) - hi_dg))
             # the Hermite interpolant's error inside each cell, from the same points (twice the largest seen)
             gi, dgi = self.value_and_slope(t)
-            herr = 2.0 * np.max(np.abs(gi - ge), axis=1)
-            dherr = 2.0 * np.max(np.abs(dgi - dge), axis=1)
+            # 4 times the largest error seen: a measured law's kinks (PCHIP's s'' jumps at its knots) put the
+            # interpolation's largest error between check points
+            herr = 4.0 * np.max(np.abs(gi - ge), axis=1)
+            dherr = 4.0 * np.max(np.abs(dgi - dge), axis=1)
             # |g''| seen between the check points (and the nodes), doubled
             tt = np.concatenate([np.arange(M)[:, None] * self.h, t, (np.arange(M)[:, None] + 1) * self.h], axis=1)
             dd = np.concatenate([dg[:-1, None], dge, dg[1:, None]], axis=1)
             m2 = np.maximum(m2, 2.0 * np.max(np.abs(np.diff(dd, axis=1)) / np.diff(tt, axis=1), axis=1))
-        # plus round-off of the interpolation formula itself
+        if self._exact is not None:
+            herr = np.zeros(M)  # points are evaluated exactly
+        # plus round-off of the interpolation formula itself (and of the spring inverse, ~1e-13)
         self._herr = herr + cell_slack + 1e-13 * np.maximum(np.abs(g[:-1]), np.abs(g[1:]))
         self._dherr = dherr + 1e-13 * np.maximum(np.abs(dg[:-1]), np.abs(dg[1:])) + 1e-13 * np.max(np.abs(dg))
         self._tables = tuple(_sparse(a, fn) for a, fn in ((lo_g, np.minimum), (hi_g, np.maximum),
@@ -142,6 +156,20 @@ class EvenFunctionTable:
         g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
         dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1)
         return g, dg / self.h * np.sign(tau)
+
+    def point(self, tau):
+        """``g(tau)`` and ``dg/dtau`` at points, exactly where the table was built with ``exact_points``,
+        else :meth:`value_and_slope`; :meth:`value_error` bounds the error either way."""
+        if self._exact is None:
+            return self.value_and_slope(tau)
+        tau = np.asarray(tau, dtype=float)
+        g, dg = self._exact(np.minimum(np.abs(tau), self.cap))
+        return g, dg * np.sign(tau)
+
+    def value_error(self, tau):
+        """A bound of the error of :meth:`value_and_slope`'s value at ``tau``, shape of ``tau``."""
+        t = np.minimum(np.abs(tau), self.cap)
+        return self._query(4, t, t)
 
     # -- enclosures ---------------------------------------------------------------------------------
     def _query(self, which: int, a, b):
@@ -198,8 +226,8 @@ class EvenFunctionTable:
         cross = (lo <= 0) & (hi >= 0)
         a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
         b = np.maximum(np.abs(lo), np.abs(hi))
-        ga, sa = self.value_and_slope(a)
-        gb, sb = self.value_and_slope(b)
+        ga, sa = self.point(a)
+        gb, sb = self.point(b)
         # slopes with respect to t = |tau| over [a, b]
         s_lo, s_hi = self._slope_range(a, b, sa, sb)
         delta = 0.25 * (b - a) * (s_hi - s_lo) + self._query(4, a, b)
@@ -251,7 +279,7 @@ def _sea_table(spring, cells):
     exact = _kappa_exact(spring)
     t = np.linspace(0.0, cap, cells + 1)
     g, dg = exact(t)
-    return EvenFunctionTable(cap, g, dg, exact)
+    return EvenFunctionTable(cap, g, dg, exact, exact_points=True)
 
 
 def via_optimum(kappa_table, tau, sense: str):
@@ -291,13 +319,6 @@ def via_optimum(kappa_table, tau, sense: str):
         return kappa_table.value_and_slope(x)[0] + kappa_table.value_and_slope(x - shift)[0]
 
     h = total(t1, t[:, None])
-    a1, b1 = t1[:, :-1], t1[:, 1:]
-    delta = 0.25 * (b1 - a1) * (kappa_table.slope_spread(a1, b1) + kappa_table.slope_spread(a1 - t[:, None],
-                                                                                              b1 - t[:, None]))
-    if sign > 0:
-        seg = np.min(np.minimum(h[:, :-1], h[:, 1:]) - delta, axis=1)
-    else:
-        seg = np.max(np.maximum(h[:, :-1], h[:, 1:]) + delta, axis=1)
     j = np.argmin(sign * h, axis=1)
     a = t1[rows, np.maximum(j - 1, 0)]
     b = t1[rows, np.minimum(j + 1, _VIA_SAMPLES - 1)]
@@ -311,7 +332,66 @@ def via_optimum(kappa_table, tau, sense: str):
     x = 0.5 * (a + b)
     g = total(x, t)
     better = sign * g < sign * h[rows, j]
-    return np.where(better, g, h[rows, j]), np.where(better, x, t1[rows, j]), seg
+    g = np.where(better, g, h[rows, j])
+    x = np.where(better, x, t1[rows, j])
+    return g, x, _via_certificate(kappa_table, t, t1, h, g, sign)
+
+
+def _via_certificate(kappa_table, t, t1, h, g, sign):
+    """A bound that no co-contraction passes: the least chord bound of the sum over intervals of ``t_1``,
+    halving the intervals whose bound is not yet within 1e-12 (relative) of the best value ``g``.
+
+    Near a smooth optimum a chord bound falls short by about ``|h''| w^2 / 4`` on an interval of width ``w``,
+    so every halving gains a factor 4; the offending intervals are the few around the optimum.
+    """
+    n, S = h.shape
+    row = np.repeat(np.arange(n), S - 1)
+    a, b = t1[:, :-1].ravel(), t1[:, 1:].ravel()
+    ha, hb = h[:, :-1].ravel(), h[:, 1:].ravel()
+    shift = t[row]
+    target = 1e-12 * np.abs(g)
+    bound = np.full(n, np.inf) if sign > 0 else np.full(n, -np.inf)
+
+    def chord(a, b, ha, hb, shift):
+        _, _, d1lo, d1hi = kappa_table.bounds(a, b)
+        _, _, d2lo, d2hi = kappa_table.bounds(a - shift, b - shift)
+        delta = 0.25 * (b - a) * ((d1hi + d2hi) - (d1lo + d2lo))
+        return np.minimum(ha, hb) - delta if sign > 0 else np.maximum(ha, hb) + delta
+
+    # a cheap first pass (cells' slope ranges only) settles the intervals far from the optimum
+    coarse = 0.25 * (b - a) * (kappa_table.slope_spread(a, b) + kappa_table.slope_spread(a - shift, b - shift))
+    c = np.minimum(ha, hb) - coarse if sign > 0 else np.maximum(ha, hb) + coarse
+    far = sign * (g[row] - c) <= target[row]
+    if sign > 0:
+        np.minimum.at(bound, row[far], c[far])
+    else:
+        np.maximum.at(bound, row[far], c[far])
+    row, a, b, ha, hb, shift = row[~far], a[~far], b[~far], ha[~far], hb[~far], shift[~far]
+    for _ in range(30):
+        c = chord(a, b, ha, hb, shift)
+        short = sign * (g[row] - c) > target[row]  # the bound falls short of g: halve it
+        settled = ~short
+        if sign > 0:
+            np.minimum.at(bound, row[settled], c[settled])
+        else:
+            np.maximum.at(bound, row[settled], c[settled])
+        if not np.any(short):
+            break
+        row, a, b, ha, hb, shift = row[short], a[short], b[short], ha[short], hb[short], shift[short]
+        m = 0.5 * (a + b)
+        hm = kappa_table.point(m)[0] + kappa_table.point(m - shift)[0]
+        row = np.concatenate([row, row])
+        a, b = np.concatenate([a, m]), np.concatenate([m, b])
+        ha, hb = np.concatenate([ha, hm]), np.concatenate([hm, hb])
+        shift = np.concatenate([shift, shift])
+    else:
+        c = chord(a, b, ha, hb, shift)
+        if sign > 0:
+            np.minimum.at(bound, row, c)
+        else:
+            np.maximum.at(bound, row, c)
+    # the best value itself bounds the optimum on the other side
+    return np.minimum(bound, g) if sign > 0 else np.maximum(bound, g)
 
 
 def _via_tables(spring, cells, kappa_table):
@@ -338,7 +418,7 @@ def _via_tables(spring, cells, kappa_table):
             dd = -kappa_table.value_and_slope(x - tt.ravel())[1]
             return gg.reshape(tt.shape), dd.reshape(tt.shape)
 
-        out.append(EvenFunctionTable(cap, g, slope, exact, slack=slack))
+        out.append(EvenFunctionTable(cap, g, slope, exact, slack=slack, checks=_VIA_CHECKS))
     return out[0], out[1]
 
 

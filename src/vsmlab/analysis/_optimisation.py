@@ -11,12 +11,14 @@ inside ``|gamma| <= gamma_max``.  Two paths compute the extremes:
     ``k_j`` is non-decreasing in ``|tau_j|``, so along every ray from ``u = 0`` the determinant grows: the
     minimum is at ``u = 0`` with zero co-contraction and the maximum is on the boundary of the feasible set.
     In 1-D that is an end of the feasible interval; in 2-D the maximum is searched on every edge of the
-    feasible polygon (vertices included), by a dense sample of each edge followed by golden-section
-    refinement around the best sample.
-``general`` (one SciPy SLSQP problem per pose, several starts)
-    For loads, the geometric term, any spring law, VIAs inside a preload space and preload spaces of any
-    dimension.  Starts are the best, mutually distant points of a random sample of the feasible set and of
-    its boundary.
+    feasible polygon (vertices included), by a sample of each edge refined where the slope changes sign,
+    then certified: every edge interval whose bound (each joint stiffness at the larger end torque, and a
+    chord bound from slope enclosures) exceeds the best value by more than the tolerance is halved.
+``general`` (certified branch and bound, vectorised over poses)
+    For loads, the geometric term, any spring law (stiffening, softening, measured), VIAs inside a preload
+    space and preload spaces of dimension up to 4: :mod:`vsmlab.analysis._branch_and_bound`.
+
+Both report, per pose and extreme, a bound of the true extreme and the gap to the value found.
 """
 
 from __future__ import annotations
@@ -672,7 +674,8 @@ def _certified(config, space, hessians, tol, progress):
             ok = res.feasible
             u = np.where(ok[:, None], res.u, 0.0)
             e = _choice(mech, config, space, u, sense, hessians)
-            # the exact value at the incumbent (tables agree to ~1e-10); an unbounded minimum stays -inf
+            # the exact value at the incumbent (tables agree to ~1e-10); an unbounded minimum stays -inf (its
+            # witness u is a feasible point whose K_x is not positive definite)
             value = np.where(np.isneginf(res.value), -np.inf, e.lndet)
             bound = res.bound
             with np.errstate(invalid="ignore"):
@@ -692,6 +695,7 @@ def _choice(mech, config, space, u, sense, hessians):
     stiffness at the joint's net torque (:func:`~vsmlab.analysis._joint_tables.via_optimum`).
     """
     tau = space.particular + np.einsum("npd,nd->np", space.basis, u)
+    tau = np.where(np.isfinite(tau), tau, 0.0)  # poses without a feasible point: their results are NaN anyway
     cols, k_cols = [], []
     for j, c in enumerate(mech.actuated):
         spring = c.joint.spring
@@ -757,14 +761,19 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     geometric : bool, optional
         Include the load-dependent term ``sum_j tau_j H_j`` (off by default, as in the paper).
     method : {"auto", "exact", "general"}, optional
-        ``auto`` (default) takes the exact path whenever it applies (see :func:`exact_path_applies`).
-    starts : int, optional
-        Starts per pose and extreme of the general path (default 4).
-    seed : int, optional
-        Seed of the general path's random starts (default 0): results are deterministic.
+        ``auto`` (default) takes the exact path whenever it applies (see :func:`exact_path_applies`);
+        ``general`` is the certified branch and bound (:mod:`vsmlab.analysis._branch_and_bound`), which
+        handles every case.
+    starts, seed : int, optional
+        Ignored: they set the random starts of the per-pose SLSQP path that the branch and bound replaced
+        (kept so that existing calls still work; the results are deterministic either way).
     progress : callable or bool, optional
-        ``progress(done, total, "optimising poses")``, called by the per-pose general path. True shows a line on stderr
-        (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
+        ``progress(done, total, "extremes")`` around the general path's two searches. True shows a line on
+        stderr (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
+    tol : float, optional
+        Certificate tolerance: the gap in ``ln det K_x`` at which the searches stop (default 1e-6).  Each
+        extreme reports its ``bound`` and ``gap``; ``certified`` is False where a pose's search ran out of its
+        budget before the gap closed.
 
     Returns
     -------
@@ -794,8 +803,10 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     maximum is positive definite; ``vsmlab point`` says "sv = inf (undefined: K_x not positive definite at the
     min)" and writes ``null`` with ``"positive_definite": false`` in JSON, which has no infinities.
 
-    With a load the general path runs one SLSQP problem per pose and extreme (tens of milliseconds each);
-    the exact path handles thousands of poses in milliseconds.
+    The exact path (zero load, stiffening laws, no geometric term, preload dimension <= 2, no VIA in a
+    preload space) handles thousands of poses in milliseconds; its 2-D maximum halves edge intervals until
+    their bounds certify it.  Every other case takes the certified branch and bound: about a millisecond
+    per pose and extreme for a 2-D preload space under a load, more for 3-D and 4-D spaces.
 
     Examples
     --------
@@ -820,6 +831,8 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         raise OptionError(f"starts={starts!r} must be a positive integer (starts per pose of the general path)")
     if method not in METHODS:
         raise OptionError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0 < tol < 1):
+        raise OptionError(f"tol={tol!r} must be a number in (0, 1): the certificate's gap in ln det K_x")
     progress = check_progress(progress)
     mech = config.mechanism
     f = as_load(load)
