@@ -4,21 +4,31 @@ from __future__ import annotations
 
 import io
 
+import numpy as np
 import pytest
 
 from vsmlab import design, stiffness_table
+from vsmlab.model import parse_solution, solutions
 from vsmlab._shared import TextProgress, check_progress, report_progress, solution_text
 
 
-@pytest.mark.parametrize("style, text", [("compact", "121"), ("dashed", "1-2-1"), ("list", "[1, 2, 1]"),
-                                         ("bracketed", "[1,2,1]")])
-def test_solution_text(style, text):
-    assert solution_text((1, 2, 1), style) == text
+@pytest.mark.parametrize("solution, text", [((1, 2, 1), "1-2-1"), ([2, 2], "2-2"), ((1, 1, 2, 2), "1-1-2-2"),
+                                            (np.array([2, 1]), "2-1"), ((1.0, 2.0), "1-2")])
+def test_solution_text_is_the_one_dashed_form(solution, text):
+    assert solution_text(solution) == text
 
 
-def test_solution_text_rejects_an_unknown_style():
-    with pytest.raises(ValueError, match="allowed: compact, dashed, list, bracketed"):
-        solution_text((1, 2), "roman")
+@pytest.mark.parametrize("n_legs", [2, 3, 4])
+def test_solution_text_reads_back(n_legs):
+    """What vsmlab writes, parse_solution reads: the canonical form round-trips for every solution."""
+    for sol in solutions(n_legs):
+        assert parse_solution(solution_text(sol), n_legs) == sol
+
+
+def test_solution_text_has_no_styles():
+    """One canonical form: there is no style argument to choose another one."""
+    with pytest.raises(TypeError):
+        solution_text((1, 2), "compact")
 
 
 def test_check_progress():

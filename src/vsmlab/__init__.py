@@ -29,21 +29,25 @@ Examples
 (3.1873, 22)
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
+import importlib as _importlib
 
-from .analysis import (Configuration, StiffnessExtreme, StiffnessRange, StiffnessTable, Workspace, WssmResult,
-                       cartesian_stiffness, configure, stiffness_range, stiffness_table, workspace, wssm)
-from .errors import VsmlabError
-from .io import dump_mechanism, load_mechanism
-from .model import (DESIGN_IDS, PAPER_GEOMETRIES, SEA, VIA, CubicSpring, ExponentialSpring, Leg, LinearSpring,
-                    MeasuredSpring, Mechanism, Passive, SineCubicSpring, SpringLaw, design, paper_spring, solutions,
-                    symmetric_bases)
-from .sweeps import sweep
+from .errors import VsmlabError  # dependency-free, like vsmlab._constants
 
-try:
-    __version__ = _version("vsmlab")
-except PackageNotFoundError:  # running from a source tree without installation
-    __version__ = "0.0.0+unknown"
+#: Where each public name lives: imported on first use (PEP 562), so that ``import vsmlab`` (and the command
+#: line's ``--help`` and ``--version``) does not import NumPy, SciPy or Dask before they are needed.
+_EXPORTS = {
+    **dict.fromkeys(["Configuration", "StiffnessExtreme", "StiffnessRange", "StiffnessTable", "Workspace",
+                     "WssmResult", "cartesian_stiffness", "configure", "stiffness_range", "stiffness_table",
+                     "workspace", "wssm"], "vsmlab.analysis"),
+    **dict.fromkeys(["dump_mechanism", "load_mechanism"], "vsmlab.io"),
+    **dict.fromkeys(["DESIGN_IDS", "PAPER_GEOMETRIES"], "vsmlab._constants"),
+    **dict.fromkeys(["SEA", "VIA", "CubicSpring", "ExponentialSpring", "Leg", "LinearSpring", "MeasuredSpring",
+                     "Mechanism", "Passive", "SineCubicSpring", "SpringLaw", "design", "paper_spring", "solutions",
+                     "symmetric_bases"], "vsmlab.model"),
+    "sweep": "vsmlab.sweeps",
+}
+#: Subpackages reachable as attributes (``vsmlab.analysis``) without importing them first.
+_SUBPACKAGES = ("model", "analysis", "io", "viz", "sweeps", "report", "cli", "errors")
 
 __all__ = [
     "DESIGN_IDS", "PAPER_GEOMETRIES", "design", "VsmlabError", "dump_mechanism", "load_mechanism", "SEA", "VIA",
@@ -52,3 +56,30 @@ __all__ = [
     "CubicSpring", "ExponentialSpring", "LinearSpring", "MeasuredSpring", "SineCubicSpring", "SpringLaw",
     "paper_spring", "cartesian_stiffness", "sweep", "Workspace", "workspace", "__version__",
 ]
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("vsmlab")
+    except PackageNotFoundError:  # running from a source tree without installation
+        return "0.0.0+unknown"
+
+
+def __getattr__(name: str):
+    """Import a public name (or a subpackage) on first use and keep it (PEP 562)."""
+    if name == "__version__":
+        value = _version()
+    elif name in _EXPORTS:
+        value = getattr(_importlib.import_module(_EXPORTS[name]), name)
+    elif name in _SUBPACKAGES:
+        value = _importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    """The module's names, the lazily imported ones included."""
+    return sorted(set(globals()) | set(__all__) | set(_SUBPACKAGES))

@@ -10,32 +10,27 @@ import sys
 import time
 from typing import Callable, Optional
 
-__all__ = ["SOLUTION_STYLES", "solution_text", "ProgressCallback", "TextProgress", "check_progress", "report_progress"]
+__all__ = ["SOLUTION_SEPARATOR", "solution_text", "ProgressCallback", "TextProgress", "check_progress",
+           "report_progress"]
 
-#: The ways vsmlab writes a kinematic solution, by name: ``compact`` (table columns, ``111``), ``dashed`` (CSV
-#: cells and sweep keys, ``1-1-1``), ``list`` (the report, ``[1, 1, 1]``) and ``bracketed`` (figure titles,
-#: ``[1,1,1]``).
-SOLUTION_STYLES = {
-    "compact": ("", "", ""),
-    "dashed": ("", "-", ""),
-    "list": ("[", ", ", "]"),
-    "bracketed": ("[", ",", "]"),
-}
+#: The one text form of a kinematic solution, everywhere vsmlab writes one (tables in every format, CSV cells,
+#: sweep keys, figure titles, the report, error messages): the entries joined by ``-``, leg 1 first,
+#: ``1-2-1``.  JSON keeps lists.  :func:`vsmlab.model.parse_solution` reads it back, and every other form
+#: (``1,2,1``, ``121``, ``[1, 2, 1]``).
+SOLUTION_SEPARATOR = "-"
 
 #: A progress callback: ``progress(done, total, what)`` is called with ``done = 0`` before the first unit of
 #: work named ``what`` and after every unit, ``done = total`` last.
 ProgressCallback = Callable[[int, int, str], None]
 
 
-def solution_text(solution, style: str = "compact") -> str:
-    """A kinematic solution as text.
+def solution_text(solution) -> str:
+    """A kinematic solution as text, in vsmlab's one canonical form: ``1-2-1`` (see :data:`SOLUTION_SEPARATOR`).
 
     Parameters
     ----------
     solution : sequence of int, shape (n_legs,)
         Elbow of each leg, 1 or 2, leg 1 first.
-    style : {"compact", "dashed", "list", "bracketed"}, optional
-        See :data:`SOLUTION_STYLES`.
 
     Returns
     -------
@@ -44,17 +39,11 @@ def solution_text(solution, style: str = "compact") -> str:
     Examples
     --------
     >>> solution_text((1, 2, 1))
-    '121'
-    >>> solution_text((1, 2, 1), "dashed")
     '1-2-1'
-    >>> solution_text((1, 2, 1), "list")
-    '[1, 2, 1]'
+    >>> solution_text([2, 2])
+    '2-2'
     """
-    try:
-        start, sep, end = SOLUTION_STYLES[style]
-    except KeyError:
-        raise ValueError(f"unknown solution style {style!r}; allowed: {', '.join(SOLUTION_STYLES)}") from None
-    return start + sep.join(str(int(s)) for s in solution) + end
+    return SOLUTION_SEPARATOR.join(str(int(s)) for s in solution)
 
 
 class TextProgress:

@@ -62,7 +62,7 @@ def test_map_quantity_rejects_unknown_quantity(bad):
 def test_map_quantity_empty_workspace():
     # legs far too short to meet: no grid point is reachable
     mech = design("2R^R^R", r=0.05, l=0.05, e=0.5)
-    with pytest.raises(EmptyWorkspaceError, match=r"2R\^R\^R solution \[1,1\] has no workspace point on the 21x21"):
+    with pytest.raises(EmptyWorkspaceError, match=r"2R\^R\^R solution 1-1 has no workspace point on the 21x21"):
         map_quantity(mech, (1, 1), "sv", 21)
 
 
@@ -80,7 +80,7 @@ def test_default_pose_is_well_conditioned():
 
 def test_default_pose_of_an_empty_workspace():
     mech = design("2R^R^R", r=0.05, l=0.05, e=0.5)
-    with pytest.raises(EmptyWorkspaceError, match=r"solution \[2,1\] has no workspace point on a 41x41 grid"):
+    with pytest.raises(EmptyWorkspaceError, match=r"solution 2-1 has no workspace point on a 41x41 grid"):
         well_conditioned_pose(mech, (2, 1))
 
 
@@ -88,3 +88,16 @@ def test_analysis_does_not_import_matplotlib():
     code = "import sys, vsmlab.analysis; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_map_quantity_on_the_fitted_grid():
+    from vsmlab.analysis import stiffness_range, workspace_fitted
+    mech = design("3R^RR", r=0.4, l=0.4, e=0.5)
+    ws, values, _, rng = map_quantity(mech, (1, 2, 1), "sv", cells=60)
+    ref = workspace_fitted(mech, (1, 2, 1), cells=60)
+    assert ws.fitted and max(ws.mask.shape) == 61
+    np.testing.assert_array_equal(ws.points, ref.points)
+    np.testing.assert_allclose(values, stiffness_range(ref.config).sv, rtol=1e-12)
+    assert rng.x.shape == ws.points.shape
+    # the default stays the paper's grid
+    assert not map_quantity(mech, (1, 2, 1), "sv", RES)[0].fitted

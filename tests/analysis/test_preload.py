@@ -261,7 +261,7 @@ def test_singular_pose_does_not_break_the_batch(kind, load):
     cfg = configure(m, x, (1, 1, 1))
     assert not cfg.valid[0] and np.all(cfg.valid[1:])
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # NaN/inf at the singular pose are expected
+        warnings.simplefilter("error")  # the singular pose is left out of the arithmetic: no warning arises
         space = preload_space(cfg, kind, load=load)
     assert space.basis.shape == (6, 3, 1)
     ref = preload_space(good, kind, load=load)
@@ -270,6 +270,45 @@ def test_singular_pose_does_not_break_the_batch(kind, load):
 
 
 # -- null_space ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("design_id, sol", [("2R^R^R", (1, 1)), ("4R^RR", (1, 1, 1, 1)), ("3R^RR", (1, 1, 1)),
+                                            ("R^R^R+R^RR", (1, 1))])
+@pytest.mark.parametrize("kind", PRELOAD_SPACES)
+def test_invalid_poses_give_nan_bases_without_warnings(design_id, sol, kind):
+    """Singular and unreachable poses (A with inf and NaN) in a batch: NaN bases, no floating-point warning, and
+    the valid poses get bit for bit what they get in a batch of their own."""
+    m = design(design_id)
+    b1, c = m.bases[0], m.centroid
+    stretched = b1 + (m.r[0] + m.l[0]) * (c - b1) / np.linalg.norm(c - b1)  # leg 1 fully stretched: singular
+    bad = [stretched, [5.0, 5.0], [-5.0, 0.0]]  # and two poses no leg reaches: A is NaN
+    good = workspace(m, sol, 15).points[::7]
+    cfg = configure(m, np.concatenate([bad, good]), sol)
+    assert not cfg.valid[: len(bad)].any() and cfg.valid[len(bad):].all()
+    M = np.swapaxes(cfg.A, -1, -2) if kind == "consistent" else constraint_jacobian(cfg)
+    assert not np.all(np.isfinite(M[: len(bad)]))  # these poses would poison the matmul
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        N = null_space(M)
+        space = preload_space(cfg, kind)
+    alone = null_space(M[len(bad):])
+    assert np.array_equal(N[len(bad):], alone) and np.all(np.isfinite(alone))
+    assert np.isnan(N[: len(bad)][~np.all(np.isfinite(M[: len(bad)]), axis=(1, 2))]).all()
+    np.testing.assert_array_equal(space.basis, N)
+
+
+@pytest.mark.parametrize("p", [3, 4, 5])
+def test_rank_deficient_matrices_give_nan_without_warnings(p):
+    rng = np.random.default_rng(p)
+    M = rng.normal(size=(4, 2, p))
+    M[1, 1] = 2.0 * M[1, 0]  # rank 1
+    M[2] = 0.0  # rank 0
+    M[3, 0, 0] = np.inf
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        N = null_space(M)
+    assert np.all(np.isfinite(N[0])) and np.isnan(N[1:]).all()
+    np.testing.assert_array_equal(N[0], null_space(M[:1])[0])
+
+
 @pytest.mark.parametrize("p", [2, 3, 4, 5, 7])
 def test_null_space_matches_scipy(p):
     rng = np.random.default_rng(p)

@@ -330,3 +330,68 @@ def test_empty_workspace_error_is_a_computation_error():
     from vsmlab.errors import ComputationError
     assert issubclass(EmptyWorkspaceError, ComputationError)
     assert EmptyWorkspaceError.exit_status == 1
+
+
+# -- the grid fitted to the workspace (pictures) ---------------------------------------------------------------
+@pytest.mark.parametrize("design_id", DESIGN_IDS)
+def test_fitted_grid_has_square_cells_over_the_bounding_box(design_id):
+    from vsmlab.analysis import FIGURE_CELLS, workspace_fitted
+    m = design(design_id)
+    sol = (1,) * m.n_legs
+    w = workspace_fitted(m, sol)
+    assert w.fitted and isinstance(w, Workspace)
+    dx, dy = np.diff(w.xs), np.diff(w.ys)
+    np.testing.assert_allclose(dx, w.cell_size, rtol=1e-9)
+    np.testing.assert_allclose(dy, w.cell_size, rtol=1e-9)  # square cells
+    assert max(w.mask.shape) == FIGURE_CELLS + 1  # 300 cells along the longer side
+    assert w.cell_area == pytest.approx(w.cell_size ** 2)
+    # the box holds the whole workspace: every point of a fine paper grid lies inside it, and the fitted
+    # workspace does not touch the edge of its own grid
+    fine = workspace(m, sol, 401)
+    assert np.all(fine.points >= [w.xs[0], w.ys[0]]) and np.all(fine.points <= [w.xs[-1], w.ys[-1]])
+    assert not (w.mask[0].any() or w.mask[-1].any() or w.mask[:, 0].any() or w.mask[:, -1].any())
+    # far more points than the paper grid, and the same area
+    assert w.n_points > 8 * workspace(m, sol).n_points
+    assert w.area == pytest.approx(workspace(m, sol, 801).area, rel=0.01)
+    # the same filter: every kept point passes it, and the dropped reachable points fail it
+    cfg = configure(m, w.points, sol)
+    assert np.all(cfg.valid)
+    dropped = np.column_stack([g.ravel() for g in np.meshgrid(w.xs, w.ys)])[w.filtered.ravel()]
+    if dropped.size:
+        bad = configure(m, dropped, sol)
+        assert np.all(bad.leg_reachable) and np.all(bad.condition < CONDITION_CUTOFF)
+    assert w.grid_text() == f"fitted grid, {w.cell_size:.3g} per cell"
+
+
+def test_fitted_grid_cells_and_its_text():
+    from vsmlab.analysis import check_cells, workspace_fitted
+    m = design("3R^RR")
+    w = workspace_fitted(m, (1, 1, 1), cells=50)
+    assert max(w.mask.shape) == 51 and w.mask.shape == (w.ys.size, w.xs.size)
+    assert ws("3R^RR", (1, 1, 1)).grid_text() == f"paper grid N={N}" and not ws("3R^RR", (1, 1, 1)).fitted
+    assert check_cells(300) == 300 and check_cells(40.0) == 40
+    for bad in (1, 0, -3, 2.5, "x", None, MAX_RESOLUTION):
+        with pytest.raises(ResolutionError, match="cells"):
+            check_cells(bad)
+    with pytest.raises(ResolutionError):
+        workspace_fitted(m, (1, 1, 1), cells=1)
+
+
+def test_fitted_grid_of_an_empty_workspace():
+    from vsmlab.analysis import fitted_grid, workspace_fitted
+    m = design("2R^R^R", r=0.1, l=0.1, e=0.5)
+    assert fitted_grid(m, (1, 1)) is None
+    w = workspace_fitted(m, (1, 1))
+    assert w.n_points == 0 and not w.fitted
+    with pytest.raises(EmptyWorkspaceError, match="can never meet"):
+        w.require_points()
+
+
+def test_filtered_points_are_the_singular_curve_of_a_via_design():
+    # R^2RR+R^RR (p = 2): A is square and singular on a curve through the workspace
+    w = workspace(design("R^2RR+R^RR"), (1, 1), 201)
+    assert w.reachable.shape == w.mask.shape and np.all(w.reachable[w.mask])
+    np.testing.assert_array_equal(w.filtered, w.reachable & ~w.mask)
+    assert w.filtered.sum() > 10
+    old = Workspace(w.mechanism, w.solution, w.xs, w.ys, w.mask, w.config, w.cell_area)  # made without it
+    assert not old.filtered.any() and not old.fitted

@@ -7,17 +7,49 @@ import pytest
 
 from vsmlab.analysis import map_quantity
 from vsmlab.errors import OptionError
-from vsmlab.io import DATA_FORMATS, map_data_format, write_map_data
+from vsmlab.errors import InputError
+from vsmlab.io import (DATA_FORMATS, STIFFNESS_COLUMNS, SweepRow, float_text, map_data_format, read_sweep_csv,
+                       write_map_data, write_sweep_csv)
 from vsmlab.model import design
 
 RES = 31
 
 
 @pytest.fixture(scope="module")
-def mapped():
-    """The lndet-min map of 2R^R^R at geometry B, solution (2, 1)."""
-    ws, values, _, _ = map_quantity(design("2R^R^R", r=0.4, l=0.4, e=0.5), (2, 1), "lndet-min", RES)
-    return ws, values
+def mapped_with_range():
+    """The lndet-min map of 2R^R^R at geometry B, solution (2, 1), with its stiffness range."""
+    ws, values, _, rng = map_quantity(design("2R^R^R", r=0.4, l=0.4, e=0.5), (2, 1), "lndet-min", RES)
+    return ws, values, rng
+
+
+@pytest.fixture(scope="module")
+def mapped(mapped_with_range):
+    return mapped_with_range[:2]
+
+
+def library_columns(ws, rng) -> dict:
+    """The library's arrays behind each column of STIFFNESS_COLUMNS."""
+    lo, hi = rng.minimum, rng.maximum
+    return {"lndet_min": lo.lndet, "lndet_max": hi.lndet, "kxx_min": lo.K[:, 0, 0], "kxy_min": lo.K[:, 0, 1],
+            "kyy_min": lo.K[:, 1, 1], "kxx_max": hi.K[:, 0, 0], "kxy_max": hi.K[:, 0, 1],
+            "kyy_max": hi.K[:, 1, 1], "condition": ws.config.condition}
+
+
+def read_csv_columns(path) -> dict:
+    """A map-data CSV as {name: array}, every cell parsed by float() (what any reader does)."""
+    with open(path) as fh:
+        lines = fh.read().splitlines()
+    names = lines[0].split(",")
+    cells = [line.split(",") for line in lines[1:]]
+    return {name: np.array([float(row[i]) for row in cells]) for i, name in enumerate(names)}
+
+
+def assert_bit_identical(a, b):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape
+    nan = np.isnan(b)
+    assert np.array_equal(np.isnan(a), nan)
+    assert np.array_equal(a[~nan].view(np.int64), b[~nan].view(np.int64))  # every bit, the sign of 0 too
 
 
 def test_csv_round_trip(tmp_path, mapped):
@@ -80,3 +112,95 @@ def test_missing_folder(tmp_path, mapped):
     ws, values = mapped
     with pytest.raises(OptionError, match="does not exist"):
         write_map_data(tmp_path / "missing" / "d.csv", ws, values, "sv")
+
+
+def test_csv_with_the_stiffness_range_has_every_column(tmp_path, mapped_with_range):
+    ws, values, rng = mapped_with_range
+    path = tmp_path / "d.csv"
+    write_map_data(path, ws, values, "lndet-min", rng)
+    cols = read_csv_columns(path)
+    assert list(cols) == ["x", "y", "lndet-min", *STIFFNESS_COLUMNS]
+    assert list(STIFFNESS_COLUMNS) == ["lndet_min", "lndet_max", "kxx_min", "kxy_min", "kyy_min", "kxx_max",
+                                       "kxy_max", "kyy_max", "condition"]
+    assert_bit_identical(cols["x"], ws.points[:, 0])
+    assert_bit_identical(cols["y"], ws.points[:, 1])
+    assert_bit_identical(cols["lndet-min"], values)
+    for name, ref in library_columns(ws, rng).items():
+        assert_bit_identical(cols[name], ref)
+    # the entries are those of the symmetric K_x
+    np.testing.assert_array_equal(rng.minimum.K[:, 0, 1], rng.minimum.K[:, 1, 0])
+
+
+def test_csv_names_the_condition_once(tmp_path, mapped_with_range):
+    ws, _, rng = mapped_with_range
+    path = tmp_path / "c.csv"
+    write_map_data(path, ws, ws.config.condition, "condition", rng)
+    with open(path) as fh:
+        header = fh.readline().strip().split(",")
+    assert header == ["x", "y", "condition", *STIFFNESS_COLUMNS[:-1]]
+
+
+def test_npz_with_the_stiffness_range_has_the_same_arrays(tmp_path, mapped_with_range):
+    ws, values, rng = mapped_with_range
+    path = tmp_path / "d.npz"
+    write_map_data(path, ws, values, "lndet-min", rng)
+    with np.load(path) as z:
+        assert set(z.files) == {"x", "y", "value", "xs", "ys", "mask", "solution", "quantity", *STIFFNESS_COLUMNS}
+        for name, ref in library_columns(ws, rng).items():
+            assert_bit_identical(z[name], ref)
+
+
+def test_a_range_of_other_poses_is_refused(tmp_path, mapped_with_range):
+    ws, values, rng = mapped_with_range
+    other = map_quantity(design("2R^R^R", r=0.4, l=0.4, e=0.5), (1, 1), "sv", RES)[3]
+    with pytest.raises(InputError, match=r"not that of the \d+ points of the workspace \(solution \(2, 1\)\)"):
+        write_map_data(tmp_path / "d.csv", ws, values, "sv", other)
+    fewer = map_quantity(design("2R^R^R", r=0.4, l=0.4, e=0.5), (2, 1), "sv", RES - 10)[3]
+    with pytest.raises(InputError, match="is not that of"):
+        write_map_data(tmp_path / "d.npz", ws, values, "sv", fewer)
+    with pytest.raises(InputError, match="workspace has"):
+        write_map_data(tmp_path / "d.csv", ws, values[:-1], "sv")
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("value, text", [(0.1, "0.1"), (0.0468875, "0.0468875"), (1 / 3, "0.3333333333333333"),
+                                         (0.046887500000000276, "0.046887500000000276"), (-0.0, "-0.0"),
+                                         (1e-300, "1e-300"), (2.0, "2.0"), (np.float64(0.2), "0.2"),
+                                         (np.nan, "nan"), (-np.inf, "-inf"), (np.inf, "inf")])
+def test_float_text_is_the_shortest_that_round_trips(value, text):
+    assert float_text(value) == text
+    if np.isfinite(value):
+        assert float(text) == value and np.signbit(float(text)) == np.signbit(value)
+
+
+def test_csv_floats_are_short_and_read_back_bit_identical(tmp_path, mapped_with_range):
+    """Every number: the shortest repr that reads back to the same bits (no %.17g tails like 0.10000000000000001)."""
+    ws, values, rng = mapped_with_range
+    rnd = np.random.default_rng(7)
+    values = values.copy()
+    values[:20] = rnd.normal(size=20) * 10.0 ** rnd.integers(-12, 12, size=20)
+    values[20:23] = [0.1, -0.0, 1 / 3]
+    path = tmp_path / "d.csv"
+    write_map_data(path, ws, values, "sv", rng)
+    with open(path) as fh:
+        lines = fh.read().splitlines()
+    cells = [c for line in lines[1:] for c in line.split(",")]
+    assert all(c == repr(float(c)) for c in cells)  # shortest: repr of what it reads back as
+    assert "0.1" in lines[21].split(",") and "0.10000000000000001" not in "".join(lines)
+    assert_bit_identical(read_csv_columns(path)["sv"], values)
+    assert_bit_identical(np.loadtxt(path, delimiter=",", skiprows=1)[:, 2], values)
+
+
+def test_sweep_csv_floats_read_back_bit_identical(tmp_path):
+    rows = [SweepRow("3R^RR", 0.5, 0.25, 0.5, (1, 2, 1), 1 / 3, 13, 0.046887500000000276),
+            SweepRow("3R^RR", 0.5, 0.25, 0.5, (2, 1, 1), 0.1, 12, 0.0468875),
+            SweepRow("3R^RR", 0.5, 0.25, 0.5, (2, 2, 1), None, 0, 0.0)]
+    path = tmp_path / "s.csv"
+    write_sweep_csv(rows, path, 21, "consistent")
+    back, settings = read_sweep_csv(path)
+    assert back == rows and settings == {(21, "consistent")}
+    for a, b in zip(back, rows):
+        assert repr(a.area) == repr(b.area) and repr(a.wssm) == repr(b.wssm)
+    with open(path) as fh:
+        text = fh.read()
+    assert ",1-2-1,0.3333333333333333,13,0.046887500000000276," in text and ",2-1-1,0.1,12,0.0468875," in text

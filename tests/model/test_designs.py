@@ -163,6 +163,47 @@ def test_unknown_design(func, bad):
     assert isinstance(info.value, KeyError) and isinstance(info.value, ValueError)
 
 
+@pytest.mark.parametrize("typed, closest", [("4RRR", "4R^RR"), ("4r^rr", "4R^RR"), ("4R^ RR", "4R^RR"),
+                                            ("4rhrr", "4R^RR"), ("2RRR", "2R^R^R"), ("r^2rr+r^rr", "R^2RR+R^RR"),
+                                            ("R^2RR + R^RR", "R^2RR+R^RR"), ("3R^R", "3R^RR"),
+                                            ("2R^2R", "2R^2RR")])
+def test_a_near_miss_suggests_the_closest_id(typed, closest):
+    with pytest.raises(UnknownDesignError) as info:
+        design_info(typed)
+    msg = str(info.value)
+    assert msg.startswith(f"unknown design {typed!r} (did you mean {closest}?); allowed: ")
+    assert "allowed: " + ", ".join(DESIGN_IDS) in msg and "\n" not in msg
+
+
+@pytest.mark.parametrize("typed", ["nope", "", "xyzzy+foo"])
+def test_nothing_close_suggests_nothing(typed):
+    with pytest.raises(UnknownDesignError) as info:
+        design_info(typed)
+    assert "did you mean" not in str(info.value)
+
+
+@pytest.mark.parametrize("design_id", DESIGN_IDS)
+def test_the_file_name_spelling_is_an_alias(design_id, examples_dir):
+    """``h`` for ``^``, as the files in examples/ are named: accepted (not just suggested), the canonical id kept."""
+    alias = design_id.replace("^", "h")
+    assert design_info(alias) is design_info(design_id) is design_info(f" {alias} ")
+    assert design(alias).name == design_id
+    assert (examples_dir / f"{alias}.toml").exists()
+
+
+def test_design_ids_are_defined_once():
+    """The ids, geometries and defaults come from vsmlab._constants (no NumPy), and the facades re-export them."""
+    import vsmlab
+    import vsmlab._constants as C
+    import vsmlab.analysis as analysis
+    import vsmlab.analysis._metrics as metrics
+    assert DESIGN_IDS is C.DESIGN_IDS and tuple(DESIGNS) == C.DESIGN_IDS and vsmlab.DESIGN_IDS is C.DESIGN_IDS
+    assert PAPER_GEOMETRIES is C.PAPER_GEOMETRIES and DEFAULT_GEOMETRY is C.DEFAULT_GEOMETRY
+    assert DEFAULT_RESOLUTION is C.DEFAULT_RESOLUTION
+    assert analysis.PRELOAD_SPACES is C.PRELOAD_SPACES and analysis.MAP_QUANTITIES is C.MAP_QUANTITIES
+    assert metrics.MAP_QUANTITIES == C.MAP_QUANTITIES
+
+
 # -- springs ----------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("design_id", DESIGN_IDS)
 def test_design_spring_on_every_actuated_joint(design_id):

@@ -200,7 +200,26 @@ def test_parse_solution_accepts(sol):
     assert all(type(v) is int for v in out)
 
 
-@pytest.mark.parametrize("sol", [(1, 2), (1, 2, 1, 1), "1,2", "", (), "1,2,1,2"])
+@pytest.mark.parametrize("sol", ["1-2-1", "121", "[1, 2, 1]", "[1,2,1]", " [1, 2, 1] ", "(1, 2, 1)", " 1-2-1 ",
+                                 "1 - 2 - 1", "[ 1-2-1 ]", "1,2-1"])
+def test_parse_solution_reads_every_form_vsmlab_writes(sol):
+    """Dashed (the canonical form), compact, bracketed lists, with blanks: pasting any output back works."""
+    assert parse_solution(sol, 3) == (1, 2, 1)
+
+
+@pytest.mark.parametrize("sol, said", [("1-2-3", "entry '3' must be 1 or 2"), ("123", "entry '3' must be 1 or 2"),
+                                       ("1--2-1", "has an empty entry"), ("1,2,1,", "has an empty entry"),
+                                       ("[1,2,1", "entry '[1' must be 1 or 2"), ("1;2;1", "entry '1;2;1'"),
+                                       ("12 1", "entry '12' must be 1 or 2")])
+def test_bad_solution_text_says_what_is_allowed(sol, said):
+    with pytest.raises(SolutionError) as info:
+        parse_solution(sol, 3)
+    msg = str(info.value)
+    assert said in msg and "\n" not in msg
+    assert msg.endswith("write a solution as 1-2-1 (also 1,2,1, 121, [1, 2, 1] or 1 2 1)")
+
+
+@pytest.mark.parametrize("sol", [(1, 2), (1, 2, 1, 1), "1,2", "", (), "1,2,1,2", "1-2", "1212", "[1, 2]"])
 def test_parse_solution_rejects_wrong_length(sol):
     with pytest.raises(SolutionError, match="3 legs") as info:
         parse_solution(sol, 3)

@@ -18,11 +18,12 @@ from vsmlab.report import SV_MAP_GEOMETRY, ReportResult, prepare_output_dir, wri
 from vsmlab.report import _build
 
 RES = 21  # fast; the report's logic does not depend on the resolution
+FIGURE_CELLS = 60  # the maps' fitted grids, coarse for speed
 
 
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
-    return write_report(tmp_path_factory.mktemp("report"), resolution=RES)
+    return write_report(tmp_path_factory.mktemp("report"), resolution=RES, figure_cells=FIGURE_CELLS)
 
 
 def _table_with(table, design_id, *, wssm):
@@ -111,7 +112,7 @@ def test_a_monkeypatched_table_flips_the_report(result, tmp_path, monkeypatch):
         return _table_with(real(designs, **kw), "2R^2RR", wssm=lambda s, w: 0.5)
 
     monkeypatch.setattr(_build, "stiffness_table", lowered)
-    monkeypatch.setattr(_build, "_draw_figures", lambda out, n, clock: [])
+    monkeypatch.setattr(_build, "_draw_figures", lambda out, n, cells, clock: [])
     flipped = write_report(tmp_path, resolution=RES)
     for source in (OURS_CONSISTENT, OURS_PAPER):
         for g in PAPER_GEOMETRIES:
@@ -138,6 +139,30 @@ def test_sv_maps_share_one_colour_scale():
     assert [ax.get_title().split(",")[0] for ax in panels] == list(DESIGN_IDS)
     assert all(ax.images[0].get_clim() == (vmin, vmax) for ax in panels) and vmin < vmax
     assert fig.get_suptitle().startswith(f"sv over the workspace, geometry {SV_MAP_GEOMETRY}: r={r:g}")
+
+
+def test_sv_maps_default_to_fitted_grids_with_one_legend():
+    from vsmlab.viz import sv_maps_figure
+
+    fig, _, _ = sv_maps_figure(["R^2RR+R^RR", "4R^RR"], r=0.5, l=0.25, e=0.5, cells=50)
+    panels = [ax for ax in fig.axes if ax.images]
+    assert all(max(ax.images[0].get_array().shape) == 51 for ax in panels)
+    assert "grids fitted to each workspace (50 cells across, " in fig.get_suptitle()
+    assert len(fig.legends) == 1 and all(ax.get_legend() is None for ax in panels)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert len(labels) == len(set(labels)) and "singular (condition index < 1e-4)" in labels
+    fig, _, _ = sv_maps_figure(["3R^RR"], r=0.5, l=0.25, e=0.5, resolution=RES)
+    assert fig.get_suptitle().endswith(f"paper grid N={RES}")
+
+
+def test_map_captions_say_which_grid(result):
+    from vsmlab.report._build import _grid_caption
+
+    text = result.markdown.read_text(encoding="utf-8")
+    caption = _grid_caption(FIGURE_CELLS, RES)
+    assert "fitted to the workspace's bounding box, 60 square cells across" in caption and f"N = {RES}" in caption
+    assert text.count(caption) == 2  # Figure 4 and the sv maps
+    assert "singular curve of the VIA designs" in text
 
 
 def test_sv_maps_of_fewer_designs_hide_the_spare_panels():

@@ -30,7 +30,7 @@ RES = 21  # fast; the report's logic does not depend on the resolution
 # --------------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
-    return write_report(tmp_path_factory.mktemp("report"), resolution=RES)
+    return write_report(tmp_path_factory.mktemp("report"), resolution=RES, figure_cells=60)  # coarse maps: fast
 
 
 @pytest.fixture(scope="module")

@@ -4,6 +4,7 @@ The same on a real Dask LocalCluster: ``test_sweep_dask.py``."""
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import numpy as np
@@ -193,6 +194,24 @@ def test_cli_sweep_with_a_mechanism_file(tmp_path, capsys):
                  "serial", "--plot", str(tmp_path / "m.svg")]) == 0
     assert "scale factors" in capsys.readouterr().out
     assert len(csv_keys(out)) == 4 and (tmp_path / "m.svg").exists()
+
+
+def test_cli_sweep_reads_every_solution_form_and_writes_one(tmp_path, capsys):
+    """--solutions entries in any form vsmlab writes (here four), the CSV and the summary in the dashed one."""
+    out = tmp_path / "s.csv"
+    assert main(["sweep", "4RhRR", "--r", "0.4", "--l", "0.4", "--solutions", "1-1-1-1; 2,1,1,1;1211 ;[2, 2, 1, 1]",
+                 "--resolution", str(RES), "--output", str(out), "--scheduler", "serial", "--no-plot"]) == 0
+    summary = capsys.readouterr().out
+    with open(out) as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["solution"] for r in rows] == ["1-1-1-1", "2-1-1-1", "1-2-1-1", "2-2-1-1"]
+    assert {r["design"] for r in rows} == {"4R^RR"}
+    best = summary.splitlines()[-1].split()
+    assert best[0] == "4R^RR" and best[4] in {r["solution"] for r in rows}
+    # resuming compares the keys: the same solutions in another spelling are not computed again
+    assert main(["sweep", "4R^RR", "--r", "0.4", "--l", "0.4", "--solutions", "[1,1,1,1];2-1-1-1",
+                 "--resolution", str(RES), "--output", str(out), "--scheduler", "serial", "--no-plot"]) == 0
+    assert "0 computed, 2 resumed" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("argv, match", [

@@ -60,7 +60,7 @@ def test_map_data_equals_library_arrays(tmp_path, run_cli, quantity, ext):
     ws = ref.workspace
     if ext == "csv":
         with open(data) as fh:
-            assert fh.readline().strip() == f"x,y,{quantity}"
+            assert fh.readline().strip().split(",")[:3] == ["x", "y", quantity]
         table = np.loadtxt(data, delimiter=",", skiprows=1)
         np.testing.assert_array_equal(table[:, :2], ws.points)
         np.testing.assert_array_equal(table[:, 2], expected)
@@ -141,3 +141,64 @@ def test_entry_point_error_has_no_traceback(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
     assert not out.exists() and os.listdir(tmp_path) == []
+
+
+def _capture_plot_map(monkeypatch):
+    import vsmlab.viz
+    seen = {}
+    real = vsmlab.viz.plot_map
+
+    def spy(ws, values, **kw):
+        seen.update(ws=ws, title=kw.get("title"))
+        return real(ws, values, **kw)
+
+    monkeypatch.setattr(vsmlab.viz, "plot_map", spy)
+    return seen
+
+
+def test_map_defaults_to_the_fitted_grid(tmp_path, run_cli, monkeypatch):
+    from vsmlab.analysis import FIGURE_CELLS, workspace_fitted
+    seen = _capture_plot_map(monkeypatch)
+    status, _, err = run_cli("map", "3R^RR", "--dpi", "30", "--output", str(tmp_path / "m.png"))
+    assert status == 0, err
+    ws = seen["ws"]
+    ref = workspace_fitted(design("3R^RR"), (1, 1, 1), FIGURE_CELLS)
+    assert ws.fitted and np.array_equal(ws.xs, ref.xs) and np.array_equal(ws.ys, ref.ys)
+    assert seen["title"].endswith(ref.grid_text())
+    # an explicit --resolution is the paper's grid, as before
+    status, _, err = run_cli("map", "3R^RR", "--resolution", RES, "--dpi", "30", "--output", str(tmp_path / "p.png"))
+    assert status == 0, err
+    assert not seen["ws"].fitted and seen["ws"].resolution == int(RES)
+    assert seen["title"].endswith(f"paper grid N={RES}")
+
+
+def test_map_help_says_which_grid(run_cli):
+    from vsmlab.analysis import FIGURE_CELLS
+    status, out, _ = run_cli("map", "--help")
+    assert status == 0
+    text = " ".join(out.split())
+    assert "paper's grid" in text and f"{FIGURE_CELLS} square cells across" in text and "fitted" in text
+    assert "scale circle" in text
+
+
+def test_draw_base_geometry_draws_the_given_r_and_l(tmp_path, run_cli, monkeypatch):
+    import vsmlab.viz
+    calls = []
+    real = vsmlab.viz.base_geometry_figure
+    monkeypatch.setattr(vsmlab.viz, "base_geometry_figure", lambda **kw: calls.append(kw) or real(**kw))
+    status, _, err = run_cli("draw", "--base-geometry", "--geometry", "0.3,0.3,0.4", "--dpi", "30", "--output",
+                             str(tmp_path / "b.png"))
+    assert status == 0, err
+    assert calls == [{"e": 0.4, "r": 0.3, "l": 0.3}]
+
+
+def test_map_cells_sets_the_fitted_grid(tmp_path, run_cli, monkeypatch):
+    seen = _capture_plot_map(monkeypatch)
+    status, _, err = run_cli("map", "3R^RR", "--cells", "40", "--dpi", "30", "--output", str(tmp_path / "m.png"))
+    assert status == 0, err
+    assert seen["ws"].fitted and max(seen["ws"].mask.shape) == 41
+    for argv, message in ((["--cells", "1"], "cells 1 must be"), (["--cells", "40", "--resolution", "41"],
+                                                                  "not allowed with")):
+        status, _, err = run_cli("map", "3R^RR", *argv, "--output", str(tmp_path / "bad.png"))
+        assert status == 2 and message in err and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.png"]

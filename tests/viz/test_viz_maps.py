@@ -146,9 +146,9 @@ def test_ellipses_must_be_a_stiffness_range(mapped):
 
 def test_map_title(mapped):
     mech, sol, (ws, values, _, _), ref = mapped
-    assert map_title(mech, sol, "sv", values) == (f"3R^RR: r=0.4, l=0.4, e=0.5, solution [1,2,1]\n"
+    assert map_title(mech, sol, "sv", values) == (f"3R^RR: r=0.4, l=0.4, e=0.5, solution 1-2-1\n"
                                                   f"wssm = mean sv = {ref.wssm:.3f}")
-    assert map_title(mech, sol, " Condition ", values) == "3R^RR: r=0.4, l=0.4, e=0.5, solution [1,2,1]"
+    assert map_title(mech, sol, " Condition ", values) == "3R^RR: r=0.4, l=0.4, e=0.5, solution 1-2-1"
     with pytest.raises(OptionError, match="allowed: lndet-min"):
         map_title(mech, sol, "volume", values)
 
@@ -158,7 +158,109 @@ def test_map_figure_is_map_quantity_drawn_by_plot_map(mapped):
     fig = map_figure(mech, sol, "sv", resolution=RES, ellipses=True)
     ax = fig.axes[0]
     np.testing.assert_allclose(np.ma.filled(ax.images[0].get_array().astype(float), np.nan)[ws.mask], values)
-    assert ax.get_title() == map_title(mech, sol, "sv", values)
+    assert ax.get_title() == map_title(mech, sol, "sv", values, ws=ws)
+    assert ax.get_title().endswith(", paper grid N=41")
     assert fig.axes[1].get_ylabel() == label
     assert any(isinstance(c, EllipseCollection) for c in ax.collections)
     assert map_figure(mech, sol, "condition", resolution=21, title="mine").axes[0].get_title() == "mine"
+
+
+# -- issue 13: fitted grid, units, singular curve, ellipse scale -------------------------------------------------
+def test_map_axes_name_their_unit():
+    ws, values, label, _ = map_quantity(design("3R^RR"), (1, 1, 1), "sv", 21)
+    ax = plot_map(ws, values, label=label).axes[0]
+    assert ax.get_xlabel() == "x (base-circle diameters)" and ax.get_ylabel() == "y (base-circle diameters)"
+    # bases on a circle of radius 0.4: the lengths are not base-circle diameters, and the label says so
+    ws, values, label, _ = map_quantity(design("3R^RR", r=0.3, l=0.3, e=0.4), (1, 1, 1), "sv", 21)
+    ax = plot_map(ws, values, label=label).axes[0]
+    assert ax.get_xlabel() == "x (dimensionless; base circle diameter 0.8)"
+
+
+def _outline_polygons(ax):
+    contours = [c for c in ax.collections if type(c).__name__ in ("QuadContourSet", "ContourSet")]
+    assert len(contours) == 1
+    return sum(int(np.sum(p.codes == 1)) if p.codes is not None else 1 for p in contours[0].get_paths())
+
+
+def test_singular_curve_is_one_grey_line_not_outlined_holes():
+    from vsmlab.viz._maps import SINGULAR_COLOUR
+    mech = design("R^2RR+R^RR")
+    ws, values, label, _ = map_quantity(mech, (1, 1), "sv", cells=120)
+    assert ws.filtered.sum() > 20  # the singular curve crosses the workspace
+    fig = plot_map(ws, values, label=label)
+    ax = fig.axes[0]
+    assert _outline_polygons(ax) == 1  # one outline, no ring around every dropped point
+    grey = ax.images[1]
+    layer = ~np.ma.getmaskarray(grey.get_array())
+    assert np.all(ws.filtered[layer]) and layer.sum() >= 0.9 * ws.filtered.sum()
+    assert grey.get_extent() == ax.images[0].get_extent()
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "singular (condition index < 1e-4)" in labels
+    entry = fig.legends[0].legend_handles[labels.index("singular (condition index < 1e-4)")]
+    assert entry.get_color() == SINGULAR_COLOUR
+    # a design without a singular curve inside gets no such entry
+    ws, values, label, _ = map_quantity(design("2R^R^R"), (1, 1), "sv", cells=80)
+    fig = plot_map(ws, values, label=label)
+    assert len(fig.axes[0].images) == 1
+    assert not any("singular" in t.get_text() for t in fig.legends[0].get_texts())
+
+
+def test_ellipses_have_a_scale_and_visible_minimum_ellipses():
+    from vsmlab.viz._maps import ELLIPSE_MIN_COLOUR
+    mech = design("4R^RR")
+    ws, values, label, rng = map_quantity(mech, (1, 1, 1, 1), "sv", cells=80)
+    fig = plot_map(ws, values, label=label, ellipses=rng)
+    ax = fig.axes[0]
+    colls = {c.get_gid(): c for c in ax.collections if isinstance(c, EllipseCollection)}
+    # white minimum ellipses carry a dark outline, so they show on yellow too
+    from matplotlib.colors import to_rgb
+    from matplotlib.patheffects import withStroke
+    (stroke,) = colls["ellipses-min"].get_path_effects()
+    assert isinstance(stroke, withStroke) and max(to_rgb(stroke._gc["foreground"])) <= 0.2
+    assert stroke._gc["linewidth"] > colls["ellipses-min"].get_linewidth()[0]
+    assert to_rgb(colls["ellipses-min"].get_edgecolor()[0]) == to_rgb(ELLIPSE_MIN_COLOUR)
+    # the scale circle: the ellipse of K_x = k I on the scale of the others
+    circle = [p for p in ax.patches if p.get_gid() == "ellipse-scale"]
+    assert len(circle) == 1
+    k_text = [t.get_text() for t in ax.texts if t.get_gid() == "ellipse-scale-label"]
+    assert len(k_text) == 1 and k_text[0].startswith("$k$ = ")
+    k = float(k_text[0].split("= ")[1])
+    mantissa = k / 10 ** np.floor(np.log10(k))
+    assert min(abs(mantissa - m) for m in (1, 2, 5)) < 1e-9  # a round number
+    c = colls["ellipses-max"]
+    index = {tuple(p): i for i, p in enumerate(np.round(ws.points, 12))}
+    ks = np.array([index[tuple(p)] for p in np.round(c.get_offsets(), 12)])
+    lam = np.linalg.eigvalsh(rng.maximum.K[ks])[:, 1]
+    w = c.get_widths() if hasattr(c, "get_widths") else 2 * c._widths
+    scale = w / 2 / np.sqrt(lam)
+    assert circle[0].get_radius() == pytest.approx(scale[0] * np.sqrt(k), rel=1e-9)
+    # inside the view, clear of the workspace
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    cx, cy = circle[0].center
+    rad = circle[0].get_radius()
+    assert x0 < cx - rad and cx + rad < x1 and y0 < cy - rad and cy + rad < y1
+    assert np.min(np.linalg.norm(ws.points - [cx, cy], axis=1)) > rad
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert f"scale: ellipse of $K_x$ = {k:g} $I$" in labels
+
+
+def test_map_title_names_the_grid():
+    mech = design("3R^RR")
+    ws, values, _, _ = map_quantity(mech, (1, 1, 1), "sv", cells=50)
+    title = map_title(mech, (1, 1, 1), "sv", values, ws=ws)
+    assert title.endswith(f"\nmean sv = {np.mean(values):.3f}, fitted grid, {ws.cell_size:.3g} per cell")
+    assert "wssm" not in title  # wssm is the paper grid's metric
+    paper, pvalues, _, _ = map_quantity(mech, (1, 1, 1), "sv", 41)
+    assert map_title(mech, (1, 1, 1), "sv", pvalues, ws=paper).endswith(
+        f"\nwssm = mean sv = {np.mean(pvalues):.3f}, paper grid N=41")
+    assert map_title(mech, (1, 1, 1), "condition", values, ws=ws).endswith(
+        f"\nfitted grid, {ws.cell_size:.3g} per cell")
+
+
+def test_map_figure_defaults_to_the_fitted_grid():
+    mech = design("3R^RR")
+    fig = map_figure(mech, (1, 1, 1), "condition", cells=40)
+    ax = fig.axes[0]
+    assert "fitted grid" in ax.get_title()
+    assert max(ax.images[0].get_array().shape) == 41
+    assert len(fig.legends) == 1 and ax.get_legend() is None  # below the axes of a new figure

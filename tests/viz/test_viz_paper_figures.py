@@ -28,4 +28,15 @@ def test_figure4_shares_one_colour_scale():
     np.testing.assert_allclose(left[ref.workspace.mask], ref.range.minimum.lndet)
     np.testing.assert_allclose(right[ref.workspace.mask], ref.range.maximum.lndet)
     assert "minimised" in img_axes[0].get_title() and "maximised" in img_axes[1].get_title()
-    assert fig._suptitle.get_text().endswith(f"solution [1,1,1,1] of 16, N={RES}")
+    assert fig._suptitle.get_text().endswith(f"solution 1-1-1-1 of 16, paper grid N={RES}")
+
+
+def test_figure4_defaults_to_the_fitted_grid():
+    from vsmlab.analysis import workspace_fitted
+    fig = figure4(cells=60)
+    ws = workspace_fitted(design("4R^RR", r=0.4, l=0.4, e=0.5), (1, 1, 1, 1), cells=60)
+    assert fig._suptitle.get_text().endswith(f" of 16, {ws.grid_text()}")
+    img_axes = [ax for ax in fig.axes if ax.images]
+    assert img_axes[0].images[0].get_array().shape == ws.mask.shape
+    assert len(fig.legends) == 1 and all(ax.get_legend() is None for ax in fig.axes)
+    assert img_axes[0].get_xlabel() == "x (base-circle diameters)"

@@ -62,7 +62,7 @@ def test_draw_mechanism_default_pose_and_title():
     ee = [p for p in fig.axes[0].patches if hasattr(p, "get_radius") and p.get_facecolor()[:3] != (1, 1, 1)]
     assert any(np.allclose(p.center, x) for p in ee)
     assert fig.axes[0].get_title() == (f"3R^RR ({DESIGNS['3R^RR'].latex})\nr=0.5, l=0.25, e=0.5, solution "
-                                       f"[1,1,1], x = ({x[0]:.3g}, {x[1]:.3g})")
+                                       f"1-1-1, x = ({x[0]:.3g}, {x[1]:.3g})")
 
 
 @pytest.mark.parametrize("x", [(3.0, 0.0), (0.0, 0.0)])
@@ -117,3 +117,62 @@ def test_import_keeps_the_users_backend():
             "print(matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["svg", "False"]
+
+
+def _overlaps(fig, axes):
+    """Pairs (i, j) of axes whose title's box overlaps the title or the axes box of the other."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    FigureCanvasAgg(fig).draw()
+    renderer = fig.canvas.get_renderer()
+    titles = [ax.title.get_window_extent(renderer) for ax in axes]
+    boxes = [ax.get_window_extent(renderer) for ax in axes]
+    return [(i, j) for i in range(len(axes)) for j in range(len(axes))
+            if i != j and (titles[i].overlaps(titles[j]) or titles[i].overlaps(boxes[j]))]
+
+
+@pytest.mark.parametrize("layout", ["constrained", None])
+def test_titles_in_a_grid_of_axes_keep_out_of_their_neighbours(layout):
+    fig = Figure(figsize=(7.0, 4.5), layout=layout)
+    axes = fig.subplots(2, 3).ravel()
+    for ax, d in zip(axes, DESIGN_IDS):
+        draw_mechanism(design(d), ax=ax, legend=False)
+    if layout is None:  # no layout engine: only the titles side by side can collide
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        FigureCanvasAgg(fig).draw()
+        r = fig.canvas.get_renderer()
+        titles = [ax.title.get_window_extent(r) for ax in axes]
+        assert not [(i, j) for i in range(6) for j in range(i + 1, 6) if titles[i].overlaps(titles[j])]
+    else:
+        assert _overlaps(fig, list(axes)) == []
+    # wrapped after commas, never inside the pose's parentheses, and nothing lost
+    for ax, d in zip(axes, DESIGN_IDS):
+        text = ax.get_title()
+        assert text.startswith(d) and "x = (" in text
+        assert all(line.count("(") == line.count(")") for line in text.split("\n"))
+        assert ax.title.get_fontsize() >= 7
+
+
+def test_title_of_a_new_figure_is_not_rewrapped():
+    fig = draw_mechanism(design("3R^RR"), title="a, b, c")
+    assert fig.axes[0].get_title() == "a, b, c" and fig.axes[0].title.get_fontsize() == 10
+
+
+def test_hat_of_a_via_sits_on_the_r():
+    fig = design_overview()
+    titles = {ax.get_title().split()[0]: ax.get_title() for sf in fig.subfigs for ax in sf.axes}
+    for d in ("R^2RR+R^RR", "2R^2RR"):
+        assert r"\hat{R}{}^2" in titles[d] and r"\hat{R}^2" not in titles[d]
+    from vsmlab.viz._labels import _display_name
+    assert _display_name(design("2R^2RR")) == r"2R^2RR ($2\hat{R}{}^2RR$)"
+
+
+def test_base_geometry_figure_draws_the_given_leg():
+    r, l, e = 0.3, 0.3, 0.4
+    fig = base_geometry_figure(e=e, r=r, l=l)
+    assert "sketched leg: r = 0.3, l = 0.3" in fig._suptitle.get_text()
+    for ax in fig.axes:
+        (leg,) = [ln for ln in ax.lines if len(ln.get_xdata()) == 3 and ln.get_color() == "tab:green"]
+        pts = np.column_stack(leg.get_data())
+        np.testing.assert_allclose(np.linalg.norm(np.diff(pts, axis=0), axis=1), [r, l])
+        lo, hi = ax.get_xlim()
+        assert np.all((pts > lo) & (pts < hi))  # the whole leg is in view

@@ -3,7 +3,8 @@ optimum, metrics (sv, wssm, Table 1).
 """
 
 from ._kinematics import (CONDITION_CUTOFF, Configuration, configure, leg_inverse_kinematics, leg_forward_kinematics, leg_jacobian, inverse_2x2, condition_index, constraint_jacobian, actuated_hessians, as_poses, disjoint_legs)
-from ._metrics import (MAP_QUANTITIES, WssmResult, wssm, stiffness_table, TableRow, StiffnessTable)
+from .._constants import MAP_QUANTITIES  # its one definition, dependency-free (the CLI's parser reads it)
+from ._metrics import (WssmResult, wssm, stiffness_table, TableRow, StiffnessTable)
 from ._optimisation import (StiffnessExtreme, StiffnessRange, stiffness_range, exact_path_applies, METHODS)
 from ._preload import (PRELOAD_SPACES, PreloadSpace, preload_space, null_space, particular_torque, net_force, as_load)
 from ._stiffness import (cartesian_stiffness, det_2x2, lndet_2x2, det_congruence, pair_minors, joint_torque, joint_stiffness, spring_energy, eig_2x2)
@@ -13,3 +14,5 @@ from ._maps import (QUANTITY_LABELS, check_quantity, map_quantity, well_conditio
 __all__ = ['CONDITION_CUTOFF', 'Configuration', 'configure', 'leg_inverse_kinematics', 'leg_forward_kinematics', 'leg_jacobian', 'inverse_2x2', 'condition_index', 'constraint_jacobian', 'actuated_hessians', 'as_poses', 'disjoint_legs', 'MAP_QUANTITIES', 'WssmResult', 'wssm', 'stiffness_table', 'TableRow', 'StiffnessTable', 'StiffnessExtreme', 'StiffnessRange', 'stiffness_range', 'exact_path_applies', 'METHODS', 'PRELOAD_SPACES', 'PreloadSpace', 'preload_space', 'null_space', 'particular_torque', 'net_force', 'as_load', 'cartesian_stiffness', 'det_2x2', 'lndet_2x2', 'det_congruence', 'pair_minors', 'joint_torque', 'joint_stiffness', 'spring_energy', 'eig_2x2', 'Workspace', 'workspace', 'Grid', 'reachable_grid', 'grid_axes', 'check_resolution', 'MIN_RESOLUTION', 'MAX_RESOLUTION', 'DEFAULT_RESOLUTION', 'QUANTITY_LABELS', 'check_quantity', 'map_quantity', 'well_conditioned_pose']
 from ._paper import (Conclusion, Difference, DifferenceSummary, NetForce, paper_table1, compare_tables, summarise_differences, check_conclusions, paper_preload_net_force, via_count, via_variation, DIFF_THRESHOLD, PAPER_SOURCE, OURS_CONSISTENT, OURS_PAPER, PAPER_PROVENANCE, VIA_DESIGNS, VIA_SPREAD_TOL, VIA_LAW_TOL, TWICE_TOL, SAME_AREA_RTOL)
 __all__ += ['Conclusion', 'Difference', 'DifferenceSummary', 'NetForce', 'paper_table1', 'compare_tables', 'summarise_differences', 'check_conclusions', 'paper_preload_net_force', 'via_count', 'via_variation', 'DIFF_THRESHOLD', 'PAPER_SOURCE', 'OURS_CONSISTENT', 'OURS_PAPER', 'PAPER_PROVENANCE', 'VIA_DESIGNS', 'VIA_SPREAD_TOL', 'VIA_LAW_TOL', 'TWICE_TOL', 'SAME_AREA_RTOL']
+from ._workspace import (FIGURE_CELLS, fitted_grid, workspace_fitted, check_cells)
+__all__ += ['FIGURE_CELLS', 'fitted_grid', 'workspace_fitted', 'check_cells']

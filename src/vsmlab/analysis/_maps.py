@@ -19,7 +19,7 @@ from ..model import Mechanism, parse_solution
 from ._kinematics import leg_forward_kinematics
 from ._metrics import MAP_QUANTITIES
 from ._optimisation import stiffness_range
-from ._workspace import DEFAULT_RESOLUTION, check_resolution, workspace
+from ._workspace import DEFAULT_RESOLUTION, check_resolution, workspace, workspace_fitted
 
 __all__ = ["QUANTITY_LABELS", "check_quantity", "map_quantity", "well_conditioned_pose"]
 
@@ -57,8 +57,11 @@ def check_quantity(quantity) -> str:
 
 
 def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEFAULT_RESOLUTION,
-                 space: str = "consistent"):
+                 space: str = "consistent", *, cells: int | None = None):
     """A quantity over the workspace of one kinematic solution.
+
+    On the paper's grid of ``resolution`` points per axis (SPEC section 7, the grid of ``wssm``), or, with
+    ``cells``, on a grid fitted to the workspace (:func:`~vsmlab.analysis.workspace_fitted`), as pictures use.
 
     Parameters
     ----------
@@ -68,9 +71,12 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         Minimised or maximised ``ln det K_x``, the stiffness variation ``sv`` or the condition index
         ``1 / cond(A^T A)`` (``ws.config.condition``).
     resolution : int, optional
-        Grid points per axis (default 201).
+        Grid points per axis of the paper's grid (default 201); ignored with ``cells``.
     space : {"consistent", "paper"}
         Preload space of the optimisation.
+    cells : int, optional
+        Use the fitted grid with this many square cells across the workspace's bounding box (e.g.
+        :data:`~vsmlab.analysis.FIGURE_CELLS`, 300) instead of the paper's grid.
 
     Returns
     -------
@@ -92,10 +98,13 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
     """
     q = check_quantity(quantity)
     sol = parse_solution(solution, mech.n_legs)
-    ws = workspace(mech, sol, check_resolution(resolution))
+    if cells is None:
+        ws = workspace(mech, sol, check_resolution(resolution))
+    else:
+        ws = workspace_fitted(mech, sol, cells)
     if ws.n_points == 0:
         raise EmptyWorkspaceError(
-            f"{mech.name} solution {solution_text(sol, 'bracketed')} has no workspace point on the "
+            f"{mech.name} solution {solution_text(sol)} has no workspace point on the "
             f"{ws.resolution}x{ws.resolution} grid; try another solution, other link lengths or a finer resolution")
     rng = stiffness_range(ws.config, space=space)
     values = {"lndet-min": rng.minimum.lndet, "lndet-max": rng.maximum.lndet, "sv": rng.sv,
@@ -131,7 +140,7 @@ def well_conditioned_pose(mech: Mechanism, solution=None, resolution: int = 41) 
     ws = workspace(mech, sol, resolution)
     if ws.n_points == 0:
         raise EmptyWorkspaceError(
-            f"{mech.name} solution {solution_text(sol, 'bracketed')} has no workspace point on a "
+            f"{mech.name} solution {solution_text(sol)} has no workspace point on a "
             f"{resolution}x{resolution} grid; give the pose explicitly")
     cfg = ws.config
     good = cfg.condition >= 0.5 * cfg.condition.max()

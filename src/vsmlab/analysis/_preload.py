@@ -18,14 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._constants import PRELOAD_SPACES
 from ..errors import InputError, OptionError
 from ._kinematics import Configuration, constraint_jacobian, inverse_2x2
 
 __all__ = ["PRELOAD_SPACES", "PreloadSpace", "preload_space", "null_space", "particular_torque", "net_force",
            "as_load"]
 
-#: The preload spaces by name: ``consistent`` (``ker(A^T)``, the default) and ``paper`` (``ker(J)``).
-PRELOAD_SPACES = ("consistent", "paper")
+# PRELOAD_SPACES, the preload spaces by name (consistent, paper), is defined in vsmlab._constants.
 
 
 def as_load(load) -> np.ndarray:
@@ -71,29 +71,39 @@ def null_space(M):
         Orthonormal columns with ``M @ basis = 0``.  For ``p = 2`` it is empty; for ``p = 3`` the closed form
         ``m_1 x m_2 / |m_1 x m_2|`` is used; otherwise Gram-Schmidt with pivoting on the projector onto
         ``ker(M)``.  The sign (and for ``p > 3`` the choice) of the basis is arbitrary but deterministic.
-        Rank-deficient ``M`` gives NaN columns (for ``p = 3`` with NumPy's invalid-value RuntimeWarning).
+        Where ``M`` is rank-deficient or not finite (singular or unreachable poses, whose ``A`` holds ``inf``
+        or NaN) the columns are NaN; those poses are left out of the arithmetic, so no floating-point warning
+        arises, and the other poses get exactly what they would get alone.
     """
     M = np.asarray(M, dtype=float)
     N, _, p = M.shape
     if p == 2:
         return np.zeros((N, 2, 0))
+    basis = np.full((N, p, p - 2), np.nan)
+    rows = np.flatnonzero(np.all(np.isfinite(M), axis=(1, 2)))
+    Mv = M[rows]
     if p == 3:
-        n = np.cross(M[:, 0, :], M[:, 1, :])
-        n /= np.linalg.norm(n, axis=-1, keepdims=True)
-        return n[:, :, None]
+        n = np.cross(Mv[:, 0, :], Mv[:, 1, :])
+        norm = np.linalg.norm(n, axis=-1, keepdims=True)
+        full = norm[:, 0] > 0  # m_1 x m_2 = 0: rank-deficient
+        basis[rows[full], :, 0] = n[full] / norm[full]
+        return basis
     # Gram-Schmidt with pivoting on the columns of the projector P = I - M^T (M M^T)^-1 M onto ker(M):
     # elementwise over the batch, much faster than a batched SVD of small matrices.
-    G = inverse_2x2(M @ np.swapaxes(M, -1, -2))
-    P = np.eye(p)[None] - np.swapaxes(M, -1, -2) @ (G @ M)
-    cols = np.swapaxes(P, -1, -2).copy()  # (N, p candidates, p)
-    basis = np.empty((N, p, p - 2))
-    rows = np.arange(N)
+    G = inverse_2x2(Mv @ np.swapaxes(Mv, -1, -2))
+    full = np.all(np.isfinite(G), axis=(1, 2))  # det(M M^T) = 0: rank-deficient
+    rows, Mv, G = rows[full], Mv[full], G[full]
+    P = np.eye(p)[None] - np.swapaxes(Mv, -1, -2) @ (G @ Mv)
+    cols = np.swapaxes(P, -1, -2).copy()  # (n, p candidates, p)
+    out = np.empty((rows.size, p, p - 2))
+    at = np.arange(rows.size)
     for k in range(p - 2):
         norms = np.linalg.norm(cols, axis=-1)
         best = np.argmax(norms, axis=1)
-        v = cols[rows, best] / norms[rows, best][:, None]
-        basis[:, :, k] = v
+        v = cols[at, best] / norms[at, best][:, None]
+        out[:, :, k] = v
         cols -= np.einsum("ncp,np->nc", cols, v)[..., None] * v[:, None, :]
+    basis[rows] = out
     return basis
 
 
@@ -110,14 +120,22 @@ def particular_torque(A, load):
     Returns
     -------
     tau : ndarray, shape (N, p)
-        The torques of least norm with ``A^T tau = f``; zeros when the load is zero.
+        The torques of least norm with ``A^T tau = f``; zeros when the load is zero; NaN (and no warning)
+        where ``A`` is not finite or ``A^T A`` is singular.
     """
     A = np.asarray(A, dtype=float)
     f = np.broadcast_to(np.asarray(load, dtype=float), A.shape[:1] + (2,))
     if not np.any(f):
         return np.zeros(A.shape[:2])
-    G = inverse_2x2(np.einsum("npi,npj->nij", A, A))
-    return np.einsum("npi,nij,nj->np", A, G, f)
+    # poses whose A is not finite or A^T A singular (singular or unreachable poses) get NaN, computed apart so
+    # that no floating-point warning arises; the others get exactly what they would get alone
+    tau = np.full(A.shape[:2], np.nan)
+    rows = np.flatnonzero(np.all(np.isfinite(A), axis=(1, 2)))
+    G = inverse_2x2(np.einsum("npi,npj->nij", A[rows], A[rows]))
+    full = np.all(np.isfinite(G), axis=(1, 2))
+    rows, G = rows[full], G[full]
+    tau[rows] = np.einsum("npi,nij,nj->np", A[rows], G, f[rows])
+    return tau
 
 
 def net_force(A, tau):

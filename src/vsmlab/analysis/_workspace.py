@@ -3,10 +3,14 @@
 The grid is the square of half-width ``h = max_i(|B_i - c| + r_i + l_i)`` about the centroid ``c`` of the
 bases, with ``resolution`` points per axis including both ends (``numpy.linspace``).  The workspace of a
 kinematic solution keeps the grid points that every leg reaches and that pass the condition filter.
+
+Pictures use a second grid, fitted to the workspace (:func:`workspace_fitted`): square cells over the
+workspace's bounding box, about :data:`FIGURE_CELLS` across.  ``wssm`` and Table 1 keep the paper's grid.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +20,7 @@ from ._kinematics import CONDITION_CUTOFF, Configuration, LegSolutions, configur
 from ..model import DEFAULT_RESOLUTION, Mechanism, parse_solution
 
 __all__ = ["Workspace", "workspace", "Grid", "reachable_grid", "grid_axes", "check_resolution", "MIN_RESOLUTION", "MAX_RESOLUTION",
-           "DEFAULT_RESOLUTION"]
+           "DEFAULT_RESOLUTION", "FIGURE_CELLS", "fitted_grid", "workspace_fitted", "check_cells"]
 
 #: Smallest grid resolution per axis: both ends of each axis (a grid cell needs two points per axis).
 MIN_RESOLUTION = 2
@@ -26,6 +30,11 @@ MAX_RESOLUTION = 4001
 #: 150 float64 values per pose (leg angles, Jacobians and inverses of both elbow solutions, ``A``, work
 #: arrays).  Only the message uses it; the limit is :data:`MAX_RESOLUTION`.
 _BYTES_PER_POSE = 1200
+#: Cells across the longer side of the workspace's bounding box on the grid of a picture (:func:`fitted_grid`).
+FIGURE_CELLS = 300
+#: Points per axis of the coarse paper grids on which :func:`fitted_grid` looks for the bounding box, in turn
+#: (a finer one only if the workspace has no point on the coarser).
+_COARSE_RESOLUTIONS = (101, 401)
 
 
 def check_resolution(resolution) -> int:
@@ -107,10 +116,19 @@ class Workspace:
         The kept points (``config.x`` has shape (M, 2), in row-major order of ``mask``).
     cell_area : float
         Area of one grid cell.
+    reachable : ndarray of bool, shape (R, R), optional
+        ``reachable[iy, ix]``: every leg reaches the grid point (before the condition filter); the points
+        that the filter dropped are :attr:`filtered`.  None for a workspace made without it.
+    fitted : bool, optional
+        The grid is fitted to the workspace (:func:`workspace_fitted`), not the paper's grid of SPEC
+        section 7 (default False).
+
+    With a fitted grid ``xs`` and ``ys`` may differ in length: ``mask`` has shape ``(ys.size, xs.size)``.
 
     See Also
     --------
-    workspace : Builds it.
+    workspace : Builds it on the paper's grid.
+    workspace_fitted : Builds it on a grid fitted to the workspace (for pictures).
     """
 
     mechanism: Mechanism
@@ -120,6 +138,8 @@ class Workspace:
     mask: np.ndarray
     config: Configuration
     cell_area: float
+    reachable: np.ndarray | None = None
+    fitted: bool = False
 
     @property
     def points(self) -> np.ndarray:
@@ -138,8 +158,45 @@ class Workspace:
 
     @property
     def resolution(self) -> int:
-        """Grid points per axis ``R``."""
+        """Grid points per axis ``R`` (along x for a fitted grid, whose axes may differ in length)."""
         return int(self.xs.size)
+
+    @property
+    def cell_size(self) -> float:
+        """Side of one grid cell along x (the cells of a fitted grid are square)."""
+        return float(self.xs[1] - self.xs[0])
+
+    @property
+    def filtered(self) -> np.ndarray:
+        """Grid points that every leg reaches but the condition filter dropped (singular), shape of ``mask``.
+
+        All False when :attr:`reachable` is unknown.
+        """
+        if self.reachable is None:
+            return np.zeros_like(self.mask)
+        return self.reachable & ~self.mask
+
+    def grid_text(self) -> str:
+        """Which grid the workspace is on, for figure titles and captions.
+
+        Returns
+        -------
+        str
+            ``"fitted grid, 0.00213 per cell"`` or ``"paper grid N=201"``.
+
+        Examples
+        --------
+        >>> import vsmlab
+        >>> vsmlab.workspace(vsmlab.design("2R^R^R"), (1, 2), resolution=41).grid_text()
+        'paper grid N=41'
+        """
+        if self.fitted:
+            return f"fitted grid, {self.cell_size:.3g} per cell"
+        return f"paper grid N={self.resolution}"
+
+    def _grid_shape_text(self) -> str:
+        ny, nx = self.mask.shape
+        return f"{nx}x{ny}"
 
     def require_points(self) -> "Workspace":
         """Return ``self`` if the workspace has a point; for results that need one (maps, drawings).
@@ -160,7 +217,7 @@ class Workspace:
         from ._kinematics import disjoint_legs
         why = disjoint_legs(self.mechanism)
         if why is None:
-            why = (f"no point of the {self.resolution}x{self.resolution} grid is reached by every leg with "
+            why = (f"no point of the {self._grid_shape_text()} grid is reached by every leg with "
                    f"solution {list(self.solution)} and passes the condition filter")
         raise EmptyWorkspaceError(
             f"the workspace of {self.mechanism.name} with solution {list(self.solution)} is empty: {why}; "
@@ -230,6 +287,11 @@ def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION) -
         For a resolution outside ``[MIN_RESOLUTION, MAX_RESOLUTION]``.
     """
     xs, ys = grid_axes(mechanism, resolution)
+    return _grid_on_axes(mechanism, xs, ys)
+
+
+def _grid_on_axes(mechanism: Mechanism, xs, ys) -> Grid:
+    """The :class:`Grid` of the axes ``xs``, ``ys`` (any lengths): the annulus test of every leg."""
     X, Y = np.meshgrid(xs, ys)
     pts = np.stack([X.ravel(), Y.ravel()], axis=-1)
     # a relative slack of 1e-12 keeps points on the boundary circles despite round-off (cf. REACH_TOL)
@@ -305,5 +367,143 @@ def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTI
     mask[keep] = True
     dx = xs[1] - xs[0]
     dy = ys[1] - ys[0]
-    return Workspace(mechanism, sol, xs, ys, mask.reshape(ys.size, xs.size), cfg.subset(cfg.valid),
-                     float(dx * dy))
+    shape = (ys.size, xs.size)
+    return Workspace(mechanism, sol, xs, ys, mask.reshape(shape), cfg.subset(cfg.valid), float(dx * dy),
+                     grid.reachable.reshape(shape))
+
+
+def check_cells(cells) -> int:
+    """Validate the number of cells across a fitted grid: an integer in ``[2, MAX_RESOLUTION - 1]``.
+
+    Parameters
+    ----------
+    cells : int
+        Cells across the longer side of the workspace's bounding box.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ResolutionError
+        If it is not an integer or out of range.
+    """
+    try:
+        n = int(cells)
+        ok = float(cells) == n
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok or not MIN_RESOLUTION <= n <= MAX_RESOLUTION - 1:
+        raise ResolutionError(f"cells {cells!r} must be an integer number of grid cells across the workspace in "
+                              f"[{MIN_RESOLUTION}, {MAX_RESOLUTION - 1}]")
+    return n
+
+
+def _fitted_axes(lo, hi, cells: int):
+    """Axes with square cells over the box ``[lo, hi]``: ``cells`` cells along its longer side, the box centred."""
+    size = hi - lo
+    h = float(np.max(size)) / cells
+    n = np.ceil(size / h - 1e-9).astype(int) + 1  # points per axis, at least the box
+    centre = (lo + hi) / 2
+    return tuple(centre[k] + h * (np.arange(n[k]) - (n[k] - 1) / 2) for k in range(2))
+
+
+def fitted_grid(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, *,
+                condition_cutoff: float = CONDITION_CUTOFF) -> Grid | None:
+    """A grid of square cells fitted to the bounding box of the workspace of one kinematic solution.
+
+    The bounding box is found on a coarse paper grid (101 points per axis, or 401 if the workspace has no
+    point on it) and padded by one coarse cell on every side, so the true workspace lies inside it; its
+    longer side is then divided into ``cells`` cells, and the shorter side gets as many cells of the same
+    size as cover it (centred).
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+    solution : sequence of int or str
+        Kinematic solution, entries 1 or 2.
+    cells : int, optional
+        Cells across the longer side of the box (default :data:`FIGURE_CELLS`, 300).
+    condition_cutoff : float, optional
+        Threshold of the singularity filter (default 1e-4).
+
+    Returns
+    -------
+    Grid or None
+        None if the workspace has no point on the coarse grids (it is empty, or smaller than their cells).
+
+    Raises
+    ------
+    SolutionError, ResolutionError, InputError
+        As :func:`workspace`, and for ``cells`` outside ``[2, 4000]``.
+
+    See Also
+    --------
+    workspace_fitted : The workspace on this grid.
+    """
+    n_cells = check_cells(cells)
+    sol = parse_solution(solution, mechanism.n_legs)
+    for coarse in _COARSE_RESOLUTIONS:
+        ws = workspace(mechanism, sol, coarse, condition_cutoff=condition_cutoff)
+        if ws.n_points:
+            break
+    else:
+        return None
+    step = np.array([ws.xs[1] - ws.xs[0], ws.ys[1] - ws.ys[0]])
+    lo = ws.points.min(axis=0) - step
+    hi = ws.points.max(axis=0) + step
+    xs, ys = _fitted_axes(lo, hi, n_cells)
+    return _grid_on_axes(mechanism, xs, ys)
+
+
+def workspace_fitted(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, *,
+                     condition_cutoff: float = CONDITION_CUTOFF) -> Workspace:
+    """The workspace of one kinematic solution on a grid fitted to it, for pictures.
+
+    The paper's grid (:func:`workspace`, SPEC section 7) spans ``±(e + r + l)``, so a small workspace gets
+    few cells (``4R^RR`` at geometry A about 45 across at N = 201).  This grid has square cells,
+    ``cells`` across the longer side of the workspace's bounding box (:func:`fitted_grid`), and the same
+    reach and condition filter.  Use it for figures; ``wssm`` and Table 1 are defined on the paper's grid.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+    solution : sequence of int or str
+    cells : int, optional
+        Cells across (default :data:`FIGURE_CELLS`, 300).
+    condition_cutoff : float, optional
+        Threshold of the singularity filter (default 1e-4).
+
+    Returns
+    -------
+    Workspace
+        With ``fitted=True``; ``xs`` and ``ys`` may differ in length.  If the workspace has no point on
+        the coarse grids, the empty workspace on the paper grid of 401 points per axis (``fitted=False``),
+        for which :meth:`Workspace.require_points` raises.
+
+    Raises
+    ------
+    SolutionError, ResolutionError, InputError
+        As :func:`fitted_grid`.
+
+    See Also
+    --------
+    workspace : The paper's grid.
+
+    Examples
+    --------
+    >>> import vsmlab
+    >>> from vsmlab.analysis import workspace_fitted
+    >>> ws = workspace_fitted(vsmlab.design("4R^RR"), (1, 1, 1, 1))
+    >>> ws.mask.shape, ws.grid_text()
+    ((301, 301), 'fitted grid, 0.00167 per cell')
+    >>> ws.n_points > 20 * vsmlab.workspace(vsmlab.design("4R^RR"), (1, 1, 1, 1)).n_points
+    True
+    """
+    sol = parse_solution(solution, mechanism.n_legs)
+    grid = fitted_grid(mechanism, sol, cells, condition_cutoff=condition_cutoff)
+    if grid is None:
+        return workspace(mechanism, sol, _COARSE_RESOLUTIONS[-1], condition_cutoff=condition_cutoff)
+    ws = workspace(mechanism, sol, condition_cutoff=condition_cutoff, grid=grid)
+    return dataclasses.replace(ws, fitted=True)

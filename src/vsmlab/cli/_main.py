@@ -10,11 +10,23 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .. import __version__
 from ..errors import VsmlabError
 from ._options import Parser
 
 __all__ = ["main", "build_parser"]
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: looks the version up (importlib.metadata) only when asked, not for every parser built."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show the version and exit"):
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .. import __version__
+        sys.stdout.write(f"vsmlab {__version__}\n")
+        parser.exit()
 
 
 # --------------------------------------------------------------------------------------------------
@@ -23,13 +35,16 @@ __all__ = ["main", "build_parser"]
 def build_parser() -> argparse.ArgumentParser:
     """The ``vsmlab`` argument parser with every sub-command.
 
+    It imports only names (:mod:`vsmlab._constants`), not the numerical library: ``vsmlab --help`` and
+    ``vsmlab --version`` start without NumPy.  Each command imports what it needs when it runs.
+
     Returns
     -------
     argparse.ArgumentParser
     """
     parser = Parser(prog="vsmlab", description="Stiffness analysis and design of planar variable stiffness "
                      "mechanisms (Stoeffler, Kumar, Mueller: A Comparative Study on 2-DOF VSMs).")
-    parser.add_argument("--version", action="version", version=f"vsmlab {__version__}")
+    parser.add_argument("--version", action=_VersionAction)
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
 

@@ -10,11 +10,10 @@ import os
 import sys
 
 from ..errors import OptionError
-from ..io import DATA_FORMATS, map_data_format, write_map_data
-from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_dpi_arg, add_preload_space_arg, add_resolution_arg,
+from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_dpi_arg, add_preload_space_arg,
                        add_solution_arg, mechanism_from_args, parse_geometry, parse_pair, solution_from_args)
 
-__all__ = ["register", "DATA_FORMATS", "write_map_data"]
+__all__ = ["register"]
 
 def _check_folder(path, option):
     folder = os.path.dirname(os.path.abspath(os.fspath(path)))
@@ -24,24 +23,30 @@ def _check_folder(path, option):
 
 def _cmd_map(args):
     from ..viz import figure_format, map_quantity, map_title, plot_map, save_figure
-    from ..analysis import check_resolution
+    from ..analysis import FIGURE_CELLS, check_cells, check_resolution
+    from ..io import map_data_format, write_map_data
     figure_format(args.output)
     _check_folder(args.output, "--output")
     if args.data:
         map_data_format(args.data)
         _check_folder(args.data, "--data")
-    check_resolution(args.resolution)
+    if args.resolution is not None:  # the paper's grid; by default a grid fitted to the workspace
+        check_resolution(args.resolution)
+    cells = FIGURE_CELLS if args.cells is None else check_cells(args.cells)
     mech = mechanism_from_args(args)
     sol = solution_from_args(args, mech)
-    ws, values, label, rng = map_quantity(mech, sol, args.quantity, args.resolution, args.preload_space)
-    title = map_title(mech, sol, args.quantity, values)
+    if args.resolution is None:
+        ws, values, label, rng = map_quantity(mech, sol, args.quantity, space=args.preload_space, cells=cells)
+    else:
+        ws, values, label, rng = map_quantity(mech, sol, args.quantity, args.resolution, args.preload_space)
+    title = map_title(mech, sol, args.quantity, values, ws=ws)
     if args.preload_space != "consistent":
         title += f" (preload space {args.preload_space})"
     fig = plot_map(ws, values, label=label, title=title, ellipses=rng if args.ellipses else None)
     save_figure(fig, args.output, dpi=args.dpi)
     print(f"wrote {args.output}", file=sys.stderr)
     if args.data:
-        write_map_data(args.data, ws, values, args.quantity)
+        write_map_data(args.data, ws, values, args.quantity, rng)
         print(f"wrote {args.data}", file=sys.stderr)
     return 0
 
@@ -59,7 +64,7 @@ def _cmd_draw(args):
         if extra:
             raise OptionError(f"--{mode} draws a fixed sheet; do not give {' or '.join(extra)}")
         r, l, e = parse_geometry(args.geometry or DEFAULT_GEOMETRY_TEXT)
-        fig = design_overview(r=r, l=l, e=e) if mode == "overview" else base_geometry_figure(e=e)
+        fig = design_overview(r=r, l=l, e=e) if mode == "overview" else base_geometry_figure(e=e, r=r, l=l)
     else:
         at = parse_pair(args.at, "--at") if args.at else None
         mech = mechanism_from_args(args)
@@ -81,7 +86,7 @@ def _picture_parser(sub, name: str, **texts):
 
 def register(sub):
     """Add the ``map`` and ``draw`` sub-commands to an argparse sub-parsers object."""
-    from ..analysis import MAP_QUANTITIES as QUANTITIES  # not from the viz facade: Matplotlib is slow to import
+    from .._constants import MAP_QUANTITIES as QUANTITIES  # names only: --help imports neither NumPy nor Matplotlib
 
     p = _picture_parser(sub, "map", help="heat map of a stiffness quantity over the workspace (PNG, SVG or PDF)",
                         description="Heat map of a quantity over the workspace of one kinematic solution, with "
@@ -90,15 +95,24 @@ def register(sub):
     p.add_argument("--quantity", choices=QUANTITIES, default="sv",
                    help="minimised or maximised ln det K_x, the stiffness variation sv (default), or the "
                    "condition index")
-    add_resolution_arg(p)
+    grid = p.add_mutually_exclusive_group()
+    grid.add_argument("--resolution", type=int, metavar="N",
+                      help="use the paper's grid of Table 1 instead, N points per axis over +-(e+r+l) (SPEC "
+                      "section 7); default: a grid fitted to the workspace's bounding box, 300 square cells across "
+                      "(the title says which grid)")
+    grid.add_argument("--cells", type=int, metavar="C",
+                      help="cells across the fitted grid (default 300; fewer is faster, the time grows with C^2)")
     add_preload_space_arg(p)
     p.add_argument("--ellipses", action="store_true",
-                   help="overlay the stiffness ellipses of the min (white) and max (red) K_x")
+                   help="overlay the stiffness ellipses of the min (white, dark outline) and max (red) K_x, with a "
+                   "scale circle (the ellipse of K_x = k I) in the lower left corner")
     p.add_argument("--output", metavar="FILE", default="map.png",
                    help="picture file: .png, .svg or .pdf (default map.png)")
     p.add_argument("--data", metavar="FILE",
-                   help="also write the numbers behind the picture: .csv (x,y,value per workspace point) or "
-                   ".npz (also the grid axes and the mask)")
+                   help="also write the numbers behind the picture: .csv, one row per workspace point with "
+                   "x, y, the quantity, lndet_min, lndet_max, the entries kxx, kxy, kyy of K_x at the min and the "
+                   "max, and the condition index (every number the shortest text that reads back exactly); or "
+                   ".npz, the same arrays and the grid axes and the mask")
     p.set_defaults(func=_cmd_map)
 
     p = _picture_parser(sub, "draw", help="schematic of a design at a pose; or --overview (all six), --base-geometry",
@@ -110,7 +124,8 @@ def register(sub):
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--overview", action="store_true", help="all six paper designs on one sheet (Figure 1)")
     mode.add_argument("--base-geometry", action="store_true",
-                      help="bases on the circle of radius e for 2, 3 and 4 legs (Figure 3); e from --geometry")
+                      help="bases on the circle of radius e for 2, 3 and 4 legs (Figure 3), with a sketched leg "
+                      "of links r and l; r, l, e from --geometry")
     p.add_argument("--output", metavar="FILE",
                    help="picture file: .png, .svg or .pdf (default mechanism.png, overview.png or "
                    "base_geometry.png)")

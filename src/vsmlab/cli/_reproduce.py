@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import sys
 
-from ..analysis import check_resolution
 from ._options import add_resolution_arg
 from ._progress import TqdmProgress
 
@@ -15,6 +14,7 @@ __all__ = ["register"]
 
 
 def _cmd_reproduce(args):
+    from ..analysis import check_resolution
     from ..report import prepare_output_dir, write_report
     n = check_resolution(args.resolution)
     prepare_output_dir(args.output)  # a bad folder fails before any work, with one error line

@@ -45,7 +45,8 @@ def atomic_write(path, mode: str = "w"):
     ...     path = os.path.join(folder, "out.txt")
     ...     with atomic_write(path) as fh:
     ...         _ = fh.write("done\n")
-    ...     print(open(path).read().strip(), os.listdir(folder))
+    ...     with open(path) as back:
+    ...         print(back.read().strip(), os.listdir(folder))
     done ['out.txt']
     """
     path = os.fspath(path)

@@ -2,24 +2,54 @@
 
 Public names
 ------------
-DATA_FORMATS     the file formats, by extension
-map_data_format  the format named by a file's extension, or OptionError
-write_map_data   write the per-point values of a workspace map
+DATA_FORMATS      the file formats, by extension
+STIFFNESS_COLUMNS the per-point columns written beside the quantity when the stiffness range is given
+map_data_format   the format named by a file's extension, or OptionError
+write_map_data    write the per-point values of a workspace map
+float_text        a float as the shortest text that reads back to the same float
 """
 
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
+from ..errors import InputError
 from ._atomic import atomic_write
 from ._paths import check_extension
 
-__all__ = ["DATA_FORMATS", "map_data_format", "write_map_data"]
+__all__ = ["DATA_FORMATS", "STIFFNESS_COLUMNS", "map_data_format", "write_map_data", "float_text"]
 
 #: Formats of :func:`write_map_data` (``vsmlab map --data``), by extension.
 DATA_FORMATS = ("csv", "npz")
+
+#: Columns (CSV) and arrays (NPZ) that :func:`write_map_data` writes beside ``x, y`` and the quantity when it is
+#: given the stiffness range: ``ln det K_x`` at the minimum and the maximum, the entries ``K_xx, K_xy, K_yy`` of
+#: the symmetric ``K_x`` at the minimum and at the maximum, and the condition index ``1 / cond(A^T A)``.
+STIFFNESS_COLUMNS = ("lndet_min", "lndet_max", "kxx_min", "kxy_min", "kyy_min", "kxx_max", "kxy_max", "kyy_max",
+                     "condition")
+
+
+def float_text(value) -> str:
+    """A float as the shortest text that reads back to the same float (Python's ``repr``).
+
+    ``0.1`` stays ``0.1`` and ``1/3`` is ``0.3333333333333333``: every digit that is needed and none that is
+    not (``%.17g`` would write ``0.10000000000000001``).  Non-finite values are ``nan``, ``inf`` and ``-inf``,
+    which ``float()``, NumPy and pandas read.
+
+    Parameters
+    ----------
+    value : float
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> float_text(0.1), float_text(0.046887500000000276), float_text(float("-inf"))
+    ('0.1', '0.046887500000000276', '-inf')
+    """
+    return repr(float(value))
 
 
 def map_data_format(path) -> str:
@@ -39,41 +69,86 @@ def map_data_format(path) -> str:
     return check_extension(path, DATA_FORMATS, "map data")
 
 
-def write_map_data(path, ws, values, quantity: str):
+def _stiffness_columns(ws, rng) -> dict:
+    """The arrays of :data:`STIFFNESS_COLUMNS`, each of shape (M,), from a stiffness range at ``ws.points``."""
+    m = ws.n_points
+    lo, hi = rng.minimum, rng.maximum
+    if (np.shape(lo.lndet) != (m,) or np.shape(rng.x) != (m, 2) or not np.array_equal(rng.x, ws.points)
+            or tuple(rng.solution) != tuple(ws.solution)):
+        raise InputError(f"the stiffness range (solution {tuple(rng.solution)}, {len(rng.x)} poses) is not that of "
+                         f"the {m} points of the workspace (solution {tuple(ws.solution)}); pass the range that "
+                         "map_quantity returned")
+    cols = {"lndet_min": lo.lndet, "lndet_max": hi.lndet}
+    for name, ext in (("min", lo), ("max", hi)):
+        K = np.asarray(ext.K, dtype=float)
+        cols[f"kxx_{name}"], cols[f"kxy_{name}"], cols[f"kyy_{name}"] = K[:, 0, 0], K[:, 0, 1], K[:, 1, 1]
+    cols = {k: cols[k] for k in STIFFNESS_COLUMNS[:-1]}
+    cols["condition"] = ws.config.condition
+    return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+
+
+def write_map_data(path, ws, values, quantity: str, rng=None):
     """Write the numbers behind a map, atomically.
 
-    ``.csv``: a header ``x,y,<quantity>`` and one row per workspace point (17 significant digits, so the
-    numbers read back exactly; ``nan`` where the quantity is undefined, ``-inf`` where ``K_x`` is singular).
-    ``.npz``: arrays ``x``, ``y``, ``value`` (shape (M,)), the grid axes ``xs``, ``ys`` (shape (R,)), ``mask``
-    (shape (R, R), ``mask[iy, ix]``), ``solution`` and ``quantity``.
+    ``.csv``: a header ``x,y,<quantity>`` and one row per workspace point; with ``rng`` also the columns of
+    :data:`STIFFNESS_COLUMNS` (``lndet_min, lndet_max, kxx_min, kxy_min, kyy_min, kxx_max, kxy_max, kyy_max,
+    condition``; ``condition`` only once when it is the quantity).  Every number is the shortest text that
+    reads back to the same float (:func:`float_text`): ``nan`` where a value is undefined (infeasible),
+    ``-inf`` where ``K_x`` is not positive definite (and ``inf`` for its ``sv``).
+    ``.npz``: arrays ``x``, ``y``, ``value`` (shape (M,)), the grid axes ``xs``, ``ys``, ``mask``
+    (``mask[iy, ix]``), ``solution`` and ``quantity``; with ``rng`` also the arrays of
+    :data:`STIFFNESS_COLUMNS`, shape (M,).
 
     Parameters
     ----------
     path : str or os.PathLike
         Ends in ``.csv`` or ``.npz`` (:func:`map_data_format`).
     ws : Workspace
-        The workspace of the map: ``ws.points`` has shape (M, 2), ``ws.xs`` and ``ws.ys`` shape (R,),
-        ``ws.mask`` shape (R, R).
+        The workspace of the map: ``ws.points`` has shape (M, 2), ``ws.xs`` and ``ws.ys`` the grid axes,
+        ``ws.mask`` shape ``(ys.size, xs.size)``.
     values : array-like, shape (M,)
         One value per workspace point, aligned with ``ws.points``.
     quantity : str
         Name of the quantity (the CSV header's third column).
+    rng : StiffnessRange, optional
+        The stiffness range at ``ws.points`` (the fourth result of :func:`vsmlab.analysis.map_quantity`): adds
+        the columns of :data:`STIFFNESS_COLUMNS`.
 
     Raises
     ------
     OptionError
         For an extension other than .csv or .npz, or a folder that does not exist.
+    InputError
+        If ``values`` or ``rng`` do not have one entry per workspace point.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import vsmlab
+    >>> from vsmlab.analysis import map_quantity
+    >>> ws, values, _, rng = map_quantity(vsmlab.design("3R^RR"), (1, 1, 1), "sv", resolution=11)
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = os.path.join(folder, "sv.csv")
+    ...     write_map_data(path, ws, values, "sv", rng)
+    ...     with open(path) as fh:
+    ...         print(fh.readline().strip())
+    x,y,sv,lndet_min,lndet_max,kxx_min,kxy_min,kyy_min,kxx_max,kxy_max,kyy_max,condition
     """
     fmt = map_data_format(path)
     values = np.asarray(values, dtype=float)
     pts = ws.points
+    if values.shape != (ws.n_points,):
+        raise InputError(f"values has shape {values.shape}; the workspace has {ws.n_points} points")
+    extra = {} if rng is None else _stiffness_columns(ws, rng)
     if fmt == "csv":
-        buf = io.StringIO()
-        np.savetxt(buf, np.column_stack([pts, values]), fmt="%.17g", delimiter=",", header=f"x,y,{quantity}",
-                   comments="")
+        csv_extra = {k: v for k, v in extra.items() if k != quantity}
+        names = ["x", "y", str(quantity), *csv_extra]
+        columns = [pts[:, 0].tolist(), pts[:, 1].tolist(), values.tolist(), *(v.tolist() for v in csv_extra.values())]
+        lines = [",".join(names)]
+        lines += [",".join(map(float.__repr__, row)) for row in zip(*columns)]  # float_text, fast
         with atomic_write(path, "w") as fh:
-            fh.write(buf.getvalue())
+            fh.write("\n".join(lines) + "\n")
     else:
         with atomic_write(path, "wb") as fh:
             np.savez(fh, x=pts[:, 0], y=pts[:, 1], value=values, xs=ws.xs, ys=ws.ys, mask=ws.mask,
-                     solution=np.asarray(ws.solution), quantity=np.asarray(quantity))
+                     solution=np.asarray(ws.solution), quantity=np.asarray(quantity), **extra)

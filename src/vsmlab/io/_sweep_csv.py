@@ -74,7 +74,7 @@ class SweepRow:
     @property
     def key(self) -> tuple:
         """``(design, r, l, e, solution)`` as compared when resuming (geometry to 10 significant digits)."""
-        return (self.design, geometry_text(self.r), geometry_text(self.l), geometry_text(self.e), solution_text(self.solution, "dashed"))
+        return (self.design, geometry_text(self.r), geometry_text(self.l), geometry_text(self.e), solution_text(self.solution))
 
     def csv_line(self, resolution: int, space: str) -> str:
         """The row as one CSV line (with its newline); floats are written exactly (``repr``).
@@ -93,7 +93,7 @@ class SweepRow:
         w = "" if self.wssm is None else repr(float(self.wssm))
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerow(
-            [self.design, geometry_text(self.r), geometry_text(self.l), geometry_text(self.e), solution_text(self.solution, "dashed"), w, int(self.points),
+            [self.design, geometry_text(self.r), geometry_text(self.l), geometry_text(self.e), solution_text(self.solution), w, int(self.points),
              repr(float(self.area)), f"{self.seconds:.4f}", int(resolution), space])
         return buf.getvalue()
 

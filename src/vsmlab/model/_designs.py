@@ -6,15 +6,18 @@ Ids are ASCII: ``^`` is the paper's hat (actuated joint) and ``^2`` a joint with
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 
+from .._constants import DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, PAPER_GEOMETRIES
 from ..errors import UnknownDesignError
 from ._joints import SEA, VIA, Passive
 from ._mechanism import Leg, Mechanism, symmetric_bases
 from ._closed_form_springs import paper_spring
 from ._spring_law import SpringLaw
 
-__all__ = ["DEFAULT_GEOMETRY", "DEFAULT_RESOLUTION", "DESIGN_IDS", "DesignInfo", "DESIGNS", "design", "design_info", "PAPER_GEOMETRIES"]
+__all__ = ["DEFAULT_GEOMETRY", "DEFAULT_RESOLUTION", "DESIGN_IDS", "DESIGN_ALIASES", "DesignInfo", "DESIGNS", "design",
+           "design_info", "PAPER_GEOMETRIES"]
 
 
 @dataclass(frozen=True)
@@ -55,7 +58,8 @@ class DesignInfo:
         return sum({"passive": 0, "sea": 1, "via": 2}[k] for leg in self.legs for k in leg)
 
 
-#: The paper's six designs by id, in the paper's row order (SPEC section 1).
+#: The paper's six designs by id, in the paper's row order (SPEC section 1; the ids are
+#: :data:`DESIGN_IDS`, defined in :mod:`vsmlab._constants`).
 DESIGNS = {
     d.id: d
     for d in (
@@ -68,15 +72,30 @@ DESIGNS = {
     )
 }
 
-#: The six design ids in the paper's row order.
-DESIGN_IDS = tuple(DESIGNS)
+if tuple(DESIGNS) != DESIGN_IDS:  # pragma: no cover - a guard for whoever edits one list and not the other
+    raise ImportError(f"vsmlab.model.DESIGNS {tuple(DESIGNS)} and vsmlab._constants.DESIGN_IDS {DESIGN_IDS} differ")
 
-#: The two geometries of the paper's Table 1: name -> (r, l, e).
-PAPER_GEOMETRIES = {"A": (0.5, 0.25, 0.5), "B": (0.4, 0.4, 0.5)}
-#: The geometry ``(r, l, e)`` of a design when none is given, everywhere: the paper's geometry A.
-DEFAULT_GEOMETRY = PAPER_GEOMETRIES["A"]
-#: Workspace grid points per axis when none is given, as in the paper's tables (SPEC section 7).
-DEFAULT_RESOLUTION = 201
+# DESIGN_IDS, PAPER_GEOMETRIES, DEFAULT_GEOMETRY and DEFAULT_RESOLUTION are defined in vsmlab._constants (free
+# of NumPy, so that the command line starts fast) and re-exported here and by vsmlab.model.
+
+#: The file-name spelling of each id, ``h`` for the hat ``^`` (``4RhRR``, as in ``examples/``): accepted as an
+#: alias of the id everywhere an id is read.
+DESIGN_ALIASES = {i.replace("^", "h"): i for i in DESIGN_IDS}
+
+
+def _normalised_id(text: str) -> str:
+    """An id as compared for suggestions: blanks removed, upper case, ``H`` (the file-name hat) as ``^``."""
+    return "".join(str(text).split()).upper().replace("H", "^")
+
+
+def _suggestion(text: str):
+    """The id closest to ``text`` (difflib on :func:`_normalised_id`), or None when none is close."""
+    key = _normalised_id(text)
+    by_key = {_normalised_id(i): i for i in DESIGN_IDS}
+    if key in by_key:
+        return by_key[key]
+    close = difflib.get_close_matches(key, list(by_key), n=1, cutoff=0.6)
+    return by_key[close[0]] if close else None
 
 
 def design_info(design_id: str) -> DesignInfo:
@@ -85,7 +104,8 @@ def design_info(design_id: str) -> DesignInfo:
     Parameters
     ----------
     design_id : str
-        One of :data:`DESIGN_IDS`; surrounding blanks are ignored.
+        One of :data:`DESIGN_IDS`, or its file-name spelling with ``h`` for ``^`` (``4RhRR``,
+        :data:`DESIGN_ALIASES`); surrounding blanks are ignored.
 
     Returns
     -------
@@ -94,7 +114,8 @@ def design_info(design_id: str) -> DesignInfo:
     Raises
     ------
     UnknownDesignError
-        For an id that is not one of :data:`DESIGN_IDS`.
+        For any other id.  The message (one line) suggests the closest id when there is one (``4RRR``,
+        ``4r^rr``: "did you mean 4R^RR?") and lists the allowed ids.
 
     Examples
     --------
@@ -104,8 +125,12 @@ def design_info(design_id: str) -> DesignInfo:
     (2, 2, 4, 'VIA in the base')
     """
     key = str(design_id).strip()
+    key = DESIGN_ALIASES.get(key, key)
     if key not in DESIGNS:
-        raise UnknownDesignError(f"unknown design {design_id!r}; allowed: {', '.join(DESIGN_IDS)}")
+        close = _suggestion(design_id)
+        hint = f" (did you mean {close}?)" if close else ""
+        raise UnknownDesignError(f"unknown design {design_id!r}{hint}; allowed: {', '.join(DESIGN_IDS)} "
+                                 "(or with h for ^, e.g. 4RhRR)")
     return DESIGNS[key]
 
 
@@ -118,7 +143,7 @@ def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GE
     ----------
     design_id : str
         One of :data:`DESIGN_IDS`: ``"R^2RR+R^RR"``, ``"2R^2RR"``, ``"R^R^R+R^RR"``, ``"2R^R^R"``,
-        ``"3R^RR"``, ``"4R^RR"``.
+        ``"3R^RR"``, ``"4R^RR"`` (or the file-name spelling with ``h`` for ``^``, ``"4RhRR"``).
     r, l : float, optional
         Proximal and distal link lengths of every leg (default: the paper's geometry A, ``r = 0.5``,
         ``l = 0.25``; geometry B is ``r = l = 0.4``, see :data:`PAPER_GEOMETRIES`).
@@ -136,7 +161,7 @@ def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GE
     Raises
     ------
     UnknownDesignError
-        For an id not in :data:`DESIGN_IDS`.
+        For an id not in :data:`DESIGN_IDS` (nor its ``h`` spelling); the message suggests the closest id.
     GeometryError
         For a length or radius that is not a positive finite number.
 

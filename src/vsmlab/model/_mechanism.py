@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -408,14 +409,43 @@ def solutions(n_legs: int) -> list:
     return [tuple(1 + ((k >> i) & 1) for i in range(n_legs)) for k in range(2**n_legs)]
 
 
+#: What a solution written as text may look like, for error messages: every form vsmlab writes or reads.
+SOLUTION_FORMS = "1-2-1 (also 1,2,1, 121, [1, 2, 1] or 1 2 1)"
+
+_BRACKETS = {"[": "]", "(": ")"}
+_SEPARATORS = re.compile(r"\s*[,-]\s*|\s+")
+
+
+def _solution_parts(text: str) -> list:
+    """The entries of a solution written as text, not yet checked: ``1-2-1``, ``1,2,1``, ``121``, ``[1, 2, 1]``.
+
+    Surrounding blanks and one pair of brackets (``[...]`` or ``(...)``) are dropped; entries are separated by
+    commas, dashes or blanks (each with optional blanks around it); a run of digits without any separator is
+    one entry per digit (the compact form ``121``).
+    """
+    inner = text.strip()
+    if inner[:1] in _BRACKETS and inner[-1:] == _BRACKETS[inner[:1]]:
+        inner = inner[1:-1].strip()
+    if inner == "":
+        return []
+    if inner.isdigit():
+        return list(inner)
+    return _SEPARATORS.split(inner)
+
+
 def parse_solution(solution, n_legs: int) -> tuple:
-    """Validate a solution vector (sequence or ``"1,2,1"`` string) for a mechanism of ``n_legs`` legs.
+    """Validate a kinematic solution for a mechanism of ``n_legs`` legs, from a sequence or from text.
+
+    Every form that vsmlab writes is read back: ``"1-2-1"`` (the canonical text form, see
+    :func:`vsmlab._shared.solution_text`), ``"1,2,1"``, ``"121"``, ``"[1, 2, 1]"``, ``"[1,2,1]"`` and
+    ``"1 2 1"``, with surrounding blanks.
 
     Parameters
     ----------
     solution : sequence of int or str
-        Elbow solution of each leg, 1 or 2; a string may separate entries by commas and/or blanks.
-        Integral floats (``2.0``) are accepted, booleans are not.
+        Elbow solution of each leg, 1 or 2, leg 1 first.  A string separates entries by commas, dashes or
+        blanks, or has one digit per leg; it may be in brackets.  Integral floats (``2.0``) are accepted in a
+        sequence, booleans are not.
     n_legs : int
         Number of legs of the mechanism.
 
@@ -427,35 +457,42 @@ def parse_solution(solution, n_legs: int) -> tuple:
     Raises
     ------
     SolutionError
-        If ``solution`` is not a sequence, the length is not ``n_legs`` or an entry is not 1 or 2.
+        If ``solution`` is not a sequence, the length is not ``n_legs`` or an entry is not 1 or 2.  The
+        message is one line and says which forms are allowed.
 
     Examples
     --------
     >>> from vsmlab.model import parse_solution
     >>> parse_solution("1,2,1", 3), parse_solution([2, 2], 2)
     ((1, 2, 1), (2, 2))
+    >>> parse_solution("1-2-1", 3) == parse_solution("121", 3) == parse_solution(" [1, 2, 1] ", 3)
+    True
     """
     if isinstance(solution, str):
-        parts = [p.strip() for p in solution.replace(" ", ",").split(",") if p.strip()]
+        parts = _solution_parts(solution)
     else:
         try:
             parts = list(solution)
         except TypeError:
-            raise SolutionError(f"solution {solution!r} must be a sequence of 1s and 2s") from None
+            raise SolutionError(f"solution {solution!r} must be a sequence of 1s and 2s, e.g. "
+                                f"{SOLUTION_FORMS}") from None
     out = []
     for p in parts:
+        what = ("has an empty entry (two separators in a row, or one at an end)" if isinstance(p, str) and p == ""
+                else f"entry {p!r} must be 1 or 2 (elbow solution of a leg)")
+        bad = SolutionError(f"solution {solution!r}: {what}; write a solution as {SOLUTION_FORMS}")
         if isinstance(p, (bool, np.bool_)):
-            raise SolutionError(f"solution {solution!r}: entry {p!r} must be 1 or 2 (elbow solution of a leg)")
+            raise bad
         try:
             v = int(p)
             ok = float(p) == v
         except (TypeError, ValueError):
             ok = False
         if not ok or v not in (1, 2):
-            raise SolutionError(f"solution {solution!r}: entry {p!r} must be 1 or 2 (elbow solution of a leg)")
+            raise bad
         out.append(v)
     if len(out) != n_legs:
         raise SolutionError(
             f"solution {solution!r} has {len(out)} entries; this mechanism has {n_legs} legs, so it needs "
-            f"{n_legs} entries of 1 or 2")
+            f"{n_legs} entries of 1 or 2, e.g. {'-'.join(['1'] * n_legs)}")
     return tuple(out)

@@ -16,8 +16,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..analysis import (DEFAULT_RESOLUTION, OURS_CONSISTENT, OURS_PAPER, PAPER_SOURCE, check_conclusions,
-                        check_resolution, compare_tables, paper_preload_net_force, paper_table1, stiffness_table)
+from ..analysis import (CONDITION_CUTOFF, DEFAULT_RESOLUTION, FIGURE_CELLS, OURS_CONSISTENT, OURS_PAPER,
+                        PAPER_SOURCE, check_cells, check_conclusions, check_resolution, compare_tables,
+                        paper_preload_net_force, paper_table1, stiffness_table)
 from ..errors import OptionError
 from ..io import atomic_write
 from ..model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, solutions
@@ -126,7 +127,8 @@ def prepare_output_dir(out_dir) -> Path:
     return out
 
 
-def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progress: bool = False) -> ReportResult:
+def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progress: bool = False,
+                 figure_cells: int = FIGURE_CELLS) -> ReportResult:
     """Compute everything, draw the figures and write ``report.md`` and ``report.html`` into ``out_dir``.
 
     Parameters
@@ -134,9 +136,13 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
     out_dir : str or Path, optional
         Output folder (created if missing, default ``out``).
     resolution : int, optional
-        Grid points per axis of every workspace (default 201, as the paper's tables).
+        Grid points per axis of every workspace of the tables and the net force (default 201, as the
+        paper's tables).
     progress : bool, optional
         Progress bars on stderr over the table cells (only on a terminal).
+    figure_cells : int, optional
+        The maps (Figure 4, the sv maps) are drawn on grids fitted to each workspace with this many square
+        cells across (default :data:`~vsmlab.analysis.FIGURE_CELLS`, 300); their captions say so.
 
     Returns
     -------
@@ -157,6 +163,7 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
     """
     t_start = time.perf_counter()
     n = check_resolution(resolution)
+    map_cells = check_cells(figure_cells)
     out = prepare_output_dir(out_dir)
     clock = _Clock()
     paper = paper_table1()
@@ -175,7 +182,7 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
                        + compare_tables(tables["paper"], paper, source=OURS_PAPER))
     with clock.step("net force of the paper preload (solution all 1s, 12 workspaces)"):
         net = paper_preload_net_force(DESIGN_IDS, resolution=n)
-    figures = tuple(_draw_figures(out, n, clock))
+    figures = tuple(_draw_figures(out, n, map_cells, clock))
     with clock.step("write report.md and report.html"):
         md_path, html_path = out / "report.md", out / "report.html"
         # the timing table inside the files lists every step up to here; the write itself is in the result
@@ -201,7 +208,7 @@ def _make_readable(path: Path):
         pass
 
 
-def _draw_figures(out: Path, n: int, clock: _Clock) -> list:
+def _draw_figures(out: Path, n: int, cells: int, clock: _Clock) -> list:
     """Draw and save the figures into ``out``; returns their document nodes, in order."""
     from .. import viz  # Matplotlib is imported only when figures are drawn
 
@@ -214,11 +221,11 @@ def _draw_figures(out: Path, n: int, clock: _Clock) -> list:
 
     rB, lB, eB = PAPER_GEOMETRIES["B"]
     with clock.step("Figure 4 (4R^RR, geometry B, solution 1111)"):
-        save(viz.figure4(r=rB, l=lB, e=eB, solution=(1, 1, 1, 1), resolution=n), "figure4.png",
+        save(viz.figure4(r=rB, l=lB, e=eB, solution=(1, 1, 1, 1), cells=cells), "figure4.png",
              "Figure 4: minimised and maximised ln det K_x of 4R^RR",
-             f"4R^RR, r = {rB:g}, l = {lB:g}, e = {eB:g} (geometry B), kinematic solution [1, 1, 1, 1], N = {n}, "
+             f"4R^RR, r = {rB:g}, l = {lB:g}, e = {eB:g} (geometry B), kinematic solution [1, 1, 1, 1], "
              "consistent preload: minimised (left) and maximised (right) ln det K_x on one colour scale, "
-             "as the paper's Figure 4.")
+             f"as the paper's Figure 4. {_grid_caption(cells, n)}")
     rA, lA, eA = PAPER_GEOMETRIES["A"]
     with clock.step("design overview and base geometry"):
         save(viz.design_overview(rA, lA, eA), "design_overview.png", "The six designs (the paper's Figure 1)",
@@ -230,10 +237,18 @@ def _draw_figures(out: Path, n: int, clock: _Clock) -> list:
     g = SV_MAP_GEOMETRY
     rS, lS, eS = PAPER_GEOMETRIES[g]
     with clock.step(f"sv maps of the six designs (geometry {g}, solution all 1s)"):
-        fig, vmin, vmax = viz.sv_maps_figure(DESIGN_IDS, r=rS, l=lS, e=eS, resolution=n, space="consistent",
-                                             geometry=g)
+        fig, vmin, vmax = viz.sv_maps_figure(DESIGN_IDS, r=rS, l=lS, e=eS, space="consistent", geometry=g,
+                                             cells=cells)
         save(fig, f"sv_maps_{g}.png", "Stiffness variation sv of every design",
              f"sv = ln det K_max - ln det K_min over the workspace of each design, geometry {g} "
-             f"(r = {rS:g}, l = {lS:g}, e = {eS:g}), kinematic solution all 1s, consistent preload, N = {n}, "
-             f"one colour scale for all six ({vmin:.2f} to {vmax:.2f}).")
+             f"(r = {rS:g}, l = {lS:g}, e = {eS:g}), kinematic solution all 1s, consistent preload, "
+             f"one colour scale for all six ({vmin:.2f} to {vmax:.2f}); grey: poses the condition filter drops "
+             f"(condition index < {CONDITION_CUTOFF:g}), the singular curve of the VIA designs. "
+             f"{_grid_caption(cells, n)}")
     return figs
+
+
+def _grid_caption(cells: int, n: int) -> str:
+    """Which grid a map of the report used."""
+    return (f"Drawn on a grid fitted to the workspace's bounding box, {cells} square cells across (the cell "
+            f"size is in the figure's title); the tables' wssm use the paper grid N = {n}.")

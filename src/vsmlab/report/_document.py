@@ -501,7 +501,7 @@ def _largest(differences) -> Section:
     blocks = []
     minus = Cell((Span("ours - paper", only="md"), Span("ours \u2212 paper", only="html")))
     for source in (OURS_CONSISTENT, OURS_PAPER):
-        rows = tuple(Row(_cells(d.geometry, d.design, str(list(d.solution)), f"{d.paper:.2f}", _fmt(d.ours),
+        rows = tuple(Row(_cells(d.geometry, d.design, solution_text(d.solution), f"{d.paper:.2f}", _fmt(d.ours),
                                 f"{d.delta:+.3f}"))
                      for d in [d for d in differences if d.source == source][:_N_LARGEST])
         blocks += [Paragraph(_spans(f"{source}:")),
@@ -512,7 +512,7 @@ def _largest(differences) -> Section:
 def _table1(n, tables, paper, differences) -> Section:
     legend = Paragraph(_spans(
         "Columns are kinematic solutions, leg 1 first and varying fastest (an n-leg design uses the first 2",
-        Span("n", "sup"), f" columns and the first n digits). Ours at N = {n}. ",
+        Span("n", "sup"), f" columns and the first n entries of each). Ours at N = {n}. ",
         Span("Bold", "strong", only="md"), Span("Highlighted", "mark", only="html"),
         Span(f": |ours - paper| > {DIFF_THRESHOLD}. ", escape=False, only="md"),
         Span(f": |ours \u2212 paper| > {DIFF_THRESHOLD} (hover a cell for the difference). ", only="html"),

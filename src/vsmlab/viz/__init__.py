@@ -10,6 +10,11 @@ Modules: ``_figure`` (figure files), ``_maps`` (workspace maps and stiffness ell
 (mechanism schematics, the paper's Figures 1 and 3), ``_paper_figures`` (the paper's Figure 4),
 ``_sweep_plot`` (the figure of a design sweep).  :func:`map_quantity`, :func:`well_conditioned_pose`,
 ``QUANTITIES`` and ``QUANTITY_LABELS`` are computed in :mod:`vsmlab.analysis` and re-exported here.
+
+Maps (:func:`map_figure`, :func:`figure4`, :func:`sv_maps_figure`) are drawn by default on a grid fitted to
+each workspace (:func:`vsmlab.analysis.workspace_fitted`, about 300 square cells across), and on the paper's
+grid of ``wssm`` when given a ``resolution``; their titles say which.  Lengths are labelled in units of the
+base-circle diameter.
 """
 
 from ..analysis import MAP_QUANTITIES as QUANTITIES

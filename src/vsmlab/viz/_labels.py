@@ -24,12 +24,36 @@ def _geometry_text(mech: Mechanism) -> str:
     return f"{mech.n_legs} legs"
 
 
+def _length_label(name: str, mech: Mechanism | None = None) -> str:
+    """An axis label of a length, with its unit: ``x (base-circle diameters)``.
+
+    Lengths are dimensionless, in units of the diameter of the paper's base circle (``e = 0.5``).  For a
+    mechanism whose bases lie on a circle of another radius, the label gives that circle's diameter instead,
+    so it never claims a unit that does not hold.
+    """
+    if mech is not None:
+        _, e = _base_circle(mech)
+        if abs(2 * e - 1.0) > 1e-9:
+            return f"{name} (dimensionless; base circle diameter {2 * e:.3g})"
+    return f"{name} (base-circle diameters)"
+
+
+def _latex_name(mech_or_id) -> str:
+    """The paper's notation of a design in mathtext, with the hat of a VIA on the R, not over its ``^2``.
+
+    Mathtext sets ``\\hat{R}^2`` with the exponent raised above the hat, so at small sizes the hat reads as
+    sitting on the 2; ``\\hat{R}{}^2`` sets the exponent as on a plain R.
+    """
+    name = mech_or_id.name if isinstance(mech_or_id, Mechanism) else str(mech_or_id)
+    return DESIGNS[name].latex.replace(r"\hat{R}^2", r"\hat{R}{}^2")
+
+
 def _solution_text(solution) -> str:
-    """A kinematic solution, shape (n_legs,), as in figure titles: ``[1,2,1]``."""
-    return solution_text(solution, "bracketed")
+    """A kinematic solution, shape (n_legs,), as in figure titles: ``1-2-1`` (vsmlab's one text form)."""
+    return solution_text(solution)
 
 
 def _display_name(mech: Mechanism) -> str:
     """The mechanism's name, followed by the paper's notation for a paper design."""
     info = DESIGNS.get(mech.name)
-    return f"{mech.name} ({info.latex})" if info is not None else mech.name
+    return f"{mech.name} ({_latex_name(mech.name)})" if info is not None else mech.name

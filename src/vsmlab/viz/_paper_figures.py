@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..analysis import DEFAULT_RESOLUTION, map_quantity
-from ..model import DESIGNS, design
-from ._labels import _solution_text
-from ._maps import plot_map
+from ..analysis import FIGURE_CELLS, map_quantity
+from ..model import design
+from ._labels import _latex_name, _solution_text
+from ._maps import _figure_legend, _plot_map
 
 __all__ = ["FIGURE4_PERCENTILES", "figure4"]
 
@@ -20,13 +20,13 @@ FIGURE4_PERCENTILES = (0.5, 99.5)
 
 
 def figure4(r: float = 0.4, l: float = 0.4, e: float = 0.5, solution=(1, 1, 1, 1),
-            resolution: int = DEFAULT_RESOLUTION) -> Figure:
+            resolution: int | None = None, *, cells: int = FIGURE_CELLS) -> Figure:
     """The paper's Figure 4: minimised (left) and maximised (right) ``ln det K_x`` of ``4R^RR``.
 
     Both panels share one colour scale and one colour bar.  The scale spans the central
     :data:`FIGURE4_PERCENTILES` of the values of both panels (a few poses at the workspace boundary, where a
     leg is stretched, are far stiffer and would wash out the rest); the pointed ends of the colour bar mark
-    the clipped tails.
+    the clipped tails.  The title says which grid the figure used.
 
     Parameters
     ----------
@@ -34,13 +34,20 @@ def figure4(r: float = 0.4, l: float = 0.4, e: float = 0.5, solution=(1, 1, 1, 1
         Geometry (default the paper's: 0.4, 0.4, 0.5).
     solution : sequence of 4 int, optional
     resolution : int, optional
+        Use the paper's grid with this many points per axis; default a grid fitted to the workspace
+        (:func:`~vsmlab.analysis.workspace_fitted`).
+    cells : int, optional
+        Cells across the fitted grid (default :data:`~vsmlab.analysis.FIGURE_CELLS`, 300).
 
     Returns
     -------
     Figure
     """
     mech = design("4R^RR", r=r, l=l, e=e)
-    ws, lo, _, rng = map_quantity(mech, solution, "lndet-min", resolution)
+    if resolution is None:
+        ws, lo, _, rng = map_quantity(mech, solution, "lndet-min", cells=cells)
+    else:
+        ws, lo, _, rng = map_quantity(mech, solution, "lndet-min", resolution)
     hi = rng.maximum.lndet
     both = np.concatenate([lo, hi])
     both = both[np.isfinite(both)]
@@ -54,12 +61,14 @@ def figure4(r: float = 0.4, l: float = 0.4, e: float = 0.5, solution=(1, 1, 1, 1
                   (True, True): "both"}[(bool(both.min() < vmin), bool(both.max() > vmax))]
     fig = Figure(figsize=(11.5, 5.0), layout="constrained")
     axes = fig.subplots(1, 2, sharex=True, sharey=True)
+    handles = []
     for ax, vals, name in ((axes[0], lo, "minimised"), (axes[1], hi, "maximised")):
-        plot_map(ws, vals, label="", ax=ax, vmin=vmin, vmax=vmax, colorbar=False, legend=ax is axes[1],
-                 title=f"{name} $\\ln\\det K_x$ (mean {np.nanmean(vals[np.isfinite(vals)]):.2f})")
+        handles += _plot_map(ws, vals, label="", ax=ax, vmin=vmin, vmax=vmax, colorbar=False,
+                             title=f"{name} $\\ln\\det K_x$ (mean {np.nanmean(vals[np.isfinite(vals)]):.2f})")[2]
     axes[1].set_ylabel("")
     fig.colorbar(axes[0].images[0], ax=list(axes), label=r"$\ln\det K_x$ (one scale for both panels)",
                  shrink=0.92, extend=extend)
-    fig.suptitle(f"4R^RR ({DESIGNS['4R^RR'].latex}): r={r:g}, l={l:g}, e={e:g}, solution "
-                 f"{_solution_text(ws.solution)} of 16, N={ws.resolution}")
+    _figure_legend(fig, handles, ncol=4)
+    fig.suptitle(f"4R^RR ({_latex_name('4R^RR')}): r={r:g}, l={l:g}, e={e:g}, solution "
+                 f"{_solution_text(ws.solution)} of 16, {ws.grid_text()}")
     return fig

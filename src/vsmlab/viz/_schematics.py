@@ -21,8 +21,8 @@ from matplotlib.path import Path
 from ..analysis import as_poses, configure, leg_forward_kinematics, well_conditioned_pose
 from ..errors import InputError
 from ..model import DESIGN_IDS, DESIGNS, SEA, VIA, Mechanism, design, parse_solution, symmetric_bases
-from ._figure import _figure_axes
-from ._labels import _display_name, _geometry_text, _solution_text
+from ._figure import _figure_axes, _fit_title
+from ._labels import _display_name, _geometry_text, _latex_name, _solution_text
 
 __all__ = ["draw_mechanism", "design_overview", "base_geometry_figure"]
 
@@ -184,6 +184,7 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
     u = 0.05 * max(size, 1e-9)
     lo, hi = allp.min(axis=0) - 5 * u, allp.max(axis=0) + 5 * u
     aspect = float((hi[1] - lo[1]) / (hi[0] - lo[0]))
+    given_ax = ax is not None
     fig, ax = _figure_axes(ax, (6.4, min(9.0, max(3.0, 6.4 * aspect)) + (1.9 if legend else 0.9)))
     for i, leg in enumerate(mech.legs):
         B, E = bases[i], elbows[i]
@@ -217,7 +218,10 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
     if title is None:
         title = (f"{_display_name(mech)}\n{_geometry_text(mech)}, solution {_solution_text(sol)}, "
                  f"x = ({x[0]:.3g}, {x[1]:.3g})")
-    ax.set_title(title, fontsize=10)
+    if given_ax:  # in someone's grid of axes: wrap or shrink the title so it keeps out of its neighbours
+        _fit_title(ax, title, fontsize=10)
+    else:
+        ax.set_title(title, fontsize=10)
     if legend:
         handles, labels, hmap = _legend_entries()
         ax.legend(handles, labels, handler_map=hmap, loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=3,
@@ -250,13 +254,32 @@ def design_overview(r: float = 0.5, l: float = 0.25, e: float = 0.5) -> Figure:
             info = DESIGNS[d]
             mech = design(d, r=r, l=l, e=e)
             draw_mechanism(mech, ax=ax, legend=False,
-                           title=f"{d}   {info.latex}\np = {info.p} actuated coordinates, {info.n_motors} motors")
+                           title=f"{d}   {_latex_name(d)}\np = {info.p} actuated coordinates, {info.n_motors} motors")
     handles, labels, hmap = _legend_entries()
     fig.legend(handles, labels, handler_map=hmap, loc="outside lower center", ncol=6, fontsize="medium",
                frameon=False, handlelength=3.0, handleheight=2.2)
     fig.suptitle(f"Six planar 2-DOF variable stiffness mechanisms (r={r:g}, l={l:g}, e={e:g}, solution all 1)",
                  fontsize=13)
     return fig
+
+
+def _sketch_end(E, th, l, e):
+    """End of the distal link of the sketched leg from the elbow ``E`` (proximal link at angle ``th``): bent
+    back by 80 degrees to the left, or to the right when that keeps it clear of the origin and its axes."""
+    axes = [np.linspace([0.0, 0.0], [0.5 * e, 0.0], 20), np.linspace([0.0, 0.0], [0.0, 0.5 * e], 20)]
+    marks = np.concatenate(axes)
+
+    def end(sign):
+        return E + l * _unit(th + sign * math.radians(80))
+
+    def clearance(F):
+        link = np.linspace(E, F, 30)
+        return float(np.min(np.linalg.norm(link[:, None, :] - marks[None, :, :], axis=-1)))
+
+    left, right = end(1.0), end(-1.0)
+    if clearance(left) >= 0.15 * e or clearance(left) >= clearance(right):
+        return left
+    return right
 
 
 def base_geometry_figure(e: float = 0.5, r: float | None = None, l: float | None = None) -> Figure:
@@ -287,7 +310,7 @@ def base_geometry_figure(e: float = 0.5, r: float | None = None, l: float | None
         a = math.atan2(b[0, 1], b[0, 0])
         th = a + math.pi - math.radians(35)
         E = b[0] + r * _unit(th)
-        F = E + l * _unit(th + math.radians(80))
+        F = _sketch_end(E, th, l, e)
         ax.plot([b[0, 0], E[0], F[0]], [b[0, 1], E[1], F[1]], color="tab:green", lw=2.2, zorder=2,
                 solid_capstyle="round")
         ax.add_patch(Circle(E, 0.025 * e, fc="w", ec="tab:green", lw=1.2, zorder=3))
@@ -320,7 +343,7 @@ def base_geometry_figure(e: float = 0.5, r: float | None = None, l: float | None
         for i, p in enumerate(b):
             at = p * (1 + 0.2 * e / np.linalg.norm(p))
             ax.text(at[0], at[1], f"$B_{{{i + 1}}}$", fontsize=12, ha="center", va="center")
-        lim = 1.38 * e
+        lim = max(1.38 * e, float(np.max(np.abs(np.concatenate([E, F])))) + 0.2 * e)  # the sketched leg too
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
         ax.set_aspect("equal")

@@ -12,6 +12,7 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..analysis import FIGURE_CELLS
 from ..errors import InputError
 
 __all__ = ["sv_maps_figure"]
@@ -21,13 +22,14 @@ _COLUMNS = 3
 _PANEL_SIZE = (5.0, 4.8)
 
 
-def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int, space: str = "consistent",
-                   geometry: str | None = None):
+def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int | None = None,
+                   space: str = "consistent", geometry: str | None = None, cells: int = FIGURE_CELLS):
     """Maps of ``sv`` over the workspace of several designs at one geometry, on one colour scale.
 
     Each design is mapped at its kinematic solution all 1s; the panels are laid out three per row, each
-    titled with its design and mean ``sv`` (``wssm``), and share one colour bar whose range is that of all
-    finite values of all panels.
+    titled with its design and mean ``sv`` (``wssm`` on the paper's grid), and share one colour bar whose
+    range is that of all finite values of all panels, and one legend below them.  By default every
+    workspace is on a grid fitted to it (:func:`~vsmlab.analysis.workspace_fitted`); the title says which.
 
     Parameters
     ----------
@@ -35,12 +37,14 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int,
         The designs (ids of :data:`vsmlab.model.DESIGN_IDS`), one panel each, in order.
     r, l, e : float
         Geometry: link lengths and base radius.
-    resolution : int
-        Grid points per axis of every workspace.
+    resolution : int, optional
+        Use the paper's grid with this many points per axis for every workspace; default fitted grids.
     space : {"consistent", "paper"}, optional
         Preload space of the optimisation.
     geometry : str, optional
         Name of the geometry (e.g. ``"A"``), shown in the figure title.
+    cells : int, optional
+        Cells across each fitted grid (default :data:`~vsmlab.analysis.FIGURE_CELLS`, 300).
 
     Returns
     -------
@@ -67,7 +71,7 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int,
     """
     from ..analysis import map_quantity
     from ..model import design
-    from . import plot_map
+    from ._maps import _figure_legend, _plot_map
 
     ids = list(design_ids)
     if not ids:
@@ -75,7 +79,10 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int,
     maps = []
     for d in ids:
         mech = design(d, r=r, l=l, e=e)
-        ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", resolution=resolution, space=space)
+        if resolution is None:
+            ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", space=space, cells=cells)
+        else:
+            ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", resolution=resolution, space=space)
         maps.append((d, ws, values, label))
     finite = np.concatenate([np.asarray(v, dtype=float)[np.isfinite(v)] for _, _, v, _ in maps])
     vmin, vmax = (float(np.min(finite)), float(np.max(finite))) if finite.size else (0.0, 1.0)
@@ -86,16 +93,28 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int,
     used = list(axes[:len(maps)])
     for ax in axes[len(maps):]:
         ax.set_axis_off()
+    handles = []
     for ax, (d, ws, values, label) in zip(used, maps):
         wssm_txt = f"{float(np.mean(values[np.isfinite(values)])):.3f}" if np.any(np.isfinite(values)) else "-"
-        plot_map(ws, values, label=label, ax=ax, vmin=vmin, vmax=vmax, colorbar=False, legend=ax is used[0],
-                 title=f"{d}, solution {'1' * len(ws.solution)}: mean sv {wssm_txt}")
+        handles += _plot_map(ws, values, label=label, ax=ax, vmin=vmin, vmax=vmax, colorbar=False,
+                             title=f"{d}, solution {'1' * len(ws.solution)}: mean sv {wssm_txt}")[2]
     shared = f" (one scale for all {_count_word(len(maps))})" if len(maps) > 1 else ""
     fig.colorbar(used[0].images[0], ax=used, label=maps[0][3] + shared, shrink=0.9)
+    _figure_legend(fig, handles, ncol=4)
     name = f", geometry {geometry}" if geometry else ""
     fig.suptitle(f"sv over the workspace{name}: r={r:g}, l={l:g}, e={e:g}, solution all 1s, {space} preload, "
-                 f"N={resolution}")
+                 f"{_grids_text([m[1] for m in maps])}")
     return fig, vmin, vmax
+
+
+def _grids_text(workspaces) -> str:
+    """The grids of several workspaces: ``paper grid N=201``, or the fitted grids' range of cell sizes."""
+    if not any(ws.fitted for ws in workspaces):
+        return ", ".join(sorted({ws.grid_text() for ws in workspaces}))
+    sizes = [ws.cell_size for ws in workspaces if ws.fitted]
+    n = max(int(max(ws.mask.shape)) - 1 for ws in workspaces if ws.fitted)
+    span = f"{min(sizes):.2g} to {max(sizes):.2g}" if max(sizes) > min(sizes) * 1.005 else f"{sizes[0]:.2g}"
+    return f"grids fitted to each workspace ({n} cells across, {span} per cell)"
 
 
 def _count_word(n: int) -> str:

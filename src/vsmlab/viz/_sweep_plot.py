@@ -50,6 +50,9 @@ def plot_sweep(result, *, title: str | None = None) -> Figure:
         vmin, vmax = vmin - 0.5, vmax + 0.5
     mesh = None
     best = result.best()
+    es = sorted({r.e for r in result.rows})
+    # lengths are in units of the base-circle diameter when every swept e is the paper's 0.5
+    unit = " (base-circle diameters)" if es and all(abs(e - 0.5) < 1e-9 for e in es) else " (dimensionless)"
     for ax, d in zip(axes, designs):
         rows = [r for r in result.rows if r.design == d]
         rs = sorted({r.r for r in rows})
@@ -65,8 +68,8 @@ def plot_sweep(result, *, title: str | None = None) -> Figure:
                              vmax=vmax, cmap="viridis", shading="flat")
         ax.set_xticks(range(len(rs)), [f"{v:.3g}" for v in rs])
         ax.set_yticks(range(len(ls)), [f"{v:.3g}" for v in ls])
-        ax.set_xlabel("r")
-        ax.set_ylabel("l")
+        ax.set_xlabel(f"r{unit}")
+        ax.set_ylabel(f"l{unit}")
         ax.set_title(d, fontsize=10)
         if d in best:
             i, j = ls.index(best[d].l), rs.index(best[d].r)
@@ -88,13 +91,13 @@ def plot_sweep(result, *, title: str | None = None) -> Figure:
         front = result.pareto(d)
         ax.plot([r.area for r in front], [r.wssm for r in front], "-o", color=color, markersize=4,
                 drawstyle="steps-pre", label=d)
-    ax.set_xlabel("workspace area")
+    ax.set_xlabel("workspace area" + (" (base-circle diameters²)" if unit.startswith(" (base") else
+                                      " (dimensionless)"))
     ax.set_ylabel("wssm")
     ax.set_title("Pareto front: wssm against area", fontsize=10)
     if designs:
         # outside the axes, so it keeps the points visible
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
-    es = sorted({r.e for r in result.rows})
     fig.suptitle(title or (f"sweep, N = {result.resolution}, preload space {result.space}, "
                            f"e = {', '.join(f'{v:.3g}' for v in es)}"), fontsize=11)
     return fig

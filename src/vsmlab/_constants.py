@@ -1,0 +1,30 @@
+"""The names and defaults every layer shares, defined once and free of dependencies.
+
+This module sits at the bottom of the package, beside :mod:`vsmlab._shared` and :mod:`vsmlab.errors`: it
+imports nothing (no NumPy), so that the command line can build its parser, and answer ``--help`` and
+``--version``, without importing the numerical code.  The subpackages re-export these names from their
+facades (:data:`vsmlab.model.DESIGN_IDS`, :data:`vsmlab.analysis.PRELOAD_SPACES`, ...); this is their one
+definition.
+"""
+
+__all__ = ["DESIGN_IDS", "PAPER_GEOMETRIES", "DEFAULT_GEOMETRY", "DEFAULT_RESOLUTION", "PRELOAD_SPACES",
+           "MAP_QUANTITIES"]
+
+#: The paper's six design ids in its row order (SPEC section 1): ``^`` is the paper's hat (an actuated
+#: joint), ``^2`` a joint with two antagonistic springs (a VIA).  :data:`vsmlab.model.DESIGNS` describes them.
+DESIGN_IDS = ("R^2RR+R^RR", "2R^2RR", "R^R^R+R^RR", "2R^R^R", "3R^RR", "4R^RR")
+
+#: The two geometries of the paper's Table 1: name -> (r, l, e).
+PAPER_GEOMETRIES = {"A": (0.5, 0.25, 0.5), "B": (0.4, 0.4, 0.5)}
+
+#: The geometry ``(r, l, e)`` of a design when none is given, everywhere: the paper's geometry A.
+DEFAULT_GEOMETRY = PAPER_GEOMETRIES["A"]
+
+#: Workspace grid points per axis when none is given, as in the paper's tables (SPEC section 7).
+DEFAULT_RESOLUTION = 201
+
+#: The preload spaces by name: ``consistent`` (``ker(A^T)``, the default) and ``paper`` (``ker(J)``).
+PRELOAD_SPACES = ("consistent", "paper")
+
+#: Per-point quantities that maps show: minimised / maximised ``ln det K_x``, ``sv``, condition index.
+MAP_QUANTITIES = ("lndet-min", "lndet-max", "sv", "condition")
