@@ -33,7 +33,7 @@ def general_path(config, *, load=None, space="consistent", geometric=False, star
     -------
     feasible : ndarray of bool, shape (M,)
     lndet_min, lndet_max : ndarray, shape (M,)
-        NaN where infeasible.
+        NaN where infeasible or where the old path's K_x is not positive definite.
     """
     mech = config.mechanism
     sub = config.subset(config.valid)
@@ -43,7 +43,10 @@ def general_path(config, *, load=None, space="consistent", geometric=False, star
     ext = {}
     for name, (u, lam) in res.items():
         e = _extreme(mech, sub, sp, np.where(feas[:, None], u, 0.0), np.where(feas[:, None], lam, 0.5), hessians)
-        ext[name] = np.where(feas, e.lndet, np.nan)
+        # the old path took ln det of any K with det > 0, a negative definite one included (issue 11, defect 1):
+        # such results are NaN here, so that they are not mistaken for better optima
+        pd = e.K[:, 0, 0] > 0
+        ext[name] = np.where(feas & pd, e.lndet, np.nan)
     return feas, ext["min"], ext["max"]
 
 

@@ -54,7 +54,7 @@ DEFAULT_OUTPUT = HERE / "results.json"
 #: Results of the code before the speed work of issue 5, compared with by default.
 BEFORE_RESULTS = HERE / "results_before.json"
 REFERENCE_TABLE = ROOT / "tests" / "data" / "table1_consistent.json"
-SECTIONS = ("per-pose", "table", "scaling")
+SECTIONS = ("per-pose", "table", "scaling", "loaded")
 #: A ``ln det`` gap below ``-GAP_TOL`` means vsmlab's optimum is worse than the baseline's.
 GAP_TOL = 1e-6
 PER_POSE_DESIGNS = ("3R^RR", "4R^RR")
@@ -66,6 +66,15 @@ GOALS = {"table_consistent_both_s": 1.0, "per_pose_ratio": 1000.0}
 
 sys.path.insert(0, str(HERE))  # bench/ is a folder of scripts, not a package
 import baseline  # noqa: E402
+import general_path  # noqa: E402
+
+#: The loaded cases of issue 11: (label, design, solution, load, geometric term).
+LOADED_CASES = (("3R^RR load (0, -5)", "3R^RR", (1, 1, 1), (0.0, -5.0), False),
+                ("4R^RR load (0, -5)", "4R^RR", (1, 1, 1, 1), (0.0, -5.0), False),
+                ("4R^RR load (0, -5), geometric term", "4R^RR", (1, 1, 1, 1), (0.0, -5.0), True))
+#: The goals of issue 11, printed beside the measurements (never asserted).
+GOALS_11 = {"table_loaded_both_s": 5.0, "per_pose_ratio": 1000.0, "geometric_over_loaded": 3.0,
+            "five_legs_workspace_s": 10.0}
 
 
 # --------------------------------------------------------------------------------------------------
@@ -248,6 +257,63 @@ def table_section(cfg: dict, log) -> dict:
         entry["both_seconds"] = sum(g["seconds"] for g in entry["geometries"].values())
         entry["both_cpu_seconds"] = sum(g["cpu_seconds"] for g in entry["geometries"].values())
         out["spaces"][space] = entry
+    return out
+
+
+def loaded_section(cfg: dict, log) -> dict:
+    """Issue 11: the certified optimiser under a load against the old general path (one SLSQP per pose)."""
+    r, l, e = PAPER_GEOMETRIES["A"]
+    out = {"cases": {}, "poses": cfg["loaded_poses"]}
+    for label, did, sol, load, geometric in LOADED_CASES:
+        mech = design(did, r=r, l=l, e=e)
+        ws = workspace(mech, sol, 201)
+        n = min(cfg["loaded_poses"], ws.n_points)
+        idx = np.sort(np.random.default_rng(cfg["seed"]).choice(ws.n_points, size=n, replace=False))
+        conf = configure(mech, ws.points[idx], sol)
+        log(f"loaded {label}: vsmlab on {n} poses and the workspace")
+        ours_t, _, ours_c, ours = timed(lambda: stiffness_range(conf, load=load, geometric=geometric),
+                                        repeats=cfg["repeats"], budget=20.0)
+        full_t, _, full_c, full = timed(lambda: stiffness_range(ws.config, load=load, geometric=geometric),
+                                        repeats=1)
+        log(f"loaded {label}: the old general path on {n} poses")
+        base_t, _, base_c, base = timed(lambda: general_path.general_path(conf, load=load, geometric=geometric),
+                                        repeats=1)
+        feas, bmin, bmax = base
+        gap_max = ours.maximum.lndet - bmax
+        gap_min = bmin - ours.minimum.lndet
+        out["cases"][label] = {
+            "design": did, "solution": list(sol), "load": list(load), "geometric": geometric, "poses": n,
+            "ours_per_pose_s": ours_t / n, "ours_per_pose_cpu_s": ours_c / n,
+            "ours_workspace_points": ws.n_points, "ours_workspace_seconds": full_t,
+            "ours_workspace_per_pose_s": full_t / ws.n_points,
+            "baseline_per_pose_s": base_t / n, "baseline_per_pose_cpu_s": base_c / n,
+            "ratio": base_t / ours_t, "ratio_workspace": (base_t / n) / (full_t / ws.n_points),
+            "certified": float(np.mean(full.certified)), "worst_gap": float(np.nanmax(full.gap)),
+            # ours minus the old path: >= -gap means ours is at least as good (the old path is local)
+            "max_ours_minus_old": float(np.nanmin(gap_max)), "max_old_minus_ours_best": float(np.nanmax(gap_max)),
+            "min_old_minus_ours": float(np.nanmin(gap_min)),
+            "old_path_beats_certificate": int(np.sum((bmax > ours.maximum.bound + 1e-9) |
+                                                     (bmin < ours.minimum.bound - 1e-9))),
+        }
+    # a 5-leg mechanism, 3-D preload space, its whole workspace at N = 101
+    from vsmlab import SEA, Leg, Mechanism, Passive, symmetric_bases
+    five = Mechanism(tuple(Leg(tuple(b), 0.4, 0.4, SEA(), Passive()) for b in symmetric_bases(5, 0.5)), "5R^RR")
+    ws = workspace(five, (1,) * 5, 101)
+    log(f"loaded: 5R^RR whole workspace at N = 101 ({ws.n_points} poses)")
+    t5, _, c5, r5 = timed(lambda: stiffness_range(ws.config), repeats=1)
+    out["five_legs"] = {"poses": ws.n_points, "seconds": t5, "cpu_seconds": c5, "certified": float(np.mean(r5.certified)),
+                        "worst_gap": float(np.nanmax(r5.gap))}
+    # Table 1 under the load (0, -5), both geometries, at the resolution given (N = 201 takes minutes)
+    tabs = {}
+    for gname, (rr, ll, ee) in PAPER_GEOMETRIES.items():
+        log(f"loaded: Table 1 under (0, -5), geometry {gname}, N = {cfg['loaded_table_resolution']}")
+        tt, _, tc, tab = timed(lambda: stiffness_table(DESIGN_IDS, r=rr, l=ll, e=ee, load=(0.0, -5.0),
+                                                       resolution=cfg["loaded_table_resolution"]), repeats=1)
+        tabs[gname] = {"seconds": tt, "cpu_seconds": tc, "poses": int(sum(row.points + row.infeasible for row in tab.rows)),
+                       "infeasible": int(sum(row.infeasible for row in tab.rows)),
+                       "worst_gap": max(row.gap for row in tab.rows)}
+    out["table"] = {"resolution": cfg["loaded_table_resolution"], "geometries": tabs,
+                    "both_seconds": sum(t["seconds"] for t in tabs.values())}
     return out
 
 
@@ -434,6 +500,44 @@ def summary(results: dict, previous=()) -> str:
             lines += ["", f"time ~ poses^k: k = {sc['exponent_fit']:.2f} fitted over all rows, "
                           f"{sc['exponent_last_two']:.2f} between the two largest (k = 1: linear growth)."]
         lines.append("")
+    ld = results.get("loaded")
+    if ld:
+        lines += [f"## Under a load: the certified optimiser against the old general path (one SLSQP per pose, "
+                  f"{ld['poses']} seeded poses of the N = 201 workspace, geometry A)", "",
+                  "| case | old path / pose | vsmlab / pose | ratio | vsmlab / pose (workspace) | ratio | certified | "
+                  "worst gap | old path beats the certificate |", "|---|---|---|---|---|---|---|---|---|"]
+        for label, c in ld["cases"].items():
+            lines.append(f"| {label} | {fmt_time(c['baseline_per_pose_s'])} | {fmt_time(c['ours_per_pose_s'])} | "
+                         f"{_ratio(c['ratio'])} | {fmt_time(c['ours_workspace_per_pose_s'])} "
+                         f"({c['ours_workspace_points']:,}) | {_ratio(c['ratio_workspace'])} | "
+                         f"{100 * c['certified']:.1f}% | {c['worst_gap']:.2g} | {c['old_path_beats_certificate']} |")
+        f5 = ld["five_legs"]
+        tl = ld["table"]
+        lines += ["", f"5R^RR (3-D preload space), whole workspace at N = 101: {f5['poses']:,} poses in "
+                      f"{fmt_time(f5['seconds'])}, {100 * f5['certified']:.1f}% certified, worst gap {f5['worst_gap']:.2g}.",
+                  f"Table 1 under the load (0, -5), both geometries, N = {tl['resolution']}: "
+                  f"{fmt_time(tl['both_seconds'])} (" + ", ".join(
+                      f"{g}: {fmt_time(v['seconds'])}, {v['poses']:,} poses, {v['infeasible']} infeasible, worst gap "
+                      f"{v['worst_gap']:.2g}" for g, v in tl["geometries"].items()) + ").", ""]
+        cases = list(ld["cases"].values())
+        worst = min(c["ratio"] for c in cases)
+        geo = [c for c in cases if c["geometric"]]
+        plain = [c for c in cases if not c["geometric"] and c["design"] == "4R^RR"]
+        lines += ["Goals of issue 11 (information, not assertions):",
+                  f"- per pose under a load: smallest ratio {_ratio(worst)} (goal >= {GOALS_11['per_pose_ratio']:,.0f}x: "
+                  f"{'met' if worst >= GOALS_11['per_pose_ratio'] else 'not met'})"]
+        if geo and plain:
+            q = geo[0]["ours_per_pose_s"] / plain[0]["ours_per_pose_s"]
+            lines.append(f"- with the geometric term: {q:.2f}x the loaded time (goal <= 3x: {'met' if q <= 3 else 'not met'})")
+        lines.append(f"- 5-leg workspace at N = 101: {fmt_time(f5['seconds'])} (goal <= 10 s: "
+                     f"{'met' if f5['seconds'] <= 10 else 'not met'})")
+        if tl["resolution"] == 201:
+            lines.append(f"- Table 1 under a load, N = 201: {fmt_time(tl['both_seconds'])} (goal <= 5 s: "
+                         f"{'met' if tl['both_seconds'] <= 5 else 'not met'})")
+        else:
+            lines.append(f"- Table 1 under a load was measured at N = {tl['resolution']} only (the goal is N = 201 "
+                         "in <= 5 s; at about 25x the poses of N = 41 it is not met)")
+        lines.append("")
     # goals of the issue, for information
     goal_lines = []
     if tb and tb["resolution"] == 201 and "consistent" in tb["spaces"]:
@@ -514,6 +618,8 @@ def run_config(args) -> dict:
     return {
         "quick": quick,
         "sections": list(dict.fromkeys(args.only)) if args.only else list(SECTIONS),
+        "loaded_poses": 10 if args.quick else 40,
+        "loaded_table_resolution": 21 if args.quick else 41,
         "repeats": _positive("--repeats", args.repeats) or (1 if quick else 3),
         "baseline_repeats": _positive("--baseline-repeats", args.baseline_repeats) or (1 if quick else 2),
         "poses": _positive("--poses", args.poses) or (20 if quick else 200),
@@ -569,6 +675,8 @@ def main(argv=None) -> int:
         results["table"] = table_section(cfg, log)
     if "scaling" in cfg["sections"]:
         results["scaling"] = scaling_section(cfg, log)
+    if "loaded" in cfg["sections"]:
+        results["loaded"] = loaded_section(cfg, log)
     results["machine"]["load_average_end"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     results["total_seconds"] = time.perf_counter() - t_start
     log("done")

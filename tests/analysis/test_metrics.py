@@ -69,7 +69,9 @@ def test_table_rows_in_paper_column_order(tables):
     assert [r.design for r in t.rows][:4] == ["R^2RR+R^RR"] * 4
     d = t.as_dict()
     assert d["geometry"] == {"r": 0.5, "l": 0.25, "e": 0.5} and d["resolution"] == 201
-    assert set(d["rows"][0]) == {"design", "solution", "wssm", "points", "area"}
+    # issue 11 added infeasible (points that cannot hold the load) and gap (the worst certificate gap)
+    assert set(d["rows"][0]) == {"design", "solution", "wssm", "points", "area", "infeasible", "gap"}
+    assert d["rows"][0]["infeasible"] == 0 and d["load"] == [0.0, 0.0] and d["geometric_stiffness"] is False
 
 
 def test_workers_do_not_change_results():

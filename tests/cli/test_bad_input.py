@@ -107,7 +107,8 @@ CLI_CASES = [
     ("legs-never-meet-2", ["point", "2R^R^R", "--geometry", SHORT, "--at", "0,0"], 1, "can never meet"),
     ("legs-never-meet-4", ["point", "4R^RR", "--geometry", SHORT, "--at", "0,0"], 1, "workspace of 4R^RR is empty"),
     # designs
-    ("unknown-design", ["point", "5R^RR", "--at", "0,0"], 2, "unknown design '5R^RR'; allowed: R^2RR+R^RR"),
+    ("unknown-design", ["point", "5R^RR", "--at", "0,0"], 2,
+     "unknown design '5R^RR' (did you mean 4R^RR?); allowed: R^2RR+R^RR"),
     ("design-wrong-case", ["point", "4r^rr", "--at", "0,0"], 2, "unknown design"),
     ("unknown-design-table", ["table", "--design", "nope", "--output", "{out}"], 2, "unknown design 'nope'"),
     ("no-design", ["point", "--at", "0,0"], 2, "a design id is needed"),
@@ -280,7 +281,8 @@ def test_sweep_over_geometry_whose_legs_never_meet(run_cli, tmp_path, monkeypatc
                              "--scheduler", "serial", "--output", "s.csv", "--no-plot"])
     assert rc == 0 and "Traceback" not in err
     import csv
-    rows = list(csv.DictReader((tmp_path / "s.csv").open()))
+    with (tmp_path / "s.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
     assert len(rows) == 8 and all(row["wssm"] == "" and row["points"] == "0" for row in rows)
 
 

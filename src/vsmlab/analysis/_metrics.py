@@ -20,6 +20,7 @@ from .._shared import check_progress, report_progress
 from ..model import DEFAULT_GEOMETRY, DESIGN_IDS, design
 from ..model import Mechanism, parse_solution
 from ._optimisation import StiffnessRange, stiffness_range
+from ._preload import as_load
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
 
 #: Per-point quantities that maps show: minimised / maximised ``ln det K_x``, ``sv``, condition index.
@@ -56,6 +57,11 @@ class WssmResult:
     See Also
     --------
     wssm : Builds it.
+    gap : float
+        The largest certificate gap of ``sv`` over the averaged points (see
+        :attr:`~vsmlab.analysis.StiffnessRange.gap`): ``wssm`` is within it of the true mean.
+    certified : bool
+        Every feasible point's extremes are certified to the optimiser's tolerance.
     """
 
     mechanism: Mechanism
@@ -67,6 +73,8 @@ class WssmResult:
     range: StiffnessRange = field(repr=False)
     infeasible: int = 0
     undefined: int = 0
+    gap: float = 0.0
+    certified: bool = True
 
     @property
     def sv(self) -> np.ndarray:
@@ -152,8 +160,10 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
     rng = stiffness_range(ws.config, load=load, space=space, geometric=geometric, method=method, progress=progress)
     ok = rng.feasible & np.isfinite(rng.sv)
     value = float(np.mean(rng.sv[ok])) if np.any(ok) else None
+    gaps = rng.gap[ok] if np.any(ok) else np.zeros(0)
     return WssmResult(mechanism, sol, value, ws.n_points, ws.area, ws, rng, int(np.sum(~rng.feasible)),
-                      int(np.sum(rng.feasible & ~np.isfinite(rng.sv))))
+                      int(np.sum(rng.feasible & ~np.isfinite(rng.sv))),
+                      float(np.max(gaps)) if gaps.size else 0.0, bool(np.all(rng.certified[rng.feasible])))
 
 
 @dataclass(frozen=True)
@@ -169,11 +179,15 @@ class TableRow:
     wssm : float or None
         None for an empty workspace.
     points : int
-        Workspace grid points.
+        Workspace grid points where the springs can hold the load (every workspace point without a load).
     area : float
         Workspace area.
     seconds : float
         Wall time of the cell.
+    infeasible : int
+        Workspace points where the springs cannot hold the load (left out of ``wssm``).
+    gap : float
+        The largest certificate gap of ``sv`` over the averaged points: ``wssm`` is within it.
     """
 
     design: str
@@ -182,6 +196,8 @@ class TableRow:
     points: int
     area: float
     seconds: float = 0.0
+    infeasible: int = 0
+    gap: float = 0.0
 
     def as_dict(self) -> dict:
         """The cell as JSON-ready values (``wssm`` rounded to 6 decimals, ``area`` to 8; no timing).
@@ -189,11 +205,14 @@ class TableRow:
         Returns
         -------
         dict
-            Keys ``design``, ``solution`` (a list), ``wssm``, ``points``, ``area``.
+            Keys ``design``, ``solution`` (a list), ``wssm``, ``points`` (averaged), ``area``, ``infeasible``
+            (points left out because the load cannot be held) and ``gap`` (the worst certificate gap, 3
+            significant digits).
         """
         return {"design": self.design, "solution": list(self.solution),
                 "wssm": None if self.wssm is None else round(float(self.wssm), 6),
-                "points": int(self.points), "area": round(float(self.area), 8)}
+                "points": int(self.points), "area": round(float(self.area), 8),
+                "infeasible": int(self.infeasible), "gap": float(f"{self.gap:.3g}")}
 
 
 @dataclass(frozen=True)
@@ -221,6 +240,8 @@ class StiffnessTable:
     preload_space: str
     rows: tuple
     seconds: float
+    load: tuple = (0.0, 0.0)
+    geometric: bool = False
 
     def cell(self, design_id: str, solution) -> TableRow:
         """The cell of one design and kinematic solution.
@@ -267,14 +288,15 @@ class StiffnessTable:
         """
         r, l, e = self.geometry
         return {"geometry": {"r": r, "l": l, "e": e}, "resolution": self.resolution,
-                "preload_space": self.preload_space, "rows": [row.as_dict() for row in self.rows]}
+                "preload_space": self.preload_space, "load": [float(v) for v in self.load],
+                "geometric_stiffness": bool(self.geometric), "rows": [row.as_dict() for row in self.rows]}
 
 
 def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
                     e: float = DEFAULT_GEOMETRY[2],
                     resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", spring=None,
-                    mechanisms: dict | None = None, progress=None,
-                    workers: int | None = None) -> StiffnessTable:
+                    mechanisms: dict | None = None, progress=None, workers: int | None = None, load=None,
+                    geometric: bool = False) -> StiffnessTable:
     """``wssm`` for every design and kinematic solution: the paper's Table 1 for one geometry.
 
     Parameters
@@ -296,6 +318,11 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     progress : callable or bool, optional
         ``progress(done, total, "wssm cells")``, called before the first cell and after each one. True shows a line on stderr
         (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
+    load : array-like, shape (2,), optional
+        End-effector load of every cell (default none); poses where the springs cannot hold it are left out
+        of ``wssm`` and counted in :attr:`TableRow.infeasible`.
+    geometric : bool, optional
+        Include the geometric stiffness term.
     workers : int, optional
         Threads computing cells at once (default: the number of cores).  NumPy releases the GIL in its
         array loops, so cells run in parallel; the results do not depend on the number of workers.
@@ -344,6 +371,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     """
     t_start = time.perf_counter()
     progress = check_progress(progress)
+    f = as_load(load)
     mechs = dict(mechanisms) if mechanisms is not None else {
         d: design(d, r=r, l=l, e=e, spring=spring) for d in designs}
     grids = {name: reachable_grid(m, resolution) for name, m in mechs.items()}
@@ -353,8 +381,10 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         """One :class:`TableRow` from ``(name, mechanism, solution)``, timed."""
         name, m, sol = item
         t0 = time.perf_counter()
-        res = wssm(m, sol, resolution=resolution, space=space, grid=grids[name])
-        return TableRow(name, sol, res.wssm, res.points, res.area, time.perf_counter() - t0)
+        res = wssm(m, sol, resolution=resolution, space=space, grid=grids[name], load=f, geometric=geometric)
+        # points: the workspace points where the load can be held (all of them without a load)
+        return TableRow(name, sol, res.wssm, res.points - res.infeasible, res.area, time.perf_counter() - t0,
+                        res.infeasible, res.gap)
 
     n_workers = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
     with ThreadPoolExecutor(max_workers=n_workers) as pool:
@@ -364,4 +394,4 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
             rows.append(row)
             report_progress(progress, len(rows), len(cells), "wssm cells")
     return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
-                          time.perf_counter() - t_start)
+                          time.perf_counter() - t_start, tuple(float(v) for v in f), bool(geometric))

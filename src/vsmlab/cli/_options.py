@@ -13,14 +13,15 @@ import math
 import re
 import sys
 
-from ..analysis import PRELOAD_SPACES
+# Names only, from the dependency-free bottom layer: building the parser (--help, --version) imports no NumPy.
+# The library itself (vsmlab.model, vsmlab.io, vsmlab.analysis) is imported where a command runs.
+from .._constants import DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, PRELOAD_SPACES
 from ..errors import MissingDependencyError, OptionError
-from ..io import atomic_write
-from ..model import DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, design, parse_solution
 
 __all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
            "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args",
-           "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra"]
+           "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra", "add_load_args",
+           "load_from_args", "warn_if_slow"]
 
 #: The default of every ``--geometry`` option, as text: the paper's geometry A.
 DEFAULT_GEOMETRY_TEXT = ",".join(f"{v:g}" for v in DEFAULT_GEOMETRY)
@@ -83,6 +84,7 @@ def parse_pair(text, what: str) -> tuple:
 def emit(text: str, output: str | None) -> None:
     """Write ``text`` to the file ``output`` atomically (and say so on stderr), or to stdout."""
     if output:
+        from ..io import atomic_write
         with atomic_write(output) as fh:
             fh.write(text)
         print(f"wrote {output}", file=sys.stderr)
@@ -115,19 +117,23 @@ def mechanism_from_args(args):
         return load_mechanism(args.mechanism)
     if not getattr(args, "design", None):
         raise OptionError(f"a design id is needed, one of: {', '.join(DESIGN_IDS)} (or --mechanism FILE)")
+    from ..model import design
     r, l, e = parse_geometry(args.geometry or DEFAULT_GEOMETRY_TEXT)
     return design(args.design, r=r, l=l, e=e)
 
 
 def add_solution_arg(p) -> None:
     """``--solution S1,S2,...``: one kinematic solution."""
-    p.add_argument("--solution", metavar="S1,S2,...", help="kinematic solution, leg 1 first (default all 1)")
+    p.add_argument("--solution", metavar="S1-S2-...",
+                   help="kinematic solution, an elbow 1 or 2 per leg, leg 1 first: 1-2-1 (as vsmlab writes it; "
+                   "1,2,1, 121 and [1,2,1] work too); default all 1")
 
 
 def solution_from_args(args, mech) -> tuple:
-    """The ``--solution`` of ``mech`` (default all 1)."""
+    """The ``--solution`` of ``mech`` (default all 1), in any form :func:`~vsmlab.model.parse_solution` reads."""
     if args.solution is None:
         return tuple([1] * mech.n_legs)
+    from ..model import parse_solution
     return parse_solution(args.solution, mech.n_legs)
 
 
@@ -161,3 +167,58 @@ def require_extra(module: str, *, command: str, what: str, extra: str) -> None:
         found = False
     if not found:
         raise MissingDependencyError(f'vsmlab {command} needs {what}: pip install "vsmlab[{extra}]"')
+
+
+def add_load_args(p) -> None:
+    """``--load FX,FY`` and ``--geometric-stiffness``."""
+    p.add_argument("--load", metavar="FX,FY", help="external force on the end-effector (default none)")
+    p.add_argument("--geometric-stiffness", action="store_true",
+                   help="include the load-dependent term sum_j tau_j H_j (off, as in the paper)")
+
+
+def load_from_args(args):
+    """The ``--load`` as a pair of finite floats, or None."""
+    return parse_pair(args.load, "--load") if getattr(args, "load", None) else None
+
+
+#: Measured cost of the certified branch and bound per pose (both extremes) by preload dimension, on this
+#: project's 2-core reference machine: used only to warn before long runs.
+BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2e-5, 1: 4e-4, 2: 3e-3, 3: 4e-2, 4: 1.5e-1}
+
+
+def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run") -> None:
+    """One line on stderr when the certified path will take long: which case, why, and the expected time.
+
+    Parameters
+    ----------
+    mechanisms : list of (Mechanism, int)
+        Each mechanism with the number of kinematic solutions to compute.
+    resolution : int
+        Grid points per axis.
+    load : pair or None
+    geometric : bool
+    what : str
+        What is computed, for the message.
+    """
+    from ..analysis import exact_path_applies, reachable_grid
+    seconds, poses, why = 0.0, 0, ""
+    for mech, n_solutions in mechanisms:
+        d = mech.p - 2
+        ok, reason = exact_path_applies(mech, d, load, geometric)
+        if ok:
+            continue
+        n = reachable_grid(mech, resolution).points.shape[0] * n_solutions // 2  # about half pass the filter
+        poses += n
+        seconds += n * BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3)
+        why = why or reason
+    if seconds > 5.0:
+        print(f"vsmlab: note: {what} takes the certified branch and bound ({why}) at about {poses:,} poses: "
+              f"expect about {_duration(seconds)} on 2 cores", file=sys.stderr)
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"

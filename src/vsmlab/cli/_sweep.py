@@ -6,12 +6,10 @@ import math
 import os
 import sys
 
-import numpy as np
-
+from .._constants import DEFAULT_GEOMETRY, DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
-from ..model import DEFAULT_GEOMETRY, DESIGN_IDS
-from ._options import add_preload_space_arg, add_resolution_arg, require_extra
+from ._options import add_load_args, add_preload_space_arg, add_resolution_arg, load_from_args, require_extra
 from ._progress import TqdmProgress
 
 __all__ = ["register", "parse_range"]
@@ -35,6 +33,7 @@ def parse_range(text, what: str) -> tuple:
             n = int(parts[2])
             if n < 1 or (n == 1 and a != b):
                 raise OptionError(f"{what} {text!r}: N={n} must be a positive integer (N = 1 needs A = B)")
+            import numpy as np
             values = tuple(float(v) for v in np.linspace(a, b, n))
         else:
             values = tuple(float(v) for v in s.split(",") if v.strip())
@@ -55,7 +54,8 @@ def _parse_solutions(text):
         return "all"
     sols = [p for p in s.split(";") if p.strip()]
     if not sols:
-        raise OptionError(f"--solutions {text!r} must be 'all' or solutions such as '1,1,1;2,1,1'")
+        raise OptionError(f"--solutions {text!r} must be 'all' or solutions separated by ';', such as "
+                          "'1-1-1;2-1-1' (each as --solution takes it: 1-1-1, 1,1,1, 111 or [1,1,1])")
     return sols
 
 
@@ -89,12 +89,13 @@ def _cmd_sweep(args):
         raise OptionError(f"--scheduler {scheduler!r} must be an address such as tcp://host:8786, or serial")
     if args.workers is not None and args.workers < 1:
         raise OptionError(f"--workers {args.workers} must be a positive integer")
+    load = load_from_args(args)
     if scheduler != "serial":  # before any work: a core-only install has no Dask
         require_extra("distributed", command="sweep", what="Dask", extra="sweep")
     try:
         result = sweep(target, r=r, l=l, e=e, solutions=_parse_solutions(args.solutions), resolution=resolution,
                        space=args.preload_space, output=args.output, scheduler=scheduler, n_workers=args.workers,
-                       progress=TqdmProgress())
+                       progress=TqdmProgress(), load=load, geometric=args.geometric_stiffness)
     except KeyboardInterrupt:
         print(f"vsmlab: sweep interrupted; finished rows are in {args.output}, run the same command again to "
               "resume", file=sys.stderr)
@@ -111,9 +112,10 @@ def _cmd_sweep(args):
         lines.append("r, l, e are scale factors of the mechanism file's link lengths and base offsets")
     lines.append("best geometry per design (largest wssm over geometries and solutions):")
     width = max([len(d) for d in result.designs()] + [6])
-    lines.append(f"{'design':<{width}} {'r':>7} {'l':>7} {'e':>7} {'solution':>9} {'wssm':>7} {'points':>7} "
-                 f"{'area':>8}")
     best = result.best()
+    sw = max([len(solution_text(b.solution)) + 1 for b in best.values() if b is not None] + [9])
+    lines.append(f"{'design':<{width}} {'r':>7} {'l':>7} {'e':>7} {'solution':>{sw}} {'wssm':>7} {'points':>7} "
+                 f"{'area':>8}")
     for d in result.designs():
         b = best.get(d)
         if b is None:
@@ -122,7 +124,7 @@ def _cmd_sweep(args):
         ws = [row.wssm for row in result.rows if row.design == d and row.wssm is not None]
         tie = "  (same wssm for every geometry and solution: the largest area is shown)" if (
             len(ws) > 1 and max(ws) - min(ws) <= TIE) else ""
-        lines.append(f"{d:<{width}} {b.r:>7.4g} {b.l:>7.4g} {b.e:>7.4g} {solution_text(b.solution, 'dashed'):>9} "
+        lines.append(f"{d:<{width}} {b.r:>7.4g} {b.l:>7.4g} {b.e:>7.4g} {solution_text(b.solution):>{sw}} "
                      f"{b.wssm:>7.4f} {b.points:>7d} {b.area:>8.4f}{tie}")
     empty = sum(row.wssm is None for row in result.rows)
     if empty:
@@ -150,9 +152,11 @@ def register(sub) -> None:
     p.add_argument("--l", required=True, metavar="A:B:N", help="distal link lengths, as --r")
     p.add_argument("--e", metavar="A:B:N", help="base circle radius, as --r (default 0.5; 1 for --mechanism)")
     p.add_argument("--solutions", default="all", metavar="all|S;S",
-                   help="kinematic solutions: all (default) or e.g. '1,1,1;2,1,1' (leg 1 first)")
+                   help="kinematic solutions: all (default) or several separated by ';', e.g. '1-1-1;2-1-1' "
+                   "(leg 1 first; 1,1,1, 111 and [1,1,1] work too)")
     add_resolution_arg(p)
     add_preload_space_arg(p)
+    add_load_args(p)
     p.add_argument("--output", default="sweep.csv", metavar="PATH",
                    help="CSV the rows are appended to; an existing one is resumed (default sweep.csv)")
     p.add_argument("--plot", metavar="PATH", help="plot file, .png/.pdf/.svg (default: --output with .png)")

@@ -1,4 +1,7 @@
-"""The ``designs``, ``table`` and ``point`` sub-commands: the paper's designs, Table 1, one pose."""
+"""The ``designs``, ``table`` and ``point`` sub-commands: the paper's designs, Table 1, one pose.
+
+Nothing numerical is imported at module level: ``vsmlab --help`` builds these parsers without NumPy.
+"""
 
 from __future__ import annotations
 
@@ -7,32 +10,53 @@ import json
 import math
 import sys
 
-import numpy as np
-
+from .._constants import DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
-from ..model import DESIGN_IDS, DESIGNS, design, solutions
-from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_preload_space_arg, add_resolution_arg,
-                       add_solution_arg, emit, mechanism_from_args, parse_geometry, parse_pair, solution_from_args)
+from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_load_args, add_preload_space_arg,
+                       add_resolution_arg, add_solution_arg, emit, load_from_args, mechanism_from_args, parse_geometry,
+                       parse_pair, solution_from_args, warn_if_slow)
 from ._progress import TqdmProgress
 
-__all__ = ["register", "format_table"]
+__all__ = ["register", "format_table", "format_designs"]
+
+
+def _aligned(rows, align: str, gap: str = "  ") -> list:
+    """Rows of cells as lines, each column as wide as its widest cell; ``align`` has ``<`` or ``>`` per column."""
+    widths = [max(len(r[i]) for r in rows) for i in range(len(align))]
+    return [gap.join(f"{c:{a}{w}}" for c, a, w in zip(r, align, widths)).rstrip() for r in rows]
 
 
 # --------------------------------------------------------------------------------------------------
 # designs
 # --------------------------------------------------------------------------------------------------
+def format_designs(designs) -> str:
+    """The ``vsmlab designs`` text: one line per design, every column as wide as its content.
+
+    Parameters
+    ----------
+    designs : iterable of DesignInfo
+
+    Returns
+    -------
+    str
+    """
+    designs = list(designs)
+    head = ("id", "legs", "p", "motors", "joints (base/elbow per leg)", "group")
+    leg = max(len(f"{b}/{e}") for d in designs for b, e in d.legs)  # legs as sub-columns: leg 2 under leg 2
+    rows = [(d.id, str(d.n_legs), str(d.p), str(d.n_motors),
+             "  ".join(f"{b + '/' + e:<{leg}}" for b, e in d.legs).rstrip(), d.group) for d in designs]
+    return "\n".join(_aligned([head, *rows], "<>>><<")) + "\n"
+
+
 def _cmd_designs(args):
-    lines = [f"{'id':<12} {'legs':>4} {'p':>2} {'motors':>6}  joints (base/elbow per leg)   group"]
-    for d in DESIGNS.values():
-        joints = "  ".join(f"{b}/{e}" for b, e in d.legs)
-        lines.append(f"{d.id:<12} {d.n_legs:>4} {d.p:>2} {d.n_motors:>6}  {joints:<29} {d.group}")
+    from ..model import DESIGNS
     if args.format == "json":
         data = [{"id": d.id, "legs": [{"base": b, "elbow": e} for b, e in d.legs], "p": d.p,
                  "motors": d.n_motors, "solutions": 2 ** d.n_legs, "group": d.group} for d in DESIGNS.values()]
         emit(json.dumps(data, indent=1) + "\n", None)
     else:
-        emit("\n".join(lines) + "\n", None)
+        emit(format_designs(DESIGNS.values()), None)
     return 0
 
 
@@ -40,14 +64,19 @@ def _cmd_designs(args):
 # table
 # --------------------------------------------------------------------------------------------------
 def _column_labels(n_max: int):
+    from ..model import solutions
     return [solution_text(sol) for sol in solutions(n_max)]
 
 
 def format_table(table, fmt: str, *, show_geometry: bool = True) -> str:
-    """Lay a :class:`~vsmlab.metrics.StiffnessTable` out as text, Markdown, CSV or JSON.
+    """Lay a :class:`~vsmlab.analysis.StiffnessTable` out as text, Markdown, CSV or JSON.
 
+    Solutions are written ``1-2-1`` (vsmlab's one text form) in the column headers and the CSV cells; JSON
+    keeps lists.  Text and Markdown columns are as wide as their widest entry, so they stay aligned.  CSV
+    writes ``wssm`` to 6 decimals and ``area`` to 8 (a stated precision; JSON writes every digit).
     ``show_geometry=False`` leaves the paper-design geometry out of the title (a table of mechanism files
-    only, whose lengths are their own)."""
+    only, whose lengths are their own).
+    """
     if fmt == "json":
         return json.dumps(table.as_dict(), indent=1) + "\n"
     if fmt == "csv":
@@ -55,7 +84,7 @@ def format_table(table, fmt: str, *, show_geometry: bool = True) -> str:
         buf.write("design,solution,wssm,points,area\n")
         for row in table.rows:
             w = "" if row.wssm is None else f"{row.wssm:.6f}"
-            buf.write(f"{row.design},{solution_text(row.solution, 'dashed')},{w},{row.points},{row.area:.8f}\n")
+            buf.write(f"{row.design},{solution_text(row.solution)},{w},{row.points},{row.area:.8f}\n")
         return buf.getvalue()
     designs = table.designs()
     n_max = max(len(r.solution) for r in table.rows)
@@ -67,29 +96,32 @@ def format_table(table, fmt: str, *, show_geometry: bool = True) -> str:
     where = f"r={r:g} l={l:g} e={e:g}, " if show_geometry else "mechanism files, "
     title = (f"wssm by design and kinematic solution: {where}N={table.resolution}, "
              f"preload space {table.preload_space}")
+    if any(table.load):
+        title += f", load ({table.load[0]:g}, {table.load[1]:g})"
+    if table.geometric:
+        title += ", geometric term"
+    worst = max((row.gap for row in table.rows), default=0.0)
+    if any(table.load) or table.geometric:
+        title += f"; worst certificate gap {worst:.2g}, {sum(r.infeasible for r in table.rows):,} points infeasible"
+    body = [["design", *cols]] + [[d, *grid[d], *["-"] * (len(cols) - len(grid[d]))] for d in designs]
+    align = "<" + ">" * len(cols)
     if fmt == "markdown":
-        out = [f"**{title}** (solutions leg 1 first)", "",
-               "| design | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
-        for d in designs:
-            cells = grid[d] + ["-"] * (len(cols) - len(grid[d]))
-            out.append(f"| {d} | " + " | ".join(cells) + " |")
-        return "\n".join(out) + "\n"
-    width = max(12, max(len(d) for d in designs) + 1)
-    out = [title, "solutions: leg 1 first, leg 1 varying fastest", "",
-           f"{'design':<{width}}" + "".join(f"{c:>7}" for c in cols)]
-    for d in designs:
-        cells = grid[d] + ["-"] * (len(cols) - len(grid[d]))
-        out.append(f"{d:<{width}}" + "".join(f"{c:>7}" for c in cells))
+        widths = [max(3, max(len(row[i]) for row in body)) for i in range(len(align))]
+        rule = ["-" * w if a == "<" else "-" * (w - 1) + ":" for a, w in zip(align, widths)]
+        lines = ["| " + " | ".join(f"{c:{a}{w}}" for c, a, w in zip(row, align, widths)) + " |"
+                 for row in [body[0], rule, *body[1:]]]
+        return "\n".join([f"**{title}** (solutions leg 1 first)", "", *lines]) + "\n"
+    out = [title, "solutions: leg 1 first, leg 1 varying fastest", "", *_aligned(body, align)]
     return "\n".join(out) + "\n"
 
 
 def _cmd_table(args):
-    from ..analysis import stiffness_table
-    from ..analysis import check_resolution
+    from ..analysis import check_resolution, stiffness_table
+    from ..model import design, design_info
     r, l, e = parse_geometry(args.geometry)
-    designs = args.design or ([] if args.mechanism else list(DESIGN_IDS))
-    for d in designs:
-        design(d)  # unknown ids fail before any work
+    # unknown ids fail before any work; an alias (4RhRR) names its row by the id (4R^RR)
+    designs = [design_info(d).id for d in args.design] if args.design else ([] if args.mechanism else
+                                                                            list(DESIGN_IDS))
     check_resolution(args.resolution)
     mechanisms = None
     if args.mechanism:  # user-defined mechanism files, after the designs
@@ -101,11 +133,28 @@ def _cmd_table(args):
                 raise OptionError(f"--mechanism {path}: a row named {m.name!r} is already in the table; "
                                   "give the file another name = \"...\"")
             mechanisms[m.name] = m
+    load = load_from_args(args)
+    chosen = mechanisms or {d: design(d, r=r, l=l, e=e) for d in designs}
+    warn_if_slow([(m, 2 ** m.n_legs) for m in chosen.values()], args.resolution, load, args.geometric_stiffness,
+                 "this table")
     table = stiffness_table(designs, r=r, l=l, e=e, resolution=args.resolution, space=args.preload_space,
-                            mechanisms=mechanisms, progress=TqdmProgress())
+                            mechanisms=mechanisms, progress=TqdmProgress(), load=load,
+                            geometric=args.geometric_stiffness)
+    infeasible = [row for row in table.rows if row.infeasible]
+    if infeasible:
+        held_nowhere = [row for row in infeasible if row.points == 0]
+        total = sum(row.infeasible for row in infeasible)
+        print(f"vsmlab: warning: the load ({load[0]:g}, {load[1]:g}) cannot be held at {total:,} workspace points "
+              f"of {len(infeasible)} cells (left out of wssm and counted as 'infeasible')"
+              + (f"; {len(held_nowhere)} cells hold it nowhere (wssm null, 0 points)" if held_nowhere else ""),
+              file=sys.stderr)
+    uncertified = [row for row in table.rows if row.gap > 1e-6 * (1 + 1e-6)]
+    if uncertified:
+        print(f"vsmlab: warning: {len(uncertified)} cells have points whose extremes are certified only to a gap "
+              f"of up to {max(r.gap for r in uncertified):.3g} in ln det (the 'gap' of each row)", file=sys.stderr)
     empty = {}
     for row in table.rows:
-        if row.wssm is None:
+        if row.wssm is None and not row.infeasible:
             empty.setdefault(row.design, []).append(solution_text(row.solution))
     if empty:  # one line however many cells are empty
         n_sol = {d: sum(r.design == d for r in table.rows) for d in empty}
@@ -121,9 +170,40 @@ def _cmd_table(args):
 # --------------------------------------------------------------------------------------------------
 # point
 # --------------------------------------------------------------------------------------------------
+#: What ``point`` says where K_x is not positive definite: the API's ``ln det K_x = -inf`` and ``sv = inf``.
+NOT_POSITIVE_DEFINITE = "K_x not positive definite"
+
+
+def _point_data(mech, sol, x, cfg, res) -> dict:
+    """The numbers of ``vsmlab point`` as JSON-ready values.
+
+    Where an extreme ``K_x`` is not positive definite the library gives ``ln det K_x = -inf`` (and so
+    ``sv = +inf``, or NaN when neither extreme is); JSON has no infinities, so those are written ``null``,
+    with ``"positive_definite": false`` in the extreme saying why.
+    """
+    labels = mech.spring_labels
+    data = {"design": mech.name, "solution": list(sol), "x": list(x),
+            "load": [float(v) for v in res.load], "preload_space": res.preload_space,
+            "geometric_stiffness": res.geometric, "method": res.method,
+            "condition_index": float(cfg.condition[0]), "actuated": [c.label for c in mech.actuated],
+            "springs": list(labels)}
+    for name, ext in (("min", res.minimum), ("max", res.maximum)):
+        lndet = float(ext.lndet[0])
+        data[name] = {"lndet": lndet if math.isfinite(lndet) else None, "positive_definite": math.isfinite(lndet),
+                      "K": ext.K[0].tolist(), "torque": ext.torque[0].tolist(),
+                      "deflection": ext.deflection[0].tolist(), "residual_force": ext.residual_force[0].tolist()}
+        bound = float(ext.bound[0])
+        # the certificate: the true extreme lies between lndet and bound (gap = |bound - lndet|)
+        data[name]["bound"] = bound if math.isfinite(bound) else None
+        data[name]["gap"] = float(ext.gap[0])
+    sv = float(res.sv[0])
+    data["sv"] = sv if math.isfinite(sv) else None
+    data["certified"] = bool(res.certified[0])
+    return data
+
+
 def _cmd_point(args):
-    from ..analysis import configure
-    from ..analysis import stiffness_range
+    from ..analysis import configure, stiffness_range
     mech = mechanism_from_args(args)
     sol = solution_from_args(args, mech)
     x = parse_pair(args.at, "--at")
@@ -138,46 +218,42 @@ def _cmd_point(args):
             f"load {list(load)} at pose {list(x)} is beyond what the springs can balance within "
             f"|gamma| <= gamma_max: no preload keeps every joint torque within its capacity ({caps}); "
             "reduce the load or choose another pose")
-    labels = mech.spring_labels
-    coords = [c.label for c in mech.actuated]
-    data = {"design": mech.name, "solution": list(sol), "x": list(x),
-            "load": [float(v) for v in res.load], "preload_space": res.preload_space,
-            "geometric_stiffness": res.geometric, "method": res.method,
-            "condition_index": float(cfg.condition[0]), "actuated": coords, "springs": list(labels)}
-    for name, ext in (("min", res.minimum), ("max", res.maximum)):
-        data[name] = {"lndet": float(ext.lndet[0]), "K": ext.K[0].tolist(), "torque": ext.torque[0].tolist(),
-                      "deflection": ext.deflection[0].tolist(),
-                      "residual_force": ext.residual_force[0].tolist()}
-    data["sv"] = float(res.sv[0])
-    # ln det K_x is -inf where K_x is not positive definite (possible with the geometric term): said plainly,
-    # and null in JSON (which has no infinities), never a silent NaN.
-    not_pd = [name for name in ("min", "max") if not math.isfinite(data[name]["lndet"])]
+    data = _point_data(mech, sol, x, cfg, res)
+    coords, labels = data["actuated"], data["springs"]
+    # K_x not positive definite (possible with the geometric term): ln det K_x = -inf and sv = inf, said
+    # plainly in one line, and null in JSON (which has no infinities) -- never a silent NaN.
+    not_pd = [name for name in ("min", "max") if not data[name]["positive_definite"]]
+    sv = float(res.sv[0])
+    sv_text = f"{sv:.6f}" if math.isfinite(sv) else f"{sv:g}"
     if not_pd:
-        print(f"vsmlab: warning: K_x at the {' and '.join(not_pd)} is not positive definite (ln det K_x = "
-              f"{data[not_pd[0]]['lndet']}), so sv is undefined (null); this happens with "
-              "--geometric-stiffness when a preload makes the pose unstable", file=sys.stderr)
-        for name in not_pd:
-            data[name]["lndet"] = None
-        data["sv"] = None
+        where = " and the ".join(not_pd)
+        sv_text += f" (undefined: {NOT_POSITIVE_DEFINITE} at the {where})"
+        print(f"vsmlab: warning: K_x at the {where} is not positive definite, so ln det K_x = -inf and "
+              f"sv = {sv:g} (null in JSON, with positive_definite false); this happens with --geometric-stiffness "
+              "when a preload makes the pose unstable", file=sys.stderr)
     if args.format == "json":
         emit(json.dumps(data, indent=1, allow_nan=False) + "\n", None)
         return 0
-    out = [f"{mech.name}  solution {list(sol)}  at ({x[0]:g}, {x[1]:g})  load ({res.load[0]:g}, {res.load[1]:g})",
+    out = [f"{mech.name}  solution {solution_text(sol)}  at ({x[0]:g}, {x[1]:g})  "
+           f"load ({res.load[0]:g}, {res.load[1]:g})",
            f"preload space {res.preload_space}, geometric term {'on' if res.geometric else 'off'}, "
            f"method {res.method}",
            f"condition index {data['condition_index']:.6g}"]
     for name in ("min", "max"):
         d = data[name]
-        K = np.asarray(d["K"])
-        out.append(f"{name}: ln det K_x = " + ("undefined (K_x not positive definite)" if d["lndet"] is None
-                                                else f"{d['lndet']:.6f}"))
-        out.append(f"  K_x = [[{K[0, 0]:.6g}, {K[0, 1]:.6g}], [{K[1, 0]:.6g}, {K[1, 1]:.6g}]]")
+        K = d["K"]
+        out.append(f"{name}: ln det K_x = " + (f"{d['lndet']:.6f}" if d["positive_definite"]
+                                                else f"-inf ({NOT_POSITIVE_DEFINITE})"))
+        out.append(f"  K_x = [[{K[0][0]:.6g}, {K[0][1]:.6g}], [{K[1][0]:.6g}, {K[1][1]:.6g}]]")
         out.append("  torques:     " + ", ".join(f"{c}={t:.6g}" for c, t in zip(coords, d["torque"])))
         out.append("  deflections: " + ", ".join(f"{c}={g:.6g}" for c, g in zip(labels, d["deflection"])))
         if res.preload_space == "paper":
             rf = d["residual_force"]
             out.append(f"  residual end-effector force of the preload: ({rf[0]:.6g}, {rf[1]:.6g})")
-    out.append("sv = undefined" if data["sv"] is None else f"sv = {data['sv']:.6f}")
+    out.append(f"certificate: the true max is within {data['max']['gap']:.2g} above, the true min within "
+               f"{data['min']['gap']:.2g} below" + ("" if data["certified"] else
+                                                    " (NOT certified to the tolerance: the search hit its budget)"))
+    out.append(f"sv = {sv_text}")
     emit("\n".join(out) + "\n", None)
     return 0
 
@@ -201,17 +277,25 @@ def register(sub) -> None:
                    "apply to it; without --design only the files are tabulated")
     add_resolution_arg(p)
     add_preload_space_arg(p)
-    p.add_argument("--format", choices=("text", "markdown", "csv", "json"), default="text")
+    add_load_args(p)
+    p.add_argument("--format", choices=("text", "markdown", "csv", "json"), default="text",
+                   help="text (default) and markdown: wssm to 3 decimals, a column per solution (1-1-1, 2-1-1, "
+                   "...); csv: one row per cell, wssm to 6 decimals and area to 8; json: every digit")
     p.add_argument("--output", metavar="PATH", help="write to a file instead of stdout")
     p.set_defaults(func=_cmd_table)
 
-    p = sub.add_parser("point", help="stiffness range at one pose: min and max ln det K_x, torques, deflections")
+    p = sub.add_parser("point", help="stiffness range at one pose: min and max ln det K_x, torques, deflections",
+                       description="The condition index, the minimum and maximum ln det K_x over the preload "
+                       "with their K_x, joint torques and spring deflections, and sv = ln det K_max - ln det "
+                       "K_min, at one pose.  Where K_x is not positive definite (possible with "
+                       "--geometric-stiffness) ln det K_x = -inf and sv = inf, as in the library; the text "
+                       "says so, and JSON (which has no infinities) writes null with \"positive_definite\": "
+                       "false in that extreme.")
     add_design_args(p)
     add_solution_arg(p)
     p.add_argument("--at", metavar="X,Y", required=True, help="end-effector position")
-    p.add_argument("--load", metavar="FX,FY", help="external force on the end-effector (default none)")
+    add_load_args(p)
     add_preload_space_arg(p)
-    p.add_argument("--geometric-stiffness", action="store_true",
-                   help="include the load-dependent term sum_j tau_j H_j (off, as in the paper)")
-    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="text (default; 6 significant digits) or json (every digit)")
     p.set_defaults(func=_cmd_point)

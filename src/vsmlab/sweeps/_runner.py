@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._shared import check_progress, report_progress, solution_text
-from ..analysis import PRELOAD_SPACES, check_resolution, wssm
+from ..analysis import PRELOAD_SPACES, as_load, check_resolution, wssm
 from ..errors import MissingDependencyError, OptionError
 from ..io import SweepRow, geometry_text, open_sweep_output, write_sweep_csv
 from ..model import (DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, Mechanism, design, design_info, parse_solution,
@@ -36,7 +36,7 @@ TIE = 1e-9
 
 
 def _dashed(sol) -> str:
-    return solution_text(sol, "dashed")
+    return solution_text(sol)
 
 
 @dataclass(frozen=True)
@@ -235,16 +235,17 @@ def _solutions_for(mech: Mechanism, solutions) -> list:
 # --------------------------------------------------------------------------------------------------
 # computing
 # --------------------------------------------------------------------------------------------------
-def _compute(mech: Mechanism, solution: tuple, resolution: int, space: str) -> tuple:
+def _compute(mech: Mechanism, solution: tuple, resolution: int, space: str, load=None, geometric=False) -> tuple:
     """One row's numbers: ``(wssm or None, points, area, seconds)``."""
     t0 = time.perf_counter()
-    res = wssm(mech, solution, resolution=resolution, space=space)
+    res = wssm(mech, solution, resolution=resolution, space=space, load=load, geometric=geometric)
     return res.wssm, int(res.points), float(res.area), time.perf_counter() - t0
 
 
-def _compute_many(mech: Mechanism, solutions: list, resolution: int, space: str) -> list:
+def _compute_many(mech: Mechanism, solutions: list, resolution: int, space: str, load=None,
+                  geometric=False) -> list:
     """One Dask task: the rows of several solutions of one mechanism (runs on a worker)."""
-    return [_compute(mech, sol, resolution, space) for sol in solutions]
+    return [_compute(mech, sol, resolution, space, load, geometric) for sol in solutions]
 
 
 def _batches(todo: list, n_slots: int) -> list:
@@ -303,7 +304,8 @@ def _client_for(scheduler, n_workers):
 
 
 def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all",
-          resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", output=None, scheduler=None,
+          resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", load=None, geometric: bool = False,
+          output=None, scheduler=None,
           n_workers: int | None = None, progress=None, callback=None) -> SweepResult:
     """``wssm`` and workspace area for every geometry and kinematic solution of one or more designs.
 
@@ -323,6 +325,12 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
         Workspace grid points per axis.
     space : {"consistent", "paper"}, optional
         Preload space.
+    load : array-like, shape (2,), optional
+        End-effector load of every row (default none): poses that cannot hold it are left out of ``wssm``.
+        The CSV's ``space`` column then reads e.g. ``consistent;load=0,-5`` (and ``;geometric``), so that a
+        resumed file never mixes settings.
+    geometric : bool, optional
+        Include the geometric stiffness term.
     output : str or path-like, optional
         CSV file the rows are appended to as they finish (one flushed line each).  If it exists, its rows
         (same resolution and space) are kept and not computed again.
@@ -364,6 +372,11 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
     resolution = check_resolution(resolution)
     if space not in PRELOAD_SPACES:
         raise OptionError(f"preload space {space!r} is not one of {', '.join(PRELOAD_SPACES)}")
+    f = as_load(load)
+    geometric = bool(geometric)
+    # the CSV's settings column: the preload space, and the load and the geometric term when given, so that a
+    # resumed file never mixes rows of other settings (zero-load files are as before)
+    settings = space + (f";load={f[0]:g},{f[1]:g}" if np.any(f != 0) else "") + (";geometric" if geometric else "")
     makers = _makers(design_or_mechanism_factory)
     tasks, keys = [], set()
     for kind, obj in makers:
@@ -384,7 +397,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
     done, fh = ({}, None)
     output = None if output is None else os.fspath(output)
     if output is not None:
-        done, fh = open_sweep_output(output, resolution, space)
+        done, fh = open_sweep_output(output, resolution, settings)
     rows = {t[0]: done[t[0]] for t in tasks if t[0] in done}
     todo = [t for t in tasks if t[0] not in done]
     label = "serial"
@@ -399,7 +412,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
             row = SweepRow(mech.name, rr, ll, ee, sol, w, pts, area, sec)
             rows[row_key] = row
             if fh is not None:
-                fh.write(row.csv_line(resolution, space))
+                fh.write(row.csv_line(resolution, settings))
                 fh.flush()
             report_progress(progress, len(rows), len(tasks), "sweep rows")
             if callback is not None:
@@ -407,14 +420,15 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
 
         if todo and scheduler == "serial":
             for task in todo:
-                record(task, _compute(task[1], task[2], resolution, space))
+                record(task, _compute(task[1], task[2], resolution, space, f, geometric))
         elif todo:
             client, cluster, label, owned = _client_for(scheduler, n_workers)
             futures, group_of = [], {}
             try:
                 slots = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
                 for group in _batches(todo, slots):
-                    fut = client.submit(_compute_many, group[0][1], [t[2] for t in group], resolution, space,
+                    fut = client.submit(_compute_many, group[0][1], [t[2] for t in group], resolution, space, f,
+                                        geometric,
                                         pure=False)
                     futures.append(fut)
                     group_of[fut.key] = group

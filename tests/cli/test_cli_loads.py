@@ -1,0 +1,56 @@
+"""Loads on the command line: ``table``, ``point`` and ``sweep`` with ``--load`` and ``--geometric-stiffness``."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+
+def test_table_under_a_load_reports_infeasible_points_and_the_gap(run_cli):
+    rc, out, err = run_cli("table", "--design", "3R^RR", "--resolution", "15", "--load", "0,-5", "--format", "json")
+    assert rc == 0
+    data = json.loads(out)
+    assert data["load"] == [0.0, -5.0] and data["geometric_stiffness"] is False
+    rows = data["rows"]
+    assert all({"infeasible", "gap"} <= set(r) for r in rows)
+    assert all(r["gap"] <= 1e-6 * (1 + 1e-6) for r in rows)
+    # the load (0, -5) is symmetric about the y axis, and so is 3R^RR: mirrored solutions are equal
+    by = {tuple(r["solution"]): r["wssm"] for r in rows}
+    assert by[(1, 1, 1)] == pytest.approx(by[(2, 2, 2)], abs=1e-6)
+
+
+def test_a_load_no_pose_can_hold_gives_null_cells_and_one_warning(run_cli):
+    rc, out, err = run_cli("table", "--design", "3R^RR", "--resolution", "15", "--load", "1e6,0", "--format", "json")
+    assert rc == 0 and err.count("\n") == 1 and "cannot be held" in err and "hold it nowhere" in err
+    for row in json.loads(out)["rows"]:
+        assert row["wssm"] is None and row["points"] == 0 and row["infeasible"] > 0
+
+
+@pytest.mark.parametrize("load", ["nan,0", "0,inf", "1,2,3"])
+def test_a_bad_load_is_one_line_and_exit_2(run_cli, load):
+    rc, out, err = run_cli("table", "--design", "3R^RR", "--resolution", "15", f"--load={load}")
+    assert rc == 2 and err.count("\n") == 1 and err.startswith("vsmlab: error: --load") and out == ""
+
+
+def test_point_reports_its_certificate(run_cli):
+    rc, out, err = run_cli("point", "4R^RR", "--at", "0.05,0.02", "--load", "0,-5", "--format", "json")
+    data = json.loads(out)
+    assert rc == 0 and data["certified"] is True and data["method"] == "general"
+    for name in ("min", "max"):
+        assert 0 <= data[name]["gap"] <= 1e-6 * (1 + 1e-6)
+    assert data["max"]["bound"] >= data["max"]["lndet"] and data["min"]["bound"] <= data["min"]["lndet"]
+
+
+def test_sweep_under_a_load_keeps_its_settings_in_the_csv(run_cli, tmp_path):
+    out = tmp_path / "s.csv"
+    base = ["sweep", "3R^RR", "--r", "0.4,0.5", "--l", "0.25", "--resolution", "15", "--scheduler", "serial",
+            "--output", str(out), "--no-plot"]
+    rc, _, _ = run_cli(*base, "--load", "0,-5")
+    assert rc == 0
+    with open(out) as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 16 and {r["space"] for r in rows} == {"consistent;load=0,-5"}
+    rc, _, err = run_cli(*base)  # the same file without the load: other settings, refused
+    assert rc == 2 and "consistent;load=0,-5" in err
