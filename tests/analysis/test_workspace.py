@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from vsmlab._shared import solution_text
+
 from vsmlab.analysis import (CONDITION_CUTOFF, DEFAULT_RESOLUTION, MAX_RESOLUTION, MIN_RESOLUTION, Grid, Workspace,
                              check_resolution, configure, grid_axes, leg_forward_kinematics, reachable_grid,
                              workspace)
@@ -306,7 +308,7 @@ def test_empty_workspace_when_legs_cannot_meet():
         with pytest.raises(EmptyWorkspaceError) as info:
             w.require_points()
         msg = str(info.value)
-        assert "empty" in msg and "2R^R^R" in msg and str(list(sol)) in msg
+        assert "empty" in msg and "2R^R^R" in msg and solution_text(sol) in msg
         assert "legs 1 and 2 can never meet" in msg
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._shared import solution_text
 from ..errors import EmptyWorkspaceError, ResolutionError
 from ._kinematics import CONDITION_CUTOFF, Configuration, LegSolutions, configure, solve_legs
 from ..model import DEFAULT_RESOLUTION, Mechanism, parse_solution
@@ -218,9 +219,9 @@ class Workspace:
         why = disjoint_legs(self.mechanism)
         if why is None:
             why = (f"no point of the {self._grid_shape_text()} grid is reached by every leg with "
-                   f"solution {list(self.solution)} and passes the condition filter")
+                   f"solution {solution_text(self.solution)} and passes the condition filter")
         raise EmptyWorkspaceError(
-            f"the workspace of {self.mechanism.name} with solution {list(self.solution)} is empty: {why}; "
+            f"the workspace of {self.mechanism.name} with solution {solution_text(self.solution)} is empty: {why}; "
             "there is nothing to compute or draw (try another solution, a finer grid or other lengths)")
 
     def to_grid(self, values, fill=np.nan) -> np.ndarray:

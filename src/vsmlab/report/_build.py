@@ -220,10 +220,10 @@ def _draw_figures(out: Path, n: int, cells: int, clock: _Clock) -> list:
         figs.append(Figure(title, caption, path))
 
     rB, lB, eB = PAPER_GEOMETRIES["B"]
-    with clock.step("Figure 4 (4R^RR, geometry B, solution 1111)"):
+    with clock.step("Figure 4 (4R^RR, geometry B, solution 1-1-1-1)"):
         save(viz.figure4(r=rB, l=lB, e=eB, solution=(1, 1, 1, 1), cells=cells), "figure4.png",
              "Figure 4: minimised and maximised ln det K_x of 4R^RR",
-             f"4R^RR, r = {rB:g}, l = {lB:g}, e = {eB:g} (geometry B), kinematic solution [1, 1, 1, 1], "
+             f"4R^RR, r = {rB:g}, l = {lB:g}, e = {eB:g} (geometry B), kinematic solution 1-1-1-1, "
              "consistent preload: minimised (left) and maximised (right) ln det K_x on one colour scale, "
              f"as the paper's Figure 4. {_grid_caption(cells, n)}")
     rA, lA, eA = PAPER_GEOMETRIES["A"]

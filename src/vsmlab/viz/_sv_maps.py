@@ -12,6 +12,7 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
+from .._shared import solution_text
 from ..analysis import FIGURE_CELLS
 from ..errors import InputError
 
@@ -97,7 +98,7 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     for ax, (d, ws, values, label) in zip(used, maps):
         wssm_txt = f"{float(np.mean(values[np.isfinite(values)])):.3f}" if np.any(np.isfinite(values)) else "-"
         handles += _plot_map(ws, values, label=label, ax=ax, vmin=vmin, vmax=vmax, colorbar=False,
-                             title=f"{d}, solution {'1' * len(ws.solution)}: mean sv {wssm_txt}")[2]
+                             title=f"{d}, solution {solution_text(ws.solution)}: mean sv {wssm_txt}")[2]
     shared = f" (one scale for all {_count_word(len(maps))})" if len(maps) > 1 else ""
     fig.colorbar(used[0].images[0], ax=used, label=maps[0][3] + shared, shrink=0.9)
     _figure_legend(fig, handles, ncol=4)
