@@ -65,9 +65,9 @@ class EvenFunctionTable:
     checks : int, optional
         Check points per cell for ``exact``.
     exact_points : bool, optional
-        Evaluate point values (:meth:`point`) with ``exact`` instead of the interpolant: no interpolation
-        error at the points the optimiser's bounds start from (a measured law's kinks make the interpolant's
-        error ~1e-7 there).
+        Evaluate point values (:meth:`point`) with ``exact`` instead of the interpolant where the interpolant's
+        error (seen at the check points) exceeds 1e-11 relative: a measured law's kinks make it ~1e-7, and the
+        optimiser's bounds start from point values; smooth laws keep the faster interpolant.
     """
 
     def __init__(self, cap: float, values, slopes, exact=None, slack=None, checks: int = _CHECKS,
@@ -119,6 +119,8 @@ class EvenFunctionTable:
             tt = np.concatenate([np.arange(M)[:, None] * self.h, t, (np.arange(M)[:, None] + 1) * self.h], axis=1)
             dd = np.concatenate([dg[:-1, None], dge, dg[1:, None]], axis=1)
             m2 = np.maximum(m2, 2.0 * np.max(np.abs(np.diff(dd, axis=1)) / np.diff(tt, axis=1), axis=1))
+        if self._exact is not None and np.max(herr) <= 1e-11 * np.max(np.abs(g)):
+            self._exact = None  # a smooth law: the interpolant is as good as exact (its error is in herr)
         if self._exact is not None:
             herr = np.zeros(M)  # points are evaluated exactly
         # plus round-off of the interpolation formula itself (and of the spring inverse, ~1e-13)

@@ -57,7 +57,7 @@ def check_quantity(quantity) -> str:
 
 
 def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEFAULT_RESOLUTION,
-                 space: str = "consistent", *, cells: int | None = None):
+                 space: str = "consistent", *, cells: int | None = None, load=None, geometric: bool = False):
     """A quantity over the workspace of one kinematic solution.
 
     On the paper's grid of ``resolution`` points per axis (SPEC section 7, the grid of ``wssm``), or, with
@@ -77,6 +77,11 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
     cells : int, optional
         Use the fitted grid with this many square cells across the workspace's bounding box (e.g.
         :data:`~vsmlab.analysis.FIGURE_CELLS`, 300) instead of the paper's grid.
+
+    load : array-like, shape (2,), optional
+        End-effector load (default none); points that cannot hold it get NaN.
+    geometric : bool, optional
+        Include the geometric stiffness term.
 
     Returns
     -------
@@ -106,7 +111,7 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         raise EmptyWorkspaceError(
             f"{mech.name} solution {solution_text(sol)} has no workspace point on the "
             f"{ws.resolution}x{ws.resolution} grid; try another solution, other link lengths or a finer resolution")
-    rng = stiffness_range(ws.config, space=space)
+    rng = stiffness_range(ws.config, space=space, load=load, geometric=geometric)
     values = {"lndet-min": rng.minimum.lndet, "lndet-max": rng.maximum.lndet, "sv": rng.sv,
               "condition": ws.config.condition}[q]
     return ws, np.array(values, dtype=float), QUANTITY_LABELS[q], rng

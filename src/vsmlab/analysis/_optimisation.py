@@ -436,6 +436,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     e_idx, s_idx = np.nonzero(rise & (ub > best_D[pose][:, None] * (1.0 + 1e-14)))
     if e_idx.size:
         left, right = t[e_idx, s_idx], t[e_idx, s_idx + 1]
+        left_0, right_0 = left.copy(), right.copy()
         g_left, g_right = dD[e_idx, s_idx], dD[e_idx, s_idx + 1]
         side = np.zeros(left.shape)
         root = left
@@ -488,10 +489,29 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
             y = _interval_mul(klo[:, a], khi[:, a], dk_lo[:, b], dk_hi[:, b])
             d_lo = d_lo + (x[0] + y[0]) * ms[:, q]
             d_hi = d_hi + (x[1] + y[1]) * ms[:, q]
-        return np.maximum(Da, Db) + 0.25 * (tb - ta) * (d_hi - d_lo)
+        chord = np.maximum(Da, Db) + 0.25 * (tb - ta) * (d_hi - d_lo)
+        # where det is monotone on the interval its larger end is its maximum, exactly
+        return np.where(d_lo >= 0, Db, np.where(d_hi <= 0, Da, chord))
 
     seg_D_a, seg_D_b = D[:, :-1].ravel(), D[:, 1:].ravel()
-    seg_ub = ub.ravel() * (1.0 + TABLE_RTOL)
+    if e_idx.size:
+        # split the intervals that held a refined local maximum at it: each half is then monotone up to it
+        sel = e_idx * (S - 1) + s_idx
+        k_r, _ = stiffness(e_idx, tau0[e_idx] + root[:, None] * dtau[e_idx])
+        D_r = det_and_slope(e_idx, k_r, None)[0]
+        keep = np.ones(seg_e.size, dtype=bool)
+        keep[sel] = False
+        seg_e = np.concatenate([seg_e[keep], e_idx, e_idx])
+        seg_a = np.concatenate([seg_a[keep], left_0, root])
+        seg_b = np.concatenate([seg_b[keep], root, right_0])
+        k_a = np.concatenate([k_a[keep], k[e_idx, s_idx], k_r])
+        k_b = np.concatenate([k_b[keep], k_r, k[e_idx, s_idx + 1]])
+        seg_D_a = np.concatenate([seg_D_a[keep], D[e_idx, s_idx], D_r])
+        seg_D_b = np.concatenate([seg_D_b[keep], D_r, D[e_idx, s_idx + 1]])
+        ub_flat = det_and_slope(seg_e, np.maximum(k_a, k_b), None)[0]
+    else:
+        ub_flat = ub.ravel()
+    seg_ub = ub_flat * (1.0 + TABLE_RTOL)
     settled = np.full(N, -np.inf)
     for _ in range(CERTIFY_ITERATIONS):
         open_ = np.log(seg_ub) > np.log(best_D[pose[seg_e]]) + tol

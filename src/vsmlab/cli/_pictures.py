@@ -10,8 +10,9 @@ import os
 import sys
 
 from ..errors import OptionError
-from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_dpi_arg, add_preload_space_arg,
-                       add_solution_arg, mechanism_from_args, parse_geometry, parse_pair, solution_from_args)
+from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_dpi_arg, add_load_args, add_preload_space_arg,
+                       add_solution_arg, load_from_args, mechanism_from_args, parse_geometry, parse_pair,
+                       solution_from_args)
 
 __all__ = ["register"]
 
@@ -19,6 +20,11 @@ def _check_folder(path, option):
     folder = os.path.dirname(os.path.abspath(os.fspath(path)))
     if not os.path.isdir(folder):
         raise OptionError(f"{option} {os.fspath(path)!r}: folder {folder!r} does not exist")
+
+
+#: Cells across the fitted grid of a map under a load (or with the geometric term), where every point costs
+#: the certified branch and bound about a millisecond: 120 cells is about 10,000 points.
+LOADED_CELLS = 120
 
 
 def _cmd_map(args):
@@ -32,16 +38,29 @@ def _cmd_map(args):
         _check_folder(args.data, "--data")
     if args.resolution is not None:  # the paper's grid; by default a grid fitted to the workspace
         check_resolution(args.resolution)
-    cells = FIGURE_CELLS if args.cells is None else check_cells(args.cells)
+    load = load_from_args(args)
+    loaded = load is not None or args.geometric_stiffness
+    cells = check_cells(args.cells) if args.cells is not None else (LOADED_CELLS if loaded else FIGURE_CELLS)
+    if loaded and args.cells is None and args.resolution is None:
+        print(f"vsmlab: note: under a load (or with the geometric term) every point takes the certified branch and "
+              f"bound, about a millisecond or more each: the map uses a {LOADED_CELLS}-cell grid (give --cells or "
+              "--resolution for another)", file=sys.stderr)
     mech = mechanism_from_args(args)
     sol = solution_from_args(args, mech)
+    extra = dict(load=load, geometric=args.geometric_stiffness)
     if args.resolution is None:
-        ws, values, label, rng = map_quantity(mech, sol, args.quantity, space=args.preload_space, cells=cells)
+        ws, values, label, rng = map_quantity(mech, sol, args.quantity, space=args.preload_space, cells=cells, **extra)
     else:
-        ws, values, label, rng = map_quantity(mech, sol, args.quantity, args.resolution, args.preload_space)
+        ws, values, label, rng = map_quantity(mech, sol, args.quantity, args.resolution, args.preload_space, **extra)
     title = map_title(mech, sol, args.quantity, values, ws=ws)
     if args.preload_space != "consistent":
         title += f" (preload space {args.preload_space})"
+    if loaded:
+        import numpy as np  # here: the parser must not import NumPy (vsmlab --help stays fast)
+        n_out = int(np.sum(~rng.feasible))
+        title += (f"\nload ({load[0]:g}, {load[1]:g})" if load is not None else "\n") + \
+            (", geometric term" if args.geometric_stiffness else "") + \
+            f"; {n_out} points cannot hold it; worst certificate gap {np.nanmax(rng.gap):.1g}"
     fig = plot_map(ws, values, label=label, title=title, ellipses=rng if args.ellipses else None)
     save_figure(fig, args.output, dpi=args.dpi)
     print(f"wrote {args.output}", file=sys.stderr)
@@ -113,6 +132,7 @@ def register(sub):
                    "x, y, the quantity, lndet_min, lndet_max, the entries kxx, kxy, kyy of K_x at the min and the "
                    "max, and the condition index (every number the shortest text that reads back exactly); or "
                    ".npz, the same arrays and the grid axes and the mask")
+    add_load_args(p)
     p.set_defaults(func=_cmd_map)
 
     p = _picture_parser(sub, "draw", help="schematic of a design at a pose; or --overview (all six), --base-geometry",
