@@ -584,30 +584,44 @@ def _evaluate(mech, A, space_basis, t0, u, lam, hessians=None):
     lndet : ndarray, shape (N, S)
     """
     tau = t0[:, None, :] + np.einsum("npd,nsd->nsp", space_basis, u)
-    coords = mech.actuated
-    gam_cols, k_cols = [], []
-    v = 0
-    for j, c in enumerate(coords):
-        spring = c.joint.spring
-        tj = tau[..., j]
-        if isinstance(c.joint, VIA):
-            lo, hi = c.joint.cocontraction_interval(np.clip(tj, -c.joint.torque_capacity(), c.joint.torque_capacity()))
-            g1 = lo + lam[..., v] * (hi - lo)
-            g2 = c.joint.antagonist(tj, g1)
-            v += 1
-            gam_cols += [g1, g2]
-            k_cols.append(spring.stiffness(g1) + spring.stiffness(g2))
-        else:
-            g = spring.inverse(tj, clip=True)
-            gam_cols.append(g)
-            k_cols.append(spring.stiffness(g))
-    k = np.stack(k_cols, axis=-1)
-    gamma = np.stack(gam_cols, axis=-1)
+    via_index = {j: v for v, j in enumerate(j for j, c in enumerate(mech.actuated) if isinstance(c.joint, VIA))}
+
+    def split(j, joint, tj):  # co-contraction lam in [0, 1] across the feasible interval of gamma_1
+        lo, hi = joint.cocontraction_interval(np.clip(tj, -joint.torque_capacity(), joint.torque_capacity()))
+        g1 = lo + lam[..., via_index[j]] * (hi - lo)
+        return g1, joint.antagonist(tj, g1)
+
+    gamma, k = _joint_state(mech, tau, split)
     K = _congruence(A, k)
     if hessians is not None:
         K = K + np.einsum("nsp,npij->nsij", tau, hessians)
         K = 0.5 * (K + np.swapaxes(K, -1, -2))
     return tau, gamma, K, lndet_2x2(K)
+
+
+def _joint_state(mech, tau, split):
+    """Spring deflections and joint stiffnesses at joint torques ``tau`` (..., p).
+
+    An SEA's deflection is ``s^-1(tau)``; a VIA's two deflections come from ``split(j, joint, tau_j)``.
+
+    Returns
+    -------
+    gamma : ndarray, shape (..., n_springs)
+    k : ndarray, shape (..., p)
+    """
+    cols, k_cols = [], []
+    for j, c in enumerate(mech.actuated):
+        spring = c.joint.spring
+        tj = tau[..., j]
+        if isinstance(c.joint, VIA):
+            g1, g2 = split(j, c.joint, tj)
+            cols += [g1, g2]
+            k_cols.append(spring.stiffness(g1) + spring.stiffness(g2))
+        else:
+            g = spring.inverse(tj, clip=True)
+            cols.append(g)
+            k_cols.append(spring.stiffness(g))
+    return np.stack(cols, axis=-1), np.stack(k_cols, axis=-1)
 
 
 def _congruence(A, k):
@@ -716,24 +730,17 @@ def _choice(mech, config, space, u, sense, hessians):
     """
     tau = space.particular + np.einsum("npd,nd->np", space.basis, u)
     tau = np.where(np.isfinite(tau), tau, 0.0)  # poses without a feasible point: their results are NaN anyway
-    cols, k_cols = [], []
-    for j, c in enumerate(mech.actuated):
-        spring = c.joint.spring
-        tj = np.clip(tau[:, j], -c.joint.torque_capacity(), c.joint.torque_capacity())
-        if isinstance(c.joint, VIA):
-            _, t1, _ = via_optimum(_kappa_of(mech, j), tj, sense)
-            g1 = spring.inverse(t1, clip=True)
-            g2 = spring.inverse(t1 - np.abs(tj), clip=True)
-            flip = tj < 0
-            g1, g2 = np.where(flip, -g1, g1), np.where(flip, -g2, g2)
-            cols += [g1, g2]
-            k_cols.append(spring.stiffness(g1) + spring.stiffness(g2))
-        else:
-            g = spring.inverse(tj, clip=True)
-            cols.append(g)
-            k_cols.append(spring.stiffness(g))
-    k = np.stack(k_cols, axis=-1)
-    gamma = np.stack(cols, axis=-1) if cols else np.zeros((tau.shape[0], 0))
+    caps = np.array([c.joint.torque_capacity() for c in mech.actuated])
+    tau = np.clip(tau, -caps, caps)
+
+    def split(j, joint, tj):  # the co-contraction with the largest (smallest) stiffness at this torque
+        _, t1, _ = via_optimum(_kappa_of(mech, j), tj, sense)
+        g1 = joint.spring.inverse(t1, clip=True)
+        g2 = joint.spring.inverse(t1 - np.abs(tj), clip=True)
+        flip = tj < 0
+        return np.where(flip, -g1, g1), np.where(flip, -g2, g2)
+
+    gamma, k = _joint_state(mech, tau, split)
     K = _congruence(config.A, k[:, None, :])[:, 0]
     if hessians is not None:
         K = K + np.einsum("np,npij->nij", tau, hessians)

@@ -144,7 +144,7 @@ def net_force(A, tau):
     Parameters
     ----------
     A : array-like, shape (N, p, 2)
-        ``d q_a / d x``.
+        The inverse-kinematics Jacobian ``d q_a / d x`` (rows: actuated coordinates).
     tau : array-like, shape (N, ..., p)
         Joint torques; middle axes (e.g. candidates per pose) broadcast.
 

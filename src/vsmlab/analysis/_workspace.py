@@ -384,6 +384,7 @@ def check_cells(cells) -> int:
     Returns
     -------
     int
+        ``cells``, checked.
 
     Raises
     ------

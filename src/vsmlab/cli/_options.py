@@ -20,7 +20,7 @@ from ..errors import MissingDependencyError, OptionError
 
 __all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
            "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args",
-           "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra", "add_load_args",
+           "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra", "add_load_args", "add_computation_args",
            "load_from_args", "warn_if_slow"]
 
 #: The default of every ``--geometry`` option, as text: the paper's geometry A.
@@ -174,6 +174,13 @@ def add_load_args(p) -> None:
     p.add_argument("--load", metavar="FX,FY", help="external force on the end-effector (default none)")
     p.add_argument("--geometric-stiffness", action="store_true",
                    help="include the load-dependent term sum_j tau_j H_j (off, as in the paper)")
+
+
+def add_computation_args(p) -> None:
+    """What a computation over workspaces takes: ``--resolution``, ``--preload-space``, the load options."""
+    add_resolution_arg(p)
+    add_preload_space_arg(p)
+    add_load_args(p)
 
 
 def load_from_args(args):

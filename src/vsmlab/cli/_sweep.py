@@ -9,7 +9,7 @@ import sys
 from .._constants import DEFAULT_GEOMETRY, DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
-from ._options import add_load_args, add_preload_space_arg, add_resolution_arg, load_from_args, require_extra
+from ._options import add_computation_args, load_from_args, require_extra
 from ._progress import TqdmProgress
 
 __all__ = ["register", "parse_range"]
@@ -154,9 +154,7 @@ def register(sub) -> None:
     p.add_argument("--solutions", default="all", metavar="all|S;S",
                    help="kinematic solutions: all (default) or several separated by ';', e.g. '1-1-1;2-1-1' "
                    "(leg 1 first; 1,1,1, 111 and [1,1,1] work too)")
-    add_resolution_arg(p)
-    add_preload_space_arg(p)
-    add_load_args(p)
+    add_computation_args(p)
     p.add_argument("--output", default="sweep.csv", metavar="PATH",
                    help="CSV the rows are appended to; an existing one is resumed (default sweep.csv)")
     p.add_argument("--plot", metavar="PATH", help="plot file, .png/.pdf/.svg (default: --output with .png)")

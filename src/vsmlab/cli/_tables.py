@@ -13,9 +13,9 @@ import sys
 from .._constants import DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
-from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_load_args, add_preload_space_arg,
-                       add_resolution_arg, add_solution_arg, emit, load_from_args, mechanism_from_args, parse_geometry,
-                       parse_pair, solution_from_args, warn_if_slow)
+from ._options import (DEFAULT_GEOMETRY_TEXT, add_computation_args, add_design_args, add_load_args,
+                       add_preload_space_arg, add_solution_arg, emit, load_from_args, mechanism_from_args,
+                       parse_geometry, parse_pair, solution_from_args, warn_if_slow)
 from ._progress import TqdmProgress
 
 __all__ = ["register", "format_table", "format_designs"]
@@ -275,9 +275,7 @@ def register(sub) -> None:
     p.add_argument("--mechanism", action="append", metavar="FILE.toml",
                    help="a mechanism file (repeatable), a row named by the file's name; --geometry does not "
                    "apply to it; without --design only the files are tabulated")
-    add_resolution_arg(p)
-    add_preload_space_arg(p)
-    add_load_args(p)
+    add_computation_args(p)
     p.add_argument("--format", choices=("text", "markdown", "csv", "json"), default="text",
                    help="text (default) and markdown: wssm to 3 decimals, a column per solution (1-1-1, 2-1-1, "
                    "...); csv: one row per cell, wssm to 6 decimals and area to 8; json: every digit")
