@@ -189,8 +189,8 @@ def load_from_args(args):
 
 
 #: Measured cost of the certified branch and bound per pose (both extremes) by preload dimension, on this
-#: project's 2-core reference machine: used only to warn before long runs.
-BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2e-5, 1: 4e-4, 2: 3e-3, 3: 4e-2, 4: 1.5e-1}
+#: project's 2-core reference machine (bench/run.py --only loaded): used only to warn before long runs.
+BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2e-5, 1: 1.5e-4, 2: 2.5e-3, 3: 2.7e-2, 4: 1e-1}
 
 
 def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run") -> None:
@@ -207,14 +207,15 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
     what : str
         What is computed, for the message.
     """
-    from ..analysis import exact_path_applies, reachable_grid
+    from ..analysis import exact_path_applies, workspace
     seconds, poses, why = 0.0, 0, ""
     for mech, n_solutions in mechanisms:
         d = mech.p - 2
         ok, reason = exact_path_applies(mech, d, load, geometric)
         if ok:
             continue
-        n = reachable_grid(mech, resolution).points.shape[0] * n_solutions // 2  # about half pass the filter
+        # the workspace of one solution (a few milliseconds) times the solutions
+        n = workspace(mech, (1,) * mech.n_legs, resolution).n_points * n_solutions
         poses += n
         seconds += n * BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3)
         why = why or reason
