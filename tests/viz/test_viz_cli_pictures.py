@@ -65,13 +65,13 @@ def test_map_data_equals_library_arrays(tmp_path, run_cli, quantity, ext):
         np.testing.assert_array_equal(table[:, :2], ws.points)
         np.testing.assert_array_equal(table[:, 2], expected)
     else:
-        z = np.load(data)
-        np.testing.assert_array_equal(np.column_stack([z["x"], z["y"]]), ws.points)
-        np.testing.assert_array_equal(z["value"], expected)
-        np.testing.assert_array_equal(z["xs"], ws.xs)
-        np.testing.assert_array_equal(z["ys"], ws.ys)
-        np.testing.assert_array_equal(z["mask"], ws.mask)
-        assert tuple(z["solution"]) == sol and str(z["quantity"]) == quantity
+        with np.load(data) as z:  # closed at once: pytest turns the unclosed file's ResourceWarning into an error
+            np.testing.assert_array_equal(np.column_stack([z["x"], z["y"]]), ws.points)
+            np.testing.assert_array_equal(z["value"], expected)
+            np.testing.assert_array_equal(z["xs"], ws.xs)
+            np.testing.assert_array_equal(z["ys"], ws.ys)
+            np.testing.assert_array_equal(z["mask"], ws.mask)
+            assert tuple(z["solution"]) == sol and str(z["quantity"]) == quantity
 
 
 def test_map_paper_preload_space_changes_the_numbers(tmp_path, run_cli):
