@@ -21,36 +21,23 @@ from vsmlab.viz import plot_sweep, save_figure
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 RES = 21
-DESIGNS = ["3R^RR", "R^R^R+R^RR"]
-R = [0.4, 0.5]
-L = [0.25, 0.3]
-
-
-@pytest.fixture(scope="module")
-def serial():
-    return sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler="serial")
-
-
-def csv_keys(path):
-    rows, _ = read_sweep_csv(path)
-    return [r.key for r in rows]
 
 
 # --------------------------------------------------------------------------------------------------
 # serial sweeps
 # --------------------------------------------------------------------------------------------------
-def test_serial_sweep_has_one_row_per_geometry_and_solution(serial):
+def test_serial_sweep_has_one_row_per_geometry_and_solution(serial, grid):
     assert len(serial.rows) == 2 * 2 * (8 + 4) and serial.computed == 48 and serial.skipped == 0
     assert len({r.key for r in serial.rows}) == len(serial.rows)
-    assert serial.designs() == DESIGNS
+    assert serial.designs() == list(grid.designs)
     row = next(r for r in serial.rows if r.design == "3R^RR" and r.r == 0.5 and r.l == 0.3 and r.solution == (2, 1, 1))
     ref = wssm(design("3R^RR", r=0.5, l=0.3, e=0.5), (2, 1, 1), resolution=RES)
     assert row.wssm == ref.wssm and row.points == ref.points and row.area == ref.area
 
 
-def test_best_and_pareto(serial):
+def test_best_and_pareto(serial, grid):
     best = serial.best()
-    assert set(best) == set(DESIGNS)
+    assert set(best) == set(grid.designs)
     for d, b in best.items():
         assert b.wssm == max(r.wssm for r in serial.rows if r.design == d and r.wssm is not None)
     front = serial.pareto("3R^RR")
@@ -160,10 +147,10 @@ def test_resume_refuses_other_settings_and_foreign_files(tmp_path):
 # --------------------------------------------------------------------------------------------------
 # plot and CLI
 # --------------------------------------------------------------------------------------------------
-def test_plot_has_a_panel_per_design_and_a_pareto_panel(serial, tmp_path):
+def test_plot_has_a_panel_per_design_and_a_pareto_panel(serial, tmp_path, grid):
     fig = plot_sweep(serial)
     titles = [ax.get_title() for ax in fig.axes]
-    assert titles[:2] == DESIGNS and any("Pareto" in t for t in titles)
+    assert titles[:2] == list(grid.designs) and any("Pareto" in t for t in titles)
     save_figure(fig, tmp_path / "p.png")
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with pytest.raises(OptionError, match="extension"):
@@ -187,7 +174,7 @@ def test_parse_range_rejects(text):
         parse_range(text, "--r")
 
 
-def test_cli_sweep_with_a_mechanism_file(tmp_path, capsys):
+def test_cli_sweep_with_a_mechanism_file(tmp_path, capsys, csv_keys):
     out = tmp_path / "m.csv"
     assert main(["sweep", "--mechanism", str(EXAMPLES / "3RhRR.toml"), "--r", "1", "--l", "0.8:1.2:2",
                  "--solutions", "1,1,1;2,2,2", "--resolution", str(RES), "--output", str(out), "--scheduler",

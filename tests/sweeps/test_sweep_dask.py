@@ -15,12 +15,9 @@ import pytest
 distributed = pytest.importorskip("distributed", reason="the sweep extra (Dask) is not installed")
 
 from vsmlab.cli import main  # noqa: E402
-from vsmlab.sweeps import read_sweep_csv, sweep  # noqa: E402
+from vsmlab.sweeps import sweep  # noqa: E402
 
 RES = 21
-DESIGNS = ["3R^RR", "R^R^R+R^RR"]
-R = [0.4, 0.5]
-L = [0.25, 0.3]
 
 
 @pytest.fixture(scope="module")
@@ -35,28 +32,18 @@ def client():
     cluster.close()
 
 
-@pytest.fixture(scope="module")
-def serial():
-    return sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler="serial")
-
-
-def csv_keys(path):
-    rows, _ = read_sweep_csv(path)
-    return [r.key for r in rows]
-
-
 # --------------------------------------------------------------------------------------------------
 # on a real LocalCluster
 # --------------------------------------------------------------------------------------------------
-def test_cluster_sweep_equals_the_serial_result(client, serial, tmp_path):
-    res = sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler=client, output=tmp_path / "s.csv")
+def test_cluster_sweep_equals_the_serial_result(client, serial, grid, csv_keys, tmp_path):
+    res = sweep(list(grid.designs), **grid.kw, scheduler=client, output=tmp_path / "s.csv")
     assert res.computed == 48 and res.scheduler.startswith("client")
     assert res.rows == serial.rows  # wssm, points, area and keys, to the last bit
     keys = csv_keys(tmp_path / "s.csv")
     assert sorted(keys) == sorted(r.key for r in serial.rows)
 
 
-def test_interrupted_sweep_resumes_without_recomputing(client, serial, tmp_path):
+def test_interrupted_sweep_resumes_without_recomputing(client, serial, grid, csv_keys, tmp_path):
     out = tmp_path / "r.csv"
 
     class Stop(Exception):
@@ -70,20 +57,20 @@ def test_interrupted_sweep_resumes_without_recomputing(client, serial, tmp_path)
             raise Stop
 
     with pytest.raises(Stop):
-        sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler=client, output=out, callback=stop_after_7)
+        sweep(list(grid.designs), **grid.kw, scheduler=client, output=out, callback=stop_after_7)
     first = out.read_text()
     assert len(csv_keys(out)) == 7
     with open(out, "a") as fh:  # a run killed while writing its 8th line
         fh.write("3R^RR,0.5,0.3,0.5,1-1")
     recomputed = []
-    res = sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler=client, output=out, callback=recomputed.append)
+    res = sweep(list(grid.designs), **grid.kw, scheduler=client, output=out, callback=recomputed.append)
     assert res.skipped == 7 and res.computed == 41 and len(recomputed) == 41
     assert not {r.key for r in recomputed} & {r.key for r in seen}
     assert out.read_text().startswith(first)  # the finished rows were kept as they were
     keys = csv_keys(out)
     assert len(keys) == 48 and len(set(keys)) == 48
     assert res.rows == serial.rows
-    again = sweep(DESIGNS, r=R, l=L, resolution=RES, scheduler="serial", output=out)
+    again = sweep(list(grid.designs), **grid.kw, scheduler="serial", output=out)
     assert again.computed == 0 and again.skipped == 48 and again.rows == serial.rows
 
 
@@ -92,7 +79,7 @@ def _worker_removals(dask_scheduler):
             and e.get("action") == "remove-worker"]
 
 
-def test_sweep_survives_a_killed_worker(client, tmp_path):
+def test_sweep_survives_a_killed_worker(client, csv_keys, tmp_path):
     """SIGKILL one worker of the cluster after the 3rd row: every row is still written, exactly once."""
     designs = ["4R^RR", "2R^R^R"]
     kw = dict(r=[0.45, 0.5], l=[0.25, 0.3], resolution=RES)
