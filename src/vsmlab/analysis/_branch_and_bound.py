@@ -105,7 +105,7 @@ def _stiffness(groups, shape, fn):
     return outs
 
 
-def _imul(alo, ahi, blo, bhi):
+def interval_product(alo, ahi, blo, bhi):
     """Interval product ``[alo, ahi] * [blo, bhi]``."""
     p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
     return np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)), np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
@@ -227,7 +227,7 @@ class _Problem:
         f_c_lo, f_c_hi = self._lndet(pose, np.maximum(kc - kerr, 0.0), c)[0], self._lndet(pose, kc + kerr, c)[0]
         basis = self.basis[pose]  # (B, p, d)
         # d k_j / d u_a in [slo_j, shi_j] * N_ja
-        dk_lo, dk_hi = _imul(slo[..., None], shi[..., None], basis, basis)  # (B, p, d)
+        dk_lo, dk_hi = interval_product(slo[..., None], shi[..., None], basis, basis)  # (B, p, d)
         if not self.geometric:
             D_lo = self._det(pose, klo, klo)
             D_hi = self._det(pose, khi, khi)
@@ -240,12 +240,12 @@ class _Problem:
                 E_lo[:, j] += klo[:, i] * m2[:, q]
                 E_hi[:, i] += khi[:, j] * m2[:, q]
                 E_hi[:, j] += khi[:, i] * m2[:, q]
-            g_lo, g_hi = _imul(E_lo[..., None], E_hi[..., None], dk_lo, dk_hi)
+            g_lo, g_hi = interval_product(E_lo[..., None], E_hi[..., None], dk_lo, dk_hi)
             g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)  # d D / d u, (B, d)
             with np.errstate(divide="ignore"):
                 inv_lo, inv_hi = 1.0 / D_hi, 1.0 / D_lo
                 f_lo, f_hi = np.log(D_lo), np.log(D_hi)
-            g_lo, g_hi = _imul(g_lo, g_hi, inv_lo[:, None], inv_hi[:, None])
+            g_lo, g_hi = interval_product(g_lo, g_hi, inv_lo[:, None], inv_hi[:, None])
             certain_pd = np.ones(shape[0], dtype=bool)
             no_pd = np.zeros(shape[0], dtype=bool)
         else:
@@ -256,7 +256,7 @@ class _Problem:
             K22 = np.sum(klo * w2, axis=-1) + Gc[:, 2] - Gr[:, 2], np.sum(khi * w2, axis=-1) + Gc[:, 2] + Gr[:, 2]
             k12 = _signed_sum(klo, khi, w1)
             K12 = k12[0] + Gc[:, 1] - Gr[:, 1], k12[1] + Gc[:, 1] + Gr[:, 1]
-            P = _imul(*K11, *K22)
+            P = interval_product(*K11, *K22)
             S = _isq(*K12)
             det_lo, det_hi = P[0] - S[1], P[1] - S[0]
             certain_pd = (K11[0] > 0) & (det_lo > 0)
@@ -268,16 +268,16 @@ class _Problem:
             Gu = self.Gu[pose]  # (B, d, 3)
             M = []
             for e, w in enumerate((w0, w1, w2)):
-                m_lo, m_hi = _imul(dk_lo, dk_hi, w[..., None], w[..., None])
+                m_lo, m_hi = interval_product(dk_lo, dk_hi, w[..., None], w[..., None])
                 M.append((m_lo.sum(axis=1) + Gu[..., e], m_hi.sum(axis=1) + Gu[..., e]))
-            t1 = _imul(K22[0][:, None], K22[1][:, None], *M[0])
-            t2 = _imul(K12[0][:, None], K12[1][:, None], *M[1])
-            t3 = _imul(K11[0][:, None], K11[1][:, None], *M[2])
+            t1 = interval_product(K22[0][:, None], K22[1][:, None], *M[0])
+            t2 = interval_product(K12[0][:, None], K12[1][:, None], *M[1])
+            t3 = interval_product(K11[0][:, None], K11[1][:, None], *M[2])
             num_lo, num_hi = t1[0] - 2 * t2[1] + t3[0], t1[1] - 2 * t2[0] + t3[1]
             with np.errstate(divide="ignore", invalid="ignore"):
                 inv = np.where(certain_pd, 1.0 / np.where(certain_pd, det_hi, 1.0), 0.0), \
                     np.where(certain_pd, 1.0 / np.where(certain_pd, det_lo, 1.0), 0.0)
-            g_lo, g_hi = _imul(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
+            g_lo, g_hi = interval_product(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
         slope = np.maximum(np.abs(g_lo), np.abs(g_hi))  # (B, d)
         spread = np.sum(slope * r, axis=-1)
         usable = certain_pd & np.isfinite(f_c_lo) & np.isfinite(f_c_hi) & np.all(np.isfinite(slope), axis=-1)

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..model import VIA
 
-__all__ = ["EvenFunctionTable", "joint_tables", "TABLE_CELLS"]
+__all__ = ["EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"]
 
 #: Cells of every table on ``[0, cap]``.  With 4096 cells the enclosures of the paper's law are about
 #: 1e-7 wide (relative), far inside the optimiser's default tolerance of 1e-6 in ``ln det``.
@@ -132,7 +132,6 @@ class EvenFunctionTable:
                                                             (self._dherr, np.maximum)))
         self._log2 = np.zeros(M + 1, dtype=np.intp)
         self._log2[2:] = np.floor(np.log2(np.arange(2, M + 1))).astype(np.intp)
-        self.max_width = float(np.max(hi_g - lo_g))
 
     # -- values -------------------------------------------------------------------------------------
     def value_and_slope(self, tau):
@@ -442,40 +441,42 @@ def joint_tables(mech, cells: int = TABLE_CELLS):
     caps : ndarray, shape (p,)
         Torque capacity of every coordinate.
     """
-    cache = _table_cache(mech)
-    key = ("tables", cells)
-    if key in cache:
-        return cache[key]
     built = _LAW_TABLES.setdefault(cells, {})
     for_max, for_min = [], []
     for c in mech.actuated:
         spring = c.joint.spring
-        sea_key = ("sea", spring)
-        if sea_key not in built:
-            built[sea_key] = _sea_table(spring, cells)
+        kappa = kappa_table(spring, cells)
         if isinstance(c.joint, VIA):
             via_key = ("via", spring)
             if via_key not in built:
-                built[via_key] = _via_tables(spring, cells, built[sea_key])
+                built[via_key] = _via_tables(spring, cells, kappa)
             gmax, gmin = built[via_key]
             for_max.append(gmax)
             for_min.append(gmin)
         else:
-            for_max.append(built[sea_key])
-            for_min.append(built[sea_key])
-    caps = np.array([c.joint.torque_capacity() for c in mech.actuated])
-    cache[key] = (for_max, for_min, caps)
-    return cache[key]
+            for_max.append(kappa)
+            for_min.append(kappa)
+    return for_max, for_min, np.array([c.joint.torque_capacity() for c in mech.actuated])
+
+
+def kappa_table(spring, cells: int = TABLE_CELLS) -> EvenFunctionTable:
+    """The table of an SEA's stiffness ``kappa(tau) = s'(s^-1(tau))`` for a spring law, built once per law.
+
+    Parameters
+    ----------
+    spring : SpringLaw
+    cells : int, optional
+
+    Returns
+    -------
+    EvenFunctionTable
+    """
+    built = _LAW_TABLES.setdefault(cells, {})
+    key = ("sea", spring)
+    if key not in built:
+        built[key] = _sea_table(spring, cells)
+    return built[key]
 
 
 #: Tables by spring law (laws are frozen dataclasses, equal by value): built once per process and law.
 _LAW_TABLES: dict = {}
-
-
-def _table_cache(mech) -> dict:
-    """A per-mechanism cache (mechanisms are frozen, so their tables never change)."""
-    cache = mech.__dict__.get("_joint_table_cache")
-    if cache is None:
-        cache = {}
-        object.__setattr__(mech, "_joint_table_cache", cache)
-    return cache

@@ -30,8 +30,8 @@ import numpy as np
 from .._shared import check_progress, report_progress
 from ..errors import OptionError
 from ..model import VIA
-from ._branch_and_bound import DEFAULT_TOLERANCE, branch_and_bound
-from ._joint_tables import joint_tables, via_optimum
+from ._branch_and_bound import DEFAULT_TOLERANCE, branch_and_bound, interval_product
+from ._joint_tables import joint_tables, kappa_table, via_optimum
 from ._kinematics import Configuration, actuated_hessians
 from ._preload import PreloadSpace, as_load, net_force, preload_space
 from ._stiffness import det_congruence, lndet_2x2, pair_minors
@@ -275,12 +275,6 @@ def _exact(config: Configuration, space: PreloadSpace, tol: float = DEFAULT_TOLE
     raise OptionError("the exact path handles preload spaces of dimension <= 2")  # pragma: no cover
 
 
-def _interval_mul(alo, ahi, blo, bhi):
-    """Interval product ``[alo, ahi] * [blo, bhi]``, elementwise."""
-    p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
-    return np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)), np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
-
-
 def _table_state(groups, tau):
     """Joint stiffness and its torque derivative from the Hermite tables.
 
@@ -461,8 +455,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     seg_e = np.repeat(every, S - 1)
     seg_a, seg_b = t[:, :-1].ravel(), t[:, 1:].ravel()
     k_a, k_b = k[:, :-1, :].reshape(-1, p - 1), k[:, 1:, :].reshape(-1, p - 1)
-    enc_tables = joint_tables(mech)[0]
-    free_tables = [enc_tables[i] for i in range(p)]
+    free_tables = joint_tables(mech)[0]  # SEAs only on this path: one kappa table per joint
 
     def chord_bound(e, ta, tb, Da, Db):
         """A second bound of det on intervals [ta, tb] of edges e: the larger end value plus the chord term
@@ -480,13 +473,13 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
                 m = jc == i
                 if np.any(m):
                     klo[m], khi[m], slo[m], shi[m] = free_tables[i].bounds(lo_t[m], hi_t[m])
-        dk_lo, dk_hi = _interval_mul(slo, shi, dtau[e], dtau[e])  # d k / d t
+        dk_lo, dk_hi = interval_product(slo, shi, dtau[e], dtau[e])  # d k / d t
         ms, mc, kc = m2_sub[e], m2_cross[e], k_cap[e]
-        d_lo, d_hi = _interval_mul(dk_lo, dk_hi, mc, mc)
+        d_lo, d_hi = interval_product(dk_lo, dk_hi, mc, mc)
         d_lo, d_hi = kc * d_lo.sum(axis=-1), kc * d_hi.sum(axis=-1)
         for q, (a, b) in enumerate(sub_pairs):
-            x = _interval_mul(dk_lo[:, a], dk_hi[:, a], klo[:, b], khi[:, b])
-            y = _interval_mul(klo[:, a], khi[:, a], dk_lo[:, b], dk_hi[:, b])
+            x = interval_product(dk_lo[:, a], dk_hi[:, a], klo[:, b], khi[:, b])
+            y = interval_product(klo[:, a], khi[:, a], dk_lo[:, b], dk_hi[:, b])
             d_lo = d_lo + (x[0] + y[0]) * ms[:, q]
             d_hi = d_hi + (x[1] + y[1]) * ms[:, q]
         chord = np.maximum(Da, Db) + 0.25 * (tb - ta) * (d_hi - d_lo)
@@ -730,11 +723,11 @@ def _choice(mech, config, space, u, sense, hessians):
     """
     tau = space.particular + np.einsum("npd,nd->np", space.basis, u)
     tau = np.where(np.isfinite(tau), tau, 0.0)  # poses without a feasible point: their results are NaN anyway
-    caps = np.array([c.joint.torque_capacity() for c in mech.actuated])
+    caps = _caps(mech)
     tau = np.clip(tau, -caps, caps)
 
     def split(j, joint, tj):  # the co-contraction with the largest (smallest) stiffness at this torque
-        _, t1, _ = via_optimum(_kappa_of(mech, j), tj, sense)
+        _, t1, _ = via_optimum(kappa_table(joint.spring), tj, sense)
         g1 = joint.spring.inverse(t1, clip=True)
         g2 = joint.spring.inverse(t1 - np.abs(tj), clip=True)
         flip = tj < 0
@@ -748,16 +741,6 @@ def _choice(mech, config, space, u, sense, hessians):
     resid = net_force(config.A, tau) - space.load
     e = np.full(tau.shape[0], np.nan)
     return StiffnessExtreme(lndet_2x2(K), K, tau, gamma, u, resid, e, e)
-
-
-def _kappa_of(mech, j):
-    """The kappa table of actuated coordinate ``j``'s spring law."""
-    from ._joint_tables import _LAW_TABLES, TABLE_CELLS, _sea_table
-    built = _LAW_TABLES.setdefault(TABLE_CELLS, {})
-    key = ("sea", mech.actuated[j].joint.spring)
-    if key not in built:
-        built[key] = _sea_table(mech.actuated[j].joint.spring, TABLE_CELLS)
-    return built[key]
 
 
 # --------------------------------------------------------------------------------------------------
