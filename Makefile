@@ -12,7 +12,7 @@ $(PY):
 	$(PY) -m pip install --quiet --upgrade pip
 
 $(STAMP): $(PY) pyproject.toml
-	$(PY) -m pip install --quiet -e ".[test,bench,sweep]"
+	$(PY) -m pip install --quiet -e ".[test,bench,sweep,explore]"
 	touch $(STAMP)
 
 install: $(STAMP)
