@@ -13,6 +13,8 @@ a mechanism is to what it can do:
 - :func:`workspace`: the grid points that every leg reaches and that pass the condition filter;
 - :func:`cartesian_stiffness`: ``K_x = A^T K_q A`` (plus the optional geometric term);
 - :func:`stiffness_range`: the minimum and maximum ``ln det K_x`` the preload can reach at each pose;
+- :func:`directional_range`: the certified range of ``k_d = d^T K_x d``, the principal stiffnesses and the
+  anisotropy over the preload; :func:`preload_for`: the preload that gives a wanted stiffness;
 - :func:`wssm`, :func:`stiffness_table`: the paper's stiffness variation metric and its Table 1;
 - :func:`sweep`: ``wssm`` and workspace area over grids of geometries, on Dask.
 
@@ -38,7 +40,7 @@ from .errors import VsmlabError  # dependency-free, like vsmlab._constants
 _EXPORTS = {
     **dict.fromkeys(["Configuration", "StiffnessExtreme", "StiffnessRange", "StiffnessTable", "Workspace",
                      "WssmResult", "cartesian_stiffness", "configure", "stiffness_range", "stiffness_table",
-                     "workspace", "wssm"], "vsmlab.analysis"),
+                     "workspace", "wssm", "preload_for", "PreloadResult", "directional_range"], "vsmlab.analysis"),
     **dict.fromkeys(["dump_mechanism", "load_mechanism"], "vsmlab.io"),
     **dict.fromkeys(["DESIGN_IDS", "PAPER_GEOMETRIES"], "vsmlab._constants"),
     **dict.fromkeys(["SEA", "VIA", "CubicSpring", "ExponentialSpring", "Leg", "LinearSpring", "MeasuredSpring",
@@ -54,7 +56,8 @@ __all__ = [
     "Passive", "Configuration", "configure", "Leg", "Mechanism", "solutions", "symmetric_bases", "StiffnessTable",
     "WssmResult", "stiffness_table", "wssm", "StiffnessExtreme", "StiffnessRange", "stiffness_range",
     "CubicSpring", "ExponentialSpring", "LinearSpring", "MeasuredSpring", "SineCubicSpring", "SpringLaw",
-    "paper_spring", "cartesian_stiffness", "sweep", "Workspace", "workspace", "__version__",
+    "paper_spring", "cartesian_stiffness", "sweep", "Workspace", "workspace", "__version__", "preload_for",
+    "PreloadResult", "directional_range",
 ]
 
 

@@ -1,0 +1,575 @@
+r"""Stiffness control: the preload (and co-contractions) that give a wanted stiffness at a pose.
+
+The unknown is the control vector ``z = (u, sigma)`` of :mod:`vsmlab.analysis._spring_space` (the preload,
+then one co-contraction per VIA), in the feasible polytope ``{z : |t_s(z)| <= s(gamma_max)}``.  A target is
+one of
+
+- a full ``K_x`` (``kxx, kxy, kyy``): the residual is ``vec(logm K(z) - logm K_t)`` (log-Euclidean; ``vec``
+  scales the off-diagonal by ``sqrt 2`` so that its norm is the Frobenius norm);
+- ``ln det K_x = V``: the residual is ``ln det K(z) - V``;
+- ``k_d = V`` along a direction: the residual is ``d^T K(z) d - V``.
+
+Every pose is solved at once (rows = pose x start, flat arrays):
+
+1. *starts*: a grid over the feasible polytope and its vertices (and, for a scalar target outside the
+   certified range, the extreme that is nearest); the best few per pose;
+2. *least squares*: projected Levenberg-Marquardt on ``|r(z)|^2`` (active springs at their capacity that the
+   step would push further are held, the rest of the step is cut by a ratio test);
+3. *least energy*: where the target leaves freedom (a scalar target and ``m >= 2``), a projected gradient
+   descent of the stored spring energy along ``r(z) = 0``, restored by Gauss-Newton after every step;
+4. *choice*: per pose the smallest error; among errors within :data:`REACH_RTOL` the least energy; among
+   energies within :data:`ENERGY_RTOL` (relative) the largest first control coordinate (then the second, ...).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..model import VIA
+from ._directional import _eig_parts, check_direction, directional_range, unit_direction
+from ._kinematics import Configuration
+from ._optimisation import stiffness_range
+from ._spring_space import SpringSpace, feasibility_step, grid_points, initial_box, spring_space, spring_state
+
+__all__ = ["PreloadResult", "preload_for", "parse_target", "REACH_RTOL", "ENERGY_RTOL", "TARGET_KINDS"]
+
+#: A target counts as reachable when the achieved error is at most this (relative to the target's scale:
+#: ``max(1, |V|)`` for a scalar, 1 for the log-Euclidean distance, which is already relative).
+REACH_RTOL = 1e-8
+#: The kinds of target, by their columns (CSV) and keys (dict).
+TARGET_KINDS = {"K": ("kxx", "kxy", "kyy"), "lndet": ("lndet",), "kdir": ("direction_deg", "kdir")}
+#: Energies within this (relative) count as equal; among them the largest control coordinates win (rounded to
+#: 1e-6: the nearest point of an unreachable target is determined only to about that where the distance is flat).
+ENERGY_RTOL = 1e-7
+#: Grid points per control coordinate of the starts, and the starts kept per pose.
+_GRID = {1: 33, 2: 9}
+_KEEP = 8
+_LM_ITERATIONS = 60
+_ENERGY_ITERATIONS = 80
+
+
+@dataclass(frozen=True)
+class PreloadResult:
+    """The preload that gives a target stiffness at every pose (the fields of ``vsmlab preload``'s JSON).
+
+    Attributes
+    ----------
+    design : str
+    solution : tuple of int
+    x : ndarray, shape (N, 2)
+    load : ndarray, shape (2,)
+    target : dict
+        The target as given: ``{"kxx", "kxy", "kyy"}``, ``{"lndet"}`` or ``{"direction_deg", "kdir"}``.
+    reachable : ndarray of bool, shape (N,)
+        The target is hit to :data:`REACH_RTOL`; otherwise the result is the nearest reachable stiffness.
+    K : ndarray, shape (N, 2, 2)
+        The achieved ``K_x``.
+    lndet : ndarray, shape (N,)
+    error : ndarray, shape (N,)
+        ``||logm K - logm K_t||_F`` for a full ``K_x`` target, the absolute difference for a scalar one.
+    preload : ndarray, shape (N, d)
+        The preload coordinates ``u``.
+    torque : ndarray, shape (N, p)
+        Net joint torques.
+    deflection : ndarray, shape (N, n_springs)
+        Spring deflections (``Mechanism.spring_labels`` order).
+    motor : ndarray, shape (N, n_springs)
+        Motor positions: an SEA's ``q - gamma``; a VIA's ``q - gamma_1`` and ``q + gamma_2`` (SPEC section 11).
+    spring_energy : ndarray, shape (N,)
+        Energy stored in the springs.
+    cocontraction : ndarray, shape (N, v)
+        Every VIA's ``sigma = t_1 + t_2`` (the sum of its spring torques).
+    valid : ndarray of bool, shape (N,)
+        The pose is in the workspace and the springs can hold the load (elsewhere every field is NaN).
+    """
+
+    design: str
+    solution: tuple
+    x: np.ndarray
+    load: np.ndarray
+    target: dict
+    reachable: np.ndarray
+    K: np.ndarray
+    lndet: np.ndarray
+    error: np.ndarray
+    preload: np.ndarray
+    torque: np.ndarray
+    deflection: np.ndarray
+    motor: np.ndarray
+    spring_energy: np.ndarray
+    cocontraction: np.ndarray
+    valid: np.ndarray
+
+    @property
+    def z(self) -> np.ndarray:
+        """The control vector ``(preload, cocontraction)``, shape (N, m)."""
+        return np.concatenate([self.preload, self.cocontraction], axis=1)
+
+
+# --------------------------------------------------------------------------------------------------
+# targets
+# --------------------------------------------------------------------------------------------------
+def parse_target(target, n: int):
+    """The kind and per-pose values of a target.
+
+    Parameters
+    ----------
+    target : array-like or dict
+        A matrix ``K`` (shape (2, 2) or (n, 2, 2)); or a dict with ``"K"``, or ``"kxx", "kxy", "kyy"``, or
+        ``"lndet"``, or ``"direction_deg", "kdir"`` (numbers, or arrays of n).
+    n : int
+        Number of poses.
+
+    Returns
+    -------
+    kind : {"K", "lndet", "kdir"}
+    values : dict of ndarray
+        ``{"K": (n, 2, 2)}``, ``{"lndet": (n,)}`` or ``{"d": (n, 2), "direction_deg": (n,), "kdir": (n,)}``.
+    given : dict
+        The target as given, with the keys of :data:`TARGET_KINDS`.
+
+    Raises
+    ------
+    InputError
+        For anything else, a non-finite value, or a ``K`` that is not symmetric positive definite.
+    """
+    if isinstance(target, dict):
+        keys = set(target)
+        if keys == {"K"}:
+            return parse_target(target["K"], n)
+        for kind, cols in TARGET_KINDS.items():
+            if keys == set(cols):
+                break
+        else:
+            allowed = "; ".join(", ".join(c) for c in TARGET_KINDS.values())
+            raise InputError(f"target {sorted(keys)} must have the keys of one kind: {allowed} (or K)")
+        vals = {}
+        for c in cols:
+            try:
+                v = np.broadcast_to(np.asarray(target[c], dtype=float), (n,)).copy()
+            except (TypeError, ValueError):
+                raise InputError(f"target {c}={target[c]!r} must be a number or one per pose ({n})") from None
+            if c == "direction_deg":
+                check_direction(v)
+            elif not np.all(np.isfinite(v)):
+                raise InputError(f"target {c}={target[c]!r} must be finite")
+            vals[c] = v
+        given = {c: target[c] for c in cols}
+        if kind == "K":
+            K = np.empty((n, 2, 2))
+            K[:, 0, 0], K[:, 0, 1], K[:, 1, 0], K[:, 1, 1] = vals["kxx"], vals["kxy"], vals["kxy"], vals["kyy"]
+            _check_spd(K, target)
+            return "K", {"K": K}, given
+        if kind == "lndet":
+            return "lndet", {"lndet": vals["lndet"]}, given
+        return "kdir", {"d": unit_direction(vals["direction_deg"]), "direction_deg": vals["direction_deg"],
+                        "kdir": vals["kdir"]}, given
+    try:
+        K = np.asarray(target, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"target {target!r} must be a 2x2 stiffness matrix or a dict of a target kind") from None
+    if K.shape not in ((2, 2), (n, 2, 2)):
+        raise InputError(f"target K must have shape (2, 2) or ({n}, 2, 2), got {K.shape}")
+    K = np.broadcast_to(K, (n, 2, 2)).copy()
+    if not np.all(np.isfinite(K)):
+        raise InputError("target K must be finite")
+    if np.any(np.abs(K[:, 0, 1] - K[:, 1, 0]) > 1e-12 * np.max(np.abs(K), axis=(1, 2))):
+        raise InputError("target K must be symmetric (kxy = kyx)")
+    _check_spd(K, target)
+    K[:, 1, 0] = K[:, 0, 1]
+    given = {"kxx": K[:, 0, 0] if n > 1 else float(K[0, 0, 0]), "kxy": K[:, 0, 1] if n > 1 else float(K[0, 0, 1]),
+             "kyy": K[:, 1, 1] if n > 1 else float(K[0, 1, 1])}
+    return "K", {"K": K}, given
+
+
+def _check_spd(K, target):
+    mean, rad = _eig_parts(K[:, 0, 0], K[:, 0, 1], K[:, 1, 1])
+    if np.any(mean - rad <= 0):
+        bad = int(np.argmax(mean - rad <= 0))
+        e = (mean - rad)[bad], (mean + rad)[bad]
+        raise InputError(f"target K = [[{K[bad, 0, 0]:g}, {K[bad, 0, 1]:g}], [{K[bad, 1, 0]:g}, {K[bad, 1, 1]:g}]] "
+                         f"is not positive definite (eigenvalues {e[0]:.6g}, {e[1]:.6g}); a stiffness target must be "
+                         "symmetric positive definite (kxx > 0, kxx kyy > kxy^2)")
+
+
+# --------------------------------------------------------------------------------------------------
+# residuals
+# --------------------------------------------------------------------------------------------------
+def _logm(K, dK=None):
+    """``vec(logm K)`` of SPD 2x2 matrices (R, 2, 2) and, with ``dK`` (R, m, 2, 2), its derivative (R, 3, m).
+
+    ``vec(M) = (M11, sqrt 2 M12, M22)``.  The derivative is Daleckii-Krein's: ``V (F o (V^T E V)) V^T`` with
+    ``F_ii = 1 / lambda_i`` and ``F_12 = (log lambda_1 - log lambda_2) / (lambda_1 - lambda_2)``.
+    """
+    a, b, c = K[:, 0, 0], K[:, 0, 1], K[:, 1, 1]
+    mean, rad = _eig_parts(a, b, c)
+    lam = np.stack([mean - rad, mean + rad], axis=-1)
+    ok = lam[:, 0] > 0
+    theta = 0.5 * np.arctan2(2.0 * b, a - c)
+    ct, st = np.cos(theta), np.sin(theta)
+    V = np.stack([np.stack([-st, ct], axis=-1), np.stack([ct, st], axis=-1)], axis=-1)  # columns: min, max
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ll = np.log(np.where(ok[:, None], lam, 1.0))
+    L = (V * ll[:, None, :]) @ np.swapaxes(V, 1, 2)
+    vec = _vec(L)
+    if dK is None:
+        return vec, ok, None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        diff = lam[:, 1] - lam[:, 0]
+        close = diff <= 1e-9 * np.abs(lam[:, 1])
+        f12 = np.where(close, 2.0 / (lam[:, 0] + lam[:, 1]), (ll[:, 1] - ll[:, 0]) / np.where(close, 1.0, diff))
+        F = np.stack([np.stack([1.0 / lam[:, 0], f12], -1), np.stack([f12, 1.0 / lam[:, 1]], -1)], -1)
+    Vt = np.swapaxes(V, 1, 2)[:, None]
+    D = V[:, None] @ (F[:, None] * (Vt @ dK @ V[:, None])) @ Vt
+    return vec, ok, np.moveaxis(_vec(D), 1, -1)
+
+
+def _vec(M):
+    return np.stack([M[..., 0, 0], math.sqrt(2.0) * M[..., 0, 1], M[..., 1, 1]], axis=-1)
+
+
+class _Residual:
+    """The residual ``r(z)`` of a target and its Jacobian, for rows at poses ``pose``."""
+
+    def __init__(self, kind, values):
+        self.kind = kind
+        self.values = values
+        self.q = 3 if kind == "K" else 1
+        if kind == "K":
+            self.tvec = _logm(values["K"])[0]
+
+    def __call__(self, st, pose, jacobian=True):
+        """``(r (R, q), J (R, q, m) or None, ok (R,))``; ``ok`` False where ``r`` is undefined (K not PD)."""
+        K, dK = st.K, (st.dK if jacobian else None)
+        if self.kind == "K":
+            vec, ok, D = _logm(K, dK)
+            return vec - self.tvec[pose], D, ok
+        if self.kind == "lndet":
+            det = K[:, 0, 0] * K[:, 1, 1] - K[:, 0, 1] ** 2
+            ok = (det > 0) & (K[:, 0, 0] > 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = np.log(np.where(ok, det, 1.0)) - self.values["lndet"][pose]
+                J = None
+                if jacobian:
+                    inv = np.stack([np.stack([K[:, 1, 1], -K[:, 0, 1]], -1), np.stack([-K[:, 1, 0], K[:, 0, 0]], -1)],
+                                   -1) / np.where(ok, det, 1.0)[:, None, None]
+                    J = np.einsum("rij,raji->ra", inv, dK)[:, None, :]
+            return r[:, None], J, ok
+        d = self.values["d"][pose]
+        r = np.einsum("ri,rij,rj->r", d, K, d) - self.values["kdir"][pose]
+        J = np.einsum("ri,raij,rj->ra", d, dK, d)[:, None, :] if jacobian else None
+        return r[:, None], J, np.ones(r.shape, dtype=bool)
+
+    def error(self, st, pose):
+        """The reported error: log-Euclidean distance or absolute difference, NaN where undefined."""
+        r, _, ok = self(st, pose, jacobian=False)
+        return np.where(ok, np.linalg.norm(r, axis=-1), np.inf)
+
+    def scale(self, pose):
+        """The scale the reach tolerance is relative to, shape (R,)."""
+        if self.kind == "K":
+            return np.ones(pose.shape)
+        v = self.values["lndet" if self.kind == "lndet" else "kdir"][pose]
+        return np.maximum(1.0, np.abs(v))
+
+
+# --------------------------------------------------------------------------------------------------
+# solvers (flat rows)
+# --------------------------------------------------------------------------------------------------
+def _blocking(ss, pose, z, descent):
+    """Normals (R, 2S, m) of the springs at their capacity that ``descent`` (R, m) pushes further (others 0)."""
+    t = ss.torques(pose, z)
+    B = ss.basis[pose]
+    normals = np.concatenate([B, -B], axis=1)
+    at_cap = np.concatenate([t >= ss.caps * (1 - 1e-10), t <= -ss.caps * (1 - 1e-10)], axis=1)
+    pushes = np.einsum("rcm,rm->rc", normals, descent) > 0
+    return np.where((at_cap & pushes)[..., None], normals, 0.0)
+
+
+def _null_projector(N):
+    """Projector onto the null space of the rows of ``N`` (R, c, m), shape (R, m, m)."""
+    m = N.shape[-1]
+    P = np.broadcast_to(np.eye(m), N.shape[:1] + (m, m)).copy()
+    busy = np.any(N != 0, axis=(1, 2))
+    if np.any(busy):
+        Nb = N[busy]
+        P[busy] -= np.linalg.pinv(Nb, rcond=1e-10) @ Nb
+    return P
+
+
+def _least_squares(ss, pose, z, res, iterations=_LM_ITERATIONS):
+    """Projected Levenberg-Marquardt on ``|r(z)|^2`` from every row of ``z`` (R, m), within the polytope."""
+    R, m = z.shape
+    if m == 0 or R == 0:
+        return z
+    z = z.copy()
+    st = spring_state(ss, pose, z, energy=False)
+    r, J, ok = res(st, pose)
+    phi = np.where(ok, np.sum(r * r, axis=-1), np.inf)
+    mu = np.full(R, 1e-3)
+    live = np.arange(R)
+    eye = np.eye(m)
+    for _ in range(iterations):
+        if live.size == 0:
+            break
+        rl, Jl, zl, pl = r[live], J[live], z[live], pose[live]
+        g = np.einsum("rqm,rq->rm", Jl, rl)
+        H = np.einsum("rqa,rqb->rab", Jl, Jl)
+        P = _null_projector(_blocking(ss, pl, zl, -g))
+        Hp = P @ H @ P
+        scale = np.maximum(np.trace(H, axis1=1, axis2=2) / m, 1e-300)
+        step = -np.linalg.solve(Hp + (mu[live] * scale)[:, None, None] * eye, np.einsum("rab,rb->ra", P, g)[..., None])[..., 0]
+        step = np.where(np.isfinite(step), step, 0.0)
+        alpha = feasibility_step(ss, pl, zl, step)
+        zt = zl + alpha[:, None] * step
+        stt = spring_state(ss, pl, zt, energy=False)
+        rt, Jt, okt = res(stt, pl)
+        phit = np.where(okt, np.sum(rt * rt, axis=-1), np.inf)
+        acc = phit < phi[live]
+        idx = live[acc]
+        z[idx], r[idx], J[idx], phi[idx] = zt[acc], rt[acc], Jt[acc], phit[acc]
+        mu[idx] = np.maximum(mu[idx] * 0.2, 1e-12)
+        mu[live[~acc]] *= 8.0
+        size = np.linalg.norm(alpha[:, None] * step, axis=-1)
+        tiny = (size <= 1e-14 * (1.0 + np.linalg.norm(zl, axis=-1))) & ~acc
+        done = (phi[live] <= 1e-30) | tiny | (mu[live] > 1e12)
+        live = live[~done]
+    return z
+
+
+def _restore(ss, pose, z, res, iterations=6):
+    """Gauss-Newton (minimum-norm steps) back onto ``r(z) = 0`` from nearby rows ``z``, within the polytope."""
+    for _ in range(iterations):
+        st = spring_state(ss, pose, z, energy=False)
+        r, J, ok = res(st, pose)
+        step = -np.einsum("rmq,rq->rm", np.linalg.pinv(J, rcond=1e-12), r)
+        step = np.where(ok[:, None] & np.isfinite(step), step, 0.0)
+        z = z + feasibility_step(ss, pose, z, step)[:, None] * step
+    return z
+
+
+def _least_energy(ss, pose, z, res, tol, iterations=_ENERGY_ITERATIONS):
+    """Projected gradient descent of the spring energy along ``r(z) = 0`` (rows that hit the target)."""
+    R, m = z.shape
+    if R == 0:
+        return z
+    centre, half = initial_box(ss)
+    h = 0.05 * np.max(half[pose], axis=1)
+    floor = 1e-11 * np.max(half[pose], axis=1)
+    st = spring_state(ss, pose, z)
+    U = st.energy
+    live = np.arange(R)
+    for _ in range(iterations):
+        if live.size == 0:
+            break
+        pl, zl = pose[live], z[live]
+        stl = spring_state(ss, pl, zl)
+        _, J, _ = res(stl, pl)
+        T = _null_projector(J)
+        descent = -np.einsum("rab,rb->ra", T, stl.denergy)
+        T = T @ _null_projector(_blocking(ss, pl, zl, descent))
+        descent = -np.einsum("rab,rb->ra", T, stl.denergy)
+        norm = np.linalg.norm(descent, axis=-1)
+        stop = norm <= 1e-14 * (1.0 + np.abs(U[live]))
+        step = descent / np.where(stop, 1.0, norm)[:, None] * h[live][:, None]
+        zt = zl + feasibility_step(ss, pl, zl, step)[:, None] * step
+        zt = _restore(ss, pl, zt, res)
+        stt = spring_state(ss, pl, zt)
+        err = res.error(stt, pl)
+        acc = (stt.energy < U[live]) & (err <= tol[live]) & ~stop
+        idx = live[acc]
+        z[idx], U[idx] = zt[acc], stt.energy[acc]
+        h[idx] *= 1.6
+        h[live[~acc]] *= 0.3
+        live = live[~stop & (h[live] > floor[live])]
+    return z
+
+
+# --------------------------------------------------------------------------------------------------
+# the public entry point
+# --------------------------------------------------------------------------------------------------
+def preload_for(config: Configuration, *, target, load=None, space: str = "consistent", geometric: bool = False,
+                start=None) -> PreloadResult:
+    r"""The preload (and VIA co-contractions) that give a target stiffness at every pose (SPEC section 11).
+
+    Parameters
+    ----------
+    config : Configuration
+        Poses (those that are not ``config.valid`` get NaN and ``reachable`` False).
+    target : array-like or dict
+        A stiffness matrix ``K`` (shape (2, 2), or (N, 2, 2) one per pose), or a dict of one kind:
+        ``{"kxx", "kxy", "kyy"}``, ``{"lndet"}``, ``{"direction_deg", "kdir"}`` (numbers, or arrays of N).
+    load : array-like, shape (2,), optional
+        End-effector load.
+    space : {"consistent", "paper"}, optional
+    geometric : bool, optional
+        Include the geometric term.
+    start : array-like, shape (N, m), optional
+        A control vector per pose to start from as well (a path's previous row); NaN rows are ignored.
+
+    Returns
+    -------
+    PreloadResult
+        Where the target is reachable it is hit to :data:`REACH_RTOL`; elsewhere the nearest reachable
+        stiffness (log-Euclidean distance for ``K``, absolute difference for a scalar).  Where many preloads
+        hit the target (or are equally near) the one of least stored spring energy is returned, and among
+        equal energies (within :data:`ENERGY_RTOL`, relative) the one with the largest first control coordinate.
+
+    Raises
+    ------
+    InputError
+        For a target that is not one of the kinds, not finite, or (``K``) not symmetric positive definite; a
+        NaN direction; a bad load.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import vsmlab
+    >>> cfg = vsmlab.configure(vsmlab.design("4R^RR"), [[0.0, 0.0]], (1, 1, 1, 1))
+    >>> res = vsmlab.preload_for(cfg, target={"lndet": 9.0})
+    >>> bool(res.reachable[0]), round(float(res.lndet[0]), 10)
+    (True, 9.0)
+    """
+    mech = config.mechanism
+    N = config.n_poses
+    kind, values, given = parse_target(target, N)
+    valid = config.valid
+    idx = np.flatnonzero(valid)
+    sub = config.subset(valid)
+    ss = spring_space(sub, space=space, load=load, geometric=geometric)
+    n, m = ss.n_poses, ss.m
+    vals = {k: v[valid] for k, v in values.items()}
+    extra_pose, extra_z = np.zeros(0, dtype=np.intp), np.zeros((0, m))
+    if kind != "K" and n and m:
+        # a scalar target: its reachable values form the certified range [min, max]; outside it the nearest is
+        # the nearer extreme, which joins the starts
+        key = "lndet" if kind == "lndet" else "kdir"
+        lo, hi, zlo, zhi = _scalar_range(sub, ss, kind, vals, load, space, geometric)
+        V = vals[key]
+        vals = dict(vals, **{key: np.clip(V, lo, hi)})
+        vals["given"] = V
+        extra_pose = np.concatenate([np.arange(n), np.arange(n)])
+        extra_z = np.concatenate([zlo, zhi])
+    res = _Residual(kind, vals)
+    pose, z = grid_points(ss, _GRID.get(m, 5))
+    if start is not None and m:
+        s = np.asarray(start, dtype=float).reshape(N, m)[valid]
+        extra_pose = np.concatenate([extra_pose, np.arange(n)])
+        extra_z = np.concatenate([extra_z, s])
+    keep = np.all(np.isfinite(extra_z), axis=1)
+    keep[keep] = ss.feasible(extra_pose[keep], extra_z[keep], 1e-9)
+    pose = np.concatenate([pose, extra_pose[keep]])
+    z = np.concatenate([z, extra_z[keep]])
+    held = np.zeros(n, dtype=bool)
+    held[pose] = True
+    if m:
+        pose, z = _best_starts(ss, pose, z, res, n)
+        z = _least_squares(ss, pose, z, res)
+    st = spring_state(ss, pose, z)
+    err = res.error(st, pose)
+    tol = REACH_RTOL * res.scale(pose)
+    hit = err <= tol
+    if m > res.q and np.any(hit):
+        z[hit] = _least_energy(ss, pose[hit], z[hit], res, tol[hit])
+        st = spring_state(ss, pose, z)
+        err = res.error(st, pose)
+    pick = _choose(pose, z, err, st.energy, tol, n)
+    out = _result_fields(ss, sub, pick, pose, z, st, held)
+    # the error against the target as given (a scalar outside the range: the distance to it)
+    has = pick >= 0
+    if kind == "K":
+        chosen_err = np.where(has, err[np.where(has, pick, 0)], np.nan)
+        scale = np.ones(n)
+    else:
+        V = vals.get("given", vals["lndet" if kind == "lndet" else "kdir"])
+        achieved = out["lndet"] if kind == "lndet" else np.einsum("ri,rij,rj->r", vals["d"], out["K"], vals["d"])
+        chosen_err = np.abs(achieved - V)
+        scale = np.maximum(1.0, np.abs(V))
+    reach = has & (chosen_err <= REACH_RTOL * scale)
+    fields = {}
+    for name, arr in dict(out, error=chosen_err, reachable=reach).items():
+        dtype = bool if arr.dtype == bool else float
+        full = np.zeros((N,) + arr.shape[1:], dtype=bool) if dtype is bool else np.full((N,) + arr.shape[1:], np.nan)
+        full[idx] = arr
+        fields[name] = full
+    fields["valid"] = np.zeros(N, dtype=bool)
+    fields["valid"][idx] = held
+    return PreloadResult(mech.name, tuple(config.solution), config.x, ss.load, given, fields["reachable"], fields["K"],
+                         fields["lndet"], fields["error"], fields["preload"], fields["torque"], fields["deflection"],
+                         fields["motor"], fields["spring_energy"], fields["cocontraction"], fields["valid"])
+
+
+def _scalar_range(sub, ss, kind, vals, load, space, geometric):
+    """Certified range of a scalar target's quantity and the control vectors of its extremes."""
+    n = ss.n_poses
+    if kind == "kdir":
+        rng = directional_range(sub, "kdir", direction=vals["direction_deg"], load=load, space=space,
+                                geometric=geometric)
+        return rng.minimum.value, rng.maximum.value, rng.minimum.z, rng.maximum.z
+    rng = stiffness_range(sub, load=load, space=space, geometric=geometric)
+    zs = []
+    for ext in (rng.minimum, rng.maximum):
+        sigma = []
+        col = 0
+        for c in sub.mechanism.actuated:
+            if isinstance(c.joint, VIA):
+                t = c.joint.spring.torque(ext.deflection[:, col:col + 2])
+                sigma.append(t[:, 0] + t[:, 1])
+            col += c.joint.n_springs
+        zs.append(np.concatenate([ext.preload, np.stack(sigma, axis=1) if sigma else np.zeros((n, 0))], axis=1))
+    lo = np.where(np.isneginf(rng.minimum.lndet), -np.inf, rng.minimum.lndet)
+    return lo, rng.maximum.lndet, zs[0], zs[1]
+
+
+def _best_starts(ss, pose, z, res, n):
+    """The :data:`_KEEP` starts of least residual per pose (rows grouped by pose)."""
+    st = spring_state(ss, pose, z, energy=False)
+    r, _, ok = res(st, pose, jacobian=False)
+    phi = np.where(ok, np.sum(r * r, axis=-1), np.inf)
+    order = np.lexsort((phi, pose))
+    pose, z = pose[order], z[order]
+    rank = np.arange(pose.size) - np.searchsorted(pose, pose)
+    keep = rank < _KEEP
+    return pose[keep], z[keep]
+
+
+def _choose(pose, z, err, energy, tol, n):
+    """Per pose the row of least error; among errors within ``tol`` the least energy; then the largest z."""
+    best_err = np.full(n, np.inf)
+    np.minimum.at(best_err, pose, err)
+    cand = err <= best_err[pose] + tol
+    e = np.where(cand, energy, np.inf)
+    best_e = np.full(n, np.inf)
+    np.minimum.at(best_e, pose, e)
+    cand &= energy <= best_e[pose] + ENERGY_RTOL * np.maximum(np.abs(best_e[pose]), 1e-12)
+    zr = np.round(z, 6)
+    order = np.lexsort(tuple(-zr[:, a] for a in range(z.shape[1] - 1, -1, -1)) + (~cand, pose))
+    first = order[np.r_[True, pose[order][1:] != pose[order][:-1]]] if order.size else order
+    pick = np.full(n, -1)
+    pick[pose[first]] = first
+    return pick
+
+
+def _result_fields(ss: SpringSpace, sub, pick, pose, z, st, held):
+    """The per-pose arrays of :class:`PreloadResult` from the chosen rows (NaN where none)."""
+    n, m, d = ss.n_poses, ss.m, ss.d
+    has = pick >= 0
+    sel = np.where(has, pick, 0)
+    zz = np.where(has[:, None], z[sel] if z.size else np.zeros((n, m)), np.nan)
+    K = np.where(has[:, None, None], st.K[sel] if st.K.size else np.nan, np.nan)
+    t = np.where(has[:, None], st.torque[sel], np.nan)
+    g = np.where(has[:, None], st.deflection[sel], np.nan)
+    p = sub.mechanism.p
+    torque = np.zeros((n, p))
+    np.add.at(torque.T, ss.joint, (ss.sign * t).T)
+    motor = ss.q[:, ss.joint] - ss.sign * g
+    det = K[:, 0, 0] * K[:, 1, 1] - K[:, 0, 1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lndet = np.where(det > 0, np.log(np.where(det > 0, det, 1.0)), -np.inf)
+    lndet = np.where(has, lndet, np.nan)
+    return {"K": K, "lndet": lndet, "preload": zz[:, :d], "cocontraction": zz[:, d:], "torque": torque,
+            "deflection": g, "motor": motor, "spring_energy": np.where(has, st.energy[sel], np.nan)}

@@ -1,0 +1,629 @@
+r"""Stiffness by direction: principal stiffnesses, ``k_d = d^T K_x d`` and their certified ranges over the preload.
+
+The range at a pose is taken over the control vector ``z = (u, sigma)`` of
+:mod:`vsmlab.analysis._spring_space` (the preload and every VIA's co-contraction), whose feasible set is a
+polytope.  Four objectives:
+
+- ``kdir``: ``k_d = d^T K_x d`` for a unit direction ``d = (cos a, sin a)``;
+- ``lambda-min``, ``lambda-max``: the eigenvalues (principal stiffnesses) of ``K_x``;
+- ``anisotropy``: ``lambda_max / lambda_min`` (where ``K_x`` is positive definite).
+
+A certified branch and bound over boxes of ``z``, for all poses (and directions) at once in flat arrays, as
+the one of ``ln det K_x`` (:mod:`vsmlab.analysis._branch_and_bound`, whose box arithmetic it reuses through a
+subclass of its problem class).  The bounds of a box come from *forms* ``f_M(z) = tr(M K_x(z))`` (``M``
+symmetric): ``f_M`` is linear in the spring stiffnesses and (geometric term) in ``z``, so
+
+- a natural bound takes every spring stiffness at the end of its enclosure that the sign of its weight
+  ``a_s^T M a_s`` asks for;
+- a centred bound ``f_M(c) + grad f_M(xi) . (z - c)`` encloses the gradient with the tables' slope
+  enclosures; it shrinks with the square of the box near a stationary point.
+
+``k_d`` is the form of ``M = d d^T``.  Let ``v, w`` be the unit eigenvectors of ``K_x`` at the box's centre
+(largest, smallest eigenvalue), and ``p = v^T K v``, ``s = w^T K w``, ``q = v^T K w`` forms over the box.  Then
+with ``e = q^2 / (p - s)`` (where ``p - s > 0`` on the box)
+
+.. math:: p \le \lambda_{\max} \le p + e, \qquad s - e \le \lambda_{\min} \le s,
+
+and ``q = 0`` at the centre, so ``e`` is of second order.  Without the geometric term ``K_x`` is
+Loewner-monotone in every spring stiffness, so the eigenvalues at the lower and upper stiffnesses bound
+them too (with it, Weyl's inequality adds the spectral norm of the geometric term's variation over the box).
+The anisotropy lies between ``p / s`` and ``(p + e) / (s - e)``; ``p / s`` has a centred bound (a ratio of
+forms), and the natural ``lambda_max`` / ``lambda_min`` bounds are kept as well.
+
+A pose stops when the gap between its best value and its bound is within ``tol`` relative, or when its
+budget of levels or boxes is spent (``certified`` False then).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError, OptionError
+from ._branch_and_bound import DEFAULT_LEVELS, _Problem, _signed_sum, _stiffness, interval_product
+from ._kinematics import Configuration
+from ._spring_space import SpringSpace, grid_points, initial_box, spring_space, spring_state
+
+__all__ = ["DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
+           "principal_stiffness", "directional_stiffness", "directional_range", "unit_direction",
+           "check_direction", "DEFAULT_RTOL"]
+
+#: The objectives of :func:`directional_range`.
+DIRECTIONAL_QUANTITIES = ("kdir", "lambda-min", "lambda-max", "anisotropy")
+#: Default relative tolerance of the certificates: the gap at which a pose stops, relative to its value.
+DEFAULT_RTOL = 1e-6
+#: Live boxes per batch; more rows are searched in chunks.
+_MAX_BOXES = 200_000
+#: Grid points per control coordinate that seed the incumbents (the polytope's vertices are added).
+_SEED_POINTS = 9
+
+
+# --------------------------------------------------------------------------------------------------
+# pointwise quantities
+# --------------------------------------------------------------------------------------------------
+def check_direction(direction_deg):
+    """Directions in degrees as a float array; an :class:`~vsmlab.errors.InputError` for NaN or infinity.
+
+    Parameters
+    ----------
+    direction_deg : float or array-like, shape (N,)
+
+    Returns
+    -------
+    ndarray, shape () or (N,)
+    """
+    try:
+        a = np.asarray(direction_deg, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"direction {direction_deg!r} must be a number of degrees from the x axis") from None
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"direction {direction_deg!r} must be a finite number of degrees from the x axis "
+                         "(e.g. 30)")
+    return a
+
+
+def unit_direction(direction_deg):
+    """``d = (cos a, sin a)`` for angles ``a`` in degrees from the x axis, shape ``(..., 2)``.
+
+    Raises
+    ------
+    InputError
+        For a NaN or infinite angle.
+    """
+    a = np.radians(check_direction(direction_deg))
+    return np.stack([np.cos(a), np.sin(a)], axis=-1)
+
+
+@dataclass(frozen=True)
+class PrincipalStiffness:
+    """Principal stiffnesses and directions of symmetric 2x2 stiffness matrices.
+
+    Attributes
+    ----------
+    values : ndarray, shape (..., 2)
+        ``lambda_min``, ``lambda_max``.
+    vectors : ndarray, shape (..., 2, 2)
+        Unit eigenvectors as columns, ``vectors[..., :, i]`` for ``values[..., i]``.
+    angle_deg : ndarray, shape (..., 2)
+        Their directions in degrees from the x axis, in ``[0, 180)``.
+    """
+
+    values: np.ndarray
+    vectors: np.ndarray
+    angle_deg: np.ndarray
+
+    @property
+    def anisotropy(self) -> np.ndarray:
+        """``lambda_max / lambda_min`` (``inf`` where ``lambda_min <= 0``), shape (...)."""
+        lo, hi = self.values[..., 0], self.values[..., 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(lo > 0, hi / np.where(lo > 0, lo, 1.0), np.inf)
+
+
+def principal_stiffness(K) -> PrincipalStiffness:
+    """Eigenvalues and eigenvectors of symmetric 2x2 matrices in closed form.
+
+    The eigenvector of the largest eigenvalue of ``[[a, b], [b, c]]`` lies at the angle
+    ``0.5 atan2(2 b, a - c)``; the other is perpendicular.
+
+    Parameters
+    ----------
+    K : array-like, shape (..., 2, 2)
+
+    Returns
+    -------
+    PrincipalStiffness
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ps = principal_stiffness(np.array([[2.0, 0.0], [0.0, 8.0]]))
+    >>> ps.values.tolist(), ps.angle_deg.tolist(), float(ps.anisotropy)
+    ([2.0, 8.0], [0.0, 90.0], 4.0)
+    """
+    K = np.asarray(K, dtype=float)
+    a, b, c = K[..., 0, 0], 0.5 * (K[..., 0, 1] + K[..., 1, 0]), K[..., 1, 1]
+    mean, rad = _eig_parts(a, b, c)
+    theta = 0.5 * np.arctan2(2.0 * b, a - c)
+    ct, st = np.cos(theta), np.sin(theta)
+    vectors = np.stack([np.stack([-st, ct], axis=-1), np.stack([ct, st], axis=-1)], axis=-1)
+    big = np.degrees(theta) % 180.0
+    angle = np.stack([(big + 90.0) % 180.0, big], axis=-1)
+    return PrincipalStiffness(np.stack([mean - rad, mean + rad], axis=-1), vectors, angle)
+
+
+def _eig_parts(a, b, c):
+    """Mean ``(a + c) / 2`` and radius ``sqrt(((a - c) / 2)^2 + b^2)`` of the eigenvalues of ``[[a, b], [b, c]]``."""
+    return 0.5 * (a + c), np.hypot(0.5 * (a - c), b)
+
+
+def directional_stiffness(K, direction_deg):
+    """``k_d = d^T K d`` for ``d = (cos a, sin a)``, ``a`` in degrees from the x axis.
+
+    Parameters
+    ----------
+    K : array-like, shape (N, 2, 2) or (2, 2)
+    direction_deg : float or array-like, shape (N,)
+
+    Returns
+    -------
+    ndarray, shape (N,) (or () for one matrix and one angle)
+
+    Raises
+    ------
+    InputError
+        For a NaN or infinite direction.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> float(directional_stiffness(np.array([[2.0, 0.0], [0.0, 8.0]]), 90.0))
+    8.0
+    """
+    d = unit_direction(direction_deg)
+    return np.einsum("...i,...ij,...j->...", d, np.asarray(K, dtype=float), d)
+
+
+def _values(K, quantity, d=None):
+    """The objective at exact matrices ``K`` (R, 2, 2); ``d`` (R, 2) for ``kdir``."""
+    if quantity == "kdir":
+        return np.einsum("ri,rij,rj->r", d, K, d)
+    mean, rad = _eig_parts(K[:, 0, 0], K[:, 0, 1], K[:, 1, 1])
+    lo, hi = mean - rad, mean + rad
+    if quantity == "lambda-min":
+        return lo
+    if quantity == "lambda-max":
+        return hi
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(lo > 0, hi / np.where(lo > 0, lo, 1.0), np.inf)
+
+
+# --------------------------------------------------------------------------------------------------
+# bounds over boxes
+# --------------------------------------------------------------------------------------------------
+def _mu(v1, v2):
+    """Coefficients of ``(K11, K12, K22)`` in ``v1^T K v2`` (symmetrised), shape (B, 3)."""
+    return np.stack([v1[:, 0] * v2[:, 0], v1[:, 0] * v2[:, 1] + v1[:, 1] * v2[:, 0], v1[:, 1] * v2[:, 1]], axis=-1)
+
+
+class _FormProblem(_Problem):
+    """The box arithmetic of :class:`~vsmlab.analysis._branch_and_bound._Problem` over ``z``, with forms."""
+
+    def __init__(self, ss: SpringSpace):
+        super().__init__(ss.A, ss.basis, ss.offset, ss.caps, ss.tables, ss.hessians)
+        self.W = np.stack(self.w, axis=-1)  # (N, S, 3)
+        self.Gn = None
+        if self.geometric:  # spectral norms of the geometric term's rate along every coordinate
+            g = self.Gu
+            self.Gn = np.hypot(0.5 * (g[..., 0] - g[..., 2]), g[..., 1]) + 0.5 * np.abs(g[..., 0] + g[..., 2])
+
+    def state(self, pose, lo, hi):
+        """Contracted boxes, their centres, and the spring stiffness and slope enclosures over them."""
+        lo, hi = self.contract(pose, lo, hi)
+        c = 0.5 * (lo + hi)
+        r = np.maximum(0.5 * (hi - lo), 0.0)
+        caps = self.caps
+        tc = self.torques(pose, c)
+        tr = np.einsum("bpa,ba->bp", self.abs_basis[pose], r)
+        keep = np.all(lo <= hi, axis=-1) & ~np.any((tc - tr > caps * (1 + 1e-12)) | (tc + tr < -caps * (1 + 1e-12)),
+                                                    axis=-1)
+        clipped = (tc - tr < -caps) | (tc + tr > caps)
+        tl, th, tcc = np.maximum(tc - tr, -caps), np.minimum(tc + tr, caps), np.clip(tc, -caps, caps)
+
+        def per_table(t, cols):
+            klo, khi, slo, shi = t.bounds(tl[..., cols], th[..., cols], clipped[..., cols])
+            return klo, khi, slo, shi, t.point(tcc[..., cols])[0], t.value_error(tcc[..., cols])
+
+        klo, khi, slo, shi, kc, kerr = _stiffness(self.groups, tc.shape, per_table)
+        B = self.basis[pose]
+        st = dict(pose=pose, lo=lo, hi=hi, c=c, r=r, keep=keep, feas=np.all(np.abs(tc) <= caps, axis=-1),
+                  klo=np.maximum(klo, 0.0), khi=khi, kc=kc, kerr=kerr, W=self.W[pose])
+        st["dk"] = interval_product(slo[..., None], shi[..., None], B, B)  # d kappa_s / d z_a, (B, S, m)
+        if self.geometric:
+            st["Gc"] = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
+            st["Gu"] = self.Gu[pose]
+            st["rho"] = np.einsum("ba,ba->b", r, self.Gn[pose])  # Weyl: |lambda change| of the geometric part
+        return st
+
+    @staticmethod
+    def entries(st, k):
+        """Entries ``(K11, K12, K22)`` at the spring stiffnesses ``k`` and the geometric term at the centre."""
+        e = np.einsum("bs,bse->be", k, st["W"])
+        return e + st["Gc"] if "Gc" in st else e
+
+    @staticmethod
+    def form(st, mu):
+        """Bounds and centre value of ``f = mu . (K11, K12, K22)`` over the boxes.
+
+        Returns
+        -------
+        lo, hi : ndarray, shape (B,)
+        fc, err : ndarray, shape (B,)
+            The centre's value from the tables and a bound of its error.
+        """
+        omega = np.einsum("bse,be->bs", st["W"], mu)  # weight of every spring stiffness
+        fc = np.sum(omega * st["kc"], axis=-1)
+        err = np.sum(np.abs(omega) * st["kerr"], axis=-1)
+        nat_lo, nat_hi = _signed_sum(st["klo"], st["khi"], omega)
+        g_lo, g_hi = interval_product(st["dk"][0], st["dk"][1], omega[..., None], omega[..., None])
+        g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)
+        if "Gc" in st:
+            gc = np.einsum("be,be->b", st["Gc"], mu)
+            gu = np.einsum("bae,be->ba", st["Gu"], mu)
+            fc = fc + gc
+            wiggle = np.einsum("ba,ba->b", st["r"], np.abs(gu))
+            nat_lo, nat_hi = nat_lo + gc - wiggle, nat_hi + gc + wiggle
+            g_lo, g_hi = g_lo + gu, g_hi + gu
+        spread = np.sum(np.maximum(np.abs(g_lo), np.abs(g_hi)) * st["r"], axis=-1) + err
+        return np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread), fc, err
+
+    def bounds(self, pose, lo, hi, quantity, d=None):
+        """Bounds of the objective over boxes, and the value at their centres.
+
+        Returns
+        -------
+        st : dict
+            The box state (contracted ``lo``, ``hi``, centres ``c``, ``keep``, ``feas``).
+        f_lo, f_hi, f_c : ndarray, shape (B,)
+        """
+        st = self.state(pose, lo, hi)
+        if quantity == "kdir":
+            f_lo, f_hi, f_c, _ = self.form(st, _mu(d, d))
+            return st, f_lo, f_hi, f_c
+        Kc = self.entries(st, st["kc"])
+        theta = 0.5 * np.arctan2(2.0 * Kc[:, 1], Kc[:, 0] - Kc[:, 2])
+        v = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+        w = np.stack([-v[:, 1], v[:, 0]], axis=-1)
+        p_lo, p_hi, p_c, p_err = self.form(st, _mu(v, v))
+        s_lo, s_hi, s_c, s_err = self.form(st, _mu(w, w))
+        q_lo, q_hi, _, _ = self.form(st, _mu(v, w))
+        ps_lo = self.form(st, _mu(v, v) - _mu(w, w))[0]
+        q2 = np.maximum(q_lo * q_lo, q_hi * q_hi)
+        split = ps_lo > 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            e = np.where(split, q2 / np.where(split, ps_lo, 1.0), np.inf)
+        rho = st.get("rho", 0.0)
+        lmin_lo, lmax_lo = self._eig(self.entries(st, st["klo"]))
+        lmin_hi, lmax_hi = self._eig(self.entries(st, st["khi"]))
+        lmax = np.maximum(p_lo, lmax_lo - rho), np.minimum(lmax_hi + rho, p_hi + e)
+        lmin = np.maximum(lmin_lo - rho, s_lo - e), np.minimum(s_hi, lmin_hi + rho)
+        if quantity == "lambda-max":
+            return st, lmax[0], lmax[1], p_c
+        if quantity == "lambda-min":
+            return st, lmin[0], lmin[1], s_c
+        return (st,) + self._anisotropy(st, v, w, lmin, lmax, (p_lo, p_hi, p_c, p_err), (s_lo, s_hi, s_c, s_err),
+                                        e)
+
+    @staticmethod
+    def _eig(e):
+        mean, rad = _eig_parts(e[:, 0], e[:, 1], e[:, 2])
+        return mean - rad, mean + rad
+
+    def _anisotropy(self, st, v, w, lmin, lmax, p, s, e):
+        """Bounds and centre value of ``lambda_max / lambda_min`` (see the module docstring)."""
+        p_lo, p_hi, p_c, p_err = p
+        s_lo, s_hi, s_c, s_err = s
+        pos = lmin[0] > 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            nat_lo = np.where(lmin[1] > 0, np.maximum(lmax[0], 0.0) / lmin[1], 1.0)
+            nat_hi = np.where(pos, lmax[1] / np.where(pos, lmin[0], 1.0), np.inf)
+            f_c = np.where(s_c > 0, p_c / s_c, np.inf)
+        ok = s_lo > np.maximum(e, 0.0)
+        if not np.any(ok):
+            return np.maximum(nat_lo, 1.0), nat_hi, f_c
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            inv = 1.0 / np.where(ok, s_hi, 1.0), 1.0 / np.where(ok, s_lo, 1.0)
+            R = interval_product(p_lo, p_hi, *inv)  # p / s over the box
+            Rc = interval_product(p_c - p_err, p_c + p_err, 1.0 / np.where(ok, s_c + s_err, 1.0),
+                                  1.0 / np.where(ok, s_c - s_err, 1.0))
+            # grad (p / s) = (grad p - R grad s) / s, with R over the box
+            mu_p, mu_s = _mu(v, v), _mu(w, w)
+            om_p = np.einsum("bse,be->bs", st["W"], mu_p)
+            om_s = np.einsum("bse,be->bs", st["W"], mu_s)
+            x_lo, x_hi = interval_product(R[0][:, None], R[1][:, None], om_s, om_s)
+            n_lo, n_hi = interval_product((om_p - x_hi)[..., None], (om_p - x_lo)[..., None], st["dk"][0], st["dk"][1])
+            n_lo, n_hi = n_lo.sum(axis=1), n_hi.sum(axis=1)
+            if "Gu" in st:
+                gp = np.einsum("bae,be->ba", st["Gu"], mu_p)
+                gs = np.einsum("bae,be->ba", st["Gu"], mu_s)
+                y_lo, y_hi = interval_product(R[0][:, None], R[1][:, None], gs, gs)
+                n_lo, n_hi = n_lo + gp - y_hi, n_hi + gp - y_lo
+            g_lo, g_hi = interval_product(n_lo, n_hi, inv[0][:, None], inv[1][:, None])
+            spread = np.sum(np.maximum(np.abs(g_lo), np.abs(g_hi)) * st["r"], axis=-1)
+            corr = e * (s_hi + p_hi) / (s_lo * (s_lo - e))
+            cen_lo = Rc[0] - spread
+            cen_hi = np.where(ok & np.isfinite(corr), Rc[1] + spread + corr, np.inf)
+        f_lo = np.where(ok, np.maximum(nat_lo, cen_lo), nat_lo)
+        f_hi = np.where(ok, np.minimum(nat_hi, cen_hi), nat_hi)
+        return np.maximum(f_lo, 1.0), f_hi, f_c
+
+
+# --------------------------------------------------------------------------------------------------
+# the search
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class DirectionalExtreme:
+    """One extreme (min or max) of a directional quantity at every pose.
+
+    Attributes
+    ----------
+    value : ndarray, shape (N,)
+        The extreme found (exact, at ``z``); NaN where infeasible.
+    bound : ndarray, shape (N,)
+        A certified lower bound of the true minimum, or upper bound of the true maximum.
+    gap : ndarray, shape (N,)
+        ``|bound - value|``.
+    z : ndarray, shape (N, m)
+        Its control vector (the preload, then every VIA's co-contraction ``sigma = t_1 + t_2``).
+    K : ndarray, shape (N, 2, 2)
+        ``K_x`` there.
+    """
+
+    value: np.ndarray
+    bound: np.ndarray
+    gap: np.ndarray
+    z: np.ndarray
+    K: np.ndarray
+
+
+@dataclass(frozen=True)
+class DirectionalRange:
+    """The range of a directional quantity over the preload (and co-contractions) at a batch of poses.
+
+    Attributes
+    ----------
+    quantity : str
+        One of :data:`DIRECTIONAL_QUANTITIES`.
+    x : ndarray, shape (N, 2)
+    direction_deg : ndarray, shape (N,) or None
+        The direction of ``kdir`` (degrees from the x axis).
+    feasible : ndarray of bool, shape (N,)
+        The pose is in the workspace and can hold the load.
+    minimum, maximum : DirectionalExtreme
+    certified : ndarray of bool, shape (N,)
+        Both gaps are within the tolerance (relative to the value).
+    """
+
+    quantity: str
+    x: np.ndarray
+    direction_deg: np.ndarray | None
+    feasible: np.ndarray
+    minimum: DirectionalExtreme
+    maximum: DirectionalExtreme
+    certified: np.ndarray
+
+    @property
+    def gap(self) -> np.ndarray:
+        """The larger of the two gaps at every pose, shape (N,)."""
+        return np.fmax(self.minimum.gap, self.maximum.gap)
+
+
+def _pairs(group_of_row, group_of_item):
+    """All (row, item) pairs with equal group, for items sorted by group: two index arrays."""
+    n = int(max(group_of_row.max(initial=-1), group_of_item.max(initial=-1))) + 1
+    start = np.searchsorted(group_of_item, np.arange(n))
+    count = np.bincount(group_of_item, minlength=n)
+    per_row = count[group_of_row]
+    rows = np.repeat(np.arange(group_of_row.size), per_row)
+    first = np.repeat(start[group_of_row] - np.cumsum(per_row) + per_row, per_row)
+    return rows, first + np.arange(rows.size)
+
+
+def _best(groups, score, n):
+    """Per group the largest score and the index of an item that has it (-1 where a group has none)."""
+    top = np.full(n, -np.inf)
+    np.maximum.at(top, groups, score)
+    hit = np.flatnonzero((score == top[groups]) & np.isfinite(score))
+    index = np.full(n, -1)
+    index[groups[hit][::-1]] = hit[::-1]  # the first item of each group that attains its best
+    return top, index
+
+
+def _search(ss: SpringSpace, row_pose, quantity, sense, d, tol, levels, max_boxes):
+    """Certified extreme per row: (value from tables, bound, z, feasible, certified)."""
+    R, m = row_pose.size, ss.m
+    sign = 1.0 if sense == "max" else -1.0
+    prob = _FormProblem(ss)
+    best = np.full(R, -np.inf)
+    best_z = np.full((R, m), np.nan)
+    # seeds: a grid over the box and the polytope's vertices, evaluated exactly
+    gp, gz = grid_points(ss, _SEED_POINTS)
+    pr, pi = _pairs(row_pose, gp)
+    if pr.size:
+        K = spring_state(ss, gp[pi], gz[pi]).K
+        score = sign * _values(K, quantity, None if d is None else d[pr])
+        score = np.where(np.isnan(score), -np.inf, score)
+        best, index = _best(pr, score, R)
+        found = index >= 0
+        best_z[found] = gz[pi[index[found]]]
+    feasible = np.zeros(R, dtype=bool)
+    feasible[np.unique(pr)] = True
+    centre, half = initial_box(ss)
+    lo, hi = centre[row_pose] - half[row_pose], centre[row_pose] + half[row_pose]
+    scale = np.maximum(np.max(half[row_pose], axis=1), 1e-300)
+    row = np.arange(R)
+    settled = np.full(R, -np.inf)
+    open_ = np.zeros(R, dtype=bool)
+    for level in range(levels + 1):
+        if row.size == 0:
+            break
+        st, f_lo, f_hi, f_c = prob.bounds(row_pose[row], lo, hi, quantity, None if d is None else d[row])
+        lo, hi, keep = st["lo"], st["hi"], st["keep"]
+        cand = keep & st["feas"]
+        score = np.where(cand & ~np.isnan(f_c), sign * f_c, -np.inf)
+        feasible[row[cand]] = True
+        top, index = _best(row, score, R)
+        better = top > best
+        best_z[better] = st["c"][index[better]]
+        best = np.maximum(best, top)
+        opt = sign * f_hi if sign > 0 else -f_lo
+        alive = keep & ~np.isnan(opt) & (opt > -np.inf)
+        with np.errstate(invalid="ignore"):
+            margin = np.where(np.isfinite(best), tol * np.abs(best), np.inf)
+            small = alive & (opt <= best[row] + margin[row])
+        np.maximum.at(settled, row[small], opt[small])
+        alive &= ~small
+        row, lo, hi, opt = row[alive], lo[alive], hi[alive], opt[alive]
+        over = 2 * row.size > max_boxes
+        if level == levels or over:
+            # budget spent: what is left stays in the bound (those rows are not certified)
+            stop = np.ones(row.size, dtype=bool) if level == levels else np.isin(
+                row, np.argsort(-np.bincount(row, minlength=R))[: max(1, R // 4)])
+            np.maximum.at(settled, row[stop], opt[stop])
+            open_[row[stop]] = True
+            row, lo, hi = row[~stop], lo[~stop], hi[~stop]
+            if level == levels:
+                break
+        axis = np.argmax((hi - lo) / scale[row][:, None], axis=1)
+        at = np.arange(row.size)
+        mid = 0.5 * (lo[at, axis] + hi[at, axis])
+        lo2, hi2 = lo.copy(), hi.copy()
+        hi[at, axis] = mid
+        lo2[at, axis] = mid
+        row, lo, hi = np.concatenate([row, row]), np.concatenate([lo, lo2]), np.concatenate([hi, hi2])
+    bound = sign * np.maximum(settled, best)
+    return best_z, bound, feasible, ~open_
+
+
+def directional_range(config: Configuration, quantity: str = "kdir", *, direction=None, load=None,
+                      space: str = "consistent", geometric: bool = False, tol: float = DEFAULT_RTOL,
+                      levels: int | None = None, max_boxes: int = _MAX_BOXES) -> DirectionalRange:
+    r"""Certified minimum and maximum of a directional stiffness quantity over the preload at every pose.
+
+    The search runs over the preload and every VIA's co-contraction (SPEC section 11), subject to every
+    spring within ``|gamma| <= gamma_max``.
+
+    Parameters
+    ----------
+    config : Configuration
+        Poses (those that are not ``config.valid`` get NaN).
+    quantity : {"kdir", "lambda-min", "lambda-max", "anisotropy"}, optional
+        ``k_d = d^T K_x d`` (default), an eigenvalue of ``K_x``, or ``lambda_max / lambda_min``.
+    direction : float or array-like, shape (N,)
+        For ``kdir``: the direction ``d = (cos a, sin a)``, ``a`` in degrees from the x axis; one for all
+        poses or one per pose.
+    load : array-like, shape (2,), optional
+        End-effector load.
+    space : {"consistent", "paper"}, optional
+    geometric : bool, optional
+        Include the geometric term.
+    tol : float, optional
+        Relative gap at which a pose stops (default :data:`DEFAULT_RTOL`).
+    levels : int, optional
+        Halvings per pose (default 40 per control coordinate).
+    max_boxes : int, optional
+        Live boxes per batch.
+
+    Returns
+    -------
+    DirectionalRange
+
+    Raises
+    ------
+    OptionError
+        For an unknown quantity, a missing or superfluous ``direction``, or a bad ``tol``.
+    InputError
+        For a NaN direction or a bad load.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import vsmlab
+    >>> from vsmlab.analysis import directional_range
+    >>> cfg = vsmlab.configure(vsmlab.design("3R^RR"), [[0.0, 0.0]], (1, 1, 1))
+    >>> rng = directional_range(cfg, "kdir", direction=0.0)
+    >>> print(np.round(rng.minimum.value, 3), np.round(rng.maximum.value, 3), rng.certified)
+    [32.] [127.087] [ True]
+    """
+    if quantity not in DIRECTIONAL_QUANTITIES:
+        raise OptionError(f"unknown directional quantity {quantity!r}; allowed: {', '.join(DIRECTIONAL_QUANTITIES)}")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0 < tol < 1):
+        raise OptionError(f"tol={tol!r} must be a number in (0, 1): the certificate's relative gap")
+    N = config.n_poses
+    if quantity == "kdir":
+        if direction is None:
+            raise OptionError("kdir needs a direction (degrees from the x axis)")
+        ang = np.broadcast_to(check_direction(direction), (N,)).astype(float)
+        dvec = unit_direction(ang)
+    else:
+        if direction is not None:
+            raise OptionError(f"{quantity} takes no direction (only kdir does)")
+        ang, dvec = None, None
+    valid = config.valid
+    ss = spring_space(config.subset(valid), space=space, load=load, geometric=geometric)
+    n = ss.n_poses
+    m = ss.m
+    levels = DEFAULT_LEVELS * max(m, 1) if levels is None else int(levels)
+    dsub = None if dvec is None else dvec[valid]
+    out = {}
+    feasible = np.ones(n, dtype=bool)
+    certified = np.ones(n, dtype=bool)
+    for sense in ("min", "max"):
+        if m == 0:
+            z = np.zeros((n, 0))
+            feas = ss.feasible(np.arange(n), z, 1e-9)
+            bound, cert = None, np.ones(n, dtype=bool)
+        else:
+            chunk = max(1, int(max_boxes // (64 * 2 ** m)))
+            parts = [_search(ss.subset(slice(i, i + chunk)), np.arange(min(chunk, n - i)), quantity, sense,
+                             None if dsub is None else dsub[i:i + chunk], tol, levels, max_boxes)
+                     for i in range(0, n, chunk)]
+            z, bound, feas, cert = (np.concatenate([p[k] for p in parts]) if parts else
+                                    np.zeros((0, m) if k == 0 else (0,)) for k in range(4))
+        zz = np.where(np.isfinite(z), z, 0.0)
+        K = spring_state(ss, np.arange(n), zz).K if n else np.zeros((0, 2, 2))
+        value = _values(K, quantity, dsub) if n else np.zeros(0)
+        if bound is None:
+            bound = value
+        value = np.where(feas, value, np.nan)
+        with np.errstate(invalid="ignore"):
+            gap = np.where(np.isinf(value) & (bound == value), 0.0, np.abs(bound - value))
+        if sense == "min":
+            bound = np.minimum(bound, value)
+        else:
+            bound = np.maximum(bound, value)
+        cert &= ~feas | (gap <= tol * np.abs(value) * (1 + 1e-6)) | (np.isinf(value) & (gap == 0))
+        out[sense] = (value, bound, np.where(feas, gap, np.nan), z, K)
+        feasible &= feas
+        certified &= cert
+    extremes = {}
+    for sense, (value, bound, gap, z, K) in out.items():
+        fields = []
+        for a in (value, bound, gap, z, K):
+            full = np.full((N,) + a.shape[1:], np.nan)
+            full[valid] = a
+            full[valid & ~_expand(valid, feasible)] = np.nan
+            fields.append(full)
+        extremes[sense] = DirectionalExtreme(*fields)
+    cert_all = np.ones(N, dtype=bool)
+    cert_all[valid] = certified
+    return DirectionalRange(quantity, config.x, ang, _expand(valid, feasible), extremes["min"], extremes["max"],
+                            cert_all)
+
+
+def _expand(valid, sub):
+    out = np.zeros(valid.shape, dtype=bool)
+    out[valid] = sub
+    return out
