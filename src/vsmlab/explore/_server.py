@@ -1,0 +1,81 @@
+"""The explorer's local web server: a Bokeh server on 127.0.0.1 with the page at ``/``.
+
+Bokeh serves its JavaScript and CSS from the installed Python package (``/static/``), so the page works on
+a machine without network access.
+"""
+
+from __future__ import annotations
+
+import socket
+import sys
+from functools import partial
+
+from ._app import ExplorerOptions, make_document
+
+__all__ = ["ADDRESS", "DEFAULT_PORT", "free_port", "make_server", "serve"]
+
+#: The explorer binds the loopback interface only: it is a local tool, not a public service.
+ADDRESS = "127.0.0.1"
+DEFAULT_PORT = 5006
+
+
+def free_port(address: str = ADDRESS) -> int:
+    """A TCP port that is free on ``address`` now (for ``--port 0``)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((address, 0))
+        return int(s.getsockname()[1])
+
+
+def make_server(options: ExplorerOptions, port: int = DEFAULT_PORT, *, address: str = ADDRESS, io_loop=None):
+    """A started-to-be Bokeh server with the explorer at ``/`` (call ``.start()`` and run its IO loop).
+
+    Parameters
+    ----------
+    options : ExplorerOptions
+    port : int
+        0 for any free port.
+    address : str
+        Default 127.0.0.1.
+    io_loop : tornado.ioloop.IOLoop, optional
+
+    Returns
+    -------
+    server : bokeh.server.server.Server
+    url : str
+    """
+    from bokeh.application import Application
+    from bokeh.application.handlers.function import FunctionHandler
+    from bokeh.server.server import Server
+    port = int(port) or free_port(address)
+    app = Application(FunctionHandler(partial(make_document, options=options)))
+    kwargs = {} if io_loop is None else {"io_loop": io_loop}
+    server = Server({"/": app}, address=address, port=port, num_procs=1,
+                    allow_websocket_origin=[f"{address}:{port}", f"localhost:{port}"], **kwargs)
+    return server, f"http://{address}:{port}/"
+
+
+def serve(options: ExplorerOptions, port: int = DEFAULT_PORT, *, show: bool = True, address: str = ADDRESS,
+          stream=None) -> None:
+    """Serve the explorer until interrupted, printing its URL; open it in the browser if ``show``.
+
+    Parameters
+    ----------
+    options : ExplorerOptions
+    port : int
+        0 for any free port.
+    show : bool
+        Open the page in the default web browser.
+    address : str
+    stream : file, optional
+        Where the URL line goes (default stdout).
+    """
+    server, url = make_server(options, port, address=address)
+    server.start()
+    out = sys.stdout if stream is None else stream
+    print(f"vsmlab explore: serving {url} (press Ctrl-C to stop)", file=out, flush=True)
+    if show:
+        server.io_loop.add_callback(server.show, "/")
+    try:
+        server.io_loop.start()
+    finally:
+        server.stop()

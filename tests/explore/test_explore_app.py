@@ -1,0 +1,186 @@
+"""The explorer's page without a browser: its callbacks are methods of :class:`vsmlab.explore.Explorer`, driven
+here on Bokeh models as the server would (widget changes, plot events), and checked against the library."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import re
+
+import numpy as np
+import pytest
+
+pytest.importorskip("bokeh", reason="the explorer needs Bokeh: pip install 'vsmlab[explore]'")
+
+from bokeh.document import Document  # noqa: E402
+from bokeh.events import Pan, PanStart, Tap  # noqa: E402
+
+import vsmlab  # noqa: E402
+from vsmlab.analysis import configure, stiffness_range  # noqa: E402
+from vsmlab.explore import Explorer, ExplorerOptions, numbers_html  # noqa: E402
+from vsmlab.explore._app import parse_pose_text  # noqa: E402
+from vsmlab.errors import InputError  # noqa: E402
+
+
+def page_values(div_text: str) -> dict:
+    """``data-key -> float`` of every number a Div shows (the exact ``data-value``)."""
+    return {k: float(v) for k, v in re.findall(r'data-key="([^"]+)" data-value="([^"]+)"', div_text)}
+
+
+def error_of(app) -> str:
+    found = re.search(r'data-key="error">(.*?)</span>', app.message.text)
+    return "" if found is None else html.unescape(found.group(1))
+
+
+@pytest.fixture
+def app():
+    ex = Explorer(ExplorerOptions(design="3R^RR", geometry=(0.5, 0.25, 0.5)))
+    Document().add_root(ex.layout)  # as in a server session: every model in one document
+    assert error_of(ex) == ""
+    return ex
+
+
+def _library(design_id, geometry, solution, x, load=None):
+    cfg = configure(vsmlab.design(design_id, *geometry), [x], solution, strict=True)
+    return cfg, stiffness_range(cfg, load=load)
+
+
+def test_the_first_view_shows_the_librarys_numbers(app):
+    assert app.map is not None and app.src_image.data["image"][0].shape == app.map.ws.mask.shape
+    vals = page_values(app.numbers.text)
+    cfg, rng = _library("3R^RR", (0.5, 0.25, 0.5), (1, 1, 1), (vals["x"], vals["y"]))
+    assert vals["lndet_min"] == rng.minimum.lndet[0] and vals["lndet_max"] == rng.maximum.lndet[0]
+    assert vals["sv"] == rng.sv[0] and vals["condition_index"] == cfg.condition[0]
+    status = page_values(app.status.text)
+    assert status["map_ms"] > 0 and status["pose_ms"] > 0
+    # the mechanism is drawn: three legs, three SEA marks, the end-effector at the pose
+    assert len(app.src_links.data["xs"]) == 3 and len(app.src_arcs.data["xs"]) == 3
+    assert app.src_ee.data["x"] == [vals["x"]]
+    assert sorted(app.src_ellipses.data["name"]) == ["current K_x", "max K_x", "min K_x"]
+    assert len(app.u_sliders) == 1 and not app.lam_sliders
+
+
+def test_a_click_moves_the_end_effector_and_a_drag_follows(app):
+    app.fig_map._trigger_event(Tap(model=app.fig_map, x=0.08, y=-0.05))
+    vals = page_values(app.numbers.text)
+    assert (vals["x"], vals["y"]) == (0.08, -0.05)
+    _, rng = _library("3R^RR", (0.5, 0.25, 0.5), (1, 1, 1), (0.08, -0.05))
+    assert vals["lndet_max"] == rng.maximum.lndet[0]
+    for x in (0.0, 0.02, 0.04):
+        app.fig_map._trigger_event((PanStart if x == 0 else Pan)(model=app.fig_map, x=x, y=0.01))
+    assert tuple(app.pose.x) == (0.04, 0.01) and app.w_pose.value == "0.04, 0.01"
+
+
+def test_a_pose_outside_shows_the_cli_message_and_the_page_goes_on(app, run_cli):
+    before = app.pose.x.copy()
+    app.w_pose.value = "0.6, 0"
+    _, _, err = run_cli("point", "3R^RR", "--at", "0.6,0")
+    assert error_of(app) == err.strip()
+    assert np.array_equal(app.pose.x, before)  # the last good pose stays
+    app.w_pose.value = "0.05, 0.05"
+    assert error_of(app) == "" and tuple(app.pose.x) == (0.05, 0.05)
+    app.w_pose.value = "zero, 1"
+    assert error_of(app) == "vsmlab: error: --at 'zero, 1' must be 2 comma-separated numbers"
+
+
+def test_a_geometry_slider_recomputes_map_and_pose(app):
+    r = app.w_geometry[0]
+    r.value = 0.55
+    r.trigger("value_throttled", 0.5, 0.55)  # what the browser sends when the slider is released
+    assert app.mech.r[0] == 0.55 and error_of(app) == ""
+    vals = page_values(app.numbers.text)
+    cfg, rng = _library("3R^RR", (0.55, 0.25, 0.5), (1, 1, 1), (vals["x"], vals["y"]))
+    assert vals["r"] == 0.55 and vals["lndet_max"] == rng.maximum.lndet[0]
+    np.testing.assert_array_equal(app.map.values, vsmlab.analysis.map_quantity(app.mech, (1, 1, 1), "sv",
+                                                                               cells=100)[1])
+
+
+def test_legs_that_never_meet_show_the_cli_message_and_the_page_recovers(app, run_cli, tmp_path):
+    e = app.w_geometry[2]
+    e.value = 1.4
+    e.trigger("value_throttled", 0.5, 1.4)
+    _, _, err = run_cli("map", "3R^RR", "--geometry", "0.5,0.25,1.4", "--cells", "100", "--output", tmp_path / "m.png")
+    assert error_of(app) == err.strip().splitlines()[-1]
+    assert app.map is None and app.src_image.data["image"] == [] and app.src_links.data["xs"] == []
+    e.value = 0.5
+    e.trigger("value_throttled", 1.4, 0.5)
+    assert error_of(app) == "" and app.map is not None and app.pose is not None
+
+
+def test_the_solution_and_the_design_can_change(app):
+    app.w_solution.value = "1-2-1"
+    assert app.pose.solution == (1, 2, 1) and app.map.ws.solution == (1, 2, 1) and error_of(app) == ""
+    app.w_design.value = "2R^2RR"
+    assert app.mech.name == "2R^2RR" and error_of(app) == ""
+    assert not app.u_sliders and len(app.lam_sliders) == 2 and app.w_solution.options[0] == "1-1"
+    low = app.pose.lndet
+    app.lam_sliders[0].value = 1.0
+    assert app.pose.lndet > low and app.pose.cocontraction[0] == 1.0
+    app.w_quantity.value = "condition"
+    assert np.array_equal(app.map.values, app.map.ws.config.condition)
+
+
+def test_preload_sliders_follow_the_pose_and_reach_the_max(app):
+    s = app.u_sliders[0]
+    lo, hi = app.pose.preload_ranges[0]
+    assert (s.start, s.end) == (lo, hi) and lo < 0 < hi
+    s.value = 0.5 * hi
+    assert app.pose.preload[0] == 0.5 * hi
+    app.w_to_max._trigger_event(_click(app.w_to_max))
+    assert app.pose.lndet == pytest.approx(app.pose.lndet_max, abs=1e-9)
+    app.set_pose(0.1, 0.1)  # another pose: other ranges, the preload moved into them
+    lo2, hi2 = app.pose.preload_ranges[0]
+    assert (s.start, s.end) == (lo2, hi2) and lo2 <= app.pose.preload[0] <= hi2
+
+
+def _click(button):
+    from bokeh.events import ButtonClick
+    return ButtonClick(model=button)
+
+
+def test_a_load_changes_the_pose_and_an_impossible_one_says_so(app, run_cli):
+    app.w_fy.value = -3.0
+    assert error_of(app) == ""
+    x = tuple(app.pose.x)
+    _, rng = _library("3R^RR", (0.5, 0.25, 0.5), (1, 1, 1), x, load=(0.0, -3.0))
+    vals = page_values(app.numbers.text)
+    assert vals["lndet_min"] == rng.minimum.lndet[0] and vals["lndet_max"] == rng.maximum.lndet[0]
+    assert app.map.load.tolist() == [0.0, 0.0]  # the map takes the load only when asked
+    app.set_pose(0.1, 0.0)
+    app.w_fy.value = -200.0
+    _, _, err = run_cli("point", "3R^RR", "--at", "0.1,0", "--load", "0,-200")
+    assert error_of(app) == err.strip()
+
+
+def test_downloads_reach_the_browsers_data_source(app):
+    for kind in ("pose-json", "mechanism-toml", "figure-svg"):
+        app.w_download_kind.value = kind
+        app.w_download._trigger_event(_click(app.w_download))
+        d = app.src_download.data
+        data = base64.b64decode(d["b64"][0])
+        if kind == "pose-json":
+            assert json.loads(data)["lndet_max"] == app.pose.lndet_max and d["mime"] == ["application/json"]
+        elif kind == "mechanism-toml":
+            assert d["name"] == ["3RhRR_1-1-1.toml"] and b"[[legs]]" in data
+        else:
+            assert data.lstrip().startswith(b"<?xml")
+    assert d["nonce"] == [3]
+
+
+def test_a_mechanism_file_opens_with_scale_factors(examples_dir):
+    mech = vsmlab.load_mechanism(examples_dir / "via-sea-passive.toml")
+    ex = Explorer(ExplorerOptions(design="file", mechanism=mech))
+    assert error_of(ex) == "" and ex.mech is mech and ex.w_geometry[0].value == 1.0
+    assert ex.w_design.options[0][0] == "file" and ex.w_geometry[0].title.startswith("r ×")
+    ex.w_design.value = "4R^RR"
+    assert ex.w_geometry[0].value == 0.5 and ex.w_geometry[0].title.startswith("r (")
+
+
+def test_numbers_html_and_pose_text():
+    ex = Explorer(ExplorerOptions(design="2R^R^R"))
+    vals = page_values(numbers_html(ex.pose))
+    assert vals["u1"] == ex.pose.preload[0] and vals["torque.leg1.elbow"] == ex.pose.torque[1]
+    assert parse_pose_text(" 0.1 ; -2 ") == (0.1, -2.0)
+    with pytest.raises(InputError, match="must be 2 comma-separated numbers, got 3"):
+        parse_pose_text("1,2,3")
