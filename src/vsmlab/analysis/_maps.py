@@ -3,7 +3,8 @@
 Public functions
 ----------------
 check_quantity         the canonical name of a map quantity, or OptionError
-map_quantity           ``lndet-min``, ``lndet-max``, ``sv`` or ``condition`` over a workspace
+map_quantity           ``lndet-min``, ``lndet-max``, ``sv``, ``condition`` or a control quantity
+                       (``kdir-range``, ``lambda-min-range``, ...) over a workspace
 well_conditioned_pose  a well-conditioned pose near the workspace centre (the default pose of a schematic)
 
 No Matplotlib here: this module only computes.
@@ -13,10 +14,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._constants import CONTROL_MAP_QUANTITIES
 from .._shared import solution_text
 from ..errors import EmptyWorkspaceError, OptionError
 from ..model import Mechanism, parse_solution
 from ._kinematics import leg_forward_kinematics
+from ._directional import check_direction, directional_range
 from ._metrics import MAP_QUANTITIES
 from ._optimisation import stiffness_range
 from ._workspace import DEFAULT_RESOLUTION, check_resolution, workspace, workspace_fitted
@@ -29,6 +32,10 @@ QUANTITY_LABELS = {
     "lndet-max": r"maximised $\ln\det K_x$",
     "sv": r"stiffness variation $sv = \ln\det K_{x,\max} - \ln\det K_{x,\min}$",
     "condition": r"condition index $1/\mathrm{cond}(A^T A)$",
+    "kdir-range": r"span of $k_d = d^T K_x d$ over the preload ($k_{d,\max} - k_{d,\min}$)",
+    "lambda-min-range": r"span of $\lambda_{\min}(K_x)$ over the preload",
+    "lambda-max-range": r"span of $\lambda_{\max}(K_x)$ over the preload",
+    "anisotropy-range": r"span of the anisotropy $\lambda_{\max} / \lambda_{\min}$ over the preload",
 }
 
 
@@ -38,7 +45,9 @@ def check_quantity(quantity) -> str:
     Parameters
     ----------
     quantity : str
-        One of :data:`MAP_QUANTITIES`: ``"lndet-min"``, ``"lndet-max"``, ``"sv"``, ``"condition"``.
+        One of :data:`MAP_QUANTITIES` (``"lndet-min"``, ``"lndet-max"``, ``"sv"``, ``"condition"``) or of
+        :data:`~vsmlab._constants.CONTROL_MAP_QUANTITIES` (``"kdir-range"``, ``"lambda-min-range"``,
+        ``"lambda-max-range"``, ``"anisotropy-range"``).
 
     Returns
     -------
@@ -51,13 +60,14 @@ def check_quantity(quantity) -> str:
         For any other value, listing the allowed ones.
     """
     q = str(quantity).strip().lower()
-    if q not in MAP_QUANTITIES:
-        raise OptionError(f"unknown quantity {quantity!r}; allowed: {', '.join(MAP_QUANTITIES)}")
+    if q not in MAP_QUANTITIES + CONTROL_MAP_QUANTITIES:
+        raise OptionError(f"unknown quantity {quantity!r}; allowed: {', '.join(MAP_QUANTITIES + CONTROL_MAP_QUANTITIES)}")
     return q
 
 
 def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEFAULT_RESOLUTION,
-                 space: str = "consistent", *, cells: int | None = None, load=None, geometric: bool = False):
+                 space: str = "consistent", *, cells: int | None = None, load=None, geometric: bool = False,
+                 direction=None):
     """A quantity over the workspace of one kinematic solution.
 
     On the paper's grid of ``resolution`` points per axis (SPEC section 7, the grid of ``wssm``), or, with
@@ -82,6 +92,8 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         End-effector load (default none); points that cannot hold it get NaN.
     geometric : bool, optional
         Include the geometric stiffness term.
+    direction : float, optional
+        For ``kdir-range`` (and only for it): the direction in degrees from the x axis.
 
     Returns
     -------
@@ -91,17 +103,27 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         The quantity at ``ws.points``.
     label : str
         Colour-bar label of the quantity (:data:`QUANTITY_LABELS`).
-    range : StiffnessRange
-        The stiffness range at ``ws.points`` (also for ``condition``, so ellipses can be drawn).
+    range : StiffnessRange or DirectionalRange
+        The stiffness range at ``ws.points`` (also for ``condition``, so ellipses can be drawn); for a control
+        quantity its certified :class:`~vsmlab.analysis.DirectionalRange` (the span is
+        ``maximum.value - minimum.value``).
 
     Raises
     ------
     OptionError
-        For an unknown quantity.
+        For an unknown quantity, or a direction missing (``kdir-range``) or given to another quantity.
+    InputError
+        For a NaN direction.
     EmptyWorkspaceError
         If no grid point is in the workspace.
     """
     q = check_quantity(quantity)
+    if q == "kdir-range":
+        if direction is None:
+            raise OptionError("kdir-range needs a direction: degrees from the x axis (--direction DEG)")
+        check_direction(direction)
+    elif direction is not None:
+        raise OptionError(f"a direction applies to kdir-range only, not to {q}")
     sol = parse_solution(solution, mech.n_legs)
     if cells is None:
         ws = workspace(mech, sol, check_resolution(resolution))
@@ -111,6 +133,10 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         raise EmptyWorkspaceError(
             f"{mech.name} solution {solution_text(sol)} has no workspace point on the "
             f"{ws.resolution}x{ws.resolution} grid; try another solution, other link lengths or a finer resolution")
+    if q in CONTROL_MAP_QUANTITIES:
+        rng = directional_range(ws.config, q[: -len("-range")], direction=direction, space=space, load=load,
+                                geometric=geometric)
+        return ws, rng.maximum.value - rng.minimum.value, QUANTITY_LABELS[q], rng
     rng = stiffness_range(ws.config, space=space, load=load, geometric=geometric)
     values = {"lndet-min": rng.minimum.lndet, "lndet-max": rng.maximum.lndet, "sv": rng.sv,
               "condition": ws.config.condition}[q]

@@ -21,7 +21,7 @@ from ..errors import MissingDependencyError, OptionError
 __all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
            "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args",
            "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra", "add_load_args", "add_computation_args",
-           "load_from_args", "warn_if_slow"]
+           "load_from_args", "warn_if_slow", "add_direction_arg", "direction_from_args"]
 
 #: The default of every ``--geometry`` option, as text: the paper's geometry A.
 DEFAULT_GEOMETRY_TEXT = ",".join(f"{v:g}" for v in DEFAULT_GEOMETRY)
@@ -181,6 +181,25 @@ def add_computation_args(p) -> None:
     add_resolution_arg(p)
     add_preload_space_arg(p)
     add_load_args(p)
+
+
+def add_direction_arg(p, what: str = "the direction of k_d = d^T K_x d") -> None:
+    """``--direction DEG``: a direction in degrees from the x axis."""
+    p.add_argument("--direction", metavar="DEG", help=f"{what}, in degrees from the x axis (e.g. 30)")
+
+
+def direction_from_args(args):
+    """The ``--direction`` as a finite float, or None."""
+    text = getattr(args, "direction", None)
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise OptionError(f"--direction {text!r} must be a number of degrees from the x axis") from None
+    if not math.isfinite(value):
+        raise OptionError(f"--direction {text!r} must be a finite number of degrees from the x axis (e.g. 30)")
+    return value
 
 
 def load_from_args(args):

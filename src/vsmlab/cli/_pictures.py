@@ -10,9 +10,9 @@ import os
 import sys
 
 from ..errors import OptionError
-from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_dpi_arg, add_load_args, add_preload_space_arg,
-                       add_solution_arg, load_from_args, mechanism_from_args, parse_geometry, parse_pair,
-                       solution_from_args)
+from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_direction_arg, add_dpi_arg, add_load_args,
+                       add_preload_space_arg, add_solution_arg, direction_from_args, load_from_args,
+                       mechanism_from_args, parse_geometry, parse_pair, solution_from_args)
 
 __all__ = ["register"]
 
@@ -29,7 +29,7 @@ LOADED_CELLS = 120
 
 def _cmd_map(args):
     from ..viz import figure_format, map_quantity, map_title, plot_map, save_figure
-    from ..analysis import FIGURE_CELLS, check_cells, check_resolution
+    from ..analysis import FIGURE_CELLS, check_cells, check_quantity, check_resolution, stiffness_range
     from ..io import map_data_format, write_map_data
     figure_format(args.output)
     _check_folder(args.output, "--output")
@@ -39,6 +39,12 @@ def _cmd_map(args):
     if args.resolution is not None:  # the paper's grid; by default a grid fitted to the workspace
         check_resolution(args.resolution)
     load = load_from_args(args)
+    direction = direction_from_args(args)
+    control = check_quantity(args.quantity).endswith("-range")
+    if direction is not None and args.quantity != "kdir-range":
+        raise OptionError(f"--direction applies to --quantity kdir-range only, not to {args.quantity}")
+    if args.quantity == "kdir-range" and direction is None:
+        raise OptionError("--quantity kdir-range needs --direction DEG (degrees from the x axis)")
     loaded = load is not None or args.geometric_stiffness
     cells = check_cells(args.cells) if args.cells is not None else (LOADED_CELLS if loaded else FIGURE_CELLS)
     if loaded and args.cells is None and args.resolution is None:
@@ -47,12 +53,14 @@ def _cmd_map(args):
               "--resolution for another)", file=sys.stderr)
     mech = mechanism_from_args(args)
     sol = solution_from_args(args, mech)
-    extra = dict(load=load, geometric=args.geometric_stiffness)
+    extra = dict(load=load, geometric=args.geometric_stiffness, direction=direction)
     if args.resolution is None:
         ws, values, label, rng = map_quantity(mech, sol, args.quantity, space=args.preload_space, cells=cells, **extra)
     else:
         ws, values, label, rng = map_quantity(mech, sol, args.quantity, args.resolution, args.preload_space, **extra)
     title = map_title(mech, sol, args.quantity, values, ws=ws)
+    if direction is not None:
+        title += f", direction {direction:g} deg"
     if args.preload_space != "consistent":
         title += f" (preload space {args.preload_space})"
     if loaded:
@@ -61,7 +69,10 @@ def _cmd_map(args):
         title += (f"\nload ({load[0]:g}, {load[1]:g})" if load is not None else "\n") + \
             (", geometric term" if args.geometric_stiffness else "") + \
             f"; {n_out} points cannot hold it; worst certificate gap {np.nanmax(rng.gap):.1g}"
-    fig = plot_map(ws, values, label=label, title=title, ellipses=rng if args.ellipses else None)
+    ellipses = rng if args.ellipses else None
+    if control and args.ellipses:  # the ellipses of the ln det extremes, as on every map
+        ellipses = stiffness_range(ws.config, space=args.preload_space, load=load, geometric=args.geometric_stiffness)
+    fig = plot_map(ws, values, label=label, title=title, ellipses=ellipses)
     save_figure(fig, args.output, dpi=args.dpi)
     print(f"wrote {args.output}", file=sys.stderr)
     if args.data:
@@ -105,15 +116,18 @@ def _picture_parser(sub, name: str, **texts):
 
 def register(sub):
     """Add the ``map`` and ``draw`` sub-commands to an argparse sub-parsers object."""
-    from .._constants import MAP_QUANTITIES as QUANTITIES  # names only: --help imports neither NumPy nor Matplotlib
+    from .._constants import CONTROL_MAP_QUANTITIES, MAP_QUANTITIES  # names only: --help imports no NumPy
+    QUANTITIES = MAP_QUANTITIES + CONTROL_MAP_QUANTITIES
 
     p = _picture_parser(sub, "map", help="heat map of a stiffness quantity over the workspace (PNG, SVG or PDF)",
                         description="Heat map of a quantity over the workspace of one kinematic solution, with "
                         "the bases, the base circle and the workspace outline; optionally the min and max "
                         "stiffness ellipses on a coarse sub-grid, and the numbers behind the picture.")
     p.add_argument("--quantity", choices=QUANTITIES, default="sv",
-                   help="minimised or maximised ln det K_x, the stiffness variation sv (default), or the "
-                   "condition index")
+                   help="minimised or maximised ln det K_x, the stiffness variation sv (default), the "
+                   "condition index, or the span over the preload (max - min, certified) of k_d along --direction "
+                   "(kdir-range), of an eigenvalue of K_x or of the anisotropy lambda_max / lambda_min")
+    add_direction_arg(p, "for --quantity kdir-range: the direction of k_d = d^T K_x d")
     grid = p.add_mutually_exclusive_group()
     grid.add_argument("--resolution", type=int, metavar="N",
                       help="use the paper's grid of Table 1 instead, N points per axis over +-(e+r+l) (SPEC "

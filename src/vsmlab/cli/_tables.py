@@ -13,9 +13,10 @@ import sys
 from .._constants import DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
-from ._options import (DEFAULT_GEOMETRY_TEXT, add_computation_args, add_design_args, add_load_args,
-                       add_preload_space_arg, add_solution_arg, emit, load_from_args, mechanism_from_args,
-                       parse_geometry, parse_pair, solution_from_args, warn_if_slow)
+from ._options import (DEFAULT_GEOMETRY_TEXT, add_computation_args, add_design_args, add_direction_arg,
+                       add_load_args, add_preload_space_arg, add_solution_arg, direction_from_args, emit,
+                       load_from_args, mechanism_from_args, parse_geometry, parse_pair, solution_from_args,
+                       warn_if_slow)
 from ._progress import TqdmProgress
 
 __all__ = ["register", "format_table", "format_designs"]
@@ -208,6 +209,7 @@ def _cmd_point(args):
     sol = solution_from_args(args, mech)
     x = parse_pair(args.at, "--at")
     load = parse_pair(args.load, "--load") if args.load else None
+    direction = direction_from_args(args)
     cfg = configure(mech, [x], sol, strict=True)
     res = stiffness_range(cfg, load=load, space=args.preload_space, geometric=args.geometric_stiffness,
                           progress=TqdmProgress())
@@ -219,6 +221,13 @@ def _cmd_point(args):
             f"|gamma| <= gamma_max: no preload keeps every joint torque within its capacity ({caps}); "
             "reduce the load or choose another pose")
     data = _point_data(mech, sol, x, cfg, res)
+    if direction is not None:  # the range of k_d = d^T K_x d over the preload (issue 12)
+        from ..analysis import directional_range
+        kd = directional_range(cfg, "kdir", direction=direction, load=load, space=args.preload_space,
+                               geometric=args.geometric_stiffness)
+        data["kdir"] = {"direction_deg": direction, "min": float(kd.minimum.value[0]),
+                        "max": float(kd.maximum.value[0]), "min_bound": float(kd.minimum.bound[0]),
+                        "max_bound": float(kd.maximum.bound[0]), "certified": bool(kd.certified[0])}
     coords, labels = data["actuated"], data["springs"]
     # K_x not positive definite (possible with the geometric term): ln det K_x = -inf and sv = inf, said
     # plainly in one line, and null in JSON (which has no infinities) -- never a silent NaN.
@@ -254,6 +263,10 @@ def _cmd_point(args):
                f"{data['min']['gap']:.2g} below" + ("" if data["certified"] else
                                                     " (NOT certified to the tolerance: the search hit its budget)"))
     out.append(f"sv = {sv_text}")
+    if "kdir" in data:
+        kd = data["kdir"]
+        out.append(f"k_d along {kd['direction_deg']:g} deg: min {kd['min']:.6g}, max {kd['max']:.6g} (certified "
+                   f"bounds {kd['min_bound']:.6g}, {kd['max_bound']:.6g})")
     emit("\n".join(out) + "\n", None)
     return 0
 
@@ -294,6 +307,8 @@ def register(sub) -> None:
     p.add_argument("--at", metavar="X,Y", required=True, help="end-effector position")
     add_load_args(p)
     add_preload_space_arg(p)
+    add_direction_arg(p, "also the min and max over the preload of k_d = d^T K_x d along this direction "
+                      "(JSON: \"kdir\")")
     p.add_argument("--format", choices=("text", "json"), default="text",
                    help="text (default; 6 significant digits) or json (every digit)")
     p.set_defaults(func=_cmd_point)

@@ -70,8 +70,17 @@ def map_data_format(path) -> str:
 
 
 def _stiffness_columns(ws, rng) -> dict:
-    """The arrays of :data:`STIFFNESS_COLUMNS`, each of shape (M,), from a stiffness range at ``ws.points``."""
+    """The arrays of :data:`STIFFNESS_COLUMNS`, each of shape (M,), from a stiffness range at ``ws.points``
+    (from a directional range: the minimum, the maximum, their certificates' bounds, and the condition index)."""
     m = ws.n_points
+    if hasattr(rng, "quantity"):  # a DirectionalRange (a control quantity, issue 12)
+        if np.shape(rng.x) != (m, 2) or not np.array_equal(rng.x, ws.points):
+            raise InputError(f"the directional range ({len(rng.x)} poses) is not that of the {m} points of the "
+                             "workspace; pass the range that map_quantity returned")
+        q = rng.quantity.replace("-", "_")
+        cols = {f"{q}_min": rng.minimum.value, f"{q}_max": rng.maximum.value, f"{q}_min_bound": rng.minimum.bound,
+                f"{q}_max_bound": rng.maximum.bound, "certified": rng.certified, "condition": ws.config.condition}
+        return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
     lo, hi = rng.minimum, rng.maximum
     if (np.shape(lo.lndet) != (m,) or np.shape(rng.x) != (m, 2) or not np.array_equal(rng.x, ws.points)
             or tuple(rng.solution) != tuple(ws.solution)):
