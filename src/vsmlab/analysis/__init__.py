@@ -16,7 +16,7 @@ from ._paper import (Conclusion, Difference, DifferenceSummary, NetForce, paper_
 __all__ += ['Conclusion', 'Difference', 'DifferenceSummary', 'NetForce', 'paper_table1', 'compare_tables', 'summarise_differences', 'check_conclusions', 'paper_preload_net_force', 'via_count', 'via_variation', 'DIFF_THRESHOLD', 'PAPER_SOURCE', 'OURS_CONSISTENT', 'OURS_PAPER', 'PAPER_PROVENANCE', 'VIA_DESIGNS', 'VIA_SPREAD_TOL', 'VIA_LAW_TOL', 'TWICE_TOL', 'SAME_AREA_RTOL']
 from ._workspace import (FIGURE_CELLS, fitted_grid, workspace_fitted, check_cells)
 __all__ += ['FIGURE_CELLS', 'fitted_grid', 'workspace_fitted', 'check_cells']
-from ._directional import (DIRECTIONAL_QUANTITIES, DirectionalExtreme, DirectionalRange, PrincipalStiffness, principal_stiffness, directional_stiffness, directional_range, unit_direction, check_direction)
+from ._directional import (DIRECTIONAL_QUANTITIES, DirectionalExtreme, DirectionalRange, PrincipalStiffness, principal_stiffness, directional_stiffness, directional_range, unit_direction, check_direction, StiffnessEnvelope, stiffness_envelope, support_curve)
 from ._spring_space import (SpringSpace, spring_space)
-from ._control import (PreloadResult, preload_for, parse_target, REACH_RTOL, TARGET_KINDS)
-__all__ += ['DIRECTIONAL_QUANTITIES', 'DirectionalExtreme', 'DirectionalRange', 'PrincipalStiffness', 'principal_stiffness', 'directional_stiffness', 'directional_range', 'unit_direction', 'check_direction', 'SpringSpace', 'spring_space', 'PreloadResult', 'preload_for', 'parse_target', 'REACH_RTOL', 'TARGET_KINDS']
+from ._control import (PreloadResult, preload_for, PathResult, preload_path, JUMP_THRESHOLD, parse_target, REACH_RTOL, TARGET_KINDS)
+__all__ += ['DIRECTIONAL_QUANTITIES', 'DirectionalExtreme', 'DirectionalRange', 'PrincipalStiffness', 'principal_stiffness', 'directional_stiffness', 'directional_range', 'unit_direction', 'check_direction', 'StiffnessEnvelope', 'stiffness_envelope', 'support_curve', 'SpringSpace', 'spring_space', 'PreloadResult', 'preload_for', 'PathResult', 'preload_path', 'JUMP_THRESHOLD', 'parse_target', 'REACH_RTOL', 'TARGET_KINDS']

@@ -35,7 +35,7 @@ from ._kinematics import Configuration
 from ._optimisation import stiffness_range
 from ._spring_space import SpringSpace, feasibility_step, grid_points, initial_box, spring_space, spring_state
 
-__all__ = ["PreloadResult", "preload_for", "parse_target", "REACH_RTOL", "ENERGY_RTOL", "TARGET_KINDS"]
+__all__ = ["PreloadResult", "preload_for", "PathResult", "preload_path", "JUMP_THRESHOLD", "parse_target", "REACH_RTOL", "ENERGY_RTOL", "TARGET_KINDS"]
 
 #: A target counts as reachable when the achieved error is at most this (relative to the target's scale:
 #: ``max(1, |V|)`` for a scalar, 1 for the log-Euclidean distance, which is already relative).
@@ -393,7 +393,7 @@ def _least_energy(ss, pose, z, res, tol, iterations=_ENERGY_ITERATIONS):
 # the public entry point
 # --------------------------------------------------------------------------------------------------
 def preload_for(config: Configuration, *, target, load=None, space: str = "consistent", geometric: bool = False,
-                start=None) -> PreloadResult:
+                start=None, local: bool = False) -> PreloadResult:
     r"""The preload (and VIA co-contractions) that give a target stiffness at every pose (SPEC section 11).
 
     Parameters
@@ -410,6 +410,9 @@ def preload_for(config: Configuration, *, target, load=None, space: str = "consi
         Include the geometric term.
     start : array-like, shape (N, m), optional
         A control vector per pose to start from as well (a path's previous row); NaN rows are ignored.
+    local : bool, optional
+        With ``start``: search from it alone (a continuation: the nearest solution of the branch it is on),
+        without the grid of starts and the certified range of a scalar target.
 
     Returns
     -------
@@ -444,7 +447,9 @@ def preload_for(config: Configuration, *, target, load=None, space: str = "consi
     n, m = ss.n_poses, ss.m
     vals = {k: v[valid] for k, v in values.items()}
     extra_pose, extra_z = np.zeros(0, dtype=np.intp), np.zeros((0, m))
-    if kind != "K" and n and m:
+    if local and start is None:
+        raise InputError("local=True needs a start (the control vector to continue from)")
+    if kind != "K" and n and m and not local:
         # a scalar target: its reachable values form the certified range [min, max]; outside it the nearest is
         # the nearer extreme, which joins the starts
         key = "lndet" if kind == "lndet" else "kdir"
@@ -455,7 +460,7 @@ def preload_for(config: Configuration, *, target, load=None, space: str = "consi
         extra_pose = np.concatenate([np.arange(n), np.arange(n)])
         extra_z = np.concatenate([zlo, zhi])
     res = _Residual(kind, vals)
-    pose, z = grid_points(ss, _GRID.get(m, 5))
+    pose, z = grid_points(ss, _GRID.get(m, 5)) if not local else (np.zeros(0, dtype=np.intp), np.zeros((0, m)))
     if start is not None and m:
         s = np.asarray(start, dtype=float).reshape(N, m)[valid]
         extra_pose = np.concatenate([extra_pose, np.arange(n)])
@@ -573,3 +578,96 @@ def _result_fields(ss: SpringSpace, sub, pick, pose, z, st, held):
     lndet = np.where(has, lndet, np.nan)
     return {"K": K, "lndet": lndet, "preload": zz[:, :d], "cocontraction": zz[:, d:], "torque": torque,
             "deflection": g, "motor": motor, "spring_energy": np.where(has, st.energy[sel], np.nan)}
+
+
+# --------------------------------------------------------------------------------------------------
+# along a path
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PathResult:
+    """The preload along a path: one :class:`PreloadResult` row per path point, and the continuity report.
+
+    Attributes
+    ----------
+    result : PreloadResult
+        At the R path points.
+    jump : ndarray, shape (R,)
+        The largest change of a spring deflection from the previous row (rad; 0 for the first row, NaN next
+        to a row outside the workspace).  Deflections, not motor positions: the motors also follow the joint
+        angles, which the path itself moves; a change of branch shows in the springs.
+    jumped : ndarray of bool, shape (R,)
+        ``jump`` above the threshold: the solution left its branch here (reported, never hidden).
+    threshold : float
+    """
+
+    result: PreloadResult
+    jump: np.ndarray
+    jumped: np.ndarray
+    threshold: float
+
+
+#: Default jump threshold of a path: the largest spring deflection change (rad) between rows that still counts
+#: as continuous.
+JUMP_THRESHOLD = 0.2
+
+
+def preload_path(config: Configuration, *, target, load=None, space: str = "consistent", geometric: bool = False,
+                 threshold: float = JUMP_THRESHOLD) -> PathResult:
+    """:func:`preload_for` along a path, continuously: every row starts from the previous one.
+
+    All rows are first solved at once (:func:`preload_for`); then, row by row, the solution is continued
+    from the previous row's (``local=True``), and the continuation is kept wherever it is as good (its error
+    within :data:`REACH_RTOL` of the global one): a row leaves the branch of its predecessor only when that
+    branch cannot reach its target as well.  A deflection change above ``threshold`` is reported in ``jumped``.
+
+    Parameters
+    ----------
+    config : Configuration
+        The path's poses, in order (rows outside the workspace get NaN and break the continuation).
+    target : dict
+        As :func:`preload_for`, one value per row.
+    load, space, geometric
+        As :func:`preload_for`.
+    threshold : float, optional
+        Spring deflection change (rad) between rows that counts as a jump (default :data:`JUMP_THRESHOLD`).
+
+    Returns
+    -------
+    PathResult
+
+    Raises
+    ------
+    InputError
+        As :func:`preload_for`, and for a threshold that is not a positive number.
+    """
+    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or not threshold > 0:
+        raise InputError(f"jump threshold {threshold!r} must be a positive number of radians")
+    kind, values, given = parse_target(target, config.n_poses)
+    res = preload_for(config, target=target, load=load, space=space, geometric=geometric)
+    R = config.n_poses
+    rows = {name: np.array(getattr(res, name)) for name in ("reachable", "K", "lndet", "error", "preload", "torque",
+                                                           "deflection", "motor", "spring_energy", "cocontraction")}
+    for i in range(1, R):
+        if not (res.valid[i] and res.valid[i - 1]):
+            continue
+        # the previous row's spring torques in this row's coordinates (the preload basis is per pose: its
+        # orientation may change between poses, the torques do not)
+        cfg_i = config.subset([i])
+        ss = spring_space(cfg_i, space=space, load=load, geometric=geometric)
+        t_prev = np.array([law.torque(g) for law, g in zip(ss.laws, rows["deflection"][i - 1])])
+        prev = np.linalg.lstsq(ss.basis[0], t_prev - ss.offset[0], rcond=None)[0][None]
+        t_i = {k: np.asarray(v, dtype=float).reshape(-1)[i if np.size(v) > 1 else 0] for k, v in given.items()}
+        loc = preload_for(cfg_i, target=t_i, load=load, space=space, geometric=geometric, start=prev,
+                          local=True)
+        scale = 1.0 if kind == "K" else max(1.0, abs(float(t_i["lndet" if kind == "lndet" else "kdir"])))
+        if loc.valid[0] and loc.error[0] <= rows["error"][i] + REACH_RTOL * scale:
+            for name in rows:
+                rows[name][i] = getattr(loc, name)[0]
+    jump = np.zeros(R)
+    if R > 1:
+        jump[1:] = np.max(np.abs(np.diff(rows["deflection"], axis=0)), axis=1)
+    jumped = np.where(np.isnan(jump), False, jump > threshold)
+    out = PreloadResult(res.design, res.solution, res.x, res.load, res.target, rows["reachable"], rows["K"],
+                        rows["lndet"], rows["error"], rows["preload"], rows["torque"], rows["deflection"], rows["motor"],
+                        rows["spring_energy"], rows["cocontraction"], res.valid)
+    return PathResult(out, jump, jumped, float(threshold))

@@ -48,7 +48,7 @@ from ._spring_space import SpringSpace, grid_points, initial_box, spring_space, 
 
 __all__ = ["DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
            "principal_stiffness", "directional_stiffness", "directional_range", "unit_direction",
-           "check_direction", "DEFAULT_RTOL"]
+           "check_direction", "DEFAULT_RTOL", "StiffnessEnvelope", "stiffness_envelope", "support_curve"]
 
 #: The objectives of :func:`directional_range`.
 DIRECTIONAL_QUANTITIES = ("kdir", "lambda-min", "lambda-max", "anisotropy")
@@ -627,3 +627,110 @@ def _expand(valid, sub):
     out = np.zeros(valid.shape, dtype=bool)
     out[valid] = sub
     return out
+
+
+# --------------------------------------------------------------------------------------------------
+# the reachable set at a pose
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class StiffnessEnvelope:
+    """For every direction the certified min and max of ``k_d`` over the preload, and sample ellipses.
+
+    ``k_d = d^T K d`` is the square of the support function of the stiffness ellipse of ``K`` (semi-axes
+    ``sqrt(lambda)`` along the eigenvectors), so ``sqrt(max k_d)`` is the support function of the convex hull
+    of every reachable ellipse, and every reachable ellipse contains the convex set
+    ``{y : y . d <= sqrt(min k_d) for all d}`` (:func:`support_curve` draws both).
+
+    Attributes
+    ----------
+    x : ndarray, shape (N, 2)
+    direction_deg : ndarray, shape (D,)
+        Directions in ``[0, 180)`` (``k_d`` has period 180 degrees).
+    kdir_min, kdir_max : ndarray, shape (N, D)
+    bound_min, bound_max : ndarray, shape (N, D)
+        Their certificates.
+    certified : ndarray of bool, shape (N, D)
+    samples : ndarray, shape (N, S, 2, 2)
+        Reachable ``K_x`` at feasible points of a grid over the preload (NaN where a pose has fewer).
+    """
+
+    x: np.ndarray
+    direction_deg: np.ndarray
+    kdir_min: np.ndarray
+    kdir_max: np.ndarray
+    bound_min: np.ndarray
+    bound_max: np.ndarray
+    certified: np.ndarray
+    samples: np.ndarray
+
+
+def stiffness_envelope(config: Configuration, *, directions: int = 180, samples: int = 5, load=None,
+                       space: str = "consistent", geometric: bool = False, tol: float = DEFAULT_RTOL):
+    """The envelope of the reachable stiffness ellipses at every pose of a configuration.
+
+    Parameters
+    ----------
+    config : Configuration
+    directions : int, optional
+        Directions in ``[0, 180)`` (default 180, one per degree).
+    samples : int, optional
+        Grid points per control coordinate of the sample ellipses (default 5).
+    load, space, geometric, tol
+        As :func:`directional_range`.
+
+    Returns
+    -------
+    StiffnessEnvelope
+
+    Raises
+    ------
+    OptionError
+        For ``directions`` or ``samples`` below 2.
+    """
+    for name, v in (("directions", directions), ("samples", samples)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 2:
+            raise OptionError(f"{name}={v!r} must be an integer >= 2")
+    N = config.n_poses
+    ang = np.arange(directions) * (180.0 / directions)
+    rows = np.repeat(np.arange(N), directions)
+    rng = directional_range(config.subset(rows), "kdir", direction=np.tile(ang, N), load=load, space=space,
+                            geometric=geometric, tol=tol)
+    shape = (N, directions)
+    ss = spring_space(config.subset(config.valid), space=space, load=load, geometric=geometric)
+    gp, gz = grid_points(ss, samples)
+    Ks = spring_state(ss, gp, gz, energy=False).K if gp.size else np.zeros((0, 2, 2))
+    count = np.bincount(gp, minlength=ss.n_poses)
+    S = int(count.max(initial=0))
+    out = np.full((N, max(S, 1), 2, 2), np.nan)
+    where = np.flatnonzero(config.valid)
+    slot = np.arange(gp.size) - np.searchsorted(gp, gp)
+    out[where[gp], slot] = Ks
+    return StiffnessEnvelope(config.x, ang, rng.minimum.value.reshape(shape), rng.maximum.value.reshape(shape),
+                             rng.minimum.bound.reshape(shape), rng.maximum.bound.reshape(shape),
+                             rng.certified.reshape(shape), out)
+
+
+def support_curve(direction_deg, kdir, points: int = 720):
+    """The boundary of ``{y : y . d(a) <= sqrt(k_d(a)) for every sampled a}``, a closed convex curve.
+
+    Parameters
+    ----------
+    direction_deg : array-like, shape (D,)
+        Directions in ``[0, 180)``; ``k_d`` is extended by its period of 180 degrees.
+    kdir : array-like, shape (D,)
+        ``k_d >= 0`` along them.
+    points : int, optional
+        Points of the curve (polar angles), default 720.
+
+    Returns
+    -------
+    ndarray, shape (points + 1, 2)
+        Closed (the last point is the first).
+    """
+    a = np.radians(np.concatenate([np.asarray(direction_deg, float), np.asarray(direction_deg, float) + 180.0]))
+    h = np.sqrt(np.maximum(np.concatenate([kdir, kdir]), 0.0))
+    phi = np.linspace(0.0, 2.0 * np.pi, points + 1)
+    c = np.cos(phi[:, None] - a[None, :])
+    with np.errstate(divide="ignore"):
+        rho = np.min(np.where(c > 1e-9, h[None, :] / np.where(c > 1e-9, c, 1.0), np.inf), axis=1)
+    return np.stack([rho * np.cos(phi), rho * np.sin(phi)], axis=-1)

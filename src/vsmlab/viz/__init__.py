@@ -20,6 +20,7 @@ base-circle diameter.
 from ..analysis import MAP_QUANTITIES as QUANTITIES
 from ..analysis import QUANTITY_LABELS, map_quantity, well_conditioned_pose
 from ._explorer_figure import figure_bytes, pose_figure
+from ._control import path_figure, reach_figure
 from ._figure import FIGURE_FORMATS, figure_format, save_figure
 from ._maps import map_figure, map_title, plot_map
 from ._paper_figures import figure4
@@ -30,5 +31,5 @@ from ._sv_maps import sv_maps_figure
 __all__ = [
     "QUANTITIES", "QUANTITY_LABELS", "FIGURE_FORMATS", "plot_map", "map_quantity", "map_figure", "figure4",
     "draw_mechanism", "well_conditioned_pose", "design_overview", "base_geometry_figure", "save_figure",
-    "figure_format", "map_title", "plot_sweep", "sv_maps_figure", "pose_figure", "figure_bytes",
+    "figure_format", "map_title", "plot_sweep", "sv_maps_figure", "reach_figure", "path_figure", "pose_figure", "figure_bytes",
 ]
