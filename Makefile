@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 OUT ?= out
 
-.PHONY: test reproduce bench clean install
+.PHONY: test reproduce bench verify clean install
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,11 @@ reproduce: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/run.py
+
+# The certified optimiser against brute force on 10^4 random feasible poses per case (issue 11); make test runs
+# the same tests on 1000 poses per case.  About 15 min on 2 cores.
+verify: $(STAMP)
+	VSMLAB_BULK_POSES=10000 $(PY) -m pytest -q -s tests/analysis/test_certified_bulk.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache build dist src/*.egg-info

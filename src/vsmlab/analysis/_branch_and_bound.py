@@ -284,7 +284,84 @@ class _Problem:
         with np.errstate(invalid="ignore"):
             f_hi = np.where(usable, np.minimum(f_hi, f_c_hi + spread), f_hi)
             f_lo = np.where(usable, np.maximum(f_lo, f_c_lo - spread), f_lo)
-        return keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi
+        # monotonicity tests: an extreme at a point where no torque bound is active has a zero gradient; where
+        # exactly the bound of joint j is active, a gradient along N_j (zero tangential part).  A box whose
+        # gradient enclosure excludes that everywhere holds no extreme (each point of the closed box has at
+        # most the box's active bounds active)
+        # (B, p): the bound of joint j may be active; the slack covers the round-off of a contracted corner,
+        # which lies on a bound up to a few ulps
+        slack = caps * (1.0 - 1e-9)
+        touches = (tc - tr <= -slack) | (tc + tr >= slack)
+        n_active = np.sum(touches, axis=-1)
+        excludes_zero = np.any((g_lo > 0) | (g_hi < 0), axis=-1)
+        one = n_active == 1
+        tangential = np.zeros(shape[0], dtype=bool)
+        if np.any(one):
+            j = np.argmax(touches[one], axis=-1)
+            n = basis[one][np.arange(j.size), j]  # (b, d): the gradient of tau_j in u
+            proj = np.eye(self.d) - n[:, :, None] * n[:, None, :] / np.sum(n * n, axis=-1)[:, None, None]
+            t_lo, t_hi = _signed_sum(g_lo[one][:, None, :], g_hi[one][:, None, :], proj)  # (b, d)
+            tangential[one] = np.any((t_lo > 0) | (t_hi < 0), axis=-1)
+            f_lo, f_hi = self._face_bounds(pose, one, j, n, t_lo, t_hi, g_lo, g_hi, c, lo, hi, tc, tr,
+                                           usable, f_lo, f_hi)
+        monotone = usable & (((n_active == 0) & excludes_zero) | tangential)
+        return keep & ~monotone, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi)
+
+    def _face_bounds(self, pose, one, j, n, t_lo, t_hi, g_lo, g_hi, c, lo, hi, tc, tr, usable, f_lo, f_hi):
+        """Centred bounds about a point of the active face, for boxes where only joint j's bound may be active.
+
+        With ``c'`` feasible in the box (the centre, or its projection onto the face ``tau_j = +-cap_j``) and
+        ``w = u - c'``, ``f(u) - f(c') = g . w`` with ``g`` in the box's gradient enclosure, and
+        ``g . w = (P g) . w + (g . n)(n . w) / |n|^2`` (``P`` the projection orthogonal to ``n = N_j``).  On
+        the feasible side ``n . w`` is bounded by the face, so near an extreme on the face (``g`` along
+        ``n``) the bound shrinks with the square of the box, where the plain centred form shrinks linearly.
+        """
+        caps = self.caps
+        rows = np.arange(j.size)
+        sub = np.flatnonzero(one)
+        cap = caps[j]
+        tcj, trj = tc[sub, j], tr[sub, j]
+        side = np.where(tcj + trj >= cap, 1.0, -1.0)  # the face this box may touch
+        nn = np.sum(n * n, axis=-1)
+        cs = c[sub]
+        over = side * tcj - cap  # > 0: the centre is beyond the face
+        cp = np.where((over > 0)[:, None], cs - (side * over / nn)[:, None] * n, cs)
+        inside = np.all((cp >= lo[sub]) & (cp <= hi[sub]), axis=-1) & usable[sub]
+        if not np.any(inside):
+            return f_lo, f_hi
+        sub, rows, cp, side, n, nn, j = sub[inside], rows[inside], cp[inside], side[inside], n[inside], nn[inside], j[inside]
+        t_lo, t_hi = t_lo[inside], t_hi[inside]
+        tau_cp = self.torques(pose[sub], cp)
+        tau_cp = np.clip(tau_cp, -caps, caps)
+        shape = tau_cp.shape
+
+        def per_table(t, cols):
+            k = t.point(tau_cp[..., cols])[0]
+            return k, t.value_error(tau_cp[..., cols])
+
+        k, kerr = _stiffness(self.groups, shape, per_table)
+        fcp_lo = self._lndet(pose[sub], np.maximum(k - kerr, 0.0), cp)[0]
+        fcp_hi = self._lndet(pose[sub], k + kerr, cp)[0]
+        # n . w / |n| ranges: side * (n . w) in [min over box of side tau_j - side tau_j(c'), cap - side tau_j(c')]
+        tj_cp = np.einsum("bd,bd->b", n, cp) + self.tau0[pose[sub], j]
+        s_lo = (np.where(side > 0, tc[sub, j] - tr[sub, j], -(tc[sub, j] + tr[sub, j])) - side * tj_cp)
+        s_hi = np.maximum(cap[inside] - side * tj_cp, 0.0)
+        # side * (g . n) over the box
+        gn_lo, gn_hi = _signed_sum(g_lo[sub], g_hi[sub], n)
+        gn_lo, gn_hi = np.where(side > 0, gn_lo, -gn_hi), np.where(side > 0, gn_hi, -gn_lo)
+        normal_lo, normal_hi = interval_product(gn_lo, gn_hi, s_lo / nn, s_hi / nn)
+        # (P g) . w with |w_a| <= max(c'_a - lo_a, hi_a - c'_a)
+        wmax = np.maximum(cp - lo[sub], hi[sub] - cp)
+        tang = np.sum(np.maximum(np.abs(t_lo), np.abs(t_hi)) * wmax, axis=-1)
+        ok = np.isfinite(fcp_lo) & np.isfinite(fcp_hi)
+        with np.errstate(invalid="ignore"):
+            hi_new = np.where(ok, fcp_hi + tang + normal_hi, np.inf)
+            lo_new = np.where(ok, fcp_lo - tang + normal_lo, -np.inf)
+        f_hi = f_hi.copy()
+        f_lo = f_lo.copy()
+        f_hi[sub] = np.minimum(f_hi[sub], hi_new)
+        f_lo[sub] = np.maximum(f_lo[sub], lo_new)
+        return f_lo, f_hi
 
     def contract(self, pose, lo, hi):
         """Shrink boxes towards their feasible part: each torque bound ``|tau_j| <= cap_j`` limits each
@@ -385,7 +462,7 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         if pose.size == 0:
             break
         evaluated += pose.size
-        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi = prob.boxes(pose, lo, hi)
+        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc = prob.boxes(pose, lo, hi)
         # candidates: feasible centres
         fc_ok = feas_c & keep
         found_any = np.zeros(N, dtype=bool)
@@ -419,6 +496,16 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         small = alive & (opt <= best[pose] + tol)
         np.maximum.at(settled, pose[small], opt[small])
         alive &= ~small
+        # a box whose bound is already within tol of its centre's own enclosure, where that enclosure (the
+        # tables' error) is wider than tol, cannot be refined into a certificate: it stops here, and its bound
+        # stays in the pose's gap (which then exceeds the tolerance: not certified)
+        with np.errstate(invalid="ignore"):
+            point_hi = f_c_enc[1] if sign > 0 else -f_c_enc[0]
+            stuck = alive & (f_c_enc[1] - f_c_enc[0] > tol) & (opt <= point_hi + tol)
+        if np.any(stuck):
+            np.maximum.at(frozen, pose[stuck], opt[stuck])
+            is_frozen[pose[stuck]] = True
+            alive &= ~stuck
         if level == levels or not np.any(alive):
             pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
             break
