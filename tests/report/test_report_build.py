@@ -40,7 +40,7 @@ def test_result_lists_the_files(result):
     assert result.markdown.name == "report.md" and result.markdown.is_file()
     assert result.html.name == "report.html" and result.html.is_file()
     assert {p.name for p in result.figures} == {"figure4.png", "design_overview.png", "base_geometry.png",
-                                               f"sv_maps_{SV_MAP_GEOMETRY}.png"}
+                                               f"sv_maps_{SV_MAP_GEOMETRY}.png", f"sv_maps_{SV_MAP_GEOMETRY}_load.png"}
     for p in result.figures:
         assert p.parent == result.out_dir
         with Image.open(p) as im:
@@ -60,7 +60,8 @@ def test_files_are_readable_like_normal_files(result):
 
 def test_timings_cover_every_step(result):
     names = [name for name, _ in result.timings]
-    assert sum(name.startswith("Table 1") for name in names) == 4
+    assert sum(name.startswith("Table 1,") for name in names) == 4
+    assert sum(name.startswith("Table 1 under load") for name in names) == 6  # 3 loads (with none) x 2
     for word in ("net force", "Figure 4", "design overview", "sv maps", "write report"):
         assert any(word in name for name in names), word
     seconds = np.array([t for _, t in result.timings])
@@ -112,8 +113,8 @@ def test_a_monkeypatched_table_flips_the_report(result, tmp_path, monkeypatch):
         return _table_with(real(designs, **kw), "2R^2RR", wssm=lambda s, w: 0.5)
 
     monkeypatch.setattr(_build, "stiffness_table", lowered)
-    monkeypatch.setattr(_build, "_draw_figures", lambda out, n, cells, clock: [])
-    flipped = write_report(tmp_path, resolution=RES)
+    monkeypatch.setattr(_build, "_draw_figures", lambda out, n, cells, clock, loaded=None: [])
+    flipped = write_report(tmp_path, resolution=RES, loads=())
     for source in (OURS_CONSISTENT, OURS_PAPER):
         for g in PAPER_GEOMETRIES:
             was = {c.key: c.holds for c in result.conclusions if c.source == source and c.geometry == g}
@@ -198,6 +199,7 @@ def test_cli_reproduce_writes_the_report(tmp_path, capsys):
 @pytest.mark.parametrize("args, words", [
     (["--resolution", "1"], "resolution"),
     (["--resolution", "x"], "invalid int"),
+    (["--loaded-resolution", "1"], "resolution"),
     (["--output", "FILE"], "not a folder"),
 ])
 def test_cli_reproduce_bad_input_is_one_line(tmp_path, run_cli, args, words):
@@ -211,3 +213,43 @@ def test_cli_reproduce_bad_input_is_one_line(tmp_path, run_cli, args, words):
     assert "Traceback" not in err
     assert (tmp_path / "FILE").read_text() == "keep me"
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+# --------------------------------------------------------------------------------------------------
+# Table 1 under a load (issue 11)
+# --------------------------------------------------------------------------------------------------
+def test_the_loaded_tables_cover_both_geometries_and_every_load(result):
+    from vsmlab.report import REPORT_LOADS
+    loaded = result.loaded
+    assert loaded.resolution == RES  # the smaller of --resolution and the loaded default
+    assert loaded.loads == ((0.0, 0.0),) + REPORT_LOADS
+    for f in loaded.loads:
+        for g in ("A", "B"):
+            tab = loaded.tables[f][g]
+            assert tab.load == f and tab.preload_space == "consistent"
+            assert len(tab.rows) == 40
+    # without a load the recomputed row equals the consistent Table 1 at the same resolution
+    unloaded = vsmlab.stiffness_table(r=0.5, l=0.25, e=0.5, resolution=RES)
+    for a, b in zip(unloaded.rows, loaded.tables[(0.0, 0.0)]["A"].rows):
+        assert a.wssm == pytest.approx(b.wssm, abs=1e-12)
+    # a load changes the VIA designs' sv (their SEA-free preload cannot absorb it)
+    assert loaded.tables[(0.0, -5.0)]["A"].cell("R^2RR+R^RR", (1, 1)).wssm != pytest.approx(
+        loaded.tables[(0.0, 0.0)]["A"].cell("R^2RR+R^RR", (1, 1)).wssm, abs=1e-3)
+
+
+def test_the_report_has_the_loaded_section_with_its_columns(result):
+    md = result.markdown.read_text()
+    html = result.html.read_text()
+    assert "## Table 1 under a load" in md and "Table 1 under a load" in html
+    for g in ("A", "B"):
+        assert f"### Under a load, geometry {g}" in md
+    section = md.split("## Table 1 under a load")[1].split("\n## ")[0]
+    assert "| (0, -5) |" in section and "| (5, 0) |" in section and "| none |" in section
+    assert "infeasible" in html and "gap" in html
+    assert f"sv_maps_{SV_MAP_GEOMETRY}_load.png" in md
+
+
+def test_no_loads_means_no_loaded_section(tmp_path):
+    res = write_report(tmp_path, resolution=11, figure_cells=20, loads=())
+    assert res.loaded is None
+    assert "Table 1 under a load" not in res.markdown.read_text()

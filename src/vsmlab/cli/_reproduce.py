@@ -16,11 +16,13 @@ __all__ = ["register"]
 def _cmd_reproduce(args):
     from ..analysis import check_resolution
     from ..report import prepare_output_dir, write_report
+    from ..report import LOADED_RESOLUTION
     n = check_resolution(args.resolution)
+    n_loaded = check_resolution(min(n, LOADED_RESOLUTION) if args.loaded_resolution is None else args.loaded_resolution)
     prepare_output_dir(args.output)  # a bad folder fails before any work, with one error line
-    print(f"vsmlab reproduce: computing Table 1 (2 geometries x 2 preload spaces, N = {n}) and the figures "
-          f"into {args.output}/ ...", file=sys.stderr)
-    res = write_report(args.output, resolution=n, progress=TqdmProgress())
+    print(f"vsmlab reproduce: computing Table 1 (2 geometries x 2 preload spaces, N = {n}), Table 1 under two "
+          f"loads (N = {n_loaded}) and the figures into {args.output}/ ...", file=sys.stderr)
+    res = write_report(args.output, resolution=n, progress=TqdmProgress(), loaded_resolution=n_loaded)
     for name, seconds in res.timings:
         print(f"  {seconds:7.2f} s  {name}", file=sys.stderr)
     print(f"  {res.total_seconds:7.2f} s  total", file=sys.stderr)
@@ -39,5 +41,8 @@ def register(sub):
                                    "geometry and sv maps, and write report.md, report.html (images embedded) and "
                                    "the PNG figures into the output folder.")
     p.add_argument("--output", metavar="DIR", default="out", help="output folder (default out/, created if missing)")
-    add_resolution_arg(p, what="grid points per axis of every workspace")
+    add_resolution_arg(p, what="grid points per axis of every workspace of the paper's Table 1")
+    p.add_argument("--loaded-resolution", metavar="N", type=int, default=None,
+                   help="grid points per axis of the tables under a load (default 51, or --resolution if smaller: "
+                        "the certified optimiser under a load costs about a millisecond per pose)")
     p.set_defaults(func=_cmd_reproduce)

@@ -22,13 +22,20 @@ from ..analysis import (CONDITION_CUTOFF, DEFAULT_RESOLUTION, FIGURE_CELLS, OURS
 from ..errors import OptionError
 from ..io import atomic_write
 from ..model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, solutions
-from ._document import Figure, build_document
+from ._document import Figure, LoadedTables, build_document
 from ._render import render_html, render_markdown
 
-__all__ = ["ReportResult", "write_report", "prepare_output_dir", "SV_MAP_GEOMETRY"]
+__all__ = ["ReportResult", "write_report", "prepare_output_dir", "SV_MAP_GEOMETRY", "REPORT_LOADS", "LOADED_RESOLUTION"]
 
 #: The geometry of the figure of the ``sv`` maps of the six designs.
 SV_MAP_GEOMETRY = "A"
+#: The loads of the section "Table 1 under a load": a downward payload and a sideways push of the same size.
+REPORT_LOADS = ((0.0, -5.0), (5.0, 0.0))
+#: Grid points per axis of the tables under a load: a coarser grid than Table 1's, because the certified
+#: branch and bound under a load costs about a millisecond per pose (N = 201 would take minutes).
+LOADED_RESOLUTION = 51
+#: Cells across the fitted grids of the sv maps under a load (the loaded maps cost as much per pose).
+LOADED_FIGURE_CELLS = 80
 
 
 @dataclass(frozen=True)
@@ -58,6 +65,8 @@ class ReportResult:
         The paper's, then ours with each preload space.
     net_forces : tuple of NetForce
         Of the ``paper`` preload, one per geometry and design.
+    loaded : LoadedTables or None
+        Table 1 under the loads (None when ``loads`` was empty).
 
     See Also
     --------
@@ -76,6 +85,7 @@ class ReportResult:
     differences: tuple = field(repr=False)
     conclusions: tuple = field(repr=False)
     net_forces: tuple = field(repr=False)
+    loaded: LoadedTables | None = field(default=None, repr=False)
 
 
 class _Clock:
@@ -128,7 +138,8 @@ def prepare_output_dir(out_dir) -> Path:
 
 
 def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progress: bool = False,
-                 figure_cells: int = FIGURE_CELLS) -> ReportResult:
+                 figure_cells: int = FIGURE_CELLS, loads=REPORT_LOADS,
+                 loaded_resolution: int | None = None) -> ReportResult:
     """Compute everything, draw the figures and write ``report.md`` and ``report.html`` into ``out_dir``.
 
     Parameters
@@ -143,6 +154,12 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
     figure_cells : int, optional
         The maps (Figure 4, the sv maps) are drawn on grids fitted to each workspace with this many square
         cells across (default :data:`~vsmlab.analysis.FIGURE_CELLS`, 300); their captions say so.
+    loads : sequence of (float, float), optional
+        The loads of the section "Table 1 under a load" (default :data:`REPORT_LOADS`); empty: no such
+        section.  Each table covers both geometries, consistent preload; a row without a load is added.
+    loaded_resolution : int, optional
+        Grid points per axis of the tables under a load (default the smaller of ``resolution`` and
+        :data:`LOADED_RESOLUTION`, 51).
 
     Returns
     -------
@@ -163,6 +180,8 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
     """
     t_start = time.perf_counter()
     n = check_resolution(resolution)
+    n_loaded = check_resolution(min(n, LOADED_RESOLUTION) if loaded_resolution is None else loaded_resolution)
+    loads = tuple((float(f[0]), float(f[1])) for f in loads)
     map_cells = check_cells(figure_cells)
     out = prepare_output_dir(out_dir)
     clock = _Clock()
@@ -174,6 +193,16 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
             with clock.step(f"Table 1, geometry {g}, {space} preload ({cells} cells)"):
                 tables[space][g] = stiffness_table(DESIGN_IDS, r=r, l=l, e=e, resolution=n, space=space,
                                                    progress=progress)
+    loaded = None
+    if loads:
+        loaded_tables = {}
+        for f in ((0.0, 0.0),) + tuple(f for f in loads if f != (0.0, 0.0)):
+            loaded_tables[f] = {}
+            for g, (r, l, e) in PAPER_GEOMETRIES.items():
+                with clock.step(f"Table 1 under load ({f[0]:g}, {f[1]:g}), geometry {g}, N = {n_loaded}"):
+                    loaded_tables[f][g] = stiffness_table(DESIGN_IDS, r=r, l=l, e=e, resolution=n_loaded,
+                                                          space="consistent", load=f, progress=progress)
+        loaded = LoadedTables(n_loaded, tuple(loaded_tables), loaded_tables, SV_MAP_GEOMETRY)
     with clock.step("conclusions and differences"):
         conclusions = (check_conclusions(paper, source=PAPER_SOURCE)
                        + check_conclusions(tables["consistent"], source=OURS_CONSISTENT)
@@ -182,20 +211,20 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
                        + compare_tables(tables["paper"], paper, source=OURS_PAPER))
     with clock.step("net force of the paper preload (solution all 1s, 12 workspaces)"):
         net = paper_preload_net_force(DESIGN_IDS, resolution=n)
-    figures = tuple(_draw_figures(out, n, map_cells, clock))
+    figures = tuple(_draw_figures(out, n, map_cells, clock, loaded))
     with clock.step("write report.md and report.html"):
         md_path, html_path = out / "report.md", out / "report.html"
         # the timing table inside the files lists every step up to here; the write itself is in the result
         doc = build_document(resolution=n, tables=tables, paper=paper, conclusions=conclusions,
                              differences=differences, net_forces=net, figures=figures, timings=tuple(clock.steps),
-                             total_seconds=time.perf_counter() - t_start)
+                             total_seconds=time.perf_counter() - t_start, loaded=loaded)
         for path, text in ((md_path, render_markdown(doc)), (html_path, render_html(doc))):
             with atomic_write(path) as fh:
                 fh.write(text)
         for path in [md_path, html_path] + [f.path for f in figures]:
             _make_readable(path)
     return ReportResult(out, md_path, html_path, tuple(f.path for f in figures), tuple(clock.steps),
-                        time.perf_counter() - t_start, n, tables, paper, differences, conclusions, net)
+                        time.perf_counter() - t_start, n, tables, paper, differences, conclusions, net, loaded)
 
 
 def _make_readable(path: Path):
@@ -208,7 +237,7 @@ def _make_readable(path: Path):
         pass
 
 
-def _draw_figures(out: Path, n: int, cells: int, clock: _Clock) -> list:
+def _draw_figures(out: Path, n: int, cells: int, clock: _Clock, loaded: LoadedTables | None = None) -> list:
     """Draw and save the figures into ``out``; returns their document nodes, in order."""
     from .. import viz  # Matplotlib is imported only when figures are drawn
 
@@ -245,6 +274,18 @@ def _draw_figures(out: Path, n: int, cells: int, clock: _Clock) -> list:
              f"one colour scale for all six ({vmin:.2f} to {vmax:.2f}); grey: poses the condition filter drops "
              f"(condition index < {CONDITION_CUTOFF:g}), the singular curve of the VIA designs. "
              f"{_grid_caption(cells, n)}")
+    under = [f for f in (loaded.loads if loaded else ()) if f != (0.0, 0.0)]
+    if under:
+        f = under[0]
+        c = min(cells, LOADED_FIGURE_CELLS)
+        with clock.step(f"sv maps under load ({f[0]:g}, {f[1]:g}) (geometry {g}, solution all 1s)"):
+            fig, vmin, vmax = viz.sv_maps_figure(DESIGN_IDS, r=rS, l=lS, e=eS, space="consistent", geometry=g,
+                                                 cells=c, load=f)
+            save(fig, f"sv_maps_{g}_load.png", f"Stiffness variation sv under the load ({f[0]:g}, {f[1]:g})",
+                 f"As the sv maps above, with the end-effector load f = ({f[0]:g}, {f[1]:g}) held by the springs "
+                 f"(certified branch and bound); blank: poses where the springs cannot hold it. One colour scale "
+                 f"for all six ({vmin:.2f} to {vmax:.2f}). Grids fitted to each workspace, {c} cells across "
+                 f"(coarser than the unloaded maps: a loaded pose costs about a millisecond).")
     return figs
 
 

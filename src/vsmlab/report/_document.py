@@ -35,7 +35,8 @@ from ..analysis import (CONDITION_CUTOFF, DIFF_THRESHOLD, OURS_CONSISTENT, OURS_
 from ..model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, paper_spring, solutions
 
 __all__ = ["Span", "Paragraph", "ItemList", "Cell", "Row", "Table", "Definitions", "ConclusionGroup",
-           "Conclusions", "Figure", "Section", "Document", "build_document", "package_versions", "SPAN_STYLES"]
+           "Conclusions", "Figure", "Section", "Document", "LoadedTables", "build_document", "package_versions",
+           "SPAN_STYLES"]
 
 #: Largest differences listed per source.
 _N_LARGEST = 10
@@ -522,6 +523,76 @@ def _table1(n, tables, paper, differences) -> Section:
     return Section("Table 1: wssm, the paper's and ours", (legend,), geometries + (_largest(differences),))
 
 
+@dataclass(frozen=True)
+class LoadedTables:
+    """Table 1 under loads, for the report section "Table 1 under a load" (issue 11; not in the paper).
+
+    Parameters
+    ----------
+    resolution : int
+        Grid points per axis of every workspace.
+    loads : tuple of (float, float)
+        The loads, in order; ``(0, 0)`` first as the reference row.
+    tables : dict
+        ``tables[load][geometry]`` -> StiffnessTable (consistent preload), ``load`` an entry of ``loads``.
+    figure_geometry : str
+        The geometry of the figure of sv maps under the first non-zero load.
+    """
+
+    resolution: int
+    loads: tuple
+    tables: dict
+    figure_geometry: str = "A"
+
+
+def _load_text(f) -> str:
+    return "none" if not np.any(np.asarray(f) != 0) else f"({f[0]:g}, {f[1]:g})"
+
+
+def _loaded_rows(g, loaded: LoadedTables) -> tuple:
+    """Per design, one row per load: wssm per solution, the mean, the infeasible poses and the worst gap."""
+    cols = solutions(4)
+    rows = []
+    for d in DESIGN_IDS:
+        nl = DESIGNS[d].n_legs
+        for i, f in enumerate(loaded.loads):
+            tab = loaded.tables[f][g]
+            cells, vals, infeasible, gap = [], [], 0, 0.0
+            for col in cols[:2 ** nl]:
+                row = tab.cell(d, col[:nl])
+                infeasible += row.infeasible
+                gap = max(gap, row.gap)
+                if row.wssm is not None:
+                    vals.append(row.wssm)
+                cells.append(Cell(_spans(_fmt(row.wssm, 3)),
+                                  title=f"{row.points} feasible points, {row.infeasible} infeasible"))
+            name = Cell((Span(_pretty(d), only="html"), Span(" ", only="html"), Span(d, "small"))) if i == 0 \
+                else Cell(_spans(""))
+            mean = _fmt(float(np.mean(vals)) if vals else None, 3)
+            rows.append(Row((name, *_cells(_load_text(f)), *cells,
+                             *(Cell(_spans("-")) for _ in range(len(cols) - len(cells))),
+                             *_cells(mean, str(infeasible), f"{gap:.1e}")), "paper first" if i == 0 else ""))
+    return tuple(rows)
+
+
+def _loaded_section(loaded: LoadedTables) -> Section:
+    n = loaded.resolution
+    cols = [solution_text(c) for c in solutions(4)]
+    legend = Paragraph(_spans(
+        "The paper has no such table; this one is ours. wssm of every design and kinematic solution with a "
+        "constant end-effector load f (the springs then also hold f; SPEC section 10), consistent preload, "
+        f"no geometric term, N = {n} (a coarser grid than Table 1's, so the row without a load is recomputed "
+        "at the same N for comparison). A pose whose springs cannot hold the load is left out of wssm and "
+        "counted as infeasible. ", Span("gap", "quote"), " is the largest certified gap of sv over the averaged "
+        "points (the certified branch and bound, tolerance 1e-6 in ln det), so every wssm is exact to within it."))
+    subs = []
+    for g, (r, l, e) in PAPER_GEOMETRIES.items():
+        subs.append(Section(f"Under a load, geometry {g}: r = {r:g}, l = {l:g}, e = {e:g}", (
+            Table(_cells("design", "load", *cols, "mean", "infeasible", "gap"), _loaded_rows(g, loaded), left=2,
+                  compact=4),)))
+    return Section("Table 1 under a load", (legend,), tuple(subs))
+
+
 def _errata_section() -> Section:
     items = tuple(_spans(Span(f"{title}.", "strong"), " ", text) for title, text in _errata(via_variation()))
     return Section("Errata (SPEC section 9) and what they change", (ItemList(items, ordered=True),))
@@ -572,18 +643,22 @@ def _settings(n) -> Section:
 
 
 def _wall_time(timings, total) -> Section:
-    tabs = sum(t for name, t in timings if name.startswith("Table 1"))
+    tabs = sum(t for name, t in timings if name.startswith("Table 1,"))
+    loaded = sum(t for name, t in timings if name.startswith("Table 1 under load"))
     rows = tuple(Row(_cells(name, f"{t:.2f}")) for name, t in timings)
     rows += (Row(_cells("total (before writing the files)", f"{total:.2f}"), "total"),)
     blocks = (Table(_cells("step", "seconds"), rows, left=1),)
     if total > 0:
-        blocks += (Paragraph(_spans(f"The four tables take {tabs:.1f} s of {total:.1f} s ({tabs / total:.0%}).")),)
+        text = f"The four tables take {tabs:.1f} s of {total:.1f} s ({tabs / total:.0%})"
+        if loaded:
+            text += f"; the tables under a load {loaded:.1f} s ({loaded / total:.0%})"
+        blocks += (Paragraph(_spans(text + ".")),)
     return Section("Wall time", blocks)
 
 
 def build_document(*, resolution: int, tables: dict, paper: dict, conclusions, differences, net_forces,
                    figures=(), timings=(), total_seconds: float = 0.0, date: str | None = None,
-                   versions=None) -> Document:
+                   versions=None, loaded: LoadedTables | None = None) -> Document:
     """The reproduction report as one document, from the computed results.
 
     Parameters
@@ -611,6 +686,8 @@ def build_document(*, resolution: int, tables: dict, paper: dict, conclusions, d
         Date and time of the report (default now, ``YYYY-mm-dd HH:MM``).
     versions : sequence of (str, str), optional
         Default :func:`package_versions`.
+    loaded : LoadedTables, optional
+        Table 1 under loads: adds the section "Table 1 under a load" after Table 1.
 
     Returns
     -------
@@ -639,6 +716,7 @@ def build_document(*, resolution: int, tables: dict, paper: dict, conclusions, d
     return Document("vsmlab reproduction report", intro, (
         _summary(differences, conclusions),
         _table1(n, tables, paper, differences),
+        *((_loaded_section(loaded),) if loaded is not None else ()),
         _errata_section(),
         _conclusions(conclusions),
         _net_force(n, net_forces),

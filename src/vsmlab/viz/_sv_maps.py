@@ -24,7 +24,8 @@ _PANEL_SIZE = (5.0, 4.8)
 
 
 def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int | None = None,
-                   space: str = "consistent", geometry: str | None = None, cells: int = FIGURE_CELLS):
+                   space: str = "consistent", geometry: str | None = None, cells: int = FIGURE_CELLS,
+                   load=None):
     """Maps of ``sv`` over the workspace of several designs at one geometry, on one colour scale.
 
     Each design is mapped at its kinematic solution all 1s; the panels are laid out three per row, each
@@ -46,6 +47,8 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
         Name of the geometry (e.g. ``"A"``), shown in the figure title.
     cells : int, optional
         Cells across each fitted grid (default :data:`~vsmlab.analysis.FIGURE_CELLS`, 300).
+    load : array-like, shape (2,), optional
+        End-effector load (default none); poses where the springs cannot hold it are left blank.
 
     Returns
     -------
@@ -81,9 +84,11 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     for d in ids:
         mech = design(d, r=r, l=l, e=e)
         if resolution is None:
-            ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", space=space, cells=cells)
+            ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", space=space, cells=cells,
+                                                load=load)
         else:
-            ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", resolution=resolution, space=space)
+            ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", resolution=resolution, space=space,
+                                                load=load)
         maps.append((d, ws, values, label))
     finite = np.concatenate([np.asarray(v, dtype=float)[np.isfinite(v)] for _, _, v, _ in maps])
     vmin, vmax = (float(np.min(finite)), float(np.max(finite))) if finite.size else (0.0, 1.0)
@@ -103,8 +108,10 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     fig.colorbar(used[0].images[0], ax=used, label=maps[0][3] + shared, shrink=0.9)
     _figure_legend(fig, handles, ncol=4)
     name = f", geometry {geometry}" if geometry else ""
-    fig.suptitle(f"sv over the workspace{name}: r={r:g}, l={l:g}, e={e:g}, solution all 1s, {space} preload, "
-                 f"{_grids_text([m[1] for m in maps])}")
+    f = np.zeros(2) if load is None else np.asarray(load, dtype=float)
+    under = f", load ({f[0]:g}, {f[1]:g})" if np.any(f != 0) else ""
+    fig.suptitle(f"sv over the workspace{name}: r={r:g}, l={l:g}, e={e:g}, solution all 1s, {space} preload"
+                 f"{under}, {_grids_text([m[1] for m in maps])}")
     return fig, vmin, vmax
 
 
