@@ -36,7 +36,9 @@ def error_of(app) -> str:
 @pytest.fixture
 def app():
     ex = Explorer(ExplorerOptions(design="3R^RR", geometry=(0.5, 0.25, 0.5)))
-    Document().add_root(ex.layout)  # as in a server session: every model in one document
+    doc = Document()  # as in a server session: every model in one document
+    for root in ex.roots:
+        doc.add_root(root)
     assert error_of(ex) == ""
     return ex
 
@@ -184,3 +186,49 @@ def test_numbers_html_and_pose_text():
     assert parse_pose_text(" 0.1 ; -2 ") == (0.1, -2.0)
     with pytest.raises(InputError, match="must be 2 comma-separated numbers, got 3"):
         parse_pose_text("1,2,3")
+
+
+def test_the_control_quantities_are_offered_and_mapped(app):
+    assert {"kdir-range", "lambda-min-range", "lambda-max-range", "anisotropy-range"} <= \
+        {v for v, _ in app.w_quantity.options}
+    app.w_n.value = "31"
+    app.w_quantity.value = "kdir-range"
+    assert app.w_direction.visible and error_of(app) == ""
+    app.w_direction.value = 30.0
+    ws, values, _, _ = vsmlab.analysis.map_quantity(app.mech, (1, 1, 1), "kdir-range", cells=30, direction=30.0)
+    np.testing.assert_array_equal(app.map.values, values)
+    assert "30 deg" in app.fig_map.title.text
+    app.w_quantity.value = "anisotropy-range"
+    assert not app.w_direction.visible and app.map.quantity == "anisotropy-range" and error_of(app) == ""
+
+
+class _Doc:
+    """What the page needs of a server document: next-tick callbacks (run by hand here) and hold/unhold."""
+
+    def __init__(self):
+        self.callbacks = []
+
+    def add_next_tick_callback(self, cb):
+        self.callbacks.append(cb)
+
+    def hold(self, policy):
+        pass
+
+    def unhold(self):
+        pass
+
+
+def test_a_slow_map_is_computed_in_the_background_and_only_the_latest_is_shown():
+    doc = _Doc()
+    ex = Explorer(ExplorerOptions(design="3R^RR", n=31), doc=doc)
+    sv_map = ex.map
+    ex.w_quantity.value = "lambda-min-range"   # slow: the certified path, in a thread
+    ex.w_quantity.value = "lambda-max-range"   # asked for before the first arrived
+    assert ex.map is sv_map and "in the background" in ex.status.text
+    for t in [t for t in __import__("threading").enumerate() if t.name == "vsmlab-explore-map"]:
+        t.join(60)
+    assert len(doc.callbacks) == 2
+    for cb in doc.callbacks:
+        cb()
+    assert ex.map.quantity == "lambda-max-range" and error_of(ex) == ""
+    assert "in the background" not in ex.status.text

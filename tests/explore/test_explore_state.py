@@ -34,7 +34,9 @@ def test_the_map_is_the_librarys(grid, kwargs):
 
 
 def test_every_library_quantity_is_offered():
-    assert set(quantities()) == set(vsmlab.analysis.MAP_QUANTITIES)
+    from vsmlab._constants import CONTROL_MAP_QUANTITIES
+    assert quantities() == vsmlab.analysis.MAP_QUANTITIES + CONTROL_MAP_QUANTITIES
+    assert set(quantities()) <= set(vsmlab.explore._state.QUANTITY_TEXT)
 
 
 @pytest.mark.parametrize("design_id", vsmlab.DESIGN_IDS)

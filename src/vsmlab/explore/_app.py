@@ -13,13 +13,15 @@ import base64
 import html
 import math
 import sys
+import threading
 import time
 import traceback
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
-from bokeh.events import Pan, PanStart, Tap
+from bokeh.events import DoubleTap, Pan, PanStart, Tap
 from bokeh.layouts import column, row
 from bokeh.models import (Button, CheckboxGroup, ColorBar, ColumnDataSource, CustomJS, Div, FactorRange,
                           LinearColorMapper, NumericInput, Range1d, Select, Slider, Span, TextInput, LabelSet)
@@ -33,7 +35,7 @@ from ..model import DESIGN_IDS, Mechanism, parse_solution, solutions
 from ._downloads import DOWNLOADS, download
 from ._drawing import ELLIPSE_COLOURS, drawing_unit, ellipse_outlines, ellipse_scale, mechanism_shapes
 from ._state import (DEFAULT_N, FILE_DESIGN, GRIDS, QUANTITY_TEXT, MapResult, PoseState, compute_map, compute_pose,
-                     design_choices, error_line, explorer_mechanism, initial_pose, quantities)
+                     design_choices, error_line, explorer_mechanism, initial_pose, is_slow, quantities)
 
 __all__ = ["ExplorerOptions", "Explorer", "numbers_html", "status_html", "parse_pose_text", "make_document"]
 
@@ -163,14 +165,16 @@ def parse_pose_text(text: str) -> tuple:
 
 _DOWNLOAD_JS = """
 const d = src.data;
-if (!d.name || d.name.length == 0) { return; }
-const bin = atob(d.b64[0]);
+const get = (k) => (d instanceof Map ? d.get(k) : d[k]);  // BokehJS keeps columns in a Map
+const name = get("name");
+if (!name || name.length == 0) { return; }
+const bin = atob(get("b64")[0]);
 const bytes = new Uint8Array(bin.length);
 for (let i = 0; i < bin.length; i++) { bytes[i] = bin.charCodeAt(i); }
-const blob = new Blob([bytes], {type: d.mime[0]});
+const blob = new Blob([bytes], {type: get("mime")[0]});
 const a = document.createElement("a");
 a.href = URL.createObjectURL(blob);
-a.download = d.name[0];
+a.download = name[0];
 document.body.appendChild(a);
 a.click();
 setTimeout(() => { URL.revokeObjectURL(a.href); a.remove(); }, 2000);
@@ -204,7 +208,9 @@ class Explorer:
     Attributes
     ----------
     layout : bokeh.models.LayoutDOM
-        The page's root.
+        The page.
+    roots : list
+        What a document needs: the page and the downloads' data source.
     mech : Mechanism or None
     map : MapResult or None
     pose : PoseState or None
@@ -223,11 +229,16 @@ class Explorer:
         self._pending = None
         self._scheduled = False
         self._downloads = 0
+        self._depth = 0
+        self._generation = 0  # of the map: a slow map computed in the background is shown only if still wanted
         self._ellipse_scale = 0.0
         self._build_widgets()
         self._build_plots()
         self._connect()
         self.layout = self._layout()
+        #: The document's roots: the page, and the data source of downloads (drawn by nothing, so a root of its
+        #: own, or the browser would never see it change).
+        self.roots = [self.layout, self.src_download]
         self._guard(self._start)
 
     # -- construction ------------------------------------------------------------------------------
@@ -242,6 +253,8 @@ class Explorer:
         self.w_solution = Select(title="kinematic solution", width=270)
         self.w_quantity = Select(title="map quantity", value=o.quantity, width=270,
                                  options=[(q, QUANTITY_TEXT.get(q, q)) for q in quantities()])
+        self.w_direction = NumericInput(title="direction d of kdir-range (degrees from x)", value=0.0, mode="float",
+                                        width=270, visible=o.quantity == "kdir-range")
         self.w_grid = Select(title="map grid", value=o.grid, width=130,
                              options=[("fitted", "fitted to workspace"), ("paper", "paper (Table 1)")])
         self.w_n = Select(title="points across", value=str(o.n), width=130,
@@ -249,13 +262,14 @@ class Explorer:
         self.w_fx = NumericInput(title="load fx", value=0.0, mode="float", width=130)
         self.w_fy = NumericInput(title="load fy", value=0.0, mode="float", width=130)
         self.w_load_map = CheckboxGroup(labels=["load on the map too (slower: certified path)"], active=[], width=270)
-        self.w_pose = TextInput(title="pose x, y (or click / drag in the map)", width=270)
+        self.w_pose = TextInput(title="pose x, y (or click / drag in the map)", width=270, css_classes=["vsm-pose"])
         self.preload_box = column(width=270)
         self.w_to_min = Button(label="preload of the min", width=130)
         self.w_to_max = Button(label="preload of the max", width=130)
         self.w_download_kind = Select(title="download", value="figure-png", options=list(DOWNLOADS.items()),
+                                      css_classes=["vsm-download-kind"],
                                       width=170)
-        self.w_download = Button(label="download", button_type="primary", width=90)
+        self.w_download = Button(label="download", button_type="primary", width=90, css_classes=["vsm-download"])
         self.message = Div(text="", css_classes=["vsm-error"], width=1100)
         self.status = Div(text="", width=640)
         self.numbers = Div(text="", width=430)
@@ -325,7 +339,7 @@ class Explorer:
         self.w_solution.on_change("value", lambda a, o, n: self._guard(self.on_geometry))
         for s in self.w_geometry:
             s.on_change("value_throttled", lambda a, o, n: self._guard(self.on_geometry))
-        for w in (self.w_quantity, self.w_grid, self.w_n):
+        for w in (self.w_quantity, self.w_grid, self.w_n, self.w_direction):
             w.on_change("value", lambda a, o, n: self._guard(self.on_map_options))
         for w in (self.w_fx, self.w_fy):
             w.on_change("value", lambda a, o, n: self._guard(self.on_load))
@@ -334,7 +348,8 @@ class Explorer:
         self.w_to_min.on_click(lambda: self._guard(self.on_extreme, "min"))
         self.w_to_max.on_click(lambda: self._guard(self.on_extreme, "max"))
         self.w_download.on_click(lambda: self._guard(self.on_download))
-        self.fig_map.on_event(Tap, lambda ev: self._guard(self.on_tap, ev.x, ev.y))
+        for event in (Tap, DoubleTap):  # two quick clicks in different places are a double tap
+            self.fig_map.on_event(event, lambda ev: self._guard(self.on_tap, ev.x, ev.y))
         self.fig_map.on_event(PanStart, lambda ev: self._request_pose(ev.x, ev.y))
         self.fig_map.on_event(Pan, lambda ev: self._request_pose(ev.x, ev.y))
         self.src_download.js_on_change("data", CustomJS(args=dict(src=self.src_download), code=_DOWNLOAD_JS))
@@ -342,7 +357,7 @@ class Explorer:
     def _layout(self):
         head = Div(text=_CSS + "<h3 style='margin:4px 0'>vsmlab explore</h3>"
                    "<div class='vsm-status'>Click or drag in the map to move the end-effector.</div>", width=270)
-        controls = column(head, self.w_design, self.w_solution, *self.w_geometry, self.w_quantity,
+        controls = column(head, self.w_design, self.w_solution, *self.w_geometry, self.w_quantity, self.w_direction,
                           row(self.w_grid, self.w_n), row(self.w_fx, self.w_fy), self.w_load_map, self.w_pose,
                           self.preload_box, row(self.w_to_min, self.w_to_max),
                           row(self.w_download_kind, column(Div(text="", height=14), self.w_download)), width=290)
@@ -353,6 +368,10 @@ class Explorer:
     # -- plumbing ----------------------------------------------------------------------------------
     def _guard(self, fn, *args):
         """Run a callback; any error becomes the page's one-line message (the session goes on)."""
+        hold = self.doc is not None and self._depth == 0
+        if hold:  # the browser gets the callback's changes in one message, when it is done
+            self.doc.hold("combine")
+        self._depth += 1
         self.message.text = ""
         try:
             fn(*args)
@@ -361,6 +380,10 @@ class Explorer:
             if not isinstance(exc, InputError) and not hasattr(exc, "exit_status"):
                 traceback.print_exc(file=sys.stderr)
             return False
+        finally:
+            self._depth -= 1
+            if hold:
+                self.doc.unhold()
         return True
 
     @property
@@ -549,14 +572,59 @@ class Explorer:
         self.preload_box.children = kids
 
     def _update_map(self):
+        """The map of the widgets' settings: at once, or (a slow map, in a server session) in the background."""
         f = self.load if self.w_load_map.active else None
+        q = self.w_quantity.value
+        self.w_direction.visible = q == "kdir-range"
+        args = (self.mech, self.solution, q)
+        kwargs = dict(grid=self.w_grid.value, n=int(self.w_n.value), load=f,
+                      direction=self.w_direction.value if q == "kdir-range" else None)
+        self._generation += 1
+        if self.doc is not None and is_slow(q, f):
+            gen = self._generation
+            self._slow_note = (f"computing the map of {q} in the background: every point takes the certified branch "
+                               "and bound (seconds to minutes; fewer points across is faster); the pose stays live")
+
+            def work():
+                try:
+                    result = compute_map(*args, **kwargs)
+                except Exception as exc:  # noqa: BLE001 - shown in the page
+                    result = exc
+                self.doc.add_next_tick_callback(partial(self._map_done, gen, result))
+
+            threading.Thread(target=work, name="vsmlab-explore-map", daemon=True).start()
+            return
+        self._slow_note = ""
         try:
-            mp = compute_map(self.mech, self.solution, self.w_quantity.value, grid=self.w_grid.value,
-                             n=int(self.w_n.value), load=f)
+            mp = compute_map(*args, **kwargs)
         except Exception:
-            self.map = None
-            self.src_image.data = dict(image=[], x=[], y=[], dw=[], dh=[])
+            self._clear_map()
             raise
+        self._apply_map(mp)
+
+    def _map_done(self, gen, result):
+        """A background map arrived: shown if nothing newer was asked for."""
+        if gen != self._generation:
+            return
+        self._slow_note = ""
+
+        def apply():
+            if isinstance(result, Exception):
+                self._clear_map()
+                raise result
+            self._apply_map(result)
+            if self.pose is not None:
+                self._draw_pose(self.pose)
+        self._guard(apply)
+        self._show_status(result.seconds if not isinstance(result, Exception) else 0.0)
+
+    def _clear_map(self):
+        self.map = None
+        self.src_image.data = dict(image=[], x=[], y=[], dw=[], dh=[])
+
+    def _apply_map(self, mp: MapResult):
+        mech = mp.ws.mechanism
+        f = mp.load
         self.map = mp
         self.src_image.data = dict(image=[mp.image], x=[mp.x0], y=[mp.y0], dw=[mp.dw], dh=[mp.dh])
         fin = mp.finite
@@ -566,7 +634,6 @@ class Explorer:
             lo, hi = lo - half, hi + half
         self.mapper.update(low=lo, high=hi)
         self.colorbar.title = QUANTITY_TEXT.get(mp.quantity, mp.quantity)
-        mech = self.mech
         c = mech.centroid
         radius = float(np.mean(np.linalg.norm(mech.bases - c, axis=1)))
         t = np.linspace(0, 2 * math.pi, 121)
@@ -580,9 +647,10 @@ class Explorer:
         span = float(np.ptp(mp.ws.points, axis=0).max()) if mp.ws.n_points > 1 else 2 * half
         self._ellipse_scale = ellipse_scale(mp.rng.maximum.K, span)
         self._ellipse_cap = 0.3 * span
-        self.fig_map.title.text = (f"{mech.name}, solution {solution_text(self.solution)}: "
+        self.fig_map.title.text = (f"{mech.name}, solution {solution_text(mp.ws.solution)}: "
                                    f"{QUANTITY_TEXT.get(mp.quantity, mp.quantity)}"
-                                   + (f", load ({f[0]:g}, {f[1]:g})" if f is not None and any(f) else ""))
+                                   + (f" (d at {self.w_direction.value:g} deg)" if mp.quantity == "kdir-range" else "")
+                                   + (f", load ({f[0]:g}, {f[1]:g})" if np.any(f != 0) else ""))
 
     def _slider_values(self):
         return (np.array([s.value for s in self.u_sliders], dtype=float),
@@ -646,6 +714,7 @@ class Explorer:
             self._set_quiet(s, value=float(v))
 
     def _show_status(self, seconds: float, note: str = ""):
+        note = "; ".join(n for n in (note, getattr(self, "_slow_note", "")) if n)
         self.status.text = status_html(self.map, self.pose, seconds, note)
 
 
@@ -653,5 +722,6 @@ def make_document(doc, options: ExplorerOptions):
     """Fill a Bokeh server document with an :class:`Explorer` (one per browser tab)."""
     app = Explorer(options, doc=doc)
     doc.title = "vsmlab explore"
-    doc.add_root(app.layout)
+    for root in app.roots:
+        doc.add_root(root)
     return app

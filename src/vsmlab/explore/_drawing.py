@@ -116,7 +116,7 @@ def mechanism_shapes(config, index: int = 0) -> dict:
             "heads": (heads_x, heads_y, heads_c), "ee": (float(x[0]), float(x[1])), "unit": u}
 
 
-def ellipse_scale(K_max, span: float, fill: float = 0.12, percentile: float = 90.0) -> float:
+def ellipse_scale(K_max, span: float, fill: float = 0.2, percentile: float = 90.0) -> float:
     """One length per ``sqrt(stiffness)`` for the ellipses of a map, so that poses compare.
 
     The ``percentile`` of the semi-major axes ``sqrt(lambda_max)`` of the maximised ``K_x`` over the map is

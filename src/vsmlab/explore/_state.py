@@ -19,7 +19,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import linprog  # here, not at the first pose: its import takes a few tenths of a second
 
+from .._constants import CONTROL_MAP_QUANTITIES
 from .._shared import solution_text
 from ..analysis import (MAP_QUANTITIES, as_load, cartesian_stiffness, configure, joint_stiffness, lndet_2x2,
                         map_quantity, preload_space, stiffness_range, well_conditioned_pose)
@@ -28,7 +30,7 @@ from ..model import DESIGN_IDS, VIA, Mechanism, design, parse_solution, scaled_m
 
 __all__ = ["FILE_DESIGN", "GRIDS", "DEFAULT_N", "MapResult", "PoseState", "explorer_mechanism", "compute_map",
            "compute_pose", "initial_pose", "error_line", "quantities", "QUANTITY_TEXT", "load_capacity_message",
-           "design_choices", "canonical_basis", "preload_ranges"]
+           "design_choices", "canonical_basis", "preload_ranges", "is_slow"]
 
 #: The design-selector entry of a mechanism file given on the command line.
 FILE_DESIGN = "file"
@@ -43,12 +45,23 @@ QUANTITY_TEXT = {
     "lndet-max": "max ln det K_x",
     "sv": "sv = ln det K_max - ln det K_min",
     "condition": "condition index 1/cond(A^T A)",
+    "kdir-range": "span of k_d = d^T K_x d over the preload",
+    "lambda-min-range": "span of lambda_min(K_x) over the preload",
+    "lambda-max-range": "span of lambda_max(K_x) over the preload",
+    "anisotropy-range": "span of lambda_max/lambda_min over the preload",
 }
 
 
+def is_slow(quantity: str, load=None) -> bool:
+    """Whether a map takes the certified branch and bound at every point (a control quantity, or a load):
+    seconds to minutes, not the tenths of a second of the exact path."""
+    return quantity in CONTROL_MAP_QUANTITIES or bool(np.any(as_load(load) != 0))
+
+
 def quantities() -> tuple:
-    """The map quantities the explorer offers: every one of :data:`vsmlab.analysis.MAP_QUANTITIES`."""
-    return tuple(MAP_QUANTITIES)
+    """The map quantities the explorer offers: every one of :data:`vsmlab.analysis.MAP_QUANTITIES` and the
+    directional ones of stiffness control (``kdir-range``, ``lambda-min-range``, ...)."""
+    return tuple(MAP_QUANTITIES) + tuple(q for q in CONTROL_MAP_QUANTITIES if q not in MAP_QUANTITIES)
 
 
 def error_line(exc: BaseException) -> str:
@@ -174,7 +187,7 @@ class MapResult:
 
 
 def compute_map(mech: Mechanism, solution, quantity: str = "sv", *, grid: str = "fitted", n: int = DEFAULT_N,
-                load=None) -> MapResult:
+                load=None, direction=None) -> MapResult:
     """A map quantity over the workspace of one solution, as ``vsmlab map`` computes it, timed.
 
     Parameters
@@ -190,10 +203,13 @@ def compute_map(mech: Mechanism, solution, quantity: str = "sv", *, grid: str = 
         Points across.
     load : pair, optional
         End-effector load of the map (every point then takes the certified branch and bound).
+    direction : float, optional
+        The direction of ``kdir-range`` in degrees from the x axis (ignored by the other quantities).
 
     Returns
     -------
     MapResult
+        ``rng`` is a :class:`~vsmlab.analysis.DirectionalRange` for a control quantity.
 
     Raises
     ------
@@ -206,11 +222,12 @@ def compute_map(mech: Mechanism, solution, quantity: str = "sv", *, grid: str = 
         raise OptionError(f"unknown grid {grid!r}; allowed: {', '.join(GRIDS)}")
     f = as_load(load)
     loaded = f if np.any(f != 0) else None
+    extra = {"load": loaded, "direction": (None if direction is None else float(direction)) if quantity == "kdir-range" else None}
     t = time.perf_counter()
     if grid == "fitted":
-        ws, values, _, rng = map_quantity(mech, solution, quantity, cells=int(n) - 1, load=loaded)
+        ws, values, _, rng = map_quantity(mech, solution, quantity, cells=int(n) - 1, **extra)
     else:
-        ws, values, _, rng = map_quantity(mech, solution, quantity, int(n), load=loaded)
+        ws, values, _, rng = map_quantity(mech, solution, quantity, int(n), **extra)
     seconds = time.perf_counter() - t
     dx, dy = ws.xs[1] - ws.xs[0], ws.ys[1] - ws.ys[0]
     image = ws.to_grid(values)
@@ -262,7 +279,6 @@ def _interval(b, t0, caps):
 
 def _projection(B, t0, caps, k):
     """Range of coordinate ``k`` of ``u`` over ``{u : |t0 + B u| <= caps}`` (a linear programme)."""
-    from scipy.optimize import linprog
     d = B.shape[1]
     A_ub = np.vstack([B, -B])
     b_ub = np.concatenate([caps - t0, caps + t0])
