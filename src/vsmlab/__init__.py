@@ -20,7 +20,8 @@ a mechanism is to what it can do:
 
 Subpackages: :mod:`vsmlab.model` (what a mechanism is), :mod:`vsmlab.analysis` (what it does),
 :mod:`vsmlab.io` (files), :mod:`vsmlab.viz` (figures, Matplotlib), :mod:`vsmlab.sweeps`,
-:mod:`vsmlab.report` and :mod:`vsmlab.cli`.  Every error vsmlab raises on bad input derives from
+:mod:`vsmlab.report`, :mod:`vsmlab.explore` (the interactive explorer, ``vsmlab explore``) and
+:mod:`vsmlab.cli`.  Every error vsmlab raises on bad input derives from
 :class:`VsmlabError` (:mod:`vsmlab.errors`).
 
 Examples
@@ -49,7 +50,7 @@ _EXPORTS = {
     "sweep": "vsmlab.sweeps",
 }
 #: Subpackages reachable as attributes (``vsmlab.analysis``) without importing them first.
-_SUBPACKAGES = ("model", "analysis", "io", "viz", "sweeps", "report", "cli", "errors")
+_SUBPACKAGES = ("model", "analysis", "io", "viz", "sweeps", "report", "explore", "cli", "errors")
 
 __all__ = [
     "DESIGN_IDS", "PAPER_GEOMETRIES", "design", "VsmlabError", "dump_mechanism", "load_mechanism", "SEA", "VIA",
