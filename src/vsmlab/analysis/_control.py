@@ -319,11 +319,14 @@ def _least_squares(ss, pose, z, res, iterations=_LM_ITERATIONS):
         rl, Jl, zl, pl = r[live], J[live], z[live], pose[live]
         g = np.einsum("rqm,rq->rm", Jl, rl)
         H = np.einsum("rqa,rqb->rab", Jl, Jl)
+        big = phi[live] > 1e-10  # a residual that stays: Newton's Hessian (the Gauss-Newton one is poor there)
+        if np.any(big):
+            H[big] = _newton_hessian(ss, pl[big], zl[big], g[big], H[big], res)
         P = _null_projector(_blocking(ss, pl, zl, -g))
         Hp = P @ H @ P
         scale = np.maximum(np.trace(H, axis1=1, axis2=2) / m, 1e-300)
         step = -np.linalg.solve(Hp + (mu[live] * scale)[:, None, None] * eye, np.einsum("rab,rb->ra", P, g)[..., None])[..., 0]
-        step = np.where(np.isfinite(step), step, 0.0)
+        step = np.where(np.isfinite(step), np.einsum("rab,rb->ra", P, step), 0.0)
         alpha = feasibility_step(ss, pl, zl, step)
         zt = zl + alpha[:, None] * step
         stt = spring_state(ss, pl, zt, energy=False)
@@ -339,6 +342,28 @@ def _least_squares(ss, pose, z, res, iterations=_LM_ITERATIONS):
         done = (phi[live] <= 1e-30) | tiny | (mu[live] > 1e12)
         live = live[~done]
     return z
+
+
+def _newton_hessian(ss, pose, z, g, H_gn, res):
+    """The Hessian of ``|r|^2 / 2`` by forward differences of its exact gradient ``J^T r`` where it is positive
+    definite, else the Gauss-Newton ``J^T J`` (shapes (R, m, m))."""
+    R, m = z.shape
+    _, half = initial_box(ss)
+    h = 1e-7 * np.maximum(np.max(half[pose], axis=1), 1e-300)
+    cols = []
+    for a in range(m):
+        zp = z.copy()
+        zp[:, a] += h
+        hs = np.where(ss.feasible(pose, zp, 0.0), h, -h)  # backwards at a spring's capacity
+        zp[:, a] = z[:, a] + hs
+        st = spring_state(ss, pose, zp, energy=False)
+        r, J, ok = res(st, pose)
+        cols.append(np.where(ok[:, None], (np.einsum("rqm,rq->rm", J, r) - g) / hs[:, None], np.nan))
+    H = np.stack(cols, axis=-1)
+    H = 0.5 * (H + np.swapaxes(H, 1, 2))
+    ok = np.all(np.isfinite(H), axis=(1, 2))
+    ok[ok] = np.all(np.linalg.eigvalsh(H[ok]) > 0, axis=-1)
+    return np.where(ok[:, None, None], H, H_gn)
 
 
 def _restore(ss, pose, z, res, iterations=6):

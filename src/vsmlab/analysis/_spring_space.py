@@ -290,7 +290,7 @@ def grid_points(ss: SpringSpace, per_axis: int):
     """
     N, m = ss.n_poses, ss.m
     centre, half = initial_box(ss)
-    g = np.linspace(-1.0, 1.0, per_axis)
+    g = np.linspace(-1.0, 1.0, per_axis) * (1.0 - 1e-9)  # the box's faces may touch a capacity: stay inside
     unit = np.stack(np.meshgrid(*([g] * m), indexing="ij"), axis=-1).reshape(-1, m) if m else np.zeros((1, 0))
     pose = np.repeat(np.arange(N), unit.shape[0])
     z = (centre[:, None, :] + half[:, None, :] * unit[None]).reshape(-1, m)
@@ -340,6 +340,8 @@ def feasibility_step(ss: SpringSpace, pose, z, step):
     """The largest ``alpha`` in ``[0, 1]`` with ``z + alpha step`` feasible (a ratio test), shape (R,)."""
     t = ss.torques(pose, z)
     dt = np.einsum("rsm,rm->rs", ss.basis[pose], step)
+    dt = np.where(np.abs(dt) <= 1e-13 * ss.caps, 0.0, dt)  # round-off of a step along a capacity
+    cap = ss.caps * (1.0 + 1e-12)  # a point on a capacity by round-off may still move along it
     with np.errstate(divide="ignore", invalid="ignore"):
-        room = np.where(dt > 0, (ss.caps - t) / dt, np.where(dt < 0, (-ss.caps - t) / dt, np.inf))
+        room = np.where(dt > 0, (cap - t) / dt, np.where(dt < 0, (-cap - t) / dt, np.inf))
     return np.clip(np.min(np.maximum(room, 0.0), axis=1), 0.0, 1.0)
