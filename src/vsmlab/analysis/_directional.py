@@ -591,7 +591,8 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
                              None if dsub is None else dsub[i:i + chunk], tol, levels, max_boxes)
                      for i in range(0, n, chunk)]
             z, bound, feas, cert = (np.concatenate([p[k] for p in parts]) if parts else
-                                    np.zeros((0, m) if k == 0 else (0,)) for k in range(4))
+                                    np.zeros((0, m) if k == 0 else (0,), dtype=bool if k >= 2 else float)
+                                    for k in range(4))
         zz = np.where(np.isfinite(z), z, 0.0)
         K = spring_state(ss, np.arange(n), zz).K if n else np.zeros((0, 2, 2))
         value = _values(K, quantity, dsub) if n else np.zeros(0)
