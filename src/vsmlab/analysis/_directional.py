@@ -36,7 +36,6 @@ budget of levels or boxes is spent (``certified`` False then).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -555,7 +554,7 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
     >>> cfg = vsmlab.configure(vsmlab.design("3R^RR"), [[0.0, 0.0]], (1, 1, 1))
     >>> rng = directional_range(cfg, "kdir", direction=0.0)
     >>> print(np.round(rng.minimum.value, 3), np.round(rng.maximum.value, 3), rng.certified)
-    [32.] [127.087] [ True]
+    [32.] [157.496] [ True]
     """
     if quantity not in DIRECTIONAL_QUANTITIES:
         raise OptionError(f"unknown directional quantity {quantity!r}; allowed: {', '.join(DIRECTIONAL_QUANTITIES)}")

@@ -13,7 +13,7 @@ import os
 import sys
 
 from ..errors import FileFormatError, OptionError
-from ._options import (add_design_args, add_direction_arg, add_dpi_arg, add_load_args, add_preload_space_arg,
+from ._options import (add_design_args, check_folder, add_direction_arg, add_dpi_arg, add_load_args, add_preload_space_arg,
                        add_solution_arg, direction_from_args, emit, load_from_args, mechanism_from_args,
                        parse_floats, parse_pair, solution_from_args)
 
@@ -23,10 +23,7 @@ __all__ = ["register", "PATH_COLUMNS"]
 PATH_COLUMNS = {"K": ("kxx", "kxy", "kyy"), "lndet": ("lndet",), "kdir": ("direction_deg", "kdir")}
 
 
-def _check_folder(path, option):
-    folder = os.path.dirname(os.path.abspath(os.fspath(path)))
-    if not os.path.isdir(folder):
-        raise OptionError(f"{option} {os.fspath(path)!r}: folder {folder!r} does not exist")
+_check_folder = check_folder
 
 
 def _json_float(v):

@@ -21,7 +21,7 @@ from ..errors import MissingDependencyError, OptionError
 __all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
            "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args",
            "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra", "add_load_args", "add_computation_args",
-           "load_from_args", "warn_if_slow", "add_direction_arg", "direction_from_args"]
+           "load_from_args", "warn_if_slow", "add_direction_arg", "direction_from_args", "check_folder"]
 
 #: The default of every ``--geometry`` option, as text: the paper's geometry A.
 DEFAULT_GEOMETRY_TEXT = ",".join(f"{v:g}" for v in DEFAULT_GEOMETRY)
@@ -79,6 +79,14 @@ def parse_geometry(text) -> tuple:
 def parse_pair(text, what: str) -> tuple:
     """``"X,Y"`` -> ``(x, y)``."""
     return parse_floats(text, 2, what)
+
+
+def check_folder(path, option: str) -> None:
+    """An :class:`~vsmlab.errors.OptionError` naming ``option`` unless the folder of ``path`` exists."""
+    import os
+    folder = os.path.dirname(os.path.abspath(os.fspath(path)))
+    if not os.path.isdir(folder):
+        raise OptionError(f"{option} {os.fspath(path)!r}: folder {folder!r} does not exist")
 
 
 def emit(text: str, output: str | None) -> None:

@@ -6,20 +6,16 @@ option is checked before any computation, so a bad option fails fast and leaves 
 
 from __future__ import annotations
 
-import os
 import sys
 
 from ..errors import OptionError
 from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_direction_arg, add_dpi_arg, add_load_args,
-                       add_preload_space_arg, add_solution_arg, direction_from_args, load_from_args,
+                       add_preload_space_arg, add_solution_arg, check_folder, direction_from_args, load_from_args,
                        mechanism_from_args, parse_geometry, parse_pair, solution_from_args)
 
 __all__ = ["register"]
 
-def _check_folder(path, option):
-    folder = os.path.dirname(os.path.abspath(os.fspath(path)))
-    if not os.path.isdir(folder):
-        raise OptionError(f"{option} {os.fspath(path)!r}: folder {folder!r} does not exist")
+_check_folder = check_folder
 
 
 #: Cells across the fitted grid of a map under a load (or with the geometric term), where every point costs
