@@ -39,6 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._minors import matrix_entries, subset_minors
+
 __all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS"]
 
 #: Default tolerance of the certificate: the gap in ``ln det K_x`` at which a pose stops.
@@ -122,6 +124,13 @@ def _signed_sum(klo, khi, w):
     return (np.sum(np.where(w >= 0, klo, khi) * w, axis=-1), np.sum(np.where(w >= 0, khi, klo) * w, axis=-1))
 
 
+def _det3(K00, K01, K02, K11, K12, K22):
+    """Determinant and leading 2x2 minor of symmetric 3x3 matrices from their upper-triangle entries."""
+    minor2 = K00 * K11 - K01 * K01
+    det = K00 * (K11 * K22 - K12 * K12) - K01 * (K01 * K22 - K12 * K02) + K02 * (K01 * K12 - K11 * K02)
+    return det, minor2
+
+
 class _Problem:
     """The data of one batch of poses, and the evaluation of boxes and points."""
 
@@ -133,16 +142,15 @@ class _Problem:
         self.caps = caps
         self.groups = _groups(tables)
         self.N, self.p, self.d = basis.shape
-        a0, a1 = A[..., 0], A[..., 1]
-        self.w = (a0 * a0, a0 * a1, a1 * a1)  # (N, p) each: K entries per unit joint stiffness
-        self.pairs = [(i, j) for i in range(self.p) for j in range(i + 1, self.p)]
-        self.m2 = np.stack([(a0[:, i] * a1[:, j] - a0[:, j] * a1[:, i]) ** 2 for i, j in self.pairs], axis=-1) \
-            if self.pairs else np.zeros((self.N, 0))
+        self.m = A.shape[-1]  # 2: a point end-effector; 3: a platform (x, y, phi)
+        self.entry_index = matrix_entries(self.m)  # (a, b), a <= b: K[a, b] per unit joint stiffness is w[e]
+        self.w = tuple(A[..., a] * A[..., b] for a, b in self.entry_index)  # (N, p) each
+        self.pairs, self.m2 = subset_minors(A)  # Cauchy-Binet: pairs (m = 2) or triples (m = 3) of joints
         self.geometric = hessians is not None
         if self.geometric:
-            H = np.stack([hessians[..., 0, 0], hessians[..., 0, 1], hessians[..., 1, 1]], axis=-1)  # (N, p, 3)
-            self.G0 = np.einsum("np,npe->ne", tau0, H)  # (N, 3)
-            self.Gu = np.einsum("npa,npe->nae", basis, H)  # (N, d, 3)
+            H = np.stack([hessians[..., a, b] for a, b in self.entry_index], axis=-1)  # (N, p, E)
+            self.G0 = np.einsum("np,npe->ne", tau0, H)  # (N, E)
+            self.Gu = np.einsum("npa,npe->nae", basis, H)  # (N, d, E)
 
     # -- torques --------------------------------------------------------------------------------------
     def torques(self, pose, c):
@@ -158,11 +166,10 @@ class _Problem:
         return self._lndet(pose, k, u) + (feasible,)
 
     def _entries(self, pose, k, u):
-        w0, w1, w2 = (x[pose] for x in self.w)
-        K = [np.sum(k * w0, axis=-1), np.sum(k * w1, axis=-1), np.sum(k * w2, axis=-1)]
+        K = [np.sum(k * w[pose], axis=-1) for w in self.w]
         if self.geometric:
             G = self.G0[pose] + np.einsum("ba,bae->be", u, self.Gu[pose])
-            K = [K[0] + G[:, 0], K[1] + G[:, 1], K[2] + G[:, 2]]
+            K = [Ke + G[:, e] for e, Ke in enumerate(K)]
         return K
 
     def _lndet(self, pose, k, u):
@@ -170,19 +177,41 @@ class _Problem:
             D = self._det(pose, k, k)
             with np.errstate(divide="ignore"):
                 return np.log(D), np.ones(D.shape, dtype=bool)
-        K11, K12, K22 = self._entries(pose, k, u)
-        det = K11 * K22 - K12 * K12
-        pd = (K11 > 0) & (det > 0)
+        if self.m == 2:
+            K11, K12, K22 = self._entries(pose, k, u)
+            det = K11 * K22 - K12 * K12
+            pd = (K11 > 0) & (det > 0)
+        else:
+            K = self._entries(pose, k, u)
+            det, minor2 = _det3(*K)
+            pd = (K[0] > 0) & (minor2 > 0) & (det > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(pd, np.log(np.where(pd, det, 1.0)), -np.inf), pd
 
     def _det(self, pose, klo, khi):
-        """Cauchy-Binet ``sum_{i<j} k_i k_j m_ij^2`` with ``k_i`` from ``klo`` and ``k_j`` from ``khi``."""
+        """Cauchy-Binet ``sum_S prod_{i in S} k_i m_S^2``, the first joint of each subset ``S`` from ``klo``, the
+        others from ``khi`` (called with ``klo = khi``, or with both bounds: ``det`` is monotone in each)."""
         m2 = self.m2[pose]
         D = np.zeros(klo.shape[:-1])
-        for q, (i, j) in enumerate(self.pairs):
-            D = D + klo[..., i] * khi[..., j] * m2[..., q]
+        for q, sub in enumerate(self.pairs):
+            term = klo[..., sub[0]]
+            for j in sub[1:]:
+                term = term * khi[..., j]
+            D = D + term * m2[..., q]
         return D
+
+    def _det_slopes(self, pose, k):
+        """``d det / d k_j = sum_{S containing j} prod_{i in S, i != j} k_i m_S^2``, shape (B, p)."""
+        m2 = self.m2[pose]
+        E = np.zeros(k.shape)
+        for q, sub in enumerate(self.pairs):
+            for j in sub:
+                term = m2[:, q]
+                for i in sub:
+                    if i != j:
+                        term = term * k[:, i]
+                E[:, j] += term
+        return E
 
     # -- boxes ----------------------------------------------------------------------------------------
     def boxes(self, pose, lo, hi):
@@ -231,15 +260,9 @@ class _Problem:
         if not self.geometric:
             D_lo = self._det(pose, klo, klo)
             D_hi = self._det(pose, khi, khi)
-            # d D / d k_j = sum_{i != j} k_i m_ij^2
-            m2 = self.m2[pose]
-            E_lo = np.zeros(shape)
-            E_hi = np.zeros(shape)
-            for q, (i, j) in enumerate(self.pairs):
-                E_lo[:, i] += klo[:, j] * m2[:, q]
-                E_lo[:, j] += klo[:, i] * m2[:, q]
-                E_hi[:, i] += khi[:, j] * m2[:, q]
-                E_hi[:, j] += khi[:, i] * m2[:, q]
+            # d D / d k_j = sum_{S containing j} prod_{i in S, i != j} k_i m_S^2, monotone in every k_i
+            E_lo = self._det_slopes(pose, klo)
+            E_hi = self._det_slopes(pose, khi)
             g_lo, g_hi = interval_product(E_lo[..., None], E_hi[..., None], dk_lo, dk_hi)
             g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)  # d D / d u, (B, d)
             with np.errstate(divide="ignore"):
@@ -248,6 +271,8 @@ class _Problem:
             g_lo, g_hi = interval_product(g_lo, g_hi, inv_lo[:, None], inv_hi[:, None])
             certain_pd = np.ones(shape[0], dtype=bool)
             no_pd = np.zeros(shape[0], dtype=bool)
+        elif self.m == 3:
+            certain_pd, no_pd, f_lo, f_hi, g_lo, g_hi = self._geometric_3(pose, klo, khi, dk_lo, dk_hi, c, r)
         else:
             w0, w1, w2 = (x[pose] for x in self.w)
             Gc = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
@@ -306,6 +331,62 @@ class _Problem:
                                            usable, f_lo, f_hi)
         monotone = usable & (((n_active == 0) & excludes_zero) | tangential)
         return keep & ~monotone, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi)
+
+    def _geometric_3(self, pose, klo, khi, dk_lo, dk_hi, c, r):
+        """Interval bounds of ``ln det K`` and its gradient over boxes, 3x3 ``K`` with the geometric term.
+
+        ``K`` entries are enclosed from the joint stiffness ranges (signed weights) and the geometric term
+        (affine in ``u``); ``det K`` by cofactor expansion in interval arithmetic; definiteness by Sylvester's
+        criterion on the enclosures; ``d ln det / d u_a = sum_ab C_ab dK_ab / det`` (``C`` the cofactors).
+        """
+        Gc = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
+        Gr = np.einsum("ba,bae->be", r, np.abs(self.Gu[pose]))
+        K = {}
+        for e, (a, b) in enumerate(self.entry_index):
+            w = self.w[e][pose]
+            if a == b:
+                lo_e, hi_e = np.sum(klo * w, axis=-1), np.sum(khi * w, axis=-1)
+            else:
+                lo_e, hi_e = _signed_sum(klo, khi, w)
+            K[a, b] = K[b, a] = (lo_e + Gc[:, e] - Gr[:, e], hi_e + Gc[:, e] + Gr[:, e])
+
+        def mul(x, y):
+            return interval_product(*x, *y)
+
+        def sub(x, y):
+            return x[0] - y[1], x[1] - y[0]
+
+        # cofactors C_ab = (-1)^(a+b) det(K without row a, column b); for symmetric K, C is symmetric
+        C00 = sub(mul(K[1, 1], K[2, 2]), _isq(*K[1, 2]))
+        C01 = sub(mul(K[0, 2], K[1, 2]), mul(K[0, 1], K[2, 2]))
+        C02 = sub(mul(K[0, 1], K[1, 2]), mul(K[0, 2], K[1, 1]))
+        C11 = sub(mul(K[0, 0], K[2, 2]), _isq(*K[0, 2]))
+        C12 = sub(mul(K[0, 1], K[0, 2]), mul(K[0, 0], K[1, 2]))
+        C22 = sub(mul(K[0, 0], K[1, 1]), _isq(*K[0, 1]))
+        t0, t1, t2 = mul(K[0, 0], C00), mul(K[0, 1], C01), mul(K[0, 2], C02)
+        det_lo, det_hi = t0[0] + t1[0] + t2[0], t0[1] + t1[1] + t2[1]
+        certain_pd = (K[0, 0][0] > 0) & (C22[0] > 0) & (det_lo > 0)
+        no_pd = (K[0, 0][1] <= 0) | (K[1, 1][1] <= 0) | (K[2, 2][1] <= 0) | (C22[1] <= 0) | (det_hi <= 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f_hi = np.where(no_pd, -np.inf, np.log(np.maximum(det_hi, 0.0)))
+            f_lo = np.where(certain_pd, np.log(np.where(certain_pd, det_lo, 1.0)), -np.inf)
+        cof = {(0, 0): C00, (0, 1): C01, (0, 2): C02, (1, 1): C11, (1, 2): C12, (2, 2): C22}
+        Gu = self.Gu[pose]  # (B, d, E)
+        num_lo = np.zeros(dk_lo.shape[:1] + dk_lo.shape[2:])
+        num_hi = np.zeros_like(num_lo)
+        for e, (a, b) in enumerate(self.entry_index):
+            w = self.w[e][pose]
+            m_lo, m_hi = interval_product(dk_lo, dk_hi, w[..., None], w[..., None])
+            M = (m_lo.sum(axis=1) + Gu[..., e], m_hi.sum(axis=1) + Gu[..., e])  # d K_ab / d u, (B, d)
+            Ce = cof[a, b]
+            t = interval_product(Ce[0][:, None], Ce[1][:, None], *M)
+            mult = 1.0 if a == b else 2.0  # off-diagonal entries appear twice in sum_ab C_ab dK_ab
+            num_lo, num_hi = num_lo + mult * t[0], num_hi + mult * t[1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = np.where(certain_pd, 1.0 / np.where(certain_pd, det_hi, 1.0), 0.0), \
+                np.where(certain_pd, 1.0 / np.where(certain_pd, det_lo, 1.0), 0.0)
+        g_lo, g_hi = interval_product(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
+        return certain_pd, no_pd, f_lo, f_hi, g_lo, g_hi
 
     def _face_bounds(self, pose, one, j, n, t_lo, t_hi, g_lo, g_hi, c, lo, hi, tc, tr, usable, f_lo, f_hi):
         """Centred bounds about a point of the active face, for boxes where only joint j's bound may be active.

@@ -34,7 +34,7 @@ from ._branch_and_bound import DEFAULT_TOLERANCE, branch_and_bound, interval_pro
 from ._joint_tables import joint_tables, kappa_table, via_optimum
 from ._kinematics import Configuration, actuated_hessians
 from ._preload import PreloadSpace, as_load, net_force, preload_space
-from ._stiffness import det_congruence, lndet_2x2, pair_minors
+from ._minors import congruence, congruence_det, lndet_spd, subset_minors
 
 __all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS"]
 
@@ -67,15 +67,15 @@ class StiffnessExtreme:
     ----------
     lndet : ndarray, shape (N,)
         ``ln det K_x``; NaN where infeasible, ``-inf`` where ``K_x`` is not positive definite.
-    K : ndarray, shape (N, 2, 2)
-        Cartesian stiffness.
+    K : ndarray, shape (N, m, m)
+        Cartesian stiffness (``m = 2``; ``m = 3`` for a platform, the orientation last).
     torque : ndarray, shape (N, p)
         Net joint torques of the actuated coordinates.
     deflection : ndarray, shape (N, n_springs)
         Spring deflections in the order of ``Mechanism.spring_labels``.
     preload : ndarray, shape (N, d)
         Preload coordinates ``u``.
-    residual_force : ndarray, shape (N, 2)
+    residual_force : ndarray, shape (N, m)
         ``A^T tau - f``: the net end-effector force the torques leave unbalanced (zero for the
         consistent preload space; the ``paper`` space generally leaves one).
     bound : ndarray, shape (N,)
@@ -181,7 +181,7 @@ def _caps(mech):
     return np.array([c.joint.torque_capacity() for c in mech.actuated])
 
 
-def exact_path_applies(mech, space_dim: int, load, geometric: bool) -> tuple:
+def exact_path_applies(mech, space_dim: int, load, geometric: bool, dofs: int | None = None) -> tuple:
     """Whether the exact vectorised path is valid, and why not.
 
     The exact path needs zero load, no geometric term, stiffening springs (``SpringLaw.is_stiffening``), a
@@ -197,6 +197,9 @@ def exact_path_applies(mech, space_dim: int, load, geometric: bool) -> tuple:
         End-effector load.
     geometric : bool
         Whether the geometric stiffness term is included.
+    dofs : int, optional
+        End-effector degrees of freedom: 2, or 3 for a platform (its exact path needs a preload space of
+        dimension at most 1); default 3 for a load of three numbers ``(fx, fy, mz)``, else 2.
 
     Returns
     -------
@@ -220,7 +223,9 @@ def exact_path_applies(mech, space_dim: int, load, geometric: bool) -> tuple:
     >>> exact_path_applies(mech, 1, [1.0, 0.0], False)
     (False, 'a load is applied')
     """
-    if np.any(as_load(load) != 0):
+    if dofs is None:
+        dofs = 3 if load is not None and np.size(load) == 3 else 2
+    if np.any(as_load(load, dofs) != 0):
         return False, "a load is applied"
     if geometric:
         return False, "the geometric stiffness term is included"
@@ -228,6 +233,8 @@ def exact_path_applies(mech, space_dim: int, load, geometric: bool) -> tuple:
         return False, "a spring's stiffness is not non-decreasing in |gamma|"
     if space_dim > 2:
         return False, f"the preload space has dimension {space_dim} > 2"
+    if dofs == 3 and space_dim > 1:
+        return False, f"a platform's preload space has dimension {space_dim} > 1"
     if mech.has_via and space_dim > 0:
         return False, "a VIA joint lies in a preload space"
     return True, ""
@@ -259,7 +266,7 @@ def _exact(config: Configuration, space: PreloadSpace, tol: float = DEFAULT_TOLE
     u_min = np.zeros((N, d))
     if d == 0 or N == 0:
         return u_min, np.zeros((N, d)), np.zeros(N)
-    pairs, m2 = pair_minors(A)
+    pairs, m2 = subset_minors(A)
     groups = [(spring.torque_stiffness_table(), cols) for spring, cols in _spring_groups(mech)]
     if d == 1:
         # the maximum is at an end of the feasible interval; both ends are evaluated
@@ -267,7 +274,7 @@ def _exact(config: Configuration, space: PreloadSpace, tol: float = DEFAULT_TOLE
         t = 1.0 / np.max(np.abs(a), axis=1)
         cand = np.stack([t, -t], axis=1)  # (N, 2)
         k, _ = _table_state(groups, space.basis[:, None, :, 0] * cand[..., None])
-        f = det_congruence(m2, k, pairs)
+        f = congruence_det(m2, k, pairs)
         # exact: det K grows along every ray from u = 0, so the larger end is the maximum (gap 0)
         return u_min, cand[np.arange(N), np.argmax(f, axis=1)][:, None], np.zeros(N)
     if d == 2:
@@ -318,7 +325,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     groups : list of (TorqueStiffnessTable, ndarray of int)
         From :func:`_spring_groups`, with each law's table.
     pairs, m2 : list of (int, int), ndarray, shape (N, P)
-        From :func:`~vsmlab.analysis.pair_minors`.
+        From :func:`~vsmlab.analysis._minors.subset_minors` (pairs: this path is 2-DOF only).
 
     tol : float
         Certificate tolerance in ``ln det``.
@@ -585,11 +592,11 @@ def _evaluate(mech, A, space_basis, t0, u, lam, hessians=None):
         return g1, joint.antagonist(tj, g1)
 
     gamma, k = _joint_state(mech, tau, split)
-    K = _congruence(A, k)
+    K = congruence(A, k)
     if hessians is not None:
         K = K + np.einsum("nsp,npij->nsij", tau, hessians)
         K = 0.5 * (K + np.swapaxes(K, -1, -2))
-    return tau, gamma, K, lndet_2x2(K)
+    return tau, gamma, K, lndet_spd(K)
 
 
 def _joint_state(mech, tau, split):
@@ -617,26 +624,6 @@ def _joint_state(mech, tau, split):
     return np.stack(cols, axis=-1), np.stack(k_cols, axis=-1)
 
 
-def _congruence(A, k):
-    """``A^T diag(k) A`` for every pose and candidate, without a 3-operand einsum.
-
-    Parameters
-    ----------
-    A : ndarray, shape (N, p, 2)
-    k : ndarray, shape (N, S, p)
-
-    Returns
-    -------
-    ndarray, shape (N, S, 2, 2)
-    """
-    a0, a1 = A[:, None, :, 0], A[:, None, :, 1]
-    K = np.empty(k.shape[:2] + (2, 2))
-    K[..., 0, 0] = np.sum(k * a0 * a0, axis=-1)
-    K[..., 0, 1] = K[..., 1, 0] = np.sum(k * a0 * a1, axis=-1)
-    K[..., 1, 1] = np.sum(k * a1 * a1, axis=-1)
-    return K
-
-
 def _unloaded_minimum(mech, config, d):
     """The minimum of the exact path: no preload, no co-contraction, every spring at zero deflection.
 
@@ -654,9 +641,9 @@ def _unloaded_minimum(mech, config, d):
     """
     N = config.n_poses
     k0 = np.array([c.joint.n_springs * float(c.joint.spring.stiffness(0.0)) for c in mech.actuated])
-    K = _congruence(config.A, np.broadcast_to(k0, (N, 1, k0.size)))[:, 0]
-    return StiffnessExtreme(lndet_2x2(K), K, np.zeros((N, mech.p)), np.zeros((N, len(mech.spring_labels))),
-                            np.zeros((N, d)), np.zeros((N, 2)))
+    K = congruence(config.A, np.broadcast_to(k0, (N, 1, k0.size)))[:, 0]
+    return StiffnessExtreme(lndet_spd(K), K, np.zeros((N, mech.p)), np.zeros((N, len(mech.spring_labels))),
+                            np.zeros((N, d)), np.zeros((N, config.A.shape[-1])))
 
 
 def _extreme(mech, config, space, u, lam, hessians):
@@ -734,13 +721,13 @@ def _choice(mech, config, space, u, sense, hessians):
         return np.where(flip, -g1, g1), np.where(flip, -g2, g2)
 
     gamma, k = _joint_state(mech, tau, split)
-    K = _congruence(config.A, k[:, None, :])[:, 0]
+    K = congruence(config.A, k[:, None, :])[:, 0]
     if hessians is not None:
         K = K + np.einsum("np,npij->nij", tau, hessians)
         K = 0.5 * (K + np.swapaxes(K, -1, -2))
     resid = net_force(config.A, tau) - space.load
     e = np.full(tau.shape[0], np.nan)
-    return StiffnessExtreme(lndet_2x2(K), K, tau, gamma, u, resid, e, e)
+    return StiffnessExtreme(lndet_spd(K), K, tau, gamma, u, resid, e, e)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -764,8 +751,8 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     config : Configuration
         Poses with inverse kinematics solved (:func:`vsmlab.configure`).  Poses that are not
         ``config.valid`` get NaN results.
-    load : array-like, shape (2,), optional
-        External force on the end-effector (default zero).
+    load : array-like, shape (m,), optional
+        External force on the end-effector (default zero); a platform takes ``(fx, fy[, mz])``.
     space : {"consistent", "paper"}, optional
         Preload space (SPEC section 5), default ``consistent``.
     geometric : bool, optional
@@ -845,9 +832,9 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         raise OptionError(f"tol={tol!r} must be a number in (0, 1): the certificate's gap in ln det K_x")
     progress = check_progress(progress)
     mech = config.mechanism
-    f = as_load(load)
+    f = as_load(load, config.A.shape[-1])
     sp = preload_space(config, space, f)
-    ok, why = exact_path_applies(mech, sp.dim, f, geometric)
+    ok, why = exact_path_applies(mech, sp.dim, f, geometric, dofs=config.A.shape[-1])
     if method == "exact" and not ok:
         raise OptionError(f"the exact path does not apply here: {why}; use method='general' or 'auto'")
     use_exact = ok and method != "general"

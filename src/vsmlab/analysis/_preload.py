@@ -28,47 +28,67 @@ __all__ = ["PRELOAD_SPACES", "PreloadSpace", "preload_space", "null_space", "par
 # PRELOAD_SPACES, the preload spaces by name (consistent, paper), is defined in vsmlab._constants.
 
 
-def as_load(load) -> np.ndarray:
-    """Validate an end-effector load: ``None`` (zero) or two finite numbers.
+def as_load(load, dofs: int = 2) -> np.ndarray:
+    """Validate an end-effector load: ``None`` (zero) or ``dofs`` finite numbers.
 
     Parameters
     ----------
-    load : array-like, shape (2,), or None
-        External force ``(fx, fy)`` on the end-effector; None means no load.
+    load : array-like, shape (dofs,), or None
+        External force ``(fx, fy)`` on the end-effector (a platform: ``(fx, fy, mz)``, the moment last);
+        None means no load.
+    dofs : int, optional
+        Degrees of freedom of the end-effector: 2 (default) or 3.  A 2-DOF load given to a 3-DOF mechanism
+        means no moment.
 
     Returns
     -------
-    ndarray, shape (2,)
+    ndarray, shape (dofs,)
         The load as floats (zeros for None).
 
     Raises
     ------
     InputError
-        If ``load`` is neither None nor two finite numbers ``(fx, fy)``.
+        If ``load`` is neither None nor that many finite numbers.
     """
+    what = "two numbers (fx, fy)" if dofs == 2 else "two or three numbers (fx, fy[, mz])"
     if load is None:
-        return np.zeros(2)
+        return np.zeros(dofs)
     try:
         f = np.asarray(load, dtype=float).reshape(-1)
     except (TypeError, ValueError):
-        raise InputError(f"load {load!r} must be two numbers (fx, fy)") from None
-    if f.shape != (2,) or not np.all(np.isfinite(f)):
-        raise InputError(f"load {load!r} must be two finite numbers (fx, fy)")
+        raise InputError(f"load {load!r} must be {what}") from None
+    if dofs == 3 and f.shape == (2,):
+        f = np.append(f, 0.0)
+    if f.shape != (dofs,) or not np.all(np.isfinite(f)):
+        raise InputError(f"load {load!r} must be {what.replace('numbers', 'finite numbers')}")
     return f
 
 
+def _inverse_gram(G):
+    """Inverses of small symmetric Gram matrices (N, m, m); NaN (no warning) where singular."""
+    if G.shape[-1] == 2:
+        return inverse_2x2(G)
+    out = np.full(G.shape, np.nan)
+    det = np.linalg.det(G) if G.size else np.zeros(G.shape[:1])
+    scale = np.einsum("nii->n", G) ** G.shape[-1]
+    ok = np.isfinite(det) & (np.abs(det) > 1e-14 * scale)  # det relative to trace^m: rank-deficient below
+    if np.any(ok):
+        out[ok] = np.linalg.inv(G[ok])
+    return out
+
+
 def null_space(M):
-    """Orthonormal bases of the null spaces of full-rank ``2 x p`` matrices.
+    """Orthonormal bases of the null spaces of full-rank ``m x p`` matrices (``m`` = 2 or 3).
 
     Parameters
     ----------
-    M : array-like, shape (N, 2, p)
-        Full-rank matrices (``A^T`` or the constraint Jacobian), ``p >= 2``.
+    M : array-like, shape (N, m, p)
+        Full-rank matrices (``A^T`` or the constraint Jacobian), ``p >= m``.
 
     Returns
     -------
-    basis : ndarray, shape (N, p, p - 2)
-        Orthonormal columns with ``M @ basis = 0``.  For ``p = 2`` it is empty; for ``p = 3`` the closed form
+    basis : ndarray, shape (N, p, p - m)
+        Orthonormal columns with ``M @ basis = 0``.  For ``p = m`` it is empty; for ``m = 2, p = 3`` the closed form
         ``m_1 x m_2 / |m_1 x m_2|`` is used; otherwise Gram-Schmidt with pivoting on the projector onto
         ``ker(M)``.  The sign (and for ``p > 3`` the choice) of the basis is arbitrary but deterministic.
         Where ``M`` is rank-deficient or not finite (singular or unreachable poses, whose ``A`` holds ``inf``
@@ -76,13 +96,13 @@ def null_space(M):
         arises, and the other poses get exactly what they would get alone.
     """
     M = np.asarray(M, dtype=float)
-    N, _, p = M.shape
-    if p == 2:
-        return np.zeros((N, 2, 0))
-    basis = np.full((N, p, p - 2), np.nan)
+    N, m, p = M.shape
+    if p == m:
+        return np.zeros((N, p, 0))
+    basis = np.full((N, p, p - m), np.nan)
     rows = np.flatnonzero(np.all(np.isfinite(M), axis=(1, 2)))
     Mv = M[rows]
-    if p == 3:
+    if p == 3 and m == 2:
         n = np.cross(Mv[:, 0, :], Mv[:, 1, :])
         norm = np.linalg.norm(n, axis=-1, keepdims=True)
         full = norm[:, 0] > 0  # m_1 x m_2 = 0: rank-deficient
@@ -90,14 +110,14 @@ def null_space(M):
         return basis
     # Gram-Schmidt with pivoting on the columns of the projector P = I - M^T (M M^T)^-1 M onto ker(M):
     # elementwise over the batch, much faster than a batched SVD of small matrices.
-    G = inverse_2x2(Mv @ np.swapaxes(Mv, -1, -2))
+    G = _inverse_gram(Mv @ np.swapaxes(Mv, -1, -2))
     full = np.all(np.isfinite(G), axis=(1, 2))  # det(M M^T) = 0: rank-deficient
     rows, Mv, G = rows[full], Mv[full], G[full]
     P = np.eye(p)[None] - np.swapaxes(Mv, -1, -2) @ (G @ Mv)
     cols = np.swapaxes(P, -1, -2).copy()  # (n, p candidates, p)
-    out = np.empty((rows.size, p, p - 2))
+    out = np.empty((rows.size, p, p - m))
     at = np.arange(rows.size)
-    for k in range(p - 2):
+    for k in range(p - m):
         norms = np.linalg.norm(cols, axis=-1)
         best = np.argmax(norms, axis=1)
         v = cols[at, best] / norms[at, best][:, None]
@@ -112,9 +132,9 @@ def particular_torque(A, load):
 
     Parameters
     ----------
-    A : array-like, shape (N, p, 2)
+    A : array-like, shape (N, p, m)
         ``d q_a / d x``.
-    load : array-like, shape (2,) or (N, 2)
+    load : array-like, shape (m,) or (N, m)
         End-effector force ``f``, one for all poses or one per pose.
 
     Returns
@@ -124,14 +144,14 @@ def particular_torque(A, load):
         where ``A`` is not finite or ``A^T A`` is singular.
     """
     A = np.asarray(A, dtype=float)
-    f = np.broadcast_to(np.asarray(load, dtype=float), A.shape[:1] + (2,))
+    f = np.broadcast_to(np.asarray(load, dtype=float), A.shape[:1] + A.shape[2:])
     if not np.any(f):
         return np.zeros(A.shape[:2])
     # poses whose A is not finite or A^T A singular (singular or unreachable poses) get NaN, computed apart so
     # that no floating-point warning arises; the others get exactly what they would get alone
     tau = np.full(A.shape[:2], np.nan)
     rows = np.flatnonzero(np.all(np.isfinite(A), axis=(1, 2)))
-    G = inverse_2x2(np.einsum("npi,npj->nij", A[rows], A[rows]))
+    G = _inverse_gram(np.einsum("npi,npj->nij", A[rows], A[rows]))
     full = np.all(np.isfinite(G), axis=(1, 2))
     rows, G = rows[full], G[full]
     tau[rows] = np.einsum("npi,nij,nj->np", A[rows], G, f[rows])
@@ -143,14 +163,14 @@ def net_force(A, tau):
 
     Parameters
     ----------
-    A : array-like, shape (N, p, 2)
+    A : array-like, shape (N, p, m)
         The inverse-kinematics Jacobian ``d q_a / d x`` (rows: actuated coordinates).
     tau : array-like, shape (N, ..., p)
         Joint torques; middle axes (e.g. candidates per pose) broadcast.
 
     Returns
     -------
-    ndarray, shape (N, ..., 2)
+    ndarray, shape (N, ..., m)
         ``A^T tau``: zero for a self-equilibrated preload.
 
     Examples
@@ -182,10 +202,10 @@ class PreloadSpace:
     kind : str
         ``"consistent"`` or ``"paper"``.
     basis : ndarray, shape (N, p, d)
-        Orthonormal basis ``N`` of the preload space, ``d = p - 2``.
+        Orthonormal basis ``N`` of the preload space, ``d = p - m`` (``m`` = 2, or 3 with a platform).
     particular : ndarray, shape (N, p)
         ``tau_0 = A^+T f``.
-    load : ndarray, shape (2,)
+    load : ndarray, shape (m,)
         The external force ``f`` that ``tau_0`` balances.
     """
 
@@ -196,7 +216,7 @@ class PreloadSpace:
 
     @property
     def dim(self) -> int:
-        """Dimension ``d = p - 2`` of the preload space."""
+        """Dimension ``d = p - m`` of the preload space."""
         return int(self.basis.shape[-1])
 
     def torques(self, u):
@@ -227,13 +247,14 @@ def preload_space(config: Configuration, kind: str = "consistent", load=None) ->
     kind : {"consistent", "paper"}, optional
         ``consistent`` (default): ``N`` spans ``ker(A^T)``, self-equilibrated.  ``paper``: ``N`` spans
         ``ker(J)`` of the constraint Jacobian (:func:`~vsmlab.analysis.constraint_jacobian`).
-    load : array-like, shape (2,), optional
-        External force on the end-effector that the springs balance (default zero).
+    load : array-like, shape (m,), optional
+        External force on the end-effector that the springs balance (default zero); a platform (``m = 3``)
+        takes ``(fx, fy)`` or ``(fx, fy, mz)``.
 
     Returns
     -------
     PreloadSpace
-        Basis ``N`` (shape (N, p, p - 2)) and particular torques ``A^+T f`` (shape (N, p)).
+        Basis ``N`` (shape (N, p, p - m)) and particular torques ``A^+T f`` (shape (N, p)).
 
     Raises
     ------
@@ -249,7 +270,7 @@ def preload_space(config: Configuration, kind: str = "consistent", load=None) ->
     """
     if kind not in PRELOAD_SPACES:
         raise OptionError(f"unknown preload space {kind!r}; allowed: {', '.join(PRELOAD_SPACES)}")
-    f = as_load(load)
     A = config.A
+    f = as_load(load, A.shape[-1])
     M = np.swapaxes(A, -1, -2) if kind == "consistent" else constraint_jacobian(config)
     return PreloadSpace(kind, null_space(M), particular_torque(A, f), f)
