@@ -186,6 +186,7 @@ def test_the_page_in_a_browser(browser, explorer_server, tmp_path, run_cli):
         page.keyboard.press("ArrowRight")
     p.wait_change("u1", old, time.perf_counter())
     page.wait_for_timeout(300)
+    page.screenshot(path=tmp_path / "after_preload.png")
     assert p.value("u1") > old and p.value("lndet_min") < p.value("lndet") < p.value("lndet_max")
 
     # a pose outside the workspace: the command line's message in the page, and the page goes on
