@@ -1,16 +1,19 @@
 """Batched kinematics of planar parallel mechanisms: inverse kinematics, Jacobians, condition index, Hessians.
 
 Leg inverse/forward kinematics, leg Jacobians, ``A = d q_a / d x``, the constraint Jacobian, the condition
-index and the Hessians of the actuated coordinates (SPEC sections 2 and 3).
+index and the Hessians of the actuated coordinates (SPEC sections 2, 3 and 12).
 
-Every function is batch-first: poses have shape ``(..., 2)`` (or ``(N, 2)`` in a :class:`Configuration`)
-and no function loops over poses in Python.  Loops over legs or actuated coordinates (a handful) are fine.
+Every function is batch-first: poses have shape ``(..., m)`` (or ``(N, m)`` in a :class:`Configuration`),
+``m = 2`` for a point end-effector ``(x, y)`` and ``m = 3`` for a platform ``(x, y, phi)``, and no function
+loops over poses in Python.  Loops over legs or actuated coordinates (a handful) are fine.
 
-Conventions for leg ``i`` with base ``B``, links ``r`` and ``l``::
+Conventions for leg ``i`` with base ``B``, links ``r`` and ``l``, reaching its end point ``P_i``::
 
-    x = B + r (cos theta, sin theta) + l (cos(theta + phi), sin(theta + phi))
+    P_i = B + r (cos theta, sin theta) + l (cos(theta + phi), sin(theta + phi))
 
-Elbow solution 1 has ``phi in [0, pi]``, solution 2 ``phi in [-pi, 0]``.
+``P_i = x`` for a point end-effector and ``P_i = (x, y) + R(phi_p) p_i`` for a platform at orientation
+``phi_p`` with attachment point ``p_i``.  Elbow solution 1 has ``phi in [0, pi]``, solution 2
+``phi in [-pi, 0]``.  A point end-effector is the case ``m = 2`` of the same code: ``dP_i / dX = I``.
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ __all__ = [
     "actuated_hessians",
     "as_poses",
     "disjoint_legs",
+    "leg_ends",
+    "inverse_3x3",
 ]
 
 #: The paper's singularity filter: poses with ``1 / cond_2(A^T A)`` below this are discarded (SPEC section 3).
@@ -45,30 +50,34 @@ CONDITION_CUTOFF = 1e-4
 REACH_TOL = 1e-12
 
 
-def as_poses(x) -> np.ndarray:
-    """Validate poses: a float array of shape ``(..., 2)`` with finite entries.
+def as_poses(x, dof: int = 2) -> np.ndarray:
+    """Validate poses: a float array of shape ``(..., m)`` with finite entries.
 
     Parameters
     ----------
-    x : array-like, shape (..., 2)
-        End-effector positions ``(x, y)``.
+    x : array-like, shape (..., m)
+        End-effector positions ``(x, y)`` (``m = 2``) or platform poses ``(x, y, phi)`` (``m = 3``, ``phi`` in
+        radians).
+    dof : {2, 3}, optional
+        ``m``, the degrees of freedom of the end-effector (default 2; :attr:`Mechanism.dof`).
 
     Returns
     -------
-    ndarray, shape (..., 2)
+    ndarray, shape (..., m)
         ``x`` as a float array (not copied if it already is one).
 
     Raises
     ------
     InputError
-        If ``x`` is not numeric, the last axis is not 2, or an entry is NaN or infinite.
+        If ``x`` is not numeric, the last axis is not ``m``, or an entry is NaN or infinite.
     """
+    what = "(..., 2): (x, y)" if dof == 2 else "(..., 3): (x, y, phi) with phi in radians"
     try:
         x = np.asarray(x, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"poses must be numbers of shape (..., 2), got {x!r}") from None
-    if x.ndim == 0 or x.shape[-1] != 2:
-        raise InputError(f"poses must have shape (..., 2), got shape {x.shape}")
+        raise InputError(f"poses must be numbers of shape {what}, got {x!r}") from None
+    if x.ndim == 0 or x.shape[-1] != dof:
+        raise InputError(f"poses must have shape {what}, got shape {x.shape}")
     if not np.all(np.isfinite(x)):
         raise InputError("poses contain NaN or infinite values; every coordinate must be finite")
     return x
@@ -260,17 +269,85 @@ def inverse_2x2(M):
     return out
 
 
-def condition_index(A):
-    r"""Condition index ``c = 1 / cond_2(A^T A) = lambda_min / lambda_max`` (SPEC section 3).
-
-    For the symmetric 2x2 matrix ``A^T A`` the eigenvalues are closed-form, so
-
-    .. math:: c = \frac{\lambda_{\min}}{\lambda_{\max}} = \frac{\det(A^T A)}{\lambda_{\max}^2}.
+def inverse_3x3(M):
+    """Closed-form inverses of 3x3 matrices (adjugate over determinant); ``inf``/``nan`` where singular.
 
     Parameters
     ----------
-    A : array-like, shape (..., p, 2)
-        ``d q_a / d x`` at each pose.
+    M : array-like, shape (..., 3, 3)
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+        Non-finite where ``det M = 0`` or ``M`` has non-finite entries (no warning).
+    """
+    M = np.asarray(M, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        c0 = np.cross(M[..., 1, :], M[..., 2, :])
+        c1 = np.cross(M[..., 2, :], M[..., 0, :])
+        c2 = np.cross(M[..., 0, :], M[..., 1, :])
+        det = np.sum(M[..., 0, :] * c0, axis=-1)
+        return np.stack([c0, c1, c2], axis=-1) / det[..., None, None]
+
+
+def _inverse_small(M):
+    """Inverses of 2x2 or 3x3 matrices (:func:`inverse_2x2`, :func:`inverse_3x3`), by the size of ``M``."""
+    return inverse_2x2(M) if np.shape(M)[-1] == 2 else inverse_3x3(M)
+
+
+def leg_ends(mechanism: Mechanism, x):
+    r"""Where each leg's distal end must be: the end-effector, or its attachment point on the platform.
+
+    For a platform at pose ``X = (x, y, phi)``, leg ``i`` ends at
+    ``P_i = (x, y) + v_i``, ``v_i = R(phi) p_i``; for a point end-effector ``P_i = x``.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+    x : ndarray, shape (N, m)
+        Validated poses (:func:`as_poses` with ``m = mechanism.dof``).
+
+    Returns
+    -------
+    ends : ndarray, shape (N, n, 2), or (N, 1, 2) for a point end-effector
+        ``P_i``; a point end-effector gives ``x[:, None, :]`` (a view, broadcast over the legs).
+    offsets : ndarray, shape (N, n, 2), or None for a point end-effector
+        ``v_i = R(phi) p_i``; ``dP_i / d phi = (-v_iy, v_ix)`` and ``d^2 P_i / d phi^2 = -v_i``.
+    """
+    if mechanism.platform is None:
+        return x[:, None, :], None
+    p = mechanism.platform.points  # (n, 2)
+    c, s = np.cos(x[:, 2])[:, None], np.sin(x[:, 2])[:, None]
+    v = np.stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]], axis=-1)  # (N, n, 2)
+    return x[:, None, :2] + v, v
+
+
+def _end_jacobian(offsets):
+    """``G_i = dP_i / dX = [[1, 0, -v_y], [0, 1, v_x]]``, shape (N, n, 2, 3), from the offsets ``v_i``."""
+    G = np.zeros(offsets.shape[:-1] + (2, 3))
+    G[..., 0, 0] = G[..., 1, 1] = 1.0
+    G[..., 0, 2] = -offsets[..., 1]
+    G[..., 1, 2] = offsets[..., 0]
+    return G
+
+
+def condition_index(A, length: float = 1.0):
+    r"""Condition index ``c = 1 / cond_2(A'^T A') = lambda_min / lambda_max`` (SPEC sections 3 and 12).
+
+    For a point end-effector ``A' = A`` and the eigenvalues of the symmetric 2x2 matrix ``A^T A`` are
+    closed-form, so
+
+    .. math:: c = \frac{\lambda_{\min}}{\lambda_{\max}} = \frac{\det(A^T A)}{\lambda_{\max}^2}.
+
+    For a platform (``m = 3``) ``A' = A diag(1, 1, 1/L)`` with the characteristic length ``L``, so that the
+    orientation column (joint angle per radian) is commensurate with the positions (per unit length).
+
+    Parameters
+    ----------
+    A : array-like, shape (..., p, m)
+        ``d q_a / d x`` at each pose, ``m`` = 2 or 3.
+    length : float, optional
+        The characteristic length ``L`` of a platform (default 1; not used for ``m = 2``).
 
     Returns
     -------
@@ -278,6 +355,8 @@ def condition_index(A):
         In ``[0, 1]``; 0 where ``A`` is not finite (a singular leg) or rank-deficient.
     """
     A = np.asarray(A, dtype=float)
+    if A.shape[-1] == 3:
+        return _condition_index_3(A, float(length))
     with np.errstate(invalid="ignore", over="ignore"):
         # entries of the symmetric 2x2 matrix A^T A = [[a, b], [b, d]]
         a = np.sum(A[..., 0] ** 2, axis=-1)
@@ -291,6 +370,19 @@ def condition_index(A):
     return np.where(np.isfinite(c), np.clip(c, 0.0, 1.0), 0.0)
 
 
+def _condition_index_3(A, length):
+    """:func:`condition_index` for ``m = 3``: eigenvalues of ``A'^T A'`` at the poses where ``A`` is finite."""
+    scaled = A * np.array([1.0, 1.0, 1.0 / length])
+    c = np.zeros(A.shape[:-2])
+    ok = np.all(np.isfinite(scaled), axis=(-2, -1))
+    if np.any(ok):
+        S = scaled[ok]
+        w = np.linalg.eigvalsh(np.einsum("...pi,...pj->...ij", S, S))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c[ok] = np.where(w[..., -1] > 0, np.maximum(w[..., 0], 0.0) / w[..., -1], 0.0)
+    return np.where(np.isfinite(c), np.clip(c, 0.0, 1.0), 0.0)
+
+
 @dataclass(frozen=True)
 class Configuration:
     """A mechanism solved at a batch of poses: inverse kinematics and Jacobians, computed once.
@@ -299,21 +391,26 @@ class Configuration:
     ----------
     mechanism : Mechanism
     solution : tuple of int, length n
-    x : ndarray, shape (N, 2)
-        Poses.
+    x : ndarray, shape (N, m)
+        Poses: ``(x, y)`` (``m = 2``) or, for a platform, ``(x, y, phi)`` with ``phi`` in radians (``m = 3``).
     theta, phi : ndarray, shape (N, n)
         Joint angles of every leg (NaN where a leg cannot reach).
     leg_reachable : ndarray of bool, shape (N, n)
     leg_jacobian : ndarray, shape (N, n, 2, 2)
+        ``J_i = dP_i / d(theta_i, phi_i)``.
     leg_inverse : ndarray, shape (N, n, 2, 2)
         ``J_i^-1`` (non-finite where a leg is singular).
-    A : ndarray, shape (N, p, 2)
-        ``d q_a / d x``: rows of the ``J_i^-1`` of the actuated coordinates.
+    A : ndarray, shape (N, p, m)
+        ``d q_a / d x``: rows of ``J_i^-1`` (times ``G_i = dP_i / dX`` for a platform) of the actuated
+        coordinates.
     condition : ndarray, shape (N,)
         Condition index; 0 where unreachable or singular.
     valid : ndarray of bool, shape (N,)
         Reachable by every leg and ``condition >= condition_cutoff``.
     condition_cutoff : float
+    ends : ndarray, shape (N, n, 2), optional
+        For a platform, the legs' end points ``P_i`` (:func:`leg_ends`); None for a point end-effector
+        (:attr:`leg_ends` is then ``x`` for every leg).
     """
 
     mechanism: Mechanism
@@ -328,11 +425,29 @@ class Configuration:
     condition: np.ndarray
     valid: np.ndarray
     condition_cutoff: float = CONDITION_CUTOFF
+    ends: np.ndarray | None = None
 
     @property
     def n_poses(self) -> int:
         """Number of poses ``N``."""
         return self.x.shape[0]
+
+    @property
+    def dof(self) -> int:
+        """Degrees of freedom ``m`` of the poses: 2, or 3 for a platform."""
+        return self.x.shape[-1]
+
+    @property
+    def position(self) -> np.ndarray:
+        """The positions ``(x, y)`` of the poses, shape (N, 2) (``x`` itself for a point end-effector)."""
+        return self.x if self.x.shape[-1] == 2 else self.x[:, :2]
+
+    @property
+    def leg_ends(self) -> np.ndarray:
+        """Where each leg ends, ``P_i``, shape (N, n, 2): the platform's attachment points, or ``x``."""
+        if self.ends is not None:
+            return self.ends
+        return np.broadcast_to(self.x[:, None, :], self.theta.shape + (2,))
 
     @property
     def reachable(self) -> np.ndarray:
@@ -366,7 +481,8 @@ class Configuration:
         return Configuration(
             self.mechanism, self.solution, self.x[mask], self.theta[mask], self.phi[mask],
             self.leg_reachable[mask], self.leg_jacobian[mask], self.leg_inverse[mask], self.A[mask],
-            self.condition[mask], self.valid[mask], self.condition_cutoff)
+            self.condition[mask], self.valid[mask], self.condition_cutoff,
+            None if self.ends is None else self.ends[mask])
 
 
 @dataclass(frozen=True)
@@ -375,7 +491,8 @@ class LegSolutions:
 
     Attributes
     ----------
-    x : ndarray, shape (N, 2)
+    x : ndarray, shape (N, m)
+        Poses (``m = 3`` for a platform).
     theta, phi : ndarray, shape (2, N, n)
         Index 0 is elbow solution 1, index 1 is elbow solution 2.
     reachable : ndarray of bool, shape (N, n)
@@ -415,8 +532,8 @@ def solve_legs(mechanism: Mechanism, x) -> LegSolutions:
     ----------
     mechanism : Mechanism
         The mechanism whose legs are solved.
-    x : array-like, shape (N, 2)
-        Poses (any shape ``(..., 2)`` is flattened to ``(N, 2)``).
+    x : array-like, shape (N, m)
+        Poses (any shape ``(..., m)`` is flattened to ``(N, m)``; ``m = mechanism.dof``).
 
     Returns
     -------
@@ -426,13 +543,15 @@ def solve_legs(mechanism: Mechanism, x) -> LegSolutions:
     Raises
     ------
     InputError
-        If ``x`` is not a finite array of shape ``(..., 2)``.
+        If ``x`` is not a finite array of shape ``(..., m)``.
     """
-    x = as_poses(x).reshape(-1, 2)
+    m = mechanism.dof
+    x = as_poses(x, m).reshape(-1, m)
     bases, r, l = mechanism.bases, mechanism.r, mechanism.l
     elbow = np.array([1, 2])[:, None, None]
+    ends, _ = leg_ends(mechanism, x)
     theta, phi, reach = leg_inverse_kinematics(bases[None, None], r[None, None], l[None, None],
-                                               x[None, :, None, :], elbow)
+                                               ends[None], elbow)
     J = leg_jacobian(r[None, None], l[None, None], theta, phi)
     return LegSolutions(x, theta, phi, reach[0], J, inverse_2x2(J))
 
@@ -441,16 +560,21 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
               strict: bool = False, legs: LegSolutions | None = None) -> Configuration:
     """Solve inverse kinematics and compute the Jacobians of a mechanism at a batch of poses.
 
-    For each leg ``i`` the leg Jacobian ``J_i = d x / d(theta_i, phi_i)`` is inverted in closed form; the rows
+    For each leg ``i`` the leg Jacobian ``J_i = dP_i / d(theta_i, phi_i)`` is inverted in closed form; the rows
     of ``J_i^-1`` that belong to actuated coordinates make ``A = d q_a / d x`` (p x 2), and the condition
     index ``c = 1 / cond_2(A^T A)`` marks the poses kept by the paper's filter (SPEC section 3).
+
+    For a platform (SPEC section 12) each leg reaches its attachment point ``P_i = (x, y) + R(phi) p_i``,
+    ``A = d q_a / d(x, y, phi)`` (p x 3) has the rows of ``J_i^-1 G_i`` with ``G_i = dP_i / dX``, and the
+    condition index uses ``A' = A diag(1, 1, 1/L)``, ``L`` = ``mechanism.characteristic_length``.
 
     Parameters
     ----------
     mechanism : Mechanism
         The mechanism (:func:`~vsmlab.model.design`, :class:`~vsmlab.model.Mechanism` or a file).
-    x : array-like, shape (N, 2) or (2,)
-        Poses; any shape ``(..., 2)`` is flattened to ``(N, 2)``.
+    x : array-like, shape (N, m) or (m,)
+        Poses; any shape ``(..., m)`` is flattened to ``(N, m)``.  ``m = 2`` for a point end-effector,
+        ``m = 3`` for a platform: ``(x, y, phi)``, ``phi`` in radians.
     solution : sequence of int or str, length n
         Kinematic solution ``(s_1, ..., s_n)``, each 1 (``sin phi_i >= 0``) or 2; or ``"1,2,1"``.
     condition_cutoff : float, optional
@@ -461,8 +585,8 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
     Returns
     -------
     Configuration
-        Joint angles, Jacobians, ``A`` (shape (N, p, 2)), condition index and the ``valid`` mask.  Poses that
-        a leg cannot reach have NaN angles and condition 0.
+        Joint angles, Jacobians, ``A`` (shape (N, p, m)), condition index and the ``valid`` mask.  Poses
+        that a leg cannot reach have NaN angles and condition 0.
 
     Other Parameters
     ----------------
@@ -475,7 +599,7 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
     SolutionError
         If ``solution`` does not have ``n`` entries of 1 or 2.
     InputError
-        If ``x`` is not a finite array of shape ``(..., 2)``, ``condition_cutoff`` is not in ``[0, 1)``, or
+        If ``x`` is not a finite array of shape ``(..., m)``, ``condition_cutoff`` is not in ``[0, 1)``, or
         ``legs`` were solved at other poses.
     UnreachablePoseError
         With ``strict``, naming the first leg that cannot reach and by how much.
@@ -506,9 +630,17 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
     Traceback (most recent call last):
     ...
     vsmlab.errors.UnreachablePoseError: pose (2, 0) is outside the workspace: ...
+
+    A platform: poses ``(x, y, phi)``, a 3-column ``A``.
+
+    >>> plat = vsmlab.design("4R^RR", platform=0.1)
+    >>> cfg = vsmlab.configure(plat, [[0.0, 0.0, 0.0], [0.05, 0.0, np.radians(20)]], (1, 1, 1, 1))
+    >>> cfg.A.shape, cfg.valid
+    ((2, 4, 3), array([ True,  True]))
     """
     sol = parse_solution(solution, mechanism.n_legs)
-    x = as_poses(x).reshape(-1, 2)
+    m = mechanism.dof
+    x = as_poses(x, m).reshape(-1, m)
     if legs is not None and legs.x.shape != x.shape:
         raise InputError("configure: legs were solved at other poses than x")
     try:
@@ -519,16 +651,19 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
         raise InputError(f"condition_cutoff={condition_cutoff!r} must be a number in [0, 1) (default "
                          f"{CONDITION_CUTOFF:g}); the condition index lies in [0, 1]")
     bases, r, l = mechanism.bases, mechanism.r, mechanism.l
+    ends, offsets = leg_ends(mechanism, x)
     if legs is None:
         elbow = np.asarray(sol)
-        theta, phi, reach = leg_inverse_kinematics(bases[None], r[None], l[None], x[:, None, :], elbow[None])
+        theta, phi, reach = leg_inverse_kinematics(bases[None], r[None], l[None], ends, elbow[None])
         J = leg_jacobian(r[None], l[None], theta, phi)
         Jinv = inverse_2x2(J)
     else:
         theta, phi, J, Jinv = legs.select(sol)
         reach = legs.reachable
-    A = np.stack([Jinv[:, c.leg, c.joint_index, :] for c in mechanism.actuated], axis=1)
-    cond = np.where(np.all(reach, axis=1), condition_index(A), 0.0)
+    # dq_i / dX = J_i^-1 dP_i / dX; for a point end-effector dP_i / dX = I
+    dq = Jinv if offsets is None else _matmul_finite(Jinv, _end_jacobian(offsets))
+    A = np.stack([dq[:, c.leg, c.joint_index, :] for c in mechanism.actuated], axis=1)
+    cond = np.where(np.all(reach, axis=1), condition_index(A, mechanism.characteristic_length), 0.0)
     valid = np.all(reach, axis=1) & (cond >= condition_cutoff)
     if strict:
         why = disjoint_legs(mechanism)
@@ -536,39 +671,57 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
             raise EmptyWorkspaceError(
                 f"the workspace of {mechanism.name} is empty, so no pose can be analysed: {why}; "
                 "lengthen r or l, or move the bases closer")
-        _raise_if_invalid(mechanism, x, reach, cond, condition_cutoff)
-    return Configuration(mechanism, sol, x, theta, phi, reach, J, Jinv, A, cond, valid, condition_cutoff)
+        _raise_if_invalid(mechanism, x, ends, reach, cond, condition_cutoff)
+    return Configuration(mechanism, sol, x, theta, phi, reach, J, Jinv, A, cond, valid, condition_cutoff,
+                         None if offsets is None else ends)
 
 
-def _raise_if_invalid(mechanism, x, reach, cond, cutoff):
+def _matmul_finite(a, b):
+    """``a @ b`` over the last two axes without floating-point warnings (singular legs give inf/NaN)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        return np.einsum("...ij,...jk->...ik", a, b)
+
+
+def _pose_text(x) -> str:
+    """A pose for messages: ``(x, y)``, or ``(x, y, phi = D deg)`` for a platform."""
+    if x.shape[-1] == 2:
+        return f"({x[0]:.6g}, {x[1]:.6g})"
+    return f"({x[0]:.6g}, {x[1]:.6g}, phi = {np.degrees(x[2]):.6g} deg)"
+
+
+def _raise_if_invalid(mechanism, x, ends, reach, cond, cutoff):
     """Raise for the first pose that a leg cannot reach or that fails the condition filter."""
+    ends = np.broadcast_to(ends, reach.shape + (2,))
     for k in range(x.shape[0]):
         for i, leg in enumerate(mechanism.legs):
             if not reach[k, i]:
-                dist = float(np.hypot(*(x[k] - np.asarray(leg.base))))
+                dist = float(np.hypot(*(ends[k, i] - np.asarray(leg.base))))
+                what = "it" if mechanism.platform is None else f"its attachment point of leg {i + 1}"
                 lo, hi = abs(leg.r - leg.l), leg.r + leg.l
                 by = dist - hi if dist > hi else lo - dist
                 where = "too far from" if dist > hi else "too close to"
                 raise UnreachablePoseError(
-                    f"pose ({x[k, 0]:.6g}, {x[k, 1]:.6g}) is outside the workspace: it is {dist:.6g} from the "
+                    f"pose {_pose_text(x[k])} is outside the workspace: {what} is {dist:.6g} from the "
                     f"base of leg {i + 1}, {by:.3g} {where} it; leg {i + 1} reaches distances "
                     f"[{lo:.6g}, {hi:.6g}]")
         if cond[k] < cutoff:
             raise SingularPoseError(
-                f"pose ({x[k, 0]:.6g}, {x[k, 1]:.6g}) is singular: condition index {cond[k]:.3g} is below the "
+                f"pose {_pose_text(x[k])} is singular: condition index {cond[k]:.3g} is below the "
                 f"cut-off {cutoff:g}; choose a pose away from the singularity or another solution")
 
 
 def constraint_jacobian(config: Configuration):
-    r"""The paper's constraint Jacobian ``J = -J_x^+ J_q`` (2 x p), SPEC section 3.
+    r"""The paper's constraint Jacobian ``J = -J_x^+ J_q`` (m x p), SPEC sections 3 and 12.
 
     From constraints ``g(x, q_a) = 0`` with ``J_x = dg / dx`` and ``J_q = dg / dq_a``,
 
     .. math:: J = -J_x^+ J_q = -(J_x^T J_x)^{-1} J_x^T J_q.
 
-    Constraints: a leg with only its base actuated gives ``|x - E_i(theta_i)| - l_i = 0``; a leg with only
-    its elbow actuated gives ``|x - B_i| - rho_i(phi_i) = 0``; a leg with both gives ``x - F_i = 0``.
-    Its kernel is the ``paper`` preload space (:func:`~vsmlab.analysis.preload_space`).
+    Constraints on each leg's end point ``P_i`` (``x`` itself, or the platform's attachment point): a leg
+    with only its base actuated gives ``|P_i - E_i(theta_i)| - l_i = 0``; a leg with only its elbow actuated
+    gives ``|P_i - B_i| - rho_i(phi_i) = 0``; a leg with both gives ``P_i - F_i = 0``.  For a platform each
+    row in ``P_i`` is carried to the pose by ``G_i = dP_i / dX``.  Its kernel is the ``paper`` preload space
+    (:func:`~vsmlab.analysis.preload_space`).
 
     Parameters
     ----------
@@ -577,19 +730,25 @@ def constraint_jacobian(config: Configuration):
 
     Returns
     -------
-    J : ndarray, shape (N, 2, p)
+    J : ndarray, shape (N, m, p)
         Satisfies ``J A = I``.
     """
     mech = config.mechanism
     N, p = config.n_poses, mech.p
     col = {(c.leg, c.joint_index): k for k, c in enumerate(mech.actuated)}
+    ends = config.leg_ends
+    G_end = None if config.ends is None else _end_jacobian(config.ends - config.x[:, None, :2])
+
+    def to_pose(row, i):  # a constraint row in P_i, carried to X (the identity for a point end-effector)
+        return row if G_end is None else np.einsum("nc,nck->nk", row, G_end[:, i])
+
     Jx_rows, Jq_rows = [], []
     for i, leg in enumerate(mech.legs):
         act = [j for j in (0, 1) if (i, j) in col]
         if not act:
             continue
         th, ph = config.theta[:, i], config.phi[:, i]
-        xb = config.x - np.asarray(leg.base)
+        xb = ends[:, i] - np.asarray(leg.base)
         if len(act) == 2:
             for m in range(2):
                 jx = np.zeros((N, 2))
@@ -597,25 +756,25 @@ def constraint_jacobian(config: Configuration):
                 jq = np.zeros((N, p))
                 jq[:, col[(i, 0)]] = -config.leg_jacobian[:, i, m, 0]
                 jq[:, col[(i, 1)]] = -config.leg_jacobian[:, i, m, 1]
-                Jx_rows.append(jx)
+                Jx_rows.append(to_pose(jx, i))
                 Jq_rows.append(jq)
         elif act == [0]:
             E = np.asarray(leg.base) + leg.r * np.stack([np.cos(th), np.sin(th)], axis=-1)
-            u = (config.x - E) / leg.l
+            u = (ends[:, i] - E) / leg.l
             dE = leg.r * np.stack([-np.sin(th), np.cos(th)], axis=-1)
             jq = np.zeros((N, p))
             jq[:, col[(i, 0)]] = -np.sum(u * dE, axis=-1)
-            Jx_rows.append(u)
+            Jx_rows.append(to_pose(u, i))
             Jq_rows.append(jq)
         else:
             rho = np.linalg.norm(xb, axis=-1)
             jq = np.zeros((N, p))
             jq[:, col[(i, 1)]] = leg.r * leg.l * np.sin(ph) / rho
-            Jx_rows.append(xb / rho[:, None])
+            Jx_rows.append(to_pose(xb / rho[:, None], i))
             Jq_rows.append(jq)
-    Jx = np.stack(Jx_rows, axis=1)  # (N, m, 2)
-    Jq = np.stack(Jq_rows, axis=1)  # (N, m, p)
-    G = inverse_2x2(np.einsum("nmi,nmj->nij", Jx, Jx))
+    Jx = np.stack(Jx_rows, axis=1)  # (N, rows, m)
+    Jq = np.stack(Jq_rows, axis=1)  # (N, rows, p)
+    G = _inverse_small(np.einsum("nmi,nmj->nij", Jx, Jx))
     Jx_pinv = np.einsum("nij,nmj->nim", G, Jx)
     return -np.einsum("nim,nmp->nip", Jx_pinv, Jq)
 
@@ -623,12 +782,16 @@ def constraint_jacobian(config: Configuration):
 def actuated_hessians(config: Configuration):
     r"""Hessians ``H_j = d^2 q_j / d x^2`` of the actuated coordinates as functions of the pose.
 
-    Differentiating ``F_i(q_i(x)) = x`` twice (summation over repeated indices ``m, c, d``):
+    Differentiating ``F_i(q_i(P)) = P`` twice (summation over repeated indices ``m, c, d``):
 
     .. math::
 
-        \frac{\partial^2 q_k}{\partial x_a \partial x_b}
+        \frac{\partial^2 q_k}{\partial P_a \partial P_b}
             = -(J^{-1})_{km} \frac{\partial^2 F_m}{\partial q_c \partial q_d} (J^{-1})_{ca} (J^{-1})_{db}.
+
+    For a point end-effector ``P_i = x``.  For a platform, ``P_i(X) = (x, y) + R(phi) p_i`` and the chain rule
+    gives ``d^2 q_k / dX^2 = G_i^T (d^2 q_k / dP^2) G_i - (dq_k / dP . v_i) e_3 e_3^T`` with
+    ``G_i = dP_i / dX`` and ``v_i = R(phi) p_i`` (``d^2 P_i / d phi^2 = -v_i``).
 
     They enter the geometric stiffness term ``sum_j tau_j H_j`` (SPEC section 4).
 
@@ -639,8 +802,8 @@ def actuated_hessians(config: Configuration):
 
     Returns
     -------
-    H : ndarray, shape (N, p, 2, 2)
-        Symmetric in the last two axes.
+    H : ndarray, shape (N, p, m, m)
+        Symmetric in the last two axes; ``m`` = 2, or 3 for a platform.
 
     See Also
     --------
@@ -650,7 +813,7 @@ def actuated_hessians(config: Configuration):
     l = mech.l[None, :]
     tp = config.theta + config.phi
     distal = l[..., None] * np.stack([np.cos(tp), np.sin(tp)], axis=-1)  # (N, n, 2)
-    reach = config.x[:, None, :] - mech.bases[None]  # F - B
+    reach = config.leg_ends - mech.bases[None]  # F - B
     T = np.empty(config.theta.shape + (2, 2, 2))  # (N, n, m, c, d)
     T[..., :, 0, 0] = -reach
     T[..., :, 0, 1] = -distal
@@ -658,4 +821,9 @@ def actuated_hessians(config: Configuration):
     T[..., :, 1, 1] = -distal
     Jinv = config.leg_inverse
     H = -np.einsum("nikm,nimcd,nica,nidb->nikab", Jinv, T, Jinv, Jinv, optimize=True)
+    if config.ends is not None:  # a platform: carry the Hessians in P_i to the pose X = (x, y, phi)
+        v = config.ends - config.x[:, None, :2]  # (N, n, 2)
+        G = _end_jacobian(v)
+        H = np.einsum("nica,nikcd,nidb->nikab", G, H, G, optimize=True)
+        H[..., 2, 2] -= np.einsum("nikc,nic->nik", Jinv, v)
     return np.stack([H[:, c.leg, c.joint_index] for c in mech.actuated], axis=1)

@@ -24,7 +24,7 @@ from ._metrics import MAP_QUANTITIES
 from ._optimisation import stiffness_range
 from ._workspace import DEFAULT_RESOLUTION, check_resolution, workspace, workspace_fitted
 
-__all__ = ["QUANTITY_LABELS", "check_quantity", "map_quantity", "well_conditioned_pose"]
+__all__ = ["QUANTITY_LABELS", "check_quantity", "map_quantity", "well_conditioned_pose", "require_two_dof"]
 
 #: Colour-bar labels of the quantities of :data:`MAP_QUANTITIES`.
 QUANTITY_LABELS = {
@@ -67,7 +67,7 @@ def check_quantity(quantity) -> str:
 
 def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEFAULT_RESOLUTION,
                  space: str = "consistent", *, cells: int | None = None, load=None, geometric: bool = False,
-                 direction=None):
+                 direction=None, orientation: float = 0.0):
     """A quantity over the workspace of one kinematic solution.
 
     On the paper's grid of ``resolution`` points per axis (SPEC section 7, the grid of ``wssm``), or, with
@@ -94,6 +94,9 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         Include the geometric stiffness term.
     direction : float, optional
         For ``kdir-range`` (and only for it): the direction in degrees from the x axis.
+    orientation : float, optional
+        For a platform: the orientation ``phi`` in radians of the constant-orientation workspace (default 0).
+        The control quantities are defined for 2-DOF mechanisms only.
 
     Returns
     -------
@@ -111,7 +114,8 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
     Raises
     ------
     OptionError
-        For an unknown quantity, or a direction missing (``kdir-range``) or given to another quantity.
+        For an unknown quantity, a direction missing (``kdir-range``) or given to another quantity, or a
+        control quantity of a platform mechanism.
     InputError
         For a NaN direction.
     EmptyWorkspaceError
@@ -124,11 +128,13 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         check_direction(direction)
     elif direction is not None:
         raise OptionError(f"a direction applies to kdir-range only, not to {q}")
+    if q in CONTROL_MAP_QUANTITIES:
+        require_two_dof(mech, q)
     sol = parse_solution(solution, mech.n_legs)
     if cells is None:
-        ws = workspace(mech, sol, check_resolution(resolution))
+        ws = workspace(mech, sol, check_resolution(resolution), orientation=orientation)
     else:
-        ws = workspace_fitted(mech, sol, cells)
+        ws = workspace_fitted(mech, sol, cells, orientation=orientation)
     if ws.n_points == 0:
         raise EmptyWorkspaceError(
             f"{mech.name} solution {solution_text(sol)} has no workspace point on the "
@@ -143,7 +149,27 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
     return ws, np.array(values, dtype=float), QUANTITY_LABELS[q], rng
 
 
-def well_conditioned_pose(mech: Mechanism, solution=None, resolution: int = 41) -> np.ndarray:
+def require_two_dof(mech: Mechanism, what: str) -> None:
+    """Raise unless ``mech`` has a point end-effector: ``what`` (a quantity) is defined for 2-DOF mechanisms only.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    what : str
+        What was asked for, for the message (``"kdir-range"``, ``"--direction"``).
+
+    Raises
+    ------
+    OptionError
+        For a platform mechanism.
+    """
+    if mech.platform is not None:
+        raise OptionError(f"{what} is defined for 2-DOF mechanisms only; {mech.name} has a platform (3-DOF): "
+                          "its directional and control quantities are not implemented")
+
+
+def well_conditioned_pose(mech: Mechanism, solution=None, resolution: int = 41, *,
+                          orientation: float = 0.0) -> np.ndarray:
     """A well-conditioned pose near the workspace centre, the default pose of :func:`vsmlab.viz.draw_mechanism`.
 
     Among the points of a coarse workspace grid whose condition index is at least half the best (and, where
@@ -157,10 +183,13 @@ def well_conditioned_pose(mech: Mechanism, solution=None, resolution: int = 41) 
         Default all 1.
     resolution : int, optional
         Points per axis of the coarse grid (default 41).
+    orientation : float, optional
+        For a platform: its orientation in radians (default 0).
 
     Returns
     -------
-    x : ndarray, shape (2,)
+    x : ndarray, shape (m,)
+        ``(x, y)``, or ``(x, y, phi)`` for a platform.
 
     Raises
     ------
@@ -168,21 +197,23 @@ def well_conditioned_pose(mech: Mechanism, solution=None, resolution: int = 41) 
         If the coarse grid has no workspace point.
     """
     sol = parse_solution([1] * mech.n_legs if solution is None else solution, mech.n_legs)
-    ws = workspace(mech, sol, resolution)
+    ws = workspace(mech, sol, resolution, orientation=orientation)
     if ws.n_points == 0:
         raise EmptyWorkspaceError(
             f"{mech.name} solution {solution_text(sol)} has no workspace point on a "
             f"{resolution}x{resolution} grid; give the pose explicitly")
     cfg = ws.config
     good = cfg.condition >= 0.5 * cfg.condition.max()
-    # keep the drawing legible: no two joints (elbows, end-effector, bases) nearly on top of each other
+    # keep the drawing legible: no two joints (elbows, end-effector or attachment points, bases) nearly on top
+    # of each other
     _, elbows = leg_forward_kinematics(mech.bases[None], mech.r[None], mech.l[None], cfg.theta, cfg.phi)
-    joints = np.concatenate([elbows, cfg.x[:, None, :], np.broadcast_to(mech.bases, elbows.shape)], axis=1)
+    ends = cfg.position[:, None, :] if cfg.ends is None else cfg.ends
+    joints = np.concatenate([elbows, ends, np.broadcast_to(mech.bases, elbows.shape)], axis=1)
     d = np.linalg.norm(joints[:, :, None, :] - joints[:, None, :, :], axis=-1)
     d[:, np.arange(d.shape[1]), np.arange(d.shape[1])] = np.inf
     clear = np.min(d, axis=(1, 2)) >= 0.6 * float(min(mech.r.min(), mech.l.min()))
     if np.any(good & clear):
         good &= clear
-    pts = ws.points[good]
-    k = int(np.argmin(np.linalg.norm(pts - mech.centroid, axis=1)))
+    pts = ws.poses[good]
+    k = int(np.argmin(np.linalg.norm(pts[:, :2] - mech.centroid, axis=1)))
     return pts[k].copy()

@@ -9,6 +9,7 @@ workspace is empty has ``wssm = None`` and 0 points: it is never averaged.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -84,7 +85,7 @@ class WssmResult:
 
 def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION, space: str = "consistent",
          load=None, geometric: bool = False, method: str = "auto", progress=None,
-         grid: Grid | None = None) -> WssmResult:
+         grid: Grid | None = None, orientation: float = 0.0) -> WssmResult:
     r"""The work space stiffness metric of one kinematic solution.
 
     .. math::
@@ -93,7 +94,8 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
         sv(x) = \ln\det K_{x,\max} - \ln\det K_{x,\min}
 
     over the workspace ``W`` of the solution (:func:`workspace`).  On the uniform grid the ratio of
-    integrals is the mean of ``sv`` over the workspace points.
+    integrals is the mean of ``sv`` over the workspace points.  For a platform, ``W`` is the
+    constant-orientation workspace at ``orientation`` and ``K_x`` is 3x3 (SPEC section 12).
 
     Parameters
     ----------
@@ -105,8 +107,8 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
         Grid points per axis (default 201; entries move by about 0.01 between 201 and 301).
     space : {"consistent", "paper"}, optional
         Preload space (SPEC section 5), default ``consistent``.
-    load : array-like, shape (2,), optional
-        External force on the end-effector (default zero).
+    load : array-like, shape (m,), optional
+        External force on the end-effector (default zero); a platform takes ``(fx, fy[, mz])``.
     geometric : bool, optional
         Include the geometric stiffness term (default False, as in the paper).
     method : {"auto", "exact", "general"}, optional
@@ -115,7 +117,10 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
         ``progress(done, total, what)``, passed on to :func:`stiffness_range`. True shows a line on stderr
         (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
     grid : Grid, optional
-        The mechanism's :func:`~vsmlab.analysis.reachable_grid`, shared between solutions.
+        The mechanism's :func:`~vsmlab.analysis.reachable_grid`, shared between solutions (it has its own
+        orientation).
+    orientation : float, optional
+        For a platform: the orientation ``phi`` (radians) of the workspace (default 0).
 
     Returns
     -------
@@ -155,7 +160,7 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
     (None, 0)
     """
     sol = parse_solution(solution, mechanism.n_legs)
-    ws = workspace(mechanism, sol, resolution, grid=grid)
+    ws = workspace(mechanism, sol, resolution, grid=grid, orientation=orientation)
     # an empty workspace is a valid answer (wssm None, 0 points), never averaged
     rng = stiffness_range(ws.config, load=load, space=space, geometric=geometric, method=method, progress=progress)
     ok = rng.feasible & np.isfinite(rng.sv)
@@ -229,6 +234,14 @@ class StiffnessTable:
         Designs in the given order, solutions in the paper's column order.
     seconds : float
         Wall time of the whole table.
+    load : tuple of float
+        The end-effector load of every cell.
+    geometric : bool
+        Whether the geometric term is included.
+    platform : float
+        The platform radius of the designs (0: the paper's point end-effector).
+    orientation : float
+        The platform's orientation (radians) of every constant-orientation workspace.
 
     See Also
     --------
@@ -242,6 +255,8 @@ class StiffnessTable:
     seconds: float
     load: tuple = (0.0, 0.0)
     geometric: bool = False
+    platform: float = 0.0
+    orientation: float = 0.0
 
     def cell(self, design_id: str, solution) -> TableRow:
         """The cell of one design and kinematic solution.
@@ -283,20 +298,26 @@ class StiffnessTable:
         Returns
         -------
         dict
-            Keys ``geometry`` (``r``, ``l``, ``e``), ``resolution``, ``preload_space`` and ``rows``
-            (:meth:`TableRow.as_dict` of each cell).
+            Keys ``geometry`` (``r``, ``l``, ``e``), ``resolution``, ``preload_space``, ``load``,
+            ``geometric_stiffness``, for a platform ``platform`` (its ``radius`` and ``orientation_deg``), and
+            ``rows`` (:meth:`TableRow.as_dict` of each cell).
         """
         r, l, e = self.geometry
-        return {"geometry": {"r": r, "l": l, "e": e}, "resolution": self.resolution,
-                "preload_space": self.preload_space, "load": [float(v) for v in self.load],
-                "geometric_stiffness": bool(self.geometric), "rows": [row.as_dict() for row in self.rows]}
+        out = {"geometry": {"r": r, "l": l, "e": e}, "resolution": self.resolution,
+               "preload_space": self.preload_space, "load": [float(v) for v in self.load],
+               "geometric_stiffness": bool(self.geometric)}
+        if self.platform:
+            out["platform"] = {"radius": float(self.platform), "orientation_deg": math.degrees(self.orientation)}
+        out["rows"] = [row.as_dict() for row in self.rows]
+        return out
 
 
 def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
                     e: float = DEFAULT_GEOMETRY[2],
                     resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", spring=None,
                     mechanisms: dict | None = None, progress=None, workers: int | None = None, load=None,
-                    geometric: bool = False) -> StiffnessTable:
+                    geometric: bool = False, platform: float = 0.0, orientation: float = 0.0,
+                    characteristic_length: float | None = None) -> StiffnessTable:
     """``wssm`` for every design and kinematic solution: the paper's Table 1 for one geometry.
 
     Parameters
@@ -323,6 +344,14 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         of ``wssm`` and counted in :attr:`TableRow.infeasible`.
     geometric : bool, optional
         Include the geometric stiffness term.
+    platform : float, optional
+        Radius of a platform on every design (SPEC section 12; default 0, the paper's point end-effector).
+        Designs with fewer than 3 actuated coordinates cannot hold one (:func:`~vsmlab.model.design` raises).
+    orientation : float, optional
+        The platform's orientation ``phi`` in radians: every cell is the constant-orientation workspace
+        there (default 0).  Also applies to platform mechanisms given in ``mechanisms``.
+    characteristic_length : float, optional
+        The platform's characteristic length ``L`` of the condition index (default its radius).
     workers : int, optional
         Threads computing cells at once (default: the number of cores).  NumPy releases the GIL in its
         array loops, so cells run in parallel; the results do not depend on the number of workers.
@@ -371,10 +400,12 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     """
     t_start = time.perf_counter()
     progress = check_progress(progress)
-    f = as_load(load)
     mechs = dict(mechanisms) if mechanisms is not None else {
-        d: design(d, r=r, l=l, e=e, spring=spring) for d in designs}
-    grids = {name: reachable_grid(m, resolution) for name, m in mechs.items()}
+        d: design(d, r=r, l=l, e=e, spring=spring, platform=platform, characteristic_length=characteristic_length)
+        for d in designs}
+    f = as_load(load, max([m.dof for m in mechs.values()] + [2]))
+    grids = {name: reachable_grid(m, resolution, orientation=orientation if m.platform is not None else 0.0)
+             for name, m in mechs.items()}
     cells = [(name, m, sol) for name, m in mechs.items() for sol in m.solutions()]
 
     def cell(item):
@@ -394,4 +425,5 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
             rows.append(row)
             report_progress(progress, len(rows), len(cells), "wssm cells")
     return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
-                          time.perf_counter() - t_start, tuple(float(v) for v in f), bool(geometric))
+                          time.perf_counter() - t_start, tuple(float(v) for v in f), bool(geometric),
+                          float(platform), float(orientation))

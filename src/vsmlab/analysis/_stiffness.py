@@ -33,22 +33,24 @@ def cartesian_stiffness(A, k, *, tau=None, hessians=None):
     .. math:: K_x = A^T \operatorname{diag}(k) A + \sum_j \tau_j H_j
 
     where ``A = d q_a / d x`` and ``H_j = d^2 q_j / d x^2``.  The paper drops the second term (the motors
-    keep the configuration), so it is added only when both ``tau`` and ``hessians`` are given.
+    keep the configuration), so it is added only when both ``tau`` and ``hessians`` are given.  For a
+    platform (``m = 3``, pose ``(x, y, phi)``) ``K_x`` is 3x3, rows and columns in the order ``x, y, phi``:
+    force per length, force (or moment per length) and moment per radian (SPEC section 12).
 
     Parameters
     ----------
-    A : array-like, shape (N, p, 2)
-        ``d q_a / d x`` (``Configuration.A``).
+    A : array-like, shape (N, p, m)
+        ``d q_a / d x`` (``Configuration.A``), ``m`` = 2, or 3 for a platform.
     k : array-like, shape (N, p) or (p,) or scalar
         Joint stiffnesses of the actuated coordinates (broadcast to ``(N, p)``).
     tau : array-like, shape (N, p), optional
         Joint torques; with ``hessians``, adds the geometric term.
-    hessians : array-like, shape (N, p, 2, 2), optional
+    hessians : array-like, shape (N, p, m, m), optional
         ``H_j = d^2 q_j / d x^2`` (:func:`vsmlab.analysis.actuated_hessians`).
 
     Returns
     -------
-    K : ndarray, shape (N, 2, 2)
+    K : ndarray, shape (N, m, m)
         Symmetric (the geometric term is symmetrised against round-off).
 
     Raises

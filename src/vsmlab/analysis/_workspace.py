@@ -2,7 +2,9 @@
 
 The grid is the square of half-width ``h = max_i(|B_i - c| + r_i + l_i)`` about the centroid ``c`` of the
 bases, with ``resolution`` points per axis including both ends (``numpy.linspace``).  The workspace of a
-kinematic solution keeps the grid points that every leg reaches and that pass the condition filter.
+kinematic solution keeps the grid points that every leg reaches and that pass the condition filter.  For a
+platform (SPEC section 12) it is the constant-orientation workspace: the platform centres ``(x, y)`` of the
+grid at one orientation ``phi`` (``h`` then adds the platform's radius).
 
 Pictures use a second grid, fitted to the workspace (:func:`workspace_fitted`): square cells over the
 workspace's bounding box, about :data:`FIGURE_CELLS` across.  ``wssm`` and Table 1 keep the paper's grid.
@@ -16,12 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._shared import solution_text
-from ..errors import EmptyWorkspaceError, ResolutionError
+from ..errors import EmptyWorkspaceError, InputError, OptionError, ResolutionError
 from ._kinematics import CONDITION_CUTOFF, Configuration, LegSolutions, configure, solve_legs
 from ..model import DEFAULT_RESOLUTION, Mechanism, parse_solution
 
 __all__ = ["Workspace", "workspace", "Grid", "reachable_grid", "grid_axes", "check_resolution", "MIN_RESOLUTION", "MAX_RESOLUTION",
-           "DEFAULT_RESOLUTION", "FIGURE_CELLS", "fitted_grid", "workspace_fitted", "check_cells"]
+           "DEFAULT_RESOLUTION", "FIGURE_CELLS", "fitted_grid", "workspace_fitted", "check_cells", "check_orientation"]
 
 #: Smallest grid resolution per axis: both ends of each axis (a grid cell needs two points per axis).
 MIN_RESOLUTION = 2
@@ -75,6 +77,38 @@ def check_resolution(resolution) -> int:
     return n
 
 
+def check_orientation(mechanism: Mechanism, orientation) -> float:
+    """Validate a platform orientation ``phi`` (radians) for a mechanism.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+    orientation : float
+        The platform's orientation in radians; must be 0 for a point end-effector.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    InputError
+        If it is not a finite number.
+    OptionError
+        If it is not 0 for a mechanism without a platform (a point has no orientation).
+    """
+    try:
+        phi = float(orientation)
+    except (TypeError, ValueError):
+        raise InputError(f"orientation {orientation!r} must be a number (radians)") from None
+    if isinstance(orientation, bool) or not np.isfinite(phi):
+        raise InputError(f"orientation {orientation!r} must be a finite number (radians)")
+    if phi != 0.0 and mechanism.platform is None:
+        raise OptionError(f"an orientation applies to a platform only; {mechanism.name} has a point end-effector "
+                          "(give it a platform radius, e.g. --platform 0.1)")
+    return phi
+
+
 def grid_axes(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION):
     """The x and y axes of the workspace grid.
 
@@ -114,7 +148,8 @@ class Workspace:
     mask : ndarray of bool, shape (R, R)
         ``mask[iy, ix]``: the grid point ``(xs[ix], ys[iy])`` is in the workspace.
     config : Configuration
-        The kept points (``config.x`` has shape (M, 2), in row-major order of ``mask``).
+        The kept points (``config.x`` has shape (M, m), in row-major order of ``mask``; ``m = 3`` for a
+        platform, all at :attr:`orientation`).
     cell_area : float
         Area of one grid cell.
     reachable : ndarray of bool, shape (R, R), optional
@@ -123,6 +158,8 @@ class Workspace:
     fitted : bool, optional
         The grid is fitted to the workspace (:func:`workspace_fitted`), not the paper's grid of SPEC
         section 7 (default False).
+    orientation : float, optional
+        For a platform, the orientation ``phi`` (radians) of this constant-orientation workspace (default 0).
 
     With a fitted grid ``xs`` and ``ys`` may differ in length: ``mask`` has shape ``(ys.size, xs.size)``.
 
@@ -141,10 +178,16 @@ class Workspace:
     cell_area: float
     reachable: np.ndarray | None = None
     fitted: bool = False
+    orientation: float = 0.0
 
     @property
     def points(self) -> np.ndarray:
-        """The kept poses."""
+        """The kept positions ``(x, y)``, shape (M, 2) (for a platform, its centre; :attr:`poses` adds phi)."""
+        return self.config.position
+
+    @property
+    def poses(self) -> np.ndarray:
+        """The kept poses, shape (M, m): ``points``, with the orientation as a third column for a platform."""
         return self.config.x
 
     @property
@@ -255,9 +298,12 @@ class Grid:
     points : ndarray, shape (R * R, 2)
         Row-major: ``points[iy * R + ix] = (xs[ix], ys[iy])``.
     reachable : ndarray of bool, shape (R * R,)
-        ``|r_i - l_i| <= |x - B_i| <= r_i + l_i`` for every leg (the same for every kinematic solution).
+        ``|r_i - l_i| <= |P_i - B_i| <= r_i + l_i`` for every leg (the same for every kinematic solution),
+        ``P_i`` the point itself or, for a platform, leg ``i``'s attachment point.
     legs : LegSolutions
         Both elbow solutions of every leg at the reachable points, shared by all kinematic solutions.
+    orientation : float, optional
+        The platform's orientation ``phi`` (radians) at every point (0 for a point end-effector).
     """
 
     xs: np.ndarray
@@ -265,9 +311,10 @@ class Grid:
     points: np.ndarray
     reachable: np.ndarray
     legs: LegSolutions
+    orientation: float = 0.0
 
 
-def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION) -> Grid:
+def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION, *, orientation: float = 0.0) -> Grid:
     """The grid of SPEC section 7 with the annulus test of every leg, shared by all kinematic solutions.
 
     Parameters
@@ -276,6 +323,8 @@ def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION) -
         The mechanism.
     resolution : int, optional
         Points per axis, both ends included (default 201).
+    orientation : float, optional
+        A platform's orientation ``phi`` in radians (default 0; must be 0 without a platform).
 
     Returns
     -------
@@ -286,12 +335,25 @@ def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION) -
     ------
     ResolutionError
         For a resolution outside ``[MIN_RESOLUTION, MAX_RESOLUTION]``.
+    InputError, OptionError
+        For an orientation that is not finite, or not 0 without a platform.
     """
+    phi = check_orientation(mechanism, orientation)
     xs, ys = grid_axes(mechanism, resolution)
-    return _grid_on_axes(mechanism, xs, ys)
+    return _grid_on_axes(mechanism, xs, ys, phi)
 
 
-def _grid_on_axes(mechanism: Mechanism, xs, ys) -> Grid:
+def _centres(mechanism: Mechanism, orientation: float) -> np.ndarray:
+    """Per leg, the point that the grid point must be within ``[|r-l|, r+l]`` of: ``B_i``, or for a platform
+    ``B_i - R(phi) p_i`` (leg ``i`` reaches ``P_i = x + R(phi) p_i``), shape (n, 2)."""
+    if mechanism.platform is None:
+        return mechanism.bases
+    c, s = np.cos(orientation), np.sin(orientation)
+    p = mechanism.platform.points
+    return mechanism.bases - np.stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]], axis=-1)
+
+
+def _grid_on_axes(mechanism: Mechanism, xs, ys, orientation: float = 0.0) -> Grid:
     """The :class:`Grid` of the axes ``xs``, ``ys`` (any lengths): the annulus test of every leg."""
     X, Y = np.meshgrid(xs, ys)
     pts = np.stack([X.ravel(), Y.ravel()], axis=-1)
@@ -299,15 +361,19 @@ def _grid_on_axes(mechanism: Mechanism, xs, ys) -> Grid:
     lo = np.abs(mechanism.r - mechanism.l) * (1 - 1e-12)
     hi = (mechanism.r + mechanism.l) * (1 + 1e-12)
     near = np.ones(pts.shape[0], dtype=bool)
-    for (bx, by), a, b in zip(mechanism.bases, lo, hi):  # a loop over legs, not points
+    for (bx, by), a, b in zip(_centres(mechanism, orientation), lo, hi):  # a loop over legs, not points
         d2 = (pts[:, 0] - bx) ** 2 + (pts[:, 1] - by) ** 2
         near &= (d2 >= a * a) & (d2 <= b * b)
-    return Grid(xs, ys, pts, near, solve_legs(mechanism, pts[near]))
+    poses = pts[near]
+    if mechanism.platform is not None:
+        poses = np.column_stack([poses, np.full(poses.shape[0], orientation)])
+    return Grid(xs, ys, pts, near, solve_legs(mechanism, poses), float(orientation))
 
 
 def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTION, *,
-              condition_cutoff: float = CONDITION_CUTOFF, grid: Grid | None = None) -> Workspace:
-    """Grid points of the workspace of one kinematic solution (SPEC section 7).
+              condition_cutoff: float = CONDITION_CUTOFF, grid: Grid | None = None,
+              orientation: float = 0.0) -> Workspace:
+    """Grid points of the workspace of one kinematic solution (SPEC section 7; section 12 for a platform).
 
     The grid is the square of half-width ``h = max_i(|B_i - c| + r_i + l_i)`` about the bases' centroid ``c``,
     ``resolution`` points per axis; the workspace keeps the points that every leg reaches and whose
@@ -325,7 +391,9 @@ def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTI
         Threshold of the singularity filter (default :data:`~vsmlab.analysis.CONDITION_CUTOFF`, 1e-4).
     grid : Grid, optional
         The mechanism's :func:`reachable_grid` at this resolution, to share between solutions; when given,
-        ``resolution`` is ignored.
+        ``resolution`` and ``orientation`` are ignored (the grid has its own).
+    orientation : float, optional
+        For a platform: the orientation ``phi`` in radians of the constant-orientation workspace (default 0).
 
     Returns
     -------
@@ -356,10 +424,17 @@ def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTI
     (0.003906, 0.3555)
     >>> ws.to_grid(ws.config.condition).shape  # per-point values back on the grid, NaN outside
     (41, 41)
+
+    A platform's workspace at one orientation:
+
+    >>> import math
+    >>> plat = vsmlab.workspace(vsmlab.design("2R^R^R", platform=0.1), (1, 2), 41, orientation=math.radians(30))
+    >>> plat.points.shape[1], plat.poses.shape[1], round(math.degrees(plat.orientation))
+    (2, 3, 30)
     """
     sol = parse_solution(solution, mechanism.n_legs)
     if grid is None:
-        grid = reachable_grid(mechanism, resolution)
+        grid = reachable_grid(mechanism, resolution, orientation=orientation)
     xs, ys = grid.xs, grid.ys
     # Jacobians are only computed where every leg reaches
     cfg = configure(mechanism, grid.legs.x, sol, condition_cutoff=condition_cutoff, legs=grid.legs)
@@ -370,7 +445,7 @@ def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTI
     dy = ys[1] - ys[0]
     shape = (ys.size, xs.size)
     return Workspace(mechanism, sol, xs, ys, mask.reshape(shape), cfg.subset(cfg.valid), float(dx * dy),
-                     grid.reachable.reshape(shape))
+                     grid.reachable.reshape(shape), orientation=grid.orientation)
 
 
 def check_cells(cells) -> int:
@@ -412,7 +487,7 @@ def _fitted_axes(lo, hi, cells: int):
 
 
 def fitted_grid(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, *,
-                condition_cutoff: float = CONDITION_CUTOFF) -> Grid | None:
+                condition_cutoff: float = CONDITION_CUTOFF, orientation: float = 0.0) -> Grid | None:
     """A grid of square cells fitted to the bounding box of the workspace of one kinematic solution.
 
     The bounding box is found on a coarse paper grid (101 points per axis, or 401 if the workspace has no
@@ -429,6 +504,8 @@ def fitted_grid(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, *,
         Cells across the longer side of the box (default :data:`FIGURE_CELLS`, 300).
     condition_cutoff : float, optional
         Threshold of the singularity filter (default 1e-4).
+    orientation : float, optional
+        A platform's orientation in radians (default 0).
 
     Returns
     -------
@@ -446,8 +523,9 @@ def fitted_grid(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, *,
     """
     n_cells = check_cells(cells)
     sol = parse_solution(solution, mechanism.n_legs)
+    phi = check_orientation(mechanism, orientation)
     for coarse in _COARSE_RESOLUTIONS:
-        ws = workspace(mechanism, sol, coarse, condition_cutoff=condition_cutoff)
+        ws = workspace(mechanism, sol, coarse, condition_cutoff=condition_cutoff, orientation=phi)
         if ws.n_points:
             break
     else:
@@ -456,11 +534,11 @@ def fitted_grid(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, *,
     lo = ws.points.min(axis=0) - step
     hi = ws.points.max(axis=0) + step
     xs, ys = _fitted_axes(lo, hi, n_cells)
-    return _grid_on_axes(mechanism, xs, ys)
+    return _grid_on_axes(mechanism, xs, ys, phi)
 
 
 def workspace_fitted(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, *,
-                     condition_cutoff: float = CONDITION_CUTOFF) -> Workspace:
+                     condition_cutoff: float = CONDITION_CUTOFF, orientation: float = 0.0) -> Workspace:
     """The workspace of one kinematic solution on a grid fitted to it, for pictures.
 
     The paper's grid (:func:`workspace`, SPEC section 7) spans ``±(e + r + l)``, so a small workspace gets
@@ -476,6 +554,8 @@ def workspace_fitted(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, 
         Cells across (default :data:`FIGURE_CELLS`, 300).
     condition_cutoff : float, optional
         Threshold of the singularity filter (default 1e-4).
+    orientation : float, optional
+        A platform's orientation in radians (default 0).
 
     Returns
     -------
@@ -504,8 +584,9 @@ def workspace_fitted(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, 
     True
     """
     sol = parse_solution(solution, mechanism.n_legs)
-    grid = fitted_grid(mechanism, sol, cells, condition_cutoff=condition_cutoff)
+    grid = fitted_grid(mechanism, sol, cells, condition_cutoff=condition_cutoff, orientation=orientation)
     if grid is None:
-        return workspace(mechanism, sol, _COARSE_RESOLUTIONS[-1], condition_cutoff=condition_cutoff)
+        return workspace(mechanism, sol, _COARSE_RESOLUTIONS[-1], condition_cutoff=condition_cutoff,
+                         orientation=orientation)
     ws = workspace(mechanism, sol, condition_cutoff=condition_cutoff, grid=grid)
     return dataclasses.replace(ws, fitted=True)

@@ -1,7 +1,8 @@
-"""The six planar 2-DOF designs of the paper, by id (SPEC section 1).
+"""The six planar 2-DOF designs of the paper, by id (SPEC section 1), and their platform variants.
 
 Ids are ASCII: ``^`` is the paper's hat (actuated joint) and ``^2`` a joint with two antagonistic springs
-(VIA).  All legs of a paper design share ``r`` and ``l``; bases lie on a circle of radius ``e``.
+(VIA).  All legs of a paper design share ``r`` and ``l``; bases lie on a circle of radius ``e``.  A design
+with ``platform=a`` attaches its legs to a platform of radius ``a`` (SPEC section 12): a 3-DOF mechanism.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import difflib
 from dataclasses import dataclass
 
 from .._constants import DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, PAPER_GEOMETRIES
-from ..errors import UnknownDesignError
+from ..errors import GeometryError, JointError, UnknownDesignError
 from ._joints import SEA, VIA, Passive
 from ._mechanism import Leg, Mechanism, symmetric_bases
 from ._closed_form_springs import paper_spring
@@ -136,8 +137,9 @@ def design_info(design_id: str) -> DesignInfo:
 
 def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
            e: float = DEFAULT_GEOMETRY[2],
-           spring: SpringLaw | None = None) -> Mechanism:
-    """Build one of the paper's six designs.
+           spring: SpringLaw | None = None, *, platform: float = 0.0,
+           characteristic_length: float | None = None) -> Mechanism:
+    """Build one of the paper's six designs, with a point end-effector or a platform.
 
     Parameters
     ----------
@@ -151,6 +153,12 @@ def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GE
         Radius of the base circle (default 0.5: lengths are normalised to the circle's diameter).
     spring : SpringLaw, optional
         Law of every spring (default :func:`~vsmlab.model.paper_spring`).
+    platform : float, optional
+        Radius ``a`` of a platform (SPEC section 12): leg ``i`` is attached at
+        ``P_i = (x, y) + a (cos(alpha_i + phi), sin(alpha_i + phi))``, ``alpha_i`` the angle of base ``i``.
+        0 (the default) is the paper's point end-effector.
+    characteristic_length : float, optional
+        The length ``L`` of the platform's condition index, ``A' = A diag(1, 1, 1/L)`` (default ``a``).
 
     Returns
     -------
@@ -163,7 +171,10 @@ def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GE
     UnknownDesignError
         For an id not in :data:`DESIGN_IDS` (nor its ``h`` spelling); the message suggests the closest id.
     GeometryError
-        For a length or radius that is not a positive finite number.
+        For a length or radius that is not a positive finite number, a negative platform radius, or a
+        characteristic length without a platform.
+    JointError
+        For a platform on a design with fewer than 3 actuated coordinates (``R^2RR+R^RR``, ``2R^2RR``).
 
     See Also
     --------
@@ -193,6 +204,12 @@ def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GE
     >>> via = vsmlab.design("R^2RR+R^RR", r=0.4, l=0.4)  # geometry B
     >>> via.spring_labels
     ('leg1.base.1', 'leg1.base.2', 'leg2.base')
+
+    A 4-RRR with a platform of radius 0.1: three degrees of freedom, a 1-D preload space.
+
+    >>> plat = vsmlab.design("4R^RR", platform=0.1)
+    >>> plat.dof, plat.null_dim, plat.platform_radius
+    (3, 1, 0.1)
     """
     info = design_info(design_id)
     spring = paper_spring() if spring is None else spring
@@ -202,4 +219,13 @@ def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GE
         Leg(tuple(b), r, l, make[bk](), make[ek]())
         for b, (bk, ek) in zip(bases, info.legs)
     )
-    return Mechanism(legs, name=info.id)
+    if isinstance(platform, bool):
+        raise GeometryError(f"platform={platform!r} must be a radius, a number >= 0")
+    if info.p < 3 and platform not in (0, 0.0, None):
+        raise JointError(f"design {info.id} has {info.p} actuated coordinates and cannot hold a platform, which "
+                         "has 3 degrees of freedom (x, y, phi); platform designs: "
+                         f"{', '.join(d.id for d in DESIGNS.values() if d.p >= 3)}")
+    mech = Mechanism(legs, name=info.id, platform=platform or None)
+    if characteristic_length is not None:
+        mech = mech.with_platform(characteristic_length=characteristic_length)
+    return mech

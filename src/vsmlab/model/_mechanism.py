@@ -1,8 +1,10 @@
-"""Legs and mechanisms as frozen dataclasses; symmetric base layouts; kinematic solutions.
+"""Legs, platforms and mechanisms as frozen dataclasses; symmetric base layouts; kinematic solutions.
 
-A mechanism is a planar parallel machine of ``n >= 2`` legs meeting at a point end-effector.  Each leg is a
-2R chain (base joint at ``base``, proximal link ``r``, elbow, distal link ``l``) with a passive joint at the
-end-effector.  The actuated coordinates ``q_a`` are ordered leg by leg, base joint before elbow joint.
+A mechanism is a planar parallel machine of ``n >= 2`` legs meeting at a point end-effector (2 degrees of
+freedom, ``x = (x, y)``), or attached to a rigid platform (3 degrees of freedom, ``X = (x, y, phi)``, SPEC
+section 12).  Each leg is a 2R chain (base joint at ``base``, proximal link ``r``, elbow, distal link ``l``)
+with a passive joint at the end-effector or at its attachment point on the platform.  The actuated
+coordinates ``q_a`` are ordered leg by leg, base joint before elbow joint.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ import numpy as np
 from ..errors import GeometryError, JointError, SolutionError
 from ._joints import SEA, VIA, Joint, Passive
 
-__all__ = ["Leg", "Mechanism", "ActuatedCoordinate", "symmetric_bases", "solutions", "parse_solution"]
+__all__ = ["Leg", "Platform", "Mechanism", "ActuatedCoordinate", "symmetric_bases", "radial_attachments", "solutions",
+           "parse_solution"]
 
 
 def _check_length(name: str, value) -> float:
@@ -100,6 +103,178 @@ class Leg:
         return f"R{self.base_joint.symbol}R{self.elbow_joint.symbol}R"
 
 
+def radial_attachments(bases, radius: float) -> np.ndarray:
+    """Attachment points of a platform of radius ``a``, each in the direction of its leg's base.
+
+    ``p_i = a (cos alpha_i, sin alpha_i)`` in the platform frame, ``alpha_i`` the angle of base ``i`` about
+    the centroid of the bases (SPEC section 12): for the paper's layouts ``pi`` and ``0`` for two legs and
+    ``pi/2 + 2 pi (i - 1) / n`` for three and four, the angles of the bases themselves.
+
+    Parameters
+    ----------
+    bases : array-like, shape (n, 2)
+        Base points ``B_i``.
+    radius : float
+        Platform radius ``a``, positive and finite.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        ``p_i``; entries below ``1e-15 a`` are exact zeros (``cos(pi/2) = 6e-17``).
+
+    Raises
+    ------
+    GeometryError
+        If ``radius`` is not a positive finite number, or a base coincides with the centroid (no angle).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from vsmlab.model import radial_attachments, symmetric_bases
+    >>> print(np.round(radial_attachments(symmetric_bases(4, 0.5), 0.1), 4))
+    [[ 0.   0.1]
+     [-0.1  0. ]
+     [ 0.  -0.1]
+     [ 0.1  0. ]]
+    """
+    a = _check_length("platform radius", radius)
+    b = np.asarray(bases, dtype=float)
+    d = b - b.mean(axis=0)
+    if np.any(np.hypot(d[:, 0], d[:, 1]) < 1e-12):
+        raise GeometryError("a base lies at the centroid of the bases, so its attachment angle alpha_i is not "
+                            "defined; give the platform's attachment points explicitly")
+    alpha = np.arctan2(d[:, 1], d[:, 0])
+    p = a * np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
+    p[np.abs(p) < 1e-15 * a] = 0.0
+    return p
+
+
+@dataclass(frozen=True)
+class Platform:
+    r"""A rigid platform with one attachment point per leg (SPEC section 12).
+
+    Leg ``i``'s distal end is attached by a passive revolute joint to the platform point
+
+    .. math:: P_i = (x, y) + R(\phi)\, p_i,
+
+    where ``(x, y, phi)`` is the platform's pose and ``p_i`` the attachment point in the platform frame.
+    A platform of radius ``a`` (:meth:`radial`) has ``p_i = a (cos alpha_i, sin alpha_i)``, ``alpha_i`` the
+    angle of base ``i``.
+
+    Parameters
+    ----------
+    attachments : sequence of (float, float)
+        ``p_i`` of every leg, in the platform frame; stored as a tuple of float pairs.  They must not all
+        coincide (the platform would be a point).
+    characteristic_length : float, optional
+        The length ``L`` that makes the orientation column of ``A`` commensurate with the positions in the
+        condition index, ``A' = A diag(1, 1, 1/L)``; default the platform's :attr:`radius`.
+
+    Raises
+    ------
+    GeometryError
+        For an attachment that is not two finite numbers, attachments that all coincide, or a
+        characteristic length that is not a positive finite number.
+
+    Examples
+    --------
+    >>> from vsmlab.model import Platform
+    >>> plat = Platform(((-0.1, 0.0), (0.1, 0.0), (0.0, 0.1)))
+    >>> plat.radius, plat.characteristic_length, plat.n
+    (0.1, 0.1, 3)
+    """
+
+    attachments: tuple
+    characteristic_length: float | None = None
+
+    def __post_init__(self):
+        """Check and normalise the attachments and the characteristic length (see the class)."""
+        pts = []
+        try:
+            items = list(self.attachments)
+        except TypeError:
+            raise GeometryError(f"platform attachments {self.attachments!r} must be a list of points [x, y]") from None
+        for k, pt in enumerate(items, start=1):
+            try:
+                px, py = (float(v) for v in pt)
+            except (TypeError, ValueError):
+                raise GeometryError(f"platform attachment {k} {pt!r} must be two numbers [x, y]") from None
+            if not (math.isfinite(px) and math.isfinite(py)):
+                raise GeometryError(f"platform attachment {k} {pt!r} must be finite")
+            pts.append((px, py))
+        if len(pts) < 2:
+            raise GeometryError(f"a platform needs an attachment point per leg (at least 2), got {len(pts)}")
+        arr = np.array(pts)
+        if float(np.max(np.hypot(*(arr - arr[0]).T))) < 1e-12:
+            raise GeometryError("the platform's attachment points all coincide; a platform needs at least two "
+                                "distinct points (for a point end-effector give no platform)")
+        object.__setattr__(self, "attachments", tuple(pts))
+        if self.characteristic_length is not None:
+            object.__setattr__(self, "characteristic_length",
+                               _check_length("characteristic length", self.characteristic_length))
+        else:
+            object.__setattr__(self, "characteristic_length", self.radius)
+
+    @classmethod
+    def radial(cls, bases, radius: float, characteristic_length: float | None = None) -> "Platform":
+        """The platform of radius ``a`` whose points face the bases (:func:`radial_attachments`).
+
+        Parameters
+        ----------
+        bases : array-like, shape (n, 2)
+        radius : float
+        characteristic_length : float, optional
+            Default ``radius``.
+
+        Returns
+        -------
+        Platform
+        """
+        return cls(tuple(map(tuple, radial_attachments(bases, radius))), characteristic_length)
+
+    @property
+    def points(self) -> np.ndarray:
+        """The attachment points ``p_i`` in the platform frame, shape (n, 2)."""
+        return np.array(self.attachments, dtype=float)
+
+    @property
+    def n(self) -> int:
+        """Number of attachment points (one per leg)."""
+        return len(self.attachments)
+
+    @property
+    def radius(self) -> float:
+        """The largest distance ``max_i |p_i|`` of an attachment point from the platform's centre."""
+        return float(np.max(np.hypot(*self.points.T)))
+
+    def is_radial(self, bases) -> bool:
+        """Whether the points are exactly :func:`radial_attachments` of ``bases`` at :attr:`radius`.
+
+        Parameters
+        ----------
+        bases : array-like, shape (n, 2)
+
+        Returns
+        -------
+        bool
+        """
+        try:
+            return bool(np.array_equal(radial_attachments(bases, self.radius), self.points))
+        except GeometryError:
+            return False
+
+    def mirrored(self) -> "Platform":
+        """The platform mirrored about its x-axis (``p_y -> -p_y``), as :meth:`Mechanism.transformed` needs.
+
+        Rotating a whole mechanism carries its platform frame along, so the attachment points in that frame
+        stay as they are; mirroring the mechanism mirrors them.
+
+        Returns
+        -------
+        Platform
+        """
+        return Platform(tuple((px, -py) for px, py in self.attachments), self.characteristic_length)
+
 @dataclass(frozen=True)
 class ActuatedCoordinate:
     """One actuated joint coordinate: which leg, which joint (0 = base, 1 = elbow) and the joint.
@@ -126,10 +301,11 @@ class ActuatedCoordinate:
 
 @dataclass(frozen=True)
 class Mechanism:
-    """A planar parallel mechanism of ``n >= 2`` legs with a point end-effector.
+    """A planar parallel mechanism of ``n >= 2`` legs with a point end-effector or a platform.
 
     The actuated coordinates ``q_a`` (:attr:`actuated`) are ordered leg by leg, base joint before elbow; a
-    VIA is one coordinate with two springs.  Their count ``p`` sets the preload space dimension ``p - 2``.
+    VIA is one coordinate with two springs.  Their count ``p`` sets the preload space dimension ``p - m``,
+    ``m`` (:attr:`dof`) = 2 for a point end-effector and 3 for a platform.
 
     Parameters
     ----------
@@ -137,13 +313,18 @@ class Mechanism:
         At least two legs, with pairwise different bases (stored as a tuple).
     name : str, optional
         Name used in tables, files and messages (default ``"custom"``).
+    platform : Platform or float, optional
+        A rigid platform (pose ``(x, y, phi)``, SPEC section 12): a :class:`Platform`, or its radius ``a``
+        (:meth:`Platform.radial`, each attachment point in the direction of its leg's base).  ``None`` or
+        ``0`` (the default) is the point end-effector of the paper.
 
     Raises
     ------
     GeometryError
-        For fewer than 2 legs, an entry that is not a :class:`Leg`, or two bases closer than 1e-12.
+        For fewer than 2 legs, an entry that is not a :class:`Leg`, two bases closer than 1e-12, a platform
+        radius that is negative or not finite, or a platform with another number of points than legs.
     JointError
-        For fewer than 2 actuated joints (the end-effector has 2 degrees of freedom).
+        For fewer actuated joints than degrees of freedom: 2 for a point end-effector, 3 for a platform.
 
     See Also
     --------
@@ -178,9 +359,10 @@ class Mechanism:
 
     legs: tuple
     name: str = "custom"
+    platform: Platform | None = None
 
     def __post_init__(self):
-        """Check the legs and bases, and collect the actuated coordinates (see the class)."""
+        """Check the legs, bases and platform, and collect the actuated coordinates (see the class)."""
         legs = tuple(self.legs)
         if len(legs) < 2:
             raise GeometryError(f"a mechanism needs at least 2 legs, got {len(legs)}")
@@ -199,6 +381,16 @@ class Mechanism:
             for j, joint in enumerate(leg.joints)
             if joint.actuated
         )
+        object.__setattr__(self, "platform", _as_platform(self.platform, bases))
+        if self.platform is not None:
+            if self.platform.n != len(legs):
+                raise GeometryError(f"the platform has {self.platform.n} attachment points for {len(legs)} legs; "
+                                    "give one point per leg")
+            if len(coords) < 3:
+                raise JointError(
+                    f"mechanism {self.name!r} has {len(coords)} actuated coordinate(s); a platform (x, y, phi) "
+                    "has 3 degrees of freedom and needs at least 3 (R^2RR+R^RR and 2R^2RR have 2: they cannot "
+                    "hold a platform)")
         if len(coords) < 2:
             raise JointError(
                 f"mechanism {self.name!r} has {len(coords)} actuated joint(s); a 2-DOF mechanism needs at "
@@ -233,8 +425,35 @@ class Mechanism:
 
     @property
     def half_width(self) -> float:
-        """Half-width ``h = max_i(|B_i - c| + r_i + l_i)`` of the workspace square (SPEC section 7)."""
-        return float(np.max(np.linalg.norm(self.bases - self.centroid, axis=1) + self.r + self.l))
+        """Half-width ``h = max_i(|B_i - c| + r_i + l_i)`` of the workspace square (SPEC section 7).
+
+        With a platform the legs hold the platform's centre up to ``r_i + l_i + |p_i|`` from their bases, so
+        ``h = max_i(|B_i - c| + r_i + l_i + |p_i|)`` (SPEC section 12): the square holds the workspace at
+        every orientation.
+        """
+        reach = np.linalg.norm(self.bases - self.centroid, axis=1) + self.r + self.l
+        if self.platform is not None:
+            reach = reach + np.hypot(*self.platform.points.T)
+        return float(np.max(reach))
+
+    # -- platform -----------------------------------------------------------------------------------
+    @property
+    def dof(self) -> int:
+        """Degrees of freedom ``m`` of the end-effector: 2 (a point, ``(x, y)``) or 3 (a platform, ``(x, y, phi)``)."""
+        return 2 if self.platform is None else 3
+
+    @property
+    def platform_radius(self) -> float:
+        """The platform's radius ``a`` (:attr:`Platform.radius`), 0 for a point end-effector."""
+        return 0.0 if self.platform is None else self.platform.radius
+
+    @property
+    def characteristic_length(self) -> float:
+        """The length ``L`` of the condition index of a platform (:attr:`Platform.characteristic_length`).
+
+        1 for a point end-effector, where it plays no part.
+        """
+        return 1.0 if self.platform is None else self.platform.characteristic_length
 
     # -- actuation ----------------------------------------------------------------------------------
     @property
@@ -249,8 +468,8 @@ class Mechanism:
 
     @property
     def null_dim(self) -> int:
-        """Dimension ``p - 2`` of the self-equilibrated preload space."""
-        return self.p - 2
+        """Dimension ``p - m`` of the self-equilibrated preload space (``m`` = :attr:`dof`, 2 or 3)."""
+        return self.p - self.dof
 
     @property
     def n_motors(self) -> int:
@@ -315,7 +534,7 @@ class Mechanism:
         def swap(j):
             return type(j)(spring) if isinstance(j, (SEA, VIA)) else j
         legs = tuple(Leg(leg.base, leg.r, leg.l, swap(leg.base_joint), swap(leg.elbow_joint)) for leg in self.legs)
-        return Mechanism(legs, self.name)
+        return Mechanism(legs, self.name, self.platform)
 
     def transformed(self, rotation: float = 0.0, mirror: bool = False) -> "Mechanism":
         """The mechanism with its bases rotated about the origin, optionally mirrored first.
@@ -331,7 +550,9 @@ class Mechanism:
         -------
         Mechanism
             Same links, joints and name; only the bases move.  Mirroring swaps the roles of the elbow
-            solutions 1 and 2.
+            solutions 1 and 2.  A platform's attachment points are in its own frame, which turns with the
+            mechanism (a pose ``(x, y, phi)`` becomes ``(R (x, y), phi + rotation)``), so they stay; mirroring
+            mirrors them.
         """
         c, s = math.cos(rotation), math.sin(rotation)
         legs = []
@@ -340,7 +561,51 @@ class Mechanism:
             if mirror:
                 by = -by
             legs.append(Leg((c * bx - s * by, s * bx + c * by), leg.r, leg.l, leg.base_joint, leg.elbow_joint))
-        return Mechanism(tuple(legs), self.name)
+        platform = self.platform.mirrored() if (self.platform is not None and mirror) else self.platform
+        return Mechanism(tuple(legs), self.name, platform)
+
+    def with_platform(self, platform=None, *, characteristic_length: float | None = None) -> "Mechanism":
+        """The same legs with another platform, or another characteristic length.
+
+        Parameters
+        ----------
+        platform : Platform or float, optional
+            As for :class:`Mechanism`; default the mechanism's own.
+        characteristic_length : float, optional
+            The length ``L`` of the condition index (default: the platform's own, its radius unless set).
+
+        Returns
+        -------
+        Mechanism
+
+        Raises
+        ------
+        GeometryError
+            If ``characteristic_length`` is given without a platform, or is not a positive finite number.
+        """
+        plat = _as_platform(self.platform if platform is None else platform, self.bases)
+        if characteristic_length is not None:
+            if plat is None:
+                raise GeometryError("a characteristic length applies to a platform only; this mechanism has a "
+                                    "point end-effector (give a platform radius too)")
+            plat = Platform(plat.attachments, characteristic_length)
+        return Mechanism(self.legs, self.name, plat)
+
+
+def _as_platform(platform, bases):
+    """A :class:`Platform` from a platform, a radius (0 or None: no platform) or raise GeometryError."""
+    if platform is None or isinstance(platform, Platform):
+        return platform
+    if isinstance(platform, bool):
+        raise GeometryError(f"platform={platform!r} must be a Platform or a radius (a number >= 0)")
+    try:
+        a = float(platform)
+    except (TypeError, ValueError):
+        raise GeometryError(f"platform={platform!r} must be a Platform or a radius (a number >= 0)") from None
+    if not math.isfinite(a) or a < 0:
+        raise GeometryError(f"platform radius {platform!r} is not allowed; it must be a finite number >= 0 "
+                            "(0: a point end-effector)")
+    return None if a == 0.0 else Platform.radial(bases, a)
 
 
 def symmetric_bases(n: int, e: float, first_angle: float | None = None) -> np.ndarray:

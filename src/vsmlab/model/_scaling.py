@@ -25,6 +25,7 @@ def scaled_mechanism(mech: Mechanism, r: float = 1.0, l: float = 1.0, e: float =
     Returns
     -------
     Mechanism
+        A platform keeps its attachment points: ``e`` spreads the bases, not the platform.
     """
     for name, v in (("r", r), ("l", l), ("e", e)):
         if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not (math.isfinite(v) and v > 0):
@@ -32,4 +33,4 @@ def scaled_mechanism(mech: Mechanism, r: float = 1.0, l: float = 1.0, e: float =
     c = mech.centroid
     legs = tuple(Leg(tuple(c + e * (np.asarray(leg.base) - c)), leg.r * r, leg.l * l, leg.base_joint,
                      leg.elbow_joint) for leg in mech.legs)
-    return Mechanism(legs, mech.name)
+    return Mechanism(legs, mech.name, mech.platform)
