@@ -38,7 +38,8 @@ def test_map_quantity_matches_library(mapped, quantity):
 
 
 def test_every_quantity_has_a_label():
-    assert set(QUANTITY_LABELS) == set(MAP_QUANTITIES)
+    from vsmlab._constants import CONTROL_MAP_QUANTITIES
+    assert set(QUANTITY_LABELS) == set(MAP_QUANTITIES + CONTROL_MAP_QUANTITIES)
 
 
 @pytest.mark.parametrize("given,canonical", [("sv", "sv"), (" SV ", "sv"), ("LnDet-Min", "lndet-min"),

@@ -212,13 +212,13 @@ class _FormProblem(_Problem):
 
     def __init__(self, ss: SpringSpace):
         super().__init__(ss.A, ss.basis, ss.offset, ss.caps, ss.tables, ss.hessians)
-        self.W = np.stack(self.w, axis=-1)  # (N, S, 3)
-        self.Gn = None
+        self._fW = np.stack(self.w, axis=-1)  # (N, S, 3)
+        self._fGn = None
         if self.geometric:  # spectral norms of the geometric term's rate along every coordinate
             g = self.Gu
-            self.Gn = np.hypot(0.5 * (g[..., 0] - g[..., 2]), g[..., 1]) + 0.5 * np.abs(g[..., 0] + g[..., 2])
+            self._fGn = np.hypot(0.5 * (g[..., 0] - g[..., 2]), g[..., 1]) + 0.5 * np.abs(g[..., 0] + g[..., 2])
 
-    def state(self, pose, lo, hi):
+    def _form_state(self, pose, lo, hi):
         """Contracted boxes, their centres, and the spring stiffness and slope enclosures over them."""
         lo, hi = self.contract(pose, lo, hi)
         c = 0.5 * (lo + hi)
@@ -238,22 +238,22 @@ class _FormProblem(_Problem):
         klo, khi, slo, shi, kc, kerr = _stiffness(self.groups, tc.shape, per_table)
         B = self.basis[pose]
         st = dict(pose=pose, lo=lo, hi=hi, c=c, r=r, keep=keep, feas=np.all(np.abs(tc) <= caps, axis=-1),
-                  klo=np.maximum(klo, 0.0), khi=khi, kc=kc, kerr=kerr, W=self.W[pose])
+                  klo=np.maximum(klo, 0.0), khi=khi, kc=kc, kerr=kerr, W=self._fW[pose])
         st["dk"] = interval_product(slo[..., None], shi[..., None], B, B)  # d kappa_s / d z_a, (B, S, m)
         if self.geometric:
             st["Gc"] = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
             st["Gu"] = self.Gu[pose]
-            st["rho"] = np.einsum("ba,ba->b", r, self.Gn[pose])  # Weyl: |lambda change| of the geometric part
+            st["rho"] = np.einsum("ba,ba->b", r, self._fGn[pose])  # Weyl: |lambda change| of the geometric part
         return st
 
     @staticmethod
-    def entries(st, k):
+    def _form_entries(st, k):
         """Entries ``(K11, K12, K22)`` at the spring stiffnesses ``k`` and the geometric term at the centre."""
         e = np.einsum("bs,bse->be", k, st["W"])
         return e + st["Gc"] if "Gc" in st else e
 
     @staticmethod
-    def form(st, mu):
+    def _form(st, mu):
         """Bounds and centre value of ``f = mu . (K11, K12, K22)`` over the boxes.
 
         Returns
@@ -278,7 +278,7 @@ class _FormProblem(_Problem):
         spread = np.sum(np.maximum(np.abs(g_lo), np.abs(g_hi)) * st["r"], axis=-1) + err
         return np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread), fc, err
 
-    def bounds(self, pose, lo, hi, quantity, d=None):
+    def form_bounds(self, pose, lo, hi, quantity, d=None):
         """Bounds of the objective over boxes, and the value at their centres.
 
         Returns
@@ -287,40 +287,40 @@ class _FormProblem(_Problem):
             The box state (contracted ``lo``, ``hi``, centres ``c``, ``keep``, ``feas``).
         f_lo, f_hi, f_c : ndarray, shape (B,)
         """
-        st = self.state(pose, lo, hi)
+        st = self._form_state(pose, lo, hi)
         if quantity == "kdir":
-            f_lo, f_hi, f_c, _ = self.form(st, _mu(d, d))
+            f_lo, f_hi, f_c, _ = self._form(st, _mu(d, d))
             return st, f_lo, f_hi, f_c
-        Kc = self.entries(st, st["kc"])
+        Kc = self._form_entries(st, st["kc"])
         theta = 0.5 * np.arctan2(2.0 * Kc[:, 1], Kc[:, 0] - Kc[:, 2])
         v = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
         w = np.stack([-v[:, 1], v[:, 0]], axis=-1)
-        p_lo, p_hi, p_c, p_err = self.form(st, _mu(v, v))
-        s_lo, s_hi, s_c, s_err = self.form(st, _mu(w, w))
-        q_lo, q_hi, _, _ = self.form(st, _mu(v, w))
-        ps_lo = self.form(st, _mu(v, v) - _mu(w, w))[0]
+        p_lo, p_hi, p_c, p_err = self._form(st, _mu(v, v))
+        s_lo, s_hi, s_c, s_err = self._form(st, _mu(w, w))
+        q_lo, q_hi, _, _ = self._form(st, _mu(v, w))
+        ps_lo = self._form(st, _mu(v, v) - _mu(w, w))[0]
         q2 = np.maximum(q_lo * q_lo, q_hi * q_hi)
         split = ps_lo > 0
         with np.errstate(divide="ignore", invalid="ignore"):
             e = np.where(split, q2 / np.where(split, ps_lo, 1.0), np.inf)
         rho = st.get("rho", 0.0)
-        lmin_lo, lmax_lo = self._eig(self.entries(st, st["klo"]))
-        lmin_hi, lmax_hi = self._eig(self.entries(st, st["khi"]))
+        lmin_lo, lmax_lo = self._form_eig(self._form_entries(st, st["klo"]))
+        lmin_hi, lmax_hi = self._form_eig(self._form_entries(st, st["khi"]))
         lmax = np.maximum(p_lo, lmax_lo - rho), np.minimum(lmax_hi + rho, p_hi + e)
         lmin = np.maximum(lmin_lo - rho, s_lo - e), np.minimum(s_hi, lmin_hi + rho)
         if quantity == "lambda-max":
             return st, lmax[0], lmax[1], p_c
         if quantity == "lambda-min":
             return st, lmin[0], lmin[1], s_c
-        return (st,) + self._anisotropy(st, v, w, lmin, lmax, (p_lo, p_hi, p_c, p_err), (s_lo, s_hi, s_c, s_err),
+        return (st,) + self._form_anisotropy(st, v, w, lmin, lmax, (p_lo, p_hi, p_c, p_err), (s_lo, s_hi, s_c, s_err),
                                         e)
 
     @staticmethod
-    def _eig(e):
+    def _form_eig(e):
         mean, rad = _eig_parts(e[:, 0], e[:, 1], e[:, 2])
         return mean - rad, mean + rad
 
-    def _anisotropy(self, st, v, w, lmin, lmax, p, s, e):
+    def _form_anisotropy(self, st, v, w, lmin, lmax, p, s, e):
         """Bounds and centre value of ``lambda_max / lambda_min`` (see the module docstring)."""
         p_lo, p_hi, p_c, p_err = p
         s_lo, s_hi, s_c, s_err = s
@@ -468,7 +468,7 @@ def _search(ss: SpringSpace, row_pose, quantity, sense, d, tol, levels, max_boxe
     for level in range(levels + 1):
         if row.size == 0:
             break
-        st, f_lo, f_hi, f_c = prob.bounds(row_pose[row], lo, hi, quantity, None if d is None else d[row])
+        st, f_lo, f_hi, f_c = prob.form_bounds(row_pose[row], lo, hi, quantity, None if d is None else d[row])
         lo, hi, keep = st["lo"], st["hi"], st["keep"]
         cand = keep & st["feas"]
         score = np.where(cand & ~np.isnan(f_c), sign * f_c, -np.inf)
