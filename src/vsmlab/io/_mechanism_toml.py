@@ -27,6 +27,12 @@ referred to by name, or given inline::
     elbow_joint = "passive"
     base_spring = "bench"                # law of an actuated joint: a name from [springs] or an inline table
 
+A platform (SPEC section 12; 3 degrees of freedom, at least 3 actuated joints) is one more top-level key::
+
+    platform = {radius = 0.1}            # p_i = a (cos alpha_i, sin alpha_i), alpha_i the angle of base i
+    platform = {points = [[0.0, 0.1], [-0.087, -0.05], [0.087, -0.05]]}   # or explicit p_i, one per leg
+                                         # (in the platform frame); optional characteristic_length = L
+
 Every problem is a :class:`~vsmlab.errors.FileFormatError` whose message names the file, the key and what was
 expected.
 """
@@ -40,14 +46,15 @@ import tomllib
 import numpy as np
 
 from ..errors import FileFormatError, VsmlabError
-from ..model import (SEA, SPRING_KINDS, VIA, CallableSpring, Leg, Mechanism, MeasuredSpring, Passive, SpringLaw,
-                     joint_from_name, paper_spring, spring_from_spec)
+from ..model import (SEA, SPRING_KINDS, VIA, CallableSpring, Leg, Mechanism, MeasuredSpring, Passive, Platform,
+                     SpringLaw, joint_from_name, paper_spring, spring_from_spec)
 from ._atomic import atomic_write
 from ._spring_csv import load_spring_csv
 
 __all__ = ["load_mechanism", "dump_mechanism", "mechanism_to_toml", "mechanism_from_dict"]
 
-_TOP_KEYS = ("name", "description", "spring", "springs", "legs")
+_TOP_KEYS = ("name", "description", "spring", "springs", "legs", "platform")
+_PLATFORM_KEYS = ("radius", "points", "characteristic_length")
 _LEG_KEYS = ("base", "r", "l", "base_joint", "elbow_joint", "base_spring", "elbow_spring")
 _JOINTS = ("passive", "sea", "via")
 
@@ -265,10 +272,45 @@ def mechanism_from_dict(data: dict, *, source="<dict>", base_dir: str = ".") -> 
             legs.append(Leg((bx, by), r, l, joints[0], joints[1]))
         except VsmlabError as exc:
             raise FileFormatError(f"{where.path}: {at}: {exc}") from None
+    platform = _platform_from_table(where, data["platform"], legs) if "platform" in data else None
     try:
-        return Mechanism(tuple(legs), name.strip())
+        return Mechanism(tuple(legs), name.strip(), platform)
     except VsmlabError as exc:
         raise FileFormatError(f"{where.path}: {exc}") from None
+
+
+def _platform_from_table(where, table, legs):
+    """The :class:`~vsmlab.model.Platform` of a ``platform = {radius = a}`` or ``{points = [...]}`` table."""
+    if not isinstance(table, dict):
+        raise where.error("platform", "expected a table: platform = {radius = A} or {points = [[x, y], ...]}",
+                          table)
+    unknown = sorted(set(table) - set(_PLATFORM_KEYS))
+    if unknown:
+        raise where.error(f"platform.{unknown[0]}", f"unknown key; allowed: {', '.join(_PLATFORM_KEYS)}", got=False)
+    if ("radius" in table) == ("points" in table):
+        raise where.error("platform", "give either radius = A (points facing the bases) or points = [[x, y], ...] "
+                          "(one per leg)", got=False)
+    length = None
+    if "characteristic_length" in table:
+        length = _number(where, "platform.characteristic_length", table["characteristic_length"], positive=True)
+    try:
+        if "radius" in table:
+            a = _number(where, "platform.radius", table["radius"], positive=True)
+            return Platform.radial([leg.base for leg in legs], a, length)
+        pts = table["points"]
+        if not isinstance(pts, list) or len(pts) != len(legs):
+            raise where.error("platform.points", f"expected an array of {len(legs)} points [x, y], one per leg", pts)
+        out = []
+        for k, pt in enumerate(pts, start=1):
+            if not isinstance(pt, list) or len(pt) != 2:
+                raise where.error(f"platform.points[{k}]", "expected two numbers [x, y]", pt)
+            out.append((_number(where, f"platform.points[{k}][1]", pt[0]),
+                        _number(where, f"platform.points[{k}][2]", pt[1])))
+        return Platform(tuple(out), length)
+    except FileFormatError:
+        raise
+    except VsmlabError as exc:
+        raise FileFormatError(f"{where.path}: platform: {exc}") from None
 
 
 def load_mechanism(path) -> Mechanism:
@@ -425,6 +467,8 @@ def mechanism_to_toml(mech: Mechanism, folder: str = ".", description: str | Non
     out = [f"# vsmlab mechanism file: {mech.symbol}", f"name = {_toml_value(mech.name)}"]
     if description:
         out.append(f"description = {_toml_value(description)}")
+    if mech.platform is not None:
+        out.append(f"platform = {_platform_text(mech)}")
     for law, n in zip(laws, names):
         out += ["", f"[springs.{n}]"] + _spring_table(law, folder)
     for leg in mech.legs:
@@ -435,6 +479,18 @@ def mechanism_to_toml(mech: Mechanism, folder: str = ".", description: str | Non
             if isinstance(joint, (SEA, VIA)):
                 out.append(f"{part}_spring = {_toml_value(names[laws.index(joint.spring)])}")
     return "\n".join(out) + "\n"
+
+
+def _platform_text(mech: Mechanism) -> str:
+    """The inline table of a mechanism's platform: ``{radius = a}`` when its points face the bases, else points."""
+    plat = mech.platform
+    if plat.is_radial(mech.bases):
+        parts = [f"radius = {_toml_value(plat.radius)}"]
+    else:
+        parts = [f"points = {_toml_value([list(p) for p in plat.attachments])}"]
+    if plat.characteristic_length != plat.radius:
+        parts.append(f"characteristic_length = {_toml_value(plat.characteristic_length)}")
+    return "{" + ", ".join(parts) + "}"
 
 
 def dump_mechanism(mech: Mechanism, path, *, description: str | None = None) -> None:
