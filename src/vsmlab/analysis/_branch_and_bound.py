@@ -231,6 +231,7 @@ class _Problem:
             The box surely holds no positive definite point.
         """
         caps = self.caps
+        self._extra = []
         lo, hi = self.contract(pose, lo, hi)
         c = 0.5 * (lo + hi)
         r = 0.5 * (hi - lo)
@@ -309,28 +310,27 @@ class _Problem:
         with np.errstate(invalid="ignore"):
             f_hi = np.where(usable, np.minimum(f_hi, f_c_hi + spread), f_hi)
             f_lo = np.where(usable, np.maximum(f_lo, f_c_lo - spread), f_lo)
-        # monotonicity tests: an extreme at a point where no torque bound is active has a zero gradient; where
-        # exactly the bound of joint j is active, a gradient along N_j (zero tangential part).  A box whose
-        # gradient enclosure excludes that everywhere holds no extreme (each point of the closed box has at
-        # most the box's active bounds active)
-        # (B, p): the bound of joint j may be active; the slack covers the round-off of a contracted corner,
-        # which lies on a bound up to a few ulps
+        # monotonicity tests (KKT): at an extreme whose active torque bounds are S' the gradient lies in the span
+        # of their rows N_j.  Every point of the closed box has its active bounds among the box's set S (the
+        # joints whose bound the box touches), so where the part of the gradient enclosure orthogonal to
+        # span(N_S) excludes 0 the box holds no extreme (for S empty: the gradient excludes 0).
+        # (B, p): the slack covers the round-off of a contracted corner, which lies on a bound up to a few ulps
         slack = caps * (1.0 - 1e-9)
         touches = (tc - tr <= -slack) | (tc + tr >= slack)
         n_active = np.sum(touches, axis=-1)
-        excludes_zero = np.any((g_lo > 0) | (g_hi < 0), axis=-1)
-        one = n_active == 1
-        tangential = np.zeros(shape[0], dtype=bool)
-        if np.any(one):
-            j = np.argmax(touches[one], axis=-1)
-            n = basis[one][np.arange(j.size), j]  # (b, d): the gradient of tau_j in u
-            proj = np.eye(self.d) - n[:, :, None] * n[:, None, :] / np.sum(n * n, axis=-1)[:, None, None]
-            t_lo, t_hi = _signed_sum(g_lo[one][:, None, :], g_hi[one][:, None, :], proj)  # (b, d)
-            tangential[one] = np.any((t_lo > 0) | (t_hi < 0), axis=-1)
-            f_lo, f_hi = self._face_bounds(pose, one, j, n, t_lo, t_hi, g_lo, g_hi, c, lo, hi, tc, tr,
-                                           usable, f_lo, f_hi)
-        monotone = usable & (((n_active == 0) & excludes_zero) | tangential)
-        return keep & ~monotone, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi)
+        monotone = (n_active == 0) & np.any((g_lo > 0) | (g_hi < 0), axis=-1)
+        for k in range(1, min(self.d, self.p) + 1):
+            rows = np.flatnonzero(usable & (n_active == k))
+            if rows.size:
+                excl, f_lo, f_hi = self._active_set_bounds(pose, rows, k, touches, g_lo, g_hi, c, lo, hi, tc, tr,
+                                                           f_lo, f_hi)
+                monotone[rows] = excl
+        monotone &= usable
+        if self._extra:
+            extra = tuple(np.concatenate(x) for x in zip(*self._extra))
+        else:
+            extra = (np.zeros(0, dtype=np.intp), np.zeros((0, self.d)), np.zeros(0))
+        return keep & ~monotone, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi), extra
 
     def _geometric_3(self, pose, klo, khi, dk_lo, dk_hi, c, r):
         """Interval bounds of ``ln det K`` and its gradient over boxes, 3x3 ``K`` with the geometric term.
@@ -388,61 +388,95 @@ class _Problem:
         g_lo, g_hi = interval_product(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
         return certain_pd, no_pd, f_lo, f_hi, g_lo, g_hi
 
-    def _face_bounds(self, pose, one, j, n, t_lo, t_hi, g_lo, g_hi, c, lo, hi, tc, tr, usable, f_lo, f_hi):
-        """Centred bounds about a point of the active face, for boxes where only joint j's bound may be active.
+    def _active_set_bounds(self, pose, rows, k, touches, g_lo, g_hi, c, lo, hi, tc, tr, f_lo, f_hi):
+        r"""The KKT test and centred bounds about a point of the active faces, for boxes touching k bounds.
 
-        With ``c'`` feasible in the box (the centre, or its projection onto the face ``tau_j = +-cap_j``) and
-        ``w = u - c'``, ``f(u) - f(c') = g . w`` with ``g`` in the box's gradient enclosure, and
-        ``g . w = (P g) . w + (g . n)(n . w) / |n|^2`` (``P`` the projection orthogonal to ``n = N_j``).  On
-        the feasible side ``n . w`` is bounded by the face, so near an extreme on the face (``g`` along
-        ``n``) the bound shrinks with the square of the box, where the plain centred form shrinks linearly.
+        For the boxes ``rows``, each touching the bounds of the k joints ``S`` (rows ``n_i = N_i`` of the basis,
+        sides ``s_i = +-1``): ``c'`` is the projection of the centre onto ``{tau_i = s_i cap_i, i in S}``, used
+        where it lies in the box.  With ``w = u - c'`` and the gradient split as
+        ``g = sum_i mu_i n_i + P g`` (``P`` the projection orthogonal to ``span(n_S)``),
+
+        .. math:: f(u) - f(c') = g(\xi) \cdot w = \sum_i (s_i \mu_i)(s_i n_i \cdot w) + (P g) \cdot w,
+
+        where ``s_i n_i . w <= 0`` on the feasible side of each face.  Near an extreme on these faces ``g`` lies
+        in ``span(n_S)`` with ``s_i mu_i >= 0`` (maximum) or ``<= 0`` (minimum), so the bound shrinks with the
+        square of the box, where the plain centred form shrinks only linearly.
+
+        Returns
+        -------
+        excluded : ndarray of bool, shape (R,)
+            ``P g`` excludes 0: no KKT point in the box (only for ``k < d``, and independent rows ``n_S``).
+        f_lo, f_hi : ndarray, shape (B,)
+            The bounds, tightened where this one is better.
         """
         caps = self.caps
-        rows = np.arange(j.size)
-        sub = np.flatnonzero(one)
-        cap = caps[j]
-        tcj, trj = tc[sub, j], tr[sub, j]
-        side = np.where(tcj + trj >= cap, 1.0, -1.0)  # the face this box may touch
-        nn = np.sum(n * n, axis=-1)
-        cs = c[sub]
-        over = side * tcj - cap  # > 0: the centre is beyond the face
-        cp = np.where((over > 0)[:, None], cs - (side * over / nn)[:, None] * n, cs)
-        inside = np.all((cp >= lo[sub]) & (cp <= hi[sub]), axis=-1) & usable[sub]
+        d = self.d
+        idx = np.argsort(~touches[rows], axis=-1, kind="stable")[:, :k]  # (R, k): the touched joints
+        R = rows.size
+        at = np.arange(R)[:, None]
+        Nb = self.basis[pose[rows]]  # (R, p, d)
+        M = Nb[at, idx]  # (R, k, d)
+        tcs, trs = tc[rows][at, idx], tr[rows][at, idx]
+        cap = caps[idx]
+        side = np.where(tcs + trs >= cap * (1.0 - 1e-9), 1.0, -1.0)  # the face each joint may touch
+        G = np.einsum("rka,rla->rkl", M, M)
+        scale = np.einsum("rkk->r", G)
+        Ginv = np.full(G.shape, np.nan)
+        # rows of N_S numerically dependent (relative det below 1e-12): no test, no bound for that box
+        detG = np.linalg.det(G)
+        indep = np.isfinite(detG) & (detG > 1e-12 * scale ** k)
+        if np.any(indep):
+            Ginv[indep] = np.linalg.inv(G[indep])
+        Wmu = np.einsum("rkl,rla->rka", Ginv, M)  # mu = Wmu g, (R, k, d)
+        P = np.eye(d)[None] - np.einsum("rka,rkb->rab", M, Wmu)  # (R, d, d)
+        gl, gh = g_lo[rows], g_hi[rows]
+        t_lo, t_hi = _signed_sum(gl[:, None, :], gh[:, None, :], P)  # P g, (R, d)
+        # P has round-off of order 1e-16 where it should vanish (along n_S): the component of g there then
+        # looks like a tiny non-zero P g; only a P g beyond 1e-10 of |g| counts
+        eps = 1e-10 * np.max(np.maximum(np.abs(gl), np.abs(gh)), axis=-1, keepdims=True)
+        excluded = indep & (np.any((t_lo > eps) | (t_hi < -eps), axis=-1) if k < d else np.zeros(R, dtype=bool))
+        # c' on the active faces
+        over = np.einsum("rka,ra->rk", M, c[rows]) + self.tau0[pose[rows]][at, idx] - side * cap
+        cp = c[rows] - np.einsum("rka,rk->ra", Wmu, over)
+        lo_r, hi_r = lo[rows], hi[rows]
+        inside = indep & np.all((cp >= lo_r) & (cp <= hi_r), axis=-1)
         if not np.any(inside):
-            return f_lo, f_hi
-        sub, rows, cp, side, n, nn, j = sub[inside], rows[inside], cp[inside], side[inside], n[inside], nn[inside], j[inside]
-        t_lo, t_hi = t_lo[inside], t_hi[inside]
-        tau_cp = self.torques(pose[sub], cp)
-        tau_cp = np.clip(tau_cp, -caps, caps)
-        shape = tau_cp.shape
+            return excluded, f_lo, f_hi
+        sel = np.flatnonzero(inside)
+        rs, cp, M, side, cap = rows[sel], cp[sel], M[sel], side[sel], cap[sel]
+        tcs, trs = tcs[sel], trs[sel]
+        tau_cp = np.clip(self.torques(pose[rs], cp), -caps, caps)
 
         def per_table(t, cols):
-            k = t.point(tau_cp[..., cols])[0]
-            return k, t.value_error(tau_cp[..., cols])
+            return t.point(tau_cp[..., cols])[0], t.value_error(tau_cp[..., cols])
 
-        k, kerr = _stiffness(self.groups, shape, per_table)
-        fcp_lo = self._lndet(pose[sub], np.maximum(k - kerr, 0.0), cp)[0]
-        fcp_hi = self._lndet(pose[sub], k + kerr, cp)[0]
-        # n . w / |n| ranges: side * (n . w) in [min over box of side tau_j - side tau_j(c'), cap - side tau_j(c')]
-        tj_cp = np.einsum("bd,bd->b", n, cp) + self.tau0[pose[sub], j]
-        s_lo = (np.where(side > 0, tc[sub, j] - tr[sub, j], -(tc[sub, j] + tr[sub, j])) - side * tj_cp)
-        s_hi = np.maximum(cap[inside] - side * tj_cp, 0.0)
-        # side * (g . n) over the box
-        gn_lo, gn_hi = _signed_sum(g_lo[sub], g_hi[sub], n)
-        gn_lo, gn_hi = np.where(side > 0, gn_lo, -gn_hi), np.where(side > 0, gn_hi, -gn_lo)
-        normal_lo, normal_hi = interval_product(gn_lo, gn_hi, s_lo / nn, s_hi / nn)
-        # (P g) . w with |w_a| <= max(c'_a - lo_a, hi_a - c'_a)
-        wmax = np.maximum(cp - lo[sub], hi[sub] - cp)
-        tang = np.sum(np.maximum(np.abs(t_lo), np.abs(t_hi)) * wmax, axis=-1)
+        kk, kerr = _stiffness(self.groups, tau_cp.shape, per_table)
+        # c' is itself a candidate for the incumbent: the extreme often sits on these faces, off the centres
+        tau_raw = self.torques(pose[rs], cp)
+        f_cp, pd_cp = self._lndet(pose[rs], kk, cp)
+        feas_cp = np.all(np.abs(tau_raw) <= caps * (1.0 + 1e-12), axis=-1) & pd_cp & np.isfinite(f_cp)
+        self._extra.append((rs[feas_cp], cp[feas_cp], f_cp[feas_cp]))
+        fcp_lo = self._lndet(pose[rs], np.maximum(kk - kerr, 0.0), cp)[0]
+        fcp_hi = self._lndet(pose[rs], kk + kerr, cp)[0]
+        # s_i n_i . w over the box's feasible part: [min over box of s_i tau_i - s_i tau_i(c'), cap_i - s_i tau_i(c')]
+        tj_cp = np.einsum("rka,ra->rk", M, cp) + self.tau0[pose[rs]][np.arange(rs.size)[:, None], idx[sel]]
+        s_lo = np.where(side > 0, tcs - trs, -(tcs + trs)) - side * tj_cp
+        s_hi = np.maximum(cap - side * tj_cp, 0.0)
+        s_lo = np.minimum(s_lo, s_hi)
+        mu_lo, mu_hi = _signed_sum(gl[sel][:, None, :], gh[sel][:, None, :], Wmu[sel])  # (S, k)
+        mu_lo, mu_hi = np.where(side > 0, mu_lo, -mu_hi), np.where(side > 0, mu_hi, -mu_lo)
+        n_lo, n_hi = interval_product(mu_lo, mu_hi, s_lo, s_hi)
+        wmax = np.maximum(cp - lo[rs], hi[rs] - cp)
+        tang = np.sum(np.maximum(np.abs(t_lo[sel]), np.abs(t_hi[sel])) * wmax, axis=-1)
         ok = np.isfinite(fcp_lo) & np.isfinite(fcp_hi)
         with np.errstate(invalid="ignore"):
-            hi_new = np.where(ok, fcp_hi + tang + normal_hi, np.inf)
-            lo_new = np.where(ok, fcp_lo - tang + normal_lo, -np.inf)
+            hi_new = np.where(ok, fcp_hi + tang + n_hi.sum(axis=-1), np.inf)
+            lo_new = np.where(ok, fcp_lo - tang + n_lo.sum(axis=-1), -np.inf)
         f_hi = f_hi.copy()
         f_lo = f_lo.copy()
-        f_hi[sub] = np.minimum(f_hi[sub], hi_new)
-        f_lo[sub] = np.maximum(f_lo[sub], lo_new)
-        return f_lo, f_hi
+        f_hi[rs] = np.minimum(f_hi[rs], hi_new)
+        f_lo[rs] = np.maximum(f_lo[rs], lo_new)
+        return excluded, f_lo, f_hi
 
     def contract(self, pose, lo, hi):
         """Shrink boxes towards their feasible part: each torque bound ``|tau_j| <= cap_j`` limits each
@@ -543,7 +577,7 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         if pose.size == 0:
             break
         evaluated += pose.size
-        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc = prob.boxes(pose, lo, hi)
+        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi)
         # candidates: feasible centres
         fc_ok = feas_c & keep
         found_any = np.zeros(N, dtype=bool)
@@ -554,16 +588,23 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         nonpd_u[pose[new_nonpd]] = c[new_nonpd]
         np.logical_or.at(found_nonpd, pose[fc_ok & ~pd_c], True)
         score = np.where(fc_ok & pd_c, sign * f_c, -np.inf)
+        # and the feasible points on the active faces of boxes (positive definite, see Problem.boxes)
+        ex_rows, ex_u, ex_f = extra
+        cand_pose = np.concatenate([pose, pose[ex_rows]])
+        cand_score = np.concatenate([score, sign * ex_f])
+        cand_u = np.concatenate([c, ex_u])
+        found[pose[ex_rows]] = True
+        found_pd[pose[ex_rows]] = True
         upd = np.full(N, -np.inf)
-        np.maximum.at(upd, pose, score)
+        np.maximum.at(upd, cand_pose, cand_score)
         better = upd > best
         if np.any(better):
-            # the box of the best new score of each improved pose
-            order = np.lexsort((-score, pose))
-            first = order[np.r_[True, pose[order][1:] != pose[order][:-1]]]
-            win = first[better[pose[first]]]
-            best[pose[win]] = score[win]
-            best_u[pose[win]] = c[win]
+            # the candidate of the best new score of each improved pose
+            order = np.lexsort((-cand_score, cand_pose))
+            first = order[np.r_[True, cand_pose[order][1:] != cand_pose[order][:-1]]]
+            win = first[better[cand_pose[first]]]
+            best[cand_pose[win]] = cand_score[win]
+            best_u[cand_pose[win]] = cand_u[win]
         # optimistic score of each box over its positive definite feasible points
         opt = f_hi if sign > 0 else -f_lo
         if prob.geometric and sign < 0:
