@@ -44,6 +44,13 @@ def test_bad_options_fail_before_the_server_starts(run_cli, argv, message):
     assert status == 2 and message in err and err.count("\n") == 1 and out == ""
 
 
+def test_a_mechanism_with_a_platform_is_refused_in_one_line(run_cli, examples_dir):
+    pytest.importorskip("bokeh")
+    path = examples_dir / "3RhRR-platform.toml"
+    status, out, err = run_cli("explore", "--no-browser", "--mechanism", path)
+    assert status == 2 and "has a platform (3 degrees of freedom)" in err and err.count("\n") == 1
+
+
 def test_explore_help_imports_neither_bokeh_nor_numpy():
     code = ("import contextlib, io, sys\nfrom vsmlab.cli import main\n"
             "with contextlib.redirect_stdout(io.StringIO()) as out:\n"

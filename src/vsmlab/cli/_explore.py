@@ -22,7 +22,8 @@ def _cmd_explore(args):
     if args.quantity not in quantities():
         raise OptionError(f"unknown quantity {args.quantity!r}; allowed: {', '.join(quantities())}")
     if args.mechanism:
-        mech = mechanism_from_args(args)
+        from ..explore._state import check_explorable
+        mech = check_explorable(mechanism_from_args(args))
         options = ExplorerOptions(design=FILE_DESIGN, mechanism=mech, solution=solution_from_args(args, mech),
                                   quantity=args.quantity)
     else:

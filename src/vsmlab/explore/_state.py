@@ -30,7 +30,7 @@ from ..model import DESIGN_IDS, VIA, Mechanism, design, parse_solution, scaled_m
 
 __all__ = ["FILE_DESIGN", "GRIDS", "DEFAULT_N", "MapResult", "PoseState", "explorer_mechanism", "compute_map",
            "compute_pose", "initial_pose", "error_line", "quantities", "QUANTITY_TEXT", "load_capacity_message",
-           "design_choices", "canonical_basis", "preload_ranges", "is_slow"]
+           "design_choices", "canonical_basis", "preload_ranges", "is_slow", "check_explorable"]
 
 #: The design-selector entry of a mechanism file given on the command line.
 FILE_DESIGN = "file"
@@ -119,10 +119,26 @@ def explorer_mechanism(design_id: str, r: float, l: float, e: float, base: Mecha
     if design_id == FILE_DESIGN:
         if base is None:
             raise OptionError("no mechanism file was given (vsmlab explore --mechanism FILE)")
+        check_explorable(base)
         if (r, l, e) == (1.0, 1.0, 1.0):
             return base
         return scaled_mechanism(base, float(r), float(l), float(e))
     return design(design_id, r=float(r), l=float(l), e=float(e))
+
+
+def check_explorable(mech: Mechanism) -> Mechanism:
+    """``mech`` if the explorer can show it: a point end-effector (2 degrees of freedom).
+
+    Raises
+    ------
+    OptionError
+        For a mechanism with a platform (3 degrees of freedom, ``x, y, phi``), which the page does not draw.
+    """
+    if getattr(mech, "dof", 2) != 2:
+        raise OptionError(f"vsmlab explore shows mechanisms whose legs meet at a point end-effector (2 degrees of "
+                          f"freedom); {mech.name} has a platform ({mech.dof} degrees of freedom): use vsmlab map "
+                          "and vsmlab point for it")
+    return mech
 
 
 def design_choices(base: Mechanism | None = None) -> list:
