@@ -147,6 +147,8 @@ class _Problem:
         self.w = tuple(A[..., a] * A[..., b] for a, b in self.entry_index)  # (N, p) each
         self.pairs, self.m2 = subset_minors(A)  # Cauchy-Binet: pairs (m = 2) or triples (m = 3) of joints
         self.geometric = hessians is not None
+        # (p,): |tau_j| up to which ln k_j is convex, when the minimum's convexity bound is switched on
+        self.log_convex = None
         if self.geometric:
             H = np.stack([hessians[..., a, b] for a, b in self.entry_index], axis=-1)  # (N, p, E)
             self.G0 = np.einsum("np,npe->ne", tau0, H)  # (N, E)
@@ -200,6 +202,45 @@ class _Problem:
             D = D + term * m2[..., q]
         return D
 
+    def _natural(self, pose, klo, khi, dk_lo, dk_hi):
+        """Without the geometric term: ``ln det`` and its gradient enclosed from joint stiffness enclosures
+        ``[klo, khi]`` (B, p) and their rates ``d k_j / d u`` in ``[dk_lo, dk_hi]`` (B, p, d)."""
+        D_lo = self._det(pose, klo, klo)
+        D_hi = self._det(pose, khi, khi)
+        # d D / d k_j = sum_{S containing j} prod_{i in S, i != j} k_i m_S^2, monotone in every k_i
+        E_lo = self._det_slopes(pose, klo)
+        E_hi = self._det_slopes(pose, khi)
+        g_lo, g_hi = interval_product(E_lo[..., None], E_hi[..., None], dk_lo, dk_hi)
+        g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)  # d D / d u, (B, d)
+        with np.errstate(divide="ignore"):
+            inv_lo, inv_hi = 1.0 / D_hi, 1.0 / D_lo
+            f_lo, f_hi = np.log(D_lo), np.log(D_hi)
+        g_lo, g_hi = interval_product(g_lo, g_hi, inv_lo[:, None], inv_hi[:, None])
+        return f_lo, f_hi, g_lo, g_hi
+
+    def point_enclosure(self, pose, u):
+        """Enclosures of ``f`` and of its gradient at points ``u`` (B, d) (no geometric term): the tables'
+        enclosures over degenerate torque intervals."""
+        tau = np.clip(self.torques(pose, u), -self.caps, self.caps)
+
+        def per_table(t, cols):
+            return t.bounds(tau[..., cols], tau[..., cols])
+
+        klo, khi, slo, shi = _stiffness(self.groups, tau.shape, per_table)
+        basis = self.basis[pose]
+        dk_lo, dk_hi = interval_product(slo[..., None], shi[..., None], basis, basis)
+        return self._natural(pose, np.maximum(klo, 0.0), khi, dk_lo, dk_hi)
+
+    def point_gradient(self, pose, u):
+        """``f`` and its gradient (B, d) at points ``u`` from the tables' point values (no geometric term)."""
+        tau = np.clip(self.torques(pose, u), -self.caps, self.caps)
+        k, dk = _stiffness(self.groups, tau.shape, lambda t, cols: t.point(tau[..., cols]))
+        D = self._det(pose, k, k)
+        E = self._det_slopes(pose, k)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            g = np.einsum("bp,bpa->ba", E * dk, self.basis[pose]) / D[:, None]
+            return np.log(D), g
+
     def _det_slopes(self, pose, k):
         """``d det / d k_j = sum_{S containing j} prod_{i in S, i != j} k_i m_S^2``, shape (B, p)."""
         m2 = self.m2[pose]
@@ -214,7 +255,7 @@ class _Problem:
         return E
 
     # -- boxes ----------------------------------------------------------------------------------------
-    def boxes(self, pose, lo, hi):
+    def boxes(self, pose, lo, hi, anchor=None):
         """Bounds of ``f`` over boxes; see the module docstring.
 
         Returns
@@ -259,17 +300,7 @@ class _Problem:
         # d k_j / d u_a in [slo_j, shi_j] * N_ja
         dk_lo, dk_hi = interval_product(slo[..., None], shi[..., None], basis, basis)  # (B, p, d)
         if not self.geometric:
-            D_lo = self._det(pose, klo, klo)
-            D_hi = self._det(pose, khi, khi)
-            # d D / d k_j = sum_{S containing j} prod_{i in S, i != j} k_i m_S^2, monotone in every k_i
-            E_lo = self._det_slopes(pose, klo)
-            E_hi = self._det_slopes(pose, khi)
-            g_lo, g_hi = interval_product(E_lo[..., None], E_hi[..., None], dk_lo, dk_hi)
-            g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)  # d D / d u, (B, d)
-            with np.errstate(divide="ignore"):
-                inv_lo, inv_hi = 1.0 / D_hi, 1.0 / D_lo
-                f_lo, f_hi = np.log(D_lo), np.log(D_hi)
-            g_lo, g_hi = interval_product(g_lo, g_hi, inv_lo[:, None], inv_hi[:, None])
+            f_lo, f_hi, g_lo, g_hi = self._natural(pose, klo, khi, dk_lo, dk_hi)
             certain_pd = np.ones(shape[0], dtype=bool)
             no_pd = np.zeros(shape[0], dtype=bool)
         elif self.m == 3:
@@ -326,6 +357,8 @@ class _Problem:
                                                            f_lo, f_hi)
                 monotone[rows] = excl
         monotone &= usable
+        if anchor is not None and self.log_convex is not None:
+            f_lo = self._convex_bound(pose, anchor, lo, hi, c, tl, th, f_lo)
         if self._extra:
             extra = tuple(np.concatenate(x) for x in zip(*self._extra))
         else:
@@ -387,6 +420,35 @@ class _Problem:
                 np.where(certain_pd, 1.0 / np.where(certain_pd, det_lo, 1.0), 0.0)
         g_lo, g_hi = interval_product(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
         return certain_pd, no_pd, f_lo, f_hi, g_lo, g_hi
+
+    def _convex_bound(self, pose, anchor, lo, hi, c, tl, th, f_lo):
+        """Lower bounds of ``f`` on boxes where it is convex: ``f(u) >= f(a) + grad f(a) . (u - a)``.
+
+        Without the geometric term ``f = ln sum_S exp(sum_{i in S} ln k_i + ln m_S^2)`` (Cauchy-Binet): a
+        log-sum-exp, convex and non-decreasing in every argument, of functions ``ln k_i(tau_i(u))`` that are
+        convex in ``u`` where every ``|tau_i|`` stays within the range on which ``ln k_i`` is convex
+        (:attr:`EvenFunctionTable.log_convex_cap`, ``tau`` affine in ``u``).  On such a box the tangent plane at
+        any point ``a`` of the box bounds ``f`` from below; ``a`` is the point of the box nearest to the pose's
+        incumbent (the incumbent itself when the box holds it: the bound is then the incumbent's value up to
+        its gradient's residual), or the centre where there is no incumbent yet.
+        """
+        tmax = np.maximum(np.abs(tl), np.abs(th))
+        convex = np.all(tmax <= self.log_convex, axis=-1)
+        if not np.any(convex):
+            return f_lo
+        rows = np.flatnonzero(convex)
+        # the point of the box nearest to the incumbent: for a box that does not hold the minimiser the
+        # tangent plane there rises into the box (approximately), for one that does it is the incumbent
+        a = np.clip(anchor[rows], lo[rows], hi[rows])
+        a = np.where(np.isfinite(a), a, c[rows])
+        fa_lo, _, ga_lo, ga_hi = self.point_enclosure(pose[rows], a)
+        d_lo, d_hi = lo[rows] - a, hi[rows] - a
+        lin = np.minimum(np.minimum(ga_lo * d_lo, ga_lo * d_hi), np.minimum(ga_hi * d_lo, ga_hi * d_hi))
+        with np.errstate(invalid="ignore"):
+            bound = fa_lo + lin.sum(axis=-1)
+        f_lo = f_lo.copy()
+        f_lo[rows] = np.where(np.isfinite(bound), np.maximum(f_lo[rows], bound), f_lo[rows])
+        return f_lo
 
     def _active_set_bounds(self, pose, rows, k, touches, g_lo, g_hi, c, lo, hi, tc, tr, f_lo, f_hi):
         r"""The KKT test and centred bounds about a point of the active faces, for boxes touching k bounds.
@@ -508,6 +570,51 @@ class _Problem:
         return np.maximum(lo, new_lo), np.minimum(hi, new_hi)
 
 
+#: Levels at which the minimum's incumbents take Newton steps (their tangent planes then certify convex boxes).
+_POLISH_LEVELS = (1, 2, 3, 4, 6, 8, 12, 16, 24)
+
+
+def _newton_polish(prob, best, best_u, scale, steps: int = 3):
+    """Newton steps from the minimum's incumbents (score ``-f``), kept where feasible and lower.
+
+    The Hessian is the central difference of the tables' point gradient (step 1e-6 of the preload box); a
+    step is tried only where it is positive definite.  Only incumbents change: the bounds never use this.
+    """
+    pose = np.flatnonzero(np.isfinite(best))
+    if pose.size == 0:
+        return best, best_u
+    u = best_u[pose].copy()
+    d = u.shape[1]
+    f_best = -best[pose]
+    for _ in range(steps):
+        _, g = prob.point_gradient(pose, u)
+        h = 1e-6 * scale[pose]
+        H = np.empty((pose.size, d, d))
+        for b in range(d):
+            e = np.zeros(d)
+            e[b] = 1.0
+            gp = prob.point_gradient(pose, u + h[:, None] * e)[1]
+            gm = prob.point_gradient(pose, u - h[:, None] * e)[1]
+            H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
+        H = 0.5 * (H + np.swapaxes(H, -1, -2))
+        ok = np.all(np.isfinite(H), axis=(1, 2)) & np.all(np.isfinite(g), axis=1)
+        ok[ok] &= np.all(np.linalg.eigvalsh(H[ok]) > 0, axis=1)
+        if not np.any(ok):
+            break
+        step = np.zeros_like(u)
+        step[ok] = np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
+        cand = u - step
+        f_new, _, feasible = prob.value(pose, cand)
+        better = ok & feasible & (f_new < f_best)
+        u[better] = cand[better]
+        f_best = np.where(better, f_new, f_best)
+    best = best.copy()
+    best_u = best_u.copy()
+    best[pose] = -f_best
+    best_u[pose] = u
+    return best, best_u
+
+
 def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None, tol: float = DEFAULT_TOLERANCE,
                      levels: int | None = None, max_boxes: int = _MAX_BOXES) -> BranchAndBoundResult:
     """The certified maximum or minimum of ``ln det K_x`` over the feasible preload set at every pose.
@@ -553,6 +660,10 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
                                     sum(r.boxes for r in parts))
     prob = _Problem(A, basis, tau0, caps, tables, hessians)
     sign = 1.0 if sense == "max" else -1.0
+    polish = sense == "min" and hessians is None
+    if polish:
+        caps_convex = np.array([t.log_convex_cap for t in tables])
+        prob.log_convex = caps_convex if np.any(caps_convex > 0) else None
     levels = DEFAULT_LEVELS * d if levels is None else int(levels)
     # the initial box: u = P (tau - tau0) with P = N^+, for tau in the torque box |tau| <= caps
     NtN = np.einsum("npa,npb->nab", basis, basis)
@@ -577,7 +688,10 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         if pose.size == 0:
             break
         evaluated += pose.size
-        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi)
+        if polish and level in _POLISH_LEVELS:
+            best, best_u = _newton_polish(prob, best, best_u, scale)
+        anchor = best_u[pose] if prob.log_convex is not None else None
+        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi, anchor)
         # candidates: feasible centres
         fc_ok = feas_c & keep
         found_any = np.zeros(N, dtype=bool)

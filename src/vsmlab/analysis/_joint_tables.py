@@ -99,6 +99,8 @@ class EvenFunctionTable:
         hi_dg = np.maximum(dg[:-1], dg[1:]) + wid_dg
         herr = np.zeros(M)
         dherr = np.zeros(M)
+        # g'' on each cell: the slope's chord, less the slope's change near the cell as a margin
+        g2_lo = np.diff(dg) / self.h - 2.0 * near / self.h
         if exact is not None:
             frac = (np.arange(1, checks + 1) / (checks + 1.0))
             t = (np.arange(M)[:, None] + frac[None, :]) * self.h
@@ -119,6 +121,9 @@ class EvenFunctionTable:
             tt = np.concatenate([np.arange(M)[:, None] * self.h, t, (np.arange(M)[:, None] + 1) * self.h], axis=1)
             dd = np.concatenate([dg[:-1, None], dge, dg[1:, None]], axis=1)
             m2 = np.maximum(m2, 2.0 * np.max(np.abs(np.diff(dd, axis=1)) / np.diff(tt, axis=1), axis=1))
+            # g'' between the check points: the least seen, less the spread seen on the cell
+            g2 = np.diff(dd, axis=1) / np.diff(tt, axis=1)
+            g2_lo = np.min(g2, axis=1) - (np.max(g2, axis=1) - np.min(g2, axis=1))
         if self._exact is not None and np.max(herr) <= 1e-11 * np.max(np.abs(g)):
             self._exact = None  # a smooth law: the interpolant is as good as exact (its error is in herr)
         if self._exact is not None:
@@ -130,6 +135,11 @@ class EvenFunctionTable:
                                                             (lo_dg, np.minimum), (hi_dg, np.maximum),
                                                             (self._herr, np.maximum), (m2, np.maximum),
                                                             (self._dherr, np.maximum)))
+        # ln g is convex on a cell where g g'' >= g'^2 everywhere on it (from the enclosures above); on
+        # [-log_convex_cap, log_convex_cap] it is convex for the even extension too when g'(0+) >= 0
+        convex = lo_g * g2_lo - np.maximum(lo_dg * lo_dg, hi_dg * hi_dg) > 0
+        first_bad = int(np.argmin(convex)) if not np.all(convex) else M
+        self.log_convex_cap = first_bad * self.h if dg[0] >= 0 and lo_g[0] > 0 else 0.0
         self._log2 = np.zeros(M + 1, dtype=np.intp)
         self._log2[2:] = np.floor(np.log2(np.arange(2, M + 1))).astype(np.intp)
 
