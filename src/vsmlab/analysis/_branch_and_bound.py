@@ -473,7 +473,10 @@ class _Problem:
         """
         caps = self.caps
         d = self.d
-        idx = np.argsort(~touches[rows], axis=-1, kind="stable")[:, :k]  # (R, k): the touched joints
+        if k == 1:
+            idx = np.argmax(touches[rows], axis=-1)[:, None]  # (R, 1): the touched joint
+        else:
+            idx = np.argsort(~touches[rows], axis=-1, kind="stable")[:, :k]  # (R, k): the touched joints
         R = rows.size
         at = np.arange(R)[:, None]
         Nb = self.basis[pose[rows]]  # (R, p, d)
@@ -483,12 +486,25 @@ class _Problem:
         side = np.where(tcs + trs >= cap * (1.0 - 1e-9), 1.0, -1.0)  # the face each joint may touch
         G = np.einsum("rka,rla->rkl", M, M)
         scale = np.einsum("rkk->r", G)
-        Ginv = np.full(G.shape, np.nan)
         # rows of N_S numerically dependent (relative det below 1e-12): no test, no bound for that box
-        detG = np.linalg.det(G)
-        indep = np.isfinite(detG) & (detG > 1e-12 * scale ** k)
-        if np.any(indep):
-            Ginv[indep] = np.linalg.inv(G[indep])
+        if k == 1:
+            detG = G[:, 0, 0]
+            indep = np.isfinite(detG) & (detG > 1e-12 * scale)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                Ginv = np.where(indep[:, None, None], 1.0 / np.where(indep, detG, 1.0)[:, None, None], np.nan)
+        elif k == 2:
+            detG = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] * G[:, 1, 0]
+            indep = np.isfinite(detG) & (detG > 1e-12 * scale ** 2)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv_det = np.where(indep, 1.0 / np.where(indep, detG, 1.0), np.nan)
+            Ginv = np.stack([np.stack([G[:, 1, 1], -G[:, 0, 1]], -1), np.stack([-G[:, 1, 0], G[:, 0, 0]], -1)],
+                            -2) * inv_det[:, None, None]
+        else:
+            Ginv = np.full(G.shape, np.nan)
+            detG = np.linalg.det(G)
+            indep = np.isfinite(detG) & (detG > 1e-12 * scale ** k)
+            if np.any(indep):
+                Ginv[indep] = np.linalg.inv(G[indep])
         Wmu = np.einsum("rkl,rla->rka", Ginv, M)  # mu = Wmu g, (R, k, d)
         P = np.eye(d)[None] - np.einsum("rka,rkb->rab", M, Wmu)  # (R, d, d)
         gl, gh = g_lo[rows], g_hi[rows]
