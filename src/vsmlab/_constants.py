@@ -8,7 +8,7 @@ definition.
 """
 
 __all__ = ["DESIGN_IDS", "PAPER_GEOMETRIES", "DEFAULT_GEOMETRY", "DEFAULT_RESOLUTION", "PRELOAD_SPACES",
-           "MAP_QUANTITIES", "CONTROL_MAP_QUANTITIES"]
+           "MAP_QUANTITIES", "CONTROL_MAP_QUANTITIES", "PLATFORM_MAP_QUANTITIES"]
 
 #: The paper's six design ids in its row order (SPEC section 1): ``^`` is the paper's hat (an actuated
 #: joint), ``^2`` a joint with two antagonistic springs (a VIA).  :data:`vsmlab.model.DESIGNS` describes them.
@@ -32,3 +32,7 @@ MAP_QUANTITIES = ("lndet-min", "lndet-max", "sv", "condition")
 #: Per-point quantities of stiffness control that maps also show: the span (max - min over the preload) of
 #: ``k_d = d^T K_x d`` along a direction, of either eigenvalue of ``K_x`` and of the anisotropy (issue 12).
 CONTROL_MAP_QUANTITIES = ("kdir-range", "lambda-min-range", "lambda-max-range", "anisotropy-range")
+
+#: Per-point quantities of a platform mechanism only (issue 15): the range of orientations ``phi`` that the
+#: platform can reach at each position (the orientation map).
+PLATFORM_MAP_QUANTITIES = ("orientation-range",)

@@ -21,7 +21,8 @@ from ..errors import MissingDependencyError, OptionError
 __all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
            "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args",
            "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra", "add_load_args", "add_computation_args",
-           "load_from_args", "warn_if_slow", "add_direction_arg", "direction_from_args", "check_folder"]
+           "load_from_args", "warn_if_slow", "add_direction_arg", "direction_from_args", "check_folder",
+           "add_platform_args", "orientation_from_args", "parse_degrees", "parse_at", "platform_text"]
 
 #: The default of every ``--geometry`` option, as text: the paper's geometry A.
 DEFAULT_GEOMETRY_TEXT = ",".join(f"{v:g}" for v in DEFAULT_GEOMETRY)
@@ -114,20 +115,133 @@ def add_design_args(p, *, with_design: bool = True) -> None:
 
 
 def mechanism_from_args(args):
-    """The mechanism named by ``design`` or ``--mechanism`` (see :func:`add_design_args`)."""
+    """The mechanism named by ``design`` or ``--mechanism`` (see :func:`add_design_args`), with ``--platform``
+    and ``--characteristic-length`` (see :func:`add_platform_args`)."""
+    platform = platform_from_args(args)
     if getattr(args, "mechanism", None):
         if getattr(args, "design", None):
             raise OptionError("give either a design id or --mechanism FILE, not both")
         if getattr(args, "geometry", None) is not None:
             raise OptionError("--geometry sets the lengths of a paper design; a --mechanism file has its own "
                               "(edit the file, or scale it with vsmlab sweep --mechanism)")
+        if platform:
+            raise OptionError("--platform puts a paper design on a platform; a --mechanism file sets its own "
+                              "(platform = {radius = A} in the file)")
         from ..io import load_mechanism
-        return load_mechanism(args.mechanism)
+        return with_characteristic_length(load_mechanism(args.mechanism), args)
     if not getattr(args, "design", None):
         raise OptionError(f"a design id is needed, one of: {', '.join(DESIGN_IDS)} (or --mechanism FILE)")
     from ..model import design
     r, l, e = parse_geometry(args.geometry or DEFAULT_GEOMETRY_TEXT)
-    return design(args.design, r=r, l=l, e=e)
+    return with_characteristic_length(design(args.design, r=r, l=l, e=e, platform=platform), args)
+
+
+# --------------------------------------------------------------------------------------------------
+# platforms (issue 15): --platform A, --orientation DEG, --characteristic-length L, --at X,Y,PHI
+# --------------------------------------------------------------------------------------------------
+def add_platform_args(p, *, orientation: bool = True) -> None:
+    """``--platform A`` and ``--characteristic-length L``; with ``orientation``, ``--orientation DEG`` too."""
+    p.add_argument("--platform", metavar="A",
+                   help="attach the legs of a paper design to a platform of radius A (pose x, y, phi; 3 DOF; "
+                   "designs with at least 3 actuated joints); default none, the paper's point end-effector")
+    if orientation:
+        p.add_argument("--orientation", metavar="DEG",
+                       help="the platform's orientation phi in degrees: the constant-orientation workspace "
+                       "there (default 0)")
+    p.add_argument("--characteristic-length", metavar="L",
+                   help="the length L of a platform's condition index 1/cond(A'^T A'), A' = A diag(1, 1, 1/L) "
+                   "(default the platform radius)")
+
+
+def parse_degrees(text, what: str) -> float:
+    """An angle in degrees as a finite float (an :class:`OptionError` naming ``what`` otherwise)."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise OptionError(f"{what} {text!r} must be a number of degrees") from None
+    if not math.isfinite(value):
+        raise OptionError(f"{what} {text!r} must be a finite number of degrees")
+    return value
+
+
+def platform_from_args(args) -> float:
+    """``--platform`` as a radius >= 0 (0 when not given)."""
+    text = getattr(args, "platform", None)
+    if text is None:
+        return 0.0
+    try:
+        a = float(text)
+    except ValueError:
+        raise OptionError(f"--platform {text!r} must be a platform radius, a positive number (e.g. 0.1)") from None
+    if not math.isfinite(a) or a < 0:
+        raise OptionError(f"--platform {text!r} must be a platform radius, a positive finite number (e.g. 0.1)")
+    return a
+
+
+def with_characteristic_length(mech, args):
+    """``mech`` with the ``--characteristic-length`` of the command line (a platform mechanism only)."""
+    text = getattr(args, "characteristic_length", None)
+    if text is None:
+        return mech
+    try:
+        length = float(text)
+    except ValueError:
+        length = math.nan
+    if not (math.isfinite(length) and length > 0):
+        raise OptionError(f"--characteristic-length {text!r} must be a positive finite length (e.g. 0.1)")
+    if mech.platform is None:
+        raise OptionError("--characteristic-length applies to a platform (give --platform A, or a mechanism file "
+                          "with a platform)")
+    return mech.with_platform(characteristic_length=length)
+
+
+def orientation_from_args(args, mechanisms) -> float:
+    """``--orientation`` in radians (0 when not given); an error unless some mechanism has a platform."""
+    text = getattr(args, "orientation", None)
+    if text is None:
+        return 0.0
+    deg = parse_degrees(text, "--orientation")
+    if not any(m.platform is not None for m in mechanisms):
+        raise OptionError("--orientation applies to a platform; give --platform A (or a mechanism file with a "
+                          "platform)")
+    return math.radians(deg)
+
+
+def parse_at(text, mech, what: str = "--at") -> tuple:
+    """``--at``: ``X,Y`` for a point end-effector, ``X,Y,PHI`` (PHI in degrees) for a platform.
+
+    Returns
+    -------
+    pose : tuple of float
+        ``(x, y)`` or ``(x, y, phi)`` with ``phi`` in radians.
+    shown : tuple of float
+        As given on the command line (``phi`` in degrees), for output.
+    """
+    if mech.platform is None:
+        parts = [p for p in str(text).replace(";", ",").split(",") if p.strip() != ""]
+        if len(parts) == 3:
+            raise OptionError(f"{what} {text!r}: {mech.name} has a point end-effector, so a pose is X,Y (a third "
+                              "value, an orientation, needs a platform: --platform A)")
+        x = parse_floats(text, 2, what)
+        return x, x
+    parts = [p for p in str(text).replace(";", ",").split(",") if p.strip() != ""]
+    if len(parts) != 3:
+        raise OptionError(f"{what} {text!r} must be X,Y,PHI for a platform mechanism: the centre and the "
+                          "orientation in degrees (e.g. 0.05,-0.03,10)")
+    x, y, deg = parse_floats(text, 3, what)
+    return (x, y, math.radians(deg)), (x, y, deg)
+
+
+def platform_text(mech, orientation: float | None = None) -> str:
+    """``platform a=0.1, L=0.1, phi=30 deg`` for titles; empty for a point end-effector."""
+    if mech.platform is None:
+        return ""
+    out = f"platform a={mech.platform_radius:g}"
+    if mech.characteristic_length != mech.platform_radius:
+        out += f", L={mech.characteristic_length:g}"
+    if orientation is not None:
+        out += f", phi={math.degrees(orientation):g} deg"
+    return out
 
 
 def add_solution_arg(p) -> None:
@@ -179,7 +293,8 @@ def require_extra(module: str, *, command: str, what: str, extra: str) -> None:
 
 def add_load_args(p) -> None:
     """``--load FX,FY`` and ``--geometric-stiffness``."""
-    p.add_argument("--load", metavar="FX,FY", help="external force on the end-effector (default none)")
+    p.add_argument("--load", metavar="FX,FY", help="external force on the end-effector (default none); on a "
+                   "platform also FX,FY,MZ with a moment MZ")
     p.add_argument("--geometric-stiffness", action="store_true",
                    help="include the load-dependent term sum_j tau_j H_j (off, as in the paper)")
 
@@ -210,9 +325,14 @@ def direction_from_args(args):
     return value
 
 
-def load_from_args(args):
-    """The ``--load`` as a pair of finite floats, or None."""
-    return parse_pair(args.load, "--load") if getattr(args, "load", None) else None
+def load_from_args(args, dof: int = 2):
+    """The ``--load`` as finite floats, or None: ``FX,FY``; for a platform (``dof = 3``) also ``FX,FY,MZ``."""
+    text = getattr(args, "load", None)
+    if not text:
+        return None
+    if dof == 3 and len([p for p in str(text).replace(";", ",").split(",") if p.strip()]) == 3:
+        return parse_floats(text, 3, "--load")
+    return parse_pair(text, "--load")
 
 
 #: Measured cost of the certified branch and bound per pose (both extremes) by preload dimension, on this
@@ -237,8 +357,8 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
     from ..analysis import exact_path_applies, workspace
     seconds, poses, why = 0.0, 0, ""
     for mech, n_solutions in mechanisms:
-        d = mech.p - 2
-        ok, reason = exact_path_applies(mech, d, load, geometric)
+        d = mech.null_dim
+        ok, reason = exact_path_applies(mech, d, load, geometric, dofs=mech.dof)
         if ok:
             continue
         # the workspace of one solution (a few milliseconds) times the solutions

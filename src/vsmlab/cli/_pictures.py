@@ -10,8 +10,9 @@ import sys
 
 from ..errors import OptionError
 from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_direction_arg, add_dpi_arg, add_load_args,
-                       add_preload_space_arg, add_solution_arg, check_folder, direction_from_args, load_from_args,
-                       mechanism_from_args, parse_geometry, parse_pair, solution_from_args)
+                       add_platform_args, add_preload_space_arg, add_solution_arg, check_folder,
+                       direction_from_args, load_from_args, mechanism_from_args, orientation_from_args, parse_at,
+                       parse_geometry, solution_from_args)
 
 __all__ = ["register"]
 
@@ -34,13 +35,15 @@ def _cmd_map(args):
         _check_folder(args.data, "--data")
     if args.resolution is not None:  # the paper's grid; by default a grid fitted to the workspace
         check_resolution(args.resolution)
-    load = load_from_args(args)
+    if args.quantity == "orientation-range":
+        return _orientation_map(args)
     direction = direction_from_args(args)
     control = check_quantity(args.quantity).endswith("-range")
     if direction is not None and args.quantity != "kdir-range":
         raise OptionError(f"--direction applies to --quantity kdir-range only, not to {args.quantity}")
     if args.quantity == "kdir-range" and direction is None:
         raise OptionError("--quantity kdir-range needs --direction DEG (degrees from the x axis)")
+    load = load_from_args(args, 3 if args.platform or args.mechanism else 2)
     loaded = load is not None or args.geometric_stiffness
     cells = check_cells(args.cells) if args.cells is not None else (LOADED_CELLS if loaded else FIGURE_CELLS)
     if loaded and args.cells is None and args.resolution is None:
@@ -48,8 +51,12 @@ def _cmd_map(args):
               f"bound, about a millisecond or more each: the map uses a {LOADED_CELLS}-cell grid (give --cells or "
               "--resolution for another)", file=sys.stderr)
     mech = mechanism_from_args(args)
+    if control:
+        from ..analysis import require_two_dof
+        require_two_dof(mech, f"--quantity {args.quantity}")
     sol = solution_from_args(args, mech)
-    extra = dict(load=load, geometric=args.geometric_stiffness, direction=direction)
+    orientation = orientation_from_args(args, [mech])
+    extra = dict(load=load, geometric=args.geometric_stiffness, direction=direction, orientation=orientation)
     if args.resolution is None:
         ws, values, label, rng = map_quantity(mech, sol, args.quantity, space=args.preload_space, cells=cells, **extra)
     else:
@@ -62,7 +69,7 @@ def _cmd_map(args):
     if loaded:
         import numpy as np  # here: the parser must not import NumPy (vsmlab --help stays fast)
         n_out = int(np.sum(~rng.feasible))
-        title += (f"\nload ({load[0]:g}, {load[1]:g})" if load is not None else "\n") + \
+        title += (f"\nload ({', '.join(f'{v:g}' for v in load)})" if load is not None else "\n") + \
             (", geometric term" if args.geometric_stiffness else "") + \
             f"; {n_out} points cannot hold it; worst certificate gap {np.nanmax(rng.gap):.1g}"
     ellipses = rng if args.ellipses else None
@@ -77,6 +84,28 @@ def _cmd_map(args):
     return 0
 
 
+def _orientation_map(args):
+    """``vsmlab map --quantity orientation-range``: the range of orientations a platform reaches (issue 15)."""
+    from ..analysis import ORIENTATION_RESOLUTION, orientation_map
+    from ..io import write_orientation_data
+    from ..viz import plot_orientation_map, save_figure
+    given = [name for name, value in (("--cells", args.cells), ("--load", args.load), ("--orientation", args.orientation),
+                                      ("--direction", args.direction), ("--ellipses", args.ellipses),
+                                      ("--geometric-stiffness", args.geometric_stiffness)) if value]
+    if given:
+        raise OptionError(f"--quantity orientation-range maps every orientation on the paper grid (--resolution N); "
+                          f"{', '.join(given)} do not apply to it")
+    mech = mechanism_from_args(args)
+    sol = solution_from_args(args, mech)
+    om = orientation_map(mech, sol, args.resolution or ORIENTATION_RESOLUTION)
+    save_figure(plot_orientation_map(om), args.output, dpi=args.dpi)
+    print(f"wrote {args.output}", file=sys.stderr)
+    if args.data:
+        write_orientation_data(args.data, om)
+        print(f"wrote {args.data}", file=sys.stderr)
+    return 0
+
+
 def _cmd_draw(args):
     from ..viz import base_geometry_figure, design_overview, draw_mechanism, figure_format, save_figure
     mode = "overview" if args.overview else "base-geometry" if args.base_geometry else "mechanism"
@@ -86,15 +115,26 @@ def _cmd_draw(args):
     _check_folder(output, "--output")
     if mode != "mechanism":
         extra = [name for name, given in (("a design id", args.design), ("--mechanism", args.mechanism),
-                                          ("--solution", args.solution), ("--at", args.at)) if given]
+                                          ("--solution", args.solution), ("--at", args.at),
+                                          ("--platform", args.platform), ("--orientation", args.orientation),
+                                          ("--characteristic-length", args.characteristic_length)) if given]
         if extra:
             raise OptionError(f"--{mode} draws a fixed sheet; do not give {' or '.join(extra)}")
         r, l, e = parse_geometry(args.geometry or DEFAULT_GEOMETRY_TEXT)
         fig = design_overview(r=r, l=l, e=e) if mode == "overview" else base_geometry_figure(e=e, r=r, l=l)
     else:
-        at = parse_pair(args.at, "--at") if args.at else None
         mech = mechanism_from_args(args)
         sol = solution_from_args(args, mech)
+        if args.at:
+            if args.orientation is not None:
+                raise OptionError("--orientation sets the default pose's orientation; --at X,Y,PHI has its own")
+            at = parse_at(args.at, mech)[0]
+        else:
+            orientation = orientation_from_args(args, [mech])
+            at = None
+            if mech.platform is not None:
+                from ..viz import well_conditioned_pose
+                at = well_conditioned_pose(mech, sol, orientation=orientation)
         fig = draw_mechanism(mech, sol, x=at)
     save_figure(fig, output, dpi=args.dpi)
     print(f"wrote {output}", file=sys.stderr)
@@ -112,8 +152,8 @@ def _picture_parser(sub, name: str, **texts):
 
 def register(sub):
     """Add the ``map`` and ``draw`` sub-commands to an argparse sub-parsers object."""
-    from .._constants import CONTROL_MAP_QUANTITIES, MAP_QUANTITIES  # names only: --help imports no NumPy
-    QUANTITIES = MAP_QUANTITIES + CONTROL_MAP_QUANTITIES
+    from .._constants import CONTROL_MAP_QUANTITIES, MAP_QUANTITIES, PLATFORM_MAP_QUANTITIES  # names only
+    QUANTITIES = MAP_QUANTITIES + CONTROL_MAP_QUANTITIES + PLATFORM_MAP_QUANTITIES
 
     p = _picture_parser(sub, "map", help="heat map of a stiffness quantity over the workspace (PNG, SVG or PDF)",
                         description="Heat map of a quantity over the workspace of one kinematic solution, with "
@@ -122,7 +162,9 @@ def register(sub):
     p.add_argument("--quantity", choices=QUANTITIES, default="sv",
                    help="minimised or maximised ln det K_x, the stiffness variation sv (default), the "
                    "condition index, or the span over the preload (max - min, certified) of k_d along --direction "
-                   "(kdir-range), of an eigenvalue of K_x or of the anisotropy lambda_max / lambda_min")
+                   "(kdir-range), of an eigenvalue of K_x or of the anisotropy lambda_max / lambda_min (these "
+                   "four: 2-DOF only); for a platform, orientation-range: at each position the range of "
+                   "orientations phi it reaches (paper grid, --resolution, default 101)")
     add_direction_arg(p, "for --quantity kdir-range: the direction of k_d = d^T K_x d")
     grid = p.add_mutually_exclusive_group()
     grid.add_argument("--resolution", type=int, metavar="N",
@@ -143,6 +185,7 @@ def register(sub):
                    "max, and the condition index (every number the shortest text that reads back exactly); or "
                    ".npz, the same arrays and the grid axes and the mask")
     add_load_args(p)
+    add_platform_args(p)
     p.set_defaults(func=_cmd_map)
 
     p = _picture_parser(sub, "draw", help="schematic of a design at a pose; or --overview (all six), --base-geometry",
@@ -150,7 +193,9 @@ def register(sub):
                         "arrow, as in the paper's Figure 1); --overview draws all six designs, --base-geometry "
                         "the base layouts of the paper's Figure 3.")
     p.add_argument("--at", metavar="X,Y",
-                   help="end-effector position (default a well-conditioned pose near the workspace centre)")
+                   help="end-effector position, for a platform X,Y,PHI with PHI in degrees (default a "
+                   "well-conditioned pose near the workspace centre)")
+    add_platform_args(p)
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--overview", action="store_true", help="all six paper designs on one sheet (Figure 1)")
     mode.add_argument("--base-geometry", action="store_true",

@@ -9,7 +9,8 @@ import sys
 from .._constants import DEFAULT_GEOMETRY, DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
-from ._options import add_computation_args, load_from_args, require_extra
+from ._options import (add_computation_args, add_platform_args, load_from_args, parse_degrees, platform_from_args,
+                       require_extra)
 from ._progress import TqdmProgress
 
 __all__ = ["register", "parse_range"]
@@ -89,13 +90,22 @@ def _cmd_sweep(args):
         raise OptionError(f"--scheduler {scheduler!r} must be an address such as tcp://host:8786, or serial")
     if args.workers is not None and args.workers < 1:
         raise OptionError(f"--workers {args.workers} must be a positive integer")
-    load = load_from_args(args)
+    platform = platform_from_args(args)
+    if platform and args.mechanism:
+        raise OptionError("--platform puts the paper designs on a platform; a --mechanism file sets its own "
+                          "(platform = {radius = A} in the file)")
+    if args.characteristic_length is not None:
+        raise OptionError("sweep takes the characteristic length of the platform from the mechanism (its radius, "
+                          "or characteristic_length in a --mechanism file); --characteristic-length does not apply")
+    orientation = 0.0 if args.orientation is None else math.radians(parse_degrees(args.orientation, "--orientation"))
+    load = load_from_args(args, 3 if (platform or args.mechanism) else 2)
     if scheduler != "serial":  # before any work: a core-only install has no Dask
         require_extra("distributed", command="sweep", what="Dask", extra="sweep")
     try:
         result = sweep(target, r=r, l=l, e=e, solutions=_parse_solutions(args.solutions), resolution=resolution,
                        space=args.preload_space, output=args.output, scheduler=scheduler, n_workers=args.workers,
-                       progress=TqdmProgress(), load=load, geometric=args.geometric_stiffness)
+                       progress=TqdmProgress(), load=load, geometric=args.geometric_stiffness, platform=platform,
+                       orientation=orientation)
     except KeyboardInterrupt:
         print(f"vsmlab: sweep interrupted; finished rows are in {args.output}, run the same command again to "
               "resume", file=sys.stderr)
@@ -155,6 +165,7 @@ def register(sub) -> None:
                    help="kinematic solutions: all (default) or several separated by ';', e.g. '1-1-1;2-1-1' "
                    "(leg 1 first; 1,1,1, 111 and [1,1,1] work too)")
     add_computation_args(p)
+    add_platform_args(p)
     p.add_argument("--output", default="sweep.csv", metavar="PATH",
                    help="CSV the rows are appended to; an existing one is resumed (default sweep.csv)")
     p.add_argument("--plot", metavar="PATH", help="plot file, .png/.pdf/.svg (default: --output with .png)")

@@ -14,9 +14,10 @@ from .._constants import DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
 from ._options import (DEFAULT_GEOMETRY_TEXT, add_computation_args, add_design_args, add_direction_arg,
-                       add_load_args, add_preload_space_arg, add_solution_arg, direction_from_args, emit,
-                       load_from_args, mechanism_from_args, parse_geometry, parse_pair, solution_from_args,
-                       warn_if_slow)
+                       add_load_args, add_platform_args, add_preload_space_arg, add_solution_arg,
+                       direction_from_args, emit, load_from_args, mechanism_from_args, orientation_from_args,
+                       parse_at, parse_geometry, platform_from_args, solution_from_args, warn_if_slow,
+                       with_characteristic_length)
 from ._progress import TqdmProgress
 
 __all__ = ["register", "format_table", "format_designs"]
@@ -97,8 +98,12 @@ def format_table(table, fmt: str, *, show_geometry: bool = True) -> str:
     where = f"r={r:g} l={l:g} e={e:g}, " if show_geometry else "mechanism files, "
     title = (f"wssm by design and kinematic solution: {where}N={table.resolution}, "
              f"preload space {table.preload_space}")
+    if table.platform:
+        title += f", platform a={table.platform:g} at phi={math.degrees(table.orientation):g} deg"
+    elif table.orientation:
+        title += f", platforms at phi={math.degrees(table.orientation):g} deg"
     if any(table.load):
-        title += f", load ({table.load[0]:g}, {table.load[1]:g})"
+        title += f", load ({', '.join(f'{v:g}' for v in table.load)})"
     if table.geometric:
         title += ", geometric term"
     worst = max((row.gap for row in table.rows), default=0.0)
@@ -124,28 +129,41 @@ def _cmd_table(args):
     designs = [design_info(d).id for d in args.design] if args.design else ([] if args.mechanism else
                                                                             list(DESIGN_IDS))
     check_resolution(args.resolution)
+    platform = platform_from_args(args)
+    left_out = []
+    if platform and not args.design and not args.mechanism:  # the designs that can hold a platform
+        left_out = [d for d in designs if design_info(d).p < 3]
+        designs = [d for d in designs if d not in left_out]
+
+    def build(d):
+        return with_characteristic_length(design(d, r=r, l=l, e=e, platform=platform), args)
+
     mechanisms = None
     if args.mechanism:  # user-defined mechanism files, after the designs
         from ..io import load_mechanism
-        mechanisms = {d: design(d, r=r, l=l, e=e) for d in designs}
+        mechanisms = {d: build(d) for d in designs}
         for path in args.mechanism:
             m = load_mechanism(path)
             if m.name in mechanisms:
                 raise OptionError(f"--mechanism {path}: a row named {m.name!r} is already in the table; "
                                   "give the file another name = \"...\"")
-            mechanisms[m.name] = m
-    load = load_from_args(args)
-    chosen = mechanisms or {d: design(d, r=r, l=l, e=e) for d in designs}
+            mechanisms[m.name] = with_characteristic_length(m, args) if m.platform is not None else m
+    chosen = mechanisms or {d: build(d) for d in designs}
+    orientation = orientation_from_args(args, chosen.values())
+    load = load_from_args(args, max(m.dof for m in chosen.values()))
+    if left_out:  # after every option is checked: an error stays the one line on stderr
+        print(f"vsmlab: note: {' and '.join(left_out)} have 2 actuated coordinates and cannot hold a platform "
+              "(3 degrees of freedom): left out of the table", file=sys.stderr)
     warn_if_slow([(m, 2 ** m.n_legs) for m in chosen.values()], args.resolution, load, args.geometric_stiffness,
                  "this table")
     table = stiffness_table(designs, r=r, l=l, e=e, resolution=args.resolution, space=args.preload_space,
-                            mechanisms=mechanisms, progress=TqdmProgress(), load=load,
-                            geometric=args.geometric_stiffness)
+                            mechanisms=chosen, progress=TqdmProgress(), load=load,
+                            geometric=args.geometric_stiffness, platform=platform, orientation=orientation)
     infeasible = [row for row in table.rows if row.infeasible]
     if infeasible:
         held_nowhere = [row for row in infeasible if row.points == 0]
         total = sum(row.infeasible for row in infeasible)
-        print(f"vsmlab: warning: the load ({load[0]:g}, {load[1]:g}) cannot be held at {total:,} workspace points "
+        print(f"vsmlab: warning: the load ({', '.join(f'{v:g}' for v in load)}) cannot be held at {total:,} workspace points "
               f"of {len(infeasible)} cells (left out of wssm and counted as 'infeasible')"
               + (f"; {len(held_nowhere)} cells hold it nowhere (wssm null, 0 points)" if held_nowhere else ""),
               file=sys.stderr)
@@ -175,6 +193,11 @@ def _cmd_table(args):
 NOT_POSITIVE_DEFINITE = "K_x not positive definite"
 
 
+def _matrix_text(K) -> str:
+    """``[[a, b], [c, d]]`` (any square size) to 6 significant digits."""
+    return "[" + ", ".join("[" + ", ".join(f"{v:.6g}" for v in row) + "]" for row in K) + "]"
+
+
 def _point_data(mech, sol, x, cfg, res) -> dict:
     """The numbers of ``vsmlab point`` as JSON-ready values.
 
@@ -183,11 +206,16 @@ def _point_data(mech, sol, x, cfg, res) -> dict:
     with ``"positive_definite": false`` in the extreme saying why.
     """
     labels = mech.spring_labels
-    data = {"design": mech.name, "solution": list(sol), "x": list(x),
+    data = {"design": mech.name, "solution": list(sol), "x": list(x[:2])}
+    if mech.platform is not None:  # the orientation as given (degrees); K_x rows and columns are x, y, phi (rad)
+        data["phi_deg"] = float(x[2])
+        data["platform"] = {"radius": mech.platform_radius, "characteristic_length": mech.characteristic_length,
+                            "points": [list(p) for p in mech.platform.attachments]}
+    data.update({
             "load": [float(v) for v in res.load], "preload_space": res.preload_space,
             "geometric_stiffness": res.geometric, "method": res.method,
             "condition_index": float(cfg.condition[0]), "actuated": [c.label for c in mech.actuated],
-            "springs": list(labels)}
+            "springs": list(labels)})
     for name, ext in (("min", res.minimum), ("max", res.maximum)):
         lndet = float(ext.lndet[0])
         data[name] = {"lndet": lndet if math.isfinite(lndet) else None, "positive_definite": math.isfinite(lndet),
@@ -204,13 +232,15 @@ def _point_data(mech, sol, x, cfg, res) -> dict:
 
 
 def _cmd_point(args):
-    from ..analysis import configure, stiffness_range
+    from ..analysis import configure, require_two_dof, stiffness_range
     mech = mechanism_from_args(args)
     sol = solution_from_args(args, mech)
-    x = parse_pair(args.at, "--at")
-    load = parse_pair(args.load, "--load") if args.load else None
+    pose, x = parse_at(args.at, mech)
+    load = load_from_args(args, mech.dof)
     direction = direction_from_args(args)
-    cfg = configure(mech, [x], sol, strict=True)
+    if direction is not None:
+        require_two_dof(mech, "--direction (k_d = d^T K_x d)")
+    cfg = configure(mech, [pose], sol, strict=True)
     res = stiffness_range(cfg, load=load, space=args.preload_space, geometric=args.geometric_stiffness,
                           progress=TqdmProgress())
     if not res.feasible[0]:
@@ -243,22 +273,25 @@ def _cmd_point(args):
     if args.format == "json":
         emit(json.dumps(data, indent=1, allow_nan=False) + "\n", None)
         return 0
-    out = [f"{mech.name}  solution {solution_text(sol)}  at ({x[0]:g}, {x[1]:g})  "
-           f"load ({res.load[0]:g}, {res.load[1]:g})",
+    at = f"({x[0]:g}, {x[1]:g})" if mech.platform is None else f"({x[0]:g}, {x[1]:g}, phi = {x[2]:g} deg)"
+    out = [f"{mech.name}  solution {solution_text(sol)}  at {at}  load ({', '.join(f'{v:g}' for v in res.load)})",
            f"preload space {res.preload_space}, geometric term {'on' if res.geometric else 'off'}, "
            f"method {res.method}",
            f"condition index {data['condition_index']:.6g}"]
+    if mech.platform is not None:
+        out.insert(2, f"platform radius {mech.platform_radius:g}, characteristic length {mech.characteristic_length:g}; "
+                   "K_x rows and columns x, y, phi (phi in rad)")
     for name in ("min", "max"):
         d = data[name]
         K = d["K"]
         out.append(f"{name}: ln det K_x = " + (f"{d['lndet']:.6f}" if d["positive_definite"]
                                                 else f"-inf ({NOT_POSITIVE_DEFINITE})"))
-        out.append(f"  K_x = [[{K[0][0]:.6g}, {K[0][1]:.6g}], [{K[1][0]:.6g}, {K[1][1]:.6g}]]")
+        out.append(f"  K_x = {_matrix_text(K)}")
         out.append("  torques:     " + ", ".join(f"{c}={t:.6g}" for c, t in zip(coords, d["torque"])))
         out.append("  deflections: " + ", ".join(f"{c}={g:.6g}" for c, g in zip(labels, d["deflection"])))
         if res.preload_space == "paper":
             rf = d["residual_force"]
-            out.append(f"  residual end-effector force of the preload: ({rf[0]:.6g}, {rf[1]:.6g})")
+            out.append(f"  residual end-effector force of the preload: ({', '.join(f'{v:.6g}' for v in rf)})")
     out.append(f"certificate: the true max is within {data['max']['gap']:.2g} above, the true min within "
                f"{data['min']['gap']:.2g} below" + ("" if data["certified"] else
                                                     " (NOT certified to the tolerance: the search hit its budget)"))
@@ -289,6 +322,7 @@ def register(sub) -> None:
                    help="a mechanism file (repeatable), a row named by the file's name; --geometry does not "
                    "apply to it; without --design only the files are tabulated")
     add_computation_args(p)
+    add_platform_args(p)
     p.add_argument("--format", choices=("text", "markdown", "csv", "json"), default="text",
                    help="text (default) and markdown: wssm to 3 decimals, a column per solution (1-1-1, 2-1-1, "
                    "...); csv: one row per cell, wssm to 6 decimals and area to 8; json: every digit")
@@ -304,7 +338,9 @@ def register(sub) -> None:
                        "false in that extreme.")
     add_design_args(p)
     add_solution_arg(p)
-    p.add_argument("--at", metavar="X,Y", required=True, help="end-effector position")
+    p.add_argument("--at", metavar="X,Y", required=True,
+                   help="end-effector position; for a platform X,Y,PHI, the centre and the orientation in degrees")
+    add_platform_args(p, orientation=False)
     add_load_args(p)
     add_preload_space_arg(p)
     add_direction_arg(p, "also the min and max over the preload of k_d = d^T K_x d along this direction "

@@ -17,7 +17,12 @@ from ..errors import InputError
 from ._atomic import atomic_write
 from ._paths import check_extension
 
-__all__ = ["DATA_FORMATS", "STIFFNESS_COLUMNS", "map_data_format", "write_map_data", "float_text"]
+__all__ = ["DATA_FORMATS", "STIFFNESS_COLUMNS", "PLATFORM_COLUMNS", "ORIENTATION_COLUMNS", "map_data_format",
+           "write_map_data", "write_orientation_data", "float_text"]
+
+#: Columns of :func:`write_orientation_data`: per grid point that reaches some orientation, its position, the
+#: ends and span (degrees) of the longest interval of reachable orientations, and their sampled measure.
+ORIENTATION_COLUMNS = ("x", "y", "phi_lo_deg", "phi_hi_deg", "span_deg", "measure_deg")
 
 #: Formats of :func:`write_map_data` (``vsmlab map --data``), by extension.
 DATA_FORMATS = ("csv", "npz")
@@ -27,6 +32,9 @@ DATA_FORMATS = ("csv", "npz")
 #: the symmetric ``K_x`` at the minimum and at the maximum, and the condition index ``1 / cond(A^T A)``.
 STIFFNESS_COLUMNS = ("lndet_min", "lndet_max", "kxx_min", "kxy_min", "kyy_min", "kxx_max", "kxy_max", "kyy_max",
                      "condition")
+#: For a platform (3x3 ``K_x``, SPEC section 12), the columns added after :data:`STIFFNESS_COLUMNS`: the
+#: orientation (radians) and the entries of ``K_x`` that involve it, at the minimum and the maximum.
+PLATFORM_COLUMNS = ("phi", "kxphi_min", "kyphi_min", "kphiphi_min", "kxphi_max", "kyphi_max", "kphiphi_max")
 
 
 def float_text(value) -> str:
@@ -82,7 +90,8 @@ def _stiffness_columns(ws, rng) -> dict:
                 f"{q}_max_bound": rng.maximum.bound, "certified": rng.certified, "condition": ws.config.condition}
         return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
     lo, hi = rng.minimum, rng.maximum
-    if (np.shape(lo.lndet) != (m,) or np.shape(rng.x) != (m, 2) or not np.array_equal(rng.x, ws.points)
+    dof = ws.poses.shape[1]
+    if (np.shape(lo.lndet) != (m,) or np.shape(rng.x) != (m, dof) or not np.array_equal(rng.x, ws.poses)
             or tuple(rng.solution) != tuple(ws.solution)):
         raise InputError(f"the stiffness range (solution {tuple(rng.solution)}, {len(rng.x)} poses) is not that of "
                          f"the {m} points of the workspace (solution {tuple(ws.solution)}); pass the range that "
@@ -93,6 +102,11 @@ def _stiffness_columns(ws, rng) -> dict:
         cols[f"kxx_{name}"], cols[f"kxy_{name}"], cols[f"kyy_{name}"] = K[:, 0, 0], K[:, 0, 1], K[:, 1, 1]
     cols = {k: cols[k] for k in STIFFNESS_COLUMNS[:-1]}
     cols["condition"] = ws.config.condition
+    if dof == 3:
+        cols["phi"] = ws.poses[:, 2]
+        for name, ext in (("min", lo), ("max", hi)):
+            K = np.asarray(ext.K, dtype=float)
+            cols[f"kxphi_{name}"], cols[f"kyphi_{name}"], cols[f"kphiphi_{name}"] = K[:, 0, 2], K[:, 1, 2], K[:, 2, 2]
     return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
 
 
@@ -101,7 +115,8 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
 
     ``.csv``: a header ``x,y,<quantity>`` and one row per workspace point; with ``rng`` also the columns of
     :data:`STIFFNESS_COLUMNS` (``lndet_min, lndet_max, kxx_min, kxy_min, kyy_min, kxx_max, kxy_max, kyy_max,
-    condition``; ``condition`` only once when it is the quantity).  Every number is the shortest text that
+    condition``; ``condition`` only once when it is the quantity), and for a platform those of
+    :data:`PLATFORM_COLUMNS` (``phi`` and the entries of the 3x3 ``K_x`` with ``phi``).  Every number is the shortest text that
     reads back to the same float (:func:`float_text`): ``nan`` where a value is undefined (infeasible),
     ``-inf`` where ``K_x`` is not positive definite (and ``inf`` for its ``sv``).
     ``.npz``: arrays ``x``, ``y``, ``value`` (shape (M,)), the grid axes ``xs``, ``ys``, ``mask``
@@ -161,3 +176,38 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
         with atomic_write(path, "wb") as fh:
             np.savez(fh, x=pts[:, 0], y=pts[:, 1], value=values, xs=ws.xs, ys=ws.ys, mask=ws.mask,
                      solution=np.asarray(ws.solution), quantity=np.asarray(quantity), **extra)
+
+
+def write_orientation_data(path, om) -> None:
+    """Write the numbers behind an orientation map (:func:`vsmlab.analysis.orientation_map`), atomically.
+
+    ``.csv``: the columns of :data:`ORIENTATION_COLUMNS`, one row per grid point that reaches some
+    orientation (shortest exact text per number; the degrees rounded to 1e-9).  ``.npz``: those arrays and the grid axes ``xs``, ``ys``,
+    the sampled orientations ``phis`` (radians) and ``count`` (reachable samples, shape ``(ys.size, xs.size)``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Ends in ``.csv`` or ``.npz``.
+    om : OrientationMap
+
+    Raises
+    ------
+    OptionError
+        For another extension.
+    """
+    fmt = map_data_format(path)
+    keep = om.reachable
+    iy, ix = np.nonzero(keep)
+    # degrees rounded to 1e-9: the samples are whole multiples of 360 / S, up to the round-off of radians
+    deg = lambda a: np.round(np.degrees(a), 9)  # noqa: E731
+    cols = {"x": om.xs[ix], "y": om.ys[iy], "phi_lo_deg": deg(om.lo[keep]), "phi_hi_deg": deg(om.hi[keep]),
+            "span_deg": deg(om.span[keep]), "measure_deg": deg(om.measure[keep])}
+    if fmt == "csv":
+        lines = [",".join(ORIENTATION_COLUMNS)]
+        lines += [",".join(map(float.__repr__, row)) for row in zip(*(cols[k].tolist() for k in ORIENTATION_COLUMNS))]
+        with atomic_write(path, "w") as fh:
+            fh.write("\n".join(lines) + "\n")
+    else:
+        with atomic_write(path, "wb") as fh:
+            np.savez(fh, xs=om.xs, ys=om.ys, phis=om.phis, count=om.count, solution=np.asarray(om.solution), **cols)

@@ -210,9 +210,9 @@ def _makers(design_or_mechanism_factory) -> list:
     return [m for item in items for m in _makers(item)]
 
 
-def _build(kind, obj, r, l, e) -> Mechanism:
+def _build(kind, obj, r, l, e, platform=0.0) -> Mechanism:
     if kind == "design":
-        return design(obj, r=r, l=l, e=e)
+        return design(obj, r=r, l=l, e=e, platform=platform)
     if kind == "mechanism":
         return scaled_mechanism(obj, r, l, e)
     mech = obj(r=r, l=l, e=e)
@@ -235,17 +235,19 @@ def _solutions_for(mech: Mechanism, solutions) -> list:
 # --------------------------------------------------------------------------------------------------
 # computing
 # --------------------------------------------------------------------------------------------------
-def _compute(mech: Mechanism, solution: tuple, resolution: int, space: str, load=None, geometric=False) -> tuple:
+def _compute(mech: Mechanism, solution: tuple, resolution: int, space: str, load=None, geometric=False,
+             orientation=0.0) -> tuple:
     """One row's numbers: ``(wssm or None, points, area, seconds)``."""
     t0 = time.perf_counter()
-    res = wssm(mech, solution, resolution=resolution, space=space, load=load, geometric=geometric)
+    res = wssm(mech, solution, resolution=resolution, space=space, load=load, geometric=geometric,
+               orientation=orientation if mech.platform is not None else 0.0)
     return res.wssm, int(res.points), float(res.area), time.perf_counter() - t0
 
 
 def _compute_many(mech: Mechanism, solutions: list, resolution: int, space: str, load=None,
-                  geometric=False) -> list:
+                  geometric=False, orientation=0.0) -> list:
     """One Dask task: the rows of several solutions of one mechanism (runs on a worker)."""
-    return [_compute(mech, sol, resolution, space, load, geometric) for sol in solutions]
+    return [_compute(mech, sol, resolution, space, load, geometric, orientation) for sol in solutions]
 
 
 def _batches(todo: list, n_slots: int) -> list:
@@ -306,7 +308,8 @@ def _client_for(scheduler, n_workers):
 def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all",
           resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", load=None, geometric: bool = False,
           output=None, scheduler=None,
-          n_workers: int | None = None, progress=None, callback=None) -> SweepResult:
+          n_workers: int | None = None, progress=None, callback=None, platform: float = 0.0,
+          orientation: float = 0.0) -> SweepResult:
     """``wssm`` and workspace area for every geometry and kinematic solution of one or more designs.
 
     Parameters
@@ -331,6 +334,12 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
         resumed file never mixes settings.
     geometric : bool, optional
         Include the geometric stiffness term.
+    platform : float, optional
+        Radius of a platform on every paper design swept by id (SPEC section 12; default 0, the point
+        end-effector).  Mechanisms and factories bring their own.
+    orientation : float, optional
+        The orientation ``phi`` (radians) of every platform's constant-orientation workspace (default 0).
+        With a platform or an orientation the CSV's ``space`` column adds ``;platform=A;phi=DEG``.
     output : str or path-like, optional
         CSV file the rows are appended to as they finish (one flushed line each).  If it exists, its rows
         (same resolution and space) are kept and not computed again.
@@ -372,12 +381,13 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
     resolution = check_resolution(resolution)
     if space not in PRELOAD_SPACES:
         raise OptionError(f"preload space {space!r} is not one of {', '.join(PRELOAD_SPACES)}")
-    f = as_load(load)
     geometric = bool(geometric)
-    # the CSV's settings column: the preload space, and the load and the geometric term when given, so that a
-    # resumed file never mixes rows of other settings (zero-load files are as before)
-    settings = space + (f";load={f[0]:g},{f[1]:g}" if np.any(f != 0) else "") + (";geometric" if geometric else "")
     makers = _makers(design_or_mechanism_factory)
+    if platform and any(kind != "design" for kind, _ in makers):
+        raise OptionError("platform applies to paper designs swept by id; a Mechanism or factory has its own")
+    orientation = float(orientation)
+    if not math.isfinite(orientation):
+        raise OptionError(f"orientation {orientation!r} must be a finite number (radians)")
     tasks, keys = [], set()
     for kind, obj in makers:
         dr, dl, de = (1.0, 1.0, 1.0) if kind == "mechanism" else DEFAULT_GEOMETRY
@@ -385,7 +395,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
         for ee in ev:
             for rr in rv:
                 for ll in lv:
-                    mech = _build(kind, obj, rr, ll, ee)
+                    mech = _build(kind, obj, rr, ll, ee, platform)
                     for sol in _solutions_for(mech, solutions):
                         row_key = (mech.name, geometry_text(rr), geometry_text(ll), geometry_text(ee), _dashed(sol))
                         if row_key in keys:
@@ -394,6 +404,15 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
                                 "names")
                         keys.add(row_key)
                         tasks.append((row_key, mech, sol, (rr, ll, ee)))
+    dof = max([t[1].dof for t in tasks] + [2])
+    if orientation and dof == 2:
+        raise OptionError("an orientation applies to a platform; give platform=A (--platform A)")
+    f = as_load(load, dof)
+    # the CSV's settings column: the preload space, and the load, the geometric term and the platform when given,
+    # so that a resumed file never mixes rows of other settings (zero-load 2-DOF files are as before)
+    settings = (space + (f";load={','.join(f'{v:g}' for v in f)}" if np.any(f != 0) else "")
+                + (";geometric" if geometric else "") + (f";platform={platform:g}" if platform else "")
+                + (f";phi={math.degrees(orientation):g}" if dof == 3 else ""))
     done, fh = ({}, None)
     output = None if output is None else os.fspath(output)
     if output is not None:
@@ -420,7 +439,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
 
         if todo and scheduler == "serial":
             for task in todo:
-                record(task, _compute(task[1], task[2], resolution, space, f, geometric))
+                record(task, _compute(task[1], task[2], resolution, space, f, geometric, orientation))
         elif todo:
             client, cluster, label, owned = _client_for(scheduler, n_workers)
             futures, group_of = [], {}
@@ -428,7 +447,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
                 slots = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
                 for group in _batches(todo, slots):
                     fut = client.submit(_compute_many, group[0][1], [t[2] for t in group], resolution, space, f,
-                                        geometric,
+                                        geometric, orientation,
                                         pure=False)
                     futures.append(fut)
                     group_of[fut.key] = group

@@ -8,7 +8,8 @@ and returns the figure it belongs to; without it, a new figure is made.
 
 Modules: ``_figure`` (figure files), ``_maps`` (workspace maps and stiffness ellipses), ``_schematics``
 (mechanism schematics, the paper's Figures 1 and 3), ``_paper_figures`` (the paper's Figure 4),
-``_sweep_plot`` (the figure of a design sweep).  :func:`map_quantity`, :func:`well_conditioned_pose`,
+``_sweep_plot`` (the figure of a design sweep), ``_orientation_maps`` (the reachable orientations of a
+platform).  :func:`map_quantity`, :func:`well_conditioned_pose`,
 ``QUANTITIES`` and ``QUANTITY_LABELS`` are computed in :mod:`vsmlab.analysis` and re-exported here.
 
 Maps (:func:`map_figure`, :func:`figure4`, :func:`sv_maps_figure`) are drawn by default on a grid fitted to
@@ -23,6 +24,7 @@ from ._explorer_figure import figure_bytes, pose_figure
 from ._control import path_figure, reach_figure
 from ._figure import FIGURE_FORMATS, figure_format, save_figure
 from ._maps import map_figure, map_title, plot_map
+from ._orientation_maps import plot_orientation_map
 from ._paper_figures import figure4
 from ._schematics import base_geometry_figure, design_overview, draw_mechanism
 from ._sweep_plot import plot_sweep
@@ -32,4 +34,5 @@ __all__ = [
     "QUANTITIES", "QUANTITY_LABELS", "FIGURE_FORMATS", "plot_map", "map_quantity", "map_figure", "figure4",
     "draw_mechanism", "well_conditioned_pose", "design_overview", "base_geometry_figure", "save_figure",
     "figure_format", "map_title", "plot_sweep", "sv_maps_figure", "reach_figure", "path_figure", "pose_figure", "figure_bytes",
+    "plot_orientation_map",
 ]

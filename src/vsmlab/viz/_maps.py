@@ -274,16 +274,17 @@ def _draw_ellipses(ax, ws: Workspace, rng: StiffnessRange):
     """
     if not isinstance(rng, StiffnessRange):
         raise InputError(f"ellipses must be a StiffnessRange, got {type(rng).__name__}")
-    if rng.x.shape != ws.points.shape or not np.allclose(rng.x, ws.points):
+    if rng.x.shape != ws.poses.shape or not np.allclose(rng.x, ws.poses):
         raise InputError("ellipses: the StiffnessRange must be computed at the workspace points "
-                         f"(ws.points, shape {ws.points.shape}), got poses of shape {rng.x.shape}")
+                         f"(ws.poses, shape {ws.poses.shape}), got poses of shape {rng.x.shape}")
     if ws.n_points == 0:
         return [], None
     sel, spacing = _ellipse_points(ws)
     pts = ws.points[sel]
     sets = []
+    block = "" if rng.x.shape[1] == 2 else " (translation)"  # a platform's 3x3 K_x: its x, y block
     for ext, colour, name in ((rng.minimum, ELLIPSE_MIN_COLOUR, "min"), (rng.maximum, ELLIPSE_MAX_COLOUR, "max")):
-        major, minor, angle, ok = _ellipse_axes(ext.K[sel])
+        major, minor, angle, ok = _ellipse_axes(ext.K[sel][:, :2, :2])
         sets.append((major, minor, angle, ok, colour, name))
     pooled = np.concatenate([s[0][s[3]] for s in sets])
     if pooled.size == 0 or np.max(pooled) <= 0:
@@ -310,7 +311,7 @@ def _draw_ellipses(ax, ws: Workspace, rng: StiffnessRange):
             ax.add_collection(coll)
             any_shrunk |= style == "dashed"
         handles.append(Line2D([], [], ls="", marker="o", mfc="none", mec=colour, ms=8, mew=1.0,
-                              path_effects=_OUTLINE[name], label=f"{name} $K_x$ ellipse"))
+                              path_effects=_OUTLINE[name], label=f"{name} $K_x$ ellipse{block}"))
     if any_shrunk:
         handles.append(Line2D([], [], color="0.2", ls="--", lw=1.0, label="ellipse shrunk to fit"))
     ax.plot(pts[:, 0], pts[:, 1], ".", color="k", ms=1.5, zorder=5)
@@ -370,6 +371,9 @@ def map_title(mech: Mechanism, solution, quantity: str, values, *, ws: Workspace
     """
     q = check_quantity(quantity)
     text = f"{mech.name}: {_geometry_text(mech)}, solution {_solution_text(solution)}"
+    if mech.platform is not None:
+        phi = 0.0 if ws is None else ws.orientation
+        text += f"\nplatform a = {mech.platform_radius:g} at phi = {math.degrees(phi):g} deg"
     values = np.asarray(values, dtype=float)
     ok = np.isfinite(values)
     lines = []

@@ -124,15 +124,16 @@ class _SymbolHandler(HandlerBase):
         return arts
 
 
-def _legend_entries():
+def _legend_entries(platform: bool = False):
+    last = (Line2D([], [], ls="", marker="s", mfc=_EE_COLOUR, mec="k", ms=9, alpha=0.7, label="platform")
+            if platform else Line2D([], [], ls="", marker="o", mfc=_EE_COLOUR, mec="k", ms=9, label="end-effector"))
     handles = [
         Line2D([], [], color=_LINK_COLOUR, lw=3.0, solid_capstyle="round", label="link"),
         Line2D([], [], ls="", marker="o", mfc="w", mec="k", ms=7, label="passive joint"),
-        _Symbol("sea"), _Symbol("via"), _Symbol("ground"),
-        Line2D([], [], ls="", marker="o", mfc=_EE_COLOUR, mec="k", ms=9, label="end-effector"),
+        _Symbol("sea"), _Symbol("via"), _Symbol("ground"), last,
     ]
     labels = ["link", "passive joint", "SEA (single arrow)", "VIA (double arrow)", "base (ground)",
-              "end-effector"]
+              "platform (arrow: orientation phi)" if platform else "end-effector"]
     return handles, labels, {_Symbol: _SymbolHandler()}
 
 
@@ -149,8 +150,10 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
     mech : Mechanism
     solution : sequence of int, optional
         Kinematic solution (default all 1).
-    x : array-like, shape (2,), optional
-        End-effector position (default :func:`~vsmlab.analysis.well_conditioned_pose`).
+    x : array-like, shape (m,), optional
+        End-effector position ``(x, y)``; for a platform its pose ``(x, y, phi)``, ``phi`` in radians (default
+        :func:`~vsmlab.analysis.well_conditioned_pose`).  A platform is drawn as the polygon of its attachment
+        points (passive joints) with its centre and a tick along its orientation.
     ax : matplotlib.axes.Axes, optional
     title : str, optional
         Default: the design, its paper name, the solution and the pose.
@@ -169,17 +172,21 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
     if not isinstance(mech, Mechanism):
         raise InputError(f"draw_mechanism needs a vsmlab Mechanism, got {type(mech).__name__}")
     sol = parse_solution([1] * mech.n_legs if solution is None else solution, mech.n_legs)
+    m = mech.dof
     if x is None:
         x = well_conditioned_pose(mech, sol)
-    x = as_poses(x).reshape(-1)
-    if x.shape != (2,):
-        raise InputError(f"x must be one pose (x, y), got {x.size} numbers")
+    x = np.asarray(x, dtype=float) if np.ndim(x) else x
+    if np.size(x) != m:
+        what = "(x, y)" if m == 2 else "(x, y, phi) of the platform, phi in radians"
+        raise InputError(f"x must be one pose {what}, got {np.size(x)} numbers")
+    x = as_poses(x, m).reshape(-1)
     cfg = configure(mech, x[None], sol)
     if not cfg.reachable[0]:
         configure(mech, x[None], sol, strict=True)  # raises UnreachablePoseError naming the leg
     bases = mech.bases
+    ends = cfg.leg_ends[0]  # (n, 2): the end-effector, or the platform's attachment points
     _, elbows = leg_forward_kinematics(bases, mech.r, mech.l, cfg.theta[0], cfg.phi[0])
-    allp = np.concatenate([bases, elbows, x[None]])
+    allp = np.concatenate([bases, elbows, ends, x[None, :2]])
     size = float(np.max(np.abs(allp - mech.centroid)))
     u = 0.05 * max(size, 1e-9)
     lo, hi = allp.min(axis=0) - 5 * u, allp.max(axis=0) + 5 * u
@@ -190,7 +197,8 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
         B, E = bases[i], elbows[i]
         th = float(cfg.theta[0, i])
         tp = th + float(cfg.phi[0, i])
-        ax.plot([B[0], E[0], x[0]], [B[1], E[1], x[1]], color=_LINK_COLOUR, lw=3.0, solid_capstyle="round",
+        P = ends[i]
+        ax.plot([B[0], E[0], P[0]], [B[1], E[1], P[1]], color=_LINK_COLOUR, lw=3.0, solid_capstyle="round",
                 zorder=2)
         out = B - mech.centroid
         out_angle = math.atan2(out[1], out[0]) if np.hypot(*out) > 1e-12 else -math.pi / 2
@@ -207,7 +215,10 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
                 for art in _arrow_artists(pos, alpha, 1.6 * u, "via" if isinstance(joint, VIA) else "sea",
                                           span=span):
                     ax.add_patch(art)
-    ax.add_patch(Circle(x, 0.8 * u, fc=_EE_COLOUR, ec="k", lw=1.2, zorder=7))
+    if mech.platform is None:
+        ax.add_patch(Circle(x, 0.8 * u, fc=_EE_COLOUR, ec="k", lw=1.2, zorder=7))
+    else:
+        _draw_platform(ax, x, ends, u)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
@@ -216,17 +227,36 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
     for s in ax.spines.values():
         s.set_visible(False)
     if title is None:
-        title = (f"{_display_name(mech)}\n{_geometry_text(mech)}, solution {_solution_text(sol)}, "
-                 f"x = ({x[0]:.3g}, {x[1]:.3g})")
+        where = (f"x = ({x[0]:.3g}, {x[1]:.3g})" if m == 2 else
+                 f"\nplatform a = {mech.platform_radius:g} at (x, y, phi) = ({x[0]:.3g}, {x[1]:.3g}, "
+                 f"{math.degrees(x[2]):.3g} deg)")
+        title = f"{_display_name(mech)}\n{_geometry_text(mech)}, solution {_solution_text(sol)}, {where}"
     if given_ax:  # in someone's grid of axes: wrap or shrink the title so it keeps out of its neighbours
         _fit_title(ax, title, fontsize=10)
     else:
         ax.set_title(title, fontsize=10)
     if legend:
-        handles, labels, hmap = _legend_entries()
+        handles, labels, hmap = _legend_entries(platform=mech.platform is not None)
         ax.legend(handles, labels, handler_map=hmap, loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=3,
                   fontsize="small", frameon=False, handlelength=3.0, handleheight=2.2)
     return fig
+
+
+def _draw_platform(ax, x, ends, u):
+    """A platform at pose ``x`` (3,): the polygon of its attachment points ``ends`` (n, 2) around its centre,
+    passive joints at the points, the centre and a tick along the orientation."""
+    centre = np.asarray(x[:2])
+    order = np.argsort(np.arctan2(ends[:, 1] - centre[1], ends[:, 0] - centre[0]))
+    poly = Polygon(ends[order], closed=True, fc=_EE_COLOUR, ec="k", lw=1.4, alpha=0.55, zorder=5)
+    poly.set_gid("platform")
+    ax.add_patch(poly)
+    for P in ends:
+        ax.add_patch(Circle(P, 0.55 * u, fc="w", ec="k", lw=1.2, zorder=6))
+    reach = float(np.max(np.linalg.norm(ends - centre, axis=1)))
+    tip = centre + 0.6 * reach * _unit(float(x[2]))
+    ax.annotate("", xy=tip, xytext=centre, zorder=7,
+                arrowprops=dict(arrowstyle="-|>", color="k", lw=1.2, shrinkA=0, shrinkB=0, mutation_scale=10))
+    ax.add_patch(Circle(centre, 0.35 * u, fc="k", ec="k", zorder=7))
 
 
 def design_overview(r: float = 0.5, l: float = 0.25, e: float = 0.5) -> Figure:

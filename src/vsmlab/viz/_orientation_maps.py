@@ -1,0 +1,103 @@
+"""The orientation map of a platform mechanism: at each position, the range of orientations it can reach.
+
+Public functions
+----------------
+plot_orientation_map   two panels from an :class:`~vsmlab.analysis.OrientationMap`: the span of the longest
+                       interval of reachable orientations, and its centre (on a cyclic colour map)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch
+
+from ..analysis import OrientationMap
+from ..errors import InputError
+from ._labels import _base_circle, _geometry_text, _length_label, _solution_text
+
+__all__ = ["plot_orientation_map", "FULL_TURN_COLOUR"]
+
+#: Colour of the points where every sampled orientation is reachable (the platform turns all the way round),
+#: in the panel of the interval's centre, where the centre is not defined.
+FULL_TURN_COLOUR = "0.75"
+
+
+def plot_orientation_map(om: OrientationMap, *, title: str | None = None) -> Figure:
+    """The orientation map: for each ``(x, y)``, the range of ``phi`` the platform can reach.
+
+    Left: the span ``hi - lo`` of the longest interval of reachable orientations (degrees; 360 where the
+    platform turns all the way round).  Right: the interval's centre ``(lo + hi) / 2`` in degrees, on a cyclic
+    colour map; points that reach every orientation are grey.  Both panels show the bases and the circle
+    through them; points where no orientation is reachable are blank.
+
+    Parameters
+    ----------
+    om : OrientationMap
+        From :func:`~vsmlab.analysis.orientation_map`.
+    title : str, optional
+        Default: the mechanism, its geometry and platform, the solution, the grid and the sampling.
+
+    Returns
+    -------
+    Figure
+
+    Raises
+    ------
+    InputError
+        If ``om`` is not an :class:`~vsmlab.analysis.OrientationMap` or no point reaches any orientation.
+    """
+    if not isinstance(om, OrientationMap):
+        raise InputError(f"plot_orientation_map needs an OrientationMap, got {type(om).__name__}")
+    if not np.any(om.reachable):
+        raise InputError("the orientation map has no reachable point: nothing to draw (try another solution, a "
+                         "finer grid or other lengths)")
+    mech = om.mechanism
+    fig = Figure(figsize=(12.0, 5.6), layout="constrained")
+    axes = fig.subplots(1, 2)
+    xs, ys = om.xs, om.ys
+    dx, dy = xs[1] - xs[0], ys[1] - ys[0]
+    extent = (xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2)
+    span = np.degrees(om.span)
+    centre = np.degrees(np.where(om.full, np.nan, (om.lo + om.hi) / 2))
+    centre = (centre + 180.0) % 360.0 - 180.0
+    im = axes[0].imshow(np.ma.masked_invalid(span), origin="lower", extent=extent, cmap="viridis", vmin=0.0,
+                        vmax=360.0, interpolation="nearest")
+    fig.colorbar(im, ax=axes[0], shrink=0.85, label="span of reachable phi (longest interval), degrees")
+    full = np.where(om.full, 1.0, np.nan)
+    axes[1].imshow(np.ma.masked_invalid(full), origin="lower", extent=extent, cmap="gray", vmin=0.0, vmax=1.33,
+                   interpolation="nearest")
+    im = axes[1].imshow(np.ma.masked_invalid(centre), origin="lower", extent=extent, cmap="twilight_shifted",
+                        vmin=-180.0, vmax=180.0, interpolation="nearest")
+    fig.colorbar(im, ax=axes[1], shrink=0.85, label="centre of that interval, degrees")
+    c, radius = _base_circle(mech)
+    ok = np.argwhere(om.reachable)
+    pts = np.stack([xs[ok[:, 1]], ys[ok[:, 0]]], axis=-1)
+    allp = np.vstack([mech.bases, pts - [dx, dy], pts + [dx, dy], c - radius, c + radius])
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    pad = 0.06 * float(np.max(hi - lo))
+    for ax, name in zip(axes, ("span", "centre")):
+        ax.add_patch(Circle(c, radius, fill=False, ls="--", lw=1.0, color="0.35", zorder=4))
+        ax.plot(mech.bases[:, 0], mech.bases[:, 1], "o", color="k", mec="w", ms=7, zorder=6)
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_aspect("equal")
+        ax.set_xlabel(_length_label("x", mech))
+        ax.set_ylabel(_length_label("y", mech))
+    axes[0].set_title("range of reachable orientations phi")
+    axes[1].set_title("where that range is centred")
+    handles = [Line2D([], [], ls="", marker="o", color="k", mec="w", ms=7, label="bases"),
+               Line2D([], [], color="0.35", ls="--", lw=1.0, label="base circle"),
+               Patch(fc=FULL_TURN_COLOUR, ec="none", label="every orientation reachable (full turn)")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize="small", frameon=False)
+    if title is None:
+        n_full = int(np.sum(om.full))
+        title = (f"Orientation map of {mech.name}: {_geometry_text(mech)}, platform a = {mech.platform_radius:g}, "
+                 f"solution {_solution_text(om.solution)}\npaper grid N={xs.size}, phi sampled every "
+                 f"{math.degrees(om.step):g} deg; {int(np.sum(om.reachable))} positions reach some orientation, "
+                 f"{n_full} every one")
+    fig.suptitle(title, fontsize=11)
+    return fig
