@@ -2,12 +2,14 @@
 at a 900 px window the page itself never needs to scroll sideways (wide tables scroll in their own box).
 
 Needs the ``chromium`` and ``pdftotext`` binaries (Debian: ``apt-get install chromium poppler-utils``; ``.ci/run``
-installs them); without them the tests are skipped, saying so.
+installs them); without them the tests are skipped, saying so, except under CI (the ``CI`` environment
+variable, which ``.ci/run`` sets), where a missing binary fails them.
 """
 
 from __future__ import annotations
 
 import html
+import os
 import re
 import shutil
 import subprocess
@@ -18,9 +20,22 @@ from vsmlab.report import write_report
 
 CHROMIUM = shutil.which("chromium")
 PDFTOTEXT = shutil.which("pdftotext")
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None, reason="no chromium binary on PATH: install Chromium (Debian: apt-get install chromium "
-                             "poppler-utils) to check report.html in a real browser; CI installs it")
+IN_CI = bool(os.environ.get("CI"))
+
+
+def _need(binary, reason):
+    """Skip without ``binary`` (saying why), but fail under CI, where .ci/run installs it."""
+    if binary is None:
+        if IN_CI:
+            pytest.fail(reason + " -- and CI is set, where it must run: .ci/run installs it")
+        pytest.skip(reason)
+
+
+@pytest.fixture(autouse=True)
+def _chromium_available():
+    _need(CHROMIUM, "no chromium binary on PATH: install Chromium (Debian: apt-get install chromium "
+                    "poppler-utils) to check report.html in a real browser; CI installs it")
+
 
 #: Flags of a quiet, self-contained headless run (no network, no first-run or sync machinery).
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -54,8 +69,8 @@ def report(tmp_path_factory):
     return write_report(tmp_path_factory.mktemp("report"), resolution=21, figure_cells=40)
 
 
-@pytest.mark.skipif(PDFTOTEXT is None, reason="no pdftotext binary on PATH (Debian: apt-get install poppler-utils)")
 def test_printed_report_has_every_table_column_on_the_page(report, tmp_path):
+    _need(PDFTOTEXT, "no pdftotext binary on PATH (Debian: apt-get install poppler-utils)")
     pdf = tmp_path / "report.pdf"
     proc = _chromium(tmp_path, "--no-pdf-header-footer", f"--print-to-pdf={pdf}", report.html.as_uri())
     assert pdf.is_file() and pdf.stat().st_size > 10_000, proc.stderr[-2000:]
