@@ -259,3 +259,69 @@ def test_an_infeasible_load_gives_infeasible_poses_not_numbers():
     cfg = vsmlab.configure(vsmlab.design("3R^RR"), [[0.0, 0.0]], (1, 1, 1))
     rng = vsmlab.stiffness_range(cfg, load=(1e4, 0))
     assert not rng.feasible[0] and np.isnan(rng.maximum.lndet[0]) and rng.certified[0]
+
+
+# --------------------------------------------------------------------------------------------------
+# under a load: point against multi-start SLSQP (an independent local optimiser)
+# --------------------------------------------------------------------------------------------------
+def slsqp_extremes(mech, A, basis, tau0, starts, rng):
+    """Best ln det K_x maximum and minimum of SLSQP from ``starts`` random feasible starts (SEAs only), and
+    whether any start converged for each."""
+    from scipy.optimize import minimize
+
+    caps = np.array([c.joint.torque_capacity() for c in mech.actuated])
+    p, d = basis.shape
+    P = np.linalg.pinv(basis)
+    half, centre = np.abs(P) @ caps, -P @ tau0
+
+    def lndet(u):
+        tau = (tau0 + basis @ u)[None]
+        return _lndet(mech, A, np.clip(tau, -caps, caps), tau, None)[0]
+
+    cons = [{"type": "ineq", "fun": lambda u: caps - (tau0 + basis @ u), "jac": lambda u: -basis},
+            {"type": "ineq", "fun": lambda u: caps + (tau0 + basis @ u), "jac": lambda u: basis}]
+    u0 = centre + (2 * rng.random((starts * 50, d)) - 1) * half
+    u0 = u0[np.all(np.abs(tau0 + u0 @ basis.T) <= caps, axis=1)][:starts]
+    out = []
+    for sign in (1.0, -1.0):
+        best, converged = -np.inf, False
+        for u in u0:
+            res = minimize(lambda v: -sign * lndet(v), u, method="SLSQP", constraints=cons,
+                           options={"ftol": 1e-13, "maxiter": 300})
+            tau = tau0 + basis @ res.x
+            if res.success and np.all(np.abs(tau) <= caps * (1 + 1e-9)) and np.isfinite(res.fun):
+                converged = True
+                best = max(best, -res.fun)
+        out.append((sign * best, converged))
+    return out
+
+
+@pytest.mark.parametrize("case", ["load 4R^RR", "load 3R^RR"])
+def test_under_a_load_point_agrees_with_multistart_slsqp(case):
+    build, solution, kwargs = CASES[case]
+    mech = build()
+    poses = random_poses(mech, solution, 12, seed=11)
+    rng = np.random.default_rng(5)
+    agreed = converged = 0
+    for x in poses:
+        cfg = vsmlab.configure(mech, [x], solution)
+        if not cfg.valid[0]:
+            continue
+        res = vsmlab.stiffness_range(cfg, **kwargs)  # what `vsmlab point` computes
+        if not res.feasible[0]:
+            continue
+        sp = preload_space(cfg, "consistent", kwargs["load"])
+        (smax, max_ok), (smin, min_ok) = slsqp_extremes(mech, cfg.A[0], sp.basis[0], sp.particular[0], 16, rng)
+        for value, bound, s, ok, sign in ((res.maximum.lndet[0], res.maximum.bound[0], smax, max_ok, 1.0),
+                                          (res.minimum.lndet[0], res.minimum.bound[0], smin, min_ok, -1.0)):
+            if not ok:
+                continue
+            assert sign * (s - bound) <= 1e-9  # SLSQP never beats the certificate
+            converged += 1
+            # SLSQP is local: where its best start stops short of the global extreme it is worse, never better
+            if abs(s - value) <= 1e-6:
+                agreed += 1
+            else:
+                assert sign * (s - value) < 0, f"{case} at {x}: SLSQP {s:.9f}, vsmlab {value:.9f}"
+    print(f"\n{case}: SLSQP (16 starts) agrees with point to 1e-6 at {agreed} of {converged} converged extremes")
+    assert converged >= 12 and agreed >= 0.75 * converged
