@@ -40,7 +40,8 @@ def test_result_lists_the_files(result):
     assert result.markdown.name == "report.md" and result.markdown.is_file()
     assert result.html.name == "report.html" and result.html.is_file()
     assert {p.name for p in result.figures} == {"figure4.png", "design_overview.png", "base_geometry.png",
-                                               f"sv_maps_{SV_MAP_GEOMETRY}.png", f"sv_maps_{SV_MAP_GEOMETRY}_load.png"}
+                                               f"sv_maps_{SV_MAP_GEOMETRY}.png", f"sv_maps_{SV_MAP_GEOMETRY}_load.png",
+                                               "orientation_map.png"}
     for p in result.figures:
         assert p.parent == result.out_dir
         with Image.open(p) as im:
@@ -253,3 +254,31 @@ def test_no_loads_means_no_loaded_section(tmp_path):
     res = write_report(tmp_path, resolution=11, figure_cells=20, loads=())
     assert res.loaded is None
     assert "Table 1 under a load" not in res.markdown.read_text()
+
+
+# --------------------------------------------------------------------------------------------------
+# the 3-DOF section (issue 15)
+# --------------------------------------------------------------------------------------------------
+def test_the_3dof_section(result):
+    from vsmlab.report import PLATFORM_DESIGNS, PLATFORM_ORIENTATIONS, PLATFORM_RADIUS
+    pt = result.platform
+    assert pt.radius == PLATFORM_RADIUS == 0.1 and pt.orientations == PLATFORM_ORIENTATIONS == (0.0, 30.0)
+    assert set(pt.designs) == set(PLATFORM_DESIGNS) == {"2R^R^R", "4R^RR"}
+    md = result.markdown.read_text(encoding="utf-8")
+    html = result.html.read_text(encoding="utf-8")
+    assert "## 3-DOF: a platform with orientation" in md and "3-DOF: a platform with orientation" in html
+    section = md.split("\n## 3-DOF")[1].split("\n## ")[0]
+    for g in PAPER_GEOMETRIES:
+        assert f"### 3-DOF, geometry {g}" in section
+        for phi in (0.0, 30.0):
+            tab = pt.tables[phi][g]
+            assert tab.platform == 0.1 and tab.orientation == pytest.approx(np.radians(phi))
+            row = tab.cell("2R^R^R", (1, 1))
+            assert f"{row.wssm:.3f}" in section
+    assert "orientation_map.png" in md
+
+
+def test_no_3dof_section_without_a_platform(tmp_path, monkeypatch):
+    monkeypatch.setattr(_build, "_draw_figures", lambda out, n, cells, clock, loaded=None: [])
+    res = write_report(tmp_path, resolution=RES, loads=(), platform=0)
+    assert res.platform is None and "3-DOF" not in res.markdown.read_text()

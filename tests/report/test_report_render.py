@@ -223,7 +223,8 @@ def test_both_files_have_the_same_headings_in_the_same_order(md_text, html_text)
     md, ht = _md_headings(md_text), _html_headings(html_text)
     assert md == ht
     assert [h for level, h in md if level == 2] == [
-        "Summary", "Table 1: wssm, the paper's and ours", "Table 1 under a load", "Errata (SPEC section 9) and what they change",
+        "Summary", "Table 1: wssm, the paper's and ours", "Table 1 under a load", "3-DOF: a platform with orientation",
+        "Errata (SPEC section 9) and what they change",
         "The paper's design conclusions, checked", "Net force left by the paper's preload", "Figures", "Settings",
         "Versions", "Wall time"]
 

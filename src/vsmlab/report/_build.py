@@ -11,21 +11,23 @@ them with the paper and checks its design conclusions (:mod:`vsmlab.analysis`), 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..analysis import (CONDITION_CUTOFF, DEFAULT_RESOLUTION, FIGURE_CELLS, OURS_CONSISTENT, OURS_PAPER,
-                        PAPER_SOURCE, check_cells, check_conclusions, check_resolution, compare_tables,
-                        paper_preload_net_force, paper_table1, stiffness_table)
+from ..analysis import (CONDITION_CUTOFF, DEFAULT_RESOLUTION, FIGURE_CELLS, ORIENTATION_RESOLUTION, OURS_CONSISTENT,
+                        OURS_PAPER, PAPER_SOURCE, check_cells, check_conclusions, check_resolution, compare_tables,
+                        orientation_map, paper_preload_net_force, paper_table1, stiffness_table)
 from ..errors import OptionError
 from ..io import atomic_write
-from ..model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, solutions
-from ._document import Figure, LoadedTables, build_document
+from ..model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, design, solutions
+from ._document import Figure, LoadedTables, PlatformTables, build_document
 from ._render import render_html, render_markdown
 
-__all__ = ["ReportResult", "write_report", "prepare_output_dir", "SV_MAP_GEOMETRY", "REPORT_LOADS", "LOADED_RESOLUTION"]
+__all__ = ["ReportResult", "write_report", "prepare_output_dir", "SV_MAP_GEOMETRY", "REPORT_LOADS", "LOADED_RESOLUTION",
+           "PLATFORM_RADIUS", "PLATFORM_DESIGNS", "PLATFORM_ORIENTATIONS", "ORIENTATION_MAP"]
 
 #: The geometry of the figure of the ``sv`` maps of the six designs.
 SV_MAP_GEOMETRY = "A"
@@ -36,6 +38,12 @@ REPORT_LOADS = ((0.0, -5.0), (5.0, 0.0))
 LOADED_RESOLUTION = 51
 #: Cells across the fitted grids of the sv maps under a load (the loaded maps cost as much per pose).
 LOADED_FIGURE_CELLS = 80
+#: The section "3-DOF" (issue 15): the platform radius, the designs on it, the orientations in degrees, and the
+#: design and geometry of its orientation map.
+PLATFORM_RADIUS = 0.1
+PLATFORM_DESIGNS = ("2R^R^R", "4R^RR")
+PLATFORM_ORIENTATIONS = (0.0, 30.0)
+ORIENTATION_MAP = ("4R^RR", "B")
 
 
 @dataclass(frozen=True)
@@ -67,6 +75,8 @@ class ReportResult:
         Of the ``paper`` preload, one per geometry and design.
     loaded : LoadedTables or None
         Table 1 under the loads (None when ``loads`` was empty).
+    platform : PlatformTables or None
+        The 3-DOF section's tables (None when ``platform`` was 0).
 
     See Also
     --------
@@ -86,6 +96,7 @@ class ReportResult:
     conclusions: tuple = field(repr=False)
     net_forces: tuple = field(repr=False)
     loaded: LoadedTables | None = field(default=None, repr=False)
+    platform: PlatformTables | None = field(default=None, repr=False)
 
 
 class _Clock:
@@ -139,7 +150,7 @@ def prepare_output_dir(out_dir) -> Path:
 
 def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progress: bool = False,
                  figure_cells: int = FIGURE_CELLS, loads=REPORT_LOADS,
-                 loaded_resolution: int | None = None) -> ReportResult:
+                 loaded_resolution: int | None = None, platform: float = PLATFORM_RADIUS) -> ReportResult:
     """Compute everything, draw the figures and write ``report.md`` and ``report.html`` into ``out_dir``.
 
     Parameters
@@ -160,6 +171,10 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
     loaded_resolution : int, optional
         Grid points per axis of the tables under a load (default the smaller of ``resolution`` and
         :data:`LOADED_RESOLUTION`, 51).
+    platform : float, optional
+        The platform radius of the section "3-DOF" (default :data:`PLATFORM_RADIUS`, 0.1): wssm of
+        :data:`PLATFORM_DESIGNS` at the orientations :data:`PLATFORM_ORIENTATIONS`, both geometries, at
+        ``resolution``, and the orientation map of :data:`ORIENTATION_MAP`; 0: no such section.
 
     Returns
     -------
@@ -203,6 +218,18 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
                     loaded_tables[f][g] = stiffness_table(DESIGN_IDS, r=r, l=l, e=e, resolution=n_loaded,
                                                           space="consistent", load=f, progress=progress)
         loaded = LoadedTables(n_loaded, tuple(loaded_tables), loaded_tables, SV_MAP_GEOMETRY)
+    platform_tables = None
+    if platform:
+        by_phi = {}
+        for phi in PLATFORM_ORIENTATIONS:
+            by_phi[phi] = {}
+            for g, (r, l, e) in PAPER_GEOMETRIES.items():
+                with clock.step(f"3-DOF: platform a = {platform:g} at phi = {phi:g} deg, geometry {g}, N = {n}"):
+                    by_phi[phi][g] = stiffness_table(PLATFORM_DESIGNS, r=r, l=l, e=e, resolution=n,
+                                                     space="consistent", progress=progress, platform=platform,
+                                                     orientation=math.radians(phi))
+        platform_tables = PlatformTables(float(platform), n, PLATFORM_ORIENTATIONS, PLATFORM_DESIGNS, by_phi,
+                                         *ORIENTATION_MAP)
     with clock.step("conclusions and differences"):
         conclusions = (check_conclusions(paper, source=PAPER_SOURCE)
                        + check_conclusions(tables["consistent"], source=OURS_CONSISTENT)
@@ -211,20 +238,22 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
                        + compare_tables(tables["paper"], paper, source=OURS_PAPER))
     with clock.step("net force of the paper preload (solution all 1s, 12 workspaces)"):
         net = paper_preload_net_force(DESIGN_IDS, resolution=n)
-    figures = tuple(_draw_figures(out, n, map_cells, clock, loaded))
+    figures = tuple(_draw_figures(out, n, map_cells, clock, loaded)) + tuple(_draw_platform_figures(out, platform_tables,
+                                                                                                   clock))
     with clock.step("write report.md and report.html"):
         md_path, html_path = out / "report.md", out / "report.html"
         # the timing table inside the files lists every step up to here; the write itself is in the result
         doc = build_document(resolution=n, tables=tables, paper=paper, conclusions=conclusions,
                              differences=differences, net_forces=net, figures=figures, timings=tuple(clock.steps),
-                             total_seconds=time.perf_counter() - t_start, loaded=loaded)
+                             total_seconds=time.perf_counter() - t_start, loaded=loaded, platform=platform_tables)
         for path, text in ((md_path, render_markdown(doc)), (html_path, render_html(doc))):
             with atomic_write(path) as fh:
                 fh.write(text)
         for path in [md_path, html_path] + [f.path for f in figures]:
             _make_readable(path)
     return ReportResult(out, md_path, html_path, tuple(f.path for f in figures), tuple(clock.steps),
-                        time.perf_counter() - t_start, n, tables, paper, differences, conclusions, net, loaded)
+                        time.perf_counter() - t_start, n, tables, paper, differences, conclusions, net, loaded,
+                        platform_tables)
 
 
 def _make_readable(path: Path):
@@ -287,6 +316,28 @@ def _draw_figures(out: Path, n: int, cells: int, clock: _Clock, loaded: LoadedTa
                  f"for all six ({vmin:.2f} to {vmax:.2f}). Grids fitted to each workspace, {c} cells across "
                  f"(coarser than the unloaded maps: a loaded pose costs about a millisecond).")
     return figs
+
+
+def _draw_platform_figures(out: Path, pt: PlatformTables | None, clock: _Clock) -> list:
+    """The orientation map of the section "3-DOF" (none without it)."""
+    if pt is None:
+        return []
+    from .. import viz  # Matplotlib is imported only when figures are drawn
+
+    d, g = pt.map_design, pt.map_geometry
+    r, l, e = PAPER_GEOMETRIES[g]
+    with clock.step(f"orientation map ({d}, geometry {g}, platform a = {pt.radius:g}, N = {ORIENTATION_RESOLUTION})"):
+        om = orientation_map(design(d, r=r, l=l, e=e, platform=pt.radius), resolution=ORIENTATION_RESOLUTION)
+        path = out / "orientation_map.png"
+        viz.save_figure(viz.plot_orientation_map(om), path)
+    step = math.degrees(om.step)
+    return [Figure(f"Orientation map of {d} on a platform",
+                   f"{d}, geometry {g} (r = {r:g}, l = {l:g}, e = {e:g}), platform radius a = {pt.radius:g}, "
+                   f"kinematic solution all 1s: at each position (x, y) of the paper grid (N = {ORIENTATION_RESOLUTION}), "
+                   f"the orientations phi (sampled every {step:g} degrees) at which the pose is in the workspace "
+                   "(every leg reaches its attachment point, condition index at least "
+                   f"{CONDITION_CUTOFF:g}). Left: the span of the longest interval of such phi; right: its centre. "
+                   "Grey: every orientation is reachable (the platform can turn all the way round).", path)]
 
 
 def _grid_caption(cells: int, n: int) -> str:

@@ -35,8 +35,8 @@ from ..analysis import (CONDITION_CUTOFF, DIFF_THRESHOLD, OURS_CONSISTENT, OURS_
 from ..model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, paper_spring, solutions
 
 __all__ = ["Span", "Paragraph", "ItemList", "Cell", "Row", "Table", "Definitions", "ConclusionGroup",
-           "Conclusions", "Figure", "Section", "Document", "LoadedTables", "build_document", "package_versions",
-           "SPAN_STYLES"]
+           "Conclusions", "Figure", "Section", "Document", "LoadedTables", "PlatformTables", "build_document",
+           "package_versions", "SPAN_STYLES"]
 
 #: Largest differences listed per source.
 _N_LARGEST = 10
@@ -593,6 +593,80 @@ def _loaded_section(loaded: LoadedTables) -> Section:
     return Section("Table 1 under a load", (legend,), tuple(subs))
 
 
+@dataclass(frozen=True)
+class PlatformTables:
+    """wssm of platform designs at several orientations, for the report section "3-DOF" (issue 15; not in the
+    paper).
+
+    Parameters
+    ----------
+    radius : float
+        The platform radius ``a`` of every design.
+    resolution : int
+        Grid points per axis of every constant-orientation workspace.
+    orientations : tuple of float
+        The orientations ``phi`` in degrees, in order.
+    designs : tuple of str
+        The design ids of every table.
+    tables : dict
+        ``tables[phi][geometry]`` -> StiffnessTable (consistent preload), ``phi`` an entry of ``orientations``.
+    map_design, map_geometry : str
+        The design and geometry of the orientation map among the figures.
+    """
+
+    radius: float
+    resolution: int
+    orientations: tuple
+    designs: tuple
+    tables: dict
+    map_design: str = "4R^RR"
+    map_geometry: str = "B"
+
+
+def _platform_rows(g, pt: PlatformTables) -> tuple:
+    """Per design, one row per orientation: wssm per solution, the mean and the workspace points."""
+    cols = solutions(4)
+    rows = []
+    for d in pt.designs:
+        nl = DESIGNS[d].n_legs
+        for i, phi in enumerate(pt.orientations):
+            tab = pt.tables[phi][g]
+            cells, vals, points = [], [], 0
+            for col in cols[:2 ** nl]:
+                row = tab.cell(d, col[:nl])
+                points += row.points
+                if row.wssm is not None:
+                    vals.append(row.wssm)
+                cells.append(Cell(_spans(_fmt(row.wssm, 3)), title=f"{row.points} points, area {row.area:.4f}"))
+            name = Cell((Span(_pretty(d), only="html"), Span(" ", only="html"), Span(d, "small"))) if i == 0 \
+                else Cell(_spans(""))
+            mean = _fmt(float(np.mean(vals)) if vals else None, 3)
+            rows.append(Row((name, *_cells(f"{phi:g}\u00b0"), *cells,
+                             *(Cell(_spans("-")) for _ in range(len(cols) - len(cells))),
+                             *_cells(mean, str(points))), "paper first" if i == 0 else ""))
+    return tuple(rows)
+
+
+def _platform_section(pt: PlatformTables) -> Section:
+    cols = [solution_text(c) for c in solutions(4)]
+    legend = Paragraph(_spans(
+        "The paper's model applies to general parallel mechanisms; this section is ours (SPEC section 12). Each "
+        f"design's legs are attached to a platform of radius a = {pt.radius:g} (leg i at the platform point "
+        "in the direction of its base), so the end-effector has the pose (x, y, phi), K_x is 3x3 and the "
+        "preload space ker(A", Span("T", "sup"), ") has dimension p - 3 (one for both designs). wssm is the "
+        "mean of sv = ln det K_max - ln det K_min over the constant-orientation workspace at phi, on the grid "
+        f"of Table 1 (N = {pt.resolution}, the square widened by a), consistent preload, no load; the condition "
+        "filter uses A diag(1, 1, 1/a). ", Span("points", "quote"), " is the sum of the workspace points over the "
+        "design's solutions. A quarter turn of 4R^RR relabels its legs and keeps phi, so its solutions come in "
+        "equal groups at every phi; a mirror flips the elbows and phi, so 1-1-1-1 and 2-2-2-2 agree at phi = 0 "
+        "only."))
+    subs = []
+    for g, (r, l, e) in PAPER_GEOMETRIES.items():
+        subs.append(Section(f"3-DOF, geometry {g}: r = {r:g}, l = {l:g}, e = {e:g}, platform a = {pt.radius:g}", (
+            Table(_cells("design", "phi", *cols, "mean", "points"), _platform_rows(g, pt), left=2, compact=4),)))
+    return Section("3-DOF: a platform with orientation", (legend,), tuple(subs))
+
+
 def _errata_section() -> Section:
     items = tuple(_spans(Span(f"{title}.", "strong"), " ", text) for title, text in _errata(via_variation()))
     return Section("Errata (SPEC section 9) and what they change", (ItemList(items, ordered=True),))
@@ -658,7 +732,8 @@ def _wall_time(timings, total) -> Section:
 
 def build_document(*, resolution: int, tables: dict, paper: dict, conclusions, differences, net_forces,
                    figures=(), timings=(), total_seconds: float = 0.0, date: str | None = None,
-                   versions=None, loaded: LoadedTables | None = None) -> Document:
+                   versions=None, loaded: LoadedTables | None = None,
+                   platform: PlatformTables | None = None) -> Document:
     """The reproduction report as one document, from the computed results.
 
     Parameters
@@ -688,6 +763,8 @@ def build_document(*, resolution: int, tables: dict, paper: dict, conclusions, d
         Default :func:`package_versions`.
     loaded : LoadedTables, optional
         Table 1 under loads: adds the section "Table 1 under a load" after Table 1.
+    platform : PlatformTables, optional
+        wssm of platform designs: adds the section "3-DOF: a platform with orientation" after it.
 
     Returns
     -------
@@ -717,6 +794,7 @@ def build_document(*, resolution: int, tables: dict, paper: dict, conclusions, d
         _summary(differences, conclusions),
         _table1(n, tables, paper, differences),
         *((_loaded_section(loaded),) if loaded is not None else ()),
+        *((_platform_section(platform),) if platform is not None else ()),
         _errata_section(),
         _conclusions(conclusions),
         _net_force(n, net_forces),
