@@ -30,7 +30,7 @@ import numpy as np
 from .._shared import check_progress, report_progress
 from ..errors import OptionError
 from ..model import VIA
-from ._branch_and_bound import DEFAULT_TOLERANCE, branch_and_bound, interval_product
+from ._branch_and_bound import DEFAULT_TOLERANCE, BranchAndBoundResult, branch_and_bound, interval_product
 from ._joint_tables import joint_tables, kappa_table, via_optimum
 from ._kinematics import Configuration, actuated_hessians
 from ._preload import PreloadSpace, as_load, net_force, preload_space
@@ -683,8 +683,14 @@ def _certified(config, space, hessians, tol, progress):
             value, bound, gap = e.lndet, e.lndet, np.zeros(N)
             cert = np.ones(N, dtype=bool)
         else:
-            res = branch_and_bound(config.A, space.basis, space.particular, caps, tables, sense=sense,
-                                   hessians=hessians, tol=tol)
+            # a 3-D preload space: the faces' 2-D searches take about half the time of the 3-D one (5R^RR,
+            # N = 101: 5.9 s against 13.4 s); for 4-D the faces' 3-D searches take longer than the 4-D one
+            # (6R^RR: 38 s against 26 s), so only d = 3 searches faces
+            if sense == "max" and d == 3 and _radially_monotone(mech, space, hessians):
+                res = _boundary_max(config.A, space.basis, caps, tables, tol)
+            else:
+                res = branch_and_bound(config.A, space.basis, space.particular, caps, tables, sense=sense,
+                                       hessians=hessians, tol=tol)
             ok = res.feasible
             u = np.where(ok[:, None], res.u, 0.0)
             e = _choice(mech, config, space, u, sense, hessians)
@@ -700,6 +706,64 @@ def _certified(config, space, hessians, tol, progress):
         certified &= cert
     report_progress(progress, 2, 2, "extremes")
     return feasible, out, certified
+
+
+def _radially_monotone(mech, space, hessians) -> bool:
+    """Whether ``ln det K_x`` is non-decreasing along every ray from ``u = 0`` (its maximum then lies on the
+    boundary of ``F``): no load, no geometric term, SEAs only, stiffening laws (``|tau_j(t u)| = t |tau_j(u)|``
+    and ``det`` is non-decreasing in every ``k_j``, each non-decreasing in ``|tau_j|``)."""
+    return (hessians is None and not np.any(space.load) and not np.any(space.particular)
+            and not mech.has_via and all(c.joint.spring.is_stiffening for c in mech.actuated))
+
+
+def _boundary_max(A, basis, caps, tables, tol):
+    """The certified maximum of a radially monotone problem (:func:`_radially_monotone`) over the faces of F.
+
+    The maximum lies on the boundary of ``F``, the union of its faces ``tau_j = +-cap_j``, and by the
+    central symmetry of the objective (even laws) on the faces ``tau_j = +cap_j`` alone.  Face ``j`` is
+    ``u = u_j + T_j v`` (``T_j`` an orthonormal basis of ``N_j``'s complement), a problem of dimension
+    ``d - 1`` in which joint ``j`` holds its full torque; all ``p`` faces of all poses are searched in one
+    batch, and each pose keeps its best face (its bound: the largest of its faces' bounds).
+
+    Returns
+    -------
+    BranchAndBoundResult
+        Over the N poses, ``u`` in the original coordinates.
+    """
+    N, p, d = basis.shape
+    n = basis  # (N, p, d): row j is N_j
+    nn = np.sum(n * n, axis=-1)  # (N, p)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u0 = n * (caps / nn)[..., None]  # (N, p, d): the foot of the face on its normal
+    # T_j: the d - 1 directions orthogonal to N_j, from a QR of [N_j, I]
+    M = np.concatenate([n[..., None], np.broadcast_to(np.eye(d), (N, p, d, d))], axis=-1)  # (N, p, d, d + 1)
+    Q, _ = np.linalg.qr(M.reshape(N * p, d, d + 1))
+    T = Q[:, :, 1:d].reshape(N, p, d, d - 1)
+    face_basis = np.einsum("nqd,njde->njqe", basis, T)  # (N, p faces, p joints, d - 1)
+    face_tau0 = np.einsum("nqd,njd->njq", basis, u0)  # (N, p, p)
+    rows = np.arange(p)
+    face_tau0[:, rows, rows] = caps  # exactly at the bound (the product carries round-off)
+    face_basis[:, rows, rows, :] = 0.0
+    ok = np.isfinite(nn) & (nn > 0)
+    res = branch_and_bound(np.repeat(A, p, axis=0), face_basis.reshape(N * p, p, d - 1),
+                           np.where(ok[..., None], face_tau0, np.nan).reshape(N * p, p), caps, tables,
+                           sense="max", tol=tol)
+    value = res.value.reshape(N, p)
+    found = res.feasible.reshape(N, p)
+    score = np.where(found, value, -np.inf)
+    j = np.argmax(score, axis=1)
+    at = np.arange(N)
+    v = res.u.reshape(N, p, d - 1)[at, j]
+    u = u0[at, j] + np.einsum("nde,ne->nd", T[at, j], v)
+    bound = np.max(np.where(found, res.bound.reshape(N, p), -np.inf), axis=1)
+    best = score[at, j]
+    feasible = np.any(found, axis=1)
+    with np.errstate(invalid="ignore"):
+        gap = np.where(feasible, np.abs(bound - best), np.nan)
+    # every face must be certified (an empty face is: it was proved infeasible)
+    certified = np.all(res.certified.reshape(N, p), axis=1)
+    return BranchAndBoundResult(np.where(feasible, best, np.nan), np.where(feasible[:, None], u, np.nan), bound,
+                                gap, feasible, certified, res.boxes)
 
 
 def _choice(mech, config, space, u, sense, hessians):
