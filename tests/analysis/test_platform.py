@@ -223,3 +223,25 @@ def test_orientation_map():
     assert lo <= 0.0 <= hi
     with pytest.raises(OptionError, match="needs a platform"):
         orientation_map(vsmlab.design("4R^RR"))
+
+
+def test_geometric_stiffness_is_the_hessian_of_the_spring_energy():
+    """With the motors held, K_X = A^T K_q A + sum_j tau_j H_j = d^2 U / dX^2, also in (x, y, phi)."""
+    from vsmlab.analysis import joint_stiffness, joint_torque, spring_energy
+    mech = vsmlab.design("4R^RR", r=0.4, l=0.4, platform=0.15)
+    sol = (1, 2, 1, 1)
+    X0 = np.array([0.05, -0.03, math.radians(11.5)])
+    cfg = configure(mech, [X0], sol)
+    gamma = np.array([0.7, -1.1, 1.3, -0.4])
+    motors = cfg.q_actuated[0] - gamma
+
+    def energy(X):
+        return spring_energy(mech, wrap(configure(mech, [X], sol).q_actuated[0] - motors))
+
+    h, E = 1e-4, np.eye(3)
+    H_fd = np.array([[(energy(X0 + h * E[a] + h * E[b]) - energy(X0 + h * E[a] - h * E[b])
+                       - energy(X0 - h * E[a] + h * E[b]) + energy(X0 - h * E[a] - h * E[b])) / (4 * h * h)
+                      for b in range(3)] for a in range(3)])
+    K = vsmlab.cartesian_stiffness(cfg.A, joint_stiffness(mech, gamma[None]), tau=joint_torque(mech, gamma[None]),
+                                   hessians=actuated_hessians(cfg))[0]
+    np.testing.assert_allclose(K, H_fd, rtol=1e-6, atol=1e-6 * np.max(np.abs(K)))
