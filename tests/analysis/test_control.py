@@ -358,3 +358,86 @@ def test_a_path_leaving_the_workspace_is_flagged_and_the_rest_computed():
     assert res.reachable.tolist() == [True, True, False, True]
     assert np.isnan(res.preload[2]).all() and np.isnan(path.jump[2]) and not path.jumped[2]
     np.testing.assert_allclose(res.lndet[[0, 1, 3]], 9.5, atol=1e-8)
+
+
+def _circle_path(rows, stop=1.0):
+    """The circle of radius 0.06 around (0.02, 0) with ``ln det K_x = 8.8 + 0.8 sin(2 pi s)``, s in [0, stop].
+
+    Without a load the target is reachable for ``s`` up to about 0.55, then dips below the minimum of ``ln det``
+    (at ``z = 0``) until about 0.92; leg 4's base angle from the inverse kinematics jumps by ``-2 pi`` near
+    ``s = 0.51`` (``theta`` is a difference of two ``atan2``).
+    """
+    s = np.linspace(0.0, stop, rows)
+    a = 2 * np.pi * s
+    pts = np.stack([0.02 + 0.06 * np.cos(a), 0.06 * np.sin(a)], axis=1)
+    return configure(_mech("4R^RR"), pts, (1, 1, 1, 1)), {"lndet": 8.8 + 0.8 * np.sin(2 * np.pi * s)}
+
+
+@pytest.fixture(scope="module")
+def reachable_circle():
+    # the first 33 rows of the 61-row circle: reachable everywhere; the least-energy choice jumped here at 6 rows
+    # (a change of branch of 1.5 rad where the target was reachable on both sides)
+    cfg, target = _circle_path(33, stop=32 / 60)
+    return cfg, target, preload_path(cfg, target=target)
+
+
+def test_a_smooth_reachable_path_follows_one_branch_not_the_least_energy(reachable_circle):
+    cfg, target, path = reachable_circle
+    res = path.result
+    assert res.reachable.all()
+    assert not path.jumped.any()
+    assert np.max(path.jump) < 0.18
+    motor = res.motor
+    assert np.max(np.abs(np.diff(motor, axis=0))) < 0.2
+    # continuation keeps the sign of the spring torques (without a load z and -z give the same K_x)
+    g = res.deflection
+    assert np.all(np.sum(g[1:] * g[:-1], axis=1) > 0)
+    # the first row is preload_for's (least energy); later rows are continued, not re-picked by least energy
+    first = preload_for(cfg.subset([0]), target={"lndet": target["lndet"][0]})
+    np.testing.assert_allclose(res.z[0], first.z[0], atol=1e-9)
+    alone = preload_for(cfg, target=target)
+    assert np.max(np.abs(np.diff(alone.deflection, axis=0))) > 1.0  # the least-energy rows do change branch
+
+
+def test_path_motor_positions_are_unwrapped(reachable_circle):
+    cfg, _, path = reachable_circle
+    q = cfg.q_actuated
+    raw = np.abs(np.diff(q[:, 3]))
+    assert np.max(raw) > 6.0  # the inverse kinematics' leg-4 angle wraps on this path
+    step = np.abs(np.diff(path.result.motor, axis=0))
+    assert np.max(step) < 0.2
+    # still q - gamma, up to whole turns
+    turns = (path.result.motor - (q - path.result.deflection)) / (2 * np.pi)
+    np.testing.assert_allclose(turns, np.round(turns), atol=1e-12)
+    assert np.round(turns[0]).tolist() == [0.0, 0.0, 0.0, 0.0]
+
+
+def test_a_path_through_an_unreachable_stretch_jumps_only_at_its_ends():
+    cfg, target = _circle_path(61)
+    path = preload_path(cfg, target=target)
+    reach = path.result.reachable
+    ends = np.flatnonzero(np.diff(reach.astype(int)))  # row k -> k + 1 changes reachability
+    assert ends.size == 2 and not reach[ends[0] + 1:ends[1] + 1].any()
+    near = np.zeros(61, dtype=bool)
+    for k in ends:
+        near[max(k - 2, 0):k + 4] = True  # the steep (square-root) approach to and departure from the range's end
+    assert path.jumped.any() and not np.any(path.jumped & ~near)
+    inside = slice(ends[0] + 2, ends[1] + 1)
+    assert np.max(path.jump[inside]) < 1e-2  # the nearest reachable stiffness: z = 0 (the minimum) along the stretch
+    assert np.max(np.abs(np.diff(path.result.motor, axis=0))) < 0.8
+    np.testing.assert_allclose(path.result.lndet[reach], target["lndet"][reach], atol=1e-7)
+
+
+def test_a_loaded_path_on_the_capacity_continues_from_just_outside_the_moved_polytope():
+    # under a load the nearest (the max of ln det) sits on spring capacities, and the polytope moves with the
+    # pose: the previous row's torques fall just outside the next row's (this crashed the continuation once)
+    s = np.linspace(0.0, 0.1, 7)
+    a = 2 * np.pi * s
+    pts = np.stack([0.02 + 0.06 * np.cos(a), 0.06 * np.sin(a)], axis=1)
+    cfg = configure(_mech("2R^2RR"), pts, (1, 1))
+    target = {"lndet": 8.8 + 0.8 * np.sin(a)}
+    path = preload_path(cfg, target=target, load=(1.0, -0.5))
+    res, alone = path.result, preload_for(cfg, target=target, load=(1.0, -0.5))
+    assert res.valid.all() and res.reachable.tolist() == [True] + [False] * 6
+    np.testing.assert_allclose(res.lndet, alone.lndet, rtol=1e-9)  # as near as the rows alone
+    assert not path.jumped.any()

@@ -164,3 +164,19 @@ def test_map_kdir_range_with_data(run_cli, tmp_path):
     status, _, err = run_cli("map", "3R^RR", "--quantity", "sv", "--direction", "3", "--output", tmp_path / "n.png")
     assert status == 2 and "kdir-range only" in _one_error_line(err)
     assert not (tmp_path / "n.png").exists()
+
+
+def test_preload_path_csv_motors_are_unwrapped_and_continuous(run_cli, tmp_path):
+    # six rows of a circle around (0.02, 0) where the inverse kinematics' leg-4 base angle wraps by 2 pi
+    s = np.linspace(28 / 60, 33 / 60, 6)
+    a = 2 * np.pi * s
+    src = tmp_path / "path.csv"
+    _write_path(src, ["x", "y", "lndet"], np.c_[0.02 + 0.06 * np.cos(a), 0.06 * np.sin(a), 8.8 + 0.8 * np.sin(a)].tolist())
+    out = tmp_path / "out.csv"
+    status, _, err = run_cli("preload", "4R^RR", *GEOM, "--path", src, "--output", out)
+    assert status == 0, err
+    rows = _rows(out)
+    motors = np.array([[float(r[f"motor_leg{k}.base"]) for k in range(1, 5)] for r in rows])
+    assert np.max(np.abs(np.diff(motors, axis=0))) < 0.3
+    assert [r["jumped"] for r in rows] == ["false"] * 6 and "jumps" not in err
+    assert all(r["reachable"] == "true" for r in rows)

@@ -19,6 +19,10 @@ Every pose is solved at once (rows = pose x start, flat arrays):
    descent of the stored spring energy along ``r(z) = 0``, restored by Gauss-Newton after every step;
 4. *choice*: per pose the smallest error; among errors within :data:`REACH_RTOL` the least energy; among
    energies within :data:`ENERGY_RTOL` (relative) the largest first control coordinate (then the second, ...).
+
+Along a path (:func:`preload_path`) continuity takes precedence over the least energy: every row after the
+first is continued from the previous row, and steps 3 and 4 take the preload whose spring torques are nearest
+to the previous row's instead of the least-energy one.
 """
 
 from __future__ import annotations
@@ -377,37 +381,67 @@ def _restore(ss, pose, z, res, iterations=6):
     return z
 
 
-def _least_energy(ss, pose, z, res, tol, iterations=_ENERGY_ITERATIONS):
-    """Projected gradient descent of the spring energy along ``r(z) = 0`` (rows that hit the target)."""
+class _Energy:
+    """The stored spring energy and its gradient in ``z``: the tie-break of :func:`preload_for`."""
+
+    needs_energy = True
+
+    def __call__(self, ss, st, pose):
+        return st.energy, st.denergy
+
+
+class _Distance:
+    """``|t(z) - anchor|^2 / 2`` in the spring torques and its gradient: the tie-break along a path (the nearest
+    to the previous row).  ``anchor`` (n, S) holds one row of spring torques per pose."""
+
+    needs_energy = False
+
+    def __init__(self, anchor):
+        self.anchor = anchor
+
+    def __call__(self, ss, st, pose):
+        diff = st.torque - self.anchor[pose]
+        return 0.5 * np.sum(diff * diff, axis=-1), np.einsum("rsm,rs->rm", ss.basis[pose], diff)
+
+
+_ENERGY = _Energy()
+
+
+def _least_energy(ss, pose, z, res, tol, iterations=_ENERGY_ITERATIONS, objective=_ENERGY):
+    """Projected gradient descent of ``objective`` (default the spring energy) along ``r(z) = 0`` (rows that
+    hit the target); ``objective(ss, state, pose)`` gives the value (R,) and the gradient (R, m)."""
     R, m = z.shape
     if R == 0:
         return z
+    energy = objective.needs_energy
     centre, half = initial_box(ss)
     h = 0.05 * np.max(half[pose], axis=1)
     floor = 1e-11 * np.max(half[pose], axis=1)
-    st = spring_state(ss, pose, z)
-    U = st.energy
+    st = spring_state(ss, pose, z, energy=energy)
+    U = objective(ss, st, pose)[0]
     live = np.arange(R)
     for _ in range(iterations):
         if live.size == 0:
             break
         pl, zl = pose[live], z[live]
-        stl = spring_state(ss, pl, zl)
+        stl = spring_state(ss, pl, zl, energy=energy)
         _, J, _ = res(stl, pl)
+        grad = objective(ss, stl, pl)[1]
         T = _null_projector(J)
-        descent = -np.einsum("rab,rb->ra", T, stl.denergy)
+        descent = -np.einsum("rab,rb->ra", T, grad)
         T = T @ _null_projector(_blocking(ss, pl, zl, descent))
-        descent = -np.einsum("rab,rb->ra", T, stl.denergy)
+        descent = -np.einsum("rab,rb->ra", T, grad)
         norm = np.linalg.norm(descent, axis=-1)
         stop = norm <= 1e-14 * (1.0 + np.abs(U[live]))
         step = descent / np.where(stop, 1.0, norm)[:, None] * h[live][:, None]
         zt = zl + feasibility_step(ss, pl, zl, step)[:, None] * step
         zt = _restore(ss, pl, zt, res)
-        stt = spring_state(ss, pl, zt)
+        stt = spring_state(ss, pl, zt, energy=energy)
         err = res.error(stt, pl)
-        acc = (stt.energy < U[live]) & (err <= tol[live]) & ~stop
+        Ut = objective(ss, stt, pl)[0]
+        acc = (Ut < U[live]) & (err <= tol[live]) & ~stop
         idx = live[acc]
-        z[idx], U[idx] = zt[acc], stt.energy[acc]
+        z[idx], U[idx] = zt[acc], Ut[acc]
         h[idx] *= 1.6
         h[live[~acc]] *= 0.3
         live = live[~stop & (h[live] > floor[live])]
@@ -462,6 +496,14 @@ def preload_for(config: Configuration, *, target, load=None, space: str = "consi
     >>> bool(res.reachable[0]), round(float(res.lndet[0]), 10)
     (True, 9.0)
     """
+    return _preload(config, target=target, load=load, space=space, geometric=geometric, start=start, local=local)
+
+
+def _preload(config, *, target, load=None, space="consistent", geometric=False, start=None, local=False,
+             anchor=None):
+    """:func:`preload_for`, and with ``anchor`` (N, n_springs spring torques; a path's previous row) the tie-break
+    of a path: where many preloads hit the target, the one whose spring torques are nearest to ``anchor``
+    (found by a descent of that distance along the target's level set) instead of the least-energy one."""
     mech = config.mechanism
     N = config.n_poses
     kind, values, given = parse_target(target, N)
@@ -503,11 +545,15 @@ def preload_for(config: Configuration, *, target, load=None, space: str = "consi
     err = res.error(st, pose)
     tol = REACH_RTOL * res.scale(pose)
     hit = err <= tol
+    objective = _ENERGY
+    if anchor is not None:
+        objective = _Distance(np.asarray(anchor, dtype=float).reshape(N, -1)[valid])
     if m > res.q and np.any(hit):
-        z[hit] = _least_energy(ss, pose[hit], z[hit], res, tol[hit])
+        z[hit] = _least_energy(ss, pose[hit], z[hit], res, tol[hit], objective=objective)
         st = spring_state(ss, pose, z)
         err = res.error(st, pose)
-    pick = _choose(pose, z, err, st.energy, tol, n)
+    key = st.energy if anchor is None else objective(ss, st, pose)[0]
+    pick = _choose(pose, z, err, key, tol, n)
     out = _result_fields(ss, sub, pick, pose, z, st, held)
     # the error against the target as given (a scalar outside the range: the distance to it)
     has = pick >= 0
@@ -568,7 +614,8 @@ def _best_starts(ss, pose, z, res, n):
 
 
 def _choose(pose, z, err, energy, tol, n):
-    """Per pose the row of least error; among errors within ``tol`` the least energy; then the largest z."""
+    """Per pose the row of least error; among errors within ``tol`` the least energy (or another key: a path's
+    distance to its previous row); then the largest z."""
     best_err = np.full(n, np.inf)
     np.minimum.at(best_err, pose, err)
     cand = err <= best_err[pose] + tol
@@ -589,8 +636,10 @@ def _result_fields(ss: SpringSpace, sub, pick, pose, z, st, held):
     n, m, d = ss.n_poses, ss.m, ss.d
     has = pick >= 0
     sel = np.where(has, pick, 0)
+    if pose.size == 0 and n:  # no start survived (a continuation from an infeasible point): every pose is empty
+        z, st = np.zeros((1, m)), spring_state(ss, np.zeros(1, dtype=np.intp), np.zeros((1, m)))
     zz = np.where(has[:, None], z[sel] if z.size else np.zeros((n, m)), np.nan)
-    K = np.where(has[:, None, None], st.K[sel] if st.K.size else np.nan, np.nan)
+    K = np.where(has[:, None, None], st.K[sel], np.nan)
     t = np.where(has[:, None], st.torque[sel], np.nan)
     g = np.where(has[:, None], st.deflection[sel], np.nan)
     p = sub.mechanism.p
@@ -615,7 +664,10 @@ class PathResult:
     Attributes
     ----------
     result : PreloadResult
-        At the R path points.
+        At the R path points.  Its ``motor`` positions are *unwrapped* along the path: each valid row's joint
+        angles are taken within ``pi`` of the previous valid row's (``numpy.unwrap``), so where a joint angle
+        crosses the branch cut of the inverse kinematics the motor goes on continuously instead of jumping by
+        ``2 pi``; the first valid row keeps the inverse kinematics' angles.
     jump : ndarray, shape (R,)
         The largest change of a spring deflection from the previous row (rad; 0 for the first row, NaN next
         to a row outside the workspace).  Deflections, not motor positions: the motors also follow the joint
@@ -635,15 +687,26 @@ class PathResult:
 #: as continuous.
 JUMP_THRESHOLD = 0.2
 
+_PATH_FIELDS = ("reachable", "K", "lndet", "error", "preload", "torque", "deflection", "motor", "spring_energy",
+                "cocontraction")
+
 
 def preload_path(config: Configuration, *, target, load=None, space: str = "consistent", geometric: bool = False,
                  threshold: float = JUMP_THRESHOLD) -> PathResult:
-    """:func:`preload_for` along a path, continuously: every row starts from the previous one.
+    """:func:`preload_for` along a path, continuously: every row continues from the previous one.
 
-    All rows are first solved at once (:func:`preload_for`); then, row by row, the solution is continued
-    from the previous row's (``local=True``), and the continuation is kept wherever it is as good (its error
-    within :data:`REACH_RTOL` of the global one): a row leaves the branch of its predecessor only when that
-    branch cannot reach its target as well.  A deflection change above ``threshold`` is reported in ``jumped``.
+    The first row (and the first after a row outside the workspace) is :func:`preload_for`'s, of least
+    energy.  Every later row is *continued* from its predecessor: from the previous row's spring torques
+    (in this row's coordinates: the preload basis is per pose), Levenberg-Marquardt onto the target and, where
+    many preloads hit it, a descent along the target's level set to the preload whose spring torques are
+    nearest to the previous row's.  Continuity takes precedence over the least energy: the continuation is
+    kept wherever it is as good as :func:`preload_for`'s solution of the row alone (its error within
+    :data:`REACH_RTOL`), and without a load it keeps the previous row's sign of ``z`` (``z`` and ``-z`` give
+    the same ``K_x``).  Where the continued branch cannot reach the target as well (it leaves the feasible set,
+    or the target leaves its reachable range) or moves by more than ``threshold``, the row is searched again
+    from the whole polytope and takes, among the preloads that reach the target as well, the one nearest to
+    the previous row.  A spring deflection change above ``threshold`` is reported in ``jumped``.  The motor
+    positions are unwrapped along the path (:class:`PathResult`).
 
     Parameters
     ----------
@@ -668,26 +731,50 @@ def preload_path(config: Configuration, *, target, load=None, space: str = "cons
     if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or not threshold > 0:
         raise InputError(f"jump threshold {threshold!r} must be a positive number of radians")
     kind, values, given = parse_target(target, config.n_poses)
-    res = preload_for(config, target=target, load=load, space=space, geometric=geometric)
+    extra = dict(load=load, space=space, geometric=geometric)
+    res = preload_for(config, target=target, **extra)
     R = config.n_poses
-    rows = {name: np.array(getattr(res, name)) for name in ("reachable", "K", "lndet", "error", "preload", "torque",
-                                                           "deflection", "motor", "spring_energy", "cocontraction")}
+    rows = {name: np.array(getattr(res, name)) for name in _PATH_FIELDS}
     for i in range(1, R):
         if not (res.valid[i] and res.valid[i - 1]):
             continue
-        # the previous row's spring torques in this row's coordinates (the preload basis is per pose: its
-        # orientation may change between poses, the torques do not)
+        # the previous row's spring torques, and its control vector in this row's coordinates (the preload
+        # basis is per pose: its orientation may change between poses, the torques do not)
         cfg_i = config.subset([i])
-        ss = spring_space(cfg_i, space=space, load=load, geometric=geometric)
+        ss = spring_space(cfg_i, **extra)
         t_prev = np.array([law.torque(g) for law, g in zip(ss.laws, rows["deflection"][i - 1])])
         prev = np.linalg.lstsq(ss.basis[0], t_prev - ss.offset[0], rcond=None)[0][None]
+        here = np.zeros(1, dtype=np.intp)
+        if not ss.feasible(here, prev, 1e-9)[0]:
+            # under a load the polytope moves with the pose: a previous row on a spring's capacity may fall just
+            # outside; start from the feasible point nearest to it on the segment from this row's own solution
+            z0 = res.z[i][None]
+            prev = z0 + feasibility_step(ss, here, z0, prev - z0)[:, None] * (prev - z0)
         t_i = {k: np.asarray(v, dtype=float).reshape(-1)[i if np.size(v) > 1 else 0] for k, v in given.items()}
-        loc = preload_for(cfg_i, target=t_i, load=load, space=space, geometric=geometric, start=prev,
-                          local=True)
         scale = 1.0 if kind == "K" else max(1.0, abs(float(t_i["lndet" if kind == "lndet" else "kdir"])))
-        if loc.valid[0] and loc.error[0] <= rows["error"][i] + REACH_RTOL * scale:
+        bound = rows["error"][i] + REACH_RTOL * scale  # as good as the row alone
+
+        def step(r):
+            return float(np.max(np.abs(r.deflection[0] - rows["deflection"][i - 1])))
+
+        found = []
+        loc = _preload(cfg_i, target=t_i, start=prev, local=True, anchor=t_prev[None], **extra)
+        if loc.valid[0] and loc.error[0] <= bound:
+            found.append((step(loc), 0, loc))
+        if not found or found[0][0] > threshold:
+            alt = _preload(cfg_i, target=t_i, start=prev, anchor=t_prev[None], **extra)
+            if alt.valid[0] and alt.error[0] <= bound:
+                found.append((step(alt), 1, alt))
+        if found:
+            best = min(found, key=lambda f: f[:2])[2]
             for name in rows:
-                rows[name][i] = getattr(loc, name)[0]
+                rows[name][i] = getattr(best, name)[0]
+    # motor positions: unwrap the joint angles along the valid rows (the deflections are not angles mod 2 pi)
+    ok = np.flatnonzero(res.valid)
+    if ok.size > 1:
+        joint = np.repeat(np.arange(config.mechanism.p), [c.joint.n_springs for c in config.mechanism.actuated])
+        q = config.q_actuated[ok][:, joint]
+        rows["motor"][ok] += np.unwrap(q, axis=0) - q
     jump = np.zeros(R)
     if R > 1:
         jump[1:] = np.max(np.abs(np.diff(rows["deflection"], axis=0)), axis=1)

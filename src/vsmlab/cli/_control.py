@@ -296,7 +296,8 @@ def register(sub) -> None:
                        "torques, spring deflections, motor positions (SEA: q - gamma; VIA: q - gamma_1 and "
                        "q + gamma_2), the achieved K_x and the error.  An unreachable target gives the nearest "
                        "reachable stiffness (log-Euclidean distance for K_x, absolute difference for a scalar); "
-                       "where many preloads hit it, the one of least stored spring energy.")
+                       "where many preloads hit it, the one of least stored spring energy (along a --path: the one "
+                       "nearest to the previous row; motor positions unwrapped along the path).")
     add_design_args(p)
     add_solution_arg(p)
     p.add_argument("--at", metavar="X,Y", help="end-effector position (not with --path)")
@@ -308,7 +309,7 @@ def register(sub) -> None:
     add_direction_arg(p, "with --target-kdir: the direction of k_d = d^T K_x d")
     p.add_argument("--path", metavar="FILE.csv",
                    help="a path: columns x, y and the target's (kxx,kxy,kyy, or lndet, or direction_deg,kdir); "
-                   "every row continues from the previous one")
+                   "every row continues from the previous one (the preload nearest to the previous row's)")
     p.add_argument("--output", metavar="FILE.csv", help="with --path: write the rows here (default stdout)")
     p.add_argument("--plot", metavar="FILE", help="with --path: plot the motor positions and the achieved against the "
                    "target stiffness (.png, .svg, .pdf)")

@@ -129,7 +129,8 @@ def path_figure(s, motor, motor_labels, achieved, target, *, target_label: str, 
     s : array-like, shape (R,)
         Path parameter of every row (e.g. the arc length).
     motor : array-like, shape (R, n_springs)
-        Motor positions (rad).
+        Motor positions (rad), plotted as given: unwrapped along the path, as :class:`~vsmlab.analysis.PathResult`
+        gives them.
     motor_labels : sequence of str, length n_springs
     achieved, target : array-like, shape (R, c)
         Achieved and target values of the target's ``c`` columns (``kxx, kxy, kyy``; ``lndet``; ``kdir``).
