@@ -92,3 +92,15 @@ def test_wssm_is_mean_of_sv():
     res = wssm(design("3R^RR", 0.4, 0.4, 0.5), (1, 1, 1), resolution=61)
     assert res.wssm == pytest.approx(float(np.mean(res.sv)), rel=1e-15)
     assert np.all(res.range.maximum.lndet >= res.range.minimum.lndet)
+
+
+def test_a_loaded_table_batches_solutions_and_equals_the_cells_one_by_one():
+    """On the certified path stiffness_table optimises the solutions of a design in one batch: every cell is
+    still exactly what wssm gives it alone (per-pose results do not depend on the batch)."""
+    import vsmlab
+    table = vsmlab.stiffness_table(["3R^RR"], resolution=21, load=(0.0, -5.0), workers=1)
+    assert len(table.rows) == 8
+    for row in table.rows:
+        alone = vsmlab.wssm(vsmlab.design("3R^RR"), row.solution, resolution=21, load=(0.0, -5.0))
+        assert row.wssm == alone.wssm and row.infeasible == alone.infeasible and row.gap == alone.gap
+        assert row.points == alone.points - alone.infeasible

@@ -668,9 +668,12 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     # a few hundred boxes per pose at the widest level: chunks keep the live boxes below max_boxes
     chunk = max(1, int(max_boxes // (64 * 2 ** d)))
     if N > chunk:
-        parts = [branch_and_bound(A[i:i + chunk], basis[i:i + chunk], tau0[i:i + chunk], caps, tables, sense=sense,
-                                  hessians=None if hessians is None else hessians[i:i + chunk], tol=tol,
-                                  levels=levels, max_boxes=max_boxes) for i in range(0, N, chunk)]
+        # equal parts: a small last part would pay a whole search's fixed cost (some 60 levels of NumPy
+        # calls) for few poses
+        size = -(-N // -(-N // chunk))
+        parts = [branch_and_bound(A[i:i + size], basis[i:i + size], tau0[i:i + size], caps, tables, sense=sense,
+                                  hessians=None if hessians is None else hessians[i:i + size], tol=tol,
+                                  levels=levels, max_boxes=max_boxes) for i in range(0, N, size)]
         return BranchAndBoundResult(*(np.concatenate([getattr(r, f) for r in parts]) for f in
                                       ("value", "u", "bound", "gap", "feasible", "certified")),
                                     sum(r.boxes for r in parts))

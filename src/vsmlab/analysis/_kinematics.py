@@ -484,6 +484,33 @@ class Configuration:
             self.condition[mask], self.valid[mask], self.condition_cutoff,
             None if self.ends is None else self.ends[mask])
 
+    @staticmethod
+    def concatenate(parts) -> "Configuration":
+        """Several configurations of one mechanism as one batch (e.g. the workspaces of its kinematic
+        solutions, to optimise them in one call: per-pose results do not depend on the batch).
+
+        Parameters
+        ----------
+        parts : sequence of Configuration
+            Same mechanism and cut-off; at least one.
+
+        Returns
+        -------
+        Configuration
+            The poses of all parts in order; ``solution`` is the first part's (the per-pose arrays hold each
+            pose's own joint angles).
+        """
+        parts = list(parts)
+        first = parts[0]
+
+        def cat(name):
+            return np.concatenate([getattr(c, name) for c in parts], axis=0)
+
+        ends = None if first.ends is None else cat("ends")
+        return Configuration(first.mechanism, first.solution, cat("x"), cat("theta"), cat("phi"),
+                             cat("leg_reachable"), cat("leg_jacobian"), cat("leg_inverse"), cat("A"),
+                             cat("condition"), cat("valid"), first.condition_cutoff, ends)
+
 
 @dataclass(frozen=True)
 class LegSolutions:

@@ -20,7 +20,8 @@ import numpy as np
 from .._shared import check_progress, report_progress
 from ..model import DEFAULT_GEOMETRY, DESIGN_IDS, design
 from ..model import Mechanism, parse_solution
-from ._optimisation import StiffnessRange, stiffness_range
+from ._kinematics import Configuration
+from ._optimisation import StiffnessRange, exact_path_applies, stiffness_range
 from ._preload import as_load
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
 
@@ -406,24 +407,50 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     f = as_load(load, max([m.dof for m in mechs.values()] + [2]))
     grids = {name: reachable_grid(m, resolution, orientation=orientation if m.platform is not None else 0.0)
              for name, m in mechs.items()}
-    cells = [(name, m, sol) for name, m in mechs.items() for sol in m.solutions()]
-
-    def cell(item):
-        """One :class:`TableRow` from ``(name, mechanism, solution)``, timed."""
-        name, m, sol = item
-        t0 = time.perf_counter()
-        res = wssm(m, sol, resolution=resolution, space=space, grid=grids[name], load=f, geometric=geometric)
-        # points: the workspace points where the load can be held (all of them without a load)
-        return TableRow(name, sol, res.wssm, res.points - res.infeasible, res.area, time.perf_counter() - t0,
-                        res.infeasible, res.gap)
-
     n_workers = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
+    # work items: one cell each where the exact path applies (milliseconds); on the certified path the
+    # solutions of a mechanism in n_workers groups, each optimised in one batch, since a search's fixed cost
+    # (some 60 levels of NumPy calls) is then paid once per group, not per cell
+    items = []
+    for name, m in mechs.items():
+        sols = m.solutions()
+        exact, _ = exact_path_applies(m, m.null_dim, f, geometric, dofs=m.dof)
+        size = 1 if exact else -(-len(sols) // n_workers)
+        items += [(name, m, tuple(sols[i:i + size])) for i in range(0, len(sols), size)]
+    n_cells = sum(len(item[2]) for item in items)
+
+    def cells(item):
+        """The :class:`TableRow` of each ``(name, mechanism, solutions)``, timed (a group shares its time)."""
+        name, m, sols = item
+        t0 = time.perf_counter()
+        if len(sols) == 1:
+            res = wssm(m, sols[0], resolution=resolution, space=space, grid=grids[name], load=f,
+                       geometric=geometric)
+            # points: the workspace points where the load can be held (all of them without a load)
+            return [TableRow(name, sols[0], res.wssm, res.points - res.infeasible, res.area,
+                             time.perf_counter() - t0, res.infeasible, res.gap)]
+        spaces = [workspace(m, sol, resolution, grid=grids[name]) for sol in sols]  # the grid has its orientation
+        rng = stiffness_range(Configuration.concatenate([ws.config for ws in spaces]), load=f, space=space,
+                              geometric=geometric)
+        seconds = (time.perf_counter() - t0) / len(sols)
+        out, start = [], 0
+        for sol, ws in zip(sols, spaces):
+            part = slice(start, start + ws.n_points)
+            start += ws.n_points
+            feasible, sv, gap = rng.feasible[part], rng.sv[part], rng.gap[part]
+            ok = feasible & np.isfinite(sv)
+            infeasible = int(np.sum(~feasible))
+            out.append(TableRow(name, sol, float(np.mean(sv[ok])) if np.any(ok) else None,
+                                ws.n_points - infeasible, ws.area, seconds, infeasible,
+                                float(np.max(gap[ok])) if np.any(ok) else 0.0))
+        return out
+
     with ThreadPoolExecutor(max_workers=n_workers) as pool:
         rows = []
-        report_progress(progress, 0, len(cells), "wssm cells")
-        for row in pool.map(cell, cells):  # in order of the cells
-            rows.append(row)
-            report_progress(progress, len(rows), len(cells), "wssm cells")
+        report_progress(progress, 0, n_cells, "wssm cells")
+        for group in pool.map(cells, items):  # in order of the cells
+            rows += group
+            report_progress(progress, len(rows), n_cells, "wssm cells")
     return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
                           time.perf_counter() - t_start, tuple(float(v) for v in f), bool(geometric),
                           float(platform), float(orientation))
