@@ -180,3 +180,10 @@ def test_preload_path_csv_motors_are_unwrapped_and_continuous(run_cli, tmp_path)
     assert np.max(np.abs(np.diff(motors, axis=0))) < 0.3
     assert [r["jumped"] for r in rows] == ["false"] * 6 and "jumps" not in err
     assert all(r["reachable"] == "true" for r in rows)
+
+
+@pytest.mark.parametrize("command", [["reach", "--at", "0,0"], ["preload", "--at", "0,0", "--target-lndet", "9"]])
+def test_reach_and_preload_refuse_a_platform_in_one_line(run_cli, examples_dir, command):
+    status, out, err = run_cli(command[0], "--mechanism", str(examples_dir / "4RhRR-platform.toml"), *command[1:])
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and "defined for 2-DOF mechanisms only" in err

@@ -46,6 +46,8 @@ def _cmd_reach(args):
     if args.directions < 2 or args.directions > 3600:
         raise OptionError(f"--directions {args.directions} must be between 2 and 3600")
     mech = mechanism_from_args(args)
+    from ..analysis import require_two_dof
+    require_two_dof(mech, "vsmlab reach")
     sol = solution_from_args(args, mech)
     x = parse_pair(args.at, "--at")
     load = load_from_args(args)
@@ -168,6 +170,8 @@ def _cmd_preload(args):
     if not (args.jump_threshold > 0):
         raise OptionError(f"--jump-threshold {args.jump_threshold:g} must be a positive number of radians")
     mech = mechanism_from_args(args)
+    from ..analysis import require_two_dof
+    require_two_dof(mech, "vsmlab preload")
     sol = solution_from_args(args, mech)
     load = load_from_args(args)
     extra = dict(load=load, space=args.preload_space, geometric=args.geometric_stiffness)
