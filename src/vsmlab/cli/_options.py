@@ -336,8 +336,9 @@ def load_from_args(args, dof: int = 2):
 
 
 #: Measured cost of the certified branch and bound per pose (both extremes) by preload dimension, on this
-#: project's 2-core reference machine (bench/run.py --only loaded): used only to warn before long runs.
-BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2e-5, 1: 1.5e-4, 2: 2.5e-3, 3: 2.7e-2, 4: 1e-1}
+#: project's 2-core reference machine (bench/run.py --only loaded, 2026-12-14: 3R^RR 71 us, 4R^RR 0.7 ms under
+#: (0, -5); 5R^RR 8 ms without a load, more with one): used only to warn before long runs.
+BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2e-5, 1: 1e-4, 2: 1e-3, 3: 1.5e-2, 4: 1e-1}
 
 
 def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run") -> None:
