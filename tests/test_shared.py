@@ -79,3 +79,12 @@ def test_stiffness_table_reports_every_cell_in_order():
     stiffness_table(mechanisms={"a": mech}, resolution=15, progress=lambda *a: calls.append(a), workers=2)
     assert calls[0] == (0, 8, "wssm cells") and calls[-1] == (8, 8, "wssm cells")
     assert [c[0] for c in calls] == list(range(9))
+
+
+def test_free_direction_bisects_the_largest_gap():
+    import math
+    from vsmlab._shared import free_direction
+    assert free_direction([0.0, math.pi / 2]) == pytest.approx(5 * math.pi / 4)
+    assert free_direction([0.0], prefer=math.pi / 2) == pytest.approx(math.pi / 2)
+    assert free_direction([0.0], prefer=-math.pi / 2) == pytest.approx(-math.pi / 2)
+    assert free_direction([0.1, 2.0, 4.0]) == pytest.approx((4.0 + 0.1 + 2 * math.pi) / 2)

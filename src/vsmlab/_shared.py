@@ -6,12 +6,13 @@ vsmlab, and nothing in it knows about the command line.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from typing import Callable, Optional
 
 __all__ = ["SOLUTION_SEPARATOR", "solution_text", "ProgressCallback", "TextProgress", "check_progress",
-           "report_progress"]
+           "report_progress", "free_direction"]
 
 #: The one text form of a kinematic solution, everywhere vsmlab writes one (tables in every format, CSV cells,
 #: sweep keys, figure titles, the report, error messages): the entries joined by ``-``, leg 1 first,
@@ -123,3 +124,31 @@ def report_progress(progress: Optional[ProgressCallback], done: int, total: int,
     """
     if progress is not None:
         progress(int(done), int(total), what)
+
+
+def free_direction(link_angles, prefer=None) -> float:
+    """Bisector of the largest angular gap between the link directions at a joint (rad), where a drawing
+    puts a joint's mark (the schematics and the explorer draw the same marks).
+
+    With one link, the gap is the whole circle bar the link; the side closest to ``prefer`` (rad) is
+    taken from the two perpendiculars.
+
+    Parameters
+    ----------
+    link_angles : sequence of float
+        Directions of the links at the joint, at least one.
+    prefer : float, optional
+
+    Returns
+    -------
+    float
+    """
+    a = sorted(float(t) % (2 * math.pi) for t in link_angles)
+    if len(a) == 1:
+        cands = [a[0] + math.pi / 2, a[0] - math.pi / 2]
+        if prefer is None:
+            return cands[0]
+        return min(cands, key=lambda t: abs(math.remainder(t - prefer, 2 * math.pi)))
+    gaps = [b - c for c, b in zip(a, a[1:] + [a[0] + 2 * math.pi])]
+    k = max(range(len(gaps)), key=gaps.__getitem__)  # the first largest, as numpy.argmax
+    return a[k] + gaps[k] / 2

@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 
+from .._shared import free_direction
+
 from ..analysis import eig_2x2, leg_forward_kinematics
 from ..model import SEA, VIA
 
@@ -27,19 +29,6 @@ def drawing_unit(mech) -> float:
     """The size of the marks: a twentieth of the mechanism's extent (as :func:`vsmlab.viz.draw_mechanism`)."""
     size = float(np.max(np.linalg.norm(mech.bases - mech.centroid, axis=1) + mech.r + mech.l))
     return 0.05 * 0.6 * max(size, 1e-9)
-
-
-def _free_direction(link_angles, prefer=None):
-    """Bisector of the largest angular gap between the link directions at a joint (rad)."""
-    a = np.sort(np.mod(np.asarray(link_angles, dtype=float), 2 * math.pi))
-    if a.size == 1:
-        cands = [a[0] + math.pi / 2, a[0] - math.pi / 2]
-        if prefer is None:
-            return cands[0]
-        return min(cands, key=lambda t: abs(math.remainder(t - prefer, 2 * math.pi)))
-    gaps = np.diff(np.concatenate([a, [a[0] + 2 * math.pi]]))
-    k = int(np.argmax(gaps))
-    return float(a[k] + gaps[k] / 2)
 
 
 def _arrow(c, radius, a0, a1, u):
@@ -97,7 +86,7 @@ def mechanism_shapes(config, index: int = 0) -> dict:
         for pos, joint, links, prefer in joints:
             if not isinstance(joint, (SEA, VIA)):
                 continue
-            alpha = _free_direction(links, prefer)
+            alpha = free_direction(links, prefer)
             colour = VIA_COLOUR if isinstance(joint, VIA) else SEA_COLOUR
             arrows = [(1.6 * u, alpha - span, alpha + span)]
             if isinstance(joint, VIA):

@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from .._shared import free_direction
 from matplotlib.figure import Figure
 from matplotlib.legend_handler import HandlerBase
 from matplotlib.lines import Line2D
@@ -82,23 +84,6 @@ def _arrow_artists(c, alpha, rho, kind, transform=None, span=math.radians(64), m
         p.set_gid(f"{kind}-arrow")
         arts.append(p)
     return arts
-
-
-def _free_direction(link_angles, prefer=None):
-    """Bisector of the largest angular gap between the link directions at a joint (rad).
-
-    With one link, the gap is the whole circle bar the link; the side closest to ``prefer`` (rad) is
-    taken from the two perpendiculars.
-    """
-    a = np.sort(np.mod(np.asarray(link_angles, dtype=float), 2 * math.pi))
-    if a.size == 1:
-        cands = [a[0] + math.pi / 2, a[0] - math.pi / 2]
-        if prefer is None:
-            return cands[0]
-        return min(cands, key=lambda t: abs(math.remainder(t - prefer, 2 * math.pi)))
-    gaps = np.diff(np.concatenate([a, [a[0] + 2 * math.pi]]))
-    k = int(np.argmax(gaps))
-    return float(a[k] + gaps[k] / 2)
 
 
 class _Symbol:
@@ -210,7 +195,7 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
         for pos, joint, links, prefer in joints:
             ax.add_patch(Circle(pos, 0.55 * u, fc="w", ec="k", lw=1.2, zorder=6))
             if isinstance(joint, (SEA, VIA)):
-                alpha = _free_direction(links, prefer)
+                alpha = free_direction(links, prefer)
                 span = math.radians(52 if prefer is not None else 64)  # base joints: keep clear of the ground
                 for art in _arrow_artists(pos, alpha, 1.6 * u, "via" if isinstance(joint, VIA) else "sea",
                                           span=span):
