@@ -587,16 +587,17 @@ class _Problem:
 
 
 #: Levels at which the minimum's incumbents take Newton steps (their tangent planes then certify convex boxes).
-_POLISH_LEVELS = (1, 2, 3, 4, 6, 8, 12, 16, 24)
+_POLISH_LEVELS = (2, 4, 8, 16)
 
 
-def _newton_polish(prob, best, best_u, scale, steps: int = 3):
-    """Newton steps from the minimum's incumbents (score ``-f``), kept where feasible and lower.
+def _newton_polish(prob, best, best_u, scale, live, steps: int = 3):
+    """Newton steps from the minimum's incumbents (score ``-f``) of the poses ``live``, kept where feasible and
+    lower.
 
     The Hessian is the central difference of the tables' point gradient (step 1e-6 of the preload box); a
     step is tried only where it is positive definite.  Only incumbents change: the bounds never use this.
     """
-    pose = np.flatnonzero(np.isfinite(best))
+    pose = live[np.isfinite(best[live])]  # poses still searched, with an incumbent
     if pose.size == 0:
         return best, best_u
     u = best_u[pose].copy()
@@ -708,7 +709,7 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
             break
         evaluated += pose.size
         if polish and level in _POLISH_LEVELS:
-            best, best_u = _newton_polish(prob, best, best_u, scale)
+            best, best_u = _newton_polish(prob, best, best_u, scale, np.unique(pose))
         anchor = best_u[pose] if prob.log_convex is not None else None
         keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi, anchor)
         # candidates: feasible centres
