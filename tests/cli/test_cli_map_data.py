@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import vsmlab
-from vsmlab.io import STIFFNESS_COLUMNS
+from vsmlab.io import CERTIFICATE_COLUMNS, STIFFNESS_COLUMNS
 
 RES = "25"
 
@@ -17,7 +17,8 @@ def _library(points, mech, sol, space="consistent") -> dict:
     return {"lndet-min": lo.lndet, "lndet-max": hi.lndet, "sv": rng.sv, "lndet_min": lo.lndet,
             "lndet_max": hi.lndet, "kxx_min": lo.K[:, 0, 0], "kxy_min": lo.K[:, 0, 1], "kyy_min": lo.K[:, 1, 1],
             "kxx_max": hi.K[:, 0, 0], "kxy_max": hi.K[:, 0, 1], "kyy_max": hi.K[:, 1, 1],
-            "condition": cfg.condition}
+            "condition": cfg.condition, "lndet_min_bound": lo.bound, "lndet_max_bound": hi.bound, "gap": rng.gap,
+            "certified": rng.certified.astype(float)}
 
 
 @pytest.mark.parametrize("quantity", ["sv", "lndet-max", "condition"])
@@ -31,7 +32,7 @@ def test_map_data_csv_has_k_at_min_and_max_and_the_condition(run_cli, tmp_path, 
         lines = fh.read().splitlines()
     header = lines[0].split(",")
     assert header[:3] == ["x", "y", quantity]
-    assert header[3:] == [c for c in STIFFNESS_COLUMNS if c != quantity]
+    assert header[3:] == [c for c in STIFFNESS_COLUMNS if c != quantity] + list(CERTIFICATE_COLUMNS)
     cells = [line.split(",") for line in lines[1:]]
     assert all(c == repr(float(c)) for row in cells for c in row)  # the shortest text that reads back
     cols = {name: np.array([float(row[i]) for row in cells]) for i, name in enumerate(header)}
@@ -53,7 +54,7 @@ def test_map_data_npz_has_the_same_arrays(run_cli, tmp_path):
         points = np.column_stack([z["x"], z["y"]])
         ref = _library(points, mech, (2, 1), space="paper")
         np.testing.assert_array_equal(z["value"], ref["sv"])
-        for name in STIFFNESS_COLUMNS:
+        for name in (*STIFFNESS_COLUMNS, *CERTIFICATE_COLUMNS):
             np.testing.assert_array_equal(z[name], ref[name], err_msg=name)
         assert tuple(z["solution"]) == (2, 1)
 
@@ -62,3 +63,17 @@ def test_map_help_lists_the_columns(run_cli):
     code, out, _ = run_cli("map", "--help")
     text = " ".join(out.split())
     assert "lndet_min, lndet_max, the entries kxx, kxy, kyy of K_x at the min and the max" in text
+
+
+def test_map_data_under_a_load_gives_each_points_certificate(run_cli, tmp_path):
+    data = tmp_path / "d.csv"
+    code, _, err = run_cli("map", "4R^RR", "--load", "0,-5", "--cells", "12", "--dpi", "30",
+                           "--output", str(tmp_path / "m.png"), "--data", str(data))
+    assert code == 0, err
+    with open(data) as fh:
+        lines = fh.read().splitlines()
+    header = lines[0].split(",")
+    cols = {name: np.array([float(row.split(",")[i]) for row in lines[1:]]) for i, name in enumerate(header)}
+    assert header[-4:] == list(CERTIFICATE_COLUMNS)
+    assert np.all(cols["certified"] == 1.0) and np.all(cols["gap"] <= 1e-6 * (1 + 1e-6))
+    assert np.all(cols["lndet_max_bound"] >= cols["lndet_max"]) and np.all(cols["lndet_min_bound"] <= cols["lndet_min"])

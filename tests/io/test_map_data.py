@@ -8,7 +8,7 @@ import pytest
 from vsmlab.analysis import map_quantity
 from vsmlab.errors import OptionError
 from vsmlab.errors import InputError
-from vsmlab.io import (DATA_FORMATS, STIFFNESS_COLUMNS, SweepRow, float_text, map_data_format, read_sweep_csv,
+from vsmlab.io import (CERTIFICATE_COLUMNS, DATA_FORMATS, STIFFNESS_COLUMNS, SweepRow, float_text, map_data_format, read_sweep_csv,
                        write_map_data, write_sweep_csv)
 from vsmlab.model import design
 
@@ -32,7 +32,8 @@ def library_columns(ws, rng) -> dict:
     lo, hi = rng.minimum, rng.maximum
     return {"lndet_min": lo.lndet, "lndet_max": hi.lndet, "kxx_min": lo.K[:, 0, 0], "kxy_min": lo.K[:, 0, 1],
             "kyy_min": lo.K[:, 1, 1], "kxx_max": hi.K[:, 0, 0], "kxy_max": hi.K[:, 0, 1],
-            "kyy_max": hi.K[:, 1, 1], "condition": ws.config.condition}
+            "kyy_max": hi.K[:, 1, 1], "condition": ws.config.condition, "lndet_min_bound": lo.bound,
+            "lndet_max_bound": hi.bound, "gap": rng.gap, "certified": rng.certified.astype(float)}
 
 
 def read_csv_columns(path) -> dict:
@@ -119,7 +120,8 @@ def test_csv_with_the_stiffness_range_has_every_column(tmp_path, mapped_with_ran
     path = tmp_path / "d.csv"
     write_map_data(path, ws, values, "lndet-min", rng)
     cols = read_csv_columns(path)
-    assert list(cols) == ["x", "y", "lndet-min", *STIFFNESS_COLUMNS]
+    assert list(cols) == ["x", "y", "lndet-min", *STIFFNESS_COLUMNS, *CERTIFICATE_COLUMNS]
+    assert list(CERTIFICATE_COLUMNS) == ["lndet_min_bound", "lndet_max_bound", "gap", "certified"]
     assert list(STIFFNESS_COLUMNS) == ["lndet_min", "lndet_max", "kxx_min", "kxy_min", "kyy_min", "kxx_max",
                                        "kxy_max", "kyy_max", "condition"]
     assert_bit_identical(cols["x"], ws.points[:, 0])
@@ -137,7 +139,7 @@ def test_csv_names_the_condition_once(tmp_path, mapped_with_range):
     write_map_data(path, ws, ws.config.condition, "condition", rng)
     with open(path) as fh:
         header = fh.readline().strip().split(",")
-    assert header == ["x", "y", "condition", *STIFFNESS_COLUMNS[:-1]]
+    assert header == ["x", "y", "condition", *STIFFNESS_COLUMNS[:-1], *CERTIFICATE_COLUMNS]
 
 
 def test_npz_with_the_stiffness_range_has_the_same_arrays(tmp_path, mapped_with_range):
@@ -145,7 +147,8 @@ def test_npz_with_the_stiffness_range_has_the_same_arrays(tmp_path, mapped_with_
     path = tmp_path / "d.npz"
     write_map_data(path, ws, values, "lndet-min", rng)
     with np.load(path) as z:
-        assert set(z.files) == {"x", "y", "value", "xs", "ys", "mask", "solution", "quantity", *STIFFNESS_COLUMNS}
+        assert set(z.files) == {"x", "y", "value", "xs", "ys", "mask", "solution", "quantity", *STIFFNESS_COLUMNS,
+                                *CERTIFICATE_COLUMNS}
         for name, ref in library_columns(ws, rng).items():
             assert_bit_identical(z[name], ref)
 

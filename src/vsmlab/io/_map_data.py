@@ -17,7 +17,8 @@ from ..errors import InputError
 from ._atomic import atomic_write
 from ._paths import check_extension
 
-__all__ = ["DATA_FORMATS", "STIFFNESS_COLUMNS", "PLATFORM_COLUMNS", "ORIENTATION_COLUMNS", "map_data_format",
+__all__ = ["DATA_FORMATS", "STIFFNESS_COLUMNS", "PLATFORM_COLUMNS", "CERTIFICATE_COLUMNS", "ORIENTATION_COLUMNS",
+           "map_data_format",
            "write_map_data", "write_orientation_data", "float_text"]
 
 #: Columns of :func:`write_orientation_data`: per grid point that reaches some orientation, its position, the
@@ -35,6 +36,9 @@ STIFFNESS_COLUMNS = ("lndet_min", "lndet_max", "kxx_min", "kxy_min", "kyy_min", 
 #: For a platform (3x3 ``K_x``, SPEC section 12), the columns added after :data:`STIFFNESS_COLUMNS`: the
 #: orientation (radians) and the entries of ``K_x`` that involve it, at the minimum and the maximum.
 PLATFORM_COLUMNS = ("phi", "kxphi_min", "kyphi_min", "kphiphi_min", "kxphi_max", "kyphi_max", "kphiphi_max")
+#: The per-point certificate, written last (issue 11): the bounds of the true minimum and maximum of
+#: ``ln det K_x``, the larger of the two gaps (``sv`` is within it) and ``certified`` (1 or 0).
+CERTIFICATE_COLUMNS = ("lndet_min_bound", "lndet_max_bound", "gap", "certified")
 
 
 def float_text(value) -> str:
@@ -107,6 +111,9 @@ def _stiffness_columns(ws, rng) -> dict:
         for name, ext in (("min", lo), ("max", hi)):
             K = np.asarray(ext.K, dtype=float)
             cols[f"kxphi_{name}"], cols[f"kyphi_{name}"], cols[f"kphiphi_{name}"] = K[:, 0, 2], K[:, 1, 2], K[:, 2, 2]
+    cols["lndet_min_bound"], cols["lndet_max_bound"] = lo.bound, hi.bound
+    cols["gap"] = rng.gap
+    cols["certified"] = rng.certified
     return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
 
 
@@ -116,7 +123,9 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
     ``.csv``: a header ``x,y,<quantity>`` and one row per workspace point; with ``rng`` also the columns of
     :data:`STIFFNESS_COLUMNS` (``lndet_min, lndet_max, kxx_min, kxy_min, kyy_min, kxx_max, kxy_max, kyy_max,
     condition``; ``condition`` only once when it is the quantity), and for a platform those of
-    :data:`PLATFORM_COLUMNS` (``phi`` and the entries of the 3x3 ``K_x`` with ``phi``).  Every number is the shortest text that
+    :data:`PLATFORM_COLUMNS` (``phi`` and the entries of the 3x3 ``K_x`` with ``phi``), and last the per-point
+    certificate, :data:`CERTIFICATE_COLUMNS` (``lndet_min_bound, lndet_max_bound, gap, certified``).  Every number
+    is the shortest text that
     reads back to the same float (:func:`float_text`): ``nan`` where a value is undefined (infeasible),
     ``-inf`` where ``K_x`` is not positive definite (and ``inf`` for its ``sv``).
     ``.npz``: arrays ``x``, ``y``, ``value`` (shape (M,)), the grid axes ``xs``, ``ys``, ``mask``
@@ -156,7 +165,7 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
     ...     write_map_data(path, ws, values, "sv", rng)
     ...     with open(path) as fh:
     ...         print(fh.readline().strip())
-    x,y,sv,lndet_min,lndet_max,kxx_min,kxy_min,kyy_min,kxx_max,kxy_max,kyy_max,condition
+    x,y,sv,lndet_min,lndet_max,kxx_min,kxy_min,kyy_min,kxx_max,kxy_max,kyy_max,condition,lndet_min_bound,lndet_max_bound,gap,certified
     """
     fmt = map_data_format(path)
     values = np.asarray(values, dtype=float)
