@@ -47,10 +47,24 @@ def test_sweep_under_a_load_keeps_its_settings_in_the_csv(run_cli, tmp_path):
     out = tmp_path / "s.csv"
     base = ["sweep", "3R^RR", "--r", "0.4,0.5", "--l", "0.25", "--resolution", "15", "--scheduler", "serial",
             "--output", str(out), "--no-plot"]
-    rc, _, _ = run_cli(*base, "--load", "0,-5")
+    rc, summary, _ = run_cli(*base, "--load", "0,-5")
     assert rc == 0
+    assert "preload space consistent, load (0, -5)" in summary  # the summary says what was computed
     with open(out) as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 16 and {r["space"] for r in rows} == {"consistent;load=0,-5"}
     rc, _, err = run_cli(*base)  # the same file without the load: other settings, refused
     assert rc == 2 and "consistent;load=0,-5" in err
+
+
+def test_the_run_time_note_says_why_and_how_long(capsys):
+    import vsmlab
+    from vsmlab.cli._options import warn_if_slow
+    four, via = vsmlab.design("4R^RR"), vsmlab.design("R^2RR+R^RR")
+    warn_if_slow([(four, 16)], 201, None, False, what="this table")  # the exact path: no note
+    assert capsys.readouterr().err == ""
+    warn_if_slow([(four, 16), (via, 4)], 201, (0.0, -5.0), False, what="this table")
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("vsmlab: note: this table takes the certified branch and bound")
+    assert "(a load is applied)" in err and "expect about" in err
+    assert "3 s of them tabulating the VIA's spring law once" in err

@@ -339,6 +339,8 @@ def load_from_args(args, dof: int = 2):
 #: project's 2-core reference machine (bench/run.py --only loaded, 2026-12-14: 3R^RR 71 us, 4R^RR 0.7 ms under
 #: (0, -5); 5R^RR 8 ms without a load, more with one): used only to warn before long runs.
 BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2e-5, 1: 1e-4, 2: 1e-3, 3: 1.5e-2, 4: 1e-1}
+#: Measured time to tabulate a VIA's largest and smallest stiffness for one spring law (once per process).
+VIA_TABLE_SECONDS = 3.0
 
 
 def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run") -> None:
@@ -356,20 +358,26 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
         What is computed, for the message.
     """
     from ..analysis import exact_path_applies, workspace
+    from ..model import VIA
     seconds, poses, why = 0.0, 0, ""
+    via_laws = set()
     for mech, n_solutions in mechanisms:
         d = mech.null_dim
         ok, reason = exact_path_applies(mech, d, load, geometric, dofs=mech.dof)
         if ok:
             continue
+        # a VIA's stiffness tables (its best co-contraction at every torque) are built once per law and process
+        via_laws |= {c.joint.spring for c in mech.actuated if isinstance(c.joint, VIA)}
         # the workspace of one solution (a few milliseconds) times the solutions
         n = workspace(mech, (1,) * mech.n_legs, resolution).n_points * n_solutions
         poses += n
         seconds += n * BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3)
         why = why or reason
-    if seconds > 5.0:
+    tables = VIA_TABLE_SECONDS * len(via_laws)
+    if seconds + tables > 5.0:
+        extra = f", {tables:.0f} s of them tabulating the VIA's spring law once" if tables else ""
         print(f"vsmlab: note: {what} takes the certified branch and bound ({why}) at about {poses:,} poses: "
-              f"expect about {_duration(seconds)} on 2 cores", file=sys.stderr)
+              f"expect about {_duration(seconds + tables)} on 2 cores{extra}", file=sys.stderr)
 
 
 def _duration(seconds: float) -> str:

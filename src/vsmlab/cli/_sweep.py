@@ -117,7 +117,9 @@ def _cmd_sweep(args):
     n_geo = len(r) * len(l) * len(e)
     lines = [f"sweep: {len(result.designs())} design(s) x {n_geo} geometries, {len(result.rows)} rows "
              f"({result.computed} computed, {result.skipped} resumed from {args.output}) in {result.seconds:.1f} s "
-             f"on {result.scheduler}; N = {result.resolution}, preload space {result.space}"]
+             f"on {result.scheduler}; N = {result.resolution}, preload space {result.space}"
+             + (f", load ({', '.join(f'{v:g}' for v in load)})" if load is not None and any(load) else "")
+             + (", geometric stiffness term" if args.geometric_stiffness else "")]
     if args.mechanism:
         lines.append("r, l, e are scale factors of the mechanism file's link lengths and base offsets")
     lines.append("best geometry per design (largest wssm over geometries and solutions):")
