@@ -325,3 +325,33 @@ def test_under_a_load_point_agrees_with_multistart_slsqp(case):
                 assert sign * (s - value) < 0, f"{case} at {x}: SLSQP {s:.9f}, vsmlab {value:.9f}"
     print(f"\n{case}: SLSQP (16 starts) agrees with point to 1e-6 at {agreed} of {converged} converged extremes")
     assert converged >= 12 and agreed >= 0.75 * converged
+
+
+# --------------------------------------------------------------------------------------------------
+# symmetry: under a load, symmetric poses and loads give the same certified range
+# --------------------------------------------------------------------------------------------------
+def _leg_map(mech, transform):
+    """Leg i's base maps onto leg perm[i]'s base under the linear map ``transform`` (2x2)."""
+    B = np.array([leg.base for leg in mech.legs])
+    return [int(np.argmin(np.linalg.norm(B - transform @ b, axis=1))) for b in B]
+
+
+@pytest.mark.parametrize("name, transform, flips", [
+    ("mirror x -> -x", np.array([[-1.0, 0.0], [0.0, 1.0]]), True),  # a mirror swaps elbow solutions
+    ("quarter turn", np.array([[0.0, -1.0], [1.0, 0.0]]), False),
+])
+def test_symmetric_poses_and_loads_give_the_same_sv(name, transform, flips):
+    mech = vsmlab.design("4R^RR", r=0.4, l=0.4, e=0.5)
+    sol = (1, 1, 2, 1)
+    poses = random_poses(mech, sol, 40, seed=21)
+    load = np.array([1.0, -5.0])
+    perm = _leg_map(mech, transform)
+    mapped = [0] * 4
+    for i, s in enumerate(sol):
+        mapped[perm[i]] = 3 - s if flips else s
+    a = vsmlab.stiffness_range(vsmlab.configure(mech, poses, sol), load=load)
+    b = vsmlab.stiffness_range(vsmlab.configure(mech, poses @ transform.T, tuple(mapped)), load=transform @ load)
+    ok = a.feasible & b.feasible
+    assert ok.sum() >= 30 and np.array_equal(a.feasible, b.feasible)
+    # both are certified to 1e-6, so they agree within the sum of their gaps
+    assert np.all(np.abs(a.sv - b.sv)[ok] <= (a.gap + b.gap)[ok] + 1e-9), name
