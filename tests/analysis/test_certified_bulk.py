@@ -8,7 +8,7 @@ once.  Over every pose neither extreme it finds may pass the certified bound by 
 The figures (poses checked, worst excess, worst gap) are printed; ``pytest -s`` shows them.
 
 ``make test`` checks 1000 poses per case (about 1.5 min); ``make verify`` runs the same tests on the issue's
-10^4 poses per case (``VSMLAB_BULK_POSES=10000``, about 15 min on 2 cores: too long for CI).
+10^4 poses per case (``VSMLAB_BULK_POSES=10000``, about 7 min on 2 cores: too long for CI).
 """
 
 from __future__ import annotations
