@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._minors import matrix_entries, subset_minors
+from ._minors import congruence_det, matrix_entries, subset_minors
 
 __all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS"]
 
@@ -176,7 +176,7 @@ class _Problem:
 
     def _lndet(self, pose, k, u):
         if not self.geometric:
-            D = self._det(pose, k, k)
+            D = self._det(pose, k)
             with np.errstate(divide="ignore"):
                 return np.log(D), np.ones(D.shape, dtype=bool)
         if self.m == 2:
@@ -190,23 +190,15 @@ class _Problem:
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(pd, np.log(np.where(pd, det, 1.0)), -np.inf), pd
 
-    def _det(self, pose, klo, khi):
-        """Cauchy-Binet ``sum_S prod_{i in S} k_i m_S^2``, the first joint of each subset ``S`` from ``klo``, the
-        others from ``khi`` (called with ``klo = khi``, or with both bounds: ``det`` is monotone in each)."""
-        m2 = self.m2[pose]
-        D = np.zeros(klo.shape[:-1])
-        for q, sub in enumerate(self.pairs):
-            term = klo[..., sub[0]]
-            for j in sub[1:]:
-                term = term * khi[..., j]
-            D = D + term * m2[..., q]
-        return D
+    def _det(self, pose, k):
+        """Cauchy-Binet ``det K = sum_S prod_{i in S} k_i m_S^2`` of joint stiffnesses ``k`` (B, p)."""
+        return congruence_det(self.m2[pose], k, self.pairs)
 
     def _natural(self, pose, klo, khi, dk_lo, dk_hi):
         """Without the geometric term: ``ln det`` and its gradient enclosed from joint stiffness enclosures
         ``[klo, khi]`` (B, p) and their rates ``d k_j / d u`` in ``[dk_lo, dk_hi]`` (B, p, d)."""
-        D_lo = self._det(pose, klo, klo)
-        D_hi = self._det(pose, khi, khi)
+        D_lo = self._det(pose, klo)
+        D_hi = self._det(pose, khi)
         # d D / d k_j = sum_{S containing j} prod_{i in S, i != j} k_i m_S^2, monotone in every k_i
         E_lo = self._det_slopes(pose, klo)
         E_hi = self._det_slopes(pose, khi)
@@ -235,7 +227,7 @@ class _Problem:
         """``f`` and its gradient (B, d) at points ``u`` from the tables' point values (no geometric term)."""
         tau = np.clip(self.torques(pose, u), -self.caps, self.caps)
         k, dk = _stiffness(self.groups, tau.shape, lambda t, cols: t.point(tau[..., cols]))
-        D = self._det(pose, k, k)
+        D = self._det(pose, k)
         E = self._det_slopes(pose, k)
         with np.errstate(divide="ignore", invalid="ignore"):
             g = np.einsum("bp,bpa->ba", E * dk, self.basis[pose]) / D[:, None]
@@ -272,7 +264,6 @@ class _Problem:
             The box surely holds no positive definite point.
         """
         caps = self.caps
-        self._extra = []
         lo, hi = self.contract(pose, lo, hi)
         c = 0.5 * (lo + hi)
         r = 0.5 * (hi - lo)
@@ -303,38 +294,9 @@ class _Problem:
             f_lo, f_hi, g_lo, g_hi = self._natural(pose, klo, khi, dk_lo, dk_hi)
             certain_pd = np.ones(shape[0], dtype=bool)
             no_pd = np.zeros(shape[0], dtype=bool)
-        elif self.m == 3:
-            certain_pd, no_pd, f_lo, f_hi, g_lo, g_hi = self._geometric_3(pose, klo, khi, dk_lo, dk_hi, c, r)
         else:
-            w0, w1, w2 = (x[pose] for x in self.w)
-            Gc = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
-            Gr = np.einsum("ba,bae->be", r, np.abs(self.Gu[pose]))
-            K11 = np.sum(klo * w0, axis=-1) + Gc[:, 0] - Gr[:, 0], np.sum(khi * w0, axis=-1) + Gc[:, 0] + Gr[:, 0]
-            K22 = np.sum(klo * w2, axis=-1) + Gc[:, 2] - Gr[:, 2], np.sum(khi * w2, axis=-1) + Gc[:, 2] + Gr[:, 2]
-            k12 = _signed_sum(klo, khi, w1)
-            K12 = k12[0] + Gc[:, 1] - Gr[:, 1], k12[1] + Gc[:, 1] + Gr[:, 1]
-            P = interval_product(*K11, *K22)
-            S = _isq(*K12)
-            det_lo, det_hi = P[0] - S[1], P[1] - S[0]
-            certain_pd = (K11[0] > 0) & (det_lo > 0)
-            no_pd = (K11[1] <= 0) | (K22[1] <= 0) | (det_hi <= 0)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                f_hi = np.where(no_pd, -np.inf, np.log(np.maximum(det_hi, 0.0)))
-                f_lo = np.where(certain_pd, np.log(np.where(certain_pd, det_lo, 1.0)), -np.inf)
-            # d f / d u_a = (K22 M11 - 2 K12 M12 + K11 M22) / det on surely positive definite boxes
-            Gu = self.Gu[pose]  # (B, d, 3)
-            M = []
-            for e, w in enumerate((w0, w1, w2)):
-                m_lo, m_hi = interval_product(dk_lo, dk_hi, w[..., None], w[..., None])
-                M.append((m_lo.sum(axis=1) + Gu[..., e], m_hi.sum(axis=1) + Gu[..., e]))
-            t1 = interval_product(K22[0][:, None], K22[1][:, None], *M[0])
-            t2 = interval_product(K12[0][:, None], K12[1][:, None], *M[1])
-            t3 = interval_product(K11[0][:, None], K11[1][:, None], *M[2])
-            num_lo, num_hi = t1[0] - 2 * t2[1] + t3[0], t1[1] - 2 * t2[0] + t3[1]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                inv = np.where(certain_pd, 1.0 / np.where(certain_pd, det_hi, 1.0), 0.0), \
-                    np.where(certain_pd, 1.0 / np.where(certain_pd, det_lo, 1.0), 0.0)
-            g_lo, g_hi = interval_product(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
+            geometric = self._geometric_2 if self.m == 2 else self._geometric_3
+            certain_pd, no_pd, f_lo, f_hi, g_lo, g_hi = geometric(pose, klo, khi, dk_lo, dk_hi, c, r)
         slope = np.maximum(np.abs(g_lo), np.abs(g_hi))  # (B, d)
         spread = np.sum(slope * r, axis=-1)
         usable = certain_pd & np.isfinite(f_c_lo) & np.isfinite(f_c_hi) & np.all(np.isfinite(slope), axis=-1)
@@ -350,28 +312,26 @@ class _Problem:
         touches = (tc - tr <= -slack) | (tc + tr >= slack)
         n_active = np.sum(touches, axis=-1)
         monotone = (n_active == 0) & np.any((g_lo > 0) | (g_hi < 0), axis=-1)
+        candidates = []  # feasible points on the active faces: (box index, u, f)
         for k in range(1, min(self.d, self.p) + 1):
             rows = np.flatnonzero(usable & (n_active == k))
             if rows.size:
-                excl, f_lo, f_hi = self._active_set_bounds(pose, rows, k, touches, g_lo, g_hi, c, lo, hi, tc, tr,
-                                                           f_lo, f_hi)
+                excl, f_lo, f_hi, found = self._active_set_bounds(pose, rows, k, touches, g_lo, g_hi, c, lo, hi,
+                                                                  tc, tr, f_lo, f_hi)
                 monotone[rows] = excl
+                candidates.append(found)
         monotone &= usable
         if anchor is not None and self.log_convex is not None:
             f_lo = self._convex_bound(pose, anchor, lo, hi, c, tl, th, f_lo)
-        if self._extra:
-            extra = tuple(np.concatenate(x) for x in zip(*self._extra))
+        if candidates:
+            extra = tuple(np.concatenate(x) for x in zip(*candidates))
         else:
             extra = (np.zeros(0, dtype=np.intp), np.zeros((0, self.d)), np.zeros(0))
         return keep & ~monotone, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi), extra
 
-    def _geometric_3(self, pose, klo, khi, dk_lo, dk_hi, c, r):
-        """Interval bounds of ``ln det K`` and its gradient over boxes, 3x3 ``K`` with the geometric term.
-
-        ``K`` entries are enclosed from the joint stiffness ranges (signed weights) and the geometric term
-        (affine in ``u``); ``det K`` by cofactor expansion in interval arithmetic; definiteness by Sylvester's
-        criterion on the enclosures; ``d ln det / d u_a = sum_ab C_ab dK_ab / det`` (``C`` the cofactors).
-        """
+    def _entry_bounds(self, pose, klo, khi, c, r):
+        """Enclosures ``K[a, b] = (lo, hi)`` of the entries of ``K`` over boxes, both triangles filled: the
+        joint stiffness ranges (signed weights off the diagonal) plus the geometric term (affine in ``u``)."""
         Gc = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
         Gr = np.einsum("ba,bae->be", r, np.abs(self.Gu[pose]))
         K = {}
@@ -382,6 +342,53 @@ class _Problem:
             else:
                 lo_e, hi_e = _signed_sum(klo, khi, w)
             K[a, b] = K[b, a] = (lo_e + Gc[:, e] - Gr[:, e], hi_e + Gc[:, e] + Gr[:, e])
+        return K
+
+    def _entry_rates(self, pose, dk_lo, dk_hi):
+        """Enclosures of ``d K_ab / d u`` (B, d) over boxes, one ``(lo, hi)`` per entry of ``entry_index``."""
+        Gu = self.Gu[pose]  # (B, d, E)
+        rates = []
+        for e in range(len(self.entry_index)):
+            w = self.w[e][pose]
+            m_lo, m_hi = interval_product(dk_lo, dk_hi, w[..., None], w[..., None])
+            rates.append((m_lo.sum(axis=1) + Gu[..., e], m_hi.sum(axis=1) + Gu[..., e]))
+        return rates
+
+    @staticmethod
+    def _log_and_gradient(det_lo, det_hi, certain_pd, no_pd, num_lo, num_hi):
+        """``ln det`` bounds and the gradient enclosure ``num / det`` on surely positive definite boxes."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f_hi = np.where(no_pd, -np.inf, np.log(np.maximum(det_hi, 0.0)))
+            f_lo = np.where(certain_pd, np.log(np.where(certain_pd, det_lo, 1.0)), -np.inf)
+            inv = np.where(certain_pd, 1.0 / np.where(certain_pd, det_hi, 1.0), 0.0), \
+                np.where(certain_pd, 1.0 / np.where(certain_pd, det_lo, 1.0), 0.0)
+        g_lo, g_hi = interval_product(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
+        return f_lo, f_hi, g_lo, g_hi
+
+    def _geometric_2(self, pose, klo, khi, dk_lo, dk_hi, c, r):
+        """Interval bounds of ``ln det K`` and its gradient over boxes, 2x2 ``K`` with the geometric term:
+        ``det = K11 K22 - K12^2`` and ``d ln det / d u_a = (K22 M11 - 2 K12 M12 + K11 M22) / det``."""
+        K = self._entry_bounds(pose, klo, khi, c, r)
+        K11, K12, K22 = K[0, 0], K[0, 1], K[1, 1]
+        P = interval_product(*K11, *K22)
+        S = _isq(*K12)
+        det_lo, det_hi = P[0] - S[1], P[1] - S[0]
+        certain_pd = (K11[0] > 0) & (det_lo > 0)
+        no_pd = (K11[1] <= 0) | (K22[1] <= 0) | (det_hi <= 0)
+        M = self._entry_rates(pose, dk_lo, dk_hi)
+        t1 = interval_product(K22[0][:, None], K22[1][:, None], *M[0])
+        t2 = interval_product(K12[0][:, None], K12[1][:, None], *M[1])
+        t3 = interval_product(K11[0][:, None], K11[1][:, None], *M[2])
+        num_lo, num_hi = t1[0] - 2 * t2[1] + t3[0], t1[1] - 2 * t2[0] + t3[1]
+        return (certain_pd, no_pd) + self._log_and_gradient(det_lo, det_hi, certain_pd, no_pd, num_lo, num_hi)
+
+    def _geometric_3(self, pose, klo, khi, dk_lo, dk_hi, c, r):
+        """Interval bounds of ``ln det K`` and its gradient over boxes, 3x3 ``K`` with the geometric term.
+
+        ``det K`` by cofactor expansion in interval arithmetic; definiteness by Sylvester's criterion on the
+        enclosures; ``d ln det / d u_a = sum_ab C_ab dK_ab / det`` (``C`` the cofactors).
+        """
+        K = self._entry_bounds(pose, klo, khi, c, r)
 
         def mul(x, y):
             return interval_product(*x, *y)
@@ -400,26 +407,15 @@ class _Problem:
         det_lo, det_hi = t0[0] + t1[0] + t2[0], t0[1] + t1[1] + t2[1]
         certain_pd = (K[0, 0][0] > 0) & (C22[0] > 0) & (det_lo > 0)
         no_pd = (K[0, 0][1] <= 0) | (K[1, 1][1] <= 0) | (K[2, 2][1] <= 0) | (C22[1] <= 0) | (det_hi <= 0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f_hi = np.where(no_pd, -np.inf, np.log(np.maximum(det_hi, 0.0)))
-            f_lo = np.where(certain_pd, np.log(np.where(certain_pd, det_lo, 1.0)), -np.inf)
         cof = {(0, 0): C00, (0, 1): C01, (0, 2): C02, (1, 1): C11, (1, 2): C12, (2, 2): C22}
-        Gu = self.Gu[pose]  # (B, d, E)
         num_lo = np.zeros(dk_lo.shape[:1] + dk_lo.shape[2:])
         num_hi = np.zeros_like(num_lo)
-        for e, (a, b) in enumerate(self.entry_index):
-            w = self.w[e][pose]
-            m_lo, m_hi = interval_product(dk_lo, dk_hi, w[..., None], w[..., None])
-            M = (m_lo.sum(axis=1) + Gu[..., e], m_hi.sum(axis=1) + Gu[..., e])  # d K_ab / d u, (B, d)
+        for (a, b), M in zip(self.entry_index, self._entry_rates(pose, dk_lo, dk_hi)):
             Ce = cof[a, b]
             t = interval_product(Ce[0][:, None], Ce[1][:, None], *M)
             mult = 1.0 if a == b else 2.0  # off-diagonal entries appear twice in sum_ab C_ab dK_ab
             num_lo, num_hi = num_lo + mult * t[0], num_hi + mult * t[1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv = np.where(certain_pd, 1.0 / np.where(certain_pd, det_hi, 1.0), 0.0), \
-                np.where(certain_pd, 1.0 / np.where(certain_pd, det_lo, 1.0), 0.0)
-        g_lo, g_hi = interval_product(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
-        return certain_pd, no_pd, f_lo, f_hi, g_lo, g_hi
+        return (certain_pd, no_pd) + self._log_and_gradient(det_lo, det_hi, certain_pd, no_pd, num_lo, num_hi)
 
     def _convex_bound(self, pose, anchor, lo, hi, c, tl, th, f_lo):
         """Lower bounds of ``f`` on boxes where it is convex: ``f(u) >= f(a) + grad f(a) . (u - a)``.
@@ -470,6 +466,9 @@ class _Problem:
             ``P g`` excludes 0: no KKT point in the box (only for ``k < d``, and independent rows ``n_S``).
         f_lo, f_hi : ndarray, shape (B,)
             The bounds, tightened where this one is better.
+        found : tuple of ndarray
+            The points ``c'`` that are feasible with a positive definite ``K``, as incumbent candidates: their
+            boxes' indices (R',), ``u`` (R', d) and ``f`` (R',).
         """
         caps = self.caps
         d = self.d
@@ -519,7 +518,7 @@ class _Problem:
         lo_r, hi_r = lo[rows], hi[rows]
         inside = indep & np.all((cp >= lo_r) & (cp <= hi_r), axis=-1)
         if not np.any(inside):
-            return excluded, f_lo, f_hi
+            return excluded, f_lo, f_hi, (np.zeros(0, dtype=np.intp), np.zeros((0, d)), np.zeros(0))
         sel = np.flatnonzero(inside)
         rs, cp, M, side, cap = rows[sel], cp[sel], M[sel], side[sel], cap[sel]
         tcs, trs = tcs[sel], trs[sel]
@@ -533,7 +532,7 @@ class _Problem:
         tau_raw = self.torques(pose[rs], cp)
         f_cp, pd_cp = self._lndet(pose[rs], kk, cp)
         feas_cp = np.all(np.abs(tau_raw) <= caps * (1.0 + 1e-12), axis=-1) & pd_cp & np.isfinite(f_cp)
-        self._extra.append((rs[feas_cp], cp[feas_cp], f_cp[feas_cp]))
+        found = (rs[feas_cp], cp[feas_cp], f_cp[feas_cp])
         fcp_lo = self._lndet(pose[rs], np.maximum(kk - kerr, 0.0), cp)[0]
         fcp_hi = self._lndet(pose[rs], kk + kerr, cp)[0]
         # s_i n_i . w over the box's feasible part: [min over box of s_i tau_i - s_i tau_i(c'), cap_i - s_i tau_i(c')]
@@ -554,7 +553,7 @@ class _Problem:
         f_lo = f_lo.copy()
         f_hi[rs] = np.minimum(f_hi[rs], hi_new)
         f_lo[rs] = np.maximum(f_lo[rs], lo_new)
-        return excluded, f_lo, f_hi
+        return excluded, f_lo, f_hi, found
 
     def contract(self, pose, lo, hi):
         """Shrink boxes towards their feasible part: each torque bound ``|tau_j| <= cap_j`` limits each
