@@ -111,7 +111,7 @@ def congruence(A, k):
 def lndet_spd(K):
     """``ln det K`` of symmetric 2x2 or 3x3 matrices; ``-inf`` where ``K`` is not positive definite.
 
-    For 2x2 matrices only ``det K > 0`` is tested (exactly :func:`~vsmlab.analysis.lndet_2x2`); for 3x3 the
+    For 2x2 matrices only ``det K > 0`` is tested (:func:`~vsmlab.analysis.lndet_2x2` is this); for 3x3 the
     leading minors (Sylvester's criterion).  NaN entries give ``-inf`` too.
 
     Parameters

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import Mechanism
+from ._minors import congruence_det, lndet_spd, subset_minors
 
 __all__ = [
     "cartesian_stiffness",
@@ -118,12 +119,13 @@ def lndet_2x2(K):
     Returns
     -------
     ndarray, shape (...)
-        Natural log of the determinant; ``-inf`` where ``K`` is not positive definite (no warning), NaN
-        where ``K`` has NaN entries.
+        Natural log of the determinant; ``-inf`` where ``det K <= 0`` or ``K`` has NaN entries (no warning).
+
+    See Also
+    --------
+    vsmlab.analysis._minors.lndet_spd : The same for 2x2 and 3x3 matrices.
     """
-    d = det_2x2(K)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(d > 0, np.log(np.where(d > 0, d, 1.0)), -np.inf)
+    return lndet_spd(K)
 
 
 def pair_minors(A):
@@ -145,13 +147,7 @@ def pair_minors(A):
     --------
     det_congruence : Uses them.
     """
-    A = np.asarray(A, dtype=float)
-    p = A.shape[-2]
-    pairs = [(i, j) for i in range(p) for j in range(i + 1, p)]
-    ii = np.array([i for i, _ in pairs])
-    jj = np.array([j for _, j in pairs])
-    m = A[..., ii, 0] * A[..., jj, 1] - A[..., ii, 1] * A[..., jj, 0]
-    return pairs, m * m
+    return subset_minors(A)
 
 
 def det_congruence(m2, k, pairs):
@@ -187,13 +183,7 @@ def det_congruence(m2, k, pairs):
     >>> bool(np.isclose(det_congruence(m2, k[None], pairs)[0], np.linalg.det(K[0])))
     True
     """
-    k = np.asarray(k, dtype=float)
-    m2 = np.asarray(m2, dtype=float)
-    m2 = m2.reshape(m2.shape[:1] + (1,) * (k.ndim - 2) + m2.shape[1:])
-    out = 0.0
-    for q, (i, j) in enumerate(pairs):
-        out = out + k[..., i] * k[..., j] * m2[..., q]
-    return out
+    return congruence_det(m2, k, pairs)
 
 
 def eig_2x2(K):
