@@ -164,12 +164,19 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
     ws = workspace(mechanism, sol, resolution, grid=grid, orientation=orientation)
     # an empty workspace is a valid answer (wssm None, 0 points), never averaged
     rng = stiffness_range(ws.config, load=load, space=space, geometric=geometric, method=method, progress=progress)
-    ok = rng.feasible & np.isfinite(rng.sv)
-    value = float(np.mean(rng.sv[ok])) if np.any(ok) else None
-    gaps = rng.gap[ok] if np.any(ok) else np.zeros(0)
-    return WssmResult(mechanism, sol, value, ws.n_points, ws.area, ws, rng, int(np.sum(~rng.feasible)),
-                      int(np.sum(rng.feasible & ~np.isfinite(rng.sv))),
-                      float(np.max(gaps)) if gaps.size else 0.0, bool(np.all(rng.certified[rng.feasible])))
+    value, infeasible, gap = _cell_summary(rng.feasible, rng.sv, rng.gap)
+    return WssmResult(mechanism, sol, value, ws.n_points, ws.area, ws, rng, infeasible,
+                      int(np.sum(rng.feasible & ~np.isfinite(rng.sv))), gap,
+                      bool(np.all(rng.certified[rng.feasible])))
+
+
+def _cell_summary(feasible, sv, gap):
+    """``wssm`` (None where no point has a defined ``sv``), the infeasible points and the worst gap of the
+    averaged points, from per-point arrays of one cell (shape (M,) each)."""
+    ok = feasible & np.isfinite(sv)
+    if not np.any(ok):
+        return None, int(np.sum(~feasible)), 0.0
+    return float(np.mean(sv[ok])), int(np.sum(~feasible)), float(np.max(gap[ok]))
 
 
 @dataclass(frozen=True)
@@ -437,12 +444,8 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         for sol, ws in zip(sols, spaces):
             part = slice(start, start + ws.n_points)
             start += ws.n_points
-            feasible, sv, gap = rng.feasible[part], rng.sv[part], rng.gap[part]
-            ok = feasible & np.isfinite(sv)
-            infeasible = int(np.sum(~feasible))
-            out.append(TableRow(name, sol, float(np.mean(sv[ok])) if np.any(ok) else None,
-                                ws.n_points - infeasible, ws.area, seconds, infeasible,
-                                float(np.max(gap[ok])) if np.any(ok) else 0.0))
+            value, infeasible, gap = _cell_summary(rng.feasible[part], rng.sv[part], rng.gap[part])
+            out.append(TableRow(name, sol, value, ws.n_points - infeasible, ws.area, seconds, infeasible, gap))
         return out
 
     with ThreadPoolExecutor(max_workers=n_workers) as pool:
