@@ -365,6 +365,45 @@ def _pretty(design_id: str) -> str:
     return re.sub(r"R\^(2?)", lambda m: "R\u0302" + ("\u00b2" if m.group(1) else ""), design_id)
 
 
+def _design_cell(design_id: str) -> Cell:
+    """A table's design cell: the pretty name (HTML) and the id in small print."""
+    return Cell((Span(_pretty(design_id), only="html"), Span(" ", only="html"), Span(design_id, "small")))
+
+
+def _variant_rows(designs, variants, table_of, label, title, totals) -> tuple:
+    """Per design, one row per variant (a load, an orientation) of a Table 1: the variant's label, wssm per
+    solution (``title(row)`` on hover), the mean over the solutions and ``totals(rows)`` cells.
+
+    Parameters
+    ----------
+    designs : sequence of str
+    variants : sequence
+        One table per variant, ``table_of(variant)``.
+    table_of, label, title, totals : callable
+        ``variant -> StiffnessTable``, ``variant -> str``, ``TableRow -> str`` and
+        ``list of TableRow -> tuple of str`` (the last columns).
+    """
+    cols = solutions(4)
+    rows = []
+    for d in designs:
+        nl = DESIGNS[d].n_legs
+        for i, v in enumerate(variants):
+            tab = table_of(v)
+            cells, vals, cell_rows = [], [], []
+            for col in cols[:2 ** nl]:
+                row = tab.cell(d, col[:nl])
+                cell_rows.append(row)
+                if row.wssm is not None:
+                    vals.append(row.wssm)
+                cells.append(Cell(_spans(_fmt(row.wssm, 3)), title=title(row)))
+            name = _design_cell(d) if i == 0 else Cell(_spans(""))
+            mean = _fmt(float(np.mean(vals)) if vals else None, 3)
+            rows.append(Row((name, *_cells(label(v)), *cells,
+                             *(Cell(_spans("-")) for _ in range(len(cols) - len(cells))),
+                             *_cells(mean, *totals(cell_rows))), "paper first" if i == 0 else ""))
+    return tuple(rows)
+
+
 def _fmt(v, nd=3) -> str:
     return "empty" if v is None else f"{v:.{nd}f}"
 
@@ -478,7 +517,7 @@ def _table1_rows(g, tables, paper) -> tuple:
                     except KeyError:
                         pass
                 cells.append(Cell(_spans(_fmt(row.wssm, nd)), marked, title))
-            name = Cell((Span(_pretty(d), only="html"), Span(" ", only="html"), Span(d, "small")))
+            name = _design_cell(d)
             mean = _fmt(float(np.mean(vals)) if vals else None, nd)
             rows.append(Row((name, *_cells(source), *cells, *_cells(mean)),
                             "paper first" if source == PAPER_SOURCE else ""))
@@ -551,28 +590,9 @@ def _load_text(f) -> str:
 
 def _loaded_rows(g, loaded: LoadedTables) -> tuple:
     """Per design, one row per load: wssm per solution, the mean, the infeasible poses and the worst gap."""
-    cols = solutions(4)
-    rows = []
-    for d in DESIGN_IDS:
-        nl = DESIGNS[d].n_legs
-        for i, f in enumerate(loaded.loads):
-            tab = loaded.tables[f][g]
-            cells, vals, infeasible, gap = [], [], 0, 0.0
-            for col in cols[:2 ** nl]:
-                row = tab.cell(d, col[:nl])
-                infeasible += row.infeasible
-                gap = max(gap, row.gap)
-                if row.wssm is not None:
-                    vals.append(row.wssm)
-                cells.append(Cell(_spans(_fmt(row.wssm, 3)),
-                                  title=f"{row.points} feasible points, {row.infeasible} infeasible"))
-            name = Cell((Span(_pretty(d), only="html"), Span(" ", only="html"), Span(d, "small"))) if i == 0 \
-                else Cell(_spans(""))
-            mean = _fmt(float(np.mean(vals)) if vals else None, 3)
-            rows.append(Row((name, *_cells(_load_text(f)), *cells,
-                             *(Cell(_spans("-")) for _ in range(len(cols) - len(cells))),
-                             *_cells(mean, str(infeasible), f"{gap:.1e}")), "paper first" if i == 0 else ""))
-    return tuple(rows)
+    return _variant_rows(DESIGN_IDS, loaded.loads, lambda f: loaded.tables[f][g], _load_text,
+                         lambda row: f"{row.points} feasible points, {row.infeasible} infeasible",
+                         lambda rs: (str(sum(r.infeasible for r in rs)), f"{max([0.0] + [r.gap for r in rs]):.1e}"))
 
 
 def _loaded_section(loaded: LoadedTables) -> Section:
@@ -625,26 +645,9 @@ class PlatformTables:
 
 def _platform_rows(g, pt: PlatformTables) -> tuple:
     """Per design, one row per orientation: wssm per solution, the mean and the workspace points."""
-    cols = solutions(4)
-    rows = []
-    for d in pt.designs:
-        nl = DESIGNS[d].n_legs
-        for i, phi in enumerate(pt.orientations):
-            tab = pt.tables[phi][g]
-            cells, vals, points = [], [], 0
-            for col in cols[:2 ** nl]:
-                row = tab.cell(d, col[:nl])
-                points += row.points
-                if row.wssm is not None:
-                    vals.append(row.wssm)
-                cells.append(Cell(_spans(_fmt(row.wssm, 3)), title=f"{row.points} points, area {row.area:.4f}"))
-            name = Cell((Span(_pretty(d), only="html"), Span(" ", only="html"), Span(d, "small"))) if i == 0 \
-                else Cell(_spans(""))
-            mean = _fmt(float(np.mean(vals)) if vals else None, 3)
-            rows.append(Row((name, *_cells(f"{phi:g}\u00b0"), *cells,
-                             *(Cell(_spans("-")) for _ in range(len(cols) - len(cells))),
-                             *_cells(mean, str(points))), "paper first" if i == 0 else ""))
-    return tuple(rows)
+    return _variant_rows(pt.designs, pt.orientations, lambda phi: pt.tables[phi][g], lambda phi: f"{phi:g}\u00b0",
+                         lambda row: f"{row.points} points, area {row.area:.4f}",
+                         lambda rs: (str(sum(r.points for r in rs)),))
 
 
 def _platform_section(pt: PlatformTables) -> Section:
