@@ -23,17 +23,24 @@ from vsmlab.analysis import actuated_hessians, preload_space
 # --------------------------------------------------------------------------------------------------
 
 
-def _lndet(mech, A, tau, t1, hessians):
-    """Exact ln det K_x for torques tau (M, p) and first-spring torques t1 (M, p) (used for VIAs only)."""
+def _stiffness(mech, tau, t1):
+    """Joint stiffnesses (..., p) at torques ``tau`` with VIA first-spring torques ``t1`` (exact inverses)."""
     k = np.empty(tau.shape)
     for j, c in enumerate(mech.actuated):
         s = c.joint.spring
+        T = s.torque_max
         if isinstance(c.joint, VIA):
-            g1 = s.inverse(np.clip(t1[:, j], -s.torque_max, s.torque_max), clip=True)
-            g2 = s.inverse(np.clip(t1[:, j] - tau[:, j], -s.torque_max, s.torque_max), clip=True)
-            k[:, j] = s.stiffness(g1) + s.stiffness(g2)
+            g1 = s.inverse(np.clip(t1[..., j], -T, T), clip=True)
+            g2 = s.inverse(np.clip(t1[..., j] - tau[..., j], -T, T), clip=True)
+            k[..., j] = s.stiffness(g1) + s.stiffness(g2)
         else:
-            k[:, j] = s.stiffness(s.inverse(tau[:, j], clip=True))
+            k[..., j] = s.stiffness(s.inverse(np.clip(tau[..., j], -T, T), clip=True))
+    return k
+
+
+def _lndet(mech, A, tau, t1, hessians):
+    """Exact ln det K_x for torques tau (M, p) and first-spring torques t1 (M, p) (used for VIAs only)."""
+    k = _stiffness(mech, tau, t1)
     K = np.einsum("pi,mp,pj->mij", A, k, A)
     if hessians is not None:
         K = K + np.einsum("mp,pij->mij", tau, hessians)
@@ -44,13 +51,14 @@ def _lndet(mech, A, tau, t1, hessians):
 
 
 def _feasible(mech, tau, t1):
-    ok = np.ones(tau.shape[0], dtype=bool)
+    """Whether torques ``tau`` (..., p) and VIA first-spring torques ``t1`` keep every spring within range."""
+    ok = np.ones(tau.shape[:-1], dtype=bool)
     for j, c in enumerate(mech.actuated):
         T = c.joint.spring.torque_max
         if isinstance(c.joint, VIA):
-            ok &= (np.abs(t1[:, j]) <= T) & (np.abs(t1[:, j] - tau[:, j]) <= T)
+            ok &= (np.abs(t1[..., j]) <= T) & (np.abs(t1[..., j] - tau[..., j]) <= T)
         else:
-            ok &= np.abs(tau[:, j]) <= T
+            ok &= np.abs(tau[..., j]) <= T
     return ok
 
 

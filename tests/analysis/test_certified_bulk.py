@@ -22,38 +22,12 @@ import vsmlab
 from vsmlab import VIA
 from vsmlab.analysis import actuated_hessians, preload_space
 
-from .test_certified import CASES
+from .test_certified import CASES, _feasible, _stiffness
 
 #: Random feasible poses per case: 1000 in ``make test``, the issue's 10^4 in ``make verify``.
 POSES = int(os.environ.get("VSMLAB_BULK_POSES", "1000"))
 #: Poses brute-forced at once (memory: chunk x samples x joints floats).
 CHUNK = 400
-
-
-def _stiffness(mech, tau, t1):
-    """Joint stiffnesses (..., p) at torques ``tau`` with VIA first-spring torques ``t1`` (exact inverses)."""
-    k = np.empty(tau.shape)
-    for j, c in enumerate(mech.actuated):
-        s = c.joint.spring
-        T = s.torque_max
-        if isinstance(c.joint, VIA):
-            g1 = s.inverse(np.clip(t1[..., j], -T, T), clip=True)
-            g2 = s.inverse(np.clip(t1[..., j] - tau[..., j], -T, T), clip=True)
-            k[..., j] = s.stiffness(g1) + s.stiffness(g2)
-        else:
-            k[..., j] = s.stiffness(s.inverse(np.clip(tau[..., j], -T, T), clip=True))
-    return k
-
-
-def _feasible(mech, tau, t1):
-    ok = np.ones(tau.shape[:-1], dtype=bool)
-    for j, c in enumerate(mech.actuated):
-        T = c.joint.spring.torque_max
-        if isinstance(c.joint, VIA):
-            ok &= (np.abs(t1[..., j]) <= T) & (np.abs(t1[..., j] - tau[..., j]) <= T)
-        else:
-            ok &= np.abs(tau[..., j]) <= T
-    return ok
 
 
 def _lndet(mech, A, tau, t1, H):
