@@ -712,8 +712,9 @@ def _radially_monotone(mech, space, hessians) -> bool:
     """Whether ``ln det K_x`` is non-decreasing along every ray from ``u = 0`` (its maximum then lies on the
     boundary of ``F``): no load, no geometric term, SEAs only, stiffening laws (``|tau_j(t u)| = t |tau_j(u)|``
     and ``det`` is non-decreasing in every ``k_j``, each non-decreasing in ``|tau_j|``)."""
-    return (hessians is None and not np.any(space.load) and not np.any(space.particular)
-            and not mech.has_via and all(c.joint.spring.is_stiffening for c in mech.actuated))
+    # no load is tau_0 = A^+T f = 0 (rays then start where every joint torque is 0)
+    return (hessians is None and not np.any(space.particular) and not mech.has_via
+            and all(c.joint.spring.is_stiffening for c in mech.actuated))
 
 
 def _boundary_max(A, basis, caps, tables, tol):
