@@ -421,7 +421,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     items = []
     for name, m in mechs.items():
         sols = m.solutions()
-        exact, _ = exact_path_applies(m, m.null_dim, f, geometric, dofs=m.dof)
+        exact, _ = exact_path_applies(m, m.null_dim, f, geometric)
         size = 1 if exact else -(-len(sols) // n_workers)
         items += [(name, m, tuple(sols[i:i + size])) for i in range(0, len(sols), size)]
     n_cells = sum(len(item[2]) for item in items)

@@ -199,7 +199,7 @@ def exact_path_applies(mech, space_dim: int, load, geometric: bool, dofs: int | 
         Whether the geometric stiffness term is included.
     dofs : int, optional
         End-effector degrees of freedom: 2, or 3 for a platform (its exact path needs a preload space of
-        dimension at most 1); default 3 for a load of three numbers ``(fx, fy, mz)``, else 2.
+        dimension at most 1); default the mechanism's (``mech.dof``).
 
     Returns
     -------
@@ -224,7 +224,7 @@ def exact_path_applies(mech, space_dim: int, load, geometric: bool, dofs: int | 
     (False, 'a load is applied')
     """
     if dofs is None:
-        dofs = 3 if load is not None and np.size(load) == 3 else 2
+        dofs = mech.dof
     if np.any(as_load(load, dofs) != 0):
         return False, "a load is applied"
     if geometric:

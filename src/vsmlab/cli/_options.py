@@ -363,7 +363,7 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
     via_laws = set()
     for mech, n_solutions in mechanisms:
         d = mech.null_dim
-        ok, reason = exact_path_applies(mech, d, load, geometric, dofs=mech.dof)
+        ok, reason = exact_path_applies(mech, d, load, geometric)
         if ok:
             continue
         # a VIA's stiffness tables (its best co-contraction at every torque) are built once per law and process
