@@ -18,7 +18,8 @@ Conventions for leg ``i`` with base ``B``, links ``r`` and ``l``, reaching its e
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -427,6 +428,10 @@ class Configuration:
     condition_cutoff: float = CONDITION_CUTOFF
     ends: np.ndarray | None = None
 
+    #: The fields with one entry per pose (leading axis N), which subset and concatenate index together.
+    _PER_POSE: ClassVar[tuple] = ("x", "theta", "phi", "leg_reachable", "leg_jacobian", "leg_inverse", "A",
+                                  "condition", "valid", "ends")
+
     @property
     def n_poses(self) -> int:
         """Number of poses ``N``."""
@@ -478,11 +483,8 @@ class Configuration:
         Configuration
             Same mechanism, solution and cut-off; every per-pose array indexed by ``mask``.
         """
-        return Configuration(
-            self.mechanism, self.solution, self.x[mask], self.theta[mask], self.phi[mask],
-            self.leg_reachable[mask], self.leg_jacobian[mask], self.leg_inverse[mask], self.A[mask],
-            self.condition[mask], self.valid[mask], self.condition_cutoff,
-            None if self.ends is None else self.ends[mask])
+        return replace(self, **{name: getattr(self, name)[mask] for name in self._PER_POSE
+                                if getattr(self, name) is not None})
 
     @staticmethod
     def concatenate(parts) -> "Configuration":
@@ -502,14 +504,8 @@ class Configuration:
         """
         parts = list(parts)
         first = parts[0]
-
-        def cat(name):
-            return np.concatenate([getattr(c, name) for c in parts], axis=0)
-
-        ends = None if first.ends is None else cat("ends")
-        return Configuration(first.mechanism, first.solution, cat("x"), cat("theta"), cat("phi"),
-                             cat("leg_reachable"), cat("leg_jacobian"), cat("leg_inverse"), cat("A"),
-                             cat("condition"), cat("valid"), first.condition_cutoff, ends)
+        return replace(first, **{name: np.concatenate([getattr(c, name) for c in parts], axis=0)
+                                 for name in first._PER_POSE if getattr(first, name) is not None})
 
 
 @dataclass(frozen=True)
