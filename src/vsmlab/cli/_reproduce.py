@@ -16,9 +16,9 @@ __all__ = ["register"]
 def _cmd_reproduce(args):
     from ..analysis import check_resolution
     from ..report import prepare_output_dir, write_report
-    from ..report import LOADED_RESOLUTION
+    from ..report import tables_under_load_resolution
     n = check_resolution(args.resolution)
-    n_loaded = check_resolution(min(n, LOADED_RESOLUTION) if args.loaded_resolution is None else args.loaded_resolution)
+    n_loaded = tables_under_load_resolution(n, args.loaded_resolution)
     prepare_output_dir(args.output)  # a bad folder fails before any work, with one error line
     print(f"vsmlab reproduce: computing Table 1 (2 geometries x 2 preload spaces, N = {n}), Table 1 under two "
           f"loads (N = {n_loaded}), the 3-DOF section (2R^R^R and 4R^RR on a platform at phi = 0 and 30 deg, N = {n}) "

@@ -26,7 +26,8 @@ from ..model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, design, solutions
 from ._document import Figure, LoadedTables, PlatformTables, build_document
 from ._render import render_html, render_markdown
 
-__all__ = ["ReportResult", "write_report", "prepare_output_dir", "SV_MAP_GEOMETRY", "REPORT_LOADS", "LOADED_RESOLUTION",
+__all__ = ["ReportResult", "write_report", "prepare_output_dir", "tables_under_load_resolution", "SV_MAP_GEOMETRY", "REPORT_LOADS",
+           "LOADED_RESOLUTION",
            "PLATFORM_RADIUS", "PLATFORM_DESIGNS", "PLATFORM_ORIENTATIONS", "ORIENTATION_MAP"]
 
 #: The geometry of the figure of the ``sv`` maps of the six designs.
@@ -36,6 +37,18 @@ REPORT_LOADS = ((0.0, -5.0), (5.0, 0.0))
 #: Grid points per axis of the tables under a load: a coarser grid than Table 1's, because the certified
 #: branch and bound under a load costs about a millisecond per pose (N = 201 would take minutes).
 LOADED_RESOLUTION = 51
+
+
+def tables_under_load_resolution(resolution: int, given: int | None = None) -> int:
+    """Grid points per axis of the tables under a load: ``given``, or by default the smaller of ``resolution``
+    (Table 1's) and :data:`LOADED_RESOLUTION`.
+
+    Raises
+    ------
+    ResolutionError
+        If the result is out of range.
+    """
+    return check_resolution(min(resolution, LOADED_RESOLUTION) if given is None else given)
 #: Cells across the fitted grids of the sv maps under a load (the loaded maps cost as much per pose).
 LOADED_FIGURE_CELLS = 80
 #: The section "3-DOF" (issue 15): the platform radius, the designs on it, the orientations in degrees, and the
@@ -195,7 +208,7 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
     """
     t_start = time.perf_counter()
     n = check_resolution(resolution)
-    n_loaded = check_resolution(min(n, LOADED_RESOLUTION) if loaded_resolution is None else loaded_resolution)
+    n_loaded = tables_under_load_resolution(n, loaded_resolution)
     loads = tuple((float(f[0]), float(f[1])) for f in loads)
     map_cells = check_cells(figure_cells)
     out = prepare_output_dir(out_dir)
