@@ -179,6 +179,7 @@ CASES = {
     "geometric 4R^RR": (lambda: vsmlab.design("4R^RR", r=0.4, l=0.4), (1, 1, 2, 1),
                         dict(load=(-6.0, -4.0), geometric=True)),
     "VIA in a preload space": (via_in_preload_space, (1, 1, 1), dict(load=(0.0, -5.0))),
+    "two VIAs, no preload space": (lambda: vsmlab.design("2R^2RR"), (2, 1), dict(load=(4.0, -6.0))),
     "measured spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(noisy_measured_spring()), (1, 1, 1),
                               dict(load=(0.0, -2.0))),
     "softening spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(softening_spring()), (2, 1, 1),
@@ -197,13 +198,6 @@ def test_brute_force_never_beats_the_certificate(case):
     assert checked >= n // 2
     assert worst_max <= 1e-9, f"{case}: brute force beat the certified maximum by {worst_max:.3g}"
     assert worst_min <= 1e-9, f"{case}: brute force went below the certified minimum by {worst_min:.3g}"
-    if case == "VIA in a preload space":
-        # known shortfall: the sampled table of a VIA's largest stiffness (its co-contraction) is enclosed
-        # only to about 1e-3, so the maximum's gap stays there; the bounds above still hold and the minimum
-        # is certified to the tolerance
-        assert np.nanmax(rng.minimum.gap) <= 1e-6 * (1 + 1e-6)
-        assert np.nanmax(rng.maximum.gap) <= 2e-3
-        return
     assert np.all(rng.certified)
     assert np.nanmax(rng.gap) <= 1e-6 * (1 + 1e-6)
 

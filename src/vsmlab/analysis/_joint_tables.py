@@ -293,7 +293,7 @@ def _sea_table(spring, cells):
     return EvenFunctionTable(cap, g, dg, exact, exact_points=True)
 
 
-def via_optimum(kappa_table, tau, sense: str):
+def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: int | None = None):
     """The largest or smallest stiffness of a VIA holding net torque ``tau``, and the first spring's torque.
 
     The first spring's torque ``t_1`` ranges over ``[|tau| - T, T]`` (both springs within ``gamma_max``);
@@ -308,6 +308,11 @@ def via_optimum(kappa_table, tau, sense: str):
     tau : ndarray, shape (n,)
         Net joint torques, ``|tau| <= 2 T``.
     sense : {"max", "min"}
+    samples : int, optional
+        Samples of ``t_1`` before the golden sections (default :data:`_VIA_SAMPLES`).
+    certify : bool, optional
+        Also return ``seg_bound`` (default).  It costs about twice the search itself, and only the table
+        builder uses it: a VIA's state at a found preload needs ``t1`` alone.
 
     Returns
     -------
@@ -315,14 +320,15 @@ def via_optimum(kappa_table, tau, sense: str):
         The stiffness (achievable: it is the sum at ``t_1``).
     t1 : ndarray, shape (n,)
         The first spring's torque for ``tau >= 0``; for ``tau < 0`` the mirror ``-t1`` holds ``-tau``.
-    seg_bound : ndarray, shape (n,)
+    seg_bound : ndarray, shape (n,) or None
         A bound that no ``t_1`` passes: the least (``min``) or largest (``max``) chord bound over the sample
-        intervals.
+        intervals; None without ``certify``.
     """
     T = kappa_table.cap
     t = np.minimum(np.abs(np.asarray(tau, dtype=float)), 2.0 * T)
     sign = 1.0 if sense == "min" else -1.0
-    s = np.linspace(0.0, 1.0, _VIA_SAMPLES)
+    S = _VIA_SAMPLES if samples is None else int(samples)
+    s = np.linspace(0.0, 1.0, S)
     t1 = (t[:, None] - T) + s[None, :] * (2.0 * T - t)[:, None]
     rows = np.arange(t.size)
 
@@ -332,7 +338,7 @@ def via_optimum(kappa_table, tau, sense: str):
     h = total(t1, t[:, None])
     j = np.argmin(sign * h, axis=1)
     a = t1[rows, np.maximum(j - 1, 0)]
-    b = t1[rows, np.minimum(j + 1, _VIA_SAMPLES - 1)]
+    b = t1[rows, np.minimum(j + 1, S - 1)]
     ratio = 0.5 * (np.sqrt(5.0) - 1.0)
     for _ in range(40):  # golden sections: 40 shrink the bracket by 1e-8
         c = b - ratio * (b - a)
@@ -345,7 +351,7 @@ def via_optimum(kappa_table, tau, sense: str):
     better = sign * g < sign * h[rows, j]
     g = np.where(better, g, h[rows, j])
     x = np.where(better, x, t1[rows, j])
-    return g, x, _via_certificate(kappa_table, t, t1, h, g, sign)
+    return g, x, (_via_certificate(kappa_table, t, t1, h, g, sign) if certify else None)
 
 
 def _via_certificate(kappa_table, t, t1, h, g, sign):
@@ -405,6 +411,34 @@ def _via_certificate(kappa_table, t, t1, h, g, sign):
     return np.minimum(bound, g) if sign > 0 else np.maximum(bound, g)
 
 
+def _via_slope(kappa_table, t, t1):
+    """``d g / d t`` of a VIA's optimal stiffness ``g(t) = kappa(t_1) + kappa(t_1 - t)`` at its optimum ``t_1``.
+
+    By the envelope theorem the optimum moves with ``t`` as the objective does at fixed ``t_1``, except where
+    ``t_1`` sits on the bound ``t_1 = t - T`` that moves with ``t`` (the second spring at ``-T``): there
+    ``g = kappa(t - T) + kappa(-T)`` and the slope is ``kappa'(t_1)``.  Elsewhere (inside, where
+    ``kappa'(t_1) = -kappa'(t_1 - t)``, or on the fixed bound ``t_1 = T``) it is ``-kappa'(t_1 - t)``.
+    (The second alone is wrong on the moving bound: for the paper's law it gave the maximum a slope of
+    ``+kappa'(T)`` where the true one is about ``-kappa'(T)``.)
+
+    Parameters
+    ----------
+    kappa_table : EvenFunctionTable
+    t, t1 : ndarray, shape (n,)
+        Net torques ``0 <= t <= 2 T`` and their optimal first-spring torques.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    T = kappa_table.cap
+    # 1e-9 T: the optimum found by sampling lands exactly on a bound (its sample) or some 1e-8 T inside it,
+    # where both formulas agree to that order
+    on_moving_bound = np.abs(t1 - (t - T)) <= 1e-9 * T
+    return np.where(on_moving_bound, kappa_table.value_and_slope(t1)[1],
+                    -kappa_table.value_and_slope(t1 - t)[1])
+
+
 def _via_tables(spring, cells, kappa_table):
     """The ``g_max`` and ``g_min`` tables of a VIA with law ``spring`` (see :func:`via_optimum`).
 
@@ -420,13 +454,12 @@ def _via_tables(spring, cells, kappa_table):
     for sense in ("max", "min"):
         g, t1, seg = via_optimum(kappa_table, t, sense)
         slack = np.abs(seg - g)
-        # the optimal value moves with t by the partial derivative (envelope theorem): -kappa'(t_1 - t)
-        slope = -kappa_table.value_and_slope(t1 - t)[1]
+        slope = _via_slope(kappa_table, t, t1)
 
         def exact(tt, sense=sense):
             tt = np.asarray(tt, dtype=float)
-            gg, x, _ = via_optimum(kappa_table, tt.ravel(), sense)
-            dd = -kappa_table.value_and_slope(x - tt.ravel())[1]
+            gg, x, _ = via_optimum(kappa_table, tt.ravel(), sense, certify=False)
+            dd = _via_slope(kappa_table, tt.ravel(), x)
             return gg.reshape(tt.shape), dd.reshape(tt.shape)
 
         out.append(EvenFunctionTable(cap, g, slope, exact, slack=slack, checks=_VIA_CHECKS))

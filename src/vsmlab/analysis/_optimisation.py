@@ -679,9 +679,13 @@ def _certified(config, space, hessians, tol, progress):
         if d == 0:
             u = np.zeros((N, 0))
             ok = np.all(np.abs(space.particular) <= caps * (1.0 + BOUND_RTOL), axis=1)
-            e = _choice(mech, config, space, u, sense, hessians)
-            value, bound, gap = e.lndet, e.lndet, np.zeros(N)
-            cert = np.ones(N, dtype=bool)
+            e = _choice(mech, config, space, u, sense, hessians, tables, tol)
+            # the only feasible point: SEAs are exact there, VIAs' co-contractions are bounded by their tables'
+            # enclosures; where a table's enclosure is too wide (near a kink of its optimum) the gap says so
+            value, bound = e.lndet, e.bound
+            with np.errstate(invalid="ignore"):
+                gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, np.abs(bound - value))
+            cert = (gap <= tol * (1.0 + 1e-6)) | ~ok
         else:
             # a 3-D preload space: the faces' 2-D searches take about half the time of the 3-D one (5R^RR,
             # N = 101: 5.9 s against 13.4 s); for 4-D the faces' 3-D searches take longer than the 4-D one
@@ -693,7 +697,7 @@ def _certified(config, space, hessians, tol, progress):
                                        hessians=hessians, tol=tol)
             ok = res.feasible
             u = np.where(ok[:, None], res.u, 0.0)
-            e = _choice(mech, config, space, u, sense, hessians)
+            e = _choice(mech, config, space, u, sense, hessians, tables, tol)
             # the exact value at the incumbent (tables agree to ~1e-10); an unbounded minimum stays -inf (its
             # witness u is a feasible point whose K_x is not positive definite)
             value = np.where(np.isneginf(res.value), -np.inf, e.lndet)
@@ -767,19 +771,59 @@ def _boundary_max(A, basis, caps, tables, tol):
                                 gap, feasible, certified, res.boxes)
 
 
-def _choice(mech, config, space, u, sense, hessians):
+#: Samples of a VIA's co-contraction in the first search of :func:`_choice`; a pose whose result is not within
+#: :data:`_VIA_CHECK_RTOL` of the VIA's table enclosure is searched again with the full
+#: :data:`~vsmlab.analysis._joint_tables._VIA_SAMPLES` (the tables are built from those).
+_VIA_QUICK_SAMPLES = 33
+#: The table enclosures of the paper's law are some 1e-12 wide (relative) away from the optimum's kinks.
+_VIA_CHECK_RTOL = 1e-10
+
+
+def _choice(mech, config, space, u, sense, hessians, tables=None, tol=DEFAULT_TOLERANCE):
     """The exact stiffness of preload ``u`` (N, d) with every VIA at its best co-contraction for ``sense``.
 
     SEAs: ``gamma = s^-1(tau)``.  VIAs: the first spring's torque that maximises or minimises the joint
     stiffness at the joint's net torque (:func:`~vsmlab.analysis._joint_tables.via_optimum`).
+
+    With ``tables`` (the joint tables of ``sense``, :func:`~vsmlab.analysis._joint_tables.joint_tables`) a
+    VIA's co-contraction is searched with :data:`_VIA_QUICK_SAMPLES` samples first and again with all where
+    the stiffness found is not within :data:`_VIA_CHECK_RTOL` of the table's far enclosure (the true optimum
+    lies inside the enclosure, so a stiffness that close to its far end is that close to the optimum).
+    ``result.bound`` is then an upper (``max``) or lower (``min``) bound of ``ln det K_x`` over the
+    co-contractions at this ``u``: the VIAs' enclosures for their stiffnesses, or where an enclosure is wider
+    than a VIA's share of ``tol``, the co-contraction's own certificate (``via_optimum(certify=True)``).
     """
     tau = space.particular + np.einsum("npd,nd->np", space.basis, u)
     tau = np.where(np.isfinite(tau), tau, 0.0)  # poses without a feasible point: their results are NaN anyway
     caps = _caps(mech)
     tau = np.clip(tau, -caps, caps)
+    far_end = {}
+    n_via = sum(isinstance(c.joint, VIA) for c in mech.actuated)
 
     def split(j, joint, tj):  # the co-contraction with the largest (smallest) stiffness at this torque
-        _, t1, _ = via_optimum(kappa_table(joint.spring), tj, sense)
+        kt = kappa_table(joint.spring)
+        if tables is None:
+            _, t1, _ = via_optimum(kt, tj, sense, certify=False)
+        else:
+            g, t1, _ = via_optimum(kt, tj, sense, certify=False, samples=_VIA_QUICK_SAMPLES)
+            glo, ghi, _, _ = tables[j].bounds(tj, tj)
+            far = ghi if sense == "max" else glo
+            again = np.flatnonzero(np.abs(far - g) > _VIA_CHECK_RTOL * np.abs(g))
+            if again.size:
+                g_again, t1_again, _ = via_optimum(kt, tj[again], sense, certify=False)
+                t1, g = t1.copy(), g.copy()
+                t1[again], g[again] = t1_again, g_again
+            # ln det K_x moves by at most sum_j |ln(k_far_j / k_j)| (each Cauchy-Binet term is a product of
+            # distinct k_j): where a table's enclosure alone would leave more than this VIA's share of the
+            # tolerance (near a kink of the optimum), the co-contraction's own certificate bounds it
+            with np.errstate(divide="ignore", invalid="ignore"):
+                wide = np.flatnonzero(np.abs(np.log(far / g)) > tol / n_via)
+            if wide.size:
+                g_w, t1_w, seg = via_optimum(kt, tj[wide], sense)
+                t1, far = t1.copy(), far.copy()
+                t1[wide] = t1_w
+                far[wide] = np.minimum(far[wide], seg) if sense == "max" else np.maximum(far[wide], seg)
+            far_end[j] = far
         g1 = joint.spring.inverse(t1, clip=True)
         g2 = joint.spring.inverse(t1 - np.abs(tj), clip=True)
         flip = tj < 0
@@ -790,9 +834,22 @@ def _choice(mech, config, space, u, sense, hessians):
     if hessians is not None:
         K = K + np.einsum("np,npij->nij", tau, hessians)
         K = 0.5 * (K + np.swapaxes(K, -1, -2))
+    lndet = lndet_spd(K)
+    bound = np.full(tau.shape[0], np.nan)
+    if tables is not None:
+        # det K_x is monotone in every joint stiffness (on positive definite K_x with the geometric term), so
+        # the VIAs' far enclosures bound it; an SEA's stiffness is exact at its torque
+        k_far = k.copy()
+        for j, far in far_end.items():
+            k_far[:, j] = np.maximum(far, k[:, j]) if sense == "max" else np.minimum(far, k[:, j])
+        K_far = congruence(config.A, k_far[:, None, :])[:, 0]
+        if hessians is not None:
+            K_far = K_far + np.einsum("np,npij->nij", tau, hessians)
+            K_far = 0.5 * (K_far + np.swapaxes(K_far, -1, -2))
+        bound = np.maximum(lndet_spd(K_far), lndet) if sense == "max" else np.minimum(lndet_spd(K_far), lndet)
     resid = net_force(config.A, tau) - space.load
     e = np.full(tau.shape[0], np.nan)
-    return StiffnessExtreme(lndet_spd(K), K, tau, gamma, u, resid, e, e)
+    return StiffnessExtreme(lndet, K, tau, gamma, u, resid, bound, e)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -1,0 +1,61 @@
+"""The joint-stiffness tables of the certified optimiser: slopes against finite differences, enclosures
+against exact values, for an SEA's ``kappa`` and a VIA's largest and smallest stiffness."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vsmlab
+from vsmlab.model import CallableSpring
+from vsmlab.analysis._joint_tables import _via_tables, kappa_table, via_optimum
+
+LAWS = {
+    "paper": vsmlab.paper_spring,
+    "softening": lambda: CallableSpring(lambda g: 5.0 * np.arctan(g), lambda g: 5.0 / (1.0 + g * g),
+                                        gamma_max=2.0, name="5 arctan"),
+}
+
+
+@pytest.fixture(scope="module", params=list(LAWS))
+def via_tables(request):
+    spring = LAWS[request.param]()
+    kt = kappa_table(spring)
+    gmax, gmin = _via_tables(spring, 4096, kt)
+    return kt, {"max": gmax, "min": gmin}
+
+
+@pytest.mark.parametrize("sense", ["max", "min"])
+def test_a_via_tables_slopes_agree_with_finite_differences_of_its_optimum(via_tables, sense):
+    kt, tables = via_tables
+    cap = tables[sense].cap
+    t = np.linspace(0.013, 0.987, 397) * cap
+    h = 1e-5 * cap
+    g_plus = via_optimum(kt, t + h, sense, certify=False)[0]
+    g_minus = via_optimum(kt, t - h, sense, certify=False)[0]
+    fd = (g_plus - g_minus) / (2 * h)
+    _, slope = tables[sense].value_and_slope(t)
+    # the optimum has kinks where it moves between a bound and the inside of the co-contraction's range;
+    # a central difference across one is off, so the check asks for agreement at nearly every torque
+    close = np.abs(slope - fd) <= 1e-5 * (1.0 + np.abs(fd))
+    assert np.mean(close) >= 0.97, f"slopes differ from finite differences at {np.sum(~close)} of {t.size} torques"
+    # and where the optimum's second spring sits at its bound (the first search's case), the slope is right too
+    assert np.all(np.sign(slope[close]) == np.sign(fd[close]))
+
+
+@pytest.mark.parametrize("sense", ["max", "min"])
+def test_a_via_tables_enclosures_hold_the_optimum_and_are_tight_almost_everywhere(via_tables, sense):
+    kt, tables = via_tables
+    table = tables[sense]
+    t = np.random.default_rng(1).random(2000) * table.cap
+    g = via_optimum(kt, t, sense)[0]  # achievable, and within 1e-12 of the optimum by its own certificate
+    glo, ghi, _, _ = table.bounds(t, t)
+    rel = 1e-12 * np.abs(g)
+    if sense == "max":
+        assert np.all(g <= ghi + rel)
+    else:
+        assert np.all(g >= glo - rel)
+    width = np.log(ghi) - np.log(glo)
+    # a wide enclosure remains only in the cells of a kink of the optimum (about 1 in 1000 of the torques for
+    # the paper's law; a wrong slope on the moving bound of the co-contraction once made it 2 in 3)
+    assert np.mean(width > 1e-6) <= 0.01
