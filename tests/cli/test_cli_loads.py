@@ -67,4 +67,4 @@ def test_the_run_time_note_says_why_and_how_long(capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("vsmlab: note: this table takes the certified branch and bound")
     assert "(a load is applied)" in err and "expect about" in err
-    assert "3 s of them tabulating the VIA's spring law once" in err
+    assert "2 s of them tabulating the VIA's spring law once" in err

@@ -140,6 +140,8 @@ class EvenFunctionTable:
         convex = lo_g * g2_lo - np.maximum(lo_dg * lo_dg, hi_dg * hi_dg) > 0
         first_bad = int(np.argmin(convex)) if not np.all(convex) else M
         self.log_convex_cap = first_bad * self.h if dg[0] >= 0 and lo_g[0] > 0 else 0.0
+        # the same 7 tables side by side, (levels, M, 7): bounds() gathers all 7 of a cell range in one index
+        self._stacked = np.ascontiguousarray(np.stack(self._tables, axis=-1))
         self._log2 = np.zeros(M + 1, dtype=np.intp)
         self._log2[2:] = np.floor(np.log2(np.arange(2, M + 1))).astype(np.intp)
 
@@ -192,6 +194,18 @@ class EvenFunctionTable:
         x, y = table[level, ia], table[level, ib - (1 << level) + 1]
         return np.minimum(x, y) if which in (0, 2) else np.maximum(x, y)
 
+    def _query_all(self, a, b):
+        """All 7 cell tables over the cells covering ``[a, b]`` at once, shape ``a.shape + (7,)``: the same
+        values as :meth:`_query` of each (min for 0 and 2, max for the others)."""
+        ia = np.minimum((a / self.h).astype(np.intp), self.cells - 1)
+        ib = np.minimum((b / self.h).astype(np.intp), self.cells - 1)
+        level = self._log2[ib - ia + 1]
+        x, y = self._stacked[level, ia], self._stacked[level, ib - (1 << level) + 1]
+        out = np.maximum(x, y)
+        out[..., 0] = np.minimum(x[..., 0], y[..., 0])
+        out[..., 2] = np.minimum(x[..., 2], y[..., 2])
+        return out
+
     def slope_spread(self, lo, hi):
         """Width of an enclosure of ``dg/dtau`` over signed intervals ``[lo, hi]`` (cells' ranges only)."""
         lo = np.clip(lo, -self.cap, self.cap)
@@ -239,11 +253,14 @@ class EvenFunctionTable:
         b = np.maximum(np.abs(lo), np.abs(hi))
         ga, sa = self.point(a)
         gb, sb = self.point(b)
-        # slopes with respect to t = |tau| over [a, b]
-        s_lo, s_hi = self._slope_range(a, b, sa, sb)
-        delta = 0.25 * (b - a) * (s_hi - s_lo) + self._query(4, a, b)
-        glo = np.maximum(self._query(0, a, b), np.minimum(ga, gb) - delta)
-        ghi = np.minimum(self._query(1, a, b), np.maximum(ga, gb) + delta)
+        q = self._query_all(a, b)
+        # slopes with respect to t = |tau| over [a, b] (as _slope_range)
+        spread = q[..., 5] * (b - a) + q[..., 6]
+        s_lo = np.maximum(q[..., 2], np.minimum(sa, sb) - spread)
+        s_hi = np.minimum(q[..., 3], np.maximum(sa, sb) + spread)
+        delta = 0.25 * (b - a) * (s_hi - s_lo) + q[..., 4]
+        glo = np.maximum(q[..., 0], np.minimum(ga, gb) - delta)
+        ghi = np.minimum(q[..., 1], np.maximum(ga, gb) + delta)
         # d g / d tau = sign(tau) g'(|tau|): the enclosure over [a, b] maps to the positive or negative side
         pos = lo >= 0
         neg = hi <= 0

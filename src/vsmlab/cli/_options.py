@@ -337,10 +337,12 @@ def load_from_args(args, dof: int = 2):
 
 #: Measured cost of the certified branch and bound per pose (both extremes) by preload dimension, on this
 #: project's 2-core reference machine (bench/run.py --only loaded, 2026-12-14: 3R^RR 71 us, 4R^RR 0.7 ms under
-#: (0, -5); 5R^RR 8 ms without a load, more with one): used only to warn before long runs.
-BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2e-5, 1: 1e-4, 2: 1e-3, 3: 1.5e-2, 4: 1e-1}
-#: Measured time to tabulate a VIA's largest and smallest stiffness for one spring law (once per process).
-VIA_TABLE_SECONDS = 3.0
+#: (0, -5); 5R^RR 8 ms without a load, more with one; d = 0, the VIA designs' co-contractions: 2R^2RR 50 us
+#: under (0, -5), N = 101): used only to warn before long runs.
+BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 5e-5, 1: 1e-4, 2: 1e-3, 3: 1.5e-2, 4: 1e-1}
+#: Measured time to tabulate a VIA's largest and smallest stiffness for one spring law (once per process:
+#: 1.8 s for the paper's law).
+VIA_TABLE_SECONDS = 2.0
 
 
 def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run") -> None:
