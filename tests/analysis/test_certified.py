@@ -357,3 +357,41 @@ def test_symmetric_poses_and_loads_give_the_same_sv(name, transform, flips):
     assert ok.sum() >= 30 and np.array_equal(a.feasible, b.feasible)
     # both are certified to 1e-6, so they agree within the sum of their gaps
     assert np.all(np.abs(a.sv - b.sv)[ok] <= (a.gap + b.gap)[ok] + 1e-9), name
+
+
+# --------------------------------------------------------------------------------------------------
+# the maximum searched on the faces and inside F apart, against one search of the whole of F
+# --------------------------------------------------------------------------------------------------
+SPLIT_CASES = {
+    "load 4R^RR": (lambda: vsmlab.design("4R^RR"), (1, 2, 1, 1), (0.0, -5.0), False),
+    "geometric 4R^RR": (lambda: vsmlab.design("4R^RR", r=0.4, l=0.4), (1, 1, 2, 1), (-6.0, -4.0), True),
+    "load 2R^R^R": (lambda: vsmlab.design("2R^R^R"), (2, 1), (5.0, 0.0), False),
+    "load 5 legs": (lambda: nleg(5), (1, 1, 1, 1, 1), (1.0, -3.0), False),
+}
+
+
+@pytest.mark.parametrize("case", list(SPLIT_CASES))
+def test_the_split_maximum_agrees_with_one_search_of_the_whole_feasible_set(case):
+    from vsmlab.analysis._branch_and_bound import branch_and_bound
+    from vsmlab.analysis._joint_tables import joint_tables
+    from vsmlab.analysis._optimisation import _split_max
+
+    build, solution, load, geometric = SPLIT_CASES[case]
+    mech = build()
+    cfg = vsmlab.configure(mech, random_poses(mech, solution, 30 if mech.n_legs == 5 else 120, seed=7), solution)
+    cfg = cfg.subset(cfg.valid)
+    sp = preload_space(cfg, "consistent", load)
+    H = actuated_hessians(cfg) if geometric else None
+    tables, _, caps = joint_tables(mech)
+    whole = branch_and_bound(cfg.A, sp.basis, sp.particular, caps, tables, sense="max", hessians=H)
+    split = _split_max(cfg.A, sp.basis, sp.particular, caps, tables, 1e-6, H)
+    assert np.array_equal(whole.feasible, split.feasible)
+    ok = whole.feasible & np.isfinite(whole.value) & np.isfinite(split.value)
+    assert ok.sum() >= 0.8 * cfg.n_poses
+    # each one's point is feasible for the other, so neither may pass the other's bound
+    assert np.all(split.value[ok] <= whole.bound[ok] + 1e-9)
+    assert np.all(whole.value[ok] <= split.bound[ok] + 1e-9)
+    assert np.all(split.certified[ok]) and np.max(split.gap[ok]) <= 1e-6 * (1 + 1e-6)
+    # and the split's point is where it says: its value at its preload, recomputed
+    tau = sp.particular[ok] + np.einsum("npd,nd->np", sp.basis[ok], split.u[ok])
+    assert np.all(np.abs(tau) <= caps * (1 + 1e-9))

@@ -138,6 +138,7 @@ class _Problem:
         self.A = A
         self.basis = basis
         self.abs_basis = np.abs(basis)
+        self.movable = np.any(self.abs_basis > 0, axis=-1)  # (N, p)
         self.tau0 = tau0
         self.caps = caps
         self.groups = _groups(tables)
@@ -149,6 +150,9 @@ class _Problem:
         self.geometric = hessians is not None
         # (p,): |tau_j| up to which ln k_j is convex, when the minimum's convexity bound is switched on
         self.log_convex = None
+        # only extremes inside F are sought (those on its faces are searched apart): a box whose gradient
+        # enclosure excludes 0 holds none, whichever bounds it touches
+        self.interior_only = False
         if self.geometric:
             H = np.stack([hessians[..., a, b] for a, b in self.entry_index], axis=-1)  # (N, p, E)
             self.G0 = np.einsum("np,npe->ne", tau0, H)  # (N, E)
@@ -309,7 +313,9 @@ class _Problem:
         # span(N_S) excludes 0 the box holds no extreme (for S empty: the gradient excludes 0).
         # (B, p): the slack covers the round-off of a contracted corner, which lies on a bound up to a few ulps
         slack = caps * (1.0 - 1e-9)
-        touches = (tc - tr <= -slack) | (tc + tr >= slack)
+        # a joint whose torque does not move with u (a zero row of the basis: the joint that holds a face of a
+        # face search) bounds nothing in u, so it is never an active bound
+        touches = ((tc - tr <= -slack) | (tc + tr >= slack)) & self.movable[pose]
         n_active = np.sum(touches, axis=-1)
         monotone = (n_active == 0) & np.any((g_lo > 0) | (g_hi < 0), axis=-1)
         candidates = []  # feasible points on the active faces: (box index, u, f)
@@ -320,6 +326,8 @@ class _Problem:
                                                                   tc, tr, f_lo, f_hi)
                 monotone[rows] = excl
                 candidates.append(found)
+        if self.interior_only:
+            monotone |= np.any((g_lo > 0) | (g_hi < 0), axis=-1)
         monotone &= usable
         if anchor is not None and self.log_convex is not None:
             f_lo = self._convex_bound(pose, anchor, lo, hi, c, tl, th, f_lo)
@@ -632,7 +640,8 @@ def _newton_polish(prob, best, best_u, scale, live, steps: int = 3):
 
 
 def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None, tol: float = DEFAULT_TOLERANCE,
-                     levels: int | None = None, max_boxes: int = _MAX_BOXES) -> BranchAndBoundResult:
+                     levels: int | None = None, max_boxes: int = _MAX_BOXES, interior_only: bool = False,
+                     incumbent=None, group_size: int = 1) -> BranchAndBoundResult:
     """The certified maximum or minimum of ``ln det K_x`` over the feasible preload set at every pose.
 
     Parameters
@@ -671,13 +680,18 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         # equal parts: a small last part would pay a whole search's fixed cost (some 60 levels of NumPy
         # calls) for few poses
         size = -(-N // -(-N // chunk))
+        size = -(-size // group_size) * group_size  # a group stays in one part
         parts = [branch_and_bound(A[i:i + size], basis[i:i + size], tau0[i:i + size], caps, tables, sense=sense,
                                   hessians=None if hessians is None else hessians[i:i + size], tol=tol,
-                                  levels=levels, max_boxes=max_boxes) for i in range(0, N, size)]
+                                  levels=levels, max_boxes=max_boxes, interior_only=interior_only,
+                                  incumbent=None if incumbent is None else
+                                  (incumbent[0][i:i + size], incumbent[1][i:i + size]), group_size=group_size)
+                 for i in range(0, N, size)]
         return BranchAndBoundResult(*(np.concatenate([getattr(r, f) for r in parts]) for f in
                                       ("value", "u", "bound", "gap", "feasible", "certified")),
                                     sum(r.boxes for r in parts))
     prob = _Problem(A, basis, tau0, caps, tables, hessians)
+    prob.interior_only = bool(interior_only)
     sign = 1.0 if sense == "max" else -1.0
     polish = sense == "min" and hessians is None
     if polish:
@@ -702,6 +716,13 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     settled = np.full(N, -np.inf)  # largest optimistic score of boxes dropped within the tolerance
     frozen = np.full(N, -np.inf)  # largest optimistic score of boxes left when a pose ran out of budget
     is_frozen = np.zeros(N, dtype=bool)
+    if incumbent is not None:  # feasible, positive definite points found elsewhere (NaN: none)
+        seed_f, seed_u = incumbent
+        seeded = np.isfinite(seed_f)
+        best = np.where(seeded, sign * seed_f, best)
+        best_u = np.where(seeded[:, None], seed_u, best_u)
+        found |= seeded
+        found_pd |= seeded
     evaluated = 0
     for level in range(levels + 1):
         if pose.size == 0:
@@ -747,8 +768,10 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         if prob.geometric and sign < 0:
             done = found_pd & found_nonpd  # the minimum is -inf, certified
             alive &= ~done[pose]
-        # a box that cannot beat the incumbent by more than tol is settled
-        small = alive & (opt <= best[pose] + tol)
+        # a box that cannot beat the incumbent by more than tol is settled (the best of its group's problems:
+        # the parts of one pose's feasible set)
+        shared = best if group_size == 1 else np.repeat(best.reshape(-1, group_size).max(axis=1), group_size)
+        small = alive & (opt <= shared[pose] + tol)
         np.maximum.at(settled, pose[small], opt[small])
         alive &= ~small
         # a box whose bound is already within tol of its centre's own enclosure, where that enclosure (the

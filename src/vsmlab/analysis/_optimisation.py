@@ -687,11 +687,15 @@ def _certified(config, space, hessians, tol, progress):
                 gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, np.abs(bound - value))
             cert = (gap <= tol * (1.0 + 1e-6)) | ~ok
         else:
-            # a 3-D preload space: the faces' 2-D searches take about half the time of the 3-D one (5R^RR,
-            # N = 101: 5.9 s against 13.4 s); for 4-D the faces' 3-D searches take longer than the 4-D one
-            # (6R^RR: 38 s against 26 s), so only d = 3 searches faces
-            if sense == "max" and d == 3 and _radially_monotone(mech, space, hessians):
+            # the maximum: searched on the faces of F and inside it apart, since the faces' searches (one
+            # dimension less) settle the extremes on faces and vertices, where most maxima are, far sooner than
+            # a box search of F can (4R^RR under (0, -5), N = 201: 0.37 s against 0.83 s; with the geometric
+            # term 0.72 s against 2.9 s; 5 and 6 legs 1.5x and 1.8x), and inside F only critical points remain.
+            # Without a load the maximum lies on the faces alone (radially monotone).
+            if sense == "max" and d >= 2 and _radially_monotone(mech, space, hessians):
                 res = _boundary_max(config.A, space.basis, caps, tables, tol)
+            elif sense == "max" and d >= 2:
+                res = _split_max(config.A, space.basis, space.particular, caps, tables, tol, hessians)
             else:
                 res = branch_and_bound(config.A, space.basis, space.particular, caps, tables, sense=sense,
                                        hessians=hessians, tol=tol)
@@ -725,10 +729,24 @@ def _boundary_max(A, basis, caps, tables, tol):
     """The certified maximum of a radially monotone problem (:func:`_radially_monotone`) over the faces of F.
 
     The maximum lies on the boundary of ``F``, the union of its faces ``tau_j = +-cap_j``, and by the
-    central symmetry of the objective (even laws) on the faces ``tau_j = +cap_j`` alone.  Face ``j`` is
-    ``u = u_j + T_j v`` (``T_j`` an orthonormal basis of ``N_j``'s complement), a problem of dimension
-    ``d - 1`` in which joint ``j`` holds its full torque; all ``p`` faces of all poses are searched in one
-    batch, and each pose keeps its best face (its bound: the largest of its faces' bounds).
+    central symmetry of the objective (even laws) on the faces ``tau_j = +cap_j`` alone
+    (:func:`_faces_extreme`).
+
+    Returns
+    -------
+    BranchAndBoundResult
+        Over the N poses, ``u`` in the original coordinates.
+    """
+    return _faces_extreme(A, basis, np.zeros(basis.shape[:2]), caps, tables, tol, "max", signs=(1.0,))
+
+
+def _faces_extreme(A, basis, tau0, caps, tables, tol, sense, hessians=None, signs=(1.0, -1.0)):
+    """The certified extreme of ``ln det K_x`` over the faces ``tau_j = s cap_j`` of F (``d >= 2``).
+
+    Face ``(j, s)`` is ``u = u_js + T_j v`` (``T_j`` an orthonormal basis of ``N_j``'s complement,
+    ``tau_j(u_js) = s cap_j``), a problem of dimension ``d - 1`` in which joint ``j`` holds ``s cap_j``; the
+    faces of all poses (``p`` per sign in ``signs``) are searched in one batch, sharing each pose's
+    incumbent, and each pose keeps its best face (its bound: the most optimistic of its faces' bounds).
 
     Returns
     -------
@@ -736,39 +754,68 @@ def _boundary_max(A, basis, caps, tables, tol):
         Over the N poses, ``u`` in the original coordinates.
     """
     N, p, d = basis.shape
-    n = basis  # (N, p, d): row j is N_j
+    n = basis
     nn = np.sum(n * n, axis=-1)  # (N, p)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u0 = n * (caps / nn)[..., None]  # (N, p, d): the foot of the face on its normal
-    # T_j: the d - 1 directions orthogonal to N_j, from a QR of [N_j, I]
-    M = np.concatenate([n[..., None], np.broadcast_to(np.eye(d), (N, p, d, d))], axis=-1)  # (N, p, d, d + 1)
+    M = np.concatenate([n[..., None], np.broadcast_to(np.eye(d), (N, p, d, d))], axis=-1)
     Q, _ = np.linalg.qr(M.reshape(N * p, d, d + 1))
     T = Q[:, :, 1:d].reshape(N, p, d, d - 1)
-    face_basis = np.einsum("nqd,njde->njqe", basis, T)  # (N, p faces, p joints, d - 1)
-    face_tau0 = np.einsum("nqd,njd->njq", basis, u0)  # (N, p, p)
-    rows = np.arange(p)
-    face_tau0[:, rows, rows] = caps  # exactly at the bound (the product carries round-off)
-    face_basis[:, rows, rows, :] = 0.0
-    ok = np.isfinite(nn) & (nn > 0)
-    res = branch_and_bound(np.repeat(A, p, axis=0), face_basis.reshape(N * p, p, d - 1),
-                           np.where(ok[..., None], face_tau0, np.nan).reshape(N * p, p), caps, tables,
-                           sense="max", tol=tol)
-    value = res.value.reshape(N, p)
-    found = res.feasible.reshape(N, p)
-    score = np.where(found, value, -np.inf)
+    F = p * len(signs)
+    T = np.concatenate([T] * len(signs), axis=1)  # (N, F, d, d - 1): the faces of each sign in turn
+    target = np.concatenate([s * np.broadcast_to(caps, (N, p)) for s in signs], axis=1)  # (N, F)
+    joint = np.tile(np.arange(p), len(signs))
+    n2, nn2 = n[:, joint], nn[:, joint]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u0 = n2 * ((target - tau0[:, joint]) / nn2)[..., None]  # (N, F, d): the foot of the face on its normal
+    face_basis = np.einsum("nqd,njde->njqe", basis, T)  # (N, F faces, p joints, d - 1)
+    face_tau0 = tau0[:, None, :] + np.einsum("nqd,njd->njq", basis, u0)  # (N, F, p)
+    rows = np.arange(F)
+    face_tau0[:, rows, joint] = target  # exactly at the bound (the product carries round-off)
+    face_basis[:, rows, joint, :] = 0.0
+    ok = np.isfinite(nn2) & (nn2 > 0) & np.all(np.isfinite(face_tau0), axis=-1)
+    H = None if hessians is None else np.repeat(hessians, F, axis=0)
+    res = branch_and_bound(np.repeat(A, F, axis=0), face_basis.reshape(N * F, p, d - 1),
+                           np.where(ok[..., None], face_tau0, np.nan).reshape(N * F, p), caps, tables,
+                           sense=sense, tol=tol, hessians=H, group_size=F)
+    sign = 1.0 if sense == "max" else -1.0
+    value = res.value.reshape(N, F)
+    found = res.feasible.reshape(N, F) & np.isfinite(value)
+    score = np.where(found, sign * value, -np.inf)
     j = np.argmax(score, axis=1)
     at = np.arange(N)
-    v = res.u.reshape(N, p, d - 1)[at, j]
+    v = res.u.reshape(N, F, d - 1)[at, j]
     u = u0[at, j] + np.einsum("nde,ne->nd", T[at, j], v)
-    bound = np.max(np.where(found, res.bound.reshape(N, p), -np.inf), axis=1)
-    best = score[at, j]
+    bound = sign * np.max(np.where(res.feasible.reshape(N, F), sign * res.bound.reshape(N, F), -np.inf), axis=1)
+    best = sign * score[at, j]
     feasible = np.any(found, axis=1)
     with np.errstate(invalid="ignore"):
         gap = np.where(feasible, np.abs(bound - best), np.nan)
-    # every face must be certified (an empty face is: it was proved infeasible)
-    certified = np.all(res.certified.reshape(N, p), axis=1)
+    certified = np.all(res.certified.reshape(N, F), axis=1)
     return BranchAndBoundResult(np.where(feasible, best, np.nan), np.where(feasible[:, None], u, np.nan), bound,
                                 gap, feasible, certified, res.boxes)
+
+
+def _split_max(A, basis, tau0, caps, tables, tol, hessians=None):
+    """The certified maximum as the better of the faces' (:func:`_faces_extreme`) and the interior's.
+
+    A maximum inside F is a critical point, so the interior search drops every box whose gradient enclosure
+    excludes 0 (``interior_only``), whichever bounds it touches, starting from the faces' best point; the
+    bound is the larger of the two.  (The minimum lies mostly inside F, where this split only adds the faces'
+    searches: 0.32 s against 0.28 s for 4R^RR under (0, -5), N = 201.)
+    """
+    faces = _faces_extreme(A, basis, tau0, caps, tables, tol, "max", hessians)
+    inner = branch_and_bound(A, basis, tau0, caps, tables, sense="max", hessians=hessians, tol=tol,
+                             interior_only=True, incumbent=(faces.value, faces.u))
+    # NaN: nothing feasible found there; -inf: feasible, but no positive definite K_x
+    better = ~np.isnan(inner.value) & (np.isnan(faces.value) | (inner.value > faces.value))
+    value = np.where(better, inner.value, faces.value)
+    u = np.where(better[:, None], inner.u, faces.u)
+    bound = np.fmax(inner.bound, faces.bound)
+    feasible = faces.feasible | inner.feasible
+    with np.errstate(invalid="ignore"):
+        gap = np.where(feasible, np.abs(bound - value), np.nan)
+    gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, gap)
+    return BranchAndBoundResult(value, u, bound, gap, feasible, faces.certified & inner.certified,
+                                faces.boxes + inner.boxes)
 
 
 #: Samples of a VIA's co-contraction in the first search of :func:`_choice`; a pose whose result is not within
