@@ -698,6 +698,10 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         caps_convex = np.array([t.log_convex_cap for t in tables])
         prob.log_convex = caps_convex if np.any(caps_convex > 0) else None
     levels = DEFAULT_LEVELS * d if levels is None else int(levels)
+    # the initial box is centred on u = 0, the least-norm torques tau0, near which the minimum lies (exactly
+    # there without a load): halving would put it on the sides of 2^d boxes, each then refined to the
+    # tolerance; cutting at 0.45 leaves it inside one (4R^RR under (0, -5): 17 boxes per pose, not 47)
+    split_at = 0.5 if sense == "max" else 0.45
     # the initial box: u = P (tau - tau0) with P = N^+, for tau in the torque box |tau| <= caps
     NtN = np.einsum("npa,npb->nab", basis, basis)
     P = np.linalg.solve(NtN, np.swapaxes(basis, 1, 2))  # (N, d, p)
@@ -805,7 +809,7 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         width = (hi - lo) / scale[pose][:, None]
         axis = np.argmax(width, axis=1)
         rows = np.arange(pose.size)
-        mid = 0.5 * (lo[rows, axis] + hi[rows, axis])
+        mid = lo[rows, axis] + split_at * (hi[rows, axis] - lo[rows, axis])
         lo2, hi2 = lo.copy(), hi.copy()
         hi[rows, axis] = mid
         lo2[rows, axis] = mid
