@@ -31,7 +31,7 @@ bench: $(STAMP)
 	$(PY) bench/run.py
 
 # The certified optimiser against brute force on 10^4 random feasible poses per case (issue 11); make test runs
-# the same tests on 1000 poses per case.  About 7 min on 2 cores.
+# the same tests on 1000 poses per case.  About 5 min on 2 cores.
 verify: $(STAMP)
 	VSMLAB_BULK_POSES=10000 $(PY) -m pytest -q -s tests/analysis/test_certified_bulk.py
 

@@ -337,9 +337,9 @@ def load_from_args(args, dof: int = 2):
 
 #: Measured wall time of the certified branch and bound per pose (both extremes, 2 workers) by preload
 #: dimension on this project's 2-core reference machine (Table 1 under (0, -5), N = 201, 2026-12-14: 2-D
-#: designs about 0.4 ms, 1-D 50 us, the VIA designs without a preload space 25 us; 5R^RR 6 ms without a load,
-#: more with one): used only to warn before long runs.
-BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2.5e-5, 1: 5e-5, 2: 5e-4, 3: 1.5e-2, 4: 1e-1}
+#: designs about 0.25 ms, 1-D 50 us, the VIA designs without a preload space 25 us; 5R^RR 2 ms without a load;
+#: 3-D and 4-D under a load some 5 and 80 ms): used only to warn before long runs.
+BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2.5e-5, 1: 5e-5, 2: 2.5e-4, 3: 1e-2, 4: 1e-1}
 #: Measured time to tabulate a VIA's largest and smallest stiffness for one spring law (once per process:
 #: 1.8 s for the paper's law).
 VIA_TABLE_SECONDS = 2.0
