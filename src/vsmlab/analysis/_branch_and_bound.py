@@ -319,7 +319,9 @@ class _Problem:
         n_active = np.sum(touches, axis=-1)
         monotone = (n_active == 0) & np.any((g_lo > 0) | (g_hi < 0), axis=-1)
         candidates = []  # feasible points on the active faces: (box index, u, f)
-        for k in range(1, min(self.d, self.p) + 1):
+        # (an interior-only search drops every box whose gradient excludes 0, which is stronger than these
+        # tests, and its faces were searched apart: measured the same boxes in 60% of the time without them)
+        for k in ([] if self.interior_only else range(1, min(self.d, self.p) + 1)):
             rows = np.flatnonzero(usable & (n_active == k))
             if rows.size:
                 excl, f_lo, f_hi, found = self._active_set_bounds(pose, rows, k, touches, g_lo, g_hi, c, lo, hi,
