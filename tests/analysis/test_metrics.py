@@ -80,6 +80,25 @@ def test_workers_do_not_change_results():
     assert [r.wssm for r in a.rows] == [r.wssm for r in b.rows]
 
 
+def test_a_loaded_table_is_the_same_in_forked_worker_processes():
+    """Under a load the certified groups run in forked processes (two workers): the same rows as in-process,
+    a VIA design's included (its tables are built before the fork), and a spring law that cannot be pickled
+    is no obstacle (nothing but the rows is pickled)."""
+    import vsmlab
+    from vsmlab.analysis import _metrics
+    from vsmlab.model import CallableSpring
+
+    soft = CallableSpring(lambda g: 5.0 * np.arctan(g), lambda g: 5.0 / (1.0 + g * g), gamma_max=2.0, name="soft")
+    mechs = {"3R^RR": vsmlab.design("3R^RR"), "R^2RR+R^RR": vsmlab.design("R^2RR+R^RR"),
+             "soft 3R^RR": vsmlab.design("3R^RR").replace_springs(soft)}
+    kwargs = dict(mechanisms=mechs, resolution=15, load=(1.0, -4.0))
+    one = stiffness_table(workers=1, **kwargs)
+    two = stiffness_table(workers=2, **kwargs)
+    fields = ("design", "solution", "wssm", "points", "area", "infeasible", "gap")
+    assert [[getattr(r, k) for k in fields] for r in one.rows] == [[getattr(r, k) for k in fields] for r in two.rows]
+    assert _metrics._FORKED_WORK == []  # nothing left behind for the next table
+
+
 def test_empty_workspace_is_reported_not_averaged():
     mech = design("4R^RR", r=0.1, l=0.1, e=0.5)  # the legs never meet
     res = wssm(mech, (1, 1, 1, 1), resolution=41)

@@ -12,7 +12,8 @@ from __future__ import annotations
 import math
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,6 +22,7 @@ from .._shared import check_progress, report_progress
 from ..model import DEFAULT_GEOMETRY, DESIGN_IDS, design
 from ..model import Mechanism, parse_solution
 from ._kinematics import Configuration
+from ._joint_tables import joint_tables
 from ._optimisation import StiffnessRange, exact_path_applies, stiffness_range
 from ._preload import as_load
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
@@ -320,6 +322,17 @@ class StiffnessTable:
         return out
 
 
+#: ``[cells, items]`` of the :func:`stiffness_table` running now, for the processes it forks (which inherit
+#: it: nothing is pickled but the rows they return).
+_FORKED_WORK: list = []
+
+
+def _run_forked_item(index: int):
+    """The rows of work item ``index`` of :data:`_FORKED_WORK`, in a forked worker process."""
+    cells, items = _FORKED_WORK
+    return cells(items[index])
+
+
 def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
                     e: float = DEFAULT_GEOMETRY[2],
                     resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", spring=None,
@@ -448,12 +461,31 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
             out.append(TableRow(name, sol, value, ws.n_points - infeasible, ws.area, seconds, infeasible, gap))
         return out
 
-    with ThreadPoolExecutor(max_workers=n_workers) as pool:
-        rows = []
-        report_progress(progress, 0, n_cells, "wssm cells")
-        for group in pool.map(cells, items):  # in order of the cells
-            rows += group
-            report_progress(progress, len(rows), n_cells, "wssm cells")
+    # the certified path is many small NumPy calls that hold the GIL: two threads measured no faster than
+    # one (Table 1 under (0, -5), N = 201, geometry A: 9.8 s against 9.1 s), so its groups run in forked
+    # processes, which inherit the items and the joint tables (built here first) instead of pickling them
+    certified = [item for item in items if not exact_path_applies(item[1], item[1].null_dim, f, geometric)[0]]
+    fork = (n_workers > 1 and len(items) > 1 and certified
+            and "fork" in multiprocessing.get_all_start_methods())
+    if fork:
+        for _, m, _ in certified:
+            joint_tables(m)
+        _FORKED_WORK[:] = [cells, items]
+        pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=multiprocessing.get_context("fork"))
+        work = range(len(items))
+        run = _run_forked_item
+    else:
+        pool = ThreadPoolExecutor(max_workers=n_workers)
+        work, run = items, cells
+    try:
+        with pool:
+            rows = []
+            report_progress(progress, 0, n_cells, "wssm cells")
+            for group in pool.map(run, work):  # in order of the cells
+                rows += group
+                report_progress(progress, len(rows), n_cells, "wssm cells")
+    finally:
+        _FORKED_WORK[:] = []
     return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
                           time.perf_counter() - t_start, tuple(float(v) for v in f), bool(geometric),
                           float(platform), float(orientation))
