@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import math
+import os
 import re
 import sys
 
@@ -335,11 +336,12 @@ def load_from_args(args, dof: int = 2):
     return parse_pair(text, "--load")
 
 
-#: Measured wall time of the certified branch and bound per pose (both extremes, 2 workers) by preload
-#: dimension on this project's 2-core reference machine (Table 1 under (0, -5), N = 201, 2026-12-14: 2-D
-#: designs about 0.25 ms, 1-D 50 us, the VIA designs without a preload space 25 us; 5R^RR 2 ms without a load;
-#: 3-D and 4-D under a load some 5 and 80 ms): used only to warn before long runs.
-BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 2.5e-5, 1: 5e-5, 2: 2.5e-4, 3: 1e-2, 4: 1e-1}
+#: Measured time of the certified branch and bound per pose (both extremes, one core) by preload dimension on
+#: this project's 2-core reference machine (Table 1 under (0, -5), N = 201, 2026-12-14: 2-D designs about
+#: 0.23 ms, 1-D 45 us, the VIA designs without a preload space 20-35 us; 5R^RR 2 ms without a load; 3-D and
+#: 4-D under a load some 5 and 80 ms): used only to warn before long runs, divided by the 2 cores that
+#: stiffness_table's worker processes use.
+BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 3e-5, 1: 5e-5, 2: 2.5e-4, 3: 1e-2, 4: 1e-1}
 #: Measured time to tabulate a VIA's largest and smallest stiffness for one spring law (once per process:
 #: 1.8 s for the paper's law).
 VIA_TABLE_SECONDS = 2.0
@@ -376,10 +378,13 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
         seconds += n * BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3)
         why = why or reason
     tables = VIA_TABLE_SECONDS * len(via_laws)
+    cores = max(1, os.cpu_count() or 1)  # stiffness_table's worker processes, one per core
+    seconds /= cores
     if seconds + tables > 5.0:
         extra = f", {tables:.0f} s of them tabulating the VIA's spring law once" if tables else ""
         print(f"vsmlab: note: {what} takes the certified branch and bound ({why}) at about {poses:,} poses: "
-              f"expect about {_duration(seconds + tables)} on 2 cores{extra}", file=sys.stderr)
+              f"expect about {_duration(seconds + tables)} on {cores} core{'s' if cores > 1 else ''}{extra}",
+              file=sys.stderr)
 
 
 def _duration(seconds: float) -> str:
