@@ -374,8 +374,11 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     characteristic_length : float, optional
         The platform's characteristic length ``L`` of the condition index (default its radius).
     workers : int, optional
-        Threads computing cells at once (default: the number of cores).  NumPy releases the GIL in its
-        array loops, so cells run in parallel; the results do not depend on the number of workers.
+        Cells computed at once (default: the number of cores); the results do not depend on the number of
+        workers.  Cells of the exact path run in threads (NumPy releases the GIL in its array loops).  A table
+        with cells on the certified path (a load, the geometric term, ...) runs them in forked worker
+        processes where ``fork`` exists (Linux), since that path's many small NumPy calls hold the GIL;
+        elsewhere in threads.  From a program whose other threads hold locks, pass ``workers=1``.
 
     Returns
     -------
