@@ -10,11 +10,12 @@ workspace is empty has ``wssm = None`` and 0 points: it is never averaged.
 from __future__ import annotations
 
 import math
-import os
-import time
 import multiprocessing
+import os
+import sys
+import time
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -328,9 +329,10 @@ _FORKED_WORK: list = []
 
 
 def _run_forked_item(index: int):
-    """The rows of work item ``index`` of :data:`_FORKED_WORK`, in a forked worker process."""
+    """The rows of work item ``index`` of :data:`_FORKED_WORK`, in a forked worker process, as tuples of their
+    fields (plain values pickle whichever copy of this module made them)."""
     cells, items = _FORKED_WORK
-    return cells(items[index])
+    return [tuple(getattr(row, f.name) for f in fields(row)) for row in cells(items[index])]
 
 
 def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
@@ -470,13 +472,16 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     certified = [item for item in items if not exact_path_applies(item[1], item[1].null_dim, f, geometric)[0]]
     fork = (n_workers > 1 and len(items) > 1 and certified
             and "fork" in multiprocessing.get_all_start_methods())
+    # the worker function is pickled by name, so it and the work it reads are taken from this module as
+    # sys.modules has it (a test runner that imports the file a second time would otherwise split them)
+    here = sys.modules[__name__]
     if fork:
         for _, m, _ in certified:
             joint_tables(m)
-        _FORKED_WORK[:] = [cells, items]
+        here._FORKED_WORK[:] = [cells, items]
         pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=multiprocessing.get_context("fork"))
         work = range(len(items))
-        run = _run_forked_item
+        run = here._run_forked_item
     else:
         pool = ThreadPoolExecutor(max_workers=n_workers)
         work, run = items, cells
@@ -485,10 +490,10 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
             rows = []
             report_progress(progress, 0, n_cells, "wssm cells")
             for group in pool.map(run, work):  # in order of the cells
-                rows += group
+                rows += [row if isinstance(row, TableRow) else TableRow(*row) for row in group]
                 report_progress(progress, len(rows), n_cells, "wssm cells")
     finally:
-        _FORKED_WORK[:] = []
+        here._FORKED_WORK[:] = []
     return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
                           time.perf_counter() - t_start, tuple(float(v) for v in f), bool(geometric),
                           float(platform), float(orientation))
