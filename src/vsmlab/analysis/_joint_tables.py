@@ -170,6 +170,17 @@ class EvenFunctionTable:
         dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1)
         return g, dg / self.h * np.sign(tau)
 
+    def value(self, tau):
+        """``g(tau)`` alone, as :meth:`value_and_slope` gives it (the same arithmetic, without the slope)."""
+        t = np.minimum(np.abs(tau), self.cap) / self.h
+        i = np.minimum(np.floor(t), self.cells - 1).astype(np.intp)
+        x = t - i
+        g0, g1 = self._g[i], self._g[i + 1]
+        m0, m1 = self._dg[i] * self.h, self._dg[i + 1] * self.h
+        x2 = x * x
+        x3 = x2 * x
+        return (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+
     def point(self, tau):
         """``g(tau)`` and ``dg/dtau`` at points, exactly where the table was built with ``exact_points``,
         else :meth:`value_and_slope`; :meth:`value_error` bounds the error either way."""
@@ -350,7 +361,7 @@ def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: 
     rows = np.arange(t.size)
 
     def total(x, shift):
-        return kappa_table.value_and_slope(x)[0] + kappa_table.value_and_slope(x - shift)[0]
+        return kappa_table.value(x) + kappa_table.value(x - shift)
 
     h = total(t1, t[:, None])
     j = np.argmin(sign * h, axis=1)
