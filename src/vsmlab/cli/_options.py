@@ -343,7 +343,7 @@ def load_from_args(args, dof: int = 2):
 #: stiffness_table's worker processes use.
 BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 3e-5, 1: 5e-5, 2: 2.5e-4, 3: 1e-2, 4: 1e-1}
 #: Measured time to tabulate a VIA's largest and smallest stiffness for one spring law (once per process:
-#: 1.8 s for the paper's law).
+#: 1.2 s for the paper's law, more on a busy machine).
 VIA_TABLE_SECONDS = 2.0
 
 
