@@ -159,27 +159,24 @@ class EvenFunctionTable:
         g, dg : ndarray, shape (...)
             ``dg`` is with respect to the signed ``tau`` (odd).
         """
-        t = np.minimum(np.abs(tau), self.cap) / self.h
-        i = np.minimum(np.floor(t), self.cells - 1).astype(np.intp)
-        x = t - i
-        g0, g1 = self._g[i], self._g[i + 1]
-        m0, m1 = self._dg[i] * self.h, self._dg[i + 1] * self.h
-        x2 = x * x
-        x3 = x2 * x
+        x, x2, x3, g0, g1, m0, m1 = self._hermite_cell(tau)
         g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
         dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1)
         return g, dg / self.h * np.sign(tau)
 
     def value(self, tau):
         """``g(tau)`` alone, as :meth:`value_and_slope` gives it (the same arithmetic, without the slope)."""
+        x, x2, x3, g0, g1, m0, m1 = self._hermite_cell(tau)
+        return (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+
+    def _hermite_cell(self, tau):
+        """The cell of each ``|tau|``: the position ``x`` in it (and ``x^2``, ``x^3``), its end values and its
+        end slopes scaled to the cell."""
         t = np.minimum(np.abs(tau), self.cap) / self.h
         i = np.minimum(np.floor(t), self.cells - 1).astype(np.intp)
         x = t - i
-        g0, g1 = self._g[i], self._g[i + 1]
-        m0, m1 = self._dg[i] * self.h, self._dg[i + 1] * self.h
         x2 = x * x
-        x3 = x2 * x
-        return (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+        return (x, x2, x2 * x, self._g[i], self._g[i + 1], self._dg[i] * self.h, self._dg[i + 1] * self.h)
 
     def point(self, tau):
         """``g(tau)`` and ``dg/dtau`` at points, exactly where the table was built with ``exact_points``,
@@ -228,12 +225,13 @@ class EvenFunctionTable:
         # across 0 the signed slope spans [-max, max] of both sides
         return np.where(cross, 2.0 * np.maximum(np.abs(s_lo), np.abs(s_hi)), s_hi - s_lo)
 
-    def _slope_range(self, a, b, ga_slope, gb_slope):
+    @staticmethod
+    def _slope_range(a, b, ga_slope, gb_slope, q):
         """Enclosure of ``g'`` over ``[a, b]`` (``0 <= a <= b``): cells' ranges, tightened below a cell's width by
-        the interpolated slopes at the ends and the pieces' curvature bound."""
-        spread = self._query(5, a, b) * (b - a) + self._query(6, a, b)
-        lo = np.maximum(self._query(2, a, b), np.minimum(ga_slope, gb_slope) - spread)
-        hi = np.minimum(self._query(3, a, b), np.maximum(ga_slope, gb_slope) + spread)
+        the interpolated slopes at the ends and the pieces' curvature bound; ``q`` is :meth:`_query_all`."""
+        spread = q[..., 5] * (b - a) + q[..., 6]
+        lo = np.maximum(q[..., 2], np.minimum(ga_slope, gb_slope) - spread)
+        hi = np.minimum(q[..., 3], np.maximum(ga_slope, gb_slope) + spread)
         return lo, hi
 
     def bounds(self, lo, hi, clipped=None):
@@ -265,10 +263,7 @@ class EvenFunctionTable:
         ga, sa = self.point(a)
         gb, sb = self.point(b)
         q = self._query_all(a, b)
-        # slopes with respect to t = |tau| over [a, b] (as _slope_range)
-        spread = q[..., 5] * (b - a) + q[..., 6]
-        s_lo = np.maximum(q[..., 2], np.minimum(sa, sb) - spread)
-        s_hi = np.minimum(q[..., 3], np.maximum(sa, sb) + spread)
+        s_lo, s_hi = self._slope_range(a, b, sa, sb, q)  # slopes with respect to t = |tau| over [a, b]
         delta = 0.25 * (b - a) * (s_hi - s_lo) + q[..., 4]
         glo = np.maximum(q[..., 0], np.minimum(ga, gb) - delta)
         ghi = np.minimum(q[..., 1], np.maximum(ga, gb) + delta)

@@ -437,9 +437,12 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     # solutions of a mechanism in n_workers groups, each optimised in one batch, since a search's fixed cost
     # (some 60 levels of NumPy calls) is then paid once per group, not per cell
     items = []
+    certified = []  # the mechanisms on the certified path
     for name, m in mechs.items():
         sols = m.solutions()
         exact, _ = exact_path_applies(m, m.null_dim, f, geometric)
+        if not exact:
+            certified.append(m)
         size = 1 if exact else -(-len(sols) // n_workers)
         items += [(name, m, tuple(sols[i:i + size])) for i in range(0, len(sols), size)]
     n_cells = sum(len(item[2]) for item in items)
@@ -469,14 +472,13 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     # the certified path is many small NumPy calls that hold the GIL: two threads measured no faster than
     # one (Table 1 under (0, -5), N = 201, geometry A: 9.8 s against 9.1 s), so its groups run in forked
     # processes, which inherit the items and the joint tables (built here first) instead of pickling them
-    certified = [item for item in items if not exact_path_applies(item[1], item[1].null_dim, f, geometric)[0]]
     fork = (n_workers > 1 and len(items) > 1 and certified
             and "fork" in multiprocessing.get_all_start_methods())
     # the worker function is pickled by name, so it and the work it reads are taken from this module as
     # sys.modules has it (a test runner that imports the file a second time would otherwise split them)
     here = sys.modules[__name__]
     if fork:
-        for _, m, _ in certified:
+        for m in certified:
             joint_tables(m)
         here._FORKED_WORK[:] = [cells, items]
         pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=multiprocessing.get_context("fork"))

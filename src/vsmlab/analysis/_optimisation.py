@@ -683,9 +683,7 @@ def _certified(config, space, hessians, tol, progress):
             # the only feasible point: SEAs are exact there, VIAs' co-contractions are bounded by their tables'
             # enclosures; where a table's enclosure is too wide (near a kink of its optimum) the gap says so
             value, bound = e.lndet, e.bound
-            with np.errstate(invalid="ignore"):
-                gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, np.abs(bound - value))
-            cert = (gap <= tol * (1.0 + 1e-6)) | ~ok
+            searched = np.ones(N, dtype=bool)  # nothing to search: no budget to run out of
         else:
             # the maximum: searched on the faces of F and inside it apart, since the faces' searches (one
             # dimension less) settle the extremes on faces and vertices, where most maxima are, far sooner than
@@ -706,9 +704,10 @@ def _certified(config, space, hessians, tol, progress):
             # witness u is a feasible point whose K_x is not positive definite)
             value = np.where(np.isneginf(res.value), -np.inf, e.lndet)
             bound = res.bound
-            with np.errstate(invalid="ignore"):
-                gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, np.abs(bound - value))
-            cert = res.certified & ((gap <= tol * (1.0 + 1e-6)) | ~ok)
+            searched = res.certified
+        with np.errstate(invalid="ignore"):
+            gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, np.abs(bound - value))
+        cert = searched & ((gap <= tol * (1.0 + 1e-6)) | ~ok)
         out[sense] = StiffnessExtreme(value, e.K, e.torque, e.deflection, u, e.residual_force, bound, gap)
         feasible &= ok
         certified &= cert
@@ -876,11 +875,15 @@ def _choice(mech, config, space, u, sense, hessians, tables=None, tol=DEFAULT_TO
         flip = tj < 0
         return np.where(flip, -g1, g1), np.where(flip, -g2, g2)
 
+    def stiffness(k):  # K_x of joint stiffnesses k (N, p) at the torques tau
+        K = congruence(config.A, k[:, None, :])[:, 0]
+        if hessians is not None:
+            K = K + np.einsum("np,npij->nij", tau, hessians)
+            K = 0.5 * (K + np.swapaxes(K, -1, -2))
+        return K
+
     gamma, k = _joint_state(mech, tau, split)
-    K = congruence(config.A, k[:, None, :])[:, 0]
-    if hessians is not None:
-        K = K + np.einsum("np,npij->nij", tau, hessians)
-        K = 0.5 * (K + np.swapaxes(K, -1, -2))
+    K = stiffness(k)
     lndet = lndet_spd(K)
     bound = np.full(tau.shape[0], np.nan)
     if tables is not None:
@@ -889,11 +892,8 @@ def _choice(mech, config, space, u, sense, hessians, tables=None, tol=DEFAULT_TO
         k_far = k.copy()
         for j, far in far_end.items():
             k_far[:, j] = np.maximum(far, k[:, j]) if sense == "max" else np.minimum(far, k[:, j])
-        K_far = congruence(config.A, k_far[:, None, :])[:, 0]
-        if hessians is not None:
-            K_far = K_far + np.einsum("np,npij->nij", tau, hessians)
-            K_far = 0.5 * (K_far + np.swapaxes(K_far, -1, -2))
-        bound = np.maximum(lndet_spd(K_far), lndet) if sense == "max" else np.minimum(lndet_spd(K_far), lndet)
+        lndet_far = lndet_spd(stiffness(k_far))
+        bound = np.maximum(lndet_far, lndet) if sense == "max" else np.minimum(lndet_far, lndet)
     resid = net_force(config.A, tau) - space.load
     e = np.full(tau.shape[0], np.nan)
     return StiffnessExtreme(lndet, K, tau, gamma, u, resid, bound, e)
