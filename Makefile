@@ -13,6 +13,9 @@ $(PY):
 
 $(STAMP): $(PY) pyproject.toml
 	$(PY) -m pip install --quiet -e ".[test,bench,sweep,explore]"
+	@# compile the Numba kernels of the certified optimiser once (about 10 s) into their cache, so that the
+	@# first command does not pay for it
+	$(PY) -c "from vsmlab.analysis._box_kernel import load_kernels; load_kernels()"
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._box_kernel import box_bounds, kernel_applies, pack_tables, point_values
 from ._minors import congruence_det, matrix_entries, subset_minors
 
 __all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS"]
@@ -134,7 +135,7 @@ def _det3(K00, K01, K02, K11, K12, K22):
 class _Problem:
     """The data of one batch of poses, and the evaluation of boxes and points."""
 
-    def __init__(self, A, basis, tau0, caps, tables, hessians):
+    def __init__(self, A, basis, tau0, caps, tables, hessians, compiled=True):
         self.A = A
         self.basis = basis
         self.abs_basis = np.abs(basis)
@@ -153,10 +154,29 @@ class _Problem:
         # only extremes inside F are sought (those on its faces are searched apart): a box whose gradient
         # enclosure excludes 0 holds none, whichever bounds it touches
         self.interior_only = False
+        self.sign = 1.0  # 1: the maximum is sought, -1: the minimum (the compiled bounds' rules depend on it)
         if self.geometric:
             H = np.stack([hessians[..., a, b] for a, b in self.entry_index], axis=-1)  # (N, p, E)
             self.G0 = np.einsum("np,npe->ne", tau0, H)  # (N, E)
             self.Gu = np.einsum("npa,npe->nae", basis, H)  # (N, d, E)
+        # the compiled box bounds where they apply (interpolated tables; a 2x2 K with the geometric term)
+        self.packed = None
+        if compiled and kernel_applies(tables, self.m, self.geometric):
+            pack = pack_tables(tables)
+            self.packed = (pack.cap, pack.h, pack.cells, pack.value_offset, pack.sparse_offset, pack.values,
+                           pack.slopes, pack.sparse, pack.log2, pack.joint)
+            self.subsets = np.array(self.pairs, dtype=np.int64).reshape(-1, self.m)
+            self.m2 = np.ascontiguousarray(self.m2, dtype=float)
+            self.basis = np.ascontiguousarray(self.basis, dtype=float)
+            self.tau0 = np.ascontiguousarray(self.tau0, dtype=float)
+            self.caps = np.ascontiguousarray(self.caps, dtype=float)
+            self.movable = np.ascontiguousarray(self.movable)
+            if self.geometric:
+                self.w_stacked = np.ascontiguousarray(np.stack(self.w, axis=-1), dtype=float)  # (N, p, 3)
+                self.G0 = np.ascontiguousarray(self.G0, dtype=float)
+                self.Gu = np.ascontiguousarray(self.Gu, dtype=float)
+            else:
+                self.w_stacked, self.G0, self.Gu = np.zeros((1, 1, 3)), np.zeros((1, 3)), np.zeros((1, 1, 3))
 
     # -- torques --------------------------------------------------------------------------------------
     def torques(self, pose, c):
@@ -217,6 +237,9 @@ class _Problem:
     def point_enclosure(self, pose, u):
         """Enclosures of ``f`` and of its gradient at points ``u`` (B, d) (no geometric term): the tables'
         enclosures over degenerate torque intervals."""
+        if self.packed is not None and not self.geometric:
+            f, g = self._compiled_points(pose, u, True)
+            return f[:, 0], f[:, 1], g[:, 0], g[:, 1]
         tau = np.clip(self.torques(pose, u), -self.caps, self.caps)
 
         def per_table(t, cols):
@@ -229,6 +252,9 @@ class _Problem:
 
     def point_gradient(self, pose, u):
         """``f`` and its gradient (B, d) at points ``u`` from the tables' point values (no geometric term)."""
+        if self.packed is not None and not self.geometric:
+            f, g = self._compiled_points(pose, u, False)
+            return f[:, 0], g[:, 0]
         tau = np.clip(self.torques(pose, u), -self.caps, self.caps)
         k, dk = _stiffness(self.groups, tau.shape, lambda t, cols: t.point(tau[..., cols]))
         D = self._det(pose, k)
@@ -236,6 +262,16 @@ class _Problem:
         with np.errstate(divide="ignore", invalid="ignore"):
             g = np.einsum("bp,bpa->ba", E * dk, self.basis[pose]) / D[:, None]
             return np.log(D), g
+
+    def _compiled_points(self, pose, u, enclose):
+        """:meth:`point_gradient` (``enclose`` False) or :meth:`point_enclosure` by the compiled loop."""
+        B = pose.size
+        out_f = np.empty((B, 2))
+        out_g = np.empty((B, 2, self.d))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            point_values(pose.astype(np.int64), np.ascontiguousarray(u, dtype=float), self.basis, self.tau0,
+                         self.caps, self.m2, self.subsets, self.packed, bool(enclose), out_f, out_g)
+        return out_f, out_g
 
     def _det_slopes(self, pose, k):
         """``d det / d k_j = sum_{S containing j} prod_{i in S, i != j} k_i m_S^2``, shape (B, p)."""
@@ -266,6 +302,67 @@ class _Problem:
             The centre's value, feasibility and definiteness.
         no_pd : ndarray of bool, shape (B,)
             The box surely holds no positive definite point.
+        """
+        candidates = []  # feasible points on the active faces: (box index, u, f)
+        if self.packed is not None:
+            # the compiled bounds include the tests of boxes touching one or two bounds (k = 1, 2)
+            (lo, hi, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, g_lo, g_hi, tc, tr, tl, th,
+             touches, n_active, usable, monotone, found) = self._compiled_bounds(pose, lo, hi)
+            candidates.append(found)
+            first = 3
+        else:
+            (lo, hi, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, g_lo, g_hi, tc, tr, tl, th,
+             touches, n_active, usable, monotone) = self._numpy_bounds(pose, lo, hi)
+            first = 1
+        # (an interior-only search drops every box whose gradient excludes 0, which is stronger than these
+        # tests, and its faces were searched apart: measured the same boxes in 60% of the time without them)
+        for k in ([] if self.interior_only else range(first, min(self.d, self.p) + 1)):
+            rows = np.flatnonzero(usable & (n_active == k))
+            if rows.size:
+                excl, f_lo, f_hi, found = self._active_set_bounds(pose, rows, k, touches, g_lo, g_hi, c, lo, hi,
+                                                                  tc, tr, f_lo, f_hi)
+                monotone[rows] = excl
+                candidates.append(found)
+        monotone &= usable
+        if anchor is not None and self.log_convex is not None:
+            f_lo = self._convex_bound(pose, anchor, lo, hi, c, tl, th, f_lo)
+        if candidates:
+            extra = tuple(np.concatenate(x) for x in zip(*candidates))
+        else:
+            extra = (np.zeros(0, dtype=np.intp), np.zeros((0, self.d)), np.zeros(0))
+        return keep & ~monotone, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi), extra
+
+    def _compiled_bounds(self, pose, lo, hi):
+        """:meth:`_numpy_bounds` by the compiled loop over boxes (:func:`~._box_kernel.box_bounds`)."""
+        B = pose.size
+        p, d = self.p, self.d
+        lo = np.array(lo, dtype=float, order="C")
+        hi = np.array(hi, dtype=float, order="C")
+        out_f = np.empty((B, 6))
+        out_c = np.empty((B, d))
+        out_g = np.empty((B, 2, d))
+        out_t = np.empty((B, 4, p))
+        out_b = np.empty((B, 7), dtype=np.bool_)
+        out_n = np.empty((B, p + 1), dtype=np.int64)
+        out_u = np.empty((B, d))
+        box_bounds(pose.astype(np.int64), lo, hi, self.basis, self.tau0, self.caps, self.movable, self.m2,
+                   self.subsets, self.w_stacked, self.G0, self.Gu, self.geometric, self.interior_only,
+                   self.sign, self.packed, out_f, out_c, out_g, out_t, out_b, out_n, out_u)
+        rows = np.flatnonzero(out_b[:, 6])
+        found = (rows, out_u[rows], out_f[rows, 5])
+        return (lo, hi, out_b[:, 0].copy(), out_f[:, 0].copy(), out_f[:, 1].copy(), out_c, out_f[:, 2].copy(),
+                out_b[:, 1].copy(), out_b[:, 2].copy(), out_b[:, 3].copy(), out_f[:, 3].copy(), out_f[:, 4].copy(),
+                out_g[:, 0].copy(), out_g[:, 1].copy(), out_t[:, 0].copy(), out_t[:, 1].copy(), out_t[:, 2].copy(),
+                out_t[:, 3].copy(), out_n[:, :p].astype(bool), out_n[:, p].copy(), out_b[:, 4].copy(),
+                out_b[:, 5].copy(), found)
+
+    def _numpy_bounds(self, pose, lo, hi):
+        """The bounds of :meth:`boxes` before the KKT tests on active faces, in NumPy.
+
+        Returns
+        -------
+        lo, hi : the contracted boxes (B, d); keep, f_lo, f_hi; c (B, d); f_c, feas_c, pd_c, no_pd, f_c_lo,
+        f_c_hi (B,); g_lo, g_hi (B, d); tc, tr, tl, th (B, p); touches (B, p); n_active, usable, monotone (B,)
         """
         caps = self.caps
         lo, hi = self.contract(pose, lo, hi)
@@ -317,27 +414,11 @@ class _Problem:
         # face search) bounds nothing in u, so it is never an active bound
         touches = ((tc - tr <= -slack) | (tc + tr >= slack)) & self.movable[pose]
         n_active = np.sum(touches, axis=-1)
-        monotone = (n_active == 0) & np.any((g_lo > 0) | (g_hi < 0), axis=-1)
-        candidates = []  # feasible points on the active faces: (box index, u, f)
-        # (an interior-only search drops every box whose gradient excludes 0, which is stronger than these
-        # tests, and its faces were searched apart: measured the same boxes in 60% of the time without them)
-        for k in ([] if self.interior_only else range(1, min(self.d, self.p) + 1)):
-            rows = np.flatnonzero(usable & (n_active == k))
-            if rows.size:
-                excl, f_lo, f_hi, found = self._active_set_bounds(pose, rows, k, touches, g_lo, g_hi, c, lo, hi,
-                                                                  tc, tr, f_lo, f_hi)
-                monotone[rows] = excl
-                candidates.append(found)
-        if self.interior_only:
-            monotone |= np.any((g_lo > 0) | (g_hi < 0), axis=-1)
-        monotone &= usable
-        if anchor is not None and self.log_convex is not None:
-            f_lo = self._convex_bound(pose, anchor, lo, hi, c, tl, th, f_lo)
-        if candidates:
-            extra = tuple(np.concatenate(x) for x in zip(*candidates))
-        else:
-            extra = (np.zeros(0, dtype=np.intp), np.zeros((0, self.d)), np.zeros(0))
-        return keep & ~monotone, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi), extra
+        excludes = np.any((g_lo > 0) | (g_hi < 0), axis=-1)
+        # interior-only: no critical point where the gradient excludes 0, whichever bounds the box touches
+        monotone = excludes if self.interior_only else (n_active == 0) & excludes
+        return (lo, hi, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, g_lo, g_hi, tc, tr, tl, th,
+                touches, n_active, usable, monotone)
 
     def _entry_bounds(self, pose, klo, khi, c, r):
         """Enclosures ``K[a, b] = (lo, hi)`` of the entries of ``K`` over boxes, both triangles filled: the
@@ -596,7 +677,7 @@ class _Problem:
 
 
 #: Levels at which the minimum's incumbents take Newton steps (their tangent planes then certify convex boxes).
-_POLISH_LEVELS = (2, 4, 8, 16)
+_POLISH_LEVELS = (1,)
 
 
 def _newton_polish(prob, best, best_u, scale, live, steps: int = 3):
@@ -643,7 +724,7 @@ def _newton_polish(prob, best, best_u, scale, live, steps: int = 3):
 
 def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None, tol: float = DEFAULT_TOLERANCE,
                      levels: int | None = None, max_boxes: int = _MAX_BOXES, interior_only: bool = False,
-                     incumbent=None, group_size: int = 1) -> BranchAndBoundResult:
+                     incumbent=None, group_size: int = 1, compiled: bool = True) -> BranchAndBoundResult:
     """The certified maximum or minimum of ``ln det K_x`` over the feasible preload set at every pose.
 
     Parameters
@@ -667,6 +748,9 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         Halvings per pose (default :data:`DEFAULT_LEVELS` times ``d``).
     max_boxes : int, optional
         Live boxes per batch; more poses are searched in chunks.
+    compiled : bool, optional
+        Bound the boxes in the compiled loop (:mod:`~vsmlab.analysis._box_kernel`) where it applies (the
+        default); False keeps the NumPy path everywhere, the reference that the tests compare it with.
 
     Returns
     -------
@@ -687,13 +771,15 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
                                   hessians=None if hessians is None else hessians[i:i + size], tol=tol,
                                   levels=levels, max_boxes=max_boxes, interior_only=interior_only,
                                   incumbent=None if incumbent is None else
-                                  (incumbent[0][i:i + size], incumbent[1][i:i + size]), group_size=group_size)
+                                  (incumbent[0][i:i + size], incumbent[1][i:i + size]), group_size=group_size,
+                                  compiled=compiled)
                  for i in range(0, N, size)]
         return BranchAndBoundResult(*(np.concatenate([getattr(r, f) for r in parts]) for f in
                                       ("value", "u", "bound", "gap", "feasible", "certified")),
                                     sum(r.boxes for r in parts))
-    prob = _Problem(A, basis, tau0, caps, tables, hessians)
+    prob = _Problem(A, basis, tau0, caps, tables, hessians, compiled=compiled)
     prob.interior_only = bool(interior_only)
+    prob.sign = 1.0 if sense == "max" else -1.0
     sign = 1.0 if sense == "max" else -1.0
     polish = sense == "min" and hessians is None
     if polish:

@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import VIA
+from ._box_kernel import hermite_values, via_search
 
 __all__ = ["EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"]
 
@@ -159,24 +160,25 @@ class EvenFunctionTable:
         g, dg : ndarray, shape (...)
             ``dg`` is with respect to the signed ``tau`` (odd).
         """
-        x, x2, x3, g0, g1, m0, m1 = self._hermite_cell(tau)
-        g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
-        dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1)
-        return g, dg / self.h * np.sign(tau)
+        return self._hermite(tau, True)
 
     def value(self, tau):
         """``g(tau)`` alone, as :meth:`value_and_slope` gives it (the same arithmetic, without the slope)."""
-        x, x2, x3, g0, g1, m0, m1 = self._hermite_cell(tau)
-        return (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+        return self._hermite(tau, False)[0]
 
-    def _hermite_cell(self, tau):
-        """The cell of each ``|tau|``: the position ``x`` in it (and ``x^2``, ``x^3``), its end values and its
-        end slopes scaled to the cell."""
-        t = np.minimum(np.abs(tau), self.cap) / self.h
-        i = np.minimum(np.floor(t), self.cells - 1).astype(np.intp)
-        x = t - i
-        x2 = x * x
-        return (x, x2, x2 * x, self._g[i], self._g[i + 1], self._dg[i] * self.h, self._dg[i + 1] * self.h)
+    def _hermite(self, tau, with_slopes: bool):
+        """Cubic Hermite interpolation in the cell of each ``|tau|`` (compiled: :func:`._box_kernel.hermite_values`).
+
+        .. math:: g = (2 x^3 - 3 x^2 + 1) g_0 + (x^3 - 2 x^2 + x) h g'_0 + (3 x^2 - 2 x^3) g_1 + (x^3 - x^2) h g'_1
+
+        with ``x`` the position of ``|tau|`` in its cell of width ``h``.
+        """
+        tau = np.asarray(tau, dtype=float)
+        flat = np.ascontiguousarray(tau).ravel()
+        g = np.empty(flat.size)
+        dg = np.empty(flat.size) if with_slopes else g
+        hermite_values(self._g, self._dg, self.h, self.cells, self.cap, flat, g, dg, with_slopes)
+        return g.reshape(tau.shape), (dg.reshape(tau.shape) if with_slopes else None)
 
     def point(self, tau):
         """``g(tau)`` and ``dg/dtau`` at points, exactly where the table was built with ``exact_points``,
@@ -352,29 +354,17 @@ def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: 
     sign = 1.0 if sense == "min" else -1.0
     S = _VIA_SAMPLES if samples is None else int(samples)
     s = np.linspace(0.0, 1.0, S)
-    t1 = (t[:, None] - T) + s[None, :] * (2.0 * T - t)[:, None]
-    rows = np.arange(t.size)
-
-    def total(x, shift):
-        return kappa_table.value(x) + kappa_table.value(x - shift)
-
-    h = total(t1, t[:, None])
-    j = np.argmin(sign * h, axis=1)
-    a = t1[rows, np.maximum(j - 1, 0)]
-    b = t1[rows, np.minimum(j + 1, S - 1)]
-    ratio = 0.5 * (np.sqrt(5.0) - 1.0)
-    for _ in range(40):  # golden sections: 40 shrink the bracket by 1e-8
-        c = b - ratio * (b - a)
-        e = a + ratio * (b - a)
-        left = sign * total(c, t) < sign * total(e, t)
-        b = np.where(left, e, b)
-        a = np.where(left, a, c)
-    x = 0.5 * (a + b)
-    g = total(x, t)
-    better = sign * g < sign * h[rows, j]
-    g = np.where(better, g, h[rows, j])
-    x = np.where(better, x, t1[rows, j])
-    return g, x, (_via_certificate(kappa_table, t, t1, h, g, sign) if certify else None)
+    shape = t.shape
+    t = np.ascontiguousarray(t).ravel()
+    # the samples' sums are kept for the certificate only; 40 golden sections shrink the bracket by 1e-8
+    h = np.empty((t.size, S) if certify else (0, S))
+    t1 = np.empty_like(h)
+    g = np.empty(t.size)
+    x = np.empty(t.size)
+    via_search(kappa_table._g, kappa_table._dg, kappa_table.h, kappa_table.cells, 2.0 * T, t, s, sign, 40, h, t1,
+               g, x)
+    bound = _via_certificate(kappa_table, t, t1, h, g, sign).reshape(shape) if certify else None
+    return g.reshape(shape), x.reshape(shape), bound
 
 
 def _via_certificate(kappa_table, t, t1, h, g, sign):

@@ -23,6 +23,7 @@ from .._shared import check_progress, report_progress
 from ..model import DEFAULT_GEOMETRY, DESIGN_IDS, design
 from ..model import Mechanism, parse_solution
 from ._kinematics import Configuration
+from ._box_kernel import load_kernels
 from ._joint_tables import joint_tables
 from ._optimisation import StiffnessRange, exact_path_applies, stiffness_range
 from ._preload import as_load
@@ -480,6 +481,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     if fork:
         for m in certified:
             joint_tables(m)
+        load_kernels()  # compiled once here (or loaded from the cache) and inherited, not once per worker
         here._FORKED_WORK[:] = [cells, items]
         pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=multiprocessing.get_context("fork"))
         work = range(len(items))

@@ -1,0 +1,984 @@
+r"""The branch and bound's box bounds as one compiled loop over boxes (Numba).
+
+:meth:`vsmlab.analysis._branch_and_bound._Problem.boxes` bounds ``ln det K_x`` and its gradient over every
+live box of a level.  In NumPy that is some hundred passes over arrays of shape (B, p) or (B, p, d), each
+short, and a box costs 3-5 us (4R^RR under (0, -5)); most of it is per-call overhead and temporaries.  Here the
+same arithmetic runs box by box in compiled code: the contraction of the box to its feasible part, the torque
+ranges, the joint tables' enclosures (:class:`~vsmlab.analysis._joint_tables.EvenFunctionTable`), the natural
+bounds (Cauchy-Binet) or, with the geometric term on a 2x2 ``K``, the interval bounds of its entries, the
+centred bounds and the first monotonicity tests.  The KKT tests on the active faces and the minimum's
+convexity bound stay in NumPy: they run on a small part of the boxes.
+
+Every formula is the NumPy path's, operation for operation, so the results agree to round-off (a test compares
+both on random boxes); the NumPy path stays for what this kernel does not cover (3x3 ``K`` with the geometric
+term, and tables whose point values are exact evaluations of a measured law).
+
+The tables of a problem are packed side by side (:func:`pack_tables`): flat node values and slopes, and the
+flat sparse tables of :class:`EvenFunctionTable` (levels, cells, 7), with each table's offsets.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
+           "via_search", "load_kernels"]
+
+
+class PackedTables:
+    """The joint tables of a problem in flat arrays, for :func:`box_bounds`.
+
+    Attributes
+    ----------
+    joint : ndarray of int, shape (p,)
+        The table of every joint (an index into the per-table arrays).
+    h, cap : ndarray, shape (T,)
+        Cell width and largest ``|tau|`` of every table.
+    cells, value_offset, sparse_offset : ndarray of int, shape (T,)
+        Cells, and where each table's nodes and sparse tables start in ``values`` / ``sparse``.
+    values, slopes : ndarray, shape (sum of cells + 1,)
+    sparse : ndarray, shape (sum of levels * cells * 7,)
+    log2 : ndarray of int, shape (max cells + 1,)
+        ``floor(log2(n))`` (0 for n < 2).
+    """
+
+    def __init__(self, tables):
+        distinct = []
+        joint = []
+        for t in tables:
+            for i, s in enumerate(distinct):
+                if s is t:
+                    joint.append(i)
+                    break
+            else:
+                joint.append(len(distinct))
+                distinct.append(t)
+        self.tables = distinct  # keeps the tables (and so their ids) alive while the pack is cached
+        self.joint = np.array(joint, dtype=np.int64)
+        self.h = np.array([t.h for t in distinct])
+        self.cap = np.array([t.cap for t in distinct])
+        self.cells = np.array([t.cells for t in distinct], dtype=np.int64)
+        sizes = np.array([t._g.size for t in distinct], dtype=np.int64)
+        self.value_offset = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        self.values = np.concatenate([t._g for t in distinct])
+        self.slopes = np.concatenate([t._dg for t in distinct])
+        flat = [np.ascontiguousarray(t._stacked).ravel() for t in distinct]
+        self.sparse_offset = np.concatenate([[0], np.cumsum([f.size for f in flat])[:-1]]).astype(np.int64)
+        self.sparse = np.concatenate(flat)
+        self.log2 = np.ascontiguousarray(distinct[0]._log2 if len(distinct) == 1 else
+                                         max((t._log2 for t in distinct), key=len)).astype(np.int64)
+
+
+_PACKS: dict = {}
+
+
+def pack_tables(tables) -> PackedTables:
+    """The :class:`PackedTables` of a list of joint tables, cached by the tables' identities (a table is
+    immutable once built)."""
+    key = tuple(id(t) for t in tables)
+    pack = _PACKS.get(key)
+    if pack is None:
+        if len(_PACKS) > 64:
+            _PACKS.clear()
+        pack = _PACKS[key] = PackedTables(tables)
+    return pack
+
+
+def kernel_applies(tables, m: int, geometric: bool) -> bool:
+    """Whether :func:`box_bounds` covers a problem: interpolated point values in every table (not a measured
+    law's exact evaluations), and a 2x2 ``K`` where the geometric term is included."""
+    return all(t._exact is None for t in tables) and (m == 2 or not geometric)
+
+
+# -- scalar helpers (NumPy's semantics: NaN propagates through minimum and maximum) ---------------------
+@njit(cache=True, inline="always")
+def _mn(a, b):
+    """``np.minimum`` of two floats (NaN if either is)."""
+    return a if (a < b or a != a) else b
+
+
+@njit(cache=True, inline="always")
+def _mx(a, b):
+    """``np.maximum`` of two floats (NaN if either is)."""
+    return a if (a > b or a != a) else b
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _imul(alo, ahi, blo, bhi):
+    p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
+    return (_mn(_mn(p1, p2), _mn(p3, p4)),
+            _mx(_mx(p1, p2), _mx(p3, p4)))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _cell(cap, h, cells_, tb, t):
+    """Cell index of ``t = |tau|`` (clipped to the table) and the position in it, as ``_hermite_cell``."""
+    x = _mn(t, cap[tb]) / h[tb]
+    i = int(np.floor(x)) if x >= 0.0 else 0
+    cells = cells_[tb]
+    if i > cells - 1:
+        i = cells - 1
+    return i, x - i
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _value_slope(cap, h_, cells, voff, vals, slopes, tb, tau):
+    """``g(tau)`` and ``dg/dtau`` by Hermite interpolation (``EvenFunctionTable.value_and_slope``)."""
+    h = h_[tb]
+    i, x = _cell(cap, h_, cells, tb, np.abs(tau))
+    o = voff[tb] + i
+    g0, g1 = vals[o], vals[o + 1]
+    m0, m1 = slopes[o] * h, slopes[o + 1] * h
+    x2 = x * x
+    x3 = x2 * x
+    g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+    dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1)
+    return g, dg / h * np.sign(tau)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _query_index(h_, cells_, soff, log2, tb, a, b):
+    """Offsets of the two sparse-table rows covering the cells of ``[a, b]`` (``EvenFunctionTable._query``)."""
+    h = h_[tb]
+    cells = cells_[tb]
+    ia = int(a / h) if a >= 0.0 else 0
+    ib = int(b / h) if b >= 0.0 else 0
+    if ia > cells - 1:
+        ia = cells - 1
+    if ib > cells - 1:
+        ib = cells - 1
+    n = ib - ia + 1
+    level = log2[n] if n >= 1 else 0
+    base = soff[tb] + level * cells * 7
+    return base + ia * 7, base + (ib - (1 << level) + 1) * 7
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _table_bounds(cap_, h, cells, voff, soff, vals, slopes, sp, log2, tb, lo, hi, clipped):
+    """``EvenFunctionTable.bounds`` of one signed torque interval: ``g`` and ``dg/dtau`` enclosures."""
+    cap = cap_[tb]
+    lo = _mn(_mx(lo, -cap), cap)
+    hi = _mn(_mx(hi, -cap), cap)
+    cross = (lo <= 0.0) and (hi >= 0.0)
+    a = 0.0 if cross else _mn(np.abs(lo), np.abs(hi))
+    b = _mx(np.abs(lo), np.abs(hi))
+    ga, sa = _value_slope(cap_, h, cells, voff, vals, slopes, tb, a)
+    gb, sb = _value_slope(cap_, h, cells, voff, vals, slopes, tb, b)
+    x, y = _query_index(h, cells, soff, log2, tb, a, b)
+    q0 = _mn(sp[x], sp[y])
+    q1 = _mx(sp[x + 1], sp[y + 1])
+    q2 = _mn(sp[x + 2], sp[y + 2])
+    q3 = _mx(sp[x + 3], sp[y + 3])
+    q4 = _mx(sp[x + 4], sp[y + 4])
+    q5 = _mx(sp[x + 5], sp[y + 5])
+    q6 = _mx(sp[x + 6], sp[y + 6])
+    spread = q5 * (b - a) + q6
+    s_lo = _mx(q2, _mn(sa, sb) - spread)
+    s_hi = _mn(q3, _mx(sa, sb) + spread)
+    delta = 0.25 * (b - a) * (s_hi - s_lo) + q4
+    glo = _mx(q0, _mn(ga, gb) - delta)
+    ghi = _mn(q1, _mx(ga, gb) + delta)
+    if lo >= 0.0:
+        dlo, dhi = s_lo, s_hi
+    elif hi <= 0.0:
+        dlo, dhi = -s_hi, -s_lo
+    else:
+        dlo, dhi = _mn(-s_hi, s_lo), _mx(s_hi, -s_lo)
+    if clipped:
+        dlo = _mn(dlo, 0.0)
+        dhi = _mx(dhi, 0.0)
+    return glo, ghi, dlo, dhi
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _value_error(cap, h, cells, soff, sp, log2, tb, tau):
+    """``EvenFunctionTable.value_error``: the largest interpolation error of the cell of ``|tau|``."""
+    t = _mn(np.abs(tau), cap[tb])
+    x, y = _query_index(h, cells, soff, log2, tb, t, t)
+    return _mx(sp[x + 4], sp[y + 4])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _cb_det(m2, P, subsets, k):
+    """Cauchy-Binet ``det K = sum_S m_S^2 prod_{i in S} k_i`` (``congruence_det``)."""
+    out = 0.0
+    for q in range(subsets.shape[0]):
+        term = k[subsets[q, 0]]
+        for s in range(1, subsets.shape[1]):
+            term = term * k[subsets[q, s]]
+        out = out + term * m2[P, q]
+    return out
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _cb_slopes(m2, P, subsets, k, E):
+    """``d det / d k_j`` into ``E`` (``_Problem._det_slopes``)."""
+    for j in range(k.size):
+        E[j] = 0.0
+    for q in range(subsets.shape[0]):
+        for s in range(subsets.shape[1]):
+            j = subsets[q, s]
+            term = m2[P, q]
+            for t in range(subsets.shape[1]):
+                i = subsets[q, t]
+                if i != j:
+                    term = term * k[i]
+            E[j] += term
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _lndet2(w, G0, Gu, P, k, c, geometric, m2, subsets):
+    """``ln det K_x`` at a point and whether ``K_x`` is positive definite (``_Problem._lndet``)."""
+    if not geometric:
+        return np.log(_cb_det(m2, P, subsets, k)), True
+    K0 = 0.0
+    K1 = 0.0
+    K2 = 0.0
+    for e in range(3):
+        s = 0.0
+        for j in range(k.size):
+            s += k[j] * w[P, j, e]
+        g = G0[P, e]
+        for a in range(c.size):
+            g += c[a] * Gu[P, a, e]
+        if e == 0:
+            K0 = s + g
+        elif e == 1:
+            K1 = s + g
+        else:
+            K2 = s + g
+    det = K0 * K2 - K1 * K1
+    if K0 > 0.0 and det > 0.0:
+        return np.log(det), True
+    return -np.inf, False
+
+
+@njit(cache=True, error_model="numpy")
+def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu, geometric, interior_only, sign,
+               pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
+    """Bounds over boxes ``[lo, hi]`` (B, d) of the poses ``pose`` (B,); see ``_Problem.boxes``.
+
+    ``lo`` and ``hi`` are contracted in place.  Outputs (filled for every box):
+
+    - ``out_f`` (B, 6): ``f_lo, f_hi, f_c, f_c_lo, f_c_hi`` and 0;
+    - ``out_c`` (B, d): the centre; ``out_g`` (B, 2, d): ``g_lo, g_hi``;
+    - ``out_t`` (B, 4, p): ``tc, tr, tl, th``;
+    - ``out_b`` (B, 7) bool: ``keep, feas_c, pd_c, no_pd, usable, monotone`` and whether ``out_u`` holds a
+      candidate;
+    - ``out_n`` (B, p + 1) int: ``touches`` (0/1) and the number touched;
+    - ``out_u`` (B, d): the candidate point ``c'`` of a box touching one bound (its value in ``out_f[:, 5]``).
+
+    Boxes that touch one or two bounds get the KKT test and the centred bounds about ``c'``
+    (``_Problem._active_set_bounds`` with ``k = 1, 2``) here, unless ``interior_only``: ``monotone`` is then
+    that test's result; boxes touching more bounds are left to the NumPy path.
+    """
+    B, d = lo.shape
+    p = caps.size
+    klo = np.empty(p)
+    khi = np.empty(p)
+    slo = np.empty(p)
+    shi = np.empty(p)
+    kc = np.empty(p)
+    kerr = np.empty(p)
+    kq = np.empty(p)
+    El = np.empty(p)
+    Eh = np.empty(p)
+    c = np.empty(d)
+    r = np.empty(d)
+    tc = np.empty(p)
+    tr = np.empty(p)
+    glo = np.empty(d)
+    cp = np.empty(d)
+    tcp = np.empty(p)
+    ghi = np.empty(d)
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint = pk
+    for b in range(B):
+        P = pose[b]
+        # the defaults of a box that holds no feasible point
+        out_f[b, 0] = np.nan
+        out_f[b, 1] = np.nan
+        out_f[b, 2] = np.nan
+        out_f[b, 3] = np.nan
+        out_f[b, 4] = np.nan
+        out_f[b, 5] = 0.0
+        for k in range(7):
+            out_b[b, k] = False
+        for j in range(p + 1):
+            out_n[b, j] = 0
+        for a in range(d):
+            out_g[b, 0, a] = np.nan
+            out_g[b, 1, a] = np.nan
+        bad = False
+        for j in range(p):
+            if not np.isfinite(tau0[P, j]):
+                bad = True
+        for a in range(d):
+            if not (lo[b, a] <= hi[b, a]):
+                bad = True
+        if bad:
+            for a in range(d):
+                out_c[b, a] = 0.5 * (lo[b, a] + hi[b, a])
+            for j in range(p):
+                for k in range(4):
+                    out_t[b, k, j] = np.nan
+            continue
+        # -- contract (``_Problem.contract``) --
+        for a in range(d):
+            c[a] = 0.5 * (lo[b, a] + hi[b, a])
+            r[a] = 0.5 * (hi[b, a] - lo[b, a])
+        for j in range(p):
+            s = 0.0
+            t = 0.0
+            for a in range(d):
+                s += basis[P, j, a] * c[a]
+                t += np.abs(basis[P, j, a]) * r[a]
+            tc[j] = tau0[P, j] + s
+            tr[j] = t
+        for a in range(d):
+            new_lo = -np.inf
+            new_hi = np.inf
+            for j in range(p):
+                n = basis[P, j, a]
+                if n == 0.0:
+                    continue
+                own_c = n * c[a]
+                own_r = np.abs(n) * r[a]
+                rest_lo = (tc[j] - tr[j]) + own_r - own_c
+                rest_hi = (tc[j] + tr[j]) - own_r - own_c
+                x = (-caps[j] - rest_hi) / n
+                y = (caps[j] - rest_lo) / n
+                if n > 0.0:
+                    new_lo = _mx(new_lo, x)
+                    new_hi = _mn(new_hi, y)
+                else:
+                    new_lo = _mx(new_lo, y)
+                    new_hi = _mn(new_hi, x)
+            lo[b, a] = _mx(lo[b, a], new_lo)
+            hi[b, a] = _mn(hi[b, a], new_hi)
+        ordered = True
+        for a in range(d):
+            c[a] = 0.5 * (lo[b, a] + hi[b, a])
+            r[a] = 0.5 * (hi[b, a] - lo[b, a])
+            out_c[b, a] = c[a]
+            if not (lo[b, a] <= hi[b, a]):
+                ordered = False
+        keep = ordered
+        feas_c = True
+        for j in range(p):
+            s = 0.0
+            t = 0.0
+            for a in range(d):
+                s += basis[P, j, a] * c[a]
+                t += np.abs(basis[P, j, a]) * r[a]
+            tc[j] = tau0[P, j] + s
+            tr[j] = t
+            if (tc[j] - tr[j] > caps[j] * (1 + 1e-12)) or (tc[j] + tr[j] < -caps[j] * (1 + 1e-12)):
+                keep = False
+            if not (np.abs(tc[j]) <= caps[j]):
+                feas_c = False
+            out_t[b, 0, j] = tc[j]
+            out_t[b, 1, j] = tr[j]
+            out_t[b, 2, j] = _mx(tc[j] - tr[j], -caps[j])
+            out_t[b, 3, j] = _mn(tc[j] + tr[j], caps[j])
+        out_b[b, 0] = keep
+        out_b[b, 1] = feas_c
+        if not keep:
+            # no feasible point: nothing of this box is used (its centre is not a candidate)
+            continue
+        # -- joint stiffness enclosures (``EvenFunctionTable.bounds``, ``point``, ``value_error``) --
+        for j in range(p):
+            tb = joint[j]
+            clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
+            l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, tb,
+                                           out_t[b, 2, j], out_t[b, 3, j], clipped)
+            klo[j] = _mx(l_, 0.0)
+            khi[j] = h_
+            slo[j] = s_
+            shi[j] = S_
+            tcc = _mn(_mx(tc[j], -caps[j]), caps[j])
+            kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcc)[0]
+            kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
+        f_c, pd_c = _lndet2(w, G0, Gu, P, kc, c, geometric, m2, subsets)
+        for j in range(p):
+            kq[j] = _mx(kc[j] - kerr[j], 0.0)
+        f_c_lo = _lndet2(w, G0, Gu, P, kq, c, geometric, m2, subsets)[0]
+        for j in range(p):
+            kq[j] = kc[j] + kerr[j]
+        f_c_hi = _lndet2(w, G0, Gu, P, kq, c, geometric, m2, subsets)[0]
+        if not geometric:
+            D_lo = _cb_det(m2, P, subsets, klo)
+            D_hi = _cb_det(m2, P, subsets, khi)
+            _cb_slopes(m2, P, subsets, klo, El)
+            _cb_slopes(m2, P, subsets, khi, Eh)
+            inv_lo = 1.0 / D_hi
+            inv_hi = 1.0 / D_lo
+            f_lo = np.log(D_lo)
+            f_hi = np.log(D_hi)
+            for a in range(d):
+                sl = 0.0
+                sh = 0.0
+                for j in range(p):
+                    dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
+                    ql, qh = _imul(El[j], Eh[j], dl, dh)
+                    sl += ql
+                    sh += qh
+                glo[a], ghi[a] = _imul(sl, sh, inv_lo, inv_hi)
+            certain_pd = True
+            no_pd = False
+        else:
+            # entries of K over the box: joint stiffness ranges plus the geometric term (affine in u)
+            Klo = np.empty(3)
+            Khi = np.empty(3)
+            for e in range(3):
+                sl = 0.0
+                sh = 0.0
+                for j in range(p):
+                    wj = w[P, j, e]
+                    if e != 1:
+                        sl += klo[j] * wj
+                        sh += khi[j] * wj
+                    elif wj >= 0.0:
+                        sl += klo[j] * wj
+                        sh += khi[j] * wj
+                    else:
+                        sl += khi[j] * wj
+                        sh += klo[j] * wj
+                gc = G0[P, e]
+                gr = 0.0
+                for a in range(d):
+                    gc += c[a] * Gu[P, a, e]
+                    gr += r[a] * np.abs(Gu[P, a, e])
+                Klo[e] = sl + gc - gr
+                Khi[e] = sh + gc + gr
+            P_lo, P_hi = _imul(Klo[0], Khi[0], Klo[2], Khi[2])
+            sq_a, sq_b = Klo[1] * Klo[1], Khi[1] * Khi[1]
+            S_lo = 0.0 if (Klo[1] <= 0.0 and Khi[1] >= 0.0) else _mn(sq_a, sq_b)
+            S_hi = _mx(sq_a, sq_b)
+            det_lo, det_hi = P_lo - S_hi, P_hi - S_lo
+            certain_pd = (Klo[0] > 0.0) and (det_lo > 0.0)
+            no_pd = (Khi[0] <= 0.0) or (Khi[2] <= 0.0) or (det_hi <= 0.0)
+            f_hi = -np.inf if no_pd else np.log(_mx(det_hi, 0.0))
+            f_lo = np.log(det_lo) if certain_pd else -np.inf
+            inv_lo = 1.0 / det_hi if certain_pd else 0.0
+            inv_hi = 1.0 / det_lo if certain_pd else 0.0
+            for a in range(d):
+                Ml = np.zeros(3)
+                Mh = np.zeros(3)
+                for e in range(3):
+                    sl = 0.0
+                    sh = 0.0
+                    for j in range(p):
+                        dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
+                        ql, qh = _imul(dl, dh, w[P, j, e], w[P, j, e])
+                        sl += ql
+                        sh += qh
+                    Ml[e] = sl + Gu[P, a, e]
+                    Mh[e] = sh + Gu[P, a, e]
+                t1l, t1h = _imul(Klo[2], Khi[2], Ml[0], Mh[0])
+                t2l, t2h = _imul(Klo[1], Khi[1], Ml[1], Mh[1])
+                t3l, t3h = _imul(Klo[0], Khi[0], Ml[2], Mh[2])
+                num_lo = t1l - 2 * t2h + t3l
+                num_hi = t1h - 2 * t2l + t3h
+                glo[a], ghi[a] = _imul(num_lo, num_hi, inv_lo, inv_hi)
+        # -- centred bounds --
+        spread = 0.0
+        finite = True
+        excludes = False
+        for a in range(d):
+            sl = _mx(np.abs(glo[a]), np.abs(ghi[a]))
+            if not np.isfinite(sl):
+                finite = False
+            spread += sl * r[a]
+            out_g[b, 0, a] = glo[a]
+            out_g[b, 1, a] = ghi[a]
+            if glo[a] > 0.0 or ghi[a] < 0.0:
+                excludes = True
+        usable = certain_pd and np.isfinite(f_c_lo) and np.isfinite(f_c_hi) and finite
+        if usable:
+            f_hi = _mn(f_hi, f_c_hi + spread)
+            f_lo = _mx(f_lo, f_c_lo - spread)
+        n_active = 0
+        for j in range(p):
+            slack = caps[j] * (1.0 - 1e-9)
+            touch = ((tc[j] - tr[j] <= -slack) or (tc[j] + tr[j] >= slack)) and movable[P, j]
+            out_n[b, j] = 1 if touch else 0
+            n_active += 1 if touch else 0
+        out_n[b, p] = n_active
+        monotone = (n_active == 0) and excludes
+        if interior_only:
+            monotone = monotone or excludes
+        end_rule = d == 1 and usable and excludes and n_active > 0 and not interior_only
+        if end_rule:
+            # -- a monotone segment (d = 1): its extreme over F is at the end it rises (max) or falls (min) to,
+            # and only if that end lies on a torque bound (KKT: elsewhere the gradient would have to vanish);
+            # the box is contracted, so its ends are the ends of its feasible part (up to round-off) --
+            rising = glo[0] > 0.0
+            at_hi = rising if sign > 0 else not rising
+            cp[0] = hi[b, 0] if at_hi else lo[b, 0]
+            on_bound = False
+            feas_cp = True
+            for j in range(p):
+                t = tau0[P, j] + basis[P, j, 0] * cp[0]
+                if movable[P, j] and np.abs(t) >= caps[j] * (1.0 - 1e-9):
+                    on_bound = True
+                if not (np.abs(t) <= caps[j] * (1.0 + 1e-12)):
+                    feas_cp = False
+                tcp[j] = _mn(_mx(t, -caps[j]), caps[j])
+            if not on_bound:
+                monotone = True
+            else:
+                for j in range(p):
+                    tb = joint[j]
+                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcp[j])[0]
+                    kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
+                f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
+                if feas_cp and pd_cp and np.isfinite(f_cp):
+                    out_b[b, 6] = True
+                    out_f[b, 5] = f_cp
+                    out_u[b, 0] = cp[0]
+                # the end's enclosure, plus the slope over a few ulps of the end (its round-off)
+                margin = _mx(np.abs(glo[0]), np.abs(ghi[0])) * 1e-12 * (np.abs(lo[b, 0]) + np.abs(hi[b, 0]) + r[0])
+                if sign > 0:
+                    for j in range(p):
+                        kq[j] = kc[j] + kerr[j]
+                    fe = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
+                    if np.isfinite(fe):
+                        f_hi = _mn(f_hi, fe + margin)
+                else:
+                    for j in range(p):
+                        kq[j] = _mx(kc[j] - kerr[j], 0.0)
+                    fe = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
+                    if np.isfinite(fe):
+                        f_lo = _mx(f_lo, fe - margin)
+        out_f[b, 0] = f_lo
+        out_f[b, 1] = f_hi
+        out_f[b, 2] = f_c
+        out_f[b, 3] = f_c_lo
+        out_f[b, 4] = f_c_hi
+        out_b[b, 2] = pd_c
+        out_b[b, 3] = no_pd
+        out_b[b, 4] = usable
+        if usable and n_active == 1 and not interior_only and not end_rule:
+            # -- the KKT test and the centred bounds about c' on the one touched face (k = 1) --
+            js = 0
+            for j in range(p):
+                if out_n[b, j] == 1:
+                    js = j
+            cap = caps[js]
+            side = 1.0 if tc[js] + tr[js] >= cap * (1.0 - 1e-9) else -1.0
+            G = 0.0
+            for a in range(d):
+                G += basis[P, js, a] * basis[P, js, a]
+            # rows of N_S numerically dependent: no test, no bound for that box
+            indep = np.isfinite(G) and G > 1e-12 * G
+            Ginv = 1.0 / G if indep else np.nan
+            # P g with P = I - n n^T / |n|^2, its components beyond 1e-10 of |g| (P's round-off)
+            gmax = 0.0
+            for a in range(d):
+                gmax = _mx(gmax, _mx(np.abs(glo[a]), np.abs(ghi[a])))
+            eps = 1e-10 * gmax
+            excluded = False
+            tang_w = 0.0  # sum_a max|P g|_a * wmax_a, once c' is known
+            over = 0.0
+            for a in range(d):
+                over += basis[P, js, a] * c[a]
+            over = over + tau0[P, js] - side * cap
+            for a in range(d):
+                cp[a] = c[a] - Ginv * basis[P, js, a] * over
+            inside = indep
+            for a in range(d):
+                if not (cp[a] >= lo[b, a] and cp[a] <= hi[b, a]):
+                    inside = False
+            for a in range(d):
+                tl_a = 0.0
+                th_a = 0.0
+                for e in range(d):
+                    Pae = (1.0 if a == e else 0.0) - basis[P, js, a] * (Ginv * basis[P, js, e])
+                    if Pae >= 0.0:
+                        tl_a += glo[e] * Pae
+                        th_a += ghi[e] * Pae
+                    else:
+                        tl_a += ghi[e] * Pae
+                        th_a += glo[e] * Pae
+                if d > 1 and (tl_a > eps or th_a < -eps):
+                    excluded = True
+                if inside:
+                    wmax = _mx(cp[a] - lo[b, a], hi[b, a] - cp[a])
+                    tang_w += _mx(np.abs(tl_a), np.abs(th_a)) * wmax
+            monotone = indep and excluded
+            if inside:
+                feas_cp = True
+                for j in range(p):
+                    t = 0.0
+                    for a in range(d):
+                        t += basis[P, j, a] * cp[a]
+                    t = tau0[P, j] + t
+                    if not (np.abs(t) <= caps[j] * (1.0 + 1e-12)):
+                        feas_cp = False
+                    tcp[j] = _mn(_mx(t, -caps[j]), caps[j])
+                tj_cp = 0.0
+                for a in range(d):
+                    tj_cp += basis[P, js, a] * cp[a]
+                tj_cp = tj_cp + tau0[P, js]
+                for j in range(p):
+                    tb = joint[j]
+                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcp[j])[0]
+                    kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
+                f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
+                if feas_cp and pd_cp and np.isfinite(f_cp):
+                    out_b[b, 6] = True
+                    out_f[b, 5] = f_cp
+                    for a in range(d):
+                        out_u[b, a] = cp[a]
+                for j in range(p):
+                    kq[j] = _mx(kc[j] - kerr[j], 0.0)
+                fcp_lo = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
+                for j in range(p):
+                    kq[j] = kc[j] + kerr[j]
+                fcp_hi = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
+                # s n . w over the box's feasible part
+                s_lo = ((tc[js] - tr[js]) if side > 0 else -(tc[js] + tr[js])) - side * tj_cp
+                s_hi = _mx(cap - side * tj_cp, 0.0)
+                s_lo = _mn(s_lo, s_hi)
+                mu_lo = 0.0
+                mu_hi = 0.0
+                for a in range(d):
+                    W = Ginv * basis[P, js, a]
+                    if W >= 0.0:
+                        mu_lo += glo[a] * W
+                        mu_hi += ghi[a] * W
+                    else:
+                        mu_lo += ghi[a] * W
+                        mu_hi += glo[a] * W
+                if side < 0:
+                    mu_lo, mu_hi = -mu_hi, -mu_lo
+                n_lo, n_hi = _imul(mu_lo, mu_hi, s_lo, s_hi)
+                if np.isfinite(fcp_lo) and np.isfinite(fcp_hi):
+                    f_hi = _mn(f_hi, fcp_hi + tang_w + n_hi)
+                    f_lo = _mx(f_lo, fcp_lo - tang_w + n_lo)
+                out_f[b, 0] = f_lo
+                out_f[b, 1] = f_hi
+        if usable and n_active == 2 and not interior_only and not end_rule:
+            # -- the same on the two touched faces (k = 2): c' their intersection nearest the centre --
+            j0 = -1
+            j1 = -1
+            for j in range(p):
+                if out_n[b, j] == 1:
+                    if j0 < 0:
+                        j0 = j
+                    else:
+                        j1 = j
+            s0 = 1.0 if tc[j0] + tr[j0] >= caps[j0] * (1.0 - 1e-9) else -1.0
+            s1 = 1.0 if tc[j1] + tr[j1] >= caps[j1] * (1.0 - 1e-9) else -1.0
+            G00 = 0.0
+            G01 = 0.0
+            G10 = 0.0
+            G11 = 0.0
+            for a in range(d):
+                G00 += basis[P, j0, a] * basis[P, j0, a]
+                G01 += basis[P, j0, a] * basis[P, j1, a]
+                G10 += basis[P, j1, a] * basis[P, j0, a]
+                G11 += basis[P, j1, a] * basis[P, j1, a]
+            scale = G00 + G11
+            detG = G00 * G11 - G01 * G10
+            indep = np.isfinite(detG) and detG > 1e-12 * scale ** 2
+            inv_det = 1.0 / detG if indep else np.nan
+            Gi00, Gi01, Gi10, Gi11 = G11 * inv_det, -G01 * inv_det, -G10 * inv_det, G00 * inv_det
+            gmax = 0.0
+            for a in range(d):
+                gmax = _mx(gmax, _mx(np.abs(glo[a]), np.abs(ghi[a])))
+            eps = 1e-10 * gmax
+            over0 = 0.0
+            over1 = 0.0
+            for a in range(d):
+                over0 += basis[P, j0, a] * c[a]
+                over1 += basis[P, j1, a] * c[a]
+            over0 = over0 + tau0[P, j0] - s0 * caps[j0]
+            over1 = over1 + tau0[P, j1] - s1 * caps[j1]
+            inside = indep
+            for a in range(d):
+                W0 = Gi00 * basis[P, j0, a] + Gi01 * basis[P, j1, a]
+                W1 = Gi10 * basis[P, j0, a] + Gi11 * basis[P, j1, a]
+                cp[a] = c[a] - (W0 * over0 + W1 * over1)
+                if not (cp[a] >= lo[b, a] and cp[a] <= hi[b, a]):
+                    inside = False
+            excluded = False
+            tang_w = 0.0
+            for a in range(d):
+                tl_a = 0.0
+                th_a = 0.0
+                for e in range(d):
+                    W0e = Gi00 * basis[P, j0, e] + Gi01 * basis[P, j1, e]
+                    W1e = Gi10 * basis[P, j0, e] + Gi11 * basis[P, j1, e]
+                    Pae = (1.0 if a == e else 0.0) - (basis[P, j0, a] * W0e + basis[P, j1, a] * W1e)
+                    if Pae >= 0.0:
+                        tl_a += glo[e] * Pae
+                        th_a += ghi[e] * Pae
+                    else:
+                        tl_a += ghi[e] * Pae
+                        th_a += glo[e] * Pae
+                if d > 2 and (tl_a > eps or th_a < -eps):
+                    excluded = True
+                if inside:
+                    wmax = _mx(cp[a] - lo[b, a], hi[b, a] - cp[a])
+                    tang_w += _mx(np.abs(tl_a), np.abs(th_a)) * wmax
+            monotone = indep and excluded
+            if inside:
+                feas_cp = True
+                for j in range(p):
+                    t = 0.0
+                    for a in range(d):
+                        t += basis[P, j, a] * cp[a]
+                    t = tau0[P, j] + t
+                    if not (np.abs(t) <= caps[j] * (1.0 + 1e-12)):
+                        feas_cp = False
+                    tcp[j] = _mn(_mx(t, -caps[j]), caps[j])
+                for j in range(p):
+                    tb = joint[j]
+                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcp[j])[0]
+                    kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
+                f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
+                if feas_cp and pd_cp and np.isfinite(f_cp):
+                    out_b[b, 6] = True
+                    out_f[b, 5] = f_cp
+                    for a in range(d):
+                        out_u[b, a] = cp[a]
+                for j in range(p):
+                    kq[j] = _mx(kc[j] - kerr[j], 0.0)
+                fcp_lo = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
+                for j in range(p):
+                    kq[j] = kc[j] + kerr[j]
+                fcp_hi = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
+                n_lo_sum = 0.0
+                n_hi_sum = 0.0
+                for q in range(2):
+                    jq = j0 if q == 0 else j1
+                    sq = s0 if q == 0 else s1
+                    tj_cp = 0.0
+                    for a in range(d):
+                        tj_cp += basis[P, jq, a] * cp[a]
+                    tj_cp = tj_cp + tau0[P, jq]
+                    s_lo = ((tc[jq] - tr[jq]) if sq > 0 else -(tc[jq] + tr[jq])) - sq * tj_cp
+                    s_hi = _mx(caps[jq] - sq * tj_cp, 0.0)
+                    s_lo = _mn(s_lo, s_hi)
+                    mu_lo = 0.0
+                    mu_hi = 0.0
+                    for a in range(d):
+                        if q == 0:
+                            W = Gi00 * basis[P, j0, a] + Gi01 * basis[P, j1, a]
+                        else:
+                            W = Gi10 * basis[P, j0, a] + Gi11 * basis[P, j1, a]
+                        if W >= 0.0:
+                            mu_lo += glo[a] * W
+                            mu_hi += ghi[a] * W
+                        else:
+                            mu_lo += ghi[a] * W
+                            mu_hi += glo[a] * W
+                    if sq < 0:
+                        mu_lo, mu_hi = -mu_hi, -mu_lo
+                    n_lo, n_hi = _imul(mu_lo, mu_hi, s_lo, s_hi)
+                    n_lo_sum += n_lo
+                    n_hi_sum += n_hi
+                if np.isfinite(fcp_lo) and np.isfinite(fcp_hi):
+                    f_hi = _mn(f_hi, fcp_hi + tang_w + n_hi_sum)
+                    f_lo = _mx(f_lo, fcp_lo - tang_w + n_lo_sum)
+                out_f[b, 0] = f_lo
+                out_f[b, 1] = f_hi
+        out_b[b, 5] = monotone
+
+
+@njit(cache=True, error_model="numpy")
+def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, out_f, out_g):
+    """``f`` and its gradient at points ``u`` (B, d) without the geometric term (torques clipped to the caps).
+
+    Without ``enclose``: ``_Problem.point_gradient`` (``out_f[:, 0]`` the value, ``out_g[:, 0]`` the gradient
+    from the tables' point values).  With it: ``_Problem.point_enclosure``, the tables' enclosures over
+    degenerate torque intervals (``out_f[:, 0:2]`` and ``out_g[:, 0:2]``: lower and upper ends).
+    """
+    B, d = u.shape
+    p = caps.size
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint = pk
+    klo = np.empty(p)
+    khi = np.empty(p)
+    slo = np.empty(p)
+    shi = np.empty(p)
+    El = np.empty(p)
+    Eh = np.empty(p)
+    for b in range(B):
+        P = pose[b]
+        for j in range(p):
+            t = 0.0
+            for a in range(d):
+                t += basis[P, j, a] * u[b, a]
+            t = _mn(_mx(tau0[P, j] + t, -caps[j]), caps[j])
+            tb = joint[j]
+            if enclose:
+                l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, tb, t, t,
+                                               False)
+                klo[j] = _mx(l_, 0.0)
+                khi[j] = h_
+                slo[j] = s_
+                shi[j] = S_
+            else:
+                klo[j], slo[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, t)
+        if enclose:
+            D_lo = _cb_det(m2, P, subsets, klo)
+            D_hi = _cb_det(m2, P, subsets, khi)
+            _cb_slopes(m2, P, subsets, klo, El)
+            _cb_slopes(m2, P, subsets, khi, Eh)
+            inv_lo = 1.0 / D_hi
+            inv_hi = 1.0 / D_lo
+            out_f[b, 0] = np.log(D_lo)
+            out_f[b, 1] = np.log(D_hi)
+            for a in range(d):
+                sl = 0.0
+                sh = 0.0
+                for j in range(p):
+                    dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
+                    ql, qh = _imul(El[j], Eh[j], dl, dh)
+                    sl += ql
+                    sh += qh
+                out_g[b, 0, a], out_g[b, 1, a] = _imul(sl, sh, inv_lo, inv_hi)
+        else:
+            D = _cb_det(m2, P, subsets, klo)
+            _cb_slopes(m2, P, subsets, klo, El)
+            out_f[b, 0] = np.log(D)
+            for a in range(d):
+                g = 0.0
+                for j in range(p):
+                    g += El[j] * slo[j] * basis[P, j, a]
+                out_g[b, 0, a] = g / D
+
+
+@njit(cache=True, error_model="numpy")
+def hermite_values(values, slopes, h, cells, cap, tau, g_out, dg_out, with_slopes):
+    """``EvenFunctionTable.value_and_slope`` (``value`` without ``with_slopes``) of a flat array ``tau``.
+
+    The VIA tables sample their co-contraction at some 10^7 points when they are built: in NumPy each point
+    costs about 90 ns of gathers and temporaries, here a few.
+    """
+    one = np.zeros(1, dtype=np.int64)
+    hh = np.full(1, h)
+    cc = np.full(1, cells, dtype=np.int64)
+    cp = np.full(1, cap)
+    for n in range(tau.size):
+        i, x = _cell(cp, hh, cc, 0, np.abs(tau[n]))
+        g0, g1 = values[i], values[i + 1]
+        m0, m1 = slopes[i] * h, slopes[i + 1] * h
+        x2 = x * x
+        x3 = x2 * x
+        g_out[n] = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+        if with_slopes:
+            dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1
+                  + (3 * x2 - 2 * x) * m1)
+            dg_out[n] = dg / h * np.sign(tau[n])
+    return one
+
+
+@njit(cache=True, error_model="numpy")
+def _hermite_value(values, slopes, h, cells, cap, tau):
+    t = _mn(np.abs(tau), cap) / h
+    i = int(np.floor(t)) if t >= 0.0 else 0
+    if i > cells - 1:
+        i = cells - 1
+    x = t - i
+    g0, g1 = values[i], values[i + 1]
+    m0, m1 = slopes[i] * h, slopes[i + 1] * h
+    x2 = x * x
+    x3 = x2 * x
+    return (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+
+
+@njit(cache=True, error_model="numpy")
+def via_search(values, slopes, h, cells, cap, t, s, sign, golden, h_out, t1_out, g_out, x_out):
+    """The sampled and refined co-contraction of ``via_optimum`` at every net torque ``t`` (n,).
+
+    ``s`` (S,) are the sample positions in ``[0, 1]``; ``sign`` is 1 for the minimum, -1 for the maximum.
+    The sums at the samples go to ``h_out`` (n, S) and the samples to ``t1_out`` (n, S) where those have rows
+    (the table builder's certificate uses them); the best stiffness and first-spring torque go to ``g_out``
+    and ``x_out``.
+    """
+    T = 0.5 * cap  # the spring's torque limit: the VIA table covers |tau| <= 2 T
+    S = s.size
+    store = h_out.shape[0] > 0
+    for n in range(t.size):
+        tn = t[n]
+        best = np.inf
+        jbest = 0
+        t1best = 0.0
+        hbest = 0.0
+        t1a = 0.0
+        t1b = 0.0
+        prev = 0.0
+        for k in range(S):
+            x = (tn - T) + s[k] * (2.0 * T - tn)
+            hk = _hermite_value(values, slopes, h, cells, cap, x) + _hermite_value(values, slopes, h, cells, cap,
+                                                                                     x - tn)
+            if store:
+                h_out[n, k] = hk
+                t1_out[n, k] = x
+            if sign * hk < best:
+                best = sign * hk
+                jbest = k
+                t1best = x
+                hbest = hk
+                t1a = prev if k > 0 else x
+            if k == jbest + 1:
+                t1b = x
+            prev = x
+        if jbest == S - 1:
+            t1b = t1best
+        a = t1a
+        b = t1b
+        ratio = 0.5 * (np.sqrt(5.0) - 1.0)
+        for _ in range(golden):
+            c = b - ratio * (b - a)
+            e = a + ratio * (b - a)
+            fc = _hermite_value(values, slopes, h, cells, cap, c) + _hermite_value(values, slopes, h, cells, cap,
+                                                                                     c - tn)
+            fe = _hermite_value(values, slopes, h, cells, cap, e) + _hermite_value(values, slopes, h, cells, cap,
+                                                                                     e - tn)
+            if sign * fc < sign * fe:
+                b = e
+            else:
+                a = c
+        x = 0.5 * (a + b)
+        g = _hermite_value(values, slopes, h, cells, cap, x) + _hermite_value(values, slopes, h, cells, cap, x - tn)
+        if sign * g < sign * hbest:
+            g_out[n] = g
+            x_out[n] = x
+        else:
+            g_out[n] = hbest
+            x_out[n] = t1best
+
+
+def load_kernels() -> None:
+    """Compile (or load from Numba's cache) every kernel of this module, with the argument types vsmlab uses.
+
+    The first call of a kernel in a process compiles it (some 5 s in all) or, once that has been cached next
+    to this file, loads it (some 0.2 s).  ``stiffness_table`` calls this before it forks its workers, so that
+    they inherit the compiled code instead of each compiling it; ``make install`` calls it to fill the cache.
+    """
+    cells = 4
+    values = np.linspace(1.0, 2.0, cells + 1)
+    slopes = np.full(cells + 1, 1.0)
+    out = np.empty(3)
+    hermite_values(values, slopes, 0.25, cells, 1.0, np.zeros(3), out, out.copy(), True)
+    via_search(values, slopes, 0.25, cells, 1.0, np.zeros(2), np.linspace(0.0, 1.0, 3), 1.0, 2,
+               np.empty((0, 3)), np.empty((0, 3)), np.empty(2), np.empty(2))
+    levels = 3
+    pk = (np.ones(1), np.full(1, 0.25), np.full(1, cells, dtype=np.int64), np.zeros(1, dtype=np.int64),
+          np.zeros(1, dtype=np.int64), values, slopes, np.zeros(levels * cells * 7),
+          np.array([0, 0, 1, 1, 2], dtype=np.int64), np.zeros(2, dtype=np.int64))
+    N, p, d = 1, 2, 1
+    B = 2
+    box_bounds(np.zeros(B, dtype=np.int64), np.full((B, d), -0.5), np.full((B, d), 0.5), np.ones((N, p, d)),
+               np.zeros((N, p)), np.ones(p), np.ones((N, p), dtype=np.bool_), np.ones((N, 1)),
+               np.array([[0, 1]], dtype=np.int64), np.zeros((1, 1, 3)), np.zeros((1, 3)), np.zeros((1, 1, 3)),
+               False, False, 1.0, pk, np.empty((B, 6)), np.empty((B, d)), np.empty((B, 2, d)), np.empty((B, 4, p)),
+               np.empty((B, 7), dtype=np.bool_), np.empty((B, p + 1), dtype=np.int64), np.empty((B, d)))
+    for enclose in (False, True):
+        point_values(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((N, p, d)), np.zeros((N, p)), np.ones(p),
+                     np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.empty((B, 2)),
+                     np.empty((B, 2, d)))

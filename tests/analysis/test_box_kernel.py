@@ -1,0 +1,262 @@
+"""The compiled box bounds (:mod:`vsmlab.analysis._box_kernel`) against the NumPy path they replace.
+
+The NumPy path (``compiled=False``) stays the reference: on random boxes of every kind of problem the compiled
+bounds agree with it to round-off, except where the compiled path adds a rule of its own (monotone segments,
+``d = 1``), which may only tighten a bound and never below what the segment's end reaches.  End to end, both
+searches certify the same extremes: neither one's value passes the other's bound.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import vsmlab
+from vsmlab.analysis import actuated_hessians, preload_space
+from vsmlab.analysis._box_kernel import hermite_values, kernel_applies, via_search
+from vsmlab.analysis._branch_and_bound import _Problem, branch_and_bound
+from vsmlab.analysis._joint_tables import joint_tables, kappa_table
+
+from .test_certified import random_poses, via_in_preload_space
+
+
+def three_dof_4leg(cfg, seed=3):
+    """A 4-leg configuration given a third, random Jacobian column (as ``test_certified_3dof``): d = 1, 3x3 K."""
+    rng = np.random.default_rng(seed)
+    A = np.concatenate([cfg.A, 0.3 * rng.normal(size=cfg.A.shape[:2] + (1,))], axis=-1)
+    return dataclasses.replace(cfg, A=A)
+
+
+#: (mechanism, solution, load, geometric term, 3-DOF)
+CASES = {
+    "load 4R^RR (d = 2)": (lambda: vsmlab.design("4R^RR"), (1, 2, 1, 1), (0.0, -5.0), False, False),
+    "load 3R^RR (d = 1)": (lambda: vsmlab.design("3R^RR"), (1, 1, 1), (3.0, -8.0), False, False),
+    "load 2R^R^R (d = 2)": (lambda: vsmlab.design("2R^R^R"), (2, 1), (5.0, 0.0), False, False),
+    "geometric 4R^RR": (lambda: vsmlab.design("4R^RR", r=0.4, l=0.4), (1, 1, 2, 1), (-6.0, -4.0), True, False),
+    "geometric 3R^RR (d = 1)": (lambda: vsmlab.design("3R^RR"), (2, 1, 1), (2.0, -6.0), True, False),
+    "VIA in a preload space": (via_in_preload_space, (1, 1, 1), (0.0, -5.0), False, False),
+    "3x3 K, 4 legs (d = 1)": (lambda: vsmlab.design("4R^RR", r=0.4, l=0.4), (1, 1, 1, 1), None, False, True),
+}
+
+
+def _problem_data(case, n=40, seed=1):
+    build, solution, load, geometric, three = CASES[case]
+    mech = build()
+    cfg = vsmlab.configure(mech, random_poses(mech, solution, n, seed=seed), solution)
+    cfg = cfg.subset(cfg.valid)
+    if three:
+        cfg = three_dof_4leg(cfg)
+        from vsmlab.analysis import null_space, particular_torque
+
+        basis = null_space(np.swapaxes(cfg.A, 1, 2))
+        tau0 = particular_torque(cfg.A, np.array([0.0, -2.0, 0.1]))
+    else:
+        space = preload_space(cfg, "consistent", load)
+        basis, tau0 = space.basis, space.particular
+    H = actuated_hessians(cfg) if geometric else None
+    for_max, for_min, caps = joint_tables(mech)
+    return cfg, basis, tau0, caps, for_max, for_min, H
+
+
+def _random_boxes(basis, tau0, caps, count, rng):
+    """Boxes of every size (1e-5 to 1 of the initial box) about random points of the initial box."""
+    N, p, d = basis.shape
+    P = np.linalg.pinv(basis)  # (N, d, p)
+    centre = -np.einsum("nap,np->na", P, tau0)
+    half = np.einsum("nap,p->na", np.abs(P), caps)
+    pose = rng.integers(0, N, count)
+    u = centre[pose] + half[pose] * rng.uniform(-1.0, 1.0, (count, d))
+    width = half[pose] * 10.0 ** rng.uniform(-5.0, 0.0, (count, 1)) * rng.uniform(0.1, 1.0, (count, d))
+    return pose, u - width, u + width
+
+
+FIELDS = ("keep", "f_lo", "f_hi", "centre", "f_c", "feas_c", "pd_c", "no_pd", "lo", "hi")
+
+
+def _same(a, b, rtol=1e-12):
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    both_nan = np.isnan(a) & np.isnan(b)
+    with np.errstate(invalid="ignore"):  # inf - inf where both are the same infinity (a == b holds)
+        return both_nan | (a == b) | (np.abs(a - b) <= rtol * np.maximum(1.0, np.abs(b)))
+
+
+@pytest.mark.parametrize("sense", ["max", "min"])
+@pytest.mark.parametrize("case", list(CASES))
+def test_compiled_box_bounds_agree_with_numpy(case, sense):
+    cfg, basis, tau0, caps, for_max, for_min, H = _problem_data(case)
+    tables = for_max if sense == "max" else for_min
+    compiled = _Problem(cfg.A, basis, tau0, caps, tables, H, compiled=True)
+    reference = _Problem(cfg.A, basis, tau0, caps, tables, H, compiled=False)
+    assert compiled.packed is not None, "the compiled bounds must cover this case"
+    assert reference.packed is None
+    for prob in (compiled, reference):
+        prob.sign = 1.0 if sense == "max" else -1.0
+    rng = np.random.default_rng(len(case))
+    pose, lo, hi = _random_boxes(basis, tau0, caps, 6000, rng)
+    got = compiled.boxes(pose, lo.copy(), hi.copy())
+    want = reference.boxes(pose, lo.copy(), hi.copy())
+    keep = np.asarray(want[0])
+    assert 0.05 < keep.mean() < 1.0, "the random boxes should include both kinds"
+    # the compiled path's own rule for monotone segments (d = 1): the box's extreme is at one end
+    d = basis.shape[-1]
+    if d == 1:
+        (_, _, _, _, _, _, _, _, _, _, _, _, g_lo, g_hi, _, _, _, _, _, n_active, usable,
+         _) = reference._numpy_bounds(pose, lo.copy(), hi.copy())
+        end_rule = usable & np.any((g_lo > 0) | (g_hi < 0), axis=-1) & (n_active > 0)
+    else:
+        end_rule = np.zeros(pose.size, dtype=bool)
+    assert d > 1 or end_rule.sum() > 50
+    # boxes are dropped alike, except that the rule drops the segments whose extreme lies inside F
+    assert np.array_equal(np.asarray(got[0])[~end_rule], keep[~end_rule]), f"{case}: boxes kept differently"
+    assert not np.any(np.asarray(got[0]) & ~keep)
+    rows = keep & ~end_rule
+    for name, x, y in zip(FIELDS, got[:10], want[:10]):
+        x, y = np.asarray(x), np.asarray(y)
+        assert np.all(_same(x[rows], y[rows])), f"{case}: {name} differs"
+    # on monotone segments: tighter or equal (up to its round-off margin and the tables' error), and never below the value at the end the segment rises to
+    kept_mono = keep & end_rule & np.asarray(got[0])
+    f_lo, f_hi = np.asarray(got[1]), np.asarray(got[2])
+    if sense == "max":
+        assert np.all(f_hi[kept_mono] <= np.asarray(want[2])[kept_mono] + 1e-9)
+    else:
+        assert np.all(f_lo[kept_mono] >= np.asarray(want[1])[kept_mono] - 1e-9)
+    if d == 1 and kept_mono.any():
+        # the end the segment rises to (max) or falls to (min): the bound must still cover its value
+        rising = g_lo[kept_mono, 0] > 0
+        at_hi = rising if sense == "max" else ~rising
+        end = np.where(at_hi, np.asarray(got[9])[kept_mono, 0], np.asarray(got[8])[kept_mono, 0])
+        f_end, _, feasible = reference.value(pose[kept_mono], end[:, None])
+        ok = feasible & np.isfinite(f_end)
+        assert ok.sum() > 10
+        if sense == "max":
+            assert np.all(f_hi[kept_mono][ok] >= f_end[ok] - 1e-9)
+        else:
+            assert np.all(f_lo[kept_mono][ok] <= f_end[ok] + 1e-9)
+    # the candidates the compiled path offers are feasible points with their true values
+    # (on the active faces, up to the round-off of a projection: 1e-12 of the capacity, as the search allows)
+    rows, u, f = got[11]
+    assert rows.size > 5
+    tau = reference.torques(pose[rows], u)
+    assert np.all(np.abs(tau) <= caps * (1 + 1e-12))
+    f_true, pd, _ = reference.value(pose[rows], u)
+    assert np.all(pd)
+    np.testing.assert_allclose(f, f_true, rtol=0, atol=1e-9)
+    if d > 1:  # no rule of its own: the same candidates as the NumPy path
+        ref_rows, ref_u, ref_f = want[11]
+        order, ref_order = np.lexsort((f, rows)), np.lexsort((ref_f, ref_rows))
+        np.testing.assert_array_equal(rows[order], ref_rows[ref_order])
+        np.testing.assert_allclose(f[order], ref_f[ref_order], rtol=1e-12)
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_compiled_search_certifies_the_same_extremes(case):
+    cfg, basis, tau0, caps, for_max, for_min, H = _problem_data(case, n=80, seed=2)
+    for sense, tables in (("max", for_max), ("min", for_min)):
+        a = branch_and_bound(cfg.A, basis, tau0, caps, tables, sense=sense, hessians=H, compiled=True)
+        b = branch_and_bound(cfg.A, basis, tau0, caps, tables, sense=sense, hessians=H, compiled=False)
+        np.testing.assert_array_equal(a.feasible, b.feasible)
+        assert np.all(a.certified == b.certified)
+        # an unbounded minimum (the geometric term: K_x turns indefinite inside F) is found by both
+        np.testing.assert_array_equal(np.isneginf(a.value), np.isneginf(b.value))
+        ok = a.feasible & np.isfinite(a.value) & np.isfinite(b.value)
+        assert (ok | np.isneginf(a.value)).sum() > 20
+        if not ok.any():
+            continue
+        if sense == "max":
+            assert np.all(a.value[ok] <= b.bound[ok] + 1e-9) and np.all(b.value[ok] <= a.bound[ok] + 1e-9)
+        else:
+            assert np.all(a.value[ok] >= b.bound[ok] - 1e-9) and np.all(b.value[ok] >= a.bound[ok] - 1e-9)
+        assert np.nanmax(a.gap[ok]) <= 1e-6 * (1 + 1e-6)
+
+
+def test_the_compiled_bounds_leave_out_exact_point_tables():
+    """A measured law with kinks keeps exact point values (a Python callable): the NumPy path runs there."""
+    from .test_certified import noisy_measured_spring
+
+    mech = vsmlab.design("3R^RR").replace_springs(noisy_measured_spring())
+    for_max, _, _ = joint_tables(mech)
+    assert not kernel_applies(for_max, 2, False)
+    assert kernel_applies(joint_tables(vsmlab.design("3R^RR"))[0], 2, False)
+    assert not kernel_applies(joint_tables(vsmlab.design("3R^RR"))[0], 3, True)
+
+
+def _hermite_reference(table, tau):
+    """The Hermite interpolation of ``EvenFunctionTable`` in NumPy, as it was before it was compiled."""
+    t = np.minimum(np.abs(tau), table.cap) / table.h
+    i = np.minimum(np.floor(t), table.cells - 1).astype(np.intp)
+    x = t - i
+    x2, x3 = x * x, x * x * x
+    g0, g1, m0, m1 = table._g[i], table._g[i + 1], table._dg[i] * table.h, table._dg[i + 1] * table.h
+    g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+    dg = (6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1
+    return g, dg / table.h * np.sign(tau)
+
+
+def test_compiled_hermite_interpolation_matches_numpy():
+    table = kappa_table(vsmlab.paper_spring())
+    rng = np.random.default_rng(0)
+    tau = np.concatenate([rng.uniform(-1.2, 1.2, 5000) * table.cap, [0.0, table.cap, -table.cap, 2 * table.cap]])
+    g_ref, dg_ref = _hermite_reference(table, tau)
+    g = np.empty(tau.size)
+    dg = np.empty(tau.size)
+    hermite_values(table._g, table._dg, table.h, table.cells, table.cap, tau, g, dg, True)
+    np.testing.assert_allclose(g, g_ref, rtol=1e-14, atol=0)
+    np.testing.assert_allclose(dg, dg_ref, rtol=1e-13, atol=1e-13 * np.max(np.abs(dg_ref)))
+    g2, dg2 = table.value_and_slope(tau.reshape(2, -1))
+    assert g2.shape == (2, tau.size // 2)
+    np.testing.assert_array_equal(g2.ravel(), g)
+    np.testing.assert_array_equal(table.value(tau), g)
+
+
+@pytest.mark.parametrize("sense", ["max", "min"])
+def test_compiled_co_contraction_search_matches_numpy(sense):
+    """``via_search`` against the NumPy sampling and golden sections it replaced."""
+    table = kappa_table(vsmlab.paper_spring())
+    T = table.cap
+    t = np.linspace(0.0, 2.0 * T, 301)
+    S = 129
+    s = np.linspace(0.0, 1.0, S)
+    sign = 1.0 if sense == "min" else -1.0
+    t1 = (t[:, None] - T) + s[None, :] * (2.0 * T - t)[:, None]
+
+    def total(x, shift):
+        return _hermite_reference(table, x)[0] + _hermite_reference(table, x - shift)[0]
+
+    h = total(t1, t[:, None])
+    rows = np.arange(t.size)
+    j = np.argmin(sign * h, axis=1)
+    a, b = t1[rows, np.maximum(j - 1, 0)], t1[rows, np.minimum(j + 1, S - 1)]
+    ratio = 0.5 * (np.sqrt(5.0) - 1.0)
+    for _ in range(40):
+        c, e = b - ratio * (b - a), a + ratio * (b - a)
+        left = sign * total(c, t) < sign * total(e, t)
+        b, a = np.where(left, e, b), np.where(left, a, c)
+    x = 0.5 * (a + b)
+    g_ref = np.where(sign * total(x, t) < sign * h[rows, j], total(x, t), h[rows, j])
+    h_out, t1_out = np.empty((t.size, S)), np.empty((t.size, S))
+    g, xs = np.empty(t.size), np.empty(t.size)
+    via_search(table._g, table._dg, table.h, table.cells, 2.0 * T, t, s, sign, 40, h_out, t1_out, g, xs)
+    np.testing.assert_allclose(h_out, h, rtol=1e-13)
+    np.testing.assert_allclose(t1_out, t1, rtol=0, atol=1e-13 * T)
+    np.testing.assert_allclose(g, g_ref, rtol=1e-12)
+    # the torque found holds the net torque with both springs in range and gives the stiffness found
+    assert np.all(np.abs(xs) <= T * (1 + 1e-12)) and np.all(np.abs(xs - t) <= T * (1 + 1e-12))
+    np.testing.assert_allclose(total(xs, t), g, rtol=1e-12)
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if not CASES[c][3]])
+def test_compiled_point_values_agree_with_numpy(case):
+    """The minimum's Newton steps and convexity bound read values, gradients and their enclosures at points."""
+    cfg, basis, tau0, caps, for_max, for_min, H = _problem_data(case)
+    compiled = _Problem(cfg.A, basis, tau0, caps, for_min, None, compiled=True)
+    reference = _Problem(cfg.A, basis, tau0, caps, for_min, None, compiled=False)
+    rng = np.random.default_rng(5)
+    pose, lo, hi = _random_boxes(basis, tau0, caps, 3000, rng)
+    u = 0.5 * (lo + hi)
+    for got, want in ((compiled.point_gradient(pose, u), reference.point_gradient(pose, u)),
+                      (compiled.point_enclosure(pose, u), reference.point_enclosure(pose, u))):
+        for x, y in zip(got, want):
+            assert np.all(_same(x, y, rtol=1e-11))
