@@ -109,10 +109,23 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     else:
         end_rule = np.zeros(pose.size, dtype=bool)
     assert d > 1 or end_rule.sum() > 50
-    # boxes are dropped alike, except that the rule drops the segments whose extreme lies inside F
-    assert np.array_equal(np.asarray(got[0])[~end_rule], keep[~end_rule]), f"{case}: boxes kept differently"
-    assert not np.any(np.asarray(got[0]) & ~keep)
-    rows = keep & ~end_rule
+    # boxes are dropped alike, except that the compiled path drops more: the segments whose extreme lies inside
+    # F (d = 1), and (d = 2) the boxes where the zonotope sum_j c_j N_j that holds the gradient excludes 0
+    got_keep = np.asarray(got[0])
+    assert not np.any(got_keep & ~keep)
+    zonotope = keep & ~got_keep & ~end_rule
+    if d != 2 or H is not None:
+        assert not zonotope.any(), f"{case}: boxes kept differently"
+    if d == 2 and H is None:
+        assert zonotope.sum() >= 10, f"{case}: the zonotope test should drop some of these boxes"
+    for b in np.flatnonzero(zonotope)[:200]:
+        # no critical point: the gradients at points of the box lie in an open half-plane
+        u = rng.uniform(got[8][b], got[9][b], (40, 2))
+        _, g = reference.point_gradient(np.full(40, pose[b]), u)
+        angle = np.sort(np.arctan2(g[:, 1], g[:, 0]))
+        gaps = np.diff(np.r_[angle, angle[0] + 2 * np.pi])
+        assert gaps.max() > np.pi, f"{case}: box {b} dropped with gradients all around 0"
+    rows = keep & got_keep & ~end_rule
     for name, x, y in zip(FIELDS, got[:10], want[:10]):
         x, y = np.asarray(x), np.asarray(y)
         assert np.all(_same(x[rows], y[rows])), f"{case}: {name} differs"
@@ -260,3 +273,22 @@ def test_compiled_point_values_agree_with_numpy(case):
                       (compiled.point_enclosure(pose, u), reference.point_enclosure(pose, u))):
         for x, y in zip(got, want):
             assert np.all(_same(x, y, rtol=1e-11))
+
+
+@pytest.mark.parametrize("sense", ["max", "min"])
+def test_compiled_co_contraction_certificate_matches_numpy(sense):
+    """The table builder's chord certificate, compiled (interpolated laws) against the NumPy one (exact ones)."""
+    from vsmlab.analysis import _joint_tables as jt
+
+    table = kappa_table(vsmlab.paper_spring())
+    assert table._exact is None
+    T = table.cap
+    t = np.linspace(0.0, 2.0 * T, 257)
+    g, t1, bound = jt.via_optimum(table, t, sense)  # the compiled certificate
+    sign = 1.0 if sense == "min" else -1.0
+    s = np.linspace(0.0, 1.0, jt._VIA_SAMPLES)
+    t1s = (t[:, None] - T) + s[None, :] * (2.0 * T - t)[:, None]
+    h = table.value(t1s) + table.value(t1s - t[:, None])
+    reference = jt._via_certificate(table, t, t1s, h, g, sign)
+    np.testing.assert_allclose(bound, reference, rtol=1e-13, atol=0)
+    assert np.all(sign * (g - bound) >= 0)  # a bound on the far side of the best value found

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
-           "via_search", "load_kernels"]
+           "via_search", "via_certificate", "load_kernels"]
 
 
 class PackedTables:
@@ -68,6 +68,9 @@ class PackedTables:
         self.sparse = np.concatenate(flat)
         self.log2 = np.ascontiguousarray(distinct[0]._log2 if len(distinct) == 1 else
                                          max((t._log2 for t in distinct), key=len)).astype(np.int64)
+        #: the arrays in the order the kernels take them
+        self.arrays = (self.cap, self.h, self.cells, self.value_offset, self.sparse_offset, self.values,
+                       self.slopes, self.sparse, self.log2, self.joint)
 
 
 _PACKS: dict = {}
@@ -289,6 +292,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     tc = np.empty(p)
     tr = np.empty(p)
     glo = np.empty(d)
+    cl = np.empty(p)
+    ch = np.empty(p)
     cp = np.empty(d)
     tcp = np.empty(p)
     ghi = np.empty(d)
@@ -424,6 +429,10 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     sl += ql
                     sh += qh
                 glo[a], ghi[a] = _imul(sl, sh, inv_lo, inv_hi)
+            # the gradient is sum_j c_j N_j with c_j = (d det / d k_j) k_j' / det in [cl_j, ch_j]
+            for j in range(p):
+                ql, qh = _imul(El[j], Eh[j], slo[j], shi[j])
+                cl[j], ch[j] = _imul(ql, qh, inv_lo, inv_hi)
             certain_pd = True
             no_pd = False
         else:
@@ -494,6 +503,25 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             out_g[b, 1, a] = ghi[a]
             if glo[a] > 0.0 or ghi[a] < 0.0:
                 excludes = True
+        if not excludes and not geometric and d == 2 and finite:
+            # 0 outside the zonotope {sum_j c_j N_j}: a facet normal (perpendicular to a generator N_i)
+            # separates it from 0 (exact in 2-D), where the coordinate enclosure of the gradient, a box around
+            # the zonotope, still holds 0
+            for i in range(p):
+                v0 = -basis[P, i, 1]
+                v1 = basis[P, i, 0]
+                if v0 == 0.0 and v1 == 0.0:
+                    continue
+                s_lo = 0.0
+                s_hi = 0.0
+                for j in range(p):
+                    vn = v0 * basis[P, j, 0] + v1 * basis[P, j, 1]
+                    ql, qh = _imul(cl[j], ch[j], vn, vn)
+                    s_lo += ql
+                    s_hi += qh
+                if s_lo > 0.0 or s_hi < 0.0:
+                    excludes = True
+                    break
         usable = certain_pd and np.isfinite(f_c_lo) and np.isfinite(f_c_hi) and finite
         if usable:
             f_hi = _mn(f_hi, f_c_hi + spread)
@@ -953,6 +981,82 @@ def via_search(values, slopes, h, cells, cap, t, s, sign, golden, h_out, t1_out,
             x_out[n] = t1best
 
 
+@njit(cache=True, error_model="numpy")
+def _slope_spread(cap_t, h_t, cells_t, soff, sp, log2, lo, hi):
+    """``EvenFunctionTable.slope_spread`` of one signed interval (cells' slope ranges only)."""
+    cap = cap_t[0]
+    lo = _mn(_mx(lo, -cap), cap)
+    hi = _mn(_mx(hi, -cap), cap)
+    cross = (lo <= 0.0) and (hi >= 0.0)
+    a = 0.0 if cross else _mn(np.abs(lo), np.abs(hi))
+    b = _mx(np.abs(lo), np.abs(hi))
+    x, y = _query_index(h_t, cells_t, soff, log2, 0, a, b)
+    s_lo = _mn(sp[x + 2], sp[y + 2])
+    s_hi = _mx(sp[x + 3], sp[y + 3])
+    return 2.0 * _mx(np.abs(s_lo), np.abs(s_hi)) if cross else s_hi - s_lo
+
+
+@njit(cache=True, error_model="numpy")
+def _chord(pk, a, b, ha, hb, shift, sign):
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint = pk
+    _, _, d1lo, d1hi = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, 0, a, b, False)
+    _, _, d2lo, d2hi = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, 0, a - shift,
+                                     b - shift, False)
+    delta = 0.25 * (b - a) * ((d1hi + d2hi) - (d1lo + d2lo))
+    return _mn(ha, hb) - delta if sign > 0 else _mx(ha, hb) + delta
+
+
+@njit(cache=True, error_model="numpy")
+def via_certificate(pk, t, t1, h, g, sign, rounds, out):
+    """``_joint_tables._via_certificate`` (the chord bounds of a VIA's co-contraction) for a table whose point
+    values are interpolated: the same intervals, halved depth first instead of breadth first (the bound is a
+    minimum or maximum over them, whatever the order)."""
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint = pk
+    n, S = h.shape
+    stack_a = np.empty(rounds + 2)
+    stack_b = np.empty(rounds + 2)
+    stack_ha = np.empty(rounds + 2)
+    stack_hb = np.empty(rounds + 2)
+    stack_depth = np.empty(rounds + 2, dtype=np.int64)
+    for row in range(n):
+        shift = t[row]
+        target = 1e-12 * np.abs(g[row])
+        bound = np.inf if sign > 0 else -np.inf
+        for k in range(S - 1):
+            a = t1[row, k]
+            b = t1[row, k + 1]
+            ha = h[row, k]
+            hb = h[row, k + 1]
+            coarse = 0.25 * (b - a) * (_slope_spread(cap_t, h_t, cells_t, soff, sp, log2, a, b)
+                                       + _slope_spread(cap_t, h_t, cells_t, soff, sp, log2, a - shift, b - shift))
+            c = _mn(ha, hb) - coarse if sign > 0 else _mx(ha, hb) + coarse
+            if sign * (g[row] - c) <= target:
+                bound = _mn(bound, c) if sign > 0 else _mx(bound, c)
+                continue
+            # the intervals near the optimum: halved until their chord bound is within the target
+            top = 0
+            stack_a[0], stack_b[0], stack_ha[0], stack_hb[0], stack_depth[0] = a, b, ha, hb, 0
+            top = 1
+            while top > 0:
+                top -= 1
+                a, b, ha, hb, depth = stack_a[top], stack_b[top], stack_ha[top], stack_hb[top], stack_depth[top]
+                c = _chord(pk, a, b, ha, hb, shift, sign)
+                if depth < rounds and sign * (g[row] - c) > target:
+                    m = 0.5 * (a + b)
+                    hm = (_value_slope(cap_t, h_t, cells_t, voff, vals, slopes, 0, m)[0]
+                          + _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, 0, m - shift)[0])
+                    stack_a[top], stack_b[top], stack_ha[top], stack_hb[top] = m, b, hm, hb
+                    stack_depth[top] = depth + 1
+                    top += 1
+                    stack_a[top], stack_b[top], stack_ha[top], stack_hb[top] = a, m, ha, hm
+                    stack_depth[top] = depth + 1
+                    top += 1
+                else:
+                    bound = _mn(bound, c) if sign > 0 else _mx(bound, c)
+        # the best value itself bounds the optimum on the other side
+        out[row] = _mn(bound, g[row]) if sign > 0 else _mx(bound, g[row])
+
+
 def load_kernels() -> None:
     """Compile (or load from Numba's cache) every kernel of this module, with the argument types vsmlab uses.
 
@@ -978,6 +1082,7 @@ def load_kernels() -> None:
                np.array([[0, 1]], dtype=np.int64), np.zeros((1, 1, 3)), np.zeros((1, 3)), np.zeros((1, 1, 3)),
                False, False, 1.0, pk, np.empty((B, 6)), np.empty((B, d)), np.empty((B, 2, d)), np.empty((B, 4, p)),
                np.empty((B, 7), dtype=np.bool_), np.empty((B, p + 1), dtype=np.int64), np.empty((B, d)))
+    via_certificate(pk, np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)), np.ones(1), 1.0, 2, np.empty(1))
     for enclose in (False, True):
         point_values(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((N, p, d)), np.zeros((N, p)), np.ones(p),
                      np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.empty((B, 2)),

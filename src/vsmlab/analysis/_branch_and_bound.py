@@ -163,8 +163,7 @@ class _Problem:
         self.packed = None
         if compiled and kernel_applies(tables, self.m, self.geometric):
             pack = pack_tables(tables)
-            self.packed = (pack.cap, pack.h, pack.cells, pack.value_offset, pack.sparse_offset, pack.values,
-                           pack.slopes, pack.sparse, pack.log2, pack.joint)
+            self.packed = pack.arrays
             self.subsets = np.array(self.pairs, dtype=np.int64).reshape(-1, self.m)
             self.m2 = np.ascontiguousarray(self.m2, dtype=float)
             self.basis = np.ascontiguousarray(self.basis, dtype=float)

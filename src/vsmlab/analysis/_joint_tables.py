@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import VIA
-from ._box_kernel import hermite_values, via_search
+from ._box_kernel import hermite_values, pack_tables, via_certificate, via_search
 
 __all__ = ["EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"]
 
@@ -44,6 +44,8 @@ _VIA_CHECKS = 4
 _VIA_SAMPLES = 513
 #: Cells of a VIA table found by sampling (each node costs a sample of the co-contraction).
 _VIA_CELLS = 1024
+#: Halvings of a sample interval of the co-contraction in the chord certificate (30: 1e-9 of the interval).
+_CERTIFICATE_ROUNDS = 30
 
 
 class EvenFunctionTable:
@@ -363,7 +365,13 @@ def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: 
     x = np.empty(t.size)
     via_search(kappa_table._g, kappa_table._dg, kappa_table.h, kappa_table.cells, 2.0 * T, t, s, sign, 40, h, t1,
                g, x)
-    bound = _via_certificate(kappa_table, t, t1, h, g, sign).reshape(shape) if certify else None
+    bound = None
+    if certify and kappa_table._exact is None:  # interpolated point values: the compiled certificate
+        bound = np.empty(t.size)
+        via_certificate(pack_tables([kappa_table]).arrays, t, t1, h, g, sign, _CERTIFICATE_ROUNDS, bound)
+        bound = bound.reshape(shape)
+    elif certify:
+        bound = _via_certificate(kappa_table, t, t1, h, g, sign).reshape(shape)
     return g.reshape(shape), x.reshape(shape), bound
 
 
@@ -397,7 +405,7 @@ def _via_certificate(kappa_table, t, t1, h, g, sign):
     else:
         np.maximum.at(bound, row[far], c[far])
     row, a, b, ha, hb, shift = row[~far], a[~far], b[~far], ha[~far], hb[~far], shift[~far]
-    for _ in range(30):
+    for _ in range(_CERTIFICATE_ROUNDS):
         c = chord(a, b, ha, hb, shift)
         short = sign * (g[row] - c) > target[row]  # the bound falls short of g: halve it
         settled = ~short
