@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
-           "via_search", "via_certificate", "load_kernels"]
+           "via_search", "via_certificate", "update_level", "split_boxes", "load_kernels"]
 
 
 class PackedTables:
@@ -1057,6 +1057,131 @@ def via_certificate(pk, t, t1, h, g, sign, rounds, out):
         out[row] = _mn(bound, g[row]) if sign > 0 else _mx(bound, g[row])
 
 
+@njit(cache=True, error_model="numpy")
+def update_level(pose, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, fce_lo, fce_hi, ex_rows, ex_u, ex_f, sign,
+                 geometric, tol, group_size, best, best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen,
+                 is_frozen, alive, opt):
+    """One level's bookkeeping of ``branch_and_bound`` after its boxes are bounded (the loop body in NumPy
+    before): incumbents from the feasible centres and the face points ``ex_*``, then which boxes are settled
+    (within ``tol`` of the incumbent of their group), stuck (their centre's enclosure is wider than ``tol``) or
+    alive.  The per-pose arrays are updated in place; returns the number of boxes alive.
+    """
+    B = pose.size
+    N = best.size
+    d = c.shape[1]
+    upd = np.full(N, -np.inf)
+    win = np.full(N, -1, dtype=np.int64)  # the winning candidate: a box (b) or a face point (B + e)
+    nonpd_new = np.zeros(N, dtype=np.bool_)
+    touched = np.empty(B + ex_rows.size, dtype=np.int64)
+    n_touched = 0
+    for b in range(B):
+        P = pose[b]
+        if not (feas_c[b] and keep[b]):
+            continue
+        found[P] = True
+        if pd_c[b]:
+            found_pd[P] = True
+            score = sign * f_c[b]
+            if score > upd[P]:  # strictly: the first of equal scores wins, as in order
+                if win[P] < 0:
+                    touched[n_touched] = P
+                    n_touched += 1
+                upd[P] = score
+                win[P] = b
+        else:
+            if not found_nonpd[P]:
+                for a in range(d):
+                    nonpd_u[P, a] = c[b, a]  # the last such centre of the level
+            nonpd_new[P] = True
+    for e in range(ex_rows.size):
+        P = pose[ex_rows[e]]
+        found[P] = True
+        found_pd[P] = True
+        score = sign * ex_f[e]
+        if score > upd[P]:
+            if win[P] < 0:
+                touched[n_touched] = P
+                n_touched += 1
+            upd[P] = score
+            win[P] = B + e
+    for i in range(n_touched):
+        P = touched[i]
+        if upd[P] > best[P]:
+            best[P] = upd[P]
+            w = win[P]
+            for a in range(d):
+                best_u[P, a] = c[w, a] if w < B else ex_u[w - B, a]
+    for P in range(N):
+        if nonpd_new[P]:
+            found_nonpd[P] = True
+    # the incumbent shared by the group of each pose (the parts of one pose's feasible set)
+    shared = best.copy()
+    if group_size > 1:
+        for g0 in range(0, N, group_size):
+            m = -np.inf
+            for P in range(g0, g0 + group_size):
+                m = _mx(m, best[P])
+            for P in range(g0, g0 + group_size):
+                shared[P] = m
+    n_alive = 0
+    for b in range(B):
+        P = pose[b]
+        o = f_hi[b] if sign > 0 else -f_lo[b]
+        if geometric and sign < 0 and no_pd[b]:
+            o = -np.inf  # no positive definite point: nothing to minimise there
+        opt[b] = o
+        # +inf stays: a box that may hold both definite and indefinite K_x is searched on (minimum)
+        live = keep[b] and not np.isnan(o) and o > -np.inf
+        if live and geometric and sign < 0 and found_pd[P] and found_nonpd[P]:
+            live = False  # the minimum is -inf, certified
+        if live and o <= shared[P] + tol:
+            settled[P] = _mx(settled[P], o)
+            live = False
+        if live:
+            point_hi = fce_hi[b] if sign > 0 else -fce_lo[b]
+            if fce_hi[b] - fce_lo[b] > tol and o <= point_hi + tol:
+                frozen[P] = _mx(frozen[P], o)
+                is_frozen[P] = True
+                live = False
+        alive[b] = live
+        n_alive += 1 if live else 0
+    return n_alive
+
+
+@njit(cache=True, error_model="numpy")
+def split_boxes(pose, lo, hi, alive, n_alive, scale, split_at):
+    """The live boxes cut in two along their widest side relative to ``scale`` (per pose), at ``split_at`` of
+    it: the lower parts first, then the upper ones, each in the boxes' order."""
+    d = lo.shape[1]
+    out_pose = np.empty(2 * n_alive, dtype=np.int64)
+    out_lo = np.empty((2 * n_alive, d))
+    out_hi = np.empty((2 * n_alive, d))
+    i = 0
+    for b in range(pose.size):
+        if not alive[b]:
+            continue
+        P = pose[b]
+        axis = 0
+        widest = (hi[b, 0] - lo[b, 0]) / scale[P]
+        for a in range(1, d):
+            wa = (hi[b, a] - lo[b, a]) / scale[P]
+            if wa > widest:
+                widest = wa
+                axis = a
+        mid = lo[b, axis] + split_at * (hi[b, axis] - lo[b, axis])
+        out_pose[i] = P
+        out_pose[n_alive + i] = P
+        for a in range(d):
+            out_lo[i, a] = lo[b, a]
+            out_hi[i, a] = hi[b, a]
+            out_lo[n_alive + i, a] = lo[b, a]
+            out_hi[n_alive + i, a] = hi[b, a]
+        out_hi[i, axis] = mid
+        out_lo[n_alive + i, axis] = mid
+        i += 1
+    return out_pose, out_lo, out_hi
+
+
 def load_kernels() -> None:
     """Compile (or load from Numba's cache) every kernel of this module, with the argument types vsmlab uses.
 
@@ -1083,6 +1208,15 @@ def load_kernels() -> None:
                False, False, 1.0, pk, np.empty((B, 6)), np.empty((B, d)), np.empty((B, 2, d)), np.empty((B, 4, p)),
                np.empty((B, 7), dtype=np.bool_), np.empty((B, p + 1), dtype=np.int64), np.empty((B, d)))
     via_certificate(pk, np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)), np.ones(1), 1.0, 2, np.empty(1))
+    z = np.zeros(B)
+    f = np.zeros(B, dtype=np.bool_)
+    t = np.ones(B, dtype=np.bool_)
+    state = (np.full(N, -np.inf), np.zeros((N, d)), np.zeros(N, dtype=np.bool_), np.zeros(N, dtype=np.bool_),
+             np.zeros(N, dtype=np.bool_), np.zeros((N, d)), np.zeros(N), np.zeros(N), np.zeros(N, dtype=np.bool_))
+    update_level(np.zeros(B, dtype=np.int64), t, z, z, np.zeros((B, d)), z, t, t, f, z, z,
+                 np.zeros(0, dtype=np.int64), np.zeros((0, d)), np.zeros(0), 1.0, False, 1e-6, 1, *state, t.copy(),
+                 np.empty(B))
+    split_boxes(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((B, d)), t, B, np.ones(N), 0.5)
     for enclose in (False, True):
         point_values(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((N, p, d)), np.zeros((N, p)), np.ones(p),
                      np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.empty((B, 2)),

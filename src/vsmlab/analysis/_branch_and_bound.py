@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._box_kernel import box_bounds, kernel_applies, pack_tables, point_values
+from ._box_kernel import box_bounds, kernel_applies, pack_tables, point_values, split_boxes, update_level
 from ._minors import congruence_det, matrix_entries, subset_minors
 
 __all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS"]
@@ -721,6 +721,25 @@ def _newton_polish(prob, best, best_u, scale, live, steps: int = 3):
     return best, best_u
 
 
+def _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen):
+    """The poses with the most live boxes stop when there are more than ``max_boxes / 2`` (their boxes' bounds
+    stay in the certificate: ``frozen`` and ``is_frozen`` are updated in place).
+
+    Returns
+    -------
+    pose, lo, hi : the boxes of the other poses; opt_left : empty; stop : no box is left
+    """
+    count = np.bincount(pose, minlength=N)
+    order = np.argsort(-count)
+    frozen_total = np.cumsum(count[order])
+    stop = order[: int(np.searchsorted(frozen_total, pose.size - max_boxes // 4)) + 1]
+    halt = np.isin(pose, stop)
+    np.maximum.at(frozen, pose[halt], opt[halt])
+    is_frozen[stop] = True
+    pose, lo, hi = pose[~halt], lo[~halt], hi[~halt]
+    return pose, lo, hi, np.zeros(0), pose.size == 0
+
+
 def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None, tol: float = DEFAULT_TOLERANCE,
                      levels: int | None = None, max_boxes: int = _MAX_BOXES, interior_only: bool = False,
                      incumbent=None, group_size: int = 1, compiled: bool = True) -> BranchAndBoundResult:
@@ -748,8 +767,9 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     max_boxes : int, optional
         Live boxes per batch; more poses are searched in chunks.
     compiled : bool, optional
-        Bound the boxes in the compiled loop (:mod:`~vsmlab.analysis._box_kernel`) where it applies (the
-        default); False keeps the NumPy path everywhere, the reference that the tests compare it with.
+        Bound the boxes in the compiled loop (:mod:`~vsmlab.analysis._box_kernel`) where it applies, and keep
+        each level's books in one compiled pass (the default); False keeps the NumPy path everywhere, the
+        reference that the tests compare it with.
 
     Returns
     -------
@@ -823,6 +843,33 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
             best, best_u = _newton_polish(prob, best, best_u, scale, np.unique(pose))
         anchor = best_u[pose] if prob.log_convex is not None else None
         keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi, anchor)
+        if compiled:
+            # the same bookkeeping as below, in one compiled pass (:func:`._box_kernel.update_level`)
+            ex_rows, ex_u, ex_f = extra
+            alive = np.empty(pose.size, dtype=bool)
+            opt = np.empty(pose.size)
+            contiguous = np.ascontiguousarray
+            n_alive = update_level(
+                contiguous(pose, dtype=np.int64), contiguous(keep), contiguous(f_lo), contiguous(f_hi),
+                contiguous(c), contiguous(f_c), contiguous(feas_c), contiguous(pd_c), contiguous(no_pd),
+                contiguous(f_c_enc[0]), contiguous(f_c_enc[1]), contiguous(ex_rows, dtype=np.int64),
+                contiguous(ex_u, dtype=float), contiguous(ex_f, dtype=float), sign, prob.geometric, float(tol),
+                int(group_size), best, best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen, is_frozen,
+                alive, opt)
+            if level == levels or n_alive == 0:
+                pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
+                break
+            if 2 * n_alive <= max_boxes:
+                pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi), alive,
+                                           n_alive, scale, split_at)
+                continue
+            pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
+            pose, lo, hi, opt_left, stop_now = _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen)
+            if stop_now:
+                break
+            pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi),
+                                       np.ones(pose.size, dtype=bool), pose.size, scale, split_at)
+            continue
         # candidates: feasible centres
         fc_ok = feas_c & keep
         found_any = np.zeros(N, dtype=bool)
@@ -880,17 +927,8 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
             break
         pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
         if 2 * pose.size > max_boxes:
-            # budget: the poses with the most boxes stop here (their boxes' bounds stay in the certificate)
-            count = np.bincount(pose, minlength=N)
-            order = np.argsort(-count)
-            frozen_total = np.cumsum(count[order])
-            stop = order[: int(np.searchsorted(frozen_total, pose.size - max_boxes // 4)) + 1]
-            halt = np.isin(pose, stop)
-            np.maximum.at(frozen, pose[halt], opt[halt])
-            is_frozen[stop] = True
-            pose, lo, hi = pose[~halt], lo[~halt], hi[~halt]
-            if pose.size == 0:
-                opt_left = np.zeros(0)
+            pose, lo, hi, opt_left, stop_now = _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen)
+            if stop_now:
                 break
         # split along the widest side (relative to the initial box)
         width = (hi - lo) / scale[pose][:, None]
