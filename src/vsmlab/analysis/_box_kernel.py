@@ -264,13 +264,16 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
 
     ``lo`` and ``hi`` are contracted in place.  Outputs (filled for every box):
 
-    - ``out_f`` (B, 6): ``f_lo, f_hi, f_c, f_c_lo, f_c_hi`` and 0;
-    - ``out_c`` (B, d): the centre; ``out_g`` (B, 2, d): ``g_lo, g_hi``;
-    - ``out_t`` (B, 4, p): ``tc, tr, tl, th``;
-    - ``out_b`` (B, 7) bool: ``keep, feas_c, pd_c, no_pd, usable, monotone`` and whether ``out_u`` holds a
+    - ``out_f`` (6, B): ``f_lo, f_hi, f_c, f_c_lo, f_c_hi`` and the candidate's value;
+    - ``out_c`` (B, d): the centre; ``out_g`` (2, B, d): ``g_lo, g_hi``;
+    - ``out_t`` (4, B, p): ``tc, tr, tl, th``;
+    - ``out_b`` (7, B) bool: ``keep, feas_c, pd_c, no_pd, usable, monotone`` and whether ``out_u`` holds a
       candidate;
     - ``out_n`` (B, p + 1) int: ``touches`` (0/1) and the number touched;
-    - ``out_u`` (B, d): the candidate point ``c'`` of a box touching one bound (its value in ``out_f[:, 5]``).
+    - ``out_u`` (B, d): the candidate point ``c'`` of a box touching one or two bounds (its value in
+      ``out_f[5]``).
+
+    (Each output is its own contiguous block, ready for NumPy without copies.)
 
     Boxes that touch one or two bounds get the KKT test and the centred bounds about ``c'``
     (``_Problem._active_set_bounds`` with ``k = 1, 2``) here, unless ``interior_only``: ``monotone`` is then
@@ -301,19 +304,19 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     for b in range(B):
         P = pose[b]
         # the defaults of a box that holds no feasible point
-        out_f[b, 0] = np.nan
-        out_f[b, 1] = np.nan
-        out_f[b, 2] = np.nan
-        out_f[b, 3] = np.nan
-        out_f[b, 4] = np.nan
-        out_f[b, 5] = 0.0
+        out_f[0, b] = np.nan
+        out_f[1, b] = np.nan
+        out_f[2, b] = np.nan
+        out_f[3, b] = np.nan
+        out_f[4, b] = np.nan
+        out_f[5, b] = 0.0
         for k in range(7):
-            out_b[b, k] = False
+            out_b[k, b] = False
         for j in range(p + 1):
             out_n[b, j] = 0
         for a in range(d):
-            out_g[b, 0, a] = np.nan
-            out_g[b, 1, a] = np.nan
+            out_g[0, b, a] = np.nan
+            out_g[1, b, a] = np.nan
         bad = False
         for j in range(p):
             if not np.isfinite(tau0[P, j]):
@@ -326,7 +329,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 out_c[b, a] = 0.5 * (lo[b, a] + hi[b, a])
             for j in range(p):
                 for k in range(4):
-                    out_t[b, k, j] = np.nan
+                    out_t[k, b, j] = np.nan
             continue
         # -- contract (``_Problem.contract``) --
         for a in range(d):
@@ -382,12 +385,12 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 keep = False
             if not (np.abs(tc[j]) <= caps[j]):
                 feas_c = False
-            out_t[b, 0, j] = tc[j]
-            out_t[b, 1, j] = tr[j]
-            out_t[b, 2, j] = _mx(tc[j] - tr[j], -caps[j])
-            out_t[b, 3, j] = _mn(tc[j] + tr[j], caps[j])
-        out_b[b, 0] = keep
-        out_b[b, 1] = feas_c
+            out_t[0, b, j] = tc[j]
+            out_t[1, b, j] = tr[j]
+            out_t[2, b, j] = _mx(tc[j] - tr[j], -caps[j])
+            out_t[3, b, j] = _mn(tc[j] + tr[j], caps[j])
+        out_b[0, b] = keep
+        out_b[1, b] = feas_c
         if not keep:
             # no feasible point: nothing of this box is used (its centre is not a candidate)
             continue
@@ -396,7 +399,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             tb = joint[j]
             clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
             l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, tb,
-                                           out_t[b, 2, j], out_t[b, 3, j], clipped)
+                                           out_t[2, b, j], out_t[3, b, j], clipped)
             klo[j] = _mx(l_, 0.0)
             khi[j] = h_
             slo[j] = s_
@@ -499,8 +502,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             if not np.isfinite(sl):
                 finite = False
             spread += sl * r[a]
-            out_g[b, 0, a] = glo[a]
-            out_g[b, 1, a] = ghi[a]
+            out_g[0, b, a] = glo[a]
+            out_g[1, b, a] = ghi[a]
             if glo[a] > 0.0 or ghi[a] < 0.0:
                 excludes = True
         if not excludes and not geometric and d == 2 and finite:
@@ -562,8 +565,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
                 f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
-                    out_b[b, 6] = True
-                    out_f[b, 5] = f_cp
+                    out_b[6, b] = True
+                    out_f[5, b] = f_cp
                     out_u[b, 0] = cp[0]
                 # the end's enclosure, plus the slope over a few ulps of the end (its round-off)
                 margin = _mx(np.abs(glo[0]), np.abs(ghi[0])) * 1e-12 * (np.abs(lo[b, 0]) + np.abs(hi[b, 0]) + r[0])
@@ -579,14 +582,14 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     fe = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
                     if np.isfinite(fe):
                         f_lo = _mx(f_lo, fe - margin)
-        out_f[b, 0] = f_lo
-        out_f[b, 1] = f_hi
-        out_f[b, 2] = f_c
-        out_f[b, 3] = f_c_lo
-        out_f[b, 4] = f_c_hi
-        out_b[b, 2] = pd_c
-        out_b[b, 3] = no_pd
-        out_b[b, 4] = usable
+        out_f[0, b] = f_lo
+        out_f[1, b] = f_hi
+        out_f[2, b] = f_c
+        out_f[3, b] = f_c_lo
+        out_f[4, b] = f_c_hi
+        out_b[2, b] = pd_c
+        out_b[3, b] = no_pd
+        out_b[4, b] = usable
         if usable and n_active == 1 and not interior_only and not end_rule:
             # -- the KKT test and the centred bounds about c' on the one touched face (k = 1) --
             js = 0
@@ -655,8 +658,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
                 f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
-                    out_b[b, 6] = True
-                    out_f[b, 5] = f_cp
+                    out_b[6, b] = True
+                    out_f[5, b] = f_cp
                     for a in range(d):
                         out_u[b, a] = cp[a]
                 for j in range(p):
@@ -685,8 +688,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 if np.isfinite(fcp_lo) and np.isfinite(fcp_hi):
                     f_hi = _mn(f_hi, fcp_hi + tang_w + n_hi)
                     f_lo = _mx(f_lo, fcp_lo - tang_w + n_lo)
-                out_f[b, 0] = f_lo
-                out_f[b, 1] = f_hi
+                out_f[0, b] = f_lo
+                out_f[1, b] = f_hi
         if usable and n_active == 2 and not interior_only and not end_rule:
             # -- the same on the two touched faces (k = 2): c' their intersection nearest the centre --
             j0 = -1
@@ -768,8 +771,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
                 f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
-                    out_b[b, 6] = True
-                    out_f[b, 5] = f_cp
+                    out_b[6, b] = True
+                    out_f[5, b] = f_cp
                     for a in range(d):
                         out_u[b, a] = cp[a]
                 for j in range(p):
@@ -811,9 +814,9 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 if np.isfinite(fcp_lo) and np.isfinite(fcp_hi):
                     f_hi = _mn(f_hi, fcp_hi + tang_w + n_hi_sum)
                     f_lo = _mx(f_lo, fcp_lo - tang_w + n_lo_sum)
-                out_f[b, 0] = f_lo
-                out_f[b, 1] = f_hi
-        out_b[b, 5] = monotone
+                out_f[0, b] = f_lo
+                out_f[1, b] = f_hi
+        out_b[5, b] = monotone
 
 
 @njit(cache=True, error_model="numpy")
@@ -1205,8 +1208,8 @@ def load_kernels() -> None:
     box_bounds(np.zeros(B, dtype=np.int64), np.full((B, d), -0.5), np.full((B, d), 0.5), np.ones((N, p, d)),
                np.zeros((N, p)), np.ones(p), np.ones((N, p), dtype=np.bool_), np.ones((N, 1)),
                np.array([[0, 1]], dtype=np.int64), np.zeros((1, 1, 3)), np.zeros((1, 3)), np.zeros((1, 1, 3)),
-               False, False, 1.0, pk, np.empty((B, 6)), np.empty((B, d)), np.empty((B, 2, d)), np.empty((B, 4, p)),
-               np.empty((B, 7), dtype=np.bool_), np.empty((B, p + 1), dtype=np.int64), np.empty((B, d)))
+               False, False, 1.0, pk, np.empty((6, B)), np.empty((B, d)), np.empty((2, B, d)), np.empty((4, B, p)),
+               np.empty((7, B), dtype=np.bool_), np.empty((B, p + 1), dtype=np.int64), np.empty((B, d)))
     via_certificate(pk, np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)), np.ones(1), 1.0, 2, np.empty(1))
     z = np.zeros(B)
     f = np.zeros(B, dtype=np.bool_)

@@ -337,23 +337,23 @@ class _Problem:
         p, d = self.p, self.d
         lo = np.array(lo, dtype=float, order="C")
         hi = np.array(hi, dtype=float, order="C")
-        out_f = np.empty((B, 6))
+        out_f = np.empty((6, B))
         out_c = np.empty((B, d))
-        out_g = np.empty((B, 2, d))
-        out_t = np.empty((B, 4, p))
-        out_b = np.empty((B, 7), dtype=np.bool_)
+        out_g = np.empty((2, B, d))
+        out_t = np.empty((4, B, p))
+        out_b = np.empty((7, B), dtype=np.bool_)
         out_n = np.empty((B, p + 1), dtype=np.int64)
         out_u = np.empty((B, d))
-        box_bounds(pose.astype(np.int64), lo, hi, self.basis, self.tau0, self.caps, self.movable, self.m2,
-                   self.subsets, self.w_stacked, self.G0, self.Gu, self.geometric, self.interior_only,
-                   self.sign, self.packed, out_f, out_c, out_g, out_t, out_b, out_n, out_u)
-        rows = np.flatnonzero(out_b[:, 6])
-        found = (rows, out_u[rows], out_f[rows, 5])
-        return (lo, hi, out_b[:, 0].copy(), out_f[:, 0].copy(), out_f[:, 1].copy(), out_c, out_f[:, 2].copy(),
-                out_b[:, 1].copy(), out_b[:, 2].copy(), out_b[:, 3].copy(), out_f[:, 3].copy(), out_f[:, 4].copy(),
-                out_g[:, 0].copy(), out_g[:, 1].copy(), out_t[:, 0].copy(), out_t[:, 1].copy(), out_t[:, 2].copy(),
-                out_t[:, 3].copy(), out_n[:, :p].astype(bool), out_n[:, p].copy(), out_b[:, 4].copy(),
-                out_b[:, 5].copy(), found)
+        box_bounds(np.ascontiguousarray(pose, dtype=np.int64), lo, hi, self.basis, self.tau0, self.caps,
+                   self.movable, self.m2, self.subsets, self.w_stacked, self.G0, self.Gu, self.geometric,
+                   self.interior_only, self.sign, self.packed, out_f, out_c, out_g, out_t, out_b, out_n, out_u)
+        rows = np.flatnonzero(out_b[6])
+        found = (rows, out_u[rows], out_f[5, rows])
+        f_lo, f_hi, f_c, f_c_lo, f_c_hi = out_f[0], out_f[1], out_f[2], out_f[3], out_f[4]
+        keep, feas_c, pd_c, no_pd, usable, monotone = out_b[0], out_b[1], out_b[2], out_b[3], out_b[4], out_b[5]
+        return (lo, hi, keep, f_lo, f_hi, out_c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, out_g[0], out_g[1],
+                out_t[0], out_t[1], out_t[2], out_t[3], out_n[:, :p].astype(bool), out_n[:, p], usable, monotone,
+                found)
 
     def _numpy_bounds(self, pose, lo, hi):
         """The bounds of :meth:`boxes` before the KKT tests on active faces, in NumPy.
