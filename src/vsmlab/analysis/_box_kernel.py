@@ -259,7 +259,7 @@ def _lndet2(w, G0, Gu, P, k, c, geometric, m2, subsets):
 
 @njit(cache=True, error_model="numpy")
 def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu, geometric, interior_only, sign,
-               pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
+               incumbent, tol, pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
     """Bounds over boxes ``[lo, hi]`` (B, d) of the poses ``pose`` (B,); see ``_Problem.boxes``.
 
     ``lo`` and ``hi`` are contracted in place.  Outputs (filled for every box):
@@ -274,6 +274,10 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
       ``out_f[5]``).
 
     (Each output is its own contiguous block, ready for NumPy without copies.)
+
+    A box whose natural bounds already settle it (within ``tol`` of ``incumbent``, (N,), the score
+    ``sign * f`` of its pose's group at the start of the level) gets nothing else: ``keep``, ``f_lo``, ``f_hi``
+    and ``no_pd``, and no candidate (``feas_c`` False).
 
     Boxes that touch one or two bounds get the KKT test and the centred bounds about ``c'``
     (``_Problem._active_set_bounds`` with ``k = 1, 2``) here, unless ``interior_only``: ``monotone`` is then
@@ -295,6 +299,10 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     tc = np.empty(p)
     tr = np.empty(p)
     glo = np.empty(d)
+    Klo = np.empty(3)
+    Khi = np.empty(3)
+    Ml = np.empty(3)
+    Mh = np.empty(3)
     cl = np.empty(p)
     ch = np.empty(p)
     cp = np.empty(d)
@@ -394,7 +402,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         if not keep:
             # no feasible point: nothing of this box is used (its centre is not a candidate)
             continue
-        # -- joint stiffness enclosures (``EvenFunctionTable.bounds``, ``point``, ``value_error``) --
+        # -- joint stiffness enclosures (``EvenFunctionTable.bounds``) --
         for j in range(p):
             tb = joint[j]
             clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
@@ -404,44 +412,18 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             khi[j] = h_
             slo[j] = s_
             shi[j] = S_
-            tcc = _mn(_mx(tc[j], -caps[j]), caps[j])
-            kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcc)[0]
-            kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
-        f_c, pd_c = _lndet2(w, G0, Gu, P, kc, c, geometric, m2, subsets)
-        for j in range(p):
-            kq[j] = _mx(kc[j] - kerr[j], 0.0)
-        f_c_lo = _lndet2(w, G0, Gu, P, kq, c, geometric, m2, subsets)[0]
-        for j in range(p):
-            kq[j] = kc[j] + kerr[j]
-        f_c_hi = _lndet2(w, G0, Gu, P, kq, c, geometric, m2, subsets)[0]
+        # -- natural bounds of f --
         if not geometric:
             D_lo = _cb_det(m2, P, subsets, klo)
             D_hi = _cb_det(m2, P, subsets, khi)
-            _cb_slopes(m2, P, subsets, klo, El)
-            _cb_slopes(m2, P, subsets, khi, Eh)
-            inv_lo = 1.0 / D_hi
-            inv_hi = 1.0 / D_lo
             f_lo = np.log(D_lo)
             f_hi = np.log(D_hi)
-            for a in range(d):
-                sl = 0.0
-                sh = 0.0
-                for j in range(p):
-                    dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
-                    ql, qh = _imul(El[j], Eh[j], dl, dh)
-                    sl += ql
-                    sh += qh
-                glo[a], ghi[a] = _imul(sl, sh, inv_lo, inv_hi)
-            # the gradient is sum_j c_j N_j with c_j = (d det / d k_j) k_j' / det in [cl_j, ch_j]
-            for j in range(p):
-                ql, qh = _imul(El[j], Eh[j], slo[j], shi[j])
-                cl[j], ch[j] = _imul(ql, qh, inv_lo, inv_hi)
+            inv_lo = 1.0 / D_hi
+            inv_hi = 1.0 / D_lo
             certain_pd = True
             no_pd = False
         else:
             # entries of K over the box: joint stiffness ranges plus the geometric term (affine in u)
-            Klo = np.empty(3)
-            Khi = np.empty(3)
             for e in range(3):
                 sl = 0.0
                 sh = 0.0
@@ -474,9 +456,46 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             f_lo = np.log(det_lo) if certain_pd else -np.inf
             inv_lo = 1.0 / det_hi if certain_pd else 0.0
             inv_hi = 1.0 / det_lo if certain_pd else 0.0
+        out_b[3, b] = no_pd
+        # a box these bounds settle (it cannot beat the incumbent of the level's start by more than tol) needs
+        # nothing else: it is settled after the level, and its centre could add at most tol to the incumbent
+        if certain_pd and ((sign > 0 and f_hi <= incumbent[P] + tol) or (sign < 0 and -f_lo <= incumbent[P] + tol)):
+            out_f[0, b] = f_lo
+            out_f[1, b] = f_hi
+            out_b[1, b] = False  # not a candidate
+            continue
+        # -- the centre's value and its enclosure (``point``, ``value_error``) --
+        for j in range(p):
+            tb = joint[j]
+            tcc = _mn(_mx(tc[j], -caps[j]), caps[j])
+            kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcc)[0]
+            kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
+        f_c, pd_c = _lndet2(w, G0, Gu, P, kc, c, geometric, m2, subsets)
+        for j in range(p):
+            kq[j] = _mx(kc[j] - kerr[j], 0.0)
+        f_c_lo = _lndet2(w, G0, Gu, P, kq, c, geometric, m2, subsets)[0]
+        for j in range(p):
+            kq[j] = kc[j] + kerr[j]
+        f_c_hi = _lndet2(w, G0, Gu, P, kq, c, geometric, m2, subsets)[0]
+        # -- the gradient's enclosure --
+        if not geometric:
+            _cb_slopes(m2, P, subsets, klo, El)
+            _cb_slopes(m2, P, subsets, khi, Eh)
             for a in range(d):
-                Ml = np.zeros(3)
-                Mh = np.zeros(3)
+                sl = 0.0
+                sh = 0.0
+                for j in range(p):
+                    dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
+                    ql, qh = _imul(El[j], Eh[j], dl, dh)
+                    sl += ql
+                    sh += qh
+                glo[a], ghi[a] = _imul(sl, sh, inv_lo, inv_hi)
+            # the gradient is sum_j c_j N_j with c_j = (d det / d k_j) k_j' / det in [cl_j, ch_j]
+            for j in range(p):
+                ql, qh = _imul(El[j], Eh[j], slo[j], shi[j])
+                cl[j], ch[j] = _imul(ql, qh, inv_lo, inv_hi)
+        else:
+            for a in range(d):
                 for e in range(3):
                     sl = 0.0
                     sh = 0.0
@@ -1208,7 +1227,7 @@ def load_kernels() -> None:
     box_bounds(np.zeros(B, dtype=np.int64), np.full((B, d), -0.5), np.full((B, d), 0.5), np.ones((N, p, d)),
                np.zeros((N, p)), np.ones(p), np.ones((N, p), dtype=np.bool_), np.ones((N, 1)),
                np.array([[0, 1]], dtype=np.int64), np.zeros((1, 1, 3)), np.zeros((1, 3)), np.zeros((1, 1, 3)),
-               False, False, 1.0, pk, np.empty((6, B)), np.empty((B, d)), np.empty((2, B, d)), np.empty((4, B, p)),
+               False, False, 1.0, np.full(N, -np.inf), 1e-6, pk, np.empty((6, B)), np.empty((B, d)), np.empty((2, B, d)), np.empty((4, B, p)),
                np.empty((7, B), dtype=np.bool_), np.empty((B, p + 1), dtype=np.int64), np.empty((B, d)))
     via_certificate(pk, np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)), np.ones(1), 1.0, 2, np.empty(1))
     z = np.zeros(B)

@@ -155,6 +155,10 @@ class _Problem:
         # enclosure excludes 0 holds none, whichever bounds it touches
         self.interior_only = False
         self.sign = 1.0  # 1: the maximum is sought, -1: the minimum (the compiled bounds' rules depend on it)
+        # the incumbent score (sign * f) of each pose's group at the start of a level, and the tolerance: the
+        # compiled bounds skip what a box needs no more once its natural bounds settle it (None: -inf)
+        self.incumbent = None
+        self.tol = DEFAULT_TOLERANCE
         if self.geometric:
             H = np.stack([hessians[..., a, b] for a, b in self.entry_index], axis=-1)  # (N, p, E)
             self.G0 = np.einsum("np,npe->ne", tau0, H)  # (N, E)
@@ -346,7 +350,9 @@ class _Problem:
         out_u = np.empty((B, d))
         box_bounds(np.ascontiguousarray(pose, dtype=np.int64), lo, hi, self.basis, self.tau0, self.caps,
                    self.movable, self.m2, self.subsets, self.w_stacked, self.G0, self.Gu, self.geometric,
-                   self.interior_only, self.sign, self.packed, out_f, out_c, out_g, out_t, out_b, out_n, out_u)
+                   self.interior_only, self.sign,
+                   self.incumbent if self.incumbent is not None else np.full(self.N, -np.inf), float(self.tol),
+                   self.packed, out_f, out_c, out_g, out_t, out_b, out_n, out_u)
         rows = np.flatnonzero(out_b[6])
         found = (rows, out_u[rows], out_f[5, rows])
         f_lo, f_hi, f_c, f_c_lo, f_c_hi = out_f[0], out_f[1], out_f[2], out_f[3], out_f[4]
@@ -799,6 +805,7 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     prob = _Problem(A, basis, tau0, caps, tables, hessians, compiled=compiled)
     prob.interior_only = bool(interior_only)
     prob.sign = 1.0 if sense == "max" else -1.0
+    prob.tol = float(tol)
     sign = 1.0 if sense == "max" else -1.0
     polish = sense == "min" and hessians is None
     if polish:
@@ -842,6 +849,9 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         if polish and level in _POLISH_LEVELS:
             best, best_u = _newton_polish(prob, best, best_u, scale, np.unique(pose))
         anchor = best_u[pose] if prob.log_convex is not None else None
+        if compiled:
+            prob.incumbent = best if group_size == 1 else np.repeat(best.reshape(-1, group_size).max(axis=1),
+                                                                    group_size)
         keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi, anchor)
         if compiled:
             # the same bookkeeping as below, in one compiled pass (:func:`._box_kernel.update_level`)
