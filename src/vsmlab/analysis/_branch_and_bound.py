@@ -814,8 +814,10 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     levels = DEFAULT_LEVELS * d if levels is None else int(levels)
     # the initial box is centred on u = 0, the least-norm torques tau0, near which the minimum lies (exactly
     # there without a load): halving would put it on the sides of 2^d boxes, each then refined to the
-    # tolerance; cutting at 0.45 leaves it inside one (4R^RR under (0, -5): 17 boxes per pose, not 47)
-    split_at = 0.5 if sense == "max" else 0.45
+    # tolerance; cutting at 0.45 leaves it inside one (4R^RR under (0, -5): 17 boxes per pose, not 47).  The
+    # maximum inside F (interior_only) gains from it too, for its critical points sit there as well (4R^RR:
+    # 14.1 boxes per pose, not 15.3); the faces' searches do not (18.4 at 0.5, 18.5 at 0.45)
+    split_at = 0.45 if sense == "min" or interior_only else 0.5
     # the initial box: u = P (tau - tau0) with P = N^+, for tau in the torque box |tau| <= caps
     NtN = np.einsum("npa,npb->nab", basis, basis)
     P = np.linalg.solve(NtN, np.swapaxes(basis, 1, 2))  # (N, d, p)
