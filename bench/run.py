@@ -520,12 +520,17 @@ def summary(results: dict, previous=()) -> str:
                       f"{g}: {fmt_time(v['seconds'])}, {v['poses']:,} poses, {v['infeasible']} infeasible, worst gap "
                       f"{v['worst_gap']:.2g}" for g, v in tl["geometries"].items()) + ").", ""]
         cases = list(ld["cases"].values())
-        worst = min(c["ratio"] for c in cases)
         geo = [c for c in cases if c["geometric"]]
         plain = [c for c in cases if not c["geometric"] and c["design"] == "4R^RR"]
+        loaded = [c for c in cases if not c["geometric"]]  # the geometric term has a goal of its own
+        worst = min(c["ratio_workspace"] for c in loaded)
+        worst_batch = min(c["ratio"] for c in loaded)
+        goal = GOALS_11["per_pose_ratio"]
         lines += ["Goals of issue 11 (information, not assertions):",
-                  f"- per pose under a load: smallest ratio {_ratio(worst)} (goal >= {GOALS_11['per_pose_ratio']:,.0f}x: "
-                  f"{'met' if worst >= GOALS_11['per_pose_ratio'] else 'not met'})"]
+                  f"- per pose under a load, whole workspace: smallest ratio {_ratio(worst)} (goal >= {goal:,.0f}x: "
+                  f"{'met' if worst >= goal else 'not met'}); in a batch of {ld['poses']} poses "
+                  f"{_ratio(worst_batch)} ({'met' if worst_batch >= goal else 'not met'}: each search pays for "
+                  f"its 20-50 levels whatever the batch)"]
         if geo and plain:
             q = geo[0]["ours_per_pose_s"] / plain[0]["ours_per_pose_s"]
             lines.append(f"- with the geometric term: {q:.2f}x the loaded time (goal <= 3x: {'met' if q <= 3 else 'not met'})")
@@ -619,7 +624,8 @@ def run_config(args) -> dict:
         "quick": quick,
         "sections": list(dict.fromkeys(args.only)) if args.only else list(SECTIONS),
         "loaded_poses": 10 if args.quick else 40,
-        "loaded_table_resolution": 21 if args.quick else 41,
+        # N = 201, the issue's goal: some 2.5 s per geometry in this process since the box bounds are compiled
+        "loaded_table_resolution": 21 if args.quick else 201,
         "repeats": _positive("--repeats", args.repeats) or (1 if quick else 3),
         "baseline_repeats": _positive("--baseline-repeats", args.baseline_repeats) or (1 if quick else 2),
         "poses": _positive("--poses", args.poses) or (20 if quick else 200),

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
-           "via_search", "via_certificate", "update_level", "split_boxes", "load_kernels"]
+           "via_search", "via_certificate", "update_level", "split_boxes", "load_kernels", "kernels_cached"]
 
 
 class PackedTables:
@@ -1243,3 +1243,13 @@ def load_kernels() -> None:
         point_values(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((N, p, d)), np.zeros((N, p)), np.ones(p),
                      np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.empty((B, 2)),
                      np.empty((B, 2, d)))
+
+
+def kernels_cached():
+    """Whether every kernel of this module is in Numba's cache for its current source (so that the first call
+    loads it instead of compiling it); None where that cannot be told (another Numba cache layout)."""
+    kernels = (box_bounds, point_values, hermite_values, via_search, via_certificate, update_level, split_boxes)
+    try:
+        return all(len(k._cache._cache_file._load_index()) > 0 for k in kernels)
+    except (AttributeError, OSError):
+        return None

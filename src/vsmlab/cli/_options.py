@@ -337,14 +337,16 @@ def load_from_args(args, dof: int = 2):
 
 
 #: Measured time of the certified branch and bound per pose (both extremes, one core) by preload dimension on
-#: this project's 2-core reference machine (Table 1 under (0, -5), N = 201, 2026-12-14: 2-D designs about
-#: 0.23 ms, 1-D 45 us, the VIA designs without a preload space 20-35 us; 5R^RR 2 ms without a load; 3-D and
-#: 4-D under a load some 5 and 80 ms): used only to warn before long runs, divided by the 2 cores that
-#: stiffness_table's worker processes use.
-BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 3e-5, 1: 5e-5, 2: 2.5e-4, 3: 1e-2, 4: 1e-1}
+#: this project's 2-core reference machine (Table 1 under (0, -5), N = 201, 2026-12-14, compiled box bounds:
+#: 2-D designs 47-55 us, 1-D 12-22 us, the VIA designs without a preload space 14-26 us; 5 and 6 legs under
+#: (0, -5) 0.7 and 11 ms): used only to warn before long runs, divided by the 2 cores that stiffness_table's
+#: worker processes use.
+BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 3e-5, 1: 3e-5, 2: 6e-5, 3: 1e-3, 4: 1.5e-2}
 #: Measured time to tabulate a VIA's largest and smallest stiffness for one spring law (once per process:
-#: 1.2 s for the paper's law, more on a busy machine).
-VIA_TABLE_SECONDS = 2.0
+#: 0.17 s for the paper's law, more on a busy machine).
+VIA_TABLE_SECONDS = 0.3
+#: Measured time to compile the certified optimiser's kernels when Numba has not cached them yet (once).
+COMPILE_SECONDS = 15.0
 
 
 def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run") -> None:
@@ -380,6 +382,13 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
     tables = VIA_TABLE_SECONDS * len(via_laws)
     cores = max(1, os.cpu_count() or 1)  # stiffness_table's worker processes, one per core
     seconds /= cores
+    if poses:
+        from ..analysis._box_kernel import kernels_cached
+
+        if kernels_cached() is False:
+            print(f"vsmlab: note: compiling the certified optimiser's kernels first (about "
+                  f"{_duration(COMPILE_SECONDS)}, once: Numba caches them; `make install` does it ahead)",
+                  file=sys.stderr)
     if seconds + tables > 5.0:
         extra = f", {tables:.0f} s of them tabulating the VIA's spring law once" if tables else ""
         print(f"vsmlab: note: {what} takes the certified branch and bound ({why}) at about {poses:,} poses: "

@@ -46,6 +46,6 @@ def register(sub):
     p.add_argument("--output", metavar="DIR", default="out", help="output folder (default out/, created if missing)")
     add_resolution_arg(p, what="grid points per axis of every workspace of the paper's Table 1")
     p.add_argument("--loaded-resolution", metavar="N", type=int, default=None,
-                   help="grid points per axis of the tables under a load (default 51, or --resolution if smaller: "
-                        "the certified optimiser under a load costs about a millisecond per pose)")
+                   help="grid points per axis of the tables under a load (default 201, or --resolution if "
+                        "smaller)")
     p.set_defaults(func=_cmd_reproduce)

@@ -34,9 +34,9 @@ __all__ = ["ReportResult", "write_report", "prepare_output_dir", "tables_under_l
 SV_MAP_GEOMETRY = "A"
 #: The loads of the section "Table 1 under a load": a downward payload and a sideways push of the same size.
 REPORT_LOADS = ((0.0, -5.0), (5.0, 0.0))
-#: Grid points per axis of the tables under a load: a coarser grid than Table 1's, because the certified
-#: branch and bound under a load costs about a millisecond per pose (N = 201 would take minutes).
-LOADED_RESOLUTION = 51
+#: Grid points per axis of the tables under a load: Table 1's grid (the certified branch and bound takes some
+#: 2.5 s per geometry and load there on 2 cores).
+LOADED_RESOLUTION = 201
 
 
 def tables_under_load_resolution(resolution: int, given: int | None = None) -> int:
@@ -183,7 +183,7 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
         section.  Each table covers both geometries, consistent preload; a row without a load is added.
     loaded_resolution : int, optional
         Grid points per axis of the tables under a load (default the smaller of ``resolution`` and
-        :data:`LOADED_RESOLUTION`, 51).
+        :data:`LOADED_RESOLUTION`, 201).
     platform : float, optional
         The platform radius of the section "3-DOF" (default :data:`PLATFORM_RADIUS`, 0.1): wssm of
         :data:`PLATFORM_DESIGNS` at the orientations :data:`PLATFORM_ORIENTATIONS`, both geometries, at
