@@ -601,8 +601,8 @@ def _loaded_section(loaded: LoadedTables) -> Section:
     legend = Paragraph(_spans(
         "The paper has no such table; this one is ours. wssm of every design and kinematic solution with a "
         "constant end-effector load f (the springs then also hold f; SPEC section 10), consistent preload, "
-        f"no geometric term, N = {n} (a coarser grid than Table 1's, so the row without a load is recomputed "
-        "at the same N for comparison). A pose whose springs cannot hold the load is left out of wssm and "
+        f"no geometric term, N = {n} (the row without a load is computed on the same grid, for comparison). "
+        "A pose whose springs cannot hold the load is left out of wssm and "
         "counted as infeasible. ", Span("gap", "quote"), " is the largest certified gap of sv over the averaged "
         "points (the certified branch and bound, tolerance 1e-6 in ln det), so every wssm is exact to within it."))
     subs = []
