@@ -13,7 +13,7 @@ $(PY):
 
 $(STAMP): $(PY) pyproject.toml
 	$(PY) -m pip install --quiet -e ".[test,bench,sweep,explore]"
-	@# compile the Numba kernels of the certified optimiser once (about 10 s) into their cache, so that the
+	@# compile the Numba kernels of the certified optimiser once (about 20-25 s) into their cache, so that the
 	@# first command does not pay for it
 	$(PY) -c "from vsmlab.analysis._box_kernel import load_kernels; load_kernels()"
 	touch $(STAMP)

@@ -1,20 +1,27 @@
-r"""The branch and bound's box bounds as one compiled loop over boxes (Numba).
+r"""The certified optimiser's compiled loops (Numba): box bounds, point values, each level's bookkeeping, and the
+joint tables' interpolation and VIA co-contraction search.
 
 :meth:`vsmlab.analysis._branch_and_bound._Problem.boxes` bounds ``ln det K_x`` and its gradient over every
 live box of a level.  In NumPy that is some hundred passes over arrays of shape (B, p) or (B, p, d), each
 short, and a box costs 3-5 us (4R^RR under (0, -5)); most of it is per-call overhead and temporaries.  Here the
-same arithmetic runs box by box in compiled code: the contraction of the box to its feasible part, the torque
-ranges, the joint tables' enclosures (:class:`~vsmlab.analysis._joint_tables.EvenFunctionTable`), the natural
-bounds (Cauchy-Binet) or, with the geometric term on a 2x2 ``K``, the interval bounds of its entries, the
-centred bounds and the first monotonicity tests.  The KKT tests on the active faces and the minimum's
-convexity bound stay in NumPy: they run on a small part of the boxes.
+same arithmetic runs box by box in compiled code (:func:`box_bounds`, some 0.6 us a box): the contraction of
+the box to its feasible part, the torque ranges, the joint tables' enclosures
+(:class:`~vsmlab.analysis._joint_tables.EvenFunctionTable`), the natural bounds (Cauchy-Binet) or, with the
+geometric term on a 2x2 ``K``, the interval bounds of its entries, the centred bounds, the monotonicity tests
+and the KKT tests on one or two touched faces.  The KKT tests on three or more faces and the minimum's
+convexity bound stay in NumPy (they read :func:`point_values`): they run on a small part of the boxes.
+:func:`update_level` and :func:`split_boxes` keep a level's books; :func:`hermite_values`, :func:`via_search`
+and :func:`via_certificate` serve the joint tables, whose VIA tables sample some 10^7 points when built.
 
-Every formula is the NumPy path's, operation for operation, so the results agree to round-off (a test compares
-both on random boxes); the NumPy path stays for what this kernel does not cover (3x3 ``K`` with the geometric
-term, and tables whose point values are exact evaluations of a measured law).
+Every formula is the NumPy path's, operation for operation, so the results agree to round-off (tests compare
+both on random boxes); the NumPy path stays for what these kernels do not cover (3x3 ``K`` with the geometric
+term, and tables whose point values are exact evaluations of a measured law).  The kernels release the GIL,
+so threads run them in parallel where processes cannot be forked.
 
 The tables of a problem are packed side by side (:func:`pack_tables`): flat node values and slopes, and the
-flat sparse tables of :class:`EvenFunctionTable` (levels, cells, 7), with each table's offsets.
+flat sparse tables of :class:`EvenFunctionTable` (levels, cells, 7), with each table's offsets.  Numba caches
+the compiled code next to this file (:func:`load_kernels` fills the cache; :func:`kernels_cached` tells whether
+it is filled for the current source).
 """
 
 from __future__ import annotations
@@ -257,7 +264,7 @@ def _lndet2(w, G0, Gu, P, k, c, geometric, m2, subsets):
     return -np.inf, False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu, geometric, interior_only, sign,
                incumbent, tol, pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
     """Bounds over boxes ``[lo, hi]`` (B, d) of the poses ``pose`` (B,); see ``_Problem.boxes``.
@@ -838,7 +845,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         out_b[5, b] = monotone
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, out_f, out_g):
     """``f`` and its gradient at points ``u`` (B, d) without the geometric term (torques clipped to the caps).
 
@@ -901,7 +908,7 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, out_f, ou
                 out_g[b, 0, a] = g / D
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def hermite_values(values, slopes, h, cells, cap, tau, g_out, dg_out, with_slopes):
     """``EvenFunctionTable.value_and_slope`` (``value`` without ``with_slopes``) of a flat array ``tau``.
 
@@ -940,7 +947,7 @@ def _hermite_value(values, slopes, h, cells, cap, tau):
     return (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def via_search(values, slopes, h, cells, cap, t, s, sign, golden, h_out, t1_out, g_out, x_out):
     """The sampled and refined co-contraction of ``via_optimum`` at every net torque ``t`` (n,).
 
@@ -1028,7 +1035,7 @@ def _chord(pk, a, b, ha, hb, shift, sign):
     return _mn(ha, hb) - delta if sign > 0 else _mx(ha, hb) + delta
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def via_certificate(pk, t, t1, h, g, sign, rounds, out):
     """``_joint_tables._via_certificate`` (the chord bounds of a VIA's co-contraction) for a table whose point
     values are interpolated: the same intervals, halved depth first instead of breadth first (the bound is a
@@ -1079,7 +1086,7 @@ def via_certificate(pk, t, t1, h, g, sign, rounds, out):
         out[row] = _mn(bound, g[row]) if sign > 0 else _mx(bound, g[row])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def update_level(pose, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, fce_lo, fce_hi, ex_rows, ex_u, ex_f, sign,
                  geometric, tol, group_size, best, best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen,
                  is_frozen, alive, opt):
@@ -1170,7 +1177,7 @@ def update_level(pose, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, fce_lo, fc
     return n_alive
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def split_boxes(pose, lo, hi, alive, n_alive, scale, split_at):
     """The live boxes cut in two along their widest side relative to ``scale`` (per pose), at ``split_at`` of
     it: the lower parts first, then the upper ones, each in the boxes' order."""
@@ -1207,9 +1214,10 @@ def split_boxes(pose, lo, hi, alive, n_alive, scale, split_at):
 def load_kernels() -> None:
     """Compile (or load from Numba's cache) every kernel of this module, with the argument types vsmlab uses.
 
-    The first call of a kernel in a process compiles it (some 5 s in all) or, once that has been cached next
-    to this file, loads it (some 0.2 s).  ``stiffness_table`` calls this before it forks its workers, so that
-    they inherit the compiled code instead of each compiling it; ``make install`` calls it to fill the cache.
+    The first call of a kernel in a process compiles it (some 20-25 s for all of them) or, once that has been
+    cached next to this file, loads it (some 0.3 s, most of it Numba's own start).  ``stiffness_table`` calls
+    this before it forks its workers, so that they inherit the compiled code instead of each compiling it;
+    ``make install`` calls it to fill the cache.
     """
     cells = 4
     values = np.linspace(1.0, 2.0, cells + 1)

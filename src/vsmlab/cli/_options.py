@@ -346,7 +346,7 @@ BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 3e-5, 1: 3e-5, 2: 6e-5, 3: 1e-3, 4: 1.5e
 #: 0.17 s for the paper's law, more on a busy machine).
 VIA_TABLE_SECONDS = 0.3
 #: Measured time to compile the certified optimiser's kernels when Numba has not cached them yet (once).
-COMPILE_SECONDS = 15.0
+COMPILE_SECONDS = 25.0
 
 
 def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run") -> None:
