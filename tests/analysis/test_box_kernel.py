@@ -22,6 +22,12 @@ from vsmlab.analysis._joint_tables import joint_tables, kappa_table
 from .test_certified import random_poses, via_in_preload_space
 
 
+def _measured():
+    from .test_certified import noisy_measured_spring
+
+    return noisy_measured_spring()
+
+
 def three_dof_4leg(cfg, seed=3):
     """A 4-leg configuration given a third, random Jacobian column (as ``test_certified_3dof``): d = 1, 3x3 K."""
     rng = np.random.default_rng(seed)
@@ -38,6 +44,8 @@ CASES = {
     "geometric 3R^RR (d = 1)": (lambda: vsmlab.design("3R^RR"), (2, 1, 1), (2.0, -6.0), True, False),
     "VIA in a preload space": (via_in_preload_space, (1, 1, 1), (0.0, -5.0), False, False),
     "3x3 K, 4 legs (d = 1)": (lambda: vsmlab.design("4R^RR", r=0.4, l=0.4), (1, 1, 1, 1), None, False, True),
+    "measured spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(_measured()), (1, 1, 1), (0.0, -2.0),
+                              False, False),
 }
 
 
@@ -185,15 +193,45 @@ def test_compiled_search_certifies_the_same_extremes(case):
         assert np.nanmax(a.gap[ok]) <= 1e-6 * (1 + 1e-6)
 
 
-def test_the_compiled_bounds_leave_out_exact_point_tables():
-    """A measured law with kinks keeps exact point values (a Python callable): the NumPy path runs there."""
+def kinked_callable_spring():
+    """A user's callable law whose stiffness has a kink (at gamma = 0.7): its table keeps exact point values."""
+    from vsmlab.model import CallableSpring
+
+    return CallableSpring(lambda g: 3.0 * g + np.sign(g) * np.maximum(np.abs(g) - 0.7, 0.0) ** 2,
+                          lambda g: 3.0 + 2.0 * np.maximum(np.abs(g) - 0.7, 0.0), gamma_max=1.5, name="kinked")
+
+
+def test_which_tables_the_compiled_bounds_cover():
+    """Interpolated tables, and a measured law's exact point values (its PCHIP, compiled too); not a user's
+    callable law with exact point values, nor a 3x3 K with the geometric term."""
     from .test_certified import noisy_measured_spring
 
-    mech = vsmlab.design("3R^RR").replace_springs(noisy_measured_spring())
-    for_max, _, _ = joint_tables(mech)
-    assert not kernel_applies(for_max, 2, False)
+    measured, _, _ = joint_tables(vsmlab.design("3R^RR").replace_springs(noisy_measured_spring()))
+    assert measured[0]._exact is not None and measured[0].pchip is not None
+    assert kernel_applies(measured, 2, False)
+    kinked, _, _ = joint_tables(vsmlab.design("3R^RR").replace_springs(kinked_callable_spring()))
+    assert kinked[0]._exact is not None and kinked[0].pchip is None
+    assert not kernel_applies(kinked, 2, False)
     assert kernel_applies(joint_tables(vsmlab.design("3R^RR"))[0], 2, False)
     assert not kernel_applies(joint_tables(vsmlab.design("3R^RR"))[0], 3, True)
+
+
+def test_the_compiled_exact_values_of_a_measured_law():
+    """The PCHIP inverse in compiled code against the law's own (``SpringLaw.inverse``) at 20,001 torques."""
+    from vsmlab.analysis._box_kernel import _pchip_kappa, pack_tables
+
+    from .test_certified import noisy_measured_spring
+
+    table = kappa_table(noisy_measured_spring())
+    pq = pack_tables([table]).arrays[10]
+    t = np.linspace(0.0, table.cap, 20001)
+    g, dg = table.point(t)
+    got = np.array([_pchip_kappa(pq, 0, v) for v in t])
+    np.testing.assert_allclose(got[:, 0], g, rtol=1e-13)
+    # kappa' jumps at the PCHIP's knots (s'' does): away from them the slopes agree
+    x, _, torques = table.pchip
+    near_knot = np.min(np.abs(t[:, None] - torques[None, :]), axis=1) < 1e-9 * table.cap
+    np.testing.assert_allclose(got[~near_knot, 1], dg[~near_knot], rtol=1e-9, atol=1e-12)
 
 
 def _hermite_reference(table, tau):

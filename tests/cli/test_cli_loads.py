@@ -57,14 +57,32 @@ def test_sweep_under_a_load_keeps_its_settings_in_the_csv(run_cli, tmp_path):
     assert rc == 2 and "consistent;load=0,-5" in err
 
 
-def test_the_run_time_note_says_why_and_how_long(capsys):
+def test_the_run_time_note_says_why_and_how_long(capsys, monkeypatch):
     import vsmlab
+    from vsmlab.analysis import _box_kernel
     from vsmlab.cli._options import warn_if_slow
+    monkeypatch.setattr(_box_kernel, "kernels_cached", lambda: True)  # the compile note has a test of its own
     four, via = vsmlab.design("4R^RR"), vsmlab.design("R^2RR+R^RR")
     warn_if_slow([(four, 16)], 201, None, False, what="this table")  # the exact path: no note
     assert capsys.readouterr().err == ""
+    # Table 1's grid under a load: a second or two since the box bounds are compiled, no note
     warn_if_slow([(four, 16), (via, 4)], 201, (0.0, -5.0), False, what="this table")
+    assert capsys.readouterr().err == ""
+    warn_if_slow([(four, 16), (via, 4)], 801, (0.0, -5.0), False, what="this table")
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("vsmlab: note: this table takes the certified branch and bound")
     assert "(a load is applied)" in err and "expect about" in err
-    assert "2 s of them tabulating the VIA's spring law once" in err
+    assert "0.3 s of them tabulating the VIA's spring law once" in err
+
+
+def test_a_run_that_compiles_the_kernels_says_so_first(capsys, monkeypatch):
+    import vsmlab
+    from vsmlab.analysis import _box_kernel
+    from vsmlab.cli._options import warn_if_slow
+    monkeypatch.setattr(_box_kernel, "kernels_cached", lambda: False)
+    warn_if_slow([(vsmlab.design("4R^RR"), 16)], 201, None, False, what="this table")  # the exact path
+    assert capsys.readouterr().err == ""
+    warn_if_slow([(vsmlab.design("4R^RR"), 1)], 41, (0.0, -5.0), False, what="this table")
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith("vsmlab: note: compiling the certified optimiser's kernels first (about 25 s, once")

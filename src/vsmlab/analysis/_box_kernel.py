@@ -75,9 +75,32 @@ class PackedTables:
         self.sparse = np.concatenate(flat)
         self.log2 = np.ascontiguousarray(distinct[0]._log2 if len(distinct) == 1 else
                                          max((t._log2 for t in distinct), key=len)).astype(np.int64)
+        # a measured law's exact point values: its PCHIP pieces (breaks, coefficients, torques at the breaks)
+        kind, poff, pn, px, pc, ps = [], [], [], [], [], []
+        start = 0
+        for t in distinct:
+            pchip = getattr(t, "pchip", None) if t._exact is not None else None
+            if pchip is None:
+                kind.append(0)
+                poff.append(0)
+                pn.append(0)
+                continue
+            x, c, torques = pchip
+            kind.append(1)
+            poff.append(start)
+            pn.append(c.shape[1])
+            px.append(np.asarray(x, dtype=float))
+            pc.append(np.ascontiguousarray(np.asarray(c, dtype=float).T).ravel())  # 4 per piece, highest first
+            ps.append(np.asarray(torques, dtype=float))
+            # x and S have one entry more than pieces: the next table starts after it (c is padded by 4)
+            pc.append(np.zeros(4))
+            start += c.shape[1] + 1
+        self.pchip = (np.array(kind, dtype=np.int64), np.array(poff, dtype=np.int64), np.array(pn, dtype=np.int64),
+                      np.concatenate(px) if px else np.zeros(1), np.concatenate(pc) if pc else np.zeros(4),
+                      np.concatenate(ps) if ps else np.zeros(1))
         #: the arrays in the order the kernels take them
         self.arrays = (self.cap, self.h, self.cells, self.value_offset, self.sparse_offset, self.values,
-                       self.slopes, self.sparse, self.log2, self.joint)
+                       self.slopes, self.sparse, self.log2, self.joint, self.pchip)
 
 
 _PACKS: dict = {}
@@ -96,9 +119,11 @@ def pack_tables(tables) -> PackedTables:
 
 
 def kernel_applies(tables, m: int, geometric: bool) -> bool:
-    """Whether :func:`box_bounds` covers a problem: interpolated point values in every table (not a measured
-    law's exact evaluations), and a 2x2 ``K`` where the geometric term is included."""
-    return all(t._exact is None for t in tables) and (m == 2 or not geometric)
+    """Whether :func:`box_bounds` covers a problem: point values that are interpolated, or exact for a measured
+    law (its PCHIP, ``EvenFunctionTable.pchip``), in every table (not a user's callable law with exact point
+    values), and a 2x2 ``K`` where the geometric term is included."""
+    return (all(t._exact is None or getattr(t, "pchip", None) is not None for t in tables)
+            and (m == 2 or not geometric))
 
 
 # -- scalar helpers (NumPy's semantics: NaN propagates through minimum and maximum) ---------------------
@@ -133,8 +158,59 @@ def _cell(cap, h, cells_, tb, t):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _value_slope(cap, h_, cells, voff, vals, slopes, tb, tau):
-    """``g(tau)`` and ``dg/dtau`` by Hermite interpolation (``EvenFunctionTable.value_and_slope``)."""
+def _pchip_kappa(pq, tb, a):
+    """``kappa(a) = s'(s^-1(a))`` and ``kappa'(a) = s''(gamma) / s'(gamma)`` for a measured law (its PCHIP
+    ``s``, piecewise cubic in ``gamma``), ``0 <= a``: the table's exact point values (``_kappa_exact``)."""
+    off = pq[1][tb]
+    n = pq[2][tb]
+    x = pq[3]
+    c = pq[4]
+    S = pq[5]
+    # the piece holding torque a (S, the torque at the breaks, increases): the last k with S_k <= a
+    lo_k = 0
+    hi_k = n - 1
+    while lo_k < hi_k:
+        mid = (lo_k + hi_k + 1) // 2
+        if S[off + mid] <= a:
+            lo_k = mid
+        else:
+            hi_k = mid - 1
+    k = off + lo_k
+    width = x[k + 1] - x[k]
+    c0, c1, c2, c3 = c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]
+    # safeguarded Newton for s(x_k + t) = a on [0, width] (s increases: bisection keeps a bracket)
+    t_lo = 0.0
+    t_hi = width
+    span = S[k + 1] - S[k]
+    t = (a - S[k]) / span * width if span > 0.0 else 0.0
+    t = _mn(_mx(t, 0.0), width)
+    for _ in range(60):
+        f = ((c0 * t + c1) * t + c2) * t + c3 - a
+        if f > 0.0:
+            t_hi = t
+        else:
+            t_lo = t
+        d = (3.0 * c0 * t + 2.0 * c1) * t + c2
+        step = f / d if d > 0.0 else 0.0
+        t_new = t - step
+        if not (t_new > t_lo and t_new < t_hi):
+            t_new = 0.5 * (t_lo + t_hi)
+        if np.abs(t_new - t) <= 1e-16 * (np.abs(x[k]) + width):
+            t = t_new
+            break
+        t = t_new
+    ds = (3.0 * c0 * t + 2.0 * c1) * t + c2
+    d2s = 6.0 * c0 * t + 2.0 * c1
+    return ds, d2s / ds
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _value_slope(cap, h_, cells, voff, vals, slopes, pq, tb, tau):
+    """``g(tau)`` and ``dg/dtau`` at a point (``EvenFunctionTable.point``): by Hermite interpolation
+    (``value_and_slope``), or exactly for a measured law's table (``pq``: see :class:`PackedTables`)."""
+    if pq[0][tb] == 1:
+        g, dg = _pchip_kappa(pq, tb, _mn(np.abs(tau), cap[tb]))
+        return g, dg * np.sign(tau)
     h = h_[tb]
     i, x = _cell(cap, h_, cells, tb, np.abs(tau))
     o = voff[tb] + i
@@ -165,7 +241,7 @@ def _query_index(h_, cells_, soff, log2, tb, a, b):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _table_bounds(cap_, h, cells, voff, soff, vals, slopes, sp, log2, tb, lo, hi, clipped):
+def _table_bounds(cap_, h, cells, voff, soff, vals, slopes, sp, log2, pq, tb, lo, hi, clipped):
     """``EvenFunctionTable.bounds`` of one signed torque interval: ``g`` and ``dg/dtau`` enclosures."""
     cap = cap_[tb]
     lo = _mn(_mx(lo, -cap), cap)
@@ -173,8 +249,8 @@ def _table_bounds(cap_, h, cells, voff, soff, vals, slopes, sp, log2, tb, lo, hi
     cross = (lo <= 0.0) and (hi >= 0.0)
     a = 0.0 if cross else _mn(np.abs(lo), np.abs(hi))
     b = _mx(np.abs(lo), np.abs(hi))
-    ga, sa = _value_slope(cap_, h, cells, voff, vals, slopes, tb, a)
-    gb, sb = _value_slope(cap_, h, cells, voff, vals, slopes, tb, b)
+    ga, sa = _value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, a)
+    gb, sb = _value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, b)
     x, y = _query_index(h, cells, soff, log2, tb, a, b)
     q0 = _mn(sp[x], sp[y])
     q1 = _mx(sp[x + 1], sp[y + 1])
@@ -315,7 +391,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     cp = np.empty(d)
     tcp = np.empty(p)
     ghi = np.empty(d)
-    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint = pk
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
     for b in range(B):
         P = pose[b]
         # the defaults of a box that holds no feasible point
@@ -413,7 +489,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         for j in range(p):
             tb = joint[j]
             clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
-            l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, tb,
+            l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb,
                                            out_t[2, b, j], out_t[3, b, j], clipped)
             klo[j] = _mx(l_, 0.0)
             khi[j] = h_
@@ -475,7 +551,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         for j in range(p):
             tb = joint[j]
             tcc = _mn(_mx(tc[j], -caps[j]), caps[j])
-            kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcc)[0]
+            kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)[0]
             kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
         f_c, pd_c = _lndet2(w, G0, Gu, P, kc, c, geometric, m2, subsets)
         for j in range(p):
@@ -587,7 +663,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             else:
                 for j in range(p):
                     tb = joint[j]
-                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcp[j])[0]
+                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
                     kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
                 f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
@@ -680,7 +756,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 tj_cp = tj_cp + tau0[P, js]
                 for j in range(p):
                     tb = joint[j]
-                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcp[j])[0]
+                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
                     kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
                 f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
@@ -793,7 +869,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     tcp[j] = _mn(_mx(t, -caps[j]), caps[j])
                 for j in range(p):
                     tb = joint[j]
-                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, tcp[j])[0]
+                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
                     kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
                 f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
@@ -855,7 +931,7 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, out_f, ou
     """
     B, d = u.shape
     p = caps.size
-    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint = pk
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
     klo = np.empty(p)
     khi = np.empty(p)
     slo = np.empty(p)
@@ -871,14 +947,14 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, out_f, ou
             t = _mn(_mx(tau0[P, j] + t, -caps[j]), caps[j])
             tb = joint[j]
             if enclose:
-                l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, tb, t, t,
+                l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb, t, t,
                                                False)
                 klo[j] = _mx(l_, 0.0)
                 khi[j] = h_
                 slo[j] = s_
                 shi[j] = S_
             else:
-                klo[j], slo[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, tb, t)
+                klo[j], slo[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, t)
         if enclose:
             D_lo = _cb_det(m2, P, subsets, klo)
             D_hi = _cb_det(m2, P, subsets, khi)
@@ -1027,9 +1103,9 @@ def _slope_spread(cap_t, h_t, cells_t, soff, sp, log2, lo, hi):
 
 @njit(cache=True, error_model="numpy")
 def _chord(pk, a, b, ha, hb, shift, sign):
-    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint = pk
-    _, _, d1lo, d1hi = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, 0, a, b, False)
-    _, _, d2lo, d2hi = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, 0, a - shift,
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    _, _, d1lo, d1hi = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, 0, a, b, False)
+    _, _, d2lo, d2hi = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, 0, a - shift,
                                      b - shift, False)
     delta = 0.25 * (b - a) * ((d1hi + d2hi) - (d1lo + d2lo))
     return _mn(ha, hb) - delta if sign > 0 else _mx(ha, hb) + delta
@@ -1040,7 +1116,7 @@ def via_certificate(pk, t, t1, h, g, sign, rounds, out):
     """``_joint_tables._via_certificate`` (the chord bounds of a VIA's co-contraction) for a table whose point
     values are interpolated: the same intervals, halved depth first instead of breadth first (the bound is a
     minimum or maximum over them, whatever the order)."""
-    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint = pk
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
     n, S = h.shape
     stack_a = np.empty(rounds + 2)
     stack_b = np.empty(rounds + 2)
@@ -1072,8 +1148,8 @@ def via_certificate(pk, t, t1, h, g, sign, rounds, out):
                 c = _chord(pk, a, b, ha, hb, shift, sign)
                 if depth < rounds and sign * (g[row] - c) > target:
                     m = 0.5 * (a + b)
-                    hm = (_value_slope(cap_t, h_t, cells_t, voff, vals, slopes, 0, m)[0]
-                          + _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, 0, m - shift)[0])
+                    hm = (_value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, 0, m)[0]
+                          + _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, 0, m - shift)[0])
                     stack_a[top], stack_b[top], stack_ha[top], stack_hb[top] = m, b, hm, hb
                     stack_depth[top] = depth + 1
                     top += 1
@@ -1227,9 +1303,11 @@ def load_kernels() -> None:
     via_search(values, slopes, 0.25, cells, 1.0, np.zeros(2), np.linspace(0.0, 1.0, 3), 1.0, 2,
                np.empty((0, 3)), np.empty((0, 3)), np.empty(2), np.empty(2))
     levels = 3
+    pq = (np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(1),
+          np.zeros(4), np.zeros(1))
     pk = (np.ones(1), np.full(1, 0.25), np.full(1, cells, dtype=np.int64), np.zeros(1, dtype=np.int64),
           np.zeros(1, dtype=np.int64), values, slopes, np.zeros(levels * cells * 7),
-          np.array([0, 0, 1, 1, 2], dtype=np.int64), np.zeros(2, dtype=np.int64))
+          np.array([0, 0, 1, 1, 2], dtype=np.int64), np.zeros(2, dtype=np.int64), pq)
     N, p, d = 1, 2, 1
     B = 2
     box_bounds(np.zeros(B, dtype=np.int64), np.full((B, d), -0.5), np.full((B, d), 0.5), np.ones((N, p, d)),

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model import VIA
+from ..model import VIA, MeasuredSpring
 from ._box_kernel import hermite_values, pack_tables, via_certificate, via_search
 
 __all__ = ["EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"]
@@ -83,6 +83,9 @@ class EvenFunctionTable:
         self.h = self.cap / M
         self._g, self._dg = g, dg
         self._exact = exact if exact_points else None
+        # a measured law's PCHIP (breaks, coefficients, torques at the breaks), which lets the compiled loops
+        # evaluate the exact point values too (set by the builder; None: they interpolate, or cannot run)
+        self.pchip = None
         jump = np.abs(np.diff(dg))  # slope change over each cell, (M,)
         near = np.maximum(jump, np.maximum(np.r_[jump[1:], 0.0], np.r_[0.0, jump[:-1]]))
         # a function whose slope changes by J over a cell of width h leaves its chord by at most h J / 8 when
@@ -317,7 +320,14 @@ def _sea_table(spring, cells):
     exact = _kappa_exact(spring)
     t = np.linspace(0.0, cap, cells + 1)
     g, dg = exact(t)
-    return EvenFunctionTable(cap, g, dg, exact, exact_points=True)
+    table = EvenFunctionTable(cap, g, dg, exact, exact_points=True)
+    if table._exact is not None and isinstance(spring, MeasuredSpring):
+        # the same exact values in compiled code (_box_kernel._pchip_kappa): the PCHIP's pieces on gamma >= 0
+        # (breaks, coefficients highest power first, torques at the breaks)
+        p = spring._pchip[0]
+        table.pchip = (np.asarray(p.x, dtype=float), np.asarray(p.c, dtype=float),
+                       np.asarray(spring.torque(np.asarray(p.x, dtype=float)), dtype=float))
+    return table
 
 
 def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: int | None = None):

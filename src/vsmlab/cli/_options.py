@@ -390,7 +390,7 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
                   f"{_duration(COMPILE_SECONDS)}, once: Numba caches them; `make install` does it ahead)",
                   file=sys.stderr)
     if seconds + tables > 5.0:
-        extra = f", {tables:.0f} s of them tabulating the VIA's spring law once" if tables else ""
+        extra = f", {tables:.2g} s of them tabulating the VIA's spring law once" if tables else ""
         print(f"vsmlab: note: {what} takes the certified branch and bound ({why}) at about {poses:,} poses: "
               f"expect about {_duration(seconds + tables)} on {cores} core{'s' if cores > 1 else ''}{extra}",
               file=sys.stderr)
