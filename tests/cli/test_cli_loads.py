@@ -86,3 +86,18 @@ def test_a_run_that_compiles_the_kernels_says_so_first(capsys, monkeypatch):
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     assert err.startswith("vsmlab: note: compiling the certified optimiser's kernels first (about 25 s, once")
+
+def test_the_run_time_note_says_when_the_minimum_has_no_convexity_certificate(capsys, monkeypatch):
+    """A rough measured law (issue 11's 41 noisy samples) makes the minimum some 10x slower: the note says why."""
+    import vsmlab
+    from vsmlab.analysis import _box_kernel
+    from vsmlab.cli._options import warn_if_slow
+    from ..analysis.test_certified import noisy_measured_spring
+
+    monkeypatch.setattr(_box_kernel, "kernels_cached", lambda: True)
+    mech = vsmlab.design("3R^RR").replace_springs(noisy_measured_spring())
+    warn_if_slow([(mech, 8)], 401, (0.0, -2.0), False, what="this table")
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "the minimum gets no convexity certificate" in err and "expect about" in err
+    warn_if_slow([(vsmlab.design("3R^RR"), 8)], 401, (0.0, -2.0), False, what="this table")  # the paper's law
+    assert "convexity" not in capsys.readouterr().err

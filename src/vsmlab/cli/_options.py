@@ -345,6 +345,9 @@ BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 3e-5, 1: 3e-5, 2: 6e-5, 3: 1e-3, 4: 1.5e
 #: Measured time to tabulate a VIA's largest and smallest stiffness for one spring law (once per process:
 #: 0.17 s for the paper's law, more on a busy machine).
 VIA_TABLE_SECONDS = 0.3
+#: How much longer the certified branch and bound takes where the minimum has no convexity certificate (the
+#: noisy measured law of issue 11 on 3R^RR under (0, -2), N = 101: 402 us per pose against 42 us).
+NO_CONVEXITY_FACTOR = 10.0
 #: Measured time to compile the certified optimiser's kernels when Numba has not cached them yet (once).
 COMPILE_SECONDS = 25.0
 
@@ -377,7 +380,13 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
         # the workspace of one solution (a few milliseconds) times the solutions
         n = workspace(mech, (1,) * mech.n_legs, resolution).n_points * n_solutions
         poses += n
-        seconds += n * BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3)
+        per_pose = BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3)
+        if d and not geometric and _min_without_convexity(mech):
+            # measured 10x for the noisy 41-sample law of issue 11 (78 boxes per pose for the minimum, not 7)
+            per_pose *= NO_CONVEXITY_FACTOR
+            reason = (f"{reason}; the spring law's ln kappa is not convex near 0, so the minimum gets no "
+                      "convexity certificate")
+        seconds += n * per_pose
         why = why or reason
     tables = VIA_TABLE_SECONDS * len(via_laws)
     cores = max(1, os.cpu_count() or 1)  # stiffness_table's worker processes, one per core
@@ -394,6 +403,15 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
         print(f"vsmlab: note: {what} takes the certified branch and bound ({why}) at about {poses:,} poses: "
               f"expect about {_duration(seconds + tables)} on {cores} core{'s' if cores > 1 else ''}{extra}",
               file=sys.stderr)
+
+
+def _min_without_convexity(mech) -> bool:
+    """Whether a mechanism's minimum lacks the convexity certificate (SPEC section 10): some table for the
+    minimum is not log-convex near 0 (rough measured laws, softening laws)."""
+    from ..analysis._joint_tables import joint_tables
+
+    _, for_min, _ = joint_tables(mech)
+    return any(t.log_convex_cap <= 0.0 for t in for_min)
 
 
 def _duration(seconds: float) -> str:
