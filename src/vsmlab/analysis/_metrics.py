@@ -329,11 +329,11 @@ class StiffnessTable:
 _FORKED_WORK: list = []
 
 
-def _run_forked_item(index: int):
-    """The rows of work item ``index`` of :data:`_FORKED_WORK`, in a forked worker process, as tuples of their
-    fields (plain values pickle whichever copy of this module made them)."""
+def _run_forked_item(indices):
+    """The rows of the work items ``indices`` of :data:`_FORKED_WORK`, in a forked worker process, as tuples of
+    their fields (plain values pickle whichever copy of this module made them), one list per item."""
     cells, items = _FORKED_WORK
-    return [tuple(getattr(row, f.name) for f in fields(row)) for row in cells(items[index])]
+    return [[tuple(getattr(row, f.name) for f in fields(row)) for row in cells(items[i])] for i in indices]
 
 
 def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
@@ -479,23 +479,34 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     # sys.modules has it (a test runner that imports the file a second time would otherwise split them)
     here = sys.modules[__name__]
     if fork:
+        # the SEA tables here, inherited by the workers; the VIA tables (0.2 s for the paper's law) in the one
+        # worker that takes every item with a VIA, first, while the other starts on the rest
+        via_items = [i for i, item in enumerate(items) if item[1] in certified and item[1].has_via]
         for m in certified:
-            joint_tables(m)
+            if not m.has_via:
+                joint_tables(m)
         load_kernels()  # compiled once here (or loaded from the cache) and inherited, not once per worker
         here._FORKED_WORK[:] = [cells, items]
         pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=multiprocessing.get_context("fork"))
-        work = range(len(items))
+        work = ([via_items] if via_items else []) + [[i] for i in range(len(items)) if i not in set(via_items)]
         run = here._run_forked_item
     else:
         pool = ThreadPoolExecutor(max_workers=n_workers)
-        work, run = items, cells
+        work = [[i] for i in range(len(items))]
+
+        def run(indices):
+            return [cells(items[i]) for i in indices]
     try:
         with pool:
-            rows = []
+            done = [None] * len(items)
+            n_done = 0
             report_progress(progress, 0, n_cells, "wssm cells")
-            for group in pool.map(run, work):  # in order of the cells
-                rows += [row if isinstance(row, TableRow) else TableRow(*row) for row in group]
-                report_progress(progress, len(rows), n_cells, "wssm cells")
+            for indices, groups in zip(work, pool.map(run, work)):
+                for i, group in zip(indices, groups):
+                    done[i] = [row if isinstance(row, TableRow) else TableRow(*row) for row in group]
+                    n_done += len(group)
+                report_progress(progress, n_done, n_cells, "wssm cells")
+            rows = [row for group in done for row in group]  # in order of the cells
     finally:
         here._FORKED_WORK[:] = []
     return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
