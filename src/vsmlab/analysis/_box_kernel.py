@@ -1313,8 +1313,9 @@ def load_kernels() -> None:
     box_bounds(np.zeros(B, dtype=np.int64), np.full((B, d), -0.5), np.full((B, d), 0.5), np.ones((N, p, d)),
                np.zeros((N, p)), np.ones(p), np.ones((N, p), dtype=np.bool_), np.ones((N, 1)),
                np.array([[0, 1]], dtype=np.int64), np.zeros((1, 1, 3)), np.zeros((1, 3)), np.zeros((1, 1, 3)),
-               False, False, 1.0, np.full(N, -np.inf), 1e-6, pk, np.empty((6, B)), np.empty((B, d)), np.empty((2, B, d)), np.empty((4, B, p)),
-               np.empty((7, B), dtype=np.bool_), np.empty((B, p + 1), dtype=np.int64), np.empty((B, d)))
+               False, False, 1.0, np.full(N, -np.inf), 1e-6, pk, np.empty((6, B)), np.empty((B, d)),
+               np.empty((2, B, d)), np.empty((4, B, p)), np.empty((7, B), dtype=np.bool_),
+               np.empty((B, p + 1), dtype=np.int64), np.empty((B, d)))
     via_certificate(pk, np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)), np.ones(1), 1.0, 2, np.empty(1))
     z = np.zeros(B)
     f = np.zeros(B, dtype=np.bool_)
