@@ -20,7 +20,8 @@ _check_folder = check_folder
 
 
 #: Cells across the fitted grid of a map under a load (or with the geometric term), where every point costs
-#: the certified branch and bound about a millisecond: 120 cells is about 10,000 points.
+#: the certified branch and bound (some 50 us for 4R^RR, in one process): 120 cells is about 10,000 points,
+#: 2.2 s for 4R^RR under (0, -5) with the start of Python and Numba (300 cells: 7.1 s).
 LOADED_CELLS = 120
 
 
@@ -48,7 +49,7 @@ def _cmd_map(args):
     cells = check_cells(args.cells) if args.cells is not None else (LOADED_CELLS if loaded else FIGURE_CELLS)
     if loaded and args.cells is None and args.resolution is None:
         print(f"vsmlab: note: under a load (or with the geometric term) every point takes the certified branch and "
-              f"bound, about a millisecond or more each: the map uses a {LOADED_CELLS}-cell grid (give --cells or "
+              f"bound, some 50 us or more each: the map uses a {LOADED_CELLS}-cell grid (give --cells or "
               "--resolution for another)", file=sys.stderr)
     mech = mechanism_from_args(args)
     if control:
