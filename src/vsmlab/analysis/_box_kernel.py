@@ -140,6 +140,12 @@ def _mx(a, b):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _weighted(lo, hi, w):
+    """The interval ``[lo, hi] * w`` for a fixed weight ``w`` (``_signed_sum``'s term)."""
+    return (lo * w, hi * w) if w >= 0.0 else (hi * w, lo * w)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _imul(alo, ahi, blo, bhi):
     p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
     return (_mn(_mn(p1, p2), _mn(p3, p4)),
@@ -340,6 +346,74 @@ def _lndet2(w, G0, Gu, P, k, c, geometric, m2, subsets):
     return -np.inf, False
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _lndet_enclosure(w, G0, Gu, P, k, kerr, kq, x, geometric, m2, subsets):
+    """``ln det K_x`` at a point from interpolated joint stiffnesses ``k``, whether ``K_x`` is positive
+    definite, and the enclosure of ``ln det`` from the tables' error ``kerr`` (``det`` is non-decreasing in
+    every joint stiffness; ``kq`` is scratch)."""
+    f, pd = _lndet2(w, G0, Gu, P, k, x, geometric, m2, subsets)
+    for j in range(k.size):
+        kq[j] = _mx(k[j] - kerr[j], 0.0)
+    f_lo = _lndet2(w, G0, Gu, P, kq, x, geometric, m2, subsets)[0]
+    for j in range(k.size):
+        kq[j] = k[j] + kerr[j]
+    f_hi = _lndet2(w, G0, Gu, P, kq, x, geometric, m2, subsets)[0]
+    return f, pd, f_lo, f_hi
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _natural_slope(P, a, basis, slo, shi, El, Eh, inv_lo, inv_hi):
+    """Enclosure of ``d ln det / d u_a = sum_j (d det / d k_j) k_j' N_ja / det`` from the enclosures of the
+    table slopes ``k_j'`` in ``[slo, shi]``, of ``d det / d k_j`` in ``[El, Eh]`` and of ``1 / det``
+    (``_Problem._natural``)."""
+    sl = 0.0
+    sh = 0.0
+    for j in range(slo.size):
+        dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
+        ql, qh = _imul(El[j], Eh[j], dl, dh)
+        sl += ql
+        sh += qh
+    return _imul(sl, sh, inv_lo, inv_hi)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _torque_ranges(P, basis, tau0, c, r, tc, tr):
+    """The torques at a box's centre ``c`` and their half-ranges over it (``r`` its half-widths) into ``tc``,
+    ``tr``: ``tau`` is affine in ``u``, so the range is exact."""
+    for j in range(tc.size):
+        s = 0.0
+        t = 0.0
+        for a in range(c.size):
+            s += basis[P, j, a] * c[a]
+            t += np.abs(basis[P, j, a]) * r[a]
+        tc[j] = tau0[P, j] + s
+        tr[j] = t
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _face_point(P, cp, basis, tau0, caps, pk, w, G0, Gu, geometric, m2, subsets, tcp, kc, kerr, kq):
+    """The point ``c'`` of a box on its touched faces: whether it is feasible (to 1e-12 of the capacities, the
+    round-off of the projection), ``f`` there, whether ``K`` is positive definite there, and the enclosure of
+    ``f`` from the tables' error (``tcp``, ``kc``, ``kerr``, ``kq``: scratch of length p)."""
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    p = caps.size
+    feasible = True
+    for j in range(p):
+        t = 0.0
+        for a in range(cp.size):
+            t += basis[P, j, a] * cp[a]
+        t = tau0[P, j] + t
+        if not (np.abs(t) <= caps[j] * (1.0 + 1e-12)):
+            feasible = False
+        tcp[j] = _mn(_mx(t, -caps[j]), caps[j])
+    for j in range(p):
+        tb = joint[j]
+        kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
+        kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
+    f, pd, f_lo, f_hi = _lndet_enclosure(w, G0, Gu, P, kc, kerr, kq, cp, geometric, m2, subsets)
+    return feasible, f, pd, f_lo, f_hi
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu, geometric, interior_only, sign,
                incumbent, tol, pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
@@ -390,6 +464,12 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     ch = np.empty(p)
     cp = np.empty(d)
     tcp = np.empty(p)
+    face = np.empty(2, dtype=np.int64)
+    side = np.empty(2)
+    gram = np.empty((2, 2))
+    gram_inv = np.empty((2, 2))
+    wmu = np.empty((2, d))
+    over = np.empty(2)
     ghi = np.empty(d)
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
     for b in range(B):
@@ -426,14 +506,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         for a in range(d):
             c[a] = 0.5 * (lo[b, a] + hi[b, a])
             r[a] = 0.5 * (hi[b, a] - lo[b, a])
-        for j in range(p):
-            s = 0.0
-            t = 0.0
-            for a in range(d):
-                s += basis[P, j, a] * c[a]
-                t += np.abs(basis[P, j, a]) * r[a]
-            tc[j] = tau0[P, j] + s
-            tr[j] = t
+        _torque_ranges(P, basis, tau0, c, r, tc, tr)
         for a in range(d):
             new_lo = -np.inf
             new_hi = np.inf
@@ -464,14 +537,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 ordered = False
         keep = ordered
         feas_c = True
+        _torque_ranges(P, basis, tau0, c, r, tc, tr)
         for j in range(p):
-            s = 0.0
-            t = 0.0
-            for a in range(d):
-                s += basis[P, j, a] * c[a]
-                t += np.abs(basis[P, j, a]) * r[a]
-            tc[j] = tau0[P, j] + s
-            tr[j] = t
             if (tc[j] - tr[j] > caps[j] * (1 + 1e-12)) or (tc[j] + tr[j] < -caps[j] * (1 + 1e-12)):
                 keep = False
             if not (np.abs(tc[j]) <= caps[j]):
@@ -553,26 +620,13 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             tcc = _mn(_mx(tc[j], -caps[j]), caps[j])
             kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)[0]
             kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
-        f_c, pd_c = _lndet2(w, G0, Gu, P, kc, c, geometric, m2, subsets)
-        for j in range(p):
-            kq[j] = _mx(kc[j] - kerr[j], 0.0)
-        f_c_lo = _lndet2(w, G0, Gu, P, kq, c, geometric, m2, subsets)[0]
-        for j in range(p):
-            kq[j] = kc[j] + kerr[j]
-        f_c_hi = _lndet2(w, G0, Gu, P, kq, c, geometric, m2, subsets)[0]
+        f_c, pd_c, f_c_lo, f_c_hi = _lndet_enclosure(w, G0, Gu, P, kc, kerr, kq, c, geometric, m2, subsets)
         # -- the gradient's enclosure --
         if not geometric:
             _cb_slopes(m2, P, subsets, klo, El)
             _cb_slopes(m2, P, subsets, khi, Eh)
             for a in range(d):
-                sl = 0.0
-                sh = 0.0
-                for j in range(p):
-                    dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
-                    ql, qh = _imul(El[j], Eh[j], dl, dh)
-                    sl += ql
-                    sh += qh
-                glo[a], ghi[a] = _imul(sl, sh, inv_lo, inv_hi)
+                glo[a], ghi[a] = _natural_slope(P, a, basis, slo, shi, El, Eh, inv_lo, inv_hi)
             # the gradient is sum_j c_j N_j with c_j = (d det / d k_j) k_j' / det in [cl_j, ch_j]
             for j in range(p):
                 ql, qh = _imul(El[j], Eh[j], slo[j], shi[j])
@@ -692,202 +746,93 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         out_b[2, b] = pd_c
         out_b[3, b] = no_pd
         out_b[4, b] = usable
-        if usable and n_active == 1 and not interior_only and not end_rule:
-            # -- the KKT test and the centred bounds about c' on the one touched face (k = 1) --
-            js = 0
+        if usable and (n_active == 1 or n_active == 2) and not interior_only and not end_rule:
+            # -- the KKT test and the centred bounds about c' on the k = 1 or 2 touched faces
+            # (``_Problem._active_set_bounds``): c' is the point of their intersection nearest the centre --
+            k = n_active
+            q = 0
             for j in range(p):
                 if out_n[b, j] == 1:
-                    js = j
-            cap = caps[js]
-            side = 1.0 if tc[js] + tr[js] >= cap * (1.0 - 1e-9) else -1.0
-            G = 0.0
+                    face[q] = j
+                    side[q] = 1.0 if tc[j] + tr[j] >= caps[j] * (1.0 - 1e-9) else -1.0
+                    q += 1
+            # the Gram matrix of the touched rows N_q and its inverse (rows numerically dependent, relative
+            # det below 1e-12: no test, no bound for that box)
+            for q in range(k):
+                for q2 in range(k):
+                    g = 0.0
+                    for a in range(d):
+                        g += basis[P, face[q], a] * basis[P, face[q2], a]
+                    gram[q, q2] = g
+            if k == 1:
+                detG = gram[0, 0]
+                indep = np.isfinite(detG) and detG > 1e-12 * detG
+                gram_inv[0, 0] = 1.0 / detG if indep else np.nan
+            else:
+                scale = gram[0, 0] + gram[1, 1]
+                detG = gram[0, 0] * gram[1, 1] - gram[0, 1] * gram[1, 0]
+                indep = np.isfinite(detG) and detG > 1e-12 * scale ** 2
+                inv_det = 1.0 / detG if indep else np.nan
+                gram_inv[0, 0], gram_inv[0, 1] = gram[1, 1] * inv_det, -gram[0, 1] * inv_det
+                gram_inv[1, 0], gram_inv[1, 1] = -gram[1, 0] * inv_det, gram[0, 0] * inv_det
+            # W = G^-1 N_S (mu = W g), c' = c - W^T (N_S c + tau0_S - s cap_S)
+            for q in range(k):
+                for a in range(d):
+                    wq = 0.0
+                    for q2 in range(k):
+                        wq += gram_inv[q, q2] * basis[P, face[q2], a]
+                    wmu[q, a] = wq
+            for q in range(k):
+                o = 0.0
+                for a in range(d):
+                    o += basis[P, face[q], a] * c[a]
+                over[q] = o + tau0[P, face[q]] - side[q] * caps[face[q]]
+            inside = indep
             for a in range(d):
-                G += basis[P, js, a] * basis[P, js, a]
-            # rows of N_S numerically dependent: no test, no bound for that box
-            indep = np.isfinite(G) and G > 1e-12 * G
-            Ginv = 1.0 / G if indep else np.nan
-            # P g with P = I - n n^T / |n|^2, its components beyond 1e-10 of |g| (P's round-off)
+                shift = 0.0
+                for q in range(k):
+                    shift += wmu[q, a] * over[q]
+                cp[a] = c[a] - shift
+                if not (cp[a] >= lo[b, a] and cp[a] <= hi[b, a]):
+                    inside = False
+            # P g with P = I - N_S^T W, its components beyond 1e-10 of |g| (P's round-off)
             gmax = 0.0
             for a in range(d):
                 gmax = _mx(gmax, _mx(np.abs(glo[a]), np.abs(ghi[a])))
             eps = 1e-10 * gmax
-            excluded = False
-            tang_w = 0.0  # sum_a max|P g|_a * wmax_a, once c' is known
-            over = 0.0
-            for a in range(d):
-                over += basis[P, js, a] * c[a]
-            over = over + tau0[P, js] - side * cap
-            for a in range(d):
-                cp[a] = c[a] - Ginv * basis[P, js, a] * over
-            inside = indep
-            for a in range(d):
-                if not (cp[a] >= lo[b, a] and cp[a] <= hi[b, a]):
-                    inside = False
-            for a in range(d):
-                tl_a = 0.0
-                th_a = 0.0
-                for e in range(d):
-                    Pae = (1.0 if a == e else 0.0) - basis[P, js, a] * (Ginv * basis[P, js, e])
-                    if Pae >= 0.0:
-                        tl_a += glo[e] * Pae
-                        th_a += ghi[e] * Pae
-                    else:
-                        tl_a += ghi[e] * Pae
-                        th_a += glo[e] * Pae
-                if d > 1 and (tl_a > eps or th_a < -eps):
-                    excluded = True
-                if inside:
-                    wmax = _mx(cp[a] - lo[b, a], hi[b, a] - cp[a])
-                    tang_w += _mx(np.abs(tl_a), np.abs(th_a)) * wmax
-            monotone = indep and excluded
-            if inside:
-                feas_cp = True
-                for j in range(p):
-                    t = 0.0
-                    for a in range(d):
-                        t += basis[P, j, a] * cp[a]
-                    t = tau0[P, j] + t
-                    if not (np.abs(t) <= caps[j] * (1.0 + 1e-12)):
-                        feas_cp = False
-                    tcp[j] = _mn(_mx(t, -caps[j]), caps[j])
-                tj_cp = 0.0
-                for a in range(d):
-                    tj_cp += basis[P, js, a] * cp[a]
-                tj_cp = tj_cp + tau0[P, js]
-                for j in range(p):
-                    tb = joint[j]
-                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
-                    kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
-                f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
-                if feas_cp and pd_cp and np.isfinite(f_cp):
-                    out_b[6, b] = True
-                    out_f[5, b] = f_cp
-                    for a in range(d):
-                        out_u[b, a] = cp[a]
-                for j in range(p):
-                    kq[j] = _mx(kc[j] - kerr[j], 0.0)
-                fcp_lo = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
-                for j in range(p):
-                    kq[j] = kc[j] + kerr[j]
-                fcp_hi = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
-                # s n . w over the box's feasible part
-                s_lo = ((tc[js] - tr[js]) if side > 0 else -(tc[js] + tr[js])) - side * tj_cp
-                s_hi = _mx(cap - side * tj_cp, 0.0)
-                s_lo = _mn(s_lo, s_hi)
-                mu_lo = 0.0
-                mu_hi = 0.0
-                for a in range(d):
-                    W = Ginv * basis[P, js, a]
-                    if W >= 0.0:
-                        mu_lo += glo[a] * W
-                        mu_hi += ghi[a] * W
-                    else:
-                        mu_lo += ghi[a] * W
-                        mu_hi += glo[a] * W
-                if side < 0:
-                    mu_lo, mu_hi = -mu_hi, -mu_lo
-                n_lo, n_hi = _imul(mu_lo, mu_hi, s_lo, s_hi)
-                if np.isfinite(fcp_lo) and np.isfinite(fcp_hi):
-                    f_hi = _mn(f_hi, fcp_hi + tang_w + n_hi)
-                    f_lo = _mx(f_lo, fcp_lo - tang_w + n_lo)
-                out_f[0, b] = f_lo
-                out_f[1, b] = f_hi
-        if usable and n_active == 2 and not interior_only and not end_rule:
-            # -- the same on the two touched faces (k = 2): c' their intersection nearest the centre --
-            j0 = -1
-            j1 = -1
-            for j in range(p):
-                if out_n[b, j] == 1:
-                    if j0 < 0:
-                        j0 = j
-                    else:
-                        j1 = j
-            s0 = 1.0 if tc[j0] + tr[j0] >= caps[j0] * (1.0 - 1e-9) else -1.0
-            s1 = 1.0 if tc[j1] + tr[j1] >= caps[j1] * (1.0 - 1e-9) else -1.0
-            G00 = 0.0
-            G01 = 0.0
-            G10 = 0.0
-            G11 = 0.0
-            for a in range(d):
-                G00 += basis[P, j0, a] * basis[P, j0, a]
-                G01 += basis[P, j0, a] * basis[P, j1, a]
-                G10 += basis[P, j1, a] * basis[P, j0, a]
-                G11 += basis[P, j1, a] * basis[P, j1, a]
-            scale = G00 + G11
-            detG = G00 * G11 - G01 * G10
-            indep = np.isfinite(detG) and detG > 1e-12 * scale ** 2
-            inv_det = 1.0 / detG if indep else np.nan
-            Gi00, Gi01, Gi10, Gi11 = G11 * inv_det, -G01 * inv_det, -G10 * inv_det, G00 * inv_det
-            gmax = 0.0
-            for a in range(d):
-                gmax = _mx(gmax, _mx(np.abs(glo[a]), np.abs(ghi[a])))
-            eps = 1e-10 * gmax
-            over0 = 0.0
-            over1 = 0.0
-            for a in range(d):
-                over0 += basis[P, j0, a] * c[a]
-                over1 += basis[P, j1, a] * c[a]
-            over0 = over0 + tau0[P, j0] - s0 * caps[j0]
-            over1 = over1 + tau0[P, j1] - s1 * caps[j1]
-            inside = indep
-            for a in range(d):
-                W0 = Gi00 * basis[P, j0, a] + Gi01 * basis[P, j1, a]
-                W1 = Gi10 * basis[P, j0, a] + Gi11 * basis[P, j1, a]
-                cp[a] = c[a] - (W0 * over0 + W1 * over1)
-                if not (cp[a] >= lo[b, a] and cp[a] <= hi[b, a]):
-                    inside = False
             excluded = False
             tang_w = 0.0
             for a in range(d):
                 tl_a = 0.0
                 th_a = 0.0
                 for e in range(d):
-                    W0e = Gi00 * basis[P, j0, e] + Gi01 * basis[P, j1, e]
-                    W1e = Gi10 * basis[P, j0, e] + Gi11 * basis[P, j1, e]
-                    Pae = (1.0 if a == e else 0.0) - (basis[P, j0, a] * W0e + basis[P, j1, a] * W1e)
-                    if Pae >= 0.0:
-                        tl_a += glo[e] * Pae
-                        th_a += ghi[e] * Pae
-                    else:
-                        tl_a += ghi[e] * Pae
-                        th_a += glo[e] * Pae
-                if d > 2 and (tl_a > eps or th_a < -eps):
+                    proj = 0.0
+                    for q in range(k):
+                        proj += basis[P, face[q], a] * wmu[q, e]
+                    ql, qh = _weighted(glo[e], ghi[e], (1.0 if a == e else 0.0) - proj)
+                    tl_a += ql
+                    th_a += qh
+                if d > k and (tl_a > eps or th_a < -eps):
                     excluded = True
                 if inside:
                     wmax = _mx(cp[a] - lo[b, a], hi[b, a] - cp[a])
                     tang_w += _mx(np.abs(tl_a), np.abs(th_a)) * wmax
             monotone = indep and excluded
             if inside:
-                feas_cp = True
-                for j in range(p):
-                    t = 0.0
-                    for a in range(d):
-                        t += basis[P, j, a] * cp[a]
-                    t = tau0[P, j] + t
-                    if not (np.abs(t) <= caps[j] * (1.0 + 1e-12)):
-                        feas_cp = False
-                    tcp[j] = _mn(_mx(t, -caps[j]), caps[j])
-                for j in range(p):
-                    tb = joint[j]
-                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
-                    kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
-                f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
+                feas_cp, f_cp, pd_cp, fcp_lo, fcp_hi = _face_point(P, cp, basis, tau0, caps, pk, w, G0, Gu,
+                                                                   geometric, m2, subsets, tcp, kc, kerr, kq)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
                     out_b[6, b] = True
                     out_f[5, b] = f_cp
                     for a in range(d):
                         out_u[b, a] = cp[a]
-                for j in range(p):
-                    kq[j] = _mx(kc[j] - kerr[j], 0.0)
-                fcp_lo = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
-                for j in range(p):
-                    kq[j] = kc[j] + kerr[j]
-                fcp_hi = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
+                # f(u) - f(c') = sum_q (s_q mu_q)(s_q N_q . w) + (P g) . w, with s_q N_q . w over the box's
+                # feasible part in [s_lo, s_hi] (<= 0)
                 n_lo_sum = 0.0
                 n_hi_sum = 0.0
-                for q in range(2):
-                    jq = j0 if q == 0 else j1
-                    sq = s0 if q == 0 else s1
+                for q in range(k):
+                    jq = face[q]
+                    sq = side[q]
                     tj_cp = 0.0
                     for a in range(d):
                         tj_cp += basis[P, jq, a] * cp[a]
@@ -898,16 +843,9 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     mu_lo = 0.0
                     mu_hi = 0.0
                     for a in range(d):
-                        if q == 0:
-                            W = Gi00 * basis[P, j0, a] + Gi01 * basis[P, j1, a]
-                        else:
-                            W = Gi10 * basis[P, j0, a] + Gi11 * basis[P, j1, a]
-                        if W >= 0.0:
-                            mu_lo += glo[a] * W
-                            mu_hi += ghi[a] * W
-                        else:
-                            mu_lo += ghi[a] * W
-                            mu_hi += glo[a] * W
+                        ql, qh = _weighted(glo[a], ghi[a], wmu[q, a])
+                        mu_lo += ql
+                        mu_hi += qh
                     if sq < 0:
                         mu_lo, mu_hi = -mu_hi, -mu_lo
                     n_lo, n_hi = _imul(mu_lo, mu_hi, s_lo, s_hi)
@@ -965,14 +903,7 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, out_f, ou
             out_f[b, 0] = np.log(D_lo)
             out_f[b, 1] = np.log(D_hi)
             for a in range(d):
-                sl = 0.0
-                sh = 0.0
-                for j in range(p):
-                    dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
-                    ql, qh = _imul(El[j], Eh[j], dl, dh)
-                    sl += ql
-                    sh += qh
-                out_g[b, 0, a], out_g[b, 1, a] = _imul(sl, sh, inv_lo, inv_hi)
+                out_g[b, 0, a], out_g[b, 1, a] = _natural_slope(P, a, basis, slo, shi, El, Eh, inv_lo, inv_hi)
         else:
             D = _cb_det(m2, P, subsets, klo)
             _cb_slopes(m2, P, subsets, klo, El)
