@@ -15,8 +15,9 @@ and :func:`via_certificate` serve the joint tables, whose VIA tables sample some
 
 Every formula is the NumPy path's, operation for operation, so the results agree to round-off (tests compare
 both on random boxes); the NumPy path stays for what these kernels do not cover (3x3 ``K`` with the geometric
-term, and tables whose point values are exact evaluations of a measured law).  The kernels release the GIL,
-so threads run them in parallel where processes cannot be forked.
+term, and a user's callable law whose table keeps exact point values; a measured law's exact values come from
+its PCHIP, :func:`_pchip_kappa`).  The kernels release the GIL, so threads run them in parallel where
+processes cannot be forked.
 
 The tables of a problem are packed side by side (:func:`pack_tables`): flat node values and slopes, and the
 flat sparse tables of :class:`EvenFunctionTable` (levels, cells, 7), with each table's offsets.  Numba caches
@@ -48,6 +49,12 @@ class PackedTables:
     sparse : ndarray, shape (sum of levels * cells * 7,)
     log2 : ndarray of int, shape (max cells + 1,)
         ``floor(log2(n))`` (0 for n < 2).
+    pchip : tuple of ndarray
+        A measured law's exact point values: per table its kind (1: PCHIP, 0: interpolated), the offset and
+        number of its pieces; flat breaks, coefficients (4 per piece, highest power first) and torques at the
+        breaks (:func:`_pchip_kappa`).
+    arrays : tuple
+        All of these in the order the kernels take them.
     """
 
     def __init__(self, tables):
