@@ -330,3 +330,37 @@ def test_compiled_co_contraction_certificate_matches_numpy(sense):
     reference = jt._via_certificate(table, t, t1s, h, g, sign)
     np.testing.assert_allclose(bound, reference, rtol=1e-13, atol=0)
     assert np.all(sign * (g - bound) >= 0)  # a bound on the far side of the best value found
+
+
+def test_the_minimums_anchor_split_tiles_each_box():
+    """``anchor_split``: the parts of a cut box cover it exactly (volumes add up, every sample point of the box
+    lies in one part, none outside it), and on the part about the incumbent every ``|tau_j|`` stays within
+    the range where ``ln k_j`` is convex."""
+    from vsmlab.analysis._box_kernel import anchor_split
+
+    rng = np.random.default_rng(11)
+    N, p, d = 30, 4, 2
+    basis = rng.normal(size=(N, p, d))
+    tau0 = 0.3 * rng.normal(size=(N, p))
+    cap = np.full(p, 3.0)
+    lo = rng.uniform(-2.0, 0.0, (N, d))
+    hi = lo + rng.uniform(0.5, 3.0, (N, d))
+    anchor = lo + rng.uniform(0.05, 0.95, (N, d)) * (hi - lo)
+    pose = np.arange(N, dtype=np.int64)
+    out_pose, out_lo, out_hi = anchor_split(pose, lo, hi, anchor, basis, tau0, cap)
+    cut = np.bincount(out_pose, minlength=N) > 1
+    assert cut.sum() >= 5, "some boxes should be cut"
+    for n in range(N):
+        parts = out_pose == n
+        vol = np.prod(out_hi[parts] - out_lo[parts], axis=1)
+        assert vol.sum() == pytest.approx(np.prod(hi[n] - lo[n]), rel=1e-12)
+        assert np.all(out_lo[parts] >= lo[n]) and np.all(out_hi[parts] <= hi[n])
+        u = lo[n] + rng.random((500, d)) * (hi[n] - lo[n])
+        inside = np.all((u[:, None] >= out_lo[parts][None]) & (u[:, None] <= out_hi[parts][None]), axis=-1)
+        assert np.all(inside.sum(axis=1) >= 1)
+        if cut[n]:
+            first = np.flatnonzero(parts)[0]  # the part about the incumbent comes first
+            assert np.all((out_lo[first] <= anchor[n]) & (anchor[n] <= out_hi[first]))
+            c, r = 0.5 * (out_lo[first] + out_hi[first]), 0.5 * (out_hi[first] - out_lo[first])
+            reach = np.abs(tau0[n] + basis[n] @ c) + np.abs(basis[n]) @ r
+            assert np.all(reach <= cap * (1 + 1e-12))

@@ -31,7 +31,8 @@ import numpy as np
 from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
-           "via_search", "via_certificate", "update_level", "split_boxes", "load_kernels", "kernels_cached"]
+           "via_search", "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels",
+           "kernels_cached"]
 
 
 class PackedTables:
@@ -1225,6 +1226,86 @@ def split_boxes(pose, lo, hi, alive, n_alive, scale, split_at):
     return out_pose, out_lo, out_hi
 
 
+@njit(cache=True, error_model="numpy", nogil=True)
+def anchor_split(pose, lo, hi, best_u, basis, tau0, convex_cap):
+    """The minimum's boxes that hold their pose's incumbent ``best_u``, cut into the largest box about it on
+    which every ``|tau_j|`` stays within ``convex_cap_j`` (where ``ln k_j`` is convex, so that the tangent plane
+    there certifies it at once) and the ``2 d`` slabs of the rest; the other boxes as they are.
+
+    Returns
+    -------
+    pose, lo, hi : the boxes, the cut ones' parts in place of them (empty slabs left out)
+    """
+    B, d = lo.shape
+    p = convex_cap.size
+    out_pose = np.empty(B * (2 * d + 1), dtype=np.int64)
+    out_lo = np.empty((B * (2 * d + 1), d))
+    out_hi = np.empty((B * (2 * d + 1), d))
+    alo = np.empty(d)
+    ahi = np.empty(d)
+    n = 0
+    for b in range(B):
+        P = pose[b]
+        inside = True
+        for a in range(d):
+            x = best_u[P, a]
+            if not (x > lo[b, a] and x < hi[b, a]):
+                inside = False
+        t = 0.0
+        if inside:
+            # the largest t with |tau_j(a)| + sum_a |N_ja| t (hi_a - lo_a) <= convex_cap_j for every j
+            t = np.inf
+            for j in range(p):
+                tj = tau0[P, j]
+                reach = 0.0
+                for a in range(d):
+                    tj += basis[P, j, a] * best_u[P, a]
+                    reach += np.abs(basis[P, j, a]) * (hi[b, a] - lo[b, a])
+                room = 0.999 * convex_cap[j] - np.abs(tj)
+                if reach > 0.0:
+                    t = _mn(t, room / reach)
+                elif room < 0.0:
+                    t = 0.0
+        # worth it between a thousandth of the box and a half of it (beyond, halving gets there as soon)
+        if not (t > 1e-3 and t < 0.5):
+            out_pose[n] = P
+            for a in range(d):
+                out_lo[n, a] = lo[b, a]
+                out_hi[n, a] = hi[b, a]
+            n += 1
+            continue
+        for a in range(d):
+            half = t * (hi[b, a] - lo[b, a])
+            alo[a] = _mx(lo[b, a], best_u[P, a] - half)
+            ahi[a] = _mn(hi[b, a], best_u[P, a] + half)
+        out_pose[n] = P
+        for a in range(d):
+            out_lo[n, a] = alo[a]
+            out_hi[n, a] = ahi[a]
+        n += 1
+        # B minus A: for each axis i, the slabs below and above A along i, over A's range on the axes
+        # before i and the whole box on those after it
+        for i in range(d):
+            for upper in range(2):
+                lo_i = ahi[i] if upper else lo[b, i]
+                hi_i = hi[b, i] if upper else alo[i]
+                if not (hi_i > lo_i):
+                    continue
+                out_pose[n] = P
+                for a in range(d):
+                    if a < i:
+                        out_lo[n, a] = alo[a]
+                        out_hi[n, a] = ahi[a]
+                    elif a == i:
+                        out_lo[n, a] = lo_i
+                        out_hi[n, a] = hi_i
+                    else:
+                        out_lo[n, a] = lo[b, a]
+                        out_hi[n, a] = hi[b, a]
+                n += 1
+    return out_pose[:n].copy(), out_lo[:n].copy(), out_hi[:n].copy()
+
+
 def load_kernels() -> None:
     """Compile (or load from Numba's cache) every kernel of this module, with the argument types vsmlab uses.
 
@@ -1264,6 +1345,8 @@ def load_kernels() -> None:
                  np.zeros(0, dtype=np.int64), np.zeros((0, d)), np.zeros(0), 1.0, False, 1e-6, 1, *state, t.copy(),
                  np.empty(B))
     split_boxes(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((B, d)), t, B, np.ones(N), 0.5)
+    anchor_split(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((B, d)), np.full((N, d), 0.5),
+                 np.ones((N, p, d)), np.zeros((N, p)), np.ones(p))
     for enclose in (False, True):
         point_values(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((N, p, d)), np.zeros((N, p)), np.ones(p),
                      np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.empty((B, 2)),
@@ -1273,7 +1356,8 @@ def load_kernels() -> None:
 def kernels_cached():
     """Whether every kernel of this module is in Numba's cache for its current source (so that the first call
     loads it instead of compiling it); None where that cannot be told (another Numba cache layout)."""
-    kernels = (box_bounds, point_values, hermite_values, via_search, via_certificate, update_level, split_boxes)
+    kernels = (box_bounds, point_values, hermite_values, via_search, via_certificate, update_level, split_boxes,
+               anchor_split)
     try:
         return all(len(k._cache._cache_file._load_index()) > 0 for k in kernels)
     except (AttributeError, OSError):

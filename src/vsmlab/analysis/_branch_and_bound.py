@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._box_kernel import box_bounds, kernel_applies, pack_tables, point_values, split_boxes, update_level
+from ._box_kernel import anchor_split, box_bounds, kernel_applies, pack_tables, point_values, split_boxes, update_level
 from ._minors import congruence_det, matrix_entries, subset_minors
 
 __all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS"]
@@ -874,6 +874,12 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
             if 2 * n_alive <= max_boxes:
                 pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi), alive,
                                            n_alive, scale, split_at)
+                if prob.log_convex is not None and level >= min(_POLISH_LEVELS):
+                    # the minimum's box that holds the incumbent: a convex box about it, certified at once by
+                    # the tangent plane there, and the slabs of the rest (4R^RR under (0, -5): 11 boxes per
+                    # pose, not 17)
+                    pose, lo, hi = anchor_split(pose, lo, hi, contiguous(best_u), prob.basis, prob.tau0,
+                                                contiguous(prob.log_convex, dtype=float))
                 continue
             pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
             pose, lo, hi, opt_left, stop_now = _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen)
