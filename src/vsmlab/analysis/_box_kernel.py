@@ -161,14 +161,23 @@ def _imul(alo, ahi, blo, bhi):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _cell(cap, h, cells_, tb, t):
-    """Cell index of ``t = |tau|`` (clipped to the table) and the position in it, as ``_hermite_cell``."""
-    x = _mn(t, cap[tb]) / h[tb]
-    i = int(np.floor(x)) if x >= 0.0 else 0
-    cells = cells_[tb]
+def _hermite(values, slopes, o, h, cells, cap, tau):
+    """``g(|tau|)`` and ``dg/d|tau|`` by cubic Hermite interpolation between the nodes ``values[o:]``,
+    ``slopes[o:]`` of a table of ``cells`` cells of width ``h`` (``|tau|`` clipped to ``cap``): the arithmetic
+    of ``EvenFunctionTable.value_and_slope``."""
+    t = _mn(np.abs(tau), cap) / h
+    i = int(np.floor(t)) if t >= 0.0 else 0
     if i > cells - 1:
         i = cells - 1
-    return i, x - i
+    x = t - i
+    k = o + i
+    g0, g1 = values[k], values[k + 1]
+    m0, m1 = slopes[k] * h, slopes[k + 1] * h
+    x2 = x * x
+    x3 = x2 * x
+    g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+    dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1)
+    return g, dg / h
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -224,17 +233,9 @@ def _value_slope(cap, h_, cells, voff, vals, slopes, pq, tb, tau):
     (``value_and_slope``), or exactly for a measured law's table (``pq``: see :class:`PackedTables`)."""
     if pq[0][tb] == 1:
         g, dg = _pchip_kappa(pq, tb, _mn(np.abs(tau), cap[tb]))
-        return g, dg * np.sign(tau)
-    h = h_[tb]
-    i, x = _cell(cap, h_, cells, tb, np.abs(tau))
-    o = voff[tb] + i
-    g0, g1 = vals[o], vals[o + 1]
-    m0, m1 = slopes[o] * h, slopes[o + 1] * h
-    x2 = x * x
-    x3 = x2 * x
-    g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
-    dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1)
-    return g, dg / h * np.sign(tau)
+    else:
+        g, dg = _hermite(vals, slopes, voff[tb], h_[tb], cells[tb], cap[tb], tau)
+    return g, dg * np.sign(tau)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -930,36 +931,18 @@ def hermite_values(values, slopes, h, cells, cap, tau, g_out, dg_out, with_slope
     The VIA tables sample their co-contraction at some 10^7 points when they are built: in NumPy each point
     costs about 90 ns of gathers and temporaries, here a few.
     """
-    one = np.zeros(1, dtype=np.int64)
-    hh = np.full(1, h)
-    cc = np.full(1, cells, dtype=np.int64)
-    cp = np.full(1, cap)
     for n in range(tau.size):
-        i, x = _cell(cp, hh, cc, 0, np.abs(tau[n]))
-        g0, g1 = values[i], values[i + 1]
-        m0, m1 = slopes[i] * h, slopes[i + 1] * h
-        x2 = x * x
-        x3 = x2 * x
-        g_out[n] = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+        g, dg = _hermite(values, slopes, 0, h, cells, cap, tau[n])
+        g_out[n] = g
         if with_slopes:
-            dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1
-                  + (3 * x2 - 2 * x) * m1)
-            dg_out[n] = dg / h * np.sign(tau[n])
-    return one
+            dg_out[n] = dg * np.sign(tau[n])
 
 
-@njit(cache=True, error_model="numpy")
-def _hermite_value(values, slopes, h, cells, cap, tau):
-    t = _mn(np.abs(tau), cap) / h
-    i = int(np.floor(t)) if t >= 0.0 else 0
-    if i > cells - 1:
-        i = cells - 1
-    x = t - i
-    g0, g1 = values[i], values[i + 1]
-    m0, m1 = slopes[i] * h, slopes[i + 1] * h
-    x2 = x * x
-    x3 = x2 * x
-    return (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _via_sum(values, slopes, h, cells, cap, t1, t):
+    """A VIA's stiffness ``kappa(t_1) + kappa(t_1 - t)`` at net torque ``t`` and first-spring torque ``t_1``
+    (``kappa`` the spring's table, interpolated as ``EvenFunctionTable.value``)."""
+    return _hermite(values, slopes, 0, h, cells, cap, t1)[0] + _hermite(values, slopes, 0, h, cells, cap, t1 - t)[0]
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -985,8 +968,7 @@ def via_search(values, slopes, h, cells, cap, t, s, sign, golden, h_out, t1_out,
         prev = 0.0
         for k in range(S):
             x = (tn - T) + s[k] * (2.0 * T - tn)
-            hk = _hermite_value(values, slopes, h, cells, cap, x) + _hermite_value(values, slopes, h, cells, cap,
-                                                                                     x - tn)
+            hk = _via_sum(values, slopes, h, cells, cap, x, tn)
             if store:
                 h_out[n, k] = hk
                 t1_out[n, k] = x
@@ -1007,16 +989,14 @@ def via_search(values, slopes, h, cells, cap, t, s, sign, golden, h_out, t1_out,
         for _ in range(golden):
             c = b - ratio * (b - a)
             e = a + ratio * (b - a)
-            fc = _hermite_value(values, slopes, h, cells, cap, c) + _hermite_value(values, slopes, h, cells, cap,
-                                                                                     c - tn)
-            fe = _hermite_value(values, slopes, h, cells, cap, e) + _hermite_value(values, slopes, h, cells, cap,
-                                                                                     e - tn)
+            fc = _via_sum(values, slopes, h, cells, cap, c, tn)
+            fe = _via_sum(values, slopes, h, cells, cap, e, tn)
             if sign * fc < sign * fe:
                 b = e
             else:
                 a = c
         x = 0.5 * (a + b)
-        g = _hermite_value(values, slopes, h, cells, cap, x) + _hermite_value(values, slopes, h, cells, cap, x - tn)
+        g = _via_sum(values, slopes, h, cells, cap, x, tn)
         if sign * g < sign * hbest:
             g_out[n] = g
             x_out[n] = x

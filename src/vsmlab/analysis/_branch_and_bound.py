@@ -727,6 +727,13 @@ def _newton_polish(prob, best, best_u, scale, live, steps: int = 3):
     return best, best_u
 
 
+def _group_best(best, group_size: int):
+    """Each problem's incumbent score shared across its group (the faces of one pose): the group's best."""
+    if group_size == 1:
+        return best
+    return np.repeat(best.reshape(-1, group_size).max(axis=1), group_size)
+
+
 def _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen):
     """The poses with the most live boxes stop when there are more than ``max_boxes / 2`` (their boxes' bounds
     stay in the certificate: ``frozen`` and ``is_frozen`` are updated in place).
@@ -852,8 +859,7 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
             best, best_u = _newton_polish(prob, best, best_u, scale, np.unique(pose))
         anchor = best_u[pose] if prob.log_convex is not None else None
         if compiled:
-            prob.incumbent = best if group_size == 1 else np.repeat(best.reshape(-1, group_size).max(axis=1),
-                                                                    group_size)
+            prob.incumbent = _group_best(best, group_size)
         keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi, anchor)
         if compiled:
             # the same bookkeeping as below, in one compiled pass (:func:`._box_kernel.update_level`)
@@ -871,22 +877,19 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
             if level == levels or n_alive == 0:
                 pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
                 break
-            if 2 * n_alive <= max_boxes:
-                pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi), alive,
-                                           n_alive, scale, split_at)
-                if prob.log_convex is not None and level >= min(_POLISH_LEVELS):
-                    # the minimum's box that holds the incumbent: a convex box about it, certified at once by
-                    # the tangent plane there, and the slabs of the rest (4R^RR under (0, -5): 11 boxes per
-                    # pose, not 17)
-                    pose, lo, hi = anchor_split(pose, lo, hi, contiguous(best_u), prob.basis, prob.tau0,
-                                                contiguous(prob.log_convex, dtype=float))
-                continue
-            pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
-            pose, lo, hi, opt_left, stop_now = _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen)
-            if stop_now:
-                break
-            pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi),
-                                       np.ones(pose.size, dtype=bool), pose.size, scale, split_at)
+            if 2 * n_alive > max_boxes:
+                pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
+                pose, lo, hi, opt_left, stop_now = _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen)
+                if stop_now:
+                    break
+                alive, n_alive = np.ones(pose.size, dtype=bool), pose.size
+            pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi), alive,
+                                       n_alive, scale, split_at)
+            if prob.log_convex is not None and level >= min(_POLISH_LEVELS):
+                # the minimum's box that holds the incumbent: a convex box about it, certified at once by the
+                # tangent plane there, and the slabs of the rest (4R^RR under (0, -5): 11 boxes per pose, not 17)
+                pose, lo, hi = anchor_split(pose, lo, hi, contiguous(best_u), prob.basis, prob.tau0,
+                                            contiguous(prob.log_convex, dtype=float))
             continue
         # candidates: feasible centres
         fc_ok = feas_c & keep
@@ -926,7 +929,7 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
             alive &= ~done[pose]
         # a box that cannot beat the incumbent by more than tol is settled (the best of its group's problems:
         # the parts of one pose's feasible set)
-        shared = best if group_size == 1 else np.repeat(best.reshape(-1, group_size).max(axis=1), group_size)
+        shared = _group_best(best, group_size)
         small = alive & (opt <= shared[pose] + tol)
         np.maximum.at(settled, pose[small], opt[small])
         alive &= ~small

@@ -472,7 +472,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
 
     # the certified path is many small NumPy calls that hold the GIL: two threads measured no faster than
     # one (Table 1 under (0, -5), N = 201, geometry A: 9.8 s against 9.1 s), so its groups run in forked
-    # processes, which inherit the items and the joint tables (built here first) instead of pickling them
+    # processes, which inherit the items and the SEA tables (built here first) instead of pickling them
     fork = (n_workers > 1 and len(items) > 1 and certified
             and "fork" in multiprocessing.get_all_start_methods())
     # the worker function is pickled by name, so it and the work it reads are taken from this module as
@@ -481,14 +481,16 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     if fork:
         # the SEA tables here, inherited by the workers; the VIA tables (0.2 s for the paper's law) in the one
         # worker that takes every item with a VIA, first, while the other starts on the rest
-        via_items = [i for i, item in enumerate(items) if item[1] in certified and item[1].has_via]
+        on_certified_path = {id(m) for m in certified}
+        via_items = [i for i, (_, m, _) in enumerate(items) if id(m) in on_certified_path and m.has_via]
         for m in certified:
             if not m.has_via:
                 joint_tables(m)
         load_kernels()  # compiled once here (or loaded from the cache) and inherited, not once per worker
         here._FORKED_WORK[:] = [cells, items]
         pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=multiprocessing.get_context("fork"))
-        work = ([via_items] if via_items else []) + [[i] for i in range(len(items)) if i not in set(via_items)]
+        rest = sorted(set(range(len(items))) - set(via_items))
+        work = ([via_items] if via_items else []) + [[i] for i in rest]
         run = here._run_forked_item
     else:
         pool = ThreadPoolExecutor(max_workers=n_workers)
