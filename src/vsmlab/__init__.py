@@ -8,7 +8,8 @@ a mechanism is to what it can do:
   :class:`VIA` and :class:`Passive` joints (your own), or :func:`load_mechanism` (a TOML file, written by
   :func:`dump_mechanism`);
 - spring laws: :func:`paper_spring` (``5 sin(gamma) + gamma^3``), :class:`SineCubicSpring`,
-  :class:`LinearSpring`, :class:`CubicSpring`, :class:`ExponentialSpring`, :class:`MeasuredSpring`;
+  :class:`LinearSpring`, :class:`CubicSpring`, :class:`ExponentialSpring`, :class:`MeasuredSpring`,
+  :func:`fit_spring` (a monotone or stiffening law fitted to noisy measurements);
 - :func:`configure`: inverse kinematics and Jacobians ``A = d q_a / d x`` at a batch of poses;
 - :func:`workspace`: the grid points that every leg reaches and that pass the condition filter;
 - :func:`cartesian_stiffness`: ``K_x = A^T K_q A`` (plus the optional geometric term);
@@ -46,7 +47,7 @@ _EXPORTS = {
     **dict.fromkeys(["DESIGN_IDS", "PAPER_GEOMETRIES"], "vsmlab._constants"),
     **dict.fromkeys(["SEA", "VIA", "CubicSpring", "ExponentialSpring", "Leg", "LinearSpring", "MeasuredSpring",
                      "Mechanism", "Passive", "SineCubicSpring", "SpringLaw", "design", "paper_spring", "solutions",
-                     "symmetric_bases"], "vsmlab.model"),
+                     "symmetric_bases", "fit_spring", "SpringFit"], "vsmlab.model"),
     "sweep": "vsmlab.sweeps",
 }
 #: Subpackages reachable as attributes (``vsmlab.analysis``) without importing them first.
@@ -58,7 +59,7 @@ __all__ = [
     "WssmResult", "stiffness_table", "wssm", "StiffnessExtreme", "StiffnessRange", "stiffness_range",
     "CubicSpring", "ExponentialSpring", "LinearSpring", "MeasuredSpring", "SineCubicSpring", "SpringLaw",
     "paper_spring", "cartesian_stiffness", "sweep", "Workspace", "workspace", "__version__", "preload_for",
-    "PreloadResult", "directional_range",
+    "PreloadResult", "directional_range", "fit_spring", "SpringFit",
 ]
 
 

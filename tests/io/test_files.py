@@ -260,7 +260,7 @@ BAD_FILES = [
      ["law.csv", "line 4", "not monotone", "spring.csv"]),
     ('spring = {kind = "measured", csv = "law.csv"}\n' + LEG1 + LEG2, "0,0\n2,2\n1,3\n",
      ["law.csv", "line 3", "strictly increasing deflection"]),
-    ('spring = {kind = "measured", csv = "law.csv"}\n' + LEG1 + LEG2, "0,0,0\n1,2,3\n",
+    ('spring = {kind = "measured", csv = "law.csv"}\n' + LEG1 + LEG2, "0,0,0,0\n1,2,3,4\n",
      ["law.csv", "line 1", "expected 2 columns"]),
     ('spring = {kind = "measured", csv = "law.csv"}\n' + LEG1 + LEG2, "gamma,torque\n0,0\n1,two\n",
      ["law.csv", "line 3", "two numbers"]),

@@ -54,8 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _register_commands(sub):
     """Every sub-command lives in its own module with a ``register(sub)``."""
-    from . import _control, _explore, _pictures, _reproduce, _sweep, _tables
-    for module in (_tables, _pictures, _reproduce, _sweep, _explore, _control):
+    from . import _control, _explore, _pictures, _reproduce, _spring, _sweep, _tables
+    for module in (_tables, _pictures, _reproduce, _sweep, _explore, _control, _spring):
         module.register(sub)
 
 

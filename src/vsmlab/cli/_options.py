@@ -22,7 +22,8 @@ from ..errors import MissingDependencyError, OptionError
 __all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
            "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args",
            "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra", "add_load_args", "add_computation_args",
-           "load_from_args", "warn_if_slow", "add_direction_arg", "direction_from_args", "check_folder",
+           "load_from_args", "warn_if_slow", "add_direction_arg", "direction_from_args", "check_folder", "check_output",
+           "warn_if_not_stiffening",
            "add_platform_args", "orientation_from_args", "parse_degrees", "parse_at", "platform_text"]
 
 #: The default of every ``--geometry`` option, as text: the paper's geometry A.
@@ -84,11 +85,29 @@ def parse_pair(text, what: str) -> tuple:
 
 
 def check_folder(path, option: str) -> None:
-    """An :class:`~vsmlab.errors.OptionError` naming ``option`` unless the folder of ``path`` exists."""
-    import os
-    folder = os.path.dirname(os.path.abspath(os.fspath(path)))
-    if not os.path.isdir(folder):
-        raise OptionError(f"{option} {os.fspath(path)!r}: folder {folder!r} does not exist")
+    """An :class:`~vsmlab.errors.OptionError` naming ``option`` unless a file can be written at ``path``: its
+    folder exists and is writable, and ``path`` is not a folder (:func:`vsmlab.io.check_writable`)."""
+    from ..io import check_writable
+    check_writable(path, option)
+
+
+def check_output(path, option: str, allowed, what: str) -> str:
+    """Check an output file before any work: its extension (one of ``allowed``) and that it can be written.
+
+    Returns
+    -------
+    str
+        The extension, lower case, without the dot.
+
+    Raises
+    ------
+    OptionError
+        Naming ``option`` and what is allowed.
+    """
+    from ..io import check_extension, check_writable
+    ext = check_extension(path, allowed, what)
+    check_writable(path, option)
+    return ext
 
 
 def emit(text: str, output: str | None) -> None:
@@ -100,6 +119,30 @@ def emit(text: str, output: str | None) -> None:
         print(f"wrote {output}", file=sys.stderr)
     else:
         sys.stdout.write(text)
+
+
+def warn_if_not_stiffening(mech) -> None:
+    """One warning line on stderr per distinct law whose stiffness is not monotone in |deflection|.
+
+    For such a law the minimum Cartesian stiffness is not at zero preload, so the exact optimiser does not
+    apply and the certified branch and bound runs instead (slower); a measured law can be made stiffening
+    with ``fit = "stiffening"`` (or ``vsmlab spring fit --stiffening``).
+    """
+    import numpy as np
+    laws = []
+    for c in mech.actuated:
+        law = c.joint.spring
+        if not law.is_stiffening and law not in laws:
+            laws.append(law)
+    for law in laws:
+        g = np.linspace(0.0, float(law.gamma_max), 2049)
+        k = np.asarray(law.stiffness(g), dtype=float)
+        i = int(np.argmax(np.diff(k) < 0.0))
+        hint = (" (a stiffening fit: fit = \"stiffening\" in the file, or vsmlab spring fit --stiffening)"
+                if law.kind == "measured" else "")
+        print(f"vsmlab: warning: the stiffness of the spring law {law.describe()} is not monotone in |deflection| "
+              f"(it falls after gamma = {g[i]:.3g}), so the minimum stiffness is not at zero preload; the certified "
+              f"branch and bound handles it, more slowly{hint}", file=sys.stderr)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -129,7 +172,9 @@ def mechanism_from_args(args):
             raise OptionError("--platform puts a paper design on a platform; a --mechanism file sets its own "
                               "(platform = {radius = A} in the file)")
         from ..io import load_mechanism
-        return with_characteristic_length(load_mechanism(args.mechanism), args)
+        mech = load_mechanism(args.mechanism)
+        warn_if_not_stiffening(mech)
+        return with_characteristic_length(mech, args)
     if not getattr(args, "design", None):
         raise OptionError(f"a design id is needed, one of: {', '.join(DESIGN_IDS)} (or --mechanism FILE)")
     from ..model import design

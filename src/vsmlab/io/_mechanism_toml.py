@@ -18,6 +18,12 @@ referred to by name, or given inline::
     [springs.bench]
     kind = "measured"
     csv = "paper_spring.csv"             # path relative to this file; or gamma = [...] and torque = [...]
+                                         # (and stiffness = [...], the slopes: a fit's exact samples)
+
+    [springs.noisy]
+    kind = "measured"
+    csv = "bench_measurements.csv"       # noisy measurements, any order
+    fit = "monotone"                     # fitted: odd, strictly increasing ("stiffening": s' also rises)
 
     [[legs]]                             # one table per leg, in order
     base = [0.0, 0.5]                    # base joint position [x, y]
@@ -46,8 +52,8 @@ import tomllib
 import numpy as np
 
 from ..errors import FileFormatError, VsmlabError
-from ..model import (SEA, SPRING_KINDS, VIA, CallableSpring, Leg, Mechanism, MeasuredSpring, Passive, Platform,
-                     SpringLaw, joint_from_name, paper_spring, spring_from_spec)
+from ..model import (FIT_KINDS, SEA, SPRING_KINDS, VIA, CallableSpring, Leg, Mechanism, MeasuredSpring, Passive,
+                     Platform, SpringLaw, fit_spring, joint_from_name, paper_spring, spring_from_spec)
 from ._atomic import atomic_write
 from ._spring_csv import load_spring_csv
 
@@ -99,27 +105,38 @@ def _spring_from_table(where, key, table, base_dir) -> SpringLaw:
         raise where.error(f"{key}.kind", f"expected one of {', '.join(sorted(SPRING_KINDS))}", kind)
     spec = dict(table)
     if kind == "measured":
-        allowed = {"kind", "csv", "gamma", "torque", "gamma_max"}
+        allowed = {"kind", "csv", "gamma", "torque", "stiffness", "gamma_max", "fit"}
         unknown = sorted(set(spec) - allowed)
         if unknown:
             raise where.error(key, f"unknown key(s) {', '.join(unknown)} for a measured spring; allowed: "
-                              "kind, csv (a file) or gamma and torque (arrays), gamma_max", got=False)
+                              "kind, csv (a file) or gamma and torque (arrays; stiffness, slopes, optional), "
+                              "gamma_max, fit (\"monotone\" or \"stiffening\")", got=False)
         gmax = spec.get("gamma_max")
         if gmax is not None:
             gmax = _number(where, f"{key}.gamma_max", gmax, positive=True)
+        fit = spec.get("fit")
+        if fit is not None and fit not in FIT_KINDS:
+            raise where.error(f"{key}.fit", "expected \"monotone\" (fit an odd, strictly increasing law to the "
+                              "measurements) or \"stiffening\" (also a stiffness non-decreasing in |deflection|)",
+                              fit)
+        if fit is not None and "stiffness" in spec:
+            raise where.error(key, "give fit (measurements to fit) or stiffness (the slopes of exact samples), "
+                              "not both", got=False)
         if "csv" in spec:
-            if "gamma" in spec or "torque" in spec:
+            if "gamma" in spec or "torque" in spec or "stiffness" in spec:
                 raise where.error(key, "give either csv or gamma and torque, not both", got=False)
             rel = spec["csv"]
             if not isinstance(rel, str) or not rel:
                 raise where.error(f"{key}.csv", "expected a path (string) relative to the mechanism file", rel)
             csv_path = os.path.normpath(os.path.join(base_dir, rel))
             try:
-                return load_spring_csv(csv_path, gamma_max=gmax)
+                return load_spring_csv(csv_path, gamma_max=gmax, fit=fit)
             except FileFormatError as exc:
                 raise FileFormatError(f"{where.path}: {key}.csv: {exc}") from None
-        for k in ("gamma", "torque"):
+        for k in ("gamma", "torque", "stiffness"):
             if k not in spec:
+                if k == "stiffness":
+                    continue
                 raise where.error(key, f"missing key {k!r}: a measured spring needs csv = \"file.csv\" or "
                                   "arrays gamma and torque", got=False)
             arr = spec[k]
@@ -127,7 +144,11 @@ def _spring_from_table(where, key, table, base_dir) -> SpringLaw:
                     isinstance(v, (int, float)) and not isinstance(v, bool) for v in arr):
                 raise where.error(f"{key}.{k}", "expected an array of numbers", arr)
         try:
-            return MeasuredSpring(spec["gamma"], spec["torque"], gmax, source="")
+            if fit is not None:
+                return fit_spring(spec["gamma"], spec["torque"], stiffening=fit == "stiffening",
+                                  gamma_max=gmax).law
+            return MeasuredSpring(spec["gamma"], spec["torque"], gmax, source="",
+                                  stiffness_data=spec.get("stiffness", ()))
         except VsmlabError as exc:
             raise FileFormatError(f"{where.path}: {key}: not a valid spring law: {exc}") from None
     try:
@@ -410,9 +431,13 @@ def _spring_table(spring: SpringLaw, folder: str) -> list:
         lines = ['kind = "measured"']
         if spring.source and os.path.isfile(spring.source):
             lines.append(f"csv = {_toml_value(os.path.relpath(os.path.abspath(spring.source), folder))}")
-        else:
+            if spring.fit:  # the file holds the measurements; the law is their fit
+                lines.append(f"fit = {_toml_value(spring.fit)}")
+        else:  # the samples themselves (a fit's exact values and slopes)
             lines.append(f"gamma = {_toml_value(spring.gamma_data)}")
             lines.append(f"torque = {_toml_value(spring.torque_data)}")
+            if spring.stiffness_data:
+                lines.append(f"stiffness = {_toml_value(spring.stiffness_data)}")
         lines.append(f"gamma_max = {_toml_value(spring.gamma_max)}")
         return lines
     params = spring.params()

@@ -1,4 +1,5 @@
-"""Measured spring laws: samples of deflection and torque, interpolated monotonically (PCHIP)."""
+"""Measured spring laws: samples of deflection and torque, interpolated monotonically (PCHIP), or samples with
+their slopes, interpolated by cubic Hermite pieces (the exact form of a fitted law, :func:`fit_spring`)."""
 
 from __future__ import annotations
 
@@ -26,6 +27,11 @@ class MeasuredSpring(SpringLaw):
     as their ``gamma >= 0`` half; other two-sided samples are interpolated as given and must then be odd
     themselves (checked by :meth:`SpringLaw.validate`).  The law is validated like every other law.
 
+    With ``stiffness_data`` (the slopes at the samples, one-sided samples from ``gamma = 0``) the law is the
+    cubic Hermite interpolant of values and slopes (:class:`scipy.interpolate.CubicHermiteSpline`) instead of
+    the PCHIP: the exact form of a piecewise cubic law sampled at (a refinement of) its breaks, which is how
+    :func:`~vsmlab.model.fit_spring` delivers a fit and how its CSV file reads back unchanged.
+
     Parameters
     ----------
     gamma_data : sequence of float, shape (m,)
@@ -37,6 +43,12 @@ class MeasuredSpring(SpringLaw):
         two-sided samples the smaller of the two ends): a measured law is never extrapolated.
     source : str, optional
         Where the samples came from (e.g. a CSV path), for messages and files; not compared.
+    stiffness_data : sequence of float, shape (m,), optional
+        Slopes ``s'`` at the samples, all positive; then ``gamma_data`` must start at 0 and be non-negative.
+    fit : str, optional
+        ``"monotone"`` or ``"stiffening"`` if the samples are a shape-constrained fit of the measurements in
+        ``source`` (:func:`~vsmlab.model.fit_spring`; a mechanism file then records the fit, not the
+        samples); ``""`` otherwise.  Not compared.
 
     Raises
     ------
@@ -44,7 +56,8 @@ class MeasuredSpring(SpringLaw):
         If the samples are not 1-D of one length, fewer than 2, not finite, not strictly increasing in
         deflection or torque, one-sided with ``s(0) != 0`` or a non-positive first torque, two-sided without
         spanning 0, if ``gamma_max`` is outside ``(0, largest sampled |gamma|]``, or if the interpolant is not
-        a valid law (e.g. two-sided samples that are not odd).
+        a valid law (e.g. two-sided samples that are not odd).  A torque that is not strictly increasing
+        says that noisy measurements need a fit (:func:`~vsmlab.model.fit_spring`, ``vsmlab spring fit``).
 
     See Also
     --------
@@ -67,11 +80,13 @@ class MeasuredSpring(SpringLaw):
     torque_data: tuple = ()
     gamma_max: float = None
     source: str = field(default="", compare=False)
+    stiffness_data: tuple = ()
+    fit: str = field(default="", compare=False)
     kind = "measured"
 
     def __post_init__(self):
         """Check and normalise the samples, build the PCHIP, then validate the law (see the class)."""
-        from scipy.interpolate import PchipInterpolator
+        from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
         try:
             g = np.asarray(self.gamma_data, dtype=float)
             t = np.asarray(self.torque_data, dtype=float)
@@ -94,10 +109,30 @@ class MeasuredSpring(SpringLaw):
             raise SpringLawError(
                 f"MeasuredSpring{where}: the torque is not monotone: sample {i + 1} (gamma={g[i]:.6g}, "
                 f"torque={t[i]:.6g}) does not exceed sample {i} (torque={t[i - 1]:.6g}); a spring law must "
-                "be strictly increasing")
+                "be strictly increasing (for noisy measurements fit a monotone law first: vsmlab.fit_spring, "
+                "'vsmlab spring fit DATA.csv', or fit = \"monotone\" in a mechanism file)")
         object.__setattr__(self, "gamma_data", tuple(float(v) for v in g))
         object.__setattr__(self, "torque_data", tuple(float(v) for v in t))
-        if g[0] < 0.0 and g.size % 2 == 1 and np.allclose(
+        if self.fit not in ("", "monotone", "stiffening"):
+            raise SpringLawError(f"MeasuredSpring{where}: fit={self.fit!r} must be 'monotone', 'stiffening' or ''")
+        slopes = None
+        if self.stiffness_data is not None and len(self.stiffness_data):
+            try:
+                slopes = np.asarray(self.stiffness_data, dtype=float)
+            except (TypeError, ValueError):
+                raise SpringLawError(f"MeasuredSpring{where}: stiffness_data must be a sequence of numbers") from None
+            if slopes.shape != g.shape or not np.all(np.isfinite(slopes)) or np.any(slopes <= 0.0):
+                raise SpringLawError(
+                    f"MeasuredSpring{where}: stiffness_data must hold one positive finite slope per sample "
+                    f"({g.size}), got shape {slopes.shape}")
+            if g[0] != 0.0 or t[0] != 0.0:
+                raise SpringLawError(
+                    f"MeasuredSpring{where}: samples with slopes must start at gamma = 0 with torque 0 (the law "
+                    f"is odd-extended), got ({g[0]:.6g}, {t[0]:.6g})")
+            object.__setattr__(self, "stiffness_data", tuple(float(v) for v in slopes))
+        else:
+            object.__setattr__(self, "stiffness_data", ())
+        if slopes is None and g[0] < 0.0 and g.size % 2 == 1 and np.allclose(
                 -g[::-1], g, rtol=0, atol=1e-12 * float(np.max(np.abs(g)))) and np.allclose(
                 -t[::-1], t, rtol=0, atol=1e-12 * float(np.max(np.abs(t)))):
             # odd samples on both sides (to round-off): interpolate the gamma >= 0 half and odd-extend it
@@ -128,7 +163,10 @@ class MeasuredSpring(SpringLaw):
                 f"MeasuredSpring{where}: gamma_max={gmax!r} must be a number in (0, {g_end:.6g}], the largest "
                 "sampled |gamma|: a measured law is not extrapolated")
         object.__setattr__(self, "gamma_max", float(min(gmax, g_end)))
-        p = PchipInterpolator(g, t, extrapolate=True)
+        if slopes is None:
+            p = PchipInterpolator(g, t, extrapolate=True)
+        else:
+            p = CubicHermiteSpline(g, t, slopes, extrapolate=True)
         object.__setattr__(self, "_one_sided", one_sided)
         object.__setattr__(self, "_pchip", (p, p.derivative(1), p.derivative(2), p.antiderivative()))
         super().__post_init__()
@@ -140,8 +178,9 @@ class MeasuredSpring(SpringLaw):
         Parameters
         ----------
         spec : dict
-            ``{"gamma": [...], "torque": [...], "gamma_max": g, "source": s}``; ``gamma_max`` and ``source``
-            are optional, ``kind`` must already be removed.
+            ``{"gamma": [...], "torque": [...], "gamma_max": g, "source": s, "stiffness": [...], "fit": f}``;
+            all but ``gamma`` and ``torque`` optional, ``kind`` must already be removed.  With ``fit``
+            (``"monotone"`` or ``"stiffening"``) the samples are measurements, fitted by :func:`fit_spring`.
 
         Returns
         -------
@@ -153,13 +192,21 @@ class MeasuredSpring(SpringLaw):
             For a missing ``gamma`` or ``torque``, an unknown key, or samples that do not make a valid law.
         """
         spec = dict(spec)
-        allowed = {"gamma", "torque", "gamma_max", "source"}
+        allowed = {"gamma", "torque", "gamma_max", "source", "stiffness", "fit"}
         unknown = set(spec) - allowed
         if unknown or "gamma" not in spec or "torque" not in spec:
             raise SpringLawError(
-                "a measured spring needs keys gamma and torque (sample lists) and may have gamma_max and "
-                f"source; got {', '.join(sorted(spec)) or 'none'}")
-        return cls(spec["gamma"], spec["torque"], spec.get("gamma_max"), spec.get("source", ""))
+                "a measured spring needs keys gamma and torque (sample lists) and may have gamma_max, source, "
+                f"stiffness (slopes) and fit ('monotone' or 'stiffening'); got {', '.join(sorted(spec)) or 'none'}")
+        if spec.get("fit"):
+            if "stiffness" in spec:
+                raise SpringLawError("a measured spring takes fit (to fit measurements) or stiffness (slopes "
+                                     "of exact samples), not both")
+            from ._spring_fit import fit_spring
+            return fit_spring(spec["gamma"], spec["torque"], stiffening=_fit_kind(spec["fit"]) == "stiffening",
+                              gamma_max=spec.get("gamma_max"), source=spec.get("source", "")).law
+        return cls(spec["gamma"], spec["torque"], spec.get("gamma_max"), spec.get("source", ""),
+                   spec.get("stiffness", ()))
 
     def _eval(self, which: int, gamma, odd: bool):
         """PCHIP piece ``which`` (0 value, 1 slope) at ``gamma``, mirrored (odd or even) if one-sided."""
@@ -213,8 +260,11 @@ class MeasuredSpring(SpringLaw):
         -------
         dict
         """
-        return {"kind": self.kind, "source": self.source, "samples": len(self.gamma_data),
-                "gamma_max": self.gamma_max}
+        out = {"kind": self.kind, "source": self.source, "samples": len(self.gamma_data),
+               "gamma_max": self.gamma_max}
+        if self.fit:
+            out["fit"] = self.fit
+        return out
 
     def describe(self) -> str:
         """One-line description, ``measured(SOURCE, M samples, gamma_max=G)``.
@@ -224,4 +274,13 @@ class MeasuredSpring(SpringLaw):
         str
         """
         src = f"{self.source}, " if self.source else ""
-        return f"measured({src}{len(self.gamma_data)} samples, gamma_max={self.gamma_max:g})"
+        how = f"{self.fit} fit, " if self.fit else ""
+        return f"measured({src}{how}{len(self.gamma_data)} samples, gamma_max={self.gamma_max:g})"
+
+
+def _fit_kind(value) -> str:
+    """``value`` if it names a fit (``"monotone"``, ``"stiffening"``), else a :class:`SpringLawError`."""
+    if value not in ("monotone", "stiffening"):
+        raise SpringLawError(f"fit = {value!r}: allowed are 'monotone' (odd, strictly increasing) and "
+                             "'stiffening' (also a stiffness non-decreasing in |deflection|)")
+    return value

@@ -27,6 +27,7 @@ from ._maps import map_figure, map_title, plot_map
 from ._orientation_maps import plot_orientation_map
 from ._paper_figures import figure4
 from ._schematics import base_geometry_figure, design_overview, draw_mechanism
+from ._spring_fit import spring_fit_figure
 from ._sweep_plot import plot_sweep
 from ._sv_maps import sv_maps_figure
 
@@ -34,5 +35,5 @@ __all__ = [
     "QUANTITIES", "QUANTITY_LABELS", "FIGURE_FORMATS", "plot_map", "map_quantity", "map_figure", "figure4",
     "draw_mechanism", "well_conditioned_pose", "design_overview", "base_geometry_figure", "save_figure",
     "figure_format", "map_title", "plot_sweep", "sv_maps_figure", "reach_figure", "path_figure", "pose_figure", "figure_bytes",
-    "plot_orientation_map",
+    "plot_orientation_map", "spring_fit_figure",
 ]
