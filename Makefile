@@ -5,14 +5,14 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 OUT ?= out
 
-.PHONY: test reproduce bench verify clean install
+.PHONY: test reproduce bench verify clean install docs
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
 $(STAMP): $(PY) pyproject.toml
-	$(PY) -m pip install --quiet -e ".[test,bench,sweep,explore]"
+	$(PY) -m pip install --quiet -e ".[test,bench,sweep,explore,docs]"
 	@# compile the Numba kernels of the certified optimiser once (about 20-25 s) into their cache, so that the
 	@# first command does not pay for it
 	$(PY) -c "from vsmlab.analysis._box_kernel import load_kernels; load_kernels()"
@@ -37,6 +37,17 @@ bench: $(STAMP)
 # the same tests on 1000 poses per case.  About 5 min on 2 cores.
 verify: $(STAMP)
 	VSMLAB_BULK_POSES=10000 $(PY) -m pytest -q -s tests/analysis/test_certified_bulk.py
+
+# The documentation site (issue 26) into docs/_build/html: Sphinx, the PyData theme, numpydoc, sphinx-gallery
+# (examples/gallery/ runs), offline.  Always from scratch, so every example and every executed block of the user
+# guide runs; then the guide's doctest blocks (-b doctest, reusing the doctrees).  Warnings are errors; the
+# HTML build checks every internal link (docs/conf.py).  About 2 minutes on 2 cores.
+docs: $(STAMP)
+	rm -rf docs/_build docs/gallery
+	$(PY) -m sphinx -b html -W --keep-going -q -d docs/_build/doctrees docs docs/_build/html
+	$(PY) -m sphinx -b doctest -W --keep-going -q -d docs/_build/doctrees docs docs/_build/doctest
+	@tail -n 4 docs/_build/doctest/output.txt
+	@echo "docs: docs/_build/html/index.html"
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache build dist src/*.egg-info
