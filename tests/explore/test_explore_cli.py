@@ -60,3 +60,16 @@ def test_explore_help_imports_neither_bokeh_nor_numpy():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
+
+
+def test_a_port_in_use_is_one_line_suggesting_port_0(run_cli):
+    pytest.importorskip("bokeh")
+    import socket
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen(1)
+        port = busy.getsockname()[1]
+        status, out, err = run_cli("explore", "3R^RR", "--no-browser", "--port", port)
+    assert status == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith(f"vsmlab: error: --port {port}: port {port} on 127.0.0.1 is already in use")
+    assert "--port 0" in err and "internal error" not in err

@@ -6,10 +6,12 @@ a machine without network access.
 
 from __future__ import annotations
 
+import errno
 import socket
 import sys
 from functools import partial
 
+from ..errors import OptionError
 from ._app import ExplorerOptions, make_document
 
 __all__ = ["ADDRESS", "DEFAULT_PORT", "free_port", "make_server", "serve"]
@@ -42,16 +44,45 @@ def make_server(options: ExplorerOptions, port: int = DEFAULT_PORT, *, address: 
     -------
     server : bokeh.server.server.Server
     url : str
+
+    Raises
+    ------
+    OptionError
+        If the port cannot be listened on: in use by another program (the message suggests ``--port 0``), or
+        not allowed (a port below 1024 without the rights).
     """
     from bokeh.application import Application
     from bokeh.application.handlers.function import FunctionHandler
     from bokeh.server.server import Server
     port = int(port) or free_port(address)
+    _check_port(address, port)  # before Bokeh binds (Tornado leaves its socket open when the bind fails)
     app = Application(FunctionHandler(partial(make_document, options=options)))
     kwargs = {} if io_loop is None else {"io_loop": io_loop}
-    server = Server({"/": app}, address=address, port=port, num_procs=1,
-                    allow_websocket_origin=[f"{address}:{port}", f"localhost:{port}"], **kwargs)
+    try:
+        server = Server({"/": app}, address=address, port=port, num_procs=1,
+                        allow_websocket_origin=[f"{address}:{port}", f"localhost:{port}"], **kwargs)
+    except OSError as exc:  # taken between the check and the bind
+        raise _port_error(address, port, exc) from None
     return server, f"http://{address}:{port}/"
+
+
+def _port_error(address: str, port: int, exc: OSError) -> OptionError:
+    """The one-line error of a port that cannot be listened on."""
+    if exc.errno == errno.EADDRINUSE:
+        return OptionError(f"--port {port}: port {port} on {address} is already in use (another explorer or "
+                           "program listens there); give another with --port P, or --port 0 for any free port")
+    return OptionError(f"--port {port}: cannot listen on {address}:{port} ({exc.strerror}); give another port "
+                       "with --port P, or --port 0 for any free port")
+
+
+def _check_port(address: str, port: int) -> None:
+    """An :class:`OptionError` unless ``port`` can be bound on ``address`` (as Tornado binds it: SO_REUSEADDR)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((address, port))
+        except OSError as exc:
+            raise _port_error(address, port, exc) from None
 
 
 def serve(options: ExplorerOptions, port: int = DEFAULT_PORT, *, show: bool = True, address: str = ADDRESS,
