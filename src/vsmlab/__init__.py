@@ -17,7 +17,8 @@ a mechanism is to what it can do:
 - :func:`directional_range`: the certified range of ``k_d = d^T K_x d``, the principal stiffnesses and the
   anisotropy over the preload; :func:`preload_for`: the preload that gives a wanted stiffness;
 - :func:`wssm`, :func:`stiffness_table`: the paper's stiffness variation metric and its Table 1;
-- :func:`sweep`: ``wssm`` and workspace area over grids of geometries, on Dask.
+- :func:`sweep`: ``wssm`` and workspace area over grids of geometries, on Dask;
+- :func:`synthesize`: a mechanism optimised for a task file (design, lengths, bases, springs), on Dask.
 
 Subpackages: :mod:`vsmlab.model` (what a mechanism is), :mod:`vsmlab.analysis` (what it does),
 :mod:`vsmlab.io` (files), :mod:`vsmlab.viz` (figures, Matplotlib), :mod:`vsmlab.sweeps`,
@@ -49,9 +50,10 @@ _EXPORTS = {
                      "Mechanism", "Passive", "SineCubicSpring", "SpringLaw", "design", "paper_spring", "solutions",
                      "symmetric_bases", "fit_spring", "SpringFit"], "vsmlab.model"),
     "sweep": "vsmlab.sweeps",
+    "synthesize": "vsmlab.synthesis",
 }
 #: Subpackages reachable as attributes (``vsmlab.analysis``) without importing them first.
-_SUBPACKAGES = ("model", "analysis", "io", "viz", "sweeps", "report", "explore", "cli", "errors")
+_SUBPACKAGES = ("model", "analysis", "io", "viz", "sweeps", "report", "explore", "cli", "errors", "synthesis")
 
 __all__ = [
     "DESIGN_IDS", "PAPER_GEOMETRIES", "design", "VsmlabError", "dump_mechanism", "load_mechanism", "SEA", "VIA",
@@ -59,7 +61,7 @@ __all__ = [
     "WssmResult", "stiffness_table", "wssm", "StiffnessExtreme", "StiffnessRange", "stiffness_range",
     "CubicSpring", "ExponentialSpring", "LinearSpring", "MeasuredSpring", "SineCubicSpring", "SpringLaw",
     "paper_spring", "cartesian_stiffness", "sweep", "Workspace", "workspace", "__version__", "preload_for",
-    "PreloadResult", "directional_range", "fit_spring", "SpringFit",
+    "PreloadResult", "directional_range", "fit_spring", "SpringFit", "synthesize",
 ]
 
 

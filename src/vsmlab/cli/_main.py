@@ -57,6 +57,8 @@ def _register_commands(sub):
     from . import _control, _explore, _pictures, _reproduce, _spring, _sweep, _tables
     for module in (_tables, _pictures, _reproduce, _sweep, _explore, _control, _spring):
         module.register(sub)
+    from . import _synthesize
+    _synthesize.register(sub)
 
 
 def main(argv=None) -> int:

@@ -30,6 +30,7 @@ from ._schematics import base_geometry_figure, design_overview, draw_mechanism
 from ._spring_fit import spring_fit_figure
 from ._sweep_plot import plot_sweep
 from ._sv_maps import sv_maps_figure
+from ._synthesis_plots import synthesis_comparison_figure, synthesis_convergence_figure, synthesis_pareto_figure
 
 __all__ = [
     "QUANTITIES", "QUANTITY_LABELS", "FIGURE_FORMATS", "plot_map", "map_quantity", "map_figure", "figure4",
@@ -37,3 +38,4 @@ __all__ = [
     "figure_format", "map_title", "plot_sweep", "sv_maps_figure", "reach_figure", "path_figure", "pose_figure", "figure_bytes",
     "plot_orientation_map", "spring_fit_figure",
 ]
+__all__ += ["synthesis_convergence_figure", "synthesis_pareto_figure", "synthesis_comparison_figure"]
