@@ -59,16 +59,20 @@ def _cmd_reach(args):
         raise LoadCapacityError(f"load {list(load)} at pose {list(x)} is beyond what the springs can balance within "
                                 "|gamma| <= gamma_max; reduce the load or choose another pose")
     fig = reach_figure(env, mechanism=mech, solution=sol, load=load)
-    save_figure(fig, args.output, dpi=args.dpi)
+    from ..io import atomic_group
+    with atomic_group():  # the figure and the data: both or neither
+        save_figure(fig, args.output, dpi=args.dpi)
+        if args.data:
+            from ..io import float_text
+            lines = ["direction_deg,kdir_min,kdir_max,kdir_min_bound,kdir_max_bound,certified"]
+            for k, a in enumerate(env.direction_deg):
+                lines.append(",".join([float_text(a), float_text(env.kdir_min[0, k]), float_text(env.kdir_max[0, k]),
+                                       float_text(env.bound_min[0, k]), float_text(env.bound_max[0, k]),
+                                       str(bool(env.certified[0, k])).lower()]))
+            emit("\n".join(lines) + "\n", args.data, quiet=True)
     print(f"wrote {args.output}", file=sys.stderr)
     if args.data:
-        from ..io import float_text
-        lines = ["direction_deg,kdir_min,kdir_max,kdir_min_bound,kdir_max_bound,certified"]
-        for k, a in enumerate(env.direction_deg):
-            lines.append(",".join([float_text(a), float_text(env.kdir_min[0, k]), float_text(env.kdir_max[0, k]),
-                                   float_text(env.bound_min[0, k]), float_text(env.bound_max[0, k]),
-                                   str(bool(env.certified[0, k])).lower()]))
-        emit("\n".join(lines) + "\n", args.data)
+        print(f"wrote {args.data}", file=sys.stderr)
     return 0
 
 
@@ -254,8 +258,13 @@ def _run_path(args, mech, sol, extra):
         fig = path_figure(s, res.motor, [f"motor {s_}" for s_ in springs], ach, tgt, target_label=label,
                           jumps=path.jumped, reachable=res.reachable | ~res.valid,
                           title=f"{mech.name}, solution {'-'.join(map(str, sol))}: preload along {os.path.basename(args.path)}")
-        save_figure(fig, args.plot, dpi=args.dpi)
-    emit(text, args.output)
+    from ..io import atomic_group
+    with atomic_group():  # the rows and the plot: both or neither
+        if args.plot:
+            save_figure(fig, args.plot, dpi=args.dpi)
+        emit(text, args.output, quiet=True)
+    if args.output:
+        print(f"wrote {args.output}", file=sys.stderr)
     if args.plot:
         print(f"wrote {args.plot}", file=sys.stderr)
     out = int(np.sum(~res.valid))

@@ -110,13 +110,14 @@ def check_output(path, option: str, allowed, what: str) -> str:
     return ext
 
 
-def emit(text: str, output: str | None) -> None:
-    """Write ``text`` to the file ``output`` atomically (and say so on stderr), or to stdout."""
+def emit(text: str, output: str | None, *, quiet: bool = False) -> None:
+    """Write ``text`` to the file ``output`` atomically (and, unless ``quiet``, say so on stderr), or to stdout."""
     if output:
         from ..io import atomic_write
         with atomic_write(output) as fh:
             fh.write(text)
-        print(f"wrote {output}", file=sys.stderr)
+        if not quiet:
+            print(f"wrote {output}", file=sys.stderr)
     else:
         sys.stdout.write(text)
 

@@ -1,7 +1,8 @@
 """The picture sub-commands of the ``vsmlab`` command line: ``vsmlab map`` and ``vsmlab draw``.
 
-Both only parse options, call :mod:`vsmlab.plotting` and write files atomically (no maths here).  Every
-option is checked before any computation, so a bad option fails fast and leaves no file behind.
+Both only parse options, call :mod:`vsmlab.viz` and write files atomically (no maths here).  Every option, and
+every output path (extension, folder, write permission), is checked before any computation, so a bad option
+fails fast and leaves no file behind; a map's figure and data are written both or neither.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ LOADED_CELLS = 120
 def _cmd_map(args):
     from ..viz import figure_format, map_quantity, map_title, plot_map, save_figure
     from ..analysis import FIGURE_CELLS, check_cells, check_quantity, check_resolution, stiffness_range
-    from ..io import map_data_format, write_map_data
+    from ..io import atomic_group, map_data_format, write_map_data
     figure_format(args.output)
     _check_folder(args.output, "--output")
     if args.data:
@@ -77,12 +78,19 @@ def _cmd_map(args):
     if control and args.ellipses:  # the ellipses of the ln det extremes, as on every map
         ellipses = stiffness_range(ws.config, space=args.preload_space, load=load, geometric=args.geometric_stiffness)
     fig = plot_map(ws, values, label=label, title=title, ellipses=ellipses)
-    save_figure(fig, args.output, dpi=args.dpi)
-    print(f"wrote {args.output}", file=sys.stderr)
-    if args.data:
-        write_map_data(args.data, ws, values, args.quantity, rng)
-        print(f"wrote {args.data}", file=sys.stderr)
+    with atomic_group():  # the figure and the data: both or neither
+        save_figure(fig, args.output, dpi=args.dpi)
+        if args.data:
+            write_map_data(args.data, ws, values, args.quantity, rng)
+    _wrote(args.output, args.data)
     return 0
+
+
+def _wrote(*paths):
+    """``wrote PATH`` on stderr for every path given (after an :func:`~vsmlab.io.atomic_group` committed them)."""
+    for path in paths:
+        if path:
+            print(f"wrote {path}", file=sys.stderr)
 
 
 def _orientation_map(args):
@@ -99,11 +107,12 @@ def _orientation_map(args):
     mech = mechanism_from_args(args)
     sol = solution_from_args(args, mech)
     om = orientation_map(mech, sol, args.resolution or ORIENTATION_RESOLUTION)
-    save_figure(plot_orientation_map(om), args.output, dpi=args.dpi)
-    print(f"wrote {args.output}", file=sys.stderr)
-    if args.data:
-        write_orientation_data(args.data, om)
-        print(f"wrote {args.data}", file=sys.stderr)
+    from ..io import atomic_group
+    with atomic_group():  # the figure and the data: both or neither
+        save_figure(plot_orientation_map(om), args.output, dpi=args.dpi)
+        if args.data:
+            write_orientation_data(args.data, om)
+    _wrote(args.output, args.data)
     return 0
 
 

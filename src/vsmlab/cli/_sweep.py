@@ -9,8 +9,8 @@ import sys
 from .._constants import DEFAULT_GEOMETRY, DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
-from ._options import (add_computation_args, add_platform_args, load_from_args, parse_degrees, platform_from_args,
-                       require_extra)
+from ._options import (add_computation_args, add_platform_args, check_folder, load_from_args, parse_degrees,
+                       platform_from_args, require_extra)
 from ._progress import TqdmProgress
 
 __all__ = ["register", "parse_range"]
@@ -83,8 +83,10 @@ def _cmd_sweep(args):
     e = parse_range(args.e if args.e is not None else e_default, "--e")
     resolution = check_resolution(args.resolution)
     plot = None if args.no_plot else (args.plot or os.path.splitext(args.output)[0] + ".png")
+    check_folder(args.output, "--output")  # before any work: the folder exists and is writable
     if plot is not None:
         figure_format(plot)  # the one check of figure extensions: .png, .svg or .pdf
+        check_folder(plot, "--plot")
     scheduler = args.scheduler
     if scheduler is not None and scheduler != "serial" and "://" not in scheduler:
         raise OptionError(f"--scheduler {scheduler!r} must be an address such as tcp://host:8786, or serial")
