@@ -82,7 +82,9 @@ numpydoc_attributes_as_param_list = True
 numpydoc_xref_param_type = False
 
 # -- doctest (the user guide's ``.. doctest::`` blocks; make docs runs ``-b doctest``) --------------------------
-doctest_global_setup = """
+doctest_global_setup = f"""
+import os
+os.chdir({str(ROOT)!r})  # paths such as examples/3RhRR.toml are the repository's, as in the README
 import numpy as np
 import vsmlab
 np.set_printoptions(precision=4, suppress=True)
@@ -155,8 +157,14 @@ html_context = {"default_mode": "light"}
 # ==============================================================================================================
 #: The documented facades, in the order of the layers from the bottom up (a constant exported by several is
 #: documented in the first).
-API_PACKAGES = ("vsmlab.errors", "vsmlab.model", "vsmlab.analysis", "vsmlab.io", "vsmlab.viz", "vsmlab.sweeps",
-                "vsmlab.report", "vsmlab.explore", "vsmlab.cli")
+_LAYER_ORDER = ("errors", "model", "analysis", "io", "viz", "sweeps", "synthesis", "report", "explore", "cli")
+#: Every public subpackage of the source tree (a folder with ``__init__.py`` whose name has no leading
+#: underscore) and ``vsmlab.errors``: a new subpackage is picked up, and the build fails until it has its page
+#: ``docs/api/NAME.rst`` (see ``_check_api_pages``).
+_FOUND = sorted(p.parent.name for p in (Path(vsmlab.__file__).parent).glob("*/__init__.py")
+                if not p.parent.name.startswith("_"))
+API_PACKAGES = tuple(f"vsmlab.{n}" for n in (*_LAYER_ORDER, *(n for n in _FOUND if n not in _LAYER_ORDER))
+                     if n == "errors" or n in _FOUND)
 
 
 def _kind(obj) -> str:
@@ -323,45 +331,49 @@ def _directive_classes():
     class VsmlabRun(SphinxDirective):
         """``.. vsmlab-run:: vsmlab point ...``: run the command at build time and show it with its output.
 
-        The command runs in a fresh temporary folder holding a link to the repository's ``examples/``, so its
-        files are found by the paths a user types from the repository, and the files it writes go nowhere.
+        One command per line (the argument's lines, then the content's), run in order in one fresh temporary
+        folder holding a link to the repository's ``examples/``, so that files are found by the paths a user
+        types in the repository, a later command sees what an earlier one wrote, and nothing is left behind.
         Options: ``:returncode: N`` (the exit status expected, default 0), ``:stderr:`` (show stderr too),
-        ``:lines: N`` (show at most the first N lines of output, then ``...``).
+        ``:lines: N`` (show at most the first N lines of output, then ``...``), ``:copy: _static/a.csv ...``
+        (files of ``docs/`` copied into the folder first, by their base name).
         """
 
         required_arguments = 1
         final_argument_whitespace = True
         has_content = True
         option_spec = {"returncode": directives.nonnegative_int, "stderr": directives.flag,
-                       "lines": directives.positive_int}
+                       "lines": directives.positive_int, "copy": directives.unchanged}
 
         def run(self):
-            commands = [" ".join(self.arguments)] + [c for c in self.content if c.strip()]
+            # one command per line: the argument's lines, then the content's; all in one folder, in order
+            commands = [c.strip() for c in "\n".join([*self.arguments, *self.content]).split("\n") if c.strip()]
             shown = []
-            for command in commands:
-                argv = shlex.split(command)
-                if argv[0] == "vsmlab":
-                    argv[0] = str(Path(sys.executable).with_name("vsmlab"))
-                with tempfile.TemporaryDirectory(prefix="vsmlab-docs-") as tmp:
-                    os.symlink(ROOT / "examples", Path(tmp) / "examples")
+            with tempfile.TemporaryDirectory(prefix="vsmlab-docs-") as tmp:
+                os.symlink(ROOT / "examples", Path(tmp) / "examples")
+                for name in self.options.get("copy", "").split():  # files of docs/ the commands read
+                    (Path(tmp) / Path(name).name).write_bytes((DOCS / name).read_bytes())
+                    self.env.note_dependency(str(DOCS / name))
+                for command in commands:
+                    argv = shlex.split(command)
+                    if argv[0] == "vsmlab":
+                        argv[0] = str(Path(sys.executable).with_name("vsmlab"))
                     env = dict(os.environ, COLUMNS="110", PYTHONWARNINGS="ignore")
                     t0 = time.perf_counter()
                     proc = subprocess.run(argv, cwd=tmp, capture_output=True, text=True, timeout=600, env=env,
                                           stdin=subprocess.DEVNULL)
                     seconds = time.perf_counter() - t0
-                expected = self.options.get("returncode", 0)
-                if proc.returncode != expected:
-                    raise self.error(f"vsmlab-run: {command!r} exited {proc.returncode} (expected {expected}):\n"
-                                     f"{proc.stderr[-2000:]}")
-                out = proc.stdout
-                if "stderr" in self.options:
-                    out = out + proc.stderr
-                text = out.rstrip("\n").split("\n") if out.strip() else []
-                limit = self.options.get("lines")
-                if limit and len(text) > limit:
-                    text = text[:limit] + ["..."]
-                shown += [f"$ {command}", *text]
-                self.env.app.vsmlab_run_seconds = getattr(self.env.app, "vsmlab_run_seconds", 0.0) + seconds
+                    expected = self.options.get("returncode", 0)
+                    if proc.returncode != expected:
+                        raise self.error(f"vsmlab-run: {command!r} exited {proc.returncode} (expected "
+                                         f"{expected}):\n{proc.stderr[-2000:]}")
+                    out = proc.stdout + (proc.stderr if "stderr" in self.options else "")
+                    text = out.rstrip("\n").split("\n") if out.strip() else []
+                    limit = self.options.get("lines")
+                    if limit and len(text) > limit:
+                        text = text[:limit] + ["..."]
+                    shown += [f"$ {command}", *text]
+                    self.env.app.vsmlab_run_seconds = getattr(self.env.app, "vsmlab_run_seconds", 0.0) + seconds
             block = nodes.literal_block("\n".join(shown), "\n".join(shown))
             block["language"] = "console"
             return [block]
@@ -505,7 +517,20 @@ def _on_build_finished(app, exc):
         print(f"vsmlab-run: the user guide's commands ran in {seconds:.1f} s", file=sys.stderr)
 
 
+def _check_api_pages(app, env, docnames):
+    """Every documented facade has its page, and every API page is in the API index's toctree."""
+    from sphinx.util import logging
+    logger = logging.getLogger("vsmlab.api")
+    for pkg in API_PACKAGES:
+        name = pkg.split(".", 1)[1]
+        page = "api/cli-api" if name == "cli" else f"api/{name}"
+        if page not in env.found_docs:
+            logger.warning("%s has no API page: add docs/%s.rst with '.. vsmlab-api:: %s' and list it in "
+                           "docs/api/index.rst", pkg, page, pkg)
+
+
 def setup(app):
+    app.connect("env-updated", lambda app, env: _check_api_pages(app, env, None))
     api, run, cli = _directive_classes()
     app.add_directive("vsmlab-api", api)
     app.add_directive("vsmlab-run", run)

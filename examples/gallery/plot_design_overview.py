@@ -18,4 +18,5 @@ for design_id in vsmlab.DESIGN_IDS:
     print(f"{design_id:12s} legs {mech.n_legs}  actuated coordinates p = {mech.p}  preload dimension {mech.null_dim}")
 
 fig = design_overview()
+plt.figure(fig)  # vsmlab's figures are plain Figures: hand this one to pyplot to show it
 plt.show()

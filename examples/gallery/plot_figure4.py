@@ -17,4 +17,5 @@ res = vsmlab.wssm(vsmlab.design("4R^RR", r=0.4, l=0.4, e=0.5), (1, 1, 1, 1), res
 print(f"wssm {res.wssm:.3f} over {res.points} grid points (N = 61)")
 
 fig = figure4(cells=60)
+plt.figure(fig)  # vsmlab's figures are plain Figures: hand this one to pyplot to show it
 plt.show()

@@ -24,4 +24,5 @@ print(f"sv there: {rng.sv[0]:.4f}")
 om = orientation_map(mech, (1, 1, 1, 1), resolution=41)
 print(f"largest reachable span of phi: {np.degrees(np.nanmax(om.span)):.0f} degrees (sampled every 2 degrees)")
 fig = plot_orientation_map(om)
+plt.figure(fig)  # vsmlab's figures are plain Figures: hand this one to pyplot to show it
 plt.show()

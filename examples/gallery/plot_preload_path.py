@@ -29,4 +29,5 @@ s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
 fig = path_figure(s, res.motor, [f"motor {m}" for m in mech.spring_labels], res.lndet[:, None],
                   np.full((len(pts), 1), 9.0), target_label="ln det K_x", jumps=path.jumped,
                   reachable=res.reachable | ~res.valid, title="4R^RR, solution 1-1-1-1: ln det K_x = 9 along a line")
+plt.figure(fig)  # vsmlab's figures are plain Figures: hand this one to pyplot to show it
 plt.show()

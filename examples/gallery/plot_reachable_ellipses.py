@@ -23,4 +23,5 @@ env = stiffness_envelope(cfg, directions=60)
 print(f"k_d along x: {env.kdir_min[0, 0]:.2f} to {env.kdir_max[0, 0]:.2f}; certified: {bool(env.certified.all())}")
 
 fig = reach_figure(env, mechanism=mech, solution=solution)
+plt.figure(fig)  # vsmlab's figures are plain Figures: hand this one to pyplot to show it
 plt.show()

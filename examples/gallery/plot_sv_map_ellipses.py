@@ -15,4 +15,5 @@ from vsmlab.viz import map_figure
 
 mech = vsmlab.design("3R^RR")
 fig = map_figure(mech, (1, 1, 1), "sv", ellipses=True, cells=80)
+plt.figure(fig)  # vsmlab's figures are plain Figures: hand this one to pyplot to show it
 plt.show()

@@ -19,4 +19,5 @@ print(f"{result.computed} geometries computed in {result.seconds:.2f} s")
 best = max((row for row in result.rows if row.wssm is not None), key=lambda row: row.wssm)
 print(f"largest wssm {best.wssm:.3f} at r = {best.r}, l = {best.l} (area {best.area:.3f})")
 fig = plot_sweep(result)
+plt.figure(fig)  # vsmlab's figures are plain Figures: hand this one to pyplot to show it
 plt.show()
