@@ -183,7 +183,7 @@ def test_cli_writes_every_output_and_continues(write_task, tmp_path, run_cli):
     status, stdout, err = run_cli("synthesize", path, "--evaluations", "8", "--seed", "2", "--scheduler", "serial",
                                   "--output", out)
     assert status == 0, err
-    assert "vsmlab: note: 8 evaluations at about" in err and "expect about" in err
+    assert "vsmlab: note: 6 evaluations at about" in err and "the first evaluations, one per design" in err
     assert stdout.startswith("synthesize 'small': 8 evaluations (8 computed, 0 resumed")
     assert "best (trial " in stdout and "best paper design on this task: 2R^2RR" in stdout
     for name in ("best.toml", "study.csv", "paper.csv", "convergence.png", "pareto.png", "comparison.png",

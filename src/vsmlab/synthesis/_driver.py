@@ -60,12 +60,15 @@ class SynthesisResult:
     seconds : float
         Wall time of this run.
     loop_seconds : float
-        Wall time of the evaluation loop alone (throughput: ``computed / loop_seconds``).
+        Wall time of the evaluation loop alone, after the probes and the cluster's start (throughput:
+        ``(computed - probed) / loop_seconds``).
     scheduler : str
         ``serial``, ``LocalCluster(2 workers)`` or the scheduler's address.
     output : str or None
     estimate : str
         The estimate given before the evaluations.
+    probed : int
+        Evaluations of this run computed in this process first, for the estimate (the first of a new study).
     """
 
     task: Task
@@ -82,6 +85,7 @@ class SynthesisResult:
     scheduler: str
     output: str | None = None
     estimate: str = field(default="", repr=False)
+    probed: int = 0
 
     @property
     def failed(self) -> int:
@@ -197,23 +201,46 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h"
 
 
-def _estimate(task, stored, remaining, slots, label):
-    """The expected time of the evaluations left: measured on the stored ones, else one probe per design at
-    the centre of the box, computed here (it also loads the compiled kernels)."""
+def _slots(client) -> int:
+    return max(1, sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()))
+
+
+def _estimate(task, study, stored, recovered, remaining, slots, label, record):
+    """``(text, probed)``: the expected time of the evaluations left.
+
+    From the stored evaluations' mean time when there are a few; else the first evaluations of a new study,
+    one per design at the centre of the box, are computed here first (stored like any other: ``probed`` of
+    them) and timed.
+    """
     done = [e.seconds for e in stored if e.state == COMPLETE]
+    probed = 0
     if len(done) >= 3:
         per, how = sum(done) / len(done), f"the mean of {len(done)} stored evaluations"
     else:
-        times = [evaluate_candidate(task, centre_params(task, lab)).seconds for lab, _ in task.bases]
-        per, how = sum(times) / len(times), (f"one evaluation per design at the centre of the box, "
-                                             f"{', '.join(f'{lab} {t:.2f} s' for (lab, _), t in zip(task.bases, times))}")
-    total = remaining * per / max(1, slots)
-    text = (f"{remaining} evaluations at about {per:.2f} s each ({how}) on {label}: expect about "
-            f"{_duration(total)}")
+        times = []
+        fresh = not stored and not recovered  # a new study: the probes are its first trials
+        for lab, _ in task.bases[:remaining]:
+            params = centre_params(task, lab)
+            if fresh:
+                with quiet_optuna():
+                    study.enqueue_trial(params)
+                    trial = study.ask()
+                    params = suggest(trial, task)  # the enqueued values
+            ev = evaluate_candidate(task, params)
+            if fresh:
+                record(trial, ev)
+                probed += 1
+            times.append(ev.seconds)
+        per = sum(times) / len(times)
+        how = ("the first evaluations, one per design at the centre of the box, computed here: "
+               + ", ".join(f"{lab} {t:.2f} s" for (lab, _), t in zip(task.bases, times)))
+    left = remaining - probed
+    text = (f"{left} evaluations at about {per:.2f} s each ({how}) on {label}: expect about "
+            f"{_duration(left * per / max(1, slots))}")
     if task.directional:
         text += ("; the directional quantities (kdir, lambda, anisotropy) run the directional branch and bound at "
                  "every point, slow today")
-    return text
+    return text, probed
 
 
 def synthesize(task, *, evaluations: int = 200, seed: int | None = None, scheduler=None,
@@ -300,15 +327,6 @@ def synthesize(task, *, evaluations: int = 200, seed: int | None = None, schedul
         stored = store.evaluations()
         resumed = len(stored)
         remaining = max(0, evaluations - resumed)
-        slots = 1
-        if remaining and scheduler != "serial":
-            client, cluster, label, owned = _client_for(scheduler, n_workers)
-            slots = max(1, sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()))
-        estimate = ""
-        if remaining:
-            estimate = _estimate(task, stored, remaining, slots, label)
-            if note is not None:
-                note(estimate)
         # a resumed study gets its own stream of random numbers (the same one would repeat the first run's)
         sampler_seed = (store.seed + 7919 * resumed) % (2 ** 32)
         sampler = optuna.samplers.TPESampler(seed=sampler_seed, n_startup_trials=max(10, min(25, evaluations // 10)))
@@ -326,12 +344,31 @@ def synthesize(task, *, evaluations: int = 200, seed: int | None = None, schedul
             if callback is not None:
                 callback(ev, best[0])
 
+        slots = 1
+        if remaining and scheduler != "serial":
+            if scheduler is None:  # our own cluster: start it after the estimate
+                slots = int(n_workers) if n_workers else (os.cpu_count() or 1)
+                label = f"LocalCluster({slots} workers)"
+            else:
+                client, cluster, label, owned = _client_for(scheduler, n_workers)
+                slots = _slots(client)
+        estimate, probed = "", 0
+        if remaining:
+            estimate, probed = _estimate(task, study, stored, recovered, remaining, slots, label, record)
+            remaining -= probed
+            if note is not None:
+                note(estimate)
+        if remaining and scheduler is None:
+            client, cluster, label, owned = _client_for(scheduler, n_workers)
+            slots = _slots(client)
+
+        t_loop = time.perf_counter()
+
         def ask():
             with quiet_optuna():
                 trial = study.ask()
                 return trial, suggest(trial, task)
 
-        t_loop = time.perf_counter()
         if remaining and client is None:
             for _ in range(remaining):
                 trial, params = ask()
@@ -346,7 +383,7 @@ def synthesize(task, *, evaluations: int = 200, seed: int | None = None, schedul
         return SynthesisResult(task, tuple(records), best_evaluation(task, records),
                                pareto_evaluations(task, records), base, len(records) - resumed, resumed,
                                store.interrupted(), store.seed, time.perf_counter() - t_start, loop_seconds, label,
-                               store.folder, estimate)
+                               store.folder, estimate, probed)
     finally:
         if owned:
             client.close()
