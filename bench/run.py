@@ -14,6 +14,10 @@ Sections (``--only`` picks some; all by default):
 ``scaling``
     ``workspace`` + ``stiffness_range`` of ``4R^RR`` at N = 101, 201, 401, 801: time against the number of
     poses, time per pose, and the fitted exponent of ``time ~ poses^k`` (k = 1 is linear growth).
+``synthesis``
+    ``vsmlab.synthesize`` on ``examples/pick-and-place.toml`` (issue 24) on a LocalCluster of 1 and of 2
+    workers: the same 40 candidates (Optuna's RandomSampler, seed 0), evaluations per second of the loop
+    alone, and the ratio (the issue's goal: 2 workers at least 1.6x the throughput of 1).
 
 Timings are medians of repeats; expensive measurements stop repeating once their time budget is spent.
 The full run writes ``bench/results.json`` atomically and prints a Markdown summary on stdout.  The summary
@@ -54,7 +58,7 @@ DEFAULT_OUTPUT = HERE / "results.json"
 #: Results of the code before the speed work of issue 5, compared with by default.
 BEFORE_RESULTS = HERE / "results_before.json"
 REFERENCE_TABLE = ROOT / "tests" / "data" / "table1_consistent.json"
-SECTIONS = ("per-pose", "table", "scaling", "loaded")
+SECTIONS = ("per-pose", "table", "scaling", "loaded", "synthesis")
 #: A ``ln det`` gap below ``-GAP_TOL`` means vsmlab's optimum is worse than the baseline's.
 GAP_TOL = 1e-6
 PER_POSE_DESIGNS = ("3R^RR", "4R^RR")
@@ -350,6 +354,48 @@ def scaling_section(cfg: dict, log) -> dict:
             "exponent_fit": fit, "exponent_last_two": last2}
 
 
+SYNTHESIS_TASK = ROOT / "examples" / "pick-and-place.toml"
+#: The goal of issue 24: two Dask workers at least this many times the throughput of one.
+GOAL_24_SPEED_UP = 1.6
+
+
+def synthesis_section(cfg: dict, log) -> dict:
+    """Throughput of the synthesis loop on 1 and 2 Dask workers: the same candidates (a seeded random sample)."""
+    try:
+        import optuna
+        import distributed  # noqa: F401
+    except ImportError as exc:
+        log(f"synthesis: skipped ({exc.name} is not installed: the synthesis and sweep extras)")
+        return {"skipped": f"{exc.name} missing"}
+    from vsmlab.synthesis import load_task, synthesize
+    task = load_task(SYNTHESIS_TASK)
+    out = {"task": str(SYNTHESIS_TASK.relative_to(ROOT)), "evaluations": cfg["synthesis_evaluations"], "runs": {}}
+    for workers in (1, 2):
+        log(f"synthesis on {workers} worker(s), {cfg['synthesis_evaluations']} evaluations")
+        res = synthesize(task, evaluations=cfg["synthesis_evaluations"], n_workers=workers, baseline=False,
+                         sampler=optuna.samplers.RandomSampler(seed=0))
+        n = res.computed - res.probed
+        out["runs"][str(workers)] = {"loop_evaluations": n, "loop_seconds": res.loop_seconds,
+                                     "per_second": n / res.loop_seconds, "total_seconds": res.seconds,
+                                     "evaluation_seconds": sum(e.seconds for e in res.evaluations[res.probed:])}
+    one, two = out["runs"]["1"]["per_second"], out["runs"]["2"]["per_second"]
+    out["speed_up"] = two / one
+    return out
+
+
+def _synthesis_lines(results: dict) -> list:
+    sy = results.get("synthesis")
+    if not sy or "runs" not in sy:
+        return []
+    lines = [f"## Synthesis throughput ({sy['task']}, {sy['evaluations']} evaluations; issue 24)", "",
+             "| workers | evaluations in the loop | loop time | evaluations / s |", "|---|---|---|---|"]
+    for w, r in sy["runs"].items():
+        lines.append(f"| {w} | {r['loop_evaluations']} | {fmt_time(r['loop_seconds'])} | {r['per_second']:.3g} |")
+    ok = "met" if sy["speed_up"] >= GOAL_24_SPEED_UP else "NOT met"
+    lines += ["", f"2 workers: {sy['speed_up']:.2f}x the throughput of 1 (goal >= {GOAL_24_SPEED_UP}x: {ok}).", ""]
+    return lines
+
+
 # --------------------------------------------------------------------------------------------------
 # comparison with a previous run
 # --------------------------------------------------------------------------------------------------
@@ -560,6 +606,7 @@ def summary(results: dict, previous=()) -> str:
         goal_lines.append(f"- Linear growth: k = {sc['exponent_last_two']:.2f} between the two largest grids")
     if goal_lines:
         lines += ["## Goals of issue 5 (information, not assertions)", ""] + goal_lines + [""]
+    lines += _synthesis_lines(results)
     for previous_name, previous in previous:
         before, after = flat_timings(previous), flat_timings(results)
         common = [k for k in after if k in before and before[k][0] and after[k][0]]
@@ -636,6 +683,7 @@ def run_config(args) -> dict:
         "table_budget": 5.0 if quick else 20.0,
         "scaling_resolutions": [41, 81, 161] if quick else [101, 201, 401, 801],
         "scaling_budget": 5.0 if quick else 30.0,
+        "synthesis_evaluations": 8 if quick else 40,
     }
 
 
@@ -683,6 +731,8 @@ def main(argv=None) -> int:
         results["scaling"] = scaling_section(cfg, log)
     if "loaded" in cfg["sections"]:
         results["loaded"] = loaded_section(cfg, log)
+    if "synthesis" in cfg["sections"]:
+        results["synthesis"] = synthesis_section(cfg, log)
     results["machine"]["load_average_end"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     results["total_seconds"] = time.perf_counter() - t_start
     log("done")

@@ -245,7 +245,7 @@ def _estimate(task, study, stored, recovered, remaining, slots, label, record):
 
 def synthesize(task, *, evaluations: int = 200, seed: int | None = None, scheduler=None,
                n_workers: int | None = None, output=None, resume: bool = False, progress=None, callback=None,
-               note=None, baseline: bool = True) -> SynthesisResult:
+               note=None, baseline: bool = True, sampler=None) -> SynthesisResult:
     """Optimise a mechanism for a task: Optuna's TPE sampler, evaluations on Dask, a study that survives.
 
     Parameters
@@ -275,6 +275,9 @@ def synthesize(task, *, evaluations: int = 200, seed: int | None = None, schedul
         ``note(text)`` with the estimate, before the evaluations, and a line about recovered trials.
     baseline : bool, optional
         Evaluate the paper's designs at geometries A and B on the task too (once per study; default True).
+    sampler : optuna.samplers.BaseSampler, optional
+        Another sampler (default Optuna's TPE with the seed; ``make bench`` gives a ``RandomSampler`` so that
+        runs on one and two workers evaluate the same candidates).
 
     Returns
     -------
@@ -329,7 +332,9 @@ def synthesize(task, *, evaluations: int = 200, seed: int | None = None, schedul
         remaining = max(0, evaluations - resumed)
         # a resumed study gets its own stream of random numbers (the same one would repeat the first run's)
         sampler_seed = (store.seed + 7919 * resumed) % (2 ** 32)
-        sampler = optuna.samplers.TPESampler(seed=sampler_seed, n_startup_trials=max(10, min(25, evaluations // 10)))
+        if sampler is None:
+            sampler = optuna.samplers.TPESampler(seed=sampler_seed,
+                                                 n_startup_trials=max(10, min(25, evaluations // 10)))
         study = store.study(sampler)
         records = list(stored)
         best = [best_evaluation(task, records)]
