@@ -362,7 +362,7 @@ def test_fitted_grid_has_square_cells_over_the_bounding_box(design_id):
     if dropped.size:
         bad = configure(m, dropped, sol)
         assert np.all(bad.leg_reachable) and np.all(bad.condition < CONDITION_CUTOFF)
-    assert w.grid_text() == f"fitted grid, {w.cell_size:.3g} per cell"
+    assert w.grid_text() == f"fitted grid, cell side {w.cell_size:.3g}"
 
 
 def test_fitted_grid_cells_and_its_text():

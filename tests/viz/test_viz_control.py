@@ -39,7 +39,16 @@ def test_path_figure_panels():
     fig = path_figure(s, np.c_[s, -s], ["m1", "m2"], s[:, None] + 1, s[:, None] + 1.1, target_label="ln det K_x",
                       jumps=s > 0.85, reachable=s < 0.5, title="t")
     ax, bx = fig.axes
-    assert len(ax.get_legend().get_texts()) == 2
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts == ["m1", "m2", "solution jumps (2)"]  # the red jump lines are in the legend
     assert any("not reachable" in t.get_text() for t in bx.get_legend().get_texts())
+    assert "solution jumps (2)" in [t.get_text() for t in bx.get_legend().get_texts()]
+    assert bx.get_ylabel() == r"$\ln\det K_x$"  # not "stiffness" when ln det is plotted
+    fig.canvas.draw()
+    for a in (ax, bx):  # the legends sit beside the panels, over no data
+        assert a.get_legend().get_window_extent().x0 >= a.get_window_extent().x1
+    k = path_figure(s, np.c_[s, -s], ["m1", "m2"], np.c_[s, s, s], np.c_[s, s, s], target_label="kxx, kxy, kyy")
+    assert "K_x" in k.axes[1].get_ylabel() and "solution jumps" not in str(
+        [t.get_text() for t in k.axes[0].get_legend().get_texts()])
     with pytest.raises(InputError):
         path_figure(s, np.c_[s, -s][:3], ["m1", "m2"], s, s, target_label="x")

@@ -248,13 +248,13 @@ def test_map_title_names_the_grid():
     mech = design("3R^RR")
     ws, values, _, _ = map_quantity(mech, (1, 1, 1), "sv", cells=50)
     title = map_title(mech, (1, 1, 1), "sv", values, ws=ws)
-    assert title.endswith(f"\nmean sv = {np.mean(values):.3f}, fitted grid, {ws.cell_size:.3g} per cell")
+    assert title.endswith(f"\nmean sv = {np.mean(values):.3f}, fitted grid, cell side {ws.cell_size:.3g}")
     assert "wssm" not in title  # wssm is the paper grid's metric
     paper, pvalues, _, _ = map_quantity(mech, (1, 1, 1), "sv", 41)
     assert map_title(mech, (1, 1, 1), "sv", pvalues, ws=paper).endswith(
         f"\nwssm = mean sv = {np.mean(pvalues):.3f}, paper grid N=41")
     assert map_title(mech, (1, 1, 1), "condition", values, ws=ws).endswith(
-        f"\nfitted grid, {ws.cell_size:.3g} per cell")
+        f"\nfitted grid, cell side {ws.cell_size:.3g}")
 
 
 def test_map_figure_defaults_to_the_fitted_grid():
@@ -264,3 +264,39 @@ def test_map_figure_defaults_to_the_fitted_grid():
     assert "fitted grid" in ax.get_title()
     assert max(ax.images[0].get_array().shape) == 41
     assert len(fig.legends) == 1 and ax.get_legend() is None  # below the axes of a new figure
+
+
+def test_a_few_outliers_do_not_stretch_the_colour_scale(mapped):
+    mech, sol, (ws, values, label, _), _ = mapped
+    spiked = np.array(values, dtype=float)
+    spiked[0] = values.max() + 10 * np.ptp(values)  # one near-singular point, far stiffer (of 85)
+    fig = plot_map(ws, spiked, label=label)
+    lo, hi = fig.axes[0].images[0].get_clim()
+    np.testing.assert_allclose([lo, hi], np.percentile(spiked, [1, 99]))
+    bar = fig.axes[1]
+    assert "clipped to the 1st-99th percentile" in bar.get_ylabel()
+    assert fig.axes[0].images[0].colorbar.extend in ("max", "both")
+    # an ordinary map is not clipped; robust=False and given limits keep the full range
+    plain = plot_map(ws, values, label=label)
+    assert plain.axes[0].images[0].get_clim() == (values.min(), values.max())
+    assert plain.axes[1].get_ylabel() == label and plain.axes[0].images[0].colorbar.extend == "neither"
+    off = plot_map(ws, spiked, label=label, robust=False)
+    assert off.axes[0].images[0].get_clim() == (spiked.min(), spiked.max())
+    given = plot_map(ws, spiked, label=label, vmin=0.0, vmax=1.0)
+    assert given.axes[0].images[0].get_clim() == (0.0, 1.0)
+
+
+def test_mechanism_files_and_designs_share_the_axis_label(examples_dir):
+    from vsmlab.io import load_mechanism
+    for path in sorted(examples_dir.glob("*.toml")):
+        if "[[legs]]" not in path.read_text():  # not a mechanism file (e.g. a synthesis problem)
+            continue
+        mech = load_mechanism(path)
+        if mech.platform is not None or mech.n_legs < 2:
+            continue
+        from vsmlab.viz._labels import _base_circle, _length_label
+        label = _length_label("x", mech)
+        if f"{2 * _base_circle(mech)[1]:.3g}" == "1":
+            assert label == "x (base-circle diameters)", path.name
+        else:
+            assert "dimensionless; base circle diameter" in label and "diameter 1)" not in label, path.name

@@ -226,7 +226,7 @@ class Workspace:
         Returns
         -------
         str
-            ``"fitted grid, 0.00213 per cell"`` or ``"paper grid N=201"``.
+            ``"fitted grid, cell side 0.00213"`` or ``"paper grid N=201"``.
 
         Examples
         --------
@@ -235,7 +235,7 @@ class Workspace:
         'paper grid N=41'
         """
         if self.fitted:
-            return f"fitted grid, {self.cell_size:.3g} per cell"
+            return f"fitted grid, cell side {self.cell_size:.3g}"
         return f"paper grid N={self.resolution}"
 
     def _grid_shape_text(self) -> str:
@@ -579,7 +579,7 @@ def workspace_fitted(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, 
     >>> from vsmlab.analysis import workspace_fitted
     >>> ws = workspace_fitted(vsmlab.design("4R^RR"), (1, 1, 1, 1))
     >>> ws.mask.shape, ws.grid_text()
-    ((301, 301), 'fitted grid, 0.00167 per cell')
+    ((301, 301), 'fitted grid, cell side 0.00167')
     >>> ws.n_points > 20 * vsmlab.workspace(vsmlab.design("4R^RR"), (1, 1, 1, 1)).n_points
     True
     """

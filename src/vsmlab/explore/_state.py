@@ -197,7 +197,7 @@ class MapResult:
 
     @property
     def grid_text(self) -> str:
-        """``fitted grid, 0.00213 per cell`` or ``paper grid N=101``, with the grid's shape and points."""
+        """``fitted grid, cell side 0.00213`` or ``paper grid N=101``, with the grid's shape and points."""
         ny, nx = self.ws.mask.shape
         return f"{self.ws.grid_text()}, {nx}x{ny}, {self.ws.n_points:,} points"
 

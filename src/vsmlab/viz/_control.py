@@ -93,7 +93,8 @@ def reach_figure(env: StiffnessEnvelope, *, mechanism=None, solution=None, index
                        Line2D([], [], color=REACH_MIN_COLOUR, lw=2, label=r"inside all: $\sqrt{\min k_d}$"),
                        Line2D([], [], color=REACH_SAMPLE_COLOUR, lw=0.8,
                               label=f"{int(ok.sum())} sample reachable ellipses")],
-              loc="upper left", fontsize="x-small", framealpha=0.9)
+              loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=2, fontsize="small", frameon=False)
+    # (below the axes: inside, the legend covered the hull curve, which fills the square view)
     a = np.concatenate([env.direction_deg, [180.0]])
     bx.fill_between(a, np.r_[kmin, kmin[:1]], np.r_[kmax, kmax[:1]], color="0.9", zorder=1, label="reachable")
     bx.plot(a, np.r_[kmax, kmax[:1]], color=REACH_MAX_COLOUR, lw=1.8, label=r"max $k_d$", gid="kdir-max")
@@ -106,7 +107,7 @@ def reach_figure(env: StiffnessEnvelope, *, mechanism=None, solution=None, index
     cert = bool(np.all(env.certified[index]))
     bx.set_title("stiffness along each direction" + ("" if cert else " (some directions NOT certified)"),
                  fontsize=10)
-    bx.legend(loc="upper right", fontsize="x-small", framealpha=0.9)
+    bx.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=3, fontsize="small", frameon=False)
     bx.grid(True, color="0.9", lw=0.6)
     if title is None:
         x = env.x[index]
@@ -135,7 +136,8 @@ def path_figure(s, motor, motor_labels, achieved, target, *, target_label: str, 
     achieved, target : array-like, shape (R, c)
         Achieved and target values of the target's ``c`` columns (``kxx, kxy, kyy``; ``lndet``; ``kdir``).
     target_label : str
-        Names of the columns, comma-separated (the legend).
+        Names of the columns, comma-separated (the legend); one name is also the y label of the lower panel
+        (``ln det K_x``, ``k_d``), several are labelled as the entries of ``K_x``.
     jumps : array-like of bool, shape (R,), optional
         Rows where the solution jumped (marked by vertical lines).
     reachable : array-like of bool, shape (R,), optional
@@ -157,7 +159,6 @@ def path_figure(s, motor, motor_labels, achieved, target, *, target_label: str, 
     for k, label in enumerate(motor_labels):
         ax.plot(s, motor[:, k], lw=1.6, label=label)
     ax.set_ylabel("motor position (rad)")
-    ax.legend(loc="best", fontsize="x-small", ncol=2)
     ax.grid(True, color="0.9", lw=0.6)
     names = [t.strip() for t in target_label.split(",")]
     for k in range(achieved.shape[1]):
@@ -170,14 +171,23 @@ def path_figure(s, motor, motor_labels, achieved, target, *, target_label: str, 
             for k in range(achieved.shape[1]):
                 bx.plot(s[miss], achieved[miss, k], "x", color="k", ms=5,
                         label="not reachable (nearest)" if k == 0 else None)
+    jumped = np.zeros(s.size, dtype=bool) if jumps is None else np.asarray(jumps, dtype=bool)
     for ax_ in (ax, bx):
-        if jumps is not None:
-            for x0 in s[np.asarray(jumps, dtype=bool)]:
-                ax_.axvline(x0, color="tab:red", lw=0.8, ls=":")
+        for x0 in s[jumped]:
+            ax_.axvline(x0, color="tab:red", lw=0.8, ls=":")
     bx.set_xlabel("path length")
-    bx.set_ylabel("stiffness")
-    bx.legend(loc="best", fontsize="x-small", ncol=2)
+    if len(names) == 1:
+        unit = {"ln det K_x": r"$\ln\det K_x$", "k_d": r"$k_d = d^T K_x d$"}
+        bx.set_ylabel(unit.get(names[0], names[0]))
+    else:
+        bx.set_ylabel(r"entries of $K_x$ (stiffness)")
     bx.grid(True, color="0.9", lw=0.6)
+    # the legends beside the panels, never over the data; the jump lines in both
+    jump = Line2D([], [], color="tab:red", lw=0.8, ls=":", label=f"solution jumps ({int(jumped.sum())})")
+    for ax_ in (ax, bx):
+        handles = ax_.get_legend_handles_labels()[0] + ([jump] if jumped.any() else [])
+        ax_.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="x-small",
+                   frameon=False)
     if title:
         fig.suptitle(title, fontsize=11)
     return fig

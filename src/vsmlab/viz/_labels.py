@@ -29,11 +29,12 @@ def _length_label(name: str, mech: Mechanism | None = None) -> str:
 
     Lengths are dimensionless, in units of the diameter of the paper's base circle (``e = 0.5``).  For a
     mechanism whose bases lie on a circle of another radius, the label gives that circle's diameter instead,
-    so it never claims a unit that does not hold.
+    so it never claims a unit that does not hold; a diameter that prints as 1 (to the 3 digits shown) is the
+    unit, so a mechanism file and a paper design with the same base circle get the same label.
     """
     if mech is not None:
         _, e = _base_circle(mech)
-        if abs(2 * e - 1.0) > 1e-9:
+        if f"{2 * e:.3g}" != "1":
             return f"{name} (dimensionless; base circle diameter {2 * e:.3g})"
     return f"{name} (base-circle diameters)"
 

@@ -28,7 +28,15 @@ from ._figure import _figure_axes
 from ._labels import _base_circle, _geometry_text, _length_label, _solution_text
 
 __all__ = ["ELLIPSE_GRID", "ELLIPSE_FILL", "ELLIPSE_PERCENTILE", "ELLIPSE_CAP", "ELLIPSE_MIN_COLOUR",
-           "ELLIPSE_MAX_COLOUR", "ELLIPSE_SCALE_COLOUR", "SINGULAR_COLOUR", "plot_map", "map_title", "map_figure"]
+           "ELLIPSE_MAX_COLOUR", "ELLIPSE_SCALE_COLOUR", "SINGULAR_COLOUR", "MAP_PERCENTILES", "ROBUST_SPAN",
+           "plot_map", "map_title", "map_figure"]
+
+#: Percentiles of a map's values that bound its colour scale when a few points stretch it (a robust scale):
+#: the tails beyond them get the colour of the pointed ends of the colour bar.
+MAP_PERCENTILES = (1.0, 99.0)
+#: The robust scale is used when the central :data:`MAP_PERCENTILES` span less than this fraction of the full
+#: range of the values (otherwise the full range is shown and nothing is clipped).
+ROBUST_SPAN = 0.8
 
 #: Points per axis of the coarse sub-grid on which stiffness ellipses are drawn.
 ELLIPSE_GRID = 10
@@ -53,7 +61,7 @@ _OUTLINE = {"min": [patheffects.withStroke(linewidth=2.4, foreground="0.1")], "m
 
 def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis", vmin: float | None = None,
              vmax: float | None = None, title: str | None = None, ellipses: StiffnessRange | None = None,
-             colorbar: bool = True, legend: bool = True) -> Figure:
+             colorbar: bool = True, legend: bool = True, robust: bool = True) -> Figure:
     """Heat map of per-point values over a workspace.
 
     Draws the values on the grid cells of the workspace (cells outside it are blank), the workspace
@@ -74,7 +82,7 @@ def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis
         Draw into this axes (default: a new figure).
     cmap : str, optional
     vmin, vmax : float, optional
-        Colour limits (default: the range of the finite values).
+        Colour limits (default: the range of the finite values, or the robust range, see ``robust``).
     title : str, optional
     ellipses : StiffnessRange, optional
         Per-point stiffness range of the same points (``ellipses.x`` equal to ``ws.points``): its minimum
@@ -92,6 +100,11 @@ def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis
     legend : bool, optional
         Add a small legend of the overlays (outline, singular points, bases, base circle, ellipses and their
         scale): below the axes in a new figure, inside the upper right corner of a given ``ax``.
+    robust : bool, optional
+        Without ``vmin`` and ``vmax``: if a few points stretch the colour scale (the central
+        :data:`MAP_PERCENTILES` of the values span less than :data:`ROBUST_SPAN` of their range), bound it by
+        those percentiles, give the colour bar pointed ends for the clipped tails and say so in its label
+        (default True).
 
     Returns
     -------
@@ -105,7 +118,7 @@ def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis
     """
     new = ax is None
     fig, ax, handles = _plot_map(ws, values, label=label, ax=ax, cmap=cmap, vmin=vmin, vmax=vmax, title=title,
-                                 ellipses=ellipses, colorbar=colorbar)
+                                 ellipses=ellipses, colorbar=colorbar, robust=robust)
     if legend and new:
         _figure_legend(fig, handles)
     elif legend:
@@ -123,10 +136,66 @@ def _figure_legend(fig, handles, ncol: int = 3):
     return fig.legend(handles=unique, loc="outside lower center", ncol=ncol, fontsize="small", frameon=False)
 
 
+def robust_limits(values, vmin: float | None = None, vmax: float | None = None, *, robust: bool = True):
+    """Colour limits of a map: ``(vmin, vmax, extend, clipped)``.
+
+    Given limits are kept; missing ones are the range of the finite values, or, with ``robust`` and when the
+    central :data:`MAP_PERCENTILES` span less than :data:`ROBUST_SPAN` of that range, those percentiles.
+
+    Parameters
+    ----------
+    values : array-like, shape (M,)
+        The values (NaN and infinite ones are ignored).
+    vmin, vmax : float, optional
+    robust : bool, optional
+
+    Returns
+    -------
+    vmin, vmax : float
+    extend : {"neither", "min", "max", "both"}
+        The colour bar's pointed ends: which tails lie beyond the limits.
+    clipped : bool
+        Whether the robust percentiles set the limits.
+    """
+    values = np.asarray(values, dtype=float)
+    finite = values[np.isfinite(values)]
+    clipped = False
+    if finite.size:
+        lo_all, hi_all = float(np.min(finite)), float(np.max(finite))
+        varies = hi_all - lo_all > 1e-6 * max(1.0, abs(hi_all))  # not constant up to round-off
+        if robust and vmin is None and vmax is None and finite.size >= 20 and varies:
+            lo, hi = (float(v) for v in np.percentile(finite, MAP_PERCENTILES))
+            if hi > lo and hi - lo < ROBUST_SPAN * (hi_all - lo_all):
+                vmin, vmax, clipped = lo, hi, True
+        vmin = lo_all if vmin is None else vmin
+        vmax = hi_all if vmax is None else vmax
+        extend = {(False, False): "neither", (True, False): "min", (False, True): "max",
+                  (True, True): "both"}[(bool(lo_all < vmin), bool(hi_all > vmax))]
+    else:
+        vmin, vmax = (0.0, 1.0) if vmin is None or vmax is None else (vmin, vmax)
+        extend = "neither"
+    return float(vmin), float(vmax), extend, clipped
+
+
+def _clipped_label(label: str) -> str:
+    """A colour-bar label that says the scale is the robust one."""
+    lo, hi = (f"{p:g}" for p in MAP_PERCENTILES)
+    return f"{label}\n(colours clipped to the {_ordinal(lo)}-{_ordinal(hi)} percentile)"
+
+
+def _ordinal(n: str) -> str:
+    """``"1"`` -> ``"1st"``, ``"99"`` -> ``"99th"``, ``"0.5"`` -> ``"0.5th"``."""
+    if n.isdigit() and not 11 <= int(n) % 100 <= 13:
+        return n + {"1": "st", "2": "nd", "3": "rd"}.get(n[-1], "th")
+    return n + "th"
+
+
 def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis", vmin: float | None = None,
               vmax: float | None = None, title: str | None = None, ellipses: StiffnessRange | None = None,
-              colorbar: bool = True):
-    """:func:`plot_map` without its legend: returns ``(figure, axes, legend handles)``."""
+              colorbar: bool = True, robust: bool = False):
+    """:func:`plot_map` without its legend: returns ``(figure, axes, legend handles)``.
+
+    ``robust`` (:func:`robust_limits`) is off here: the figures of several panels pool their values first."""
     if not isinstance(ws, Workspace):
         raise InputError(f"plot_map needs a vsmlab Workspace, got {type(ws).__name__}")
     values = np.asarray(values, dtype=float)
@@ -136,12 +205,7 @@ def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridi
     xs, ys = ws.xs, ws.ys
     dx, dy = xs[1] - xs[0], ys[1] - ys[0]
     grid = np.ma.masked_invalid(ws.to_grid(values))
-    finite = values[np.isfinite(values)]
-    if finite.size:
-        vmin = float(np.min(finite)) if vmin is None else vmin
-        vmax = float(np.max(finite)) if vmax is None else vmax
-    else:
-        vmin, vmax = (0.0, 1.0) if vmin is None or vmax is None else (vmin, vmax)
+    vmin, vmax, extend, clipped = robust_limits(values, vmin, vmax, robust=robust)
     if vmax - vmin <= 1e-9 * max(1.0, abs(vmax)):  # constant up to round-off (e.g. a VIA-only design's sv)
         half = max(0.01 * abs(vmax), 1e-3)
         vmin, vmax = vmin - half, vmax + half
@@ -190,7 +254,7 @@ def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridi
     if title is not None:
         ax.set_title(title)
     if colorbar:
-        cb = fig.colorbar(im, ax=ax, label=label, shrink=0.9)
+        cb = fig.colorbar(im, ax=ax, label=_clipped_label(label) if clipped else label, shrink=0.9, extend=extend)
         cb.formatter.set_useOffset(False)
     return fig, ax, handles
 

@@ -55,7 +55,9 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     fig : Figure
         The figure; panel ``i`` is ``fig.axes[i]`` and its heat map ``fig.axes[i].images[0]``.
     vmin, vmax : float
-        The shared colour range (0, 1 when no panel has a finite value).
+        The shared colour range (0, 1 when no panel has a finite value): the range of the pooled values, or
+        their 1st-99th percentiles when a few points stretch it (:func:`~vsmlab.viz._maps.robust_limits`; the
+        colour bar then has pointed ends and says so).
 
     Raises
     ------
@@ -75,7 +77,7 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     """
     from ..analysis import map_quantity
     from ..model import design
-    from ._maps import _figure_legend, _plot_map
+    from ._maps import _clipped_label, _figure_legend, _plot_map, robust_limits
 
     ids = list(design_ids)
     if not ids:
@@ -90,8 +92,8 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
             ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", resolution=resolution, space=space,
                                                 load=load)
         maps.append((d, ws, values, label))
-    finite = np.concatenate([np.asarray(v, dtype=float)[np.isfinite(v)] for _, _, v, _ in maps])
-    vmin, vmax = (float(np.min(finite)), float(np.max(finite))) if finite.size else (0.0, 1.0)
+    pooled = np.concatenate([np.asarray(v, dtype=float) for _, _, v, _ in maps])
+    vmin, vmax, extend, clipped = robust_limits(pooled)  # one robust scale for every panel
     ncols = min(_COLUMNS, len(maps))
     nrows = math.ceil(len(maps) / _COLUMNS)
     fig = Figure(figsize=(_PANEL_SIZE[0] * ncols, _PANEL_SIZE[1] * nrows), layout="constrained")
@@ -105,7 +107,9 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
         handles += _plot_map(ws, values, label=label, ax=ax, vmin=vmin, vmax=vmax, colorbar=False,
                              title=f"{d}, solution {solution_text(ws.solution)}: mean sv {wssm_txt}")[2]
     shared = f" (one scale for all {_count_word(len(maps))})" if len(maps) > 1 else ""
-    fig.colorbar(used[0].images[0], ax=used, label=maps[0][3] + shared, shrink=0.9)
+    label = maps[0][3] + shared
+    fig.colorbar(used[0].images[0], ax=used, label=_clipped_label(label) if clipped else label, shrink=0.9,
+                 extend=extend)
     _figure_legend(fig, handles, ncol=4)
     name = f", geometry {geometry}" if geometry else ""
     f = np.zeros(2) if load is None else np.asarray(load, dtype=float)
@@ -122,7 +126,7 @@ def _grids_text(workspaces) -> str:
     sizes = [ws.cell_size for ws in workspaces if ws.fitted]
     n = max(int(max(ws.mask.shape)) - 1 for ws in workspaces if ws.fitted)
     span = f"{min(sizes):.2g} to {max(sizes):.2g}" if max(sizes) > min(sizes) * 1.005 else f"{sizes[0]:.2g}"
-    return f"grids fitted to each workspace ({n} cells across, {span} per cell)"
+    return f"grids fitted to each workspace ({n} cells across, cell side {span})"
 
 
 def _count_word(n: int) -> str:
