@@ -101,11 +101,30 @@ plot_pre_code = "import numpy as np\nimport matplotlib.pyplot as plt\nimport vsm
 plot_working_directory = str(ROOT)  # so that examples/... paths work as they do from the repository
 
 # -- sphinx-gallery ---------------------------------------------------------------------------------------------
+#: The gallery's order, from the paper to vsmlab's extensions; a script not listed comes last, by name.
+GALLERY_ORDER = ("plot_design_overview.py", "plot_figure4.py", "plot_table1.py", "plot_sv_map_ellipses.py",
+                 "plot_spring_laws.py", "plot_custom_mechanism.py", "plot_loaded_map.py", "plot_kdir_map.py",
+                 "plot_reachable_ellipses.py", "plot_preload_path.py", "plot_platform_orientation.py",
+                 "plot_sweep.py")
+
+
+class GalleryOrder:
+    """sphinx-gallery's sort key (given by name, ``conf.GalleryOrder``, so the configuration stays picklable)."""
+
+    def __init__(self, src_dir):
+        self.src_dir = src_dir
+
+    def __call__(self, filename):
+        name = os.path.basename(filename)
+        return (GALLERY_ORDER.index(name), "") if name in GALLERY_ORDER else (len(GALLERY_ORDER), name)
+
+
+sys.path.insert(0, str(DOCS))  # so that sphinx-gallery can import conf.GalleryOrder
 sphinx_gallery_conf = {
     "examples_dirs": str(ROOT / "examples" / "gallery"),
     "gallery_dirs": "gallery",
     "filename_pattern": r"/plot_",
-    "within_subsection_order": "FileNameSortKey",
+    "within_subsection_order": "conf.GalleryOrder",  # from the paper to the extensions (below)
     "download_all_examples": False,
     "abort_on_example_error": True,
     "only_warn_on_example_error": False,
