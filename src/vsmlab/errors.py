@@ -20,6 +20,7 @@ __all__ = [
     "UnreachablePoseError",
     "SingularPoseError",
     "LoadCapacityError",
+    "UnstablePoseError",
     "EmptyWorkspaceError",
     "FileFormatError",
     "OptionError",
@@ -113,6 +114,10 @@ class SingularPoseError(ComputationError):
 
 class LoadCapacityError(ComputationError):
     """An external load larger than the springs can balance within their deflection bounds."""
+
+
+class UnstablePoseError(ComputationError):
+    """A pose where no admissible preload gives a positive definite ``K_x`` (the geometric term of a load)."""
 
 
 class EmptyWorkspaceError(ComputationError):

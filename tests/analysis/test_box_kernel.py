@@ -136,7 +136,11 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     rows = keep & got_keep & ~end_rule
     for name, x, y in zip(FIELDS, got[:10], want[:10]):
         x, y = np.asarray(x), np.asarray(y)
-        assert np.all(_same(x[rows], y[rows])), f"{case}: {name} differs"
+        # with the geometric term det K = K11 K22 - K12^2 cancels (entries ~1e3, det ~1): the two paths' sums in
+        # other orders (or a fused multiply-add) then differ by some 1e-16 * 1e6 relative in det, so the bounds
+        # of ln det are compared to 1e-9 there (seen: 9e-12 on one box of 6000); everything else to 1e-12
+        rtol = 1e-9 if H is not None and name in ("f_lo", "f_hi") else 1e-12
+        assert np.all(_same(x[rows], y[rows], rtol)), f"{case}: {name} differs"
     # on monotone segments: tighter or equal (up to its round-off margin and the tables' error), and never below the value at the end the segment rises to
     kept_mono = keep & end_rule & np.asarray(got[0])
     f_lo, f_hi = np.asarray(got[1]), np.asarray(got[2])

@@ -146,3 +146,55 @@ def test_brute_force_on_many_random_poses_never_beats_the_certificate(case):
     assert checked >= 0.95 * POSES, f"{case}: only {checked} of {POSES} poses got a feasible brute-force sample"
     assert worst_max <= 1e-9, f"{case}: brute force beat the certified maximum by {worst_max:.3g}"
     assert worst_min <= 1e-9, f"{case}: brute force went below the certified minimum by {worst_min:.3g}"
+
+
+#: Issue 21: the geometric term over the VIA designs (no preload space: the co-contractions decide stability), and
+#: a design where many poses have no stable preload at all; loads of 10-30 and 5-10 as in the issue's check.
+STABILITY_CASES = {
+    "geometric R^2RR+R^RR": (lambda: vsmlab.design("R^2RR+R^RR", r=0.4, l=0.4), (1, 1), (20.0, 0.0)),
+    "geometric 2R^2RR": (lambda: vsmlab.design("2R^2RR", r=0.55, l=0.23, e=0.44), (1, 1), (-22.0, 8.0)),
+    "no stable preload 3R^RR": (lambda: vsmlab.design("3R^RR"), (1, 1, 1), (0.0, -8.0)),
+}
+
+
+@pytest.mark.parametrize("case", list(STABILITY_CASES))
+def test_stability_on_many_random_poses(case):
+    """Every reported finite extreme is positive definite; brute force never passes a bound; where the optimiser
+    proves a pose unstable, brute force finds no positive definite sample; an unbounded minimum's witness is a
+    feasible preload whose K_x is not positive definite."""
+    build, solution, load = STABILITY_CASES[case]
+    mech = build()
+    rng = np.random.default_rng(len(case))
+    counts = np.zeros(4, dtype=int)
+    checked = 0
+    worst_max = worst_min = -np.inf
+    for cfg, res, keep in random_feasible_poses(mech, solution, POSES, load=load, geometric=True,
+                                                seed=len(case) + 1):
+        code = res.point_class[keep]
+        counts += np.bincount(code, minlength=4)
+        for ext in (res.minimum, res.maximum):
+            fin = keep[np.isfinite(ext.lndet[keep])]
+            assert np.all(np.linalg.eigvalsh(ext.K[fin])[:, 0] > 0), f"{case}: a finite extreme is not PD"
+        unb = keep[code == 1]
+        assert np.all(np.linalg.eigvalsh(res.minimum.K[unb])[:, 0] <= 0), f"{case}: an unbounded min's witness"
+        sp = preload_space(cfg, "consistent", load)
+        H = actuated_hessians(cfg)
+        bound_max, bound_min = res.maximum.bound[keep], res.minimum.bound[keep]
+        unstable = (code == 2) & res.certified[keep]
+        for i in range(0, cfg.n_poses, CHUNK):
+            s = slice(i, i + CHUNK)
+            bmax, bmin = batched_brute_force(mech, cfg.A[s], sp.basis[s], sp.particular[s], H[s], rng)
+            found = np.isfinite(bmax)  # a positive definite feasible sample
+            assert not np.any(found & unstable[s]), f"{case}: a pose proved unstable has a PD sample"
+            checked += int(found.sum())
+            worst_max = max(worst_max, float(np.max((bmax - bound_max[s])[found], initial=-np.inf)))
+            low = found & np.isfinite(bound_min[s])
+            worst_min = max(worst_min, float(np.max((bound_min[s] - bmin)[low], initial=-np.inf)))
+    total = int(counts.sum())
+    print(f"\n{case}: {total} poses: finite {counts[0]}, unbounded {counts[1]}, unstable {counts[2]}; "
+          f"{checked} with a PD brute-force sample; brute max - bound: worst {worst_max:.3g}; bound - brute min: "
+          f"worst {worst_min:.3g}")
+    assert total >= POSES and counts[3] == 0
+    assert counts[1] + counts[2] >= 0.01 * total, f"{case}: too few unstable or unbounded poses to test"
+    assert worst_max <= 1e-9, f"{case}: brute force beat the certified maximum by {worst_max:.3g}"
+    assert worst_min <= 1e-9, f"{case}: brute force went below the certified minimum by {worst_min:.3g}"

@@ -69,8 +69,11 @@ def test_table_rows_in_paper_column_order(tables):
     assert [r.design for r in t.rows][:4] == ["R^2RR+R^RR"] * 4
     d = t.as_dict()
     assert d["geometry"] == {"r": 0.5, "l": 0.25, "e": 0.5} and d["resolution"] == 201
-    # issue 11 added infeasible (points that cannot hold the load) and gap (the worst certificate gap)
-    assert set(d["rows"][0]) == {"design", "solution", "wssm", "points", "area", "infeasible", "gap"}
+    # issue 11 added infeasible (points that cannot hold the load) and gap (the worst certificate gap); issue 21
+    # the other counts (points = infeasible + unstable + unbounded + averaged) and whether the cell is certified
+    assert set(d["rows"][0]) == {"design", "solution", "wssm", "points", "area", "infeasible", "gap", "unstable",
+                                 "unbounded", "averaged", "certified"}
+    assert all(r["points"] == r["averaged"] for r in d["rows"])  # no load: every workspace point is averaged
     assert d["rows"][0]["infeasible"] == 0 and d["load"] == [0.0, 0.0] and d["geometric_stiffness"] is False
 
 

@@ -23,3 +23,8 @@ from ._directional import (DIRECTIONAL_QUANTITIES, DirectionalExtreme, Direction
 from ._spring_space import (SpringSpace, spring_space)
 from ._control import (PreloadResult, preload_for, PathResult, preload_path, JUMP_THRESHOLD, parse_target, REACH_RTOL, TARGET_KINDS)
 __all__ += ['DIRECTIONAL_QUANTITIES', 'DirectionalExtreme', 'DirectionalRange', 'PrincipalStiffness', 'principal_stiffness', 'directional_stiffness', 'directional_range', 'unit_direction', 'check_direction', 'StiffnessEnvelope', 'stiffness_envelope', 'support_curve', 'SpringSpace', 'spring_space', 'PreloadResult', 'preload_for', 'PathResult', 'preload_path', 'JUMP_THRESHOLD', 'parse_target', 'REACH_RTOL', 'TARGET_KINDS']
+from ._optimisation import (POINT_CLASSES, point_classes)
+from ._metrics import (CellSummary, cell_summary)
+__all__ += ['POINT_CLASSES', 'point_classes', 'CellSummary', 'cell_summary']
+from ._stiffness import quadratic_form
+__all__ += ['quadratic_form']

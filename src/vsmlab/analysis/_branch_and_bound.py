@@ -42,15 +42,22 @@ import numpy as np
 from ._box_kernel import anchor_split, box_bounds, kernel_applies, pack_tables, point_values, split_boxes, update_level
 from ._minors import congruence_det, matrix_entries, subset_minors
 
-__all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS"]
+__all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS", "MAX_LIVE_BOXES_PER_POSE"]
 
 #: Default tolerance of the certificate: the gap in ``ln det K_x`` at which a pose stops.
 DEFAULT_TOLERANCE = 1e-6
 #: Default budget of halvings per pose and preload dimension: every level halves one side of the surviving
 #: boxes, and 40 halvings take a side to 1e-12 of the torque range, below the tables' resolution.
 DEFAULT_LEVELS = 40
-#: Largest number of live boxes (over all poses of a batch); beyond it the poses are searched in chunks.
+#: Sets the chunks of poses searched together: about ``_MAX_BOXES / (64 * 2^d)`` poses (memory only).
 _MAX_BOXES = 400_000
+#: A pose's own budget of live boxes (:func:`branch_and_bound`): the Table 1 cases under loads and with the
+#: geometric term need at most a few thousand (measured at N = 101), so 32768 leaves a margin while a pose that
+#: cannot be certified (a rough measured law) stops after some 10^5 boxes.
+MAX_LIVE_BOXES_PER_POSE = 32_768
+#: The first tier's cap per unit of ``2^d`` (:func:`branch_and_bound`): 256 * 4 = 1024 live boxes for ``d = 2``,
+#: which some 0.05% of the searches of Table 1 with the geometric term exceed (N = 101).
+_FIRST_TIER_CAP = 256
 
 
 @dataclass(frozen=True)
@@ -734,28 +741,31 @@ def _group_best(best, group_size: int):
     return np.repeat(best.reshape(-1, group_size).max(axis=1), group_size)
 
 
-def _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen):
-    """The poses with the most live boxes stop when there are more than ``max_boxes / 2`` (their boxes' bounds
-    stay in the certificate: ``frozen`` and ``is_frozen`` are updated in place).
+def _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen, capped):
+    """Stop every pose whose live boxes would exceed ``cap`` once halved (``2 count > cap``): its boxes' bounds
+    stay in its certificate (``frozen``, ``is_frozen`` and ``capped`` are updated in place).  Decided per pose
+    from its own boxes alone, so that a pose's result never depends on the other poses of its batch.
 
     Returns
     -------
-    pose, lo, hi : the boxes of the other poses; opt_left : empty; stop : no box is left
+    pose, lo, hi, opt : the boxes of the other poses; stop : no box is left
     """
     count = np.bincount(pose, minlength=N)
-    order = np.argsort(-count)
-    frozen_total = np.cumsum(count[order])
-    stop = order[: int(np.searchsorted(frozen_total, pose.size - max_boxes // 4)) + 1]
-    halt = np.isin(pose, stop)
+    over = 2 * count > cap
+    if not np.any(over):
+        return pose, lo, hi, opt, False
+    halt = over[pose]
     np.maximum.at(frozen, pose[halt], opt[halt])
-    is_frozen[stop] = True
-    pose, lo, hi = pose[~halt], lo[~halt], hi[~halt]
-    return pose, lo, hi, np.zeros(0), pose.size == 0
+    is_frozen |= over
+    capped |= over
+    pose, lo, hi, opt = pose[~halt], lo[~halt], hi[~halt], opt[~halt]
+    return pose, lo, hi, opt, pose.size == 0
 
 
 def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None, tol: float = DEFAULT_TOLERANCE,
                      levels: int | None = None, max_boxes: int = _MAX_BOXES, interior_only: bool = False,
-                     incumbent=None, group_size: int = 1, compiled: bool = True) -> BranchAndBoundResult:
+                     incumbent=None, group_size: int = 1, compiled: bool = True,
+                     known_pd=None, max_live_per_pose: int = MAX_LIVE_BOXES_PER_POSE) -> BranchAndBoundResult:
     """The certified maximum or minimum of ``ln det K_x`` over the feasible preload set at every pose.
 
     Parameters
@@ -778,7 +788,16 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     levels : int, optional
         Halvings per pose (default :data:`DEFAULT_LEVELS` times ``d``).
     max_boxes : int, optional
-        Live boxes per batch; more poses are searched in chunks.
+        Sets the size of the chunks of poses searched together (memory only: no result depends on it).
+    max_live_per_pose : int, optional
+        A pose's budget: it stops (``certified`` False, its open boxes' bounds in its gap) when its live boxes
+        would exceed this once halved, or after ``levels`` halvings.  Both budgets are the pose's own, so its
+        result is the same alone, in any batch and in any chunk (default :data:`MAX_LIVE_BOXES_PER_POSE`).
+    known_pd : ndarray of bool, shape (N,), optional
+        Poses known (from another search, e.g. the maximum's) to hold a feasible point with a positive definite
+        ``K_x``.  With the geometric term the minimum of such a pose is ``-inf`` as soon as this search meets a
+        feasible point whose ``K_x`` is not positive definite (``F`` is convex: between the two ``det K_x``
+        falls to 0 on positive definite matrices), whether or not it met a positive definite one itself.
     compiled : bool, optional
         Bound the boxes in the compiled loop (:mod:`~vsmlab.analysis._box_kernel`) where it applies, and keep
         each level's books in one compiled pass (the default); False keeps the NumPy path everywhere, the
@@ -792,23 +811,64 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     if N == 0:
         e = np.zeros(0)
         return BranchAndBoundResult(e, np.zeros((0, d)), e, e, e.astype(bool), e.astype(bool), 0)
-    # a few hundred boxes per pose at the widest level: chunks keep the live boxes below max_boxes
+    per_pose = dict(A=A, basis=basis, tau0=tau0, hessians=hessians, known_pd=known_pd,
+                    seed_f=None if incumbent is None else incumbent[0],
+                    seed_u=None if incumbent is None else incumbent[1])
+    fixed = dict(caps=caps, tables=tables, sense=sense, tol=tol, levels=levels, interior_only=interior_only,
+                 group_size=group_size, compiled=compiled)
+    # Two tiers, one result: every pose is searched with the cap of the first tier, whose chunks are as large as
+    # the typical pose allows (a few hundred boxes per pose at the widest level); the few poses that reach it
+    # are searched again, from the start and in small chunks, with the full cap.  A pose's search equals an
+    # uncapped one until its cap binds, so the result of every pose is that of a search with the full cap.
+    first_cap = min(int(max_live_per_pose), _FIRST_TIER_CAP * 2 ** d)
     chunk = max(1, int(max_boxes // (64 * 2 ** d)))
-    if N > chunk:
-        # equal parts: a small last part would pay a whole search's fixed cost (some 60 levels of NumPy
-        # calls) for few poses
-        size = -(-N // -(-N // chunk))
-        size = -(-size // group_size) * group_size  # a group stays in one part
-        parts = [branch_and_bound(A[i:i + size], basis[i:i + size], tau0[i:i + size], caps, tables, sense=sense,
-                                  hessians=None if hessians is None else hessians[i:i + size], tol=tol,
-                                  levels=levels, max_boxes=max_boxes, interior_only=interior_only,
-                                  incumbent=None if incumbent is None else
-                                  (incumbent[0][i:i + size], incumbent[1][i:i + size]), group_size=group_size,
-                                  compiled=compiled)
-                 for i in range(0, N, size)]
-        return BranchAndBoundResult(*(np.concatenate([getattr(r, f) for r in parts]) for f in
-                                      ("value", "u", "bound", "gap", "feasible", "certified")),
-                                    sum(r.boxes for r in parts))
+    res, capped = _chunked(per_pose, fixed, first_cap, chunk)
+    if first_cap < max_live_per_pose and np.any(capped):
+        # whole groups (the faces of one pose share their incumbent)
+        again = np.repeat(capped.reshape(-1, group_size).any(axis=1), group_size)
+        idx = np.flatnonzero(again)
+        sub = {k: None if v is None else v[idx] for k, v in per_pose.items()}
+        chunk = max(1, int(8 * max_boxes // (2 * max_live_per_pose)))
+        res2, _ = _chunked(sub, fixed, int(max_live_per_pose), chunk)
+        fields = {}
+        for f in ("value", "u", "bound", "gap", "feasible", "certified"):
+            v = getattr(res, f).copy()
+            v[idx] = getattr(res2, f)
+            fields[f] = v
+        res = BranchAndBoundResult(**fields, boxes=res.boxes + res2.boxes)
+    return res
+
+
+def _chunked(per_pose, fixed, cap, chunk):
+    """:func:`_search` over parts of at most about ``chunk`` poses (whole groups), concatenated; and which poses
+    reached ``cap``."""
+    N = per_pose["A"].shape[0]
+    group_size = fixed["group_size"]
+    if N <= chunk:
+        return _search(**per_pose, **fixed, cap=cap)
+    # equal parts: a small last part would pay a whole search's fixed cost (some 60 levels) for few poses
+    size = -(-N // -(-N // chunk))
+    size = -(-size // group_size) * group_size  # a group stays in one part
+    parts = [_search(**{k: None if v is None else v[i:i + size] for k, v in per_pose.items()}, **fixed, cap=cap)
+             for i in range(0, N, size)]
+    res = BranchAndBoundResult(*(np.concatenate([getattr(r, f) for r, _ in parts]) for f in
+                                 ("value", "u", "bound", "gap", "feasible", "certified")),
+                               sum(r.boxes for r, _ in parts))
+    return res, np.concatenate([c for _, c in parts])
+
+
+def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables, sense, tol, levels, interior_only,
+            group_size, compiled, cap):
+    """The search of :func:`branch_and_bound` over one batch of poses with a per-pose cap of live boxes.
+
+    Returns
+    -------
+    BranchAndBoundResult
+    capped : ndarray of bool, shape (N,)
+        The poses that stopped at ``cap``.
+    """
+    N, p, d = basis.shape
+    incumbent = None if seed_f is None else (seed_f, seed_u)
     prob = _Problem(A, basis, tau0, caps, tables, hessians, compiled=compiled)
     prob.interior_only = bool(interior_only)
     prob.sign = 1.0 if sense == "max" else -1.0
@@ -843,6 +903,9 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     settled = np.full(N, -np.inf)  # largest optimistic score of boxes dropped within the tolerance
     frozen = np.full(N, -np.inf)  # largest optimistic score of boxes left when a pose ran out of budget
     is_frozen = np.zeros(N, dtype=bool)
+    capped = np.zeros(N, dtype=bool)
+    if known_pd is not None:
+        found_pd |= np.asarray(known_pd, dtype=bool)
     if incumbent is not None:  # feasible, positive definite points found elsewhere (NaN: none)
         seed_f, seed_u = incumbent
         seeded = np.isfinite(seed_f)
@@ -877,9 +940,10 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
             if level == levels or n_alive == 0:
                 pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
                 break
-            if 2 * n_alive > max_boxes:
+            if 2 * n_alive > cap:  # some pose may be over its cap (none is when all boxes are within one cap)
                 pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
-                pose, lo, hi, opt_left, stop_now = _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen)
+                pose, lo, hi, opt_left, stop_now = _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen,
+                                                              capped)
                 if stop_now:
                     break
                 alive, n_alive = np.ones(pose.size, dtype=bool), pose.size
@@ -947,9 +1011,10 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
             pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
             break
         pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
-        if 2 * pose.size > max_boxes:
-            pose, lo, hi, opt_left, stop_now = _budget(pose, lo, hi, opt, N, max_boxes, frozen, is_frozen)
+        if 2 * pose.size > cap:
+            pose, lo, hi, opt, stop_now = _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen, capped)
             if stop_now:
+                opt_left = opt
                 break
         # split along the widest side (relative to the initial box)
         width = (hi - lo) / scale[pose][:, None]
@@ -985,4 +1050,4 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         gap = np.where(feasible, np.abs(bound - value), np.nan)
     gap = np.where(np.isinf(value) & np.isinf(bound), 0.0, gap)
     certified = ~open_ & (feasible | ~open_)
-    return BranchAndBoundResult(value, best_u, bound, gap, feasible, certified, evaluated)
+    return BranchAndBoundResult(value, best_u, bound, gap, feasible, certified, evaluated), capped

@@ -36,6 +36,8 @@ from ..errors import InputError
 from ..model import VIA
 from ._directional import _eig_parts, check_direction, directional_range, unit_direction
 from ._kinematics import Configuration
+from ._minors import lndet_spd
+from ._stiffness import quadratic_form
 from ._optimisation import stiffness_range
 from ._spring_space import SpringSpace, feasibility_step, grid_points, initial_box, spring_space, spring_state
 
@@ -264,9 +266,11 @@ class _Residual:
                     J = np.einsum("rij,raji->ra", inv, dK)[:, None, :]
             return r[:, None], J, ok
         d = self.values["d"][pose]
-        r = np.einsum("ri,rij,rj->r", d, K, d) - self.values["kdir"][pose]
-        J = np.einsum("ri,raij,rj->ra", d, dK, d)[:, None, :] if jacobian else None
-        return r[:, None], J, np.ones(r.shape, dtype=bool)
+        r = quadratic_form(d, K) - self.values["kdir"][pose]  # in one order: the same alone and in a batch
+        J = quadratic_form(d[:, None, :], dK)[:, None, :] if jacobian else None
+        # only an admissible preload counts (K_x positive definite: always without the geometric term)
+        ok = (K[:, 0, 0] > 0) & (K[:, 0, 0] * K[:, 1, 1] - K[:, 0, 1] * K[:, 1, 0] > 0)
+        return r[:, None], J, ok
 
     def error(self, st, pose):
         """The reported error: log-Euclidean distance or absolute difference, NaN where undefined."""
@@ -362,7 +366,8 @@ def _newton_hessian(ss, pose, z, g, H_gn, res):
         zp[:, a] = z[:, a] + hs
         st = spring_state(ss, pose, zp, energy=False)
         r, J, ok = res(st, pose)
-        cols.append(np.where(ok[:, None], (np.einsum("rqm,rq->rm", J, r) - g) / hs[:, None], np.nan))
+        with np.errstate(invalid="ignore", over="ignore"):  # rows where r is undefined (ok False) are NaN anyway
+            cols.append(np.where(ok[:, None], (np.einsum("rqm,rq->rm", J, r) - g) / hs[:, None], np.nan))
     H = np.stack(cols, axis=-1)
     H = 0.5 * (H + np.swapaxes(H, 1, 2))
     ok = np.all(np.isfinite(H), axis=(1, 2))
@@ -562,7 +567,7 @@ def _preload(config, *, target, load=None, space="consistent", geometric=False, 
         scale = np.ones(n)
     else:
         V = vals.get("given", vals["lndet" if kind == "lndet" else "kdir"])
-        achieved = out["lndet"] if kind == "lndet" else np.einsum("ri,rij,rj->r", vals["d"], out["K"], vals["d"])
+        achieved = out["lndet"] if kind == "lndet" else quadratic_form(vals["d"], out["K"])
         chosen_err = np.abs(achieved - V)
         scale = np.maximum(1.0, np.abs(V))
     reach = has & (chosen_err <= REACH_RTOL * scale)
@@ -618,7 +623,9 @@ def _choose(pose, z, err, energy, tol, n):
     distance to its previous row); then the largest z."""
     best_err = np.full(n, np.inf)
     np.minimum.at(best_err, pose, err)
-    cand = err <= best_err[pose] + tol
+    # an infinite error is a preload whose K_x is not positive definite (geometric term): never a result, so a
+    # pose where no preload is admissible (unstable) gets none
+    cand = np.isfinite(err) & (err <= best_err[pose] + tol)
     e = np.where(cand, energy, np.inf)
     best_e = np.full(n, np.inf)
     np.minimum.at(best_e, pose, e)
@@ -626,6 +633,7 @@ def _choose(pose, z, err, energy, tol, n):
     zr = np.round(z, 6)
     order = np.lexsort(tuple(-zr[:, a] for a in range(z.shape[1] - 1, -1, -1)) + (~cand, pose))
     first = order[np.r_[True, pose[order][1:] != pose[order][:-1]]] if order.size else order
+    first = first[cand[first]]  # a pose whose best row is no candidate has none
     pick = np.full(n, -1)
     pick[pose[first]] = first
     return pick
@@ -646,10 +654,7 @@ def _result_fields(ss: SpringSpace, sub, pick, pose, z, st, held):
     torque = np.zeros((n, p))
     np.add.at(torque.T, ss.joint, (ss.sign * t).T)
     motor = ss.q[:, ss.joint] - ss.sign * g
-    det = K[:, 0, 0] * K[:, 1, 1] - K[:, 0, 1] ** 2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lndet = np.where(det > 0, np.log(np.where(det > 0, det, 1.0)), -np.inf)
-    lndet = np.where(has, lndet, np.nan)
+    lndet = np.where(has, lndet_spd(K), np.nan)  # -inf where K is not positive definite (also negative definite)
     return {"K": K, "lndet": lndet, "preload": zz[:, :d], "cocontraction": zz[:, d:], "torque": torque,
             "deflection": g, "motor": motor, "spring_energy": np.where(has, st.energy[sel], np.nan)}
 

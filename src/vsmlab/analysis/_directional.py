@@ -44,6 +44,7 @@ from ..errors import InputError, OptionError
 from ._branch_and_bound import DEFAULT_LEVELS, _Problem, _signed_sum, _stiffness, interval_product
 from ._kinematics import Configuration
 from ._spring_space import SpringSpace, grid_points, initial_box, spring_space, spring_state
+from ._stiffness import quadratic_form
 
 __all__ = ["DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
            "principal_stiffness", "directional_stiffness", "directional_range", "unit_direction",
@@ -182,13 +183,13 @@ def directional_stiffness(K, direction_deg):
     8.0
     """
     d = unit_direction(direction_deg)
-    return np.einsum("...i,...ij,...j->...", d, np.asarray(K, dtype=float), d)
+    return quadratic_form(d, K)
 
 
 def _values(K, quantity, d=None):
     """The objective at exact matrices ``K`` (R, 2, 2); ``d`` (R, 2) for ``kdir``."""
     if quantity == "kdir":
-        return np.einsum("ri,rij,rj->r", d, K, d)
+        return quadratic_form(d, K)
     mean, rad = _eig_parts(K[:, 0, 0], K[:, 0, 1], K[:, 1, 1])
     lo, hi = mean - rad, mean + rad
     if quantity == "lambda-min":

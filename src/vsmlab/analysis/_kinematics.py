@@ -92,6 +92,11 @@ def disjoint_legs(mechanism: Mechanism):
     ``d >= a_j - b_i``.  A pair that fails makes the workspace of every kinematic solution empty
     (a sufficient test: three or more legs can miss a common point although every pair meets).
 
+    With a platform, leg ``i`` holds its attachment point ``P_i = c + R(phi) p_i`` in that annulus, so at some
+    orientation the centre ``c`` reaches exactly the annulus widened by ``|p_i|`` on both sides:
+    ``max(0, a_i - |p_i|) <= |c - B_i| <= b_i + |p_i|``.  The pair test runs on those (it ignores that the
+    legs share one orientation, so it never refuses a mechanism with a pose).
+
     Parameters
     ----------
     mechanism : Mechanism
@@ -114,18 +119,25 @@ def disjoint_legs(mechanism: Mechanism):
     """
     bases, r, l = mechanism.bases, mechanism.r, mechanism.l
     a, b = np.abs(r - l), r + l
+    platform = mechanism.platform is not None
+    if platform:  # the centre's annulus at some orientation: widened by the attachment's distance
+        offset = np.hypot(*np.asarray(mechanism.platform.points, dtype=float).T)
+        a, b = np.maximum(a - offset, 0.0), b + offset
+    reach = "r+l+|p| of both" if platform else "r+l of both"
+    inner = "|r-l|-|p|" if platform else "|r-l|"
+    whom = "the platform's centre through leg" if platform else "leg"
     n = mechanism.n_legs
     for i in range(n):
         for j in range(i + 1, n):
             d = float(np.hypot(*(bases[i] - bases[j])))
             if d > b[i] + b[j]:
                 return (f"legs {i + 1} and {j + 1} can never meet: their bases are {d:.6g} apart, but together "
-                        f"they reach at most r+l of both = {b[i] + b[j]:.6g} ({d - b[i] - b[j]:.3g} short)")
+                        f"they reach at most {reach} = {b[i] + b[j]:.6g} ({d - b[i] - b[j]:.3g} short)")
             for k, m in ((i, j), (j, i)):
                 if d < a[k] - b[m]:
-                    return (f"legs {i + 1} and {j + 1} can never meet: leg {m + 1} reaches at most {b[m]:.6g} "
-                            f"from its base, {d:.6g} from the base of leg {k + 1}, which cannot reach closer "
-                            f"than |r-l| = {a[k]:.6g} to its own base")
+                    return (f"legs {i + 1} and {j + 1} can never meet: {whom} {m + 1} reaches at most "
+                            f"{b[m]:.6g} from its base, {d:.6g} from the base of leg {k + 1}, through which it "
+                            f"cannot come closer than {inner} = {a[k]:.6g} to that base")
     return None
 
 

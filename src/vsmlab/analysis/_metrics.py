@@ -25,14 +25,15 @@ from ..model import Mechanism, parse_solution
 from ._kinematics import Configuration
 from ._box_kernel import load_kernels
 from ._joint_tables import joint_tables
-from ._optimisation import StiffnessRange, exact_path_applies, stiffness_range
+from ._optimisation import POINT_CLASSES, StiffnessRange, exact_path_applies, point_classes, stiffness_range
 from ._preload import as_load
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
 
 #: Per-point quantities that maps show: minimised / maximised ``ln det K_x``, ``sv``, condition index.
 MAP_QUANTITIES = ("lndet-min", "lndet-max", "sv", "condition")
 
-__all__ = ["MAP_QUANTITIES", "WssmResult", "wssm", "stiffness_table", "TableRow", "StiffnessTable"]
+__all__ = ["MAP_QUANTITIES", "WssmResult", "wssm", "stiffness_table", "TableRow", "StiffnessTable", "CellSummary",
+           "cell_summary"]
 
 
 @dataclass(frozen=True)
@@ -57,17 +58,23 @@ class WssmResult:
     infeasible : int
         Points where the springs cannot balance the load (excluded from the mean).
     undefined : int
-        Feasible points where ``sv`` is not finite because an extreme ``K_x`` is not positive definite
-        (possible with the geometric term); excluded from the mean and counted here, never silent.
-
-    See Also
-    --------
-    wssm : Builds it.
+        Feasible points where ``sv`` is not finite (``unstable + unbounded``; possible with the geometric
+        term); excluded from the mean and counted, never silent.
     gap : float
         The largest certificate gap of ``sv`` over the averaged points (see
         :attr:`~vsmlab.analysis.StiffnessRange.gap`): ``wssm`` is within it of the true mean.
     certified : bool
-        Every feasible point's extremes are certified to the optimiser's tolerance.
+        Every feasible point's extremes are certified to the optimiser's tolerance (or its instability proved).
+    unstable : int
+        Points where no preload gives a positive definite ``K_x``.
+    unbounded : int
+        Points where the minimum is ``-inf`` (``sv = +inf``).
+    averaged : int
+        Points in the mean: ``points = infeasible + unstable + unbounded + averaged``.
+
+    See Also
+    --------
+    wssm : Builds it.
     """
 
     mechanism: Mechanism
@@ -81,6 +88,9 @@ class WssmResult:
     undefined: int = 0
     gap: float = 0.0
     certified: bool = True
+    unstable: int = 0
+    unbounded: int = 0
+    averaged: int = 0
 
     @property
     def sv(self) -> np.ndarray:
@@ -168,24 +178,79 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
     ws = workspace(mechanism, sol, resolution, grid=grid, orientation=orientation)
     # an empty workspace is a valid answer (wssm None, 0 points), never averaged
     rng = stiffness_range(ws.config, load=load, space=space, geometric=geometric, method=method, progress=progress)
-    value, infeasible, gap = _cell_summary(rng.feasible, rng.sv, rng.gap)
-    return WssmResult(mechanism, sol, value, ws.n_points, ws.area, ws, rng, infeasible,
-                      int(np.sum(rng.feasible & ~np.isfinite(rng.sv))), gap,
-                      bool(np.all(rng.certified[rng.feasible])))
+    c = cell_summary(rng)
+    return WssmResult(mechanism, sol, c.wssm, ws.n_points, ws.area, ws, rng, c.infeasible, c.unstable + c.unbounded,
+                      c.gap, c.certified, c.unstable, c.unbounded, c.averaged)
 
 
-def _cell_summary(feasible, sv, gap):
-    """``wssm`` (None where no point has a defined ``sv``), the infeasible points and the worst gap of the
-    averaged points, from per-point arrays of one cell (shape (M,) each)."""
-    ok = feasible & np.isfinite(sv)
+@dataclass(frozen=True)
+class CellSummary:
+    """The counts and mean of one cell's workspace points (one mechanism and kinematic solution).
+
+    The four counts partition the workspace: ``points = infeasible + unstable + unbounded + averaged``
+    (:data:`~vsmlab.analysis.POINT_CLASSES`).
+
+    Attributes
+    ----------
+    wssm : float or None
+        Mean ``sv`` over the ``averaged`` points; None where there is none.
+    points : int
+        Workspace grid points.
+    infeasible : int
+        Points where the springs cannot hold the load.
+    unstable : int
+        Points where no preload gives a positive definite ``K_x`` (with the geometric term).
+    unbounded : int
+        Points where the minimum is ``-inf`` and ``sv = +inf`` (with the geometric term).
+    averaged : int
+        Points whose ``sv`` is finite: those in ``wssm``.
+    gap : float
+        The largest certificate gap of ``sv`` over the averaged points.
+    certified : bool
+        Every feasible point's extremes are certified (or its instability proved).
+    """
+
+    wssm: float | None
+    points: int
+    infeasible: int
+    unstable: int
+    unbounded: int
+    averaged: int
+    gap: float
+    certified: bool
+
+
+def cell_summary(rng, part=slice(None)) -> CellSummary:
+    """The :class:`CellSummary` of the poses ``part`` of a :class:`~vsmlab.analysis.StiffnessRange`.
+
+    Parameters
+    ----------
+    rng : StiffnessRange
+        At workspace points (every pose valid).
+    part : slice, optional
+        The poses of one cell (default all).
+
+    Returns
+    -------
+    CellSummary
+    """
+    code = point_classes(rng.feasible[part], rng.stable[part], rng.minimum.lndet[part], rng.maximum.lndet[part])
+    counts = np.bincount(code.astype(np.intp), minlength=len(POINT_CLASSES))
+    ok = code == 0
+    sv, gap = rng.sv[part], rng.gap[part]
+    feasible = rng.feasible[part]
+    certified = bool(np.all(rng.certified[part][feasible]))
     if not np.any(ok):
-        return None, int(np.sum(~feasible)), 0.0
-    return float(np.mean(sv[ok])), int(np.sum(~feasible)), float(np.max(gap[ok]))
+        return CellSummary(None, int(code.size), int(counts[3]), int(counts[2]), int(counts[1]), 0, 0.0, certified)
+    return CellSummary(float(np.mean(sv[ok])), int(code.size), int(counts[3]), int(counts[2]), int(counts[1]),
+                       int(counts[0]), float(np.max(gap[ok])), certified)
 
 
 @dataclass(frozen=True)
 class TableRow:
     """One cell of a stiffness table: a design and a kinematic solution.
+
+    The counts partition the workspace points: ``points = infeasible + unstable + unbounded + averaged``.
 
     Attributes
     ----------
@@ -194,9 +259,9 @@ class TableRow:
     solution : tuple of int
         Kinematic solution.
     wssm : float or None
-        None for an empty workspace.
+        Mean ``sv`` over the ``averaged`` points; None where there is none.
     points : int
-        Workspace grid points where the springs can hold the load (every workspace point without a load).
+        Workspace grid points.  The cell is empty only when this is 0.
     area : float
         Workspace area.
     seconds : float
@@ -205,6 +270,14 @@ class TableRow:
         Workspace points where the springs cannot hold the load (left out of ``wssm``).
     gap : float
         The largest certificate gap of ``sv`` over the averaged points: ``wssm`` is within it.
+    unstable : int
+        Points where no preload gives a positive definite ``K_x`` (geometric term; left out of ``wssm``).
+    unbounded : int
+        Points where ``sv = +inf`` (the minimum is ``-inf``; geometric term; left out of ``wssm``).
+    averaged : int or None
+        Points in ``wssm`` (None: ``points - infeasible - unstable - unbounded``).
+    certified : bool
+        Every feasible point is certified (or its instability proved).
     """
 
     design: str
@@ -215,21 +288,38 @@ class TableRow:
     seconds: float = 0.0
     infeasible: int = 0
     gap: float = 0.0
+    unstable: int = 0
+    unbounded: int = 0
+    averaged: int | None = None
+    certified: bool = True
+
+    def __post_init__(self):
+        if self.averaged is None:
+            object.__setattr__(self, "averaged", int(self.points - self.infeasible - self.unstable - self.unbounded))
+
+    @property
+    def empty(self) -> bool:
+        """No workspace point (not: no averaged point)."""
+        return self.points == 0
 
     def as_dict(self) -> dict:
-        """The cell as JSON-ready values (``wssm`` rounded to 6 decimals, ``area`` to 8; no timing).
+        """The cell as JSON-ready values, every digit (no timing).
 
         Returns
         -------
         dict
-            Keys ``design``, ``solution`` (a list), ``wssm``, ``points`` (averaged), ``area``, ``infeasible``
-            (points left out because the load cannot be held) and ``gap`` (the worst certificate gap, 3
-            significant digits).
+            Keys ``design``, ``solution`` (a list), ``wssm`` (the mean over ``averaged`` points; None where
+            there is none), ``points`` (workspace points), ``area``, ``infeasible`` (the load cannot be held),
+            ``unstable`` (no positive definite ``K_x``), ``unbounded`` (``sv = inf``), ``averaged``
+            (``points`` less the three before), ``gap`` (the worst certificate gap of the averaged points) and
+            ``certified``.
         """
         return {"design": self.design, "solution": list(self.solution),
-                "wssm": None if self.wssm is None else round(float(self.wssm), 6),
-                "points": int(self.points), "area": round(float(self.area), 8),
-                "infeasible": int(self.infeasible), "gap": float(f"{self.gap:.3g}")}
+                "wssm": None if self.wssm is None else float(self.wssm),
+                "points": int(self.points), "area": float(self.area),
+                "infeasible": int(self.infeasible), "unstable": int(self.unstable),
+                "unbounded": int(self.unbounded), "averaged": int(self.averaged), "gap": float(self.gap),
+                "certified": bool(self.certified)}
 
 
 @dataclass(frozen=True)
@@ -455,9 +545,8 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         if len(sols) == 1:
             res = wssm(m, sols[0], resolution=resolution, space=space, grid=grids[name], load=f,
                        geometric=geometric)
-            # points: the workspace points where the load can be held (all of them without a load)
-            return [TableRow(name, sols[0], res.wssm, res.points - res.infeasible, res.area,
-                             time.perf_counter() - t0, res.infeasible, res.gap)]
+            return [TableRow(name, sols[0], res.wssm, res.points, res.area, time.perf_counter() - t0,
+                             res.infeasible, res.gap, res.unstable, res.unbounded, res.averaged, res.certified)]
         spaces = [workspace(m, sol, resolution, grid=grids[name]) for sol in sols]  # the grid has its orientation
         rng = stiffness_range(Configuration.concatenate([ws.config for ws in spaces]), load=f, space=space,
                               geometric=geometric)
@@ -466,8 +555,9 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         for sol, ws in zip(sols, spaces):
             part = slice(start, start + ws.n_points)
             start += ws.n_points
-            value, infeasible, gap = _cell_summary(rng.feasible[part], rng.sv[part], rng.gap[part])
-            out.append(TableRow(name, sol, value, ws.n_points - infeasible, ws.area, seconds, infeasible, gap))
+            c = cell_summary(rng, part)
+            out.append(TableRow(name, sol, c.wssm, c.points, ws.area, seconds, c.infeasible, c.gap, c.unstable,
+                                c.unbounded, c.averaged, c.certified))
         return out
 
     # the certified path is many small NumPy calls that hold the GIL: two threads measured no faster than

@@ -111,8 +111,9 @@ def congruence(A, k):
 def lndet_spd(K):
     """``ln det K`` of symmetric 2x2 or 3x3 matrices; ``-inf`` where ``K`` is not positive definite.
 
-    For 2x2 matrices only ``det K > 0`` is tested (:func:`~vsmlab.analysis.lndet_2x2` is this); for 3x3 the
-    leading minors (Sylvester's criterion).  NaN entries give ``-inf`` too.
+    Sylvester's criterion on the leading minors: ``K_11 > 0`` and ``det K > 0`` for 2x2 (``det K > 0`` alone
+    also holds for a negative definite ``K``, which the geometric term can produce), and the 2x2 leading minor
+    too for 3x3.  NaN entries give ``-inf`` too.  (:func:`~vsmlab.analysis.lndet_2x2` is this.)
 
     Parameters
     ----------
@@ -126,7 +127,7 @@ def lndet_spd(K):
     m = K.shape[-1]
     if m == 2:
         d = K[..., 0, 0] * K[..., 1, 1] - K[..., 0, 1] * K[..., 1, 0]
-        ok = d > 0
+        ok = (K[..., 0, 0] > 0) & (d > 0)
     else:
         d = np.linalg.det(K) if K.size else np.zeros(K.shape[:-2])
         m2 = K[..., 0, 0] * K[..., 1, 1] - K[..., 0, 1] * K[..., 1, 0]

@@ -36,7 +36,13 @@ from ._kinematics import Configuration, actuated_hessians
 from ._preload import PreloadSpace, as_load, net_force, preload_space
 from ._minors import congruence, congruence_det, lndet_spd, subset_minors
 
-__all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS"]
+__all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS", "POINT_CLASSES",
+           "point_classes"]
+
+#: The classes of a workspace point, in the order of :attr:`StiffnessRange.point_class`'s codes 0-3: ``sv`` finite
+#: (averaged by ``wssm``); ``sv = +inf`` (the minimum is unbounded: some preload reaches the stability boundary);
+#: no preload gives a positive definite ``K_x``; the load cannot be held at all.
+POINT_CLASSES = ("finite", "unbounded", "unstable", "infeasible")
 
 #: The optimisation paths by name (see the module docstring); ``auto`` takes ``exact`` whenever it applies.
 METHODS = ("auto", "exact", "general")
@@ -115,7 +121,14 @@ class StiffnessRange:
         The preload (and co-contraction) that minimises / maximises ``ln det K_x`` at each pose, each with
         its certificate (``bound``, ``gap``).
     certified : ndarray of bool, shape (N,)
-        Both extremes are certified to within the tolerance (or proved infeasible).
+        Both extremes are certified to within the tolerance (or proved infeasible, or proved unstable).
+    valid : ndarray of bool, shape (N,)
+        The pose is in the workspace of the solution (``config.valid``); the others have NaN results.
+    stable : ndarray of bool, shape (N,)
+        A feasible preload gives a positive definite ``K_x`` (always where feasible without the geometric
+        term).  A feasible pose that is not stable is *unstable*: no preload holds it, both extremes'
+        ``lndet`` are ``-inf`` and their ``K``, torques and preloads NaN; ``certified`` says whether the
+        search proved it (every box of the feasible set bounded away from positive definiteness).
 
     See Also
     --------
@@ -132,6 +145,26 @@ class StiffnessRange:
     minimum: StiffnessExtreme
     maximum: StiffnessExtreme
     certified: np.ndarray = None
+    stable: np.ndarray = None
+    valid: np.ndarray = None
+
+    @property
+    def unstable(self) -> np.ndarray:
+        """Feasible poses where no preload gives a positive definite ``K_x``, shape (N,) of bool."""
+        return self.feasible & ~self.stable
+
+    @property
+    def unbounded(self) -> np.ndarray:
+        """Stable poses whose minimum is ``-inf`` (``sv = +inf``): the preload can drive ``K_x`` to the
+        stability boundary, shape (N,) of bool."""
+        return self.stable & np.isneginf(self.minimum.lndet)
+
+    @property
+    def point_class(self) -> np.ndarray:
+        """Each pose's class as an index into :data:`POINT_CLASSES`, shape (N,) of int8: ``finite`` (``sv``
+        finite: averaged by ``wssm``), ``unbounded``, ``unstable``, ``infeasible``; -1 outside the workspace."""
+        return point_classes(self.feasible, self.stable, self.minimum.lndet, self.maximum.lndet,
+                             self.valid)
 
     @property
     def gap(self) -> np.ndarray:
@@ -144,14 +177,45 @@ class StiffnessRange:
 
         .. math:: sv(x) = \ln\det K_{x,\max} - \ln\det K_{x,\min}
 
-        One meaning of "undefined", everywhere: where an extreme ``K_x`` is not positive definite (possible
-        only with the geometric term) its ``lndet`` is ``-inf``, so ``sv = +inf`` where the minimum is not
-        positive definite (the preload can drive the stiffness to zero and past it), and NaN where the maximum
-        is not either.  NaN also marks an infeasible pose (``feasible`` False) and a pose outside the
-        workspace.  ``vsmlab point`` prints the same (``sv = inf (undefined: K_x not positive definite ...)``)
+        One meaning of "undefined", everywhere (possible only with the geometric term): ``sv = +inf`` where
+        the minimum is ``-inf`` (:attr:`unbounded`: some admissible preloads drive ``K_x`` to the stability
+        boundary, so ``det K_x`` falls to 0), and NaN where no preload gives a positive definite ``K_x`` at all
+        (:attr:`unstable`: both extremes ``-inf``).  NaN also marks an infeasible pose (``feasible`` False)
+        and a pose outside the workspace; :attr:`point_class` tells the four cases apart.  ``vsmlab point`` prints the same (``sv = inf (undefined: K_x not positive definite ...)``)
         and writes ``null`` with ``"positive_definite": false`` in JSON.
         """
-        return self.maximum.lndet - self.minimum.lndet
+        with np.errstate(invalid="ignore"):  # -inf - -inf: an unstable pose, NaN as documented
+            return self.maximum.lndet - self.minimum.lndet
+
+
+def point_classes(feasible, stable, lndet_min, lndet_max, valid=None) -> np.ndarray:
+    """The class of every pose (an index into :data:`POINT_CLASSES`) from its range's per-pose arrays.
+
+    Parameters
+    ----------
+    feasible, stable : ndarray of bool, shape (N,)
+        As in :class:`StiffnessRange`.
+    lndet_min, lndet_max : ndarray, shape (N,)
+        The extremes' ``ln det K_x``.
+    valid : ndarray of bool, shape (N,), optional
+        Poses in the workspace (default all): the others get -1.
+
+    Returns
+    -------
+    ndarray of int8, shape (N,)
+        0 ``finite``, 1 ``unbounded``, 2 ``unstable``, 3 ``infeasible``, -1 outside the workspace.  The classes
+        partition the workspace points: their counts add up to the number of points.
+    """
+    feasible = np.asarray(feasible, dtype=bool)
+    stable = feasible if stable is None else np.asarray(stable, dtype=bool) & feasible
+    finite = stable & np.isfinite(lndet_min) & np.isfinite(lndet_max)
+    code = np.full(feasible.shape, 3, dtype=np.int8)
+    code[feasible] = 2
+    code[stable] = 1
+    code[finite] = 0
+    if valid is not None:
+        code[~np.asarray(valid, dtype=bool)] = -1
+    return code
 
 
 # --------------------------------------------------------------------------------------------------
@@ -666,6 +730,8 @@ def _certified(config, space, hessians, tol, progress):
     extremes : dict
         ``extremes["min"]``, ``extremes["max"]``: :class:`StiffnessExtreme` at the N poses.
     certified : ndarray of bool, shape (N,)
+    stable : ndarray of bool, shape (N,)
+        A feasible preload with a positive definite ``K_x`` was found (always, without the geometric term).
     """
     mech = config.mechanism
     N = config.n_poses
@@ -674,6 +740,9 @@ def _certified(config, space, hessians, tol, progress):
     out = {}
     feasible = np.ones(N, dtype=bool)
     certified = np.ones(N, dtype=bool)
+    stable = None
+    # the maximum first: where it finds no positive definite K_x the pose is unstable, and where it finds one the
+    # minimum is -inf as soon as its own search meets a feasible point whose K_x is not positive definite
     for step, (sense, tables) in enumerate((("max", for_max), ("min", for_min))):
         report_progress(progress, step, 2, "extremes")
         if d == 0:
@@ -696,7 +765,8 @@ def _certified(config, space, hessians, tol, progress):
                 res = _split_max(config.A, space.basis, space.particular, caps, tables, tol, hessians)
             else:
                 res = branch_and_bound(config.A, space.basis, space.particular, caps, tables, sense=sense,
-                                       hessians=hessians, tol=tol)
+                                       hessians=hessians, tol=tol,
+                                       known_pd=stable if sense == "min" and hessians is not None else None)
             ok = res.feasible
             u = np.where(ok[:, None], res.u, 0.0)
             e = _choice(mech, config, space, u, sense, hessians, tables, tol)
@@ -709,10 +779,29 @@ def _certified(config, space, hessians, tol, progress):
             gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, np.abs(bound - value))
         cert = searched & ((gap <= tol * (1.0 + 1e-6)) | ~ok)
         out[sense] = StiffnessExtreme(value, e.K, e.torque, e.deflection, u, e.residual_force, bound, gap)
+        if sense == "max":
+            # ln det K_x is -inf on the whole feasible set only where no preload gives a positive definite K_x;
+            # the maximum's bound -inf proves it (gap 0), a finite bound leaves it open (not certified)
+            stable = ok & np.isfinite(value)
+            max_cert = cert
         feasible &= ok
         certified &= cert
+    unstable = feasible & ~stable
+    if np.any(unstable):
+        # no admissible preload: both extremes are undefined (ln det -inf, no K_x, no preload), and the
+        # maximum's certificate is the pose's (the minimum searched an empty admissible set)
+        mx = out["max"]
+        for sense in ("max", "min"):
+            ext = out[sense]
+            nan_rows = {name: np.where(unstable.reshape((-1,) + (1,) * (getattr(ext, name).ndim - 1)), np.nan,
+                                       getattr(ext, name))
+                        for name in ("K", "torque", "deflection", "preload", "residual_force")}
+            out[sense] = replace(ext, lndet=np.where(unstable, -np.inf, ext.lndet),
+                                 bound=np.where(unstable, mx.bound, ext.bound),
+                                 gap=np.where(unstable, mx.gap, ext.gap), **nan_rows)
+        certified = np.where(unstable, max_cert, certified)
     report_progress(progress, 2, 2, "extremes")
-    return feasible, out, certified
+    return feasible, out, certified, stable
 
 
 def _radially_monotone(mech, space, hessians) -> bool:
@@ -1024,16 +1113,19 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         maximum = _extreme(mech, sub, sub_space, u_max, np.ones((sub.n_poses, nv)), hessians)
         maximum = replace(maximum, bound=maximum.lndet + gap_max, gap=gap_max)
         cert = gap_max <= tol * (1.0 + 1e-6)
+        stab = feas  # A^T diag(k) A with every k > 0 and A of full column rank: positive definite
     else:
-        feas, res, cert = _certified(sub, sub_space, hessians, tol, progress)
+        feas, res, cert, stab = _certified(sub, sub_space, hessians, tol, progress)
         minimum, maximum = res["min"], res["max"]
     feasible = _expand(valid, feas)  # valid and feasible
     extremes = [_scatter(e, feasible, valid, N) for e in (minimum, maximum)]
     certified = np.zeros(N, dtype=bool)
     certified[valid] = cert
     certified[~valid] = True  # nothing to optimise at a pose outside the workspace
+    stable = _expand(valid, feas & stab)
     return StiffnessRange(config.x, config.solution, sp.kind, f, bool(geometric),
-                          "exact" if use_exact else "general", feasible, extremes[0], extremes[1], certified)
+                          "exact" if use_exact else "general", feasible, extremes[0], extremes[1], certified,
+                          stable, np.asarray(valid, dtype=bool).copy())
 
 
 def _expand(valid, sub_values):

@@ -16,6 +16,7 @@ __all__ = [
     "cartesian_stiffness",
     "det_2x2",
     "lndet_2x2",
+    "quadratic_form",
     "det_congruence",
     "pair_minors",
     "joint_torque",
@@ -109,7 +110,7 @@ def det_2x2(K):
 
 
 def lndet_2x2(K):
-    """``ln det K`` of 2x2 matrices, ``-inf`` where ``det K <= 0``.
+    """``ln det K`` of 2x2 matrices, ``-inf`` where ``K`` is not positive definite.
 
     Parameters
     ----------
@@ -119,7 +120,8 @@ def lndet_2x2(K):
     Returns
     -------
     ndarray, shape (...)
-        Natural log of the determinant; ``-inf`` where ``det K <= 0`` or ``K`` has NaN entries (no warning).
+        Natural log of the determinant; ``-inf`` where ``K_11 <= 0`` or ``det K <= 0`` (not positive definite)
+        or ``K`` has NaN entries (no warning).
 
     See Also
     --------
@@ -327,3 +329,36 @@ def spring_energy(mech: Mechanism, deflections):
     for _, joint, cols in _split(mech, g):
         total = total + np.sum(joint.spring.energy(cols), axis=-1)
     return total
+
+
+def quadratic_form(v, M, w=None):
+    """``v^T M w`` over leading batch axes, summed in one fixed order.
+
+    A three-operand ``numpy.einsum("ri,rij,rj->r", ...)`` sums its terms in an order that depends on the batch's
+    shape, so a pose's value in a batch could differ in the last bits from its value alone; here every term is
+    an element-wise product, added in the order of ``(i, j)``.
+
+    Parameters
+    ----------
+    v : array-like, shape (..., m)
+    M : array-like, shape (..., m, m)
+        Broadcast against ``v`` and ``w`` on the leading axes (e.g. ``(R, q, m, m)`` with ``v`` of shape
+        ``(R, 1, m)``).
+    w : array-like, shape (..., m), optional
+        Default ``v``.
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
+    v = np.asarray(v, dtype=float)
+    M = np.asarray(M, dtype=float)
+    w = v if w is None else np.asarray(w, dtype=float)
+    m = M.shape[-1]
+    out = None
+    for i in range(m):
+        for j in range(m):
+            term = v[..., i] * M[..., i, j] * w[..., j]
+            out = term if out is None else out + term
+    return out
+
