@@ -222,7 +222,10 @@ def test_table_paper_space_and_output_file(run_cli, tmp_path):
                        "--design", "R^R^R+R^RR", "--output", str(path))
     assert code == 0 and "wrote" in err
     rows = path.read_text().splitlines()
-    assert rows[0] == "design,solution,wssm,points,area" and len(rows) == 5
+    # the counts, the gap, the load and the geometric term in every row (issue 21)
+    assert rows[0] == ("design,solution,wssm,points,area,infeasible,unstable,unbounded,averaged,gap,certified,"
+                       "fx,fy,geometric") and len(rows) == 5
+    assert rows[1].endswith(",0,0,false")
 
 
 def test_table_empty_cells_warn_and_are_null(run_cli):

@@ -25,7 +25,8 @@ def test_a_load_no_pose_can_hold_gives_null_cells_and_one_warning(run_cli):
     rc, out, err = run_cli("table", "--design", "3R^RR", "--resolution", "15", "--load", "1e6,0", "--format", "json")
     assert rc == 0 and err.count("\n") == 1 and "cannot be held" in err and "hold it nowhere" in err
     for row in json.loads(out)["rows"]:
-        assert row["wssm"] is None and row["points"] == 0 and row["infeasible"] > 0
+        # points counts the workspace (issue 21): all of it infeasible, none averaged; the cell is not empty
+        assert row["wssm"] is None and row["points"] == row["infeasible"] > 0 and row["averaged"] == 0
 
 
 @pytest.mark.parametrize("load", ["nan,0", "0,inf", "1,2,3"])

@@ -85,7 +85,8 @@ def test_sweep_of_platforms(run_cli, tmp_path):
     status, _, err = run_cli("sweep", "2R^R^R", "--platform", "0.1", "--orientation", "10", "--r", "0.5", "--l",
                              "0.4", "--resolution", "21", "--scheduler", "serial", "--no-plot", "--output", out)
     assert status == 0, err
-    assert out.read_text().splitlines()[1].endswith("consistent;platform=0.1;phi=10")
+    # the settings column, then the counts (infeasible, unstable, unbounded, averaged) and the gap (issue 21)
+    assert ",consistent;platform=0.1;phi=10,0,0,0,49,0" in out.read_text().splitlines()[1]
 
 
 @pytest.mark.parametrize("argv, match", [

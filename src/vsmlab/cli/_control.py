@@ -180,6 +180,7 @@ def _cmd_preload(args):
     load = load_from_args(args)
     extra = dict(load=load, space=args.preload_space, geometric=args.geometric_stiffness)
     if not args.path:
+        import numpy as np
         from ..analysis import preload_for
         x = parse_pair(args.at, "--at")
         cfg = configure(mech, [x], sol, strict=True)
@@ -188,6 +189,11 @@ def _cmd_preload(args):
             from ..errors import LoadCapacityError
             raise LoadCapacityError(f"load {list(load)} at pose {list(x)} is beyond what the springs can balance "
                                     "within |gamma| <= gamma_max; reduce the load or choose another pose")
+        if np.isnan(res.K[0]).all():
+            from ..errors import UnstablePoseError
+            raise UnstablePoseError(f"the pose {list(x)} is unstable under load {list(load)} with the geometric term: "
+                                    "no admissible preload gives a positive definite K_x, so no stiffness can be "
+                                    "commanded there; reduce the load or choose another pose")
         if not res.reachable[0]:
             print(f"vsmlab: note: the target is not reachable at ({x[0]:g}, {x[1]:g}); this is the nearest reachable "
                   f"stiffness (error {res.error[0]:.6g})", file=sys.stderr)

@@ -75,25 +75,37 @@ def format_table(table, fmt: str, *, show_geometry: bool = True) -> str:
 
     Solutions are written ``1-2-1`` (vsmlab's one text form) in the column headers and the CSV cells; JSON
     keeps lists.  Text and Markdown columns are as wide as their widest entry, so they stay aligned.  CSV
-    writes ``wssm`` to 6 decimals and ``area`` to 8 (a stated precision; JSON writes every digit).
+    writes ``wssm`` to 6 decimals and ``area`` to 8 (a stated precision; JSON writes every digit), with the
+    counts, the gap, the load and whether the geometric term is on in every row.  Under a load or with the
+    geometric term, text and Markdown add the counts of every cell below the grid (``points = infeasible +
+    unstable + unbounded + averaged``) and mark a mean over fewer points than the workspace with ``*``.
     ``show_geometry=False`` leaves the paper-design geometry out of the title (a table of mechanism files
     only, whose lengths are their own).
     """
     if fmt == "json":
-        return json.dumps(table.as_dict(), indent=1) + "\n"
+        return json.dumps(table.as_dict(), indent=1, allow_nan=False) + "\n"
+    loaded = any(table.load) or table.geometric
     if fmt == "csv":
+        # the load and the counts in every row, so that a loaded file never looks like an unloaded one
+        load_cols = ["fx", "fy", "mz"][:len(table.load)]
         buf = io.StringIO()
-        buf.write("design,solution,wssm,points,area\n")
+        buf.write(",".join(["design", "solution", "wssm", "points", "area", "infeasible", "unstable", "unbounded",
+                            "averaged", "gap", "certified", *load_cols, "geometric"]) + "\n")
         for row in table.rows:
             w = "" if row.wssm is None else f"{row.wssm:.6f}"
-            buf.write(f"{row.design},{solution_text(row.solution)},{w},{row.points},{row.area:.8f}\n")
+            buf.write(",".join([row.design, solution_text(row.solution), w, str(row.points), f"{row.area:.8f}",
+                                str(row.infeasible), str(row.unstable), str(row.unbounded), str(row.averaged),
+                                f"{row.gap:.3g}", "true" if row.certified else "false",
+                                *(f"{v:g}" for v in table.load), "true" if table.geometric else "false"]) + "\n")
         return buf.getvalue()
     designs = table.designs()
     n_max = max(len(r.solution) for r in table.rows)
     cols = _column_labels(n_max)
     grid = {d: [] for d in designs}
     for row in table.rows:
-        grid[row.design].append("empty" if row.wssm is None else f"{row.wssm:.3f}")
+        text = "empty" if row.empty else "none" if row.wssm is None else f"{row.wssm:.3f}"
+        # a mean over part of the workspace is marked: the counts below say over how many points
+        grid[row.design].append(text + ("*" if loaded and not row.empty and row.averaged < row.points else ""))
     r, l, e = table.geometry
     where = f"r={r:g} l={l:g} e={e:g}, " if show_geometry else "mechanism files, "
     title = (f"wssm by design and kinematic solution: {where}N={table.resolution}, "
@@ -107,18 +119,78 @@ def format_table(table, fmt: str, *, show_geometry: bool = True) -> str:
     if table.geometric:
         title += ", geometric term"
     worst = max((row.gap for row in table.rows), default=0.0)
-    if any(table.load) or table.geometric:
-        title += f"; worst certificate gap {worst:.2g}, {sum(r.infeasible for r in table.rows):,} points infeasible"
+    if loaded:
+        totals = {k: sum(getattr(r, k) for r in table.rows) for k in ("points", "infeasible", "unstable",
+                                                                       "unbounded", "averaged")}
+        title += (f"; worst certificate gap {worst:.2g}; of {totals['points']:,} workspace points "
+                  f"{totals['infeasible']:,} infeasible, {totals['unstable']:,} unstable, "
+                  f"{totals['unbounded']:,} unbounded, {totals['averaged']:,} averaged")
     body = [["design", *cols]] + [[d, *grid[d], *["-"] * (len(cols) - len(grid[d]))] for d in designs]
     align = "<" + ">" * len(cols)
+    legend = []
+    if loaded:
+        legend = ["* wssm over fewer points than the workspace: 'averaged' below; none: workspace points, but "
+                  "none with a finite sv; empty: no workspace point",
+                  "points = infeasible (the load cannot be held) + unstable (no preload gives a positive definite "
+                  "K_x) + unbounded (sv = inf) + averaged"]
+        counts = [["design", "solution", "points", "infeasible", "unstable", "unbounded", "averaged", "gap"]]
+        counts += [[row.design, solution_text(row.solution), str(row.points), str(row.infeasible),
+                    str(row.unstable), str(row.unbounded), str(row.averaged),
+                    f"{row.gap:.2g}" + ("" if row.certified else " (not certified)")] for row in table.rows]
     if fmt == "markdown":
-        widths = [max(3, max(len(row[i]) for row in body)) for i in range(len(align))]
-        rule = ["-" * w if a == "<" else "-" * (w - 1) + ":" for a, w in zip(align, widths)]
-        lines = ["| " + " | ".join(f"{c:{a}{w}}" for c, a, w in zip(row, align, widths)) + " |"
-                 for row in [body[0], rule, *body[1:]]]
-        return "\n".join([f"**{title}** (solutions leg 1 first)", "", *lines]) + "\n"
+        def md(rows, align):
+            widths = [max(3, max(len(row[i]) for row in rows)) for i in range(len(align))]
+            rule = ["-" * w if a == "<" else "-" * (w - 1) + ":" for a, w in zip(align, widths)]
+            return ["| " + " | ".join(f"{c:{a}{w}}" for c, a, w in zip(row, align, widths)) + " |"
+                    for row in [rows[0], rule, *rows[1:]]]
+        lines = [f"**{title}** (solutions leg 1 first)", "", *md(body, align)]
+        if loaded:
+            lines += ["", *legend, "", *md(counts, "<<>>>>>>")]
+        return "\n".join(lines) + "\n"
     out = [title, "solutions: leg 1 first, leg 1 varying fastest", "", *_aligned(body, align)]
+    if loaded:
+        out += ["", *legend, "", *_aligned(counts, "<<>>>>>>")]
     return "\n".join(out) + "\n"
+
+
+def warn_about_counts(rows, load) -> None:
+    """One warning line on stderr per kind of point left out of ``wssm`` (infeasible, unstable, unbounded), one
+    for cells certified only to a wider gap, and one for empty cells (no workspace point), over table rows."""
+    def cells(kind):
+        hit = [row for row in rows if getattr(row, kind)]
+        return sum(getattr(row, kind) for row in hit), len(hit)
+
+    total, n = cells("infeasible")
+    if total:
+        nowhere = sum(row.infeasible == row.points for row in rows if row.points)
+        print(f"vsmlab: warning: the load ({', '.join(f'{v:g}' for v in load)}) cannot be held at {total:,} workspace "
+              f"points of {n} cells (left out of wssm and counted as 'infeasible')"
+              + (f"; {nowhere} cells hold it nowhere (wssm null)" if nowhere else ""), file=sys.stderr)
+    total, n = cells("unstable")
+    if total:
+        print(f"vsmlab: warning: at {total:,} workspace points of {n} cells no preload gives a positive definite "
+              "K_x: the geometric term of the load destabilises every preload (left out of wssm and counted as "
+              "'unstable')", file=sys.stderr)
+    total, n = cells("unbounded")
+    if total:
+        print(f"vsmlab: warning: at {total:,} workspace points of {n} cells some preloads make K_x lose positive "
+              "definiteness, so the minimum ln det K_x is -inf and sv = inf there (left out of wssm and counted as "
+              "'unbounded')", file=sys.stderr)
+    uncertified = [row for row in rows if row.gap > 1e-6 * (1 + 1e-6) or not row.certified]
+    if uncertified:
+        print(f"vsmlab: warning: {len(uncertified)} cells have points whose extremes are certified only to a gap "
+              f"of up to {max(r.gap for r in uncertified):.3g} in ln det (the 'gap' of each row)", file=sys.stderr)
+    empty = {}
+    for row in rows:
+        if row.empty:
+            empty.setdefault(row.design, []).append(solution_text(row.solution))
+    if empty:  # one line however many cells are empty
+        n_sol = {d: sum(r.design == d for r in rows) for d in empty}
+        parts = [f"{d} (all {n_sol[d]} solutions)" if len(s) == n_sol[d] else f"{d} (solutions {', '.join(s)})"
+                 for d, s in empty.items()]
+        n_empty = sum(len(s) for s in empty.values())
+        print(f"vsmlab: warning: empty workspace (wssm null, 0 points) in {n_empty} of {len(rows)} "
+              f"cells: {'; '.join(parts)}", file=sys.stderr)
 
 
 def _cmd_table(args):
@@ -159,29 +231,7 @@ def _cmd_table(args):
     table = stiffness_table(designs, r=r, l=l, e=e, resolution=args.resolution, space=args.preload_space,
                             mechanisms=chosen, progress=TqdmProgress(), load=load,
                             geometric=args.geometric_stiffness, platform=platform, orientation=orientation)
-    infeasible = [row for row in table.rows if row.infeasible]
-    if infeasible:
-        held_nowhere = [row for row in infeasible if row.points == 0]
-        total = sum(row.infeasible for row in infeasible)
-        print(f"vsmlab: warning: the load ({', '.join(f'{v:g}' for v in load)}) cannot be held at {total:,} workspace points "
-              f"of {len(infeasible)} cells (left out of wssm and counted as 'infeasible')"
-              + (f"; {len(held_nowhere)} cells hold it nowhere (wssm null, 0 points)" if held_nowhere else ""),
-              file=sys.stderr)
-    uncertified = [row for row in table.rows if row.gap > 1e-6 * (1 + 1e-6)]
-    if uncertified:
-        print(f"vsmlab: warning: {len(uncertified)} cells have points whose extremes are certified only to a gap "
-              f"of up to {max(r.gap for r in uncertified):.3g} in ln det (the 'gap' of each row)", file=sys.stderr)
-    empty = {}
-    for row in table.rows:
-        if row.wssm is None and not row.infeasible:
-            empty.setdefault(row.design, []).append(solution_text(row.solution))
-    if empty:  # one line however many cells are empty
-        n_sol = {d: sum(r.design == d for r in table.rows) for d in empty}
-        parts = [f"{d} (all {n_sol[d]} solutions)" if len(s) == n_sol[d] else f"{d} (solutions {', '.join(s)})"
-                 for d, s in empty.items()]
-        n_empty = sum(len(s) for s in empty.values())
-        print(f"vsmlab: warning: empty workspace (wssm null, 0 points) in {n_empty} of {len(table.rows)} "
-              f"cells: {'; '.join(parts)}", file=sys.stderr)
+    warn_about_counts(table.rows, load)
     emit(format_table(table, args.format, show_geometry=bool(designs)), args.output)
     return 0
 
@@ -198,12 +248,33 @@ def _matrix_text(K) -> str:
     return "[" + ", ".join("[" + ", ".join(f"{v:.6g}" for v in row) + "]" for row in K) + "]"
 
 
+def _json_safe(value):
+    """``value`` with every non-finite float (NaN, inf) as None, in nested lists and dicts: JSON has neither."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+#: Why a pose's extremes are undefined, by its stability (``point``'s ``"stability"`` in JSON).
+STABILITY_REASONS = {
+    "unbounded": "some admissible preloads drive K_x to the stability boundary (det K_x -> 0): the minimum "
+                 "ln det K_x is -inf and sv = inf; the min's K_x is a feasible preload's, not positive definite",
+    "unstable": "no admissible preload gives a positive definite K_x (the geometric term of the load outweighs "
+                "the springs at every preload): no stable equilibrium, both extremes undefined",
+}
+
+
 def _point_data(mech, sol, x, cfg, res) -> dict:
     """The numbers of ``vsmlab point`` as JSON-ready values.
 
-    Where an extreme ``K_x`` is not positive definite the library gives ``ln det K_x = -inf`` (and so
-    ``sv = +inf``, or NaN when neither extreme is); JSON has no infinities, so those are written ``null``,
-    with ``"positive_definite": false`` in the extreme saying why.
+    ``"stability"`` is ``stable``, ``unbounded`` (the minimum is ``-inf``: its ``lndet`` and ``bound`` are
+    null, with ``"positive_definite": false`` and the witness preload's numbers) or ``unstable`` (no preload
+    gives a positive definite ``K_x``: ``"min"`` and ``"max"`` are null), with ``"reason"`` where it is not
+    ``stable``.  Every other non-finite number is null too: JSON has no infinities.
     """
     labels = mech.spring_labels
     data = {"design": mech.name, "solution": list(sol), "x": list(x[:2])}
@@ -216,19 +287,25 @@ def _point_data(mech, sol, x, cfg, res) -> dict:
             "geometric_stiffness": res.geometric, "method": res.method,
             "condition_index": float(cfg.condition[0]), "actuated": [c.label for c in mech.actuated],
             "springs": list(labels)})
+    stability = ("unstable" if res.unstable[0] else "unbounded" if res.unbounded[0] else "stable")
+    data["stability"] = stability
+    if stability != "stable":
+        data["reason"] = STABILITY_REASONS[stability]
     for name, ext in (("min", res.minimum), ("max", res.maximum)):
+        if stability == "unstable":
+            data[name] = None
+            continue
         lndet = float(ext.lndet[0])
-        data[name] = {"lndet": lndet if math.isfinite(lndet) else None, "positive_definite": math.isfinite(lndet),
+        data[name] = {"lndet": lndet, "positive_definite": math.isfinite(lndet),
                       "K": ext.K[0].tolist(), "torque": ext.torque[0].tolist(),
                       "deflection": ext.deflection[0].tolist(), "residual_force": ext.residual_force[0].tolist()}
-        bound = float(ext.bound[0])
         # the certificate: the true extreme lies between lndet and bound (gap = |bound - lndet|)
-        data[name]["bound"] = bound if math.isfinite(bound) else None
+        data[name]["bound"] = float(ext.bound[0])
         data[name]["gap"] = float(ext.gap[0])
-    sv = float(res.sv[0])
-    data["sv"] = sv if math.isfinite(sv) else None
+    data["sv"] = float(res.sv[0])
+    data["gap"] = float(res.gap[0])
     data["certified"] = bool(res.certified[0])
-    return data
+    return _json_safe(data)
 
 
 def _cmd_point(args):
@@ -259,17 +336,22 @@ def _cmd_point(args):
                         "max": float(kd.maximum.value[0]), "min_bound": float(kd.minimum.bound[0]),
                         "max_bound": float(kd.maximum.bound[0]), "certified": bool(kd.certified[0])}
     coords, labels = data["actuated"], data["springs"]
-    # K_x not positive definite (possible with the geometric term): ln det K_x = -inf and sv = inf, said
-    # plainly in one line, and null in JSON (which has no infinities) -- never a silent NaN.
-    not_pd = [name for name in ("min", "max") if not data[name]["positive_definite"]]
+    # not stable (possible with the geometric term): said plainly in one line, null in JSON -- never a silent NaN
     sv = float(res.sv[0])
-    sv_text = f"{sv:.6f}" if math.isfinite(sv) else f"{sv:g}"
-    if not_pd:
-        where = " and the ".join(not_pd)
-        sv_text += f" (undefined: {NOT_POSITIVE_DEFINITE} at the {where})"
-        print(f"vsmlab: warning: K_x at the {where} is not positive definite, so ln det K_x = -inf and "
-              f"sv = {sv:g} (null in JSON, with positive_definite false); this happens with --geometric-stiffness "
-              "when a preload makes the pose unstable", file=sys.stderr)
+    stability = data["stability"]
+    proved = "proved by the certificate" if data["certified"] else "NOT proved: the search hit its budget"
+    if stability == "unbounded":
+        sv_text = f"inf (undefined: {NOT_POSITIVE_DEFINITE} at the min)"
+        print("vsmlab: warning: the minimum is unbounded: preloads drive K_x to the stability boundary (K_x not "
+              "positive definite at the min), so ln det K_x = -inf and sv = inf (null in JSON, stability "
+              f"\"unbounded\"); {proved}", file=sys.stderr)
+    elif stability == "unstable":
+        sv_text = "undefined (unstable: no preload gives a positive definite K_x)"
+        print("vsmlab: warning: the pose is unstable: no admissible preload gives a positive definite K_x "
+              "(with --geometric-stiffness the load can destabilise every preload); both extremes and sv are "
+              f"undefined (null in JSON, stability \"unstable\"); {proved}", file=sys.stderr)
+    else:
+        sv_text = f"{sv:.6f}"
     if args.format == "json":
         emit(json.dumps(data, indent=1, allow_nan=False) + "\n", None)
         return 0
@@ -281,20 +363,25 @@ def _cmd_point(args):
     if mech.platform is not None:
         out.insert(2, f"platform radius {mech.platform_radius:g}, characteristic length {mech.characteristic_length:g}; "
                    "K_x rows and columns x, y, phi (phi in rad)")
+    if stability == "unstable":
+        out.append("unstable: " + STABILITY_REASONS["unstable"] + f" ({proved})")
     for name in ("min", "max"):
         d = data[name]
-        K = d["K"]
+        if d is None:
+            out.append(f"{name}: undefined (unstable)")
+            continue
         out.append(f"{name}: ln det K_x = " + (f"{d['lndet']:.6f}" if d["positive_definite"]
                                                 else f"-inf ({NOT_POSITIVE_DEFINITE})"))
-        out.append(f"  K_x = {_matrix_text(K)}")
+        out.append(f"  K_x = {_matrix_text(d['K'])}")
         out.append("  torques:     " + ", ".join(f"{c}={t:.6g}" for c, t in zip(coords, d["torque"])))
         out.append("  deflections: " + ", ".join(f"{c}={g:.6g}" for c, g in zip(labels, d["deflection"])))
         if res.preload_space == "paper":
             rf = d["residual_force"]
             out.append(f"  residual end-effector force of the preload: ({', '.join(f'{v:.6g}' for v in rf)})")
-    out.append(f"certificate: the true max is within {data['max']['gap']:.2g} above, the true min within "
-               f"{data['min']['gap']:.2g} below" + ("" if data["certified"] else
-                                                    " (NOT certified to the tolerance: the search hit its budget)"))
+    if stability != "unstable":
+        out.append(f"certificate: the true max is within {data['max']['gap']:.2g} above, the true min within "
+                   f"{data['min']['gap']:.2g} below" + ("" if data["certified"] else
+                                                        " (NOT certified to the tolerance: the search hit its budget)"))
     out.append(f"sv = {sv_text}")
     if "kdir" in data:
         kd = data["kdir"]
@@ -325,17 +412,20 @@ def register(sub) -> None:
     add_platform_args(p)
     p.add_argument("--format", choices=("text", "markdown", "csv", "json"), default="text",
                    help="text (default) and markdown: wssm to 3 decimals, a column per solution (1-1-1, 2-1-1, "
-                   "...); csv: one row per cell, wssm to 6 decimals and area to 8; json: every digit")
+                   "...), under a load the counts of every cell below; csv: one row per cell with its counts, wssm to 6 "
+                   "decimals and area to 8; json: every digit")
     p.add_argument("--output", metavar="PATH", help="write to a file instead of stdout")
     p.set_defaults(func=_cmd_table)
 
     p = sub.add_parser("point", help="stiffness range at one pose: min and max ln det K_x, torques, deflections",
                        description="The condition index, the minimum and maximum ln det K_x over the preload "
                        "with their K_x, joint torques and spring deflections, and sv = ln det K_max - ln det "
-                       "K_min, at one pose.  Where K_x is not positive definite (possible with "
-                       "--geometric-stiffness) ln det K_x = -inf and sv = inf, as in the library; the text "
-                       "says so, and JSON (which has no infinities) writes null with \"positive_definite\": "
-                       "false in that extreme.")
+                       "K_min, at one pose.  With --geometric-stiffness a pose can lose stability: where some preloads "
+                       "reach the stability boundary (K_x not positive definite) ln det K_x = -inf and sv = inf at "
+                       "the min (\"unbounded\"); "
+                       "where no preload gives a positive definite K_x the pose is \"unstable\" and both "
+                       "extremes are undefined.  The text says so; JSON (which has no infinities) writes null, "
+                       "with \"positive_definite\": false in that extreme, and \"stability\" and \"reason\".")
     add_design_args(p)
     add_solution_arg(p)
     p.add_argument("--at", metavar="X,Y", required=True,

@@ -2,7 +2,10 @@
 
 The columns are :data:`CSV_COLUMNS`.  Geometry values are written to 10 significant digits (they are the key
 that resuming compares), ``wssm`` and ``area`` exactly (``repr``), a solution as ``1-2-1``, an empty ``wssm``
-for an empty workspace.
+where no point is averaged.  The last five columns count the workspace points (``points = infeasible + unstable
++ unbounded + averaged``) and give the worst certificate gap; a file of the earlier layout
+(:data:`LEGACY_COLUMNS`, without them) is read with those cells empty, and rewritten in this layout when a
+sweep resumes it.
 """
 
 from __future__ import annotations
@@ -16,10 +19,13 @@ from .._shared import solution_text
 from ..errors import FileFormatError, OptionError
 from ._atomic import atomic_write
 
-__all__ = ["CSV_COLUMNS", "SweepRow", "geometry_text", "read_sweep_csv", "write_sweep_csv", "open_sweep_output"]
+__all__ = ["CSV_COLUMNS", "LEGACY_COLUMNS", "SweepRow", "geometry_text", "read_sweep_csv", "write_sweep_csv",
+           "open_sweep_output"]
 
+#: Columns of a sweep CSV file of the earlier layout (no counts), still read.
+LEGACY_COLUMNS = ("design", "r", "l", "e", "solution", "wssm", "points", "area", "seconds", "resolution", "space")
 #: Columns of a sweep CSV file, in order.
-CSV_COLUMNS = ("design", "r", "l", "e", "solution", "wssm", "points", "area", "seconds", "resolution", "space")
+CSV_COLUMNS = LEGACY_COLUMNS + ("infeasible", "unstable", "unbounded", "averaged", "gap")
 
 
 def geometry_text(v: float) -> str:
@@ -59,6 +65,12 @@ class SweepRow:
         Workspace area.
     seconds : float
         Compute time of the row on its worker.
+    infeasible, unstable, unbounded, averaged : int or None
+        The workspace points where the load cannot be held, where no preload gives a positive definite
+        ``K_x``, where ``sv = inf``, and those averaged by ``wssm`` (None: read from a file of the earlier
+        layout, which has no counts).
+    gap : float or None
+        The worst certificate gap of the averaged points.
     """
 
     design: str
@@ -70,6 +82,11 @@ class SweepRow:
     points: int
     area: float
     seconds: float = field(default=0.0, compare=False)
+    infeasible: int | None = None
+    unstable: int | None = None
+    unbounded: int | None = None
+    averaged: int | None = None
+    gap: float | None = None
 
     @property
     def key(self) -> tuple:
@@ -91,10 +108,13 @@ class SweepRow:
         str
         """
         w = "" if self.wssm is None else repr(float(self.wssm))
+        counts = ["" if v is None else int(v) for v in (self.infeasible, self.unstable, self.unbounded,
+                                                         self.averaged)]
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerow(
             [self.design, geometry_text(self.r), geometry_text(self.l), geometry_text(self.e), solution_text(self.solution), w, int(self.points),
-             repr(float(self.area)), f"{self.seconds:.4f}", int(resolution), space])
+             repr(float(self.area)), f"{self.seconds:.4f}", int(resolution), space, *counts,
+             "" if self.gap is None else f"{float(self.gap):.3g}"])
         return buf.getvalue()
 
 
@@ -133,18 +153,25 @@ def read_sweep_csv(path) -> tuple:
     if not lines:
         return [], set()
     header = tuple(c.strip() for c in next(csv.reader([lines[0]])))
-    if header != CSV_COLUMNS:
+    if header not in (CSV_COLUMNS, LEGACY_COLUMNS):
         raise FileFormatError(
             f"{path}: not a vsmlab sweep file: the header is {lines[0]!r}, expected {','.join(CSV_COLUMNS)!r}; "
             "give another output file")
     rows, settings = [], set()
+
+    def opt(text, kind):
+        return None if text == "" else kind(text)
+
     for i, cells in enumerate(csv.reader(io.StringIO("\n".join(lines[1:]))), start=2):
-        if len(cells) != len(CSV_COLUMNS):
-            raise FileFormatError(f"{path}: line {i}: expected {len(CSV_COLUMNS)} columns, got {len(cells)}")
+        if len(cells) != len(header):
+            raise FileFormatError(f"{path}: line {i}: expected {len(header)} columns, got {len(cells)}")
         try:
-            d, r, l, e, sol, w, pts, area, sec, res, space = cells
+            d, r, l, e, sol, w, pts, area, sec, res, space = cells[:len(LEGACY_COLUMNS)]
+            more = cells[len(LEGACY_COLUMNS):] or [""] * 5
+            counts = [opt(v, int) for v in more[:4]]
             rows.append(SweepRow(d, float(r), float(l), float(e), tuple(int(s) for s in sol.split("-")),
-                                 None if w == "" else float(w), int(pts), float(area), float(sec)))
+                                 None if w == "" else float(w), int(pts), float(area), float(sec), *counts,
+                                 opt(more[4], float)))
             settings.add((int(res), space))
         except ValueError as exc:
             raise FileFormatError(f"{path}: line {i}: malformed sweep row ({exc})") from None
@@ -203,6 +230,10 @@ def open_sweep_output(output, resolution: int, space: str) -> tuple:
                 f"{output} holds rows computed at resolution {res} with preload space {sp}; this sweep uses "
                 f"resolution {resolution} with {space}: give another output file or the same settings")
         done = {row.key: row for row in rows}
+        with open(output, encoding="utf-8", newline="") as fh:
+            legacy = fh.readline().rstrip("\r\n") == ",".join(LEGACY_COLUMNS)
+        if legacy:  # the earlier layout: rewritten with the count columns (empty for its rows), then appended to
+            write_sweep_csv(rows, output, resolution, space)
         with open(output, "rb+") as fh:  # drop an unfinished last line left by a killed run
             data = fh.read()
             if data and not data.endswith(b"\n"):

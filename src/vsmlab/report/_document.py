@@ -591,7 +591,10 @@ def _load_text(f) -> str:
 def _loaded_rows(g, loaded: LoadedTables) -> tuple:
     """Per design, one row per load: wssm per solution, the mean, the infeasible poses and the worst gap."""
     return _variant_rows(DESIGN_IDS, loaded.loads, lambda f: loaded.tables[f][g], _load_text,
-                         lambda row: f"{row.points} feasible points, {row.infeasible} infeasible",
+                         lambda row: (f"{row.points} workspace points: {row.infeasible} infeasible, "
+                                      f"{row.averaged} averaged"
+                                      + (f", {row.unstable} unstable" if row.unstable else "")
+                                      + (f", {row.unbounded} unbounded" if row.unbounded else "")),
                          lambda rs: (str(sum(r.infeasible for r in rs)), f"{max([0.0] + [r.gap for r in rs]):.1e}"))
 
 

@@ -237,11 +237,13 @@ def _solutions_for(mech: Mechanism, solutions) -> list:
 # --------------------------------------------------------------------------------------------------
 def _compute(mech: Mechanism, solution: tuple, resolution: int, space: str, load=None, geometric=False,
              orientation=0.0) -> tuple:
-    """One row's numbers: ``(wssm or None, points, area, seconds)``."""
+    """One row's numbers: ``(wssm or None, points, area, seconds, infeasible, unstable, unbounded, averaged,
+    gap)``."""
     t0 = time.perf_counter()
     res = wssm(mech, solution, resolution=resolution, space=space, load=load, geometric=geometric,
                orientation=orientation if mech.platform is not None else 0.0)
-    return res.wssm, int(res.points), float(res.area), time.perf_counter() - t0
+    return (res.wssm, int(res.points), float(res.area), time.perf_counter() - t0, int(res.infeasible),
+            int(res.unstable), int(res.unbounded), int(res.averaged), float(res.gap))
 
 
 def _compute_many(mech: Mechanism, solutions: list, resolution: int, space: str, load=None,
@@ -427,8 +429,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
             row_key, mech, sol, (rr, ll, ee) = task
             if row_key in rows:  # never write a row twice
                 return
-            w, pts, area, sec = values
-            row = SweepRow(mech.name, rr, ll, ee, sol, w, pts, area, sec)
+            row = SweepRow(mech.name, rr, ll, ee, sol, *values)
             rows[row_key] = row
             if fh is not None:
                 fh.write(row.csv_line(resolution, settings))
