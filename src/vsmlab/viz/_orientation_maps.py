@@ -11,19 +11,25 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from matplotlib import rc_context
+from matplotlib.collections import PatchCollection
+from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle, Patch
+from matplotlib.patches import Circle, Patch, Rectangle
 
 from ..analysis import OrientationMap
 from ..errors import InputError
 from ._labels import _base_circle, _geometry_text, _length_label, _solution_text
 
-__all__ = ["plot_orientation_map", "FULL_TURN_COLOUR"]
+__all__ = ["plot_orientation_map", "FULL_TURN_COLOUR", "FULL_TURN_HATCH"]
 
 #: Colour of the points where every sampled orientation is reachable (the platform turns all the way round),
 #: in the panel of the interval's centre, where the centre is not defined.
-FULL_TURN_COLOUR = "0.75"
+FULL_TURN_COLOUR = "0.32"
+#: Hatching of the full-turn cells: a dark hatched grey is told apart from the pale centres near 0 degrees and
+#: the dark ones near +-180 of the cyclic colour map (a flat light grey looked like a centre near 0).
+FULL_TURN_HATCH = "xx"
 
 
 def plot_orientation_map(om: OrientationMap, *, title: str | None = None) -> Figure:
@@ -68,8 +74,14 @@ def plot_orientation_map(om: OrientationMap, *, title: str | None = None) -> Fig
                         vmax=360.0, interpolation="nearest")
     fig.colorbar(im, ax=axes[0], shrink=0.85, label="span of reachable phi (longest interval), degrees")
     full = np.where(om.full, 1.0, np.nan)
-    axes[1].imshow(np.ma.masked_invalid(full), origin="lower", extent=extent, cmap="gray", vmin=0.0, vmax=1.33,
-                   interpolation="nearest")
+    axes[1].imshow(np.ma.masked_invalid(full), origin="lower", extent=extent, cmap=ListedColormap([FULL_TURN_COLOUR]),
+                   vmin=0.0, vmax=1.0, interpolation="nearest")
+    if np.any(om.full):  # hatch the full-turn cells: one rectangle per cell, no edges
+        iy, ix = np.nonzero(om.full)
+        cells = [Rectangle((xs[j] - dx / 2, ys[i] - dy / 2), dx, dy) for i, j in zip(iy, ix)]
+        with rc_context({"hatch.color": "0.8", "hatch.linewidth": 0.5}):
+            axes[1].add_collection(PatchCollection(cells, facecolor="none", edgecolor="none", linewidth=0.0,
+                                                   hatch=FULL_TURN_HATCH, zorder=2))
     im = axes[1].imshow(np.ma.masked_invalid(centre), origin="lower", extent=extent, cmap="twilight_shifted",
                         vmin=-180.0, vmax=180.0, interpolation="nearest")
     fig.colorbar(im, ax=axes[1], shrink=0.85, label="centre of that interval, degrees")
@@ -91,7 +103,8 @@ def plot_orientation_map(om: OrientationMap, *, title: str | None = None) -> Fig
     axes[1].set_title("where that range is centred")
     handles = [Line2D([], [], ls="", marker="o", color="k", mec="w", ms=7, label="bases"),
                Line2D([], [], color="0.35", ls="--", lw=1.0, label="base circle"),
-               Patch(fc=FULL_TURN_COLOUR, ec="none", label="every orientation reachable (full turn)")]
+               Patch(fc=FULL_TURN_COLOUR, ec="0.85", hatch=FULL_TURN_HATCH, lw=0.0,
+                     label="every orientation reachable (full turn)")]
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize="small", frameon=False)
     if title is None:
         n_full = int(np.sum(om.full))

@@ -10,8 +10,13 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 __all__ = ["plot_sweep"]
+
+#: Colour of the cells whose workspace is empty (no ``wssm``).
+_EMPTY_COLOUR = "0.82"
 
 
 def plot_sweep(result, *, title: str | None = None) -> Figure:
@@ -19,8 +24,9 @@ def plot_sweep(result, *, title: str | None = None) -> Figure:
 
     Each design panel shows, for every ``(r, l)``, the *best* kinematic solution's ``wssm`` (the largest
     over solutions and, if several ``e`` were swept, over ``e``); the cell of
-    :meth:`~vsmlab.sweeps.SweepResult.best` is starred (ties go to the larger area) and blank cells have
-    empty workspaces.  All design panels share one colour scale.  The last panel shows every row as a
+    :meth:`~vsmlab.sweeps.SweepResult.best` is starred in its cell (ties go to the larger area) and grey cells
+    have empty workspaces (both in the legend).  All design panels share one colour scale; they sit on an even
+    grid of their own, the colour bar beside them and the Pareto panel to the right.  The last panel shows every row as a
     point (area, ``wssm``) and, per design, the Pareto front (no other row of the design has both a larger
     area and a larger ``wssm``).
 
@@ -35,20 +41,25 @@ def plot_sweep(result, *, title: str | None = None) -> Figure:
     Returns
     -------
     Figure
-        One panel per design (a (len(l), len(r)) grid of cells) and the Pareto panel; write it with
-        :func:`~vsmlab.viz.save_figure` (150 dpi by default).
+        One panel per design (a (len(l), len(r)) grid of cells) and the Pareto panel (the last of
+        ``fig.axes`` but the colour bar); write it with :func:`~vsmlab.viz.save_figure` (150 dpi by default).
     """
     designs = result.designs()
-    n = len(designs) + 1
-    ncols = min(n, 4)
-    nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(4.2 * ncols, 3.6 * nrows), layout="constrained")
-    axes = [fig.add_subplot(nrows, ncols, k + 1) for k in range(n)]
+    ncols = max(1, min(len(designs), 3))
+    nrows = max(1, math.ceil(len(designs) / ncols))
+    fig = Figure(figsize=(4.0 * ncols + 5.4, 3.5 * nrows + 0.6), layout="constrained")
+    left, right = fig.subfigures(1, 2, width_ratios=(4.0 * ncols + 0.9, 4.5))
+    grid_axes = left.subplots(nrows, ncols, squeeze=False).ravel()
+    for ax in grid_axes[len(designs):]:
+        ax.set_axis_off()
+    pareto_ax = right.subplots()
+    axes = list(grid_axes[:len(designs)]) + [pareto_ax]
     vals = [r.wssm for r in result.rows if r.wssm is not None]
     vmin, vmax = (min(vals), max(vals)) if vals else (0.0, 1.0)
     if vmax <= vmin:
         vmin, vmax = vmin - 0.5, vmax + 0.5
     mesh = None
+    empty_cells = False
     best = result.best()
     es = sorted({r.e for r in result.rows})
     # lengths are in units of the base-circle diameter when every swept e is the paper's 0.5
@@ -64,8 +75,10 @@ def plot_sweep(result, *, title: str | None = None) -> Figure:
             i, j = ls.index(row.l), rs.index(row.r)
             if not (grid[i, j] >= row.wssm):
                 grid[i, j] = row.wssm
+        ax.set_facecolor(_EMPTY_COLOUR)  # cells without a wssm (empty workspaces) show the axes' colour
         mesh = ax.pcolormesh(np.arange(len(rs) + 1) - 0.5, np.arange(len(ls) + 1) - 0.5, grid, vmin=vmin,
                              vmax=vmax, cmap="viridis", shading="flat")
+        empty_cells = empty_cells or bool(np.any(np.isnan(grid)))
         ax.set_xticks(range(len(rs)), [f"{v:.3g}" for v in rs])
         ax.set_yticks(range(len(ls)), [f"{v:.3g}" for v in ls])
         ax.set_xlabel(f"r{unit}")
@@ -73,15 +86,22 @@ def plot_sweep(result, *, title: str | None = None) -> Figure:
         ax.set_title(d, fontsize=10)
         if d in best:
             i, j = ls.index(best[d].l), rs.index(best[d].r)
-            ax.plot([j + 0.32], [i + 0.3], marker="*", color="white", markeredgecolor="black", markersize=11)
-            if grid.size <= 64:
-                for (ii, jj), v in np.ndenumerate(grid):
-                    if np.isfinite(v):
-                        ax.text(jj, ii, f"{v:.2f}", ha="center", va="center", fontsize=7,
-                                color="white" if v < vmin + 0.6 * (vmax - vmin) else "black")
+            # in the cell, above its number (not on a corner shared with three other cells)
+            ax.plot([j], [i + (0.25 if grid.size <= 64 else 0.0)], marker="*", color="white",
+                    markeredgecolor="black", markersize=11, zorder=3)
+        if grid.size <= 64:
+            for (ii, jj), v in np.ndenumerate(grid):
+                if np.isfinite(v):
+                    ax.text(jj, ii - 0.12, f"{v:.2f}", ha="center", va="center", fontsize=7,
+                            color="white" if v < vmin + 0.6 * (vmax - vmin) else "black")
     if mesh is not None:
-        fig.colorbar(mesh, ax=axes[:-1], label="wssm of the best solution", shrink=0.9)
-    ax = axes[-1]
+        left.colorbar(mesh, ax=list(grid_axes), label="wssm of the best solution", shrink=0.9)
+        marks = [Line2D([], [], ls="", marker="*", color="white", markeredgecolor="black", markersize=11,
+                        label="best geometry of the design")]
+        if empty_cells:
+            marks.append(Patch(facecolor=_EMPTY_COLOUR, edgecolor="0.5", label="empty workspace (no wssm)"))
+        left.legend(handles=marks, loc="outside lower center", ncols=len(marks), fontsize=8, frameon=False)
+    ax = pareto_ax
     for k, d in enumerate(designs):
         rows = [r for r in result.rows if r.design == d and r.wssm is not None]
         if not rows:
