@@ -143,7 +143,6 @@ sphinx_gallery_conf = {
 # -- MyST (docs/SPEC.md and docs/ARCHITECTURE.md, included as they are) ----------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath"]
 myst_heading_anchors = 3
-suppress_warnings = ["myst.header"]  # SPEC.md's headings start at level 1 and skip none; kept for safety
 
 # -- HTML ------------------------------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
