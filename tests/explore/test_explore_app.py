@@ -232,3 +232,20 @@ def test_a_slow_map_is_computed_in_the_background_and_only_the_latest_is_shown()
         cb()
     assert ex.map.quantity == "lambda-max-range" and error_of(ex) == ""
     assert "in the background" not in ex.status.text
+
+
+def test_round_off_in_k_x_is_shown_as_zero_and_the_menus_fit():
+    from vsmlab.explore._app import _cell
+    shown = lambda cell: re.search(r">([^<]*)</td>", cell).group(1)  # noqa: E731
+    assert shown(_cell("K_xy", -3.5527e-15, 5, scale=250.0)) == "0"  # round-off of entries of 250
+    assert 'data-value="-3.5527e-15"' in _cell("K_xy", -3.5527e-15, 5, scale=250.0)  # exact value kept
+    assert shown(_cell("K_xy", -3.5527e-3, 5, scale=250.0)) == "-0.0035527"  # a real entry stays
+    assert shown(_cell("K_xy", -3.5527e-15, 5)) == "-3.5527e-15"  # not a matrix entry: as it is
+    ex = Explorer(ExplorerOptions(design="4R^RR", geometry=(0.4, 0.4, 0.5)))
+    ex.set_pose(0.0, 0.0)  # on the symmetry axes: K_xy vanishes up to round-off
+    text = ex.numbers.text
+    for tag in ("K", "K_min", "K_max"):
+        cell = re.search(rf'<td class="num" data-key="{tag}_xy"[^>]*>([^<]*)</td>', text).group(1)
+        assert "e-1" not in cell, (tag, cell)
+    assert all(len(label) <= 15 for _, label in ex.w_grid.options)  # "fitted to workspa..." was cut
+    assert "base-circle diameters" in ex.roots[0].select_one({"name": "map"}).yaxis[0].axis_label

@@ -90,10 +90,22 @@ def _fmt(v, digits: int = 6) -> str:
     return f"{v:.{digits}g}"
 
 
-def _cell(key: str, value, digits: int = 6) -> str:
-    """A table cell that shows ``value`` rounded and carries it exactly in ``data-value`` (for tests, copy)."""
+def _cell(key: str, value, digits: int = 6, scale: float | None = None) -> str:
+    """A table cell that shows ``value`` rounded and carries it exactly in ``data-value`` (for tests, copy).
+
+    With ``scale`` (the largest magnitude of the matrix the value belongs to), a value below the round-off of
+    that scale (:data:`_ROUND_OFF` times it, e.g. ``-3.55e-15`` beside entries of 100) is shown as 0.
+    """
     exact = "" if value is None else repr(float(value))
-    return f'<td class="num" data-key="{html.escape(key)}" data-value="{exact}">{_fmt(value, digits)}</td>'
+    shown = _fmt(value, digits)
+    if scale is not None and value is not None and math.isfinite(float(value)) and math.isfinite(scale) and \
+            abs(float(value)) <= _ROUND_OFF * scale:
+        shown = "0"
+    return f'<td class="num" data-key="{html.escape(key)}" data-value="{exact}">{shown}</td>'
+
+
+#: Relative size below which an entry of ``K_x`` is round-off of its largest entry (64 machine epsilons).
+_ROUND_OFF = 64 * 2.220446049250313e-16
 
 
 def numbers_html(pose: PoseState) -> str:
@@ -108,8 +120,11 @@ def numbers_html(pose: PoseState) -> str:
     out += [f"<tr><th>{html.escape(label)}</th>{_cell(key, v)}</tr>" for label, key, v in rows]
     for name, K in (("K_x current", n["K"]), ("K_x min", n["K_min"]), ("K_x max", n["K_max"])):
         tag = {"K_x current": "K", "K_x min": "K_min", "K_x max": "K_max"}[name]
+        entries = [abs(float(v)) for row in K for v in row if v is not None and math.isfinite(float(v))]
+        scale = max(entries) if entries else None
         out.append(f"<tr><th>{name} (xx, xy, yy)</th>" + "".join(
-            _cell(f"{tag}_{ij}", K[i][j], 5) for ij, (i, j) in (("xx", (0, 0)), ("xy", (0, 1)), ("yy", (1, 1))))
+            _cell(f"{tag}_{ij}", K[i][j], 5, scale) for ij, (i, j) in (("xx", (0, 0)), ("xy", (0, 1)),
+                                                                       ("yy", (1, 1))))
             + "</tr>")
     if pose.preload.size:
         out.append("<tr><th>preload u</th>" + "".join(_cell(f"u{k + 1}", v, 5) for k, v in enumerate(n["preload"]))
@@ -256,7 +271,7 @@ class Explorer:
         self.w_direction = NumericInput(title="direction d of kdir-range (degrees from x)", value=0.0, mode="float",
                                         width=270, visible=o.quantity == "kdir-range")
         self.w_grid = Select(title="map grid", value=o.grid, width=130,
-                             options=[("fitted", "fitted to workspace"), ("paper", "paper (Table 1)")])
+                             options=[("fitted", "fitted"), ("paper", "paper (Table 1)")])  # short: the menu is 130 px
         self.w_n = Select(title="points across", value=str(o.n), width=130,
                           options=[str(v) for v in sorted(set(N_CHOICES) | {int(o.n)})])
         self.w_fx = NumericInput(title="load fx", value=0.0, mode="float", width=130)
@@ -297,7 +312,7 @@ class Explorer:
                    tools="wheel_zoom,reset,save", active_drag=None, active_scroll=None, toolbar_location="above",
                    title="", name="map")
         p.xaxis.axis_label = "x (base-circle diameters)"
-        p.yaxis.axis_label = "y"
+        p.yaxis.axis_label = "y (base-circle diameters)"
         p.grid.visible = False
         p.image(image="image", x="x", y="y", dw="dw", dh="dh", source=self.src_image, color_mapper=self.mapper)
         p.line("x", "y", source=self.src_circle, line_dash="dashed", color="#595959")
