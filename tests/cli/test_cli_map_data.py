@@ -32,13 +32,16 @@ def test_map_data_csv_has_k_at_min_and_max_and_the_condition(run_cli, tmp_path, 
         lines = fh.read().splitlines()
     header = lines[0].split(",")
     assert header[:3] == ["x", "y", quantity]
-    assert header[3:] == [c for c in STIFFNESS_COLUMNS if c != quantity] + list(CERTIFICATE_COLUMNS)
+    same = {quantity, quantity.replace("-", "_")}  # lndet-max is the column lndet_max, once
+    assert header[3:] == [c for c in STIFFNESS_COLUMNS if c not in same] + list(CERTIFICATE_COLUMNS)
     cells = [line.split(",") for line in lines[1:]]
-    assert all(c == repr(float(c)) for row in cells for c in row)  # the shortest text that reads back
-    cols = {name: np.array([float(row[i]) for row in cells]) for i, name in enumerate(header)}
-    points = np.column_stack([cols["x"], cols["y"]])
+    assert all(row[-1] in ("true", "false") for row in cells)  # certified, as in the reach CSV
+    assert all(c == repr(float(c)) for row in cells for c in row[:-1])  # the shortest text that reads back
+    cols = {name: np.array([float(row[i]) for row in cells]) for i, name in enumerate(header[:-1])}
+    points = vsmlab.workspace(mech, (1, 2, 1), resolution=int(RES)).points
+    np.testing.assert_array_max_ulp(np.column_stack([cols["x"], cols["y"]]), points, maxulp=2)
     ref = _library(points, mech, (1, 2, 1))
-    for name in header[2:]:
+    for name in header[2:-1]:
         np.testing.assert_array_equal(cols[name], ref[name], err_msg=name)
 
 
@@ -73,7 +76,7 @@ def test_map_data_under_a_load_gives_each_points_certificate(run_cli, tmp_path):
     with open(data) as fh:
         lines = fh.read().splitlines()
     header = lines[0].split(",")
-    cols = {name: np.array([float(row.split(",")[i]) for row in lines[1:]]) for i, name in enumerate(header)}
+    cols = {name: np.array([float(row.split(",")[i]) for row in lines[1:]]) for i, name in enumerate(header[:-1])}
     assert header[-4:] == list(CERTIFICATE_COLUMNS)
-    assert np.all(cols["certified"] == 1.0) and np.all(cols["gap"] <= 1e-6 * (1 + 1e-6))
+    assert all(row.endswith(",true") for row in lines[1:]) and np.all(cols["gap"] <= 1e-6 * (1 + 1e-6))
     assert np.all(cols["lndet_max_bound"] >= cols["lndet_max"]) and np.all(cols["lndet_min_bound"] <= cols["lndet_min"])

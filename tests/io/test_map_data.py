@@ -42,7 +42,9 @@ def read_csv_columns(path) -> dict:
         lines = fh.read().splitlines()
     names = lines[0].split(",")
     cells = [line.split(",") for line in lines[1:]]
-    return {name: np.array([float(row[i]) for row in cells]) for i, name in enumerate(names)}
+    flag = {"true": 1.0, "false": 0.0}  # the certified column
+    return {name: np.array([flag[row[i]] if row[i] in flag else float(row[i]) for row in cells])
+            for i, name in enumerate(names)}
 
 
 def assert_bit_identical(a, b):
@@ -61,7 +63,8 @@ def test_csv_round_trip(tmp_path, mapped):
         assert fh.readline() == "x,y,lndet-min\n"
     table = np.loadtxt(path, delimiter=",", skiprows=1)
     assert table.shape == (ws.n_points, 3)
-    np.testing.assert_array_equal(table[:, :2], ws.points)  # 17 significant digits: exact
+    # the grid's coordinates, the shortest decimal within 2 ulps (no -0.024960000000000003 tails)
+    np.testing.assert_array_max_ulp(table[:, :2], ws.points, maxulp=2)
     np.testing.assert_array_equal(table[:, 2], values)
     assert sorted(os.listdir(tmp_path)) == ["d.csv"]
 
@@ -120,15 +123,15 @@ def test_csv_with_the_stiffness_range_has_every_column(tmp_path, mapped_with_ran
     path = tmp_path / "d.csv"
     write_map_data(path, ws, values, "lndet-min", rng)
     cols = read_csv_columns(path)
-    assert list(cols) == ["x", "y", "lndet-min", *STIFFNESS_COLUMNS, *CERTIFICATE_COLUMNS]
+    assert list(cols) == ["x", "y", "lndet-min", *STIFFNESS_COLUMNS[1:], *CERTIFICATE_COLUMNS]  # lndet_min once
     assert list(CERTIFICATE_COLUMNS) == ["lndet_min_bound", "lndet_max_bound", "gap", "certified"]
     assert list(STIFFNESS_COLUMNS) == ["lndet_min", "lndet_max", "kxx_min", "kxy_min", "kyy_min", "kxx_max",
                                        "kxy_max", "kyy_max", "condition"]
-    assert_bit_identical(cols["x"], ws.points[:, 0])
-    assert_bit_identical(cols["y"], ws.points[:, 1])
+    np.testing.assert_array_max_ulp(cols["x"], ws.points[:, 0], maxulp=2)
+    np.testing.assert_array_max_ulp(cols["y"], ws.points[:, 1], maxulp=2)
     assert_bit_identical(cols["lndet-min"], values)
     for name, ref in library_columns(ws, rng).items():
-        assert_bit_identical(cols[name], ref)
+        assert_bit_identical(cols["lndet-min" if name == "lndet_min" else name], ref)
     # the entries are those of the symmetric K_x
     np.testing.assert_array_equal(rng.minimum.K[:, 0, 1], rng.minimum.K[:, 1, 0])
 
@@ -187,11 +190,12 @@ def test_csv_floats_are_short_and_read_back_bit_identical(tmp_path, mapped_with_
     write_map_data(path, ws, values, "sv", rng)
     with open(path) as fh:
         lines = fh.read().splitlines()
-    cells = [c for line in lines[1:] for c in line.split(",")]
+    cells = [c for line in lines[1:] for c in line.split(",")[:-1]]
     assert all(c == repr(float(c)) for c in cells)  # shortest: repr of what it reads back as
+    assert {line.rsplit(",", 1)[1] for line in lines[1:]} <= {"true", "false"}  # certified, as in reach
     assert "0.1" in lines[21].split(",") and "0.10000000000000001" not in "".join(lines)
     assert_bit_identical(read_csv_columns(path)["sv"], values)
-    assert_bit_identical(np.loadtxt(path, delimiter=",", skiprows=1)[:, 2], values)
+    assert_bit_identical(np.loadtxt(path, delimiter=",", skiprows=1, usecols=2), values)
 
 
 def test_sweep_csv_floats_read_back_bit_identical(tmp_path):
@@ -207,3 +211,20 @@ def test_sweep_csv_floats_read_back_bit_identical(tmp_path):
     with open(path) as fh:
         text = fh.read()
     assert ",1-2-1,0.3333333333333333,13,0.046887500000000276," in text and ",2-1-1,0.1,12,0.0468875," in text
+
+
+def test_csv_has_the_quantity_once_and_grid_coordinates_without_round_off(tmp_path):
+    from vsmlab.analysis import map_quantity
+    from vsmlab.io import grid_text
+    from vsmlab.model import design
+    ws, values, _, rng = map_quantity(design("4R^RR", r=0.4, l=0.4, e=0.5), (1, 1, 1, 1), "lndet-max", cells=40)
+    path = tmp_path / "d.csv"
+    write_map_data(path, ws, values, "lndet-max", rng)
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    assert header.count("lndet-max") == 1 and "lndet_max" not in header  # was both, the same numbers twice
+    assert "lndet_min" in header
+    xs = {row.split(",")[0] for row in lines[1:]}
+    assert all(len(x) <= 12 for x in xs), sorted(xs, key=len)[-3:]  # the fitted grid's decimals, no tails
+    assert set(grid_text(ws.xs)) >= xs
+    assert grid_text([-0.024960000000000003])[0] == "-0.02496"

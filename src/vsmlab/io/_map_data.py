@@ -19,7 +19,7 @@ from ._paths import check_extension
 
 __all__ = ["DATA_FORMATS", "STIFFNESS_COLUMNS", "PLATFORM_COLUMNS", "CERTIFICATE_COLUMNS", "ORIENTATION_COLUMNS",
            "map_data_format",
-           "write_map_data", "write_orientation_data", "float_text"]
+           "write_map_data", "write_orientation_data", "float_text", "grid_text"]
 
 #: Columns of :func:`write_orientation_data`: per grid point that reaches some orientation, its position, the
 #: ends and span (degrees) of the longest interval of reachable orientations, and their sampled measure.
@@ -37,7 +37,8 @@ STIFFNESS_COLUMNS = ("lndet_min", "lndet_max", "kxx_min", "kxy_min", "kyy_min", 
 #: orientation (radians) and the entries of ``K_x`` that involve it, at the minimum and the maximum.
 PLATFORM_COLUMNS = ("phi", "kxphi_min", "kyphi_min", "kphiphi_min", "kxphi_max", "kyphi_max", "kphiphi_max")
 #: The per-point certificate, written last (issue 11): the bounds of the true minimum and maximum of
-#: ``ln det K_x``, the larger of the two gaps (``sv`` is within it) and ``certified`` (1 or 0).
+#: ``ln det K_x``, the larger of the two gaps (``sv`` is within it) and ``certified`` (``true`` or ``false`` in CSV,
+#: as in the ``reach`` CSV; 1.0 or 0.0 in NPZ).
 CERTIFICATE_COLUMNS = ("lndet_min_bound", "lndet_max_bound", "gap", "certified")
 
 
@@ -62,6 +63,51 @@ def float_text(value) -> str:
     ('0.1', '0.046887500000000276', '-inf')
     """
     return repr(float(value))
+
+
+def grid_text(values) -> list:
+    """Grid coordinates as text, as the grid defines them: the shortest decimal within 2 ulps of each value.
+
+    A grid point is ``x_0 + i h``; computed in floating point it can carry round-off, ``-0.024960000000000003``
+    for the grid's ``-0.02496``, which this writes as ``-0.02496``.  A coordinate with no shorter decimal that
+    near (``-0.6066666666666667``) is written exactly (:func:`float_text`).
+
+    Parameters
+    ----------
+    values : array-like, shape (n,)
+        Grid coordinates (the axis ``xs`` or ``ys`` of a grid: few distinct values).
+
+    Returns
+    -------
+    list of str, length n
+
+    Examples
+    --------
+    >>> grid_text([-0.024960000000000003, -0.6066666666666667, 0.0])
+    ['-0.02496', '-0.6066666666666667', '0.0']
+    """
+    out = []
+    for v in np.asarray(values, dtype=float).tolist():
+        text = repr(v)
+        if np.isfinite(v) and v != 0.0:
+            tol = 2.0 * float(np.spacing(abs(v)))
+            for k in range(1, 17):
+                t = f"{v:.{k}g}"
+                if abs(float(t) - v) <= tol:
+                    text = repr(float(t))
+                    break
+        out.append(text)
+    return out
+
+
+def _point_text(axis, coordinates) -> list:
+    """:func:`grid_text` of the grid points' coordinates along one axis (each distinct value once)."""
+    axis = np.asarray(axis, dtype=float)
+    coordinates = np.asarray(coordinates, dtype=float)
+    texts = grid_text(axis)
+    idx = np.clip(np.searchsorted(axis, coordinates), 0, axis.size - 1)
+    idx = np.where((idx > 0) & (np.abs(axis[idx - 1] - coordinates) < np.abs(axis[idx] - coordinates)), idx - 1, idx)
+    return [texts[i] if axis[i] == c else repr(float(c)) for i, c in zip(idx.tolist(), coordinates.tolist())]
 
 
 def map_data_format(path) -> str:
@@ -122,11 +168,13 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
 
     ``.csv``: a header ``x,y,<quantity>`` and one row per workspace point; with ``rng`` also the columns of
     :data:`STIFFNESS_COLUMNS` (``lndet_min, lndet_max, kxx_min, kxy_min, kyy_min, kxx_max, kxy_max, kyy_max,
-    condition``; ``condition`` only once when it is the quantity), and for a platform those of
+    condition``; a column only once when it is the quantity: ``lndet-max`` is ``lndet_max``), and for a platform
+    those of
     :data:`PLATFORM_COLUMNS` (``phi`` and the entries of the 3x3 ``K_x`` with ``phi``), and last the per-point
-    certificate, :data:`CERTIFICATE_COLUMNS` (``lndet_min_bound, lndet_max_bound, gap, certified``).  Every number
-    is the shortest text that
-    reads back to the same float (:func:`float_text`): ``nan`` where a value is undefined (infeasible),
+    certificate, :data:`CERTIFICATE_COLUMNS` (``lndet_min_bound, lndet_max_bound, gap, certified``; ``certified``
+    is ``true`` or ``false``).  ``x, y`` are the grid coordinates as the grid defines them
+    (:func:`grid_text`: ``-0.02496``, not ``-0.024960000000000003``, within 2 ulps); every other number is the
+    shortest text that reads back to the same float (:func:`float_text`): ``nan`` where a value is undefined (infeasible),
     ``-inf`` where ``K_x`` is not positive definite (and ``inf`` for its ``sv``).
     ``.npz``: arrays ``x``, ``y``, ``value`` (shape (M,)), the grid axes ``xs``, ``ys``, ``mask``
     (``mask[iy, ix]``), ``solution`` and ``quantity``; with ``rng`` also the arrays of
@@ -174,11 +222,16 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
         raise InputError(f"values has shape {values.shape}; the workspace has {ws.n_points} points")
     extra = {} if rng is None else _stiffness_columns(ws, rng)
     if fmt == "csv":
-        csv_extra = {k: v for k, v in extra.items() if k != quantity}
+        # the quantity's column once: lndet-max is the column lndet_max, not a copy beside it
+        same = {str(quantity), str(quantity).replace("-", "_")}
+        csv_extra = {k: v for k, v in extra.items() if k not in same}
         names = ["x", "y", str(quantity), *csv_extra]
-        columns = [pts[:, 0].tolist(), pts[:, 1].tolist(), values.tolist(), *(v.tolist() for v in csv_extra.values())]
+        columns = [_point_text(ws.xs, pts[:, 0]), _point_text(ws.ys, pts[:, 1]), values.tolist()]
+        columns += [(["true" if b else "false" for b in v] if k == "certified" else v.tolist())
+                    for k, v in csv_extra.items()]
+        text = lambda v: v if isinstance(v, str) else float.__repr__(v)  # noqa: E731  float_text, fast
         lines = [",".join(names)]
-        lines += [",".join(map(float.__repr__, row)) for row in zip(*columns)]  # float_text, fast
+        lines += [",".join(map(text, row)) for row in zip(*columns)]
         with atomic_write(path, "w") as fh:
             fh.write("\n".join(lines) + "\n")
     else:
@@ -213,8 +266,11 @@ def write_orientation_data(path, om) -> None:
     cols = {"x": om.xs[ix], "y": om.ys[iy], "phi_lo_deg": deg(om.lo[keep]), "phi_hi_deg": deg(om.hi[keep]),
             "span_deg": deg(om.span[keep]), "measure_deg": deg(om.measure[keep])}
     if fmt == "csv":
+        gx, gy = grid_text(om.xs), grid_text(om.ys)
+        text = [[gx[i] for i in ix.tolist()], [gy[i] for i in iy.tolist()]]
+        text += [list(map(float.__repr__, cols[k].tolist())) for k in ORIENTATION_COLUMNS[2:]]
         lines = [",".join(ORIENTATION_COLUMNS)]
-        lines += [",".join(map(float.__repr__, row)) for row in zip(*(cols[k].tolist() for k in ORIENTATION_COLUMNS))]
+        lines += [",".join(row) for row in zip(*text)]
         with atomic_write(path, "w") as fh:
             fh.write("\n".join(lines) + "\n")
     else:
