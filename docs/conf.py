@@ -17,6 +17,7 @@ Three small local extensions live at the end of this file (``setup``):
 
 from __future__ import annotations
 
+import functools
 import html.parser
 import importlib
 import inspect
@@ -206,6 +207,7 @@ def _home_package(obj) -> str | None:
     return None
 
 
+@functools.lru_cache(maxsize=1)
 def api_index() -> dict:
     """``{(package, name): owner_package}`` for every name of every facade's ``__all__``."""
     facades = {pkg: importlib.import_module(pkg) for pkg in API_PACKAGES}
@@ -535,6 +537,25 @@ def _on_build_finished(app, exc):
         print(f"vsmlab-run: the user guide's commands ran in {seconds:.1f} s", file=sys.stderr)
 
 
+def _resolve_reexport(app, env, node, contnode):
+    """A reference to a re-exported name (``vsmlab.configure``, ``vsmlab.viz.map_quantity``) links to the entry
+    where the name is documented (``vsmlab.analysis.configure``, ``vsmlab.analysis.map_quantity``)."""
+    if node.get("refdomain") != "py":
+        return None
+    mod, _, name = node.get("reftarget", "").rpartition(".")
+    owners = api_index()
+    if mod == "vsmlab" and name in vsmlab.__all__:
+        obj = getattr(vsmlab, name)
+        home = next((owners[p, name] for p in API_PACKAGES if (p, name) in owners
+                     and getattr(importlib.import_module(p), name) is obj), None)
+    else:
+        home = owners.get((mod, name))
+    if home is None or home == mod:
+        return None
+    return env.get_domain("py").resolve_xref(env, node["refdoc"], app.builder, "obj", f"{home}.{name}", node,
+                                             contnode)
+
+
 def _check_api_pages(app, env, docnames):
     """Every documented facade has its page, and every API page is in the API index's toctree."""
     from sphinx.util import logging
@@ -553,5 +574,6 @@ def setup(app):
     app.add_directive("vsmlab-api", api)
     app.add_directive("vsmlab-run", run)
     app.add_directive("vsmlab-cli", cli)
+    app.connect("missing-reference", _resolve_reexport)
     app.connect("build-finished", _on_build_finished, priority=900)  # after the MathJax copy
     return {"parallel_read_safe": False}
