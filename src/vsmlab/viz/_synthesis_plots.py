@@ -130,16 +130,20 @@ def synthesis_pareto_figure(result) -> Figure | None:
         p = xy([e])
         if p:
             ax.scatter(*p[0], marker="s", s=28, color=_PAPER, zorder=5)
-            ax.annotate(e.design, p[0], fontsize=6, xytext=(3, 3), textcoords="offset points", color="0.25")
+            left = e.design.endswith(" A")  # geometry A labelled to the left, B to the right: no overlaps
+            ax.annotate(e.design, p[0], fontsize=6, xytext=(-4 if left else 4, 3), textcoords="offset points",
+                        color="0.25", ha="right" if left else "left")
     if base:
         ax.scatter([], [], marker="s", s=28, color=_PAPER, label="paper designs at geometries A and B")
     if len(task.objectives) == 1:
         for bound in (gx.min, gx.max):
             if bound is not None:
                 ax.axvline(bound, color="0.3", ls=":", lw=1.2)
-        lo = gx.min if gx.min is not None else ax.get_xlim()[0]
-        hi = gx.max if gx.max is not None else ax.get_xlim()[1]
-        ax.axvspan(lo, hi, color=_FEASIBLE, alpha=0.06, label=f"constraint on {kx}")
+        xlim = ax.get_xlim()
+        lo = gx.min if gx.min is not None else xlim[0] - (xlim[1] - xlim[0])
+        hi = gx.max if gx.max is not None else xlim[1] + (xlim[1] - xlim[0])
+        ax.axvspan(lo, hi, color=_FEASIBLE, alpha=0.06, label=f"meets the constraint on {kx}")
+        ax.set_xlim(xlim)
     ax.set_xlabel(kx + ("" if gx.sense is None else f" ({'max' if gx.sense == 'maximise' else 'min'})"))
     ax.set_ylabel(f"{ky} ({'max' if gy.sense == 'maximise' else 'min'})")
     ax.grid(alpha=0.3)
