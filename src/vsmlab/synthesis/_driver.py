@@ -268,7 +268,8 @@ def synthesize(task, *, evaluations: int = 200, seed: int | None = None, schedul
     resume : bool, optional
         Require a stored study in ``output``.  Without it a stored study of the same task is continued too.
     progress : callable or bool, optional
-        ``progress(done, total, "evaluations")``, called with the stored evaluations first, then after each.
+        ``progress(done, total, "evaluations")``, called after the estimate with the evaluations stored so far,
+        then after each.
     callback : callable, optional
         ``callback(evaluation, best)`` after each evaluation is stored (``best``: the best so far, or None).
     note : callable, optional
@@ -338,14 +339,14 @@ def synthesize(task, *, evaluations: int = 200, seed: int | None = None, schedul
         study = store.study(sampler)
         records = list(stored)
         best = [best_evaluation(task, records)]
-        report_progress(progress, min(resumed, evaluations), evaluations, "evaluations")
 
-        def record(trial, ev):
+        def record(trial, ev, report=True):
             ev = store.tell(study, trial, ev)
             records.append(ev)
             if ev.feasible and (best[0] is None or _signed(task, ev) > _signed(task, best[0])):
                 best[0] = ev
-            report_progress(progress, min(len(records), evaluations), evaluations, "evaluations")
+            if report:  # not during the probes: the estimate comes first, then the progress
+                report_progress(progress, min(len(records), evaluations), evaluations, "evaluations")
             if callback is not None:
                 callback(ev, best[0])
 
@@ -359,10 +360,12 @@ def synthesize(task, *, evaluations: int = 200, seed: int | None = None, schedul
                 slots = _slots(client)
         estimate, probed = "", 0
         if remaining:
-            estimate, probed = _estimate(task, study, stored, recovered, remaining, slots, label, record)
+            estimate, probed = _estimate(task, study, stored, recovered, remaining, slots, label,
+                                         lambda trial, ev: record(trial, ev, report=False))
             remaining -= probed
             if note is not None:
                 note(estimate)
+        report_progress(progress, min(len(records), evaluations), evaluations, "evaluations")
         if remaining and scheduler is None:
             client, cluster, label, owned = _client_for(scheduler, n_workers)
             slots = _slots(client)
