@@ -200,3 +200,33 @@ def test_cli_writes_every_output_and_continues(write_task, tmp_path, run_cli):
     assert "10 evaluations (2 computed, 8 resumed" in stdout and "seed 2" in stdout
     status, _, err = run_cli("synthesize", path, "--scheduler", "nowhere", "--output", out)
     assert status == 2 and err.count("\n") == 1 and "tcp://host:8786" in err
+
+
+def test_directional_quantities_are_the_certified_ranges_summarised_over_the_region():
+    from vsmlab.analysis import configure, directional_range
+    from vsmlab.synthesis import candidate_mechanism, region_grid
+    task = task_from_text("""
+[design]
+designs = ["3R^RR"]
+variables = {r = [0.3, 0.6], l = 0.4}
+[task]
+region = {disc = [0, 0, 0.1]}
+resolution = 5
+load = [0, -2]
+solution = "1-1-1"
+[[objectives]]
+maximise = "kdir-max"
+direction = 90
+statistic = "min"
+[[constraints]]
+quantity = "anisotropy-min"
+max = 3
+""")
+    ev = evaluate_candidate(task, {"r": 0.45})
+    assert ev.state == "complete" and ev.points == 13 and ev.quantities["coverage"] == 1.0
+    cfg = configure(candidate_mechanism(task, {"r": 0.45}), region_grid(task.region, 5)[0], (1, 1, 1))
+    kdir = directional_range(cfg, "kdir", direction=90, load=[0, -2])
+    aniso = directional_range(cfg, "anisotropy", load=[0, -2])
+    assert ev.values == (float(np.min(kdir.maximum.value)),)
+    assert ev.quantities["mean anisotropy-min"] == pytest.approx(float(np.mean(aniso.minimum.value)), rel=1e-12)
+    assert ev.violation == (max(0.0, ev.quantities["mean anisotropy-min"] - 3.0),)
