@@ -7,7 +7,7 @@ facades (:data:`vsmlab.model.DESIGN_IDS`, :data:`vsmlab.analysis.PRELOAD_SPACES`
 definition.
 """
 
-__all__ = ["DESIGN_IDS", "PAPER_GEOMETRIES", "DEFAULT_GEOMETRY", "DEFAULT_RESOLUTION", "PRELOAD_SPACES",
+__all__ = ["POINT_CLASSES", "DESIGN_IDS", "PAPER_GEOMETRIES", "DEFAULT_GEOMETRY", "DEFAULT_RESOLUTION", "PRELOAD_SPACES",
            "MAP_QUANTITIES", "CONTROL_MAP_QUANTITIES", "PLATFORM_MAP_QUANTITIES"]
 
 #: The paper's six design ids in its row order (SPEC section 1): ``^`` is the paper's hat (an actuated
@@ -36,3 +36,10 @@ CONTROL_MAP_QUANTITIES = ("kdir-range", "lambda-min-range", "lambda-max-range", 
 #: Per-point quantities of a platform mechanism only (issue 15): the range of orientations ``phi`` that the
 #: platform can reach at each position (the orientation map).
 PLATFORM_MAP_QUANTITIES = ("orientation-range",)
+
+#: The classes of a workspace point (issue 21), in the order of their codes 0-3
+#: (:attr:`vsmlab.analysis.StiffnessRange.point_class`): ``sv`` finite (averaged by ``wssm``); ``sv = +inf`` (the
+#: minimum is unbounded: some preload reaches the stability boundary); no preload gives a positive definite
+#: ``K_x``; the load cannot be held at all.
+POINT_CLASSES = ("finite", "unbounded", "unstable", "infeasible")
+

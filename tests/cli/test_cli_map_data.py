@@ -18,7 +18,7 @@ def _library(points, mech, sol, space="consistent") -> dict:
             "lndet_max": hi.lndet, "kxx_min": lo.K[:, 0, 0], "kxy_min": lo.K[:, 0, 1], "kyy_min": lo.K[:, 1, 1],
             "kxx_max": hi.K[:, 0, 0], "kxy_max": hi.K[:, 0, 1], "kyy_max": hi.K[:, 1, 1],
             "condition": cfg.condition, "lndet_min_bound": lo.bound, "lndet_max_bound": hi.bound, "gap": rng.gap,
-            "certified": rng.certified.astype(float)}
+            "certified": rng.certified.astype(float), "point_class": rng.point_class}
 
 
 @pytest.mark.parametrize("quantity", ["sv", "lndet-max", "condition"])
@@ -35,13 +35,14 @@ def test_map_data_csv_has_k_at_min_and_max_and_the_condition(run_cli, tmp_path, 
     same = {quantity, quantity.replace("-", "_")}  # lndet-max is the column lndet_max, once
     assert header[3:] == [c for c in STIFFNESS_COLUMNS if c not in same] + list(CERTIFICATE_COLUMNS)
     cells = [line.split(",") for line in lines[1:]]
-    assert all(row[-1] in ("true", "false") for row in cells)  # certified, as in the reach CSV
-    assert all(c == repr(float(c)) for row in cells for c in row[:-1])  # the shortest text that reads back
-    cols = {name: np.array([float(row[i]) for row in cells]) for i, name in enumerate(header[:-1])}
+    assert all(row[-2] in ("true", "false") for row in cells)  # certified, as in the reach CSV
+    assert all(row[-1] == "finite" for row in cells)  # the point's class (issue 21): no load, all finite
+    assert all(c == repr(float(c)) for row in cells for c in row[:-2])  # the shortest text that reads back
+    cols = {name: np.array([float(row[i]) for row in cells]) for i, name in enumerate(header[:-2])}
     points = vsmlab.workspace(mech, (1, 2, 1), resolution=int(RES)).points
     np.testing.assert_array_max_ulp(np.column_stack([cols["x"], cols["y"]]), points, maxulp=2)
     ref = _library(points, mech, (1, 2, 1))
-    for name in header[2:-1]:
+    for name in header[2:-2]:
         np.testing.assert_array_equal(cols[name], ref[name], err_msg=name)
 
 
@@ -76,7 +77,7 @@ def test_map_data_under_a_load_gives_each_points_certificate(run_cli, tmp_path):
     with open(data) as fh:
         lines = fh.read().splitlines()
     header = lines[0].split(",")
-    cols = {name: np.array([float(row.split(",")[i]) for row in lines[1:]]) for i, name in enumerate(header[:-1])}
-    assert header[-4:] == list(CERTIFICATE_COLUMNS)
-    assert all(row.endswith(",true") for row in lines[1:]) and np.all(cols["gap"] <= 1e-6 * (1 + 1e-6))
+    cols = {name: np.array([float(row.split(",")[i]) for row in lines[1:]]) for i, name in enumerate(header[:-2])}
+    assert header[-5:] == list(CERTIFICATE_COLUMNS)
+    assert all(row.endswith(",true,finite") for row in lines[1:]) and np.all(cols["gap"] <= 1e-6 * (1 + 1e-6))
     assert np.all(cols["lndet_max_bound"] >= cols["lndet_max"]) and np.all(cols["lndet_min_bound"] <= cols["lndet_min"])

@@ -110,3 +110,16 @@ def test_sweep_csv_counts_and_the_earlier_layout(run_cli, tmp_path):
     again, _ = read_sweep_csv(out)
     assert out.read_text().splitlines()[0].endswith(",infeasible,unstable,unbounded,averaged,gap")
     assert len(again) == len(rows) and again[0].averaged is None and again[1].averaged is not None
+
+
+def test_map_under_the_geometric_term_counts_its_classes(run_cli, tmp_path):
+    out, data = tmp_path / "m.png", tmp_path / "m.csv"
+    code, _, err = run_cli("map", "R^2RR+R^RR", "--geometry", "0.4,0.4,0.5", "--load", "20,0",
+                           "--geometric-stiffness", "--cells", "40", "--dpi", "40", "--output", str(out),
+                           "--data", str(data))
+    assert code == 0, err
+    warning = [line for line in err.splitlines() if "warning" in line]
+    assert len(warning) == 1 and "unstable" in warning[0] and "unbounded" in warning[0]
+    classes = [line.rsplit(",", 1)[1] for line in data.read_text().splitlines()[1:]]
+    assert {"finite", "unstable", "unbounded", "infeasible"} == set(classes)
+    assert f"{classes.count('unstable'):,} unstable" in warning[0]

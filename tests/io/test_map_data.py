@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from vsmlab.analysis import map_quantity
+from vsmlab.analysis import POINT_CLASSES, map_quantity
 from vsmlab.errors import OptionError
 from vsmlab.errors import InputError
 from vsmlab.io import (CERTIFICATE_COLUMNS, DATA_FORMATS, STIFFNESS_COLUMNS, SweepRow, float_text, map_data_format, read_sweep_csv,
@@ -33,7 +33,8 @@ def library_columns(ws, rng) -> dict:
     return {"lndet_min": lo.lndet, "lndet_max": hi.lndet, "kxx_min": lo.K[:, 0, 0], "kxy_min": lo.K[:, 0, 1],
             "kyy_min": lo.K[:, 1, 1], "kxx_max": hi.K[:, 0, 0], "kxy_max": hi.K[:, 0, 1],
             "kyy_max": hi.K[:, 1, 1], "condition": ws.config.condition, "lndet_min_bound": lo.bound,
-            "lndet_max_bound": hi.bound, "gap": rng.gap, "certified": rng.certified.astype(float)}
+            "lndet_max_bound": hi.bound, "gap": rng.gap, "certified": rng.certified.astype(float),
+            "point_class": rng.point_class.astype(float)}
 
 
 def read_csv_columns(path) -> dict:
@@ -43,6 +44,7 @@ def read_csv_columns(path) -> dict:
     names = lines[0].split(",")
     cells = [line.split(",") for line in lines[1:]]
     flag = {"true": 1.0, "false": 0.0}  # the certified column
+    flag.update({name: float(code) for code, name in enumerate(POINT_CLASSES)})  # the point_class column
     return {name: np.array([flag[row[i]] if row[i] in flag else float(row[i]) for row in cells])
             for i, name in enumerate(names)}
 
@@ -124,7 +126,7 @@ def test_csv_with_the_stiffness_range_has_every_column(tmp_path, mapped_with_ran
     write_map_data(path, ws, values, "lndet-min", rng)
     cols = read_csv_columns(path)
     assert list(cols) == ["x", "y", "lndet-min", *STIFFNESS_COLUMNS[1:], *CERTIFICATE_COLUMNS]  # lndet_min once
-    assert list(CERTIFICATE_COLUMNS) == ["lndet_min_bound", "lndet_max_bound", "gap", "certified"]
+    assert list(CERTIFICATE_COLUMNS) == ["lndet_min_bound", "lndet_max_bound", "gap", "certified", "point_class"]
     assert list(STIFFNESS_COLUMNS) == ["lndet_min", "lndet_max", "kxx_min", "kxy_min", "kyy_min", "kxx_max",
                                        "kxy_max", "kyy_max", "condition"]
     np.testing.assert_array_max_ulp(cols["x"], ws.points[:, 0], maxulp=2)
@@ -190,9 +192,10 @@ def test_csv_floats_are_short_and_read_back_bit_identical(tmp_path, mapped_with_
     write_map_data(path, ws, values, "sv", rng)
     with open(path) as fh:
         lines = fh.read().splitlines()
-    cells = [c for line in lines[1:] for c in line.split(",")[:-1]]
+    cells = [c for line in lines[1:] for c in line.split(",")[:-2]]
     assert all(c == repr(float(c)) for c in cells)  # shortest: repr of what it reads back as
-    assert {line.rsplit(",", 1)[1] for line in lines[1:]} <= {"true", "false"}  # certified, as in reach
+    assert {line.split(",")[-2] for line in lines[1:]} <= {"true", "false"}  # certified, as in reach
+    assert {line.split(",")[-1] for line in lines[1:]} <= set(POINT_CLASSES)  # the class by name (issue 21)
     assert "0.1" in lines[21].split(",") and "0.10000000000000001" not in "".join(lines)
     assert_bit_identical(read_csv_columns(path)["sv"], values)
     assert_bit_identical(np.loadtxt(path, delimiter=",", skiprows=1, usecols=2), values)

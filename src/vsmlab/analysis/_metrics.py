@@ -207,7 +207,8 @@ class CellSummary:
     gap : float
         The largest certificate gap of ``sv`` over the averaged points.
     certified : bool
-        Every feasible point's extremes are certified (or its instability proved).
+        The extremes of every averaged point are certified, and every unstable point's instability proved (an
+        unbounded point's ``sv = inf`` is proved by its witness).
     """
 
     wssm: float | None
@@ -238,8 +239,9 @@ def cell_summary(rng, part=slice(None)) -> CellSummary:
     counts = np.bincount(code.astype(np.intp), minlength=len(POINT_CLASSES))
     ok = code == 0
     sv, gap = rng.sv[part], rng.gap[part]
-    feasible = rng.feasible[part]
-    certified = bool(np.all(rng.certified[part][feasible]))
+    # what the cell's numbers rest on: the averaged points' extremes and the unstable points' proofs (an
+    # unbounded point's sv = inf is proved by its witness, whatever its maximum's gap)
+    certified = bool(np.all(rng.certified[part][(code == 0) | (code == 2)]))
     if not np.any(ok):
         return CellSummary(None, int(code.size), int(counts[3]), int(counts[2]), int(counts[1]), 0, 0.0, certified)
     return CellSummary(float(np.mean(sv[ok])), int(code.size), int(counts[3]), int(counts[2]), int(counts[1]),

@@ -27,6 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .._constants import POINT_CLASSES  # its one definition, dependency-free (io writes the class names too)
 from .._shared import check_progress, report_progress
 from ..errors import OptionError
 from ..model import VIA
@@ -39,10 +40,6 @@ from ._minors import congruence, congruence_det, lndet_spd, subset_minors
 __all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS", "POINT_CLASSES",
            "point_classes"]
 
-#: The classes of a workspace point, in the order of :attr:`StiffnessRange.point_class`'s codes 0-3: ``sv`` finite
-#: (averaged by ``wssm``); ``sv = +inf`` (the minimum is unbounded: some preload reaches the stability boundary);
-#: no preload gives a positive definite ``K_x``; the load cannot be held at all.
-POINT_CLASSES = ("finite", "unbounded", "unstable", "infeasible")
 
 #: The optimisation paths by name (see the module docstring); ``auto`` takes ``exact`` whenever it applies.
 METHODS = ("auto", "exact", "general")

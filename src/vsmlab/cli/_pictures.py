@@ -68,22 +68,44 @@ def _cmd_map(args):
         title += f", direction {direction:g} deg"
     if args.preload_space != "consistent":
         title += f" (preload space {args.preload_space})"
+    classes = None
     if loaded:
         import numpy as np  # here: the parser must not import NumPy (vsmlab --help stays fast)
-        n_out = int(np.sum(~rng.feasible))
-        title += (f"\nload ({', '.join(f'{v:g}' for v in load)})" if load is not None else "\n") + \
-            (", geometric term" if args.geometric_stiffness else "") + \
-            f"; {n_out} points cannot hold it; worst certificate gap {np.nanmax(rng.gap):.1g}"
+        from ..analysis import StiffnessRange
+        title += "\n" + ", ".join(([f"load ({', '.join(f'{v:g}' for v in load)})"] if load is not None else [])
+                                  + (["geometric term"] if args.geometric_stiffness else []))
+        if isinstance(rng, StiffnessRange):
+            classes = rng.point_class
+            counts = np.bincount(classes[classes >= 0], minlength=4)
+            finite = classes == 0
+            gap = float(np.max(rng.gap[finite])) if np.any(finite) else 0.0
+            title += (f"; gap {gap:.1g}\n{counts[3]:,} infeasible, {counts[2]:,} unstable, {counts[1]:,} unbounded"
+                      f" of {classes.size:,}")
+            _warn_classes(counts)
+        else:
+            n_out = int(np.sum(~rng.feasible))
+            title += f"; {n_out:,} points cannot hold the load"
     ellipses = rng if args.ellipses else None
     if control and args.ellipses:  # the ellipses of the ln det extremes, as on every map
         ellipses = stiffness_range(ws.config, space=args.preload_space, load=load, geometric=args.geometric_stiffness)
-    fig = plot_map(ws, values, label=label, title=title, ellipses=ellipses)
+    fig = plot_map(ws, values, label=label, title=title, ellipses=ellipses, classes=classes)
     with atomic_group():  # the figure and the data: both or neither
         save_figure(fig, args.output, dpi=args.dpi)
         if args.data:
             write_map_data(args.data, ws, values, args.quantity, rng)
     _wrote(args.output, args.data)
     return 0
+
+
+def _warn_classes(counts) -> None:
+    """One line on stderr for the points of a map without a finite value (counts by class code)."""
+    parts = [f"{counts[c]:,} {name}" for c, name in ((3, "infeasible (the load cannot be held)"),
+                                                       (2, "unstable (no preload gives a positive definite K_x)"),
+                                                       (1, "unbounded (K_x loses positive definiteness: sv = inf)"))
+             if counts[c]]
+    if parts:
+        print(f"vsmlab: warning: of {int(counts.sum()):,} map points {', '.join(parts)}; drawn in their own colours",
+              file=sys.stderr)
 
 
 def _wrote(*paths):

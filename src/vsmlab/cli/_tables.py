@@ -176,10 +176,14 @@ def warn_about_counts(rows, load) -> None:
         print(f"vsmlab: warning: at {total:,} workspace points of {n} cells some preloads make K_x lose positive "
               "definiteness, so the minimum ln det K_x is -inf and sv = inf there (left out of wssm and counted as "
               "'unbounded')", file=sys.stderr)
-    uncertified = [row for row in rows if row.gap > 1e-6 * (1 + 1e-6) or not row.certified]
-    if uncertified:
-        print(f"vsmlab: warning: {len(uncertified)} cells have points whose extremes are certified only to a gap "
-              f"of up to {max(r.gap for r in uncertified):.3g} in ln det (the 'gap' of each row)", file=sys.stderr)
+    wide = [row for row in rows if row.gap > 1e-6 * (1 + 1e-6)]
+    if wide:
+        print(f"vsmlab: warning: {len(wide)} cells have points whose extremes are certified only to a gap "
+              f"of up to {max(r.gap for r in wide):.3g} in ln det (the 'gap' of each row)", file=sys.stderr)
+    open_ = [row for row in rows if not row.certified and row not in wide]
+    if open_:
+        print(f"vsmlab: warning: {len(open_)} cells have points whose search hit its budget before proving them "
+              "(certified false in JSON and CSV)", file=sys.stderr)
     empty = {}
     for row in rows:
         if row.empty:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._constants import POINT_CLASSES
 from ..errors import InputError
 from ._atomic import atomic_write
 from ._paths import check_extension
@@ -38,8 +39,9 @@ STIFFNESS_COLUMNS = ("lndet_min", "lndet_max", "kxx_min", "kxy_min", "kyy_min", 
 PLATFORM_COLUMNS = ("phi", "kxphi_min", "kyphi_min", "kphiphi_min", "kxphi_max", "kyphi_max", "kphiphi_max")
 #: The per-point certificate, written last (issue 11): the bounds of the true minimum and maximum of
 #: ``ln det K_x``, the larger of the two gaps (``sv`` is within it) and ``certified`` (``true`` or ``false`` in CSV,
-#: as in the ``reach`` CSV; 1.0 or 0.0 in NPZ).
-CERTIFICATE_COLUMNS = ("lndet_min_bound", "lndet_max_bound", "gap", "certified")
+#: as in the ``reach`` CSV; 1.0 or 0.0 in NPZ), and the point's class (issue 21: ``finite``, ``unbounded``,
+#: ``unstable`` or ``infeasible`` in CSV; its code in :data:`~vsmlab.analysis.POINT_CLASSES` in NPZ).
+CERTIFICATE_COLUMNS = ("lndet_min_bound", "lndet_max_bound", "gap", "certified", "point_class")
 
 
 def float_text(value) -> str:
@@ -160,7 +162,10 @@ def _stiffness_columns(ws, rng) -> dict:
     cols["lndet_min_bound"], cols["lndet_max_bound"] = lo.bound, hi.bound
     cols["gap"] = rng.gap
     cols["certified"] = rng.certified
-    return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+    cols = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+    # each point's class (issue 21): finite, unbounded, unstable or infeasible (codes of POINT_CLASSES)
+    cols["point_class"] = np.asarray(rng.point_class, dtype=np.int8)
+    return cols
 
 
 def write_map_data(path, ws, values, quantity: str, rng=None):
@@ -213,7 +218,7 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
     ...     write_map_data(path, ws, values, "sv", rng)
     ...     with open(path) as fh:
     ...         print(fh.readline().strip())
-    x,y,sv,lndet_min,lndet_max,kxx_min,kxy_min,kyy_min,kxx_max,kxy_max,kyy_max,condition,lndet_min_bound,lndet_max_bound,gap,certified
+    x,y,sv,lndet_min,lndet_max,kxx_min,kxy_min,kyy_min,kxx_max,kxy_max,kyy_max,condition,lndet_min_bound,lndet_max_bound,gap,certified,point_class
     """
     fmt = map_data_format(path)
     values = np.asarray(values, dtype=float)
@@ -227,7 +232,8 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
         csv_extra = {k: v for k, v in extra.items() if k not in same}
         names = ["x", "y", str(quantity), *csv_extra]
         columns = [_point_text(ws.xs, pts[:, 0]), _point_text(ws.ys, pts[:, 1]), values.tolist()]
-        columns += [(["true" if b else "false" for b in v] if k == "certified" else v.tolist())
+        columns += [(["true" if b else "false" for b in v] if k == "certified"
+                     else [POINT_CLASSES[c] for c in v] if k == "point_class" else v.tolist())
                     for k, v in csv_extra.items()]
         text = lambda v: v if isinstance(v, str) else float.__repr__(v)  # noqa: E731  float_text, fast
         lines = [",".join(names)]

@@ -18,7 +18,7 @@ from matplotlib.collections import EllipseCollection
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Patch
 from scipy.ndimage import binary_closing, binary_fill_holes
 
 from ..analysis import FIGURE_CELLS, StiffnessRange, Workspace, check_quantity, eig_2x2, map_quantity
@@ -29,6 +29,7 @@ from ._labels import _base_circle, _geometry_text, _length_label, _solution_text
 
 __all__ = ["ELLIPSE_GRID", "ELLIPSE_FILL", "ELLIPSE_PERCENTILE", "ELLIPSE_CAP", "ELLIPSE_MIN_COLOUR",
            "ELLIPSE_MAX_COLOUR", "ELLIPSE_SCALE_COLOUR", "SINGULAR_COLOUR", "MAP_PERCENTILES", "ROBUST_SPAN",
+           "CLASS_COLOURS",
            "plot_map", "map_title", "map_figure"]
 
 #: Percentiles of a map's values that bound its colour scale when a few points stretch it (a robust scale):
@@ -55,13 +56,18 @@ ELLIPSE_MAX_COLOUR = "red"
 ELLIPSE_SCALE_COLOUR = "black"
 #: Colour of the points inside the workspace that the condition filter dropped (a singular curve).
 SINGULAR_COLOUR = "0.55"
+#: Colours and legend texts of the workspace points without a finite value, by class (codes of
+#: :data:`~vsmlab.analysis.POINT_CLASSES`): none is in viridis, nor the singular grey.
+CLASS_COLOURS = {1: ("#f28e2b", "unbounded: sv = inf"),
+                 2: ("#8b0a1a", "unstable: no PD $K_x$"),
+                 3: ("#f1b6da", "infeasible: load not held")}
 #: Path effects of the ellipses: the white ones get a dark outline.
 _OUTLINE = {"min": [patheffects.withStroke(linewidth=2.4, foreground="0.1")], "max": []}
 
 
 def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis", vmin: float | None = None,
              vmax: float | None = None, title: str | None = None, ellipses: StiffnessRange | None = None,
-             colorbar: bool = True, legend: bool = True, robust: bool = True) -> Figure:
+             colorbar: bool = True, legend: bool = True, robust: bool = True, classes=None) -> Figure:
     """Heat map of per-point values over a workspace.
 
     Draws the values on the grid cells of the workspace (cells outside it are blank), the workspace
@@ -105,6 +111,11 @@ def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis
         :data:`MAP_PERCENTILES` of the values span less than :data:`ROBUST_SPAN` of their range), bound it by
         those percentiles, give the colour bar pointed ends for the clipped tails and say so in its label
         (default True).
+    classes : array-like of int, shape (M,), optional
+        Each point's class (:attr:`~vsmlab.analysis.StiffnessRange.point_class`): the points of classes
+        ``unbounded``, ``unstable`` and ``infeasible`` are drawn in their own colours
+        (:data:`CLASS_COLOURS`), each with a legend entry that counts them; without it such points are blank.
+        Where no point has a finite value the colour bar is left out.
 
     Returns
     -------
@@ -118,9 +129,9 @@ def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis
     """
     new = ax is None
     fig, ax, handles = _plot_map(ws, values, label=label, ax=ax, cmap=cmap, vmin=vmin, vmax=vmax, title=title,
-                                 ellipses=ellipses, colorbar=colorbar, robust=robust)
+                                 ellipses=ellipses, colorbar=colorbar, robust=robust, classes=classes)
     if legend and new:
-        _figure_legend(fig, handles)
+        _figure_legend(fig, handles, ncol=2 if any(isinstance(h, Patch) for h in handles) else 3)
     elif legend:
         ax.legend(handles=handles, loc="upper right", fontsize="x-small", framealpha=0.9, facecolor="0.82")
     return fig
@@ -192,7 +203,7 @@ def _ordinal(n: str) -> str:
 
 def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis", vmin: float | None = None,
               vmax: float | None = None, title: str | None = None, ellipses: StiffnessRange | None = None,
-              colorbar: bool = True, robust: bool = False):
+              colorbar: bool = True, robust: bool = False, classes=None):
     """:func:`plot_map` without its legend: returns ``(figure, axes, legend handles)``.
 
     ``robust`` (:func:`robust_limits`) is off here: the figures of several panels pool their values first."""
@@ -213,6 +224,17 @@ def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridi
     im = ax.imshow(grid, origin="lower", extent=extent, cmap=cmap, vmin=vmin, vmax=vmax,
                    interpolation="nearest", zorder=1)
     handles = []
+    if classes is not None:
+        classes = np.asarray(classes)
+        if classes.shape != (ws.n_points,):
+            raise InputError(f"classes must have shape ({ws.n_points},), one per workspace point, got {classes.shape}")
+        for code, (colour, text) in CLASS_COLOURS.items():
+            here = (classes == code) & ~np.isfinite(values)
+            if np.any(here):
+                layer = np.ma.masked_invalid(ws.to_grid(np.where(here, 1.0, np.nan)))
+                ax.imshow(layer, origin="lower", extent=extent, cmap=ListedColormap([colour]), vmin=0, vmax=1,
+                          interpolation="nearest", zorder=1.5)
+                handles.append(Patch(facecolor=colour, edgecolor="none", label=f"{text} ({int(here.sum()):,})"))
     if np.any(ws.mask):
         # the points the condition filter dropped inside the workspace (a singular curve crossing it) are
         # drawn as one grey band, not outlined one by one as holes
@@ -253,7 +275,7 @@ def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridi
         handles.append(_draw_scale(ax, *scale))
     if title is not None:
         ax.set_title(title)
-    if colorbar:
+    if colorbar and np.any(np.isfinite(values)):  # no finite value: no scale to show
         cb = fig.colorbar(im, ax=ax, label=_clipped_label(label) if clipped else label, shrink=0.9, extend=extend)
         cb.formatter.set_useOffset(False)
     return fig, ax, handles
