@@ -61,8 +61,8 @@ def test_map_data_equals_library_arrays(tmp_path, run_cli, quantity, ext):
     if ext == "csv":
         with open(data) as fh:
             assert fh.readline().strip().split(",")[:3] == ["x", "y", quantity]
-        table = np.loadtxt(data, delimiter=",", skiprows=1)
-        np.testing.assert_array_equal(table[:, :2], ws.points)
+        table = np.loadtxt(data, delimiter=",", skiprows=1, usecols=(0, 1, 2))  # the last column is true/false
+        np.testing.assert_array_max_ulp(table[:, :2], ws.points, maxulp=2)  # as the grid defines them
         np.testing.assert_array_equal(table[:, 2], expected)
     else:
         with np.load(data) as z:  # closed at once: pytest turns the unclosed file's ResourceWarning into an error
@@ -81,7 +81,7 @@ def test_map_paper_preload_space_changes_the_numbers(tmp_path, run_cli):
         status, _, err = run_cli("map", "3R^RR", "--resolution", RES, "--preload-space", space, "--output",
                                  str(tmp_path / f"{space}.png"), "--data", str(data))
         assert status == 0, err
-        values[space] = np.loadtxt(data, delimiter=",", skiprows=1)[:, 2]
+        values[space] = np.loadtxt(data, delimiter=",", skiprows=1, usecols=2)
     ref = wssm(design("3R^RR"), (1, 1, 1), resolution=int(RES), space="paper")
     np.testing.assert_array_equal(values["paper"], ref.sv)
     assert not np.allclose(values["paper"], values["consistent"])

@@ -23,9 +23,8 @@ def _cmd_reproduce(args):
     print(f"vsmlab reproduce: computing Table 1 (2 geometries x 2 preload spaces, N = {n}), Table 1 under two "
           f"loads (N = {n_loaded}), the 3-DOF section (2R^R^R and 4R^RR on a platform at phi = 0 and 30 deg, N = {n}) "
           f"and the figures into {args.output}/ ...", file=sys.stderr)
-    from ..io import atomic_group
-    with atomic_group():  # every file of the report, or none (an interrupted run leaves the old report whole)
-        res = write_report(args.output, resolution=n, progress=TqdmProgress(), loaded_resolution=n_loaded)
+    # each file is written atomically; not as one group: the report reads its own figures back to embed them
+    res = write_report(args.output, resolution=n, progress=TqdmProgress(), loaded_resolution=n_loaded)
     for name, seconds in res.timings:
         print(f"  {seconds:7.2f} s  {name}", file=sys.stderr)
     print(f"  {res.total_seconds:7.2f} s  total", file=sys.stderr)
