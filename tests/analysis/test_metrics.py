@@ -88,7 +88,6 @@ def test_a_loaded_table_is_the_same_in_forked_worker_processes():
     a VIA design's included (its tables are built before the fork), and a spring law that cannot be pickled
     is no obstacle (nothing but the rows is pickled)."""
     import vsmlab
-    from vsmlab.analysis import _metrics
     from vsmlab.model import CallableSpring
 
     soft = CallableSpring(lambda g: 5.0 * np.arctan(g), lambda g: 5.0 / (1.0 + g * g), gamma_max=2.0, name="soft")
@@ -99,7 +98,6 @@ def test_a_loaded_table_is_the_same_in_forked_worker_processes():
     two = stiffness_table(workers=2, **kwargs)
     fields = ("design", "solution", "wssm", "points", "area", "infeasible", "gap")
     assert [[getattr(r, k) for k in fields] for r in one.rows] == [[getattr(r, k) for k in fields] for r in two.rows]
-    assert _metrics._FORKED_WORK == []  # nothing left behind for the next table
 
 
 def test_empty_workspace_is_reported_not_averaged():

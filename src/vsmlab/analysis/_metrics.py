@@ -10,11 +10,8 @@ workspace is empty has ``wssm = None`` and 0 points: it is never averaged.
 from __future__ import annotations
 
 import math
-import multiprocessing
 import os
-import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -26,6 +23,7 @@ from ._kinematics import Configuration
 from ._box_kernel import load_kernels
 from ._joint_tables import joint_tables
 from ._optimisation import POINT_CLASSES, StiffnessRange, exact_path_applies, point_classes, stiffness_range
+from ._pool import worker_pool
 from ._preload import as_load
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
 
@@ -416,16 +414,10 @@ class StiffnessTable:
         return out
 
 
-#: ``[cells, items]`` of the :func:`stiffness_table` running now, for the processes it forks (which inherit
-#: it: nothing is pickled but the rows they return).
-_FORKED_WORK: list = []
-
-
-def _run_forked_item(indices):
-    """The rows of the work items ``indices`` of :data:`_FORKED_WORK`, in a forked worker process, as tuples of
-    their fields (plain values pickle whichever copy of this module made them), one list per item."""
-    cells, items = _FORKED_WORK
-    return [[tuple(getattr(row, f.name) for f in fields(row)) for row in cells(items[i])] for i in indices]
+def _row_values(rows) -> list:
+    """Each :class:`TableRow` of ``rows`` as the tuple of its fields: what a forked worker sends back (plain
+    values unpickle whichever copy of this module made them)."""
+    return [tuple(getattr(row, f.name) for f in fields(row)) for row in rows]
 
 
 def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
@@ -562,47 +554,29 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
                                 c.unbounded, c.averaged, c.certified))
         return out
 
-    # the certified path is many small NumPy calls that hold the GIL: two threads measured no faster than
-    # one (Table 1 under (0, -5), N = 201, geometry A: 9.8 s against 9.1 s), so its groups run in forked
-    # processes, which inherit the items and the SEA tables (built here first) instead of pickling them
-    fork = (n_workers > 1 and len(items) > 1 and certified
-            and "fork" in multiprocessing.get_all_start_methods())
-    # the worker function is pickled by name, so it and the work it reads are taken from this module as
-    # sys.modules has it (a test runner that imports the file a second time would otherwise split them)
-    here = sys.modules[__name__]
-    if fork:
-        # the SEA tables here, inherited by the workers; the VIA tables (0.2 s for the paper's law) in the one
-        # worker that takes every item with a VIA, first, while the other starts on the rest
-        on_certified_path = {id(m) for m in certified}
-        via_items = [i for i, (_, m, _) in enumerate(items) if id(m) in on_certified_path and m.has_via]
+    # the certified path holds the GIL, so its groups run in forked processes (vsmlab.analysis._pool), which
+    # inherit the items and the SEA tables built here first; the VIA tables (built in the worker) go to the one
+    # worker that takes every item with a VIA, first, while the other starts on the rest
+    on_certified_path = {id(m) for m in certified}
+    via_items = [i for i, (_, m, _) in enumerate(items) if id(m) in on_certified_path and m.has_via]
+
+    def before_fork():
         for m in certified:
             if not m.has_via:
                 joint_tables(m)
         load_kernels()  # compiled once here (or loaded from the cache) and inherited, not once per worker
-        here._FORKED_WORK[:] = [cells, items]
-        pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=multiprocessing.get_context("fork"))
-        rest = sorted(set(range(len(items))) - set(via_items))
-        work = ([via_items] if via_items else []) + [[i] for i in rest]
-        run = here._run_forked_item
-    else:
-        pool = ThreadPoolExecutor(max_workers=n_workers)
-        work = [[i] for i in range(len(items))]
 
-        def run(indices):
-            return [cells(items[i]) for i in indices]
-    try:
-        with pool:
-            done = [None] * len(items)
-            n_done = 0
-            report_progress(progress, 0, n_cells, "wssm cells")
-            for indices, groups in zip(work, pool.map(run, work)):
-                for i, group in zip(indices, groups):
-                    done[i] = [row if isinstance(row, TableRow) else TableRow(*row) for row in group]
-                    n_done += len(group)
-                report_progress(progress, n_done, n_cells, "wssm cells")
-            rows = [row for group in done for row in group]  # in order of the cells
-    finally:
-        here._FORKED_WORK[:] = []
+    with worker_pool(cells, items, workers=n_workers, processes=bool(certified), together=via_items,
+                     before_fork=before_fork, pack=_row_values) as results:
+        done = [None] * len(items)
+        n_done = 0
+        report_progress(progress, 0, n_cells, "wssm cells")
+        for indices, groups in results:
+            for i, group in zip(indices, groups):
+                done[i] = [row if isinstance(row, TableRow) else TableRow(*row) for row in group]
+                n_done += len(group)
+            report_progress(progress, n_done, n_cells, "wssm cells")
+        rows = [row for group in done for row in group]  # in order of the cells
     return StiffnessTable((float(r), float(l), float(e)), int(resolution), space, tuple(rows),
                           time.perf_counter() - t_start, tuple(float(v) for v in f), bool(geometric),
                           float(platform), float(orientation))

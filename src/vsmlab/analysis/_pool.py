@@ -1,0 +1,127 @@
+"""The worker pool of a whole table: work items run in threads, or in forked processes that inherit them.
+
+Public functions
+----------------
+worker_pool    a context manager: every work item of a list computed by a pool, the results in order
+fork_available whether this platform can fork worker processes (Linux; not Windows, not macOS by default)
+forked_work    what forked workers would inherit now (empty outside a :func:`worker_pool` that forks)
+
+Why two kinds of worker: the exact path is a few large NumPy calls, which release the GIL, so threads run
+them in parallel.  The certified path is many small NumPy calls that hold the GIL: two threads measured no
+faster than one on a loaded Table 1, so its items run in forked processes instead.  A forked worker inherits the items,
+the function and everything built before the fork (a mechanism's joint tables, the compiled kernels) instead
+of receiving them pickled, so a spring law that cannot be pickled is no obstacle: only the results cross back,
+as plain values.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import sys
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from contextlib import contextmanager
+
+__all__ = ["worker_pool", "fork_available", "forked_work"]
+
+#: ``[function, items, pack]`` of the :func:`worker_pool` forking now, for the processes it forks (which
+#: inherit it: nothing is pickled but what ``pack`` returns).
+_FORKED_WORK: list = []
+
+
+def fork_available() -> bool:
+    """Whether worker processes can be forked here (the ``fork`` start method exists).
+
+    Returns
+    -------
+    bool
+    """
+    return "fork" in multiprocessing.get_all_start_methods()
+
+
+def forked_work() -> tuple:
+    """What a forked worker would inherit now: ``(function, items, pack)`` inside a :func:`worker_pool` that
+    forks, ``()`` otherwise (so a finished pool leaves nothing behind for the next).
+
+    Returns
+    -------
+    tuple
+    """
+    return tuple(sys.modules[__name__]._FORKED_WORK)
+
+
+def _run_forked(indices):
+    """``pack(function(items[i]))`` for every ``i`` of ``indices``, in a forked worker process.
+
+    The results are pickled back; ``pack`` makes them plain values, which unpickle whichever copy of a
+    module defined their classes.
+    """
+    function, items, pack = _FORKED_WORK
+    return [pack(function(items[i])) for i in indices]
+
+
+@contextmanager
+def worker_pool(function, items, *, workers: int, processes: bool = False, together=(), before_fork=None,
+                pack=None):
+    """Compute ``function(item)`` for every work item, in ``workers`` threads or forked processes.
+
+    The pool forks processes when ``processes`` is true, there are at least two workers and two items, and
+    :func:`fork_available`; otherwise it runs threads (one thread: in order, as a loop would).
+
+    Parameters
+    ----------
+    function : callable
+        ``function(item)``, the result of one work item (called in a thread, or in a forked process).
+    items : sequence
+        The work items, ``n`` of them.
+    workers : int
+        Items computed at once (at least 1).
+    processes : bool, optional
+        Prefer forked processes (for work that holds the GIL).
+    together : sequence of int, optional
+        Indices of items that one forked worker computes first, as one task (work that shares a costly set-up
+        built in the worker, e.g. the VIA tables); ignored with threads.
+    before_fork : callable, optional
+        Called once, before the fork, with no argument: what the workers should inherit rather than each
+        build again.
+    pack : callable, optional
+        Applied in a forked worker to each result before it is pickled back (default: the result as it is);
+        ignored with threads.
+
+    Yields
+    ------
+    results : iterator of (list of int, list)
+        Per task, in the order of the items (the ``together`` task first): the indices of its items and their
+        results (``pack``-ed when forked).  The iterator submits the tasks at its first step.
+    """
+    here = sys.modules[__name__]  # the worker function is pickled by name: take it and its work from this
+    # module as sys.modules has it (a test runner that imports the file a second time would otherwise split them)
+    fork = workers > 1 and len(items) > 1 and processes and fork_available()
+    if fork:
+        if before_fork is not None:
+            before_fork()
+        here._FORKED_WORK[:] = [function, items, pack if pack is not None else _same]
+        executor = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"))
+        first = list(together)
+        rest = sorted(set(range(len(items))) - set(first))
+        tasks = ([first] if first else []) + [[i] for i in rest]
+        run = here._run_forked
+    else:
+        executor = ThreadPoolExecutor(max_workers=workers)
+        tasks = [[i] for i in range(len(items))]
+
+        def run(indices):
+            return [function(items[i]) for i in indices]
+
+    def results():
+        yield from zip(tasks, executor.map(run, tasks))
+
+    try:
+        with executor:
+            yield results()
+    finally:
+        here._FORKED_WORK[:] = []
+
+
+def _same(value):
+    """``value`` itself (the default ``pack``)."""
+    return value
