@@ -12,7 +12,7 @@ import time
 from typing import Callable, Optional
 
 __all__ = ["SOLUTION_SEPARATOR", "solution_text", "ProgressCallback", "TextProgress", "check_progress",
-           "report_progress", "free_direction"]
+           "report_progress", "free_direction", "duration_text"]
 
 #: The one text form of a kinematic solution, everywhere vsmlab writes one (tables in every format, CSV cells,
 #: sweep keys, figure titles, the report, error messages): the entries joined by ``-``, leg 1 first,
@@ -152,3 +152,26 @@ def free_direction(link_angles, prefer=None) -> float:
     gaps = [b - c for c, b in zip(a, a[1:] + [a[0] + 2 * math.pi])]
     k = max(range(len(gaps)), key=gaps.__getitem__)  # the first largest, as numpy.argmax
     return a[k] + gaps[k] / 2
+
+
+def duration_text(seconds: float) -> str:
+    """A duration as a person reads an estimate: whole seconds below 2 min, whole minutes below 2 h, else hours.
+
+    Parameters
+    ----------
+    seconds : float
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> duration_text(42.4), duration_text(600), duration_text(9000)
+    ('42 s', '10 min', '2.5 h')
+    """
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"

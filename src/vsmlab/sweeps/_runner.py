@@ -24,7 +24,8 @@ import numpy as np
 
 from .._shared import check_progress, report_progress, solution_text
 from ..analysis import PRELOAD_SPACES, as_load, check_resolution, wssm
-from ..errors import MissingDependencyError, OptionError
+from .._cluster import dask_client, dask_setup  # dask_setup: the hook of the workers preloading this module
+from ..errors import OptionError
 from ..io import SweepRow, geometry_text, open_sweep_output, write_sweep_csv
 from ..model import (DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, Mechanism, design, design_info, parse_solution,
                      scaled_mechanism)
@@ -266,45 +267,10 @@ def _batches(todo: list, n_slots: int) -> list:
     return groups
 
 
-def dask_setup(worker) -> None:
-    """Dask preload hook of the workers of our own LocalCluster: ignore SIGINT.
-
-    Ctrl-C in a terminal reaches the whole process group; the client then stops the sweep and closes the
-    cluster, instead of every worker printing a KeyboardInterrupt traceback.
-    """
-    import signal
-    import threading
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _client_for(scheduler, n_workers):
-    """``(client, cluster or None, label, owned)`` for a scheduler option."""
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:  # pragma: no cover - the sweep extra is missing
-        raise MissingDependencyError('sweeps on Dask need Dask: pip install "vsmlab[sweep]" '
-                                     "(or use scheduler='serial')") from None
-    if isinstance(scheduler, Client):
-        return scheduler, None, f"client {scheduler.scheduler.address}", False
-    if isinstance(scheduler, str):
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise OptionError(f"cannot connect to the Dask scheduler {scheduler!r}: {exc}") from None
-        return client, None, scheduler, True
-    import logging
-    n = int(n_workers) if n_workers else (os.cpu_count() or 1)
-    if n < 1:
-        raise OptionError(f"n_workers={n_workers!r} must be a positive integer")
-    import dask
-    # Dask starts workers with MALLOC_TRIM_THRESHOLD_=65536, which returns memory to the OS after every
-    # large temporary; for these NumPy-heavy rows that made a worker about 40 % slower than the same code
-    # in-process (4R^RR, N = 201).  Our own workers keep glibc's default.
-    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR, preload=["vsmlab.sweeps._runner"])
-    return Client(cluster), cluster, f"LocalCluster({n} workers)", True
+    """``(client, cluster or None, label, owned)`` for a scheduler option (:func:`vsmlab._cluster.dask_client`)."""
+    return dask_client(scheduler, n_workers, preload="vsmlab.sweeps._runner",
+                       missing='sweeps on Dask need Dask: pip install "vsmlab[sweep]" (or use scheduler=\'serial\')')
 
 
 def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all",

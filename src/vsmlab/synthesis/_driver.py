@@ -19,8 +19,9 @@ import os
 import time
 from dataclasses import dataclass, field
 
-from .._shared import check_progress, report_progress
-from ..errors import MissingDependencyError, OptionError
+from .._shared import check_progress, duration_text, report_progress
+from .._cluster import dask_client, dask_setup  # dask_setup: the hook of the workers preloading this module
+from ..errors import OptionError
 from ..model import DESIGN_IDS
 from ._evaluate import COMPLETE, FAILED, Evaluation, evaluate_candidate, evaluate_paper_design
 from ._space import centre_params, suggest
@@ -136,6 +137,7 @@ def pareto_evaluations(task: Task, evaluations) -> tuple:
     ----------
     task : Task
     evaluations : sequence of Evaluation
+        The candidates, failed and infeasible ones included (they are left out).
 
     Returns
     -------
@@ -156,49 +158,12 @@ def pareto_evaluations(task: Task, evaluations) -> tuple:
     return tuple(sorted(front, key=lambda e: (-_signed(task, e), e.number)))
 
 
-def dask_setup(worker) -> None:
-    """Dask preload hook of the workers of our own LocalCluster: ignore SIGINT (Ctrl-C stops the driver,
-    which closes the cluster, instead of every worker printing a traceback)."""
-    import signal
-    import threading
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _client_for(scheduler, n_workers):
-    """``(client, cluster or None, label)`` for a scheduler option; the caller closes what it owns."""
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise MissingDependencyError('synthesis on Dask needs Dask: pip install "vsmlab[sweep]" (or use '
-                                     "scheduler='serial')") from None
-    if isinstance(scheduler, Client):
-        return scheduler, None, f"client {scheduler.scheduler.address}", False
-    if isinstance(scheduler, str):
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise OptionError(f"cannot connect to the Dask scheduler {scheduler!r}: {exc}") from None
-        return client, None, scheduler, True
-    import logging
-
-    import dask
-    n = int(n_workers) if n_workers else (os.cpu_count() or 1)
-    if n < 1:
-        raise OptionError(f"n_workers={n_workers!r} must be a positive integer")
-    # as vsmlab.sweep: glibc's default malloc trimming, not Dask's (40 % faster NumPy-heavy workers)
-    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR, preload=["vsmlab.synthesis._driver"])
-    return Client(cluster), cluster, f"LocalCluster({n} workers)", True
-
-
-def _duration(seconds: float) -> str:
-    if seconds < 120:
-        return f"{seconds:.0f} s"
-    if seconds < 7200:
-        return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.1f} h"
+    """``(client, cluster or None, label, owned)`` for a scheduler option (:func:`vsmlab._cluster.dask_client`);
+    the caller closes what it owns."""
+    return dask_client(scheduler, n_workers, preload="vsmlab.synthesis._driver",
+                       missing='synthesis on Dask needs Dask: pip install "vsmlab[sweep]" (or use '
+                       "scheduler='serial')")
 
 
 def _slots(client) -> int:
@@ -236,7 +201,7 @@ def _estimate(task, study, stored, recovered, remaining, slots, label, record):
                + ", ".join(f"{lab} {t:.2f} s" for (lab, _), t in zip(task.bases, times)))
     left = remaining - probed
     text = (f"{left} evaluations at about {per:.2f} s each ({how}) on {label}: expect about "
-            f"{_duration(left * per / max(1, slots))}")
+            f"{duration_text(left * per / max(1, slots))}")
     if task.directional:
         text += ("; the directional quantities (kdir, lambda, anisotropy) run the directional branch and bound at "
                  "every point, slow today")

@@ -56,6 +56,7 @@ def study_rows(task: Task, evaluations) -> tuple:
     ----------
     task : Task
     evaluations : sequence of Evaluation
+        One row each, in the given order.
 
     Returns
     -------
