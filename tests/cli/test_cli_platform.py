@@ -63,8 +63,8 @@ def test_map_draw_and_orientation_map(run_cli, tmp_path):
                              "--output", png, "--data", csv, "--ellipses")
     assert status == 0, err
     head = csv.read_text().splitlines()[0].split(",")
-    assert head[-11:-4] == ["phi", "kxphi_min", "kyphi_min", "kphiphi_min", "kxphi_max", "kyphi_max", "kphiphi_max"]
-    assert head[-4:] == ["lndet_min_bound", "lndet_max_bound", "gap", "certified"]
+    assert head[-12:-5] == ["phi", "kxphi_min", "kyphi_min", "kphiphi_min", "kxphi_max", "kyphi_max", "kphiphi_max"]
+    assert head[-5:] == ["lndet_min_bound", "lndet_max_bound", "gap", "certified", "point_class"]
     row = csv.read_text().splitlines()[1].split(",")
     assert float(row[head.index("phi")]) == pytest.approx(math.radians(20))
     om_png, om_csv = tmp_path / "om.png", tmp_path / "om.csv"

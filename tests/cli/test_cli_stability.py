@@ -123,3 +123,8 @@ def test_map_under_the_geometric_term_counts_its_classes(run_cli, tmp_path):
     classes = [line.rsplit(",", 1)[1] for line in data.read_text().splitlines()[1:]]
     assert {"finite", "unstable", "unbounded", "infeasible"} == set(classes)
     assert f"{classes.count('unstable'):,} unstable" in warning[0]
+
+
+def test_table_output_is_checked_before_the_work(run_cli, tmp_path):
+    code, out, err = run_cli("table", "--load", "0,-5", "--output", str(tmp_path / "missing" / "t.csv"))
+    assert code == 2 and err.count("\n") == 1 and "--output" in err and "(0, -5)" not in err  # no table computed

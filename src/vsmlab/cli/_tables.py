@@ -15,9 +15,9 @@ from .._shared import solution_text
 from ..errors import OptionError
 from ._options import (DEFAULT_GEOMETRY_TEXT, add_computation_args, add_design_args, add_direction_arg,
                        add_load_args, add_platform_args, add_preload_space_arg, add_solution_arg,
-                       direction_from_args, emit, load_from_args, mechanism_from_args, orientation_from_args,
-                       parse_at, parse_geometry, platform_from_args, solution_from_args, warn_if_slow,
-                       with_characteristic_length)
+                       check_folder, direction_from_args, emit, load_from_args, mechanism_from_args,
+                       orientation_from_args, parse_at, parse_geometry, platform_from_args, solution_from_args,
+                       warn_if_not_stiffening, warn_if_slow, with_characteristic_length)
 from ._progress import TqdmProgress
 
 __all__ = ["register", "format_table", "format_designs"]
@@ -205,6 +205,8 @@ def _cmd_table(args):
     designs = [design_info(d).id for d in args.design] if args.design else ([] if args.mechanism else
                                                                             list(DESIGN_IDS))
     check_resolution(args.resolution)
+    if args.output:  # before any work: a folder that is missing or not writable fails at once
+        check_folder(args.output, "--output")
     platform = platform_from_args(args)
     left_out = []
     if platform and not args.design and not args.mechanism:  # the designs that can hold a platform
@@ -224,6 +226,7 @@ def _cmd_table(args):
                 raise OptionError(f"--mechanism {path}: a row named {m.name!r} is already in the table; "
                                   "give the file another name = \"...\"")
             mechanisms[m.name] = with_characteristic_length(m, args) if m.platform is not None else m
+            warn_if_not_stiffening(m)
     chosen = mechanisms or {d: build(d) for d in designs}
     orientation = orientation_from_args(args, chosen.values())
     load = load_from_args(args, max(m.dof for m in chosen.values()))
