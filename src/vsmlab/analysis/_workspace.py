@@ -548,14 +548,8 @@ def workspace_fitted(mechanism: Mechanism, solution, cells: int = FIGURE_CELLS, 
 
     Parameters
     ----------
-    mechanism : Mechanism
-    solution : sequence of int or str
-    cells : int, optional
-        Cells across (default :data:`FIGURE_CELLS`, 300).
-    condition_cutoff : float, optional
-        Threshold of the singularity filter (default 1e-4).
-    orientation : float, optional
-        A platform's orientation in radians (default 0).
+    mechanism, solution, cells, condition_cutoff, orientation
+        As :func:`fitted_grid`, which places the grid.
 
     Returns
     -------

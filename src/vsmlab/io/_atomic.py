@@ -20,6 +20,41 @@ __all__ = ["atomic_write", "atomic_group", "check_writable"]
 _GROUP = contextvars.ContextVar("vsmlab_atomic_group", default=None)
 
 
+def _temporary_beside(path: str, what: str, failure) -> tuple:
+    """A new empty temporary file in the folder of ``path``, after the checks every write of a file makes.
+
+    Parameters
+    ----------
+    path : str
+        The file to be written.
+    what : str
+        The start of every message (``"cannot write 'x.png'"``, ``"--output 'x.png'"``).
+    failure : callable
+        ``failure(folder, exc)``: the rest of the message when the temporary file cannot be created.
+
+    Returns
+    -------
+    fd : int
+        Its open file descriptor (the caller closes it).
+    tmp : str
+        Its path.
+
+    Raises
+    ------
+    OptionError
+        If the folder does not exist, ``path`` is a folder, or the folder takes no new file.
+    """
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise OptionError(f"{what}: folder {folder!r} does not exist")
+    if os.path.isdir(path):
+        raise OptionError(f"{what}: it is a folder; give a file name")
+    try:
+        return tempfile.mkstemp(prefix=".vsmlab-", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise OptionError(f"{what}: {failure(folder, exc)}") from None
+
+
 def check_writable(path, option: str | None = None) -> str:
     """Check, before any work, that a file can be written at ``path``.
 
@@ -53,15 +88,7 @@ def check_writable(path, option: str | None = None) -> str:
     """
     path = os.fspath(path)
     what = f"{option} {path!r}" if option else f"cannot write {path!r}"
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise OptionError(f"{what}: folder {folder!r} does not exist")
-    if os.path.isdir(path):
-        raise OptionError(f"{what}: it is a folder; give a file name")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".vsmlab-", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise OptionError(f"{what}: cannot write in folder {folder!r} ({exc.strerror})") from None
+    fd, tmp = _temporary_beside(path, what, lambda folder, exc: f"cannot write in folder {folder!r} ({exc.strerror})")
     os.close(fd)
     with contextlib.suppress(OSError):
         os.unlink(tmp)
@@ -161,15 +188,7 @@ def atomic_write(path, mode: str = "w"):
     done ['out.txt']
     """
     path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise OptionError(f"cannot write {path!r}: folder {folder!r} does not exist")
-    if os.path.isdir(path):
-        raise OptionError(f"cannot write {path!r}: it is a folder; give a file name")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".vsmlab-", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise OptionError(f"cannot write {path!r}: {exc.strerror}") from None
+    fd, tmp = _temporary_beside(path, f"cannot write {path!r}", lambda folder, exc: exc.strerror)
     try:
         umask = os.umask(0)
         os.umask(umask)
