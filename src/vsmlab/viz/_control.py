@@ -51,6 +51,7 @@ def reach_figure(env: StiffnessEnvelope, *, mechanism=None, solution=None, index
     Returns
     -------
     Figure
+        Two panels, the ellipses and ``k_d`` against the direction; not saved (:func:`~vsmlab.viz.save_figure` does).
 
     Raises
     ------

@@ -50,6 +50,7 @@ def plot_orientation_map(om: OrientationMap, *, title: str | None = None) -> Fig
     Returns
     -------
     Figure
+        The span and the centre panels, one colour bar each.
 
     Raises
     ------

@@ -30,6 +30,7 @@ def spring_fit_figure(fit: SpringFit, *, title: str | None = None) -> Figure:
     Returns
     -------
     Figure
+        The three panels, one above the other.
 
     Raises
     ------
