@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import InputError, OptionError
 from ..model import Mechanism, parse_solution
 from ._kinematics import CONDITION_CUTOFF, configure
-from ._workspace import _centres, check_resolution, grid_axes
+from ._workspace import check_resolution, grid_axes, reach_centres
 
 __all__ = ["OrientationMap", "orientation_map", "ORIENTATION_SAMPLES", "ORIENTATION_RESOLUTION"]
 
@@ -194,7 +194,7 @@ def orientation_map(mechanism: Mechanism, solution=None, resolution: int = ORIEN
     lo_r = np.abs(mechanism.r - mechanism.l) * (1 - 1e-12)
     hi_r = (mechanism.r + mechanism.l) * (1 + 1e-12)
     near = np.ones((pts.shape[0], S), dtype=bool)
-    centres = np.stack([_centres(mechanism, float(phi)) for phi in phis], axis=0)  # (S, n, 2), a few per leg
+    centres = np.stack([reach_centres(mechanism, float(phi)) for phi in phis], axis=0)  # (S, n, 2), a few per leg
     for i in range(mechanism.n_legs):
         d2 = (pts[:, None, 0] - centres[None, :, i, 0]) ** 2 + (pts[:, None, 1] - centres[None, :, i, 1]) ** 2
         near &= (d2 >= lo_r[i] ** 2) & (d2 <= hi_r[i] ** 2)

@@ -23,7 +23,8 @@ from ._kinematics import CONDITION_CUTOFF, Configuration, LegSolutions, configur
 from ..model import DEFAULT_RESOLUTION, Mechanism, parse_solution
 
 __all__ = ["Workspace", "workspace", "Grid", "reachable_grid", "grid_axes", "check_resolution", "MIN_RESOLUTION", "MAX_RESOLUTION",
-           "DEFAULT_RESOLUTION", "FIGURE_CELLS", "fitted_grid", "workspace_fitted", "check_cells", "check_orientation"]
+           "DEFAULT_RESOLUTION", "FIGURE_CELLS", "fitted_grid", "workspace_fitted", "check_cells", "check_orientation",
+           "reach_centres"]
 
 #: Smallest grid resolution per axis: both ends of each axis (a grid cell needs two points per axis).
 MIN_RESOLUTION = 2
@@ -343,9 +344,23 @@ def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION, *
     return _grid_on_axes(mechanism, xs, ys, phi)
 
 
-def _centres(mechanism: Mechanism, orientation: float) -> np.ndarray:
-    """Per leg, the point that the grid point must be within ``[|r-l|, r+l]`` of: ``B_i``, or for a platform
-    ``B_i - R(phi) p_i`` (leg ``i`` reaches ``P_i = x + R(phi) p_i``), shape (n, 2)."""
+def reach_centres(mechanism: Mechanism, orientation: float) -> np.ndarray:
+    """Per leg, the point that a reachable position lies within ``[|r-l|, r+l]`` of.
+
+    ``B_i``, or for a platform at orientation ``phi`` ``B_i - R(phi) p_i`` (leg ``i`` reaches
+    ``P_i = x + R(phi) p_i``): the centres of the annuli whose intersection is the workspace's reach.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+        With ``n`` legs.
+    orientation : float
+        A platform's orientation ``phi`` in radians (not used without a platform).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+    """
     if mechanism.platform is None:
         return mechanism.bases
     c, s = np.cos(orientation), np.sin(orientation)
@@ -361,7 +376,7 @@ def _grid_on_axes(mechanism: Mechanism, xs, ys, orientation: float = 0.0) -> Gri
     lo = np.abs(mechanism.r - mechanism.l) * (1 - 1e-12)
     hi = (mechanism.r + mechanism.l) * (1 + 1e-12)
     near = np.ones(pts.shape[0], dtype=bool)
-    for (bx, by), a, b in zip(_centres(mechanism, orientation), lo, hi):  # a loop over legs, not points
+    for (bx, by), a, b in zip(reach_centres(mechanism, orientation), lo, hi):  # a loop over legs, not points
         d2 = (pts[:, 0] - bx) ** 2 + (pts[:, 1] - by) ** 2
         near &= (d2 >= a * a) & (d2 <= b * b)
     poses = pts[near]
