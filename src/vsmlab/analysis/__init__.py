@@ -28,3 +28,6 @@ from ._metrics import (CellSummary, cell_summary)
 __all__ += ['POINT_CLASSES', 'point_classes', 'CellSummary', 'cell_summary']
 from ._stiffness import quadratic_form
 __all__ += ['quadratic_form']
+from .._constants import (MapQuantity, QUANTITY_REGISTRY)
+from ._quantities import (QuantityBinding, QUANTITY_BINDINGS)
+__all__ += ['MapQuantity', 'QUANTITY_REGISTRY', 'QuantityBinding', 'QUANTITY_BINDINGS']

@@ -14,29 +14,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._constants import CONTROL_MAP_QUANTITIES
+from .._constants import DIRECTION_QUANTITIES, MAP_QUANTITIES
 from .._shared import solution_text
 from ..errors import EmptyWorkspaceError, OptionError
 from ..model import Mechanism, parse_solution
 from ._kinematics import leg_forward_kinematics
-from ._directional import check_direction, directional_range
-from ._metrics import MAP_QUANTITIES
-from ._optimisation import stiffness_range
+from ._directional import check_direction
+from ._quantities import QUANTITY_BINDINGS
 from ._workspace import DEFAULT_RESOLUTION, check_resolution, workspace, workspace_fitted
 
 __all__ = ["QUANTITY_LABELS", "check_quantity", "map_quantity", "well_conditioned_pose", "require_two_dof"]
 
-#: Colour-bar labels of the quantities of :data:`MAP_QUANTITIES`.
-QUANTITY_LABELS = {
-    "lndet-min": r"minimised $\ln\det K_x$",
-    "lndet-max": r"maximised $\ln\det K_x$",
-    "sv": r"stiffness variation $sv = \ln\det K_{x,\max} - \ln\det K_{x,\min}$",
-    "condition": r"condition index $1/\mathrm{cond}(A^T A)$",
-    "kdir-range": r"span of $k_d = d^T K_x d$ over the preload ($k_{d,\max} - k_{d,\min}$)",
-    "lambda-min-range": r"span of $\lambda_{\min}(K_x)$ over the preload",
-    "lambda-max-range": r"span of $\lambda_{\max}(K_x)$ over the preload",
-    "anisotropy-range": r"span of the anisotropy $\lambda_{\max} / \lambda_{\min}$ over the preload",
-}
+#: Colour-bar labels of the quantities of :data:`MAP_QUANTITIES` and
+#: :data:`~vsmlab._constants.CONTROL_MAP_QUANTITIES`: a view of :data:`~vsmlab._constants.QUANTITY_REGISTRY`.
+QUANTITY_LABELS = {name: b.quantity.label for name, b in QUANTITY_BINDINGS.items()}
 
 
 def check_quantity(quantity) -> str:
@@ -60,8 +51,8 @@ def check_quantity(quantity) -> str:
         For any other value, listing the allowed ones.
     """
     q = str(quantity).strip().lower()
-    if q not in MAP_QUANTITIES + CONTROL_MAP_QUANTITIES:
-        raise OptionError(f"unknown quantity {quantity!r}; allowed: {', '.join(MAP_QUANTITIES + CONTROL_MAP_QUANTITIES)}")
+    if q not in QUANTITY_BINDINGS:
+        raise OptionError(f"unknown quantity {quantity!r}; allowed: {', '.join(QUANTITY_BINDINGS)}")
     return q
 
 
@@ -122,13 +113,14 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         If no grid point is in the workspace.
     """
     q = check_quantity(quantity)
-    if q == "kdir-range":
+    binding = QUANTITY_BINDINGS[q]
+    if binding.quantity.direction:
         if direction is None:
-            raise OptionError("kdir-range needs a direction: degrees from the x axis (--direction DEG)")
+            raise OptionError(f"{q} needs a direction: degrees from the x axis (--direction DEG)")
         check_direction(direction)
     elif direction is not None:
-        raise OptionError(f"a direction applies to kdir-range only, not to {q}")
-    if q in CONTROL_MAP_QUANTITIES:
+        raise OptionError(f"a direction applies to {', '.join(DIRECTION_QUANTITIES)} only, not to {q}")
+    if binding.quantity.two_dof:
         require_two_dof(mech, q)
     sol = parse_solution(solution, mech.n_legs)
     if cells is None:
@@ -139,14 +131,8 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         raise EmptyWorkspaceError(
             f"{mech.name} solution {solution_text(sol)} has no workspace point on the "
             f"{ws.resolution}x{ws.resolution} grid; try another solution, other link lengths or a finer resolution")
-    if q in CONTROL_MAP_QUANTITIES:
-        rng = directional_range(ws.config, q[: -len("-range")], direction=direction, space=space, load=load,
-                                geometric=geometric)
-        return ws, rng.maximum.value - rng.minimum.value, QUANTITY_LABELS[q], rng
-    rng = stiffness_range(ws.config, space=space, load=load, geometric=geometric)
-    values = {"lndet-min": rng.minimum.lndet, "lndet-max": rng.maximum.lndet, "sv": rng.sv,
-              "condition": ws.config.condition}[q]
-    return ws, np.array(values, dtype=float), QUANTITY_LABELS[q], rng
+    values, rng = binding.compute(ws, space=space, load=load, geometric=geometric, direction=direction)
+    return ws, values, binding.quantity.label, rng
 
 
 def require_two_dof(mech: Mechanism, what: str) -> None:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from .._constants import MAP_QUANTITIES  # its one definition, a view of the registry of quantities
 from .._shared import check_progress, report_progress
 from ..model import DEFAULT_GEOMETRY, DESIGN_IDS, design
 from ..model import Mechanism, parse_solution
@@ -26,9 +27,6 @@ from ._optimisation import POINT_CLASSES, StiffnessRange, exact_path_applies, po
 from ._pool import worker_pool
 from ._preload import as_load
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
-
-#: Per-point quantities that maps show: minimised / maximised ``ln det K_x``, ``sv``, condition index.
-MAP_QUANTITIES = ("lndet-min", "lndet-max", "sv", "condition")
 
 __all__ = ["MAP_QUANTITIES", "WssmResult", "wssm", "stiffness_table", "TableRow", "StiffnessTable", "CellSummary",
            "cell_summary"]

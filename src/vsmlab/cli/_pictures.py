@@ -37,14 +37,17 @@ def _cmd_map(args):
         _check_folder(args.data, "--data")
     if args.resolution is not None:  # the paper's grid; by default a grid fitted to the workspace
         check_resolution(args.resolution)
-    if args.quantity == "orientation-range":
+    from .._constants import DIRECTION_QUANTITIES, QUANTITY_REGISTRY
+    if QUANTITY_REGISTRY[args.quantity].group == "platform":  # the orientation map: its own grid and function
         return _orientation_map(args)
     direction = direction_from_args(args)
-    control = check_quantity(args.quantity).endswith("-range")
-    if direction is not None and args.quantity != "kdir-range":
-        raise OptionError(f"--direction applies to --quantity kdir-range only, not to {args.quantity}")
-    if args.quantity == "kdir-range" and direction is None:
-        raise OptionError("--quantity kdir-range needs --direction DEG (degrees from the x axis)")
+    quantity = QUANTITY_REGISTRY[check_quantity(args.quantity)]
+    control = quantity.group == "control"
+    if direction is not None and not quantity.direction:
+        raise OptionError(f"--direction applies to --quantity {' or '.join(DIRECTION_QUANTITIES)} only, "
+                          f"not to {args.quantity}")
+    if quantity.direction and direction is None:
+        raise OptionError(f"--quantity {args.quantity} needs --direction DEG (degrees from the x axis)")
     load = load_from_args(args, 3 if args.platform or args.mechanism else 2)
     loaded = load is not None or args.geometric_stiffness
     cells = check_cells(args.cells) if args.cells is not None else (LOADED_CELLS if loaded else FIGURE_CELLS)
@@ -184,8 +187,8 @@ def _picture_parser(sub, name: str, **texts):
 
 def register(sub):
     """Add the ``map`` and ``draw`` sub-commands to an argparse sub-parsers object."""
-    from .._constants import CONTROL_MAP_QUANTITIES, MAP_QUANTITIES, PLATFORM_MAP_QUANTITIES  # names only
-    QUANTITIES = MAP_QUANTITIES + CONTROL_MAP_QUANTITIES + PLATFORM_MAP_QUANTITIES
+    from .._constants import QUANTITY_REGISTRY  # names only
+    QUANTITIES = tuple(QUANTITY_REGISTRY)
 
     p = _picture_parser(sub, "map", help="heat map of a stiffness quantity over the workspace (PNG, SVG or PDF)",
                         description="Heat map of a quantity over the workspace of one kinematic solution, with "

@@ -28,7 +28,7 @@ from bokeh.models import (Button, CheckboxGroup, ColorBar, ColumnDataSource, Cus
 from bokeh.palettes import Viridis256
 from bokeh.plotting import figure
 
-from .._constants import DEFAULT_GEOMETRY
+from .._constants import DEFAULT_GEOMETRY, DIRECTION_QUANTITIES
 from .._shared import solution_text
 from ..errors import InputError, OptionError
 from ..model import DESIGN_IDS, Mechanism, parse_solution, solutions
@@ -269,7 +269,7 @@ class Explorer:
         self.w_quantity = Select(title="map quantity", value=o.quantity, width=270,
                                  options=[(q, QUANTITY_TEXT.get(q, q)) for q in quantities()])
         self.w_direction = NumericInput(title="direction d of kdir-range (degrees from x)", value=0.0, mode="float",
-                                        width=270, visible=o.quantity == "kdir-range")
+                                        width=270, visible=o.quantity in DIRECTION_QUANTITIES)
         self.w_grid = Select(title="map grid", value=o.grid, width=130,
                              options=[("fitted", "fitted"), ("paper", "paper (Table 1)")])  # short: the menu is 130 px
         self.w_n = Select(title="points across", value=str(o.n), width=130,
@@ -590,10 +590,10 @@ class Explorer:
         """The map of the widgets' settings: at once, or (a slow map, in a server session) in the background."""
         f = self.load if self.w_load_map.active else None
         q = self.w_quantity.value
-        self.w_direction.visible = q == "kdir-range"
+        self.w_direction.visible = q in DIRECTION_QUANTITIES
         args = (self.mech, self.solution, q)
         kwargs = dict(grid=self.w_grid.value, n=int(self.w_n.value), load=f,
-                      direction=self.w_direction.value if q == "kdir-range" else None)
+                      direction=self.w_direction.value if q in DIRECTION_QUANTITIES else None)
         self._generation += 1
         if self.doc is not None and is_slow(q, f):
             gen = self._generation
@@ -664,7 +664,7 @@ class Explorer:
         self._ellipse_cap = 0.3 * span
         self.fig_map.title.text = (f"{mech.name}, solution {solution_text(mp.ws.solution)}: "
                                    f"{QUANTITY_TEXT.get(mp.quantity, mp.quantity)}"
-                                   + (f" (d at {self.w_direction.value:g} deg)" if mp.quantity == "kdir-range" else "")
+                                   + (f" (d at {self.w_direction.value:g} deg)" if mp.quantity in DIRECTION_QUANTITIES else "")
                                    + (f", load ({f[0]:g}, {f[1]:g})" if np.any(f != 0) else ""))
 
     def _slider_values(self):

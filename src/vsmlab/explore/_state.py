@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog  # here, not at the first pose: its import takes a few tenths of a second
 
-from .._constants import CONTROL_MAP_QUANTITIES
+from .._constants import CONTROL_MAP_QUANTITIES, DIRECTION_QUANTITIES, QUANTITY_REGISTRY
 from .._shared import solution_text
 from ..analysis import (MAP_QUANTITIES, as_load, cartesian_stiffness, configure, joint_stiffness, lndet_2x2,
                         map_quantity, preload_space, stiffness_range, well_conditioned_pose)
@@ -39,17 +39,9 @@ GRIDS = ("fitted", "paper")
 #: Points per axis of the map.
 DEFAULT_N = 101
 
-#: Plain-text names of the map quantities (the page has no LaTeX).
-QUANTITY_TEXT = {
-    "lndet-min": "min ln det K_x",
-    "lndet-max": "max ln det K_x",
-    "sv": "sv = ln det K_max - ln det K_min",
-    "condition": "condition index 1/cond(A^T A)",
-    "kdir-range": "span of k_d = d^T K_x d over the preload",
-    "lambda-min-range": "span of lambda_min(K_x) over the preload",
-    "lambda-max-range": "span of lambda_max(K_x) over the preload",
-    "anisotropy-range": "span of lambda_max/lambda_min over the preload",
-}
+#: Plain-text names of the map quantities (the page has no LaTeX): a view of
+#: :data:`~vsmlab._constants.QUANTITY_REGISTRY`.
+QUANTITY_TEXT = {q: QUANTITY_REGISTRY[q].text for q in MAP_QUANTITIES + CONTROL_MAP_QUANTITIES}
 
 
 def is_slow(quantity: str, load=None) -> bool:
@@ -238,7 +230,8 @@ def compute_map(mech: Mechanism, solution, quantity: str = "sv", *, grid: str = 
         raise OptionError(f"unknown grid {grid!r}; allowed: {', '.join(GRIDS)}")
     f = as_load(load)
     loaded = f if np.any(f != 0) else None
-    extra = {"load": loaded, "direction": (None if direction is None else float(direction)) if quantity == "kdir-range" else None}
+    extra = {"load": loaded,
+             "direction": (None if direction is None else float(direction)) if quantity in DIRECTION_QUANTITIES else None}
     t = time.perf_counter()
     if grid == "fitted":
         ws, values, _, rng = map_quantity(mech, solution, quantity, cells=int(n) - 1, **extra)
