@@ -63,10 +63,10 @@ def test_ties_go_to_the_largest_area():
 
 @pytest.mark.parametrize("n_geometries, n_slots, size", [(16, 2, 4), (1, 2, 1), (40, 2, 8), (3, 64, 1)])
 def test_batches_group_rows_of_one_geometry(n_geometries, n_slots, size):
-    from vsmlab.sweeps._runner import _batches
+    from vsmlab.sweeps._runner import task_batches
     mechs = [design("3R^RR", r=0.3 + 0.01 * k) for k in range(n_geometries)]
     todo = [(("3R^RR", k, s), m, s, None) for k, m in enumerate(mechs) for s in m.solutions()]
-    groups = _batches(todo, n_slots)
+    groups = task_batches(todo, n_slots)
     assert [t for g in groups for t in g] == todo  # every row once, in order
     assert max(len(g) for g in groups) == size
     assert all(all(t[1] is g[0][1] for t in g) for g in groups)  # one mechanism per task

@@ -30,7 +30,7 @@ from ..io import SweepRow, geometry_text, open_sweep_output, write_sweep_csv
 from ..model import (DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, Mechanism, design, design_info, parse_solution,
                      scaled_mechanism)
 
-__all__ = ["SweepResult", "sweep", "pareto_front", "TIE"]
+__all__ = ["SweepResult", "sweep", "pareto_front", "TIE", "task_batches"]
 
 #: ``wssm`` values closer than this count as equal when picking the best row and the Pareto front.
 TIE = 1e-9
@@ -253,10 +253,25 @@ def _compute_many(mech: Mechanism, solutions: list, resolution: int, space: str,
     return [_compute(mech, sol, resolution, space, load, geometric, orientation) for sol in solutions]
 
 
-def _batches(todo: list, n_slots: int) -> list:
-    """Group the rows to compute into tasks: consecutive rows of one mechanism (geometry), at most
-    ``ceil(rows / (16 n_slots))`` per task, so that a big sweep has few tasks (Dask costs about a
-    millisecond a task, a row at N = 101 about ten) and a small one still spreads over every worker."""
+def task_batches(todo: list, n_slots: int) -> list:
+    """Group the rows to compute into Dask tasks: consecutive rows of one mechanism (geometry).
+
+    At most ``ceil(rows / (16 n_slots))`` rows a task, so that a big sweep has few tasks (each costs Dask a
+    scheduling overhead that is small against a row, not negligible) and a small one still spreads over every
+    worker.
+
+    Parameters
+    ----------
+    todo : list of tuple
+        The rows to compute, in order: ``(key, mechanism, solution, ...)``.
+    n_slots : int
+        Worker threads of the cluster.
+
+    Returns
+    -------
+    list of list of tuple
+        The rows of ``todo``, each once and in order, in groups of one mechanism each.
+    """
     size = max(1, math.ceil(len(todo) / (16 * max(1, n_slots))))
     groups = []
     for task in todo:
@@ -412,7 +427,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
             futures, group_of = [], {}
             try:
                 slots = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
-                for group in _batches(todo, slots):
+                for group in task_batches(todo, slots):
                     fut = client.submit(_compute_many, group[0][1], [t[2] for t in group], resolution, space, f,
                                         geometric, orientation,
                                         pure=False)
