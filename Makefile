@@ -12,10 +12,10 @@ $(PY):
 	$(PY) -m pip install --quiet --upgrade pip
 
 $(STAMP): $(PY) pyproject.toml
-	$(PY) -m pip install --quiet -e ".[test,bench,sweep,explore,docs]"
+	$(PY) -m pip install --quiet -e ".[test,bench,sweep,explore,docs,synthesis]"
 	@# compile the Numba kernels of the certified optimiser once (about 20-25 s) into their cache, so that the
 	@# first command does not pay for it
-	$(PY) -c "from vsmlab.analysis._box_kernel import load_kernels; load_kernels()"
+	$(PY) -c "from vsmlab.analysis.certified import load_kernels; load_kernels()"
 	touch $(STAMP)
 
 install: $(STAMP)
