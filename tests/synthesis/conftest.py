@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
-pytest.importorskip("optuna", reason="the synthesis extra (Optuna) is not installed")
+try:
+    import optuna  # noqa: F401
+except ImportError:
+    # under CI the extra must be there (make install installs it): a missing Optuna fails, never skips green
+    if os.environ.get("CI"):
+        raise
+    pytest.skip("the synthesis extra (Optuna) is not installed", allow_module_level=True)
 
 #: Two designs, r and l free, a load and an area constraint, on a coarse grid: a few ms per evaluation.
 SMALL_TASK = """
