@@ -14,7 +14,6 @@ import vsmlab.report
 from vsmlab.analysis import (DIFF_THRESHOLD, OURS_CONSISTENT, PAPER_SOURCE, Difference, compare_tables,
                              check_conclusions, paper_preload_net_force, paper_table1, stiffness_range,
                              summarise_differences, via_count, via_variation, workspace)
-from vsmlab.analysis import _paper
 from vsmlab.model import DESIGN_IDS, DESIGNS, PAPER_GEOMETRIES, design
 
 RES = 21  # fast; the comparison does not depend on the resolution
@@ -93,8 +92,8 @@ def test_report_re_exports_the_comparison():
     for name in ("paper_table1", "compare_tables", "check_conclusions", "paper_preload_net_force", "Conclusion",
                  "Difference", "NetForce", "DIFF_THRESHOLD", "PAPER_SOURCE", "OURS_CONSISTENT", "OURS_PAPER",
                  "PAPER_PROVENANCE", "VIA_SPREAD_TOL", "VIA_LAW_TOL", "TWICE_TOL", "SAME_AREA_RTOL"):
-        assert getattr(vsmlab.report, name) is getattr(_paper, name), name
-    assert _paper._PAPER_DATA in _paper.PAPER_PROVENANCE
+        assert getattr(vsmlab.report, name) is getattr(vsmlab.analysis, name), name
+    assert "vsmlab/data/table1_paper.json" in vsmlab.analysis.PAPER_PROVENANCE  # the package data it reads
 
 
 # --------------------------------------------------------------------------------------------------

@@ -10,8 +10,6 @@ import urllib.request
 
 import pytest
 
-from vsmlab.cli import _options
-
 
 def test_explore_starts_and_serves_the_page_with_local_resources(explorer_server):
     server = explorer_server("3R^RR", "--geometry", "0.5,0.3,0.5")
@@ -26,7 +24,7 @@ def test_explore_starts_and_serves_the_page_with_local_resources(explorer_server
 
 def test_a_missing_extra_is_one_line(run_cli, monkeypatch):
     real = importlib.util.find_spec
-    monkeypatch.setattr(_options.importlib.util, "find_spec", lambda name, *a: None if name == "bokeh" else real(name, *a))
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "bokeh" else real(name, *a))
     status, out, err = run_cli("explore", "--no-browser")
     assert status == 2 and err == 'vsmlab: error: vsmlab explore needs Bokeh: pip install "vsmlab[explore]"\n'
 
