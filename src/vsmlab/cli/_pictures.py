@@ -21,8 +21,8 @@ _check_folder = check_folder
 
 
 #: Cells across the fitted grid of a map under a load (or with the geometric term), where every point costs
-#: the certified branch and bound (some 50 us for 4R^RR, in one process): 120 cells is about 10,000 points,
-#: 2.2 s for 4R^RR under (0, -5) with the start of Python and Numba (300 cells: 7.1 s).
+#: the certified branch and bound: 120 cells is about 10,000 points, a few seconds for 4R^RR under (0, -5),
+#: where the default 300 cells would take several times longer (``make bench`` times the path per pose).
 LOADED_CELLS = 120
 
 
