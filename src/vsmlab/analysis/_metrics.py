@@ -518,7 +518,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     n_workers = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
     # work items: one cell each where the exact path applies (milliseconds); on the certified path the
     # solutions of a mechanism in n_workers groups, each optimised in one batch, since a search's fixed cost
-    # (one NumPy call per level of boxes) is then paid once per group, not per cell
+    # (the NumPy calls of every level of boxes) is then paid once per group, not per cell
     items = []
     certified = []  # the mechanisms on the certified path
     for name, m in mechs.items():
