@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from vsmlab.analysis import actuated_hessians, preload_space
-from vsmlab.analysis._optimisation import BOUND_RTOL, _caps, _evaluate, _extreme
+from vsmlab.analysis.certified import BOUND_RTOL, evaluate_preloads as _evaluate, extreme_at as _extreme, torque_capacities as _caps
 from vsmlab.model import VIA
 
 

@@ -1,4 +1,4 @@
-"""The compiled box bounds (:mod:`vsmlab.analysis._box_kernel`) against the NumPy path they replace.
+"""The compiled box bounds (:mod:`vsmlab.analysis.certified._kernels`) against the NumPy path they replace.
 
 The NumPy path (``compiled=False``) stays the reference: on random boxes of every kind of problem the compiled
 bounds agree with it to round-off, except where the compiled path adds a rule of its own (monotone segments,
@@ -15,9 +15,10 @@ import pytest
 
 import vsmlab
 from vsmlab.analysis import actuated_hessians, preload_space
-from vsmlab.analysis._box_kernel import hermite_values, kernel_applies, via_search
-from vsmlab.analysis._branch_and_bound import _Problem, branch_and_bound
-from vsmlab.analysis._joint_tables import joint_tables, kappa_table
+from vsmlab.analysis.certified._kernels import hermite_values, kernel_applies, via_search
+from vsmlab.analysis.certified import branch_and_bound
+from vsmlab.analysis.certified._problem import LndetProblem
+from vsmlab.analysis.certified import joint_tables, kappa_table
 
 from .test_certified import random_poses, via_in_preload_space
 
@@ -96,8 +97,8 @@ def _same(a, b, rtol=1e-12):
 def test_compiled_box_bounds_agree_with_numpy(case, sense):
     cfg, basis, tau0, caps, for_max, for_min, H = _problem_data(case)
     tables = for_max if sense == "max" else for_min
-    compiled = _Problem(cfg.A, basis, tau0, caps, tables, H, compiled=True)
-    reference = _Problem(cfg.A, basis, tau0, caps, tables, H, compiled=False)
+    compiled = LndetProblem(cfg.A, basis, tau0, caps, tables, H, compiled=True)
+    reference = LndetProblem(cfg.A, basis, tau0, caps, tables, H, compiled=False)
     assert compiled.packed is not None, "the compiled bounds must cover this case"
     assert reference.packed is None
     for prob in (compiled, reference):
@@ -222,7 +223,7 @@ def test_which_tables_the_compiled_bounds_cover():
 
 def test_the_compiled_exact_values_of_a_measured_law():
     """The PCHIP inverse in compiled code against the law's own (``SpringLaw.inverse``) at 20,001 torques."""
-    from vsmlab.analysis._box_kernel import _pchip_kappa, pack_tables
+    from vsmlab.analysis.certified._kernels import _pchip_kappa, pack_tables
 
     from .test_certified import noisy_measured_spring
 
@@ -306,8 +307,8 @@ def test_compiled_co_contraction_search_matches_numpy(sense):
 def test_compiled_point_values_agree_with_numpy(case):
     """The minimum's Newton steps and convexity bound read values, gradients and their enclosures at points."""
     cfg, basis, tau0, caps, for_max, for_min, H = _problem_data(case)
-    compiled = _Problem(cfg.A, basis, tau0, caps, for_min, None, compiled=True)
-    reference = _Problem(cfg.A, basis, tau0, caps, for_min, None, compiled=False)
+    compiled = LndetProblem(cfg.A, basis, tau0, caps, for_min, None, compiled=True)
+    reference = LndetProblem(cfg.A, basis, tau0, caps, for_min, None, compiled=False)
     rng = np.random.default_rng(5)
     pose, lo, hi = _random_boxes(basis, tau0, caps, 3000, rng)
     u = 0.5 * (lo + hi)
@@ -320,7 +321,7 @@ def test_compiled_point_values_agree_with_numpy(case):
 @pytest.mark.parametrize("sense", ["max", "min"])
 def test_compiled_co_contraction_certificate_matches_numpy(sense):
     """The table builder's chord certificate, compiled (interpolated laws) against the NumPy one (exact ones)."""
-    from vsmlab.analysis import _joint_tables as jt
+    from vsmlab.analysis.certified import _tables as jt
 
     table = kappa_table(vsmlab.paper_spring())
     assert table._exact is None
@@ -340,7 +341,7 @@ def test_the_minimums_anchor_split_tiles_each_box():
     """``anchor_split``: the parts of a cut box cover it exactly (volumes add up, every sample point of the box
     lies in one part, none outside it), and on the part about the incumbent every ``|tau_j|`` stays within
     the range where ``ln k_j`` is convex."""
-    from vsmlab.analysis._box_kernel import anchor_split
+    from vsmlab.analysis.certified._kernels import anchor_split
 
     rng = np.random.default_rng(11)
     N, p, d = 30, 4, 2

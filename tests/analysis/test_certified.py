@@ -372,9 +372,9 @@ SPLIT_CASES = {
 
 @pytest.mark.parametrize("case", list(SPLIT_CASES))
 def test_the_split_maximum_agrees_with_one_search_of_the_whole_feasible_set(case):
-    from vsmlab.analysis._branch_and_bound import branch_and_bound
-    from vsmlab.analysis._joint_tables import joint_tables
-    from vsmlab.analysis._optimisation import _split_max
+    from vsmlab.analysis.certified import branch_and_bound
+    from vsmlab.analysis.certified import joint_tables
+    from vsmlab.analysis.certified._faces import _split_max
 
     build, solution, load, geometric = SPLIT_CASES[case]
     mech = build()

@@ -14,7 +14,8 @@ import pytest
 
 import vsmlab
 from vsmlab import SEA, Leg, Mechanism, Passive, symmetric_bases
-from vsmlab.analysis import _optimisation, null_space, particular_torque, preload_space
+from vsmlab.analysis import null_space, particular_torque, preload_space
+from vsmlab.analysis.certified import _range
 from vsmlab.analysis._minors import congruence_det, lndet_spd, subset_minors
 
 from . import test_certified_bulk as bulk
@@ -86,7 +87,7 @@ def test_the_3dof_optimum_is_never_beaten_by_brute_force(n, load, geometric, mon
         rng = np.random.default_rng(7)
         H = rng.normal(size=(cfg.n_poses, n, 3, 3)) * 0.05
         H = H + np.swapaxes(H, -1, -2)
-        monkeypatch.setattr(_optimisation, "actuated_hessians", lambda sub: H[cfg.valid])
+        monkeypatch.setattr(_range, "actuated_hessians", lambda sub: H[cfg.valid])
     res = vsmlab.stiffness_range(cfg, load=load, geometric=geometric)
     assert res.maximum.K.shape == (cfg.n_poses, 3, 3) and res.maximum.residual_force.shape == (cfg.n_poses, 3)
     assert res.method == ("exact" if load is None else "general")

@@ -14,8 +14,8 @@ from vsmlab.analysis import (REACH_RTOL, configure, directional_range, direction
                              preload_for, preload_path, principal_stiffness, spring_space, stiffness_envelope,
                              stiffness_range, support_curve)
 from vsmlab.analysis._control import _logm, _Residual
-from vsmlab.analysis._directional import _values
-from vsmlab.analysis._spring_space import initial_box, spring_state
+from vsmlab.analysis.certified._directional import _values
+from vsmlab.analysis.certified import initial_box, spring_state
 from vsmlab.errors import InputError, OptionError
 from vsmlab.model import DESIGN_IDS, PAPER_GEOMETRIES
 

@@ -8,7 +8,8 @@ import pytest
 
 import vsmlab
 from vsmlab.model import CallableSpring
-from vsmlab.analysis._joint_tables import _via_tables, kappa_table, via_optimum
+from vsmlab.analysis.certified import kappa_table, via_optimum
+from vsmlab.analysis.certified._tables import _via_tables
 
 LAWS = {
     "paper": vsmlab.paper_spring,

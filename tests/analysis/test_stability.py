@@ -14,8 +14,8 @@ import vsmlab
 from vsmlab import VIA
 from vsmlab.analysis import (POINT_CLASSES, actuated_hessians, cell_summary, disjoint_legs, lndet_2x2,
                              point_classes, preload_space)
-from vsmlab.analysis._branch_and_bound import branch_and_bound
-from vsmlab.analysis._joint_tables import joint_tables
+from vsmlab.analysis.certified import branch_and_bound
+from vsmlab.analysis.certified import joint_tables
 from vsmlab.analysis._minors import lndet_spd
 
 from .test_certified import _feasible, _stiffness, noisy_measured_spring
@@ -230,7 +230,7 @@ def test_the_second_tier_gives_the_full_caps_result():
     H = actuated_hessians(cfg)
     two = branch_and_bound(cfg.A, sp.basis, sp.particular, caps, for_max, sense="max", hessians=H,
                            max_live_per_pose=4096)
-    from vsmlab.analysis import _branch_and_bound as bb
+    from vsmlab.analysis.certified import _driver as bb
     one = bb._chunked(dict(A=cfg.A, basis=sp.basis, tau0=sp.particular, hessians=H, known_pd=None, seed_f=None,
                            seed_u=None),
                       dict(caps=caps, tables=for_max, sense="max", tol=1e-6, levels=None, interior_only=False,

@@ -1,6 +1,6 @@
 r"""Stiffness control: the preload (and co-contractions) that give a wanted stiffness at a pose.
 
-The unknown is the control vector ``z = (u, sigma)`` of :mod:`vsmlab.analysis._spring_space` (the preload,
+The unknown is the control vector ``z = (u, sigma)`` of :mod:`vsmlab.analysis.certified._spring_space` (the preload,
 then one co-contraction per VIA), in the feasible polytope ``{z : |t_s(z)| <= s(gamma_max)}``.  A target is
 one of
 
@@ -34,12 +34,11 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import VIA
-from ._directional import _eig_parts, check_direction, directional_range, unit_direction
+from .certified import (SpringSpace, check_direction, directional_range, eig_parts, feasibility_step, grid_points,
+                        initial_box, spring_space, spring_state, stiffness_range, unit_direction)
 from ._kinematics import Configuration
 from ._minors import lndet_spd
 from ._stiffness import quadratic_form
-from ._optimisation import stiffness_range
-from ._spring_space import SpringSpace, feasibility_step, grid_points, initial_box, spring_space, spring_state
 
 __all__ = ["PreloadResult", "preload_for", "PathResult", "preload_path", "JUMP_THRESHOLD", "parse_target", "REACH_RTOL", "ENERGY_RTOL", "TARGET_KINDS"]
 
@@ -193,7 +192,7 @@ def parse_target(target, n: int):
 
 
 def _check_spd(K, target):
-    mean, rad = _eig_parts(K[:, 0, 0], K[:, 0, 1], K[:, 1, 1])
+    mean, rad = eig_parts(K[:, 0, 0], K[:, 0, 1], K[:, 1, 1])
     if np.any(mean - rad <= 0):
         bad = int(np.argmax(mean - rad <= 0))
         e = (mean - rad)[bad], (mean + rad)[bad]
@@ -212,7 +211,7 @@ def _logm(K, dK=None):
     ``F_ii = 1 / lambda_i`` and ``F_12 = (log lambda_1 - log lambda_2) / (lambda_1 - lambda_2)``.
     """
     a, b, c = K[:, 0, 0], K[:, 0, 1], K[:, 1, 1]
-    mean, rad = _eig_parts(a, b, c)
+    mean, rad = eig_parts(a, b, c)
     lam = np.stack([mean - rad, mean + rad], axis=-1)
     ok = lam[:, 0] > 0
     theta = 0.5 * np.arctan2(2.0 * b, a - c)

@@ -19,7 +19,7 @@ from .._shared import solution_text
 from ..errors import EmptyWorkspaceError, OptionError
 from ..model import Mechanism, parse_solution
 from ._kinematics import leg_forward_kinematics
-from ._directional import check_direction
+from .certified import check_direction
 from ._quantities import QUANTITY_BINDINGS
 from ._workspace import DEFAULT_RESOLUTION, check_resolution, workspace, workspace_fitted
 

@@ -21,9 +21,8 @@ from .._shared import check_progress, report_progress
 from ..model import DEFAULT_GEOMETRY, DESIGN_IDS, design
 from ..model import Mechanism, parse_solution
 from ._kinematics import Configuration
-from ._box_kernel import load_kernels
-from ._joint_tables import joint_tables
-from ._optimisation import POINT_CLASSES, StiffnessRange, exact_path_applies, point_classes, stiffness_range
+from .certified import (POINT_CLASSES, StiffnessRange, exact_path_applies, joint_tables, load_kernels, point_classes,
+                        stiffness_range)
 from ._pool import worker_pool
 from ._preload import as_load
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace

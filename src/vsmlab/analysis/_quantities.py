@@ -21,8 +21,7 @@ from typing import Callable
 import numpy as np
 
 from .._constants import QUANTITY_REGISTRY, MapQuantity
-from ._directional import directional_range
-from ._optimisation import stiffness_range
+from .certified import directional_range, stiffness_range
 
 __all__ = ["QuantityBinding", "QUANTITY_BINDINGS"]
 

@@ -438,7 +438,7 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
     cores = max(1, os.cpu_count() or 1)  # stiffness_table's worker processes, one per core
     seconds /= cores
     if poses:
-        from ..analysis._box_kernel import kernels_cached
+        from ..analysis.certified import kernels_cached
 
         if kernels_cached() is False:
             print(f"vsmlab: note: compiling the certified optimiser's kernels first (about "
@@ -454,7 +454,7 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
 def _min_without_convexity(mech) -> bool:
     """Whether a mechanism's minimum lacks the convexity certificate (SPEC section 10): some table for the
     minimum is not log-convex near 0 (rough measured laws, softening laws)."""
-    from ..analysis._joint_tables import joint_tables
+    from ..analysis.certified import joint_tables
 
     _, for_min, _ = joint_tables(mech)
     return any(t.log_convex_cap <= 0.0 for t in for_min)

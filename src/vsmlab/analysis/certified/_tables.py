@@ -1,6 +1,6 @@
 r"""Joint stiffness as a function of joint torque, tabulated with enclosures for certified bounds.
 
-The certified optimiser (:mod:`vsmlab.analysis._branch_and_bound`) needs, for every actuated joint, its
+The certified optimiser (:mod:`vsmlab.analysis.certified._driver`) needs, for every actuated joint, its
 stiffness ``g(tau)`` as a function of the net joint torque, its slope ``g'(tau)``, and *enclosures*: for any
 torque interval, a lower and an upper bound of ``g`` and of ``g'`` over it.  Spring laws are odd, so every
 ``g`` here is even in ``tau``; a table covers ``t = |tau|`` in ``[0, cap]``:
@@ -28,8 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model import VIA, MeasuredSpring
-from ._box_kernel import hermite_values, pack_tables, via_certificate, via_search
+from ...model import VIA, MeasuredSpring
+from ._kernels import hermite_values, pack_tables, via_certificate, via_search
 
 __all__ = ["EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"]
 
@@ -172,7 +172,7 @@ class EvenFunctionTable:
         return self._hermite(tau, False)[0]
 
     def _hermite(self, tau, with_slopes: bool):
-        """Cubic Hermite interpolation in the cell of each ``|tau|`` (compiled: :func:`._box_kernel.hermite_values`).
+        """Cubic Hermite interpolation in the cell of each ``|tau|`` (compiled: :func:`._kernels.hermite_values`).
 
         .. math:: g = (2 x^3 - 3 x^2 + 1) g_0 + (x^3 - 2 x^2 + x) h g'_0 + (3 x^2 - 2 x^3) g_1 + (x^3 - x^2) h g'_1
 
@@ -322,7 +322,7 @@ def _sea_table(spring, cells):
     g, dg = exact(t)
     table = EvenFunctionTable(cap, g, dg, exact, exact_points=True)
     if table._exact is not None and isinstance(spring, MeasuredSpring):
-        # the same exact values in compiled code (_box_kernel._pchip_kappa): the PCHIP's pieces on gamma >= 0
+        # the same exact values in compiled code (_kernels._pchip_kappa): the PCHIP's pieces on gamma >= 0
         # (breaks, coefficients highest power first, torques at the breaks)
         p = spring._pchip[0]
         table.pchip = (np.asarray(p.x, dtype=float), np.asarray(p.c, dtype=float),

@@ -13,7 +13,7 @@ coordinates: the preload and one co-contraction per VIA), ``t_s = c_s + B_s z``,
 .. math:: K_x(z) = \sum_s \kappa_s(t_s) \, a_{j(s)} a_{j(s)}^T \;\Big(+ \sum_j \tau_j H_j\Big),
 
 ``a_j`` the row of ``A`` of the spring's joint and ``kappa_s(t) = s'(s^{-1}(t))``.  This view serves the
-directional ranges (:mod:`vsmlab.analysis._directional`, whose branch and bound runs over ``z``) and the
+directional ranges (:mod:`vsmlab.analysis.certified._directional`, whose branch and bound runs over ``z``) and the
 inverse problem (:mod:`vsmlab.analysis._control`).
 """
 
@@ -23,10 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import VIA
-from ._joint_tables import kappa_table
-from ._kinematics import Configuration, actuated_hessians
-from ._preload import as_load, preload_space
+from ...model import VIA
+from ._tables import kappa_table
+from .._kinematics import Configuration, actuated_hessians
+from .._preload import as_load, preload_space
 
 __all__ = ["SpringSpace", "SpringState", "spring_space", "spring_state", "initial_box", "grid_points",
            "feasibility_step"]
@@ -89,7 +89,7 @@ class SpringSpace:
 
     @property
     def tables(self) -> list:
-        """The ``kappa`` table of every spring (:func:`~vsmlab.analysis._joint_tables.kappa_table`)."""
+        """The ``kappa`` table of every spring (:func:`~vsmlab.analysis.certified._tables.kappa_table`)."""
         return [kappa_table(law) for law in self.laws]
 
     def groups(self) -> list:

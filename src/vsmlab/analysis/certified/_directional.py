@@ -1,7 +1,7 @@
 r"""Stiffness by direction: principal stiffnesses, ``k_d = d^T K_x d`` and their certified ranges over the preload.
 
 The range at a pose is taken over the control vector ``z = (u, sigma)`` of
-:mod:`vsmlab.analysis._spring_space` (the preload and every VIA's co-contraction), whose feasible set is a
+:mod:`vsmlab.analysis.certified._spring_space` (the preload and every VIA's co-contraction), whose feasible set is a
 polytope.  Four objectives:
 
 - ``kdir``: ``k_d = d^T K_x d`` for a unit direction ``d = (cos a, sin a)``;
@@ -9,7 +9,7 @@ polytope.  Four objectives:
 - ``anisotropy``: ``lambda_max / lambda_min`` (where ``K_x`` is positive definite).
 
 A certified branch and bound over boxes of ``z``, for all poses (and directions) at once in flat arrays, as
-the one of ``ln det K_x`` (:mod:`vsmlab.analysis._branch_and_bound`, whose box arithmetic it reuses through a
+the one of ``ln det K_x`` (:mod:`vsmlab.analysis.certified._driver`, whose box arithmetic it reuses through a
 subclass of its problem class).  The bounds of a box come from *forms* ``f_M(z) = tr(M K_x(z))`` (``M``
 symmetric): ``f_M`` is linear in the spring stiffnesses and (geometric term) in ``z``, so
 
@@ -40,15 +40,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError, OptionError
-from ._branch_and_bound import DEFAULT_LEVELS, _Problem, _signed_sum, _stiffness, interval_product
-from ._kinematics import Configuration
+from ...errors import InputError, OptionError
+from ._driver import DEFAULT_LEVELS
+from ._intervals import interval_product, per_group, signed_sum
+from ._problem import LndetProblem
+from .._kinematics import Configuration
 from ._spring_space import SpringSpace, grid_points, initial_box, spring_space, spring_state
-from ._stiffness import quadratic_form
+from .._stiffness import quadratic_form
 
 __all__ = ["DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
            "principal_stiffness", "directional_stiffness", "directional_range", "unit_direction",
-           "check_direction", "DEFAULT_RTOL", "StiffnessEnvelope", "stiffness_envelope", "support_curve"]
+           "check_direction", "DEFAULT_RTOL", "StiffnessEnvelope", "stiffness_envelope", "support_curve",
+           "eig_parts"]
 
 #: The objectives of :func:`directional_range`.
 DIRECTIONAL_QUANTITIES = ("kdir", "lambda-min", "lambda-max", "anisotropy")
@@ -145,7 +148,7 @@ def principal_stiffness(K) -> PrincipalStiffness:
     """
     K = np.asarray(K, dtype=float)
     a, b, c = K[..., 0, 0], 0.5 * (K[..., 0, 1] + K[..., 1, 0]), K[..., 1, 1]
-    mean, rad = _eig_parts(a, b, c)
+    mean, rad = eig_parts(a, b, c)
     theta = 0.5 * np.arctan2(2.0 * b, a - c)
     ct, st = np.cos(theta), np.sin(theta)
     vectors = np.stack([np.stack([-st, ct], axis=-1), np.stack([ct, st], axis=-1)], axis=-1)
@@ -154,7 +157,7 @@ def principal_stiffness(K) -> PrincipalStiffness:
     return PrincipalStiffness(np.stack([mean - rad, mean + rad], axis=-1), vectors, angle)
 
 
-def _eig_parts(a, b, c):
+def eig_parts(a, b, c):
     """Mean ``(a + c) / 2`` and radius ``sqrt(((a - c) / 2)^2 + b^2)`` of the eigenvalues of ``[[a, b], [b, c]]``."""
     return 0.5 * (a + c), np.hypot(0.5 * (a - c), b)
 
@@ -190,7 +193,7 @@ def _values(K, quantity, d=None):
     """The objective at exact matrices ``K`` (R, 2, 2); ``d`` (R, 2) for ``kdir``."""
     if quantity == "kdir":
         return quadratic_form(d, K)
-    mean, rad = _eig_parts(K[:, 0, 0], K[:, 0, 1], K[:, 1, 1])
+    mean, rad = eig_parts(K[:, 0, 0], K[:, 0, 1], K[:, 1, 1])
     lo, hi = mean - rad, mean + rad
     if quantity == "lambda-min":
         return lo
@@ -208,8 +211,8 @@ def _mu(v1, v2):
     return np.stack([v1[:, 0] * v2[:, 0], v1[:, 0] * v2[:, 1] + v1[:, 1] * v2[:, 0], v1[:, 1] * v2[:, 1]], axis=-1)
 
 
-class _FormProblem(_Problem):
-    """The box arithmetic of :class:`~vsmlab.analysis._branch_and_bound._Problem` over ``z``, with forms."""
+class _FormProblem(LndetProblem):
+    """The box arithmetic of :class:`~vsmlab.analysis.certified._problem.LndetProblem` over ``z``, with forms."""
 
     def __init__(self, ss: SpringSpace):
         super().__init__(ss.A, ss.basis, ss.offset, ss.caps, ss.tables, ss.hessians)
@@ -236,7 +239,7 @@ class _FormProblem(_Problem):
             klo, khi, slo, shi = t.bounds(tl[..., cols], th[..., cols], clipped[..., cols])
             return klo, khi, slo, shi, t.point(tcc[..., cols])[0], t.value_error(tcc[..., cols])
 
-        klo, khi, slo, shi, kc, kerr = _stiffness(self.groups, tc.shape, per_table)
+        klo, khi, slo, shi, kc, kerr = per_group(self.groups, tc.shape, per_table)
         B = self.basis[pose]
         st = dict(pose=pose, lo=lo, hi=hi, c=c, r=r, keep=keep, feas=np.all(np.abs(tc) <= caps, axis=-1),
                   klo=np.maximum(klo, 0.0), khi=khi, kc=kc, kerr=kerr, W=self._fW[pose])
@@ -266,7 +269,7 @@ class _FormProblem(_Problem):
         omega = np.einsum("bse,be->bs", st["W"], mu)  # weight of every spring stiffness
         fc = np.sum(omega * st["kc"], axis=-1)
         err = np.sum(np.abs(omega) * st["kerr"], axis=-1)
-        nat_lo, nat_hi = _signed_sum(st["klo"], st["khi"], omega)
+        nat_lo, nat_hi = signed_sum(st["klo"], st["khi"], omega)
         g_lo, g_hi = interval_product(st["dk"][0], st["dk"][1], omega[..., None], omega[..., None])
         g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)
         if "Gc" in st:
@@ -318,7 +321,7 @@ class _FormProblem(_Problem):
 
     @staticmethod
     def _form_eig(e):
-        mean, rad = _eig_parts(e[:, 0], e[:, 1], e[:, 2])
+        mean, rad = eig_parts(e[:, 0], e[:, 1], e[:, 2])
         return mean - rad, mean + rad
 
     def _form_anisotropy(self, st, v, w, lmin, lmax, p, s, e):

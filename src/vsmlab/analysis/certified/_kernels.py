@@ -1,12 +1,12 @@
 r"""The certified optimiser's compiled loops (Numba): box bounds, point values, each level's bookkeeping, and the
 joint tables' interpolation and VIA co-contraction search.
 
-:meth:`vsmlab.analysis._branch_and_bound._Problem.boxes` bounds ``ln det K_x`` and its gradient over every
+:meth:`vsmlab.analysis.certified._problem.LndetProblem.boxes` bounds ``ln det K_x`` and its gradient over every
 live box of a level.  In NumPy that is some hundred passes over arrays of shape (B, p) or (B, p, d), each
 short, and a box costs 3-5 us (4R^RR under (0, -5)); most of it is per-call overhead and temporaries.  Here the
 same arithmetic runs box by box in compiled code (:func:`box_bounds`, some 0.6 us a box): the contraction of
 the box to its feasible part, the torque ranges, the joint tables' enclosures
-(:class:`~vsmlab.analysis._joint_tables.EvenFunctionTable`), the natural bounds (Cauchy-Binet) or, with the
+(:class:`~vsmlab.analysis.certified._tables.EvenFunctionTable`), the natural bounds (Cauchy-Binet) or, with the
 geometric term on a 2x2 ``K``, the interval bounds of its entries, the centred bounds, the monotonicity tests
 and the KKT tests on one or two touched faces.  The KKT tests on three or more faces and the minimum's
 convexity bound stay in NumPy (they read :func:`point_values`): they run on a small part of the boxes.
@@ -314,7 +314,7 @@ def _cb_det(m2, P, subsets, k):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _cb_slopes(m2, P, subsets, k, E):
-    """``d det / d k_j`` into ``E`` (``_Problem._det_slopes``)."""
+    """``d det / d k_j`` into ``E`` (``LndetProblem._det_slopes``)."""
     for j in range(k.size):
         E[j] = 0.0
     for q in range(subsets.shape[0]):
@@ -330,7 +330,7 @@ def _cb_slopes(m2, P, subsets, k, E):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _lndet2(w, G0, Gu, P, k, c, geometric, m2, subsets):
-    """``ln det K_x`` at a point and whether ``K_x`` is positive definite (``_Problem._lndet``)."""
+    """``ln det K_x`` at a point and whether ``K_x`` is positive definite (``LndetProblem._lndet``)."""
     if not geometric:
         return np.log(_cb_det(m2, P, subsets, k)), True
     K0 = 0.0
@@ -374,7 +374,7 @@ def _lndet_enclosure(w, G0, Gu, P, k, kerr, kq, x, geometric, m2, subsets):
 def _natural_slope(P, a, basis, slo, shi, El, Eh, inv_lo, inv_hi):
     """Enclosure of ``d ln det / d u_a = sum_j (d det / d k_j) k_j' N_ja / det`` from the enclosures of the
     table slopes ``k_j'`` in ``[slo, shi]``, of ``d det / d k_j`` in ``[El, Eh]`` and of ``1 / det``
-    (``_Problem._natural``)."""
+    (``LndetProblem._natural``)."""
     sl = 0.0
     sh = 0.0
     for j in range(slo.size):
@@ -426,7 +426,7 @@ def _face_point(P, cp, basis, tau0, caps, pk, w, G0, Gu, geometric, m2, subsets,
 @njit(cache=True, error_model="numpy", nogil=True)
 def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu, geometric, interior_only, sign,
                incumbent, tol, pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
-    """Bounds over boxes ``[lo, hi]`` (B, d) of the poses ``pose`` (B,); see ``_Problem.boxes``.
+    """Bounds over boxes ``[lo, hi]`` (B, d) of the poses ``pose`` (B,); see ``LndetProblem.boxes``.
 
     ``lo`` and ``hi`` are contracted in place.  Outputs (filled for every box):
 
@@ -446,7 +446,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     and ``no_pd``, and no candidate (``feas_c`` False).
 
     Boxes that touch one or two bounds get the KKT test and the centred bounds about ``c'``
-    (``_Problem._active_set_bounds`` with ``k = 1, 2``) here, unless ``interior_only``: ``monotone`` is then
+    (``LndetProblem._active_set_bounds`` with ``k = 1, 2``) here, unless ``interior_only``: ``monotone`` is then
     that test's result; boxes touching more bounds are left to the NumPy path.
     """
     B, d = lo.shape
@@ -511,7 +511,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 for k in range(4):
                     out_t[k, b, j] = np.nan
             continue
-        # -- contract (``_Problem.contract``) --
+        # -- contract (``LndetProblem.contract``) --
         for a in range(d):
             c[a] = 0.5 * (lo[b, a] + hi[b, a])
             r[a] = 0.5 * (hi[b, a] - lo[b, a])
@@ -757,7 +757,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         out_b[4, b] = usable
         if usable and (n_active == 1 or n_active == 2) and not interior_only and not end_rule:
             # -- the KKT test and the centred bounds about c' on the k = 1 or 2 touched faces
-            # (``_Problem._active_set_bounds``): c' is the point of their intersection nearest the centre --
+            # (``LndetProblem._active_set_bounds``): c' is the point of their intersection nearest the centre --
             k = n_active
             q = 0
             for j in range(p):
@@ -872,8 +872,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
 def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, out_f, out_g):
     """``f`` and its gradient at points ``u`` (B, d) without the geometric term (torques clipped to the caps).
 
-    Without ``enclose``: ``_Problem.point_gradient`` (``out_f[:, 0]`` the value, ``out_g[:, 0]`` the gradient
-    from the tables' point values).  With it: ``_Problem.point_enclosure``, the tables' enclosures over
+    Without ``enclose``: ``LndetProblem.point_gradient`` (``out_f[:, 0]`` the value, ``out_g[:, 0]`` the gradient
+    from the tables' point values).  With it: ``LndetProblem.point_enclosure``, the tables' enclosures over
     degenerate torque intervals (``out_f[:, 0:2]`` and ``out_g[:, 0:2]``: lower and upper ends).
     """
     B, d = u.shape
@@ -1032,7 +1032,7 @@ def _chord(pk, a, b, ha, hb, shift, sign):
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def via_certificate(pk, t, t1, h, g, sign, rounds, out):
-    """``_joint_tables._via_certificate`` (the chord bounds of a VIA's co-contraction) for a table whose point
+    """``_tables._via_certificate`` (the chord bounds of a VIA's co-contraction) for a table whose point
     values are interpolated: the same intervals, halved depth first instead of breadth first (the bound is a
     minimum or maximum over them, whatever the order)."""
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk

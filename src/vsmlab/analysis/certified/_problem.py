@@ -1,145 +1,27 @@
-r"""A certified, batched branch and bound for the extremes of ``ln det K_x`` over the feasible preload set.
+r"""The ``ln det K_x`` problem on boxes of preload coordinates: values at points, bounds over boxes.
 
-At one pose the joint torques are ``tau = tau_0 + N u`` with ``u`` in ``R^d`` (``d <= 4``), and the feasible
-set is the polytope ``F = {u : |tau_j(u)| <= cap_j}``.  Every joint stiffness is a function of its own torque,
-``k_j = g_j(tau_j)`` (:mod:`vsmlab.analysis._joint_tables`; a VIA's free co-contraction is already optimised
-into ``g_j``), and
-
-.. math:: K_x(u) = A^T \operatorname{diag}(k(u)) A \;\Big(+ \sum_j \tau_j(u) H_j\Big), \qquad
-          f(u) = \ln\det K_x(u).
-
-The search keeps boxes of ``u`` for all poses in flat arrays (pose index, lower and upper corners), so that
-every level is a few NumPy passes over all boxes of all poses.  Per box:
-
-- the torque range is exact (``tau`` is affine in ``u``); a box that violates a torque bound everywhere holds
-  no feasible point and is dropped;
-- joint stiffness ranges come from the tables' enclosures;
-- *natural bounds*: without the geometric term ``det K = sum_{i<j} k_i k_j m_ij^2`` (Cauchy-Binet) is
-  non-decreasing in every ``k_j``, so it lies between its values at the lower and the upper stiffnesses; with
-  it, interval arithmetic on the entries of ``K`` bounds ``det K``, and tells boxes where ``K`` is surely
-  positive definite, surely not, or may be either;
-- *centred bounds*: ``f(u) = f(c) + grad f(xi) . (u - c)`` for some ``xi`` in the box (``c`` its centre), with
-  an interval enclosure of ``grad f`` over the box (the tables enclose ``g'`` too).  These shrink with the
-  square of the box near a stationary point, where natural bounds shrink only linearly;
-- the centre, when feasible, is a candidate: its value updates the pose's incumbent.
-
-A box is dropped once its bound cannot beat the incumbent by more than the tolerance; the others are halved
-along their widest side.  A pose stops when no box is left (its gap is then at most the tolerance) or when a
-level budget is reached; its *gap* is the largest bound left (or dropped within the tolerance) minus the
-incumbent, a certificate that the true extreme lies within it.
-
-With the geometric term ``K_x`` can be indefinite.  Extremes are taken over the positive definite part of
-``F``: the maximum ignores the rest; the minimum is ``-inf`` as soon as ``F`` holds both a positive definite
-and a not positive definite point (between them ``det K_x`` falls to 0 on positive definite matrices).
+:class:`LndetProblem` holds one batch of poses (``A``, the preload basis and particular torques, torque caps,
+joint tables, optional Hessians of the geometric term) and answers what the search driver (:mod:`._driver`)
+asks of it: the value of ``ln det K_x`` at points, enclosures of it and its gradient over boxes (natural,
+centred, KKT and active-face bounds; the minimum's convexity certificate), and the contraction of boxes to
+their feasible part.  The bounds run in the compiled kernels (:mod:`._kernels`) where they apply.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from ._box_kernel import anchor_split, box_bounds, kernel_applies, pack_tables, point_values, split_boxes, update_level
-from ._minors import congruence_det, matrix_entries, subset_minors
+from .._minors import congruence_det, matrix_entries, subset_minors
+from ._intervals import det3, interval_product, interval_square, per_group, signed_sum, table_groups
+from ._kernels import box_bounds, kernel_applies, pack_tables, point_values
 
-__all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS", "MAX_LIVE_BOXES_PER_POSE"]
+__all__ = ["LndetProblem", "DEFAULT_TOLERANCE"]
 
 #: Default tolerance of the certificate: the gap in ``ln det K_x`` at which a pose stops.
 DEFAULT_TOLERANCE = 1e-6
-#: Default budget of halvings per pose and preload dimension: every level halves one side of the surviving
-#: boxes, and 40 halvings take a side to 1e-12 of the torque range, below the tables' resolution.
-DEFAULT_LEVELS = 40
-#: Sets the chunks of poses searched together: about ``_MAX_BOXES / (64 * 2^d)`` poses (memory only).
-_MAX_BOXES = 400_000
-#: A pose's own budget of live boxes (:func:`branch_and_bound`): the Table 1 cases under loads and with the
-#: geometric term need at most a few thousand (measured at N = 101), so 32768 leaves a margin while a pose that
-#: cannot be certified (a rough measured law) stops after some 10^5 boxes.
-MAX_LIVE_BOXES_PER_POSE = 32_768
-#: The first tier's cap per unit of ``2^d`` (:func:`branch_and_bound`): 256 * 4 = 1024 live boxes for ``d = 2``,
-#: which some 0.05% of the searches of Table 1 with the geometric term exceed (N = 101).
-_FIRST_TIER_CAP = 256
 
 
-@dataclass(frozen=True)
-class BranchAndBoundResult:
-    """The certified extreme at every pose of a batch.
-
-    Attributes
-    ----------
-    value : ndarray, shape (N,)
-        The best ``ln det K_x`` found (the incumbent); NaN where no feasible point was found, ``-inf`` for
-        a minimum that is unbounded below (see the module docstring) or a maximum with no positive definite
-        ``K_x``.
-    u : ndarray, shape (N, d)
-        Its preload coordinates (NaN where infeasible); for a minimum that is unbounded below, a feasible
-        point where ``K_x`` is not positive definite.
-    bound : ndarray, shape (N,)
-        An upper bound of the true maximum, or a lower bound of the true minimum.
-    gap : ndarray, shape (N,)
-        ``|bound - value|`` (0 where both are ``-inf``); the true extreme lies within it.
-    feasible : ndarray of bool, shape (N,)
-        A feasible point was found.
-    certified : ndarray of bool, shape (N,)
-        The search finished within its budget: the gap is at most the tolerance, or the pose is proved
-        infeasible.
-    boxes : int
-        Boxes evaluated over the whole batch.
-    """
-
-    value: np.ndarray
-    u: np.ndarray
-    bound: np.ndarray
-    gap: np.ndarray
-    feasible: np.ndarray
-    certified: np.ndarray
-    boxes: int
-
-
-def _groups(tables):
-    """Columns of each distinct table: ``[(table, cols)]``."""
-    seen = {}
-    for j, t in enumerate(tables):
-        seen.setdefault(id(t), (t, []))[1].append(j)
-    return [(t, np.array(cols, dtype=np.intp)) for t, cols in seen.values()]
-
-
-def _stiffness(groups, shape, fn):
-    """Apply ``fn(table, cols)`` -> tuple of arrays (..., len(cols)) per group into full (..., p) arrays."""
-    outs = None
-    for table, cols in groups:
-        vals = fn(table, cols)
-        if outs is None:
-            outs = [np.empty(shape) for _ in vals]
-        for o, v in zip(outs, vals):
-            o[..., cols] = v
-    return outs
-
-
-def interval_product(alo, ahi, blo, bhi):
-    """Interval product ``[alo, ahi] * [blo, bhi]``."""
-    p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
-    return np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)), np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
-
-
-def _isq(lo, hi):
-    """Interval square."""
-    a, b = lo * lo, hi * hi
-    return np.where((lo <= 0) & (hi >= 0), 0.0, np.minimum(a, b)), np.maximum(a, b)
-
-
-def _signed_sum(klo, khi, w):
-    """Range of ``sum_j k_j w_j`` for ``k_j`` in ``[klo_j, khi_j]`` and fixed signed weights ``w``."""
-    return (np.sum(np.where(w >= 0, klo, khi) * w, axis=-1), np.sum(np.where(w >= 0, khi, klo) * w, axis=-1))
-
-
-def _det3(K00, K01, K02, K11, K12, K22):
-    """Determinant and leading 2x2 minor of symmetric 3x3 matrices from their upper-triangle entries."""
-    minor2 = K00 * K11 - K01 * K01
-    det = K00 * (K11 * K22 - K12 * K12) - K01 * (K01 * K22 - K12 * K02) + K02 * (K01 * K12 - K11 * K02)
-    return det, minor2
-
-
-class _Problem:
+class LndetProblem:
     """The data of one batch of poses, and the evaluation of boxes and points."""
 
     def __init__(self, A, basis, tau0, caps, tables, hessians, compiled=True):
@@ -149,7 +31,7 @@ class _Problem:
         self.movable = np.any(self.abs_basis > 0, axis=-1)  # (N, p)
         self.tau0 = tau0
         self.caps = caps
-        self.groups = _groups(tables)
+        self.groups = table_groups(tables)
         self.N, self.p, self.d = basis.shape
         self.m = A.shape[-1]  # 2: a point end-effector; 3: a platform (x, y, phi)
         self.entry_index = matrix_entries(self.m)  # (a, b), a <= b: K[a, b] per unit joint stiffness is w[e]
@@ -198,7 +80,7 @@ class _Problem:
         tau = self.torques(pose, u)
         feasible = np.all(np.abs(tau) <= self.caps, axis=-1)
         tau_c = np.clip(tau, -self.caps, self.caps)
-        k = _stiffness(self.groups, tau.shape, lambda t, cols: (t.point(tau_c[..., cols])[0],))[0]
+        k = per_group(self.groups, tau.shape, lambda t, cols: (t.point(tau_c[..., cols])[0],))[0]
         return self._lndet(pose, k, u) + (feasible,)
 
     def _entries(self, pose, k, u):
@@ -219,7 +101,7 @@ class _Problem:
             pd = (K11 > 0) & (det > 0)
         else:
             K = self._entries(pose, k, u)
-            det, minor2 = _det3(*K)
+            det, minor2 = det3(*K)
             pd = (K[0] > 0) & (minor2 > 0) & (det > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(pd, np.log(np.where(pd, det, 1.0)), -np.inf), pd
@@ -255,7 +137,7 @@ class _Problem:
         def per_table(t, cols):
             return t.bounds(tau[..., cols], tau[..., cols])
 
-        klo, khi, slo, shi = _stiffness(self.groups, tau.shape, per_table)
+        klo, khi, slo, shi = per_group(self.groups, tau.shape, per_table)
         basis = self.basis[pose]
         dk_lo, dk_hi = interval_product(slo[..., None], shi[..., None], basis, basis)
         return self._natural(pose, np.maximum(klo, 0.0), khi, dk_lo, dk_hi)
@@ -266,7 +148,7 @@ class _Problem:
             f, g = self._compiled_points(pose, u, False)
             return f[:, 0], g[:, 0]
         tau = np.clip(self.torques(pose, u), -self.caps, self.caps)
-        k, dk = _stiffness(self.groups, tau.shape, lambda t, cols: t.point(tau[..., cols]))
+        k, dk = per_group(self.groups, tau.shape, lambda t, cols: t.point(tau[..., cols]))
         D = self._det(pose, k)
         E = self._det_slopes(pose, k)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -343,7 +225,7 @@ class _Problem:
         return keep & ~monotone, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi), extra
 
     def _compiled_bounds(self, pose, lo, hi):
-        """:meth:`_numpy_bounds` by the compiled loop over boxes (:func:`~._box_kernel.box_bounds`)."""
+        """:meth:`_numpy_bounds` by the compiled loop over boxes (:func:`~._kernels.box_bounds`)."""
         B = pose.size
         p, d = self.p, self.d
         lo = np.array(lo, dtype=float, order="C")
@@ -395,7 +277,7 @@ class _Problem:
             kc = t.point(tcc[..., cols])[0]
             return klo, khi, slo, shi, kc, t.value_error(tcc[..., cols])
 
-        klo, khi, slo, shi, kc, kerr = _stiffness(self.groups, shape, per_table)
+        klo, khi, slo, shi, kc, kerr = per_group(self.groups, shape, per_table)
         klo = np.maximum(klo, 0.0)
         f_c, pd_c = self._lndet(pose, kc, c)
         # the centre's value is interpolated: its enclosure (for the centred bounds) covers the tables' error
@@ -443,7 +325,7 @@ class _Problem:
             if a == b:
                 lo_e, hi_e = np.sum(klo * w, axis=-1), np.sum(khi * w, axis=-1)
             else:
-                lo_e, hi_e = _signed_sum(klo, khi, w)
+                lo_e, hi_e = signed_sum(klo, khi, w)
             K[a, b] = K[b, a] = (lo_e + Gc[:, e] - Gr[:, e], hi_e + Gc[:, e] + Gr[:, e])
         return K
 
@@ -474,7 +356,7 @@ class _Problem:
         K = self._entry_bounds(pose, klo, khi, c, r)
         K11, K12, K22 = K[0, 0], K[0, 1], K[1, 1]
         P = interval_product(*K11, *K22)
-        S = _isq(*K12)
+        S = interval_square(*K12)
         det_lo, det_hi = P[0] - S[1], P[1] - S[0]
         certain_pd = (K11[0] > 0) & (det_lo > 0)
         no_pd = (K11[1] <= 0) | (K22[1] <= 0) | (det_hi <= 0)
@@ -500,12 +382,12 @@ class _Problem:
             return x[0] - y[1], x[1] - y[0]
 
         # cofactors C_ab = (-1)^(a+b) det(K without row a, column b); for symmetric K, C is symmetric
-        C00 = sub(mul(K[1, 1], K[2, 2]), _isq(*K[1, 2]))
+        C00 = sub(mul(K[1, 1], K[2, 2]), interval_square(*K[1, 2]))
         C01 = sub(mul(K[0, 2], K[1, 2]), mul(K[0, 1], K[2, 2]))
         C02 = sub(mul(K[0, 1], K[1, 2]), mul(K[0, 2], K[1, 1]))
-        C11 = sub(mul(K[0, 0], K[2, 2]), _isq(*K[0, 2]))
+        C11 = sub(mul(K[0, 0], K[2, 2]), interval_square(*K[0, 2]))
         C12 = sub(mul(K[0, 1], K[0, 2]), mul(K[0, 0], K[1, 2]))
-        C22 = sub(mul(K[0, 0], K[1, 1]), _isq(*K[0, 1]))
+        C22 = sub(mul(K[0, 0], K[1, 1]), interval_square(*K[0, 1]))
         t0, t1, t2 = mul(K[0, 0], C00), mul(K[0, 1], C01), mul(K[0, 2], C02)
         det_lo, det_hi = t0[0] + t1[0] + t2[0], t0[1] + t1[1] + t2[1]
         certain_pd = (K[0, 0][0] > 0) & (C22[0] > 0) & (det_lo > 0)
@@ -610,7 +492,7 @@ class _Problem:
         Wmu = np.einsum("rkl,rla->rka", Ginv, M)  # mu = Wmu g, (R, k, d)
         P = np.eye(d)[None] - np.einsum("rka,rkb->rab", M, Wmu)  # (R, d, d)
         gl, gh = g_lo[rows], g_hi[rows]
-        t_lo, t_hi = _signed_sum(gl[:, None, :], gh[:, None, :], P)  # P g, (R, d)
+        t_lo, t_hi = signed_sum(gl[:, None, :], gh[:, None, :], P)  # P g, (R, d)
         # P has round-off of order 1e-16 where it should vanish (along n_S): the component of g there then
         # looks like a tiny non-zero P g; only a P g beyond 1e-10 of |g| counts
         eps = 1e-10 * np.max(np.maximum(np.abs(gl), np.abs(gh)), axis=-1, keepdims=True)
@@ -630,7 +512,7 @@ class _Problem:
         def per_table(t, cols):
             return t.point(tau_cp[..., cols])[0], t.value_error(tau_cp[..., cols])
 
-        kk, kerr = _stiffness(self.groups, tau_cp.shape, per_table)
+        kk, kerr = per_group(self.groups, tau_cp.shape, per_table)
         # c' is itself a candidate for the incumbent: the extreme often sits on these faces, off the centres
         tau_raw = self.torques(pose[rs], cp)
         f_cp, pd_cp = self._lndet(pose[rs], kk, cp)
@@ -643,7 +525,7 @@ class _Problem:
         s_lo = np.where(side > 0, tcs - trs, -(tcs + trs)) - side * tj_cp
         s_hi = np.maximum(cap - side * tj_cp, 0.0)
         s_lo = np.minimum(s_lo, s_hi)
-        mu_lo, mu_hi = _signed_sum(gl[sel][:, None, :], gh[sel][:, None, :], Wmu[sel])  # (S, k)
+        mu_lo, mu_hi = signed_sum(gl[sel][:, None, :], gh[sel][:, None, :], Wmu[sel])  # (S, k)
         mu_lo, mu_hi = np.where(side > 0, mu_lo, -mu_hi), np.where(side > 0, mu_hi, -mu_lo)
         n_lo, n_hi = interval_product(mu_lo, mu_hi, s_lo, s_hi)
         wmax = np.maximum(cp - lo[rs], hi[rs] - cp)
@@ -689,365 +571,3 @@ class _Problem:
 
 
 #: Levels at which the minimum's incumbents take Newton steps (their tangent planes then certify convex boxes).
-_POLISH_LEVELS = (1,)
-
-
-def _newton_polish(prob, best, best_u, scale, live, steps: int = 3):
-    """Newton steps from the minimum's incumbents (score ``-f``) of the poses ``live``, kept where feasible and
-    lower.
-
-    The Hessian is the central difference of the tables' point gradient (step 1e-6 of the preload box); a
-    step is tried only where it is positive definite.  Only incumbents change: the bounds never use this.
-    """
-    pose = live[np.isfinite(best[live])]  # poses still searched, with an incumbent
-    if pose.size == 0:
-        return best, best_u
-    u = best_u[pose].copy()
-    d = u.shape[1]
-    f_best = -best[pose]
-    for _ in range(steps):
-        _, g = prob.point_gradient(pose, u)
-        h = 1e-6 * scale[pose]
-        H = np.empty((pose.size, d, d))
-        for b in range(d):
-            e = np.zeros(d)
-            e[b] = 1.0
-            gp = prob.point_gradient(pose, u + h[:, None] * e)[1]
-            gm = prob.point_gradient(pose, u - h[:, None] * e)[1]
-            H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
-        H = 0.5 * (H + np.swapaxes(H, -1, -2))
-        ok = np.all(np.isfinite(H), axis=(1, 2)) & np.all(np.isfinite(g), axis=1)
-        ok[ok] &= np.all(np.linalg.eigvalsh(H[ok]) > 0, axis=1)
-        if not np.any(ok):
-            break
-        step = np.zeros_like(u)
-        step[ok] = np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
-        cand = u - step
-        f_new, _, feasible = prob.value(pose, cand)
-        better = ok & feasible & (f_new < f_best)
-        u[better] = cand[better]
-        f_best = np.where(better, f_new, f_best)
-    best = best.copy()
-    best_u = best_u.copy()
-    best[pose] = -f_best
-    best_u[pose] = u
-    return best, best_u
-
-
-def _group_best(best, group_size: int):
-    """Each problem's incumbent score shared across its group (the faces of one pose): the group's best."""
-    if group_size == 1:
-        return best
-    return np.repeat(best.reshape(-1, group_size).max(axis=1), group_size)
-
-
-def _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen, capped):
-    """Stop every pose whose live boxes would exceed ``cap`` once halved (``2 count > cap``): its boxes' bounds
-    stay in its certificate (``frozen``, ``is_frozen`` and ``capped`` are updated in place).  Decided per pose
-    from its own boxes alone, so that a pose's result never depends on the other poses of its batch.
-
-    Returns
-    -------
-    pose, lo, hi, opt : the boxes of the other poses; stop : no box is left
-    """
-    count = np.bincount(pose, minlength=N)
-    over = 2 * count > cap
-    if not np.any(over):
-        return pose, lo, hi, opt, False
-    halt = over[pose]
-    np.maximum.at(frozen, pose[halt], opt[halt])
-    is_frozen |= over
-    capped |= over
-    pose, lo, hi, opt = pose[~halt], lo[~halt], hi[~halt], opt[~halt]
-    return pose, lo, hi, opt, pose.size == 0
-
-
-def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None, tol: float = DEFAULT_TOLERANCE,
-                     levels: int | None = None, max_boxes: int = _MAX_BOXES, interior_only: bool = False,
-                     incumbent=None, group_size: int = 1, compiled: bool = True,
-                     known_pd=None, max_live_per_pose: int = MAX_LIVE_BOXES_PER_POSE) -> BranchAndBoundResult:
-    """The certified maximum or minimum of ``ln det K_x`` over the feasible preload set at every pose.
-
-    Parameters
-    ----------
-    A : ndarray, shape (N, p, 2)
-        ``d q_a / d x`` at valid poses.
-    basis : ndarray, shape (N, p, d)
-        Preload basis ``N``, ``1 <= d``.
-    tau0 : ndarray, shape (N, p)
-        Particular torques.
-    caps : ndarray, shape (p,)
-        Torque capacity of every joint.
-    tables : list of EvenFunctionTable, length p
-        Joint stiffness of every joint as a function of its torque (for this sense).
-    sense : {"max", "min"}
-    hessians : ndarray, shape (N, p, 2, 2), optional
-        The Hessians ``H_j`` of the geometric term, when it is included.
-    tol : float, optional
-        Gap in ``ln det`` at which a pose stops (default :data:`DEFAULT_TOLERANCE`).
-    levels : int, optional
-        Halvings per pose (default :data:`DEFAULT_LEVELS` times ``d``).
-    max_boxes : int, optional
-        Sets the size of the chunks of poses searched together (memory only: no result depends on it).
-    max_live_per_pose : int, optional
-        A pose's budget: it stops (``certified`` False, its open boxes' bounds in its gap) when its live boxes
-        would exceed this once halved, or after ``levels`` halvings.  Both budgets are the pose's own, so its
-        result is the same alone, in any batch and in any chunk (default :data:`MAX_LIVE_BOXES_PER_POSE`).
-    known_pd : ndarray of bool, shape (N,), optional
-        Poses known (from another search, e.g. the maximum's) to hold a feasible point with a positive definite
-        ``K_x``.  With the geometric term the minimum of such a pose is ``-inf`` as soon as this search meets a
-        feasible point whose ``K_x`` is not positive definite (``F`` is convex: between the two ``det K_x``
-        falls to 0 on positive definite matrices), whether or not it met a positive definite one itself.
-    compiled : bool, optional
-        Bound the boxes in the compiled loop (:mod:`~vsmlab.analysis._box_kernel`) where it applies, and keep
-        each level's books in one compiled pass (the default); False keeps the NumPy path everywhere, the
-        reference that the tests compare it with.
-
-    Returns
-    -------
-    BranchAndBoundResult
-    """
-    N, p, d = basis.shape
-    if N == 0:
-        e = np.zeros(0)
-        return BranchAndBoundResult(e, np.zeros((0, d)), e, e, e.astype(bool), e.astype(bool), 0)
-    per_pose = dict(A=A, basis=basis, tau0=tau0, hessians=hessians, known_pd=known_pd,
-                    seed_f=None if incumbent is None else incumbent[0],
-                    seed_u=None if incumbent is None else incumbent[1])
-    fixed = dict(caps=caps, tables=tables, sense=sense, tol=tol, levels=levels, interior_only=interior_only,
-                 group_size=group_size, compiled=compiled)
-    # Two tiers, one result: every pose is searched with the cap of the first tier, whose chunks are as large as
-    # the typical pose allows (a few hundred boxes per pose at the widest level); the few poses that reach it
-    # are searched again, from the start and in small chunks, with the full cap.  A pose's search equals an
-    # uncapped one until its cap binds, so the result of every pose is that of a search with the full cap.
-    first_cap = min(int(max_live_per_pose), _FIRST_TIER_CAP * 2 ** d)
-    chunk = max(1, int(max_boxes // (64 * 2 ** d)))
-    res, capped = _chunked(per_pose, fixed, first_cap, chunk)
-    if first_cap < max_live_per_pose and np.any(capped):
-        # whole groups (the faces of one pose share their incumbent)
-        again = np.repeat(capped.reshape(-1, group_size).any(axis=1), group_size)
-        idx = np.flatnonzero(again)
-        sub = {k: None if v is None else v[idx] for k, v in per_pose.items()}
-        chunk = max(1, int(8 * max_boxes // (2 * max_live_per_pose)))
-        res2, _ = _chunked(sub, fixed, int(max_live_per_pose), chunk)
-        fields = {}
-        for f in ("value", "u", "bound", "gap", "feasible", "certified"):
-            v = getattr(res, f).copy()
-            v[idx] = getattr(res2, f)
-            fields[f] = v
-        res = BranchAndBoundResult(**fields, boxes=res.boxes + res2.boxes)
-    return res
-
-
-def _chunked(per_pose, fixed, cap, chunk):
-    """:func:`_search` over parts of at most about ``chunk`` poses (whole groups), concatenated; and which poses
-    reached ``cap``."""
-    N = per_pose["A"].shape[0]
-    group_size = fixed["group_size"]
-    if N <= chunk:
-        return _search(**per_pose, **fixed, cap=cap)
-    # equal parts: a small last part would pay a whole search's fixed cost (some 60 levels) for few poses
-    size = -(-N // -(-N // chunk))
-    size = -(-size // group_size) * group_size  # a group stays in one part
-    parts = [_search(**{k: None if v is None else v[i:i + size] for k, v in per_pose.items()}, **fixed, cap=cap)
-             for i in range(0, N, size)]
-    res = BranchAndBoundResult(*(np.concatenate([getattr(r, f) for r, _ in parts]) for f in
-                                 ("value", "u", "bound", "gap", "feasible", "certified")),
-                               sum(r.boxes for r, _ in parts))
-    return res, np.concatenate([c for _, c in parts])
-
-
-def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables, sense, tol, levels, interior_only,
-            group_size, compiled, cap):
-    """The search of :func:`branch_and_bound` over one batch of poses with a per-pose cap of live boxes.
-
-    Returns
-    -------
-    BranchAndBoundResult
-    capped : ndarray of bool, shape (N,)
-        The poses that stopped at ``cap``.
-    """
-    N, p, d = basis.shape
-    incumbent = None if seed_f is None else (seed_f, seed_u)
-    prob = _Problem(A, basis, tau0, caps, tables, hessians, compiled=compiled)
-    prob.interior_only = bool(interior_only)
-    prob.sign = 1.0 if sense == "max" else -1.0
-    prob.tol = float(tol)
-    sign = 1.0 if sense == "max" else -1.0
-    polish = sense == "min" and hessians is None
-    if polish:
-        caps_convex = np.array([t.log_convex_cap for t in tables])
-        prob.log_convex = caps_convex if np.any(caps_convex > 0) else None
-    levels = DEFAULT_LEVELS * d if levels is None else int(levels)
-    # the initial box is centred on u = 0, the least-norm torques tau0, near which the minimum lies (exactly
-    # there without a load): halving would put it on the sides of 2^d boxes, each then refined to the
-    # tolerance; cutting at 0.45 leaves it inside one (4R^RR under (0, -5): 17 boxes per pose, not 47).  The
-    # maximum inside F (interior_only) gains from it too, for its critical points sit there as well (4R^RR:
-    # 14.1 boxes per pose, not 15.3); the faces' searches do not (18.4 at 0.5, 18.5 at 0.45)
-    split_at = 0.45 if sense == "min" or interior_only else 0.5
-    # the initial box: u = P (tau - tau0) with P = N^+, for tau in the torque box |tau| <= caps
-    NtN = np.einsum("npa,npb->nab", basis, basis)
-    P = np.linalg.solve(NtN, np.swapaxes(basis, 1, 2))  # (N, d, p)
-    centre = -np.einsum("nap,np->na", P, tau0)
-    half = np.einsum("nap,p->na", np.abs(P), caps) * (1.0 + 1e-12)
-    pose = np.arange(N)
-    lo, hi = centre - half, centre + half
-    scale = np.max(half, axis=1)  # for the split rule: widths relative to the initial box
-
-    best = np.full(N, -np.inf)  # incumbent score (sign * f)
-    best_u = np.full((N, d), np.nan)
-    found = np.zeros(N, dtype=bool)
-    found_pd = np.zeros(N, dtype=bool)
-    found_nonpd = np.zeros(N, dtype=bool)
-    nonpd_u = np.full((N, d), np.nan)  # a feasible point where K_x is not positive definite
-    settled = np.full(N, -np.inf)  # largest optimistic score of boxes dropped within the tolerance
-    frozen = np.full(N, -np.inf)  # largest optimistic score of boxes left when a pose ran out of budget
-    is_frozen = np.zeros(N, dtype=bool)
-    capped = np.zeros(N, dtype=bool)
-    if known_pd is not None:
-        found_pd |= np.asarray(known_pd, dtype=bool)
-    if incumbent is not None:  # feasible, positive definite points found elsewhere (NaN: none)
-        seed_f, seed_u = incumbent
-        seeded = np.isfinite(seed_f)
-        best = np.where(seeded, sign * seed_f, best)
-        best_u = np.where(seeded[:, None], seed_u, best_u)
-        found |= seeded
-        found_pd |= seeded
-    evaluated = 0
-    for level in range(levels + 1):
-        if pose.size == 0:
-            break
-        evaluated += pose.size
-        if polish and level in _POLISH_LEVELS:
-            best, best_u = _newton_polish(prob, best, best_u, scale, np.unique(pose))
-        anchor = best_u[pose] if prob.log_convex is not None else None
-        if compiled:
-            prob.incumbent = _group_best(best, group_size)
-        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi, anchor)
-        if compiled:
-            # the same bookkeeping as below, in one compiled pass (:func:`._box_kernel.update_level`)
-            ex_rows, ex_u, ex_f = extra
-            alive = np.empty(pose.size, dtype=bool)
-            opt = np.empty(pose.size)
-            contiguous = np.ascontiguousarray
-            n_alive = update_level(
-                contiguous(pose, dtype=np.int64), contiguous(keep), contiguous(f_lo), contiguous(f_hi),
-                contiguous(c), contiguous(f_c), contiguous(feas_c), contiguous(pd_c), contiguous(no_pd),
-                contiguous(f_c_enc[0]), contiguous(f_c_enc[1]), contiguous(ex_rows, dtype=np.int64),
-                contiguous(ex_u, dtype=float), contiguous(ex_f, dtype=float), sign, prob.geometric, float(tol),
-                int(group_size), best, best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen, is_frozen,
-                alive, opt)
-            if level == levels or n_alive == 0:
-                pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
-                break
-            if 2 * n_alive > cap:  # some pose may be over its cap (none is when all boxes are within one cap)
-                pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
-                pose, lo, hi, opt_left, stop_now = _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen,
-                                                              capped)
-                if stop_now:
-                    break
-                alive, n_alive = np.ones(pose.size, dtype=bool), pose.size
-            pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi), alive,
-                                       n_alive, scale, split_at)
-            if prob.log_convex is not None and level >= min(_POLISH_LEVELS):
-                # the minimum's box that holds the incumbent: a convex box about it, certified at once by the
-                # tangent plane there, and the slabs of the rest (4R^RR under (0, -5): 11 boxes per pose, not 17)
-                pose, lo, hi = anchor_split(pose, lo, hi, contiguous(best_u), prob.basis, prob.tau0,
-                                            contiguous(prob.log_convex, dtype=float))
-            continue
-        # candidates: feasible centres
-        fc_ok = feas_c & keep
-        found_any = np.zeros(N, dtype=bool)
-        found_any[pose[fc_ok]] = True
-        found |= found_any
-        np.logical_or.at(found_pd, pose[fc_ok & pd_c], True)
-        new_nonpd = fc_ok & ~pd_c & ~found_nonpd[pose]
-        nonpd_u[pose[new_nonpd]] = c[new_nonpd]
-        np.logical_or.at(found_nonpd, pose[fc_ok & ~pd_c], True)
-        score = np.where(fc_ok & pd_c, sign * f_c, -np.inf)
-        # and the feasible points on the active faces of boxes (positive definite, see Problem.boxes)
-        ex_rows, ex_u, ex_f = extra
-        cand_pose = np.concatenate([pose, pose[ex_rows]])
-        cand_score = np.concatenate([score, sign * ex_f])
-        cand_u = np.concatenate([c, ex_u])
-        found[pose[ex_rows]] = True
-        found_pd[pose[ex_rows]] = True
-        upd = np.full(N, -np.inf)
-        np.maximum.at(upd, cand_pose, cand_score)
-        better = upd > best
-        if np.any(better):
-            # the candidate of the best new score of each improved pose
-            order = np.lexsort((-cand_score, cand_pose))
-            first = order[np.r_[True, cand_pose[order][1:] != cand_pose[order][:-1]]]
-            win = first[better[cand_pose[first]]]
-            best[cand_pose[win]] = cand_score[win]
-            best_u[cand_pose[win]] = cand_u[win]
-        # optimistic score of each box over its positive definite feasible points
-        opt = f_hi if sign > 0 else -f_lo
-        if prob.geometric and sign < 0:
-            opt = np.where(no_pd, -np.inf, opt)  # no positive definite point: nothing to minimise there
-        # +inf stays: a box that may hold both definite and indefinite K_x is searched on (minimum)
-        alive = keep & ~np.isnan(opt) & (opt > -np.inf)
-        if prob.geometric and sign < 0:
-            done = found_pd & found_nonpd  # the minimum is -inf, certified
-            alive &= ~done[pose]
-        # a box that cannot beat the incumbent by more than tol is settled (the best of its group's problems:
-        # the parts of one pose's feasible set)
-        shared = _group_best(best, group_size)
-        small = alive & (opt <= shared[pose] + tol)
-        np.maximum.at(settled, pose[small], opt[small])
-        alive &= ~small
-        # a box whose bound is already within tol of its centre's own enclosure, where that enclosure (the
-        # tables' error) is wider than tol, cannot be refined into a certificate: it stops here, and its bound
-        # stays in the pose's gap (which then exceeds the tolerance: not certified)
-        with np.errstate(invalid="ignore"):
-            point_hi = f_c_enc[1] if sign > 0 else -f_c_enc[0]
-            stuck = alive & (f_c_enc[1] - f_c_enc[0] > tol) & (opt <= point_hi + tol)
-        if np.any(stuck):
-            np.maximum.at(frozen, pose[stuck], opt[stuck])
-            is_frozen[pose[stuck]] = True
-            alive &= ~stuck
-        if level == levels or not np.any(alive):
-            pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
-            break
-        pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
-        if 2 * pose.size > cap:
-            pose, lo, hi, opt, stop_now = _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen, capped)
-            if stop_now:
-                opt_left = opt
-                break
-        # split along the widest side (relative to the initial box)
-        width = (hi - lo) / scale[pose][:, None]
-        axis = np.argmax(width, axis=1)
-        rows = np.arange(pose.size)
-        mid = lo[rows, axis] + split_at * (hi[rows, axis] - lo[rows, axis])
-        lo2, hi2 = lo.copy(), hi.copy()
-        hi[rows, axis] = mid
-        lo2[rows, axis] = mid
-        pose = np.concatenate([pose, pose])
-        lo = np.concatenate([lo, lo2])
-        hi = np.concatenate([hi, hi2])
-    else:  # pragma: no cover - the loop always breaks
-        opt_left = np.zeros(0)
-    remaining = np.full(N, -np.inf)
-    np.maximum.at(remaining, pose, opt_left)
-    open_ = np.zeros(N, dtype=bool)
-    open_[pose] = True
-    open_ |= is_frozen
-    bound_score = np.maximum(np.maximum(np.maximum(settled, remaining), frozen), best)
-    value = sign * best
-    bound = sign * bound_score
-    if prob.geometric and sign < 0:
-        unbounded = found_pd & found_nonpd
-        # the minimum's witness is a feasible point whose K_x is not positive definite
-        best_u = np.where(unbounded[:, None], nonpd_u, best_u)
-        value = np.where(unbounded, -np.inf, value)
-        bound = np.where(unbounded, -np.inf, bound)
-        open_ &= ~unbounded
-    feasible = found
-    value = np.where(feasible, value, np.nan)
-    with np.errstate(invalid="ignore"):
-        gap = np.where(feasible, np.abs(bound - value), np.nan)
-    gap = np.where(np.isinf(value) & np.isinf(bound), 0.0, gap)
-    certified = ~open_ & (feasible | ~open_)
-    return BranchAndBoundResult(value, best_u, bound, gap, feasible, certified, evaluated), capped

@@ -1,0 +1,457 @@
+r"""A certified, batched branch and bound for the extremes of ``ln det K_x`` over the feasible preload set.
+
+At one pose the joint torques are ``tau = tau_0 + N u`` with ``u`` in ``R^d`` (``d <= 4``), and the feasible
+set is the polytope ``F = {u : |tau_j(u)| <= cap_j}``.  Every joint stiffness is a function of its own torque,
+``k_j = g_j(tau_j)`` (:mod:`vsmlab.analysis.certified._tables`; a VIA's free co-contraction is already optimised
+into ``g_j``), and
+
+.. math:: K_x(u) = A^T \operatorname{diag}(k(u)) A \;\Big(+ \sum_j \tau_j(u) H_j\Big), \qquad
+          f(u) = \ln\det K_x(u).
+
+The search keeps boxes of ``u`` for all poses in flat arrays (pose index, lower and upper corners), so that
+every level is a few NumPy passes over all boxes of all poses.  Per box:
+
+- the torque range is exact (``tau`` is affine in ``u``); a box that violates a torque bound everywhere holds
+  no feasible point and is dropped;
+- joint stiffness ranges come from the tables' enclosures;
+- *natural bounds*: without the geometric term ``det K = sum_{i<j} k_i k_j m_ij^2`` (Cauchy-Binet) is
+  non-decreasing in every ``k_j``, so it lies between its values at the lower and the upper stiffnesses; with
+  it, interval arithmetic on the entries of ``K`` bounds ``det K``, and tells boxes where ``K`` is surely
+  positive definite, surely not, or may be either;
+- *centred bounds*: ``f(u) = f(c) + grad f(xi) . (u - c)`` for some ``xi`` in the box (``c`` its centre), with
+  an interval enclosure of ``grad f`` over the box (the tables enclose ``g'`` too).  These shrink with the
+  square of the box near a stationary point, where natural bounds shrink only linearly;
+- the centre, when feasible, is a candidate: its value updates the pose's incumbent.
+
+A box is dropped once its bound cannot beat the incumbent by more than the tolerance; the others are halved
+along their widest side.  A pose stops when no box is left (its gap is then at most the tolerance) or when a
+level budget is reached; its *gap* is the largest bound left (or dropped within the tolerance) minus the
+incumbent, a certificate that the true extreme lies within it.
+
+With the geometric term ``K_x`` can be indefinite.  Extremes are taken over the positive definite part of
+``F``: the maximum ignores the rest; the minimum is ``-inf`` as soon as ``F`` holds both a positive definite
+and a not positive definite point (between them ``det K_x`` falls to 0 on positive definite matrices).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._kernels import anchor_split, split_boxes, update_level
+from ._problem import DEFAULT_TOLERANCE, LndetProblem
+
+__all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS", "MAX_LIVE_BOXES_PER_POSE"]
+
+#: Default budget of halvings per pose and preload dimension: every level halves one side of the surviving
+#: boxes, and 40 halvings take a side to 1e-12 of the torque range, below the tables' resolution.
+DEFAULT_LEVELS = 40
+#: Sets the chunks of poses searched together: about ``_MAX_BOXES / (64 * 2^d)`` poses (memory only).
+_MAX_BOXES = 400_000
+#: A pose's own budget of live boxes (:func:`branch_and_bound`): the Table 1 cases under loads and with the
+#: geometric term need at most a few thousand (measured at N = 101), so 32768 leaves a margin while a pose that
+#: cannot be certified (a rough measured law) stops after some 10^5 boxes.
+MAX_LIVE_BOXES_PER_POSE = 32_768
+#: The first tier's cap per unit of ``2^d`` (:func:`branch_and_bound`): 256 * 4 = 1024 live boxes for ``d = 2``,
+#: which some 0.05% of the searches of Table 1 with the geometric term exceed (N = 101).
+_FIRST_TIER_CAP = 256
+
+
+@dataclass(frozen=True)
+class BranchAndBoundResult:
+    """The certified extreme at every pose of a batch.
+
+    Attributes
+    ----------
+    value : ndarray, shape (N,)
+        The best ``ln det K_x`` found (the incumbent); NaN where no feasible point was found, ``-inf`` for
+        a minimum that is unbounded below (see the module docstring) or a maximum with no positive definite
+        ``K_x``.
+    u : ndarray, shape (N, d)
+        Its preload coordinates (NaN where infeasible); for a minimum that is unbounded below, a feasible
+        point where ``K_x`` is not positive definite.
+    bound : ndarray, shape (N,)
+        An upper bound of the true maximum, or a lower bound of the true minimum.
+    gap : ndarray, shape (N,)
+        ``|bound - value|`` (0 where both are ``-inf``); the true extreme lies within it.
+    feasible : ndarray of bool, shape (N,)
+        A feasible point was found.
+    certified : ndarray of bool, shape (N,)
+        The search finished within its budget: the gap is at most the tolerance, or the pose is proved
+        infeasible.
+    boxes : int
+        Boxes evaluated over the whole batch.
+    """
+
+    value: np.ndarray
+    u: np.ndarray
+    bound: np.ndarray
+    gap: np.ndarray
+    feasible: np.ndarray
+    certified: np.ndarray
+    boxes: int
+
+
+_POLISH_LEVELS = (1,)
+
+
+def _newton_polish(prob, best, best_u, scale, live, steps: int = 3):
+    """Newton steps from the minimum's incumbents (score ``-f``) of the poses ``live``, kept where feasible and
+    lower.
+
+    The Hessian is the central difference of the tables' point gradient (step 1e-6 of the preload box); a
+    step is tried only where it is positive definite.  Only incumbents change: the bounds never use this.
+    """
+    pose = live[np.isfinite(best[live])]  # poses still searched, with an incumbent
+    if pose.size == 0:
+        return best, best_u
+    u = best_u[pose].copy()
+    d = u.shape[1]
+    f_best = -best[pose]
+    for _ in range(steps):
+        _, g = prob.point_gradient(pose, u)
+        h = 1e-6 * scale[pose]
+        H = np.empty((pose.size, d, d))
+        for b in range(d):
+            e = np.zeros(d)
+            e[b] = 1.0
+            gp = prob.point_gradient(pose, u + h[:, None] * e)[1]
+            gm = prob.point_gradient(pose, u - h[:, None] * e)[1]
+            H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
+        H = 0.5 * (H + np.swapaxes(H, -1, -2))
+        ok = np.all(np.isfinite(H), axis=(1, 2)) & np.all(np.isfinite(g), axis=1)
+        ok[ok] &= np.all(np.linalg.eigvalsh(H[ok]) > 0, axis=1)
+        if not np.any(ok):
+            break
+        step = np.zeros_like(u)
+        step[ok] = np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
+        cand = u - step
+        f_new, _, feasible = prob.value(pose, cand)
+        better = ok & feasible & (f_new < f_best)
+        u[better] = cand[better]
+        f_best = np.where(better, f_new, f_best)
+    best = best.copy()
+    best_u = best_u.copy()
+    best[pose] = -f_best
+    best_u[pose] = u
+    return best, best_u
+
+
+def _group_best(best, group_size: int):
+    """Each problem's incumbent score shared across its group (the faces of one pose): the group's best."""
+    if group_size == 1:
+        return best
+    return np.repeat(best.reshape(-1, group_size).max(axis=1), group_size)
+
+
+def _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen, capped):
+    """Stop every pose whose live boxes would exceed ``cap`` once halved (``2 count > cap``): its boxes' bounds
+    stay in its certificate (``frozen``, ``is_frozen`` and ``capped`` are updated in place).  Decided per pose
+    from its own boxes alone, so that a pose's result never depends on the other poses of its batch.
+
+    Returns
+    -------
+    pose, lo, hi, opt : the boxes of the other poses; stop : no box is left
+    """
+    count = np.bincount(pose, minlength=N)
+    over = 2 * count > cap
+    if not np.any(over):
+        return pose, lo, hi, opt, False
+    halt = over[pose]
+    np.maximum.at(frozen, pose[halt], opt[halt])
+    is_frozen |= over
+    capped |= over
+    pose, lo, hi, opt = pose[~halt], lo[~halt], hi[~halt], opt[~halt]
+    return pose, lo, hi, opt, pose.size == 0
+
+
+def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None, tol: float = DEFAULT_TOLERANCE,
+                     levels: int | None = None, max_boxes: int = _MAX_BOXES, interior_only: bool = False,
+                     incumbent=None, group_size: int = 1, compiled: bool = True,
+                     known_pd=None, max_live_per_pose: int = MAX_LIVE_BOXES_PER_POSE) -> BranchAndBoundResult:
+    """The certified maximum or minimum of ``ln det K_x`` over the feasible preload set at every pose.
+
+    Parameters
+    ----------
+    A : ndarray, shape (N, p, 2)
+        ``d q_a / d x`` at valid poses.
+    basis : ndarray, shape (N, p, d)
+        Preload basis ``N``, ``1 <= d``.
+    tau0 : ndarray, shape (N, p)
+        Particular torques.
+    caps : ndarray, shape (p,)
+        Torque capacity of every joint.
+    tables : list of EvenFunctionTable, length p
+        Joint stiffness of every joint as a function of its torque (for this sense).
+    sense : {"max", "min"}
+    hessians : ndarray, shape (N, p, 2, 2), optional
+        The Hessians ``H_j`` of the geometric term, when it is included.
+    tol : float, optional
+        Gap in ``ln det`` at which a pose stops (default :data:`DEFAULT_TOLERANCE`).
+    levels : int, optional
+        Halvings per pose (default :data:`DEFAULT_LEVELS` times ``d``).
+    max_boxes : int, optional
+        Sets the size of the chunks of poses searched together (memory only: no result depends on it).
+    max_live_per_pose : int, optional
+        A pose's budget: it stops (``certified`` False, its open boxes' bounds in its gap) when its live boxes
+        would exceed this once halved, or after ``levels`` halvings.  Both budgets are the pose's own, so its
+        result is the same alone, in any batch and in any chunk (default :data:`MAX_LIVE_BOXES_PER_POSE`).
+    known_pd : ndarray of bool, shape (N,), optional
+        Poses known (from another search, e.g. the maximum's) to hold a feasible point with a positive definite
+        ``K_x``.  With the geometric term the minimum of such a pose is ``-inf`` as soon as this search meets a
+        feasible point whose ``K_x`` is not positive definite (``F`` is convex: between the two ``det K_x``
+        falls to 0 on positive definite matrices), whether or not it met a positive definite one itself.
+    compiled : bool, optional
+        Bound the boxes in the compiled loop (:mod:`~vsmlab.analysis.certified._kernels`) where it applies, and keep
+        each level's books in one compiled pass (the default); False keeps the NumPy path everywhere, the
+        reference that the tests compare it with.
+
+    Returns
+    -------
+    BranchAndBoundResult
+    """
+    N, p, d = basis.shape
+    if N == 0:
+        e = np.zeros(0)
+        return BranchAndBoundResult(e, np.zeros((0, d)), e, e, e.astype(bool), e.astype(bool), 0)
+    per_pose = dict(A=A, basis=basis, tau0=tau0, hessians=hessians, known_pd=known_pd,
+                    seed_f=None if incumbent is None else incumbent[0],
+                    seed_u=None if incumbent is None else incumbent[1])
+    fixed = dict(caps=caps, tables=tables, sense=sense, tol=tol, levels=levels, interior_only=interior_only,
+                 group_size=group_size, compiled=compiled)
+    # Two tiers, one result: every pose is searched with the cap of the first tier, whose chunks are as large as
+    # the typical pose allows (a few hundred boxes per pose at the widest level); the few poses that reach it
+    # are searched again, from the start and in small chunks, with the full cap.  A pose's search equals an
+    # uncapped one until its cap binds, so the result of every pose is that of a search with the full cap.
+    first_cap = min(int(max_live_per_pose), _FIRST_TIER_CAP * 2 ** d)
+    chunk = max(1, int(max_boxes // (64 * 2 ** d)))
+    res, capped = _chunked(per_pose, fixed, first_cap, chunk)
+    if first_cap < max_live_per_pose and np.any(capped):
+        # whole groups (the faces of one pose share their incumbent)
+        again = np.repeat(capped.reshape(-1, group_size).any(axis=1), group_size)
+        idx = np.flatnonzero(again)
+        sub = {k: None if v is None else v[idx] for k, v in per_pose.items()}
+        chunk = max(1, int(8 * max_boxes // (2 * max_live_per_pose)))
+        res2, _ = _chunked(sub, fixed, int(max_live_per_pose), chunk)
+        fields = {}
+        for f in ("value", "u", "bound", "gap", "feasible", "certified"):
+            v = getattr(res, f).copy()
+            v[idx] = getattr(res2, f)
+            fields[f] = v
+        res = BranchAndBoundResult(**fields, boxes=res.boxes + res2.boxes)
+    return res
+
+
+def _chunked(per_pose, fixed, cap, chunk):
+    """:func:`_search` over parts of at most about ``chunk`` poses (whole groups), concatenated; and which poses
+    reached ``cap``."""
+    N = per_pose["A"].shape[0]
+    group_size = fixed["group_size"]
+    if N <= chunk:
+        return _search(**per_pose, **fixed, cap=cap)
+    # equal parts: a small last part would pay a whole search's fixed cost (some 60 levels) for few poses
+    size = -(-N // -(-N // chunk))
+    size = -(-size // group_size) * group_size  # a group stays in one part
+    parts = [_search(**{k: None if v is None else v[i:i + size] for k, v in per_pose.items()}, **fixed, cap=cap)
+             for i in range(0, N, size)]
+    res = BranchAndBoundResult(*(np.concatenate([getattr(r, f) for r, _ in parts]) for f in
+                                 ("value", "u", "bound", "gap", "feasible", "certified")),
+                               sum(r.boxes for r, _ in parts))
+    return res, np.concatenate([c for _, c in parts])
+
+
+def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables, sense, tol, levels, interior_only,
+            group_size, compiled, cap):
+    """The search of :func:`branch_and_bound` over one batch of poses with a per-pose cap of live boxes.
+
+    Returns
+    -------
+    BranchAndBoundResult
+    capped : ndarray of bool, shape (N,)
+        The poses that stopped at ``cap``.
+    """
+    N, p, d = basis.shape
+    incumbent = None if seed_f is None else (seed_f, seed_u)
+    prob = LndetProblem(A, basis, tau0, caps, tables, hessians, compiled=compiled)
+    prob.interior_only = bool(interior_only)
+    prob.sign = 1.0 if sense == "max" else -1.0
+    prob.tol = float(tol)
+    sign = 1.0 if sense == "max" else -1.0
+    polish = sense == "min" and hessians is None
+    if polish:
+        caps_convex = np.array([t.log_convex_cap for t in tables])
+        prob.log_convex = caps_convex if np.any(caps_convex > 0) else None
+    levels = DEFAULT_LEVELS * d if levels is None else int(levels)
+    # the initial box is centred on u = 0, the least-norm torques tau0, near which the minimum lies (exactly
+    # there without a load): halving would put it on the sides of 2^d boxes, each then refined to the
+    # tolerance; cutting at 0.45 leaves it inside one (4R^RR under (0, -5): 17 boxes per pose, not 47).  The
+    # maximum inside F (interior_only) gains from it too, for its critical points sit there as well (4R^RR:
+    # 14.1 boxes per pose, not 15.3); the faces' searches do not (18.4 at 0.5, 18.5 at 0.45)
+    split_at = 0.45 if sense == "min" or interior_only else 0.5
+    # the initial box: u = P (tau - tau0) with P = N^+, for tau in the torque box |tau| <= caps
+    NtN = np.einsum("npa,npb->nab", basis, basis)
+    P = np.linalg.solve(NtN, np.swapaxes(basis, 1, 2))  # (N, d, p)
+    centre = -np.einsum("nap,np->na", P, tau0)
+    half = np.einsum("nap,p->na", np.abs(P), caps) * (1.0 + 1e-12)
+    pose = np.arange(N)
+    lo, hi = centre - half, centre + half
+    scale = np.max(half, axis=1)  # for the split rule: widths relative to the initial box
+
+    best = np.full(N, -np.inf)  # incumbent score (sign * f)
+    best_u = np.full((N, d), np.nan)
+    found = np.zeros(N, dtype=bool)
+    found_pd = np.zeros(N, dtype=bool)
+    found_nonpd = np.zeros(N, dtype=bool)
+    nonpd_u = np.full((N, d), np.nan)  # a feasible point where K_x is not positive definite
+    settled = np.full(N, -np.inf)  # largest optimistic score of boxes dropped within the tolerance
+    frozen = np.full(N, -np.inf)  # largest optimistic score of boxes left when a pose ran out of budget
+    is_frozen = np.zeros(N, dtype=bool)
+    capped = np.zeros(N, dtype=bool)
+    if known_pd is not None:
+        found_pd |= np.asarray(known_pd, dtype=bool)
+    if incumbent is not None:  # feasible, positive definite points found elsewhere (NaN: none)
+        seed_f, seed_u = incumbent
+        seeded = np.isfinite(seed_f)
+        best = np.where(seeded, sign * seed_f, best)
+        best_u = np.where(seeded[:, None], seed_u, best_u)
+        found |= seeded
+        found_pd |= seeded
+    evaluated = 0
+    for level in range(levels + 1):
+        if pose.size == 0:
+            break
+        evaluated += pose.size
+        if polish and level in _POLISH_LEVELS:
+            best, best_u = _newton_polish(prob, best, best_u, scale, np.unique(pose))
+        anchor = best_u[pose] if prob.log_convex is not None else None
+        if compiled:
+            prob.incumbent = _group_best(best, group_size)
+        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi, anchor)
+        if compiled:
+            # the same bookkeeping as below, in one compiled pass (:func:`._kernels.update_level`)
+            ex_rows, ex_u, ex_f = extra
+            alive = np.empty(pose.size, dtype=bool)
+            opt = np.empty(pose.size)
+            contiguous = np.ascontiguousarray
+            n_alive = update_level(
+                contiguous(pose, dtype=np.int64), contiguous(keep), contiguous(f_lo), contiguous(f_hi),
+                contiguous(c), contiguous(f_c), contiguous(feas_c), contiguous(pd_c), contiguous(no_pd),
+                contiguous(f_c_enc[0]), contiguous(f_c_enc[1]), contiguous(ex_rows, dtype=np.int64),
+                contiguous(ex_u, dtype=float), contiguous(ex_f, dtype=float), sign, prob.geometric, float(tol),
+                int(group_size), best, best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen, is_frozen,
+                alive, opt)
+            if level == levels or n_alive == 0:
+                pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
+                break
+            if 2 * n_alive > cap:  # some pose may be over its cap (none is when all boxes are within one cap)
+                pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
+                pose, lo, hi, opt_left, stop_now = _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen,
+                                                              capped)
+                if stop_now:
+                    break
+                alive, n_alive = np.ones(pose.size, dtype=bool), pose.size
+            pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi), alive,
+                                       n_alive, scale, split_at)
+            if prob.log_convex is not None and level >= min(_POLISH_LEVELS):
+                # the minimum's box that holds the incumbent: a convex box about it, certified at once by the
+                # tangent plane there, and the slabs of the rest (4R^RR under (0, -5): 11 boxes per pose, not 17)
+                pose, lo, hi = anchor_split(pose, lo, hi, contiguous(best_u), prob.basis, prob.tau0,
+                                            contiguous(prob.log_convex, dtype=float))
+            continue
+        # candidates: feasible centres
+        fc_ok = feas_c & keep
+        found_any = np.zeros(N, dtype=bool)
+        found_any[pose[fc_ok]] = True
+        found |= found_any
+        np.logical_or.at(found_pd, pose[fc_ok & pd_c], True)
+        new_nonpd = fc_ok & ~pd_c & ~found_nonpd[pose]
+        nonpd_u[pose[new_nonpd]] = c[new_nonpd]
+        np.logical_or.at(found_nonpd, pose[fc_ok & ~pd_c], True)
+        score = np.where(fc_ok & pd_c, sign * f_c, -np.inf)
+        # and the feasible points on the active faces of boxes (positive definite, see Problem.boxes)
+        ex_rows, ex_u, ex_f = extra
+        cand_pose = np.concatenate([pose, pose[ex_rows]])
+        cand_score = np.concatenate([score, sign * ex_f])
+        cand_u = np.concatenate([c, ex_u])
+        found[pose[ex_rows]] = True
+        found_pd[pose[ex_rows]] = True
+        upd = np.full(N, -np.inf)
+        np.maximum.at(upd, cand_pose, cand_score)
+        better = upd > best
+        if np.any(better):
+            # the candidate of the best new score of each improved pose
+            order = np.lexsort((-cand_score, cand_pose))
+            first = order[np.r_[True, cand_pose[order][1:] != cand_pose[order][:-1]]]
+            win = first[better[cand_pose[first]]]
+            best[cand_pose[win]] = cand_score[win]
+            best_u[cand_pose[win]] = cand_u[win]
+        # optimistic score of each box over its positive definite feasible points
+        opt = f_hi if sign > 0 else -f_lo
+        if prob.geometric and sign < 0:
+            opt = np.where(no_pd, -np.inf, opt)  # no positive definite point: nothing to minimise there
+        # +inf stays: a box that may hold both definite and indefinite K_x is searched on (minimum)
+        alive = keep & ~np.isnan(opt) & (opt > -np.inf)
+        if prob.geometric and sign < 0:
+            done = found_pd & found_nonpd  # the minimum is -inf, certified
+            alive &= ~done[pose]
+        # a box that cannot beat the incumbent by more than tol is settled (the best of its group's problems:
+        # the parts of one pose's feasible set)
+        shared = _group_best(best, group_size)
+        small = alive & (opt <= shared[pose] + tol)
+        np.maximum.at(settled, pose[small], opt[small])
+        alive &= ~small
+        # a box whose bound is already within tol of its centre's own enclosure, where that enclosure (the
+        # tables' error) is wider than tol, cannot be refined into a certificate: it stops here, and its bound
+        # stays in the pose's gap (which then exceeds the tolerance: not certified)
+        with np.errstate(invalid="ignore"):
+            point_hi = f_c_enc[1] if sign > 0 else -f_c_enc[0]
+            stuck = alive & (f_c_enc[1] - f_c_enc[0] > tol) & (opt <= point_hi + tol)
+        if np.any(stuck):
+            np.maximum.at(frozen, pose[stuck], opt[stuck])
+            is_frozen[pose[stuck]] = True
+            alive &= ~stuck
+        if level == levels or not np.any(alive):
+            pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
+            break
+        pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
+        if 2 * pose.size > cap:
+            pose, lo, hi, opt, stop_now = _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen, capped)
+            if stop_now:
+                opt_left = opt
+                break
+        # split along the widest side (relative to the initial box)
+        width = (hi - lo) / scale[pose][:, None]
+        axis = np.argmax(width, axis=1)
+        rows = np.arange(pose.size)
+        mid = lo[rows, axis] + split_at * (hi[rows, axis] - lo[rows, axis])
+        lo2, hi2 = lo.copy(), hi.copy()
+        hi[rows, axis] = mid
+        lo2[rows, axis] = mid
+        pose = np.concatenate([pose, pose])
+        lo = np.concatenate([lo, lo2])
+        hi = np.concatenate([hi, hi2])
+    else:  # pragma: no cover - the loop always breaks
+        opt_left = np.zeros(0)
+    remaining = np.full(N, -np.inf)
+    np.maximum.at(remaining, pose, opt_left)
+    open_ = np.zeros(N, dtype=bool)
+    open_[pose] = True
+    open_ |= is_frozen
+    bound_score = np.maximum(np.maximum(np.maximum(settled, remaining), frozen), best)
+    value = sign * best
+    bound = sign * bound_score
+    if prob.geometric and sign < 0:
+        unbounded = found_pd & found_nonpd
+        # the minimum's witness is a feasible point whose K_x is not positive definite
+        best_u = np.where(unbounded[:, None], nonpd_u, best_u)
+        value = np.where(unbounded, -np.inf, value)
+        bound = np.where(unbounded, -np.inf, bound)
+        open_ &= ~unbounded
+    feasible = found
+    value = np.where(feasible, value, np.nan)
+    with np.errstate(invalid="ignore"):
+        gap = np.where(feasible, np.abs(bound - value), np.nan)
+    gap = np.where(np.isinf(value) & np.isinf(bound), 0.0, gap)
+    certified = ~open_ & (feasible | ~open_)
+    return BranchAndBoundResult(value, best_u, bound, gap, feasible, certified, evaluated), capped

@@ -1,0 +1,405 @@
+"""The exact path of :func:`~vsmlab.analysis.stiffness_range` (see :mod:`._range`): the minimum at ``u = 0`` and
+the maximum on the boundary of the feasible set (an end of the interval in 1-D; every edge of the polygon,
+sampled, refined and certified, in 2-D).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import OptionError
+from .._kinematics import Configuration
+from .._minors import congruence_det, subset_minors
+from .._preload import PreloadSpace, as_load
+from ._driver import DEFAULT_TOLERANCE
+from ._intervals import interval_product
+from ._evaluation import spring_groups, torque_capacities
+from ._tables import joint_tables
+
+__all__ = ["EDGE_SAMPLES", "REFINE_ITERATIONS", "CERTIFY_ITERATIONS", "TABLE_RTOL", "exact_path_applies", "exact_extremes"]
+
+
+#: Samples per polygon edge in the exact 2-D search, endpoints (the polygon's vertices) included.  On all
+#: 75,848 grid poses (N = 201) of 2R^R^R and 4R^RR, both geometries, 5 already match a 360-ray boundary scan
+#: refined locally (3 do not: 5e-4 below it); 7 keeps a margin.
+EDGE_SAMPLES = 7
+#: Illinois (regula falsi) iterations on the slope of ``det K`` in an interval that holds a local maximum.
+#: Over the 2-D cells of Table 1, 4 iterations come within 1e-11 and 5 within 1e-14 of 40; 8 keeps a margin.
+REFINE_ITERATIONS = 8
+#: Halvings of the edge intervals whose bound is not yet within the tolerance of the best value (each halves
+#: an interval: 40 take it to 1e-12 of the edge, far below the tolerance).
+CERTIFY_ITERATIONS = 40
+#: Relative error of the Hermite tables of ``kappa`` (below 1e-10 for the paper's law, tested): the edge
+#: bounds are raised by it so that they stay bounds.
+TABLE_RTOL = 1e-9
+
+
+def exact_path_applies(mech, space_dim: int, load, geometric: bool, dofs: int | None = None) -> tuple:
+    """Whether the exact vectorised path is valid, and why not.
+
+    The exact path needs zero load, no geometric term, stiffening springs (``SpringLaw.is_stiffening``), a
+    preload space of dimension at most 2, and no VIA when the preload space is not trivial.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    space_dim : int
+        Dimension of the preload space (``PreloadSpace.dim``, ``p - 2``).
+    load : array-like, shape (2,), or None
+        End-effector load.
+    geometric : bool
+        Whether the geometric stiffness term is included.
+    dofs : int, optional
+        End-effector degrees of freedom: 2, or 3 for a platform (its exact path needs a preload space of
+        dimension at most 1); default the mechanism's (``mech.dof``).
+
+    Returns
+    -------
+    ok : bool
+        Whether :func:`stiffness_range` can take the exact path.
+    reason : str
+        The first condition that fails, e.g. ``"a load is applied"``; empty when ``ok``.
+
+    Raises
+    ------
+    InputError
+        If ``load`` is not None or two finite numbers.
+
+    Examples
+    --------
+    >>> import vsmlab
+    >>> from vsmlab.analysis import exact_path_applies
+    >>> mech = vsmlab.design("3R^RR")
+    >>> exact_path_applies(mech, 1, None, False)
+    (True, '')
+    >>> exact_path_applies(mech, 1, [1.0, 0.0], False)
+    (False, 'a load is applied')
+    """
+    if dofs is None:
+        dofs = mech.dof
+    if np.any(as_load(load, dofs) != 0):
+        return False, "a load is applied"
+    if geometric:
+        return False, "the geometric stiffness term is included"
+    if not all(c.joint.spring.is_stiffening for c in mech.actuated):
+        return False, "a spring's stiffness is not non-decreasing in |gamma|"
+    if space_dim > 2:
+        return False, f"the preload space has dimension {space_dim} > 2"
+    if dofs == 3 and space_dim > 1:
+        return False, f"a platform's preload space has dimension {space_dim} > 1"
+    if mech.has_via and space_dim > 0:
+        return False, "a VIA joint lies in a preload space"
+    return True, ""
+
+
+# --------------------------------------------------------------------------------------------------
+# exact path
+# --------------------------------------------------------------------------------------------------
+def exact_extremes(config: Configuration, space: PreloadSpace, tol: float = DEFAULT_TOLERANCE):
+    """Preload coordinates of the minimum (``u = 0``) and of the global maximum.
+
+    Parameters
+    ----------
+    config : Configuration
+        Valid poses only.
+    space : PreloadSpace
+        At the same poses, of dimension 0, 1 or 2.
+
+    Returns
+    -------
+    u_min, u_max : ndarray, shape (N, d)
+    gap : ndarray, shape (N,)
+        Certificate of the maximum: the true ``ln det`` maximum is at most this above the one of ``u_max``.
+    """
+    mech = config.mechanism
+    A = config.A
+    N = A.shape[0]
+    d = space.dim
+    u_min = np.zeros((N, d))
+    if d == 0 or N == 0:
+        return u_min, np.zeros((N, d)), np.zeros(N)
+    pairs, m2 = subset_minors(A)
+    groups = [(spring.torque_stiffness_table(), cols) for spring, cols in spring_groups(mech)]
+    if d == 1:
+        # the maximum is at an end of the feasible interval; both ends are evaluated
+        a = space.basis[..., 0] / torque_capacities(mech)
+        t = 1.0 / np.max(np.abs(a), axis=1)
+        cand = np.stack([t, -t], axis=1)  # (N, 2)
+        k, _ = _table_state(groups, space.basis[:, None, :, 0] * cand[..., None])
+        f = congruence_det(m2, k, pairs)
+        # exact: det K grows along every ray from u = 0, so the larger end is the maximum (gap 0)
+        return u_min, cand[np.arange(N), np.argmax(f, axis=1)][:, None], np.zeros(N)
+    if d == 2:
+        return (u_min,) + _exact_polygon_max(space, mech, groups, pairs, m2, tol)
+    raise OptionError("the exact path handles preload spaces of dimension <= 2")  # pragma: no cover
+
+
+def _table_state(groups, tau):
+    """Joint stiffness and its torque derivative from the Hermite tables.
+
+    Parameters
+    ----------
+    groups : list of (TorqueStiffnessTable, ndarray of int)
+        One table per distinct law with its columns.
+    tau : ndarray, shape (..., p)
+        Joint torques.
+
+    Returns
+    -------
+    k, dk : ndarray, shape (..., p)
+        ``kappa(tau)`` and ``d kappa / d tau``.
+    """
+    k = np.empty_like(tau)
+    dk = np.empty_like(tau)
+    for table, cols in groups:
+        k[..., cols], dk[..., cols] = table(tau[..., cols])
+    return k, dk
+
+
+def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
+    """Global maximiser of ``det K`` on the boundary of ``{u : |a_j . u| <= 1}``, ``a_j = N_j / cap_j``.
+
+    Returns shape (N, 2).  By the central symmetry of the objective (odd laws: ``k(-tau) = k(tau)``) only the
+    edges on the lines ``a_j . u = +1`` are searched; their mirror images give the same values.
+
+    Each edge is sampled at :data:`EDGE_SAMPLES` points (its two vertices included).  Between two samples
+    the derivative of ``det K`` along the edge tells where a local maximum lies (slope from + to -); such an
+    interval is refined only if its upper bound (every joint stiffness at the larger of its two end values:
+    ``det`` is monotone in each ``k`` and ``k`` is monotone in ``|tau|``) beats the best sample, by the
+    Illinois variant of regula falsi on the slope.  All of it is batched over poses.
+
+    Parameters
+    ----------
+    space : PreloadSpace
+        Of dimension 2, at N poses.
+    mech : Mechanism
+        The mechanism.
+    groups : list of (TorqueStiffnessTable, ndarray of int)
+        From :func:`spring_groups`, with each law's table.
+    pairs, m2 : list of (int, int), ndarray, shape (N, P)
+        From :func:`~vsmlab.analysis._minors.subset_minors` (pairs: this path is 2-DOF only).
+
+    tol : float
+        Certificate tolerance in ``ln det``.
+
+    Returns
+    -------
+    u_max : ndarray, shape (N, 2)
+        The maximising preload coordinates ``u``.
+    gap : ndarray, shape (N,)
+        The certificate: no edge interval's bound exceeds the best ``ln det`` by more (intervals are halved
+        until they do not, at most :data:`CERTIFY_ITERATIONS` times).
+    """
+    basis = space.basis
+    a = basis / torque_capacities(mech)[None, :, None]  # (N, p, 2)
+    N, p, _ = a.shape
+    norm = np.linalg.norm(a, axis=-1)  # (N, p)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u0 = a / (norm * norm)[..., None]  # foot of the line a_j . u = 1
+        direction = np.stack([-a[..., 1], a[..., 0]], axis=-1) / norm[..., None]
+    alpha = np.einsum("nid,njd->nji", a, u0)  # constraint i along edge j at t = 0
+    beta = np.einsum("nid,njd->nji", a, direction)  # its rate of change along edge j
+    # a constraint whose rate along the edge is below 1e-14 (|a| and |direction| are O(1)) is parallel to it:
+    # it then holds along the whole edge or nowhere, decided by its value at t = 0 with a 1e-12 slack
+    flat = np.abs(beta) <= 1e-14
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lo = np.where(beta > 0, (-1.0 - alpha) / beta, (1.0 - alpha) / beta)
+        hi = np.where(beta > 0, (1.0 - alpha) / beta, (-1.0 - alpha) / beta)
+    inside = np.abs(alpha) <= 1.0 + 1e-12
+    lo = np.where(flat, np.where(inside, -np.inf, np.inf), lo)
+    hi = np.where(flat, np.where(inside, np.inf, -np.inf), hi)
+    tlo = np.max(lo, axis=-1)  # (N, p)
+    thi = np.min(hi, axis=-1)
+    edge = (norm > 0) & np.isfinite(tlo) & np.isfinite(thi) & (tlo <= thi)
+    # from here on a flat list of the E edges that exist, grouped by pose (C order of the (N, p) mask)
+    pose, j = np.nonzero(edge)
+    tlo, thi = tlo[pose, j], thi[pose, j]
+    u0, direction = u0[pose, j], direction[pose, j]  # (E, 2)
+    tau0 = np.einsum("epd,ed->ep", basis[pose], u0)  # torques along an edge: tau0 + t * dtau, (E, p)
+    dtau = np.einsum("epd,ed->ep", basis[pose], direction)
+    # On edge j joint j holds its full torque: its stiffness is the constant kappa(cap_j) and it drops out of
+    # the search.  Only the other p - 1 joints are evaluated; the minors are split into the pairs among
+    # them and the pairs with joint j:  det = sum_{a<b} k_a k_b m_ab^2 + k_j sum_a k_a m_aj^2.
+    others = np.array([[i for i in range(p) if i != jj] for jj in range(p)], dtype=np.intp)  # (p, p - 1)
+    q_of = {pair: q for q, pair in enumerate(pairs)}
+    sub_pairs = [(a, b) for a in range(p - 1) for b in range(a + 1, p - 1)]
+    sub_q = np.array([[q_of[tuple(sorted((o[a], o[b])))] for a, b in sub_pairs] for o in others], dtype=np.intp)
+    cross_q = np.array([[q_of[tuple(sorted((o[a], jj)))] for a in range(p - 1)] for jj, o in enumerate(others)],
+                       dtype=np.intp)
+    cols = others[j]  # (E, p - 1)
+    tau0 = np.take_along_axis(tau0, cols, axis=1)
+    dtau = np.take_along_axis(dtau, cols, axis=1)
+    m2e = m2[pose]
+    m2_sub = np.take_along_axis(m2e, sub_q[j], axis=1)  # (E, P')
+    m2_cross = np.take_along_axis(m2e, cross_q[j], axis=1)  # (E, p - 1)
+    k_cap = np.array([float(c.joint.spring.stiffness(c.joint.spring.gamma_max)) for c in mech.actuated])[j]
+    spring_of = np.empty(p, dtype=np.intp)
+    for g, (_, gcols) in enumerate(groups):
+        spring_of[gcols] = g
+    col_group = spring_of[cols]  # (E, p - 1)
+
+    def stiffness(e, tau):
+        """Joint stiffness kappa and d kappa / d tau of the p - 1 free joints of edges e, tau (C, [S,] p - 1)."""
+        if len(groups) == 1:
+            return groups[0][0](tau)
+        k = np.empty_like(tau)
+        dk = np.empty_like(tau)
+        g_of = col_group[e] if tau.ndim == 2 else col_group[e][:, None, :]
+        for g, (table, _) in enumerate(groups):
+            m = np.broadcast_to(g_of == g, tau.shape)
+            k[m], dk[m] = table(tau[m])
+        return k, dk
+
+    def det_and_slope(e, k, dk):
+        """The determinant and its rate along the edge from the free joints' k and rates dk, (C, [S,] p - 1)."""
+        ms, mc, kc = m2_sub[e], m2_cross[e], k_cap[e]
+        if k.ndim == 3:
+            ms, mc, kc = ms[:, None, :], mc[:, None, :], kc[:, None]
+        D = kc * np.sum(k * mc, axis=-1)
+        dD = kc * np.sum(dk * mc, axis=-1) if dk is not None else None
+        for q, (a, b) in enumerate(sub_pairs):
+            D = D + k[..., a] * k[..., b] * ms[..., q]
+            if dk is not None:
+                dD = dD + (dk[..., a] * k[..., b] + k[..., a] * dk[..., b]) * ms[..., q]
+        return D, dD
+
+    def slope_and_det(e, t):
+        """The determinant and its derivative along the edge at parameter t, for edges e; shapes (C,)."""
+        k, dk = stiffness(e, tau0[e] + t[:, None] * dtau[e])
+        return det_and_slope(e, k, dk * dtau[e])
+
+    S = EDGE_SAMPLES
+    every = np.arange(pose.size)
+    t = tlo[:, None] + (thi - tlo)[:, None] * np.linspace(0.0, 1.0, S)  # (E, S)
+    k, dk = stiffness(every, tau0[:, None, :] + t[..., None] * dtau[:, None, :])  # (E, S, p - 1)
+    D, dD = det_and_slope(every, k, dk * dtau[:, None, :])  # (E, S)
+
+    # best sample of every pose: the sample's det, edge and parameter
+    s_best = np.argmax(D, axis=1)
+    cand_D = D[np.arange(pose.size), s_best]
+    cand_t = t[np.arange(pose.size), s_best]
+    cand_e = np.arange(pose.size)
+    best_D = np.full(N, -np.inf)
+    np.maximum.at(best_D, pose, cand_D)
+
+    # intervals that hold a local maximum and whose upper bound beats the best sample of their pose
+    rise = (dD[:, :-1] > 0) & (dD[:, 1:] <= 0)
+    ub = det_and_slope(every, np.maximum(k[:, :-1, :], k[:, 1:, :]), None)[0]  # (E, S - 1)
+    # an interval is refined only if its bound beats the best sample by more than round-off (1e-14 relative)
+    e_idx, s_idx = np.nonzero(rise & (ub > best_D[pose][:, None] * (1.0 + 1e-14)))
+    if e_idx.size:
+        left, right = t[e_idx, s_idx], t[e_idx, s_idx + 1]
+        left_0, right_0 = left.copy(), right.copy()
+        g_left, g_right = dD[e_idx, s_idx], dD[e_idx, s_idx + 1]
+        side = np.zeros(left.shape)
+        root = left
+        for _ in range(REFINE_ITERATIONS):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                root = (left * g_right - right * g_left) / (g_right - g_left)
+            root = np.where(np.isfinite(root), np.clip(root, left, right), 0.5 * (left + right))
+            g_root = slope_and_det(e_idx, root)[1]
+            go_right = g_root > 0  # the maximum lies to the right of root
+            left = np.where(go_right, root, left)
+            g_left = np.where(go_right, g_root, np.where(side < 0, 0.5 * g_left, g_left))
+            right = np.where(go_right, right, root)
+            g_right = np.where(go_right, np.where(side > 0, 0.5 * g_right, g_right), g_root)
+            side = np.where(go_right, 1.0, -1.0)
+        cand_D = np.concatenate([cand_D, slope_and_det(e_idx, root)[0]])
+        cand_t = np.concatenate([cand_t, root])
+        cand_e = np.concatenate([cand_e, e_idx])
+    # certificate: every sample interval's bound (each joint at the larger |tau| of its two ends) must be within
+    # tol of the best det of its pose; intervals whose bound is not are halved, their midpoints evaluated
+    best_D = np.full(N, -np.inf)
+    np.maximum.at(best_D, pose[cand_e], cand_D)
+    seg_e = np.repeat(every, S - 1)
+    seg_a, seg_b = t[:, :-1].ravel(), t[:, 1:].ravel()
+    k_a, k_b = k[:, :-1, :].reshape(-1, p - 1), k[:, 1:, :].reshape(-1, p - 1)
+    free_tables = joint_tables(mech)[0]  # SEAs only on this path: one kappa table per joint
+
+    def chord_bound(e, ta, tb, Da, Db):
+        """A second bound of det on intervals [ta, tb] of edges e: the larger end value plus the chord term
+        (b - a)(D'max - D'min)/4, with D' enclosed by interval arithmetic on the tables' enclosures."""
+        tau_a = tau0[e] + ta[:, None] * dtau[e]
+        tau_b = tau0[e] + tb[:, None] * dtau[e]
+        lo_t, hi_t = np.minimum(tau_a, tau_b), np.maximum(tau_a, tau_b)
+        jc = cols[e]  # the free joints of each edge, (C, p - 1)
+        if all(t is free_tables[0] for t in free_tables):  # one law for every joint: one call
+            klo, khi, slo, shi = free_tables[0].bounds(lo_t, hi_t)
+        else:
+            klo = np.empty(lo_t.shape)
+            khi, slo, shi = np.empty_like(klo), np.empty_like(klo), np.empty_like(klo)
+            for i in range(p):
+                m = jc == i
+                if np.any(m):
+                    klo[m], khi[m], slo[m], shi[m] = free_tables[i].bounds(lo_t[m], hi_t[m])
+        dk_lo, dk_hi = interval_product(slo, shi, dtau[e], dtau[e])  # d k / d t
+        ms, mc, kc = m2_sub[e], m2_cross[e], k_cap[e]
+        d_lo, d_hi = interval_product(dk_lo, dk_hi, mc, mc)
+        d_lo, d_hi = kc * d_lo.sum(axis=-1), kc * d_hi.sum(axis=-1)
+        for q, (a, b) in enumerate(sub_pairs):
+            x = interval_product(dk_lo[:, a], dk_hi[:, a], klo[:, b], khi[:, b])
+            y = interval_product(klo[:, a], khi[:, a], dk_lo[:, b], dk_hi[:, b])
+            d_lo = d_lo + (x[0] + y[0]) * ms[:, q]
+            d_hi = d_hi + (x[1] + y[1]) * ms[:, q]
+        chord = np.maximum(Da, Db) + 0.25 * (tb - ta) * (d_hi - d_lo)
+        # where det is monotone on the interval its larger end is its maximum, exactly
+        return np.where(d_lo >= 0, Db, np.where(d_hi <= 0, Da, chord))
+
+    seg_D_a, seg_D_b = D[:, :-1].ravel(), D[:, 1:].ravel()
+    if e_idx.size:
+        # split the intervals that held a refined local maximum at it: each half is then monotone up to it
+        sel = e_idx * (S - 1) + s_idx
+        k_r, _ = stiffness(e_idx, tau0[e_idx] + root[:, None] * dtau[e_idx])
+        D_r = det_and_slope(e_idx, k_r, None)[0]
+        keep = np.ones(seg_e.size, dtype=bool)
+        keep[sel] = False
+        seg_e = np.concatenate([seg_e[keep], e_idx, e_idx])
+        seg_a = np.concatenate([seg_a[keep], left_0, root])
+        seg_b = np.concatenate([seg_b[keep], root, right_0])
+        k_a = np.concatenate([k_a[keep], k[e_idx, s_idx], k_r])
+        k_b = np.concatenate([k_b[keep], k_r, k[e_idx, s_idx + 1]])
+        seg_D_a = np.concatenate([seg_D_a[keep], D[e_idx, s_idx], D_r])
+        seg_D_b = np.concatenate([seg_D_b[keep], D_r, D[e_idx, s_idx + 1]])
+        ub_flat = det_and_slope(seg_e, np.maximum(k_a, k_b), None)[0]
+    else:
+        ub_flat = ub.ravel()
+    seg_ub = ub_flat * (1.0 + TABLE_RTOL)
+    settled = np.full(N, -np.inf)
+    for _ in range(CERTIFY_ITERATIONS):
+        open_ = np.log(seg_ub) > np.log(best_D[pose[seg_e]]) + tol
+        # the chord bound costs more: only where the monotone bound leaves an interval open
+        if np.any(open_):
+            tight = chord_bound(seg_e[open_], seg_a[open_], seg_b[open_], seg_D_a[open_], seg_D_b[open_])
+            seg_ub[open_] = np.minimum(seg_ub[open_], tight * (1.0 + TABLE_RTOL))
+            open_[open_] = np.log(seg_ub[open_]) > np.log(best_D[pose[seg_e[open_]]]) + tol
+        np.maximum.at(settled, pose[seg_e[~open_]], seg_ub[~open_])
+        if not np.any(open_):
+            seg_e = seg_e[:0]
+            break
+        seg_e, seg_a, seg_b, k_a, k_b = seg_e[open_], seg_a[open_], seg_b[open_], k_a[open_], k_b[open_]
+        seg_D_a, seg_D_b = seg_D_a[open_], seg_D_b[open_]
+        mid = 0.5 * (seg_a + seg_b)
+        k_m, _ = stiffness(seg_e, tau0[seg_e] + mid[:, None] * dtau[seg_e])
+        D_m = det_and_slope(seg_e, k_m, None)[0]
+        cand_D = np.concatenate([cand_D, D_m])
+        cand_t = np.concatenate([cand_t, mid])
+        cand_e = np.concatenate([cand_e, seg_e])
+        np.maximum.at(best_D, pose[seg_e], D_m)
+        seg_e = np.concatenate([seg_e, seg_e])
+        seg_a, seg_b = np.concatenate([seg_a, mid]), np.concatenate([mid, seg_b])
+        k_a, k_b = np.concatenate([k_a, k_m]), np.concatenate([k_m, k_b])
+        seg_D_a, seg_D_b = np.concatenate([seg_D_a, D_m]), np.concatenate([D_m, seg_D_b])
+        seg_ub = det_and_slope(seg_e, np.maximum(k_a, k_b), None)[0] * (1.0 + TABLE_RTOL)
+    else:
+        np.maximum.at(settled, pose[seg_e], seg_ub)
+    # the best candidate of every pose: sort by pose, then by decreasing det, and take the first
+    cand_pose = pose[cand_e]
+    order = np.lexsort((-cand_D, cand_pose))
+    first = order[np.r_[True, cand_pose[order][1:] != cand_pose[order][:-1]]]
+    u_max = np.zeros((N, 2))
+    e_best = cand_e[first]
+    u_max[cand_pose[first]] = u0[e_best] + cand_t[first][:, None] * direction[e_best]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gap = np.maximum(np.log(np.maximum(settled, best_D)) - np.log(best_D), 0.0)
+    return u_max, np.where(np.isfinite(gap), gap, 0.0)
