@@ -40,3 +40,29 @@ def test_figure4_defaults_to_the_fitted_grid():
     assert img_axes[0].images[0].get_array().shape == ws.mask.shape
     assert len(fig.legends) == 1 and all(ax.get_legend() is None for ax in fig.axes)
     assert img_axes[0].get_xlabel() == "x (base-circle diameters)"
+
+
+def test_sv_maps_under_a_load_explain_the_singular_curve_in_their_legend():
+    # the VIA design's singular curve under a load: points the springs cannot hold (infeasible) and points
+    # whose sv falls below the shared scale beside it; the figure's legend names and counts both
+    from vsmlab.analysis import map_quantity
+    from vsmlab.viz import sv_maps_figure
+
+    ids = ("R^2RR+R^RR", "4R^RR")
+    fig, vmin, _ = sv_maps_figure(ids, r=0.5, l=0.25, e=0.5, cells=60, load=(0.0, -5.0))
+    texts = [t.get_text() for t in fig.legends[0].get_texts()]
+    ws, values, _, rng = map_quantity(design(ids[0], r=0.5, l=0.25, e=0.5), (1, 1), "sv", cells=60, load=(0, -5))
+    infeasible = int(np.sum(rng.point_class == 3))
+    assert infeasible > 0
+    assert f"infeasible: load not held ({infeasible:,})" in texts
+    below = [t for t in texts if t.startswith("below the scale, beside a singular curve")]
+    assert len(below) == 1 and int(below[0].rsplit("(", 1)[1].rstrip(")").replace(",", "")) > 0
+    # the infeasible points are drawn in their class colour, not left blank
+    assert len(fig.axes[0].images) > 1
+    # without a load: neither entry
+    fig0, _, _ = sv_maps_figure(ids, r=0.5, l=0.25, e=0.5, cells=60)
+    texts0 = [t.get_text() for t in fig0.legends[0].get_texts()]
+    assert not any(t.startswith(("infeasible", "below the scale")) for t in texts0)
+    # one y label per row and one x label per column; titles in two lines
+    assert fig.axes[0].get_ylabel() and not fig.axes[1].get_ylabel()
+    assert fig.axes[0].get_title().count("\n") == 1

@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.patches import Patch
+from scipy.ndimage import binary_dilation
 
 from .._shared import solution_text
 from ..analysis import FIGURE_CELLS
@@ -18,9 +20,13 @@ from ..errors import InputError
 
 __all__ = ["sv_maps_figure"]
 
-#: Panels per row of :func:`sv_maps_figure` and the size of one panel in inches (width, height).
+#: Panels per row of :func:`sv_maps_figure` and the size of one panel in inches (width, height): three panels
+#: and the colour bar make a figure 9.9 inches wide, so that printed at the width of an A4 page (7.5 inches)
+#: its text keeps three quarters of its size (ticks about 7.5 pt).
 _COLUMNS = 3
-_PANEL_SIZE = (5.0, 4.8)
+_PANEL_SIZE = (3.3, 3.2)
+#: Cells from a singular curve within which a point below the colour scale counts as beside it.
+_BESIDE_SINGULAR = 3
 
 
 def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int | None = None,
@@ -77,6 +83,7 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     """
     from ..analysis import map_quantity
     from ..model import design
+    from ._figure import _fit_title
     from ._maps import _clipped_label, _figure_legend, _plot_map, robust_limits
 
     ids = list(design_ids)
@@ -86,13 +93,13 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     for d in ids:
         mech = design(d, r=r, l=l, e=e)
         if resolution is None:
-            ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", space=space, cells=cells,
-                                                load=load)
+            ws, values, label, rng = map_quantity(mech, (1,) * mech.n_legs, "sv", space=space, cells=cells,
+                                                  load=load)
         else:
-            ws, values, label, _ = map_quantity(mech, (1,) * mech.n_legs, "sv", resolution=resolution, space=space,
-                                                load=load)
-        maps.append((d, ws, values, label))
-    pooled = np.concatenate([np.asarray(v, dtype=float) for _, _, v, _ in maps])
+            ws, values, label, rng = map_quantity(mech, (1,) * mech.n_legs, "sv", resolution=resolution,
+                                                  space=space, load=load)
+        maps.append((d, ws, values, label, rng.point_class))
+    pooled = np.concatenate([np.asarray(m[2], dtype=float) for m in maps])
     vmin, vmax, extend, clipped = robust_limits(pooled)  # one robust scale for every panel
     ncols = min(_COLUMNS, len(maps))
     nrows = math.ceil(len(maps) / _COLUMNS)
@@ -102,20 +109,35 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     for ax in axes[len(maps):]:
         ax.set_axis_off()
     handles = []
-    for ax, (d, ws, values, label) in zip(used, maps):
+    f = np.zeros(2) if load is None else np.asarray(load, dtype=float)
+    beside = 0  # points below the colour scale next to a singular curve (under a load)
+    for k, (ax, (d, ws, values, label, classes)) in enumerate(zip(used, maps)):
         wssm_txt = f"{float(np.mean(values[np.isfinite(values)])):.3f}" if np.any(np.isfinite(values)) else "-"
         handles += _plot_map(ws, values, label=label, ax=ax, vmin=vmin, vmax=vmax, colorbar=False,
-                             title=f"{d}, solution {solution_text(ws.solution)}: mean sv {wssm_txt}")[2]
+                             classes=classes)[2]
+        _fit_title(ax, f"{d}, solution {solution_text(ws.solution)}\nmean sv {wssm_txt}", fontsize=10)
+        if k % ncols:  # one y label per row, one x label per column
+            ax.set_ylabel("")
+        if k + ncols < len(maps):
+            ax.set_xlabel("")
+        if np.any(f != 0) and np.any(ws.filtered):
+            grid = np.asarray(ws.to_grid(np.asarray(values, dtype=float)))
+            near = binary_dilation(ws.filtered, iterations=_BESIDE_SINGULAR)
+            beside += int(np.sum(np.isfinite(grid) & (grid < vmin) & near))
+    handles = _merged_counts(handles)
+    if beside:
+        handles.append(Patch(facecolor=used[0].images[0].cmap(0.0), edgecolor="none",
+                             label=f"below the scale, beside a singular curve: holding the load takes large "
+                                   f"joint torques there ({beside:,})"))
     shared = f" (one scale for all {_count_word(len(maps))})" if len(maps) > 1 else ""
     label = maps[0][3] + shared
     fig.colorbar(used[0].images[0], ax=used, label=_clipped_label(label) if clipped else label, shrink=0.9,
                  extend=extend)
-    _figure_legend(fig, handles, ncol=4)
+    _figure_legend(fig, handles, ncol=2 if any(isinstance(h, Patch) for h in handles) else 4)
     name = f", geometry {geometry}" if geometry else ""
-    f = np.zeros(2) if load is None else np.asarray(load, dtype=float)
     under = f", load ({f[0]:g}, {f[1]:g})" if np.any(f != 0) else ""
     fig.suptitle(f"sv over the workspace{name}: r={r:g}, l={l:g}, e={e:g}, solution all 1s, {space} preload"
-                 f"{under}, {_grids_text([m[1] for m in maps])}")
+                 f"{under},\n{_grids_text([m[1] for m in maps])}", fontsize=10)
     return fig, vmin, vmax
 
 
@@ -127,6 +149,24 @@ def _grids_text(workspaces) -> str:
     n = max(int(max(ws.mask.shape)) - 1 for ws in workspaces if ws.fitted)
     span = f"{min(sizes):.2g} to {max(sizes):.2g}" if max(sizes) > min(sizes) * 1.005 else f"{sizes[0]:.2g}"
     return f"grids fitted to each workspace ({n} cells across, cell side {span})"
+
+
+def _merged_counts(handles) -> list:
+    """The legend handles with the entries of one point class (``"text (n)"``, one per panel) merged into
+    one entry that counts the points of every panel."""
+    out, at = [], {}
+    for h in handles:
+        text, _, count = h.get_label().rpartition(" (")
+        if isinstance(h, Patch) and text and count.endswith(")") and count[:-1].replace(",", "").isdigit():
+            n = int(count[:-1].replace(",", ""))
+            if text in at:
+                h0, n0 = at[text]
+                at[text] = (h0, n0 + n)
+                h0.set_label(f"{text} ({n0 + n:,})")
+                continue
+            at[text] = (h, n)
+        out.append(h)
+    return out
 
 
 def _count_word(n: int) -> str:
