@@ -116,3 +116,42 @@ def test_page_fits_a_900_px_window(report, tmp_path):
     assert found, proc.stderr[-2000:]
     scroll, client = map(int, found.groups())
     assert client <= WINDOW and scroll <= client, f"the page is {scroll} px wide in a {client} px window"
+
+
+def _printed_pages(report, tmp_path) -> list:
+    """The report printed by Chromium to PDF, as the raw text of each page (pdftotext -raw)."""
+    _need(PDFTOTEXT, "no pdftotext binary on PATH (Debian: apt-get install poppler-utils)")
+    pdf = tmp_path / "report.pdf"
+    proc = _chromium(tmp_path, "--no-pdf-header-footer", f"--print-to-pdf={pdf}", report.html.as_uri())
+    assert pdf.is_file() and pdf.stat().st_size > 10_000, proc.stderr[-2000:]
+    text = subprocess.run([PDFTOTEXT, "-raw", str(pdf), "-"], capture_output=True, text=True, check=True,
+                          timeout=60).stdout
+    return text.split("\f")
+
+
+def test_print_layout_holds(report, tmp_path):
+    pages = _printed_pages(report, tmp_path)
+    lines = [line.strip() for p in pages for line in p.splitlines()]
+    page = report.html.read_text(encoding="utf-8")
+    # Table 1's solution headers each on one line: the header row reads "design numbers 1-1-1-1 ... mean" in
+    # one printed line, and no header is split after a hyphen ("1-1-1-" over "1")
+    solutions = _header_rows(page)[0][2:-1]
+    assert solutions[0] == "1-1-1-1" and len(solutions) == 16
+    row = " ".join(["design", "numbers", *solutions, "mean"])
+    assert row in lines, f"Table 1's header row is not one printed line: {[ln for ln in lines if 'design' in ln][:3]}"
+    assert not any(re.fullmatch(r"(\d-)+", a) and re.match(r"\d\b", b) for a, b in zip(lines, lines[1:])), \
+        "a solution header is split after a hyphen"
+    # the screen's hint needs a mouse: not printed (it is in the page, for the screen), its print wording is
+    assert "hover a cell" in page
+    assert not any("hover" in ln.lower() for ln in lines), "a hover hint is printed"
+    assert any("the largest differences are listed after the tables" in ln for ln in " ".join(lines).split("\n"))
+
+    # the figures fill their pages: the overview and the base geometry share one, Figure 4 and the sv maps
+    # the next (before, Figure 4 stood alone on a page two-thirds blank)
+    def page_of(text):
+        found = [k for k, p in enumerate(pages) if text in p]
+        assert found, f"{text!r} not in the PDF"
+        return found[0]
+
+    assert page_of("The six designs (the paper's Figure 1)") == page_of("Base geometry (the paper's Figure 3)")
+    assert page_of("Figure 4: minimised and maximised") == page_of("Stiffness variation sv of every design")

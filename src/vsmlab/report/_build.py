@@ -49,8 +49,9 @@ def tables_under_load_resolution(resolution: int, given: int | None = None) -> i
         If the result is out of range.
     """
     return check_resolution(min(resolution, LOADED_RESOLUTION) if given is None else given)
-#: Cells across the fitted grids of the sv maps under a load (the loaded maps cost as much per pose).
-LOADED_FIGURE_CELLS = 80
+#: Cells across the fitted grids of the sv maps under a load: the certified branch and bound costs some 0.1 ms
+#: per pose, so 150 cells (about 75,000 poses over the six designs) take some 10 s on 2 cores, 80 took 3.5 s.
+LOADED_FIGURE_CELLS = 150
 #: The section "3-DOF" (issue 15): the platform radius, the designs on it, the orientations in degrees, and the
 #: design and geometry of its orientation map.
 PLATFORM_RADIUS = 0.1
@@ -287,16 +288,10 @@ def _draw_figures(out: Path, n: int, cells: int, clock: _Clock, loaded: LoadedTa
 
     def save(fig, name, title, caption):
         path = out / name
-        viz.save_figure(fig, path)
+        _print_width(fig, name)
+        viz.save_figure(fig, path, dpi=FIGURE_DPI)
         figs.append(Figure(title, caption, path))
 
-    rB, lB, eB = PAPER_GEOMETRIES["B"]
-    with clock.step("Figure 4 (4R^RR, geometry B, solution 1-1-1-1)"):
-        save(viz.figure4(r=rB, l=lB, e=eB, solution=(1, 1, 1, 1), cells=cells), "figure4.png",
-             "Figure 4: minimised and maximised ln det K_x of 4R^RR",
-             f"4R^RR, r = {rB:g}, l = {lB:g}, e = {eB:g} (geometry B), kinematic solution 1-1-1-1, "
-             "consistent preload: minimised (left) and maximised (right) ln det K_x on one colour scale, "
-             f"as the paper's Figure 4. {_grid_caption(cells, n)}")
     rA, lA, eA = PAPER_GEOMETRIES["A"]
     with clock.step("design overview and base geometry"):
         save(viz.design_overview(rA, lA, eA), "design_overview.png", "The six designs (the paper's Figure 1)",
@@ -305,6 +300,13 @@ def _draw_figures(out: Path, n: int, cells: int, clock: _Clock, loaded: LoadedTa
         save(viz.base_geometry_figure(eA), "base_geometry.png", "Base geometry (the paper's Figure 3)",
              f"Bases on the circle of radius e = {eA:g} about the workspace origin, for 2, 3 and 4 legs, with the "
              "parameters r, l and e.")
+    rB, lB, eB = PAPER_GEOMETRIES["B"]
+    with clock.step("Figure 4 (4R^RR, geometry B, solution 1-1-1-1)"):
+        save(viz.figure4(r=rB, l=lB, e=eB, solution=(1, 1, 1, 1), cells=cells), "figure4.png",
+             "Figure 4: minimised and maximised ln det K_x of 4R^RR",
+             f"4R^RR, r = {rB:g}, l = {lB:g}, e = {eB:g} (geometry B), kinematic solution 1-1-1-1, "
+             "consistent preload: minimised (left) and maximised (right) ln det K_x on one colour scale, "
+             f"as the paper's Figure 4. {_grid_caption(cells, n)}")
     g = SV_MAP_GEOMETRY
     rS, lS, eS = PAPER_GEOMETRIES[g]
     with clock.step(f"sv maps of the six designs (geometry {g}, solution all 1s)"):
@@ -325,9 +327,11 @@ def _draw_figures(out: Path, n: int, cells: int, clock: _Clock, loaded: LoadedTa
                                                  cells=c, load=f)
             save(fig, f"sv_maps_{g}_load.png", f"Stiffness variation sv under the load ({f[0]:g}, {f[1]:g})",
                  f"As the sv maps above, with the end-effector load f = ({f[0]:g}, {f[1]:g}) held by the springs "
-                 f"(certified branch and bound); blank: poses where the springs cannot hold it. One colour scale "
-                 f"for all six ({vmin:.2f} to {vmax:.2f}). Grids fitted to each workspace, {c} cells across "
-                 f"(coarser than the unloaded maps: a loaded pose costs about a millisecond).")
+                 f"(certified branch and bound); pink: poses where the springs cannot hold it; the darkest colour "
+                 f"beside the singular curve of the VIA designs: sv below the scale, as holding the load there "
+                 f"takes large joint torques (the legend counts both). One colour scale for all six "
+                 f"({vmin:.2f} to {vmax:.2f}). Grids fitted to each workspace, {c} cells across (coarser than "
+                 f"the unloaded maps: a loaded pose costs some 0.1 ms).")
     return figs
 
 
@@ -342,7 +346,7 @@ def _draw_platform_figures(out: Path, pt: PlatformTables | None, clock: _Clock) 
     with clock.step(f"orientation map ({d}, geometry {g}, platform a = {pt.radius:g}, N = {ORIENTATION_RESOLUTION})"):
         om = orientation_map(design(d, r=r, l=l, e=e, platform=pt.radius), resolution=ORIENTATION_RESOLUTION)
         path = out / "orientation_map.png"
-        viz.save_figure(viz.plot_orientation_map(om), path)
+        viz.save_figure(_print_width(viz.plot_orientation_map(om), path.name), path, dpi=FIGURE_DPI)
     step = math.degrees(om.step)
     return [Figure(f"Orientation map of {d} on a platform",
                    f"{d}, geometry {g} (r = {r:g}, l = {l:g}, e = {e:g}), platform radius a = {pt.radius:g}, "
@@ -351,6 +355,28 @@ def _draw_platform_figures(out: Path, pt: PlatformTables | None, clock: _Clock) 
                    "(every leg reaches its attachment point, condition index at least "
                    f"{CONDITION_CUTOFF:g}). Left: the span of the longest interval of such phi; right: its centre. "
                    "Grey: every orientation is reachable (the platform can turn all the way round).", path)]
+
+
+#: The width in inches of the report's figures that are drawn wider than they are printed: a figure fills the
+#: text width of an A4 page (7.5 inches) in print, so text of size s prints at s * 7.5 / width.  At these widths
+#: the figures' 10 pt text prints at 7 to 8 pt (at 11.5 to 12.5 inches it was about 5 pt).
+PRINT_WIDTHS = {"figure4.png": 9.0, "design_overview.png": 10.5, "base_geometry.png": 10.5,
+                "orientation_map.png": 10.0}
+
+#: Resolution of the report's PNG files: 200 dpi at 9 to 10.5 inches, about 2000 pixels across (as many as
+#: 150 dpi gave the wider figures before), some 270 dpi when printed.
+FIGURE_DPI = 200
+
+
+def _print_width(fig, name: str):
+    """Shrink ``fig`` to its width in :data:`PRINT_WIDTHS` (keeping its aspect ratio; the layout engine lays it
+    out again when it is saved); the other figures are drawn at their printed width already."""
+    width = PRINT_WIDTHS.get(name)
+    if width is not None:
+        w, h = fig.get_size_inches()
+        if w > width:
+            fig.set_size_inches(width, h * width / w)
+    return fig
 
 
 def _grid_caption(cells: int, n: int) -> str:

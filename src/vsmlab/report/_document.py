@@ -41,7 +41,7 @@ __all__ = ["Span", "Paragraph", "ItemList", "Cell", "Row", "Table", "Definitions
 #: Largest differences listed per source.
 _N_LARGEST = 10
 #: Styles of a :class:`Span`.
-SPAN_STYLES = ("", "em", "strong", "code", "sup", "quote", "small", "mark")
+SPAN_STYLES = ("", "em", "strong", "code", "sup", "quote", "small", "mark", "screen", "print")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -58,7 +58,8 @@ class Span:
     style : str, optional
         One of :data:`SPAN_STYLES`: ``""`` (plain), ``"em"``, ``"strong"``, ``"code"``, ``"sup"``
         (superscript, ``^text`` in Markdown), ``"quote"`` (in quotation marks), ``"small"`` (small print in
-        HTML, plain in Markdown) or ``"mark"`` (highlighted in HTML, strong in Markdown).
+        HTML, plain in Markdown), ``"mark"`` (highlighted in HTML, strong in Markdown), ``"screen"`` (HTML on
+        a screen only: not printed) or ``"print"`` (HTML in print only).
     escape : bool, optional
         Escape ``|``, ``*`` and ``_`` in Markdown (default True; code spans are never escaped).  False for
         text that is meant literally, such as ``|ours - paper|`` or a platform name.
@@ -555,7 +556,9 @@ def _table1(n, tables, paper, differences) -> Section:
         Span("n", "sup"), f" columns and the first n entries of each). Ours at N = {n}. ",
         Span("Bold", "strong", only="md"), Span("Highlighted", "mark", only="html"),
         Span(f": |ours - paper| > {DIFF_THRESHOLD}. ", escape=False, only="md"),
-        Span(f": |ours \u2212 paper| > {DIFF_THRESHOLD} (hover a cell for the difference). ", only="html"),
+        Span(f": |ours \u2212 paper| > {DIFF_THRESHOLD}", only="html"),
+        Span(" (hover a cell for the difference)", "screen", only="html"),
+        Span(" (the largest differences are listed after the tables)", "print", only="html"), Span(". ", only="html"),
         Span("mean", "quote"), " is over the design's solutions.",
         Span(" R\u0302 marks an actuated joint, R\u0302\u00b2 a VIA.", only="html")))
     geometries = tuple(_geometry(g, r, l, e, n, tables, paper) for g, (r, l, e) in PAPER_GEOMETRIES.items())

@@ -366,6 +366,6 @@ def base_geometry_figure(e: float = 0.5, r: float | None = None, l: float | None
         ax.set_yticks([])
         ax.set_title(f"n = {n} legs: bases at angles " +
                      ", ".join(f"{math.degrees(math.atan2(p[1], p[0])) % 360:.0f}°" for p in b), fontsize=10)
-    fig.suptitle(f"Base joints (dots) on a circle of radius e = {e:g} about the workspace origin O; lengths "
+    fig.suptitle(f"Base joints (dots) on a circle of radius e = {e:g} about the workspace origin O;\nlengths "
                  f"normalised to its diameter 2e = {2 * e:g} (sketched leg: r = {r:g}, l = {l:g})", fontsize=11)
     return fig
