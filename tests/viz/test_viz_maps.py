@@ -294,9 +294,9 @@ def test_mechanism_files_and_designs_share_the_axis_label(examples_dir):
         mech = load_mechanism(path)
         if mech.platform is not None or mech.n_legs < 2:
             continue
-        from vsmlab.viz._labels import _base_circle, _length_label
-        label = _length_label("x", mech)
-        if f"{2 * _base_circle(mech)[1]:.3g}" == "1":
+        from vsmlab.viz._labels import base_circle, length_label
+        label = length_label("x", mech)
+        if f"{2 * base_circle(mech)[1]:.3g}" == "1":
             assert label == "x (base-circle diameters)", path.name
         else:
             assert "dimensionless; base circle diameter" in label and "diameter 1)" not in label, path.name

@@ -162,8 +162,8 @@ def test_hat_of_a_via_sits_on_the_r():
     titles = {ax.get_title().split()[0]: ax.get_title() for sf in fig.subfigs for ax in sf.axes}
     for d in ("R^2RR+R^RR", "2R^2RR"):
         assert r"\hat{R}{}^2" in titles[d] and r"\hat{R}^2" not in titles[d]
-    from vsmlab.viz._labels import _display_name
-    assert _display_name(design("2R^2RR")) == r"2R^2RR ($2\hat{R}{}^2RR$)"
+    from vsmlab.viz._labels import display_name
+    assert display_name(design("2R^2RR")) == r"2R^2RR ($2\hat{R}{}^2RR$)"
 
 
 def test_base_geometry_figure_draws_the_given_leg():

@@ -15,8 +15,9 @@ from matplotlib.lines import Line2D
 
 from ..analysis import StiffnessEnvelope, support_curve
 from ..errors import InputError
-from ._labels import _geometry_text, _solution_text
-from ._maps import _ellipse_axes
+from .._shared import solution_text
+from ._labels import geometry_label
+from ._maps import ellipse_axes
 
 __all__ = ["reach_figure", "path_figure", "REACH_MAX_COLOUR", "REACH_MIN_COLOUR", "REACH_SAMPLE_COLOUR"]
 
@@ -70,7 +71,7 @@ def reach_figure(env: StiffnessEnvelope, *, mechanism=None, solution=None, index
     ax, bx = fig.subplots(1, 2, width_ratios=(1.0, 1.15))
     K = env.samples[index]
     K = K[np.all(np.isfinite(K), axis=(1, 2))]
-    major, minor, angle, ok = _ellipse_axes(K)
+    major, minor, angle, ok = ellipse_axes(K)
     if np.any(ok):
         coll = EllipseCollection(2 * major[ok], 2 * minor[ok], angle[ok], units="xy", offsets=np.zeros((ok.sum(), 2)),
                                  offset_transform=ax.transData, facecolors="none", edgecolors=REACH_SAMPLE_COLOUR,
@@ -114,8 +115,8 @@ def reach_figure(env: StiffnessEnvelope, *, mechanism=None, solution=None, index
         x = env.x[index]
         title = f"reachable stiffness at ({x[0]:g}, {x[1]:g})"
         if mechanism is not None:
-            title = f"{mechanism.name}: {_geometry_text(mechanism)}" + (
-                f", solution {_solution_text(solution)}" if solution is not None else "") + "\n" + title
+            title = f"{mechanism.name}: {geometry_label(mechanism)}" + (
+                f", solution {solution_text(solution)}" if solution is not None else "") + "\n" + title
         if load is not None and np.any(np.asarray(load) != 0):
             title += f", load ({load[0]:g}, {load[1]:g})"
     fig.suptitle(title, fontsize=11)

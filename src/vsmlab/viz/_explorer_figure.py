@@ -18,8 +18,8 @@ from matplotlib.patches import Ellipse
 
 from ..analysis import Workspace, eig_2x2
 from ..errors import OptionError
-from ._figure import _METADATA
-from ._maps import ELLIPSE_MAX_COLOUR, _plot_map
+from ._figure import SAVE_METADATA
+from ._maps import ELLIPSE_MAX_COLOUR, map_axes
 from ._schematics import draw_mechanism
 
 __all__ = ["pose_figure", "figure_bytes", "POSE_ELLIPSE_COLOURS"]
@@ -56,7 +56,7 @@ def pose_figure(ws: Workspace, values, x, ellipses: dict, *, label: str, title: 
     x = np.asarray(x, dtype=float).reshape(2)
     fig = Figure(figsize=(12.0, 5.6), layout="constrained")
     ax_map, ax_mech = fig.subplots(1, 2, width_ratios=[1.15, 1.0])
-    _, _, handles = _plot_map(ws, values, label=label, ax=ax_map, title=title)
+    _, _, handles = map_axes(ws, values, label=label, ax=ax_map, title=title)
     Ks = {k: np.asarray(v, dtype=float) for k, v in ellipses.items()
           if v is not None and np.all(np.isfinite(v))}
     if Ks:
@@ -93,5 +93,5 @@ def figure_bytes(fig: Figure, fmt: str, dpi: int = 150) -> bytes:
     if fmt not in ("png", "svg"):
         raise OptionError(f"unknown figure format {fmt!r}; allowed: png, svg")
     buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi, metadata=_METADATA[fmt])
+    fig.savefig(buf, format=fmt, dpi=dpi, metadata=SAVE_METADATA[fmt])
     return buf.getvalue()

@@ -18,13 +18,13 @@ from matplotlib.figure import Figure
 from ..errors import OptionError
 from ..io import atomic_write, check_extension
 
-__all__ = ["FIGURE_FORMATS", "figure_format", "save_figure"]
+__all__ = ["FIGURE_FORMATS", "figure_format", "save_figure", "figure_axes", "fit_title", "SAVE_METADATA"]
 
 #: File formats of :func:`save_figure`, by extension.
 FIGURE_FORMATS = ("png", "svg", "pdf")
 
 #: Metadata per format: SVG and PDF without a date, so equal figures give equal files.
-_METADATA = {"svg": {"Date": None}, "pdf": {"CreationDate": None, "ModDate": None}, "png": None}
+SAVE_METADATA = {"svg": {"Date": None}, "pdf": {"CreationDate": None, "ModDate": None}, "png": None}
 
 
 def _root_figure(ax) -> Figure:
@@ -38,7 +38,7 @@ def _root_figure(ax) -> Figure:
         return fig
 
 
-def _figure_axes(ax, figsize):
+def figure_axes(ax, figsize):
     """``(figure, axes)``: a new constrained-layout figure of ``figsize`` with one axes if ``ax`` is None,
     else ``ax`` and its top-level figure."""
     if ax is None:
@@ -93,7 +93,7 @@ def _chunks(line: str) -> list:
     return out
 
 
-def _fit_title(ax, text: str, fontsize: float = 10.0, min_fontsize: float = 7.0):
+def fit_title(ax, text: str, fontsize: float = 10.0, min_fontsize: float = 7.0):
     """Set the title of ``ax`` so that it fits its grid cell: wrapped after commas, and in a smaller font
     (down to ``min_fontsize``) when wrapping into at most two more lines is not enough."""
     from matplotlib.backends.backend_agg import RendererAgg
@@ -172,5 +172,5 @@ def save_figure(fig: Figure, path, dpi: int = 150):
     if not dpi_ok:
         raise OptionError(f"dpi {dpi!r} must be a positive number")
     with atomic_write(path, "wb") as fh:
-        fig.savefig(fh, format=fmt, dpi=float(dpi), metadata=_METADATA[fmt])
+        fig.savefig(fh, format=fmt, dpi=float(dpi), metadata=SAVE_METADATA[fmt])
     return os.fspath(path)

@@ -24,13 +24,14 @@ from scipy.ndimage import binary_closing, binary_fill_holes
 from ..analysis import FIGURE_CELLS, StiffnessRange, Workspace, check_quantity, eig_2x2, map_quantity
 from ..errors import InputError
 from ..model import Mechanism
-from ._figure import _figure_axes
-from ._labels import _base_circle, _geometry_text, _length_label, _solution_text
+from .._shared import solution_text
+from ._figure import figure_axes
+from ._labels import base_circle, geometry_label, length_label
 
 __all__ = ["ELLIPSE_GRID", "ELLIPSE_FILL", "ELLIPSE_PERCENTILE", "ELLIPSE_CAP", "ELLIPSE_MIN_COLOUR",
            "ELLIPSE_MAX_COLOUR", "ELLIPSE_SCALE_COLOUR", "SINGULAR_COLOUR", "MAP_PERCENTILES", "ROBUST_SPAN",
            "CLASS_COLOURS",
-           "plot_map", "map_title", "map_figure"]
+           "plot_map", "map_title", "map_figure", "map_axes", "figure_legend", "clipped_label", "ellipse_axes"]
 
 #: Percentiles of a map's values that bound its colour scale when a few points stretch it (a robust scale):
 #: the tails beyond them get the colour of the pointed ends of the colour bar.
@@ -128,16 +129,16 @@ def plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis
         If ``values`` does not have shape (M,) or ``ellipses`` does not belong to ``ws``.
     """
     new = ax is None
-    fig, ax, handles = _plot_map(ws, values, label=label, ax=ax, cmap=cmap, vmin=vmin, vmax=vmax, title=title,
-                                 ellipses=ellipses, colorbar=colorbar, robust=robust, classes=classes)
+    fig, ax, handles = map_axes(ws, values, label=label, ax=ax, cmap=cmap, vmin=vmin, vmax=vmax, title=title,
+                                ellipses=ellipses, colorbar=colorbar, robust=robust, classes=classes)
     if legend and new:
-        _figure_legend(fig, handles, ncol=2 if any(isinstance(h, Patch) for h in handles) else 3)
+        figure_legend(fig, handles, ncol=2 if any(isinstance(h, Patch) for h in handles) else 3)
     elif legend:
         ax.legend(handles=handles, loc="upper right", fontsize="x-small", framealpha=0.9, facecolor="0.82")
     return fig
 
 
-def _figure_legend(fig, handles, ncol: int = 3):
+def figure_legend(fig, handles, ncol: int = 3):
     """One legend of map overlays below the axes of ``fig`` (a constrained-layout figure), each label once."""
     seen, unique = set(), []
     for h in handles:
@@ -188,7 +189,7 @@ def robust_limits(values, vmin: float | None = None, vmax: float | None = None, 
     return float(vmin), float(vmax), extend, clipped
 
 
-def _clipped_label(label: str) -> str:
+def clipped_label(label: str) -> str:
     """A colour-bar label that says the scale is the robust one."""
     lo, hi = (f"{p:g}" for p in MAP_PERCENTILES)
     return f"{label}\n(colours clipped to the {_ordinal(lo)}-{_ordinal(hi)} percentile)"
@@ -201,9 +202,9 @@ def _ordinal(n: str) -> str:
     return n + "th"
 
 
-def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis", vmin: float | None = None,
-              vmax: float | None = None, title: str | None = None, ellipses: StiffnessRange | None = None,
-              colorbar: bool = True, robust: bool = False, classes=None):
+def map_axes(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis", vmin: float | None = None,
+             vmax: float | None = None, title: str | None = None, ellipses: StiffnessRange | None = None,
+             colorbar: bool = True, robust: bool = False, classes=None):
     """:func:`plot_map` without its legend: returns ``(figure, axes, legend handles)``.
 
     ``robust`` (:func:`robust_limits`) is off here: the figures of several panels pool their values first."""
@@ -212,7 +213,7 @@ def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridi
     values = np.asarray(values, dtype=float)
     if values.shape != (ws.n_points,):
         raise InputError(f"values must have shape ({ws.n_points},), one per workspace point, got {values.shape}")
-    fig, ax = _figure_axes(ax, (6.4, 5.4))
+    fig, ax = figure_axes(ax, (6.4, 5.4))
     xs, ys = ws.xs, ws.ys
     dx, dy = xs[1] - xs[0], ys[1] - ys[0]
     grid = np.ma.masked_invalid(ws.to_grid(values))
@@ -249,7 +250,7 @@ def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridi
         if np.any(singular):
             handles.append(_draw_singular(ax, ws, singular, extent))
     mech = ws.mechanism
-    c, radius = _base_circle(mech)
+    c, radius = base_circle(mech)
     ax.add_patch(Circle(c, radius, fill=False, ls="--", lw=1.0, color="0.35", zorder=4))
     handles.append(Line2D([], [], color="0.35", ls="--", lw=1.0, label="base circle"))
     b = mech.bases
@@ -269,14 +270,14 @@ def _plot_map(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridi
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
     ax.set_aspect("equal")
-    ax.set_xlabel(_length_label("x", mech))
-    ax.set_ylabel(_length_label("y", mech))
+    ax.set_xlabel(length_label("x", mech))
+    ax.set_ylabel(length_label("y", mech))
     if scale is not None:
         handles.append(_draw_scale(ax, *scale))
     if title is not None:
         ax.set_title(title)
     if colorbar and np.any(np.isfinite(values)):  # no finite value: no scale to show
-        cb = fig.colorbar(im, ax=ax, label=_clipped_label(label) if clipped else label, shrink=0.9, extend=extend)
+        cb = fig.colorbar(im, ax=ax, label=clipped_label(label) if clipped else label, shrink=0.9, extend=extend)
         cb.formatter.set_useOffset(False)
     return fig, ax, handles
 
@@ -335,7 +336,7 @@ def _ellipse_points(ws: Workspace, n_sub: int = ELLIPSE_GRID):
     return sel, spacing
 
 
-def _ellipse_axes(K):
+def ellipse_axes(K):
     """Semi-axis lengths ``sqrt(eigenvalues)`` and major-axis angles (degrees) of K, shape (S, 2, 2).
 
     Returns (major (S,), minor (S,), angle (S,), ok (S,)); ``ok`` is False where K is not finite or not
@@ -370,7 +371,7 @@ def _draw_ellipses(ax, ws: Workspace, rng: StiffnessRange):
     sets = []
     block = "" if rng.x.shape[1] == 2 else " (translation)"  # a platform's 3x3 K_x: its x, y block
     for ext, colour, name in ((rng.minimum, ELLIPSE_MIN_COLOUR, "min"), (rng.maximum, ELLIPSE_MAX_COLOUR, "max")):
-        major, minor, angle, ok = _ellipse_axes(ext.K[sel][:, :2, :2])
+        major, minor, angle, ok = ellipse_axes(ext.K[sel][:, :2, :2])
         sets.append((major, minor, angle, ok, colour, name))
     pooled = np.concatenate([s[0][s[3]] for s in sets])
     if pooled.size == 0 or np.max(pooled) <= 0:
@@ -456,7 +457,7 @@ def map_title(mech: Mechanism, solution, quantity: str, values, *, ws: Workspace
         For an unknown quantity.
     """
     q = check_quantity(quantity)
-    text = f"{mech.name}: {_geometry_text(mech)}, solution {_solution_text(solution)}"
+    text = f"{mech.name}: {geometry_label(mech)}, solution {solution_text(solution)}"
     if mech.platform is not None:
         phi = 0.0 if ws is None else ws.orientation
         text += f"\nplatform a = {mech.platform_radius:g} at phi = {math.degrees(phi):g} deg"

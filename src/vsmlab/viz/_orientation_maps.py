@@ -20,7 +20,8 @@ from matplotlib.patches import Circle, Patch, Rectangle
 
 from ..analysis import OrientationMap
 from ..errors import InputError
-from ._labels import _base_circle, _geometry_text, _length_label, _solution_text
+from .._shared import solution_text
+from ._labels import base_circle, geometry_label, length_label
 
 __all__ = ["plot_orientation_map", "FULL_TURN_COLOUR", "FULL_TURN_HATCH"]
 
@@ -86,7 +87,7 @@ def plot_orientation_map(om: OrientationMap, *, title: str | None = None) -> Fig
     im = axes[1].imshow(np.ma.masked_invalid(centre), origin="lower", extent=extent, cmap="twilight_shifted",
                         vmin=-180.0, vmax=180.0, interpolation="nearest")
     fig.colorbar(im, ax=axes[1], shrink=0.85, label="centre of that interval, degrees")
-    c, radius = _base_circle(mech)
+    c, radius = base_circle(mech)
     ok = np.argwhere(om.reachable)
     pts = np.stack([xs[ok[:, 1]], ys[ok[:, 0]]], axis=-1)
     allp = np.vstack([mech.bases, pts - [dx, dy], pts + [dx, dy], c - radius, c + radius])
@@ -98,8 +99,8 @@ def plot_orientation_map(om: OrientationMap, *, title: str | None = None) -> Fig
         ax.set_xlim(lo[0] - pad, hi[0] + pad)
         ax.set_ylim(lo[1] - pad, hi[1] + pad)
         ax.set_aspect("equal")
-        ax.set_xlabel(_length_label("x", mech))
-        ax.set_ylabel(_length_label("y", mech))
+        ax.set_xlabel(length_label("x", mech))
+        ax.set_ylabel(length_label("y", mech))
     axes[0].set_title("range of reachable orientations phi")
     axes[1].set_title("where that range is centred")
     handles = [Line2D([], [], ls="", marker="o", color="k", mec="w", ms=7, label="bases"),
@@ -109,8 +110,8 @@ def plot_orientation_map(om: OrientationMap, *, title: str | None = None) -> Fig
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize="small", frameon=False)
     if title is None:
         n_full = int(np.sum(om.full))
-        title = (f"Orientation map of {mech.name}: {_geometry_text(mech)}, platform a = {mech.platform_radius:g}, "
-                 f"solution {_solution_text(om.solution)}\npaper grid N={xs.size}, phi sampled every "
+        title = (f"Orientation map of {mech.name}: {geometry_label(mech)}, platform a = {mech.platform_radius:g}, "
+                 f"solution {solution_text(om.solution)}\npaper grid N={xs.size}, phi sampled every "
                  f"{math.degrees(om.step):g} deg; {int(np.sum(om.reachable))} positions reach some orientation, "
                  f"{n_full} every one")
     fig.suptitle(title, fontsize=11)

@@ -10,8 +10,9 @@ from matplotlib.figure import Figure
 
 from ..analysis import FIGURE_CELLS, map_quantity
 from ..model import design
-from ._labels import _latex_name, _solution_text
-from ._maps import _figure_legend, _plot_map
+from .._shared import solution_text
+from ._labels import latex_name
+from ._maps import figure_legend, map_axes
 
 __all__ = ["FIGURE4_PERCENTILES", "figure4"]
 
@@ -63,12 +64,12 @@ def figure4(r: float = 0.4, l: float = 0.4, e: float = 0.5, solution=(1, 1, 1, 1
     axes = fig.subplots(1, 2, sharex=True, sharey=True)
     handles = []
     for ax, vals, name in ((axes[0], lo, "minimised"), (axes[1], hi, "maximised")):
-        handles += _plot_map(ws, vals, label="", ax=ax, vmin=vmin, vmax=vmax, colorbar=False,
-                             title=f"{name} $\\ln\\det K_x$ (mean {np.nanmean(vals[np.isfinite(vals)]):.2f})")[2]
+        handles += map_axes(ws, vals, label="", ax=ax, vmin=vmin, vmax=vmax, colorbar=False,
+                            title=f"{name} $\\ln\\det K_x$ (mean {np.nanmean(vals[np.isfinite(vals)]):.2f})")[2]
     axes[1].set_ylabel("")
     fig.colorbar(axes[0].images[0], ax=list(axes), label=r"$\ln\det K_x$ (one scale for both panels)",
                  shrink=0.92, extend=extend)
-    _figure_legend(fig, handles, ncol=4)
-    fig.suptitle(f"4R^RR ({_latex_name('4R^RR')}): r={r:g}, l={l:g}, e={e:g}, solution "
-                 f"{_solution_text(ws.solution)} of 16, {ws.grid_text()}")
+    figure_legend(fig, handles, ncol=4)
+    fig.suptitle(f"4R^RR ({latex_name('4R^RR')}): r={r:g}, l={l:g}, e={e:g}, solution "
+                 f"{solution_text(ws.solution)} of 16, {ws.grid_text()}")
     return fig

@@ -23,8 +23,9 @@ from matplotlib.path import Path
 from ..analysis import as_poses, configure, leg_forward_kinematics, well_conditioned_pose
 from ..errors import InputError
 from ..model import DESIGN_IDS, DESIGNS, SEA, VIA, Mechanism, design, parse_solution, symmetric_bases
-from ._figure import _figure_axes, _fit_title
-from ._labels import _display_name, _geometry_text, _latex_name, _solution_text
+from .._shared import solution_text
+from ._figure import figure_axes, fit_title
+from ._labels import display_name, geometry_label, latex_name
 
 __all__ = ["draw_mechanism", "design_overview", "base_geometry_figure"]
 
@@ -177,7 +178,7 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
     lo, hi = allp.min(axis=0) - 5 * u, allp.max(axis=0) + 5 * u
     aspect = float((hi[1] - lo[1]) / (hi[0] - lo[0]))
     given_ax = ax is not None
-    fig, ax = _figure_axes(ax, (6.4, min(9.0, max(3.0, 6.4 * aspect)) + (1.9 if legend else 0.9)))
+    fig, ax = figure_axes(ax, (6.4, min(9.0, max(3.0, 6.4 * aspect)) + (1.9 if legend else 0.9)))
     for i, leg in enumerate(mech.legs):
         B, E = bases[i], elbows[i]
         th = float(cfg.theta[0, i])
@@ -215,9 +216,9 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
         where = (f"x = ({x[0]:.3g}, {x[1]:.3g})" if m == 2 else
                  f"\nplatform a = {mech.platform_radius:g} at (x, y, phi) = ({x[0]:.3g}, {x[1]:.3g}, "
                  f"{math.degrees(x[2]):.3g} deg)")
-        title = f"{_display_name(mech)}\n{_geometry_text(mech)}, solution {_solution_text(sol)}, {where}"
+        title = f"{display_name(mech)}\n{geometry_label(mech)}, solution {solution_text(sol)}, {where}"
     if given_ax:  # in someone's grid of axes: wrap or shrink the title so it keeps out of its neighbours
-        _fit_title(ax, title, fontsize=10)
+        fit_title(ax, title, fontsize=10)
     else:
         ax.set_title(title, fontsize=10)
     if legend:
@@ -269,7 +270,7 @@ def design_overview(r: float = 0.5, l: float = 0.25, e: float = 0.5) -> Figure:
             info = DESIGNS[d]
             mech = design(d, r=r, l=l, e=e)
             draw_mechanism(mech, ax=ax, legend=False,
-                           title=f"{d}   {_latex_name(d)}\np = {info.p} actuated coordinates, {info.n_motors} motors")
+                           title=f"{d}   {latex_name(d)}\np = {info.p} actuated coordinates, {info.n_motors} motors")
     handles, labels, hmap = _legend_entries()
     fig.legend(handles, labels, handler_map=hmap, loc="outside lower center", ncol=6, fontsize="medium",
                frameon=False, handlelength=3.0, handleheight=2.2)

@@ -83,8 +83,8 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     """
     from ..analysis import map_quantity
     from ..model import design
-    from ._figure import _fit_title
-    from ._maps import _clipped_label, _figure_legend, _plot_map, robust_limits
+    from ._figure import fit_title
+    from ._maps import clipped_label, figure_legend, map_axes, robust_limits
 
     ids = list(design_ids)
     if not ids:
@@ -113,9 +113,9 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
     beside = 0  # points below the colour scale next to a singular curve (under a load)
     for k, (ax, (d, ws, values, label, classes)) in enumerate(zip(used, maps)):
         wssm_txt = f"{float(np.mean(values[np.isfinite(values)])):.3f}" if np.any(np.isfinite(values)) else "-"
-        handles += _plot_map(ws, values, label=label, ax=ax, vmin=vmin, vmax=vmax, colorbar=False,
-                             classes=classes)[2]
-        _fit_title(ax, f"{d}, solution {solution_text(ws.solution)}\nmean sv {wssm_txt}", fontsize=10)
+        handles += map_axes(ws, values, label=label, ax=ax, vmin=vmin, vmax=vmax, colorbar=False,
+                            classes=classes)[2]
+        fit_title(ax, f"{d}, solution {solution_text(ws.solution)}\nmean sv {wssm_txt}", fontsize=10)
         if k % ncols:  # one y label per row, one x label per column
             ax.set_ylabel("")
         if k + ncols < len(maps):
@@ -131,9 +131,9 @@ def sv_maps_figure(design_ids, *, r: float, l: float, e: float, resolution: int 
                                    f"joint torques there ({beside:,})"))
     shared = f" (one scale for all {_count_word(len(maps))})" if len(maps) > 1 else ""
     label = maps[0][3] + shared
-    fig.colorbar(used[0].images[0], ax=used, label=_clipped_label(label) if clipped else label, shrink=0.9,
+    fig.colorbar(used[0].images[0], ax=used, label=clipped_label(label) if clipped else label, shrink=0.9,
                  extend=extend)
-    _figure_legend(fig, handles, ncol=2 if any(isinstance(h, Patch) for h in handles) else 4)
+    figure_legend(fig, handles, ncol=2 if any(isinstance(h, Patch) for h in handles) else 4)
     name = f", geometry {geometry}" if geometry else ""
     under = f", load ({f[0]:g}, {f[1]:g})" if np.any(f != 0) else ""
     fig.suptitle(f"sv over the workspace{name}: r={r:g}, l={l:g}, e={e:g}, solution all 1s, {space} preload"
