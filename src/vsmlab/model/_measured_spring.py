@@ -202,8 +202,8 @@ class MeasuredSpring(SpringLaw):
             if "stiffness" in spec:
                 raise SpringLawError("a measured spring takes fit (to fit measurements) or stiffness (slopes "
                                      "of exact samples), not both")
-            from ._spring_fit import fit_spring
-            return fit_spring(spec["gamma"], spec["torque"], stiffening=_fit_kind(spec["fit"]) == "stiffening",
+            from ._spring_fit import check_fit_kind, fit_spring
+            return fit_spring(spec["gamma"], spec["torque"], stiffening=check_fit_kind(spec["fit"]) == "stiffening",
                               gamma_max=spec.get("gamma_max"), source=spec.get("source", "")).law
         return cls(spec["gamma"], spec["torque"], spec.get("gamma_max"), spec.get("source", ""),
                    spec.get("stiffness", ()))
@@ -276,11 +276,3 @@ class MeasuredSpring(SpringLaw):
         src = f"{self.source}, " if self.source else ""
         how = f"{self.fit} fit, " if self.fit else ""
         return f"measured({src}{how}{len(self.gamma_data)} samples, gamma_max={self.gamma_max:g})"
-
-
-def _fit_kind(value) -> str:
-    """``value`` if it names a fit (``"monotone"``, ``"stiffening"``), else a :class:`SpringLawError`."""
-    if value not in ("monotone", "stiffening"):
-        raise SpringLawError(f"fit = {value!r}: allowed are 'monotone' (odd, strictly increasing) and "
-                             "'stiffening' (also a stiffness non-decreasing in |deflection|)")
-    return value

@@ -25,12 +25,37 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SpringLawError
-from ._measured_spring import MeasuredSpring, _fit_kind
+from ._measured_spring import MeasuredSpring
 
-__all__ = ["SpringFit", "fit_spring", "FIT_KINDS"]
+__all__ = ["SpringFit", "fit_spring", "FIT_KINDS", "check_fit_kind"]
 
 #: The shape constraints a fit can have, as written in mechanism files (``fit = "monotone"``) and by the CLI.
 FIT_KINDS = ("monotone", "stiffening")
+
+
+def check_fit_kind(value) -> str:
+    """``value`` if it names a fit of :data:`FIT_KINDS` (``"monotone"``, ``"stiffening"``).
+
+    Parameters
+    ----------
+    value : str
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Raises
+    ------
+    SpringLawError
+        For any other value, saying what the two fits are.
+    """
+    if value not in FIT_KINDS:
+        raise SpringLawError(f"fit = {value!r}: allowed are 'monotone' (odd, strictly increasing) and "
+                             "'stiffening' (also a stiffness non-decreasing in |deflection|)")
+    return value
+
+
 #: Smallest stiffness of a fit relative to the mean stiffness ``max torque / gamma_max``.
 _MIN_STIFFNESS = 1e-3
 #: Most spline pieces the automatic choice tries.
@@ -216,7 +241,7 @@ def fit_spring(gamma, torque, *, stiffening: bool = False, pieces: int | None = 
     res = np.where(np.abs(g) <= gmax, res, np.nan)
     finite = res[np.isfinite(res)]
     return SpringFit(law=law, gamma=g, torque=t, residuals=res, rms=float(np.sqrt(np.mean(finite ** 2))),
-                     max_residual=float(np.max(np.abs(finite))), pieces=pieces, kind=_fit_kind(kind))
+                     max_residual=float(np.max(np.abs(finite))), pieces=pieces, kind=check_fit_kind(kind))
 
 
 def _law_of(c, knots, pieces, gmax, kind, source) -> MeasuredSpring:
