@@ -17,6 +17,7 @@ import sys
 # Names only, from the dependency-free bottom layer: building the parser (--help, --version) imports no NumPy.
 # The library itself (vsmlab.model, vsmlab.io, vsmlab.analysis) is imported where a command runs.
 from .._constants import DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, PRELOAD_SPACES
+from .._shared import duration_text
 from ..errors import MissingDependencyError, OptionError
 
 __all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
@@ -96,13 +97,14 @@ def check_output(path, option: str, allowed, what: str) -> str:
 
     Returns
     -------
-    str
-        The extension, lower case, without the dot.
+    ext : str
+        The extension, as :func:`vsmlab.io.check_extension` returns it (lower case, no dot).
 
     Raises
     ------
     OptionError
-        Naming ``option`` and what is allowed.
+        From :func:`~vsmlab.io.check_extension` (naming what is allowed) or :func:`~vsmlab.io.check_writable`
+        (naming ``option``).
     """
     from ..io import check_extension, check_writable
     ext = check_extension(path, allowed, what)
@@ -460,9 +462,4 @@ def _min_without_convexity(mech) -> bool:
     return any(t.log_convex_cap <= 0.0 for t in for_min)
 
 
-def _duration(seconds: float) -> str:
-    if seconds < 120:
-        return f"{seconds:.0f} s"
-    if seconds < 7200:
-        return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.1f} h"
+_duration = duration_text  # the one wording of an estimated duration, shared with the synthesis's estimate
