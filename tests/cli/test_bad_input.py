@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vsmlab.cli import _tables as cli
+import vsmlab.analysis
 from vsmlab.io import atomic_write
 from vsmlab.model import design
 from vsmlab.errors import (
@@ -376,7 +376,7 @@ def test_internal_error_is_one_line_too(run_cli, monkeypatch, tmp_path):
     def broken(*args, **kwargs):
         raise ZeroDivisionError("a bug\nsecond line")
 
-    monkeypatch.setattr(cli, "format_table", broken)
+    monkeypatch.setattr(vsmlab.analysis, "stiffness_table", broken)  # a bug in the computation
     rc, out, err = run_cli(*["table", *SMALL, "--output", str(tmp_path / "t.txt")])
     assert rc == 1
     assert err.count("\n") == 1 and "internal error: ZeroDivisionError: a bug" in err and "--debug" in err
