@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import math
-import os
 import re
 import sys
 
@@ -384,24 +383,11 @@ def load_from_args(args, dof: int = 2):
     return parse_pair(text, "--load")
 
 
-#: Measured time of the certified branch and bound per pose (both extremes, one core) by preload dimension on
-#: this project's 2-core reference machine (Table 1 under (0, -5), N = 201, 2026-12-14, compiled box bounds:
-#: 2-D designs 47-55 us, 1-D 12-22 us, the VIA designs without a preload space 14-26 us; 5 and 6 legs under
-#: (0, -5) 0.7 and 11 ms): used only to warn before long runs, divided by the 2 cores that stiffness_table's
-#: worker processes use.
-BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 3e-5, 1: 3e-5, 2: 6e-5, 3: 1e-3, 4: 1.5e-2}
-#: Measured time to tabulate a VIA's largest and smallest stiffness for one spring law (once per process:
-#: 0.17 s for the paper's law, more on a busy machine).
-VIA_TABLE_SECONDS = 0.3
-#: How much longer the certified branch and bound takes where the minimum has no convexity certificate (the
-#: noisy measured law of issue 11 on 3R^RR under (0, -2), N = 101: 402 us per pose against 42 us).
-NO_CONVEXITY_FACTOR = 10.0
-#: Measured time to compile the certified optimiser's kernels when Numba has not cached them yet (once).
-COMPILE_SECONDS = 25.0
-
-
 def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run") -> None:
     """One line on stderr when the certified path will take long: which case, why, and the expected time.
+
+    The estimate is the optimiser's cost model (:func:`vsmlab.analysis.certified.estimate_seconds`); this
+    only words it.
 
     Parameters
     ----------
@@ -414,52 +400,19 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
     what : str
         What is computed, for the message.
     """
-    from ..analysis import exact_path_applies, workspace
-    from ..model import VIA
-    seconds, poses, why = 0.0, 0, ""
-    via_laws = set()
-    for mech, n_solutions in mechanisms:
-        d = mech.null_dim
-        ok, reason = exact_path_applies(mech, d, load, geometric)
-        if ok:
-            continue
-        # a VIA's stiffness tables (its best co-contraction at every torque) are built once per law and process
-        via_laws |= {c.joint.spring for c in mech.actuated if isinstance(c.joint, VIA)}
-        # the workspace of one solution (a few milliseconds) times the solutions
-        n = workspace(mech, (1,) * mech.n_legs, resolution).n_points * n_solutions
-        poses += n
-        per_pose = BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3)
-        if d and not geometric and _min_without_convexity(mech):
-            # measured 10x for the noisy 41-sample law of issue 11 (78 boxes per pose for the minimum, not 7)
-            per_pose *= NO_CONVEXITY_FACTOR
-            reason = (f"{reason}; the spring law's ln kappa is not convex near 0, so the minimum gets no "
-                      "convexity certificate")
-        seconds += n * per_pose
-        why = why or reason
-    tables = VIA_TABLE_SECONDS * len(via_laws)
-    cores = max(1, os.cpu_count() or 1)  # stiffness_table's worker processes, one per core
-    seconds /= cores
-    if poses:
-        from ..analysis.certified import kernels_cached
+    from ..analysis.certified import estimate_seconds
 
-        if kernels_cached() is False:
-            print(f"vsmlab: note: compiling the certified optimiser's kernels first (about "
-                  f"{_duration(COMPILE_SECONDS)}, once: Numba caches them; `make install` does it ahead)",
-                  file=sys.stderr)
-    if seconds + tables > 5.0:
-        extra = f", {tables:.2g} s of them tabulating the VIA's spring law once" if tables else ""
-        print(f"vsmlab: note: {what} takes the certified branch and bound ({why}) at about {poses:,} poses: "
-              f"expect about {_duration(seconds + tables)} on {cores} core{'s' if cores > 1 else ''}{extra}",
+    cost = estimate_seconds(mechanisms, resolution, load, geometric)
+    if cost.compile_needed:
+        print(f"vsmlab: note: compiling the certified optimiser's kernels first (about "
+              f"{_duration(cost.compile_seconds)}, once: Numba caches them; `make install` does it ahead)",
               file=sys.stderr)
-
-
-def _min_without_convexity(mech) -> bool:
-    """Whether a mechanism's minimum lacks the convexity certificate (SPEC section 10): some table for the
-    minimum is not log-convex near 0 (rough measured laws, softening laws)."""
-    from ..analysis.certified import joint_tables
-
-    _, for_min, _ = joint_tables(mech)
-    return any(t.log_convex_cap <= 0.0 for t in for_min)
+    if cost.seconds > 5.0:
+        tables = cost.table_seconds
+        extra = f", {tables:.2g} s of them tabulating the VIA's spring law once" if tables else ""
+        print(f"vsmlab: note: {what} takes the certified branch and bound ({cost.reason}) at about {cost.poses:,} "
+              f"poses: expect about {_duration(cost.seconds)} on {cost.cores} core{'s' if cost.cores > 1 else ''}"
+              f"{extra}", file=sys.stderr)
 
 
 _duration = duration_text  # the one wording of an estimated duration, shared with the synthesis's estimate

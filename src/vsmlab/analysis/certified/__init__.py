@@ -28,10 +28,14 @@ cases where monotonicity puts the extremes on known points.  The modules follow 
     every spring torque affine in ``z = (preload, co-contractions)``: the space of the directional searches.
 ``_directional``
     principal stiffness and ``k_d``, their certified ranges over ``z``, the reachable envelope.
+``_cost``
+    the cost model: how long a run of the certified path will take, before it runs (:func:`estimate_seconds`).
 
 Code outside this package imports from here only (an import-linter contract in ``pyproject.toml``).
 """
 
+from ._cost import (BRANCH_AND_BOUND_SECONDS_PER_POSE, COMPILE_SECONDS, NO_CONVEXITY_FACTOR, VIA_TABLE_SECONDS,
+                    CostEstimate, estimate_seconds)
 from ._directional import (DEFAULT_RTOL, DIRECTIONAL_QUANTITIES, DirectionalExtreme, DirectionalRange,
                            PrincipalStiffness, StiffnessEnvelope, check_direction, directional_range,
                            directional_stiffness, eig_parts, principal_stiffness, stiffness_envelope,
@@ -56,6 +60,9 @@ __all__ = [
     "BOUND_RTOL", "torque_capacities", "evaluate_preloads", "extreme_at",
     "EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS",
     "load_kernels", "kernels_cached",
+    # the cost model
+    "estimate_seconds", "CostEstimate", "BRANCH_AND_BOUND_SECONDS_PER_POSE", "VIA_TABLE_SECONDS", "NO_CONVEXITY_FACTOR",
+    "COMPILE_SECONDS",
     # directional quantities over the spring space
     "SpringSpace", "SpringState", "spring_space", "spring_state", "initial_box", "grid_points", "feasibility_step",
     "DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness", "principal_stiffness",
