@@ -20,7 +20,7 @@ from vsmlab.analysis import DIFF_THRESHOLD, OURS_CONSISTENT, OURS_PAPER, PAPER_S
 from vsmlab.model import DESIGN_IDS, PAPER_GEOMETRIES
 from vsmlab.report import build_document, render_html, render_markdown, write_report
 from vsmlab.report._document import Cell, Definitions, Document, Figure, ItemList, Paragraph, Row, Section, Span, Table
-from vsmlab.report._render import CSS_FILE, _md_escape
+from vsmlab.report._render import CSS_FILE, md_escape
 
 RES = 21  # fast; the report's logic does not depend on the resolution
 
@@ -194,7 +194,7 @@ def test_markdown_has_the_tables(result, md_text, g):
     lines = [ln for ln in section.splitlines() if ln.startswith("| ")]
     for source, tables, nd in _sources(result):
         for d in DESIGN_IDS:
-            esc = _md_escape(d)
+            esc = md_escape(d)
             match = [ln for ln in lines if ln.startswith(f"| {esc} | {source} |")]
             assert len(match) == 1, (g, source, d)
             cells = [c.strip() for c in match[0].strip("|").split(" | ")][2:]
@@ -212,8 +212,8 @@ def test_markdown_links_the_figures(result, md_text):
 
 
 def test_md_escape():
-    assert _md_escape("a|b*c_d") == "a\\|b\\*c\\_d"
-    assert _md_escape("R^2RR+R^RR") == "R^2RR+R^RR"
+    assert md_escape("a|b*c_d") == "a\\|b\\*c\\_d"
+    assert md_escape("R^2RR+R^RR") == "R^2RR+R^RR"
 
 
 # --------------------------------------------------------------------------------------------------

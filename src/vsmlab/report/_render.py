@@ -15,7 +15,7 @@ from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescap
 
 from ._document import Document
 
-__all__ = ["render_markdown", "render_html", "MARKDOWN_TEMPLATE", "HTML_TEMPLATE", "CSS_FILE"]
+__all__ = ["render_markdown", "render_html", "MARKDOWN_TEMPLATE", "HTML_TEMPLATE", "CSS_FILE", "md_escape"]
 
 #: Template files (package data of :mod:`vsmlab.report`, folder ``templates``).
 MARKDOWN_TEMPLATE = "report.md.j2"
@@ -23,8 +23,20 @@ HTML_TEMPLATE = "report.html.j2"
 CSS_FILE = "report.css"
 
 
-def _md_escape(text: str) -> str:
-    """Escape the characters that would change a Markdown table or emphasis: ``|``, ``*``, ``_``."""
+def md_escape(text: str) -> str:
+    """Escape the characters that would change a Markdown table or emphasis: ``|``, ``*``, ``_``.
+
+    The Markdown template's ``md`` filter.
+
+    Parameters
+    ----------
+    text : str or object
+        Any value; its ``str``.
+
+    Returns
+    -------
+    str
+    """
     return str(text).replace("|", "\\|").replace("*", "\\*").replace("_", "\\_")
 
 
@@ -38,7 +50,7 @@ def _environment() -> Environment:
     env = Environment(loader=PackageLoader("vsmlab.report", "templates"),
                       autoescape=select_autoescape(["html", "html.j2"]), undefined=StrictUndefined,
                       keep_trailing_newline=True)
-    env.filters["md"] = _md_escape
+    env.filters["md"] = md_escape
     env.filters["data_uri"] = _data_uri
     return env
 
