@@ -49,12 +49,13 @@ __all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEF
 DEFAULT_LEVELS = 40
 #: Sets the chunks of poses searched together: about ``_MAX_BOXES / (64 * 2^d)`` poses (memory only).
 _MAX_BOXES = 400_000
-#: A pose's own budget of live boxes (:func:`branch_and_bound`): the Table 1 cases under loads and with the
-#: geometric term need at most a few thousand (measured at N = 101), so 32768 leaves a margin while a pose that
-#: cannot be certified (a rough measured law) stops after some 10^5 boxes.
+#: A pose's own budget of live boxes (:func:`branch_and_bound`): a wide margin over what the Table 1 cases under
+#: loads and with the geometric term need (``BranchAndBoundResult.boxes`` counts them), while a pose that cannot be
+#: certified (a rough measured law) still stops.
 MAX_LIVE_BOXES_PER_POSE = 32_768
 #: The first tier's cap per unit of ``2^d`` (:func:`branch_and_bound`): 256 * 4 = 1024 live boxes for ``d = 2``,
-#: which some 0.05% of the searches of Table 1 with the geometric term exceed (N = 101).
+#: which only a few searches of Table 1 with the geometric term exceed; they are searched again with the full
+#: cap.
 _FIRST_TIER_CAP = 256
 
 
@@ -327,10 +328,12 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
         anchor = best_u[pose] if prob.log_convex is not None else None
         if compiled:
             prob.incumbent = _group_best(best, group_size)
-        keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, f_c_enc, extra = prob.boxes(pose, lo, hi, anchor)
+        b = prob.boxes(pose, lo, hi, anchor)
+        keep, f_lo, f_hi, c, f_c, lo, hi = b.keep, b.f_lo, b.f_hi, b.centre, b.f_c, b.lo, b.hi
+        feas_c, pd_c, no_pd, f_c_enc = b.feasible_centre, b.pd_centre, b.no_pd, b.f_c_enclosure
+        ex_rows, ex_u, ex_f = b.extra.rows, b.extra.u, b.extra.f  # feasible points on active faces
         if compiled:
             # the same bookkeeping as below, in one compiled pass (:func:`._kernels.update_level`)
-            ex_rows, ex_u, ex_f = extra
             alive = np.empty(pose.size, dtype=bool)
             opt = np.empty(pose.size)
             contiguous = np.ascontiguousarray
@@ -355,7 +358,7 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
                                        n_alive, scale, split_at)
             if prob.log_convex is not None and level >= min(_POLISH_LEVELS):
                 # the minimum's box that holds the incumbent: a convex box about it, certified at once by the
-                # tangent plane there, and the slabs of the rest (4R^RR under (0, -5): 11 boxes per pose, not 17)
+                # tangent plane there, and the slabs of the rest (fewer boxes per pose: ``BranchAndBoundResult.boxes``)
                 pose, lo, hi = anchor_split(pose, lo, hi, contiguous(best_u), prob.basis, prob.tau0,
                                             contiguous(prob.log_convex, dtype=float))
             continue
@@ -369,8 +372,7 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
         nonpd_u[pose[new_nonpd]] = c[new_nonpd]
         np.logical_or.at(found_nonpd, pose[fc_ok & ~pd_c], True)
         score = np.where(fc_ok & pd_c, sign * f_c, -np.inf)
-        # and the feasible points on the active faces of boxes (positive definite, see Problem.boxes)
-        ex_rows, ex_u, ex_f = extra
+        # and the feasible points on the active faces of boxes (positive definite, see LndetProblem.boxes)
         cand_pose = np.concatenate([pose, pose[ex_rows]])
         cand_score = np.concatenate([score, sign * ex_f])
         cand_u = np.concatenate([c, ex_u])

@@ -32,7 +32,21 @@ from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
            "via_search", "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels",
-           "kernels_cached"]
+           "kernels_cached", "BOX_F_ROWS", "BOX_B_ROWS", "BOX_T_ROWS"]
+
+# The rows of box_bounds' outputs, by name: the kernel writes them and LndetProblem._compiled_bounds reads them
+# (a new per-box result is a new name here, not a bare index to keep in step on both sides).
+#: ``out_f`` (6, B): the bounds of ``f``, the centre's value and its enclosure, a face candidate's value.
+F_LO, F_HI, F_CENTRE, F_CENTRE_LO, F_CENTRE_HI, F_FOUND = range(6)
+#: ``out_b`` (7, B): kept, centre feasible, centre positive definite, surely no positive definite point,
+#: the centred bounds usable, monotone (no extreme inside), ``out_u`` holds a face candidate.
+B_KEEP, B_FEASIBLE_CENTRE, B_PD_CENTRE, B_NO_PD, B_USABLE, B_MONOTONE, B_FOUND = range(7)
+#: ``out_t`` (4, B, p): torque at the centre, its radius over the box, the box's torque range within the caps.
+T_CENTRE, T_RADIUS, T_LOW, T_HIGH = range(4)
+#: The row names of each output, in row order (for tests and readers).
+BOX_F_ROWS = ("F_LO", "F_HI", "F_CENTRE", "F_CENTRE_LO", "F_CENTRE_HI", "F_FOUND")
+BOX_B_ROWS = ("B_KEEP", "B_FEASIBLE_CENTRE", "B_PD_CENTRE", "B_NO_PD", "B_USABLE", "B_MONOTONE", "B_FOUND")
+BOX_T_ROWS = ("T_CENTRE", "T_RADIUS", "T_LOW", "T_HIGH")
 
 
 class PackedTables:
@@ -430,14 +444,14 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
 
     ``lo`` and ``hi`` are contracted in place.  Outputs (filled for every box):
 
-    - ``out_f`` (6, B): ``f_lo, f_hi, f_c, f_c_lo, f_c_hi`` and the candidate's value;
+    - ``out_f`` (6, B): ``f_lo, f_hi, f_c, f_c_lo, f_c_hi`` and the candidate's value (rows ``F_*``);
     - ``out_c`` (B, d): the centre; ``out_g`` (2, B, d): ``g_lo, g_hi``;
-    - ``out_t`` (4, B, p): ``tc, tr, tl, th``;
+    - ``out_t`` (4, B, p): ``tc, tr, tl, th`` (rows ``T_*``);
     - ``out_b`` (7, B) bool: ``keep, feas_c, pd_c, no_pd, usable, monotone`` and whether ``out_u`` holds a
-      candidate;
+      candidate (rows ``B_*``);
     - ``out_n`` (B, p + 1) int: ``touches`` (0/1) and the number touched;
     - ``out_u`` (B, d): the candidate point ``c'`` of a box touching one or two bounds (its value in
-      ``out_f[5]``).
+      ``out_f[F_FOUND]``).
 
     (Each output is its own contiguous block, ready for NumPy without copies.)
 
@@ -484,12 +498,12 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     for b in range(B):
         P = pose[b]
         # the defaults of a box that holds no feasible point
-        out_f[0, b] = np.nan
-        out_f[1, b] = np.nan
-        out_f[2, b] = np.nan
-        out_f[3, b] = np.nan
-        out_f[4, b] = np.nan
-        out_f[5, b] = 0.0
+        out_f[F_LO, b] = np.nan
+        out_f[F_HI, b] = np.nan
+        out_f[F_CENTRE, b] = np.nan
+        out_f[F_CENTRE_LO, b] = np.nan
+        out_f[F_CENTRE_HI, b] = np.nan
+        out_f[F_FOUND, b] = 0.0
         for k in range(7):
             out_b[k, b] = False
         for j in range(p + 1):
@@ -552,12 +566,12 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 keep = False
             if not (np.abs(tc[j]) <= caps[j]):
                 feas_c = False
-            out_t[0, b, j] = tc[j]
-            out_t[1, b, j] = tr[j]
-            out_t[2, b, j] = _mx(tc[j] - tr[j], -caps[j])
-            out_t[3, b, j] = _mn(tc[j] + tr[j], caps[j])
-        out_b[0, b] = keep
-        out_b[1, b] = feas_c
+            out_t[T_CENTRE, b, j] = tc[j]
+            out_t[T_RADIUS, b, j] = tr[j]
+            out_t[T_LOW, b, j] = _mx(tc[j] - tr[j], -caps[j])
+            out_t[T_HIGH, b, j] = _mn(tc[j] + tr[j], caps[j])
+        out_b[B_KEEP, b] = keep
+        out_b[B_FEASIBLE_CENTRE, b] = feas_c
         if not keep:
             # no feasible point: nothing of this box is used (its centre is not a candidate)
             continue
@@ -566,7 +580,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             tb = joint[j]
             clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
             l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb,
-                                           out_t[2, b, j], out_t[3, b, j], clipped)
+                                           out_t[T_LOW, b, j], out_t[T_HIGH, b, j], clipped)
             klo[j] = _mx(l_, 0.0)
             khi[j] = h_
             slo[j] = s_
@@ -615,13 +629,13 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             f_lo = np.log(det_lo) if certain_pd else -np.inf
             inv_lo = 1.0 / det_hi if certain_pd else 0.0
             inv_hi = 1.0 / det_lo if certain_pd else 0.0
-        out_b[3, b] = no_pd
+        out_b[B_NO_PD, b] = no_pd
         # a box these bounds settle (it cannot beat the incumbent of the level's start by more than tol) needs
         # nothing else: it is settled after the level, and its centre could add at most tol to the incumbent
         if certain_pd and ((sign > 0 and f_hi <= incumbent[P] + tol) or (sign < 0 and -f_lo <= incumbent[P] + tol)):
-            out_f[0, b] = f_lo
-            out_f[1, b] = f_hi
-            out_b[1, b] = False  # not a candidate
+            out_f[F_LO, b] = f_lo
+            out_f[F_HI, b] = f_hi
+            out_b[B_FEASIBLE_CENTRE, b] = False  # not a candidate
             continue
         # -- the centre's value and its enclosure (``point``, ``value_error``) --
         for j in range(p):
@@ -730,8 +744,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
                 f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
-                    out_b[6, b] = True
-                    out_f[5, b] = f_cp
+                    out_b[B_FOUND, b] = True
+                    out_f[F_FOUND, b] = f_cp
                     out_u[b, 0] = cp[0]
                 # the end's enclosure, plus the slope over a few ulps of the end (its round-off)
                 margin = _mx(np.abs(glo[0]), np.abs(ghi[0])) * 1e-12 * (np.abs(lo[b, 0]) + np.abs(hi[b, 0]) + r[0])
@@ -747,14 +761,14 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     fe = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
                     if np.isfinite(fe):
                         f_lo = _mx(f_lo, fe - margin)
-        out_f[0, b] = f_lo
-        out_f[1, b] = f_hi
-        out_f[2, b] = f_c
-        out_f[3, b] = f_c_lo
-        out_f[4, b] = f_c_hi
-        out_b[2, b] = pd_c
-        out_b[3, b] = no_pd
-        out_b[4, b] = usable
+        out_f[F_LO, b] = f_lo
+        out_f[F_HI, b] = f_hi
+        out_f[F_CENTRE, b] = f_c
+        out_f[F_CENTRE_LO, b] = f_c_lo
+        out_f[F_CENTRE_HI, b] = f_c_hi
+        out_b[B_PD_CENTRE, b] = pd_c
+        out_b[B_NO_PD, b] = no_pd
+        out_b[B_USABLE, b] = usable
         if usable and (n_active == 1 or n_active == 2) and not interior_only and not end_rule:
             # -- the KKT test and the centred bounds about c' on the k = 1 or 2 touched faces
             # (``LndetProblem._active_set_bounds``): c' is the point of their intersection nearest the centre --
@@ -831,8 +845,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 feas_cp, f_cp, pd_cp, fcp_lo, fcp_hi = _face_point(P, cp, basis, tau0, caps, pk, w, G0, Gu,
                                                                    geometric, m2, subsets, tcp, kc, kerr, kq)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
-                    out_b[6, b] = True
-                    out_f[5, b] = f_cp
+                    out_b[B_FOUND, b] = True
+                    out_f[F_FOUND, b] = f_cp
                     for a in range(d):
                         out_u[b, a] = cp[a]
                 # f(u) - f(c') = sum_q (s_q mu_q)(s_q N_q . w) + (P g) . w, with s_q N_q . w over the box's
@@ -863,9 +877,9 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 if np.isfinite(fcp_lo) and np.isfinite(fcp_hi):
                     f_hi = _mn(f_hi, fcp_hi + tang_w + n_hi_sum)
                     f_lo = _mx(f_lo, fcp_lo - tang_w + n_lo_sum)
-                out_f[0, b] = f_lo
-                out_f[1, b] = f_hi
-        out_b[5, b] = monotone
+                out_f[F_LO, b] = f_lo
+                out_f[F_HI, b] = f_hi
+        out_b[B_MONOTONE, b] = monotone
 
 
 @njit(cache=True, error_model="numpy", nogil=True)

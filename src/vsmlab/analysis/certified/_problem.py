@@ -4,18 +4,146 @@ r"""The ``ln det K_x`` problem on boxes of preload coordinates: values at points
 joint tables, optional Hessians of the geometric term) and answers what the search driver (:mod:`._driver`)
 asks of it: the value of ``ln det K_x`` at points, enclosures of it and its gradient over boxes (natural,
 centred, KKT and active-face bounds; the minimum's convexity certificate), and the contraction of boxes to
-their feasible part.  The bounds run in the compiled kernels (:mod:`._kernels`) where they apply.
+their feasible part.  The bounds run in the compiled kernels (:mod:`._kernels`) where they apply
+(:func:`~._kernels.kernel_applies`).
+
+The one remaining exception: :meth:`LndetProblem._numpy_bounds` (with ``_active_set_bounds``, the NumPy twin
+of the kernel's box arithmetic) still runs in production for (a) a 3x3 ``K_x`` with the geometric term and (b)
+a user's callable spring law whose table keeps exact point values.  Everywhere else it is only the tests'
+independent reference (``tests/analysis/test_box_kernel.py``), and a new pruning rule needs its twin there
+until (a) is compiled and (b) is tabulated (issue 22).
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
 from .._minors import congruence_det, matrix_entries, subset_minors
 from ._intervals import det3, interval_product, interval_square, per_group, signed_sum, table_groups
-from ._kernels import box_bounds, kernel_applies, pack_tables, point_values
+from ._kernels import (B_FEASIBLE_CENTRE, B_FOUND, B_KEEP, B_MONOTONE, B_NO_PD, B_PD_CENTRE, B_USABLE, F_CENTRE,
+                       F_CENTRE_HI, F_CENTRE_LO, F_FOUND, F_HI, F_LO, T_CENTRE, T_HIGH, T_LOW, T_RADIUS, box_bounds,
+                       kernel_applies, pack_tables, point_values)
 
-__all__ = ["LndetProblem", "DEFAULT_TOLERANCE"]
+__all__ = ["LndetProblem", "DEFAULT_TOLERANCE", "BoxBounds", "BoxStage", "FacePoints"]
+
+
+class FacePoints(NamedTuple):
+    """Feasible points found on the active faces of boxes (candidates for the incumbent).
+
+    Attributes
+    ----------
+    rows : ndarray of int, shape (C,)
+        The box each point belongs to.
+    u : ndarray, shape (C, d)
+        The points.
+    f : ndarray, shape (C,)
+        ``f`` there (positive definite points only).
+    """
+
+    rows: np.ndarray
+    u: np.ndarray
+    f: np.ndarray
+
+
+class BoxStage(NamedTuple):
+    """The bounds over boxes before the active-face tests (what the kernel or the NumPy reference computes).
+
+    Shapes: ``B`` boxes, ``d`` preload coordinates, ``p`` joints.
+
+    Attributes
+    ----------
+    lo, hi : ndarray, shape (B, d)
+        The boxes, contracted to their feasible part.
+    keep : ndarray of bool, shape (B,)
+        The box may hold a feasible point.
+    f_lo, f_hi : ndarray, shape (B,)
+        Bounds of ``f`` over the box (natural and centred).
+    centre : ndarray, shape (B, d)
+    f_c : ndarray, shape (B,)
+        ``f`` at the centre (interpolated tables); ``f_c_lo, f_c_hi`` its enclosure.
+    feasible_centre, pd_centre : ndarray of bool, shape (B,)
+        The centre is feasible; its ``K_x`` is positive definite.
+    no_pd : ndarray of bool, shape (B,)
+        The box surely holds no positive definite point.
+    f_c_lo, f_c_hi : ndarray, shape (B,)
+    g_lo, g_hi : ndarray, shape (B, d)
+        An enclosure of the gradient of ``f`` over the box.
+    tc, tr : ndarray, shape (B, p)
+        Joint torques at the centre and their radius over the box.
+    tl, th : ndarray, shape (B, p)
+        The box's torque range within the caps.
+    touches : ndarray of bool, shape (B, p)
+        The box touches the joint's torque bound.
+    n_active : ndarray of int, shape (B,)
+        The bounds it touches.
+    usable : ndarray of bool, shape (B,)
+        The centred bounds and the gradient enclosure are finite (``K_x`` surely positive definite).
+    monotone : ndarray of bool, shape (B,)
+        The box surely holds no extreme (KKT test).
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    keep: np.ndarray
+    f_lo: np.ndarray
+    f_hi: np.ndarray
+    centre: np.ndarray
+    f_c: np.ndarray
+    feasible_centre: np.ndarray
+    pd_centre: np.ndarray
+    no_pd: np.ndarray
+    f_c_lo: np.ndarray
+    f_c_hi: np.ndarray
+    g_lo: np.ndarray
+    g_hi: np.ndarray
+    tc: np.ndarray
+    tr: np.ndarray
+    tl: np.ndarray
+    th: np.ndarray
+    touches: np.ndarray
+    n_active: np.ndarray
+    usable: np.ndarray
+    monotone: np.ndarray
+
+
+class BoxBounds(NamedTuple):
+    """What :meth:`LndetProblem.boxes` tells the search driver about each box.
+
+    Attributes
+    ----------
+    keep : ndarray of bool, shape (B,)
+        The box may hold a feasible extreme (not infeasible, not monotone).
+    f_lo, f_hi : ndarray, shape (B,)
+        Bounds of ``f`` over the positive definite feasible points of the box (``-inf`` / ``-inf`` where it
+        has none; ``f_lo = -inf`` where it may hold both kinds).
+    centre : ndarray, shape (B, d)
+    f_c : ndarray, shape (B,)
+    feasible_centre, pd_centre : ndarray of bool, shape (B,)
+        The centre's value, feasibility and definiteness.
+    no_pd : ndarray of bool, shape (B,)
+        The box surely holds no positive definite point.
+    lo, hi : ndarray, shape (B, d)
+        The contracted boxes.
+    f_c_enclosure : (ndarray, ndarray), each shape (B,)
+        The enclosure of the centre's value.
+    extra : FacePoints
+        Feasible points on the boxes' active faces.
+    """
+
+    keep: np.ndarray
+    f_lo: np.ndarray
+    f_hi: np.ndarray
+    centre: np.ndarray
+    f_c: np.ndarray
+    feasible_centre: np.ndarray
+    pd_centre: np.ndarray
+    no_pd: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    f_c_enclosure: tuple
+    extra: FacePoints
 
 #: Default tolerance of the certificate: the gap in ``ln det K_x`` at which a pose stops.
 DEFAULT_TOLERANCE = 1e-6
@@ -184,45 +312,36 @@ class LndetProblem:
 
         Returns
         -------
-        keep : ndarray of bool, shape (B,)
-            The box may hold a feasible point.
-        f_lo, f_hi : ndarray, shape (B,)
-            Bounds of ``f`` over the positive definite feasible points of the box (``-inf`` / ``-inf`` where
-            it has none; ``f_lo = -inf`` where it may hold both kinds).
-        centre : ndarray, shape (B, d)
-        f_c, feas_c, pd_c : ndarray, shape (B,)
-            The centre's value, feasibility and definiteness.
-        no_pd : ndarray of bool, shape (B,)
-            The box surely holds no positive definite point.
+        BoxBounds
         """
         candidates = []  # feasible points on the active faces: (box index, u, f)
         if self.packed is not None:
             # the compiled bounds include the tests of boxes touching one or two bounds (k = 1, 2)
-            (lo, hi, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, g_lo, g_hi, tc, tr, tl, th,
-             touches, n_active, usable, monotone, found) = self._compiled_bounds(pose, lo, hi)
+            s, found = self._compiled_bounds(pose, lo, hi)
             candidates.append(found)
             first = 3
         else:
-            (lo, hi, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, g_lo, g_hi, tc, tr, tl, th,
-             touches, n_active, usable, monotone) = self._numpy_bounds(pose, lo, hi)
+            s = self._numpy_bounds(pose, lo, hi)
             first = 1
+        f_lo, f_hi, monotone = s.f_lo, s.f_hi, s.monotone
         # (an interior-only search drops every box whose gradient excludes 0, which is stronger than these
-        # tests, and its faces were searched apart: measured the same boxes in 60% of the time without them)
+        # tests, and its faces were searched apart: it keeps the same boxes faster without them)
         for k in ([] if self.interior_only else range(first, min(self.d, self.p) + 1)):
-            rows = np.flatnonzero(usable & (n_active == k))
+            rows = np.flatnonzero(s.usable & (s.n_active == k))
             if rows.size:
-                excl, f_lo, f_hi, found = self._active_set_bounds(pose, rows, k, touches, g_lo, g_hi, c, lo, hi,
-                                                                  tc, tr, f_lo, f_hi)
+                excl, f_lo, f_hi, found = self._active_set_bounds(pose, rows, k, s.touches, s.g_lo, s.g_hi,
+                                                                  s.centre, s.lo, s.hi, s.tc, s.tr, f_lo, f_hi)
                 monotone[rows] = excl
                 candidates.append(found)
-        monotone &= usable
+        monotone &= s.usable
         if anchor is not None and self.log_convex is not None:
-            f_lo = self._convex_bound(pose, anchor, lo, hi, c, tl, th, f_lo)
+            f_lo = self._convex_bound(pose, anchor, s.lo, s.hi, s.centre, s.tl, s.th, f_lo)
         if candidates:
-            extra = tuple(np.concatenate(x) for x in zip(*candidates))
+            extra = FacePoints(*(np.concatenate(x) for x in zip(*candidates)))
         else:
-            extra = (np.zeros(0, dtype=np.intp), np.zeros((0, self.d)), np.zeros(0))
-        return keep & ~monotone, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi), extra
+            extra = FacePoints(np.zeros(0, dtype=np.intp), np.zeros((0, self.d)), np.zeros(0))
+        return BoxBounds(s.keep & ~monotone, f_lo, f_hi, s.centre, s.f_c, s.feasible_centre, s.pd_centre, s.no_pd,
+                         s.lo, s.hi, (s.f_c_lo, s.f_c_hi), extra)
 
     def _compiled_bounds(self, pose, lo, hi):
         """:meth:`_numpy_bounds` by the compiled loop over boxes (:func:`~._kernels.box_bounds`)."""
@@ -242,21 +361,20 @@ class LndetProblem:
                    self.interior_only, self.sign,
                    self.incumbent if self.incumbent is not None else np.full(self.N, -np.inf), float(self.tol),
                    self.packed, out_f, out_c, out_g, out_t, out_b, out_n, out_u)
-        rows = np.flatnonzero(out_b[6])
-        found = (rows, out_u[rows], out_f[5, rows])
-        f_lo, f_hi, f_c, f_c_lo, f_c_hi = out_f[0], out_f[1], out_f[2], out_f[3], out_f[4]
-        keep, feas_c, pd_c, no_pd, usable, monotone = out_b[0], out_b[1], out_b[2], out_b[3], out_b[4], out_b[5]
-        return (lo, hi, keep, f_lo, f_hi, out_c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, out_g[0], out_g[1],
-                out_t[0], out_t[1], out_t[2], out_t[3], out_n[:, :p].astype(bool), out_n[:, p], usable, monotone,
-                found)
+        rows = np.flatnonzero(out_b[B_FOUND])
+        found = (rows, out_u[rows], out_f[F_FOUND, rows])
+        stage = BoxStage(lo, hi, out_b[B_KEEP], out_f[F_LO], out_f[F_HI], out_c, out_f[F_CENTRE],
+                         out_b[B_FEASIBLE_CENTRE], out_b[B_PD_CENTRE], out_b[B_NO_PD], out_f[F_CENTRE_LO],
+                         out_f[F_CENTRE_HI], out_g[0], out_g[1], out_t[T_CENTRE], out_t[T_RADIUS], out_t[T_LOW],
+                         out_t[T_HIGH], out_n[:, :p].astype(bool), out_n[:, p], out_b[B_USABLE], out_b[B_MONOTONE])
+        return stage, found
 
     def _numpy_bounds(self, pose, lo, hi):
         """The bounds of :meth:`boxes` before the KKT tests on active faces, in NumPy.
 
         Returns
         -------
-        lo, hi : the contracted boxes (B, d); keep, f_lo, f_hi; c (B, d); f_c, feas_c, pd_c, no_pd, f_c_lo,
-        f_c_hi (B,); g_lo, g_hi (B, d); tc, tr, tl, th (B, p); touches (B, p); n_active, usable, monotone (B,)
+        BoxStage
         """
         caps = self.caps
         lo, hi = self.contract(pose, lo, hi)
@@ -311,8 +429,8 @@ class LndetProblem:
         excludes = np.any((g_lo > 0) | (g_hi < 0), axis=-1)
         # interior-only: no critical point where the gradient excludes 0, whichever bounds the box touches
         monotone = excludes if self.interior_only else (n_active == 0) & excludes
-        return (lo, hi, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, g_lo, g_hi, tc, tr, tl, th,
-                touches, n_active, usable, monotone)
+        return BoxStage(lo, hi, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, g_lo, g_hi, tc, tr,
+                        tl, th, touches, n_active, usable, monotone)
 
     def _entry_bounds(self, pose, klo, khi, c, r):
         """Enclosures ``K[a, b] = (lo, hi)`` of the entries of ``K`` over boxes, both triangles filled: the
