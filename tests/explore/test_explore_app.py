@@ -235,12 +235,12 @@ def test_a_slow_map_is_computed_in_the_background_and_only_the_latest_is_shown()
 
 
 def test_round_off_in_k_x_is_shown_as_zero_and_the_menus_fit():
-    from vsmlab.explore._app import _cell
+    from vsmlab.explore._app import number_cell
     shown = lambda cell: re.search(r">([^<]*)</td>", cell).group(1)  # noqa: E731
-    assert shown(_cell("K_xy", -3.5527e-15, 5, scale=250.0)) == "0"  # round-off of entries of 250
-    assert 'data-value="-3.5527e-15"' in _cell("K_xy", -3.5527e-15, 5, scale=250.0)  # exact value kept
-    assert shown(_cell("K_xy", -3.5527e-3, 5, scale=250.0)) == "-0.0035527"  # a real entry stays
-    assert shown(_cell("K_xy", -3.5527e-15, 5)) == "-3.5527e-15"  # not a matrix entry: as it is
+    assert shown(number_cell("K_xy", -3.5527e-15, 5, scale=250.0)) == "0"  # round-off of entries of 250
+    assert 'data-value="-3.5527e-15"' in number_cell("K_xy", -3.5527e-15, 5, scale=250.0)  # exact value kept
+    assert shown(number_cell("K_xy", -3.5527e-3, 5, scale=250.0)) == "-0.0035527"  # a real entry stays
+    assert shown(number_cell("K_xy", -3.5527e-15, 5)) == "-3.5527e-15"  # not a matrix entry: as it is
     ex = Explorer(ExplorerOptions(design="4R^RR", geometry=(0.4, 0.4, 0.5)))
     ex.set_pose(0.0, 0.0)  # on the symmetry axes: K_xy vanishes up to round-off
     text = ex.numbers.text

@@ -37,7 +37,8 @@ from ._drawing import ELLIPSE_COLOURS, drawing_unit, ellipse_outlines, ellipse_s
 from ._state import (DEFAULT_N, FILE_DESIGN, GRIDS, QUANTITY_TEXT, MapResult, PoseState, compute_map, compute_pose,
                      design_choices, error_line, explorer_mechanism, initial_pose, is_slow, quantities)
 
-__all__ = ["ExplorerOptions", "Explorer", "numbers_html", "status_html", "parse_pose_text", "make_document"]
+__all__ = ["ExplorerOptions", "Explorer", "numbers_html", "status_html", "parse_pose_text", "make_document",
+           "number_cell"]
 
 #: Points-across choices of the map grid.
 N_CHOICES = (51, 101, 151, 201)
@@ -90,11 +91,26 @@ def _fmt(v, digits: int = 6) -> str:
     return f"{v:.{digits}g}"
 
 
-def _cell(key: str, value, digits: int = 6, scale: float | None = None) -> str:
+def number_cell(key: str, value, digits: int = 6, scale: float | None = None) -> str:
     """A table cell that shows ``value`` rounded and carries it exactly in ``data-value`` (for tests, copy).
 
     With ``scale`` (the largest magnitude of the matrix the value belongs to), a value below the round-off of
     that scale (:data:`_ROUND_OFF` times it, e.g. ``-3.55e-15`` beside entries of 100) is shown as 0.
+
+    Parameters
+    ----------
+    key : str
+        The cell's ``data-key`` (what the value is: ``"K_xy"``, ``"torque.q1"``).
+    value : float or None
+    digits : int, optional
+        Significant digits shown (default 6).
+    scale : float, optional
+        The largest magnitude of the value's matrix.
+
+    Returns
+    -------
+    str
+        One ``<td>`` element.
     """
     exact = "" if value is None else repr(float(value))
     shown = _fmt(value, digits)
@@ -117,30 +133,30 @@ def numbers_html(pose: PoseState) -> str:
             ("sv", "sv", n["sv"]), ("current ln det K_x", "lndet", n["lndet"])]
     out = [f'<table class="vsm-numbers"><tr><th>{html.escape(n["design"])}</th><td data-key="solution">'
            f'solution {html.escape(n["solution"])}</td></tr>']
-    out += [f"<tr><th>{html.escape(label)}</th>{_cell(key, v)}</tr>" for label, key, v in rows]
+    out += [f"<tr><th>{html.escape(label)}</th>{number_cell(key, v)}</tr>" for label, key, v in rows]
     for name, K in (("K_x current", n["K"]), ("K_x min", n["K_min"]), ("K_x max", n["K_max"])):
         tag = {"K_x current": "K", "K_x min": "K_min", "K_x max": "K_max"}[name]
         entries = [abs(float(v)) for row in K for v in row if v is not None and math.isfinite(float(v))]
         scale = max(entries) if entries else None
         out.append(f"<tr><th>{name} (xx, xy, yy)</th>" + "".join(
-            _cell(f"{tag}_{ij}", K[i][j], 5, scale) for ij, (i, j) in (("xx", (0, 0)), ("xy", (0, 1)),
+            number_cell(f"{tag}_{ij}", K[i][j], 5, scale) for ij, (i, j) in (("xx", (0, 0)), ("xy", (0, 1)),
                                                                        ("yy", (1, 1))))
             + "</tr>")
     if pose.preload.size:
-        out.append("<tr><th>preload u</th>" + "".join(_cell(f"u{k + 1}", v, 5) for k, v in enumerate(n["preload"]))
-                   + "</tr>")
+        out.append("<tr><th>preload u</th>"
+                   + "".join(number_cell(f"u{k + 1}", v, 5) for k, v in enumerate(n["preload"])) + "</tr>")
     if pose.cocontraction.size:
         out.append("<tr><th>VIA co-contraction</th>" + "".join(
-            _cell(f"lam{k + 1}", v, 4) for k, v in enumerate(n["cocontraction"])) + "</tr>")
+            number_cell(f"lam{k + 1}", v, 4) for k, v in enumerate(n["cocontraction"])) + "</tr>")
     out.append("</table>")
     out.append('<table class="vsm-numbers"><tr><th>joint</th><th>torque</th><th>capacity</th></tr>')
     for c, t in n["torque"].items():
-        cap = _cell("cap." + c, n["torque_capacity"][c], 4)
-        out.append(f"<tr><th>{html.escape(c)}</th>{_cell('torque.' + c, t)}{cap}</tr>")
+        cap = number_cell("cap." + c, n["torque_capacity"][c], 4)
+        out.append(f"<tr><th>{html.escape(c)}</th>{number_cell('torque.' + c, t)}{cap}</tr>")
     out.append('<tr><th>spring</th><th>deflection</th><th>gamma_max</th></tr>')
     for s, g in n["deflection"].items():
-        gmax = _cell("gmax." + s, n["gamma_max"][s], 4)
-        out.append(f"<tr><th>{html.escape(s)}</th>{_cell('gamma.' + s, g)}{gmax}</tr>")
+        gmax = number_cell("gmax." + s, n["gamma_max"][s], 4)
+        out.append(f"<tr><th>{html.escape(s)}</th>{number_cell('gamma.' + s, g)}{gmax}</tr>")
     out.append("</table>")
     return "\n".join(out)
 
