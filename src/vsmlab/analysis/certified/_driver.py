@@ -53,10 +53,11 @@ _MAX_BOXES = 400_000
 #: loads and with the geometric term need (``BranchAndBoundResult.boxes`` counts them), while a pose that cannot be
 #: certified (a rough measured law) still stops.
 MAX_LIVE_BOXES_PER_POSE = 32_768
-#: The first tier's cap per unit of ``2^d`` (:func:`branch_and_bound`): 256 * 4 = 1024 live boxes for ``d = 2``,
-#: which only a few searches of Table 1 with the geometric term exceed; they are searched again with the full
-#: cap.
-_FIRST_TIER_CAP = 256
+#: The first tier's cap per unit of ``2^d`` (:func:`branch_and_bound`): 512 * 4 = 2048 live boxes for ``d = 2``.
+#: The searches that exceed it are searched again with the full cap, so the work they did in the first tier is
+#: lost: at 256 the faces of a few 5-leg poses did, and the 5-leg workspace took 25% longer.  The chunks keep
+#: their size, so a batch of poses that all exceed it holds up to ``16 * _MAX_BOXES`` boxes (memory only).
+_FIRST_TIER_CAP = 512
 
 
 @dataclass(frozen=True)
@@ -347,7 +348,9 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
             if level == levels or n_alive == 0:
                 pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
                 break
-            if 2 * n_alive > cap:  # some pose may be over its cap (none is when all boxes are within one cap)
+            # some pose may be over its cap: only then are the boxes compacted (none is when all the batch's boxes
+            # are within one cap)
+            if 2 * n_alive > cap and np.any(2 * np.bincount(pose[alive], minlength=N) > cap):
                 pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
                 pose, lo, hi, opt_left, stop_now = _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen,
                                                               capped)
