@@ -75,6 +75,12 @@ def certified_extremes(config, space, hessians, tol, progress):
             value = np.where(np.isneginf(res.value), -np.inf, e.lndet)
             bound = res.bound
             searched = res.certified
+            # a feasible pose whose search found no positive definite incumbent (its value +inf for a minimum):
+            # no made-up value from the zero-torque stiffness, and not certified (never seen: the maximum runs
+            # first and tells the minimum's search; a guard, not a path)
+            lost = ok & ~np.isfinite(res.value) & ~np.isneginf(res.value)
+            value = np.where(lost, np.nan, value)
+            searched = searched & ~lost
         with np.errstate(invalid="ignore"):
             gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, np.abs(bound - value))
         cert = searched & ((gap <= tol * (1.0 + 1e-6)) | ~ok)
