@@ -88,20 +88,20 @@ class PackedTables:
         self.h = np.array([t.h for t in distinct])
         self.cap = np.array([t.cap for t in distinct])
         self.cells = np.array([t.cells for t in distinct], dtype=np.int64)
-        sizes = np.array([t._g.size for t in distinct], dtype=np.int64)
+        sizes = np.array([t.values.size for t in distinct], dtype=np.int64)
         self.value_offset = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-        self.values = np.concatenate([t._g for t in distinct])
-        self.slopes = np.concatenate([t._dg for t in distinct])
-        flat = [np.ascontiguousarray(t._stacked).ravel() for t in distinct]
+        self.values = np.concatenate([t.values for t in distinct])
+        self.slopes = np.concatenate([t.slopes for t in distinct])
+        flat = [np.ascontiguousarray(t.sparse).ravel() for t in distinct]
         self.sparse_offset = np.concatenate([[0], np.cumsum([f.size for f in flat])[:-1]]).astype(np.int64)
         self.sparse = np.concatenate(flat)
-        self.log2 = np.ascontiguousarray(distinct[0]._log2 if len(distinct) == 1 else
-                                         max((t._log2 for t in distinct), key=len)).astype(np.int64)
+        self.log2 = np.ascontiguousarray(distinct[0].levels if len(distinct) == 1 else
+                                         max((t.levels for t in distinct), key=len)).astype(np.int64)
         # a measured law's exact point values: its PCHIP pieces (breaks, coefficients, torques at the breaks)
         kind, poff, pn, px, pc, ps = [], [], [], [], [], []
         start = 0
         for t in distinct:
-            pchip = getattr(t, "pchip", None) if t._exact is not None else None
+            pchip = getattr(t, "pchip", None) if t.exact_points else None
             if pchip is None:
                 kind.append(0)
                 poff.append(0)
@@ -144,7 +144,7 @@ def kernel_applies(tables, m: int, geometric: bool) -> bool:
     """Whether :func:`box_bounds` covers a problem: point values that are interpolated, or exact for a measured
     law (its PCHIP, ``EvenFunctionTable.pchip``), in every table (not a user's callable law with exact point
     values), and a 2x2 ``K`` where the geometric term is included."""
-    return (all(t._exact is None or getattr(t, "pchip", None) is not None for t in tables)
+    return (all(not t.exact_points or getattr(t, "pchip", None) is not None for t in tables)
             and (m == 2 or not geometric))
 
 

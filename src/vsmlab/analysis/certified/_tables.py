@@ -185,6 +185,32 @@ class EvenFunctionTable:
         hermite_values(self._g, self._dg, self.h, self.cells, self.cap, flat, g, dg, with_slopes)
         return g.reshape(tau.shape), (dg.reshape(tau.shape) if with_slopes else None)
 
+    # -- what the compiled kernels read (:class:`~._kernels.PackedTables`), as read-only views --
+    @property
+    def values(self) -> np.ndarray:
+        """``g`` at the cell edges, shape (cells + 1,)."""
+        return self._g
+
+    @property
+    def slopes(self) -> np.ndarray:
+        """``g'`` at the cell edges, shape (cells + 1,)."""
+        return self._dg
+
+    @property
+    def sparse(self) -> np.ndarray:
+        """The range-query table of the enclosures (stacked levels of ``(min, max)`` over blocks of cells)."""
+        return self._stacked
+
+    @property
+    def levels(self) -> np.ndarray:
+        """``floor(log2(n))`` for every query length ``n`` of :attr:`sparse`, shape (cells + 1,)."""
+        return self._log2
+
+    @property
+    def exact_points(self) -> bool:
+        """Whether point values come from the law itself (not the interpolant)."""
+        return self._exact is not None
+
     def point(self, tau):
         """``g(tau)`` and ``dg/dtau`` at points, exactly where the table was built with ``exact_points``,
         else :meth:`value_and_slope`; :meth:`value_error` bounds the error either way."""
@@ -321,7 +347,7 @@ def _sea_table(spring, cells):
     t = np.linspace(0.0, cap, cells + 1)
     g, dg = exact(t)
     table = EvenFunctionTable(cap, g, dg, exact, exact_points=True)
-    if table._exact is not None and isinstance(spring, MeasuredSpring):
+    if table.exact_points and isinstance(spring, MeasuredSpring):
         # the same exact values in compiled code (_kernels._pchip_kappa): the PCHIP's pieces on gamma >= 0
         # (breaks, coefficients highest power first, torques at the breaks)
         p = spring._pchip[0]
@@ -373,10 +399,10 @@ def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: 
     t1 = np.empty_like(h)
     g = np.empty(t.size)
     x = np.empty(t.size)
-    via_search(kappa_table._g, kappa_table._dg, kappa_table.h, kappa_table.cells, 2.0 * T, t, s, sign, 40, h, t1,
+    via_search(kappa_table.values, kappa_table.slopes, kappa_table.h, kappa_table.cells, 2.0 * T, t, s, sign, 40, h, t1,
                g, x)
     bound = None
-    if certify and kappa_table._exact is None:  # interpolated point values: the compiled certificate
+    if certify and not kappa_table.exact_points:  # interpolated point values: the compiled certificate
         bound = np.empty(t.size)
         via_certificate(pack_tables([kappa_table]).arrays, t, t1, h, g, sign, _CERTIFICATE_ROUNDS, bound)
         bound = bound.reshape(shape)
