@@ -101,7 +101,9 @@ def _cmd_sweep(args):
                           "or characteristic_length in a --mechanism file); --characteristic-length does not apply")
     orientation = 0.0 if args.orientation is None else math.radians(parse_degrees(args.orientation, "--orientation"))
     load = load_from_args(args, 3 if (platform or args.mechanism) else 2)
-    if scheduler != "serial":  # before any work: a core-only install has no Dask
+    if scheduler is None and args.workers is None:
+        scheduler = "auto"  # serial where a local cluster cannot pay off (the library's estimate says)
+    if scheduler not in ("serial", "auto"):  # before any work: a core-only install has no Dask
         require_extra("distributed", command="sweep", what="Dask", extra="sweep")
     try:
         result = sweep(target, r=r, l=l, e=e, solutions=_parse_solutions(args.solutions), resolution=resolution,
@@ -112,6 +114,8 @@ def _cmd_sweep(args):
         print(f"vsmlab: sweep interrupted; finished rows are in {args.output}, run the same command again to "
               "resume", file=sys.stderr)
         return 130
+    if result.scheduler_reason:
+        print(f"vsmlab: note: {result.scheduler_reason}", file=sys.stderr)
     print(f"wrote {args.output}", file=sys.stderr)
     if plot is not None:
         save_figure(plot_sweep(result), plot)
@@ -176,6 +180,7 @@ def register(sub) -> None:
     p.add_argument("--no-plot", action="store_true", help="do not write the plot")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="address of a running Dask scheduler (tcp://host:port), or 'serial' for no Dask; default "
-                   "a new local cluster")
+                   "a new local cluster for the rows that would take longer in this process than starting one costs "
+                   "(a note says so); --workers N always starts one")
     p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster (default: cores)")
     p.set_defaults(func=_cmd_sweep)

@@ -30,7 +30,7 @@ from ..io import SweepRow, geometry_text, open_sweep_output, write_sweep_csv
 from ..model import (DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, Mechanism, design, design_info, parse_solution,
                      scaled_mechanism)
 
-__all__ = ["SweepResult", "sweep", "pareto_front", "TIE", "task_batches"]
+__all__ = ["LOCAL_CLUSTER_SECONDS", "SweepResult", "sweep", "pareto_front", "TIE", "task_batches"]
 
 #: ``wssm`` values closer than this count as equal when picking the best row and the Pareto front.
 TIE = 1e-9
@@ -60,6 +60,8 @@ class SweepResult:
     output : str or None
     scheduler : str
         Where the rows were computed (``"serial"``, ``"LocalCluster(2 workers)"`` or an address).
+    scheduler_reason : str
+        Why ``scheduler="auto"`` chose what it did (empty otherwise).
     """
 
     rows: tuple
@@ -70,6 +72,7 @@ class SweepResult:
     seconds: float
     output: str | None = None
     scheduler: str = "serial"
+    scheduler_reason: str = ""
 
     def designs(self) -> list:
         """Design names in sweep order.
@@ -236,6 +239,43 @@ def _solutions_for(mech: Mechanism, solutions) -> list:
 # --------------------------------------------------------------------------------------------------
 # computing
 # --------------------------------------------------------------------------------------------------
+#: Seconds that starting (and closing) a local Dask cluster costs before it computes anything: a one-row sweep at
+#: N = 41 took 12.1 s on a new LocalCluster and 3.6 s serially (2-core machine, busy); ``scheduler="auto"``
+#: starts one only for rows that would take longer than this in this process.
+LOCAL_CLUSTER_SECONDS = 8.0
+
+
+def _auto_rows(todo, record, compute, workers: int) -> tuple:
+    """``scheduler="auto"``: compute rows in this process while the rest, at the mean time of the rows so far,
+    would take less than a local cluster of ``workers`` workers saves: it runs them in ``1 / workers`` of the
+    time after :data:`LOCAL_CLUSTER_SECONDS` to start, so it pays off above ``LOCAL_CLUSTER_SECONDS * workers /
+    (workers - 1)``.  The first row, which pays the process's warm-up, counts only until there is a second.
+
+    Returns
+    -------
+    todo : list
+        The rows left for a local cluster (empty: all computed here).
+    scheduler : str or None
+        ``"serial"`` when every row was computed here, else None (a new local cluster).
+    reason : str
+        Why, for ``SweepResult.scheduler_reason``.
+    """
+    pays_off = LOCAL_CLUSTER_SECONDS * workers / max(1, workers - 1)
+    times = []
+    while todo:
+        t0 = time.perf_counter()
+        record(todo[0], compute(todo[0]))
+        times.append(time.perf_counter() - t0)
+        todo = todo[1:]
+        per_row = float(np.mean(times[1:] if len(times) > 1 else times))
+        if todo and workers > 1 and len(times) >= 2 and len(todo) * per_row >= pays_off:
+            return todo, None, (f"{len(times)} rows in this process took about {per_row:.2g} s each: the {len(todo)} "
+                                f"left (about {len(todo) * per_row:.2g} s here) go to a local Dask cluster")
+    return todo, "serial", (f"the {len(times)} rows took {sum(times):.2g} s in this process; a local Dask cluster "
+                            f"(some {LOCAL_CLUSTER_SECONDS:g} s to start) would not have paid off, so none was "
+                            "started (give --workers N or --scheduler ADDRESS for Dask)")
+
+
 def _compute(mech: Mechanism, solution: tuple, resolution: int, space: str, load=None, geometric=False,
              orientation=0.0) -> tuple:
     """One row's numbers: ``(wssm or None, points, area, seconds, infeasible, unstable, unbounded, averaged,
@@ -326,10 +366,12 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
     output : str or path-like, optional
         CSV file the rows are appended to as they finish (one flushed line each).  If it exists, its rows
         (same resolution and space) are kept and not computed again.
-    scheduler : None, "serial", str or distributed.Client, optional
+    scheduler : None, "auto", "serial", str or distributed.Client, optional
         None: a new ``LocalCluster`` with ``n_workers`` single-threaded worker processes (closed at the
-        end); ``"serial"``: in this process, no Dask; ``"tcp://host:port"``: an existing Dask scheduler; or
-        a connected ``Client``.
+        end); ``"serial"``: in this process, no Dask; ``"auto"``: rows in this process while the rest would take
+        less than :data:`LOCAL_CLUSTER_SECONDS` (what starting a local cluster costs) at the pace of the rows so
+        far, the rest on a new ``LocalCluster`` (``SweepResult.scheduler_reason`` says which and why);
+        ``"tcp://host:port"``: an existing Dask scheduler; or a connected ``Client``.
     n_workers : int, optional
         Workers of the new LocalCluster (default: the number of cores).
     progress : callable or bool, optional
@@ -403,6 +445,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
     rows = {t[0]: done[t[0]] for t in tasks if t[0] in done}
     todo = [t for t in tasks if t[0] not in done]
     label = "serial"
+    reason = ""
     report_progress(progress, len(rows), len(tasks), "sweep rows")
     try:
 
@@ -419,6 +462,9 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
             if callback is not None:
                 callback(row)
 
+        if scheduler == "auto":
+            todo, scheduler, reason = _auto_rows(todo, record, lambda task: _compute(
+                task[1], task[2], resolution, space, f, geometric, orientation), n_workers or os.cpu_count() or 1)
         if todo and scheduler == "serial":
             for task in todo:
                 record(task, _compute(task[1], task[2], resolution, space, f, geometric, orientation))
@@ -452,4 +498,5 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
     ordered = tuple(rows[t[0]] for t in tasks)
     skipped = sum(t[0] in done for t in tasks)
     return SweepResult(ordered, resolution, space, computed=len(ordered) - skipped, skipped=skipped,
-                       seconds=time.perf_counter() - t_start, output=output, scheduler=label)
+                       seconds=time.perf_counter() - t_start, output=output, scheduler=label,
+                       scheduler_reason=reason)
