@@ -158,10 +158,10 @@ def test_sv_maps_default_to_fitted_grids_with_one_legend():
 
 
 def test_map_captions_say_which_grid(result):
-    from vsmlab.report._build import _grid_caption
+    from vsmlab.report._build import grid_caption
 
     text = result.markdown.read_text(encoding="utf-8")
-    caption = _grid_caption(FIGURE_CELLS, RES)
+    caption = grid_caption(FIGURE_CELLS, RES)
     assert "fitted to the workspace's bounding box, 60 square cells across" in caption and f"N = {RES}" in caption
     assert text.count(caption) == 2  # Figure 4 and the sv maps
     assert "singular curve of the VIA designs" in text

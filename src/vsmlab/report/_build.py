@@ -28,7 +28,7 @@ from ._render import render_html, render_markdown
 
 __all__ = ["ReportResult", "write_report", "prepare_output_dir", "tables_under_load_resolution", "SV_MAP_GEOMETRY", "REPORT_LOADS",
            "LOADED_RESOLUTION",
-           "PLATFORM_RADIUS", "PLATFORM_DESIGNS", "PLATFORM_ORIENTATIONS", "ORIENTATION_MAP"]
+           "PLATFORM_RADIUS", "PLATFORM_DESIGNS", "PLATFORM_ORIENTATIONS", "ORIENTATION_MAP", "grid_caption"]
 
 #: The geometry of the figure of the ``sv`` maps of the six designs.
 SV_MAP_GEOMETRY = "A"
@@ -306,7 +306,7 @@ def _draw_figures(out: Path, n: int, cells: int, clock: _Clock, loaded: LoadedTa
              "Figure 4: minimised and maximised ln det K_x of 4R^RR",
              f"4R^RR, r = {rB:g}, l = {lB:g}, e = {eB:g} (geometry B), kinematic solution 1-1-1-1, "
              "consistent preload: minimised (left) and maximised (right) ln det K_x on one colour scale, "
-             f"as the paper's Figure 4. {_grid_caption(cells, n)}")
+             f"as the paper's Figure 4. {grid_caption(cells, n)}")
     g = SV_MAP_GEOMETRY
     rS, lS, eS = PAPER_GEOMETRIES[g]
     with clock.step(f"sv maps of the six designs (geometry {g}, solution all 1s)"):
@@ -317,7 +317,7 @@ def _draw_figures(out: Path, n: int, cells: int, clock: _Clock, loaded: LoadedTa
              f"(r = {rS:g}, l = {lS:g}, e = {eS:g}), kinematic solution all 1s, consistent preload, "
              f"one colour scale for all six ({vmin:.2f} to {vmax:.2f}); grey: poses the condition filter drops "
              f"(condition index < {CONDITION_CUTOFF:g}), the singular curve of the VIA designs. "
-             f"{_grid_caption(cells, n)}")
+             f"{grid_caption(cells, n)}")
     under = [f for f in (loaded.loads if loaded else ()) if f != (0.0, 0.0)]
     if under:
         f = under[0]
@@ -379,7 +379,19 @@ def _print_width(fig, name: str):
     return fig
 
 
-def _grid_caption(cells: int, n: int) -> str:
-    """Which grid a map of the report used."""
+def grid_caption(cells: int, n: int) -> str:
+    """Which grid a map of the report used: the caption under Figure 4 and the sv maps.
+
+    Parameters
+    ----------
+    cells : int
+        Square cells across the fitted grid of the maps.
+    n : int
+        Points per axis of the paper grid of the tables.
+
+    Returns
+    -------
+    str
+    """
     return (f"Drawn on a grid fitted to the workspace's bounding box, {cells} square cells across (the cell "
             f"size is in the figure's title); the tables' wssm use the paper grid N = {n}.")
