@@ -85,7 +85,11 @@ class WssmResult:
     certified: bool = True
     unstable: int = 0
     unbounded: int = 0
-    averaged: int = 0
+
+    @property
+    def averaged(self) -> int:
+        """Points in the mean: ``points - infeasible - unstable - unbounded``."""
+        return self.points - self.infeasible - self.unstable - self.unbounded
 
     @property
     def sv(self) -> np.ndarray:
@@ -175,7 +179,7 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
     rng = stiffness_range(ws.config, load=load, space=space, geometric=geometric, method=method, progress=progress)
     c = cell_summary(rng)
     return WssmResult(mechanism, sol, c.wssm, ws.n_points, ws.area, ws, rng, c.infeasible, c.unstable + c.unbounded,
-                      c.gap, c.certified, c.unstable, c.unbounded, c.averaged)
+                      c.gap, c.certified, c.unstable, c.unbounded)
 
 
 @dataclass(frozen=True)
@@ -197,8 +201,6 @@ class CellSummary:
         Points where no preload gives a positive definite ``K_x`` (with the geometric term).
     unbounded : int
         Points where the minimum is ``-inf`` and ``sv = +inf`` (with the geometric term).
-    averaged : int
-        Points whose ``sv`` is finite: those in ``wssm``.
     gap : float
         The largest certificate gap of ``sv`` over the averaged points.
     certified : bool
@@ -211,9 +213,13 @@ class CellSummary:
     infeasible: int
     unstable: int
     unbounded: int
-    averaged: int
     gap: float
     certified: bool
+
+    @property
+    def averaged(self) -> int:
+        """Points whose ``sv`` is finite, those in ``wssm``: ``points - infeasible - unstable - unbounded``."""
+        return self.points - self.infeasible - self.unstable - self.unbounded
 
 
 def cell_summary(rng, part=slice(None)) -> CellSummary:
@@ -238,9 +244,9 @@ def cell_summary(rng, part=slice(None)) -> CellSummary:
     # unbounded point's sv = inf is proved by its witness, whatever its maximum's gap)
     certified = bool(np.all(rng.certified[part][(code == 0) | (code == 2)]))
     if not np.any(ok):
-        return CellSummary(None, int(code.size), int(counts[3]), int(counts[2]), int(counts[1]), 0, 0.0, certified)
+        return CellSummary(None, int(code.size), int(counts[3]), int(counts[2]), int(counts[1]), 0.0, certified)
     return CellSummary(float(np.mean(sv[ok])), int(code.size), int(counts[3]), int(counts[2]), int(counts[1]),
-                       int(counts[0]), float(np.max(gap[ok])), certified)
+                       float(np.max(gap[ok])), certified)
 
 
 @dataclass(frozen=True)
@@ -271,10 +277,9 @@ class TableRow:
         Points where no preload gives a positive definite ``K_x`` (geometric term; left out of ``wssm``).
     unbounded : int
         Points where ``sv = +inf`` (the minimum is ``-inf``; geometric term; left out of ``wssm``).
-    averaged : int or None
-        Points in ``wssm`` (None: ``points - infeasible - unstable - unbounded``).
     certified : bool
-        Every feasible point is certified (or its instability proved).
+        The extremes of every averaged point are certified, and every unstable point's instability proved
+        (:class:`CellSummary`).
     """
 
     design: str
@@ -287,12 +292,12 @@ class TableRow:
     gap: float = 0.0
     unstable: int = 0
     unbounded: int = 0
-    averaged: int | None = None
     certified: bool = True
 
-    def __post_init__(self):
-        if self.averaged is None:
-            object.__setattr__(self, "averaged", int(self.points - self.infeasible - self.unstable - self.unbounded))
+    @property
+    def averaged(self) -> int:
+        """Points in ``wssm``: ``points - infeasible - unstable - unbounded``."""
+        return self.points - self.infeasible - self.unstable - self.unbounded
 
     @property
     def empty(self) -> bool:
@@ -537,7 +542,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
             res = wssm(m, sols[0], resolution=resolution, space=space, grid=grids[name], load=f,
                        geometric=geometric)
             return [TableRow(name, sols[0], res.wssm, res.points, res.area, time.perf_counter() - t0,
-                             res.infeasible, res.gap, res.unstable, res.unbounded, res.averaged, res.certified)]
+                             res.infeasible, res.gap, res.unstable, res.unbounded, res.certified)]
         spaces = [workspace(m, sol, resolution, grid=grids[name]) for sol in sols]  # the grid has its orientation
         rng = stiffness_range(Configuration.concatenate([ws.config for ws in spaces]), load=f, space=space,
                               geometric=geometric)
@@ -548,7 +553,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
             start += ws.n_points
             c = cell_summary(rng, part)
             out.append(TableRow(name, sol, c.wssm, c.points, ws.area, seconds, c.infeasible, c.gap, c.unstable,
-                                c.unbounded, c.averaged, c.certified))
+                                c.unbounded, c.certified))
         return out
 
     # the certified path holds the GIL, so its groups run in forked processes (vsmlab.analysis._pool), which
