@@ -147,19 +147,21 @@ def _group_best(best, group_size: int):
     return np.repeat(best.reshape(-1, group_size).max(axis=1), group_size)
 
 
-def _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen, capped):
-    """Stop every pose whose live boxes would exceed ``cap`` once halved (``2 count > cap``): its boxes' bounds
-    stay in its certificate (``frozen``, ``is_frozen`` and ``capped`` are updated in place).  Decided per pose
-    from its own boxes alone, so that a pose's result never depends on the other poses of its batch.
+def _over_cap(pose, N, cap):
+    """The poses whose live boxes ``pose`` (their pose indices) would exceed ``cap`` once halved, shape (N,):
+    decided per pose from its own boxes alone, so that a pose's result never depends on the other poses of its
+    batch."""
+    return 2 * np.bincount(pose, minlength=N) > cap
+
+
+def _cap_poses(pose, lo, hi, opt, over, frozen, is_frozen, capped):
+    """Stop the poses ``over`` (:func:`_over_cap`): their boxes' bounds stay in their certificates (``frozen``,
+    ``is_frozen`` and ``capped`` are updated in place).
 
     Returns
     -------
     pose, lo, hi, opt : the boxes of the other poses; stop : no box is left
     """
-    count = np.bincount(pose, minlength=N)
-    over = 2 * count > cap
-    if not np.any(over):
-        return pose, lo, hi, opt, False
     halt = over[pose]
     np.maximum.at(frozen, pose[halt], opt[halt])
     is_frozen |= over
@@ -350,10 +352,10 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
                 break
             # some pose may be over its cap: only then are the boxes compacted (none is when all the batch's boxes
             # are within one cap)
-            if 2 * n_alive > cap and np.any(2 * np.bincount(pose[alive], minlength=N) > cap):
+            over = _over_cap(pose[alive], N, cap) if 2 * n_alive > cap else None
+            if over is not None and np.any(over):
                 pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
-                pose, lo, hi, opt_left, stop_now = _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen,
-                                                              capped)
+                pose, lo, hi, opt_left, stop_now = _cap_poses(pose, lo, hi, opt, over, frozen, is_frozen, capped)
                 if stop_now:
                     break
                 alive, n_alive = np.ones(pose.size, dtype=bool), pose.size
@@ -420,8 +422,9 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
             pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
             break
         pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
-        if 2 * pose.size > cap:
-            pose, lo, hi, opt, stop_now = _cap_poses(pose, lo, hi, opt, N, cap, frozen, is_frozen, capped)
+        over = _over_cap(pose, N, cap) if 2 * pose.size > cap else None
+        if over is not None and np.any(over):
+            pose, lo, hi, opt, stop_now = _cap_poses(pose, lo, hi, opt, over, frozen, is_frozen, capped)
             if stop_now:
                 opt_left = opt
                 break
