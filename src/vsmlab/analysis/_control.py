@@ -253,9 +253,11 @@ class _Residual:
         if self.kind == "K":
             vec, ok, D = _logm(K, dK)
             return vec - self.tvec[pose], D, ok
+        # a scalar target counts only at an admissible preload: K_x positive definite (Sylvester; always so
+        # without the geometric term)
+        det = K[:, 0, 0] * K[:, 1, 1] - K[:, 0, 1] ** 2
+        ok = (det > 0) & (K[:, 0, 0] > 0)
         if self.kind == "lndet":
-            det = K[:, 0, 0] * K[:, 1, 1] - K[:, 0, 1] ** 2
-            ok = (det > 0) & (K[:, 0, 0] > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 r = np.log(np.where(ok, det, 1.0)) - self.values["lndet"][pose]
                 J = None
@@ -267,8 +269,6 @@ class _Residual:
         d = self.values["d"][pose]
         r = quadratic_form(d, K) - self.values["kdir"][pose]  # in one order: the same alone and in a batch
         J = quadratic_form(d[:, None, :], dK)[:, None, :] if jacobian else None
-        # only an admissible preload counts (K_x positive definite: always without the geometric term)
-        ok = (K[:, 0, 0] > 0) & (K[:, 0, 0] * K[:, 1, 1] - K[:, 0, 1] * K[:, 1, 0] > 0)
         return r[:, None], J, ok
 
     def error(self, st, pose):
