@@ -391,12 +391,8 @@ def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str =
 
     Parameters
     ----------
-    mechanisms : list of (Mechanism, int)
-        Each mechanism with the number of kinematic solutions to compute.
-    resolution : int
-        Grid points per axis.
-    load : pair or None
-    geometric : bool
+    mechanisms, resolution, load, geometric
+        As :func:`~vsmlab.analysis.certified.estimate_seconds`, which they are passed to.
     what : str
         What is computed, for the message.
     """
