@@ -8,7 +8,6 @@ from __future__ import annotations
 import csv
 import os
 import signal
-import time
 
 import pytest
 
@@ -16,20 +15,11 @@ distributed = pytest.importorskip("distributed", reason="the sweep extra (Dask) 
 
 from vsmlab.cli import main  # noqa: E402
 from vsmlab.sweeps import sweep  # noqa: E402
+from ..dask_support import client, wait_for_restart, worker_removals  # noqa: E402,F401 (client: a fixture)
 
 RES = 21
 
 
-@pytest.fixture(scope="module")
-def client():
-    """A real LocalCluster of 2 single-threaded worker processes, shared by the tests of this module."""
-    import logging
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                       silence_logs=logging.ERROR)
-    c = distributed.Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
 
 
 # --------------------------------------------------------------------------------------------------
@@ -74,9 +64,6 @@ def test_interrupted_sweep_resumes_without_recomputing(client, serial, grid, csv
     assert again.computed == 0 and again.skipped == 48 and again.rows == serial.rows
 
 
-def _worker_removals(dask_scheduler):
-    return [e for _, e in dask_scheduler.get_events("all") if isinstance(e, dict)
-            and e.get("action") == "remove-worker"]
 
 
 def test_sweep_survives_a_killed_worker(client, csv_keys, tmp_path):
@@ -95,18 +82,15 @@ def test_sweep_survives_a_killed_worker(client, csv_keys, tmp_path):
             os.kill(victim, signal.SIGKILL)
             killed_at.append(len(csv_keys(out)))
 
-    removals = len(client.run_on_scheduler(_worker_removals))
+    removals = worker_removals(client)
     res = sweep(designs, scheduler=client, output=out, callback=kill_one, **kw)
     total = len(reference.rows)
     assert killed_at and killed_at[0] < total  # the kill happened in the middle of the sweep
-    assert len(client.run_on_scheduler(_worker_removals)) == removals + 1  # and the scheduler lost a worker
+    assert worker_removals(client) == removals + 1  # and the scheduler lost a worker
     keys = csv_keys(out)
     assert len(keys) == total and len(set(keys)) == total
     assert res.rows == reference.rows
-    deadline = time.time() + 30  # the nanny restarts the worker; leave the cluster whole for later tests
-    while time.time() < deadline and len(client.scheduler_info()["workers"]) < 2:
-        time.sleep(0.2)
-    assert victim not in client.run(os.getpid).values()
+    wait_for_restart(client, victim)  # the nanny restarts it: later tests find the cluster whole
 
 
 def test_cli_sweep_writes_csv_and_plot_and_resumes(client, tmp_path, capsys):

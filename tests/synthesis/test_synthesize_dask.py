@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 import signal
-import time
 
 import pytest
 
@@ -16,18 +15,9 @@ distributed = pytest.importorskip("distributed", reason="the sweep extra (Dask) 
 from vsmlab.synthesis import evaluate_candidate, synthesize, task_from_text  # noqa: E402
 
 from .conftest import SMALL_TASK  # noqa: E402
+from ..dask_support import client, wait_for_restart, worker_removals  # noqa: E402,F401 (client: a fixture)
 
 
-@pytest.fixture(scope="module")
-def client():
-    """A real LocalCluster of 2 single-threaded worker processes, shared by the tests of this module."""
-    import logging
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                       silence_logs=logging.ERROR)
-    c = distributed.Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
 
 
 def test_evaluations_on_the_cluster_equal_those_in_process(client, tmp_path):
@@ -41,9 +31,6 @@ def test_evaluations_on_the_cluster_equal_those_in_process(client, tmp_path):
     assert len(res.baseline) == 12 and res.best_paper().design.startswith("2R^2RR")
 
 
-def _worker_removals(dask_scheduler):
-    return [e for _, e in dask_scheduler.get_events("all") if isinstance(e, dict)
-            and e.get("action") == "remove-worker"]
 
 
 def test_a_killed_worker_costs_only_its_evaluation(client, tmp_path):
@@ -59,17 +46,14 @@ def test_a_killed_worker_costs_only_its_evaluation(client, tmp_path):
             os.kill(victim, signal.SIGKILL)
             killed_at.append(len(seen))
 
-    removals = len(client.run_on_scheduler(_worker_removals))
+    removals = worker_removals(client)
     res = synthesize(task, evaluations=14, seed=1, scheduler=client, output=tmp_path, callback=kill_one,
                      baseline=False)
     assert killed_at == [4]
-    assert len(client.run_on_scheduler(_worker_removals)) == removals + 1  # the scheduler lost a worker
+    assert worker_removals(client) == removals + 1  # the scheduler lost a worker
     numbers = [e.number for e in res.evaluations]
     assert len(numbers) == 14 and numbers == sorted(set(numbers))
     assert res.interrupted == 0  # nothing was lost: Dask ran the dead worker's evaluation again elsewhere
     assert all(e.state == "complete" or e.reason.startswith(("the legs never meet", "the evaluation killed"))
                for e in res.evaluations)
-    deadline = time.time() + 30  # the nanny restarts the worker; leave the cluster whole
-    while time.time() < deadline and len(client.scheduler_info()["workers"]) < 2:
-        time.sleep(0.2)
-    assert victim not in client.run(os.getpid).values()
+    wait_for_restart(client, victim)  # the nanny restarts it: later tests find the cluster whole
