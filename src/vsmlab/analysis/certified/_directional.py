@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..._shared import check_progress, report_progress
 from ...errors import InputError, OptionError
 from ._driver import DEFAULT_LEVELS
 from ._intervals import interval_product, per_group, signed_sum
@@ -512,7 +513,7 @@ def _search(ss: SpringSpace, row_pose, quantity, sense, d, tol, levels, max_boxe
 
 def directional_range(config: Configuration, quantity: str = "kdir", *, direction=None, load=None,
                       space: str = "consistent", geometric: bool = False, tol: float = DEFAULT_RTOL,
-                      levels: int | None = None, max_boxes: int = _MAX_BOXES) -> DirectionalRange:
+                      levels: int | None = None, max_boxes: int = _MAX_BOXES, progress=None) -> DirectionalRange:
     r"""Certified minimum and maximum of a directional stiffness quantity over the preload at every pose.
 
     The search runs over the preload and every VIA's co-contraction (SPEC section 11), subject to every
@@ -538,6 +539,9 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
         Halvings per pose (default 40 per control coordinate).
     max_boxes : int, optional
         Live boxes per batch.
+    progress : callable, optional
+        ``progress(done, total, what)``, called as chunks of poses finish (``what`` is
+        ``"directional poses"``; ``total`` counts both extremes, so twice the valid poses).
 
     Returns
     -------
@@ -564,6 +568,7 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
         raise OptionError(f"unknown directional quantity {quantity!r}; allowed: {', '.join(DIRECTIONAL_QUANTITIES)}")
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0 < tol < 1):
         raise OptionError(f"tol={tol!r} must be a number in (0, 1): the certificate's relative gap")
+    progress = check_progress(progress)
     N = config.n_poses
     if quantity == "kdir":
         if direction is None:
@@ -590,9 +595,11 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
             bound, cert = None, np.ones(n, dtype=bool)
         else:
             chunk = max(1, int(max_boxes // (64 * 2 ** m)))
-            parts = [_search(ss.subset(slice(i, i + chunk)), np.arange(min(chunk, n - i)), quantity, sense,
-                             None if dsub is None else dsub[i:i + chunk], tol, levels, max_boxes)
-                     for i in range(0, n, chunk)]
+            parts = []
+            for i in range(0, n, chunk):
+                parts.append(_search(ss.subset(slice(i, i + chunk)), np.arange(min(chunk, n - i)), quantity, sense,
+                                     None if dsub is None else dsub[i:i + chunk], tol, levels, max_boxes))
+                report_progress(progress, (sense == "max") * n + min(i + chunk, n), 2 * n, "directional poses")
             z, bound, feas, cert = (np.concatenate([p[k] for p in parts]) if parts else
                                     np.zeros((0, m) if k == 0 else (0,), dtype=bool if k >= 2 else float)
                                     for k in range(4))
