@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 import vsmlab
-from vsmlab.analysis import map_quantity, orientation_map
+from vsmlab.analysis import map_quantity, orientation_map, workspace
 from vsmlab.errors import InputError
-from vsmlab.viz import draw_mechanism, plot_map, plot_orientation_map
+from vsmlab.viz import draw_mechanism, plot_map, plot_orientation_map, singular_splits
+from vsmlab.viz._orientation_maps import SPLIT_COLOUR
 
 
 def test_the_schematic_draws_the_platform():
@@ -43,3 +44,52 @@ def test_orientation_map_figure():
     assert "Orientation map of 4R^RR" in fig.get_suptitle() and "every 6 deg" in fig.get_suptitle()
     with pytest.raises(InputError, match="OrientationMap"):
         plot_orientation_map("map")
+
+
+def _split_by_brute_force(mech, om):
+    """Points with a gap of reached-but-ill-conditioned samples between two valid ones, found sample by sample
+    from the constant-orientation workspaces with and without the condition filter."""
+    n = om.xs.size
+    valid = np.stack([workspace(mech, om.solution, n, orientation=float(p)).mask for p in om.phis], axis=-1)
+    reached = np.stack([workspace(mech, om.solution, n, orientation=float(p), condition_cutoff=0.0).mask
+                        for p in om.phis], axis=-1)
+    S = om.phis.size
+    out = np.zeros((n, n), dtype=bool)
+    for iy, ix in zip(*np.nonzero(valid.any(axis=-1) & ~valid.all(axis=-1))):
+        v, r = valid[iy, ix], reached[iy, ix]
+        start = int(np.argmax(v))  # a valid sample: walk once round the circle from it
+        gap = []
+        for k in range(1, S + 1):
+            j = (start + k) % S
+            if v[j]:
+                out[iy, ix] |= bool(gap) and all(r[g] for g in gap)
+                gap = []
+            else:
+                gap.append(j)
+    return out
+
+
+def test_singular_splits_are_the_gaps_of_ill_conditioned_samples():
+    mech = vsmlab.design("4R^RR", r=0.5, l=0.25, e=0.5, platform=0.1)
+    om = orientation_map(mech, resolution=41, samples=180)
+    split = singular_splits(om)
+    assert split.sum() >= 3  # the singular orientations along the symmetry lines
+    np.testing.assert_array_equal(split, _split_by_brute_force(mech, om))
+    assert not np.any(split & om.full) and np.all(om.reachable[split])
+    # a map computed with another cut-off: its counts disagree with the default filter, nothing is marked
+    loose = orientation_map(mech, resolution=41, samples=180, condition_cutoff=0.0)
+    assert not singular_splits(loose).any()
+    with pytest.raises(InputError, match="OrientationMap"):
+        singular_splits(om.count)
+
+
+def test_the_orientation_map_draws_the_splits_as_a_class():
+    om = orientation_map(vsmlab.design("4R^RR", r=0.5, l=0.25, e=0.5, platform=0.1), resolution=41, samples=180)
+    n_split = int(singular_splits(om).sum())
+    fig = plot_orientation_map(om)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert f"a near-singular orientation splits the range ({n_split} points)" in labels
+    for ax in fig.axes[:2]:  # the two panels (the colour bars follow)
+        layers = [im for im in ax.get_images() if getattr(im.get_cmap(), "colors", None) == [SPLIT_COLOUR]]
+        assert len(layers) == 1 and int(layers[0].get_array().count()) == n_split
+    assert "N=41 (cell side 0.0675)" in fig.get_suptitle()  # 2 (e + r + l + a) / 40

@@ -24,7 +24,7 @@ from ._explorer_figure import figure_bytes, pose_figure
 from ._control import path_figure, reach_figure
 from ._figure import FIGURE_FORMATS, figure_format, save_figure
 from ._maps import map_figure, map_title, plot_map
-from ._orientation_maps import plot_orientation_map
+from ._orientation_maps import plot_orientation_map, singular_splits
 from ._paper_figures import figure4
 from ._schematics import base_geometry_figure, design_overview, draw_mechanism
 from ._spring_fit import spring_fit_figure
@@ -36,6 +36,6 @@ __all__ = [
     "QUANTITIES", "QUANTITY_LABELS", "FIGURE_FORMATS", "plot_map", "map_quantity", "map_figure", "figure4",
     "draw_mechanism", "well_conditioned_pose", "design_overview", "base_geometry_figure", "save_figure",
     "figure_format", "map_title", "plot_sweep", "sv_maps_figure", "reach_figure", "path_figure", "pose_figure", "figure_bytes",
-    "plot_orientation_map", "spring_fit_figure",
+    "plot_orientation_map", "singular_splits", "spring_fit_figure",
 ]
 __all__ += ["synthesis_convergence_figure", "synthesis_pareto_figure", "synthesis_comparison_figure"]
