@@ -176,3 +176,32 @@ def test_base_geometry_figure_draws_the_given_leg():
         np.testing.assert_allclose(np.linalg.norm(np.diff(pts, axis=0), axis=1), [r, l])
         lo, hi = ax.get_xlim()
         assert np.all((pts > lo) & (pts < hi))  # the whole leg is in view
+
+
+def test_overview_base_labels_print_large_and_clear_of_the_ground():
+    """The report prints the overview at 7.5 / 10.5 of its size: its base labels must be at least 7 pt there,
+    and no label may sit on a ground symbol (bar, hatching, triangle) or on another label."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.patches import Polygon as MplPolygon
+
+    from vsmlab.report._build import PRINT_WIDTHS
+    from vsmlab.viz._schematics import OVERVIEW_LABEL_SIZE
+    fig = design_overview()
+    FigureCanvasAgg(fig).draw()
+    renderer = fig.canvas.get_renderer()
+    n_labels = 0
+    for sf in fig.subfigs:
+        for ax in sf.axes:
+            labels = [t for t in ax.texts if t.get_text().startswith("$B_")]
+            n_labels += len(labels)
+            assert all(t.get_fontsize() * 7.5 / PRINT_WIDTHS["design_overview.png"] >= 7 for t in labels)
+            assert all(t.get_fontsize() == OVERVIEW_LABEL_SIZE for t in labels)
+            ground = [ln for ln in ax.lines if len(ln.get_xdata()) == 2 and ln.get_color() == "k"]
+            ground += [p for p in ax.patches if isinstance(p, MplPolygon) and p.get_gid() != "platform"]
+            assert ground
+            boxes = [t.get_window_extent(renderer) for t in labels]
+            for i, box in enumerate(boxes):
+                assert not any(box.overlaps(g.get_window_extent(renderer)) for g in ground)
+                assert not any(box.overlaps(other) for other in boxes[i + 1:])
+                assert sf.bbox.contains(box.x0, box.y0) and sf.bbox.contains(box.x1, box.y1)
+    assert n_labels == sum(DESIGNS[d].n_legs for d in DESIGN_IDS)

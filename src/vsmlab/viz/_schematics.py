@@ -27,13 +27,16 @@ from .._shared import solution_text
 from ._figure import figure_axes, fit_title
 from ._labels import display_name, geometry_label, latex_name
 
-__all__ = ["draw_mechanism", "design_overview", "base_geometry_figure"]
+__all__ = ["draw_mechanism", "design_overview", "base_geometry_figure", "OVERVIEW_LABEL_SIZE"]
 
 _SEA_COLOUR = "tab:blue"
 _VIA_COLOUR = "tab:red"
 _LINK_COLOUR = "0.15"
 _EE_COLOUR = "tab:orange"
 _GROUPS = ("VIA in the base", "activated passive joints", "additional legs")
+#: Font size of the base labels in :func:`design_overview`: the report draws it 10.5 inches wide and prints it
+#: 7.5 wide, so 11 pt prints at 7.9 (the 9 pt of a single schematic printed at 6.4).
+OVERVIEW_LABEL_SIZE = 11.0
 
 
 def _unit(angle):
@@ -58,6 +61,17 @@ def _ground_artists(c, direction, u, transform=None):
         b = a + 0.55 * u * d - 0.4 * u * n
         arts.append(Line2D([a[0], b[0]], [a[1], b[1]], color="k", lw=0.9, zorder=3, **kw))
     return arts
+
+
+def _base_label(ax, c, direction, u, text, fontsize):
+    """The label of the base at ``c`` beyond its ground symbol (``direction``, unit vector towards the ground):
+    the text's centre is offset, in points, from the hatching's far edge by half its box along ``direction``,
+    so that no font size puts it on the hatching (at a fixed 3.4 ``u`` a larger font did)."""
+    d = np.asarray(direction, dtype=float)
+    edge = np.asarray(c, dtype=float) + 2.1 * u * d  # the hatching ends 2.05 u from the joint
+    half = (0.75 * abs(d[0]) + 0.6 * abs(d[1])) * fontsize + 1.5  # "B_1" is some 1.5 x 1.2 font sizes
+    ax.annotate(text, xy=edge, xytext=(half * d[0], half * d[1]), textcoords="offset points", ha="center",
+                va="center", fontsize=fontsize, zorder=8)
 
 
 def _arc(c, radius, a0, a1, n=40):
@@ -124,7 +138,7 @@ def _legend_entries(platform: bool = False):
 
 
 def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str | None = None, *,
-                   legend: bool = True) -> Figure:
+                   legend: bool = True, label_size: float = 9.0) -> Figure:
     """A schematic of a mechanism at a pose, in the style of the paper's Figure 1.
 
     Bases with a ground symbol, proximal and distal links, joints as circles, the end-effector (orange), an
@@ -145,6 +159,8 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
         Default: the design, its paper name, the solution and the pose.
     legend : bool, optional
         Add the legend of the symbols (default True).
+    label_size : float, optional
+        Font size in points of the base labels ``B_i`` (default 9), each set beyond its ground symbol.
 
     Returns
     -------
@@ -190,8 +206,7 @@ def draw_mechanism(mech: Mechanism, solution=None, x=None, ax=None, title: str |
         out_angle = math.atan2(out[1], out[0]) if np.hypot(*out) > 1e-12 else -math.pi / 2
         for art in _ground_artists(B, -_unit(th), u):  # ground on the side opposite the proximal link
             ax.add_artist(art) if isinstance(art, Line2D) else ax.add_patch(art)
-        label_at = B - 3.4 * u * _unit(th)
-        ax.text(label_at[0], label_at[1], f"$B_{{{i + 1}}}$", ha="center", va="center", fontsize=9, zorder=8)
+        _base_label(ax, B, -_unit(th), u, f"$B_{{{i + 1}}}$", label_size)
         joints = ((B, leg.base_joint, [th], out_angle), (E, leg.elbow_joint, [th + math.pi, tp], None))
         for pos, joint, links, prefer in joints:
             ax.add_patch(Circle(pos, 0.55 * u, fc="w", ec="k", lw=1.2, zorder=6))
@@ -269,7 +284,7 @@ def design_overview(r: float = 0.5, l: float = 0.25, e: float = 0.5) -> Figure:
         for ax, d in zip(np.atleast_1d(axes), ids):
             info = DESIGNS[d]
             mech = design(d, r=r, l=l, e=e)
-            draw_mechanism(mech, ax=ax, legend=False,
+            draw_mechanism(mech, ax=ax, legend=False, label_size=OVERVIEW_LABEL_SIZE,
                            title=f"{d}   {latex_name(d)}\np = {info.p} actuated coordinates, {info.n_motors} motors")
     handles, labels, hmap = _legend_entries()
     fig.legend(handles, labels, handler_map=hmap, loc="outside lower center", ncol=6, fontsize="medium",
