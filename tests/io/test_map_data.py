@@ -95,6 +95,9 @@ def test_npz_round_trip(tmp_path, mapped):
         np.testing.assert_array_equal(z["mask"], ws.mask)
         assert z["mask"].shape == (RES, RES)
         assert tuple(z["solution"]) == (2, 1) and str(z["quantity"]) == "lndet-min"
+    import zipfile
+    with zipfile.ZipFile(path) as zf:  # compressed: a third smaller at the default grid
+        assert {info.compress_type for info in zf.infolist()} == {zipfile.ZIP_DEFLATED}
 
 
 @pytest.mark.parametrize("name,got", [("d.json", "extension '.json'"), ("d", "no extension"),
@@ -231,3 +234,19 @@ def test_csv_has_the_quantity_once_and_grid_coordinates_without_round_off(tmp_pa
     assert all(len(x) <= 12 for x in xs), sorted(xs, key=len)[-3:]  # the fitted grid's decimals, no tails
     assert set(grid_text(ws.xs)) >= xs
     assert grid_text([-0.024960000000000003])[0] == "-0.02496"
+
+
+def test_orientation_data_npz_round_trip_compressed(tmp_path):
+    import zipfile
+
+    from vsmlab.analysis import orientation_map
+    from vsmlab.io import ORIENTATION_COLUMNS, write_orientation_data
+    om = orientation_map(design("4R^RR", platform=0.1), resolution=21, samples=36)
+    path = tmp_path / "o.npz"
+    write_orientation_data(path, om)
+    with np.load(path) as z:
+        assert set(z.files) == {"xs", "ys", "phis", "count", "solution", *ORIENTATION_COLUMNS}
+        np.testing.assert_array_equal(z["count"], om.count)
+        np.testing.assert_array_equal(z["span_deg"], np.round(np.degrees(om.span[om.reachable]), 9))
+    with zipfile.ZipFile(path) as zf:
+        assert {info.compress_type for info in zf.infolist()} == {zipfile.ZIP_DEFLATED}

@@ -181,7 +181,8 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
     (:func:`grid_text`: ``-0.02496``, not ``-0.024960000000000003``, within 2 ulps); every other number is the
     shortest text that reads back to the same float (:func:`float_text`): ``nan`` where a value is undefined (infeasible),
     ``-inf`` where ``K_x`` is not positive definite (and ``inf`` for its ``sv``).
-    ``.npz``: arrays ``x``, ``y``, ``value`` (shape (M,)), the grid axes ``xs``, ``ys``, ``mask``
+    ``.npz`` (compressed; :func:`numpy.load` reads it): arrays ``x``, ``y``, ``value`` (shape (M,)), the grid axes
+    ``xs``, ``ys``, ``mask``
     (``mask[iy, ix]``), ``solution`` and ``quantity``; with ``rng`` also the arrays of
     :data:`STIFFNESS_COLUMNS`, shape (M,).
 
@@ -242,7 +243,8 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
             fh.write("\n".join(lines) + "\n")
     else:
         with atomic_write(path, "wb") as fh:
-            np.savez(fh, x=pts[:, 0], y=pts[:, 1], value=values, xs=ws.xs, ys=ws.ys, mask=ws.mask,
+            # compressed (zlib): 7.0 MB against 10.6 at the default 300 cells of 4R^RR, for some 0.5 s more
+            np.savez_compressed(fh, x=pts[:, 0], y=pts[:, 1], value=values, xs=ws.xs, ys=ws.ys, mask=ws.mask,
                      solution=np.asarray(ws.solution), quantity=np.asarray(quantity), **extra)
 
 
@@ -250,8 +252,9 @@ def write_orientation_data(path, om) -> None:
     """Write the numbers behind an orientation map (:func:`vsmlab.analysis.orientation_map`), atomically.
 
     ``.csv``: the columns of :data:`ORIENTATION_COLUMNS`, one row per grid point that reaches some
-    orientation (shortest exact text per number; the degrees rounded to 1e-9).  ``.npz``: those arrays and the grid axes ``xs``, ``ys``,
-    the sampled orientations ``phis`` (radians) and ``count`` (reachable samples, shape ``(ys.size, xs.size)``).
+    orientation (shortest exact text per number; the degrees rounded to 1e-9).  ``.npz`` (compressed): those arrays and
+    the grid axes ``xs``, ``ys``, the sampled orientations ``phis`` (radians) and ``count`` (reachable samples, shape
+    ``(ys.size, xs.size)``).
 
     Parameters
     ----------
@@ -281,4 +284,5 @@ def write_orientation_data(path, om) -> None:
             fh.write("\n".join(lines) + "\n")
     else:
         with atomic_write(path, "wb") as fh:
-            np.savez(fh, xs=om.xs, ys=om.ys, phis=om.phis, count=om.count, solution=np.asarray(om.solution), **cols)
+            np.savez_compressed(fh, xs=om.xs, ys=om.ys, phis=om.phis, count=om.count, solution=np.asarray(om.solution),
+                                **cols)
