@@ -8,7 +8,9 @@ import pytest
 
 import vsmlab
 from vsmlab.analysis import certified, workspace
-from vsmlab.analysis.certified import (BRANCH_AND_BOUND_SECONDS_PER_POSE, NO_CONVEXITY_FACTOR, VIA_TABLE_SECONDS,
+from vsmlab.analysis.certified import (BRANCH_AND_BOUND_SECONDS_PER_POSE, DIRECTIONAL_LOAD_FACTOR,
+                                       DIRECTIONAL_SECONDS_PER_POSE, EXACT_SECONDS_PER_POSE, NO_CONVEXITY_FACTOR,
+                                       PRELOAD_SECONDS_PER_POSE, VIA_TABLE_SECONDS, control_dimension,
                                        estimate_seconds)
 
 
@@ -17,10 +19,36 @@ def cached(monkeypatch):
     monkeypatch.setattr(certified, "kernels_cached", lambda: True)
 
 
-def test_the_exact_path_costs_nothing_and_compiles_nothing(monkeypatch):
+def test_the_exact_path_costs_its_poses_and_compiles_nothing(monkeypatch):
     monkeypatch.setattr(certified, "kernels_cached", lambda: False)  # not even asked: no pose needs the kernels
-    cost = estimate_seconds([(vsmlab.design("4R^RR"), 16)], 201, None, False)
-    assert (cost.poses, cost.seconds, cost.reason, cost.compile_needed) == (0, 0.0, "", False)
+    four = vsmlab.design("4R^RR")
+    cost = estimate_seconds([(four, 16)], 201, None, False)
+    assert (cost.poses, cost.search_seconds, cost.reason, cost.compile_needed) == (0, 0.0, "", False)
+    n = workspace(four, (1,) * four.n_legs, 201).n_points
+    cores = max(1, os.cpu_count() or 1)
+    assert cost.exact_poses == 16 * n
+    assert cost.seconds == cost.exact_seconds == pytest.approx(16 * n * EXACT_SECONDS_PER_POSE[2] / cores, rel=1e-12)
+
+
+def test_a_directional_quantity_costs_every_pose_by_its_control_dimension(cached):
+    four, via = vsmlab.design("4R^RR"), vsmlab.design("2R^R^R")
+    assert (control_dimension(four), control_dimension(via), control_dimension(vsmlab.design("3R^RR"))) == (2, 2, 1)
+    cost = estimate_seconds([(four, 1)], 0, None, False, quantity="anisotropy", poses=10, cores=1)
+    assert cost.poses == 10 and cost.exact_poses == 0
+    assert cost.seconds == pytest.approx(10 * DIRECTIONAL_SECONDS_PER_POSE["anisotropy"][2], rel=1e-12)
+    loaded = estimate_seconds([(four, 1)], 0, (0.0, -5.0), False, quantity="anisotropy", poses=10, cores=1)
+    assert loaded.seconds == pytest.approx(DIRECTIONAL_LOAD_FACTOR * cost.seconds, rel=1e-12)
+    path = estimate_seconds([(four, 1)], 0, None, False, quantity="preload", poses=31, cores=1)
+    assert path.seconds == pytest.approx(31 * PRELOAD_SECONDS_PER_POSE[2], rel=1e-12)
+    with pytest.raises(KeyError, match="no cost figure"):
+        estimate_seconds([(four, 1)], 0, None, False, quantity="sv", poses=1)
+
+
+def test_a_map_counts_the_poses_of_its_fitted_grid(cached):
+    from vsmlab.analysis import workspace_fitted
+    four = vsmlab.design("4R^RR")
+    cost = estimate_seconds([(four, 1)], 0, None, False, quantity="kdir", cells=20, cores=1)
+    assert cost.poses == workspace_fitted(four, (1,) * 4, 20).n_points
 
 
 def test_a_load_costs_poses_times_the_per_pose_time_over_the_cores(cached):

@@ -61,3 +61,22 @@ def test_version_is_printed():
                           timeout=60)
     import vsmlab
     assert proc.returncode == 0 and proc.stdout == f"vsmlab {vsmlab.__version__}\n" and proc.stderr == ""
+
+
+def _imported_after(code: str, module: str) -> bool:
+    probe = f"{code}\nimport sys\nprint({module!r} in sys.modules)"
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout.strip().splitlines()[-1] == "True"
+
+
+def test_the_analysis_facade_and_the_cost_model_import_no_numba():
+    """Numba (the certified search's kernels, about a second to load) only where a kernel runs (issue 23)."""
+    code = ("import vsmlab, vsmlab.analysis\n"
+            "from vsmlab.analysis import workspace, StiffnessRange, exact_path_applies, QUANTITY_BINDINGS\n"
+            "from vsmlab.analysis.certified import estimate_seconds, POINT_CLASSES\n"
+            "cost = estimate_seconds([(vsmlab.design('4R^RR'), 16)], 41, None, False)\n"
+            "assert cost.poses == 0 and cost.exact_poses > 0")
+    assert not _imported_after(code, "numba")
+    # and the names that need it still work, importing it on first use
+    assert _imported_after("import vsmlab.analysis\nvsmlab.analysis.directional_range", "numba")

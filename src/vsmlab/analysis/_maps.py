@@ -15,11 +15,10 @@ from __future__ import annotations
 import numpy as np
 
 from .._constants import DIRECTION_QUANTITIES, MAP_QUANTITIES
-from .._shared import solution_text
+from .._shared import check_progress, solution_text
 from ..errors import EmptyWorkspaceError, OptionError
 from ..model import Mechanism, parse_solution
 from ._kinematics import leg_forward_kinematics
-from .certified import check_direction
 from ._quantities import QUANTITY_BINDINGS
 from ._workspace import DEFAULT_RESOLUTION, check_resolution, workspace, workspace_fitted
 
@@ -58,7 +57,7 @@ def check_quantity(quantity) -> str:
 
 def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEFAULT_RESOLUTION,
                  space: str = "consistent", *, cells: int | None = None, load=None, geometric: bool = False,
-                 direction=None, orientation: float = 0.0):
+                 direction=None, orientation: float = 0.0, progress=None):
     """A quantity over the workspace of one kinematic solution.
 
     On the paper's grid of ``resolution`` points per axis (SPEC section 7, the grid of ``wssm``), or, with
@@ -88,6 +87,10 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
     orientation : float, optional
         For a platform: the orientation ``phi`` in radians of the constant-orientation workspace (default 0).
         The control quantities are defined for 2-DOF mechanisms only.
+    progress : callable or bool, optional
+        ``progress(done, total, what)`` as the computation proceeds: ``"extremes"`` (0 to 2) of the
+        ``ln det`` range, ``"directional poses"`` of a control quantity's range (both extremes of every pose).
+        True shows a line on stderr (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
 
     Returns
     -------
@@ -117,6 +120,7 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
     if binding.quantity.direction:
         if direction is None:
             raise OptionError(f"{q} needs a direction: degrees from the x axis (--direction DEG)")
+        from .certified import check_direction
         check_direction(direction)
     elif direction is not None:
         raise OptionError(f"a direction applies to {', '.join(DIRECTION_QUANTITIES)} only, not to {q}")
@@ -131,7 +135,8 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         raise EmptyWorkspaceError(
             f"{mech.name} solution {solution_text(sol)} has no workspace point on the "
             f"{ws.resolution}x{ws.resolution} grid; try another solution, other link lengths or a finer resolution")
-    values, rng = binding.compute(ws, space=space, load=load, geometric=geometric, direction=direction)
+    values, rng = binding.compute(ws, space=space, load=load, geometric=geometric, direction=direction,
+                                  progress=check_progress(progress))
     return ws, values, binding.quantity.label, rng
 
 

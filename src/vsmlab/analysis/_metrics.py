@@ -21,8 +21,8 @@ from .._shared import check_progress, report_progress
 from ..model import DEFAULT_GEOMETRY, DESIGN_IDS, design
 from ..model import Mechanism, parse_solution
 from ._kinematics import Configuration
-from .certified import (POINT_CLASSES, StiffnessRange, exact_path_applies, joint_tables, load_kernels, point_classes,
-                        stiffness_range)
+# the optimiser's light modules only (no compiled kernels); stiffness_range and the kernels where they run
+from .certified import POINT_CLASSES, StiffnessRange, exact_path_applies, point_classes
 from ._pool import worker_pool
 from ._preload import as_load
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
@@ -176,6 +176,7 @@ def wssm(mechanism: Mechanism, solution, *, resolution: int = DEFAULT_RESOLUTION
     sol = parse_solution(solution, mechanism.n_legs)
     ws = workspace(mechanism, sol, resolution, grid=grid, orientation=orientation)
     # an empty workspace is a valid answer (wssm None, 0 points), never averaged
+    from .certified import stiffness_range
     rng = stiffness_range(ws.config, load=load, space=space, geometric=geometric, method=method, progress=progress)
     c = cell_summary(rng)
     return WssmResult(mechanism, sol, c.wssm, ws.n_points, ws.area, ws, rng, c.infeasible, c.unstable + c.unbounded,
@@ -511,6 +512,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     >>> round(table.cell("2R^2RR", (2, 1)).wssm, 4)
     3.1873
     """
+    from .certified import joint_tables, load_kernels, stiffness_range
     t_start = time.perf_counter()
     progress = check_progress(progress)
     mechs = dict(mechanisms) if mechanisms is not None else {

@@ -21,7 +21,6 @@ from typing import Callable
 import numpy as np
 
 from .._constants import QUANTITY_REGISTRY, MapQuantity
-from .certified import directional_range, stiffness_range
 
 __all__ = ["QuantityBinding", "QUANTITY_BINDINGS"]
 
@@ -36,7 +35,7 @@ class QuantityBinding:
         Its plain facts, from :data:`~vsmlab._constants.QUANTITY_REGISTRY`.
     function : callable
         The analysis function that computes it: :func:`~vsmlab.analysis.stiffness_range` (the certified range
-        of ``ln det K_x``) or :func:`~vsmlab.analysis.directional_range`.
+        of ``ln det K_x``) or :func:`~vsmlab.analysis.directional_range` (each imported on its first call).
     argument : str or None
         The quantity argument of ``directional_range`` (``"kdir"``, ``"lambda-min"``, ...); None for
         ``stiffness_range``.
@@ -50,7 +49,8 @@ class QuantityBinding:
     argument: str | None
     values: Callable
 
-    def compute(self, ws, *, space: str = "consistent", load=None, geometric: bool = False, direction=None):
+    def compute(self, ws, *, space: str = "consistent", load=None, geometric: bool = False, direction=None,
+                progress=None):
         """The quantity over a workspace, and the range it was read from.
 
         Parameters
@@ -62,6 +62,9 @@ class QuantityBinding:
         geometric : bool, optional
         direction : float, optional
             Degrees from the x axis (a quantity that needs one; checked by the caller).
+        progress : callable, optional
+            ``progress(done, total, what)``, passed on to ``function`` (``"extremes"`` of
+            ``stiffness_range``, ``"directional poses"`` of ``directional_range``).
 
         Returns
         -------
@@ -69,11 +72,28 @@ class QuantityBinding:
         rng : StiffnessRange or DirectionalRange
         """
         if self.argument is None:
-            rng = self.function(ws.config, space=space, load=load, geometric=geometric)
+            rng = self.function(ws.config, space=space, load=load, geometric=geometric, progress=progress)
         else:
             rng = self.function(ws.config, self.argument, direction=direction, space=space, load=load,
-                                geometric=geometric)
+                                geometric=geometric, progress=progress)
         return self.values(ws, rng), rng
+
+
+def _certified(name: str) -> Callable:
+    """``vsmlab.analysis.certified.<name>``, imported when first called: the registry is read (by the
+    command line, the explorer) without importing the optimiser and its compiled kernels."""
+
+    def call(*args, **kwargs):
+        from . import certified
+        return getattr(certified, name)(*args, **kwargs)
+
+    call.__name__ = call.__qualname__ = name
+    call.__doc__ = f":func:`vsmlab.analysis.certified.{name}`, imported on its first call."
+    return call
+
+
+stiffness_range = _certified("stiffness_range")
+directional_range = _certified("directional_range")
 
 
 def _span(ws, rng) -> np.ndarray:

@@ -32,40 +32,39 @@ cases where monotonicity puts the extremes on known points.  The modules follow 
     the cost model: how long a run of the certified path will take, before it runs (:func:`estimate_seconds`).
 
 Code outside this package imports from here only (an import-linter contract in ``pyproject.toml``).
+
+The facade is lazy: a name's module is imported when the name is first used, so that what needs no compiled
+kernel (the exact path, the cost model, the result types) does not import Numba.
 """
 
-from ._cost import (BRANCH_AND_BOUND_SECONDS_PER_POSE, COMPILE_SECONDS, NO_CONVEXITY_FACTOR, VIA_TABLE_SECONDS,
-                    CostEstimate, estimate_seconds)
-from ._directional import (DEFAULT_RTOL, DIRECTIONAL_QUANTITIES, DirectionalExtreme, DirectionalRange,
-                           PrincipalStiffness, StiffnessEnvelope, check_direction, directional_range,
-                           directional_stiffness, eig_parts, principal_stiffness, stiffness_envelope,
-                           support_curve, unit_direction)
-from ._driver import (DEFAULT_LEVELS, DEFAULT_TOLERANCE, MAX_LIVE_BOXES_PER_POSE, BranchAndBoundResult,
-                      branch_and_bound)
-from ._evaluation import BOUND_RTOL, evaluate_preloads, extreme_at, torque_capacities
-from ._kernels import kernels_cached, load_kernels
-from ._range import METHODS, stiffness_range
-from ._exact import exact_path_applies
-from ._results import POINT_CLASSES, StiffnessExtreme, StiffnessRange, point_classes
-from ._spring_space import (SpringSpace, SpringState, feasibility_step, grid_points, initial_box, spring_space,
-                            spring_state)
-from ._tables import TABLE_CELLS, EvenFunctionTable, joint_tables, kappa_table, via_optimum
+from .._lazy import lazy_exports
 
-__all__ = [
+#: Every public name of the package, by the module that defines it.
+_NAMES = {
     # the stiffness range (ln det K_x)
-    "stiffness_range", "StiffnessExtreme", "StiffnessRange", "exact_path_applies", "METHODS", "POINT_CLASSES",
-    "point_classes",
+    "_range": ("stiffness_range", "METHODS"),
+    "_results": ("StiffnessExtreme", "StiffnessRange", "POINT_CLASSES", "point_classes"),
+    "_exact": ("exact_path_applies",),
     # the search and its building blocks
-    "branch_and_bound", "BranchAndBoundResult", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS", "MAX_LIVE_BOXES_PER_POSE",
-    "BOUND_RTOL", "torque_capacities", "evaluate_preloads", "extreme_at",
-    "EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS",
-    "load_kernels", "kernels_cached",
+    "_driver": ("branch_and_bound", "BranchAndBoundResult", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS",
+                "MAX_LIVE_BOXES_PER_POSE"),
+    "_evaluation": ("BOUND_RTOL", "torque_capacities", "evaluate_preloads", "extreme_at"),
+    "_tables": ("EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"),
+    "_kernels": ("load_kernels", "kernels_cached"),
     # the cost model
-    "estimate_seconds", "CostEstimate", "BRANCH_AND_BOUND_SECONDS_PER_POSE", "VIA_TABLE_SECONDS", "NO_CONVEXITY_FACTOR",
-    "COMPILE_SECONDS",
+    "_cost": ("estimate_seconds", "CostEstimate", "BRANCH_AND_BOUND_SECONDS_PER_POSE", "VIA_TABLE_SECONDS",
+              "NO_CONVEXITY_FACTOR", "COMPILE_SECONDS", "EXACT_SECONDS_PER_POSE", "DIRECTIONAL_SECONDS_PER_POSE",
+              "DIRECTIONAL_LOAD_FACTOR", "DIRECTIONAL_DIMENSION_FACTOR", "PRELOAD_SECONDS_PER_POSE",
+              "control_dimension"),
     # directional quantities over the spring space
-    "SpringSpace", "SpringState", "spring_space", "spring_state", "initial_box", "grid_points", "feasibility_step",
-    "DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness", "principal_stiffness",
-    "directional_stiffness", "directional_range", "unit_direction", "check_direction", "DEFAULT_RTOL",
-    "StiffnessEnvelope", "stiffness_envelope", "support_curve", "eig_parts",
-]
+    "_spring_space": ("SpringSpace", "SpringState", "spring_space", "spring_state", "initial_box", "grid_points",
+                      "feasibility_step"),
+    "_directional": ("DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
+                     "principal_stiffness", "directional_stiffness", "directional_range", "unit_direction",
+                     "check_direction", "DEFAULT_RTOL", "StiffnessEnvelope", "stiffness_envelope", "support_curve",
+                     "eig_parts"),
+}
+__all__ = [name for names in _NAMES.values() for name in names]
+
+
+__getattr__, __dir__ = lazy_exports(__name__, _NAMES, globals())

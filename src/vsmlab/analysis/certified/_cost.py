@@ -1,9 +1,11 @@
-"""The certified optimiser's cost model: how long a table or a map will take, told before it runs.
+"""The certified optimiser's cost model: how long a table, a map or a search will take, told before it runs.
 
-The figures below are rough per-pose times of the branch and bound; they serve only to warn before long runs
-(the CLI prints the estimate, :func:`estimate_seconds` computes it).  They drift with the code and the
-machine, so they are measured, not argued: ``make bench`` (``bench/run.py``: ``per_pose_s`` of its table,
-loaded and scaling sections) prints the current ones, and these constants are updated from it.
+The figures below are rough per-pose times; they serve only to warn before long runs (the CLI prints the
+estimate, :func:`estimate_seconds` computes it).  They drift with the code and the machine, so they are
+measured, not argued: ``make bench`` (``bench/run.py``: ``per_pose_s`` of its table, loaded, scaling and
+control sections) prints the current ones, and these constants are updated from it.
+
+Nothing here imports the compiled kernels (Numba): an estimate of a run that needs none costs none.
 """
 
 from __future__ import annotations
@@ -11,17 +13,23 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
+import numpy as np
+
 from ...model import VIA
-from .._workspace import workspace
+from .._workspace import workspace, workspace_fitted
 from ._exact import exact_path_applies
-from ._tables import joint_tables
 
 __all__ = ["CostEstimate", "estimate_seconds", "BRANCH_AND_BOUND_SECONDS_PER_POSE", "VIA_TABLE_SECONDS",
-           "NO_CONVEXITY_FACTOR", "COMPILE_SECONDS"]
+           "NO_CONVEXITY_FACTOR", "COMPILE_SECONDS", "EXACT_SECONDS_PER_POSE", "DIRECTIONAL_SECONDS_PER_POSE",
+           "DIRECTIONAL_LOAD_FACTOR", "DIRECTIONAL_DIMENSION_FACTOR", "PRELOAD_SECONDS_PER_POSE",
+           "control_dimension"]
 
 #: Seconds of the certified branch and bound per pose (both extremes, one core) by preload dimension; a
 #: dimension not listed takes 0.3 s.  From ``make bench`` (see the module docstring).
 BRANCH_AND_BOUND_SECONDS_PER_POSE = {0: 3e-5, 1: 3e-5, 2: 6e-5, 3: 1e-3, 4: 1.5e-2}
+#: Seconds of the exact path per pose (both extremes, one core) by preload dimension (0, 1 or 2): Table 1 at
+#: N = 201 is some 1e5 poses.  From ``make bench`` (``per_pose_s`` of its table section).
+EXACT_SECONDS_PER_POSE = {0: 2e-6, 1: 4e-6, 2: 3e-5}
 #: Seconds to tabulate a VIA's largest and smallest stiffness for one spring law (once per process).
 VIA_TABLE_SECONDS = 0.3
 #: How much longer the search takes where the minimum has no convexity certificate (SPEC section 10): its
@@ -29,30 +37,53 @@ VIA_TABLE_SECONDS = 0.3
 NO_CONVEXITY_FACTOR = 10.0
 #: Seconds to compile the kernels when Numba has not cached them yet (once).
 COMPILE_SECONDS = 25.0
+#: Seconds per pose of the certified range (both extremes, one core) of each directional quantity of
+#: :func:`~vsmlab.analysis.certified.directional_range`, by the dimension ``m`` of the control space (preload
+#: and co-contractions, :func:`control_dimension`), without a load.  From ``make bench``: its ``control``
+#: section measures them on a sample of workspace poses and prints the figures to put here
+#: (``calibration``), since the directional search changes.
+DIRECTIONAL_SECONDS_PER_POSE = {
+    "kdir": {0: 2e-5, 1: 3e-3, 2: 8e-3},
+    "lambda-min": {0: 2e-5, 1: 4e-3, 2: 2e-2},
+    "lambda-max": {0: 2e-5, 1: 4e-3, 2: 1.2e-2},
+    "anisotropy": {0: 2e-5, 1: 2e-2, 2: 1.2e-1},
+}
+#: Seconds per pose of :func:`~vsmlab.analysis.preload_for` (and per row of
+#: :func:`~vsmlab.analysis.preload_path`), by the dimension ``m`` of the control space, whatever the target:
+#: a 31-row path of ``4R^RR`` takes some 10 s.  From ``make bench`` (its ``control`` section).
+PRELOAD_SECONDS_PER_POSE = {0: 5e-3, 1: 3e-2, 2: 3e-1}
+#: How much longer a directional range takes under a load (or with the geometric term): measured as above.
+DIRECTIONAL_LOAD_FACTOR = 2.0
+#: How much longer each control dimension beyond the largest listed makes a directional range.
+DIRECTIONAL_DIMENSION_FACTOR = 10.0
 
 
 @dataclass(frozen=True)
 class CostEstimate:
-    """What a run of the certified path over some workspaces will cost.
+    """What a run over some workspaces (or poses) will cost.
 
     Attributes
     ----------
     search_seconds : float
-        The branch and bound's time on ``cores`` cores (0 where the exact path applies everywhere).
+        The certified search's time on ``cores`` cores (0 where the exact path applies everywhere).
     table_seconds : float
         Time to tabulate the VIAs' spring laws (once per law and process).
     poses : int
-        Poses that take the certified path.
+        Poses that take the certified search.
     cores : int
-        Cores the table's workers use (the search time is divided by them).
+        Cores the work is divided over.
     reason : str
-        Why the first mechanism that needs it takes the certified path (empty if none does), with what makes
+        Why the first mechanism that needs it takes the certified search (empty if none does), with what makes
         it slower (no convexity certificate for the minimum).
     compile_needed : bool or None
         Whether the kernels will be compiled first (not in Numba's cache); None where that cannot be told;
-        False where no pose takes the certified path.
+        False where no pose takes the certified search.
     compile_seconds : float
         The time that compile takes, when it is needed.
+    exact_seconds : float
+        The exact path's time on ``cores`` cores.
+    exact_poses : int
+        Poses where the exact path applies.
     """
 
     search_seconds: float
@@ -62,62 +93,130 @@ class CostEstimate:
     reason: str
     compile_needed: bool | None
     compile_seconds: float = COMPILE_SECONDS
+    exact_seconds: float = 0.0
+    exact_poses: int = 0
 
     @property
     def seconds(self) -> float:
-        """The whole expected time, compile excluded: search and tables."""
-        return self.search_seconds + self.table_seconds
+        """The whole expected time, compile excluded: exact path, search and tables."""
+        return self.exact_seconds + self.search_seconds + self.table_seconds
 
 
-def estimate_seconds(mechanisms, resolution: int, load, geometric: bool) -> CostEstimate:
-    """Estimate the certified path's time over the workspaces of some mechanisms.
+def control_dimension(mech) -> int:
+    """The dimension ``m`` of a mechanism's control space: its preload space and one co-contraction per VIA.
+
+    Parameters
+    ----------
+    mech : Mechanism
+
+    Returns
+    -------
+    int
+    """
+    return int(mech.null_dim) + sum(isinstance(c.joint, VIA) for c in mech.actuated)
+
+
+def _per_pose(quantity: str, m: int, loaded: bool) -> float:
+    """Seconds per pose of one directional range (:data:`DIRECTIONAL_SECONDS_PER_POSE`) or of ``preload_for``
+    (``quantity="preload"``, :data:`PRELOAD_SECONDS_PER_POSE`, load or not)."""
+    if quantity == "preload":
+        table, factor = PRELOAD_SECONDS_PER_POSE, 1.0
+    else:
+        table, factor = DIRECTIONAL_SECONDS_PER_POSE[quantity], (DIRECTIONAL_LOAD_FACTOR if loaded else 1.0)
+    top = max(table)
+    per_pose = table[m] if m in table else table[top] * DIRECTIONAL_DIMENSION_FACTOR ** max(0, m - top)
+    return per_pose * factor
+
+
+def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quantity: str | None = None,
+                     cells: int | None = None, poses: int | None = None, cores: int | None = None) -> CostEstimate:
+    """Estimate the time of the stiffness ranges over the workspaces of some mechanisms (or over some poses).
 
     Parameters
     ----------
     mechanisms : list of (Mechanism, int)
         Each mechanism with the number of kinematic solutions to compute.
     resolution : int
-        Grid points per axis.
+        Grid points per axis of the paper's grid (SPEC section 7).
     load : array-like, shape (2,), or None
     geometric : bool
         Whether the geometric term is included.
+    quantity : str, optional
+        None (default) for the range of ``ln det K_x`` (:func:`~vsmlab.analysis.certified.stiffness_range`); one
+        of :data:`DIRECTIONAL_SECONDS_PER_POSE` (``"kdir"``, ``"lambda-min"``, ``"lambda-max"``,
+        ``"anisotropy"``) for that range of :func:`~vsmlab.analysis.certified.directional_range`; ``"preload"``
+        for :func:`~vsmlab.analysis.preload_for` at every pose (a row of a path).
+    cells : int, optional
+        Count the poses on the grid fitted to the workspace with this many cells across (the maps' grid,
+        :func:`~vsmlab.analysis.workspace_fitted`) instead of the paper's grid.
+    poses : int, optional
+        Poses per kinematic solution, given (one pose, the rows of a path, a pose times its directions):
+        no workspace is computed.
+    cores : int, optional
+        Cores the work is divided over (default all: :func:`~vsmlab.analysis.stiffness_table`'s workers; a
+        map or a single search runs on one).
 
     Returns
     -------
     CostEstimate
+
+    Raises
+    ------
+    KeyError
+        For a ``quantity`` that is none of these.
     """
-    seconds, poses, why = 0.0, 0, ""
+    if quantity is not None and quantity != "preload" and quantity not in DIRECTIONAL_SECONDS_PER_POSE:
+        raise KeyError(f"no cost figure for quantity {quantity!r}; known: preload, "
+                       f"{', '.join(DIRECTIONAL_SECONDS_PER_POSE)}")
+    loaded = bool(geometric) or (load is not None and bool(np.any(np.asarray(load, dtype=float) != 0)))
+    search, exact_s, n_search, n_exact, why = 0.0, 0.0, 0, 0, ""
     via_laws = set()
     for mech, n_solutions in mechanisms:
+        sol = (1,) * mech.n_legs
+        if poses is not None:
+            n = int(poses) * n_solutions
+        elif cells is not None:
+            n = workspace_fitted(mech, sol, cells).n_points * n_solutions
+        else:
+            # the workspace of one solution (cheap next to the search) times the solutions
+            n = workspace(mech, sol, resolution).n_points * n_solutions
         d = mech.null_dim
+        if quantity is not None:
+            n_search += n
+            search += n * _per_pose(quantity, control_dimension(mech), loaded)
+            why = why or ("a load is applied" if loaded else "")
+            continue
         ok, reason = exact_path_applies(mech, d, load, geometric)
         if ok:
+            exact_s += n * EXACT_SECONDS_PER_POSE.get(d, EXACT_SECONDS_PER_POSE[2])
+            n_exact += n
             continue
         # a VIA's stiffness tables (its best co-contraction at every torque) are built once per law and process
         via_laws |= {c.joint.spring for c in mech.actuated if isinstance(c.joint, VIA)}
-        # the workspace of one solution (cheap next to the search) times the solutions
-        n = workspace(mech, (1,) * mech.n_legs, resolution).n_points * n_solutions
-        poses += n
+        n_search += n
         per_pose = BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3)
         if d and not geometric and _min_without_convexity(mech):
             per_pose *= NO_CONVEXITY_FACTOR
             reason = (f"{reason}; the spring law's ln kappa is not convex near 0, so the minimum gets no "
                       "convexity certificate")
-        seconds += n * per_pose
+        search += n * per_pose
         why = why or reason
-    cores = max(1, os.cpu_count() or 1)  # stiffness_table's workers, one per core
+    cores = max(1, int(cores) if cores is not None else (os.cpu_count() or 1))
     compile_needed = False
-    if poses:
+    if n_search:
         # looked up on the package's facade at call time, where a test can stand in for Numba's cache
         from . import kernels_cached
 
         cached = kernels_cached()
         compile_needed = None if cached is None else not cached
-    return CostEstimate(seconds / cores, VIA_TABLE_SECONDS * len(via_laws), poses, cores, why, compile_needed)
+    return CostEstimate(search / cores, VIA_TABLE_SECONDS * len(via_laws), n_search, cores, why, compile_needed,
+                        exact_seconds=exact_s / cores, exact_poses=n_exact)
 
 
 def _min_without_convexity(mech) -> bool:
     """Whether a mechanism's minimum lacks the convexity certificate (SPEC section 10): some table for the
     minimum is not log-convex near 0 (rough measured laws, softening laws)."""
+    from ._tables import joint_tables  # the tables the certified search builds anyway (compiled kernels)
+
     _, for_min, _ = joint_tables(mech)
     return any(t.log_convex_cap <= 0.0 for t in for_min)

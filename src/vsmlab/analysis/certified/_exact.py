@@ -11,10 +11,7 @@ from ...errors import OptionError
 from .._kinematics import Configuration
 from .._minors import congruence_det, subset_minors
 from .._preload import PreloadSpace, as_load
-from ._driver import DEFAULT_TOLERANCE
 from ._intervals import interval_product
-from ._evaluation import spring_groups, torque_capacities
-from ._tables import joint_tables
 
 __all__ = ["EDGE_SAMPLES", "REFINE_ITERATIONS", "CERTIFY_ITERATIONS", "TABLE_RTOL", "exact_path_applies", "exact_extremes"]
 
@@ -96,7 +93,7 @@ def exact_path_applies(mech, space_dim: int, load, geometric: bool, dofs: int | 
 # --------------------------------------------------------------------------------------------------
 # exact path
 # --------------------------------------------------------------------------------------------------
-def exact_extremes(config: Configuration, space: PreloadSpace, tol: float = DEFAULT_TOLERANCE):
+def exact_extremes(config: Configuration, space: PreloadSpace, tol: float | None = None):
     """Preload coordinates of the minimum (``u = 0``) and of the global maximum.
 
     Parameters
@@ -105,6 +102,8 @@ def exact_extremes(config: Configuration, space: PreloadSpace, tol: float = DEFA
         Valid poses only.
     space : PreloadSpace
         At the same poses, of dimension 0, 1 or 2.
+    tol : float, optional
+        Certificate tolerance in ``ln det`` (default the search's, ``DEFAULT_TOLERANCE``).
 
     Returns
     -------
@@ -119,6 +118,12 @@ def exact_extremes(config: Configuration, space: PreloadSpace, tol: float = DEFA
     u_min = np.zeros((N, d))
     if d == 0 or N == 0:
         return u_min, np.zeros((N, d)), np.zeros(N)
+    # here, not at the top: exact_path_applies (the cost model, the tables' planning) needs none of them, and
+    # the search's modules import the compiled kernels
+    from ._driver import DEFAULT_TOLERANCE
+    from ._evaluation import spring_groups, torque_capacities
+    if tol is None:
+        tol = DEFAULT_TOLERANCE
     pairs, m2 = subset_minors(A)
     groups = [(spring.torque_stiffness_table(), cols) for spring, cols in spring_groups(mech)]
     if d == 1:
@@ -191,6 +196,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         The certificate: no edge interval's bound exceeds the best ``ln det`` by more (intervals are halved
         until they do not, at most :data:`CERTIFY_ITERATIONS` times).
     """
+    from ._evaluation import torque_capacities
     basis = space.basis
     a = basis / torque_capacities(mech)[None, :, None]  # (N, p, 2)
     N, p, _ = a.shape
@@ -315,6 +321,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     seg_e = np.repeat(every, S - 1)
     seg_a, seg_b = t[:, :-1].ravel(), t[:, 1:].ravel()
     k_a, k_b = k[:, :-1, :].reshape(-1, p - 1), k[:, 1:, :].reshape(-1, p - 1)
+    from ._tables import joint_tables
     free_tables = joint_tables(mech)[0]  # SEAs only on this path: one kappa table per joint
 
     def chord_bound(e, ta, tb, Da, Db):
