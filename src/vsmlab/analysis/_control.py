@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._shared import check_progress, report_progress
 from ..errors import InputError
 from ..model import VIA
 from .certified import (SpringSpace, check_direction, directional_range, eig_parts, feasibility_step, grid_points,
@@ -696,7 +697,7 @@ _PATH_FIELDS = ("reachable", "K", "lndet", "error", "preload", "torque", "deflec
 
 
 def preload_path(config: Configuration, *, target, load=None, space: str = "consistent", geometric: bool = False,
-                 threshold: float = JUMP_THRESHOLD) -> PathResult:
+                 threshold: float = JUMP_THRESHOLD, progress=None) -> PathResult:
     """:func:`preload_for` along a path, continuously: every row continues from the previous one.
 
     The first row (and the first after a row outside the workspace) is :func:`preload_for`'s, of least
@@ -722,6 +723,9 @@ def preload_path(config: Configuration, *, target, load=None, space: str = "cons
         As :func:`preload_for`.
     threshold : float, optional
         Spring deflection change (rad) between rows that counts as a jump (default :data:`JUMP_THRESHOLD`).
+    progress : callable or bool, optional
+        ``progress(done, total, "path rows")``: after every row solved alone (in one batch) as 1 row, then
+        after each row continued.  True shows a line on stderr (:class:`vsmlab._shared.TextProgress`).
 
     Returns
     -------
@@ -734,12 +738,17 @@ def preload_path(config: Configuration, *, target, load=None, space: str = "cons
     """
     if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or not threshold > 0:
         raise InputError(f"jump threshold {threshold!r} must be a positive number of radians")
+    progress = check_progress(progress)
     kind, values, given = parse_target(target, config.n_poses)
     extra = dict(load=load, space=space, geometric=geometric)
-    res = preload_for(config, target=target, **extra)
     R = config.n_poses
+    report_progress(progress, 0, R, "path rows")
+    res = preload_for(config, target=target, **extra)
+    report_progress(progress, min(1, R), R, "path rows")
     rows = {name: np.array(getattr(res, name)) for name in _PATH_FIELDS}
     for i in range(1, R):
+        if i > 1:
+            report_progress(progress, i, R, "path rows")
         if not (res.valid[i] and res.valid[i - 1]):
             continue
         # the previous row's spring torques, and its control vector in this row's coordinates (the preload
@@ -773,6 +782,7 @@ def preload_path(config: Configuration, *, target, load=None, space: str = "cons
             best = min(found, key=lambda f: f[:2])[2]
             for name in rows:
                 rows[name][i] = getattr(best, name)[0]
+    report_progress(progress, R, R, "path rows")
     # motor positions: unwrap the joint angles along the valid rows (the deflections are not angles mod 2 pi)
     ok = np.flatnonzero(res.valid)
     if ok.size > 1:

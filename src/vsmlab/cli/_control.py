@@ -13,9 +13,9 @@ import os
 import sys
 
 from ..errors import FileFormatError, OptionError
-from ._options import (add_design_args, check_folder, add_direction_arg, add_dpi_arg, add_load_args, add_preload_space_arg,
-                       add_solution_arg, direction_from_args, emit, load_from_args, mechanism_from_args,
-                       parse_floats, parse_pair, solution_from_args)
+from ._options import (add_direction_arg, add_dpi_arg, add_pose_args, check_folder, direction_from_args, emit,
+                       load_from_args, mechanism_from_args, parse_floats, parse_pair, solution_from_args, warn_if_slow)
+from ._progress import TqdmProgress
 
 __all__ = ["register", "PATH_COLUMNS"]
 
@@ -52,6 +52,9 @@ def _cmd_reach(args):
     x = parse_pair(args.at, "--at")
     load = load_from_args(args)
     cfg = configure(mech, [x], sol, strict=True)
+    # the envelope is one certified k_d range per direction, in this process
+    warn_if_slow([(mech, 1)], 0, load, args.geometric_stiffness, "this envelope", quantity="kdir",
+                 poses=args.directions, cores=1)
     env = stiffness_envelope(cfg, directions=args.directions, load=load, space=args.preload_space,
                              geometric=args.geometric_stiffness)
     if not math.isfinite(float(env.kdir_max[0, 0])):
@@ -228,7 +231,9 @@ def _run_path(args, mech, sol, extra):
     from ..io import float_text
     pts, target, kind = _read_path(args.path)
     cfg = configure(mech, pts, sol)
-    path = preload_path(cfg, target=target, threshold=args.jump_threshold, **extra)
+    warn_if_slow([(mech, 1)], 0, extra["load"], extra["geometric"], "this path", quantity="preload",
+                 poses=pts.shape[0], cores=1)
+    path = preload_path(cfg, target=target, threshold=args.jump_threshold, progress=TqdmProgress(), **extra)
     res = path.result
     springs = mech.spring_labels
     d, v = res.preload.shape[1], res.cocontraction.shape[1]
@@ -297,11 +302,7 @@ def register(sub) -> None:
                        "every direction the certified min and max over the preload of k_d = d^T K_x d, drawn as "
                        "two closed curves (the hull of every reachable ellipse, and the set inside all of them), "
                        "with a sample of reachable ellipses and k_d against the direction.")
-    add_design_args(p)
-    add_solution_arg(p)
-    p.add_argument("--at", metavar="X,Y", required=True, help="end-effector position")
-    add_load_args(p)
-    add_preload_space_arg(p)
+    add_pose_args(p, at_help="end-effector position")
     p.add_argument("--directions", type=int, default=180, metavar="D",
                    help="directions in [0, 180) degrees (default 180)")
     p.add_argument("--output", metavar="FILE", default="reach.png", help="picture: .png, .svg or .pdf (default reach.png)")
@@ -317,11 +318,7 @@ def register(sub) -> None:
                        "reachable stiffness (log-Euclidean distance for K_x, absolute difference for a scalar); "
                        "where many preloads hit it, the one of least stored spring energy (along a --path: the one "
                        "nearest to the previous row; motor positions unwrapped along the path).")
-    add_design_args(p)
-    add_solution_arg(p)
-    p.add_argument("--at", metavar="X,Y", help="end-effector position (not with --path)")
-    add_load_args(p)
-    add_preload_space_arg(p)
+    add_pose_args(p, at_help="end-effector position (not with --path)", required=False)
     p.add_argument("--target-k", metavar="KXX,KXY,KYY", help="target K_x (symmetric positive definite)")
     p.add_argument("--target-lndet", metavar="V", help="target ln det K_x")
     p.add_argument("--target-kdir", metavar="V", help="target k_d along --direction")

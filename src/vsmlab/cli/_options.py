@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import math
+import os
 import re
 import sys
 
@@ -20,9 +21,9 @@ from .._shared import duration_text
 from ..errors import MissingDependencyError, OptionError
 
 __all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
-           "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args",
+           "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args", "add_pose_args", "add_cluster_args",
            "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra", "add_load_args", "add_computation_args",
-           "load_from_args", "warn_if_slow", "add_direction_arg", "direction_from_args", "check_folder", "check_output",
+           "load_from_args", "warn_if_slow", "slow_seconds", "SLOW_SECONDS", "add_direction_arg", "direction_from_args", "check_folder", "check_output",
            "warn_if_not_stiffening",
            "add_platform_args", "orientation_from_args", "parse_degrees", "parse_at", "platform_text"]
 
@@ -307,6 +308,26 @@ def solution_from_args(args, mech) -> tuple:
     return parse_solution(args.solution, mech.n_legs)
 
 
+def add_pose_args(p, *, at_help: str, required: bool = True, platform: bool = False) -> None:
+    """What a command at one pose takes, in this order: the mechanism (:func:`add_design_args`), its
+    ``--solution``, ``--at X,Y`` (``required`` or not), with ``platform`` :func:`add_platform_args` without
+    ``--orientation`` (``--at`` has it), then :func:`add_load_args` and ``--preload-space``."""
+    add_design_args(p)
+    add_solution_arg(p)
+    p.add_argument("--at", metavar="X,Y", required=required, help=at_help)
+    if platform:
+        add_platform_args(p, orientation=False)
+    add_load_args(p)
+    add_preload_space_arg(p)
+
+
+def add_cluster_args(p, *, metavar: str, scheduler_help: str) -> None:
+    """``--scheduler`` (``serial`` or a Dask scheduler's address; what the default is, ``scheduler_help`` says)
+    and ``--workers N`` of a local cluster: the Dask options of ``sweep`` and ``synthesize``."""
+    p.add_argument("--scheduler", metavar=metavar, help=scheduler_help)
+    p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster (default: cores)")
+
+
 def add_preload_space_arg(p) -> None:
     """``--preload-space consistent|paper``."""
     p.add_argument("--preload-space", choices=PRELOAD_SPACES, default="consistent",
@@ -383,32 +404,70 @@ def load_from_args(args, dof: int = 2):
     return parse_pair(text, "--load")
 
 
-def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run") -> None:
-    """One line on stderr when the certified path will take long: which case, why, and the expected time.
+#: Runs expected to take longer than this many seconds say so before they start (and show a progress bar on a
+#: terminal).  The environment variable ``VSMLAB_SLOW_SECONDS`` sets another threshold (0: every estimate).
+SLOW_SECONDS = 5.0
+
+
+def slow_seconds() -> float:
+    """The threshold of :func:`warn_if_slow`: ``VSMLAB_SLOW_SECONDS`` if set to a number >= 0, else
+    :data:`SLOW_SECONDS`."""
+    text = os.environ.get("VSMLAB_SLOW_SECONDS")
+    try:
+        value = float(text) if text is not None else SLOW_SECONDS
+    except ValueError:
+        return SLOW_SECONDS
+    return value if math.isfinite(value) and value >= 0 else SLOW_SECONDS
+
+
+def warn_if_slow(mechanisms, resolution: int, load, geometric: bool, what: str = "this run", *,
+                 quantity: str | None = None, cells: int | None = None, poses: int | None = None,
+                 cores: int | None = None, times: int = 1) -> None:
+    """One line on stderr when a run will take long (over :func:`slow_seconds`): what it runs, why, how long.
 
     The estimate is the optimiser's cost model (:func:`vsmlab.analysis.certified.estimate_seconds`); this
     only words it.
 
     Parameters
     ----------
-    mechanisms, resolution, load, geometric
+    mechanisms, resolution, load, geometric, quantity, cells, poses, cores
         As :func:`~vsmlab.analysis.certified.estimate_seconds`, which they are passed to.
     what : str
         What is computed, for the message.
+    times : int, optional
+        How many times the estimated work runs (the geometries of a sweep, at one geometry's estimate).
     """
     from ..analysis.certified import estimate_seconds
 
-    cost = estimate_seconds(mechanisms, resolution, load, geometric)
+    cost = estimate_seconds(mechanisms, resolution, load, geometric, quantity=quantity, cells=cells, poses=poses,
+                            cores=cores)
     if cost.compile_needed:
         print(f"vsmlab: note: compiling the certified optimiser's kernels first (about "
               f"{_duration(cost.compile_seconds)}, once: Numba caches them; `make install` does it ahead)",
               file=sys.stderr)
-    if cost.seconds > 5.0:
+    seconds = cost.seconds * max(1, int(times))
+    if seconds > slow_seconds():
+        n = (cost.poses + cost.exact_poses) * max(1, int(times))
+        on = f"on {cost.cores} core{'s' if cost.cores > 1 else ''}"
+        if quantity is not None:
+            how = (_QUANTITY_WORDS[quantity] if quantity == "preload" else
+                   f"the certified range of {_QUANTITY_WORDS.get(quantity, quantity)} over the preload") + (
+                f" ({cost.reason})" if cost.reason else "")
+        elif cost.poses:
+            how = f"the certified branch and bound ({cost.reason})"
+        else:
+            how = "the exact path"
         tables = cost.table_seconds
         extra = f", {tables:.2g} s of them tabulating the VIA's spring law once" if tables else ""
-        print(f"vsmlab: note: {what} takes the certified branch and bound ({cost.reason}) at about {cost.poses:,} "
-              f"poses: expect about {_duration(cost.seconds)} on {cost.cores} core{'s' if cost.cores > 1 else ''}"
+        print(f"vsmlab: note: {what} takes {how} at about {n:,} pose{'s' if n != 1 else ''}: expect about "
+              f"{_duration(seconds)} {on}"
               f"{extra}", file=sys.stderr)
+
+
+#: How the note of :func:`warn_if_slow` names a directional quantity.
+_QUANTITY_WORDS = {"kdir": "k_d", "lambda-min": "lambda_min", "lambda-max": "lambda_max",
+                   "anisotropy": "the anisotropy lambda_max / lambda_min",
+                   "preload": "the search for the preload of the target"}
 
 
 _duration = duration_text  # the one wording of an estimated duration, shared with the synthesis's estimate

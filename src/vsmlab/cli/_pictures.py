@@ -13,7 +13,8 @@ from ..errors import OptionError
 from ._options import (DEFAULT_GEOMETRY_TEXT, add_design_args, add_direction_arg, add_dpi_arg, add_load_args,
                        add_platform_args, add_preload_space_arg, add_solution_arg, check_folder,
                        direction_from_args, load_from_args, mechanism_from_args, orientation_from_args, parse_at,
-                       parse_geometry, solution_from_args)
+                       parse_geometry, solution_from_args, warn_if_slow)
+from ._progress import TqdmProgress
 
 __all__ = ["register"]
 
@@ -61,7 +62,13 @@ def _cmd_map(args):
         require_two_dof(mech, f"--quantity {args.quantity}")
     sol = solution_from_args(args, mech)
     orientation = orientation_from_args(args, [mech])
-    extra = dict(load=load, geometric=args.geometric_stiffness, direction=direction, orientation=orientation)
+    extra = dict(load=load, geometric=args.geometric_stiffness, direction=direction, orientation=orientation,
+                 progress=TqdmProgress())
+    from ..analysis import QUANTITY_BINDINGS
+    # the whole map is one search in this process: one core
+    warn_if_slow([(mech, 1)], args.resolution, load, args.geometric_stiffness, "this map",
+                 quantity=QUANTITY_BINDINGS[quantity.name].argument,
+                 cells=cells if args.resolution is None else None, cores=1)
     if args.resolution is None:
         ws, values, label, rng = map_quantity(mech, sol, args.quantity, space=args.preload_space, cells=cells, **extra)
     else:

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import sys
 
-__all__ = ["TqdmProgress"]
+__all__ = ["TqdmProgress", "BAR_DELAY"]
+
+#: Seconds of work before a bar appears (a test sets 0 to see one at once).
+BAR_DELAY = 1.0
 
 
 class TqdmProgress:
@@ -16,11 +19,11 @@ class TqdmProgress:
     Parameters
     ----------
     delay : float, optional
-        Seconds before a bar is shown (default 1).
+        Seconds before a bar is shown (default :data:`BAR_DELAY`, 1).
     """
 
-    def __init__(self, *, delay: float = 1.0):
-        self._delay = float(delay)
+    def __init__(self, *, delay: float | None = None):
+        self._delay = float(BAR_DELAY if delay is None else delay)
         self._bars = {}
 
     def __call__(self, done: int, total: int, what: str) -> None:

@@ -9,8 +9,8 @@ import sys
 from .._constants import DEFAULT_GEOMETRY, DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
-from ._options import (add_computation_args, add_platform_args, check_folder, load_from_args, parse_degrees,
-                       platform_from_args, require_extra)
+from ._options import (add_cluster_args, add_computation_args, add_platform_args, check_folder, load_from_args, parse_degrees,
+                       platform_from_args, require_extra, warn_if_slow)
 from ._progress import TqdmProgress
 
 __all__ = ["register", "parse_range"]
@@ -60,6 +60,21 @@ def _parse_solutions(text):
     return sols
 
 
+def _warn_if_slow(target, r, l, e, resolution, load, geometric, platform, solutions, workers) -> None:
+    """The estimate of a sweep (:func:`warn_if_slow`): every geometry as the one in the middle of the ranges."""
+    mid = [values[len(values) // 2] for values in (r, l, e)]
+    if isinstance(target, list):
+        from ..model import design
+        mechs = [design(d, r=mid[0], l=mid[1], e=mid[2], platform=platform) for d in target]
+    else:  # the scale factors of a mechanism file: its own lengths times the middle ones
+        from ..sweeps import scaled_mechanism
+        mechs = [scaled_mechanism(target, *mid)]
+    n_solutions = [2 ** m.n_legs if _parse_solutions(solutions) == "all" else len(_parse_solutions(solutions))
+                   for m in mechs]
+    warn_if_slow(list(zip(mechs, n_solutions)), resolution, load, geometric, "this sweep",
+                 cores=workers, times=len(r) * len(l) * len(e))
+
+
 def _cmd_sweep(args):
     from ..io import load_mechanism
     from ..sweeps import TIE, sweep
@@ -105,6 +120,8 @@ def _cmd_sweep(args):
         scheduler = "auto"  # serial where a local cluster cannot pay off (the library's estimate says)
     if scheduler not in ("serial", "auto"):  # before any work: a core-only install has no Dask
         require_extra("distributed", command="sweep", what="Dask", extra="sweep")
+    _warn_if_slow(target, r, l, e, resolution, load, args.geometric_stiffness, platform, args.solutions,
+                  1 if scheduler == "serial" else args.workers)
     try:
         result = sweep(target, r=r, l=l, e=e, solutions=_parse_solutions(args.solutions), resolution=resolution,
                        space=args.preload_space, output=args.output, scheduler=scheduler, n_workers=args.workers,
@@ -178,9 +195,7 @@ def register(sub) -> None:
                    help="CSV the rows are appended to; an existing one is resumed (default sweep.csv)")
     p.add_argument("--plot", metavar="PATH", help="plot file, .png/.pdf/.svg (default: --output with .png)")
     p.add_argument("--no-plot", action="store_true", help="do not write the plot")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="address of a running Dask scheduler (tcp://host:port), or 'serial' for no Dask; default "
-                   "a new local cluster for the rows that would take longer in this process than starting one costs "
-                   "(a note says so); --workers N always starts one")
-    p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster (default: cores)")
+    add_cluster_args(p, metavar="ADDRESS", scheduler_help="address of a running Dask scheduler (tcp://host:port), or "
+                     "'serial' for no Dask; default a new local cluster for the rows that would take longer in this "
+                     "process than starting one costs (a note says so); --workers N always starts one")
     p.set_defaults(func=_cmd_sweep)

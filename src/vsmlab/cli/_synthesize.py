@@ -7,7 +7,7 @@ import sys
 
 from .._shared import solution_text
 from ..errors import OptionError
-from ._options import require_extra
+from ._options import add_cluster_args, require_extra
 
 __all__ = ["register"]
 
@@ -133,10 +133,8 @@ def register(sub) -> None:
     p.add_argument("--evaluations", type=int, default=200, metavar="N",
                    help="evaluations the study should hold (default 200; a stored study is continued up to N)")
     p.add_argument("--seed", type=int, metavar="S", help="the sampler's seed (default: the stored study's, or random)")
-    p.add_argument("--scheduler", metavar="serial|tcp://host:port",
-                   help="'serial' (in this process, deterministic with --seed) or the address of a running Dask "
-                   "scheduler; default a new local cluster")
-    p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster (default: cores)")
+    add_cluster_args(p, metavar="serial|tcp://host:port", scheduler_help="'serial' (in this process, deterministic "
+                     "with --seed) or the address of a running Dask scheduler; default a new local cluster")
     p.add_argument("--output", metavar="DIR", help="the study's folder (default TASK-synthesis)")
     p.add_argument("--resume", action="store_true",
                    help="continue the study in DIR (an error if there is none); without it a study of the same "

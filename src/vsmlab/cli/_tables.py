@@ -13,8 +13,8 @@ import sys
 from .._constants import DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
-from ._options import (DEFAULT_GEOMETRY_TEXT, add_computation_args, add_design_args, add_direction_arg,
-                       add_load_args, add_platform_args, add_preload_space_arg, add_solution_arg,
+from ._options import (DEFAULT_GEOMETRY_TEXT, add_computation_args, add_direction_arg, add_platform_args,
+                       add_pose_args,
                        check_folder, direction_from_args, emit, load_from_args, mechanism_from_args,
                        orientation_from_args, parse_at, parse_geometry, platform_from_args, solution_from_args,
                        warn_if_not_stiffening, warn_if_slow, with_characteristic_length)
@@ -325,6 +325,7 @@ def _cmd_point(args):
     if direction is not None:
         require_two_dof(mech, "--direction (k_d = d^T K_x d)")
     cfg = configure(mech, [pose], sol, strict=True)
+    warn_if_slow([(mech, 1)], 0, load, args.geometric_stiffness, "this pose", poses=1, cores=1)
     res = stiffness_range(cfg, load=load, space=args.preload_space, geometric=args.geometric_stiffness,
                           progress=TqdmProgress())
     if not res.feasible[0]:
@@ -337,8 +338,10 @@ def _cmd_point(args):
     data = _point_data(mech, sol, x, cfg, res)
     if direction is not None:  # the range of k_d = d^T K_x d over the preload (issue 12)
         from ..analysis import directional_range
+        warn_if_slow([(mech, 1)], 0, load, args.geometric_stiffness, "this pose's k_d range", quantity="kdir",
+                     poses=1, cores=1)
         kd = directional_range(cfg, "kdir", direction=direction, load=load, space=args.preload_space,
-                               geometric=args.geometric_stiffness)
+                               geometric=args.geometric_stiffness, progress=TqdmProgress())
         data["kdir"] = {"direction_deg": direction, "min": float(kd.minimum.value[0]),
                         "max": float(kd.maximum.value[0]), "min_bound": float(kd.minimum.bound[0]),
                         "max_bound": float(kd.maximum.bound[0]), "certified": bool(kd.certified[0])}
@@ -433,13 +436,8 @@ def register(sub) -> None:
                        "where no preload gives a positive definite K_x the pose is \"unstable\" and both "
                        "extremes are undefined.  The text says so; JSON (which has no infinities) writes null, "
                        "with \"positive_definite\": false in that extreme, and \"stability\" and \"reason\".")
-    add_design_args(p)
-    add_solution_arg(p)
-    p.add_argument("--at", metavar="X,Y", required=True,
-                   help="end-effector position; for a platform X,Y,PHI, the centre and the orientation in degrees")
-    add_platform_args(p, orientation=False)
-    add_load_args(p)
-    add_preload_space_arg(p)
+    add_pose_args(p, at_help="end-effector position; for a platform X,Y,PHI, the centre and the orientation in "
+                  "degrees", platform=True)
     add_direction_arg(p, "also the min and max over the preload of k_d = d^T K_x d along this direction "
                       "(JSON: \"kdir\")")
     p.add_argument("--format", choices=("text", "json"), default="text",
