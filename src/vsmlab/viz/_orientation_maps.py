@@ -182,7 +182,8 @@ def plot_orientation_map(om: OrientationMap, *, title: str | None = None) -> Fig
     if np.any(split):
         handles.append(Patch(fc=SPLIT_COLOUR, lw=0.0, label=f"a near-singular orientation splits the range "
                                                             f"({int(np.sum(split))} points)"))
-    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize="small", frameon=False)
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=10, frameon=False,
+               columnspacing=1.2, handlelength=1.6)
     if title is None:
         n_full = int(np.sum(om.full))
         title = (f"Orientation map of {mech.name}: {geometry_label(mech)}, platform a = {mech.platform_radius:g}, "
