@@ -512,7 +512,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     >>> round(table.cell("2R^2RR", (2, 1)).wssm, 4)
     3.1873
     """
-    from .certified import joint_tables, load_kernels, stiffness_range
+    from .certified import stiffness_range
     t_start = time.perf_counter()
     progress = check_progress(progress)
     mechs = dict(mechanisms) if mechanisms is not None else {
@@ -565,6 +565,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     via_items = [i for i, (_, m, _) in enumerate(items) if id(m) in on_certified_path and m.has_via]
 
     def before_fork():
+        from .certified import joint_tables, load_kernels  # here: the exact path needs neither
         for m in certified:
             if not m.has_via:
                 joint_tables(m)

@@ -120,9 +120,9 @@ def exact_extremes(config: Configuration, space: PreloadSpace, tol: float | None
         return u_min, np.zeros((N, d)), np.zeros(N)
     # here, not at the top: exact_path_applies (the cost model, the tables' planning) needs none of them, and
     # the search's modules import the compiled kernels
-    from ._driver import DEFAULT_TOLERANCE
     from ._evaluation import spring_groups, torque_capacities
     if tol is None:
+        from ._driver import DEFAULT_TOLERANCE
         tol = DEFAULT_TOLERANCE
     pairs, m2 = subset_minors(A)
     groups = [(spring.torque_stiffness_table(), cols) for spring, cols in spring_groups(mech)]
