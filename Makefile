@@ -36,7 +36,7 @@ bench: $(STAMP)
 # The certified optimiser against brute force on 10^4 random feasible poses per case (issue 11); make test runs
 # the same tests on 1000 poses per case.  About 5 min on 2 cores.
 verify: $(STAMP)
-	VSMLAB_BULK_POSES=10000 $(PY) -m pytest -q -s tests/analysis/test_certified_bulk.py
+	VSMLAB_BULK_POSES=10000 $(PY) -m pytest -q -s tests/analysis/test_certified_bulk.py tests/analysis/test_directional_bulk.py
 
 # The documentation site (issue 26) into docs/_build/html: Sphinx, the PyData theme, numpydoc, sphinx-gallery
 # (examples/gallery/ runs), offline.  Always from scratch, so every example and every executed block of the user
