@@ -10,7 +10,11 @@ polytope.  Four objectives:
 
 A certified branch and bound over boxes of ``z``, for all poses (and directions) at once in flat arrays, as
 the one of ``ln det K_x`` (:mod:`vsmlab.analysis.certified._driver`, whose box arithmetic it reuses through a
-subclass of its problem class).  The bounds of a box come from *forms* ``f_M(z) = tr(M K_x(z))`` (``M``
+subclass of its problem class).  It searches the polytope face by face (SPEC section 11, "faces and critical
+points"): every vertex is evaluated exactly, and each face of dimension ``k = 1 .. m`` (the interior last) is
+searched for the critical points of the objective along it only: a box whose gradient enclosure along the face
+excludes 0 is dropped, for its extremes lie on lower-dimensional faces.  The bounds of a box come from *forms*
+``f_M(z) = tr(M K_x(z))`` (``M``
 symmetric): ``f_M`` is linear in the spring stiffnesses and (geometric term) in ``z``, so
 
 - a natural bound takes every spring stiffness at the end of its enclosure that the sign of its weight
@@ -36,6 +40,7 @@ budget of levels or boxes is spent (``certified`` False then).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +51,7 @@ from ._driver import DEFAULT_LEVELS
 from ._intervals import interval_product, per_group, signed_sum
 from ._problem import LndetProblem
 from .._kinematics import Configuration
-from ._spring_space import SpringSpace, grid_points, initial_box, spring_space, spring_state
+from ._spring_space import SpringSpace, feasibility_step, grid_points, initial_box, spring_space, spring_state
 from .._stiffness import quadratic_form
 
 __all__ = ["DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
@@ -62,6 +67,9 @@ DEFAULT_RTOL = 1e-6
 _MAX_BOXES = 200_000
 #: Grid points per control coordinate that seed the incumbents (the polytope's vertices are added).
 _SEED_POINTS = 9
+#: A pose's budget of live boxes in one face dimension's search: beyond it the pose stops, not certified (its
+#: open boxes' bounds stay in its gap).  Decided per pose, so that a pose's result is the same alone or in a batch.
+_MAX_LIVE_PER_POSE = 8192
 
 
 # --------------------------------------------------------------------------------------------------
@@ -266,6 +274,8 @@ class _FormProblem(LndetProblem):
         lo, hi : ndarray, shape (B,)
         fc, err : ndarray, shape (B,)
             The centre's value from the tables and a bound of its error.
+        gradient : tuple of ndarray, shape (B, m) each
+            An enclosure of ``grad f`` over the box.
         """
         omega = np.einsum("bse,be->bs", st["W"], mu)  # weight of every spring stiffness
         fc = np.sum(omega * st["kc"], axis=-1)
@@ -281,9 +291,9 @@ class _FormProblem(LndetProblem):
             nat_lo, nat_hi = nat_lo + gc - wiggle, nat_hi + gc + wiggle
             g_lo, g_hi = g_lo + gu, g_hi + gu
         spread = np.sum(np.maximum(np.abs(g_lo), np.abs(g_hi)) * st["r"], axis=-1) + err
-        return np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread), fc, err
+        return np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread), fc, err, (g_lo, g_hi)
 
-    def form_bounds(self, pose, lo, hi, quantity, d=None):
+    def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False):
         """Bounds of the objective over boxes, and the value at their centres.
 
         Returns
@@ -291,18 +301,21 @@ class _FormProblem(LndetProblem):
         st : dict
             The box state (contracted ``lo``, ``hi``, centres ``c``, ``keep``, ``feas``).
         f_lo, f_hi, f_c : ndarray, shape (B,)
+        grad : tuple of ndarray, shape (B, m) each
+            With ``gradient``: an enclosure of the objective's gradient over the box (``(-inf, inf)`` where it
+            may not be differentiable there).
         """
         st = self._form_state(pose, lo, hi)
         if quantity == "kdir":
-            f_lo, f_hi, f_c, _ = self._form(st, _mu(d, d))
-            return st, f_lo, f_hi, f_c
+            f_lo, f_hi, f_c, _, g = self._form(st, _mu(d, d))
+            return (st, f_lo, f_hi, f_c) + ((_widen(*g),) if gradient else ())
         Kc = self._form_entries(st, st["kc"])
         theta = 0.5 * np.arctan2(2.0 * Kc[:, 1], Kc[:, 0] - Kc[:, 2])
         v = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
         w = np.stack([-v[:, 1], v[:, 0]], axis=-1)
-        p_lo, p_hi, p_c, p_err = self._form(st, _mu(v, v))
-        s_lo, s_hi, s_c, s_err = self._form(st, _mu(w, w))
-        q_lo, q_hi, _, _ = self._form(st, _mu(v, w))
+        p_lo, p_hi, p_c, p_err, _ = self._form(st, _mu(v, v))
+        s_lo, s_hi, s_c, s_err, _ = self._form(st, _mu(w, w))
+        q_lo, q_hi = self._form(st, _mu(v, w))[:2]
         ps_lo = self._form(st, _mu(v, v) - _mu(w, w))[0]
         q2 = np.maximum(q_lo * q_lo, q_hi * q_hi)
         split = ps_lo > 0
@@ -314,11 +327,92 @@ class _FormProblem(LndetProblem):
         lmax = np.maximum(p_lo, lmax_lo - rho), np.minimum(lmax_hi + rho, p_hi + e)
         lmin = np.maximum(lmin_lo - rho, s_lo - e), np.minimum(s_hi, lmin_hi + rho)
         if quantity == "lambda-max":
-            return st, lmax[0], lmax[1], p_c
-        if quantity == "lambda-min":
-            return st, lmin[0], lmin[1], s_c
-        return (st,) + self._form_anisotropy(st, v, w, lmin, lmax, (p_lo, p_hi, p_c, p_err), (s_lo, s_hi, s_c, s_err),
-                                        e)
+            out = (st, lmax[0], lmax[1], p_c)
+        elif quantity == "lambda-min":
+            out = (st, lmin[0], lmin[1], s_c)
+        else:
+            out = (st,) + self._form_anisotropy(st, v, w, lmin, lmax, (p_lo, p_hi, p_c, p_err),
+                                                (s_lo, s_hi, s_c, s_err), e)
+        if not gradient:
+            return out
+        return out + (self._eig_gradient(st, quantity, lmin, out[1], out[2], out[3]),)
+
+    def _eig_gradient(self, st, quantity, lmin, f_lo, f_hi, f_c):
+        r"""An enclosure of the gradient of ``lambda_max``, ``lambda_min`` or their ratio over boxes.
+
+        Where ``lambda_max > lambda_min`` the eigenvalues are differentiable, with
+        ``d lambda / d z_a = v^T (d K / d z_a) v`` (``v`` the unit eigenvector), and
+        ``d K / d z_a = sum_s kappa_s'(t_s) B_sa a_s a_s^T (+ G_a)``.  ``v`` lies at the angle ``theta`` with
+        ``2 theta = atan2(2 K_12, K_11 - K_22)``; over a box whose enclosure of ``(K_11 - K_22, 2 K_12)``
+        excludes the origin ``2 theta`` lies in an interval, and
+
+        .. math:: (a_s \cdot v)^2 = \tfrac12 |a_s|^2 (1 + \cos(2\theta - 2\varphi_s)),
+
+        ``varphi_s`` the angle of ``a_s`` (for ``lambda_min``, ``w`` perpendicular to ``v``: the minus sign).
+        Boxes whose enclosure holds the origin may hold an isotropic ``K_x``, where neither eigenvalue is
+        differentiable: their gradient is left unknown.
+        """
+        B = st["c"].shape[0]
+        x_lo, x_hi = self._form(st, np.broadcast_to([1.0, 0.0, -1.0], (B, 3)))[:2]
+        y_lo, y_hi = self._form(st, np.broadcast_to([0.0, 2.0, 0.0], (B, 3)))[:2]
+        ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
+        a_lo, a_hi = a_lo - 1e-12, a_hi + 1e-12  # the round-off of atan2
+        W = st["W"]
+        nrm = W[..., 0] + W[..., 2]  # |a_s|^2, (B, S)
+        phi2 = np.arctan2(2.0 * W[..., 1], W[..., 0] - W[..., 2])
+        c_lo, c_hi = _cos_range(a_lo[:, None] - phi2, a_hi[:, None] - phi2)
+        dk_lo, dk_hi = st["dk"]
+
+        def one(upper):
+            if upper:
+                w_lo, w_hi = 0.5 * nrm * (1.0 + c_lo), 0.5 * nrm * (1.0 + c_hi)
+            else:
+                w_lo, w_hi = 0.5 * nrm * (1.0 - c_hi), 0.5 * nrm * (1.0 - c_lo)
+            g_lo, g_hi = interval_product(dk_lo, dk_hi, w_lo[..., None], w_hi[..., None])
+            g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)
+            if "Gu" in st:  # v^T G_a v = mean_a + R_a cos(2 theta - psi_a)
+                G = st["Gu"]
+                mean, half = 0.5 * (G[..., 0] + G[..., 2]), 0.5 * (G[..., 0] - G[..., 2])
+                R, psi = np.hypot(half, G[..., 1]), np.arctan2(G[..., 1], half)
+                r_lo, r_hi = _cos_range(a_lo[:, None] - psi, a_hi[:, None] - psi)
+                if upper:
+                    g_lo, g_hi = g_lo + mean + R * r_lo, g_hi + mean + R * r_hi
+                else:
+                    g_lo, g_hi = g_lo + mean - R * r_hi, g_hi + mean - R * r_lo
+            return _widen(g_lo, g_hi)
+
+        if quantity == "lambda-max":
+            g_lo, g_hi = one(True)
+        elif quantity == "lambda-min":
+            g_lo, g_hi = one(False)
+        else:
+            # grad (l_max / l_min) = (grad l_max - r grad l_min) / l_min
+            #                      = (grad l_max - R_c grad l_min - (r - R_c) grad l_min) / l_min
+            # for any constant R_c (the centre's ratio): the first two terms together per spring,
+            # (a.v)^2 - R_c (a.w)^2 = |a|^2 ((1 - R_c) + (1 + R_c) cos(2 theta - 2 phi)) / 2, keep their
+            # dependence, and r - R_c is small over a small box
+            R_c = np.where(np.isfinite(f_c), f_c, 1.0)[:, None]
+            d_lo = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * c_lo)
+            d_hi = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * c_hi)
+            n_lo, n_hi = interval_product(dk_lo, dk_hi, d_lo[..., None], d_hi[..., None])
+            n_lo, n_hi = n_lo.sum(axis=1), n_hi.sum(axis=1)
+            if "Gu" in st:  # v^T G v - R_c w^T G w = (1 - R_c) mean + (1 + R_c) R cos(2 theta - psi)
+                G = st["Gu"]
+                mean, half = 0.5 * (G[..., 0] + G[..., 2]), 0.5 * (G[..., 0] - G[..., 2])
+                R, psi = np.hypot(half, G[..., 1]), np.arctan2(G[..., 1], half)
+                r_lo, r_hi = _cos_range(a_lo[:, None] - psi, a_hi[:, None] - psi)
+                n_lo = n_lo + (1.0 - R_c) * mean + (1.0 + R_c) * R * r_lo
+                n_hi = n_hi + (1.0 - R_c) * mean + (1.0 + R_c) * R * r_hi
+            m_lo, m_hi = one(False)
+            pos = lmin[0] > 0
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+                x_lo, x_hi = interval_product(f_lo[:, None] - R_c, f_hi[:, None] - R_c, m_lo, m_hi)
+                inv_lo = np.where(pos, 1.0 / np.where(pos, lmin[1], 1.0), np.inf)
+                inv_hi = np.where(pos, 1.0 / np.where(pos, lmin[0], 1.0), np.inf)
+                g_lo, g_hi = interval_product(*_widen(n_lo - x_hi, n_hi - x_lo), inv_lo[:, None], inv_hi[:, None])
+            ok &= pos & np.isfinite(f_hi)
+        unknown = ~ok[:, None] | np.isnan(g_lo) | np.isnan(g_hi)
+        return np.where(unknown, -np.inf, g_lo), np.where(unknown, np.inf, g_hi)
 
     @staticmethod
     def _form_eig(e):
@@ -336,7 +430,8 @@ class _FormProblem(LndetProblem):
             f_c = np.where(s_c > 0, p_c / s_c, np.inf)
         ok = s_lo > np.maximum(e, 0.0)
         if not np.any(ok):
-            return np.maximum(nat_lo, 1.0), nat_hi, f_c
+            none_pd = ~(lmin[1] > 0)
+            return np.where(none_pd, np.inf, np.maximum(nat_lo, 1.0)), np.where(none_pd, np.inf, nat_hi), f_c
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             inv = 1.0 / np.where(ok, s_hi, 1.0), 1.0 / np.where(ok, s_lo, 1.0)
             R = interval_product(p_lo, p_hi, *inv)  # p / s over the box
@@ -359,9 +454,54 @@ class _FormProblem(LndetProblem):
             corr = e * (s_hi + p_hi) / (s_lo * (s_lo - e))
             cen_lo = Rc[0] - spread
             cen_hi = np.where(ok & np.isfinite(corr), Rc[1] + spread + corr, np.inf)
+            # the ratio as a form: p / s - R_c = h / s with h = p - R_c s, a form for any constant R_c; at the
+            # centre's ratio h(c) = 0 and grad h = s grad (p / s), so h's bounds (natural and centred) are tight
+            # to second order near a critical point, where the quotient rule above loses the dependence between
+            # p / s and s
+            R_c = np.where(np.isfinite(f_c), f_c, 1.0)
+            h_lo, h_hi = self._form(st, mu_p - R_c[:, None] * mu_s)[:2]
+            lo2 = R_c + np.where(h_lo >= 0, h_lo / s_hi, h_lo / s_lo)
+            # lambda_max / lambda_min <= (p + e) / (s - e) = R_c + (h + e (1 + R_c)) / (s - e)
+            num = h_hi + e * (1.0 + R_c)
+            hi2 = R_c + np.where(num >= 0, num / (s_lo - e), num / s_hi)
+            cen_lo = np.where(ok, np.maximum(cen_lo, lo2), cen_lo)
+            cen_hi = np.where(ok & np.isfinite(hi2), np.minimum(cen_hi, hi2), cen_hi)
         f_lo = np.where(ok, np.maximum(nat_lo, cen_lo), nat_lo)
         f_hi = np.where(ok, np.minimum(nat_hi, cen_hi), nat_hi)
-        return np.maximum(f_lo, 1.0), f_hi, f_c
+        # a box without a positive definite K_x: its anisotropy is +inf by convention (nothing for a minimum)
+        none_pd = ~(lmin[1] > 0)
+        return np.where(none_pd, np.inf, np.maximum(f_lo, 1.0)), np.where(none_pd, np.inf, f_hi), f_c
+
+
+def _widen(g_lo, g_hi):
+    """A gradient enclosure widened by its round-off (1e-10 of its size), so that a true gradient of 0 stays
+    inside."""
+    slack = 1e-10 * np.maximum(np.abs(g_lo), np.abs(g_hi))
+    return g_lo - slack, g_hi + slack
+
+
+def _cos_range(lo, hi):
+    """The range of ``cos`` over ``[lo, hi]`` (``hi - lo < 2 pi``), elementwise."""
+    c1, c2 = np.cos(lo), np.cos(hi)
+    two_pi = 2.0 * np.pi
+    top = np.ceil(lo / two_pi) * two_pi <= hi  # a multiple of 2 pi inside: cos reaches 1
+    bottom = np.ceil((lo - np.pi) / two_pi) * two_pi + np.pi <= hi  # an odd multiple of pi: -1
+    return np.where(bottom, -1.0, np.minimum(c1, c2)), np.where(top, 1.0, np.maximum(c1, c2))
+
+
+def _angle_range(x_lo, x_hi, y_lo, y_hi):
+    """The range of ``atan2(y, x)`` over a rectangle that excludes the origin (``ok``), else ``(-inf, inf)``.
+
+    The rectangle is convex and misses the origin, so its angles span less than ``pi`` about the angle of its
+    centre, and its corners attain the extremes.
+    """
+    ok = (x_lo > 0) | (x_hi < 0) | (y_lo > 0) | (y_hi < 0)
+    centre = np.arctan2(0.5 * (y_lo + y_hi), 0.5 * (x_lo + x_hi))
+    rel = [(np.arctan2(y, x) - centre + np.pi) % (2.0 * np.pi) - np.pi
+           for x, y in ((x_lo, y_lo), (x_lo, y_hi), (x_hi, y_lo), (x_hi, y_hi))]
+    a_lo = centre + np.minimum(np.minimum(rel[0], rel[1]), np.minimum(rel[2], rel[3]))
+    a_hi = centre + np.maximum(np.maximum(rel[0], rel[1]), np.maximum(rel[2], rel[3]))
+    return ok, a_lo, a_hi
 
 
 # --------------------------------------------------------------------------------------------------
@@ -424,82 +564,220 @@ class DirectionalRange:
         return np.fmax(self.minimum.gap, self.maximum.gap)
 
 
-def _pairs(group_of_row, group_of_item):
-    """All (row, item) pairs with equal group, for items sorted by group: two index arrays."""
-    n = int(max(group_of_row.max(initial=-1), group_of_item.max(initial=-1))) + 1
-    start = np.searchsorted(group_of_item, np.arange(n))
-    count = np.bincount(group_of_item, minlength=n)
-    per_row = count[group_of_row]
-    rows = np.repeat(np.arange(group_of_row.size), per_row)
-    first = np.repeat(start[group_of_row] - np.cumsum(per_row) + per_row, per_row)
-    return rows, first + np.arange(rows.size)
-
-
 def _best(groups, score, n):
     """Per group the largest score and the index of an item that has it (-1 where a group has none)."""
     top = np.full(n, -np.inf)
     np.maximum.at(top, groups, score)
-    hit = np.flatnonzero((score == top[groups]) & np.isfinite(score))
+    # +inf is a value (the anisotropy of a K_x that is not positive definite), -inf none
+    hit = np.flatnonzero((score == top[groups]) & (score > -np.inf))
     index = np.full(n, -1)
     index[groups[hit][::-1]] = hit[::-1]  # the first item of each group that attains its best
     return top, index
 
 
-def _search(ss: SpringSpace, row_pose, quantity, sense, d, tol, levels, max_boxes):
-    """Certified extreme per row: (value from tables, bound, z, feasible, certified)."""
-    R, m = row_pose.size, ss.m
-    sign = 1.0 if sense == "max" else -1.0
-    prob = _FormProblem(ss)
-    best = np.full(R, -np.inf)
-    best_z = np.full((R, m), np.nan)
-    # seeds: a grid over the box and the polytope's vertices, evaluated exactly
-    gp, gz = grid_points(ss, _SEED_POINTS)
-    pr, pi = _pairs(row_pose, gp)
-    if pr.size:
-        K = spring_state(ss, gp[pi], gz[pi]).K
-        score = sign * _values(K, quantity, None if d is None else d[pr])
-        score = np.where(np.isnan(score), -np.inf, score)
-        best, index = _best(pr, score, R)
-        found = index >= 0
-        best_z[found] = gz[pi[index[found]]]
-    feasible = np.zeros(R, dtype=bool)
-    feasible[np.unique(pr)] = True
-    centre, half = initial_box(ss)
-    lo, hi = centre[row_pose] - half[row_pose], centre[row_pose] + half[row_pose]
-    scale = np.maximum(np.max(half[row_pose], axis=1), 1e-300)
-    row = np.arange(R)
-    settled = np.full(R, -np.inf)
-    open_ = np.zeros(R, dtype=bool)
+# --------------------------------------------------------------------------------------------------
+# the search: the faces of the polytope, each for its critical points
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Faces:
+    """The ``k``-dimensional faces of every pose's polytope, each a spring space of its own.
+
+    A face holds ``m - k`` springs at a capacity, ``t_s = s cap_s`` for ``s`` in ``I``; on it
+    ``z = z0 + T v`` with ``T`` an orthonormal basis of the null space of ``B_I`` (``v`` in ``R^k``).
+
+    Attributes
+    ----------
+    space : SpringSpace
+        Over the faces (its poses are the faces): torques ``offset + basis v``, the active ones exactly at
+        their capacities and with zero rows.
+    owner : ndarray of int, shape (F,)
+        The pose of every face.
+    z0 : ndarray, shape (F, m)
+    T : ndarray, shape (F, m, k)
+    """
+
+    space: SpringSpace
+    owner: np.ndarray
+    z0: np.ndarray
+    T: np.ndarray
+
+    def z(self, face, v):
+        """Control vectors ``z0 + T v`` of rows ``v`` (R, k) on faces ``face`` (R,): shape (R, m)."""
+        return self.z0[face] + np.einsum("rmk,rk->rm", self.T[face], v)
+
+
+def _faces(ss: SpringSpace, k: int) -> _Faces:
+    """Every ``k``-face candidate of every pose: each choice of ``m - k`` springs and of their signs whose
+    constraint rows are independent (a dependent choice gives a face that an independent subset gives too);
+    empty faces are found empty by the search."""
+    N, S, m = ss.basis.shape
+    r = m - k
+    if r == 0:
+        return _Faces(ss, np.arange(N), np.zeros((N, m)), np.broadcast_to(np.eye(m), (N, m, m)).copy())
+    combos = [(I, sg) for I in itertools.combinations(range(S), r) for sg in itertools.product((1.0, -1.0), repeat=r)]
+    idx = np.array([c[0] for c in combos], dtype=np.intp)  # (C, r)
+    sgn = np.array([c[1] for c in combos])  # (C, r)
+    C = len(combos)
+    BI = ss.basis[:, idx, :]  # (N, C, r, m)
+    rhs = sgn[None] * ss.caps[idx][None] - ss.offset[:, idx]  # (N, C, r)
+    flat = BI.reshape(N * C, r, m)
+    ok = np.all(np.isfinite(flat), axis=(1, 2)) & np.all(np.isfinite(rhs.reshape(N * C, r)), axis=1)
+    U = np.zeros((N * C, r, r))
+    sv = np.zeros((N * C, r))
+    V = np.broadcast_to(np.eye(m), (N * C, m, m)).copy()
+    if np.any(ok):
+        u_, s_, vt_ = np.linalg.svd(flat[ok], full_matrices=True)
+        U[ok], sv[ok], V[ok] = u_, s_, np.swapaxes(vt_, 1, 2)
+    # independent rows: the smallest singular value not lost in the round-off of the largest
+    ok &= sv[:, -1] > 1e-9 * np.maximum(sv[:, 0], 1e-300)
+    safe = np.where(sv > 0, sv, 1.0)
+    coef = np.einsum("fji,fj->fi", U, rhs.reshape(N * C, r)) / safe  # U^T rhs / sigma
+    z0 = np.einsum("fmi,fi->fm", V[:, :, :r], coef)  # the least-norm point of the face's affine hull
+    T = V[:, :, r:]  # (F, m, k)
+    owner = np.repeat(np.arange(N), C)
+    keep = np.flatnonzero(ok)
+    owner, z0, T = owner[keep], z0[keep], T[keep]
+    B = ss.basis[owner]  # (F, S, m)
+    offset = ss.offset[owner] + np.einsum("fsm,fm->fs", B, z0)
+    basis = np.einsum("fsm,fmk->fsk", B, T)
+    rows = np.arange(keep.size)[:, None]
+    which = np.tile(np.arange(C), N)[keep]
+    offset[rows, idx[which]] = (sgn[which] * ss.caps[idx[which]])  # exactly at the capacities
+    basis[rows, idx[which], :] = 0.0
+    h = None if ss.hessians is None else ss.hessians[owner]
+    space = SpringSpace(ss.mechanism, ss.kind, ss.load, ss.A[owner], basis, offset, ss.caps, ss.laws, ss.joint,
+                        ss.sign, h, ss.d, ss.q[owner])
+    return _Faces(space, owner, z0, T)
+
+
+def _vertex_points(ss: SpringSpace):
+    """The vertices of every pose's polytope (the 0-faces that are feasible): pose and ``z``, grouped by pose."""
+    f = _faces(ss, 0)
+    z = f.z0
+    ok = ss.feasible(f.owner, z, 1e-9) if z.shape[0] else np.zeros(0, dtype=bool)
+    return f.owner[ok], z[ok]
+
+
+
+#: Levels of a face search after which the incumbents are polished (:func:`_polish_isotropy`).
+_POLISH_LEVELS = (4, 10, 16)
+
+
+def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps: int = 6):
+    """Levenberg-Marquardt steps from the incumbents of ``poses`` towards an isotropic ``K_x``; kept where feasible
+    and better.
+
+    Where an isotropic stiffness is reachable the smallest anisotropy (1), and often the smallest ``lambda_max``
+    and the largest ``lambda_min``, sit at it, a cone-shaped extreme: boxes about it keep bounds near the extreme
+    until a centre falls within the tolerance of it, some 20 halvings per coordinate.  The residual
+    ``((K11 - K22) / 2, K12) / mu`` (``mu = (K11 + K22) / 2``) vanishes exactly there, and Gauss-Newton finds it in
+    a few steps.  Only incumbents change: the bounds never use this.
+    """
+    poses = poses[np.isfinite(best[poses])]
+    if poses.size == 0 or ss.m == 0:
+        return best, best_z
+    z = best_z[poses].copy()
+    score = best[poses].copy()
+    m = ss.m
+    for _ in range(steps):
+        st = spring_state(ss, poses, z, energy=False)
+        K, dK = st.K, st.dK
+        mu = 0.5 * (K[:, 0, 0] + K[:, 1, 1])
+        F = np.stack([0.5 * (K[:, 0, 0] - K[:, 1, 1]), K[:, 0, 1]], axis=-1) / mu[:, None]
+        dmu = 0.5 * (dK[:, :, 0, 0] + dK[:, :, 1, 1])
+        J = np.stack([0.5 * (dK[:, :, 0, 0] - dK[:, :, 1, 1]), dK[:, :, 0, 1]], axis=1) / mu[:, None, None]
+        J = J - F[:, :, None] * (dmu / mu[:, None])[:, None, :]
+        JtJ = np.einsum("rim,rin->rmn", J, J)
+        damp = 1e-10 * np.trace(JtJ, axis1=1, axis2=2)[:, None, None] * np.eye(m)
+        rhs = -np.einsum("rim,ri->rm", J, F)
+        ok = np.all(np.isfinite(JtJ), axis=(1, 2)) & np.all(np.isfinite(rhs), axis=1) & (mu > 0)
+        step = np.zeros_like(z)
+        if np.any(ok):
+            try:
+                step[ok] = np.linalg.solve(JtJ[ok] + damp[ok] + 1e-300 * np.eye(m), rhs[ok][..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                break
+        alpha = feasibility_step(ss, poses, z, step)
+        cand = z + alpha[:, None] * step
+        val = sign * _values(spring_state(ss, poses, cand, energy=False).K, quantity)
+        better = ok & ss.feasible(poses, cand, 1e-12) & (val > score)
+        z[better] = cand[better]
+        score = np.where(better, val, score)
+    best, best_z = best.copy(), best_z.copy()
+    best[poses], best_z[poses] = score, z
+    return best, best_z
+
+
+def _face_search(f: _Faces, n, quantity, sign, d, tol, levels, cap, best, best_z, polish=None):
+    """The search over the ``k``-faces ``f`` (``k >= 1``) of ``n`` poses, sharing each pose's incumbent.
+
+    A box is dropped when the quantity has no critical point in it: where the enclosure of its gradient along
+    the face excludes 0 in some coordinate, an extreme of the quantity over the face's points in the box lies on
+    the face's relative boundary, which the lower-dimensional faces hold (SPEC section 11).  The others are
+    dropped once their bound cannot beat the incumbent by more than ``tol`` (relative), or halved.
+
+    Returns
+    -------
+    best, best_z : ndarray, shape (n,), (n, m)
+        The incumbents (score ``sign * f``) and their control vectors, updated.
+    settled : ndarray, shape (n,)
+        The largest optimistic score of the boxes dropped within the tolerance or left open.
+    open_ : ndarray of bool, shape (n,)
+        The pose's budget (``levels`` halvings, ``cap`` live boxes) ran out: its bound is not certified.
+    feasible : ndarray of bool, shape (n,)
+        A feasible centre was met.
+    boxes : int
+        Boxes bounded.
+    """
+    space = f.space
+    prob = _FormProblem(space)
+    centre, half = initial_box(space)
+    row = np.arange(space.n_poses)
+    lo, hi = centre - half, centre + half
+    scale = np.maximum(np.max(half, axis=1), 1e-300)
+    settled = np.full(n, -np.inf)
+    open_ = np.zeros(n, dtype=bool)
+    feasible = np.zeros(n, dtype=bool)
+    boxes = 0
     for level in range(levels + 1):
         if row.size == 0:
             break
-        st, f_lo, f_hi, f_c = prob.form_bounds(row_pose[row], lo, hi, quantity, None if d is None else d[row])
+        boxes += row.size
+        g = f.owner[row]
+        st, f_lo, f_hi, f_c, grad = prob.form_bounds(row, lo, hi, quantity, None if d is None else d[g],
+                                                     gradient=True)
         lo, hi, keep = st["lo"], st["hi"], st["keep"]
         cand = keep & st["feas"]
+        feasible[g[cand]] = True
         score = np.where(cand & ~np.isnan(f_c), sign * f_c, -np.inf)
-        feasible[row[cand]] = True
-        top, index = _best(row, score, R)
+        top, index = _best(g, score, n)
         better = top > best
-        best_z[better] = st["c"][index[better]]
-        best = np.maximum(best, top)
+        if np.any(better):
+            at = index[better]
+            best_z[better] = f.z(row[at], st["c"][at])
+            best = np.maximum(best, top)
         opt = sign * f_hi if sign > 0 else -f_lo
         alive = keep & ~np.isnan(opt) & (opt > -np.inf)
+        alive &= ~np.any((grad[0] > 0) | (grad[1] < 0), axis=1)  # no critical point inside
         with np.errstate(invalid="ignore"):
             margin = np.where(np.isfinite(best), tol * np.abs(best), np.inf)
-            small = alive & (opt <= best[row] + margin[row])
-        np.maximum.at(settled, row[small], opt[small])
+            small = alive & (opt <= best[g] + margin[g])
+        np.maximum.at(settled, g[small], opt[small])
         alive &= ~small
         row, lo, hi, opt = row[alive], lo[alive], hi[alive], opt[alive]
-        over = 2 * row.size > max_boxes
-        if level == levels or over:
-            # budget spent: what is left stays in the bound (those rows are not certified)
-            stop = np.ones(row.size, dtype=bool) if level == levels else np.isin(
-                row, np.argsort(-np.bincount(row, minlength=R))[: max(1, R // 4)])
-            np.maximum.at(settled, row[stop], opt[stop])
-            open_[row[stop]] = True
-            row, lo, hi = row[~stop], lo[~stop], hi[~stop]
-            if level == levels:
-                break
+        g = f.owner[row]
+        if polish is not None and level in _POLISH_LEVELS and row.size:
+            best, best_z = polish(best, best_z, np.unique(g))
+        if level == levels:
+            np.maximum.at(settled, g, opt)  # budget spent: what is left stays in the bound
+            open_[g] = True
+            break
+        over = 2 * np.bincount(g, minlength=n) > cap  # each pose's own count: the same alone or in a batch
+        if np.any(over):
+            halt = over[g]
+            np.maximum.at(settled, g[halt], opt[halt])
+            open_ |= over
+            row, lo, hi = row[~halt], lo[~halt], hi[~halt]
         axis = np.argmax((hi - lo) / scale[row][:, None], axis=1)
         at = np.arange(row.size)
         mid = 0.5 * (lo[at, axis] + hi[at, axis])
@@ -507,8 +785,58 @@ def _search(ss: SpringSpace, row_pose, quantity, sense, d, tol, levels, max_boxe
         hi[at, axis] = mid
         lo2[at, axis] = mid
         row, lo, hi = np.concatenate([row, row]), np.concatenate([lo, lo2]), np.concatenate([hi, hi2])
+    return best, best_z, settled, open_, feasible, boxes
+
+
+def _extreme(ss: SpringSpace, quantity, sense, d, tol, levels, cap):
+    """The certified extreme of every pose of ``ss``: over its vertices (exact values) and then the critical
+    points of its faces of every dimension, up to the interior, each pose's incumbent carried along.
+
+    Returns
+    -------
+    best_z : ndarray, shape (N, m)
+    bound : ndarray, shape (N,)
+    feasible, certified : ndarray of bool, shape (N,)
+    boxes : int
+    """
+    N, m = ss.n_poses, ss.m
+    sign = 1.0 if sense == "max" else -1.0
+    best = np.full(N, -np.inf)
+    best_z = np.full((N, m), np.nan)
+    # seeds: a grid over the box and the polytope's vertices, evaluated exactly; the vertices are the 0-faces
+    gp, gz = grid_points(ss, _SEED_POINTS)
+    vp, vz = _vertex_points(ss)
+    order = np.argsort(np.concatenate([gp, vp]), kind="stable")
+    gp, gz = np.concatenate([gp, vp])[order], np.concatenate([gz, vz])[order]
+    if gp.size:
+        K = spring_state(ss, gp, gz, energy=False).K
+        score = sign * _values(K, quantity, None if d is None else d[gp])
+        score = np.where(np.isnan(score), -np.inf, score)
+        best, index = _best(gp, score, N)
+        found = index >= 0
+        best_z[found] = gz[index[found]]
+    feasible = np.zeros(N, dtype=bool)
+    feasible[gp] = True
+    settled = np.full(N, -np.inf)
+    open_ = np.zeros(N, dtype=bool)
+    boxes = 0
+    # the extremes that an isotropic K_x may hold (see _polish_isotropy)
+    iso = (quantity, sense) in (("anisotropy", "min"), ("lambda-max", "min"), ("lambda-min", "max"))
+    polish = None
+    if iso:
+        def polish(b, bz, poses):
+            return _polish_isotropy(ss, quantity, sign, b, bz, poses)
+        best, best_z = polish(best, best_z, np.arange(N))
+    for k in range(1, m + 1):
+        f = _faces(ss, k)
+        best, best_z, s_k, o_k, feas_k, b_k = _face_search(f, N, quantity, sign, d, tol, levels, cap, best, best_z,
+                                                           polish)
+        settled = np.maximum(settled, s_k)
+        open_ |= o_k
+        feasible |= feas_k
+        boxes += b_k
     bound = sign * np.maximum(settled, best)
-    return best_z, bound, feasible, ~open_
+    return best_z, bound, feasible, ~open_, boxes
 
 
 def directional_range(config: Configuration, quantity: str = "kdir", *, direction=None, load=None,
@@ -594,11 +922,12 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
             feas = ss.feasible(np.arange(n), z, 1e-9)
             bound, cert = None, np.ones(n, dtype=bool)
         else:
-            chunk = max(1, int(max_boxes // (64 * 2 ** m)))
+            # chunks of poses (memory only: every pose's search is its own, budget included)
+            chunk = max(1, int(max_boxes // (16 * 2 ** m)))
             parts = []
             for i in range(0, n, chunk):
-                parts.append(_search(ss.subset(slice(i, i + chunk)), np.arange(min(chunk, n - i)), quantity, sense,
-                                     None if dsub is None else dsub[i:i + chunk], tol, levels, max_boxes))
+                parts.append(_extreme(ss.subset(slice(i, i + chunk)), quantity, sense,
+                                      None if dsub is None else dsub[i:i + chunk], tol, levels, _MAX_LIVE_PER_POSE))
                 report_progress(progress, (sense == "max") * n + min(i + chunk, n), 2 * n, "directional poses")
             z, bound, feas, cert = (np.concatenate([p[k] for p in parts]) if parts else
                                     np.zeros((0, m) if k == 0 else (0,), dtype=bool if k >= 2 else float)
