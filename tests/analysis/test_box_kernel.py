@@ -337,10 +337,12 @@ def test_compiled_co_contraction_certificate_matches_numpy(sense):
     assert np.all(sign * (g - bound) >= 0)  # a bound on the far side of the best value found
 
 
-def test_the_minimums_anchor_split_tiles_each_box():
+@pytest.mark.parametrize("one_sided", [False, True])
+def test_the_minimums_anchor_split_tiles_each_box(one_sided):
     """``anchor_split``: the parts of a cut box cover it exactly (volumes add up, every sample point of the box
     lies in one part, none outside it), and on the part about the incumbent every ``|tau_j|`` stays within
-    the range where ``ln k_j`` is convex."""
+    the range where ``ln k_j`` is convex (``one_sided``: a law convex only on torques of one sign, whose part
+    keeps the sign of the incumbent's torques)."""
     from vsmlab.analysis.certified._kernels import anchor_split
 
     rng = np.random.default_rng(11)
@@ -348,11 +350,15 @@ def test_the_minimums_anchor_split_tiles_each_box():
     basis = rng.normal(size=(N, p, d))
     tau0 = 0.3 * rng.normal(size=(N, p))
     cap = np.full(p, 3.0)
+    reach = cap.copy()
+    if one_sided:
+        cap[:3] = 0.0  # joints 0-2 convex on one sign only
+        tau0 += np.sign(tau0) * 1.0  # incumbents' torques away from 0, so that boxes get cut
     lo = rng.uniform(-2.0, 0.0, (N, d))
     hi = lo + rng.uniform(0.5, 3.0, (N, d))
     anchor = lo + rng.uniform(0.05, 0.95, (N, d)) * (hi - lo)
     pose = np.arange(N, dtype=np.int64)
-    out_pose, out_lo, out_hi = anchor_split(pose, lo, hi, anchor, basis, tau0, cap)
+    out_pose, out_lo, out_hi = anchor_split(pose, lo, hi, anchor, basis, tau0, cap, reach)
     cut = np.bincount(out_pose, minlength=N) > 1
     assert cut.sum() >= 5, "some boxes should be cut"
     for n in range(N):
@@ -367,5 +373,68 @@ def test_the_minimums_anchor_split_tiles_each_box():
             first = np.flatnonzero(parts)[0]  # the part about the incumbent comes first
             assert np.all((out_lo[first] <= anchor[n]) & (anchor[n] <= out_hi[first]))
             c, r = 0.5 * (out_lo[first] + out_hi[first]), 0.5 * (out_hi[first] - out_lo[first])
-            reach = np.abs(tau0[n] + basis[n] @ c) + np.abs(basis[n]) @ r
-            assert np.all(reach <= cap * (1 + 1e-12))
+            tc, tr = tau0[n] + basis[n] @ c, np.abs(basis[n]) @ r
+            t_anchor = tau0[n] + basis[n] @ anchor[n]
+            even = np.abs(tc) + tr <= cap * (1 + 1e-12)
+            one_sign = (np.abs(tc) + tr <= reach * (1 + 1e-12)) & (np.sign(tc - tr) == np.sign(t_anchor)) & (
+                np.sign(tc + tr) == np.sign(t_anchor))
+            assert np.all(even | one_sign)
+
+
+def _kinked_case(name):
+    """A design with the kinked fitted law of ``examples/noisy_spring.csv`` (its ``ln kappa`` is convex on each
+    side of 0 only) and a load, as (mechanism, solution, load)."""
+    from .test_certified import kinked_fitted_spring
+
+    law = kinked_fitted_spring()
+    return {"4R^RR, no load (d = 2)": (vsmlab.design("4R^RR").replace_springs(law), (1, 2, 1, 1), None),
+            "4R^RR under (1, -2) (d = 2)": (vsmlab.design("4R^RR").replace_springs(law), (1, 1, 2, 1), (1.0, -2.0)),
+            "3R^RR under (1, -3) (d = 1)": (vsmlab.design("3R^RR").replace_springs(law), (2, 1, 1), (1.0, -3.0))}[name]
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize("case", ["4R^RR, no load (d = 2)", "4R^RR under (1, -2) (d = 2)",
+                                  "3R^RR under (1, -3) (d = 1)"])
+def test_the_minimums_convexity_bounds_hold_on_random_boxes_of_a_kinked_law(case, compiled):
+    """The minimum's lower bound of every box (the kernel's, then the convexity bounds of a law whose ln kappa is
+    convex on each side of 0 only: the tangent planes of boxes of one sign, of boxes cut by kinks, and at a point
+    on the kinks) is never above the least ``ln det K_x`` of a dense sample of the box's feasible points; and the
+    convexity bounds do bind (they raise some boxes' bounds above the kernel's)."""
+    mech, solution, load = _kinked_case(case)
+    cfg = vsmlab.configure(mech, random_poses(mech, solution, 30, seed=4), solution)
+    cfg = cfg.subset(cfg.valid)
+    space = preload_space(cfg, "consistent", load)
+    _, for_min, caps = joint_tables(mech)
+    prob = LndetProblem(cfg.A, space.basis, space.particular, caps, for_min, None, compiled=compiled)
+    prob.sign = -1.0
+    prob.log_convex = np.array([t.log_convex_cap for t in for_min])
+    prob.log_convex_reach = np.array([t.log_convex_reach for t in for_min])
+    assert np.all(prob.log_convex == 0.0) and np.all(prob.log_convex_reach > 5.0)
+    rng = np.random.default_rng(8)
+    N, p, d = space.basis.shape
+    # small boxes about the small torques where the minimum and the kinks are
+    P = np.linalg.pinv(space.basis)
+    centre = -np.einsum("nap,np->na", P, space.particular)
+    count = 300
+    pose = rng.integers(0, N, count)
+    u = centre[pose] + rng.uniform(-0.4, 0.4, (count, d))
+    width = 10.0 ** rng.uniform(-3.0, -0.3, (count, 1)) * rng.uniform(0.3, 1.0, (count, d))
+    lo, hi = u - width, u + width
+    # anchors: some inside their boxes, some outside, some missing
+    anchor = np.full((N, d), np.nan)
+    anchor[: N // 2] = centre[: N // 2] + rng.uniform(-0.2, 0.2, (N // 2, d))
+    plain = LndetProblem(cfg.A, space.basis, space.particular, caps, for_min, None, compiled=compiled)
+    plain.sign = -1.0
+    without = plain.boxes(pose, lo.copy(), hi.copy()).f_lo
+    got = prob.boxes(pose, lo.copy(), hi.copy(), anchor[pose])
+    assert np.sum(got.f_lo > without + 1e-9) >= 20, "the convexity bounds should bind on some boxes"
+    n = 41 if d == 2 else 1601
+    axes = np.linspace(0.0, 1.0, n)
+    grid = np.stack(np.meshgrid(*[axes] * d, indexing="ij"), axis=-1).reshape(-1, d)
+    worst = -np.inf
+    for b in np.flatnonzero(got.keep & np.isfinite(got.f_lo)):
+        pts = got.lo[b] + grid * (got.hi[b] - got.lo[b])
+        f, _, feasible = prob.value(np.full(len(pts), pose[b]), pts)
+        if np.any(feasible):
+            worst = max(worst, float(got.f_lo[b] - np.min(f[feasible])))
+    assert worst <= 1e-10, f"a bound is above a sampled value by {worst:.3g}"

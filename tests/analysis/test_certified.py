@@ -168,6 +168,17 @@ def noisy_measured_spring():
     return MeasuredSpring(tuple(g), tuple(np.round(2 * g + 0.5 * g ** 3, 4)))
 
 
+def kinked_fitted_spring():
+    """A monotone fit of ``examples/noisy_spring.csv`` (30 noisy samples of the paper's law): its stiffness falls
+    by some 6e-5 after gamma = 0 (a concave kink of the even kappa(tau) at 0) and ln kappa is convex on each side
+    of 0 only, up to a torque of about 7.4."""
+    from pathlib import Path
+
+    lines = (Path(__file__).parents[2] / "examples" / "noisy_spring.csv").read_text().splitlines()
+    data = np.array([[float(v) for v in line.split(",")] for line in lines if line and line[0] in "0123456789.-"])
+    return vsmlab.fit_spring(data[:, 0], data[:, 1]).law
+
+
 def softening_spring():
     return CallableSpring(lambda g: 5.0 * np.arctan(g), lambda g: 5.0 / (1.0 + g * g), gamma_max=2.0,
                           name="5 arctan")
@@ -182,6 +193,10 @@ CASES = {
     "two VIAs, no preload space": (lambda: vsmlab.design("2R^2RR"), (2, 1), dict(load=(4.0, -6.0))),
     "measured spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(noisy_measured_spring()), (1, 1, 1),
                               dict(load=(0.0, -2.0))),
+    "kinked fitted spring 4R^RR": (lambda: vsmlab.design("4R^RR").replace_springs(kinked_fitted_spring()),
+                                   (1, 2, 1, 1), dict()),
+    "kinked fitted spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(kinked_fitted_spring()),
+                                   (2, 1, 1), dict(load=(1.0, -3.0))),
     "softening spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(softening_spring()), (2, 1, 1),
                                dict(load=(1.0, -1.0))),
     "5 legs": (lambda: nleg(5), (1, 1, 1, 1, 1), dict()),

@@ -60,3 +60,27 @@ def test_a_via_tables_enclosures_hold_the_optimum_and_are_tight_almost_everywher
     # a wide enclosure remains only in the cells of a kink of the optimum (about 1 in 1000 of the torques for
     # the paper's law; a wrong slope on the moving bound of the co-contraction once made it 2 in 3)
     assert np.mean(width > 1e-6) <= 0.01
+
+
+def test_a_kinked_measured_law_has_its_one_sided_slope_and_convexity_at_zero():
+    """A fitted law whose stiffness falls after gamma = 0 (examples/noisy_spring.csv, monotone fit): the table's
+    first slope is kappa'(0+) (not the mean of both sides, 0), its slope enclosures over small intervals [0, b]
+    hold the law's slopes there, and ln kappa is convex on one sign (log_convex_reach) but not across 0."""
+    from .test_certified import kinked_fitted_spring
+
+    law = kinked_fitted_spring()
+    table = kappa_table(law)
+    gamma = np.array([1e-9, 1e-6, 1e-4])
+    right = law.curvature(gamma) / law.stiffness(gamma)  # kappa'(t) = s''(gamma) / s'(gamma) at t = s(gamma)
+    assert right[0] < -1e-3  # a concave kink
+    assert table.slopes[0] == pytest.approx(right[0], rel=1e-6)
+    assert table.log_convex_cap == 0.0 and table.log_convex_reach > 5.0
+    for b in law.torque(gamma):
+        glo, ghi, dlo, dhi = table.bounds(np.zeros(1), np.array([b]))
+        t = np.linspace(0.0, b, 9)
+        k, dk = table.point(t[1:])
+        assert np.all(dlo <= dk) and np.all(dk <= dhi) and dlo <= right[0] <= dhi
+        assert np.all(glo <= k) and np.all(k <= ghi)
+    # across 0 the signed slope takes both sides
+    _, _, dlo, dhi = table.bounds(np.array([-1e-6]), np.array([1e-6]))
+    assert dlo <= right[0] and -right[0] <= dhi

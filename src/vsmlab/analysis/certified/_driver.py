@@ -284,8 +284,13 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
     sign = 1.0 if sense == "max" else -1.0
     polish = sense == "min" and hessians is None
     if polish:
-        caps_convex = np.array([t.log_convex_cap for t in tables])
-        prob.log_convex = caps_convex if np.any(caps_convex > 0) else None
+        # ln k_j is convex for |tau_j| up to log_convex_cap, and for tau_j of one sign up to log_convex_reach
+        # (a table whose g'(0+) < 0 has a concave kink at 0: the minimum's certificate then holds on the boxes
+        # where that joint's torque keeps its sign)
+        reach = np.array([t.log_convex_reach for t in tables])
+        if np.any(reach > 0):
+            prob.log_convex = np.array([t.log_convex_cap for t in tables])
+            prob.log_convex_reach = reach
     levels = DEFAULT_LEVELS * d if levels is None else int(levels)
     # the initial box is centred on u = 0, the least-norm torques tau0, near which the minimum lies (exactly
     # there without a load): halving would put it on the sides of 2^d boxes, each then refined to the
@@ -365,7 +370,8 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
                 # the minimum's box that holds the incumbent: a convex box about it, certified at once by the
                 # tangent plane there, and the slabs of the rest (fewer boxes per pose: ``BranchAndBoundResult.boxes``)
                 pose, lo, hi = anchor_split(pose, lo, hi, contiguous(best_u), prob.basis, prob.tau0,
-                                            contiguous(prob.log_convex, dtype=float))
+                                            contiguous(prob.log_convex, dtype=float),
+                                            contiguous(prob.log_convex_reach, dtype=float))
             continue
         # candidates: feasible centres
         fc_ok = feas_c & keep

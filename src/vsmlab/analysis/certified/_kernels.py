@@ -280,6 +280,10 @@ def _table_bounds(cap_, h, cells, voff, soff, vals, slopes, sp, log2, pq, tb, lo
     b = _mx(np.abs(lo), np.abs(hi))
     ga, sa = _value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, a)
     gb, sb = _value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, b)
+    if a == 0.0:
+        sa = slopes[voff[tb]]  # the slope in t = |tau| at 0 is g'(0+), not the signed slope's 0
+    if b == 0.0:
+        sb = slopes[voff[tb]]
     x, y = _query_index(h, cells, soff, log2, tb, a, b)
     q0 = _mn(sp[x], sp[y])
     q1 = _mx(sp[x + 1], sp[y + 1])
@@ -883,12 +887,14 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, out_f, out_g):
+def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, zero, out_f, out_g):
     """``f`` and its gradient at points ``u`` (B, d) without the geometric term (torques clipped to the caps).
 
     Without ``enclose``: ``LndetProblem.point_gradient`` (``out_f[:, 0]`` the value, ``out_g[:, 0]`` the gradient
     from the tables' point values).  With it: ``LndetProblem.point_enclosure``, the tables' enclosures over
-    degenerate torque intervals (``out_f[:, 0:2]`` and ``out_g[:, 0:2]``: lower and upper ends).
+    degenerate torque intervals (``out_f[:, 0:2]`` and ``out_g[:, 0:2]``: lower and upper ends); the torques of
+    ``zero`` (B, p) bool (or shape (1, 1): none) are taken as 0, with the enclosures of an interval across 0
+    (the slope enclosure then covers the one-sided slopes of both sides).
     """
     B, d = u.shape
     p = caps.size
@@ -906,10 +912,15 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, out_f, ou
             for a in range(d):
                 t += basis[P, j, a] * u[b, a]
             t = _mn(_mx(tau0[P, j] + t, -caps[j]), caps[j])
+            t_lo = t
+            if zero.shape[1] == p and zero[b, j]:
+                # both sides of 0: the slope enclosure of an interval across 0 (the one-sided slopes of both)
+                t_lo = -5e-324
+                t = 5e-324
             tb = joint[j]
             if enclose:
-                l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb, t, t,
-                                               False)
+                l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb, t_lo,
+                                               t, False)
                 klo[j] = _mx(l_, 0.0)
                 khi[j] = h_
                 slo[j] = s_
@@ -1221,10 +1232,11 @@ def split_boxes(pose, lo, hi, alive, n_alive, scale, split_at):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def anchor_split(pose, lo, hi, best_u, basis, tau0, convex_cap):
+def anchor_split(pose, lo, hi, best_u, basis, tau0, convex_cap, convex_reach):
     """The minimum's boxes that hold their pose's incumbent ``best_u``, cut into the largest box about it on
-    which every ``|tau_j|`` stays within ``convex_cap_j`` (where ``ln k_j`` is convex, so that the tangent plane
-    there certifies it at once) and the ``2 d`` slabs of the rest; the other boxes as they are.
+    which every ``|tau_j|`` stays within ``convex_cap_j``, or keeps the incumbent's sign and stays within
+    ``convex_reach_j`` (where ``ln k_j`` is convex, so that the tangent plane there certifies it at once), and the
+    ``2 d`` slabs of the rest; the other boxes as they are.
 
     Returns
     -------
@@ -1256,6 +1268,9 @@ def anchor_split(pose, lo, hi, best_u, basis, tau0, convex_cap):
                     tj += basis[P, j, a] * best_u[P, a]
                     reach += np.abs(basis[P, j, a]) * (hi[b, a] - lo[b, a])
                 room = 0.999 * convex_cap[j] - np.abs(tj)
+                if convex_reach[j] > convex_cap[j]:
+                    # convex on one sign only: tau_j keeps the incumbent's, within the reach, if that is wider
+                    room = _mx(room, _mn(0.999 * convex_reach[j] - np.abs(tj), 0.999 * np.abs(tj)))
                 if reach > 0.0:
                     t = _mn(t, room / reach)
                 elif room < 0.0:
@@ -1340,11 +1355,11 @@ def load_kernels() -> None:
                  np.empty(B))
     split_boxes(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((B, d)), t, B, np.ones(N), 0.5)
     anchor_split(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((B, d)), np.full((N, d), 0.5),
-                 np.ones((N, p, d)), np.zeros((N, p)), np.ones(p))
+                 np.ones((N, p, d)), np.zeros((N, p)), np.ones(p), np.ones(p))
     for enclose in (False, True):
         point_values(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((N, p, d)), np.zeros((N, p)), np.ones(p),
-                     np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.empty((B, 2)),
-                     np.empty((B, 2, d)))
+                     np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.zeros((1, 1), dtype=np.bool_),
+                     np.empty((B, 2)), np.empty((B, 2, d)))
 
 
 def kernels_cached():

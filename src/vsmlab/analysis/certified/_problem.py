@@ -167,7 +167,9 @@ class LndetProblem:
         self.pairs, self.m2 = subset_minors(A)  # Cauchy-Binet: pairs (m = 2) or triples (m = 3) of joints
         self.geometric = hessians is not None
         # (p,): |tau_j| up to which ln k_j is convex, when the minimum's convexity bound is switched on
+        # (log_convex), and up to which it is convex on torques of one sign (log_convex_reach, at least as far)
         self.log_convex = None
+        self.log_convex_reach = None
         # only extremes inside F are sought (those on its faces are searched apart): a box whose gradient
         # enclosure excludes 0 holds none, whichever bounds it touches
         self.interior_only = False
@@ -254,16 +256,20 @@ class LndetProblem:
         g_lo, g_hi = interval_product(g_lo, g_hi, inv_lo[:, None], inv_hi[:, None])
         return f_lo, f_hi, g_lo, g_hi
 
-    def point_enclosure(self, pose, u):
+    def point_enclosure(self, pose, u, zero=None):
         """Enclosures of ``f`` and of its gradient at points ``u`` (B, d) (no geometric term): the tables'
-        enclosures over degenerate torque intervals."""
+        enclosures over degenerate torque intervals; the torques where ``zero`` (B, p) is True are taken as 0,
+        with the enclosures of an interval across 0 (their slope enclosures then cover both sides)."""
         if self.packed is not None and not self.geometric:
-            f, g = self._compiled_points(pose, u, True)
+            f, g = self._compiled_points(pose, u, True, zero)
             return f[:, 0], f[:, 1], g[:, 0], g[:, 1]
         tau = np.clip(self.torques(pose, u), -self.caps, self.caps)
+        tau_lo = tau
+        if zero is not None:  # an interval across 0, as the compiled loop takes it
+            tau_lo, tau = np.where(zero, -5e-324, tau), np.where(zero, 5e-324, tau)
 
         def per_table(t, cols):
-            return t.bounds(tau[..., cols], tau[..., cols])
+            return t.bounds(tau_lo[..., cols], tau[..., cols])
 
         klo, khi, slo, shi = per_group(self.groups, tau.shape, per_table)
         basis = self.basis[pose]
@@ -283,14 +289,15 @@ class LndetProblem:
             g = np.einsum("bp,bpa->ba", E * dk, self.basis[pose]) / D[:, None]
             return np.log(D), g
 
-    def _compiled_points(self, pose, u, enclose):
+    def _compiled_points(self, pose, u, enclose, zero=None):
         """:meth:`point_gradient` (``enclose`` False) or :meth:`point_enclosure` by the compiled loop."""
         B = pose.size
         out_f = np.empty((B, 2))
         out_g = np.empty((B, 2, self.d))
+        zero = np.zeros((1, 1), dtype=bool) if zero is None else np.ascontiguousarray(zero, dtype=bool)
         with np.errstate(divide="ignore", invalid="ignore"):
             point_values(pose.astype(np.int64), np.ascontiguousarray(u, dtype=float), self.basis, self.tau0,
-                         self.caps, self.m2, self.subsets, self.packed, bool(enclose), out_f, out_g)
+                         self.caps, self.m2, self.subsets, self.packed, bool(enclose), zero, out_f, out_g)
         return out_f, out_g
 
     def _det_slopes(self, pose, k):
@@ -335,7 +342,7 @@ class LndetProblem:
                 candidates.append(found)
         monotone &= s.usable
         if anchor is not None and self.log_convex is not None:
-            f_lo = self._convex_bound(pose, anchor, s.lo, s.hi, s.centre, s.tl, s.th, f_lo)
+            f_lo = self._convex_bound(pose, anchor, s.lo, s.hi, s.centre, s.tl, s.th, f_lo, candidates)
         if candidates:
             extra = FacePoints(*(np.concatenate(x) for x in zip(*candidates)))
         else:
@@ -520,34 +527,176 @@ class LndetProblem:
             num_lo, num_hi = num_lo + mult * t[0], num_hi + mult * t[1]
         return (certain_pd, no_pd) + self._log_and_gradient(det_lo, det_hi, certain_pd, no_pd, num_lo, num_hi)
 
-    def _convex_bound(self, pose, anchor, lo, hi, c, tl, th, f_lo):
-        """Lower bounds of ``f`` on boxes where it is convex: ``f(u) >= f(a) + grad f(a) . (u - a)``.
+    def _convex_bound(self, pose, anchor, lo, hi, c, tl, th, f_lo, candidates=None):
+        """Lower bounds of ``f`` on boxes where it is convex, or convex on each side of its kinks:
+        ``f(u) >= f(a) + grad f(a) . (u - a)``.
 
         Without the geometric term ``f = ln sum_S exp(sum_{i in S} ln k_i + ln m_S^2)`` (Cauchy-Binet): a
         log-sum-exp, convex and non-decreasing in every argument, of functions ``ln k_i(tau_i(u))`` that are
         convex in ``u`` where every ``|tau_i|`` stays within the range on which ``ln k_i`` is convex
-        (:attr:`EvenFunctionTable.log_convex_cap`, ``tau`` affine in ``u``).  On such a box the tangent plane at
-        any point ``a`` of the box bounds ``f`` from below; ``a`` is the point of the box nearest to the pose's
-        incumbent (the incumbent itself when the box holds it: the bound is then the incumbent's value up to
-        its gradient's residual), or the centre where there is no incumbent yet.
+        (:attr:`EvenFunctionTable.log_convex_cap`, ``tau`` affine in ``u``), or where ``tau_i`` keeps one sign and
+        ``|tau_i|`` stays within the range on which ``ln k_i`` is convex as a function of ``|tau_i|``
+        (``log_convex_reach``: ``ln k_i(|tau_i|) = ln k_i(+-tau_i)``, convex of affine).  On such a box the
+        tangent plane at any point ``a`` of the box bounds ``f`` from below; ``a`` is the point of the box
+        nearest to the pose's incumbent (the incumbent itself when the box holds it: the bound is then the
+        incumbent's value up to its gradient's residual), or the centre where there is no incumbent yet; on a
+        box away from the incumbent also the end of a few Newton steps from the centre, kept in the box (near
+        the box's own minimiser, where the plane is tight), whose point is also an incumbent candidate.
+
+        A box across which some ``tau_j`` changes sign, ``ln k_j`` being convex on each side only (a concave kink
+        at 0), is cut by the hyperplanes ``tau_j = 0`` into parts on each of which ``f`` is convex.  At a point
+        ``a`` of the box on all of them, the plane with the enclosure of the gradients of every part (the slope
+        enclosure of ``k_j`` at ``tau_j = 0`` covers both one-sided slopes) bounds ``f`` on each part, so on the
+        box: SPEC section 10.  ``a`` is the point of those hyperplanes nearest to the centre.
         """
         tmax = np.maximum(np.abs(tl), np.abs(th))
-        convex = np.all(tmax <= self.log_convex, axis=-1)
+        even = tmax <= self.log_convex
+        within = tmax <= self.log_convex_reach
+        one_sign = (tl >= 0.0) | (th <= 0.0)
+        kinked = ~even & within & ~one_sign  # convex on each side of tau_j = 0 only
+        convex = np.all(even | (within & one_sign) | kinked, axis=-1)
         if not np.any(convex):
             return f_lo
-        rows = np.flatnonzero(convex)
-        # the point of the box nearest to the incumbent: for a box that does not hold the minimiser the
-        # tangent plane there rises into the box (approximately), for one that does it is the incumbent
-        a = np.clip(anchor[rows], lo[rows], hi[rows])
-        a = np.where(np.isfinite(a), a, c[rows])
-        fa_lo, _, ga_lo, ga_hi = self.point_enclosure(pose[rows], a)
-        d_lo, d_hi = lo[rows] - a, hi[rows] - a
+        f_lo = f_lo.copy()
+        crossing = np.any(kinked, axis=-1)
+        rows = np.flatnonzero(convex & ~crossing)
+        if rows.size:
+            # the point of the box nearest to the incumbent: for a box that does not hold the minimiser the
+            # tangent plane there rises into the box (approximately), for one that does it is the incumbent
+            a = np.clip(anchor[rows], lo[rows], hi[rows])
+            a = np.where(np.isfinite(a), a, c[rows])
+            bound = self._tangent_bound(pose[rows], a, lo[rows], hi[rows])
+            if np.any(self.log_convex_reach > self.log_convex):
+                away = np.flatnonzero(~np.all((anchor[rows] >= lo[rows]) & (anchor[rows] <= hi[rows]), axis=-1))
+                if away.size:
+                    sub = rows[away]
+                    a2 = self._box_newton(pose[sub], c[sub], lo[sub], hi[sub])
+                    bound[away] = np.fmax(bound[away], self._tangent_bound(pose[sub], a2, lo[sub], hi[sub]))
+                    if candidates is not None:
+                        fv, _, feasible = self.value(pose[sub], a2)
+                        ok = feasible & np.isfinite(fv)
+                        candidates.append((sub[ok], a2[ok], fv[ok]))
+            f_lo[rows] = np.where(np.isfinite(bound), np.maximum(f_lo[rows], bound), f_lo[rows])
+        rows = np.flatnonzero(convex & crossing)
+        if rows.size:
+            a = np.clip(anchor[rows], lo[rows], hi[rows])
+            a = np.where(np.isfinite(a), a, c[rows])
+            bound = self._kink_bound(pose[rows], a, lo[rows], hi[rows], kinked[rows])
+            # and the plane at the point of the box on all its kinks, where they meet in it
+            a, on = self._on_kinks(pose[rows], c[rows], kinked[rows])
+            on &= np.all((a >= lo[rows]) & (a <= hi[rows]), axis=-1)
+            if np.any(on):
+                sub = rows[on]
+                bound[on] = np.fmax(bound[on], self._tangent_bound(pose[sub], a[on], lo[sub], hi[sub], kinked[sub]))
+            f_lo[rows] = np.where(np.isfinite(bound), np.maximum(f_lo[rows], bound), f_lo[rows])
+        return f_lo
+
+    def _kink_bound(self, pose, a, lo, hi, kinked):
+        r"""Lower bounds of ``f`` on boxes cut by the kinks ``tau_j = 0`` of the joints ``kinked`` (R, p), from one
+        point ``a`` (R, d) of each box: the least over the sign patterns ``sigma`` of those torques of the tangent
+        plane at ``a`` of ``f_sigma``, minimised over the box.
+
+        ``f_sigma`` takes ``ln k_j(sigma_j tau_j)`` where ``sigma_j tau_j >= 0`` and its linear continuation
+        ``ln k_j(0) + (ln k_j)'(0+) sigma_j tau_j`` beyond: convex on the box (the continuation of a convex
+        function by its end slope is convex), and equal to ``f`` on the part of the box where the signs are
+        ``sigma``.  So every point of the box lies above one of these planes (SPEC section 10).
+        """
+        R, d = a.shape
+        tau = np.clip(self.torques(pose, a), -self.caps, self.caps)
+        tiny = np.full(tau.shape, np.nextafter(0.0, 1.0))
+
+        def per_table(t, cols):
+            x = tau[..., cols]
+            klo, khi, slo, shi = t.bounds(x, x)
+            g0lo, g0hi = t.bounds(np.zeros(x.shape), np.zeros(x.shape))[:2]
+            s1lo, s1hi = t.bounds(tiny[..., cols], tiny[..., cols])[2:]  # g'(0+)
+            return klo, khi, slo, shi, g0lo, g0hi, s1lo, s1hi
+
+        klo, khi, slo, shi, g0lo, g0hi, s1lo, s1hi = per_group(self.groups, tau.shape, per_table)
+        klo = np.maximum(klo, 0.0)
+        # (ln k)'(0+) = k'(0+) / k(0)
+        r0lo, r0hi = interval_product(s1lo, s1hi, 1.0 / g0hi, 1.0 / np.maximum(g0lo, 1e-300))
+        n_kinks = np.sum(kinked, axis=-1)
+        order = np.argsort(~kinked, axis=-1, kind="stable")  # the kinked joints first
+        basis = self.basis[pose]
+        bound = np.full(R, np.inf)
+        for pattern in range(2 ** int(np.max(n_kinks))):
+            sigma = np.ones(tau.shape)
+            for q in range(int(np.max(n_kinks))):
+                col = order[:, q]
+                sign = -1.0 if (pattern >> q) & 1 else 1.0
+                use = q < n_kinks
+                sigma[use, col[use]] = sign
+            # the continuation where sigma_j tau_j(a) <= 0: k = k(0) exp((ln k)'(0+) sigma_j tau_j(a)) (at 0 too,
+            # where the table's signed slope is that of the side tau > 0)
+            cont = kinked & (sigma * tau <= 0.0)
+            x = sigma * tau  # < 0 where continued
+            elo, ehi = np.exp(np.minimum(r0lo * x, r0hi * x)), np.exp(np.maximum(r0lo * x, r0hi * x))
+            c_lo, c_hi = g0lo * elo, g0hi * ehi
+            # d k / d tau = k (ln k)'(0+) sigma_j there; elsewhere the table's signed slope (on the side sigma_j:
+            # at tau_j = 0 its enclosure covers both sides)
+            d_lo, d_hi = interval_product(c_lo, c_hi, r0lo, r0hi)
+            d_lo, d_hi = np.where(sigma > 0, d_lo, -d_hi), np.where(sigma > 0, d_hi, -d_lo)
+            kl, kh = np.where(cont, np.maximum(c_lo, 0.0), klo), np.where(cont, c_hi, khi)
+            sl, sh = np.where(cont, d_lo, slo), np.where(cont, d_hi, shi)
+            dk_lo, dk_hi = interval_product(sl[..., None], sh[..., None], basis, basis)
+            f_lo, _, ga_lo, ga_hi = self._natural(pose, kl, kh, dk_lo, dk_hi)
+            dl, dh = lo - a, hi - a
+            lin = np.minimum(np.minimum(ga_lo * dl, ga_lo * dh), np.minimum(ga_hi * dl, ga_hi * dh))
+            with np.errstate(invalid="ignore"):
+                b = f_lo + lin.sum(axis=-1)
+            # a pattern beyond a row's own kinks repeats one of its patterns
+            bound = np.where(pattern < 2 ** n_kinks, np.fmin(bound, np.where(np.isfinite(b), b, -np.inf)), bound)
+        return bound
+
+    def _on_kinks(self, pose, c, kinked):
+        """The points nearest to ``c`` (R, d) on the hyperplanes ``tau_j = 0`` of the joints ``kinked`` (R, p),
+        and whether they exist (the hyperplanes meet, to round-off)."""
+        Nb = self.basis[pose]  # (R, p, d)
+        M = np.where(kinked[..., None], Nb, 0.0)
+        rhs = np.where(kinked, -self.torques(pose, c), 0.0)  # N_J (a - c) = -tau_J(c)
+        x = np.einsum("rdp,rp->rd", np.linalg.pinv(M), rhs)  # the least-norm solution (other rows are zero)
+        a = c + x
+        resid = np.abs(np.einsum("rpd,rd->rp", M, x) - rhs)
+        scale = np.einsum("rpd,rd->rp", np.abs(Nb), np.abs(a)) + np.abs(self.tau0[pose]) + 1e-300
+        on = np.all(~kinked | (resid <= 1e-9 * scale), axis=-1) & np.all(np.isfinite(a), axis=-1)
+        return a, on
+
+    def _tangent_bound(self, pose, a, lo, hi, zero=None):
+        """``f(a) + min over the box of g . (u - a)`` for ``g`` in the gradient's enclosure at ``a`` (the torques
+        of ``zero`` taken as 0), shape (R,): a lower bound of ``f`` on boxes where it is convex (see
+        :meth:`_convex_bound`)."""
+        fa_lo, _, ga_lo, ga_hi = self.point_enclosure(pose, a, zero)
+        d_lo, d_hi = lo - a, hi - a
         lin = np.minimum(np.minimum(ga_lo * d_lo, ga_lo * d_hi), np.minimum(ga_hi * d_lo, ga_hi * d_hi))
         with np.errstate(invalid="ignore"):
-            bound = fa_lo + lin.sum(axis=-1)
-        f_lo = f_lo.copy()
-        f_lo[rows] = np.where(np.isfinite(bound), np.maximum(f_lo[rows], bound), f_lo[rows])
-        return f_lo
+            return fa_lo + lin.sum(axis=-1)
+
+    def _box_newton(self, pose, u, lo, hi, steps: int = 3):
+        """A few Newton steps for the minimum of ``f`` from ``u`` (R, d), each kept in its box ``[lo, hi]``
+        (the Hessian by central differences of the point gradient, a step only where it is positive definite).
+        Only the point of a tangent plane comes from here: the bounds never rely on it being a minimiser."""
+        d = u.shape[1]
+        u = u.copy()
+        h = 1e-6 * np.max(hi - lo, axis=1) + 1e-300
+        for _ in range(steps):
+            _, g = self.point_gradient(pose, u)
+            H = np.empty((pose.size, d, d))
+            for b in range(d):
+                e = np.zeros(d)
+                e[b] = 1.0
+                gp = self.point_gradient(pose, u + h[:, None] * e)[1]
+                gm = self.point_gradient(pose, u - h[:, None] * e)[1]
+                H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
+            H = 0.5 * (H + np.swapaxes(H, -1, -2))
+            ok = np.all(np.isfinite(H), axis=(1, 2)) & np.all(np.isfinite(g), axis=1)
+            ok[ok] &= np.all(np.linalg.eigvalsh(H[ok]) > 0, axis=1)
+            if not np.any(ok):
+                break
+            step = np.zeros_like(u)
+            step[ok] = np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
+            u = np.clip(u - step, lo, hi)
+        return u
 
     def _active_set_bounds(self, pose, rows, k, touches, g_lo, g_hi, c, lo, hi, tc, tr, f_lo, f_hi):
         r"""The KKT test and centred bounds about a point of the active faces, for boxes touching k bounds.

@@ -141,11 +141,14 @@ class EvenFunctionTable:
                                                             (lo_dg, np.minimum), (hi_dg, np.maximum),
                                                             (self._herr, np.maximum), (m2, np.maximum),
                                                             (self._dherr, np.maximum)))
-        # ln g is convex on a cell where g g'' >= g'^2 everywhere on it (from the enclosures above); on
-        # [-log_convex_cap, log_convex_cap] it is convex for the even extension too when g'(0+) >= 0
+        # ln g is convex on a cell where g g'' >= g'^2 everywhere on it (from the enclosures above): on
+        # [0, log_convex_reach] as a function of t = |tau| >= 0, and on [-log_convex_cap, log_convex_cap] for the
+        # even extension too when g'(0+) >= 0 (else the even extension has a concave kink at 0, and ln g(|tau|)
+        # is convex only on intervals of tau of one sign)
         convex = lo_g * g2_lo - np.maximum(lo_dg * lo_dg, hi_dg * hi_dg) > 0
         first_bad = int(np.argmin(convex)) if not np.all(convex) else M
-        self.log_convex_cap = first_bad * self.h if dg[0] >= 0 and lo_g[0] > 0 else 0.0
+        self.log_convex_reach = first_bad * self.h if lo_g[0] > 0 else 0.0
+        self.log_convex_cap = self.log_convex_reach if dg[0] >= 0 else 0.0
         # the same 7 tables side by side, (levels, M, 7): bounds() gathers all 7 of a cell range in one index
         self._stacked = np.ascontiguousarray(np.stack(self._tables, axis=-1))
         self._log2 = np.zeros(M + 1, dtype=np.intp)
@@ -295,6 +298,10 @@ class EvenFunctionTable:
         b = np.maximum(np.abs(lo), np.abs(hi))
         ga, sa = self.point(a)
         gb, sb = self.point(b)
+        # the slope in t = |tau| at t = 0 is g'(0+), the first node's, not the signed slope's 0 (they differ
+        # where g has a kink at 0: a measured law whose stiffness falls or rises after 0)
+        sa = np.where(a == 0.0, self._dg[0], sa)
+        sb = np.where(b == 0.0, self._dg[0], sb)
         q = self._query_all(a, b)
         s_lo, s_hi = self._slope_range(a, b, sa, sb, q)  # slopes with respect to t = |tau| over [a, b]
         delta = 0.25 * (b - a) * (s_hi - s_lo) + q[..., 4]
@@ -338,7 +345,22 @@ def _kappa_exact(spring):
         k = spring.stiffness(gamma)
         return k, spring.curvature(gamma) / k
 
-    return exact
+    if not (isinstance(spring, MeasuredSpring) and spring.odd_extended):
+        return exact
+
+    def one_sided(t):
+        # at t = 0 the right derivative g'(0+) = s''(0+) / s'(0): an odd-extended law's s'' jumps at 0 unless
+        # its interpolant leaves 0 with zero curvature, and its curvature(0) is 0, the mean of the two sides (a
+        # stiffness that falls after 0 is a concave kink of the even g, which the table's slope at its first
+        # node, its convexity test and the enclosures of slopes at 0 must see; the compiled PCHIP gives the same)
+        k, dk = exact(t)
+        at_zero = np.asarray(t) == 0.0
+        if np.any(at_zero):
+            k0 = spring.stiffness(0.0)
+            dk = np.where(at_zero, float(spring.curvature(np.nextafter(0.0, 1.0))) / k0, dk)
+        return k, dk
+
+    return one_sided
 
 
 def _sea_table(spring, cells):
