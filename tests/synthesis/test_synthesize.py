@@ -89,6 +89,13 @@ maximise = "wssm"
                          "[[objectives]]\nmaximise = 'wssm'")
     res = synthesize(far, evaluations=2, seed=0, scheduler="serial", baseline=False)
     assert res.best is None and all(e.reason.startswith("empty: no point of the region") for e in res.evaluations)
+    # on the workspace: a load no point holds, and lengths whose legs meet at no point of the grid
+    heavy = task_from_text("[design]\ndesigns = ['3R^RR']\nvariables = {r = [0.1, 0.6], l = [0.2, 0.8]}\n"
+                           "[task]\nresolution = 9\nload = [0, -1e6]\n[[objectives]]\nmaximise = 'wssm'")
+    assert evaluate_candidate(heavy, {"r": 0.4, "l": 0.4}).reason == (
+        "empty: no workspace point holds the load, for every kinematic solution")
+    assert evaluate_candidate(heavy, {"r": 0.2, "l": 0.78}).reason == (
+        "empty: the workspace has no point on the grid, for every kinematic solution")
 
 
 def test_several_objectives_give_a_pareto_front_of_mechanism_files(tmp_path):

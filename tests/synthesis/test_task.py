@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from vsmlab.errors import FileFormatError, InputError, UnknownDesignError
-from vsmlab.model import design
+from vsmlab.model import DESIGN_IDS, design
 from vsmlab.synthesis import (candidate_mechanism, evaluate_candidate, load_task, region_grid, task_from_text)
 
 from .conftest import SMALL_TASK
@@ -24,6 +24,21 @@ def test_the_example_task_reads_as_the_issue_writes_it(examples_dir):
     assert task.solution == "best" and task.min_condition == 1e-4
     assert [(g.sense, g.label) for g in task.objectives] == [("maximise", "wssm")]
     assert [(g.label, g.min, g.max) for g in task.constraints] == [("area", 0.25, None)]
+
+
+def test_the_wide_example_is_the_same_task_in_a_wider_space(examples_dir):
+    issue = load_task(examples_dir / "pick-and-place.toml")
+    wide = load_task(examples_dir / "pick-and-place-wide.toml")
+    assert wide.designs == DESIGN_IDS
+    assert [(v.name, v.low, v.high) for v in wide.variables] == [("r", 0.1, 0.6), ("l", 0.2, 0.8)]
+    assert wide.fixed == issue.fixed
+    # everything that decides an evaluation other than the space: the paper designs' baseline is the same
+    for part in ("region", "resolution", "load", "solution", "min_condition", "objectives", "constraints"):
+        assert getattr(wide, part) == getattr(issue, part), part
+    assert set(issue.designs) < set(wide.designs)
+    for d in wide.designs:  # the paper's geometries A and B lie inside the space
+        for r, l in ((0.5, 0.25), (0.4, 0.4)):
+            assert candidate_mechanism(wide, {"design": d, "r": r, "l": l}) == design(d, r, l, 0.5)
 
 
 def test_a_candidate_of_a_paper_design_is_that_design():

@@ -300,8 +300,10 @@ def evaluate_mechanism(task: Task, mech: Mechanism, *, params: dict | None = Non
         sols = [parse_solution(task.solution, mech.n_legs)]
     grid = reachable_grid(mech, task.resolution) if task.region.kind == "workspace" else None
     best, best_key = None, None
+    inside = False
     for sol in sols:
         d = solution_detail(task, mech, sol, grid=grid)
+        inside = inside or d.workspace.n_points > 0
         values = [d.quantities.get(g.label) for g in task.objectives]
         cons = [d.quantities.get(g.label) for g in task.constraints]
         if any(v is None or not math.isfinite(v) for v in values + cons):
@@ -312,9 +314,14 @@ def evaluate_mechanism(task: Task, mech: Mechanism, *, params: dict | None = Non
         if best_key is None or key < best_key:
             best, best_key = (d, tuple(values), violation), key
     if best is None:
-        where = "the workspace" if task.region.kind == "workspace" else "the region"
+        # the two causes ask for different changes (other lengths, or a smaller load), so the reason tells them
+        if task.region.kind == "workspace":
+            why = "no workspace point holds the load" if inside else "the workspace has no point on the grid"
+        else:
+            why = ("no point of the region in the workspace holds the load" if inside
+                   else "no point of the region is in the workspace")
         what = "every kinematic solution" if len(sols) > 1 else f"solution {solution_text(sols[0])}"
-        return failed(f"empty: no point of {where} is in the workspace and holds the load, for {what}")
+        return failed(f"empty: {why}, for {what}")
     d, values, violation = best
     return Evaluation(params, label, COMPLETE, "", d.solution, values, dict(d.quantities), violation, d.ok,
                       time.perf_counter() - t0, _worker())
