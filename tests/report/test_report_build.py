@@ -247,6 +247,10 @@ def test_the_report_has_the_loaded_section_with_its_columns(result):
     section = md.split("## Table 1 under a load")[1].split("\n## ")[0]
     assert "| (0, -5) |" in section and "| (5, 0) |" in section and "| none |" in section
     assert "infeasible" in html and "gap" in html
+    # in HTML a load never wraps in its narrow column (no-break spaces); Markdown keeps a plain space
+    assert '<td class="l">(0,\u00a0-5)</td>' in html and '<td class="l">(5,\u00a00)</td>' in html
+    assert '<td class="l">(0, -5)</td>' not in html
+    assert "\u00a0" not in section
     assert f"sv_maps_{SV_MAP_GEOMETRY}_load.png" in md
 
 
@@ -276,9 +280,21 @@ def test_the_3dof_section(result):
             row = tab.cell("2R^R^R", (1, 1))
             assert f"{row.wssm:.3f}" in section
     assert "orientation_map.png" in md
+    from vsmlab.report import ORIENTATION_FIGURE_RESOLUTION
+    assert f"paper grid (N = {ORIENTATION_FIGURE_RESOLUTION}, cell side 0.00933;" in md  # 2 (e + r + l + a) / 300
 
 
 def test_no_3dof_section_without_a_platform(tmp_path, monkeypatch):
     monkeypatch.setattr(_build, "_draw_figures", lambda out, n, cells, clock, loaded=None: [])
     res = write_report(tmp_path, resolution=RES, loads=(), platform=0)
     assert res.platform is None and "3-DOF" not in res.markdown.read_text()
+
+
+def test_the_first_paragraph_names_the_command_that_wrote_the_report(result):
+    from vsmlab.report._build import reproduce_command
+    assert reproduce_command("out", 201, 101) == "vsmlab reproduce --output out --resolution 201 --loaded-resolution 101"
+    # arguments the command line cannot give: no command writes this report, the settings are named instead
+    assert reproduce_command("out", 201, 201, figure_cells=60) is None
+    assert reproduce_command("out", 201, 201, loads=()) is None
+    assert reproduce_command("out", 201, 201, platform=0.2) is None
+    assert f"(`vsmlab reproduce --resolution {RES}`)" in result.markdown.read_text()  # the fixture's figure_cells=60

@@ -10,12 +10,12 @@ from ..analysis import (DIFF_THRESHOLD, OURS_CONSISTENT, OURS_PAPER, PAPER_PROVE
                         TWICE_TOL, VIA_LAW_TOL, VIA_SPREAD_TOL, Conclusion, Difference, NetForce, check_conclusions,
                         compare_tables, paper_preload_net_force, paper_table1)
 from ._build import LOADED_RESOLUTION, REPORT_LOADS, tables_under_load_resolution, SV_MAP_GEOMETRY, ReportResult, prepare_output_dir, write_report
-from ._build import ORIENTATION_MAP, PLATFORM_DESIGNS, PLATFORM_ORIENTATIONS, PLATFORM_RADIUS
+from ._build import ORIENTATION_FIGURE_RESOLUTION, ORIENTATION_MAP, PLATFORM_DESIGNS, PLATFORM_ORIENTATIONS, PLATFORM_RADIUS
 from ._document import Document, LoadedTables, PlatformTables, build_document
 from ._render import render_html, render_markdown
 
 __all__ = ['ReportResult', 'write_report', 'prepare_output_dir', 'SV_MAP_GEOMETRY', 'REPORT_LOADS', 'LOADED_RESOLUTION', 'tables_under_load_resolution',
-           'PLATFORM_RADIUS', 'PLATFORM_DESIGNS', 'PLATFORM_ORIENTATIONS', 'ORIENTATION_MAP',
+           'PLATFORM_RADIUS', 'PLATFORM_DESIGNS', 'PLATFORM_ORIENTATIONS', 'ORIENTATION_MAP', 'ORIENTATION_FIGURE_RESOLUTION',
            'Document', 'LoadedTables', 'PlatformTables', 'build_document',
            'render_markdown', 'render_html',
            # moved to vsmlab.analysis, re-exported

@@ -28,7 +28,8 @@ from ._render import render_html, render_markdown
 
 __all__ = ["ReportResult", "write_report", "prepare_output_dir", "tables_under_load_resolution", "SV_MAP_GEOMETRY", "REPORT_LOADS",
            "LOADED_RESOLUTION",
-           "PLATFORM_RADIUS", "PLATFORM_DESIGNS", "PLATFORM_ORIENTATIONS", "ORIENTATION_MAP", "grid_caption"]
+           "PLATFORM_RADIUS", "PLATFORM_DESIGNS", "PLATFORM_ORIENTATIONS", "ORIENTATION_MAP", "ORIENTATION_FIGURE_RESOLUTION",
+           "grid_caption", "reproduce_command"]
 
 #: The geometry of the figure of the ``sv`` maps of the six designs.
 SV_MAP_GEOMETRY = "A"
@@ -58,6 +59,11 @@ PLATFORM_RADIUS = 0.1
 PLATFORM_DESIGNS = ("2R^R^R", "4R^RR")
 PLATFORM_ORIENTATIONS = (0.0, 30.0)
 ORIENTATION_MAP = ("4R^RR", "B")
+#: Grid points per axis of the report's orientation map: three times as fine as the default of ``vsmlab map``
+#: (:data:`~vsmlab.analysis.ORIENTATION_RESOLUTION`, 101), where the map was 28 squares across and the singular
+#: orientations isolated pixels; at 301 they show as the lines they lie on.  Measured on 2 busy cores, in a
+#: fresh process (import, map and figure): 6.8 s CPU and 650 MB at 301, against 2.5 s and 250 MB at 101.
+ORIENTATION_FIGURE_RESOLUTION = 301
 
 
 @dataclass(frozen=True)
@@ -259,7 +265,9 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
         # the timing table inside the files lists every step up to here; the write itself is in the result
         doc = build_document(resolution=n, tables=tables, paper=paper, conclusions=conclusions,
                              differences=differences, net_forces=net, figures=figures, timings=tuple(clock.steps),
-                             total_seconds=time.perf_counter() - t_start, loaded=loaded, platform=platform_tables)
+                             total_seconds=time.perf_counter() - t_start, loaded=loaded, platform=platform_tables,
+                             command=reproduce_command(out_dir, n, n_loaded, figure_cells=map_cells, loads=loads,
+                                                       platform=platform))
         for path, text in ((md_path, render_markdown(doc)), (html_path, render_html(doc))):
             with atomic_write(path) as fh:
                 fh.write(text)
@@ -343,18 +351,24 @@ def _draw_platform_figures(out: Path, pt: PlatformTables | None, clock: _Clock) 
 
     d, g = pt.map_design, pt.map_geometry
     r, l, e = PAPER_GEOMETRIES[g]
-    with clock.step(f"orientation map ({d}, geometry {g}, platform a = {pt.radius:g}, N = {ORIENTATION_RESOLUTION})"):
-        om = orientation_map(design(d, r=r, l=l, e=e, platform=pt.radius), resolution=ORIENTATION_RESOLUTION)
+    n = ORIENTATION_FIGURE_RESOLUTION
+    with clock.step(f"orientation map ({d}, geometry {g}, platform a = {pt.radius:g}, N = {n})"):
+        om = orientation_map(design(d, r=r, l=l, e=e, platform=pt.radius), resolution=n)
         path = out / "orientation_map.png"
         viz.save_figure(_print_width(viz.plot_orientation_map(om), path.name), path, dpi=FIGURE_DPI)
     step = math.degrees(om.step)
+    cell = float(om.xs[1] - om.xs[0])
     return [Figure(f"Orientation map of {d} on a platform",
                    f"{d}, geometry {g} (r = {r:g}, l = {l:g}, e = {e:g}), platform radius a = {pt.radius:g}, "
-                   f"kinematic solution all 1s: at each position (x, y) of the paper grid (N = {ORIENTATION_RESOLUTION}), "
+                   f"kinematic solution all 1s: at each position (x, y) of the paper grid (N = {n}, cell side "
+                   f"{cell:.3g}; vsmlab map uses N = {ORIENTATION_RESOLUTION} unless given --resolution), "
                    f"the orientations phi (sampled every {step:g} degrees) at which the pose is in the workspace "
                    "(every leg reaches its attachment point, condition index at least "
                    f"{CONDITION_CUTOFF:g}). Left: the span of the longest interval of such phi; right: its centre. "
-                   "Grey: every orientation is reachable (the platform can turn all the way round).", path)]
+                   "Hatched grey: every orientation is reachable (the platform can turn all the way round). "
+                   "Red: a near-singular orientation, reached by every leg but below the "
+                   "condition filter, splits the reachable range; the singular orientations lie on curves in "
+                   "(x, y, phi), and the 2-degree sampling catches them at points along their projections.", path)]
 
 
 #: The width in inches of the report's figures that are drawn wider than they are printed: a figure fills the
@@ -377,6 +391,32 @@ def _print_width(fig, name: str):
         if w > width:
             fig.set_size_inches(width, h * width / w)
     return fig
+
+
+def reproduce_command(out_dir, resolution: int, loaded_resolution: int, *, figure_cells: int = FIGURE_CELLS,
+                      loads=REPORT_LOADS, platform: float = PLATFORM_RADIUS) -> str | None:
+    """The ``vsmlab reproduce`` command that writes the same report, for its first paragraph (the report said
+    ``--resolution 201`` where ``make reproduce`` had run ``--output out``).
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        The output folder, as given.
+    resolution, loaded_resolution : int
+        Points per axis of Table 1 and of the tables under a load.
+    figure_cells, loads, platform
+        As :func:`write_report`; the command line cannot set them.
+
+    Returns
+    -------
+    str or None
+        None when ``figure_cells``, ``loads`` or ``platform`` are not the command's (a call from Python).
+    """
+    if (figure_cells, tuple(tuple(map(float, f)) for f in loads), platform) != (FIGURE_CELLS, REPORT_LOADS,
+                                                                                 PLATFORM_RADIUS):
+        return None
+    return (f"vsmlab reproduce --output {os.fspath(out_dir)} --resolution {resolution} "
+            f"--loaded-resolution {loaded_resolution}")
 
 
 def grid_caption(cells: int, n: int) -> str:

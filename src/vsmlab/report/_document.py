@@ -371,9 +371,16 @@ def _design_cell(design_id: str) -> Cell:
     return Cell((Span(_pretty(design_id), only="html"), Span(" ", only="html"), Span(design_id, "small")))
 
 
+def _unbroken_cell(text: str) -> Cell:
+    """A cell whose text does not wrap in HTML (its spaces no-break spaces there; plain in Markdown): a load
+    ``(0, -5)`` broke after the comma in the narrow columns of print."""
+    return Cell((Span(text, only="md"), Span(text.replace(" ", "\u00a0"), only="html")))
+
+
 def _variant_rows(designs, variants, table_of, label, title, totals) -> tuple:
-    """Per design, one row per variant (a load, an orientation) of a Table 1: the variant's label, wssm per
-    solution (``title(row)`` on hover), the mean over the solutions and ``totals(rows)`` cells.
+    """Per design, one row per variant (a load, an orientation) of a Table 1: the variant's label (never
+    wrapped in HTML), wssm per solution (``title(row)`` on hover), the mean over the solutions and
+    ``totals(rows)`` cells.
 
     Parameters
     ----------
@@ -399,7 +406,7 @@ def _variant_rows(designs, variants, table_of, label, title, totals) -> tuple:
                 cells.append(Cell(_spans(_fmt(row.wssm, 3)), title=title(row)))
             name = _design_cell(d) if i == 0 else Cell(_spans(""))
             mean = _fmt(float(np.mean(vals)) if vals else None, 3)
-            rows.append(Row((name, *_cells(label(v)), *cells,
+            rows.append(Row((name, _unbroken_cell(label(v)), *cells,
                              *(Cell(_spans("-")) for _ in range(len(cols) - len(cells))),
                              *_cells(mean, *totals(cell_rows))), "paper first" if i == 0 else ""))
     return tuple(rows)
@@ -742,7 +749,7 @@ def _wall_time(timings, total) -> Section:
 def build_document(*, resolution: int, tables: dict, paper: dict, conclusions, differences, net_forces,
                    figures=(), timings=(), total_seconds: float = 0.0, date: str | None = None,
                    versions=None, loaded: LoadedTables | None = None,
-                   platform: PlatformTables | None = None) -> Document:
+                   platform: PlatformTables | None = None, command: str | None = None) -> Document:
     """The reproduction report as one document, from the computed results.
 
     Parameters
@@ -774,6 +781,8 @@ def build_document(*, resolution: int, tables: dict, paper: dict, conclusions, d
         Table 1 under loads: adds the section "Table 1 under a load" after Table 1.
     platform : PlatformTables, optional
         wssm of platform designs: adds the section "3-DOF: a platform with orientation" after it.
+    command : str, optional
+        The command that wrote the report, in its first paragraph (default ``vsmlab reproduce --resolution N``).
 
     Returns
     -------
@@ -797,7 +806,7 @@ def build_document(*, resolution: int, tables: dict, paper: dict, conclusions, d
     intro = _spans("Stoeffler, Kumar, Müller: ",
                    Span("A Comparative Study on 2-DOF Variable Stiffness Mechanisms", "em"),
                    f", recomputed with vsmlab {_pkg_version('vsmlab')} on {date} (",
-                   Span(f"vsmlab reproduce --resolution {n}", "code"),
+                   Span(command or f"vsmlab reproduce --resolution {n}", "code"),
                    "). Every number below is computed when the report is written.")
     return Document("vsmlab reproduction report", intro, (
         _summary(differences, conclusions),
