@@ -69,15 +69,19 @@ def _split_by_brute_force(mech, om):
     return out
 
 
-def test_singular_splits_are_the_gaps_of_ill_conditioned_samples():
-    mech = vsmlab.design("4R^RR", r=0.5, l=0.25, e=0.5, platform=0.1)
-    om = orientation_map(mech, resolution=41, samples=180)
+@pytest.mark.parametrize("r, l, resolution, samples", [(0.5, 0.25, 41, 180), (0.4, 0.4, 51, 120)])
+def test_singular_splits_are_the_gaps_of_ill_conditioned_samples(r, l, resolution, samples):
+    """Geometry A: ranges split in two runs; geometry B also full turns but for one singular sample (one run)."""
+    mech = vsmlab.design("4R^RR", r=r, l=l, e=0.5, platform=0.1)
+    om = orientation_map(mech, resolution=resolution, samples=samples)
     split = singular_splits(om)
     assert split.sum() >= 3  # the singular orientations along the symmetry lines
     np.testing.assert_array_equal(split, _split_by_brute_force(mech, om))
+    if r == 0.4:
+        assert np.sum(om.count[split] == samples - 1) >= 2  # one run, closed by one singular sample
     assert not np.any(split & om.full) and np.all(om.reachable[split])
     # a map computed with another cut-off: its counts disagree with the default filter, nothing is marked
-    loose = orientation_map(mech, resolution=41, samples=180, condition_cutoff=0.0)
+    loose = orientation_map(mech, resolution=resolution, samples=samples, condition_cutoff=0.0)
     assert not singular_splits(loose).any()
     with pytest.raises(InputError, match="OrientationMap"):
         singular_splits(om.count)

@@ -48,10 +48,11 @@ def singular_splits(om: OrientationMap, condition_cutoff: float = CONDITION_CUTO
     singular set is a thin tube about curves in ``(x, y, phi)``, so a 2-degree sampling hits it at scattered
     points along their projections, which a finer grid turns into dotted lines.
 
-    The candidates are the points whose reachable samples are not one run, or miss at most two samples; their
-    samples are solved again (:func:`~vsmlab.analysis.configure`, about ``S`` poses per candidate).  A
-    candidate whose count of valid samples does not match ``om.count`` (a map computed with another cut-off)
-    is not marked.
+    The candidates are the points whose reachable samples are not one run, and those whose one run is followed
+    by a sample that every leg reaches but the filter drops (a gap of such samples closing the circle begins
+    with one; one pose per point decides); a candidate's samples are solved again
+    (:func:`~vsmlab.analysis.configure`, ``S`` poses per candidate).  A candidate whose count of valid samples
+    does not match ``om.count`` (a map computed with another cut-off) is not marked.
 
     Parameters
     ----------
@@ -72,8 +73,17 @@ def singular_splits(om: OrientationMap, condition_cutoff: float = CONDITION_CUTO
     if not isinstance(om, OrientationMap):
         raise InputError(f"singular_splits needs an OrientationMap, got {type(om).__name__}")
     S = om.phis.size
-    length = np.where(om.reachable, np.rint(np.nan_to_num(om.hi - om.lo) / om.step) + 1, 0)
-    candidate = om.reachable & ~om.full & ((om.count > length) | (om.count >= S - 2))
+    partial = om.reachable & ~om.full
+    length = np.where(partial, np.rint(np.nan_to_num(om.hi - om.lo) / om.step) + 1, 0).astype(np.int64)
+    candidate = partial & (om.count > length)
+    iy, ix = np.nonzero(partial & (om.count == length))
+    if iy.size:
+        first = np.rint((om.lo[iy, ix] - om.phis[0]) / om.step).astype(np.int64)
+        after = om.phis[(first + length[iy, ix]) % S]
+        cfg = configure(om.mechanism, np.column_stack([om.xs[ix], om.ys[iy], after]), om.solution,
+                        condition_cutoff=condition_cutoff)
+        opens = cfg.leg_reachable.all(axis=1) & ~cfg.valid
+        candidate[iy[opens], ix[opens]] = True
     out = np.zeros(om.count.shape, dtype=bool)
     iy, ix = np.nonzero(candidate)
     if iy.size == 0:
