@@ -243,7 +243,7 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
             fh.write("\n".join(lines) + "\n")
     else:
         with atomic_write(path, "wb") as fh:
-            # compressed (zlib): 7.0 MB against 10.6 at the default 300 cells of 4R^RR, for some 0.5 s more
+            # compressed (zlib): 7.0 MB against 10.6 at the default 300 cells of 4R^RR, for 0.35 s more CPU
             np.savez_compressed(fh, x=pts[:, 0], y=pts[:, 1], value=values, xs=ws.xs, ys=ws.ys, mask=ws.mask,
                      solution=np.asarray(ws.solution), quantity=np.asarray(quantity), **extra)
 
