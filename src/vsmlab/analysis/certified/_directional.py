@@ -65,8 +65,9 @@ DIRECTIONAL_QUANTITIES = ("kdir", "lambda-min", "lambda-max", "anisotropy")
 DEFAULT_RTOL = 1e-6
 #: Live boxes per batch; more rows are searched in chunks.
 _MAX_BOXES = 200_000
-#: Grid points per control coordinate that seed the incumbents (the polytope's vertices are added).
-_SEED_POINTS = 9
+#: Grid points per control coordinate that seed the incumbents (the polytope's vertices are added; the faces'
+#: searches find the extremes, the seeds only prune sooner).
+_SEED_POINTS = 5
 #: A pose's budget of live boxes in one face dimension's search: beyond it the pose stops, not certified (its
 #: open boxes' bounds stay in its gap).  Decided per pose, so that a pose's result is the same alone or in a batch.
 _MAX_LIVE_PER_POSE = 8192
@@ -621,19 +622,22 @@ def _faces(ss: SpringSpace, k: int) -> _Faces:
     BI = ss.basis[:, idx, :]  # (N, C, r, m)
     rhs = sgn[None] * ss.caps[idx][None] - ss.offset[:, idx]  # (N, C, r)
     flat = BI.reshape(N * C, r, m)
-    ok = np.all(np.isfinite(flat), axis=(1, 2)) & np.all(np.isfinite(rhs.reshape(N * C, r)), axis=1)
-    U = np.zeros((N * C, r, r))
-    sv = np.zeros((N * C, r))
-    V = np.broadcast_to(np.eye(m), (N * C, m, m)).copy()
+    b = rhs.reshape(N * C, r)
+    ok = np.all(np.isfinite(flat), axis=(1, 2)) & np.all(np.isfinite(b), axis=1)
+    z0 = np.zeros((N * C, m))
+    T = np.zeros((N * C, m, k))
     if np.any(ok):
-        u_, s_, vt_ = np.linalg.svd(flat[ok], full_matrices=True)
-        U[ok], sv[ok], V[ok] = u_, s_, np.swapaxes(vt_, 1, 2)
-    # independent rows: the smallest singular value not lost in the round-off of the largest
-    ok &= sv[:, -1] > 1e-9 * np.maximum(sv[:, 0], 1e-300)
-    safe = np.where(sv > 0, sv, 1.0)
-    coef = np.einsum("fji,fj->fi", U, rhs.reshape(N * C, r)) / safe  # U^T rhs / sigma
-    z0 = np.einsum("fmi,fi->fm", V[:, :, :r], coef)  # the least-norm point of the face's affine hull
-    T = V[:, :, r:]  # (F, m, k)
+        # B_I^T = Q R (complete): Q's first r columns span the rows of B_I, the others its null space
+        Q, R = np.linalg.qr(np.swapaxes(flat[ok], 1, 2), mode="complete")
+        diag = np.abs(np.diagonal(R[:, :r, :r], axis1=1, axis2=2))
+        # independent rows: no pivot lost in the round-off of the largest
+        ind = np.min(diag, axis=1) > 1e-9 * np.maximum(np.max(diag, axis=1), 1e-300)
+        Rt = np.swapaxes(R[:, :r, :r], 1, 2)
+        Rt = np.where(ind[:, None, None], Rt, np.eye(r))
+        y = np.linalg.solve(Rt, b[ok][..., None])[..., 0]  # R^T y = rhs, z0 = Q_r y: the least-norm point
+        z0[ok] = np.einsum("fmi,fi->fm", Q[:, :, :r], y)
+        T[ok] = Q[:, :, r:]
+        ok[ok] = ind
     owner = np.repeat(np.arange(N), C)
     keep = np.flatnonzero(ok)
     owner, z0, T = owner[keep], z0[keep], T[keep]
@@ -650,9 +654,21 @@ def _faces(ss: SpringSpace, k: int) -> _Faces:
     return _Faces(space, owner, z0, T)
 
 
-def _vertex_points(ss: SpringSpace):
-    """The vertices of every pose's polytope (the 0-faces that are feasible): pose and ``z``, grouped by pose."""
-    f = _faces(ss, 0)
+def _seed_grid(ss: SpringSpace, per_axis: int):
+    """The feasible points of a regular grid over each pose's box (the polytope's bounding box): pose and ``z``."""
+    N, m = ss.n_poses, ss.m
+    centre, half = initial_box(ss)
+    g = np.linspace(-1.0, 1.0, per_axis) * (1.0 - 1e-9)
+    unit = np.stack(np.meshgrid(*([g] * m), indexing="ij"), axis=-1).reshape(-1, m)
+    pose = np.repeat(np.arange(N), unit.shape[0])
+    z = (centre[:, None, :] + half[:, None, :] * unit[None]).reshape(-1, m)
+    ok = np.isfinite(z).all(axis=1)
+    ok[ok] = ss.feasible(pose[ok], z[ok], 1e-9)
+    return pose[ok], z[ok]
+
+
+def _vertex_points(ss: SpringSpace, f: _Faces):
+    """The vertices of every pose's polytope (the 0-faces ``f`` that are feasible): pose and ``z``."""
     z = f.z0
     ok = ss.feasible(f.owner, z, 1e-9) if z.shape[0] else np.zeros(0, dtype=bool)
     return f.owner[ok], z[ok]
@@ -788,7 +804,7 @@ def _face_search(f: _Faces, n, quantity, sign, d, tol, levels, cap, best, best_z
     return best, best_z, settled, open_, feasible, boxes
 
 
-def _extreme(ss: SpringSpace, quantity, sense, d, tol, levels, cap):
+def _extreme(ss: SpringSpace, faces, quantity, sense, d, tol, levels, cap):
     """The certified extreme of every pose of ``ss``: over its vertices (exact values) and then the critical
     points of its faces of every dimension, up to the interior, each pose's incumbent carried along.
 
@@ -804,8 +820,8 @@ def _extreme(ss: SpringSpace, quantity, sense, d, tol, levels, cap):
     best = np.full(N, -np.inf)
     best_z = np.full((N, m), np.nan)
     # seeds: a grid over the box and the polytope's vertices, evaluated exactly; the vertices are the 0-faces
-    gp, gz = grid_points(ss, _SEED_POINTS)
-    vp, vz = _vertex_points(ss)
+    gp, gz = _seed_grid(ss, _SEED_POINTS)
+    vp, vz = _vertex_points(ss, faces[0])
     order = np.argsort(np.concatenate([gp, vp]), kind="stable")
     gp, gz = np.concatenate([gp, vp])[order], np.concatenate([gz, vz])[order]
     if gp.size:
@@ -828,7 +844,7 @@ def _extreme(ss: SpringSpace, quantity, sense, d, tol, levels, cap):
             return _polish_isotropy(ss, quantity, sign, b, bz, poses)
         best, best_z = polish(best, best_z, np.arange(N))
     for k in range(1, m + 1):
-        f = _faces(ss, k)
+        f = faces[k]
         best, best_z, s_k, o_k, feas_k, b_k = _face_search(f, N, quantity, sign, d, tol, levels, cap, best, best_z,
                                                            polish)
         settled = np.maximum(settled, s_k)
@@ -869,7 +885,7 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
         Live boxes per batch.
     progress : callable, optional
         ``progress(done, total, what)``, called as chunks of poses finish (``what`` is
-        ``"directional poses"``; ``total`` counts both extremes, so twice the valid poses).
+        ``"directional poses"``, ``total`` the valid poses).
 
     Returns
     -------
@@ -916,24 +932,30 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
     out = {}
     feasible = np.ones(n, dtype=bool)
     certified = np.ones(n, dtype=bool)
+    searched = {"min": [], "max": []}
+    if m > 0:
+        # chunks of poses (memory only: every pose's search is its own, budget included); the faces of a chunk
+        # serve both extremes
+        chunk = max(1, int(max_boxes // (16 * 2 ** m)))
+        for i in range(0, n, chunk):
+            sub = ss.subset(slice(i, i + chunk))
+            faces = [_faces(sub, k) for k in range(m + 1)]
+            for sense in ("min", "max"):
+                searched[sense].append(_extreme(sub, faces, quantity, sense, None if dsub is None else dsub[i:i + chunk],
+                                                tol, levels, _MAX_LIVE_PER_POSE))
+            report_progress(progress, min(i + chunk, n), n, "directional poses")
     for sense in ("min", "max"):
         if m == 0:
             z = np.zeros((n, 0))
             feas = ss.feasible(np.arange(n), z, 1e-9)
             bound, cert = None, np.ones(n, dtype=bool)
         else:
-            # chunks of poses (memory only: every pose's search is its own, budget included)
-            chunk = max(1, int(max_boxes // (16 * 2 ** m)))
-            parts = []
-            for i in range(0, n, chunk):
-                parts.append(_extreme(ss.subset(slice(i, i + chunk)), quantity, sense,
-                                      None if dsub is None else dsub[i:i + chunk], tol, levels, _MAX_LIVE_PER_POSE))
-                report_progress(progress, (sense == "max") * n + min(i + chunk, n), 2 * n, "directional poses")
+            parts = searched[sense]
             z, bound, feas, cert = (np.concatenate([p[k] for p in parts]) if parts else
                                     np.zeros((0, m) if k == 0 else (0,), dtype=bool if k >= 2 else float)
                                     for k in range(4))
         zz = np.where(np.isfinite(z), z, 0.0)
-        K = spring_state(ss, np.arange(n), zz).K if n else np.zeros((0, 2, 2))
+        K = spring_state(ss, np.arange(n), zz, energy=False).K if n else np.zeros((0, 2, 2))
         value = _values(K, quantity, dsub) if n else np.zeros(0)
         if bound is None:
             bound = value
