@@ -397,7 +397,7 @@ def _kinked_case(name):
                                   "3R^RR under (1, -3) (d = 1)"])
 def test_the_minimums_convexity_bounds_hold_on_random_boxes_of_a_kinked_law(case, compiled):
     """The minimum's lower bound of every box (the kernel's, then the convexity bounds of a law whose ln kappa is
-    convex on each side of 0 only: the tangent planes of boxes of one sign, of boxes cut by kinks, and at a point
+    convex on each side of 0 only: the tangent planes of boxes of one sign, and of boxes cut by kinks at a point
     on the kinks) is never above the least ``ln det K_x`` of a dense sample of the box's feasible points; and the
     convexity bounds do bind (they raise some boxes' bounds above the kernel's)."""
     mech, solution, load = _kinked_case(case)
@@ -438,3 +438,63 @@ def test_the_minimums_convexity_bounds_hold_on_random_boxes_of_a_kinked_law(case
         if np.any(feasible):
             worst = max(worst, float(got.f_lo[b] - np.min(f[feasible])))
     assert worst <= 1e-10, f"a bound is above a sampled value by {worst:.3g}"
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_boxes_proved_not_positive_definite_hold_no_positive_definite_point(compiled):
+    """With the geometric term a box is proved to hold no positive definite ``K_x`` by the interval ``det`` or by
+    the form ``v^T K_x v`` (largest over the box at most 0): a dense sample of such boxes finds no positive
+    definite point; and the form proves boxes that the interval tests leave open (a design with many unstable
+    poses, under a large load)."""
+    mech = vsmlab.design("4R^RR", r=0.5, l=0.25, e=0.5)
+    solution = (2, 2, 1, 1)
+    cfg = vsmlab.configure(mech, random_poses(mech, solution, 40, seed=6), solution)
+    cfg = cfg.subset(cfg.valid)
+    load = (5.0, 0.0)
+    space = preload_space(cfg, "consistent", load)
+    H = actuated_hessians(cfg)
+    for_max, _, caps = joint_tables(mech)
+    prob = LndetProblem(cfg.A, space.basis, space.particular, caps, for_max, H, compiled=compiled)
+    rng = np.random.default_rng(9)
+    pose, lo, hi = _random_boxes(space.basis, space.particular, caps, 3000, rng)
+    s = prob._compiled_bounds(pose, lo.copy(), hi.copy())[0] if compiled else prob._numpy_bounds(pose, lo, hi)
+    rows = np.flatnonzero(s.keep & s.no_pd)
+    assert rows.size >= 50
+    # the interval tests alone
+    klo, khi = _table_range(prob, s, rows)
+    K = prob._entry_bounds(pose[rows], np.maximum(klo, 0.0), khi, s.centre[rows], 0.5 * (s.hi[rows] - s.lo[rows]))
+    sq_lo = np.where((K[0, 1][0] <= 0) & (K[0, 1][1] >= 0), 0.0, np.minimum(K[0, 1][0] ** 2, K[0, 1][1] ** 2))
+    interval = (K[0, 0][1] <= 0) | (K[1, 1][1] <= 0) | (K[0, 0][1] * K[1, 1][1] - sq_lo <= 0)
+    assert np.sum(~interval) >= 10, "the form should prove boxes that the interval det leaves open"
+    n = 25
+    axes = np.linspace(0.0, 1.0, n)
+    grid = np.stack(np.meshgrid(axes, axes, indexing="ij"), axis=-1).reshape(-1, 2)
+    for b in rows:
+        pts = s.lo[b] + grid * (s.hi[b] - s.lo[b])
+        _, pd, feasible = _pd_at(prob, pose[b], pts)
+        assert not np.any(pd & feasible)
+
+
+def _table_range(prob, s, rows):
+    """The joint stiffness enclosures of the boxes ``rows`` of a stage ``s`` (the tables' ranges)."""
+    klo = np.empty((rows.size, prob.p))
+    khi = np.empty_like(klo)
+    for t, cols in prob.groups:
+        lo_, hi_, _, _ = t.bounds(s.tl[rows][:, cols], s.th[rows][:, cols])
+        klo[:, cols], khi[:, cols] = lo_, hi_
+    return klo, khi
+
+
+def _pd_at(prob, p, pts):
+    """``ln det``, positive definiteness and feasibility of ``K_x`` at points ``pts`` of pose ``p``."""
+    return _value_pd(prob, np.full(len(pts), p), pts)
+
+
+def _value_pd(prob, pose, u):
+    tau = prob.torques(pose, u)
+    feasible = np.all(np.abs(tau) <= prob.caps, axis=-1)
+    k = np.empty(tau.shape)
+    for t, cols in prob.groups:
+        k[:, cols] = t.point(np.clip(tau[:, cols], -prob.caps[cols], prob.caps[cols]))[0]
+    f, pd = prob._lndet(pose, k, u)
+    return f, pd, feasible

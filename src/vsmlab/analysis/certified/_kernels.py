@@ -230,6 +230,11 @@ def _pchip_kappa(pq, tb, a):
         d = (3.0 * c0 * t + 2.0 * c1) * t + c2
         step = f / d if d > 0.0 else 0.0
         t_new = t - step
+        if d > 0.0 and np.abs(step) <= 1e-15 * (np.abs(x[k]) + width):
+            # converged (to round-off): the last step lands on an end of the bracket, which the safeguard
+            # below would answer with a bisection of the whole bracket, some 20 steps more
+            t = _mn(_mx(t_new, 0.0), width)
+            break
         if not (t_new > t_lo and t_new < t_hi):
             t_new = 0.5 * (t_lo + t_hi)
         if np.abs(t_new - t) <= 1e-16 * (np.abs(x[k]) + width):
@@ -441,6 +446,36 @@ def _face_point(P, cp, basis, tau0, caps, pk, w, G0, Gu, geometric, m2, subsets,
     return feasible, f, pd, f_lo, f_hi
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _form_not_pd(P, klo, khi, Klo, Khi, w, G0, Gu, c, r):
+    """Whether ``v^T K_x v <= 0`` on the whole box for ``v`` the eigenvector of the least eigenvalue of the
+    midpoint of the box's entry enclosures (2x2 ``K`` with the geometric term): ``v^T K v = sum_j k_j (a_j . v)^2
+    + v^T G(u) v`` is linear in the joint stiffnesses and affine in ``u``, so its largest value over the box is
+    exact up to round-off, where the interval ``det`` loses the dependence of the entries
+    (``LndetProblem._form_not_pd``)."""
+    m0 = 0.5 * (Klo[0] + Khi[0])
+    m1 = 0.5 * (Klo[1] + Khi[1])
+    m2 = 0.5 * (Klo[2] + Khi[2])
+    theta = 0.5 * np.arctan2(2.0 * m1, m0 - m2)  # the largest eigenvalue's direction; v is perpendicular
+    v0 = -np.sin(theta)
+    v1 = np.cos(theta)
+    q = 0.0
+    size = 0.0
+    for j in range(klo.size):
+        aj = v0 * v0 * w[P, j, 0] + 2.0 * v0 * v1 * w[P, j, 1] + v1 * v1 * w[P, j, 2]
+        q += khi[j] * _mx(aj, 0.0)
+        size += khi[j] * (np.abs(w[P, j, 0]) + 2.0 * np.abs(w[P, j, 1]) + np.abs(w[P, j, 2]))
+    g = v0 * v0 * G0[P, 0] + 2.0 * v0 * v1 * G0[P, 1] + v1 * v1 * G0[P, 2]
+    size += np.abs(G0[P, 0]) + 2.0 * np.abs(G0[P, 1]) + np.abs(G0[P, 2])
+    for a in range(c.size):
+        ga = v0 * v0 * Gu[P, a, 0] + 2.0 * v0 * v1 * Gu[P, a, 1] + v1 * v1 * Gu[P, a, 2]
+        g += c[a] * ga
+        q += r[a] * np.abs(ga)
+        size += (np.abs(c[a]) + r[a]) * (np.abs(Gu[P, a, 0]) + 2.0 * np.abs(Gu[P, a, 1]) + np.abs(Gu[P, a, 2]))
+    # a margin of 1e-10 of the terms' sizes for round-off
+    return q + g + 1e-10 * size <= 0.0
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu, geometric, interior_only, sign,
                incumbent, tol, pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
@@ -629,6 +664,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             det_lo, det_hi = P_lo - S_hi, P_hi - S_lo
             certain_pd = (Klo[0] > 0.0) and (det_lo > 0.0)
             no_pd = (Khi[0] <= 0.0) or (Khi[2] <= 0.0) or (det_hi <= 0.0)
+            if not no_pd and not certain_pd:
+                no_pd = _form_not_pd(P, klo, khi, Klo, Khi, w, G0, Gu, c, r)
             f_hi = -np.inf if no_pd else np.log(_mx(det_hi, 0.0))
             f_lo = np.log(det_lo) if certain_pd else -np.inf
             inv_lo = 1.0 / det_hi if certain_pd else 0.0

@@ -485,12 +485,43 @@ class LndetProblem:
         det_lo, det_hi = P[0] - S[1], P[1] - S[0]
         certain_pd = (K11[0] > 0) & (det_lo > 0)
         no_pd = (K11[1] <= 0) | (K22[1] <= 0) | (det_hi <= 0)
+        no_pd |= ~no_pd & ~certain_pd & self._form_not_pd(pose, khi, K, c, r)
         M = self._entry_rates(pose, dk_lo, dk_hi)
         t1 = interval_product(K22[0][:, None], K22[1][:, None], *M[0])
         t2 = interval_product(K12[0][:, None], K12[1][:, None], *M[1])
         t3 = interval_product(K11[0][:, None], K11[1][:, None], *M[2])
         num_lo, num_hi = t1[0] - 2 * t2[1] + t3[0], t1[1] - 2 * t2[0] + t3[1]
         return (certain_pd, no_pd) + self._log_and_gradient(det_lo, det_hi, certain_pd, no_pd, num_lo, num_hi)
+
+    def _form_not_pd(self, pose, khi, K, c, r):
+        r"""Boxes on which ``v^T K_x v <= 0`` everywhere, for ``v`` the eigenvector of the least eigenvalue of the
+        midpoint of the entry enclosures ``K`` (2x2, with the geometric term): no point of them is positive
+        definite.
+
+        .. math:: v^T K_x(u) v = \sum_j k_j (a_j \cdot v)^2 + v^T G(u) v
+
+        is linear in the joint stiffnesses (non-negative weights) and affine in ``u``, so its largest value over
+        the box, ``sum_j k_j^{hi} (a_j . v)^2 + v^T G(c) v + sum_a r_a |v^T G_a v|``, is exact up to round-off (a
+        margin of 1e-10 of the terms' sizes), where the interval ``det`` loses the entries' dependence.
+        """
+        m0 = 0.5 * (K[0, 0][0] + K[0, 0][1])
+        m1 = 0.5 * (K[0, 1][0] + K[0, 1][1])
+        m2 = 0.5 * (K[1, 1][0] + K[1, 1][1])
+        theta = 0.5 * np.arctan2(2.0 * m1, m0 - m2)
+        v0, v1 = -np.sin(theta), np.cos(theta)
+        w0, w1, w2 = (self.w[e][pose] for e in range(3))
+        aj = v0[:, None] ** 2 * w0 + 2.0 * (v0 * v1)[:, None] * w1 + v1[:, None] ** 2 * w2
+        q = np.sum(khi * np.maximum(aj, 0.0), axis=-1)
+        size = np.sum(khi * (np.abs(w0) + 2.0 * np.abs(w1) + np.abs(w2)), axis=-1)
+        G0, Gu = self.G0[pose], self.Gu[pose]  # (B, 3), (B, d, 3)
+        g = v0 * v0 * G0[:, 0] + 2.0 * v0 * v1 * G0[:, 1] + v1 * v1 * G0[:, 2]
+        size = size + np.abs(G0[:, 0]) + 2.0 * np.abs(G0[:, 1]) + np.abs(G0[:, 2])
+        ga = v0[:, None] ** 2 * Gu[..., 0] + 2.0 * (v0 * v1)[:, None] * Gu[..., 1] + v1[:, None] ** 2 * Gu[..., 2]
+        g = g + np.sum(c * ga, axis=-1)
+        q = q + np.sum(r * np.abs(ga), axis=-1)
+        size = size + np.sum((np.abs(c) + r) * (np.abs(Gu[..., 0]) + 2.0 * np.abs(Gu[..., 1]) + np.abs(Gu[..., 2])),
+                             axis=-1)
+        return q + g + 1e-10 * size <= 0.0
 
     def _geometric_3(self, pose, klo, khi, dk_lo, dk_hi, c, r):
         """Interval bounds of ``ln det K`` and its gradient over boxes, 3x3 ``K`` with the geometric term.
@@ -579,75 +610,14 @@ class LndetProblem:
             f_lo[rows] = np.where(np.isfinite(bound), np.maximum(f_lo[rows], bound), f_lo[rows])
         rows = np.flatnonzero(convex & crossing)
         if rows.size:
-            a = np.clip(anchor[rows], lo[rows], hi[rows])
-            a = np.where(np.isfinite(a), a, c[rows])
-            bound = self._kink_bound(pose[rows], a, lo[rows], hi[rows], kinked[rows])
-            # and the plane at the point of the box on all its kinks, where they meet in it
+            # the plane at the point of the box on all its kinks, where they meet in it
             a, on = self._on_kinks(pose[rows], c[rows], kinked[rows])
             on &= np.all((a >= lo[rows]) & (a <= hi[rows]), axis=-1)
-            if np.any(on):
-                sub = rows[on]
-                bound[on] = np.fmax(bound[on], self._tangent_bound(pose[sub], a[on], lo[sub], hi[sub], kinked[sub]))
-            f_lo[rows] = np.where(np.isfinite(bound), np.maximum(f_lo[rows], bound), f_lo[rows])
+            rows, a = rows[on], a[on]
+            if rows.size:
+                bound = self._tangent_bound(pose[rows], a, lo[rows], hi[rows], kinked[rows])
+                f_lo[rows] = np.where(np.isfinite(bound), np.maximum(f_lo[rows], bound), f_lo[rows])
         return f_lo
-
-    def _kink_bound(self, pose, a, lo, hi, kinked):
-        r"""Lower bounds of ``f`` on boxes cut by the kinks ``tau_j = 0`` of the joints ``kinked`` (R, p), from one
-        point ``a`` (R, d) of each box: the least over the sign patterns ``sigma`` of those torques of the tangent
-        plane at ``a`` of ``f_sigma``, minimised over the box.
-
-        ``f_sigma`` takes ``ln k_j(sigma_j tau_j)`` where ``sigma_j tau_j >= 0`` and its linear continuation
-        ``ln k_j(0) + (ln k_j)'(0+) sigma_j tau_j`` beyond: convex on the box (the continuation of a convex
-        function by its end slope is convex), and equal to ``f`` on the part of the box where the signs are
-        ``sigma``.  So every point of the box lies above one of these planes (SPEC section 10).
-        """
-        R, d = a.shape
-        tau = np.clip(self.torques(pose, a), -self.caps, self.caps)
-        tiny = np.full(tau.shape, np.nextafter(0.0, 1.0))
-
-        def per_table(t, cols):
-            x = tau[..., cols]
-            klo, khi, slo, shi = t.bounds(x, x)
-            g0lo, g0hi = t.bounds(np.zeros(x.shape), np.zeros(x.shape))[:2]
-            s1lo, s1hi = t.bounds(tiny[..., cols], tiny[..., cols])[2:]  # g'(0+)
-            return klo, khi, slo, shi, g0lo, g0hi, s1lo, s1hi
-
-        klo, khi, slo, shi, g0lo, g0hi, s1lo, s1hi = per_group(self.groups, tau.shape, per_table)
-        klo = np.maximum(klo, 0.0)
-        # (ln k)'(0+) = k'(0+) / k(0)
-        r0lo, r0hi = interval_product(s1lo, s1hi, 1.0 / g0hi, 1.0 / np.maximum(g0lo, 1e-300))
-        n_kinks = np.sum(kinked, axis=-1)
-        order = np.argsort(~kinked, axis=-1, kind="stable")  # the kinked joints first
-        basis = self.basis[pose]
-        bound = np.full(R, np.inf)
-        for pattern in range(2 ** int(np.max(n_kinks))):
-            sigma = np.ones(tau.shape)
-            for q in range(int(np.max(n_kinks))):
-                col = order[:, q]
-                sign = -1.0 if (pattern >> q) & 1 else 1.0
-                use = q < n_kinks
-                sigma[use, col[use]] = sign
-            # the continuation where sigma_j tau_j(a) <= 0: k = k(0) exp((ln k)'(0+) sigma_j tau_j(a)) (at 0 too,
-            # where the table's signed slope is that of the side tau > 0)
-            cont = kinked & (sigma * tau <= 0.0)
-            x = sigma * tau  # < 0 where continued
-            elo, ehi = np.exp(np.minimum(r0lo * x, r0hi * x)), np.exp(np.maximum(r0lo * x, r0hi * x))
-            c_lo, c_hi = g0lo * elo, g0hi * ehi
-            # d k / d tau = k (ln k)'(0+) sigma_j there; elsewhere the table's signed slope (on the side sigma_j:
-            # at tau_j = 0 its enclosure covers both sides)
-            d_lo, d_hi = interval_product(c_lo, c_hi, r0lo, r0hi)
-            d_lo, d_hi = np.where(sigma > 0, d_lo, -d_hi), np.where(sigma > 0, d_hi, -d_lo)
-            kl, kh = np.where(cont, np.maximum(c_lo, 0.0), klo), np.where(cont, c_hi, khi)
-            sl, sh = np.where(cont, d_lo, slo), np.where(cont, d_hi, shi)
-            dk_lo, dk_hi = interval_product(sl[..., None], sh[..., None], basis, basis)
-            f_lo, _, ga_lo, ga_hi = self._natural(pose, kl, kh, dk_lo, dk_hi)
-            dl, dh = lo - a, hi - a
-            lin = np.minimum(np.minimum(ga_lo * dl, ga_lo * dh), np.minimum(ga_hi * dl, ga_hi * dh))
-            with np.errstate(invalid="ignore"):
-                b = f_lo + lin.sum(axis=-1)
-            # a pattern beyond a row's own kinks repeats one of its patterns
-            bound = np.where(pattern < 2 ** n_kinks, np.fmin(bound, np.where(np.isfinite(b), b, -np.inf)), bound)
-        return bound
 
     def _on_kinks(self, pose, c, kinked):
         """The points nearest to ``c`` (R, d) on the hyperplanes ``tau_j = 0`` of the joints ``kinked`` (R, p),
