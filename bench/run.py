@@ -19,6 +19,18 @@ Sections (``--only`` picks some; all by default):
     workers: the same 40 candidates (Optuna's RandomSampler, seed 0), evaluations per second of the loop
     alone, and the ratio (the issue's goal: 2 workers at least 1.6x the throughput of 1).
 
+``control``
+    Issue 23's goals, measured in one run: per pose, the certified ranges of ``k_d`` (direction 30 deg),
+    ``lambda_min``, ``lambda_max`` and the anisotropy (``directional_range``) against the ``ln det`` range
+    (``stiffness_range``) of the same poses (a seeded sample of the N = 201 workspace, geometry A, solution
+    all 1s) of ``3R^RR``, ``4R^RR`` and ``2R^R^R``, without and with the load (0, -5), and the per-pose
+    figures of the cost model (``vsmlab.analysis.certified.DIRECTIONAL_SECONDS_PER_POSE``) they give;
+    ``vsmlab map 4R^RR --geometry 0.4,0.4,0.5`` of the four control quantities against ``--quantity sv``
+    (subprocesses, one after another, each stopped after a timeout); Table 1 under (5, 0) with the geometric
+    term against without it, and ``3R^RR`` and ``4R^RR`` with the noisy 30-sample measured spring
+    (``examples/noisy_spring.csv``, monotone fit) against the paper's law (subprocesses with a timeout); and
+    Table 1 as the two commands ``vsmlab table --geometry A`` and ``--geometry B``.
+
 Timings are medians of repeats; expensive measurements stop repeating once their time budget is spent.
 The full run writes ``bench/results.json`` atomically and prints a Markdown summary on stdout.  The summary
 ends with this run beside earlier ones: ``bench/results_before.json`` (the code before the speed work) and
@@ -58,7 +70,7 @@ DEFAULT_OUTPUT = HERE / "results.json"
 #: Results of the code before the speed work of issue 5, compared with by default.
 BEFORE_RESULTS = HERE / "results_before.json"
 REFERENCE_TABLE = ROOT / "tests" / "data" / "table1_consistent.json"
-SECTIONS = ("per-pose", "table", "scaling", "loaded", "synthesis")
+SECTIONS = ("per-pose", "table", "scaling", "loaded", "synthesis", "control")
 #: A ``ln det`` gap below ``-GAP_TOL`` means vsmlab's optimum is worse than the baseline's.
 GAP_TOL = 1e-6
 PER_POSE_DESIGNS = ("3R^RR", "4R^RR")
@@ -79,6 +91,18 @@ LOADED_CASES = (("3R^RR load (0, -5)", "3R^RR", (1, 1, 1), (0.0, -5.0), False),
 #: The goals of issue 11, printed beside the measurements (never asserted).
 GOALS_11 = {"table_loaded_both_s": 5.0, "per_pose_ratio": 1000.0, "geometric_over_loaded": 3.0,
             "five_legs_workspace_s": 10.0}
+
+#: Issue 23: the designs and cases of the per-pose control ranges, the quantities (with their direction), the
+#: map of the control quantities, and the goals (printed beside the measurements, never asserted).
+CONTROL_DESIGNS = ("3R^RR", "4R^RR", "2R^R^R")
+CONTROL_LOADS = (None, (0.0, -5.0))
+CONTROL_QUANTITIES = (("kdir", 30.0), ("lambda-min", None), ("lambda-max", None), ("anisotropy", None))
+CONTROL_MAP = ("4R^RR", "0.4,0.4,0.5")
+CONTROL_MAP_QUANTITIES = (("sv", ()), ("kdir-range", ("--direction", "30")), ("lambda-min-range", ()),
+                          ("lambda-max-range", ()), ("anisotropy-range", ()))
+GOALS_23 = {"control_over_lndet": 3.0, "control_map_over_sv": 5.0, "geometric_over_plain": 3.0,
+            "measured_over_paper": 3.0, "table1_commands_s": 1.0}
+NOISY_SPRING = ROOT / "examples" / "noisy_spring.csv"
 
 
 # --------------------------------------------------------------------------------------------------
@@ -354,6 +378,237 @@ def scaling_section(cfg: dict, log) -> dict:
             "exponent_fit": fit, "exponent_last_two": last2}
 
 
+def _vsmlab_command(args, timeout: float) -> dict:
+    """Wall time of ``vsmlab ARGS`` as a subprocess (this Python, this vsmlab), stopped after ``timeout`` s.
+
+    Returns ``{"seconds": s, "cpu_seconds": c, "timed_out": bool, "status": int or None, "stderr": last line}``
+    with ``c`` the CPU time of the command and its worker processes (steadier than wall time on a shared
+    machine); a run stopped by the timeout has ``seconds`` = the timeout (the time is then "more than" it).
+    """
+    import resource
+
+    env = dict(os.environ)
+    env.pop("VSMLAB_SLOW_SECONDS", None)
+    cmd = [sys.executable, "-m", "vsmlab.cli", *[str(a) for a in args]]
+
+    def children_cpu():
+        ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return ru.ru_utime + ru.ru_stime
+
+    c0, t0 = children_cpu(), time.perf_counter()
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+    except subprocess.TimeoutExpired:
+        return {"seconds": float(timeout), "cpu_seconds": None, "timed_out": True, "status": None, "stderr": ""}
+    seconds = time.perf_counter() - t0
+    err = done.stderr.strip().splitlines()
+    return {"seconds": seconds, "cpu_seconds": children_cpu() - c0, "timed_out": False, "status": done.returncode,
+            "stderr": err[-1] if err else ""}
+
+
+def _sample(mech, sol, n: int, seed: int):
+    """A seeded sample of ``n`` poses of the N = 201 workspace of one solution, as a configuration."""
+    ws = workspace(mech, sol, 201)
+    n = min(n, ws.n_points)
+    idx = np.sort(np.random.default_rng(seed).choice(ws.n_points, size=n, replace=False))
+    return configure(mech, ws.points[idx], sol)
+
+
+def _measured_files(folder: Path) -> dict:
+    """Mechanism files of ``3R^RR`` and ``4R^RR`` (geometry A) with the paper's law and with the noisy measured
+    spring (a monotone fit of its 30 samples), written to ``folder``: ``{label: (paper file, measured file)}``."""
+    from vsmlab.model import symmetric_bases
+    r, l, e = PAPER_GEOMETRIES["A"]
+    laws = {"paper": '[springs.law]\nkind = "sine-cubic"\na = 5.0\nb = 1.0\ngamma_max = 3.141592653589793\n',
+            "measured": f'[springs.law]\nkind = "measured"\ncsv = "{NOISY_SPRING.as_posix()}"\nfit = "monotone"\n'}
+    out = {}
+    for did, legs in (("3R^RR", 3), ("4R^RR", 4)):
+        files = []
+        for kind, law in laws.items():
+            text = f'name = "{did} ({kind} spring)"\nspring = "law"\n\n{law}'
+            for b in symmetric_bases(legs, e):
+                text += (f'\n[[legs]]\nbase = [{float(b[0])!r}, {float(b[1])!r}]\nr = {r}\nl = {l}\n'
+                         'base_joint = "sea"\nelbow_joint = "passive"\n')
+            path = folder / f"{did.replace('^', 'h')}-{kind}.toml"
+            path.write_text(text)
+            files.append(path)
+        out[did] = tuple(files)
+    return out
+
+
+def control_section(cfg: dict, log) -> dict:
+    """Issue 23: the control ranges per pose against ``ln det``, the control maps against ``sv``, the geometric
+    term and a measured spring against the paper's case, and Table 1 as two commands."""
+    from vsmlab.analysis import directional_range
+    from vsmlab.analysis.certified import control_dimension
+    import tempfile
+
+    r, l, e = PAPER_GEOMETRIES["A"]
+    out = {"poses": cfg["control_poses"], "seed": cfg["seed"], "per_pose": {}, "timeout": cfg["control_timeout"]}
+    # per pose: the four control ranges against the ln det range of the same poses and case
+    for did in CONTROL_DESIGNS:
+        mech = design(did, r=r, l=l, e=e)
+        conf = _sample(mech, (1,) * mech.n_legs, cfg["control_poses"], cfg["seed"])
+        n = conf.n_poses
+        warm = conf.subset(np.arange(min(2, n)))
+        for load in CONTROL_LOADS:
+            label = f"{did}" + (f" load ({load[0]:g}, {load[1]:g})" if load else "")
+            log(f"control per pose {label}: ln det and the four control ranges on {n} poses")
+            stiffness_range(warm, load=load)  # compiled kernels and tables loaded first, not timed
+            lt, _, lc, _ = timed(lambda: stiffness_range(conf, load=load), repeats=cfg["repeats"], budget=10.0)
+            case = {"design": did, "load": list(load) if load else None, "poses": n, "m": control_dimension(mech),
+                    "lndet_per_pose_s": lt / n, "lndet_per_pose_cpu_s": lc / n, "quantities": {}}
+            for q, direction in CONTROL_QUANTITIES:
+                directional_range(warm, q, direction=direction, load=load)
+                qt, _, qc, res = timed(lambda: directional_range(conf, q, direction=direction, load=load), repeats=1)
+                case["quantities"][q] = {"per_pose_s": qt / n, "per_pose_cpu_s": qc / n, "ratio": qt / lt,
+                                         "ratio_cpu": qc / lc if lc > 0 else None,
+                                         "certified": float(np.mean(res.certified[res.feasible]))
+                                         if np.any(res.feasible) else None}
+            out["per_pose"][label] = case
+    # the cost model's figures, from the cases above: per quantity and control dimension, the slowest design
+    # without a load; the load factor, the median over the loaded cases of loaded / unloaded
+    calib = {q: {} for q, _ in CONTROL_QUANTITIES}
+    factors = []
+    cases = list(out["per_pose"].values())
+    for c in cases:
+        for q, v in c["quantities"].items():
+            if c["load"] is None:
+                calib[q][str(c["m"])] = max(calib[q].get(str(c["m"]), 0.0), v["per_pose_s"])
+            else:
+                plain = next(p for p in cases if p["design"] == c["design"] and p["load"] is None)
+                factors.append(v["per_pose_s"] / plain["quantities"][q]["per_pose_s"])
+    out["calibration"] = {"directional_seconds_per_pose": calib,
+                          "load_factor": float(np.median(factors)) if factors else None}
+    # the control maps of 4R^RR at geometry B on the default grid (quick: fewer cells), one after another
+    did, geometry = CONTROL_MAP
+    out["maps"] = {"design": did, "geometry": geometry, "cells": cfg["control_map_cells"], "rows": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for q, extra in CONTROL_MAP_QUANTITIES:
+            log(f"control map {did} --geometry {geometry} --quantity {q} (timeout {cfg['control_timeout']:g} s)")
+            args = ["map", did, "--geometry", geometry, "--quantity", q, *extra, "--output", tmp / "map.png"]
+            if cfg["control_map_cells"] is not None:
+                args += ["--cells", cfg["control_map_cells"]]
+            out["maps"]["rows"][q] = _vsmlab_command(args, cfg["control_timeout"])
+        # Table 1 under (5, 0) with and without the geometric term, both geometries
+        res = cfg["control_table_resolution"]
+        out["geometric"] = {"resolution": res, "rows": {}}
+        for gname, (rr, ll, ee) in PAPER_GEOMETRIES.items():
+            for geo in (False, True):
+                key = f"{gname} load (5, 0)" + (" geometric term" if geo else "")
+                log(f"control: Table 1 {key}, N = {res} (timeout {cfg['control_timeout']:g} s)")
+                args = ["table", "--geometry", f"{rr},{ll},{ee}", "--load", "5,0", "--resolution", res,
+                        "--format", "json", *(["--geometric-stiffness"] if geo else [])]
+                out["geometric"]["rows"][key] = _vsmlab_command(args, cfg["control_timeout"])
+        # 3R^RR and 4R^RR with the noisy measured spring against the paper's law (mechanism files)
+        files = _measured_files(tmp)
+        out["measured"] = {"resolution": res, "spring": str(NOISY_SPRING.relative_to(ROOT)), "rows": {}}
+        for did, (paper_file, measured_file) in files.items():
+            for kind, path in (("paper", paper_file), ("measured", measured_file)):
+                log(f"control: table of {did} with the {kind} spring, N = {res} (timeout {cfg['control_timeout']:g} s)")
+                out["measured"]["rows"][f"{did} {kind}"] = _vsmlab_command(
+                    ["table", "--mechanism", path, "--resolution", res, "--format", "json"], cfg["control_timeout"])
+    # Table 1 as the two commands, one after another
+    log("control: Table 1 as two commands (vsmlab table --geometry A, then B)")
+    runs = []
+    for _ in range(cfg["repeats"]):
+        pair = [_vsmlab_command(["table", "--geometry", ",".join(f"{v:g}" for v in PAPER_GEOMETRIES[g])], 120.0)
+                for g in ("A", "B")]
+        runs.append({"A": pair[0]["seconds"], "B": pair[1]["seconds"], "both": pair[0]["seconds"] + pair[1]["seconds"],
+                     "both_cpu": (pair[0]["cpu_seconds"] or 0.0) + (pair[1]["cpu_seconds"] or 0.0)})
+    both = statistics.median(run["both"] for run in runs)
+    out["table1_commands"] = {"runs": runs, "both_seconds": both,
+                              "both_cpu_seconds": statistics.median(run["both_cpu"] for run in runs)}
+    return out
+
+
+def _more_than(row) -> str:
+    """A subprocess's wall time (CPU time), ``> T s`` where the timeout stopped it, ``failed`` where it failed."""
+    if row["timed_out"]:
+        return f"> {fmt_time(row['seconds'])}"
+    if row["status"]:
+        return f"failed ({row['stderr'][:60]})"
+    return f"{fmt_time(row['seconds'])} ({fmt_time(row.get('cpu_seconds'))} CPU)"
+
+
+def _over(a, b):
+    """``a / b`` of two subprocess rows, wall (CPU), as text: ``> x`` where ``a`` timed out (against its
+    timeout), ``-`` where either failed; and the wall ratio."""
+    if a["status"] or b["status"] or b["timed_out"]:
+        return "-", None
+    q = a["seconds"] / b["seconds"]
+    if a["timed_out"]:
+        return f"> {q:.3g}x", q
+    cpu = (f" ({a['cpu_seconds'] / b['cpu_seconds']:.3g}x CPU)" if a.get("cpu_seconds") and b.get("cpu_seconds")
+           else "")
+    return f"{q:.3g}x{cpu}", q
+
+
+def _control_lines(results: dict) -> list:
+    ct = results.get("control")
+    if not ct:
+        return []
+    goal = GOALS_23
+    lines = [f"## Control quantities, the geometric term, measured springs (issue 23)", "",
+             f"Per pose: {ct['poses']} seeded poses of the N = 201 workspace (geometry A, solution all 1s); the "
+             "ratio is the control range's time over the ln det range's on the same poses and case "
+             f"(goal <= {goal['control_over_lndet']:g}x).", "",
+             "| design, case | m | ln det / pose | " + " | ".join(f"{q} / pose (ratio)" for q, _ in CONTROL_QUANTITIES)
+             + " |", "|---|---|---|" + "---|" * len(CONTROL_QUANTITIES)]
+    worst = 0.0
+    for label, c in ct["per_pose"].items():
+        cells = []
+        for q, _ in CONTROL_QUANTITIES:
+            v = c["quantities"][q]
+            worst = max(worst, v["ratio"])
+            cert = "" if v["certified"] in (None, 1.0) else f", {100 * v['certified']:.0f}% certified"
+            cells.append(f"{fmt_time(v['per_pose_s'])} ({_ratio(v['ratio'])}{cert})")
+        lines.append(f"| {label} | {c['m']} | {fmt_time(c['lndet_per_pose_s'])} | " + " | ".join(cells) + " |")
+    cal = ct["calibration"]
+    lines += ["", f"- largest ratio {_ratio(worst)} (goal <= {goal['control_over_lndet']:g}x: "
+                  f"{'met' if worst <= goal['control_over_lndet'] else 'NOT met'})",
+              "- cost model figures measured here (`DIRECTIONAL_SECONDS_PER_POSE` by control dimension m, without a "
+              "load; `DIRECTIONAL_LOAD_FACTOR`): " + "; ".join(
+                  f"{q}: " + ", ".join(f"m={m} {v:.2g} s" for m, v in sorted(per.items()))
+                  for q, per in cal["directional_seconds_per_pose"].items())
+              + (f"; load factor {cal['load_factor']:.2g}" if cal["load_factor"] else ""), ""]
+    mp = ct["maps"]
+    cells = "the default grid" if mp["cells"] is None else f"{mp['cells']} cells"
+    sv = mp["rows"]["sv"]
+    lines += [f"`vsmlab map {mp['design']} --geometry {mp['geometry']}` on {cells}, subprocesses one after another "
+              f"(timeout {fmt_time(ct['timeout'])}; goal: each at most {goal['control_map_over_sv']:g}x `--quantity sv`):",
+              "", "| quantity | time | against sv |", "|---|---|---|"]
+    for q, row in mp["rows"].items():
+        text, ratio = _over(row, sv)
+        ok = "" if q == "sv" or ratio is None else (" (met)" if ratio <= goal["control_map_over_sv"] and
+                                                      not row["timed_out"] else " (NOT met)")
+        lines.append(f"| {q} | {_more_than(row)} | {text if q != 'sv' else '1x'}{ok} |")
+    geo = ct["geometric"]
+    lines += ["", f"Table 1 under (5, 0), N = {geo['resolution']}, subprocesses (goal: with the geometric term at most "
+                  f"{goal['geometric_over_plain']:g}x without):", "",
+              "| geometry | without | with the geometric term | ratio |", "|---|---|---|---|"]
+    for gname in PAPER_GEOMETRIES:
+        a = geo["rows"][f"{gname} load (5, 0) geometric term"]
+        b = geo["rows"][f"{gname} load (5, 0)"]
+        lines.append(f"| {gname} | {_more_than(b)} | {_more_than(a)} | {_over(a, b)[0]} |")
+    ms = ct["measured"]
+    lines += ["", f"Tables at N = {ms['resolution']} of the paper's designs with the noisy measured spring "
+                  f"(`{ms['spring']}`, monotone fit) against the paper's law, subprocesses (goal at most "
+                  f"{goal['measured_over_paper']:g}x):", "",
+              "| design | paper's law | measured spring | ratio |", "|---|---|---|---|"]
+    for did in ("3R^RR", "4R^RR"):
+        a, b = ms["rows"][f"{did} measured"], ms["rows"][f"{did} paper"]
+        lines.append(f"| {did} | {_more_than(b)} | {_more_than(a)} | {_over(a, b)[0]} |")
+    t1 = ct["table1_commands"]
+    lines += ["", f"Table 1 as two commands (`vsmlab table --geometry A`, then `B`): {fmt_time(t1['both_seconds'])} "
+                  f"together ({fmt_time(t1.get('both_cpu_seconds'))} CPU), median of {len(t1['runs'])} (" + ", ".join(
+                      f"A {fmt_time(run['A'])} + B {fmt_time(run['B'])}" for run in t1["runs"])
+              + f"); goal about {goal['table1_commands_s']:g} s: "
+              + ("met" if t1["both_seconds"] <= 1.25 * goal["table1_commands_s"] else "NOT met"), ""]
+    return lines
+
+
 SYNTHESIS_TASK = ROOT / "examples" / "pick-and-place.toml"
 #: The goal of issue 24: two Dask workers at least this many times the throughput of one.
 GOAL_24_SPEED_UP = 1.6
@@ -421,6 +676,18 @@ def flat_timings(results: dict) -> dict:
     if sc:
         for row in sc["rows"]:
             flat[f"scaling {sc['design']} N={row['resolution']}"] = (row["seconds"], row.get("cpu_seconds"))
+    ct = results.get("control")
+    if ct:
+        for label, c in ct["per_pose"].items():
+            flat[f"control {label}: ln det s/pose"] = (c["lndet_per_pose_s"], c.get("lndet_per_pose_cpu_s"))
+            for q, v in c["quantities"].items():
+                flat[f"control {label}: {q} s/pose"] = (v["per_pose_s"], v.get("per_pose_cpu_s"))
+        for q, row in ct["maps"]["rows"].items():
+            if not row["timed_out"] and not row["status"]:
+                flat[f"control map {ct['maps']['design']} {q} (cells {ct['maps']['cells'] or 'default'})"] = (
+                    row["seconds"], row.get("cpu_seconds"))
+        t1 = ct["table1_commands"]
+        flat["control: Table 1 as two commands"] = (t1["both_seconds"], t1.get("both_cpu_seconds"))
     return flat
 
 
@@ -607,6 +874,7 @@ def summary(results: dict, previous=()) -> str:
     if goal_lines:
         lines += ["## Goals of issue 5 (information, not assertions)", ""] + goal_lines + [""]
     lines += _synthesis_lines(results)
+    lines += _control_lines(results)
     for previous_name, previous in previous:
         before, after = flat_timings(previous), flat_timings(results)
         common = [k for k in after if k in before and before[k][0] and after[k][0]]
@@ -655,6 +923,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--label", default=None,
                    help="free text recorded with the results and shown in the summary (e.g. what code was measured)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--control-timeout", type=float, default=None, metavar="S",
+                   help="control section: seconds after which a map or table subprocess is stopped and reported as "
+                        "'> S s' (default 300; quick 60)")
     return p
 
 
@@ -684,6 +955,10 @@ def run_config(args) -> dict:
         "scaling_resolutions": [41, 81, 161] if quick else [101, 201, 401, 801],
         "scaling_budget": 5.0 if quick else 30.0,
         "synthesis_evaluations": 8 if quick else 40,
+        "control_poses": 8 if quick else 40,
+        "control_map_cells": 30 if quick else None,  # None: the map's default grid
+        "control_table_resolution": 41 if quick else 201,
+        "control_timeout": float(args.control_timeout or (60.0 if quick else 300.0)),
     }
 
 
@@ -733,6 +1008,8 @@ def main(argv=None) -> int:
         results["loaded"] = loaded_section(cfg, log)
     if "synthesis" in cfg["sections"]:
         results["synthesis"] = synthesis_section(cfg, log)
+    if "control" in cfg["sections"]:
+        results["control"] = control_section(cfg, log)
     results["machine"]["load_average_end"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     results["total_seconds"] = time.perf_counter() - t_start
     log("done")
