@@ -552,8 +552,8 @@ def _control_lines(results: dict) -> list:
     goal = GOALS_23
     lines = [f"## Control quantities, the geometric term, measured springs (issue 23)", "",
              f"Per pose: {ct['poses']} seeded poses of the N = 201 workspace (geometry A, solution all 1s); the "
-             "ratio is the control range's time over the ln det range's on the same poses and case "
-             f"(goal <= {goal['control_over_lndet']:g}x).", "",
+             "ratio is the control range's time over the ln det range's on the same poses and case, wall time "
+             f"and CPU time (goal <= {goal['control_over_lndet']:g}x).", "",
              "| design, case | m | ln det / pose | " + " | ".join(f"{q} / pose (ratio)" for q, _ in CONTROL_QUANTITIES)
              + " |", "|---|---|---|" + "---|" * len(CONTROL_QUANTITIES)]
     worst = 0.0
@@ -563,7 +563,8 @@ def _control_lines(results: dict) -> list:
             v = c["quantities"][q]
             worst = max(worst, v["ratio"])
             cert = "" if v["certified"] in (None, 1.0) else f", {100 * v['certified']:.0f}% certified"
-            cells.append(f"{fmt_time(v['per_pose_s'])} ({_ratio(v['ratio'])}{cert})")
+            cpu = f"; {_ratio(v['ratio_cpu'])} CPU" if v.get("ratio_cpu") else ""
+            cells.append(f"{fmt_time(v['per_pose_s'])} ({_ratio(v['ratio'])}{cpu}{cert})")
         lines.append(f"| {label} | {c['m']} | {fmt_time(c['lndet_per_pose_s'])} | " + " | ".join(cells) + " |")
     cal = ct["calibration"]
     lines += ["", f"- largest ratio {_ratio(worst)} (goal <= {goal['control_over_lndet']:g}x: "
