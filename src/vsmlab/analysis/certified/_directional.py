@@ -294,7 +294,7 @@ class _FormProblem(LndetProblem):
         spread = np.sum(np.maximum(np.abs(g_lo), np.abs(g_hi)) * st["r"], axis=-1) + err
         return np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread), fc, err, (g_lo, g_hi)
 
-    def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False):
+    def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False, sense: str | None = None):
         """Bounds of the objective over boxes, and the value at their centres.
 
         Returns
@@ -305,6 +305,8 @@ class _FormProblem(LndetProblem):
         grad : tuple of ndarray, shape (B, m) each
             With ``gradient``: an enclosure of the objective's gradient over the box (``(-inf, inf)`` where it
             may not be differentiable there).
+
+        With ``sense="max"`` the bounds that only sharpen ``f_lo`` (a minimum's) are skipped.
         """
         st = self._form_state(pose, lo, hi)
         if quantity == "kdir":
@@ -333,7 +335,7 @@ class _FormProblem(LndetProblem):
             out = (st, lmin[0], lmin[1], s_c)
         else:
             out = (st,) + self._form_anisotropy(st, v, w, lmin, lmax, (p_lo, p_hi, p_c, p_err),
-                                                (s_lo, s_hi, s_c, s_err), e)
+                                                (s_lo, s_hi, s_c, s_err), e, lower=sense != "max")
         if not gradient:
             return out
         return out + (self._eig_gradient(st, quantity, lmin, out[1], out[2], out[3]),)
@@ -415,12 +417,16 @@ class _FormProblem(LndetProblem):
         unknown = ~ok[:, None] | np.isnan(g_lo) | np.isnan(g_hi)
         return np.where(unknown, -np.inf, g_lo), np.where(unknown, np.inf, g_hi)
 
+    def _isotropy_bound(self, st):
+        """:func:`_zonotope_isotropy_lower` with this problem's forms."""
+        return _zonotope_isotropy_lower(st, self._form)
+
     @staticmethod
     def _form_eig(e):
         mean, rad = eig_parts(e[:, 0], e[:, 1], e[:, 2])
         return mean - rad, mean + rad
 
-    def _form_anisotropy(self, st, v, w, lmin, lmax, p, s, e):
+    def _form_anisotropy(self, st, v, w, lmin, lmax, p, s, e, lower: bool = True):
         """Bounds and centre value of ``lambda_max / lambda_min`` (see the module docstring)."""
         p_lo, p_hi, p_c, p_err = p
         s_lo, s_hi, s_c, s_err = s
@@ -469,9 +475,58 @@ class _FormProblem(LndetProblem):
             cen_hi = np.where(ok & np.isfinite(hi2), np.minimum(cen_hi, hi2), cen_hi)
         f_lo = np.where(ok, np.maximum(nat_lo, cen_lo), nat_lo)
         f_hi = np.where(ok, np.minimum(nat_hi, cen_hi), nat_hi)
+        if lower:
+            f_lo = np.maximum(f_lo, self._isotropy_bound(st))
         # a box without a positive definite K_x: its anisotropy is +inf by convention (nothing for a minimum)
         none_pd = ~(lmin[1] > 0)
         return np.where(none_pd, np.inf, np.maximum(f_lo, 1.0)), np.where(none_pd, np.inf, f_hi), f_c
+
+
+def _zonotope_isotropy_lower(st, form):
+    r"""A lower bound of the anisotropy over boxes from a zonotope of ``(w, mu)``, ``w = ((K11 - K22) / 2, K12)``.
+
+    ``lambda_max / lambda_min = (1 + t) / (1 - t)`` with ``t = |w| / mu``, ``mu = (K11 + K22) / 2``.  The three forms
+    over a box are ``f_i(z) = f_i(c) + g_i(xi) . (z - c)``, so ``(w, mu)`` lies in the zonotope of centre
+    ``f(c)`` and generators ``gm_a r_a`` (the gradient enclosures' midpoints along every coordinate) and
+    ``eps_i e_i`` (the enclosures' radii times ``r`` and the tables' error).  For a unit ``u`` in the plane,
+    ``|w| - t_c mu >= u . w - t_c mu``, linear, whose minimum over the zonotope is exact; ``u`` is taken
+    towards the zonotope's nearest point to 0 in the ``w`` plane among its vertices, its edges' normals and its
+    centre (each is valid, the best is kept).  Unlike ``p / s`` with the centre's eigenvectors, this follows the
+    rotation of the eigenvectors across the box, which near an isotropic ``K_x`` is fast.
+    Then ``t - t_c = (|w| - t_c mu) / mu``.
+    """
+    B, m = st["r"].shape
+    forms = [form(st, np.broadcast_to(mu, (B, 3))) for mu in ([0.5, 0.0, -0.5], [0.0, 1.0, 0.0], [0.5, 0.0, 0.5])]
+    centre = np.stack([f[2] for f in forms], axis=-1)  # (B, 3)
+    r = st["r"]
+    gm = np.stack([0.5 * (f[4][0] + f[4][1]) for f in forms], axis=1)  # (B, 3, m)
+    eps = np.stack([f[3] + np.sum(0.5 * (f[4][1] - f[4][0]) * r, axis=-1) for f in forms], axis=-1)  # (B, 3)
+    gens = np.concatenate([gm * r[:, None, :], eps[:, :, None] * np.eye(3)[None]], axis=2)  # (B, 3, m + 3)
+    mu_lo, mu_hi = forms[2][0], forms[2][1]
+    cw = centre[:, :2]
+    t_c = np.hypot(cw[:, 0], cw[:, 1]) / np.where(centre[:, 2] > 0, centre[:, 2], 1.0)
+    gw = gens[:, :2, :m + 2]  # (B, 2, n): mu's own error generator has no w part
+    n = m + 2
+    # candidate directions: the centre, the generators' normals, the vertices of the w zonotope
+    cands = [cw]
+    for j in range(n):
+        cands.append(np.stack([-gw[:, 1, j], gw[:, 0, j]], axis=-1))
+    signs = np.array(list(itertools.product((-1.0, 1.0), repeat=n)))  # (2^n, n)
+    verts = cw[:, None, :] + np.einsum("vn,bin->bvi", signs, gw)  # (B, 2^n, 2)
+    U = np.concatenate([np.stack(cands, axis=1), verts], axis=1)  # (B, C, 2)
+    norm = np.hypot(U[..., 0], U[..., 1])
+    U = U / np.where(norm > 0, norm, 1.0)[..., None]
+    flip = np.einsum("bci,bi->bc", U, cw) < 0  # normals may point either way: towards the centre
+    U = np.where(flip[..., None], -U, U)
+    lin_c = np.einsum("bci,bi->bc", U, cw) - t_c[:, None] * centre[:, None, 2]
+    lin_g = np.einsum("bci,bin->bcn", U, gw) - t_c[:, None, None] * gens[:, None, 2, :n]
+    mu_err = t_c * eps[:, 2]  # mu's own error generator: |u . 0 - t_c eps_mu|
+    h_lo = np.max(lin_c - np.sum(np.abs(lin_g), axis=-1), axis=1) - mu_err  # |w| - t_c mu >= h_lo on the box
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_lo = t_c + np.where(h_lo >= 0, h_lo / mu_hi, h_lo / mu_lo)
+        t_lo = np.maximum(t_lo - 1e-12 * np.abs(t_lo), 0.0)
+        out = np.where(t_lo < 1.0, (1.0 + t_lo) / (1.0 - t_lo), np.inf)
+    return np.where((mu_lo > 0) & np.isfinite(out) | (t_lo >= 1.0) & (mu_lo > 0), out, 1.0)
 
 
 def _widen(g_lo, g_hi):
@@ -761,7 +816,7 @@ def _face_search(f: _Faces, n, quantity, sign, d, tol, levels, cap, best, best_z
         boxes += row.size
         g = f.owner[row]
         st, f_lo, f_hi, f_c, grad = prob.form_bounds(row, lo, hi, quantity, None if d is None else d[g],
-                                                     gradient=True)
+                                                     gradient=True, sense="max" if sign > 0 else "min")
         lo, hi, keep = st["lo"], st["hi"], st["keep"]
         cand = keep & st["feas"]
         feasible[g[cand]] = True
