@@ -20,16 +20,16 @@ a softening law), at random poses of the workspace where the search reports the 
 - **batches**: a few poses alone, and in batches of other sizes and orders, give the bulk run's value, bound,
   gap and ``z`` bit for bit.
 
-Known defect (strict xfail, only for :class:`MissingWitness`): see :data:`KNOWN_MISSING_WITNESS`.
+One known defect is marked (strictly, for that failure only): :data:`KNOWN_MISSING_WITNESS`.
 
 Pose counts: ``VSMLAB_BULK_POSES`` poses per quantity and case when it is set (``make verify``: the issue's
-10^4 for every pair).  Unset (``make test``), fewer where today's search is slow, so that this module adds
-about 2 min of CPU to ``make test`` on 2 cores (6 min of wall time on a machine shared at load 9) (:data:`MAKE_TEST_POSES`, by the control dimension ``m`` and whether
-the quantity is the anisotropy): 1000 per pair for a 1-D control space (300 for its anisotropy), 200 for a 2-D
-one (40 for its anisotropy; 100 with the geometric term), 100 for the 3-D one (20 for its anisotropy).  When
-the search is fast these are to be raised to the issue's 1000.  ``pytest -s`` prints the figures of every pair:
-poses, samples per pose, certified and not (with an infinite gap), the worst relative excess of the brute force
-over a certified bound (round-off only), the worst certified gap.
+10^4 for every pair).  Unset (``make test``), :data:`MAKE_TEST_POSES` by the control dimension ``m`` and whether
+the quantity is the anisotropy: 1000 per pair for a 1-D control space (300 for its anisotropy), 200 for a 2-D
+one (40 for its anisotropy; 100 with the geometric term), 100 for the 3-D one (20 for its anisotropy), so that
+this module adds a few minutes to ``make test`` on 2 cores; most of it is the brute force, about 10 ms per pose
+for ``m = 2``.  ``pytest -s`` prints the figures of every pair: poses, samples per pose, certified and not (with
+an infinite gap), the worst relative excess of the brute force over a certified bound (round-off only), the
+worst certified gap.
 """
 
 from __future__ import annotations
@@ -394,19 +394,19 @@ class MissingWitness(AssertionError):
     """A feasible pose reports an extreme without the ``z`` that attains it."""
 
 
-#: Known defect (found by this test): where the anisotropy's extreme is infinite (the geometric term makes
-#: ``K_x`` indefinite at some feasible ``z``), today's search finds it but drops its ``z`` (``_best`` keeps only
-#: finite scores' items), so the extreme reports ``z`` NaN, a finite value evaluated at ``z = 0`` instead and
-#: ``certified`` False with an infinite gap.  Strict: when the rewrite fixes it, these pairs XPASS and fail, and
-#: the mark is to be removed.  Only MissingWitness is expected; any other failure fails.
-KNOWN_MISSING_WITNESS = {("geometric 4R^RR", "anisotropy"), ("geometric 2R^2RR", "anisotropy")}
+#: Known defect (found by this test on 0093a15): where no feasible ``z`` gives a positive definite ``K_x`` (the
+#: geometric term), the anisotropy's minimum is +inf, certified, but reports ``z`` NaN and a ``K`` that is not
+#: ``K_x`` at any reported ``z`` (5 of the 40 poses of geometric 2R^2RR).  Any feasible ``z`` attains it.  Strict
+#: and only for MissingWitness: any other failure of the pair fails, and once it is fixed the pair XPASSes and
+#: fails, and this mark is to be removed.
+KNOWN_MISSING_WITNESS = {("geometric 2R^2RR", "anisotropy")}
 
 
 def _params():
     for c in CASES:
         for q in QUANTITIES:
-            marks = ([pytest.mark.xfail(raises=MissingWitness, strict=True, reason="issue 23: infinite anisotropy "
-                                        "extremes lose their z (see KNOWN_MISSING_WITNESS)")]
+            marks = ([pytest.mark.xfail(raises=MissingWitness, strict=True, reason="an anisotropy minimum of +inf "
+                                        "reports no z (KNOWN_MISSING_WITNESS)")]
                      if (c, q) in KNOWN_MISSING_WITNESS else [])
             yield pytest.param(c, q, marks=marks, id=f"{c}-{q}")
 
@@ -504,8 +504,13 @@ def test_directional_range_against_brute_force_on_many_random_poses(case, quanti
         for name in ("minimum", "maximum"):
             for field in ("value", "bound", "gap", "z"):
                 got, want = getattr(getattr(other, name), field), getattr(getattr(res, name), field)[b]
-                assert np.array_equal(got, want, equal_nan=True), (
-                    f"{case} {quantity}: {name}.{field} of a batch of {b.size} poses differs from the bulk run")
+                if not np.array_equal(got, want, equal_nan=True):
+                    k = np.flatnonzero(~((got == want) | (np.isnan(got) & np.isnan(want))).reshape(b.size, -1).all(1))
+                    raise AssertionError(
+                        f"{case} {quantity}: {name}.{field} in a batch of {b.size} differs from the bulk run of "
+                        f"{rows.size} at {k.size} poses, e.g. x = {br.cfg.x[b[k[0]]].tolist()}: {got[k[0]]!r} "
+                        f"against {want[k[0]]!r} (certified {bool(other.certified[k[0]])} in the batch, "
+                        f"{bool(res.certified[b[k[0]]])} in the bulk run)")
         assert np.array_equal(other.certified, res.certified[b])
     (wmin, umin, gmin), (wmax, umax, gmax) = report
     print(f"\n{case} {quantity}: {n} poses (+{rows.size - n} infeasible), {br.samples // br.cfg.n_poses} samples"
