@@ -466,18 +466,19 @@ def control_section(cfg: dict, log) -> dict:
                                          "certified": float(np.mean(res.certified[res.feasible]))
                                          if np.any(res.feasible) else None}
             out["per_pose"][label] = case
-    # the cost model's figures, from the cases above: per quantity and control dimension, the slowest design
-    # without a load; the load factor, the median over the loaded cases of loaded / unloaded
+    # the cost model's figures, from the cases above, in CPU time (a quiet machine's wall time for this one-core
+    # work; steadier than the wall time of a shared one): per quantity and control dimension, the slowest
+    # design without a load; the load factor, the median over the loaded cases of loaded / unloaded
     calib = {q: {} for q, _ in CONTROL_QUANTITIES}
     factors = []
     cases = list(out["per_pose"].values())
     for c in cases:
         for q, v in c["quantities"].items():
             if c["load"] is None:
-                calib[q][str(c["m"])] = max(calib[q].get(str(c["m"]), 0.0), v["per_pose_s"])
+                calib[q][str(c["m"])] = max(calib[q].get(str(c["m"]), 0.0), v["per_pose_cpu_s"])
             else:
                 plain = next(p for p in cases if p["design"] == c["design"] and p["load"] is None)
-                factors.append(v["per_pose_s"] / plain["quantities"][q]["per_pose_s"])
+                factors.append(v["per_pose_cpu_s"] / plain["quantities"][q]["per_pose_cpu_s"])
     out["calibration"] = {"directional_seconds_per_pose": calib,
                           "load_factor": float(np.median(factors)) if factors else None}
     # the control maps of 4R^RR at geometry B on the default grid (quick: fewer cells), one after another
@@ -569,7 +570,7 @@ def _control_lines(results: dict) -> list:
     cal = ct["calibration"]
     lines += ["", f"- largest ratio {_ratio(worst)} (goal <= {goal['control_over_lndet']:g}x: "
                   f"{'met' if worst <= goal['control_over_lndet'] else 'NOT met'})",
-              "- cost model figures measured here (`DIRECTIONAL_SECONDS_PER_POSE` by control dimension m, without a "
+              "- cost model figures measured here (CPU s per pose: `DIRECTIONAL_SECONDS_PER_POSE` by control dimension m, without a "
               "load; `DIRECTIONAL_LOAD_FACTOR`): " + "; ".join(
                   f"{q}: " + ", ".join(f"m={m} {v:.2g} s" for m, v in sorted(per.items()))
                   for q, per in cal["directional_seconds_per_pose"].items())

@@ -43,17 +43,20 @@ COMPILE_SECONDS = 25.0
 #: section measures them on a sample of workspace poses and prints the figures to put here
 #: (``calibration``), since the directional search changes.
 DIRECTIONAL_SECONDS_PER_POSE = {
-    "kdir": {0: 2e-5, 1: 3e-3, 2: 8e-3},
-    "lambda-min": {0: 2e-5, 1: 4e-3, 2: 2e-2},
-    "lambda-max": {0: 2e-5, 1: 4e-3, 2: 1.2e-2},
-    "anisotropy": {0: 2e-5, 1: 2e-2, 2: 1.2e-1},
+    "kdir": {0: 2e-5, 1: 4e-4, 2: 5e-3},
+    "lambda-min": {0: 2e-5, 1: 5e-4, 2: 1.5e-2},
+    "lambda-max": {0: 2e-5, 1: 5e-4, 2: 5e-3},
+    "anisotropy": {0: 2e-5, 1: 1.5e-3, 2: 7e-2},
 }
 #: Seconds per pose of :func:`~vsmlab.analysis.preload_for` (and per row of
-#: :func:`~vsmlab.analysis.preload_path`), by the dimension ``m`` of the control space, whatever the target:
-#: a 31-row path of ``4R^RR`` takes some 10 s.  From ``make bench`` (its ``control`` section).
+#: :func:`~vsmlab.analysis.preload_path`), by the dimension ``m`` of the control space, whatever the target.
+#: Measured by hand (not yet in ``make bench``) on 11-row paths of ``3R^RR``, ``4R^RR`` and ``2R^R^R``, targets
+#: ``ln det``, ``k_d`` and ``K_x``, with and without the load (0, -5): 10-100 ms a row for m = 1, 60-420 ms for
+#: m = 2.
 PRELOAD_SECONDS_PER_POSE = {0: 5e-3, 1: 3e-2, 2: 3e-1}
-#: How much longer a directional range takes under a load (or with the geometric term): measured as above.
-DIRECTIONAL_LOAD_FACTOR = 2.0
+#: How much longer a directional range takes under a load (or with the geometric term): measured as above
+#: (the median over the loaded cases; 1-D spaces take some 2.7x, 2-D ones about the same time).
+DIRECTIONAL_LOAD_FACTOR = 1.1
 #: How much longer each control dimension beyond the largest listed makes a directional range.
 DIRECTIONAL_DIMENSION_FACTOR = 10.0
 
