@@ -104,6 +104,11 @@ def test_a_path_shows_its_rows_on_a_terminal(monkeypatch, tmp_path):
     assert status == 0 and "path rows" in err
 
 
+def test_reach_shows_its_directions_on_a_terminal(monkeypatch, tmp_path):
+    status, err = _run(monkeypatch, COMMANDS["reach"](tmp_path), tty=True)
+    assert status == 0 and "directional poses" in err
+
+
 def test_a_bad_threshold_is_the_default(monkeypatch):
     from vsmlab.cli._options import SLOW_SECONDS, slow_seconds
     for text in ("abc", "-1", "nan"):

@@ -56,7 +56,7 @@ def _cmd_reach(args):
     warn_if_slow([(mech, 1)], 0, load, args.geometric_stiffness, "this envelope", quantity="kdir",
                  poses=args.directions, cores=1)
     env = stiffness_envelope(cfg, directions=args.directions, load=load, space=args.preload_space,
-                             geometric=args.geometric_stiffness)
+                             geometric=args.geometric_stiffness, progress=TqdmProgress())
     if not math.isfinite(float(env.kdir_max[0, 0])):
         from ..errors import LoadCapacityError
         raise LoadCapacityError(f"load {list(load)} at pose {list(x)} is beyond what the springs can balance within "

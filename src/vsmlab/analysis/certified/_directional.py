@@ -1082,7 +1082,8 @@ class StiffnessEnvelope:
 
 
 def stiffness_envelope(config: Configuration, *, directions: int = 180, samples: int = 5, load=None,
-                       space: str = "consistent", geometric: bool = False, tol: float = DEFAULT_RTOL):
+                       space: str = "consistent", geometric: bool = False, tol: float = DEFAULT_RTOL,
+                       progress=None):
     """The envelope of the reachable stiffness ellipses at every pose of a configuration.
 
     Parameters
@@ -1094,6 +1095,9 @@ def stiffness_envelope(config: Configuration, *, directions: int = 180, samples:
         Grid points per control coordinate of the sample ellipses (default 5).
     load, space, geometric, tol
         As :func:`directional_range`.
+    progress : callable, optional
+        ``progress(done, total, "directional poses")``, passed on to :func:`directional_range` (every pose
+        times every direction).
 
     Returns
     -------
@@ -1111,7 +1115,7 @@ def stiffness_envelope(config: Configuration, *, directions: int = 180, samples:
     ang = np.arange(directions) * (180.0 / directions)
     rows = np.repeat(np.arange(N), directions)
     rng = directional_range(config.subset(rows), "kdir", direction=np.tile(ang, N), load=load, space=space,
-                            geometric=geometric, tol=tol)
+                            geometric=geometric, tol=tol, progress=progress)
     shape = (N, directions)
     ss = spring_space(config.subset(config.valid), space=space, load=load, geometric=geometric)
     gp, gz = grid_points(ss, samples)
