@@ -43,10 +43,10 @@ COMPILE_SECONDS = 25.0
 #: section measures them on a sample of workspace poses and prints the figures to put here
 #: (``calibration``), since the directional search changes.
 DIRECTIONAL_SECONDS_PER_POSE = {
-    "kdir": {0: 2e-5, 1: 4e-4, 2: 5e-3},
-    "lambda-min": {0: 2e-5, 1: 5e-4, 2: 1.5e-2},
-    "lambda-max": {0: 2e-5, 1: 5e-4, 2: 5e-3},
-    "anisotropy": {0: 2e-5, 1: 1.5e-3, 2: 7e-2},
+    "kdir": {0: 2e-5, 1: 2e-4, 2: 8e-4},
+    "lambda-min": {0: 2e-5, 1: 4e-4, 2: 2e-3},
+    "lambda-max": {0: 2e-5, 1: 4e-4, 2: 2e-3},
+    "anisotropy": {0: 2e-5, 1: 2.5e-3, 2: 2.7e-2},
 }
 #: Seconds per pose of :func:`~vsmlab.analysis.preload_for` (and per row of
 #: :func:`~vsmlab.analysis.preload_path`), by the dimension ``m`` of the control space, whatever the target.
@@ -55,8 +55,8 @@ DIRECTIONAL_SECONDS_PER_POSE = {
 #: m = 2.
 PRELOAD_SECONDS_PER_POSE = {0: 5e-3, 1: 3e-2, 2: 3e-1}
 #: How much longer a directional range takes under a load (or with the geometric term): measured as above
-#: (the median over the loaded cases; 1-D spaces take some 2.7x, 2-D ones about the same time).
-DIRECTIONAL_LOAD_FACTOR = 1.1
+#: (the median over the loaded cases; the anisotropy's range takes about the same time).
+DIRECTIONAL_LOAD_FACTOR = 2.5
 #: How much longer each control dimension beyond the largest listed makes a directional range.
 DIRECTIONAL_DIMENSION_FACTOR = 10.0
 
