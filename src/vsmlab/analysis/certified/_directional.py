@@ -886,6 +886,12 @@ def _extreme(ss: SpringSpace, faces, quantity, sense, d, tol, levels, cap):
         best, index = _best(gp, score, N)
         found = index >= 0
         best_z[found] = gz[index[found]]
+        # a pose whose every seed scores -inf (a minimum of the anisotropy where no K_x is positive definite:
+        # +inf everywhere) still has a witness: its first feasible seed
+        lost = ~found & (np.bincount(gp, minlength=N) > 0)
+        if np.any(lost):
+            first = np.searchsorted(gp, np.flatnonzero(lost))
+            best_z[lost] = gz[first]
     feasible = np.zeros(N, dtype=bool)
     feasible[gp] = True
     settled = np.full(N, -np.inf)
