@@ -43,6 +43,25 @@ def test_serial_with_a_seed_is_deterministic():
     assert [e.params for e in other.evaluations] != [e.params for e in runs[0].evaluations]
 
 
+def test_the_kernels_are_compiled_before_the_first_probe_is_timed(monkeypatch):
+    """Where Numba's cache is stale, the probes would time the compilation: it comes first, with a note."""
+    import vsmlab.analysis.certified as certified
+
+    events = []
+    monkeypatch.setattr(certified, "kernels_cached", lambda: False)
+    monkeypatch.setattr(certified, "load_kernels", lambda: events.append("compile"))
+    task = task_from_text(SMALL_TASK)
+    synthesize(task, evaluations=3, seed=1, scheduler="serial", baseline=False,
+               note=lambda text: events.append(text.split(" (")[0]),
+               callback=lambda ev, best: events.append("evaluation"))
+    assert events[:3] == ["compiling the certified optimiser's kernels first", "compile", "evaluation"]
+    assert events.count("compile") == 1
+    events.clear()
+    monkeypatch.setattr(certified, "kernels_cached", lambda: True)
+    synthesize(task, evaluations=2, seed=1, scheduler="serial", baseline=False, callback=lambda ev, best: None)
+    assert events == []
+
+
 def test_best_toml_gives_back_the_recorded_objective(tmp_path, run_cli):
     task = task_from_text(SMALL_TASK)
     res = synthesize(task, evaluations=15, seed=1, scheduler="serial", output=tmp_path)

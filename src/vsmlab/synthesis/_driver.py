@@ -170,18 +170,35 @@ def _slots(client) -> int:
     return max(1, sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()))
 
 
-def _estimate(task, study, stored, recovered, remaining, slots, label, record):
+def _compile_kernels(note):
+    """Compile the certified optimiser's kernels (or load them from Numba's cache) before a probe is timed.
+
+    Otherwise the first probes time Numba's compilation (17 and 33 s for the first two of the wide example
+    after a change to the kernels, against about 1 s), the estimate comes out ten times too long, and those
+    seconds are stored as the evaluations' own.
+    """
+    from ..analysis.certified import COMPILE_SECONDS, kernels_cached, load_kernels
+
+    if kernels_cached() is False:
+        if note is not None:
+            note(f"compiling the certified optimiser's kernels first (about {COMPILE_SECONDS:.0f} s, once: Numba "
+                 "caches them; `make install` does it ahead)")
+        load_kernels()
+
+
+def _estimate(task, study, stored, recovered, remaining, slots, label, record, note=None):
     """``(text, probed)``: the expected time of the evaluations left.
 
     From the stored evaluations' mean time when there are a few; else the first evaluations of a new study,
     one per design at the centre of the box, are computed here first (stored like any other: ``probed`` of
-    them) and timed.
+    them) and timed, after the kernels are compiled.
     """
     done = [e.seconds for e in stored if e.state == COMPLETE]
     probed = 0
     if len(done) >= 3:
         per, how = sum(done) / len(done), f"the mean of {len(done)} stored evaluations"
     else:
+        _compile_kernels(note)
         times = []
         fresh = not stored and not recovered  # a new study: the probes are its first trials
         for lab, _ in task.bases[:remaining]:
@@ -326,7 +343,7 @@ def synthesize(task, *, evaluations: int = 200, seed: int | None = None, schedul
         estimate, probed = "", 0
         if remaining:
             estimate, probed = _estimate(task, study, stored, recovered, remaining, slots, label,
-                                         lambda trial, ev: record(trial, ev, report=False))
+                                         lambda trial, ev: record(trial, ev, report=False), note)
             remaining -= probed
             if note is not None:
                 note(estimate)
