@@ -9,7 +9,8 @@ import pytest
 import vsmlab
 from vsmlab.analysis import certified, workspace
 from vsmlab.analysis.certified import (BRANCH_AND_BOUND_SECONDS_PER_POSE, DIRECTIONAL_LOAD_FACTOR,
-                                       DIRECTIONAL_SECONDS_PER_POSE, EXACT_SECONDS_PER_POSE, NO_CONVEXITY_FACTOR,
+                                       DIRECTIONAL_SECONDS_PER_POSE, EXACT_SECONDS_PER_POSE, GEOMETRIC_FACTOR,
+                                       NO_CONVEXITY_FACTOR,
                                        PRELOAD_SECONDS_PER_POSE, VIA_TABLE_SECONDS, control_dimension,
                                        estimate_seconds)
 
@@ -64,6 +65,14 @@ def test_a_load_costs_poses_times_the_per_pose_time_over_the_cores(cached):
     assert cost.table_seconds == VIA_TABLE_SECONDS  # one VIA law, tabulated once
     assert cost.seconds == cost.search_seconds + cost.table_seconds
     assert cost.reason == "a load is applied" and cost.compile_needed is False
+
+
+def test_the_geometric_term_multiplies_the_search_time(cached):
+    four = vsmlab.design("4R^RR")
+    plain = estimate_seconds([(four, 2)], 41, (5.0, 0.0), False)
+    geometric = estimate_seconds([(four, 2)], 41, (5.0, 0.0), True)
+    assert geometric.poses == plain.poses > 0
+    assert geometric.search_seconds == pytest.approx(GEOMETRIC_FACTOR * plain.search_seconds, rel=1e-12)
 
 
 def test_no_convexity_certificate_multiplies_the_time_and_says_why(cached):

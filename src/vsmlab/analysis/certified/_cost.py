@@ -20,7 +20,8 @@ from .._workspace import workspace, workspace_fitted
 from ._exact import exact_path_applies
 
 __all__ = ["CostEstimate", "estimate_seconds", "BRANCH_AND_BOUND_SECONDS_PER_POSE", "VIA_TABLE_SECONDS",
-           "NO_CONVEXITY_FACTOR", "COMPILE_SECONDS", "EXACT_SECONDS_PER_POSE", "DIRECTIONAL_SECONDS_PER_POSE",
+           "NO_CONVEXITY_FACTOR", "GEOMETRIC_FACTOR", "COMPILE_SECONDS", "EXACT_SECONDS_PER_POSE",
+           "DIRECTIONAL_SECONDS_PER_POSE",
            "DIRECTIONAL_LOAD_FACTOR", "DIRECTIONAL_DIMENSION_FACTOR", "PRELOAD_SECONDS_PER_POSE",
            "control_dimension"]
 
@@ -35,6 +36,10 @@ VIA_TABLE_SECONDS = 0.3
 #: How much longer the search takes where the minimum has no convexity certificate (SPEC section 10): its
 #: boxes near the minimum are then only halved, never closed by the convexity bound.
 NO_CONVEXITY_FACTOR = 10.0
+#: How much longer the search takes with the geometric term (its 2x2 ``K_x`` is no longer a non-negative sum
+#: of rank-one terms): Table 1 under (5, 0), N = 201, took 3.1x (geometry B) and 5.3x (A) the CPU time without
+#: it in ``make bench``'s control section.
+GEOMETRIC_FACTOR = 5.0
 #: Seconds to compile the kernels when Numba has not cached them yet (once).
 COMPILE_SECONDS = 25.0
 #: Seconds per pose of the certified range (both extremes, one core) of each directional quantity of
@@ -197,7 +202,7 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         # a VIA's stiffness tables (its best co-contraction at every torque) are built once per law and process
         via_laws |= {c.joint.spring for c in mech.actuated if isinstance(c.joint, VIA)}
         n_search += n
-        per_pose = BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3)
+        per_pose = BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3) * (GEOMETRIC_FACTOR if geometric else 1.0)
         if d and not geometric and _min_without_convexity(mech):
             per_pose *= NO_CONVEXITY_FACTOR
             reason = (f"{reason}; the spring law's ln kappa is not convex near 0, so the minimum gets no "
