@@ -223,8 +223,9 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
 
 def _min_without_convexity(mech) -> bool:
     """Whether a mechanism's minimum lacks the convexity certificate (SPEC section 10): some table for the
-    minimum is not log-convex near 0 (rough measured laws, softening laws)."""
+    minimum is not log-convex near 0 on either side (``log_convex_reach``: a kink at 0 keeps the certificate on
+    each side of it; rough measured laws, softening laws lose it)."""
     from ._tables import joint_tables  # the tables the certified search builds anyway (compiled kernels)
 
     _, for_min, _ = joint_tables(mech)
-    return any(t.log_convex_cap <= 0.0 for t in for_min)
+    return any(t.log_convex_reach <= 0.0 for t in for_min)
