@@ -59,9 +59,9 @@ POSES = int(_ENV) if _ENV else None
 CHUNK = 100
 #: Round-off allowed between two evaluations of one ``z``, relative to the pose's largest ``|lambda|``: this
 #: module's ``K_x(z)`` and the reported ``K`` differ by at most 6e-16 of it (summation order, the springs'
-#: inverses), and samples pass certified bounds by at most 3e-13 relative (the bounds' own round-off in the
-#: optimiser's tables).  1e-10 leaves a margin of 300 and stays four orders below the certificates' 1e-6, so a
-#: real excess is caught.
+#: inverses), and samples pass certified bounds by at most 6e-13 relative for ``k_d`` and the eigenvalues, 3e-12
+#: for the anisotropy (the bounds' own round-off in the optimiser's tables; 10^4 poses per pair).  1e-10 leaves
+#: a margin of 30 or more and stays four orders below the certificates' 1e-6, so a real excess is caught.
 EPS = 1e-10
 
 
