@@ -20,8 +20,6 @@ a softening law), at random poses of the workspace where the search reports the 
 - **batches**: a few poses alone, and in batches of other sizes and orders, give the bulk run's value, bound,
   gap and ``z`` bit for bit.
 
-One known defect is marked (strictly, for that failure only): :data:`KNOWN_MISSING_WITNESS`.
-
 Pose counts: ``VSMLAB_BULK_POSES`` poses per quantity and case when it is set (``make verify``: the issue's
 10^4 for every pair).  Unset (``make test``), :data:`MAKE_TEST_POSES` by the control dimension ``m`` and whether
 the quantity is the anisotropy: 1000 per pair for a 1-D control space (300 for its anisotropy), 200 for a 2-D
@@ -390,28 +388,7 @@ def _run(br, rows, quantity):
 # --------------------------------------------------------------------------------------------------
 # the test
 # --------------------------------------------------------------------------------------------------
-class MissingWitness(AssertionError):
-    """A feasible pose reports an extreme without the ``z`` that attains it."""
-
-
-#: Known defect (found by this test on 0093a15): where no feasible ``z`` gives a positive definite ``K_x`` (the
-#: geometric term), the anisotropy's minimum is +inf, certified, but reports ``z`` NaN and a ``K`` that is not
-#: ``K_x`` at any reported ``z`` (5 of the 40 poses of geometric 2R^2RR).  Any feasible ``z`` attains it.  Strict
-#: and only for MissingWitness: any other failure of the pair fails, and once it is fixed the pair XPASSes and
-#: fails, and this mark is to be removed.
-KNOWN_MISSING_WITNESS = {("geometric 2R^2RR", "anisotropy")}
-
-
-def _params():
-    for c in CASES:
-        for q in QUANTITIES:
-            marks = ([pytest.mark.xfail(raises=MissingWitness, strict=True, reason="an anisotropy minimum of +inf "
-                                        "reports no z (KNOWN_MISSING_WITNESS)")]
-                     if (c, q) in KNOWN_MISSING_WITNESS else [])
-            yield pytest.param(c, q, marks=marks, id=f"{c}-{q}")
-
-
-@pytest.mark.parametrize("case,quantity", list(_params()))
+@pytest.mark.parametrize("case,quantity", [pytest.param(c, q, id=f"{c}-{q}") for c in CASES for q in QUANTITIES])
 def test_directional_range_against_brute_force_on_many_random_poses(case, quantity):
     n = _poses_for(case, quantity)
     # the four quantities of a case share one stream of poses and its brute force; a pair with fewer poses
@@ -517,8 +494,7 @@ def test_directional_range_against_brute_force_on_many_random_poses(case, quanti
           f" per pose; certified {n - n_open}, not certified {n_open} ({n_inf} with an infinite gap); brute force "
           f"beyond the bound, relative, on certified poses: min {wmin:.2g}, max {wmax:.2g} (<= 0 or round-off); "
           f"uncertified poses it passes: {umin + umax}; worst certified gap {max(gmin, gmax):.2g}")
-    if missing:
-        raise MissingWitness("; ".join(missing))
+    assert not missing, "; ".join(missing)
 
 
 def Kz_lmin(K):
