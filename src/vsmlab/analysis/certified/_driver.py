@@ -109,25 +109,11 @@ def _newton_polish(prob, best, best_u, scale, live, steps: int = 3):
     if pose.size == 0:
         return best, best_u
     u = best_u[pose].copy()
-    d = u.shape[1]
     f_best = -best[pose]
     for _ in range(steps):
-        _, g = prob.point_gradient(pose, u)
-        h = 1e-6 * scale[pose]
-        H = np.empty((pose.size, d, d))
-        for b in range(d):
-            e = np.zeros(d)
-            e[b] = 1.0
-            gp = prob.point_gradient(pose, u + h[:, None] * e)[1]
-            gm = prob.point_gradient(pose, u - h[:, None] * e)[1]
-            H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
-        H = 0.5 * (H + np.swapaxes(H, -1, -2))
-        ok = np.all(np.isfinite(H), axis=(1, 2)) & np.all(np.isfinite(g), axis=1)
-        ok[ok] &= np.all(np.linalg.eigvalsh(H[ok]) > 0, axis=1)
+        step, ok = prob.newton_step(pose, u, 1e-6 * scale[pose])
         if not np.any(ok):
             break
-        step = np.zeros_like(u)
-        step[ok] = np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
         cand = u - step
         f_new, _, feasible = prob.value(pose, cand)
         better = ok & feasible & (f_new < f_best)

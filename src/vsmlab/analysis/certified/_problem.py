@@ -646,27 +646,41 @@ class LndetProblem:
         """A few Newton steps for the minimum of ``f`` from ``u`` (R, d), each kept in its box ``[lo, hi]``
         (the Hessian by central differences of the point gradient, a step only where it is positive definite).
         Only the point of a tangent plane comes from here: the bounds never rely on it being a minimiser."""
-        d = u.shape[1]
         u = u.copy()
         h = 1e-6 * np.max(hi - lo, axis=1) + 1e-300
         for _ in range(steps):
-            _, g = self.point_gradient(pose, u)
-            H = np.empty((pose.size, d, d))
-            for b in range(d):
-                e = np.zeros(d)
-                e[b] = 1.0
-                gp = self.point_gradient(pose, u + h[:, None] * e)[1]
-                gm = self.point_gradient(pose, u - h[:, None] * e)[1]
-                H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
-            H = 0.5 * (H + np.swapaxes(H, -1, -2))
-            ok = np.all(np.isfinite(H), axis=(1, 2)) & np.all(np.isfinite(g), axis=1)
-            ok[ok] &= np.all(np.linalg.eigvalsh(H[ok]) > 0, axis=1)
+            step, ok = self.newton_step(pose, u, h)
             if not np.any(ok):
                 break
-            step = np.zeros_like(u)
-            step[ok] = np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
             u = np.clip(u - step, lo, hi)
         return u
+
+    def newton_step(self, pose, u, h):
+        """The Newton step ``H^-1 grad f`` of rows ``u`` (R, d), the Hessian ``H`` the central difference (steps
+        ``h``, shape (R,)) of the point gradient, symmetrised; only where ``H`` is positive definite.
+
+        Returns
+        -------
+        step : ndarray, shape (R, d)
+            Zero where ``ok`` is False.
+        ok : ndarray of bool, shape (R,)
+        """
+        d = u.shape[1]
+        _, g = self.point_gradient(pose, u)
+        H = np.empty((pose.size, d, d))
+        for b in range(d):
+            e = np.zeros(d)
+            e[b] = 1.0
+            gp = self.point_gradient(pose, u + h[:, None] * e)[1]
+            gm = self.point_gradient(pose, u - h[:, None] * e)[1]
+            H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
+        H = 0.5 * (H + np.swapaxes(H, -1, -2))
+        ok = np.all(np.isfinite(H), axis=(1, 2)) & np.all(np.isfinite(g), axis=1)
+        ok[ok] &= np.all(np.linalg.eigvalsh(H[ok]) > 0, axis=1)
+        step = np.zeros_like(u)
+        if np.any(ok):
+            step[ok] = np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
+        return step, ok
 
     def _active_set_bounds(self, pose, rows, k, touches, g_lo, g_hi, c, lo, hi, tc, tr, f_lo, f_hi):
         r"""The KKT test and centred bounds about a point of the active faces, for boxes touching k bounds.
