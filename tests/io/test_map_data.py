@@ -107,11 +107,12 @@ def test_bad_extension_raises_with_the_allowed_list(tmp_path, mapped, name, got)
     with pytest.raises(OptionError) as info:
         write_map_data(tmp_path / name, ws, values, "sv")
     assert str(info.value) == (f"cannot write map data to {str(tmp_path / name)!r}: {got}; "
-                               "allowed: .csv, .npz")
+                               "allowed: .csv, .csv.gz, .npz")
     assert os.listdir(tmp_path) == []
 
 
-@pytest.mark.parametrize("name,fmt", [("a.csv", "csv"), ("a.CSV", "csv"), ("dir.x/a.npz", "npz")])
+@pytest.mark.parametrize("name,fmt", [("a.csv", "csv"), ("a.CSV", "csv"), ("dir.x/a.npz", "npz"), ("a.csv.gz", "csv.gz"),
+                                      ("A.CSV.GZ", "csv.gz"), ("dir.csv.gz/a.csv", "csv")])
 def test_map_data_format(name, fmt):
     assert map_data_format(name) == fmt
     assert fmt in DATA_FORMATS
@@ -250,3 +251,16 @@ def test_orientation_data_npz_round_trip_compressed(tmp_path):
         np.testing.assert_array_equal(z["span_deg"], np.round(np.degrees(om.span[om.reachable]), 9))
     with zipfile.ZipFile(path) as zf:
         assert {info.compress_type for info in zf.infolist()} == {zipfile.ZIP_DEFLATED}
+
+
+def test_gzip_csv_is_the_csv_text_compressed_and_deterministic(tmp_path, mapped):
+    import gzip
+    ws, values = mapped
+    write_map_data(tmp_path / "a.csv", ws, values, "sv")
+    write_map_data(tmp_path / "a.csv.gz", ws, values, "sv")
+    write_map_data(tmp_path / "b.csv.gz", ws, values, "sv")
+    plain = (tmp_path / "a.csv").read_bytes()
+    packed = (tmp_path / "a.csv.gz").read_bytes()
+    assert gzip.decompress(packed) == plain
+    assert len(packed) < len(plain) / 2
+    assert packed == (tmp_path / "b.csv.gz").read_bytes()  # no time or name in the gzip header

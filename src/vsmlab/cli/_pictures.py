@@ -225,8 +225,9 @@ def register(sub):
                    help="also write the numbers behind the picture: .csv, one row per workspace point with "
                    "x, y, the quantity, lndet_min, lndet_max, the entries kxx, kxy, kyy of K_x at the min and the "
                    "max, and the condition index (every number the shortest text that reads back exactly, x and y "
-                   "as the grid defines them, certified true or false; some 18 MB at the default 300 cells); or "
-                   ".npz, the same arrays and the grid axes and the mask (binary, about half the size)")
+                   "as the grid defines them, certified true or false; some 24 MB at the default 300 cells); "
+                   ".csv.gz, the same text gzip-compressed (about a third of it); or .npz, the same arrays and "
+                   "the grid axes and the mask (binary, compressed, about 7 MB)")
     add_load_args(p)
     add_platform_args(p)
     p.set_defaults(func=_cmd_map)

@@ -11,6 +11,8 @@ float_text        a float as the shortest text that reads back to the same float
 
 from __future__ import annotations
 
+import gzip
+
 import numpy as np
 
 from .._constants import POINT_CLASSES
@@ -27,7 +29,7 @@ __all__ = ["DATA_FORMATS", "STIFFNESS_COLUMNS", "PLATFORM_COLUMNS", "CERTIFICATE
 ORIENTATION_COLUMNS = ("x", "y", "phi_lo_deg", "phi_hi_deg", "span_deg", "measure_deg")
 
 #: Formats of :func:`write_map_data` (``vsmlab map --data``), by extension.
-DATA_FORMATS = ("csv", "npz")
+DATA_FORMATS = ("csv", "csv.gz", "npz")
 
 #: Columns (CSV) and arrays (NPZ) that :func:`write_map_data` writes beside ``x, y`` and the quantity when it is
 #: given the stiffness range: ``ln det K_x`` at the minimum and the maximum, the entries ``K_xx, K_xy, K_yy`` of
@@ -122,7 +124,7 @@ def map_data_format(path) -> str:
 
     Returns
     -------
-    {"csv", "npz"}
+    {"csv", "csv.gz", "npz"}
         One of :data:`DATA_FORMATS`; anything else raises :class:`~vsmlab.errors.OptionError`
         (:func:`check_extension`).
     """
@@ -180,7 +182,8 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
     is ``true`` or ``false``).  ``x, y`` are the grid coordinates as the grid defines them
     (:func:`grid_text`: ``-0.02496``, not ``-0.024960000000000003``, within 2 ulps); every other number is the
     shortest text that reads back to the same float (:func:`float_text`): ``nan`` where a value is undefined (infeasible),
-    ``-inf`` where ``K_x`` is not positive definite (and ``inf`` for its ``sv``).
+    ``-inf`` where ``K_x`` is not positive definite (and ``inf`` for its ``sv``).  ``.csv.gz``: the same text,
+    gzip-compressed (about a third of the size; ``gzip.open`` and ``pandas.read_csv`` read it).
     ``.npz`` (compressed; :func:`numpy.load` reads it): arrays ``x``, ``y``, ``value`` (shape (M,)), the grid axes
     ``xs``, ``ys``, ``mask``
     (``mask[iy, ix]``), ``solution`` and ``quantity``; with ``rng`` also the arrays of
@@ -189,7 +192,7 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
     Parameters
     ----------
     path : str or os.PathLike
-        Ends in ``.csv`` or ``.npz`` (:func:`map_data_format`).
+        Ends in ``.csv``, ``.csv.gz`` or ``.npz`` (:func:`map_data_format`).
     ws : Workspace
         The workspace of the map: ``ws.points`` has shape (M, 2), ``ws.xs`` and ``ws.ys`` the grid axes,
         ``ws.mask`` shape ``(ys.size, xs.size)``.
@@ -227,7 +230,7 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
     if values.shape != (ws.n_points,):
         raise InputError(f"values has shape {values.shape}; the workspace has {ws.n_points} points")
     extra = {} if rng is None else _stiffness_columns(ws, rng)
-    if fmt == "csv":
+    if fmt in ("csv", "csv.gz"):
         # the quantity's column once: lndet-max is the column lndet_max, not a copy beside it
         same = {str(quantity), str(quantity).replace("-", "_")}
         csv_extra = {k: v for k, v in extra.items() if k not in same}
@@ -239,8 +242,7 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
         text = lambda v: v if isinstance(v, str) else float.__repr__(v)  # noqa: E731  float_text, fast
         lines = [",".join(names)]
         lines += [",".join(map(text, row)) for row in zip(*columns)]
-        with atomic_write(path, "w") as fh:
-            fh.write("\n".join(lines) + "\n")
+        _write_text(path, "\n".join(lines) + "\n", fmt)
     else:
         with atomic_write(path, "wb") as fh:
             # compressed (zlib): 7.0 MB against 10.6 at the default 300 cells of 4R^RR, for 0.35 s more CPU
@@ -248,18 +250,30 @@ def write_map_data(path, ws, values, quantity: str, rng=None):
                      solution=np.asarray(ws.solution), quantity=np.asarray(quantity), **extra)
 
 
+def _write_text(path, text: str, fmt: str) -> None:
+    """A CSV's text, atomically: plain, or gzip-compressed for ``.csv.gz`` (no file name or time in its header, so
+    that the same numbers give the same bytes; ``gzip.open`` and pandas read it)."""
+    if fmt == "csv.gz":
+        with atomic_write(path, "wb") as fh:
+            fh.write(gzip.compress(text.encode("ascii"), compresslevel=6, mtime=0))
+    else:
+        with atomic_write(path, "w") as fh:
+            fh.write(text)
+
+
 def write_orientation_data(path, om) -> None:
     """Write the numbers behind an orientation map (:func:`vsmlab.analysis.orientation_map`), atomically.
 
     ``.csv``: the columns of :data:`ORIENTATION_COLUMNS`, one row per grid point that reaches some
-    orientation (shortest exact text per number; the degrees rounded to 1e-9).  ``.npz`` (compressed): those arrays and
+    orientation (shortest exact text per number; the degrees rounded to 1e-9), or gzip-compressed as ``.csv.gz``.
+    ``.npz`` (compressed): those arrays and
     the grid axes ``xs``, ``ys``, the sampled orientations ``phis`` (radians) and ``count`` (reachable samples, shape
     ``(ys.size, xs.size)``).
 
     Parameters
     ----------
     path : str or os.PathLike
-        Ends in ``.csv`` or ``.npz``.
+        Ends in ``.csv``, ``.csv.gz`` or ``.npz``.
     om : OrientationMap
 
     Raises
@@ -274,14 +288,13 @@ def write_orientation_data(path, om) -> None:
     deg = lambda a: np.round(np.degrees(a), 9)  # noqa: E731
     cols = {"x": om.xs[ix], "y": om.ys[iy], "phi_lo_deg": deg(om.lo[keep]), "phi_hi_deg": deg(om.hi[keep]),
             "span_deg": deg(om.span[keep]), "measure_deg": deg(om.measure[keep])}
-    if fmt == "csv":
+    if fmt in ("csv", "csv.gz"):
         gx, gy = grid_text(om.xs), grid_text(om.ys)
         text = [[gx[i] for i in ix.tolist()], [gy[i] for i in iy.tolist()]]
         text += [list(map(float.__repr__, cols[k].tolist())) for k in ORIENTATION_COLUMNS[2:]]
         lines = [",".join(ORIENTATION_COLUMNS)]
         lines += [",".join(row) for row in zip(*text)]
-        with atomic_write(path, "w") as fh:
-            fh.write("\n".join(lines) + "\n")
+        _write_text(path, "\n".join(lines) + "\n", fmt)
     else:
         with atomic_write(path, "wb") as fh:
             np.savez_compressed(fh, xs=om.xs, ys=om.ys, phis=om.phis, count=om.count, solution=np.asarray(om.solution),

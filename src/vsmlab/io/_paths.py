@@ -35,6 +35,11 @@ def check_extension(path, allowed, what: str) -> str:
     >>> check_extension("map.PNG", ("png", "svg"), "a figure")
     'png'
     """
+    name = os.path.basename(os.fspath(path)).lower()
+    # the longest allowed extension that the name ends with (".csv.gz" before ".gz")
+    match = [f for f in allowed if name.endswith("." + f) and len(name) > len(f) + 1]
+    if match:
+        return max(match, key=len)
     ext = os.path.splitext(os.fspath(path))[1].lower().lstrip(".")
     if ext not in allowed:
         got = f"extension '.{ext}'" if ext else "no extension"
