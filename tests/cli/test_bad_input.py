@@ -189,7 +189,7 @@ EXTENSION_CASES = [
     ("map-extension", ["map", "2R^R^R", "--resolution", "21", "--output", "m.gif"], 2, "allowed: .png"),
     ("map-folder-missing", ["map", "2R^R^R", "--resolution", "21", "--output", "nodir/m.png"], 2, "does not exist"),
     ("map-data-extension", ["map", "2R^R^R", "--resolution", "21", "--output", "m.png", "--data", "m.txt"], 2,
-     "allowed: .csv, .npz"),
+     "allowed: .csv, .csv.gz, .npz"),
     ("map-dpi-0", ["map", "2R^R^R", "--resolution", "21", "--dpi", "0", "--output", "m.png"], 2, "positive"),
     ("map-quantity", ["map", "2R^R^R", "--quantity", "volume", "--output", "m.png"], 2, "invalid choice"),
     ("map-solution-3", ["map", "2R^R^R", "--solution", "1,3", "--output", "m.png"], 2, "must be 1 or 2"),

@@ -90,7 +90,7 @@ def test_map_paper_preload_space_changes_the_numbers(tmp_path, run_cli):
 @pytest.mark.parametrize("argv,message", [
     (["map", "2R^2RR", "--quantity", "stiffness"], "invalid choice: 'stiffness'"),
     (["map", "2R^2RR", "--output", "OUT/m.jpg"], "allowed: .png, .svg, .pdf"),
-    (["map", "2R^2RR", "--output", "OUT/m.png", "--data", "OUT/d.json"], "allowed: .csv, .npz"),
+    (["map", "2R^2RR", "--output", "OUT/m.png", "--data", "OUT/d.json"], "allowed: .csv, .csv.gz, .npz"),
     (["map", "2R^2RR", "--output", "OUT/m.png", "--resolution", "1"], "resolution 1 is too small"),
     (["map", "2R^2RR", "--output", "OUT/m.png", "--solution", "1,3"], "must be 1 or 2"),
     (["map", "9R^RR", "--output", "OUT/m.png"], "unknown design '9R^RR'"),
