@@ -709,19 +709,6 @@ def _faces(ss: SpringSpace, k: int) -> _Faces:
     return _Faces(space, owner, z0, T)
 
 
-def _seed_grid(ss: SpringSpace, per_axis: int):
-    """The feasible points of a regular grid over each pose's box (the polytope's bounding box): pose and ``z``."""
-    N, m = ss.n_poses, ss.m
-    centre, half = initial_box(ss)
-    g = np.linspace(-1.0, 1.0, per_axis) * (1.0 - 1e-9)
-    unit = np.stack(np.meshgrid(*([g] * m), indexing="ij"), axis=-1).reshape(-1, m)
-    pose = np.repeat(np.arange(N), unit.shape[0])
-    z = (centre[:, None, :] + half[:, None, :] * unit[None]).reshape(-1, m)
-    ok = np.isfinite(z).all(axis=1)
-    ok[ok] = ss.feasible(pose[ok], z[ok], 1e-9)
-    return pose[ok], z[ok]
-
-
 def _vertex_points(ss: SpringSpace, f: _Faces):
     """The vertices of every pose's polytope (the 0-faces ``f`` that are feasible): pose and ``z``."""
     z = f.z0
@@ -875,7 +862,7 @@ def _extreme(ss: SpringSpace, faces, quantity, sense, d, tol, levels, cap):
     best = np.full(N, -np.inf)
     best_z = np.full((N, m), np.nan)
     # seeds: a grid over the box and the polytope's vertices, evaluated exactly; the vertices are the 0-faces
-    gp, gz = _seed_grid(ss, _SEED_POINTS)
+    gp, gz = grid_points(ss, _SEED_POINTS, vertices=False)  # the vertices come from the 0-faces
     vp, vz = _vertex_points(ss, faces[0])
     order = np.argsort(np.concatenate([gp, vp]), kind="stable")
     gp, gz = np.concatenate([gp, vp])[order], np.concatenate([gz, vz])[order]

@@ -273,7 +273,7 @@ def initial_box(ss: SpringSpace):
     return centre, half
 
 
-def grid_points(ss: SpringSpace, per_axis: int):
+def grid_points(ss: SpringSpace, per_axis: int, *, vertices: bool = True):
     """Feasible points of a regular grid over each pose's box, plus for ``m = 2`` the polytope's vertices.
 
     Parameters
@@ -281,6 +281,8 @@ def grid_points(ss: SpringSpace, per_axis: int):
     ss : SpringSpace
     per_axis : int
         Grid points per coordinate (the box's ends included).
+    vertices : bool, optional
+        Add the vertices (``m = 2``) or the interval's ends (``m = 1``); False gives the grid alone.
 
     Returns
     -------
@@ -294,10 +296,10 @@ def grid_points(ss: SpringSpace, per_axis: int):
     unit = np.stack(np.meshgrid(*([g] * m), indexing="ij"), axis=-1).reshape(-1, m) if m else np.zeros((1, 0))
     pose = np.repeat(np.arange(N), unit.shape[0])
     z = (centre[:, None, :] + half[:, None, :] * unit[None]).reshape(-1, m)
-    if m == 2:
+    if vertices and m == 2:
         vp, vz = _vertices(ss)
         pose, z = np.concatenate([pose, vp]), np.concatenate([z, vz])
-    elif m == 1:  # the ends of the feasible interval
+    elif vertices and m == 1:  # the ends of the feasible interval
         lo, hi = _interval(ss)
         pose = np.concatenate([pose, np.arange(N), np.arange(N)])
         z = np.concatenate([z, lo[:, None], hi[:, None]])
