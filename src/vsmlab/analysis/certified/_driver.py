@@ -335,7 +335,7 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
                 contiguous(pose, dtype=np.int64), contiguous(keep), contiguous(f_lo), contiguous(f_hi),
                 contiguous(c), contiguous(f_c), contiguous(feas_c), contiguous(pd_c), contiguous(no_pd),
                 contiguous(f_c_enc[0]), contiguous(f_c_enc[1]), contiguous(ex_rows, dtype=np.int64),
-                contiguous(ex_u, dtype=float), contiguous(ex_f, dtype=float), sign, prob.geometric, float(tol),
+                contiguous(ex_u, dtype=float), contiguous(ex_f, dtype=float), sign, prob.geometric, float(tol), 0.0,
                 int(group_size), best, best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen, is_frozen,
                 alive, opt)
             if level == levels or n_alive == 0:

@@ -1145,12 +1145,13 @@ def via_certificate(pk, t, t1, h, g, sign, rounds, out):
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def update_level(pose, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, fce_lo, fce_hi, ex_rows, ex_u, ex_f, sign,
-                 geometric, tol, group_size, best, best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen,
+                 geometric, tol, rtol, group_size, best, best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen,
                  is_frozen, alive, opt):
     """One level's bookkeeping of ``branch_and_bound`` after its boxes are bounded (the loop body in NumPy
     before): incumbents from the feasible centres and the face points ``ex_*``, then which boxes are settled
-    (within ``tol`` of the incumbent of their group), stuck (their centre's enclosure is wider than ``tol``) or
-    alive.  The per-pose arrays are updated in place; returns the number of boxes alive.
+    (within ``tol + rtol |incumbent|`` of the incumbent of their group; with ``rtol > 0`` an infinite incumbent
+    settles every box that cannot beat it), stuck (their centre's enclosure is wider than ``tol``) or alive.
+    The per-pose arrays are updated in place; returns the number of boxes alive.
     """
     B = pose.size
     N = best.size
@@ -1220,7 +1221,11 @@ def update_level(pose, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, fce_lo, fc
         live = keep[b] and not np.isnan(o) and o > -np.inf
         if live and geometric and sign < 0 and found_pd[P] and found_nonpd[P]:
             live = False  # the minimum is -inf, certified
-        if live and o <= shared[P] + tol:
+        margin = tol
+        if rtol > 0.0:
+            s = shared[P]
+            margin = tol + rtol * abs(s) if (s - s) == 0.0 else np.inf  # s - s: 0 unless s is infinite or NaN
+        if live and o <= shared[P] + margin:
             settled[P] = _mx(settled[P], o)
             live = False
         if live:
@@ -1388,7 +1393,7 @@ def load_kernels() -> None:
     state = (np.full(N, -np.inf), np.zeros((N, d)), np.zeros(N, dtype=np.bool_), np.zeros(N, dtype=np.bool_),
              np.zeros(N, dtype=np.bool_), np.zeros((N, d)), np.zeros(N), np.zeros(N), np.zeros(N, dtype=np.bool_))
     update_level(np.zeros(B, dtype=np.int64), t, z, z, np.zeros((B, d)), z, t, t, f, z, z,
-                 np.zeros(0, dtype=np.int64), np.zeros((0, d)), np.zeros(0), 1.0, False, 1e-6, 1, *state, t.copy(),
+                 np.zeros(0, dtype=np.int64), np.zeros((0, d)), np.zeros(0), 1.0, False, 1e-6, 0.0, 1, *state, t.copy(),
                  np.empty(B))
     split_boxes(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((B, d)), t, B, np.ones(N), 0.5)
     anchor_split(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((B, d)), np.full((N, d), 0.5),
