@@ -192,6 +192,13 @@ def _picture_parser(sub, name: str, **texts):
     return p
 
 
+def _add_picture_output(p, default, *, shown=None) -> None:
+    """``--output FILE``, the picture a picture sub-command writes (.png, .svg or .pdf); the help names the default,
+    or what ``shown`` says (the file the mode picks, where ``default`` is None)."""
+    p.add_argument("--output", metavar="FILE", default=default,
+                   help=f"picture file: .png, .svg or .pdf (default {shown or default})")
+
+
 def register(sub):
     """Add the ``map`` and ``draw`` sub-commands to an argparse sub-parsers object."""
     from .._constants import QUANTITY_REGISTRY  # names only
@@ -219,8 +226,7 @@ def register(sub):
     p.add_argument("--ellipses", action="store_true",
                    help="overlay the stiffness ellipses of the min (white, dark outline) and max (red) K_x, with a "
                    "scale circle (the ellipse of K_x = k I) in the lower left corner")
-    p.add_argument("--output", metavar="FILE", default="map.png",
-                   help="picture file: .png, .svg or .pdf (default map.png)")
+    _add_picture_output(p, "map.png")
     p.add_argument("--data", metavar="FILE",
                    help="also write the numbers behind the picture: .csv, one row per workspace point with "
                    "x, y, the quantity, lndet_min, lndet_max, the entries kxx, kxy, kyy of K_x at the min and the "
@@ -245,7 +251,5 @@ def register(sub):
     mode.add_argument("--base-geometry", action="store_true",
                       help="bases on the circle of radius e for 2, 3 and 4 legs (Figure 3), with a sketched leg "
                       "of links r and l; r, l, e from --geometry")
-    p.add_argument("--output", metavar="FILE",
-                   help="picture file: .png, .svg or .pdf (default mechanism.png, overview.png or "
-                   "base_geometry.png)")
+    _add_picture_output(p, None, shown="mechanism.png, overview.png or base_geometry.png")
     p.set_defaults(func=_cmd_draw)
