@@ -21,7 +21,7 @@ from .._shared import duration_text
 from ..errors import MissingDependencyError, OptionError
 
 __all__ = ["Parser", "DEFAULT_GEOMETRY_TEXT", "parse_floats", "parse_geometry", "parse_pair", "emit",
-           "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args", "add_pose_args", "add_cluster_args",
+           "add_design_args", "mechanism_from_args", "add_solution_arg", "solution_from_args", "add_pose_args", "add_cluster_args", "scheduler_from_args",
            "add_preload_space_arg", "add_resolution_arg", "add_dpi_arg", "require_extra", "add_load_args", "add_computation_args",
            "load_from_args", "warn_if_slow", "slow_seconds", "SLOW_SECONDS", "add_direction_arg", "direction_from_args", "check_folder", "check_output",
            "warn_if_not_stiffening",
@@ -326,6 +326,17 @@ def add_cluster_args(p, *, metavar: str, scheduler_help: str) -> None:
     and ``--workers N`` of a local cluster: the Dask options of ``sweep`` and ``synthesize``."""
     p.add_argument("--scheduler", metavar=metavar, help=scheduler_help)
     p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster (default: cores)")
+
+
+def scheduler_from_args(args):
+    """The ``--scheduler`` of :func:`add_cluster_args` (None, ``"serial"`` or an address), with ``--workers``
+    checked: an :class:`~vsmlab.errors.OptionError` for an address without ``://`` or fewer than one worker."""
+    scheduler = args.scheduler
+    if scheduler is not None and scheduler != "serial" and "://" not in scheduler:
+        raise OptionError(f"--scheduler {scheduler!r} must be an address such as tcp://host:8786, or serial")
+    if args.workers is not None and args.workers < 1:
+        raise OptionError(f"--workers {args.workers} must be a positive integer")
+    return scheduler
 
 
 def add_preload_space_arg(p) -> None:

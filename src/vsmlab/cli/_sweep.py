@@ -10,7 +10,7 @@ from .._constants import DEFAULT_GEOMETRY, DESIGN_IDS
 from .._shared import solution_text
 from ..errors import OptionError
 from ._options import (add_cluster_args, add_computation_args, add_platform_args, check_folder, load_from_args, parse_degrees,
-                       platform_from_args, require_extra, warn_if_slow)
+                       platform_from_args, require_extra, scheduler_from_args, warn_if_slow)
 from ._progress import TqdmProgress
 
 __all__ = ["register", "parse_range"]
@@ -102,11 +102,7 @@ def _cmd_sweep(args):
     if plot is not None:
         figure_format(plot)  # the one check of figure extensions: .png, .svg or .pdf
         check_folder(plot, "--plot")
-    scheduler = args.scheduler
-    if scheduler is not None and scheduler != "serial" and "://" not in scheduler:
-        raise OptionError(f"--scheduler {scheduler!r} must be an address such as tcp://host:8786, or serial")
-    if args.workers is not None and args.workers < 1:
-        raise OptionError(f"--workers {args.workers} must be a positive integer")
+    scheduler = scheduler_from_args(args)
     platform = platform_from_args(args)
     if platform and args.mechanism:
         raise OptionError("--platform puts the paper designs on a platform; a --mechanism file sets its own "

@@ -7,7 +7,7 @@ import sys
 
 from .._shared import solution_text
 from ..errors import OptionError
-from ._options import add_cluster_args, require_extra
+from ._options import add_cluster_args, require_extra, scheduler_from_args
 
 __all__ = ["register"]
 
@@ -57,11 +57,7 @@ def _summary(ev, task) -> str:
 
 def _cmd_synthesize(args):
     require_extra("optuna", command="synthesize", what="Optuna", extra="synthesis")
-    scheduler = args.scheduler
-    if scheduler is not None and scheduler != "serial" and "://" not in scheduler:
-        raise OptionError(f"--scheduler {scheduler!r} must be an address such as tcp://host:8786, or serial")
-    if args.workers is not None and args.workers < 1:
-        raise OptionError(f"--workers {args.workers} must be a positive integer")
+    scheduler = scheduler_from_args(args)
     if args.workers is not None and scheduler is not None:
         raise OptionError("--workers sets the size of the local cluster; it does not apply with --scheduler")
     if args.evaluations < 1:
