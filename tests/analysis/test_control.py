@@ -13,7 +13,7 @@ import vsmlab
 from vsmlab.analysis import (REACH_RTOL, configure, directional_range, directional_stiffness, parse_target,
                              preload_for, preload_path, principal_stiffness, spring_space, stiffness_envelope,
                              stiffness_range, support_curve)
-from vsmlab.analysis._control import _logm, _Residual
+from vsmlab.analysis._control import logm_vec, Residual
 from vsmlab.analysis.certified._directional import _values
 from vsmlab.analysis.certified import initial_box, spring_state
 from vsmlab.errors import InputError, OptionError
@@ -93,7 +93,7 @@ def test_residual_jacobians_match_finite_differences():
     targets = [np.diag([60.0, 90.0]), {"lndet": 9.0}, {"direction_deg": 40.0, "kdir": 100.0}]
     for t in targets:
         kind, values, _ = parse_target(t, ss.n_poses)
-        res = _Residual(kind, values)
+        res = Residual(kind, values)
         r, J, ok = res(spring_state(ss, pose, z), pose)
         assert ok.all()
         h = 1e-6
@@ -113,13 +113,13 @@ def test_logm_matches_scipy_and_its_derivative_finite_differences():
     K[0] = 3.0 * np.eye(2)  # equal eigenvalues: the derivative's limit
     dK = rng.normal(size=(20, 1, 2, 2))
     dK = dK + np.swapaxes(dK, -1, -2)
-    vec, ok, D = _logm(K, dK)
+    vec, ok, D = logm_vec(K, dK)
     assert ok.all()
     for k in range(20):
         L = logm(K[k]).real
         np.testing.assert_allclose(vec[k], [L[0, 0], np.sqrt(2) * L[0, 1], L[1, 1]], rtol=1e-10, atol=1e-12)
     h = 1e-6
-    fd = (_logm(K + h * dK[:, 0])[0] - _logm(K - h * dK[:, 0])[0]) / (2 * h)
+    fd = (logm_vec(K + h * dK[:, 0])[0] - logm_vec(K - h * dK[:, 0])[0]) / (2 * h)
     np.testing.assert_allclose(D[:, :, 0], fd, rtol=1e-6, atol=1e-8)
 
 
@@ -257,12 +257,12 @@ def test_unreachable_targets_are_nearest_against_brute_force(design_id):
     for K_t in targets:
         res = preload_for(cfg, target=K_t)
         kind, values, _ = parse_target(K_t, 1)
-        t_vec = _logm(values["K"])[0][0]
+        t_vec = logm_vec(values["K"])[0][0]
         for k in range(cfg.n_poses):
             z, st = _brute(ss, k, 201 if ss.m == 2 else 20001)
-            dist = np.linalg.norm(_logm(st.K)[0] - t_vec, axis=1).min()
+            dist = np.linalg.norm(logm_vec(st.K)[0] - t_vec, axis=1).min()
             assert res.error[k] <= dist + 1e-9, (k, res.error[k], dist)
-            assert res.error[k] == pytest.approx(np.linalg.norm(_logm(res.K[k:k + 1])[0][0] - t_vec), rel=1e-9)
+            assert res.error[k] == pytest.approx(np.linalg.norm(logm_vec(res.K[k:k + 1])[0][0] - t_vec), rel=1e-9)
 
 
 def test_scalar_targets_far_outside_the_range_give_the_nearest_extreme():
@@ -296,7 +296,7 @@ def test_many_preloads_hit_least_energy_against_brute_force(kind):
     kind_, values, _ = parse_target(target, cfg.n_poses)
     for k in range(cfg.n_poses):
         z, st = _brute(ss, k, 401)
-        r = _Residual(kind_, values)(st, np.full(len(z), k), jacobian=False)[0][:, 0]
+        r = Residual(kind_, values)(st, np.full(len(z), k), jacobian=False)[0][:, 0]
         near = np.abs(r) <= 2e-3 * max(1.0, abs(r).max())
         # the grid's points near the level curve have at least the energy found (up to their offset)
         assert near.sum() > 10

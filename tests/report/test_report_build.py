@@ -114,7 +114,7 @@ def test_a_monkeypatched_table_flips_the_report(result, tmp_path, monkeypatch):
         return _table_with(real(designs, **kw), "2R^2RR", wssm=lambda s, w: 0.5)
 
     monkeypatch.setattr(_build, "stiffness_table", lowered)
-    monkeypatch.setattr(_build, "_draw_figures", lambda out, n, cells, clock, loaded=None: [])
+    monkeypatch.setattr(_build, "draw_figures", lambda out, n, cells, clock, loaded=None: [])
     flipped = write_report(tmp_path, resolution=RES, loads=())
     for source in (OURS_CONSISTENT, OURS_PAPER):
         for g in PAPER_GEOMETRIES:
@@ -285,7 +285,7 @@ def test_the_3dof_section(result):
 
 
 def test_no_3dof_section_without_a_platform(tmp_path, monkeypatch):
-    monkeypatch.setattr(_build, "_draw_figures", lambda out, n, cells, clock, loaded=None: [])
+    monkeypatch.setattr(_build, "draw_figures", lambda out, n, cells, clock, loaded=None: [])
     res = write_report(tmp_path, resolution=RES, loads=(), platform=0)
     assert res.platform is None and "3-DOF" not in res.markdown.read_text()
 

@@ -24,10 +24,10 @@ def test_auto_hands_the_rest_to_a_cluster_once_it_pays_off(monkeypatch):
         time.sleep(0.01)
         return task
 
-    todo, scheduler, reason = _runner._auto_rows(list(range(20)), lambda t, v: done.append(t), compute, 2)
+    todo, scheduler, reason = _runner.auto_rows(list(range(20)), lambda t, v: done.append(t), compute, 2)
     # two rows measured (0.01 s each): 18 left would take 0.18 s here, above 0.05 * 2 / (2 - 1) = 0.1 s
     assert done == [0, 1] and todo == list(range(2, 20)) and scheduler is None and "local Dask cluster" in reason
-    todo, scheduler, _ = _runner._auto_rows(list(range(20)), lambda t, v: None, compute, 1)
+    todo, scheduler, _ = _runner.auto_rows(list(range(20)), lambda t, v: None, compute, 1)
     assert todo == [] and scheduler == "serial"  # one worker: a cluster never pays off
 
 

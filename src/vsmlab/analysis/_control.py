@@ -205,7 +205,7 @@ def _check_spd(K, target):
 # --------------------------------------------------------------------------------------------------
 # residuals
 # --------------------------------------------------------------------------------------------------
-def _logm(K, dK=None):
+def logm_vec(K, dK=None):
     """``vec(logm K)`` of SPD 2x2 matrices (R, 2, 2) and, with ``dK`` (R, m, 2, 2), its derivative (R, 3, m).
 
     ``vec(M) = (M11, sqrt 2 M12, M22)``.  The derivative is Daleckii-Krein's: ``V (F o (V^T E V)) V^T`` with
@@ -238,7 +238,7 @@ def _vec(M):
     return np.stack([M[..., 0, 0], math.sqrt(2.0) * M[..., 0, 1], M[..., 1, 1]], axis=-1)
 
 
-class _Residual:
+class Residual:
     """The residual ``r(z)`` of a target and its Jacobian, for rows at poses ``pose``."""
 
     def __init__(self, kind, values):
@@ -246,13 +246,13 @@ class _Residual:
         self.values = values
         self.q = 3 if kind == "K" else 1
         if kind == "K":
-            self.tvec = _logm(values["K"])[0]
+            self.tvec = logm_vec(values["K"])[0]
 
     def __call__(self, st, pose, jacobian=True):
         """``(r (R, q), J (R, q, m) or None, ok (R,))``; ``ok`` False where ``r`` is undefined (K not PD)."""
         K, dK = st.K, (st.dK if jacobian else None)
         if self.kind == "K":
-            vec, ok, D = _logm(K, dK)
+            vec, ok, D = logm_vec(K, dK)
             return vec - self.tvec[pose], D, ok
         # a scalar target counts only at an admissible preload: K_x positive definite (Sylvester; always so
         # without the geometric term)
@@ -531,7 +531,7 @@ def _preload(config, *, target, load=None, space="consistent", geometric=False, 
         vals["given"] = V
         extra_pose = np.concatenate([np.arange(n), np.arange(n)])
         extra_z = np.concatenate([zlo, zhi])
-    res = _Residual(kind, vals)
+    res = Residual(kind, vals)
     pose, z = grid_points(ss, _GRID.get(m, 5)) if not local else (np.zeros(0, dtype=np.intp), np.zeros((0, m)))
     if start is not None and m:
         s = np.asarray(start, dtype=float).reshape(N, m)[valid]

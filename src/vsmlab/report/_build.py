@@ -258,7 +258,7 @@ def write_report(out_dir="out", *, resolution: int = DEFAULT_RESOLUTION, progres
                        + compare_tables(tables["paper"], paper, source=OURS_PAPER))
     with clock.step("net force of the paper preload (solution all 1s, 12 workspaces)"):
         net = paper_preload_net_force(DESIGN_IDS, resolution=n)
-    figures = tuple(_draw_figures(out, n, map_cells, clock, loaded)) + tuple(_draw_platform_figures(out, platform_tables,
+    figures = tuple(draw_figures(out, n, map_cells, clock, loaded)) + tuple(_draw_platform_figures(out, platform_tables,
                                                                                                    clock))
     with clock.step("write report.md and report.html"):
         md_path, html_path = out / "report.md", out / "report.html"
@@ -288,7 +288,7 @@ def _make_readable(path: Path):
         pass
 
 
-def _draw_figures(out: Path, n: int, cells: int, clock: _Clock, loaded: LoadedTables | None = None) -> list:
+def draw_figures(out: Path, n: int, cells: int, clock: _Clock, loaded: LoadedTables | None = None) -> list:
     """Draw and save the figures into ``out``; returns their document nodes, in order."""
     from .. import viz  # Matplotlib is imported only when figures are drawn
 

@@ -245,7 +245,7 @@ def _solutions_for(mech: Mechanism, solutions) -> list:
 LOCAL_CLUSTER_SECONDS = 8.0
 
 
-def _auto_rows(todo, record, compute, workers: int) -> tuple:
+def auto_rows(todo, record, compute, workers: int) -> tuple:
     """``scheduler="auto"``: compute rows in this process while the rest, at the mean time of the rows so far,
     would take less than a local cluster of ``workers`` workers saves: it runs them in ``1 / workers`` of the
     time after :data:`LOCAL_CLUSTER_SECONDS` to start, so it pays off above ``LOCAL_CLUSTER_SECONDS * workers /
@@ -463,7 +463,7 @@ def sweep(design_or_mechanism_factory, *, r=None, l=None, e=None, solutions="all
                 callback(row)
 
         if scheduler == "auto":
-            todo, scheduler, reason = _auto_rows(todo, record, lambda task: _compute(
+            todo, scheduler, reason = auto_rows(todo, record, lambda task: _compute(
                 task[1], task[2], resolution, space, f, geometric, orientation), n_workers or os.cpu_count() or 1)
         if todo and scheduler == "serial":
             for task in todo:
