@@ -23,7 +23,7 @@ from vsmlab.analysis import actuated_hessians, preload_space
 # --------------------------------------------------------------------------------------------------
 
 
-def _stiffness(mech, tau, t1):
+def reference_stiffness(mech, tau, t1):
     """Joint stiffnesses (..., p) at torques ``tau`` with VIA first-spring torques ``t1`` (exact inverses)."""
     k = np.empty(tau.shape)
     for j, c in enumerate(mech.actuated):
@@ -40,7 +40,7 @@ def _stiffness(mech, tau, t1):
 
 def _lndet(mech, A, tau, t1, hessians):
     """Exact ln det K_x for torques tau (M, p) and first-spring torques t1 (M, p) (used for VIAs only)."""
-    k = _stiffness(mech, tau, t1)
+    k = reference_stiffness(mech, tau, t1)
     K = np.einsum("pi,mp,pj->mij", A, k, A)
     if hessians is not None:
         K = K + np.einsum("mp,pij->mij", tau, hessians)
@@ -50,7 +50,7 @@ def _lndet(mech, A, tau, t1, hessians):
         return np.where(pd, np.log(np.where(pd, det, 1.0)), np.nan)
 
 
-def _feasible(mech, tau, t1):
+def reference_feasible(mech, tau, t1):
     """Whether torques ``tau`` (..., p) and VIA first-spring torques ``t1`` keep every spring within range."""
     ok = np.ones(tau.shape[:-1], dtype=bool)
     for j, c in enumerate(mech.actuated):
@@ -60,6 +60,10 @@ def _feasible(mech, tau, t1):
         else:
             ok &= np.abs(tau[..., j]) <= T
     return ok
+
+
+# the names test_certified_bulk still imports (its owner moves it to the public ones)
+_stiffness, _feasible = reference_stiffness, reference_feasible
 
 
 def brute_force(mech, A, basis, tau0, hessians, rng, samples=600, refine=25):
@@ -80,7 +84,7 @@ def brute_force(mech, A, basis, tau0, hessians, rng, samples=600, refine=25):
 
     u, t1 = draw(samples * 20)
     tau = tau0 + u @ basis.T
-    ok = _feasible(mech, tau, t1)
+    ok = reference_feasible(mech, tau, t1)
     u, t1, tau = u[ok][:samples * 2], t1[ok][:samples * 2], tau[ok][:samples * 2]
     if u.shape[0] == 0:
         return math.nan, math.nan
@@ -103,7 +107,7 @@ def brute_force(mech, A, basis, tau0, hessians, rng, samples=600, refine=25):
                         ct[:, axis - d] += direction * step[axis]
                     ctau = tau0 + cu @ basis.T
                     cf = _lndet(mech, A, ctau, ct, hessians)
-                    cs = np.where(_feasible(mech, ctau, ct) & np.isfinite(cf), sign * cf, -np.inf)
+                    cs = np.where(reference_feasible(mech, ctau, ct) & np.isfinite(cf), sign * cf, -np.inf)
                     better = cs > best
                     best_u[better], best_t1[better], best[better] = cu[better], ct[better], cs[better]
             step = step * 0.7

@@ -19,6 +19,7 @@ from vsmlab.analysis.certified import _range
 from vsmlab.analysis._minors import congruence_det, lndet_spd, subset_minors
 
 from . import test_certified_bulk as bulk
+from .test_certified import reference_stiffness
 
 
 def nleg(n):
@@ -38,7 +39,7 @@ def three_dof(n, poses=60, seed=0):
 
 
 def lndet_3(mech, A, tau, t1, H):
-    k = bulk._stiffness(mech, tau, t1)
+    k = reference_stiffness(mech, tau, t1)
     K = np.einsum("mpi,msp,mpj->msij", A, k, A)
     if H is not None:
         K = K + np.einsum("msp,mpij->msij", tau, H)

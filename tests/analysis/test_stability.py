@@ -18,7 +18,7 @@ from vsmlab.analysis.certified import branch_and_bound
 from vsmlab.analysis.certified import joint_tables
 from vsmlab.analysis._minors import lndet_spd
 
-from .test_certified import _feasible, _stiffness, noisy_measured_spring
+from .test_certified import noisy_measured_spring, reference_feasible, reference_stiffness
 
 
 def sampled_eigenvalues(mech, cfg, load, samples=4001, seed=0):
@@ -44,8 +44,8 @@ def sampled_eigenvalues(mech, cfg, load, samples=4001, seed=0):
         if isinstance(c.joint, VIA):
             lo, hi = np.maximum(-Ts[j], tau[:, j] - Ts[j]), np.minimum(Ts[j], tau[:, j] + Ts[j])
             t1[:, j] = lo + rng.random(samples) * (hi - lo)
-    ok = _feasible(mech, tau, t1)
-    k = _stiffness(mech, tau, t1)
+    ok = reference_feasible(mech, tau, t1)
+    k = reference_stiffness(mech, tau, t1)
     K = np.einsum("pi,sp,pj->sij", A, k, A) + np.einsum("sp,pij->sij", tau, H)
     lam = np.linalg.eigvalsh(0.5 * (K + np.swapaxes(K, 1, 2)))[:, 0]
     return float(np.max(np.where(ok, lam, -np.inf))), int(ok.sum())
