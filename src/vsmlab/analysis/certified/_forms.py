@@ -2,7 +2,13 @@ r"""The box arithmetic of the control quantities (SPEC section 11): bounds of ``
 ``lambda_min`` and the anisotropy over boxes of a spring space's ``z``, as forms ``mu . (K11, K12, K22)`` in the
 spring stiffnesses, and enclosures of their gradients.
 
-:class:`FormProblem` answers what the search of :mod:`._directional` asks of a box.
+:class:`FormProblem` answers what the search of :mod:`._directional` asks of a box.  Its arithmetic runs in
+the compiled loop over boxes :func:`~._form_kernels.form_box_bounds` wherever the packed tables serve the
+problem (:func:`~._kernels.kernel_applies`).  The NumPy methods below (``_form_state``, ``_form``,
+``_eig_gradient``, ``_form_anisotropy``, :func:`_zonotope_isotropy_lower`) remain only for the one case the
+packed tables cannot serve: a user's callable spring law whose table keeps exact point values (the packed
+tables interpolate them); that case is being tabulated (issue 22), after which these methods go and the tests'
+copy (``tests/analysis/_reference_forms.py``) is the only NumPy version.
 """
 
 from __future__ import annotations
@@ -11,6 +17,8 @@ import itertools
 
 import numpy as np
 
+from ._form_kernels import (B_FEASIBLE_CENTRE, B_KEEP, F_CENTRE, F_HI, F_LO, G_HI, G_LO, QUANTITY_CODES,
+                            form_box_bounds)
 from ._intervals import interval_product, per_group, signed_sum
 from ._problem import LndetProblem
 from ._spring_space import SpringSpace
@@ -39,6 +47,33 @@ class FormProblem(LndetProblem):
         if self.geometric:  # spectral norms of the geometric term's rate along every coordinate
             g = self.Gu
             self._fGn = np.hypot(0.5 * (g[..., 0] - g[..., 2]), g[..., 1]) + 0.5 * np.abs(g[..., 0] + g[..., 2])
+        if self.packed is not None:  # the compiled loop's arrays (LndetProblem made basis, tau0, caps contiguous)
+            self._kW = np.ascontiguousarray(self._fW, dtype=float)
+            if self.geometric:
+                self._kG = (self.G0, self.Gu, np.ascontiguousarray(self._fGn, dtype=float))
+            else:
+                self._kG = (np.zeros((1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)))
+
+    def _compiled_form_bounds(self, pose, lo, hi, quantity, d, gradient, sense):
+        """:meth:`form_bounds` by the compiled loop over boxes (:func:`~._form_kernels.form_box_bounds`)."""
+        pose = np.ascontiguousarray(pose, dtype=np.int64)
+        B = pose.size
+        m = self.d
+        lo = np.array(lo, dtype=float, order="C")  # contracted in place: the caller's arrays stay
+        hi = np.array(hi, dtype=float, order="C")
+        dirs = np.zeros((1, 2)) if d is None else np.ascontiguousarray(np.broadcast_to(d, (B, 2)), dtype=float)
+        out_c = np.empty((B, m))
+        out_f = np.empty((3, B))
+        out_b = np.empty((2, B), dtype=np.bool_)
+        out_g = np.empty((2, B, m)) if gradient else np.empty((2, 1, m))
+        G0, Gu, Gn = self._kG
+        with np.errstate(all="ignore"):
+            form_box_bounds(pose, lo, hi, QUANTITY_CODES[quantity], dirs, bool(gradient), sense != "max", self.basis,
+                            self.tau0, self.caps, self._kW, self.geometric, G0, Gu, Gn, self.packed, out_c, out_f,
+                            out_b, out_g)
+        st = dict(pose=pose, lo=lo, hi=hi, c=out_c, keep=out_b[B_KEEP], feas=out_b[B_FEASIBLE_CENTRE])
+        out = (st, out_f[F_LO], out_f[F_HI], out_f[F_CENTRE])
+        return out + ((out_g[G_LO], out_g[G_HI]),) if gradient else out
 
     def _form_state(self, pose, lo, hi):
         """Contracted boxes, their centres, and the spring stiffness and slope enclosures over them."""
@@ -114,8 +149,15 @@ class FormProblem(LndetProblem):
             With ``gradient``: an enclosure of the objective's gradient over the box (``(-inf, inf)`` where it
             may not be differentiable there).
 
-        With ``sense="max"`` the bounds that only sharpen ``f_lo`` (a minimum's) are skipped.
+        With ``sense="max"`` the bounds that only sharpen ``f_lo`` (a minimum's) are skipped.  A box that holds
+        no feasible point (``keep`` False) has NaN bounds and centre value (the compiled loop does not bound it).
         """
+        if quantity not in QUANTITY_CODES:
+            raise ValueError(f"unknown quantity {quantity!r}")
+        if self.packed is not None:
+            return self._compiled_form_bounds(pose, lo, hi, quantity, d, gradient, sense)
+        # not compiled: a table with exact callable point values, which the packed tables cannot serve (the
+        # module docstring)
         st = self._form_state(pose, lo, hi)
         if quantity == "kdir":
             f_lo, f_hi, f_c, _, g = self._form(st, form_coefficients(d, d))

@@ -1,0 +1,594 @@
+r"""The compiled box arithmetic of the control quantities (SPEC section 11): :func:`form_box_bounds`, one loop over
+boxes of a spring space's ``z`` that bounds ``k_d``, ``lambda_max``, ``lambda_min`` or the anisotropy and
+encloses its gradient, for :meth:`vsmlab.analysis.certified._forms.FormProblem.form_bounds`.
+
+Per box, in order (every formula that of :mod:`._forms`' docstrings, operation for operation):
+
+- the contraction of the box to its feasible part (one pass over the torque bounds, as ``LndetProblem.contract``
+  and :func:`~._kernels.box_bounds` do), the torques' range over it, its feasibility;
+- the spring stiffness and slope enclosures from the packed tables (:func:`~._kernels._table_bounds`, the ones
+  the ``ln det`` kernel uses) and the centre's stiffnesses with their interpolation error;
+- the forms ``f_mu = mu . (K11, K12, K22)`` (:func:`_form`): natural bounds (signed weights), the centred bound
+  and the gradient enclosure, with the geometric term's parts (affine in ``z``);
+- ``k_d``: the form of ``d d^T``; the eigenvalues: the forms ``p, s, q`` in the centre's eigenvectors, the
+  second-order term ``e = q^2 / (p - s)_lo``, the Loewner (and Weyl) bounds at the stiffness enclosure's ends;
+- the anisotropy: the natural ratio, the quotient rule's centred bound, the form ``h = p - R_c s``, and the
+  zonotope bound of isotropy (:func:`_isotropy_lower`);
+- with ``gradient``: the eigenvalues' gradient enclosures through the angle range of the eigenvectors
+  (:func:`_angle_range`, :func:`_cos_range`), the anisotropy's with the centre's ratio kept per spring, each
+  widened by its round-off (:func:`_widen`).
+
+Outputs go to preallocated arrays whose rows have names (``F_*``, ``B_*``, ``G_*`` below).  A box that holds
+no feasible point (``keep`` False) gets NaN bounds and centre value (nothing of it is read).
+
+The anisotropy's bounds are decided box by box: the NumPy version (``tests/analysis/_reference_forms.py``)
+skipped the isotropy bound for a whole batch in which no box had ``s_lo > e``; here every box gets it, so a
+bound may be tighter than the reference's (never looser), and a box's bounds no longer depend on its batch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._kernels import _imul, _mn, _mx, _table_bounds, _torque_ranges, _value_error, _value_slope
+
+__all__ = ["form_box_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN", "Q_ANISOTROPY",
+           "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
+           "FORM_B_ROWS"]
+
+#: The quantities, as the kernel takes them.
+Q_KDIR, Q_LAMBDA_MAX, Q_LAMBDA_MIN, Q_ANISOTROPY = range(4)
+QUANTITY_CODES = {"kdir": Q_KDIR, "lambda-max": Q_LAMBDA_MAX, "lambda-min": Q_LAMBDA_MIN, "anisotropy": Q_ANISOTROPY}
+#: ``out_f`` (3, B): the bounds of the quantity over the box and its value at the centre (tables).
+F_LO, F_HI, F_CENTRE = range(3)
+#: ``out_b`` (2, B): the box may hold a feasible point; its centre is feasible.
+B_KEEP, B_FEASIBLE_CENTRE = range(2)
+#: ``out_g`` (2, B, m): the gradient enclosure's lower and upper ends.
+G_LO, G_HI = range(2)
+#: The row names of each output, in row order (for tests and readers).
+FORM_F_ROWS = ("F_LO", "F_HI", "F_CENTRE")
+FORM_B_ROWS = ("B_KEEP", "B_FEASIBLE_CENTRE")
+
+_TWO_PI = 2.0 * np.pi
+
+
+# -- small pieces ------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _widen(lo, hi):
+    """A gradient enclosure widened by its round-off (1e-10 of its size), so that a true 0 stays inside."""
+    slack = 1e-10 * _mx(np.abs(lo), np.abs(hi))
+    return lo - slack, hi + slack
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _cos_range(lo, hi):
+    """The range of ``cos`` over ``[lo, hi]`` (``hi - lo < 2 pi``)."""
+    c1 = np.cos(lo)
+    c2 = np.cos(hi)
+    top = np.ceil(lo / _TWO_PI) * _TWO_PI <= hi  # a multiple of 2 pi inside: cos reaches 1
+    bottom = np.ceil((lo - np.pi) / _TWO_PI) * _TWO_PI + np.pi <= hi  # an odd multiple of pi: -1
+    return (-1.0 if bottom else _mn(c1, c2)), (1.0 if top else _mx(c1, c2))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _rel_angle(y, x, centre):
+    """The angle of ``(x, y)`` relative to ``centre``, in ``[-pi, pi)`` (NumPy's ``%``: the divisor's sign)."""
+    t = np.arctan2(y, x) - centre + np.pi
+    return t - np.floor(t / _TWO_PI) * _TWO_PI - np.pi
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _angle_range(x_lo, x_hi, y_lo, y_hi):
+    """The range of ``atan2(y, x)`` over a rectangle that excludes the origin (``ok``).
+
+    The rectangle is convex and misses the origin, so its angles span less than ``pi`` about the angle of its
+    centre, and its corners attain the extremes.
+    """
+    ok = (x_lo > 0) or (x_hi < 0) or (y_lo > 0) or (y_hi < 0)
+    centre = np.arctan2(0.5 * (y_lo + y_hi), 0.5 * (x_lo + x_hi))
+    r0 = _rel_angle(y_lo, x_lo, centre)
+    r1 = _rel_angle(y_hi, x_lo, centre)
+    r2 = _rel_angle(y_lo, x_hi, centre)
+    r3 = _rel_angle(y_hi, x_hi, centre)
+    return ok, centre + _mn(_mn(r0, r1), _mn(r2, r3)), centre + _mx(_mx(r0, r1), _mx(r2, r3))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _eig(a, b, c):
+    """``lambda_min, lambda_max`` of ``[[a, b], [b, c]]`` (mean minus and plus radius)."""
+    mean = 0.5 * (a + c)
+    rad = np.hypot(0.5 * (a - c), b)
+    return mean - rad, mean + rad
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _entries(P, W, k, geometric, Gc, out):
+    """``(K11, K12, K22)`` at the spring stiffnesses ``k`` (S,), plus the geometric term at the centre."""
+    for e in range(3):
+        s = 0.0
+        for j in range(k.size):
+            s += k[j] * W[P, j, e]
+        out[e] = s + Gc[e] if geometric else s
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh):
+    """Bounds and centre value of ``f = mu . (K11, K12, K22)`` over the box, and its gradient enclosure.
+
+    Parameters
+    ----------
+    P : int
+        The pose.
+    mu0, mu1, mu2 : float
+        ``mu``.
+    W : ndarray, shape (N, S, 3)
+        ``(a_1^2, a_1 a_2, a_2^2)`` of every spring's row ``a``.
+    kc, kerr, klo, khi : ndarray, shape (S,)
+        The centre's spring stiffnesses and their error; the stiffness enclosure over the box.
+    dkl, dkh : ndarray, shape (S, m)
+        The enclosure of ``d kappa_s / d z_a`` over the box.
+    Gc : ndarray, shape (3,)
+        The geometric term at the centre; ``Gu`` (N, m, 3) its rate along every coordinate.
+    r : ndarray, shape (m,)
+        The box's half-widths.
+    gl, gh : ndarray, shape (m,)
+        Out: the gradient enclosure.
+
+    Returns
+    -------
+    lo, hi, fc, err : float
+        The bounds, the centre's value from the tables and a bound of its error.
+    """
+    S = kc.size
+    m = r.size
+    fc = 0.0
+    err = 0.0
+    nat_lo = 0.0
+    nat_hi = 0.0
+    for a in range(m):
+        gl[a] = 0.0
+        gh[a] = 0.0
+    for j in range(S):
+        om = W[P, j, 0] * mu0 + W[P, j, 1] * mu1 + W[P, j, 2] * mu2  # the weight of spring j's stiffness
+        fc += om * kc[j]
+        err += np.abs(om) * kerr[j]
+        if om >= 0.0:
+            nat_lo += klo[j] * om
+            nat_hi += khi[j] * om
+        else:
+            nat_lo += khi[j] * om
+            nat_hi += klo[j] * om
+        for a in range(m):
+            x, y = _imul(dkl[j, a], dkh[j, a], om, om)
+            gl[a] += x
+            gh[a] += y
+    if geometric:
+        gc = Gc[0] * mu0 + Gc[1] * mu1 + Gc[2] * mu2
+        fc = fc + gc
+        wiggle = 0.0
+        for a in range(m):
+            gu = Gu[P, a, 0] * mu0 + Gu[P, a, 1] * mu1 + Gu[P, a, 2] * mu2
+            wiggle += r[a] * np.abs(gu)
+            gl[a] += gu
+            gh[a] += gu
+        nat_lo = nat_lo + gc - wiggle
+        nat_hi = nat_hi + gc + wiggle
+    spread = 0.0
+    for a in range(m):
+        spread += _mx(np.abs(gl[a]), np.abs(gh[a])) * r[a]
+    spread += err
+    return _mx(nat_lo, fc - spread), _mn(nat_hi, fc + spread), fc, err
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, gm, eps, gw, gmu):
+    r"""A lower bound of the anisotropy over the box from a zonotope of ``(w, mu)``, ``w = ((K11 - K22) / 2, K12)``,
+    ``mu = (K11 + K22) / 2`` (SPEC section 11; ``_zonotope_isotropy_lower`` of the NumPy reference).
+
+    ``gm`` (3, m), ``eps`` (3,), ``gw`` (2, m + 2), ``gmu`` (m + 2,) are scratch.
+    """
+    m = r.size
+    n = m + 2
+    centre0 = 0.0
+    centre1 = 0.0
+    centre2 = 0.0
+    mu_lo = 0.0
+    mu_hi = 0.0
+    for i in range(3):
+        if i == 0:
+            lo_, hi_, fc, err = _form(P, 0.5, 0.0, -0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
+            centre0 = fc
+        elif i == 1:
+            lo_, hi_, fc, err = _form(P, 0.0, 1.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
+            centre1 = fc
+        else:
+            lo_, hi_, fc, err = _form(P, 0.5, 0.0, 0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
+            centre2 = fc
+            mu_lo = lo_
+            mu_hi = hi_
+        rad = 0.0
+        for a in range(m):
+            gm[i, a] = 0.5 * (gl[a] + gh[a])
+            rad += 0.5 * (gh[a] - gl[a]) * r[a]
+        eps[i] = err + rad
+    # the generators of the w plane: gm r per coordinate, then the errors of w_1 and w_2 (mu's own error
+    # generator has no w part); gmu: their mu parts
+    for j in range(n):
+        if j < m:
+            gw[0, j] = gm[0, j] * r[j]
+            gw[1, j] = gm[1, j] * r[j]
+            gmu[j] = gm[2, j] * r[j]
+        else:
+            gw[0, j] = eps[0] if j == m else 0.0
+            gw[1, j] = eps[1] if j == m + 1 else 0.0
+            gmu[j] = 0.0
+    t_c = np.hypot(centre0, centre1) / (centre2 if centre2 > 0 else 1.0)
+    best = -np.inf
+    # candidate directions: the centre, the generators' normals, the vertices of the w zonotope
+    n_cand = 1 + n + (1 << n)
+    for q in range(n_cand):
+        if q == 0:
+            u0 = centre0
+            u1 = centre1
+        elif q <= n:
+            u0 = -gw[1, q - 1]
+            u1 = gw[0, q - 1]
+        else:
+            bits = q - 1 - n
+            u0 = centre0
+            u1 = centre1
+            for j in range(n):
+                sg = 1.0 if (bits >> (n - 1 - j)) & 1 else -1.0
+                u0 += sg * gw[0, j]
+                u1 += sg * gw[1, j]
+        norm = np.hypot(u0, u1)
+        if norm > 0:
+            u0 = u0 / norm
+            u1 = u1 / norm
+        if u0 * centre0 + u1 * centre1 < 0:  # normals may point either way: towards the centre
+            u0 = -u0
+            u1 = -u1
+        val = u0 * centre0 + u1 * centre1 - t_c * centre2
+        for j in range(n):
+            val -= np.abs(u0 * gw[0, j] + u1 * gw[1, j] - t_c * gmu[j])
+        best = _mx(best, val) if q > 0 else val
+    h_lo = best - t_c * eps[2]  # |w| - t_c mu >= h_lo on the box (mu's own error generator last)
+    t_lo = t_c + (h_lo / mu_hi if h_lo >= 0 else h_lo / mu_lo)
+    t_lo = _mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
+    out = (1.0 + t_lo) / (1.0 - t_lo) if t_lo < 1.0 else np.inf
+    if (mu_lo > 0 and np.isfinite(out)) or (t_lo >= 1.0 and mu_lo > 0):
+        return out
+    return 1.0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _eig_gradient_one(P, upper, W, dkl, dkh, geometric, Gu, a_lo, a_hi, gl, gh):
+    """The gradient enclosure of ``lambda_max`` (``upper``) or ``lambda_min`` over the box, ``2 theta`` in
+    ``[a_lo, a_hi]``: ``d lambda / d z_a = sum_s kappa_s' B_sa (a_s . v)^2 (+ v^T G_a v)``, widened."""
+    S, m = dkl.shape
+    for a in range(m):
+        gl[a] = 0.0
+        gh[a] = 0.0
+    for j in range(S):
+        nrm = W[P, j, 0] + W[P, j, 2]  # |a_s|^2
+        phi2 = np.arctan2(2.0 * W[P, j, 1], W[P, j, 0] - W[P, j, 2])
+        c_lo, c_hi = _cos_range(a_lo - phi2, a_hi - phi2)
+        if upper:
+            w_lo, w_hi = 0.5 * nrm * (1.0 + c_lo), 0.5 * nrm * (1.0 + c_hi)
+        else:
+            w_lo, w_hi = 0.5 * nrm * (1.0 - c_hi), 0.5 * nrm * (1.0 - c_lo)
+        for a in range(m):
+            x, y = _imul(dkl[j, a], dkh[j, a], w_lo, w_hi)
+            gl[a] += x
+            gh[a] += y
+    for a in range(m):
+        if geometric:  # v^T G_a v = mean_a + R_a cos(2 theta - psi_a)
+            mean = 0.5 * (Gu[P, a, 0] + Gu[P, a, 2])
+            half = 0.5 * (Gu[P, a, 0] - Gu[P, a, 2])
+            R = np.hypot(half, Gu[P, a, 1])
+            psi = np.arctan2(Gu[P, a, 1], half)
+            r_lo, r_hi = _cos_range(a_lo - psi, a_hi - psi)
+            if upper:
+                gl[a], gh[a] = gl[a] + mean + R * r_lo, gh[a] + mean + R * r_hi
+            else:
+                gl[a], gh[a] = gl[a] + mean - R * r_hi, gh[a] + mean - R * r_lo
+        gl[a], gh[a] = _widen(gl[a], gh[a])
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, caps, W, geometric, G0, Gu, Gn,
+                    pk, out_c, out_f, out_b, out_g):
+    """Bounds of a control quantity over boxes ``[lo, hi]`` (B, m) of the poses ``pose`` (B,) of a spring space.
+
+    Parameters
+    ----------
+    pose : ndarray of int, shape (B,)
+    lo, hi : ndarray, shape (B, m)
+        The boxes; contracted in place to their feasible part.
+    quantity : int
+        ``Q_KDIR``, ``Q_LAMBDA_MAX``, ``Q_LAMBDA_MIN`` or ``Q_ANISOTROPY``.
+    dirs : ndarray, shape (B, 2)
+        The unit direction of every box (``Q_KDIR``; else unread).
+    gradient : bool
+        Enclose the quantity's gradient too (``out_g``; else unwritten).
+    lower : bool
+        The anisotropy's zonotope bound of isotropy, which only sharpens ``f_lo`` (off for a maximum).
+    basis : ndarray, shape (N, S, m)
+        ``d t_s / d z``; ``tau0`` (N, S) the torques at ``z = 0``; ``caps`` (S,) their bounds.
+    W : ndarray, shape (N, S, 3)
+        ``(a_1^2, a_1 a_2, a_2^2)`` of every spring's row of ``A``.
+    geometric : bool
+        With the geometric term ``G(z) = G0 + sum_a z_a Gu[a]`` (``G0`` (N, 3), ``Gu`` (N, m, 3); ``Gn``
+        (N, m) the spectral norm of every ``Gu[a]``); else those arrays are unread.
+    pk : tuple
+        The packed tables (``PackedTables.arrays``).
+    out_c : ndarray, shape (B, m)
+        The contracted boxes' centres.
+    out_f : ndarray, shape (3, B)
+        Rows ``F_LO``, ``F_HI``, ``F_CENTRE``.
+    out_b : ndarray of bool, shape (2, B)
+        Rows ``B_KEEP``, ``B_FEASIBLE_CENTRE``.
+    out_g : ndarray, shape (2, B, m)
+        Rows ``G_LO``, ``G_HI`` (with ``gradient``): ``(-inf, inf)`` where the quantity may not be
+        differentiable on the box.
+    """
+    B, m = lo.shape
+    S = caps.size
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    c = np.empty(m)
+    r = np.empty(m)
+    tc = np.empty(S)
+    tr = np.empty(S)
+    klo = np.empty(S)
+    khi = np.empty(S)
+    kc = np.empty(S)
+    kerr = np.empty(S)
+    dkl = np.empty((S, m))
+    dkh = np.empty((S, m))
+    Gc = np.zeros(3)
+    Kx = np.empty(3)
+    gl = np.empty(m)
+    gh = np.empty(m)
+    ml = np.empty(m)
+    mh = np.empty(m)
+    gm = np.empty((3, m))
+    eps = np.empty(3)
+    gw = np.empty((2, m + 2))
+    gmu = np.empty(m + 2)
+    for b in range(B):
+        P = pose[b]
+        out_f[F_LO, b] = np.nan
+        out_f[F_HI, b] = np.nan
+        out_f[F_CENTRE, b] = np.nan
+        out_b[B_KEEP, b] = False
+        out_b[B_FEASIBLE_CENTRE, b] = False
+        if gradient:
+            for a in range(m):
+                out_g[G_LO, b, a] = np.nan
+                out_g[G_HI, b, a] = np.nan
+        # -- contract (``LndetProblem.contract``: each torque bound limits each coordinate given the others) --
+        for a in range(m):
+            c[a] = 0.5 * (lo[b, a] + hi[b, a])
+            r[a] = 0.5 * (hi[b, a] - lo[b, a])
+        _torque_ranges(P, basis, tau0, c, r, tc, tr)
+        for a in range(m):
+            new_lo = -np.inf
+            new_hi = np.inf
+            for j in range(S):
+                nb = basis[P, j, a]
+                if nb == 0.0:
+                    continue
+                own_c = nb * c[a]
+                own_r = np.abs(nb) * r[a]
+                rest_lo = (tc[j] - tr[j]) + own_r - own_c
+                rest_hi = (tc[j] + tr[j]) - own_r - own_c
+                x = (-caps[j] - rest_hi) / nb
+                y = (caps[j] - rest_lo) / nb
+                if nb > 0.0:
+                    new_lo = _mx(new_lo, x)
+                    new_hi = _mn(new_hi, y)
+                else:
+                    new_lo = _mx(new_lo, y)
+                    new_hi = _mn(new_hi, x)
+            lo[b, a] = _mx(lo[b, a], new_lo)
+            hi[b, a] = _mn(hi[b, a], new_hi)
+        keep = True
+        for a in range(m):
+            c[a] = 0.5 * (lo[b, a] + hi[b, a])
+            r[a] = _mx(0.5 * (hi[b, a] - lo[b, a]), 0.0)
+            out_c[b, a] = c[a]
+            if not (lo[b, a] <= hi[b, a]):
+                keep = False
+        _torque_ranges(P, basis, tau0, c, r, tc, tr)
+        feas = True
+        for j in range(S):
+            if (tc[j] - tr[j] > caps[j] * (1 + 1e-12)) or (tc[j] + tr[j] < -caps[j] * (1 + 1e-12)):
+                keep = False
+            if not (np.abs(tc[j]) <= caps[j]):
+                feas = False
+        out_b[B_KEEP, b] = keep
+        out_b[B_FEASIBLE_CENTRE, b] = feas
+        if not keep:
+            continue  # no feasible point: nothing of this box is read
+        # -- spring stiffness and slope enclosures over the box, the centre's stiffnesses and their error --
+        for j in range(S):
+            tb = joint[j]
+            clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
+            l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb,
+                                           _mx(tc[j] - tr[j], -caps[j]), _mn(tc[j] + tr[j], caps[j]), clipped)
+            klo[j] = _mx(l_, 0.0)
+            khi[j] = h_
+            for a in range(m):
+                dkl[j, a], dkh[j, a] = _imul(s_, S_, basis[P, j, a], basis[P, j, a])
+            tcc = _mn(_mx(tc[j], -caps[j]), caps[j])
+            kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)[0]
+            kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
+        rho = 0.0
+        if geometric:
+            for e in range(3):
+                g = G0[P, e]
+                for a in range(m):
+                    g += c[a] * Gu[P, a, e]
+                Gc[e] = g
+            for a in range(m):
+                rho += r[a] * Gn[P, a]  # Weyl: |lambda change| of the geometric part over the box
+        # -- k_d --
+        if quantity == Q_KDIR:
+            d0 = dirs[b, 0]
+            d1 = dirs[b, 1]
+            f_lo, f_hi, f_c, _ = _form(P, d0 * d0, 2.0 * d0 * d1, d1 * d1, W, kc, kerr, klo, khi, dkl, dkh,
+                                       geometric, Gc, Gu, r, gl, gh)
+            out_f[F_LO, b] = f_lo
+            out_f[F_HI, b] = f_hi
+            out_f[F_CENTRE, b] = f_c
+            if gradient:
+                for a in range(m):
+                    out_g[G_LO, b, a], out_g[G_HI, b, a] = _widen(gl[a], gh[a])
+            continue
+        # -- the eigenvalues: forms in the centre's eigenvectors v, w --
+        _entries(P, W, kc, geometric, Gc, Kx)
+        theta = 0.5 * np.arctan2(2.0 * Kx[1], Kx[0] - Kx[2])
+        v0 = np.cos(theta)
+        v1 = np.sin(theta)
+        w0 = -v1
+        w1 = v0
+        pp0, pp1, pp2 = v0 * v0, 2.0 * v0 * v1, v1 * v1  # mu of p = v^T K v
+        ss0, ss1, ss2 = w0 * w0, 2.0 * w0 * w1, w1 * w1  # mu of s = w^T K w
+        p_lo, p_hi, p_c, p_err = _form(P, pp0, pp1, pp2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
+                                       gl, gh)
+        s_lo, s_hi, s_c, s_err = _form(P, ss0, ss1, ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
+                                       gl, gh)
+        q_lo, q_hi = _form(P, v0 * w0, v0 * w1 + v1 * w0, v1 * w1, W, kc, kerr, klo, khi, dkl, dkh, geometric,
+                           Gc, Gu, r, gl, gh)[:2]
+        ps_lo = _form(P, pp0 - ss0, pp1 - ss1, pp2 - ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
+                      gl, gh)[0]
+        q2 = _mx(q_lo * q_lo, q_hi * q_hi)
+        e_ = q2 / ps_lo if ps_lo > 0 else np.inf  # lambda_max - p and s - lambda_min are at most q^2 / (p - s)
+        _entries(P, W, klo, geometric, Gc, Kx)
+        lmin_lo, lmax_lo = _eig(Kx[0], Kx[1], Kx[2])
+        _entries(P, W, khi, geometric, Gc, Kx)
+        lmin_hi, lmax_hi = _eig(Kx[0], Kx[1], Kx[2])
+        lmax_l = _mx(p_lo, lmax_lo - rho)
+        lmax_h = _mn(lmax_hi + rho, p_hi + e_)
+        lmin_l = _mx(lmin_lo - rho, s_lo - e_)
+        lmin_h = _mn(s_hi, lmin_hi + rho)
+        if quantity == Q_LAMBDA_MAX:
+            f_lo, f_hi, f_c = lmax_l, lmax_h, p_c
+        elif quantity == Q_LAMBDA_MIN:
+            f_lo, f_hi, f_c = lmin_l, lmin_h, s_c
+        else:
+            # -- the anisotropy (``FormProblem._form_anisotropy`` of the reference) --
+            nat_lo = _mx(lmax_l, 0.0) / lmin_h if lmin_h > 0 else 1.0
+            nat_hi = lmax_h / lmin_l if lmin_l > 0 else np.inf
+            f_c = p_c / s_c if s_c > 0 else np.inf
+            ok = s_lo > _mx(e_, 0.0)
+            f_lo = nat_lo
+            f_hi = nat_hi
+            if ok:
+                inv_lo = 1.0 / s_hi
+                inv_hi = 1.0 / s_lo
+                R_lo, R_hi = _imul(p_lo, p_hi, inv_lo, inv_hi)  # p / s over the box
+                Rc_lo, Rc_hi = _imul(p_c - p_err, p_c + p_err, 1.0 / (s_c + s_err), 1.0 / (s_c - s_err))
+                # grad (p / s) = (grad p - R grad s) / s, with R over the box
+                spread = 0.0
+                for a in range(m):
+                    n_lo = 0.0
+                    n_hi = 0.0
+                    for j in range(S):
+                        om_p = W[P, j, 0] * pp0 + W[P, j, 1] * pp1 + W[P, j, 2] * pp2
+                        om_s = W[P, j, 0] * ss0 + W[P, j, 1] * ss1 + W[P, j, 2] * ss2
+                        x_lo, x_hi = _imul(R_lo, R_hi, om_s, om_s)
+                        y_lo, y_hi = _imul(om_p - x_hi, om_p - x_lo, dkl[j, a], dkh[j, a])
+                        n_lo += y_lo
+                        n_hi += y_hi
+                    if geometric:
+                        gp = Gu[P, a, 0] * pp0 + Gu[P, a, 1] * pp1 + Gu[P, a, 2] * pp2
+                        gs = Gu[P, a, 0] * ss0 + Gu[P, a, 1] * ss1 + Gu[P, a, 2] * ss2
+                        y_lo, y_hi = _imul(R_lo, R_hi, gs, gs)
+                        n_lo, n_hi = n_lo + gp - y_hi, n_hi + gp - y_lo
+                    g_lo, g_hi = _imul(n_lo, n_hi, inv_lo, inv_hi)
+                    spread += _mx(np.abs(g_lo), np.abs(g_hi)) * r[a]
+                corr = e_ * (s_hi + p_hi) / (s_lo * (s_lo - e_))
+                cen_lo = Rc_lo - spread
+                cen_hi = Rc_hi + spread + corr if np.isfinite(corr) else np.inf
+                # the ratio as a form: p / s - R_c = h / s with h = p - R_c s (see the module docstring of
+                # _forms): tight to second order near a critical point of p / s
+                R_c = f_c if np.isfinite(f_c) else 1.0
+                h_lo, h_hi = _form(P, pp0 - R_c * ss0, pp1 - R_c * ss1, pp2 - R_c * ss2, W, kc, kerr, klo, khi, dkl,
+                                   dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+                lo2 = R_c + (h_lo / s_hi if h_lo >= 0 else h_lo / s_lo)
+                # lambda_max / lambda_min <= (p + e) / (s - e) = R_c + (h + e (1 + R_c)) / (s - e)
+                num = h_hi + e_ * (1.0 + R_c)
+                hi2 = R_c + (num / (s_lo - e_) if num >= 0 else num / s_hi)
+                cen_lo = _mx(cen_lo, lo2)
+                if np.isfinite(hi2):
+                    cen_hi = _mn(cen_hi, hi2)
+                f_lo = _mx(nat_lo, cen_lo)
+                f_hi = _mn(nat_hi, cen_hi)
+            if lower:
+                f_lo = _mx(f_lo, _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
+                                                 gm, eps, gw, gmu))
+            # a box without a positive definite K_x: its anisotropy is +inf by convention
+            if not (lmin_h > 0):
+                f_lo = np.inf
+                f_hi = np.inf
+            else:
+                f_lo = _mx(f_lo, 1.0)
+        out_f[F_LO, b] = f_lo
+        out_f[F_HI, b] = f_hi
+        out_f[F_CENTRE, b] = f_c
+        if not gradient:
+            continue
+        # -- the eigenvalues' gradients (``FormProblem._eig_gradient`` of the reference): 2 theta within the
+        # angle range of the box's enclosure of (K11 - K22, 2 K12) --
+        x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+        y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+        ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
+        a_lo = a_lo - 1e-12  # the round-off of atan2
+        a_hi = a_hi + 1e-12
+        if quantity == Q_LAMBDA_MAX:
+            _eig_gradient_one(P, True, W, dkl, dkh, geometric, Gu, a_lo, a_hi, gl, gh)
+        elif quantity == Q_LAMBDA_MIN:
+            _eig_gradient_one(P, False, W, dkl, dkh, geometric, Gu, a_lo, a_hi, gl, gh)
+        else:
+            # grad (l_max / l_min) = (grad l_max - R_c grad l_min - (r - R_c) grad l_min) / l_min for the
+            # centre's ratio R_c: the first two terms together per spring keep their dependence,
+            # (a.v)^2 - R_c (a.w)^2 = |a|^2 ((1 - R_c) + (1 + R_c) cos(2 theta - 2 phi)) / 2
+            R_c = f_c if np.isfinite(f_c) else 1.0
+            _eig_gradient_one(P, False, W, dkl, dkh, geometric, Gu, a_lo, a_hi, ml, mh)
+            pos = lmin_l > 0
+            inv_lo = 1.0 / lmin_h if pos else np.inf
+            inv_hi = 1.0 / lmin_l if pos else np.inf
+            for a in range(m):
+                gl[a] = 0.0
+                gh[a] = 0.0
+            for j in range(S):
+                nrm = W[P, j, 0] + W[P, j, 2]
+                phi2 = np.arctan2(2.0 * W[P, j, 1], W[P, j, 0] - W[P, j, 2])
+                c_lo, c_hi = _cos_range(a_lo - phi2, a_hi - phi2)
+                d_lo = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * c_lo)
+                d_hi = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * c_hi)
+                for a in range(m):
+                    x, y = _imul(dkl[j, a], dkh[j, a], d_lo, d_hi)
+                    gl[a] += x
+                    gh[a] += y
+            for a in range(m):
+                n_lo = gl[a]
+                n_hi = gh[a]
+                if geometric:  # v^T G v - R_c w^T G w = (1 - R_c) mean + (1 + R_c) R cos(2 theta - psi)
+                    mean = 0.5 * (Gu[P, a, 0] + Gu[P, a, 2])
+                    half = 0.5 * (Gu[P, a, 0] - Gu[P, a, 2])
+                    R = np.hypot(half, Gu[P, a, 1])
+                    psi = np.arctan2(Gu[P, a, 1], half)
+                    r_lo, r_hi = _cos_range(a_lo - psi, a_hi - psi)
+                    n_lo = n_lo + (1.0 - R_c) * mean + (1.0 + R_c) * R * r_lo
+                    n_hi = n_hi + (1.0 - R_c) * mean + (1.0 + R_c) * R * r_hi
+                x_lo, x_hi = _imul(f_lo - R_c, f_hi - R_c, ml[a], mh[a])
+                u_lo, u_hi = _widen(n_lo - x_hi, n_hi - x_lo)
+                gl[a], gh[a] = _imul(u_lo, u_hi, inv_lo, inv_hi)
+            ok = ok and pos and np.isfinite(f_hi)
+        for a in range(m):
+            unknown = (not ok) or np.isnan(gl[a]) or np.isnan(gh[a])
+            out_g[G_LO, b, a] = -np.inf if unknown else gl[a]
+            out_g[G_HI, b, a] = np.inf if unknown else gh[a]

@@ -1,0 +1,202 @@
+"""The compiled box arithmetic of the control quantities (``_form_kernels.form_box_bounds`` behind
+``FormProblem.form_bounds``) on random boxes of every kind, against the truth and the NumPy reference.
+
+For every case (1-, 2- and 3-D control spaces, a VIA and its co-contraction, the load ``(0, -5)``, the geometric
+term, the measured law ``examples/noisy_spring.csv``), every quantity and both senses, on random boxes of
+random sizes (from the whole initial box down to 1e-4 of it) at random poses:
+
+- **truth**: the exact ``K_x`` (``spring_state``) at random feasible points of every kept box lies within the
+  compiled bounds (to round-off, ``EPS`` relative to the pose's scale);
+- **gradients**: central finite differences of the exact quantity at points well inside the box lie within
+  the compiled gradient enclosure (to the differences' own error);
+- **reference**: the contracted boxes, ``keep``, the feasible centres and the centre values equal the NumPy
+  reference's (``_reference_forms.py``) to round-off, and every bound and gradient enclosure equals it or is
+  tighter (the anisotropy's zonotope bound is applied box by box, where the reference skips it for a batch
+  with no box ``s_lo > e``); for ``k_d`` and the eigenvalues they must agree to round-off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vsmlab
+from vsmlab.analysis.certified._forms import FormProblem
+from vsmlab.analysis.certified._spring_space import initial_box, spring_space, spring_state
+
+from ._reference_forms import ReferenceFormProblem
+from .test_directional_bulk import CASES
+
+QUANTITIES = ("kdir", "lambda-max", "lambda-min", "anisotropy")
+#: The cases: 1-D (3R^RR), 2-D (4R^RR, a VIA 2R^R^R), 3-D (5R^RR), loads, the geometric term, a measured law.
+FORM_CASES = ("3R^RR", "4R^RR", "4R^RR load", "2R^R^R", "2R^R^R load", "5R^RR load", "geometric 4R^RR",
+              "geometric 2R^2RR", "measured 4R^RR load", "R^2RR+R^RR load")
+#: Round-off allowed for the bounds against the truth, relative to the pose's largest ``|lambda|`` (the anisotropy:
+#: to its value); the bulk test's margin (``test_directional_bulk.EPS``).
+EPS = 1e-10
+#: Round-off allowed between the compiled and the reference arithmetic (summation order), relative to the
+#: compared numbers and the pose's scale (on these boxes the two differ by at most 2e-14 of the largest value).
+REF_EPS = 1e-12
+POSES = 12
+BOXES_PER_POSE = 12
+POINTS_PER_BOX = 6
+
+
+def _space(case, seed):
+    make, solution, load, geometric = CASES[case]
+    mech = make()
+    rng = np.random.default_rng(seed)
+    ws = vsmlab.workspace(mech, solution, 41)
+    pts = ws.points[rng.choice(ws.n_points, size=min(4 * POSES, ws.n_points), replace=False)]
+    cfg = vsmlab.configure(mech, pts + rng.uniform(-0.002, 0.002, pts.shape), solution)
+    cfg = cfg.subset(cfg.valid)
+    ss = spring_space(cfg, load=load, geometric=geometric)
+    centre, half = initial_box(ss)
+    # poses whose polytope is not empty (the load can be held): a feasible point found by rejection sampling
+    ok = np.zeros(ss.n_poses, dtype=bool)
+    for _ in range(200):
+        z = centre + half * rng.uniform(-1, 1, half.shape)
+        with np.errstate(invalid="ignore"):
+            ok |= np.all(np.isfinite(z), axis=1) & ss.feasible(np.arange(ss.n_poses), np.nan_to_num(z), 0.0)
+    rows = np.flatnonzero(ok)[:POSES]
+    assert rows.size >= 3, f"{case}: too few feasible poses"
+    return ss.subset(rows)
+
+
+def _boxes(ss, rng):
+    """Random boxes at every pose: random centres in the initial box, random sizes (1 down to 1e-4 of it)."""
+    centre, half = initial_box(ss)
+    pose = np.repeat(np.arange(ss.n_poses), BOXES_PER_POSE)
+    n, m = pose.size, ss.m
+    size = 10.0 ** rng.uniform(-4, 0, (n, 1)) * rng.uniform(0.3, 1.0, (n, m))
+    size[::BOXES_PER_POSE] = 1.0  # the whole initial box
+    mid = centre[pose] + half[pose] * rng.uniform(-1, 1, (n, m)) * (1 - size)
+    return pose, mid - half[pose] * size, mid + half[pose] * size
+
+
+def _values(K, quantity, d):
+    lam = np.linalg.eigvalsh(K)
+    if quantity == "kdir":
+        return np.einsum("ri,rij,rj->r", d, K, d)
+    if quantity == "lambda-max":
+        return lam[:, 1]
+    if quantity == "lambda-min":
+        return lam[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(lam[:, 0] > 0, lam[:, 1] / lam[:, 0], np.inf)
+
+
+def _truth(ss, quantity, pose, z, d):
+    return _values(spring_state(ss, pose, z, energy=False).K, quantity, d)
+
+
+@pytest.fixture(scope="module", params=FORM_CASES)
+def case(request):
+    ss = _space(request.param, 1)
+    rng = np.random.default_rng(2)
+    pose, lo, hi = _boxes(ss, rng)
+    a = rng.uniform(0, np.pi, pose.size)
+    d = np.stack([np.cos(a), np.sin(a)], axis=-1)
+    return request.param, ss, FormProblem(ss), ReferenceFormProblem(ss), pose, lo, hi, d
+
+
+@pytest.mark.parametrize("quantity", QUANTITIES)
+@pytest.mark.parametrize("sense", ["min", "max"])
+def test_compiled_form_bounds_hold_the_truth_and_agree_with_the_reference(case, quantity, sense):
+    name, ss, prob, ref, pose, lo, hi, d = case
+    assert prob.packed is not None, "the compiled loop must serve this case"
+    dq = d if quantity == "kdir" else None
+    lo0, hi0 = lo.copy(), hi.copy()
+    st, f_lo, f_hi, f_c, (g_lo, g_hi) = prob.form_bounds(pose, lo, hi, quantity, dq, gradient=True, sense=sense)
+    assert np.array_equal(lo, lo0) and np.array_equal(hi, hi0), "the caller's boxes are contracted in a copy"
+    rs, r_lo, r_hi, r_c, (rg_lo, rg_hi) = ref.form_bounds(pose, lo, hi, quantity, dq, gradient=True, sense=sense)
+    keep = st["keep"]
+    assert np.array_equal(keep, rs["keep"])
+    # a centre on a torque bound is feasible or not by the round-off of its torques (summation order): only
+    # there may the two differ
+    t = ss.torques(pose, rs["c"])
+    with np.errstate(invalid="ignore"):
+        on_bound = np.any(np.abs(np.abs(t) - ss.caps) <= 1e-12 * ss.caps, axis=1)
+    assert np.array_equal(st["feas"][~on_bound], rs["feas"][~on_bound])
+    assert keep.sum() > pose.size // 3, f"{name}: too few kept boxes to test"
+    for key in ("lo", "hi", "c"):
+        np.testing.assert_allclose(st[key][keep], rs[key][keep], rtol=1e-13, atol=1e-13 * np.abs(rs[key]).max())
+    K_scale = np.max(np.abs(np.linalg.eigvalsh(spring_state(ss, pose[keep], st["c"][keep], energy=False).K)), axis=1)
+    scale = K_scale if quantity != "anisotropy" else np.maximum(np.abs(r_c[keep]), 1.0)
+    scale = np.where(np.isfinite(scale), scale, 1.0)
+
+    def close_or_tighter(x, y, side, what):
+        """x (compiled) agrees with y (reference) to round-off, or is tighter on its side."""
+        x, y = x[keep], y[keep]
+        s = scale if x.ndim == 1 else scale[:, None] * np.maximum(1.0, np.abs(y))
+        with np.errstate(invalid="ignore"):
+            same = (x == y) | (np.abs(x - y) <= REF_EPS * np.where(np.isfinite(y), np.maximum(s, np.abs(y)), 1.0))
+            tighter = (x >= y) if side == "lo" else (x <= y)
+        bad = ~(same | tighter | (np.isnan(x) & np.isnan(y)))
+        assert not bad.any(), f"{name} {quantity} {what}: {x[bad][:4]} vs reference {y[bad][:4]}"
+        return same
+
+    np.testing.assert_allclose(f_c[keep], r_c[keep], rtol=1e-10, atol=1e-12)
+    same_lo = close_or_tighter(f_lo, r_lo, "lo", "f_lo")
+    same_hi = close_or_tighter(f_hi, r_hi, "hi", "f_hi")
+    same_glo = close_or_tighter(g_lo, rg_lo, "lo", "g_lo")
+    same_ghi = close_or_tighter(g_hi, rg_hi, "hi", "g_hi")
+    assert same_lo.all() and same_hi.all() and same_glo.all() and same_ghi.all()
+
+    # the truth at random feasible points of every kept box
+    rng = np.random.default_rng(3)
+    rows = np.flatnonzero(keep)
+    P = np.repeat(rows, POINTS_PER_BOX)
+    z = st["lo"][P] + (st["hi"][P] - st["lo"][P]) * rng.uniform(0, 1, (P.size, ss.m))
+    ok = ss.feasible(pose[P], z, 0.0)
+    P, z = P[ok], z[ok]
+    assert P.size > 0
+    v = _truth(ss, quantity, pose[P], z, None if dq is None else d[P])
+    sP = np.repeat(scale, POINTS_PER_BOX)[ok]
+    fin = np.isfinite(v)
+    with np.errstate(invalid="ignore"):
+        assert np.all(v[fin] >= f_lo[P][fin] - EPS * sP[fin]), f"{name} {quantity}: a point below f_lo"
+        assert np.all(v[fin] <= f_hi[P][fin] + EPS * sP[fin]), f"{name} {quantity}: a point above f_hi"
+    if quantity == "anisotropy":  # a point without a positive definite K_x: +inf, only where f_hi allows it
+        assert np.all(np.isinf(f_hi[P][~fin]))
+
+    # gradients: central differences of the exact quantity at points well inside the box
+    width = st["hi"][P] - st["lo"][P]
+    h = 1e-5 * np.maximum(width, 1e-300)
+    z = st["lo"][P] + width * rng.uniform(0.2, 0.8, (P.size, ss.m))
+    for a in range(ss.m):
+        e = np.zeros(ss.m)
+        e[a] = 1.0
+        zp, zm = z + h[:, a:a + 1] * e, z - h[:, a:a + 1] * e
+        ok = ss.feasible(pose[P], zp, 0.0) & ss.feasible(pose[P], zm, 0.0) & (width[:, a] > 0)
+        dd = None if dq is None else d[P][ok]
+        vp = _truth(ss, quantity, pose[P][ok], zp[ok], dd)
+        vm = _truth(ss, quantity, pose[P][ok], zm[ok], dd)
+        with np.errstate(invalid="ignore"):  # the anisotropy of a point without a positive definite K_x: inf
+            fd = (vp - vm) / (2 * h[ok, a])
+        lo_a, hi_a = g_lo[P[ok], a], g_hi[P[ok], a]
+        fin = np.isfinite(fd)
+        # the differences' error: the third derivative times h^2 and the values' round-off over h
+        tol = 1e-6 * (np.abs(fd) + np.where(np.isfinite(hi_a - lo_a), hi_a - lo_a, 0.0)) \
+            + 1e-13 * sP[ok] / h[ok, a]
+        with np.errstate(invalid="ignore"):
+            assert np.all(fd[fin] >= lo_a[fin] - tol[fin]), f"{name} {quantity}: d/dz_{a} below its enclosure"
+            assert np.all(fd[fin] <= hi_a[fin] + tol[fin]), f"{name} {quantity}: d/dz_{a} above its enclosure"
+
+
+def test_form_bounds_contract_and_rows():
+    """The output rows have names in step with the kernel, and an unknown quantity is an error."""
+    from vsmlab.analysis.certified import _form_kernels as fk
+    assert [getattr(fk, n) for n in fk.FORM_F_ROWS] == list(range(len(fk.FORM_F_ROWS)))
+    assert [getattr(fk, n) for n in fk.FORM_B_ROWS] == list(range(len(fk.FORM_B_ROWS)))
+    ss = _space("4R^RR", 1)
+    centre, half = initial_box(ss)
+    with pytest.raises(ValueError):
+        FormProblem(ss).form_bounds(np.arange(ss.n_poses), centre - half, centre + half, "energy")
+    # without gradient: four results, the same bounds
+    pose = np.arange(ss.n_poses)
+    a = FormProblem(ss).form_bounds(pose, centre - half, centre + half, "lambda-min")
+    b = FormProblem(ss).form_bounds(pose, centre - half, centre + half, "lambda-min", gradient=True)
+    assert len(a) == 4 and len(b) == 5
+    for x, y in zip(a[1:], b[1:4]):
+        np.testing.assert_array_equal(x, y)
