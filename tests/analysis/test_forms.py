@@ -200,3 +200,32 @@ def test_form_bounds_contract_and_rows():
     assert len(a) == 4 and len(b) == 5
     for x, y in zip(a[1:], b[1:4]):
         np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("quantity", QUANTITIES)
+def test_a_box_gets_the_same_bounds_alone_and_in_any_batch(case, quantity):
+    """The compiled loop bounds box by box: a box's results do not depend on the rest of its batch (the NumPy
+    reference's anisotropy did: it skipped the zonotope bound for a batch with no box ``s_lo > e``)."""
+    name, ss, prob, ref, pose, lo, hi, d = case
+    dq = d if quantity == "kdir" else None
+    full = prob.form_bounds(pose, lo, hi, quantity, dq, gradient=True, sense="min")
+    order = np.random.default_rng(4).permutation(pose.size)
+    for rows in (order, order[:7], order[7:8]):
+        part = prob.form_bounds(pose[rows], lo[rows], hi[rows], quantity, None if dq is None else dq[rows],
+                                gradient=True, sense="min")
+        for key in ("lo", "hi", "c", "keep", "feas"):
+            np.testing.assert_array_equal(part[0][key], full[0][key][rows])
+        for x, y in zip(part[1:4], full[1:4]):
+            np.testing.assert_array_equal(x, y[rows])
+        for x, y in zip(part[4], full[4]):
+            np.testing.assert_array_equal(x, y[rows])
+    if quantity == "anisotropy":
+        # boxes alone in the reference: where it skips the zonotope bound the compiled f_lo is as tight or tighter
+        keep = full[0]["keep"]
+        for i in np.flatnonzero(keep)[:20]:
+            r = ref.form_bounds(pose[i:i + 1], lo[i:i + 1], hi[i:i + 1], quantity, None, sense="min")
+            with np.errstate(invalid="ignore"):  # inf - inf: a box without a positive definite K_x
+                near = np.abs(np.array([full[1][i], full[2][i]]) - np.array([r[1][0], r[2][0]])) \
+                    <= REF_EPS * np.maximum(1.0, np.abs(np.array([r[1][0], r[2][0]])))
+            assert full[1][i] >= r[1][0] or near[0] or np.isnan(r[1][0])
+            assert full[2][i] <= r[2][0] or near[1] or np.isnan(r[2][0])
