@@ -16,9 +16,8 @@ as plain values.
 
 from __future__ import annotations
 
-import multiprocessing
 import sys
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
 __all__ = ["worker_pool", "fork_available", "forked_work"]
@@ -35,6 +34,8 @@ def fork_available() -> bool:
     -------
     bool
     """
+    import multiprocessing  # here: a table of threads (the exact path) needs no process machinery
+
     return "fork" in multiprocessing.get_all_start_methods()
 
 
@@ -97,6 +98,9 @@ def worker_pool(function, items, *, workers: int, processes: bool = False, toget
     # module as sys.modules has it (a test runner that imports the file a second time would otherwise split them)
     fork = workers > 1 and len(items) > 1 and processes and fork_available()
     if fork:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
         if before_fork is not None:
             before_fork()
         here._FORKED_WORK[:] = [function, items, pack if pack is not None else _same]
