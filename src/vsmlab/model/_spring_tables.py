@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["UniformHermite", "TorqueStiffnessTable"]
+__all__ = ["UniformHermite", "TorqueStiffnessTable", "ENCLOSURE_CHECKS", "ENCLOSURE_MARGIN"]
+
+#: Check points per cell at which :meth:`TorqueStiffnessTable.errors` measures the table against the law
+#: itself (``s^-1`` by Newton), evenly inside every cell.
+ENCLOSURE_CHECKS = 16
+#: The factor on the largest error seen at the check points that :meth:`TorqueStiffnessTable.enclosure`
+#: allows for.
+ENCLOSURE_MARGIN = 4.0
 
 
 class UniformHermite:
@@ -88,6 +95,25 @@ class UniformHermite:
         dy *= self._inv_h
         return y, dy
 
+    def curvature_bounds(self) -> np.ndarray:
+        """The largest ``|y''|`` of the interpolant on each cell, shape (n - 1,).
+
+        On a cell ``y''`` is linear in the position, so its largest magnitude is at an end of the cell:
+        ``|2 c_2|`` or ``|2 c_2 + 6 c_3|`` (over ``h^2``).  The slope is continuous across nodes (C1), so on any
+        interval it moves by at most the largest of these over the cells the interval meets, times its length.
+
+        Returns
+        -------
+        ndarray, shape (n - 1,)
+        """
+        c2, c3 = self._coef[2], self._coef[3]
+        return np.maximum(np.abs(2.0 * c2), np.abs(2.0 * c2 + 6.0 * c3)) * self._inv_h ** 2
+
+    def cell_range(self, a, b):
+        """The first and last cell that ``[a, b]`` meets (``0 <= a <= b``; arguments beyond the last node are
+        in the last cell), as :meth:`__call__` locates them."""
+        return self._locate(a)[0], self._locate(b)[0]
+
 
 class TorqueStiffnessTable:
     """Piecewise cubic Hermite table of ``kappa(tau) = s'(s^-1(tau))`` on ``[0, torque_max]``.
@@ -120,6 +146,9 @@ class TorqueStiffnessTable:
         gamma = spring.inverse(tau, clip=True)
         k = spring.stiffness(gamma)
         self._table = UniformHermite(tau, k, spring.curvature(gamma) / k)
+        self._spring = spring
+        self._nodes = nodes
+        self._errors = None  # (value error, slope error, cell curvature bounds): measured on first use
 
     def __call__(self, tau):
         """``kappa(tau)`` and ``d kappa / d tau``.
@@ -137,3 +166,97 @@ class TorqueStiffnessTable:
         k, dk = self._table.value_and_slope(np.abs(tau))
         dk *= np.sign(tau)  # kappa is even, so its slope is odd (and 0 at tau = 0)
         return k, dk
+
+    def errors(self) -> tuple:
+        """Bounds of the table's error, measured against the law once (then kept).
+
+        Returns
+        -------
+        value_error : float
+            A bound of ``|table - kappa|`` on ``[0, torque_max]``.
+        slope_error : float
+            A bound of ``|table' - kappa'|`` (slopes with respect to ``|tau|``).
+
+        Notes
+        -----
+        Each is :data:`ENCLOSURE_MARGIN` times the largest error seen at :data:`ENCLOSURE_CHECKS` points inside
+        every cell (the law's ``kappa = s'(s^-1(tau))`` and ``kappa' = s''/s'`` with ``s^-1`` by Newton), plus
+        round-off (1e-13 of the largest value or slope).  For a smooth law the errors of a cubic Hermite cell
+        are the law's fourth derivative over 24 times a fixed kernel of the position in the cell (largest at
+        the middle for the value, at ``1/2 +- 1/(2 sqrt 3)`` for the slope), and with 4096 cells the fourth
+        derivative barely changes over one, so the points see the largest error to within a few per cent; the
+        margin covers that and a measured law's kinks (whose errors spread over their cell).  For the paper's
+        law they are some 3e-12 and 9e-11 (of ``kappa`` about 25 and ``kappa'`` at most 0.8).
+        """
+        if self._errors is None:
+            spring = self._spring
+            cells = self._nodes - 1
+            h = self.torque_max / cells
+            frac = np.arange(1, ENCLOSURE_CHECKS + 1) / (ENCLOSURE_CHECKS + 1.0)
+            t = np.minimum(((np.arange(cells)[:, None] + frac[None, :]) * h).ravel(), self.torque_max)
+            gamma = spring.inverse(t, clip=True)
+            k = spring.stiffness(gamma)
+            dk = spring.curvature(gamma) / k
+            kt, dkt = self._table.value_and_slope(t)
+            value_error = ENCLOSURE_MARGIN * float(np.max(np.abs(kt - k))) + 1e-13 * float(np.max(np.abs(k)))
+            slope_error = ENCLOSURE_MARGIN * float(np.max(np.abs(dkt - dk))) + 1e-13 * float(np.max(np.abs(dk)))
+            # each cell's largest |table''|, and a last 0 that reduceat may index (one past the last cell)
+            self._errors = (value_error, slope_error, np.append(self._table.curvature_bounds(), 0.0))
+        return self._errors[:2]
+
+    def enclosure(self, lo, hi):
+        r"""Bounds of ``kappa`` and of ``d kappa / d tau`` over signed torque intervals ``[lo, hi]``.
+
+        For ``t = |tau|`` over ``[a, b]`` (``a = 0`` where the interval holds 0) the table's slope ``p'`` is
+        continuous and moves by at most ``L`` per unit torque, ``L`` the largest ``|p''|`` of the cells that
+        ``[a, b]`` meets (:meth:`UniformHermite.curvature_bounds`), so on ``[a, b]``
+
+        .. math:: p'(t) \in \tfrac12 (p'(a) + p'(b)) \pm \tfrac12 L (b - a)
+
+        (the cones ``p'(a) +- L (t - a)`` and ``p'(b) -+ L (b - t)`` meet there), and the law's slope is
+        within the table's slope error of ``p'`` (:meth:`errors`).  A function whose slope stays in
+        ``[s_lo, s_hi]`` leaves the chord between its ends by at most ``(b - a)(s_hi - s_lo) / 4``, which bounds
+        the values, widened by the value error; a stiffening law (``kappa`` non-decreasing in ``t``,
+        :attr:`SpringLaw.is_stiffening`) also has them within ``[kappa(a), kappa(b)]`` and its slope at least 0.
+
+        Parameters
+        ----------
+        lo, hi : ndarray, shape (...)
+            ``lo <= hi``; clipped to ``[-torque_max, torque_max]`` (the table is flat beyond).
+
+        Returns
+        -------
+        k_lo, k_hi, dk_lo, dk_hi : ndarray, shape (...)
+            ``k_lo <= kappa <= k_hi`` and ``dk_lo <= d kappa / d tau <= dk_hi`` (the slope with respect to the
+            signed torque, odd in ``tau``) everywhere on ``[lo, hi]``.
+        """
+        value_error, slope_error = self.errors()
+        curvature = self._errors[2]
+        cap = self.torque_max
+        lo = np.clip(np.asarray(lo, dtype=float), -cap, cap)
+        hi = np.clip(np.asarray(hi, dtype=float), -cap, cap)
+        cross = (lo <= 0) & (hi >= 0)
+        a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+        b = np.maximum(np.abs(lo), np.abs(hi))
+        ka, sa = self._table.value_and_slope(a)
+        kb, sb = self._table.value_and_slope(b)
+        # the largest |p''| over cells ia..ib of every interval: reduceat over the pairs (ia, ib + 1)
+        ia, ib = self._table.cell_range(a, b)
+        pairs = np.empty(2 * a.size, dtype=np.intp)
+        pairs[0::2], pairs[1::2] = ia.ravel(), ib.ravel() + 1
+        L = np.maximum.reduceat(curvature, pairs)[0::2].reshape(a.shape) if a.size else np.zeros(a.shape)
+        mid, half = 0.5 * (sa + sb), 0.5 * L * (b - a) + slope_error
+        s_lo, s_hi = mid - half, mid + half  # slopes with respect to t = |tau| over [a, b]
+        chord = 0.25 * (b - a) * (s_hi - s_lo) + value_error
+        k_lo = np.minimum(ka, kb) - chord
+        k_hi = np.maximum(ka, kb) + chord
+        if self._spring.is_stiffening:
+            k_lo = np.maximum(k_lo, ka - value_error)
+            k_hi = np.minimum(k_hi, kb + value_error)
+            s_lo = np.maximum(s_lo, 0.0)
+        # d kappa / d tau = sign(tau) kappa'(|tau|): [a, b] maps to the positive side, its mirror to the
+        # negative one, and an interval across 0 holds both
+        pos, neg = lo >= 0, hi <= 0
+        dk_lo = np.where(pos, s_lo, np.where(neg, -s_hi, np.minimum(-s_hi, s_lo)))
+        dk_hi = np.where(pos, s_hi, np.where(neg, -s_lo, np.maximum(s_hi, -s_lo)))
+        return k_lo, k_hi, dk_lo, dk_hi
