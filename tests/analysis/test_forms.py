@@ -229,3 +229,11 @@ def test_a_box_gets_the_same_bounds_alone_and_in_any_batch(case, quantity):
                     <= REF_EPS * np.maximum(1.0, np.abs(np.array([r[1][0], r[2][0]])))
             assert full[1][i] >= r[1][0] or near[0] or np.isnan(r[1][0])
             assert full[2][i] <= r[2][0] or near[1] or np.isnan(r[2][0])
+
+
+def test_load_form_kernels_compiles_the_production_signature():
+    """``load_form_kernels`` with the production layout of packed tables leaves the kernel cached."""
+    from vsmlab.analysis.certified._form_kernels import form_kernels_cached, load_form_kernels
+    ss = _space("3R^RR", 1)
+    load_form_kernels(FormProblem(ss).packed)
+    assert form_kernels_cached() in (True, None)

@@ -35,7 +35,7 @@ from ._kernels import _imul, _mn, _mx, _table_bounds, _torque_ranges, _value_err
 
 __all__ = ["form_box_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN", "Q_ANISOTROPY",
            "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
-           "FORM_B_ROWS"]
+           "FORM_B_ROWS", "load_form_kernels", "form_kernels_cached"]
 
 #: The quantities, as the kernel takes them.
 Q_KDIR, Q_LAMBDA_MAX, Q_LAMBDA_MIN, Q_ANISOTROPY = range(4)
@@ -263,42 +263,42 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _eig_gradient_one(P, upper, W, dkl, dkh, geometric, Gu, a_lo, a_hi, gl, gh):
-    """The gradient enclosure of ``lambda_max`` (``upper``) or ``lambda_min`` over the box, ``2 theta`` in
-    ``[a_lo, a_hi]``: ``d lambda / d z_a = sum_s kappa_s' B_sa (a_s . v)^2 (+ v^T G_a v)``, widened."""
+def _eig_gradient_one(P, upper, W, dkl, dkh, geometric, Gang, cl, ch, rl, rh, gl, gh):
+    """The gradient enclosure of ``lambda_max`` (``upper``) or ``lambda_min`` over the box:
+    ``d lambda / d z_a = sum_s kappa_s' B_sa (a_s . v)^2 (+ v^T G_a v)``, widened.
+
+    ``cl, ch`` (S,): the range of ``cos(2 theta - 2 phi_s)`` over the box's angles ``2 theta`` (``phi_s`` the
+    angle of ``a_s``); ``rl, rh`` (m,): that of ``cos(2 theta - psi_a)``, with ``Gang[P, a] = (mean_a, R_a,
+    psi_a)`` of the geometric term's rate, ``v^T G_a v = mean_a + R_a cos(2 theta - psi_a)``.
+    """
     S, m = dkl.shape
     for a in range(m):
         gl[a] = 0.0
         gh[a] = 0.0
     for j in range(S):
         nrm = W[P, j, 0] + W[P, j, 2]  # |a_s|^2
-        phi2 = np.arctan2(2.0 * W[P, j, 1], W[P, j, 0] - W[P, j, 2])
-        c_lo, c_hi = _cos_range(a_lo - phi2, a_hi - phi2)
         if upper:
-            w_lo, w_hi = 0.5 * nrm * (1.0 + c_lo), 0.5 * nrm * (1.0 + c_hi)
+            w_lo, w_hi = 0.5 * nrm * (1.0 + cl[j]), 0.5 * nrm * (1.0 + ch[j])
         else:
-            w_lo, w_hi = 0.5 * nrm * (1.0 - c_hi), 0.5 * nrm * (1.0 - c_lo)
+            w_lo, w_hi = 0.5 * nrm * (1.0 - ch[j]), 0.5 * nrm * (1.0 - cl[j])
         for a in range(m):
             x, y = _imul(dkl[j, a], dkh[j, a], w_lo, w_hi)
             gl[a] += x
             gh[a] += y
     for a in range(m):
-        if geometric:  # v^T G_a v = mean_a + R_a cos(2 theta - psi_a)
-            mean = 0.5 * (Gu[P, a, 0] + Gu[P, a, 2])
-            half = 0.5 * (Gu[P, a, 0] - Gu[P, a, 2])
-            R = np.hypot(half, Gu[P, a, 1])
-            psi = np.arctan2(Gu[P, a, 1], half)
-            r_lo, r_hi = _cos_range(a_lo - psi, a_hi - psi)
+        if geometric:
+            mean = Gang[P, a, 0]
+            R = Gang[P, a, 1]
             if upper:
-                gl[a], gh[a] = gl[a] + mean + R * r_lo, gh[a] + mean + R * r_hi
+                gl[a], gh[a] = gl[a] + mean + R * rl[a], gh[a] + mean + R * rh[a]
             else:
-                gl[a], gh[a] = gl[a] + mean - R * r_hi, gh[a] + mean - R * r_lo
+                gl[a], gh[a] = gl[a] + mean - R * rh[a], gh[a] + mean - R * rl[a]
         gl[a], gh[a] = _widen(gl[a], gh[a])
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, caps, W, geometric, G0, Gu, Gn,
-                    pk, out_c, out_f, out_b, out_g):
+def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, caps, W, phi2, geometric, G0, Gu,
+                    Gn, Gang, pk, out_c, out_f, out_b, out_g):
     """Bounds of a control quantity over boxes ``[lo, hi]`` (B, m) of the poses ``pose`` (B,) of a spring space.
 
     Parameters
@@ -317,10 +317,13 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
     basis : ndarray, shape (N, S, m)
         ``d t_s / d z``; ``tau0`` (N, S) the torques at ``z = 0``; ``caps`` (S,) their bounds.
     W : ndarray, shape (N, S, 3)
-        ``(a_1^2, a_1 a_2, a_2^2)`` of every spring's row of ``A``.
+        ``(a_1^2, a_1 a_2, a_2^2)`` of every spring's row of ``A``; ``phi2`` (N, S) twice the angle of the row,
+        ``atan2(2 W_1, W_0 - W_2)``.
     geometric : bool
         With the geometric term ``G(z) = G0 + sum_a z_a Gu[a]`` (``G0`` (N, 3), ``Gu`` (N, m, 3); ``Gn``
-        (N, m) the spectral norm of every ``Gu[a]``); else those arrays are unread.
+        (N, m) the spectral norm of every ``Gu[a]``; ``Gang`` (N, m, 3) its ``(mean, R, psi)``:
+        ``v^T Gu[a] v = mean + R cos(2 theta - psi)`` for ``v`` at the angle ``theta``); else those arrays are
+        unread.
     pk : tuple
         The packed tables (``PackedTables.arrays``).
     out_c : ndarray, shape (B, m)
@@ -356,6 +359,10 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
     eps = np.empty(3)
     gw = np.empty((2, m + 2))
     gmu = np.empty(m + 2)
+    cl = np.empty(S)
+    ch = np.empty(S)
+    rl = np.empty(m)
+    rh = np.empty(m)
     for b in range(B):
         P = pose[b]
         out_f[F_LO, b] = np.nan
@@ -547,16 +554,21 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
         ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
         a_lo = a_lo - 1e-12  # the round-off of atan2
         a_hi = a_hi + 1e-12
+        for j in range(S):
+            cl[j], ch[j] = _cos_range(a_lo - phi2[P, j], a_hi - phi2[P, j])
+        if geometric:
+            for a in range(m):
+                rl[a], rh[a] = _cos_range(a_lo - Gang[P, a, 2], a_hi - Gang[P, a, 2])
         if quantity == Q_LAMBDA_MAX:
-            _eig_gradient_one(P, True, W, dkl, dkh, geometric, Gu, a_lo, a_hi, gl, gh)
+            _eig_gradient_one(P, True, W, dkl, dkh, geometric, Gang, cl, ch, rl, rh, gl, gh)
         elif quantity == Q_LAMBDA_MIN:
-            _eig_gradient_one(P, False, W, dkl, dkh, geometric, Gu, a_lo, a_hi, gl, gh)
+            _eig_gradient_one(P, False, W, dkl, dkh, geometric, Gang, cl, ch, rl, rh, gl, gh)
         else:
             # grad (l_max / l_min) = (grad l_max - R_c grad l_min - (r - R_c) grad l_min) / l_min for the
             # centre's ratio R_c: the first two terms together per spring keep their dependence,
             # (a.v)^2 - R_c (a.w)^2 = |a|^2 ((1 - R_c) + (1 + R_c) cos(2 theta - 2 phi)) / 2
             R_c = f_c if np.isfinite(f_c) else 1.0
-            _eig_gradient_one(P, False, W, dkl, dkh, geometric, Gu, a_lo, a_hi, ml, mh)
+            _eig_gradient_one(P, False, W, dkl, dkh, geometric, Gang, cl, ch, rl, rh, ml, mh)
             pos = lmin_l > 0
             inv_lo = 1.0 / lmin_h if pos else np.inf
             inv_hi = 1.0 / lmin_l if pos else np.inf
@@ -565,10 +577,8 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                 gh[a] = 0.0
             for j in range(S):
                 nrm = W[P, j, 0] + W[P, j, 2]
-                phi2 = np.arctan2(2.0 * W[P, j, 1], W[P, j, 0] - W[P, j, 2])
-                c_lo, c_hi = _cos_range(a_lo - phi2, a_hi - phi2)
-                d_lo = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * c_lo)
-                d_hi = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * c_hi)
+                d_lo = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * cl[j])
+                d_hi = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * ch[j])
                 for a in range(m):
                     x, y = _imul(dkl[j, a], dkh[j, a], d_lo, d_hi)
                     gl[a] += x
@@ -577,13 +587,10 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                 n_lo = gl[a]
                 n_hi = gh[a]
                 if geometric:  # v^T G v - R_c w^T G w = (1 - R_c) mean + (1 + R_c) R cos(2 theta - psi)
-                    mean = 0.5 * (Gu[P, a, 0] + Gu[P, a, 2])
-                    half = 0.5 * (Gu[P, a, 0] - Gu[P, a, 2])
-                    R = np.hypot(half, Gu[P, a, 1])
-                    psi = np.arctan2(Gu[P, a, 1], half)
-                    r_lo, r_hi = _cos_range(a_lo - psi, a_hi - psi)
-                    n_lo = n_lo + (1.0 - R_c) * mean + (1.0 + R_c) * R * r_lo
-                    n_hi = n_hi + (1.0 - R_c) * mean + (1.0 + R_c) * R * r_hi
+                    mean = Gang[P, a, 0]
+                    R = Gang[P, a, 1]
+                    n_lo = n_lo + (1.0 - R_c) * mean + (1.0 + R_c) * R * rl[a]
+                    n_hi = n_hi + (1.0 - R_c) * mean + (1.0 + R_c) * R * rh[a]
                 x_lo, x_hi = _imul(f_lo - R_c, f_hi - R_c, ml[a], mh[a])
                 u_lo, u_hi = _widen(n_lo - x_hi, n_hi - x_lo)
                 gl[a], gh[a] = _imul(u_lo, u_hi, inv_lo, inv_hi)
@@ -592,3 +599,27 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
             unknown = (not ok) or np.isnan(gl[a]) or np.isnan(gh[a])
             out_g[G_LO, b, a] = -np.inf if unknown else gl[a]
             out_g[G_HI, b, a] = np.inf if unknown else gh[a]
+
+
+def load_form_kernels(pk) -> None:
+    """Compile (or load from Numba's cache) :func:`form_box_bounds` with the argument types vsmlab uses.
+
+    ``pk``: packed tables of the production layout (``PackedTables.arrays``, or the small stand-in that
+    ``_kernels.load_kernels`` builds), so that this signature is the one ``FormProblem`` calls; the first call
+    in a process otherwise compiles it (some 15 s).
+    """
+    N, S, m, B = 1, 2, 1, 2
+    form_box_bounds(np.zeros(B, dtype=np.int64), np.full((B, m), -0.5), np.full((B, m), 0.5), Q_KDIR,
+                    np.zeros((B, 2)), True, True, np.ones((N, S, m)), np.zeros((N, S)), np.ones(S),
+                    np.ones((N, S, 3)), np.zeros((N, S)), False, np.zeros((1, 3)), np.zeros((1, 1, 3)),
+                    np.zeros((1, 1)), np.zeros((1, 1, 3)), pk, np.empty((B, m)), np.empty((3, B)),
+                    np.empty((2, B), dtype=np.bool_), np.empty((2, B, m)))
+
+
+def form_kernels_cached():
+    """Whether :func:`form_box_bounds` is in Numba's cache for its current source (as
+    ``_kernels.kernels_cached``); None where that cannot be told."""
+    try:
+        return len(form_box_bounds._cache._cache_file._load_index()) > 0
+    except (AttributeError, OSError):  # another Numba cache layout: unknown
+        return None

@@ -48,11 +48,18 @@ class FormProblem(LndetProblem):
             g = self.Gu
             self._fGn = np.hypot(0.5 * (g[..., 0] - g[..., 2]), g[..., 1]) + 0.5 * np.abs(g[..., 0] + g[..., 2])
         if self.packed is not None:  # the compiled loop's arrays (LndetProblem made basis, tau0, caps contiguous)
-            self._kW = np.ascontiguousarray(self._fW, dtype=float)
+            W = self._kW = np.ascontiguousarray(self._fW, dtype=float)
+            # per pose, what the eigenvalues' gradient enclosures read of every spring row and geometric rate:
+            # twice the row's angle, and the geometric rate's (mean, R, psi) (v^T G v = mean + R cos(2 theta - psi))
+            self._kphi2 = np.ascontiguousarray(np.arctan2(2.0 * W[..., 1], W[..., 0] - W[..., 2]))
             if self.geometric:
-                self._kG = (self.G0, self.Gu, np.ascontiguousarray(self._fGn, dtype=float))
+                g = self.Gu
+                half = 0.5 * (g[..., 0] - g[..., 2])
+                gang = np.stack([0.5 * (g[..., 0] + g[..., 2]), np.hypot(half, g[..., 1]), np.arctan2(g[..., 1], half)],
+                                axis=-1)
+                self._kG = (self.G0, self.Gu, np.ascontiguousarray(self._fGn, dtype=float), np.ascontiguousarray(gang))
             else:
-                self._kG = (np.zeros((1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)))
+                self._kG = (np.zeros((1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)), np.zeros((1, 1, 3)))
 
     def _compiled_form_bounds(self, pose, lo, hi, quantity, d, gradient, sense):
         """:meth:`form_bounds` by the compiled loop over boxes (:func:`~._form_kernels.form_box_bounds`)."""
@@ -66,11 +73,11 @@ class FormProblem(LndetProblem):
         out_f = np.empty((3, B))
         out_b = np.empty((2, B), dtype=np.bool_)
         out_g = np.empty((2, B, m)) if gradient else np.empty((2, 1, m))
-        G0, Gu, Gn = self._kG
+        G0, Gu, Gn, Gang = self._kG
         with np.errstate(all="ignore"):
             form_box_bounds(pose, lo, hi, QUANTITY_CODES[quantity], dirs, bool(gradient), sense != "max", self.basis,
-                            self.tau0, self.caps, self._kW, self.geometric, G0, Gu, Gn, self.packed, out_c, out_f,
-                            out_b, out_g)
+                            self.tau0, self.caps, self._kW, self._kphi2, self.geometric, G0, Gu, Gn, Gang,
+                            self.packed, out_c, out_f, out_b, out_g)
         st = dict(pose=pose, lo=lo, hi=hi, c=out_c, keep=out_b[B_KEEP], feas=out_b[B_FEASIBLE_CENTRE])
         out = (st, out_f[F_LO], out_f[F_HI], out_f[F_CENTRE])
         return out + ((out_g[G_LO], out_g[G_HI]),) if gradient else out
