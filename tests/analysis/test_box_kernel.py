@@ -45,6 +45,12 @@ CASES = {
     "geometric 3R^RR (d = 1)": (lambda: vsmlab.design("3R^RR"), (2, 1, 1), (2.0, -6.0), True, False),
     "VIA in a preload space": (via_in_preload_space, (1, 1, 1), (0.0, -5.0), False, False),
     "3x3 K, 4 legs (d = 1)": (lambda: vsmlab.design("4R^RR", r=0.4, l=0.4), (1, 1, 1, 1), None, False, True),
+    # a platform's own kinematics and geometric term (3x3 K with its Hessians), under a load with a moment
+    "geometric 3x3 K, platform 4R^RR (d = 1)": (lambda: vsmlab.design("4R^RR", r=0.4, l=0.4, platform=0.15),
+                                                (1, 2, 1, 1), (0.0, -1.0, 0.05), True, "platform"),
+    # five legs given a random third Jacobian column and random symmetric Hessians (d = 2: the KKT tests on one
+    # and two faces, and the face candidates, compare as well)
+    "geometric 3x3 K, 5 legs (d = 2)": (None, (1, 1, 1, 1, 1), (0.0, -2.0, 0.2), True, "5 legs"),
     "measured spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(_measured()), (1, 1, 1), (0.0, -2.0),
                               False, False),
 }
@@ -52,10 +58,27 @@ CASES = {
 
 def _problem_data(case, n=40, seed=1):
     build, solution, load, geometric, three = CASES[case]
+    if three == "5 legs":
+        from .test_certified_3dof import three_dof
+
+        cfg = three_dof(5, poses=n, seed=seed)
+        mech = cfg.mechanism
+        from vsmlab.analysis import null_space, particular_torque
+
+        basis = null_space(np.swapaxes(cfg.A, 1, 2))
+        tau0 = particular_torque(cfg.A, np.array(load))
+        rng = np.random.default_rng(seed + 7)
+        H = rng.normal(size=(cfg.n_poses, mech.p, 3, 3)) * 0.05
+        H = H + np.swapaxes(H, -1, -2)
+        for_max, for_min, caps = joint_tables(mech)
+        return cfg, basis, tau0, caps, for_max, for_min, H
     mech = build()
-    cfg = vsmlab.configure(mech, random_poses(mech, solution, n, seed=seed), solution)
+    poses = random_poses(mech, solution, n, seed=seed)
+    if three == "platform":  # the constant-orientation workspace at phi = 0
+        poses = np.concatenate([poses, np.zeros((len(poses), 1))], axis=1)
+    cfg = vsmlab.configure(mech, poses, solution)
     cfg = cfg.subset(cfg.valid)
-    if three:
+    if three is True:
         cfg = three_dof_4leg(cfg)
         from vsmlab.analysis import null_space, particular_torque
 
@@ -164,7 +187,9 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     # the candidates the compiled path offers are feasible points with their true values
     # (on the active faces, up to the round-off of a projection: 1e-12 of the capacity, as the search allows)
     rows, u, f = got[11]
-    assert rows.size > 5
+    # (the minimum with the geometric term on a segment, d = 1, falls to where K_x turns indefinite: few of the
+    # ends it falls to are positive definite candidates)
+    assert rows.size > 5 or (H is not None and d == 1 and sense == "min")
     tau = reference.torques(pose[rows], u)
     assert np.all(np.abs(tau) <= caps * (1 + 1e-12))
     f_true, pd, _ = reference.value(pose[rows], u)
@@ -199,7 +224,7 @@ def test_compiled_search_certifies_the_same_extremes(case):
 
 
 def kinked_callable_spring():
-    """A user's callable law whose stiffness has a kink (at gamma = 0.7): its table keeps exact point values."""
+    """A user's callable law whose stiffness has a kink (at gamma = 0.7): its table refines the kink's cells."""
     from vsmlab.model import CallableSpring
 
     return CallableSpring(lambda g: 3.0 * g + np.sign(g) * np.maximum(np.abs(g) - 0.7, 0.0) ** 2,
@@ -207,18 +232,45 @@ def kinked_callable_spring():
 
 
 def test_which_tables_the_compiled_bounds_cover():
-    """Interpolated tables, and a measured law's exact point values (its PCHIP, compiled too); not a user's
-    callable law with exact point values, nor a 3x3 K with the geometric term."""
+    """Every table the builders make: interpolated ones, a measured law's exact point values (its PCHIP,
+    compiled too), a user's callable law (interpolated, its kink's cells refined); a 2x2 or 3x3 ``K``, with or
+    without the geometric term."""
     from .test_certified import noisy_measured_spring
 
     measured, _, _ = joint_tables(vsmlab.design("3R^RR").replace_springs(noisy_measured_spring()))
     assert measured[0]._exact is not None and measured[0].pchip is not None
     assert kernel_applies(measured, 2, False)
     kinked, _, _ = joint_tables(vsmlab.design("3R^RR").replace_springs(kinked_callable_spring()))
-    assert kinked[0]._exact is not None and kinked[0].pchip is None
-    assert not kernel_applies(kinked, 2, False)
-    assert kernel_applies(joint_tables(vsmlab.design("3R^RR"))[0], 2, False)
-    assert not kernel_applies(joint_tables(vsmlab.design("3R^RR"))[0], 3, True)
+    assert not kinked[0].exact_points and kinked[0].refined is not None
+    assert kernel_applies(kinked, 2, False)
+    paper = joint_tables(vsmlab.design("3R^RR"))[0]
+    assert paper[0].refined is None  # a smooth law: no cell needs refining
+    for m in (2, 3):
+        for geometric in (False, True):
+            assert kernel_applies(paper, m, geometric)
+    assert not kernel_applies(paper, 4, False)
+
+
+def test_a_kinked_laws_refined_cells_in_compiled_code():
+    """The refined cells of a kinked callable law: the compiled point values (``_value_slope``) equal the table's
+    (``point``) at 20,001 torques, and both are within the table's value error of the law's own ``kappa``,
+    which the refinement makes small (1e-7 of ``kappa``, where the plain cells leave some 1e-4 at the kink)."""
+    from vsmlab.analysis.certified._kernels import _value_slope, pack_tables
+
+    spring = kinked_callable_spring()
+    table = kappa_table(spring)
+    pk = pack_tables([table]).arrays
+    t = np.linspace(-table.cap, table.cap, 20001)
+    t = np.concatenate([t, table.refined[0] * table.h + 0.37 * table.h])  # points in every refined cell
+    got = np.array([_value_slope(pk[0], pk[1], pk[2], pk[3], pk[5], pk[6], pk[10], 0, v) for v in t])
+    g, dg = table.point(t)
+    np.testing.assert_array_equal(got[:, 0], g)
+    np.testing.assert_array_equal(got[:, 1], dg)
+    exact = spring.stiffness(spring.inverse(np.abs(t), clip=True))
+    assert np.all(np.abs(g - exact) <= table.value_error(t) + 1e-12 * exact)
+    assert np.max(table.value_error(t)) <= 1e-7 * np.max(exact)
+    plain = table.value_and_slope(t)[0]  # the interpolant of the plain cells
+    assert np.max(np.abs(plain - exact)) > 1e-5 * np.max(exact)
 
 
 def test_the_compiled_exact_values_of_a_measured_law():
@@ -498,3 +550,54 @@ def _value_pd(prob, pose, u):
         k[:, cols] = t.point(np.clip(tau[:, cols], -prob.caps[cols], prob.caps[cols]))[0]
     f, pd = prob._lndet(pose, k, u)
     return f, pd, feasible
+
+
+@pytest.mark.parametrize("sense", ["max", "min"])
+@pytest.mark.parametrize("case", ["geometric 3x3 K, platform 4R^RR (d = 1)", "geometric 3x3 K, 5 legs (d = 2)"])
+def test_the_compiled_3x3_geometric_bounds_hold_at_sample_points(case, sense):
+    """A 3x3 ``K_x`` with the geometric term in the kernel: at sample points of every kept box the value of
+    ``ln det K_x`` (feasible, positive definite points) lies within the box's bounds, its gradient (central
+    differences) within the gradient's enclosure, no point of a box proved not positive definite is positive
+    definite, and every point of a box proved positive definite is."""
+    cfg, basis, tau0, caps, for_max, for_min, H = _problem_data(case)
+    prob = LndetProblem(cfg.A, basis, tau0, caps, for_max if sense == "max" else for_min, H)
+    assert prob.packed is not None and prob.m == 3 and prob.geometric
+    prob.sign = 1.0 if sense == "max" else -1.0
+    rng = np.random.default_rng(17)
+    pose, lo, hi = _random_boxes(basis, tau0, caps, 3000, rng)
+    s, _ = prob._compiled_bounds(pose, lo.copy(), hi.copy())
+    got = prob.boxes(pose, lo.copy(), hi.copy())
+    d = basis.shape[-1]
+    checked = {"value": 0, "no_pd": 0, "pd": 0, "gradient": 0}
+    for b in np.flatnonzero(s.keep)[:600]:
+        u = s.lo[b] + rng.random((30, d)) * (s.hi[b] - s.lo[b])
+        P = np.full(len(u), pose[b])
+        f, pd, feasible = _value_pd(prob, P, u)
+        if s.no_pd[b]:
+            assert not np.any(pd & feasible), f"box {b}: proved not positive definite"
+            checked["no_pd"] += 1
+            continue
+        if s.usable[b]:
+            assert np.all(pd[feasible]), f"box {b}: proved positive definite"
+            checked["pd"] += feasible.sum()
+        ok = pd & feasible
+        scale = 1e-9 * np.maximum(1.0, np.abs(f[ok]))
+        assert np.all(f[ok] >= got.f_lo[b] - scale) and np.all(f[ok] <= got.f_hi[b] + scale), f"box {b}: f"
+        checked["value"] += ok.sum()
+        if s.usable[b]:
+            # central differences of the interpolated value, inside the box (steps 1e-6 of its width)
+            h = 1e-6 * (s.hi[b] - s.lo[b])
+            inner = u[np.all((u - h > s.lo[b]) & (u + h < s.hi[b]), axis=-1)]
+            Pi = np.full(len(inner), pose[b])
+            for a in range(d):
+                e = np.zeros(d)
+                e[a] = h[a]
+                fp, pdp, feasp = _value_pd(prob, Pi, inner + e)
+                fm, pdm, feasm = _value_pd(prob, Pi, inner - e)
+                good = pdp & pdm & feasp & feasm
+                g = (fp[good] - fm[good]) / (2 * h[a])
+                tol = 1e-5 * (np.abs(s.g_lo[b, a]) + np.abs(s.g_hi[b, a]) + 1.0)
+                assert np.all(g >= s.g_lo[b, a] - tol) and np.all(g <= s.g_hi[b, a] + tol), f"box {b}: gradient"
+                checked["gradient"] += good.sum()
+    assert checked["value"] > 500 and checked["no_pd"] > 20 and checked["pd"] > 100 and checked["gradient"] > 100, \
+        checked

@@ -7,17 +7,19 @@ short, and a box costs 3-5 us (4R^RR under (0, -5)); most of it is per-call over
 same arithmetic runs box by box in compiled code (:func:`box_bounds`, some 0.6 us a box): the contraction of
 the box to its feasible part, the torque ranges, the joint tables' enclosures
 (:class:`~vsmlab.analysis.certified._tables.EvenFunctionTable`), the natural bounds (Cauchy-Binet) or, with the
-geometric term on a 2x2 ``K``, the interval bounds of its entries, the centred bounds, the monotonicity tests
-and the KKT tests on one or two touched faces.  The KKT tests on three or more faces and the minimum's
+geometric term, the interval bounds of the entries of a 2x2 or 3x3 ``K`` (its determinant by cofactors,
+Sylvester's criterion), the centred bounds, the monotonicity tests and the KKT tests on one or two touched
+faces.  The KKT tests on three or more faces and the minimum's
 convexity bound stay in NumPy (they read :func:`point_values`): they run on a small part of the boxes.
 :func:`update_level` and :func:`split_boxes` keep a level's books; :func:`hermite_values`, :func:`via_search`
 and :func:`via_certificate` serve the joint tables, whose VIA tables sample some 10^7 points when built.
 
-Every formula is the NumPy path's, operation for operation, so the results agree to round-off (tests compare
-both on random boxes); the NumPy path stays for what these kernels do not cover (3x3 ``K`` with the geometric
-term, and a user's callable law whose table keeps exact point values; a measured law's exact values come from
-its PCHIP, :func:`_pchip_kappa`).  The kernels release the GIL, so threads run them in parallel where
-processes cannot be forked.
+These kernels are the one implementation of the box arithmetic in production: they cover every problem the
+builders make (interpolated tables, a user's callable law's included, whose cells at a kink are refined,
+:func:`refined_values`; a measured law's exact values from its PCHIP, :func:`_pchip_kappa`; 2x2 and 3x3 ``K``
+with or without the geometric term).  The tests keep an independent NumPy reference of the same formulas
+(``tests/analysis/_reference_bounds.py``) and compare both on random boxes.  The kernels release the GIL, so
+threads run them in parallel where processes cannot be forked.
 
 The tables of a problem are packed side by side (:func:`pack_tables`): flat node values and slopes, and the
 flat sparse tables of :class:`EvenFunctionTable` (levels, cells, 7), with each table's offsets.  Numba caches
@@ -31,6 +33,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
+           "refined_values",
            "via_search", "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels",
            "kernels_cached", "BOX_F_ROWS", "BOX_B_ROWS", "BOX_T_ROWS"]
 
@@ -67,7 +70,9 @@ class PackedTables:
     pchip : tuple of ndarray
         A measured law's exact point values: per table its kind (1: PCHIP, 0: interpolated), the offset and
         number of its pieces; flat breaks, coefficients (4 per piece, highest power first) and torques at the
-        breaks (:func:`_pchip_kappa`).
+        breaks (:func:`_pchip_kappa`).  Then the refined cells of interpolated tables
+        (``EvenFunctionTable.refined``): per cell (at the tables' value offsets) its block of sub-cells or -1,
+        the blocks' flat node values and slopes, and per table the sub-cells of a block (0: none).
     arrays : tuple
         All of these in the order the kernels take them.
     """
@@ -117,9 +122,26 @@ class PackedTables:
             # x and S have one entry more than pieces: the next table starts after it (c is padded by 4)
             pc.append(np.zeros(4))
             start += c.shape[1] + 1
+        # the refined cells of interpolated tables: a block of sub-cells per refined cell
+        rmap = np.full(self.values.size, -1, dtype=np.int64)
+        rvals, rslopes, rsize = [], [], []
+        blocks = 0
+        for t, o in zip(distinct, self.value_offset):
+            refined = getattr(t, "refined", None)
+            if refined is None or t.exact_points:
+                rsize.append(0)
+                continue
+            cells_r, g_r, dg_r = refined
+            rmap[o + cells_r] = blocks + np.arange(cells_r.size)
+            blocks += cells_r.size
+            rvals.append(g_r.ravel())
+            rslopes.append(dg_r.ravel())
+            rsize.append(g_r.shape[1] - 1)
         self.pchip = (np.array(kind, dtype=np.int64), np.array(poff, dtype=np.int64), np.array(pn, dtype=np.int64),
                       np.concatenate(px) if px else np.zeros(1), np.concatenate(pc) if pc else np.zeros(4),
-                      np.concatenate(ps) if ps else np.zeros(1))
+                      np.concatenate(ps) if ps else np.zeros(1), rmap,
+                      np.concatenate(rvals) if rvals else np.zeros(1),
+                      np.concatenate(rslopes) if rslopes else np.zeros(1), np.array(rsize, dtype=np.int64))
         #: the arrays in the order the kernels take them
         self.arrays = (self.cap, self.h, self.cells, self.value_offset, self.sparse_offset, self.values,
                        self.slopes, self.sparse, self.log2, self.joint, self.pchip)
@@ -143,9 +165,8 @@ def pack_tables(tables) -> PackedTables:
 def kernel_applies(tables, m: int, geometric: bool) -> bool:
     """Whether :func:`box_bounds` covers a problem: point values that are interpolated, or exact for a measured
     law (its PCHIP, ``EvenFunctionTable.pchip``), in every table (not a user's callable law with exact point
-    values), and a 2x2 ``K`` where the geometric term is included."""
-    return (all(not t.exact_points or getattr(t, "pchip", None) is not None for t in tables)
-            and (m == 2 or not geometric))
+    values); a 2x2 or 3x3 ``K``, with or without the geometric term."""
+    return all(not t.exact_points or getattr(t, "pchip", None) is not None for t in tables) and m in (2, 3)
 
 
 # -- scalar helpers (NumPy's semantics: NaN propagates through minimum and maximum) ---------------------
@@ -249,11 +270,26 @@ def _pchip_kappa(pq, tb, a):
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _value_slope(cap, h_, cells, voff, vals, slopes, pq, tb, tau):
     """``g(tau)`` and ``dg/dtau`` at a point (``EvenFunctionTable.point``): by Hermite interpolation
-    (``value_and_slope``), or exactly for a measured law's table (``pq``: see :class:`PackedTables`)."""
+    (``value_and_slope``), between the sub-cells' nodes in a refined cell, or exactly for a measured law's
+    table (``pq``: see :class:`PackedTables`)."""
     if pq[0][tb] == 1:
         g, dg = _pchip_kappa(pq, tb, _mn(np.abs(tau), cap[tb]))
     else:
-        g, dg = _hermite(vals, slopes, voff[tb], h_[tb], cells[tb], cap[tb], tau)
+        R = pq[9][tb]
+        block = -1
+        t = 0.0
+        i = 0
+        if R > 0:
+            t = _mn(np.abs(tau), cap[tb])
+            i = int(np.floor(t / h_[tb]))
+            if i > cells[tb] - 1:
+                i = cells[tb] - 1
+            block = pq[6][voff[tb] + i]
+        if block >= 0:
+            h = h_[tb]
+            g, dg = _hermite(pq[7], pq[8], block * (R + 1), h / R, R, h, t - i * h)
+        else:
+            g, dg = _hermite(vals, slopes, voff[tb], h_[tb], cells[tb], cap[tb], tau)
     return g, dg * np.sign(tau)
 
 
@@ -352,30 +388,82 @@ def _cb_slopes(m2, P, subsets, k, E):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _entry_at(w, G0, Gu, P, k, c, e):
+    """The entry ``e`` (of ``matrix_entries``) of ``K_x`` at a point: ``sum_j k_j w_je + G0_e + sum_a c_a Gu_ae``
+    (``LndetProblem._entries``)."""
+    s = 0.0
+    for j in range(k.size):
+        s += k[j] * w[P, j, e]
+    g = G0[P, e]
+    for a in range(c.size):
+        g += c[a] * Gu[P, a, e]
+    return s + g
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _lndet2(w, G0, Gu, P, k, c, geometric, m2, subsets):
-    """``ln det K_x`` at a point and whether ``K_x`` is positive definite (``LndetProblem._lndet``)."""
+    """``ln det K_x`` at a point and whether ``K_x`` is positive definite (``LndetProblem._lndet``): 2x2 or 3x3
+    ``K_x`` (3 or 6 entries in ``w``), Sylvester's criterion with the geometric term."""
     if not geometric:
         return np.log(_cb_det(m2, P, subsets, k)), True
-    K0 = 0.0
-    K1 = 0.0
-    K2 = 0.0
-    for e in range(3):
-        s = 0.0
-        for j in range(k.size):
-            s += k[j] * w[P, j, e]
-        g = G0[P, e]
-        for a in range(c.size):
-            g += c[a] * Gu[P, a, e]
-        if e == 0:
-            K0 = s + g
-        elif e == 1:
-            K1 = s + g
-        else:
-            K2 = s + g
-    det = K0 * K2 - K1 * K1
-    if K0 > 0.0 and det > 0.0:
+    if w.shape[2] == 3:
+        K0 = _entry_at(w, G0, Gu, P, k, c, 0)
+        K1 = _entry_at(w, G0, Gu, P, k, c, 1)
+        K2 = _entry_at(w, G0, Gu, P, k, c, 2)
+        det = K0 * K2 - K1 * K1
+        if K0 > 0.0 and det > 0.0:
+            return np.log(det), True
+        return -np.inf, False
+    # 3x3: entries (0,0), (0,1), (0,2), (1,1), (1,2), (2,2); ``det3``'s formula, operation for operation
+    K00 = _entry_at(w, G0, Gu, P, k, c, 0)
+    K01 = _entry_at(w, G0, Gu, P, k, c, 1)
+    K02 = _entry_at(w, G0, Gu, P, k, c, 2)
+    K11 = _entry_at(w, G0, Gu, P, k, c, 3)
+    K12 = _entry_at(w, G0, Gu, P, k, c, 4)
+    K22 = _entry_at(w, G0, Gu, P, k, c, 5)
+    minor2 = K00 * K11 - K01 * K01
+    det = K00 * (K11 * K22 - K12 * K12) - K01 * (K01 * K22 - K12 * K02) + K02 * (K01 * K12 - K11 * K02)
+    if K00 > 0.0 and minor2 > 0.0 and det > 0.0:
         return np.log(det), True
     return -np.inf, False
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _isq(lo, hi):
+    """The interval square of ``[lo, hi]`` (``interval_square``)."""
+    a = lo * lo
+    b = hi * hi
+    return (0.0 if (lo <= 0.0 and hi >= 0.0) else _mn(a, b)), _mx(a, b)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _cofactors3(Klo, Khi, Cl, Ch):
+    """Enclosures of the cofactors ``C_ab`` of a symmetric 3x3 ``K`` from its entry enclosures (``Klo``,
+    ``Khi``, order of ``matrix_entries``) into ``Cl``, ``Ch`` (same order; ``C`` is symmetric), and of ``det K =
+    K00 C00 + K01 C01 + K02 C02`` (``LndetProblem._geometric_3``, operation for operation)."""
+    # cofactors C_ab = (-1)^(a+b) det(K without row a, column b)
+    p_l, p_h = _imul(Klo[3], Khi[3], Klo[5], Khi[5])
+    s_l, s_h = _isq(Klo[4], Khi[4])
+    Cl[0], Ch[0] = p_l - s_h, p_h - s_l  # C00
+    p_l, p_h = _imul(Klo[2], Khi[2], Klo[4], Khi[4])
+    s_l, s_h = _imul(Klo[1], Khi[1], Klo[5], Khi[5])
+    Cl[1], Ch[1] = p_l - s_h, p_h - s_l  # C01
+    p_l, p_h = _imul(Klo[1], Khi[1], Klo[4], Khi[4])
+    s_l, s_h = _imul(Klo[2], Khi[2], Klo[3], Khi[3])
+    Cl[2], Ch[2] = p_l - s_h, p_h - s_l  # C02
+    p_l, p_h = _imul(Klo[0], Khi[0], Klo[5], Khi[5])
+    s_l, s_h = _isq(Klo[2], Khi[2])
+    Cl[3], Ch[3] = p_l - s_h, p_h - s_l  # C11
+    p_l, p_h = _imul(Klo[1], Khi[1], Klo[2], Khi[2])
+    s_l, s_h = _imul(Klo[0], Khi[0], Klo[4], Khi[4])
+    Cl[4], Ch[4] = p_l - s_h, p_h - s_l  # C12
+    p_l, p_h = _imul(Klo[0], Khi[0], Klo[3], Khi[3])
+    s_l, s_h = _isq(Klo[1], Khi[1])
+    Cl[5], Ch[5] = p_l - s_h, p_h - s_l  # C22
+    t0l, t0h = _imul(Klo[0], Khi[0], Cl[0], Ch[0])
+    t1l, t1h = _imul(Klo[1], Khi[1], Cl[1], Ch[1])
+    t2l, t2h = _imul(Klo[2], Khi[2], Cl[2], Ch[2])
+    return t0l + t1l + t2l, t0h + t1h + t2h
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -481,7 +569,9 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                incumbent, tol, pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
     """Bounds over boxes ``[lo, hi]`` (B, d) of the poses ``pose`` (B,); see ``LndetProblem.boxes``.
 
-    ``lo`` and ``hi`` are contracted in place.  Outputs (filled for every box):
+    ``w`` (N, p, E), ``G0`` (N, E), ``Gu`` (N, d, E): the entries of ``K_x`` per unit joint stiffness and the
+    geometric term's, ``E = 3`` (2x2 ``K``) or 6 (3x3), in the order of ``matrix_entries`` (read only with
+    ``geometric``).  ``lo`` and ``hi`` are contracted in place.  Outputs (filled for every box):
 
     - ``out_f`` (6, B): ``f_lo, f_hi, f_c, f_c_lo, f_c_hi`` and the candidate's value (rows ``F_*``);
     - ``out_c`` (B, d): the centre; ``out_g`` (2, B, d): ``g_lo, g_hi``;
@@ -518,10 +608,13 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     tc = np.empty(p)
     tr = np.empty(p)
     glo = np.empty(d)
-    Klo = np.empty(3)
-    Khi = np.empty(3)
-    Ml = np.empty(3)
-    Mh = np.empty(3)
+    E = w.shape[2]  # the entries of K_x with the geometric term: 3 (2x2) or 6 (3x3)
+    Klo = np.empty(E)
+    Khi = np.empty(E)
+    Ml = np.empty(E)
+    Mh = np.empty(E)
+    Cl = np.empty(6)  # the cofactors' enclosures (3x3)
+    Ch = np.empty(6)
     cl = np.empty(p)
     ch = np.empty(p)
     cp = np.empty(d)
@@ -635,16 +728,14 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             certain_pd = True
             no_pd = False
         else:
-            # entries of K over the box: joint stiffness ranges plus the geometric term (affine in u)
-            for e in range(3):
+            # entries of K over the box: joint stiffness ranges plus the geometric term (affine in u); the
+            # weights of the diagonal are squares (>= 0), so the signed rule is the plain sum there
+            for e in range(E):
                 sl = 0.0
                 sh = 0.0
                 for j in range(p):
                     wj = w[P, j, e]
-                    if e != 1:
-                        sl += klo[j] * wj
-                        sh += khi[j] * wj
-                    elif wj >= 0.0:
+                    if wj >= 0.0:
                         sl += klo[j] * wj
                         sh += khi[j] * wj
                     else:
@@ -657,15 +748,21 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     gr += r[a] * np.abs(Gu[P, a, e])
                 Klo[e] = sl + gc - gr
                 Khi[e] = sh + gc + gr
-            P_lo, P_hi = _imul(Klo[0], Khi[0], Klo[2], Khi[2])
-            sq_a, sq_b = Klo[1] * Klo[1], Khi[1] * Khi[1]
-            S_lo = 0.0 if (Klo[1] <= 0.0 and Khi[1] >= 0.0) else _mn(sq_a, sq_b)
-            S_hi = _mx(sq_a, sq_b)
-            det_lo, det_hi = P_lo - S_hi, P_hi - S_lo
-            certain_pd = (Klo[0] > 0.0) and (det_lo > 0.0)
-            no_pd = (Khi[0] <= 0.0) or (Khi[2] <= 0.0) or (det_hi <= 0.0)
-            if not no_pd and not certain_pd:
-                no_pd = _form_not_pd(P, klo, khi, Klo, Khi, w, G0, Gu, c, r)
+            if E == 3:
+                P_lo, P_hi = _imul(Klo[0], Khi[0], Klo[2], Khi[2])
+                S_lo, S_hi = _isq(Klo[1], Khi[1])
+                det_lo, det_hi = P_lo - S_hi, P_hi - S_lo
+                certain_pd = (Klo[0] > 0.0) and (det_lo > 0.0)
+                no_pd = (Khi[0] <= 0.0) or (Khi[2] <= 0.0) or (det_hi <= 0.0)
+                if not no_pd and not certain_pd:
+                    no_pd = _form_not_pd(P, klo, khi, Klo, Khi, w, G0, Gu, c, r)
+            else:
+                # 3x3: det by cofactor expansion; Sylvester's criterion on the enclosures (K00, the leading 2x2
+                # minor C22, det), and no positive definite point where a diagonal entry, C22 or det is <= 0
+                det_lo, det_hi = _cofactors3(Klo, Khi, Cl, Ch)
+                certain_pd = (Klo[0] > 0.0) and (Cl[5] > 0.0) and (det_lo > 0.0)
+                no_pd = ((Khi[0] <= 0.0) or (Khi[3] <= 0.0) or (Khi[5] <= 0.0) or (Ch[5] <= 0.0)
+                         or (det_hi <= 0.0))
             f_hi = -np.inf if no_pd else np.log(_mx(det_hi, 0.0))
             f_lo = np.log(det_lo) if certain_pd else -np.inf
             inv_lo = 1.0 / det_hi if certain_pd else 0.0
@@ -697,7 +794,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 cl[j], ch[j] = _imul(ql, qh, inv_lo, inv_hi)
         else:
             for a in range(d):
-                for e in range(3):
+                for e in range(E):
                     sl = 0.0
                     sh = 0.0
                     for j in range(p):
@@ -707,11 +804,22 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                         sh += qh
                     Ml[e] = sl + Gu[P, a, e]
                     Mh[e] = sh + Gu[P, a, e]
-                t1l, t1h = _imul(Klo[2], Khi[2], Ml[0], Mh[0])
-                t2l, t2h = _imul(Klo[1], Khi[1], Ml[1], Mh[1])
-                t3l, t3h = _imul(Klo[0], Khi[0], Ml[2], Mh[2])
-                num_lo = t1l - 2 * t2h + t3l
-                num_hi = t1h - 2 * t2l + t3h
+                if E == 3:
+                    # d det / d u_a = K22 M11 - 2 K12 M12 + K11 M22
+                    t1l, t1h = _imul(Klo[2], Khi[2], Ml[0], Mh[0])
+                    t2l, t2h = _imul(Klo[1], Khi[1], Ml[1], Mh[1])
+                    t3l, t3h = _imul(Klo[0], Khi[0], Ml[2], Mh[2])
+                    num_lo = t1l - 2 * t2h + t3l
+                    num_hi = t1h - 2 * t2l + t3h
+                else:
+                    # d det / d u_a = sum_ab C_ab dK_ab / d u_a, the off-diagonal entries twice
+                    num_lo = 0.0
+                    num_hi = 0.0
+                    for e in range(6):
+                        tl_, th_ = _imul(Cl[e], Ch[e], Ml[e], Mh[e])
+                        mult = 1.0 if (e == 0 or e == 3 or e == 5) else 2.0
+                        num_lo = num_lo + mult * tl_
+                        num_hi = num_hi + mult * th_
                 glo[a], ghi[a] = _imul(num_lo, num_hi, inv_lo, inv_hi)
         # -- centred bounds --
         spread = 0.0
@@ -984,6 +1092,18 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, zero, out
                 for j in range(p):
                     g += El[j] * slo[j] * basis[P, j, a]
                 out_g[b, 0, a] = g / D
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def refined_values(values, slopes, R, which, local, h, g_out, dg_out):
+    """``g`` and ``dg/dt`` (``t = |tau|``) in refined cells of width ``h`` (``EvenFunctionTable.refined``):
+    Hermite interpolation between the nodes of block ``which[n]`` (``R`` sub-cells, ``R + 1`` nodes at offset
+    ``which[n] (R + 1)`` of the flat ``values``, ``slopes``) at the distance ``local[n]`` from the cell's left
+    edge; the arithmetic of :func:`_value_slope` in a refined cell."""
+    for n in range(local.size):
+        g, dg = _hermite(values, slopes, which[n] * (R + 1), h / R, R, h, local[n])
+        g_out[n] = g
+        dg_out[n] = dg
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -1374,7 +1494,9 @@ def load_kernels() -> None:
                np.empty((0, 3)), np.empty((0, 3)), np.empty(2), np.empty(2))
     levels = 3
     pq = (np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(1),
-          np.zeros(4), np.zeros(1))
+          np.zeros(4), np.zeros(1), np.full(cells + 1, -1, dtype=np.int64), np.zeros(1), np.zeros(1),
+          np.zeros(1, dtype=np.int64))
+    refined_values(values, slopes, cells, np.zeros(2, dtype=np.int64), np.zeros(2), 1.0, np.empty(2), np.empty(2))
     pk = (np.ones(1), np.full(1, 0.25), np.full(1, cells, dtype=np.int64), np.zeros(1, dtype=np.int64),
           np.zeros(1, dtype=np.int64), values, slopes, np.zeros(levels * cells * 7),
           np.array([0, 0, 1, 1, 2], dtype=np.int64), np.zeros(2, dtype=np.int64), pq)
@@ -1407,8 +1529,8 @@ def load_kernels() -> None:
 def kernels_cached():
     """Whether every kernel of this module is in Numba's cache for its current source (so that the first call
     loads it instead of compiling it); None where that cannot be told (another Numba cache layout)."""
-    kernels = (box_bounds, point_values, hermite_values, via_search, via_certificate, update_level, split_boxes,
-               anchor_split)
+    kernels = (box_bounds, point_values, hermite_values, refined_values, via_search, via_certificate, update_level,
+               split_boxes, anchor_split)
     try:
         return all(len(k._cache._cache_file._load_index()) > 0 for k in kernels)
     except (AttributeError, OSError):

@@ -182,7 +182,7 @@ class LndetProblem:
             H = np.stack([hessians[..., a, b] for a, b in self.entry_index], axis=-1)  # (N, p, E)
             self.G0 = np.einsum("np,npe->ne", tau0, H)  # (N, E)
             self.Gu = np.einsum("npa,npe->nae", basis, H)  # (N, d, E)
-        # the compiled box bounds where they apply (interpolated tables; a 2x2 K with the geometric term)
+        # the compiled box bounds where they apply (every table the builders make; 2x2 or 3x3 K)
         self.packed = None
         if compiled and kernel_applies(tables, self.m, self.geometric):
             pack = pack_tables(tables)
@@ -194,7 +194,7 @@ class LndetProblem:
             self.caps = np.ascontiguousarray(self.caps, dtype=float)
             self.movable = np.ascontiguousarray(self.movable)
             if self.geometric:
-                self.w_stacked = np.ascontiguousarray(np.stack(self.w, axis=-1), dtype=float)  # (N, p, 3)
+                self.w_stacked = np.ascontiguousarray(np.stack(self.w, axis=-1), dtype=float)  # (N, p, E)
                 self.G0 = np.ascontiguousarray(self.G0, dtype=float)
                 self.Gu = np.ascontiguousarray(self.Gu, dtype=float)
             else:

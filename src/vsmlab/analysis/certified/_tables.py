@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...model import VIA, MeasuredSpring
-from ._kernels import hermite_values, pack_tables, via_certificate, via_search
+from ._kernels import hermite_values, pack_tables, refined_values, via_certificate, via_search
 
 __all__ = ["EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"]
 
@@ -46,6 +46,13 @@ _VIA_SAMPLES = 513
 _VIA_CELLS = 1024
 #: Halvings of a sample interval of the co-contraction in the chord certificate (30: 1e-9 of the interval).
 _CERTIFICATE_ROUNDS = 30
+#: A law's cells whose interpolation error exceeds 1e-11 of its largest value (the level below which the
+#: interpolant counts as exact, as for a smooth law) are refined into this many sub-cells of exact nodes, at most
+#: :data:`_REFINE_MAX_CELLS` of them (the worst): a kink of the stiffness (a slope jump J) leaves an error of
+#: about h J / 8 in its cell, some 1e-4 of kappa with 4096 cells, which no box can shrink; 8192 sub-cells make it
+#: some 1e-8, well inside the default tolerance of 1e-6 in ln det.
+_REFINE_CELLS = 8192
+_REFINE_MAX_CELLS = 32
 
 
 class EvenFunctionTable:
@@ -67,14 +74,21 @@ class EvenFunctionTable:
         enclosures are widened by it.
     checks : int, optional
         Check points per cell for ``exact``.
+    refine : bool, optional
+        Refine the cells where the interpolant's error (seen at the check points) exceeds 1e-11 relative into
+        :data:`_REFINE_CELLS` sub-cells of exact nodes (:attr:`refined`), at most :data:`_REFINE_MAX_CELLS` of
+        them: point values there interpolate between the sub-cells' nodes, with their own error (checked the
+        same way).  Needs ``exact``; for a law without exact point values (a user's callable law).
     exact_points : bool, optional
         Evaluate point values (:meth:`point`) with ``exact`` instead of the interpolant where the interpolant's
         error (seen at the check points) exceeds 1e-11 relative: a measured law's kinks make it ~1e-7, and the
-        optimiser's bounds start from point values; smooth laws keep the faster interpolant.
+        optimiser's bounds start from point values; smooth laws keep the faster interpolant.  Only a measured
+        law asks for it (:func:`kappa_table`), whose exact values the compiled loops evaluate too (its PCHIP,
+        :attr:`pchip`); every other law's point values are the interpolant's, with :meth:`value_error`.
     """
 
     def __init__(self, cap: float, values, slopes, exact=None, slack=None, checks: int = _CHECKS,
-                 exact_points: bool = False):
+                 exact_points: bool = False, refine: bool = False):
         self.cap = float(cap)
         g = np.asarray(values, dtype=float)
         dg = np.asarray(slopes, dtype=float)
@@ -134,6 +148,11 @@ class EvenFunctionTable:
             self._exact = None  # a smooth law: the interpolant is as good as exact (its error is in herr)
         if self._exact is not None:
             herr = np.zeros(M)  # points are evaluated exactly
+        #: the refined cells (``refine``): their indices (R,), and the sub-cells' node values and slopes
+        #: (R, _REFINE_CELLS + 1), or None
+        self.refined = None
+        if refine and exact is not None and self._exact is None:
+            herr, dherr = self._refine(exact, herr, dherr, np.max(np.abs(g)), checks)
         # plus round-off of the interpolation formula itself (and of the spring inverse, ~1e-13)
         self._herr = herr + cell_slack + 1e-13 * np.maximum(np.abs(g[:-1]), np.abs(g[1:]))
         self._dherr = dherr + 1e-13 * np.maximum(np.abs(dg[:-1]), np.abs(dg[1:])) + 1e-13 * np.max(np.abs(dg))
@@ -153,6 +172,34 @@ class EvenFunctionTable:
         self._stacked = np.ascontiguousarray(np.stack(self._tables, axis=-1))
         self._log2 = np.zeros(M + 1, dtype=np.intp)
         self._log2[2:] = np.floor(np.log2(np.arange(2, M + 1))).astype(np.intp)
+
+    def _refine(self, exact, herr, dherr, scale, checks):
+        """Refine the cells whose interpolation error exceeds 1e-11 of ``scale`` (see ``refine``); returns the
+        cells' value and slope errors with the refined cells' replaced by their sub-cells' largest."""
+        rough = np.flatnonzero(herr > 1e-11 * scale)
+        if rough.size == 0:
+            return herr, dherr
+        rough = np.sort(rough[np.argsort(-herr[rough], kind="stable")[:_REFINE_MAX_CELLS]])
+        R = _REFINE_CELLS
+        hs = self.h / R
+        # nodes and check points in each cell's own coordinate (the distance from its left edge), as the
+        # compiled loops and :meth:`point` evaluate them
+        nodes = np.arange(R + 1) * hs
+        frac = np.arange(1, checks + 1) / (checks + 1.0)
+        local = (np.arange(R)[:, None] + frac[None, :]).ravel() * hs  # (R * checks,)
+        edge = rough * self.h
+        g, dg = exact(np.minimum(edge[:, None] + nodes[None, :], self.cap))
+        g, dg = np.asarray(g, dtype=float), np.asarray(dg, dtype=float)
+        self.refined = (rough.astype(np.int64), np.ascontiguousarray(g), np.ascontiguousarray(dg))
+        ge, dge = exact(np.minimum(edge[:, None] + local[None, :], self.cap))
+        gi, dgi = _refined_points(self.refined, self.h, np.repeat(np.arange(rough.size), local.size),
+                                  np.tile(local, rough.size))
+        # 4 times the largest error seen, as for the cells (a kink's sub-cell has it between check points)
+        e = 4.0 * np.max(np.abs(gi.reshape(rough.size, -1) - ge), axis=1)
+        de = 4.0 * np.max(np.abs(dgi.reshape(rough.size, -1) - dge), axis=1)
+        herr, dherr = herr.copy(), dherr.copy()
+        herr[rough], dherr[rough] = e, de
+        return herr, dherr
 
     # -- values -------------------------------------------------------------------------------------
     def value_and_slope(self, tau):
@@ -218,7 +265,20 @@ class EvenFunctionTable:
         """``g(tau)`` and ``dg/dtau`` at points, exactly where the table was built with ``exact_points``,
         else :meth:`value_and_slope`; :meth:`value_error` bounds the error either way."""
         if self._exact is None:
-            return self.value_and_slope(tau)
+            g, dg = self.value_and_slope(tau)
+            if self.refined is None:
+                return g, dg
+            # the refined cells: between their sub-cells' nodes (the arithmetic of the compiled loops)
+            tau = np.asarray(tau, dtype=float)
+            t = np.minimum(np.abs(tau), self.cap)
+            cell = np.minimum(np.floor(t / self.h), self.cells - 1).astype(np.intp)
+            where = np.searchsorted(self.refined[0], cell)
+            hit = (where < self.refined[0].size) & (self.refined[0][np.minimum(where, self.refined[0].size - 1)] == cell)
+            if np.any(hit):
+                g, dg = g.copy(), dg.copy()
+                gr, dgr = _refined_points(self.refined, self.h, where[hit], t[hit] - cell[hit] * self.h)
+                g[hit], dg[hit] = gr, dgr * np.sign(tau[hit])
+            return g, dg
         tau = np.asarray(tau, dtype=float)
         g, dg = self._exact(np.minimum(np.abs(tau), self.cap))
         return g, dg * np.sign(tau)
@@ -320,6 +380,16 @@ class EvenFunctionTable:
         return glo, ghi, dlo, dhi
 
 
+def _refined_points(refined, h, which, local):
+    """``g`` and ``dg/dt`` between the sub-cells' nodes of the refined cells ``which`` (n,) at the distances
+    ``local`` (n,) from their left edges (compiled: :func:`._kernels.refined_values`)."""
+    g = np.empty(local.size)
+    dg = np.empty(local.size)
+    refined_values(refined[1].ravel(), refined[2].ravel(), refined[1].shape[1] - 1,
+                   np.ascontiguousarray(which, dtype=np.int64), np.ascontiguousarray(local, dtype=float), h, g, dg)
+    return g, dg
+
+
 def _sparse(values, fn):
     """Sparse table for range-min (``fn = np.minimum``) or range-max queries, shape (levels, M)."""
     M = values.size
@@ -368,8 +438,13 @@ def _sea_table(spring, cells):
     exact = _kappa_exact(spring)
     t = np.linspace(0.0, cap, cells + 1)
     g, dg = exact(t)
-    table = EvenFunctionTable(cap, g, dg, exact, exact_points=True)
-    if table.exact_points and isinstance(spring, MeasuredSpring):
+    # exact point values only for a measured law, which the compiled loops evaluate exactly too (its PCHIP);
+    # any other law, a user's callable one included, takes the interpolant's points with their certified error
+    # (value_error: 4 times the largest seen at the check points), so that the one compiled box arithmetic
+    # covers it; the reported extremes are evaluated on the spring itself afterwards (extreme_at)
+    measured = isinstance(spring, MeasuredSpring)
+    table = EvenFunctionTable(cap, g, dg, exact, exact_points=measured, refine=not measured)
+    if table.exact_points and measured:
         # the same exact values in compiled code (_kernels._pchip_kappa): the PCHIP's pieces on gamma >= 0
         # (breaks, coefficients highest power first, torques at the breaks)
         p = spring._pchip[0]
