@@ -393,7 +393,7 @@ SPLIT_CASES = {
 def test_the_split_maximum_agrees_with_one_search_of_the_whole_feasible_set(case):
     from vsmlab.analysis.certified import branch_and_bound
     from vsmlab.analysis.certified import joint_tables
-    from vsmlab.analysis.certified._faces import _split_max
+    from vsmlab.analysis.certified import split_maximum
 
     build, solution, load, geometric = SPLIT_CASES[case]
     mech = build()
@@ -403,7 +403,7 @@ def test_the_split_maximum_agrees_with_one_search_of_the_whole_feasible_set(case
     H = actuated_hessians(cfg) if geometric else None
     tables, _, caps = joint_tables(mech)
     whole = branch_and_bound(cfg.A, sp.basis, sp.particular, caps, tables, sense="max", hessians=H)
-    split = _split_max(cfg.A, sp.basis, sp.particular, caps, tables, 1e-6, H)
+    split = split_maximum(cfg.A, sp.basis, sp.particular, caps, tables, 1e-6, H)
     assert np.array_equal(whole.feasible, split.feasible)
     ok = whole.feasible & np.isfinite(whole.value) & np.isfinite(split.value)
     assert ok.sum() >= 0.8 * cfg.n_poses

@@ -14,7 +14,7 @@ from vsmlab.analysis import (REACH_RTOL, configure, directional_range, direction
                              preload_for, preload_path, principal_stiffness, spring_space, stiffness_envelope,
                              stiffness_range, support_curve)
 from vsmlab.analysis._control import logm_vec, Residual
-from vsmlab.analysis.certified._directional import _values
+from vsmlab.analysis.certified import quantity_values
 from vsmlab.analysis.certified import initial_box, spring_state
 from vsmlab.errors import InputError, OptionError
 from vsmlab.model import DESIGN_IDS, PAPER_GEOMETRIES
@@ -162,7 +162,7 @@ def test_directional_ranges_against_brute_force(design_id, load, geometric, quan
         if z.shape[0] == 0:
             assert not rng.feasible[k]
             continue
-        v = _values(st.K, quantity, np.tile(d, (len(z), 1)))
+        v = quantity_values(st.K, quantity, np.tile(d, (len(z), 1)))
         v = v[np.isfinite(v)]
         lo, hi = v.min(), v.max()
         tol = 1e-9 * max(1.0, abs(hi))
@@ -172,7 +172,7 @@ def test_directional_ranges_against_brute_force(design_id, load, geometric, quan
         assert rng.maximum.value[k] >= hi - rng.maximum.gap[k] - tol
         zk = rng.maximum.z[k][None]
         assert ss.feasible(np.array([k]), zk, 1e-9)[0]
-        assert _values(spring_state(ss, np.array([k]), zk).K, quantity, d[None])[0] == pytest.approx(
+        assert quantity_values(spring_state(ss, np.array([k]), zk).K, quantity, d[None])[0] == pytest.approx(
             rng.maximum.value[k], rel=1e-12)
         checked += 1
     assert checked >= 3

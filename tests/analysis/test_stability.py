@@ -230,11 +230,8 @@ def test_the_second_tier_gives_the_full_caps_result():
     H = actuated_hessians(cfg)
     two = branch_and_bound(cfg.A, sp.basis, sp.particular, caps, for_max, sense="max", hessians=H,
                            max_live_per_pose=4096)
-    from vsmlab.analysis.certified import _driver as bb
-    one = bb._chunked(dict(A=cfg.A, basis=sp.basis, tau0=sp.particular, hessians=H, known_pd=None, seed_f=None,
-                           seed_u=None),
-                      dict(caps=caps, tables=for_max, sense="max", tol=1e-6, levels=None, interior_only=False,
-                           group_size=1, compiled=True), 4096, 10 ** 6)[0]
+    one = branch_and_bound(cfg.A, sp.basis, sp.particular, caps, for_max, sense="max", hessians=H,
+                           max_live_per_pose=4096, two_tiers=False)
     for f in ("value", "bound", "certified"):
         np.testing.assert_array_equal(getattr(one, f), getattr(two, f))
 

@@ -15,7 +15,8 @@ cases where monotonicity puts the extremes on known points.  The modules follow 
 ``_evaluation``
     a preload choice evaluated exactly on the springs (torques, deflections, ``K_x``, a VIA's state).
 ``_driver``
-    the search loop (:func:`branch_and_bound`): levels of boxes, incumbents, pruning, splitting, the gap.
+    the one search loop (:func:`branch_and_bound`): levels of boxes, incumbents, pruning, splitting, the gap,
+    for any quantity (:class:`LndetQuantity`, the default; the control quantities' :class:`FormQuantity`).
 ``_problem``
     :class:`LndetProblem`, ``ln det K_x`` on boxes: values at points and bounds over boxes.
 ``_kernels``
@@ -26,8 +27,11 @@ cases where monotonicity puts the extremes on known points.  The modules follow 
     interval arithmetic on arrays.
 ``_spring_space``
     every spring torque affine in ``z = (preload, co-contractions)``: the space of the directional searches.
+``_forms``
+    the control quantities' box arithmetic: ``k_d``, eigenvalue and anisotropy bounds over boxes of ``z``.
 ``_directional``
-    principal stiffness and ``k_d``, their certified ranges over ``z``, the reachable envelope.
+    principal stiffness and ``k_d``, their certified ranges over ``z`` (face by face, on the driver), the
+    reachable envelope.
 ``_cost``
     the cost model: how long a run of the certified path will take, before it runs (:func:`estimate_seconds`).
 
@@ -46,8 +50,9 @@ _NAMES = {
     "_results": ("StiffnessExtreme", "StiffnessRange", "POINT_CLASSES", "point_classes"),
     "_exact": ("exact_path_applies",),
     # the search and its building blocks
+    "_faces": ("split_maximum",),
     "_driver": ("branch_and_bound", "BranchAndBoundResult", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS",
-                "MAX_LIVE_BOXES_PER_POSE"),
+                "MAX_LIVE_BOXES_PER_POSE", "LndetQuantity", "LNDET"),
     "_evaluation": ("BOUND_RTOL", "torque_capacities", "evaluate_preloads", "extreme_at"),
     "_tables": ("EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"),
     "_kernels": ("load_kernels", "kernels_cached"),
@@ -63,7 +68,7 @@ _NAMES = {
     "_directional": ("DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
                      "principal_stiffness", "directional_stiffness", "directional_range", "unit_direction",
                      "check_direction", "DEFAULT_RTOL", "StiffnessEnvelope", "stiffness_envelope", "support_curve",
-                     "eig_parts"),
+                     "eig_parts", "quantity_values", "FormQuantity"),
 }
 __all__ = [name for names in _NAMES.values() for name in names]
 

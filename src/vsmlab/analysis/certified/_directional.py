@@ -8,9 +8,9 @@ polytope.  Four objectives:
 - ``lambda-min``, ``lambda-max``: the eigenvalues (principal stiffnesses) of ``K_x``;
 - ``anisotropy``: ``lambda_max / lambda_min`` (where ``K_x`` is positive definite).
 
-A certified branch and bound over boxes of ``z``, for all poses (and directions) at once in flat arrays, as
-the one of ``ln det K_x`` (:mod:`vsmlab.analysis.certified._driver`, whose box arithmetic it reuses through a
-subclass of its problem class).  It searches the polytope face by face (SPEC section 11, "faces and critical
+A certified branch and bound over boxes of ``z``, for all poses (and directions) at once in flat arrays, on
+the search driver of ``ln det K_x`` (:func:`vsmlab.analysis.certified._driver.branch_and_bound`, with the
+quantity :class:`FormQuantity`; the box arithmetic is :mod:`._forms`'s).  It searches the polytope face by face (SPEC section 11, "faces and critical
 points"): every vertex is evaluated exactly, and each face of dimension ``k = 1 .. m`` (the interior last) is
 searched for the critical points of the objective along it only: a box whose gradient enclosure along the face
 excludes 0 is dropped, for its extremes lie on lower-dimensional faces.  The bounds of a box come from *forms*
@@ -47,16 +47,17 @@ import numpy as np
 
 from ..._shared import check_progress, report_progress
 from ...errors import InputError, OptionError
-from ._driver import DEFAULT_LEVELS
+from ._driver import DEFAULT_LEVELS, branch_and_bound
 from ._forms import FormProblem, eig_parts
+from ._problem import BoxBounds, FacePoints
 from .._kinematics import Configuration
-from ._spring_space import SpringSpace, feasibility_step, grid_points, initial_box, spring_space, spring_state
+from ._spring_space import SpringSpace, feasibility_step, grid_points, spring_space, spring_state
 from .._stiffness import quadratic_form
 
 __all__ = ["DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
            "principal_stiffness", "directional_stiffness", "directional_range", "unit_direction",
            "check_direction", "DEFAULT_RTOL", "StiffnessEnvelope", "stiffness_envelope", "support_curve",
-           "eig_parts"]
+           "eig_parts", "quantity_values", "FormQuantity"]
 
 #: The objectives of :func:`directional_range`.
 DIRECTIONAL_QUANTITIES = ("kdir", "lambda-min", "lambda-max", "anisotropy")
@@ -193,8 +194,9 @@ def directional_stiffness(K, direction_deg):
     return quadratic_form(d, K)
 
 
-def _values(K, quantity, d=None):
-    """The objective at exact matrices ``K`` (R, 2, 2); ``d`` (R, 2) for ``kdir``."""
+def quantity_values(K, quantity, d=None):
+    """The quantity (one of :data:`DIRECTIONAL_QUANTITIES`) at exact matrices ``K`` (R, 2, 2); ``d`` (R, 2) the
+    unit directions of ``kdir``: shape (R,); the anisotropy is ``+inf`` where ``K`` is not positive definite."""
     if quantity == "kdir":
         return quadratic_form(d, K)
     mean, rad = eig_parts(K[:, 0, 0], K[:, 0, 1], K[:, 1, 1])
@@ -297,12 +299,17 @@ class _Faces:
         The pose of every face.
     z0 : ndarray, shape (F, m)
     T : ndarray, shape (F, m, k)
+    valid : ndarray of bool, shape (F,)
+        The choice is a face (independent, finite rows).  Every pose has the same number of choices, in the same
+        order, so that a pose's faces form one group of the search (:func:`_driver.branch_and_bound`'s
+        ``group_size``); a choice that is no face has NaN torques and holds no point.
     """
 
     space: SpringSpace
     owner: np.ndarray
     z0: np.ndarray
     T: np.ndarray
+    valid: np.ndarray
 
     def z(self, face, v):
         """Control vectors ``z0 + T v`` of rows ``v`` (R, k) on faces ``face`` (R,): shape (R, m)."""
@@ -310,13 +317,14 @@ class _Faces:
 
 
 def _faces(ss: SpringSpace, k: int) -> _Faces:
-    """Every ``k``-face candidate of every pose: each choice of ``m - k`` springs and of their signs whose
-    constraint rows are independent (a dependent choice gives a face that an independent subset gives too);
-    empty faces are found empty by the search."""
+    """Every ``k``-face candidate of every pose: each choice of ``m - k`` springs and of their signs (a choice
+    whose constraint rows are dependent gives a face that an independent subset gives too: it is kept as no
+    face, ``valid`` False); empty faces are found empty by the search."""
     N, S, m = ss.basis.shape
     r = m - k
     if r == 0:
-        return _Faces(ss, np.arange(N), np.zeros((N, m)), np.broadcast_to(np.eye(m), (N, m, m)).copy())
+        return _Faces(ss, np.arange(N), np.zeros((N, m)), np.broadcast_to(np.eye(m), (N, m, m)).copy(),
+                      np.ones(N, dtype=bool))
     combos = [(I, sg) for I in itertools.combinations(range(S), r) for sg in itertools.product((1.0, -1.0), repeat=r)]
     idx = np.array([c[0] for c in combos], dtype=np.intp)  # (C, r)
     sgn = np.array([c[1] for c in combos])  # (C, r)
@@ -341,31 +349,32 @@ def _faces(ss: SpringSpace, k: int) -> _Faces:
         T[ok] = Q[:, :, r:]
         ok[ok] = ind
     owner = np.repeat(np.arange(N), C)
-    keep = np.flatnonzero(ok)
-    owner, z0, T = owner[keep], z0[keep], T[keep]
-    B = ss.basis[owner]  # (F, S, m)
+    B = np.where(np.isfinite(ss.basis), ss.basis, 0.0)[owner]  # (F, S, m)
     offset = ss.offset[owner] + np.einsum("fsm,fm->fs", B, z0)
     basis = np.einsum("fsm,fmk->fsk", B, T)
-    rows = np.arange(keep.size)[:, None]
-    which = np.tile(np.arange(C), N)[keep]
+    rows = np.arange(N * C)[:, None]
+    which = np.tile(np.arange(C), N)
     offset[rows, idx[which]] = (sgn[which] * ss.caps[idx[which]])  # exactly at the capacities
     basis[rows, idx[which], :] = 0.0
+    # no face: no feasible point (NaN torques), and a basis of full rank, so that the search's initial box is
+    # defined (it is empty all the same)
+    offset[~ok] = np.nan
+    basis[~ok] = 0.0
+    basis[~ok, :k, :k] = np.eye(k)
     h = None if ss.hessians is None else ss.hessians[owner]
     space = SpringSpace(ss.mechanism, ss.kind, ss.load, ss.A[owner], basis, offset, ss.caps, ss.laws, ss.joint,
                         ss.sign, h, ss.d, ss.q[owner])
-    return _Faces(space, owner, z0, T)
+    return _Faces(space, owner, z0, T, ok)
 
 
 def _vertex_points(ss: SpringSpace, f: _Faces):
     """The vertices of every pose's polytope (the 0-faces ``f`` that are feasible): pose and ``z``."""
     z = f.z0
-    ok = ss.feasible(f.owner, z, 1e-9) if z.shape[0] else np.zeros(0, dtype=bool)
+    ok = f.valid & ss.feasible(f.owner, z, 1e-9) if z.shape[0] else np.zeros(0, dtype=bool)
     return f.owner[ok], z[ok]
 
 
 
-#: Levels of a face search after which the incumbents are polished (:func:`_polish_isotropy`).
-_POLISH_LEVELS = (4, 10, 16)
 
 
 def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps: int = 6):
@@ -404,7 +413,7 @@ def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps
                 break
         alpha = feasibility_step(ss, poses, z, step)
         cand = z + alpha[:, None] * step
-        val = sign * _values(spring_state(ss, poses, cand, energy=False).K, quantity)
+        val = sign * quantity_values(spring_state(ss, poses, cand, energy=False).K, quantity)
         better = ok & ss.feasible(poses, cand, 1e-12) & (val > score)
         z[better] = cand[better]
         score = np.where(better, val, score)
@@ -413,8 +422,87 @@ def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps
     return best, best_z
 
 
-def _face_search(f: _Faces, n, quantity, sign, d, tol, levels, cap, best, best_z, polish=None):
-    """The search over the ``k``-faces ``f`` (``k >= 1``) of ``n`` poses, sharing each pose's incumbent.
+class _FormBoxes:
+    """One batch of faces as the driver's problem: :meth:`FormProblem.form_bounds` in the driver's terms.
+
+    A box whose gradient enclosure excludes 0 holds no critical point of the quantity along the face (SPEC
+    section 11, "faces and critical points"): it is dropped (``keep`` False), its feasible centre still a
+    candidate (a face point of ``BoxBounds.extra``).  The quantity's values need no definiteness (``+inf`` is
+    the anisotropy of a ``K_x`` that is not positive definite): ``geometric`` is False for the driver.
+    """
+
+    geometric = False
+    log_convex = None
+    log_convex_reach = None
+
+    def __init__(self, space: SpringSpace, quantity, directions, sense):
+        self.forms = FormProblem(space)
+        self.quantity = quantity
+        self.directions = directions
+        self.sense = sense
+        self.incumbent = None
+
+    def boxes(self, pose, lo, hi, anchor=None):
+        d = None if self.directions is None else self.directions[pose]
+        st, f_lo, f_hi, f_c, grad = self.forms.form_bounds(pose, lo, hi, self.quantity, d, gradient=True,
+                                                           sense=self.sense)
+        keep, c = st["keep"], st["c"]
+        critical = ~np.any((grad[0] > 0) | (grad[1] < 0), axis=1)  # 0 may lie in the gradient's enclosure
+        valued = ~np.isnan(f_c)
+        rows = np.flatnonzero(keep & st["feas"] & valued & ~critical)
+        extra = FacePoints(rows, c[rows], f_c[rows])
+        return BoxBounds(keep & critical, f_lo, f_hi, c, f_c, st["feas"], valued, np.zeros(pose.size, dtype=bool),
+                         st["lo"], st["hi"], (f_c, f_c), extra)
+
+
+class FormQuantity:
+    """A control quantity over the faces of a spring space, as the search driver's quantity
+    (:class:`~vsmlab.analysis.certified._driver.LndetQuantity` says what one provides).
+
+    Parameters
+    ----------
+    space : SpringSpace
+        The faces (its poses), each over its own coordinates ``v``.
+    quantity : str
+        One of :data:`DIRECTIONAL_QUANTITIES`.
+    directions : ndarray, shape (F, 2), or None
+        Every face's direction (``kdir``).
+    """
+
+    #: Levels after which the incumbents are polished towards an isotropic ``K_x`` (:func:`_polish_isotropy`).
+    polish_levels = (4, 10, 16)
+
+    def __init__(self, space: SpringSpace, quantity, directions):
+        self.space = space
+        self.quantity = quantity
+        self.directions = directions
+
+    def take(self, index):
+        return FormQuantity(self.space.subset(index), self.quantity,
+                            None if self.directions is None else self.directions[index])
+
+    def problem(self, A, basis, tau0, caps, tables, hessians, *, sense, interior_only, tol):
+        return _FormBoxes(self.space, self.quantity, self.directions, sense)
+
+    @staticmethod
+    def split_at(sense, interior_only):
+        return 0.5
+
+    def polish(self, prob, sense, best, best_u, scale, live):
+        if (self.quantity, sense) not in _ISOTROPIC_EXTREMES:
+            return best, best_u
+        live = live[np.all(np.isfinite(best_u[live]), axis=1)]  # a face's own incumbent, not its pose's seed
+        return _polish_isotropy(self.space, self.quantity, 1.0 if sense == "max" else -1.0, best, best_u, live)
+
+
+#: The extremes that an isotropic ``K_x`` may hold (:func:`_polish_isotropy`).
+_ISOTROPIC_EXTREMES = (("anisotropy", "min"), ("lambda-max", "min"), ("lambda-min", "max"))
+
+
+def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_z):
+    """The search over the ``k``-faces ``f`` (``k >= 1``) of ``n`` poses, on the driver
+    (:func:`~vsmlab.analysis.certified._driver.branch_and_bound`), each pose's faces one group sharing its
+    incumbent.
 
     A box is dropped when the quantity has no critical point in it: where the enclosure of its gradient along
     the face excludes 0 in some coordinate, an extreme of the quantity over the face's points in the box lies on
@@ -424,73 +512,40 @@ def _face_search(f: _Faces, n, quantity, sign, d, tol, levels, cap, best, best_z
     Returns
     -------
     best, best_z : ndarray, shape (n,), (n, m)
-        The incumbents (score ``sign * f``) and their control vectors, updated.
+        The incumbents (score ``sign * f``, ``-inf``: none) and their control vectors, updated.
     settled : ndarray, shape (n,)
-        The largest optimistic score of the boxes dropped within the tolerance or left open.
+        The largest optimistic score of the faces' boxes dropped within the tolerance or left open.
     open_ : ndarray of bool, shape (n,)
-        The pose's budget (``levels`` halvings, ``cap`` live boxes) ran out: its bound is not certified.
+        The pose's budget (``levels`` halvings, ``cap`` live boxes per face) ran out: its bound is not certified.
     feasible : ndarray of bool, shape (n,)
         A feasible centre was met.
     boxes : int
         Boxes bounded.
     """
     space = f.space
-    prob = FormProblem(space)
-    centre, half = initial_box(space)
-    row = np.arange(space.n_poses)
-    lo, hi = centre - half, centre + half
-    scale = np.maximum(np.max(half, axis=1), 1e-300)
-    settled = np.full(n, -np.inf)
-    open_ = np.zeros(n, dtype=bool)
-    feasible = np.zeros(n, dtype=bool)
-    boxes = 0
-    for level in range(levels + 1):
-        if row.size == 0:
-            break
-        boxes += row.size
-        g = f.owner[row]
-        st, f_lo, f_hi, f_c, grad = prob.form_bounds(row, lo, hi, quantity, None if d is None else d[g],
-                                                     gradient=True, sense="max" if sign > 0 else "min")
-        lo, hi, keep = st["lo"], st["hi"], st["keep"]
-        cand = keep & st["feas"]
-        feasible[g[cand]] = True
-        score = np.where(cand & ~np.isnan(f_c), sign * f_c, -np.inf)
-        top, index = _best(g, score, n)
-        better = top > best
-        if np.any(better):
-            at = index[better]
-            best_z[better] = f.z(row[at], st["c"][at])
-            best = np.maximum(best, top)
-        opt = sign * f_hi if sign > 0 else -f_lo
-        alive = keep & ~np.isnan(opt) & (opt > -np.inf)
-        alive &= ~np.any((grad[0] > 0) | (grad[1] < 0), axis=1)  # no critical point inside
-        with np.errstate(invalid="ignore"):
-            margin = np.where(np.isfinite(best), tol * np.abs(best), np.inf)
-            small = alive & (opt <= best[g] + margin[g])
-        np.maximum.at(settled, g[small], opt[small])
-        alive &= ~small
-        row, lo, hi, opt = row[alive], lo[alive], hi[alive], opt[alive]
-        g = f.owner[row]
-        if polish is not None and level in _POLISH_LEVELS and row.size:
-            best, best_z = polish(best, best_z, np.unique(g))
-        if level == levels:
-            np.maximum.at(settled, g, opt)  # budget spent: what is left stays in the bound
-            open_[g] = True
-            break
-        over = 2 * np.bincount(g, minlength=n) > cap  # each pose's own count: the same alone or in a batch
-        if np.any(over):
-            halt = over[g]
-            np.maximum.at(settled, g[halt], opt[halt])
-            open_ |= over
-            row, lo, hi = row[~halt], lo[~halt], hi[~halt]
-        axis = np.argmax((hi - lo) / scale[row][:, None], axis=1)
-        at = np.arange(row.size)
-        mid = 0.5 * (lo[at, axis] + hi[at, axis])
-        lo2, hi2 = lo.copy(), hi.copy()
-        hi[at, axis] = mid
-        lo2[at, axis] = mid
-        row, lo, hi = np.concatenate([row, row]), np.concatenate([lo, lo2]), np.concatenate([hi, hi2])
-    return best, best_z, settled, open_, feasible, boxes
+    F = space.n_poses
+    C = F // n  # every pose has the same faces (_faces)
+    sign = 1.0 if sense == "max" else -1.0
+    seed = np.where(best > -np.inf, sign * best, np.nan)[f.owner]  # values (NaN: none), off the face: no point
+    res = branch_and_bound(space.A, space.basis, space.offset, space.caps, space.tables, sense=sense,
+                           hessians=space.hessians, tol=0.0, rtol=tol, levels=levels, interior_only=True,
+                           incumbent=(seed, np.full((F, space.m), np.nan)), group_size=C, max_live_per_pose=cap,
+                           quantity=FormQuantity(space, quantity, None if d is None else d[f.owner]))
+    score = np.where(res.feasible & ~np.isnan(res.value), sign * res.value, -np.inf).reshape(n, C)
+    j = np.argmax(score, axis=1)
+    at = np.arange(n)
+    top = score[at, j]
+    better = top > best  # a point of a face beat the seed: its own, on the face
+    if np.any(better):
+        face = at[better] * C + j[better]
+        best_z = best_z.copy()
+        best_z[better] = f.z(face, res.u[face])
+        best = np.where(better, top, best)
+    with np.errstate(invalid="ignore"):
+        settled = np.max(np.where(res.feasible, sign * res.bound, -np.inf).reshape(n, C), axis=1)
+    open_ = ~np.all(res.certified.reshape(n, C), axis=1)
+    feasible = np.any(res.feasible.reshape(n, C), axis=1)
+    return best, best_z, settled, open_, feasible, res.boxes
 
 
 def _extreme(ss: SpringSpace, faces, quantity, sense, d, tol, levels, cap):
@@ -515,7 +570,7 @@ def _extreme(ss: SpringSpace, faces, quantity, sense, d, tol, levels, cap):
     gp, gz = np.concatenate([gp, vp])[order], np.concatenate([gz, vz])[order]
     if gp.size:
         K = spring_state(ss, gp, gz, energy=False).K
-        score = sign * _values(K, quantity, None if d is None else d[gp])
+        score = sign * quantity_values(K, quantity, None if d is None else d[gp])
         score = np.where(np.isnan(score), -np.inf, score)
         best, index = _best(gp, score, N)
         found = index >= 0
@@ -531,17 +586,11 @@ def _extreme(ss: SpringSpace, faces, quantity, sense, d, tol, levels, cap):
     settled = np.full(N, -np.inf)
     open_ = np.zeros(N, dtype=bool)
     boxes = 0
-    # the extremes that an isotropic K_x may hold (see _polish_isotropy)
-    iso = (quantity, sense) in (("anisotropy", "min"), ("lambda-max", "min"), ("lambda-min", "max"))
-    polish = None
-    if iso:
-        def polish(b, bz, poses):
-            return _polish_isotropy(ss, quantity, sign, b, bz, poses)
-        best, best_z = polish(best, best_z, np.arange(N))
+    if (quantity, sense) in _ISOTROPIC_EXTREMES:
+        best, best_z = _polish_isotropy(ss, quantity, sign, best, best_z, np.arange(N))
     for k in range(1, m + 1):
-        f = faces[k]
-        best, best_z, s_k, o_k, feas_k, b_k = _face_search(f, N, quantity, sign, d, tol, levels, cap, best, best_z,
-                                                           polish)
+        best, best_z, s_k, o_k, feas_k, b_k = _face_search(faces[k], N, quantity, sense, d, tol, levels, cap, best,
+                                                           best_z)
         settled = np.maximum(settled, s_k)
         open_ |= o_k
         feasible |= feas_k
@@ -651,7 +700,7 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
                                     for k in range(4))
         zz = np.where(np.isfinite(z), z, 0.0)
         K = spring_state(ss, np.arange(n), zz, energy=False).K if n else np.zeros((0, 2, 2))
-        value = _values(K, quantity, dsub) if n else np.zeros(0)
+        value = quantity_values(K, quantity, dsub) if n else np.zeros(0)
         if bound is None:
             bound = value
         value = np.where(feas, value, np.nan)

@@ -28,6 +28,10 @@ along their widest side.  A pose stops when no box is left (its gap is then at m
 level budget is reached; its *gap* is the largest bound left (or dropped within the tolerance) minus the
 incumbent, a certificate that the true extreme lies within it.
 
+The driver is the one search loop of the optimiser: what it searches is a *quantity* (:class:`LndetQuantity`,
+the default, or the control quantities' ``_directional.FormQuantity``), which makes the problem that bounds
+boxes; the driver keeps the incumbents, settles, caps and splits boxes, and states the gap, the same for all.
+
 With the geometric term ``K_x`` can be indefinite.  Extremes are taken over the positive definite part of
 ``F``: the maximum ignores the rest; the minimum is ``-inf`` as soon as ``F`` holds both a positive definite
 and a not positive definite point (between them ``det K_x`` falls to 0 on positive definite matrices).
@@ -42,7 +46,8 @@ import numpy as np
 from ._kernels import anchor_split, split_boxes, update_level
 from ._problem import DEFAULT_TOLERANCE, LndetProblem
 
-__all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS", "MAX_LIVE_BOXES_PER_POSE"]
+__all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS", "MAX_LIVE_BOXES_PER_POSE",
+           "LndetQuantity", "LNDET"]
 
 #: Default budget of halvings per pose and preload dimension: every level halves one side of the surviving
 #: boxes, and 40 halvings take a side to 1e-12 of the torque range, below the tables' resolution.
@@ -156,11 +161,64 @@ def _cap_poses(pose, lo, hi, opt, over, frozen, is_frozen, capped):
     return pose, lo, hi, opt, pose.size == 0
 
 
+class LndetQuantity:
+    """``ln det K_x``, the quantity :func:`branch_and_bound` searches by default.
+
+    A quantity is what the driver plugs in: ``problem(...)`` makes the object that bounds boxes of one batch of
+    poses (``boxes(pose, lo, hi, anchor) -> BoxBounds``, and the attributes ``geometric``, ``log_convex``,
+    ``log_convex_reach``, ``basis``, ``tau0``, ``incumbent`` the driver reads or sets), ``take(index)`` the same
+    quantity over a subset of the poses (the driver searches chunks of them), ``split_at`` where boxes are cut,
+    and ``polish`` improves incumbents at the levels ``polish_levels`` (never a bound).  The control quantities
+    of :mod:`._directional` are the other implementation (``_directional.FormQuantity``).
+    """
+
+    polish_levels = _POLISH_LEVELS
+
+    def take(self, index):
+        return self
+
+    def problem(self, A, basis, tau0, caps, tables, hessians, *, sense, interior_only, tol):
+        prob = LndetProblem(A, basis, tau0, caps, tables, hessians)
+        prob.interior_only = bool(interior_only)
+        prob.sign = 1.0 if sense == "max" else -1.0
+        prob.tol = float(tol)
+        if sense == "min" and hessians is None:
+            # ln k_j is convex for |tau_j| up to log_convex_cap, and for tau_j of one sign up to log_convex_reach
+            # (a table whose g'(0+) < 0 has a concave kink at 0: the minimum's certificate then holds on the
+            # boxes where that joint's torque keeps its sign)
+            reach = np.array([t.log_convex_reach for t in tables])
+            if np.any(reach > 0):
+                prob.log_convex = np.array([t.log_convex_cap for t in tables])
+                prob.log_convex_reach = reach
+        return prob
+
+    @staticmethod
+    def split_at(sense, interior_only):
+        # the initial box is centred on u = 0, the least-norm torques tau0, near which the minimum lies (exactly
+        # there without a load): halving would put it on the sides of 2^d boxes, each then refined to the
+        # tolerance; cutting at 0.45 leaves it inside one (4R^RR under (0, -5): 17 boxes per pose, not 47).  The
+        # maximum inside F (interior_only) gains from it too, for its critical points sit there as well (4R^RR:
+        # 14.1 boxes per pose, not 15.3); the faces' searches do not (18.4 at 0.5, 18.5 at 0.45)
+        return 0.45 if sense == "min" or interior_only else 0.5
+
+    @staticmethod
+    def polish(prob, sense, best, best_u, scale, live):
+        if sense == "min" and not prob.geometric:
+            return _newton_polish(prob, best, best_u, scale, live)
+        return best, best_u
+
+
+#: The default quantity of :func:`branch_and_bound`.
+LNDET = LndetQuantity()
+
+
 def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None, tol: float = DEFAULT_TOLERANCE,
                      levels: int | None = None, max_boxes: int = _MAX_BOXES, interior_only: bool = False,
-                     incumbent=None, group_size: int = 1, compiled: bool = True,
-                     known_pd=None, max_live_per_pose: int = MAX_LIVE_BOXES_PER_POSE) -> BranchAndBoundResult:
-    """The certified maximum or minimum of ``ln det K_x`` over the feasible preload set at every pose.
+                     incumbent=None, group_size: int = 1, known_pd=None,
+                     max_live_per_pose: int = MAX_LIVE_BOXES_PER_POSE, quantity=LNDET,
+                     rtol: float = 0.0, two_tiers: bool = True) -> BranchAndBoundResult:
+    """The certified maximum or minimum of ``ln det K_x`` (or of another ``quantity``) over the feasible preload
+    set at every pose.
 
     Parameters
     ----------
@@ -178,11 +236,20 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     hessians : ndarray, shape (N, p, 2, 2), optional
         The Hessians ``H_j`` of the geometric term, when it is included.
     tol : float, optional
-        Gap in ``ln det`` at which a pose stops (default :data:`DEFAULT_TOLERANCE`).
+        Gap at which a pose stops (default :data:`DEFAULT_TOLERANCE`).
+    rtol : float, optional
+        A gap relative to the incumbent added to ``tol`` (the control quantities' certificates are relative).
     levels : int, optional
         Halvings per pose (default :data:`DEFAULT_LEVELS` times ``d``).
     max_boxes : int, optional
         Sets the size of the chunks of poses searched together (memory only: no result depends on it).
+    interior_only : bool, optional
+        Only the critical points inside the feasible set are sought: a box whose gradient enclosure excludes 0
+        is dropped (its extremes lie on the faces, searched apart).
+    incumbent : (ndarray, ndarray), shapes (N,), (N, d), optional
+        Values found elsewhere and their points (NaN: none) that the search starts from.
+    group_size : int, optional
+        Consecutive problems that are parts of one pose's feasible set (its faces) share their incumbent.
     max_live_per_pose : int, optional
         A pose's budget: it stops (``certified`` False, its open boxes' bounds in its gap) when its live boxes
         would exceed this once halved, or after ``levels`` halvings.  Both budgets are the pose's own, so its
@@ -192,10 +259,11 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         ``K_x``.  With the geometric term the minimum of such a pose is ``-inf`` as soon as this search meets a
         feasible point whose ``K_x`` is not positive definite (``F`` is convex: between the two ``det K_x``
         falls to 0 on positive definite matrices), whether or not it met a positive definite one itself.
-    compiled : bool, optional
-        Bound the boxes in the compiled loop (:mod:`~vsmlab.analysis.certified._kernels`) where it applies, and keep
-        each level's books in one compiled pass (the default); False keeps the NumPy path everywhere, the
-        reference that the tests compare it with.
+    quantity : optional
+        What is searched (default :data:`LNDET`; see :class:`LndetQuantity` for what a quantity provides).
+    two_tiers : bool, optional
+        Search every pose with a small cap first and the poses that reach it again with the full one (the
+        default, faster); False searches once with the full cap.  The result is the same (tested).
 
     Returns
     -------
@@ -208,22 +276,22 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     per_pose = dict(A=A, basis=basis, tau0=tau0, hessians=hessians, known_pd=known_pd,
                     seed_f=None if incumbent is None else incumbent[0],
                     seed_u=None if incumbent is None else incumbent[1])
-    fixed = dict(caps=caps, tables=tables, sense=sense, tol=tol, levels=levels, interior_only=interior_only,
-                 group_size=group_size, compiled=compiled)
+    fixed = dict(caps=caps, tables=tables, sense=sense, tol=tol, rtol=rtol, levels=levels,
+                 interior_only=interior_only, group_size=group_size)
     # Two tiers, one result: every pose is searched with the cap of the first tier, whose chunks are as large as
     # the typical pose allows (a few hundred boxes per pose at the widest level); the few poses that reach it
     # are searched again, from the start and in small chunks, with the full cap.  A pose's search equals an
     # uncapped one until its cap binds, so the result of every pose is that of a search with the full cap.
-    first_cap = min(int(max_live_per_pose), _FIRST_TIER_CAP * 2 ** d)
-    chunk = max(1, int(max_boxes // (64 * 2 ** d)))
-    res, capped = _chunked(per_pose, fixed, first_cap, chunk)
+    first_cap = min(int(max_live_per_pose), _FIRST_TIER_CAP * 2 ** d) if two_tiers else int(max_live_per_pose)
+    chunk = max(1, int(max_boxes // (64 * 2 ** d))) if two_tiers else max(1, int(8 * max_boxes // (2 * first_cap)))
+    res, capped = _chunked(per_pose, quantity, fixed, first_cap, chunk)
     if first_cap < max_live_per_pose and np.any(capped):
         # whole groups (the faces of one pose share their incumbent)
         again = np.repeat(capped.reshape(-1, group_size).any(axis=1), group_size)
         idx = np.flatnonzero(again)
         sub = {k: None if v is None else v[idx] for k, v in per_pose.items()}
         chunk = max(1, int(8 * max_boxes // (2 * max_live_per_pose)))
-        res2, _ = _chunked(sub, fixed, int(max_live_per_pose), chunk)
+        res2, _ = _chunked(sub, quantity.take(idx), fixed, int(max_live_per_pose), chunk)
         fields = {}
         for f in ("value", "u", "bound", "gap", "feasible", "certified"):
             v = getattr(res, f).copy()
@@ -233,17 +301,18 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     return res
 
 
-def _chunked(per_pose, fixed, cap, chunk):
+def _chunked(per_pose, quantity, fixed, cap, chunk):
     """:func:`_search` over parts of at most about ``chunk`` poses (whole groups), concatenated; and which poses
     reached ``cap``."""
     N = per_pose["A"].shape[0]
     group_size = fixed["group_size"]
     if N <= chunk:
-        return _search(**per_pose, **fixed, cap=cap)
+        return _search(**per_pose, quantity=quantity, **fixed, cap=cap)
     # equal parts: a small last part would pay a whole search's fixed cost (some 60 levels) for few poses
     size = -(-N // -(-N // chunk))
     size = -(-size // group_size) * group_size  # a group stays in one part
-    parts = [_search(**{k: None if v is None else v[i:i + size] for k, v in per_pose.items()}, **fixed, cap=cap)
+    parts = [_search(**{k: None if v is None else v[i:i + size] for k, v in per_pose.items()},
+                     quantity=quantity.take(slice(i, i + size)), **fixed, cap=cap)
              for i in range(0, N, size)]
     res = BranchAndBoundResult(*(np.concatenate([getattr(r, f) for r, _ in parts]) for f in
                                  ("value", "u", "bound", "gap", "feasible", "certified")),
@@ -251,8 +320,8 @@ def _chunked(per_pose, fixed, cap, chunk):
     return res, np.concatenate([c for _, c in parts])
 
 
-def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables, sense, tol, levels, interior_only,
-            group_size, compiled, cap):
+def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, quantity, caps, tables, sense, tol, rtol, levels,
+            interior_only, group_size, cap):
     """The search of :func:`branch_and_bound` over one batch of poses with a per-pose cap of live boxes.
 
     Returns
@@ -263,27 +332,11 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
     """
     N, p, d = basis.shape
     incumbent = None if seed_f is None else (seed_f, seed_u)
-    prob = LndetProblem(A, basis, tau0, caps, tables, hessians, compiled=compiled)
-    prob.interior_only = bool(interior_only)
-    prob.sign = 1.0 if sense == "max" else -1.0
-    prob.tol = float(tol)
+    prob = quantity.problem(A, basis, tau0, caps, tables, hessians, sense=sense, interior_only=interior_only,
+                            tol=tol)
     sign = 1.0 if sense == "max" else -1.0
-    polish = sense == "min" and hessians is None
-    if polish:
-        # ln k_j is convex for |tau_j| up to log_convex_cap, and for tau_j of one sign up to log_convex_reach
-        # (a table whose g'(0+) < 0 has a concave kink at 0: the minimum's certificate then holds on the boxes
-        # where that joint's torque keeps its sign)
-        reach = np.array([t.log_convex_reach for t in tables])
-        if np.any(reach > 0):
-            prob.log_convex = np.array([t.log_convex_cap for t in tables])
-            prob.log_convex_reach = reach
     levels = DEFAULT_LEVELS * d if levels is None else int(levels)
-    # the initial box is centred on u = 0, the least-norm torques tau0, near which the minimum lies (exactly
-    # there without a load): halving would put it on the sides of 2^d boxes, each then refined to the
-    # tolerance; cutting at 0.45 leaves it inside one (4R^RR under (0, -5): 17 boxes per pose, not 47).  The
-    # maximum inside F (interior_only) gains from it too, for its critical points sit there as well (4R^RR:
-    # 14.1 boxes per pose, not 15.3); the faces' searches do not (18.4 at 0.5, 18.5 at 0.45)
-    split_at = 0.45 if sense == "min" or interior_only else 0.5
+    split_at = quantity.split_at(sense, interior_only)
     # the initial box: u = P (tau - tau0) with P = N^+, for tau in the torque box |tau| <= caps
     NtN = np.einsum("npa,npb->nab", basis, basis)
     P = np.linalg.solve(NtN, np.swapaxes(basis, 1, 2))  # (N, d, p)
@@ -307,132 +360,54 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, caps, tables,
         found_pd |= np.asarray(known_pd, dtype=bool)
     if incumbent is not None:  # feasible, positive definite points found elsewhere (NaN: none)
         seed_f, seed_u = incumbent
-        seeded = np.isfinite(seed_f)
+        seeded = ~np.isnan(seed_f) if rtol > 0 else np.isfinite(seed_f)  # (+inf is a control quantity's value)
         best = np.where(seeded, sign * seed_f, best)
         best_u = np.where(seeded[:, None], seed_u, best_u)
         found |= seeded
         found_pd |= seeded
     evaluated = 0
+    contiguous = np.ascontiguousarray
+    opt_left = np.zeros(0)
     for level in range(levels + 1):
         if pose.size == 0:
             break
         evaluated += pose.size
-        if polish and level in _POLISH_LEVELS:
-            best, best_u = _newton_polish(prob, best, best_u, scale, np.unique(pose))
+        if level in quantity.polish_levels:
+            best, best_u = quantity.polish(prob, sense, best, best_u, scale, np.unique(pose))
         anchor = best_u[pose] if prob.log_convex is not None else None
-        if compiled:
-            prob.incumbent = _group_best(best, group_size)
+        prob.incumbent = _group_best(best, group_size)
         b = prob.boxes(pose, lo, hi, anchor)
-        keep, f_lo, f_hi, c, f_c, lo, hi = b.keep, b.f_lo, b.f_hi, b.centre, b.f_c, b.lo, b.hi
-        feas_c, pd_c, no_pd, f_c_enc = b.feasible_centre, b.pd_centre, b.no_pd, b.f_c_enclosure
-        ex_rows, ex_u, ex_f = b.extra.rows, b.extra.u, b.extra.f  # feasible points on active faces
-        if compiled:
-            # the same bookkeeping as below, in one compiled pass (:func:`._kernels.update_level`)
-            alive = np.empty(pose.size, dtype=bool)
-            opt = np.empty(pose.size)
-            contiguous = np.ascontiguousarray
-            n_alive = update_level(
-                contiguous(pose, dtype=np.int64), contiguous(keep), contiguous(f_lo), contiguous(f_hi),
-                contiguous(c), contiguous(f_c), contiguous(feas_c), contiguous(pd_c), contiguous(no_pd),
-                contiguous(f_c_enc[0]), contiguous(f_c_enc[1]), contiguous(ex_rows, dtype=np.int64),
-                contiguous(ex_u, dtype=float), contiguous(ex_f, dtype=float), sign, prob.geometric, float(tol), 0.0,
-                int(group_size), best, best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen, is_frozen,
-                alive, opt)
-            if level == levels or n_alive == 0:
-                pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
-                break
-            # some pose may be over its cap: only then are the boxes compacted (none is when all the batch's boxes
-            # are within one cap)
-            over = _over_cap(pose[alive], N, cap) if 2 * n_alive > cap else None
-            if over is not None and np.any(over):
-                pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
-                pose, lo, hi, opt_left, stop_now = _cap_poses(pose, lo, hi, opt, over, frozen, is_frozen, capped)
-                if stop_now:
-                    break
-                alive, n_alive = np.ones(pose.size, dtype=bool), pose.size
-            pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi), alive,
-                                       n_alive, scale, split_at)
-            if prob.log_convex is not None and level >= min(_POLISH_LEVELS):
-                # the minimum's box that holds the incumbent: a convex box about it, certified at once by the
-                # tangent plane there, and the slabs of the rest (fewer boxes per pose: ``BranchAndBoundResult.boxes``)
-                pose, lo, hi = anchor_split(pose, lo, hi, contiguous(best_u), prob.basis, prob.tau0,
-                                            contiguous(prob.log_convex, dtype=float),
-                                            contiguous(prob.log_convex_reach, dtype=float))
-            continue
-        # candidates: feasible centres
-        fc_ok = feas_c & keep
-        found_any = np.zeros(N, dtype=bool)
-        found_any[pose[fc_ok]] = True
-        found |= found_any
-        np.logical_or.at(found_pd, pose[fc_ok & pd_c], True)
-        new_nonpd = fc_ok & ~pd_c & ~found_nonpd[pose]
-        nonpd_u[pose[new_nonpd]] = c[new_nonpd]
-        np.logical_or.at(found_nonpd, pose[fc_ok & ~pd_c], True)
-        score = np.where(fc_ok & pd_c, sign * f_c, -np.inf)
-        # and the feasible points on the active faces of boxes (positive definite, see LndetProblem.boxes)
-        cand_pose = np.concatenate([pose, pose[ex_rows]])
-        cand_score = np.concatenate([score, sign * ex_f])
-        cand_u = np.concatenate([c, ex_u])
-        found[pose[ex_rows]] = True
-        found_pd[pose[ex_rows]] = True
-        upd = np.full(N, -np.inf)
-        np.maximum.at(upd, cand_pose, cand_score)
-        better = upd > best
-        if np.any(better):
-            # the candidate of the best new score of each improved pose
-            order = np.lexsort((-cand_score, cand_pose))
-            first = order[np.r_[True, cand_pose[order][1:] != cand_pose[order][:-1]]]
-            win = first[better[cand_pose[first]]]
-            best[cand_pose[win]] = cand_score[win]
-            best_u[cand_pose[win]] = cand_u[win]
-        # optimistic score of each box over its positive definite feasible points
-        opt = f_hi if sign > 0 else -f_lo
-        if prob.geometric and sign < 0:
-            opt = np.where(no_pd, -np.inf, opt)  # no positive definite point: nothing to minimise there
-        # +inf stays: a box that may hold both definite and indefinite K_x is searched on (minimum)
-        alive = keep & ~np.isnan(opt) & (opt > -np.inf)
-        if prob.geometric and sign < 0:
-            done = found_pd & found_nonpd  # the minimum is -inf, certified
-            alive &= ~done[pose]
-        # a box that cannot beat the incumbent by more than tol is settled (the best of its group's problems:
-        # the parts of one pose's feasible set)
-        shared = _group_best(best, group_size)
-        small = alive & (opt <= shared[pose] + tol)
-        np.maximum.at(settled, pose[small], opt[small])
-        alive &= ~small
-        # a box whose bound is already within tol of its centre's own enclosure, where that enclosure (the
-        # tables' error) is wider than tol, cannot be refined into a certificate: it stops here, and its bound
-        # stays in the pose's gap (which then exceeds the tolerance: not certified)
-        with np.errstate(invalid="ignore"):
-            point_hi = f_c_enc[1] if sign > 0 else -f_c_enc[0]
-            stuck = alive & (f_c_enc[1] - f_c_enc[0] > tol) & (opt <= point_hi + tol)
-        if np.any(stuck):
-            np.maximum.at(frozen, pose[stuck], opt[stuck])
-            is_frozen[pose[stuck]] = True
-            alive &= ~stuck
-        if level == levels or not np.any(alive):
+        lo, hi = b.lo, b.hi
+        # incumbents, then which boxes are settled, stuck or alive, in one compiled pass
+        alive = np.empty(pose.size, dtype=bool)
+        opt = np.empty(pose.size)
+        n_alive = update_level(
+            contiguous(pose, dtype=np.int64), contiguous(b.keep), contiguous(b.f_lo), contiguous(b.f_hi),
+            contiguous(b.centre), contiguous(b.f_c), contiguous(b.feasible_centre), contiguous(b.pd_centre),
+            contiguous(b.no_pd), contiguous(b.f_c_enclosure[0]), contiguous(b.f_c_enclosure[1]),
+            contiguous(b.extra.rows, dtype=np.int64), contiguous(b.extra.u, dtype=float),
+            contiguous(b.extra.f, dtype=float), sign, prob.geometric, float(tol), float(rtol), int(group_size), best,
+            best_u, found, found_pd, found_nonpd, nonpd_u, settled, frozen, is_frozen, alive, opt)
+        if level == levels or n_alive == 0:
             pose, lo, hi, opt_left = pose[alive], lo[alive], hi[alive], opt[alive]
             break
-        pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
-        over = _over_cap(pose, N, cap) if 2 * pose.size > cap else None
+        # some pose may be over its cap: only then are the boxes compacted (none is when all the batch's boxes
+        # are within one cap)
+        over = _over_cap(pose[alive], N, cap) if 2 * n_alive > cap else None
         if over is not None and np.any(over):
-            pose, lo, hi, opt, stop_now = _cap_poses(pose, lo, hi, opt, over, frozen, is_frozen, capped)
+            pose, lo, hi, opt = pose[alive], lo[alive], hi[alive], opt[alive]
+            pose, lo, hi, opt_left, stop_now = _cap_poses(pose, lo, hi, opt, over, frozen, is_frozen, capped)
             if stop_now:
-                opt_left = opt
                 break
-        # split along the widest side (relative to the initial box)
-        width = (hi - lo) / scale[pose][:, None]
-        axis = np.argmax(width, axis=1)
-        rows = np.arange(pose.size)
-        mid = lo[rows, axis] + split_at * (hi[rows, axis] - lo[rows, axis])
-        lo2, hi2 = lo.copy(), hi.copy()
-        hi[rows, axis] = mid
-        lo2[rows, axis] = mid
-        pose = np.concatenate([pose, pose])
-        lo = np.concatenate([lo, lo2])
-        hi = np.concatenate([hi, hi2])
-    else:  # pragma: no cover - the loop always breaks
-        opt_left = np.zeros(0)
+            alive, n_alive = np.ones(pose.size, dtype=bool), pose.size
+        pose, lo, hi = split_boxes(contiguous(pose, dtype=np.int64), contiguous(lo), contiguous(hi), alive,
+                                   n_alive, scale, split_at)
+        if prob.log_convex is not None and level >= min(_POLISH_LEVELS):
+            # the minimum's box that holds the incumbent: a convex box about it, certified at once by the
+            # tangent plane there, and the slabs of the rest (fewer boxes per pose: ``BranchAndBoundResult.boxes``)
+            pose, lo, hi = anchor_split(pose, lo, hi, contiguous(best_u), prob.basis, prob.tau0,
+                                        contiguous(prob.log_convex, dtype=float),
+                                        contiguous(prob.log_convex_reach, dtype=float))
     remaining = np.full(N, -np.inf)
     np.maximum.at(remaining, pose, opt_left)
     open_ = np.zeros(N, dtype=bool)

@@ -15,7 +15,7 @@ from ._evaluation import BOUND_RTOL, via_choice
 from ._results import StiffnessExtreme
 from ._tables import joint_tables
 
-__all__ = ["certified_extremes"]
+__all__ = ["certified_extremes", "split_maximum"]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -62,7 +62,7 @@ def certified_extremes(config, space, hessians, tol, progress):
             if sense == "max" and d >= 2 and _radially_monotone(mech, space, hessians):
                 res = _boundary_max(config.A, space.basis, caps, tables, tol)
             elif sense == "max" and d >= 2:
-                res = _split_max(config.A, space.basis, space.particular, caps, tables, tol, hessians)
+                res = split_maximum(config.A, space.basis, space.particular, caps, tables, tol, hessians)
             else:
                 res = branch_and_bound(config.A, space.basis, space.particular, caps, tables, sense=sense,
                                        hessians=hessians, tol=tol,
@@ -188,7 +188,7 @@ def _faces_extreme(A, basis, tau0, caps, tables, tol, sense, hessians=None, sign
                                 gap, feasible, certified, res.boxes)
 
 
-def _split_max(A, basis, tau0, caps, tables, tol, hessians=None):
+def split_maximum(A, basis, tau0, caps, tables, tol, hessians=None):
     """The certified maximum as the better of the faces' (:func:`_faces_extreme`) and the interior's.
 
     A maximum inside F is a critical point, so the interior search drops every box whose gradient enclosure
