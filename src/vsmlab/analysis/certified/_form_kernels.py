@@ -5,7 +5,8 @@ encloses its gradient, for :meth:`vsmlab.analysis.certified._forms.FormProblem.f
 Per box, in order (every formula that of :mod:`._forms`' docstrings, operation for operation):
 
 - the contraction of the box to its feasible part (one pass over the torque bounds, as ``LndetProblem.contract``
-  and :func:`~._kernels.box_bounds` do), the torques' range over it, its feasibility;
+  and :func:`~._kernels.box_bounds` do: ``box_bounds`` has the same loop inline, so it is written out here too
+  until it is a helper of :mod:`._kernels` both call), the torques' range over it, its feasibility;
 - the spring stiffness and slope enclosures from the packed tables (:func:`~._kernels._table_bounds`, the ones
   the ``ln det`` kernel uses) and the centre's stiffnesses with their interpolation error;
 - the forms ``f_mu = mu . (K11, K12, K22)`` (:func:`_form`): natural bounds (signed weights), the centred bound

@@ -74,10 +74,9 @@ class FormProblem(LndetProblem):
         out_b = np.empty((2, B), dtype=np.bool_)
         out_g = np.empty((2, B, m)) if gradient else np.empty((2, 1, m))
         G0, Gu, Gn, Gang = self._kG
-        with np.errstate(all="ignore"):
-            form_box_bounds(pose, lo, hi, QUANTITY_CODES[quantity], dirs, bool(gradient), sense != "max", self.basis,
-                            self.tau0, self.caps, self._kW, self._kphi2, self.geometric, G0, Gu, Gn, Gang,
-                            self.packed, out_c, out_f, out_b, out_g)
+        form_box_bounds(pose, lo, hi, QUANTITY_CODES[quantity], dirs, bool(gradient), sense != "max", self.basis,
+                        self.tau0, self.caps, self._kW, self._kphi2, self.geometric, G0, Gu, Gn, Gang, self.packed,
+                        out_c, out_f, out_b, out_g)
         st = dict(pose=pose, lo=lo, hi=hi, c=out_c, keep=out_b[B_KEEP], feas=out_b[B_FEASIBLE_CENTRE])
         out = (st, out_f[F_LO], out_f[F_HI], out_f[F_CENTRE])
         return out + ((out_g[G_LO], out_g[G_HI]),) if gradient else out
