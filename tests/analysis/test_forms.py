@@ -237,21 +237,3 @@ def test_load_form_kernels_compiles_the_production_signature():
     ss = _space("3R^RR", 1)
     load_form_kernels(FormProblem(ss).packed)
     assert form_kernels_cached() in (True, None)
-
-
-@pytest.mark.parametrize("quantity", QUANTITIES)
-def test_the_numpy_path_left_for_uncompiled_tables_is_the_reference(quantity):
-    """Where the packed tables cannot serve a problem (``packed`` None: a callable law with exact point values)
-    ``form_bounds`` runs the NumPy path, which must still be the reference's arithmetic."""
-    ss = _space("4R^RR load", 1)
-    rng = np.random.default_rng(5)
-    pose, lo, hi = _boxes(ss, rng)
-    d = np.tile([np.cos(0.5), np.sin(0.5)], (pose.size, 1)) if quantity == "kdir" else None
-    prob = FormProblem(ss)
-    prob.packed = None  # as LndetProblem leaves it where kernel_applies is False
-    a = prob.form_bounds(pose, lo, hi, quantity, d, gradient=True, sense="min")
-    b = ReferenceFormProblem(ss).form_bounds(pose, lo, hi, quantity, d, gradient=True, sense="min")
-    for key in ("lo", "hi", "c", "keep", "feas"):
-        np.testing.assert_array_equal(a[0][key], b[0][key])
-    for x, y in zip(a[1:4] + a[4], b[1:4] + b[4]):
-        np.testing.assert_array_equal(x, y)

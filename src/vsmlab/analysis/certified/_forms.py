@@ -2,39 +2,27 @@ r"""The box arithmetic of the control quantities (SPEC section 11): bounds of ``
 ``lambda_min`` and the anisotropy over boxes of a spring space's ``z``, as forms ``mu . (K11, K12, K22)`` in the
 spring stiffnesses, and enclosures of their gradients.
 
-:class:`FormProblem` answers what the search of :mod:`._directional` asks of a box.  Its arithmetic runs in
-the compiled loop over boxes :func:`~._form_kernels.form_box_bounds` wherever the packed tables serve the
-problem (:func:`~._kernels.kernel_applies`).  The NumPy methods below (``_form_state``, ``_form``,
-``_eig_gradient``, ``_form_anisotropy``, :func:`_zonotope_isotropy_lower`) remain only for the one case the
-packed tables cannot serve: a user's callable spring law whose table keeps exact point values (the packed
-tables interpolate them); that case is being tabulated (issue 22), after which these methods go and the tests'
-copy (``tests/analysis/_reference_forms.py``) is the only NumPy version.
+:class:`FormProblem` answers what the search of :mod:`._directional` asks of a box; the arithmetic is the
+compiled loop over boxes :func:`~._form_kernels.form_box_bounds` (its docstring has the formulas), fed with
+the packed tables of :mod:`._kernels`.  Its NumPy version is the tests' independent reference
+(``tests/analysis/_reference_forms.py``), not production code.
 """
 
 from __future__ import annotations
-
-import itertools
 
 import numpy as np
 
 from ._form_kernels import (B_FEASIBLE_CENTRE, B_KEEP, F_CENTRE, F_HI, F_LO, G_HI, G_LO, QUANTITY_CODES,
                             form_box_bounds)
-from ._intervals import interval_product, per_group, signed_sum
 from ._problem import LndetProblem
 from ._spring_space import SpringSpace
 
-__all__ = ["FormProblem", "form_coefficients", "eig_parts"]
+__all__ = ["FormProblem", "eig_parts"]
 
 
 def eig_parts(a, b, c):
     """Mean ``(a + c) / 2`` and radius ``sqrt(((a - c) / 2)^2 + b^2)`` of the eigenvalues of ``[[a, b], [b, c]]``."""
     return 0.5 * (a + c), np.hypot(0.5 * (a - c), b)
-# --------------------------------------------------------------------------------------------------
-# bounds over boxes
-# --------------------------------------------------------------------------------------------------
-def form_coefficients(v1, v2):
-    """Coefficients of ``(K11, K12, K22)`` in ``v1^T K v2`` (symmetrised), shape (B, 3)."""
-    return np.stack([v1[:, 0] * v2[:, 0], v1[:, 0] * v2[:, 1] + v1[:, 1] * v2[:, 0], v1[:, 1] * v2[:, 1]], axis=-1)
 
 
 class FormProblem(LndetProblem):
@@ -42,24 +30,26 @@ class FormProblem(LndetProblem):
 
     def __init__(self, ss: SpringSpace):
         super().__init__(ss.A, ss.basis, ss.offset, ss.caps, ss.tables, ss.hessians)
-        self._fW = np.stack(self.w, axis=-1)  # (N, S, 3)
-        self._fGn = None
-        if self.geometric:  # spectral norms of the geometric term's rate along every coordinate
+        if self.m != 2 or self.packed is None:
+            # the forms are those of a 2x2 K_x (SPEC section 11), and LndetProblem packs the tables wherever
+            # kernel_applies (every table since callable laws are tabulated): there is no other path to fall back on
+            raise NotImplementedError("the control quantities' box bounds need a 2x2 K_x and packed tables "
+                                      "(kernel_applies)")
+        # the compiled loop's arrays (LndetProblem made basis, tau0, caps contiguous)
+        W = self._kW = np.ascontiguousarray(np.stack(self.w, axis=-1), dtype=float)  # (N, S, 3)
+        # per pose, what the eigenvalues' gradient enclosures read of every spring row and geometric rate:
+        # twice the row's angle, and the geometric rate's (mean, R, psi) (v^T G v = mean + R cos(2 theta - psi))
+        self._kphi2 = np.ascontiguousarray(np.arctan2(2.0 * W[..., 1], W[..., 0] - W[..., 2]))
+        if self.geometric:
             g = self.Gu
-            self._fGn = np.hypot(0.5 * (g[..., 0] - g[..., 2]), g[..., 1]) + 0.5 * np.abs(g[..., 0] + g[..., 2])
-        if self.packed is not None:  # the compiled loop's arrays (LndetProblem made basis, tau0, caps contiguous)
-            W = self._kW = np.ascontiguousarray(self._fW, dtype=float)
-            # per pose, what the eigenvalues' gradient enclosures read of every spring row and geometric rate:
-            # twice the row's angle, and the geometric rate's (mean, R, psi) (v^T G v = mean + R cos(2 theta - psi))
-            self._kphi2 = np.ascontiguousarray(np.arctan2(2.0 * W[..., 1], W[..., 0] - W[..., 2]))
-            if self.geometric:
-                g = self.Gu
-                half = 0.5 * (g[..., 0] - g[..., 2])
-                gang = np.stack([0.5 * (g[..., 0] + g[..., 2]), np.hypot(half, g[..., 1]), np.arctan2(g[..., 1], half)],
-                                axis=-1)
-                self._kG = (self.G0, self.Gu, np.ascontiguousarray(self._fGn, dtype=float), np.ascontiguousarray(gang))
-            else:
-                self._kG = (np.zeros((1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)), np.zeros((1, 1, 3)))
+            half = 0.5 * (g[..., 0] - g[..., 2])
+            # spectral norms of the geometric term's rate along every coordinate (Weyl's bound)
+            norm = np.hypot(half, g[..., 1]) + 0.5 * np.abs(g[..., 0] + g[..., 2])
+            gang = np.stack([0.5 * (g[..., 0] + g[..., 2]), np.hypot(half, g[..., 1]), np.arctan2(g[..., 1], half)],
+                            axis=-1)
+            self._kG = (self.G0, self.Gu, np.ascontiguousarray(norm), np.ascontiguousarray(gang))
+        else:
+            self._kG = (np.zeros((1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)), np.zeros((1, 1, 3)))
 
     def _compiled_form_bounds(self, pose, lo, hi, quantity, d, gradient, sense):
         """:meth:`form_bounds` by the compiled loop over boxes (:func:`~._form_kernels.form_box_bounds`)."""
@@ -81,68 +71,6 @@ class FormProblem(LndetProblem):
         out = (st, out_f[F_LO], out_f[F_HI], out_f[F_CENTRE])
         return out + ((out_g[G_LO], out_g[G_HI]),) if gradient else out
 
-    def _form_state(self, pose, lo, hi):
-        """Contracted boxes, their centres, and the spring stiffness and slope enclosures over them."""
-        lo, hi = self.contract(pose, lo, hi)
-        c = 0.5 * (lo + hi)
-        r = np.maximum(0.5 * (hi - lo), 0.0)
-        caps = self.caps
-        tc = self.torques(pose, c)
-        tr = np.einsum("bpa,ba->bp", self.abs_basis[pose], r)
-        keep = np.all(lo <= hi, axis=-1) & ~np.any((tc - tr > caps * (1 + 1e-12)) | (tc + tr < -caps * (1 + 1e-12)),
-                                                    axis=-1)
-        clipped = (tc - tr < -caps) | (tc + tr > caps)
-        tl, th, tcc = np.maximum(tc - tr, -caps), np.minimum(tc + tr, caps), np.clip(tc, -caps, caps)
-
-        def per_table(t, cols):
-            klo, khi, slo, shi = t.bounds(tl[..., cols], th[..., cols], clipped[..., cols])
-            return klo, khi, slo, shi, t.point(tcc[..., cols])[0], t.value_error(tcc[..., cols])
-
-        klo, khi, slo, shi, kc, kerr = per_group(self.groups, tc.shape, per_table)
-        B = self.basis[pose]
-        st = dict(pose=pose, lo=lo, hi=hi, c=c, r=r, keep=keep, feas=np.all(np.abs(tc) <= caps, axis=-1),
-                  klo=np.maximum(klo, 0.0), khi=khi, kc=kc, kerr=kerr, W=self._fW[pose])
-        st["dk"] = interval_product(slo[..., None], shi[..., None], B, B)  # d kappa_s / d z_a, (B, S, m)
-        if self.geometric:
-            st["Gc"] = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
-            st["Gu"] = self.Gu[pose]
-            st["rho"] = np.einsum("ba,ba->b", r, self._fGn[pose])  # Weyl: |lambda change| of the geometric part
-        return st
-
-    @staticmethod
-    def _form_entries(st, k):
-        """Entries ``(K11, K12, K22)`` at the spring stiffnesses ``k`` and the geometric term at the centre."""
-        e = np.einsum("bs,bse->be", k, st["W"])
-        return e + st["Gc"] if "Gc" in st else e
-
-    @staticmethod
-    def _form(st, mu):
-        """Bounds and centre value of ``f = mu . (K11, K12, K22)`` over the boxes.
-
-        Returns
-        -------
-        lo, hi : ndarray, shape (B,)
-        fc, err : ndarray, shape (B,)
-            The centre's value from the tables and a bound of its error.
-        gradient : tuple of ndarray, shape (B, m) each
-            An enclosure of ``grad f`` over the box.
-        """
-        omega = np.einsum("bse,be->bs", st["W"], mu)  # weight of every spring stiffness
-        fc = np.sum(omega * st["kc"], axis=-1)
-        err = np.sum(np.abs(omega) * st["kerr"], axis=-1)
-        nat_lo, nat_hi = signed_sum(st["klo"], st["khi"], omega)
-        g_lo, g_hi = interval_product(st["dk"][0], st["dk"][1], omega[..., None], omega[..., None])
-        g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)
-        if "Gc" in st:
-            gc = np.einsum("be,be->b", st["Gc"], mu)
-            gu = np.einsum("bae,be->ba", st["Gu"], mu)
-            fc = fc + gc
-            wiggle = np.einsum("ba,ba->b", st["r"], np.abs(gu))
-            nat_lo, nat_hi = nat_lo + gc - wiggle, nat_hi + gc + wiggle
-            g_lo, g_hi = g_lo + gu, g_hi + gu
-        spread = np.sum(np.maximum(np.abs(g_lo), np.abs(g_hi)) * st["r"], axis=-1) + err
-        return np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread), fc, err, (g_lo, g_hi)
-
     def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False, sense: str | None = None):
         """Bounds of the objective over boxes, and the value at their centres.
 
@@ -160,259 +88,4 @@ class FormProblem(LndetProblem):
         """
         if quantity not in QUANTITY_CODES:
             raise ValueError(f"unknown quantity {quantity!r}")
-        if self.packed is not None:
-            return self._compiled_form_bounds(pose, lo, hi, quantity, d, gradient, sense)
-        # not compiled: a table with exact callable point values, which the packed tables cannot serve (the
-        # module docstring)
-        st = self._form_state(pose, lo, hi)
-        if quantity == "kdir":
-            f_lo, f_hi, f_c, _, g = self._form(st, form_coefficients(d, d))
-            return (st, f_lo, f_hi, f_c) + ((_widen(*g),) if gradient else ())
-        Kc = self._form_entries(st, st["kc"])
-        theta = 0.5 * np.arctan2(2.0 * Kc[:, 1], Kc[:, 0] - Kc[:, 2])
-        v = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
-        w = np.stack([-v[:, 1], v[:, 0]], axis=-1)
-        p_lo, p_hi, p_c, p_err, _ = self._form(st, form_coefficients(v, v))
-        s_lo, s_hi, s_c, s_err, _ = self._form(st, form_coefficients(w, w))
-        q_lo, q_hi = self._form(st, form_coefficients(v, w))[:2]
-        ps_lo = self._form(st, form_coefficients(v, v) - form_coefficients(w, w))[0]
-        q2 = np.maximum(q_lo * q_lo, q_hi * q_hi)
-        split = ps_lo > 0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            e = np.where(split, q2 / np.where(split, ps_lo, 1.0), np.inf)
-        rho = st.get("rho", 0.0)
-        lmin_lo, lmax_lo = self._form_eig(self._form_entries(st, st["klo"]))
-        lmin_hi, lmax_hi = self._form_eig(self._form_entries(st, st["khi"]))
-        lmax = np.maximum(p_lo, lmax_lo - rho), np.minimum(lmax_hi + rho, p_hi + e)
-        lmin = np.maximum(lmin_lo - rho, s_lo - e), np.minimum(s_hi, lmin_hi + rho)
-        if quantity == "lambda-max":
-            out = (st, lmax[0], lmax[1], p_c)
-        elif quantity == "lambda-min":
-            out = (st, lmin[0], lmin[1], s_c)
-        else:
-            out = (st,) + self._form_anisotropy(st, v, w, lmin, lmax, (p_lo, p_hi, p_c, p_err),
-                                                (s_lo, s_hi, s_c, s_err), e, lower=sense != "max")
-        if not gradient:
-            return out
-        return out + (self._eig_gradient(st, quantity, lmin, out[1], out[2], out[3]),)
-
-    def _eig_gradient(self, st, quantity, lmin, f_lo, f_hi, f_c):
-        r"""An enclosure of the gradient of ``lambda_max``, ``lambda_min`` or their ratio over boxes.
-
-        Where ``lambda_max > lambda_min`` the eigenvalues are differentiable, with
-        ``d lambda / d z_a = v^T (d K / d z_a) v`` (``v`` the unit eigenvector), and
-        ``d K / d z_a = sum_s kappa_s'(t_s) B_sa a_s a_s^T (+ G_a)``.  ``v`` lies at the angle ``theta`` with
-        ``2 theta = atan2(2 K_12, K_11 - K_22)``; over a box whose enclosure of ``(K_11 - K_22, 2 K_12)``
-        excludes the origin ``2 theta`` lies in an interval, and
-
-        .. math:: (a_s \cdot v)^2 = \tfrac12 |a_s|^2 (1 + \cos(2\theta - 2\varphi_s)),
-
-        ``varphi_s`` the angle of ``a_s`` (for ``lambda_min``, ``w`` perpendicular to ``v``: the minus sign).
-        Boxes whose enclosure holds the origin may hold an isotropic ``K_x``, where neither eigenvalue is
-        differentiable: their gradient is left unknown.
-        """
-        B = st["c"].shape[0]
-        x_lo, x_hi = self._form(st, np.broadcast_to([1.0, 0.0, -1.0], (B, 3)))[:2]
-        y_lo, y_hi = self._form(st, np.broadcast_to([0.0, 2.0, 0.0], (B, 3)))[:2]
-        ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
-        a_lo, a_hi = a_lo - 1e-12, a_hi + 1e-12  # the round-off of atan2
-        W = st["W"]
-        nrm = W[..., 0] + W[..., 2]  # |a_s|^2, (B, S)
-        phi2 = np.arctan2(2.0 * W[..., 1], W[..., 0] - W[..., 2])
-        c_lo, c_hi = _cos_range(a_lo[:, None] - phi2, a_hi[:, None] - phi2)
-        dk_lo, dk_hi = st["dk"]
-
-        def one(upper):
-            if upper:
-                w_lo, w_hi = 0.5 * nrm * (1.0 + c_lo), 0.5 * nrm * (1.0 + c_hi)
-            else:
-                w_lo, w_hi = 0.5 * nrm * (1.0 - c_hi), 0.5 * nrm * (1.0 - c_lo)
-            g_lo, g_hi = interval_product(dk_lo, dk_hi, w_lo[..., None], w_hi[..., None])
-            g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)
-            if "Gu" in st:  # v^T G_a v = mean_a + R_a cos(2 theta - psi_a)
-                G = st["Gu"]
-                mean, half = 0.5 * (G[..., 0] + G[..., 2]), 0.5 * (G[..., 0] - G[..., 2])
-                R, psi = np.hypot(half, G[..., 1]), np.arctan2(G[..., 1], half)
-                r_lo, r_hi = _cos_range(a_lo[:, None] - psi, a_hi[:, None] - psi)
-                if upper:
-                    g_lo, g_hi = g_lo + mean + R * r_lo, g_hi + mean + R * r_hi
-                else:
-                    g_lo, g_hi = g_lo + mean - R * r_hi, g_hi + mean - R * r_lo
-            return _widen(g_lo, g_hi)
-
-        if quantity == "lambda-max":
-            g_lo, g_hi = one(True)
-        elif quantity == "lambda-min":
-            g_lo, g_hi = one(False)
-        else:
-            # grad (l_max / l_min) = (grad l_max - r grad l_min) / l_min
-            #                      = (grad l_max - R_c grad l_min - (r - R_c) grad l_min) / l_min
-            # for any constant R_c (the centre's ratio): the first two terms together per spring,
-            # (a.v)^2 - R_c (a.w)^2 = |a|^2 ((1 - R_c) + (1 + R_c) cos(2 theta - 2 phi)) / 2, keep their
-            # dependence, and r - R_c is small over a small box
-            R_c = np.where(np.isfinite(f_c), f_c, 1.0)[:, None]
-            d_lo = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * c_lo)
-            d_hi = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * c_hi)
-            n_lo, n_hi = interval_product(dk_lo, dk_hi, d_lo[..., None], d_hi[..., None])
-            n_lo, n_hi = n_lo.sum(axis=1), n_hi.sum(axis=1)
-            if "Gu" in st:  # v^T G v - R_c w^T G w = (1 - R_c) mean + (1 + R_c) R cos(2 theta - psi)
-                G = st["Gu"]
-                mean, half = 0.5 * (G[..., 0] + G[..., 2]), 0.5 * (G[..., 0] - G[..., 2])
-                R, psi = np.hypot(half, G[..., 1]), np.arctan2(G[..., 1], half)
-                r_lo, r_hi = _cos_range(a_lo[:, None] - psi, a_hi[:, None] - psi)
-                n_lo = n_lo + (1.0 - R_c) * mean + (1.0 + R_c) * R * r_lo
-                n_hi = n_hi + (1.0 - R_c) * mean + (1.0 + R_c) * R * r_hi
-            m_lo, m_hi = one(False)
-            pos = lmin[0] > 0
-            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-                x_lo, x_hi = interval_product(f_lo[:, None] - R_c, f_hi[:, None] - R_c, m_lo, m_hi)
-                inv_lo = np.where(pos, 1.0 / np.where(pos, lmin[1], 1.0), np.inf)
-                inv_hi = np.where(pos, 1.0 / np.where(pos, lmin[0], 1.0), np.inf)
-                g_lo, g_hi = interval_product(*_widen(n_lo - x_hi, n_hi - x_lo), inv_lo[:, None], inv_hi[:, None])
-            ok &= pos & np.isfinite(f_hi)
-        unknown = ~ok[:, None] | np.isnan(g_lo) | np.isnan(g_hi)
-        return np.where(unknown, -np.inf, g_lo), np.where(unknown, np.inf, g_hi)
-
-    def _isotropy_bound(self, st):
-        """:func:`_zonotope_isotropy_lower` with this problem's forms."""
-        return _zonotope_isotropy_lower(st, self._form)
-
-    @staticmethod
-    def _form_eig(e):
-        mean, rad = eig_parts(e[:, 0], e[:, 1], e[:, 2])
-        return mean - rad, mean + rad
-
-    def _form_anisotropy(self, st, v, w, lmin, lmax, p, s, e, lower: bool = True):
-        """Bounds and centre value of ``lambda_max / lambda_min`` (see the module docstring)."""
-        p_lo, p_hi, p_c, p_err = p
-        s_lo, s_hi, s_c, s_err = s
-        pos = lmin[0] > 0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            nat_lo = np.where(lmin[1] > 0, np.maximum(lmax[0], 0.0) / lmin[1], 1.0)
-            nat_hi = np.where(pos, lmax[1] / np.where(pos, lmin[0], 1.0), np.inf)
-            f_c = np.where(s_c > 0, p_c / s_c, np.inf)
-        ok = s_lo > np.maximum(e, 0.0)
-        if not np.any(ok):
-            none_pd = ~(lmin[1] > 0)
-            return np.where(none_pd, np.inf, np.maximum(nat_lo, 1.0)), np.where(none_pd, np.inf, nat_hi), f_c
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            inv = 1.0 / np.where(ok, s_hi, 1.0), 1.0 / np.where(ok, s_lo, 1.0)
-            R = interval_product(p_lo, p_hi, *inv)  # p / s over the box
-            Rc = interval_product(p_c - p_err, p_c + p_err, 1.0 / np.where(ok, s_c + s_err, 1.0),
-                                  1.0 / np.where(ok, s_c - s_err, 1.0))
-            # grad (p / s) = (grad p - R grad s) / s, with R over the box
-            mu_p, mu_s = form_coefficients(v, v), form_coefficients(w, w)
-            om_p = np.einsum("bse,be->bs", st["W"], mu_p)
-            om_s = np.einsum("bse,be->bs", st["W"], mu_s)
-            x_lo, x_hi = interval_product(R[0][:, None], R[1][:, None], om_s, om_s)
-            n_lo, n_hi = interval_product((om_p - x_hi)[..., None], (om_p - x_lo)[..., None], st["dk"][0], st["dk"][1])
-            n_lo, n_hi = n_lo.sum(axis=1), n_hi.sum(axis=1)
-            if "Gu" in st:
-                gp = np.einsum("bae,be->ba", st["Gu"], mu_p)
-                gs = np.einsum("bae,be->ba", st["Gu"], mu_s)
-                y_lo, y_hi = interval_product(R[0][:, None], R[1][:, None], gs, gs)
-                n_lo, n_hi = n_lo + gp - y_hi, n_hi + gp - y_lo
-            g_lo, g_hi = interval_product(n_lo, n_hi, inv[0][:, None], inv[1][:, None])
-            spread = np.sum(np.maximum(np.abs(g_lo), np.abs(g_hi)) * st["r"], axis=-1)
-            corr = e * (s_hi + p_hi) / (s_lo * (s_lo - e))
-            cen_lo = Rc[0] - spread
-            cen_hi = np.where(ok & np.isfinite(corr), Rc[1] + spread + corr, np.inf)
-            # the ratio as a form: p / s - R_c = h / s with h = p - R_c s, a form for any constant R_c; at the
-            # centre's ratio h(c) = 0 and grad h = s grad (p / s), so h's bounds (natural and centred) are tight
-            # to second order near a critical point, where the quotient rule above loses the dependence between
-            # p / s and s
-            R_c = np.where(np.isfinite(f_c), f_c, 1.0)
-            h_lo, h_hi = self._form(st, mu_p - R_c[:, None] * mu_s)[:2]
-            lo2 = R_c + np.where(h_lo >= 0, h_lo / s_hi, h_lo / s_lo)
-            # lambda_max / lambda_min <= (p + e) / (s - e) = R_c + (h + e (1 + R_c)) / (s - e)
-            num = h_hi + e * (1.0 + R_c)
-            hi2 = R_c + np.where(num >= 0, num / (s_lo - e), num / s_hi)
-            cen_lo = np.where(ok, np.maximum(cen_lo, lo2), cen_lo)
-            cen_hi = np.where(ok & np.isfinite(hi2), np.minimum(cen_hi, hi2), cen_hi)
-        f_lo = np.where(ok, np.maximum(nat_lo, cen_lo), nat_lo)
-        f_hi = np.where(ok, np.minimum(nat_hi, cen_hi), nat_hi)
-        if lower:
-            f_lo = np.maximum(f_lo, self._isotropy_bound(st))
-        # a box without a positive definite K_x: its anisotropy is +inf by convention (nothing for a minimum)
-        none_pd = ~(lmin[1] > 0)
-        return np.where(none_pd, np.inf, np.maximum(f_lo, 1.0)), np.where(none_pd, np.inf, f_hi), f_c
-
-
-def _zonotope_isotropy_lower(st, form):
-    r"""A lower bound of the anisotropy over boxes from a zonotope of ``(w, mu)``, ``w = ((K11 - K22) / 2, K12)``.
-
-    ``lambda_max / lambda_min = (1 + t) / (1 - t)`` with ``t = |w| / mu``, ``mu = (K11 + K22) / 2``.  The three forms
-    over a box are ``f_i(z) = f_i(c) + g_i(xi) . (z - c)``, so ``(w, mu)`` lies in the zonotope of centre
-    ``f(c)`` and generators ``gm_a r_a`` (the gradient enclosures' midpoints along every coordinate) and
-    ``eps_i e_i`` (the enclosures' radii times ``r`` and the tables' error).  For a unit ``u`` in the plane,
-    ``|w| - t_c mu >= u . w - t_c mu``, linear, whose minimum over the zonotope is exact; ``u`` is taken
-    towards the zonotope's nearest point to 0 in the ``w`` plane among its vertices, its edges' normals and its
-    centre (each is valid, the best is kept).  Unlike ``p / s`` with the centre's eigenvectors, this follows the
-    rotation of the eigenvectors across the box, which near an isotropic ``K_x`` is fast.
-    Then ``t - t_c = (|w| - t_c mu) / mu``.
-    """
-    B, m = st["r"].shape
-    forms = [form(st, np.broadcast_to(mu, (B, 3))) for mu in ([0.5, 0.0, -0.5], [0.0, 1.0, 0.0], [0.5, 0.0, 0.5])]
-    centre = np.stack([f[2] for f in forms], axis=-1)  # (B, 3)
-    r = st["r"]
-    gm = np.stack([0.5 * (f[4][0] + f[4][1]) for f in forms], axis=1)  # (B, 3, m)
-    eps = np.stack([f[3] + np.sum(0.5 * (f[4][1] - f[4][0]) * r, axis=-1) for f in forms], axis=-1)  # (B, 3)
-    gens = np.concatenate([gm * r[:, None, :], eps[:, :, None] * np.eye(3)[None]], axis=2)  # (B, 3, m + 3)
-    mu_lo, mu_hi = forms[2][0], forms[2][1]
-    cw = centre[:, :2]
-    t_c = np.hypot(cw[:, 0], cw[:, 1]) / np.where(centre[:, 2] > 0, centre[:, 2], 1.0)
-    gw = gens[:, :2, :m + 2]  # (B, 2, n): mu's own error generator has no w part
-    n = m + 2
-    # candidate directions: the centre, the generators' normals, the vertices of the w zonotope
-    cands = [cw]
-    for j in range(n):
-        cands.append(np.stack([-gw[:, 1, j], gw[:, 0, j]], axis=-1))
-    signs = np.array(list(itertools.product((-1.0, 1.0), repeat=n)))  # (2^n, n)
-    verts = cw[:, None, :] + np.einsum("vn,bin->bvi", signs, gw)  # (B, 2^n, 2)
-    U = np.concatenate([np.stack(cands, axis=1), verts], axis=1)  # (B, C, 2)
-    norm = np.hypot(U[..., 0], U[..., 1])
-    U = U / np.where(norm > 0, norm, 1.0)[..., None]
-    flip = np.einsum("bci,bi->bc", U, cw) < 0  # normals may point either way: towards the centre
-    U = np.where(flip[..., None], -U, U)
-    lin_c = np.einsum("bci,bi->bc", U, cw) - t_c[:, None] * centre[:, None, 2]
-    lin_g = np.einsum("bci,bin->bcn", U, gw) - t_c[:, None, None] * gens[:, None, 2, :n]
-    mu_err = t_c * eps[:, 2]  # mu's own error generator: |u . 0 - t_c eps_mu|
-    h_lo = np.max(lin_c - np.sum(np.abs(lin_g), axis=-1), axis=1) - mu_err  # |w| - t_c mu >= h_lo on the box
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_lo = t_c + np.where(h_lo >= 0, h_lo / mu_hi, h_lo / mu_lo)
-        t_lo = np.maximum(t_lo - 1e-12 * np.abs(t_lo), 0.0)
-        out = np.where(t_lo < 1.0, (1.0 + t_lo) / (1.0 - t_lo), np.inf)
-    return np.where((mu_lo > 0) & np.isfinite(out) | (t_lo >= 1.0) & (mu_lo > 0), out, 1.0)
-
-
-def _widen(g_lo, g_hi):
-    """A gradient enclosure widened by its round-off (1e-10 of its size), so that a true gradient of 0 stays
-    inside."""
-    slack = 1e-10 * np.maximum(np.abs(g_lo), np.abs(g_hi))
-    return g_lo - slack, g_hi + slack
-
-
-def _cos_range(lo, hi):
-    """The range of ``cos`` over ``[lo, hi]`` (``hi - lo < 2 pi``), elementwise."""
-    c1, c2 = np.cos(lo), np.cos(hi)
-    two_pi = 2.0 * np.pi
-    top = np.ceil(lo / two_pi) * two_pi <= hi  # a multiple of 2 pi inside: cos reaches 1
-    bottom = np.ceil((lo - np.pi) / two_pi) * two_pi + np.pi <= hi  # an odd multiple of pi: -1
-    return np.where(bottom, -1.0, np.minimum(c1, c2)), np.where(top, 1.0, np.maximum(c1, c2))
-
-
-def _angle_range(x_lo, x_hi, y_lo, y_hi):
-    """The range of ``atan2(y, x)`` over a rectangle that excludes the origin (``ok``), else ``(-inf, inf)``.
-
-    The rectangle is convex and misses the origin, so its angles span less than ``pi`` about the angle of its
-    centre, and its corners attain the extremes.
-    """
-    ok = (x_lo > 0) | (x_hi < 0) | (y_lo > 0) | (y_hi < 0)
-    centre = np.arctan2(0.5 * (y_lo + y_hi), 0.5 * (x_lo + x_hi))
-    rel = [(np.arctan2(y, x) - centre + np.pi) % (2.0 * np.pi) - np.pi
-           for x, y in ((x_lo, y_lo), (x_lo, y_hi), (x_hi, y_lo), (x_hi, y_hi))]
-    a_lo = centre + np.minimum(np.minimum(rel[0], rel[1]), np.minimum(rel[2], rel[3]))
-    a_hi = centre + np.maximum(np.maximum(rel[0], rel[1]), np.maximum(rel[2], rel[3]))
-    return ok, a_lo, a_hi
-
-
+        return self._compiled_form_bounds(pose, lo, hi, quantity, d, gradient, sense)
