@@ -1,18 +1,21 @@
 """The compiled box arithmetic of the control quantities (``_form_kernels.form_box_bounds`` behind
 ``FormProblem.form_bounds``) on random boxes of every kind, against the truth and the NumPy reference.
 
-For every case (1-, 2- and 3-D control spaces, a VIA and its co-contraction, the load ``(0, -5)``, the geometric
-term, the measured law ``examples/noisy_spring.csv``), every quantity and both senses, on random boxes of
-random sizes (from the whole initial box down to 1e-4 of it) at random poses:
+For every case of :data:`FORM_CASES` (1-, 2- and 3-D control spaces, VIAs and their co-contractions, the load
+``(0, -5)``, the geometric term, the measured law ``examples/noisy_spring.csv``, a softening law), every quantity
+and both senses, on random boxes of random sizes (from the whole initial box down to 1e-4 of it) at random
+poses:
 
 - **truth**: the exact ``K_x`` (``spring_state``) at random feasible points of every kept box lies within the
   compiled bounds (to round-off, ``EPS`` relative to the pose's scale);
 - **gradients**: central finite differences of the exact quantity at points well inside the box lie within
   the compiled gradient enclosure (to the differences' own error);
-- **reference**: the contracted boxes, ``keep``, the feasible centres and the centre values equal the NumPy
-  reference's (``_reference_forms.py``) to round-off, and every bound and gradient enclosure equals it or is
-  tighter (the anisotropy's zonotope bound is applied box by box, where the reference skips it for a batch
-  with no box ``s_lo > e``); for ``k_d`` and the eigenvalues they must agree to round-off.
+- **reference**: the contracted boxes, ``keep``, the feasible centres (but for a centre on a torque bound, by
+  round-off), the centre values, every bound and every gradient enclosure equal the NumPy reference's
+  (``_reference_forms.py``) to round-off (``REF_EPS``).  The one known difference, the reference skipping the
+  anisotropy's zonotope bound for a batch with no box ``s_lo > e``, does not arise in these batches; a box
+  alone, where it may, is at least as tight here as there;
+- **batches**: a box's compiled results are the same alone and in any batch, bit for bit.
 """
 
 from __future__ import annotations
@@ -28,9 +31,12 @@ from ._reference_forms import ReferenceFormProblem
 from .test_directional_bulk import CASES
 
 QUANTITIES = ("kdir", "lambda-max", "lambda-min", "anisotropy")
-#: The cases: 1-D (3R^RR), 2-D (4R^RR, a VIA 2R^R^R), 3-D (5R^RR), loads, the geometric term, a measured law.
-FORM_CASES = ("3R^RR", "4R^RR", "4R^RR load", "2R^R^R", "2R^R^R load", "5R^RR load", "geometric 4R^RR",
-              "geometric 2R^2RR", "measured 4R^RR load", "R^2RR+R^RR load")
+#: The cases (control dimension m): 1-D (3R^RR; R^2RR+R^RR, a VIA's co-contraction its one coordinate), 2-D
+#: (4R^RR, 2R^R^R; 2R^2RR, two VIAs), 3-D (5R^RR), without and with a load, the geometric term (with two VIAs),
+#: the measured law examples/noisy_spring.csv and a softening law.
+FORM_CASES = ("3R^RR", "4R^RR", "4R^RR load", "2R^R^R", "2R^R^R load", "2R^2RR", "2R^2RR load", "5R^RR",
+              "5R^RR load", "geometric 4R^RR", "geometric 2R^2RR", "measured 3R^RR", "measured 4R^RR load",
+              "softening 4R^RR load", "R^2RR+R^RR load")
 #: Round-off allowed for the bounds against the truth, relative to the pose's largest ``|lambda|`` (the anisotropy:
 #: to its value); the bulk test's margin (``test_directional_bulk.EPS``).
 EPS = 1e-10
