@@ -206,6 +206,21 @@ def test_form_bounds_contract_and_rows():
     assert len(a) == 4 and len(b) == 5
     for x, y in zip(a[1:], b[1:4]):
         np.testing.assert_array_equal(x, y)
+    # degenerate boxes: a point (its bounds hold its exact value), an empty box and a NaN box (nothing kept)
+    z = 0.5 * centre + 0.0 * half
+    lo3 = np.concatenate([z, centre + half, np.full_like(centre, np.nan)])
+    hi3 = np.concatenate([z, centre - half, np.full_like(centre, np.nan)])
+    n = ss.n_poses
+    pose3 = np.tile(pose, 3)
+    for q in QUANTITIES:
+        dq = np.tile([0.6, 0.8], (3 * n, 1)) if q == "kdir" else None
+        st, f_lo, f_hi, f_c, (g_lo, g_hi) = FormProblem(ss).form_bounds(pose3, lo3, hi3, q, dq, gradient=True)
+        assert not st["keep"][n:].any() and np.isnan(f_c[n:]).all()
+        ok = st["keep"][:n] & ss.feasible(pose, z, 0.0)
+        assert ok.any()
+        v = _truth(ss, q, pose[ok], z[ok], None if dq is None else dq[:n][ok])
+        scale = np.maximum(np.abs(v), 1.0)
+        assert np.all(f_lo[:n][ok] <= v + EPS * scale) and np.all(v <= f_hi[:n][ok] + EPS * scale)
 
 
 @pytest.mark.parametrize("quantity", QUANTITIES)
