@@ -1,9 +1,11 @@
-"""The compiled box bounds (:mod:`vsmlab.analysis.certified._kernels`) against the NumPy path they replace.
+"""The compiled box bounds (:mod:`vsmlab.analysis.certified._kernels`) against the NumPy reference.
 
-The NumPy path (``compiled=False``) stays the reference: on random boxes of every kind of problem the compiled
-bounds agree with it to round-off, except where the compiled path adds a rule of its own (monotone segments,
-``d = 1``), which may only tighten a bound and never below what the segment's end reaches.  End to end, both
-searches certify the same extremes: neither one's value passes the other's bound.
+The NumPy arithmetic they replaced is the reference (:class:`._reference_bounds.ReferenceProblem`, under
+tests only): on random boxes of every kind of problem the compiled bounds agree with it to round-off, except
+where the compiled path adds a rule of its own (monotone segments, ``d = 1``; the zonotope test, ``d = 2``),
+which may only tighten a bound and never below what the truth reaches.  End to end, a search on either
+(:class:`._reference_bounds.ReferenceQuantity`) certifies the same extremes: neither one's value passes the
+other's bound.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from vsmlab.analysis.certified import branch_and_bound
 from vsmlab.analysis.certified._problem import LndetProblem
 from vsmlab.analysis.certified import joint_tables, kappa_table
 
+from ._reference_bounds import ReferenceProblem, ReferenceQuantity
 from .test_certified import random_poses, via_in_preload_space
 
 
@@ -61,7 +64,7 @@ def _problem_data(case, n=40, seed=1):
     if three == "5 legs":
         from .test_certified_3dof import three_dof
 
-        cfg = three_dof(5, poses=n, seed=seed)
+        cfg = three_dof(5, poses=min(n, 40), seed=seed)  # (its 41-point workspace grid holds some 60 poses)
         mech = cfg.mechanism
         from vsmlab.analysis import null_space, particular_torque
 
@@ -120,8 +123,8 @@ def _same(a, b, rtol=1e-12):
 def test_compiled_box_bounds_agree_with_numpy(case, sense):
     cfg, basis, tau0, caps, for_max, for_min, H = _problem_data(case)
     tables = for_max if sense == "max" else for_min
-    compiled = LndetProblem(cfg.A, basis, tau0, caps, tables, H, compiled=True)
-    reference = LndetProblem(cfg.A, basis, tau0, caps, tables, H, compiled=False)
+    compiled = LndetProblem(cfg.A, basis, tau0, caps, tables, H)
+    reference = ReferenceProblem(cfg.A, basis, tau0, caps, tables, H)
     assert compiled.packed is not None, "the compiled bounds must cover this case"
     assert reference.packed is None
     for prob in (compiled, reference):
@@ -206,8 +209,8 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
 def test_compiled_search_certifies_the_same_extremes(case):
     cfg, basis, tau0, caps, for_max, for_min, H = _problem_data(case, n=80, seed=2)
     for sense, tables in (("max", for_max), ("min", for_min)):
-        a = branch_and_bound(cfg.A, basis, tau0, caps, tables, sense=sense, hessians=H, compiled=True)
-        b = branch_and_bound(cfg.A, basis, tau0, caps, tables, sense=sense, hessians=H, compiled=False)
+        a = branch_and_bound(cfg.A, basis, tau0, caps, tables, sense=sense, hessians=H)
+        b = branch_and_bound(cfg.A, basis, tau0, caps, tables, sense=sense, hessians=H, quantity=ReferenceQuantity())
         np.testing.assert_array_equal(a.feasible, b.feasible)
         assert np.all(a.certified == b.certified)
         # an unbounded minimum (the geometric term: K_x turns indefinite inside F) is found by both
@@ -359,8 +362,8 @@ def test_compiled_co_contraction_search_matches_numpy(sense):
 def test_compiled_point_values_agree_with_numpy(case):
     """The minimum's Newton steps and convexity bound read values, gradients and their enclosures at points."""
     cfg, basis, tau0, caps, for_max, for_min, H = _problem_data(case)
-    compiled = LndetProblem(cfg.A, basis, tau0, caps, for_min, None, compiled=True)
-    reference = LndetProblem(cfg.A, basis, tau0, caps, for_min, None, compiled=False)
+    compiled = LndetProblem(cfg.A, basis, tau0, caps, for_min, None)
+    reference = ReferenceProblem(cfg.A, basis, tau0, caps, for_min, None)
     rng = np.random.default_rng(5)
     pose, lo, hi = _random_boxes(basis, tau0, caps, 3000, rng)
     u = 0.5 * (lo + hi)
@@ -457,7 +460,7 @@ def test_the_minimums_convexity_bounds_hold_on_random_boxes_of_a_kinked_law(case
     cfg = cfg.subset(cfg.valid)
     space = preload_space(cfg, "consistent", load)
     _, for_min, caps = joint_tables(mech)
-    prob = LndetProblem(cfg.A, space.basis, space.particular, caps, for_min, None, compiled=compiled)
+    prob = (LndetProblem if compiled else ReferenceProblem)(cfg.A, space.basis, space.particular, caps, for_min, None)
     prob.sign = -1.0
     prob.log_convex = np.array([t.log_convex_cap for t in for_min])
     prob.log_convex_reach = np.array([t.log_convex_reach for t in for_min])
@@ -475,7 +478,8 @@ def test_the_minimums_convexity_bounds_hold_on_random_boxes_of_a_kinked_law(case
     # anchors: some inside their boxes, some outside, some missing
     anchor = np.full((N, d), np.nan)
     anchor[: N // 2] = centre[: N // 2] + rng.uniform(-0.2, 0.2, (N // 2, d))
-    plain = LndetProblem(cfg.A, space.basis, space.particular, caps, for_min, None, compiled=compiled)
+    plain = (LndetProblem if compiled else ReferenceProblem)(cfg.A, space.basis, space.particular, caps, for_min,
+                                                              None)
     plain.sign = -1.0
     without = plain.boxes(pose, lo.copy(), hi.copy()).f_lo
     got = prob.boxes(pose, lo.copy(), hi.copy(), anchor[pose])
@@ -506,7 +510,8 @@ def test_boxes_proved_not_positive_definite_hold_no_positive_definite_point(comp
     space = preload_space(cfg, "consistent", load)
     H = actuated_hessians(cfg)
     for_max, _, caps = joint_tables(mech)
-    prob = LndetProblem(cfg.A, space.basis, space.particular, caps, for_max, H, compiled=compiled)
+    prob = (LndetProblem if compiled else ReferenceProblem)(cfg.A, space.basis, space.particular, caps, for_max, H)
+    ref = ReferenceProblem(cfg.A, space.basis, space.particular, caps, for_max, H)
     rng = np.random.default_rng(9)
     pose, lo, hi = _random_boxes(space.basis, space.particular, caps, 3000, rng)
     s = prob._compiled_bounds(pose, lo.copy(), hi.copy())[0] if compiled else prob._numpy_bounds(pose, lo, hi)
@@ -514,7 +519,7 @@ def test_boxes_proved_not_positive_definite_hold_no_positive_definite_point(comp
     assert rows.size >= 50
     # the interval tests alone
     klo, khi = _table_range(prob, s, rows)
-    K = prob._entry_bounds(pose[rows], np.maximum(klo, 0.0), khi, s.centre[rows], 0.5 * (s.hi[rows] - s.lo[rows]))
+    K = ref._entry_bounds(pose[rows], np.maximum(klo, 0.0), khi, s.centre[rows], 0.5 * (s.hi[rows] - s.lo[rows]))
     sq_lo = np.where((K[0, 1][0] <= 0) & (K[0, 1][1] >= 0), 0.0, np.minimum(K[0, 1][0] ** 2, K[0, 1][1] ** 2))
     interval = (K[0, 0][1] <= 0) | (K[1, 1][1] <= 0) | (K[0, 0][1] * K[1, 1][1] - sq_lo <= 0)
     assert np.sum(~interval) >= 10, "the form should prove boxes that the interval det leaves open"

@@ -373,7 +373,7 @@ def _cb_det(m2, P, subsets, k):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _cb_slopes(m2, P, subsets, k, E):
-    """``d det / d k_j`` into ``E`` (``LndetProblem._det_slopes``)."""
+    """``d det / d k_j`` into ``E`` (the reference's ``_det_slopes``)."""
     for j in range(k.size):
         E[j] = 0.0
     for q in range(subsets.shape[0]):
@@ -440,7 +440,7 @@ def _isq(lo, hi):
 def _cofactors3(Klo, Khi, Cl, Ch):
     """Enclosures of the cofactors ``C_ab`` of a symmetric 3x3 ``K`` from its entry enclosures (``Klo``,
     ``Khi``, order of ``matrix_entries``) into ``Cl``, ``Ch`` (same order; ``C`` is symmetric), and of ``det K =
-    K00 C00 + K01 C01 + K02 C02`` (``LndetProblem._geometric_3``, operation for operation)."""
+    K00 C00 + K01 C01 + K02 C02`` (the tests' reference ``ReferenceProblem._geometric_3``, operation for operation)."""
     # cofactors C_ab = (-1)^(a+b) det(K without row a, column b)
     p_l, p_h = _imul(Klo[3], Khi[3], Klo[5], Khi[5])
     s_l, s_h = _isq(Klo[4], Khi[4])
@@ -485,7 +485,7 @@ def _lndet_enclosure(w, G0, Gu, P, k, kerr, kq, x, geometric, m2, subsets):
 def _natural_slope(P, a, basis, slo, shi, El, Eh, inv_lo, inv_hi):
     """Enclosure of ``d ln det / d u_a = sum_j (d det / d k_j) k_j' N_ja / det`` from the enclosures of the
     table slopes ``k_j'`` in ``[slo, shi]``, of ``d det / d k_j`` in ``[El, Eh]`` and of ``1 / det``
-    (``LndetProblem._natural``)."""
+    (the reference's ``_natural``)."""
     sl = 0.0
     sh = 0.0
     for j in range(slo.size):
@@ -540,7 +540,7 @@ def _form_not_pd(P, klo, khi, Klo, Khi, w, G0, Gu, c, r):
     midpoint of the box's entry enclosures (2x2 ``K`` with the geometric term): ``v^T K v = sum_j k_j (a_j . v)^2
     + v^T G(u) v`` is linear in the joint stiffnesses and affine in ``u``, so its largest value over the box is
     exact up to round-off, where the interval ``det`` loses the dependence of the entries
-    (``LndetProblem._form_not_pd``)."""
+    (the reference's ``_form_not_pd``)."""
     m0 = 0.5 * (Klo[0] + Khi[0])
     m1 = 0.5 * (Klo[1] + Khi[1])
     m2 = 0.5 * (Klo[2] + Khi[2])
@@ -590,7 +590,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
 
     Boxes that touch one or two bounds get the KKT test and the centred bounds about ``c'``
     (``LndetProblem._active_set_bounds`` with ``k = 1, 2``) here, unless ``interior_only``: ``monotone`` is then
-    that test's result; boxes touching more bounds are left to the NumPy path.
+    that test's result; boxes touching more bounds are left to ``LndetProblem._active_set_bounds``.
     """
     B, d = lo.shape
     p = caps.size

@@ -4,14 +4,16 @@ r"""The ``ln det K_x`` problem on boxes of preload coordinates: values at points
 joint tables, optional Hessians of the geometric term) and answers what the search driver (:mod:`._driver`)
 asks of it: the value of ``ln det K_x`` at points, enclosures of it and its gradient over boxes (natural,
 centred, KKT and active-face bounds; the minimum's convexity certificate), and the contraction of boxes to
-their feasible part.  The bounds run in the compiled kernels (:mod:`._kernels`) where they apply
-(:func:`~._kernels.kernel_applies`).
+their feasible part.  The bounds run in the compiled kernels (:mod:`._kernels`), which cover every problem
+the builders make (:func:`~._kernels.kernel_applies`; a problem they do not cover raises): there is no NumPy
+twin of the box arithmetic here.  The tests keep an independent NumPy reference
+(``tests/analysis/_reference_bounds.py``).
 
-The one remaining exception: :meth:`LndetProblem._numpy_bounds` (with ``_active_set_bounds``, the NumPy twin
-of the kernel's box arithmetic) still runs in production for (a) a 3x3 ``K_x`` with the geometric term and (b)
-a user's callable spring law whose table keeps exact point values.  Everywhere else it is only the tests'
-independent reference (``tests/analysis/test_box_kernel.py``), and a new pruning rule needs its twin there
-until (a) is compiled and (b) is tabulated (issue 22).
+What stays in NumPy here runs on few boxes or points: the KKT tests and centred bounds on three or more active
+faces (:meth:`LndetProblem._active_set_bounds`, k >= 3; the kernel does k = 1, 2), the minimum's convexity
+bound (tangent planes from the compiled point values) and the point values of the incumbents' Newton polish
+(:meth:`LndetProblem.value`).  ``compiled=False`` builds a problem that bounds nothing (for the references,
+which subclass it).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._minors import congruence_det, matrix_entries, subset_minors
-from ._intervals import det3, interval_product, interval_square, per_group, signed_sum, table_groups
+from ._intervals import det3, interval_product, per_group, signed_sum, table_groups
 from ._kernels import (B_FEASIBLE_CENTRE, B_FOUND, B_KEEP, B_MONOTONE, B_NO_PD, B_PD_CENTRE, B_USABLE, F_CENTRE,
                        F_CENTRE_HI, F_CENTRE_LO, F_FOUND, F_HI, F_LO, T_CENTRE, T_HIGH, T_LOW, T_RADIUS, box_bounds,
                        kernel_applies, pack_tables, point_values)
@@ -184,7 +186,10 @@ class LndetProblem:
             self.Gu = np.einsum("npa,npe->nae", basis, H)  # (N, d, E)
         # the compiled box bounds where they apply (every table the builders make; 2x2 or 3x3 K)
         self.packed = None
-        if compiled and kernel_applies(tables, self.m, self.geometric):
+        if compiled and not kernel_applies(tables, self.m, self.geometric):
+            raise NotImplementedError(f"no compiled box bounds for these joint tables with a {self.m}x{self.m} "
+                                      f"K_x (a table with exact point values needs a measured law's PCHIP)")
+        if compiled:
             pack = pack_tables(tables)
             self.packed = pack.arrays
             self.subsets = np.array(self.pairs, dtype=np.int64).reshape(-1, self.m)
@@ -240,54 +245,27 @@ class LndetProblem:
         """Cauchy-Binet ``det K = sum_S prod_{i in S} k_i m_S^2`` of joint stiffnesses ``k`` (B, p)."""
         return congruence_det(self.m2[pose], k, self.pairs)
 
-    def _natural(self, pose, klo, khi, dk_lo, dk_hi):
-        """Without the geometric term: ``ln det`` and its gradient enclosed from joint stiffness enclosures
-        ``[klo, khi]`` (B, p) and their rates ``d k_j / d u`` in ``[dk_lo, dk_hi]`` (B, p, d)."""
-        D_lo = self._det(pose, klo)
-        D_hi = self._det(pose, khi)
-        # d D / d k_j = sum_{S containing j} prod_{i in S, i != j} k_i m_S^2, monotone in every k_i
-        E_lo = self._det_slopes(pose, klo)
-        E_hi = self._det_slopes(pose, khi)
-        g_lo, g_hi = interval_product(E_lo[..., None], E_hi[..., None], dk_lo, dk_hi)
-        g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)  # d D / d u, (B, d)
-        with np.errstate(divide="ignore"):
-            inv_lo, inv_hi = 1.0 / D_hi, 1.0 / D_lo
-            f_lo, f_hi = np.log(D_lo), np.log(D_hi)
-        g_lo, g_hi = interval_product(g_lo, g_hi, inv_lo[:, None], inv_hi[:, None])
-        return f_lo, f_hi, g_lo, g_hi
-
     def point_enclosure(self, pose, u, zero=None):
         """Enclosures of ``f`` and of its gradient at points ``u`` (B, d) (no geometric term): the tables'
         enclosures over degenerate torque intervals; the torques where ``zero`` (B, p) is True are taken as 0,
-        with the enclosures of an interval across 0 (their slope enclosures then cover both sides)."""
-        if self.packed is not None and not self.geometric:
-            f, g = self._compiled_points(pose, u, True, zero)
-            return f[:, 0], f[:, 1], g[:, 0], g[:, 1]
-        tau = np.clip(self.torques(pose, u), -self.caps, self.caps)
-        tau_lo = tau
-        if zero is not None:  # an interval across 0, as the compiled loop takes it
-            tau_lo, tau = np.where(zero, -5e-324, tau), np.where(zero, 5e-324, tau)
-
-        def per_table(t, cols):
-            return t.bounds(tau_lo[..., cols], tau[..., cols])
-
-        klo, khi, slo, shi = per_group(self.groups, tau.shape, per_table)
-        basis = self.basis[pose]
-        dk_lo, dk_hi = interval_product(slo[..., None], shi[..., None], basis, basis)
-        return self._natural(pose, np.maximum(klo, 0.0), khi, dk_lo, dk_hi)
+        with the enclosures of an interval across 0 (their slope enclosures then cover both sides).  Compiled
+        (:func:`~._kernels.point_values`); only the minimum's convexity bound asks, never with the geometric
+        term."""
+        self._points_compiled()
+        f, g = self._compiled_points(pose, u, True, zero)
+        return f[:, 0], f[:, 1], g[:, 0], g[:, 1]
 
     def point_gradient(self, pose, u):
-        """``f`` and its gradient (B, d) at points ``u`` from the tables' point values (no geometric term)."""
-        if self.packed is not None and not self.geometric:
-            f, g = self._compiled_points(pose, u, False)
-            return f[:, 0], g[:, 0]
-        tau = np.clip(self.torques(pose, u), -self.caps, self.caps)
-        k, dk = per_group(self.groups, tau.shape, lambda t, cols: t.point(tau[..., cols]))
-        D = self._det(pose, k)
-        E = self._det_slopes(pose, k)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            g = np.einsum("bp,bpa->ba", E * dk, self.basis[pose]) / D[:, None]
-            return np.log(D), g
+        """``f`` and its gradient (B, d) at points ``u`` from the tables' point values (no geometric term),
+        compiled (:func:`~._kernels.point_values`); for the minimum's Newton steps."""
+        self._points_compiled()
+        f, g = self._compiled_points(pose, u, False)
+        return f[:, 0], g[:, 0]
+
+    def _points_compiled(self):
+        if self.packed is None or self.geometric:
+            raise NotImplementedError("point values and gradients are compiled without the geometric term only "
+                                      "(the minimum's Newton steps and convexity bound never run with it)")
 
     def _compiled_points(self, pose, u, enclose, zero=None):
         """:meth:`point_gradient` (``enclose`` False) or :meth:`point_enclosure` by the compiled loop."""
@@ -300,19 +278,6 @@ class LndetProblem:
                          self.caps, self.m2, self.subsets, self.packed, bool(enclose), zero, out_f, out_g)
         return out_f, out_g
 
-    def _det_slopes(self, pose, k):
-        """``d det / d k_j = sum_{S containing j} prod_{i in S, i != j} k_i m_S^2``, shape (B, p)."""
-        m2 = self.m2[pose]
-        E = np.zeros(k.shape)
-        for q, sub in enumerate(self.pairs):
-            for j in sub:
-                term = m2[:, q]
-                for i in sub:
-                    if i != j:
-                        term = term * k[:, i]
-                E[:, j] += term
-        return E
-
     # -- boxes ----------------------------------------------------------------------------------------
     def boxes(self, pose, lo, hi, anchor=None):
         """Bounds of ``f`` over boxes; see the module docstring.
@@ -322,14 +287,9 @@ class LndetProblem:
         BoxBounds
         """
         candidates = []  # feasible points on the active faces: (box index, u, f)
-        if self.packed is not None:
-            # the compiled bounds include the tests of boxes touching one or two bounds (k = 1, 2)
-            s, found = self._compiled_bounds(pose, lo, hi)
+        s, found, first = self._bounds(pose, lo, hi)
+        if found is not None:
             candidates.append(found)
-            first = 3
-        else:
-            s = self._numpy_bounds(pose, lo, hi)
-            first = 1
         f_lo, f_hi, monotone = s.f_lo, s.f_hi, s.monotone
         # (an interior-only search drops every box whose gradient excludes 0, which is stronger than these
         # tests, and its faces were searched apart: it keeps the same boxes faster without them)
@@ -350,8 +310,19 @@ class LndetProblem:
         return BoxBounds(s.keep & ~monotone, f_lo, f_hi, s.centre, s.f_c, s.feasible_centre, s.pd_centre, s.no_pd,
                          s.lo, s.hi, (s.f_c_lo, s.f_c_hi), extra)
 
+    def _bounds(self, pose, lo, hi):
+        """The bounds before the KKT tests on three or more active faces: the compiled stage, its face
+        candidates, and the first number of touched faces :meth:`boxes` still tests (3: the kernel tests one
+        and two).  (The tests' NumPy reference overrides this.)"""
+        if self.packed is None:
+            raise NotImplementedError("LndetProblem(compiled=False) bounds no boxes: only the tests' reference "
+                                      "(tests/analysis/_reference_bounds.py) does")
+        s, found = self._compiled_bounds(pose, lo, hi)
+        return s, found, 3
+
     def _compiled_bounds(self, pose, lo, hi):
-        """:meth:`_numpy_bounds` by the compiled loop over boxes (:func:`~._kernels.box_bounds`)."""
+        """The bounds of :meth:`boxes` before the KKT tests on three or more faces, by the compiled loop over
+        boxes (:func:`~._kernels.box_bounds`): the stage and the candidates on one or two touched faces."""
         B = pose.size
         p, d = self.p, self.d
         lo = np.array(lo, dtype=float, order="C")
@@ -375,188 +346,6 @@ class LndetProblem:
                          out_f[F_CENTRE_HI], out_g[0], out_g[1], out_t[T_CENTRE], out_t[T_RADIUS], out_t[T_LOW],
                          out_t[T_HIGH], out_n[:, :p].astype(bool), out_n[:, p], out_b[B_USABLE], out_b[B_MONOTONE])
         return stage, found
-
-    def _numpy_bounds(self, pose, lo, hi):
-        """The bounds of :meth:`boxes` before the KKT tests on active faces, in NumPy.
-
-        Returns
-        -------
-        BoxStage
-        """
-        caps = self.caps
-        lo, hi = self.contract(pose, lo, hi)
-        c = 0.5 * (lo + hi)
-        r = 0.5 * (hi - lo)
-        tc = self.torques(pose, c)
-        tr = np.einsum("bpa,ba->bp", self.abs_basis[pose], r)
-        keep = ~np.any((tc - tr > caps * (1 + 1e-12)) | (tc + tr < -caps * (1 + 1e-12)), axis=-1) & np.all(lo <= hi, axis=-1)
-        clipped = (tc - tr < -caps) | (tc + tr > caps)
-        tl = np.maximum(tc - tr, -caps)
-        th = np.minimum(tc + tr, caps)
-        tcc = np.clip(tc, -caps, caps)
-        feas_c = np.all(np.abs(tc) <= caps, axis=-1)
-        shape = tc.shape
-
-        def per_table(t, cols):
-            klo, khi, slo, shi = t.bounds(tl[..., cols], th[..., cols], clipped[..., cols])
-            kc = t.point(tcc[..., cols])[0]
-            return klo, khi, slo, shi, kc, t.value_error(tcc[..., cols])
-
-        klo, khi, slo, shi, kc, kerr = per_group(self.groups, shape, per_table)
-        klo = np.maximum(klo, 0.0)
-        f_c, pd_c = self._lndet(pose, kc, c)
-        # the centre's value is interpolated: its enclosure (for the centred bounds) covers the tables' error
-        f_c_lo, f_c_hi = self._lndet(pose, np.maximum(kc - kerr, 0.0), c)[0], self._lndet(pose, kc + kerr, c)[0]
-        basis = self.basis[pose]  # (B, p, d)
-        # d k_j / d u_a in [slo_j, shi_j] * N_ja
-        dk_lo, dk_hi = interval_product(slo[..., None], shi[..., None], basis, basis)  # (B, p, d)
-        if not self.geometric:
-            f_lo, f_hi, g_lo, g_hi = self._natural(pose, klo, khi, dk_lo, dk_hi)
-            certain_pd = np.ones(shape[0], dtype=bool)
-            no_pd = np.zeros(shape[0], dtype=bool)
-        else:
-            geometric = self._geometric_2 if self.m == 2 else self._geometric_3
-            certain_pd, no_pd, f_lo, f_hi, g_lo, g_hi = geometric(pose, klo, khi, dk_lo, dk_hi, c, r)
-        slope = np.maximum(np.abs(g_lo), np.abs(g_hi))  # (B, d)
-        spread = np.sum(slope * r, axis=-1)
-        usable = certain_pd & np.isfinite(f_c_lo) & np.isfinite(f_c_hi) & np.all(np.isfinite(slope), axis=-1)
-        with np.errstate(invalid="ignore"):
-            f_hi = np.where(usable, np.minimum(f_hi, f_c_hi + spread), f_hi)
-            f_lo = np.where(usable, np.maximum(f_lo, f_c_lo - spread), f_lo)
-        # monotonicity tests (KKT): at an extreme whose active torque bounds are S' the gradient lies in the span
-        # of their rows N_j.  Every point of the closed box has its active bounds among the box's set S (the
-        # joints whose bound the box touches), so where the part of the gradient enclosure orthogonal to
-        # span(N_S) excludes 0 the box holds no extreme (for S empty: the gradient excludes 0).
-        # (B, p): the slack covers the round-off of a contracted corner, which lies on a bound up to a few ulps
-        slack = caps * (1.0 - 1e-9)
-        # a joint whose torque does not move with u (a zero row of the basis: the joint that holds a face of a
-        # face search) bounds nothing in u, so it is never an active bound
-        touches = ((tc - tr <= -slack) | (tc + tr >= slack)) & self.movable[pose]
-        n_active = np.sum(touches, axis=-1)
-        excludes = np.any((g_lo > 0) | (g_hi < 0), axis=-1)
-        # interior-only: no critical point where the gradient excludes 0, whichever bounds the box touches
-        monotone = excludes if self.interior_only else (n_active == 0) & excludes
-        return BoxStage(lo, hi, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, g_lo, g_hi, tc, tr,
-                        tl, th, touches, n_active, usable, monotone)
-
-    def _entry_bounds(self, pose, klo, khi, c, r):
-        """Enclosures ``K[a, b] = (lo, hi)`` of the entries of ``K`` over boxes, both triangles filled: the
-        joint stiffness ranges (signed weights off the diagonal) plus the geometric term (affine in ``u``)."""
-        Gc = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
-        Gr = np.einsum("ba,bae->be", r, np.abs(self.Gu[pose]))
-        K = {}
-        for e, (a, b) in enumerate(self.entry_index):
-            w = self.w[e][pose]
-            if a == b:
-                lo_e, hi_e = np.sum(klo * w, axis=-1), np.sum(khi * w, axis=-1)
-            else:
-                lo_e, hi_e = signed_sum(klo, khi, w)
-            K[a, b] = K[b, a] = (lo_e + Gc[:, e] - Gr[:, e], hi_e + Gc[:, e] + Gr[:, e])
-        return K
-
-    def _entry_rates(self, pose, dk_lo, dk_hi):
-        """Enclosures of ``d K_ab / d u`` (B, d) over boxes, one ``(lo, hi)`` per entry of ``entry_index``."""
-        Gu = self.Gu[pose]  # (B, d, E)
-        rates = []
-        for e in range(len(self.entry_index)):
-            w = self.w[e][pose]
-            m_lo, m_hi = interval_product(dk_lo, dk_hi, w[..., None], w[..., None])
-            rates.append((m_lo.sum(axis=1) + Gu[..., e], m_hi.sum(axis=1) + Gu[..., e]))
-        return rates
-
-    @staticmethod
-    def _log_and_gradient(det_lo, det_hi, certain_pd, no_pd, num_lo, num_hi):
-        """``ln det`` bounds and the gradient enclosure ``num / det`` on surely positive definite boxes."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f_hi = np.where(no_pd, -np.inf, np.log(np.maximum(det_hi, 0.0)))
-            f_lo = np.where(certain_pd, np.log(np.where(certain_pd, det_lo, 1.0)), -np.inf)
-            inv = np.where(certain_pd, 1.0 / np.where(certain_pd, det_hi, 1.0), 0.0), \
-                np.where(certain_pd, 1.0 / np.where(certain_pd, det_lo, 1.0), 0.0)
-        g_lo, g_hi = interval_product(num_lo, num_hi, inv[0][:, None], inv[1][:, None])
-        return f_lo, f_hi, g_lo, g_hi
-
-    def _geometric_2(self, pose, klo, khi, dk_lo, dk_hi, c, r):
-        """Interval bounds of ``ln det K`` and its gradient over boxes, 2x2 ``K`` with the geometric term:
-        ``det = K11 K22 - K12^2`` and ``d ln det / d u_a = (K22 M11 - 2 K12 M12 + K11 M22) / det``."""
-        K = self._entry_bounds(pose, klo, khi, c, r)
-        K11, K12, K22 = K[0, 0], K[0, 1], K[1, 1]
-        P = interval_product(*K11, *K22)
-        S = interval_square(*K12)
-        det_lo, det_hi = P[0] - S[1], P[1] - S[0]
-        certain_pd = (K11[0] > 0) & (det_lo > 0)
-        no_pd = (K11[1] <= 0) | (K22[1] <= 0) | (det_hi <= 0)
-        no_pd |= ~no_pd & ~certain_pd & self._form_not_pd(pose, khi, K, c, r)
-        M = self._entry_rates(pose, dk_lo, dk_hi)
-        t1 = interval_product(K22[0][:, None], K22[1][:, None], *M[0])
-        t2 = interval_product(K12[0][:, None], K12[1][:, None], *M[1])
-        t3 = interval_product(K11[0][:, None], K11[1][:, None], *M[2])
-        num_lo, num_hi = t1[0] - 2 * t2[1] + t3[0], t1[1] - 2 * t2[0] + t3[1]
-        return (certain_pd, no_pd) + self._log_and_gradient(det_lo, det_hi, certain_pd, no_pd, num_lo, num_hi)
-
-    def _form_not_pd(self, pose, khi, K, c, r):
-        r"""Boxes on which ``v^T K_x v <= 0`` everywhere, for ``v`` the eigenvector of the least eigenvalue of the
-        midpoint of the entry enclosures ``K`` (2x2, with the geometric term): no point of them is positive
-        definite.
-
-        .. math:: v^T K_x(u) v = \sum_j k_j (a_j \cdot v)^2 + v^T G(u) v
-
-        is linear in the joint stiffnesses (non-negative weights) and affine in ``u``, so its largest value over
-        the box, ``sum_j k_j^{hi} (a_j . v)^2 + v^T G(c) v + sum_a r_a |v^T G_a v|``, is exact up to round-off (a
-        margin of 1e-10 of the terms' sizes), where the interval ``det`` loses the entries' dependence.
-        """
-        m0 = 0.5 * (K[0, 0][0] + K[0, 0][1])
-        m1 = 0.5 * (K[0, 1][0] + K[0, 1][1])
-        m2 = 0.5 * (K[1, 1][0] + K[1, 1][1])
-        theta = 0.5 * np.arctan2(2.0 * m1, m0 - m2)
-        v0, v1 = -np.sin(theta), np.cos(theta)
-        w0, w1, w2 = (self.w[e][pose] for e in range(3))
-        aj = v0[:, None] ** 2 * w0 + 2.0 * (v0 * v1)[:, None] * w1 + v1[:, None] ** 2 * w2
-        q = np.sum(khi * np.maximum(aj, 0.0), axis=-1)
-        size = np.sum(khi * (np.abs(w0) + 2.0 * np.abs(w1) + np.abs(w2)), axis=-1)
-        G0, Gu = self.G0[pose], self.Gu[pose]  # (B, 3), (B, d, 3)
-        g = v0 * v0 * G0[:, 0] + 2.0 * v0 * v1 * G0[:, 1] + v1 * v1 * G0[:, 2]
-        size = size + np.abs(G0[:, 0]) + 2.0 * np.abs(G0[:, 1]) + np.abs(G0[:, 2])
-        ga = v0[:, None] ** 2 * Gu[..., 0] + 2.0 * (v0 * v1)[:, None] * Gu[..., 1] + v1[:, None] ** 2 * Gu[..., 2]
-        g = g + np.sum(c * ga, axis=-1)
-        q = q + np.sum(r * np.abs(ga), axis=-1)
-        size = size + np.sum((np.abs(c) + r) * (np.abs(Gu[..., 0]) + 2.0 * np.abs(Gu[..., 1]) + np.abs(Gu[..., 2])),
-                             axis=-1)
-        return q + g + 1e-10 * size <= 0.0
-
-    def _geometric_3(self, pose, klo, khi, dk_lo, dk_hi, c, r):
-        """Interval bounds of ``ln det K`` and its gradient over boxes, 3x3 ``K`` with the geometric term.
-
-        ``det K`` by cofactor expansion in interval arithmetic; definiteness by Sylvester's criterion on the
-        enclosures; ``d ln det / d u_a = sum_ab C_ab dK_ab / det`` (``C`` the cofactors).
-        """
-        K = self._entry_bounds(pose, klo, khi, c, r)
-
-        def mul(x, y):
-            return interval_product(*x, *y)
-
-        def sub(x, y):
-            return x[0] - y[1], x[1] - y[0]
-
-        # cofactors C_ab = (-1)^(a+b) det(K without row a, column b); for symmetric K, C is symmetric
-        C00 = sub(mul(K[1, 1], K[2, 2]), interval_square(*K[1, 2]))
-        C01 = sub(mul(K[0, 2], K[1, 2]), mul(K[0, 1], K[2, 2]))
-        C02 = sub(mul(K[0, 1], K[1, 2]), mul(K[0, 2], K[1, 1]))
-        C11 = sub(mul(K[0, 0], K[2, 2]), interval_square(*K[0, 2]))
-        C12 = sub(mul(K[0, 1], K[0, 2]), mul(K[0, 0], K[1, 2]))
-        C22 = sub(mul(K[0, 0], K[1, 1]), interval_square(*K[0, 1]))
-        t0, t1, t2 = mul(K[0, 0], C00), mul(K[0, 1], C01), mul(K[0, 2], C02)
-        det_lo, det_hi = t0[0] + t1[0] + t2[0], t0[1] + t1[1] + t2[1]
-        certain_pd = (K[0, 0][0] > 0) & (C22[0] > 0) & (det_lo > 0)
-        no_pd = (K[0, 0][1] <= 0) | (K[1, 1][1] <= 0) | (K[2, 2][1] <= 0) | (C22[1] <= 0) | (det_hi <= 0)
-        cof = {(0, 0): C00, (0, 1): C01, (0, 2): C02, (1, 1): C11, (1, 2): C12, (2, 2): C22}
-        num_lo = np.zeros(dk_lo.shape[:1] + dk_lo.shape[2:])
-        num_hi = np.zeros_like(num_lo)
-        for (a, b), M in zip(self.entry_index, self._entry_rates(pose, dk_lo, dk_hi)):
-            Ce = cof[a, b]
-            t = interval_product(Ce[0][:, None], Ce[1][:, None], *M)
-            mult = 1.0 if a == b else 2.0  # off-diagonal entries appear twice in sum_ab C_ab dK_ab
-            num_lo, num_hi = num_lo + mult * t[0], num_hi + mult * t[1]
-        return (certain_pd, no_pd) + self._log_and_gradient(det_lo, det_hi, certain_pd, no_pd, num_lo, num_hi)
 
     def _convex_bound(self, pose, anchor, lo, hi, c, tl, th, f_lo, candidates=None):
         """Lower bounds of ``f`` on boxes where it is convex, or convex on each side of its kinks:

@@ -272,8 +272,9 @@ class EvenFunctionTable:
             tau = np.asarray(tau, dtype=float)
             t = np.minimum(np.abs(tau), self.cap)
             cell = np.minimum(np.floor(t / self.h), self.cells - 1).astype(np.intp)
-            where = np.searchsorted(self.refined[0], cell)
-            hit = (where < self.refined[0].size) & (self.refined[0][np.minimum(where, self.refined[0].size - 1)] == cell)
+            rough = self.refined[0]
+            where = np.searchsorted(rough, cell)
+            hit = (where < rough.size) & (rough[np.minimum(where, rough.size - 1)] == cell)
             if np.any(hit):
                 g, dg = g.copy(), dg.copy()
                 gr, dgr = _refined_points(self.refined, self.h, where[hit], t[hit] - cell[hit] * self.h)
