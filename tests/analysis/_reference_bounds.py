@@ -18,7 +18,7 @@ import numpy as np
 
 from vsmlab.analysis.certified._driver import LndetQuantity
 from vsmlab.analysis.certified._intervals import interval_product, interval_square, per_group, signed_sum
-from vsmlab.analysis.certified._problem import BoxStage, LndetProblem
+from vsmlab.analysis.certified._problem import BoxBounds, BoxStage, LndetProblem, no_face_points
 
 __all__ = ["ReferenceProblem", "ReferenceQuantity"]
 
@@ -151,8 +151,8 @@ class ReferenceProblem(LndetProblem):
         excludes = np.any((g_lo > 0) | (g_hi < 0), axis=-1)
         # interior-only: no critical point where the gradient excludes 0, whichever bounds the box touches
         monotone = excludes if self.interior_only else (n_active == 0) & excludes
-        return BoxStage(lo, hi, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, f_c_lo, f_c_hi, g_lo, g_hi, tc, tr,
-                        tl, th, touches, n_active, usable, monotone)
+        box = BoxBounds(keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, lo, hi, (f_c_lo, f_c_hi), no_face_points(self.d))
+        return BoxStage(box, g_lo, g_hi, tc, tr, tl, th, touches, n_active, usable, monotone)
 
     def _entry_bounds(self, pose, klo, khi, c, r):
         """Enclosures ``K[a, b] = (lo, hi)`` of the entries of ``K`` over boxes, both triangles filled: the

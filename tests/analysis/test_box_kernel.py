@@ -138,8 +138,8 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     # the compiled path's own rule for monotone segments (d = 1): the box's extreme is at one end
     d = basis.shape[-1]
     if d == 1:
-        (_, _, _, _, _, _, _, _, _, _, _, _, g_lo, g_hi, _, _, _, _, _, n_active, usable,
-         _) = reference._numpy_bounds(pose, lo.copy(), hi.copy())
+        st = reference._numpy_bounds(pose, lo.copy(), hi.copy())
+        g_lo, g_hi, n_active, usable = st.g_lo, st.g_hi, st.n_active, st.usable
         end_rule = usable & np.any((g_lo > 0) | (g_hi < 0), axis=-1) & (n_active > 0)
     else:
         end_rule = np.zeros(pose.size, dtype=bool)
@@ -515,11 +515,12 @@ def test_boxes_proved_not_positive_definite_hold_no_positive_definite_point(comp
     rng = np.random.default_rng(9)
     pose, lo, hi = _random_boxes(space.basis, space.particular, caps, 3000, rng)
     s = prob._compiled_bounds(pose, lo.copy(), hi.copy())[0] if compiled else prob._numpy_bounds(pose, lo, hi)
-    rows = np.flatnonzero(s.keep & s.no_pd)
+    rows = np.flatnonzero(s.box.keep & s.box.no_pd)
     assert rows.size >= 50
     # the interval tests alone
     klo, khi = _table_range(prob, s, rows)
-    K = ref._entry_bounds(pose[rows], np.maximum(klo, 0.0), khi, s.centre[rows], 0.5 * (s.hi[rows] - s.lo[rows]))
+    box = s.box
+    K = ref._entry_bounds(pose[rows], np.maximum(klo, 0.0), khi, box.centre[rows], 0.5 * (box.hi[rows] - box.lo[rows]))
     sq_lo = np.where((K[0, 1][0] <= 0) & (K[0, 1][1] >= 0), 0.0, np.minimum(K[0, 1][0] ** 2, K[0, 1][1] ** 2))
     interval = (K[0, 0][1] <= 0) | (K[1, 1][1] <= 0) | (K[0, 0][1] * K[1, 1][1] - sq_lo <= 0)
     assert np.sum(~interval) >= 10, "the form should prove boxes that the interval det leaves open"
@@ -527,7 +528,7 @@ def test_boxes_proved_not_positive_definite_hold_no_positive_definite_point(comp
     axes = np.linspace(0.0, 1.0, n)
     grid = np.stack(np.meshgrid(axes, axes, indexing="ij"), axis=-1).reshape(-1, 2)
     for b in rows:
-        pts = s.lo[b] + grid * (s.hi[b] - s.lo[b])
+        pts = s.box.lo[b] + grid * (s.box.hi[b] - s.box.lo[b])
         _, pd, feasible = _pd_at(prob, pose[b], pts)
         assert not np.any(pd & feasible)
 
@@ -574,11 +575,11 @@ def test_the_compiled_3x3_geometric_bounds_hold_at_sample_points(case, sense):
     got = prob.boxes(pose, lo.copy(), hi.copy())
     d = basis.shape[-1]
     checked = {"value": 0, "no_pd": 0, "pd": 0, "gradient": 0}
-    for b in np.flatnonzero(s.keep)[:600]:
-        u = s.lo[b] + rng.random((30, d)) * (s.hi[b] - s.lo[b])
+    for b in np.flatnonzero(s.box.keep)[:600]:
+        u = s.box.lo[b] + rng.random((30, d)) * (s.box.hi[b] - s.box.lo[b])
         P = np.full(len(u), pose[b])
         f, pd, feasible = _value_pd(prob, P, u)
-        if s.no_pd[b]:
+        if s.box.no_pd[b]:
             assert not np.any(pd & feasible), f"box {b}: proved not positive definite"
             checked["no_pd"] += 1
             continue
@@ -591,8 +592,8 @@ def test_the_compiled_3x3_geometric_bounds_hold_at_sample_points(case, sense):
         checked["value"] += ok.sum()
         if s.usable[b]:
             # central differences of the interpolated value, inside the box (steps 1e-6 of its width)
-            h = 1e-6 * (s.hi[b] - s.lo[b])
-            inner = u[np.all((u - h > s.lo[b]) & (u + h < s.hi[b]), axis=-1)]
+            h = 1e-6 * (s.box.hi[b] - s.box.lo[b])
+            inner = u[np.all((u - h > s.box.lo[b]) & (u + h < s.box.hi[b]), axis=-1)]
             Pi = np.full(len(inner), pose[b])
             for a in range(d):
                 e = np.zeros(d)

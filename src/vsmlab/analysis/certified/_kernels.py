@@ -437,33 +437,37 @@ def _isq(lo, hi):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _minor(Klo, Khi, i, j, k, l):
+    """The enclosure of ``K_i K_j - K_k K_l`` from entry enclosures (the interval square where ``k == l``, which
+    knows that a square is not negative)."""
+    p_l, p_h = _imul(Klo[i], Khi[i], Klo[j], Khi[j])
+    if k == l:
+        s_l, s_h = _isq(Klo[k], Khi[k])
+    else:
+        s_l, s_h = _imul(Klo[k], Khi[k], Klo[l], Khi[l])
+    return p_l - s_h, p_h - s_l
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _cofactors3(Klo, Khi, Cl, Ch):
     """Enclosures of the cofactors ``C_ab`` of a symmetric 3x3 ``K`` from its entry enclosures (``Klo``,
-    ``Khi``, order of ``matrix_entries``) into ``Cl``, ``Ch`` (same order; ``C`` is symmetric), and of ``det K =
-    K00 C00 + K01 C01 + K02 C02`` (the tests' reference ``ReferenceProblem._geometric_3``, operation for operation)."""
-    # cofactors C_ab = (-1)^(a+b) det(K without row a, column b)
-    p_l, p_h = _imul(Klo[3], Khi[3], Klo[5], Khi[5])
-    s_l, s_h = _isq(Klo[4], Khi[4])
-    Cl[0], Ch[0] = p_l - s_h, p_h - s_l  # C00
-    p_l, p_h = _imul(Klo[2], Khi[2], Klo[4], Khi[4])
-    s_l, s_h = _imul(Klo[1], Khi[1], Klo[5], Khi[5])
-    Cl[1], Ch[1] = p_l - s_h, p_h - s_l  # C01
-    p_l, p_h = _imul(Klo[1], Khi[1], Klo[4], Khi[4])
-    s_l, s_h = _imul(Klo[2], Khi[2], Klo[3], Khi[3])
-    Cl[2], Ch[2] = p_l - s_h, p_h - s_l  # C02
-    p_l, p_h = _imul(Klo[0], Khi[0], Klo[5], Khi[5])
-    s_l, s_h = _isq(Klo[2], Khi[2])
-    Cl[3], Ch[3] = p_l - s_h, p_h - s_l  # C11
-    p_l, p_h = _imul(Klo[1], Khi[1], Klo[2], Khi[2])
-    s_l, s_h = _imul(Klo[0], Khi[0], Klo[4], Khi[4])
-    Cl[4], Ch[4] = p_l - s_h, p_h - s_l  # C12
-    p_l, p_h = _imul(Klo[0], Khi[0], Klo[3], Khi[3])
-    s_l, s_h = _isq(Klo[1], Khi[1])
-    Cl[5], Ch[5] = p_l - s_h, p_h - s_l  # C22
-    t0l, t0h = _imul(Klo[0], Khi[0], Cl[0], Ch[0])
-    t1l, t1h = _imul(Klo[1], Khi[1], Cl[1], Ch[1])
-    t2l, t2h = _imul(Klo[2], Khi[2], Cl[2], Ch[2])
-    return t0l + t1l + t2l, t0h + t1h + t2h
+    ``Khi``, order of ``matrix_entries``: 0 = (0,0), 1 = (0,1), 2 = (0,2), 3 = (1,1), 4 = (1,2), 5 = (2,2)) into
+    ``Cl``, ``Ch`` (same order; ``C`` is symmetric), and of ``det K = K00 C00 + K01 C01 + K02 C02`` (the tests'
+    reference ``ReferenceProblem._geometric_3``, operation for operation)."""
+    # C_ab = (-1)^(a+b) det(K without row a, column b)
+    Cl[0], Ch[0] = _minor(Klo, Khi, 3, 5, 4, 4)  # C00 = K11 K22 - K12^2
+    Cl[1], Ch[1] = _minor(Klo, Khi, 2, 4, 1, 5)  # C01 = K02 K12 - K01 K22
+    Cl[2], Ch[2] = _minor(Klo, Khi, 1, 4, 2, 3)  # C02 = K01 K12 - K02 K11
+    Cl[3], Ch[3] = _minor(Klo, Khi, 0, 5, 2, 2)  # C11 = K00 K22 - K02^2
+    Cl[4], Ch[4] = _minor(Klo, Khi, 1, 2, 0, 4)  # C12 = K01 K02 - K00 K12
+    Cl[5], Ch[5] = _minor(Klo, Khi, 0, 3, 1, 1)  # C22 = K00 K11 - K01^2
+    det_lo = 0.0
+    det_hi = 0.0
+    for e in range(3):
+        t_l, t_h = _imul(Klo[e], Khi[e], Cl[e], Ch[e])
+        det_lo = det_lo + t_l
+        det_hi = det_hi + t_h
+    return det_lo, det_hi
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)

@@ -28,7 +28,7 @@ from ._kernels import (B_FEASIBLE_CENTRE, B_FOUND, B_KEEP, B_MONOTONE, B_NO_PD, 
                        F_CENTRE_HI, F_CENTRE_LO, F_FOUND, F_HI, F_LO, T_CENTRE, T_HIGH, T_LOW, T_RADIUS, box_bounds,
                        kernel_applies, pack_tables, point_values)
 
-__all__ = ["LndetProblem", "DEFAULT_TOLERANCE", "BoxBounds", "BoxStage", "FacePoints"]
+__all__ = ["LndetProblem", "DEFAULT_TOLERANCE", "BoxBounds", "BoxStage", "FacePoints", "no_face_points"]
 
 
 class FacePoints(NamedTuple):
@@ -47,67 +47,6 @@ class FacePoints(NamedTuple):
     rows: np.ndarray
     u: np.ndarray
     f: np.ndarray
-
-
-class BoxStage(NamedTuple):
-    """The bounds over boxes before the active-face tests (what the kernel or the NumPy reference computes).
-
-    Shapes: ``B`` boxes, ``d`` preload coordinates, ``p`` joints.
-
-    Attributes
-    ----------
-    lo, hi : ndarray, shape (B, d)
-        The boxes, contracted to their feasible part.
-    keep : ndarray of bool, shape (B,)
-        The box may hold a feasible point.
-    f_lo, f_hi : ndarray, shape (B,)
-        Bounds of ``f`` over the box (natural and centred).
-    centre : ndarray, shape (B, d)
-    f_c : ndarray, shape (B,)
-        ``f`` at the centre (interpolated tables); ``f_c_lo, f_c_hi`` its enclosure.
-    feasible_centre, pd_centre : ndarray of bool, shape (B,)
-        The centre is feasible; its ``K_x`` is positive definite.
-    no_pd : ndarray of bool, shape (B,)
-        The box surely holds no positive definite point.
-    f_c_lo, f_c_hi : ndarray, shape (B,)
-    g_lo, g_hi : ndarray, shape (B, d)
-        An enclosure of the gradient of ``f`` over the box.
-    tc, tr : ndarray, shape (B, p)
-        Joint torques at the centre and their radius over the box.
-    tl, th : ndarray, shape (B, p)
-        The box's torque range within the caps.
-    touches : ndarray of bool, shape (B, p)
-        The box touches the joint's torque bound.
-    n_active : ndarray of int, shape (B,)
-        The bounds it touches.
-    usable : ndarray of bool, shape (B,)
-        The centred bounds and the gradient enclosure are finite (``K_x`` surely positive definite).
-    monotone : ndarray of bool, shape (B,)
-        The box surely holds no extreme (KKT test).
-    """
-
-    lo: np.ndarray
-    hi: np.ndarray
-    keep: np.ndarray
-    f_lo: np.ndarray
-    f_hi: np.ndarray
-    centre: np.ndarray
-    f_c: np.ndarray
-    feasible_centre: np.ndarray
-    pd_centre: np.ndarray
-    no_pd: np.ndarray
-    f_c_lo: np.ndarray
-    f_c_hi: np.ndarray
-    g_lo: np.ndarray
-    g_hi: np.ndarray
-    tc: np.ndarray
-    tr: np.ndarray
-    tl: np.ndarray
-    th: np.ndarray
-    touches: np.ndarray
-    n_active: np.ndarray
-    usable: np.ndarray
-    monotone: np.ndarray
 
 
 class BoxBounds(NamedTuple):
@@ -146,6 +85,53 @@ class BoxBounds(NamedTuple):
     hi: np.ndarray
     f_c_enclosure: tuple
     extra: FacePoints
+
+
+class BoxStage(NamedTuple):
+    """The bounds over boxes before the active-face tests (what the kernel or the tests' NumPy reference
+    computes): the driver's view of them so far, and what those tests and the convexity bound read besides.
+
+    Shapes: ``B`` boxes, ``d`` preload coordinates, ``p`` joints.
+
+    Attributes
+    ----------
+    box : BoxBounds
+        The boxes contracted to their feasible part (``lo``, ``hi``), the natural and centred bounds
+        (``f_lo``, ``f_hi``), the centre's value, feasibility and definiteness and its enclosure, ``no_pd``;
+        here ``keep`` says only that the box may hold a feasible point, and ``extra`` is empty (the face
+        candidates come apart).
+    g_lo, g_hi : ndarray, shape (B, d)
+        An enclosure of the gradient of ``f`` over the box.
+    tc, tr : ndarray, shape (B, p)
+        Joint torques at the centre and their radius over the box.
+    tl, th : ndarray, shape (B, p)
+        The box's torque range within the caps.
+    touches : ndarray of bool, shape (B, p)
+        The box touches the joint's torque bound.
+    n_active : ndarray of int, shape (B,)
+        The bounds it touches.
+    usable : ndarray of bool, shape (B,)
+        The centred bounds and the gradient enclosure are finite (``K_x`` surely positive definite).
+    monotone : ndarray of bool, shape (B,)
+        The box surely holds no extreme (KKT test).
+    """
+
+    box: BoxBounds
+    g_lo: np.ndarray
+    g_hi: np.ndarray
+    tc: np.ndarray
+    tr: np.ndarray
+    tl: np.ndarray
+    th: np.ndarray
+    touches: np.ndarray
+    n_active: np.ndarray
+    usable: np.ndarray
+    monotone: np.ndarray
+
+
+def no_face_points(d: int) -> FacePoints:
+    """No candidates (``d`` preload coordinates)."""
+    return FacePoints(np.zeros(0, dtype=np.intp), np.zeros((0, d)), np.zeros(0))
 
 #: Default tolerance of the certificate: the gap in ``ln det K_x`` at which a pose stops.
 DEFAULT_TOLERANCE = 1e-6
@@ -290,25 +276,26 @@ class LndetProblem:
         s, found, first = self._bounds(pose, lo, hi)
         if found is not None:
             candidates.append(found)
-        f_lo, f_hi, monotone = s.f_lo, s.f_hi, s.monotone
+        box = s.box
+        f_lo, f_hi, monotone = box.f_lo, box.f_hi, s.monotone
         # (an interior-only search drops every box whose gradient excludes 0, which is stronger than these
         # tests, and its faces were searched apart: it keeps the same boxes faster without them)
         for k in ([] if self.interior_only else range(first, min(self.d, self.p) + 1)):
             rows = np.flatnonzero(s.usable & (s.n_active == k))
             if rows.size:
                 excl, f_lo, f_hi, found = self._active_set_bounds(pose, rows, k, s.touches, s.g_lo, s.g_hi,
-                                                                  s.centre, s.lo, s.hi, s.tc, s.tr, f_lo, f_hi)
+                                                                  box.centre, box.lo, box.hi, s.tc, s.tr, f_lo,
+                                                                  f_hi)
                 monotone[rows] = excl
                 candidates.append(found)
         monotone &= s.usable
         if anchor is not None and self.log_convex is not None:
-            f_lo = self._convex_bound(pose, anchor, s.lo, s.hi, s.centre, s.tl, s.th, f_lo, candidates)
+            f_lo = self._convex_bound(pose, anchor, box.lo, box.hi, box.centre, s.tl, s.th, f_lo, candidates)
         if candidates:
             extra = FacePoints(*(np.concatenate(x) for x in zip(*candidates)))
         else:
-            extra = FacePoints(np.zeros(0, dtype=np.intp), np.zeros((0, self.d)), np.zeros(0))
-        return BoxBounds(s.keep & ~monotone, f_lo, f_hi, s.centre, s.f_c, s.feasible_centre, s.pd_centre, s.no_pd,
-                         s.lo, s.hi, (s.f_c_lo, s.f_c_hi), extra)
+            extra = no_face_points(self.d)
+        return box._replace(keep=box.keep & ~monotone, f_lo=f_lo, f_hi=f_hi, extra=extra)
 
     def _bounds(self, pose, lo, hi):
         """The bounds before the KKT tests on three or more active faces: the compiled stage, its face
@@ -341,10 +328,11 @@ class LndetProblem:
                    self.packed, out_f, out_c, out_g, out_t, out_b, out_n, out_u)
         rows = np.flatnonzero(out_b[B_FOUND])
         found = (rows, out_u[rows], out_f[F_FOUND, rows])
-        stage = BoxStage(lo, hi, out_b[B_KEEP], out_f[F_LO], out_f[F_HI], out_c, out_f[F_CENTRE],
-                         out_b[B_FEASIBLE_CENTRE], out_b[B_PD_CENTRE], out_b[B_NO_PD], out_f[F_CENTRE_LO],
-                         out_f[F_CENTRE_HI], out_g[0], out_g[1], out_t[T_CENTRE], out_t[T_RADIUS], out_t[T_LOW],
-                         out_t[T_HIGH], out_n[:, :p].astype(bool), out_n[:, p], out_b[B_USABLE], out_b[B_MONOTONE])
+        box = BoxBounds(out_b[B_KEEP], out_f[F_LO], out_f[F_HI], out_c, out_f[F_CENTRE], out_b[B_FEASIBLE_CENTRE],
+                        out_b[B_PD_CENTRE], out_b[B_NO_PD], lo, hi, (out_f[F_CENTRE_LO], out_f[F_CENTRE_HI]),
+                        no_face_points(d))
+        stage = BoxStage(box, out_g[0], out_g[1], out_t[T_CENTRE], out_t[T_RADIUS], out_t[T_LOW], out_t[T_HIGH],
+                         out_n[:, :p].astype(bool), out_n[:, p], out_b[B_USABLE], out_b[B_MONOTONE])
         return stage, found
 
     def _convex_bound(self, pose, anchor, lo, hi, c, tl, th, f_lo, candidates=None):
