@@ -51,7 +51,7 @@ from ._driver import DEFAULT_LEVELS, branch_and_bound
 from ._forms import FormProblem, eig_parts
 from ._problem import BoxBounds, FacePoints
 from .._kinematics import Configuration
-from ._spring_space import SpringSpace, feasibility_step, grid_points, spring_space, spring_state
+from ._spring_space import SpringSpace, SpringState, feasibility_step, grid_points, spring_space, spring_state
 from .._stiffness import quadratic_form
 
 __all__ = ["DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
@@ -393,8 +393,15 @@ def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps
     z = best_z[poses].copy()
     score = best[poses].copy()
     m = ss.m
+    # A row's step is a function of its own z alone: a row whose step was not taken would try the same step
+    # again, so only the rows whose last step was taken go on (``act``, indices into ``poses``), and the state at
+    # a taken candidate is the next step's (the same rows, the same values: one spring_state per step, not two).
+    act = np.arange(poses.size)
+    st = spring_state(ss, poses, z, energy=False)
     for _ in range(steps):
-        st = spring_state(ss, poses, z, energy=False)
+        if act.size == 0:
+            break
+        p_act, z_act = poses[act], z[act]
         K, dK = st.K, st.dK
         mu = 0.5 * (K[:, 0, 0] + K[:, 1, 1])
         F = np.stack([0.5 * (K[:, 0, 0] - K[:, 1, 1]), K[:, 0, 1]], axis=-1) / mu[:, None]
@@ -405,18 +412,23 @@ def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps
         damp = 1e-10 * np.trace(JtJ, axis1=1, axis2=2)[:, None, None] * np.eye(m)
         rhs = -np.einsum("rim,ri->rm", J, F)
         ok = np.all(np.isfinite(JtJ), axis=(1, 2)) & np.all(np.isfinite(rhs), axis=1) & (mu > 0)
-        step = np.zeros_like(z)
+        step = np.zeros_like(z_act)
         if np.any(ok):
             try:
                 step[ok] = np.linalg.solve(JtJ[ok] + damp[ok] + 1e-300 * np.eye(m), rhs[ok][..., None])[..., 0]
             except np.linalg.LinAlgError:
                 break
-        alpha = feasibility_step(ss, poses, z, step)
-        cand = z + alpha[:, None] * step
-        val = sign * quantity_values(spring_state(ss, poses, cand, energy=False).K, quantity)
-        better = ok & ss.feasible(poses, cand, 1e-12) & (val > score)
-        z[better] = cand[better]
-        score = np.where(better, val, score)
+        alpha = feasibility_step(ss, p_act, z_act, step)
+        cand = z_act + alpha[:, None] * step
+        st_c = spring_state(ss, p_act, cand, energy=False)
+        val = sign * quantity_values(st_c.K, quantity)
+        better = ok & ss.feasible(p_act, cand, 1e-12) & (val > score[act])
+        taken = act[better]
+        z[taken] = cand[better]
+        score[taken] = val[better]
+        act = taken
+        st = SpringState(*(a[better] for a in (st_c.torque, st_c.deflection, st_c.kappa, st_c.dkappa, st_c.K,
+                                                st_c.dK, st_c.energy, st_c.denergy)))
     best, best_z = best.copy(), best_z.copy()
     best[poses], best_z[poses] = score, z
     return best, best_z
@@ -548,9 +560,32 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
     return best, best_z, settled, open_, feasible, res.boxes
 
 
-def _extreme(ss: SpringSpace, faces, quantity, sense, d, tol, levels, cap):
-    """The certified extreme of every pose of ``ss``: over its vertices (exact values) and then the critical
-    points of its faces of every dimension, up to the interior, each pose's incumbent carried along.
+def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
+    """The seeds of both extremes of every pose of ``ss``: a grid over its box and its polytope's vertices (the
+    feasible 0-faces ``vertices``), with the quantity's exact values there (one evaluation serves both senses).
+
+    Returns
+    -------
+    pose : ndarray of int, shape (R,)
+        Grouped by pose.
+    z : ndarray, shape (R, m)
+    value : ndarray, shape (R,)
+        The quantity at ``z`` (NaN where it has none).
+    """
+    gp, gz = grid_points(ss, _SEED_POINTS, vertices=False)  # the vertices come from the 0-faces
+    vp, vz = _vertex_points(ss, vertices)
+    order = np.argsort(np.concatenate([gp, vp]), kind="stable")
+    gp, gz = np.concatenate([gp, vp])[order], np.concatenate([gz, vz])[order]
+    if gp.size == 0:
+        return gp, gz, np.zeros(0)
+    K = spring_state(ss, gp, gz, energy=False).K
+    return gp, gz, quantity_values(K, quantity, None if d is None else d[gp])
+
+
+def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap):
+    """The certified extreme of every pose of ``ss``: over its seeds (:func:`_seeds`, exact values: the vertices
+    among them) and then the critical points of its faces of every dimension, up to the interior, each pose's
+    incumbent carried along.
 
     Returns
     -------
@@ -563,14 +598,9 @@ def _extreme(ss: SpringSpace, faces, quantity, sense, d, tol, levels, cap):
     sign = 1.0 if sense == "max" else -1.0
     best = np.full(N, -np.inf)
     best_z = np.full((N, m), np.nan)
-    # seeds: a grid over the box and the polytope's vertices, evaluated exactly; the vertices are the 0-faces
-    gp, gz = grid_points(ss, _SEED_POINTS, vertices=False)  # the vertices come from the 0-faces
-    vp, vz = _vertex_points(ss, faces[0])
-    order = np.argsort(np.concatenate([gp, vp]), kind="stable")
-    gp, gz = np.concatenate([gp, vp])[order], np.concatenate([gz, vz])[order]
+    gp, gz, values = seeds
     if gp.size:
-        K = spring_state(ss, gp, gz, energy=False).K
-        score = sign * quantity_values(K, quantity, None if d is None else d[gp])
+        score = sign * values
         score = np.where(np.isnan(score), -np.inf, score)
         best, index = _best(gp, score, N)
         found = index >= 0
@@ -684,23 +714,30 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
         for i in range(0, n, chunk):
             sub = ss.subset(slice(i, i + chunk))
             faces = [_faces(sub, k) for k in range(m + 1)]
+            dchunk = None if dsub is None else dsub[i:i + chunk]
+            seeds = _seeds(sub, faces[0], quantity, dchunk)
             for sense in ("min", "max"):
-                searched[sense].append(_extreme(sub, faces, quantity, sense, None if dsub is None else dsub[i:i + chunk],
-                                                tol, levels, _MAX_LIVE_PER_POSE))
+                searched[sense].append(_extreme(sub, faces, seeds, quantity, sense, dchunk, tol, levels,
+                                                _MAX_LIVE_PER_POSE))
             report_progress(progress, min(i + chunk, n), n, "directional poses")
+    parts = {}
     for sense in ("min", "max"):
         if m == 0:
             z = np.zeros((n, 0))
             feas = ss.feasible(np.arange(n), z, 1e-9)
-            bound, cert = None, np.ones(n, dtype=bool)
+            parts[sense] = (z, None, feas, np.ones(n, dtype=bool))
         else:
-            parts = searched[sense]
-            z, bound, feas, cert = (np.concatenate([p[k] for p in parts]) if parts else
-                                    np.zeros((0, m) if k == 0 else (0,), dtype=bool if k >= 2 else float)
-                                    for k in range(4))
-        zz = np.where(np.isfinite(z), z, 0.0)
-        K = spring_state(ss, np.arange(n), zz, energy=False).K if n else np.zeros((0, 2, 2))
-        value = quantity_values(K, quantity, dsub) if n else np.zeros(0)
+            done = searched[sense]
+            parts[sense] = tuple(np.concatenate([p[k] for p in done]) if done else
+                                 np.zeros((0, m) if k == 0 else (0,), dtype=bool if k >= 2 else float)
+                                 for k in range(4))
+    # the extremes' exact values, both senses in one evaluation (row by row: the same as one by one)
+    zz = np.concatenate([np.where(np.isfinite(parts[s][0]), parts[s][0], 0.0) for s in ("min", "max")])
+    K2 = spring_state(ss, np.tile(np.arange(n), 2), zz, energy=False).K if n else np.zeros((0, 2, 2))
+    v2 = quantity_values(K2, quantity, None if dsub is None else np.concatenate([dsub, dsub])) if n else np.zeros(0)
+    for j, sense in enumerate(("min", "max")):
+        z, bound, feas, cert = parts[sense]
+        K, value = K2[j * n:(j + 1) * n], v2[j * n:(j + 1) * n]
         if bound is None:
             bound = value
         value = np.where(feas, value, np.nan)
