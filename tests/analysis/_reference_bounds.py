@@ -30,9 +30,27 @@ class ReferenceProblem(LndetProblem):
         super().__init__(A, basis, tau0, caps, tables, hessians, compiled=False)
 
     def _bounds(self, pose, lo, hi):
-        """The stage of :meth:`LndetProblem.boxes` in NumPy: no candidates of its own, and the KKT tests on
-        active faces for every number of touched faces (from 1)."""
-        return self._numpy_bounds(pose, lo, hi), None, 1
+        """The stage of :meth:`LndetProblem.boxes` in NumPy, the KKT tests on the touched faces included, and
+        the candidates on those faces."""
+        s = self._numpy_bounds(pose, lo, hi)
+        box = s.box
+        f_lo, f_hi, monotone = box.f_lo, box.f_hi, s.monotone.copy()
+        candidates = []
+        # (an interior-only search drops every box whose gradient excludes 0, which is stronger than these
+        # tests, and its faces were searched apart: it keeps the same boxes faster without them)
+        for k in ([] if self.interior_only else range(1, min(self.d, self.p) + 1)):
+            rows = np.flatnonzero(s.usable & (s.n_active == k))
+            if rows.size:
+                excl, f_lo, f_hi, found = self._active_set_bounds(pose, rows, k, s.touches, s.g_lo, s.g_hi,
+                                                                  box.centre, box.lo, box.hi, s.tc, s.tr, f_lo,
+                                                                  f_hi)
+                monotone[rows] = excl
+                candidates.append(found)
+        if candidates:
+            found = tuple(np.concatenate(x) for x in zip(*candidates))
+        else:
+            found = tuple(no_face_points(self.d))
+        return s._replace(box=box._replace(f_lo=f_lo, f_hi=f_hi), monotone=monotone), found
 
     def _natural(self, pose, klo, khi, dk_lo, dk_hi):
         """Without the geometric term: ``ln det`` and its gradient enclosed from joint stiffness enclosures
@@ -272,6 +290,116 @@ class ReferenceProblem(LndetProblem):
             mult = 1.0 if a == b else 2.0  # off-diagonal entries appear twice in sum_ab C_ab dK_ab
             num_lo, num_hi = num_lo + mult * t[0], num_hi + mult * t[1]
         return (certain_pd, no_pd) + self._log_and_gradient(det_lo, det_hi, certain_pd, no_pd, num_lo, num_hi)
+
+
+    def _active_set_bounds(self, pose, rows, k, touches, g_lo, g_hi, c, lo, hi, tc, tr, f_lo, f_hi):
+        r"""The KKT test and centred bounds about a point of the active faces, for boxes touching k bounds.
+
+        For the boxes ``rows``, each touching the bounds of the k joints ``S`` (rows ``n_i = N_i`` of the basis,
+        sides ``s_i = +-1``): ``c'`` is the projection of the centre onto ``{tau_i = s_i cap_i, i in S}``, used
+        where it lies in the box.  With ``w = u - c'`` and the gradient split as
+        ``g = sum_i mu_i n_i + P g`` (``P`` the projection orthogonal to ``span(n_S)``),
+
+        .. math:: f(u) - f(c') = g(\xi) \cdot w = \sum_i (s_i \mu_i)(s_i n_i \cdot w) + (P g) \cdot w,
+
+        where ``s_i n_i . w <= 0`` on the feasible side of each face.  Near an extreme on these faces ``g`` lies
+        in ``span(n_S)`` with ``s_i mu_i >= 0`` (maximum) or ``<= 0`` (minimum), so the bound shrinks with the
+        square of the box, where the plain centred form shrinks only linearly.
+
+        Returns
+        -------
+        excluded : ndarray of bool, shape (R,)
+            ``P g`` excludes 0: no KKT point in the box (only for ``k < d``, and independent rows ``n_S``).
+        f_lo, f_hi : ndarray, shape (B,)
+            The bounds, tightened where this one is better.
+        found : tuple of ndarray
+            The points ``c'`` that are feasible with a positive definite ``K``, as incumbent candidates: their
+            boxes' indices (R',), ``u`` (R', d) and ``f`` (R',).
+        """
+        caps = self.caps
+        d = self.d
+        if k == 1:
+            idx = np.argmax(touches[rows], axis=-1)[:, None]  # (R, 1): the touched joint
+        else:
+            idx = np.argsort(~touches[rows], axis=-1, kind="stable")[:, :k]  # (R, k): the touched joints
+        R = rows.size
+        at = np.arange(R)[:, None]
+        Nb = self.basis[pose[rows]]  # (R, p, d)
+        M = Nb[at, idx]  # (R, k, d)
+        tcs, trs = tc[rows][at, idx], tr[rows][at, idx]
+        cap = caps[idx]
+        side = np.where(tcs + trs >= cap * (1.0 - 1e-9), 1.0, -1.0)  # the face each joint may touch
+        G = np.einsum("rka,rla->rkl", M, M)
+        scale = np.einsum("rkk->r", G)
+        # rows of N_S numerically dependent (relative det below 1e-12): no test, no bound for that box
+        if k == 1:
+            detG = G[:, 0, 0]
+            indep = np.isfinite(detG) & (detG > 1e-12 * scale)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                Ginv = np.where(indep[:, None, None], 1.0 / np.where(indep, detG, 1.0)[:, None, None], np.nan)
+        elif k == 2:
+            detG = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] * G[:, 1, 0]
+            indep = np.isfinite(detG) & (detG > 1e-12 * scale ** 2)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv_det = np.where(indep, 1.0 / np.where(indep, detG, 1.0), np.nan)
+            Ginv = np.stack([np.stack([G[:, 1, 1], -G[:, 0, 1]], -1), np.stack([-G[:, 1, 0], G[:, 0, 0]], -1)],
+                            -2) * inv_det[:, None, None]
+        else:
+            Ginv = np.full(G.shape, np.nan)
+            detG = np.linalg.det(G)
+            indep = np.isfinite(detG) & (detG > 1e-12 * scale ** k)
+            if np.any(indep):
+                Ginv[indep] = np.linalg.inv(G[indep])
+        Wmu = np.einsum("rkl,rla->rka", Ginv, M)  # mu = Wmu g, (R, k, d)
+        P = np.eye(d)[None] - np.einsum("rka,rkb->rab", M, Wmu)  # (R, d, d)
+        gl, gh = g_lo[rows], g_hi[rows]
+        t_lo, t_hi = signed_sum(gl[:, None, :], gh[:, None, :], P)  # P g, (R, d)
+        # P has round-off of order 1e-16 where it should vanish (along n_S): the component of g there then
+        # looks like a tiny non-zero P g; only a P g beyond 1e-10 of |g| counts
+        eps = 1e-10 * np.max(np.maximum(np.abs(gl), np.abs(gh)), axis=-1, keepdims=True)
+        excluded = indep & (np.any((t_lo > eps) | (t_hi < -eps), axis=-1) if k < d else np.zeros(R, dtype=bool))
+        # c' on the active faces
+        over = np.einsum("rka,ra->rk", M, c[rows]) + self.tau0[pose[rows]][at, idx] - side * cap
+        cp = c[rows] - np.einsum("rka,rk->ra", Wmu, over)
+        lo_r, hi_r = lo[rows], hi[rows]
+        inside = indep & np.all((cp >= lo_r) & (cp <= hi_r), axis=-1)
+        if not np.any(inside):
+            return excluded, f_lo, f_hi, (np.zeros(0, dtype=np.intp), np.zeros((0, d)), np.zeros(0))
+        sel = np.flatnonzero(inside)
+        rs, cp, M, side, cap = rows[sel], cp[sel], M[sel], side[sel], cap[sel]
+        tcs, trs = tcs[sel], trs[sel]
+        tau_cp = np.clip(self.torques(pose[rs], cp), -caps, caps)
+
+        def per_table(t, cols):
+            return t.point(tau_cp[..., cols])[0], t.value_error(tau_cp[..., cols])
+
+        kk, kerr = per_group(self.groups, tau_cp.shape, per_table)
+        # c' is itself a candidate for the incumbent: the extreme often sits on these faces, off the centres
+        tau_raw = self.torques(pose[rs], cp)
+        f_cp, pd_cp = self._lndet(pose[rs], kk, cp)
+        feas_cp = np.all(np.abs(tau_raw) <= caps * (1.0 + 1e-12), axis=-1) & pd_cp & np.isfinite(f_cp)
+        found = (rs[feas_cp], cp[feas_cp], f_cp[feas_cp])
+        fcp_lo = self._lndet(pose[rs], np.maximum(kk - kerr, 0.0), cp)[0]
+        fcp_hi = self._lndet(pose[rs], kk + kerr, cp)[0]
+        # s_i n_i . w over the box's feasible part: [min over box of s_i tau_i - s_i tau_i(c'), cap_i - s_i tau_i(c')]
+        tj_cp = np.einsum("rka,ra->rk", M, cp) + self.tau0[pose[rs]][np.arange(rs.size)[:, None], idx[sel]]
+        s_lo = np.where(side > 0, tcs - trs, -(tcs + trs)) - side * tj_cp
+        s_hi = np.maximum(cap - side * tj_cp, 0.0)
+        s_lo = np.minimum(s_lo, s_hi)
+        mu_lo, mu_hi = signed_sum(gl[sel][:, None, :], gh[sel][:, None, :], Wmu[sel])  # (S, k)
+        mu_lo, mu_hi = np.where(side > 0, mu_lo, -mu_hi), np.where(side > 0, mu_hi, -mu_lo)
+        n_lo, n_hi = interval_product(mu_lo, mu_hi, s_lo, s_hi)
+        wmax = np.maximum(cp - lo[rs], hi[rs] - cp)
+        tang = np.sum(np.maximum(np.abs(t_lo[sel]), np.abs(t_hi[sel])) * wmax, axis=-1)
+        ok = np.isfinite(fcp_lo) & np.isfinite(fcp_hi)
+        with np.errstate(invalid="ignore"):
+            hi_new = np.where(ok, fcp_hi + tang + n_hi.sum(axis=-1), np.inf)
+            lo_new = np.where(ok, fcp_lo - tang + n_lo.sum(axis=-1), -np.inf)
+        f_hi = f_hi.copy()
+        f_lo = f_lo.copy()
+        f_hi[rs] = np.minimum(f_hi[rs], hi_new)
+        f_lo[rs] = np.maximum(f_lo[rs], lo_new)
+        return excluded, f_lo, f_hi, found
 
 
 class ReferenceQuantity(LndetQuantity):

@@ -23,7 +23,7 @@ from vsmlab.analysis.certified._problem import LndetProblem
 from vsmlab.analysis.certified import joint_tables, kappa_table
 
 from ._reference_bounds import ReferenceProblem, ReferenceQuantity
-from .test_certified import random_poses, via_in_preload_space
+from .test_certified import nleg, random_poses, via_in_preload_space
 
 
 def _measured():
@@ -54,6 +54,10 @@ CASES = {
     # five legs given a random third Jacobian column and random symmetric Hessians (d = 2: the KKT tests on one
     # and two faces, and the face candidates, compare as well)
     "geometric 3x3 K, 5 legs (d = 2)": (None, (1, 1, 1, 1, 1), (0.0, -2.0, 0.2), True, "5 legs"),
+    # d = 3: boxes touching three bounds (the KKT test on three faces, a 3x3 Gram matrix)
+    "load 5 legs (d = 3)": (lambda: nleg(5), (1, 1, 1, 1, 1), (0.0, -3.0), False, False),
+    "geometric 3x3 K, platform 3R^R^R (d = 3)": (lambda: vsmlab.load_mechanism("examples/3RhRhR-platform.toml"),
+                                                 (1, 1, 1), (0.0, -1.0, 0.05), True, "platform"),
     "measured spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(_measured()), (1, 1, 1), (0.0, -2.0),
                               False, False),
 }
@@ -200,9 +204,17 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     np.testing.assert_allclose(f, f_true, rtol=0, atol=1e-9)
     if d > 1:  # no rule of its own: the same candidates as the NumPy path
         ref_rows, ref_u, ref_f = want[11]
-        order, ref_order = np.lexsort((f, rows)), np.lexsort((ref_f, ref_rows))
-        np.testing.assert_array_equal(rows[order], ref_rows[ref_order])
-        np.testing.assert_allclose(f[order], ref_f[ref_order], rtol=1e-12)
+        if d == 2:
+            order, ref_order = np.lexsort((f, rows)), np.lexsort((ref_f, ref_rows))
+            np.testing.assert_array_equal(rows[order], ref_rows[ref_order])
+            np.testing.assert_allclose(f[order], ref_f[ref_order], rtol=1e-12)
+        else:
+            # d = 3: a few boxes' c' lies on their boundary or a cap to round-off (the kernel's Gauss-Jordan and
+            # LAPACK's inverse differ in the last bits), so one of the two may take it and the other not
+            common, i, j = np.intersect1d(rows, ref_rows, return_indices=True)
+            assert np.setxor1d(rows, ref_rows).size <= max(4, 0.01 * ref_rows.size)
+            assert common.size >= 20
+            np.testing.assert_allclose(f[i], ref_f[j], rtol=1e-11)
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -223,7 +235,9 @@ def test_compiled_search_certifies_the_same_extremes(case):
             assert np.all(a.value[ok] <= b.bound[ok] + 1e-9) and np.all(b.value[ok] <= a.bound[ok] + 1e-9)
         else:
             assert np.all(a.value[ok] >= b.bound[ok] - 1e-9) and np.all(b.value[ok] >= a.bound[ok] - 1e-9)
-        assert np.nanmax(a.gap[ok]) <= 1e-6 * (1 + 1e-6)
+        # (a pose that reached its budget is uncertified in both, alike: its gap is its open boxes')
+        assert a.certified[ok].sum() >= 0.5 * ok.sum()
+        assert np.nanmax(a.gap[ok & a.certified]) <= 1e-6 * (1 + 1e-6)
 
 
 def kinked_callable_spring():

@@ -8,9 +8,9 @@ same arithmetic runs box by box in compiled code (:func:`box_bounds`, some 0.6 u
 the box to its feasible part, the torque ranges, the joint tables' enclosures
 (:class:`~vsmlab.analysis.certified._tables.EvenFunctionTable`), the natural bounds (Cauchy-Binet) or, with the
 geometric term, the interval bounds of the entries of a 2x2 or 3x3 ``K`` (its determinant by cofactors,
-Sylvester's criterion), the centred bounds, the monotonicity tests and the KKT tests on one or two touched
-faces.  The KKT tests on three or more faces and the minimum's
-convexity bound stay in NumPy (they read :func:`point_values`): they run on a small part of the boxes.
+Sylvester's criterion), the centred bounds, the monotonicity tests and the KKT tests on the touched faces
+(any number up to ``d``).  The minimum's convexity bound stays in NumPy (it reads :func:`point_values`): it runs on a small part
+of the boxes.
 :func:`update_level` and :func:`split_boxes` keep a level's books; :func:`hermite_values`, :func:`via_search`
 and :func:`via_certificate` serve the joint tables, whose VIA tables sample some 10^7 points when built.
 
@@ -568,6 +568,43 @@ def _form_not_pd(P, klo, khi, Klo, Khi, w, G0, Gu, c, r):
     return q + g + 1e-10 * size <= 0.0
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _gauss_jordan(G, work, inv, k):
+    """The determinant of the leading ``k x k`` block of ``G`` and its inverse into ``inv`` (Gauss-Jordan with
+    partial pivoting; ``work`` is scratch of ``G``'s shape).  A zero pivot gives det 0 (``inv`` is then not
+    set: the caller tests the determinant first)."""
+    for i in range(k):
+        for j in range(k):
+            work[i, j] = G[i, j]
+            inv[i, j] = 1.0 if i == j else 0.0
+    det = 1.0
+    for col in range(k):
+        piv = col
+        for i in range(col + 1, k):
+            if np.abs(work[i, col]) > np.abs(work[piv, col]):
+                piv = i
+        if work[piv, col] == 0.0:
+            return 0.0
+        if piv != col:
+            det = -det
+            for j in range(k):
+                work[col, j], work[piv, j] = work[piv, j], work[col, j]
+                inv[col, j], inv[piv, j] = inv[piv, j], inv[col, j]
+        d = work[col, col]
+        det *= d
+        for j in range(k):
+            work[col, j] /= d
+            inv[col, j] /= d
+        for i in range(k):
+            if i != col:
+                f = work[i, col]
+                if f != 0.0:
+                    for j in range(k):
+                        work[i, j] -= f * work[col, j]
+                        inv[i, j] -= f * inv[col, j]
+    return det
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu, geometric, interior_only, sign,
                incumbent, tol, pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
@@ -583,8 +620,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     - ``out_b`` (7, B) bool: ``keep, feas_c, pd_c, no_pd, usable, monotone`` and whether ``out_u`` holds a
       candidate (rows ``B_*``);
     - ``out_n`` (B, p + 1) int: ``touches`` (0/1) and the number touched;
-    - ``out_u`` (B, d): the candidate point ``c'`` of a box touching one or two bounds (its value in
-      ``out_f[F_FOUND]``).
+    - ``out_u`` (B, d): the candidate point ``c'`` of a box touching bounds (its value in ``out_f[F_FOUND]``).
 
     (Each output is its own contiguous block, ready for NumPy without copies.)
 
@@ -592,9 +628,9 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     ``sign * f`` of its pose's group at the start of the level) gets nothing else: ``keep``, ``f_lo``, ``f_hi``
     and ``no_pd``, and no candidate (``feas_c`` False).
 
-    Boxes that touch one or two bounds get the KKT test and the centred bounds about ``c'``
-    (``LndetProblem._active_set_bounds`` with ``k = 1, 2``) here, unless ``interior_only``: ``monotone`` is then
-    that test's result; boxes touching more bounds are left to ``LndetProblem._active_set_bounds``.
+    Boxes that touch ``k`` bounds, ``1 <= k <= d``, get the KKT test and the centred bounds about ``c'`` (the
+    tests' reference ``_active_set_bounds``) here, unless ``interior_only``: ``monotone`` is then that test's
+    result, and ``out_u`` holds ``c'`` where it is a feasible positive definite point.
     """
     B, d = lo.shape
     p = caps.size
@@ -623,12 +659,14 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     ch = np.empty(p)
     cp = np.empty(d)
     tcp = np.empty(p)
-    face = np.empty(2, dtype=np.int64)
-    side = np.empty(2)
-    gram = np.empty((2, 2))
-    gram_inv = np.empty((2, 2))
-    wmu = np.empty((2, d))
-    over = np.empty(2)
+    kmax = max(min(d, p), 2)  # the most touched faces a box gets the KKT test for (k <= d)
+    face = np.empty(kmax, dtype=np.int64)
+    side = np.empty(kmax)
+    gram = np.empty((kmax, kmax))
+    gram_inv = np.empty((kmax, kmax))
+    lu = np.empty((kmax, kmax))
+    wmu = np.empty((kmax, d))
+    over = np.empty(kmax)
     ghi = np.empty(d)
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
     for b in range(B):
@@ -922,9 +960,9 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         out_b[B_PD_CENTRE, b] = pd_c
         out_b[B_NO_PD, b] = no_pd
         out_b[B_USABLE, b] = usable
-        if usable and (n_active == 1 or n_active == 2) and not interior_only and not end_rule:
-            # -- the KKT test and the centred bounds about c' on the k = 1 or 2 touched faces
-            # (``LndetProblem._active_set_bounds``): c' is the point of their intersection nearest the centre --
+        if usable and 1 <= n_active <= d and not interior_only and not end_rule:
+            # -- the KKT test and the centred bounds about c' on the k touched faces (1 <= k <= d; the tests'
+            # reference ``_active_set_bounds``): c' is the point of their intersection nearest the centre --
             k = n_active
             q = 0
             for j in range(p):
@@ -944,13 +982,23 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 detG = gram[0, 0]
                 indep = np.isfinite(detG) and detG > 1e-12 * detG
                 gram_inv[0, 0] = 1.0 / detG if indep else np.nan
-            else:
+            elif k == 2:
                 scale = gram[0, 0] + gram[1, 1]
                 detG = gram[0, 0] * gram[1, 1] - gram[0, 1] * gram[1, 0]
                 indep = np.isfinite(detG) and detG > 1e-12 * scale ** 2
                 inv_det = 1.0 / detG if indep else np.nan
                 gram_inv[0, 0], gram_inv[0, 1] = gram[1, 1] * inv_det, -gram[0, 1] * inv_det
                 gram_inv[1, 0], gram_inv[1, 1] = -gram[1, 0] * inv_det, gram[0, 0] * inv_det
+            else:
+                scale = 0.0
+                for q in range(k):
+                    scale += gram[q, q]
+                detG = _gauss_jordan(gram, lu, gram_inv, k)
+                indep = np.isfinite(detG) and detG > 1e-12 * scale ** k
+                if not indep:
+                    for q in range(k):
+                        for q2 in range(k):
+                            gram_inv[q, q2] = np.nan
             # W = G^-1 N_S (mu = W g), c' = c - W^T (N_S c + tau0_S - s cap_S)
             for q in range(k):
                 for a in range(d):
