@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -292,9 +293,9 @@ class _Faces:
 
     Attributes
     ----------
-    space : SpringSpace
+    space : SpringSpace or None
         Over the faces (its poses are the faces): torques ``offset + basis v``, the active ones exactly at
-        their capacities and with zero rows.
+        their capacities and with zero rows; None for the vertices (``k = 0``, points with nothing to search).
     owner : ndarray of int, shape (F,)
         The pose of every face.
     z0 : ndarray, shape (F, m)
@@ -310,6 +311,11 @@ class _Faces:
     z0: np.ndarray
     T: np.ndarray
     valid: np.ndarray
+
+    @cached_property
+    def forms(self) -> FormProblem:
+        """The box arithmetic over the faces (:class:`FormProblem`), built once for both extremes' searches."""
+        return FormProblem(self.space)
 
     def z(self, face, v):
         """Control vectors ``z0 + T v`` of rows ``v`` (R, k) on faces ``face`` (R,): shape (R, m)."""
@@ -349,6 +355,8 @@ def _faces(ss: SpringSpace, k: int) -> _Faces:
         T[ok] = Q[:, :, r:]
         ok[ok] = ind
     owner = np.repeat(np.arange(N), C)
+    if k == 0:  # the vertices: points, no space to search (only their z0 are read, :func:`_vertex_points`)
+        return _Faces(None, owner, z0, T, ok)
     B = np.where(np.isfinite(ss.basis), ss.basis, 0.0)[owner]  # (F, S, m)
     offset = ss.offset[owner] + np.einsum("fsm,fm->fs", B, z0)
     basis = np.einsum("fsm,fmk->fsk", B, T)
@@ -447,8 +455,8 @@ class _FormBoxes:
     log_convex = None
     log_convex_reach = None
 
-    def __init__(self, space: SpringSpace, quantity, directions, sense):
-        self.forms = FormProblem(space)
+    def __init__(self, space: SpringSpace, quantity, directions, sense, forms=None):
+        self.forms = FormProblem(space) if forms is None else forms
         self.quantity = quantity
         self.directions = directions
         self.sense = sense
@@ -479,22 +487,25 @@ class FormQuantity:
         One of :data:`DIRECTIONAL_QUANTITIES`.
     directions : ndarray, shape (F, 2), or None
         Every face's direction (``kdir``).
+    forms : FormProblem, optional
+        The box arithmetic over ``space``, when it is built already (both senses' searches share it).
     """
 
     #: Levels after which the incumbents are polished towards an isotropic ``K_x`` (:func:`_polish_isotropy`).
     polish_levels = (4, 10, 16)
 
-    def __init__(self, space: SpringSpace, quantity, directions):
+    def __init__(self, space: SpringSpace, quantity, directions, forms=None):
         self.space = space
         self.quantity = quantity
         self.directions = directions
+        self.forms = forms
 
     def take(self, index):
         return FormQuantity(self.space.subset(index), self.quantity,
                             None if self.directions is None else self.directions[index])
 
     def problem(self, A, basis, tau0, caps, tables, hessians, *, sense, interior_only, tol):
-        return _FormBoxes(self.space, self.quantity, self.directions, sense)
+        return _FormBoxes(self.space, self.quantity, self.directions, sense, self.forms)
 
     @staticmethod
     def split_at(sense, interior_only):
@@ -542,7 +553,7 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
     res = branch_and_bound(space.A, space.basis, space.offset, space.caps, space.tables, sense=sense,
                            hessians=space.hessians, tol=0.0, rtol=tol, levels=levels, interior_only=True,
                            incumbent=(seed, np.full((F, space.m), np.nan)), group_size=C, max_live_per_pose=cap,
-                           quantity=FormQuantity(space, quantity, None if d is None else d[f.owner]))
+                           quantity=FormQuantity(space, quantity, None if d is None else d[f.owner], f.forms))
     score = np.where(res.feasible & ~np.isnan(res.value), sign * res.value, -np.inf).reshape(n, C)
     j = np.argmax(score, axis=1)
     at = np.arange(n)
