@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
-           "refined_values",
+           "refined_values", "contract_box",
            "via_search", "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels",
            "kernels_cached", "BOX_F_ROWS", "BOX_B_ROWS", "BOX_T_ROWS"]
 
@@ -515,6 +515,41 @@ def _torque_ranges(P, basis, tau0, c, r, tc, tr):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def contract_box(P, b, lo, hi, basis, tau0, caps, c, r, tc, tr):
+    """Shrink box ``b`` of ``lo``, ``hi`` (B, d) in place towards its feasible part (``LndetProblem.contract``):
+    each torque bound ``|tau_j| <= cap_j`` limits each coordinate given the ranges of the others (one pass,
+    valid for every feasible point of the box; ``lo > hi`` after it where the box holds none).  ``c``, ``r``
+    (d,) and ``tc``, ``tr`` (p,) are scratch; they hold the box's centre, half-widths and torque ranges
+    before the contraction.  (The form kernels' boxes are contracted alike.)"""
+    d = c.size
+    for a in range(d):
+        c[a] = 0.5 * (lo[b, a] + hi[b, a])
+        r[a] = 0.5 * (hi[b, a] - lo[b, a])
+    _torque_ranges(P, basis, tau0, c, r, tc, tr)
+    for a in range(d):
+        new_lo = -np.inf
+        new_hi = np.inf
+        for j in range(tc.size):
+            n = basis[P, j, a]
+            if n == 0.0:
+                continue
+            own_c = n * c[a]
+            own_r = np.abs(n) * r[a]
+            rest_lo = (tc[j] - tr[j]) + own_r - own_c
+            rest_hi = (tc[j] + tr[j]) - own_r - own_c
+            x = (-caps[j] - rest_hi) / n
+            y = (caps[j] - rest_lo) / n
+            if n > 0.0:
+                new_lo = _mx(new_lo, x)
+                new_hi = _mn(new_hi, y)
+            else:
+                new_lo = _mx(new_lo, y)
+                new_hi = _mn(new_hi, x)
+        lo[b, a] = _mx(lo[b, a], new_lo)
+        hi[b, a] = _mn(hi[b, a], new_hi)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _face_point(P, cp, basis, tau0, caps, pk, w, G0, Gu, geometric, m2, subsets, tcp, kc, kerr, kq):
     """The point ``c'`` of a box on its touched faces: whether it is feasible (to 1e-12 of the capacities, the
     round-off of the projection), ``f`` there, whether ``K`` is positive definite there, and the enclosure of
@@ -700,31 +735,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     out_t[k, b, j] = np.nan
             continue
         # -- contract (``LndetProblem.contract``) --
-        for a in range(d):
-            c[a] = 0.5 * (lo[b, a] + hi[b, a])
-            r[a] = 0.5 * (hi[b, a] - lo[b, a])
-        _torque_ranges(P, basis, tau0, c, r, tc, tr)
-        for a in range(d):
-            new_lo = -np.inf
-            new_hi = np.inf
-            for j in range(p):
-                n = basis[P, j, a]
-                if n == 0.0:
-                    continue
-                own_c = n * c[a]
-                own_r = np.abs(n) * r[a]
-                rest_lo = (tc[j] - tr[j]) + own_r - own_c
-                rest_hi = (tc[j] + tr[j]) - own_r - own_c
-                x = (-caps[j] - rest_hi) / n
-                y = (caps[j] - rest_lo) / n
-                if n > 0.0:
-                    new_lo = _mx(new_lo, x)
-                    new_hi = _mn(new_hi, y)
-                else:
-                    new_lo = _mx(new_lo, y)
-                    new_hi = _mn(new_hi, x)
-            lo[b, a] = _mx(lo[b, a], new_lo)
-            hi[b, a] = _mn(hi[b, a], new_hi)
+        contract_box(P, b, lo, hi, basis, tau0, caps, c, r, tc, tr)
         ordered = True
         for a in range(d):
             c[a] = 0.5 * (lo[b, a] + hi[b, a])
