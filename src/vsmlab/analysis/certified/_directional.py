@@ -342,7 +342,11 @@ def _faces(ss: SpringSpace, k: int) -> _Faces:
     ok = np.all(np.isfinite(flat), axis=(1, 2)) & np.all(np.isfinite(b), axis=1)
     z0 = np.zeros((N * C, m))
     T = np.zeros((N * C, m, k))
-    if np.any(ok):
+    if k == 0 and m == 2:
+        # a polygon's vertices: two constraint lines meet where Cramer's rule puts them, a tenth of the batched QR's
+        # time; their rows are independent as the QR below judges them, by its pivots |b_1| and |det| / |b_1|
+        z0, ok = _line_intersections(flat, b, ok)
+    elif np.any(ok):
         # B_I^T = Q R (complete): Q's first r columns span the rows of B_I, the others its null space
         Q, R = np.linalg.qr(np.swapaxes(flat[ok], 1, 2), mode="complete")
         diag = np.abs(np.diagonal(R[:, :r, :r], axis1=1, axis2=2))
@@ -373,6 +377,38 @@ def _faces(ss: SpringSpace, k: int) -> _Faces:
     space = SpringSpace(ss.mechanism, ss.kind, ss.load, ss.A[owner], basis, offset, ss.caps, ss.laws, ss.joint,
                         ss.sign, h, ss.d, ss.q[owner])
     return _Faces(space, owner, z0, T, ok)
+
+
+def _line_intersections(rows, rhs, ok):
+    """The intersections of pairs of lines ``rows z = rhs`` in the plane (the vertices of :func:`_faces`).
+
+    Parameters
+    ----------
+    rows : ndarray, shape (F, 2, 2)
+        Every pair's two normals (rows), finite where ``ok``.
+    rhs : ndarray, shape (F, 2)
+    ok : ndarray of bool, shape (F,)
+        The pairs with finite rows.
+
+    Returns
+    -------
+    z : ndarray, shape (F, 2)
+        The intersection (0 where there is none).
+    independent : ndarray of bool, shape (F,)
+        ``ok`` and the rows independent: the pivots of the QR of ``rows^T``, ``|b_1|`` and ``|det| / |b_1|``, the
+        smaller above 1e-9 of the larger (as :func:`_faces` judges faces of higher dimension).
+    """
+    r = np.where(ok[:, None, None], rows, 0.0)
+    t = np.where(ok[:, None], rhs, 0.0)
+    det = r[:, 0, 0] * r[:, 1, 1] - r[:, 0, 1] * r[:, 1, 0]
+    n1 = np.hypot(r[:, 0, 0], r[:, 0, 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p2 = np.abs(det) / n1
+    independent = ok & (np.fmin(n1, p2) > 1e-9 * np.maximum(np.fmax(n1, p2), 1e-300))
+    safe = np.where(independent, det, 1.0)
+    z = np.stack([(t[:, 0] * r[:, 1, 1] - t[:, 1] * r[:, 0, 1]) / safe,
+                  (r[:, 0, 0] * t[:, 1] - r[:, 1, 0] * t[:, 0]) / safe], axis=-1)
+    return np.where(independent[:, None], z, 0.0), independent
 
 
 def _vertex_points(ss: SpringSpace, f: _Faces):
