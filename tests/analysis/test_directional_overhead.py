@@ -128,3 +128,23 @@ def test_polish_steps_only_moving_rows_bit_for_bit(quantity, sign, did):
     if quantity != "lambda-max":
         # the comparison is not vacuous: rows moved (towards isotropy lambda_max need not fall from these starts)
         assert np.any(b1[has] > best[has])
+
+
+@pytest.mark.parametrize("did,load,geometric", [("4R^RR", None, False), ("2R^R^R", (0.0, -5.0), False),
+                                                ("4R^RR", (0.0, -5.0), True)])
+def test_spring_state_without_derivatives_has_the_same_K(did, load, geometric):
+    mech = vsmlab.design(did)
+    sol = (1,) * mech.n_legs
+    ws = workspace(mech, sol, 41)
+    cfg = vsmlab.configure(mech, ws.points[::3], sol)
+    ss = spring_space(cfg.subset(cfg.valid), load=load, geometric=geometric)
+    from vsmlab.analysis.certified._spring_space import grid_points
+    gp, gz = grid_points(ss, 4)
+    full = spring_state(ss, gp, gz, energy=False)
+    bare = spring_state(ss, gp, gz, energy=False, derivatives=False)
+    assert gp.size > 50
+    np.testing.assert_array_equal(bare.K, full.K)
+    np.testing.assert_array_equal(bare.kappa, full.kappa)
+    np.testing.assert_array_equal(bare.torque, full.torque)
+    assert bare.dK is None and bare.dkappa is None and bare.denergy is None
+    assert full.dK.shape == (gp.size, ss.m, 2, 2)

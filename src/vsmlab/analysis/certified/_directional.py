@@ -625,7 +625,7 @@ def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
     gp, gz = np.concatenate([gp, vp])[order], np.concatenate([gz, vz])[order]
     if gp.size == 0:
         return gp, gz, np.zeros(0)
-    K = spring_state(ss, gp, gz, energy=False).K
+    K = spring_state(ss, gp, gz, energy=False, derivatives=False).K
     return gp, gz, quantity_values(K, quantity, None if d is None else d[gp])
 
 
@@ -780,7 +780,7 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
                                  for k in range(4))
     # the extremes' exact values, both senses in one evaluation (row by row: the same as one by one)
     zz = np.concatenate([np.where(np.isfinite(parts[s][0]), parts[s][0], 0.0) for s in ("min", "max")])
-    K2 = spring_state(ss, np.tile(np.arange(n), 2), zz, energy=False).K if n else np.zeros((0, 2, 2))
+    K2 = spring_state(ss, np.tile(np.arange(n), 2), zz, energy=False, derivatives=False).K if n else np.zeros((0, 2, 2))
     v2 = quantity_values(K2, quantity, None if dsub is None else np.concatenate([dsub, dsub])) if n else np.zeros(0)
     for j, sense in enumerate(("min", "max")):
         z, bound, feas, cert = parts[sense]
@@ -892,7 +892,7 @@ def stiffness_envelope(config: Configuration, *, directions: int = 180, samples:
     shape = (N, directions)
     ss = spring_space(config.subset(config.valid), space=space, load=load, geometric=geometric)
     gp, gz = grid_points(ss, samples)
-    Ks = spring_state(ss, gp, gz, energy=False).K if gp.size else np.zeros((0, 2, 2))
+    Ks = spring_state(ss, gp, gz, energy=False, derivatives=False).K if gp.size else np.zeros((0, 2, 2))
     count = np.bincount(gp, minlength=ss.n_poses)
     S = int(count.max(initial=0))
     out = np.full((N, max(S, 1), 2, 2), np.nan)

@@ -188,15 +188,16 @@ class SpringState:
     deflection : ndarray, shape (R, S)
         ``gamma_s = s^-1(t_s)``.
     kappa, dkappa : ndarray, shape (R, S)
-        Spring stiffness ``s'(gamma_s)`` and its torque derivative ``s''(gamma) / s'(gamma)``.
+        Spring stiffness ``s'(gamma_s)`` and its torque derivative ``s''(gamma) / s'(gamma)`` (None without
+        ``derivatives``).
     K : ndarray, shape (R, 2, 2)
         Cartesian stiffness.
     dK : ndarray, shape (R, m, 2, 2)
-        ``d K / d z_a``.
+        ``d K / d z_a`` (None without ``derivatives``).
     energy : ndarray, shape (R,)
         Stored spring energy ``sum_s U_s(gamma_s)``.
     denergy : ndarray, shape (R, m)
-        ``d U / d z = sum_s (t_s / kappa_s) B_s``.
+        ``d U / d z = sum_s (t_s / kappa_s) B_s`` (None without ``derivatives``).
     """
 
     torque: np.ndarray
@@ -209,11 +210,13 @@ class SpringState:
     denergy: np.ndarray
 
 
-def spring_state(ss: SpringSpace, pose, z, *, energy: bool = True) -> SpringState:
+def spring_state(ss: SpringSpace, pose, z, *, energy: bool = True, derivatives: bool = True) -> SpringState:
     """The exact :class:`SpringState` of rows ``z`` (R, m) at poses ``pose`` (R,).
 
     Torques beyond a spring's capacity are clipped to it (the caller keeps ``z`` feasible).  With
-    ``energy=False`` the energy is left NaN (it costs a quadrature per spring).
+    ``energy=False`` the energy is left NaN (it costs a quadrature per spring).  With ``derivatives=False``
+    ``dkappa``, ``dK`` and ``denergy`` are None: a caller that needs ``K`` alone (the seeds' and the extremes'
+    values) skips two thirds of the work; ``K`` is the same either way, bit for bit.
     """
     z = np.asarray(z, dtype=float)
     t = np.clip(ss.torques(pose, z), -ss.caps, ss.caps)
@@ -225,22 +228,26 @@ def spring_state(ss: SpringSpace, pose, z, *, energy: bool = True) -> SpringStat
         gg = law.inverse(t[:, cols], clip=True)
         g[:, cols] = gg
         k[:, cols] = law.stiffness(gg)
-        dk[:, cols] = law.curvature(gg) / k[:, cols]
+        if derivatives:
+            dk[:, cols] = law.curvature(gg) / k[:, cols]
         U[:, cols] = law.energy(gg) if energy else np.nan
     A = ss.A[pose]
-    B = ss.basis[pose]
     a0, a1 = A[..., 0], A[..., 1]
     w = np.stack([a0 * a0, a0 * a1, a1 * a1], axis=-1)  # (R, S, 3)
     e = np.sum(k[..., None] * w, axis=1)
-    de = np.sum((dk[..., None] * B)[..., None] * w[:, :, None, :], axis=1)  # (R, m, 3)
     if ss.hessians is not None:
         Hs = ss.hessians[pose]
         He = np.stack([Hs[..., 0, 0], Hs[..., 0, 1], Hs[..., 1, 1]], axis=-1)  # (R, S, 3)
         e = e + np.sum(t[..., None] * He, axis=1)
-        de = de + np.sum(B[..., None] * He[:, :, None, :], axis=1)
     K = _matrix(e)
-    dK = _matrix(de)
     energy = np.sum(U, axis=-1)
+    if not derivatives:
+        return SpringState(t, g, k, None, K, None, energy, None)
+    B = ss.basis[pose]
+    de = np.sum((dk[..., None] * B)[..., None] * w[:, :, None, :], axis=1)  # (R, m, 3)
+    if ss.hessians is not None:
+        de = de + np.sum(B[..., None] * He[:, :, None, :], axis=1)
+    dK = _matrix(de)
     denergy = np.sum((t / k)[..., None] * B, axis=1)
     return SpringState(t, g, k, dk, K, dK, energy, denergy)
 
