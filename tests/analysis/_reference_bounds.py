@@ -18,6 +18,7 @@ import numpy as np
 
 from vsmlab.analysis.certified._driver import LndetQuantity
 from vsmlab.analysis.certified._intervals import interval_product, interval_square, per_group, signed_sum
+from vsmlab.analysis.certified._tables import VIA_CERTIFICATE_ROUNDS
 from vsmlab.analysis.certified._problem import BoxBounds, BoxStage, LndetProblem, no_face_points
 
 __all__ = ["ReferenceProblem", "ReferenceQuantity"]
@@ -412,3 +413,62 @@ class ReferenceQuantity(LndetQuantity):
         for name in ("interior_only", "sign", "tol", "log_convex", "log_convex_reach"):
             setattr(ref, name, getattr(prob, name))
         return ref
+
+
+def reference_via_certificate(kappa_table, t, t1, h, g, sign):
+    """The NumPy version of the compiled ``_kernels.via_certificate`` (the tests' reference).
+
+    A bound that no co-contraction passes: the least chord bound of the sum over intervals of ``t_1``,
+    halving the intervals whose bound is not yet within 1e-12 (relative) of the best value ``g``.
+
+    Near a smooth optimum a chord bound falls short by about ``|h''| w^2 / 4`` on an interval of width ``w``,
+    so every halving gains a factor 4; the offending intervals are the few around the optimum.
+    """
+    n, S = h.shape
+    row = np.repeat(np.arange(n), S - 1)
+    a, b = t1[:, :-1].ravel(), t1[:, 1:].ravel()
+    ha, hb = h[:, :-1].ravel(), h[:, 1:].ravel()
+    shift = t[row]
+    target = 1e-12 * np.abs(g)
+    bound = np.full(n, np.inf) if sign > 0 else np.full(n, -np.inf)
+
+    def chord(a, b, ha, hb, shift):
+        _, _, d1lo, d1hi = kappa_table.bounds(a, b)
+        _, _, d2lo, d2hi = kappa_table.bounds(a - shift, b - shift)
+        delta = 0.25 * (b - a) * ((d1hi + d2hi) - (d1lo + d2lo))
+        return np.minimum(ha, hb) - delta if sign > 0 else np.maximum(ha, hb) + delta
+
+    # a cheap first pass (cells' slope ranges only) settles the intervals far from the optimum
+    coarse = 0.25 * (b - a) * (kappa_table.slope_spread(a, b) + kappa_table.slope_spread(a - shift, b - shift))
+    c = np.minimum(ha, hb) - coarse if sign > 0 else np.maximum(ha, hb) + coarse
+    far = sign * (g[row] - c) <= target[row]
+    if sign > 0:
+        np.minimum.at(bound, row[far], c[far])
+    else:
+        np.maximum.at(bound, row[far], c[far])
+    row, a, b, ha, hb, shift = row[~far], a[~far], b[~far], ha[~far], hb[~far], shift[~far]
+    for _ in range(VIA_CERTIFICATE_ROUNDS):
+        c = chord(a, b, ha, hb, shift)
+        short = sign * (g[row] - c) > target[row]  # the bound falls short of g: halve it
+        settled = ~short
+        if sign > 0:
+            np.minimum.at(bound, row[settled], c[settled])
+        else:
+            np.maximum.at(bound, row[settled], c[settled])
+        if not np.any(short):
+            break
+        row, a, b, ha, hb, shift = row[short], a[short], b[short], ha[short], hb[short], shift[short]
+        m = 0.5 * (a + b)
+        hm = kappa_table.point(m)[0] + kappa_table.point(m - shift)[0]
+        row = np.concatenate([row, row])
+        a, b = np.concatenate([a, m]), np.concatenate([m, b])
+        ha, hb = np.concatenate([ha, hm]), np.concatenate([hm, hb])
+        shift = np.concatenate([shift, shift])
+    else:
+        c = chord(a, b, ha, hb, shift)
+        if sign > 0:
+            np.minimum.at(bound, row, c)
+        else:
+            np.maximum.at(bound, row, c)
+    # the best value itself bounds the optimum on the other side
+    return np.minimum(bound, g) if sign > 0 else np.maximum(bound, g)

@@ -22,7 +22,7 @@ from vsmlab.analysis.certified import branch_and_bound
 from vsmlab.analysis.certified._problem import LndetProblem
 from vsmlab.analysis.certified import joint_tables, kappa_table
 
-from ._reference_bounds import ReferenceProblem, ReferenceQuantity
+from ._reference_bounds import ReferenceProblem, ReferenceQuantity, reference_via_certificate
 from .test_certified import nleg, random_poses, via_in_preload_space
 
 
@@ -269,17 +269,17 @@ def test_which_tables_the_compiled_bounds_cover():
 
 
 def test_a_kinked_laws_refined_cells_in_compiled_code():
-    """The refined cells of a kinked callable law: the compiled point values (``_value_slope``) equal the table's
+    """The refined cells of a kinked callable law: the compiled point values (``value_slope``) equal the table's
     (``point``) at 20,001 torques, and both are within the table's value error of the law's own ``kappa``,
     which the refinement makes small (1e-7 of ``kappa``, where the plain cells leave some 1e-4 at the kink)."""
-    from vsmlab.analysis.certified._kernels import _value_slope, pack_tables
+    from vsmlab.analysis.certified._kernels import value_slope, pack_tables
 
     spring = kinked_callable_spring()
     table = kappa_table(spring)
     pk = pack_tables([table]).arrays
     t = np.linspace(-table.cap, table.cap, 20001)
     t = np.concatenate([t, table.refined[0] * table.h + 0.37 * table.h])  # points in every refined cell
-    got = np.array([_value_slope(pk[0], pk[1], pk[2], pk[3], pk[5], pk[6], pk[10], 0, v) for v in t])
+    got = np.array([value_slope(pk[0], pk[1], pk[2], pk[3], pk[5], pk[6], pk[10], 0, v) for v in t])
     g, dg = table.point(t)
     np.testing.assert_array_equal(got[:, 0], g)
     np.testing.assert_array_equal(got[:, 1], dg)
@@ -292,7 +292,7 @@ def test_a_kinked_laws_refined_cells_in_compiled_code():
 
 def test_the_compiled_exact_values_of_a_measured_law():
     """The PCHIP inverse in compiled code against the law's own (``SpringLaw.inverse``) at 20,001 torques."""
-    from vsmlab.analysis.certified._kernels import _pchip_kappa, pack_tables
+    from vsmlab.analysis.certified._kernels import pchip_kappa, pack_tables
 
     from .test_certified import noisy_measured_spring
 
@@ -300,7 +300,7 @@ def test_the_compiled_exact_values_of_a_measured_law():
     pq = pack_tables([table]).arrays[10]
     t = np.linspace(0.0, table.cap, 20001)
     g, dg = table.point(t)
-    got = np.array([_pchip_kappa(pq, 0, v) for v in t])
+    got = np.array([pchip_kappa(pq, 0, v) for v in t])
     np.testing.assert_allclose(got[:, 0], g, rtol=1e-13)
     # kappa' jumps at the PCHIP's knots (s'' does): away from them the slopes agree
     x, _, torques = table.pchip
@@ -387,21 +387,31 @@ def test_compiled_point_values_agree_with_numpy(case):
             assert np.all(_same(x, y, rtol=1e-11))
 
 
+@pytest.mark.parametrize("law", ["paper", "measured"])
 @pytest.mark.parametrize("sense", ["max", "min"])
-def test_compiled_co_contraction_certificate_matches_numpy(sense):
-    """The table builder's chord certificate, compiled (interpolated laws) against the NumPy one (exact ones)."""
-    from vsmlab.analysis.certified import _tables as jt
+def test_compiled_co_contraction_certificate_matches_numpy(sense, law):
+    """The table builder's chord certificate, compiled, against the NumPy reference: for interpolated point values
+    (the paper's law) and a measured law's exact ones (its PCHIP, packed for the kernel)."""
+    from pathlib import Path
 
-    table = kappa_table(vsmlab.paper_spring())
-    assert table._exact is None
+    from vsmlab.analysis.certified import _tables as jt
+    from vsmlab.io import load_spring_csv
+
+    if law == "paper":
+        table = kappa_table(vsmlab.paper_spring())
+        assert not table.exact_points
+    else:
+        csv = Path(__file__).resolve().parents[2] / "examples" / "noisy_spring.csv"
+        table = kappa_table(load_spring_csv(csv, fit="monotone"))
+        assert table.exact_points
     T = table.cap
     t = np.linspace(0.0, 2.0 * T, 257)
     g, t1, bound = jt.via_optimum(table, t, sense)  # the compiled certificate
     sign = 1.0 if sense == "min" else -1.0
-    s = np.linspace(0.0, 1.0, jt._VIA_SAMPLES)
+    s = np.linspace(0.0, 1.0, jt.VIA_SAMPLES)
     t1s = (t[:, None] - T) + s[None, :] * (2.0 * T - t)[:, None]
-    h = table.value(t1s) + table.value(t1s - t[:, None])
-    reference = jt._via_certificate(table, t, t1s, h, g, sign)
+    h = table.point(t1s)[0] + table.point(t1s - t[:, None])[0]
+    reference = reference_via_certificate(table, t, t1s, h, g, sign)
     np.testing.assert_allclose(bound, reference, rtol=1e-13, atol=0)
     assert np.all(sign * (g - bound) >= 0)  # a bound on the far side of the best value found
 

@@ -9,7 +9,7 @@ import pytest
 import vsmlab
 from vsmlab.model import CallableSpring
 from vsmlab.analysis.certified import kappa_table, via_optimum
-from vsmlab.analysis.certified._tables import _via_tables
+from vsmlab.analysis.certified._tables import via_tables as build_via_tables
 
 LAWS = {
     "paper": vsmlab.paper_spring,
@@ -22,7 +22,7 @@ LAWS = {
 def via_tables(request):
     spring = LAWS[request.param]()
     kt = kappa_table(spring)
-    gmax, gmin = _via_tables(spring, 4096, kt)
+    gmax, gmin = build_via_tables(spring, 4096, kt)
     return kt, {"max": gmax, "min": gmin}
 
 

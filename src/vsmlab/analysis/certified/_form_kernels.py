@@ -4,10 +4,9 @@ encloses its gradient, for :meth:`vsmlab.analysis.certified._forms.FormProblem.f
 
 Per box, in order (every formula that of :mod:`._forms`' docstrings, operation for operation):
 
-- the contraction of the box to its feasible part (one pass over the torque bounds, as ``LndetProblem.contract``
-  and :func:`~._kernels.box_bounds` do: ``box_bounds`` has the same loop inline, so it is written out here too
-  until it is a helper of :mod:`._kernels` both call), the torques' range over it, its feasibility;
-- the spring stiffness and slope enclosures from the packed tables (:func:`~._kernels._table_bounds`, the ones
+- the contraction of the box to its feasible part (:func:`~._kernels.contract_box`, the one ``box_bounds``
+  calls), the torques' range over it, its feasibility;
+- the spring stiffness and slope enclosures from the packed tables (:func:`~._kernels.table_bounds`, the ones
   the ``ln det`` kernel uses) and the centre's stiffnesses with their interpolation error;
 - the forms ``f_mu = mu . (K11, K12, K22)`` (:func:`_form`): natural bounds (signed weights), the centred bound
   and the gradient enclosure, with the geometric term's parts (affine in ``z``);
@@ -32,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import _imul, _mn, _mx, _table_bounds, _torque_ranges, _value_error, _value_slope
+from ._kernels import cell_value_error, contract_box, imul, mn, mx, table_bounds, torque_ranges, value_slope
 
 __all__ = ["form_box_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN", "Q_ANISOTROPY",
            "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
@@ -58,7 +57,7 @@ _TWO_PI = 2.0 * np.pi
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _widen(lo, hi):
     """A gradient enclosure widened by its round-off (1e-10 of its size), so that a true 0 stays inside."""
-    slack = 1e-10 * _mx(np.abs(lo), np.abs(hi))
+    slack = 1e-10 * mx(np.abs(lo), np.abs(hi))
     return lo - slack, hi + slack
 
 
@@ -69,7 +68,7 @@ def _cos_range(lo, hi):
     c2 = np.cos(hi)
     top = np.ceil(lo / _TWO_PI) * _TWO_PI <= hi  # a multiple of 2 pi inside: cos reaches 1
     bottom = np.ceil((lo - np.pi) / _TWO_PI) * _TWO_PI + np.pi <= hi  # an odd multiple of pi: -1
-    return (-1.0 if bottom else _mn(c1, c2)), (1.0 if top else _mx(c1, c2))
+    return (-1.0 if bottom else mn(c1, c2)), (1.0 if top else mx(c1, c2))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -92,7 +91,7 @@ def _angle_range(x_lo, x_hi, y_lo, y_hi):
     r1 = _rel_angle(y_hi, x_lo, centre)
     r2 = _rel_angle(y_lo, x_hi, centre)
     r3 = _rel_angle(y_hi, x_hi, centre)
-    return ok, centre + _mn(_mn(r0, r1), _mn(r2, r3)), centre + _mx(_mx(r0, r1), _mx(r2, r3))
+    return ok, centre + mn(mn(r0, r1), mn(r2, r3)), centre + mx(mx(r0, r1), mx(r2, r3))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -161,7 +160,7 @@ def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, 
             nat_lo += khi[j] * om
             nat_hi += klo[j] * om
         for a in range(m):
-            x, y = _imul(dkl[j, a], dkh[j, a], om, om)
+            x, y = imul(dkl[j, a], dkh[j, a], om, om)
             gl[a] += x
             gh[a] += y
     if geometric:
@@ -177,9 +176,9 @@ def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, 
         nat_hi = nat_hi + gc + wiggle
     spread = 0.0
     for a in range(m):
-        spread += _mx(np.abs(gl[a]), np.abs(gh[a])) * r[a]
+        spread += mx(np.abs(gl[a]), np.abs(gh[a])) * r[a]
     spread += err
-    return _mx(nat_lo, fc - spread), _mn(nat_hi, fc + spread), fc, err
+    return mx(nat_lo, fc - spread), mn(nat_hi, fc + spread), fc, err
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -253,10 +252,10 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
         val = u0 * centre0 + u1 * centre1 - t_c * centre2
         for j in range(n):
             val -= np.abs(u0 * gw[0, j] + u1 * gw[1, j] - t_c * gmu[j])
-        best = _mx(best, val) if q > 0 else val
+        best = mx(best, val) if q > 0 else val
     h_lo = best - t_c * eps[2]  # |w| - t_c mu >= h_lo on the box (mu's own error generator last)
     t_lo = t_c + (h_lo / mu_hi if h_lo >= 0 else h_lo / mu_lo)
-    t_lo = _mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
+    t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
     out = (1.0 + t_lo) / (1.0 - t_lo) if t_lo < 1.0 else np.inf
     if (mu_lo > 0 and np.isfinite(out)) or (t_lo >= 1.0 and mu_lo > 0):
         return out
@@ -283,7 +282,7 @@ def _eig_gradient_one(P, upper, W, dkl, dkh, geometric, Gang, cl, ch, rl, rh, gl
         else:
             w_lo, w_hi = 0.5 * nrm * (1.0 - ch[j]), 0.5 * nrm * (1.0 - cl[j])
         for a in range(m):
-            x, y = _imul(dkl[j, a], dkh[j, a], w_lo, w_hi)
+            x, y = imul(dkl[j, a], dkh[j, a], w_lo, w_hi)
             gl[a] += x
             gh[a] += y
     for a in range(m):
@@ -376,39 +375,15 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                 out_g[G_LO, b, a] = np.nan
                 out_g[G_HI, b, a] = np.nan
         # -- contract (``LndetProblem.contract``: each torque bound limits each coordinate given the others) --
-        for a in range(m):
-            c[a] = 0.5 * (lo[b, a] + hi[b, a])
-            r[a] = 0.5 * (hi[b, a] - lo[b, a])
-        _torque_ranges(P, basis, tau0, c, r, tc, tr)
-        for a in range(m):
-            new_lo = -np.inf
-            new_hi = np.inf
-            for j in range(S):
-                nb = basis[P, j, a]
-                if nb == 0.0:
-                    continue
-                own_c = nb * c[a]
-                own_r = np.abs(nb) * r[a]
-                rest_lo = (tc[j] - tr[j]) + own_r - own_c
-                rest_hi = (tc[j] + tr[j]) - own_r - own_c
-                x = (-caps[j] - rest_hi) / nb
-                y = (caps[j] - rest_lo) / nb
-                if nb > 0.0:
-                    new_lo = _mx(new_lo, x)
-                    new_hi = _mn(new_hi, y)
-                else:
-                    new_lo = _mx(new_lo, y)
-                    new_hi = _mn(new_hi, x)
-            lo[b, a] = _mx(lo[b, a], new_lo)
-            hi[b, a] = _mn(hi[b, a], new_hi)
+        contract_box(P, b, lo, hi, basis, tau0, caps, c, r, tc, tr)
         keep = True
         for a in range(m):
             c[a] = 0.5 * (lo[b, a] + hi[b, a])
-            r[a] = _mx(0.5 * (hi[b, a] - lo[b, a]), 0.0)
+            r[a] = mx(0.5 * (hi[b, a] - lo[b, a]), 0.0)
             out_c[b, a] = c[a]
             if not (lo[b, a] <= hi[b, a]):
                 keep = False
-        _torque_ranges(P, basis, tau0, c, r, tc, tr)
+        torque_ranges(P, basis, tau0, c, r, tc, tr)
         feas = True
         for j in range(S):
             if (tc[j] - tr[j] > caps[j] * (1 + 1e-12)) or (tc[j] + tr[j] < -caps[j] * (1 + 1e-12)):
@@ -423,15 +398,15 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
         for j in range(S):
             tb = joint[j]
             clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
-            l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb,
-                                           _mx(tc[j] - tr[j], -caps[j]), _mn(tc[j] + tr[j], caps[j]), clipped)
-            klo[j] = _mx(l_, 0.0)
+            l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb,
+                                           mx(tc[j] - tr[j], -caps[j]), mn(tc[j] + tr[j], caps[j]), clipped)
+            klo[j] = mx(l_, 0.0)
             khi[j] = h_
             for a in range(m):
-                dkl[j, a], dkh[j, a] = _imul(s_, S_, basis[P, j, a], basis[P, j, a])
-            tcc = _mn(_mx(tc[j], -caps[j]), caps[j])
-            kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)[0]
-            kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
+                dkl[j, a], dkh[j, a] = imul(s_, S_, basis[P, j, a], basis[P, j, a])
+            tcc = mn(mx(tc[j], -caps[j]), caps[j])
+            kc[j] = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)[0]
+            kerr[j] = cell_value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
         rho = 0.0
         if geometric:
             for e in range(3):
@@ -471,33 +446,33 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                            Gc, Gu, r, gl, gh)[:2]
         ps_lo = _form(P, pp0 - ss0, pp1 - ss1, pp2 - ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
                       gl, gh)[0]
-        q2 = _mx(q_lo * q_lo, q_hi * q_hi)
+        q2 = mx(q_lo * q_lo, q_hi * q_hi)
         e_ = q2 / ps_lo if ps_lo > 0 else np.inf  # lambda_max - p and s - lambda_min are at most q^2 / (p - s)
         _entries(P, W, klo, geometric, Gc, Kx)
         lmin_lo, lmax_lo = _eig(Kx[0], Kx[1], Kx[2])
         _entries(P, W, khi, geometric, Gc, Kx)
         lmin_hi, lmax_hi = _eig(Kx[0], Kx[1], Kx[2])
-        lmax_l = _mx(p_lo, lmax_lo - rho)
-        lmax_h = _mn(lmax_hi + rho, p_hi + e_)
-        lmin_l = _mx(lmin_lo - rho, s_lo - e_)
-        lmin_h = _mn(s_hi, lmin_hi + rho)
+        lmax_l = mx(p_lo, lmax_lo - rho)
+        lmax_h = mn(lmax_hi + rho, p_hi + e_)
+        lmin_l = mx(lmin_lo - rho, s_lo - e_)
+        lmin_h = mn(s_hi, lmin_hi + rho)
         if quantity == Q_LAMBDA_MAX:
             f_lo, f_hi, f_c = lmax_l, lmax_h, p_c
         elif quantity == Q_LAMBDA_MIN:
             f_lo, f_hi, f_c = lmin_l, lmin_h, s_c
         else:
             # -- the anisotropy (``FormProblem._form_anisotropy`` of the reference) --
-            nat_lo = _mx(lmax_l, 0.0) / lmin_h if lmin_h > 0 else 1.0
+            nat_lo = mx(lmax_l, 0.0) / lmin_h if lmin_h > 0 else 1.0
             nat_hi = lmax_h / lmin_l if lmin_l > 0 else np.inf
             f_c = p_c / s_c if s_c > 0 else np.inf
-            ok = s_lo > _mx(e_, 0.0)
+            ok = s_lo > mx(e_, 0.0)
             f_lo = nat_lo
             f_hi = nat_hi
             if ok:
                 inv_lo = 1.0 / s_hi
                 inv_hi = 1.0 / s_lo
-                R_lo, R_hi = _imul(p_lo, p_hi, inv_lo, inv_hi)  # p / s over the box
-                Rc_lo, Rc_hi = _imul(p_c - p_err, p_c + p_err, 1.0 / (s_c + s_err), 1.0 / (s_c - s_err))
+                R_lo, R_hi = imul(p_lo, p_hi, inv_lo, inv_hi)  # p / s over the box
+                Rc_lo, Rc_hi = imul(p_c - p_err, p_c + p_err, 1.0 / (s_c + s_err), 1.0 / (s_c - s_err))
                 # grad (p / s) = (grad p - R grad s) / s, with R over the box
                 spread = 0.0
                 for a in range(m):
@@ -506,17 +481,17 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                     for j in range(S):
                         om_p = W[P, j, 0] * pp0 + W[P, j, 1] * pp1 + W[P, j, 2] * pp2
                         om_s = W[P, j, 0] * ss0 + W[P, j, 1] * ss1 + W[P, j, 2] * ss2
-                        x_lo, x_hi = _imul(R_lo, R_hi, om_s, om_s)
-                        y_lo, y_hi = _imul(om_p - x_hi, om_p - x_lo, dkl[j, a], dkh[j, a])
+                        x_lo, x_hi = imul(R_lo, R_hi, om_s, om_s)
+                        y_lo, y_hi = imul(om_p - x_hi, om_p - x_lo, dkl[j, a], dkh[j, a])
                         n_lo += y_lo
                         n_hi += y_hi
                     if geometric:
                         gp = Gu[P, a, 0] * pp0 + Gu[P, a, 1] * pp1 + Gu[P, a, 2] * pp2
                         gs = Gu[P, a, 0] * ss0 + Gu[P, a, 1] * ss1 + Gu[P, a, 2] * ss2
-                        y_lo, y_hi = _imul(R_lo, R_hi, gs, gs)
+                        y_lo, y_hi = imul(R_lo, R_hi, gs, gs)
                         n_lo, n_hi = n_lo + gp - y_hi, n_hi + gp - y_lo
-                    g_lo, g_hi = _imul(n_lo, n_hi, inv_lo, inv_hi)
-                    spread += _mx(np.abs(g_lo), np.abs(g_hi)) * r[a]
+                    g_lo, g_hi = imul(n_lo, n_hi, inv_lo, inv_hi)
+                    spread += mx(np.abs(g_lo), np.abs(g_hi)) * r[a]
                 corr = e_ * (s_hi + p_hi) / (s_lo * (s_lo - e_))
                 cen_lo = Rc_lo - spread
                 cen_hi = Rc_hi + spread + corr if np.isfinite(corr) else np.inf
@@ -529,20 +504,20 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                 # lambda_max / lambda_min <= (p + e) / (s - e) = R_c + (h + e (1 + R_c)) / (s - e)
                 num = h_hi + e_ * (1.0 + R_c)
                 hi2 = R_c + (num / (s_lo - e_) if num >= 0 else num / s_hi)
-                cen_lo = _mx(cen_lo, lo2)
+                cen_lo = mx(cen_lo, lo2)
                 if np.isfinite(hi2):
-                    cen_hi = _mn(cen_hi, hi2)
-                f_lo = _mx(nat_lo, cen_lo)
-                f_hi = _mn(nat_hi, cen_hi)
+                    cen_hi = mn(cen_hi, hi2)
+                f_lo = mx(nat_lo, cen_lo)
+                f_hi = mn(nat_hi, cen_hi)
             if lower:
-                f_lo = _mx(f_lo, _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
+                f_lo = mx(f_lo, _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
                                                  gm, eps, gw, gmu))
             # a box without a positive definite K_x: its anisotropy is +inf by convention
             if not (lmin_h > 0):
                 f_lo = np.inf
                 f_hi = np.inf
             else:
-                f_lo = _mx(f_lo, 1.0)
+                f_lo = mx(f_lo, 1.0)
         out_f[F_LO, b] = f_lo
         out_f[F_HI, b] = f_hi
         out_f[F_CENTRE, b] = f_c
@@ -581,7 +556,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                 d_lo = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * cl[j])
                 d_hi = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * ch[j])
                 for a in range(m):
-                    x, y = _imul(dkl[j, a], dkh[j, a], d_lo, d_hi)
+                    x, y = imul(dkl[j, a], dkh[j, a], d_lo, d_hi)
                     gl[a] += x
                     gh[a] += y
             for a in range(m):
@@ -592,9 +567,9 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                     R = Gang[P, a, 1]
                     n_lo = n_lo + (1.0 - R_c) * mean + (1.0 + R_c) * R * rl[a]
                     n_hi = n_hi + (1.0 - R_c) * mean + (1.0 + R_c) * R * rh[a]
-                x_lo, x_hi = _imul(f_lo - R_c, f_hi - R_c, ml[a], mh[a])
+                x_lo, x_hi = imul(f_lo - R_c, f_hi - R_c, ml[a], mh[a])
                 u_lo, u_hi = _widen(n_lo - x_hi, n_hi - x_lo)
-                gl[a], gh[a] = _imul(u_lo, u_hi, inv_lo, inv_hi)
+                gl[a], gh[a] = imul(u_lo, u_hi, inv_lo, inv_hi)
             ok = ok and pos and np.isfinite(f_hi)
         for a in range(m):
             unknown = (not ok) or np.isnan(gl[a]) or np.isnan(gh[a])

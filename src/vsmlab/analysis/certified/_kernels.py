@@ -16,7 +16,7 @@ and :func:`via_certificate` serve the joint tables, whose VIA tables sample some
 
 These kernels are the one implementation of the box arithmetic in production: they cover every problem the
 builders make (interpolated tables, a user's callable law's included, whose cells at a kink are refined,
-:func:`refined_values`; a measured law's exact values from its PCHIP, :func:`_pchip_kappa`; 2x2 and 3x3 ``K``
+:func:`refined_values`; a measured law's exact values from its PCHIP, :func:`pchip_kappa`; 2x2 and 3x3 ``K``
 with or without the geometric term).  The tests keep an independent NumPy reference of the same formulas
 (``tests/analysis/_reference_bounds.py``) and compare both on random boxes.  The kernels release the GIL, so
 threads run them in parallel where processes cannot be forked.
@@ -33,8 +33,8 @@ import numpy as np
 from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
-           "refined_values", "contract_box",
-           "via_search", "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels",
+           "refined_values", "contract_box", "torque_ranges", "table_bounds", "value_slope", "cell_value_error",
+           "pchip_kappa", "imul", "mn", "mx", "via_search", "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels",
            "kernels_cached", "BOX_F_ROWS", "BOX_B_ROWS", "BOX_T_ROWS"]
 
 # The rows of box_bounds' outputs, by name: the kernel writes them and LndetProblem._compiled_bounds reads them
@@ -70,7 +70,7 @@ class PackedTables:
     pchip : tuple of ndarray
         A measured law's exact point values: per table its kind (1: PCHIP, 0: interpolated), the offset and
         number of its pieces; flat breaks, coefficients (4 per piece, highest power first) and torques at the
-        breaks (:func:`_pchip_kappa`).  Then the refined cells of interpolated tables
+        breaks (:func:`pchip_kappa`).  Then the refined cells of interpolated tables
         (``EvenFunctionTable.refined``): per cell (at the tables' value offsets) its block of sub-cells or -1,
         the blocks' flat node values and slopes, and per table the sub-cells of a block (0: none).
     arrays : tuple
@@ -171,13 +171,13 @@ def kernel_applies(tables, m: int, geometric: bool) -> bool:
 
 # -- scalar helpers (NumPy's semantics: NaN propagates through minimum and maximum) ---------------------
 @njit(cache=True, inline="always")
-def _mn(a, b):
+def mn(a, b):
     """``np.minimum`` of two floats (NaN if either is)."""
     return a if (a < b or a != a) else b
 
 
 @njit(cache=True, inline="always")
-def _mx(a, b):
+def mx(a, b):
     """``np.maximum`` of two floats (NaN if either is)."""
     return a if (a > b or a != a) else b
 
@@ -189,10 +189,10 @@ def _weighted(lo, hi, w):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _imul(alo, ahi, blo, bhi):
+def imul(alo, ahi, blo, bhi):
     p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
-    return (_mn(_mn(p1, p2), _mn(p3, p4)),
-            _mx(_mx(p1, p2), _mx(p3, p4)))
+    return (mn(mn(p1, p2), mn(p3, p4)),
+            mx(mx(p1, p2), mx(p3, p4)))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -200,7 +200,7 @@ def _hermite(values, slopes, o, h, cells, cap, tau):
     """``g(|tau|)`` and ``dg/d|tau|`` by cubic Hermite interpolation between the nodes ``values[o:]``,
     ``slopes[o:]`` of a table of ``cells`` cells of width ``h`` (``|tau|`` clipped to ``cap``): the arithmetic
     of ``EvenFunctionTable.value_and_slope``."""
-    t = _mn(np.abs(tau), cap) / h
+    t = mn(np.abs(tau), cap) / h
     i = int(np.floor(t)) if t >= 0.0 else 0
     if i > cells - 1:
         i = cells - 1
@@ -216,7 +216,7 @@ def _hermite(values, slopes, o, h, cells, cap, tau):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _pchip_kappa(pq, tb, a):
+def pchip_kappa(pq, tb, a):
     """``kappa(a) = s'(s^-1(a))`` and ``kappa'(a) = s''(gamma) / s'(gamma)`` for a measured law (its PCHIP
     ``s``, piecewise cubic in ``gamma``), ``0 <= a``: the table's exact point values (``_kappa_exact``)."""
     off = pq[1][tb]
@@ -241,7 +241,7 @@ def _pchip_kappa(pq, tb, a):
     t_hi = width
     span = S[k + 1] - S[k]
     t = (a - S[k]) / span * width if span > 0.0 else 0.0
-    t = _mn(_mx(t, 0.0), width)
+    t = mn(mx(t, 0.0), width)
     for _ in range(60):
         f = ((c0 * t + c1) * t + c2) * t + c3 - a
         if f > 0.0:
@@ -254,7 +254,7 @@ def _pchip_kappa(pq, tb, a):
         if d > 0.0 and np.abs(step) <= 1e-15 * (np.abs(x[k]) + width):
             # converged (to round-off): the last step lands on an end of the bracket, which the safeguard
             # below would answer with a bisection of the whole bracket, some 20 steps more
-            t = _mn(_mx(t_new, 0.0), width)
+            t = mn(mx(t_new, 0.0), width)
             break
         if not (t_new > t_lo and t_new < t_hi):
             t_new = 0.5 * (t_lo + t_hi)
@@ -268,19 +268,19 @@ def _pchip_kappa(pq, tb, a):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _value_slope(cap, h_, cells, voff, vals, slopes, pq, tb, tau):
+def value_slope(cap, h_, cells, voff, vals, slopes, pq, tb, tau):
     """``g(tau)`` and ``dg/dtau`` at a point (``EvenFunctionTable.point``): by Hermite interpolation
     (``value_and_slope``), between the sub-cells' nodes in a refined cell, or exactly for a measured law's
     table (``pq``: see :class:`PackedTables`)."""
     if pq[0][tb] == 1:
-        g, dg = _pchip_kappa(pq, tb, _mn(np.abs(tau), cap[tb]))
+        g, dg = pchip_kappa(pq, tb, mn(np.abs(tau), cap[tb]))
     else:
         R = pq[9][tb]
         block = -1
         t = 0.0
         i = 0
         if R > 0:
-            t = _mn(np.abs(tau), cap[tb])
+            t = mn(np.abs(tau), cap[tb])
             i = int(np.floor(t / h_[tb]))
             if i > cells[tb] - 1:
                 i = cells[tb] - 1
@@ -311,52 +311,52 @@ def _query_index(h_, cells_, soff, log2, tb, a, b):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _table_bounds(cap_, h, cells, voff, soff, vals, slopes, sp, log2, pq, tb, lo, hi, clipped):
+def table_bounds(cap_, h, cells, voff, soff, vals, slopes, sp, log2, pq, tb, lo, hi, clipped):
     """``EvenFunctionTable.bounds`` of one signed torque interval: ``g`` and ``dg/dtau`` enclosures."""
     cap = cap_[tb]
-    lo = _mn(_mx(lo, -cap), cap)
-    hi = _mn(_mx(hi, -cap), cap)
+    lo = mn(mx(lo, -cap), cap)
+    hi = mn(mx(hi, -cap), cap)
     cross = (lo <= 0.0) and (hi >= 0.0)
-    a = 0.0 if cross else _mn(np.abs(lo), np.abs(hi))
-    b = _mx(np.abs(lo), np.abs(hi))
-    ga, sa = _value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, a)
-    gb, sb = _value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, b)
+    a = 0.0 if cross else mn(np.abs(lo), np.abs(hi))
+    b = mx(np.abs(lo), np.abs(hi))
+    ga, sa = value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, a)
+    gb, sb = value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, b)
     if a == 0.0:
         sa = slopes[voff[tb]]  # the slope in t = |tau| at 0 is g'(0+), not the signed slope's 0
     if b == 0.0:
         sb = slopes[voff[tb]]
     x, y = _query_index(h, cells, soff, log2, tb, a, b)
-    q0 = _mn(sp[x], sp[y])
-    q1 = _mx(sp[x + 1], sp[y + 1])
-    q2 = _mn(sp[x + 2], sp[y + 2])
-    q3 = _mx(sp[x + 3], sp[y + 3])
-    q4 = _mx(sp[x + 4], sp[y + 4])
-    q5 = _mx(sp[x + 5], sp[y + 5])
-    q6 = _mx(sp[x + 6], sp[y + 6])
+    q0 = mn(sp[x], sp[y])
+    q1 = mx(sp[x + 1], sp[y + 1])
+    q2 = mn(sp[x + 2], sp[y + 2])
+    q3 = mx(sp[x + 3], sp[y + 3])
+    q4 = mx(sp[x + 4], sp[y + 4])
+    q5 = mx(sp[x + 5], sp[y + 5])
+    q6 = mx(sp[x + 6], sp[y + 6])
     spread = q5 * (b - a) + q6
-    s_lo = _mx(q2, _mn(sa, sb) - spread)
-    s_hi = _mn(q3, _mx(sa, sb) + spread)
+    s_lo = mx(q2, mn(sa, sb) - spread)
+    s_hi = mn(q3, mx(sa, sb) + spread)
     delta = 0.25 * (b - a) * (s_hi - s_lo) + q4
-    glo = _mx(q0, _mn(ga, gb) - delta)
-    ghi = _mn(q1, _mx(ga, gb) + delta)
+    glo = mx(q0, mn(ga, gb) - delta)
+    ghi = mn(q1, mx(ga, gb) + delta)
     if lo >= 0.0:
         dlo, dhi = s_lo, s_hi
     elif hi <= 0.0:
         dlo, dhi = -s_hi, -s_lo
     else:
-        dlo, dhi = _mn(-s_hi, s_lo), _mx(s_hi, -s_lo)
+        dlo, dhi = mn(-s_hi, s_lo), mx(s_hi, -s_lo)
     if clipped:
-        dlo = _mn(dlo, 0.0)
-        dhi = _mx(dhi, 0.0)
+        dlo = mn(dlo, 0.0)
+        dhi = mx(dhi, 0.0)
     return glo, ghi, dlo, dhi
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _value_error(cap, h, cells, soff, sp, log2, tb, tau):
+def cell_value_error(cap, h, cells, soff, sp, log2, tb, tau):
     """``EvenFunctionTable.value_error``: the largest interpolation error of the cell of ``|tau|``."""
-    t = _mn(np.abs(tau), cap[tb])
+    t = mn(np.abs(tau), cap[tb])
     x, y = _query_index(h, cells, soff, log2, tb, t, t)
-    return _mx(sp[x + 4], sp[y + 4])
+    return mx(sp[x + 4], sp[y + 4])
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -433,18 +433,18 @@ def _isq(lo, hi):
     """The interval square of ``[lo, hi]`` (``interval_square``)."""
     a = lo * lo
     b = hi * hi
-    return (0.0 if (lo <= 0.0 and hi >= 0.0) else _mn(a, b)), _mx(a, b)
+    return (0.0 if (lo <= 0.0 and hi >= 0.0) else mn(a, b)), mx(a, b)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _minor(Klo, Khi, i, j, k, l):
     """The enclosure of ``K_i K_j - K_k K_l`` from entry enclosures (the interval square where ``k == l``, which
     knows that a square is not negative)."""
-    p_l, p_h = _imul(Klo[i], Khi[i], Klo[j], Khi[j])
+    p_l, p_h = imul(Klo[i], Khi[i], Klo[j], Khi[j])
     if k == l:
         s_l, s_h = _isq(Klo[k], Khi[k])
     else:
-        s_l, s_h = _imul(Klo[k], Khi[k], Klo[l], Khi[l])
+        s_l, s_h = imul(Klo[k], Khi[k], Klo[l], Khi[l])
     return p_l - s_h, p_h - s_l
 
 
@@ -464,7 +464,7 @@ def _cofactors3(Klo, Khi, Cl, Ch):
     det_lo = 0.0
     det_hi = 0.0
     for e in range(3):
-        t_l, t_h = _imul(Klo[e], Khi[e], Cl[e], Ch[e])
+        t_l, t_h = imul(Klo[e], Khi[e], Cl[e], Ch[e])
         det_lo = det_lo + t_l
         det_hi = det_hi + t_h
     return det_lo, det_hi
@@ -477,7 +477,7 @@ def _lndet_enclosure(w, G0, Gu, P, k, kerr, kq, x, geometric, m2, subsets):
     every joint stiffness; ``kq`` is scratch)."""
     f, pd = _lndet2(w, G0, Gu, P, k, x, geometric, m2, subsets)
     for j in range(k.size):
-        kq[j] = _mx(k[j] - kerr[j], 0.0)
+        kq[j] = mx(k[j] - kerr[j], 0.0)
     f_lo = _lndet2(w, G0, Gu, P, kq, x, geometric, m2, subsets)[0]
     for j in range(k.size):
         kq[j] = k[j] + kerr[j]
@@ -493,15 +493,15 @@ def _natural_slope(P, a, basis, slo, shi, El, Eh, inv_lo, inv_hi):
     sl = 0.0
     sh = 0.0
     for j in range(slo.size):
-        dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
-        ql, qh = _imul(El[j], Eh[j], dl, dh)
+        dl, dh = imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
+        ql, qh = imul(El[j], Eh[j], dl, dh)
         sl += ql
         sh += qh
-    return _imul(sl, sh, inv_lo, inv_hi)
+    return imul(sl, sh, inv_lo, inv_hi)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _torque_ranges(P, basis, tau0, c, r, tc, tr):
+def torque_ranges(P, basis, tau0, c, r, tc, tr):
     """The torques at a box's centre ``c`` and their half-ranges over it (``r`` its half-widths) into ``tc``,
     ``tr``: ``tau`` is affine in ``u``, so the range is exact."""
     for j in range(tc.size):
@@ -525,7 +525,7 @@ def contract_box(P, b, lo, hi, basis, tau0, caps, c, r, tc, tr):
     for a in range(d):
         c[a] = 0.5 * (lo[b, a] + hi[b, a])
         r[a] = 0.5 * (hi[b, a] - lo[b, a])
-    _torque_ranges(P, basis, tau0, c, r, tc, tr)
+    torque_ranges(P, basis, tau0, c, r, tc, tr)
     for a in range(d):
         new_lo = -np.inf
         new_hi = np.inf
@@ -540,13 +540,13 @@ def contract_box(P, b, lo, hi, basis, tau0, caps, c, r, tc, tr):
             x = (-caps[j] - rest_hi) / n
             y = (caps[j] - rest_lo) / n
             if n > 0.0:
-                new_lo = _mx(new_lo, x)
-                new_hi = _mn(new_hi, y)
+                new_lo = mx(new_lo, x)
+                new_hi = mn(new_hi, y)
             else:
-                new_lo = _mx(new_lo, y)
-                new_hi = _mn(new_hi, x)
-        lo[b, a] = _mx(lo[b, a], new_lo)
-        hi[b, a] = _mn(hi[b, a], new_hi)
+                new_lo = mx(new_lo, y)
+                new_hi = mn(new_hi, x)
+        lo[b, a] = mx(lo[b, a], new_lo)
+        hi[b, a] = mn(hi[b, a], new_hi)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -564,11 +564,11 @@ def _face_point(P, cp, basis, tau0, caps, pk, w, G0, Gu, geometric, m2, subsets,
         t = tau0[P, j] + t
         if not (np.abs(t) <= caps[j] * (1.0 + 1e-12)):
             feasible = False
-        tcp[j] = _mn(_mx(t, -caps[j]), caps[j])
+        tcp[j] = mn(mx(t, -caps[j]), caps[j])
     for j in range(p):
         tb = joint[j]
-        kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
-        kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
+        kc[j] = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
+        kerr[j] = cell_value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
     f, pd, f_lo, f_hi = _lndet_enclosure(w, G0, Gu, P, kc, kerr, kq, cp, geometric, m2, subsets)
     return feasible, f, pd, f_lo, f_hi
 
@@ -590,7 +590,7 @@ def _form_not_pd(P, klo, khi, Klo, Khi, w, G0, Gu, c, r):
     size = 0.0
     for j in range(klo.size):
         aj = v0 * v0 * w[P, j, 0] + 2.0 * v0 * v1 * w[P, j, 1] + v1 * v1 * w[P, j, 2]
-        q += khi[j] * _mx(aj, 0.0)
+        q += khi[j] * mx(aj, 0.0)
         size += khi[j] * (np.abs(w[P, j, 0]) + 2.0 * np.abs(w[P, j, 1]) + np.abs(w[P, j, 2]))
     g = v0 * v0 * G0[P, 0] + 2.0 * v0 * v1 * G0[P, 1] + v1 * v1 * G0[P, 2]
     size += np.abs(G0[P, 0]) + 2.0 * np.abs(G0[P, 1]) + np.abs(G0[P, 2])
@@ -745,7 +745,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 ordered = False
         keep = ordered
         feas_c = True
-        _torque_ranges(P, basis, tau0, c, r, tc, tr)
+        torque_ranges(P, basis, tau0, c, r, tc, tr)
         for j in range(p):
             if (tc[j] - tr[j] > caps[j] * (1 + 1e-12)) or (tc[j] + tr[j] < -caps[j] * (1 + 1e-12)):
                 keep = False
@@ -753,8 +753,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 feas_c = False
             out_t[T_CENTRE, b, j] = tc[j]
             out_t[T_RADIUS, b, j] = tr[j]
-            out_t[T_LOW, b, j] = _mx(tc[j] - tr[j], -caps[j])
-            out_t[T_HIGH, b, j] = _mn(tc[j] + tr[j], caps[j])
+            out_t[T_LOW, b, j] = mx(tc[j] - tr[j], -caps[j])
+            out_t[T_HIGH, b, j] = mn(tc[j] + tr[j], caps[j])
         out_b[B_KEEP, b] = keep
         out_b[B_FEASIBLE_CENTRE, b] = feas_c
         if not keep:
@@ -764,9 +764,9 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         for j in range(p):
             tb = joint[j]
             clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
-            l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb,
+            l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb,
                                            out_t[T_LOW, b, j], out_t[T_HIGH, b, j], clipped)
-            klo[j] = _mx(l_, 0.0)
+            klo[j] = mx(l_, 0.0)
             khi[j] = h_
             slo[j] = s_
             shi[j] = S_
@@ -802,7 +802,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 Klo[e] = sl + gc - gr
                 Khi[e] = sh + gc + gr
             if E == 3:
-                P_lo, P_hi = _imul(Klo[0], Khi[0], Klo[2], Khi[2])
+                P_lo, P_hi = imul(Klo[0], Khi[0], Klo[2], Khi[2])
                 S_lo, S_hi = _isq(Klo[1], Khi[1])
                 det_lo, det_hi = P_lo - S_hi, P_hi - S_lo
                 certain_pd = (Klo[0] > 0.0) and (det_lo > 0.0)
@@ -816,7 +816,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 certain_pd = (Klo[0] > 0.0) and (Cl[5] > 0.0) and (det_lo > 0.0)
                 no_pd = ((Khi[0] <= 0.0) or (Khi[3] <= 0.0) or (Khi[5] <= 0.0) or (Ch[5] <= 0.0)
                          or (det_hi <= 0.0))
-            f_hi = -np.inf if no_pd else np.log(_mx(det_hi, 0.0))
+            f_hi = -np.inf if no_pd else np.log(mx(det_hi, 0.0))
             f_lo = np.log(det_lo) if certain_pd else -np.inf
             inv_lo = 1.0 / det_hi if certain_pd else 0.0
             inv_hi = 1.0 / det_lo if certain_pd else 0.0
@@ -831,9 +831,9 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         # -- the centre's value and its enclosure (``point``, ``value_error``) --
         for j in range(p):
             tb = joint[j]
-            tcc = _mn(_mx(tc[j], -caps[j]), caps[j])
-            kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)[0]
-            kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
+            tcc = mn(mx(tc[j], -caps[j]), caps[j])
+            kc[j] = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)[0]
+            kerr[j] = cell_value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
         f_c, pd_c, f_c_lo, f_c_hi = _lndet_enclosure(w, G0, Gu, P, kc, kerr, kq, c, geometric, m2, subsets)
         # -- the gradient's enclosure --
         if not geometric:
@@ -843,25 +843,25 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 glo[a], ghi[a] = _natural_slope(P, a, basis, slo, shi, El, Eh, inv_lo, inv_hi)
             # the gradient is sum_j c_j N_j with c_j = (d det / d k_j) k_j' / det in [cl_j, ch_j]
             for j in range(p):
-                ql, qh = _imul(El[j], Eh[j], slo[j], shi[j])
-                cl[j], ch[j] = _imul(ql, qh, inv_lo, inv_hi)
+                ql, qh = imul(El[j], Eh[j], slo[j], shi[j])
+                cl[j], ch[j] = imul(ql, qh, inv_lo, inv_hi)
         else:
             for a in range(d):
                 for e in range(E):
                     sl = 0.0
                     sh = 0.0
                     for j in range(p):
-                        dl, dh = _imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
-                        ql, qh = _imul(dl, dh, w[P, j, e], w[P, j, e])
+                        dl, dh = imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
+                        ql, qh = imul(dl, dh, w[P, j, e], w[P, j, e])
                         sl += ql
                         sh += qh
                     Ml[e] = sl + Gu[P, a, e]
                     Mh[e] = sh + Gu[P, a, e]
                 if E == 3:
                     # d det / d u_a = K22 M11 - 2 K12 M12 + K11 M22
-                    t1l, t1h = _imul(Klo[2], Khi[2], Ml[0], Mh[0])
-                    t2l, t2h = _imul(Klo[1], Khi[1], Ml[1], Mh[1])
-                    t3l, t3h = _imul(Klo[0], Khi[0], Ml[2], Mh[2])
+                    t1l, t1h = imul(Klo[2], Khi[2], Ml[0], Mh[0])
+                    t2l, t2h = imul(Klo[1], Khi[1], Ml[1], Mh[1])
+                    t3l, t3h = imul(Klo[0], Khi[0], Ml[2], Mh[2])
                     num_lo = t1l - 2 * t2h + t3l
                     num_hi = t1h - 2 * t2l + t3h
                 else:
@@ -869,17 +869,17 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     num_lo = 0.0
                     num_hi = 0.0
                     for e in range(6):
-                        tl_, th_ = _imul(Cl[e], Ch[e], Ml[e], Mh[e])
+                        tl_, th_ = imul(Cl[e], Ch[e], Ml[e], Mh[e])
                         mult = 1.0 if (e == 0 or e == 3 or e == 5) else 2.0
                         num_lo = num_lo + mult * tl_
                         num_hi = num_hi + mult * th_
-                glo[a], ghi[a] = _imul(num_lo, num_hi, inv_lo, inv_hi)
+                glo[a], ghi[a] = imul(num_lo, num_hi, inv_lo, inv_hi)
         # -- centred bounds --
         spread = 0.0
         finite = True
         excludes = False
         for a in range(d):
-            sl = _mx(np.abs(glo[a]), np.abs(ghi[a]))
+            sl = mx(np.abs(glo[a]), np.abs(ghi[a]))
             if not np.isfinite(sl):
                 finite = False
             spread += sl * r[a]
@@ -900,7 +900,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 s_hi = 0.0
                 for j in range(p):
                     vn = v0 * basis[P, j, 0] + v1 * basis[P, j, 1]
-                    ql, qh = _imul(cl[j], ch[j], vn, vn)
+                    ql, qh = imul(cl[j], ch[j], vn, vn)
                     s_lo += ql
                     s_hi += qh
                 if s_lo > 0.0 or s_hi < 0.0:
@@ -908,8 +908,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     break
         usable = certain_pd and np.isfinite(f_c_lo) and np.isfinite(f_c_hi) and finite
         if usable:
-            f_hi = _mn(f_hi, f_c_hi + spread)
-            f_lo = _mx(f_lo, f_c_lo - spread)
+            f_hi = mn(f_hi, f_c_hi + spread)
+            f_lo = mx(f_lo, f_c_lo - spread)
         n_active = 0
         for j in range(p):
             slack = caps[j] * (1.0 - 1e-9)
@@ -936,33 +936,33 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     on_bound = True
                 if not (np.abs(t) <= caps[j] * (1.0 + 1e-12)):
                     feas_cp = False
-                tcp[j] = _mn(_mx(t, -caps[j]), caps[j])
+                tcp[j] = mn(mx(t, -caps[j]), caps[j])
             if not on_bound:
                 monotone = True
             else:
                 for j in range(p):
                     tb = joint[j]
-                    kc[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
-                    kerr[j] = _value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
+                    kc[j] = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcp[j])[0]
+                    kerr[j] = cell_value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcp[j])
                 f_cp, pd_cp = _lndet2(w, G0, Gu, P, kc, cp, geometric, m2, subsets)
                 if feas_cp and pd_cp and np.isfinite(f_cp):
                     out_b[B_FOUND, b] = True
                     out_f[F_FOUND, b] = f_cp
                     out_u[b, 0] = cp[0]
                 # the end's enclosure, plus the slope over a few ulps of the end (its round-off)
-                margin = _mx(np.abs(glo[0]), np.abs(ghi[0])) * 1e-12 * (np.abs(lo[b, 0]) + np.abs(hi[b, 0]) + r[0])
+                margin = mx(np.abs(glo[0]), np.abs(ghi[0])) * 1e-12 * (np.abs(lo[b, 0]) + np.abs(hi[b, 0]) + r[0])
                 if sign > 0:
                     for j in range(p):
                         kq[j] = kc[j] + kerr[j]
                     fe = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
                     if np.isfinite(fe):
-                        f_hi = _mn(f_hi, fe + margin)
+                        f_hi = mn(f_hi, fe + margin)
                 else:
                     for j in range(p):
-                        kq[j] = _mx(kc[j] - kerr[j], 0.0)
+                        kq[j] = mx(kc[j] - kerr[j], 0.0)
                     fe = _lndet2(w, G0, Gu, P, kq, cp, geometric, m2, subsets)[0]
                     if np.isfinite(fe):
-                        f_lo = _mx(f_lo, fe - margin)
+                        f_lo = mx(f_lo, fe - margin)
         out_f[F_LO, b] = f_lo
         out_f[F_HI, b] = f_hi
         out_f[F_CENTRE, b] = f_c
@@ -1033,7 +1033,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             # P g with P = I - N_S^T W, its components beyond 1e-10 of |g| (P's round-off)
             gmax = 0.0
             for a in range(d):
-                gmax = _mx(gmax, _mx(np.abs(glo[a]), np.abs(ghi[a])))
+                gmax = mx(gmax, mx(np.abs(glo[a]), np.abs(ghi[a])))
             eps = 1e-10 * gmax
             excluded = False
             tang_w = 0.0
@@ -1050,8 +1050,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 if d > k and (tl_a > eps or th_a < -eps):
                     excluded = True
                 if inside:
-                    wmax = _mx(cp[a] - lo[b, a], hi[b, a] - cp[a])
-                    tang_w += _mx(np.abs(tl_a), np.abs(th_a)) * wmax
+                    wmax = mx(cp[a] - lo[b, a], hi[b, a] - cp[a])
+                    tang_w += mx(np.abs(tl_a), np.abs(th_a)) * wmax
             monotone = indep and excluded
             if inside:
                 feas_cp, f_cp, pd_cp, fcp_lo, fcp_hi = _face_point(P, cp, basis, tau0, caps, pk, w, G0, Gu,
@@ -1073,8 +1073,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                         tj_cp += basis[P, jq, a] * cp[a]
                     tj_cp = tj_cp + tau0[P, jq]
                     s_lo = ((tc[jq] - tr[jq]) if sq > 0 else -(tc[jq] + tr[jq])) - sq * tj_cp
-                    s_hi = _mx(caps[jq] - sq * tj_cp, 0.0)
-                    s_lo = _mn(s_lo, s_hi)
+                    s_hi = mx(caps[jq] - sq * tj_cp, 0.0)
+                    s_lo = mn(s_lo, s_hi)
                     mu_lo = 0.0
                     mu_hi = 0.0
                     for a in range(d):
@@ -1083,12 +1083,12 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                         mu_hi += qh
                     if sq < 0:
                         mu_lo, mu_hi = -mu_hi, -mu_lo
-                    n_lo, n_hi = _imul(mu_lo, mu_hi, s_lo, s_hi)
+                    n_lo, n_hi = imul(mu_lo, mu_hi, s_lo, s_hi)
                     n_lo_sum += n_lo
                     n_hi_sum += n_hi
                 if np.isfinite(fcp_lo) and np.isfinite(fcp_hi):
-                    f_hi = _mn(f_hi, fcp_hi + tang_w + n_hi_sum)
-                    f_lo = _mx(f_lo, fcp_lo - tang_w + n_lo_sum)
+                    f_hi = mn(f_hi, fcp_hi + tang_w + n_hi_sum)
+                    f_lo = mx(f_lo, fcp_lo - tang_w + n_lo_sum)
                 out_f[F_LO, b] = f_lo
                 out_f[F_HI, b] = f_hi
         out_b[B_MONOTONE, b] = monotone
@@ -1119,7 +1119,7 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, zero, out
             t = 0.0
             for a in range(d):
                 t += basis[P, j, a] * u[b, a]
-            t = _mn(_mx(tau0[P, j] + t, -caps[j]), caps[j])
+            t = mn(mx(tau0[P, j] + t, -caps[j]), caps[j])
             t_lo = t
             if zero.shape[1] == p and zero[b, j]:
                 # both sides of 0: the slope enclosure of an interval across 0 (the one-sided slopes of both)
@@ -1127,14 +1127,14 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, zero, out
                 t = 5e-324
             tb = joint[j]
             if enclose:
-                l_, h_, s_, S_ = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb, t_lo,
+                l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb, t_lo,
                                                t, False)
-                klo[j] = _mx(l_, 0.0)
+                klo[j] = mx(l_, 0.0)
                 khi[j] = h_
                 slo[j] = s_
                 shi[j] = S_
             else:
-                klo[j], slo[j] = _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, t)
+                klo[j], slo[j] = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, t)
         if enclose:
             D_lo = _cb_det(m2, P, subsets, klo)
             D_hi = _cb_det(m2, P, subsets, khi)
@@ -1162,7 +1162,7 @@ def refined_values(values, slopes, R, which, local, h, g_out, dg_out):
     """``g`` and ``dg/dt`` (``t = |tau|``) in refined cells of width ``h`` (``EvenFunctionTable.refined``):
     Hermite interpolation between the nodes of block ``which[n]`` (``R`` sub-cells, ``R + 1`` nodes at offset
     ``which[n] (R + 1)`` of the flat ``values``, ``slopes``) at the distance ``local[n]`` from the cell's left
-    edge; the arithmetic of :func:`_value_slope` in a refined cell."""
+    edge; the arithmetic of :func:`value_slope` in a refined cell."""
     for n in range(local.size):
         g, dg = _hermite(values, slopes, which[n] * (R + 1), h / R, R, h, local[n])
         g_out[n] = g
@@ -1254,25 +1254,25 @@ def via_search(values, slopes, h, cells, cap, t, s, sign, golden, h_out, t1_out,
 def _slope_spread(cap_t, h_t, cells_t, soff, sp, log2, lo, hi):
     """``EvenFunctionTable.slope_spread`` of one signed interval (cells' slope ranges only)."""
     cap = cap_t[0]
-    lo = _mn(_mx(lo, -cap), cap)
-    hi = _mn(_mx(hi, -cap), cap)
+    lo = mn(mx(lo, -cap), cap)
+    hi = mn(mx(hi, -cap), cap)
     cross = (lo <= 0.0) and (hi >= 0.0)
-    a = 0.0 if cross else _mn(np.abs(lo), np.abs(hi))
-    b = _mx(np.abs(lo), np.abs(hi))
+    a = 0.0 if cross else mn(np.abs(lo), np.abs(hi))
+    b = mx(np.abs(lo), np.abs(hi))
     x, y = _query_index(h_t, cells_t, soff, log2, 0, a, b)
-    s_lo = _mn(sp[x + 2], sp[y + 2])
-    s_hi = _mx(sp[x + 3], sp[y + 3])
-    return 2.0 * _mx(np.abs(s_lo), np.abs(s_hi)) if cross else s_hi - s_lo
+    s_lo = mn(sp[x + 2], sp[y + 2])
+    s_hi = mx(sp[x + 3], sp[y + 3])
+    return 2.0 * mx(np.abs(s_lo), np.abs(s_hi)) if cross else s_hi - s_lo
 
 
 @njit(cache=True, error_model="numpy")
 def _chord(pk, a, b, ha, hb, shift, sign):
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
-    _, _, d1lo, d1hi = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, 0, a, b, False)
-    _, _, d2lo, d2hi = _table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, 0, a - shift,
+    _, _, d1lo, d1hi = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, 0, a, b, False)
+    _, _, d2lo, d2hi = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, 0, a - shift,
                                      b - shift, False)
     delta = 0.25 * (b - a) * ((d1hi + d2hi) - (d1lo + d2lo))
-    return _mn(ha, hb) - delta if sign > 0 else _mx(ha, hb) + delta
+    return mn(ha, hb) - delta if sign > 0 else mx(ha, hb) + delta
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -1298,9 +1298,9 @@ def via_certificate(pk, t, t1, h, g, sign, rounds, out):
             hb = h[row, k + 1]
             coarse = 0.25 * (b - a) * (_slope_spread(cap_t, h_t, cells_t, soff, sp, log2, a, b)
                                        + _slope_spread(cap_t, h_t, cells_t, soff, sp, log2, a - shift, b - shift))
-            c = _mn(ha, hb) - coarse if sign > 0 else _mx(ha, hb) + coarse
+            c = mn(ha, hb) - coarse if sign > 0 else mx(ha, hb) + coarse
             if sign * (g[row] - c) <= target:
-                bound = _mn(bound, c) if sign > 0 else _mx(bound, c)
+                bound = mn(bound, c) if sign > 0 else mx(bound, c)
                 continue
             # the intervals near the optimum: halved until their chord bound is within the target
             top = 0
@@ -1312,8 +1312,8 @@ def via_certificate(pk, t, t1, h, g, sign, rounds, out):
                 c = _chord(pk, a, b, ha, hb, shift, sign)
                 if depth < rounds and sign * (g[row] - c) > target:
                     m = 0.5 * (a + b)
-                    hm = (_value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, 0, m)[0]
-                          + _value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, 0, m - shift)[0])
+                    hm = (value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, 0, m)[0]
+                          + value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, 0, m - shift)[0])
                     stack_a[top], stack_b[top], stack_ha[top], stack_hb[top] = m, b, hm, hb
                     stack_depth[top] = depth + 1
                     top += 1
@@ -1321,9 +1321,9 @@ def via_certificate(pk, t, t1, h, g, sign, rounds, out):
                     stack_depth[top] = depth + 1
                     top += 1
                 else:
-                    bound = _mn(bound, c) if sign > 0 else _mx(bound, c)
+                    bound = mn(bound, c) if sign > 0 else mx(bound, c)
         # the best value itself bounds the optimum on the other side
-        out[row] = _mn(bound, g[row]) if sign > 0 else _mx(bound, g[row])
+        out[row] = mn(bound, g[row]) if sign > 0 else mx(bound, g[row])
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -1390,7 +1390,7 @@ def update_level(pose, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, fce_lo, fc
         for g0 in range(0, N, group_size):
             m = -np.inf
             for P in range(g0, g0 + group_size):
-                m = _mx(m, best[P])
+                m = mx(m, best[P])
             for P in range(g0, g0 + group_size):
                 shared[P] = m
     n_alive = 0
@@ -1409,12 +1409,12 @@ def update_level(pose, keep, f_lo, f_hi, c, f_c, feas_c, pd_c, no_pd, fce_lo, fc
             s = shared[P]
             margin = tol + rtol * abs(s) if (s - s) == 0.0 else np.inf  # s - s: 0 unless s is infinite or NaN
         if live and o <= shared[P] + margin:
-            settled[P] = _mx(settled[P], o)
+            settled[P] = mx(settled[P], o)
             live = False
         if live:
             point_hi = fce_hi[b] if sign > 0 else -fce_lo[b]
             if fce_hi[b] - fce_lo[b] > tol and o <= point_hi + tol:
-                frozen[P] = _mx(frozen[P], o)
+                frozen[P] = mx(frozen[P], o)
                 is_frozen[P] = True
                 live = False
         alive[b] = live
@@ -1495,9 +1495,9 @@ def anchor_split(pose, lo, hi, best_u, basis, tau0, convex_cap, convex_reach):
                 room = 0.999 * convex_cap[j] - np.abs(tj)
                 if convex_reach[j] > convex_cap[j]:
                     # convex on one sign only: tau_j keeps the incumbent's, within the reach, if that is wider
-                    room = _mx(room, _mn(0.999 * convex_reach[j] - np.abs(tj), 0.999 * np.abs(tj)))
+                    room = mx(room, mn(0.999 * convex_reach[j] - np.abs(tj), 0.999 * np.abs(tj)))
                 if reach > 0.0:
-                    t = _mn(t, room / reach)
+                    t = mn(t, room / reach)
                 elif room < 0.0:
                     t = 0.0
         # worth it between a thousandth of the box and a half of it (beyond, halving gets there as soon)
@@ -1510,8 +1510,8 @@ def anchor_split(pose, lo, hi, best_u, basis, tau0, convex_cap, convex_reach):
             continue
         for a in range(d):
             half = t * (hi[b, a] - lo[b, a])
-            alo[a] = _mx(lo[b, a], best_u[P, a] - half)
-            ahi[a] = _mn(hi[b, a], best_u[P, a] + half)
+            alo[a] = mx(lo[b, a], best_u[P, a] - half)
+            ahi[a] = mn(hi[b, a], best_u[P, a] + half)
         out_pose[n] = P
         for a in range(d):
             out_lo[n, a] = alo[a]
@@ -1541,7 +1541,8 @@ def anchor_split(pose, lo, hi, best_u, basis, tau0, convex_cap, convex_reach):
 
 
 def load_kernels() -> None:
-    """Compile (or load from Numba's cache) every kernel of this module, with the argument types vsmlab uses.
+    """Compile (or load from Numba's cache) every kernel of this module and the control quantities'
+    (:func:`._form_kernels.load_form_kernels`), with the argument types vsmlab uses.
 
     The first call of a kernel in a process compiles it (some 20-25 s for all of them) or, once that has been
     cached next to this file, loads it (some 0.3 s, most of it Numba's own start).  ``stiffness_table`` calls
@@ -1587,14 +1588,21 @@ def load_kernels() -> None:
         point_values(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((N, p, d)), np.zeros((N, p)), np.ones(p),
                      np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.zeros((1, 1), dtype=np.bool_),
                      np.empty((B, 2)), np.empty((B, 2, d)))
+    # the control quantities' kernel, which imports this module's helpers (so imported here, not at the top)
+    from ._form_kernels import load_form_kernels
+    load_form_kernels(pk)
 
 
 def kernels_cached():
-    """Whether every kernel of this module is in Numba's cache for its current source (so that the first call
-    loads it instead of compiling it); None where that cannot be told (another Numba cache layout)."""
+    """Whether every kernel of this module and of :mod:`._form_kernels` is in Numba's cache for its current source
+    (so that the first call loads it instead of compiling it); None where that cannot be told (another Numba cache
+    layout)."""
     kernels = (box_bounds, point_values, hermite_values, refined_values, via_search, via_certificate, update_level,
                split_boxes, anchor_split)
+    from ._form_kernels import form_kernels_cached
     try:
-        return all(len(k._cache._cache_file._load_index()) > 0 for k in kernels)
+        cached = all(len(k._cache._cache_file._load_index()) > 0 for k in kernels)
     except (AttributeError, OSError):
         return None
+    forms = form_kernels_cached()
+    return None if forms is None else cached and forms

@@ -31,7 +31,8 @@ import numpy as np
 from ...model import VIA, MeasuredSpring
 from ._kernels import hermite_values, pack_tables, refined_values, via_certificate, via_search
 
-__all__ = ["EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"]
+__all__ = ["EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "via_tables", "TABLE_CELLS",
+           "VIA_SAMPLES", "VIA_CERTIFICATE_ROUNDS"]
 
 #: Cells of every table on ``[0, cap]``.  With 4096 cells the enclosures of the paper's law are about
 #: 1e-7 wide (relative), far inside the optimiser's default tolerance of 1e-6 in ``ln det``.
@@ -41,11 +42,11 @@ TABLE_CELLS = 4096
 _CHECKS = 16
 _VIA_CHECKS = 4
 #: Samples of the co-contraction ``t_1`` per torque node for a VIA law that is not stiffening.
-_VIA_SAMPLES = 513
+VIA_SAMPLES = 513
 #: Cells of a VIA table found by sampling (each node costs a sample of the co-contraction).
 _VIA_CELLS = 1024
 #: Halvings of a sample interval of the co-contraction in the chord certificate (30: 1e-9 of the interval).
-_CERTIFICATE_ROUNDS = 30
+VIA_CERTIFICATE_ROUNDS = 30
 #: A law's cells whose interpolation error exceeds 1e-11 of its largest value (the level below which the
 #: interpolant counts as exact, as for a smooth law) are refined into this many sub-cells of exact nodes, at most
 #: :data:`_REFINE_MAX_CELLS` of them (the worst): a kink of the stiffness (a slope jump J) leaves an error of
@@ -446,7 +447,7 @@ def _sea_table(spring, cells):
     measured = isinstance(spring, MeasuredSpring)
     table = EvenFunctionTable(cap, g, dg, exact, exact_points=measured, refine=not measured)
     if table.exact_points and measured:
-        # the same exact values in compiled code (_kernels._pchip_kappa): the PCHIP's pieces on gamma >= 0
+        # the same exact values in compiled code (_kernels.pchip_kappa): the PCHIP's pieces on gamma >= 0
         # (breaks, coefficients highest power first, torques at the breaks)
         p = spring._pchip[0]
         table.pchip = (np.asarray(p.x, dtype=float), np.asarray(p.c, dtype=float),
@@ -458,7 +459,7 @@ def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: 
     """The largest or smallest stiffness of a VIA holding net torque ``tau``, and the first spring's torque.
 
     The first spring's torque ``t_1`` ranges over ``[|tau| - T, T]`` (both springs within ``gamma_max``);
-    the sum ``kappa(t_1) + kappa(t_1 - |tau|)`` is sampled at :data:`_VIA_SAMPLES` points and the best sample
+    the sum ``kappa(t_1) + kappa(t_1 - |tau|)`` is sampled at :data:`VIA_SAMPLES` points and the best sample
     refined by golden sections.  (No closed form holds in general: for the paper's law ``kappa`` is concave
     near ``T``, so near ``|tau| = 2T`` the largest sum is inside the interval, not at an end.)
 
@@ -470,7 +471,7 @@ def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: 
         Net joint torques, ``|tau| <= 2 T``.
     sense : {"max", "min"}
     samples : int, optional
-        Samples of ``t_1`` before the golden sections (default :data:`_VIA_SAMPLES`).
+        Samples of ``t_1`` before the golden sections (default :data:`VIA_SAMPLES`).
     certify : bool, optional
         Also return ``seg_bound`` (default).  It costs about twice the search itself, and only the table
         builder uses it: a VIA's state at a found preload needs ``t1`` alone.
@@ -488,7 +489,7 @@ def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: 
     T = kappa_table.cap
     t = np.minimum(np.abs(np.asarray(tau, dtype=float)), 2.0 * T)
     sign = 1.0 if sense == "min" else -1.0
-    S = _VIA_SAMPLES if samples is None else int(samples)
+    S = VIA_SAMPLES if samples is None else int(samples)
     s = np.linspace(0.0, 1.0, S)
     shape = t.shape
     t = np.ascontiguousarray(t).ravel()
@@ -500,70 +501,11 @@ def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: 
     via_search(kappa_table.values, kappa_table.slopes, kappa_table.h, kappa_table.cells, 2.0 * T, t, s, sign, 40, h, t1,
                g, x)
     bound = None
-    if certify and not kappa_table.exact_points:  # interpolated point values: the compiled certificate
+    if certify:  # compiled, for interpolated point values and a measured law's exact ones (its packed PCHIP) alike
         bound = np.empty(t.size)
-        via_certificate(pack_tables([kappa_table]).arrays, t, t1, h, g, sign, _CERTIFICATE_ROUNDS, bound)
+        via_certificate(pack_tables([kappa_table]).arrays, t, t1, h, g, sign, VIA_CERTIFICATE_ROUNDS, bound)
         bound = bound.reshape(shape)
-    elif certify:
-        bound = _via_certificate(kappa_table, t, t1, h, g, sign).reshape(shape)
     return g.reshape(shape), x.reshape(shape), bound
-
-
-def _via_certificate(kappa_table, t, t1, h, g, sign):
-    """A bound that no co-contraction passes: the least chord bound of the sum over intervals of ``t_1``,
-    halving the intervals whose bound is not yet within 1e-12 (relative) of the best value ``g``.
-
-    Near a smooth optimum a chord bound falls short by about ``|h''| w^2 / 4`` on an interval of width ``w``,
-    so every halving gains a factor 4; the offending intervals are the few around the optimum.
-    """
-    n, S = h.shape
-    row = np.repeat(np.arange(n), S - 1)
-    a, b = t1[:, :-1].ravel(), t1[:, 1:].ravel()
-    ha, hb = h[:, :-1].ravel(), h[:, 1:].ravel()
-    shift = t[row]
-    target = 1e-12 * np.abs(g)
-    bound = np.full(n, np.inf) if sign > 0 else np.full(n, -np.inf)
-
-    def chord(a, b, ha, hb, shift):
-        _, _, d1lo, d1hi = kappa_table.bounds(a, b)
-        _, _, d2lo, d2hi = kappa_table.bounds(a - shift, b - shift)
-        delta = 0.25 * (b - a) * ((d1hi + d2hi) - (d1lo + d2lo))
-        return np.minimum(ha, hb) - delta if sign > 0 else np.maximum(ha, hb) + delta
-
-    # a cheap first pass (cells' slope ranges only) settles the intervals far from the optimum
-    coarse = 0.25 * (b - a) * (kappa_table.slope_spread(a, b) + kappa_table.slope_spread(a - shift, b - shift))
-    c = np.minimum(ha, hb) - coarse if sign > 0 else np.maximum(ha, hb) + coarse
-    far = sign * (g[row] - c) <= target[row]
-    if sign > 0:
-        np.minimum.at(bound, row[far], c[far])
-    else:
-        np.maximum.at(bound, row[far], c[far])
-    row, a, b, ha, hb, shift = row[~far], a[~far], b[~far], ha[~far], hb[~far], shift[~far]
-    for _ in range(_CERTIFICATE_ROUNDS):
-        c = chord(a, b, ha, hb, shift)
-        short = sign * (g[row] - c) > target[row]  # the bound falls short of g: halve it
-        settled = ~short
-        if sign > 0:
-            np.minimum.at(bound, row[settled], c[settled])
-        else:
-            np.maximum.at(bound, row[settled], c[settled])
-        if not np.any(short):
-            break
-        row, a, b, ha, hb, shift = row[short], a[short], b[short], ha[short], hb[short], shift[short]
-        m = 0.5 * (a + b)
-        hm = kappa_table.point(m)[0] + kappa_table.point(m - shift)[0]
-        row = np.concatenate([row, row])
-        a, b = np.concatenate([a, m]), np.concatenate([m, b])
-        ha, hb = np.concatenate([ha, hm]), np.concatenate([hm, hb])
-        shift = np.concatenate([shift, shift])
-    else:
-        c = chord(a, b, ha, hb, shift)
-        if sign > 0:
-            np.minimum.at(bound, row, c)
-        else:
-            np.maximum.at(bound, row, c)
-    # the best value itself bounds the optimum on the other side
-    return np.minimum(bound, g) if sign > 0 else np.maximum(bound, g)
 
 
 def _via_slope(kappa_table, t, t1):
@@ -594,7 +536,7 @@ def _via_slope(kappa_table, t, t1):
                     -kappa_table.value_and_slope(t1 - t)[1])
 
 
-def _via_tables(spring, cells, kappa_table):
+def via_tables(spring, cells, kappa_table):
     """The ``g_max`` and ``g_min`` tables of a VIA with law ``spring`` (see :func:`via_optimum`).
 
     Node values are achievable optima; the enclosures are widened by the slack between a node's value and
@@ -647,7 +589,7 @@ def joint_tables(mech, cells: int = TABLE_CELLS):
         if isinstance(c.joint, VIA):
             via_key = ("via", spring)
             if via_key not in built:
-                built[via_key] = _via_tables(spring, cells, kappa)
+                built[via_key] = via_tables(spring, cells, kappa)
             gmax, gmin = built[via_key]
             for_max.append(gmax)
             for_min.append(gmin)
