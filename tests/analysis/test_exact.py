@@ -4,7 +4,7 @@
 intervals.  Here it must contain dense samples of the true law (``s'(s^-1(tau))`` and ``s''/s'`` with ``s^-1``
 by Newton) for every kind of law, and the same check must catch enclosures that are deliberately too narrow.
 On the exact path the certified maximum (``ln det`` plus its gap) must stay above a dense scan of the feasible
-polygon's boundary, also when the search is hobbled.
+polygon's boundary, also when the search is hobbled, and fall below it with a broken enclosure.
 """
 
 import numpy as np
@@ -170,3 +170,24 @@ def test_certificate_covers_a_hobbled_search(poses, monkeypatch):
         rng, dense = _certified_max(config)
         bound = rng.maximum.lndet + rng.maximum.gap
         assert np.all(bound >= dense - 1e-12 * np.abs(dense)), np.min(bound - dense)
+
+
+def test_certificate_fails_with_a_broken_enclosure(poses, monkeypatch):
+    """The same check catches a broken enclosure: stiffness and slope enclosed by points (their centres) make
+    the determinant's slope a point too, and the chord bound certifies the larger end of an interval whose
+    maximum is inside, below the true maximum."""
+    monkeypatch.setattr(_exact, "REFINE_ITERATIONS", 0)
+    honest = TorqueStiffnessTable.enclosure
+
+    def pointlike(self, lo, hi):
+        k_lo, k_hi, d_lo, d_hi = honest(self, lo, hi)
+        k_mid, d_mid = 0.5 * (k_lo + k_hi), 0.5 * (d_lo + d_hi)
+        return k_mid, k_mid, d_mid, d_mid
+
+    monkeypatch.setattr(TorqueStiffnessTable, "enclosure", pointlike)
+    short = []
+    for config in poses:
+        rng, dense = _certified_max(config)
+        bound = rng.maximum.lndet + rng.maximum.gap
+        short.append(np.min(bound - dense))
+    assert min(short) < -1e-8, short

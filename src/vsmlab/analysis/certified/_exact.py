@@ -321,25 +321,24 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     seg_e = np.repeat(every, S - 1)
     seg_a, seg_b = t[:, :-1].ravel(), t[:, 1:].ravel()
     k_a, k_b = k[:, :-1, :].reshape(-1, p - 1), k[:, 1:, :].reshape(-1, p - 1)
-    from ._tables import joint_tables
-    free_tables = joint_tables(mech)[0]  # SEAs only on this path: one kappa table per joint
 
     def chord_bound(e, ta, tb, Da, Db):
         """A second bound of det on intervals [ta, tb] of edges e: the larger end value plus the chord term
-        (b - a)(D'max - D'min)/4, with D' enclosed by interval arithmetic on the tables' enclosures."""
+        (b - a)(D'max - D'min)/4, with D' enclosed by interval arithmetic on the enclosures of each law's
+        table (TorqueStiffnessTable.enclosure: the same table as the values, NumPy only)."""
         tau_a = tau0[e] + ta[:, None] * dtau[e]
         tau_b = tau0[e] + tb[:, None] * dtau[e]
         lo_t, hi_t = np.minimum(tau_a, tau_b), np.maximum(tau_a, tau_b)
-        jc = cols[e]  # the free joints of each edge, (C, p - 1)
-        if all(t is free_tables[0] for t in free_tables):  # one law for every joint: one call
-            klo, khi, slo, shi = free_tables[0].bounds(lo_t, hi_t)
+        if len(groups) == 1:  # one law for every joint: one call
+            klo, khi, slo, shi = groups[0][0].enclosure(lo_t, hi_t)
         else:
+            g_of = col_group[e]  # the law of each free joint, (C, p - 1)
             klo = np.empty(lo_t.shape)
             khi, slo, shi = np.empty_like(klo), np.empty_like(klo), np.empty_like(klo)
-            for i in range(p):
-                m = jc == i
+            for g, (table, _) in enumerate(groups):
+                m = g_of == g
                 if np.any(m):
-                    klo[m], khi[m], slo[m], shi[m] = free_tables[i].bounds(lo_t[m], hi_t[m])
+                    klo[m], khi[m], slo[m], shi[m] = table.enclosure(lo_t[m], hi_t[m])
         dk_lo, dk_hi = interval_product(slo, shi, dtau[e], dtau[e])  # d k / d t
         ms, mc, kc = m2_sub[e], m2_cross[e], k_cap[e]
         d_lo, d_hi = interval_product(dk_lo, dk_hi, mc, mc)
