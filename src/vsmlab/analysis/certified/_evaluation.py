@@ -11,9 +11,7 @@ import numpy as np
 from ...model import VIA
 from .._minors import congruence, lndet_spd
 from .._preload import net_force
-from ._driver import DEFAULT_TOLERANCE
-from ._results import StiffnessExtreme
-from ._tables import kappa_table, via_optimum
+from ._results import DEFAULT_TOLERANCE, StiffnessExtreme
 
 __all__ = ["BOUND_RTOL", "spring_groups", "torque_capacities", "evaluate_preloads", "joint_state", "unloaded_minimum", "extreme_at", "via_choice"]
 
@@ -175,6 +173,7 @@ def via_choice(mech, config, space, u, sense, hessians, tables=None, tol=DEFAULT
     co-contractions at this ``u``: the VIAs' enclosures for their stiffnesses, or where an enclosure is wider
     than a VIA's share of ``tol``, the co-contraction's own certificate (``via_optimum(certify=True)``).
     """
+    from ._tables import kappa_table, via_optimum  # here: the tables import the compiled kernels (Numba)
     tau = space.particular + np.einsum("npd,nd->np", space.basis, u)
     tau = np.where(np.isfinite(tau), tau, 0.0)  # poses without a feasible point: their results are NaN anyway
     caps = torque_capacities(mech)

@@ -122,7 +122,7 @@ def exact_extremes(config: Configuration, space: PreloadSpace, tol: float | None
     # the search's modules import the compiled kernels
     from ._evaluation import spring_groups, torque_capacities
     if tol is None:
-        from ._driver import DEFAULT_TOLERANCE
+        from ._results import DEFAULT_TOLERANCE
         tol = DEFAULT_TOLERANCE
     pairs, m2 = subset_minors(A)
     groups = [(spring.torque_stiffness_table(), cols) for spring, cols in spring_groups(mech)]

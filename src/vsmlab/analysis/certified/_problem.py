@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._minors import congruence_det, matrix_entries, subset_minors
+from ._results import DEFAULT_TOLERANCE  # its one definition, in a module the exact path imports without Numba
 from ._intervals import det3, per_group, table_groups
 from ._kernels import (B_FEASIBLE_CENTRE, B_FOUND, B_KEEP, B_MONOTONE, B_NO_PD, B_PD_CENTRE, B_USABLE, F_CENTRE,
                        F_CENTRE_HI, F_CENTRE_LO, F_FOUND, F_HI, F_LO, T_CENTRE, T_HIGH, T_LOW, T_RADIUS, box_bounds,
@@ -132,8 +133,6 @@ def no_face_points(d: int) -> FacePoints:
     """No candidates (``d`` preload coordinates)."""
     return FacePoints(np.zeros(0, dtype=np.intp), np.zeros((0, d)), np.zeros(0))
 
-#: Default tolerance of the certificate: the gap in ``ln det K_x`` at which a pose stops.
-DEFAULT_TOLERANCE = 1e-6
 
 
 class LndetProblem:

@@ -32,11 +32,9 @@ from ...errors import OptionError
 from ...model import VIA
 from .._kinematics import Configuration, actuated_hessians
 from .._preload import PreloadSpace, as_load, preload_space
-from ._driver import DEFAULT_TOLERANCE
 from ._evaluation import extreme_at, unloaded_minimum
 from ._exact import exact_extremes, exact_path_applies
-from ._faces import certified_extremes
-from ._results import POINT_CLASSES, StiffnessExtreme, StiffnessRange, point_classes
+from ._results import DEFAULT_TOLERANCE, POINT_CLASSES, StiffnessExtreme, StiffnessRange, point_classes
 
 __all__ = ["StiffnessExtreme", "StiffnessRange", "stiffness_range", "exact_path_applies", "METHODS", "POINT_CLASSES",
            "point_classes"]
@@ -173,6 +171,7 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         cert = gap_max <= tol * (1.0 + 1e-6)
         stab = feas  # A^T diag(k) A with every k > 0 and A of full column rank: positive definite
     else:
+        from ._faces import certified_extremes  # here: the search imports the compiled kernels (Numba)
         feas, res, cert, stab = certified_extremes(sub, sub_space, hessians, tol, progress)
         minimum, maximum = res["min"], res["max"]
     feasible = _expand(valid, feas)  # valid and feasible

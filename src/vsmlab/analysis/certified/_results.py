@@ -8,6 +8,10 @@ import numpy as np
 
 from ..._constants import POINT_CLASSES  # its one definition, dependency-free (io writes the class names too)
 
+#: Default tolerance of the certificate: the gap in ``ln det K_x`` at which a pose stops (both paths; here, in
+#: a module without compiled kernels, so that the exact path reads it without importing them).
+DEFAULT_TOLERANCE = 1e-6
+
 __all__ = ["StiffnessExtreme", "StiffnessRange", "point_classes", "POINT_CLASSES"]
 
 
