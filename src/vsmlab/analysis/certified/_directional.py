@@ -543,9 +543,14 @@ class FormQuantity:
     def problem(self, A, basis, tau0, caps, tables, hessians, *, sense, interior_only, tol):
         return _FormBoxes(self.space, self.quantity, self.directions, sense, self.forms)
 
-    @staticmethod
-    def split_at(sense, interior_only):
-        return 0.5
+    def split_at(self, sense, interior_only):
+        # as for ln det (LndetQuantity.split_at): a critical point at the centre of a face's initial box (a smooth
+        # interior extreme near the least-norm torques, as under a load) falls inside one box when the cut is off
+        # centre, not on the sides of 2^k boxes each then refined to the tolerance.  Measured on 200 workspace poses
+        # of 4R^RR and 2R^R^R under (0, -5): 7% fewer boxes for kdir and the eigenvalues at 0.45 (1% more
+        # without the load); the anisotropy's extremes (isotropic points, ridges) are not centred, and 0.45 costs
+        # it 2-5% more boxes, so it keeps 0.5
+        return 0.5 if self.quantity == "anisotropy" else 0.45
 
     def polish(self, prob, sense, best, best_u, scale, live):
         if (self.quantity, sense) not in _ISOTROPIC_EXTREMES:
