@@ -8,7 +8,7 @@ monotonicity tests, and the values and gradient enclosures at points.  :class:`R
 ``LndetProblem`` whose box bounds and point values come from here (the KKT tests on active faces are
 ``LndetProblem._active_set_bounds`` for every k here, where the kernel does k = 1, 2 itself), and
 :class:`ReferenceQuantity` plugs it into the search driver (``branch_and_bound(..., quantity=...)``), so that a
-whole search runs on this arithmetic.  ``tests/analysis/test_box_kernel.py`` compares both on random boxes and
+whole search runs on this arithmetic.  ``tests/analysis/test_kernels.py`` compares both on random boxes and
 end to end.  A new pruning rule in the kernel needs nothing here unless it changes what a stage reports.
 """
 
@@ -29,6 +29,10 @@ class ReferenceProblem(LndetProblem):
 
     def __init__(self, A, basis, tau0, caps, tables, hessians):
         super().__init__(A, basis, tau0, caps, tables, hessians, compiled=False)
+
+    def contract(self, pose, lo, hi):
+        """The boxes shrunk towards their feasible part, in NumPy (:func:`reference_contract`)."""
+        return reference_contract(self, pose, lo, hi)
 
     def _bounds(self, pose, lo, hi):
         """The stage of :meth:`LndetProblem.boxes` in NumPy, the KKT tests on the touched faces included, and
@@ -472,3 +476,34 @@ def reference_via_certificate(kappa_table, t, t1, h, g, sign):
             np.maximum.at(bound, row, c)
     # the best value itself bounds the optimum on the other side
     return np.minimum(bound, g) if sign > 0 else np.maximum(bound, g)
+
+
+def reference_contract(self, pose, lo, hi):
+    """The NumPy version of the compiled ``_kernels.contract_box`` (the tests' reference), on ``self``, a
+``LndetProblem``: shrink boxes towards their feasible part: each torque bound ``|tau_j| <= cap_j`` limits each
+    coordinate given the ranges of the others (one pass, valid for every feasible point of the box).
+
+    Returns
+    -------
+    lo, hi : ndarray, shape (B, d)
+        ``lo > hi`` somewhere where the box holds no feasible point.
+    """
+    Nb = self.basis[pose]  # (B, p, d)
+    c = 0.5 * (lo + hi)
+    r = 0.5 * (hi - lo)
+    tc = self.torques(pose, c)
+    tr = np.einsum("bpa,ba->bp", self.abs_basis[pose], r)
+    # the range of tau_j without coordinate a: [tc - tr + |N_ja| r_a - N_ja c_a, ... ]
+    own_c = Nb * c[:, None, :]
+    own_r = np.abs(Nb) * r[:, None, :]
+    rest_lo = (tc - tr)[..., None] + own_r - own_c
+    rest_hi = (tc + tr)[..., None] - own_r - own_c
+    caps = self.caps[None, :, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (-caps - rest_hi) / Nb  # N_ja u_a >= -cap - rest_hi
+        b = (caps - rest_lo) / Nb  # N_ja u_a <= cap - rest_lo
+    pos = Nb > 0
+    neg = Nb < 0
+    new_lo = np.max(np.where(pos, a, np.where(neg, b, -np.inf)), axis=1)
+    new_hi = np.min(np.where(pos, b, np.where(neg, a, np.inf)), axis=1)
+    return np.maximum(lo, new_lo), np.minimum(hi, new_hi)

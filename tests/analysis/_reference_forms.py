@@ -18,6 +18,8 @@ from vsmlab.analysis.certified._intervals import interval_product, per_group, si
 from vsmlab.analysis.certified._problem import LndetProblem
 from vsmlab.analysis.certified._spring_space import SpringSpace
 
+from ._reference_bounds import reference_contract
+
 __all__ = ["ReferenceFormProblem", "form_coefficients", "eig_parts"]
 
 
@@ -43,6 +45,10 @@ class ReferenceFormProblem(LndetProblem):
         if self.geometric:  # spectral norms of the geometric term's rate along every coordinate
             g = self.Gu
             self._fGn = np.hypot(0.5 * (g[..., 0] - g[..., 2]), g[..., 1]) + 0.5 * np.abs(g[..., 0] + g[..., 2])
+
+    def contract(self, pose, lo, hi):
+        """The boxes shrunk towards their feasible part, in NumPy (:func:`reference_contract`)."""
+        return reference_contract(self, pose, lo, hi)
 
     def _form_state(self, pose, lo, hi):
         """Contracted boxes, their centres, and the spring stiffness and slope enclosures over them."""

@@ -62,10 +62,6 @@ def reference_feasible(mech, tau, t1):
     return ok
 
 
-# the names test_certified_bulk still imports (its owner moves it to the public ones)
-_stiffness, _feasible = reference_stiffness, reference_feasible
-
-
 def brute_force(mech, A, basis, tau0, hessians, rng, samples=600, refine=25):
     """Largest and smallest ln det K_x found over the feasible set of one pose (NaN when none is found)."""
     p, d = basis.shape

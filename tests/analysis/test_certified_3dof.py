@@ -98,9 +98,9 @@ def test_the_3dof_optimum_is_never_beaten_by_brute_force(n, load, geometric, mon
     # the reported K is the stiffness of the reported torques, and positive definite
     assert np.all(np.linalg.eigvalsh(res.maximum.K[keep])[:, 0] > 0)
     sp = preload_space(cfg, "consistent", load)
-    monkeypatch.setattr(bulk, "_lndet", lndet_3)
     bmax, bmin = bulk.batched_brute_force(cfg.mechanism, cfg.A[keep], sp.basis[keep], sp.particular[keep],
-                                          None if H is None else H[keep], np.random.default_rng(3), draws=1500)
+                                          None if H is None else H[keep], np.random.default_rng(3), draws=1500,
+                                          lndet=lndet_3)
     assert np.nanmax(bmax - res.maximum.bound[keep]) <= 1e-9
     assert np.nanmax(res.minimum.bound[keep] - bmin) <= 1e-9
     # the values found are as good as the brute force's, up to the certificate's tolerance

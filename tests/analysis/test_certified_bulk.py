@@ -22,7 +22,7 @@ import vsmlab
 from vsmlab import VIA
 from vsmlab.analysis import actuated_hessians, preload_space
 
-from .test_certified import CASES, _feasible, _stiffness
+from .test_certified import CASES, reference_feasible, reference_stiffness
 
 #: Random feasible poses per case: 1000 in ``make test``, the issue's 10^4 in ``make verify``.
 POSES = int(os.environ.get("VSMLAB_BULK_POSES", "1000"))
@@ -30,9 +30,9 @@ POSES = int(os.environ.get("VSMLAB_BULK_POSES", "1000"))
 CHUNK = 400
 
 
-def _lndet(mech, A, tau, t1, H):
+def reference_lndet(mech, A, tau, t1, H):
     """ln det K_x (M, S) at poses with A (M, p, 2), torques (M, S, p); NaN where K_x is not positive definite."""
-    k = _stiffness(mech, tau, t1)
+    k = reference_stiffness(mech, tau, t1)
     K = np.einsum("mpi,msp,mpj->msij", A, k, A)
     if H is not None:
         K = K + np.einsum("msp,mpij->msij", tau, H)
@@ -42,7 +42,7 @@ def _lndet(mech, A, tau, t1, H):
         return np.where(pd, np.log(np.where(pd, det, 1.0)), np.nan)
 
 
-def batched_brute_force(mech, A, basis, tau0, H, rng, *, draws=3000, starts=4, rounds=30):
+def batched_brute_force(mech, A, basis, tau0, H, rng, *, draws=3000, starts=4, rounds=30, lndet=None):
     """Largest and smallest ln det K_x found at every pose (NaN where no feasible sample was drawn).
 
     Parameters
@@ -51,11 +51,15 @@ def batched_brute_force(mech, A, basis, tau0, H, rng, *, draws=3000, starts=4, r
     basis : ndarray, shape (M, p, d)
     tau0 : ndarray, shape (M, p)
     H : ndarray, shape (M, p, 2, 2), or None
+    lndet : callable, optional
+        ``lndet(mech, A, tau, t1, H)``: the objective (default :func:`reference_lndet`, a 2x2 ``K_x``; a
+        platform's tests pass their 3x3 one).
 
     Returns
     -------
     best_max, best_min : ndarray, shape (M,)
     """
+    lndet = reference_lndet if lndet is None else lndet
     M, p, d = basis.shape
     caps = np.array([c.joint.torque_capacity() for c in mech.actuated])
     Ts = np.array([c.joint.spring.torque_max for c in mech.actuated])
@@ -67,8 +71,8 @@ def batched_brute_force(mech, A, basis, tau0, H, rng, *, draws=3000, starts=4, r
     u = centre[:, None] + (2 * rng.random((M, S, d)) - 1) * half[:, None]
     t1 = (2 * rng.random((M, S, p)) - 1) * Ts
     tau = tau0[:, None] + np.einsum("mpa,msa->msp", basis, u)
-    ok = _feasible(mech, tau, t1)
-    f = np.where(ok, _lndet(mech, A, tau, t1, H), np.nan)
+    ok = reference_feasible(mech, tau, t1)
+    f = np.where(ok, lndet(mech, A, tau, t1, H), np.nan)
     out = []
     step0 = np.concatenate([half, np.broadcast_to(Ts, (M, p))], axis=1) * 0.05  # (M, d + p)
     axes = [a for a in range(d + p) if a < d or via[a - d]]
@@ -87,8 +91,8 @@ def batched_brute_force(mech, A, basis, tau0, H, rng, *, draws=3000, starts=4, r
                     else:
                         ct[..., axis - d] += direction * step[:, None, axis]
                     ctau = tau0[:, None] + np.einsum("mpa,msa->msp", basis, cu)
-                    cf = _lndet(mech, A, ctau, ct, H)
-                    cs = np.where(_feasible(mech, ctau, ct) & np.isfinite(cf), sign * cf, -np.inf)
+                    cf = lndet(mech, A, ctau, ct, H)
+                    cs = np.where(reference_feasible(mech, ctau, ct) & np.isfinite(cf), sign * cf, -np.inf)
                     better = cs > bs
                     bu[better], bt[better], bs[better] = cu[better], ct[better], cs[better]
             step = step * 0.7

@@ -110,7 +110,7 @@ def test_cauchy_binet_in_3x3_on_platform_jacobians():
     (lambda: vsmlab.design("2R^R^R", platform=0.1), (1, 2), (0.5, -1.0, 0.05)),  # 1-D under a load
     (three_rrr_all_seas, (1, 1, 1), None),  # 3-D preload space: branch and bound
 ])
-def test_the_optimum_against_brute_force(make, sol, load, monkeypatch):
+def test_the_optimum_against_brute_force(make, sol, load):
     mech = make()
     X = poses_in(mech, sol, 2 if mech.null_dim == 3 else 6)
     cfg = configure(mech, X, sol)
@@ -120,9 +120,8 @@ def test_the_optimum_against_brute_force(make, sol, load, monkeypatch):
     assert res.maximum.K.shape == (len(X), 3, 3)
     np.testing.assert_allclose(res.maximum.residual_force[keep], 0.0, atol=1e-9)
     sp = preload_space(cfg, "consistent", load)
-    monkeypatch.setattr(bulk, "_lndet", c3.lndet_3)
     bmax, bmin = bulk.batched_brute_force(mech, cfg.A[keep], sp.basis[keep], sp.particular[keep], None,
-                                          np.random.default_rng(5), draws=800)
+                                          np.random.default_rng(5), draws=800, lndet=c3.lndet_3)
     assert np.nanmax(bmax - res.maximum.bound[keep]) <= 1e-9
     assert np.nanmax(res.minimum.bound[keep] - bmin) <= 1e-9
     assert np.nanmin(res.maximum.lndet[keep] - bmax) >= -1e-6

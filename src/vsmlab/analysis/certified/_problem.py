@@ -3,8 +3,7 @@ r"""The ``ln det K_x`` problem on boxes of preload coordinates: values at points
 :class:`LndetProblem` holds one batch of poses (``A``, the preload basis and particular torques, torque caps,
 joint tables, optional Hessians of the geometric term) and answers what the search driver (:mod:`._driver`)
 asks of it: the value of ``ln det K_x`` at points, enclosures of it and its gradient over boxes (natural,
-centred, KKT and active-face bounds; the minimum's convexity certificate), and the contraction of boxes to
-their feasible part.  The bounds run in the compiled kernels (:mod:`._kernels`), which cover every problem
+centred, KKT and active-face bounds; the minimum's convexity certificate).  The bounds run in the compiled kernels (:mod:`._kernels`), which cover every problem
 the builders make (:func:`~._kernels.kernel_applies`; a problem they do not cover raises): there is no NumPy
 twin of the box arithmetic here.  The tests keep an independent NumPy reference
 (``tests/analysis/_reference_bounds.py``).
@@ -439,35 +438,6 @@ class LndetProblem:
         if np.any(ok):
             step[ok] = np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
         return step, ok
-
-    def contract(self, pose, lo, hi):
-        """Shrink boxes towards their feasible part: each torque bound ``|tau_j| <= cap_j`` limits each
-        coordinate given the ranges of the others (one pass, valid for every feasible point of the box).
-
-        Returns
-        -------
-        lo, hi : ndarray, shape (B, d)
-            ``lo > hi`` somewhere where the box holds no feasible point.
-        """
-        Nb = self.basis[pose]  # (B, p, d)
-        c = 0.5 * (lo + hi)
-        r = 0.5 * (hi - lo)
-        tc = self.torques(pose, c)
-        tr = np.einsum("bpa,ba->bp", self.abs_basis[pose], r)
-        # the range of tau_j without coordinate a: [tc - tr + |N_ja| r_a - N_ja c_a, ... ]
-        own_c = Nb * c[:, None, :]
-        own_r = np.abs(Nb) * r[:, None, :]
-        rest_lo = (tc - tr)[..., None] + own_r - own_c
-        rest_hi = (tc + tr)[..., None] - own_r - own_c
-        caps = self.caps[None, :, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            a = (-caps - rest_hi) / Nb  # N_ja u_a >= -cap - rest_hi
-            b = (caps - rest_lo) / Nb  # N_ja u_a <= cap - rest_lo
-        pos = Nb > 0
-        neg = Nb < 0
-        new_lo = np.max(np.where(pos, a, np.where(neg, b, -np.inf)), axis=1)
-        new_hi = np.min(np.where(pos, b, np.where(neg, a, np.inf)), axis=1)
-        return np.maximum(lo, new_lo), np.minimum(hi, new_hi)
 
 
 #: Levels at which the minimum's incumbents take Newton steps (their tangent planes then certify convex boxes).
