@@ -46,12 +46,12 @@ COMPILE_SECONDS = 25.0
 #: :func:`~vsmlab.analysis.certified.directional_range`, by the dimension ``m`` of the control space (preload
 #: and co-contractions, :func:`control_dimension`), without a load.  From ``make bench``: its ``control``
 #: section measures them on a sample of workspace poses and prints the figures to put here
-#: (``calibration``), since the directional search changes.
+#: (``calibration``), since the directional search changes.  These: ``make bench`` of 2026-12-20 (commit 05ba9b9).
 DIRECTIONAL_SECONDS_PER_POSE = {
-    "kdir": {0: 2e-5, 1: 2e-4, 2: 8e-4},
-    "lambda-min": {0: 2e-5, 1: 4e-4, 2: 2e-3},
-    "lambda-max": {0: 2e-5, 1: 4e-4, 2: 2e-3},
-    "anisotropy": {0: 2e-5, 1: 2.5e-3, 2: 2.7e-2},
+    "kdir": {0: 2e-5, 1: 1.7e-4, 2: 4e-4},
+    "lambda-min": {0: 2e-5, 1: 2.4e-4, 2: 8e-4},
+    "lambda-max": {0: 2e-5, 1: 1.9e-4, 2: 4.3e-4},
+    "anisotropy": {0: 2e-5, 1: 1e-3, 2: 8.7e-3},
 }
 #: Seconds per pose of :func:`~vsmlab.analysis.preload_for` (and per row of
 #: :func:`~vsmlab.analysis.preload_path`), by the dimension ``m`` of the control space, whatever the target.
@@ -61,7 +61,7 @@ DIRECTIONAL_SECONDS_PER_POSE = {
 PRELOAD_SECONDS_PER_POSE = {0: 5e-3, 1: 3e-2, 2: 3e-1}
 #: How much longer a directional range takes under a load (or with the geometric term): measured as above
 #: (the median over the loaded cases; the anisotropy's range takes about the same time).
-DIRECTIONAL_LOAD_FACTOR = 2.5
+DIRECTIONAL_LOAD_FACTOR = 1.6
 #: How much longer each control dimension beyond the largest listed makes a directional range.
 DIRECTIONAL_DIMENSION_FACTOR = 10.0
 
