@@ -31,7 +31,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import cell_value_error, contract_box, imul, mn, mx, table_bounds, torque_ranges, value_slope
+from ._kernels import (cell_value_error, contract_box, contract_scratch, imul, mn, mx, table_bounds, table_scratch,
+                       torque_ranges, value_slope, weighted)
 
 __all__ = ["form_box_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN", "Q_ANISOTROPY",
            "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
@@ -153,12 +154,9 @@ def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, 
         om = W[P, j, 0] * mu0 + W[P, j, 1] * mu1 + W[P, j, 2] * mu2  # the weight of spring j's stiffness
         fc += om * kc[j]
         err += np.abs(om) * kerr[j]
-        if om >= 0.0:
-            nat_lo += klo[j] * om
-            nat_hi += khi[j] * om
-        else:
-            nat_lo += khi[j] * om
-            nat_hi += klo[j] * om
+        x, y = weighted(klo[j], khi[j], om)
+        nat_lo += x
+        nat_hi += y
         for a in range(m):
             x, y = imul(dkl[j, a], dkh[j, a], om, om)
             gl[a] += x
@@ -339,14 +337,8 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
     B, m = lo.shape
     S = caps.size
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
-    c = np.empty(m)
-    r = np.empty(m)
-    tc = np.empty(S)
-    tr = np.empty(S)
-    klo = np.empty(S)
-    khi = np.empty(S)
-    kc = np.empty(S)
-    kerr = np.empty(S)
+    c, r, tc, tr = contract_scratch(m, S)
+    klo, khi, _, _, kc, kerr = table_scratch(S)  # the slopes go to dkl, dkh: per coordinate
     dkl = np.empty((S, m))
     dkh = np.empty((S, m))
     Gc = np.zeros(3)

@@ -33,9 +33,10 @@ import numpy as np
 from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
-           "refined_values", "contract_box", "torque_ranges", "table_bounds", "value_slope", "cell_value_error",
-           "pchip_kappa", "imul", "mn", "mx", "via_search", "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels",
-           "kernels_cached", "BOX_F_ROWS", "BOX_B_ROWS", "BOX_T_ROWS"]
+           "refined_values", "contract_box", "contract_scratch", "table_scratch", "torque_ranges", "table_bounds",
+           "value_slope", "cell_value_error", "pchip_kappa", "weighted", "imul", "mn", "mx", "via_search",
+           "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels", "kernels_cached",
+           "BOX_F_ROWS", "BOX_B_ROWS", "BOX_T_ROWS"]
 
 # The rows of box_bounds' outputs, by name: the kernel writes them and LndetProblem._compiled_bounds reads them
 # (a new per-box result is a new name here, not a bare index to keep in step on both sides).
@@ -183,7 +184,7 @@ def mx(a, b):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _weighted(lo, hi, w):
+def weighted(lo, hi, w):
     """The interval ``[lo, hi] * w`` for a fixed weight ``w`` (``_signed_sum``'s term)."""
     return (lo * w, hi * w) if w >= 0.0 else (hi * w, lo * w)
 
@@ -514,6 +515,19 @@ def torque_ranges(P, basis, tau0, c, r, tc, tr):
         tr[j] = t
 
 
+@njit(cache=True)
+def contract_scratch(d, p):
+    """The scratch of :func:`contract_box` for a box loop: ``c``, ``r`` (d,) and ``tc``, ``tr`` (p,)."""
+    return np.empty(d), np.empty(d), np.empty(p), np.empty(p)
+
+
+@njit(cache=True)
+def table_scratch(p):
+    """The scratch of the joint tables' enclosures in a box loop, one entry per joint (p,): ``klo``, ``khi``
+    (stiffness), ``slo``, ``shi`` (slope), ``kc``, ``kerr`` (the centre's stiffness and its error)."""
+    return np.empty(p), np.empty(p), np.empty(p), np.empty(p), np.empty(p), np.empty(p)
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def contract_box(P, b, lo, hi, basis, tau0, caps, c, r, tc, tr):
     """Shrink box ``b`` of ``lo``, ``hi`` (B, d) in place towards its feasible part (``LndetProblem.contract``):
@@ -669,19 +683,11 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     """
     B, d = lo.shape
     p = caps.size
-    klo = np.empty(p)
-    khi = np.empty(p)
-    slo = np.empty(p)
-    shi = np.empty(p)
-    kc = np.empty(p)
-    kerr = np.empty(p)
+    klo, khi, slo, shi, kc, kerr = table_scratch(p)
+    c, r, tc, tr = contract_scratch(d, p)
     kq = np.empty(p)
     El = np.empty(p)
     Eh = np.empty(p)
-    c = np.empty(d)
-    r = np.empty(d)
-    tc = np.empty(p)
-    tr = np.empty(p)
     glo = np.empty(d)
     E = w.shape[2]  # the entries of K_x with the geometric term: 3 (2x2) or 6 (3x3)
     Klo = np.empty(E)
@@ -787,13 +793,9 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 sl = 0.0
                 sh = 0.0
                 for j in range(p):
-                    wj = w[P, j, e]
-                    if wj >= 0.0:
-                        sl += klo[j] * wj
-                        sh += khi[j] * wj
-                    else:
-                        sl += khi[j] * wj
-                        sh += klo[j] * wj
+                    x, y = weighted(klo[j], khi[j], w[P, j, e])
+                    sl += x
+                    sh += y
                 gc = G0[P, e]
                 gr = 0.0
                 for a in range(d):
@@ -1044,7 +1046,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     proj = 0.0
                     for q in range(k):
                         proj += basis[P, face[q], a] * wmu[q, e]
-                    ql, qh = _weighted(glo[e], ghi[e], (1.0 if a == e else 0.0) - proj)
+                    ql, qh = weighted(glo[e], ghi[e], (1.0 if a == e else 0.0) - proj)
                     tl_a += ql
                     th_a += qh
                 if d > k and (tl_a > eps or th_a < -eps):
@@ -1078,7 +1080,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     mu_lo = 0.0
                     mu_hi = 0.0
                     for a in range(d):
-                        ql, qh = _weighted(glo[a], ghi[a], wmu[q, a])
+                        ql, qh = weighted(glo[a], ghi[a], wmu[q, a])
                         mu_lo += ql
                         mu_hi += qh
                     if sq < 0:
@@ -1107,10 +1109,7 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, zero, out
     B, d = u.shape
     p = caps.size
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
-    klo = np.empty(p)
-    khi = np.empty(p)
-    slo = np.empty(p)
-    shi = np.empty(p)
+    klo, khi, slo, shi, _, _ = table_scratch(p)
     El = np.empty(p)
     Eh = np.empty(p)
     for b in range(B):
