@@ -113,19 +113,8 @@ class ReferenceFormProblem(LndetProblem):
         return np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread), fc, err, (g_lo, g_hi)
 
     def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False, sense: str | None = None):
-        """Bounds of the objective over boxes, and the value at their centres.
-
-        Returns
-        -------
-        st : dict
-            The box state (contracted ``lo``, ``hi``, centres ``c``, ``keep``, ``feas``).
-        f_lo, f_hi, f_c : ndarray, shape (B,)
-        grad : tuple of ndarray, shape (B, m) each
-            With ``gradient``: an enclosure of the objective's gradient over the box (``(-inf, inf)`` where it
-            may not be differentiable there).
-
-        With ``sense="max"`` the bounds that only sharpen ``f_lo`` (a minimum's) are skipped.
-        """
+        """:meth:`vsmlab.analysis.certified._forms.FormProblem.form_bounds` in NumPy: the same arguments and
+        returns (``st`` also holds the box state the NumPy formulas below read)."""
         st = self._form_state(pose, lo, hi)
         if quantity == "kdir":
             f_lo, f_hi, f_c, _, g = self._form(st, form_coefficients(d, d))

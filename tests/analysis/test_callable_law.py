@@ -48,7 +48,7 @@ def test_a_callable_laws_table_interpolates_with_a_certified_error(law):
     mech = vsmlab.design("3R^RR").replace_springs(spring)
     for_max, for_min, _ = joint_tables(mech)
     assert not any(t.exact_points for t in for_max + for_min)
-    assert kernel_applies(for_max, 2, False) and kernel_applies(for_min, 2, True)
+    assert kernel_applies(for_max, 2) and kernel_applies(for_min, 2)
     table = for_max[0]
     t = np.linspace(-table.cap, table.cap, 20001)
     g, _ = table.point(t)

@@ -256,16 +256,15 @@ def test_which_tables_the_compiled_bounds_cover():
 
     measured, _, _ = joint_tables(vsmlab.design("3R^RR").replace_springs(noisy_measured_spring()))
     assert measured[0]._exact is not None and measured[0].pchip is not None
-    assert kernel_applies(measured, 2, False)
+    assert kernel_applies(measured, 2)
     kinked, _, _ = joint_tables(vsmlab.design("3R^RR").replace_springs(kinked_callable_spring()))
     assert not kinked[0].exact_points and kinked[0].refined is not None
-    assert kernel_applies(kinked, 2, False)
+    assert kernel_applies(kinked, 2)
     paper = joint_tables(vsmlab.design("3R^RR"))[0]
     assert paper[0].refined is None  # a smooth law: no cell needs refining
-    for m in (2, 3):
-        for geometric in (False, True):
-            assert kernel_applies(paper, m, geometric)
-    assert not kernel_applies(paper, 4, False)
+    for m in (2, 3):  # with or without the geometric term: the kernel covers both
+        assert kernel_applies(paper, m)
+    assert not kernel_applies(paper, 4)
 
 
 def test_a_kinked_laws_refined_cells_in_compiled_code():

@@ -529,6 +529,8 @@ class FormQuantity:
 
     #: Levels after which the incumbents are polished towards an isotropic ``K_x`` (:func:`_polish_isotropy`).
     polish_levels = (4, 10, 16)
+    #: ``+inf`` is a value: the anisotropy of a ``K_x`` that is not positive definite.
+    infinite_values = True
 
     def __init__(self, space: SpringSpace, quantity, directions, forms=None):
         self.space = space

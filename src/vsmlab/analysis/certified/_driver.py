@@ -168,11 +168,15 @@ class LndetQuantity:
     poses (``boxes(pose, lo, hi, anchor) -> BoxBounds``, and the attributes ``geometric``, ``log_convex``,
     ``log_convex_reach``, ``basis``, ``tau0``, ``incumbent`` the driver reads or sets), ``take(index)`` the same
     quantity over a subset of the poses (the driver searches chunks of them), ``split_at`` where boxes are cut,
-    and ``polish`` improves incumbents at the levels ``polish_levels`` (never a bound).  The control quantities
+    and ``polish`` improves incumbents at the levels ``polish_levels`` (never a bound); ``infinite_values`` says
+    whether an infinite seed is a value.  The control quantities
     of :mod:`._directional` are the other implementation (``_directional.FormQuantity``).
     """
 
     polish_levels = _POLISH_LEVELS
+    #: Whether an infinite value is a value (a seed, an incumbent); ``ln det``'s ``-inf`` is "no positive definite
+    #: ``K_x``", not a value to start from.
+    infinite_values = False
 
     def take(self, index):
         return self
@@ -360,7 +364,7 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, quantity, cap
         found_pd |= np.asarray(known_pd, dtype=bool)
     if incumbent is not None:  # feasible, positive definite points found elsewhere (NaN: none)
         seed_f, seed_u = incumbent
-        seeded = ~np.isnan(seed_f) if rtol > 0 else np.isfinite(seed_f)  # (+inf is a control quantity's value)
+        seeded = ~np.isnan(seed_f) if quantity.infinite_values else np.isfinite(seed_f)
         best = np.where(seeded, sign * seed_f, best)
         best_u = np.where(seeded[:, None], seed_u, best_u)
         found |= seeded

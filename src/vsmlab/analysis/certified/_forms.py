@@ -51,26 +51,6 @@ class FormProblem(LndetProblem):
         else:
             self._kG = (np.zeros((1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)), np.zeros((1, 1, 3)))
 
-    def _compiled_form_bounds(self, pose, lo, hi, quantity, d, gradient, sense):
-        """:meth:`form_bounds` by the compiled loop over boxes (:func:`~._form_kernels.form_box_bounds`)."""
-        pose = np.ascontiguousarray(pose, dtype=np.int64)
-        B = pose.size
-        m = self.d
-        lo = np.array(lo, dtype=float, order="C")  # contracted in place: the caller's arrays stay
-        hi = np.array(hi, dtype=float, order="C")
-        dirs = np.zeros((1, 2)) if d is None else np.ascontiguousarray(np.broadcast_to(d, (B, 2)), dtype=float)
-        out_c = np.empty((B, m))
-        out_f = np.empty((3, B))
-        out_b = np.empty((2, B), dtype=np.bool_)
-        out_g = np.empty((2, B, m)) if gradient else np.empty((2, 1, m))
-        G0, Gu, Gn, Gang = self._kG
-        form_box_bounds(pose, lo, hi, QUANTITY_CODES[quantity], dirs, bool(gradient), sense != "max", self.basis,
-                        self.tau0, self.caps, self._kW, self._kphi2, self.geometric, G0, Gu, Gn, Gang, self.packed,
-                        out_c, out_f, out_b, out_g)
-        st = dict(pose=pose, lo=lo, hi=hi, c=out_c, keep=out_b[B_KEEP], feas=out_b[B_FEASIBLE_CENTRE])
-        out = (st, out_f[F_LO], out_f[F_HI], out_f[F_CENTRE])
-        return out + ((out_g[G_LO], out_g[G_HI]),) if gradient else out
-
     def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False, sense: str | None = None):
         """Bounds of the objective over boxes, and the value at their centres.
 
@@ -88,4 +68,20 @@ class FormProblem(LndetProblem):
         """
         if quantity not in QUANTITY_CODES:
             raise ValueError(f"unknown quantity {quantity!r}")
-        return self._compiled_form_bounds(pose, lo, hi, quantity, d, gradient, sense)
+        pose = np.ascontiguousarray(pose, dtype=np.int64)
+        B = pose.size
+        m = self.d
+        lo = np.array(lo, dtype=float, order="C")  # contracted in place: the caller's arrays stay
+        hi = np.array(hi, dtype=float, order="C")
+        dirs = np.zeros((1, 2)) if d is None else np.ascontiguousarray(np.broadcast_to(d, (B, 2)), dtype=float)
+        out_c = np.empty((B, m))
+        out_f = np.empty((3, B))
+        out_b = np.empty((2, B), dtype=np.bool_)
+        out_g = np.empty((2, B, m)) if gradient else np.empty((2, 1, m))
+        G0, Gu, Gn, Gang = self._kG
+        form_box_bounds(pose, lo, hi, QUANTITY_CODES[quantity], dirs, bool(gradient), sense != "max", self.basis,
+                        self.tau0, self.caps, self._kW, self._kphi2, self.geometric, G0, Gu, Gn, Gang, self.packed,
+                        out_c, out_f, out_b, out_g)
+        st = dict(pose=pose, lo=lo, hi=hi, c=out_c, keep=out_b[B_KEEP], feas=out_b[B_FEASIBLE_CENTRE])
+        out = (st, out_f[F_LO], out_f[F_HI], out_f[F_CENTRE])
+        return out + ((out_g[G_LO], out_g[G_HI]),) if gradient else out

@@ -163,7 +163,7 @@ def pack_tables(tables) -> PackedTables:
     return pack
 
 
-def kernel_applies(tables, m: int, geometric: bool) -> bool:
+def kernel_applies(tables, m: int) -> bool:
     """Whether :func:`box_bounds` covers a problem: point values that are interpolated, or exact for a measured
     law (its PCHIP, ``EvenFunctionTable.pchip``), in every table (not a user's callable law with exact point
     values); a 2x2 or 3x3 ``K``, with or without the geometric term."""

@@ -3,9 +3,9 @@ r"""The ``ln det K_x`` problem on boxes of preload coordinates: values at points
 :class:`LndetProblem` holds one batch of poses (``A``, the preload basis and particular torques, torque caps,
 joint tables, optional Hessians of the geometric term) and answers what the search driver (:mod:`._driver`)
 asks of it: the value of ``ln det K_x`` at points, enclosures of it and its gradient over boxes (natural,
-centred, KKT and active-face bounds; the minimum's convexity certificate).  The bounds run in the compiled kernels (:mod:`._kernels`), which cover every problem
-the builders make (:func:`~._kernels.kernel_applies`; a problem they do not cover raises): there is no NumPy
-twin of the box arithmetic here.  The tests keep an independent NumPy reference
+centred, KKT and active-face bounds; the minimum's convexity certificate).  The bounds run in the compiled
+kernels (:mod:`._kernels`), which cover every problem the builders make (:func:`~._kernels.kernel_applies`; a
+problem they do not cover raises): there is no NumPy twin of the box arithmetic here.  The tests keep an independent NumPy reference
 (``tests/analysis/_reference_bounds.py``).
 
 What stays in NumPy here runs on few boxes or points and reads the compiled point values: the minimum's
@@ -133,7 +133,6 @@ def no_face_points(d: int) -> FacePoints:
     return FacePoints(np.zeros(0, dtype=np.intp), np.zeros((0, d)), np.zeros(0))
 
 
-
 class LndetProblem:
     """The data of one batch of poses, and the evaluation of boxes and points."""
 
@@ -169,7 +168,7 @@ class LndetProblem:
             self.Gu = np.einsum("npa,npe->nae", basis, H)  # (N, d, E)
         # the compiled box bounds where they apply (every table the builders make; 2x2 or 3x3 K)
         self.packed = None
-        if compiled and not kernel_applies(tables, self.m, self.geometric):
+        if compiled and not kernel_applies(tables, self.m):
             raise NotImplementedError(f"no compiled box bounds for these joint tables with a {self.m}x{self.m} "
                                       f"K_x (a table with exact point values needs a measured law's PCHIP)")
         if compiled:
