@@ -5,8 +5,8 @@ joint tables, optional Hessians of the geometric term) and answers what the sear
 asks of it: the value of ``ln det K_x`` at points, enclosures of it and its gradient over boxes (natural,
 centred, KKT and active-face bounds; the minimum's convexity certificate).  The bounds run in the compiled
 kernels (:mod:`._kernels`), which cover every problem the builders make (:func:`~._kernels.kernel_applies`; a
-problem they do not cover raises): there is no NumPy twin of the box arithmetic here.  The tests keep an independent NumPy reference
-(``tests/analysis/_reference_bounds.py``).
+problem they do not cover raises): there is no NumPy twin of the box arithmetic here.  The tests keep an
+independent NumPy reference (``tests/analysis/_reference_bounds.py``).
 
 What stays in NumPy here runs on few boxes or points and reads the compiled point values: the minimum's
 convexity bound (tangent planes) and its Newton steps; and the point values of the incumbents' polish
