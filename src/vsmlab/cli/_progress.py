@@ -29,6 +29,10 @@ class TqdmProgress:
     def __call__(self, done: int, total: int, what: str) -> None:
         bar = self._bars.get(what)
         if bar is None:
+            if not _is_terminal(sys.stderr):
+                # tqdm would draw nothing (``disable=None``), but importing it and making its lock (a
+                # multiprocessing semaphore) would cost a short command about a tenth of a second
+                return
             from tqdm import tqdm
             unit = what.split()[-1].rstrip("s") if what.split() else "it"
             bar = tqdm(total=total, desc=what, unit=unit, disable=None, delay=self._delay, leave=False,
@@ -44,3 +48,10 @@ class TqdmProgress:
             bar = self._bars.pop(key, None)
             if bar is not None:
                 bar.close()
+
+
+def _is_terminal(stream) -> bool:
+    """Whether tqdm would draw on ``stream`` with ``disable=None``: it draws unless the stream has an ``isatty``
+    that says it is not a terminal."""
+    isatty = getattr(stream, "isatty", None)
+    return isatty is None or bool(isatty())

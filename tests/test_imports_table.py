@@ -1,0 +1,53 @@
+"""What ``vsmlab table`` imports (issue 23): Table 1 on the exact path needs NumPy and vsmlab's analysis, not the
+compiled kernels (Numba), figures (Matplotlib), SciPy, Dask, templates (Jinja2), nor tqdm on a pipe (its bars
+are drawn on a terminal only, and importing it costs a short command a tenth of a second).
+
+Each check runs the command in a fresh interpreter (the test process has long imported most of these) and looks
+at ``sys.modules`` after it: a test that fails when an import creeps back, not a timing assertion.
+"""
+
+import subprocess
+import sys
+
+import pytest
+
+#: Modules that a table on the exact path must not import: the certified search's kernels, figures, other
+#: sub-commands' libraries, the progress bars on a pipe, the package metadata (only ``--version`` reads it) and
+#: the comparison with the paper (``vsmlab reproduce``).
+NOT_NEEDED = ("numba", "matplotlib", "scipy", "dask", "distributed", "jinja2", "bokeh", "tqdm", "multiprocessing",
+              "importlib.metadata", "vsmlab.analysis._paper", "vsmlab.analysis._maps", "vsmlab.viz",
+              "vsmlab.analysis.certified._kernels", "vsmlab.analysis.certified._driver")
+
+
+def _imported_by(argv: list) -> tuple:
+    """``(stdout, the modules of NOT_NEEDED imported)`` after ``vsmlab argv`` ran in a fresh interpreter, its
+    stderr a pipe."""
+    probe = ("import contextlib, io, runpy, sys\n"
+             f"sys.argv = ['vsmlab', *{argv!r}]\n"
+             "out = io.StringIO()\n"
+             "with contextlib.redirect_stdout(out):\n"
+             "    try:\n"
+             "        runpy.run_module('vsmlab.cli', run_name='__main__')\n"
+             "    except SystemExit as exc:\n"
+             "        assert exc.code in (0, None), exc.code\n"
+             "sys.stdout.write(out.getvalue())\n"
+             f"print(sorted(m for m in {NOT_NEEDED!r} if m in sys.modules))\n")
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    *lines, heavy = proc.stdout.strip().splitlines()
+    return "\n".join(lines), eval(heavy)
+
+
+@pytest.mark.parametrize("fmt", ["text", "json"])
+def test_a_table_on_the_exact_path_imports_only_what_it_uses(fmt):
+    # 3R^RR has a 1-D preload space (the ends of an interval), 4R^RR a 2-D one (the polygon's edges)
+    out, heavy = _imported_by(["table", "--design", "3R^RR", "--design", "4R^RR", "--resolution", "21",
+                               "--format", fmt])
+    assert heavy == []
+    assert "4R^RR" in out  # the table was computed and written
+
+
+def test_a_loaded_table_still_imports_the_kernels():
+    """The certified path (a load) does need the compiled kernels: the check above is not vacuous."""
+    _, heavy = _imported_by(["table", "--design", "3R^RR", "--resolution", "5", "--load", "1,0"])
+    assert "numba" in heavy
