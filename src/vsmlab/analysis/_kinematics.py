@@ -495,6 +495,12 @@ class Configuration:
         Configuration
             Same mechanism, solution and cut-off; every per-pose array indexed by ``mask``.
         """
+        index = np.asarray(mask)
+        if index.dtype == bool and index.shape == (self.n_poses,) and index.all():
+            # every pose (a workspace's configuration is all valid): the copies that the boolean index would
+            # make, without its gather
+            return replace(self, **{name: getattr(self, name).copy() for name in self._PER_POSE
+                                    if getattr(self, name) is not None})
         return replace(self, **{name: getattr(self, name)[mask] for name in self._PER_POSE
                                 if getattr(self, name) is not None})
 

@@ -222,8 +222,9 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     pose, j = np.nonzero(edge)
     tlo, thi = tlo[pose, j], thi[pose, j]
     u0, direction = u0[pose, j], direction[pose, j]  # (E, 2)
-    tau0 = np.einsum("epd,ed->ep", basis[pose], u0)  # torques along an edge: tau0 + t * dtau, (E, p)
-    dtau = np.einsum("epd,ed->ep", basis[pose], direction)
+    basis_e = basis[pose]  # (E, p, 2)
+    tau0 = np.einsum("epd,ed->ep", basis_e, u0)  # torques along an edge: tau0 + t * dtau, (E, p)
+    dtau = np.einsum("epd,ed->ep", basis_e, direction)
     # On edge j joint j holds its full torque: its stiffness is the constant kappa(cap_j) and it drops out of
     # the search.  Only the other p - 1 joints are evaluated; the minors are split into the pairs among
     # them and the pairs with joint j:  det = sum_{a<b} k_a k_b m_ab^2 + k_j sum_a k_a m_aj^2.
@@ -234,67 +235,98 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     cross_q = np.array([[q_of[tuple(sorted((o[a], jj)))] for a in range(p - 1)] for jj, o in enumerate(others)],
                        dtype=np.intp)
     cols = others[j]  # (E, p - 1)
-    tau0 = np.take_along_axis(tau0, cols, axis=1)
-    dtau = np.take_along_axis(dtau, cols, axis=1)
+    # From here the per-edge arrays of the p - 1 free joints are joint-major, (p - 1, E): each joint's row is
+    # contiguous, so the sums over joints and pairs below are whole-row operations.  Every value is computed
+    # by the same floating-point operations, in the same order, as the edge-major form would (the sums over
+    # joints run from the first joint to the last, as NumPy's sum over a short last axis does).
+    tau0 = np.ascontiguousarray(np.take_along_axis(tau0, cols, axis=1).T)
+    dtau = np.ascontiguousarray(np.take_along_axis(dtau, cols, axis=1).T)
     m2e = m2[pose]
-    m2_sub = np.take_along_axis(m2e, sub_q[j], axis=1)  # (E, P')
-    m2_cross = np.take_along_axis(m2e, cross_q[j], axis=1)  # (E, p - 1)
+    m2_sub = np.ascontiguousarray(np.take_along_axis(m2e, sub_q[j], axis=1).T)  # (P', E)
+    m2_cross = np.ascontiguousarray(np.take_along_axis(m2e, cross_q[j], axis=1).T)  # (p - 1, E)
     k_cap = np.array([float(c.joint.spring.stiffness(c.joint.spring.gamma_max)) for c in mech.actuated])[j]
     spring_of = np.empty(p, dtype=np.intp)
     for g, (_, gcols) in enumerate(groups):
         spring_of[gcols] = g
-    col_group = spring_of[cols]  # (E, p - 1)
+    col_group = np.ascontiguousarray(spring_of[cols].T)  # (p - 1, E)
 
-    def stiffness(e, tau):
-        """Joint stiffness kappa and d kappa / d tau of the p - 1 free joints of edges e, tau (C, [S,] p - 1)."""
+    def rows(e):
+        """The per-edge data of edges ``e`` (None: every edge): torques, rates, minors, joint j's stiffness
+        and the law of each free joint."""
+        if e is None:
+            return tau0, dtau, m2_sub, m2_cross, k_cap, col_group
+        return tau0[:, e], dtau[:, e], m2_sub[:, e], m2_cross[:, e], k_cap[e], col_group[:, e]
+
+    def stiffness(g_of, tau):
+        """Joint stiffness kappa and d kappa / d tau of the free joints at torques tau, (p - 1, C[, S]);
+        g_of, (p - 1, C), is the law of each."""
         if len(groups) == 1:
             return groups[0][0](tau)
         k = np.empty_like(tau)
         dk = np.empty_like(tau)
-        g_of = col_group[e] if tau.ndim == 2 else col_group[e][:, None, :]
+        if tau.ndim == 3:
+            g_of = g_of[..., None]
         for g, (table, _) in enumerate(groups):
             m = np.broadcast_to(g_of == g, tau.shape)
             k[m], dk[m] = table(tau[m])
         return k, dk
 
-    def det_and_slope(e, k, dk):
-        """The determinant and its rate along the edge from the free joints' k and rates dk, (C, [S,] p - 1)."""
-        ms, mc, kc = m2_sub[e], m2_cross[e], k_cap[e]
+    def weighted_sum(x, w):
+        """sum_i x_i w_i over the free joints, from the first to the last."""
+        acc = x[0] * w[0]
+        for i in range(1, x.shape[0]):
+            acc += x[i] * w[i]
+        return acc
+
+    def det_and_slope(r, k, dk):
+        """The determinant and its rate along the edge from the free joints' k and rates dk, (p - 1, C[, S]),
+        of the edges whose rows are r."""
+        _, _, ms, mc, kc, _ = r
         if k.ndim == 3:
-            ms, mc, kc = ms[:, None, :], mc[:, None, :], kc[:, None]
-        D = kc * np.sum(k * mc, axis=-1)
-        dD = kc * np.sum(dk * mc, axis=-1) if dk is not None else None
+            ms, mc, kc = ms[..., None], mc[..., None], kc[:, None]
+        D = kc * weighted_sum(k, mc)
+        dD = kc * weighted_sum(dk, mc) if dk is not None else None
         for q, (a, b) in enumerate(sub_pairs):
-            D = D + k[..., a] * k[..., b] * ms[..., q]
+            term = k[a] * k[b]
+            term *= ms[q]
+            D += term
             if dk is not None:
-                dD = dD + (dk[..., a] * k[..., b] + k[..., a] * dk[..., b]) * ms[..., q]
+                term = dk[a] * k[b]
+                term += k[a] * dk[b]
+                term *= ms[q]
+                dD += term
         return D, dD
 
-    def slope_and_det(e, t):
-        """The determinant and its derivative along the edge at parameter t, for edges e; shapes (C,)."""
-        k, dk = stiffness(e, tau0[e] + t[:, None] * dtau[e])
-        return det_and_slope(e, k, dk * dtau[e])
+    def slope_and_det(r, t):
+        """The determinant and its derivative along the edge at parameter t, for the edges of rows r."""
+        k, dk = stiffness(r[5], r[0] + t * r[1])
+        dk *= r[1]
+        return det_and_slope(r, k, dk)
 
     S = EDGE_SAMPLES
     every = np.arange(pose.size)
+    whole = rows(None)
     t = tlo[:, None] + (thi - tlo)[:, None] * np.linspace(0.0, 1.0, S)  # (E, S)
-    k, dk = stiffness(every, tau0[:, None, :] + t[..., None] * dtau[:, None, :])  # (E, S, p - 1)
-    D, dD = det_and_slope(every, k, dk * dtau[:, None, :])  # (E, S)
+    k, dk = stiffness(col_group, tau0[:, :, None] + t * dtau[:, :, None])  # (p - 1, E, S)
+    dk *= dtau[:, :, None]
+    D, dD = det_and_slope(whole, k, dk)  # (E, S)
+    del dk
 
     # best sample of every pose: the sample's det, edge and parameter
     s_best = np.argmax(D, axis=1)
-    cand_D = D[np.arange(pose.size), s_best]
-    cand_t = t[np.arange(pose.size), s_best]
-    cand_e = np.arange(pose.size)
+    cand_D = D[every, s_best]
+    cand_t = t[every, s_best]
+    cand_e = every
     best_D = np.full(N, -np.inf)
     np.maximum.at(best_D, pose, cand_D)
 
     # intervals that hold a local maximum and whose upper bound beats the best sample of their pose
     rise = (dD[:, :-1] > 0) & (dD[:, 1:] <= 0)
-    ub = det_and_slope(every, np.maximum(k[:, :-1, :], k[:, 1:, :]), None)[0]  # (E, S - 1)
+    ub = det_and_slope(whole, np.maximum(k[:, :, :-1], k[:, :, 1:]), None)[0]  # (E, S - 1)
     # an interval is refined only if its bound beats the best sample by more than round-off (1e-14 relative)
     e_idx, s_idx = np.nonzero(rise & (ub > best_D[pose][:, None] * (1.0 + 1e-14)))
     if e_idx.size:
+        refined = rows(e_idx)
         left, right = t[e_idx, s_idx], t[e_idx, s_idx + 1]
         left_0, right_0 = left.copy(), right.copy()
         g_left, g_right = dD[e_idx, s_idx], dD[e_idx, s_idx + 1]
@@ -304,14 +336,14 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
             with np.errstate(divide="ignore", invalid="ignore"):
                 root = (left * g_right - right * g_left) / (g_right - g_left)
             root = np.where(np.isfinite(root), np.clip(root, left, right), 0.5 * (left + right))
-            g_root = slope_and_det(e_idx, root)[1]
+            g_root = slope_and_det(refined, root)[1]
             go_right = g_root > 0  # the maximum lies to the right of root
             left = np.where(go_right, root, left)
             g_left = np.where(go_right, g_root, np.where(side < 0, 0.5 * g_left, g_left))
             right = np.where(go_right, right, root)
             g_right = np.where(go_right, np.where(side > 0, 0.5 * g_right, g_right), g_root)
             side = np.where(go_right, 1.0, -1.0)
-        cand_D = np.concatenate([cand_D, slope_and_det(e_idx, root)[0]])
+        cand_D = np.concatenate([cand_D, slope_and_det(refined, root)[0]])
         cand_t = np.concatenate([cand_t, root])
         cand_e = np.concatenate([cand_e, e_idx])
     # certificate: every sample interval's bound (each joint at the larger |tau| of its two ends) must be within
@@ -320,58 +352,81 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     np.maximum.at(best_D, pose[cand_e], cand_D)
     seg_e = np.repeat(every, S - 1)
     seg_a, seg_b = t[:, :-1].ravel(), t[:, 1:].ravel()
-    k_a, k_b = k[:, :-1, :].reshape(-1, p - 1), k[:, 1:, :].reshape(-1, p - 1)
+    # the joint stiffnesses at the ends of each interval, as indices of samples (e S + s) and, past E S, of
+    # refined roots: most intervals close in the first round, and only the open ones need their values
+    n_samples = k[0].size
+    end_a = (seg_e * S + np.tile(np.arange(S - 1), pose.size)).astype(np.intp)
+    end_b = end_a + 1
+    k_samples = k.reshape(p - 1, -1)  # a view: (p - 1, E S)
+    k_roots = None
+
+    def end_stiffness(ends):
+        """The free joints' stiffness at interval ends ``ends`` (sample or root indices), (p - 1, C)."""
+        out = np.empty((p - 1, ends.size))
+        at_sample = ends < n_samples
+        out[:, at_sample] = k_samples[:, ends[at_sample]]
+        if k_roots is not None:
+            out[:, ~at_sample] = k_roots[:, ends[~at_sample] - n_samples]
+        return out
 
     def chord_bound(e, ta, tb, Da, Db):
         """A second bound of det on intervals [ta, tb] of edges e: the larger end value plus the chord term
         (b - a)(D'max - D'min)/4, with D' enclosed by interval arithmetic on the enclosures of each law's
         table (TorqueStiffnessTable.enclosure: the same table as the values, NumPy only)."""
-        tau_a = tau0[e] + ta[:, None] * dtau[e]
-        tau_b = tau0[e] + tb[:, None] * dtau[e]
+        r = rows(e)
+        tau_e, dtau_e, ms, mc, kc, g_of = r
+        tau_a = tau_e + ta * dtau_e
+        tau_b = tau_e + tb * dtau_e
         lo_t, hi_t = np.minimum(tau_a, tau_b), np.maximum(tau_a, tau_b)
         if len(groups) == 1:  # one law for every joint: one call
             klo, khi, slo, shi = groups[0][0].enclosure(lo_t, hi_t)
         else:
-            g_of = col_group[e]  # the law of each free joint, (C, p - 1)
             klo = np.empty(lo_t.shape)
             khi, slo, shi = np.empty_like(klo), np.empty_like(klo), np.empty_like(klo)
             for g, (table, _) in enumerate(groups):
                 m = g_of == g
                 if np.any(m):
                     klo[m], khi[m], slo[m], shi[m] = table.enclosure(lo_t[m], hi_t[m])
-        dk_lo, dk_hi = interval_product(slo, shi, dtau[e], dtau[e])  # d k / d t
-        ms, mc, kc = m2_sub[e], m2_cross[e], k_cap[e]
+        dk_lo, dk_hi = interval_product(slo, shi, dtau_e, dtau_e)  # d k / d t
         d_lo, d_hi = interval_product(dk_lo, dk_hi, mc, mc)
-        d_lo, d_hi = kc * d_lo.sum(axis=-1), kc * d_hi.sum(axis=-1)
+        d_lo, d_hi = kc * _row_sum(d_lo), kc * _row_sum(d_hi)
         for q, (a, b) in enumerate(sub_pairs):
-            x = interval_product(dk_lo[:, a], dk_hi[:, a], klo[:, b], khi[:, b])
-            y = interval_product(klo[:, a], khi[:, a], dk_lo[:, b], dk_hi[:, b])
-            d_lo = d_lo + (x[0] + y[0]) * ms[:, q]
-            d_hi = d_hi + (x[1] + y[1]) * ms[:, q]
+            x = interval_product(dk_lo[a], dk_hi[a], klo[b], khi[b])
+            y = interval_product(klo[a], khi[a], dk_lo[b], dk_hi[b])
+            d_lo = d_lo + (x[0] + y[0]) * ms[q]
+            d_hi = d_hi + (x[1] + y[1]) * ms[q]
         chord = np.maximum(Da, Db) + 0.25 * (tb - ta) * (d_hi - d_lo)
         # where det is monotone on the interval its larger end is its maximum, exactly
         return np.where(d_lo >= 0, Db, np.where(d_hi <= 0, Da, chord))
 
     seg_D_a, seg_D_b = D[:, :-1].ravel(), D[:, 1:].ravel()
+    ub_flat = ub.ravel()
     if e_idx.size:
         # split the intervals that held a refined local maximum at it: each half is then monotone up to it
         sel = e_idx * (S - 1) + s_idx
-        k_r, _ = stiffness(e_idx, tau0[e_idx] + root[:, None] * dtau[e_idx])
-        D_r = det_and_slope(e_idx, k_r, None)[0]
+        k_r, _ = stiffness(refined[5], refined[0] + root * refined[1])
+        D_r = det_and_slope(refined, k_r, None)[0]
         keep = np.ones(seg_e.size, dtype=bool)
         keep[sel] = False
         seg_e = np.concatenate([seg_e[keep], e_idx, e_idx])
         seg_a = np.concatenate([seg_a[keep], left_0, root])
         seg_b = np.concatenate([seg_b[keep], root, right_0])
-        k_a = np.concatenate([k_a[keep], k[e_idx, s_idx], k_r])
-        k_b = np.concatenate([k_b[keep], k_r, k[e_idx, s_idx + 1]])
+        k_roots = k_r
+        at_root = n_samples + np.arange(e_idx.size, dtype=np.intp)
+        end_a = np.concatenate([end_a[keep], e_idx * S + s_idx, at_root])
+        end_b = np.concatenate([end_b[keep], at_root, e_idx * S + s_idx + 1])
+        k_left, k_right = k[:, e_idx, s_idx], k[:, e_idx, s_idx + 1]
         seg_D_a = np.concatenate([seg_D_a[keep], D[e_idx, s_idx], D_r])
         seg_D_b = np.concatenate([seg_D_b[keep], D_r, D[e_idx, s_idx + 1]])
-        ub_flat = det_and_slope(seg_e, np.maximum(k_a, k_b), None)[0]
-    else:
-        ub_flat = ub.ravel()
+        # the kept intervals' bounds are those computed above (the same operations on the same values); only
+        # the two halves of each split interval are new
+        halves = rows(np.concatenate([e_idx, e_idx]))
+        ub_new = det_and_slope(halves, np.maximum(np.concatenate([k_left, k_r], axis=1),
+                                                  np.concatenate([k_r, k_right], axis=1)), None)[0]
+        ub_flat = np.concatenate([ub_flat[keep], ub_new])
     seg_ub = ub_flat * (1.0 + TABLE_RTOL)
     settled = np.full(N, -np.inf)
+    k_a = k_b = None  # the ends' stiffness of the open intervals, from the second round on
     for _ in range(CERTIFY_ITERATIONS):
         open_ = np.log(seg_ub) > np.log(best_D[pose[seg_e]]) + tol
         # the chord bound costs more: only where the monotone bound leaves an interval open
@@ -383,20 +438,25 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         if not np.any(open_):
             seg_e = seg_e[:0]
             break
-        seg_e, seg_a, seg_b, k_a, k_b = seg_e[open_], seg_a[open_], seg_b[open_], k_a[open_], k_b[open_]
+        if k_a is None:
+            k_a, k_b = end_stiffness(end_a[open_]), end_stiffness(end_b[open_])
+        else:
+            k_a, k_b = k_a[:, open_], k_b[:, open_]
+        seg_e, seg_a, seg_b = seg_e[open_], seg_a[open_], seg_b[open_]
         seg_D_a, seg_D_b = seg_D_a[open_], seg_D_b[open_]
         mid = 0.5 * (seg_a + seg_b)
-        k_m, _ = stiffness(seg_e, tau0[seg_e] + mid[:, None] * dtau[seg_e])
-        D_m = det_and_slope(seg_e, k_m, None)[0]
+        r = rows(seg_e)
+        k_m, _ = stiffness(r[5], r[0] + mid * r[1])
+        D_m = det_and_slope(r, k_m, None)[0]
         cand_D = np.concatenate([cand_D, D_m])
         cand_t = np.concatenate([cand_t, mid])
         cand_e = np.concatenate([cand_e, seg_e])
         np.maximum.at(best_D, pose[seg_e], D_m)
         seg_e = np.concatenate([seg_e, seg_e])
         seg_a, seg_b = np.concatenate([seg_a, mid]), np.concatenate([mid, seg_b])
-        k_a, k_b = np.concatenate([k_a, k_m]), np.concatenate([k_m, k_b])
+        k_a, k_b = np.concatenate([k_a, k_m], axis=1), np.concatenate([k_m, k_b], axis=1)
         seg_D_a, seg_D_b = np.concatenate([seg_D_a, D_m]), np.concatenate([D_m, seg_D_b])
-        seg_ub = det_and_slope(seg_e, np.maximum(k_a, k_b), None)[0] * (1.0 + TABLE_RTOL)
+        seg_ub = det_and_slope(rows(seg_e), np.maximum(k_a, k_b), None)[0] * (1.0 + TABLE_RTOL)
     else:
         np.maximum.at(settled, pose[seg_e], seg_ub)
     # the best candidate of every pose: sort by pose, then by decreasing det, and take the first
@@ -409,3 +469,12 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     with np.errstate(divide="ignore", invalid="ignore"):
         gap = np.maximum(np.log(np.maximum(settled, best_D)) - np.log(best_D), 0.0)
     return u_max, np.where(np.isfinite(gap), gap, 0.0)
+
+
+def _row_sum(x):
+    """The sum over the first axis (the free joints), from the first row to the last: what NumPy's sum over
+    a short last axis gives in the edge-major layout, bit for bit."""
+    acc = x[0].copy()
+    for i in range(1, x.shape[0]):
+        acc += x[i]
+    return acc
