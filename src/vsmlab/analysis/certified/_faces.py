@@ -10,12 +10,14 @@ from dataclasses import replace
 import numpy as np
 
 from ..._shared import report_progress
+from .._minors import congruence_det, subset_minors
 from ._driver import BranchAndBoundResult, branch_and_bound
 from ._evaluation import BOUND_RTOL, via_choice
+from ._problem import LndetProblem
 from ._results import StiffnessExtreme
 from ._tables import joint_tables
 
-__all__ = ["certified_extremes", "split_maximum"]
+__all__ = ["certified_extremes", "split_maximum", "cone_minimum", "ends_maximum"]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -59,10 +61,28 @@ def certified_extremes(config, space, hessians, tol, progress):
             # a box search of F can (4R^RR under (0, -5), N = 201: 0.37 s against 0.83 s; with the geometric
             # term 0.72 s against 2.9 s; 5 and 6 legs 1.5x and 1.8x), and inside F only critical points remain.
             # Without a load the maximum lies on the faces alone (radially monotone).
+            # without a load, the geometric term or a VIA (f even in u, F symmetric, a joint's stiffness a
+            # function of its torque alone) two searches have a closed-form certificate first, and only the
+            # poses it leaves open are searched: the minimum cone by cone where every ln k_j is convex on each
+            # side of tau_j = 0 near it (:func:`cone_minimum`), the maximum of a 1-D preload space at its ends
+            # (:func:`ends_maximum`); a stiffening law has its own exact path, so these serve a measured law whose
+            # stiffness dips after 0
+            unloaded = hessians is None and not np.any(space.particular) and not mech.has_via
             if sense == "max" and d >= 2 and _radially_monotone(mech, space, hessians):
                 res = _boundary_max(config.A, space.basis, caps, tables, tol)
             elif sense == "max" and d >= 2:
-                res = split_maximum(config.A, space.basis, space.particular, caps, tables, tol, hessians)
+                res = split_maximum(config.A, space.basis, space.particular, caps, tables, tol, hessians,
+                                    symmetric=unloaded)
+            elif sense == "max" and unloaded:
+                res = _first_closed_form(ends_maximum(config.A, space.basis, caps, tables, tol),
+                                         lambda i, seed: branch_and_bound(
+                                             config.A[i], space.basis[i], space.particular[i], caps, tables,
+                                             sense="max", tol=tol, incumbent=seed))
+            elif sense == "min" and unloaded and d <= 2:
+                res = _first_closed_form(cone_minimum(config.A, space.basis, caps, tables, tol),
+                                         lambda i, seed: branch_and_bound(
+                                             config.A[i], space.basis[i], space.particular[i], caps, tables,
+                                             sense="min", tol=tol, incumbent=seed))
             else:
                 res = branch_and_bound(config.A, space.basis, space.particular, caps, tables, sense=sense,
                                        hessians=hessians, tol=tol,
@@ -188,15 +208,20 @@ def _faces_extreme(A, basis, tau0, caps, tables, tol, sense, hessians=None, sign
                                 gap, feasible, certified, res.boxes)
 
 
-def split_maximum(A, basis, tau0, caps, tables, tol, hessians=None):
+def split_maximum(A, basis, tau0, caps, tables, tol, hessians=None, symmetric: bool = False):
     """The certified maximum as the better of the faces' (:func:`_faces_extreme`) and the interior's.
 
     A maximum inside F is a critical point, so the interior search drops every box whose gradient enclosure
     excludes 0 (``interior_only``), whichever bounds it touches, starting from the faces' best point; the
     bound is the larger of the two.  (The minimum lies mostly inside F, where this split only adds the faces'
     searches: 0.32 s against 0.28 s for 4R^RR under (0, -5), N = 201.)
+
+    ``symmetric``: ``f(-u) = f(u)`` and ``F = -F`` (no load, no geometric term: ``tau(-u) = -tau(u)`` and the
+    tables are even), so the faces ``tau_j = -cap_j`` are the mirrors of ``tau_j = +cap_j`` and only those are
+    searched (half the faces' work).
     """
-    faces = _faces_extreme(A, basis, tau0, caps, tables, tol, "max", hessians)
+    faces = _faces_extreme(A, basis, tau0, caps, tables, tol, "max", hessians,
+                           signs=(1.0,) if symmetric else (1.0, -1.0))
     inner = branch_and_bound(A, basis, tau0, caps, tables, sense="max", hessians=hessians, tol=tol,
                              interior_only=True, incumbent=(faces.value, faces.u))
     # NaN: nothing feasible found there; -inf: feasible, but no positive definite K_x
@@ -210,3 +235,302 @@ def split_maximum(A, basis, tau0, caps, tables, tol, hessians=None):
     gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, gap)
     return BranchAndBoundResult(value, u, bound, gap, feasible, faces.certified & inner.certified,
                                 faces.boxes + inner.boxes)
+
+
+# --------------------------------------------------------------------------------------------------
+# without a load: closed-form certificates before the search (SPEC section 10)
+# --------------------------------------------------------------------------------------------------
+#: Projected Newton iterations of :func:`cone_minimum` per cone (it converges quadratically from its start
+#: inside the cone; a cone it leaves short of the tolerance sends its pose to the branch and bound).
+CONE_ITERATIONS = 12
+#: Step lengths tried per Newton iteration: 1, 1/2, ..., 1/32 (the first that lowers ``f`` is taken).
+_CONE_STEPS = 2.0 ** -np.arange(6)
+#: Where the cone's Newton iterations start: this fraction of the cone box [0, X] (inside the convex region,
+#: near the minimiser of a law whose stiffness dips just after 0).
+_CONE_START = 0.01
+#: How far a point on a cone's side is moved into the cone, relative to its box: its gradient is then the
+#: cone's own one-sided one (the tables' enclosures at tau_j = 0 cover both sides), and the tangent plane loses
+#: g X 1e-9 (some 1e-11 in ln det for the noisy measured law).
+_CONE_INSIDE = 1e-9
+#: Relative margin on a bound evaluated in closed form (the round-off of ln of a Cauchy-Binet sum, ~1e-15).
+_CLOSED_FORM_MARGIN = 1e-12
+
+
+def _first_closed_form(pre, search):
+    """A closed-form certificate's result, with the poses it leaves open searched by ``search(index, seed)``
+    (their incumbents seeded with the closed form's points).
+
+    Parameters
+    ----------
+    pre : BranchAndBoundResult
+        Over all N poses (``certified`` where the closed form settles the pose).
+    search : callable
+        ``search(index, (value, u)) -> BranchAndBoundResult`` over the poses ``index``.
+
+    Returns
+    -------
+    BranchAndBoundResult
+    """
+    idx = np.flatnonzero(~pre.certified)
+    if idx.size == 0:
+        return pre
+    seed = np.where(np.isfinite(pre.value[idx]), pre.value[idx], np.nan)
+    res = search(idx, (seed, pre.u[idx]))
+    fields = {}
+    for f in ("value", "u", "bound", "gap", "feasible", "certified"):
+        v = getattr(pre, f).copy()
+        v[idx] = getattr(res, f)
+        fields[f] = v
+    return BranchAndBoundResult(**fields, boxes=pre.boxes + res.boxes)
+
+
+def _result(value, u, bound, certified):
+    """A :class:`BranchAndBoundResult` of a closed-form certificate (one evaluation per pose)."""
+    feasible = np.isfinite(value)
+    with np.errstate(invalid="ignore"):
+        gap = np.where(feasible, np.abs(bound - value), np.nan)
+    return BranchAndBoundResult(np.where(feasible, value, np.nan), u, bound, gap, feasible,
+                                certified & feasible, value.size)
+
+
+def ends_maximum(A, basis, caps, tables, tol):
+    r"""The maximum of ``ln det K_x`` over a 1-D preload space without a load, certified at the ends of ``F``.
+
+    Each table ``g_j`` lies below its least non-decreasing majorant ``g_j^+(t) = max_{s <= t} g_j(s)``
+    (:meth:`EvenFunctionTable.running_max_upper`), so ``f <= f^+ = ln det A^T diag(g^+(|tau|)) A``, and
+    ``f^+`` is non-decreasing along every ray from ``u = 0`` (``|tau_j(t u)| = t |tau_j(u)|`` with ``tau_0 = 0``,
+    ``det`` non-decreasing in every stiffness).  The maximum of ``f`` over ``F = [-u_e, u_e]`` is thus at most
+    ``f^+(u_e)`` (``f^+(-u_e)`` is the same: even tables), and at least ``f(u_e)``: where no joint's torque at
+    the end lies where ``g_j`` dips below its majorant the two agree to the tables' enclosures.
+
+    Parameters
+    ----------
+    A : ndarray, shape (N, p, m)
+    basis : ndarray, shape (N, p, 1)
+    caps : ndarray, shape (p,)
+    tables : list of EvenFunctionTable, length p
+    tol : float
+
+    Returns
+    -------
+    BranchAndBoundResult
+        ``certified`` where the gap is within ``tol`` (the other poses are for the search).
+    """
+    N, p, _ = basis.shape
+    n = np.abs(basis[..., 0])
+    with np.errstate(divide="ignore"):
+        u_end = np.min(np.where(n > 0, caps / np.where(n > 0, n, 1.0), np.inf), axis=1)  # (N,)
+    ok = np.isfinite(u_end) & (u_end > 0)
+    u_end = np.where(ok, u_end, 0.0)
+    prob = LndetProblem(A, basis, np.zeros((N, p)), caps, tables, None)
+    # the value a hair inside F (the end's binding torque computed at the cap could round past it)
+    u = (u_end * (1.0 - 1e-14))[:, None]
+    value, _, feasible = prob.value(np.arange(N), u)
+    # the bound at the end itself, its torques rounded up (g^+ is non-decreasing) and never past the caps
+    t = np.minimum(n * (u_end * (1.0 + 1e-12))[:, None], caps)
+    k_up = np.stack([tables[j].running_max_upper(t[:, j]) for j in range(p)], axis=1)
+    pairs, m2 = subset_minors(A)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = np.log(congruence_det(m2, k_up, pairs))
+    bound = bound + _CLOSED_FORM_MARGIN * (1.0 + np.abs(bound))
+    value = np.where(ok & feasible, value, np.nan)
+    with np.errstate(invalid="ignore"):
+        certified = ok & feasible & np.isfinite(bound) & (bound - value <= tol)
+    return _result(value, np.where(ok[:, None], u, np.nan), bound, certified)
+
+
+def _cones(basis):
+    """The cones into which the lines ``tau_j = n_j . u = 0`` cut a 1-D or 2-D preload space, one of each mirror
+    pair (those about the angles ``[theta_1, theta_1 + pi]``; the others are their mirrors ``-C``).
+
+    A cone is ``{R x : x >= 0}`` with the rays as the columns of ``R``: in 2-D consecutive lines' directions
+    ``r_j = (-n_j2, n_j1)`` (so that ``n_j . r_j`` is exactly 0) by angle, the last cone ending at ``-r_1``.
+
+    Returns
+    -------
+    R : ndarray, shape (N, C, d, d)
+    nonempty : ndarray of bool, shape (N, C)
+        The cone has two distinct rays (a repeated line leaves an empty one).
+    pointed : ndarray of bool, shape (N,)
+        Every cone is less than a half-plane (the pose has two lines that are not parallel).
+    """
+    N, p, d = basis.shape
+    if d == 1:
+        return np.ones((N, 1, 1, 1)), np.ones((N, 1), dtype=bool), np.ones(N, dtype=bool)
+    r = np.stack([-basis[..., 1], basis[..., 0]], axis=-1)  # (N, p, 2)
+    flip = (r[..., 1] < 0) | ((r[..., 1] == 0) & (r[..., 0] < 0))
+    r = np.where(flip[..., None], -r, r)  # angles in [0, pi)
+    movable = np.any(r != 0, axis=-1)
+    theta = np.where(movable, np.arctan2(r[..., 1], r[..., 0]), np.inf)
+    order = np.argsort(theta, axis=1, kind="stable")
+    th = np.take_along_axis(theta, order, axis=1)
+    rs = np.take_along_axis(r, order[..., None], axis=1)
+    q = movable.sum(axis=1)  # lines per pose (unmovable joints sort last)
+    i = np.arange(p)[None, :]
+    inner = i + 1 < q[:, None]
+    nxt = np.where(inner, np.minimum(i + 1, p - 1), 0)
+    second = np.where(inner[..., None], np.take_along_axis(rs, nxt[..., None], axis=1), -rs[:, :1])
+    th2 = np.where(inner, np.take_along_axis(th, nxt, axis=1), th[:, :1] + np.pi)
+    nonempty = (i < q[:, None]) & (th2 > th)
+    pointed = (q >= 2) & (np.take_along_axis(th, np.maximum(q - 1, 0)[:, None], axis=1)[:, 0] > th[:, 0])
+    R = np.stack([rs, second], axis=-1)  # (N, p cones, 2, 2): columns are the rays
+    return R, nonempty & pointed[:, None], pointed
+
+
+def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS):
+    r"""The minimum of ``ln det K_x`` over a 1-D or 2-D preload space without a load, certified cone by cone.
+
+    The lines ``tau_j(u) = 0`` (through ``u = 0``: no load) cut the preload space into cones (:func:`_cones`) on
+    each of which every ``tau_j`` keeps its sign.  On a cone ``C`` ``ln k_j(|tau_j|)`` is a convex function of an
+    affine one wherever ``|tau_j| <= log_convex_reach_j`` (``ln k_j`` convex on ``[0, reach]`` as a function of
+    ``|tau|``: :attr:`EvenFunctionTable.log_convex_reach`), and ``f = ln sum_S exp(sum_{i in S} ln k_i + ln
+    m_S^2)`` (Cauchy-Binet) is convex and non-decreasing in every ``ln k_i``: ``f`` is convex on
+    ``R_C = {u in C : |tau_j(u)| <= reach_j}``.  In the cone's coordinates ``u = R x``, ``x >= 0``, ``R_C`` lies in
+    the box ``[0, X]``, ``X_i = min_j reach_j / |(N R)_ji|`` (every term of ``tau_j = sum_i (N R)_ji x_i`` has
+    ``tau_j``'s sign), so the tangent plane at any point ``a`` of ``R_C`` bounds ``f`` on ``R_C`` by its least value
+    over the box: ``f(a) + sum_i min(g_i (0 - a_i), g_i (X_i - a_i))``, which is ``f(a)`` up to the gradient's
+    residual where ``a`` is the minimiser over the box (``g_i = 0``, or ``g_i >= 0`` at ``x_i = 0``: the KKT
+    conditions).  ``a`` comes from projected Newton steps from inside the cone; a point on a side ``x_i = 0``
+    is moved ``1e-9 X_i`` into the cone, where the gradient is the cone's one-sided one.  The mirror cone
+    ``-C`` has the same values (``f`` even).  Where some ``|tau_j| > reach_j``, ``f`` is at least
+    ``ln det`` with ``k_j`` at its least over ``[reach_j, cap_j]`` and every other ``k_i`` at its least over
+    ``[0, cap_i]``.  The least of these bounds is a lower bound of the minimum; the best point, an upper one.
+
+    Parameters
+    ----------
+    A : ndarray, shape (N, p, m)
+    basis : ndarray, shape (N, p, d), ``d`` 1 or 2
+    caps : ndarray, shape (p,)
+    tables : list of EvenFunctionTable, length p
+        The minimum's tables.
+    tol : float
+    iterations : int, optional
+        Projected Newton iterations per cone.
+
+    Returns
+    -------
+    BranchAndBoundResult
+        ``certified`` where the gap is within ``tol``; the others (a law without a convex range at 0, a
+        minimiser beyond it, a degenerate pose, Newton short of the tolerance) are for the search, seeded with
+        the best point found.
+    """
+    N, p, d = basis.shape
+    reach = np.array([t.log_convex_reach for t in tables])
+    if d > 2 or not np.all(reach > 0):
+        nan = np.full(N, np.nan)
+        return BranchAndBoundResult(nan, np.full((N, d), np.nan), np.full(N, -np.inf), nan,
+                                    np.zeros(N, dtype=bool), np.zeros(N, dtype=bool), 0)
+    R, nonempty, pointed = _cones(basis)
+    C = R.shape[1]
+    Bc = np.einsum("npd,ncde->ncpe", basis, R)  # (N, C, p, d): tau = Bc x on each cone
+    # tau_j keeps its sign on x >= 0 where its coefficients have no two of opposite signs (true of the cones by
+    # construction; checked, since it is what makes f convex there)
+    one_sign = np.all(np.min(Bc, axis=-1) * np.max(Bc, axis=-1) >= 0.0, axis=-1)
+    absB = np.abs(Bc)
+    with np.errstate(divide="ignore"):
+        X = np.min(np.where(absB > 0, reach[:, None] / np.where(absB > 0, absB, 1.0), np.inf), axis=-2)
+    good = nonempty & one_sign & np.all(np.isfinite(X), axis=-1)
+    pose_ok = pointed & np.all(good | ~nonempty, axis=1)
+    rows = np.flatnonzero((good & pose_ok[:, None]).ravel())
+    pose = rows // C
+    M = rows.size
+    Xr = X.reshape(-1, d)[rows]
+    prob = LndetProblem(A[pose], np.ascontiguousarray(Bc.reshape(-1, p, d)[rows]), np.zeros((M, p)), caps,
+                        tables, None)
+    idx = np.arange(M)
+    x = _CONE_START * Xr
+    x, f = _projected_newton(prob, idx, x, Xr, iterations)
+    a = np.clip(x, _CONE_INSIDE * Xr, Xr)
+    tau = np.einsum("rpd,rd->rp", prob.basis, a)
+    inside = np.all(np.abs(tau) <= reach * (1.0 - 1e-12), axis=1)
+    with np.errstate(invalid="ignore"):
+        bound_c = np.where(inside, prob._tangent_bound(idx, a, np.zeros_like(Xr), Xr), -np.inf)
+    value_c, _, feasible = prob.value(idx, a)
+    value_c = np.where(feasible & np.isfinite(value_c), value_c, np.inf)
+    bound_c = np.where(np.isnan(bound_c), -np.inf, bound_c)
+    # per pose: the best cone's point, the least cone bound (a pose without cones keeps -inf / +inf)
+    best = np.full(N, np.inf)
+    np.minimum.at(best, pose, value_c)
+    lower = np.full(N, np.inf)
+    np.minimum.at(lower, pose, bound_c)
+    lower = np.where(pose_ok, lower, -np.inf)
+    # the cone of each pose's best point: the first cone attaining it (rows are in pose, cone order)
+    hit = value_c == best[pose]
+    first = np.full(N, -1)
+    r_hit = np.flatnonzero(hit)[::-1]
+    first[pose[r_hit]] = r_hit
+    u = np.full((N, d), np.nan)
+    have = first >= 0
+    u[have] = np.einsum("rde,re->rd", R.reshape(-1, d, d)[rows[first[have]]], a[first[have]])
+    lower = np.minimum(lower, _outside_bound(A, caps, tables, reach))
+    value = np.where(np.isfinite(best), best, np.nan)
+    with np.errstate(invalid="ignore"):
+        certified = pose_ok & np.isfinite(best) & (value - lower <= tol)
+    return _result(value, u, lower, certified)
+
+
+def _outside_bound(A, caps, tables, reach):
+    """A lower bound of ``f`` where some ``|tau_j| > reach_j`` (see :func:`cone_minimum`), shape (N,)."""
+    p = len(tables)
+    low = np.array([t.lowest(0.0, t.cap) for t in tables], dtype=float)
+    pairs, m2 = subset_minors(A)
+    out = np.full(A.shape[0], np.inf)
+    for j in range(p):
+        if reach[j] >= min(caps[j], tables[j].cap):
+            continue  # ln k_j is convex up to the cap: no torque of joint j lies beyond its reach
+        k = low.copy()
+        k[j] = tables[j].lowest(reach[j], tables[j].cap)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            b = np.log(congruence_det(m2, np.broadcast_to(k, (A.shape[0], p)), pairs))
+        out = np.minimum(out, np.where(np.isnan(b), -np.inf, b))
+    return out - _CLOSED_FORM_MARGIN * (1.0 + np.abs(np.where(np.isfinite(out), out, 0.0)))
+
+
+def _projected_newton(prob, idx, x, hi, iterations):
+    """Projected Newton steps for the minimum of ``f`` over boxes ``[0, hi]`` (R, d), from ``x`` (R, d).
+
+    A step fixes the coordinates held at a bound (``x_i = 0`` with ``g_i > 0``, ``x_i = hi_i`` with ``g_i < 0``),
+    takes the Newton step of the others (Hessian by central differences of the point gradient, shifted where it
+    is not positive definite), projected onto the box, and the first of :data:`_CONE_STEPS` that lowers ``f``.
+    Only the point of a tangent plane comes from here: no bound relies on it being a minimiser.
+
+    Returns
+    -------
+    x : ndarray, shape (R, d)
+    f : ndarray, shape (R,)
+    """
+    Rn, d = x.shape
+    K = _CONE_STEPS.size
+    h = 1e-7 * np.max(hi, axis=1)
+    live = np.arange(Rn)
+    f = np.full(Rn, np.inf)
+    eye = np.eye(d)
+    for _ in range(iterations):
+        if live.size == 0:
+            break
+        xl, hl = x[live], hi[live]
+        fl, g, H = prob.gradient_hessian(idx[live], xl, h[live])
+        f[live] = fl
+        held = ((xl <= 0.0) & (g > 0.0)) | ((xl >= hl) & (g < 0.0))
+        free = ~held
+        Hf = np.where(free[:, :, None] & free[:, None, :], H, 0.0) + eye * held[:, :, None]
+        gf = np.where(free, g, 0.0)
+        fine = np.all(np.isfinite(Hf), axis=(1, 2)) & np.all(np.isfinite(gf), axis=1) & np.isfinite(fl)
+        Hf = np.where(fine[:, None, None], Hf, eye)
+        gf = np.where(fine[:, None], gf, 0.0)
+        lam = np.linalg.eigvalsh(Hf)[:, 0]
+        scale = np.abs(np.trace(Hf, axis1=1, axis2=2)) + 1e-300
+        shift = np.where(lam > 1e-12 * scale, 0.0, 1e-12 * scale - lam)
+        step = np.linalg.solve(Hf + shift[:, None, None] * eye, gf[..., None])[..., 0]
+        cand = np.clip(xl[:, None, :] - _CONE_STEPS[None, :, None] * step[:, None, :], 0.0, hl[:, None, :])
+        fc, _, feasible = prob.value(np.repeat(idx[live], K), cand.reshape(-1, d))
+        fc = np.where(feasible, fc, np.inf).reshape(-1, K)
+        lower = fc < fl[:, None]
+        take = np.argmax(lower, axis=1)
+        moved = np.any(lower, axis=1) & fine
+        sel = np.flatnonzero(moved)
+        x[live[sel]] = cand[sel, take[sel]]
+        f[live[sel]] = fc[sel, take[sel]]
+        # a row stops when no step lowers f (at its minimum to round-off, or stuck: its bound will say)
+        live = live[moved]
+    return x, f

@@ -411,6 +411,27 @@ class LndetProblem:
             u = np.clip(u - step, lo, hi)
         return u
 
+    def gradient_hessian(self, pose, u, h):
+        """``f``, its gradient and its Hessian at rows ``u`` (R, d) from the tables' point values (no geometric
+        term): the Hessian is the central difference (steps ``h``, shape (R,)) of the point gradient, symmetrised.
+
+        Returns
+        -------
+        f : ndarray, shape (R,)
+        g : ndarray, shape (R, d)
+        H : ndarray, shape (R, d, d)
+        """
+        d = u.shape[1]
+        f, g = self.point_gradient(pose, u)
+        H = np.empty((pose.size, d, d))
+        for b in range(d):
+            e = np.zeros(d)
+            e[b] = 1.0
+            gp = self.point_gradient(pose, u + h[:, None] * e)[1]
+            gm = self.point_gradient(pose, u - h[:, None] * e)[1]
+            H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
+        return f, g, 0.5 * (H + np.swapaxes(H, -1, -2))
+
     def newton_step(self, pose, u, h):
         """The Newton step ``H^-1 grad f`` of rows ``u`` (R, d), the Hessian ``H`` the central difference (steps
         ``h``, shape (R,)) of the point gradient, symmetrised; only where ``H`` is positive definite.
@@ -421,16 +442,7 @@ class LndetProblem:
             Zero where ``ok`` is False.
         ok : ndarray of bool, shape (R,)
         """
-        d = u.shape[1]
-        _, g = self.point_gradient(pose, u)
-        H = np.empty((pose.size, d, d))
-        for b in range(d):
-            e = np.zeros(d)
-            e[b] = 1.0
-            gp = self.point_gradient(pose, u + h[:, None] * e)[1]
-            gm = self.point_gradient(pose, u - h[:, None] * e)[1]
-            H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
-        H = 0.5 * (H + np.swapaxes(H, -1, -2))
+        _, g, H = self.gradient_hessian(pose, u, h)
         ok = np.all(np.isfinite(H), axis=(1, 2)) & np.all(np.isfinite(g), axis=1)
         ok[ok] &= np.all(np.linalg.eigvalsh(H[ok]) > 0, axis=1)
         step = np.zeros_like(u)

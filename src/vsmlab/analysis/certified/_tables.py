@@ -169,6 +169,12 @@ class EvenFunctionTable:
         first_bad = int(np.argmin(convex)) if not np.all(convex) else M
         self.log_convex_reach = first_bad * self.h if lo_g[0] > 0 else 0.0
         self.log_convex_cap = self.log_convex_reach if dg[0] >= 0 else 0.0
+        # g is non-decreasing on [rising_from, cap] (every cell's slope enclosure there is >= 0), and
+        # _rise_cap bounds g on [0, rising_from] (-inf where it is 0): running_max_upper reads both
+        falling = np.flatnonzero(lo_dg < 0.0)
+        first = int(falling[-1]) + 1 if falling.size else 0
+        self.rising_from = first * self.h
+        self._rise_cap = float(np.max(hi_g[:first])) if first else -np.inf
         # the same 7 tables side by side, (levels, M, 7): bounds() gathers all 7 of a cell range in one index
         self._stacked = np.ascontiguousarray(np.stack(self._tables, axis=-1))
         self._log2 = np.zeros(M + 1, dtype=np.intp)
@@ -311,6 +317,26 @@ class EvenFunctionTable:
         out[..., 0] = np.minimum(x[..., 0], y[..., 0])
         out[..., 2] = np.minimum(x[..., 2], y[..., 2])
         return out
+
+    def lowest(self, a, b):
+        """A lower bound of ``g`` over ``[a, b]`` (``0 <= a <= b <= cap``): the least of the cells' lower
+        enclosures over the cells covering it, shape of ``a``."""
+        return self._query(0, np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+
+    def running_max_upper(self, t):
+        r"""An upper bound of ``g^+(t) = max_{0 <= s <= t} g(s)``, the least non-decreasing majorant of ``g`` on
+        ``[0, cap]``, at ``t`` (``0 <= t <= cap``), shape of ``t``.
+
+        ``g`` is non-decreasing on ``[rising_from, cap]`` (its cells' slope enclosures are ``>= 0`` there), so for
+        ``t >= rising_from`` ``g^+(t) = max(max_{[0, rising_from]} g, g(t))``: the larger of the cells' upper
+        enclosures on ``[0, rising_from]`` and the upper enclosure of ``g(t)``, which is as tight as a point value
+        where ``g(t)`` is the larger (a stiffening law everywhere; a measured law's stiffness past its dip at 0).
+        Below ``rising_from``: the cells' upper enclosures over ``[0, t]``.
+        """
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.cap)
+        hi_t = self.bounds(t, t)[1]
+        below = self._query(1, np.zeros_like(t), t)
+        return np.where(t >= self.rising_from, np.maximum(self._rise_cap, hi_t), below)
 
     def slope_spread(self, lo, hi):
         """Width of an enclosure of ``dg/dtau`` over signed intervals ``[lo, hi]`` (cells' ranges only)."""
