@@ -12,11 +12,13 @@ import sys
 import pytest
 
 #: Modules that a table on the exact path must not import: the certified search's kernels, figures, other
-#: sub-commands' libraries, the progress bars on a pipe, the package metadata (only ``--version`` reads it) and
-#: the comparison with the paper (``vsmlab reproduce``).
+#: sub-commands' libraries and modules (their parsers are built only for them), the progress bars on a pipe,
+#: the package metadata (only ``--version`` reads it) and the comparison with the paper (``vsmlab reproduce``).
 NOT_NEEDED = ("numba", "matplotlib", "scipy", "dask", "distributed", "jinja2", "bokeh", "tqdm", "multiprocessing",
               "importlib.metadata", "vsmlab.analysis._paper", "vsmlab.analysis._maps", "vsmlab.viz",
-              "vsmlab.analysis.certified._kernels", "vsmlab.analysis.certified._driver")
+              "vsmlab.analysis.certified._kernels", "vsmlab.analysis.certified._driver",
+              *(f"vsmlab.cli.{m}" for m in ("_pictures", "_reproduce", "_sweep", "_explore", "_control", "_spring",
+                                            "_synthesize")))
 
 
 def _imported_by(argv: list) -> tuple:

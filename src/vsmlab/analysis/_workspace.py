@@ -13,6 +13,8 @@ workspace's bounding box, about :data:`FIGURE_CELLS` across.  ``wssm`` and Table
 from __future__ import annotations
 
 import dataclasses
+import threading
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -341,7 +343,41 @@ def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION, *
     """
     phi = check_orientation(mechanism, orientation)
     xs, ys = grid_axes(mechanism, resolution)
-    return _grid_on_axes(mechanism, xs, ys, phi)
+    key = (id(mechanism), xs.size, float(phi))
+    with _GRIDS_LOCK:
+        kept = _GRIDS.get(key)
+    if kept is not None and kept[0]() is mechanism:
+        return kept[1]
+    grid = _grid_on_axes(mechanism, xs, ys, phi)
+    if xs.size <= _GRID_KEEP_RESOLUTION:
+        try:
+            ref = weakref.ref(mechanism, lambda _, key=key: _forget_grid(key))
+        except TypeError:  # a mechanism that cannot be referred to weakly is not kept
+            return grid
+        with _GRIDS_LOCK:
+            _GRIDS[key] = (ref, grid)
+            while len(_GRIDS) > _GRIDS_KEPT:  # the oldest first
+                _GRIDS.pop(next(iter(_GRIDS)))
+    return grid
+
+
+#: The grids last computed, by mechanism (its identity, while it lives), resolution and orientation: the
+#: command line's cost estimate (:func:`~vsmlab.analysis.certified.estimate_seconds`) and the table after it
+#: ask for the same grids of the same mechanisms, and a grid is the same for the same mechanism (frozen) and
+#: axes.  A :class:`Grid` is read only by its users (workspaces index it, nothing writes to it).
+_GRIDS: dict = {}
+_GRIDS_LOCK = threading.Lock()
+#: Grids kept at most (the designs of a table, with room); the oldest goes first.
+_GRIDS_KEPT = 16
+#: Grids of more points per axis are not kept: the memory (about 40 bytes per grid point and 1.2 kB per
+#: reachable one: some 7 MB at 501) is not worth it for a grid that takes long to use anyway.
+_GRID_KEEP_RESOLUTION = 501
+
+
+def _forget_grid(key) -> None:
+    """Drop a kept grid whose mechanism is gone (a weak reference's callback)."""
+    with _GRIDS_LOCK:
+        _GRIDS.pop(key, None)
 
 
 def reach_centres(mechanism: Mechanism, orientation: float) -> np.ndarray:

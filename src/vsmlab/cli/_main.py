@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from importlib import import_module
 
 from ..errors import VsmlabError
 from ._options import Parser
@@ -42,23 +43,37 @@ def build_parser() -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
     """
+    return _parser(COMMAND_MODULES)
+
+
+#: Every sub-command's module, in the order of ``vsmlab --help``: each has a ``register(sub)`` that adds its
+#: sub-commands (a test checks that these are the commands each registers).
+COMMAND_MODULES = {"_tables": ("designs", "table", "point"), "_pictures": ("map", "draw"),
+                   "_reproduce": ("reproduce",), "_sweep": ("sweep",), "_explore": ("explore",),
+                   "_control": ("reach", "preload"), "_spring": ("spring",), "_synthesize": ("synthesize",)}
+
+
+def _parser(modules) -> argparse.ArgumentParser:
+    """The ``vsmlab`` parser with the sub-commands of ``modules`` (names of :data:`COMMAND_MODULES`)."""
     parser = Parser(prog="vsmlab", description="Stiffness analysis and design of planar variable stiffness "
                      "mechanisms (Stoeffler, Kumar, Mueller: A Comparative Study on 2-DOF VSMs).")
     parser.add_argument("--version", action=_VersionAction)
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-
-    _register_commands(sub)
+    for name in modules:
+        import_module(f"{__package__}.{name}").register(sub)
     return parser
 
 
-def _register_commands(sub):
-    """Every sub-command lives in its own module with a ``register(sub)``."""
-    from . import _control, _explore, _pictures, _reproduce, _spring, _sweep, _tables
-    for module in (_tables, _pictures, _reproduce, _sweep, _explore, _control, _spring):
-        module.register(sub)
-    from . import _synthesize
-    _synthesize.register(sub)
+def _parser_for(argv) -> argparse.ArgumentParser:
+    """The parser that ``argv`` (without ``--debug``) needs: for a line that starts with a sub-command, only
+    its module's sub-commands (a command runs without building, or importing, the parsers of the others, and
+    parses the same); otherwise every one (``--help``, ``--version``, an unknown command, none)."""
+    command = argv[0] if argv else None
+    for name, commands in COMMAND_MODULES.items():
+        if command in commands:
+            return _parser([name])
+    return build_parser()
 
 
 def main(argv=None) -> int:
@@ -75,8 +90,8 @@ def main(argv=None) -> int:
         The exit status: 0, 2 for bad input, 1 for a computation that failed (:class:`~vsmlab.errors.VsmlabError`
         subclasses say which), 130 when interrupted.
     """
-    parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
+    parser = _parser_for([a for a in argv if a != "--debug"])
     # --debug is accepted anywhere on the line, also after the sub-command
     debug = "--debug" in argv
     args = parser.parse_args([a for a in argv if a != "--debug"])
