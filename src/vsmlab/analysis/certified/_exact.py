@@ -5,6 +5,8 @@ sampled, refined and certified, in 2-D).
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from ...errors import OptionError
@@ -125,7 +127,7 @@ def exact_extremes(config: Configuration, space: PreloadSpace, tol: float | None
         from ._results import DEFAULT_TOLERANCE
         tol = DEFAULT_TOLERANCE
     pairs, m2 = subset_minors(A)
-    groups = [(spring.torque_stiffness_table(), cols) for spring, cols in spring_groups(mech)]
+    groups = [(_shared_table(spring), cols) for spring, cols in spring_groups(mech)]
     if d == 1:
         # the maximum is at an end of the feasible interval; both ends are evaluated
         a = space.basis[..., 0] / torque_capacities(mech)
@@ -138,6 +140,28 @@ def exact_extremes(config: Configuration, space: PreloadSpace, tol: float | None
     if d == 2:
         return (u_min,) + _exact_polygon_max(space, mech, groups, pairs, m2, tol)
     raise OptionError("the exact path handles preload spaces of dimension <= 2")  # pragma: no cover
+
+
+#: The torque-stiffness tables of the laws used last, by law (compared by value, as the spring groups are): the
+#: paper's designs each make their own law object, and equal laws have the same table, whose error bounds
+#: (TorqueStiffnessTable.errors, some 65,000 Newton steps) are then measured once, not once per design.
+_TABLES: dict = {}
+_TABLES_LOCK = threading.Lock()
+#: Tables kept at most (a table is some 200 kB); the oldest goes first.
+_TABLES_KEPT = 8
+
+
+def _shared_table(spring):
+    """The :class:`~vsmlab.model.TorqueStiffnessTable` of ``spring``, shared by the laws equal to it."""
+    with _TABLES_LOCK:
+        table = _TABLES.get(spring)
+    if table is None:
+        table = spring.torque_stiffness_table()
+        with _TABLES_LOCK:
+            table = _TABLES.setdefault(spring, table)
+            while len(_TABLES) > _TABLES_KEPT:
+                _TABLES.pop(next(iter(_TABLES)))
+    return table
 
 
 def _table_state(groups, tau):
