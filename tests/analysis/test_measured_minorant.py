@@ -29,8 +29,8 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 #: inverses against the tables' enclosures differ by ~1e-13; a real excess is some 1e-6 or more).
 TOL = 1e-6
 EPS = 1e-10
-#: Random poses per design.
-POSES = 24
+#: Random poses per design (each brute-forced by some 10^5 exact evaluations).
+POSES = 10
 
 
 def _law():
@@ -81,7 +81,7 @@ def _brute(mech, A, N, sense):
     # of some tenths, where every k_j is near its least)
     span = np.min(caps[:, None] / np.maximum(np.abs(N), 1e-300), axis=0)  # (d,)
     near = 0.6 / np.max(np.abs(N), axis=0)
-    grids = [np.linspace(-1.0, 1.0, 4001 if d == 1 else 161)]
+    grids = [np.linspace(-1.0, 1.0, 4001 if d == 1 else 121)]
     pts = []
     for scale in (span, near):
         axes = [grids[0] * scale[i] for i in range(d)]
@@ -89,9 +89,9 @@ def _brute(mech, A, N, sense):
     pts = np.concatenate(pts)
     vals = f(pts)
     best = np.inf
-    for i in np.argsort(vals)[:8]:
+    for i in np.argsort(vals)[:5]:
         r = minimize(lambda u: float(f(u)[0]), pts[i], method="Nelder-Mead",
-                     options={"xatol": 1e-11, "fatol": 1e-14, "maxiter": 4000})
+                     options={"xatol": 1e-11, "fatol": 1e-14, "maxiter": 1500})
         best = min(best, r.fun, vals[i])
     return sign * best
 

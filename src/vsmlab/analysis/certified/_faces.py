@@ -243,8 +243,10 @@ def split_maximum(A, basis, tau0, caps, tables, tol, hessians=None, symmetric: b
 #: Projected Newton iterations of :func:`cone_minimum` per cone (it converges quadratically from its start
 #: inside the cone; a cone it leaves short of the tolerance sends its pose to the branch and bound).
 CONE_ITERATIONS = 12
-#: Step lengths tried per Newton iteration: 1, 1/2, ..., 1/32 (the first that lowers ``f`` is taken).
+#: Step lengths tried per Newton iteration: 1, 1/2, ..., 1/32 (the first that lowers ``f`` is taken), then, for
+#: the rows none of them lowered, 1/64 down to 2^-24.
 _CONE_STEPS = 2.0 ** -np.arange(6)
+_CONE_SHORT_STEPS = 2.0 ** -np.arange(6, 25)
 #: Where the cone's Newton iterations start: this fraction of the cone box [0, X] (inside the convex region,
 #: near the minimiser of a law whose stiffness dips just after 0).
 _CONE_START = 0.01
@@ -500,17 +502,20 @@ def _projected_newton(prob, idx, x, hi, iterations):
     f : ndarray, shape (R,)
     """
     Rn, d = x.shape
-    K = _CONE_STEPS.size
     h = 1e-7 * np.max(hi, axis=1)
     live = np.arange(Rn)
-    f = np.full(Rn, np.inf)
+    f0, _, feasible0 = prob.value(idx, x)
+    f = np.where(feasible0, f0, np.inf)
     eye = np.eye(d)
     for _ in range(iterations):
         if live.size == 0:
             break
         xl, hl = x[live], hi[live]
-        fl, g, H = prob.gradient_hessian(idx[live], xl, h[live])
-        f[live] = fl
+        # the gradient and the Hessian's central differences two steps inside the box: on a side x_i = 0 some
+        # tau_j is 0, where the point slope is the signed one's 0, not the cone's one-sided slope
+        hl_step = 2.0 * h[live][:, None]
+        _, g, H = prob.gradient_hessian(idx[live], np.clip(xl, hl_step, hl - hl_step), h[live])
+        fl = f[live]
         held = ((xl <= 0.0) & (g > 0.0)) | ((xl >= hl) & (g < 0.0))
         free = ~held
         Hf = np.where(free[:, :, None] & free[:, None, :], H, 0.0) + eye * held[:, :, None]
@@ -522,15 +527,26 @@ def _projected_newton(prob, idx, x, hi, iterations):
         scale = np.abs(np.trace(Hf, axis1=1, axis2=2)) + 1e-300
         shift = np.where(lam > 1e-12 * scale, 0.0, 1e-12 * scale - lam)
         step = np.linalg.solve(Hf + shift[:, None, None] * eye, gf[..., None])[..., 0]
-        cand = np.clip(xl[:, None, :] - _CONE_STEPS[None, :, None] * step[:, None, :], 0.0, hl[:, None, :])
-        fc, _, feasible = prob.value(np.repeat(idx[live], K), cand.reshape(-1, d))
-        fc = np.where(feasible, fc, np.inf).reshape(-1, K)
-        lower = fc < fl[:, None]
-        take = np.argmax(lower, axis=1)
-        moved = np.any(lower, axis=1) & fine
-        sel = np.flatnonzero(moved)
-        x[live[sel]] = cand[sel, take[sel]]
-        f[live[sel]] = fc[sel, take[sel]]
+        moved = np.zeros(live.size, dtype=bool)
+        # the step lengths in two rounds: the first few for every row, the short ones (a nearly flat direction
+        # makes a long Newton step) for the rows none of those lowered
+        for lengths, rows in ((_CONE_STEPS, np.arange(live.size)), (_CONE_SHORT_STEPS, None)):
+            if rows is None:
+                rows = np.flatnonzero(~moved & fine)
+            if rows.size == 0:
+                continue
+            K = lengths.size
+            cand = np.clip(xl[rows, None, :] - lengths[None, :, None] * step[rows, None, :], 0.0,
+                           hl[rows, None, :])
+            fc, _, feasible = prob.value(np.repeat(idx[live[rows]], K), cand.reshape(-1, d))
+            fc = np.where(feasible, fc, np.inf).reshape(-1, K)
+            lower = fc < fl[rows, None]
+            take = np.argmax(lower, axis=1)
+            ok = np.any(lower, axis=1) & fine[rows]
+            sel = np.flatnonzero(ok)
+            x[live[rows[sel]]] = cand[sel, take[sel]]
+            f[live[rows[sel]]] = fc[sel, take[sel]]
+            moved[rows[sel]] = True
         # a row stops when no step lowers f (at its minimum to round-off, or stuck: its bound will say)
         live = live[moved]
     return x, f
