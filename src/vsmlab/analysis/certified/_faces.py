@@ -243,10 +243,13 @@ def split_maximum(A, basis, tau0, caps, tables, tol, hessians=None, symmetric: b
 #: Projected Newton iterations of :func:`cone_minimum` per cone (it converges quadratically from its start
 #: inside the cone; a cone it leaves short of the tolerance sends its pose to the branch and bound).
 CONE_ITERATIONS = 12
-#: Step lengths tried per Newton iteration: 1, 1/2, ..., 1/32 (the first that lowers ``f`` is taken), then, for
-#: the rows none of them lowered, 1/64 down to 2^-24.
+#: Step lengths tried per Newton iteration, one after the other: 1, 1/2, ..., 1/32 (the first that lowers ``f``
+#: is taken), then, for the rows none of them lowered, 1/64 down to 2^-24 at once.
 _CONE_STEPS = 2.0 ** -np.arange(6)
 _CONE_SHORT_STEPS = 2.0 ** -np.arange(6, 25)
+#: A row's Newton iterations stop once its free gradient g times the box X sums to under this fraction of the
+#: tolerance (the tangent plane's loss over the box).
+_CONE_SETTLED = 1e-2
 #: Where the cone's Newton iterations start: this fraction of the cone box [0, X] (inside the convex region,
 #: near the minimiser of a law whose stiffness dips just after 0).
 _CONE_START = 0.01
@@ -441,7 +444,7 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS)
                         tables, None)
     idx = np.arange(M)
     x = _CONE_START * Xr
-    x, f = _projected_newton(prob, idx, x, Xr, iterations)
+    x, f = _projected_newton(prob, idx, x, Xr, iterations, tol)
     a = np.clip(x, _CONE_INSIDE * Xr, Xr)
     tau = np.einsum("rpd,rd->rp", prob.basis, a)
     inside = np.all(np.abs(tau) <= reach * (1.0 - 1e-12), axis=1)
@@ -488,13 +491,22 @@ def _outside_bound(A, caps, tables, reach):
     return out - _CLOSED_FORM_MARGIN * (1.0 + np.abs(np.where(np.isfinite(out), out, 0.0)))
 
 
-def _projected_newton(prob, idx, x, hi, iterations):
+def _point_values(prob, pose, x):
+    """``f`` at rows ``x`` (R, d) by the compiled point values, ``inf`` where a torque passes its cap, shape (R,)."""
+    f = prob.point_gradient(pose, x)[0]
+    feasible = np.all(np.abs(prob.torques(pose, x)) <= prob.caps, axis=-1)
+    return np.where(feasible & ~np.isnan(f), f, np.inf)
+
+
+def _projected_newton(prob, idx, x, hi, iterations, tol):
     """Projected Newton steps for the minimum of ``f`` over boxes ``[0, hi]`` (R, d), from ``x`` (R, d).
 
     A step fixes the coordinates held at a bound (``x_i = 0`` with ``g_i > 0``, ``x_i = hi_i`` with ``g_i < 0``),
     takes the Newton step of the others (Hessian by central differences of the point gradient, shifted where it
     is not positive definite), projected onto the box, and the first of :data:`_CONE_STEPS` that lowers ``f``.
-    Only the point of a tangent plane comes from here: no bound relies on it being a minimiser.
+    A row stops when no step lowers ``f``, or once its free gradient times the box is under
+    ``_CONE_SETTLED * tol`` (what its tangent plane then loses).  Only the point of a tangent plane comes from
+    here: no bound relies on it being a minimiser.
 
     Returns
     -------
@@ -504,8 +516,7 @@ def _projected_newton(prob, idx, x, hi, iterations):
     Rn, d = x.shape
     h = 1e-7 * np.max(hi, axis=1)
     live = np.arange(Rn)
-    f0, _, feasible0 = prob.value(idx, x)
-    f = np.where(feasible0, f0, np.inf)
+    f = _point_values(prob, idx, x)
     eye = np.eye(d)
     for _ in range(iterations):
         if live.size == 0:
@@ -523,23 +534,24 @@ def _projected_newton(prob, idx, x, hi, iterations):
         fine = np.all(np.isfinite(Hf), axis=(1, 2)) & np.all(np.isfinite(gf), axis=1) & np.isfinite(fl)
         Hf = np.where(fine[:, None, None], Hf, eye)
         gf = np.where(fine[:, None], gf, 0.0)
+        # settled: the free gradient moves the tangent plane's least value over the box by under
+        # _CONE_SETTLED * tol (no step is taken: the point's bound is computed afterwards)
+        done = np.sum(np.abs(gf) * hl, axis=1) < _CONE_SETTLED * tol
         lam = np.linalg.eigvalsh(Hf)[:, 0]
         scale = np.abs(np.trace(Hf, axis1=1, axis2=2)) + 1e-300
         shift = np.where(lam > 1e-12 * scale, 0.0, 1e-12 * scale - lam)
         step = np.linalg.solve(Hf + shift[:, None, None] * eye, gf[..., None])[..., 0]
         moved = np.zeros(live.size, dtype=bool)
-        # the step lengths in two rounds: the first few for every row, the short ones (a nearly flat direction
-        # makes a long Newton step) for the rows none of those lowered
-        for lengths, rows in ((_CONE_STEPS, np.arange(live.size)), (_CONE_SHORT_STEPS, None)):
-            if rows is None:
-                rows = np.flatnonzero(~moved & fine)
+        # the step lengths one at a time for the rows no longer one has lowered (the full step, mostly), then the
+        # short ones (a nearly flat direction makes a long Newton step) together
+        for lengths in [_CONE_STEPS[k:k + 1] for k in range(_CONE_STEPS.size)] + [_CONE_SHORT_STEPS]:
+            rows = np.flatnonzero(~moved & fine & ~done)
             if rows.size == 0:
-                continue
+                break
             K = lengths.size
             cand = np.clip(xl[rows, None, :] - lengths[None, :, None] * step[rows, None, :], 0.0,
                            hl[rows, None, :])
-            fc, _, feasible = prob.value(np.repeat(idx[live[rows]], K), cand.reshape(-1, d))
-            fc = np.where(feasible, fc, np.inf).reshape(-1, K)
+            fc = _point_values(prob, np.repeat(idx[live[rows]], K), cand.reshape(-1, d)).reshape(-1, K)
             lower = fc < fl[rows, None]
             take = np.argmax(lower, axis=1)
             ok = np.any(lower, axis=1) & fine[rows]
