@@ -153,6 +153,12 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     got_keep = np.asarray(got[0])
     assert not np.any(got_keep & ~keep)
     zonotope = keep & ~got_keep & ~end_rule
+    # with the geometric term and a 2x2 K the compiled path bounds det K_x at the stiffness ends over the box too
+    # (exact in the geometric part), so it proves more boxes positive definite (or not) and drops more as monotone:
+    # its bounds are tighter or equal, and they hold at sample points (tests/analysis/test_geometric_speed.py)
+    own_det = H is not None and cfg.A.shape[-1] == 2
+    if own_det:
+        zonotope = np.zeros_like(zonotope)
     if d != 2 or H is not None:
         assert not zonotope.any(), f"{case}: boxes kept differently"
     if d == 2 and H is None:
@@ -167,6 +173,13 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     rows = keep & got_keep & ~end_rule
     for name, x, y in zip(FIELDS, got[:10], want[:10]):
         x, y = np.asarray(x), np.asarray(y)
+        if own_det and name in ("f_lo", "f_hi", "no_pd"):
+            if name == "no_pd":
+                assert not np.any(y[rows] & ~x[rows]), f"{case}: a box proved not positive definite no more"
+            else:
+                tighter = x[rows] >= y[rows] - 1e-9 if name == "f_lo" else x[rows] <= y[rows] + 1e-9
+                assert np.all(tighter | (np.isnan(x[rows]) & np.isnan(y[rows]))), f"{case}: {name} looser"
+            continue
         # with the geometric term det K = K11 K22 - K12^2 cancels (entries ~1e3, det ~1): the two paths' sums in
         # other orders (or a fused multiply-add) then differ by some 1e-16 * 1e6 relative in det, so the bounds
         # of ln det are compared to 1e-9 there (seen: 9e-12 on one box of 6000); everything else to 1e-12
@@ -202,7 +215,11 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     f_true, pd, _ = reference.value(pose[rows], u)
     assert np.all(pd)
     np.testing.assert_allclose(f, f_true, rtol=0, atol=1e-9)
-    if d > 1:  # no rule of its own: the same candidates as the NumPy path
+    if d > 1 and own_det:
+        # more boxes proved positive definite take the face tests: the NumPy path's candidates and more
+        ref_rows, ref_u, ref_f = want[11]
+        assert np.all(np.isin(ref_rows, rows)) and rows.size >= ref_rows.size
+    elif d > 1:  # no rule of its own: the same candidates as the NumPy path
         ref_rows, ref_u, ref_f = want[11]
         if d == 2:
             order, ref_order = np.lexsort((f, rows)), np.lexsort((ref_f, ref_rows))

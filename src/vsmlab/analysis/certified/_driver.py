@@ -34,7 +34,9 @@ boxes; the driver keeps the incumbents, settles, caps and splits boxes, and stat
 
 With the geometric term ``K_x`` can be indefinite.  Extremes are taken over the positive definite part of
 ``F``: the maximum ignores the rest; the minimum is ``-inf`` as soon as ``F`` holds both a positive definite
-and a not positive definite point (between them ``det K_x`` falls to 0 on positive definite matrices).
+and a not positive definite point (between them ``det K_x`` falls to 0 on positive definite matrices).  The
+minimum's search tries the vertices of ``F`` before any box (:func:`_vertex_witnesses`): where the preload is
+largest ``K_x`` loses its definiteness first, and one such vertex ends the pose.
 """
 
 from __future__ import annotations
@@ -177,6 +179,10 @@ class LndetQuantity:
     #: Whether an infinite value is a value (a seed, an incumbent); ``ln det``'s ``-inf`` is "no positive definite
     #: ``K_x``", not a value to start from.
     infinite_values = False
+    #: Whether the minimum with the geometric term tries the vertices of ``F`` for a point whose ``K_x`` is not
+    #: positive definite before any box (:func:`_vertex_witnesses`, which reads ``problem.value``: ``ln det``'s
+    #: points); a quantity without the attribute does not.
+    vertex_witnesses = True
 
     def take(self, index):
         return self
@@ -324,6 +330,70 @@ def _chunked(per_pose, quantity, fixed, cap, chunk):
     return res, np.concatenate([c for _, c in parts])
 
 
+#: How far the vertices of F are pulled towards ``u = 0`` (:func:`_vertex_witnesses`), relative: far above the
+#: round-off of the vertex (some 1e-15 of it), far below anything that changes ``K_x``'s definiteness but at a
+#: point where its determinant is within 1e-9 relative of 0.
+_VERTEX_PULL = 1e-9
+
+
+def _vertex_points(basis, tau0, caps):
+    """The vertices of every pose's feasible set ``F = {u : |tau0 + N u| <= caps}``, pulled by
+    :data:`_VERTEX_PULL` towards ``u = 0``, and which of them are feasible.
+
+    A vertex is where ``d`` of the torque bounds hold with equality: for every ``d`` joints and signs, the
+    solution of ``N_S u = s cap_S - tau0_S`` (rows numerically dependent give no point).  At ``u = 0`` the torques
+    are ``tau0``; where they are within the caps (the usual case) the pulled vertex has
+    ``tau = (1 - pull) tau(v) + pull tau0``, strictly inside the bounds the vertex holds, so that its feasibility
+    is decided without a tolerance (a candidate that fails it is dropped, whatever the reason).
+
+    Returns
+    -------
+    u : ndarray, shape (N, V, d)
+        ``V = C(p, d) 2^d`` candidates per pose (NaN where the rows are dependent).
+    feasible : ndarray of bool, shape (N, V)
+    """
+    from itertools import combinations, product
+
+    N, p, d = basis.shape
+    subsets = np.array(list(combinations(range(p), d)), dtype=np.intp)  # (S, d)
+    signs = np.array(list(product((-1.0, 1.0), repeat=d)))  # (2^d, d)
+    M = basis[:, subsets]  # (N, S, d, d): the rows N_j of each subset
+    rhs = signs[None, None, :, :] * caps[subsets][None, :, None, :] - tau0[:, subsets][:, :, None, :]  # (N, S, 2^d, d)
+    det = np.linalg.det(M)
+    scale = np.prod(np.linalg.norm(M, axis=-1), axis=-1)  # Hadamard: |det| <= the product of the row norms
+    indep = np.isfinite(det) & (np.abs(det) > 1e-12 * scale)
+    M = np.where(indep[..., None, None], M, np.eye(d))
+    u = np.linalg.solve(M[:, :, None], rhs[..., None])[..., 0]  # (N, S, 2^d, d)
+    u = np.where(indep[:, :, None, None], u * (1.0 - _VERTEX_PULL), np.nan).reshape(N, -1, d)
+    tau = tau0[:, None, :] + np.einsum("npd,nvd->nvp", basis, u)
+    with np.errstate(invalid="ignore"):
+        feasible = np.all(np.abs(tau) <= caps, axis=-1)
+    return u, feasible
+
+
+def _vertex_witnesses(prob, caps, found, found_pd, found_nonpd, nonpd_u):
+    """The vertices of F (:func:`_vertex_points`) as feasible points of the minimum's search with the geometric
+    term: each pose's first feasible vertex whose ``K_x`` is not positive definite becomes its witness
+    ``nonpd_u``, and any feasible one sets ``found`` and (positive definite) ``found_pd``; all updated in place.
+    No incumbent changes: the vertices tell only where ``K_x`` is or is not positive definite, which ends the
+    search of a pose whose minimum is then ``-inf`` (the module docstring)."""
+    N, p, d = prob.basis.shape
+    u, feasible = _vertex_points(prob.basis, prob.tau0, caps)
+    V = u.shape[1]
+    pose = np.repeat(np.arange(N), V)
+    pts = np.where(feasible[..., None], u, 0.0).reshape(N * V, d)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        _, pd, _ = prob.value(pose, pts)
+    pd = pd.reshape(N, V) & feasible
+    nonpd = ~pd & feasible
+    found |= np.any(feasible, axis=1)
+    found_pd |= np.any(pd, axis=1)
+    first = np.argmax(nonpd, axis=1)
+    new = np.any(nonpd, axis=1) & ~found_nonpd
+    nonpd_u[new] = u[new, first[new]]
+    found_nonpd |= new
+
+
 def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, quantity, caps, tables, sense, tol, rtol, levels,
             interior_only, group_size, cap):
     """The search of :func:`branch_and_bound` over one batch of poses with a per-pose cap of live boxes.
@@ -369,6 +439,10 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, quantity, cap
         best_u = np.where(seeded[:, None], seed_u, best_u)
         found |= seeded
         found_pd |= seeded
+    if prob.geometric and sign < 0 and getattr(quantity, "vertex_witnesses", False):
+        # the minimum is -inf as soon as F holds a positive definite and a not positive definite point; the
+        # latter sit where the preload is large, at the vertices of F first: tried before any box
+        _vertex_witnesses(prob, caps, found, found_pd, found_nonpd, nonpd_u)
     evaluated = 0
     contiguous = np.ascontiguousarray
     opt_left = np.zeros(0)

@@ -654,6 +654,113 @@ def _gauss_jordan(G, work, inv, k):
     return det
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _geometric_rate(P, a, basis, w, Gu, slo, shi, Klo, Khi, Cl, Ch, Ml, Mh):
+    """Enclosure of ``d det K_x / d u_a = tr(adj(K) dK/du_a)`` with the geometric term, from the enclosures of
+    the table slopes ``k_j'`` in ``[slo, shi]`` (p,), of the entries of ``K`` (``Klo``, ``Khi``, ``E`` = 3 or 6 of
+    them) and of the cofactors (``Cl``, ``Ch``, 3x3 only); ``Ml``, ``Mh`` (E,) are scratch
+    (``dK/du_a = sum_j k_j' N_ja w_j + Gu_a``, exact in the geometric part)."""
+    E = Klo.size
+    for e in range(E):
+        sl = 0.0
+        sh = 0.0
+        for j in range(slo.size):
+            dl, dh = imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
+            ql, qh = imul(dl, dh, w[P, j, e], w[P, j, e])
+            sl += ql
+            sh += qh
+        Ml[e] = sl + Gu[P, a, e]
+        Mh[e] = sh + Gu[P, a, e]
+    if E == 3:
+        # d det / d u_a = K22 M11 - 2 K12 M12 + K11 M22
+        t1l, t1h = imul(Klo[2], Khi[2], Ml[0], Mh[0])
+        t2l, t2h = imul(Klo[1], Khi[1], Ml[1], Mh[1])
+        t3l, t3h = imul(Klo[0], Khi[0], Ml[2], Mh[2])
+        num_lo = t1l - 2 * t2h + t3l
+        num_hi = t1h - 2 * t2l + t3h
+    else:
+        # d det / d u_a = sum_ab C_ab dK_ab / d u_a, the off-diagonal entries twice
+        num_lo = 0.0
+        num_hi = 0.0
+        for e in range(6):
+            tl_, th_ = imul(Cl[e], Ch[e], Ml[e], Mh[e])
+            mult = 1.0 if (e == 0 or e == 3 or e == 5) else 2.0
+            num_lo = num_lo + mult * tl_
+            num_hi = num_hi + mult * th_
+    return num_lo, num_hi
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _geometric_slope(P, a, basis, w, Gu, slo, shi, Klo, Khi, Cl, Ch, Ml, Mh, inv_lo, inv_hi):
+    """Enclosure of ``d ln det K_x / d u_a = tr(adj(K) dK/du_a) / det K`` with the geometric term: the rate of
+    :func:`_geometric_rate` times the enclosure of ``1 / det``."""
+    num_lo, num_hi = _geometric_rate(P, a, basis, w, Gu, slo, shi, Klo, Khi, Cl, Ch, Ml, Mh)
+    return imul(num_lo, num_hi, inv_lo, inv_hi)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _det2_at_stiffness(P, k, w, G0, Gu, c, r, side):
+    """A bound of ``q(u) = det(A^T diag(k) A + G(u))`` (2x2 ``K``, joint stiffnesses ``k`` (p,) fixed) over the
+    box of centre ``c`` and half-widths ``r`` (d,): its largest value for ``side`` 1, its least for -1.
+
+    ``G(u) = G0 + sum_a u_a Gu_a`` is affine, so with ``u = c + delta`` and ``X = K(c)``
+    ``q = det X + sum_a (X00 Gu_a11 + X11 Gu_a00 - 2 X01 Gu_a01) delta_a + s_0 s_2 - s_1^2``, ``s_e = Gu_e . delta``
+    in ``[-R_e, R_e]`` (``R_e = sum_a |Gu_ae| r_a``): the linear part's range is exact and the quadratic's lies
+    in ``[-R_0 R_2 - R_1^2, R_0 R_2]``; and the entries' interval product at fixed ``k`` bounds it too, the better
+    of the two is taken.  A margin of 1e-12 of the products of the entries' sizes covers the round-off (some
+    10^4 units of the last place of the terms, which is what a float det of a 2x2 can lose to cancellation).
+    """
+    X0 = G0[P, 0]
+    X1 = G0[P, 1]
+    X2 = G0[P, 2]
+    S0 = np.abs(X0)
+    S1 = np.abs(X1)
+    S2 = np.abs(X2)
+    for j in range(k.size):
+        t0 = k[j] * w[P, j, 0]
+        t1 = k[j] * w[P, j, 1]
+        t2 = k[j] * w[P, j, 2]
+        X0 += t0
+        X1 += t1
+        X2 += t2
+        S0 += np.abs(t0)
+        S1 += np.abs(t1)
+        S2 += np.abs(t2)
+    R0 = 0.0
+    R1 = 0.0
+    R2 = 0.0
+    for a in range(c.size):
+        X0 += c[a] * Gu[P, a, 0]
+        X1 += c[a] * Gu[P, a, 1]
+        X2 += c[a] * Gu[P, a, 2]
+        S0 += np.abs(c[a] * Gu[P, a, 0])
+        S1 += np.abs(c[a] * Gu[P, a, 1])
+        S2 += np.abs(c[a] * Gu[P, a, 2])
+        R0 += np.abs(Gu[P, a, 0]) * r[a]
+        R1 += np.abs(Gu[P, a, 1]) * r[a]
+        R2 += np.abs(Gu[P, a, 2]) * r[a]
+    lin = 0.0
+    for a in range(c.size):
+        lin += np.abs(X0 * Gu[P, a, 2] + X2 * Gu[P, a, 0] - 2.0 * X1 * Gu[P, a, 1]) * r[a]
+    q = X0 * X2 - X1 * X1
+    margin = 1e-12 * ((S0 + R0) * (S2 + R2) + (S1 + R1) * (S1 + R1))
+    if side > 0:
+        # the interval product at fixed k: K00 K11 at most the largest corner product, K01^2 at least the least
+        # square over [X1 - R1, X1 + R1]
+        centred = q + lin + R0 * R2
+        lo1 = X1 - R1
+        hi1 = X1 + R1
+        sq = 0.0 if (lo1 <= 0.0 and hi1 >= 0.0) else mn(lo1 * lo1, hi1 * hi1)
+        prod = mx(mx((X0 + R0) * (X2 + R2), (X0 - R0) * (X2 - R2)), mx((X0 + R0) * (X2 - R2), (X0 - R0) * (X2 + R2)))
+        return mn(centred, prod - sq) + margin
+    centred = q - lin - R0 * R2 - R1 * R1
+    lo1 = X1 - R1
+    hi1 = X1 + R1
+    sq = mx(lo1 * lo1, hi1 * hi1)
+    prod = mn(mn((X0 + R0) * (X2 + R2), (X0 - R0) * (X2 - R2)), mn((X0 + R0) * (X2 - R2), (X0 - R0) * (X2 + R2)))
+    return mx(centred, prod - sq) - margin
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu, geometric, interior_only, sign,
                incumbent, tol, pk, out_f, out_c, out_g, out_t, out_b, out_n, out_u):
@@ -680,6 +787,11 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     Boxes that touch ``k`` bounds, ``1 <= k <= d``, get the KKT test and the centred bounds about ``c'`` (the
     tests' reference ``_active_set_bounds``) here, unless ``interior_only``: ``monotone`` is then that test's
     result, and ``out_u`` holds ``c'`` where it is a feasible positive definite point.
+
+    With the geometric term and a 2x2 ``K`` the interval ``det`` is intersected with the determinant at the
+    stiffness ends (:func:`_det2_at_stiffness`).  With ``interior_only`` (the maximum's interior search) the
+    gradient's exclusion of 0 is read at the box's feasible points (without the clipped torques' slope 0), and a
+    box that may hold both kinds of ``K_x`` gets ``keep`` False where ``grad det`` excludes 0 there.
     """
     B, d = lo.shape
     p = caps.size
@@ -688,6 +800,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     kq = np.empty(p)
     El = np.empty(p)
     Eh = np.empty(p)
+    sfl = np.empty(p)
+    sfh = np.empty(p)
     glo = np.empty(d)
     E = w.shape[2]  # the entries of K_x with the geometric term: 3 (2x2) or 6 (3x3)
     Klo = np.empty(E)
@@ -767,13 +881,23 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             # no feasible point: nothing of this box is used (its centre is not a candidate)
             continue
         # -- joint stiffness enclosures (``EvenFunctionTable.bounds``) --
+        any_clipped = False
         for j in range(p):
             tb = joint[j]
             clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
             l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb,
-                                           out_t[T_LOW, b, j], out_t[T_HIGH, b, j], clipped)
+                                           out_t[T_LOW, b, j], out_t[T_HIGH, b, j], False)
             klo[j] = mx(l_, 0.0)
             khi[j] = h_
+            # the slopes at the box's feasible points (sfl, sfh), and over the whole box (slo, shi), where the
+            # clipped torques beyond a cap have slope 0 (``table_bounds``' ``clipped``): the centred bounds follow
+            # segments from the centre, which may leave F; the exclusion tests read feasible points only
+            sfl[j] = s_
+            sfh[j] = S_
+            if clipped:
+                any_clipped = True
+                s_ = mn(s_, 0.0)
+                S_ = mx(S_, 0.0)
             slo[j] = s_
             shi[j] = S_
         # -- natural bounds of f --
@@ -807,6 +931,13 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 P_lo, P_hi = imul(Klo[0], Khi[0], Klo[2], Khi[2])
                 S_lo, S_hi = _isq(Klo[1], Khi[1])
                 det_lo, det_hi = P_lo - S_hi, P_hi - S_lo
+                # the interval det loses that every entry depends on the same k and u: det K is non-decreasing
+                # in every k_j on positive definite K, and quadratic in u at fixed k (SPEC section 10), so the
+                # determinant at the stiffness ends over the box bounds it from above on the box's positive
+                # definite points, and from below on a box where it proves K positive definite
+                det_hi = mn(det_hi, _det2_at_stiffness(P, khi, w, G0, Gu, c, r, 1.0))
+                if Klo[0] > 0.0:
+                    det_lo = mx(det_lo, _det2_at_stiffness(P, klo, w, G0, Gu, c, r, -1.0))
                 certain_pd = (Klo[0] > 0.0) and (det_lo > 0.0)
                 no_pd = (Khi[0] <= 0.0) or (Khi[2] <= 0.0) or (det_hi <= 0.0)
                 if not no_pd and not certain_pd:
@@ -849,33 +980,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 cl[j], ch[j] = imul(ql, qh, inv_lo, inv_hi)
         else:
             for a in range(d):
-                for e in range(E):
-                    sl = 0.0
-                    sh = 0.0
-                    for j in range(p):
-                        dl, dh = imul(slo[j], shi[j], basis[P, j, a], basis[P, j, a])
-                        ql, qh = imul(dl, dh, w[P, j, e], w[P, j, e])
-                        sl += ql
-                        sh += qh
-                    Ml[e] = sl + Gu[P, a, e]
-                    Mh[e] = sh + Gu[P, a, e]
-                if E == 3:
-                    # d det / d u_a = K22 M11 - 2 K12 M12 + K11 M22
-                    t1l, t1h = imul(Klo[2], Khi[2], Ml[0], Mh[0])
-                    t2l, t2h = imul(Klo[1], Khi[1], Ml[1], Mh[1])
-                    t3l, t3h = imul(Klo[0], Khi[0], Ml[2], Mh[2])
-                    num_lo = t1l - 2 * t2h + t3l
-                    num_hi = t1h - 2 * t2l + t3h
-                else:
-                    # d det / d u_a = sum_ab C_ab dK_ab / d u_a, the off-diagonal entries twice
-                    num_lo = 0.0
-                    num_hi = 0.0
-                    for e in range(6):
-                        tl_, th_ = imul(Cl[e], Ch[e], Ml[e], Mh[e])
-                        mult = 1.0 if (e == 0 or e == 3 or e == 5) else 2.0
-                        num_lo = num_lo + mult * tl_
-                        num_hi = num_hi + mult * th_
-                glo[a], ghi[a] = imul(num_lo, num_hi, inv_lo, inv_hi)
+                glo[a], ghi[a] = _geometric_slope(P, a, basis, w, Gu, slo, shi, Klo, Khi, Cl, Ch, Ml, Mh, inv_lo,
+                                                  inv_hi)
         # -- centred bounds --
         spread = 0.0
         finite = True
@@ -889,6 +995,28 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             out_g[1, b, a] = ghi[a]
             if glo[a] > 0.0 or ghi[a] < 0.0:
                 excludes = True
+        if not excludes and geometric and interior_only and any_clipped and certain_pd:
+            # a box across a face: its centred bounds' gradient enclosure holds the slope 0 of the clipped
+            # torques beyond the cap, and so 0 itself wherever the maximum sits on that face (the interior search
+            # then halves such boxes down to the tolerance all along the face); an interior critical point is
+            # a feasible point, where every torque is within its cap, so the gradient at feasible points alone
+            # decides (SPEC section 10)
+            for a in range(d):
+                gl, gh = _geometric_slope(P, a, basis, w, Gu, sfl, sfh, Klo, Khi, Cl, Ch, Ml, Mh, inv_lo, inv_hi)
+                if gl > 0.0 or gh < 0.0:
+                    excludes = True
+                    break
+        if geometric and interior_only and not certain_pd and not no_pd:
+            # a box that may hold both kinds of K_x (across the curve det K_x = 0): at a positive definite point
+            # grad ln det = grad det / det with det > 0, so where the enclosure of grad det at the box's feasible
+            # points excludes 0 the box holds no interior critical point of the maximum, the only extremes the
+            # interior search seeks (SPEC section 10).  LndetProblem.boxes drops monotone boxes only where the
+            # centred bounds are usable (positive definite boxes), so such a box is not kept
+            for a in range(d):
+                gl, gh = _geometric_rate(P, a, basis, w, Gu, sfl, sfh, Klo, Khi, Cl, Ch, Ml, Mh)
+                if gl > 0.0 or gh < 0.0:
+                    out_b[B_KEEP, b] = False
+                    break
         if not excludes and not geometric and d == 2 and finite:
             # 0 outside the zonotope {sum_j c_j N_j}: a facet normal (perpendicular to a generator N_i)
             # separates it from 0 (exact in 2-D), where the coordinate enclosure of the gradient, a box around
