@@ -325,6 +325,31 @@ def _zonotope_isotropy_lower(st, form):
     U = U / np.where(norm > 0, norm, 1.0)[..., None]
     flip = np.einsum("bci,bi->bc", U, cw) < 0  # normals may point either way: towards the centre
     U = np.where(flip[..., None], -U, U)
+    # phi(u) = u . w_c - t_c mu_c - sum_j |u . gw_j - t_c gmu_j| is concave and piecewise linear, a bound for
+    # every |u| <= 1: its maximum over the disk is where two lines u . gw_j = t_c gmu_j meet inside the disk, where
+    # one meets the circle, or along a piece's gradient on the circle (the vertex directions above)
+    gmu = gens[:, 2, :n]  # (B, n)
+    cj = t_c[:, None] * gmu
+    nj = np.hypot(gw[:, 0], gw[:, 1])  # (B, n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        along = np.where(nj > 0, cj / np.where(nj > 0, nj, 1.0), 2.0)  # 2: no such point
+    across = np.sqrt(np.maximum(1.0 - along ** 2, 0.0))
+    unit = gw / np.where(nj > 0, nj, 1.0)[:, None, :]  # (B, 2, n)
+    perp = np.stack([-unit[:, 1], unit[:, 0]], axis=1)
+    extra = []
+    for sg in (-1.0, 1.0):
+        u = along[:, None, :] * unit + sg * across[:, None, :] * perp  # (B, 2, n)
+        ok = np.abs(along) <= 1.0
+        extra.append(np.where(ok[:, None, :], u, 0.0).transpose(0, 2, 1))  # (B, n, 2); invalid: u = 0, valid too
+    for i, k in itertools.combinations(range(n), 2):
+        M = np.stack([gw[:, :, i], gw[:, :, k]], axis=1)  # (B, 2, 2): rows gw_i, gw_k
+        det = np.linalg.det(M)
+        good = np.abs(det) > 1e-14 * nj[:, i] * nj[:, k]
+        rhs = np.stack([cj[:, i], cj[:, k]], axis=-1)
+        u = np.linalg.solve(np.where(good[:, None, None], M, np.eye(2)), rhs[..., None])[..., 0]
+        inside = good & (np.hypot(u[:, 0], u[:, 1]) <= 1.0)
+        extra.append(np.where(inside[:, None], u, 0.0)[:, None, :])
+    U = np.concatenate([U] + extra, axis=1)
     lin_c = np.einsum("bci,bi->bc", U, cw) - t_c[:, None] * centre[:, None, 2]
     lin_g = np.einsum("bci,bin->bcn", U, gw) - t_c[:, None, None] * gens[:, None, 2, :n]
     mu_err = t_c * eps[:, 2]  # mu's own error generator: |u . 0 - t_c eps_mu|

@@ -76,7 +76,10 @@ def test_line_intersections_parallel_and_nonfinite_rows_are_no_vertex():
 
 
 def _plain_polish(ss, quantity, sign, best, best_z, poses, steps=6):
-    """The polish as it was: every row stepped every time, two spring_state calls per step."""
+    """The polish written plainly: every row stepped every time, two spring_state calls per step and fraction
+    (the anisotropy tries the full step truncated by the ratio test, and its half, quarter and eighth, and keeps
+    the first that does best)."""
+    fractions = (1.0, 0.5, 0.25, 0.125) if quantity == "anisotropy" else (1.0,)
     poses = poses[np.isfinite(best[poses])]
     z = best_z[poses].copy()
     score = best[poses].copy()
@@ -96,11 +99,18 @@ def _plain_polish(ss, quantity, sign, best, best_z, poses, steps=6):
         step = np.zeros_like(z)
         step[ok] = np.linalg.solve(JtJ[ok] + damp[ok] + 1e-300 * np.eye(m), rhs[ok][..., None])[..., 0]
         alpha = feasibility_step(ss, poses, z, step)
-        cand = z + alpha[:, None] * step
-        val = sign * D.quantity_values(spring_state(ss, poses, cand, energy=False).K, quantity)
-        better = ok & ss.feasible(poses, cand, 1e-12) & (val > score)
-        z[better] = cand[better]
-        score = np.where(better, val, score)
+        top = np.full(poses.size, -np.inf)
+        top_z = z.copy()
+        for frac in fractions:
+            cand = z + (frac * alpha)[:, None] * step
+            val = sign * D.quantity_values(spring_state(ss, poses, cand, energy=False).K, quantity)
+            val = np.where(ok & ss.feasible(poses, cand, 1e-12) & ~np.isnan(val), val, -np.inf)
+            gain = val > top
+            top = np.where(gain, val, top)
+            top_z[gain] = cand[gain]
+        better = top > score
+        z[better] = top_z[better]
+        score = np.where(better, top, score)
     best, best_z = best.copy(), best_z.copy()
     best[poses], best_z[poses] = score, z
     return best, best_z

@@ -52,7 +52,8 @@ from ._driver import DEFAULT_LEVELS, branch_and_bound
 from ._forms import FormProblem, eig_parts
 from ._problem import BoxBounds, FacePoints
 from .._kinematics import Configuration
-from ._spring_space import SpringSpace, SpringState, feasibility_step, grid_points, spring_space, spring_state
+from ._spring_space import (SpringSpace, SpringState, feasibility_step, grid_points, initial_box, spring_space,
+                            spring_state)
 from .._stiffness import quadratic_form
 
 __all__ = ["DIRECTIONAL_QUANTITIES", "DirectionalExtreme", "DirectionalRange", "PrincipalStiffness",
@@ -72,6 +73,9 @@ _SEED_POINTS = 5
 #: A pose's budget of live boxes in one face dimension's search: beyond it the pose stops, not certified (its
 #: open boxes' bounds stay in its gap).  Decided per pose, so that a pose's result is the same alone or in a batch.
 _MAX_LIVE_PER_POSE = 8192
+#: Seeds per pose (its best ones) from which the incumbents of the extremes an isotropic ``K_x`` may hold are
+#: polished (:func:`_polish_isotropy`).
+_POLISH_STARTS = 4
 
 
 # --------------------------------------------------------------------------------------------------
@@ -421,31 +425,30 @@ def _vertex_points(ss: SpringSpace, f: _Faces):
 
 
 
-def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps: int = 6):
-    """Levenberg-Marquardt steps from the incumbents of ``poses`` towards an isotropic ``K_x``; kept where feasible
-    and better.
+def _isotropy_steps(ss: SpringSpace, quantity, sign, rows, z, score, steps: int):
+    """Levenberg-Marquardt steps on rows ``(rows, z)`` (R,), (R, m) with scores ``score`` (R,) (``sign * f``) towards
+    an isotropic ``K_x``; every step is kept where it is feasible and scores better (the full step, truncated by
+    the ratio test, or its half, quarter or eighth: from far away a full Gauss-Newton step often overshoots).
 
-    Where an isotropic stiffness is reachable the smallest anisotropy (1), and often the smallest ``lambda_max``
-    and the largest ``lambda_min``, sit at it, a cone-shaped extreme: boxes about it keep bounds near the extreme
-    until a centre falls within the tolerance of it, some 20 halvings per coordinate.  The residual
-    ``((K11 - K22) / 2, K12) / mu`` (``mu = (K11 + K22) / 2``) vanishes exactly there, and Gauss-Newton finds it in
-    a few steps.  Only incumbents change: the bounds never use this.
+    Returns the rows' new ``z`` and scores.
     """
-    poses = poses[np.isfinite(best[poses])]
-    if poses.size == 0 or ss.m == 0:
-        return best, best_z
-    z = best_z[poses].copy()
-    score = best[poses].copy()
     m = ss.m
+    z = z.copy()
+    score = score.copy()
     # A row's step is a function of its own z alone: a row whose step was not taken would try the same step
-    # again, so only the rows whose last step was taken go on (``act``, indices into ``poses``), and the state at
-    # a taken candidate is the next step's (the same rows, the same values: one spring_state per step, not two).
-    act = np.arange(poses.size)
-    st = spring_state(ss, poses, z, energy=False)
+    # again, so only the rows whose last step was taken go on (``act``, indices into ``rows``), and the state at
+    # a taken candidate is the next step's (the same rows, the same values: one spring_state per step).
+    act = np.arange(rows.size)
+    st = spring_state(ss, rows, z, energy=False)
+    # the anisotropy's minimum is 1 wherever isotropy is reachable, and every box then ends at once: worth the
+    # fractions' four evaluations per step; for the eigenvalues' extremes an isotropic K_x is only sometimes the
+    # extreme (4R^RR: lambda_min's maxima sit at vertices and edges), and the full step alone does
+    fractions = np.array([1.0, 0.5, 0.25, 0.125] if quantity == "anisotropy" else [1.0])
+    F_ = fractions.size
     for _ in range(steps):
         if act.size == 0:
             break
-        p_act, z_act = poses[act], z[act]
+        p_act, z_act = rows[act], z[act]
         K, dK = st.K, st.dK
         mu = 0.5 * (K[:, 0, 0] + K[:, 1, 1])
         F = np.stack([0.5 * (K[:, 0, 0] - K[:, 1, 1]), K[:, 0, 1]], axis=-1) / mu[:, None]
@@ -463,19 +466,150 @@ def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps
             except np.linalg.LinAlgError:
                 break
         alpha = feasibility_step(ss, p_act, z_act, step)
-        cand = z_act + alpha[:, None] * step
-        st_c = spring_state(ss, p_act, cand, energy=False)
+        # the candidates of every row, fraction by fraction (rows of fraction f at f * R + r)
+        cand = (z_act[None] + (fractions[:, None] * alpha[None, :])[..., None] * step[None]).reshape(-1, m)
+        p_rep = np.tile(p_act, F_)
+        st_c = spring_state(ss, p_rep, cand, energy=False)
         val = sign * quantity_values(st_c.K, quantity)
-        better = ok & ss.feasible(p_act, cand, 1e-12) & (val > score[act])
+        val = np.where(ss.feasible(p_rep, cand, 1e-12) & np.tile(ok, F_), val, -np.inf).reshape(F_, -1)
+        val = np.where(np.isnan(val), -np.inf, val)
+        pick = np.argmax(val, axis=0)  # the first fraction that does best
+        top = val[pick, np.arange(act.size)]
+        better = top > score[act]
         taken = act[better]
-        z[taken] = cand[better]
-        score[taken] = val[better]
+        chosen = pick[better] * act.size + np.flatnonzero(better)
+        z[taken] = cand[chosen]
+        score[taken] = top[better]
         act = taken
-        st = SpringState(*(a[better] for a in (st_c.torque, st_c.deflection, st_c.kappa, st_c.dkappa, st_c.K,
-                                                st_c.dK, st_c.energy, st_c.denergy)))
+        st = SpringState(*(a[chosen] for a in (st_c.torque, st_c.deflection, st_c.kappa, st_c.dkappa, st_c.K,
+                                              st_c.dK, st_c.energy, st_c.denergy)))
+    return z, score
+
+
+def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps: int = 6, starts=None):
+    """Levenberg-Marquardt steps from the incumbents of ``poses`` (and from ``starts``) towards an isotropic
+    ``K_x``; kept where feasible and better.
+
+    Where an isotropic stiffness is reachable the smallest anisotropy (1), and often the smallest ``lambda_max``
+    and the largest ``lambda_min``, sit at it, a cone-shaped extreme: boxes about it keep bounds near the extreme
+    until a centre falls within the tolerance of it, some 20 halvings per coordinate.  The residual
+    ``((K11 - K22) / 2, K12) / mu`` (``mu = (K11 + K22) / 2``) vanishes exactly there, and Gauss-Newton finds it in
+    a few steps; where no isotropic ``K_x`` is reachable it minimises the residual's norm, a monotone function of
+    the anisotropy.  Once the incumbent is isotropic the anisotropy's minimum needs no box: every bound is at
+    least 1.  Only incumbents change: the bounds never use this.
+
+    Parameters
+    ----------
+    starts : (ndarray, ndarray, ndarray), optional
+        More starting points ``(pose, z, score)`` (R,), (R, m), (R,): the best of all a pose's runs is kept.
+    """
+    poses = poses[np.isfinite(best[poses])]
+    if ss.m == 0 or (poses.size == 0 and starts is None):
+        return best, best_z
+    rows, z, score = poses, best_z[poses], best[poses]
+    if starts is not None:
+        rows = np.concatenate([rows, starts[0]])
+        z = np.concatenate([z, starts[1]])
+        score = np.concatenate([score, starts[2]])
+    if rows.size == 0:
+        return best, best_z
+    z, score = _isotropy_steps(ss, quantity, sign, rows, z, score, steps)
+    top, index = _best(rows, score, ss.n_poses)
+    better = (index >= 0) & (top > best)
+    best, best_z = best.copy(), best_z.copy()
+    best[better] = top[better]
+    best_z[better] = z[index[better]]
+    return best, best_z
+
+
+def _form_vector(K, quantity, d):
+    """The fixed vector ``v`` of the form ``v^T K v`` that equals the quantity at ``K`` (R, 2, 2): ``d`` for
+    ``kdir``, the top eigenvector for ``lambda_max``, the bottom one for ``lambda_min``, shape (R, 2)."""
+    if quantity == "kdir":
+        return d
+    return np.linalg.eigh(K)[1][..., -1 if quantity == "lambda-max" else 0]
+
+
+def _form_value_gradient(ss: SpringSpace, rows, z, quantity, d):
+    """``v^T K v`` and its gradient ``v^T (dK / dz_a) v`` at ``z`` (R, m) for the vector of :func:`_form_vector`
+    there (the quantity and, where ``lambda_max`` is simple, its gradient): shapes (R,), (R, m)."""
+    st = spring_state(ss, rows, z, energy=False)
+    v = _form_vector(st.K, quantity, d)
+    # quadratic_form: a fixed order of summation, so that a row's value does not depend on its batch
+    return quadratic_form(v, st.K), quadratic_form(v[:, None, :], st.dK)
+
+
+def _newton_convex(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int = 5):
+    """Newton steps from the incumbents of ``poses`` towards the minimum of ``k_d`` or ``lambda_max`` (where every
+    spring's stiffness is convex in its torque these are convex in ``z``, and the minimum is interior under a
+    load: :meth:`_FormBoxes.boxes` certifies it by the tangent plane at the incumbent, whose gradient these steps
+    take to round-off).  The Hessian is a central difference of the exact gradient; a step is kept where it is
+    feasible and lowers the value (the full step truncated by the ratio test, or a half, quarter or eighth of
+    it).  Only incumbents change.  ``best`` is the score ``-f``.
+    """
+    poses = poses[np.isfinite(best[poses]) & np.all(np.isfinite(best_z[poses]), axis=1)]
+    m = ss.m
+    if poses.size == 0 or m == 0:
+        return best, best_z
+    centre, half = initial_box(ss)
+    h = 1e-6 * np.max(half[poses], axis=1)  # (R,): well above the gradient's round-off, well below its scale
+    z = best_z[poses].copy()
+    score = best[poses].copy()
+    dd = None if d is None else d[poses]
+    act = np.arange(poses.size)
+    fractions = np.array([1.0, 0.5, 0.25, 0.125])
+    for _ in range(steps):
+        if act.size == 0:
+            break
+        p_act, z_act = poses[act], z[act]
+        R = act.size
+        d_act = None if dd is None else dd[act]
+        # the gradient at z and at z +- h e_a (the Hessian's central differences) in one evaluation: rows
+        # (1 + 2 m) R, the point first, then +h e_a and -h e_a for every a
+        E = np.eye(m)[None] * h[act][:, None, None]  # (R, m, m)
+        pts = np.concatenate([z_act[:, None, :], z_act[:, None, :] + E, z_act[:, None, :] - E], axis=1)  # (R, 1+2m, m)
+        pr = np.repeat(p_act, 1 + 2 * m)
+        pts = pts.reshape(-1, m)
+        inside = ss.feasible(pr, pts, 0.0).reshape(R, 1 + 2 * m).all(axis=1)
+        pts = np.where(np.repeat(inside, 1 + 2 * m)[:, None], pts, np.repeat(z_act, 1 + 2 * m, axis=0))
+        G = _form_value_gradient(ss, pr, pts, quantity, None if d_act is None else np.repeat(d_act, 1 + 2 * m,
+                                                                                           axis=0))[1]
+        G = G.reshape(R, 1 + 2 * m, m)
+        g = G[:, 0]
+        H = (G[:, 1:1 + m] - G[:, 1 + m:]) / (2.0 * h[act][:, None, None])  # (R, m, m): row a is d g / d z_a
+        H = 0.5 * (H + np.swapaxes(H, 1, 2))
+        ok = inside & np.all(np.isfinite(H), axis=(1, 2)) & np.all(np.isfinite(g), axis=1)
+        # a descent direction: where H is not positive definite (the incumbent outside the convex range), shifted
+        # until it is (Levenberg-Marquardt), so that the step still goes downhill
+        ev = np.linalg.eigvalsh(np.where(ok[:, None, None], H, np.eye(m)))
+        shift = np.where(ev[:, 0] > 0, 0.0, np.abs(ev[:, 0]) + 1e-3 * np.abs(ev[:, -1]) + 1e-300)
+        H = H + shift[:, None, None] * np.eye(m)
+        step = np.zeros_like(z_act)
+        if np.any(ok):
+            step[ok] = -np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
+        alpha = feasibility_step(ss, p_act, z_act, step)
+        cand = (z_act[None] + (fractions[:, None] * alpha[None, :])[..., None] * step[None]).reshape(-1, m)
+        p_rep = np.tile(p_act, fractions.size)
+        K = spring_state(ss, p_rep, cand, energy=False, derivatives=False).K
+        val = -quantity_values(K, quantity, None if d_act is None else np.tile(d_act, (fractions.size, 1)))
+        val = np.where(ss.feasible(p_rep, cand, 1e-12) & np.tile(ok, fractions.size), val, -np.inf)
+        val = np.where(np.isnan(val), -np.inf, val).reshape(fractions.size, -1)
+        pick = np.argmax(val, axis=0)
+        top = val[pick, np.arange(R)]
+        # a step that gains less than 1e-15 of the value is round-off: the row has converged
+        better = top > score[act] + 1e-15 * np.abs(score[act])
+        taken = act[better]
+        z[taken] = cand[pick[better] * R + np.flatnonzero(better)]
+        score[taken] = top[better]
+        act = taken
     best, best_z = best.copy(), best_z.copy()
     best[poses], best_z[poses] = score, z
     return best, best_z
+
+
+#: The minima bounded through the convexity of ``v^T K v`` in ``z`` where every spring's stiffness is convex in
+#: its torque (:meth:`_FormBoxes._convex_bound`, SPEC section 11), and polished by Newton steps.
+_CONVEX_EXTREMES = (("kdir", "min"), ("lambda-max", "min"), ("lambda-min", "min"))
 
 
 class _FormBoxes:
@@ -493,22 +627,84 @@ class _FormBoxes:
 
     def __init__(self, space: SpringSpace, quantity, directions, sense, forms=None):
         self.forms = FormProblem(space) if forms is None else forms
+        self.space = space
         self.quantity = quantity
         self.directions = directions
         self.sense = sense
         self.incumbent = None
+        if (quantity, sense) in _CONVEX_EXTREMES and space.hessians is None:
+            # k_j convex on |tau_j| <= cap_j (ln k_j is: EvenFunctionTable.log_convex_cap); the driver then passes
+            # the incumbents (anchor) and cuts the box that holds one into a convex box about it and slabs
+            cap = np.array([t.log_convex_cap for t in space.tables], dtype=float)
+            if np.any(cap > 0):
+                self.log_convex = cap
+                self.log_convex_reach = cap  # the even extension only: no one-signed reach
+                self.basis = self.forms.basis
+                self.tau0 = self.forms.tau0
 
     def boxes(self, pose, lo, hi, anchor=None):
         d = None if self.directions is None else self.directions[pose]
         st, f_lo, f_hi, f_c, grad = self.forms.form_bounds(pose, lo, hi, self.quantity, d, gradient=True,
                                                            sense=self.sense)
         keep, c = st["keep"], st["c"]
+        if self.log_convex is not None and anchor is not None:
+            f_lo = self._convex_bound(pose, anchor, st, f_lo, d)
         critical = ~np.any((grad[0] > 0) | (grad[1] < 0), axis=1)  # 0 may lie in the gradient's enclosure
         valued = ~np.isnan(f_c)
         rows = np.flatnonzero(keep & st["feas"] & valued & ~critical)
         extra = FacePoints(rows, c[rows], f_c[rows])
         return BoxBounds(keep & critical, f_lo, f_hi, c, f_c, st["feas"], valued, np.zeros(pose.size, dtype=bool),
                          st["lo"], st["hi"], (f_c, f_c), extra)
+
+    def _convex_bound(self, pose, anchor, st, f_lo, d):
+        r"""Lower bounds of ``k_d`` or ``lambda_max`` on the boxes where every ``|t_s|`` stays within the range on
+        which ``kappa_s`` is convex: there ``q_v(z) = v^T K(z) v = sum_s kappa_s(t_s(z)) (a_s . v)^2`` is convex in
+        ``z`` for every fixed ``v`` (non-negative weights, convex functions of affine torques), and ``k_d = q_d``,
+        ``lambda_max >= q_v`` with equality at the point where ``v`` is the top eigenvector.  So at a point ``a``
+        of the box, with ``v`` chosen there, ``f(z) >= q_v(a) + grad q_v(a) . (z - a)`` on the box, and its
+        minimum over the box is a lower bound.  ``a`` is the point of the box nearest to the pose's incumbent
+        (the incumbent itself when the box holds it: the bound is then the incumbent's value up to its
+        gradient's residual, which Newton steps take to round-off), or the centre where there is none.  Values
+        and gradients are exact (the laws, not the tables), less ``1e-12`` of their size for round-off."""
+        lo, hi, keep = st["lo"], st["hi"], st["keep"]
+        c = 0.5 * (lo + hi)
+        r = 0.5 * (hi - lo)
+        Bp = self.forms.basis[pose]
+        m = c.shape[1]
+        with np.errstate(invalid="ignore"):
+            # the torques' largest magnitude over the box, summed coordinate by coordinate (batch-independent)
+            tc = self.forms.tau0[pose].copy()
+            tr = np.zeros_like(tc)
+            for k in range(m):
+                tc += Bp[:, :, k] * c[:, k, None]
+                tr += np.abs(Bp[:, :, k]) * r[:, k, None]
+            rows = np.flatnonzero(keep & np.all(np.abs(tc) + tr <= self.log_convex, axis=1))
+        if rows.size == 0:
+            return f_lo
+        a = np.clip(anchor[rows], lo[rows], hi[rows])
+        a = np.where(np.isfinite(a), a, c[rows])
+        dlo, dhi = lo[rows] - a, hi[rows] - a
+        if self.quantity == "lambda-min":
+            # lambda_min(K(z)) = min_v q_v(z) >= min_v [q_v(a) + grad q_v(a) . (z - a)] = lambda_min(L(z)) with the
+            # tangent matrix L(z) = K(a) + sum_a (z - a)_a dK/dz_a(a), affine in z: lambda_min of it is concave, so
+            # its minimum over the box is at a corner
+            st_a = spring_state(self.space, pose[rows], a, energy=False)
+            corners = np.array(list(itertools.product((0.0, 1.0), repeat=m)))  # (2^m, m)
+            step = dlo[:, None, :] + corners[None] * (dhi - dlo)[:, None, :]  # (R, 2^m, m)
+            L = np.broadcast_to(st_a.K[:, None], step.shape[:2] + (2, 2)).copy()
+            size = np.abs(st_a.K).max(axis=(1, 2))
+            for k in range(m):
+                L += step[:, :, k, None, None] * st_a.dK[:, None, k]
+                size = size + np.abs(dhi - dlo)[:, k] * np.abs(st_a.dK[:, k]).max(axis=(1, 2))
+            mean, rad = eig_parts(L[..., 0, 0], L[..., 0, 1], L[..., 1, 1])
+            bound = np.min(mean - rad, axis=1) - 1e-12 * size
+        else:
+            q, g = _form_value_gradient(self.space, pose[rows], a, self.quantity, None if d is None else d[rows])
+            lin = np.minimum(g * dlo, g * dhi).sum(axis=1)
+            bound = q + lin - 1e-12 * (np.abs(q) + np.sum(np.abs(g) * (dhi - dlo), axis=1))
+        f_lo = f_lo.copy()
+        f_lo[rows] = np.where(np.isfinite(bound), np.fmax(f_lo[rows], bound), f_lo[rows])
+        return f_lo
 
 
 class FormQuantity:
@@ -555,10 +751,13 @@ class FormQuantity:
         return 0.5 if self.quantity == "anisotropy" else 0.45
 
     def polish(self, prob, sense, best, best_u, scale, live):
-        if (self.quantity, sense) not in _ISOTROPIC_EXTREMES:
-            return best, best_u
         live = live[np.all(np.isfinite(best_u[live]), axis=1)]  # a face's own incumbent, not its pose's seed
-        return _polish_isotropy(self.space, self.quantity, 1.0 if sense == "max" else -1.0, best, best_u, live)
+        if (self.quantity, sense) in _ISOTROPIC_EXTREMES:
+            best, best_u = _polish_isotropy(self.space, self.quantity, 1.0 if sense == "max" else -1.0, best,
+                                            best_u, live)
+        if (self.quantity, sense) in _CONVEX_EXTREMES and getattr(prob, "log_convex", None) is not None:
+            best, best_u = _newton_convex(self.space, self.quantity, best, best_u, live, self.directions)
+        return best, best_u
 
 
 #: The extremes that an isotropic ``K_x`` may hold (:func:`_polish_isotropy`).
@@ -593,9 +792,13 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
     C = F // n  # every pose has the same faces (_faces)
     sign = 1.0 if sense == "max" else -1.0
     seed = np.where(best > -np.inf, sign * best, np.nan)[f.owner]  # values (NaN: none), off the face: no point
+    # the interior (k = m: v = z) knows the seeds' points too, so that its polish and convexity bound start there
+    seed_v = best_z[f.owner] if f.T.shape[2] == space.m and f.T.shape[1] == f.T.shape[2] else np.full((F, space.m),
+                                                                                                       np.nan)
+    seed_v = np.where(np.isnan(seed)[:, None], np.nan, seed_v)
     res = branch_and_bound(space.A, space.basis, space.offset, space.caps, space.tables, sense=sense,
                            hessians=space.hessians, tol=0.0, rtol=tol, levels=levels, interior_only=True,
-                           incumbent=(seed, np.full((F, space.m), np.nan)), group_size=C, max_live_per_pose=cap,
+                           incumbent=(seed, seed_v), group_size=C, max_live_per_pose=cap,
                            quantity=FormQuantity(space, quantity, None if d is None else d[f.owner], f.forms))
     score = np.where(res.feasible & ~np.isnan(res.value), sign * res.value, -np.inf).reshape(n, C)
     j = np.argmax(score, axis=1)
@@ -636,6 +839,25 @@ def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
     return gp, gz, quantity_values(K, quantity, None if d is None else d[gp])
 
 
+def _maximum_on_boundary(ss: SpringSpace, quantity, sense) -> bool:
+    r"""Whether the maximum of ``k_d`` or an eigenvalue lies on the boundary of the feasible polytope, so that the
+    interior (the ``m``-face) needs no search: with no load and no geometric term every spring torque is linear
+    in ``z`` (``t(0) = 0``), and with stiffening laws (``SpringLaw.is_stiffening``, the exact path's condition for
+    ``ln det``) ``kappa_s(alpha t) >= kappa_s(t)`` for ``alpha >= 1``; for ``z`` inside ``P`` the point
+    ``alpha* z`` on its boundary (``alpha* > 1``, ``P`` bounded) has ``K(alpha* z) - K(z) = sum_s (kappa_s(alpha* t_s)
+    - kappa_s(t_s)) a_s a_s^T >= 0`` (Loewner), and ``k_d``, ``lambda_min`` and ``lambda_max`` are
+    Loewner-monotone (SPEC section 11).  The anisotropy is not."""
+    return (sense == "max" and quantity != "anisotropy" and ss.hessians is None and ss.m > 0
+            and bool(np.all(ss.offset == 0.0)) and all(law.is_stiffening for law in ss.laws))
+
+
+def _minimum_at_zero(ss: SpringSpace, quantity, sense) -> bool:
+    """Whether the minimum of ``k_d`` or an eigenvalue is at ``z = 0``: under the conditions of
+    :func:`_maximum_on_boundary` every ``kappa_s(t_s) >= kappa_s(0)``, so ``K(z) >= K(0)`` (Loewner) on all of
+    ``P``.  ``z = 0`` is one of the seeds (the grid's centre, :func:`_seeds`), evaluated exactly."""
+    return sense == "min" and _SEED_POINTS % 2 == 1 and _maximum_on_boundary(ss, quantity, "max")
+
+
 def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap):
     """The certified extreme of every pose of ``ss``: over its seeds (:func:`_seeds`, exact values: the vertices
     among them) and then the critical points of its faces of every dimension, up to the interior, each pose's
@@ -671,8 +893,24 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
     open_ = np.zeros(N, dtype=bool)
     boxes = 0
     if (quantity, sense) in _ISOTROPIC_EXTREMES:
-        best, best_z = _polish_isotropy(ss, quantity, sign, best, best_z, np.arange(N))
-    for k in range(1, m + 1):
+        starts = None
+        if gp.size and quantity == "anisotropy":
+            # the next best seeds of every pose start runs too: from the best alone (often a vertex, where the
+            # step leaves the polytope at once) Gauss-Newton misses most isotropic points (4R^RR: 10 of 40 poses)
+            order = np.lexsort((-score, gp))
+            rank = np.arange(gp.size) - np.searchsorted(gp[order], gp[order])
+            pick = order[(rank >= 1) & (rank < _POLISH_STARTS) & np.isfinite(score[order])]
+            starts = (gp[pick], gz[pick], score[pick])
+        best, best_z = _polish_isotropy(ss, quantity, sign, best, best_z, np.arange(N), starts=starts)
+    if (quantity, sense) in _CONVEX_EXTREMES and m > 0:
+        best, best_z = _newton_convex(ss, quantity, best, best_z, np.arange(N), d)
+    if _minimum_at_zero(ss, quantity, sense):
+        top = 0  # the seeds hold z = 0, the minimum
+    elif _maximum_on_boundary(ss, quantity, sense):
+        top = m - 1
+    else:
+        top = m
+    for k in range(1, top + 1):
         best, best_z, s_k, o_k, feas_k, b_k = _face_search(faces[k], N, quantity, sense, d, tol, levels, cap, best,
                                                            best_z)
         settled = np.maximum(settled, s_k)

@@ -251,6 +251,43 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
         for j in range(n):
             val -= np.abs(u0 * gw[0, j] + u1 * gw[1, j] - t_c * gmu[j])
         best = mx(best, val) if q > 0 else val
+    # phi(u) = u . w_c - t_c mu_c - sum_j |u . gw_j - t_c gmu_j| is concave and piecewise linear in u, and a bound
+    # for every |u| <= 1: its maximum over the disk sits where two of the lines u . gw_j = t_c gmu_j meet (inside
+    # the disk), where one meets the circle, or on the circle along a piece's gradient (the vertex directions
+    # above).  Without these, the candidates above are the optimum only where mu is constant on the box, and the
+    # bound falls short of the relaxation's by a first-order term (t_c |gmu| r), which costs the near-isotropic
+    # minima most of their boxes
+    for i in range(n):
+        gi0 = gw[0, i]
+        gi1 = gw[1, i]
+        ni = np.hypot(gi0, gi1)
+        if not (ni > 0):
+            continue
+        ci = t_c * gmu[i]
+        along = ci / ni
+        if np.abs(along) <= 1.0:
+            across = np.sqrt(1.0 - along * along)
+            for sg in (-1.0, 1.0):
+                u0 = (along * gi0 - sg * across * gi1) / ni
+                u1 = (along * gi1 + sg * across * gi0) / ni
+                val = u0 * centre0 + u1 * centre1 - t_c * centre2
+                for j in range(n):
+                    val -= np.abs(u0 * gw[0, j] + u1 * gw[1, j] - t_c * gmu[j])
+                best = mx(best, val)
+        for k in range(i + 1, n):
+            det = gi0 * gw[1, k] - gi1 * gw[0, k]
+            if not (np.abs(det) > 1e-14 * ni * np.hypot(gw[0, k], gw[1, k])):
+                continue
+            ck = t_c * gmu[k]
+            u0 = (ci * gw[1, k] - gi1 * ck) / det
+            u1 = (gi0 * ck - ci * gw[0, k]) / det
+            nu = np.hypot(u0, u1)
+            if not (nu <= 1.0):
+                continue
+            val = u0 * centre0 + u1 * centre1 - t_c * centre2
+            for j in range(n):
+                val -= np.abs(u0 * gw[0, j] + u1 * gw[1, j] - t_c * gmu[j])
+            best = mx(best, val)
     h_lo = best - t_c * eps[2]  # |w| - t_c mu >= h_lo on the box (mu's own error generator last)
     t_lo = t_c + (h_lo / mu_hi if h_lo >= 0 else h_lo / mu_lo)
     t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)

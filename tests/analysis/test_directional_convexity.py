@@ -1,0 +1,150 @@
+"""The control quantities' shortcuts from convexity and monotonicity (SPEC section 11, issue 23).
+
+- the tangent bounds of ``k_d``, ``lambda_max`` and ``lambda_min`` on boxes where every spring's stiffness is
+  convex (``_FormBoxes._convex_bound``) hold the truth at random points of random boxes, and are tight at the
+  minimiser that Newton steps (``_newton_convex``) find;
+- the conditions under which the minimum is at ``z = 0`` and the maximum on the polytope's boundary hold
+  exactly where their proof does (no load, no geometric term, stiffening laws; not for the anisotropy);
+- the anisotropy's polish from several seeds reaches isotropy where it is reachable.
+"""
+
+import numpy as np
+import pytest
+
+import vsmlab
+from vsmlab.analysis import workspace
+from vsmlab.analysis.certified import _directional as D
+from vsmlab.analysis.certified._spring_space import initial_box, spring_space, spring_state
+
+from .test_certified import softening_spring
+
+LOAD = (0.0, -5.0)
+
+
+def _space(did, load, n=60, seed=5, springs=None):
+    """The spring space at a seeded sample of ``n`` workspace poses (N = 41) of the solution all 1s."""
+    mech = vsmlab.design(did)
+    if springs is not None:
+        mech = mech.replace_springs(springs)
+    sol = (1,) * mech.n_legs
+    ws = workspace(mech, sol, 41)
+    idx = np.sort(np.random.default_rng(seed).choice(ws.n_points, size=min(n, ws.n_points), replace=False))
+    cfg = vsmlab.configure(mech, ws.points[idx], sol)
+    return spring_space(cfg.subset(cfg.valid), load=load)
+
+
+def _interior_boxes(ss, rng, per_pose=6):
+    """Random small boxes about random feasible points, with a random anchor (some inside their box)."""
+    c, h = initial_box(ss)
+    pose = np.repeat(np.arange(ss.n_poses), per_pose)
+    centre = c[pose] + 0.3 * h[pose] * rng.uniform(-1, 1, (pose.size, ss.m))
+    half = h[pose] * rng.uniform(0.002, 0.05, (pose.size, 1))
+    anchor = centre + half * rng.uniform(-3, 3, (pose.size, ss.m))
+    return pose, centre - half, centre + half, anchor
+
+
+@pytest.mark.parametrize("quantity", ["kdir", "lambda-max", "lambda-min"])
+@pytest.mark.parametrize("did", ["4R^RR", "2R^R^R", "3R^RR"])
+def test_convex_bounds_hold_the_truth(did, quantity):
+    ss = _space(did, LOAD)
+    rng = np.random.default_rng(11)
+    pose, lo, hi, anchor = _interior_boxes(ss, rng)
+    a = rng.uniform(0, np.pi, ss.n_poses)
+    directions = np.stack([np.cos(a), np.sin(a)], axis=-1) if quantity == "kdir" else None
+    boxes = D._FormBoxes(ss, quantity, directions, "min")
+    assert boxes.log_convex is not None and np.all(boxes.log_convex > 0), "the paper's law is convex near 0"
+    d = None if directions is None else directions[pose]
+    st, f_lo, _, _ = boxes.forms.form_bounds(pose, lo, hi, quantity, d, gradient=False, sense="min")
+    bound = boxes._convex_bound(pose, anchor, st, np.full(pose.size, -np.inf), d)
+    used = np.isfinite(bound)
+    assert used.sum() > pose.size // 3, "too few boxes inside the convex range to test"
+    # the truth at random points of every box that the bound covers
+    rows = np.flatnonzero(used)
+    R = np.repeat(rows, 50)
+    z = st["lo"][R] + (st["hi"][R] - st["lo"][R]) * rng.uniform(0, 1, (R.size, ss.m))
+    K = spring_state(ss, pose[R], z, energy=False, derivatives=False).K
+    v = D.quantity_values(K, quantity, None if d is None else d[R])
+    worst = np.full(pose.size, np.inf)
+    np.minimum.at(worst, R, v)
+    assert np.all(bound[rows] <= worst[rows] + 1e-12 * np.abs(worst[rows])), \
+        f"{did} {quantity}: a tangent bound above the truth by {np.max(bound[rows] - worst[rows]):.3g}"
+    # not vacuous: the bound beats the box bound somewhere
+    assert np.any(bound[rows] > f_lo[rows])
+
+
+@pytest.mark.parametrize("quantity", ["kdir", "lambda-max", "lambda-min"])
+def test_newton_reaches_the_loaded_minimum_and_its_bound_is_tight(quantity):
+    ss = _space("4R^RR", LOAD, n=30)
+    N, m = ss.n_poses, ss.m
+    d = np.tile([np.cos(0.4), np.sin(0.4)], (N, 1)) if quantity == "kdir" else None
+    c, h = initial_box(ss)
+    z0 = c + 0.05 * h
+    best = -D.quantity_values(spring_state(ss, np.arange(N), z0, energy=False).K, quantity, d)
+    b1, z1 = D._newton_convex(ss, quantity, best, z0, np.arange(N), d, steps=8)
+    assert np.all(b1 >= best)
+    _, g = D._form_value_gradient(ss, np.arange(N), z1, quantity, d)
+    f1 = -b1
+    # at the polished point the gradient is round-off (relative to the value over the box's size)
+    assert np.median(np.max(np.abs(g), axis=1) * np.max(h, axis=1) / np.abs(f1)) < 1e-8
+    # the tangent bound of a box about it is the value up to the tolerance of the search (1e-6 relative)
+    boxes = D._FormBoxes(ss, quantity, d, "min")
+    lo, hi = z1 - 1e-3 * h, z1 + 1e-3 * h
+    st, _, _, _ = boxes.forms.form_bounds(np.arange(N), lo, hi, quantity, d, gradient=False, sense="min")
+    bound = boxes._convex_bound(np.arange(N), z1, st, np.full(N, -np.inf), d)
+    ok = np.isfinite(bound)
+    assert ok.mean() > 0.8
+    assert np.all(bound[ok] <= f1[ok] * (1 + 1e-12))
+    assert np.all(f1[ok] - bound[ok] <= 1e-6 * np.abs(f1[ok]))
+
+
+def test_zero_and_boundary_conditions_follow_their_proof():
+    plain = _space("4R^RR", None, n=5)
+    loaded = _space("4R^RR", LOAD, n=5)
+    soft = _space("4R^RR", None, n=5, springs=softening_spring())
+    for q in ("kdir", "lambda-min", "lambda-max"):
+        assert D._minimum_at_zero(plain, q, "min") and D._maximum_on_boundary(plain, q, "max")
+        assert not D._minimum_at_zero(plain, q, "max") and not D._maximum_on_boundary(plain, q, "min")
+        for ss in (loaded, soft):
+            assert not D._minimum_at_zero(ss, q, "min") and not D._maximum_on_boundary(ss, q, "max")
+    assert not D._minimum_at_zero(plain, "anisotropy", "min")
+    assert not D._maximum_on_boundary(plain, "anisotropy", "max")
+
+
+def test_zero_minimum_and_boundary_maximum_against_a_dense_grid():
+    """Without a load the minimum of every Loewner-monotone quantity is its value at z = 0, and no point of a
+    dense grid beats the maximum found on the faces alone."""
+    mech = vsmlab.design("4R^RR")
+    ws = workspace(mech, (1, 1, 1, 1), 41)
+    idx = np.random.default_rng(2).choice(ws.n_points, size=12, replace=False)
+    cfg = vsmlab.configure(mech, ws.points[idx], (1, 1, 1, 1))
+    ss = spring_space(cfg.subset(cfg.valid))
+    from vsmlab.analysis.certified._spring_space import grid_points
+    gp, gz = grid_points(ss, 41)
+    K = spring_state(ss, gp, gz, energy=False, derivatives=False).K
+    K0 = spring_state(ss, np.arange(ss.n_poses), np.zeros((ss.n_poses, 2)), energy=False, derivatives=False).K
+    for q in ("lambda-min", "lambda-max"):
+        rng = vsmlab.analysis.directional_range(cfg.subset(cfg.valid), q)
+        v = D.quantity_values(K, q)
+        np.testing.assert_array_equal(rng.minimum.value, D.quantity_values(K0, q))
+        assert np.all(v >= rng.minimum.value[gp] * (1 - 1e-12))
+        assert np.all(v <= rng.maximum.bound[gp] * (1 + 1e-12))
+        assert np.all(rng.certified)
+
+
+def test_anisotropy_polish_from_several_seeds_reaches_isotropy():
+    ss = _space("4R^RR", None, n=40, seed=0)
+    N = ss.n_poses
+    faces0 = D._faces(ss, 0)
+    gp, gz, vals = D._seeds(ss, faces0, "anisotropy", None)
+    best, index = D._best(gp, -vals, N)
+    bz = gz[index]
+    one, _ = D._polish_isotropy(ss, "anisotropy", -1.0, best, bz, np.arange(N))
+    score = np.where(np.isnan(vals), -np.inf, -vals)
+    order = np.lexsort((-score, gp))
+    rank = np.arange(gp.size) - np.searchsorted(gp[order], gp[order])
+    pick = order[(rank >= 1) & (rank < D._POLISH_STARTS)]
+    many, _ = D._polish_isotropy(ss, "anisotropy", -1.0, best, bz, np.arange(N), starts=(gp[pick], gz[pick],
+                                                                                           score[pick]))
+    assert np.all(many >= one)
+    isotropic = -many <= 1 + 1e-9
+    assert isotropic.sum() > (-one <= 1 + 1e-9).sum(), "more starts find more isotropic points"
