@@ -752,7 +752,10 @@ class FormQuantity:
 
     def polish(self, prob, sense, best, best_u, scale, live):
         live = live[np.all(np.isfinite(best_u[live]), axis=1)]  # a face's own incumbent, not its pose's seed
-        if (self.quantity, sense) in _ISOTROPIC_EXTREMES:
+        # the eigenvalues' extremes are polished towards isotropy once, before the faces' searches (_extreme):
+        # polishing every face's incumbent at these levels too changed no box count on 40 poses of 4R^RR and
+        # 2R^R^R, with and without a load, and cost a seventh of lambda_min's explorer map
+        if (self.quantity, sense) == ("anisotropy", "min"):
             best, best_u = _polish_isotropy(self.space, self.quantity, 1.0 if sense == "max" else -1.0, best,
                                             best_u, live)
         if (self.quantity, sense) in _CONVEX_EXTREMES and getattr(prob, "log_convex", None) is not None:
