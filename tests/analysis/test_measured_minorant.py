@@ -177,3 +177,21 @@ def test_a_law_without_a_convex_range_leaves_every_pose_to_the_search():
     res = cone_minimum(cfg.A, sp.basis, caps, for_min, TOL)
     assert not np.any(res.certified)
     assert np.all(vsmlab.stiffness_range(cfg).certified)
+
+
+def test_the_cones_of_a_whole_workspace_with_nearly_flat_directions():
+    # solution (2, 1, 1, 1) of 4R^RR holds cones whose Hessian is some 1e-21 against a gradient of 1e-2 (a nearly
+    # flat direction), which once left the Newton step's LU a zero pivot; every pose must come back, nearly all
+    # certified, and the certified ones agree with the branch and bound
+    mech = vsmlab.design("4R^RR", spring=_law())
+    sol = (2, 1, 1, 1)
+    ws = vsmlab.workspace(mech, sol, 201)
+    cfg = vsmlab.configure(mech, ws.points, sol)
+    sp = preload_space(cfg)
+    _, for_min, caps = joint_tables(mech)
+    cone = cone_minimum(cfg.A, sp.basis, caps, for_min, TOL)
+    assert np.mean(cone.certified) >= 0.9
+    pick = np.random.default_rng(0).choice(np.flatnonzero(cone.certified), size=40, replace=False)
+    bb = branch_and_bound(cfg.A[pick], sp.basis[pick], np.zeros((pick.size, 4)), caps, for_min, sense="min",
+                          tol=TOL)
+    assert np.all(cone.bound[pick] <= bb.value + EPS) and np.all(bb.bound <= cone.value[pick] + EPS)

@@ -1,6 +1,12 @@
 """The certified path of :func:`~vsmlab.analysis.stiffness_range`: both extremes by the branch and bound
 (:mod:`._driver`), the maximum split into the faces of the feasible set and its interior where that is
 cheaper, and a VIA's state at the found preload.
+
+Without a load (and without the geometric term or a VIA) a law that is not stiffening first gets closed-form
+certificates, and only the poses they leave open are searched: the minimum of a 1-D or 2-D preload space cone
+by cone (:func:`cone_minimum`: ``ln det K_x`` is convex on each cone of the lines ``tau_j = 0`` within the
+tables' log-convex reach), the maximum of a 1-D one at the ends of ``F`` (:func:`ends_maximum`: the running
+maximum of each table is a radially monotone majorant); SPEC section 10.
 """
 
 from __future__ import annotations
@@ -64,10 +70,13 @@ def certified_extremes(config, space, hessians, tol, progress):
             # without a load, the geometric term or a VIA (f even in u, F symmetric, a joint's stiffness a
             # function of its torque alone) two searches have a closed-form certificate first, and only the
             # poses it leaves open are searched: the minimum cone by cone where every ln k_j is convex on each
-            # side of tau_j = 0 near it (:func:`cone_minimum`), the maximum of a 1-D preload space at its ends
-            # (:func:`ends_maximum`); a stiffening law has its own exact path, so these serve a measured law whose
-            # stiffness dips after 0
+            # side of tau_j = 0 near it (cone_minimum), the maximum of a 1-D preload space at its ends
+            # (ends_maximum).  They serve the laws that are not stiffening (a measured law whose stiffness dips
+            # after 0: 3R^RR with the noisy law, N = 201, 5.2 s of CPU in the minimum's search, 0.4 s here);
+            # stiffening laws keep their paths (the exact one, or for a platform the search, whose minimum is at
+            # u = 0), and their results
             unloaded = hessians is None and not np.any(space.particular) and not mech.has_via
+            unloaded &= not all(c.joint.spring.is_stiffening for c in mech.actuated)
             if sense == "max" and d >= 2 and _radially_monotone(mech, space, hessians):
                 res = _boundary_max(config.A, space.basis, caps, tables, tol)
             elif sense == "max" and d >= 2:
@@ -538,9 +547,13 @@ def _projected_newton(prob, idx, x, hi, iterations, tol):
         # _CONE_SETTLED * tol (no step is taken: the point's bound is computed afterwards)
         done = np.sum(np.abs(gf) * hl, axis=1) < _CONE_SETTLED * tol
         lam = np.linalg.eigvalsh(Hf)[:, 0]
-        scale = np.abs(np.trace(Hf, axis1=1, axis2=2)) + 1e-300
+        scale = np.abs(np.trace(Hf, axis1=1, axis2=2))
         shift = np.where(lam > 1e-12 * scale, 0.0, 1e-12 * scale - lam)
-        step = np.linalg.solve(Hf + shift[:, None, None] * eye, gf[..., None])[..., 0]
+        # shifted, the least eigenvalue is 1e-12 of the trace; a Hessian that vanishes (f flat) takes a gradient
+        # step instead.  The pseudo-inverse, since a nearly flat direction (a Hessian of 1e-21 against a gradient
+        # of 1e-2, seen in 4R^RR's workspace) can still leave LU a zero pivot
+        Hs = np.where((scale > 1e-150)[:, None, None], Hf + shift[:, None, None] * eye, eye)
+        step = np.einsum("rij,rj->ri", np.linalg.pinv(Hs), gf)
         moved = np.zeros(live.size, dtype=bool)
         # the step lengths one at a time for the rows no longer one has lowered (the full step, mostly), then the
         # short ones (a nearly flat direction makes a long Newton step) together
