@@ -510,7 +510,8 @@ def _point_values(prob, pose, x):
 def _projected_newton(prob, idx, x, hi, iterations, tol):
     """Projected Newton steps for the minimum of ``f`` over boxes ``[0, hi]`` (R, d), from ``x`` (R, d).
 
-    A step fixes the coordinates held at a bound (``x_i = 0`` with ``g_i > 0``, ``x_i = hi_i`` with ``g_i < 0``),
+    A step fixes the coordinates held at a bound (``x_i = 0`` with ``g_i > 0``, ``x_i = hi_i`` with ``g_i < 0``; a
+    coordinate within four difference steps of a bound counts as on it),
     takes the Newton step of the others (Hessian by central differences of the point gradient, shifted where it
     is not positive definite), projected onto the box, and the first of :data:`_CONE_STEPS` that lowers ``f``.
     A row stops when no step lowers ``f``, or once its free gradient times the box is under
@@ -536,7 +537,10 @@ def _projected_newton(prob, idx, x, hi, iterations, tol):
         hl_step = 2.0 * h[live][:, None]
         _, g, H = prob.gradient_hessian(idx[live], np.clip(xl, hl_step, hl - hl_step), h[live])
         fl = f[live]
-        held = ((xl <= 0.0) & (g > 0.0)) | ((xl >= hl) & (g < 0.0))
+        # held: at a bound, or within a few difference steps of it (where a clipped step left it), with the
+        # gradient pushing out of the box (an exact-bound test leaves such a row's Newton step on both
+        # coordinates, which the clipping bends, and it stalls short of the minimum)
+        held = ((xl <= 4.0 * hl_step) & (g > 0.0)) | ((xl >= hl - 4.0 * hl_step) & (g < 0.0))
         free = ~held
         Hf = np.where(free[:, :, None] & free[:, None, :], H, 0.0) + eye * held[:, :, None]
         gf = np.where(free, g, 0.0)
