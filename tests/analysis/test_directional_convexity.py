@@ -148,3 +148,30 @@ def test_anisotropy_polish_from_several_seeds_reaches_isotropy():
     assert np.all(many >= one)
     isotropic = -many <= 1 + 1e-9
     assert isotropic.sum() > (-one <= 1 + 1e-9).sum(), "more starts find more isotropic points"
+
+
+def test_mirror_symmetry_holds_and_halving_the_faces_keeps_the_ranges(monkeypatch):
+    """Without a load K(-z) = K(z) (to round-off) at random feasible points, only then is the space called
+    mirror-symmetric, and the ranges with half the faces equal those with all of them within their certificates."""
+    plain = _space("4R^RR", None, n=20)
+    assert D._mirror_symmetric(plain)
+    assert not D._mirror_symmetric(_space("4R^RR", LOAD, n=5))
+    from vsmlab.analysis.certified._spring_space import grid_points
+    gp, gz = grid_points(plain, 7, vertices=False)
+    K1 = spring_state(plain, gp, gz, energy=False, derivatives=False).K
+    K2 = spring_state(plain, gp, -gz, energy=False, derivatives=False).K
+    np.testing.assert_allclose(K1, K2, rtol=1e-12, atol=0)
+    assert D._faces(plain, 1, mirror=True).owner.size * 2 == D._faces(plain, 1).owner.size
+    mech = vsmlab.design("2R^R^R")
+    ws = workspace(mech, (1, 1), 41)
+    idx = np.random.default_rng(4).choice(ws.n_points, size=25, replace=False)
+    cfg = vsmlab.configure(mech, ws.points[idx], (1, 1))
+    for q in ("lambda-min", "anisotropy"):
+        half = vsmlab.analysis.directional_range(cfg, q)
+        monkeypatch.setattr(D, "_mirror_symmetric", lambda ss: False)
+        full = vsmlab.analysis.directional_range(cfg, q)
+        monkeypatch.undo()
+        assert np.all(half.certified) and np.all(full.certified)
+        for a, b in ((half, full), (full, half)):
+            assert np.all(a.minimum.bound <= b.minimum.value * (1 + 1e-12))
+            assert np.all(a.maximum.bound >= b.maximum.value * (1 - 1e-12))

@@ -326,16 +326,19 @@ class _Faces:
         return self.z0[face] + np.einsum("rmk,rk->rm", self.T[face], v)
 
 
-def _faces(ss: SpringSpace, k: int) -> _Faces:
+def _faces(ss: SpringSpace, k: int, mirror: bool = False) -> _Faces:
     """Every ``k``-face candidate of every pose: each choice of ``m - k`` springs and of their signs (a choice
     whose constraint rows are dependent gives a face that an independent subset gives too: it is kept as no
-    face, ``valid`` False); empty faces are found empty by the search."""
+    face, ``valid`` False); empty faces are found empty by the search.  With ``mirror`` (``0 < k < m`` of a
+    mirror-symmetric space, :func:`_mirror_symmetric`) only the faces whose first active spring is at ``+cap``:
+    the others are their mirror images ``-F``."""
     N, S, m = ss.basis.shape
     r = m - k
     if r == 0:
         return _Faces(ss, np.arange(N), np.zeros((N, m)), np.broadcast_to(np.eye(m), (N, m, m)).copy(),
                       np.ones(N, dtype=bool))
-    combos = [(I, sg) for I in itertools.combinations(range(S), r) for sg in itertools.product((1.0, -1.0), repeat=r)]
+    combos = [(I, sg) for I in itertools.combinations(range(S), r) for sg in itertools.product((1.0, -1.0), repeat=r)
+              if not (mirror and sg[0] < 0)]
     idx = np.array([c[0] for c in combos], dtype=np.intp)  # (C, r)
     sgn = np.array([c[1] for c in combos])  # (C, r)
     C = len(combos)
@@ -842,6 +845,15 @@ def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
     return gp, gz, quantity_values(K, quantity, None if d is None else d[gp])
 
 
+def _mirror_symmetric(ss: SpringSpace) -> bool:
+    """Whether ``K(-z) = K(z)`` at every pose: with no load and no geometric term every spring torque is linear in
+    ``z`` (``t(-z) = -t(z)``) and every joint stiffness is even in its torque (the tables are functions of
+    ``|t|``), so every quantity is even in ``z`` and the polytope ``P = -P``: a face ``F`` and its mirror ``-F``
+    (every active spring at the opposite capacity) hold the same values, and only one of each pair is searched
+    (SPEC section 11)."""
+    return ss.hessians is None and ss.m > 0 and bool(np.all(ss.offset == 0.0))
+
+
 def _maximum_on_boundary(ss: SpringSpace, quantity, sense) -> bool:
     r"""Whether the maximum of ``k_d`` or an eigenvalue lies on the boundary of the feasible polytope, so that the
     interior (the ``m``-face) needs no search: with no load and no geometric term every spring torque is linear
@@ -1008,7 +1020,8 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
         chunk = max(1, int(max_boxes // (16 * 2 ** m)))
         for i in range(0, n, chunk):
             sub = ss.subset(slice(i, i + chunk))
-            faces = [_faces(sub, k) for k in range(m + 1)]
+            mirror = _mirror_symmetric(sub)
+            faces = [_faces(sub, k, mirror=mirror and 0 < k < m) for k in range(m + 1)]
             dchunk = None if dsub is None else dsub[i:i + chunk]
             seeds = _seeds(sub, faces[0], quantity, dchunk)
             for sense in ("min", "max"):
