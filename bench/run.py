@@ -470,7 +470,7 @@ def control_section(cfg: dict, log) -> dict:
     # work; steadier than the wall time of a shared one): per quantity and control dimension, the slowest
     # design without a load; the load factor, the median over the loaded cases of loaded / unloaded
     calib = {q: {} for q, _ in CONTROL_QUANTITIES}
-    factors = []
+    factors = {q: [] for q, _ in CONTROL_QUANTITIES}
     cases = list(out["per_pose"].values())
     for c in cases:
         for q, v in c["quantities"].items():
@@ -478,9 +478,12 @@ def control_section(cfg: dict, log) -> dict:
                 calib[q][str(c["m"])] = max(calib[q].get(str(c["m"]), 0.0), v["per_pose_cpu_s"])
             else:
                 plain = next(p for p in cases if p["design"] == c["design"] and p["load"] is None)
-                factors.append(v["per_pose_cpu_s"] / plain["quantities"][q]["per_pose_cpu_s"])
-    out["calibration"] = {"directional_seconds_per_pose": calib,
-                          "load_factor": float(np.median(factors)) if factors else None}
+                factors[q].append(v["per_pose_cpu_s"] / plain["quantities"][q]["per_pose_cpu_s"])
+    # the load factor per quantity (median over the designs); the cost model takes the largest (one factor for
+    # all four: an estimate on the high side never hides a slow run)
+    per_q = {q: float(np.median(f)) for q, f in factors.items() if f}
+    out["calibration"] = {"directional_seconds_per_pose": calib, "load_factor_by_quantity": per_q,
+                          "load_factor": max(per_q.values()) if per_q else None}
     # the control maps of 4R^RR at geometry B on the default grid (quick: fewer cells), one after another
     did, geometry = CONTROL_MAP
     out["maps"] = {"design": did, "geometry": geometry, "cells": cfg["control_map_cells"], "rows": {}}
@@ -574,7 +577,9 @@ def _control_lines(results: dict) -> list:
               "load; `DIRECTIONAL_LOAD_FACTOR`): " + "; ".join(
                   f"{q}: " + ", ".join(f"m={m} {v:.2g} s" for m, v in sorted(per.items()))
                   for q, per in cal["directional_seconds_per_pose"].items())
-              + (f"; load factor {cal['load_factor']:.2g}" if cal["load_factor"] else ""), ""]
+              + (f"; load factor {cal['load_factor']:.2g} (the largest of "
+                 + ", ".join(f"{q} {v:.2g}" for q, v in cal.get("load_factor_by_quantity", {}).items()) + ")"
+                 if cal["load_factor"] else ""), ""]
     mp = ct["maps"]
     cells = "the default grid" if mp["cells"] is None else f"{mp['cells']} cells"
     sv = mp["rows"]["sv"]
