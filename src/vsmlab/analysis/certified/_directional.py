@@ -802,9 +802,15 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
     seed_v = best_z[f.owner] if f.T.shape[2] == space.m and f.T.shape[1] == f.T.shape[2] else np.full((F, space.m),
                                                                                                        np.nan)
     seed_v = np.where(np.isnan(seed)[:, None], np.nan, seed_v)
+    floor = None
+    if f.T.shape[2] == space.m and _mirror_symmetric(space):
+        # the interior of a mirror-symmetric polytope: f(-z) = f(z) and P = -P, so its half z_0 >= 0 holds every
+        # value (a point with z_0 < 0 has its mirror in it); the initial box is centred on z = 0 (no load)
+        floor = np.full((F, space.m), -np.inf)
+        floor[:, 0] = 0.0
     res = branch_and_bound(space.A, space.basis, space.offset, space.caps, space.tables, sense=sense,
                            hessians=space.hessians, tol=0.0, rtol=tol, levels=levels, interior_only=True,
-                           incumbent=(seed, seed_v), group_size=C, max_live_per_pose=cap,
+                           incumbent=(seed, seed_v), group_size=C, max_live_per_pose=cap, floor=floor,
                            quantity=FormQuantity(space, quantity, None if d is None else d[f.owner], f.forms))
     score = np.where(res.feasible & ~np.isnan(res.value), sign * res.value, -np.inf).reshape(n, C)
     j = np.argmax(score, axis=1)

@@ -226,7 +226,7 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
                      levels: int | None = None, max_boxes: int = _MAX_BOXES, interior_only: bool = False,
                      incumbent=None, group_size: int = 1, known_pd=None,
                      max_live_per_pose: int = MAX_LIVE_BOXES_PER_POSE, quantity=LNDET,
-                     rtol: float = 0.0, two_tiers: bool = True) -> BranchAndBoundResult:
+                     rtol: float = 0.0, two_tiers: bool = True, floor=None) -> BranchAndBoundResult:
     """The certified maximum or minimum of ``ln det K_x`` (or of another ``quantity``) over the feasible preload
     set at every pose.
 
@@ -274,6 +274,9 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
     two_tiers : bool, optional
         Search every pose with a small cap first and the poses that reach it again with the full one (the
         default, faster); False searches once with the full cap.  The result is the same (tested).
+    floor : ndarray, shape (N, d), optional
+        Lower ends of the initial boxes where finite (the rest as computed): the search covers only the part
+        of the feasible set above them, e.g. one half of a mirror-symmetric problem (``u_0 >= 0``).
 
     Returns
     -------
@@ -285,7 +288,7 @@ def branch_and_bound(A, basis, tau0, caps, tables, *, sense: str, hessians=None,
         return BranchAndBoundResult(e, np.zeros((0, d)), e, e, e.astype(bool), e.astype(bool), 0)
     per_pose = dict(A=A, basis=basis, tau0=tau0, hessians=hessians, known_pd=known_pd,
                     seed_f=None if incumbent is None else incumbent[0],
-                    seed_u=None if incumbent is None else incumbent[1])
+                    seed_u=None if incumbent is None else incumbent[1], floor=floor)
     fixed = dict(caps=caps, tables=tables, sense=sense, tol=tol, rtol=rtol, levels=levels,
                  interior_only=interior_only, group_size=group_size)
     # Two tiers, one result: every pose is searched with the cap of the first tier, whose chunks are as large as
@@ -394,8 +397,8 @@ def _vertex_witnesses(prob, caps, found, found_pd, found_nonpd, nonpd_u):
     found_nonpd |= new
 
 
-def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, quantity, caps, tables, sense, tol, rtol, levels,
-            interior_only, group_size, cap):
+def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, floor, *, quantity, caps, tables, sense, tol, rtol,
+            levels, interior_only, group_size, cap):
     """The search of :func:`branch_and_bound` over one batch of poses with a per-pose cap of live boxes.
 
     Returns
@@ -418,6 +421,8 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, *, quantity, cap
     half = np.einsum("nap,p->na", np.abs(P), caps) * (1.0 + 1e-12)
     pose = np.arange(N)
     lo, hi = centre - half, centre + half
+    if floor is not None:
+        lo = np.where(np.isfinite(floor), np.maximum(lo, floor), lo)
     scale = np.max(half, axis=1)  # for the split rule: widths relative to the initial box
 
     best = np.full(N, -np.inf)  # incumbent score (sign * f)
