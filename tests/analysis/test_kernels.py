@@ -153,11 +153,14 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     got_keep = np.asarray(got[0])
     assert not np.any(got_keep & ~keep)
     zonotope = keep & ~got_keep & ~end_rule
-    # with the geometric term and a 2x2 K the compiled path bounds det K_x at the stiffness ends over the box too
-    # (exact in the geometric part), so it proves more boxes positive definite (or not) and drops more as monotone:
-    # its bounds are tighter or equal, and they hold at sample points (tests/analysis/test_geometric_speed.py)
-    own_det = H is not None and cfg.A.shape[-1] == 2
-    if own_det:
+    # with the geometric term the compiled path reads the gradient at the box's feasible points where the tests
+    # need no more (the exclusion of 0, the KKT tests, a monotone segment's end, the centred bounds about c' where
+    # its segments stay within the caps), and with a 2x2 K it bounds det K_x at the stiffness ends over the box
+    # too (exact in the geometric part), so it proves more boxes positive definite (or not) and drops more: its
+    # bounds are tighter or equal, and they hold at sample points (tests/analysis/test_geometric_speed.py)
+    own_rule = H is not None
+    own_det = own_rule and cfg.A.shape[-1] == 2
+    if own_rule:
         zonotope = np.zeros_like(zonotope)
     if d != 2 or H is not None:
         assert not zonotope.any(), f"{case}: boxes kept differently"
@@ -173,7 +176,7 @@ def test_compiled_box_bounds_agree_with_numpy(case, sense):
     rows = keep & got_keep & ~end_rule
     for name, x, y in zip(FIELDS, got[:10], want[:10]):
         x, y = np.asarray(x), np.asarray(y)
-        if own_det and name in ("f_lo", "f_hi", "no_pd"):
+        if own_rule and name in ("f_lo", "f_hi", "no_pd"):
             if name == "no_pd":
                 assert not np.any(y[rows] & ~x[rows]), f"{case}: a box proved not positive definite no more"
             else:

@@ -802,7 +802,10 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
     Eh = np.empty(p)
     sfl = np.empty(p)
     sfh = np.empty(p)
+    clp = np.empty(p, dtype=np.bool_)
     glo = np.empty(d)
+    gfl = np.empty(d)
+    gfh = np.empty(d)
     E = w.shape[2]  # the entries of K_x with the geometric term: 3 (2x2) or 6 (3x3)
     Klo = np.empty(E)
     Khi = np.empty(E)
@@ -894,6 +897,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             # segments from the centre, which may leave F; the exclusion tests read feasible points only
             sfl[j] = s_
             sfh[j] = S_
+            clp[j] = clipped
             if clipped:
                 any_clipped = True
                 s_ = mn(s_, 0.0)
@@ -982,6 +986,19 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             for a in range(d):
                 glo[a], ghi[a] = _geometric_slope(P, a, basis, w, Gu, slo, shi, Klo, Khi, Cl, Ch, Ml, Mh, inv_lo,
                                                   inv_hi)
+        # the gradient at the box's feasible points (gfl, gfh): with the geometric term and a box beyond a cap, the
+        # enclosure without the slope 0 of the clipped torques there (glo, ghi hold it, for the centred bounds,
+        # whose segments from the centre may leave F).  The tests that read the gradient at feasible points only
+        # take it: the exclusion of 0 (no critical point, KKT), a monotone segment's direction, and the centred
+        # bounds about c' where every segment from c' stays within the caps (SPEC section 10).  Without the
+        # geometric term both are the same (the results stay bit for bit those of the search before)
+        for a in range(d):
+            gfl[a] = glo[a]
+            gfh[a] = ghi[a]
+        if geometric and any_clipped and certain_pd:
+            for a in range(d):
+                gfl[a], gfh[a] = _geometric_slope(P, a, basis, w, Gu, sfl, sfh, Klo, Khi, Cl, Ch, Ml, Mh, inv_lo,
+                                                  inv_hi)
         # -- centred bounds --
         spread = 0.0
         finite = True
@@ -993,19 +1010,8 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             spread += sl * r[a]
             out_g[0, b, a] = glo[a]
             out_g[1, b, a] = ghi[a]
-            if glo[a] > 0.0 or ghi[a] < 0.0:
+            if gfl[a] > 0.0 or gfh[a] < 0.0:
                 excludes = True
-        if not excludes and geometric and interior_only and any_clipped and certain_pd:
-            # a box across a face: its centred bounds' gradient enclosure holds the slope 0 of the clipped
-            # torques beyond the cap, and so 0 itself wherever the maximum sits on that face (the interior search
-            # then halves such boxes down to the tolerance all along the face); an interior critical point is
-            # a feasible point, where every torque is within its cap, so the gradient at feasible points alone
-            # decides (SPEC section 10)
-            for a in range(d):
-                gl, gh = _geometric_slope(P, a, basis, w, Gu, sfl, sfh, Klo, Khi, Cl, Ch, Ml, Mh, inv_lo, inv_hi)
-                if gl > 0.0 or gh < 0.0:
-                    excludes = True
-                    break
         if geometric and interior_only and not certain_pd and not no_pd:
             # a box that may hold both kinds of K_x (across the curve det K_x = 0): at a positive definite point
             # grad ln det = grad det / det with det > 0, so where the enclosure of grad det at the box's feasible
@@ -1055,7 +1061,7 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             # -- a monotone segment (d = 1): its extreme over F is at the end it rises (max) or falls (min) to,
             # and only if that end lies on a torque bound (KKT: elsewhere the gradient would have to vanish);
             # the box is contracted, so its ends are the ends of its feasible part (up to round-off) --
-            rising = glo[0] > 0.0
+            rising = gfl[0] > 0.0
             at_hi = rising if sign > 0 else not rising
             cp[0] = hi[b, 0] if at_hi else lo[b, 0]
             on_bound = False
@@ -1160,6 +1166,19 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                 cp[a] = c[a] - shift
                 if not (cp[a] >= lo[b, a] and cp[a] <= hi[b, a]):
                     inside = False
+            # the segments from c' to the box's feasible points stay within every cap where c' is within the caps
+            # of the touched joints and no other joint's torque range passes its cap (then the feasible
+            # gradient serves the centred bounds about c' as well)
+            within = True
+            for j in range(p):
+                if out_n[b, j] == 1:
+                    t = tau0[P, j]
+                    for a in range(d):
+                        t += basis[P, j, a] * cp[a]
+                    if not (np.abs(t) <= caps[j]):
+                        within = False
+                elif clp[j]:
+                    within = False
             # P g with P = I - N_S^T W, its components beyond 1e-10 of |g| (P's round-off)
             gmax = 0.0
             for a in range(d):
@@ -1170,18 +1189,27 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
             for a in range(d):
                 tl_a = 0.0
                 th_a = 0.0
+                tb_lo = 0.0
+                tb_hi = 0.0
                 for e in range(d):
                     proj = 0.0
                     for q in range(k):
                         proj += basis[P, face[q], a] * wmu[q, e]
-                    ql, qh = weighted(glo[e], ghi[e], (1.0 if a == e else 0.0) - proj)
+                    ql, qh = weighted(gfl[e], gfh[e], (1.0 if a == e else 0.0) - proj)
                     tl_a += ql
                     th_a += qh
+                    if not within:
+                        ql, qh = weighted(glo[e], ghi[e], (1.0 if a == e else 0.0) - proj)
+                        tb_lo += ql
+                        tb_hi += qh
                 if d > k and (tl_a > eps or th_a < -eps):
                     excluded = True
+                if within:
+                    tb_lo = tl_a
+                    tb_hi = th_a
                 if inside:
                     wmax = mx(cp[a] - lo[b, a], hi[b, a] - cp[a])
-                    tang_w += mx(np.abs(tl_a), np.abs(th_a)) * wmax
+                    tang_w += mx(np.abs(tb_lo), np.abs(tb_hi)) * wmax
             monotone = indep and excluded
             if inside:
                 feas_cp, f_cp, pd_cp, fcp_lo, fcp_hi = _face_point(P, cp, basis, tau0, caps, pk, w, G0, Gu,
@@ -1208,7 +1236,10 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
                     mu_lo = 0.0
                     mu_hi = 0.0
                     for a in range(d):
-                        ql, qh = weighted(glo[a], ghi[a], wmu[q, a])
+                        if within:
+                            ql, qh = weighted(gfl[a], gfh[a], wmu[q, a])
+                        else:
+                            ql, qh = weighted(glo[a], ghi[a], wmu[q, a])
                         mu_lo += ql
                         mu_hi += qh
                     if sq < 0:
