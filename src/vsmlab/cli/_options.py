@@ -128,8 +128,9 @@ def warn_if_not_stiffening(mech) -> None:
     """One warning line on stderr per distinct law whose stiffness is not monotone in |deflection|.
 
     For such a law the minimum Cartesian stiffness is not at zero preload, so the exact optimiser does not
-    apply and the certified branch and bound runs instead (slower); a measured law can be made stiffening
-    with ``fit = "stiffening"`` (or ``vsmlab spring fit --stiffening``).
+    apply and the certified path runs instead (slower: closed forms cone by cone without a load, SPEC section 10,
+    and the branch and bound where they leave a pose open or under a load); a measured law can be made
+    stiffening with ``fit = "stiffening"`` (or ``vsmlab spring fit --stiffening``).
     """
     import numpy as np
     laws = []
@@ -145,7 +146,8 @@ def warn_if_not_stiffening(mech) -> None:
                 if law.kind == "measured" else "")
         print(f"vsmlab: warning: the stiffness of the spring law {law.describe()} is not monotone in |deflection| "
               f"(it falls after gamma = {g[i]:.3g}), so the minimum stiffness is not at zero preload; the certified "
-              f"branch and bound handles it, more slowly{hint}", file=sys.stderr)
+              f"path handles it (without a load by closed forms, else by the branch and bound), more slowly{hint}",
+              file=sys.stderr)
 
 
 # --------------------------------------------------------------------------------------------------
