@@ -7,7 +7,7 @@ with ``platform=a`` attaches its legs to a platform of radius ``a`` (SPEC sectio
 
 from __future__ import annotations
 
-import difflib
+import threading
 from dataclasses import dataclass
 
 from .._constants import DEFAULT_GEOMETRY, DEFAULT_RESOLUTION, DESIGN_IDS, PAPER_GEOMETRIES
@@ -91,6 +91,8 @@ def _normalised_id(text: str) -> str:
 
 def _suggestion(text: str):
     """The id closest to ``text`` (difflib on :func:`_normalised_id`), or None when none is close."""
+    import difflib  # here: only a mistyped id needs it (imported at start-up it costs every command)
+
     key = _normalised_id(text)
     by_key = {_normalised_id(i): i for i in DESIGN_IDS}
     if key in by_key:
@@ -135,6 +137,21 @@ def design_info(design_id: str) -> DesignInfo:
     return DESIGNS[key]
 
 
+#: The default law of :func:`design`, built (and so validated and tabulated) once per process by
+#: :func:`_default_spring`: a law is a frozen value (its parameters and the tables its construction derives from
+#: them), so every design may share one instead of each building the same again (some 3 ms each).
+_DEFAULT_SPRING: list = []
+_DEFAULT_SPRING_LOCK = threading.Lock()
+
+
+def _default_spring() -> SpringLaw:
+    """:func:`~vsmlab.model.paper_spring`, built on the first call and the same object after."""
+    with _DEFAULT_SPRING_LOCK:
+        if not _DEFAULT_SPRING:
+            _DEFAULT_SPRING.append(paper_spring())
+        return _DEFAULT_SPRING[0]
+
+
 def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
            e: float = DEFAULT_GEOMETRY[2],
            spring: SpringLaw | None = None, *, platform: float = 0.0,
@@ -152,7 +169,8 @@ def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GE
     e : float, optional
         Radius of the base circle (default 0.5: lengths are normalised to the circle's diameter).
     spring : SpringLaw, optional
-        Law of every spring (default :func:`~vsmlab.model.paper_spring`).
+        Law of every spring (default :func:`~vsmlab.model.paper_spring`, one law object shared by every
+        design built without a law: laws are frozen values).
     platform : float, optional
         Radius ``a`` of a platform (SPEC section 12): leg ``i`` is attached at
         ``P_i = (x, y) + a (cos(alpha_i + phi), sin(alpha_i + phi))``, ``alpha_i`` the angle of base ``i``.
@@ -212,7 +230,7 @@ def design(design_id: str, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GE
     (3, 1, 0.1)
     """
     info = design_info(design_id)
-    spring = paper_spring() if spring is None else spring
+    spring = _default_spring() if spring is None else spring
     make = {"passive": lambda: Passive(), "sea": lambda: SEA(spring), "via": lambda: VIA(spring)}
     bases = symmetric_bases(info.n_legs, e)
     legs = tuple(

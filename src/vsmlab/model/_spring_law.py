@@ -27,10 +27,20 @@ __all__ = ["SpringLaw"]
 #: for the paper's law, so one Newton step reaches round-off.
 _INVERSE_NODES = 4097
 
-# 20-point Gauss-Legendre rule on [0, 1], for the energy of laws without a closed form.
-_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(20)
-_GL_NODES = 0.5 * (_GL_NODES + 1.0)
-_GL_WEIGHTS = 0.5 * _GL_WEIGHTS
+#: The 20-point Gauss-Legendre rule on [0, 1], ``(nodes, weights)``, for the energy of laws without a closed
+#: form: computed on first use (:func:`_gauss_legendre`), since importing ``numpy.polynomial`` costs every
+#: command a few milliseconds and only :meth:`SpringLaw.energy` needs it.
+_GAUSS_LEGENDRE: list = []
+
+
+def _gauss_legendre():
+    """The nodes and weights of :data:`_GAUSS_LEGENDRE`, each shape (20,), made on the first call."""
+    if not _GAUSS_LEGENDRE:  # two threads may both make it: the same values, the first is used
+        from numpy.polynomial.legendre import leggauss
+
+        nodes, weights = leggauss(20)
+        _GAUSS_LEGENDRE.append((0.5 * (nodes + 1.0), 0.5 * weights))
+    return _GAUSS_LEGENDRE[0]
 
 
 class SpringLaw(ABC):
@@ -175,8 +185,9 @@ class SpringLaw(ABC):
             Energies, even in ``gamma`` and non-negative.
         """
         gamma = np.asarray(gamma, dtype=float)
-        t = gamma[..., None] * _GL_NODES
-        return gamma * np.sum(self.torque(t) * _GL_WEIGHTS, axis=-1)
+        nodes, weights = _gauss_legendre()
+        t = gamma[..., None] * nodes
+        return gamma * np.sum(self.torque(t) * weights, axis=-1)
 
     @property
     def torque_max(self) -> float:
