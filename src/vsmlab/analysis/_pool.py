@@ -17,7 +17,7 @@ as plain values.
 from __future__ import annotations
 
 import sys
-from concurrent.futures import ThreadPoolExecutor
+import threading
 from contextlib import contextmanager
 
 __all__ = ["worker_pool", "fork_available", "forked_work"]
@@ -110,7 +110,7 @@ def worker_pool(function, items, *, workers: int, processes: bool = False, toget
         tasks = ([first] if first else []) + [[i] for i in rest]
         run = here._run_forked
     else:
-        executor = ThreadPoolExecutor(max_workers=workers)
+        executor = _Threads(workers)
         tasks = [[i] for i in range(len(items))]
 
         def run(indices):
@@ -124,6 +124,70 @@ def worker_pool(function, items, *, workers: int, processes: bool = False, toget
             yield results()
     finally:
         here._FORKED_WORK[:] = []
+
+
+class _Threads:
+    """What :func:`worker_pool` uses of ``concurrent.futures.ThreadPoolExecutor``, on :mod:`threading` alone.
+
+    ``map(run, tasks)`` (once) starts up to ``workers`` threads that take the tasks in order and returns an
+    iterator of their results in the order of the tasks; a task's exception is raised there, in its place.
+    Leaving the ``with`` block (or the iterator ending early) lets no thread take another task and waits for
+    the running ones.  ``concurrent.futures`` imports ``logging``, some 5 to 15 ms of a table's start-up that
+    these few lines do not cost.
+    """
+
+    def __init__(self, workers: int):
+        self._workers = max(1, int(workers))
+        self._threads: list = []
+        self._stop = threading.Event()
+
+    def map(self, run, tasks):
+        """The results of ``run(task)`` for every task, in order (an iterator; the threads start here)."""
+        tasks = list(tasks)
+        n = len(tasks)
+        results, errors = [None] * n, [None] * n
+        done = [threading.Event() for _ in range(n)]
+        taken = iter(range(n))
+        lock = threading.Lock()
+
+        def work():
+            while not self._stop.is_set():
+                with lock:
+                    i = next(taken, None)
+                if i is None:
+                    return
+                try:
+                    results[i] = run(tasks[i])
+                except BaseException as exc:  # raised in the consumer's thread, as a future's result() does
+                    errors[i] = exc
+                finally:
+                    done[i].set()
+
+        self._threads = [threading.Thread(target=work, name=f"vsmlab-worker-{k}", daemon=True)
+                         for k in range(min(self._workers, n))]
+        for thread in self._threads:
+            thread.start()
+
+        def ordered():
+            try:
+                for i in range(n):
+                    done[i].wait()
+                    if errors[i] is not None:
+                        raise errors[i]
+                    yield results[i]
+            finally:
+                self._stop.set()
+
+        return ordered()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc_info):
+        self._stop.set()
+        for thread in self._threads:
+            thread.join()
+        return False
 
 
 def _same(value):
