@@ -354,10 +354,13 @@ def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION, *
             ref = weakref.ref(mechanism, lambda _, key=key: _forget_grid(key))
         except TypeError:  # a mechanism that cannot be referred to weakly is not kept
             return grid
+        dropped = []  # released after the lock: see _GRIDS_LOCK
         with _GRIDS_LOCK:
             _GRIDS[key] = (ref, grid)
-            while len(_GRIDS) > _GRIDS_KEPT:  # the oldest first
-                _GRIDS.pop(next(iter(_GRIDS)))
+            while len(_GRIDS) > _GRIDS_KEPT:  # the oldest first, with the workspaces kept on it
+                dropped.append(_GRIDS.pop(next(iter(_GRIDS))))
+                dropped += _drop_kept_workspaces(dropped[-1][1])
+        del dropped
     return grid
 
 
@@ -366,7 +369,10 @@ def reachable_grid(mechanism: Mechanism, resolution: int = DEFAULT_RESOLUTION, *
 #: ask for the same grids of the same mechanisms, and a grid is the same for the same mechanism (frozen) and
 #: axes.  A :class:`Grid` is read only by its users (workspaces index it, nothing writes to it).
 _GRIDS: dict = {}
-_GRIDS_LOCK = threading.Lock()
+#: Guards :data:`_GRIDS` and :data:`_KEPT_WORKSPACES`.  Nothing is let go while it is held (what leaves them is
+#: released after it): a kept workspace holds its mechanism, whose end calls :func:`_forget_grid`, which takes
+#: the lock.  Re-entrant all the same, for a mechanism that the garbage collector ends inside it.
+_GRIDS_LOCK = threading.RLock()
 #: Grids kept at most (the designs of a table, with room); the oldest goes first.
 _GRIDS_KEPT = 16
 #: Grids of more points per axis are not kept: the memory (about 40 bytes per grid point and 1.2 kB per
@@ -377,7 +383,9 @@ _GRID_KEEP_RESOLUTION = 501
 def _forget_grid(key) -> None:
     """Drop a kept grid whose mechanism is gone (a weak reference's callback)."""
     with _GRIDS_LOCK:
-        _GRIDS.pop(key, None)
+        kept = _GRIDS.pop(key, None)
+        dropped = _drop_kept_workspaces(kept[1]) if kept is not None else []
+    del kept, dropped  # after the lock
 
 
 def reach_centres(mechanism: Mechanism, orientation: float) -> np.ndarray:
@@ -406,15 +414,20 @@ def reach_centres(mechanism: Mechanism, orientation: float) -> np.ndarray:
 
 def _grid_on_axes(mechanism: Mechanism, xs, ys, orientation: float = 0.0) -> Grid:
     """The :class:`Grid` of the axes ``xs``, ``ys`` (any lengths): the annulus test of every leg."""
-    X, Y = np.meshgrid(xs, ys)
-    pts = np.stack([X.ravel(), Y.ravel()], axis=-1)
+    nx, ny = xs.size, ys.size
+    pts = np.empty((ny * nx, 2))  # row-major: pts[iy * nx + ix] = (xs[ix], ys[iy])
+    pts[:, 0] = np.tile(xs, ny)
+    pts[:, 1] = np.repeat(ys, nx)
     # a relative slack of 1e-12 keeps points on the boundary circles despite round-off (cf. REACH_TOL)
     lo = np.abs(mechanism.r - mechanism.l) * (1 - 1e-12)
     hi = (mechanism.r + mechanism.l) * (1 + 1e-12)
-    near = np.ones(pts.shape[0], dtype=bool)
+    near = np.ones((ny, nx), dtype=bool)
     for (bx, by), a, b in zip(reach_centres(mechanism, orientation), lo, hi):  # a loop over legs, not points
-        d2 = (pts[:, 0] - bx) ** 2 + (pts[:, 1] - by) ** 2
+        # the squared distance of every point, from the squares along each axis (the same sums, bit for bit, as
+        # on the points: a grid is an outer sum)
+        d2 = ((ys - by) ** 2)[:, None] + ((xs - bx) ** 2)[None, :]
         near &= (d2 >= a * a) & (d2 <= b * b)
+    near = near.ravel()
     poses = pts[near]
     if mechanism.platform is not None:
         poses = np.column_stack([poses, np.full(poses.shape[0], orientation)])
@@ -486,6 +499,14 @@ def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTI
     sol = parse_solution(solution, mechanism.n_legs)
     if grid is None:
         grid = reachable_grid(mechanism, resolution, orientation=orientation)
+    kept = _take_kept_workspace(grid, sol, condition_cutoff)
+    if kept is not None:
+        return kept
+    return _workspace_on_grid(mechanism, sol, grid, condition_cutoff)
+
+
+def _workspace_on_grid(mechanism: Mechanism, sol: tuple, grid: Grid, condition_cutoff) -> Workspace:
+    """The :class:`Workspace` of the parsed solution ``sol`` on ``grid`` (the work of :func:`workspace`)."""
     xs, ys = grid.xs, grid.ys
     # Jacobians are only computed where every leg reaches
     cfg = configure(mechanism, grid.legs.x, sol, condition_cutoff=condition_cutoff, legs=grid.legs)
@@ -497,6 +518,82 @@ def workspace(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTI
     shape = (ys.size, xs.size)
     return Workspace(mechanism, sol, xs, ys, mask.reshape(shape), cfg.subset(cfg.valid), float(dx * dy),
                      grid.reachable.reshape(shape), orientation=grid.orientation)
+
+
+def workspace_size(mechanism: Mechanism, solution, resolution: int = DEFAULT_RESOLUTION) -> int:
+    """The number of points of :func:`workspace` ``(mechanism, solution, resolution)``, for a cost estimate.
+
+    The workspace is computed (its condition filter needs the Jacobians) and kept for the first
+    :func:`workspace` call that asks for it again, on the same grid (the :func:`reachable_grid` kept for the
+    mechanism) with the default condition cutoff: the command line estimates a table's cost from the first
+    solution of each design and then computes that same workspace in the table.  It is handed over once (the
+    table then owns it: nothing else holds it), so no caller ever shares a :class:`Workspace` with another.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+    solution : sequence of int or str
+        Kinematic solution, entries 1 or 2.
+    resolution : int, optional
+        Points per axis of the paper's grid (default 201).
+
+    Returns
+    -------
+    int
+        ``workspace(mechanism, solution, resolution).n_points``.
+
+    Raises
+    ------
+    SolutionError, ResolutionError
+        As :func:`workspace`.
+    """
+    sol = parse_solution(solution, mechanism.n_legs)
+    grid = reachable_grid(mechanism, resolution)
+    ws = _take_kept_workspace(grid, sol, CONDITION_CUTOFF)
+    if ws is None:
+        ws = _workspace_on_grid(mechanism, sol, grid, CONDITION_CUTOFF)
+    key, dropped = (id(grid), sol), []  # released after the lock: see _GRIDS_LOCK
+    with _GRIDS_LOCK:
+        # only on a grid that reachable_grid keeps (and so gives the table too): not one too fine or of a
+        # mechanism that cannot be referred to weakly
+        if any(g is grid for _, g in list(_GRIDS.values())):
+            dropped.append(_KEPT_WORKSPACES.pop(key, None))
+            _KEPT_WORKSPACES[key] = (weakref.ref(grid), ws)
+            while (len(_KEPT_WORKSPACES) > _GRIDS_KEPT
+                   or sum(w.n_points for _, w in list(_KEPT_WORKSPACES.values())) > _KEPT_POINTS):
+                dropped.append(_KEPT_WORKSPACES.pop(next(iter(_KEPT_WORKSPACES))))  # the oldest first
+    del dropped
+    return ws.n_points
+
+
+#: The workspaces :func:`workspace_size` computed, by grid (its identity, while it lives) and solution, each
+#: waiting for the one :func:`workspace` call that takes it (at the default condition cutoff).  A kept workspace
+#: holds its mechanism, so the kept ones are few: at most :data:`_GRIDS_KEPT`, of :data:`_KEPT_POINTS` points in
+#: all (a Table 1 at N = 201 keeps some 16,000), the oldest dropped first, and those of a grid no longer kept
+#: (no later call could ask for them on it) dropped with it.  Guarded by ``_GRIDS_LOCK``.
+_KEPT_WORKSPACES: dict = {}
+#: Workspace points kept at most (some 250 to 400 bytes each: the Jacobians and condition of every pose).
+_KEPT_POINTS = 100_000
+
+
+def _drop_kept_workspaces(grid: Grid) -> list:
+    """Remove the workspaces kept on ``grid`` (the caller holds ``_GRIDS_LOCK``) and return them, for the caller
+    to let go after the lock."""
+    return [_KEPT_WORKSPACES.pop(k, None) for k, (ref, _) in list(_KEPT_WORKSPACES.items()) if ref() is grid]
+
+
+def _take_kept_workspace(grid: Grid, sol: tuple, condition_cutoff) -> Workspace | None:
+    """The workspace :func:`workspace_size` kept for ``grid`` and ``sol``, removed from the kept ones; None if
+    there is none, or for a condition cutoff other than the default (the one it was computed with)."""
+    if type(condition_cutoff) is not float or condition_cutoff != CONDITION_CUTOFF:
+        return None
+    with _GRIDS_LOCK:
+        if not _KEPT_WORKSPACES:
+            return None
+        kept = _KEPT_WORKSPACES.pop((id(grid), sol), None)
+    if kept is None or kept[0]() is not grid:  # another grid that happens to have the same identity
+        return None
+    return kept[1]
 
 
 def check_cells(cells) -> int:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...model import VIA
-from .._workspace import workspace, workspace_fitted
+from .._workspace import workspace_fitted, workspace_size
 from ._exact import exact_path_applies
 
 __all__ = ["CostEstimate", "estimate_seconds", "BRANCH_AND_BOUND_SECONDS_PER_POSE", "VIA_TABLE_SECONDS",
@@ -186,8 +186,9 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         elif cells is not None:
             n = workspace_fitted(mech, sol, cells).n_points * n_solutions
         else:
-            # the workspace of one solution (cheap next to the search) times the solutions
-            n = workspace(mech, sol, resolution).n_points * n_solutions
+            # the workspace of one solution times the solutions: computed on the grid the table that follows
+            # shares (reachable_grid), and kept for its first cell, which is this workspace
+            n = workspace_size(mech, sol, resolution) * n_solutions
         d = mech.null_dim
         if quantity is not None:
             n_search += n
