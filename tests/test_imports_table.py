@@ -1,6 +1,8 @@
 """What ``vsmlab table`` imports (issue 23): Table 1 on the exact path needs NumPy and vsmlab's analysis, not the
 compiled kernels (Numba), figures (Matplotlib), SciPy, Dask, templates (Jinja2), nor tqdm on a pipe (its bars
-are drawn on a terminal only, and importing it costs a short command a tenth of a second).
+are drawn on a terminal only, and importing it costs a short command a tenth of a second), nor the few standard
+and NumPy modules only other work needs (``concurrent.futures`` with ``logging``: its threads are the pool's own;
+``difflib``: a mistyped id; ``numpy.polynomial``: a law's energy by quadrature).
 
 Each check runs the command in a fresh interpreter (the test process has long imported most of these) and looks
 at ``sys.modules`` after it: a test that fails when an import creeps back, not a timing assertion.
@@ -13,8 +15,10 @@ import pytest
 
 #: Modules that a table on the exact path must not import: the certified search's kernels, figures, other
 #: sub-commands' libraries and modules (their parsers are built only for them), the progress bars on a pipe,
-#: the package metadata (only ``--version`` reads it) and the comparison with the paper (``vsmlab reproduce``).
+#: the package metadata (only ``--version`` reads it), the comparison with the paper (``vsmlab reproduce``) and
+#: the standard and NumPy modules of the module docstring.
 NOT_NEEDED = ("numba", "matplotlib", "scipy", "dask", "distributed", "jinja2", "bokeh", "tqdm", "multiprocessing",
+              "concurrent.futures", "logging", "difflib", "numpy.polynomial",
               "importlib.metadata", "vsmlab.analysis._paper", "vsmlab.analysis._maps", "vsmlab.viz",
               "vsmlab.analysis.certified._kernels", "vsmlab.analysis.certified._driver",
               *(f"vsmlab.cli.{m}" for m in ("_pictures", "_reproduce", "_sweep", "_explore", "_control", "_spring",
@@ -53,3 +57,18 @@ def test_a_loaded_table_still_imports_the_kernels():
     """The certified path (a load) does need the compiled kernels: the check above is not vacuous."""
     _, heavy = _imported_by(["table", "--design", "3R^RR", "--resolution", "5", "--load", "1,0"])
     assert "numba" in heavy
+
+
+def test_a_mistyped_design_still_gets_its_suggestion():
+    """difflib, imported only for a suggestion, is there when one is made."""
+    probe = ("import sys\n"
+             "from vsmlab.errors import UnknownDesignError\n"
+             "from vsmlab.model import design\n"
+             "assert 'difflib' not in sys.modules\n"
+             "try:\n"
+             "    design('4RRR')\n"
+             "except UnknownDesignError as exc:\n"
+             "    print(exc)\n")
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "did you mean 4R^RR?" in proc.stdout
