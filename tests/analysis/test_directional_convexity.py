@@ -43,8 +43,14 @@ def _interior_boxes(ss, rng, per_pose=6):
     return pose, centre - half, centre + half, anchor
 
 
+def test_convex_bounds_only_from_two_control_dimensions():
+    # a 1-D search ends in a few cheap boxes: the tangent bounds and Newton steps would cost more than they save
+    assert D._FormBoxes(_space("3R^RR", LOAD, n=5), "kdir", np.zeros((5, 2)), "min").log_convex is None
+    assert D._FormBoxes(_space("4R^RR", LOAD, n=5), "kdir", np.zeros((5, 2)), "min").log_convex is not None
+
+
 @pytest.mark.parametrize("quantity", ["kdir", "lambda-max", "lambda-min"])
-@pytest.mark.parametrize("did", ["4R^RR", "2R^R^R", "3R^RR"])
+@pytest.mark.parametrize("did", ["4R^RR", "2R^R^R"])
 def test_convex_bounds_hold_the_truth(did, quantity):
     ss = _space(did, LOAD)
     rng = np.random.default_rng(11)

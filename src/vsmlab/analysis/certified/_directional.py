@@ -446,7 +446,9 @@ def _isotropy_steps(ss: SpringSpace, quantity, sign, rows, z, score, steps: int)
     # the anisotropy's minimum is 1 wherever isotropy is reachable, and every box then ends at once: worth the
     # fractions' four evaluations per step; for the eigenvalues' extremes an isotropic K_x is only sometimes the
     # extreme (4R^RR: lambda_min's maxima sit at vertices and edges), and the full step alone does
-    fractions = np.array([1.0, 0.5, 0.25, 0.125] if quantity == "anisotropy" else [1.0])
+    # (in a 1-D space an isotropic K_x is one point of a segment, which the boxes close in on anyway: 3R^RR under
+    # (0, -5), 40 poses, the same boxes in 1.5 times the time with the fractions and more starts)
+    fractions = np.array([1.0, 0.5, 0.25, 0.125] if quantity == "anisotropy" and m >= 2 else [1.0])
     F_ = fractions.size
     for _ in range(steps):
         if act.size == 0:
@@ -613,6 +615,10 @@ def _newton_convex(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int
 #: The minima bounded through the convexity of ``v^T K v`` in ``z`` where every spring's stiffness is convex in
 #: its torque (:meth:`_FormBoxes._convex_bound`, SPEC section 11), and polished by Newton steps.
 _CONVEX_EXTREMES = (("kdir", "min"), ("lambda-max", "min"), ("lambda-min", "min"))
+#: The smallest control dimension that takes them: a 1-D search ends in some 30 cheap boxes per pose, and the
+#: Newton steps and tangent bounds cost more than the boxes they save (3R^RR under (0, -5), 40 poses: k_d 155 us
+#: per pose without them, 232 us with them, from a quarter of the boxes)
+_CONVEX_MIN_DIMENSION = 2
 
 
 class _FormBoxes:
@@ -635,7 +641,7 @@ class _FormBoxes:
         self.directions = directions
         self.sense = sense
         self.incumbent = None
-        if (quantity, sense) in _CONVEX_EXTREMES and space.hessians is None:
+        if (quantity, sense) in _CONVEX_EXTREMES and space.hessians is None and space.m >= _CONVEX_MIN_DIMENSION:
             # k_j convex on |tau_j| <= cap_j (ln k_j is: EvenFunctionTable.log_convex_cap); the driver then passes
             # the incumbents (anchor) and cuts the box that holds one into a convex box about it and slabs
             cap = np.array([t.log_convex_cap for t in space.tables], dtype=float)
@@ -761,8 +767,6 @@ class FormQuantity:
         if (self.quantity, sense) == ("anisotropy", "min"):
             best, best_u = _polish_isotropy(self.space, self.quantity, 1.0 if sense == "max" else -1.0, best,
                                             best_u, live)
-        if (self.quantity, sense) in _CONVEX_EXTREMES and getattr(prob, "log_convex", None) is not None:
-            best, best_u = _newton_convex(self.space, self.quantity, best, best_u, live, self.directions)
         return best, best_u
 
 
@@ -915,7 +919,7 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
     boxes = 0
     if (quantity, sense) in _ISOTROPIC_EXTREMES:
         starts = None
-        if gp.size and quantity == "anisotropy":
+        if gp.size and quantity == "anisotropy" and m >= 2:
             # the next best seeds of every pose start runs too: from the best alone (often a vertex, where the
             # step leaves the polytope at once) Gauss-Newton misses most isotropic points (4R^RR: 10 of 40 poses)
             order = np.lexsort((-score, gp))
@@ -923,7 +927,7 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
             pick = order[(rank >= 1) & (rank < _POLISH_STARTS) & np.isfinite(score[order])]
             starts = (gp[pick], gz[pick], score[pick])
         best, best_z = _polish_isotropy(ss, quantity, sign, best, best_z, np.arange(N), starts=starts)
-    if (quantity, sense) in _CONVEX_EXTREMES and m > 0:
+    if (quantity, sense) in _CONVEX_EXTREMES and m >= _CONVEX_MIN_DIMENSION:
         best, best_z = _newton_convex(ss, quantity, best, best_z, np.arange(N), d)
     if _minimum_at_zero(ss, quantity, sense):
         top = 0  # the seeds hold z = 0, the minimum
