@@ -37,21 +37,22 @@ VIA_TABLE_SECONDS = 0.3
 #: boxes near the minimum are then only halved, never closed by the convexity bound.
 NO_CONVEXITY_FACTOR = 10.0
 #: How much longer the search takes with the geometric term (its 2x2 ``K_x`` is no longer a non-negative sum
-#: of rank-one terms): Table 1 under (5, 0), N = 201, took 3.1x (geometry B) and 5.3x (A) the CPU time without
-#: it in ``make bench``'s control section.
-GEOMETRIC_FACTOR = 5.0
+#: of rank-one terms): Table 1 under (5, 0), N = 201, took 1.43x (geometry B) and 1.82x (A) the CPU time without
+#: it in ``make bench``'s control section of 2026-12-21 (commit f2f38e9; 3.1x and 5.3x before issue 23's
+#: bounds of the geometric term).
+GEOMETRIC_FACTOR = 2.0
 #: Seconds to compile the kernels when Numba has not cached them yet (once).
 COMPILE_SECONDS = 25.0
 #: Seconds per pose of the certified range (both extremes, one core) of each directional quantity of
 #: :func:`~vsmlab.analysis.certified.directional_range`, by the dimension ``m`` of the control space (preload
 #: and co-contractions, :func:`control_dimension`), without a load.  From ``make bench``: its ``control``
 #: section measures them on a sample of workspace poses and prints the figures to put here
-#: (``calibration``), since the directional search changes.  These: ``make bench`` of 2026-12-20 (commit 05ba9b9).
+#: (``calibration``), since the directional search changes.  These: ``make bench`` of 2026-12-21 (commit f2f38e9).
 DIRECTIONAL_SECONDS_PER_POSE = {
-    "kdir": {0: 2e-5, 1: 1.7e-4, 2: 4e-4},
-    "lambda-min": {0: 2e-5, 1: 2.4e-4, 2: 8e-4},
-    "lambda-max": {0: 2e-5, 1: 1.9e-4, 2: 4.3e-4},
-    "anisotropy": {0: 2e-5, 1: 1e-3, 2: 8.7e-3},
+    "kdir": {0: 2e-5, 1: 5e-5, 2: 1.6e-4},
+    "lambda-min": {0: 2e-5, 1: 1.4e-4, 2: 2.7e-4},
+    "lambda-max": {0: 2e-5, 1: 9e-5, 2: 1.9e-4},
+    "anisotropy": {0: 2e-5, 1: 6e-4, 2: 3.6e-3},
 }
 #: Seconds per pose of :func:`~vsmlab.analysis.preload_for` (and per row of
 #: :func:`~vsmlab.analysis.preload_path`), by the dimension ``m`` of the control space, whatever the target.
@@ -59,9 +60,11 @@ DIRECTIONAL_SECONDS_PER_POSE = {
 #: ``ln det``, ``k_d`` and ``K_x``, with and without the load (0, -5): 10-100 ms a row for m = 1, 60-420 ms for
 #: m = 2.
 PRELOAD_SECONDS_PER_POSE = {0: 5e-3, 1: 3e-2, 2: 3e-1}
-#: How much longer a directional range takes under a load (or with the geometric term): measured as above
-#: (the median over the loaded cases; the anisotropy's range takes about the same time).
-DIRECTIONAL_LOAD_FACTOR = 1.6
+#: How much longer a directional range takes under a load (or with the geometric term): measured as above, the
+#: largest of the quantities' medians over the designs (``make bench`` of 2026-12-21: kdir 3.6, lambda-min 3.6,
+#: lambda-max 2.9, anisotropy 1.1; without a load kdir and the eigenvalues skip their minimum's search and the
+#: maximum's interior).  An estimate on the high side for the anisotropy, never one that hides a slow run.
+DIRECTIONAL_LOAD_FACTOR = 3.6
 #: How much longer each control dimension beyond the largest listed makes a directional range.
 DIRECTIONAL_DIMENSION_FACTOR = 10.0
 
