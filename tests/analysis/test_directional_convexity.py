@@ -17,20 +17,14 @@ from vsmlab.analysis.certified import _directional as D
 from vsmlab.analysis.certified._spring_space import initial_box, spring_space, spring_state
 
 from .test_certified import softening_spring
+from .test_directional_overhead import _space as _sample_space
 
 LOAD = (0.0, -5.0)
 
 
 def _space(did, load, n=60, seed=5, springs=None):
-    """The spring space at a seeded sample of ``n`` workspace poses (N = 41) of the solution all 1s."""
-    mech = vsmlab.design(did)
-    if springs is not None:
-        mech = mech.replace_springs(springs)
-    sol = (1,) * mech.n_legs
-    ws = workspace(mech, sol, 41)
-    idx = np.sort(np.random.default_rng(seed).choice(ws.n_points, size=min(n, ws.n_points), replace=False))
-    cfg = vsmlab.configure(mech, ws.points[idx], sol)
-    return spring_space(cfg.subset(cfg.valid), load=load)
+    """:func:`test_directional_overhead._space` with this module's sample."""
+    return _sample_space(did, load, n=n, seed=seed, springs=springs)
 
 
 def _interior_boxes(ss, rng, per_pose=6):

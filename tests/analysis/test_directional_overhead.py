@@ -17,9 +17,12 @@ from vsmlab.analysis.certified import _directional as D
 from vsmlab.analysis.certified._spring_space import feasibility_step, spring_space, spring_state
 
 
-def _space(did, load, n=80, seed=3):
-    """The spring space at a seeded sample of ``n`` workspace poses (N = 41) of the solution all 1s."""
+def _space(did, load, n=80, seed=3, springs=None):
+    """The spring space at a seeded sample of ``n`` workspace poses (N = 41) of the solution all 1s (with
+    ``springs`` in every actuated joint, if given)."""
     mech = vsmlab.design(did)
+    if springs is not None:
+        mech = mech.replace_springs(springs)
     sol = (1,) * mech.n_legs
     ws = workspace(mech, sol, 41)
     idx = np.sort(np.random.default_rng(seed).choice(ws.n_points, size=min(n, ws.n_points), replace=False))

@@ -449,7 +449,6 @@ def _isotropy_steps(ss: SpringSpace, quantity, sign, rows, z, score, steps: int)
     # (in a 1-D space an isotropic K_x is one point of a segment, which the boxes close in on anyway: 3R^RR under
     # (0, -5), 40 poses, the same boxes in 1.5 times the time with the fractions and more starts)
     fractions = np.array([1.0, 0.5, 0.25, 0.125] if quantity == "anisotropy" and m >= 2 else [1.0])
-    F_ = fractions.size
     for _ in range(steps):
         if act.size == 0:
             break
@@ -470,25 +469,45 @@ def _isotropy_steps(ss: SpringSpace, quantity, sign, rows, z, score, steps: int)
                 step[ok] = np.linalg.solve(JtJ[ok] + damp[ok] + 1e-300 * np.eye(m), rhs[ok][..., None])[..., 0]
             except np.linalg.LinAlgError:
                 break
-        alpha = feasibility_step(ss, p_act, z_act, step)
-        # the candidates of every row, fraction by fraction (rows of fraction f at f * R + r)
-        cand = (z_act[None] + (fractions[:, None] * alpha[None, :])[..., None] * step[None]).reshape(-1, m)
-        p_rep = np.tile(p_act, F_)
-        st_c = spring_state(ss, p_rep, cand, energy=False)
-        val = sign * quantity_values(st_c.K, quantity)
-        val = np.where(ss.feasible(p_rep, cand, 1e-12) & np.tile(ok, F_), val, -np.inf).reshape(F_, -1)
-        val = np.where(np.isnan(val), -np.inf, val)
-        pick = np.argmax(val, axis=0)  # the first fraction that does best
-        top = val[pick, np.arange(act.size)]
+        cand, top, st_c, chosen = _best_fraction(ss, quantity, sign, p_act, z_act, step, ok, fractions)
         better = top > score[act]
         taken = act[better]
-        chosen = pick[better] * act.size + np.flatnonzero(better)
-        z[taken] = cand[chosen]
+        z[taken] = cand[better]
         score[taken] = top[better]
         act = taken
+        chosen = chosen[better]
         st = SpringState(*(a[chosen] for a in (st_c.torque, st_c.deflection, st_c.kappa, st_c.dkappa, st_c.K,
                                               st_c.dK, st_c.energy, st_c.denergy)))
     return z, score
+
+
+def _best_fraction(ss: SpringSpace, quantity, sign, rows, z, step, ok, fractions, d=None, derivatives=True):
+    """The best of the steps ``z + f alpha step`` over the ``fractions`` ``f`` (F,) of every row (``alpha`` the
+    ratio test's, :func:`feasibility_step`), scored ``sign * quantity`` (``-inf`` where infeasible, not ``ok`` or
+    NaN); the first fraction that does best.
+
+    Returns
+    -------
+    cand : ndarray, shape (R, m)
+        Every row's best candidate.
+    top : ndarray, shape (R,)
+        Its score.
+    state : SpringState
+        Of all ``F R`` candidates (rows of fraction ``f`` at ``f R + r``), with derivatives if asked for.
+    chosen : ndarray of int, shape (R,)
+        Every row's best candidate's row in ``state``.
+    """
+    F_, R, m = fractions.size, rows.size, z.shape[1]
+    alpha = feasibility_step(ss, rows, z, step)
+    every = (z[None] + (fractions[:, None] * alpha[None, :])[..., None] * step[None]).reshape(-1, m)
+    p_rep = np.tile(rows, F_)
+    state = spring_state(ss, p_rep, every, energy=False, derivatives=derivatives)
+    val = sign * quantity_values(state.K, quantity, None if d is None else np.tile(d, (F_, 1)))
+    val = np.where(ss.feasible(p_rep, every, 1e-12) & np.tile(ok, F_), val, -np.inf).reshape(F_, R)
+    val = np.where(np.isnan(val), -np.inf, val)
+    pick = np.argmax(val, axis=0)
+    chosen = pick * R + np.arange(R)
+    return every[chosen], val[pick, np.arange(R)], state, chosen
 
 
 def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps: int = 6, starts=None):
@@ -545,10 +564,10 @@ def _form_value_gradient(ss: SpringSpace, rows, z, quantity, d):
 
 
 def _newton_convex(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int = 5):
-    """Newton steps from the incumbents of ``poses`` towards the minimum of ``k_d`` or ``lambda_max`` (where every
-    spring's stiffness is convex in its torque these are convex in ``z``, and the minimum is interior under a
-    load: :meth:`_FormBoxes.boxes` certifies it by the tangent plane at the incumbent, whose gradient these steps
-    take to round-off).  The Hessian is a central difference of the exact gradient; a step is kept where it is
+    """Newton steps from the incumbents of ``poses`` towards the minimum of ``k_d`` or an eigenvalue (where every
+    spring's stiffness is convex in its torque ``k_d`` and ``lambda_max`` are convex in ``z``, and the minimum is
+    interior under a load: :meth:`_FormBoxes._convex_bound` certifies it by the tangent bound at the incumbent,
+    whose gradient these steps take to round-off).  The Hessian is a central difference of the exact gradient; a step is kept where it is
     feasible and lowers the value (the full step truncated by the ratio test, or a half, quarter or eighth of
     it).  Only incumbents change.  ``best`` is the score ``-f``.
     """
@@ -592,19 +611,12 @@ def _newton_convex(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int
         step = np.zeros_like(z_act)
         if np.any(ok):
             step[ok] = -np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
-        alpha = feasibility_step(ss, p_act, z_act, step)
-        cand = (z_act[None] + (fractions[:, None] * alpha[None, :])[..., None] * step[None]).reshape(-1, m)
-        p_rep = np.tile(p_act, fractions.size)
-        K = spring_state(ss, p_rep, cand, energy=False, derivatives=False).K
-        val = -quantity_values(K, quantity, None if d_act is None else np.tile(d_act, (fractions.size, 1)))
-        val = np.where(ss.feasible(p_rep, cand, 1e-12) & np.tile(ok, fractions.size), val, -np.inf)
-        val = np.where(np.isnan(val), -np.inf, val).reshape(fractions.size, -1)
-        pick = np.argmax(val, axis=0)
-        top = val[pick, np.arange(R)]
+        cand, top, _, _ = _best_fraction(ss, quantity, -1.0, p_act, z_act, step, ok, fractions, d_act,
+                                         derivatives=False)
         # a step that gains less than 1e-15 of the value is round-off: the row has converged
         better = top > score[act] + 1e-15 * np.abs(score[act])
         taken = act[better]
-        z[taken] = cand[pick[better] * R + np.flatnonzero(better)]
+        z[taken] = cand[better]
         score[taken] = top[better]
         act = taken
     best, best_z = best.copy(), best_z.copy()
@@ -666,12 +678,13 @@ class _FormBoxes:
                          st["lo"], st["hi"], (f_c, f_c), extra)
 
     def _convex_bound(self, pose, anchor, st, f_lo, d):
-        r"""Lower bounds of ``k_d`` or ``lambda_max`` on the boxes where every ``|t_s|`` stays within the range on
+        r"""Lower bounds of ``k_d`` or an eigenvalue on the boxes where every ``|t_s|`` stays within the range on
         which ``kappa_s`` is convex: there ``q_v(z) = v^T K(z) v = sum_s kappa_s(t_s(z)) (a_s . v)^2`` is convex in
         ``z`` for every fixed ``v`` (non-negative weights, convex functions of affine torques), and ``k_d = q_d``,
         ``lambda_max >= q_v`` with equality at the point where ``v`` is the top eigenvector.  So at a point ``a``
         of the box, with ``v`` chosen there, ``f(z) >= q_v(a) + grad q_v(a) . (z - a)`` on the box, and its
-        minimum over the box is a lower bound.  ``a`` is the point of the box nearest to the pose's incumbent
+        minimum over the box is a lower bound; ``lambda_min`` is bounded by the least eigenvalue of the tangent
+        matrix at the box's corners (below).  ``a`` is the point of the box nearest to the pose's incumbent
         (the incumbent itself when the box holds it: the bound is then the incumbent's value up to its
         gradient's residual, which Newton steps take to round-off), or the centre where there is none.  Values
         and gradients are exact (the laws, not the tables), less ``1e-12`` of their size for round-off."""
@@ -736,6 +749,8 @@ class FormQuantity:
     polish_levels = (4, 10, 16)
     #: ``+inf`` is a value: the anisotropy of a ``K_x`` that is not positive definite.
     infinite_values = True
+    #: The driver's vertex witnesses read ``ln det``'s point values: not these quantities'.
+    vertex_witnesses = False
 
     def __init__(self, space: SpringSpace, quantity, directions, forms=None):
         self.space = space
@@ -765,8 +780,7 @@ class FormQuantity:
         # polishing every face's incumbent at these levels too changed no box count on 40 poses of 4R^RR and
         # 2R^R^R, with and without a load, and cost a seventh of lambda_min's explorer map
         if (self.quantity, sense) == ("anisotropy", "min"):
-            best, best_u = _polish_isotropy(self.space, self.quantity, 1.0 if sense == "max" else -1.0, best,
-                                            best_u, live)
+            best, best_u = _polish_isotropy(self.space, self.quantity, -1.0, best, best_u, live)
         return best, best_u
 
 
@@ -803,11 +817,11 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
     sign = 1.0 if sense == "max" else -1.0
     seed = np.where(best > -np.inf, sign * best, np.nan)[f.owner]  # values (NaN: none), off the face: no point
     # the interior (k = m: v = z) knows the seeds' points too, so that its polish and convexity bound start there
-    seed_v = best_z[f.owner] if f.T.shape[2] == space.m and f.T.shape[1] == f.T.shape[2] else np.full((F, space.m),
-                                                                                                       np.nan)
+    interior = f.T.shape[1] == f.T.shape[2]
+    seed_v = best_z[f.owner] if interior else np.full((F, space.m), np.nan)
     seed_v = np.where(np.isnan(seed)[:, None], np.nan, seed_v)
     floor = None
-    if f.T.shape[2] == space.m and _mirror_symmetric(space):
+    if interior and _mirror_symmetric(space):
         # the interior of a mirror-symmetric polytope: f(-z) = f(z) and P = -P, so its half z_0 >= 0 holds every
         # value (a point with z_0 < 0 has its mirror in it); the initial box is centred on z = 0 (no load)
         floor = np.full((F, space.m), -np.inf)
@@ -872,8 +886,8 @@ def _maximum_on_boundary(ss: SpringSpace, quantity, sense) -> bool:
     ``alpha* z`` on its boundary (``alpha* > 1``, ``P`` bounded) has ``K(alpha* z) - K(z) = sum_s (kappa_s(alpha* t_s)
     - kappa_s(t_s)) a_s a_s^T >= 0`` (Loewner), and ``k_d``, ``lambda_min`` and ``lambda_max`` are
     Loewner-monotone (SPEC section 11).  The anisotropy is not."""
-    return (sense == "max" and quantity != "anisotropy" and ss.hessians is None and ss.m > 0
-            and bool(np.all(ss.offset == 0.0)) and all(law.is_stiffening for law in ss.laws))
+    return (sense == "max" and quantity != "anisotropy" and _mirror_symmetric(ss)
+            and all(law.is_stiffening for law in ss.laws))
 
 
 def _minimum_at_zero(ss: SpringSpace, quantity, sense) -> bool:
@@ -917,7 +931,14 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
     settled = np.full(N, -np.inf)
     open_ = np.zeros(N, dtype=bool)
     boxes = 0
-    if (quantity, sense) in _ISOTROPIC_EXTREMES:
+    at_zero = _minimum_at_zero(ss, quantity, sense)
+    if at_zero:
+        top = 0  # the seeds hold z = 0, the minimum: nothing to polish or search
+    elif _maximum_on_boundary(ss, quantity, sense):
+        top = m - 1
+    else:
+        top = m
+    if (quantity, sense) in _ISOTROPIC_EXTREMES and not at_zero:
         starts = None
         if gp.size and quantity == "anisotropy" and m >= 2:
             # the next best seeds of every pose start runs too: from the best alone (often a vertex, where the
@@ -927,14 +948,8 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
             pick = order[(rank >= 1) & (rank < _POLISH_STARTS) & np.isfinite(score[order])]
             starts = (gp[pick], gz[pick], score[pick])
         best, best_z = _polish_isotropy(ss, quantity, sign, best, best_z, np.arange(N), starts=starts)
-    if (quantity, sense) in _CONVEX_EXTREMES and m >= _CONVEX_MIN_DIMENSION:
+    if (quantity, sense) in _CONVEX_EXTREMES and m >= _CONVEX_MIN_DIMENSION and not at_zero:
         best, best_z = _newton_convex(ss, quantity, best, best_z, np.arange(N), d)
-    if _minimum_at_zero(ss, quantity, sense):
-        top = 0  # the seeds hold z = 0, the minimum
-    elif _maximum_on_boundary(ss, quantity, sense):
-        top = m - 1
-    else:
-        top = m
     for k in range(1, top + 1):
         best, best_z, s_k, o_k, feas_k, b_k = _face_search(faces[k], N, quantity, sense, d, tol, levels, cap, best,
                                                            best_z)
