@@ -171,7 +171,8 @@ class LndetQuantity:
     ``log_convex_reach``, ``basis``, ``tau0``, ``incumbent`` the driver reads or sets), ``take(index)`` the same
     quantity over a subset of the poses (the driver searches chunks of them), ``split_at`` where boxes are cut,
     and ``polish`` improves incumbents at the levels ``polish_levels`` (never a bound); ``infinite_values`` says
-    whether an infinite seed is a value.  The control quantities
+    whether an infinite seed is a value, ``vertex_witnesses`` whether the vertices of ``F`` are tried first.  The
+    control quantities
     of :mod:`._directional` are the other implementation (``_directional.FormQuantity``).
     """
 
@@ -181,7 +182,7 @@ class LndetQuantity:
     infinite_values = False
     #: Whether the minimum with the geometric term tries the vertices of ``F`` for a point whose ``K_x`` is not
     #: positive definite before any box (:func:`_vertex_witnesses`, which reads ``problem.value``: ``ln det``'s
-    #: points); a quantity without the attribute does not.
+    #: points).
     vertex_witnesses = True
 
     def take(self, index):
@@ -444,7 +445,7 @@ def _search(A, basis, tau0, hessians, known_pd, seed_f, seed_u, floor, *, quanti
         best_u = np.where(seeded[:, None], seed_u, best_u)
         found |= seeded
         found_pd |= seeded
-    if prob.geometric and sign < 0 and getattr(quantity, "vertex_witnesses", False):
+    if prob.geometric and sign < 0 and quantity.vertex_witnesses:
         # the minimum is -inf as soon as F holds a positive definite and a not positive definite point; the
         # latter sit where the preload is large, at the vertices of F first: tried before any box
         _vertex_witnesses(prob, caps, found, found_pd, found_nonpd, nonpd_u)
