@@ -938,7 +938,10 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
         top = m - 1
     else:
         top = m
-    if (quantity, sense) in _ISOTROPIC_EXTREMES and not at_zero:
+    # an isotropic K_x is an interior point: where the extreme lies on the boundary (top < m) the polish does not
+    # reach it (4R^RR and 2R^R^R without a load, lambda_min's maximum, 40 poses: 680 and 636 edge boxes with or
+    # without it, 2.0 and 1.4 ms more with it; 3R^RR: its vertices are the whole boundary, the seeds)
+    if (quantity, sense) in _ISOTROPIC_EXTREMES and not at_zero and top == m:
         starts = None
         if gp.size and quantity == "anisotropy" and m >= 2:
             # the next best seeds of every pose start runs too: from the best alone (often a vertex, where the
