@@ -218,7 +218,9 @@ class _Doc:
         pass
 
 
-def test_a_slow_map_is_computed_in_the_background_and_only_the_latest_is_shown():
+def test_a_slow_map_is_computed_in_the_background_and_only_the_latest_is_shown(monkeypatch):
+    import vsmlab.explore._state as state
+    monkeypatch.setattr(state, "LIVE_SECONDS", 0.0)  # every control map counts as slow
     doc = _Doc()
     ex = Explorer(ExplorerOptions(design="3R^RR", n=31), doc=doc)
     sv_map = ex.map
@@ -232,6 +234,27 @@ def test_a_slow_map_is_computed_in_the_background_and_only_the_latest_is_shown()
         cb()
     assert ex.map.quantity == "lambda-max-range" and error_of(ex) == ""
     assert "in the background" not in ex.status.text
+
+
+def test_a_control_map_is_live_when_its_estimate_is_short():
+    """A control map whose estimate (the cost model, on the map's grid) is within LIVE_SECONDS is computed at
+    once, like sv; the anisotropy of 4R^RR at 101 points across (estimated tens of seconds) and every map under a
+    load go to the background."""
+    from vsmlab.explore._state import LIVE_SECONDS, is_slow
+    from vsmlab.model import design
+    small = design("3R^RR")
+    for q in ("kdir-range", "lambda-min-range", "lambda-max-range"):
+        assert not is_slow(q, None, mech=small, grid="fitted", n=31)
+        assert not is_slow(q, None, mech=small, grid="paper", n=31)
+        assert is_slow(q, (0.0, -5.0), mech=small, n=31)
+        assert is_slow(q, None)  # no mechanism to estimate for
+    assert not is_slow("sv", None) and is_slow("sv", (1.0, 0.0))
+    assert is_slow("anisotropy-range", None, mech=design("4R^RR"), n=101)
+    doc = _Doc()
+    ex = Explorer(ExplorerOptions(design="3R^RR", n=31), doc=doc)
+    ex.w_quantity.value = "lambda-max-range"
+    assert ex.map.quantity == "lambda-max-range" and not doc.callbacks
+    assert "in the background" not in ex.status.text and LIVE_SECONDS >= 1.0
 
 
 def test_round_off_in_k_x_is_shown_as_zero_and_the_menus_fit():

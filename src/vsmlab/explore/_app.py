@@ -611,7 +611,7 @@ class Explorer:
         kwargs = dict(grid=self.w_grid.value, n=int(self.w_n.value), load=f,
                       direction=self.w_direction.value if q in DIRECTION_QUANTITIES else None)
         self._generation += 1
-        if self.doc is not None and is_slow(q, f):
+        if self.doc is not None and is_slow(q, f, mech=self.mech, grid=self.w_grid.value, n=int(self.w_n.value)):
             gen = self._generation
             self._slow_note = (f"computing the map of {q} in the background: every point takes the certified branch "
                                "and bound (seconds to minutes; fewer points across is faster); the pose stays live")

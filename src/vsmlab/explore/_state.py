@@ -30,7 +30,7 @@ from ..model import DESIGN_IDS, VIA, Mechanism, design, parse_solution, scaled_m
 
 __all__ = ["FILE_DESIGN", "GRIDS", "DEFAULT_N", "MapResult", "PoseState", "explorer_mechanism", "compute_map",
            "compute_pose", "initial_pose", "error_line", "quantities", "QUANTITY_TEXT", "load_capacity_message",
-           "design_choices", "canonical_basis", "preload_ranges", "is_slow", "check_explorable"]
+           "design_choices", "canonical_basis", "preload_ranges", "is_slow", "LIVE_SECONDS", "check_explorable"]
 
 #: The design-selector entry of a mechanism file given on the command line.
 FILE_DESIGN = "file"
@@ -44,10 +44,46 @@ DEFAULT_N = 101
 QUANTITY_TEXT = {q: QUANTITY_REGISTRY[q].text for q in MAP_QUANTITIES + CONTROL_MAP_QUANTITIES}
 
 
-def is_slow(quantity: str, load=None) -> bool:
-    """Whether a map takes the certified branch and bound at every point (a control quantity, or a load):
-    seconds to minutes, not the tenths of a second of the exact path."""
-    return quantity in CONTROL_MAP_QUANTITIES or bool(np.any(as_load(load) != 0))
+#: The longest estimated time of a map computed at once, while the page waits; a longer one is computed in the
+#: background.  The goal is "live, like ``sv``": 0.2 s to 1 s (issue 23).  The cost model's figures are the slowest
+#: of the bench's sampled designs, and overestimate the explorer's default designs: ``4R^RR`` at 101 points
+#: across, estimated 1.45 s (``k_d``), 1.72 s (``lambda_max``), measured 0.87 s, 0.64 s of CPU (0.15 s for
+#: ``sv``); its anisotropy, estimated 33 s, stays in the background.
+LIVE_SECONDS = 2.0
+
+
+def is_slow(quantity: str, load=None, *, mech: Mechanism | None = None, grid: str = "fitted",
+            n: int = DEFAULT_N) -> bool:
+    """Whether a map is computed in the background: under a load (the certified branch and bound at every point:
+    seconds to minutes), or a control quantity whose estimated time on one core exceeds :data:`LIVE_SECONDS`
+    (the cost model of :func:`~vsmlab.analysis.certified.estimate_seconds`, on the map's own grid; it counts the
+    workspace of the all-``1`` solution, within 1% of the others' for the paper's designs).
+
+    Parameters
+    ----------
+    quantity : str
+        A map quantity (:func:`quantities`).
+    load : pair, optional
+    mech : Mechanism, optional
+        The mechanism, for the estimate; without it every control quantity counts as slow.
+    grid, n : as :func:`compute_map`
+    """
+    if bool(np.any(as_load(load) != 0)):
+        return True
+    if quantity not in CONTROL_MAP_QUANTITIES:
+        return False
+    if mech is None:
+        return True
+    from ..analysis import QUANTITY_BINDINGS
+    from ..analysis.certified import estimate_seconds
+
+    if grid == "fitted":
+        cost = estimate_seconds([(mech, 1)], int(n), None, False, quantity=QUANTITY_BINDINGS[quantity].argument,
+                                cells=int(n) - 1, cores=1)
+    else:
+        cost = estimate_seconds([(mech, 1)], int(n), None, False, quantity=QUANTITY_BINDINGS[quantity].argument,
+                                cores=1)
+    return cost.seconds > LIVE_SECONDS
 
 
 def quantities() -> tuple:
