@@ -460,7 +460,9 @@ def control_section(cfg: dict, log) -> dict:
                     "lndet_per_pose_s": lt / n, "lndet_per_pose_cpu_s": lc / n, "quantities": {}}
             for q, direction in CONTROL_QUANTITIES:
                 directional_range(warm, q, direction=direction, load=load)
-                qt, _, qc, res = timed(lambda: directional_range(conf, q, direction=direction, load=load), repeats=1)
+                # timed as ln det is (the median of the same repeats), not one run against a median of three
+                qt, _, qc, res = timed(lambda: directional_range(conf, q, direction=direction, load=load),
+                                       repeats=cfg["repeats"], budget=10.0)
                 case["quantities"][q] = {"per_pose_s": qt / n, "per_pose_cpu_s": qc / n, "ratio": qt / lt,
                                          "ratio_cpu": qc / lc if lc > 0 else None,
                                          "certified": float(np.mean(res.certified[res.feasible]))
