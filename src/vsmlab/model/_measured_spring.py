@@ -1,8 +1,15 @@
 """Measured spring laws: samples of deflection and torque, interpolated monotonically (PCHIP), or samples with
-their slopes, interpolated by cubic Hermite pieces (the exact form of a fitted law, :func:`fit_spring`)."""
+their slopes, interpolated by cubic Hermite pieces (the exact form of a fitted law, :func:`fit_spring`).
+
+The interpolants are built and evaluated here in NumPy (:class:`_Cubic`), with SciPy's formulas and in SciPy's
+order of operations (``PchipInterpolator``, ``CubicHermiteSpline``, ``PPoly``): the same numbers bit for bit
+(tests/model/test_spring_numpy_pchip.py compares them), without importing ``scipy.interpolate``, which costs a
+command with a measured law some 0.3 to 0.6 s of start-up.
+"""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -13,11 +20,116 @@ from ._spring_law import SpringLaw
 __all__ = ["MeasuredSpring"]
 
 
+class _Cubic:
+    """A piecewise polynomial ``sum_k c[k, i] (x - x_i)^(K-1-k)`` on the breaks ``x`` (as ``scipy.interpolate.PPoly``).
+
+    Evaluation, derivatives and the antiderivative follow SciPy's ``PPoly`` (1.17) operation for operation: the
+    piece ``i`` with ``x_i <= v < x_{i+1}`` (the last piece closed on the right, the end pieces extrapolated),
+    and its terms summed from the constant one up with powers built by repeated products
+    (``_ppoly.evaluate_poly1``), so that the values are SciPy's bit for bit.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n + 1,)
+        Strictly increasing breaks.
+    c : ndarray, shape (K, n)
+        Coefficients, highest power first.
+    """
+
+    def __init__(self, x, c):
+        self.x = x
+        self.c = c
+
+    def __call__(self, v):
+        """Values at ``v`` (any shape), NaN where ``v`` is NaN.
+
+        Parameters
+        ----------
+        v : array-like, shape (...)
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        v = np.asarray(v, dtype=float)
+        flat = v.ravel()
+        n = self.c.shape[1]
+        i = np.clip(np.searchsorted(self.x, flat, side="right") - 1, 0, n - 1)
+        s = flat - self.x[i]
+        K = self.c.shape[0]
+        res = 0.0 + self.c[K - 1, i]
+        z = s
+        for kp in range(1, K):
+            res = res + self.c[K - 1 - kp, i] * z
+            if kp < K - 1:
+                z = z * s
+        return res.reshape(v.shape)
+
+    def derivative(self, nu: int = 1) -> "_Cubic":
+        """The ``nu``-th derivative (``PPoly.derivative``: the coefficients times rising factorials)."""
+        c2 = self.c[:-nu].copy()
+        K2 = c2.shape[0]
+        # scipy.special.poch(k, nu) = k (k + 1) ... (k + nu - 1) for k = K2, ..., 1, exact in floating point
+        factor = np.array([float(math.prod(range(k, k + nu))) for k in range(K2, 0, -1)])
+        c2 *= factor[:, None]
+        return _Cubic(self.x, c2)
+
+    def antiderivative(self) -> "_Cubic":
+        """The antiderivative that is 0 at ``x_0`` and continuous (``PPoly.antiderivative`` with
+        ``_ppoly.fix_continuity``: each piece's constant is the previous piece's value at its right end)."""
+        K, n = self.c.shape
+        c = np.zeros((K + 1, n))
+        c[:-1] = self.c
+        c[:-1] /= np.arange(K, 0, -1, dtype=float)[:, None]
+        for ip in range(1, n):
+            c[K, ip] = _Cubic(self.x[ip - 1:ip + 1], c[:, ip - 1:ip])(self.x[ip])
+        return _Cubic(self.x, c)
+
+
+def _hermite(x, y, dydx) -> _Cubic:
+    """The cubic Hermite interpolant of values ``y`` and slopes ``dydx`` at ``x`` (``CubicHermiteSpline``)."""
+    dx = np.diff(x)
+    slope = np.diff(y) / dx
+    t = (dydx[:-1] + dydx[1:] - 2 * slope) / dx
+    return _Cubic(x, np.stack((t / dx, (slope - dydx[:-1]) / dx - t, dydx[:-1], y[:-1])))
+
+
+def _pchip_edge(h0, h1, m0, m1):
+    """PCHIP's one-sided three-point end slope, shape-preserving (``PchipInterpolator._edge_case``)."""
+    d = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    if np.sign(d) != np.sign(m0):
+        return 0.0
+    if (np.sign(m0) != np.sign(m1)) and (np.abs(d) > 3.0 * np.abs(m0)):
+        return 3.0 * m0
+    return d
+
+
+def _pchip(x, y) -> _Cubic:
+    """The monotone PCHIP interpolant of ``y`` at ``x`` (``PchipInterpolator``: Fritsch-Butland slopes, the
+    weighted harmonic mean of the neighbouring chords, 0 where they differ in sign or one is 0)."""
+    hk = np.diff(x)
+    mk = np.diff(y) / hk
+    if y.size == 2:  # two points: the chord
+        return _hermite(x, y, np.array([mk[0], mk[0]]))
+    smk = np.sign(mk)
+    condition = (smk[1:] != smk[:-1]) | (mk[1:] == 0) | (mk[:-1] == 0)
+    w1 = 2 * hk[1:] + hk[:-1]
+    w2 = hk[1:] + 2 * hk[:-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        whmean = (w1 / mk[:-1] + w2 / mk[1:]) / (w1 + w2)
+    dk = np.zeros_like(y)
+    dk[1:-1][~condition] = 1.0 / whmean[~condition]
+    dk[0] = _pchip_edge(hk[0], hk[1], mk[0], mk[1])
+    dk[-1] = _pchip_edge(hk[-1], hk[-2], mk[-1], mk[-2])
+    return _hermite(x, y, dk)
+
+
 @dataclass(frozen=True)
 class MeasuredSpring(SpringLaw):
     """A law measured at sample deflections, interpolated monotonically with SciPy's PCHIP.
 
-    ``torque`` is the :class:`scipy.interpolate.PchipInterpolator` of the samples, ``stiffness`` and
+    ``torque`` is the PCHIP of the samples (SciPy's :class:`~scipy.interpolate.PchipInterpolator`, computed in
+    NumPy: :class:`_Cubic`), ``stiffness`` and
     ``curvature`` are its first and second derivatives (C1, piecewise quadratic and piecewise linear).  PCHIP
     keeps strictly increasing samples strictly increasing and never overshoots them.  If every sample has
     ``gamma >= 0`` the law is odd-extended, ``s(-gamma) = -s(gamma)``: the interpolant is built on
@@ -28,7 +140,7 @@ class MeasuredSpring(SpringLaw):
     themselves (checked by :meth:`SpringLaw.validate`).  The law is validated like every other law.
 
     With ``stiffness_data`` (the slopes at the samples, one-sided samples from ``gamma = 0``) the law is the
-    cubic Hermite interpolant of values and slopes (:class:`scipy.interpolate.CubicHermiteSpline`) instead of
+    cubic Hermite interpolant of values and slopes (SciPy's :class:`~scipy.interpolate.CubicHermiteSpline`) instead of
     the PCHIP: the exact form of a piecewise cubic law sampled at (a refinement of) its breaks, which is how
     :func:`~vsmlab.model.fit_spring` delivers a fit and how its CSV file reads back unchanged.
 
@@ -62,7 +174,7 @@ class MeasuredSpring(SpringLaw):
     See Also
     --------
     vsmlab.io.load_spring_csv : A measured law from a CSV file.
-    scipy.interpolate.PchipInterpolator : The interpolant.
+    scipy.interpolate.PchipInterpolator : The interpolant (the same numbers).
 
     Examples
     --------
@@ -86,7 +198,6 @@ class MeasuredSpring(SpringLaw):
 
     def __post_init__(self):
         """Check and normalise the samples, build the PCHIP, then validate the law (see the class)."""
-        from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
         try:
             g = np.asarray(self.gamma_data, dtype=float)
             t = np.asarray(self.torque_data, dtype=float)
@@ -163,12 +274,12 @@ class MeasuredSpring(SpringLaw):
                 f"MeasuredSpring{where}: gamma_max={gmax!r} must be a number in (0, {g_end:.6g}], the largest "
                 "sampled |gamma|: a measured law is not extrapolated")
         object.__setattr__(self, "gamma_max", float(min(gmax, g_end)))
-        if slopes is None:
-            p = PchipInterpolator(g, t, extrapolate=True)
-        else:
-            p = CubicHermiteSpline(g, t, slopes, extrapolate=True)
+        g = np.ascontiguousarray(g, dtype=float)
+        t = np.ascontiguousarray(t, dtype=float)
+        p = _pchip(g, t) if slopes is None else _hermite(g, t, slopes)
         object.__setattr__(self, "_one_sided", one_sided)
-        object.__setattr__(self, "_pchip", (p, p.derivative(1), p.derivative(2), p.antiderivative()))
+        # the antiderivative (energy only) on first use: a loop over the pieces
+        object.__setattr__(self, "_pchip", (p, p.derivative(1), p.derivative(2), None))
         super().__post_init__()
 
     @classmethod
@@ -245,6 +356,9 @@ class MeasuredSpring(SpringLaw):
         """
         gamma = np.asarray(gamma, dtype=float)
         P = self._pchip[3]
+        if P is None:
+            P = self._pchip[0].antiderivative()
+            object.__setattr__(self, "_pchip", self._pchip[:3] + (P,))
         x = np.abs(gamma) if self._one_sided else gamma
         return np.asarray(P(x) - P(0.0), dtype=float)
 

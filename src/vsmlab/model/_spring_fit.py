@@ -3,8 +3,10 @@ optionally stiffening).
 
 The stiffness of the fitted law is a quadratic B-spline on uniform breaks of ``[0, gamma_max]``,
 ``s'(gamma) = sum_j c_j B_j(gamma)``, and its torque the integral from 0 (a C2 cubic spline with ``s(0) = 0``),
-odd-extended.  The coefficients solve a bounded linear least-squares problem (:func:`scipy.optimize.lsq_linear`)
-on the measurements folded onto ``gamma >= 0``:
+odd-extended.  The coefficients solve a bounded linear least-squares problem on the measurements folded onto
+``gamma >= 0`` (:func:`_bounded_lsq`, an active-set solver in NumPy: it has the solution of
+:func:`scipy.optimize.lsq_linear`'s BVLS to round-off, without importing SciPy, some 0.5 s of a command's
+start-up; the B-splines are evaluated in NumPy too, :func:`_bspline_basis`):
 
 * ``monotone``: every ``c_j >= c_min`` (a B-spline is at least its smallest coefficient), so ``s' >= c_min > 0``;
 * ``stiffening``: also ``c_0 <= c_1 <= ...`` (a B-spline with non-decreasing coefficients is non-decreasing),
@@ -114,29 +116,105 @@ def _basis(pieces: int, gmax: float):
     return knots, pieces + _DEGREE
 
 
+def _bspline_basis(knots, k: int, x):
+    """Matrix of shape (m, n): the ``n = len(knots) - k - 1`` B-splines of degree ``k`` at ``x`` (m,).
+
+    De Boor's triangular recurrence on the knot interval ``knots[mu] <= x < knots[mu + 1]`` of each point (the
+    last one closed on the right, as :class:`scipy.interpolate.BSpline` evaluates), for ``x`` in
+    ``[knots[k], knots[n]]``.
+    """
+    x = np.asarray(x, dtype=float)
+    n = knots.size - k - 1
+    mu = np.clip(np.searchsorted(knots, x, side="right") - 1, k, n - 1)
+    B = np.zeros((x.size, k + 1))
+    B[:, 0] = 1.0
+    for j in range(1, k + 1):
+        saved = np.zeros(x.size)
+        for r in range(j):
+            right = knots[mu + r + 1] - x
+            left = x - knots[mu + 1 - j + r]
+            temp = B[:, r] / (right + left)
+            B[:, r] = saved + right * temp
+            saved = left * temp
+        B[:, j] = saved
+    out = np.zeros((x.size, n))
+    rows = np.arange(x.size)
+    for r in range(k + 1):
+        out[rows, mu - k + r] = B[:, r]
+    return out
+
+
+def _antiderivative(knots, k: int):
+    """Knots of the antiderivative of a degree-``k`` spline on ``knots`` and the matrix ``C`` of shape
+    (n + 1, n) that maps its coefficients ``c`` to the antiderivative's (``scipy.interpolate.splantider``:
+    ``[0, cumsum(c dt) / (k + 1)]``, ``dt`` the knot spans of the basis functions), which is 0 at ``knots[0]``."""
+    n = knots.size - k - 1
+    dt = knots[k + 1:] - knots[:-k - 1]
+    C = np.tril(np.ones((n + 1, n)), -1) * (dt / (k + 1))[None, :]
+    return np.concatenate([[knots[0]], knots, [knots[-1]]]), C
+
+
 def _torque_design(knots, n: int, gamma):
     """Matrix of shape (m, n): the integral from 0 of every B-spline basis function, at ``gamma``."""
-    from scipy.interpolate import BSpline
-    out = np.empty((gamma.size, n))
-    eye = np.eye(n)
-    for j in range(n):
-        b = BSpline(knots, eye[j], _DEGREE, extrapolate=False).antiderivative()
-        out[:, j] = b(gamma) - b(0.0)
-    return out
+    t3, C = _antiderivative(knots, _DEGREE)
+    return _bspline_basis(t3, _DEGREE + 1, gamma) @ C - _bspline_basis(t3, _DEGREE + 1, [0.0]) @ C
+
+
+def _nnls(A, b):
+    """``argmin ||A x - b||`` over ``x >= 0`` (Lawson and Hanson's active-set method), shape (n,).
+
+    Each step frees the bound variable whose gradient most wants to grow, solves the least squares on the free
+    set and, where that leaves a free variable negative, steps back to the bound it crosses first.  The
+    problems here are small (at most 16 variables, a few dozen samples); the loops are capped far above the
+    few steps they take.
+
+    Raises
+    ------
+    SpringLawError
+        If the caps are reached (never seen: it would be a degenerate problem, not a slow one).
+    """
+    m, n = A.shape
+    x = np.zeros(n)
+    free = np.zeros(n, dtype=bool)
+    w = A.T @ (b - A @ x)
+    tol = 10.0 * np.finfo(float).eps * np.linalg.norm(A, 1) * max(m, n) * max(1.0, float(np.max(np.abs(b))))
+    for _ in range(10 * n + 10):
+        if free.all() or not np.any(w[~free] > tol):
+            return x
+        free[np.argmax(np.where(free, -np.inf, w))] = True
+        for _ in range(10 * n + 10):
+            z = np.zeros(n)
+            z[free] = np.linalg.lstsq(A[:, free], b, rcond=None)[0]
+            if np.all(z[free] > 0.0):
+                break
+            cross = free & (z <= 0.0)
+            alpha = float(np.min(x[cross] / (x[cross] - z[cross])))
+            x = x + alpha * (z - x)
+            free &= x > 0.0
+            x[~free] = 0.0
+        else:
+            break
+        x = z
+        w = A.T @ (b - A @ x)
+    raise SpringLawError("fit_spring: the bounded least squares did not converge (a degenerate set of samples)")
+
+
+def _bounded_lsq(A, b, lower):
+    """``argmin ||A x - b||`` over ``x >= lower``, shape (n,): :func:`_nnls` of ``x - lower``."""
+    return lower + _nnls(A, b - A @ lower)
 
 
 def _solve(g, t, pieces, gmax, stiffening, cmin):
     """Coefficients, knots and residual sum of squares of one constrained fit."""
-    from scipy.optimize import lsq_linear
     knots, n = _basis(pieces, gmax)
     X = _torque_design(knots, n, g)
     if stiffening:
         L = np.tril(np.ones((n, n)))
         lower = np.concatenate([[cmin], np.zeros(n - 1)])
-        d = lsq_linear(X @ L, t, bounds=(lower, np.inf), method="bvls").x
+        d = _bounded_lsq(X @ L, t, lower)
         c = L @ d
     else:
-        c = lsq_linear(X, t, bounds=(np.full(n, cmin), np.inf), method="bvls").x
+        c = _bounded_lsq(X, t, np.full(n, cmin))
         c = np.maximum(c, cmin)
     r = t - X @ c
     return c, knots, float(r @ r)
@@ -246,12 +324,11 @@ def fit_spring(gamma, torque, *, stiffening: bool = False, pieces: int | None = 
 
 def _law_of(c, knots, pieces, gmax, kind, source) -> MeasuredSpring:
     """The spline with stiffness coefficients ``c`` as a :class:`MeasuredSpring` of values and slopes."""
-    from scipy.interpolate import BSpline
-    k = BSpline(knots, c, _DEGREE)
-    s = k.antiderivative()
+    t3, C = _antiderivative(knots, _DEGREE)
     per = -(-(_LAW_SAMPLES - 1) // pieces)  # samples per piece, so that every break is a sample
     x = np.linspace(0.0, gmax, pieces * per + 1)
     x[::per] = np.linspace(0.0, gmax, pieces + 1)  # the breaks exactly as the spline has them
-    tq = s(x) - s(0.0)
+    a = C @ c  # the torque's coefficients (the stiffness's antiderivative, 0 at 0)
+    tq = _bspline_basis(t3, _DEGREE + 1, x) @ a - _bspline_basis(t3, _DEGREE + 1, [0.0]) @ a
     tq[0] = 0.0
-    return MeasuredSpring(x, tq, gmax, source=source, stiffness_data=k(x), fit=kind)
+    return MeasuredSpring(x, tq, gmax, source=source, stiffness_data=_bspline_basis(knots, _DEGREE, x) @ c, fit=kind)
