@@ -64,6 +64,33 @@ class UniformHermite:
         c0, c1, c2, c3 = self._coef[:4]
         return np.take(c0, i) + t * (np.take(c1, i) + t * (np.take(c2, i) + t * np.take(c3, i)))
 
+    def value(self, a):
+        """The value of :meth:`value_and_slope` alone (the same operations in the same order, in place), for
+        callers that need no slope.
+
+        Parameters
+        ----------
+        a : ndarray, shape (...)
+            Arguments, ``a >= 0``.
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        return self._value_at(*self._locate(a))
+
+    def _value_at(self, i, t):
+        """The value at cells ``i`` and positions ``t`` (from :meth:`_locate`), Horner's scheme in place."""
+        c0, c1, c2, c3 = self._coef[:4]
+        y = np.take(c3, i)
+        y *= t
+        y += np.take(c2, i)
+        y *= t
+        y += np.take(c1, i)
+        y *= t
+        y += np.take(c0, i)
+        return y
+
     def value_and_slope(self, a):
         """Value and derivative at ``a``, Horner's scheme in place.
 
@@ -77,7 +104,10 @@ class UniformHermite:
         y, dy : ndarray, shape (...)
             Values and derivatives ``dy / da``.
         """
-        i, t = self._locate(a)
+        return self._value_and_slope_at(*self._locate(a))
+
+    def _value_and_slope_at(self, i, t):
+        """:meth:`value_and_slope` at cells ``i`` and positions ``t`` (from :meth:`_locate`)."""
         c0, c1, c2, c3, c2x2, c3x3 = self._coef
         y = np.take(c3, i)
         y *= t
@@ -113,6 +143,54 @@ class UniformHermite:
         """The first and last cell that ``[a, b]`` meets (``0 <= a <= b``; arguments beyond the last node are
         in the last cell), as :meth:`__call__` locates them."""
         return self._locate(a)[0], self._locate(b)[0]
+
+
+def _range_max_levels(values) -> np.ndarray:
+    """The sparse table of running maxima of ``values``: row ``k`` holds ``max(values[i:i + 2**k])`` at ``i``.
+
+    Any range ``[i, j]`` is then the union of two blocks of length ``2**k`` (``k = floor(log2(j - i + 1))``)
+    starting at ``i`` and ending at ``j``, so its maximum is the larger of two entries
+    (:func:`_range_max`): the same value as a reduction over the range, since a maximum does not round.
+
+    Parameters
+    ----------
+    values : ndarray, shape (n,)
+
+    Returns
+    -------
+    ndarray, shape (K, n)
+        ``K = floor(log2 n) + 1`` rows; entries whose block would run past the end are not used (they hold
+        the maximum of what is left).
+    """
+    n = values.size
+    levels = [np.asarray(values, dtype=float)]
+    width = 1
+    while 2 * width <= n:
+        prev = levels[-1]
+        row = prev.copy()
+        np.maximum(prev[:n - width], prev[width:], out=row[:n - width])
+        levels.append(row)
+        width *= 2
+    return np.stack(levels)
+
+
+def _range_max(levels, first, last):
+    """``max(values[first:last + 1])`` of every pair, from :func:`_range_max_levels` (``first <= last``).
+
+    Parameters
+    ----------
+    levels : ndarray, shape (K, n)
+    first, last : ndarray of int, shape (...)
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
+    # floor(log2(length)) exactly: frexp writes length = m 2^e with m in [0.5, 1)
+    k = np.frexp((last - first + 1).astype(float))[1] - 1
+    flat = levels.reshape(-1)
+    row = k * levels.shape[1]
+    return np.maximum(np.take(flat, row + first), np.take(flat, row + last + 1 - np.left_shift(1, k)))
 
 
 class TorqueStiffnessTable:
@@ -167,6 +245,20 @@ class TorqueStiffnessTable:
         dk *= np.sign(tau)  # kappa is even, so its slope is odd (and 0 at tau = 0)
         return k, dk
 
+    def value(self, tau):
+        """``kappa(tau)`` alone: the first result of :meth:`__call__`, bit for bit, without the slope.
+
+        Parameters
+        ----------
+        tau : ndarray, shape (...)
+            Joint torques; ``|tau|`` is clamped to ``torque_max``.
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        return self._table.value(np.abs(tau))
+
     def errors(self) -> tuple:
         """Bounds of the table's error, measured against the law once (then kept).
 
@@ -200,8 +292,9 @@ class TorqueStiffnessTable:
             kt, dkt = self._table.value_and_slope(t)
             value_error = ENCLOSURE_MARGIN * float(np.max(np.abs(kt - k))) + 1e-13 * float(np.max(np.abs(k)))
             slope_error = ENCLOSURE_MARGIN * float(np.max(np.abs(dkt - dk))) + 1e-13 * float(np.max(np.abs(dk)))
-            # each cell's largest |table''|, and a last 0 that reduceat may index (one past the last cell)
-            self._errors = (value_error, slope_error, np.append(self._table.curvature_bounds(), 0.0))
+            # each cell's largest |table''| as a sparse table of range maxima (enclosure: the largest over the
+            # cells an interval meets, in two look-ups however many cells it spans)
+            self._errors = (value_error, slope_error, _range_max_levels(self._table.curvature_bounds()))
         return self._errors[:2]
 
     def enclosure(self, lo, hi):
@@ -238,13 +331,12 @@ class TorqueStiffnessTable:
         cross = (lo <= 0) & (hi >= 0)
         a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
         b = np.maximum(np.abs(lo), np.abs(hi))
-        ka, sa = self._table.value_and_slope(a)
-        kb, sb = self._table.value_and_slope(b)
-        # the largest |p''| over cells ia..ib of every interval: reduceat over the pairs (ia, ib + 1)
-        ia, ib = self._table.cell_range(a, b)
-        pairs = np.empty(2 * a.size, dtype=np.intp)
-        pairs[0::2], pairs[1::2] = ia.ravel(), ib.ravel() + 1
-        L = np.maximum.reduceat(curvature, pairs)[0::2].reshape(a.shape) if a.size else np.zeros(a.shape)
+        # the cells are located once for the values, the slopes and the curvature bound
+        ia, ta = self._table._locate(a)
+        ib, tb = self._table._locate(b)
+        ka, sa = self._table._value_and_slope_at(ia, ta)
+        kb, sb = self._table._value_and_slope_at(ib, tb)
+        L = _range_max(curvature, ia, ib)  # the largest |p''| over the cells ia..ib of every interval
         mid, half = 0.5 * (sa + sb), 0.5 * L * (b - a) + slope_error
         s_lo, s_hi = mid - half, mid + half  # slopes with respect to t = |tau| over [a, b]
         chord = 0.25 * (b - a) * (s_hi - s_lo) + value_error

@@ -228,8 +228,11 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     with np.errstate(divide="ignore", invalid="ignore"):
         u0 = a / (norm * norm)[..., None]  # foot of the line a_j . u = 1
         direction = np.stack([-a[..., 1], a[..., 0]], axis=-1) / norm[..., None]
-    alpha = np.einsum("nid,njd->nji", a, u0)  # constraint i along edge j at t = 0
-    beta = np.einsum("nid,njd->nji", a, direction)  # its rate of change along edge j
+    # constraint i along edge j at t = 0, and its rate of change along the edge: the two-term dot products
+    # written out (einsum's loop over so short an axis costs more than the products)
+    a0, a1 = a[:, None, :, 0], a[:, None, :, 1]
+    alpha = a0 * u0[:, :, None, 0] + a1 * u0[:, :, None, 1]  # (N, j, i)
+    beta = a0 * direction[:, :, None, 0] + a1 * direction[:, :, None, 1]
     # a constraint whose rate along the edge is below 1e-14 (|a| and |direction| are O(1)) is parallel to it:
     # it then holds along the whole edge or nowhere, decided by its value at t = 0 with a 1e-12 slack
     flat = np.abs(beta) <= 1e-14
@@ -247,8 +250,9 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     tlo, thi = tlo[pose, j], thi[pose, j]
     u0, direction = u0[pose, j], direction[pose, j]  # (E, 2)
     basis_e = basis[pose]  # (E, p, 2)
-    tau0 = np.einsum("epd,ed->ep", basis_e, u0)  # torques along an edge: tau0 + t * dtau, (E, p)
-    dtau = np.einsum("epd,ed->ep", basis_e, direction)
+    # torques along an edge: tau0 + t * dtau, (E, p)
+    tau0 = basis_e[..., 0] * u0[:, None, 0] + basis_e[..., 1] * u0[:, None, 1]
+    dtau = basis_e[..., 0] * direction[:, None, 0] + basis_e[..., 1] * direction[:, None, 1]
     # On edge j joint j holds its full torque: its stiffness is the constant kappa(cap_j) and it drops out of
     # the search.  Only the other p - 1 joints are evaluated; the minors are split into the pairs among
     # them and the pairs with joint j:  det = sum_{a<b} k_a k_b m_ab^2 + k_j sum_a k_a m_aj^2.
@@ -295,6 +299,18 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
             k[m], dk[m] = table(tau[m])
         return k, dk
 
+    def stiffness_value(g_of, tau):
+        """kappa alone (the first result of stiffness, bit for bit) of the free joints at torques tau."""
+        if len(groups) == 1:
+            return groups[0][0].value(tau)
+        k = np.empty_like(tau)
+        if tau.ndim == 3:
+            g_of = g_of[..., None]
+        for g, (table, _) in enumerate(groups):
+            m = np.broadcast_to(g_of == g, tau.shape)
+            k[m] = table.value(tau[m])
+        return k
+
     def weighted_sum(x, w):
         """sum_i x_i w_i over the free joints, from the first to the last."""
         acc = x[0] * w[0]
@@ -331,10 +347,11 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     every = np.arange(pose.size)
     whole = rows(None)
     t = tlo[:, None] + (thi - tlo)[:, None] * np.linspace(0.0, 1.0, S)  # (E, S)
-    k, dk = stiffness(col_group, tau0[:, :, None] + t * dtau[:, :, None])  # (p - 1, E, S)
-    dk *= dtau[:, :, None]
-    D, dD = det_and_slope(whole, k, dk)  # (E, S)
-    del dk
+    tau_s = tau0[:, :, None] + t * dtau[:, :, None]  # (p - 1, E, S)
+    # the values at every sample; the slopes (which decide where a local maximum lies) only at the ends of
+    # the intervals that can hold one above the best sample, below
+    k = stiffness_value(col_group, tau_s)
+    D = det_and_slope(whole, k, None)[0]  # (E, S)
 
     # best sample of every pose: the sample's det, edge and parameter
     s_best = np.argmax(D, axis=1)
@@ -345,10 +362,24 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     np.maximum.at(best_D, pose, cand_D)
 
     # intervals that hold a local maximum and whose upper bound beats the best sample of their pose
-    rise = (dD[:, :-1] > 0) & (dD[:, 1:] <= 0)
     ub = det_and_slope(whole, np.maximum(k[:, :, :-1], k[:, :, 1:]), None)[0]  # (E, S - 1)
     # an interval is refined only if its bound beats the best sample by more than round-off (1e-14 relative)
-    e_idx, s_idx = np.nonzero(rise & (ub > best_D[pose][:, None] * (1.0 + 1e-14)))
+    c_e, c_s = np.nonzero(ub > best_D[pose][:, None] * (1.0 + 1e-14))
+    # and if the slope of det along the edge goes from + to - across it: the slopes at the ends of those
+    # intervals (a few per cent of the samples), each as the whole array's would be (the same operations on
+    # the same values, sample by sample)
+    ends = np.zeros(t.shape, dtype=bool)
+    ends[c_e, c_s] = True
+    ends[c_e, c_s + 1] = True
+    n_e, n_s = np.nonzero(ends)
+    at_ends = rows(n_e)
+    k_n, dk_n = stiffness(at_ends[5], tau_s[:, n_e, n_s])
+    dk_n *= at_ends[1]
+    dD = np.full(t.shape, np.nan)
+    dD[n_e, n_s] = det_and_slope(at_ends, k_n, dk_n)[1]
+    del tau_s, k_n, dk_n
+    rise = (dD[c_e, c_s] > 0) & (dD[c_e, c_s + 1] <= 0)
+    e_idx, s_idx = c_e[rise], c_s[rise]
     if e_idx.size:
         refined = rows(e_idx)
         left, right = t[e_idx, s_idx], t[e_idx, s_idx + 1]
@@ -452,7 +483,20 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     settled = np.full(N, -np.inf)
     k_a = k_b = None  # the ends' stiffness of the open intervals, from the second round on
     for _ in range(CERTIFY_ITERATIONS):
-        open_ = np.log(seg_ub) > np.log(best_D[pose[seg_e]]) + tol
+        # an interval whose bound is at most the best det of its pose is closed (log is monotone and tol > 0),
+        # and its bound cannot raise the gap at the end, max(settled, best_D) with best_D only growing: it is
+        # dropped here, which spares most intervals the logs below (86 % of them on Table 1's first round)
+        best_here = best_D[pose[seg_e]]
+        above = ~(seg_ub <= best_here)  # NaN stays, as the test below would keep it
+        if not np.all(above):
+            seg_e, seg_a, seg_b, seg_ub, best_here = (seg_e[above], seg_a[above], seg_b[above], seg_ub[above],
+                                                      best_here[above])
+            seg_D_a, seg_D_b = seg_D_a[above], seg_D_b[above]
+            if k_a is None:
+                end_a, end_b = end_a[above], end_b[above]
+            else:
+                k_a, k_b = k_a[:, above], k_b[:, above]
+        open_ = np.log(seg_ub) > np.log(best_here) + tol
         # the chord bound costs more: only where the monotone bound leaves an interval open
         if np.any(open_):
             tight = chord_bound(seg_e[open_], seg_a[open_], seg_b[open_], seg_D_a[open_], seg_D_b[open_])
@@ -483,10 +527,18 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         seg_ub = det_and_slope(rows(seg_e), np.maximum(k_a, k_b), None)[0] * (1.0 + TABLE_RTOL)
     else:
         np.maximum.at(settled, pose[seg_e], seg_ub)
-    # the best candidate of every pose: sort by pose, then by decreasing det, and take the first
+    # the best candidate of every pose, the first of equal ones: best_D is the largest candidate of each pose,
+    # so it is the first candidate that equals it (what a stable sort by pose and decreasing det would take
+    # first); a NaN among a pose's candidates makes best_D NaN, and the sort, which puts NaN last, decides
     cand_pose = pose[cand_e]
-    order = np.lexsort((-cand_D, cand_pose))
-    first = order[np.r_[True, cand_pose[order][1:] != cand_pose[order][:-1]]]
+    if np.isnan(best_D).any():
+        order = np.lexsort((-cand_D, cand_pose))
+        first = order[np.r_[True, cand_pose[order][1:] != cand_pose[order][:-1]]]
+    else:
+        hits = np.flatnonzero(cand_D == best_D[cand_pose])
+        first = np.full(N, cand_D.size)  # past every candidate: a pose without one keeps it
+        np.minimum.at(first, cand_pose[hits], hits)
+        first = first[first < cand_D.size]
     u_max = np.zeros((N, 2))
     e_best = cand_e[first]
     u_max[cand_pose[first]] = u0[e_best] + cand_t[first][:, None] * direction[e_best]

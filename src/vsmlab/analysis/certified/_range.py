@@ -156,8 +156,9 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     d = sp.dim
     nv = sum(isinstance(c.joint, VIA) for c in mech.actuated)
     valid = config.valid
-    sub = config.subset(valid)
-    sub_space = PreloadSpace(sp.kind, sp.basis[valid], sp.particular[valid], f)
+    every = bool(np.all(valid))  # a workspace's poses are all valid: no subset to take, nothing to scatter
+    sub = config if every else config.subset(valid)  # read only here; the results are new arrays
+    sub_space = sp if every else PreloadSpace(sp.kind, sp.basis[valid], sp.particular[valid], f)
     hessians = actuated_hessians(sub) if geometric else None
     if use_exact:
         u_min, u_max, gap_max = exact_extremes(sub, sub_space, tol)
@@ -175,7 +176,7 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         feas, res, cert, stab = certified_extremes(sub, sub_space, hessians, tol, progress)
         minimum, maximum = res["min"], res["max"]
     feasible = _expand(valid, feas)  # valid and feasible
-    extremes = [_scatter(e, feasible, valid, N) for e in (minimum, maximum)]
+    extremes = [_scatter(e, feasible, valid, N, every and bool(np.all(feas))) for e in (minimum, maximum)]
     certified = np.zeros(N, dtype=bool)
     certified[valid] = cert
     certified[~valid] = True  # nothing to optimise at a pose outside the workspace
@@ -192,11 +193,18 @@ def _expand(valid, sub_values):
     return out
 
 
-def _scatter(e: StiffnessExtreme, keep, valid, N) -> StiffnessExtreme:
-    """Place results of the valid subset into arrays over all N poses, NaN elsewhere."""
+def _scatter(e: StiffnessExtreme, keep, valid, N, every: bool = False) -> StiffnessExtreme:
+    """Place results of the valid subset into arrays over all N poses, NaN elsewhere.
+
+    ``every``: all N poses are valid and kept, so each field is a float copy of its own array (a copy, as
+    where poses are left out: two fields may share one array, e.g. the exact minimum's bound and lndet).
+    """
     fields = {}
     for name in ("lndet", "K", "torque", "deflection", "preload", "residual_force", "bound", "gap"):
         v = getattr(e, name)
+        if every:
+            fields[name] = np.array(v, dtype=float, order="C")
+            continue
         full = np.full((N,) + v.shape[1:], np.nan)
         full[valid] = v
         full[~keep] = np.nan
