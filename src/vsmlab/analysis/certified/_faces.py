@@ -231,8 +231,12 @@ def split_maximum(A, basis, tau0, caps, tables, tol, hessians=None, symmetric: b
     """
     faces = _faces_extreme(A, basis, tau0, caps, tables, tol, "max", hessians,
                            signs=(1.0,) if symmetric else (1.0, -1.0))
+    floor = None
+    if symmetric:  # the interior's half u_0 >= 0 too: a point with u_0 < 0 has its mirror there, of equal value
+        floor = np.full(basis.shape[::2], -np.inf)
+        floor[:, 0] = 0.0
     inner = branch_and_bound(A, basis, tau0, caps, tables, sense="max", hessians=hessians, tol=tol,
-                             interior_only=True, incumbent=(faces.value, faces.u))
+                             interior_only=True, incumbent=(faces.value, faces.u), floor=floor)
     # NaN: nothing feasible found there; -inf: feasible, but no positive definite K_x
     better = ~np.isnan(inner.value) & (np.isnan(faces.value) | (inner.value > faces.value))
     value = np.where(better, inner.value, faces.value)
@@ -266,6 +270,10 @@ _CONE_START = 0.01
 #: cone's own one-sided one (the tables' enclosures at tau_j = 0 cover both sides), and the tangent plane loses
 #: g X 1e-9 (some 1e-11 in ln det for the noisy measured law).
 _CONE_INSIDE = 1e-9
+#: A cone stops its Newton iterations once its tangent bound exceeds its pose's best value so far by this
+#: fraction of the tolerance (far above the 1e-9 X_i by which its point is moved inside the cone): 4R^RR with the
+#: noisy measured law, N = 201, some 70% of the cones after one iteration.
+_CONE_PRUNE = 0.1
 #: Relative margin on a bound evaluated in closed form (the round-off of ln of a Cauchy-Binet sum, ~1e-15).
 _CLOSED_FORM_MARGIN = 1e-12
 
@@ -453,7 +461,21 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS)
                         tables, None)
     idx = np.arange(M)
     x = _CONE_START * Xr
-    x, f = _projected_newton(prob, idx, x, Xr, iterations, tol)
+
+    def dominated(live, x, f):
+        """The cones whose tangent bound at their current point already passes their pose's best value so far by
+        :data:`_CONE_PRUNE` tol: iterating on moves neither the pose's best point (their own values stay above
+        the bound) nor its least bound (theirs is above the best value; the pose's least bound is below it)."""
+        best = np.full(N, np.inf)
+        np.minimum.at(best, pose, f)
+        a = np.clip(x[live], _CONE_INSIDE * Xr[live], Xr[live])
+        tau = np.einsum("rpd,rd->rp", prob.basis[live], a)
+        inside = np.all(np.abs(tau) <= reach * (1.0 - 1e-12), axis=1)
+        with np.errstate(invalid="ignore"):
+            b = prob._tangent_bound(idx[live], a, np.zeros_like(a), Xr[live])
+            return inside & (b > best[pose[live]] + _CONE_PRUNE * tol)
+
+    x, f = _projected_newton(prob, idx, x, Xr, iterations, tol, prune=dominated)
     a = np.clip(x, _CONE_INSIDE * Xr, Xr)
     tau = np.einsum("rpd,rd->rp", prob.basis, a)
     inside = np.all(np.abs(tau) <= reach * (1.0 - 1e-12), axis=1)
@@ -502,12 +524,62 @@ def _outside_bound(A, caps, tables, reach):
 
 def _point_values(prob, pose, x):
     """``f`` at rows ``x`` (R, d) by the compiled point values, ``inf`` where a torque passes its cap, shape (R,)."""
-    f = prob.point_gradient(pose, x)[0]
+    return _point_values_gradients(prob, pose, x)[0]
+
+
+def _point_values_gradients(prob, pose, x):
+    """:func:`_point_values` and the point gradient (R, d) that comes with it (for the next Newton step)."""
+    f, g = prob.point_gradient(pose, x)
     feasible = np.all(np.abs(prob.torques(pose, x)) <= prob.caps, axis=-1)
-    return np.where(feasible & ~np.isnan(f), f, np.inf)
+    return np.where(feasible & ~np.isnan(f), f, np.inf), g
 
 
-def _projected_newton(prob, idx, x, hi, iterations, tol):
+def _gradient_hessian(prob, pose, u, h, g_known=None, known=None):
+    """:meth:`LndetProblem.gradient_hessian` with the same arithmetic, the gradient at ``u`` taken from
+    ``g_known`` (R, d) on the rows ``known`` (R,) where it was computed at this very point already (the accepted
+    step's evaluation): the same numbers, one point evaluation less per Newton iteration there.
+
+    Returns
+    -------
+    g : ndarray, shape (R, d)
+    H : ndarray, shape (R, d, d)
+    """
+    d = u.shape[1]
+    if known is None or not np.any(known):
+        g = prob.point_gradient(pose, u)[1]
+    else:
+        g = np.array(g_known, dtype=float)
+        todo = np.flatnonzero(~known)
+        if todo.size:
+            g[todo] = prob.point_gradient(pose[todo], u[todo])[1]
+    H = np.empty((pose.size, d, d))
+    for b in range(d):
+        e = np.zeros(d)
+        e[b] = 1.0
+        gp = prob.point_gradient(pose, u + h[:, None] * e)[1]
+        gm = prob.point_gradient(pose, u - h[:, None] * e)[1]
+        H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
+    return g, 0.5 * (H + np.swapaxes(H, -1, -2))
+
+
+def _pseudo_inverse(Hs):
+    """``np.linalg.pinv`` of symmetric (R, d, d) matrices; for ``d = 1`` without the SVD where ``1e-130 <= |h| <=
+    1e130``: ``1 / h`` is what the SVD's ``v s^-1 u^T`` makes of such a 1x1 matrix, bit for bit (``s = |h|``,
+    ``u, v = +-1``; LAPACK rescales a matrix outside about [1e-138, 1e137] first, which can round, so those
+    rows keep the SVD)."""
+    if Hs.shape[-1] != 1:
+        return np.linalg.pinv(Hs)
+    a = np.abs(Hs)
+    plain = (a >= 1e-130) & (a <= 1e130)
+    inv = 1.0 / np.where(plain, a, 1.0)
+    out = np.where(Hs < 0.0, -inv, inv)
+    rest = np.flatnonzero(~plain[:, 0, 0])
+    if rest.size:
+        out[rest] = np.linalg.pinv(Hs[rest])
+    return out
+
+
+def _projected_newton(prob, idx, x, hi, iterations, tol, prune=None):
     """Projected Newton steps for the minimum of ``f`` over boxes ``[0, hi]`` (R, d), from ``x`` (R, d).
 
     A step fixes the coordinates held at a bound (``x_i = 0`` with ``g_i > 0``, ``x_i = hi_i`` with ``g_i < 0``; a
@@ -515,8 +587,14 @@ def _projected_newton(prob, idx, x, hi, iterations, tol):
     takes the Newton step of the others (Hessian by central differences of the point gradient, shifted where it
     is not positive definite), projected onto the box, and the first of :data:`_CONE_STEPS` that lowers ``f``.
     A row stops when no step lowers ``f``, or once its free gradient times the box is under
-    ``_CONE_SETTLED * tol`` (what its tangent plane then loses).  Only the point of a tangent plane comes from
-    here: no bound relies on it being a minimiser.
+    ``_CONE_SETTLED * tol`` (what its tangent plane then loses), or where ``prune`` says so.  Only the point of a
+    tangent plane comes from here: no bound relies on it being a minimiser.
+
+    Parameters
+    ----------
+    prune : callable, optional
+        ``prune(live, x, f) -> stop``: called after each iteration with the rows still iterating (L,) and all
+        rows' points and values; ``stop`` (L,) ends the rows it marks (their points stay where they are).
 
     Returns
     -------
@@ -526,7 +604,9 @@ def _projected_newton(prob, idx, x, hi, iterations, tol):
     Rn, d = x.shape
     h = 1e-7 * np.max(hi, axis=1)
     live = np.arange(Rn)
-    f = _point_values(prob, idx, x)
+    # f and the point gradient at x (g_at: the gradient at each row's current point, from the evaluation that
+    # found it; a Newton step whose gradient point is that point reuses it)
+    f, g_at = _point_values_gradients(prob, idx, x)
     eye = np.eye(d)
     for _ in range(iterations):
         if live.size == 0:
@@ -535,7 +615,8 @@ def _projected_newton(prob, idx, x, hi, iterations, tol):
         # the gradient and the Hessian's central differences two steps inside the box: on a side x_i = 0 some
         # tau_j is 0, where the point slope is the signed one's 0, not the cone's one-sided slope
         hl_step = 2.0 * h[live][:, None]
-        _, g, H = prob.gradient_hessian(idx[live], np.clip(xl, hl_step, hl - hl_step), h[live])
+        at = np.clip(xl, hl_step, hl - hl_step)
+        g, H = _gradient_hessian(prob, idx[live], at, h[live], g_at[live], np.all(at == xl, axis=1))
         fl = f[live]
         # held: at a bound, or within a few difference steps of it (where a clipped step left it), with the
         # gradient pushing out of the box (an exact-bound test leaves such a row's Newton step on both
@@ -550,14 +631,19 @@ def _projected_newton(prob, idx, x, hi, iterations, tol):
         # settled: the free gradient moves the tangent plane's least value over the box by under
         # _CONE_SETTLED * tol (no step is taken: the point's bound is computed afterwards)
         done = np.sum(np.abs(gf) * hl, axis=1) < _CONE_SETTLED * tol
-        lam = np.linalg.eigvalsh(Hf)[:, 0]
-        scale = np.abs(np.trace(Hf, axis1=1, axis2=2))
+        # the step of the rows that take one (the matrix functions work matrix by matrix: the same numbers as
+        # over all rows)
+        need = np.flatnonzero(fine & ~done)
+        Hn = Hf[need]
+        lam = np.linalg.eigvalsh(Hn)[:, 0]
+        scale = np.abs(np.trace(Hn, axis1=1, axis2=2))
         shift = np.where(lam > 1e-12 * scale, 0.0, 1e-12 * scale - lam)
         # shifted, the least eigenvalue is 1e-12 of the trace; a Hessian that vanishes (f flat) takes a gradient
         # step instead.  The pseudo-inverse, since a nearly flat direction (a Hessian of 1e-21 against a gradient
         # of 1e-2, seen in 4R^RR's workspace) can still leave LU a zero pivot
-        Hs = np.where((scale > 1e-150)[:, None, None], Hf + shift[:, None, None] * eye, eye)
-        step = np.einsum("rij,rj->ri", np.linalg.pinv(Hs), gf)
+        Hs = np.where((scale > 1e-150)[:, None, None], Hn + shift[:, None, None] * eye, eye)
+        step = np.zeros_like(gf)
+        step[need] = np.einsum("rij,rj->ri", _pseudo_inverse(Hs), gf[need])
         moved = np.zeros(live.size, dtype=bool)
         # the step lengths one at a time for the rows no longer one has lowered (the full step, mostly), then the
         # short ones (a nearly flat direction makes a long Newton step) together
@@ -568,14 +654,18 @@ def _projected_newton(prob, idx, x, hi, iterations, tol):
             K = lengths.size
             cand = np.clip(xl[rows, None, :] - lengths[None, :, None] * step[rows, None, :], 0.0,
                            hl[rows, None, :])
-            fc = _point_values(prob, np.repeat(idx[live[rows]], K), cand.reshape(-1, d)).reshape(-1, K)
+            fc, gc = _point_values_gradients(prob, np.repeat(idx[live[rows]], K), cand.reshape(-1, d))
+            fc = fc.reshape(-1, K)
             lower = fc < fl[rows, None]
             take = np.argmax(lower, axis=1)
             ok = np.any(lower, axis=1) & fine[rows]
             sel = np.flatnonzero(ok)
             x[live[rows[sel]]] = cand[sel, take[sel]]
             f[live[rows[sel]]] = fc[sel, take[sel]]
+            g_at[live[rows[sel]]] = gc.reshape(-1, K, d)[sel, take[sel]]
             moved[rows[sel]] = True
         # a row stops when no step lowers f (at its minimum to round-off, or stuck: its bound will say)
         live = live[moved]
+        if prune is not None and live.size:
+            live = live[~prune(live, x, f)]
     return x, f
