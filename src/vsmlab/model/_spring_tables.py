@@ -326,8 +326,9 @@ class TorqueStiffnessTable:
         value_error, slope_error = self.errors()
         curvature = self._errors[2]
         cap = self.torque_max
-        lo = np.clip(np.asarray(lo, dtype=float), -cap, cap)
-        hi = np.clip(np.asarray(hi, dtype=float), -cap, cap)
+        # np.clip's values by two ufuncs, without its dispatch (a few microseconds a call, in a loop of them)
+        lo = np.minimum(np.maximum(np.asarray(lo, dtype=float), -cap), cap)
+        hi = np.minimum(np.maximum(np.asarray(hi, dtype=float), -cap), cap)
         cross = (lo <= 0) & (hi >= 0)
         a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
         b = np.maximum(np.abs(lo), np.abs(hi))

@@ -222,37 +222,42 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     """
     from ._evaluation import torque_capacities
     basis = space.basis
-    a = basis / torque_capacities(mech)[None, :, None]  # (N, p, 2)
-    N, p, _ = a.shape
-    norm = np.linalg.norm(a, axis=-1)  # (N, p)
+    caps = torque_capacities(mech)
+    N, p, _ = basis.shape
+    # a_j = N_j / cap_j by components, laid out (p, N): every operation below runs along contiguous rows of
+    # poses (with a short last axis of p joints NumPy's loops would be p long)
+    a0 = np.ascontiguousarray(basis[..., 0].T) / caps[:, None]
+    a1 = np.ascontiguousarray(basis[..., 1].T) / caps[:, None]
+    norm = np.sqrt(a0 * a0 + a1 * a1)  # as np.linalg.norm(a, axis=-1): the sum of the two squares
     with np.errstate(divide="ignore", invalid="ignore"):
-        u0 = a / (norm * norm)[..., None]  # foot of the line a_j . u = 1
-        direction = np.stack([-a[..., 1], a[..., 0]], axis=-1) / norm[..., None]
-    # constraint i along edge j at t = 0, and its rate of change along the edge: the two-term dot products
-    # written out (einsum's loop over so short an axis costs more than the products)
-    a0, a1 = a[:, None, :, 0], a[:, None, :, 1]
-    alpha = a0 * u0[:, :, None, 0] + a1 * u0[:, :, None, 1]  # (N, j, i)
-    beta = a0 * direction[:, :, None, 0] + a1 * direction[:, :, None, 1]
+        nn = norm * norm
+        u0x, u0y = a0 / nn, a1 / nn  # foot of the line a_j . u = 1
+        dx, dy = -a1 / norm, a0 / norm  # its direction
+    # constraint i along edge j at t = 0 (alpha) and its rate of change along the edge (beta), (i, j, N): the
+    # largest and smallest over the constraints reduce the first axis
+    a0i, a1i = a0[:, None, :], a1[:, None, :]
+    alpha = a0i * u0x + a1i * u0y
+    beta = a0i * dx + a1i * dy
     # a constraint whose rate along the edge is below 1e-14 (|a| and |direction| are O(1)) is parallel to it:
     # it then holds along the whole edge or nowhere, decided by its value at t = 0 with a 1e-12 slack
     flat = np.abs(beta) <= 1e-14
+    rising = beta > 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        lo = np.where(beta > 0, (-1.0 - alpha) / beta, (1.0 - alpha) / beta)
-        hi = np.where(beta > 0, (1.0 - alpha) / beta, (-1.0 - alpha) / beta)
+        to_lower, to_upper = (-1.0 - alpha) / beta, (1.0 - alpha) / beta
+    lo = np.where(rising, to_lower, to_upper)
+    hi = np.where(rising, to_upper, to_lower)
     inside = np.abs(alpha) <= 1.0 + 1e-12
     lo = np.where(flat, np.where(inside, -np.inf, np.inf), lo)
     hi = np.where(flat, np.where(inside, np.inf, -np.inf), hi)
-    tlo = np.max(lo, axis=-1)  # (N, p)
-    thi = np.min(hi, axis=-1)
+    tlo = np.max(lo, axis=0)  # (p, N)
+    thi = np.min(hi, axis=0)
     edge = (norm > 0) & np.isfinite(tlo) & np.isfinite(thi) & (tlo <= thi)
-    # from here on a flat list of the E edges that exist, grouped by pose (C order of the (N, p) mask)
-    pose, j = np.nonzero(edge)
-    tlo, thi = tlo[pose, j], thi[pose, j]
-    u0, direction = u0[pose, j], direction[pose, j]  # (E, 2)
-    basis_e = basis[pose]  # (E, p, 2)
-    # torques along an edge: tau0 + t * dtau, (E, p)
-    tau0 = basis_e[..., 0] * u0[:, None, 0] + basis_e[..., 1] * u0[:, None, 1]
-    dtau = basis_e[..., 0] * direction[:, None, 0] + basis_e[..., 1] * direction[:, None, 1]
+    # from here on a flat list of the E edges that exist, grouped by pose (C order of the (N, p) mask,
+    # edge.T); edge (pose, j) is entry j N + pose of the (p, N) arrays
+    pose, j = np.divmod(np.flatnonzero(edge.T), p)
+    at = j * N + pose
+    tlo, thi = np.take(tlo, at), np.take(thi, at)
+    u0x, u0y, dx, dy = np.take(u0x, at), np.take(u0y, at), np.take(dx, at), np.take(dy, at)  # (E,)
     # On edge j joint j holds its full torque: its stiffness is the constant kappa(cap_j) and it drops out of
     # the search.  Only the other p - 1 joints are evaluated; the minors are split into the pairs among
     # them and the pairs with joint j:  det = sum_{a<b} k_a k_b m_ab^2 + k_j sum_a k_a m_aj^2.
@@ -266,12 +271,22 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     # From here the per-edge arrays of the p - 1 free joints are joint-major, (p - 1, E): each joint's row is
     # contiguous, so the sums over joints and pairs below are whole-row operations.  Every value is computed
     # by the same floating-point operations, in the same order, as the edge-major form would (the sums over
-    # joints run from the first joint to the last, as NumPy's sum over a short last axis does).
-    tau0 = np.ascontiguousarray(np.take_along_axis(tau0, cols, axis=1).T)
-    dtau = np.ascontiguousarray(np.take_along_axis(dtau, cols, axis=1).T)
-    m2e = m2[pose]
-    m2_sub = np.ascontiguousarray(np.take_along_axis(m2e, sub_q[j], axis=1).T)  # (P', E)
-    m2_cross = np.ascontiguousarray(np.take_along_axis(m2e, cross_q[j], axis=1).T)  # (p - 1, E)
+    # joints run from the first joint to the last, as NumPy's sum over a short last axis does).  Each row is
+    # gathered from the flat (N, p) and (N, P) arrays: the torques along an edge, tau0 + t dtau, of each free
+    # joint, and its minors
+    b0, b1 = np.ascontiguousarray(basis[..., 0]).ravel(), np.ascontiguousarray(basis[..., 1]).ravel()
+    m2_flat, P = np.ascontiguousarray(m2).ravel(), m2.shape[1]
+    tau0, dtau = np.empty((p - 1, pose.size)), np.empty((p - 1, pose.size))
+    m2_cross = np.empty((p - 1, pose.size))
+    for f in range(p - 1):
+        row = pose * p + cols[:, f]
+        bf0, bf1 = np.take(b0, row), np.take(b1, row)
+        tau0[f] = bf0 * u0x + bf1 * u0y
+        dtau[f] = bf0 * dx + bf1 * dy
+        m2_cross[f] = np.take(m2_flat, pose * P + cross_q[j, f])
+    m2_sub = np.empty((len(sub_pairs), pose.size))
+    for q in range(len(sub_pairs)):
+        m2_sub[q] = np.take(m2_flat, pose * P + sub_q[j, q])
     k_cap = np.array([float(c.joint.spring.stiffness(c.joint.spring.gamma_max)) for c in mech.actuated])[j]
     spring_of = np.empty(p, dtype=np.intp)
     for g, (_, gcols) in enumerate(groups):
@@ -337,11 +352,22 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
                 dD += term
         return D, dD
 
-    def slope_and_det(r, t):
-        """The determinant and its derivative along the edge at parameter t, for the edges of rows r."""
+    def slope_only(r, k, dk):
+        """The rate of det along the edge alone: the second result of det_and_slope, bit for bit (2-D k)."""
+        _, _, ms, mc, kc, _ = r
+        dD = kc * weighted_sum(dk, mc)
+        for q, (a, b) in enumerate(sub_pairs):
+            term = dk[a] * k[b]
+            term += k[a] * dk[b]
+            term *= ms[q]
+            dD += term
+        return dD
+
+    def slope_at(r, t):
+        """The derivative of det along the edge at parameter t, for the edges of rows r."""
         k, dk = stiffness(r[5], r[0] + t * r[1])
         dk *= r[1]
-        return det_and_slope(r, k, dk)
+        return slope_only(r, k, dk)
 
     S = EDGE_SAMPLES
     every = np.arange(pose.size)
@@ -368,51 +394,66 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     # and if the slope of det along the edge goes from + to - across it: the slopes at the ends of those
     # intervals (a few per cent of the samples), each as the whole array's would be (the same operations on
     # the same values, sample by sample)
-    ends = np.zeros(t.shape, dtype=bool)
-    ends[c_e, c_s] = True
-    ends[c_e, c_s + 1] = True
-    n_e, n_s = np.nonzero(ends)
-    at_ends = rows(n_e)
-    k_n, dk_n = stiffness(at_ends[5], tau_s[:, n_e, n_s])
-    dk_n *= at_ends[1]
-    dD = np.full(t.shape, np.nan)
-    dD[n_e, n_s] = det_and_slope(at_ends, k_n, dk_n)[1]
+    # (samples by their flat index e S + s)
+    c_at = c_e * S + c_s
+    ends = np.zeros(t.size, dtype=bool)
+    ends[c_at] = True
+    ends[c_at + 1] = True
+    at_ends = np.flatnonzero(ends)
+    r_ends = rows(at_ends // S)
+    k_n, dk_n = stiffness(r_ends[5], np.take(tau_s.reshape(p - 1, -1), at_ends, axis=1))
+    dk_n *= r_ends[1]
+    dD = np.full(t.size, np.nan)
+    dD[at_ends] = slope_only(r_ends, k_n, dk_n)
     del tau_s, k_n, dk_n
-    rise = (dD[c_e, c_s] > 0) & (dD[c_e, c_s + 1] <= 0)
+    rise = (dD[c_at] > 0) & (dD[c_at + 1] <= 0)
     e_idx, s_idx = c_e[rise], c_s[rise]
     if e_idx.size:
         refined = rows(e_idx)
         left, right = t[e_idx, s_idx], t[e_idx, s_idx + 1]
         left_0, right_0 = left.copy(), right.copy()
-        g_left, g_right = dD[e_idx, s_idx], dD[e_idx, s_idx + 1]
+        g_left, g_right = dD[c_at[rise]], dD[c_at[rise] + 1]
         side = np.zeros(left.shape)
         root = left
         for _ in range(REFINE_ITERATIONS):
             with np.errstate(divide="ignore", invalid="ignore"):
                 root = (left * g_right - right * g_left) / (g_right - g_left)
             root = np.where(np.isfinite(root), np.clip(root, left, right), 0.5 * (left + right))
-            g_root = slope_and_det(refined, root)[1]
+            g_root = slope_at(refined, root)
             go_right = g_root > 0  # the maximum lies to the right of root
             left = np.where(go_right, root, left)
             g_left = np.where(go_right, g_root, np.where(side < 0, 0.5 * g_left, g_left))
             right = np.where(go_right, right, root)
             g_right = np.where(go_right, np.where(side > 0, 0.5 * g_right, g_right), g_root)
             side = np.where(go_right, 1.0, -1.0)
-        cand_D = np.concatenate([cand_D, slope_and_det(refined, root)[0]])
+        # the det at the refined maxima (its value also splits their intervals below)
+        k_r = stiffness_value(refined[5], refined[0] + root * refined[1])
+        D_r = det_and_slope(refined, k_r, None)[0]
+        cand_D = np.concatenate([cand_D, D_r])
         cand_t = np.concatenate([cand_t, root])
         cand_e = np.concatenate([cand_e, e_idx])
     # certificate: every sample interval's bound (each joint at the larger |tau| of its two ends) must be within
     # tol of the best det of its pose; intervals whose bound is not are halved, their midpoints evaluated
     best_D = np.full(N, -np.inf)
     np.maximum.at(best_D, pose[cand_e], cand_D)
-    seg_e = np.repeat(every, S - 1)
-    seg_a, seg_b = t[:, :-1].ravel(), t[:, 1:].ravel()
-    # the joint stiffnesses at the ends of each interval, as indices of samples (e S + s) and, past E S, of
-    # refined roots: most intervals close in the first round, and only the open ones need their values
+    # The intervals are listed with their edge, ends, dets at the ends and bound, and the joint stiffnesses
+    # at their ends as indices of samples (e S + s) and, past E S, of refined roots (only the open ones need
+    # those values).  An interval whose bound is at most its pose's best det is closed and is dropped (see the
+    # loop below), so only the others are listed: some 14 % of Table 1's, in the order of the whole list (the
+    # sample intervals in C order, then the halves of the split ones).
     n_samples = k[0].size
-    end_a = (seg_e * S + np.tile(np.arange(S - 1), pose.size)).astype(np.intp)
-    end_b = end_a + 1
     k_samples = k.reshape(p - 1, -1)  # a view: (p - 1, E S)
+    ub_scaled = ub * (1.0 + TABLE_RTOL)
+    listed = ~(ub_scaled <= best_D[pose][:, None])  # NaN stays listed, as the loop's test would keep it
+    if e_idx.size:
+        listed[e_idx, s_idx] = False  # split at their refined maxima below
+    iv_e, iv_s = np.nonzero(listed)
+    seg_e = iv_e
+    seg_a, seg_b = t[iv_e, iv_s], t[iv_e, iv_s + 1]
+    end_a = iv_e * S + iv_s
+    end_b = end_a + 1
+    seg_D_a, seg_D_b = D[iv_e, iv_s], D[iv_e, iv_s + 1]
+    seg_ub = ub_scaled[iv_e, iv_s]
     k_roots = None
 
     def end_stiffness(ends):
@@ -442,8 +483,8 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
                 m = g_of == g
                 if np.any(m):
                     klo[m], khi[m], slo[m], shi[m] = table.enclosure(lo_t[m], hi_t[m])
-        dk_lo, dk_hi = interval_product(slo, shi, dtau_e, dtau_e)  # d k / d t
-        d_lo, d_hi = interval_product(dk_lo, dk_hi, mc, mc)
+        dk_lo, dk_hi = _times_point(slo, shi, dtau_e)  # d k / d t
+        d_lo, d_hi = _times_point(dk_lo, dk_hi, mc)
         d_lo, d_hi = kc * _row_sum(d_lo), kc * _row_sum(d_hi)
         for q, (a, b) in enumerate(sub_pairs):
             x = interval_product(dk_lo[a], dk_hi[a], klo[b], khi[b])
@@ -454,32 +495,25 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         # where det is monotone on the interval its larger end is its maximum, exactly
         return np.where(d_lo >= 0, Db, np.where(d_hi <= 0, Da, chord))
 
-    seg_D_a, seg_D_b = D[:, :-1].ravel(), D[:, 1:].ravel()
-    ub_flat = ub.ravel()
     if e_idx.size:
         # split the intervals that held a refined local maximum at it: each half is then monotone up to it
-        sel = e_idx * (S - 1) + s_idx
-        k_r, _ = stiffness(refined[5], refined[0] + root * refined[1])
-        D_r = det_and_slope(refined, k_r, None)[0]
-        keep = np.ones(seg_e.size, dtype=bool)
-        keep[sel] = False
-        seg_e = np.concatenate([seg_e[keep], e_idx, e_idx])
-        seg_a = np.concatenate([seg_a[keep], left_0, root])
-        seg_b = np.concatenate([seg_b[keep], root, right_0])
         k_roots = k_r
         at_root = n_samples + np.arange(e_idx.size, dtype=np.intp)
-        end_a = np.concatenate([end_a[keep], e_idx * S + s_idx, at_root])
-        end_b = np.concatenate([end_b[keep], at_root, e_idx * S + s_idx + 1])
         k_left, k_right = k[:, e_idx, s_idx], k[:, e_idx, s_idx + 1]
-        seg_D_a = np.concatenate([seg_D_a[keep], D[e_idx, s_idx], D_r])
-        seg_D_b = np.concatenate([seg_D_b[keep], D_r, D[e_idx, s_idx + 1]])
-        # the kept intervals' bounds are those computed above (the same operations on the same values); only
-        # the two halves of each split interval are new
-        halves = rows(np.concatenate([e_idx, e_idx]))
-        ub_new = det_and_slope(halves, np.maximum(np.concatenate([k_left, k_r], axis=1),
-                                                  np.concatenate([k_r, k_right], axis=1)), None)[0]
-        ub_flat = np.concatenate([ub_flat[keep], ub_new])
-    seg_ub = ub_flat * (1.0 + TABLE_RTOL)
+        # the other intervals' bounds are those computed above; only the two halves of each split one are new
+        h_e = np.concatenate([e_idx, e_idx])
+        h_ub = det_and_slope(rows(h_e), np.maximum(np.concatenate([k_left, k_r], axis=1),
+                                                   np.concatenate([k_r, k_right], axis=1)), None)[0]
+        h_ub = h_ub * (1.0 + TABLE_RTOL)
+        h = ~(h_ub <= best_D[pose[h_e]])
+        seg_e = np.concatenate([seg_e, h_e[h]])
+        seg_a = np.concatenate([seg_a, np.concatenate([left_0, root])[h]])
+        seg_b = np.concatenate([seg_b, np.concatenate([root, right_0])[h]])
+        end_a = np.concatenate([end_a, np.concatenate([e_idx * S + s_idx, at_root])[h]])
+        end_b = np.concatenate([end_b, np.concatenate([at_root, e_idx * S + s_idx + 1])[h]])
+        seg_D_a = np.concatenate([seg_D_a, np.concatenate([D[e_idx, s_idx], D_r])[h]])
+        seg_D_b = np.concatenate([seg_D_b, np.concatenate([D_r, D[e_idx, s_idx + 1]])[h]])
+        seg_ub = np.concatenate([seg_ub, h_ub[h]])
     settled = np.full(N, -np.inf)
     k_a = k_b = None  # the ends' stiffness of the open intervals, from the second round on
     for _ in range(CERTIFY_ITERATIONS):
@@ -541,10 +575,18 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         first = first[first < cand_D.size]
     u_max = np.zeros((N, 2))
     e_best = cand_e[first]
-    u_max[cand_pose[first]] = u0[e_best] + cand_t[first][:, None] * direction[e_best]
+    u_max[cand_pose[first], 0] = u0x[e_best] + cand_t[first] * dx[e_best]
+    u_max[cand_pose[first], 1] = u0y[e_best] + cand_t[first] * dy[e_best]
     with np.errstate(divide="ignore", invalid="ignore"):
         gap = np.maximum(np.log(np.maximum(settled, best_D)) - np.log(best_D), 0.0)
     return u_max, np.where(np.isfinite(gap), gap, 0.0)
+
+
+def _times_point(lo, hi, w):
+    """``[lo, hi] * w`` for a point ``w``: interval_product(lo, hi, w, w) bit for bit (its four products are
+    two pairs of equal ones, and the minimum and maximum of equal values are those values)."""
+    a, b = lo * w, hi * w
+    return np.minimum(a, b), np.maximum(a, b)
 
 
 def _row_sum(x):
