@@ -20,7 +20,7 @@ from vsmlab.analysis.certified._spring_space import SpringSpace
 
 from ._reference_bounds import reference_contract
 
-__all__ = ["ReferenceFormProblem", "form_coefficients", "eig_parts"]
+__all__ = ["ReferenceFormProblem", "form_coefficients", "eig_parts", "exact_tangent_bounds"]
 
 
 def eig_parts(a, b, c):
@@ -392,3 +392,49 @@ def _angle_range(x_lo, x_hi, y_lo, y_hi):
     return ok, a_lo, a_hi
 
 
+
+
+# --------------------------------------------------------------------------------------------------
+# the tangent bounds where every spring is convex, from the exact laws
+# --------------------------------------------------------------------------------------------------
+def exact_tangent_bounds(space: SpringSpace, pose, lo, hi, keep, anchor, quantity, d, convex_cap):
+    r"""``_FormBoxes._convex_bound``'s arithmetic as it ran in NumPy before it was compiled (commit 5c2f7d3), with
+    the exact laws' values and slopes at the anchor (``spring_state``) instead of the tables' enclosures: the
+    reference of :func:`vsmlab.analysis.certified._form_kernels.form_tangent_bounds`, shape (B,), NaN where a box
+    is not kept or leaves the convex range."""
+    from vsmlab.analysis.certified._directional import _form_value_gradient
+    from vsmlab.analysis.certified._spring_space import spring_state
+
+    c = 0.5 * (lo + hi)
+    r = 0.5 * (hi - lo)
+    Bp = space.basis[pose]
+    m = c.shape[1]
+    out = np.full(len(pose), np.nan)
+    with np.errstate(invalid="ignore"):
+        tc = space.offset[pose].copy()
+        tr = np.zeros_like(tc)
+        for k in range(m):
+            tc += Bp[:, :, k] * c[:, k, None]
+            tr += np.abs(Bp[:, :, k]) * r[:, k, None]
+        rows = np.flatnonzero(keep & np.all(np.abs(tc) + tr <= convex_cap, axis=1))
+    if rows.size == 0:
+        return out
+    a = np.clip(anchor[rows], lo[rows], hi[rows])
+    a = np.where(np.isfinite(a), a, c[rows])
+    dlo, dhi = lo[rows] - a, hi[rows] - a
+    if quantity == "lambda-min":
+        st_a = spring_state(space, pose[rows], a, energy=False)
+        corners = np.array(list(itertools.product((0.0, 1.0), repeat=m)))  # (2^m, m)
+        step = dlo[:, None, :] + corners[None] * (dhi - dlo)[:, None, :]  # (R, 2^m, m)
+        L = np.broadcast_to(st_a.K[:, None], step.shape[:2] + (2, 2)).copy()
+        size = np.abs(st_a.K).max(axis=(1, 2))
+        for k in range(m):
+            L += step[:, :, k, None, None] * st_a.dK[:, None, k]
+            size = size + np.abs(dhi - dlo)[:, k] * np.abs(st_a.dK[:, k]).max(axis=(1, 2))
+        mean, rad = eig_parts(L[..., 0, 0], L[..., 0, 1], L[..., 1, 1])
+        out[rows] = np.min(mean - rad, axis=1) - 1e-12 * size
+    else:
+        q, g = _form_value_gradient(space, pose[rows], a, quantity, None if d is None else d[rows])
+        lin = np.minimum(g * dlo, g * dhi).sum(axis=1)
+        out[rows] = q + lin - 1e-12 * (np.abs(q) + np.sum(np.abs(g) * (dhi - dlo), axis=1))
+    return out

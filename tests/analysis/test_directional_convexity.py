@@ -73,6 +73,43 @@ def test_convex_bounds_hold_the_truth(did, quantity):
 
 
 @pytest.mark.parametrize("quantity", ["kdir", "lambda-max", "lambda-min"])
+@pytest.mark.parametrize("did", ["4R^RR", "2R^R^R", "5R^RR"])
+def test_compiled_tangent_bounds_match_the_exact_laws(did, quantity):
+    """The compiled tangent bounds (the tables' enclosures at the anchor) against the NumPy ones from the exact
+    laws' values and slopes (``_reference_forms.exact_tangent_bounds``): used on the same boxes, equal to within
+    the tables' error (1e-9 of the value), and never above the exact ones by more than round-off."""
+    from ._reference_forms import exact_tangent_bounds
+
+    ss = _space(did, LOAD, n=30) if did != "5R^RR" else _space_nleg(5, LOAD)
+    rng = np.random.default_rng(17)
+    pose, lo, hi, anchor = _interior_boxes(ss, rng)
+    anchor[::5] = np.nan  # no incumbent: the centre
+    a = rng.uniform(0, np.pi, pose.size)
+    d = np.stack([np.cos(a), np.sin(a)], axis=-1) if quantity == "kdir" else None
+    boxes = D._FormBoxes(ss, quantity, None, "min")
+    st, _, _, _ = boxes.forms.form_bounds(pose, lo, hi, quantity, d, gradient=False, sense="min")
+    got = boxes.forms.tangent_bounds(pose, st["lo"], st["hi"], st["keep"], anchor, quantity, d, boxes.log_convex)
+    ref = exact_tangent_bounds(ss, pose, st["lo"], st["hi"], st["keep"], anchor, quantity, d, boxes.log_convex)
+    assert np.array_equal(np.isfinite(got), np.isfinite(ref)) and np.isfinite(got).sum() >= 20
+    ok = np.isfinite(ref)
+    scale = np.abs(ref[ok]) + 1.0
+    assert np.all(got[ok] <= ref[ok] + 1e-12 * scale), "the compiled bound is above the exact one"
+    assert np.max((ref[ok] - got[ok]) / scale) < 1e-9, f"the tables' enclosures cost {np.max((ref[ok] - got[ok]) / scale):.2g}"
+
+
+def _space_nleg(n, load, count=30, seed=5):
+    """The spring space of an ``n``-leg mechanism (control dimension ``n - 2``) at a seeded workspace sample."""
+    from .test_certified import nleg
+
+    mech = nleg(n)
+    sol = (1,) * mech.n_legs
+    ws = workspace(mech, sol, 41)
+    idx = np.sort(np.random.default_rng(seed).choice(ws.n_points, size=min(count, ws.n_points), replace=False))
+    cfg = vsmlab.configure(mech, ws.points[idx], sol)
+    return spring_space(cfg.subset(cfg.valid), load=load)
+
+
+@pytest.mark.parametrize("quantity", ["kdir", "lambda-max", "lambda-min"])
 def test_newton_reaches_the_loaded_minimum_and_its_bound_is_tight(quantity):
     ss = _space("4R^RR", LOAD, n=30)
     N, m = ss.n_poses, ss.m

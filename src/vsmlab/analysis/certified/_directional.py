@@ -684,49 +684,15 @@ class _FormBoxes:
         ``lambda_max >= q_v`` with equality at the point where ``v`` is the top eigenvector.  So at a point ``a``
         of the box, with ``v`` chosen there, ``f(z) >= q_v(a) + grad q_v(a) . (z - a)`` on the box, and its
         minimum over the box is a lower bound; ``lambda_min`` is bounded by the least eigenvalue of the tangent
-        matrix at the box's corners (below).  ``a`` is the point of the box nearest to the pose's incumbent
-        (the incumbent itself when the box holds it: the bound is then the incumbent's value up to its
-        gradient's residual, which Newton steps take to round-off), or the centre where there is none.  Values
-        and gradients are exact (the laws, not the tables), less ``1e-12`` of their size for round-off."""
-        lo, hi, keep = st["lo"], st["hi"], st["keep"]
-        c = 0.5 * (lo + hi)
-        r = 0.5 * (hi - lo)
-        Bp = self.forms.basis[pose]
-        m = c.shape[1]
-        with np.errstate(invalid="ignore"):
-            # the torques' largest magnitude over the box, summed coordinate by coordinate (batch-independent)
-            tc = self.forms.tau0[pose].copy()
-            tr = np.zeros_like(tc)
-            for k in range(m):
-                tc += Bp[:, :, k] * c[:, k, None]
-                tr += np.abs(Bp[:, :, k]) * r[:, k, None]
-            rows = np.flatnonzero(keep & np.all(np.abs(tc) + tr <= self.log_convex, axis=1))
-        if rows.size == 0:
-            return f_lo
-        a = np.clip(anchor[rows], lo[rows], hi[rows])
-        a = np.where(np.isfinite(a), a, c[rows])
-        dlo, dhi = lo[rows] - a, hi[rows] - a
-        if self.quantity == "lambda-min":
-            # lambda_min(K(z)) = min_v q_v(z) >= min_v [q_v(a) + grad q_v(a) . (z - a)] = lambda_min(L(z)) with the
-            # tangent matrix L(z) = K(a) + sum_a (z - a)_a dK/dz_a(a), affine in z: lambda_min of it is concave, so
-            # its minimum over the box is at a corner
-            st_a = spring_state(self.space, pose[rows], a, energy=False)
-            corners = np.array(list(itertools.product((0.0, 1.0), repeat=m)))  # (2^m, m)
-            step = dlo[:, None, :] + corners[None] * (dhi - dlo)[:, None, :]  # (R, 2^m, m)
-            L = np.broadcast_to(st_a.K[:, None], step.shape[:2] + (2, 2)).copy()
-            size = np.abs(st_a.K).max(axis=(1, 2))
-            for k in range(m):
-                L += step[:, :, k, None, None] * st_a.dK[:, None, k]
-                size = size + np.abs(dhi - dlo)[:, k] * np.abs(st_a.dK[:, k]).max(axis=(1, 2))
-            mean, rad = eig_parts(L[..., 0, 0], L[..., 0, 1], L[..., 1, 1])
-            bound = np.min(mean - rad, axis=1) - 1e-12 * size
-        else:
-            q, g = _form_value_gradient(self.space, pose[rows], a, self.quantity, None if d is None else d[rows])
-            lin = np.minimum(g * dlo, g * dhi).sum(axis=1)
-            bound = q + lin - 1e-12 * (np.abs(q) + np.sum(np.abs(g) * (dhi - dlo), axis=1))
-        f_lo = f_lo.copy()
-        f_lo[rows] = np.where(np.isfinite(bound), np.fmax(f_lo[rows], bound), f_lo[rows])
-        return f_lo
+        matrix ``K(a) + dK(a)(z - a)`` (concave in ``z``) at the box's corners.  ``a`` is the point of the box
+        nearest to the pose's incumbent (the incumbent itself when the box holds it: the bound is then the
+        incumbent's value up to its gradient's residual, which Newton steps take to round-off), or the centre
+        where there is none.  The values and slopes at ``a`` are the tables' enclosures, their widths subtracted
+        (:func:`~._form_kernels.form_tangent_bounds`, compiled: the exact laws' values at every box, in NumPy,
+        had cost a third of ``lambda_min``'s loaded search)."""
+        bound = self.forms.tangent_bounds(pose, st["lo"], st["hi"], st["keep"], anchor, self.quantity, d,
+                                          self.log_convex)
+        return np.where(np.isfinite(bound), np.fmax(f_lo, bound), f_lo)
 
 
 class FormQuantity:

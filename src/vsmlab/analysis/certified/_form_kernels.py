@@ -1,6 +1,8 @@
 r"""The compiled box arithmetic of the control quantities (SPEC section 11): :func:`form_box_bounds`, one loop over
 boxes of a spring space's ``z`` that bounds ``k_d``, ``lambda_max``, ``lambda_min`` or the anisotropy and
-encloses its gradient, for :meth:`vsmlab.analysis.certified._forms.FormProblem.form_bounds`.
+encloses its gradient, for :meth:`vsmlab.analysis.certified._forms.FormProblem.form_bounds`; and
+:func:`form_tangent_bounds`, the tangent bounds of ``k_d`` and the eigenvalues where every spring is convex
+(:meth:`~vsmlab.analysis.certified._forms.FormProblem.tangent_bounds`).
 
 Per box, in order (every formula that of :mod:`._forms`' docstrings, operation for operation):
 
@@ -34,7 +36,7 @@ from numba import njit
 from ._kernels import (cell_value_error, contract_box, contract_scratch, imul, mn, mx, table_bounds, table_scratch,
                        torque_ranges, value_slope, weighted)
 
-__all__ = ["form_box_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN", "Q_ANISOTROPY",
+__all__ = ["form_box_bounds", "form_tangent_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN", "Q_ANISOTROPY",
            "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
            "FORM_B_ROWS", "load_form_kernels", "form_kernels_cached"]
 
@@ -606,8 +608,159 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
             out_g[G_HI, b, a] = np.inf if unknown else gh[a]
 
 
+@njit(cache=True, error_model="numpy", nogil=True)
+def form_tangent_bounds(pose, lo, hi, keep, anchor, quantity, dirs, basis, tau0, convex_cap, W, pk, out):
+    r"""Lower bounds of ``k_d``, ``lambda_max`` or ``lambda_min`` over boxes on which every spring's stiffness is
+    convex, from its tangent at a point ``a`` of the box (``_FormBoxes._convex_bound``; SPEC section 11).
+
+    Where every ``|t_s|`` stays within ``convex_cap_s`` over the box, ``kappa_s`` is convex along the torque, so
+    ``kappa_s(t_s(z)) >= kappa_s(t_s(a)) + kappa_s'(t_s(a)) (t_s(z) - t_s(a))`` and ``K(z) >= L(z) =
+    sum_s [kappa_s(a) + kappa_s'(a) (B_s . (z - a))] a_s a_s^T`` (Loewner).  The point values come from the
+    tables' enclosures at ``t_s(a)`` (value in ``[l_s, h_s]``, slope in ``[s_s, S_s]``): with the slope's
+    midpoint ``sb_s`` and half-width ``sd_s``, and ``|B_s . (z - a)| <= reach_s`` on the box,
+
+    - ``k_d = q_d`` and ``lambda_max >= q_v`` (``v`` the top eigenvector of the midpoint ``K(a)``): ``q_v(z) >=
+      sum_s w_s l_s + g . (z - a) - sum_s w_s sd_s reach_s`` with ``w_s = (a_s . v)^2`` and ``g_a = sum_s w_s
+      sb_s B_sa``, least over the box coordinate by coordinate;
+    - ``lambda_min(K(z)) >= lambda_min(L_l(z)) - sum_s sd_s reach_s |a_s|^2`` with ``L_l(z) = sum_s [l_s + sb_s
+      (B_s . (z - a))] a_s a_s^T`` (Weyl), affine in ``z``: its ``lambda_min`` is concave, least at a corner.
+
+    Each bound less ``1e-12`` of its terms' size for round-off.
+
+    Parameters
+    ----------
+    pose : ndarray of int, shape (B,)
+    lo, hi : ndarray, shape (B, m)
+        The boxes (contracted: :func:`form_box_bounds`' ``lo``, ``hi``).
+    keep : ndarray of bool, shape (B,)
+        The boxes with a feasible point.
+    anchor : ndarray, shape (B, m)
+        Every box's pose's incumbent: ``a`` is its nearest point of the box (the box's centre where it is NaN).
+    quantity : int
+        ``Q_KDIR``, ``Q_LAMBDA_MAX`` or ``Q_LAMBDA_MIN``.
+    dirs : ndarray, shape (B, 2)
+        ``Q_KDIR``'s directions (else unread).
+    basis, tau0, W, pk
+        As :func:`form_box_bounds`.
+    convex_cap : ndarray, shape (S,)
+        The torque magnitude up to which each spring's ``ln kappa`` (so ``kappa``) is convex.
+    out : ndarray, shape (B,)
+        The bounds; NaN where a box is not kept or leaves the convex range.
+    """
+    B, m = lo.shape
+    S = convex_cap.size
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    c = np.empty(m)
+    a = np.empty(m)
+    dlo = np.empty(m)
+    dhi = np.empty(m)
+    g = np.empty(m)
+    kl = np.empty(S)
+    km = np.empty(S)
+    sb = np.empty(S)
+    sd = np.empty(S)
+    reach = np.empty(S)
+    E = np.empty(3)
+    dE = np.empty((m, 3))
+    for b in range(B):
+        out[b] = np.nan
+        if not keep[b]:
+            continue
+        P = pose[b]
+        # the torques' largest magnitude over the box, summed coordinate by coordinate
+        inside = True
+        for j in range(S):
+            tc = tau0[P, j]
+            tr = 0.0
+            for k in range(m):
+                tc += basis[P, j, k] * (0.5 * (lo[b, k] + hi[b, k]))
+                tr += np.abs(basis[P, j, k]) * (0.5 * (hi[b, k] - lo[b, k]))
+            if not (np.abs(tc) + tr <= convex_cap[j]):
+                inside = False
+        if not inside:
+            continue
+        for k in range(m):
+            c[k] = 0.5 * (lo[b, k] + hi[b, k])
+            x = mn(mx(anchor[b, k], lo[b, k]), hi[b, k])
+            a[k] = x if np.isfinite(anchor[b, k]) else c[k]
+            dlo[k] = lo[b, k] - a[k]
+            dhi[k] = hi[b, k] - a[k]
+        for j in range(S):
+            t = tau0[P, j]
+            rj = 0.0
+            for k in range(m):
+                t += basis[P, j, k] * a[k]
+                rj += np.abs(basis[P, j, k]) * mx(np.abs(dlo[k]), np.abs(dhi[k]))
+            l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, joint[j],
+                                          t, t, False)
+            kl[j] = mx(l_, 0.0)
+            km[j] = 0.5 * (l_ + h_)
+            sb[j] = 0.5 * (s_ + S_)
+            sd[j] = 0.5 * (S_ - s_)
+            reach[j] = rj
+        if quantity == Q_LAMBDA_MIN:
+            for e in range(3):
+                E[e] = 0.0
+                for k in range(m):
+                    dE[k, e] = 0.0
+            err = 0.0
+            for j in range(S):
+                for e in range(3):
+                    E[e] += kl[j] * W[P, j, e]
+                    for k in range(m):
+                        dE[k, e] += sb[j] * basis[P, j, k] * W[P, j, e]
+                err += sd[j] * reach[j] * (W[P, j, 0] + W[P, j, 2])
+            size = mx(mx(np.abs(E[0]), np.abs(E[1])), np.abs(E[2]))
+            for k in range(m):
+                size += (dhi[k] - dlo[k]) * mx(mx(np.abs(dE[k, 0]), np.abs(dE[k, 1])), np.abs(dE[k, 2]))
+            least = np.inf
+            for corner in range(1 << m):
+                e0 = E[0]
+                e1 = E[1]
+                e2 = E[2]
+                for k in range(m):
+                    step = dhi[k] if (corner >> k) & 1 else dlo[k]
+                    e0 += step * dE[k, 0]
+                    e1 += step * dE[k, 1]
+                    e2 += step * dE[k, 2]
+                least = mn(least, 0.5 * (e0 + e2) - np.hypot(0.5 * (e0 - e2), e1))
+            out[b] = least - err - 1e-12 * size
+            continue
+        if quantity == Q_KDIR:
+            v0 = dirs[b, 0]
+            v1 = dirs[b, 1]
+        else:
+            e0 = 0.0
+            e1 = 0.0
+            e2 = 0.0
+            for j in range(S):
+                e0 += km[j] * W[P, j, 0]
+                e1 += km[j] * W[P, j, 1]
+                e2 += km[j] * W[P, j, 2]
+            theta = 0.5 * np.arctan2(2.0 * e1, e0 - e2)  # the top eigenvector's angle
+            v0 = np.cos(theta)
+            v1 = np.sin(theta)
+        q = 0.0
+        err = 0.0
+        for k in range(m):
+            g[k] = 0.0
+        for j in range(S):
+            w = W[P, j, 0] * v0 * v0 + 2.0 * W[P, j, 1] * v0 * v1 + W[P, j, 2] * v1 * v1
+            q += w * kl[j]
+            err += w * sd[j] * reach[j]
+            for k in range(m):
+                g[k] += w * sb[j] * basis[P, j, k]
+        lin = 0.0
+        size = np.abs(q)
+        for k in range(m):
+            lin += mn(g[k] * dlo[k], g[k] * dhi[k])
+            size += np.abs(g[k]) * (dhi[k] - dlo[k])
+        out[b] = q + lin - err - 1e-12 * size
+
+
 def load_form_kernels(pk) -> None:
-    """Compile (or load from Numba's cache) :func:`form_box_bounds` with the argument types vsmlab uses.
+    """Compile (or load from Numba's cache) :func:`form_box_bounds` and :func:`form_tangent_bounds` with the
+    argument types vsmlab uses.
 
     ``pk``: packed tables of the production layout (``PackedTables.arrays``, or the small stand-in that
     ``_kernels.load_kernels`` builds), so that this signature is the one ``FormProblem`` calls; the first call
@@ -619,12 +772,15 @@ def load_form_kernels(pk) -> None:
                     np.ones((N, S, 3)), np.zeros((N, S)), False, np.zeros((1, 3)), np.zeros((1, 1, 3)),
                     np.zeros((1, 1)), np.zeros((1, 1, 3)), pk, np.empty((B, m)), np.empty((3, B)),
                     np.empty((2, B), dtype=np.bool_), np.empty((2, B, m)))
+    form_tangent_bounds(np.zeros(B, dtype=np.int64), np.full((B, m), -0.5), np.full((B, m), 0.5),
+                        np.ones(B, dtype=np.bool_), np.zeros((B, m)), Q_KDIR, np.zeros((B, 2)), np.ones((N, S, m)),
+                        np.zeros((N, S)), np.ones(S), np.ones((N, S, 3)), pk, np.empty(B))
 
 
 def form_kernels_cached():
-    """Whether :func:`form_box_bounds` is in Numba's cache for its current source (as
-    ``_kernels.kernels_cached``); None where that cannot be told."""
+    """Whether :func:`form_box_bounds` and :func:`form_tangent_bounds` are in Numba's cache for their current
+    source (as ``_kernels.kernels_cached``); None where that cannot be told."""
     try:
-        return len(form_box_bounds._cache._cache_file._load_index()) > 0
+        return all(len(k._cache._cache_file._load_index()) > 0 for k in (form_box_bounds, form_tangent_bounds))
     except (AttributeError, OSError):  # another Numba cache layout: unknown
         return None

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._form_kernels import (B_FEASIBLE_CENTRE, B_KEEP, F_CENTRE, F_HI, F_LO, G_HI, G_LO, QUANTITY_CODES,
-                            form_box_bounds)
+                            form_box_bounds, form_tangent_bounds)
 from ._problem import LndetProblem
 from ._spring_space import SpringSpace
 
@@ -85,3 +85,35 @@ class FormProblem(LndetProblem):
         st = dict(pose=pose, lo=lo, hi=hi, c=out_c, keep=out_b[B_KEEP], feas=out_b[B_FEASIBLE_CENTRE])
         out = (st, out_f[F_LO], out_f[F_HI], out_f[F_CENTRE])
         return out + ((out_g[G_LO], out_g[G_HI]),) if gradient else out
+
+    def tangent_bounds(self, pose, lo, hi, keep, anchor, quantity, d, convex_cap):
+        """Lower bounds of ``k_d`` or an eigenvalue over boxes where every spring's stiffness is convex, from
+        the tangent at the point of each box nearest to ``anchor`` (:func:`~._form_kernels.form_tangent_bounds`).
+
+        Parameters
+        ----------
+        pose : ndarray of int, shape (B,)
+        lo, hi : ndarray, shape (B, m)
+            Contracted boxes (``st["lo"]``, ``st["hi"]`` of :meth:`form_bounds`).
+        keep : ndarray of bool, shape (B,)
+        anchor : ndarray, shape (B, m)
+            NaN: the box's centre.
+        quantity : {"kdir", "lambda-max", "lambda-min"}
+        d : ndarray, shape (B, 2), or None
+            ``kdir``'s directions.
+        convex_cap : ndarray, shape (S,)
+            Where every spring's ``ln kappa`` is convex (``EvenFunctionTable.log_convex_cap``).
+
+        Returns
+        -------
+        ndarray, shape (B,)
+            NaN where a box is not kept or some torque leaves its convex range.
+        """
+        B = len(pose)
+        out = np.empty(B)
+        dirs = np.zeros((1, 2)) if d is None else np.ascontiguousarray(np.broadcast_to(d, (B, 2)), dtype=float)
+        form_tangent_bounds(np.ascontiguousarray(pose, dtype=np.int64), np.ascontiguousarray(lo, dtype=float),
+                            np.ascontiguousarray(hi, dtype=float), np.ascontiguousarray(keep, dtype=np.bool_),
+                            np.ascontiguousarray(anchor, dtype=float), QUANTITY_CODES[quantity], dirs, self.basis,
+                            self.tau0, np.ascontiguousarray(convex_cap, dtype=float), self._kW, self.packed, out)
+        return out
