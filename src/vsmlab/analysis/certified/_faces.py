@@ -473,14 +473,20 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS)
         inside = np.all(np.abs(tau) <= reach * (1.0 - 1e-12), axis=1)
         with np.errstate(invalid="ignore"):
             b = prob._tangent_bound(idx[live], a, np.zeros_like(a), Xr[live])
-            return inside & (b > best[pose[live]] + _CONE_PRUNE * tol)
+            stop = inside & (b > best[pose[live]] + _CONE_PRUNE * tol)
+        stopped_bound[live[stop]] = b[stop]  # a stopped cone's point stays: its bound is this one
+        return stop
 
+    stopped_bound = np.full(M, np.nan)
     x, f = _projected_newton(prob, idx, x, Xr, iterations, tol, prune=dominated)
     a = np.clip(x, _CONE_INSIDE * Xr, Xr)
     tau = np.einsum("rpd,rd->rp", prob.basis, a)
     inside = np.all(np.abs(tau) <= reach * (1.0 - 1e-12), axis=1)
+    bound_c = stopped_bound.copy()
+    rest = np.flatnonzero(np.isnan(stopped_bound) & inside)
     with np.errstate(invalid="ignore"):
-        bound_c = np.where(inside, prob._tangent_bound(idx, a, np.zeros_like(Xr), Xr), -np.inf)
+        bound_c[rest] = prob._tangent_bound(idx[rest], a[rest], np.zeros_like(Xr[rest]), Xr[rest])
+    bound_c = np.where(inside, bound_c, -np.inf)
     value_c, _, feasible = prob.value(idx, a)
     value_c = np.where(feasible & np.isfinite(value_c), value_c, np.inf)
     bound_c = np.where(np.isnan(bound_c), -np.inf, bound_c)
