@@ -372,15 +372,36 @@ def condition_index(A, length: float = 1.0):
         return _condition_index_3(A, float(length))
     with np.errstate(invalid="ignore", over="ignore"):
         # entries of the symmetric 2x2 matrix A^T A = [[a, b], [b, d]]
-        a = np.sum(A[..., 0] ** 2, axis=-1)
-        b = np.sum(A[..., 0] * A[..., 1], axis=-1)
-        d = np.sum(A[..., 1] ** 2, axis=-1)
+        a, b, d = _gram_2(A)
         half_tr = 0.5 * (a + d)
         disc = np.sqrt(np.maximum(0.25 * (a - d) ** 2 + b * b, 0.0))
         lmax = half_tr + disc
         det = a * d - b * b
         c = np.where(lmax > 0, np.maximum(det, 0.0) / (lmax * lmax), 0.0)
     return np.where(np.isfinite(c), np.clip(c, 0.0, 1.0), 0.0)
+
+
+def _gram_2(A):
+    """``sum_p A_p0^2``, ``sum_p A_p0 A_p1`` and ``sum_p A_p1^2`` of ``A`` (..., p, 2), as ``np.sum`` over the
+    short axis gives them.
+
+    For fewer than 8 rows NumPy's sum over a short last axis adds from the first to the last (checked for
+    p = 2 .. 6 and batches of 1 to 20,000 poses in tests/analysis/test_kinematics_sums.py), which the
+    running sums here repeat on whole columns, without a reduction per pose; from 8 rows on (pairwise
+    summation) np.sum itself is used.
+    """
+    p = A.shape[-2]
+    if p >= 8 or A.ndim < 2:
+        return (np.sum(A[..., 0] ** 2, axis=-1), np.sum(A[..., 0] * A[..., 1], axis=-1),
+                np.sum(A[..., 1] ** 2, axis=-1))
+    x, y = A[..., 0, 0], A[..., 0, 1]
+    a, b, d = x ** 2, x * y, y ** 2
+    for i in range(1, p):
+        x, y = A[..., i, 0], A[..., i, 1]
+        a = a + x ** 2
+        b = b + x * y
+        d = d + y ** 2
+    return a, b, d
 
 
 def _condition_index_3(A, length):
@@ -560,10 +581,10 @@ class LegSolutions:
         theta, phi : ndarray, shape (N, n)
         jacobian, inverse : ndarray, shape (N, n, 2, 2)
         """
-        pick = np.asarray(solution) - 1  # (n,): which elbow of each leg
-        legs = np.arange(pick.size)
-        return (self.theta[pick, :, legs].T, self.phi[pick, :, legs].T,
-                np.moveaxis(self.jacobian[pick, :, legs], 0, 1), np.moveaxis(self.inverse[pick, :, legs], 0, 1))
+        pick = [int(s) - 1 for s in solution]  # which elbow of each leg
+        # each leg's slice of its elbow, stacked: C-contiguous arrays (the fancy index gave transposed views)
+        return tuple(np.stack([a[k, :, i] for i, k in enumerate(pick)], axis=1)
+                     for a in (self.theta, self.phi, self.jacobian, self.inverse))
 
 
 def solve_legs(mechanism: Mechanism, x) -> LegSolutions:
@@ -704,8 +725,9 @@ def configure(mechanism: Mechanism, x, solution, *, condition_cutoff: float = CO
     # dq_i / dX = J_i^-1 dP_i / dX; for a point end-effector dP_i / dX = I
     dq = Jinv if offsets is None else _matmul_finite(Jinv, _end_jacobian(offsets))
     A = np.stack([dq[:, c.leg, c.joint_index, :] for c in mechanism.actuated], axis=1)
-    cond = np.where(np.all(reach, axis=1), condition_index(A, mechanism.characteristic_length), 0.0)
-    valid = np.all(reach, axis=1) & (cond >= condition_cutoff)
+    every_leg = np.all(reach, axis=1)
+    cond = np.where(every_leg, condition_index(A, mechanism.characteristic_length), 0.0)
+    valid = every_leg & (cond >= condition_cutoff)
     if strict:
         why = disjoint_legs(mechanism)
         if why is not None:

@@ -298,7 +298,9 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         and the law of each free joint."""
         if e is None:
             return tau0, dtau, m2_sub, m2_cross, k_cap, col_group
-        return tau0[:, e], dtau[:, e], m2_sub[:, e], m2_cross[:, e], k_cap[e], col_group[:, e]
+        # np.take along the edges: a few times faster than x[:, e] on these (rows, E) arrays
+        return (np.take(tau0, e, axis=1), np.take(dtau, e, axis=1), np.take(m2_sub, e, axis=1),
+                np.take(m2_cross, e, axis=1), np.take(k_cap, e), np.take(col_group, e, axis=1))
 
     def stiffness(g_of, tau):
         """Joint stiffness kappa and d kappa / d tau of the free joints at torques tau, (p - 1, C[, S]);
@@ -460,9 +462,9 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         """The free joints' stiffness at interval ends ``ends`` (sample or root indices), (p - 1, C)."""
         out = np.empty((p - 1, ends.size))
         at_sample = ends < n_samples
-        out[:, at_sample] = k_samples[:, ends[at_sample]]
+        out[:, at_sample] = np.take(k_samples, ends[at_sample], axis=1)
         if k_roots is not None:
-            out[:, ~at_sample] = k_roots[:, ends[~at_sample] - n_samples]
+            out[:, ~at_sample] = np.take(k_roots, ends[~at_sample] - n_samples, axis=1)
         return out
 
     def chord_bound(e, ta, tb, Da, Db):
@@ -529,7 +531,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
             if k_a is None:
                 end_a, end_b = end_a[above], end_b[above]
             else:
-                k_a, k_b = k_a[:, above], k_b[:, above]
+                k_a, k_b = np.compress(above, k_a, axis=1), np.compress(above, k_b, axis=1)
         open_ = np.log(seg_ub) > np.log(best_here) + tol
         # the chord bound costs more: only where the monotone bound leaves an interval open
         if np.any(open_):
@@ -543,7 +545,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         if k_a is None:
             k_a, k_b = end_stiffness(end_a[open_]), end_stiffness(end_b[open_])
         else:
-            k_a, k_b = k_a[:, open_], k_b[:, open_]
+            k_a, k_b = np.compress(open_, k_a, axis=1), np.compress(open_, k_b, axis=1)
         seg_e, seg_a, seg_b = seg_e[open_], seg_a[open_], seg_b[open_]
         seg_D_a, seg_D_b = seg_D_a[open_], seg_D_b[open_]
         mid = 0.5 * (seg_a + seg_b)
