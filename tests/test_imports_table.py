@@ -25,9 +25,9 @@ NOT_NEEDED = ("numba", "matplotlib", "scipy", "dask", "distributed", "jinja2", "
                                             "_synthesize")))
 
 
-def _imported_by(argv: list) -> tuple:
-    """``(stdout, the modules of NOT_NEEDED imported)`` after ``vsmlab argv`` ran in a fresh interpreter, its
-    stderr a pipe."""
+def _imported_by(argv: list, modules=NOT_NEEDED) -> tuple:
+    """``(stdout, the modules of ``modules`` (default NOT_NEEDED) imported)`` after ``vsmlab argv`` ran in a
+    fresh interpreter, its stderr a pipe."""
     probe = ("import contextlib, io, runpy, sys\n"
              f"sys.argv = ['vsmlab', *{argv!r}]\n"
              "out = io.StringIO()\n"
@@ -37,7 +37,7 @@ def _imported_by(argv: list) -> tuple:
              "    except SystemExit as exc:\n"
              "        assert exc.code in (0, None), exc.code\n"
              "sys.stdout.write(out.getvalue())\n"
-             f"print(sorted(m for m in {NOT_NEEDED!r} if m in sys.modules))\n")
+             f"print(sorted(m for m in {tuple(modules)!r} if m in sys.modules))\n")
     proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     *lines, heavy = proc.stdout.strip().splitlines()
@@ -53,10 +53,28 @@ def test_a_table_on_the_exact_path_imports_only_what_it_uses(fmt):
     assert "4R^RR" in out  # the table was computed and written
 
 
+#: The certified search's other modules, and analysis modules a table does not use: the exact path imports
+#: none of them either (they build the joint tables, faces and control quantities of the branch and bound).
+SEARCH_MODULES = tuple(f"vsmlab.analysis.certified.{m}" for m in (
+    "_faces", "_tables", "_forms", "_form_kernels", "_directional", "_spring_space", "_problem")) + tuple(
+    f"vsmlab.analysis.{m}" for m in ("_control", "_quantities", "_orientation"))
+
+
+@pytest.mark.parametrize("geometry", ["0.5,0.25,0.5", "0.4,0.4,0.5"])
+def test_table_1_as_a_command_imports_only_what_it_uses(geometry):
+    """The paper's Table 1, each geometry as one command (the issue's goal): no kernels, no search modules."""
+    probe_list = NOT_NEEDED + SEARCH_MODULES
+    out, heavy = _imported_by(["table", "--geometry", geometry, "--resolution", "41", "--format", "csv"],
+                              probe_list)
+    assert heavy == []
+    assert out.count("4R^RR") == 16  # one csv row per cell of the 16 solutions
+
+
 def test_a_loaded_table_still_imports_the_kernels():
     """The certified path (a load) does need the compiled kernels: the check above is not vacuous."""
-    _, heavy = _imported_by(["table", "--design", "3R^RR", "--resolution", "5", "--load", "1,0"])
-    assert "numba" in heavy
+    _, heavy = _imported_by(["table", "--design", "3R^RR", "--resolution", "5", "--load", "1,0"],
+                            NOT_NEEDED + SEARCH_MODULES)
+    assert "numba" in heavy and "vsmlab.analysis.certified._tables" in heavy
 
 
 def test_a_mistyped_design_still_gets_its_suggestion():
