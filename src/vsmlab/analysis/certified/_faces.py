@@ -464,8 +464,12 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS)
 
     def dominated(live, x, f):
         """The cones whose tangent bound at their current point already passes their pose's best value so far by
-        :data:`_CONE_PRUNE` tol: iterating on moves neither the pose's best point (their own values stay above
-        the bound) nor its least bound (theirs is above the best value; the pose's least bound is below it)."""
+        :data:`_CONE_PRUNE` tol.  The bound is a valid one of the cone whatever its point, and iterating on could
+        not change the pose's result: the cone's values on its convex region ``R_C`` stay above the bound, hence
+        above the best (its point is not the pose's), and its bound is not the pose's least where that matters
+        (a certified pose's least bound is within tol of its best value).  (Only a Newton point that left ``R_C``
+        would have ended differently: its bound -inf, its pose sent to the search; here the pose keeps this
+        finite bound, as valid.)"""
         best = np.full(N, np.inf)
         np.minimum.at(best, pose, f)
         a = np.clip(x[live], _CONE_INSIDE * Xr[live], Xr[live])
