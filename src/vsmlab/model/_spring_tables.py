@@ -330,14 +330,14 @@ class TorqueStiffnessTable:
         lo = np.minimum(np.maximum(np.asarray(lo, dtype=float), -cap), cap)
         hi = np.minimum(np.maximum(np.asarray(hi, dtype=float), -cap), cap)
         cross = (lo <= 0) & (hi >= 0)
-        a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
-        b = np.maximum(np.abs(lo), np.abs(hi))
-        # the cells are located once for the values, the slopes and the curvature bound
-        ia, ta = self._table._locate(a)
-        ib, tb = self._table._locate(b)
-        ka, sa = self._table._value_and_slope_at(ia, ta)
-        kb, sb = self._table._value_and_slope_at(ib, tb)
-        L = _range_max(curvature, ia, ib)  # the largest |p''| over the cells ia..ib of every interval
+        abs_lo, abs_hi = np.abs(lo), np.abs(hi)
+        a = np.where(cross, 0.0, np.minimum(abs_lo, abs_hi))
+        b = np.maximum(abs_lo, abs_hi)
+        # both ends at once (one array: half the NumPy calls, the same values), each located once for the
+        # values, the slopes and the curvature bound
+        i, t = self._table._locate(np.stack((a, b)))
+        (ka, kb), (sa, sb) = self._table._value_and_slope_at(i, t)
+        L = _range_max(curvature, i[0], i[1])  # the largest |p''| over the cells ia..ib of every interval
         mid, half = 0.5 * (sa + sb), 0.5 * L * (b - a) + slope_error
         s_lo, s_hi = mid - half, mid + half  # slopes with respect to t = |tau| over [a, b]
         chord = 0.25 * (b - a) * (s_hi - s_lo) + value_error

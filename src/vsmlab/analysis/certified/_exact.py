@@ -488,9 +488,17 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         dk_lo, dk_hi = _times_point(slo, shi, dtau_e)  # d k / d t
         d_lo, d_hi = _times_point(dk_lo, dk_hi, mc)
         d_lo, d_hi = kc * _row_sum(d_lo), kc * _row_sum(d_hi)
+        # with every stiffness bound positive and every slope bound finite, [d] * [k] has its least product at
+        # d's lower end and its largest at d's upper one (rounding is monotone): the two products of each end,
+        # the same values as interval_product's four
+        by_k = bool(np.all(klo > 0)) and bool(np.all(np.isfinite(dk_lo))) and bool(np.all(np.isfinite(dk_hi)))
         for q, (a, b) in enumerate(sub_pairs):
-            x = interval_product(dk_lo[a], dk_hi[a], klo[b], khi[b])
-            y = interval_product(klo[a], khi[a], dk_lo[b], dk_hi[b])
+            if by_k:
+                x = _times_positive(dk_lo[a], dk_hi[a], klo[b], khi[b])
+                y = _times_positive(dk_lo[b], dk_hi[b], klo[a], khi[a])
+            else:
+                x = interval_product(dk_lo[a], dk_hi[a], klo[b], khi[b])
+                y = interval_product(klo[a], khi[a], dk_lo[b], dk_hi[b])
             d_lo = d_lo + (x[0] + y[0]) * ms[q]
             d_hi = d_hi + (x[1] + y[1]) * ms[q]
         chord = np.maximum(Da, Db) + 0.25 * (tb - ta) * (d_hi - d_lo)
@@ -589,6 +597,12 @@ def _times_point(lo, hi, w):
     two pairs of equal ones, and the minimum and maximum of equal values are those values)."""
     a, b = lo * w, hi * w
     return np.minimum(a, b), np.maximum(a, b)
+
+
+def _times_positive(lo, hi, klo, khi):
+    """``[lo, hi] * [klo, khi]`` for finite ``lo <= hi`` and ``0 < klo <= khi``: the values of interval_product
+    (its other two products lie between these)."""
+    return np.minimum(lo * klo, lo * khi), np.maximum(hi * klo, hi * khi)
 
 
 def _row_sum(x):
