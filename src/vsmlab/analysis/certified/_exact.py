@@ -530,11 +530,13 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         # an interval whose bound is at most the best det of its pose is closed (log is monotone and tol > 0),
         # and its bound cannot raise the gap at the end, max(settled, best_D) with best_D only growing: it is
         # dropped here, which spares most intervals the logs below (86 % of them on Table 1's first round)
-        best_here = best_D[pose[seg_e]]
+        seg_pose = pose[seg_e]
+        best_here = best_D[seg_pose]
         above = ~(seg_ub <= best_here)  # NaN stays, as the test below would keep it
         if not np.all(above):
             seg_e, seg_a, seg_b, seg_ub, best_here = (seg_e[above], seg_a[above], seg_b[above], seg_ub[above],
                                                       best_here[above])
+            seg_pose = seg_pose[above]
             seg_D_a, seg_D_b = seg_D_a[above], seg_D_b[above]
             if k_a is None:
                 end_a, end_b = end_a[above], end_b[above]
@@ -545,8 +547,8 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         if np.any(open_):
             tight = chord_bound(seg_e[open_], seg_a[open_], seg_b[open_], seg_D_a[open_], seg_D_b[open_])
             seg_ub[open_] = np.minimum(seg_ub[open_], tight * (1.0 + TABLE_RTOL))
-            open_[open_] = np.log(seg_ub[open_]) > np.log(best_D[pose[seg_e[open_]]]) + tol
-        np.maximum.at(settled, pose[seg_e[~open_]], seg_ub[~open_])
+            open_[open_] = np.log(seg_ub[open_]) > np.log(best_D[seg_pose[open_]]) + tol
+        np.maximum.at(settled, seg_pose[~open_], seg_ub[~open_])
         if not np.any(open_):
             seg_e = seg_e[:0]
             break
@@ -558,12 +560,12 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
         seg_D_a, seg_D_b = seg_D_a[open_], seg_D_b[open_]
         mid = 0.5 * (seg_a + seg_b)
         r = rows(seg_e)
-        k_m, _ = stiffness(r[5], r[0] + mid * r[1])
+        k_m = stiffness_value(r[5], r[0] + mid * r[1])
         D_m = det_and_slope(r, k_m, None)[0]
         cand_D = np.concatenate([cand_D, D_m])
         cand_t = np.concatenate([cand_t, mid])
         cand_e = np.concatenate([cand_e, seg_e])
-        np.maximum.at(best_D, pose[seg_e], D_m)
+        np.maximum.at(best_D, seg_pose[open_], D_m)
         seg_e = np.concatenate([seg_e, seg_e])
         seg_a, seg_b = np.concatenate([seg_a, mid]), np.concatenate([mid, seg_b])
         k_a, k_b = np.concatenate([k_a, k_m], axis=1), np.concatenate([k_m, k_b], axis=1)
