@@ -2,7 +2,8 @@ r"""The NumPy box arithmetic of the control quantities (SPEC section 11): the te
 the compiled loop :func:`vsmlab.analysis.certified._form_kernels.form_box_bounds`.
 
 This is ``FormProblem``'s arithmetic as it ran in production before it was compiled (commit aa34bca), kept
-here unchanged so that ``tests/analysis/test_forms.py`` can compare the two on random boxes: the compiled
+here (changed since only with the compiled loop, in the same operations: the gradients' slopes over the
+feasible torques, the anisotropy's gradient through ``t = |w| / mu``) so that ``tests/analysis/test_forms.py`` can compare the two on random boxes: the compiled
 bounds must agree with these to round-off, or be tighter with the truth still inside.  One difference is
 known and allowed: this version skips the anisotropy's zonotope bound for a whole batch in which no box has
 ``s_lo > e`` (so a box's bound here depends on its batch); the compiled loop applies it to every box.
@@ -64,14 +65,18 @@ class ReferenceFormProblem(LndetProblem):
         tl, th, tcc = np.maximum(tc - tr, -caps), np.minimum(tc + tr, caps), np.clip(tc, -caps, caps)
 
         def per_table(t, cols):
-            klo, khi, slo, shi = t.bounds(tl[..., cols], th[..., cols], clipped[..., cols])
+            klo, khi, slo, shi = t.bounds(tl[..., cols], th[..., cols])
             return klo, khi, slo, shi, t.point(tcc[..., cols])[0], t.value_error(tcc[..., cols])
 
-        klo, khi, slo, shi, kc, kerr = per_group(self.groups, tc.shape, per_table)
+        klo, khi, gslo, gshi, kc, kerr = per_group(self.groups, tc.shape, per_table)
+        # the bounds' mean-value forms: 0 joins the slopes where the box reaches past a capacity (the tables'
+        # rule for a clipped interval); the gradient enclosures: the slopes at the feasible torques
+        slo, shi = np.where(clipped, np.minimum(gslo, 0.0), gslo), np.where(clipped, np.maximum(gshi, 0.0), gshi)
         B = self.basis[pose]
         st = dict(pose=pose, lo=lo, hi=hi, c=c, r=r, keep=keep, feas=np.all(np.abs(tc) <= caps, axis=-1),
                   klo=np.maximum(klo, 0.0), khi=khi, kc=kc, kerr=kerr, W=self._fW[pose])
         st["dk"] = interval_product(slo[..., None], shi[..., None], B, B)  # d kappa_s / d z_a, (B, S, m)
+        st["gdk"] = interval_product(gslo[..., None], gshi[..., None], B, B)
         if self.geometric:
             st["Gc"] = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
             st["Gu"] = self.Gu[pose]
@@ -112,13 +117,26 @@ class ReferenceFormProblem(LndetProblem):
         spread = np.sum(np.maximum(np.abs(g_lo), np.abs(g_hi)) * st["r"], axis=-1) + err
         return np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread), fc, err, (g_lo, g_hi)
 
+    @staticmethod
+    def _form_gradient(st, mu):
+        """The enclosure of ``grad f``, ``f = mu . (K11, K12, K22)``, at the boxes' feasible points (the slopes
+        ``st["gdk"]``), shapes (B, m)."""
+        omega = np.einsum("bse,be->bs", st["W"], mu)
+        g_lo, g_hi = interval_product(st["gdk"][0], st["gdk"][1], omega[..., None], omega[..., None])
+        g_lo, g_hi = g_lo.sum(axis=1), g_hi.sum(axis=1)
+        if "Gc" in st:
+            gu = np.einsum("bae,be->ba", st["Gu"], mu)
+            g_lo, g_hi = g_lo + gu, g_hi + gu
+        return g_lo, g_hi
+
     def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False, sense: str | None = None):
         """:meth:`vsmlab.analysis.certified._forms.FormProblem.form_bounds` in NumPy: the same arguments and
         returns (``st`` also holds the box state the NumPy formulas below read)."""
         st = self._form_state(pose, lo, hi)
         if quantity == "kdir":
-            f_lo, f_hi, f_c, _, g = self._form(st, form_coefficients(d, d))
-            return (st, f_lo, f_hi, f_c) + ((_widen(*g),) if gradient else ())
+            mu = form_coefficients(d, d)
+            f_lo, f_hi, f_c, _, _ = self._form(st, mu)
+            return (st, f_lo, f_hi, f_c) + ((_widen(*self._form_gradient(st, mu)),) if gradient else ())
         Kc = self._form_entries(st, st["kc"])
         theta = 0.5 * np.arctan2(2.0 * Kc[:, 1], Kc[:, 0] - Kc[:, 2])
         v = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
@@ -171,7 +189,7 @@ class ReferenceFormProblem(LndetProblem):
         nrm = W[..., 0] + W[..., 2]  # |a_s|^2, (B, S)
         phi2 = np.arctan2(2.0 * W[..., 1], W[..., 0] - W[..., 2])
         c_lo, c_hi = _cos_range(a_lo[:, None] - phi2, a_hi[:, None] - phi2)
-        dk_lo, dk_hi = st["dk"]
+        dk_lo, dk_hi = st["gdk"]
 
         def one(upper):
             if upper:
@@ -221,6 +239,17 @@ class ReferenceFormProblem(LndetProblem):
                 inv_hi = np.where(pos, 1.0 / np.where(pos, lmin[0], 1.0), np.inf)
                 g_lo, g_hi = interval_product(*_widen(n_lo - x_hi, n_hi - x_lo), inv_lo[:, None], inv_hi[:, None])
             ok &= pos & np.isfinite(f_hi)
+            if "Gu" not in st:
+                # the same gradient through t = |w| / mu (no eigenvectors): the intersection where both apply
+                ok_t, t_lo, t_hi = _ratio_gradient_t(st, pos)
+                both = ok_t[:, None] & ok[:, None]
+                x = np.where(both, np.maximum(g_lo, t_lo), t_lo)
+                y = np.where(both, np.minimum(g_hi, t_hi), t_hi)
+                apart = ~(x <= y)
+                x, y = np.where(apart, t_lo, x), np.where(apart, t_hi, y)
+                g_lo = np.where(ok_t[:, None], x, g_lo)
+                g_hi = np.where(ok_t[:, None], y, g_hi)
+                ok = ok | ok_t
         unknown = ~ok[:, None] | np.isnan(g_lo) | np.isnan(g_hi)
         return np.where(unknown, -np.inf, g_lo), np.where(unknown, np.inf, g_hi)
 
@@ -359,6 +388,79 @@ def _zonotope_isotropy_lower(st, form):
         t_lo = np.maximum(t_lo - 1e-12 * np.abs(t_lo), 0.0)
         out = np.where(t_lo < 1.0, (1.0 + t_lo) / (1.0 - t_lo), np.inf)
     return np.where((mu_lo > 0) & np.isfinite(out) | (t_lo >= 1.0) & (mu_lo > 0), out, 1.0)
+
+
+def _weighted(lo, hi, w):
+    """``[lo, hi] * w`` for fixed weights ``w`` of either sign."""
+    return np.where(w >= 0, lo * w, hi * w), np.where(w >= 0, hi * w, lo * w)
+
+
+def _ratio_gradient_t(st, pos):
+    r"""The anisotropy's gradient through ``t = |w| / mu`` (``_form_kernels._ratio_gradient_t`` in NumPy, the same
+    operations in the same order): ``d (lambda_max / lambda_min) / d z_a = 2 G_a / ((1 - t)^2 t mu^3)`` with
+    ``G_a = sum_j (d k_j / d z_a) Q_j``, ``Q_j = mu (w . wh_j) - |w|^2 mh_j`` enclosed by its centred form in ``z``.
+
+    Returns ``ok`` (B,) (``pos``: ``lambda_min > 0`` on the box) and the enclosure (B, m) each: where ``t``
+    may reach 0 or 1 on the box, only the sign of ``G_a`` (one infinite end, or both).
+    """
+    W, klo, khi, kc, kerr, r = st["W"], st["klo"], st["khi"], st["kc"], st["kerr"], st["r"]
+    dkl, dkh = st["dk"]
+    gdkl, gdkh = st["gdk"]
+    Bn, S = kc.shape
+    m = r.shape[1]
+    mh = 0.5 * (W[..., 0] + W[..., 2])
+    x0 = 0.5 * (W[..., 0] - W[..., 2])
+    x1 = W[..., 1]
+    mul = muh = muc = wc0 = wc1 = w0l = w0h = w1l = w1h = np.zeros(Bn)
+    for i in range(S):
+        mul = mul + klo[:, i] * mh[:, i]
+        muh = muh + khi[:, i] * mh[:, i]
+        muc = muc + kc[:, i] * mh[:, i]
+        wc0 = wc0 + kc[:, i] * x0[:, i]
+        wc1 = wc1 + kc[:, i] * x1[:, i]
+        lo_, hi_ = _weighted(klo[:, i], khi[:, i], x0[:, i])
+        w0l, w0h = w0l + lo_, w0h + hi_
+        lo_, hi_ = _weighted(klo[:, i], khi[:, i], x1[:, i])
+        w1l, w1h = w1l + lo_, w1h + hi_
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        dmin = np.hypot(np.minimum(np.maximum(0.0, w0l), w0h), np.minimum(np.maximum(0.0, w1l), w1h))
+        dmax = np.hypot(np.maximum(np.abs(w0l), np.abs(w0h)), np.maximum(np.abs(w1l), np.abs(w1h)))
+        t_lo = dmin / muh
+        t_hi = dmax / mul
+        ok = (mul > 0) & pos & (t_lo < 1)
+        wwl, wwh = np.zeros((Bn, S)), np.zeros((Bn, S))
+        for j in range(S):
+            for i in range(S):
+                gij = x0[:, i] * x0[:, j] + x1[:, i] * x1[:, j]
+                x, y = _weighted(klo[:, i], khi[:, i], gij)
+                wwl[:, j] += x
+                wwh[:, j] += y
+        Gl, Gh = np.zeros((Bn, m)), np.zeros((Bn, m))
+        for j in range(S):
+            Qc = muc * (wc0 * x0[:, j] + wc1 * x1[:, j]) - (wc0 * wc0 + wc1 * wc1) * mh[:, j]
+            err = np.zeros(Bn)
+            Sl, Sh = np.zeros((Bn, m)), np.zeros((Bn, m))
+            for i in range(S):
+                gij = x0[:, i] * x0[:, j] + x1[:, i] * x1[:, j]
+                x, y = _weighted(mul, muh, gij)
+                Dl = mh[:, i] * wwl[:, j] + x - 2.0 * mh[:, j] * wwh[:, i]
+                Dh = mh[:, i] * wwh[:, j] + y - 2.0 * mh[:, j] * wwl[:, i]
+                err = err + np.maximum(np.abs(Dl), np.abs(Dh)) * kerr[:, i]
+                x, y = interval_product(Dl[:, None], Dh[:, None], dkl[:, i], dkh[:, i])
+                Sl, Sh = Sl + x, Sh + y
+            spread = err
+            for a in range(m):
+                spread = spread + np.maximum(np.abs(Sl[:, a]), np.abs(Sh[:, a])) * r[:, a]
+            x, y = interval_product(gdkl[:, j], gdkh[:, j], (Qc - spread)[:, None], (Qc + spread)[:, None])
+            Gl, Gh = Gl + x, Gh + y
+        F_lo = 2.0 / ((1.0 - t_lo) * (1.0 - t_lo) * np.minimum(t_hi, 1.0) * muh * muh * muh)
+        bounded = (t_lo > 0) & (t_hi < 1)
+        F_hi = np.where(bounded, 2.0 / ((1.0 - t_hi) * (1.0 - t_hi) * t_lo * mul * mul * mul), 1.0)
+        x, y = _widen(*interval_product(Gl, Gh, F_lo[:, None], F_hi[:, None]))
+        b = bounded[:, None]
+        x = np.where(b, x, np.where(Gl > 0, Gl * F_lo[:, None] * (1.0 - 1e-10), -np.inf))
+        y = np.where(b, y, np.where(Gh < 0, Gh * F_lo[:, None] * (1.0 - 1e-10), np.inf))
+    return ok, x, y
 
 
 def _widen(g_lo, g_hi):

@@ -8,8 +8,9 @@ poses:
 
 - **truth**: the exact ``K_x`` (``spring_state``) at random feasible points of every kept box lies within the
   compiled bounds (to round-off, ``EPS`` relative to the pose's scale);
-- **gradients**: central finite differences of the exact quantity at points well inside the box lie within
-  the compiled gradient enclosure (to the differences' own error);
+- **gradients**: central finite differences of the exact quantity at feasible points well inside the box lie
+  within the compiled gradient enclosure (to the differences' own error); the enclosures hold at feasible
+  points only (the slopes over the feasible torques, SPEC section 11);
 - **reference**: the contracted boxes, ``keep``, the feasible centres (but for a centre on a torque bound, by
   round-off), the centre values, every bound and every gradient enclosure equal the NumPy reference's
   (``_reference_forms.py``) to round-off (``REF_EPS``).  The one known difference, the reference skipping the

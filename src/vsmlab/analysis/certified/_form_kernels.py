@@ -333,6 +333,113 @@ def _eig_gradient_one(P, upper, W, dkl, dkh, geometric, Gang, cl, ch, rl, rh, gl
         gl[a], gh[a] = _widen(gl[a], gh[a])
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _ratio_gradient_t(P, W, kc, kerr, klo, khi, dkl, dkh, gdkl, gdkh, r, pos, wwl, wwh, Gl, Gh, Sl, Sh):
+    r"""An enclosure of the anisotropy's gradient through ``t = |w| / mu`` (no eigenvectors), into ``Gl``, ``Gh``
+    (m,); False where it does not apply (``pos`` False: ``K_x`` may not be positive definite on the box).
+
+    With ``w = sum_i k_i wh_i``, ``wh_i = ((W_i0 - W_i2) / 2, W_i1)``, and ``mu = sum_i k_i mh_i``, ``mh_i = (W_i0 +
+    W_i2) / 2``: ``lambda_max / lambda_min = (1 + t) / (1 - t)``, so ``d/dz_a = 2 G_a / ((1 - t)^2 t mu^3)`` with
+    ``G_a = mu w . d_a w - |w|^2 d_a mu = sum_j (d k_j / d z_a) Q_j``, ``Q_j = mu (w . wh_j) - |w|^2 mh_j``.  ``Q_j``
+    over the box by its centred form in ``z`` (``d Q_j / d k_i = mh_i (w . wh_j) + mu (wh_i . wh_j) - 2 mh_j (w .
+    wh_i)`` over the box's stiffness enclosure, times ``d k_i / d z_a``), plus the centre's table error; the
+    positive factor by its ends (``dkl``, ``dkh``: the slopes of the bounds' mean-value forms, ``gdkl``,
+    ``gdkh``: at the feasible torques, for ``G_a`` itself), ``t`` within ``[t_lo, min(t_hi, 1)]`` (``lambda_min > 0``: ``t < 1``).  Where
+    ``t_lo`` is 0 or ``t_hi`` reaches 1 the factor has no finite upper end and only the sign of ``G_a`` is told
+    (an isotropic point has ``w = 0``, so ``G = 0``: a box where ``G_a`` excludes 0 holds none).  ``wwl``, ``wwh``
+    (S,) and ``Sl``, ``Sh`` (m,) are scratch.
+    """
+    S = kc.size
+    m = r.size
+    mul = 0.0
+    muh = 0.0
+    muc = 0.0
+    wc0 = 0.0
+    wc1 = 0.0
+    w0l = 0.0
+    w0h = 0.0
+    w1l = 0.0
+    w1h = 0.0
+    for i in range(S):
+        mh = 0.5 * (W[P, i, 0] + W[P, i, 2])
+        x0 = 0.5 * (W[P, i, 0] - W[P, i, 2])
+        x1 = W[P, i, 1]
+        mul += klo[i] * mh
+        muh += khi[i] * mh
+        muc += kc[i] * mh
+        wc0 += kc[i] * x0
+        wc1 += kc[i] * x1
+        lo_, hi_ = weighted(klo[i], khi[i], x0)
+        w0l += lo_
+        w0h += hi_
+        lo_, hi_ = weighted(klo[i], khi[i], x1)
+        w1l += lo_
+        w1h += hi_
+    if not (mul > 0.0 and pos):
+        return False
+    # |w| over the box's rectangle of w: its nearest and farthest points to the origin
+    dmin = np.hypot(mn(mx(0.0, w0l), w0h), mn(mx(0.0, w1l), w1h))
+    dmax = np.hypot(mx(np.abs(w0l), np.abs(w0h)), mx(np.abs(w1l), np.abs(w1h)))
+    t_lo = dmin / muh
+    t_hi = dmax / mul
+    for j in range(S):
+        lo_ = 0.0
+        hi_ = 0.0
+        for i in range(S):
+            gij = 0.5 * (W[P, i, 0] - W[P, i, 2]) * 0.5 * (W[P, j, 0] - W[P, j, 2]) + W[P, i, 1] * W[P, j, 1]
+            x, y = weighted(klo[i], khi[i], gij)
+            lo_ += x
+            hi_ += y
+        wwl[j] = lo_
+        wwh[j] = hi_
+    for a in range(m):
+        Gl[a] = 0.0
+        Gh[a] = 0.0
+    for j in range(S):
+        mhj = 0.5 * (W[P, j, 0] + W[P, j, 2])
+        xj0 = 0.5 * (W[P, j, 0] - W[P, j, 2])
+        xj1 = W[P, j, 1]
+        Qc = muc * (wc0 * xj0 + wc1 * xj1) - (wc0 * wc0 + wc1 * wc1) * mhj
+        err = 0.0
+        for a in range(m):
+            Sl[a] = 0.0
+            Sh[a] = 0.0
+        for i in range(S):
+            mhi = 0.5 * (W[P, i, 0] + W[P, i, 2])
+            gij = 0.5 * (W[P, i, 0] - W[P, i, 2]) * xj0 + W[P, i, 1] * xj1
+            x, y = weighted(mul, muh, gij)
+            Dl = mhi * wwl[j] + x - 2.0 * mhj * wwh[i]
+            Dh = mhi * wwh[j] + y - 2.0 * mhj * wwl[i]
+            err += mx(np.abs(Dl), np.abs(Dh)) * kerr[i]
+            for a in range(m):
+                x, y = imul(Dl, Dh, dkl[i, a], dkh[i, a])
+                Sl[a] += x
+                Sh[a] += y
+        spread = err
+        for a in range(m):
+            spread += mx(np.abs(Sl[a]), np.abs(Sh[a])) * r[a]
+        for a in range(m):
+            x, y = imul(gdkl[j, a], gdkh[j, a], Qc - spread, Qc + spread)
+            Gl[a] += x
+            Gh[a] += y
+    if not (t_lo < 1.0):
+        return False
+    F_lo = 2.0 / ((1.0 - t_lo) * (1.0 - t_lo) * mn(t_hi, 1.0) * muh * muh * muh)
+    bounded = t_lo > 0.0 and t_hi < 1.0
+    F_hi = 2.0 / ((1.0 - t_hi) * (1.0 - t_hi) * t_lo * mul * mul * mul) if bounded else np.inf
+    for a in range(m):
+        if bounded:
+            x, y = imul(Gl[a], Gh[a], F_lo, F_hi)
+            Gl[a], Gh[a] = _widen(x, y)
+        elif Gl[a] > 0.0:
+            Gl[a], Gh[a] = Gl[a] * F_lo * (1.0 - 1e-10), np.inf
+        elif Gh[a] < 0.0:
+            Gl[a], Gh[a] = -np.inf, Gh[a] * F_lo * (1.0 - 1e-10)
+        else:
+            Gl[a], Gh[a] = -np.inf, np.inf
+    return True
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, caps, W, phi2, geometric, G0, Gu,
                     Gn, Gang, pk, out_c, out_f, out_b, out_g):
@@ -380,6 +487,8 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
     klo, khi, _, _, kc, kerr = table_scratch(S)  # the slopes go to dkl, dkh: per coordinate
     dkl = np.empty((S, m))
     dkh = np.empty((S, m))
+    gdkl = np.empty((S, m))  # the slopes at the box's feasible torques only: the gradient enclosures'
+    gdkh = np.empty((S, m))
     Gc = np.zeros(3)
     Kx = np.empty(3)
     gl = np.empty(m)
@@ -394,6 +503,12 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
     ch = np.empty(S)
     rl = np.empty(m)
     rh = np.empty(m)
+    wwl = np.empty(S)
+    wwh = np.empty(S)
+    tl = np.empty(m)
+    th = np.empty(m)
+    sl_ = np.empty(m)
+    sh_ = np.empty(m)
     for b in range(B):
         P = pose[b]
         out_f[F_LO, b] = np.nan
@@ -426,13 +541,24 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
         if not keep:
             continue  # no feasible point: nothing of this box is read
         # -- spring stiffness and slope enclosures over the box, the centre's stiffnesses and their error --
+        # The bounds' mean-value forms run along segments from the centre, through torques beyond a capacity
+        # where the box reaches past it (the tables are flat there: a slope of 0 joins the enclosure); the
+        # gradient enclosures are read at feasible points only (a box without a critical point there is
+        # dropped: SPEC section 11), so theirs are the slopes over the feasible torques (gdkl, gdkh)
+        any_clipped = False
         for j in range(S):
             tb = joint[j]
             clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
             l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb,
-                                           mx(tc[j] - tr[j], -caps[j]), mn(tc[j] + tr[j], caps[j]), clipped)
+                                           mx(tc[j] - tr[j], -caps[j]), mn(tc[j] + tr[j], caps[j]), False)
             klo[j] = mx(l_, 0.0)
             khi[j] = h_
+            for a in range(m):
+                gdkl[j, a], gdkh[j, a] = imul(s_, S_, basis[P, j, a], basis[P, j, a])
+            if clipped:  # table_bounds' own rule for a clipped interval
+                any_clipped = True
+                s_ = mn(s_, 0.0)
+                S_ = mx(S_, 0.0)
             for a in range(m):
                 dkl[j, a], dkh[j, a] = imul(s_, S_, basis[P, j, a], basis[P, j, a])
             tcc = mn(mx(tc[j], -caps[j]), caps[j])
@@ -457,6 +583,22 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
             out_f[F_HI, b] = f_hi
             out_f[F_CENTRE, b] = f_c
             if gradient:
+                if any_clipped:  # the form's gradient (as in _form) with the feasible torques' slopes
+                    for a in range(m):
+                        gl[a] = 0.0
+                        gh[a] = 0.0
+                    mu0, mu1, mu2 = d0 * d0, 2.0 * d0 * d1, d1 * d1
+                    for j in range(S):
+                        om = W[P, j, 0] * mu0 + W[P, j, 1] * mu1 + W[P, j, 2] * mu2
+                        for a in range(m):
+                            x, y = imul(gdkl[j, a], gdkh[j, a], om, om)
+                            gl[a] += x
+                            gh[a] += y
+                    if geometric:
+                        for a in range(m):
+                            gu = Gu[P, a, 0] * mu0 + Gu[P, a, 1] * mu1 + Gu[P, a, 2] * mu2
+                            gl[a] += gu
+                            gh[a] += gu
                 for a in range(m):
                     out_g[G_LO, b, a], out_g[G_HI, b, a] = _widen(gl[a], gh[a])
             continue
@@ -567,15 +709,15 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
             for a in range(m):
                 rl[a], rh[a] = _cos_range(a_lo - Gang[P, a, 2], a_hi - Gang[P, a, 2])
         if quantity == Q_LAMBDA_MAX:
-            _eig_gradient_one(P, True, W, dkl, dkh, geometric, Gang, cl, ch, rl, rh, gl, gh)
+            _eig_gradient_one(P, True, W, gdkl, gdkh, geometric, Gang, cl, ch, rl, rh, gl, gh)
         elif quantity == Q_LAMBDA_MIN:
-            _eig_gradient_one(P, False, W, dkl, dkh, geometric, Gang, cl, ch, rl, rh, gl, gh)
+            _eig_gradient_one(P, False, W, gdkl, gdkh, geometric, Gang, cl, ch, rl, rh, gl, gh)
         else:
             # grad (l_max / l_min) = (grad l_max - R_c grad l_min - (r - R_c) grad l_min) / l_min for the
             # centre's ratio R_c: the first two terms together per spring keep their dependence,
             # (a.v)^2 - R_c (a.w)^2 = |a|^2 ((1 - R_c) + (1 + R_c) cos(2 theta - 2 phi)) / 2
             R_c = f_c if np.isfinite(f_c) else 1.0
-            _eig_gradient_one(P, False, W, dkl, dkh, geometric, Gang, cl, ch, rl, rh, ml, mh)
+            _eig_gradient_one(P, False, W, gdkl, gdkh, geometric, Gang, cl, ch, rl, rh, ml, mh)
             pos = lmin_l > 0
             inv_lo = 1.0 / lmin_h if pos else np.inf
             inv_hi = 1.0 / lmin_l if pos else np.inf
@@ -587,7 +729,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                 d_lo = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * cl[j])
                 d_hi = 0.5 * nrm * ((1.0 - R_c) + (1.0 + R_c) * ch[j])
                 for a in range(m):
-                    x, y = imul(dkl[j, a], dkh[j, a], d_lo, d_hi)
+                    x, y = imul(gdkl[j, a], gdkh[j, a], d_lo, d_hi)
                     gl[a] += x
                     gh[a] += y
             for a in range(m):
@@ -602,6 +744,19 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                 u_lo, u_hi = _widen(n_lo - x_hi, n_hi - x_lo)
                 gl[a], gh[a] = imul(u_lo, u_hi, inv_lo, inv_hi)
             ok = ok and pos and np.isfinite(f_hi)
+            # the same gradient through t = |w| / mu, without the eigenvectors' angle range (which widens with
+            # the box near isotropy): where both apply, their intersection
+            if not geometric and _ratio_gradient_t(P, W, kc, kerr, klo, khi, dkl, dkh, gdkl, gdkh, r, pos, wwl,
+                                                   wwh, tl, th, sl_, sh_):
+                for a in range(m):
+                    x = mx(gl[a], tl[a]) if ok else tl[a]
+                    y = mn(gh[a], th[a]) if ok else th[a]
+                    if not (x <= y):  # disjoint by round-off: the second alone
+                        x = tl[a]
+                        y = th[a]
+                    gl[a] = x
+                    gh[a] = y
+                ok = True
         for a in range(m):
             unknown = (not ok) or np.isnan(gl[a]) or np.isnan(gh[a])
             out_g[G_LO, b, a] = -np.inf if unknown else gl[a]
