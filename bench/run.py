@@ -389,6 +389,9 @@ def _vsmlab_command(args, timeout: float) -> dict:
 
     env = dict(os.environ)
     env.pop("VSMLAB_SLOW_SECONDS", None)
+    # a user's command reads the byte code its first run wrote; with PYTHONDONTWRITEBYTECODE set (as in some
+    # sandboxes) every run would compile each module edited since the last .pyc again (some 5 ms a module)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     cmd = [sys.executable, "-m", "vsmlab.cli", *[str(a) for a in args]]
 
     def children_cpu():
