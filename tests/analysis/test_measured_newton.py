@@ -95,10 +95,15 @@ def test_the_1d_pseudo_inverse_is_pinvs():
     np.testing.assert_array_equal(_faces._pseudo_inverse(H), ref)
 
 
-def test_the_interior_of_the_symmetric_maximum_over_its_half(case, monkeypatch):
-    mech, cfg, space, for_max, _, caps = case
-    if space.basis.shape[2] < 2:
-        pytest.skip("a 1-D preload space's maximum is the ends' closed form")
+@pytest.fixture(scope="module")
+def case_2d():
+    """4R^RR alone: a 1-D preload space's maximum is the ends' closed form, with no interior to halve."""
+    return _setup("4R^RR", 4, 150, seed=44)
+
+
+def test_the_interior_of_the_symmetric_maximum_over_its_half(case_2d, monkeypatch):
+    mech, cfg, space, for_max, _, caps = case_2d
+    assert space.basis.shape[2] == 2
     half = _faces.split_maximum(cfg.A, space.basis, space.particular, caps, for_max, TOL, symmetric=True)
     whole = _faces.split_maximum(cfg.A, space.basis, space.particular, caps, for_max, TOL, symmetric=False)
     assert np.array_equal(half.certified, whole.certified) and np.all(half.certified)
