@@ -6,24 +6,51 @@ Without a load (and without the geometric term or a VIA) a law that is not stiff
 certificates, and only the poses they leave open are searched: the minimum of a 1-D or 2-D preload space cone
 by cone (:func:`cone_minimum`: ``ln det K_x`` is convex on each cone of the lines ``tau_j = 0`` within the
 tables' log-convex reach), the maximum of a 1-D one at the ends of ``F`` (:func:`ends_maximum`: the running
-maximum of each table is a radially monotone majorant); SPEC section 10.
+maximum of each table is a radially monotone majorant), and where a joint's torque at the end lies in its law's
+dip, by bisection of the line with the tables' enclosures (:func:`line_maximum`); SPEC section 10.  On a 1-D
+preload space these run in NumPy: where they settle every pose no compiled kernel, and no Numba, is loaded.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..._shared import report_progress
 from .._minors import congruence_det, subset_minors
-from ._driver import BranchAndBoundResult, branch_and_bound
 from ._evaluation import BOUND_RTOL, via_choice
 from ._problem import LndetProblem
 from ._results import StiffnessExtreme
 from ._tables import joint_tables
 
-__all__ = ["certified_extremes", "split_maximum", "cone_minimum", "ends_maximum"]
+__all__ = ["certified_extremes", "split_maximum", "cone_minimum", "ends_maximum", "ClosedFormResult"]
+
+# The search driver (:mod:`._driver`) and through it the compiled kernels (Numba: some 0.3 s to import, 0.6-0.9 s to
+# load on a process's first call) are imported where a search runs: a measured law without a load on a 1-D preload
+# space (3R^RR) has both extremes in closed form (ends_maximum; cone_minimum, whose point values are then NumPy's),
+# and where those settle every pose, as on the bench's noisy-law 3R^RR table, no Numba is imported.  A pose they
+# leave open is searched (the kernels loaded then, in the process that searches it: a worker of a table).
+
+
+def branch_and_bound(*args, **kwargs):
+    """:func:`._driver.branch_and_bound`, imported on first use (see the note on the imports)."""
+    from ._driver import branch_and_bound as search
+    return search(*args, **kwargs)
+
+
+@dataclass(frozen=True)
+class ClosedFormResult:
+    """A closed-form certificate's result (:func:`ends_maximum`, :func:`cone_minimum`): the fields of
+    :class:`._driver.BranchAndBoundResult` (which see), without importing the search driver."""
+
+    value: np.ndarray
+    u: np.ndarray
+    bound: np.ndarray
+    gap: np.ndarray
+    feasible: np.ndarray
+    certified: np.ndarray
+    boxes: int
 
 
 # --------------------------------------------------------------------------------------------------
@@ -83,10 +110,14 @@ def certified_extremes(config, space, hessians, tol, progress):
                 res = split_maximum(config.A, space.basis, space.particular, caps, tables, tol, hessians,
                                     symmetric=unloaded)
             elif sense == "max" and unloaded:
+                # the ends first, then the line's bisection in NumPy (line_maximum) where a joint's torque at the
+                # end lies in its law's dip (3R^RR's noisy-law table: 112 of 11,078 poses), the search last
                 res = _first_closed_form(ends_maximum(config.A, space.basis, caps, tables, tol),
-                                         lambda i, seed: branch_and_bound(
-                                             config.A[i], space.basis[i], space.particular[i], caps, tables,
-                                             sense="max", tol=tol, incumbent=seed))
+                                         lambda i, seed: _first_closed_form(
+                                             line_maximum(config.A[i], space.basis[i], caps, tables, tol, seed),
+                                             lambda k, seed2: branch_and_bound(
+                                                 config.A[i[k]], space.basis[i[k]], space.particular[i[k]], caps,
+                                                 tables, sense="max", tol=tol, incumbent=seed2)))
             elif sense == "min" and unloaded and d <= 2:
                 res = _first_closed_form(cone_minimum(config.A, space.basis, caps, tables, tol),
                                          lambda i, seed: branch_and_bound(
@@ -213,7 +244,7 @@ def _faces_extreme(A, basis, tau0, caps, tables, tol, sense, hessians=None, sign
     with np.errstate(invalid="ignore"):
         gap = np.where(feasible, np.abs(bound - best), np.nan)
     certified = np.all(res.certified.reshape(N, F), axis=1)
-    return BranchAndBoundResult(np.where(feasible, best, np.nan), np.where(feasible[:, None], u, np.nan), bound,
+    return type(res)(np.where(feasible, best, np.nan), np.where(feasible[:, None], u, np.nan), bound,
                                 gap, feasible, certified, res.boxes)
 
 
@@ -246,7 +277,7 @@ def split_maximum(A, basis, tau0, caps, tables, tol, hessians=None, symmetric: b
     with np.errstate(invalid="ignore"):
         gap = np.where(feasible, np.abs(bound - value), np.nan)
     gap = np.where(np.isneginf(value) & np.isneginf(bound), 0.0, gap)
-    return BranchAndBoundResult(value, u, bound, gap, feasible, faces.certified & inner.certified,
+    return type(inner)(value, u, bound, gap, feasible, faces.certified & inner.certified,
                                 faces.boxes + inner.boxes)
 
 
@@ -284,14 +315,15 @@ def _first_closed_form(pre, search):
 
     Parameters
     ----------
-    pre : BranchAndBoundResult
+    pre : ClosedFormResult
         Over all N poses (``certified`` where the closed form settles the pose).
     search : callable
         ``search(index, (value, u)) -> BranchAndBoundResult`` over the poses ``index``.
 
     Returns
     -------
-    BranchAndBoundResult
+    ClosedFormResult or BranchAndBoundResult
+        ``pre`` itself where it settles every pose (no search runs), else the search's type.
     """
     idx = np.flatnonzero(~pre.certified)
     if idx.size == 0:
@@ -303,15 +335,15 @@ def _first_closed_form(pre, search):
         v = getattr(pre, f).copy()
         v[idx] = getattr(res, f)
         fields[f] = v
-    return BranchAndBoundResult(**fields, boxes=pre.boxes + res.boxes)
+    return type(res)(**fields, boxes=pre.boxes + res.boxes)
 
 
 def _result(value, u, bound, certified):
-    """A :class:`BranchAndBoundResult` of a closed-form certificate (one evaluation per pose)."""
+    """A :class:`ClosedFormResult` of a closed-form certificate (one evaluation per pose)."""
     feasible = np.isfinite(value)
     with np.errstate(invalid="ignore"):
         gap = np.where(feasible, np.abs(bound - value), np.nan)
-    return BranchAndBoundResult(np.where(feasible, value, np.nan), u, bound, gap, feasible,
+    return ClosedFormResult(np.where(feasible, value, np.nan), u, bound, gap, feasible,
                                 certified & feasible, value.size)
 
 
@@ -335,7 +367,7 @@ def ends_maximum(A, basis, caps, tables, tol):
 
     Returns
     -------
-    BranchAndBoundResult
+    ClosedFormResult
         ``certified`` where the gap is within ``tol`` (the other poses are for the search).
     """
     N, p, _ = basis.shape
@@ -359,6 +391,96 @@ def ends_maximum(A, basis, caps, tables, tol):
     with np.errstate(invalid="ignore"):
         certified = ok & feasible & np.isfinite(bound) & (bound - value <= tol)
     return _result(value, np.where(ok[:, None], u, np.nan), bound, certified)
+
+
+#: Bisection levels of :func:`line_maximum` (2^-60 of the line: far below any interval it needs).
+_LINE_LEVELS = 60
+#: :func:`line_maximum` drops an interval whose bound is within this fraction of the tolerance of its pose's best
+#: value (the gaps it leaves: at most this much; 0.1 keeps them near the branch and bound's, some 2.5e-7 on the
+#: noisy-law 3R^RR table, for a few levels more).
+_LINE_DROP = 0.1
+
+
+def line_maximum(A, basis, caps, tables, tol, incumbent=None, levels: int = _LINE_LEVELS):
+    r"""The maximum of ``ln det K_x`` over a 1-D preload space without a load, certified by bisection in NumPy.
+
+    ``f`` is even (no load: ``tau(-u) = -tau(u)``, even tables) and ``F = [-u_e, u_e]``, so the maximum over ``F``
+    is the maximum over ``[0, u_e]``.  Its intervals ``[a, b]`` are bounded from above by the tables' enclosures
+    over their torque intervals ``n_j [a, b]`` (:meth:`LndetProblem.interval_enclosure`): the natural bound
+    ``ln det`` at the upper stiffnesses (``det`` is non-decreasing in every one) and the centred one
+    ``f_hi(c) + max |g| (b - a) / 2`` (``g`` the gradient's enclosure over the interval, ``c`` the midpoint), the
+    lesser of the two.  An interval whose bound is within ``_LINE_DROP tol`` of the pose's best value (the midpoints'
+    values, and ``incumbent``) is dropped, the others halved; the bound of the maximum is the largest of the dropped
+    and remaining intervals' bounds (and the best value).  For the poses :func:`ends_maximum` leaves open (a
+    joint's torque at the end in its law's dip, where the majorant is not tight).
+
+    Parameters
+    ----------
+    A : ndarray, shape (N, p, m)
+    basis : ndarray, shape (N, p, 1)
+    caps : ndarray, shape (p,)
+    tables : list of EvenFunctionTable, length p
+        The maximum's tables.
+    tol : float
+    incumbent : (ndarray, ndarray), optional
+        Values (N,) (NaN: none) and points (N, 1) already found.
+    levels : int, optional
+
+    Returns
+    -------
+    ClosedFormResult
+        ``certified`` where the gap is within ``tol`` (the other poses are for the search).
+    """
+    N, p, _ = basis.shape
+    n = basis[..., 0]
+    an = np.abs(n)
+    with np.errstate(divide="ignore"):
+        u_end = np.min(np.where(an > 0, caps / np.where(an > 0, an, 1.0), np.inf), axis=1)  # (N,)
+    ok = np.isfinite(u_end) & (u_end > 0)
+    prob = LndetProblem(A, basis, np.zeros((N, p)), caps, tables, None)
+    prob.numpy_points = True
+    best = np.full(N, -np.inf)
+    best_u = np.full(N, np.nan)
+    if incumbent is not None:
+        v, uu = incumbent
+        have = np.isfinite(v)
+        best[have], best_u[have] = v[have], uu[have, 0]
+    closed = np.full(N, -np.inf)  # the largest bound of the intervals dropped (or left at the last level)
+    pose = np.flatnonzero(ok)
+    lo = np.zeros(pose.size)
+    hi = u_end[pose]
+    for level in range(levels):
+        if pose.size == 0:
+            break
+        c = 0.5 * (lo + hi)
+        f_c, _, feasible = prob.value(pose, c[:, None])
+        f_c = np.where(feasible & np.isfinite(f_c), f_c, -np.inf)
+        # the poses' best midpoints (the first that attains each pose's largest)
+        top = np.full(N, -np.inf)
+        np.maximum.at(top, pose, f_c)
+        rows = np.flatnonzero((f_c == top[pose]) & (f_c > best[pose]))
+        first_pose, first = np.unique(pose[rows], return_index=True)
+        best[first_pose], best_u[first_pose] = f_c[rows[first]], c[rows[first]]
+        # the intervals' bounds: torques n_j [a, b] (u >= 0), the lesser of the natural and the centred bound
+        ta, tb = n[pose] * lo[:, None], n[pose] * hi[:, None]
+        f_lo, f_hi, g_lo, g_hi = prob.interval_enclosure(pose, np.minimum(ta, tb), np.maximum(ta, tb))
+        _, fc_hi, _, _ = prob.point_enclosure(pose, c[:, None])
+        with np.errstate(invalid="ignore"):
+            centred = fc_hi + np.maximum(np.abs(g_lo[:, 0]), np.abs(g_hi[:, 0])) * (0.5 * (hi - lo))
+            ub = np.fmin(f_hi, centred)
+            ub = ub + _CLOSED_FORM_MARGIN * (1.0 + np.abs(ub))
+        ub = np.where(np.isnan(ub), np.inf, ub)
+        drop = (ub <= best[pose] + _LINE_DROP * tol) | (level == levels - 1)
+        np.maximum.at(closed, pose[drop], ub[drop])
+        keep = ~drop
+        pose, lo, hi, c = pose[keep], lo[keep], hi[keep], c[keep]
+        pose = np.repeat(pose, 2)
+        lo, hi = np.stack([lo, c], axis=1).ravel(), np.stack([c, hi], axis=1).ravel()
+    value = np.where(ok & np.isfinite(best), best, np.nan)
+    bound = np.where(ok, np.fmax(closed, best), np.nan)
+    with np.errstate(invalid="ignore"):
+        certified = ok & np.isfinite(value) & (bound - value <= tol)
+    return _result(value, np.where(ok, best_u, np.nan)[:, None], np.where(ok, bound, np.inf), certified)
 
 
 def _cones(basis):
@@ -399,7 +521,7 @@ def _cones(basis):
     return R, nonempty & pointed[:, None], pointed
 
 
-def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS):
+def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS, numpy_points: bool | None = None):
     r"""The minimum of ``ln det K_x`` over a 1-D or 2-D preload space without a load, certified cone by cone.
 
     The lines ``tau_j(u) = 0`` (through ``u = 0``: no load) cut the preload space into cones (:func:`_cones`) on
@@ -428,10 +550,17 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS)
     tol : float
     iterations : int, optional
         Projected Newton iterations per cone.
+    numpy_points : bool, optional
+        Point values, gradients and enclosures in NumPy (:attr:`LndetProblem.numpy_points`) instead of the
+        compiled loop; by default on a 1-D preload space, whose maximum is in closed form too (:func:`ends_maximum`,
+        :func:`line_maximum`), so that no search, and no Numba, may be needed at all; on a 2-D one the maximum's
+        search loads the kernels anyway, and the compiled point values are faster (4R^RR's noisy-law workspace,
+        one solution, N = 201: 0.09 s of CPU against 0.13 s).  The two agree to round-off (the bounds are valid
+        either way).
 
     Returns
     -------
-    BranchAndBoundResult
+    ClosedFormResult
         ``certified`` where the gap is within ``tol``; the others (a law without a convex range at 0, a
         minimiser beyond it, a degenerate pose, Newton short of the tolerance) are for the search, seeded with
         the best point found.
@@ -440,7 +569,7 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS)
     reach = np.array([t.log_convex_reach for t in tables])
     if d > 2 or not np.all(reach > 0):
         nan = np.full(N, np.nan)
-        return BranchAndBoundResult(nan, np.full((N, d), np.nan), np.full(N, -np.inf), nan,
+        return ClosedFormResult(nan, np.full((N, d), np.nan), np.full(N, -np.inf), nan,
                                     np.zeros(N, dtype=bool), np.zeros(N, dtype=bool), 0)
     R, nonempty, pointed = _cones(basis)
     C = R.shape[1]
@@ -459,6 +588,7 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS)
     Xr = X.reshape(-1, d)[rows]
     prob = LndetProblem(A[pose], np.ascontiguousarray(Bc.reshape(-1, p, d)[rows]), np.zeros((M, p)), caps,
                         tables, None)
+    prob.numpy_points = d == 1 if numpy_points is None else bool(numpy_points)
     idx = np.arange(M)
     x = _CONE_START * Xr
 

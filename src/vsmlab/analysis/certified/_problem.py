@@ -5,13 +5,18 @@ joint tables, optional Hessians of the geometric term) and answers what the sear
 asks of it: the value of ``ln det K_x`` at points, enclosures of it and its gradient over boxes (natural,
 centred, KKT and active-face bounds; the minimum's convexity certificate).  The bounds run in the compiled
 kernels (:mod:`._kernels`), which cover every problem the builders make (:func:`~._kernels.kernel_applies`; a
-problem they do not cover raises): there is no NumPy twin of the box arithmetic here.  The tests keep an
+problem they do not cover raises): there is no NumPy twin of the box arithmetic here (the enclosures over
+torque intervals, :meth:`LndetProblem.interval_enclosure`, serve a 1-D line's bisection, ``_faces.line_maximum``,
+and the NumPy point values).  The tests keep an
 independent NumPy reference (``tests/analysis/_reference_bounds.py``).
 
 What stays in NumPy here runs on few boxes or points and reads the compiled point values: the minimum's
 convexity bound (tangent planes) and its Newton steps; and the point values of the incumbents' polish
-(:meth:`LndetProblem.value`).  ``compiled=False`` builds a problem that bounds nothing (for the references,
-which subclass it).
+(:meth:`LndetProblem.value`).  With :attr:`LndetProblem.numpy_points` the point values and enclosures are NumPy's
+(the tables' own :meth:`~._tables.EvenFunctionTable.point` and :meth:`~._tables.EvenFunctionTable.bounds`, the
+same formulas: equal to the compiled ones to round-off), for a problem that runs no compiled box bound and so need
+not import Numba.  ``compiled=False`` builds a problem that bounds nothing (for the references, which subclass
+it).
 """
 
 from __future__ import annotations
@@ -22,10 +27,12 @@ import numpy as np
 
 from .._minors import congruence_det, matrix_entries, subset_minors
 from ._results import DEFAULT_TOLERANCE  # its one definition, in a module the exact path imports without Numba
-from ._intervals import det3, per_group, table_groups
-from ._kernels import (B_FEASIBLE_CENTRE, B_FOUND, B_KEEP, B_MONOTONE, B_NO_PD, B_PD_CENTRE, B_USABLE, F_CENTRE,
-                       F_CENTRE_HI, F_CENTRE_LO, F_FOUND, F_HI, F_LO, T_CENTRE, T_HIGH, T_LOW, T_RADIUS, box_bounds,
-                       kernel_applies, pack_tables, point_values)
+from ._intervals import det3, interval_product, per_group, table_groups
+
+# The compiled kernels (:mod:`._kernels`: Numba, some 0.3 s to import and 0.6-0.9 s to load on a process's first
+# call) are imported by the methods that run them, and the tables packed for them on first use (:attr:`packed`):
+# the closed-form certificates of a measured law without a load (``_faces.cone_minimum`` on a 1-D preload space,
+# ``_faces.ends_maximum``) read point values only, which :attr:`LndetProblem.numpy_points` computes in NumPy.
 
 __all__ = ["LndetProblem", "DEFAULT_TOLERANCE", "BoxBounds", "BoxStage", "FacePoints", "no_face_points"]
 
@@ -133,6 +140,25 @@ def no_face_points(d: int) -> FacePoints:
     return FacePoints(np.zeros(0, dtype=np.intp), np.zeros((0, d)), np.zeros(0))
 
 
+def _kernel_applies(tables, m: int) -> bool:
+    """:func:`._kernels.kernel_applies` without importing the kernels (the same test; tested to agree)."""
+    return all(not t.exact_points or getattr(t, "pchip", None) is not None for t in tables) and m in (2, 3)
+
+
+def _det_slopes(m2, k, pairs):
+    """``d det / d k_j`` of the Cauchy-Binet sum (``_kernels._cb_slopes``), shape (B, p), from ``m2`` (B, Q) and
+    ``k`` (B, p)."""
+    E = np.zeros(k.shape)
+    for q, S in enumerate(pairs):
+        for j in S:
+            term = m2[:, q]
+            for i in S:
+                if i != j:
+                    term = term * k[:, i]
+            E[:, j] += term
+    return E
+
+
 class LndetProblem:
     """The data of one batch of poses, and the evaluation of boxes and points."""
 
@@ -166,14 +192,18 @@ class LndetProblem:
             H = np.stack([hessians[..., a, b] for a, b in self.entry_index], axis=-1)  # (N, p, E)
             self.G0 = np.einsum("np,npe->ne", tau0, H)  # (N, E)
             self.Gu = np.einsum("npa,npe->nae", basis, H)  # (N, d, E)
-        # the compiled box bounds where they apply (every table the builders make; 2x2 or 3x3 K)
-        self.packed = None
-        if compiled and not kernel_applies(tables, self.m):
+        # the compiled box bounds where they apply (every table the builders make; 2x2 or 3x3 K); the tables are
+        # packed for them when a compiled method first runs (packed)
+        self._tables = tables
+        self._compiled = bool(compiled)
+        self._packed = None
+        #: point values, gradients and their enclosures in NumPy instead of the compiled loop (see the module
+        #: docstring): set by a caller that runs no compiled box bound on this problem
+        self.numpy_points = False
+        if compiled and not _kernel_applies(tables, self.m):
             raise NotImplementedError(f"no compiled box bounds for these joint tables with a {self.m}x{self.m} "
                                       f"K_x (a table with exact point values needs a measured law's PCHIP)")
         if compiled:
-            pack = pack_tables(tables)
-            self.packed = pack.arrays
             self.subsets = np.array(self.pairs, dtype=np.int64).reshape(-1, self.m)
             self.m2 = np.ascontiguousarray(self.m2, dtype=float)
             self.basis = np.ascontiguousarray(self.basis, dtype=float)
@@ -186,6 +216,15 @@ class LndetProblem:
                 self.Gu = np.ascontiguousarray(self.Gu, dtype=float)
             else:
                 self.w_stacked, self.G0, self.Gu = np.zeros((1, 1, 3)), np.zeros((1, 3)), np.zeros((1, 1, 3))
+
+    @property
+    def packed(self):
+        """The tables packed for the compiled kernels (:attr:`._kernels.PackedTables.arrays`), packed on first use;
+        None for a problem built with ``compiled=False``."""
+        if self._packed is None and self._compiled:
+            from ._kernels import pack_tables  # here: see the note on the imports
+            self._packed = pack_tables(self._tables).arrays
+        return self._packed
 
     # -- torques --------------------------------------------------------------------------------------
     def torques(self, pose, c):
@@ -234,23 +273,26 @@ class LndetProblem:
         (:func:`~._kernels.point_values`); only the minimum's convexity bound asks, never with the geometric
         term."""
         self._points_compiled()
-        f, g = self._compiled_points(pose, u, True, zero)
+        points = self._numpy_points if self.numpy_points else self._compiled_points
+        f, g = points(pose, u, True, zero)
         return f[:, 0], f[:, 1], g[:, 0], g[:, 1]
 
     def point_gradient(self, pose, u):
         """``f`` and its gradient (B, d) at points ``u`` from the tables' point values (no geometric term),
         compiled (:func:`~._kernels.point_values`); for the minimum's Newton steps."""
         self._points_compiled()
-        f, g = self._compiled_points(pose, u, False)
+        points = self._numpy_points if self.numpy_points else self._compiled_points
+        f, g = points(pose, u, False)
         return f[:, 0], g[:, 0]
 
     def _points_compiled(self):
-        if self.packed is None or self.geometric:
+        if not self._compiled or self.geometric:
             raise NotImplementedError("point values and gradients are compiled without the geometric term only "
                                       "(the minimum's Newton steps and convexity bound never run with it)")
 
     def _compiled_points(self, pose, u, enclose, zero=None):
         """:meth:`point_gradient` (``enclose`` False) or :meth:`point_enclosure` by the compiled loop."""
+        from ._kernels import point_values  # here: see the note on the imports
         B = pose.size
         out_f = np.empty((B, 2))
         out_g = np.empty((B, 2, self.d))
@@ -259,6 +301,76 @@ class LndetProblem:
             point_values(pose.astype(np.int64), np.ascontiguousarray(u, dtype=float), self.basis, self.tau0,
                          self.caps, self.m2, self.subsets, self.packed, bool(enclose), zero, out_f, out_g)
         return out_f, out_g
+
+    def _numpy_points(self, pose, u, enclose, zero=None):
+        """:meth:`_compiled_points` in NumPy: the same formulas (:func:`~._kernels.point_values`), the tables'
+        point values and enclosures from :meth:`~._tables.EvenFunctionTable.point` and
+        :meth:`~._tables.EvenFunctionTable.bounds`, so equal to the compiled ones to round-off (a measured law's
+        exact values by its spring's inverse here, by the PCHIP's Newton iteration there).
+
+        Parameters
+        ----------
+        pose : ndarray of int, shape (B,)
+        u : ndarray, shape (B, d)
+        enclose : bool
+        zero : ndarray of bool, shape (B, p), optional
+
+        Returns
+        -------
+        out_f : ndarray, shape (B, 2)
+            ``f`` (column 0), or its enclosure (columns 0 and 1) with ``enclose``.
+        out_g : ndarray, shape (B, 2, d)
+            Likewise the gradient.
+        """
+        B, d = pose.size, self.d
+        Nb = self.basis[pose]  # (B, p, d)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau = np.minimum(np.maximum(self.tau0[pose] + np.einsum("bpa,ba->bp", Nb, u), -self.caps), self.caps)
+            m2 = self.m2[pose]
+            out_f = np.full((B, 2), np.nan)
+            out_g = np.full((B, 2, d), np.nan)
+            if not enclose:
+                k, s = per_group(self.groups, tau.shape, lambda t, cols: t.point(tau[:, cols]))
+                D = congruence_det(m2, k, self.pairs)
+                E = _det_slopes(m2, k, self.pairs)
+                out_f[:, 0] = np.log(D)
+                out_g[:, 0] = np.einsum("bp,bpa->ba", E * s, Nb) / D[:, None]
+                return out_f, out_g
+            t_lo = tau
+            if zero is not None:
+                # both sides of 0: the enclosures of an interval across 0 (the one-sided slopes of both)
+                t_lo = np.where(zero, -5e-324, tau)
+                tau = np.where(zero, 5e-324, tau)
+        f_lo, f_hi, g_lo, g_hi = self.interval_enclosure(pose, t_lo, tau)
+        out_f[:, 0], out_f[:, 1] = f_lo, f_hi
+        out_g[:, 0], out_g[:, 1] = g_lo, g_hi
+        return out_f, out_g
+
+    def interval_enclosure(self, pose, t_lo, t_hi):
+        """Enclosures of ``f`` and of its gradient where every joint torque lies in ``[t_lo, t_hi]`` (B, p) (no
+        geometric term), in NumPy: the tables' enclosures (:meth:`~._tables.EvenFunctionTable.bounds`), the
+        Cauchy-Binet sums at their ends (``det`` is non-decreasing in every joint stiffness) and
+        ``d ln det / d u_a = sum_j (d det / d k_j) k_j' N_ja / det`` in intervals (``_kernels._natural_slope``).
+        Degenerate intervals give :meth:`point_enclosure`'s (``numpy_points``).
+
+        Returns
+        -------
+        f_lo, f_hi : ndarray, shape (B,)
+        g_lo, g_hi : ndarray, shape (B, d)
+        """
+        Nb = self.basis[pose]
+        m2 = self.m2[pose]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            klo, khi, slo, shi = per_group(self.groups, t_lo.shape,
+                                           lambda t, cols: t.bounds(t_lo[:, cols], t_hi[:, cols]))
+            klo = np.maximum(klo, 0.0)
+            D_lo, D_hi = congruence_det(m2, klo, self.pairs), congruence_det(m2, khi, self.pairs)
+            El, Eh = _det_slopes(m2, klo, self.pairs), _det_slopes(m2, khi, self.pairs)
+            dl, dh = interval_product(slo[..., None], shi[..., None], Nb, Nb)  # (B, p, d)
+            ql, qh = interval_product(El[..., None], Eh[..., None], dl, dh)
+            g_lo, g_hi = interval_product(np.sum(ql, axis=1), np.sum(qh, axis=1), (1.0 / D_hi)[:, None],
+                                          (1.0 / D_lo)[:, None])
+            return np.log(D_lo), np.log(D_hi), g_lo, g_hi
 
     # -- boxes ----------------------------------------------------------------------------------------
     def boxes(self, pose, lo, hi, anchor=None):
@@ -280,7 +392,7 @@ class LndetProblem:
 
     def _bounds(self, pose, lo, hi):
         """The compiled stage and its face candidates (the tests' NumPy reference overrides this)."""
-        if self.packed is None:
+        if not self._compiled:
             raise NotImplementedError("LndetProblem(compiled=False) bounds no boxes: only the tests' reference "
                                       "(tests/analysis/_reference_bounds.py) does")
         return self._compiled_bounds(pose, lo, hi)
@@ -289,6 +401,9 @@ class LndetProblem:
         """The bounds of :meth:`boxes` before the minimum's convexity bound, by the compiled loop over boxes
         (:func:`~._kernels.box_bounds`, the KKT tests on touched faces included): the stage and the
         candidates on the touched faces."""
+        from ._kernels import (B_FEASIBLE_CENTRE, B_FOUND, B_KEEP, B_MONOTONE, B_NO_PD, B_PD_CENTRE, B_USABLE,
+                               F_CENTRE, F_CENTRE_HI, F_CENTRE_LO, F_FOUND, F_HI, F_LO, T_CENTRE, T_HIGH, T_LOW,
+                               T_RADIUS, box_bounds)  # here: see the note on the imports
         B = pose.size
         p, d = self.p, self.d
         lo = np.array(lo, dtype=float, order="C")

@@ -29,7 +29,11 @@ from __future__ import annotations
 import numpy as np
 
 from ...model import VIA, MeasuredSpring
-from ._kernels import hermite_values, pack_tables, refined_values, via_certificate, via_search
+
+# The compiled kernels (:mod:`._kernels`, Numba: some 0.3 s to import and 0.6 s to load on first call) are imported
+# where they run: a VIA's co-contraction search and certificate, and a refined cell's points.  The tables of an
+# SEA are built and evaluated in NumPy (:meth:`EvenFunctionTable._hermite`), so that a problem every pose of which
+# is settled in closed form (a measured law without a load, SPEC section 10) imports no Numba.
 
 __all__ = ["EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "via_tables", "TABLE_CELLS",
            "VIA_SAMPLES", "VIA_CERTIFICATE_ROUNDS"]
@@ -229,18 +233,43 @@ class EvenFunctionTable:
         return self._hermite(tau, False)[0]
 
     def _hermite(self, tau, with_slopes: bool):
-        """Cubic Hermite interpolation in the cell of each ``|tau|`` (compiled: :func:`._kernels.hermite_values`).
+        """Cubic Hermite interpolation in the cell of each ``|tau|``, in NumPy.
 
         .. math:: g = (2 x^3 - 3 x^2 + 1) g_0 + (x^3 - 2 x^2 + x) h g'_0 + (3 x^2 - 2 x^3) g_1 + (x^3 - x^2) h g'_1
 
-        with ``x`` the position of ``|tau|`` in its cell of width ``h``.
+        with ``x`` the position of ``|tau|`` in its cell of width ``h``: the operations of the compiled loops'
+        ``_kernels._hermite`` in their order, so the same numbers bit for bit (tested against
+        :func:`._kernels.hermite_values`), without importing Numba (a table is built on some 65,000 points: about
+        3 ms here).
+
+        Parameters
+        ----------
+        tau : ndarray, shape (...)
+        with_slopes : bool
+
+        Returns
+        -------
+        g : ndarray, shape (...)
+        dg : ndarray, shape (...), or None without ``with_slopes``
+            With respect to the signed ``tau``.
         """
         tau = np.asarray(tau, dtype=float)
-        flat = np.ascontiguousarray(tau).ravel()
-        g = np.empty(flat.size)
-        dg = np.empty(flat.size) if with_slopes else g
-        hermite_values(self._g, self._dg, self.h, self.cells, self.cap, flat, g, dg, with_slopes)
-        return g.reshape(tau.shape), (dg.reshape(tau.shape) if with_slopes else None)
+        t = np.minimum(np.abs(tau), self.cap) / self.h
+        with np.errstate(invalid="ignore"):
+            # the compiled loop's int(floor(t)) for t >= 0, else 0 (NaN too), at most the last cell
+            i = np.minimum(np.where(t >= 0.0, np.floor(np.where(t >= 0.0, t, 0.0)), 0.0), self.cells - 1)
+        x = t - i
+        k = i.astype(np.intp)
+        g0, g1 = self._g[k], self._g[k + 1]
+        m0, m1 = self._dg[k] * self.h, self._dg[k + 1] * self.h
+        x2 = x * x
+        x3 = x2 * x
+        g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+        if not with_slopes:
+            return g, None
+        dg = ((6 * x2 - 6 * x) * g0 + (3 * x2 - 4 * x + 1) * m0 + (-6 * x2 + 6 * x) * g1 + (3 * x2 - 2 * x) * m1)
+        # the compiled sign of a zero is that zero (NumPy's of -0.0 is +0.0): the same signed zero slope there
+        return g, dg / self.h * np.where(tau == 0.0, tau, np.sign(tau))
 
     # -- what the compiled kernels read (:class:`~._kernels.PackedTables`), as read-only views --
     @property
@@ -411,6 +440,7 @@ class EvenFunctionTable:
 def _refined_points(refined, h, which, local):
     """``g`` and ``dg/dt`` between the sub-cells' nodes of the refined cells ``which`` (n,) at the distances
     ``local`` (n,) from their left edges (compiled: :func:`._kernels.refined_values`)."""
+    from ._kernels import refined_values  # here: only a refined table (a user's callable law with a kink) asks
     g = np.empty(local.size)
     dg = np.empty(local.size)
     refined_values(refined[1].ravel(), refined[2].ravel(), refined[1].shape[1] - 1,
@@ -512,6 +542,7 @@ def via_optimum(kappa_table, tau, sense: str, *, certify: bool = True, samples: 
         A bound that no ``t_1`` passes: the least (``min``) or largest (``max``) chord bound over the sample
         intervals; None without ``certify``.
     """
+    from ._kernels import pack_tables, via_certificate, via_search  # here: see the note on the imports
     T = kappa_table.cap
     t = np.minimum(np.abs(np.asarray(tau, dtype=float)), 2.0 * T)
     sign = 1.0 if sense == "min" else -1.0
