@@ -92,3 +92,32 @@ def test_an_uncached_kernel_is_a_compile_to_come(monkeypatch):
     assert estimate_seconds([(vsmlab.design("4R^RR"), 1)], 41, (0.0, -5.0), False).compile_needed is True
     monkeypatch.setattr(certified, "kernels_cached", lambda: None)  # cannot be told: no note
     assert estimate_seconds([(vsmlab.design("4R^RR"), 1)], 41, (0.0, -5.0), False).compile_needed is None
+
+
+def test_closed_forms_ask_no_compile_and_import_no_numba(monkeypatch):
+    """A measured law that is not stiffening on a 1-D preload space without a load is settled by closed forms in
+    NumPy: the estimate does not ask Numba's cache (which imports Numba) and cannot tell whether a pose left open
+    will compile; with a load it asks."""
+    import subprocess
+    import sys
+
+    from vsmlab.analysis.certified import closed_forms_only
+
+    from .test_certified import noisy_measured_spring
+
+    rough = vsmlab.design("3R^RR").replace_springs(noisy_measured_spring())
+    asked = []
+    monkeypatch.setattr(certified, "kernels_cached", lambda: asked.append(1) or True)
+    assert closed_forms_only(rough, None, False) and not closed_forms_only(rough, (0.0, -2.0), False)
+    assert not closed_forms_only(rough, None, True) and not closed_forms_only(vsmlab.design("3R^RR"), None, False)
+    assert not closed_forms_only(vsmlab.design("4R^RR").replace_springs(noisy_measured_spring()), None, False)
+    cost = estimate_seconds([(rough, 1)], 41, None, False)
+    assert cost.poses > 0 and cost.compile_needed is None and not asked
+    assert estimate_seconds([(rough, 1)], 41, (0.0, -2.0), False).compile_needed is False and asked
+    code = ("import sys, vsmlab; from vsmlab.analysis.certified import estimate_seconds; "
+            "from tests.analysis.test_certified import noisy_measured_spring; "
+            "m = vsmlab.design('3R^RR').replace_springs(noisy_measured_spring()); "
+            "estimate_seconds([(m, 1)], 41, None, False); print('numba' in sys.modules)")
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, check=True)
+    assert out.stdout.strip() == "False", out.stderr

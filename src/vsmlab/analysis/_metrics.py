@@ -22,7 +22,7 @@ from ..model import DEFAULT_GEOMETRY, DESIGN_IDS, design
 from ..model import Mechanism, parse_solution
 from ._kinematics import Configuration
 # the optimiser's light modules only (no compiled kernels); stiffness_range and the kernels where they run
-from .certified import POINT_CLASSES, StiffnessRange, exact_path_applies, point_classes
+from .certified import POINT_CLASSES, StiffnessRange, closed_forms_only, exact_path_applies, point_classes
 from ._pool import worker_pool
 from ._preload import as_load
 from ._workspace import DEFAULT_RESOLUTION, Grid, Workspace, reachable_grid, workspace
@@ -423,17 +423,6 @@ def _row_values(rows) -> list:
     return [tuple(getattr(row, f.name) for f in fields(row)) for row in rows]
 
 
-def _closed_forms_only(mech: Mechanism, load, geometric: bool) -> bool:
-    """Whether the certified path settles ``mech``'s extremes by closed forms without a compiled kernel
-    (``certified._faces.certified_extremes``): no load, no geometric term, no VIA, a law that is not stiffening (a
-    measured law's dip at 0), a 1-D preload space: the maximum at the ends of ``F`` and the minimum cone by cone,
-    both in NumPy.  Only a pose they leave open is searched, by the compiled branch and bound (loaded then).
-    The rule of ``certified_extremes`` restated: if they disagree, a table only loads the kernels when it need
-    not, or in each worker instead of once (never a different result)."""
-    return (mech.null_dim == 1 and not np.any(load) and not geometric and not mech.has_via
-            and not all(c.joint.spring.is_stiffening for c in mech.actuated))
-
-
 def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: float = DEFAULT_GEOMETRY[1],
                     e: float = DEFAULT_GEOMETRY[2],
                     resolution: int = DEFAULT_RESOLUTION, space: str = "consistent", spring=None,
@@ -580,7 +569,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         for m in certified:
             if not m.has_via:
                 joint_tables(m)
-        if not all(_closed_forms_only(m, f, geometric) for m in certified):
+        if not all(closed_forms_only(m, f, geometric) for m in certified):
             # compiled once here (or loaded from the cache) and inherited, not once per worker; a table whose
             # certified cells all have closed forms imports no Numba (a pose they leave open loads the kernels in
             # the worker that searches it)

@@ -127,6 +127,30 @@ def control_dimension(mech) -> int:
     return int(mech.null_dim) + sum(isinstance(c.joint, VIA) for c in mech.actuated)
 
 
+def closed_forms_only(mech, load, geometric: bool) -> bool:
+    """Whether the certified path settles ``mech``'s extremes by closed forms without a compiled kernel
+    (``_faces.certified_extremes``): no load, no geometric term, no VIA, a law that is not stiffening (a measured
+    law's dip at 0), a 1-D preload space: the maximum at the ends of ``F`` (or by bisection of ``[0, u_e]``) and
+    the minimum cone by cone, both in NumPy.  Only a pose they leave open is searched, by the compiled branch and
+    bound (loaded then).  The rule of ``certified_extremes`` in the mechanism's terms (a load gives the preload
+    space a particular solution there): where they disagree, a run only loads the kernels when it need not, or
+    in each worker instead of once, never with a different result.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    load : array-like or None
+    geometric : bool
+
+    Returns
+    -------
+    bool
+    """
+    return (mech.null_dim == 1 and not np.any(np.asarray(load if load is not None else 0.0, dtype=float))
+            and not geometric and not mech.has_via
+            and not all(c.joint.spring.is_stiffening for c in mech.actuated))
+
+
 def _per_pose(quantity: str, m: int, loaded: bool) -> float:
     """Seconds per pose of one directional range (:data:`DIRECTIONAL_SECONDS_PER_POSE`) or of ``preload_for``
     (``quantity="preload"``, :data:`PRELOAD_SECONDS_PER_POSE`, load or not)."""
@@ -181,6 +205,7 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
                        f"{', '.join(DIRECTIONAL_SECONDS_PER_POSE)}")
     loaded = bool(geometric) or (load is not None and bool(np.any(np.asarray(load, dtype=float) != 0)))
     search, exact_s, n_search, n_exact, why = 0.0, 0.0, 0, 0, ""
+    compiled = False  # some pose takes a compiled kernel (not the closed forms alone)
     via_laws = set()
     for mech, n_solutions in mechanisms:
         sol = (1,) * mech.n_legs
@@ -195,6 +220,7 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         d = mech.null_dim
         if quantity is not None:
             n_search += n
+            compiled = True
             search += n * _per_pose(quantity, control_dimension(mech), loaded)
             why = why or ("a load is applied" if loaded else "")
             continue
@@ -206,6 +232,7 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         # a VIA's stiffness tables (its best co-contraction at every torque) are built once per law and process
         via_laws |= {c.joint.spring for c in mech.actuated if isinstance(c.joint, VIA)}
         n_search += n
+        compiled = compiled or not closed_forms_only(mech, load, geometric)
         per_pose = BRANCH_AND_BOUND_SECONDS_PER_POSE.get(d, 0.3) * (GEOMETRIC_FACTOR if geometric else 1.0)
         if d and not geometric and _min_without_convexity(mech):
             per_pose *= NO_CONVEXITY_FACTOR
@@ -215,7 +242,11 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         why = why or reason
     cores = max(1, int(cores) if cores is not None else (os.cpu_count() or 1))
     compile_needed = False
-    if n_search:
+    if n_search and not compiled:
+        # closed forms in NumPy: asking Numba's cache would import Numba (about 0.3 s) for nothing; only a pose
+        # they leave open loads the kernels, so whether a compile is needed cannot be told
+        compile_needed = None
+    elif n_search:
         # looked up on the package's facade at call time, where a test can stand in for Numba's cache
         from . import kernels_cached
 
