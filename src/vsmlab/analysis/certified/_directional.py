@@ -816,6 +816,10 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
 def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
     """The seeds of both extremes of every pose of ``ss``: a grid over its box and its polytope's vertices (the
     feasible 0-faces ``vertices``), with the quantity's exact values there (one evaluation serves both senses).
+    Where the minimum is at ``z = 0`` and the maximum on the boundary (:func:`_maximum_on_boundary`) the grid is
+    ``z = 0`` alone: its other points can be neither extreme, and they started no search better (4R^RR and
+    2R^R^R without a load, 40 poses: the same boxes for ``k_d`` and the eigenvalues with and without them, whose
+    evaluation was a sixth of ``lambda_min``'s time).
 
     Returns
     -------
@@ -825,7 +829,10 @@ def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
     value : ndarray, shape (R,)
         The quantity at ``z`` (NaN where it has none).
     """
-    gp, gz = grid_points(ss, _SEED_POINTS, vertices=False)  # the vertices come from the 0-faces
+    if _maximum_on_boundary(ss, quantity, "max"):
+        gp, gz = np.arange(ss.n_poses), np.zeros((ss.n_poses, ss.m))  # feasible: every torque is 0 there
+    else:
+        gp, gz = grid_points(ss, _SEED_POINTS, vertices=False)  # the vertices come from the 0-faces
     vp, vz = _vertex_points(ss, vertices)
     order = np.argsort(np.concatenate([gp, vp]), kind="stable")
     gp, gz = np.concatenate([gp, vp])[order], np.concatenate([gz, vz])[order]
@@ -859,8 +866,8 @@ def _maximum_on_boundary(ss: SpringSpace, quantity, sense) -> bool:
 def _minimum_at_zero(ss: SpringSpace, quantity, sense) -> bool:
     """Whether the minimum of ``k_d`` or an eigenvalue is at ``z = 0``: under the conditions of
     :func:`_maximum_on_boundary` every ``kappa_s(t_s) >= kappa_s(0)``, so ``K(z) >= K(0)`` (Loewner) on all of
-    ``P``.  ``z = 0`` is one of the seeds (the grid's centre, :func:`_seeds`), evaluated exactly."""
-    return sense == "min" and _SEED_POINTS % 2 == 1 and _maximum_on_boundary(ss, quantity, "max")
+    ``P``.  ``z = 0`` is one of the seeds under those conditions (:func:`_seeds`), evaluated exactly."""
+    return sense == "min" and _maximum_on_boundary(ss, quantity, "max")
 
 
 def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap):
