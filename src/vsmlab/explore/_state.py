@@ -47,8 +47,9 @@ QUANTITY_TEXT = {q: QUANTITY_REGISTRY[q].text for q in MAP_QUANTITIES + CONTROL_
 #: The longest estimated time of a map computed at once, while the page waits; a longer one is computed in the
 #: background.  The goal is "live, like ``sv``": 0.2 s to 1 s (issue 23).  The cost model's figures are the slowest
 #: of the bench's sampled designs, and overestimate the explorer's default designs: ``4R^RR`` at 101 points
-#: across, estimated 1.45 s (``k_d``), 1.72 s (``lambda_max``), measured 0.87 s, 0.64 s of CPU (0.15 s for
-#: ``sv``); its anisotropy, estimated 33 s, stays in the background.
+#: across (geometry A), estimated 0.91 s (``k_d``, ``lambda_max``) and 1.27 s (``lambda_min``), measured 0.33 s,
+#: 0.42 s and 0.66 s (0.08 s for ``sv``; 2026-12-21, commit fef3ce7); its anisotropy, estimated 23 s (15 s
+#: measured), stays in the background.
 LIVE_SECONDS = 2.0
 
 

@@ -47,12 +47,12 @@ COMPILE_SECONDS = 25.0
 #: :func:`~vsmlab.analysis.certified.directional_range`, by the dimension ``m`` of the control space (preload
 #: and co-contractions, :func:`control_dimension`), without a load.  From ``make bench``: its ``control``
 #: section measures them on a sample of workspace poses and prints the figures to put here
-#: (``calibration``), since the directional search changes.  These: ``make bench`` of 2026-12-21 (commit f2f38e9).
+#: (``calibration``), since the directional search changes.  These: ``make bench`` of 2026-12-21 (commit fef3ce7).
 DIRECTIONAL_SECONDS_PER_POSE = {
-    "kdir": {0: 2e-5, 1: 5e-5, 2: 1.6e-4},
-    "lambda-min": {0: 2e-5, 1: 1.4e-4, 2: 2.7e-4},
-    "lambda-max": {0: 2e-5, 1: 9e-5, 2: 1.9e-4},
-    "anisotropy": {0: 2e-5, 1: 6e-4, 2: 3.6e-3},
+    "kdir": {0: 2e-5, 1: 5e-5, 2: 1.0e-4},
+    "lambda-min": {0: 2e-5, 1: 4e-5, 2: 1.4e-4},
+    "lambda-max": {0: 2e-5, 1: 4e-5, 2: 1.0e-4},
+    "anisotropy": {0: 2e-5, 1: 4.4e-4, 2: 2.5e-3},
 }
 #: Seconds per pose of :func:`~vsmlab.analysis.preload_for` (and per row of
 #: :func:`~vsmlab.analysis.preload_path`), by the dimension ``m`` of the control space, whatever the target.
@@ -61,10 +61,11 @@ DIRECTIONAL_SECONDS_PER_POSE = {
 #: m = 2.
 PRELOAD_SECONDS_PER_POSE = {0: 5e-3, 1: 3e-2, 2: 3e-1}
 #: How much longer a directional range takes under a load (or with the geometric term): measured as above, the
-#: largest of the quantities' medians over the designs (``make bench`` of 2026-12-21: kdir 3.6, lambda-min 3.6,
-#: lambda-max 2.9, anisotropy 1.1; without a load kdir and the eigenvalues skip their minimum's search and the
-#: maximum's interior).  An estimate on the high side for the anisotropy, never one that hides a slow run.
-DIRECTIONAL_LOAD_FACTOR = 3.6
+#: largest of the quantities' medians over the designs (``make bench`` of 2026-12-21, commit fef3ce7: kdir 3.7,
+#: lambda-min 5.9, lambda-max 4.6, anisotropy 1.3; without a load kdir and the eigenvalues skip their minimum's
+#: search, the maximum's interior and the grid's seeds).  An estimate on the high side for the others, never one
+#: that hides a slow run.
+DIRECTIONAL_LOAD_FACTOR = 5.9
 #: How much longer each control dimension beyond the largest listed makes a directional range.
 DIRECTIONAL_DIMENSION_FACTOR = 10.0
 
