@@ -47,11 +47,11 @@ from .._lazy import lazy_exports
 _NAMES = {
     # the stiffness range (ln det K_x)
     "_range": ("stiffness_range", "METHODS"),
-    "_results": ("StiffnessExtreme", "StiffnessRange", "POINT_CLASSES", "point_classes"),
+    "_results": ("StiffnessExtreme", "StiffnessRange", "BranchAndBoundResult", "POINT_CLASSES", "point_classes"),
     "_exact": ("exact_path_applies",),
     # the search and its building blocks
     "_faces": ("split_maximum",),
-    "_driver": ("branch_and_bound", "BranchAndBoundResult", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS",
+    "_driver": ("branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS",
                 "MAX_LIVE_BOXES_PER_POSE", "LndetQuantity", "LNDET"),
     "_evaluation": ("BOUND_RTOL", "torque_capacities", "evaluate_preloads", "extreme_at"),
     "_tables": ("EvenFunctionTable", "joint_tables", "kappa_table", "via_optimum", "TABLE_CELLS"),

@@ -41,14 +41,13 @@ largest ``K_x`` loses its definiteness first, and one such vertex ends the pose.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ._kernels import anchor_split, split_boxes, update_level
 from ._problem import DEFAULT_TOLERANCE, LndetProblem
+from ._results import BranchAndBoundResult
 
-__all__ = ["BranchAndBoundResult", "branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS", "MAX_LIVE_BOXES_PER_POSE",
+__all__ = ["branch_and_bound", "DEFAULT_TOLERANCE", "DEFAULT_LEVELS", "MAX_LIVE_BOXES_PER_POSE",
            "LndetQuantity", "LNDET"]
 
 #: Default budget of halvings per pose and preload dimension: every level halves one side of the surviving
@@ -65,41 +64,6 @@ MAX_LIVE_BOXES_PER_POSE = 32_768
 #: lost: at 256 the faces of a few 5-leg poses did, and the 5-leg workspace took 25% longer.  The chunks keep
 #: their size, so a batch of poses that all exceed it holds up to ``16 * _MAX_BOXES`` boxes (memory only).
 _FIRST_TIER_CAP = 512
-
-
-@dataclass(frozen=True)
-class BranchAndBoundResult:
-    """The certified extreme at every pose of a batch.
-
-    Attributes
-    ----------
-    value : ndarray, shape (N,)
-        The best ``ln det K_x`` found (the incumbent); NaN where no feasible point was found, ``-inf`` for
-        a minimum that is unbounded below (see the module docstring) or a maximum with no positive definite
-        ``K_x``.
-    u : ndarray, shape (N, d)
-        Its preload coordinates (NaN where infeasible); for a minimum that is unbounded below, a feasible
-        point where ``K_x`` is not positive definite.
-    bound : ndarray, shape (N,)
-        An upper bound of the true maximum, or a lower bound of the true minimum.
-    gap : ndarray, shape (N,)
-        ``|bound - value|`` (0 where both are ``-inf``); the true extreme lies within it.
-    feasible : ndarray of bool, shape (N,)
-        A feasible point was found.
-    certified : ndarray of bool, shape (N,)
-        The search finished within its budget: the gap is at most the tolerance, or the pose is proved
-        infeasible.
-    boxes : int
-        Boxes evaluated over the whole batch.
-    """
-
-    value: np.ndarray
-    u: np.ndarray
-    bound: np.ndarray
-    gap: np.ndarray
-    feasible: np.ndarray
-    certified: np.ndarray
-    boxes: int
 
 
 _POLISH_LEVELS = (1,)

@@ -13,7 +13,7 @@ preload space these run in NumPy: where they settle every pose no compiled kerne
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -21,10 +21,10 @@ from ..._shared import report_progress
 from .._minors import congruence_det, subset_minors
 from ._evaluation import BOUND_RTOL, via_choice
 from ._problem import LndetProblem
-from ._results import StiffnessExtreme
+from ._results import BranchAndBoundResult, StiffnessExtreme
 from ._tables import joint_tables
 
-__all__ = ["certified_extremes", "split_maximum", "cone_minimum", "ends_maximum", "ClosedFormResult"]
+__all__ = ["certified_extremes", "split_maximum", "cone_minimum", "ends_maximum"]
 
 # The search driver (:mod:`._driver`) and through it the compiled kernels (Numba: some 0.3 s to import, 0.6-0.9 s to
 # load on a process's first call) are imported where a search runs: a measured law without a load on a 1-D preload
@@ -37,20 +37,6 @@ def branch_and_bound(*args, **kwargs):
     """:func:`._driver.branch_and_bound`, imported on first use (see the note on the imports)."""
     from ._driver import branch_and_bound as search
     return search(*args, **kwargs)
-
-
-@dataclass(frozen=True)
-class ClosedFormResult:
-    """A closed-form certificate's result (:func:`ends_maximum`, :func:`cone_minimum`): the fields of
-    :class:`._driver.BranchAndBoundResult` (which see), without importing the search driver."""
-
-    value: np.ndarray
-    u: np.ndarray
-    bound: np.ndarray
-    gap: np.ndarray
-    feasible: np.ndarray
-    certified: np.ndarray
-    boxes: int
 
 
 # --------------------------------------------------------------------------------------------------
@@ -315,14 +301,14 @@ def _first_closed_form(pre, search):
 
     Parameters
     ----------
-    pre : ClosedFormResult
+    pre : BranchAndBoundResult
         Over all N poses (``certified`` where the closed form settles the pose).
     search : callable
         ``search(index, (value, u)) -> BranchAndBoundResult`` over the poses ``index``.
 
     Returns
     -------
-    ClosedFormResult or BranchAndBoundResult
+    BranchAndBoundResult
         ``pre`` itself where it settles every pose (no search runs), else the search's type.
     """
     idx = np.flatnonzero(~pre.certified)
@@ -339,11 +325,11 @@ def _first_closed_form(pre, search):
 
 
 def _result(value, u, bound, certified):
-    """A :class:`ClosedFormResult` of a closed-form certificate (one evaluation per pose)."""
+    """A :class:`~._results.BranchAndBoundResult` of a closed-form certificate (one evaluation per pose)."""
     feasible = np.isfinite(value)
     with np.errstate(invalid="ignore"):
         gap = np.where(feasible, np.abs(bound - value), np.nan)
-    return ClosedFormResult(np.where(feasible, value, np.nan), u, bound, gap, feasible,
+    return BranchAndBoundResult(np.where(feasible, value, np.nan), u, bound, gap, feasible,
                                 certified & feasible, value.size)
 
 
@@ -367,7 +353,7 @@ def ends_maximum(A, basis, caps, tables, tol):
 
     Returns
     -------
-    ClosedFormResult
+    BranchAndBoundResult
         ``certified`` where the gap is within ``tol`` (the other poses are for the search).
     """
     N, p, _ = basis.shape
@@ -409,8 +395,8 @@ def line_maximum(A, basis, caps, tables, tol, incumbent=None, levels: int = _LIN
     over their torque intervals ``n_j [a, b]`` (:meth:`LndetProblem.interval_enclosure`): the natural bound
     ``ln det`` at the upper stiffnesses (``det`` is non-decreasing in every one) and the centred one
     ``f_hi(c) + max |g| (b - a) / 2`` (``g`` the gradient's enclosure over the interval, ``c`` the midpoint), the
-    lesser of the two.  An interval whose bound is within ``_LINE_DROP tol`` of the pose's best value (the midpoints'
-    values, and ``incumbent``) is dropped, the others halved; the bound of the maximum is the largest of the dropped
+    lesser of the two.  An interval whose bound is within ``_LINE_DROP tol`` of the pose's best value (the value at
+    ``u = 0``, the midpoints' values, and ``incumbent``) is dropped, the others halved; the bound of the maximum is the largest of the dropped
     and remaining intervals' bounds (and the best value).  For the poses :func:`ends_maximum` leaves open (a
     joint's torque at the end in its law's dip, where the majorant is not tight).
 
@@ -428,7 +414,7 @@ def line_maximum(A, basis, caps, tables, tol, incumbent=None, levels: int = _LIN
 
     Returns
     -------
-    ClosedFormResult
+    BranchAndBoundResult
         ``certified`` where the gap is within ``tol`` (the other poses are for the search).
     """
     N, p, _ = basis.shape
@@ -449,6 +435,12 @@ def line_maximum(A, basis, caps, tables, tol, incumbent=None, levels: int = _LIN
     pose = np.flatnonzero(ok)
     lo = np.zeros(pose.size)
     hi = u_end[pose]
+    # u = 0, an end of [0, u_e] the midpoints never reach, is a candidate too: a softening law's maximum sits
+    # there (the other end, u_e, is ends_maximum's incumbent)
+    if pose.size:
+        f_0, _, feasible_0 = prob.value(pose, np.zeros((pose.size, 1)))
+        better = feasible_0 & np.isfinite(f_0) & (f_0 > best[pose])
+        best[pose[better]], best_u[pose[better]] = f_0[better], 0.0
     for level in range(levels):
         if pose.size == 0:
             break
@@ -560,7 +552,7 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS,
 
     Returns
     -------
-    ClosedFormResult
+    BranchAndBoundResult
         ``certified`` where the gap is within ``tol``; the others (a law without a convex range at 0, a
         minimiser beyond it, a degenerate pose, Newton short of the tolerance) are for the search, seeded with
         the best point found.
@@ -569,7 +561,7 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS,
     reach = np.array([t.log_convex_reach for t in tables])
     if d > 2 or not np.all(reach > 0):
         nan = np.full(N, np.nan)
-        return ClosedFormResult(nan, np.full((N, d), np.nan), np.full(N, -np.inf), nan,
+        return BranchAndBoundResult(nan, np.full((N, d), np.nan), np.full(N, -np.inf), nan,
                                     np.zeros(N, dtype=bool), np.zeros(N, dtype=bool), 0)
     R, nonempty, pointed = _cones(basis)
     C = R.shape[1]
@@ -684,7 +676,6 @@ def _gradient_hessian(prob, pose, u, h, g_known=None, known=None):
     g : ndarray, shape (R, d)
     H : ndarray, shape (R, d, d)
     """
-    d = u.shape[1]
     if known is None or not np.any(known):
         g = prob.point_gradient(pose, u)[1]
     else:
@@ -692,14 +683,7 @@ def _gradient_hessian(prob, pose, u, h, g_known=None, known=None):
         todo = np.flatnonzero(~known)
         if todo.size:
             g[todo] = prob.point_gradient(pose[todo], u[todo])[1]
-    H = np.empty((pose.size, d, d))
-    for b in range(d):
-        e = np.zeros(d)
-        e[b] = 1.0
-        gp = prob.point_gradient(pose, u + h[:, None] * e)[1]
-        gm = prob.point_gradient(pose, u - h[:, None] * e)[1]
-        H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
-    return g, 0.5 * (H + np.swapaxes(H, -1, -2))
+    return g, prob.hessian(pose, u, h)
 
 
 def _pseudo_inverse(Hs):

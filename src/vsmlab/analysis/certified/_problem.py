@@ -536,8 +536,13 @@ class LndetProblem:
         g : ndarray, shape (R, d)
         H : ndarray, shape (R, d, d)
         """
-        d = u.shape[1]
         f, g = self.point_gradient(pose, u)
+        return f, g, self.hessian(pose, u, h)
+
+    def hessian(self, pose, u, h):
+        """The Hessian of :meth:`gradient_hessian` alone, shape (R, d, d): the central difference (steps ``h``,
+        shape (R,)) of the point gradient along every coordinate, symmetrised."""
+        d = u.shape[1]
         H = np.empty((pose.size, d, d))
         for b in range(d):
             e = np.zeros(d)
@@ -545,7 +550,7 @@ class LndetProblem:
             gp = self.point_gradient(pose, u + h[:, None] * e)[1]
             gm = self.point_gradient(pose, u - h[:, None] * e)[1]
             H[:, :, b] = (gp - gm) / (2.0 * h[:, None])
-        return f, g, 0.5 * (H + np.swapaxes(H, -1, -2))
+        return 0.5 * (H + np.swapaxes(H, -1, -2))
 
     def newton_step(self, pose, u, h):
         """The Newton step ``H^-1 grad f`` of rows ``u`` (R, d), the Hessian ``H`` the central difference (steps

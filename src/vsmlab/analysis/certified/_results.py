@@ -12,7 +12,7 @@ from ..._constants import POINT_CLASSES  # its one definition, dependency-free (
 #: a module without compiled kernels, so that the exact path reads it without importing them).
 DEFAULT_TOLERANCE = 1e-6
 
-__all__ = ["StiffnessExtreme", "StiffnessRange", "point_classes", "POINT_CLASSES"]
+__all__ = ["StiffnessExtreme", "StiffnessRange", "BranchAndBoundResult", "point_classes", "POINT_CLASSES"]
 
 
 @dataclass(frozen=True)
@@ -166,3 +166,39 @@ def point_classes(feasible, stable, lndet_min, lndet_max, valid=None) -> np.ndar
     if valid is not None:
         code[~np.asarray(valid, dtype=bool)] = -1
     return code
+
+
+@dataclass(frozen=True)
+class BranchAndBoundResult:
+    """The certified extreme at every pose of a batch: of the search driver's branch and bound
+    (:func:`._driver.branch_and_bound`), or of a closed form (``_faces.ends_maximum``, ``cone_minimum``).
+
+    Attributes
+    ----------
+    value : ndarray, shape (N,)
+        The best ``ln det K_x`` found (the incumbent); NaN where no feasible point was found, ``-inf`` for
+        a minimum that is unbounded below (see the module docstring) or a maximum with no positive definite
+        ``K_x``.
+    u : ndarray, shape (N, d)
+        Its preload coordinates (NaN where infeasible); for a minimum that is unbounded below, a feasible
+        point where ``K_x`` is not positive definite.
+    bound : ndarray, shape (N,)
+        An upper bound of the true maximum, or a lower bound of the true minimum.
+    gap : ndarray, shape (N,)
+        ``|bound - value|`` (0 where both are ``-inf``); the true extreme lies within it.
+    feasible : ndarray of bool, shape (N,)
+        A feasible point was found.
+    certified : ndarray of bool, shape (N,)
+        The search finished within its budget: the gap is at most the tolerance, or the pose is proved
+        infeasible.
+    boxes : int
+        Boxes evaluated over the whole batch.
+    """
+
+    value: np.ndarray
+    u: np.ndarray
+    bound: np.ndarray
+    gap: np.ndarray
+    feasible: np.ndarray
+    certified: np.ndarray
+    boxes: int
