@@ -3,8 +3,8 @@ the compiled loop :func:`vsmlab.analysis.certified._form_kernels.form_box_bounds
 
 This is ``FormProblem``'s arithmetic as it ran in production before it was compiled (commit aa34bca), kept
 here (changed since only with the compiled loop, in the same operations: the gradients' slopes over the
-feasible torques, the anisotropy's gradient through ``t = |w| / mu``) so that ``tests/analysis/test_forms.py`` can compare the two on random boxes: the compiled
-bounds must agree with these to round-off, or be tighter with the truth still inside.  One difference is
+feasible torques, the anisotropy's gradient through ``t = |w| / mu``) so that ``tests/analysis/test_forms.py``
+can compare the two on random boxes: the compiled bounds must agree with these to round-off, or be tighter with the truth still inside.  One difference is
 known and allowed: this version skips the anisotropy's zonotope bound for a whole batch in which no box has
 ``s_lo > e`` (so a box's bound here depends on its batch); the compiled loop applies it to every box.
 """
@@ -513,11 +513,13 @@ def exact_tangent_bounds(space: SpringSpace, pose, lo, hi, keep, anchor, quantit
     m = c.shape[1]
     out = np.full(len(pose), np.nan)
     with np.errstate(invalid="ignore"):
-        tc = space.offset[pose].copy()
-        tr = np.zeros_like(tc)
+        # the torques' range over the box in torque_ranges' order: the coordinates' sum, then the offset
+        s = np.zeros_like(space.offset[pose])
+        tr = np.zeros_like(s)
         for k in range(m):
-            tc += Bp[:, :, k] * c[:, k, None]
+            s += Bp[:, :, k] * c[:, k, None]
             tr += np.abs(Bp[:, :, k]) * r[:, k, None]
+        tc = space.offset[pose] + s
         rows = np.flatnonzero(keep & np.all(np.abs(tc) + tr <= convex_cap, axis=1))
     if rows.size == 0:
         return out

@@ -15,7 +15,7 @@ import pytest
 import vsmlab
 from vsmlab.analysis import preload_space
 from vsmlab.analysis.certified import joint_tables
-from vsmlab.analysis.certified._kernels import kernel_applies
+from vsmlab.analysis.certified._problem import kernel_applies
 from vsmlab.model import CallableSpring
 
 from . import test_certified_bulk as bulk

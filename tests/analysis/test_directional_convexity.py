@@ -94,7 +94,8 @@ def test_compiled_tangent_bounds_match_the_exact_laws(did, quantity):
     ok = np.isfinite(ref)
     scale = np.abs(ref[ok]) + 1.0
     assert np.all(got[ok] <= ref[ok] + 1e-12 * scale), "the compiled bound is above the exact one"
-    assert np.max((ref[ok] - got[ok]) / scale) < 1e-9, f"the tables' enclosures cost {np.max((ref[ok] - got[ok]) / scale):.2g}"
+    cost = np.max((ref[ok] - got[ok]) / scale)
+    assert cost < 1e-9, f"the tables' enclosures cost {cost:.2g}"
 
 
 def _space_nleg(n, load, count=30, seed=5):

@@ -17,7 +17,8 @@ import pytest
 
 import vsmlab
 from vsmlab.analysis import actuated_hessians, preload_space
-from vsmlab.analysis.certified._kernels import hermite_values, kernel_applies, via_search
+from vsmlab.analysis.certified._kernels import hermite_values, via_search
+from vsmlab.analysis.certified._problem import kernel_applies
 from vsmlab.analysis.certified import branch_and_bound
 from vsmlab.analysis.certified._problem import LndetProblem
 from vsmlab.analysis.certified import joint_tables, kappa_table

@@ -24,8 +24,8 @@ import vsmlab
 from vsmlab.analysis import preload_space
 from vsmlab.analysis.certified import joint_tables
 from vsmlab.analysis.certified._faces import cone_minimum, ends_maximum, line_maximum
-from vsmlab.analysis.certified._kernels import hermite_values, kernel_applies
-from vsmlab.analysis.certified._problem import LndetProblem, _kernel_applies
+from vsmlab.analysis.certified._kernels import hermite_values
+from vsmlab.analysis.certified._problem import LndetProblem
 from vsmlab.io import load_spring_csv
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -63,14 +63,6 @@ def test_hermite_numpy_is_the_compiled_one():
             assert np.array_equal(g, gc) and np.array_equal(dg, dgc)
             assert np.array_equal(np.signbit(dg), np.signbit(dgc))  # the sign of a zero slope at -0.0 too
             assert np.array_equal(t.value(x), g)
-
-
-def test_kernel_applies_restated():
-    law = _law()
-    for mech in (vsmlab.design("3R^RR"), vsmlab.design("3R^RR", spring=law), vsmlab.design("4R^RR", spring=law)):
-        for tables in joint_tables(mech)[:2]:
-            for m in (2, 3, 4):
-                assert _kernel_applies(tables, m) == kernel_applies(tables, m)
 
 
 @pytest.mark.parametrize("design_id", ["3R^RR", "4R^RR"])

@@ -78,12 +78,8 @@ def is_slow(quantity: str, load=None, *, mech: Mechanism | None = None, grid: st
     from ..analysis import QUANTITY_BINDINGS
     from ..analysis.certified import estimate_seconds
 
-    if grid == "fitted":
-        cost = estimate_seconds([(mech, 1)], int(n), None, False, quantity=QUANTITY_BINDINGS[quantity].argument,
-                                cells=int(n) - 1, cores=1)
-    else:
-        cost = estimate_seconds([(mech, 1)], int(n), None, False, quantity=QUANTITY_BINDINGS[quantity].argument,
-                                cores=1)
+    cost = estimate_seconds([(mech, 1)], int(n), None, False, quantity=QUANTITY_BINDINGS[quantity].argument,
+                            cells=int(n) - 1 if grid == "fitted" else None, cores=1)
     return cost.seconds > LIVE_SECONDS
 
 

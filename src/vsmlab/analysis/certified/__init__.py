@@ -58,8 +58,8 @@ _NAMES = {
     "_kernels": ("load_kernels", "kernels_cached"),
     # the cost model
     "_cost": ("estimate_seconds", "CostEstimate", "closed_forms_only", "BRANCH_AND_BOUND_SECONDS_PER_POSE",
-              "VIA_TABLE_SECONDS", "NO_CONVEXITY_FACTOR", "GEOMETRIC_FACTOR", "COMPILE_SECONDS", "EXACT_SECONDS_PER_POSE",
-              "DIRECTIONAL_SECONDS_PER_POSE",
+              "VIA_TABLE_SECONDS", "NO_CONVEXITY_FACTOR", "GEOMETRIC_FACTOR", "COMPILE_SECONDS",
+              "EXACT_SECONDS_PER_POSE", "DIRECTIONAL_SECONDS_PER_POSE",
               "DIRECTIONAL_LOAD_FACTOR", "DIRECTIONAL_DIMENSION_FACTOR", "PRELOAD_SECONDS_PER_POSE",
               "control_dimension"),
     # directional quantities over the spring space

@@ -147,7 +147,7 @@ def closed_forms_only(mech, load, geometric: bool) -> bool:
     -------
     bool
     """
-    return (mech.null_dim == 1 and not np.any(np.asarray(load if load is not None else 0.0, dtype=float))
+    return (mech.null_dim == 1 and (load is None or not np.any(np.asarray(load, dtype=float)))
             and not geometric and not mech.has_via
             and not all(c.joint.spring.is_stiffening for c in mech.actuated))
 

@@ -567,9 +567,9 @@ def _newton_convex(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int
     """Newton steps from the incumbents of ``poses`` towards the minimum of ``k_d`` or an eigenvalue (where every
     spring's stiffness is convex in its torque ``k_d`` and ``lambda_max`` are convex in ``z``, and the minimum is
     interior under a load: :meth:`_FormBoxes._convex_bound` certifies it by the tangent bound at the incumbent,
-    whose gradient these steps take to round-off).  The Hessian is a central difference of the exact gradient; a step is kept where it is
-    feasible and lowers the value (the full step truncated by the ratio test, or a half, quarter or eighth of
-    it).  Only incumbents change.  ``best`` is the score ``-f``.
+    whose gradient these steps take to round-off).  The Hessian is a central difference of the exact gradient; a
+    step is kept where it is feasible and lowers the value (the full step truncated by the ratio test, or a half,
+    quarter or eighth of it).  Only incumbents change.  ``best`` is the score ``-f``.
     """
     poses = poses[np.isfinite(best[poses]) & np.all(np.isfinite(best_z[poses]), axis=1)]
     m = ss.m

@@ -396,8 +396,8 @@ def line_maximum(A, basis, caps, tables, tol, incumbent=None, levels: int = _LIN
     ``ln det`` at the upper stiffnesses (``det`` is non-decreasing in every one) and the centred one
     ``f_hi(c) + max |g| (b - a) / 2`` (``g`` the gradient's enclosure over the interval, ``c`` the midpoint), the
     lesser of the two.  An interval whose bound is within ``_LINE_DROP tol`` of the pose's best value (the value at
-    ``u = 0``, the midpoints' values, and ``incumbent``) is dropped, the others halved; the bound of the maximum is the largest of the dropped
-    and remaining intervals' bounds (and the best value).  For the poses :func:`ends_maximum` leaves open (a
+    ``u = 0``, the midpoints' values, and ``incumbent``) is dropped, the others halved; the bound of the maximum is
+    the largest of the dropped and remaining intervals' bounds (and the best value).  For the poses :func:`ends_maximum` leaves open (a
     joint's torque at the end in its law's dip, where the majorant is not tight).
 
     Parameters

@@ -36,8 +36,8 @@ from numba import njit
 from ._kernels import (cell_value_error, contract_box, contract_scratch, imul, mn, mx, table_bounds, table_scratch,
                        torque_ranges, value_slope, weighted)
 
-__all__ = ["form_box_bounds", "form_tangent_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN", "Q_ANISOTROPY",
-           "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
+__all__ = ["form_box_bounds", "form_tangent_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN",
+           "Q_ANISOTROPY", "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
            "FORM_B_ROWS", "load_form_kernels", "form_kernels_cached"]
 
 #: The quantities, as the kernel takes them.
@@ -344,8 +344,8 @@ def _ratio_gradient_t(P, W, kc, kerr, klo, khi, dkl, dkh, gdkl, gdkh, r, pos, ww
     over the box by its centred form in ``z`` (``d Q_j / d k_i = mh_i (w . wh_j) + mu (wh_i . wh_j) - 2 mh_j (w .
     wh_i)`` over the box's stiffness enclosure, times ``d k_i / d z_a``), plus the centre's table error; the
     positive factor by its ends (``dkl``, ``dkh``: the slopes of the bounds' mean-value forms, ``gdkl``,
-    ``gdkh``: at the feasible torques, for ``G_a`` itself), ``t`` within ``[t_lo, min(t_hi, 1)]`` (``lambda_min > 0``: ``t < 1``).  Where
-    ``t_lo`` is 0 or ``t_hi`` reaches 1 the factor has no finite upper end and only the sign of ``G_a`` is told
+    ``gdkh``: at the feasible torques, for ``G_a`` itself), ``t`` within ``[t_lo, min(t_hi, 1)]``
+    (``lambda_min > 0``: ``t < 1``).  Where ``t_lo`` is 0 or ``t_hi`` reaches 1 the factor has no finite upper end and only the sign of ``G_a`` is told
     (an isotropic point has ``w = 0``, so ``G = 0``: a box where ``G_a`` excludes 0 holds none).  ``wwl``, ``wwh``
     (S,) and ``Sl``, ``Sh`` (m,) are scratch.
     """
@@ -805,7 +805,7 @@ def form_tangent_bounds(pose, lo, hi, keep, anchor, quantity, dirs, basis, tau0,
     B, m = lo.shape
     S = convex_cap.size
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
-    c = np.empty(m)
+    c, r, tc, tr = contract_scratch(m, S)
     a = np.empty(m)
     dlo = np.empty(m)
     dhi = np.empty(m)
@@ -822,20 +822,18 @@ def form_tangent_bounds(pose, lo, hi, keep, anchor, quantity, dirs, basis, tau0,
         if not keep[b]:
             continue
         P = pose[b]
-        # the torques' largest magnitude over the box, summed coordinate by coordinate
+        # the torques' largest magnitude over the box (form_box_bounds' centre and half-widths)
+        for k in range(m):
+            c[k] = 0.5 * (lo[b, k] + hi[b, k])
+            r[k] = 0.5 * (hi[b, k] - lo[b, k])
+        torque_ranges(P, basis, tau0, c, r, tc, tr)
         inside = True
         for j in range(S):
-            tc = tau0[P, j]
-            tr = 0.0
-            for k in range(m):
-                tc += basis[P, j, k] * (0.5 * (lo[b, k] + hi[b, k]))
-                tr += np.abs(basis[P, j, k]) * (0.5 * (hi[b, k] - lo[b, k]))
-            if not (np.abs(tc) + tr <= convex_cap[j]):
+            if not (np.abs(tc[j]) + tr[j] <= convex_cap[j]):
                 inside = False
         if not inside:
             continue
         for k in range(m):
-            c[k] = 0.5 * (lo[b, k] + hi[b, k])
             x = mn(mx(anchor[b, k], lo[b, k]), hi[b, k])
             a[k] = x if np.isfinite(anchor[b, k]) else c[k]
             dlo[k] = lo[b, k] - a[k]

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "kernel_applies", "hermite_values",
+__all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "hermite_values",
            "refined_values", "contract_box", "contract_scratch", "table_scratch", "torque_ranges", "table_bounds",
            "value_slope", "cell_value_error", "pchip_kappa", "weighted", "imul", "mn", "mx", "via_search",
            "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels", "kernels_cached",
@@ -161,13 +161,6 @@ def pack_tables(tables) -> PackedTables:
             _PACKS.clear()
         pack = _PACKS[key] = PackedTables(tables)
     return pack
-
-
-def kernel_applies(tables, m: int) -> bool:
-    """Whether :func:`box_bounds` covers a problem: point values that are interpolated, or exact for a measured
-    law (its PCHIP, ``EvenFunctionTable.pchip``), in every table (not a user's callable law with exact point
-    values); a 2x2 or 3x3 ``K``, with or without the geometric term."""
-    return all(not t.exact_points or getattr(t, "pchip", None) is not None for t in tables) and m in (2, 3)
 
 
 # -- scalar helpers (NumPy's semantics: NaN propagates through minimum and maximum) ---------------------

@@ -4,7 +4,7 @@ r"""The ``ln det K_x`` problem on boxes of preload coordinates: values at points
 joint tables, optional Hessians of the geometric term) and answers what the search driver (:mod:`._driver`)
 asks of it: the value of ``ln det K_x`` at points, enclosures of it and its gradient over boxes (natural,
 centred, KKT and active-face bounds; the minimum's convexity certificate).  The bounds run in the compiled
-kernels (:mod:`._kernels`), which cover every problem the builders make (:func:`~._kernels.kernel_applies`; a
+kernels (:mod:`._kernels`), which cover every problem the builders make (:func:`kernel_applies`; a
 problem they do not cover raises): there is no NumPy twin of the box arithmetic here (the enclosures over
 torque intervals, :meth:`LndetProblem.interval_enclosure`, serve a 1-D line's bisection, ``_faces.line_maximum``,
 and the NumPy point values).  The tests keep an
@@ -140,8 +140,11 @@ def no_face_points(d: int) -> FacePoints:
     return FacePoints(np.zeros(0, dtype=np.intp), np.zeros((0, d)), np.zeros(0))
 
 
-def _kernel_applies(tables, m: int) -> bool:
-    """:func:`._kernels.kernel_applies` without importing the kernels (the same test; tested to agree)."""
+def kernel_applies(tables, m: int) -> bool:
+    """Whether the compiled box bounds (:func:`._kernels.box_bounds`) cover a problem: point values that are
+    interpolated, or exact for a measured law (its PCHIP, ``EvenFunctionTable.pchip``), in every table (not a
+    user's callable law with exact point values); a 2x2 or 3x3 ``K``, with or without the geometric term.  Here,
+    not in :mod:`._kernels`, so that asking imports no Numba."""
     return all(not t.exact_points or getattr(t, "pchip", None) is not None for t in tables) and m in (2, 3)
 
 
@@ -200,7 +203,7 @@ class LndetProblem:
         #: point values, gradients and their enclosures in NumPy instead of the compiled loop (see the module
         #: docstring): set by a caller that runs no compiled box bound on this problem
         self.numpy_points = False
-        if compiled and not _kernel_applies(tables, self.m):
+        if compiled and not kernel_applies(tables, self.m):
             raise NotImplementedError(f"no compiled box bounds for these joint tables with a {self.m}x{self.m} "
                                       f"K_x (a table with exact point values needs a measured law's PCHIP)")
         if compiled:
