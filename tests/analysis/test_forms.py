@@ -253,6 +253,34 @@ def test_a_box_gets_the_same_bounds_alone_and_in_any_batch(case, quantity):
             assert full[2][i] <= r[2][0] or near[1] or np.isnan(r[2][0])
 
 
+@pytest.mark.parametrize("sense", ["min", "max"])
+def test_skipping_dropped_boxes_leaves_everything_the_search_reads(case, sense):
+    """``skip_dropped``: an anisotropy box whose gradient enclosure through ``t`` excludes 0 comes back
+    unbounded (NaN bounds, that enclosure); every other output is the one without it, bit for bit, and the boxes
+    the search keeps (0 in every coordinate's enclosure) keep their bounds and enclosures bit for bit."""
+    name, ss, prob, _, pose, lo, hi, _ = case
+    full = prob.form_bounds(pose, lo, hi, "anisotropy", gradient=True, sense=sense)
+    fast = prob.form_bounds(pose, lo, hi, "anisotropy", gradient=True, sense=sense, skip_dropped=True)
+    for key in ("lo", "hi", "c", "keep", "feas"):
+        np.testing.assert_array_equal(fast[0][key], full[0][key])
+    np.testing.assert_array_equal(fast[3], full[3])  # the centres' values: the dropped boxes' face points
+    keep = full[0]["keep"]
+
+    def critical(g):
+        return ~np.any((g[0] > 0) | (g[1] < 0), axis=1)
+
+    np.testing.assert_array_equal(critical(fast[4])[keep], critical(full[4])[keep])
+    skipped = keep & np.isnan(fast[1]) & ~np.isnan(full[1])
+    assert np.all(~critical(fast[4])[skipped])
+    rest = keep & ~skipped
+    for x, y in zip(fast[1:3] + fast[4], full[1:3] + full[4]):
+        np.testing.assert_array_equal(x[rest], y[rest])
+    if ss.hessians is None:
+        assert skipped.any(), f"{name}: no box skipped, nothing tested"
+    else:
+        assert not skipped.any(), "with the geometric term nothing is skipped"
+
+
 def test_load_form_kernels_compiles_the_production_signature():
     """``load_form_kernels`` with the production layout of packed tables leaves the kernel cached."""
     from vsmlab.analysis.certified._form_kernels import form_kernels_cached, load_form_kernels

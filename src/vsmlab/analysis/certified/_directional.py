@@ -665,8 +665,9 @@ class _FormBoxes:
 
     def boxes(self, pose, lo, hi, anchor=None):
         d = None if self.directions is None else self.directions[pose]
+        # a box whose gradient enclosure excludes 0 is dropped whatever its bounds: the kernel leaves them out
         st, f_lo, f_hi, f_c, grad = self.forms.form_bounds(pose, lo, hi, self.quantity, d, gradient=True,
-                                                           sense=self.sense)
+                                                           sense=self.sense, skip_dropped=True)
         keep, c = st["keep"], st["c"]
         if self.log_convex is not None and anchor is not None:
             f_lo = self._convex_bound(pose, anchor, st, f_lo, d)

@@ -441,8 +441,8 @@ def _ratio_gradient_t(P, W, kc, kerr, klo, khi, dkl, dkh, gdkl, gdkh, r, pos, ww
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, caps, W, phi2, geometric, G0, Gu,
-                    Gn, Gang, pk, out_c, out_f, out_b, out_g):
+def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, tau0, caps, W, phi2, geometric, G0,
+                    Gu, Gn, Gang, pk, out_c, out_f, out_b, out_g):
     """Bounds of a control quantity over boxes ``[lo, hi]`` (B, m) of the poses ``pose`` (B,) of a spring space.
 
     Parameters
@@ -458,6 +458,13 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
         Enclose the quantity's gradient too (``out_g``; else unwritten).
     lower : bool
         The anisotropy's zonotope bound of isotropy, which only sharpens ``f_lo`` (off for a maximum).
+    skip : bool
+        With ``gradient``, for the anisotropy without the geometric term: where the enclosure of its gradient
+        through ``t = |w| / mu`` alone excludes 0 in some coordinate (the box holds no critical point, and the
+        search drops it whatever its bounds: SPEC section 11), leave ``F_LO``, ``F_HI`` NaN and ``G_*`` that
+        enclosure, and bound nothing more (the centre's value, ``keep`` and the feasible centre as always).
+        The search's boxes then come out as without it (the other enclosure, intersected with this one, excludes
+        0 there too); a box whose bounds are asked for keeps its bounds and enclosure bit for bit.
     basis : ndarray, shape (N, S, m)
         ``d t_s / d z``; ``tau0`` (N, S) the torques at ``z = 0``; ``caps`` (S,) their bounds.
     W : ndarray, shape (N, S, 3)
@@ -615,6 +622,30 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
                                        gl, gh)
         s_lo, s_hi, s_c, s_err = _form(P, ss0, ss1, ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
                                        gl, gh)
+        t_done = False
+        t_ok = False
+        if skip and gradient and quantity == Q_ANISOTROPY and not geometric:
+            # the gradient's enclosure through t first: where it excludes 0 the box is dropped (no critical point),
+            # so its bounds (the other forms, the zonotope bound of isotropy: some two thirds of a box's time) are
+            # never read.  It applies where lambda_min > 0 on the box; lambda_min(K(klo)) > 0 implies the
+            # full path's lambda_min bound is positive too (it is the larger of it and s_lo - e), so there the
+            # enclosure is the one that path would intersect with the eigenvectors'
+            _entries(P, W, klo, geometric, Gc, Kx)
+            if _eig(Kx[0], Kx[1], Kx[2])[0] > 0:
+                t_done = True  # the full path below reads this enclosure instead of computing it again
+                t_ok = _ratio_gradient_t(P, W, kc, kerr, klo, khi, dkl, dkh, gdkl, gdkh, r, True, wwl, wwh, tl, th,
+                                         sl_, sh_)
+            if t_ok:
+                excluded = False
+                for a in range(m):
+                    if tl[a] > 0.0 or th[a] < 0.0:
+                        excluded = True
+                if excluded:
+                    out_f[F_CENTRE, b] = p_c / s_c if s_c > 0 else np.inf
+                    for a in range(m):
+                        out_g[G_LO, b, a] = tl[a]
+                        out_g[G_HI, b, a] = th[a]
+                    continue
         q_lo, q_hi = _form(P, v0 * w0, v0 * w1 + v1 * w0, v1 * w1, W, kc, kerr, klo, khi, dkl, dkh, geometric,
                            Gc, Gu, r, gl, gh)[:2]
         ps_lo = _form(P, pp0 - ss0, pp1 - ss1, pp2 - ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
@@ -746,8 +777,10 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, basis, tau0, 
             ok = ok and pos and np.isfinite(f_hi)
             # the same gradient through t = |w| / mu, without the eigenvectors' angle range (which widens with
             # the box near isotropy): where both apply, their intersection
-            if not geometric and _ratio_gradient_t(P, W, kc, kerr, klo, khi, dkl, dkh, gdkl, gdkh, r, pos, wwl,
-                                                   wwh, tl, th, sl_, sh_):
+            if not t_done and not geometric:
+                t_ok = _ratio_gradient_t(P, W, kc, kerr, klo, khi, dkl, dkh, gdkl, gdkh, r, pos, wwl, wwh, tl, th,
+                                         sl_, sh_)
+            if t_ok:
                 for a in range(m):
                     x = mx(gl[a], tl[a]) if ok else tl[a]
                     y = mn(gh[a], th[a]) if ok else th[a]
@@ -921,7 +954,7 @@ def load_form_kernels(pk) -> None:
     """
     N, S, m, B = 1, 2, 1, 2
     form_box_bounds(np.zeros(B, dtype=np.int64), np.full((B, m), -0.5), np.full((B, m), 0.5), Q_KDIR,
-                    np.zeros((B, 2)), True, True, np.ones((N, S, m)), np.zeros((N, S)), np.ones(S),
+                    np.zeros((B, 2)), True, True, False, np.ones((N, S, m)), np.zeros((N, S)), np.ones(S),
                     np.ones((N, S, 3)), np.zeros((N, S)), False, np.zeros((1, 3)), np.zeros((1, 1, 3)),
                     np.zeros((1, 1)), np.zeros((1, 1, 3)), pk, np.empty((B, m)), np.empty((3, B)),
                     np.empty((2, B), dtype=np.bool_), np.empty((2, B, m)))

@@ -51,7 +51,8 @@ class FormProblem(LndetProblem):
         else:
             self._kG = (np.zeros((1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)), np.zeros((1, 1, 3)))
 
-    def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False, sense: str | None = None):
+    def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False, sense: str | None = None,
+                    skip_dropped: bool = False):
         """Bounds of the objective over boxes, and the value at their centres.
 
         Returns
@@ -65,6 +66,9 @@ class FormProblem(LndetProblem):
 
         With ``sense="max"`` the bounds that only sharpen ``f_lo`` (a minimum's) are skipped.  A box that holds
         no feasible point (``keep`` False) has NaN bounds and centre value (the compiled loop does not bound it).
+        With ``skip_dropped`` (and ``gradient``), an anisotropy box whose gradient enclosure through
+        ``t = |w| / mu`` excludes 0 has NaN bounds and that enclosure: the search drops it unbounded (the
+        kernel's ``skip``).
         """
         if quantity not in QUANTITY_CODES:
             raise ValueError(f"unknown quantity {quantity!r}")
@@ -79,9 +83,9 @@ class FormProblem(LndetProblem):
         out_b = np.empty((2, B), dtype=np.bool_)
         out_g = np.empty((2, B, m)) if gradient else np.empty((2, 1, m))
         G0, Gu, Gn, Gang = self._kG
-        form_box_bounds(pose, lo, hi, QUANTITY_CODES[quantity], dirs, bool(gradient), sense != "max", self.basis,
-                        self.tau0, self.caps, self._kW, self._kphi2, self.geometric, G0, Gu, Gn, Gang, self.packed,
-                        out_c, out_f, out_b, out_g)
+        form_box_bounds(pose, lo, hi, QUANTITY_CODES[quantity], dirs, bool(gradient), sense != "max",
+                        bool(skip_dropped), self.basis, self.tau0, self.caps, self._kW, self._kphi2, self.geometric,
+                        G0, Gu, Gn, Gang, self.packed, out_c, out_f, out_b, out_g)
         st = dict(pose=pose, lo=lo, hi=hi, c=out_c, keep=out_b[B_KEEP], feas=out_b[B_FEASIBLE_CENTRE])
         out = (st, out_f[F_LO], out_f[F_HI], out_f[F_CENTRE])
         return out + ((out_g[G_LO], out_g[G_HI]),) if gradient else out
