@@ -8,6 +8,7 @@ appear at once (``BAR_DELAY`` 0) when stderr is a terminal, and never on a pipe.
 from __future__ import annotations
 
 import io
+import os
 import sys
 
 import pytest
@@ -75,11 +76,13 @@ def test_every_long_command_states_its_estimate_first(monkeypatch, tmp_path, nam
     assert lines.index(notes[0]) < min([i for i, line in enumerate(lines) if line.startswith("wrote ")] or [len(lines)])
 
 
-def test_the_control_map_names_its_quantity_and_its_one_core(monkeypatch, tmp_path):
+def test_the_control_map_names_its_quantity_and_its_cores(monkeypatch, tmp_path):
+    # a control map shares its poses among one forked worker per core (directional_range's workers)
     _, err = _run(monkeypatch, _control_map(tmp_path), tty=False)
     note = next(line for line in err.splitlines() if "expect about" in line)
     assert note.startswith("vsmlab: note: this map takes the certified range of k_d over the preload at about ")
-    assert note.endswith("on 1 core")
+    cores = os.cpu_count() or 1
+    assert note.endswith(f"on {cores} core{'s' if cores > 1 else ''}")
 
 
 def test_below_the_threshold_nothing_is_said(monkeypatch, tmp_path):

@@ -57,7 +57,7 @@ def check_quantity(quantity) -> str:
 
 def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEFAULT_RESOLUTION,
                  space: str = "consistent", *, cells: int | None = None, load=None, geometric: bool = False,
-                 direction=None, orientation: float = 0.0, progress=None):
+                 direction=None, orientation: float = 0.0, progress=None, workers: int = 1):
     """A quantity over the workspace of one kinematic solution.
 
     On the paper's grid of ``resolution`` points per axis (SPEC section 7, the grid of ``wssm``), or, with
@@ -91,6 +91,9 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         ``progress(done, total, what)`` as the computation proceeds: ``"extremes"`` (0 to 2) of the
         ``ln det`` range, ``"directional poses"`` of a control quantity's range (both extremes of every pose).
         True shows a line on stderr (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
+    workers : int, optional
+        Forked worker processes that share a control quantity's poses (``directional_range``'s ``workers``;
+        default 1; the same map for any count).  The ``ln det`` quantities run in this process.
 
     Returns
     -------
@@ -136,7 +139,7 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
             f"{mech.name} solution {solution_text(sol)} has no workspace point on the "
             f"{ws.resolution}x{ws.resolution} grid; try another solution, other link lengths or a finer resolution")
     values, rng = binding.compute(ws, space=space, load=load, geometric=geometric, direction=direction,
-                                  progress=check_progress(progress))
+                                  progress=check_progress(progress), workers=workers)
     return ws, values, binding.quantity.label, rng
 
 

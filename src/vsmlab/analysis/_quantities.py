@@ -50,7 +50,7 @@ class QuantityBinding:
     values: Callable
 
     def compute(self, ws, *, space: str = "consistent", load=None, geometric: bool = False, direction=None,
-                progress=None):
+                progress=None, workers: int = 1):
         """The quantity over a workspace, and the range it was read from.
 
         Parameters
@@ -65,6 +65,8 @@ class QuantityBinding:
         progress : callable, optional
             ``progress(done, total, what)``, passed on to ``function`` (``"extremes"`` of
             ``stiffness_range``, ``"directional poses"`` of ``directional_range``).
+        workers : int, optional
+            ``directional_range``'s worker processes (default 1); ``stiffness_range`` runs in this process.
 
         Returns
         -------
@@ -75,7 +77,7 @@ class QuantityBinding:
             rng = self.function(ws.config, space=space, load=load, geometric=geometric, progress=progress)
         else:
             rng = self.function(ws.config, self.argument, direction=direction, space=space, load=load,
-                                geometric=geometric, progress=progress)
+                                geometric=geometric, progress=progress, workers=workers)
         return self.values(ws, rng), rng
 
 

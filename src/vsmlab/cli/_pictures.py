@@ -7,6 +7,7 @@ fails fast and leaves no file behind; a map's figure and data are written both o
 
 from __future__ import annotations
 
+import os
 import sys
 
 from ..errors import OptionError
@@ -62,13 +63,15 @@ def _cmd_map(args):
         require_two_dof(mech, f"--quantity {args.quantity}")
     sol = solution_from_args(args, mech)
     orientation = orientation_from_args(args, [mech])
+    # a control quantity's poses are shared by one forked worker per core (the same map for any count); the
+    # ln det quantities' map is one search in this process
+    cores = (os.cpu_count() or 1) if control else 1
     extra = dict(load=load, geometric=args.geometric_stiffness, direction=direction, orientation=orientation,
-                 progress=TqdmProgress())
+                 progress=TqdmProgress(), workers=cores)
     from ..analysis import QUANTITY_BINDINGS
-    # the whole map is one search in this process: one core
     warn_if_slow([(mech, 1)], args.resolution, load, args.geometric_stiffness, "this map",
                  quantity=QUANTITY_BINDINGS[quantity.name].argument,
-                 cells=cells if args.resolution is None else None, cores=1)
+                 cells=cells if args.resolution is None else None, cores=cores)
     if args.resolution is None:
         ws, values, label, rng = map_quantity(mech, sol, args.quantity, space=args.preload_space, cells=cells, **extra)
     else:

@@ -940,7 +940,8 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
 
 def directional_range(config: Configuration, quantity: str = "kdir", *, direction=None, load=None,
                       space: str = "consistent", geometric: bool = False, tol: float = DEFAULT_RTOL,
-                      levels: int | None = None, max_boxes: int = _MAX_BOXES, progress=None) -> DirectionalRange:
+                      levels: int | None = None, max_boxes: int = _MAX_BOXES, progress=None,
+                      workers: int = 1) -> DirectionalRange:
     r"""Certified minimum and maximum of a directional stiffness quantity over the preload at every pose.
 
     The search runs over the preload and every VIA's co-contraction (SPEC section 11), subject to every
@@ -969,6 +970,11 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
     progress : callable, optional
         ``progress(done, total, what)``, called as chunks of poses finish (``what`` is
         ``"directional poses"``, ``total`` the valid poses).
+    workers : int, optional
+        Forked worker processes that share the poses (default 1: this process alone).  Every pose's search is
+        its own, budget included, so the result is the same, bit for bit, for any count; where processes cannot
+        be forked (not Linux), or there are too few poses to share, this process computes them all.  From a
+        program whose other threads hold locks (a server), keep 1.
 
     Returns
     -------
@@ -977,7 +983,7 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
     Raises
     ------
     OptionError
-        For an unknown quantity, a missing or superfluous ``direction``, or a bad ``tol``.
+        For an unknown quantity, a missing or superfluous ``direction``, a bad ``tol`` or ``workers``.
     InputError
         For a NaN direction or a bad load.
 
@@ -995,6 +1001,8 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
         raise OptionError(f"unknown directional quantity {quantity!r}; allowed: {', '.join(DIRECTIONAL_QUANTITIES)}")
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0 < tol < 1):
         raise OptionError(f"tol={tol!r} must be a number in (0, 1): the certificate's relative gap")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise OptionError(f"workers={workers!r} must be a positive integer: the worker processes")
     progress = check_progress(progress)
     N = config.n_poses
     if quantity == "kdir":
@@ -1006,6 +1014,11 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
         if direction is not None:
             raise OptionError(f"{quantity} takes no direction (only kdir does)")
         ang, dvec = None, None
+    if workers > 1:
+        pooled = _in_processes(config, int(workers), progress, ang, quantity=quantity, load=load,
+                               space=space, geometric=geometric, tol=tol, levels=levels, max_boxes=max_boxes)
+        if pooled is not None:
+            return pooled
     valid = config.valid
     ss = spring_space(config.subset(valid), space=space, load=load, geometric=geometric)
     n = ss.n_poses
@@ -1074,6 +1087,87 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
     cert_all[valid] = certified
     return DirectionalRange(quantity, config.x, ang, _expand(valid, feasible), extremes["min"], extremes["max"],
                             cert_all)
+
+
+#: The fewest valid poses a worker process is given (:func:`_in_processes`): below it forking and gathering the
+#: results cost more than the searches they share.
+_POOL_MIN_POSES = 64
+#: The least estimated time (the cost model's, on one core) of the poses for which worker processes are forked: a
+#: fork, the kernels' loading and the results' way back cost some 0.05-0.1 s (4R^RR, k_d over 2,985 poses: 0.13 s
+#: in one process, 0.19 s shared between two).
+_POOL_MIN_SECONDS = 0.5
+#: Blocks of poses per worker process: more than one, so that a worker whose block ends first takes another.
+_POOL_BLOCKS_PER_WORKER = 2
+
+
+def _in_processes(config: Configuration, workers: int, progress, ang, **kwargs):
+    """:func:`directional_range` with its poses shared among ``workers`` forked processes
+    (:func:`vsmlab.analysis._pool.worker_pool`), or None where that does not apply (no fork, or fewer than two
+    workers' worth of valid poses: :data:`_POOL_MIN_POSES`).  ``ang`` (N,): every pose's direction (``kdir``),
+    else None.
+
+    The poses are dealt to the blocks in turn (pose ``i`` to block ``i mod n``: neighbouring poses of a map cost
+    alike, so every block gets its share of the slow ones), some blocks per worker
+    (:data:`_POOL_BLOCKS_PER_WORKER`), each a ``directional_range`` of its own in one process; every pose's
+    search depends on that pose alone (its budget too: ``_MAX_LIVE_PER_POSE``, the levels), so the blocks'
+    results put back in place are those of one batch, bit for bit.  The compiled kernels and the spring tables
+    are loaded before the fork, so that the workers inherit them.
+    """
+    from .._pool import fork_available, worker_pool
+
+    from ._cost import control_dimension, per_pose_seconds
+
+    valid = np.flatnonzero(config.valid)
+    if valid.size < 2 * _POOL_MIN_POSES or not fork_available():
+        return None
+    loaded = kwargs["geometric"] or (kwargs["load"] is not None and bool(np.any(np.asarray(kwargs["load"]) != 0)))
+    estimate = valid.size * per_pose_seconds(kwargs["quantity"], control_dimension(config.mechanism), loaded)
+    if estimate < _POOL_MIN_SECONDS:
+        return None  # the cost model's estimate: less than forking, loading and gathering would cost
+    N = config.n_poses
+    n_blocks = int(min(valid.size // _POOL_MIN_POSES, _POOL_BLOCKS_PER_WORKER * workers))
+    items = [np.arange(k, N, n_blocks) for k in range(n_blocks)]
+    counts = [int(np.count_nonzero(config.valid[rows])) for rows in items]
+
+    def block(rows):
+        return directional_range(config.subset(rows), direction=None if ang is None else ang[rows], **kwargs)
+
+    def before_fork():
+        # what every worker would otherwise load on its own: the compiled kernels (some 0.7 s from Numba's
+        # cache) and the spring tables (built once per law and process)
+        from ._kernels import load_kernels
+        spring_space(config.subset(valid[:1]), space=kwargs["space"], load=kwargs["load"],
+                     geometric=kwargs["geometric"]).tables
+        load_kernels()
+
+    parts = [None] * len(items)
+    done = 0
+    with worker_pool(block, items, workers=workers, processes=True, before_fork=before_fork,
+                     pack=_range_arrays) as results:
+        report_progress(progress, 0, valid.size, "directional poses")
+        for indices, rows in results:
+            for i, row in zip(indices, rows):
+                parts[i] = row
+                done += counts[i]
+            report_progress(progress, done, valid.size, "directional poses")
+    order = np.concatenate(items)
+    columns = []
+    for column in zip(*parts):
+        joined = np.concatenate(column)
+        out = np.empty_like(joined)
+        out[order] = joined
+        columns.append(out)
+    feasible, certified, *fields = columns
+    n = len(DirectionalExtreme.__dataclass_fields__)
+    return DirectionalRange(kwargs["quantity"], config.x, ang, feasible, DirectionalExtreme(*fields[:n]),
+                            DirectionalExtreme(*fields[n:]), certified)
+
+
+def _range_arrays(rng: DirectionalRange) -> tuple:
+    """A :class:`DirectionalRange`'s per-pose arrays as plain values (what a forked worker sends back):
+    ``(feasible, certified, *minimum's fields, *maximum's fields)``."""
+    ext = [getattr(e, f) for e in (rng.minimum, rng.maximum) for f in DirectionalExtreme.__dataclass_fields__]
+    return (rng.feasible, rng.certified, *ext)
 
 
 def _expand(valid, sub):
