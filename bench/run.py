@@ -473,7 +473,7 @@ def control_section(cfg: dict, log) -> dict:
             out["per_pose"][label] = case
     # the cost model's figures, from the cases above, in CPU time (a quiet machine's wall time for this one-core
     # work; steadier than the wall time of a shared one): per quantity and control dimension, the slowest
-    # design without a load; the load factor, the median over the loaded cases of loaded / unloaded
+    # design without a load; each quantity's load factor, the largest over the designs of loaded / unloaded
     calib = {q: {} for q, _ in CONTROL_QUANTITIES}
     factors = {q: [] for q, _ in CONTROL_QUANTITIES}
     cases = list(out["per_pose"].values())
@@ -484,9 +484,9 @@ def control_section(cfg: dict, log) -> dict:
             else:
                 plain = next(p for p in cases if p["design"] == c["design"] and p["load"] is None)
                 factors[q].append(v["per_pose_cpu_s"] / plain["quantities"][q]["per_pose_cpu_s"])
-    # the load factor per quantity (median over the designs); the cost model takes the largest (one factor for
-    # all four: an estimate on the high side never hides a slow run)
-    per_q = {q: float(np.median(f)) for q, f in factors.items() if f}
+    # the load factor per quantity: the largest over the designs (DIRECTIONAL_LOAD_FACTOR, on the high side, as the
+    # per-pose figures are the slowest design's: an estimate never hides a slow run)
+    per_q = {q: float(np.max(f)) for q, f in factors.items() if f}
     out["calibration"] = {"directional_seconds_per_pose": calib, "load_factor_by_quantity": per_q,
                           "load_factor": max(per_q.values()) if per_q else None}
     # the control maps of 4R^RR at geometry B on the default grid (quick: fewer cells), one after another
@@ -582,8 +582,8 @@ def _control_lines(results: dict) -> list:
               "load; `DIRECTIONAL_LOAD_FACTOR`): " + "; ".join(
                   f"{q}: " + ", ".join(f"m={m} {v:.2g} s" for m, v in sorted(per.items()))
                   for q, per in cal["directional_seconds_per_pose"].items())
-              + (f"; load factor {cal['load_factor']:.2g} (the largest of "
-                 + ", ".join(f"{q} {v:.2g}" for q, v in cal.get("load_factor_by_quantity", {}).items()) + ")"
+              + (f"; load factors (the largest over the designs) "
+                 + ", ".join(f"{q} {v:.2g}" for q, v in cal.get("load_factor_by_quantity", {}).items())
                  if cal["load_factor"] else ""), ""]
     mp = ct["maps"]
     cells = "the default grid" if mp["cells"] is None else f"{mp['cells']} cells"

@@ -31,7 +31,7 @@ def _results(run):
                 for k in ("paper", "measured")}
     control = {"poses": 4, "seed": 0, "timeout": 300.0, "per_pose": per_pose,
                "calibration": {"directional_seconds_per_pose": {q: {"2": 2e-3} for q, _ in run.CONTROL_QUANTITIES},
-                               "load_factor": 1.5},
+                               "load_factor_by_quantity": {"kdir": 1.5, "anisotropy": 1.2}, "load_factor": 1.5},
                "maps": {"design": "4R^RR", "geometry": "0.4,0.4,0.5", "cells": None, "rows": maps},
                "geometric": {"resolution": 201, "rows": geo}, "measured": {"resolution": 201, "spring": "s.csv",
                                                                           "rows": measured},
@@ -52,7 +52,7 @@ def test_the_control_summary_prints_every_goal_and_the_timeouts():
     assert "| A | 10 s (5 s CPU) | 20 s (5 s CPU) | 2x (1x CPU) |" in text
     assert "| 4R^RR | 5 s (2 s CPU) | 50 s (2 s CPU) | 10x (1x CPU) |" in text
     assert "1.2 s together (1.2 s CPU)" in text and "goal about 1 s: met" in text
-    assert "load factor 1.5" in text
+    assert "load factors (the largest over the designs) kdir 1.5, anisotropy 1.2" in text
     flat = run.flat_timings(_results(run))
     assert "control: Table 1 as two commands" in flat
     assert not any("lambda-min-range" in k for k in flat)  # a timed-out run is not a timing to compare

@@ -38,7 +38,10 @@ def test_a_directional_quantity_costs_every_pose_by_its_control_dimension(cached
     assert cost.poses == 10 and cost.exact_poses == 0
     assert cost.seconds == pytest.approx(10 * DIRECTIONAL_SECONDS_PER_POSE["anisotropy"][2], rel=1e-12)
     loaded = estimate_seconds([(four, 1)], 0, (0.0, -5.0), False, quantity="anisotropy", poses=10, cores=1)
-    assert loaded.seconds == pytest.approx(DIRECTIONAL_LOAD_FACTOR * cost.seconds, rel=1e-12)
+    assert loaded.seconds == pytest.approx(DIRECTIONAL_LOAD_FACTOR["anisotropy"] * cost.seconds, rel=1e-12)
+    # every quantity has its own factor, and a load never makes a range look cheaper
+    assert set(DIRECTIONAL_LOAD_FACTOR) == set(DIRECTIONAL_SECONDS_PER_POSE)
+    assert all(f >= 1.0 for f in DIRECTIONAL_LOAD_FACTOR.values())
     path = estimate_seconds([(four, 1)], 0, None, False, quantity="preload", poses=31, cores=1)
     assert path.seconds == pytest.approx(31 * PRELOAD_SECONDS_PER_POSE[2], rel=1e-12)
     with pytest.raises(KeyError, match="no cost figure"):

@@ -60,12 +60,14 @@ DIRECTIONAL_SECONDS_PER_POSE = {
 #: ``ln det``, ``k_d`` and ``K_x``, with and without the load (0, -5): 10-100 ms a row for m = 1, 60-420 ms for
 #: m = 2.
 PRELOAD_SECONDS_PER_POSE = {0: 5e-3, 1: 3e-2, 2: 3e-1}
-#: How much longer a directional range takes under a load (or with the geometric term): measured as above, the
-#: largest of the quantities' medians over the designs (``make bench`` of 2026-12-21, commit fef3ce7: kdir 3.7,
-#: lambda-min 5.9, lambda-max 4.6, anisotropy 1.3; without a load kdir and the eigenvalues skip their minimum's
-#: search, the maximum's interior and the grid's seeds).  An estimate on the high side for the others, never one
-#: that hides a slow run.
-DIRECTIONAL_LOAD_FACTOR = 5.9
+#: How much longer each directional range takes under a load (or with the geometric term): measured as above, per
+#: quantity the largest over the designs of loaded / unloaded CPU time per pose (``make bench`` of 2026-12-21,
+#: commit fef3ce7; without a load k_d and the eigenvalues skip their minimum's search, the maximum's interior and
+#: the grid's seeds, so a load costs them some 6x; the anisotropy searches every face either way).  On the high
+#: side (the largest design's factor on the largest design's time), never hiding a slow run: one factor for all
+#: four (5.9 before) had made a loaded anisotropy map's estimate 6x its time (4R^RR, 120 cells: 88 s said, 14.8 s
+#: taken).
+DIRECTIONAL_LOAD_FACTOR = {"kdir": 5.8, "lambda-min": 6.0, "lambda-max": 5.9, "anisotropy": 1.5}
 #: How much longer each control dimension beyond the largest listed makes a directional range.
 DIRECTIONAL_DIMENSION_FACTOR = 10.0
 
@@ -158,7 +160,8 @@ def per_pose_seconds(quantity: str, m: int, loaded: bool) -> float:
     if quantity == "preload":
         table, factor = PRELOAD_SECONDS_PER_POSE, 1.0
     else:
-        table, factor = DIRECTIONAL_SECONDS_PER_POSE[quantity], (DIRECTIONAL_LOAD_FACTOR if loaded else 1.0)
+        table = DIRECTIONAL_SECONDS_PER_POSE[quantity]
+        factor = DIRECTIONAL_LOAD_FACTOR[quantity] if loaded else 1.0
     top = max(table)
     per_pose = table[m] if m in table else table[top] * DIRECTIONAL_DIMENSION_FACTOR ** max(0, m - top)
     return per_pose * factor
