@@ -92,8 +92,9 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         ``ln det`` range, ``"directional poses"`` of a control quantity's range (both extremes of every pose).
         True shows a line on stderr (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
     workers : int, optional
-        Forked worker processes that share a control quantity's poses (``directional_range``'s ``workers``;
-        default 1; the same map for any count).  The ``ln det`` quantities run in this process.
+        Forked worker processes that share the poses of the certified branch and bound (``directional_range``'s
+        and ``stiffness_range``'s ``workers``; default 1; the same map for any count).  The exact path of
+        ``ln det`` runs in this process.
 
     Returns
     -------

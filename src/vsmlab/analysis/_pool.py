@@ -1,8 +1,10 @@
-"""The worker pool of a whole table: work items run in threads, or in forked processes that inherit them.
+"""The worker pool of a whole table, or of the poses of one search: work items run in threads, or in forked
+processes that inherit them.
 
 Public functions
 ----------------
 worker_pool    a context manager: every work item of a list computed by a pool, the results in order
+share_poses    a batch of poses dealt to blocks in forked workers, each pose's results put back in place
 fork_available whether this platform can fork worker processes (Linux; not Windows, not macOS by default)
 forked_work    what forked workers would inherit now (empty outside a :func:`worker_pool` that forks)
 
@@ -20,7 +22,7 @@ import sys
 import threading
 from contextlib import contextmanager
 
-__all__ = ["worker_pool", "fork_available", "forked_work"]
+__all__ = ["worker_pool", "share_poses", "fork_available", "forked_work"]
 
 #: ``[function, items, pack]`` of the :func:`worker_pool` forking now, for the processes it forks (which
 #: inherit it: nothing is pickled but what ``pack`` returns).
@@ -193,3 +195,69 @@ class _Threads:
 def _same(value):
     """``value`` itself (the default ``pack``)."""
     return value
+
+
+#: The fewest valid poses a worker of :func:`share_poses` is given: below it forking and gathering the results
+#: cost more than the searches they share.
+SHARE_MIN_POSES = 64
+#: Blocks of poses per worker of :func:`share_poses`: more than one, so that a worker whose block ends first
+#: takes another.
+SHARE_BLOCKS_PER_WORKER = 2
+
+
+def share_poses(compute, valid, workers: int, *, before_fork=None, progress=None, what: str = "poses"):
+    """Per-pose results of a batch of poses computed in blocks by ``workers`` forked processes.
+
+    The poses are dealt to ``n = min(V // SHARE_MIN_POSES, SHARE_BLOCKS_PER_WORKER * workers)`` blocks in turn
+    (pose ``i`` to block ``i mod n``; ``V`` the valid poses): neighbouring poses of a map cost alike, so every
+    block gets its share of the slow ones.  For a computation in which every pose's result depends on that pose
+    alone, the columns put back in place are those of one batch, bit for bit, whatever ``workers``.
+
+    Parameters
+    ----------
+    compute : callable
+        ``compute(rows) -> tuple of ndarray``, each of shape ``(len(rows), ...)``: the per-pose results of the
+        poses ``rows`` (int array), run in a forked worker (its result pickled back: plain arrays only).
+    valid : ndarray of bool, shape (N,)
+        The poses that are searched (the others are dealt too, and cost nothing).
+    workers : int
+    before_fork : callable, optional
+        Called once before the fork (what every worker should inherit, e.g. the compiled kernels).
+    progress : callable, optional
+        ``progress(done, total, what)`` as blocks finish, ``total`` the valid poses.
+    what : str, optional
+
+    Returns
+    -------
+    list of ndarray or None
+        Every column over all N poses; None where sharing does not apply (fewer than two workers' worth of valid
+        poses, fewer than two workers, or no fork on this platform): the caller computes the batch itself.
+    """
+    import numpy as np  # here: the table's pool itself needs no NumPy at import
+
+    N = valid.shape[0]
+    n_valid = int(np.count_nonzero(valid))
+    if workers < 2 or n_valid < 2 * SHARE_MIN_POSES or not fork_available():
+        return None
+    n_blocks = int(min(n_valid // SHARE_MIN_POSES, SHARE_BLOCKS_PER_WORKER * workers))
+    items = [np.arange(k, N, n_blocks) for k in range(n_blocks)]
+    counts = [int(np.count_nonzero(valid[rows])) for rows in items]
+    parts = [None] * n_blocks
+    done = 0
+    with worker_pool(compute, items, workers=workers, processes=True, before_fork=before_fork) as results:
+        if progress is not None:
+            progress(0, n_valid, what)
+        for indices, rows in results:
+            for i, row in zip(indices, rows):
+                parts[i] = row
+                done += counts[i]
+            if progress is not None:
+                progress(done, n_valid, what)
+    order = np.concatenate(items)
+    columns = []
+    for column in zip(*parts):
+        joined = np.concatenate(column)
+        out = np.empty_like(joined)
+        out[order] = joined
+        columns.append(out)
+    return columns

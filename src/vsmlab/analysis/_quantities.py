@@ -66,7 +66,8 @@ class QuantityBinding:
             ``progress(done, total, what)``, passed on to ``function`` (``"extremes"`` of
             ``stiffness_range``, ``"directional poses"`` of ``directional_range``).
         workers : int, optional
-            ``directional_range``'s worker processes (default 1); ``stiffness_range`` runs in this process.
+            The worker processes of ``function`` (default 1): forked where it shares its poses (the certified
+            branch and bound, with enough work), the same result for any count.
 
         Returns
         -------
@@ -74,7 +75,8 @@ class QuantityBinding:
         rng : StiffnessRange or DirectionalRange
         """
         if self.argument is None:
-            rng = self.function(ws.config, space=space, load=load, geometric=geometric, progress=progress)
+            rng = self.function(ws.config, space=space, load=load, geometric=geometric, progress=progress,
+                                workers=workers)
         else:
             rng = self.function(ws.config, self.argument, direction=direction, space=space, load=load,
                                 geometric=geometric, progress=progress, workers=workers)

@@ -63,9 +63,12 @@ def _cmd_map(args):
         require_two_dof(mech, f"--quantity {args.quantity}")
     sol = solution_from_args(args, mech)
     orientation = orientation_from_args(args, [mech])
-    # a control quantity's poses are shared by one forked worker per core (the same map for any count); the
-    # ln det quantities' map is one search in this process
-    cores = (os.cpu_count() or 1) if control else 1
+    # the certified branch and bound (a control quantity; ln det under a load, with the geometric term or a law
+    # the exact path does not take) shares its poses among one forked worker per core: the same map for any
+    # count; the exact path is one NumPy pass in this process
+    from ..analysis import exact_path_applies
+    exact = not control and exact_path_applies(mech, mech.null_dim, load, args.geometric_stiffness)[0]
+    cores = 1 if exact else (os.cpu_count() or 1)
     extra = dict(load=load, geometric=args.geometric_stiffness, direction=direction, orientation=orientation,
                  progress=TqdmProgress(), workers=cores)
     from ..analysis import QUANTITY_BINDINGS

@@ -1089,74 +1089,47 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
                             cert_all)
 
 
-#: The fewest valid poses a worker process is given (:func:`_in_processes`): below it forking and gathering the
-#: results cost more than the searches they share.
-_POOL_MIN_POSES = 64
 #: The least estimated time (the cost model's, on one core) of the poses for which worker processes are forked: a
 #: fork, the kernels' loading and the results' way back cost some 0.05-0.1 s (4R^RR, k_d over 2,985 poses: 0.13 s
 #: in one process, 0.19 s shared between two).
 _POOL_MIN_SECONDS = 0.5
-#: Blocks of poses per worker process: more than one, so that a worker whose block ends first takes another.
-_POOL_BLOCKS_PER_WORKER = 2
 
 
 def _in_processes(config: Configuration, workers: int, progress, ang, **kwargs):
     """:func:`directional_range` with its poses shared among ``workers`` forked processes
-    (:func:`vsmlab.analysis._pool.worker_pool`), or None where that does not apply (no fork, or fewer than two
-    workers' worth of valid poses: :data:`_POOL_MIN_POSES`).  ``ang`` (N,): every pose's direction (``kdir``),
-    else None.
+    (:func:`vsmlab.analysis._pool.share_poses`: blocks of poses dealt in turn, each a ``directional_range`` of
+    its own), or None where that does not apply (too few poses, no fork, or an estimate on one core under
+    :data:`_POOL_MIN_SECONDS`).  ``ang`` (N,): every pose's direction (``kdir``), else None.
 
-    The poses are dealt to the blocks in turn (pose ``i`` to block ``i mod n``: neighbouring poses of a map cost
-    alike, so every block gets its share of the slow ones), some blocks per worker
-    (:data:`_POOL_BLOCKS_PER_WORKER`), each a ``directional_range`` of its own in one process; every pose's
-    search depends on that pose alone (its budget too: ``_MAX_LIVE_PER_POSE``, the levels), so the blocks'
-    results put back in place are those of one batch, bit for bit.  The compiled kernels and the spring tables
-    are loaded before the fork, so that the workers inherit them.
+    Every pose's search depends on that pose alone (its budget too: ``_MAX_LIVE_PER_POSE``, the levels), so
+    the blocks' results put back in place are those of one batch, bit for bit.  The compiled kernels and the
+    spring tables are loaded before the fork, so that the workers inherit them.
     """
-    from .._pool import fork_available, worker_pool
-
+    from .._pool import share_poses
     from ._cost import control_dimension, per_pose_seconds
 
-    valid = np.flatnonzero(config.valid)
-    if valid.size < 2 * _POOL_MIN_POSES or not fork_available():
-        return None
+    valid = config.valid
     loaded = kwargs["geometric"] or (kwargs["load"] is not None and bool(np.any(np.asarray(kwargs["load"]) != 0)))
-    estimate = valid.size * per_pose_seconds(kwargs["quantity"], control_dimension(config.mechanism), loaded)
-    if estimate < _POOL_MIN_SECONDS:
+    per_pose = per_pose_seconds(kwargs["quantity"], control_dimension(config.mechanism), loaded)
+    if np.count_nonzero(valid) * per_pose < _POOL_MIN_SECONDS:
         return None  # the cost model's estimate: less than forking, loading and gathering would cost
-    N = config.n_poses
-    n_blocks = int(min(valid.size // _POOL_MIN_POSES, _POOL_BLOCKS_PER_WORKER * workers))
-    items = [np.arange(k, N, n_blocks) for k in range(n_blocks)]
-    counts = [int(np.count_nonzero(config.valid[rows])) for rows in items]
 
     def block(rows):
-        return directional_range(config.subset(rows), direction=None if ang is None else ang[rows], **kwargs)
+        return _range_arrays(directional_range(config.subset(rows), direction=None if ang is None else ang[rows],
+                                               **kwargs))
 
     def before_fork():
         # what every worker would otherwise load on its own: the compiled kernels (some 0.7 s from Numba's
         # cache) and the spring tables (built once per law and process)
         from ._kernels import load_kernels
-        spring_space(config.subset(valid[:1]), space=kwargs["space"], load=kwargs["load"],
+        spring_space(config.subset(np.flatnonzero(valid)[:1]), space=kwargs["space"], load=kwargs["load"],
                      geometric=kwargs["geometric"]).tables
         load_kernels()
 
-    parts = [None] * len(items)
-    done = 0
-    with worker_pool(block, items, workers=workers, processes=True, before_fork=before_fork,
-                     pack=_range_arrays) as results:
-        report_progress(progress, 0, valid.size, "directional poses")
-        for indices, rows in results:
-            for i, row in zip(indices, rows):
-                parts[i] = row
-                done += counts[i]
-            report_progress(progress, done, valid.size, "directional poses")
-    order = np.concatenate(items)
-    columns = []
-    for column in zip(*parts):
-        joined = np.concatenate(column)
-        out = np.empty_like(joined)
-        out[order] = joined
-        columns.append(out)
+    columns = share_poses(block, valid, workers, before_fork=before_fork, progress=progress,
+                          what="directional poses")
+    if columns is None:
+        return None
     feasible, certified, *fields = columns
     n = len(DirectionalExtreme.__dataclass_fields__)
     return DirectionalRange(kwargs["quantity"], config.x, ang, feasible, DirectionalExtreme(*fields[:n]),

@@ -49,7 +49,7 @@ METHODS = ("auto", "exact", "general")
 # --------------------------------------------------------------------------------------------------
 def stiffness_range(config: Configuration, *, load=None, space: str = "consistent", geometric: bool = False,
                     method: str = "auto", starts: int = 4, seed: int = 0, progress=None,
-                    tol: float = DEFAULT_TOLERANCE) -> StiffnessRange:
+                    tol: float = DEFAULT_TOLERANCE, workers: int = 1) -> StiffnessRange:
     r"""Maximise and minimise ``ln det K_x`` at every pose of a configuration (SPEC section 6).
 
     At each pose the torques are ``tau = A^+T f + N u`` and every spring must stay within
@@ -85,6 +85,12 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         Certificate tolerance: the gap in ``ln det K_x`` at which the searches stop (default 1e-6).  Each
         extreme reports its ``bound`` and ``gap``; ``certified`` is False where a pose's search ran out of its
         budget before the gap closed.
+    workers : int, optional
+        Forked worker processes that share the poses of the general path (default 1: this process alone;
+        :func:`vsmlab.analysis._pool.share_poses`).  Every pose's search is its own, so the result is the same,
+        bit for bit, for any count; the exact path, poses the cost model puts under 0.5 s on one core, and
+        platforms that cannot fork (not Linux) run in this process.  From a program whose other threads hold
+        locks (a server), keep 1.
 
     Returns
     -------
@@ -95,8 +101,8 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     Raises
     ------
     OptionError
-        For an unknown ``method`` or ``space``, ``starts`` not a positive integer, or ``method="exact"``
-        where the exact path does not apply (the message says why).
+        For an unknown ``method`` or ``space``, ``starts`` or ``workers`` not a positive integer, or
+        ``method="exact"`` where the exact path does not apply (the message says why).
     InputError
         If ``load`` is not two finite numbers.
 
@@ -144,6 +150,8 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
         raise OptionError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0 < tol < 1):
         raise OptionError(f"tol={tol!r} must be a number in (0, 1): the certificate's gap in ln det K_x")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise OptionError(f"workers={workers!r} must be a positive integer: the worker processes")
     progress = check_progress(progress)
     mech = config.mechanism
     f = as_load(load, config.A.shape[-1])
@@ -152,6 +160,11 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     if method == "exact" and not ok:
         raise OptionError(f"the exact path does not apply here: {why}; use method='general' or 'auto'")
     use_exact = ok and method != "general"
+    if workers > 1 and not use_exact:
+        shared = _in_processes(config, int(workers), progress, sp.kind, f, load=load, space=space,
+                               geometric=geometric, method=method, tol=tol)
+        if shared is not None:
+            return shared
     N = config.n_poses
     d = sp.dim
     nv = sum(isinstance(c.joint, VIA) for c in mech.actuated)
@@ -184,6 +197,57 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
     return StiffnessRange(config.x, config.solution, sp.kind, f, bool(geometric),
                           "exact" if use_exact else "general", feasible, extremes[0], extremes[1], certified,
                           stable, np.asarray(valid, dtype=bool).copy())
+
+
+#: The least estimated time (the cost model's, on one core) of the general path's poses for which worker
+#: processes are forked (as ``directional_range``'s: a fork, the kernels and the results' way back cost some
+#: 0.05-0.1 s).
+_POOL_MIN_SECONDS = 0.5
+#: The fields of a :class:`StiffnessExtreme`, in order.
+_EXTREME_FIELDS = ("lndet", "K", "torque", "deflection", "preload", "residual_force", "bound", "gap")
+
+
+def _in_processes(config: Configuration, workers: int, progress, kind: str, f, **kwargs):
+    """:func:`stiffness_range`'s general path with its poses shared among ``workers`` forked processes
+    (:func:`vsmlab.analysis._pool.share_poses`), or None where that does not apply.  ``kind``, ``f``: the
+    preload space's name and the load, as the caller resolved them; ``progress`` counts ``"stiffness poses"``.
+
+    Every pose's search is its own (its budget, its closed forms, the maximum's verdict that the minimum reads),
+    so the blocks' results put back in place are one batch's, bit for bit.  The kernels and the joint tables
+    are loaded before the fork.
+    """
+    from .._pool import share_poses
+    from ._cost import estimate_seconds
+
+    mech = config.mechanism
+    n_valid = int(np.count_nonzero(config.valid))
+    if n_valid == 0:
+        return None
+    cost = estimate_seconds([(mech, 1)], 0, kwargs["load"], kwargs["geometric"], poses=n_valid, cores=1)
+    if cost.seconds < _POOL_MIN_SECONDS:
+        return None  # less than forking, loading and gathering would cost
+
+    def block(rows):
+        r = stiffness_range(config.subset(rows), **kwargs)
+        return (r.feasible, r.certified, r.stable, r.valid,
+                *(getattr(e, f) for e in (r.minimum, r.maximum) for f in _EXTREME_FIELDS))
+
+    def before_fork():
+        from ._kernels import load_kernels
+        from ._tables import joint_tables
+        joint_tables(mech)
+        load_kernels()
+
+    columns = share_poses(block, config.valid, workers, before_fork=before_fork, progress=progress,
+                          what="stiffness poses")
+    if columns is None:
+        return None
+    feasible, certified, stable, valid, *fields = columns
+    n = len(_EXTREME_FIELDS)
+    minimum = StiffnessExtreme(**dict(zip(_EXTREME_FIELDS, fields[:n])))
+    maximum = StiffnessExtreme(**dict(zip(_EXTREME_FIELDS, fields[n:])))
+    return StiffnessRange(config.x, config.solution, kind, f, bool(kwargs["geometric"]), "general", feasible,
+                          minimum, maximum, certified, stable, valid)
 
 
 def _expand(valid, sub_values):
