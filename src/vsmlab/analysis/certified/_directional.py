@@ -746,13 +746,20 @@ class FormQuantity:
         # the eigenvalues' extremes are polished towards isotropy once, before the faces' searches (_extreme):
         # polishing every face's incumbent at these levels too changed no box count on 40 poses of 4R^RR and
         # 2R^R^R, with and without a load, and cost a seventh of lambda_min's explorer map
-        if (self.quantity, sense) == ("anisotropy", "min"):
+        # a 1-D search (a 1-D control space, or an edge of a 2-D one) is left to its boxes (_POLISH_MIN_DIMENSION)
+        if (self.quantity, sense) == ("anisotropy", "min") and self.space.m >= _POLISH_MIN_DIMENSION:
             best, best_u = _polish_isotropy(self.space, self.quantity, -1.0, best, best_u, live)
         return best, best_u
 
 
 #: The extremes that an isotropic ``K_x`` may hold (:func:`_polish_isotropy`).
 _ISOTROPIC_EXTREMES = (("anisotropy", "min"), ("lambda-max", "min"), ("lambda-min", "max"))
+#: The smallest dimension of a search whose incumbents are polished towards isotropy: on a segment an isotropic
+#: ``K_x`` is one point, which the boxes close in on (halving the segment) as fast, and the polish's steps were
+#: pure cost (3R^RR, 400 poses each of geometries A and B, with and without (0, -5): the anisotropy 623 -> 369 ms,
+#: lambda_max 82 -> 79, lambda_min 85 -> 79 ms under the load; the minima no more than 1.9e-7 relative above the
+#: polished ones, within the certificate's 1e-6).
+_POLISH_MIN_DIMENSION = 2
 
 
 def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_z):
@@ -915,7 +922,7 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
     # an isotropic K_x is an interior point: where the extreme lies on the boundary (top < m) the polish does not
     # reach it (4R^RR and 2R^R^R without a load, lambda_min's maximum, 40 poses: 680 and 636 edge boxes with or
     # without it, 2.0 and 1.4 ms more with it; 3R^RR: its vertices are the whole boundary, the seeds)
-    if (quantity, sense) in _ISOTROPIC_EXTREMES and not at_zero and top == m:
+    if (quantity, sense) in _ISOTROPIC_EXTREMES and not at_zero and top == m and m >= _POLISH_MIN_DIMENSION:
         starts = None
         if gp.size and quantity == "anisotropy" and m >= 2:
             # the next best seeds of every pose start runs too: from the best alone (often a vertex, where the
