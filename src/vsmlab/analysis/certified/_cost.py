@@ -192,8 +192,8 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         Poses per kinematic solution, given (one pose, the rows of a path, a pose times its directions):
         no workspace is computed.
     cores : int, optional
-        Cores the work is divided over (default all: :func:`~vsmlab.analysis.stiffness_table`'s workers; a
-        map or a single search runs on one).
+        Cores the work is divided over (default all: :func:`~vsmlab.analysis.stiffness_table`'s workers, and
+        ``vsmlab map``'s where the branch and bound shares its poses; one search in one process runs on one).
 
     Returns
     -------
