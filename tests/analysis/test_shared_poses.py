@@ -11,7 +11,7 @@ import vsmlab
 from vsmlab.analysis import directional_range, stiffness_range, workspace_fitted
 from vsmlab.analysis import _pool
 from vsmlab.analysis._pool import fork_available
-from vsmlab.analysis.certified import _directional, _range
+from vsmlab.analysis.certified import _directional
 from vsmlab.errors import OptionError
 
 needs_fork = pytest.mark.skipif(not fork_available(), reason="worker processes are forked (Linux)")
@@ -60,7 +60,7 @@ def test_shared_poses_give_one_process_result_bit_for_bit_for_the_anisotropy():
 @needs_fork
 def test_shared_poses_with_a_load_and_a_direction_per_pose(monkeypatch):
     # below the cost threshold the pool would not fork: lowered here so that this small case takes it
-    monkeypatch.setattr(_directional, "_POOL_MIN_SECONDS", 0.0)
+    monkeypatch.setattr(_pool, "SHARE_MIN_SECONDS", 0.0)
     cfg = _grid_config("2R^R^R", 22)
     assert int(np.count_nonzero(cfg.valid)) >= 2 * _pool.SHARE_MIN_POSES
     direction = np.linspace(0.0, 170.0, cfg.n_poses)
@@ -76,11 +76,11 @@ def test_shared_poses_with_a_load_and_a_direction_per_pose(monkeypatch):
 def test_few_or_cheap_poses_run_in_this_process(monkeypatch):
     cfg = _grid_config("3R^RR", 4)
     # too few valid poses to share: no pool is asked for (the function would fail if it were)
-    monkeypatch.setattr(_directional, "_POOL_MIN_SECONDS", 0.0)
+    monkeypatch.setattr(_pool, "SHARE_MIN_SECONDS", 0.0)
     assert _directional._in_processes(cfg, 2, None, None, quantity="lambda-min", load=None, space="consistent",
                                       geometric=False, tol=1e-6, levels=None, max_boxes=10_000) is None
     big = _grid_config("3R^RR", 20)
-    monkeypatch.setattr(_directional, "_POOL_MIN_SECONDS", 1e9)  # estimated cheaper than forking
+    monkeypatch.setattr(_pool, "SHARE_MIN_SECONDS", 1e9)  # estimated cheaper than forking
     assert _directional._in_processes(big, 2, None, None, quantity="lambda-min", load=None, space="consistent",
                                       geometric=False, tol=1e-6, levels=None, max_boxes=10_000) is None
     _same(directional_range(cfg, "lambda-min"), directional_range(cfg, "lambda-min", workers=2))
@@ -110,7 +110,7 @@ def _same_stiffness(a, b):
 @pytest.mark.parametrize("design_id, load, geometric", [("4R^RR", (0.0, -5.0), False), ("2R^R^R", (5.0, 0.0), True),
                                                         ("R^2RR+R^RR", (0.0, -5.0), False)])
 def test_shared_poses_give_one_process_stiffness_range_bit_for_bit(monkeypatch, design_id, load, geometric):
-    monkeypatch.setattr(_range, "_POOL_MIN_SECONDS", 0.0)  # small cases, shared all the same
+    monkeypatch.setattr(_pool, "SHARE_MIN_SECONDS", 0.0)  # small cases, shared all the same
     cfg = _grid_config(design_id, 22 if design_id != "4R^RR" else 14)
     assert int(np.count_nonzero(cfg.valid)) >= 2 * _pool.SHARE_MIN_POSES
     one = stiffness_range(cfg, load=load, geometric=geometric)
@@ -126,7 +126,7 @@ def test_the_exact_path_and_cheap_poses_stay_in_this_process(monkeypatch):
     rng = stiffness_range(cfg, workers=2, progress=lambda d, t, w: done.append(w))
     assert rng.method == "exact" and "stiffness poses" not in done
     _same_stiffness(stiffness_range(cfg), rng)
-    monkeypatch.setattr(_range, "_POOL_MIN_SECONDS", 1e9)
+    monkeypatch.setattr(_pool, "SHARE_MIN_SECONDS", 1e9)
     done.clear()
     rng = stiffness_range(cfg, load=(0.0, -5.0), workers=2, progress=lambda d, t, w: done.append(w))
     assert "stiffness poses" not in done

@@ -203,9 +203,14 @@ SHARE_MIN_POSES = 64
 #: Blocks of poses per worker of :func:`share_poses`: more than one, so that a worker whose block ends first
 #: takes another.
 SHARE_BLOCKS_PER_WORKER = 2
+#: The least estimated time (the cost model's, on one core) of a batch that :func:`share_poses` forks for: a fork,
+#: the kernels' loading and the results' way back cost some 0.05-0.1 s (4R^RR, k_d over 2,985 poses: 0.13 s in
+#: one process, 0.19 s shared between two).
+SHARE_MIN_SECONDS = 0.5
 
 
-def share_poses(compute, valid, workers: int, *, before_fork=None, progress=None, what: str = "poses"):
+def share_poses(compute, valid, workers: int, *, estimate: float, before_fork=None, progress=None,
+                what: str = "poses"):
     """Per-pose results of a batch of poses computed in blocks by ``workers`` forked processes.
 
     The poses are dealt to ``n = min(V // SHARE_MIN_POSES, SHARE_BLOCKS_PER_WORKER * workers)`` blocks in turn
@@ -221,6 +226,9 @@ def share_poses(compute, valid, workers: int, *, before_fork=None, progress=None
     valid : ndarray of bool, shape (N,)
         The poses that are searched (the others are dealt too, and cost nothing).
     workers : int
+    estimate : float
+        The batch's estimated seconds on one core (``estimate_seconds``): under :data:`SHARE_MIN_SECONDS` it is
+        not shared.
     before_fork : callable, optional
         Called once before the fork (what every worker should inherit, e.g. the compiled kernels).
     progress : callable, optional
@@ -231,13 +239,14 @@ def share_poses(compute, valid, workers: int, *, before_fork=None, progress=None
     -------
     list of ndarray or None
         Every column over all N poses; None where sharing does not apply (fewer than two workers' worth of valid
-        poses, fewer than two workers, or no fork on this platform): the caller computes the batch itself.
+        poses, fewer than two workers, an estimate under :data:`SHARE_MIN_SECONDS`, or no fork on this
+        platform): the caller computes the batch itself.
     """
     import numpy as np  # here: the table's pool itself needs no NumPy at import
 
     N = valid.shape[0]
     n_valid = int(np.count_nonzero(valid))
-    if workers < 2 or n_valid < 2 * SHARE_MIN_POSES or not fork_available():
+    if workers < 2 or n_valid < 2 * SHARE_MIN_POSES or estimate < SHARE_MIN_SECONDS or not fork_available():
         return None
     n_blocks = int(min(n_valid // SHARE_MIN_POSES, SHARE_BLOCKS_PER_WORKER * workers))
     items = [np.arange(k, N, n_blocks) for k in range(n_blocks)]

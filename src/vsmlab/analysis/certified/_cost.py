@@ -23,7 +23,7 @@ __all__ = ["CostEstimate", "estimate_seconds", "BRANCH_AND_BOUND_SECONDS_PER_POS
            "NO_CONVEXITY_FACTOR", "GEOMETRIC_FACTOR", "COMPILE_SECONDS", "EXACT_SECONDS_PER_POSE",
            "DIRECTIONAL_SECONDS_PER_POSE",
            "DIRECTIONAL_LOAD_FACTOR", "DIRECTIONAL_DIMENSION_FACTOR", "PRELOAD_SECONDS_PER_POSE",
-           "control_dimension", "per_pose_seconds"]
+           "control_dimension"]
 
 #: Seconds of the certified branch and bound per pose (both extremes, one core) by preload dimension; a
 #: dimension not listed takes 0.3 s.  From ``make bench`` (see the module docstring).
@@ -154,7 +154,7 @@ def closed_forms_only(mech, load, geometric: bool) -> bool:
             and not all(c.joint.spring.is_stiffening for c in mech.actuated))
 
 
-def per_pose_seconds(quantity: str, m: int, loaded: bool) -> float:
+def _per_pose(quantity: str, m: int, loaded: bool) -> float:
     """Seconds per pose of one directional range (:data:`DIRECTIONAL_SECONDS_PER_POSE`) or of ``preload_for``
     (``quantity="preload"``, :data:`PRELOAD_SECONDS_PER_POSE`, load or not)."""
     if quantity == "preload":
@@ -225,7 +225,7 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         if quantity is not None:
             n_search += n
             compiled = True
-            search += n * per_pose_seconds(quantity, control_dimension(mech), loaded)
+            search += n * _per_pose(quantity, control_dimension(mech), loaded)
             why = why or ("a load is applied" if loaded else "")
             continue
         ok, reason = exact_path_applies(mech, d, load, geometric)

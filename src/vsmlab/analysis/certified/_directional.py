@@ -1096,30 +1096,22 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
                             cert_all)
 
 
-#: The least estimated time (the cost model's, on one core) of the poses for which worker processes are forked: a
-#: fork, the kernels' loading and the results' way back cost some 0.05-0.1 s (4R^RR, k_d over 2,985 poses: 0.13 s
-#: in one process, 0.19 s shared between two).
-_POOL_MIN_SECONDS = 0.5
-
-
 def _in_processes(config: Configuration, workers: int, progress, ang, **kwargs):
     """:func:`directional_range` with its poses shared among ``workers`` forked processes
     (:func:`vsmlab.analysis._pool.share_poses`: blocks of poses dealt in turn, each a ``directional_range`` of
     its own), or None where that does not apply (too few poses, no fork, or an estimate on one core under
-    :data:`_POOL_MIN_SECONDS`).  ``ang`` (N,): every pose's direction (``kdir``), else None.
+    ``share_poses``' threshold).  ``ang`` (N,): every pose's direction (``kdir``), else None.
 
     Every pose's search depends on that pose alone (its budget too: ``_MAX_LIVE_PER_POSE``, the levels), so
     the blocks' results put back in place are those of one batch, bit for bit.  The compiled kernels and the
     spring tables are loaded before the fork, so that the workers inherit them.
     """
     from .._pool import share_poses
-    from ._cost import control_dimension, per_pose_seconds
+    from ._cost import estimate_seconds
 
     valid = config.valid
-    loaded = kwargs["geometric"] or (kwargs["load"] is not None and bool(np.any(np.asarray(kwargs["load"]) != 0)))
-    per_pose = per_pose_seconds(kwargs["quantity"], control_dimension(config.mechanism), loaded)
-    if np.count_nonzero(valid) * per_pose < _POOL_MIN_SECONDS:
-        return None  # the cost model's estimate: less than forking, loading and gathering would cost
+    cost = estimate_seconds([(config.mechanism, 1)], 0, kwargs["load"], kwargs["geometric"],
+                            quantity=kwargs["quantity"], poses=int(np.count_nonzero(valid)), cores=1)
 
     def block(rows):
         return _range_arrays(directional_range(config.subset(rows), direction=None if ang is None else ang[rows],
@@ -1133,8 +1125,8 @@ def _in_processes(config: Configuration, workers: int, progress, ang, **kwargs):
                      geometric=kwargs["geometric"]).tables
         load_kernels()
 
-    columns = share_poses(block, valid, workers, before_fork=before_fork, progress=progress,
-                          what="directional poses")
+    columns = share_poses(block, valid, workers, estimate=cost.seconds, before_fork=before_fork,
+                          progress=progress, what="directional poses")
     if columns is None:
         return None
     feasible, certified, *fields = columns

@@ -23,7 +23,7 @@ Both report, per pose and extreme, a bound of the true extreme and the gap to th
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 
@@ -199,12 +199,8 @@ def stiffness_range(config: Configuration, *, load=None, space: str = "consisten
                           stable, np.asarray(valid, dtype=bool).copy())
 
 
-#: The least estimated time (the cost model's, on one core) of the general path's poses for which worker
-#: processes are forked (as ``directional_range``'s: a fork, the kernels and the results' way back cost some
-#: 0.05-0.1 s).
-_POOL_MIN_SECONDS = 0.5
 #: The fields of a :class:`StiffnessExtreme`, in order.
-_EXTREME_FIELDS = ("lndet", "K", "torque", "deflection", "preload", "residual_force", "bound", "gap")
+_EXTREME_FIELDS = tuple(f.name for f in fields(StiffnessExtreme))
 
 
 def _in_processes(config: Configuration, workers: int, progress, kind: str, f, **kwargs):
@@ -224,8 +220,6 @@ def _in_processes(config: Configuration, workers: int, progress, kind: str, f, *
     if n_valid == 0:
         return None
     cost = estimate_seconds([(mech, 1)], 0, kwargs["load"], kwargs["geometric"], poses=n_valid, cores=1)
-    if cost.seconds < _POOL_MIN_SECONDS:
-        return None  # less than forking, loading and gathering would cost
 
     def block(rows):
         r = stiffness_range(config.subset(rows), **kwargs)
@@ -238,8 +232,8 @@ def _in_processes(config: Configuration, workers: int, progress, kind: str, f, *
         joint_tables(mech)
         load_kernels()
 
-    columns = share_poses(block, config.valid, workers, before_fork=before_fork, progress=progress,
-                          what="stiffness poses")
+    columns = share_poses(block, config.valid, workers, estimate=cost.seconds, before_fork=before_fork,
+                          progress=progress, what="stiffness poses")
     if columns is None:
         return None
     feasible, certified, stable, valid, *fields = columns
@@ -264,7 +258,7 @@ def _scatter(e: StiffnessExtreme, keep, valid, N, every: bool = False) -> Stiffn
     where poses are left out: two fields may share one array, e.g. the exact minimum's bound and lndet).
     """
     fields = {}
-    for name in ("lndet", "K", "torque", "deflection", "preload", "residual_force", "bound", "gap"):
+    for name in _EXTREME_FIELDS:
         v = getattr(e, name)
         if every:
             fields[name] = np.array(v, dtype=float, order="C")
