@@ -66,9 +66,12 @@ class ReferenceFormProblem(LndetProblem):
 
         def per_table(t, cols):
             klo, khi, slo, shi = t.bounds(tl[..., cols], th[..., cols])
-            return klo, khi, slo, shi, t.point(tcc[..., cols])[0], t.value_error(tcc[..., cols])
+            g, dg = t.point(tcc[..., cols])
+            c_lo, c_hi, smooth = t.curvature_bounds(tl[..., cols], th[..., cols])
+            return (klo, khi, slo, shi, g, t.value_error(tcc[..., cols]), dg, t.slope_error(tcc[..., cols]), c_lo,
+                    c_hi, smooth)
 
-        klo, khi, gslo, gshi, kc, kerr = per_group(self.groups, tc.shape, per_table)
+        klo, khi, gslo, gshi, kc, kerr, kp, serr, c_lo, c_hi, smooth = per_group(self.groups, tc.shape, per_table)
         # the bounds' mean-value forms: 0 joins the slopes where the box reaches past a capacity (the tables'
         # rule for a clipped interval); the gradient enclosures: the slopes at the feasible torques
         slo, shi = np.where(clipped, np.minimum(gslo, 0.0), gslo), np.where(clipped, np.maximum(gshi, 0.0), gshi)
@@ -76,6 +79,14 @@ class ReferenceFormProblem(LndetProblem):
         st = dict(pose=pose, lo=lo, hi=hi, c=c, r=r, keep=keep, feas=np.all(np.abs(tc) <= caps, axis=-1),
                   klo=np.maximum(klo, 0.0), khi=khi, kc=kc, kerr=kerr, W=self._fW[pose])
         st["dk"] = interval_product(slo[..., None], shi[..., None], B, B)  # d kappa_s / d z_a, (B, S, m)
+        # the second-order form (read by the anisotropy's bounds, "taylor_on"): kappa_s(t) = a_s + b_s (t - t_s) +
+        # R_s on the feasible torques about t_s, the centre's torque clipped (the compiled _second_order_data)
+        D = np.maximum(tcc - tl, th - tcc)
+        with np.errstate(invalid="ignore"):
+            ok = np.all((smooth > 0) & (D >= 0), axis=-1)
+            e = kerr + serr * D
+            st["taylor"] = dict(ok=ok, a=kc + kp * (tc - tcc), b=kp, B=B, r_lo=np.minimum(0.0, c_lo) * 0.5 * D * D - e,
+                                r_hi=np.maximum(0.0, c_hi) * 0.5 * D * D + e)
         st["gdk"] = interval_product(gslo[..., None], gshi[..., None], B, B)
         if self.geometric:
             st["Gc"] = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
@@ -115,7 +126,24 @@ class ReferenceFormProblem(LndetProblem):
             nat_lo, nat_hi = nat_lo + gc - wiggle, nat_hi + gc + wiggle
             g_lo, g_hi = g_lo + gu, g_hi + gu
         spread = np.sum(np.maximum(np.abs(g_lo), np.abs(g_hi)) * st["r"], axis=-1) + err
-        return np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread), fc, err, (g_lo, g_hi)
+        lo, hi = np.maximum(nat_lo, fc - spread), np.minimum(nat_hi, fc + spread)
+        if st.get("taylor_on"):
+            # f = c_f + g . (z - c) + R: the exact slopes at the centre, R the springs' remainders' interval
+            ty = st["taylor"]
+            with np.errstate(invalid="ignore"):  # a box whose ok is False may hold infinite remainders
+                const = np.sum(omega * ty["a"], axis=-1)
+                r_lo, r_hi = signed_sum(ty["r_lo"], ty["r_hi"], omega)
+                g = np.einsum("bs,bsa->ba", omega * ty["b"], ty["B"])
+                if "Gc" in st:
+                    const = const + gc
+                    g = g + gu
+                spread2 = np.sum(np.abs(g) * st["r"], axis=-1)
+                slack = 1e-12 * (np.abs(const) + spread2 + np.abs(r_lo) + np.abs(r_hi))
+                ok = ty["ok"]
+                lo = np.where(ok, np.maximum(lo, const - spread2 + r_lo - slack), lo)
+                hi = np.where(ok, np.minimum(hi, const + spread2 + r_hi + slack), hi)
+                st["taylor_last"] = (const + 0.5 * (r_lo + r_hi), 0.5 * (r_hi - r_lo) + slack, g)
+        return lo, hi, fc, err, (g_lo, g_hi)
 
     @staticmethod
     def _form_gradient(st, mu):
@@ -133,6 +161,7 @@ class ReferenceFormProblem(LndetProblem):
         """:meth:`vsmlab.analysis.certified._forms.FormProblem.form_bounds` in NumPy: the same arguments and
         returns (``st`` also holds the box state the NumPy formulas below read)."""
         st = self._form_state(pose, lo, hi)
+        st["taylor_on"] = quantity == "anisotropy"
         if quantity == "kdir":
             mu = form_coefficients(d, d)
             f_lo, f_hi, f_c, _, _ = self._form(st, mu)
@@ -332,11 +361,22 @@ def _zonotope_isotropy_lower(st, form):
     Then ``t - t_c = (|w| - t_c mu) / mu``.
     """
     B, m = st["r"].shape
-    forms = [form(st, np.broadcast_to(mu, (B, 3))) for mu in ([0.5, 0.0, -0.5], [0.0, 1.0, 0.0], [0.5, 0.0, 0.5])]
+    forms, second = [], []
+    for mu in ([0.5, 0.0, -0.5], [0.0, 1.0, 0.0], [0.5, 0.0, 0.5]):
+        forms.append(form(st, np.broadcast_to(mu, (B, 3))))
+        second.append(st.get("taylor_last"))
     centre = np.stack([f[2] for f in forms], axis=-1)  # (B, 3)
     r = st["r"]
     gm = np.stack([0.5 * (f[4][0] + f[4][1]) for f in forms], axis=1)  # (B, 3, m)
     eps = np.stack([f[3] + np.sum(0.5 * (f[4][1] - f[4][0]) * r, axis=-1) for f in forms], axis=-1)  # (B, 3)
+    if st.get("taylor_on"):
+        # the second-order forms' zonotope where it is the narrower (the compiled _isotropy_lower)
+        ok = st["taylor"]["ok"]
+        for i, (mid, rad, g) in enumerate(second):
+            use = ok & (rad < eps[:, i])
+            centre[:, i] = np.where(use, mid, centre[:, i])
+            gm[:, i] = np.where(use[:, None], g, gm[:, i])
+            eps[:, i] = np.where(use, rad, eps[:, i])
     gens = np.concatenate([gm * r[:, None, :], eps[:, :, None] * np.eye(3)[None]], axis=2)  # (B, 3, m + 3)
     mu_lo, mu_hi = forms[2][0], forms[2][1]
     cw = centre[:, :2]

@@ -281,6 +281,39 @@ def test_skipping_dropped_boxes_leaves_everything_the_search_reads(case, sense):
         assert not skipped.any(), "with the geometric term nothing is skipped"
 
 
+#: The cases whose laws have no curvature enclosure (a measured law, a user's callable law): no second-order form.
+FIRST_ORDER_ONLY = ("measured 3R^RR", "measured 4R^RR load", "softening 4R^RR load")
+
+
+def test_the_anisotropys_second_order_forms_tighten_its_bounds_where_they_apply(case):
+    """The anisotropy's bounds take the second-order forms (SPEC section 11) wherever every spring's law has a
+    curvature enclosure: against the reference with them turned off, the compiled bounds are as tight or tighter
+    on every box and strictly tighter on many (here at least a third of the kept boxes, on both sides); for the
+    measured and callable laws they are off, and the two agree."""
+    name, ss, prob, ref, pose, lo, hi, _ = case
+    st, f_lo, f_hi, _ = prob.form_bounds(pose, lo, hi, "anisotropy", sense="min")
+    first = ref._form_state
+
+    def first_order(*args):
+        s_ = first(*args)
+        s_["taylor"]["ok"][:] = False
+        return s_
+
+    ref._form_state = first_order
+    try:
+        _, r_lo, r_hi, _ = ref.form_bounds(pose, lo, hi, "anisotropy", sense="min")
+    finally:
+        ref._form_state = first
+    keep = st["keep"] & np.isfinite(r_lo) & np.isfinite(r_hi) & np.isfinite(f_lo) & np.isfinite(f_hi)
+    tol = REF_EPS * np.maximum(1.0, np.abs(r_hi[keep]))
+    assert np.all(f_lo[keep] >= r_lo[keep] - tol) and np.all(f_hi[keep] <= r_hi[keep] + tol)
+    lower, upper = f_lo[keep] > r_lo[keep] + tol, f_hi[keep] < r_hi[keep] - tol
+    if name in FIRST_ORDER_ONLY:
+        assert not lower.any() and not upper.any()
+    else:
+        assert lower.mean() >= 1 / 3 and upper.mean() >= 1 / 3, (name, lower.mean(), upper.mean())
+
+
 def test_load_form_kernels_compiles_the_production_signature():
     """``load_form_kernels`` with the production layout of packed tables leaves the kernel cached."""
     from vsmlab.analysis.certified._form_kernels import form_kernels_cached, load_form_kernels

@@ -84,3 +84,59 @@ def test_a_kinked_measured_law_has_its_one_sided_slope_and_convexity_at_zero():
     # across 0 the signed slope takes both sides
     _, _, dlo, dhi = table.bounds(np.array([-1e-6]), np.array([1e-6]))
     assert dlo <= right[0] and -right[0] <= dhi
+
+
+#: The closed-form laws of the second-order forms (``_tables._SMOOTH_LAWS``).
+SMOOTH_LAWS = {
+    "paper": vsmlab.paper_spring,
+    "linear": lambda: vsmlab.model.LinearSpring(k=4.0, gamma_max=1.5),
+    "cubic": lambda: vsmlab.model.CubicSpring(k1=2.0, k3=3.0, gamma_max=1.2),
+    "exponential": lambda: vsmlab.model.ExponentialSpring(k=1.0, a=1.5, gamma_max=1.5),
+}
+
+
+@pytest.mark.parametrize("name", list(SMOOTH_LAWS))
+def test_a_closed_form_laws_curvature_enclosure_holds_its_second_derivative(name):
+    """The enclosure of ``kappa''(tau)`` of a closed-form law's table over random torque intervals (of one cell and
+    below, up to the whole range) holds the second differences of the law's exact slopes inside them, and is finite:
+    these laws' ``kappa`` is smooth, at 0 too (``s''(0) = 0``: no kink of the even extension, which would turn the
+    forms off for an interval across 0)."""
+    law = SMOOTH_LAWS[name]()
+    table = kappa_table(law)
+    assert table.smooth
+    cap = table.cap
+    rng = np.random.default_rng(7)
+    n = 400
+    width = cap * 10.0 ** rng.uniform(-5, 0, n)
+    lo = rng.uniform(-cap, cap, n)
+    hi = np.minimum(lo + width, cap)
+    c_lo, c_hi, smooth = table.curvature_bounds(lo, hi)
+    kink = table.slopes[0] != 0.0  # g'(0+)
+    crosses = (lo <= 0) & (hi >= 0)
+    assert not kink and np.all(smooth) and np.any(crosses)
+    assert np.all(np.isfinite(c_lo) & np.isfinite(c_hi) & (c_lo <= c_hi))
+    gamma_of = lambda t: law.inverse(np.abs(t), clip=True)  # noqa: E731
+    for i in np.flatnonzero(smooth):
+        t = np.linspace(lo[i], hi[i], 41)
+        # kappa'(t) = s''(gamma) / s'(gamma) * sign(t) (kappa even in t); kappa'' by differences of kappa'
+        g = gamma_of(t)
+        dk = law.curvature(g) / law.stiffness(g) * np.sign(t)
+        h = np.diff(t)
+        ok = h > 1e-9 * cap
+        d2 = np.diff(dk)[ok] / h[ok]
+        scale = 1e-6 * (np.abs(c_lo[i]) + np.abs(c_hi[i]) + 1.0)
+        assert np.all(d2 >= c_lo[i] - scale) and np.all(d2 <= c_hi[i] + scale), (name, lo[i], hi[i])
+
+
+def test_tables_without_a_curvature_enclosure_say_so():
+    """A measured law (kinks at its knots), a user's callable law and a VIA's optimum have no curvature
+    enclosure: ``curvature_bounds`` is infinite and not smooth, so the second-order forms stay off."""
+    from .test_certified import kinked_fitted_spring
+
+    softening = LAWS["softening"]()
+    tables = [kappa_table(kinked_fitted_spring()), kappa_table(softening)]
+    tables += list(build_via_tables(vsmlab.paper_spring(), 512, kappa_table(vsmlab.paper_spring())))
+    for table in tables:
+        assert not table.smooth
+        c_lo, c_hi, smooth = table.curvature_bounds(np.array([0.1]), np.array([0.2]))
+        assert c_lo[0] == -np.inf and c_hi[0] == np.inf and not smooth[0]

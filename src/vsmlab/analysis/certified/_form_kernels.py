@@ -33,8 +33,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import (cell_value_error, contract_box, contract_scratch, imul, mn, mx, table_bounds, table_scratch,
-                       torque_ranges, value_slope, weighted)
+from ._kernels import (cell_errors, contract_box, contract_scratch, curvature_bounds, imul, mn, mx, table_bounds,
+                       table_scratch, torque_ranges, value_slope, weighted)
 
 __all__ = ["form_box_bounds", "form_tangent_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN",
            "Q_ANISOTROPY", "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
@@ -116,7 +116,85 @@ def _entries(P, W, k, geometric, Gc, out):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh):
+def _taylor_form(P, mu0, mu1, mu2, W, basis, ty, geometric, Gc, Gu, r, g):
+    r"""The second-order form of ``f = mu . (K11, K12, K22)`` over the box: per spring ``kappa_s(t) = a_s + b_s (t -
+    t_s) + R_s`` on its feasible torques (``R_s`` within the curvature enclosure times ``(t - t_s)^2 / 2``, plus the
+    tables' errors), so ``f = c_f + g . (z - c) + R`` with ``g`` the exact slope at the centre (into ``g`` (m,)).
+
+    Returns
+    -------
+    lo, hi : float
+        The bounds over the box (``c_f -+ sum_a |g_a| r_a`` plus ``R``'s interval).
+    mid, rad : float
+        ``c_f`` plus the middle of ``R``'s interval, and its half-width (a zonotope's centre and error generator).
+    """
+    tflag, tcn, tsl, trl, trh = ty
+    S = tcn.size
+    m = r.size
+    const = 0.0
+    rlo = 0.0
+    rhi = 0.0
+    for a in range(m):
+        g[a] = 0.0
+    for j in range(S):
+        om = W[P, j, 0] * mu0 + W[P, j, 1] * mu1 + W[P, j, 2] * mu2
+        const += om * tcn[j]
+        x, y = weighted(trl[j], trh[j], om)
+        rlo += x
+        rhi += y
+        for a in range(m):
+            g[a] += om * tsl[j] * basis[P, j, a]
+    if geometric:
+        const += Gc[0] * mu0 + Gc[1] * mu1 + Gc[2] * mu2
+        for a in range(m):
+            g[a] += Gu[P, a, 0] * mu0 + Gu[P, a, 1] * mu1 + Gu[P, a, 2] * mu2
+    spread = 0.0
+    for a in range(m):
+        spread += np.abs(g[a]) * r[a]
+    # round-off of the sums: 1e-12 of their size
+    slack = 1e-12 * (np.abs(const) + spread + np.abs(rlo) + np.abs(rhi))
+    return (const - spread + rlo - slack, const + spread + rhi + slack, const + 0.5 * (rlo + rhi),
+            0.5 * (rhi - rlo) + slack)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr, ty):
+    r"""Every spring's data for :func:`_taylor_form` on a box, into ``ty = (flag, a, b, R_lo, R_hi)``: on its
+    feasible torques ``[t_lo, t_hi]`` (the box's range clipped to the capacity) about ``t_s``, the centre's torque
+    clipped, ``kappa_s(t) = kc_s + b_s (t - t_s) + R_s`` with ``b_s`` the slope at ``t_s`` (``ty[2]``, set by the
+    caller, with its error in ``ty[4]``) and ``R_s`` within ``[min(0, k''_lo), max(0, k''_hi)] D^2 / 2`` (Taylor,
+    ``D = max(t_s - t_lo, t_hi - t_s)``) widened by the value's and the slope's errors (``kerr + serr D``); ``a_s =
+    kc_s + b_s (t_c - t_s)`` so that ``t - t_s = B_s . (z - c) + t_c - t_s``.  ``flag`` is False where some spring's
+    table has no curvature enclosure (not a closed-form law) or its range crosses the kink of an even ``kappa`` at 0.
+    """
+    tflag, tcn, tsl, trl, trh = ty
+    tflag[0] = True
+    for j in range(tc.size):
+        tb = joint[j]
+        ta = mx(tc[j] - tr[j], -caps[j])
+        tb_ = mn(tc[j] + tr[j], caps[j])
+        tcc = mn(mx(tc[j], -caps[j]), caps[j])
+        c2l, c2h, cross = curvature_bounds(cap_t, h_t, cells_t, soff, sp, log2, tb, ta, tb_)
+        D = mx(tcc - ta, tb_ - tcc)
+        if not (np.isfinite(c2l) and np.isfinite(c2h) and D >= 0.0) or (cross and slopes[voff[tb]] != 0.0):
+            tflag[0] = False
+            return
+        kp = tsl[j]
+        tcn[j] = kc[j] + kp * (tc[j] - tcc)
+        e_ = kerr[j] + trh[j] * D  # trh held the slope's error
+        trl[j] = mn(0.0, c2l) * 0.5 * D * D - e_
+        trh[j] = mx(0.0, c2h) * 0.5 * D * D + e_
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _tighten(P, mu0, mu1, mu2, W, basis, ty, geometric, Gc, Gu, r, tg, lo, hi):
+    """``[lo, hi]`` intersected with the second-order form's bounds of ``mu . (K11, K12, K22)``."""
+    t_lo, t_hi, _, _ = _taylor_form(P, mu0, mu1, mu2, W, basis, ty, geometric, Gc, Gu, r, tg)
+    return mx(lo, t_lo), mn(hi, t_hi)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg):
     """Bounds and centre value of ``f = mu . (K11, K12, K22)`` over the box, and its gradient enclosure.
 
     Parameters
@@ -178,11 +256,18 @@ def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, 
     for a in range(m):
         spread += mx(np.abs(gl[a]), np.abs(gh[a])) * r[a]
     spread += err
-    return mx(nat_lo, fc - spread), mn(nat_hi, fc + spread), fc, err
+    lo = mx(nat_lo, fc - spread)
+    hi = mn(nat_hi, fc + spread)
+    if ty[0][0]:
+        t_lo, t_hi, _, _ = _taylor_form(P, mu0, mu1, mu2, W, basis, ty, geometric, Gc, Gu, r, tg)
+        lo = mx(lo, t_lo)
+        hi = mn(hi, t_hi)
+    return lo, hi, fc, err
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, gm, eps, gw, gmu):
+def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, gm, eps, gw, gmu, basis, ty,
+                    tg):
     r"""A lower bound of the anisotropy over the box from a zonotope of ``(w, mu)``, ``w = ((K11 - K22) / 2, K12)``,
     ``mu = (K11 + K22) / 2`` (SPEC section 11; ``_zonotope_isotropy_lower`` of the NumPy reference).
 
@@ -197,13 +282,16 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
     mu_hi = 0.0
     for i in range(3):
         if i == 0:
-            lo_, hi_, fc, err = _form(P, 0.5, 0.0, -0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
+            lo_, hi_, fc, err = _form(P, 0.5, 0.0, -0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
+                                      basis, ty, tg)
             centre0 = fc
         elif i == 1:
-            lo_, hi_, fc, err = _form(P, 0.0, 1.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
+            lo_, hi_, fc, err = _form(P, 0.0, 1.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
+                                      basis, ty, tg)
             centre1 = fc
         else:
-            lo_, hi_, fc, err = _form(P, 0.5, 0.0, 0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
+            lo_, hi_, fc, err = _form(P, 0.5, 0.0, 0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
+                                      basis, ty, tg)
             centre2 = fc
             mu_lo = lo_
             mu_hi = hi_
@@ -212,6 +300,20 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
             gm[i, a] = 0.5 * (gl[a] + gh[a])
             rad += 0.5 * (gh[a] - gl[a]) * r[a]
         eps[i] = err + rad
+        if ty[0][0]:
+            # the second-order form's zonotope: the exact slopes at the centre and the remainder's interval
+            mu_i = (0.5, 0.0, 0.5) if i == 2 else ((0.5, 0.0, -0.5) if i == 0 else (0.0, 1.0, 0.0))
+            _, _, mid, rad2 = _taylor_form(P, mu_i[0], mu_i[1], mu_i[2], W, basis, ty, geometric, Gc, Gu, r, tg)
+            if rad2 < eps[i]:
+                for a in range(m):
+                    gm[i, a] = tg[a]
+                eps[i] = rad2
+                if i == 0:
+                    centre0 = mid
+                elif i == 1:
+                    centre1 = mid
+                else:
+                    centre2 = mid
     # the generators of the w plane: gm r per coordinate, then the errors of w_1 and w_2 (mu's own error
     # generator has no w part); gmu: their mu parts
     for j in range(n):
@@ -516,6 +618,13 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
     th = np.empty(m)
     sl_ = np.empty(m)
     sh_ = np.empty(m)
+    tflag = np.zeros(1, dtype=np.bool_)
+    tcn = np.empty(S)
+    tsl = np.empty(S)
+    trl = np.empty(S)
+    trh = np.empty(S)
+    tg = np.empty(m)
+    ty = (tflag, tcn, tsl, trl, trh)
     for b in range(B):
         P = pose[b]
         out_f[F_LO, b] = np.nan
@@ -553,6 +662,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
         # gradient enclosures are read at feasible points only (a box without a critical point there is
         # dropped: SPEC section 11), so theirs are the slopes over the feasible torques (gdkl, gdkh)
         any_clipped = False
+        tflag[0] = False
         for j in range(S):
             tb = joint[j]
             clipped = (tc[j] - tr[j] < -caps[j]) or (tc[j] + tr[j] > caps[j])
@@ -569,8 +679,10 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             for a in range(m):
                 dkl[j, a], dkh[j, a] = imul(s_, S_, basis[P, j, a], basis[P, j, a])
             tcc = mn(mx(tc[j], -caps[j]), caps[j])
-            kc[j] = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)[0]
-            kerr[j] = cell_value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
+            kc[j], kp = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)
+            kerr[j], serr = cell_errors(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
+            tsl[j] = kp  # the second-order form's (_second_order_data), if the box gets that far
+            trh[j] = serr
         rho = 0.0
         if geometric:
             for e in range(3):
@@ -585,7 +697,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             d0 = dirs[b, 0]
             d1 = dirs[b, 1]
             f_lo, f_hi, f_c, _ = _form(P, d0 * d0, 2.0 * d0 * d1, d1 * d1, W, kc, kerr, klo, khi, dkl, dkh,
-                                       geometric, Gc, Gu, r, gl, gh)
+                                       geometric, Gc, Gu, r, gl, gh, basis, ty, tg)
             out_f[F_LO, b] = f_lo
             out_f[F_HI, b] = f_hi
             out_f[F_CENTRE, b] = f_c
@@ -619,9 +731,9 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
         pp0, pp1, pp2 = v0 * v0, 2.0 * v0 * v1, v1 * v1  # mu of p = v^T K v
         ss0, ss1, ss2 = w0 * w0, 2.0 * w0 * w1, w1 * w1  # mu of s = w^T K w
         p_lo, p_hi, p_c, p_err = _form(P, pp0, pp1, pp2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
-                                       gl, gh)
+                                       gl, gh, basis, ty, tg)
         s_lo, s_hi, s_c, s_err = _form(P, ss0, ss1, ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
-                                       gl, gh)
+                                       gl, gh, basis, ty, tg)
         t_done = False
         t_ok = False
         if skip and gradient and quantity == Q_ANISOTROPY and not geometric:
@@ -646,10 +758,18 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                         out_g[G_LO, b, a] = tl[a]
                         out_g[G_HI, b, a] = th[a]
                     continue
+        if quantity == Q_ANISOTROPY:
+            # the anisotropy's bounds take the second-order forms too (SPEC section 11): p's and s's are tightened
+            # here, past the skip above, which read only their centre values; every later form in _form
+            _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr,
+                               ty)
+            if tflag[0]:
+                p_lo, p_hi = _tighten(P, pp0, pp1, pp2, W, basis, ty, geometric, Gc, Gu, r, tg, p_lo, p_hi)
+                s_lo, s_hi = _tighten(P, ss0, ss1, ss2, W, basis, ty, geometric, Gc, Gu, r, tg, s_lo, s_hi)
         q_lo, q_hi = _form(P, v0 * w0, v0 * w1 + v1 * w0, v1 * w1, W, kc, kerr, klo, khi, dkl, dkh, geometric,
-                           Gc, Gu, r, gl, gh)[:2]
+                           Gc, Gu, r, gl, gh, basis, ty, tg)[:2]
         ps_lo = _form(P, pp0 - ss0, pp1 - ss1, pp2 - ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
-                      gl, gh)[0]
+                      gl, gh, basis, ty, tg)[0]
         q2 = mx(q_lo * q_lo, q_hi * q_hi)
         e_ = q2 / ps_lo if ps_lo > 0 else np.inf  # lambda_max - p and s - lambda_min are at most q^2 / (p - s)
         _entries(P, W, klo, geometric, Gc, Kx)
@@ -703,7 +823,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                 # _forms): tight to second order near a critical point of p / s
                 R_c = f_c if np.isfinite(f_c) else 1.0
                 h_lo, h_hi = _form(P, pp0 - R_c * ss0, pp1 - R_c * ss1, pp2 - R_c * ss2, W, kc, kerr, klo, khi, dkl,
-                                   dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+                                   dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg)[:2]
                 lo2 = R_c + (h_lo / s_hi if h_lo >= 0 else h_lo / s_lo)
                 # lambda_max / lambda_min <= (p + e) / (s - e) = R_c + (h + e (1 + R_c)) / (s - e)
                 num = h_hi + e_ * (1.0 + R_c)
@@ -715,7 +835,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                 f_hi = mn(nat_hi, cen_hi)
             if lower:
                 f_lo = mx(f_lo, _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
-                                                 gm, eps, gw, gmu))
+                                                 gm, eps, gw, gmu, basis, ty, tg))
             # a box without a positive definite K_x: its anisotropy is +inf by convention
             if not (lmin_h > 0):
                 f_lo = np.inf
@@ -729,8 +849,10 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             continue
         # -- the eigenvalues' gradients (``FormProblem._eig_gradient`` of the reference): 2 theta within the
         # angle range of the box's enclosure of (K11 - K22, 2 K12) --
-        x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
-        y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+        x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty,
+                           tg)[:2]
+        y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty,
+                           tg)[:2]
         ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
         a_lo = a_lo - 1e-12  # the round-off of atan2
         a_hi = a_hi + 1e-12

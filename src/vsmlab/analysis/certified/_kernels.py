@@ -45,6 +45,9 @@ F_LO, F_HI, F_CENTRE, F_CENTRE_LO, F_CENTRE_HI, F_FOUND = range(6)
 #: ``out_b`` (7, B): kept, centre feasible, centre positive definite, surely no positive definite point,
 #: the centred bounds usable, monotone (no extreme inside), ``out_u`` holds a face candidate.
 B_KEEP, B_FEASIBLE_CENTRE, B_PD_CENTRE, B_NO_PD, B_USABLE, B_MONOTONE, B_FOUND = range(7)
+#: Columns of a table's sparse range tables (``EvenFunctionTable._stacked``): value, slope, value error,
+#: curvature bound, slope error and the curvature enclosure's ends
+TABLE_COLUMNS = 9
 #: ``out_t`` (4, B, p): torque at the centre, its radius over the box, the box's torque range within the caps.
 T_CENTRE, T_RADIUS, T_LOW, T_HIGH = range(4)
 #: The row names of each output, in row order (for tests and readers).
@@ -300,19 +303,24 @@ def _query_index(h_, cells_, soff, log2, tb, a, b):
         ib = cells - 1
     n = ib - ia + 1
     level = log2[n] if n >= 1 else 0
-    base = soff[tb] + level * cells * 7
-    return base + ia * 7, base + (ib - (1 << level) + 1) * 7
+    base = soff[tb] + level * cells * TABLE_COLUMNS
+    return base + ia * TABLE_COLUMNS, base + (ib - (1 << level) + 1) * TABLE_COLUMNS
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def abs_interval(cap, lo, hi):
+    """A signed interval clipped to ``[-cap, cap]``, whether it crosses 0, and the range ``[a, b]`` of ``|tau|`` over
+    it (``EvenFunctionTable._abs_interval``)."""
+    lo = mn(mx(lo, -cap), cap)
+    hi = mn(mx(hi, -cap), cap)
+    cross = (lo <= 0.0) and (hi >= 0.0)
+    return lo, hi, cross, (0.0 if cross else mn(np.abs(lo), np.abs(hi))), mx(np.abs(lo), np.abs(hi))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def table_bounds(cap_, h, cells, voff, soff, vals, slopes, sp, log2, pq, tb, lo, hi, clipped):
     """``EvenFunctionTable.bounds`` of one signed torque interval: ``g`` and ``dg/dtau`` enclosures."""
-    cap = cap_[tb]
-    lo = mn(mx(lo, -cap), cap)
-    hi = mn(mx(hi, -cap), cap)
-    cross = (lo <= 0.0) and (hi >= 0.0)
-    a = 0.0 if cross else mn(np.abs(lo), np.abs(hi))
-    b = mx(np.abs(lo), np.abs(hi))
+    lo, hi, cross, a, b = abs_interval(cap_[tb], lo, hi)
     ga, sa = value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, a)
     gb, sb = value_slope(cap_, h, cells, voff, vals, slopes, pq, tb, b)
     if a == 0.0:
@@ -351,6 +359,24 @@ def cell_value_error(cap, h, cells, soff, sp, log2, tb, tau):
     t = mn(np.abs(tau), cap[tb])
     x, y = _query_index(h, cells, soff, log2, tb, t, t)
     return mx(sp[x + 4], sp[y + 4])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def curvature_bounds(cap_, h, cells, soff, sp, log2, tb, lo, hi):
+    """``EvenFunctionTable.curvature_bounds`` of one signed torque interval ``[lo, hi]`` (within the caps): an
+    enclosure of ``g''`` over it (``(-inf, inf)`` for a table without one), and whether ``g`` is differentiable
+    across it (not where it crosses 0 and the even ``g`` has a kink there, ``g'(0+) != 0``)."""
+    lo, hi, cross, a, b = abs_interval(cap_[tb], lo, hi)
+    x, y = _query_index(h, cells, soff, log2, tb, a, b)
+    return mn(sp[x + 7], sp[y + 7]), mx(sp[x + 8], sp[y + 8]), cross
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def cell_errors(cap, h, cells, soff, sp, log2, tb, tau):
+    """:func:`cell_value_error` and the largest slope error of the same cell (``EvenFunctionTable.slope_error``)."""
+    t = mn(np.abs(tau), cap[tb])
+    x, y = _query_index(h, cells, soff, log2, tb, t, t)
+    return mx(sp[x + 4], sp[y + 4]), mx(sp[x + 6], sp[y + 6])
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -1713,7 +1739,7 @@ def load_kernels() -> None:
           np.zeros(1, dtype=np.int64))
     refined_values(values, slopes, cells, np.zeros(2, dtype=np.int64), np.zeros(2), 1.0, np.empty(2), np.empty(2))
     pk = (np.ones(1), np.full(1, 0.25), np.full(1, cells, dtype=np.int64), np.zeros(1, dtype=np.int64),
-          np.zeros(1, dtype=np.int64), values, slopes, np.zeros(levels * cells * 7),
+          np.zeros(1, dtype=np.int64), values, slopes, np.zeros(levels * cells * TABLE_COLUMNS),
           np.array([0, 0, 1, 1, 2], dtype=np.int64), np.zeros(2, dtype=np.int64), pq)
     N, p, d = 1, 2, 1
     B = 2

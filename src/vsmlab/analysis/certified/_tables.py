@@ -28,7 +28,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...model import VIA, MeasuredSpring
+from ...model import VIA, CubicSpring, ExponentialSpring, LinearSpring, MeasuredSpring, SineCubicSpring
+
+#: The laws whose ``kappa(tau)`` is C^1 with a bounded second derivative on ``[0, cap]`` (closed forms): their
+#: tables carry curvature enclosures (``EvenFunctionTable(smooth=True)``)
+_SMOOTH_LAWS = (SineCubicSpring, LinearSpring, CubicSpring, ExponentialSpring)
 
 # The compiled kernels (:mod:`._kernels`, Numba: some 0.3 s to import and 0.6 s to load on first call) are imported
 # where they run: a VIA's co-contraction search and certificate, and a refined cell's points.  The tables of an
@@ -90,10 +94,16 @@ class EvenFunctionTable:
         optimiser's bounds start from point values; smooth laws keep the faster interpolant.  Only a measured
         law asks for it (:func:`kappa_table`), whose exact values the compiled loops evaluate too (its PCHIP,
         :attr:`pchip`); every other law's point values are the interpolant's, with :meth:`value_error`.
+    smooth : bool, optional
+        ``g`` is C^1 on ``[0, cap]`` with a bounded ``g''`` (a closed-form law, ``_SMOOTH_LAWS``): the table then
+        keeps an enclosure of ``g''`` on every cell (:meth:`curvature_bounds`; from the check points' slopes as
+        ``log_convex_reach``'s, widened by their spread there, within ``-+`` the cell's ``|g''|`` bound), which
+        the second-order forms of the control quantities read.  Not for a measured law (its PCHIP's stiffness
+        has kinks at the knots), a VIA's optimum (kinks where it switches) or a user's callable law (unknown).
     """
 
     def __init__(self, cap: float, values, slopes, exact=None, slack=None, checks: int = _CHECKS,
-                 exact_points: bool = False, refine: bool = False):
+                 exact_points: bool = False, refine: bool = False, smooth: bool = False):
         self.cap = float(cap)
         g = np.asarray(values, dtype=float)
         dg = np.asarray(slopes, dtype=float)
@@ -126,6 +136,7 @@ class EvenFunctionTable:
         dherr = np.zeros(M)
         # g'' on each cell: the slope's chord, less the slope's change near the cell as a margin
         g2_lo = np.diff(dg) / self.h - 2.0 * near / self.h
+        g2_hi = np.diff(dg) / self.h + 2.0 * near / self.h
         if exact is not None:
             frac = (np.arange(1, checks + 1) / (checks + 1.0))
             t = (np.arange(M)[:, None] + frac[None, :]) * self.h
@@ -149,6 +160,7 @@ class EvenFunctionTable:
             # g'' between the check points: the least seen, less the spread seen on the cell
             g2 = np.diff(dd, axis=1) / np.diff(tt, axis=1)
             g2_lo = np.min(g2, axis=1) - (np.max(g2, axis=1) - np.min(g2, axis=1))
+            g2_hi = np.max(g2, axis=1) + (np.max(g2, axis=1) - np.min(g2, axis=1))
         if self._exact is not None and np.max(herr) <= 1e-11 * np.max(np.abs(g)):
             self._exact = None  # a smooth law: the interpolant is as good as exact (its error is in herr)
         if self._exact is not None:
@@ -161,10 +173,18 @@ class EvenFunctionTable:
         # plus round-off of the interpolation formula itself (and of the spring inverse, ~1e-13)
         self._herr = herr + cell_slack + 1e-13 * np.maximum(np.abs(g[:-1]), np.abs(g[1:]))
         self._dherr = dherr + 1e-13 * np.maximum(np.abs(dg[:-1]), np.abs(dg[1:])) + 1e-13 * np.max(np.abs(dg))
+        # an enclosure of g'' on each cell, for the second-order forms of the compiled loops: only where g is
+        # C^1 with a bounded g'' (a closed-form law: ``smooth``), else (-inf, inf)
+        self.smooth = bool(smooth)
+        if self.smooth:
+            curv_lo, curv_hi = np.maximum(g2_lo, -m2), np.minimum(g2_hi, m2)
+        else:
+            curv_lo, curv_hi = np.full(M, -np.inf), np.full(M, np.inf)
         self._tables = tuple(_sparse(a, fn) for a, fn in ((lo_g, np.minimum), (hi_g, np.maximum),
                                                             (lo_dg, np.minimum), (hi_dg, np.maximum),
                                                             (self._herr, np.maximum), (m2, np.maximum),
-                                                            (self._dherr, np.maximum)))
+                                                            (self._dherr, np.maximum), (curv_lo, np.minimum),
+                                                            (curv_hi, np.maximum)))
         # ln g is convex on a cell where g g'' >= g'^2 everywhere on it (from the enclosures above): on
         # [0, log_convex_reach] as a function of t = |tau| >= 0, and on [-log_convex_cap, log_convex_cap] for the
         # even extension too when g'(0+) >= 0 (else the even extension has a concave kink at 0, and ln g(|tau|)
@@ -179,7 +199,7 @@ class EvenFunctionTable:
         first = int(falling[-1]) + 1 if falling.size else 0
         self.rising_from = first * self.h
         self._rise_cap = float(np.max(hi_g[:first])) if first else -np.inf
-        # the same 7 tables side by side, (levels, M, 7): bounds() gathers all 7 of a cell range in one index
+        # the same 9 tables side by side, (levels, M, 9): bounds() gathers all 9 of a cell range in one index
         self._stacked = np.ascontiguousarray(np.stack(self._tables, axis=-1))
         self._log2 = np.zeros(M + 1, dtype=np.intp)
         self._log2[2:] = np.floor(np.log2(np.arange(2, M + 1))).astype(np.intp)
@@ -325,19 +345,51 @@ class EvenFunctionTable:
         t = np.minimum(np.abs(tau), self.cap)
         return self._query(4, t, t)
 
+    def _abs_interval(self, lo, hi):
+        """Signed intervals clipped to ``[-cap, cap]``, whether they cross 0, and the range ``[a, b]`` of ``|tau|``
+        over them."""
+        lo = np.clip(lo, -self.cap, self.cap)
+        hi = np.clip(hi, -self.cap, self.cap)
+        cross = (lo <= 0) & (hi >= 0)
+        a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+        return lo, hi, cross, a, np.maximum(np.abs(lo), np.abs(hi))
+
+    def slope_error(self, tau):
+        """A bound of the error of :meth:`point`'s slope at ``tau``, shape of ``tau``."""
+        t = np.minimum(np.abs(tau), self.cap)
+        return self._query(6, t, t)
+
+    def curvature_bounds(self, lo, hi):
+        """An enclosure of ``g''`` over signed torque intervals ``[lo, hi]`` (clipped to ``[-cap, cap]``), for the
+        second-order forms of the compiled loops (``_kernels.curvature_bounds``).
+
+        Returns
+        -------
+        c_lo, c_hi : ndarray, shape (...)
+            ``(-inf, inf)`` where the table has none (not :attr:`smooth`).
+        smooth : ndarray of bool, shape (...)
+            ``g`` is differentiable across the interval: not where it crosses 0 and the even extension has a kink
+            there (``g'(0+) != 0``), nor for a table without a curvature enclosure.
+        """
+        lo, hi, cross, a, b = self._abs_interval(lo, hi)
+        c_lo, c_hi = self._query(7, a, b), self._query(8, a, b)
+        smooth = np.isfinite(c_lo) & np.isfinite(c_hi) & ~(cross & (self._dg[0] != 0.0))
+        return c_lo, c_hi, smooth
+
     # -- enclosures ---------------------------------------------------------------------------------
     def _query(self, which: int, a, b):
-        """Min (tables 0, 2) or max (1, 3, 4) of a cell table over the cells covering ``[a, b]``, ``0 <= a <= b``."""
+        """Min (tables 0, 2, 7) or max (the others) of a cell table over the cells covering ``[a, b]``,
+        ``0 <= a <= b``."""
         ia = np.minimum((a / self.h).astype(np.intp), self.cells - 1)
         ib = np.minimum((b / self.h).astype(np.intp), self.cells - 1)
         level = self._log2[ib - ia + 1]
         table = self._tables[which]
         x, y = table[level, ia], table[level, ib - (1 << level) + 1]
-        return np.minimum(x, y) if which in (0, 2) else np.maximum(x, y)
+        return np.minimum(x, y) if which in (0, 2, 7) else np.maximum(x, y)
 
     def _query_all(self, a, b):
-        """All 7 cell tables over the cells covering ``[a, b]`` at once, shape ``a.shape + (7,)``: the same
-        values as :meth:`_query` of each (min for 0 and 2, max for the others)."""
+        """All 9 cell tables over the cells covering ``[a, b]`` at once, shape ``a.shape + (9,)``: the same
+        values as :meth:`_query` of each (min for 0, 2 and 7, max for the others)."""
         ia = np.minimum((a / self.h).astype(np.intp), self.cells - 1)
         ib = np.minimum((b / self.h).astype(np.intp), self.cells - 1)
         level = self._log2[ib - ia + 1]
@@ -345,6 +397,7 @@ class EvenFunctionTable:
         out = np.maximum(x, y)
         out[..., 0] = np.minimum(x[..., 0], y[..., 0])
         out[..., 2] = np.minimum(x[..., 2], y[..., 2])
+        out[..., 7] = np.minimum(x[..., 7], y[..., 7])
         return out
 
     def lowest(self, a, b):
@@ -369,11 +422,7 @@ class EvenFunctionTable:
 
     def slope_spread(self, lo, hi):
         """Width of an enclosure of ``dg/dtau`` over signed intervals ``[lo, hi]`` (cells' ranges only)."""
-        lo = np.clip(lo, -self.cap, self.cap)
-        hi = np.clip(hi, -self.cap, self.cap)
-        cross = (lo <= 0) & (hi >= 0)
-        a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
-        b = np.maximum(np.abs(lo), np.abs(hi))
+        lo, hi, cross, a, b = self._abs_interval(lo, hi)
         s_lo, s_hi = self._query(2, a, b), self._query(3, a, b)
         # across 0 the signed slope spans [-max, max] of both sides
         return np.where(cross, 2.0 * np.maximum(np.abs(s_lo), np.abs(s_hi)), s_hi - s_lo)
@@ -408,11 +457,7 @@ class EvenFunctionTable:
         -------
         glo, ghi, dlo, dhi : ndarray, shape (...)
         """
-        lo = np.clip(lo, -self.cap, self.cap)
-        hi = np.clip(hi, -self.cap, self.cap)
-        cross = (lo <= 0) & (hi >= 0)
-        a = np.where(cross, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
-        b = np.maximum(np.abs(lo), np.abs(hi))
+        lo, hi, cross, a, b = self._abs_interval(lo, hi)
         ga, sa = self.point(a)
         gb, sb = self.point(b)
         # the slope in t = |tau| at t = 0 is g'(0+), the first node's, not the signed slope's 0 (they differ
@@ -501,7 +546,8 @@ def _sea_table(spring, cells):
     # (value_error: 4 times the largest seen at the check points), so that the one compiled box arithmetic
     # covers it; the reported extremes are evaluated on the spring itself afterwards (extreme_at)
     measured = isinstance(spring, MeasuredSpring)
-    table = EvenFunctionTable(cap, g, dg, exact, exact_points=measured, refine=not measured)
+    table = EvenFunctionTable(cap, g, dg, exact, exact_points=measured, refine=not measured,
+                              smooth=isinstance(spring, _SMOOTH_LAWS))
     if table.exact_points and measured:
         # the same exact values in compiled code (_kernels.pchip_kappa): the PCHIP's pieces on gamma >= 0
         # (breaks, coefficients highest power first, torques at the breaks)
