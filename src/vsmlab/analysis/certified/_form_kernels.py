@@ -33,8 +33,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import (cell_errors, contract_box, contract_scratch, curvature_bounds, imul, mn, mx, table_bounds,
-                       table_scratch, torque_ranges, value_slope, weighted)
+from ._kernels import (cell_errors, cell_value_error, contract_box, contract_scratch, curvature_bounds, imul, mn, mx,
+                       table_bounds, table_scratch, torque_ranges, value_slope, weighted)
 
 __all__ = ["form_box_bounds", "form_tangent_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN",
            "Q_ANISOTROPY", "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
@@ -194,7 +194,7 @@ def _tighten(P, mu0, mu1, mu2, W, basis, ty, geometric, Gc, Gu, r, tg, lo, hi):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg):
+def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh):
     """Bounds and centre value of ``f = mu . (K11, K12, K22)`` over the box, and its gradient enclosure.
 
     Parameters
@@ -256,13 +256,7 @@ def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, 
     for a in range(m):
         spread += mx(np.abs(gl[a]), np.abs(gh[a])) * r[a]
     spread += err
-    lo = mx(nat_lo, fc - spread)
-    hi = mn(nat_hi, fc + spread)
-    if ty[0][0]:
-        t_lo, t_hi, _, _ = _taylor_form(P, mu0, mu1, mu2, W, basis, ty, geometric, Gc, Gu, r, tg)
-        lo = mx(lo, t_lo)
-        hi = mn(hi, t_hi)
-    return lo, hi, fc, err
+    return mx(nat_lo, fc - spread), mn(nat_hi, fc + spread), fc, err
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -282,16 +276,13 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
     mu_hi = 0.0
     for i in range(3):
         if i == 0:
-            lo_, hi_, fc, err = _form(P, 0.5, 0.0, -0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
-                                      basis, ty, tg)
+            lo_, hi_, fc, err = _form(P, 0.5, 0.0, -0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
             centre0 = fc
         elif i == 1:
-            lo_, hi_, fc, err = _form(P, 0.0, 1.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
-                                      basis, ty, tg)
+            lo_, hi_, fc, err = _form(P, 0.0, 1.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
             centre1 = fc
         else:
-            lo_, hi_, fc, err = _form(P, 0.5, 0.0, 0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
-                                      basis, ty, tg)
+            lo_, hi_, fc, err = _form(P, 0.5, 0.0, 0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
             centre2 = fc
             mu_lo = lo_
             mu_hi = hi_
@@ -303,7 +294,10 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
         if ty[0][0]:
             # the second-order form's zonotope: the exact slopes at the centre and the remainder's interval
             mu_i = (0.5, 0.0, 0.5) if i == 2 else ((0.5, 0.0, -0.5) if i == 0 else (0.0, 1.0, 0.0))
-            _, _, mid, rad2 = _taylor_form(P, mu_i[0], mu_i[1], mu_i[2], W, basis, ty, geometric, Gc, Gu, r, tg)
+            t_lo, t_hi, mid, rad2 = _taylor_form(P, mu_i[0], mu_i[1], mu_i[2], W, basis, ty, geometric, Gc, Gu, r, tg)
+            if i == 2:
+                mu_lo = mx(mu_lo, t_lo)
+                mu_hi = mn(mu_hi, t_hi)
             if rad2 < eps[i]:
                 for a in range(m):
                     gm[i, a] = tg[a]
@@ -680,9 +674,12 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                 dkl[j, a], dkh[j, a] = imul(s_, S_, basis[P, j, a], basis[P, j, a])
             tcc = mn(mx(tc[j], -caps[j]), caps[j])
             kc[j], kp = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)
-            kerr[j], serr = cell_errors(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
-            tsl[j] = kp  # the second-order form's (_second_order_data), if the box gets that far
-            trh[j] = serr
+            if quantity == Q_ANISOTROPY:
+                kerr[j], serr = cell_errors(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
+                tsl[j] = kp  # the second-order form's (_second_order_data), if the box gets that far
+                trh[j] = serr
+            else:
+                kerr[j] = cell_value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
         rho = 0.0
         if geometric:
             for e in range(3):
@@ -697,7 +694,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             d0 = dirs[b, 0]
             d1 = dirs[b, 1]
             f_lo, f_hi, f_c, _ = _form(P, d0 * d0, 2.0 * d0 * d1, d1 * d1, W, kc, kerr, klo, khi, dkl, dkh,
-                                       geometric, Gc, Gu, r, gl, gh, basis, ty, tg)
+                                       geometric, Gc, Gu, r, gl, gh)
             out_f[F_LO, b] = f_lo
             out_f[F_HI, b] = f_hi
             out_f[F_CENTRE, b] = f_c
@@ -731,9 +728,9 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
         pp0, pp1, pp2 = v0 * v0, 2.0 * v0 * v1, v1 * v1  # mu of p = v^T K v
         ss0, ss1, ss2 = w0 * w0, 2.0 * w0 * w1, w1 * w1  # mu of s = w^T K w
         p_lo, p_hi, p_c, p_err = _form(P, pp0, pp1, pp2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
-                                       gl, gh, basis, ty, tg)
+                                       gl, gh)
         s_lo, s_hi, s_c, s_err = _form(P, ss0, ss1, ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
-                                       gl, gh, basis, ty, tg)
+                                       gl, gh)
         t_done = False
         t_ok = False
         if skip and gradient and quantity == Q_ANISOTROPY and not geometric:
@@ -767,9 +764,14 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                 p_lo, p_hi = _tighten(P, pp0, pp1, pp2, W, basis, ty, geometric, Gc, Gu, r, tg, p_lo, p_hi)
                 s_lo, s_hi = _tighten(P, ss0, ss1, ss2, W, basis, ty, geometric, Gc, Gu, r, tg, s_lo, s_hi)
         q_lo, q_hi = _form(P, v0 * w0, v0 * w1 + v1 * w0, v1 * w1, W, kc, kerr, klo, khi, dkl, dkh, geometric,
-                           Gc, Gu, r, gl, gh, basis, ty, tg)[:2]
-        ps_lo = _form(P, pp0 - ss0, pp1 - ss1, pp2 - ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r,
-                      gl, gh, basis, ty, tg)[0]
+                           Gc, Gu, r, gl, gh)[:2]
+        ps_lo, ps_hi = _form(P, pp0 - ss0, pp1 - ss1, pp2 - ss2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu,
+                             r, gl, gh)[:2]
+        if tflag[0]:
+            q_lo, q_hi = _tighten(P, v0 * w0, v0 * w1 + v1 * w0, v1 * w1, W, basis, ty, geometric, Gc, Gu, r, tg, q_lo,
+                                  q_hi)
+            ps_lo = _tighten(P, pp0 - ss0, pp1 - ss1, pp2 - ss2, W, basis, ty, geometric, Gc, Gu, r, tg, ps_lo,
+                             ps_hi)[0]
         q2 = mx(q_lo * q_lo, q_hi * q_hi)
         e_ = q2 / ps_lo if ps_lo > 0 else np.inf  # lambda_max - p and s - lambda_min are at most q^2 / (p - s)
         _entries(P, W, klo, geometric, Gc, Kx)
@@ -823,7 +825,10 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                 # _forms): tight to second order near a critical point of p / s
                 R_c = f_c if np.isfinite(f_c) else 1.0
                 h_lo, h_hi = _form(P, pp0 - R_c * ss0, pp1 - R_c * ss1, pp2 - R_c * ss2, W, kc, kerr, klo, khi, dkl,
-                                   dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg)[:2]
+                                   dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+                if tflag[0]:
+                    h_lo, h_hi = _tighten(P, pp0 - R_c * ss0, pp1 - R_c * ss1, pp2 - R_c * ss2, W, basis, ty, geometric,
+                                          Gc, Gu, r, tg, h_lo, h_hi)
                 lo2 = R_c + (h_lo / s_hi if h_lo >= 0 else h_lo / s_lo)
                 # lambda_max / lambda_min <= (p + e) / (s - e) = R_c + (h + e (1 + R_c)) / (s - e)
                 num = h_hi + e_ * (1.0 + R_c)
@@ -849,10 +854,11 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             continue
         # -- the eigenvalues' gradients (``FormProblem._eig_gradient`` of the reference): 2 theta within the
         # angle range of the box's enclosure of (K11 - K22, 2 K12) --
-        x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty,
-                           tg)[:2]
-        y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty,
-                           tg)[:2]
+        x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+        y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+        if tflag[0]:
+            x_lo, x_hi = _tighten(P, 1.0, 0.0, -1.0, W, basis, ty, geometric, Gc, Gu, r, tg, x_lo, x_hi)
+            y_lo, y_hi = _tighten(P, 0.0, 2.0, 0.0, W, basis, ty, geometric, Gc, Gu, r, tg, y_lo, y_hi)
         ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
         a_lo = a_lo - 1e-12  # the round-off of atan2
         a_hi = a_hi + 1e-12
