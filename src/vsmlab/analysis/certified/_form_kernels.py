@@ -757,7 +757,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                     continue
         if quantity == Q_ANISOTROPY:
             # the anisotropy's bounds take the second-order forms too (SPEC section 11): p's and s's are tightened
-            # here, past the skip above, which read only their centre values; every later form in _form
+            # here, past the skip above, which read only their centre values, and every later form after its _form
             _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr,
                                ty)
             if tflag[0]:
