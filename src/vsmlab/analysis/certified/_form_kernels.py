@@ -15,7 +15,10 @@ Per box, in order (every formula that of :mod:`._forms`' docstrings, operation f
 - ``k_d``: the form of ``d d^T``; the eigenvalues: the forms ``p, s, q`` in the centre's eigenvectors, the
   second-order term ``e = q^2 / (p - s)_lo``, the Loewner (and Weyl) bounds at the stiffness enclosure's ends;
 - the anisotropy: the natural ratio, the quotient rule's centred bound, the form ``h = p - R_c s``, and the
-  zonotope bound of isotropy (:func:`_isotropy_lower`);
+  zonotope bound of isotropy (:func:`_isotropy_lower`); where every spring's table has a curvature enclosure
+  (a closed-form law), each of its forms is also bounded by its second-order form (:func:`_second_order_data`,
+  :func:`_taylor_form`: the exact first-order part and a Taylor remainder) and takes the tighter bounds, and
+  the zonotope the narrower of the two constructions;
 - with ``gradient``: the eigenvalues' gradient enclosures through the angle range of the eigenvectors
   (:func:`_angle_range`, :func:`_cos_range`), the anisotropy's with the centre's ratio kept per spring, each
   widened by its round-off (:func:`_widen`).
