@@ -161,11 +161,12 @@ def _taylor_form(P, mu0, mu1, mu2, W, basis, ty, geometric, Gc, Gu, r, g):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr, ty):
+def _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr, serr,
+                       ty):
     r"""Every spring's data for :func:`_taylor_form` on a box, into ``ty = (flag, a, b, R_lo, R_hi)``: on its
     feasible torques ``[t_lo, t_hi]`` (the box's range clipped to the capacity) about ``t_s``, the centre's torque
     clipped, ``kappa_s(t) = kc_s + b_s (t - t_s) + R_s`` with ``b_s`` the slope at ``t_s`` (``ty[2]``, set by the
-    caller, with its error in ``ty[4]``) and ``R_s`` within ``[min(0, k''_lo), max(0, k''_hi)] D^2 / 2`` (Taylor,
+    caller, with its error ``serr``) and ``R_s`` within ``[min(0, k''_lo), max(0, k''_hi)] D^2 / 2`` (Taylor,
     ``D = max(t_s - t_lo, t_hi - t_s)``) widened by the value's and the slope's errors (``kerr + serr D``); ``a_s =
     kc_s + b_s (t_c - t_s)`` so that ``t - t_s = B_s . (z - c) + t_c - t_s``.  ``flag`` is False where some spring's
     table has no curvature enclosure (not a closed-form law) or its range crosses the kink of an even ``kappa`` at 0.
@@ -177,14 +178,14 @@ def _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joi
         ta = mx(tc[j] - tr[j], -caps[j])
         tb_ = mn(tc[j] + tr[j], caps[j])
         tcc = mn(mx(tc[j], -caps[j]), caps[j])
-        c2l, c2h, cross = curvature_bounds(cap_t, h_t, cells_t, soff, sp, log2, tb, ta, tb_)
+        c2l, c2h, smooth = curvature_bounds(cap_t, h_t, cells_t, voff, soff, slopes, sp, log2, tb, ta, tb_)
         D = mx(tcc - ta, tb_ - tcc)
-        if not (np.isfinite(c2l) and np.isfinite(c2h) and D >= 0.0) or (cross and slopes[voff[tb]] != 0.0):
+        if not (smooth and D >= 0.0):
             tflag[0] = False
             return
         kp = tsl[j]
         tcn[j] = kc[j] + kp * (tc[j] - tcc)
-        e_ = kerr[j] + trh[j] * D  # trh held the slope's error
+        e_ = kerr[j] + serr[j] * D
         trl[j] = mn(0.0, c2l) * 0.5 * D * D - e_
         trh[j] = mx(0.0, c2h) * 0.5 * D * D + e_
 
@@ -620,6 +621,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
     tsl = np.empty(S)
     trl = np.empty(S)
     trh = np.empty(S)
+    tse = np.empty(S)  # the slopes' errors at the centre's torques
     tg = np.empty(m)
     ty = (tflag, tcn, tsl, trl, trh)
     for b in range(B):
@@ -678,9 +680,9 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             tcc = mn(mx(tc[j], -caps[j]), caps[j])
             kc[j], kp = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)
             if quantity == Q_ANISOTROPY:
-                kerr[j], serr = cell_errors(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
-                tsl[j] = kp  # the second-order form's (_second_order_data), if the box gets that far
-                trh[j] = serr
+                # the second-order form's slope and its error (_second_order_data), if the box gets that far
+                kerr[j], tse[j] = cell_errors(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
+                tsl[j] = kp
             else:
                 kerr[j] = cell_value_error(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
         rho = 0.0
@@ -762,7 +764,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             # the anisotropy's bounds take the second-order forms too (SPEC section 11): p's and s's are tightened
             # here, past the skip above, which read only their centre values, and every later form after its _form
             _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr,
-                               ty)
+                               tse, ty)
             if tflag[0]:
                 p_lo, p_hi = _tighten(P, pp0, pp1, pp2, W, basis, ty, geometric, Gc, Gu, r, tg, p_lo, p_hi)
                 s_lo, s_hi = _tighten(P, ss0, ss1, ss2, W, basis, ty, geometric, Gc, Gu, r, tg, s_lo, s_hi)

@@ -362,13 +362,17 @@ def cell_value_error(cap, h, cells, soff, sp, log2, tb, tau):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def curvature_bounds(cap_, h, cells, soff, sp, log2, tb, lo, hi):
+def curvature_bounds(cap_, h, cells, voff, soff, slopes, sp, log2, tb, lo, hi):
     """``EvenFunctionTable.curvature_bounds`` of one signed torque interval ``[lo, hi]`` (within the caps): an
-    enclosure of ``g''`` over it (``(-inf, inf)`` for a table without one), and whether ``g`` is differentiable
-    across it (not where it crosses 0 and the even ``g`` has a kink there, ``g'(0+) != 0``)."""
+    enclosure of ``g''`` over it (``(-inf, inf)`` for a table without one), and whether the enclosure applies:
+    finite, and ``g`` differentiable across the interval (not where it crosses 0 and the even ``g`` has a kink
+    there, ``g'(0+) != 0``)."""
     lo, hi, cross, a, b = abs_interval(cap_[tb], lo, hi)
     x, y = _query_index(h, cells, soff, log2, tb, a, b)
-    return mn(sp[x + 7], sp[y + 7]), mx(sp[x + 8], sp[y + 8]), cross
+    c_lo = mn(sp[x + 7], sp[y + 7])
+    c_hi = mx(sp[x + 8], sp[y + 8])
+    smooth = np.isfinite(c_lo) and np.isfinite(c_hi) and not (cross and slopes[voff[tb]] != 0.0)
+    return c_lo, c_hi, smooth
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
