@@ -86,7 +86,9 @@ class ReferenceFormProblem(LndetProblem):
             ok = np.all((smooth > 0) & (D >= 0), axis=-1)
             e = kerr + serr * D
             st["taylor"] = dict(ok=ok, a=kc + kp * (tc - tcc), b=kp, B=B, r_lo=np.minimum(0.0, c_lo) * 0.5 * D * D - e,
-                                r_hi=np.maximum(0.0, c_hi) * 0.5 * D * D + e)
+                                r_hi=np.maximum(0.0, c_hi) * 0.5 * D * D + e,
+                                # the quadratic models' pieces apart (_quadratic_isotropy_h of the compiled loop)
+                                kc=kc, o=tc - tcc, c_lo=c_lo, c_hi=c_hi, e=e)
         st["gdk"] = interval_product(gslo[..., None], gshi[..., None], B, B)
         if self.geometric:
             st["Gc"] = self.G0[pose] + np.einsum("ba,bae->be", c, self.Gu[pose])
@@ -425,9 +427,157 @@ def _zonotope_isotropy_lower(st, form):
     h_lo = np.max(lin_c - np.sum(np.abs(lin_g), axis=-1), axis=1) - mu_err  # |w| - t_c mu >= h_lo on the box
     with np.errstate(divide="ignore", invalid="ignore"):
         t_lo = t_c + np.where(h_lo >= 0, h_lo / mu_hi, h_lo / mu_lo)
+        if st.get("taylor_on") and m <= 2:
+            # the quadratic models' bound of |w| - t_c mu (the compiled _quadratic_isotropy_h), the larger kept
+            use = st["taylor"]["ok"] & (mu_lo > 0) & (t_c < 1.0) & ~(t_lo >= t_c)
+            if np.any(use):
+                h_q = np.full(B, -np.inf)
+                h_q[use] = quadratic_isotropy_h(st, np.flatnonzero(use), t_c[use])
+                t_lo = np.where(use, np.maximum(t_lo, t_c + np.where(h_q >= 0, h_q / mu_hi, h_q / mu_lo)), t_lo)
         t_lo = np.maximum(t_lo - 1e-12 * np.abs(t_lo), 0.0)
         out = np.where(t_lo < 1.0, (1.0 + t_lo) / (1.0 - t_lo), np.inf)
     return np.where((mu_lo > 0) & np.isfinite(out) | (t_lo >= 1.0) & (mu_lo > 0), out, 1.0)
+
+
+#: The compiled loop's angles after the centre's (``_form_kernels._QUADRATIC_STEPS``).
+QUADRATIC_STEPS = 8
+
+
+def _box_quadratic_min(const, g, H, r):
+    """The least value of ``const + g . d + d^T H d / 2`` over boxes ``|d_a| <= r_a`` (rows; ``m`` 1 or 2) and a point
+    attaining it: the corners, the edges' minima and the interior's stationary point, in the compiled order (the
+    first strictly lower candidate wins)."""
+    R, m = r.shape
+    best = np.full(R, np.inf)
+    at = np.zeros((R, m))
+
+    def offer(v, d):
+        nonlocal best
+        better = v < best
+        best = np.where(better, v, best)
+        at[better] = d[better]
+
+    if m == 1:
+        for d0 in (-r[:, 0], r[:, 0]):
+            offer(const + g[:, 0] * d0 + 0.5 * H[:, 0, 0] * d0 * d0, d0[:, None])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d0 = np.clip(-g[:, 0] / H[:, 0, 0], -r[:, 0], r[:, 0])
+            v = np.where(H[:, 0, 0] > 0, const + g[:, 0] * d0 + 0.5 * H[:, 0, 0] * d0 * d0, np.inf)
+        offer(v, d0[:, None])
+        return best, at
+    for k in range(4):
+        d0 = -r[:, 0] if k & 1 else r[:, 0]
+        d1 = -r[:, 1] if k & 2 else r[:, 1]
+        v = const + g[:, 0] * d0 + g[:, 1] * d1 + 0.5 * (H[:, 0, 0] * d0 * d0 + 2.0 * H[:, 0, 1] * d0 * d1
+                                                        + H[:, 1, 1] * d1 * d1)
+        offer(v, np.stack([d0, d1], axis=-1))
+    for a in range(2):
+        o = 1 - a
+        hoo = H[:, o, o]
+        for k in range(2):
+            da = -r[:, a] if k == 0 else r[:, a]
+            lin = g[:, o] + H[:, a, o] * da
+            with np.errstate(divide="ignore", invalid="ignore"):
+                x = np.clip(-lin / hoo, -r[:, o], r[:, o])
+                v = const + lin * x + 0.5 * hoo * x * x + g[:, a] * da + 0.5 * H[:, a, a] * da * da
+            d = np.zeros((R, 2))
+            d[:, a], d[:, o] = da, x
+            offer(np.where(hoo > 0, v, np.inf), d)
+    det = H[:, 0, 0] * H[:, 1, 1] - H[:, 0, 1] * H[:, 0, 1]
+    pd = (H[:, 0, 0] > 0) & (det > 0)
+    well = pd & (det > 1e-10 * H[:, 0, 0] * H[:, 1, 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x0 = -(H[:, 1, 1] * g[:, 0] - H[:, 0, 1] * g[:, 1]) / det
+        x1 = -(H[:, 0, 0] * g[:, 1] - H[:, 0, 1] * g[:, 0]) / det
+        v = const + g[:, 0] * x0 + g[:, 1] * x1 + 0.5 * (H[:, 0, 0] * x0 * x0 + 2.0 * H[:, 0, 1] * x0 * x1
+                                                        + H[:, 1, 1] * x1 * x1)
+    inside = well & (np.abs(x0) <= r[:, 0]) & (np.abs(x1) <= r[:, 1])
+    offer(np.where(inside, v, np.inf), np.stack([x0, x1], axis=-1))
+    v = const - np.abs(g[:, 0]) * r[:, 0] - np.abs(g[:, 1]) * r[:, 1]
+    offer(np.where(pd & ~well, v, np.inf), np.zeros((R, 2)))
+    return best, at
+
+
+def _rel_angle(y, x, centre):
+    t = np.arctan2(y, x) - centre + np.pi
+    return t - np.floor(t / (2 * np.pi)) * (2 * np.pi) - np.pi
+
+
+def quadratic_isotropy_h(st, rows, t_c):
+    r"""A lower bound of ``|w| - t_c mu`` over the boxes ``rows`` from quadratic models in ``z`` (SPEC section 11): for a
+    unit ``u``, ``u . w - t_c mu = sum_s c_s kappa_s`` with ``kappa_s(t) >= kc_s + b_s (t - t_s) + kappa''(xi) (t -
+    t_s)^2 / 2 - err_s``, the curvature at the end of its enclosure that the sign of ``c_s`` asks for, least over the
+    box exactly; ``u`` from the centre's direction, then secant steps on the derivative (Danskin) within a bracket
+    (the compiled ``_quadratic_isotropy_h``, without its early stops, which need a target)."""
+    ty = st["taylor"]
+    W = st["W"][rows]
+    v = np.stack([0.5 * (W[..., 0] - W[..., 2]), W[..., 1], 0.5 * (W[..., 0] + W[..., 2])], axis=-1)  # (R, S, 3)
+    kc, kp, o, e = st["kc"][rows], ty["b"][rows], ty["o"][rows], ty["e"][rows]
+    c_lo, c_hi, B, r = ty["c_lo"][rows], ty["c_hi"][rows], ty["B"][rows], st["r"][rows]
+    A = kc + kp * o
+    R, S, m = B.shape
+    geo = "Gc" in st
+    if geo:
+        Gc, Gu = st["Gc"][rows], st["Gu"][rows]
+        gcw = np.stack([0.5 * (Gc[:, 0] - Gc[:, 2]), Gc[:, 1], 0.5 * (Gc[:, 0] + Gc[:, 2])], axis=-1)  # (R, 3)
+        guw = np.stack([0.5 * (Gu[..., 0] - Gu[..., 2]), Gu[..., 1], 0.5 * (Gu[..., 0] + Gu[..., 2])], axis=-1)
+    wc = np.einsum("rs,rsi->ri", kc, v[..., :2])
+    T = np.abs(o) + np.einsum("rsa,ra->rs", np.abs(B), r)
+    scale = np.sum((np.abs(v[..., 0]) + np.abs(v[..., 1]) + t_c[:, None] * np.abs(v[..., 2]))
+                   * (np.abs(kc) + np.abs(kp) * T + 0.5 * np.maximum(np.abs(c_lo), np.abs(c_hi)) * T * T + e), axis=1)
+    if geo:
+        wc = wc + gcw[:, :2]
+        scale = scale + np.sum(np.abs(Gc), axis=1) + np.einsum("ra,rae->r", r, np.abs(Gu))
+    slack = 1e-12 * scale
+
+    def at_angle(alpha):
+        u = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
+        cj = np.einsum("rsi,ri->rs", v[..., :2], u) - t_c[:, None] * v[..., 2]
+        kq = np.where(cj >= 0, c_lo, c_hi)
+        gam = cj * kq
+        const = np.sum(cj * A + 0.5 * gam * o * o - np.abs(cj) * e, axis=1)
+        g = np.einsum("rs,rsa->ra", cj * kp + gam * o, B)
+        H = np.einsum("rs,rsa,rsb->rab", gam, B, B)
+        if geo:
+            const = const + gcw[:, 0] * u[:, 0] + gcw[:, 1] * u[:, 1] - t_c * gcw[:, 2]
+            g = g + guw[..., 0] * u[:, None, 0] + guw[..., 1] * u[:, None, 1] - t_c[:, None] * guw[..., 2]
+        val, d = _box_quadratic_min(const, g, H, r)
+        dt = np.einsum("rsa,ra->rs", B, d)
+        t = o + dt
+        ke = A + kp * dt + 0.5 * kq * t * t - np.where(cj >= 0, e, -e)
+        we = np.einsum("rs,rsi->ri", ke, v[..., :2])
+        if geo:
+            we = we + gcw[:, :2] + np.einsum("ra,rai->ri", d, guw[..., :2])
+        return val, -u[:, 1] * we[:, 0] + u[:, 0] * we[:, 1], np.arctan2(we[:, 1], we[:, 0])
+
+    centre = np.arctan2(wc[:, 1], wc[:, 0])
+    best, slope, nxt = at_angle(centre)
+    spread = np.zeros(R)
+    for k in range(1 << m):
+        dk = np.stack([np.where((k >> a) & 1, -r[:, a], r[:, a]) for a in range(m)], axis=-1)
+        x = wc + np.einsum("rs,rsi->ri", kp * np.einsum("rsa,ra->rs", B, dk), v[..., :2])
+        if geo:
+            x = x + np.einsum("ra,rai->ri", dk, guw[..., :2])
+        spread = np.maximum(spread, np.abs(_rel_angle(x[:, 1], x[:, 0], centre)))
+    half = np.minimum(0.5 * np.pi, 1.5 * spread + 1e-3)
+    up = slope > 0
+    a_lo, s_lo = np.where(up, centre, centre - half), np.where(up, slope, np.nan)
+    a_hi, s_hi = np.where(up, centre + half, centre), np.where(up, np.nan, slope)
+    trial = centre + _rel_angle(np.sin(nxt), np.cos(nxt), centre)
+    for _ in range(QUADRATIC_STEPS):
+        trial = np.where((trial > a_lo) & (trial < a_hi), trial, 0.5 * (a_lo + a_hi))
+        val, slope, nxt = at_angle(trial)
+        best = np.maximum(best, val)
+        up = slope > 0
+        a_lo, s_lo = np.where(up, trial, a_lo), np.where(up, slope, s_lo)
+        a_hi, s_hi = np.where(up, a_hi, trial), np.where(up, s_hi, slope)
+        sec = np.isfinite(s_lo) & np.isfinite(s_hi) & (s_lo > s_hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            secant = a_lo + (a_hi - a_lo) * s_lo / (s_lo - s_hi)
+        towards = np.where(up, a_lo + _rel_angle(np.sin(nxt), np.cos(nxt), a_lo),
+                           a_hi + _rel_angle(np.sin(nxt), np.cos(nxt), a_hi))
+        trial = np.where(sec, secant, towards)
+    return best - slack
 
 
 def _weighted(lo, hi, w):

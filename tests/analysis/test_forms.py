@@ -314,6 +314,62 @@ def test_the_anisotropys_second_order_forms_tighten_its_bounds_where_they_apply(
         assert lower.mean() >= 1 / 3 and upper.mean() >= 1 / 3, (name, lower.mean(), upper.mean())
 
 
+#: The cases without the quadratic models' bound of the anisotropy: a 3-D control space, laws without a curvature
+#: enclosure.
+NO_QUADRATIC_MODELS = ("5R^RR", "5R^RR load") + FIRST_ORDER_ONLY
+
+
+def test_the_anisotropys_quadratic_models_tighten_its_lower_bound_where_they_apply(case):
+    """The anisotropy's lower bound takes the quadratic models (SPEC section 11, "Second-order forms") for ``m <= 2``
+    where every law has a curvature enclosure: against the reference without them the compiled bound is as tight
+    or tighter on every box and strictly tighter on at least a third of them (on the bench's designs, about half
+    of the searched boxes); elsewhere they are off and the two agree."""
+    import tests.analysis._reference_forms as reference
+    name, ss, prob, ref, pose, lo, hi, _ = case
+    st, f_lo, _, _ = prob.form_bounds(pose, lo, hi, "anisotropy", sense="min")
+    models = reference.quadratic_isotropy_h
+    reference.quadratic_isotropy_h = lambda st_, rows, t_c: np.full(rows.size, -np.inf)
+    try:
+        _, r_lo, _, _ = ref.form_bounds(pose, lo, hi, "anisotropy", sense="min")
+    finally:
+        reference.quadratic_isotropy_h = models
+    keep = st["keep"] & np.isfinite(r_lo) & np.isfinite(f_lo)
+    tol = REF_EPS * np.maximum(1.0, np.abs(r_lo[keep]))
+    assert np.all(f_lo[keep] >= r_lo[keep] - tol)
+    tighter = f_lo[keep] > r_lo[keep] + tol
+    if name in NO_QUADRATIC_MODELS:
+        assert not tighter.any()
+    else:
+        assert tighter.mean() >= 1 / 3, (name, tighter.mean())
+
+
+def test_a_target_keeps_the_anisotropys_lower_bound_valid_and_drops_at_least_as_many_boxes(case):
+    """With the search's threshold of every box (``target``), the anisotropy's lower bound is taken at the target's
+    ratio and stops sharpening once it reaches it: still below the truth at random points of every box, and
+    reaching the target on at least as many boxes as the bound without one (here on every box that bound
+    reaches it)."""
+    name, ss, prob, _, pose, lo, hi, _ = case
+    st, free, _, f_c = prob.form_bounds(pose, lo, hi, "anisotropy", sense="min")
+    rng = np.random.default_rng(5)
+    # targets about the boxes' centre values: some below their bounds, some above
+    target = np.where(np.isfinite(f_c), f_c * (1.0 + rng.uniform(-0.05, 0.01, f_c.size)), np.nan)
+    st2, aimed, _, _ = prob.form_bounds(pose, lo, hi, "anisotropy", sense="min", target=target)
+    keep = st["keep"] & np.isfinite(free) & np.isfinite(aimed) & np.isfinite(target)
+    assert keep.sum() > pose.size // 3
+    reached_free, reached_aimed = free[keep] >= target[keep], aimed[keep] >= target[keep]
+    assert np.all(reached_aimed[reached_free]), name
+    assert reached_free.sum() > 0
+    rows = np.flatnonzero(keep)
+    P = np.repeat(rows, POINTS_PER_BOX)
+    z = st2["lo"][P] + (st2["hi"][P] - st2["lo"][P]) * rng.uniform(0, 1, (P.size, ss.m))
+    ok = ss.feasible(pose[P], z, 0.0)
+    v = _truth(ss, "anisotropy", pose[P][ok], z[ok], None)
+    fin = np.isfinite(v)
+    assert np.all(v[fin] >= aimed[P][ok][fin] * (1.0 - EPS)), f"{name}: a point below the targeted bound"
+    with pytest.raises(ValueError, match="one value per box"):
+        prob.form_bounds(pose, lo, hi, "anisotropy", sense="min", target=target[:2])
+
+
 def test_load_form_kernels_compiles_the_production_signature():
     """``load_form_kernels`` with the production layout of packed tables leaves the kernel cached."""
     from vsmlab.analysis.certified._form_kernels import form_kernels_cached, load_form_kernels

@@ -639,20 +639,26 @@ class _FormBoxes:
     A box whose gradient enclosure excludes 0 holds no critical point of the quantity along the face (SPEC
     section 11, "faces and critical points"): it is dropped (``keep`` False), its feasible centre still a
     candidate (a face point of ``BoxBounds.extra``).  The quantity's values need no definiteness (``+inf`` is
-    the anisotropy of a ``K_x`` that is not positive definite): ``geometric`` is False for the driver.
+    the anisotropy of a ``K_x`` that is not positive definite): ``geometric`` is False for the driver.  The
+    anisotropy's minimum passes every box's threshold (its pose's incumbent, which the driver sets before each
+    level, less the tolerance) to the kernel as its ``target`` (SPEC section 11, "Quadratic models").
     """
 
     geometric = False
     log_convex = None
     log_convex_reach = None
 
-    def __init__(self, space: SpringSpace, quantity, directions, sense, forms=None):
+    def __init__(self, space: SpringSpace, quantity, directions, sense, forms=None, tol: float = 0.0,
+                 rtol: float | None = None):
         self.forms = FormProblem(space) if forms is None else forms
         self.space = space
         self.quantity = quantity
         self.directions = directions
         self.sense = sense
-        self.incumbent = None
+        self.incumbent = None  # the driver's: every problem's incumbent score before a level's boxes
+        # the anisotropy's minimum tells the kernel where the driver will drop a box (tol + rtol |incumbent| of it,
+        # update_level's margin), past which its bounds need no sharpening
+        self.margins = (tol, rtol) if (quantity, sense) == ("anisotropy", "min") and rtol is not None else None
         if (quantity, sense) in _CONVEX_EXTREMES and space.hessians is None and space.m >= _CONVEX_MIN_DIMENSION:
             # k_j convex on |tau_j| <= cap_j (ln k_j is: EvenFunctionTable.log_convex_cap); the driver then passes
             # the incumbents (anchor) and cuts the box that holds one into a convex box about it and slabs
@@ -666,8 +672,14 @@ class _FormBoxes:
     def boxes(self, pose, lo, hi, anchor=None):
         d = None if self.directions is None else self.directions[pose]
         # a box whose gradient enclosure excludes 0 is dropped whatever its bounds: the kernel leaves them out
+        target = None
+        if self.margins is not None and self.incumbent is not None:
+            best = -self.incumbent[pose]  # the minimum's score is -f
+            tol, rtol = self.margins
+            with np.errstate(invalid="ignore"):
+                target = np.where(np.isfinite(best), best - (tol + rtol * np.abs(best)), np.nan)
         st, f_lo, f_hi, f_c, grad = self.forms.form_bounds(pose, lo, hi, self.quantity, d, gradient=True,
-                                                           sense=self.sense, skip_dropped=True)
+                                                           sense=self.sense, skip_dropped=True, target=target)
         keep, c = st["keep"], st["c"]
         if self.log_convex is not None and anchor is not None:
             f_lo = self._convex_bound(pose, anchor, st, f_lo, d)
@@ -719,18 +731,19 @@ class FormQuantity:
     #: The driver's vertex witnesses read ``ln det``'s point values: not these quantities'.
     vertex_witnesses = False
 
-    def __init__(self, space: SpringSpace, quantity, directions, forms=None):
+    def __init__(self, space: SpringSpace, quantity, directions, forms=None, rtol: float | None = None):
         self.space = space
         self.quantity = quantity
         self.directions = directions
         self.forms = forms
+        self.rtol = rtol
 
     def take(self, index):
         return FormQuantity(self.space.subset(index), self.quantity,
-                            None if self.directions is None else self.directions[index])
+                            None if self.directions is None else self.directions[index], rtol=self.rtol)
 
     def problem(self, A, basis, tau0, caps, tables, hessians, *, sense, interior_only, tol):
-        return _FormBoxes(self.space, self.quantity, self.directions, sense, self.forms)
+        return _FormBoxes(self.space, self.quantity, self.directions, sense, self.forms, tol=tol, rtol=self.rtol)
 
     def split_at(self, sense, interior_only):
         # as for ln det (LndetQuantity.split_at): a critical point at the centre of a face's initial box (a smooth
@@ -803,7 +816,8 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
     res = branch_and_bound(space.A, space.basis, space.offset, space.caps, space.tables, sense=sense,
                            hessians=space.hessians, tol=0.0, rtol=tol, levels=levels, interior_only=True,
                            incumbent=(seed, seed_v), group_size=C, max_live_per_pose=cap, floor=floor,
-                           quantity=FormQuantity(space, quantity, None if d is None else d[f.owner], f.forms))
+                           quantity=FormQuantity(space, quantity, None if d is None else d[f.owner], f.forms,
+                                                 rtol=tol))
     score = np.where(res.feasible & ~np.isnan(res.value), sign * res.value, -np.inf).reshape(n, C)
     j = np.argmax(score, axis=1)
     at = np.arange(n)

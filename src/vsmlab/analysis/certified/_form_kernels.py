@@ -162,7 +162,7 @@ def _taylor_form(P, mu0, mu1, mu2, W, basis, ty, geometric, Gc, Gu, r, g):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr, serr,
-                       ty):
+                       ty, tq):
     r"""Every spring's data for :func:`_taylor_form` on a box, into ``ty = (flag, a, b, R_lo, R_hi)``: on its
     feasible torques ``[t_lo, t_hi]`` (the box's range clipped to the capacity) about ``t_s``, the centre's torque
     clipped, ``kappa_s(t) = kc_s + b_s (t - t_s) + R_s`` with ``b_s`` the slope at ``t_s`` (``ty[2]``, set by the
@@ -170,8 +170,11 @@ def _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joi
     ``D = max(t_s - t_lo, t_hi - t_s)``) widened by the value's and the slope's errors (``kerr + serr D``); ``a_s =
     kc_s + b_s (t_c - t_s)`` so that ``t - t_s = B_s . (z - c) + t_c - t_s``.  ``flag`` is False where some spring's
     table has no curvature enclosure (not a closed-form law) or its range crosses the kink of an even ``kappa`` at 0.
+    The quadratic models (:func:`_quadratic_isotropy_h`) read the same pieces apart, into ``tq = (k''_lo, k''_hi,
+    error, offset)``: the curvature enclosure, ``kerr + serr D`` and ``t_c - t_s``.
     """
     tflag, tcn, tsl, trl, trh = ty
+    tql, tqh, terr, toff = tq
     tflag[0] = True
     for j in range(tc.size):
         tb = joint[j]
@@ -188,6 +191,10 @@ def _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joi
         e_ = kerr[j] + serr[j] * D
         trl[j] = mn(0.0, c2l) * 0.5 * D * D - e_
         trh[j] = mx(0.0, c2h) * 0.5 * D * D + e_
+        tql[j] = c2l
+        tqh[j] = c2h
+        terr[j] = e_
+        toff[j] = tc[j] - tcc
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -263,13 +270,307 @@ def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, 
     return mx(nat_lo, fc - spread), mn(nat_hi, fc + spread), fc, err
 
 
+#: Evaluations of the angle of ``u`` in :func:`_quadratic_isotropy_h` after the centre's (a safeguarded secant search
+#: on the derivative): every angle gives a valid bound.  On 4R^RR's searched boxes 8 bisection steps came within 1e-6
+#: of the best of 1441 angles on nine boxes in ten; with these 8 secant steps the search of its interior minima (400
+#: poses, before the bounds took the search's target) took 34,104 boxes, with 5 of them 35,802, with 8 bisection steps
+#: 33,592; in the search most boxes stop sooner, at their target.
+_QUADRATIC_STEPS = 8
+#: Columns of the quadratic models' per-spring data (:func:`_quadratic_data`).
+_QV0, _QV1, _QV2, _QA, _QKP, _QO, _QE, _QLO, _QHI = range(9)
+_QCOLS = 9
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _box_quadratic_min(const, g, H, r, at):
+    r"""The least value of ``const + g . d + d^T H d / 2`` over the box ``|d_a| <= r_a`` (``m = 1`` or ``2``), and a
+    point that attains it (into ``at``): the least over the corners, the edges' own minima and the interior's
+    stationary point (the global minimum of a quadratic over a box is a stationary point on a face on which it is
+    convex: these cover every face).  Where ``H`` is positive definite but so ill-conditioned (``det H <= 1e-10
+    H_00 H_11``) that the stationary point's round-off may matter, the interior takes the bound ``const - sum |g_a|
+    r_a`` instead (``d^T H d >= 0``), which holds wherever the point lies."""
+    m = r.size
+    best = np.inf
+    if m == 1:
+        for k in range(3):
+            if k < 2:
+                d0 = -r[0] if k == 0 else r[0]
+            elif H[0, 0] > 0.0:
+                d0 = mn(mx(-g[0] / H[0, 0], -r[0]), r[0])
+            else:
+                continue
+            v = const + g[0] * d0 + 0.5 * H[0, 0] * d0 * d0
+            if v < best:
+                best = v
+                at[0] = d0
+        return best
+    for k in range(4):
+        d0 = -r[0] if k & 1 else r[0]
+        d1 = -r[1] if k & 2 else r[1]
+        v = const + g[0] * d0 + g[1] * d1 + 0.5 * (H[0, 0] * d0 * d0 + 2.0 * H[0, 1] * d0 * d1 + H[1, 1] * d1 * d1)
+        if v < best:
+            best = v
+            at[0] = d0
+            at[1] = d1
+    for a in range(2):
+        o = 1 - a
+        hoo = H[o, o]
+        if not (hoo > 0.0):
+            continue  # concave or flat along the edge: its least values are at its corners
+        for k in range(2):
+            da = -r[a] if k == 0 else r[a]
+            lin = g[o] + H[a, o] * da
+            x = mn(mx(-lin / hoo, -r[o]), r[o])
+            v = const + lin * x + 0.5 * hoo * x * x + g[a] * da + 0.5 * H[a, a] * da * da
+            if v < best:
+                best = v
+                at[a] = da
+                at[o] = x
+    det = H[0, 0] * H[1, 1] - H[0, 1] * H[0, 1]
+    if H[0, 0] > 0.0 and det > 0.0:
+        if det > 1e-10 * H[0, 0] * H[1, 1]:
+            x0 = -(H[1, 1] * g[0] - H[0, 1] * g[1]) / det
+            x1 = -(H[0, 0] * g[1] - H[0, 1] * g[0]) / det
+            if np.abs(x0) <= r[0] and np.abs(x1) <= r[1]:
+                v = const + g[0] * x0 + g[1] * x1 + 0.5 * (H[0, 0] * x0 * x0 + 2.0 * H[0, 1] * x0 * x1
+                                                           + H[1, 1] * x1 * x1)
+                if v < best:
+                    best = v
+                    at[0] = x0
+                    at[1] = x1
+        else:
+            v = const - np.abs(g[0]) * r[0] - np.abs(g[1]) * r[1]
+            if v < best:
+                best = v
+                at[0] = 0.0
+                at[1] = 0.0
+    return best
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _quadratic_data(P, W, kc, ty, tq, qv):
+    """Every spring's data of the quadratic models on the box into ``qv`` (S, :data:`_QCOLS`): its ``(w, mu)``
+    direction ``v = ((W_0 - W_2) / 2, W_1, (W_0 + W_2) / 2)``, ``kc + b o``, the slope ``b``, the offset ``o = t_c -
+    t_s``, the error and the curvature enclosure (from :func:`_second_order_data`)."""
+    tsl = ty[2]
+    tql, tqh, terr, toff = tq
+    for j in range(kc.size):
+        qv[j, _QV0] = 0.5 * (W[P, j, 0] - W[P, j, 2])
+        qv[j, _QV1] = W[P, j, 1]
+        qv[j, _QV2] = 0.5 * (W[P, j, 0] + W[P, j, 2])
+        qv[j, _QA] = kc[j] + tsl[j] * toff[j]
+        qv[j, _QKP] = tsl[j]
+        qv[j, _QO] = toff[j]
+        qv[j, _QE] = terr[j]
+        qv[j, _QLO] = tql[j]
+        qv[j, _QHI] = tqh[j]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _quadratic_h_at(alpha, P, qv, basis, geometric, Gc, Gu, r, t_c, g, H, at):
+    r"""``psi(u) = min over the box of Q_u``, the quadratic model of ``u . w - t_c mu`` for ``u = (cos alpha, sin
+    alpha)`` (:func:`_quadratic_isotropy_h`), its derivative in ``alpha`` (Danskin: ``u' . w_e`` at the minimiser
+    ``at``, ``w_e`` the model's ``w`` there with every spring's curvature and error at the ends ``Q_u`` took) and the
+    angle of ``w_e`` (where ``psi``'s derivative would vanish)."""
+    S = qv.shape[0]
+    m = r.size
+    u0 = np.cos(alpha)
+    u1 = np.sin(alpha)
+    const = 0.0
+    g0 = 0.0
+    g1 = 0.0
+    h00 = 0.0
+    h01 = 0.0
+    h11 = 0.0
+    for j in range(S):
+        cj = u0 * qv[j, _QV0] + u1 * qv[j, _QV1] - t_c * qv[j, _QV2]
+        kq = qv[j, _QLO] if cj >= 0.0 else qv[j, _QHI]  # c_j kappa''(xi) >= c_j kq whatever xi in the enclosure
+        gam = cj * kq
+        o = qv[j, _QO]
+        const += cj * qv[j, _QA] + 0.5 * gam * o * o - np.abs(cj) * qv[j, _QE]
+        lin = cj * qv[j, _QKP] + gam * o
+        b0 = basis[P, j, 0]
+        g0 += lin * b0
+        h00 += gam * b0 * b0
+        if m == 2:
+            b1 = basis[P, j, 1]
+            g1 += lin * b1
+            h01 += gam * b0 * b1
+            h11 += gam * b1 * b1
+    if geometric:
+        const += u0 * 0.5 * (Gc[0] - Gc[2]) + u1 * Gc[1] - t_c * 0.5 * (Gc[0] + Gc[2])
+        g0 += u0 * 0.5 * (Gu[P, 0, 0] - Gu[P, 0, 2]) + u1 * Gu[P, 0, 1] - t_c * 0.5 * (Gu[P, 0, 0] + Gu[P, 0, 2])
+        if m == 2:
+            g1 += u0 * 0.5 * (Gu[P, 1, 0] - Gu[P, 1, 2]) + u1 * Gu[P, 1, 1] - t_c * 0.5 * (Gu[P, 1, 0] + Gu[P, 1, 2])
+    g[0] = g0
+    H[0, 0] = h00
+    if m == 2:
+        g[1] = g1
+        H[0, 1] = h01
+        H[1, 0] = h01
+        H[1, 1] = h11
+    val = _box_quadratic_min(const, g, H, r, at)
+    # w_e at the minimiser: the derivative of psi along the circle
+    we0 = 0.0
+    we1 = 0.0
+    for j in range(S):
+        cj = u0 * qv[j, _QV0] + u1 * qv[j, _QV1] - t_c * qv[j, _QV2]
+        kq = qv[j, _QLO] if cj >= 0.0 else qv[j, _QHI]
+        d = basis[P, j, 0] * at[0]
+        if m == 2:
+            d += basis[P, j, 1] * at[1]
+        t = qv[j, _QO] + d
+        ke = qv[j, _QA] + qv[j, _QKP] * d + 0.5 * kq * t * t - (qv[j, _QE] if cj >= 0.0 else -qv[j, _QE])
+        we0 += ke * qv[j, _QV0]
+        we1 += ke * qv[j, _QV1]
+    if geometric:
+        we0 += 0.5 * (Gc[0] - Gc[2])
+        we1 += Gc[1]
+        for a in range(m):
+            we0 += at[a] * 0.5 * (Gu[P, a, 0] - Gu[P, a, 2])
+            we1 += at[a] * Gu[P, a, 1]
+    return val, -u1 * we0 + u0 * we1, np.arctan2(we1, we0)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _quadratic_ceiling(P, qv, basis, geometric, Gc, Gu, t_c, at):
+    r"""An upper bound of every angle's bound in :func:`_quadratic_isotropy_h`: at any fixed point ``z`` of the box
+    (``at``, the centre's direction's minimiser), ``psi(u) <= Q_u(z) <= u . w_m(z) - t_c mu_m(z) <= |w_m(z)| - t_c
+    mu_m(z)``, with every spring's model at the middle of its curvature enclosure (``min(c k''_lo, c k''_hi) <= c
+    (k''_lo + k''_hi) / 2``, and the errors only lower ``Q_u``)."""
+    m = at.size
+    w0 = 0.0
+    w1 = 0.0
+    mu = 0.0
+    for j in range(qv.shape[0]):
+        d = 0.0
+        for a in range(m):
+            d += basis[P, j, a] * at[a]
+        t = qv[j, _QO] + d
+        km = qv[j, _QA] + qv[j, _QKP] * d + 0.25 * (qv[j, _QLO] + qv[j, _QHI]) * t * t
+        w0 += km * qv[j, _QV0]
+        w1 += km * qv[j, _QV1]
+        mu += km * qv[j, _QV2]
+    if geometric:
+        e0 = Gc[0]
+        e1 = Gc[1]
+        e2 = Gc[2]
+        for a in range(m):
+            e0 += at[a] * Gu[P, a, 0]
+            e1 += at[a] * Gu[P, a, 1]
+            e2 += at[a] * Gu[P, a, 2]
+        w0 += 0.5 * (e0 - e2)
+        w1 += e1
+        mu += 0.5 * (e0 + e2)
+    return np.hypot(w0, w1) - t_c * mu
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, g, H, at, qv, goal):
+    r"""A lower bound of ``|w| - t_c mu`` over the box from quadratic models (SPEC section 11, "Second-order forms"),
+    for ``m <= 2`` where every spring has a curvature enclosure (``ty[0]``); ``-inf`` otherwise.
+
+    Per spring ``kappa_s(t) >= kc_s + b_s (t - t_s) + kappa''(xi) (t - t_s)^2 / 2 - err_s`` with ``t - t_s = B_s . (z
+    - c) + o_s`` (:func:`_second_order_data`), so for a unit ``u``, ``|w| - t_c mu >= u . w - t_c mu = sum_s c_s
+    kappa_s (+ the geometric term's affine part) >= Q_u(z)``, a quadratic in ``z`` whose curvature takes every
+    ``c_s kappa''`` at the end of its enclosure that its sign asks for, least over the box exactly
+    (:func:`_box_quadratic_min`).  Unlike the zonotope's, these models keep each spring's remainder tied to its own
+    torque and to ``(w, mu)`` together, so the bound is exact to second order over the whole box: on the coarse
+    boxes of a flat valley of the anisotropy it is several times tighter.  ``u`` starts at the centre's direction
+    and takes :data:`_QUADRATIC_STEPS` more angles, secant steps on the derivative within a bracket that holds the
+    directions of the corners' linear models (bisection where a step would leave it); each angle gives a valid
+    bound, the best is kept, less ``1e-12`` of the terms' size for round-off.  The search stops once the bound
+    reaches ``goal`` (the search's threshold for dropping the box, :func:`form_box_bounds`' ``target``; NaN:
+    none), or at once where no angle can (:func:`_quadratic_ceiling`): more would not change what the search does.
+    ``g`` (m,), ``H`` (m, m), ``at`` (m,) and ``qv`` (S, :data:`_QCOLS`) are scratch.
+    """
+    m = r.size
+    if not ty[0][0] or m > 2:
+        return -np.inf
+    _quadratic_data(P, W, kc, ty, tq, qv)
+    S = kc.size
+    wc0 = 0.0
+    wc1 = 0.0
+    scale = 0.0
+    for j in range(S):
+        wc0 += kc[j] * qv[j, _QV0]
+        wc1 += kc[j] * qv[j, _QV1]
+        T = np.abs(qv[j, _QO])
+        for a in range(m):
+            T += np.abs(basis[P, j, a]) * r[a]
+        scale += (np.abs(qv[j, _QV0]) + np.abs(qv[j, _QV1]) + t_c * np.abs(qv[j, _QV2])) * (
+            np.abs(kc[j]) + np.abs(qv[j, _QKP]) * T + 0.5 * mx(np.abs(qv[j, _QLO]), np.abs(qv[j, _QHI])) * T * T
+            + qv[j, _QE])
+    if geometric:
+        wc0 += 0.5 * (Gc[0] - Gc[2])
+        wc1 += Gc[1]
+        scale += np.abs(Gc[0]) + np.abs(Gc[1]) + np.abs(Gc[2])
+        for a in range(m):
+            scale += r[a] * (np.abs(Gu[P, a, 0]) + np.abs(Gu[P, a, 1]) + np.abs(Gu[P, a, 2]))
+    if not np.isfinite(scale):
+        return -np.inf
+    slack = 1e-12 * scale
+    centre = np.arctan2(wc1, wc0)
+    best, slope, nxt = _quadratic_h_at(centre, P, qv, basis, geometric, Gc, Gu, r, t_c, g, H, at)
+    if best - slack >= goal:
+        return best - slack
+    if _quadratic_ceiling(P, qv, basis, geometric, Gc, Gu, t_c, at) < goal:
+        return best - slack  # no angle can reach the goal: the search splits the box whatever this bound
+    # the bracket: the directions of w at the box's corners by its linear models, about the centre's, widened
+    spread = 0.0
+    for k in range(1 << m):
+        x0 = wc0
+        x1 = wc1
+        for j in range(S):
+            tj = 0.0
+            for a in range(m):
+                tj += basis[P, j, a] * (-r[a] if (k >> a) & 1 else r[a])
+            x0 += qv[j, _QKP] * tj * qv[j, _QV0]
+            x1 += qv[j, _QKP] * tj * qv[j, _QV1]
+        if geometric:
+            for a in range(m):
+                da = -r[a] if (k >> a) & 1 else r[a]
+                x0 += da * 0.5 * (Gu[P, a, 0] - Gu[P, a, 2])
+                x1 += da * Gu[P, a, 1]
+        spread = mx(spread, np.abs(_rel_angle(x1, x0, centre)))
+    half = mn(0.5 * np.pi, 1.5 * spread + 1e-3)
+    # psi is concave in u: along the arc its derivative falls through 0 once near the best angle.  The bracket
+    # [a_lo, a_hi] has slope > 0 at a_lo and < 0 at a_hi where known (s_lo, s_hi; NaN: an end not evaluated)
+    if slope > 0.0:
+        a_lo, s_lo, a_hi, s_hi = centre, slope, centre + half, np.nan
+    else:
+        a_lo, s_lo, a_hi, s_hi = centre - half, np.nan, centre, slope
+    # the first step: towards the direction of w_e at the minimiser (where the derivative would vanish)
+    trial = centre + _rel_angle(np.sin(nxt), np.cos(nxt), centre)
+    for _ in range(_QUADRATIC_STEPS):
+        if not (trial > a_lo and trial < a_hi):
+            trial = 0.5 * (a_lo + a_hi)
+        val, slope, nxt = _quadratic_h_at(trial, P, qv, basis, geometric, Gc, Gu, r, t_c, g, H, at)
+        best = mx(best, val)
+        if best - slack >= goal:
+            break
+        if slope > 0.0:
+            a_lo, s_lo = trial, slope
+        else:
+            a_hi, s_hi = trial, slope
+        if np.isfinite(s_lo) and np.isfinite(s_hi) and s_lo > s_hi:
+            trial = a_lo + (a_hi - a_lo) * s_lo / (s_lo - s_hi)  # the secant's zero of the derivative
+        else:
+            trial = a_lo + _rel_angle(np.sin(nxt), np.cos(nxt), a_lo) if slope > 0.0 else \
+                a_hi + _rel_angle(np.sin(nxt), np.cos(nxt), a_hi)
+    return best - slack
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, gm, eps, gw, gmu, basis, ty,
-                    tg):
+                    tg, tq, qg, qH, qat, qv, target):
     r"""A lower bound of the anisotropy over the box from a zonotope of ``(w, mu)``, ``w = ((K11 - K22) / 2, K12)``,
     ``mu = (K11 + K22) / 2`` (SPEC section 11; ``_zonotope_isotropy_lower`` of the NumPy reference).
 
-    ``gm`` (3, m), ``eps`` (3,), ``gw`` (2, m + 2), ``gmu`` (m + 2,) are scratch.
+    ``gm`` (3, m), ``eps`` (3,), ``gw`` (2, m + 2), ``gmu`` (m + 2,) are scratch; so are ``qg`` (m,), ``qH`` (m, m),
+    ``qat`` (m,) and ``qv`` (S, 9) of the quadratic models' bound (:func:`_quadratic_isotropy_h`), whose lower bound
+    of ``|w| - t_c mu`` the zonotope's is compared with (the larger kept), unless the zonotope's reaches ``target``
+    already (the search's threshold for dropping the box; NaN: none).
     """
     m = r.size
     n = m + 2
@@ -324,6 +625,12 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
             gw[1, j] = eps[1] if j == m + 1 else 0.0
             gmu[j] = 0.0
     t_c = np.hypot(centre0, centre1) / (centre2 if centre2 > 0 else 1.0)
+    # with a target R the bounds below are taken at its t = (R - 1) / (R + 1) (a hair above it, so that the bound
+    # passes R after its round-off margins): where |w| - t mu >= 0 on the box is the drop itself, and no
+    # linearisation about the centre's ratio loses to mu's variation over the box
+    targeted = target > 1.0 and np.isfinite(target)
+    if targeted:
+        t_c = (target - 1.0) / (target + 1.0) * (1.0 + 1e-13)
     best = -np.inf
     # candidate directions: the centre, the generators' normals, the vertices of the w zonotope
     n_cand = 1 + n + (1 << n)
@@ -392,6 +699,12 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
             best = mx(best, val)
     h_lo = best - t_c * eps[2]  # |w| - t_c mu >= h_lo on the box (mu's own error generator last)
     t_lo = t_c + (h_lo / mu_hi if h_lo >= 0 else h_lo / mu_lo)
+    if ty[0][0] and m <= 2 and mu_lo > 0 and t_c < 1.0 and not (t_lo >= t_c):
+        # the quadratic models, at the same t; with a target they stop once |w| - t mu >= 0 is shown (a margin
+        # above 0 that the round-off margins below do not undo)
+        goal = 4e-12 * t_c * mu_hi if targeted else np.nan
+        h_q = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, qg, qH, qat, qv, goal)
+        t_lo = mx(t_lo, t_c + (h_q / mu_hi if h_q >= 0 else h_q / mu_lo))
     t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
     out = (1.0 + t_lo) / (1.0 - t_lo) if t_lo < 1.0 else np.inf
     if (mu_lo > 0 and np.isfinite(out)) or (t_lo >= 1.0 and mu_lo > 0):
@@ -542,7 +855,7 @@ def _ratio_gradient_t(P, W, kc, kerr, klo, khi, dkl, dkh, gdkl, gdkh, r, pos, ww
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, tau0, caps, W, phi2, geometric, G0,
-                    Gu, Gn, Gang, pk, out_c, out_f, out_b, out_g):
+                    Gu, Gn, Gang, pk, target, out_c, out_f, out_b, out_g):
     """Bounds of a control quantity over boxes ``[lo, hi]`` (B, m) of the poses ``pose`` (B,) of a spring space.
 
     Parameters
@@ -577,6 +890,13 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
         unread.
     pk : tuple
         The packed tables (``PackedTables.arrays``).
+    target : ndarray, shape (B,) or (1,)
+        Where it has a row per box, the lower bound of the anisotropy at which the search drops the box (its
+        pose's incumbent less the tolerance; NaN: none).  A bound that reaches it already skips the zonotope's and
+        the quadratic models' bounds (:func:`_isotropy_lower`); those are then taken at the target's ratio instead
+        of the centre's (where ``|w| - t mu >= 0`` is the drop itself) and stop sharpening once they reach it.
+        Every bound is valid either way; a box's bound depends on its target (its pose's incumbent, the same
+        alone or in a batch).
     out_c : ndarray, shape (B, m)
         The contracted boxes' centres.
     out_f : ndarray, shape (3, B)
@@ -624,6 +944,11 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
     tse = np.empty(S)  # the slopes' errors at the centre's torques
     tg = np.empty(m)
     ty = (tflag, tcn, tsl, trl, trh)
+    tq = (np.empty(S), np.empty(S), np.empty(S), np.empty(S))  # the quadratic models' (_second_order_data)
+    qg = np.empty(m)
+    qH = np.empty((m, m))
+    qat = np.empty(m)
+    qv = np.empty((S, _QCOLS))
     for b in range(B):
         P = pose[b]
         out_f[F_LO, b] = np.nan
@@ -764,7 +1089,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             # the anisotropy's bounds take the second-order forms too (SPEC section 11): p's and s's are tightened
             # here, past the skip above, which read only their centre values, and every later form after its _form
             _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr,
-                               tse, ty)
+                               tse, ty, tq)
             if tflag[0]:
                 p_lo, p_hi = _tighten(P, pp0, pp1, pp2, W, basis, ty, geometric, Gc, Gu, r, tg, p_lo, p_hi)
                 s_lo, s_hi = _tighten(P, ss0, ss1, ss2, W, basis, ty, geometric, Gc, Gu, r, tg, s_lo, s_hi)
@@ -843,9 +1168,11 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                     cen_hi = mn(cen_hi, hi2)
                 f_lo = mx(nat_lo, cen_lo)
                 f_hi = mn(nat_hi, cen_hi)
-            if lower:
+            tgt = target[b] if target.size == B else np.nan
+            if lower and not (f_lo >= tgt):
                 f_lo = mx(f_lo, _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
-                                                 gm, eps, gw, gmu, basis, ty, tg))
+                                                 gm, eps, gw, gmu, basis, ty, tg, tq, qg, qH, qat, qv,
+                                                 tgt))
             # a box without a positive definite K_x: its anisotropy is +inf by convention
             if not (lmin_h > 0):
                 f_lo = np.inf
@@ -1089,7 +1416,7 @@ def load_form_kernels(pk) -> None:
     form_box_bounds(np.zeros(B, dtype=np.int64), np.full((B, m), -0.5), np.full((B, m), 0.5), Q_KDIR,
                     np.zeros((B, 2)), True, True, False, np.ones((N, S, m)), np.zeros((N, S)), np.ones(S),
                     np.ones((N, S, 3)), np.zeros((N, S)), False, np.zeros((1, 3)), np.zeros((1, 1, 3)),
-                    np.zeros((1, 1)), np.zeros((1, 1, 3)), pk, np.empty((B, m)), np.empty((3, B)),
+                    np.zeros((1, 1)), np.zeros((1, 1, 3)), pk, np.full(1, np.nan), np.empty((B, m)), np.empty((3, B)),
                     np.empty((2, B), dtype=np.bool_), np.empty((2, B, m)))
     form_tangent_bounds(np.zeros(B, dtype=np.int64), np.full((B, m), -0.5), np.full((B, m), 0.5),
                         np.ones(B, dtype=np.bool_), np.zeros((B, m)), Q_KDIR, np.zeros((B, 2)), np.ones((N, S, m)),

@@ -52,7 +52,7 @@ class FormProblem(LndetProblem):
             self._kG = (np.zeros((1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)), np.zeros((1, 1, 3)))
 
     def form_bounds(self, pose, lo, hi, quantity, d=None, gradient: bool = False, sense: str | None = None,
-                    skip_dropped: bool = False):
+                    skip_dropped: bool = False, target=None):
         """Bounds of the objective over boxes, and the value at their centres.
 
         Returns
@@ -68,7 +68,8 @@ class FormProblem(LndetProblem):
         no feasible point (``keep`` False) has NaN bounds and centre value (the compiled loop does not bound it).
         With ``skip_dropped`` (and ``gradient``), an anisotropy box whose gradient enclosure through
         ``t = |w| / mu`` excludes 0 has NaN bounds and that enclosure: the search drops it unbounded (the
-        kernel's ``skip``).
+        kernel's ``skip``).  ``target`` (B,): the anisotropy's lower bound at which the search drops each box (NaN:
+        none; the kernel's ``target``), past which its bounds are not sharpened further.
         """
         if quantity not in QUANTITY_CODES:
             raise ValueError(f"unknown quantity {quantity!r}")
@@ -83,9 +84,12 @@ class FormProblem(LndetProblem):
         out_b = np.empty((2, B), dtype=np.bool_)
         out_g = np.empty((2, B, m)) if gradient else np.empty((2, 1, m))
         G0, Gu, Gn, Gang = self._kG
+        target = np.full(1, np.nan) if target is None else np.ascontiguousarray(target, dtype=float)
+        if target.shape not in ((1,), (B,)):
+            raise ValueError(f"target has shape {target.shape}; one value per box ({B},) is needed")
         form_box_bounds(pose, lo, hi, QUANTITY_CODES[quantity], dirs, bool(gradient), sense != "max",
                         bool(skip_dropped), self.basis, self.tau0, self.caps, self._kW, self._kphi2, self.geometric,
-                        G0, Gu, Gn, Gang, self.packed, out_c, out_f, out_b, out_g)
+                        G0, Gu, Gn, Gang, self.packed, target, out_c, out_f, out_b, out_g)
         st = dict(pose=pose, lo=lo, hi=hi, c=out_c, keep=out_b[B_KEEP], feas=out_b[B_FEASIBLE_CENTRE])
         out = (st, out_f[F_LO], out_f[F_HI], out_f[F_CENTRE])
         return out + ((out_g[G_LO], out_g[G_HI]),) if gradient else out
