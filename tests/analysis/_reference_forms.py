@@ -288,6 +288,38 @@ class ReferenceFormProblem(LndetProblem):
         """:func:`_zonotope_isotropy_lower` with this problem's forms."""
         return _zonotope_isotropy_lower(st, self._form)
 
+    def _isotropy_upper(self, st):
+        r"""An upper bound of the anisotropy from the quadratic models (the compiled ``_isotropy_upper``): ``w``'s
+        angle sector from the enclosures of ``K_11 - K_22`` and ``2 K_12``, ``|w| - t_c mu <= h`` over it
+        (:func:`quadratic_isotropy_hi`), then ``t <= t_c + h / mu_lo`` (``h >= 0``) or ``t_c + h / mu_hi``;
+        ``+inf`` where it does not apply."""
+        B, m = st["r"].shape
+        out = np.full(B, np.inf)
+        if not st.get("taylor_on") or m > 2:
+            return out
+        x_lo, x_hi = self._form(st, np.broadcast_to([1.0, 0.0, -1.0], (B, 3)))[:2]
+        y_lo, y_hi = self._form(st, np.broadcast_to([0.0, 2.0, 0.0], (B, 3)))[:2]
+        ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
+        a_lo, a_hi = a_lo - 1e-12, a_hi + 1e-12
+        mu_lo, mu_hi, mu_c = self._form(st, np.broadcast_to([0.5, 0.0, 0.5], (B, 3)))[:3]
+        W = st["W"]
+        wc = np.stack([np.sum(st["kc"] * 0.5 * (W[..., 0] - W[..., 2]), axis=1), np.sum(st["kc"] * W[..., 1], axis=1)],
+                      axis=-1)
+        if "Gc" in st:
+            wc = wc + np.stack([0.5 * (st["Gc"][:, 0] - st["Gc"][:, 2]), st["Gc"][:, 1]], axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0 = np.where(mu_c > 0, np.hypot(wc[:, 0], wc[:, 1]) / mu_c, 1.0)
+        use = st["taylor"]["ok"] & ok & (a_hi - a_lo < 0.9 * np.pi) & (mu_lo > 0) & (t0 < 1.0)
+        rows = np.flatnonzero(use)
+        if rows.size == 0:
+            return out
+        h = quadratic_isotropy_hi(st, rows, t0[rows], a_lo[rows], a_hi[rows])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_hi = t0[rows] + np.where(h >= 0, h / mu_lo[rows], h / mu_hi[rows])
+            t_hi = t_hi + 1e-12 * np.abs(t_hi)
+            out[rows] = np.where(t_hi < 1.0, (1.0 + t_hi) / (1.0 - t_hi), np.inf)
+        return out
+
     @staticmethod
     def _form_eig(e):
         mean, rad = eig_parts(e[:, 0], e[:, 1], e[:, 2])
@@ -305,7 +337,8 @@ class ReferenceFormProblem(LndetProblem):
         ok = s_lo > np.maximum(e, 0.0)
         if not np.any(ok):
             none_pd = ~(lmin[1] > 0)
-            return np.where(none_pd, np.inf, np.maximum(nat_lo, 1.0)), np.where(none_pd, np.inf, nat_hi), f_c
+            f_hi = nat_hi if lower else np.minimum(nat_hi, self._isotropy_upper(st))
+            return np.where(none_pd, np.inf, np.maximum(nat_lo, 1.0)), np.where(none_pd, np.inf, f_hi), f_c
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             inv = 1.0 / np.where(ok, s_hi, 1.0), 1.0 / np.where(ok, s_lo, 1.0)
             R = interval_product(p_lo, p_hi, *inv)  # p / s over the box
@@ -344,6 +377,8 @@ class ReferenceFormProblem(LndetProblem):
         f_hi = np.where(ok, np.minimum(nat_hi, cen_hi), nat_hi)
         if lower:
             f_lo = np.maximum(f_lo, self._isotropy_bound(st))
+        else:
+            f_hi = np.minimum(f_hi, self._isotropy_upper(st))
         # a box without a positive definite K_x: its anisotropy is +inf by convention (nothing for a minimum)
         none_pd = ~(lmin[1] > 0)
         return np.where(none_pd, np.inf, np.maximum(f_lo, 1.0)), np.where(none_pd, np.inf, f_hi), f_c
@@ -578,6 +613,70 @@ def quadratic_isotropy_h(st, rows, t_c):
                            a_hi + _rel_angle(np.sin(nxt), np.cos(nxt), a_hi))
         trial = np.where(sec, secant, towards)
     return best - slack
+
+
+#: The compiled loop's sub-sectors of ``w``'s angle (``_form_kernels._SECTOR_WIDTH``, ``_MAX_SECTORS``).
+SECTOR_WIDTH = 0.04
+MAX_SECTORS = 12
+
+
+def _model_data(st, rows, t):
+    """The quadratic models' per-spring pieces of the boxes ``rows`` and their round-off scale at ratio ``t``."""
+    ty = st["taylor"]
+    W = st["W"][rows]
+    v = np.stack([0.5 * (W[..., 0] - W[..., 2]), W[..., 1], 0.5 * (W[..., 0] + W[..., 2])], axis=-1)  # (R, S, 3)
+    kc, kp, o, e = st["kc"][rows], ty["b"][rows], ty["o"][rows], ty["e"][rows]
+    c_lo, c_hi, B, r = ty["c_lo"][rows], ty["c_hi"][rows], ty["B"][rows], st["r"][rows]
+    T = np.abs(o) + np.einsum("rsa,ra->rs", np.abs(B), r)
+    scale = np.sum((np.abs(v[..., 0]) + np.abs(v[..., 1]) + t[:, None] * np.abs(v[..., 2]))
+                   * (np.abs(kc) + np.abs(kp) * T + 0.5 * np.maximum(np.abs(c_lo), np.abs(c_hi)) * T * T + e), axis=1)
+    geo = None
+    if "Gc" in st:
+        Gc, Gu = st["Gc"][rows], st["Gu"][rows]
+        gcw = np.stack([0.5 * (Gc[:, 0] - Gc[:, 2]), Gc[:, 1], 0.5 * (Gc[:, 0] + Gc[:, 2])], axis=-1)  # (R, 3)
+        guw = np.stack([0.5 * (Gu[..., 0] - Gu[..., 2]), Gu[..., 1], 0.5 * (Gu[..., 0] + Gu[..., 2])], axis=-1)
+        scale = scale + np.sum(np.abs(Gc), axis=1) + np.einsum("ra,rae->r", r, np.abs(Gu))
+        geo = (gcw, guw)
+    return dict(v=v, kc=kc, kp=kp, o=o, e=e, c_lo=c_lo, c_hi=c_hi, B=B, r=r, A=kc + kp * o, geo=geo), scale
+
+
+def _model_at(d, u, t, upper):
+    """``const, g, H`` of the quadratic model of ``u . w - t mu`` (rows), the lower one (``upper`` False: every ``c
+    kappa''`` at its least, the errors subtracted) or the upper one, and the curvature each spring took."""
+    v, o, e, B = d["v"], d["o"], d["e"], d["B"]
+    cj = np.einsum("rsi,ri->rs", v[..., :2], u) - t[:, None] * v[..., 2]
+    kq = np.where(cj >= 0, d["c_hi"], d["c_lo"]) if upper else np.where(cj >= 0, d["c_lo"], d["c_hi"])
+    gam = cj * kq
+    sgn = 1.0 if upper else -1.0
+    const = np.sum(cj * d["A"] + 0.5 * gam * o * o + sgn * np.abs(cj) * e, axis=1)
+    g = np.einsum("rs,rsa->ra", cj * d["kp"] + gam * o, B)
+    H = np.einsum("rs,rsa,rsb->rab", gam, B, B)
+    if d["geo"] is not None:
+        gcw, guw = d["geo"]
+        const = const + gcw[:, 0] * u[:, 0] + gcw[:, 1] * u[:, 1] - t * gcw[:, 2]
+        g = g + guw[..., 0] * u[:, None, 0] + guw[..., 1] * u[:, None, 1] - t[:, None] * guw[..., 2]
+    return const, g, H, cj, kq
+
+
+def quadratic_isotropy_hi(st, rows, t, a_lo, a_hi):
+    r"""An upper bound of ``|w| - t mu`` over the boxes ``rows`` whose ``w`` has its angle in ``[a_lo, a_hi]``: the
+    sector cut into ``n`` equal ones, on each ``|w| <= u_j . w`` with ``u_j`` its middle direction over the cosine
+    of its half-width, and the upper quadratic model of ``u_j . w - t mu`` largest over the box exactly (the
+    compiled ``_quadratic_isotropy_hi``, without its early stop)."""
+    d, scale = _model_data(st, rows, t)
+    R = rows.size
+    width = a_hi - a_lo
+    n = np.clip(np.ceil(width / SECTOR_WIDTH).astype(int), 1, MAX_SECTORS)
+    step = width / n
+    stretch = 1.0 / np.cos(0.5 * step)
+    top = np.full(R, -np.inf)
+    for k in range(MAX_SECTORS):
+        alpha = a_lo + (k + 0.5) * step
+        u = np.stack([np.cos(alpha) * stretch, np.sin(alpha) * stretch], axis=-1)
+        const, g, H, _, _ = _model_at(d, u, t, upper=True)
+        val = -_box_quadratic_min(-const, -g, -H, d["r"])[0]
+        top = np.where(k < n, np.maximum(top, val), top)
+    return top + 1e-12 * scale * stretch
 
 
 def _weighted(lo, hi, w):

@@ -343,20 +343,49 @@ def test_the_anisotropys_quadratic_models_tighten_its_lower_bound_where_they_app
         assert tighter.mean() >= 1 / 3, (name, tighter.mean())
 
 
-def test_a_target_keeps_the_anisotropys_lower_bound_valid_and_drops_at_least_as_many_boxes(case):
-    """With the search's threshold of every box (``target``), the anisotropy's lower bound is taken at the target's
-    ratio and stops sharpening once it reaches it: still below the truth at random points of every box, and
-    reaching the target on at least as many boxes as the bound without one (here on every box that bound
-    reaches it)."""
+def test_the_anisotropys_quadratic_models_tighten_its_upper_bound_where_they_apply(case):
+    """The anisotropy's upper bound (a maximum's search) takes the upper quadratic models over sub-sectors of
+    ``w``'s angle (SPEC section 11): against the reference without them the compiled bound is as tight or tighter on
+    every box, strictly on at least a twentieth of these random boxes (a tenth to a third on most cases; with a
+    target, as in the search, on far more); where the models do not apply the two agree."""
+    name, ss, prob, ref, pose, lo, hi, _ = case
+    st, _, f_hi, _ = prob.form_bounds(pose, lo, hi, "anisotropy", sense="max")
+    models = type(ref)._isotropy_upper
+    type(ref)._isotropy_upper = lambda self, st_: np.full(st_["r"].shape[0], np.inf)
+    try:
+        _, _, r_hi, _ = ref.form_bounds(pose, lo, hi, "anisotropy", sense="max")
+    finally:
+        type(ref)._isotropy_upper = models
+    keep = st["keep"] & np.isfinite(r_hi) & np.isfinite(f_hi)
+    tol = REF_EPS * np.maximum(1.0, np.abs(r_hi[keep]))
+    assert np.all(f_hi[keep] <= r_hi[keep] + tol)
+    tighter = f_hi[keep] < r_hi[keep] - tol
+    if name in NO_QUADRATIC_MODELS:
+        assert not tighter.any()
+    else:
+        assert tighter.mean() >= 1 / 20, (name, tighter.mean())
+
+
+@pytest.mark.parametrize("sense", ["min", "max"])
+def test_a_target_keeps_the_anisotropys_bounds_valid_and_drops_at_least_as_many_boxes(case, sense):
+    """With the search's threshold of every box (``target``), the anisotropy's bound on the searched side is taken at
+    the target's ratio and stops sharpening once it reaches it: still on its side of the truth at random points of
+    every box, and reaching the target on every box the bound without one reaches it."""
     name, ss, prob, _, pose, lo, hi, _ = case
-    st, free, _, f_c = prob.form_bounds(pose, lo, hi, "anisotropy", sense="min")
+    st, free_lo, free_hi, f_c = prob.form_bounds(pose, lo, hi, "anisotropy", sense=sense)
+    free = free_lo if sense == "min" else free_hi
     rng = np.random.default_rng(5)
-    # targets about the boxes' centre values: some below their bounds, some above
-    target = np.where(np.isfinite(f_c), f_c * (1.0 + rng.uniform(-0.05, 0.01, f_c.size)), np.nan)
-    st2, aimed, _, _ = prob.form_bounds(pose, lo, hi, "anisotropy", sense="min", target=target)
+    # targets about the boxes' centre values: some on the near side of their bounds, some beyond
+    shift = rng.uniform(-0.05, 0.01, f_c.size) if sense == "min" else rng.uniform(-0.01, 0.05, f_c.size)
+    target = np.where(np.isfinite(f_c), f_c * (1.0 + shift), np.nan)
+    st2, a_lo, a_hi, _ = prob.form_bounds(pose, lo, hi, "anisotropy", sense=sense, target=target)
+    aimed = a_lo if sense == "min" else a_hi
     keep = st["keep"] & np.isfinite(free) & np.isfinite(aimed) & np.isfinite(target)
-    assert keep.sum() > pose.size // 3
-    reached_free, reached_aimed = free[keep] >= target[keep], aimed[keep] >= target[keep]
+    assert keep.sum() >= 20, (name, keep.sum())  # with the geometric term most random boxes hold no definite K_x
+    if sense == "min":
+        reached_free, reached_aimed = free[keep] >= target[keep], aimed[keep] >= target[keep]
+    else:
+        reached_free, reached_aimed = free[keep] <= target[keep], aimed[keep] <= target[keep]
     assert np.all(reached_aimed[reached_free]), name
     assert reached_free.sum() > 0
     rows = np.flatnonzero(keep)
@@ -365,9 +394,12 @@ def test_a_target_keeps_the_anisotropys_lower_bound_valid_and_drops_at_least_as_
     ok = ss.feasible(pose[P], z, 0.0)
     v = _truth(ss, "anisotropy", pose[P][ok], z[ok], None)
     fin = np.isfinite(v)
-    assert np.all(v[fin] >= aimed[P][ok][fin] * (1.0 - EPS)), f"{name}: a point below the targeted bound"
+    if sense == "min":
+        assert np.all(v[fin] >= aimed[P][ok][fin] * (1.0 - EPS)), f"{name}: a point below the targeted bound"
+    else:
+        assert np.all(v[fin] <= aimed[P][ok][fin] * (1.0 + EPS)), f"{name}: a point above the targeted bound"
     with pytest.raises(ValueError, match="one value per box"):
-        prob.form_bounds(pose, lo, hi, "anisotropy", sense="min", target=target[:2])
+        prob.form_bounds(pose, lo, hi, "anisotropy", sense=sense, target=target[:2])
 
 
 def test_load_form_kernels_compiles_the_production_signature():

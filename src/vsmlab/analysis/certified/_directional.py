@@ -656,9 +656,9 @@ class _FormBoxes:
         self.directions = directions
         self.sense = sense
         self.incumbent = None  # the driver's: every problem's incumbent score before a level's boxes
-        # the anisotropy's minimum tells the kernel where the driver will drop a box (tol + rtol |incumbent| of it,
+        # the anisotropy tells the kernel where the driver will drop a box (tol + rtol |incumbent| beyond it,
         # update_level's margin), past which its bounds need no sharpening
-        self.margins = (tol, rtol) if (quantity, sense) == ("anisotropy", "min") and rtol is not None else None
+        self.margins = (tol, rtol) if quantity == "anisotropy" and rtol is not None else None
         if (quantity, sense) in _CONVEX_EXTREMES and space.hessians is None and space.m >= _CONVEX_MIN_DIMENSION:
             # k_j convex on |tau_j| <= cap_j (ln k_j is: EvenFunctionTable.log_convex_cap); the driver then passes
             # the incumbents (anchor) and cuts the box that holds one into a convex box about it and slabs
@@ -674,10 +674,11 @@ class _FormBoxes:
         # a box whose gradient enclosure excludes 0 is dropped whatever its bounds: the kernel leaves them out
         target = None
         if self.margins is not None and self.incumbent is not None:
-            best = -self.incumbent[pose]  # the minimum's score is -f
+            sign = 1.0 if self.sense == "max" else -1.0
+            best = sign * self.incumbent[pose]  # the score is sign * f
             tol, rtol = self.margins
             with np.errstate(invalid="ignore"):
-                target = np.where(np.isfinite(best), best - (tol + rtol * np.abs(best)), np.nan)
+                target = np.where(np.isfinite(best), best + sign * (tol + rtol * np.abs(best)), np.nan)
         st, f_lo, f_hi, f_c, grad = self.forms.form_bounds(pose, lo, hi, self.quantity, d, gradient=True,
                                                            sense=self.sense, skip_dropped=True, target=target)
         keep, c = st["keep"], st["c"]

@@ -561,6 +561,146 @@ def _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, g,
     return best - slack
 
 
+#: The widest angle of ``u``'s sub-sectors in :func:`_quadratic_isotropy_hi` (radians): on each ``|w| <= u . w`` with
+#: ``|u| = 1 / cos(half its width)``, which loses at most ``1 - cos 0.02 = 2e-4`` of ``|w|``.
+_SECTOR_WIDTH = 0.04
+#: At most this many sub-sectors (a wider sector's loses more).
+_MAX_SECTORS = 12
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _quadratic_isotropy_hi(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t, a_lo, a_hi, g, H, at, qv, goal):
+    r"""An upper bound of ``|w| - t mu`` over the box from quadratic models (SPEC section 11, "Quadratic models"),
+    where ``w``'s angle lies in ``[a_lo, a_hi]`` (less than a half turn) over the box; ``+inf`` where they do not
+    apply (``m > 2``, a spring without a curvature enclosure).
+
+    The sector is cut into ``n`` equal ones (:data:`_SECTOR_WIDTH`); a ``w`` in sub-sector ``j`` (half-width
+    ``beta``, middle direction ``n_j``) has ``|w| = n_j . w / cos(angle to n_j) <= u_j . w`` with ``u_j = n_j / cos
+    beta``, so ``|w| - t mu <= max_j (u_j . w - t mu)`` everywhere on the box, and each term is at most the largest
+    value over the box of ``Q^+_{u_j}``, the upper quadratic model (every ``c_s kappa''`` at the end of its
+    enclosure that its sign asks for, the errors added), found exactly (:func:`_box_quadratic_min` of its
+    negative).  It stops at the first sub-sector above ``goal`` (the search's threshold; NaN: none), where the box
+    is split whatever this bound.  ``g``, ``H``, ``at``, ``qv`` are scratch as in :func:`_quadratic_isotropy_h`.
+    """
+    m = r.size
+    if not ty[0][0] or m > 2:
+        return np.inf
+    _quadratic_data(P, W, kc, ty, tq, qv)
+    S = kc.size
+    scale = 0.0
+    for j in range(S):
+        T = np.abs(qv[j, _QO])
+        for a in range(m):
+            T += np.abs(basis[P, j, a]) * r[a]
+        scale += (np.abs(qv[j, _QV0]) + np.abs(qv[j, _QV1]) + t * np.abs(qv[j, _QV2])) * (
+            np.abs(kc[j]) + np.abs(qv[j, _QKP]) * T + 0.5 * mx(np.abs(qv[j, _QLO]), np.abs(qv[j, _QHI])) * T * T
+            + qv[j, _QE])
+    if geometric:
+        scale += np.abs(Gc[0]) + np.abs(Gc[1]) + np.abs(Gc[2])
+        for a in range(m):
+            scale += r[a] * (np.abs(Gu[P, a, 0]) + np.abs(Gu[P, a, 1]) + np.abs(Gu[P, a, 2]))
+    if not np.isfinite(scale):
+        return np.inf
+    # the sectors' widths are a function of the sector alone (not of a round-off's side of a ceiling)
+    width = a_hi - a_lo
+    n = int(np.ceil(width / _SECTOR_WIDTH))
+    n = 1 if n < 1 else (_MAX_SECTORS if n > _MAX_SECTORS else n)
+    step = width / n
+    stretch = 1.0 / np.cos(0.5 * step)
+    top = -np.inf
+    for k in range(n):
+        alpha = a_lo + (k + 0.5) * step
+        u0 = np.cos(alpha) * stretch
+        u1 = np.sin(alpha) * stretch
+        const = 0.0
+        g0 = 0.0
+        g1 = 0.0
+        h00 = 0.0
+        h01 = 0.0
+        h11 = 0.0
+        for j in range(S):
+            cj = u0 * qv[j, _QV0] + u1 * qv[j, _QV1] - t * qv[j, _QV2]
+            kq = qv[j, _QHI] if cj >= 0.0 else qv[j, _QLO]  # c_j kappa''(xi) <= c_j kq whatever xi
+            gam = cj * kq
+            o = qv[j, _QO]
+            # the negated model, whose least value is found
+            const -= cj * qv[j, _QA] + 0.5 * gam * o * o + np.abs(cj) * qv[j, _QE]
+            lin = cj * qv[j, _QKP] + gam * o
+            b0 = basis[P, j, 0]
+            g0 -= lin * b0
+            h00 -= gam * b0 * b0
+            if m == 2:
+                b1 = basis[P, j, 1]
+                g1 -= lin * b1
+                h01 -= gam * b0 * b1
+                h11 -= gam * b1 * b1
+        if geometric:
+            const -= u0 * 0.5 * (Gc[0] - Gc[2]) + u1 * Gc[1] - t * 0.5 * (Gc[0] + Gc[2])
+            g0 -= u0 * 0.5 * (Gu[P, 0, 0] - Gu[P, 0, 2]) + u1 * Gu[P, 0, 1] - t * 0.5 * (Gu[P, 0, 0] + Gu[P, 0, 2])
+            if m == 2:
+                g1 -= u0 * 0.5 * (Gu[P, 1, 0] - Gu[P, 1, 2]) + u1 * Gu[P, 1, 1] - t * 0.5 * (Gu[P, 1, 0]
+                                                                                            + Gu[P, 1, 2])
+        g[0] = g0
+        H[0, 0] = h00
+        if m == 2:
+            g[1] = g1
+            H[0, 1] = h01
+            H[1, 0] = h01
+            H[1, 1] = h11
+        top = mx(top, -_box_quadratic_min(const, g, H, r, at))
+        if top + 1e-12 * scale * stretch > goal:
+            break
+    return top + 1e-12 * scale * stretch
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg, tq, qg, qH, qat,
+                    qv, target):
+    r"""An upper bound of the anisotropy over the box from the quadratic models (:func:`_quadratic_isotropy_hi`):
+    ``r = (1 + t) / (1 - t)``, ``t = |w| / mu``; with ``|w| - t_0 mu <= h`` on the box, ``t <= t_0 + h / mu_lo`` (``h
+    >= 0``) or ``t_0 + h / mu_hi``.  ``t_0`` is the target's ratio (a hair below it, so that a bound that passes
+    below it stays there after the round-off margins) where the search passes its threshold ``target`` (NaN:
+    none), else the centre's.  The sector of ``w``'s angle comes from the enclosures of ``K_11 - K_22`` and ``2
+    K_12`` (their rectangle must miss 0, and span less than ``0.9 pi``); ``mu``'s from its form.  ``+inf`` where
+    any of this fails."""
+    x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+    y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+    x_lo, x_hi = _tighten(P, 1.0, 0.0, -1.0, W, basis, ty, geometric, Gc, Gu, r, tg, x_lo, x_hi)
+    y_lo, y_hi = _tighten(P, 0.0, 2.0, 0.0, W, basis, ty, geometric, Gc, Gu, r, tg, y_lo, y_hi)
+    ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
+    a_lo = a_lo - 1e-12  # the round-off of atan2
+    a_hi = a_hi + 1e-12
+    if not ok or not (a_hi - a_lo < 0.9 * np.pi):
+        return np.inf
+    mu_lo, mu_hi, mu_c, _ = _form(P, 0.5, 0.0, 0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
+    mu_lo, mu_hi = _tighten(P, 0.5, 0.0, 0.5, W, basis, ty, geometric, Gc, Gu, r, tg, mu_lo, mu_hi)
+    if not (mu_lo > 0):
+        return np.inf
+    targeted = target > 1.0 and np.isfinite(target)
+    if targeted:
+        t0 = (target - 1.0) / (target + 1.0) * (1.0 - 1e-13)
+        goal = -4e-12 * t0 * mu_hi
+    else:
+        wc0 = 0.0
+        wc1 = 0.0
+        for j in range(kc.size):
+            wc0 += kc[j] * 0.5 * (W[P, j, 0] - W[P, j, 2])
+            wc1 += kc[j] * W[P, j, 1]
+        if geometric:
+            wc0 += 0.5 * (Gc[0] - Gc[2])
+            wc1 += Gc[1]
+        t0 = np.hypot(wc0, wc1) / mu_c if mu_c > 0 else 1.0
+        goal = np.nan
+    if not (t0 < 1.0):
+        return np.inf
+    h = _quadratic_isotropy_hi(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t0, a_lo, a_hi, qg, qH, qat, qv, goal)
+    if targeted and h > goal:
+        return np.inf  # short of the target: the box is split whatever this bound
+    t_hi = t0 + (h / mu_lo if h >= 0 else h / mu_hi)
+    t_hi = t_hi + 1e-12 * np.abs(t_hi)
+    return (1.0 + t_hi) / (1.0 - t_hi) if t_hi < 1.0 else np.inf
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, gm, eps, gw, gmu, basis, ty,
                     tg, tq, qg, qH, qat, qv, target):
@@ -1173,6 +1313,9 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                 f_lo = mx(f_lo, _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
                                                  gm, eps, gw, gmu, basis, ty, tg, tq, qg, qH, qat, qv,
                                                  tgt))
+            if not lower and tflag[0] and m <= 2 and not (f_hi <= tgt):
+                f_hi = mn(f_hi, _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
+                                                basis, ty, tg, tq, qg, qH, qat, qv, tgt))
             # a box without a positive definite K_x: its anisotropy is +inf by convention
             if not (lmin_h > 0):
                 f_lo = np.inf
