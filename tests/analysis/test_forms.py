@@ -366,19 +366,23 @@ def test_the_anisotropys_quadratic_models_tighten_its_upper_bound_where_they_app
         assert tighter.mean() >= 1 / 20, (name, tighter.mean())
 
 
+@pytest.mark.parametrize("quantity", ["lambda-min", "lambda-max", "anisotropy"])
 @pytest.mark.parametrize("sense", ["min", "max"])
-def test_a_target_keeps_the_anisotropys_bounds_valid_and_drops_at_least_as_many_boxes(case, sense):
-    """With the search's threshold of every box (``target``), the anisotropy's bound on the searched side is taken at
-    the target's ratio and stops sharpening once it reaches it: still on its side of the truth at random points of
-    every box, and reaching the target on every box the bound without one reaches it."""
+def test_a_target_keeps_the_bounds_valid_and_drops_at_least_as_many_boxes(case, quantity, sense):
+    """With the search's threshold of every box (``target``), the eigenvalues' and the anisotropy's bounds on the
+    searched side take the quadratic models at the target (SPEC section 11, "Quadratic models") and stop once they
+    reach it: still on their side of the truth at random points of every box, and reaching the target on every box
+    the bound without one reaches it (and on more of them where the models apply).  Short of the target a bound
+    may be less sharp than without one: only whether it reaches the target matters to the search."""
     name, ss, prob, _, pose, lo, hi, _ = case
-    st, free_lo, free_hi, f_c = prob.form_bounds(pose, lo, hi, "anisotropy", sense=sense)
+    st, free_lo, free_hi, f_c = prob.form_bounds(pose, lo, hi, quantity, sense=sense)
     free = free_lo if sense == "min" else free_hi
     rng = np.random.default_rng(5)
     # targets about the boxes' centre values: some on the near side of their bounds, some beyond
     shift = rng.uniform(-0.05, 0.01, f_c.size) if sense == "min" else rng.uniform(-0.01, 0.05, f_c.size)
-    target = np.where(np.isfinite(f_c), f_c * (1.0 + shift), np.nan)
-    st2, a_lo, a_hi, _ = prob.form_bounds(pose, lo, hi, "anisotropy", sense=sense, target=target)
+    with np.errstate(invalid="ignore"):  # an infinite centre value (no definite K_x there): no target
+        target = np.where(np.isfinite(f_c), f_c + np.abs(f_c) * shift, np.nan)
+    st2, a_lo, a_hi, _ = prob.form_bounds(pose, lo, hi, quantity, sense=sense, target=target)
     aimed = a_lo if sense == "min" else a_hi
     keep = st["keep"] & np.isfinite(free) & np.isfinite(aimed) & np.isfinite(target)
     assert keep.sum() >= 20, (name, keep.sum())  # with the geometric term most random boxes hold no definite K_x
@@ -388,18 +392,29 @@ def test_a_target_keeps_the_anisotropys_bounds_valid_and_drops_at_least_as_many_
         reached_free, reached_aimed = free[keep] <= target[keep], aimed[keep] <= target[keep]
     assert np.all(reached_aimed[reached_free]), name
     assert reached_free.sum() > 0
+    if quantity == "anisotropy" and name not in NO_QUADRATIC_MODELS and not name.startswith("geometric"):
+        # targets between the untargeted bound and the centre's value, which that bound cannot reach: the bounds at
+        # the target reach some of them (the eigenvalues' models gain on the search's coarse boxes, which these
+        # random ones seldom are; with the geometric term few random boxes hold a definite K_x)
+        with np.errstate(invalid="ignore"):
+            between = np.where(keep, free + rng.uniform(0.0, 1.0, free.size) * (f_c - free), np.nan)
+        _, b_lo, b_hi, _ = prob.form_bounds(pose, lo, hi, quantity, sense=sense, target=between)
+        gained = (b_lo >= between) if sense == "min" else (b_hi <= between)
+        assert np.any(gained[keep] & (between[keep] != free[keep])), name
     rows = np.flatnonzero(keep)
     P = np.repeat(rows, POINTS_PER_BOX)
     z = st2["lo"][P] + (st2["hi"][P] - st2["lo"][P]) * rng.uniform(0, 1, (P.size, ss.m))
     ok = ss.feasible(pose[P], z, 0.0)
-    v = _truth(ss, "anisotropy", pose[P][ok], z[ok], None)
+    v = _truth(ss, quantity, pose[P][ok], z[ok], None)
+    b = aimed[P][ok]
     fin = np.isfinite(v)
+    slack = EPS * np.maximum(np.abs(v[fin]), 1.0)
     if sense == "min":
-        assert np.all(v[fin] >= aimed[P][ok][fin] * (1.0 - EPS)), f"{name}: a point below the targeted bound"
+        assert np.all(v[fin] >= b[fin] - slack), f"{name} {quantity}: a point below the targeted bound"
     else:
-        assert np.all(v[fin] <= aimed[P][ok][fin] * (1.0 + EPS)), f"{name}: a point above the targeted bound"
+        assert np.all(v[fin] <= b[fin] + slack), f"{name} {quantity}: a point above the targeted bound"
     with pytest.raises(ValueError, match="one value per box"):
-        prob.form_bounds(pose, lo, hi, "anisotropy", sense=sense, target=target[:2])
+        prob.form_bounds(pose, lo, hi, quantity, sense=sense, target=target[:2])
 
 
 def test_load_form_kernels_compiles_the_production_signature():

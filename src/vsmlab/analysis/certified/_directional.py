@@ -658,7 +658,9 @@ class _FormBoxes:
         self.incumbent = None  # the driver's: every problem's incumbent score before a level's boxes
         # the anisotropy tells the kernel where the driver will drop a box (tol + rtol |incumbent| beyond it,
         # update_level's margin), past which its bounds need no sharpening
-        self.margins = (tol, rtol) if quantity == "anisotropy" and rtol is not None else None
+        self.margins = None
+        if rtol is not None and (quantity == "anisotropy" or (quantity, sense) == ("lambda-min", "min")):
+            self.margins = (tol, rtol)
         if (quantity, sense) in _CONVEX_EXTREMES and space.hessians is None and space.m >= _CONVEX_MIN_DIMENSION:
             # k_j convex on |tau_j| <= cap_j (ln k_j is: EvenFunctionTable.log_convex_cap); the driver then passes
             # the incumbents (anchor) and cuts the box that holds one into a convex box about it and slabs

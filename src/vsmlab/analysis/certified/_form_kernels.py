@@ -498,7 +498,7 @@ def _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, g,
         T = np.abs(qv[j, _QO])
         for a in range(m):
             T += np.abs(basis[P, j, a]) * r[a]
-        scale += (np.abs(qv[j, _QV0]) + np.abs(qv[j, _QV1]) + t_c * np.abs(qv[j, _QV2])) * (
+        scale += (np.abs(qv[j, _QV0]) + np.abs(qv[j, _QV1]) + np.abs(t_c) * np.abs(qv[j, _QV2])) * (
             np.abs(kc[j]) + np.abs(qv[j, _QKP]) * T + 0.5 * mx(np.abs(qv[j, _QLO]), np.abs(qv[j, _QHI])) * T * T
             + qv[j, _QE])
     if geometric:
@@ -592,7 +592,7 @@ def _quadratic_isotropy_hi(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t, a_l
         T = np.abs(qv[j, _QO])
         for a in range(m):
             T += np.abs(basis[P, j, a]) * r[a]
-        scale += (np.abs(qv[j, _QV0]) + np.abs(qv[j, _QV1]) + t * np.abs(qv[j, _QV2])) * (
+        scale += (np.abs(qv[j, _QV0]) + np.abs(qv[j, _QV1]) + np.abs(t) * np.abs(qv[j, _QV2])) * (
             np.abs(kc[j]) + np.abs(qv[j, _QKP]) * T + 0.5 * mx(np.abs(qv[j, _QLO]), np.abs(qv[j, _QHI])) * T * T
             + qv[j, _QE])
     if geometric:
@@ -699,6 +699,46 @@ def _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
     t_hi = t0 + (h / mu_lo if h >= 0 else h / mu_hi)
     t_hi = t_hi + 1e-12 * np.abs(t_hi)
     return (1.0 + t_hi) / (1.0 - t_hi) if t_hi < 1.0 else np.inf
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _eigen_models(is_min, lower, target, f_lo, f_hi, P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps,
+                  tc, tr, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, tse, ty, tg, tq, qg, qH,
+                  qat, qv):
+    r"""An eigenvalue's bound on the searched side from the quadratic models, in the search (with its threshold
+    ``target``): ``lambda = mu -+ |w|`` is ``-(|w| - mu)`` (``lambda_min``, ``t = 1``) or ``|w| - (-1) mu``
+    (``lambda_max``, ``t = -1``), so a lower bound of ``lambda_min`` and an upper one of ``lambda_max`` come from the
+    sub-sectors' upper models (:func:`_quadratic_isotropy_hi`, used only where every sub-sector passes the target),
+    the other two from the angle search's lower models (:func:`_quadratic_isotropy_h`).  Returns ``(f_lo, f_hi)``
+    with the searched side tightened where that applies (every spring with a curvature enclosure)."""
+    _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr, tse, ty,
+                       tq)
+    if not ty[0][0]:
+        return f_lo, f_hi
+    t = 1.0 if is_min else -1.0
+    sgn = -1.0 if is_min else 1.0  # lambda = sgn * (|w| - t mu)
+    goal = sgn * target  # the value of |w| - t mu at which lambda reaches the target
+    if is_min == lower:
+        # lambda_min from below, lambda_max from above: |w| - t mu from above, over the sub-sectors
+        x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+        y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+        x_lo, x_hi = _tighten(P, 1.0, 0.0, -1.0, W, basis, ty, geometric, Gc, Gu, r, tg, x_lo, x_hi)
+        y_lo, y_hi = _tighten(P, 0.0, 2.0, 0.0, W, basis, ty, geometric, Gc, Gu, r, tg, y_lo, y_hi)
+        ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
+        if not ok or not (a_hi - a_lo + 2e-12 < 0.9 * np.pi):
+            return f_lo, f_hi
+        h = _quadratic_isotropy_hi(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t, a_lo - 1e-12, a_hi + 1e-12, qg,
+                                   qH, qat, qv, goal)
+        if h > goal:
+            return f_lo, f_hi  # stopped at a sub-sector short of the target: no bound
+        if is_min:
+            return mx(f_lo, -h), f_hi
+        return f_lo, mn(f_hi, h)
+    # lambda_min from above, lambda_max from below: |w| - t mu from below, by the angle search
+    h = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t, qg, qH, qat, qv, goal)
+    if is_min:
+        return f_lo, mn(f_hi, -h)
+    return mx(f_lo, h), f_hi
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -1144,7 +1184,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                 dkl[j, a], dkh[j, a] = imul(s_, S_, basis[P, j, a], basis[P, j, a])
             tcc = mn(mx(tc[j], -caps[j]), caps[j])
             kc[j], kp = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, tcc)
-            if quantity == Q_ANISOTROPY:
+            if quantity != Q_KDIR:
                 # the second-order form's slope and its error (_second_order_data), if the box gets that far
                 kerr[j], tse[j] = cell_errors(cap_t, h_t, cells_t, soff, sp, log2, tb, tcc)
                 tsl[j] = kp
@@ -1252,10 +1292,21 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
         lmax_h = mn(lmax_hi + rho, p_hi + e_)
         lmin_l = mx(lmin_lo - rho, s_lo - e_)
         lmin_h = mn(s_hi, lmin_hi + rho)
-        if quantity == Q_LAMBDA_MAX:
-            f_lo, f_hi, f_c = lmax_l, lmax_h, p_c
-        elif quantity == Q_LAMBDA_MIN:
-            f_lo, f_hi, f_c = lmin_l, lmin_h, s_c
+        if quantity == Q_LAMBDA_MAX or quantity == Q_LAMBDA_MIN:
+            if quantity == Q_LAMBDA_MAX:
+                f_lo, f_hi, f_c = lmax_l, lmax_h, p_c
+            else:
+                f_lo, f_hi, f_c = lmin_l, lmin_h, s_c
+            # lambda_min's minimum on a 2-D control space only: the other searches end in few boxes, and the models
+            # cost them more than they saved (400 poses: lambda_min's maximum without a load 30 -> 36 ms of CPU,
+            # lambda_max's under (0, -5) 108 -> 116 ms), while lambda_min's minimum of 4R^RR under (0, -5) took
+            # 29,902 -> 18,998 boxes (226 -> 199 ms)
+            tgt = target[b] if target.size == B and quantity == Q_LAMBDA_MIN and lower and m == 2 else np.nan
+            if np.isfinite(tgt) and not (f_lo >= tgt):
+                f_lo, f_hi = _eigen_models(quantity == Q_LAMBDA_MIN, lower, tgt, f_lo, f_hi, P, cap_t, h_t, cells_t,
+                                           soff, sp, log2, slopes, voff, joint, caps, tc, tr, W, kc, kerr, klo, khi,
+                                           dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, tse, ty, tg, tq, qg, qH, qat,
+                                           qv)
         else:
             # -- the anisotropy (``FormProblem._form_anisotropy`` of the reference) --
             nat_lo = mx(lmax_l, 0.0) / lmin_h if lmin_h > 0 else 1.0
