@@ -811,6 +811,16 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
     targeted = target > 1.0 and np.isfinite(target)
     if targeted:
         t_c = (target - 1.0) / (target + 1.0) * (1.0 + 1e-13)
+    models = ty[0][0] and m <= 2 and mu_lo > 0 and t_c < 1.0
+    if targeted and models:
+        # the quadratic models first: where they reach the target (most boxes they are asked about) the zonotope's
+        # candidates (a third of a box's time) are not needed
+        h_q = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, qg, qH, qat, qv,
+                                    4e-12 * t_c * mu_hi)
+        if h_q >= 4e-12 * t_c * mu_hi:
+            t_lo = t_c + h_q / mu_hi
+            t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
+            return (1.0 + t_lo) / (1.0 - t_lo) if t_lo < 1.0 else np.inf
     best = -np.inf
     # candidate directions: the centre, the generators' normals, the vertices of the w zonotope
     n_cand = 1 + n + (1 << n)
@@ -879,11 +889,12 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
             best = mx(best, val)
     h_lo = best - t_c * eps[2]  # |w| - t_c mu >= h_lo on the box (mu's own error generator last)
     t_lo = t_c + (h_lo / mu_hi if h_lo >= 0 else h_lo / mu_lo)
-    if ty[0][0] and m <= 2 and mu_lo > 0 and t_c < 1.0 and not (t_lo >= t_c):
-        # the quadratic models, at the same t; with a target they stop once |w| - t mu >= 0 is shown (a margin
-        # above 0 that the round-off margins below do not undo)
-        goal = 4e-12 * t_c * mu_hi if targeted else np.nan
-        h_q = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, qg, qH, qat, qv, goal)
+    if targeted and models:
+        # the models' bound short of the target, kept where it is the better one
+        t_lo = mx(t_lo, t_c + (h_q / mu_hi if h_q >= 0 else h_q / mu_lo))
+    elif models and not (t_lo >= t_c):
+        # the quadratic models at the centre's ratio (no target: their whole angle search)
+        h_q = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, qg, qH, qat, qv, np.nan)
         t_lo = mx(t_lo, t_c + (h_q / mu_hi if h_q >= 0 else h_q / mu_lo))
     t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
     out = (1.0 + t_lo) / (1.0 - t_lo) if t_lo < 1.0 else np.inf
