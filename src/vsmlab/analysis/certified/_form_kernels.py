@@ -743,14 +743,15 @@ def _eigen_models(is_min, lower, target, f_lo, f_hi, P, cap_t, h_t, cells_t, sof
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, gm, eps, gw, gmu, basis, ty,
-                    tg, tq, qg, qH, qat, qv, target):
+                    tg, tq, qg, qH, qat, qv, target, hq_known, hq_val):
     r"""A lower bound of the anisotropy over the box from a zonotope of ``(w, mu)``, ``w = ((K11 - K22) / 2, K12)``,
     ``mu = (K11 + K22) / 2`` (SPEC section 11; ``_zonotope_isotropy_lower`` of the NumPy reference).
 
     ``gm`` (3, m), ``eps`` (3,), ``gw`` (2, m + 2), ``gmu`` (m + 2,) are scratch; so are ``qg`` (m,), ``qH`` (m, m),
     ``qat`` (m,) and ``qv`` (S, 9) of the quadratic models' bound (:func:`_quadratic_isotropy_h`), whose lower bound
-    of ``|w| - t_c mu`` the zonotope's is compared with (the larger kept), unless the zonotope's reaches ``target``
-    already (the search's threshold for dropping the box; NaN: none).
+    of ``|w| - t_c mu`` the zonotope's is compared with (the larger kept); with ``target`` (the search's threshold for
+    dropping the box; NaN: none) they come first, and ``hq_val`` is their bound where ``hq_known`` (computed by
+    the caller at the same ratio).
     """
     m = r.size
     n = m + 2
@@ -814,9 +815,10 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
     models = ty[0][0] and m <= 2 and mu_lo > 0 and t_c < 1.0
     if targeted and models:
         # the quadratic models first: where they reach the target (most boxes they are asked about) the zonotope's
-        # candidates (a third of a box's time) are not needed
-        h_q = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, qg, qH, qat, qv,
-                                    4e-12 * t_c * mu_hi)
+        # candidates (a third of a box's time) are not needed; the caller may have computed them already
+        # (hq_known: at the same t and mu bounds), short of the target
+        h_q = hq_val if hq_known else _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, qg,
+                                                              qH, qat, qv, 4e-12 * t_c * mu_hi)
         if h_q >= 4e-12 * t_c * mu_hi:
             t_lo = t_c + h_q / mu_hi
             t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
@@ -1276,11 +1278,38 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                         out_g[G_LO, b, a] = tl[a]
                         out_g[G_HI, b, a] = th[a]
                     continue
+        hq_known = False  # the quadratic models' bound at the target, once computed (_isotropy_lower reads it)
+        hq_val = -np.inf
         if quantity == Q_ANISOTROPY:
             # the anisotropy's bounds take the second-order forms too (SPEC section 11): p's and s's are tightened
             # here, past the skip above, which read only their centre values, and every later form after its _form
             _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr,
                                tse, ty, tq)
+            tgt = target[b] if target.size == B else np.nan
+            if lower and tflag[0] and m <= 2 and tgt > 1.0 and np.isfinite(tgt):
+                # the minimum's search: the quadratic models at the target first, and where they reach it the box
+                # is settled with that bound alone (the driver reads only f_lo and the centre's value of a minimum's
+                # box; f_hi is +inf and the gradient unknown, both valid), which skips the rest of its arithmetic
+                mu_lo, mu_hi = _form(P, 0.5, 0.0, 0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl,
+                                     gh)[:2]
+                mu_lo, mu_hi = _tighten(P, 0.5, 0.0, 0.5, W, basis, ty, geometric, Gc, Gu, r, tg, mu_lo, mu_hi)
+                t_t = (tgt - 1.0) / (tgt + 1.0) * (1.0 + 1e-13)
+                if mu_lo > 0 and t_t < 1.0:
+                    goal = 4e-12 * t_t * mu_hi
+                    hq_val = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_t, qg, qH, qat, qv,
+                                                   goal)
+                    hq_known = True
+                    if hq_val >= goal:
+                        t_lo = t_t + hq_val / mu_hi
+                        t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
+                        out_f[F_LO, b] = (1.0 + t_lo) / (1.0 - t_lo) if t_lo < 1.0 else np.inf
+                        out_f[F_HI, b] = np.inf
+                        out_f[F_CENTRE, b] = p_c / s_c if s_c > 0 else np.inf
+                        if gradient:
+                            for a in range(m):
+                                out_g[G_LO, b, a] = -np.inf
+                                out_g[G_HI, b, a] = np.inf
+                        continue
             if tflag[0]:
                 p_lo, p_hi = _tighten(P, pp0, pp1, pp2, W, basis, ty, geometric, Gc, Gu, r, tg, p_lo, p_hi)
                 s_lo, s_hi = _tighten(P, ss0, ss1, ss2, W, basis, ty, geometric, Gc, Gu, r, tg, s_lo, s_hi)
@@ -1374,7 +1403,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             if lower and not (f_lo >= tgt):
                 f_lo = mx(f_lo, _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
                                                  gm, eps, gw, gmu, basis, ty, tg, tq, qg, qH, qat, qv,
-                                                 tgt))
+                                                 tgt, hq_known, hq_val))
             if not lower and tflag[0] and m <= 2 and not (f_hi <= tgt):
                 f_hi = mn(f_hi, _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
                                                 basis, ty, tg, tq, qg, qH, qat, qv, tgt))
