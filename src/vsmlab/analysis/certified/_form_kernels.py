@@ -367,27 +367,46 @@ def _quadratic_data(P, W, kc, ty, tq, qv):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _quadratic_h_at(alpha, P, qv, basis, geometric, Gc, Gu, r, t_c, g, H, at):
-    r"""``psi(u) = min over the box of Q_u``, the quadratic model of ``u . w - t_c mu`` for ``u = (cos alpha, sin
-    alpha)`` (:func:`_quadratic_isotropy_h`), its derivative in ``alpha`` (Danskin: ``u' . w_e`` at the minimiser
-    ``at``, ``w_e`` the model's ``w`` there with every spring's curvature and error at the ends ``Q_u`` took) and the
-    angle of ``w_e`` (where ``psi``'s derivative would vanish)."""
-    S = qv.shape[0]
+def _quadratic_scale(P, kc, basis, qv, geometric, Gc, Gu, r, t):
+    """The size of the quadratic models' terms of ``u . w - t mu`` over the box (``|u| <= 1``), for their round-off
+    margin: per spring ``(|v_1| + |v_2| + |t| |v_3|)`` times its model's largest term, plus the geometric term's."""
     m = r.size
-    u0 = np.cos(alpha)
-    u1 = np.sin(alpha)
+    scale = 0.0
+    for j in range(kc.size):
+        T = np.abs(qv[j, _QO])
+        for a in range(m):
+            T += np.abs(basis[P, j, a]) * r[a]
+        scale += (np.abs(qv[j, _QV0]) + np.abs(qv[j, _QV1]) + np.abs(t) * np.abs(qv[j, _QV2])) * (
+            np.abs(kc[j]) + np.abs(qv[j, _QKP]) * T + 0.5 * mx(np.abs(qv[j, _QLO]), np.abs(qv[j, _QHI])) * T * T
+            + qv[j, _QE])
+    if geometric:
+        scale += np.abs(Gc[0]) + np.abs(Gc[1]) + np.abs(Gc[2])
+        for a in range(m):
+            scale += r[a] * (np.abs(Gu[P, a, 0]) + np.abs(Gu[P, a, 1]) + np.abs(Gu[P, a, 2]))
+    return scale
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _quadratic_model(u0, u1, t, upper, P, qv, basis, geometric, Gc, Gu, m, g, H):
+    r"""The quadratic model in ``z - c`` of ``u . w - t mu`` over the box for ``u = (u0, u1)`` (any length): its
+    constant (returned), gradient (into ``g``) and Hessian (into ``H``).  The lower model (``upper`` False) takes
+    every ``c_s kappa''`` at the end of its curvature enclosure that its sign asks for from below and subtracts
+    the errors, the upper one the other ends and adds them (:func:`_quadratic_isotropy_h`,
+    :func:`_quadratic_isotropy_hi`)."""
     const = 0.0
     g0 = 0.0
     g1 = 0.0
     h00 = 0.0
     h01 = 0.0
     h11 = 0.0
-    for j in range(S):
-        cj = u0 * qv[j, _QV0] + u1 * qv[j, _QV1] - t_c * qv[j, _QV2]
-        kq = qv[j, _QLO] if cj >= 0.0 else qv[j, _QHI]  # c_j kappa''(xi) >= c_j kq whatever xi in the enclosure
+    for j in range(qv.shape[0]):
+        cj = u0 * qv[j, _QV0] + u1 * qv[j, _QV1] - t * qv[j, _QV2]
+        # c_j kappa''(xi) >= c_j kq (lower) or <= (upper) whatever xi in the enclosure
+        kq = qv[j, _QHI if upper else _QLO] if cj >= 0.0 else qv[j, _QLO if upper else _QHI]
         gam = cj * kq
         o = qv[j, _QO]
-        const += cj * qv[j, _QA] + 0.5 * gam * o * o - np.abs(cj) * qv[j, _QE]
+        err = np.abs(cj) * qv[j, _QE]
+        const += cj * qv[j, _QA] + 0.5 * gam * o * o + (err if upper else -err)
         lin = cj * qv[j, _QKP] + gam * o
         b0 = basis[P, j, 0]
         g0 += lin * b0
@@ -398,10 +417,10 @@ def _quadratic_h_at(alpha, P, qv, basis, geometric, Gc, Gu, r, t_c, g, H, at):
             h01 += gam * b0 * b1
             h11 += gam * b1 * b1
     if geometric:
-        const += u0 * 0.5 * (Gc[0] - Gc[2]) + u1 * Gc[1] - t_c * 0.5 * (Gc[0] + Gc[2])
-        g0 += u0 * 0.5 * (Gu[P, 0, 0] - Gu[P, 0, 2]) + u1 * Gu[P, 0, 1] - t_c * 0.5 * (Gu[P, 0, 0] + Gu[P, 0, 2])
+        const += u0 * 0.5 * (Gc[0] - Gc[2]) + u1 * Gc[1] - t * 0.5 * (Gc[0] + Gc[2])
+        g0 += u0 * 0.5 * (Gu[P, 0, 0] - Gu[P, 0, 2]) + u1 * Gu[P, 0, 1] - t * 0.5 * (Gu[P, 0, 0] + Gu[P, 0, 2])
         if m == 2:
-            g1 += u0 * 0.5 * (Gu[P, 1, 0] - Gu[P, 1, 2]) + u1 * Gu[P, 1, 1] - t_c * 0.5 * (Gu[P, 1, 0] + Gu[P, 1, 2])
+            g1 += u0 * 0.5 * (Gu[P, 1, 0] - Gu[P, 1, 2]) + u1 * Gu[P, 1, 1] - t * 0.5 * (Gu[P, 1, 0] + Gu[P, 1, 2])
     g[0] = g0
     H[0, 0] = h00
     if m == 2:
@@ -409,6 +428,20 @@ def _quadratic_h_at(alpha, P, qv, basis, geometric, Gc, Gu, r, t_c, g, H, at):
         H[0, 1] = h01
         H[1, 0] = h01
         H[1, 1] = h11
+    return const
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _quadratic_h_at(alpha, P, qv, basis, geometric, Gc, Gu, r, t_c, g, H, at):
+    r"""``psi(u) = min over the box of Q_u``, the quadratic model of ``u . w - t_c mu`` for ``u = (cos alpha, sin
+    alpha)`` (:func:`_quadratic_isotropy_h`), its derivative in ``alpha`` (Danskin: ``u' . w_e`` at the minimiser
+    ``at``, ``w_e`` the model's ``w`` there with every spring's curvature and error at the ends ``Q_u`` took) and the
+    angle of ``w_e`` (where ``psi``'s derivative would vanish)."""
+    S = qv.shape[0]
+    m = r.size
+    u0 = np.cos(alpha)
+    u1 = np.sin(alpha)
+    const = _quadratic_model(u0, u1, t_c, False, P, qv, basis, geometric, Gc, Gu, m, g, H)
     val = _box_quadratic_min(const, g, H, r, at)
     # w_e at the minimiser: the derivative of psi along the circle
     we0 = 0.0
@@ -491,22 +524,13 @@ def _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, g,
     S = kc.size
     wc0 = 0.0
     wc1 = 0.0
-    scale = 0.0
     for j in range(S):
         wc0 += kc[j] * qv[j, _QV0]
         wc1 += kc[j] * qv[j, _QV1]
-        T = np.abs(qv[j, _QO])
-        for a in range(m):
-            T += np.abs(basis[P, j, a]) * r[a]
-        scale += (np.abs(qv[j, _QV0]) + np.abs(qv[j, _QV1]) + np.abs(t_c) * np.abs(qv[j, _QV2])) * (
-            np.abs(kc[j]) + np.abs(qv[j, _QKP]) * T + 0.5 * mx(np.abs(qv[j, _QLO]), np.abs(qv[j, _QHI])) * T * T
-            + qv[j, _QE])
     if geometric:
         wc0 += 0.5 * (Gc[0] - Gc[2])
         wc1 += Gc[1]
-        scale += np.abs(Gc[0]) + np.abs(Gc[1]) + np.abs(Gc[2])
-        for a in range(m):
-            scale += r[a] * (np.abs(Gu[P, a, 0]) + np.abs(Gu[P, a, 1]) + np.abs(Gu[P, a, 2]))
+    scale = _quadratic_scale(P, kc, basis, qv, geometric, Gc, Gu, r, t_c)
     if not np.isfinite(scale):
         return -np.inf
     slack = 1e-12 * scale
@@ -586,19 +610,7 @@ def _quadratic_isotropy_hi(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t, a_l
     if not ty[0][0] or m > 2:
         return np.inf
     _quadratic_data(P, W, kc, ty, tq, qv)
-    S = kc.size
-    scale = 0.0
-    for j in range(S):
-        T = np.abs(qv[j, _QO])
-        for a in range(m):
-            T += np.abs(basis[P, j, a]) * r[a]
-        scale += (np.abs(qv[j, _QV0]) + np.abs(qv[j, _QV1]) + np.abs(t) * np.abs(qv[j, _QV2])) * (
-            np.abs(kc[j]) + np.abs(qv[j, _QKP]) * T + 0.5 * mx(np.abs(qv[j, _QLO]), np.abs(qv[j, _QHI])) * T * T
-            + qv[j, _QE])
-    if geometric:
-        scale += np.abs(Gc[0]) + np.abs(Gc[1]) + np.abs(Gc[2])
-        for a in range(m):
-            scale += r[a] * (np.abs(Gu[P, a, 0]) + np.abs(Gu[P, a, 1]) + np.abs(Gu[P, a, 2]))
+    scale = _quadratic_scale(P, kc, basis, qv, geometric, Gc, Gu, r, t)
     if not np.isfinite(scale):
         return np.inf
     # the sectors' widths are a function of the sector alone (not of a round-off's side of a ceiling)
@@ -612,41 +624,12 @@ def _quadratic_isotropy_hi(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t, a_l
         alpha = a_lo + (k + 0.5) * step
         u0 = np.cos(alpha) * stretch
         u1 = np.sin(alpha) * stretch
-        const = 0.0
-        g0 = 0.0
-        g1 = 0.0
-        h00 = 0.0
-        h01 = 0.0
-        h11 = 0.0
-        for j in range(S):
-            cj = u0 * qv[j, _QV0] + u1 * qv[j, _QV1] - t * qv[j, _QV2]
-            kq = qv[j, _QHI] if cj >= 0.0 else qv[j, _QLO]  # c_j kappa''(xi) <= c_j kq whatever xi
-            gam = cj * kq
-            o = qv[j, _QO]
-            # the negated model, whose least value is found
-            const -= cj * qv[j, _QA] + 0.5 * gam * o * o + np.abs(cj) * qv[j, _QE]
-            lin = cj * qv[j, _QKP] + gam * o
-            b0 = basis[P, j, 0]
-            g0 -= lin * b0
-            h00 -= gam * b0 * b0
-            if m == 2:
-                b1 = basis[P, j, 1]
-                g1 -= lin * b1
-                h01 -= gam * b0 * b1
-                h11 -= gam * b1 * b1
-        if geometric:
-            const -= u0 * 0.5 * (Gc[0] - Gc[2]) + u1 * Gc[1] - t * 0.5 * (Gc[0] + Gc[2])
-            g0 -= u0 * 0.5 * (Gu[P, 0, 0] - Gu[P, 0, 2]) + u1 * Gu[P, 0, 1] - t * 0.5 * (Gu[P, 0, 0] + Gu[P, 0, 2])
-            if m == 2:
-                g1 -= u0 * 0.5 * (Gu[P, 1, 0] - Gu[P, 1, 2]) + u1 * Gu[P, 1, 1] - t * 0.5 * (Gu[P, 1, 0]
-                                                                                            + Gu[P, 1, 2])
-        g[0] = g0
-        H[0, 0] = h00
-        if m == 2:
-            g[1] = g1
-            H[0, 1] = h01
-            H[1, 0] = h01
-            H[1, 1] = h11
+        # the upper model's largest value: the least of its negative (negation is exact)
+        const = -_quadratic_model(u0, u1, t, True, P, qv, basis, geometric, Gc, Gu, m, g, H)
+        for a in range(m):
+            g[a] = -g[a]
+            for c_ in range(m):
+                H[a, c_] = -H[a, c_]
         top = mx(top, -_box_quadratic_min(const, g, H, r, at))
         if top + 1e-12 * scale * stretch > goal:
             break
