@@ -18,7 +18,10 @@ Per box, in order (every formula that of :mod:`._forms`' docstrings, operation f
   zonotope bound of isotropy (:func:`_isotropy_lower`); where every spring's table has a curvature enclosure
   (a closed-form law), each of its forms is also bounded by its second-order form (:func:`_second_order_data`,
   :func:`_taylor_form`: the exact first-order part and a Taylor remainder) and takes the tighter bounds, and
-  the zonotope the narrower of the two constructions;
+  the zonotope the narrower of the two constructions; for ``m <= 2`` the quadratic models of ``|w| - t mu``
+  (:func:`_quadratic_isotropy_h` below, :func:`_quadratic_isotropy_hi` above), exact to second order over the
+  whole box; with a ``target`` (the search's threshold of the box) these are taken at its ratio and stop once
+  they reach it, and a minimum's box they settle ends there (``lambda_min``'s minimum takes them too);
 - with ``gradient``: the eigenvalues' gradient enclosures through the angle range of the eigenvectors
   (:func:`_angle_range`, :func:`_cos_range`), the anisotropy's with the centre's ratio kept per spring, each
   widened by its round-off (:func:`_widen`).
