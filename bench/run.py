@@ -967,7 +967,7 @@ def run_config(args) -> dict:
         "scaling_resolutions": [41, 81, 161] if quick else [101, 201, 401, 801],
         "scaling_budget": 5.0 if quick else 30.0,
         "synthesis_evaluations": 8 if quick else 40,
-        "control_poses": 8 if quick else 40,
+        "control_poses": 8 if quick else 200,
         "control_map_cells": 30 if quick else None,  # None: the map's default grid
         "control_table_resolution": 41 if quick else 201,
         "control_timeout": float(args.control_timeout or (60.0 if quick else 300.0)),
