@@ -544,44 +544,24 @@ def quadratic_isotropy_h(st, rows, t_c):
     t_s)^2 / 2 - err_s``, the curvature at the end of its enclosure that the sign of ``c_s`` asks for, least over the
     box exactly; ``u`` from the centre's direction, then secant steps on the derivative (Danskin) within a bracket
     (the compiled ``_quadratic_isotropy_h``, without its early stops, which need a target)."""
-    ty = st["taylor"]
-    W = st["W"][rows]
-    v = np.stack([0.5 * (W[..., 0] - W[..., 2]), W[..., 1], 0.5 * (W[..., 0] + W[..., 2])], axis=-1)  # (R, S, 3)
-    kc, kp, o, e = st["kc"][rows], ty["b"][rows], ty["o"][rows], ty["e"][rows]
-    c_lo, c_hi, B, r = ty["c_lo"][rows], ty["c_hi"][rows], ty["B"][rows], st["r"][rows]
-    A = kc + kp * o
+    d_, scale = _model_data(st, rows, t_c)
+    v, kc, kp, o, e, B, r = d_["v"], d_["kc"], d_["kp"], d_["o"], d_["e"], d_["B"], d_["r"]
     R, S, m = B.shape
-    geo = "Gc" in st
-    if geo:
-        Gc, Gu = st["Gc"][rows], st["Gu"][rows]
-        gcw = np.stack([0.5 * (Gc[:, 0] - Gc[:, 2]), Gc[:, 1], 0.5 * (Gc[:, 0] + Gc[:, 2])], axis=-1)  # (R, 3)
-        guw = np.stack([0.5 * (Gu[..., 0] - Gu[..., 2]), Gu[..., 1], 0.5 * (Gu[..., 0] + Gu[..., 2])], axis=-1)
     wc = np.einsum("rs,rsi->ri", kc, v[..., :2])
-    T = np.abs(o) + np.einsum("rsa,ra->rs", np.abs(B), r)
-    scale = np.sum((np.abs(v[..., 0]) + np.abs(v[..., 1]) + t_c[:, None] * np.abs(v[..., 2]))
-                   * (np.abs(kc) + np.abs(kp) * T + 0.5 * np.maximum(np.abs(c_lo), np.abs(c_hi)) * T * T + e), axis=1)
-    if geo:
+    if d_["geo"] is not None:
+        gcw, guw = d_["geo"]
         wc = wc + gcw[:, :2]
-        scale = scale + np.sum(np.abs(Gc), axis=1) + np.einsum("ra,rae->r", r, np.abs(Gu))
     slack = 1e-12 * scale
 
     def at_angle(alpha):
         u = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
-        cj = np.einsum("rsi,ri->rs", v[..., :2], u) - t_c[:, None] * v[..., 2]
-        kq = np.where(cj >= 0, c_lo, c_hi)
-        gam = cj * kq
-        const = np.sum(cj * A + 0.5 * gam * o * o - np.abs(cj) * e, axis=1)
-        g = np.einsum("rs,rsa->ra", cj * kp + gam * o, B)
-        H = np.einsum("rs,rsa,rsb->rab", gam, B, B)
-        if geo:
-            const = const + gcw[:, 0] * u[:, 0] + gcw[:, 1] * u[:, 1] - t_c * gcw[:, 2]
-            g = g + guw[..., 0] * u[:, None, 0] + guw[..., 1] * u[:, None, 1] - t_c[:, None] * guw[..., 2]
+        const, g, H, cj, kq = _model_at(d_, u, t_c, upper=False)
         val, d = _box_quadratic_min(const, g, H, r)
         dt = np.einsum("rsa,ra->rs", B, d)
         t = o + dt
-        ke = A + kp * dt + 0.5 * kq * t * t - np.where(cj >= 0, e, -e)
+        ke = d_["A"] + kp * dt + 0.5 * kq * t * t - np.where(cj >= 0, e, -e)
         we = np.einsum("rs,rsi->ri", ke, v[..., :2])
-        if geo:
+        if d_["geo"] is not None:
             we = we + gcw[:, :2] + np.einsum("ra,rai->ri", d, guw[..., :2])
         return val, -u[:, 1] * we[:, 0] + u[:, 0] * we[:, 1], np.arctan2(we[:, 1], we[:, 0])
 
@@ -591,7 +571,7 @@ def quadratic_isotropy_h(st, rows, t_c):
     for k in range(1 << m):
         dk = np.stack([np.where((k >> a) & 1, -r[:, a], r[:, a]) for a in range(m)], axis=-1)
         x = wc + np.einsum("rs,rsi->ri", kp * np.einsum("rsa,ra->rs", B, dk), v[..., :2])
-        if geo:
+        if d_["geo"] is not None:
             x = x + np.einsum("ra,rai->ri", dk, guw[..., :2])
         spread = np.maximum(spread, np.abs(_rel_angle(x[:, 1], x[:, 0], centre)))
     half = np.minimum(0.5 * np.pi, 1.5 * spread + 1e-3)
@@ -628,7 +608,7 @@ def _model_data(st, rows, t):
     kc, kp, o, e = st["kc"][rows], ty["b"][rows], ty["o"][rows], ty["e"][rows]
     c_lo, c_hi, B, r = ty["c_lo"][rows], ty["c_hi"][rows], ty["B"][rows], st["r"][rows]
     T = np.abs(o) + np.einsum("rsa,ra->rs", np.abs(B), r)
-    scale = np.sum((np.abs(v[..., 0]) + np.abs(v[..., 1]) + t[:, None] * np.abs(v[..., 2]))
+    scale = np.sum((np.abs(v[..., 0]) + np.abs(v[..., 1]) + np.abs(t)[:, None] * np.abs(v[..., 2]))
                    * (np.abs(kc) + np.abs(kp) * T + 0.5 * np.maximum(np.abs(c_lo), np.abs(c_hi)) * T * T + e), axis=1)
     geo = None
     if "Gc" in st:

@@ -640,8 +640,9 @@ class _FormBoxes:
     section 11, "faces and critical points"): it is dropped (``keep`` False), its feasible centre still a
     candidate (a face point of ``BoxBounds.extra``).  The quantity's values need no definiteness (``+inf`` is
     the anisotropy of a ``K_x`` that is not positive definite): ``geometric`` is False for the driver.  The
-    anisotropy's minimum passes every box's threshold (its pose's incumbent, which the driver sets before each
-    level, less the tolerance) to the kernel as its ``target`` (SPEC section 11, "Quadratic models").
+    anisotropy (both extremes) and ``lambda_min``'s minimum pass every box's threshold (its pose's incumbent,
+    which the driver sets before each level, beyond it by the tolerance) to the kernel as its ``target`` (SPEC
+    section 11, "Quadratic models").
     """
 
     geometric = False

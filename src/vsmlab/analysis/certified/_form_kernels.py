@@ -273,15 +273,43 @@ def _form(P, mu0, mu1, mu2, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, 
     return mx(nat_lo, fc - spread), mn(nat_hi, fc + spread), fc, err
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _w_sector(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg):
+    """The range of the angle of ``w`` (that of ``(K11 - K22, 2 K12)``) over the box, from the two forms'
+    enclosures (the second-order forms' too where ``ty[0]``) and :func:`_angle_range`, widened by the round-off of
+    ``atan2``: ``(ok, a_lo, a_hi)``, ``ok`` False where the rectangle may hold 0."""
+    x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+    y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
+    if ty[0][0]:
+        x_lo, x_hi = _tighten(P, 1.0, 0.0, -1.0, W, basis, ty, geometric, Gc, Gu, r, tg, x_lo, x_hi)
+        y_lo, y_hi = _tighten(P, 0.0, 2.0, 0.0, W, basis, ty, geometric, Gc, Gu, r, tg, y_lo, y_hi)
+    ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
+    return ok, a_lo - 1e-12, a_hi + 1e-12  # the round-off of atan2
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _target_ratio(target, raise_):
+    """``t = |w| / mu`` at the anisotropy ``target`` (``(R - 1) / (R + 1)``), raised (``raise_``) or lowered by
+    ``1e-13`` relative, so that a bound at it passes the target after its own round-off margins."""
+    return (target - 1.0) / (target + 1.0) * (1.0 + 1e-13 if raise_ else 1.0 - 1e-13)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _ratio_of(t):
+    """The anisotropy ``(1 + t) / (1 - t)`` at ``t = |w| / mu`` (``+inf`` from ``t >= 1``: no definite ``K_x``)."""
+    return (1.0 + t) / (1.0 - t) if t < 1.0 else np.inf
+
+
 #: Evaluations of the angle of ``u`` in :func:`_quadratic_isotropy_h` after the centre's (a safeguarded secant search
 #: on the derivative): every angle gives a valid bound.  On 4R^RR's searched boxes 8 bisection steps came within 1e-6
 #: of the best of 1441 angles on nine boxes in ten; with these 8 secant steps the search of its interior minima (400
 #: poses, before the bounds took the search's target) took 34,104 boxes, with 5 of them 35,802, with 8 bisection steps
 #: 33,592; in the search most boxes stop sooner, at their target.
 _QUADRATIC_STEPS = 8
-#: Columns of the quadratic models' per-spring data (:func:`_quadratic_data`).
-_QV0, _QV1, _QV2, _QA, _QKP, _QO, _QE, _QLO, _QHI = range(9)
-_QCOLS = 9
+#: Columns of the quadratic models' per-spring data (:func:`_quadratic_data`), then the curvature and the error's
+#: rate in ``c_s`` that the last model took (:func:`_quadratic_model`).
+_QV0, _QV1, _QV2, _QA, _QKP, _QO, _QE, _QLO, _QHI, _QK, _QS = range(11)
+_QCOLS = 11
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -395,7 +423,8 @@ def _quadratic_model(u0, u1, t, upper, P, qv, basis, geometric, Gc, Gu, m, g, H)
     constant (returned), gradient (into ``g``) and Hessian (into ``H``).  The lower model (``upper`` False) takes
     every ``c_s kappa''`` at the end of its curvature enclosure that its sign asks for from below and subtracts
     the errors, the upper one the other ends and adds them (:func:`_quadratic_isotropy_h`,
-    :func:`_quadratic_isotropy_hi`)."""
+    :func:`_quadratic_isotropy_hi`).  Every spring's curvature taken and the rate of its error term in ``c_s``
+    (``+-err_s``) go to ``qv``'s columns ``_QK`` and ``_QS``."""
     const = 0.0
     g0 = 0.0
     g1 = 0.0
@@ -406,6 +435,8 @@ def _quadratic_model(u0, u1, t, upper, P, qv, basis, geometric, Gc, Gu, m, g, H)
         cj = u0 * qv[j, _QV0] + u1 * qv[j, _QV1] - t * qv[j, _QV2]
         # c_j kappa''(xi) >= c_j kq (lower) or <= (upper) whatever xi in the enclosure
         kq = qv[j, _QHI if upper else _QLO] if cj >= 0.0 else qv[j, _QLO if upper else _QHI]
+        qv[j, _QK] = kq
+        qv[j, _QS] = (qv[j, _QE] if upper else -qv[j, _QE]) if cj >= 0.0 else (-qv[j, _QE] if upper else qv[j, _QE])
         gam = cj * kq
         o = qv[j, _QO]
         err = np.abs(cj) * qv[j, _QE]
@@ -450,13 +481,11 @@ def _quadratic_h_at(alpha, P, qv, basis, geometric, Gc, Gu, r, t_c, g, H, at):
     we0 = 0.0
     we1 = 0.0
     for j in range(S):
-        cj = u0 * qv[j, _QV0] + u1 * qv[j, _QV1] - t_c * qv[j, _QV2]
-        kq = qv[j, _QLO] if cj >= 0.0 else qv[j, _QHI]
         d = basis[P, j, 0] * at[0]
         if m == 2:
             d += basis[P, j, 1] * at[1]
         t = qv[j, _QO] + d
-        ke = qv[j, _QA] + qv[j, _QKP] * d + 0.5 * kq * t * t - (qv[j, _QE] if cj >= 0.0 else -qv[j, _QE])
+        ke = qv[j, _QA] + qv[j, _QKP] * d + 0.5 * qv[j, _QK] * t * t + qv[j, _QS]
         we0 += ke * qv[j, _QV0]
         we1 += ke * qv[j, _QV1]
     if geometric:
@@ -649,13 +678,7 @@ def _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
     none), else the centre's.  The sector of ``w``'s angle comes from the enclosures of ``K_11 - K_22`` and ``2
     K_12`` (their rectangle must miss 0, and span less than ``0.9 pi``); ``mu``'s from its form.  ``+inf`` where
     any of this fails."""
-    x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
-    y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
-    x_lo, x_hi = _tighten(P, 1.0, 0.0, -1.0, W, basis, ty, geometric, Gc, Gu, r, tg, x_lo, x_hi)
-    y_lo, y_hi = _tighten(P, 0.0, 2.0, 0.0, W, basis, ty, geometric, Gc, Gu, r, tg, y_lo, y_hi)
-    ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
-    a_lo = a_lo - 1e-12  # the round-off of atan2
-    a_hi = a_hi + 1e-12
+    ok, a_lo, a_hi = _w_sector(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg)
     if not ok or not (a_hi - a_lo < 0.9 * np.pi):
         return np.inf
     mu_lo, mu_hi, mu_c, _ = _form(P, 0.5, 0.0, 0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)
@@ -664,7 +687,7 @@ def _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
         return np.inf
     targeted = target > 1.0 and np.isfinite(target)
     if targeted:
-        t0 = (target - 1.0) / (target + 1.0) * (1.0 - 1e-13)
+        t0 = _target_ratio(target, False)
         goal = -4e-12 * t0 * mu_hi
     else:
         wc0 = 0.0
@@ -683,61 +706,42 @@ def _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
     if targeted and h > goal:
         return np.inf  # short of the target: the box is split whatever this bound
     t_hi = t0 + (h / mu_lo if h >= 0 else h / mu_hi)
-    t_hi = t_hi + 1e-12 * np.abs(t_hi)
-    return (1.0 + t_hi) / (1.0 - t_hi) if t_hi < 1.0 else np.inf
+    return _ratio_of(t_hi + 1e-12 * np.abs(t_hi))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _eigen_models(is_min, lower, target, f_lo, f_hi, P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps,
-                  tc, tr, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, tse, ty, tg, tq, qg, qH,
-                  qat, qv):
-    r"""An eigenvalue's bound on the searched side from the quadratic models, in the search (with its threshold
-    ``target``): ``lambda = mu -+ |w|`` is ``-(|w| - mu)`` (``lambda_min``, ``t = 1``) or ``|w| - (-1) mu``
-    (``lambda_max``, ``t = -1``), so a lower bound of ``lambda_min`` and an upper one of ``lambda_max`` come from the
-    sub-sectors' upper models (:func:`_quadratic_isotropy_hi`, used only where every sub-sector passes the target),
-    the other two from the angle search's lower models (:func:`_quadratic_isotropy_h`).  Returns ``(f_lo, f_hi)``
-    with the searched side tightened where that applies (every spring with a curvature enclosure)."""
+def _lambda_min_models(target, f_lo, P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, W, kc,
+                       kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, tse, ty, tg, tq, qg, qH, qat,
+                       qv):
+    r"""``lambda_min``'s lower bound from the quadratic models, in its minimum's search (with its threshold
+    ``target``): ``lambda_min = mu - |w| = -(|w| - 1 mu)``, so the sub-sectors' upper models of ``|w| - t mu`` at ``t
+    = 1`` (:func:`_quadratic_isotropy_hi`) bound it from below, used only where every sub-sector passes the target.
+    Returns ``f_lo``, tightened where that applies (every spring with a curvature enclosure, ``w``'s sector known)."""
     _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr, tse, ty,
                        tq)
     if not ty[0][0]:
-        return f_lo, f_hi
-    t = 1.0 if is_min else -1.0
-    sgn = -1.0 if is_min else 1.0  # lambda = sgn * (|w| - t mu)
-    goal = sgn * target  # the value of |w| - t mu at which lambda reaches the target
-    if is_min == lower:
-        # lambda_min from below, lambda_max from above: |w| - t mu from above, over the sub-sectors
-        x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
-        y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
-        x_lo, x_hi = _tighten(P, 1.0, 0.0, -1.0, W, basis, ty, geometric, Gc, Gu, r, tg, x_lo, x_hi)
-        y_lo, y_hi = _tighten(P, 0.0, 2.0, 0.0, W, basis, ty, geometric, Gc, Gu, r, tg, y_lo, y_hi)
-        ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
-        if not ok or not (a_hi - a_lo + 2e-12 < 0.9 * np.pi):
-            return f_lo, f_hi
-        h = _quadratic_isotropy_hi(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t, a_lo - 1e-12, a_hi + 1e-12, qg,
-                                   qH, qat, qv, goal)
-        if h > goal:
-            return f_lo, f_hi  # stopped at a sub-sector short of the target: no bound
-        if is_min:
-            return mx(f_lo, -h), f_hi
-        return f_lo, mn(f_hi, h)
-    # lambda_min from above, lambda_max from below: |w| - t mu from below, by the angle search
-    h = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t, qg, qH, qat, qv, goal)
-    if is_min:
-        return f_lo, mn(f_hi, -h)
-    return mx(f_lo, h), f_hi
+        return f_lo
+    ok, a_lo, a_hi = _w_sector(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg)
+    if not ok or not (a_hi - a_lo < 0.9 * np.pi):
+        return f_lo
+    goal = -target  # the value of |w| - mu at which lambda_min reaches the target
+    h = _quadratic_isotropy_hi(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, 1.0, a_lo, a_hi, qg, qH, qat, qv, goal)
+    if h > goal:
+        return f_lo  # stopped at a sub-sector short of the target: no bound
+    return mx(f_lo, -h)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, gm, eps, gw, gmu, basis, ty,
-                    tg, tq, qg, qH, qat, qv, target, hq_known, hq_val):
+                    tg, tq, qg, qH, qat, qv, target, h_models):
     r"""A lower bound of the anisotropy over the box from a zonotope of ``(w, mu)``, ``w = ((K11 - K22) / 2, K12)``,
     ``mu = (K11 + K22) / 2`` (SPEC section 11; ``_zonotope_isotropy_lower`` of the NumPy reference).
 
     ``gm`` (3, m), ``eps`` (3,), ``gw`` (2, m + 2), ``gmu`` (m + 2,) are scratch; so are ``qg`` (m,), ``qH`` (m, m),
     ``qat`` (m,) and ``qv`` (S, 9) of the quadratic models' bound (:func:`_quadratic_isotropy_h`), whose lower bound
-    of ``|w| - t_c mu`` the zonotope's is compared with (the larger kept); with ``target`` (the search's threshold for
-    dropping the box; NaN: none) they come first, and ``hq_val`` is their bound where ``hq_known`` (computed by
-    the caller at the same ratio).
+    of ``|w| - t_c mu`` the zonotope's is compared with (the larger kept).  With ``target`` (the search's threshold
+    for dropping the box; NaN: none) the caller has taken the models at the target's ratio first
+    (:func:`form_box_bounds`), and ``h_models`` is their bound, short of the target (``-inf``: none).
     """
     m = r.size
     n = m + 2
@@ -797,18 +801,8 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
     # linearisation about the centre's ratio loses to mu's variation over the box
     targeted = target > 1.0 and np.isfinite(target)
     if targeted:
-        t_c = (target - 1.0) / (target + 1.0) * (1.0 + 1e-13)
+        t_c = _target_ratio(target, True)
     models = ty[0][0] and m <= 2 and mu_lo > 0 and t_c < 1.0
-    if targeted and models:
-        # the quadratic models first: where they reach the target (most boxes they are asked about) the zonotope's
-        # candidates (a third of a box's time) are not needed; the caller may have computed them already
-        # (hq_known: at the same t and mu bounds), short of the target
-        h_q = hq_val if hq_known else _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, qg,
-                                                              qH, qat, qv, 4e-12 * t_c * mu_hi)
-        if h_q >= 4e-12 * t_c * mu_hi:
-            t_lo = t_c + h_q / mu_hi
-            t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
-            return (1.0 + t_lo) / (1.0 - t_lo) if t_lo < 1.0 else np.inf
     best = -np.inf
     # candidate directions: the centre, the generators' normals, the vertices of the w zonotope
     n_cand = 1 + n + (1 << n)
@@ -877,15 +871,13 @@ def _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
             best = mx(best, val)
     h_lo = best - t_c * eps[2]  # |w| - t_c mu >= h_lo on the box (mu's own error generator last)
     t_lo = t_c + (h_lo / mu_hi if h_lo >= 0 else h_lo / mu_lo)
-    if targeted and models:
-        # the models' bound short of the target, kept where it is the better one
-        t_lo = mx(t_lo, t_c + (h_q / mu_hi if h_q >= 0 else h_q / mu_lo))
-    elif models and not (t_lo >= t_c):
-        # the quadratic models at the centre's ratio (no target: their whole angle search)
-        h_q = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, qg, qH, qat, qv, np.nan)
+    if models:
+        # the quadratic models: the caller's at the target (short of it), else here at the centre's ratio
+        h_q = h_models if targeted else (_quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c,
+                                                              qg, qH, qat, qv, np.nan) if not (t_lo >= t_c) else -np.inf)
         t_lo = mx(t_lo, t_c + (h_q / mu_hi if h_q >= 0 else h_q / mu_lo))
     t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
-    out = (1.0 + t_lo) / (1.0 - t_lo) if t_lo < 1.0 else np.inf
+    out = _ratio_of(t_lo)
     if (mu_lo > 0 and np.isfinite(out)) or (t_lo >= 1.0 and mu_lo > 0):
         return out
     return 1.0
@@ -1070,10 +1062,12 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
     pk : tuple
         The packed tables (``PackedTables.arrays``).
     target : ndarray, shape (B,) or (1,)
-        Where it has a row per box, the lower bound of the anisotropy at which the search drops the box (its
-        pose's incumbent less the tolerance; NaN: none).  A bound that reaches it already skips the zonotope's and
-        the quadratic models' bounds (:func:`_isotropy_lower`); those are then taken at the target's ratio instead
-        of the centre's (where ``|w| - t mu >= 0`` is the drop itself) and stop sharpening once they reach it.
+        Where it has a row per box, the bound on the searched side at which the search drops the box (its pose's
+        incumbent beyond it by the tolerance; NaN: none).  The anisotropy: a bound that reaches it already skips
+        the zonotope's and the quadratic models' (:func:`_isotropy_lower`, :func:`_isotropy_upper`); those are
+        then taken at the target's ratio instead of the centre's (where ``|w| - t mu >= 0``, or ``<= 0`` for a
+        maximum, is the drop itself) and stop once they reach it, and a minimum's box the models settle ends
+        there.  ``lambda_min``'s minimum on a 2-D space takes the models at it too (:func:`_lambda_min_models`).
         Every bound is valid either way; a box's bound depends on its target (its pose's incumbent, the same
         alone or in a batch).
     out_c : ndarray, shape (B, m)
@@ -1264,8 +1258,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                         out_g[G_LO, b, a] = tl[a]
                         out_g[G_HI, b, a] = th[a]
                     continue
-        hq_known = False  # the quadratic models' bound at the target, once computed (_isotropy_lower reads it)
-        hq_val = -np.inf
+        h_models = -np.inf  # the quadratic models' bound at the target, short of it (_isotropy_lower reads it)
         if quantity == Q_ANISOTROPY:
             # the anisotropy's bounds take the second-order forms too (SPEC section 11): p's and s's are tightened
             # here, past the skip above, which read only their centre values, and every later form after its _form
@@ -1279,16 +1272,14 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
                 mu_lo, mu_hi = _form(P, 0.5, 0.0, 0.5, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl,
                                      gh)[:2]
                 mu_lo, mu_hi = _tighten(P, 0.5, 0.0, 0.5, W, basis, ty, geometric, Gc, Gu, r, tg, mu_lo, mu_hi)
-                t_t = (tgt - 1.0) / (tgt + 1.0) * (1.0 + 1e-13)
+                t_t = _target_ratio(tgt, True)
                 if mu_lo > 0 and t_t < 1.0:
-                    goal = 4e-12 * t_t * mu_hi
-                    hq_val = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_t, qg, qH, qat, qv,
-                                                   goal)
-                    hq_known = True
-                    if hq_val >= goal:
-                        t_lo = t_t + hq_val / mu_hi
-                        t_lo = mx(t_lo - 1e-12 * np.abs(t_lo), 0.0)
-                        out_f[F_LO, b] = (1.0 + t_lo) / (1.0 - t_lo) if t_lo < 1.0 else np.inf
+                    goal = 4e-12 * t_t * mu_hi  # above 0 by more than the round-off margin below takes off
+                    h_models = _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_t, qg, qH, qat,
+                                                     qv, goal)
+                    if h_models >= goal:
+                        t_lo = t_t + h_models / mu_hi
+                        out_f[F_LO, b] = _ratio_of(mx(t_lo - 1e-12 * np.abs(t_lo), 0.0))
                         out_f[F_HI, b] = np.inf
                         out_f[F_CENTRE, b] = p_c / s_c if s_c > 0 else np.inf
                         if gradient:
@@ -1329,10 +1320,9 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             # 29,902 -> 18,998 boxes (226 -> 199 ms)
             tgt = target[b] if target.size == B and quantity == Q_LAMBDA_MIN and lower and m == 2 else np.nan
             if np.isfinite(tgt) and not (f_lo >= tgt):
-                f_lo, f_hi = _eigen_models(quantity == Q_LAMBDA_MIN, lower, tgt, f_lo, f_hi, P, cap_t, h_t, cells_t,
-                                           soff, sp, log2, slopes, voff, joint, caps, tc, tr, W, kc, kerr, klo, khi,
-                                           dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, tse, ty, tg, tq, qg, qH, qat,
-                                           qv)
+                f_lo = _lambda_min_models(tgt, f_lo, P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint,
+                                          caps, tc, tr, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
+                                          basis, tse, ty, tg, tq, qg, qH, qat, qv)
         else:
             # -- the anisotropy (``FormProblem._form_anisotropy`` of the reference) --
             nat_lo = mx(lmax_l, 0.0) / lmin_h if lmin_h > 0 else 1.0
@@ -1389,7 +1379,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             if lower and not (f_lo >= tgt):
                 f_lo = mx(f_lo, _isotropy_lower(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
                                                  gm, eps, gw, gmu, basis, ty, tg, tq, qg, qH, qat, qv,
-                                                 tgt, hq_known, hq_val))
+                                                 tgt, h_models))
             if not lower and tflag[0] and m <= 2 and not (f_hi <= tgt):
                 f_hi = mn(f_hi, _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
                                                 basis, ty, tg, tq, qg, qH, qat, qv, tgt))
@@ -1406,14 +1396,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             continue
         # -- the eigenvalues' gradients (``FormProblem._eig_gradient`` of the reference): 2 theta within the
         # angle range of the box's enclosure of (K11 - K22, 2 K12) --
-        x_lo, x_hi = _form(P, 1.0, 0.0, -1.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
-        y_lo, y_hi = _form(P, 0.0, 2.0, 0.0, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh)[:2]
-        if tflag[0]:
-            x_lo, x_hi = _tighten(P, 1.0, 0.0, -1.0, W, basis, ty, geometric, Gc, Gu, r, tg, x_lo, x_hi)
-            y_lo, y_hi = _tighten(P, 0.0, 2.0, 0.0, W, basis, ty, geometric, Gc, Gu, r, tg, y_lo, y_hi)
-        ok, a_lo, a_hi = _angle_range(x_lo, x_hi, y_lo, y_hi)
-        a_lo = a_lo - 1e-12  # the round-off of atan2
-        a_hi = a_hi + 1e-12
+        ok, a_lo, a_hi = _w_sector(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg)
         for j in range(S):
             cl[j], ch[j] = _cos_range(a_lo - phi2[P, j], a_hi - phi2[P, j])
         if geometric:

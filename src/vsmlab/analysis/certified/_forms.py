@@ -68,8 +68,9 @@ class FormProblem(LndetProblem):
         no feasible point (``keep`` False) has NaN bounds and centre value (the compiled loop does not bound it).
         With ``skip_dropped`` (and ``gradient``), an anisotropy box whose gradient enclosure through
         ``t = |w| / mu`` excludes 0 has NaN bounds and that enclosure: the search drops it unbounded (the
-        kernel's ``skip``).  ``target`` (B,): the anisotropy's lower bound at which the search drops each box (NaN:
-        none; the kernel's ``target``), past which its bounds are not sharpened further.
+        kernel's ``skip``).  ``target`` (B,): the bound on the searched side at which the search drops each box (NaN:
+        none; the kernel's ``target``: the anisotropy's and ``lambda_min``'s minimum's), past which the bounds are
+        not sharpened further.
         """
         if quantity not in QUANTITY_CODES:
             raise ValueError(f"unknown quantity {quantity!r}")
