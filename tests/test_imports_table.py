@@ -1,8 +1,10 @@
 """What ``vsmlab table`` imports (issue 23): Table 1 on the exact path needs NumPy and vsmlab's analysis, not the
 compiled kernels (Numba), figures (Matplotlib), SciPy, Dask, templates (Jinja2), nor tqdm on a pipe (its bars
 are drawn on a terminal only, and importing it costs a short command a tenth of a second), nor the few standard
-and NumPy modules only other work needs (``concurrent.futures`` with ``logging``: its threads are the pool's own;
-``difflib``: a mistyped id; ``numpy.polynomial``: a law's energy by quadrature).
+and NumPy modules only other work needs (``difflib``: a mistyped id; ``numpy.polynomial``: a law's energy by
+quadrature).  The process pool (``multiprocessing``, ``concurrent.futures`` with ``logging``, some 25-35 ms) is
+imported where a table forks its workers, as Table 1 does on a machine of two cores (its two batches in two
+processes, 0.15 s sooner per command than in threads); with one worker it is not.
 
 Each check runs the command in a fresh interpreter (the test process has long imported most of these) and looks
 at ``sys.modules`` after it: a test that fails when an import creeps back, not a timing assertion.
@@ -17,8 +19,8 @@ import pytest
 #: sub-commands' libraries and modules (their parsers are built only for them), the progress bars on a pipe,
 #: the package metadata (only ``--version`` reads it), the comparison with the paper (``vsmlab reproduce``) and
 #: the standard and NumPy modules of the module docstring.
-NOT_NEEDED = ("numba", "matplotlib", "scipy", "dask", "distributed", "jinja2", "bokeh", "tqdm", "multiprocessing",
-              "concurrent.futures", "logging", "difflib", "numpy.polynomial",
+NOT_NEEDED = ("numba", "matplotlib", "scipy", "dask", "distributed", "jinja2", "bokeh", "tqdm", "difflib",
+              "numpy.polynomial",
               "importlib.metadata", "vsmlab.analysis._paper", "vsmlab.analysis._maps", "vsmlab.viz",
               "vsmlab.analysis.certified._kernels", "vsmlab.analysis.certified._driver",
               *(f"vsmlab.cli.{m}" for m in ("_pictures", "_reproduce", "_sweep", "_explore", "_control", "_spring",
@@ -42,6 +44,21 @@ def _imported_by(argv: list, modules=NOT_NEEDED) -> tuple:
     assert proc.returncode == 0, proc.stderr
     *lines, heavy = proc.stdout.strip().splitlines()
     return "\n".join(lines), eval(heavy)
+
+
+#: The process pool's modules: a table with one worker computes its cells in this process and imports none.
+POOL_MODULES = ("multiprocessing", "concurrent.futures", "logging")
+
+
+def test_a_table_with_one_worker_imports_no_process_pool():
+    probe = ("import sys\n"
+             "import vsmlab\n"
+             "table = vsmlab.stiffness_table(['3R^RR', '4R^RR'], resolution=21, workers=1)\n"
+             "assert len(table.rows) == 24, len(table.rows)\n"
+             f"print(sorted(m for m in {POOL_MODULES!r} if m in sys.modules))\n")
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert eval(proc.stdout.strip().splitlines()[-1]) == []
 
 
 @pytest.mark.parametrize("fmt", ["text", "json"])

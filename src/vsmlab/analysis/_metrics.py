@@ -465,10 +465,11 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         The platform's characteristic length ``L`` of the condition index (default its radius).
     workers : int, optional
         Cells computed at once (default: the number of cores); the results do not depend on the number of
-        workers.  Cells of the exact path run in threads (NumPy releases the GIL in its array loops).  A table
-        with cells on the certified path (a load, the geometric term, ...) runs them in forked worker
-        processes where ``fork`` exists (Linux), since that path's many small NumPy calls hold the GIL;
-        elsewhere in threads.  From a program whose other threads hold locks, pass ``workers=1``.
+        workers.  The solutions of each mechanism are dealt to ``workers`` groups, each computed in one batch,
+        in forked worker processes where ``fork`` exists (Linux), elsewhere in threads: both paths are many
+        NumPy calls on arrays of some thousand poses, which hold the GIL for much of their time (Table 1 at
+        N = 201 took as long in two threads as in one).  From a program whose other threads hold locks, pass
+        ``workers=1``.
 
     Returns
     -------
@@ -522,9 +523,10 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
     grids = {name: reachable_grid(m, resolution, orientation=orientation if m.platform is not None else 0.0)
              for name, m in mechs.items()}
     n_workers = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
-    # work items: one cell each where the exact path applies (milliseconds); on the certified path the
-    # solutions of a mechanism in n_workers groups, each optimised in one batch, since a search's fixed cost
-    # (the NumPy calls of every level of boxes) is then paid once per group, not per cell
+    # work items: the solutions of a mechanism in n_workers groups, each computed in one batch, since a batch's
+    # fixed cost (the NumPy calls of the exact path's edges, of every level of the search's boxes) is then paid
+    # once per group, not per cell (4R^RR's 16 cells of geometry B, one process: 0.37 s one by one, 0.24 s in
+    # two batches)
     items = []
     certified = []  # the mechanisms on the certified path
     for name, m in mechs.items():
@@ -532,7 +534,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         exact, _ = exact_path_applies(m, m.null_dim, f, geometric)
         if not exact:
             certified.append(m)
-        size = 1 if exact else -(-len(sols) // n_workers)
+        size = -(-len(sols) // n_workers)
         items += [(name, m, tuple(sols[i:i + size])) for i in range(0, len(sols), size)]
     n_cells = sum(len(item[2]) for item in items)
 
@@ -558,13 +560,16 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
                                 c.unbounded, c.certified))
         return out
 
-    # the certified path holds the GIL, so its groups run in forked processes (vsmlab.analysis._pool), which
-    # inherit the items and the SEA tables built here first; the VIA tables (built in the worker) go to the one
+    # the groups run in forked processes (vsmlab.analysis._pool), which inherit the items and the SEA tables built
+    # here first (threads ran Table 1's exact path no faster than one: Table 1 as the two commands 1.40-1.65 s
+    # with threads, 1.10-1.35 s forked, alternating runs); the VIA tables (built in the worker) go to the one
     # worker that takes every item with a VIA, first, while the other starts on the rest
     on_certified_path = {id(m) for m in certified}
     via_items = [i for i, (_, m, _) in enumerate(items) if id(m) in on_certified_path and m.has_via]
 
     def before_fork():
+        if not certified:
+            return  # the exact path builds no joint table and loads no kernel
         from .certified import joint_tables  # here: the exact path needs no table
         for m in certified:
             if not m.has_via:
@@ -576,7 +581,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
             from .certified import load_kernels
             load_kernels()
 
-    with worker_pool(cells, items, workers=n_workers, processes=bool(certified), together=via_items,
+    with worker_pool(cells, items, workers=n_workers, processes=True, together=via_items,
                      before_fork=before_fork, pack=_row_values) as results:
         done = [None] * len(items)
         n_done = 0

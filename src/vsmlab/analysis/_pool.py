@@ -8,9 +8,9 @@ share_poses    a batch of poses dealt to blocks in forked workers, each pose's r
 fork_available whether this platform can fork worker processes (Linux; not Windows, not macOS by default)
 forked_work    what forked workers would inherit now (empty outside a :func:`worker_pool` that forks)
 
-Why two kinds of worker: the exact path is a few large NumPy calls, which release the GIL, so threads run
-them in parallel.  The certified path is many small NumPy calls that hold the GIL: two threads measured no
-faster than one on a loaded Table 1, so its items run in forked processes instead.  A forked worker inherits the items,
+Why two kinds of worker: forked processes where the platform can fork, since both of a table's paths are
+many NumPy calls that hold the GIL for much of their time (two threads measured no faster than one on a loaded
+Table 1, and on the unloaded one's exact path); threads elsewhere, and for one worker.  A forked worker inherits the items,
 the function and everything built before the fork (a mechanism's joint tables, the compiled kernels) instead
 of receiving them pickled, so a spring law that cannot be pickled is no obstacle: only the results cross back,
 as plain values.
