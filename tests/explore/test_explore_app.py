@@ -7,6 +7,7 @@ import base64
 import html
 import json
 import re
+import sys
 
 import numpy as np
 import pytest
@@ -272,3 +273,52 @@ def test_round_off_in_k_x_is_shown_as_zero_and_the_menus_fit():
         assert "e-1" not in cell, (tag, cell)
     assert all(len(label) <= 15 for _, label in ex.w_grid.options)  # "fitted to workspa..." was cut
     assert "base-circle diameters" in ex.roots[0].select_one({"name": "map"}).yaxis[0].axis_label
+
+
+def test_a_slow_map_shows_a_certified_preview_first(monkeypatch):
+    """A background map of 41 points across or more first shows one at a quarter of its points across (the same
+    quantity, certified at its own points, as the map command computes it), then the map itself."""
+    import vsmlab.explore._state as state
+    from vsmlab.explore._state import PREVIEW_MIN_N, compute_map, preview_points
+    monkeypatch.setattr(state, "LIVE_SECONDS", 0.0)  # every control map counts as slow
+    assert preview_points(PREVIEW_MIN_N - 1) is None and preview_points(101) == 25
+    doc = _Doc()
+    ex = Explorer(ExplorerOptions(design="3R^RR", n=44), doc=doc)
+    ex.w_quantity.value = "lambda-max-range"
+    assert "a preview at 11 points across first" in ex.status.text
+    for t in [t for t in __import__("threading").enumerate() if t.name == "vsmlab-explore-map"]:
+        t.join(60)
+    assert len(doc.callbacks) == 2  # the preview, then the map
+    doc.callbacks[0]()
+    preview = compute_map(ex.mech, ex.solution, "lambda-max-range", n=11)
+    assert ex.map.quantity == "lambda-max-range" and ex.map.values.shape == preview.values.shape
+    np.testing.assert_array_equal(ex.map.values, preview.values)
+    assert "a preview of lambda-max-range at 11 points across" in ex.status.text and error_of(ex) == ""
+    doc.callbacks[1]()
+    assert ex.map.values.shape == compute_map(ex.mech, ex.solution, "lambda-max-range", n=44).values.shape
+    assert "preview" not in ex.status.text and "in the background" not in ex.status.text
+
+
+def test_a_preview_asked_for_no_longer_is_not_shown_and_its_map_not_computed(monkeypatch):
+    import vsmlab.explore._state as state
+    monkeypatch.setattr(state, "LIVE_SECONDS", 0.0)
+    doc = _Doc()
+    ex = Explorer(ExplorerOptions(design="3R^RR", n=44), doc=doc)
+    sv_map = ex.map
+    gate = __import__("threading").Event()
+    real = state.compute_map
+
+    def held(*args, **kwargs):  # the first request's preview waits until the second request was made
+        if args[2] == "lambda-min-range":
+            gate.wait(60)
+        return real(*args, **kwargs)
+    monkeypatch.setattr(sys.modules["vsmlab.explore._app"], "compute_map", held)
+    ex.w_quantity.value = "lambda-min-range"
+    ex.w_quantity.value = "lambda-max-range"
+    gate.set()
+    for t in [t for t in __import__("threading").enumerate() if t.name == "vsmlab-explore-map"]:
+        t.join(60)
+    assert len(doc.callbacks) == 3  # the stale preview (dropped when run) and the latest preview and map
+    for cb in doc.callbacks:
+        cb()
+    assert ex.map is not sv_map and ex.map.quantity == "lambda-max-range" and error_of(ex) == ""

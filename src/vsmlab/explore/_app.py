@@ -35,7 +35,8 @@ from ..model import DESIGN_IDS, Mechanism, parse_solution, solutions
 from ._downloads import DOWNLOADS, download
 from ._drawing import ELLIPSE_COLOURS, drawing_unit, ellipse_outlines, ellipse_scale, mechanism_shapes
 from ._state import (DEFAULT_N, FILE_DESIGN, GRIDS, QUANTITY_TEXT, MapResult, PoseState, compute_map, compute_pose,
-                     design_choices, error_line, explorer_mechanism, initial_pose, is_slow, quantities)
+                     design_choices, error_line, explorer_mechanism, initial_pose, is_slow, preview_points,
+                     quantities)
 
 __all__ = ["ExplorerOptions", "Explorer", "numbers_html", "status_html", "parse_pose_text", "make_document",
            "number_cell"]
@@ -613,11 +614,19 @@ class Explorer:
         self._generation += 1
         if self.doc is not None and is_slow(q, f, mech=self.mech, grid=self.w_grid.value, n=int(self.w_n.value)):
             gen = self._generation
+            n_preview = preview_points(kwargs["n"])
             self._slow_note = (f"computing the map of {q} in the background: every point takes the certified branch "
-                               "and bound (seconds to minutes; fewer points across is faster); the pose stays live")
+                               "and bound (seconds to minutes; fewer points across is faster); the pose stays live"
+                               + (f"; a preview at {n_preview} points across first" if n_preview else ""))
 
             def work():
                 try:
+                    if n_preview:
+                        # a coarse map first, certified at its own points, shown while the map is computed
+                        preview = compute_map(*args, **dict(kwargs, n=n_preview))
+                        self.doc.add_next_tick_callback(partial(self._map_preview, gen, preview, kwargs["n"]))
+                        if gen != self._generation:
+                            return  # a newer map was asked for meanwhile: this one would not be shown
                     result = compute_map(*args, **kwargs)
                 except Exception as exc:  # noqa: BLE001 - shown in the page
                     result = exc
@@ -632,6 +641,21 @@ class Explorer:
             self._clear_map()
             raise
         self._apply_map(mp)
+
+    def _map_preview(self, gen, preview: MapResult, n: int):
+        """A background map's preview arrived: shown if nothing newer was asked for, the map still to come."""
+        if gen != self._generation:
+            return
+        q = preview.quantity
+
+        def apply():
+            self._apply_map(preview)
+            if self.pose is not None:
+                self._draw_pose(self.pose)
+        self._slow_note = (f"a preview of {q} at {preview_points(n)} points across (certified at its points); the map "
+                           f"at {n} across is computing in the background; the pose stays live")
+        self._guard(apply)
+        self._show_status(preview.seconds)
 
     def _map_done(self, gen, result):
         """A background map arrived: shown if nothing newer was asked for."""

@@ -30,7 +30,8 @@ from ..model import DESIGN_IDS, VIA, Mechanism, design, parse_solution, scaled_m
 
 __all__ = ["FILE_DESIGN", "GRIDS", "DEFAULT_N", "MapResult", "PoseState", "explorer_mechanism", "compute_map",
            "compute_pose", "initial_pose", "error_line", "quantities", "QUANTITY_TEXT", "load_capacity_message",
-           "design_choices", "canonical_basis", "preload_ranges", "is_slow", "LIVE_SECONDS", "check_explorable"]
+           "design_choices", "canonical_basis", "preload_ranges", "is_slow", "LIVE_SECONDS", "check_explorable",
+           "preview_points", "PREVIEW_STRIDE", "PREVIEW_MIN_N"]
 
 #: The design-selector entry of a mechanism file given on the command line.
 FILE_DESIGN = "file"
@@ -51,6 +52,27 @@ QUANTITY_TEXT = {q: QUANTITY_REGISTRY[q].text for q in MAP_QUANTITIES + CONTROL_
 #: 0.42 s and 0.66 s (0.08 s for ``sv``; 2026-12-21, commit fef3ce7); its anisotropy, estimated 23 s (15 s
 #: measured), stays in the background.
 LIVE_SECONDS = 2.0
+
+#: A map computed in the background (:func:`is_slow`) first shows a preview on every ``PREVIEW_STRIDE``-th of its
+#: points across (a sixteenth of its points: 4R^RR's anisotropy at 101 across, some 11 s, previewed at 25 across
+#: in some 0.7 s), certified like every map, then the map itself; a map of fewer than :data:`PREVIEW_MIN_N`
+#: points across has none (its preview would be coarser than :data:`PREVIEW_MIN_N` / ``PREVIEW_STRIDE``).
+PREVIEW_STRIDE = 4
+PREVIEW_MIN_N = 41
+
+
+def preview_points(n: int) -> int | None:
+    """Points across of the preview of a background map of ``n`` points across (None: no preview).
+
+    Parameters
+    ----------
+    n : int
+
+    Returns
+    -------
+    int or None
+    """
+    return int(n) // PREVIEW_STRIDE if int(n) >= PREVIEW_MIN_N else None
 
 
 def is_slow(quantity: str, load=None, *, mech: Mechanism | None = None, grid: str = "fitted",
