@@ -12,7 +12,8 @@ import time
 from typing import Callable, Optional
 
 __all__ = ["SOLUTION_SEPARATOR", "solution_text", "ProgressCallback", "TextProgress", "check_progress",
-           "report_progress", "free_direction", "duration_text"]
+           "report_progress", "free_direction", "duration_text", "MAP_PERCENTILES", "ROBUST_SPAN", "robust_limits",
+           "clipped_label"]
 
 #: The one text form of a kinematic solution, everywhere vsmlab writes one (tables in every format, CSV cells,
 #: sweep keys, figure titles, the report, error messages): the entries joined by ``-``, leg 1 first,
@@ -175,3 +176,67 @@ def duration_text(seconds: float) -> str:
     if seconds < 7200:
         return f"{seconds / 60:.0f} min"
     return f"{seconds / 3600:.1f} h"
+
+
+#: Percentiles of a map's values that bound its colour scale when a few points stretch it (a robust scale):
+#: the tails beyond them get the colour of the pointed ends of the colour bar.
+MAP_PERCENTILES = (1.0, 99.0)
+#: The robust scale is used when the central :data:`MAP_PERCENTILES` span less than this fraction of the full
+#: range of the values (otherwise the full range is shown and nothing is clipped).
+ROBUST_SPAN = 0.8
+
+
+def robust_limits(values, vmin: float | None = None, vmax: float | None = None, *, robust: bool = True):
+    """Colour limits of a map: ``(vmin, vmax, extend, clipped)``.
+
+    Given limits are kept; missing ones are the range of the finite values, or, with ``robust`` and when the
+    central :data:`MAP_PERCENTILES` span less than :data:`ROBUST_SPAN` of that range, those percentiles.
+
+    Parameters
+    ----------
+    values : array-like, shape (M,)
+        The values (NaN and infinite ones are ignored).
+    vmin, vmax : float, optional
+    robust : bool, optional
+
+    Returns
+    -------
+    vmin, vmax : float
+    extend : {"neither", "min", "max", "both"}
+        The colour bar's pointed ends: which tails lie beyond the limits.
+    clipped : bool
+        Whether the robust percentiles set the limits.
+    """
+    import numpy as np  # here: the bottom layer imports NumPy only where it is used
+
+    values = np.asarray(values, dtype=float)
+    finite = values[np.isfinite(values)]
+    clipped = False
+    if finite.size:
+        lo_all, hi_all = float(np.min(finite)), float(np.max(finite))
+        varies = hi_all - lo_all > 1e-6 * max(1.0, abs(hi_all))  # not constant up to round-off
+        if robust and vmin is None and vmax is None and finite.size >= 20 and varies:
+            lo, hi = (float(v) for v in np.percentile(finite, MAP_PERCENTILES))
+            if hi > lo and hi - lo < ROBUST_SPAN * (hi_all - lo_all):
+                vmin, vmax, clipped = lo, hi, True
+        vmin = lo_all if vmin is None else vmin
+        vmax = hi_all if vmax is None else vmax
+        extend = {(False, False): "neither", (True, False): "min", (False, True): "max",
+                  (True, True): "both"}[(bool(lo_all < vmin), bool(hi_all > vmax))]
+    else:
+        vmin, vmax = (0.0, 1.0) if vmin is None or vmax is None else (vmin, vmax)
+        extend = "neither"
+    return float(vmin), float(vmax), extend, clipped
+
+
+def clipped_label(label: str) -> str:
+    """A colour-bar label that says the scale is the robust one."""
+    lo, hi = (f"{p:g}" for p in MAP_PERCENTILES)
+    return f"{label}\n(colours clipped to the {_ordinal(lo)}-{_ordinal(hi)} percentile)"
+
+
+def _ordinal(n: str) -> str:
+    """``"1"`` -> ``"1st"``, ``"99"`` -> ``"99th"``, ``"0.5"`` -> ``"0.5th"``."""
+    if n.isdigit() and not 11 <= int(n) % 100 <= 13:
+        return n + {"1": "st", "2": "nd", "3": "rd"}.get(n[-1], "th")
+    return n + "th"

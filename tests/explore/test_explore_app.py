@@ -322,3 +322,17 @@ def test_a_preview_asked_for_no_longer_is_not_shown_and_its_map_not_computed(mon
     for cb in doc.callbacks:
         cb()
     assert ex.map is not sv_map and ex.map.quantity == "lambda-max-range" and error_of(ex) == ""
+
+
+@pytest.mark.parametrize("quantity", ["sv", "anisotropy-range"])
+def test_the_map_colours_follow_the_map_commands_robust_scale(quantity):
+    """The page's colour scale is vsmlab map's (vsmlab._shared.robust_limits): the 1st-99th percentile where a few
+    points stretch the range (the anisotropy near the workspace's edge), said in the colour bar's title."""
+    from vsmlab._shared import robust_limits
+    ex = Explorer(ExplorerOptions(design="4R^RR", n=31, quantity=quantity))
+    assert ex.map.quantity == quantity and error_of(ex) == ""
+    lo, hi, _, clipped = robust_limits(ex.map.finite)
+    assert (ex.mapper.low, ex.mapper.high) == (lo, hi)
+    assert ("(1st-99th percentile)" in ex.colorbar.title) == clipped
+    if quantity == "anisotropy-range":
+        assert clipped and hi < float(np.max(ex.map.finite))  # its tail is clipped

@@ -29,7 +29,7 @@ from bokeh.palettes import Viridis256
 from bokeh.plotting import figure
 
 from .._constants import DEFAULT_GEOMETRY, DIRECTION_QUANTITIES
-from .._shared import solution_text
+from .._shared import robust_limits, solution_text
 from ..errors import InputError, OptionError
 from ..model import DESIGN_IDS, Mechanism, parse_solution, solutions
 from ._downloads import DOWNLOADS, download
@@ -683,12 +683,15 @@ class Explorer:
         self.map = mp
         self.src_image.data = dict(image=[mp.image], x=[mp.x0], y=[mp.y0], dw=[mp.dw], dh=[mp.dh])
         fin = mp.finite
-        lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (0.0, 1.0)
+        # the colour scale of vsmlab map's figures: the 1st-99th percentile where a few points (near a singular
+        # pose, the anisotropy's tail) stretch the range, the tails in the end colours
+        lo, hi, _, clipped = robust_limits(fin)
         if hi - lo <= 1e-9 * max(1.0, abs(hi)):
             half = max(0.01 * abs(hi), 1e-3)
             lo, hi = lo - half, hi + half
         self.mapper.update(low=lo, high=hi)
-        self.colorbar.title = QUANTITY_TEXT.get(mp.quantity, mp.quantity)
+        title = QUANTITY_TEXT.get(mp.quantity, mp.quantity)
+        self.colorbar.title = f"{title} (1st-99th percentile)" if clipped else title  # the bar's height: short
         c = mech.centroid
         radius = float(np.mean(np.linalg.norm(mech.bases - c, axis=1)))
         t = np.linspace(0, 2 * math.pi, 121)

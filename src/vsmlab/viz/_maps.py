@@ -24,7 +24,7 @@ from scipy.ndimage import binary_closing, binary_fill_holes
 from ..analysis import FIGURE_CELLS, StiffnessRange, Workspace, check_quantity, eig_2x2, map_quantity
 from ..errors import InputError
 from ..model import Mechanism
-from .._shared import solution_text
+from .._shared import MAP_PERCENTILES, ROBUST_SPAN, clipped_label, robust_limits, solution_text
 from ._figure import figure_axes
 from ._labels import base_circle, geometry_label, length_label
 
@@ -32,13 +32,6 @@ __all__ = ["ELLIPSE_GRID", "ELLIPSE_FILL", "ELLIPSE_PERCENTILE", "ELLIPSE_CAP", 
            "ELLIPSE_MAX_COLOUR", "ELLIPSE_SCALE_COLOUR", "SINGULAR_COLOUR", "MAP_PERCENTILES", "ROBUST_SPAN",
            "CLASS_COLOURS",
            "plot_map", "map_title", "map_figure", "map_axes", "figure_legend", "clipped_label", "ellipse_axes"]
-
-#: Percentiles of a map's values that bound its colour scale when a few points stretch it (a robust scale):
-#: the tails beyond them get the colour of the pointed ends of the colour bar.
-MAP_PERCENTILES = (1.0, 99.0)
-#: The robust scale is used when the central :data:`MAP_PERCENTILES` span less than this fraction of the full
-#: range of the values (otherwise the full range is shown and nothing is clipped).
-ROBUST_SPAN = 0.8
 
 #: Points per axis of the coarse sub-grid on which stiffness ellipses are drawn.
 ELLIPSE_GRID = 10
@@ -146,60 +139,6 @@ def figure_legend(fig, handles, ncol: int = 3):
             seen.add(h.get_label())
             unique.append(h)
     return fig.legend(handles=unique, loc="outside lower center", ncol=ncol, fontsize="small", frameon=False)
-
-
-def robust_limits(values, vmin: float | None = None, vmax: float | None = None, *, robust: bool = True):
-    """Colour limits of a map: ``(vmin, vmax, extend, clipped)``.
-
-    Given limits are kept; missing ones are the range of the finite values, or, with ``robust`` and when the
-    central :data:`MAP_PERCENTILES` span less than :data:`ROBUST_SPAN` of that range, those percentiles.
-
-    Parameters
-    ----------
-    values : array-like, shape (M,)
-        The values (NaN and infinite ones are ignored).
-    vmin, vmax : float, optional
-    robust : bool, optional
-
-    Returns
-    -------
-    vmin, vmax : float
-    extend : {"neither", "min", "max", "both"}
-        The colour bar's pointed ends: which tails lie beyond the limits.
-    clipped : bool
-        Whether the robust percentiles set the limits.
-    """
-    values = np.asarray(values, dtype=float)
-    finite = values[np.isfinite(values)]
-    clipped = False
-    if finite.size:
-        lo_all, hi_all = float(np.min(finite)), float(np.max(finite))
-        varies = hi_all - lo_all > 1e-6 * max(1.0, abs(hi_all))  # not constant up to round-off
-        if robust and vmin is None and vmax is None and finite.size >= 20 and varies:
-            lo, hi = (float(v) for v in np.percentile(finite, MAP_PERCENTILES))
-            if hi > lo and hi - lo < ROBUST_SPAN * (hi_all - lo_all):
-                vmin, vmax, clipped = lo, hi, True
-        vmin = lo_all if vmin is None else vmin
-        vmax = hi_all if vmax is None else vmax
-        extend = {(False, False): "neither", (True, False): "min", (False, True): "max",
-                  (True, True): "both"}[(bool(lo_all < vmin), bool(hi_all > vmax))]
-    else:
-        vmin, vmax = (0.0, 1.0) if vmin is None or vmax is None else (vmin, vmax)
-        extend = "neither"
-    return float(vmin), float(vmax), extend, clipped
-
-
-def clipped_label(label: str) -> str:
-    """A colour-bar label that says the scale is the robust one."""
-    lo, hi = (f"{p:g}" for p in MAP_PERCENTILES)
-    return f"{label}\n(colours clipped to the {_ordinal(lo)}-{_ordinal(hi)} percentile)"
-
-
-def _ordinal(n: str) -> str:
-    """``"1"`` -> ``"1st"``, ``"99"`` -> ``"99th"``, ``"0.5"`` -> ``"0.5th"``."""
-    if n.isdigit() and not 11 <= int(n) % 100 <= 13:
-        return n + {"1": "st", "2": "nd", "3": "rd"}.get(n[-1], "th")
-    return n + "th"
 
 
 def map_axes(ws: Workspace, values, *, label: str, ax=None, cmap: str = "viridis", vmin: float | None = None,
