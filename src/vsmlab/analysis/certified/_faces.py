@@ -691,6 +691,23 @@ def _pseudo_inverse(Hs):
     1e130``: ``1 / h`` is what the SVD's ``v s^-1 u^T`` makes of such a 1x1 matrix, bit for bit (``s = |h|``,
     ``u, v = +-1``; LAPACK rescales a matrix outside about [1e-138, 1e137] first, which can round, so those
     rows keep the SVD)."""
+    if Hs.shape[-1] == 2:
+        # the shifted Hessians of _projected_newton: symmetric, their least eigenvalue at least 1e-12 of their
+        # trace (or the identity), so every one is invertible and the pseudo-inverse is the inverse, in closed
+        # form (LAPACK's SVD of 2x2 matrices one by one: a sixth of the noisy law's cone_minimum on 4R^RR);
+        # det = a c - b^2 >= 1e-12 trace^2 loses at most some 1e-4 relative to cancellation, and only the
+        # Newton step's length in the flat direction comes from it (no bound does)
+        a, b, c = Hs[:, 0, 0], 0.5 * (Hs[:, 0, 1] + Hs[:, 1, 0]), Hs[:, 1, 1]
+        det = a * c - b * b
+        fine = (det > 0) & np.isfinite(det)
+        inv = np.empty_like(Hs)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv[:, 0, 0], inv[:, 1, 1] = c / det, a / det
+            inv[:, 0, 1] = inv[:, 1, 0] = -b / det
+        rest = np.flatnonzero(~fine)
+        if rest.size:
+            inv[rest] = np.linalg.pinv(Hs[rest])
+        return inv
     if Hs.shape[-1] != 1:
         return np.linalg.pinv(Hs)
     a = np.abs(Hs)
@@ -759,7 +776,10 @@ def _projected_newton(prob, idx, x, hi, iterations, tol, prune=None):
         # over all rows)
         need = np.flatnonzero(fine & ~done)
         Hn = Hf[need]
-        lam = np.linalg.eigvalsh(Hn)[:, 0]
+        if d == 2:  # the least eigenvalue of a symmetric 2x2 matrix in closed form (eigvalsh: one LAPACK call each)
+            lam = 0.5 * (Hn[:, 0, 0] + Hn[:, 1, 1]) - np.hypot(0.5 * (Hn[:, 0, 0] - Hn[:, 1, 1]), Hn[:, 0, 1])
+        else:
+            lam = np.linalg.eigvalsh(Hn)[:, 0]
         scale = np.abs(np.trace(Hn, axis1=1, axis2=2))
         shift = np.where(lam > 1e-12 * scale, 0.0, 1e-12 * scale - lam)
         # shifted, the least eigenvalue is 1e-12 of the trace; a Hessian that vanishes (f flat) takes a gradient
