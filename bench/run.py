@@ -49,6 +49,7 @@ import math
 import os
 import platform
 import statistics
+import resource
 import subprocess
 import sys
 import time
@@ -118,20 +119,27 @@ def timed(fn, *, repeats: int, budget: float = math.inf):
     times : list of float
         All wall times.
     cpu : float
-        Median CPU time of this process in seconds (less sensitive than wall time to other jobs on a
-        shared machine; it sums over threads if NumPy's BLAS uses several).
+        Median CPU time in seconds of this process and of the worker processes it forked and joined meanwhile
+        (a table's pool, which forks on its exact path too since c4935ba); less sensitive than wall
+        time to other jobs on a shared machine; it sums over threads if NumPy's BLAS uses several.
     result
         What the last call returned.
     """
     times, cpus, result = [], [], None
     for _ in range(max(1, int(repeats))):
-        c0, t0 = time.process_time(), time.perf_counter()
+        c0, t0 = _cpu_with_children(), time.perf_counter()
         result = fn()
         times.append(time.perf_counter() - t0)
-        cpus.append(time.process_time() - c0)
+        cpus.append(_cpu_with_children() - c0)
         if sum(times) + times[-1] > budget:
             break
     return statistics.median(times), times, statistics.median(cpus), result
+
+
+def _cpu_with_children() -> float:
+    """CPU seconds of this process and of its reaped child processes (user and system)."""
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + ru.ru_utime + ru.ru_stime
 
 
 def _clean(obj):
