@@ -20,7 +20,7 @@ from scipy.optimize import minimize
 import vsmlab
 from vsmlab.analysis import preload_space
 from vsmlab.analysis.certified import branch_and_bound, joint_tables
-from vsmlab.analysis.certified._faces import cone_minimum, ends_maximum
+from vsmlab.analysis.certified._faces import _Majorant, cone_minimum, ends_maximum, majorant_maximum
 from vsmlab.analysis.certified._tables import kappa_table
 from vsmlab.io import load_spring_csv
 
@@ -138,6 +138,14 @@ def test_the_closed_forms_agree_with_the_branch_and_bound(design_id, legs):
         assert np.mean(c) >= 0.9
         assert np.all(ends.bound[c] >= bx.value[c] - EPS) and np.all(bx.bound[c] >= ends.value[c] - EPS)
         assert np.all(np.abs(ends.value[c] - bx.value[c]) <= TOL + EPS)
+    else:  # a 2-D one: the majorant's maximum on the polygon's edges bounds faces and interior at once
+        maj = majorant_maximum(cfg.A, sp.basis, caps, for_max, TOL)
+        bx = branch_and_bound(cfg.A, sp.basis, tau0, caps, for_max, sense="max", tol=TOL)
+        c = maj.certified
+        assert np.mean(c) >= 0.9 and np.all(bx.certified)
+        assert np.all(maj.bound[c] >= bx.value[c] - EPS) and np.all(bx.bound[c] >= maj.value[c] - EPS)
+        assert np.all(np.abs(maj.value[c] - bx.value[c]) <= TOL + EPS)
+        assert np.all(maj.bound[c] - maj.value[c] <= TOL)
 
 
 @pytest.mark.parametrize("design_id, legs", [("3R^RR", 3), ("4R^RR", 4)])
@@ -145,7 +153,7 @@ def test_a_pose_alone_gives_the_closed_forms_of_the_batch(design_id, legs):
     mech, cfg = _config(design_id, legs, 12, seed=3)
     sp = preload_space(cfg)
     for_max, for_min, caps = joint_tables(mech)
-    runs = [(cone_minimum, for_min)] + ([(ends_maximum, for_max)] if legs == 3 else [])
+    runs = [(cone_minimum, for_min), (ends_maximum if legs == 3 else majorant_maximum, for_max)]
     for fn, tables in runs:
         batch = fn(cfg.A, sp.basis, caps, tables, TOL)
         for i in range(cfg.n_poses):
@@ -195,3 +203,26 @@ def test_the_cones_of_a_whole_workspace_with_nearly_flat_directions():
     bb = branch_and_bound(cfg.A[pick], sp.basis[pick], np.zeros((pick.size, 4)), caps, for_min, sense="min",
                           tol=TOL)
     assert np.all(cone.bound[pick] <= bb.value + EPS) and np.all(bb.bound <= cone.value[pick] + EPS)
+
+
+def test_the_majorants_enclosures_hold_it_and_its_slopes():
+    """_Majorant (the running maximum g^+ of a table with the exact path's table interface): its values are upper
+    bounds of g^+ (the running maximum of a dense sample of g), its enclosure over random signed intervals holds
+    g^+ there, and its slope enclosure holds g^+'s difference quotients inside the interval."""
+    table = kappa_table(_law())
+    maj = _Majorant(table)
+    t = np.linspace(0.0, table.cap, 400_001)
+    g = table.point(t)[0]
+    g_plus = np.maximum.accumulate(g)
+    assert np.all(maj.value(t) >= g_plus - 1e-12) and np.all(maj.value(-t) >= g_plus - 1e-12)
+    rng = np.random.default_rng(11)
+    lo = rng.uniform(-table.cap, table.cap, 300)
+    hi = np.minimum(lo + rng.uniform(0.0, 0.3, 300) * table.cap * rng.choice([0.01, 0.1, 1.0], 300), table.cap)
+    k_lo, k_hi, d_lo, d_hi = maj.enclosure(lo, hi)
+    for i in range(lo.size):
+        x = np.linspace(lo[i], hi[i], 2001)
+        v = np.interp(np.abs(x), t, g_plus)
+        assert np.all(v >= k_lo[i] - 1e-9) and np.all(v <= k_hi[i] + 1e-9), i
+        q = np.diff(v) / np.diff(x)  # difference quotients of g^+ along the signed torque
+        assert np.all(q >= d_lo[i] - 1e-6 * (1 + abs(d_lo[i]))) and np.all(q <= d_hi[i] + 1e-6 * (1 + abs(d_hi[i]))), i
+

@@ -138,7 +138,7 @@ def exact_extremes(config: Configuration, space: PreloadSpace, tol: float | None
         # exact: det K grows along every ray from u = 0, so the larger end is the maximum (gap 0)
         return u_min, cand[np.arange(N), np.argmax(f, axis=1)][:, None], np.zeros(N)
     if d == 2:
-        return (u_min,) + _exact_polygon_max(space, mech, groups, pairs, m2, tol)
+        return (u_min,) + _exact_polygon_max(space, mech, groups, pairs, m2, tol)[:2]
     raise OptionError("the exact path handles preload spaces of dimension <= 2")  # pragma: no cover
 
 
@@ -186,7 +186,7 @@ def _table_state(groups, tau):
     return k, dk
 
 
-def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
+def _exact_polygon_max(space, mech, groups, pairs, m2, tol, *, caps=None, k_cap=None):
     """Global maximiser of ``det K`` on the boundary of ``{u : |a_j . u| <= 1}``, ``a_j = N_j / cap_j``.
 
     Returns shape (N, 2).  By the central symmetry of the objective (odd laws: ``k(-tau) = k(tau)``) only the
@@ -211,6 +211,11 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
 
     tol : float
         Certificate tolerance in ``ln det``.
+    caps, k_cap : ndarray, shape (p,), optional
+        The joints' torque capacities and the stiffness at them (default ``mech``'s, the laws' at
+        ``gamma_max``): given, ``mech`` is not read, and ``groups`` may hold any tables with the
+        :class:`~vsmlab.model.TorqueStiffnessTable` interface whose ``kappa`` is non-decreasing in ``|tau|``
+        (:func:`~._faces.majorant_maximum`'s majorants).
 
     Returns
     -------
@@ -219,10 +224,13 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     gap : ndarray, shape (N,)
         The certificate: no edge interval's bound exceeds the best ``ln det`` by more (intervals are halved
         until they do not, at most :data:`CERTIFY_ITERATIONS` times).
+    best : ndarray, shape (N,)
+        ``det`` at ``u_max`` from the tables (so ``ln best + gap`` bounds the maximum from above).
     """
-    from ._evaluation import torque_capacities
     basis = space.basis
-    caps = torque_capacities(mech)
+    if caps is None:
+        from ._evaluation import torque_capacities
+        caps = torque_capacities(mech)
     N, p, _ = basis.shape
     # a_j = N_j / cap_j by components, laid out (p, N): every operation below runs along contiguous rows of
     # poses (with a short last axis of p joints NumPy's loops would be p long)
@@ -287,7 +295,9 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     m2_sub = np.empty((len(sub_pairs), pose.size))
     for q in range(len(sub_pairs)):
         m2_sub[q] = np.take(m2_flat, pose * P + sub_q[j, q])
-    k_cap = np.array([float(c.joint.spring.stiffness(c.joint.spring.gamma_max)) for c in mech.actuated])[j]
+    if k_cap is None:
+        k_cap = np.array([float(c.joint.spring.stiffness(c.joint.spring.gamma_max)) for c in mech.actuated])
+    k_cap = np.asarray(k_cap, dtype=float)[j]
     spring_of = np.empty(p, dtype=np.intp)
     for g, (_, gcols) in enumerate(groups):
         spring_of[gcols] = g
@@ -591,7 +601,7 @@ def _exact_polygon_max(space, mech, groups, pairs, m2, tol):
     u_max[cand_pose[first], 1] = u0y[e_best] + cand_t[first] * dy[e_best]
     with np.errstate(divide="ignore", invalid="ignore"):
         gap = np.maximum(np.log(np.maximum(settled, best_D)) - np.log(best_D), 0.0)
-    return u_max, np.where(np.isfinite(gap), gap, 0.0)
+    return u_max, np.where(np.isfinite(gap), gap, 0.0), best_D
 
 
 def _times_point(lo, hi, w):

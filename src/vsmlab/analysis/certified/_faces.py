@@ -7,8 +7,10 @@ certificates, and only the poses they leave open are searched: the minimum of a 
 by cone (:func:`cone_minimum`: ``ln det K_x`` is convex on each cone of the lines ``tau_j = 0`` within the
 tables' log-convex reach), the maximum of a 1-D one at the ends of ``F`` (:func:`ends_maximum`: the running
 maximum of each table is a radially monotone majorant), and where a joint's torque at the end lies in its law's
-dip, by bisection of the line with the tables' enclosures (:func:`line_maximum`); SPEC section 10.  On a 1-D
-preload space these run in NumPy: where they settle every pose no compiled kernel, and no Numba, is loaded.
+dip, by bisection of the line with the tables' enclosures (:func:`line_maximum`); the maximum of a 2-D one (a
+2x2 ``K_x``) by the same majorant on the polygon's edges (:func:`majorant_maximum`, the exact path's edge search
+on the majorants); SPEC section 10.  On a 1-D preload space these run in NumPy: where they settle every pose no
+compiled kernel, and no Numba, is loaded.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from ._problem import LndetProblem
 from ._results import BranchAndBoundResult, StiffnessExtreme
 from ._tables import joint_tables
 
-__all__ = ["certified_extremes", "split_maximum", "cone_minimum", "ends_maximum"]
+__all__ = ["certified_extremes", "split_maximum", "cone_minimum", "ends_maximum", "majorant_maximum"]
 
 # The search driver (:mod:`._driver`) and through it the compiled kernels (Numba: some 0.3 s to import, 0.6-0.9 s to
 # load on a process's first call) are imported where a search runs: a measured law without a load on a 1-D preload
@@ -92,6 +94,14 @@ def certified_extremes(config, space, hessians, tol, progress):
             unloaded &= not all(c.joint.spring.is_stiffening for c in mech.actuated)
             if sense == "max" and d >= 2 and _radially_monotone(mech, space, hessians):
                 res = _boundary_max(config.A, space.basis, caps, tables, tol)
+            elif sense == "max" and d == 2 and unloaded and config.A.shape[2] == 2:
+                # the majorant's maximum on the polygon's edges bounds faces and interior at once (the noisy law
+                # on 4R^RR, N = 201: 99% of the poses; 5,724 poses, one process: 0.19 s against split_maximum's
+                # 0.92 s), and only the poses whose maximiser has a torque in its law's dip are searched
+                res = _first_closed_form(majorant_maximum(config.A, space.basis, caps, tables, tol),
+                                         lambda i, seed: split_maximum(config.A[i], space.basis[i],
+                                                                       space.particular[i], caps, tables, tol,
+                                                                       hessians, symmetric=True))
             elif sense == "max" and d >= 2:
                 res = split_maximum(config.A, space.basis, space.particular, caps, tables, tol, hessians,
                                     symmetric=unloaded)
@@ -377,6 +387,108 @@ def ends_maximum(A, basis, caps, tables, tol):
     with np.errstate(invalid="ignore"):
         certified = ok & feasible & np.isfinite(bound) & (bound - value <= tol)
     return _result(value, np.where(ok[:, None], u, np.nan), bound, certified)
+
+
+class _Majorant:
+    """The least non-decreasing majorant ``g^+(|tau|)`` of an :class:`~._tables.EvenFunctionTable` ``g`` with the
+    interface of :class:`~vsmlab.model.TorqueStiffnessTable` that :func:`~._exact._exact_polygon_max` reads.
+
+    Values are :meth:`~._tables.EvenFunctionTable.running_max_upper`'s upper bounds.  The point slope, which
+    only tells that search where a local maximum may lie along an edge, is ``g'`` where ``g^+`` follows ``g``
+    (past ``rising_from`` and above the dip's cap) and 0 on the flat pieces.  The enclosure over a signed
+    interval: values from ``g``'s lower enclosure (``g <= g^+``) to ``g^+`` at the interval's largest ``|tau|``
+    (``g^+`` is non-decreasing), slopes in ``t = |tau|`` within ``[0, max(0, g'_max)]`` (``g^+`` rises where it
+    follows ``g``, at ``g``'s slope, and is flat elsewhere), signed as ``tau``'s.
+    """
+
+    def __init__(self, table):
+        self.table = table
+
+    def value(self, tau):
+        return self.table.majorant_point(np.abs(tau))[0]
+
+    def __call__(self, tau):
+        tau = np.asarray(tau, dtype=float)
+        t = np.abs(tau)
+        k, g, dg = self.table.majorant_point(t)
+        return k, np.where(self.table.follows_majorant(g, t), np.sign(tau) * dg, 0.0)
+
+    def enclosure(self, lo, hi):
+        t = self.table
+        lo_c, hi_c, cross, a, b = t._abs_interval(lo, hi)
+        k_lo, k_hi_g, s_lo, s_hi = t.bounds(lo_c, hi_c)
+        # where g rises past its dip's cap over the whole interval, g^+ is g there: g's own enclosures, whose
+        # slopes close in on the edge's local maxima as the intervals shrink (the flat ones' [0, top] would not)
+        own = ~cross & (a >= t.rising_from) & (k_lo >= t._rise_cap)
+        k_hi = k_hi_g.copy()
+        rest = ~own
+        if np.any(rest):
+            k_hi[rest] = t.majorant_point(b[rest])[0]
+        # g's slope enclosure in t = |tau| over [a, b]: its signed one mirrored back where tau <= 0
+        s_abs = np.where(hi_c <= 0.0, -s_lo, s_hi)
+        s_abs = np.where(cross, np.maximum(s_hi, -s_lo), s_abs)
+        top = np.maximum(s_abs, 0.0)
+        pos, neg = lo_c >= 0.0, hi_c <= 0.0
+        dk_lo = np.where(own, s_lo, np.where(pos, 0.0, -top))
+        dk_hi = np.where(own, s_hi, np.where(neg, 0.0, top))
+        return np.maximum(k_lo, 0.0), k_hi, dk_lo, dk_hi
+
+
+def majorant_maximum(A, basis, caps, tables, tol):
+    r"""The maximum of ``ln det K_x`` over a 2-D preload space without a load, bounded by its majorant's maximum
+    on the boundary of ``F`` (the 2-D :func:`ends_maximum`).
+
+    As there, ``f <= f^+ = ln det A^T diag(g^+(|tau|)) A`` with every ``g_j^+`` the least non-decreasing
+    majorant of its table, and ``f^+`` is non-decreasing along every ray from ``u = 0``: the maximum of ``f`` over
+    all of ``F`` is at most the maximum of ``f^+`` over its boundary, the polygon's edges.  That maximum is the
+    exact path's (:func:`~._exact._exact_polygon_max`, whose bounds need only tables non-decreasing in
+    ``|tau|``) on the majorants (:class:`_Majorant`), and ``f`` at its maximiser is the incumbent: where no free
+    joint's torque there lies in its law's dip the two agree to the tables' enclosures and the pose is certified,
+    faces and interior at once.  The others are for the search.
+
+    Parameters
+    ----------
+    A : ndarray, shape (N, p, 2)
+    basis : ndarray, shape (N, p, 2)
+    caps : ndarray, shape (p,)
+    tables : list of EvenFunctionTable, length p
+        The maximum's tables.
+    tol : float
+
+    Returns
+    -------
+    BranchAndBoundResult
+        ``certified`` where the gap is within ``tol``.
+    """
+    from types import SimpleNamespace
+
+    from ._exact import _exact_polygon_max
+
+    N, p, d = basis.shape
+    groups, seen = [], {}
+    for j, t in enumerate(tables):
+        if id(t) in seen:
+            groups[seen[id(t)]][1].append(j)
+        else:
+            seen[id(t)] = len(groups)
+            groups.append((_Majorant(t), [j]))
+    groups = [(g, np.array(cols, dtype=np.intp)) for g, cols in groups]
+    k_cap = np.array([float(tables[j].majorant_point(np.array(caps[j]))[0]) for j in range(p)])
+    pairs, m2 = subset_minors(A)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u, gap, best = _exact_polygon_max(SimpleNamespace(basis=basis), None, groups, pairs, m2, tol,
+                                          caps=np.asarray(caps, dtype=float), k_cap=k_cap)
+        bound = np.log(best) + gap
+    bound = bound + _CLOSED_FORM_MARGIN * (1.0 + np.abs(np.where(np.isfinite(bound), bound, 0.0)))
+    # the value a hair inside F (the maximiser lies on an edge, where a torque computed at its cap could round past)
+    u_in = u * (1.0 - 1e-14)
+    prob = LndetProblem(A, basis, np.zeros((N, p)), caps, tables, None)
+    value, _, feasible = prob.value(np.arange(N), u_in)
+    ok = feasible & np.isfinite(value) & np.isfinite(bound) & np.all(np.isfinite(u), axis=1)
+    value = np.where(ok, value, np.nan)
+    with np.errstate(invalid="ignore"):
+        certified = ok & (bound - value <= tol)
+    return _result(value, np.where(ok[:, None], u_in, np.nan), np.where(ok, bound, np.inf), certified)
 
 
 #: Bisection levels of :func:`line_maximum` (2^-60 of the line: far below any interval it needs).

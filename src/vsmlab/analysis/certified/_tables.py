@@ -420,6 +420,26 @@ class EvenFunctionTable:
         below = self._query(1, np.zeros_like(t), t)
         return np.where(t >= self.rising_from, np.maximum(self._rise_cap, hi_t), below)
 
+    def majorant_point(self, t):
+        """:meth:`running_max_upper` at ``t`` (``0 <= t <= cap``) together with ``g`` and ``g'`` there
+        (:meth:`point`), from one point evaluation: past ``rising_from`` the upper bound is ``max(_rise_cap,
+        g(t) + value_error(t))`` (the point's own enclosure, which :meth:`running_max_upper` tightens by the
+        cell's range), below it the cells' upper enclosures over ``[0, t]``.
+
+        Returns
+        -------
+        upper, g, dg : ndarray, shape of ``t``
+        """
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.cap)
+        g, dg = self.point(t)
+        below = self._query(1, np.zeros_like(t), t)
+        upper = np.where(t >= self.rising_from, np.maximum(self._rise_cap, g + self.value_error(t)), below)
+        return upper, g, dg
+
+    def follows_majorant(self, g, t):
+        """Where ``g^+ = g`` at ``t`` for the values ``g = g(t)``: past ``rising_from`` and at least the dip's cap."""
+        return (t >= self.rising_from) & (g >= self._rise_cap)
+
     def slope_spread(self, lo, hi):
         """Width of an enclosure of ``dg/dtau`` over signed intervals ``[lo, hi]`` (cells' ranges only)."""
         lo, hi, cross, a, b = self._abs_interval(lo, hi)
