@@ -163,6 +163,9 @@ class EvenFunctionTable:
             g2_hi = np.max(g2, axis=1) + (np.max(g2, axis=1) - np.min(g2, axis=1))
         if self._exact is not None and np.max(herr) <= 1e-11 * np.max(np.abs(g)):
             self._exact = None  # a smooth law: the interpolant is as good as exact (its error is in herr)
+        # the Hermite interpolant's own error (value_and_slope's, before a refinement or exact points replace it
+        # in value_error): what majorant_point adds to its interpolated values
+        interp_herr = herr
         if self._exact is not None:
             herr = np.zeros(M)  # points are evaluated exactly
         #: the refined cells (``refine``): their indices (R,), and the sub-cells' node values and slopes
@@ -172,6 +175,7 @@ class EvenFunctionTable:
             herr, dherr = self._refine(exact, herr, dherr, np.max(np.abs(g)), checks)
         # plus round-off of the interpolation formula itself (and of the spring inverse, ~1e-13)
         self._herr = herr + cell_slack + 1e-13 * np.maximum(np.abs(g[:-1]), np.abs(g[1:]))
+        self._interp_herr = interp_herr + cell_slack + 1e-13 * np.maximum(np.abs(g[:-1]), np.abs(g[1:]))
         self._dherr = dherr + 1e-13 * np.maximum(np.abs(dg[:-1]), np.abs(dg[1:])) + 1e-13 * np.max(np.abs(dg))
         # an enclosure of g'' on each cell, for the second-order forms of the compiled loops: only where g is
         # C^1 with a bounded g'' (a closed-form law: ``smooth``), else (-inf, inf)
@@ -421,19 +425,24 @@ class EvenFunctionTable:
         return np.where(t >= self.rising_from, np.maximum(self._rise_cap, hi_t), below)
 
     def majorant_point(self, t):
-        """:meth:`running_max_upper` at ``t`` (``0 <= t <= cap``) together with ``g`` and ``g'`` there
-        (:meth:`point`), from one point evaluation: past ``rising_from`` the upper bound is ``max(_rise_cap,
-        g(t) + value_error(t))`` (the point's own enclosure, which :meth:`running_max_upper` tightens by the
-        cell's range), below it the cells' upper enclosures over ``[0, t]``.
+        """:meth:`running_max_upper` at ``t`` (``0 <= t <= cap``) together with the interpolated ``g`` and ``g'``
+        there (:meth:`value_and_slope`: a measured law's exact :meth:`point` inverts the law, some 3 times the
+        cost), from one evaluation: past ``rising_from`` the upper bound is ``max(_rise_cap, g(t) + e)``, ``e`` the
+        interpolant's own error bound on the cell (measured as :meth:`value_error`'s, which is the exact points'
+        round-off where the table has them), below it the cells' upper enclosures over ``[0, t]``.
 
         Returns
         -------
         upper, g, dg : ndarray, shape of ``t``
         """
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.cap)
-        g, dg = self.point(t)
+        g, dg = self.value_and_slope(t)
+        # the interpolant's error on the cell of t (on a node, the larger of its two cells': the node is exact,
+        # and either cell's bound holds there)
+        i = np.minimum(np.floor(t / self.h), self.cells - 1).astype(np.intp)
+        err = np.maximum(self._interp_herr[i], self._interp_herr[np.maximum(i - 1, 0)])
         below = self._query(1, np.zeros_like(t), t)
-        upper = np.where(t >= self.rising_from, np.maximum(self._rise_cap, g + self.value_error(t)), below)
+        upper = np.where(t >= self.rising_from, np.maximum(self._rise_cap, g + err), below)
         return upper, g, dg
 
     def follows_majorant(self, g, t):
