@@ -195,6 +195,9 @@ CASES = {
                               dict(load=(0.0, -2.0))),
     "kinked fitted spring 4R^RR": (lambda: vsmlab.design("4R^RR").replace_springs(kinked_fitted_spring()),
                                    (1, 2, 1, 1), dict()),
+    # without a load, a 2-D preload space and a law that dips: the maximum by the majorant on the edges first
+    "measured spring 4R^RR": (lambda: vsmlab.design("4R^RR", r=0.4, l=0.4).replace_springs(noisy_measured_spring()),
+                              (2, 1, 1, 2), dict()),
     "kinked fitted spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(kinked_fitted_spring()),
                                    (2, 1, 1), dict(load=(1.0, -3.0))),
     "softening spring 3R^RR": (lambda: vsmlab.design("3R^RR").replace_springs(softening_spring()), (2, 1, 1),
