@@ -27,23 +27,27 @@ NOT_NEEDED = ("numba", "matplotlib", "scipy", "dask", "distributed", "jinja2", "
                                             "_synthesize")))
 
 
-def _imported_by(argv: list, modules=NOT_NEEDED) -> tuple:
-    """``(stdout, the modules of ``modules`` (default NOT_NEEDED) imported)`` after ``vsmlab argv`` ran in a
-    fresh interpreter, its stderr a pipe."""
-    probe = ("import contextlib, io, runpy, sys\n"
-             f"sys.argv = ['vsmlab', *{argv!r}]\n"
-             "out = io.StringIO()\n"
-             "with contextlib.redirect_stdout(out):\n"
-             "    try:\n"
-             "        runpy.run_module('vsmlab.cli', run_name='__main__')\n"
-             "    except SystemExit as exc:\n"
-             "        assert exc.code in (0, None), exc.code\n"
-             "sys.stdout.write(out.getvalue())\n"
-             f"print(sorted(m for m in {tuple(modules)!r} if m in sys.modules))\n")
+def _imported_after(code: str, modules) -> tuple:
+    """``(stdout, the modules of ``modules`` imported)`` after ``code`` ran in a fresh interpreter."""
+    probe = code + f"print(sorted(m for m in {tuple(modules)!r} if m in sys.modules))\n"
     proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     *lines, heavy = proc.stdout.strip().splitlines()
     return "\n".join(lines), eval(heavy)
+
+
+def _imported_by(argv: list, modules=NOT_NEEDED) -> tuple:
+    """``(stdout, the modules of ``modules`` (default NOT_NEEDED) imported)`` after ``vsmlab argv`` ran in a
+    fresh interpreter, its stderr a pipe."""
+    return _imported_after("import contextlib, io, runpy, sys\n"
+                           f"sys.argv = ['vsmlab', *{argv!r}]\n"
+                           "out = io.StringIO()\n"
+                           "with contextlib.redirect_stdout(out):\n"
+                           "    try:\n"
+                           "        runpy.run_module('vsmlab.cli', run_name='__main__')\n"
+                           "    except SystemExit as exc:\n"
+                           "        assert exc.code in (0, None), exc.code\n"
+                           "sys.stdout.write(out.getvalue())\n", modules)
 
 
 #: The process pool's modules: a table with one worker computes its cells in this process and imports none.
@@ -51,14 +55,11 @@ POOL_MODULES = ("multiprocessing", "concurrent.futures", "logging")
 
 
 def test_a_table_with_one_worker_imports_no_process_pool():
-    probe = ("import sys\n"
-             "import vsmlab\n"
-             "table = vsmlab.stiffness_table(['3R^RR', '4R^RR'], resolution=21, workers=1)\n"
-             "assert len(table.rows) == 24, len(table.rows)\n"
-             f"print(sorted(m for m in {POOL_MODULES!r} if m in sys.modules))\n")
-    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    assert eval(proc.stdout.strip().splitlines()[-1]) == []
+    _, heavy = _imported_after("import sys\n"
+                               "import vsmlab\n"
+                               "table = vsmlab.stiffness_table(['3R^RR', '4R^RR'], resolution=21, workers=1)\n"
+                               "assert len(table.rows) == 24, len(table.rows)\n", POOL_MODULES)
+    assert heavy == []
 
 
 @pytest.mark.parametrize("fmt", ["text", "json"])
