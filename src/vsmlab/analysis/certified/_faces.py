@@ -393,12 +393,10 @@ class _Majorant:
     """The least non-decreasing majorant ``g^+(|tau|)`` of an :class:`~._tables.EvenFunctionTable` ``g`` with the
     interface of :class:`~vsmlab.model.TorqueStiffnessTable` that :func:`~._exact._exact_polygon_max` reads.
 
-    Values are :meth:`~._tables.EvenFunctionTable.running_max_upper`'s upper bounds.  The point slope, which
-    only tells that search where a local maximum may lie along an edge, is ``g'`` where ``g^+`` follows ``g``
-    (past ``rising_from`` and above the dip's cap) and 0 on the flat pieces.  The enclosure over a signed
-    interval: values from ``g``'s lower enclosure (``g <= g^+``) to ``g^+`` at the interval's largest ``|tau|``
-    (``g^+`` is non-decreasing), slopes in ``t = |tau|`` within ``[0, max(0, g'_max)]`` (``g^+`` rises where it
-    follows ``g``, at ``g``'s slope, and is flat elsewhere), signed as ``tau``'s.
+    Values are upper bounds of ``g^+`` (:meth:`~._tables.EvenFunctionTable.majorant_point`).  The point slope,
+    which only tells that search where a local maximum may lie along an edge, is ``g'`` where ``g^+`` follows ``g``
+    (past ``rising_from`` and above the dip's cap) and 0 on the flat pieces.  The enclosures over signed intervals:
+    :meth:`~._tables.EvenFunctionTable.majorant_bounds`.
     """
 
     def __init__(self, table):
@@ -414,24 +412,7 @@ class _Majorant:
         return k, np.where(self.table.follows_majorant(g, t), np.sign(tau) * dg, 0.0)
 
     def enclosure(self, lo, hi):
-        t = self.table
-        lo_c, hi_c, cross, a, b = t._abs_interval(lo, hi)
-        k_lo, k_hi_g, s_lo, s_hi = t.bounds(lo_c, hi_c)
-        # where g rises past its dip's cap over the whole interval, g^+ is g there: g's own enclosures, whose
-        # slopes close in on the edge's local maxima as the intervals shrink (the flat ones' [0, top] would not)
-        own = ~cross & (a >= t.rising_from) & (k_lo >= t._rise_cap)
-        k_hi = k_hi_g.copy()
-        rest = ~own
-        if np.any(rest):
-            k_hi[rest] = t.majorant_point(b[rest])[0]
-        # g's slope enclosure in t = |tau| over [a, b]: its signed one mirrored back where tau <= 0
-        s_abs = np.where(hi_c <= 0.0, -s_lo, s_hi)
-        s_abs = np.where(cross, np.maximum(s_hi, -s_lo), s_abs)
-        top = np.maximum(s_abs, 0.0)
-        pos, neg = lo_c >= 0.0, hi_c <= 0.0
-        dk_lo = np.where(own, s_lo, np.where(pos, 0.0, -top))
-        dk_hi = np.where(own, s_hi, np.where(neg, 0.0, top))
-        return np.maximum(k_lo, 0.0), k_hi, dk_lo, dk_hi
+        return self.table.majorant_bounds(lo, hi)
 
 
 def majorant_maximum(A, basis, caps, tables, tol):
@@ -462,7 +443,7 @@ def majorant_maximum(A, basis, caps, tables, tol):
     """
     from types import SimpleNamespace
 
-    from ._exact import _exact_polygon_max
+    from ._exact import _exact_polygon_max  # here: the module's other closed forms need none of the exact path
 
     N, p, d = basis.shape
     groups, seen = [], {}
@@ -476,6 +457,7 @@ def majorant_maximum(A, basis, caps, tables, tol):
     k_cap = np.array([float(tables[j].majorant_point(np.array(caps[j]))[0]) for j in range(p)])
     pairs, m2 = subset_minors(A)
     with np.errstate(divide="ignore", invalid="ignore"):
+        # the exact path reads only the preload space's basis, and with caps and k_cap given no mechanism
         u, gap, best = _exact_polygon_max(SimpleNamespace(basis=basis), None, groups, pairs, m2, tol,
                                           caps=np.asarray(caps, dtype=float), k_cap=k_cap)
         bound = np.log(best) + gap

@@ -449,6 +449,33 @@ class EvenFunctionTable:
         """Where ``g^+ = g`` at ``t`` for the values ``g = g(t)``: past ``rising_from`` and at least the dip's cap."""
         return (t >= self.rising_from) & (g >= self._rise_cap)
 
+    def majorant_bounds(self, lo, hi):
+        """Enclosures of ``g^+(|tau|)`` and of its slope in the signed torque over signed intervals ``[lo, hi]``.
+
+        Values from ``g``'s lower enclosure (``g <= g^+``) to ``g^+`` at the interval's largest ``|tau|`` (``g^+``
+        is non-decreasing); slopes in ``t = |tau|`` within ``[0, max(0, g'_max)]`` (``g^+`` is flat or follows a
+        rising ``g``), signed as ``tau``'s; where ``g`` rises past the dip's cap over the whole interval ``g^+`` is
+        ``g`` there, and ``g``'s own enclosures (:meth:`bounds`) hold, whose slopes shrink with the interval.
+
+        Returns
+        -------
+        glo, ghi, dlo, dhi : ndarray, shape (...)
+        """
+        lo, hi, cross, a, b = self._abs_interval(lo, hi)
+        k_lo, k_hi_g, s_lo, s_hi = self.bounds(lo, hi)
+        own = ~cross & (a >= self.rising_from) & (k_lo >= self._rise_cap)
+        k_hi = np.array(k_hi_g, dtype=float, copy=True)
+        rest = ~own
+        if np.any(rest):
+            k_hi[rest] = self.majorant_point(b[rest])[0]
+        # g's slope enclosure in t = |tau| over [a, b]: the signed one mirrored back where tau <= 0
+        s_abs = np.where(hi <= 0.0, -s_lo, s_hi)
+        s_abs = np.where(cross, np.maximum(s_hi, -s_lo), s_abs)
+        top = np.maximum(s_abs, 0.0)
+        dk_lo = np.where(own, s_lo, np.where(lo >= 0.0, 0.0, -top))
+        dk_hi = np.where(own, s_hi, np.where(hi <= 0.0, 0.0, top))
+        return np.maximum(k_lo, 0.0), k_hi, dk_lo, dk_hi
+
     def slope_spread(self, lo, hi):
         """Width of an enclosure of ``dg/dtau`` over signed intervals ``[lo, hi]`` (cells' ranges only)."""
         lo, hi, cross, a, b = self._abs_interval(lo, hi)
