@@ -345,7 +345,10 @@ class EvenFunctionTable:
         return g, dg * np.sign(tau)
 
     def value_error(self, tau):
-        """A bound of the error of :meth:`value_and_slope`'s value at ``tau``, shape of ``tau``."""
+        """A bound of the error of :meth:`point`'s value at ``tau``, shape of ``tau``: of the interpolant
+        (:meth:`value_and_slope`, or the refined cells' sub-cells) where the table has no exact points, of their
+        round-off where it has them (a measured law's table, whose interpolant can be some 1e-8 off at the law's
+        knots: :meth:`majorant_point` adds the interpolant's own bound)."""
         t = np.minimum(np.abs(tau), self.cap)
         return self._query(4, t, t)
 
