@@ -73,12 +73,14 @@ def test_report_progress_calls_back_and_accepts_none():
     assert calls == [(1, 2, "x")]
 
 
-def test_stiffness_table_reports_every_cell_in_order():
+@pytest.mark.parametrize("workers", [1, 2])
+def test_stiffness_table_reports_every_group_of_cells_in_order(workers):
+    # the solutions of a mechanism are computed in `workers` batches: progress counts the cells as each batch ends
     calls = []
     mech = design("3R^RR")
-    stiffness_table(mechanisms={"a": mech}, resolution=15, progress=lambda *a: calls.append(a), workers=2)
+    stiffness_table(mechanisms={"a": mech}, resolution=15, progress=lambda *a: calls.append(a), workers=workers)
     assert calls[0] == (0, 8, "wssm cells") and calls[-1] == (8, 8, "wssm cells")
-    assert [c[0] for c in calls] == list(range(9))
+    assert [c[0] for c in calls] == ([0, 8] if workers == 1 else [0, 4, 8])
 
 
 def test_free_direction_bisects_the_largest_gap():

@@ -45,7 +45,9 @@ def _same(a, b):
 
 
 @needs_fork
-def test_shared_poses_give_one_process_result_bit_for_bit_for_the_anisotropy():
+def test_shared_poses_give_one_process_result_bit_for_bit_for_the_anisotropy(monkeypatch):
+    # this case's estimate (269 poses at the cost model's 1.3e-3 s) is below the pool's threshold: lowered here
+    monkeypatch.setattr(_pool, "SHARE_MIN_SECONDS", 0.0)
     cfg = _grid_config("4R^RR", 18)
     valid = int(np.count_nonzero(cfg.valid))
     assert cfg.n_poses > valid >= 150  # poses outside the workspace are dealt to the blocks too
@@ -53,7 +55,7 @@ def test_shared_poses_give_one_process_result_bit_for_bit_for_the_anisotropy():
     done = []
     shared = directional_range(cfg, "anisotropy", workers=2, progress=lambda d, t, w: done.append((d, t, w)))
     _same(one, shared)
-    # the pool ran (its estimate is above the threshold here): progress counts the valid poses up to all of them
+    # the pool ran: progress counts the valid poses up to all of them
     assert done[-1] == (valid, valid, "directional poses") and len(done) >= 3, done
 
 

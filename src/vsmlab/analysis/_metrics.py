@@ -448,7 +448,8 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
         ``r``, ``l``, ``e`` and ``spring`` are then not used, though ``(r, l, e)`` is still recorded as the
         table's ``geometry``.
     progress : callable or bool, optional
-        ``progress(done, total, "wssm cells")``, called before the first cell and after each one. True shows a line on stderr
+        ``progress(done, total, "wssm cells")``, called before the first cell and as each group of cells ends (a
+        mechanism's solutions are computed in ``workers`` batches: see ``workers``). True shows a line on stderr
         (:class:`vsmlab._shared.TextProgress`); the command line draws tqdm bars.
     load : array-like, shape (2,), optional
         End-effector load of every cell (default none); poses where the springs cannot hold it are left out
