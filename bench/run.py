@@ -136,10 +136,15 @@ def timed(fn, *, repeats: int, budget: float = math.inf):
     return statistics.median(times), times, statistics.median(cpus), result
 
 
-def _cpu_with_children() -> float:
-    """CPU seconds of this process and of its reaped child processes (user and system)."""
+def _children_cpu() -> float:
+    """CPU seconds (user and system) of this process's reaped child processes."""
     ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return time.process_time() + ru.ru_utime + ru.ru_stime
+    return ru.ru_utime + ru.ru_stime
+
+
+def _cpu_with_children() -> float:
+    """CPU seconds of this process and of its reaped child processes."""
+    return time.process_time() + _children_cpu()
 
 
 def _clean(obj):
@@ -393,8 +398,6 @@ def _vsmlab_command(args, timeout: float) -> dict:
     with ``c`` the CPU time of the command and its worker processes (steadier than wall time on a shared
     machine); a run stopped by the timeout has ``seconds`` = the timeout (the time is then "more than" it).
     """
-    import resource
-
     env = dict(os.environ)
     env.pop("VSMLAB_SLOW_SECONDS", None)
     # a user's command reads the byte code its first run wrote; with PYTHONDONTWRITEBYTECODE set (as in some
@@ -402,18 +405,14 @@ def _vsmlab_command(args, timeout: float) -> dict:
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     cmd = [sys.executable, "-m", "vsmlab.cli", *[str(a) for a in args]]
 
-    def children_cpu():
-        ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-        return ru.ru_utime + ru.ru_stime
-
-    c0, t0 = children_cpu(), time.perf_counter()
+    c0, t0 = _children_cpu(), time.perf_counter()
     try:
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
         return {"seconds": float(timeout), "cpu_seconds": None, "timed_out": True, "status": None, "stderr": ""}
     seconds = time.perf_counter() - t0
     err = done.stderr.strip().splitlines()
-    return {"seconds": seconds, "cpu_seconds": children_cpu() - c0, "timed_out": False, "status": done.returncode,
+    return {"seconds": seconds, "cpu_seconds": _children_cpu() - c0, "timed_out": False, "status": done.returncode,
             "stderr": err[-1] if err else ""}
 
 

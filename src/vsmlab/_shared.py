@@ -13,7 +13,7 @@ from typing import Callable, Optional
 
 __all__ = ["SOLUTION_SEPARATOR", "solution_text", "ProgressCallback", "TextProgress", "check_progress",
            "report_progress", "free_direction", "duration_text", "MAP_PERCENTILES", "ROBUST_SPAN", "robust_limits",
-           "clipped_label"]
+           "percentile_text", "clipped_label"]
 
 #: The one text form of a kinematic solution, everywhere vsmlab writes one (tables in every format, CSV cells,
 #: sweep keys, figure titles, the report, error messages): the entries joined by ``-``, leg 1 first,
@@ -229,10 +229,15 @@ def robust_limits(values, vmin: float | None = None, vmax: float | None = None, 
     return float(vmin), float(vmax), extend, clipped
 
 
+def percentile_text() -> str:
+    """The robust scale's percentiles in words: ``"1st-99th percentile"`` (:data:`MAP_PERCENTILES`)."""
+    lo, hi = (f"{p:g}" for p in MAP_PERCENTILES)
+    return f"{_ordinal(lo)}-{_ordinal(hi)} percentile"
+
+
 def clipped_label(label: str) -> str:
     """A colour-bar label that says the scale is the robust one."""
-    lo, hi = (f"{p:g}" for p in MAP_PERCENTILES)
-    return f"{label}\n(colours clipped to the {_ordinal(lo)}-{_ordinal(hi)} percentile)"
+    return f"{label}\n(colours clipped to the {percentile_text()})"
 
 
 def _ordinal(n: str) -> str:

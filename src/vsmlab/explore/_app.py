@@ -29,7 +29,7 @@ from bokeh.palettes import Viridis256
 from bokeh.plotting import figure
 
 from .._constants import DEFAULT_GEOMETRY, DIRECTION_QUANTITIES
-from .._shared import robust_limits, solution_text
+from .._shared import percentile_text, robust_limits, solution_text
 from ..errors import InputError, OptionError
 from ..model import DESIGN_IDS, Mechanism, parse_solution, solutions
 from ._downloads import DOWNLOADS, download
@@ -646,23 +646,19 @@ class Explorer:
         """A background map's preview arrived: shown if nothing newer was asked for, the map still to come."""
         if gen != self._generation:
             return
-        q = preview.quantity
-
-        def apply():
-            self._apply_map(preview)
-            if self.pose is not None:
-                self._draw_pose(self.pose)
-        self._slow_note = (f"a preview of {q} at {preview_points(n)} points across (certified at its points); the map "
-                           f"at {n} across is computing in the background; the pose stays live")
-        self._guard(apply)
-        self._show_status(preview.seconds)
+        self._slow_note = (f"a preview of {preview.quantity} at {preview_points(n)} points across (certified at its "
+                           f"points); the map at {n} across is computing in the background; the pose stays live")
+        self._show_background_map(preview)
 
     def _map_done(self, gen, result):
         """A background map arrived: shown if nothing newer was asked for."""
         if gen != self._generation:
             return
         self._slow_note = ""
+        self._show_background_map(result)
 
+    def _show_background_map(self, result):
+        """A map computed in the background (or the exception it raised), drawn under the current pose."""
         def apply():
             if isinstance(result, Exception):
                 self._clear_map()
@@ -691,7 +687,7 @@ class Explorer:
             lo, hi = lo - half, hi + half
         self.mapper.update(low=lo, high=hi)
         title = QUANTITY_TEXT.get(mp.quantity, mp.quantity)
-        self.colorbar.title = f"{title} (1st-99th percentile)" if clipped else title  # the bar's height: short
+        self.colorbar.title = f"{title} ({percentile_text()})" if clipped else title  # the bar's height: short
         c = mech.centroid
         radius = float(np.mean(np.linalg.norm(mech.bases - c, axis=1)))
         t = np.linspace(0, 2 * math.pi, 121)

@@ -22,6 +22,7 @@ import numpy as np
 from ..._shared import report_progress
 from .._minors import congruence_det, subset_minors
 from ._evaluation import BOUND_RTOL, via_choice
+from ._intervals import table_groups
 from ._problem import LndetProblem
 from ._results import BranchAndBoundResult, StiffnessExtreme
 from ._tables import joint_tables
@@ -446,14 +447,7 @@ def majorant_maximum(A, basis, caps, tables, tol):
     from ._exact import _exact_polygon_max  # here: the module's other closed forms need none of the exact path
 
     N, p, d = basis.shape
-    groups, seen = [], {}
-    for j, t in enumerate(tables):
-        if id(t) in seen:
-            groups[seen[id(t)]][1].append(j)
-        else:
-            seen[id(t)] = len(groups)
-            groups.append((_Majorant(t), [j]))
-    groups = [(g, np.array(cols, dtype=np.intp)) for g, cols in groups]
+    groups = [(_Majorant(t), cols) for t, cols in table_groups(tables)]
     k_cap = np.array([float(tables[j].majorant_point(np.array(caps[j]))[0]) for j in range(p)])
     pairs, m2 = subset_minors(A)
     with np.errstate(divide="ignore", invalid="ignore"):

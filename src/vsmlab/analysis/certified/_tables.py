@@ -444,8 +444,10 @@ class EvenFunctionTable:
         # and either cell's bound holds there)
         i = np.minimum(np.floor(t / self.h), self.cells - 1).astype(np.intp)
         err = np.maximum(self._interp_herr[i], self._interp_herr[np.maximum(i - 1, 0)])
-        below = self._query(1, np.zeros_like(t), t)
-        upper = np.where(t >= self.rising_from, np.maximum(self._rise_cap, g + err), below)
+        upper = np.array(np.maximum(self._rise_cap, g + err), dtype=float)
+        below = t < self.rising_from  # in the dip: the cells' range query, only there
+        if np.any(below):
+            upper[below] = self._query(1, np.zeros_like(t[below]), t[below])
         return upper, g, dg
 
     def follows_majorant(self, g, t):
