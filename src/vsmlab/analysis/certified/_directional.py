@@ -346,13 +346,29 @@ def _faces(ss: SpringSpace, k: int, mirror: bool = False) -> _Faces:
     rhs = sgn[None] * ss.caps[idx][None] - ss.offset[:, idx]  # (N, C, r)
     flat = BI.reshape(N * C, r, m)
     b = rhs.reshape(N * C, r)
-    ok = np.all(np.isfinite(flat), axis=(1, 2)) & np.all(np.isfinite(b), axis=1)
+    # a choice's rows and right-hand side are finite where its springs' rows and offsets are (the caps are
+    # finite): judged per spring, then gathered, rather than over every choice's copy of them
+    finite = np.all(np.isfinite(ss.basis), axis=2) & np.isfinite(ss.offset)  # (N, S)
+    ok = np.all(finite[:, idx], axis=2).reshape(N * C)
     z0 = np.zeros((N * C, m))
     T = np.zeros((N * C, m, k))
     if k == 0 and m == 2:
         # a polygon's vertices: two constraint lines meet where Cramer's rule puts them, a tenth of the batched QR's
         # time; their rows are independent as the QR below judges them, by its pivots |b_1| and |det| / |b_1|
         z0, ok = _line_intersections(flat, b, ok)
+    elif k == 1 and m == 2:
+        # a polygon's edges: the line n . z = rhs has its least-norm point rhs n / |n|^2 and the direction n
+        # turned a quarter, in closed form (the batched QR took a fifth of a k_d range's set-up); its row is
+        # independent as the QR judged it, where its one pivot |n| is not 0.  The direction's sign is the one
+        # the QR's Householder reflection gives wherever n_1 != 0, so that the edges' boxes lie as they did
+        n = np.where(ok[:, None], flat[:, 0, :], 0.0)
+        norm = np.hypot(n[:, 0], n[:, 1])
+        ok &= norm > 0.0
+        safe = np.where(ok, norm, 1.0)
+        turn = np.where(n[:, 0] >= 0.0, 1.0, -1.0) / safe
+        z0 = np.where(ok[:, None], (np.where(ok, b[:, 0], 0.0) / (safe * safe))[:, None] * n, 0.0)
+        T[:, 0, 0] = np.where(ok, -n[:, 1] * turn, 0.0)
+        T[:, 1, 0] = np.where(ok, n[:, 0] * turn, 0.0)
     elif np.any(ok):
         # B_I^T = Q R (complete): Q's first r columns span the rows of B_I, the others its null space
         Q, R = np.linalg.qr(np.swapaxes(flat[ok], 1, 2), mode="complete")
@@ -421,7 +437,16 @@ def _line_intersections(rows, rhs, ok):
 def _vertex_points(ss: SpringSpace, f: _Faces):
     """The vertices of every pose's polytope (the 0-faces ``f`` that are feasible): pose and ``z``."""
     z = f.z0
-    ok = f.valid & ss.feasible(f.owner, z, 1e-9) if z.shape[0] else np.zeros(0, dtype=bool)
+    if not z.shape[0]:
+        return f.owner[:0], z
+    # SpringSpace.feasible's torques, the same operations in the same order, but broadcast over each pose's C
+    # choices instead of gathered row by row (every pose has the same choices, in the same order: _faces)
+    N, S, m = ss.basis.shape
+    zc = z.reshape(N, -1, m)
+    t = ss.offset[:, None, :]
+    for a in range(m):
+        t = t + ss.basis[:, None, :, a] * zc[:, :, a, None]
+    ok = f.valid & np.all(np.abs(t) <= ss.caps * (1.0 + 1e-9), axis=-1).reshape(-1)
     return f.owner[ok], z[ok]
 
 
