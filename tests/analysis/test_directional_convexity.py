@@ -5,7 +5,8 @@
   minimiser that Newton steps (``_newton_convex``) find;
 - the conditions under which the minimum is at ``z = 0`` and the maximum on the polytope's boundary hold
   exactly where their proof does (no load, no geometric term, stiffening laws; not for the anisotropy);
-- the anisotropy's polish from several seeds reaches isotropy where it is reachable.
+- the anisotropy's polish from several seeds reaches isotropy where it is reachable, and the poses it skips
+  (``isotropy_excluded``) hold no isotropic ``K_x``.
 """
 
 import numpy as np
@@ -25,6 +26,15 @@ LOAD = (0.0, -5.0)
 def _space(did, load, n=60, seed=5, springs=None):
     """:func:`test_directional_overhead._space` with this module's sample."""
     return _sample_space(did, load, n=n, seed=seed, springs=springs)
+
+
+def _config(did, n=60, seed=5):
+    """The configuration behind :func:`_space` (its valid poses are the space's)."""
+    mech = vsmlab.design(did)
+    sol = (1,) * mech.n_legs
+    ws = workspace(mech, sol, 41)
+    idx = np.sort(np.random.default_rng(seed).choice(ws.n_points, size=min(n, ws.n_points), replace=False))
+    return vsmlab.configure(mech, ws.points[idx], sol)
 
 
 def _interior_boxes(ss, rng, per_pose=6):
@@ -186,6 +196,43 @@ def test_anisotropy_polish_from_several_seeds_reaches_isotropy():
     assert np.all(many >= one)
     isotropic = -many <= 1 + 1e-9
     assert isotropic.sum() > (-one <= 1 + 1e-9).sum(), "more starts find more isotropic points"
+
+
+@pytest.mark.parametrize("did,load", [("4R^RR", None), ("2R^R^R", LOAD), ("3R^RR", None)])
+def test_poses_excluded_from_isotropy_reach_none(did, load):
+    """The zonotope test is sufficient: at random feasible points of an excluded pose ``w = ((K11 - K22) / 2,
+    K12)`` stays away from 0, by at least the least distance of the pose's zonotope from 0 (computed here by
+    brute force over 3,600 directions); the poses whose certified minimum of the anisotropy is 1 are never
+    excluded; and the test excludes some poses but not all, so that both sides are tested."""
+    from vsmlab.analysis.certified._spring_space import grid_points
+    ss = _space(did, load, n=80, seed=2)
+    out = D.isotropy_excluded(ss)
+    assert 0 < out.sum() < ss.n_poses, f"{did}: {out.sum()} of {ss.n_poses} excluded"
+    gp, gz = grid_points(ss, 41 if ss.m == 1 else 21, vertices=True)
+    K = spring_state(ss, gp, gz, energy=False, derivatives=False).K
+    w = np.hypot(0.5 * (K[:, 0, 0] - K[:, 1, 1]), K[:, 0, 1])
+    # the zonotope's distance from 0, min |c + sum_s x_s wh_s| over |x_s| <= r_s, a bounded least-squares problem
+    from scipy.optimize import lsq_linear
+    bounds = [t.bounds(np.array([-c]), np.array([c]))[:2] for t, c in zip(ss.tables, ss.caps)]
+    lo = np.array([max(float(b[0][0]), 0.0) for b in bounds])
+    hi = np.array([float(b[1][0]) for b in bounds])
+    a0, a1 = ss.A[..., 0], ss.A[..., 1]
+    wh = np.stack([0.5 * (a0 * a0 - a1 * a1), a0 * a1], axis=-1)  # (N, S, 2)
+    gap = np.zeros(ss.n_poses)
+    for i in np.flatnonzero(out):
+        G = wh[i].T  # (2, S)
+        fit = lsq_linear(G, -G @ (0.5 * (lo + hi)), bounds=(-0.5 * (hi - lo), 0.5 * (hi - lo)), method="bvls")
+        gap[i] = np.linalg.norm(G @ (0.5 * (lo + hi)) + G @ fit.x)
+    assert np.all(gap[out] > 0), "an excluded pose whose zonotope holds 0"
+    assert np.all(w[out[gp]] >= gap[gp[out[gp]]] * (1 - 1e-9)), "a point of an excluded pose nearer isotropy"
+    cfg_rng = D.directional_range(_config(did, n=80, seed=2), "anisotropy", load=load)
+    assert cfg_rng.feasible.sum() == ss.n_poses
+    isotropic = cfg_rng.minimum.value[_config(did, n=80, seed=2).valid] <= 1 + 1e-6
+    assert not np.any(isotropic & out), "a pose with an isotropic K_x was excluded"
+    if did != "3R^RR":
+        assert isotropic.any(), f"{did}: no isotropic pose, that side untested"
+    geometric = spring_space(_config(did, n=80, seed=2).subset(slice(0, 5)), load=LOAD, geometric=True)
+    assert not D.isotropy_excluded(geometric).any(), "with the geometric term nothing is excluded"
 
 
 def test_mirror_symmetry_holds_and_halving_the_faces_keeps_the_ranges(monkeypatch):

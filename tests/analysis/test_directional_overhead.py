@@ -30,24 +30,35 @@ def _space(did, load, n=80, seed=3, springs=None):
     return spring_space(cfg.subset(cfg.valid), load=load)
 
 
-def _qr_vertices(ss):
-    """The 0-faces as the general QR path of ``_faces`` computes them: z0 and valid, shape (N * C, 2), (N * C,)."""
+def _qr_faces(ss, k=0, mirror=False):
+    """The k-faces as the general QR path of ``_faces`` computes them: z0, T and valid, shape (N * C, 2),
+    (N * C, 2, k), (N * C,)."""
     N, S, m = ss.basis.shape
-    combos = [(I, sg) for I in itertools.combinations(range(S), m) for sg in itertools.product((1.0, -1.0), repeat=m)]
+    r = m - k
+    combos = [(I, sg) for I in itertools.combinations(range(S), r) for sg in itertools.product((1.0, -1.0), repeat=r)
+              if not (mirror and sg[0] < 0)]
     idx = np.array([c[0] for c in combos])
     sgn = np.array([c[1] for c in combos])
-    flat = ss.basis[:, idx, :].reshape(-1, m, m)
-    b = (sgn[None] * ss.caps[idx][None] - ss.offset[:, idx]).reshape(-1, m)
+    flat = ss.basis[:, idx, :].reshape(-1, r, m)
+    b = (sgn[None] * ss.caps[idx][None] - ss.offset[:, idx]).reshape(-1, r)
     ok = np.all(np.isfinite(flat), axis=(1, 2)) & np.all(np.isfinite(b), axis=1)
     Q, R = np.linalg.qr(np.swapaxes(flat[ok], 1, 2), mode="complete")
-    diag = np.abs(np.diagonal(R, axis1=1, axis2=2))
+    diag = np.abs(np.diagonal(R[:, :r, :r], axis1=1, axis2=2))
     ind = np.min(diag, axis=1) > 1e-9 * np.maximum(np.max(diag, axis=1), 1e-300)
-    Rt = np.swapaxes(np.where(ind[:, None, None], R, np.eye(m)), 1, 2)
+    Rt = np.swapaxes(np.where(ind[:, None, None], R[:, :r, :r], np.eye(r)), 1, 2)
     y = np.linalg.solve(Rt, b[ok][..., None])[..., 0]
     z = np.zeros((flat.shape[0], m))
-    z[ok] = np.einsum("fmi,fi->fm", Q, y)
+    z[ok] = np.einsum("fmi,fi->fm", Q[:, :, :r], y)
+    T = np.zeros((flat.shape[0], m, k))
+    T[ok] = Q[:, :, r:]
     valid = ok.copy()
     valid[ok] = ind
+    return z, T, valid
+
+
+def _qr_vertices(ss):
+    """The 0-faces as the general QR path of ``_faces`` computes them: z0 and valid, shape (N * C, 2), (N * C,)."""
+    z, _, valid = _qr_faces(ss, 0)
     return z, valid
 
 
@@ -66,6 +77,34 @@ def test_vertices_by_cramer_match_the_qr(did, load):
     t = ss.torques(f.owner[on], f.z0[on])
     tight = np.abs(np.abs(t) - ss.caps) <= 1e-9 * ss.caps
     assert np.all(tight.sum(axis=1) >= 2)
+
+
+@pytest.mark.parametrize("did", ["4R^RR", "2R^R^R"])
+@pytest.mark.parametrize("load", [None, (0.0, -5.0)])
+def test_edges_in_closed_form_match_the_qr(did, load):
+    """A polygon's edges (``_faces`` with k = 1, in closed form) are the general QR path's: the same choices
+    valid, the same least-norm points and, where the row's first component is not 0, the same directions, sign
+    included (the Householder reflection's); each direction is a unit vector along which the active torque stays
+    at its capacity."""
+    ss = _space(did, load)
+    mirror = D._mirror_symmetric(ss)
+    f = D._faces(ss, 1, mirror=mirror)
+    z, T, valid = _qr_faces(ss, 1, mirror=mirror)
+    np.testing.assert_array_equal(f.valid, valid)
+    assert np.any(valid)
+    scale = np.max(np.abs(z[valid]))
+    np.testing.assert_allclose(f.z0[valid], z[valid], rtol=1e-12, atol=1e-12 * scale)
+    np.testing.assert_allclose(f.T[valid], T[valid], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(f.T[valid, :, 0], axis=1), 1.0, rtol=1e-15)
+    # the active spring of every edge keeps its capacity along it (the face space's row is 0, its offset the cap)
+    sp = f.space
+    assert np.all(np.isnan(sp.offset[~f.valid]))
+    S = ss.basis.shape[1]
+    active = (np.arange(f.valid.size) % (S if mirror else 2 * S)) // (1 if mirror else 2)  # the choices' order
+    rows = np.flatnonzero(valid)
+    for step in (0.0, 0.3, -1.7):
+        t = ss.torques(f.owner[rows], f.z0[rows] + step * f.T[rows, :, 0])[np.arange(rows.size), active[rows]]
+        np.testing.assert_allclose(np.abs(t), ss.caps[active[rows]], rtol=1e-12)
 
 
 def test_line_intersections_parallel_and_nonfinite_rows_are_no_vertex():

@@ -535,6 +535,45 @@ def _best_fraction(ss: SpringSpace, quantity, sign, rows, z, step, ok, fractions
     return every[chosen], val[pick, np.arange(R)], state, chosen
 
 
+def isotropy_excluded(ss: SpringSpace) -> np.ndarray:
+    r"""Where no isotropic ``K_x`` is reachable, shape (N,): a sufficient test, per pose.
+
+    Without the geometric term ``w = ((K_11 - K_22) / 2, K_12) = sum_s kappa_s wh_s`` with ``wh_s = ((a_1^2 -
+    a_2^2) / 2, a_1 a_2)`` of spring ``s``'s row ``a``, and every ``kappa_s`` lies within its table's enclosure
+    ``[l_s, h_s]`` over ``|t| <= cap_s``.  So ``w`` lies in the zonotope ``c + sum_s [-r_s, r_s] wh_s`` (``c = sum_s
+    (l_s + h_s) / 2 wh_s``, ``r_s = (h_s - l_s) / 2``), and ``K_x`` is isotropic only where ``w = 0``.  0 lies
+    outside the zonotope exactly where some direction ``n`` has ``|n . c| > sum_s r_s |n . wh_s|``; in the plane
+    the normals of the generators suffice (a zonotope is the intersection of the slabs of its edges), and the
+    generators themselves cover the case where they are all parallel.  The margin, ``1e-9`` of the terms' size
+    (``|n|`` times every ``h_s |wh_s|``, plus the reach), keeps the test on the safe side of round-off: a pose it
+    cannot decide is not excluded (the centre of a symmetric design, where ``c`` is 0 up to round-off).  With the geometric
+    term nothing is excluded.
+    """
+    N, S = ss.n_poses, ss.basis.shape[1]
+    if ss.hessians is not None or N == 0:
+        return np.zeros(N, dtype=bool)
+    lo = np.empty(S)
+    hi = np.empty(S)
+    for j, table in enumerate(ss.tables):
+        l_, h_ = table.bounds(np.array([-ss.caps[j]]), np.array([ss.caps[j]]))[:2]
+        lo[j], hi[j] = max(float(l_[0]), 0.0), float(h_[0])
+    a0, a1 = ss.A[..., 0], ss.A[..., 1]
+    wh = np.stack([0.5 * (a0 * a0 - a1 * a1), a0 * a1], axis=-1)  # (N, S, 2)
+    wh = np.where(np.isfinite(wh), wh, 0.0)
+    c = np.einsum("s,nsc->nc", 0.5 * (lo + hi), wh)
+    rad = 0.5 * (hi - lo)
+    normals = np.concatenate([np.stack([-wh[..., 1], wh[..., 0]], axis=-1), wh], axis=1)  # (N, 2 S, 2)
+    along = np.einsum("nkc,nsc->nks", normals, wh)  # (N, 2 S, S)
+    reach = np.einsum("nks,s->nk", np.abs(along), rad)
+    centre = np.abs(np.einsum("nkc,nc->nk", normals, c))
+    # the size of the terms of c (every |kappa_s wh_s| at its largest) along n: the round-off of n . c is below
+    # 1e-15 of it; a pose where every term is tiny along n (generators all parallel to n's normal) is never
+    # excluded by n on round-off alone
+    size = np.linalg.norm(normals, axis=-1) * np.einsum("nsc,s->n", np.abs(wh), hi)[:, None] + reach
+    finite = np.all(np.isfinite(ss.A), axis=(1, 2))
+    return finite & np.any(centre > reach + 1e-9 * size, axis=1)
+
+
 def _polish_isotropy(ss: SpringSpace, quantity, sign, best, best_z, poses, steps: int = 6, starts=None):
     """Levenberg-Marquardt steps from the incumbents of ``poses`` (and from ``starts``) towards an isotropic
     ``K_x``; kept where feasible and better.
@@ -767,6 +806,11 @@ class FormQuantity:
         self.forms = forms
         self.rtol = rtol
 
+    @cached_property
+    def isotropy_excluded(self) -> np.ndarray:
+        """The faces whose pose can reach no isotropic ``K_x`` (:func:`isotropy_excluded`), shape (F,)."""
+        return isotropy_excluded(self.space)
+
     def take(self, index):
         return FormQuantity(self.space.subset(index), self.quantity,
                             None if self.directions is None else self.directions[index], rtol=self.rtol)
@@ -790,6 +834,9 @@ class FormQuantity:
         # 2R^R^R, with and without a load, and cost a seventh of lambda_min's explorer map
         # a 1-D search (a 1-D control space, or an edge of a 2-D one) is left to its boxes (_POLISH_MIN_DIMENSION)
         if (self.quantity, sense) == ("anisotropy", "min") and self.space.m >= _POLISH_MIN_DIMENSION:
+            # a pose that can reach no isotropic K_x: the polish's steps towards one changed no bound, and its
+            # better incumbents saved fewer boxes than the steps cost (see _extreme)
+            live = live[~self.isotropy_excluded[live]]
             best, best_u = _polish_isotropy(self.space, self.quantity, -1.0, best, best_u, live)
         return best, best_u
 
@@ -974,7 +1021,16 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
             rank = np.arange(gp.size) - np.searchsorted(gp[order], gp[order])
             pick = order[(rank >= 1) & (rank < _POLISH_STARTS) & np.isfinite(score[order])]
             starts = (gp[pick], gz[pick], score[pick])
-        best, best_z = _polish_isotropy(ss, quantity, sign, best, best_z, np.arange(N), starts=starts)
+        # only the poses that may reach an isotropic K_x (isotropy_excluded): elsewhere the steps go towards the
+        # least anisotropy, an incumbent that saved the anisotropy's minimum 1-6% of its boxes but cost more time
+        # than that (200 poses of geometry A, no load / (0, -5), best of 5: 4R^RR 198 -> 188 / 272 -> 267 ms,
+        # 2R^R^R 148 -> 130 / 200 -> 186 ms), and the eigenvalues' extremes not a box (the same counts)
+        out = isotropy_excluded(ss)
+        poses = np.flatnonzero(~out)
+        if starts is not None:
+            keep = ~out[starts[0]]
+            starts = tuple(a[keep] for a in starts)
+        best, best_z = _polish_isotropy(ss, quantity, sign, best, best_z, poses, starts=starts)
     if (quantity, sense) in _CONVEX_EXTREMES and m >= _CONVEX_MIN_DIMENSION and not at_zero:
         best, best_z = _newton_convex(ss, quantity, best, best_z, np.arange(N), d)
     for k in range(1, top + 1):
