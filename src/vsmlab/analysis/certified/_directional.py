@@ -76,6 +76,9 @@ _MAX_LIVE_PER_POSE = 8192
 #: Seeds per pose (its best ones) from which the incumbents of the extremes an isotropic ``K_x`` may hold are
 #: polished (:func:`_polish_isotropy`).
 _POLISH_STARTS = 4
+#: Segments searched by chords where they apply (:func:`_chord_applies`); False: by the boxes, as the tests
+#: compare them.
+_CHORDS = True
 
 
 # --------------------------------------------------------------------------------------------------
@@ -911,6 +914,58 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
     return best, best_z, settled, open_, feasible, res.boxes
 
 
+#: The quantities whose 1-D faces take the chord search (:func:`_chord_face_search`); the anisotropy is not
+#: linear in ``F``, and keeps the boxes.
+_CHORD_QUANTITIES = ("kdir", "lambda-max", "lambda-min")
+
+
+def _chord_applies(f: _Faces, quantity) -> bool:
+    """Whether the segments ``f`` (1-faces) are searched by chords: ``k_d`` or an eigenvalue, no geometric term, and
+    every spring's table with a curvature enclosure (a closed-form law: ``EvenFunctionTable.smooth``) and no kink at
+    ``t = 0`` (``kappa'(0+) = 0``), so that ``F`` is ``C^1`` along every segment with a bounded ``F''``."""
+    sp = f.space
+    return (quantity in _CHORD_QUANTITIES and sp is not None and f.T.shape[2] == 1 and sp.hessians is None
+            and all(t.smooth and t.slopes[0] == 0.0 for t in sp.tables))
+
+
+def _chord_face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_z):
+    """:func:`_face_search` for segments (1-faces) by chords (:func:`~._chord_kernels.chord_face_search`, SPEC
+    section 11): the same results' meaning, each pose's segments sharing its incumbent."""
+    from ._chord_kernels import QUANTITY_CODES as CODES, chord_face_search
+    from ._kernels import pack_tables
+    space = f.space
+    F = space.n_poses
+    C = F // n
+    sign = 1.0 if sense == "max" else -1.0
+    a0, a1 = space.A[..., 0], space.A[..., 1]
+    WE = np.ascontiguousarray(np.stack([0.5 * (a0 * a0 - a1 * a1), a0 * a1, 0.5 * (a0 * a0 + a1 * a1)], axis=-1))
+    if quantity == "kdir":
+        dd = d[f.owner]
+        cw = np.ascontiguousarray((a0 * dd[:, None, 0] + a1 * dd[:, None, 1]) ** 2)
+    else:
+        cw = np.zeros((1, 1))
+    interior = f.T.shape[1] == 1  # a 1-D control space: its interior is the segment
+    floor0 = bool(interior and _mirror_symmetric(space))
+    basis = np.ascontiguousarray(space.basis[..., 0])
+    offset = np.ascontiguousarray(space.offset)
+    out = best.copy()
+    best_face = np.empty(n, dtype=np.int64)
+    best_v = np.empty(n)
+    settled = np.empty(n)
+    open_ = np.empty(n, dtype=np.bool_)
+    feasible = np.empty(n, dtype=np.bool_)
+    counts = np.empty(n, dtype=np.int64)
+    chord_face_search(int(C), np.ascontiguousarray(f.valid), offset, basis, np.ascontiguousarray(space.caps, dtype=float),
+                      WE, cw, CODES[quantity], sign, floor0, pack_tables(space.tables).arrays, float(tol), int(levels),
+                      int(cap), out, best_face, best_v, settled, open_, feasible, counts)
+    z = best_z.copy()
+    new = best_face >= 0
+    if np.any(new):
+        fi = best_face[new]
+        z[new] = f.z0[fi] + f.T[fi, :, 0] * best_v[new][:, None]
+    return out, z, settled, open_, feasible, int(counts.sum())
+
+
 def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
     """The seeds of both extremes of every pose of ``ss``: a grid over its box and its polytope's vertices (the
     feasible 0-faces ``vertices``), with the quantity's exact values there (one evaluation serves both senses).
@@ -1034,8 +1089,8 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
     if (quantity, sense) in _CONVEX_EXTREMES and m >= _CONVEX_MIN_DIMENSION and not at_zero:
         best, best_z = _newton_convex(ss, quantity, best, best_z, np.arange(N), d)
     for k in range(1, top + 1):
-        best, best_z, s_k, o_k, feas_k, b_k = _face_search(faces[k], N, quantity, sense, d, tol, levels, cap, best,
-                                                           best_z)
+        search = _chord_face_search if k == 1 and _CHORDS and _chord_applies(faces[k], quantity) else _face_search
+        best, best_z, s_k, o_k, feas_k, b_k = search(faces[k], N, quantity, sense, d, tol, levels, cap, best, best_z)
         settled = np.maximum(settled, s_k)
         open_ |= o_k
         feasible |= feas_k

@@ -1608,8 +1608,8 @@ def form_tangent_bounds(pose, lo, hi, keep, anchor, quantity, dirs, basis, tau0,
 
 
 def load_form_kernels(pk) -> None:
-    """Compile (or load from Numba's cache) :func:`form_box_bounds` and :func:`form_tangent_bounds` with the
-    argument types vsmlab uses.
+    """Compile (or load from Numba's cache) :func:`form_box_bounds`, :func:`form_tangent_bounds` and the chord
+    search (:func:`._chord_kernels.chord_face_search`) with the argument types vsmlab uses.
 
     ``pk``: packed tables of the production layout (``PackedTables.arrays``, or the small stand-in that
     ``_kernels.load_kernels`` builds), so that this signature is the one ``FormProblem`` calls; the first call
@@ -1624,12 +1624,18 @@ def load_form_kernels(pk) -> None:
     form_tangent_bounds(np.zeros(B, dtype=np.int64), np.full((B, m), -0.5), np.full((B, m), 0.5),
                         np.ones(B, dtype=np.bool_), np.zeros((B, m)), Q_KDIR, np.zeros((B, 2)), np.ones((N, S, m)),
                         np.zeros((N, S)), np.ones(S), np.ones((N, S, 3)), pk, np.empty(B))
+    # the chord search of the segments (the same layer, its own module)
+    from ._chord_kernels import load_chord_kernels
+    load_chord_kernels(pk)
 
 
 def form_kernels_cached():
-    """Whether :func:`form_box_bounds` and :func:`form_tangent_bounds` are in Numba's cache for their current
-    source (as ``_kernels.kernels_cached``); None where that cannot be told."""
+    """Whether :func:`form_box_bounds`, :func:`form_tangent_bounds` and the chord search are in Numba's cache for
+    their current source (as ``_kernels.kernels_cached``); None where that cannot be told."""
+    from ._chord_kernels import chord_kernels_cached
     try:
-        return all(len(k._cache._cache_file._load_index()) > 0 for k in (form_box_bounds, form_tangent_bounds))
+        forms = all(len(k._cache._cache_file._load_index()) > 0 for k in (form_box_bounds, form_tangent_bounds))
     except (AttributeError, OSError):  # another Numba cache layout: unknown
         return None
+    chords = chord_kernels_cached()
+    return None if chords is None else forms and chords

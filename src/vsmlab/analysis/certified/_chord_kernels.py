@@ -1,0 +1,407 @@
+r"""The compiled chord search of ``k_d`` and the eigenvalues over 1-D faces (SPEC section 11, "Chords on
+segments"): :func:`chord_face_search`, the certified extreme of a control quantity over every segment of a pose
+(the edges of a polygon, or a 1-D control space), by halving intervals whose bound comes from the chord between
+their ends.
+
+Along a segment ``z = z_0 + T v`` every spring torque is affine in ``v``, ``t_s = c_s + b_s v``, and the
+entries ``F = (w_1, w_2, mu) = sum_s kappa_s(t_s) (wh_s, mh_s)`` (``wh_s = ((a_1^2 - a_2^2) / 2, a_1 a_2)``,
+``mh_s = (a_1^2 + a_2^2) / 2`` of spring ``s``'s row ``a``) are a ``C^1`` curve with ``F'' = sum_s kappa_s''
+b_s^2 (wh_s, mh_s)``, so ``|F''| <= sqrt(2) sum_s |kappa_s''| b_s^2 mh_s`` (``|wh_s| = mh_s``).  On an interval of
+length ``D`` the curve stays within ``M D^2 / 8`` of the chord between its ends, ``M`` that bound over the
+interval (the linear interpolant's error, for every component along any unit vector), and
+``lambda = mu -+ |w|`` moves by at most ``sqrt(2)`` times the distance in ``F``.  The quantity over the
+interval is then bounded by its extreme over the chord, plus ``sum_s |kappa_s''| b_s^2 mh_s D^2 / 4`` and the
+tables' value errors at the ends:
+
+- ``k_d = sum_s kappa_s (a_s . d)^2`` is linear in ``kappa``: the larger (smaller) end, ``sum_s |kappa_s''| b_s^2
+  (a_s . d)^2 D^2 / 8`` off;
+- ``lambda_max = mu + |w|`` is convex along the chord (its maximum at an end, its minimum in closed form) and
+  ``lambda_min = mu - |w|`` concave (its maximum in closed form, :func:`_chord_concave_max`).
+
+``kappa_s''`` is enclosed over the interval's torques by the table's curvature enclosure
+(:func:`~._kernels.curvature_bounds`: closed-form laws only; the caller checks).  The bound is second order in
+the interval's length whatever the quantity's slope, so no gradient rule is needed.  Each pose's intervals are
+searched level by level (bounded, then dropped within the tolerance of the pose's incumbent or halved, the new
+midpoints evaluated), as the box search does; the pose's own budget (``levels`` halvings, ``cap`` live
+intervals) makes it the same alone or in a batch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._kernels import cell_errors, curvature_bounds, mn, mx, value_slope
+
+__all__ = ["chord_face_search", "load_chord_kernels", "chord_kernels_cached", "QUANTITY_CODES", "C_KDIR", "C_LAMBDA_MAX",
+           "C_LAMBDA_MIN"]
+
+#: The quantities, as the kernel takes them (the codes of ``_form_kernels.QUANTITY_CODES``).
+C_KDIR, C_LAMBDA_MAX, C_LAMBDA_MIN = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _chord_concave_max(w10, w11, mu1, w20, w21, mu2):
+    r"""The maximum over ``s`` in ``[0, 1]`` of ``g(s) = mu(s) - |w(s)|`` along the chord ``(w, mu)(s) = (1 - s)
+    (w_1, mu_1) + s (w_2, mu_2)``: ``g`` is concave; with ``s_0`` the point of the line ``w(s)`` nearest to 0 and
+    ``d`` that distance, ``g'(s) = 0`` at ``s_0 + dmu d / (|dw| sqrt(|dw|^2 - dmu^2))`` when ``|dmu| < |dw|``
+    (else ``g`` is monotone).  The value at the clipped stationary point and at both ends, the largest."""
+    g1 = mu1 - np.hypot(w10, w11)
+    g2 = mu2 - np.hypot(w20, w21)
+    best = mx(g1, g2)
+    d0 = w20 - w10
+    d1 = w21 - w11
+    dmu = mu2 - mu1
+    a = d0 * d0 + d1 * d1
+    if a > 0.0 and dmu * dmu < a:
+        s0 = -(w10 * d0 + w11 * d1) / a
+        p0 = w10 + s0 * d0
+        p1 = w11 + s0 * d1
+        dist = np.hypot(p0, p1)
+        s = s0 + dmu * dist / (np.sqrt(a) * np.sqrt(a - dmu * dmu))
+        if s > 0.0 and s < 1.0:
+            best = mx(best, mu1 + s * dmu - np.hypot(w10 + s * d0, w11 + s * d1))
+    return best
+
+
+#: The entries of a point (``_point``'s ``out``): ``w``, ``mu``, ``k_d``, their rates along the segment, the
+#: quantity's value error and its rate's error.
+Q_W0, Q_W1, Q_MU, Q_KD, Q_DW0, Q_DW1, Q_DMU, Q_DKD, Q_ERR, Q_DERR = range(10)
+Q_SIZE = 10
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _point(f, v, offset, basis, WE, cw, quantity, pk, out):
+    """The quantity's entries at ``v`` on face ``f`` from the tables, into ``out`` (``Q_SIZE``,): ``(w_1, w_2,
+    mu)``, ``k_d`` (only it for ``C_KDIR``), their rates ``d / dv`` and the error bounds of the quantity and of
+    its rate (the tables' value and slope errors: ``sum_s kerr_s (a_s . d)^2`` for ``k_d``, ``2 sum_s kerr_s
+    mh_s`` for an eigenvalue, and ``|b_s|`` times the slope errors); returns the quantity's value."""
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    S = offset.shape[1]
+    for i in range(Q_SIZE):
+        out[i] = 0.0
+    for j in range(S):
+        tb = joint[j]
+        b = basis[f, j]
+        t = offset[f, j] + b * v
+        t = mn(mx(t, -cap_t[tb]), cap_t[tb])
+        k, dk = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, t)
+        ke, se = cell_errors(cap_t, h_t, cells_t, soff, sp, log2, tb, t)
+        if quantity == C_KDIR:
+            out[Q_KD] += k * cw[f, j]
+            out[Q_DKD] += dk * b * cw[f, j]
+            out[Q_ERR] += ke * cw[f, j]
+            out[Q_DERR] += se * np.abs(b) * cw[f, j]
+        else:
+            out[Q_W0] += k * WE[f, j, 0]
+            out[Q_W1] += k * WE[f, j, 1]
+            out[Q_MU] += k * WE[f, j, 2]
+            out[Q_DW0] += dk * b * WE[f, j, 0]
+            out[Q_DW1] += dk * b * WE[f, j, 1]
+            out[Q_DMU] += dk * b * WE[f, j, 2]
+            out[Q_ERR] += 2.0 * ke * WE[f, j, 2]
+            out[Q_DERR] += 2.0 * se * np.abs(b) * WE[f, j, 2]
+    return _value(out, quantity)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _value(q, quantity):
+    """The quantity at a point's entries ``q``."""
+    if quantity == C_KDIR:
+        return q[Q_KD]
+    if quantity == C_LAMBDA_MAX:
+        return q[Q_MU] + np.hypot(q[Q_W0], q[Q_W1])
+    return q[Q_MU] - np.hypot(q[Q_W0], q[Q_W1])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _rate(q, quantity):
+    """The quantity's rate ``d / dv`` at a point's entries ``q`` (an eigenvalue's: ``mu' -+ w . w' / |w|``; NaN
+    where ``w = 0``, an isotropic ``K_x``, where it has none)."""
+    if quantity == C_KDIR:
+        return q[Q_DKD]
+    r = np.hypot(q[Q_W0], q[Q_W1])
+    if not (r > 0.0):
+        return np.nan
+    dr = (q[Q_W0] * q[Q_DW0] + q[Q_W1] * q[Q_DW1]) / r
+    return q[Q_DMU] + dr if quantity == C_LAMBDA_MAX else q[Q_DMU] - dr
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _rate_range(A, B, M, D):
+    """Bounds of ``g'`` over an interval of length ``D`` from its ends' rates ``A``, ``B`` and ``|g''| <= M``:
+    ``g'(v) >= max(A - M (v - v_1), B - M (v_2 - v))``, least where the two meet, and likewise from above.  Rates
+    further apart than ``M D`` (their table errors: no such ``g``) give ``[min(A, B), max(A, B)]``: the true rates,
+    within ``de`` of them and at most ``M D`` apart, have ``(A' + B' - M D) / 2 >= min(A, B) - de`` (the caller
+    widens by ``de``)."""
+    if np.abs(A - B) <= M * D:
+        return 0.5 * (A + B - M * D), 0.5 * (A + B + M * D)
+    return mn(A, B), mx(A, B)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk):
+    """The bound on the searched side (``sign`` +1: above, -1: below) of the quantity over ``[v1, v2]`` on face
+    ``f``, from the chord of the ends' entries ``q1``, ``q2`` (``Q_SIZE``,); where the quantity's rate keeps its
+    sign over the interval, its extreme there is an end's value."""
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    S = offset.shape[1]
+    D = v2 - v1
+    M = 0.0
+    for j in range(S):
+        b = basis[f, j]
+        if b == 0.0:
+            continue
+        tb = joint[j]
+        ta = offset[f, j] + b * v1
+        tz = offset[f, j] + b * v2
+        c_lo, c_hi, smooth = curvature_bounds(cap_t, h_t, cells_t, voff, soff, slopes, sp, log2, tb, mn(ta, tz),
+                                              mx(ta, tz))
+        if not smooth:
+            return np.inf if sign > 0 else -np.inf
+        curv = mx(np.abs(c_lo), np.abs(c_hi))
+        wgt = cw[f, j] if quantity == C_KDIR else WE[f, j, 2]
+        M += curv * b * b * wgt
+    e1 = q1[Q_ERR]
+    e2 = q2[Q_ERR]
+    f1 = _value(q1, quantity)
+    f2 = _value(q2, quantity)
+    # the rate's bounds over the interval from the ends' rates and a bound of |g''|: k_d's is M (linear in kappa);
+    # an eigenvalue's |mu''| + |w''| + |w'|^2 / |w| (the curvature of |w|), with |w''|, |mu''| <= M and |w| and
+    # |w'| bounded over the interval by the chord's
+    ue = 0.0  # an eigenvalue's rate reads w / |w| at the ends: its error from w's moves it by |w'| e / |w|
+    if quantity == C_KDIR:
+        Mg = M
+    else:
+        sag_w = M * D * D * 0.125 + mx(e1, e2)
+        d0 = q2[Q_W0] - q1[Q_W0]
+        d1 = q2[Q_W1] - q1[Q_W1]
+        a = d0 * d0 + d1 * d1
+        s = 0.0
+        if a > 0.0:
+            s = mn(mx(-(q1[Q_W0] * d0 + q1[Q_W1] * d1) / a, 0.0), 1.0)
+        w_min = np.hypot(q1[Q_W0] + s * d0, q1[Q_W1] + s * d1) - sag_w
+        dw_max = mx(np.hypot(q1[Q_DW0], q1[Q_DW1]), np.hypot(q2[Q_DW0], q2[Q_DW1])) + M * D + \
+            mx(q1[Q_DERR], q2[Q_DERR])
+        Mg = 2.0 * M + dw_max * dw_max / w_min if w_min > 0.0 else np.inf
+        ue = dw_max * mx(e1, e2) / w_min if w_min > 0.0 else np.inf
+    A = _rate(q1, quantity)
+    B = _rate(q2, quantity)
+    if np.isfinite(Mg) and np.isfinite(A) and np.isfinite(B):
+        lo, hi = _rate_range(A, B, Mg, D)
+        de = mx(q1[Q_DERR], q2[Q_DERR])
+        # widened by the slopes' table errors and 1e-12 of the rates for round-off
+        wide = de + ue + 1e-12 * (np.abs(A) + np.abs(B) + Mg * D)
+        if lo - wide > 0.0 or hi + wide < 0.0:
+            up = lo - wide > 0.0  # increasing: the maximum at v2, the minimum at v1
+            if (sign > 0) == up:
+                return f2 + sign * (e2 + 1e-12 * np.abs(f2))
+            return f1 + sign * (e1 + 1e-12 * np.abs(f1))
+    # the curve's distance from the chord, as the quantity moves with it (k_d: linear, M D^2 / 8; an eigenvalue:
+    # sqrt(2) |F''| D^2 / 8 <= 2 M D^2 / 8), and the ends' table errors
+    sag = M * D * D * (0.125 if quantity == C_KDIR else 0.25)
+    err = sag + mx(e1, e2)
+    if quantity == C_KDIR:
+        ext = mx(f1, f2) if sign > 0 else mn(f1, f2)
+        scale = np.abs(f1) + np.abs(f2)
+    else:
+        r1 = np.hypot(q1[Q_W0], q1[Q_W1])
+        r2 = np.hypot(q2[Q_W0], q2[Q_W1])
+        scale = np.abs(q1[Q_MU]) + np.abs(q2[Q_MU]) + r1 + r2
+        if quantity == C_LAMBDA_MAX:
+            if sign > 0:
+                ext = mx(f1, f2)  # convex along the chord: an end
+            else:
+                ext = -_chord_concave_max(q1[Q_W0], q1[Q_W1], -q1[Q_MU], q2[Q_W0], q2[Q_W1], -q2[Q_MU])
+        else:
+            if sign > 0:
+                ext = _chord_concave_max(q1[Q_W0], q1[Q_W1], q1[Q_MU], q2[Q_W0], q2[Q_W1], q2[Q_MU])
+            else:
+                ext = mn(f1, f2)  # concave along the chord: an end
+    # widened by 1e-12 of the terms for the round-off of the chord's extreme
+    return ext + sign * (err + 1e-12 * scale)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def chord_face_search(C, valid, offset, basis, caps, WE, cw, quantity, sign, floor0, pk, tol, levels, cap,
+                      best, best_face, best_v, settled, open_, feasible, counts):
+    """The certified extreme of a quantity over every pose's ``C`` segments (faces ``P C .. P C + C - 1``).
+
+    Parameters
+    ----------
+    C : int
+        Segments per pose; ``valid`` (F,) which of them are faces (``F = N C``).
+    offset, basis : ndarray, shape (F, S)
+        Spring torques ``offset + basis v`` along each segment; ``caps`` (S,) their bounds.
+    WE : ndarray, shape (F, S, 3)
+        ``(wh_s, mh_s)`` of every segment's springs; ``cw`` (F, S) the weights ``(a_s . d)^2`` of ``k_d``.
+    quantity : int
+        ``C_KDIR``, ``C_LAMBDA_MAX`` or ``C_LAMBDA_MIN``; ``sign`` +1 for a maximum, -1 for a minimum.
+    floor0 : bool
+        Only ``v >= 0`` (a mirror-symmetric 1-D space: the other half holds the same values).
+    pk : tuple
+        The packed tables (``PackedTables.arrays``).
+    tol : float
+        Relative: an interval is dropped once its bound is within ``tol |incumbent|`` of its pose's incumbent.
+    levels, cap : int
+        The budget of every pose: halvings, and live intervals.
+    best : ndarray, shape (N,)
+        In and out: every pose's incumbent score (``sign * f``, ``-inf``: none).
+    best_face, best_v : ndarray, shape (N,)
+        Out: the segment and coordinate of a new incumbent (``best_face`` -1: the incumbent did not change).
+    settled : ndarray, shape (N,)
+        Out: the largest optimistic score of the intervals dropped or left open.
+    open_, feasible : ndarray of bool, shape (N,)
+        Out: the pose's budget ran out (its bound is not certified); the pose has a feasible segment.
+    counts : ndarray of int, shape (N,)
+        Out: intervals bounded per pose.
+    """
+    N = best.size
+    S = offset.shape[1]
+    n_max = 2 * cap + 2 * C
+    fa = np.empty(n_max, dtype=np.int64)
+    va = np.empty(n_max)
+    vb = np.empty(n_max)
+    qa = np.empty((n_max, Q_SIZE))
+    qb = np.empty((n_max, Q_SIZE))
+    fa2 = np.empty(n_max, dtype=np.int64)
+    va2 = np.empty(n_max)
+    vb2 = np.empty(n_max)
+    qa2 = np.empty((n_max, Q_SIZE))
+    qb2 = np.empty((n_max, Q_SIZE))
+    qm = np.empty(Q_SIZE)
+    keep = np.empty(n_max, dtype=np.bool_)
+    for P in range(N):
+        best_face[P] = -1
+        best_v[P] = np.nan
+        settled[P] = -np.inf
+        open_[P] = False
+        feasible[P] = False
+        counts[P] = 0
+        n = 0
+        for c in range(C):
+            f = P * C + c
+            if not valid[f]:
+                continue
+            lo = -np.inf
+            hi = np.inf
+            ok = True
+            for j in range(S):
+                b = basis[f, j]
+                o = offset[f, j]
+                if not np.isfinite(o) or not np.isfinite(b):
+                    ok = False
+                    break
+                if np.abs(b) <= 1e-14:
+                    # parallel to the segment: holds along all of it or nowhere (1e-12 slack, as the vertices')
+                    if np.abs(o) > caps[j] * (1.0 + 1e-12):
+                        ok = False
+                        break
+                    continue
+                x = (-caps[j] - o) / b
+                y = (caps[j] - o) / b
+                lo = mx(lo, mn(x, y))
+                hi = mn(hi, mx(x, y))
+            if floor0:
+                lo = mx(lo, 0.0)
+            if not ok or not (lo <= hi) or not np.isfinite(lo) or not np.isfinite(hi):
+                continue
+            feasible[P] = True
+            fa[n] = f
+            va[n] = lo
+            vb[n] = hi
+            for end in range(2):
+                v = lo if end == 0 else hi
+                val = _point(f, v, offset, basis, WE, cw, quantity, pk, qm)
+                for i in range(Q_SIZE):
+                    if end == 0:
+                        qa[n, i] = qm[i]
+                    else:
+                        qb[n, i] = qm[i]
+                score = sign * val
+                if score > best[P]:
+                    best[P] = score
+                    best_face[P] = f
+                    best_v[P] = v
+            n += 1
+        for level in range(levels + 1):
+            if n == 0:
+                break
+            s_best = best[P]
+            margin = tol * np.abs(s_best) if (s_best - s_best) == 0.0 else np.inf
+            alive = 0
+            for i in range(n):
+                o = sign * _interval_bound(fa[i], va[i], vb[i], qa[i], qb[i], offset, basis, WE, cw, quantity, sign,
+                                           pk)
+                counts[P] += 1
+                if o <= s_best + margin:
+                    settled[P] = mx(settled[P], o)
+                    keep[i] = False
+                elif level == levels or 2 * (alive + 1) > cap:
+                    settled[P] = mx(settled[P], o)  # out of budget: its bound stays in the pose's gap
+                    open_[P] = True
+                    keep[i] = False
+                else:
+                    keep[i] = True
+                    alive += 1
+            m = 0
+            for i in range(n):
+                if not keep[i]:
+                    continue
+                f = fa[i]
+                vm = 0.5 * (va[i] + vb[i])
+                val = _point(f, vm, offset, basis, WE, cw, quantity, pk, qm)
+                score = sign * val
+                if score > best[P]:
+                    best[P] = score
+                    best_face[P] = f
+                    best_v[P] = vm
+                for half in range(2):
+                    fa2[m] = f
+                    if half == 0:
+                        va2[m] = va[i]
+                        vb2[m] = vm
+                        for k in range(Q_SIZE):
+                            qa2[m, k] = qa[i, k]
+                            qb2[m, k] = qm[k]
+                    else:
+                        va2[m] = vm
+                        vb2[m] = vb[i]
+                        for k in range(Q_SIZE):
+                            qa2[m, k] = qm[k]
+                            qb2[m, k] = qb[i, k]
+                    m += 1
+            # the children become the next level's intervals
+            for i in range(m):
+                fa[i] = fa2[i]
+                va[i] = va2[i]
+                vb[i] = vb2[i]
+                for k in range(Q_SIZE):
+                    qa[i, k] = qa2[i, k]
+                    qb[i, k] = qb2[i, k]
+            n = m
+
+
+def load_chord_kernels(pk) -> None:
+    """Compile (or load from Numba's cache) :func:`chord_face_search` with the argument types vsmlab uses
+    (``pk``: packed tables of the production layout, as for ``_form_kernels.load_form_kernels``)."""
+    N, C, S = 1, 1, 2
+    F = N * C
+    out_f = np.full(N, -np.inf)
+    chord_face_search(C, np.ones(F, dtype=np.bool_), np.zeros((F, S)), np.ones((F, S)), np.ones(S),
+                      np.ones((F, S, 3)), np.ones((F, S)), C_KDIR, 1.0, False, pk, 1e-6, 2, 8, out_f,
+                      np.empty(N, dtype=np.int64), np.empty(N), np.empty(N), np.empty(N, dtype=np.bool_),
+                      np.empty(N, dtype=np.bool_), np.empty(N, dtype=np.int64))
+
+
+def chord_kernels_cached():
+    """Whether :func:`chord_face_search` is in Numba's cache for its current source; None where that cannot be
+    told."""
+    try:
+        return len(chord_face_search._cache._cache_file._load_index()) > 0
+    except (AttributeError, OSError):  # another Numba cache layout: unknown
+        return None
+
+
+#: The kernel's quantity codes by name.
+QUANTITY_CODES = {"kdir": C_KDIR, "lambda-max": C_LAMBDA_MAX, "lambda-min": C_LAMBDA_MIN}

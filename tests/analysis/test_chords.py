@@ -1,0 +1,172 @@
+"""The chord search of ``k_d`` and the eigenvalues over segments (SPEC section 11, "Chords on segments", issue 23).
+
+- the closed forms it reads (the concave chord's maximum, a rate's range from its ends and a curvature bound)
+  against brute force;
+- an interval's bound holds the truth: at random points of random intervals of random segments (edges of 2-D
+  control spaces with and without a load, a 1-D space under a load) no exact value lies beyond it;
+- the ranges with the chords and with the boxes agree: every value of each within the other's bound, both
+  certified, on designs, loads and quantities;
+- it applies exactly where its premise holds (segments, no geometric term, closed-form laws without a kink at 0).
+"""
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+import vsmlab
+from vsmlab.analysis import workspace
+from vsmlab.analysis.certified import _chord_kernels as CK
+from vsmlab.analysis.certified import _directional as D
+from vsmlab.analysis.certified._kernels import pack_tables
+from vsmlab.analysis.certified._spring_space import spring_space, spring_state
+
+from .test_certified import softening_spring
+
+LOAD = (0.0, -5.0)
+QUANTITIES = ("kdir", "lambda-max", "lambda-min")
+
+
+def _config(did, n=40, seed=4):
+    mech = vsmlab.design(did)
+    sol = (1,) * mech.n_legs
+    ws = workspace(mech, sol, 41)
+    idx = np.sort(np.random.default_rng(seed).choice(ws.n_points, size=min(n, ws.n_points), replace=False))
+    return vsmlab.configure(mech, ws.points[idx], sol)
+
+
+def test_concave_chord_maximum_is_the_brute_force_one():
+    rng = np.random.default_rng(0)
+    s = np.linspace(0.0, 1.0, 20001)
+    for _ in range(300):
+        w1, w2 = rng.normal(size=2) * rng.uniform(0, 3), rng.normal(size=2) * rng.uniform(0, 3)
+        if rng.uniform() < 0.2:
+            w2 = -w1 * rng.uniform(0.5, 2)  # a chord through (near) w = 0
+        mu1, mu2 = rng.uniform(-2, 5, 2)
+        def g(x):
+            return (1 - x) * mu1 + x * mu2 - np.hypot((1 - x) * w1[0] + x * w2[0], (1 - x) * w1[1] + x * w2[1])
+        # g is concave (unimodal, a kink where the chord meets w = 0): the grid's best, refined by Brent's method
+        i = int(np.argmax(g(s)))
+        fine = minimize_scalar(lambda x: -g(x), bounds=(s[max(i - 1, 0)], s[min(i + 1, s.size - 1)]),
+                               method="bounded", options={"xatol": 1e-14})
+        dw = w2 - w1
+        s0 = np.clip(-(w1 @ dw) / (dw @ dw), 0.0, 1.0)  # where the chord passes nearest to w = 0 (a kink there)
+        top = max(g(s).max(), -fine.fun, g(s0))
+        got = CK._chord_concave_max(w1[0], w1[1], mu1, w2[0], w2[1], mu2)
+        assert got >= top - 1e-12 * (1 + abs(top))
+        assert got <= top + 1e-9 * (1 + abs(top))
+
+
+def test_rate_range_holds_every_function_with_that_curvature():
+    rng = np.random.default_rng(1)
+    for _ in range(500):
+        D_ = rng.uniform(0.1, 2.0)
+        M = rng.uniform(0, 3)
+        A, B = rng.normal(size=2) * 2
+        lo, hi = CK._rate_range(A, B, M, D_)
+        # the extreme rates of g' with g'(0) = A, g'(D) = B, |g''| <= M: the two envelopes' crossing
+        v = np.linspace(0, D_, 2001)
+        low = np.maximum(A - M * v, B - M * (D_ - v))
+        high = np.minimum(A + M * v, B + M * (D_ - v))
+        if np.abs(A - B) <= M * D_:
+            np.testing.assert_allclose(lo, low.min(), atol=1e-3 * (1 + M))
+            np.testing.assert_allclose(hi, high.max(), atol=1e-3 * (1 + M))
+        else:  # no such g (the ends' rates carry table errors): the conservative range
+            assert (lo, hi) == (min(A, B), max(A, B))
+        assert lo <= min(A, B) + 1e-12 and hi >= max(A, B) - 1e-12
+
+
+def _segments(did, load, k, n=30, seed=6):
+    """The k-faces of a sample's spring space (segments: k = 1), with the chord kernel's arrays."""
+    ss = spring_space(_config(did, n=n, seed=seed).subset(slice(None)), load=load)
+    ss = ss.subset(np.all(np.isfinite(ss.offset), axis=1))
+    mirror = D._mirror_symmetric(ss)
+    f = D._faces(ss, k, mirror=mirror and 0 < k < ss.m)
+    sp = f.space
+    a0, a1 = sp.A[..., 0], sp.A[..., 1]
+    WE = np.ascontiguousarray(np.stack([0.5 * (a0 * a0 - a1 * a1), a0 * a1, 0.5 * (a0 * a0 + a1 * a1)], axis=-1))
+    return ss, f, WE
+
+
+@pytest.mark.parametrize("did,load,k", [("4R^RR", None, 1), ("2R^R^R", LOAD, 1), ("3R^RR", LOAD, 1)])
+@pytest.mark.parametrize("quantity", QUANTITIES)
+def test_interval_bounds_hold_the_truth(did, load, k, quantity):
+    ss, f, WE = _segments(did, load, k)
+    sp = f.space
+    pk = pack_tables(sp.tables).arrays
+    rng = np.random.default_rng(7)
+    d = np.array([np.cos(0.4), np.sin(0.4)])
+    cw = np.ascontiguousarray((sp.A[..., 0] * d[0] + sp.A[..., 1] * d[1]) ** 2)
+    basis = np.ascontiguousarray(sp.basis[..., 0])
+    offset = np.ascontiguousarray(sp.offset)
+    code = CK.QUANTITY_CODES[quantity]
+    checked = 0
+    for face in np.flatnonzero(f.valid):
+        b, c = basis[face], offset[face]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x, y = (-sp.caps - c) / b, (sp.caps - c) / b
+        free = np.abs(b) > 1e-14
+        if np.any(~free & (np.abs(c) > sp.caps * (1 + 1e-12))):
+            continue
+        lo, hi = np.max(np.minimum(x, y)[free]), np.min(np.maximum(x, y)[free])
+        if not lo < hi:
+            continue
+        for _ in range(4):
+            L = (hi - lo) * rng.choice([1.0, 0.1, 1e-2, 1e-4])
+            v1 = lo + rng.uniform() * (hi - lo - L)
+            v2 = v1 + L
+            q1, q2 = np.empty(CK.Q_SIZE), np.empty(CK.Q_SIZE)
+            CK._point(face, v1, offset, basis, WE, cw, code, pk, q1)
+            CK._point(face, v2, offset, basis, WE, cw, code, pk, q2)
+            up = CK._interval_bound(face, v1, v2, q1, q2, offset, basis, WE, cw, code, 1.0, pk)
+            down = CK._interval_bound(face, v1, v2, q1, q2, offset, basis, WE, cw, code, -1.0, pk)
+            v = np.linspace(v1, v2, 201)
+            z = f.z0[face] + f.T[face, :, 0] * v[:, None]
+            K = spring_state(ss, np.full(v.size, f.owner[face]), z, energy=False, derivatives=False).K
+            vals = D.quantity_values(K, quantity, np.tile(d, (v.size, 1)) if quantity == "kdir" else None)
+            scale = np.max(np.abs(vals))
+            assert np.all(vals <= up + 1e-12 * scale), f"{did} {quantity}: a value above the bound"
+            assert np.all(vals >= down - 1e-12 * scale), f"{did} {quantity}: a value below the bound"
+            # and the bounds are tight on short intervals: within 1e-6 of the truth at 1/1000 of the segment
+            if L <= 1e-3 * (hi - lo):
+                assert up - vals.max() <= 1e-6 * scale and vals.min() - down <= 1e-6 * scale
+            checked += 1
+    assert checked >= 40, f"{did}: only {checked} intervals checked"
+
+
+@pytest.mark.parametrize("did,load", [("4R^RR", None), ("2R^R^R", None), ("2R^R^R", LOAD), ("3R^RR", LOAD),
+                                      ("R^R^R+R^RR", LOAD)])
+@pytest.mark.parametrize("quantity", QUANTITIES)
+def test_ranges_by_chords_and_by_boxes_agree(monkeypatch, did, load, quantity):
+    cfg = _config(did, n=50, seed=8)
+    kw = dict(direction=25.0 if quantity == "kdir" else None, load=load)
+    chords = D.directional_range(cfg, quantity, **kw)
+    monkeypatch.setattr(D, "_CHORDS", False)
+    boxes = D.directional_range(cfg, quantity, **kw)
+    assert chords.certified.all() and boxes.certified.all()
+    np.testing.assert_array_equal(chords.feasible, boxes.feasible)
+    ok = chords.feasible
+    for a, b in ((chords, boxes), (boxes, chords)):
+        s = np.abs(b.maximum.bound[ok])
+        assert np.all(a.maximum.value[ok] <= b.maximum.bound[ok] + 1e-12 * s)
+        assert np.all(a.minimum.value[ok] >= b.minimum.bound[ok] - 1e-12 * np.abs(b.minimum.bound[ok]))
+    np.testing.assert_allclose(chords.maximum.value[ok], boxes.maximum.value[ok], rtol=2e-6)
+    np.testing.assert_allclose(chords.minimum.value[ok], boxes.minimum.value[ok], rtol=2e-6)
+
+
+def test_chords_apply_only_where_their_premise_holds():
+    ss = spring_space(_config("4R^RR", n=5), load=None)
+    edges = D._faces(ss, 1, mirror=True)
+    assert D._chord_applies(edges, "kdir") and D._chord_applies(edges, "lambda-min")
+    assert not D._chord_applies(edges, "anisotropy")
+    assert not D._chord_applies(D._faces(ss, 2), "kdir"), "the interior of a 2-D space is no segment"
+    geo = spring_space(_config("4R^RR", n=5), load=LOAD, geometric=True)
+    assert not D._chord_applies(D._faces(geo, 1), "kdir"), "the geometric term is affine in z: not in F's chord"
+    # a measured law's PCHIP stiffness has kinks at its knots: no curvature enclosure, no chords
+    from .test_measured_minorant import _config as measured_config
+    _, mcfg = measured_config("4R^RR", 4, 5, 0)
+    measured = spring_space(mcfg, load=None)
+    assert not D._chord_applies(D._faces(measured, 1), "kdir")
+    # a callable law (tabulated, no curvature enclosure either) keeps the boxes too
+    soft = spring_space(vsmlab.configure(vsmlab.design("4R^RR", spring=softening_spring()), _config("4R^RR", n=5).x,
+                                         (1, 1, 1, 1)), load=None)
+    assert D._chord_applies(D._faces(soft, 1), "kdir") == all(t.smooth and t.slopes[0] == 0.0 for t in soft.tables)
