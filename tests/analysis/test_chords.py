@@ -1,4 +1,4 @@
-"""The chord search of ``k_d`` and the eigenvalues over segments (SPEC section 11, "Chords on segments", issue 23).
+"""The chord search of the control quantities over segments (SPEC section 11, "Chords on segments", issue 23).
 
 - the closed forms it reads (the concave chord's maximum, a rate's range from its ends and a curvature bound)
   against brute force;
@@ -23,7 +23,7 @@ from vsmlab.analysis.certified._spring_space import spring_space, spring_state
 from .test_certified import softening_spring
 
 LOAD = (0.0, -5.0)
-QUANTITIES = ("kdir", "lambda-max", "lambda-min")
+QUANTITIES = ("kdir", "lambda-max", "lambda-min", "anisotropy")
 
 
 def _config(did, n=40, seed=4):
@@ -124,6 +124,7 @@ def test_interval_bounds_hold_the_truth(did, load, k, quantity):
             K = spring_state(ss, np.full(v.size, f.owner[face]), z, energy=False, derivatives=False).K
             vals = D.quantity_values(K, quantity, np.tile(d, (v.size, 1)) if quantity == "kdir" else None)
             scale = np.max(np.abs(vals))
+            assert np.all(np.isfinite(vals))
             assert np.all(vals <= up + 1e-12 * scale), f"{did} {quantity}: a value above the bound"
             assert np.all(vals >= down - 1e-12 * scale), f"{did} {quantity}: a value below the bound"
             # and the bounds are tight on short intervals: within 1e-6 of the truth at 1/1000 of the segment
@@ -156,8 +157,7 @@ def test_ranges_by_chords_and_by_boxes_agree(monkeypatch, did, load, quantity):
 def test_chords_apply_only_where_their_premise_holds():
     ss = spring_space(_config("4R^RR", n=5), load=None)
     edges = D._faces(ss, 1, mirror=True)
-    assert D._chord_applies(edges, "kdir") and D._chord_applies(edges, "lambda-min")
-    assert not D._chord_applies(edges, "anisotropy")
+    assert all(D._chord_applies(edges, q) for q in QUANTITIES)
     assert not D._chord_applies(D._faces(ss, 2), "kdir"), "the interior of a 2-D space is no segment"
     geo = spring_space(_config("4R^RR", n=5), load=LOAD, geometric=True)
     assert not D._chord_applies(D._faces(geo, 1), "kdir"), "the geometric term is affine in z: not in F's chord"

@@ -1,4 +1,4 @@
-r"""The compiled chord search of ``k_d`` and the eigenvalues over 1-D faces (SPEC section 11, "Chords on
+r"""The compiled chord search of the control quantities over 1-D faces (SPEC section 11, "Chords on
 segments"): :func:`chord_face_search`, the certified extreme of a control quantity over every segment of a pose
 (the edges of a polygon, or a 1-D control space), by halving intervals whose bound comes from the chord between
 their ends.
@@ -16,7 +16,9 @@ tables' value errors at the ends:
 - ``k_d = sum_s kappa_s (a_s . d)^2`` is linear in ``kappa``: the larger (smaller) end, ``sum_s |kappa_s''| b_s^2
   (a_s . d)^2 D^2 / 8`` off;
 - ``lambda_max = mu + |w|`` is convex along the chord (its maximum at an end, its minimum in closed form) and
-  ``lambda_min = mu - |w|`` concave (its maximum in closed form, :func:`_chord_concave_max`).
+  ``lambda_min = mu - |w|`` concave (its maximum in closed form, :func:`_chord_concave_max`);
+- the anisotropy through ``t = |w| / mu``, quasi-convex along the chord, with ``w`` and ``mu`` each within ``M D^2 /
+  8`` of it (:func:`_anisotropy_bound`).
 
 ``kappa_s''`` is enclosed over the interval's torques by the table's curvature enclosure
 (:func:`~._kernels.curvature_bounds`: closed-form laws only; the caller checks).  The bound is second order in
@@ -34,10 +36,10 @@ from numba import njit
 from ._kernels import cell_errors, curvature_bounds, mn, mx, value_slope
 
 __all__ = ["chord_face_search", "load_chord_kernels", "chord_kernels_cached", "QUANTITY_CODES", "C_KDIR", "C_LAMBDA_MAX",
-           "C_LAMBDA_MIN"]
+           "C_LAMBDA_MIN", "C_ANISOTROPY"]
 
 #: The quantities, as the kernel takes them (the codes of ``_form_kernels.QUANTITY_CODES``).
-C_KDIR, C_LAMBDA_MAX, C_LAMBDA_MIN = 0, 1, 2
+C_KDIR, C_LAMBDA_MAX, C_LAMBDA_MIN, C_ANISOTROPY = 0, 1, 2, 3
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -111,19 +113,31 @@ def _value(q, quantity):
         return q[Q_KD]
     if quantity == C_LAMBDA_MAX:
         return q[Q_MU] + np.hypot(q[Q_W0], q[Q_W1])
-    return q[Q_MU] - np.hypot(q[Q_W0], q[Q_W1])
+    if quantity == C_LAMBDA_MIN:
+        return q[Q_MU] - np.hypot(q[Q_W0], q[Q_W1])
+    return _ratio(np.hypot(q[Q_W0], q[Q_W1]) / q[Q_MU])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _ratio(t):
+    """The anisotropy ``(1 + t) / (1 - t)`` at ``t = |w| / mu`` (``+inf`` from ``t >= 1``: no definite ``K_x``)."""
+    return (1.0 + t) / (1.0 - t) if t < 1.0 else np.inf
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _rate(q, quantity):
-    """The quantity's rate ``d / dv`` at a point's entries ``q`` (an eigenvalue's: ``mu' -+ w . w' / |w|``; NaN
-    where ``w = 0``, an isotropic ``K_x``, where it has none)."""
+    """The quantity's rate ``d / dv`` at a point's entries ``q`` (an eigenvalue's: ``mu' -+ w . w' / |w|``; the
+    anisotropy's through ``t = |w| / mu``: ``t' = (w . w' / |w| mu - |w| mu') / mu^2``, of its sign; NaN where ``w =
+    0``, an isotropic ``K_x``, where it has none)."""
     if quantity == C_KDIR:
         return q[Q_DKD]
     r = np.hypot(q[Q_W0], q[Q_W1])
     if not (r > 0.0):
         return np.nan
     dr = (q[Q_W0] * q[Q_DW0] + q[Q_W1] * q[Q_DW1]) / r
+    if quantity == C_ANISOTROPY:  # the rate of t = |w| / mu, of the anisotropy's sign
+        mu = q[Q_MU]
+        return (dr * mu - r * q[Q_DMU]) / (mu * mu)
     return q[Q_DMU] + dr if quantity == C_LAMBDA_MAX else q[Q_DMU] - dr
 
 
@@ -169,6 +183,8 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
     # the rate's bounds over the interval from the ends' rates and a bound of |g''|: k_d's is M (linear in kappa);
     # an eigenvalue's |mu''| + |w''| + |w'|^2 / |w| (the curvature of |w|), with |w''|, |mu''| <= M and |w| and
     # |w'| bounded over the interval by the chord's
+    if quantity == C_ANISOTROPY:
+        return _anisotropy_bound(v1, v2, q1, q2, M, sign)
     ue = 0.0  # an eigenvalue's rate reads w / |w| at the ends: its error from w's moves it by |w'| e / |w|
     if quantity == C_KDIR:
         Mg = M
@@ -220,6 +236,70 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
                 ext = mn(f1, f2)  # concave along the chord: an end
     # widened by 1e-12 of the terms for the round-off of the chord's extreme
     return ext + sign * (err + 1e-12 * scale)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _anisotropy_bound(v1, v2, q1, q2, M, sign):
+    r"""The anisotropy's bound over ``[v1, v2]`` (``sign`` as :func:`_interval_bound`'s) from the chord of the ends'
+    ``F = (w, mu)``, ``M = sum_s |kappa_s''| b_s^2 mh_s`` over it.
+
+    ``|w''|`` and ``|mu''|`` are at most ``M`` (``|wh_s| = mh_s``), so at each point ``w`` and ``mu`` are within
+    ``delta = M D^2 / 8 + e / 2`` of the chord's (``e / 2 = sum_s kerr_s mh_s``: the ends' table errors).  Then
+    ``t = |w| / mu <= (|w_L| + delta) / (mu_L - delta)``, quasi-convex along the chord (``|w_L| + delta <= tau (mu_L -
+    delta)`` is convex): its largest at an end; and ``t >= (|w_L| - delta) / (mu_L + delta) >= (t_L mu_min - delta) /
+    (mu_min + delta)`` (increasing in ``t_L`` and ``mu_L``), with ``t_L`` at the chord's least: ``t`` is quasi-convex
+    along the chord, least at an end or where ``d t^2 / ds = 0``, ``s = (c dmu - b mu_1) / (a mu_1 - b dmu)`` (``a =
+    |dw|^2``, ``b = w_1 . dw``, ``c = |w_1|^2``).  Where ``t``'s rate keeps its sign over the interval (from the ends'
+    rates and ``|t''| <= (2 M + |w'|^2 / |w|) / mu + 4 |F'|^2 / mu^2``, with ``|w|``, ``mu`` at their least and
+    ``|w'|``, ``|mu'|`` at their largest over the interval) the extreme is an end's value, within its table error."""
+    D = v2 - v1
+    e = 0.5 * mx(q1[Q_ERR], q2[Q_ERR])
+    delta = M * D * D * 0.125 + e
+    w10, w11, mu1 = q1[Q_W0], q1[Q_W1], q1[Q_MU]
+    w20, w21, mu2 = q2[Q_W0], q2[Q_W1], q2[Q_MU]
+    r1 = np.hypot(w10, w11)
+    r2 = np.hypot(w20, w21)
+    mu_min = mn(mu1, mu2)
+    if not (mu_min - delta > 0.0):
+        return np.inf if sign > 0 else 1.0
+    d0 = w20 - w10
+    d1 = w21 - w11
+    dmu = mu2 - mu1
+    a = d0 * d0 + d1 * d1
+    b = w10 * d0 + w11 * d1
+    c = w10 * w10 + w11 * w11
+    # the chord's least |w| (the rate test's |w|_min)
+    s0 = mn(mx(-b / a, 0.0), 1.0) if a > 0.0 else 0.0
+    rho_min = np.hypot(w10 + s0 * d0, w11 + s0 * d1) - delta
+    if rho_min > 0.0:
+        dmax = mx(mx(np.hypot(q1[Q_DW0], q1[Q_DW1]), np.hypot(q2[Q_DW0], q2[Q_DW1])),
+                  mx(np.abs(q1[Q_DMU]), np.abs(q2[Q_DMU]))) + M * D + mx(q1[Q_DERR], q2[Q_DERR])
+        lo_mu = mu_min - delta
+        Mt = (2.0 * M + dmax * dmax / rho_min) / lo_mu + 4.0 * dmax * dmax / (lo_mu * lo_mu)
+        A = _rate(q1, C_ANISOTROPY)
+        B = _rate(q2, C_ANISOTROPY)
+        if np.isfinite(Mt) and np.isfinite(A) and np.isfinite(B):
+            lo, hi = _rate_range(A, B, Mt, D)
+            # the ends' rates' errors: their slopes' (mu and |w|'s rates, over mu) and their values' (w / |w|, the
+            # quotient), generously
+            wide = 2.0 * (mx(q1[Q_DERR], q2[Q_DERR]) + dmax * e / mn(rho_min, lo_mu)) / lo_mu + \
+                1e-12 * (np.abs(A) + np.abs(B) + Mt * D)
+            if lo - wide > 0.0 or hi + wide < 0.0:
+                up = lo - wide > 0.0
+                rr, mm = (r2, mu2) if (sign > 0) == up else (r1, mu1)
+                if sign > 0:
+                    return _ratio((rr + e) / (mm - e) * (1.0 + 1e-12))
+                return _ratio(mx((rr - e) / (mm + e) * (1.0 - 1e-12), 0.0))
+    if sign > 0:
+        t_hi = mx((r1 + delta) / (mu1 - delta), (r2 + delta) / (mu2 - delta))
+        return _ratio(t_hi * (1.0 + 1e-12))
+    t_min = mn(r1 / mu1, r2 / mu2)
+    den = a * mu1 - b * dmu
+    if den != 0.0:
+        s = (c * dmu - b * mu1) / den
+        if s > 0.0 and s < 1.0:
+            t_min = mn(t_min, np.hypot(w10 + s * d0, w11 + s * d1) / (mu1 + s * dmu))
+    return _ratio(mx((t_min * mu_min - delta) / (mu_min + delta) * (1.0 - 1e-12), 0.0))
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -404,4 +484,4 @@ def chord_kernels_cached():
 
 
 #: The kernel's quantity codes by name.
-QUANTITY_CODES = {"kdir": C_KDIR, "lambda-max": C_LAMBDA_MAX, "lambda-min": C_LAMBDA_MIN}
+QUANTITY_CODES = {"kdir": C_KDIR, "lambda-max": C_LAMBDA_MAX, "lambda-min": C_LAMBDA_MIN, "anisotropy": C_ANISOTROPY}

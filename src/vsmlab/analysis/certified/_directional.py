@@ -914,13 +914,12 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
     return best, best_z, settled, open_, feasible, res.boxes
 
 
-#: The quantities whose 1-D faces take the chord search (:func:`_chord_face_search`); the anisotropy is not
-#: linear in ``F``, and keeps the boxes.
-_CHORD_QUANTITIES = ("kdir", "lambda-max", "lambda-min")
+#: The quantities whose 1-D faces take the chord search (:func:`_chord_face_search`).
+_CHORD_QUANTITIES = ("kdir", "lambda-max", "lambda-min", "anisotropy")
 
 
 def _chord_applies(f: _Faces, quantity) -> bool:
-    """Whether the segments ``f`` (1-faces) are searched by chords: ``k_d`` or an eigenvalue, no geometric term, and
+    """Whether the segments ``f`` (1-faces) are searched by chords: a control quantity, no geometric term, and
     every spring's table with a curvature enclosure (a closed-form law: ``EvenFunctionTable.smooth``) and no kink at
     ``t = 0`` (``kappa'(0+) = 0``), so that ``F`` is ``C^1`` along every segment with a bounded ``F''``."""
     sp = f.space
