@@ -48,10 +48,9 @@ QUANTITY_TEXT = {q: QUANTITY_REGISTRY[q].text for q in MAP_QUANTITIES + CONTROL_
 #: The longest estimated time of a map computed at once, while the page waits; a longer one is computed in the
 #: background.  The goal is "live, like ``sv``": 0.2 s to 1 s (issue 23).  The cost model's figures are the slowest
 #: of the bench's sampled designs, and overestimate the explorer's default designs: ``4R^RR`` at 101 points
-#: across (geometry A), estimated 0.91 s (``k_d``, ``lambda_max``) and 1.27 s (``lambda_min``), measured 0.33 s,
-#: 0.42 s and 0.66 s (0.08 s for ``sv``; 2026-12-21, commit fef3ce7); its anisotropy, estimated 12 s (7.7 to
-#: 9.0 s measured in Chromium at dc03b73), stays in the background, previewed at 25 points across (estimated
-#: 0.7 s, 0.72 s measured).
+#: across (geometry A), ``compute_map`` took 0.21 s (``k_d``), 0.24 s (``lambda_max``) and 0.33 s (``lambda_min``)
+#: at 3b29b8e (0.33, 0.42 and 0.66 s at fef3ce7; 0.14 s for ``sv``); its anisotropy, 6.5 s (7.7 to 9.0 s in
+#: Chromium at dc03b73), stays in the background, previewed at 25 points across (0.72 s measured at dc03b73).
 LIVE_SECONDS = 2.0
 
 #: A map computed in the background (:func:`is_slow`) first shows a preview on every ``PREVIEW_STRIDE``-th of its

@@ -47,15 +47,16 @@ COMPILE_SECONDS = 25.0
 #: :func:`~vsmlab.analysis.certified.directional_range`, by the dimension ``m`` of the control space (preload
 #: and co-contractions, :func:`control_dimension`), without a load.  From ``make bench``: its ``control``
 #: section measures them on a sample of workspace poses and prints the figures to put here
-#: (``calibration``), since the directional search changes.  These: ``make bench`` of 2026-12-21 (commit fef3ce7);
-#: the anisotropy's from the run at d797b40 (1.5e-4 and 1.0e-3 s with 200 poses, after its quadratic models), a
-#: third above them: 2.5e-3 had made ``vsmlab map 4R^RR --geometry 0.4,0.4,0.5 --quantity anisotropy-range`` say
-#: 94 s for its 36 s.
+#: (``calibration``), since the directional search changes.  These: its control section at 3b29b8e (2026-12-21,
+#: the segments by chords), CPU per pose of the slowest design: k_d 1.1e-5 / 3.3e-5 s (m = 1 / 2), lambda_min
+#: 1.1e-5 / 5.1e-5, lambda_max 1.0e-5 / 3.8e-5, the anisotropy 1.1e-4 / 9.4e-4; some 1.5 times that here (a third
+#: for the anisotropy, whose map's estimate was already above its time: 49 s said for 31 s at 2.5 times less),
+#: never hiding a slow run.
 DIRECTIONAL_SECONDS_PER_POSE = {
-    "kdir": {0: 2e-5, 1: 5e-5, 2: 1.0e-4},
-    "lambda-min": {0: 2e-5, 1: 4e-5, 2: 1.4e-4},
-    "lambda-max": {0: 2e-5, 1: 4e-5, 2: 1.0e-4},
-    "anisotropy": {0: 2e-5, 1: 2e-4, 2: 1.3e-3},
+    "kdir": {0: 2e-5, 1: 1.7e-5, 2: 5e-5},
+    "lambda-min": {0: 2e-5, 1: 1.7e-5, 2: 7.5e-5},
+    "lambda-max": {0: 2e-5, 1: 1.5e-5, 2: 5.5e-5},
+    "anisotropy": {0: 2e-5, 1: 1.5e-4, 2: 1.2e-3},
 }
 #: Seconds per pose of :func:`~vsmlab.analysis.preload_for` (and per row of
 #: :func:`~vsmlab.analysis.preload_path`), by the dimension ``m`` of the control space, whatever the target.
@@ -64,13 +65,14 @@ DIRECTIONAL_SECONDS_PER_POSE = {
 #: m = 2.
 PRELOAD_SECONDS_PER_POSE = {0: 5e-3, 1: 3e-2, 2: 3e-1}
 #: How much longer each directional range takes under a load (or with the geometric term): measured as above, per
-#: quantity the largest over the designs of loaded / unloaded CPU time per pose (``make bench`` of 2026-12-21,
-#: commit fef3ce7; without a load k_d and the eigenvalues skip their minimum's search, the maximum's interior and
-#: the grid's seeds, so a load costs them some 6x; the anisotropy searches every face either way).  On the high
-#: side (the largest design's factor on the largest design's time), never hiding a slow run: one factor for all
-#: four (5.9 before) had made a loaded anisotropy map's estimate 6x its time (4R^RR, 120 cells: 88 s said, 14.8 s
-#: taken).  The anisotropy's: 1.7 in the run at d797b40.
-DIRECTIONAL_LOAD_FACTOR = {"kdir": 5.8, "lambda-min": 6.0, "lambda-max": 5.9, "anisotropy": 1.8}
+#: quantity the largest over the designs of loaded / unloaded CPU time per pose (``make bench``'s control section at
+#: 3b29b8e: k_d 7.1, lambda_min 11, lambda_max 8.1, the anisotropy 1.5; without a load k_d and the eigenvalues skip
+#: their minimum's search, the maximum's interior and the grid's seeds, and their segments' chords are fastest
+#: there, so a load costs them more than the anisotropy, which searches every face either way).  On the high side
+#: (the largest design's factor on the largest design's time), never hiding a slow run: one factor for all four
+#: (5.9 at first) had made a loaded anisotropy map's estimate 6x its time (4R^RR, 120 cells: 88 s said, 14.8 s
+#: taken).
+DIRECTIONAL_LOAD_FACTOR = {"kdir": 7.5, "lambda-min": 11.0, "lambda-max": 8.5, "anisotropy": 1.8}
 #: How much longer each control dimension beyond the largest listed makes a directional range.
 DIRECTIONAL_DIMENSION_FACTOR = 10.0
 
