@@ -161,7 +161,30 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
     S = offset.shape[1]
     D = v2 - v1
+    # lambda_min's maximum and lambda_max's minimum: the eigenvalue is concave (convex) in K, so at every point it is
+    # at most (least) v^T K v for the chord point's eigenvector v, that is the chord's eigenvalue plus sum_s (kappa_s -
+    # its chord) (a_s . v)^2, each spring within |kappa_s''| b_s^2 D^2 / 8 of its chord.  (a_s . v)^2 = mh_s -+ wh_s .
+    # u for u = w / |w| (-: the bottom eigenvector, +: the top one), and u sweeps the arc between the ends' directions
+    # along the chord (where it keeps off w = 0): each spring's weight is its largest over that arc
+    one_sided = (quantity == C_LAMBDA_MIN and sign > 0) or (quantity == C_LAMBDA_MAX and sign < 0)
+    arc = False
+    u10 = u11 = u20 = u21 = turn = 0.0
+    if one_sided:
+        r1 = np.hypot(q1[Q_W0], q1[Q_W1])
+        r2 = np.hypot(q2[Q_W0], q2[Q_W1])
+        d0 = q2[Q_W0] - q1[Q_W0]
+        d1 = q2[Q_W1] - q1[Q_W1]
+        a = d0 * d0 + d1 * d1
+        s0 = mn(mx(-(q1[Q_W0] * d0 + q1[Q_W1] * d1) / a, 0.0), 1.0) if a > 0.0 else 0.0
+        # off w = 0 by more than the round-off of the ends' directions (1e-9 of |w|): the arc is the shorter one
+        if np.hypot(q1[Q_W0] + s0 * d0, q1[Q_W1] + s0 * d1) > 1e-9 * mx(r1, r2):
+            arc = True
+            u10, u11 = q1[Q_W0] / r1, q1[Q_W1] / r1
+            u20, u21 = q2[Q_W0] / r2, q2[Q_W1] / r2
+            turn = u10 * u21 - u11 * u20  # > 0: counter-clockwise from u1 to u2
+    side = -1.0 if quantity == C_LAMBDA_MIN else 1.0
     M = 0.0
+    Mv = 0.0
     for j in range(S):
         b = basis[f, j]
         if b == 0.0:
@@ -176,6 +199,19 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
         curv = mx(np.abs(c_lo), np.abs(c_hi))
         wgt = cw[f, j] if quantity == C_KDIR else WE[f, j, 2]
         M += curv * b * b * wgt
+        if one_sided:
+            mh = WE[f, j, 2]
+            weight = 2.0 * mh
+            if arc and mh > 0.0:
+                # the largest of side * wh . u over the arc: an end's, or mh where the arc holds wh's direction
+                # (side +1) or its opposite (side -1)
+                g0 = side * WE[f, j, 0] / mh
+                g1 = side * WE[f, j, 1] / mh
+                inside = (turn * (u10 * g1 - u11 * g0) >= 0.0) and (turn * (g0 * u21 - g1 * u20) >= 0.0) and \
+                    (g0 * (u10 + u20) + g1 * (u11 + u21) >= 0.0)
+                top = 1.0 if inside else mx(g0 * u10 + g1 * u11, g0 * u20 + g1 * u21)
+                weight = mn(mh * (1.0 + top) * (1.0 + 1e-12), 2.0 * mh)
+            Mv += curv * b * b * weight
     e1 = q1[Q_ERR]
     e2 = q2[Q_ERR]
     f1 = _value(q1, quantity)
@@ -214,8 +250,12 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
                 return f2 + sign * (e2 + 1e-12 * np.abs(f2))
             return f1 + sign * (e1 + 1e-12 * np.abs(f1))
     # the curve's distance from the chord, as the quantity moves with it (k_d: linear, M D^2 / 8; an eigenvalue:
-    # sqrt(2) |F''| D^2 / 8 <= 2 M D^2 / 8), and the ends' table errors
-    sag = M * D * D * (0.125 if quantity == C_KDIR else 0.25)
+    # sqrt(2) |F''| D^2 / 8 <= 2 M D^2 / 8, or on its one-sided side the eigenvector-weighted Mv D^2 / 8), and the
+    # ends' table errors
+    if one_sided:
+        sag = Mv * D * D * 0.125
+    else:
+        sag = M * D * D * (0.125 if quantity == C_KDIR else 0.25)
     err = sag + mx(e1, e2)
     if quantity == C_KDIR:
         ext = mx(f1, f2) if sign > 0 else mn(f1, f2)
