@@ -170,3 +170,38 @@ def test_chords_apply_only_where_their_premise_holds():
     soft = spring_space(vsmlab.configure(vsmlab.design("4R^RR", spring=softening_spring()), _config("4R^RR", n=5).x,
                                          (1, 1, 1, 1)), load=None)
     assert D._chord_applies(D._faces(soft, 1), "kdir") == all(t.smooth and t.slopes[0] == 0.0 for t in soft.tables)
+
+
+def test_a_pose_whose_chords_run_out_of_budget_is_searched_by_the_boxes(monkeypatch):
+    """With a budget of 2 live intervals every pose's chords run out (a quantity nearly flat along its segments
+    does at 512: make verify's 2 of 680,000 poses): those poses are searched again by the boxes, from the chords'
+    incumbents, and come out certified and within the boxes' bounds; the same alone and in a batch."""
+    cfg = _config("4R^RR", n=30, seed=9)
+    boxes_only = {}
+    monkeypatch.setattr(D, "_CHORDS", False)
+    for q in QUANTITIES:
+        boxes_only[q] = D.directional_range(cfg, q, direction=10.0 if q == "kdir" else None)
+    monkeypatch.setattr(D, "_CHORDS", True)
+    monkeypatch.setattr(D, "_CHORD_LIVE_PER_POSE", 2)
+    calls = []
+    face_search = D._face_search
+
+    def counted(f, n, *args, **kwargs):
+        calls.append(n)
+        return face_search(f, n, *args, **kwargs)
+
+    monkeypatch.setattr(D, "_face_search", counted)
+    for q in QUANTITIES:
+        calls.clear()
+        kw = dict(direction=10.0 if q == "kdir" else None)
+        res = D.directional_range(cfg, q, **kw)
+        assert calls, f"{q}: no pose went back to the boxes"
+        assert res.certified.all()
+        ref = boxes_only[q]
+        ok = res.feasible
+        assert np.all(res.maximum.value[ok] <= ref.maximum.bound[ok] * (1 + 1e-12))
+        assert np.all(ref.maximum.value[ok] <= res.maximum.bound[ok] * (1 + 1e-12))
+        assert np.all(res.minimum.value[ok] >= ref.minimum.bound[ok] * (1 - 1e-12))
+        one = D.directional_range(cfg.subset(np.array([7])), q, **kw)
+        np.testing.assert_array_equal(one.maximum.bound, res.maximum.bound[7:8])
+        np.testing.assert_array_equal(one.minimum.value, res.minimum.value[7:8])

@@ -914,6 +914,10 @@ def _face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_
     return best, best_z, settled, open_, feasible, res.boxes
 
 
+#: Live intervals per pose of the chord search before the pose goes to the boxes instead: a pose's segments hold
+#: some 4-400 intervals in all (200 poses of 3R^RR, 4R^RR and 2R^R^R, with and without (0, -5)), a quantity flat
+#: along them thousands (make verify's two such poses ran out of 8192).
+_CHORD_LIVE_PER_POSE = 512
 #: The quantities whose 1-D faces take the chord search (:func:`_chord_face_search`).
 _CHORD_QUANTITIES = ("kdir", "lambda-max", "lambda-min", "anisotropy")
 
@@ -929,7 +933,8 @@ def _chord_applies(f: _Faces, quantity) -> bool:
 
 def _chord_face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best, best_z):
     """:func:`_face_search` for segments (1-faces) by chords (:func:`~._chord_kernels.chord_face_search`, SPEC
-    section 11): the same results' meaning, each pose's segments sharing its incumbent."""
+    section 11): the same results' meaning, each pose's segments sharing its incumbent; a pose whose chords run
+    out of their budget is searched again by :func:`_face_search` from the incumbents they found."""
     from ._chord_kernels import QUANTITY_CODES as CODES, chord_face_search
     from ._kernels import pack_tables
     space = f.space
@@ -956,13 +961,26 @@ def _chord_face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best,
     counts = np.empty(n, dtype=np.int64)
     chord_face_search(int(C), np.ascontiguousarray(f.valid), offset, basis, np.ascontiguousarray(space.caps, dtype=float),
                       WE, cw, CODES[quantity], sign, floor0, pack_tables(space.tables).arrays, float(tol), int(levels),
-                      int(cap), out, best_face, best_v, settled, open_, feasible, counts)
+                      int(min(cap, _CHORD_LIVE_PER_POSE)), out, best_face, best_v, settled, open_, feasible, counts)
     z = best_z.copy()
     new = best_face >= 0
     if np.any(new):
         fi = best_face[new]
         z[new] = f.z0[fi] + f.T[fi, :, 0] * best_v[new][:, None]
-    return out, z, settled, open_, feasible, int(counts.sum())
+    boxes = int(counts.sum())
+    # a pose whose chords ran out of budget (a quantity nearly flat along its segments, whose curvature the chords'
+    # sag does not see cancel: make verify's 2 of 680,000 poses) is searched by the boxes, whose centred forms
+    # shrink with the gradient; with the chords' incumbents (feasible points), so that it is certified as before
+    again = np.flatnonzero(open_)
+    if again.size:
+        rows = (again[:, None] * C + np.arange(C)[None, :]).ravel()
+        sub = _Faces(space.subset(rows), np.repeat(np.arange(again.size), C), f.z0[rows], f.T[rows], f.valid[rows])
+        b2, z2, s2, o2, f2, n2 = _face_search(sub, again.size, quantity, sense, None if d is None else d[again], tol,
+                                              levels, cap, out[again], z[again])
+        out[again], z[again], settled[again], open_[again] = b2, z2, s2, o2
+        feasible[again] |= f2
+        boxes += n2
+    return out, z, settled, open_, feasible, boxes
 
 
 def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
