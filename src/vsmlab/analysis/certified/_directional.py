@@ -630,7 +630,13 @@ def _form_value_gradient(ss: SpringSpace, rows, z, quantity, d):
     return quadratic_form(v, st.K), quadratic_form(v[:, None, :], st.dK)
 
 
-def _newton_convex(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int = 5):
+#: Newton steps of :func:`_newton_convex`: 3 left the boxes of the convex minima as 5 did (200 poses of 4R^RR and
+#: 2R^R^R under (0, -5), k_d, lambda_min, lambda_max: at most 0.5% more) for some 25% less of the steps' time (16 ->
+#: 12 ms for 4R^RR's k_d); 2 took up to 5% more boxes, 1 up to 3 times as many.
+_NEWTON_STEPS = 3
+
+
+def _newton_convex(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int = _NEWTON_STEPS):
     """Newton steps from the incumbents of ``poses`` towards the minimum of ``k_d`` or an eigenvalue (where every
     spring's stiffness is convex in its torque ``k_d`` and ``lambda_max`` are convex in ``z``, and the minimum is
     interior under a load: :meth:`_FormBoxes._convex_bound` certifies it by the tangent bound at the incumbent,
