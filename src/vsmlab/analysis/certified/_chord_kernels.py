@@ -184,7 +184,11 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
             turn = u10 * u21 - u11 * u20  # > 0: counter-clockwise from u1 to u2
     side = -1.0 if quantity == C_LAMBDA_MIN else 1.0
     M = 0.0
-    Mv = 0.0
+    # each spring's kappa_s(t_s(v)) leaves its chord by (v - v1) (v2 - v) / 2 times -kappa_s'' b_s^2: above it by at
+    # most max(0, -c_lo) b_s^2 D^2 / 8, below by max(0, c_hi) b_s^2 D^2 / 8 (a convex stiffness stays below its chord);
+    # the sums of these, weighted as the quantity reads the stiffnesses on the searched side
+    up = sign > 0
+    sag = 0.0
     for j in range(S):
         b = basis[f, j]
         if b == 0.0:
@@ -199,8 +203,15 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
         curv = mx(np.abs(c_lo), np.abs(c_hi))
         wgt = cw[f, j] if quantity == C_KDIR else WE[f, j, 2]
         M += curv * b * b * wgt
+        dev = (mx(0.0, -c_lo) if up else mx(0.0, c_hi)) * b * b * (D * D * 0.125)
+        if quantity == C_KDIR:
+            sag += dev * cw[f, j]  # k_d is linear in the stiffnesses, with weights (a_s . d)^2 >= 0
+            continue
+        mh = WE[f, j, 2]
+        if not one_sided:
+            sag += dev * 2.0 * mh  # Weyl: an eigenvalue moves by at most the spectral norm, sum_s |dev_s| |a_s|^2
+            continue
         if one_sided:
-            mh = WE[f, j, 2]
             weight = 2.0 * mh
             if arc and mh > 0.0:
                 # the largest of side * wh . u over the arc: an end's, or mh where the arc holds wh's direction
@@ -211,7 +222,7 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
                     (g0 * (u10 + u20) + g1 * (u11 + u21) >= 0.0)
                 top = 1.0 if inside else mx(g0 * u10 + g1 * u11, g0 * u20 + g1 * u21)
                 weight = mn(mh * (1.0 + top) * (1.0 + 1e-12), 2.0 * mh)
-            Mv += curv * b * b * weight
+            sag += dev * weight
     e1 = q1[Q_ERR]
     e2 = q2[Q_ERR]
     f1 = _value(q1, quantity)
@@ -249,13 +260,7 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
             if (sign > 0) == up:
                 return f2 + sign * (e2 + 1e-12 * np.abs(f2))
             return f1 + sign * (e1 + 1e-12 * np.abs(f1))
-    # the curve's distance from the chord, as the quantity moves with it (k_d: linear, M D^2 / 8; an eigenvalue:
-    # sqrt(2) |F''| D^2 / 8 <= 2 M D^2 / 8, or on its one-sided side the eigenvector-weighted Mv D^2 / 8), and the
-    # ends' table errors
-    if one_sided:
-        sag = Mv * D * D * 0.125
-    else:
-        sag = M * D * D * (0.125 if quantity == C_KDIR else 0.25)
+    # the quantity's move off the chord's (the signed sags above), and the ends' table errors
     err = sag + mx(e1, e2)
     if quantity == C_KDIR:
         ext = mx(f1, f2) if sign > 0 else mn(f1, f2)
