@@ -14,24 +14,16 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import vsmlab
-from vsmlab.analysis import workspace
 from vsmlab.analysis.certified import _chord_kernels as CK
 from vsmlab.analysis.certified import _directional as D
 from vsmlab.analysis.certified._kernels import pack_tables
 from vsmlab.analysis.certified._spring_space import spring_space, spring_state
 
 from .test_certified import softening_spring
+from .test_directional_convexity import _config
 
 LOAD = (0.0, -5.0)
 QUANTITIES = ("kdir", "lambda-max", "lambda-min", "anisotropy")
-
-
-def _config(did, n=40, seed=4):
-    mech = vsmlab.design(did)
-    sol = (1,) * mech.n_legs
-    ws = workspace(mech, sol, 41)
-    idx = np.sort(np.random.default_rng(seed).choice(ws.n_points, size=min(n, ws.n_points), replace=False))
-    return vsmlab.configure(mech, ws.points[idx], sol)
 
 
 def test_concave_chord_maximum_is_the_brute_force_one():
@@ -155,11 +147,11 @@ def test_ranges_by_chords_and_by_boxes_agree(monkeypatch, did, load, quantity):
 
 
 def test_chords_apply_only_where_their_premise_holds():
-    ss = spring_space(_config("4R^RR", n=5), load=None)
+    ss = spring_space(_config("4R^RR", n=5, seed=4), load=None)
     edges = D._faces(ss, 1, mirror=True)
     assert all(D._chord_applies(edges, q) for q in QUANTITIES)
     assert not D._chord_applies(D._faces(ss, 2), "kdir"), "the interior of a 2-D space is no segment"
-    geo = spring_space(_config("4R^RR", n=5), load=LOAD, geometric=True)
+    geo = spring_space(_config("4R^RR", n=5, seed=4), load=LOAD, geometric=True)
     assert not D._chord_applies(D._faces(geo, 1), "kdir"), "the geometric term is affine in z: not in F's chord"
     # a measured law's PCHIP stiffness has kinks at its knots: no curvature enclosure, no chords
     from .test_measured_minorant import _config as measured_config
@@ -167,8 +159,8 @@ def test_chords_apply_only_where_their_premise_holds():
     measured = spring_space(mcfg, load=None)
     assert not D._chord_applies(D._faces(measured, 1), "kdir")
     # a callable law (tabulated, no curvature enclosure either) keeps the boxes too
-    soft = spring_space(vsmlab.configure(vsmlab.design("4R^RR", spring=softening_spring()), _config("4R^RR", n=5).x,
-                                         (1, 1, 1, 1)), load=None)
+    x = _config("4R^RR", n=5, seed=4).x
+    soft = spring_space(vsmlab.configure(vsmlab.design("4R^RR", spring=softening_spring()), x, (1, 1, 1, 1)), load=None)
     assert D._chord_applies(D._faces(soft, 1), "kdir") == all(t.smooth and t.slopes[0] == 0.0 for t in soft.tables)
 
 

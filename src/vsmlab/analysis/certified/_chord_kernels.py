@@ -35,8 +35,8 @@ from numba import njit
 
 from ._kernels import cell_errors, curvature_bounds, mn, mx, value_slope
 
-__all__ = ["chord_face_search", "load_chord_kernels", "chord_kernels_cached", "QUANTITY_CODES", "C_KDIR", "C_LAMBDA_MAX",
-           "C_LAMBDA_MIN", "C_ANISOTROPY"]
+__all__ = ["chord_face_search", "load_chord_kernels", "chord_kernels_cached", "QUANTITY_CODES", "C_KDIR",
+           "C_LAMBDA_MAX", "C_LAMBDA_MIN", "C_ANISOTROPY"]
 
 #: The quantities, as the kernel takes them (the codes of ``_form_kernels.QUANTITY_CODES``).
 C_KDIR, C_LAMBDA_MAX, C_LAMBDA_MIN, C_ANISOTROPY = 0, 1, 2, 3
@@ -154,6 +154,18 @@ def _rate_range(A, B, M, D):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _chord_nearest(q1, q2):
+    """The distance from ``w = 0`` of the chord between the ends' ``w`` (its nearest point, clipped to the chord),
+    with the chord's ``dw = w_2 - w_1`` (two components), ``|dw|^2`` and ``w_1 . dw``."""
+    d0 = q2[Q_W0] - q1[Q_W0]
+    d1 = q2[Q_W1] - q1[Q_W1]
+    a = d0 * d0 + d1 * d1
+    b = q1[Q_W0] * d0 + q1[Q_W1] * d1
+    s = mn(mx(-b / a, 0.0), 1.0) if a > 0.0 else 0.0
+    return np.hypot(q1[Q_W0] + s * d0, q1[Q_W1] + s * d1), d0, d1, a, b
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk):
     """The bound on the searched side (``sign`` +1: above, -1: below) of the quantity over ``[v1, v2]`` on face
     ``f``, from the chord of the ends' entries ``q1``, ``q2`` (``Q_SIZE``,); where the quantity's rate keeps its
@@ -167,17 +179,15 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
     # u for u = w / |w| (-: the bottom eigenvector, +: the top one), and u sweeps the arc between the ends' directions
     # along the chord (where it keeps off w = 0): each spring's weight is its largest over that arc
     one_sided = (quantity == C_LAMBDA_MIN and sign > 0) or (quantity == C_LAMBDA_MAX and sign < 0)
+    eigen = quantity == C_LAMBDA_MIN or quantity == C_LAMBDA_MAX
+    w_near = _chord_nearest(q1, q2)[0] if eigen else 0.0  # the chord's least |w|
     arc = False
     u10 = u11 = u20 = u21 = turn = 0.0
     if one_sided:
         r1 = np.hypot(q1[Q_W0], q1[Q_W1])
         r2 = np.hypot(q2[Q_W0], q2[Q_W1])
-        d0 = q2[Q_W0] - q1[Q_W0]
-        d1 = q2[Q_W1] - q1[Q_W1]
-        a = d0 * d0 + d1 * d1
-        s0 = mn(mx(-(q1[Q_W0] * d0 + q1[Q_W1] * d1) / a, 0.0), 1.0) if a > 0.0 else 0.0
         # off w = 0 by more than the round-off of the ends' directions (1e-9 of |w|): the arc is the shorter one
-        if np.hypot(q1[Q_W0] + s0 * d0, q1[Q_W1] + s0 * d1) > 1e-9 * mx(r1, r2):
+        if w_near > 1e-9 * mx(r1, r2):
             arc = True
             u10, u11 = q1[Q_W0] / r1, q1[Q_W1] / r1
             u20, u21 = q2[Q_W0] / r2, q2[Q_W1] / r2
@@ -208,21 +218,19 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
             sag += dev * cw[f, j]  # k_d is linear in the stiffnesses, with weights (a_s . d)^2 >= 0
             continue
         mh = WE[f, j, 2]
-        if not one_sided:
-            sag += dev * 2.0 * mh  # Weyl: an eigenvalue moves by at most the spectral norm, sum_s |dev_s| |a_s|^2
-            continue
-        if one_sided:
-            weight = 2.0 * mh
-            if arc and mh > 0.0:
-                # the largest of side * wh . u over the arc: an end's, or mh where the arc holds wh's direction
-                # (side +1) or its opposite (side -1)
-                g0 = side * WE[f, j, 0] / mh
-                g1 = side * WE[f, j, 1] / mh
-                inside = (turn * (u10 * g1 - u11 * g0) >= 0.0) and (turn * (g0 * u21 - g1 * u20) >= 0.0) and \
-                    (g0 * (u10 + u20) + g1 * (u11 + u21) >= 0.0)
-                top = 1.0 if inside else mx(g0 * u10 + g1 * u11, g0 * u20 + g1 * u21)
-                weight = mn(mh * (1.0 + top) * (1.0 + 1e-12), 2.0 * mh)
-            sag += dev * weight
+        # Weyl: an eigenvalue moves by at most the spectral norm, sum_s |dev_s| |a_s|^2; on the one-sided side each
+        # spring by its eigenvector weight
+        weight = 2.0 * mh
+        if arc and mh > 0.0:  # (only on the one-sided side)
+            # the largest of side * wh . u over the arc: an end's, or mh where the arc holds wh's direction (side
+            # +1) or its opposite (side -1)
+            g0 = side * WE[f, j, 0] / mh
+            g1 = side * WE[f, j, 1] / mh
+            inside = (turn * (u10 * g1 - u11 * g0) >= 0.0) and (turn * (g0 * u21 - g1 * u20) >= 0.0) and \
+                (g0 * (u10 + u20) + g1 * (u11 + u21) >= 0.0)
+            top = 1.0 if inside else mx(g0 * u10 + g1 * u11, g0 * u20 + g1 * u21)
+            weight = mn(mh * (1.0 + top) * (1.0 + 1e-12), 2.0 * mh)
+        sag += dev * weight
     e1 = q1[Q_ERR]
     e2 = q2[Q_ERR]
     f1 = _value(q1, quantity)
@@ -237,13 +245,7 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
         Mg = M
     else:
         sag_w = M * D * D * 0.125 + mx(e1, e2)
-        d0 = q2[Q_W0] - q1[Q_W0]
-        d1 = q2[Q_W1] - q1[Q_W1]
-        a = d0 * d0 + d1 * d1
-        s = 0.0
-        if a > 0.0:
-            s = mn(mx(-(q1[Q_W0] * d0 + q1[Q_W1] * d1) / a, 0.0), 1.0)
-        w_min = np.hypot(q1[Q_W0] + s * d0, q1[Q_W1] + s * d1) - sag_w
+        w_min = w_near - sag_w
         dw_max = mx(np.hypot(q1[Q_DW0], q1[Q_DW1]), np.hypot(q2[Q_DW0], q2[Q_DW1])) + M * D + \
             mx(q1[Q_DERR], q2[Q_DERR])
         Mg = 2.0 * M + dw_max * dw_max / w_min if w_min > 0.0 else np.inf
@@ -307,15 +309,11 @@ def _anisotropy_bound(v1, v2, q1, q2, M, sign):
     mu_min = mn(mu1, mu2)
     if not (mu_min - delta > 0.0):
         return np.inf if sign > 0 else 1.0
-    d0 = w20 - w10
-    d1 = w21 - w11
     dmu = mu2 - mu1
-    a = d0 * d0 + d1 * d1
-    b = w10 * d0 + w11 * d1
     c = w10 * w10 + w11 * w11
     # the chord's least |w| (the rate test's |w|_min)
-    s0 = mn(mx(-b / a, 0.0), 1.0) if a > 0.0 else 0.0
-    rho_min = np.hypot(w10 + s0 * d0, w11 + s0 * d1) - delta
+    near, d0, d1, a, b = _chord_nearest(q1, q2)
+    rho_min = near - delta
     if rho_min > 0.0:
         dmax = mx(mx(np.hypot(q1[Q_DW0], q1[Q_DW1]), np.hypot(q2[Q_DW0], q2[Q_DW1])),
                   mx(np.abs(q1[Q_DMU]), np.abs(q2[Q_DMU]))) + M * D + mx(q1[Q_DERR], q2[Q_DERR])
