@@ -110,3 +110,17 @@ def test_the_interior_of_the_symmetric_maximum_over_its_half(case_2d, monkeypatc
     # each certified interval holds the other's value
     assert np.all(half.value <= whole.bound + 1e-12) and np.all(whole.value <= half.bound + 1e-12)
     assert np.all(np.abs(half.value - whole.value) <= TOL)
+
+
+def test_the_compiled_steps_keep_the_numpy_loops_results(case):
+    """``cone_newton`` (the compiled steps and pruning of a 2-D cone minimum) against the NumPy loop with NumPy
+    point values: the same minima to round-off, each within the other's certificate, certified alike."""
+    mech, cfg, space, _, for_min, caps = case
+    compiled = _faces.cone_minimum(cfg.A, space.basis, caps, for_min, TOL, numpy_points=False)
+    loop = _faces.cone_minimum(cfg.A, space.basis, caps, for_min, TOL, numpy_points=True)
+    both = compiled.certified & loop.certified
+    assert np.mean(both) > 0.9
+    np.testing.assert_allclose(compiled.value[both], loop.value[both], rtol=0, atol=1e-9)
+    assert np.all(compiled.value[both] >= loop.bound[both] - 1e-12)
+    assert np.all(loop.value[both] >= compiled.bound[both] - 1e-12)
+    assert abs(int(compiled.certified.sum()) - int(loop.certified.sum())) <= max(2, cfg.n_poses // 100)

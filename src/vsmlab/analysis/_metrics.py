@@ -580,7 +580,7 @@ def stiffness_table(designs=DESIGN_IDS, *, r: float = DEFAULT_GEOMETRY[0], l: fl
             # certified cells all have closed forms imports no Numba (a pose they leave open loads the kernels in
             # the worker that searches it)
             from .certified import load_kernels
-            load_kernels()
+            load_kernels(control=False)
 
     with worker_pool(cells, items, workers=n_workers, processes=True, together=via_items,
                      before_fork=before_fork, pack=_row_values) as results:

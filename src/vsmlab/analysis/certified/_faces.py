@@ -692,7 +692,19 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS,
         return stop
 
     stopped_bound = np.full(M, np.nan)
-    x, f = _projected_newton(prob, idx, x, Xr, iterations, tol, prune=dominated)
+    if prob.numpy_points:
+        x, f = _projected_newton(prob, idx, x, Xr, iterations, tol, prune=dominated)
+    else:
+        # the same steps and pruning compiled, the cones of a pose together: 4R^RR's noisy-law workspaces, N = 201,
+        # 16 solutions, one process: cone_minimum 1.53 -> 1.16 s (the measured law's point values, a PCHIP
+        # inverted by Newton steps, are most of what is left)
+        from ._kernels import cone_newton  # here: see the note on the imports of _problem
+        f = np.empty(M)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            cone_newton(pose.astype(np.int64), x, np.ascontiguousarray(Xr), prob.basis, prob.tau0, prob.caps, prob.m2,
+                        prob.subsets, prob.packed, np.ascontiguousarray(reach, dtype=float), int(iterations),
+                        _CONE_SETTLED * tol, _CONE_STEPS, _CONE_SHORT_STEPS, _CONE_INSIDE, _CONE_PRUNE * tol, f,
+                        stopped_bound)
     a = np.clip(x, _CONE_INSIDE * Xr, Xr)
     tau = np.einsum("rpd,rd->rp", prob.basis, a)
     inside = np.all(np.abs(tau) <= reach * (1.0 - 1e-12), axis=1)

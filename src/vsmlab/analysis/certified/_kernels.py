@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "hermite_values",
-           "refined_values", "contract_box", "contract_scratch", "table_scratch", "torque_ranges", "table_bounds",
+           "refined_values", "cone_newton", "contract_box", "contract_scratch", "table_scratch", "torque_ranges", "table_bounds",
            "value_slope", "cell_value_error", "pchip_kappa", "weighted", "imul", "mn", "mx", "via_search",
            "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels", "kernels_cached",
            "BOX_F_ROWS", "BOX_B_ROWS", "BOX_T_ROWS"]
@@ -1338,6 +1338,269 @@ def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, zero, out
                 out_g[b, 0, a] = g / D
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _point_fg(P, u, basis, tau0, caps, m2, subsets, pk, k, s, E, g):
+    """:func:`point_values` without ``enclose`` at one point ``u`` (d,) of pose ``P``: ``f`` returned, its
+    gradient into ``g`` (d,); ``+inf`` where a torque passes its cap or ``f`` is NaN (``_faces``'
+    ``_point_values_gradients``), the gradient as :func:`point_values` computes it either way.  ``k``, ``s``,
+    ``E`` (p,) are scratch."""
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    p = caps.size
+    d = u.size
+    feasible = True
+    for j in range(p):
+        t = 0.0
+        for a in range(d):
+            t += basis[P, j, a] * u[a]
+        t = tau0[P, j] + t
+        if not (np.abs(t) <= caps[j]):
+            feasible = False
+        t = mn(mx(t, -caps[j]), caps[j])
+        k[j], s[j] = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, joint[j], t)
+    D = _cb_det(m2, P, subsets, k)
+    _cb_slopes(m2, P, subsets, k, E)
+    f = np.log(D)
+    for a in range(d):
+        ga = 0.0
+        for j in range(p):
+            ga += E[j] * s[j] * basis[P, j, a]
+        g[a] = ga / D
+    return f if feasible and not np.isnan(f) else np.inf
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _cone_tangent(P, a, X, basis, tau0, caps, m2, subsets, pk, klo, khi, slo, shi, El, Eh):
+    """``LndetProblem._tangent_bound`` of one cone row at ``a`` (d,) over its box ``[0, X]`` (no ``zero``):
+    ``f``'s lower end at ``a`` from the tables' enclosures plus the least of ``g . (u - a)`` over the box for
+    ``g`` in the gradient's enclosure (:func:`point_values` with ``enclose``)."""
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    p = caps.size
+    d = a.size
+    for j in range(p):
+        t = 0.0
+        for q in range(d):
+            t += basis[P, j, q] * a[q]
+        t = mn(mx(tau0[P, j] + t, -caps[j]), caps[j])
+        l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, joint[j], t, t,
+                                       False)
+        klo[j] = mx(l_, 0.0)
+        khi[j] = h_
+        slo[j] = s_
+        shi[j] = S_
+    D_lo = _cb_det(m2, P, subsets, klo)
+    D_hi = _cb_det(m2, P, subsets, khi)
+    _cb_slopes(m2, P, subsets, klo, El)
+    _cb_slopes(m2, P, subsets, khi, Eh)
+    out = np.log(D_lo)
+    for q in range(d):
+        g_lo, g_hi = _natural_slope(P, q, basis, slo, shi, El, Eh, 1.0 / D_hi, 1.0 / D_lo)
+        d_lo = -a[q]
+        d_hi = X[q] - a[q]
+        out += mn(mn(g_lo * d_lo, g_lo * d_hi), mn(g_hi * d_lo, g_hi * d_hi))
+    return out
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _cone_step(P, xr, X, f, g_at, basis, tau0, caps, m2, subsets, pk, settle, steps, short, k, s, E, g, gp, gm,
+               gc, at, cand, H, Hs, inv, step, held):
+    """One projected Newton iteration of a cone row (:func:`cone_newton`) from ``xr`` (d,), in place, with its
+    value ``f`` and gradient ``g_at`` there; returns ``(moved, f)``."""
+    d = xr.size
+    hmax = X[0]
+    for q in range(1, d):
+        hmax = mx(hmax, X[q])
+    h = 1e-7 * hmax
+    hl_step = 2.0 * h
+    same = True
+    for q in range(d):
+        at[q] = mn(mx(xr[q], hl_step), X[q] - hl_step)
+        if at[q] != xr[q]:
+            same = False
+    if same:
+        for q in range(d):
+            g[q] = g_at[q]
+    else:
+        _point_fg(P, at, basis, tau0, caps, m2, subsets, pk, k, s, E, g)
+    for b in range(d):
+        at[b] += h
+        _point_fg(P, at, basis, tau0, caps, m2, subsets, pk, k, s, E, gp)
+        at[b] -= 2.0 * h
+        _point_fg(P, at, basis, tau0, caps, m2, subsets, pk, k, s, E, gm)
+        at[b] += h
+        for q in range(d):
+            H[q, b] = (gp[q] - gm[q]) / (2.0 * h)
+    for q in range(d):
+        for b in range(q + 1, d):
+            sym = 0.5 * (H[q, b] + H[b, q])
+            H[q, b] = sym
+            H[b, q] = sym
+    fine = not (np.isinf(f) or np.isnan(f))
+    for q in range(d):
+        held[q] = ((xr[q] <= 4.0 * hl_step) and (g[q] > 0.0)) or ((xr[q] >= X[q] - 4.0 * hl_step) and (g[q] < 0.0))
+    total = 0.0
+    for q in range(d):
+        gf = 0.0 if held[q] else g[q]
+        step[q] = gf
+        if not np.isfinite(gf):
+            fine = False
+        total += np.abs(gf) * X[q]
+        for b in range(d):
+            Hs[q, b] = (1.0 if q == b else 0.0) if (held[q] or held[b]) else H[q, b]
+            if not np.isfinite(Hs[q, b]):
+                fine = False
+    if not fine or total < settle:
+        return False, f  # no step is tried: the row stays where it is
+    # the shifted Hessian (_faces._projected_newton): its least eigenvalue at least 1e-12 of its trace
+    if d == 2:
+        lam = 0.5 * (Hs[0, 0] + Hs[1, 1]) - np.hypot(0.5 * (Hs[0, 0] - Hs[1, 1]), Hs[0, 1])
+        scale = np.abs(Hs[0, 0] + Hs[1, 1])
+    else:
+        lam = Hs[0, 0]
+        scale = np.abs(Hs[0, 0])
+    shift = 0.0 if lam > 1e-12 * scale else 1e-12 * scale - lam
+    for q in range(d):
+        for b in range(d):
+            if scale > 1e-150:
+                Hs[q, b] = Hs[q, b] + (shift if q == b else 0.0)
+            else:
+                Hs[q, b] = 1.0 if q == b else 0.0
+    # its (pseudo-)inverse as _faces._pseudo_inverse takes it
+    if d == 2:
+        a_, b_, c_ = Hs[0, 0], 0.5 * (Hs[0, 1] + Hs[1, 0]), Hs[1, 1]
+        det = a_ * c_ - b_ * b_
+        if det > 0 and np.isfinite(det):
+            inv[0, 0] = c_ / det
+            inv[1, 1] = a_ / det
+            inv[0, 1] = -b_ / det
+            inv[1, 0] = -b_ / det
+        else:
+            # (round-off only: the shift leaves det >= 1e-12 trace^2) the pseudo-inverse of the symmetric matrix by
+            # its eigenvalues in closed form, an eigenvalue under 1e-15 of the other's magnitude taken as 0
+            half = np.hypot(0.5 * (a_ - c_), b_)
+            for q in range(2):
+                inv[q, 0] = 0.0
+                inv[q, 1] = 0.0
+            for sg in (1.0, -1.0):
+                lam_e = 0.5 * (a_ + c_) + sg * half
+                if np.abs(lam_e) > 1e-15 * (np.abs(0.5 * (a_ + c_)) + half):
+                    # its eigenvector (b, lam - a) or (lam - c, b), whichever is longer
+                    e0, e1 = b_, lam_e - a_
+                    if np.hypot(e0, e1) < np.hypot(lam_e - c_, b_):
+                        e0, e1 = lam_e - c_, b_
+                    n2 = e0 * e0 + e1 * e1
+                    if n2 > 0.0:
+                        inv[0, 0] += e0 * e0 / (n2 * lam_e)
+                        inv[0, 1] += e0 * e1 / (n2 * lam_e)
+                        inv[1, 0] += e0 * e1 / (n2 * lam_e)
+                        inv[1, 1] += e1 * e1 / (n2 * lam_e)
+    else:
+        # 1 / h, as the SVD's v s^-1 u^T of a 1x1 matrix (0 for h = 0)
+        inv[0, 0] = 1.0 / Hs[0, 0] if Hs[0, 0] != 0.0 else 0.0
+    for q in range(d):
+        gc[q] = step[q]
+    for q in range(d):
+        v = 0.0
+        for b in range(d):
+            v += inv[q, b] * gc[b]
+        step[q] = v
+    # the first step length whose projected point lowers f
+    for i in range(steps.size + short.size):
+        length = steps[i] if i < steps.size else short[i - steps.size]
+        for q in range(d):
+            cand[q] = mn(mx(xr[q] - length * step[q], 0.0), X[q])
+        fc = _point_fg(P, cand, basis, tau0, caps, m2, subsets, pk, k, s, E, gc)
+        if fc < f:
+            for q in range(d):
+                xr[q] = cand[q]
+                g_at[q] = gc[q]
+            return True, fc
+    return False, f
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterations, settle, steps, short, inside,
+                prune, f_out, stopped):
+    """``_faces._projected_newton`` with ``cone_minimum``'s pruning, compiled: projected Newton steps for the
+    minimum of ``f`` (:func:`_point_fg`, row ``r`` the problem's pose ``r``) over the boxes ``[0, hi]`` (R, d),
+    ``d`` 1 or 2, from ``x`` (R, d), which ends at each row's last point; ``f_out`` (R,) its value.
+
+    The rows of one pose of ``cone_minimum`` (``group`` (R,), non-decreasing) step together, iteration by
+    iteration.  Each iteration of a row: the gradient two difference steps ``h = 1e-7 max(hi)`` inside the
+    box and the Hessian by central differences of it, symmetrised; the coordinates held at a bound (within four
+    such steps of it with the gradient pushing out) fixed; the Hessian shifted to a least eigenvalue of ``1e-12``
+    of its trace (the identity where it vanishes); the first of the step lengths ``steps``, then of ``short``,
+    whose projected point lowers ``f``.  A row ends once no step lowers ``f``, its free gradient times the box
+    sums to under ``settle``, or after ``iterations``; or once, after an iteration, its tangent bound at its
+    point moved ``inside`` (times ``hi``) into the cone (:func:`_cone_tangent`), with every torque within
+    ``reach (1 - 1e-12)``, passes its pose's best value by ``prune``: that bound into ``stopped`` (NaN for the
+    other rows).  Only the point of a tangent plane comes from the steps: no bound relies on it.
+    """
+    R, d = x.shape
+    p = caps.size
+    k = np.empty(p)
+    s = np.empty(p)
+    E = np.empty(p)
+    khi = np.empty(p)
+    shi = np.empty(p)
+    Eh = np.empty(p)
+    g = np.empty(d)
+    gp = np.empty(d)
+    gm = np.empty(d)
+    gc = np.empty(d)
+    at = np.empty(d)
+    cand = np.empty(d)
+    a = np.empty(d)
+    H = np.empty((d, d))
+    Hs = np.empty((d, d))
+    inv = np.empty((d, d))
+    step = np.empty(d)
+    held = np.empty(d, dtype=np.bool_)
+    g_at = np.empty((R, d))
+    live = np.empty(R, dtype=np.bool_)
+    r0 = 0
+    while r0 < R:
+        r1 = r0
+        while r1 < R and group[r1] == group[r0]:
+            r1 += 1
+        for r in range(r0, r1):
+            f_out[r] = _point_fg(r, x[r], basis, tau0, caps, m2, subsets, pk, k, s, E, g_at[r])
+            stopped[r] = np.nan
+            live[r] = True
+        for _ in range(iterations):
+            any_live = False
+            for r in range(r0, r1):
+                if live[r]:
+                    moved, f_out[r] = _cone_step(r, x[r], hi[r], f_out[r], g_at[r], basis, tau0, caps, m2, subsets,
+                                                 pk, settle, steps, short, k, s, E, g, gp, gm, gc, at, cand, H, Hs,
+                                                 inv, step, held)
+                    live[r] = moved
+                    any_live = any_live or moved
+            if not any_live:
+                break
+            best = np.inf
+            for r in range(r0, r1):
+                best = mn(best, f_out[r])
+            for r in range(r0, r1):
+                if not live[r]:
+                    continue
+                ok = True
+                for q in range(d):
+                    a[q] = mn(mx(x[r, q], inside * hi[r, q]), hi[r, q])
+                for j in range(p):
+                    t = 0.0
+                    for q in range(d):
+                        t += basis[r, j, q] * a[q]
+                    if not (np.abs(t) <= reach[j] * (1.0 - 1e-12)):
+                        ok = False
+                if not ok:
+                    continue
+                b = _cone_tangent(r, a, hi[r], basis, tau0, caps, m2, subsets, pk, k, khi, s, shi, E, Eh)
+                if b > best + prune:
+                    stopped[r] = b
+                    live[r] = False
+        r0 = r1
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def refined_values(values, slopes, R, which, local, h, g_out, dg_out):
     """``g`` and ``dg/dt`` (``t = |tau|``) in refined cells of width ``h`` (``EvenFunctionTable.refined``):
@@ -1721,14 +1984,22 @@ def anchor_split(pose, lo, hi, best_u, basis, tau0, convex_cap, convex_reach):
     return out_pose[:n].copy(), out_lo[:n].copy(), out_hi[:n].copy()
 
 
-def load_kernels() -> None:
-    """Compile (or load from Numba's cache) every kernel of this module and the control quantities'
-    (:func:`._form_kernels.load_form_kernels`), with the argument types vsmlab uses.
+def load_kernels(*, control: bool = True) -> None:
+    """Compile (or load from Numba's cache) every kernel of this module and, with ``control``, the control
+    quantities' (:func:`._form_kernels.load_form_kernels`, which loads the chords' too), with the argument
+    types vsmlab uses.
 
     The first call of a kernel in a process compiles it (some 20-25 s for all of them) or, once that has been
     cached next to this file, loads it (some 0.3 s, most of it Numba's own start).  ``stiffness_table`` calls
     this before it forks its workers, so that they inherit the compiled code instead of each compiling it;
     ``make install`` calls it to fill the cache.
+
+    Parameters
+    ----------
+    control : bool, optional
+        Load the control quantities' kernels too (default).  The ``ln det`` range never calls them: its
+        tables and pose-sharing runs pass False, and do not load what they will not use (some 0.15 s of a
+        command's start; a process that later asks for a control range loads them at its first call).
     """
     cells = 4
     values = np.linspace(1.0, 2.0, cells + 1)
@@ -1769,6 +2040,11 @@ def load_kernels() -> None:
         point_values(np.zeros(B, dtype=np.int64), np.zeros((B, d)), np.ones((N, p, d)), np.zeros((N, p)), np.ones(p),
                      np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.zeros((1, 1), dtype=np.bool_),
                      np.empty((B, 2)), np.empty((B, 2, d)))
+    cone_newton(np.zeros(B, dtype=np.int64), np.full((B, d), 0.5), np.ones((B, d)), np.ones((B, p, d)),
+                np.zeros((B, p)), np.ones(p), np.ones((B, 1)), np.array([[0, 1]], dtype=np.int64), pk, np.ones(p), 2,
+                1e-8, np.ones(1), np.full(1, 0.5), 1e-9, 1e-7, np.empty(B), np.empty(B))
+    if not control:
+        return
     # the control quantities' kernel, which imports this module's helpers (so imported here, not at the top)
     from ._form_kernels import load_form_kernels
     load_form_kernels(pk)
@@ -1778,8 +2054,8 @@ def kernels_cached():
     """Whether every kernel of this module and of :mod:`._form_kernels` is in Numba's cache for its current source
     (so that the first call loads it instead of compiling it); None where that cannot be told (another Numba cache
     layout)."""
-    kernels = (box_bounds, point_values, hermite_values, refined_values, via_search, via_certificate, update_level,
-               split_boxes, anchor_split)
+    kernels = (box_bounds, point_values, cone_newton, hermite_values, refined_values, via_search, via_certificate,
+               update_level, split_boxes, anchor_split)
     from ._form_kernels import form_kernels_cached
     try:
         cached = all(len(k._cache._cache_file._load_index()) > 0 for k in kernels)

@@ -230,7 +230,7 @@ def _in_processes(config: Configuration, workers: int, progress, kind: str, f, *
         from ._kernels import load_kernels
         from ._tables import joint_tables
         joint_tables(mech)
-        load_kernels()
+        load_kernels(control=False)  # the ln det range's kernels only
 
     columns = share_poses(block, config.valid, workers, estimate=cost.seconds, before_fork=before_fork,
                           progress=progress, what="stiffness poses")
