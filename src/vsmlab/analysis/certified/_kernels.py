@@ -1278,72 +1278,11 @@ def box_bounds(pose, lo, hi, basis, tau0, caps, movable, m2, subsets, w, G0, Gu,
         out_b[B_MONOTONE, b] = monotone
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
-def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, zero, out_f, out_g):
-    """``f`` and its gradient at points ``u`` (B, d) without the geometric term (torques clipped to the caps).
-
-    Without ``enclose``: ``LndetProblem.point_gradient`` (``out_f[:, 0]`` the value, ``out_g[:, 0]`` the gradient
-    from the tables' point values).  With it: ``LndetProblem.point_enclosure``, the tables' enclosures over
-    degenerate torque intervals (``out_f[:, 0:2]`` and ``out_g[:, 0:2]``: lower and upper ends); the torques of
-    ``zero`` (B, p) bool (or shape (1, 1): none) are taken as 0, with the enclosures of an interval across 0
-    (the slope enclosure then covers the one-sided slopes of both sides).
-    """
-    B, d = u.shape
-    p = caps.size
-    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
-    klo, khi, slo, shi, _, _ = table_scratch(p)
-    El = np.empty(p)
-    Eh = np.empty(p)
-    for b in range(B):
-        P = pose[b]
-        for j in range(p):
-            t = 0.0
-            for a in range(d):
-                t += basis[P, j, a] * u[b, a]
-            t = mn(mx(tau0[P, j] + t, -caps[j]), caps[j])
-            t_lo = t
-            if zero.shape[1] == p and zero[b, j]:
-                # both sides of 0: the slope enclosure of an interval across 0 (the one-sided slopes of both)
-                t_lo = -5e-324
-                t = 5e-324
-            tb = joint[j]
-            if enclose:
-                l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, tb, t_lo,
-                                               t, False)
-                klo[j] = mx(l_, 0.0)
-                khi[j] = h_
-                slo[j] = s_
-                shi[j] = S_
-            else:
-                klo[j], slo[j] = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, tb, t)
-        if enclose:
-            D_lo = _cb_det(m2, P, subsets, klo)
-            D_hi = _cb_det(m2, P, subsets, khi)
-            _cb_slopes(m2, P, subsets, klo, El)
-            _cb_slopes(m2, P, subsets, khi, Eh)
-            inv_lo = 1.0 / D_hi
-            inv_hi = 1.0 / D_lo
-            out_f[b, 0] = np.log(D_lo)
-            out_f[b, 1] = np.log(D_hi)
-            for a in range(d):
-                out_g[b, 0, a], out_g[b, 1, a] = _natural_slope(P, a, basis, slo, shi, El, Eh, inv_lo, inv_hi)
-        else:
-            D = _cb_det(m2, P, subsets, klo)
-            _cb_slopes(m2, P, subsets, klo, El)
-            out_f[b, 0] = np.log(D)
-            for a in range(d):
-                g = 0.0
-                for j in range(p):
-                    g += El[j] * slo[j] * basis[P, j, a]
-                out_g[b, 0, a] = g / D
-
-
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _point_fg(P, u, basis, tau0, caps, m2, subsets, pk, k, s, E, g):
-    """:func:`point_values` without ``enclose`` at one point ``u`` (d,) of pose ``P``: ``f`` returned, its
-    gradient into ``g`` (d,); ``+inf`` where a torque passes its cap or ``f`` is NaN (``_faces``'
-    ``_point_values_gradients``), the gradient as :func:`point_values` computes it either way.  ``k``, ``s``,
-    ``E`` (p,) are scratch."""
+def _point_gradient(P, u, basis, tau0, caps, m2, subsets, pk, k, s, E, g):
+    """:func:`point_values` without ``enclose`` at one point ``u`` (d,) of pose ``P``: ``f`` from the tables'
+    point values at the torques clipped to the caps (returned), its gradient into ``g`` (d,), and whether every
+    torque is within its cap (returned second).  ``k``, ``s``, ``E`` (p,) are scratch."""
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
     p = caps.size
     d = u.size
@@ -1359,29 +1298,33 @@ def _point_fg(P, u, basis, tau0, caps, m2, subsets, pk, k, s, E, g):
         k[j], s[j] = value_slope(cap_t, h_t, cells_t, voff, vals, slopes, pq, joint[j], t)
     D = _cb_det(m2, P, subsets, k)
     _cb_slopes(m2, P, subsets, k, E)
-    f = np.log(D)
     for a in range(d):
         ga = 0.0
         for j in range(p):
             ga += E[j] * s[j] * basis[P, j, a]
         g[a] = ga / D
-    return f if feasible and not np.isnan(f) else np.inf
+    return np.log(D), feasible
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _cone_tangent(P, a, X, basis, tau0, caps, m2, subsets, pk, klo, khi, slo, shi, El, Eh):
-    """``LndetProblem._tangent_bound`` of one cone row at ``a`` (d,) over its box ``[0, X]`` (no ``zero``):
-    ``f``'s lower end at ``a`` from the tables' enclosures plus the least of ``g . (u - a)`` over the box for
-    ``g`` in the gradient's enclosure (:func:`point_values` with ``enclose``)."""
+def _point_enclosure(P, u, basis, tau0, caps, m2, subsets, pk, zero, b, klo, khi, slo, shi, El, Eh, out_f, out_g):
+    """:func:`point_values` with ``enclose`` at one point ``u`` (d,) of pose ``P``: the enclosures of ``f`` into
+    ``out_f`` (2,) and of its gradient into ``out_g`` (2, d), the torques of ``zero[b]`` taken as 0 (where
+    ``zero`` has a row per point).  ``klo`` ... ``Eh`` (p,) are scratch."""
     cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
     p = caps.size
-    d = a.size
+    d = u.size
     for j in range(p):
         t = 0.0
-        for q in range(d):
-            t += basis[P, j, q] * a[q]
+        for a in range(d):
+            t += basis[P, j, a] * u[a]
         t = mn(mx(tau0[P, j] + t, -caps[j]), caps[j])
-        l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, joint[j], t, t,
+        t_lo = t
+        if zero.shape[1] == p and zero[b, j]:
+            # both sides of 0: the slope enclosure of an interval across 0 (the one-sided slopes of both)
+            t_lo = -5e-324
+            t = 5e-324
+        l_, h_, s_, S_ = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, joint[j], t_lo, t,
                                        False)
         klo[j] = mx(l_, 0.0)
         khi[j] = h_
@@ -1391,25 +1334,67 @@ def _cone_tangent(P, a, X, basis, tau0, caps, m2, subsets, pk, klo, khi, slo, sh
     D_hi = _cb_det(m2, P, subsets, khi)
     _cb_slopes(m2, P, subsets, klo, El)
     _cb_slopes(m2, P, subsets, khi, Eh)
-    out = np.log(D_lo)
-    for q in range(d):
-        g_lo, g_hi = _natural_slope(P, q, basis, slo, shi, El, Eh, 1.0 / D_hi, 1.0 / D_lo)
+    inv_lo = 1.0 / D_hi
+    inv_hi = 1.0 / D_lo
+    out_f[0] = np.log(D_lo)
+    out_f[1] = np.log(D_hi)
+    for a in range(d):
+        out_g[0, a], out_g[1, a] = _natural_slope(P, a, basis, slo, shi, El, Eh, inv_lo, inv_hi)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def point_values(pose, u, basis, tau0, caps, m2, subsets, pk, enclose, zero, out_f, out_g):
+    """``f`` and its gradient at points ``u`` (B, d) without the geometric term (torques clipped to the caps).
+
+    Without ``enclose``: ``LndetProblem.point_gradient`` (``out_f[:, 0]`` the value, ``out_g[:, 0]`` the gradient
+    from the tables' point values: :func:`_point_gradient`).  With it: ``LndetProblem.point_enclosure``, the
+    tables' enclosures over degenerate torque intervals (``out_f[:, 0:2]`` and ``out_g[:, 0:2]``: lower and upper
+    ends; :func:`_point_enclosure`); the torques of ``zero`` (B, p) bool (or shape (1, 1): none) are taken as 0,
+    with the enclosures of an interval across 0 (the slope enclosure then covers the one-sided slopes of both
+    sides).
+    """
+    B = u.shape[0]
+    p = caps.size
+    k, khi, s, shi, _, _ = table_scratch(p)
+    El = np.empty(p)
+    Eh = np.empty(p)
+    for b in range(B):
+        if enclose:
+            _point_enclosure(pose[b], u[b], basis, tau0, caps, m2, subsets, pk, zero, b, k, khi, s, shi, El, Eh,
+                             out_f[b], out_g[b])
+        else:
+            out_f[b, 0] = _point_gradient(pose[b], u[b], basis, tau0, caps, m2, subsets, pk, k, s, El, out_g[b, 0])[0]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _point_fg(P, u, basis, tau0, caps, m2, subsets, pk, k, s, E, g):
+    """:func:`_point_gradient`, ``+inf`` where a torque passes its cap or ``f`` is NaN (``_faces``'
+    ``_point_values_gradients``); the gradient as computed either way."""
+    f, feasible = _point_gradient(P, u, basis, tau0, caps, m2, subsets, pk, k, s, E, g)
+    return f if feasible and not np.isnan(f) else np.inf
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _cone_tangent(P, a, X, basis, tau0, caps, m2, subsets, pk, no_zero, klo, khi, slo, shi, El, Eh, fe, ge):
+    """``LndetProblem._tangent_bound`` of one cone row at ``a`` (d,) over its box ``[0, X]`` (``no_zero`` of
+    shape (1, 1): no torque taken as 0): ``f``'s lower end at ``a`` from the tables' enclosures
+    (:func:`_point_enclosure`, into the scratch ``fe`` (2,), ``ge`` (2, d)) plus the least of ``g . (u - a)``
+    over the box for ``g`` in the gradient's enclosure."""
+    _point_enclosure(P, a, basis, tau0, caps, m2, subsets, pk, no_zero, 0, klo, khi, slo, shi, El, Eh, fe, ge)
+    out = fe[0]
+    for q in range(a.size):
         d_lo = -a[q]
         d_hi = X[q] - a[q]
-        out += mn(mn(g_lo * d_lo, g_lo * d_hi), mn(g_hi * d_lo, g_hi * d_hi))
+        out += mn(mn(ge[0, q] * d_lo, ge[0, q] * d_hi), mn(ge[1, q] * d_lo, ge[1, q] * d_hi))
     return out
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _cone_step(P, xr, X, f, g_at, basis, tau0, caps, m2, subsets, pk, settle, steps, short, k, s, E, g, gp, gm,
-               gc, at, cand, H, Hs, inv, step, held):
+def _cone_step(P, xr, X, h, f, g_at, basis, tau0, caps, m2, subsets, pk, settle, steps, short, k, s, E, g, gp, gm,
+               gc, gf, at, cand, H, Hs, inv, step, held):
     """One projected Newton iteration of a cone row (:func:`cone_newton`) from ``xr`` (d,), in place, with its
-    value ``f`` and gradient ``g_at`` there; returns ``(moved, f)``."""
+    value ``f`` and gradient ``g_at`` there and its difference step ``h``; returns ``(moved, f)``."""
     d = xr.size
-    hmax = X[0]
-    for q in range(1, d):
-        hmax = mx(hmax, X[q])
-    h = 1e-7 * hmax
     hl_step = 2.0 * h
     same = True
     for q in range(d):
@@ -1439,11 +1424,10 @@ def _cone_step(P, xr, X, f, g_at, basis, tau0, caps, m2, subsets, pk, settle, st
         held[q] = ((xr[q] <= 4.0 * hl_step) and (g[q] > 0.0)) or ((xr[q] >= X[q] - 4.0 * hl_step) and (g[q] < 0.0))
     total = 0.0
     for q in range(d):
-        gf = 0.0 if held[q] else g[q]
-        step[q] = gf
-        if not np.isfinite(gf):
+        gf[q] = 0.0 if held[q] else g[q]
+        if not np.isfinite(gf[q]):
             fine = False
-        total += np.abs(gf) * X[q]
+        total += np.abs(gf[q]) * X[q]
         for b in range(d):
             Hs[q, b] = (1.0 if q == b else 0.0) if (held[q] or held[b]) else H[q, b]
             if not np.isfinite(Hs[q, b]):
@@ -1497,11 +1481,9 @@ def _cone_step(P, xr, X, f, g_at, basis, tau0, caps, m2, subsets, pk, settle, st
         # 1 / h, as the SVD's v s^-1 u^T of a 1x1 matrix (0 for h = 0)
         inv[0, 0] = 1.0 / Hs[0, 0] if Hs[0, 0] != 0.0 else 0.0
     for q in range(d):
-        gc[q] = step[q]
-    for q in range(d):
         v = 0.0
         for b in range(d):
-            v += inv[q, b] * gc[b]
+            v += inv[q, b] * gf[b]
         step[q] = v
     # the first step length whose projected point lowers f
     for i in range(steps.size + short.size):
@@ -1525,7 +1507,7 @@ def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterati
     ``d`` 1 or 2, from ``x`` (R, d), which ends at each row's last point; ``f_out`` (R,) its value.
 
     The rows of one pose of ``cone_minimum`` (``group`` (R,), non-decreasing) step together, iteration by
-    iteration.  Each iteration of a row: the gradient two difference steps ``h = 1e-7 max(hi)`` inside the
+    iteration.  Each iteration of a row: the gradient two difference steps ``h = 1e-7 max(hi[r])`` inside the
     box and the Hessian by central differences of it, symmetrised; the coordinates held at a bound (within four
     such steps of it with the gradient pushing out) fixed; the Hessian shifted to a least eigenvalue of ``1e-12``
     of its trace (the identity where it vanishes); the first of the step lengths ``steps``, then of ``short``,
@@ -1547,15 +1529,20 @@ def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterati
     gp = np.empty(d)
     gm = np.empty(d)
     gc = np.empty(d)
+    gf = np.empty(d)
     at = np.empty(d)
     cand = np.empty(d)
     a = np.empty(d)
+    fe = np.empty(2)
+    ge = np.empty((2, d))
+    no_zero = np.zeros((1, 1), dtype=np.bool_)
     H = np.empty((d, d))
     Hs = np.empty((d, d))
     inv = np.empty((d, d))
     step = np.empty(d)
     held = np.empty(d, dtype=np.bool_)
     g_at = np.empty((R, d))
+    h = np.empty(R)
     live = np.empty(R, dtype=np.bool_)
     r0 = 0
     while r0 < R:
@@ -1563,6 +1550,10 @@ def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterati
         while r1 < R and group[r1] == group[r0]:
             r1 += 1
         for r in range(r0, r1):
+            h[r] = hi[r, 0]
+            for q in range(1, d):
+                h[r] = mx(h[r], hi[r, q])
+            h[r] *= 1e-7
             f_out[r] = _point_fg(r, x[r], basis, tau0, caps, m2, subsets, pk, k, s, E, g_at[r])
             stopped[r] = np.nan
             live[r] = True
@@ -1570,9 +1561,9 @@ def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterati
             any_live = False
             for r in range(r0, r1):
                 if live[r]:
-                    moved, f_out[r] = _cone_step(r, x[r], hi[r], f_out[r], g_at[r], basis, tau0, caps, m2, subsets,
-                                                 pk, settle, steps, short, k, s, E, g, gp, gm, gc, at, cand, H, Hs,
-                                                 inv, step, held)
+                    moved, f_out[r] = _cone_step(r, x[r], hi[r], h[r], f_out[r], g_at[r], basis, tau0, caps, m2,
+                                                 subsets, pk, settle, steps, short, k, s, E, g, gp, gm, gc, gf, at,
+                                                 cand, H, Hs, inv, step, held)
                     live[r] = moved
                     any_live = any_live or moved
             if not any_live:
@@ -1594,7 +1585,8 @@ def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterati
                         ok = False
                 if not ok:
                     continue
-                b = _cone_tangent(r, a, hi[r], basis, tau0, caps, m2, subsets, pk, k, khi, s, shi, E, Eh)
+                b = _cone_tangent(r, a, hi[r], basis, tau0, caps, m2, subsets, pk, no_zero, k, khi, s, shi, E, Eh, fe,
+                                  ge)
                 if b > best + prune:
                     stopped[r] = b
                     live[r] = False
