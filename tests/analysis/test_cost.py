@@ -17,11 +17,11 @@ from vsmlab.analysis.certified import (BRANCH_AND_BOUND_SECONDS_PER_POSE, DIRECT
 
 @pytest.fixture
 def cached(monkeypatch):
-    monkeypatch.setattr(certified, "kernels_cached", lambda: True)
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: True)
 
 
 def test_the_exact_path_costs_its_poses_and_compiles_nothing(monkeypatch):
-    monkeypatch.setattr(certified, "kernels_cached", lambda: False)  # not even asked: no pose needs the kernels
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: False)  # not even asked: no pose needs the kernels
     four = vsmlab.design("4R^RR")
     cost = estimate_seconds([(four, 16)], 201, None, False)
     assert (cost.poses, cost.search_seconds, cost.reason, cost.compile_needed) == (0, 0.0, "", False)
@@ -91,10 +91,21 @@ def test_no_convexity_certificate_multiplies_the_time_and_says_why(cached):
 
 
 def test_an_uncached_kernel_is_a_compile_to_come(monkeypatch):
-    monkeypatch.setattr(certified, "kernels_cached", lambda: False)
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: False)
     assert estimate_seconds([(vsmlab.design("4R^RR"), 1)], 41, (0.0, -5.0), False).compile_needed is True
-    monkeypatch.setattr(certified, "kernels_cached", lambda: None)  # cannot be told: no note
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: None)  # cannot be told: no note
     assert estimate_seconds([(vsmlab.design("4R^RR"), 1)], 41, (0.0, -5.0), False).compile_needed is None
+
+
+def test_the_estimate_asks_for_the_kernels_its_run_loads(monkeypatch):
+    """The ln det range loads its own kernels only (``load_kernels(control=False)``): whether it compiles is
+    asked of those; a control quantity's estimate asks of every kernel."""
+    asked = []
+    monkeypatch.setattr(certified, "kernels_cached", lambda **kw: asked.append(kw["control"]) or True)
+    mech = vsmlab.design("4R^RR")
+    assert estimate_seconds([(mech, 1)], 41, (0.0, -5.0), False).compile_needed is False
+    assert estimate_seconds([(mech, 1)], 41, None, False, quantity="anisotropy", poses=3).compile_needed is False
+    assert asked == [False, True]
 
 
 def test_closed_forms_ask_no_compile_and_import_no_numba(monkeypatch):
@@ -110,7 +121,7 @@ def test_closed_forms_ask_no_compile_and_import_no_numba(monkeypatch):
 
     rough = vsmlab.design("3R^RR").replace_springs(noisy_measured_spring())
     asked = []
-    monkeypatch.setattr(certified, "kernels_cached", lambda: asked.append(1) or True)
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: asked.append(1) or True)
     assert closed_forms_only(rough, None, False) and not closed_forms_only(rough, (0.0, -2.0), False)
     assert not closed_forms_only(rough, None, True) and not closed_forms_only(vsmlab.design("3R^RR"), None, False)
     assert not closed_forms_only(vsmlab.design("4R^RR").replace_springs(noisy_measured_spring()), None, False)

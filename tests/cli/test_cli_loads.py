@@ -62,7 +62,7 @@ def test_the_run_time_note_says_why_and_how_long(capsys, monkeypatch):
     import vsmlab
     from vsmlab.analysis import certified
     from vsmlab.cli._options import warn_if_slow
-    monkeypatch.setattr(certified, "kernels_cached", lambda: True)  # the compile note has a test of its own
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: True)  # the compile note has a test of its own
     four, via = vsmlab.design("4R^RR"), vsmlab.design("R^2RR+R^RR")
     warn_if_slow([(four, 16)], 201, None, False, what="this table")  # the exact path: no note
     assert capsys.readouterr().err == ""
@@ -80,7 +80,7 @@ def test_a_run_that_compiles_the_kernels_says_so_first(capsys, monkeypatch):
     import vsmlab
     from vsmlab.analysis import certified
     from vsmlab.cli._options import warn_if_slow
-    monkeypatch.setattr(certified, "kernels_cached", lambda: False)
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: False)
     warn_if_slow([(vsmlab.design("4R^RR"), 16)], 201, None, False, what="this table")  # the exact path
     assert capsys.readouterr().err == ""
     warn_if_slow([(vsmlab.design("4R^RR"), 1)], 41, (0.0, -5.0), False, what="this table")
@@ -95,7 +95,7 @@ def test_the_run_time_note_says_when_the_minimum_has_no_convexity_certificate(ca
     from vsmlab.cli._options import warn_if_slow
     from ..analysis.test_certified import noisy_measured_spring
 
-    monkeypatch.setattr(certified, "kernels_cached", lambda: True)
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: True)
     mech = vsmlab.design("3R^RR").replace_springs(noisy_measured_spring())
     warn_if_slow([(mech, 8)], 401, (0.0, -2.0), False, what="this table")
     err = capsys.readouterr().err

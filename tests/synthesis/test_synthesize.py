@@ -48,7 +48,7 @@ def test_the_kernels_are_compiled_before_the_first_probe_is_timed(monkeypatch):
     import vsmlab.analysis.certified as certified
 
     events = []
-    monkeypatch.setattr(certified, "kernels_cached", lambda: False)
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: False)
     monkeypatch.setattr(certified, "load_kernels", lambda: events.append("compile"))
     task = task_from_text(SMALL_TASK)
     synthesize(task, evaluations=3, seed=1, scheduler="serial", baseline=False,
@@ -57,7 +57,7 @@ def test_the_kernels_are_compiled_before_the_first_probe_is_timed(monkeypatch):
     assert events[:3] == ["compiling the certified optimiser's kernels first", "compile", "evaluation"]
     assert events.count("compile") == 1
     events.clear()
-    monkeypatch.setattr(certified, "kernels_cached", lambda: True)
+    monkeypatch.setattr(certified, "kernels_cached", lambda **_: True)
     synthesize(task, evaluations=2, seed=1, scheduler="serial", baseline=False, callback=lambda ev, best: None)
     assert events == []
 

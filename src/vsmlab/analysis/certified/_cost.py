@@ -259,7 +259,9 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         # looked up on the package's facade at call time, where a test can stand in for Numba's cache
         from . import kernels_cached
 
-        cached = kernels_cached()
+        # the ln det range (quantity None) loads the kernels without the control quantities' (load_kernels'
+        # control=False): their cache does not decide whether it compiles
+        cached = kernels_cached(control=quantity is not None)
         compile_needed = None if cached is None else not cached
     return CostEstimate(search / cores, VIA_TABLE_SECONDS * len(via_laws), n_search, cores, why, compile_needed,
                         exact_seconds=exact_s / cores, exact_poses=n_exact)

@@ -2042,16 +2042,19 @@ def load_kernels(*, control: bool = True) -> None:
     load_form_kernels(pk)
 
 
-def kernels_cached():
-    """Whether every kernel of this module and of :mod:`._form_kernels` is in Numba's cache for its current source
-    (so that the first call loads it instead of compiling it); None where that cannot be told (another Numba cache
+def kernels_cached(*, control: bool = True):
+    """Whether every kernel of this module and, with ``control``, of :mod:`._form_kernels` and the chords' is in
+    Numba's cache for its current source (so that the first call loads it instead of compiling it): the kernels
+    :func:`load_kernels` loads with the same ``control``; None where that cannot be told (another Numba cache
     layout)."""
     kernels = (box_bounds, point_values, cone_newton, hermite_values, refined_values, via_search, via_certificate,
                update_level, split_boxes, anchor_split)
-    from ._form_kernels import form_kernels_cached
     try:
         cached = all(len(k._cache._cache_file._load_index()) > 0 for k in kernels)
     except (AttributeError, OSError):
         return None
+    if not control:
+        return cached
+    from ._form_kernels import form_kernels_cached
     forms = form_kernels_cached()
     return None if forms is None else cached and forms
