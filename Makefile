@@ -4,6 +4,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 OUT ?= out
+# pytest-xdist's workers for make test: one per core (auto); TEST_WORKERS=0 runs the suite in one process
+TEST_WORKERS ?= auto
 
 .PHONY: test reproduce bench verify clean install docs
 
@@ -21,11 +23,13 @@ $(STAMP): $(PY) pyproject.toml
 install: $(STAMP)
 
 # lint-imports checks the layer contracts of pyproject.toml ([tool.importlinter]) before anything else runs;
-# then the doctests (the Examples sections of src/vsmlab) and the test suite.
+# then the doctests (the Examples sections of src/vsmlab) and the test suite, a file per worker (--dist loadfile:
+# a module's fixtures, such as the report's, are built once).  On the 2-core machine the suite took 734 s in one
+# process and 347 s on two workers, which keeps CI (with its set-up) under its 15 minutes.
 test: $(STAMP)
 	$(VENV)/bin/lint-imports
 	$(PY) -m pytest -q src/vsmlab
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile tests
 
 reproduce: $(STAMP)
 	$(VENV)/bin/vsmlab reproduce --output $(OUT)
