@@ -417,6 +417,51 @@ def test_a_target_keeps_the_bounds_valid_and_drops_at_least_as_many_boxes(case, 
         prob.form_bounds(pose, lo, hi, quantity, sense=sense, target=target[:2])
 
 
+def _settling_thresholds(ss, prob, quantity, pose, mid, half, steps):
+    """For boxes of half-width ``half`` about ``mid``: the smallest relative margin ``delta`` (of ``steps``) below
+    the least value on a 9 x 9 grid of each box at which the targeted lower bound reaches the target (``inf``:
+    none does), and whether every grid point is feasible; asserts the bound stays below every feasible value."""
+    g = np.linspace(-1.0, 1.0, 9)
+    grid = np.array([[a, b] for a in g for b in g])
+    P = np.repeat(np.arange(pose.size), len(grid))
+    z = mid[P] + half[P] * np.tile(grid, (pose.size, 1))
+    feasible = ss.feasible(pose[P], z, 0.0).reshape(-1, len(grid)).all(axis=1)
+    least = _truth(ss, quantity, pose[P], z, None).reshape(-1, len(grid)).min(axis=1)
+    need = np.full(pose.size, np.inf)
+    for delta in steps:  # largest first: need ends at the smallest that settles
+        target = least * (1.0 - delta)
+        _, f_lo, _, _ = prob.form_bounds(pose, mid - half, mid + half, quantity, sense="min", target=target)
+        assert not np.any(feasible & (f_lo > least * (1.0 + EPS))), "a bound above a feasible value"
+        need = np.where(f_lo >= target, delta, need)
+    return need, feasible & np.isfinite(least)
+
+
+@pytest.mark.parametrize("name", ["4R^RR", "4R^RR load", "2R^R^R load"])
+def test_lambda_mins_quadratic_models_are_exact_to_second_order(name):
+    """``lambda_min``'s lower bound in its minimum's search (SPEC section 11, "Quadratic models of
+    ``lambda_min``") is exact to second order: on boxes about random feasible points, the margin below the box's
+    least value at which the bound settles a box shrinks as the cube of the box, so halving the box divides the
+    median margin by at least 4.5 (the decoupled bound ``s - max q^2 / (p - s)``, second order, by 1.8-3.2 on these
+    boxes; the cube's 8, on a grid of quarter decades).  On 4R^RR under (0, -5) the median margin at a half-width of
+    1/400 of the initial box was 1.8e-5 without the models and 5.6e-7 with them."""
+    ss = _space(name, 1)
+    prob = FormProblem(ss)
+    rng = np.random.default_rng(3)
+    centre, half = initial_box(ss)
+    pose = np.repeat(np.arange(ss.n_poses), 20)
+    mid = centre[pose] + half[pose] * rng.uniform(-0.8, 0.8, (pose.size, ss.m))
+    inside = ss.feasible(pose, mid, 0.0)
+    pose, mid = pose[inside], mid[inside]
+    steps = 10.0 ** -np.arange(1.0, 10.01, 0.25)
+    medians = []
+    for rel in (1e-2, 5e-3, 2.5e-3):
+        need, ok = _settling_thresholds(ss, prob, "lambda-min", pose, mid, half[pose] * rel, steps)
+        assert ok.sum() >= 100
+        medians.append(np.median(need[ok]))
+    assert np.all(np.isfinite(medians)), medians
+    assert medians[0] / medians[1] >= 4.5 and medians[1] / medians[2] >= 4.5, (name, medians)
+
+
 def test_load_form_kernels_compiles_the_production_signature():
     """``load_form_kernels`` with the production layout of packed tables leaves the kernel cached."""
     from vsmlab.analysis.certified._form_kernels import form_kernels_cached, load_form_kernels

@@ -710,9 +710,80 @@ def _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _model_linear_part(u0, u1, t, P, qv, basis, geometric, Gc, Gu, r, g, H):
+    r"""The mean of the lower and upper quadratic models of ``u . w - t mu`` (:func:`_quadratic_model`) without
+    their curvature: ``(const, g0, g1)``, and ``R``, the largest distance of either model from that affine part
+    over the box, so that ``u . w - t mu`` lies within ``R`` of it everywhere on the box."""
+    m = r.size
+    cl = _quadratic_model(u0, u1, t, False, P, qv, basis, geometric, Gc, Gu, m, g, H)
+    gl0 = g[0]
+    gl1 = g[1] if m == 2 else 0.0
+    hl = np.abs(H[0, 0]) * r[0] * r[0]
+    if m == 2:
+        hl += 2.0 * np.abs(H[0, 1]) * r[0] * r[1] + np.abs(H[1, 1]) * r[1] * r[1]
+    cu = _quadratic_model(u0, u1, t, True, P, qv, basis, geometric, Gc, Gu, m, g, H)
+    gu0 = g[0]
+    gu1 = g[1] if m == 2 else 0.0
+    hu = np.abs(H[0, 0]) * r[0] * r[0]
+    if m == 2:
+        hu += 2.0 * np.abs(H[0, 1]) * r[0] * r[1] + np.abs(H[1, 1]) * r[1] * r[1]
+    R = 0.5 * (cu - cl) + 0.5 * np.abs(gu0 - gl0) * r[0] + 0.5 * mx(hl, hu)
+    if m == 2:
+        R += 0.5 * np.abs(gu1 - gl1) * r[1]
+    return 0.5 * (cl + cu), 0.5 * (gl0 + gu0), 0.5 * (gl1 + gu1), R
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _lambda_min_quadratic(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, v0, v1, gap_lo, g, H, at, qv):
+    r"""A lower bound of ``lambda_min`` over the box, exact to second order (SPEC section 11, "Quadratic models of
+    ``lambda_min``"), for ``m <= 2`` where every spring has a curvature enclosure (``ty[0]``); ``-inf`` otherwise.
+
+    With ``v = (v0, v1)`` the centre's top eigenvector, ``w`` the other, ``s = w^T K w``, ``q = v^T K w`` and
+    ``p - s >= gap_lo > 0`` on the box, ``lambda_min >= s - q^2 / (p - s) >= s - q^2 / gap_lo``.  ``s`` is bounded
+    below by its lower quadratic model (:func:`_quadratic_model`), and ``q`` lies within ``R`` of the mean ``q_l``
+    of its two models' linear parts, so ``q^2 <= q_l^2 + 2 R max|q_l| + R^2``: the bound is the least value over
+    the box (:func:`_box_quadratic_min`) of the quadratic ``s_lo(z) - q_l(z)^2 / gap_lo`` less ``(2 R max|q_l| +
+    R^2) / gap_lo`` and a round-off margin.  Where the decoupled ``s_lo - max q^2 / (p - s)_lo`` loses the first
+    order of ``q`` times itself (second order), this loses only the product of ``q``'s remainder and its linear
+    part, and ``gap_lo``'s first-order spread times ``q^2`` (third order).  ``g``, ``H``, ``at`` and ``qv`` are
+    scratch as in :func:`_quadratic_isotropy_h`."""
+    m = r.size
+    if not ty[0][0] or m > 2 or not (gap_lo > 0.0):
+        return -np.inf
+    _quadratic_data(P, W, kc, ty, tq, qv)
+    w0 = -v1
+    w1 = v0
+    # a form M . (K11, K12, K22) is u . w - t mu with u = (M0 - M2, M1), t = -(M0 + M2)
+    s0, s1, s2 = w0 * w0, 2.0 * w0 * w1, w1 * w1
+    q0, q1, q2 = v0 * w0, v0 * w1 + v1 * w0, v1 * w1
+    # q within R of the mean affine part q_l of its two models
+    qc, qg0, qg1, R = _model_linear_part(q0 - q2, q1, -(q0 + q2), P, qv, basis, geometric, Gc, Gu, r, g, H)
+    qmax = np.abs(qc) + np.abs(qg0) * r[0]
+    if m == 2:
+        qmax += np.abs(qg1) * r[1]
+    if not (np.isfinite(R) and np.isfinite(qmax)):
+        return -np.inf
+    cs = _quadratic_model(s0 - s2, s1, -(s0 + s2), False, P, qv, basis, geometric, Gc, Gu, m, g, H)
+    inv = 1.0 / gap_lo
+    const = cs - inv * (qc * qc + 2.0 * R * qmax + R * R)
+    g[0] -= 2.0 * inv * qc * qg0
+    H[0, 0] -= 2.0 * inv * qg0 * qg0
+    if m == 2:
+        g[1] -= 2.0 * inv * qc * qg1
+        H[0, 1] -= 2.0 * inv * qg0 * qg1
+        H[1, 0] = H[0, 1]
+        H[1, 1] -= 2.0 * inv * qg1 * qg1
+    # round-off: 1e-12 of the terms' size (s's models and q^2 / gap_lo)
+    scale = _quadratic_scale(P, kc, basis, qv, geometric, Gc, Gu, r, 1.0) + inv * (qmax + R) * (qmax + R)
+    if not np.isfinite(scale):
+        return -np.inf
+    return _box_quadratic_min(const, g, H, r, at) - 1e-12 * scale
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _lambda_min_models(target, f_lo, P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, W, kc,
                        kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, tse, ty, tg, tq, qg, qH, qat,
-                       qv):
+                       qv, v0, v1, gap_lo):
     r"""``lambda_min``'s lower bound from the quadratic models, in its minimum's search (with its threshold
     ``target``): ``lambda_min = mu - |w| = -(|w| - 1 mu)``, so the sub-sectors' upper models of ``|w| - t mu`` at ``t
     = 1`` (:func:`_quadratic_isotropy_hi`) bound it from below, used only where every sub-sector passes the target.
@@ -720,6 +791,10 @@ def _lambda_min_models(target, f_lo, P, cap_t, h_t, cells_t, soff, sp, log2, slo
     _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr, tse, ty,
                        tq)
     if not ty[0][0]:
+        return f_lo
+    f_lo = mx(f_lo, _lambda_min_quadratic(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, v0, v1, gap_lo, qg, qH, qat,
+                                          qv))
+    if f_lo >= target:
         return f_lo
     ok, a_lo, a_hi = _w_sector(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg)
     if not ok or not (a_hi - a_lo < 0.9 * np.pi):
@@ -1322,7 +1397,7 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
             if np.isfinite(tgt) and not (f_lo >= tgt):
                 f_lo = _lambda_min_models(tgt, f_lo, P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint,
                                           caps, tc, tr, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh,
-                                          basis, tse, ty, tg, tq, qg, qH, qat, qv)
+                                          basis, tse, ty, tg, tq, qg, qH, qat, qv, v0, v1, ps_lo)
         else:
             # -- the anisotropy (``FormProblem._form_anisotropy`` of the reference) --
             nat_lo = mx(lmax_l, 0.0) / lmin_h if lmin_h > 0 else 1.0
