@@ -465,18 +465,37 @@ def control_section(cfg: dict, log) -> dict:
             label = f"{did}" + (f" load ({load[0]:g}, {load[1]:g})" if load else "")
             log(f"control per pose {label}: ln det and the four control ranges on {n} poses")
             stiffness_range(warm, load=load)  # compiled kernels and tables loaded first, not timed
-            lt, _, lc, _ = timed(lambda: stiffness_range(conf, load=load), repeats=cfg["repeats"], budget=10.0)
-            case = {"design": did, "load": list(load) if load else None, "poses": n, "m": control_dimension(mech),
-                    "lndet_per_pose_s": lt / n, "lndet_per_pose_cpu_s": lc / n, "quantities": {}}
             for q, direction in CONTROL_QUANTITIES:
                 directional_range(warm, q, direction=direction, load=load)
-                # timed as ln det is (the median of the same repeats), not one run against a median of three
-                qt, _, qc, res = timed(lambda: directional_range(conf, q, direction=direction, load=load),
-                                       repeats=cfg["repeats"], budget=10.0)
-                case["quantities"][q] = {"per_pose_s": qt / n, "per_pose_cpu_s": qc / n, "ratio": qt / lt,
-                                         "ratio_cpu": qc / lc if lc > 0 else None,
-                                         "certified": float(np.mean(res.certified[res.feasible]))
-                                         if np.any(res.feasible) else None}
+            # rounds of ln det and then every quantity, each ratio within its round, the medians over the rounds:
+            # a shared machine's slow spell of some seconds then slows a round's ln det and its quantities alike,
+            # where timing ln det's repeats before the quantities' had put it on one side of the ratio only (at
+            # b16bef8 and 296e188 the same code's ratios moved by up to 1.7x between two runs)
+            rounds = {"lndet": []}
+            results = {}
+            for k in range(max(1, int(cfg["repeats"]))):
+                _, lt_k, lc_k, _ = timed(lambda: stiffness_range(conf, load=load), repeats=1)
+                rounds["lndet"].append((lt_k[0], lc_k))
+                for q, direction in CONTROL_QUANTITIES:
+                    _, qt_k, qc_k, results[q] = timed(
+                        lambda: directional_range(conf, q, direction=direction, load=load), repeats=1)
+                    rounds.setdefault(q, []).append((qt_k[0], qc_k))
+                if sum(t for v in rounds.values() for t, _ in v) > 10.0 * (len(CONTROL_QUANTITIES) + 1):
+                    break
+            med = statistics.median
+            lt, lc = med(t for t, _ in rounds["lndet"]), med(c for _, c in rounds["lndet"])
+            case = {"design": did, "load": list(load) if load else None, "poses": n, "m": control_dimension(mech),
+                    "lndet_per_pose_s": lt / n, "lndet_per_pose_cpu_s": lc / n, "rounds": len(rounds["lndet"]),
+                    "quantities": {}}
+            for q, _ in CONTROL_QUANTITIES:
+                pairs = list(zip(rounds["lndet"], rounds[q]))
+                res = results[q]
+                case["quantities"][q] = {
+                    "per_pose_s": med(t for t, _ in rounds[q]) / n, "per_pose_cpu_s": med(c for _, c in rounds[q]) / n,
+                    "ratio": med(qt / l_t for (l_t, _), (qt, _) in pairs),
+                    "ratio_cpu": med(qc / l_c for (_, l_c), (_, qc) in pairs) if all(l_c > 0 for (_, l_c), _ in pairs)
+                    else None,
+                    "certified": float(np.mean(res.certified[res.feasible])) if np.any(res.feasible) else None}
             out["per_pose"][label] = case
     # the cost model's figures, from the cases above, in CPU time (a quiet machine's wall time for this one-core
     # work; steadier than the wall time of a shared one): per quantity and control dimension, the slowest
@@ -569,7 +588,8 @@ def _control_lines(results: dict) -> list:
     lines = [f"## Control quantities, the geometric term, measured springs (issue 23)", "",
              f"Per pose: {ct['poses']} seeded poses of the N = 201 workspace (geometry A, solution all 1s); the "
              "ratio is the control range's time over the ln det range's on the same poses and case, wall time "
-             f"and CPU time (goal <= {goal['control_over_lndet']:g}x).", "",
+             f"and CPU time (goal <= {goal['control_over_lndet']:g}x): the median over rounds of ln det and then "
+             "the four ranges, each ratio within its round; the times are the rounds' medians.", "",
              "| design, case | m | ln det / pose | " + " | ".join(f"{q} / pose (ratio)" for q, _ in CONTROL_QUANTITIES)
              + " |", "|---|---|---|" + "---|" * len(CONTROL_QUANTITIES)]
     worst = 0.0
