@@ -710,25 +710,26 @@ def _isotropy_upper(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _model_parts(u0, u1, t, upper, P, qv, basis, geometric, Gc, Gu, r, g, H):
+    """One quadratic model of ``u . w - t mu`` (:func:`_quadratic_model`, lower or ``upper``): its constant, its
+    gradient ``(g0, g1)`` and the largest size of its curvature term over the box, ``sum |H_ab| r_a r_b / 2``."""
+    m = r.size
+    const = _quadratic_model(u0, u1, t, upper, P, qv, basis, geometric, Gc, Gu, m, g, H)
+    curv = np.abs(H[0, 0]) * r[0] * r[0]
+    if m == 2:
+        curv += 2.0 * np.abs(H[0, 1]) * r[0] * r[1] + np.abs(H[1, 1]) * r[1] * r[1]
+    return const, g[0], g[1] if m == 2 else 0.0, 0.5 * curv
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _model_linear_part(u0, u1, t, P, qv, basis, geometric, Gc, Gu, r, g, H):
     r"""The mean of the lower and upper quadratic models of ``u . w - t mu`` (:func:`_quadratic_model`) without
     their curvature: ``(const, g0, g1)``, and ``R``, the largest distance of either model from that affine part
     over the box, so that ``u . w - t mu`` lies within ``R`` of it everywhere on the box."""
-    m = r.size
-    cl = _quadratic_model(u0, u1, t, False, P, qv, basis, geometric, Gc, Gu, m, g, H)
-    gl0 = g[0]
-    gl1 = g[1] if m == 2 else 0.0
-    hl = np.abs(H[0, 0]) * r[0] * r[0]
-    if m == 2:
-        hl += 2.0 * np.abs(H[0, 1]) * r[0] * r[1] + np.abs(H[1, 1]) * r[1] * r[1]
-    cu = _quadratic_model(u0, u1, t, True, P, qv, basis, geometric, Gc, Gu, m, g, H)
-    gu0 = g[0]
-    gu1 = g[1] if m == 2 else 0.0
-    hu = np.abs(H[0, 0]) * r[0] * r[0]
-    if m == 2:
-        hu += 2.0 * np.abs(H[0, 1]) * r[0] * r[1] + np.abs(H[1, 1]) * r[1] * r[1]
-    R = 0.5 * (cu - cl) + 0.5 * np.abs(gu0 - gl0) * r[0] + 0.5 * mx(hl, hu)
-    if m == 2:
+    cl, gl0, gl1, hl = _model_parts(u0, u1, t, False, P, qv, basis, geometric, Gc, Gu, r, g, H)
+    cu, gu0, gu1, hu = _model_parts(u0, u1, t, True, P, qv, basis, geometric, Gc, Gu, r, g, H)
+    R = 0.5 * (cu - cl) + 0.5 * np.abs(gu0 - gl0) * r[0] + mx(hl, hu)
+    if r.size == 2:
         R += 0.5 * np.abs(gu1 - gl1) * r[1]
     return 0.5 * (cl + cu), 0.5 * (gl0 + gu0), 0.5 * (gl1 + gu1), R
 
