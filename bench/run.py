@@ -301,6 +301,20 @@ def table_section(cfg: dict, log) -> dict:
     return out
 
 
+def _difference(a, b):
+    """``a - b`` per pose, 0 where both are the same value (both ``-inf``: the geometric term's minimum, which both
+    paths found unbounded), NaN where either is NaN (an infeasible pose); without NumPy's warning for ``inf - inf``."""
+    with np.errstate(invalid="ignore"):
+        return np.where(a == b, 0.0, a - b)
+
+
+def _extreme(fn, x):
+    """``fn`` (``np.min`` or ``np.max``) over the entries of ``x`` that are not NaN, as a float (an infinity is a
+    difference: one path found the minimum unbounded, the other not); None where every entry is NaN."""
+    x = x[~np.isnan(x)]
+    return float(fn(x)) if x.size else None
+
+
 def loaded_section(cfg: dict, log) -> dict:
     """Issue 11: the certified optimiser under a load against the old general path (one SLSQP per pose)."""
     r, l, e = PAPER_GEOMETRIES["A"]
@@ -320,8 +334,8 @@ def loaded_section(cfg: dict, log) -> dict:
         base_t, _, base_c, base = timed(lambda: general_path.general_path(conf, load=load, geometric=geometric),
                                         repeats=1)
         feas, bmin, bmax = base
-        gap_max = ours.maximum.lndet - bmax
-        gap_min = bmin - ours.minimum.lndet
+        gap_max = _difference(ours.maximum.lndet, bmax)
+        gap_min = _difference(bmin, ours.minimum.lndet)
         out["cases"][label] = {
             "design": did, "solution": list(sol), "load": list(load), "geometric": geometric, "poses": n,
             "ours_per_pose_s": ours_t / n, "ours_per_pose_cpu_s": ours_c / n,
@@ -331,8 +345,8 @@ def loaded_section(cfg: dict, log) -> dict:
             "ratio": base_t / ours_t, "ratio_workspace": (base_t / n) / (full_t / ws.n_points),
             "certified": float(np.mean(full.certified)), "worst_gap": float(np.nanmax(full.gap)),
             # ours minus the old path: >= -gap means ours is at least as good (the old path is local)
-            "max_ours_minus_old": float(np.nanmin(gap_max)), "max_old_minus_ours_best": float(np.nanmax(gap_max)),
-            "min_old_minus_ours": float(np.nanmin(gap_min)),
+            "max_ours_minus_old": _extreme(np.min, gap_max), "max_old_minus_ours_best": _extreme(np.max, gap_max),
+            "min_old_minus_ours": _extreme(np.min, gap_min),
             "old_path_beats_certificate": int(np.sum((bmax > ours.maximum.bound + 1e-9) |
                                                      (bmin < ours.minimum.bound - 1e-9))),
         }
