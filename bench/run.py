@@ -487,7 +487,7 @@ def control_section(cfg: dict, log) -> dict:
             # b16bef8 and 296e188 the same code's ratios moved by up to 1.7x between two runs)
             rounds = {"lndet": []}
             results = {}
-            for k in range(max(1, int(cfg["repeats"]))):
+            for _ in range(max(1, int(cfg["repeats"]))):
                 _, lt_k, lc_k, _ = timed(lambda: stiffness_range(conf, load=load), repeats=1)
                 rounds["lndet"].append((lt_k[0], lc_k))
                 for q, direction in CONTROL_QUANTITIES:

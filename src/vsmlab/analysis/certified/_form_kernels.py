@@ -786,9 +786,12 @@ def _lambda_min_models(target, f_lo, P, cap_t, h_t, cells_t, soff, sp, log2, slo
                        kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, tse, ty, tg, tq, qg, qH, qat,
                        qv, v0, v1, gap_lo):
     r"""``lambda_min``'s lower bound from the quadratic models, in its minimum's search (with its threshold
-    ``target``): ``lambda_min = mu - |w| = -(|w| - 1 mu)``, so the sub-sectors' upper models of ``|w| - t mu`` at ``t
-    = 1`` (:func:`_quadratic_isotropy_hi`) bound it from below, used only where every sub-sector passes the target.
-    Returns ``f_lo``, tightened where that applies (every spring with a curvature enclosure, ``w``'s sector known)."""
+    ``target``): first the models of ``s`` and ``q`` together (:func:`_lambda_min_quadratic`, with the centre's top
+    eigenvector ``(v0, v1)`` and ``gap_lo <= p - s`` on the box); where that falls short of the target, ``lambda_min
+    = mu - |w| = -(|w| - 1 mu)``, so the sub-sectors' upper models of ``|w| - t mu`` at ``t = 1``
+    (:func:`_quadratic_isotropy_hi`) bound it from below, used only where every sub-sector passes the target.
+    Returns ``f_lo``, tightened where that applies (every spring with a curvature enclosure; the sub-sectors also
+    need ``w``'s sector)."""
     _second_order_data(P, cap_t, h_t, cells_t, soff, sp, log2, slopes, voff, joint, caps, tc, tr, kc, kerr, tse, ty,
                        tq)
     if not ty[0][0]:
