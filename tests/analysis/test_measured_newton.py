@@ -8,6 +8,8 @@ what they save changes no result.
   :meth:`LndetProblem.gradient_hessian`; the 1-D pseudo-inverse is ``np.linalg.pinv``'s, bit for bit.
 - Without a load the interior of the maximum is searched over its half ``u_0 >= 0``: the same maximum, within
   the certificate, certified where the whole interior's search is.
+- The 2-D cones' Newton steps read the law's interpolated point values, the bounds its exact ones: the minima of
+  steps on the exact values to 1e-10, the same poses certified.
 """
 
 from __future__ import annotations
@@ -124,3 +126,27 @@ def test_the_compiled_steps_keep_the_numpy_loops_results(case):
     assert np.all(compiled.value[both] >= loop.bound[both] - 1e-12)
     assert np.all(loop.value[both] >= compiled.bound[both] - 1e-12)
     assert abs(int(compiled.certified.sum()) - int(loop.certified.sum())) <= max(2, cfg.n_poses // 100)
+
+
+def test_the_steps_interpolated_values_keep_the_exact_steps_results(case_2d, monkeypatch):
+    """The 2-D cones' Newton steps read a measured law's interpolated point values (``_interpolated_points``), the
+    bounds its exact ones: the same minima to 1e-10 as steps on the exact values, the bounds still valid (each
+    result within the other's certificate) and the same poses certified; the pack itself is left exact."""
+    mech, cfg, space, _, for_min, caps = case_2d  # 2-D cones: the compiled steps (1-D ones run the NumPy loop)
+    assert space.basis.shape[2] == 2
+    prob = LndetProblem(cfg.A, space.basis, np.zeros(cfg.A.shape[:1] + (len(caps),)), caps, for_min, None)
+    exact = prob.packed
+    kinds = exact[10][0].copy()
+    assert np.any(kinds == 1)  # the noisy law's table has exact point values (else the test shows nothing)
+    steps = _faces._interpolated_points(exact)
+    assert not np.any(steps[10][0]) and np.array_equal(exact[10][0], kinds)
+    assert all(a is b for a, b in zip(steps[:10], exact[:10]))
+    interpolated = _faces.cone_minimum(cfg.A, space.basis, caps, for_min, TOL)
+    monkeypatch.setattr(_faces, "_interpolated_points", lambda packed: packed)
+    exact_steps = _faces.cone_minimum(cfg.A, space.basis, caps, for_min, TOL)
+    np.testing.assert_array_equal(interpolated.certified, exact_steps.certified)
+    both = interpolated.certified
+    assert np.mean(both) > 0.9
+    np.testing.assert_allclose(interpolated.value[both], exact_steps.value[both], rtol=0, atol=1e-10)
+    assert np.all(interpolated.value[both] >= exact_steps.bound[both] - 1e-12)
+    assert np.all(exact_steps.value[both] >= interpolated.bound[both] - 1e-12)

@@ -1500,8 +1500,8 @@ def _cone_step(P, xr, X, h, f, g_at, basis, tau0, caps, m2, subsets, pk, settle,
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterations, settle, steps, short, inside,
-                prune, f_out, stopped):
+def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, pk_steps, reach, iterations, settle, steps, short,
+                inside, prune, f_out, stopped):
     """``_faces._projected_newton`` with ``cone_minimum``'s pruning, compiled: projected Newton steps for the
     minimum of ``f`` (:func:`_point_fg`, row ``r`` the problem's pose ``r``) over the boxes ``[0, hi]`` (R, d),
     ``d`` 1 or 2, from ``x`` (R, d), which ends at each row's last point; ``f_out`` (R,) its value.
@@ -1515,7 +1515,9 @@ def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterati
     sums to under ``settle``, or after ``iterations``; or once, after an iteration, its tangent bound at its
     point moved ``inside`` (times ``hi``) into the cone (:func:`_cone_tangent`), with every torque within
     ``reach (1 - 1e-12)``, passes its pose's best value by ``prune``: that bound into ``stopped`` (NaN for the
-    other rows).  Only the point of a tangent plane comes from the steps: no bound relies on it.
+    other rows).  Only the point of a tangent plane comes from the steps: no bound relies on it.  The steps read
+    their point values from ``pk_steps``, the bounds from ``pk`` (the same tables; ``cone_minimum`` passes a
+    measured law's interpolated values for the steps, its exact ones for the bounds).
     """
     R, d = x.shape
     p = caps.size
@@ -1554,7 +1556,7 @@ def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterati
             for q in range(1, d):
                 h[r] = mx(h[r], hi[r, q])
             h[r] *= 1e-7
-            f_out[r] = _point_fg(r, x[r], basis, tau0, caps, m2, subsets, pk, k, s, E, g_at[r])
+            f_out[r] = _point_fg(r, x[r], basis, tau0, caps, m2, subsets, pk_steps, k, s, E, g_at[r])
             stopped[r] = np.nan
             live[r] = True
         for _ in range(iterations):
@@ -1562,7 +1564,7 @@ def cone_newton(group, x, hi, basis, tau0, caps, m2, subsets, pk, reach, iterati
             for r in range(r0, r1):
                 if live[r]:
                     moved, f_out[r] = _cone_step(r, x[r], hi[r], h[r], f_out[r], g_at[r], basis, tau0, caps, m2,
-                                                 subsets, pk, settle, steps, short, k, s, E, g, gp, gm, gc, gf, at,
+                                                 subsets, pk_steps, settle, steps, short, k, s, E, g, gp, gm, gc, gf, at,
                                                  cand, H, Hs, inv, step, held)
                     live[r] = moved
                     any_live = any_live or moved
@@ -2033,7 +2035,7 @@ def load_kernels(*, control: bool = True) -> None:
                      np.ones((N, 1)), np.array([[0, 1]], dtype=np.int64), pk, enclose, np.zeros((1, 1), dtype=np.bool_),
                      np.empty((B, 2)), np.empty((B, 2, d)))
     cone_newton(np.zeros(B, dtype=np.int64), np.full((B, d), 0.5), np.ones((B, d)), np.ones((B, p, d)),
-                np.zeros((B, p)), np.ones(p), np.ones((B, 1)), np.array([[0, 1]], dtype=np.int64), pk, np.ones(p), 2,
+                np.zeros((B, p)), np.ones(p), np.ones((B, 1)), np.array([[0, 1]], dtype=np.int64), pk, pk, np.ones(p), 2,
                 1e-8, np.ones(1), np.full(1, 0.5), 1e-9, 1e-7, np.empty(B), np.empty(B))
     if not control:
         return
