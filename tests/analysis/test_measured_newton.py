@@ -129,7 +129,7 @@ def test_the_compiled_steps_keep_the_numpy_loops_results(case):
 
 
 def test_the_steps_interpolated_values_keep_the_exact_steps_results(case_2d, monkeypatch):
-    """The 2-D cones' Newton steps read a measured law's interpolated point values (``_interpolated_points``), the
+    """The 2-D cones' Newton steps read a measured law's interpolated point values (``LndetProblem.packed_interpolated``), the
     bounds its exact ones: the same minima to 1e-10 as steps on the exact values, the bounds still valid (each
     result within the other's certificate) and the same poses certified; the pack itself is left exact."""
     mech, cfg, space, _, for_min, caps = case_2d  # 2-D cones: the compiled steps (1-D ones run the NumPy loop)
@@ -138,11 +138,11 @@ def test_the_steps_interpolated_values_keep_the_exact_steps_results(case_2d, mon
     exact = prob.packed
     kinds = exact[10][0].copy()
     assert np.any(kinds == 1)  # the noisy law's table has exact point values (else the test shows nothing)
-    steps = _faces._interpolated_points(exact)
+    steps = prob.packed_interpolated
     assert not np.any(steps[10][0]) and np.array_equal(exact[10][0], kinds)
     assert all(a is b for a, b in zip(steps[:10], exact[:10]))
     interpolated = _faces.cone_minimum(cfg.A, space.basis, caps, for_min, TOL)
-    monkeypatch.setattr(_faces, "_interpolated_points", lambda packed: packed)
+    monkeypatch.setattr(LndetProblem, "packed_interpolated", property(lambda self: self.packed))
     exact_steps = _faces.cone_minimum(cfg.A, space.basis, caps, for_min, TOL)
     np.testing.assert_array_equal(interpolated.certified, exact_steps.certified)
     both = interpolated.certified

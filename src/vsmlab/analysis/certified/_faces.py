@@ -696,13 +696,16 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS,
         x, f = _projected_newton(prob, idx, x, Xr, iterations, tol, prune=dominated)
     else:
         # the same steps and pruning compiled, the cones of a pose together: 4R^RR's noisy-law workspaces, N = 201,
-        # 16 solutions, one process: cone_minimum 1.53 -> 1.16 s (the measured law's point values, a PCHIP
-        # inverted by Newton steps, are most of what is left)
+        # 16 solutions, one process: cone_minimum 1.53 -> 1.16 s.  The steps read the tables' interpolated point
+        # values (packed_interpolated), the bounds the exact ones: a measured law's exact values, a PCHIP inverted
+        # by Newton steps, were most of what was left (the same workspaces in two batches, five runs each:
+        # cone_minimum 1.09-1.24 s of CPU with them, 0.86-0.91 s with the interpolant's; the minima within 7e-13
+        # of the exact steps' and every pose certified alike)
         from ._kernels import cone_newton  # here: see the note on the imports of _problem
         f = np.empty(M)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             cone_newton(pose.astype(np.int64), x, np.ascontiguousarray(Xr), prob.basis, prob.tau0, prob.caps, prob.m2,
-                        prob.subsets, prob.packed, _interpolated_points(prob.packed),
+                        prob.subsets, prob.packed, prob.packed_interpolated,
                         np.ascontiguousarray(reach, dtype=float), int(iterations),
                         _CONE_SETTLED * tol, _CONE_STEPS, _CONE_SHORT_STEPS, _CONE_INSIDE, _CONE_PRUNE * tol, f,
                         stopped_bound)
@@ -736,20 +739,6 @@ def cone_minimum(A, basis, caps, tables, tol, iterations: int = CONE_ITERATIONS,
     with np.errstate(invalid="ignore"):
         certified = pose_ok & np.isfinite(best) & (value - lower <= tol)
     return _result(value, u, lower, certified)
-
-
-def _interpolated_points(packed):
-    """``packed`` (:attr:`._kernels.PackedTables.arrays`) with every table's point values interpolated: a measured
-    law's exact ones invert its PCHIP by Newton steps per torque, some 3 times the interpolant's cost, for values
-    the interpolant has to some 2e-9 (relative; the noisy 30-sample law's table, 4096 cells), far inside the
-    tolerance.  For the cone minimum's Newton steps, which find the points of its tangent planes only: the bounds
-    there, and the values reported, keep the exact tables (4R^RR's noisy-law workspaces, N = 201, 16 solutions
-    in two batches, one process, five runs each: cone_minimum 1.09-1.24 s of CPU before, 0.86-0.91 s with these;
-    the minima within 7e-13 of the exact steps' and every pose certified alike)."""
-    kinds = packed[10][0]
-    if not np.any(kinds):
-        return packed
-    return packed[:10] + ((np.zeros_like(kinds),) + tuple(packed[10][1:]),)
 
 
 def _outside_bound(A, caps, tables, reach):

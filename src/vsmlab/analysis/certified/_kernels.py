@@ -79,6 +79,11 @@ class PackedTables:
         the blocks' flat node values and slopes, and per table the sub-cells of a block (0: none).
     arrays : tuple
         All of these in the order the kernels take them.
+    interpolated_arrays : tuple
+        ``arrays`` with every table's point values interpolated (no table of kind 1): a measured law's exact ones
+        invert its PCHIP by Newton steps per torque, some 3 times the interpolant's cost, for values the
+        interpolant has to some 2e-9 (relative; the noisy 30-sample law's table, 4096 cells).  For steps that only
+        look for a point (:func:`cone_newton`'s); ``arrays`` itself where no table has exact point values.
     """
 
     def __init__(self, tables):
@@ -149,6 +154,9 @@ class PackedTables:
         #: the arrays in the order the kernels take them
         self.arrays = (self.cap, self.h, self.cells, self.value_offset, self.sparse_offset, self.values,
                        self.slopes, self.sparse, self.log2, self.joint, self.pchip)
+        kind = self.pchip[0]
+        self.interpolated_arrays = (self.arrays if not np.any(kind) else
+                                    self.arrays[:-1] + ((np.zeros_like(kind),) + self.pchip[1:],))
 
 
 _PACKS: dict = {}

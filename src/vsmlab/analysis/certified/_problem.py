@@ -229,6 +229,16 @@ class LndetProblem:
             self._packed = pack_tables(self._tables).arrays
         return self._packed
 
+    @property
+    def packed_interpolated(self):
+        """:attr:`packed` with every table's point values interpolated
+        (:attr:`._kernels.PackedTables.interpolated_arrays`): for Newton steps that only look for a point; None for
+        a problem built with ``compiled=False``."""
+        if not self._compiled:
+            return None
+        from ._kernels import pack_tables  # here: see the note on the imports
+        return pack_tables(self._tables).interpolated_arrays
+
     # -- torques --------------------------------------------------------------------------------------
     def torques(self, pose, c):
         return self.tau0[pose] + np.einsum("bpa,ba->bp", self.basis[pose], c)
