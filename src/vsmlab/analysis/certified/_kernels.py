@@ -24,13 +24,16 @@ threads run them in parallel where processes cannot be forked.
 The tables of a problem are packed side by side (:func:`pack_tables`): flat node values and slopes, and the
 flat sparse tables of :class:`EvenFunctionTable` (levels, cells, 7), with each table's offsets.  Numba caches
 the compiled code next to this file (:func:`load_kernels` fills the cache; :func:`kernels_cached` tells whether
-it is filled for the current source).
+it is filled for the current source); importing this module drops the cache of every kernel module when any of
+their sources changed (:mod:`._kernel_cache`: Numba itself checks only a kernel's own file).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from ._kernel_cache import keep_current
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "hermite_values",
            "refined_values", "cone_newton", "contract_box", "contract_scratch", "table_scratch", "torque_ranges", "table_bounds",
@@ -2068,3 +2071,9 @@ def kernels_cached(*, control: bool = True):
     from ._form_kernels import form_kernels_cached
     forms = form_kernels_cached()
     return None if forms is None else cached and forms
+
+
+# Numba drops a kernel's cache when its own file changes, not when a helper that it inlines from this module does:
+# before any kernel of this module, _form_kernels or _chord_kernels is compiled or loaded (at its first call), the
+# caches of all three go if any of their sources changed since the last check (_kernel_cache)
+keep_current(hermite_values)
