@@ -6,7 +6,10 @@
 - the conditions under which the minimum is at ``z = 0`` and the maximum on the polytope's boundary hold
   exactly where their proof does (no load, no geometric term, stiffening laws; not for the anisotropy);
 - the anisotropy's polish from several seeds reaches isotropy where it is reachable, and the poses it skips
-  (``isotropy_excluded``) hold no isotropic ``K_x``.
+  (``isotropy_excluded``) hold no isotropic ``K_x``;
+- the anisotropy's incumbents before its interior search: the gradient of ``t = |w| / mu`` against finite
+  differences, the start inside the polygon reaching isotropic points the seeds miss, and the Newton steps on
+  ``t`` reaching the local minima of an independent search while leaving blocked boundary points alone.
 """
 
 import numpy as np
@@ -183,7 +186,7 @@ def test_anisotropy_polish_from_several_seeds_reaches_isotropy():
     ss = _space("4R^RR", None, n=40, seed=0)
     N = ss.n_poses
     faces0 = D._faces(ss, 0)
-    gp, gz, vals = D._seeds(ss, faces0, "anisotropy", None)
+    gp, gz, vals, _ = D._seeds(ss, faces0, "anisotropy", None)
     best, index = D._best(gp, -vals, N)
     bz = gz[index]
     one, _ = D._polish_isotropy(ss, "anisotropy", -1.0, best, bz, np.arange(N))
@@ -260,3 +263,127 @@ def test_mirror_symmetry_holds_and_halving_the_faces_keeps_the_ranges(monkeypatc
         for a, b in ((half, full), (full, half)):
             assert np.all(a.minimum.bound <= b.minimum.value * (1 + 1e-12))
             assert np.all(a.maximum.bound >= b.maximum.value * (1 - 1e-12))
+
+
+@pytest.mark.parametrize("did,load,geometric", [("4R^RR", None, False), ("4R^RR", LOAD, False),
+                                                ("2R^R^R", LOAD, False), ("4R^RR", LOAD, True)])
+def test_ratio_gradient_matches_finite_differences(did, load, geometric):
+    """``_ratio_gradient`` (the gradient of ``t = |w| / mu`` that the Newton steps before the anisotropy's
+    interior search read) against central differences of ``t`` itself, at random feasible points."""
+    from vsmlab.analysis.certified._spring_space import grid_points
+    cfg = _config(did, n=30, seed=4)
+    ss = spring_space(cfg.subset(cfg.valid), load=load, geometric=geometric)
+    gp, gz = grid_points(ss, 7, vertices=False)
+    rng = np.random.default_rng(1)
+    pick = rng.choice(gp.size, size=min(150, gp.size), replace=False)
+    gp, gz = gp[pick], gz[pick]
+    _, half = initial_box(ss)
+    h = 1e-5 * half[gp]
+
+    def t_of(z):
+        K = spring_state(ss, gp, z, energy=False, derivatives=False).K
+        return np.hypot(0.5 * (K[:, 0, 0] - K[:, 1, 1]), K[:, 0, 1]) / (0.5 * (K[:, 0, 0] + K[:, 1, 1]))
+
+    g = D._ratio_gradient(ss, gp, gz)
+    fd = np.empty_like(g)
+    inside = np.ones(gp.size, dtype=bool)
+    for a in range(ss.m):
+        e = np.zeros_like(gz)
+        e[:, a] = h[:, a]
+        inside &= ss.feasible(gp, gz + e, 0.0) & ss.feasible(gp, gz - e, 0.0)
+        fd[:, a] = (t_of(gz + e) - t_of(gz - e)) / (2.0 * h[:, a])
+    ok = inside & (t_of(gz) > 1e-3)  # away from isotropy, where t has a gradient
+    assert ok.sum() > 50
+    scale = np.abs(fd[ok]).max(axis=1, keepdims=True) + 1e-12
+    assert np.all(np.abs(g[ok] - fd[ok]) <= 1e-5 * scale), np.abs(g[ok] - fd[ok]).max()
+
+
+def _ws_space(did, cells, step):
+    """Every ``step``-th point of the fitted workspace (``cells`` across) of the default map of ``did`` (geometry
+    0.4, 0.4, 0.5), as a spring space without a load, and the configuration behind it."""
+    from vsmlab.analysis import workspace_fitted
+    mech = vsmlab.design(did, r=0.4, l=0.4, e=0.5)
+    ws = workspace_fitted(mech, (1,) * mech.n_legs, cells)
+    cfg = ws.config.subset(np.arange(0, ws.n_points, step))
+    return spring_space(cfg.subset(cfg.valid)), cfg
+
+
+def test_midpoint_start_finds_isotropy_that_the_seeds_miss():
+    """The isotropy polish's start inside the polygon (``_isotropy_midpoints``) reaches isotropic points that the
+    four best seeds do not, and never makes an incumbent worse."""
+    ss, _ = _ws_space("4R^RR", 120, 7)
+    N = ss.n_poses
+    faces0 = D._faces(ss, 0)
+    gp, gz, vals, vertex = D._seeds(ss, faces0, "anisotropy", None)
+    score = np.where(np.isnan(vals), -np.inf, -vals)
+    best, index = D._best(gp, score, N)
+    bz = gz[np.maximum(index, 0)]
+    poses = np.flatnonzero(~D.isotropy_excluded(ss))
+    order = np.lexsort((-score, gp))
+    rank = np.arange(gp.size) - np.searchsorted(gp[order], gp[order])
+    pick = order[(rank >= 1) & (rank < D._POLISH_STARTS)]
+    seeds = (gp[pick], gz[pick], score[pick])
+    four, _ = D._polish_isotropy(ss, "anisotropy", -1.0, best, bz, poses, starts=seeds)
+    mid = D._isotropy_midpoints(ss, gp, gz, score, vertex, poses[-best[poses] > 1 + 1e-6])
+    assert np.all(ss.feasible(mid[0], mid[1], 1e-12)), "a start outside the polygon"
+    both, _ = D._polish_isotropy(ss, "anisotropy", -1.0, best, bz, poses,
+                                 starts=tuple(np.concatenate([a, b]) for a, b in zip(seeds, mid)))
+    assert np.all(both >= four)
+    gained = (-both <= 1 + 1e-9) & ~(-four <= 1 + 1e-9)
+    assert gained.sum() >= 3, f"the midpoint start reached {gained.sum()} more isotropic points"
+
+
+def test_ratio_newton_reaches_local_minima_and_skips_blocked_boundary_points():
+    """The Newton steps on ``t`` before the anisotropy's interior search (``_ratio_newton``), from the polished
+    incumbents as ``_extreme`` has them: no incumbent gets worse; where the steps moved one to an interior point
+    its anisotropy is, for most poses, that of an independent local search from the same start (Nelder-Mead on
+    the exact values) to 1e-6, and the gradient of ``t`` fell by orders of magnitude; an incumbent on the
+    boundary from which ``t`` decreases only outwards is left as it was."""
+    from scipy.optimize import minimize
+    ss, _ = _ws_space("4R^RR", 120, 7)
+    N = ss.n_poses
+    faces0 = D._faces(ss, 0)
+    gp, gz, vals, vertex = D._seeds(ss, faces0, "anisotropy", None)
+    score = np.where(np.isnan(vals), -np.inf, -vals)
+    best, index = D._best(gp, score, N)
+    bz = gz[np.maximum(index, 0)]
+    best, bz = D._polish_isotropy(ss, "anisotropy", -1.0, best, bz, np.flatnonzero(~D.isotropy_excluded(ss)))
+    new, nz = D._ratio_newton(ss, best, bz, 1e-6)
+    assert np.all(new >= best)
+    moved = np.any(nz != bz, axis=1)
+    t = ss.torques(np.arange(N), nz)
+    interior = np.all(np.abs(t) < ss.caps * (1 - 1e-6), axis=1)
+    sel = np.flatnonzero(moved & interior)
+    assert sel.size >= 20
+    g0 = np.linalg.norm(D._ratio_gradient(ss, sel, bz[sel]), axis=1)
+    g1 = np.linalg.norm(D._ratio_gradient(ss, sel, nz[sel]), axis=1)
+    assert np.median(g1 / g0) < 1e-3, np.median(g1 / g0)
+
+    def r_of(p, z):
+        if not ss.feasible(np.array([p]), z[None], 0.0)[0]:
+            return np.inf
+        return D.quantity_values(spring_state(ss, np.array([p]), z[None], energy=False, derivatives=False).K,
+                                 "anisotropy")[0]
+
+    rng = np.random.default_rng(0)
+    check = rng.choice(sel, size=min(40, sel.size), replace=False)
+    _, half = initial_box(ss)
+    agree = compared = 0
+    for p in check:
+        fit = minimize(lambda z: r_of(p, z), bz[p], method="Nelder-Mead",
+                       options=dict(xatol=1e-10 * half[p].max(), fatol=1e-14, maxiter=4000,
+                                    initial_simplex=bz[p] + np.array([[0, 0], [1e-3, 0], [0, 1e-3]]) * half[p]))
+        tf = ss.torques(np.array([p]), fit.x[None])[0]
+        if not np.all(np.abs(tf) < ss.caps * (1 - 1e-6)):
+            continue  # Nelder-Mead slid to the boundary: the edges' search, not these steps, finds that minimum
+        compared += 1
+        agree += -new[p] <= fit.fun * (1 + 1e-6)
+    assert compared >= 10
+    assert agree >= 0.8 * compared, f"{agree} of {compared} Newton minima as low as Nelder-Mead's"
+    # an incumbent at a vertex or an edge whose descent points out of the polygon: unchanged
+    t0 = ss.torques(np.arange(N), bz)
+    descent = -D._ratio_gradient(ss, np.arange(N), bz)
+    dt = np.einsum("rsm,rm->rs", ss.basis, descent)
+    blocked = np.any((np.abs(t0) >= ss.caps * (1 - 1e-9)) & (t0 * dt > 0), axis=1) & (-best > 1 + 1e-6)
+    assert blocked.any()
+    assert np.array_equal(nz[blocked], bz[blocked]) and np.array_equal(new[blocked], best[blocked])

@@ -644,6 +644,105 @@ def _newton_convex(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int
     step is kept where it is feasible and lowers the value (the full step truncated by the ratio test, or a half,
     quarter or eighth of it).  Only incumbents change.  ``best`` is the score ``-f``.
     """
+    def gradient(rows, z, d_rows):
+        return _form_value_gradient(ss, rows, z, quantity, d_rows)[1]
+
+    return _newton_steps(ss, quantity, best, best_z, poses, d, steps, gradient)
+
+
+def _ratio_gradient(ss: SpringSpace, rows, z):
+    r"""The gradient of ``t = |w| / mu`` at ``z`` (R, m), shape (R, m): ``w = ((K_11 - K_22) / 2, K_12)``, ``mu =
+    (K_11 + K_22) / 2``, so ``lambda_max / lambda_min = (1 + t) / (1 - t)`` and
+
+    .. math:: \nabla t = \frac{\hat w \cdot \nabla w}{\mu} - \frac{t}{\mu} \nabla \mu;
+
+    NaN where ``w = 0`` (an isotropic ``K_x``, where ``t`` has no gradient).  Each row's arithmetic is its own
+    (explicit sums: the same in any batch)."""
+    st = spring_state(ss, rows, z, energy=False)
+    K, dK = st.K, st.dK
+    mu = 0.5 * (K[:, 0, 0] + K[:, 1, 1])
+    w0, w1 = 0.5 * (K[:, 0, 0] - K[:, 1, 1]), K[:, 0, 1]
+    n = np.hypot(w0, w1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dn = (0.5 * (dK[:, :, 0, 0] - dK[:, :, 1, 1]) * (w0 / n)[:, None] + dK[:, :, 0, 1] * (w1 / n)[:, None])
+        return dn / mu[:, None] - (n / (mu * mu))[:, None] * (0.5 * (dK[:, :, 0, 0] + dK[:, :, 1, 1]))
+
+
+#: The anisotropy's minimum on a 2-D control space gets better incumbents before its interior search: the
+#: polish's Levenberg-Marquardt steps towards isotropy start also from the point this fraction of the way from the
+#: vertices' centroid to the best vertex (:func:`_isotropy_midpoints`), and Newton steps on ``t = |w| / mu`` follow
+#: the edges' search (:func:`_ratio_newton`).  Measured on every 20th point of the default map of 4R^RR (geometry
+#: 0.4, 0.4, 0.5; 3,745 poses): the interior search took 197,183 boxes, and 119,823 with the final minima as its
+#: incumbents from the start, so the incumbents it found itself cost the rest; Newton steps alone took it to
+#: 170,531, Newton and the isotropy start to 141,397 (the search had found the isotropic point of 216 poses itself,
+#: at 30,476 boxes; from this fraction Levenberg-Marquardt reached 175 of them, from 0.5 164, from the centroid 3).
+_ISOTROPY_START_FRACTION = 0.3
+#: Newton steps on ``t``: 3 left the boxes of 200 poses of geometry A as 4 did (4R^RR 16,588 and 25,968 against 16,588
+#: and 25,874 boxes without a load and under (0, -5)), 2 took 1-2% more; on the map above 8 steps as many as 4.
+_RATIO_NEWTON_STEPS = 3
+
+
+def _isotropy_midpoints(ss: SpringSpace, gp, gz, score, vertex, poses):
+    """One more start of the polish (:func:`_polish_isotropy`) for each of ``poses``: the point
+    :data:`_ISOTROPY_START_FRACTION` of the way from the centroid of its vertices to its best vertex (the seeds
+    ``gp``, ``gz``, their scores ``score`` and ``vertex`` flags, as :func:`_seeds` gives them), inside the polygon
+    (convex) and away from the vertex, where a Gauss-Newton step often leaves the polygon at once.
+
+    Returns
+    -------
+    pose, z, score : ndarray, shapes (R,), (R, m), (R,)
+    """
+    N = ss.n_poses
+    want = np.zeros(N, dtype=bool)
+    want[poses] = True
+    rows = np.flatnonzero(vertex & want[gp])
+    vp, vz = gp[rows], gz[rows]
+    count = np.bincount(vp, minlength=N)
+    centroid = np.zeros((N, ss.m))
+    for a in range(ss.m):  # per pose, in the vertices' order: the same sums in any batch
+        centroid[:, a] = np.bincount(vp, weights=vz[:, a], minlength=N)
+    centroid /= np.maximum(count, 1)[:, None]
+    _, index = _best(vp, score[rows], N)
+    p = np.flatnonzero(index >= 0)
+    z = centroid[p] + _ISOTROPY_START_FRACTION * (vz[index[p]] - centroid[p])
+    K = spring_state(ss, p, z, energy=False, derivatives=False).K
+    val = -quantity_values(K, "anisotropy")
+    val = np.where(ss.feasible(p, z, 1e-12) & ~np.isnan(val), val, -np.inf)
+    return p, z, val
+
+
+def _ratio_newton(ss: SpringSpace, best, best_z, tol: float):
+    """Newton steps on ``t = |w| / mu`` from the incumbents of the anisotropy's minimum (``best`` the score ``-r``)
+    that are not isotropic to the tolerance ``tol`` (:func:`_newton_steps`; inside the polygon ``t`` is smooth
+    away from isotropy), before the interior search.  An incumbent on the boundary from which ``t`` decreases only
+    outwards (the edges' minimum, a vertex) is left out at the price of one gradient: there the steps end at once
+    (the ratio test cuts a step that leaves the polygon to 0; 2R^R^R, 200 poses: 194 stepped for 1 better
+    incumbent).  Only incumbents change (each a feasible point's exact value): the bounds never read them, and the
+    search prunes against them.
+    """
+    poses = np.flatnonzero(np.isfinite(best) & (-best > 1.0 + tol) & np.all(np.isfinite(best_z), axis=1))
+    z = best_z[poses]
+    descent = -_ratio_gradient(ss, poses, z)
+    t = ss.torques(poses, z)
+    dt = np.einsum("rsm,rm->rs", ss.basis[poses], descent)
+    active = np.abs(t) >= ss.caps * (1.0 - 1e-9)
+    blocked = np.any(active & (t * dt > 0.0), axis=1) | ~np.all(np.isfinite(descent), axis=1)
+    poses = poses[~blocked]
+
+    def gradient(rows, z, d_rows):
+        return _ratio_gradient(ss, rows, z)
+
+    return _newton_steps(ss, "anisotropy", best, best_z, poses, None, _RATIO_NEWTON_STEPS, gradient)
+
+
+def _newton_steps(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int, gradient):
+    """Newton steps from the incumbents of ``poses`` towards a smooth minimum of ``quantity``
+    (:func:`_newton_convex`, :func:`_interior_incumbents`); ``gradient(rows, z, d_rows)`` (R, m) is the gradient of
+    the quantity or of a monotone function of it.  The Hessian is a central difference of it, shifted where it is
+    not positive definite (Levenberg-Marquardt); a step is kept where it is feasible and scores better (the full
+    step truncated by the ratio test, or a half, quarter or eighth of it).  Only incumbents change.  ``best`` is
+    the score ``-f``.
+    """
     poses = poses[np.isfinite(best[poses]) & np.all(np.isfinite(best_z[poses]), axis=1)]
     m = ss.m
     if poses.size == 0 or m == 0:
@@ -669,8 +768,7 @@ def _newton_convex(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int
         pts = pts.reshape(-1, m)
         inside = ss.feasible(pr, pts, 0.0).reshape(R, 1 + 2 * m).all(axis=1)
         pts = np.where(np.repeat(inside, 1 + 2 * m)[:, None], pts, np.repeat(z_act, 1 + 2 * m, axis=0))
-        G = _form_value_gradient(ss, pr, pts, quantity, None if d_act is None else np.repeat(d_act, 1 + 2 * m,
-                                                                                           axis=0))[1]
+        G = gradient(pr, pts, None if d_act is None else np.repeat(d_act, 1 + 2 * m, axis=0))
         G = G.reshape(R, 1 + 2 * m, m)
         g = G[:, 0]
         H = (G[:, 1:1 + m] - G[:, 1 + m:]) / (2.0 * h[act][:, None, None])  # (R, m, m): row a is d g / d z_a
@@ -801,8 +899,12 @@ class FormQuantity:
         The box arithmetic over ``space``, when it is built already (both senses' searches share it).
     """
 
-    #: Levels after which the incumbents are polished towards an isotropic ``K_x`` (:func:`_polish_isotropy`).
-    polish_levels = (4, 10, 16)
+    #: Levels after which the driver asks for better incumbents: none.  The anisotropy's minimum, the one extreme
+    #: that took them (towards an isotropic ``K_x``, at levels 4, 10 and 16 until its incumbents came from
+    #: :func:`_isotropy_midpoints` and :func:`_ratio_newton` before the interior search), now saves no more than 0.5%
+    #: of its boxes with them on 200 poses of 4R^RR and none on 2R^R^R (4% on the map of 4R^RR, where they cost
+    #: as much time as they save), for 3.8 ms of 2R^R^R's 97 ms.
+    polish_levels = ()
     #: ``+inf`` is a value: the anisotropy of a ``K_x`` that is not positive definite.
     infinite_values = True
     #: The driver's vertex witnesses read ``ln det``'s point values: not these quantities'.
@@ -814,11 +916,6 @@ class FormQuantity:
         self.directions = directions
         self.forms = forms
         self.rtol = rtol
-
-    @cached_property
-    def isotropy_excluded(self) -> np.ndarray:
-        """The faces whose pose can reach no isotropic ``K_x`` (:func:`isotropy_excluded`), shape (F,)."""
-        return isotropy_excluded(self.space)
 
     def take(self, index):
         return FormQuantity(self.space.subset(index), self.quantity,
@@ -837,17 +934,7 @@ class FormQuantity:
         return 0.5 if self.quantity == "anisotropy" else 0.45
 
     def polish(self, prob, sense, best, best_u, scale, live):
-        live = live[np.all(np.isfinite(best_u[live]), axis=1)]  # a face's own incumbent, not its pose's seed
-        # the eigenvalues' extremes are polished towards isotropy once, before the faces' searches (_extreme):
-        # polishing every face's incumbent at these levels too changed no box count on 40 poses of 4R^RR and
-        # 2R^R^R, with and without a load, and cost a seventh of lambda_min's explorer map
-        # a 1-D search (a 1-D control space, or an edge of a 2-D one) is left to its boxes (_POLISH_MIN_DIMENSION)
-        if (self.quantity, sense) == ("anisotropy", "min") and self.space.m >= _POLISH_MIN_DIMENSION:
-            # a pose that can reach no isotropic K_x: the polish's steps towards one changed no bound, and its
-            # better incumbents saved fewer boxes than the steps cost (see _extreme)
-            live = live[~self.isotropy_excluded[live]]
-            best, best_u = _polish_isotropy(self.space, self.quantity, -1.0, best, best_u, live)
-        return best, best_u
+        return best, best_u  # never asked (polish_levels is empty): the incumbents are polished before the search
 
 
 #: The extremes that an isotropic ``K_x`` may hold (:func:`_polish_isotropy`).
@@ -1004,6 +1091,8 @@ def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
     z : ndarray, shape (R, m)
     value : ndarray, shape (R,)
         The quantity at ``z`` (NaN where it has none).
+    vertex : ndarray of bool, shape (R,)
+        The seeds that are vertices.
     """
     if _maximum_on_boundary(ss, quantity, "max"):
         gp, gz = np.arange(ss.n_poses), np.zeros((ss.n_poses, ss.m))  # feasible: every torque is 0 there
@@ -1011,11 +1100,12 @@ def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
         gp, gz = grid_points(ss, _SEED_POINTS, vertices=False)  # the vertices come from the 0-faces
     vp, vz = _vertex_points(ss, vertices)
     order = np.argsort(np.concatenate([gp, vp]), kind="stable")
+    vertex = (order >= gp.size)
     gp, gz = np.concatenate([gp, vp])[order], np.concatenate([gz, vz])[order]
     if gp.size == 0:
-        return gp, gz, np.zeros(0)
+        return gp, gz, np.zeros(0), vertex
     K = spring_state(ss, gp, gz, energy=False, derivatives=False).K
-    return gp, gz, quantity_values(K, quantity, None if d is None else d[gp])
+    return gp, gz, quantity_values(K, quantity, None if d is None else d[gp]), vertex
 
 
 def _mirror_symmetric(ss: SpringSpace) -> bool:
@@ -1062,7 +1152,7 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
     sign = 1.0 if sense == "max" else -1.0
     best = np.full(N, -np.inf)
     best_z = np.full((N, m), np.nan)
-    gp, gz, values = seeds
+    gp, gz, values, vertex = seeds
     if gp.size:
         score = sign * values
         score = np.where(np.isnan(score), -np.inf, score)
@@ -1108,10 +1198,16 @@ def _extreme(ss: SpringSpace, faces, seeds, quantity, sense, d, tol, levels, cap
         if starts is not None:
             keep = ~out[starts[0]]
             starts = tuple(a[keep] for a in starts)
+            if m == 2:
+                # and from inside the polygon, where no seed is isotropic to the tolerance
+                more = _isotropy_midpoints(ss, gp, gz, score, vertex, poses[-best[poses] > 1.0 + tol])
+                starts = tuple(np.concatenate([a, b]) for a, b in zip(starts, more))
         best, best_z = _polish_isotropy(ss, quantity, sign, best, best_z, poses, starts=starts)
     if (quantity, sense) in _CONVEX_EXTREMES and m >= _CONVEX_MIN_DIMENSION and not at_zero:
         best, best_z = _newton_convex(ss, quantity, best, best_z, np.arange(N), d)
     for k in range(1, top + 1):
+        if k == m == 2 and (quantity, sense) == ("anisotropy", "min"):
+            best, best_z = _ratio_newton(ss, best, best_z, tol)  # after the edges' search: its minima are incumbents
         search = _chord_face_search if k == 1 and _CHORDS and _chord_applies(faces[k], quantity) else _face_search
         best, best_z, s_k, o_k, feas_k, b_k = search(faces[k], N, quantity, sense, d, tol, levels, cap, best, best_z)
         settled = np.maximum(settled, s_k)
