@@ -300,24 +300,28 @@ def test_ratio_gradient_matches_finite_differences(did, load, geometric):
 
 def _ws_space(did, cells, step):
     """Every ``step``-th point of the fitted workspace (``cells`` across) of the default map of ``did`` (geometry
-    0.4, 0.4, 0.5), as a spring space without a load, and the configuration behind it."""
+    0.4, 0.4, 0.5), as a spring space without a load."""
     from vsmlab.analysis import workspace_fitted
     mech = vsmlab.design(did, r=0.4, l=0.4, e=0.5)
     ws = workspace_fitted(mech, (1,) * mech.n_legs, cells)
     cfg = ws.config.subset(np.arange(0, ws.n_points, step))
-    return spring_space(cfg.subset(cfg.valid)), cfg
+    return spring_space(cfg.subset(cfg.valid))
+
+
+def _anisotropy_seeds(ss):
+    """The anisotropy's seeds of every pose of ``ss`` as ``_extreme`` starts from them: ``gp``, ``gz``, their scores
+    ``-r`` (``-inf`` for NaN), the vertex flags, and every pose's best score and its point."""
+    gp, gz, vals, vertex = D._seeds(ss, D._faces(ss, 0), "anisotropy", None)
+    score = np.where(np.isnan(vals), -np.inf, -vals)
+    best, index = D._best(gp, score, ss.n_poses)
+    return gp, gz, score, vertex, best, gz[np.maximum(index, 0)]
 
 
 def test_midpoint_start_finds_isotropy_that_the_seeds_miss():
     """The isotropy polish's start inside the polygon (``_isotropy_midpoints``) reaches isotropic points that the
     four best seeds do not, and never makes an incumbent worse."""
-    ss, _ = _ws_space("4R^RR", 120, 7)
-    N = ss.n_poses
-    faces0 = D._faces(ss, 0)
-    gp, gz, vals, vertex = D._seeds(ss, faces0, "anisotropy", None)
-    score = np.where(np.isnan(vals), -np.inf, -vals)
-    best, index = D._best(gp, score, N)
-    bz = gz[np.maximum(index, 0)]
+    ss = _ws_space("4R^RR", 120, 7)
+    gp, gz, score, vertex, best, bz = _anisotropy_seeds(ss)
     poses = np.flatnonzero(~D.isotropy_excluded(ss))
     order = np.lexsort((-score, gp))
     rank = np.arange(gp.size) - np.searchsorted(gp[order], gp[order])
@@ -340,13 +344,9 @@ def test_ratio_newton_reaches_local_minima_and_skips_blocked_boundary_points():
     the exact values) to 1e-6, and the gradient of ``t`` fell by orders of magnitude; an incumbent on the
     boundary from which ``t`` decreases only outwards is left as it was."""
     from scipy.optimize import minimize
-    ss, _ = _ws_space("4R^RR", 120, 7)
+    ss = _ws_space("4R^RR", 120, 7)
     N = ss.n_poses
-    faces0 = D._faces(ss, 0)
-    gp, gz, vals, vertex = D._seeds(ss, faces0, "anisotropy", None)
-    score = np.where(np.isnan(vals), -np.inf, -vals)
-    best, index = D._best(gp, score, N)
-    bz = gz[np.maximum(index, 0)]
+    best, bz = _anisotropy_seeds(ss)[4:]
     best, bz = D._polish_isotropy(ss, "anisotropy", -1.0, best, bz, np.flatnonzero(~D.isotropy_excluded(ss)))
     new, nz = D._ratio_newton(ss, best, bz, 1e-6)
     assert np.all(new >= best)

@@ -737,7 +737,7 @@ def _ratio_newton(ss: SpringSpace, best, best_z, tol: float):
 
 def _newton_steps(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int, gradient):
     """Newton steps from the incumbents of ``poses`` towards a smooth minimum of ``quantity``
-    (:func:`_newton_convex`, :func:`_interior_incumbents`); ``gradient(rows, z, d_rows)`` (R, m) is the gradient of
+    (:func:`_newton_convex`, :func:`_ratio_newton`); ``gradient(rows, z, d_rows)`` (R, m) is the gradient of
     the quantity or of a monotone function of it.  The Hessian is a central difference of it, shifted where it is
     not positive definite (Levenberg-Marquardt); a step is kept where it is feasible and scores better (the full
     step truncated by the ratio test, or a half, quarter or eighth of it).  Only incumbents change.  ``best`` is
