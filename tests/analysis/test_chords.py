@@ -79,6 +79,17 @@ def _segments(did, load, k, n=30, seed=6):
     return ss, f, WE
 
 
+def _feasible_range(sp, face):
+    """The feasible coordinates ``[lo, hi]`` of segment ``face`` (``lo > hi``: none)."""
+    b, c = sp.basis[face, :, 0], sp.offset[face]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x, y = (-sp.caps - c) / b, (sp.caps - c) / b
+    free = np.abs(b) > 1e-14
+    if np.any(~free & (np.abs(c) > sp.caps * (1 + 1e-12))):
+        return 1.0, 0.0
+    return np.max(np.minimum(x, y)[free]), np.min(np.maximum(x, y)[free])
+
+
 @pytest.mark.parametrize("did,load,k", [("4R^RR", None, 1), ("2R^R^R", LOAD, 1), ("3R^RR", LOAD, 1)])
 @pytest.mark.parametrize("quantity", QUANTITIES)
 def test_interval_bounds_hold_the_truth(did, load, k, quantity):
@@ -93,13 +104,7 @@ def test_interval_bounds_hold_the_truth(did, load, k, quantity):
     code = CK.QUANTITY_CODES[quantity]
     checked = 0
     for face in np.flatnonzero(f.valid):
-        b, c = basis[face], offset[face]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x, y = (-sp.caps - c) / b, (sp.caps - c) / b
-        free = np.abs(b) > 1e-14
-        if np.any(~free & (np.abs(c) > sp.caps * (1 + 1e-12))):
-            continue
-        lo, hi = np.max(np.minimum(x, y)[free]), np.min(np.maximum(x, y)[free])
+        lo, hi = _feasible_range(sp, face)
         if not lo < hi:
             continue
         for _ in range(4):
@@ -197,3 +202,109 @@ def test_a_pose_whose_chords_run_out_of_budget_is_searched_by_the_boxes(monkeypa
         one = D.directional_range(cfg.subset(np.array([7])), q, **kw)
         np.testing.assert_array_equal(one.maximum.bound, res.maximum.bound[7:8])
         np.testing.assert_array_equal(one.minimum.value, res.minimum.value[7:8])
+
+
+def _exact_ratio_parts(ss, f, face, v):
+    """``|w|`` and ``mu`` of the exact ``K_x`` at points ``v`` of segment ``face``."""
+    z = f.z0[face] + f.T[face, :, 0] * np.asarray(v)[:, None]
+    K = spring_state(ss, np.full(len(v), f.owner[face]), z, energy=False, derivatives=False).K
+    return np.hypot(0.5 * (K[:, 0, 0] - K[:, 1, 1]), K[:, 0, 1]), 0.5 * (K[:, 0, 0] + K[:, 1, 1])
+
+
+def _anisotropy_segments(did, load, n):
+    """:func:`_segments` (``k = 1``) with the kernel's arrays: ``ss, f, WE, sp, pk, basis, offset``."""
+    ss, f, WE = _segments(did, load, 1, n=n)
+    sp = f.space
+    return (ss, f, WE, sp, pack_tables(sp.tables).arrays, np.ascontiguousarray(sp.basis[..., 0]),
+            np.ascontiguousarray(sp.offset))
+
+
+def _random_intervals(f, sp, rng, per_face=4, lengths=(0.3, 0.05, 1e-2, 1e-3)):
+    """Random intervals ``(face, v1, v2)`` inside the feasible part of every valid segment of ``f``."""
+    for face in np.flatnonzero(f.valid):
+        lo, hi = _feasible_range(sp, face)
+        if not lo < hi:
+            continue
+        for _ in range(per_face):
+            L = (hi - lo) * rng.choice(lengths)
+            v1 = lo + rng.uniform() * (hi - lo - L)
+            yield face, v1, v1 + L
+
+
+@pytest.mark.parametrize("did,load", [("4R^RR", None), ("2R^R^R", LOAD), ("3R^RR", LOAD), ("3R^RR", None)])
+def test_ratio_curvature_encloses_the_second_derivative(did, load):
+    """:func:`_chord_kernels._ratio_curvature` encloses ``g''`` of ``g = |w| - t_0 mu`` over its interval for every
+    ``t_0`` of its range: against central differences of the exact ``g`` at points of random intervals."""
+    ss, f, WE, sp, pk, basis, offset = _anisotropy_segments(did, load, 30)
+    cw, code = np.zeros((1, 1)), CK.C_ANISOTROPY
+    rng = np.random.default_rng(11)
+    checked = 0
+    for face, v1, v2 in _random_intervals(f, sp, rng):
+        q1, q2 = np.empty(CK.Q_SIZE), np.empty(CK.Q_SIZE)
+        CK._point(face, v1, offset, basis, WE, cw, code, pk, q1)
+        CK._point(face, v2, offset, basis, WE, cw, code, pk, q2)
+        t1, t2 = np.hypot(q1[0], q1[1]) / q1[2], np.hypot(q2[0], q2[1]) / q2[2]
+        t_lo, t_hi = sorted((t1, t2))
+        t_lo *= 0.9
+        M = 0.0
+        for j in range(offset.shape[1]):
+            ta, tz = offset[face, j] + basis[face, j] * v1, offset[face, j] + basis[face, j] * v2
+            c = CK.curvature_bounds(*pk[:5], pk[6], pk[7], pk[8], pk[9][j], min(ta, tz), max(ta, tz))
+            M += max(abs(c[0]), abs(c[1])) * basis[face, j] ** 2 * WE[face, j, 2]
+        lo, hi = CK._ratio_curvature(face, v1, v2, q1, q2, offset, basis, WE, pk, t_lo, t_hi, M)
+        if not np.isfinite(lo):
+            continue
+        h = 1e-3 * (v2 - v1)
+        v = np.linspace(v1 + h, v2 - h, 41)
+        pts = np.concatenate([v - h, v, v + h])
+        n, mu = _exact_ratio_parts(ss, f, face, pts)
+        for t0 in (t_lo, 0.5 * (t_lo + t_hi), t_hi):
+            g = (n - t0 * mu).reshape(3, -1)
+            d2 = (g[0] - 2 * g[1] + g[2]) / h ** 2
+            # the differences' own error: round-off of g over h^2, and the third derivative's h^2 term
+            err = 1e-12 * np.max(np.abs(mu)) / h ** 2 + 1e-6 * (np.max(np.abs(d2)) + abs(lo) + abs(hi))
+            assert np.all(d2 >= lo - err), f"{did}: g'' below its enclosure"
+            assert np.all(d2 <= hi + err), f"{did}: g'' above its enclosure"
+        checked += 1
+    assert checked >= 30, f"{did}: only {checked} intervals had an enclosure"
+
+
+@pytest.mark.parametrize("did,load", [("4R^RR", None), ("2R^R^R", None), ("2R^R^R", LOAD), ("3R^RR", LOAD),
+                                      ("3R^RR", None)])
+def test_closure_bounds_hold_the_truth(did, load):
+    """Where :func:`_chord_kernels._closure_bound` closes an interval (about a smooth extreme, or at ``v = 0`` of a
+    mirror-symmetric space), no exact anisotropy on a fine grid of it lies beyond its bound, its point lies in the
+    interval and its value is the exact anisotropy there, and the bound is that value to 1e-7 (relative)."""
+    ss, f, WE, sp, pk, basis, offset = _anisotropy_segments(did, load, 60)
+    cw, code = np.zeros((1, 1)), CK.C_ANISOTROPY
+    rng = np.random.default_rng(12)
+    closed = {1.0: 0, -1.0: 0}
+    for face, v1, v2 in _random_intervals(f, sp, rng, per_face=8, lengths=(0.5, 0.2, 0.05, 1e-2)):
+        # intervals about the segment's extremes: shrink the random one about the grid's best point
+        v = np.linspace(v1, v2, 401)
+        n, mu = _exact_ratio_parts(ss, f, face, v)
+        r = (1 + n / mu) / (1 - n / mu)
+        for sign in (1.0, -1.0):
+            k = int(np.argmax(sign * r))
+            a, b = v[max(k - rng.integers(1, 60), 0)], v[min(k + rng.integers(1, 60), v.size - 1)]
+            if D._mirror_symmetric(ss) and rng.uniform() < 0.3 and v1 <= 0.0 < b:
+                a = 0.0  # an interval that starts at v = 0
+            q1, q2 = np.empty(CK.Q_SIZE), np.empty(CK.Q_SIZE)
+            CK._point(face, a, offset, basis, WE, cw, code, pk, q1)
+            CK._point(face, b, offset, basis, WE, cw, code, pk, q2)
+            o = sign * CK._interval_bound(face, a, b, q1, q2, offset, basis, WE, cw, code, sign, pk)
+            qm, qs = np.empty(CK.Q_SIZE), np.empty(CK.Q_SIZE)
+            cb, cv, cr = CK._closure_bound(face, a, b, q1, q2, o, offset, basis, WE, cw, pk, sign,
+                                           bool(rng.uniform() < 0.5), qm, qs)
+            if not np.isfinite(cr):
+                continue
+            assert a <= cv <= b
+            grid = np.linspace(a, b, 2001)
+            n2, mu2 = _exact_ratio_parts(ss, f, face, np.concatenate([grid, [cv]]))
+            r2 = (1 + n2 / mu2) / (1 - n2 / mu2)
+            np.testing.assert_allclose(cr, r2[-1], rtol=1e-9)
+            assert np.all(sign * r2 <= sign * cb + 1e-12 * np.abs(cb)), f"{did}: a value beyond the closure's bound"
+            # the bound is the extreme's value up to the tables' errors
+            assert abs(cb - cr) <= 1e-7 * abs(cr)
+            closed[sign] += 1
+    assert closed[1.0] >= 10 and closed[-1.0] >= 10, f"{did}: closures {closed}"

@@ -22,7 +22,10 @@ tables' value errors at the ends:
 
 ``kappa_s''`` is enclosed over the interval's torques by the table's curvature enclosure
 (:func:`~._kernels.curvature_bounds`: closed-form laws only; the caller checks).  The bound is second order in
-the interval's length whatever the quantity's slope, so no gradient rule is needed.  Each pose's intervals are
+the interval's length whatever the quantity's slope, so no gradient rule is needed.  Near a smooth extreme of the
+anisotropy, where that second order alone would halve the intervals until their sag fell within the tolerance, an
+interval on which ``|w| - t_0 mu`` is convex (a minimum) or concave (a maximum) closes at once about the extreme's
+point (:func:`_closure`: secant steps to it, then the tangent there).  Each pose's intervals are
 searched level by level (bounded, then dropped within the tolerance of the pose's incumbent or halved, the new
 midpoints evaluated), as the box search does; the pose's own budget (``levels`` halvings, ``cap`` live
 intervals) makes it the same alone or in a batch.
@@ -33,7 +36,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import cell_errors, curvature_bounds, mn, mx, value_slope
+from ._kernels import cell_errors, cos_range, curvature_bounds, imul, mn, mx, table_bounds, value_slope
 
 __all__ = ["chord_face_search", "load_chord_kernels", "chord_kernels_cached", "QUANTITY_CODES", "C_KDIR",
            "C_LAMBDA_MAX", "C_LAMBDA_MIN", "C_ANISOTROPY"]
@@ -166,11 +169,24 @@ def _chord_nearest(q1, q2):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _torque_curvature(f, j, v1, v2, offset, basis, pk):
+    """Spring ``j``'s torque range ``[lo, hi]`` over ``[v1, v2]`` on face ``f`` and its table's enclosure of
+    ``kappa''`` there (:func:`~._kernels.curvature_bounds`): ``lo, hi, c_lo, c_hi, smooth``."""
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    b = basis[f, j]
+    ta = offset[f, j] + b * v1
+    tz = offset[f, j] + b * v2
+    lo = mn(ta, tz)
+    hi = mx(ta, tz)
+    c_lo, c_hi, smooth = curvature_bounds(cap_t, h_t, cells_t, voff, soff, slopes, sp, log2, joint[j], lo, hi)
+    return lo, hi, c_lo, c_hi, smooth
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk):
     """The bound on the searched side (``sign`` +1: above, -1: below) of the quantity over ``[v1, v2]`` on face
     ``f``, from the chord of the ends' entries ``q1``, ``q2`` (``Q_SIZE``,); where the quantity's rate keeps its
     sign over the interval, its extreme there is an end's value."""
-    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
     S = offset.shape[1]
     D = v2 - v1
     # lambda_min's maximum and lambda_max's minimum: the eigenvalue is concave (convex) in K, so at every point it is
@@ -203,11 +219,7 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
         b = basis[f, j]
         if b == 0.0:
             continue
-        tb = joint[j]
-        ta = offset[f, j] + b * v1
-        tz = offset[f, j] + b * v2
-        c_lo, c_hi, smooth = curvature_bounds(cap_t, h_t, cells_t, voff, soff, slopes, sp, log2, tb, mn(ta, tz),
-                                              mx(ta, tz))
+        c_lo, c_hi, smooth = _torque_curvature(f, j, v1, v2, offset, basis, pk)[2:]
         if not smooth:
             return np.inf if sign > 0 else -np.inf
         curv = mx(np.abs(c_lo), np.abs(c_hi))
@@ -345,6 +357,222 @@ def _anisotropy_bound(v1, v2, q1, q2, M, sign):
     return _ratio(mx((t_min * mu_min - delta) / (mu_min + delta) * (1.0 - 1e-12), 0.0))
 
 
+#: Secant steps (Illinois) on ``t'`` in :func:`_closure`: from the bracket of an interval on which ``|w| - t_0 mu`` is
+#: convex (concave) they reach the critical point to round-off in some 5 to 8 steps.
+_CLOSURE_STEPS = 12
+#: From this halving of a pose's segments on, an interval whose rate at an end points away from the extreme (its
+#: extreme at that end, where the rate test could not tell) is closed about that end too (:func:`_closure_bound`):
+#: the intervals that border a closed extreme, halved otherwise until their sag fell within the tolerance.  Before
+#: it the attempts cost more than they saved (200 poses of geometry A, the anisotropy's segments, both extremes:
+#: 3R^RR 8,393 -> 6,928 intervals and 8.3 -> 7.8 ms without a load, 15,349 -> 11,035 and 13.9 -> 12.6 ms under (0,
+#: -5); the edges of 4R^RR and 2R^R^R 3-10% fewer, the same time; from the first halving on, the intervals fell
+#: further but the time rose by 10-25%).
+_CLOSURE_END_LEVEL = 4
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _ratio_curvature(f, v1, v2, q1, q2, offset, basis, WE, pk, t_lo, t_hi, M):
+    r"""An enclosure of ``g''`` over ``[v1, v2]`` on face ``f`` for ``g = |w| - t_0 mu`` and every ``t_0`` in ``[t_lo,
+    t_hi]``, from the ends' entries ``q1``, ``q2`` (``M = sum_s |kappa_s''| b_s^2 mh_s`` over the interval); NaN, NaN
+    where it is not known (``w`` may vanish on the interval, or a torque range crosses a kink of a law).
+
+    With ``theta`` the angle of ``w`` and ``phi_s`` that of ``wh_s``, ``|w|'' = w^ . w'' + (w^_perp . w')^2 / |w|``,
+    ``w'' = sum_s kappa_s'' b_s^2 wh_s`` and ``mu'' = sum_s kappa_s'' b_s^2 mh_s``, so
+
+    .. math:: g'' = \sum_s \kappa_s'' b_s^2 m_s (\cos(\theta - \phi_s) - t_0)
+              + \frac{(\sum_s \kappa_s' b_s m_s \sin(\phi_s - \theta))^2}{|w|}
+
+    (``m_s = mh_s = |wh_s|``).  ``kappa_s''`` and ``kappa_s'`` are enclosed over the spring's torques by its table
+    (:func:`~._kernels.curvature_bounds`, :func:`~._kernels.table_bounds`); ``theta`` lies within ``asin(delta /
+    near)`` of the chord's angles (``w`` is within ``delta = M D^2 / 8 + e`` of the chord between the ends' ``w``,
+    whose angles run monotonically between the ends' where it misses 0, ``near`` its least ``|w|``), and ``|w|`` in
+    ``[near - delta, max |w_end| + delta]``.  Widened by ``1e-10`` of the terms for round-off."""
+    cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, joint, pq = pk
+    S = offset.shape[1]
+    D = v2 - v1
+    e = 0.5 * mx(q1[Q_ERR], q2[Q_ERR])
+    delta = M * D * D * 0.125 + e
+    near = _chord_nearest(q1, q2)[0]
+    if not (near - delta > 0.0):
+        return np.nan, np.nan
+    two_pi = 2.0 * np.pi
+    th1 = np.arctan2(q1[Q_W1], q1[Q_W0])
+    dth = np.arctan2(q2[Q_W1], q2[Q_W0]) - th1
+    dth = dth - two_pi * np.floor((dth + np.pi) / two_pi)  # the shorter arc (the chord misses w = 0)
+    beta = np.arcsin(mn(delta / near, 1.0)) * (1.0 + 1e-12) + 1e-15
+    a_lo = mn(th1, th1 + dth) - beta
+    a_hi = mx(th1, th1 + dth) + beta
+    if not (a_hi - a_lo < np.pi):
+        return np.nan, np.nan
+    w_lo = near - delta
+    w_hi = mx(np.hypot(q1[Q_W0], q1[Q_W1]), np.hypot(q2[Q_W0], q2[Q_W1])) + delta
+    g_lo = 0.0
+    g_hi = 0.0
+    p_lo = 0.0
+    p_hi = 0.0
+    scale = 0.0
+    for j in range(S):
+        b = basis[f, j]
+        if b == 0.0:
+            continue
+        lo_t, hi_t, c_lo, c_hi, smooth = _torque_curvature(f, j, v1, v2, offset, basis, pk)
+        if not smooth:
+            return np.nan, np.nan
+        s_lo, s_hi = table_bounds(cap_t, h_t, cells_t, voff, soff, vals, slopes, sp, log2, pq, joint[j], lo_t, hi_t,
+                                  False)[2:]
+        mh = WE[f, j, 2]
+        phi = np.arctan2(WE[f, j, 1], WE[f, j, 0])
+        cl, ch = cos_range(a_lo - phi, a_hi - phi)
+        x_lo, x_hi = imul(c_lo, c_hi, mh * (cl - t_hi), mh * (ch - t_lo))
+        g_lo += x_lo * b * b
+        g_hi += x_hi * b * b
+        # sin(phi - theta) = cos(phi - theta - pi / 2), with phi - theta in [phi - a_hi, phi - a_lo]
+        sl, sh = cos_range(phi - a_hi - 0.5 * np.pi, phi - a_lo - 0.5 * np.pi)
+        k_lo, k_hi = imul(s_lo, s_hi, b * mh, b * mh)
+        y_lo, y_hi = imul(k_lo, k_hi, sl, sh)
+        p_lo += y_lo
+        p_hi += y_hi
+        scale += (mx(np.abs(c_lo), np.abs(c_hi)) * b * b + mx(np.abs(s_lo), np.abs(s_hi)) * np.abs(b)) * mh * 2.0
+    r_lo = mx(mx(p_lo, -p_hi), 0.0)  # the least |w^_perp . w'|
+    r_hi = mx(p_lo * p_lo, p_hi * p_hi)
+    wide = 1e-10 * (scale * (1.0 + t_hi) + r_hi / w_lo)
+    return g_lo + r_lo * r_lo / w_hi - wide, g_hi + r_hi / w_lo + wide
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _closure(f, v1, v2, q1, q2, A, B, offset, basis, WE, cw, pk, sign, M, t_lo, t_hi, mode, qm, qs):
+    r"""The anisotropy's bound over ``[v1, v2]`` on face ``f`` (``sign`` -1: from below, for a minimum; +1: from
+    above) where ``g = |w| - t_0 mu`` is convex (a minimum) or concave (a maximum) over the interval for every ``t_0``
+    in ``[t_lo, t_hi]`` (:func:`_ratio_curvature`), about the point ``v*`` where the extreme of ``t = |w| / mu`` over
+    the interval lies: an end (``mode`` 1: ``v1``, 2: ``v2``) whose rate is 0 (``v = 0`` of a mirror-symmetric space,
+    where ``t`` is even) or points away from the extreme (its tangent then only helps the bound), or (``mode`` 0) the
+    critical point between ends whose rates ``A``, ``B`` have the signs of a minimum (``A < 0 < B``) or a maximum,
+    found by secant steps on ``t'`` (``qm`` scratch, ``qs`` its entries).
+
+    With ``t_0 = t* = t(v*)`` in ``[t_lo, t_hi]``, ``g(v*) = 0`` and ``g'(v*) = mu t'(v*)``; convexity gives ``g(v) >= g(v*)
+    + g'(v*) (v - v*)`` on the interval (concavity the reverse), and with the tables' errors of ``g(v*)`` (``E = e (1
+    + t*)``) and of ``g'(v*)`` (``G``: ``w'``'s and ``mu'``'s slope errors, and ``w^``'s from ``w``'s error ``e``),
+    ``t = t* + g / mu`` lies beyond ``t* -+ (E + max over the interval of -+(g'(v*) +- G)(v - v*)) / mu_lo``, ``mu_lo``
+    the least ``mu`` over it (the chord's, less ``delta``).  Returns that bound and ``v*`` and the anisotropy there,
+    each ``(1 + t) / (1 - t)``; NaN, NaN, NaN where it does not apply (the bound is then the chord's)."""
+    r_lo, r_hi = _ratio_curvature(f, v1, v2, q1, q2, offset, basis, WE, pk, t_lo, t_hi, M)
+    if not ((sign < 0 and r_lo > 0.0) or (sign > 0 and r_hi < 0.0)):
+        return np.nan, np.nan, np.nan
+    vs = np.nan
+    steps = _CLOSURE_STEPS
+    if mode != 0:  # the extreme at an end: no steps
+        vs = v1 if mode == 1 else v2
+        for i in range(Q_SIZE):
+            qs[i] = q1[i] if mode == 1 else q2[i]
+        steps = 0
+    a = v1
+    fa = A
+    b = v2
+    fb = B
+    best = np.inf
+    side = 0
+    for _ in range(steps):
+        v = b - fb * (b - a) / (fb - fa)
+        if not (v > a and v < b):
+            v = 0.5 * (a + b)
+        _point(f, v, offset, basis, WE, cw, C_ANISOTROPY, pk, qm)
+        rv = _rate(qm, C_ANISOTROPY)
+        if not np.isfinite(rv):
+            return np.nan, np.nan, np.nan
+        if np.abs(rv) < best:
+            best = np.abs(rv)
+            vs = v
+            for i in range(Q_SIZE):
+                qs[i] = qm[i]
+        if rv == 0.0:
+            break
+        if (rv > 0.0) == (fb > 0.0):
+            b = v
+            fb = rv
+            if side == -1:
+                fa *= 0.5  # Illinois: the end kept twice has its rate halved
+            side = -1
+        else:
+            a = v
+            fa = rv
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        if not (b - a > 1e-15 * (np.abs(v1) + np.abs(v2) + (v2 - v1))):
+            break
+    if not np.isfinite(vs):
+        return np.nan, np.nan, np.nan
+    w = np.hypot(qs[Q_W0], qs[Q_W1])
+    mu = qs[Q_MU]
+    e = 0.5 * qs[Q_ERR]
+    de = 0.5 * qs[Q_DERR]
+    if not (mu > 0.0 and w - e > 0.0):
+        return np.nan, np.nan, np.nan
+    ts = w / mu
+    if not (ts >= t_lo and ts <= t_hi):
+        return np.nan, np.nan, np.nan
+    D = v2 - v1
+    mu_lo = mn(q1[Q_MU], q2[Q_MU]) - M * D * D * 0.125 - 0.5 * mx(q1[Q_ERR], q2[Q_ERR])
+    if not (mu_lo > 0.0):
+        return np.nan, np.nan, np.nan
+    gp = mu * _rate(qs, C_ANISOTROPY)  # g'(v*) by the tables
+    G = de * (1.0 + ts) + 2.0 * e * (np.hypot(qs[Q_DW0], qs[Q_DW1]) + de) / (w - e)
+    x_lo, x_hi = imul(gp - G, gp + G, v1 - vs, v2 - vs)
+    shift = (e * (1.0 + ts) + (mx(-x_lo, 0.0) if sign < 0 else mx(x_hi, 0.0))) / mu_lo + 1e-12 * ts
+    if sign < 0:
+        return _ratio(mx(ts - shift, 0.0)), vs, _ratio(ts)
+    return _ratio(ts + shift), vs, _ratio(ts)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _closure_bound(f, v1, v2, q1, q2, o, offset, basis, WE, cw, pk, sign, ends, qm, qs):
+    """:func:`_closure` of the anisotropy's interval ``[v1, v2]`` whose chord bound ``o`` (the optimistic score,
+    ``sign`` times the anisotropy) did not settle it: where its extreme lies if ``|w| - t_0 mu`` is convex (concave)
+    over it (the critical point between ends whose rates bracket one; an end whose rate is 0 or, with ``ends``, points
+    away from the extreme), the range of ``t`` there and ``M``; NaN, NaN, NaN where it does not apply."""
+    A = _rate(q1, C_ANISOTROPY)
+    B = _rate(q2, C_ANISOTROPY)
+    if not (np.isfinite(A) and np.isfinite(B)):
+        return np.nan, np.nan, np.nan
+    r1 = np.hypot(q1[Q_W0], q1[Q_W1]) / q1[Q_MU]
+    r2 = np.hypot(q2[Q_W0], q2[Q_W1]) / q2[Q_MU]
+    mode = -1
+    t_lo = 0.0
+    t_hi = 0.0
+    if (sign < 0 and A >= 0.0) or (sign > 0 and A <= 0.0):
+        if A == 0.0 or ends:
+            mode = 1
+            t_lo = r1
+            t_hi = r1
+    elif (sign < 0 and B <= 0.0) or (sign > 0 and B >= 0.0):
+        if B == 0.0 or ends:
+            mode = 2
+            t_lo = r2
+            t_hi = r2
+    else:
+        # a critical point inside: t there beyond the chord's bound (o, converted to t) on the searched side, within
+        # the ends' values on the other
+        mode = 0
+        ob = sign * o
+        tb = (ob - 1.0) / (ob + 1.0) if np.isfinite(ob) else 1.0
+        if sign < 0:
+            t_lo = mx(tb, 0.0)
+            t_hi = mn(r1, r2)
+        else:
+            t_lo = mx(r1, r2)
+            t_hi = mn(tb, 1.0)
+    if mode < 0 or not (t_lo <= t_hi):
+        return np.nan, np.nan, np.nan
+    M = 0.0  # as _interval_bound's
+    for j in range(offset.shape[1]):
+        b = basis[f, j]
+        if b == 0.0:
+            continue
+        c_lo, c_hi = _torque_curvature(f, j, v1, v2, offset, basis, pk)[2:4]
+        M += mx(np.abs(c_lo), np.abs(c_hi)) * b * b * WE[f, j, 2]
+    return _closure(f, v1, v2, q1, q2, A, B, offset, basis, WE, cw, pk, sign, M, t_lo, t_hi, mode, qm, qs)
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def chord_face_search(C, valid, offset, basis, caps, WE, cw, quantity, sign, floor0, pk, tol, levels, cap,
                       best, best_face, best_v, settled, open_, feasible, counts):
@@ -393,6 +621,7 @@ def chord_face_search(C, valid, offset, basis, caps, WE, cw, quantity, sign, flo
     qa2 = np.empty((n_max, Q_SIZE))
     qb2 = np.empty((n_max, Q_SIZE))
     qm = np.empty(Q_SIZE)
+    qs = np.empty(Q_SIZE)
     keep = np.empty(n_max, dtype=np.bool_)
     for P in range(N):
         best_face[P] = -1
@@ -457,6 +686,21 @@ def chord_face_search(C, valid, offset, basis, caps, WE, cw, quantity, sign, flo
                 o = sign * _interval_bound(fa[i], va[i], vb[i], qa[i], qb[i], offset, basis, WE, cw, quantity, sign,
                                            pk)
                 counts[P] += 1
+                if quantity == C_ANISOTROPY and not (o <= s_best + margin):
+                    # an interval about a smooth extreme on which |w| - t mu is convex (concave) closes at once
+                    # (_closure), where the chord's second-order bound would halve it until its sag fell within the
+                    # tolerance; its point is feasible, a candidate
+                    cb, cv, cr = _closure_bound(fa[i], va[i], vb[i], qa[i], qb[i], o, offset, basis, WE, cw, pk, sign,
+                                                level >= _CLOSURE_END_LEVEL, qm, qs)
+                    if np.isfinite(cr):
+                        counts[P] += 1
+                        if sign * cr > best[P]:
+                            best[P] = sign * cr
+                            best_face[P] = fa[i]
+                            best_v[P] = cv
+                            s_best = best[P]
+                            margin = tol * np.abs(s_best)
+                        o = mn(o, sign * cb)
                 if o <= s_best + margin:
                     settled[P] = mx(settled[P], o)
                     keep[i] = False

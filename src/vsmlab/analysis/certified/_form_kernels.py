@@ -23,7 +23,7 @@ Per box, in order (every formula that of :mod:`._forms`' docstrings, operation f
   whole box; with a ``target`` (the search's threshold of the box) these are taken at its ratio and stop once
   they reach it, and a minimum's box they settle ends there (``lambda_min``'s minimum takes them too);
 - with ``gradient``: the eigenvalues' gradient enclosures through the angle range of the eigenvectors
-  (:func:`_angle_range`, :func:`_cos_range`), the anisotropy's with the centre's ratio kept per spring, each
+  (:func:`_angle_range`, :func:`~._kernels.cos_range`), the anisotropy's with the centre's ratio kept per spring, each
   widened by its round-off (:func:`_widen`).
 
 Outputs go to preallocated arrays whose rows have names (``F_*``, ``B_*``, ``G_*`` below).  A box that holds
@@ -39,8 +39,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import (cell_errors, cell_value_error, contract_box, contract_scratch, curvature_bounds, imul, mn, mx,
-                       table_bounds, table_scratch, torque_ranges, value_slope, weighted)
+from ._kernels import (cell_errors, cell_value_error, contract_box, contract_scratch, cos_range, curvature_bounds, imul,
+                       mn, mx, table_bounds, table_scratch, torque_ranges, value_slope, weighted)
 
 __all__ = ["form_box_bounds", "form_tangent_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN",
            "Q_ANISOTROPY", "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
@@ -68,16 +68,6 @@ def _widen(lo, hi):
     """A gradient enclosure widened by its round-off (1e-10 of its size), so that a true 0 stays inside."""
     slack = 1e-10 * mx(np.abs(lo), np.abs(hi))
     return lo - slack, hi + slack
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _cos_range(lo, hi):
-    """The range of ``cos`` over ``[lo, hi]`` (``hi - lo < 2 pi``)."""
-    c1 = np.cos(lo)
-    c2 = np.cos(hi)
-    top = np.ceil(lo / _TWO_PI) * _TWO_PI <= hi  # a multiple of 2 pi inside: cos reaches 1
-    bottom = np.ceil((lo - np.pi) / _TWO_PI) * _TWO_PI + np.pi <= hi  # an odd multiple of pi: -1
-    return (-1.0 if bottom else mn(c1, c2)), (1.0 if top else mx(c1, c2))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -1477,10 +1467,10 @@ def form_box_bounds(pose, lo, hi, quantity, dirs, gradient, lower, skip, basis, 
         # angle range of the box's enclosure of (K11 - K22, 2 K12) --
         ok, a_lo, a_hi = _w_sector(P, W, kc, kerr, klo, khi, dkl, dkh, geometric, Gc, Gu, r, gl, gh, basis, ty, tg)
         for j in range(S):
-            cl[j], ch[j] = _cos_range(a_lo - phi2[P, j], a_hi - phi2[P, j])
+            cl[j], ch[j] = cos_range(a_lo - phi2[P, j], a_hi - phi2[P, j])
         if geometric:
             for a in range(m):
-                rl[a], rh[a] = _cos_range(a_lo - Gang[P, a, 2], a_hi - Gang[P, a, 2])
+                rl[a], rh[a] = cos_range(a_lo - Gang[P, a, 2], a_hi - Gang[P, a, 2])
         if quantity == Q_LAMBDA_MAX:
             _eig_gradient_one(P, True, W, gdkl, gdkh, geometric, Gang, cl, ch, rl, rh, gl, gh)
         elif quantity == Q_LAMBDA_MIN:

@@ -37,7 +37,7 @@ from ._kernel_cache import keep_current
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "hermite_values",
            "refined_values", "cone_newton", "contract_box", "contract_scratch", "table_scratch", "torque_ranges", "table_bounds",
-           "value_slope", "cell_value_error", "pchip_kappa", "weighted", "imul", "mn", "mx", "via_search",
+           "value_slope", "cell_value_error", "pchip_kappa", "weighted", "imul", "cos_range", "mn", "mx", "via_search",
            "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels", "kernels_cached",
            "BOX_F_ROWS", "BOX_B_ROWS", "BOX_T_ROWS"]
 
@@ -194,6 +194,17 @@ def mx(a, b):
 def weighted(lo, hi, w):
     """The interval ``[lo, hi] * w`` for a fixed weight ``w`` (``_signed_sum``'s term)."""
     return (lo * w, hi * w) if w >= 0.0 else (hi * w, lo * w)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def cos_range(lo, hi):
+    """The range of ``cos`` over ``[lo, hi]`` (``hi - lo < 2 pi``)."""
+    c1 = np.cos(lo)
+    c2 = np.cos(hi)
+    two_pi = 2.0 * np.pi
+    top = np.ceil(lo / two_pi) * two_pi <= hi  # a multiple of 2 pi inside: cos reaches 1
+    bottom = np.ceil((lo - np.pi) / two_pi) * two_pi + np.pi <= hi  # an odd multiple of pi: -1
+    return (-1.0 if bottom else mn(c1, c2)), (1.0 if top else mx(c1, c2))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
