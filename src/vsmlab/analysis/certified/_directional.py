@@ -52,7 +52,7 @@ from ._driver import DEFAULT_LEVELS, branch_and_bound
 from ._forms import FormProblem, eig_parts
 from ._problem import BoxBounds, FacePoints
 from .._kinematics import Configuration
-from ._spring_space import (SpringSpace, SpringState, feasibility_step, grid_points, initial_box, spring_space,
+from ._spring_space import (SpringSpace, feasibility_step, grid_points, initial_box, spring_space,
                             spring_state)
 from .._stiffness import quadratic_form
 
@@ -467,8 +467,10 @@ def _isotropy_steps(ss: SpringSpace, quantity, sign, rows, z, score, steps: int)
     z = z.copy()
     score = score.copy()
     # A row's step is a function of its own z alone: a row whose step was not taken would try the same step
-    # again, so only the rows whose last step was taken go on (``act``, indices into ``rows``), and the state at
-    # a taken candidate is the next step's (the same rows, the same values: one spring_state per step).
+    # again, so only the rows whose last step was taken go on (``act``, indices into ``rows``).  The candidates are
+    # scored without derivatives (a third of spring_state's work, K the same bit for bit) and the derivatives are
+    # evaluated for the taken ones alone, the next step's rows (every 20th point of the default map of 4R^RR, geometry
+    # 0.4, 0.4, 0.5: the polish 0.32-0.40 -> 0.25-0.34 s in alternating runs, the same results bit for bit)
     act = np.arange(rows.size)
     st = spring_state(ss, rows, z, energy=False)
     # the anisotropy's minimum is 1 wherever isotropy is reachable, and every box then ends at once: worth the
@@ -477,10 +479,12 @@ def _isotropy_steps(ss: SpringSpace, quantity, sign, rows, z, score, steps: int)
     # (in a 1-D space an isotropic K_x is one point of a segment, which the boxes close in on anyway: 3R^RR under
     # (0, -5), 40 poses, the same boxes in 1.5 times the time with the fractions and more starts)
     fractions = np.array([1.0, 0.5, 0.25, 0.125] if quantity == "anisotropy" and m >= 2 else [1.0])
-    for _ in range(steps):
+    for it in range(steps):
         if act.size == 0:
             break
         p_act, z_act = rows[act], z[act]
+        if it > 0:
+            st = spring_state(ss, p_act, z_act, energy=False)
         K, dK = st.K, st.dK
         mu = 0.5 * (K[:, 0, 0] + K[:, 1, 1])
         F = np.stack([0.5 * (K[:, 0, 0] - K[:, 1, 1]), K[:, 0, 1]], axis=-1) / mu[:, None]
@@ -497,15 +501,12 @@ def _isotropy_steps(ss: SpringSpace, quantity, sign, rows, z, score, steps: int)
                 step[ok] = np.linalg.solve(JtJ[ok] + damp[ok] + 1e-300 * np.eye(m), rhs[ok][..., None])[..., 0]
             except np.linalg.LinAlgError:
                 break
-        cand, top, st_c, chosen = _best_fraction(ss, quantity, sign, p_act, z_act, step, ok, fractions)
+        cand, top, _, _ = _best_fraction(ss, quantity, sign, p_act, z_act, step, ok, fractions, derivatives=False)
         better = top > score[act]
         taken = act[better]
         z[taken] = cand[better]
         score[taken] = top[better]
         act = taken
-        chosen = chosen[better]
-        st = SpringState(*(a[chosen] for a in (st_c.torque, st_c.deflection, st_c.kappa, st_c.dkappa, st_c.K,
-                                              st_c.dK, st_c.energy, st_c.denergy)))
     return z, score
 
 
