@@ -51,12 +51,13 @@ COMPILE_SECONDS = 25.0
 #: the segments by chords), CPU per pose of the slowest design: k_d 1.1e-5 / 3.3e-5 s (m = 1 / 2), lambda_min
 #: 1.1e-5 / 5.1e-5, lambda_max 1.0e-5 / 3.8e-5, the anisotropy 1.1e-4 / 9.4e-4; some 1.5 times that here (a third
 #: for the anisotropy, whose map's estimate was already above its time: 49 s said for 31 s at 2.5 times less),
-#: never hiding a slow run.
+#: never hiding a slow run.  The anisotropy's m = 1 figure at 927a7d7 (2026-12-22, its segments' intervals closed
+#: about smooth extremes): 5.8e-5 s, some 1.5 times that here.
 DIRECTIONAL_SECONDS_PER_POSE = {
     "kdir": {0: 2e-5, 1: 1.7e-5, 2: 5e-5},
     "lambda-min": {0: 2e-5, 1: 1.7e-5, 2: 7.5e-5},
     "lambda-max": {0: 2e-5, 1: 1.5e-5, 2: 5.5e-5},
-    "anisotropy": {0: 2e-5, 1: 1.5e-4, 2: 1.2e-3},
+    "anisotropy": {0: 2e-5, 1: 9e-5, 2: 1.2e-3},
 }
 #: Seconds per pose of :func:`~vsmlab.analysis.preload_for` (and per row of
 #: :func:`~vsmlab.analysis.preload_path`), by the dimension ``m`` of the control space, whatever the target.
