@@ -40,8 +40,8 @@ bench: $(STAMP)
 # The certified optimiser against brute force on 10^4 random feasible poses per case (issue 11), and the four
 # control ranges likewise per case and quantity (issue 23); make test runs the same tests on fewer poses
 # (1000 per case for ln det; tests/analysis/test_directional_bulk.py says how many for the control ranges).
-# ln det takes about 14 min on 2 cores; the control ranges' 68 pairs at 10^4 are hours (the anisotropy's
-# search and the brute force of 2- and 3-D control spaces), so run them by pair with -k when you need them.
+# ln det takes about 14 min on 2 cores; the control ranges' 68 pairs at 10^4 some 20 min more (1205 s at
+# b956778, most of it the brute force of the 2- and 3-D control spaces); one pair: -k, or its test id.
 verify: $(STAMP)
 	VSMLAB_BULK_POSES=10000 $(PY) -m pytest -q -s tests/analysis/test_certified_bulk.py tests/analysis/test_directional_bulk.py
 
