@@ -308,3 +308,16 @@ def test_closure_bounds_hold_the_truth(did, load):
             assert abs(cb - cr) <= 1e-7 * abs(cr)
             closed[sign] += 1
     assert closed[1.0] >= 10 and closed[-1.0] >= 10, f"{did}: closures {closed}"
+
+
+def test_the_centre_of_3RRR_is_certified_for_the_anisotropy():
+    """At the centre of the symmetric 3R^RR every preload keeps the three torques equal, so ``K_x`` is isotropic all
+    along the 1-D space (``w = 0``): the chords' sag of ``w``, from ``|w''| <= |sum_s mid_s b_s^2 wh_s| + sum_s rad_s
+    b_s^2 mh_s`` (the middles cancel), certifies the anisotropy's range [1, 1] there, and next to it."""
+    mech = vsmlab.design("3R^RR")
+    cfg = vsmlab.configure(mech, np.array([[0.0, 0.0], [1e-9, 0.0], [0.01, 0.0]]), (1, 1, 1))
+    res = D.directional_range(cfg, "anisotropy")
+    assert res.certified.all()
+    np.testing.assert_allclose(res.minimum.value[0], 1.0, atol=1e-12)
+    np.testing.assert_allclose(res.maximum.value[0], 1.0, atol=1e-12)
+    assert 1.0 <= res.maximum.bound[0] <= 1.0 + 1e-6

@@ -215,6 +215,13 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
     # the sums of these, weighted as the quantity reads the stiffnesses on the searched side
     up = sign > 0
     sag = 0.0
+    # the anisotropy's: w'' = sum_s kappa_s'' b_s^2 wh_s and mu'' with every kappa_s'' its enclosure's middle plus at
+    # most its half-width, so |w''| <= |sum_s mid_s b_s^2 wh_s| + sum_s rad_s b_s^2 mh_s (<= M): where the middles
+    # cancel (an isotropic K_x all along the segment, the centre of 3R^RR) the sag of w is third order
+    wm0 = 0.0
+    wm1 = 0.0
+    mm = 0.0
+    rad = 0.0
     for j in range(S):
         b = basis[f, j]
         if b == 0.0:
@@ -225,6 +232,12 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
         curv = mx(np.abs(c_lo), np.abs(c_hi))
         wgt = cw[f, j] if quantity == C_KDIR else WE[f, j, 2]
         M += curv * b * b * wgt
+        if quantity == C_ANISOTROPY:
+            mid = 0.5 * (c_lo + c_hi) * b * b
+            wm0 += mid * WE[f, j, 0]
+            wm1 += mid * WE[f, j, 1]
+            mm += mid * WE[f, j, 2]
+            rad += 0.5 * (c_hi - c_lo) * b * b * WE[f, j, 2]
         dev = (mx(0.0, -c_lo) if up else mx(0.0, c_hi)) * b * b * (D * D * 0.125)
         if quantity == C_KDIR:
             sag += dev * cw[f, j]  # k_d is linear in the stiffnesses, with weights (a_s . d)^2 >= 0
@@ -251,7 +264,10 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
     # an eigenvalue's |mu''| + |w''| + |w'|^2 / |w| (the curvature of |w|), with |w''|, |mu''| <= M and |w| and
     # |w'| bounded over the interval by the chord's
     if quantity == C_ANISOTROPY:
-        return _anisotropy_bound(v1, v2, q1, q2, M, sign)
+        # widened by 1e-12 of M for the round-off of the middles' sums
+        Mw = mn(M, np.hypot(wm0, wm1) + rad + 1e-12 * M)
+        Mmu = mn(M, np.abs(mm) + rad + 1e-12 * M)
+        return _anisotropy_bound(v1, v2, q1, q2, M, Mw, Mmu, sign)
     ue = 0.0  # an eigenvalue's rate reads w / |w| at the ends: its error from w's moves it by |w'| e / |w|
     if quantity == C_KDIR:
         Mg = M
@@ -298,22 +314,26 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _anisotropy_bound(v1, v2, q1, q2, M, sign):
+def _anisotropy_bound(v1, v2, q1, q2, M, Mw, Mmu, sign):
     r"""The anisotropy's bound over ``[v1, v2]`` (``sign`` as :func:`_interval_bound`'s) from the chord of the ends'
-    ``F = (w, mu)``, ``M = sum_s |kappa_s''| b_s^2 mh_s`` over it.
+    ``F = (w, mu)``, ``M = sum_s |kappa_s''| b_s^2 mh_s`` over it, ``Mw`` and ``Mmu`` (at most ``M``) bounds of
+    ``|w''|`` and ``|mu''|`` over it.
 
     ``|w''|`` and ``|mu''|`` are at most ``M`` (``|wh_s| = mh_s``), so at each point ``w`` and ``mu`` are within
-    ``delta = M D^2 / 8 + e / 2`` of the chord's (``e / 2 = sum_s kerr_s mh_s``: the ends' table errors).  Then
-    ``t = |w| / mu <= (|w_L| + delta) / (mu_L - delta)``, quasi-convex along the chord (``|w_L| + delta <= tau (mu_L -
-    delta)`` is convex): its largest at an end; and ``t >= (|w_L| - delta) / (mu_L + delta) >= (t_L mu_min - delta) /
-    (mu_min + delta)`` (increasing in ``t_L`` and ``mu_L``), with ``t_L`` at the chord's least: ``t`` is quasi-convex
+    ``delta_w = Mw D^2 / 8 + e / 2`` and ``delta_mu = Mmu D^2 / 8 + e / 2`` of the chord's (``e / 2 = sum_s kerr_s
+    mh_s``: the ends' table errors).  Then ``t = |w| / mu <= (|w_L| + delta_w) / (mu_L - delta_mu)``, quasi-convex
+    along the chord (``|w_L| + delta_w <= tau (mu_L - delta_mu)`` is convex): its largest at an end; and ``t >= (|w_L|
+    - delta_w) / (mu_L + delta_mu) >= (t_L mu_min - delta_w) / (mu_min + delta_mu)`` (increasing in ``t_L`` and
+    ``mu_L``), with ``t_L`` at the chord's least: ``t`` is quasi-convex
     along the chord, least at an end or where ``d t^2 / ds = 0``, ``s = (c dmu - b mu_1) / (a mu_1 - b dmu)`` (``a =
     |dw|^2``, ``b = w_1 . dw``, ``c = |w_1|^2``).  Where ``t``'s rate keeps its sign over the interval (from the ends'
     rates and ``|t''| <= (2 M + |w'|^2 / |w|) / mu + 4 |F'|^2 / mu^2``, with ``|w|``, ``mu`` at their least and
     ``|w'|``, ``|mu'|`` at their largest over the interval) the extreme is an end's value, within its table error."""
     D = v2 - v1
     e = 0.5 * mx(q1[Q_ERR], q2[Q_ERR])
-    delta = M * D * D * 0.125 + e
+    delta = M * D * D * 0.125 + e  # the rate test's, as before
+    delta_w = Mw * D * D * 0.125 + e
+    delta_mu = Mmu * D * D * 0.125 + e
     w10, w11, mu1 = q1[Q_W0], q1[Q_W1], q1[Q_MU]
     w20, w21, mu2 = q2[Q_W0], q2[Q_W1], q2[Q_MU]
     r1 = np.hypot(w10, w11)
@@ -345,8 +365,10 @@ def _anisotropy_bound(v1, v2, q1, q2, M, sign):
                 if sign > 0:
                     return _ratio((rr + e) / (mm - e) * (1.0 + 1e-12))
                 return _ratio(mx((rr - e) / (mm + e) * (1.0 - 1e-12), 0.0))
+    if not (mu_min - delta_mu > 0.0):
+        return np.inf if sign > 0 else 1.0
     if sign > 0:
-        t_hi = mx((r1 + delta) / (mu1 - delta), (r2 + delta) / (mu2 - delta))
+        t_hi = mx((r1 + delta_w) / (mu1 - delta_mu), (r2 + delta_w) / (mu2 - delta_mu))
         return _ratio(t_hi * (1.0 + 1e-12))
     t_min = mn(r1 / mu1, r2 / mu2)
     den = a * mu1 - b * dmu
@@ -354,7 +376,7 @@ def _anisotropy_bound(v1, v2, q1, q2, M, sign):
         s = (c * dmu - b * mu1) / den
         if s > 0.0 and s < 1.0:
             t_min = mn(t_min, np.hypot(w10 + s * d0, w11 + s * d1) / (mu1 + s * dmu))
-    return _ratio(mx((t_min * mu_min - delta) / (mu_min + delta) * (1.0 - 1e-12), 0.0))
+    return _ratio(mx((t_min * mu_min - delta_w) / (mu_min + delta_mu) * (1.0 - 1e-12), 0.0))
 
 
 #: Secant steps (Illinois) on ``t'`` in :func:`_closure`: from the bracket of an interval on which ``|w| - t_0 mu`` is
