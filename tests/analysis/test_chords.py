@@ -310,6 +310,21 @@ def test_closure_bounds_hold_the_truth(did, load):
     assert closed[1.0] >= 10 and closed[-1.0] >= 10, f"{did}: closures {closed}"
 
 
+@pytest.mark.parametrize("load", [None, LOAD])
+def test_a_segment_the_chords_search_takes_no_seed_grid(load):
+    """A 1-D control space whose segment the chords search is seeded by its ends alone (the chord search evaluates
+    its ends and midpoints itself); without the chords, the grid comes back; the ranges stay certified."""
+    ss = spring_space(_config("3R^RR", n=20, seed=5), load=load)
+    faces = [D._faces(ss, k) for k in range(2)]
+    assert D._chord_applies(faces[1], "anisotropy")
+    gp, gz, vals, vertex = D._seeds(ss, faces[0], "anisotropy", None, faces[1])
+    assert gp.size and vertex.all(), "only the segments' ends"
+    gp2, _, _, vertex2 = D._seeds(ss, faces[0], "anisotropy", None)
+    assert (~vertex2).sum() > 0, "the grid where no segment is given"
+    res = D.directional_range(_config("3R^RR", n=20, seed=5), "anisotropy", load=load)
+    assert res.certified.all()
+
+
 def test_the_centre_of_3RRR_is_certified_for_the_anisotropy():
     """At the centre of the symmetric 3R^RR every preload keeps the three torques equal, so ``K_x`` is isotropic all
     along the 1-D space (``w = 0``): the chords' sag of ``w``, from ``|w''| <= |sum_s mid_s b_s^2 wh_s| + sum_s rad_s

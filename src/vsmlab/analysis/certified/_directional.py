@@ -1077,13 +1077,17 @@ def _chord_face_search(f: _Faces, n, quantity, sense, d, tol, levels, cap, best,
     return out, z, settled, open_, feasible, boxes
 
 
-def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
+def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d, segment=None):
     """The seeds of both extremes of every pose of ``ss``: a grid over its box and its polytope's vertices (the
     feasible 0-faces ``vertices``), with the quantity's exact values there (one evaluation serves both senses).
     Where the minimum is at ``z = 0`` and the maximum on the boundary (:func:`_maximum_on_boundary`) the grid is
     ``z = 0`` alone: its other points can be neither extreme, and they started no search better (4R^RR and
     2R^R^R without a load, 40 poses: the same boxes for ``k_d`` and the eigenvalues with and without them, whose
-    evaluation was a sixth of ``lambda_min``'s time).
+    evaluation was a sixth of ``lambda_min``'s time).  A 1-D space whose segment (``segment``, its 1-faces) the
+    chords search has no grid either: that search evaluates the segment's ends and midpoints itself, and the grid's
+    five points saved it at most 0.3% of its intervals (3R^RR, 200 poses of geometry A: the same intervals for the
+    anisotropy without a load and ``k_d`` under (0, -5), 0.1-0.3% more for the others under it; the four ranges
+    0-15% faster under the load, ``k_d``'s most).
 
     Returns
     -------
@@ -1097,6 +1101,8 @@ def _seeds(ss: SpringSpace, vertices: _Faces, quantity, d):
     """
     if _maximum_on_boundary(ss, quantity, "max"):
         gp, gz = np.arange(ss.n_poses), np.zeros((ss.n_poses, ss.m))  # feasible: every torque is 0 there
+    elif ss.m == 1 and segment is not None and _CHORDS and _chord_applies(segment, quantity):
+        gp, gz = np.zeros(0, dtype=np.intp), np.zeros((0, 1))
     else:
         gp, gz = grid_points(ss, _SEED_POINTS, vertices=False)  # the vertices come from the 0-faces
     vp, vz = _vertex_points(ss, vertices)
@@ -1319,7 +1325,7 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
             mirror = _mirror_symmetric(sub)
             faces = [_faces(sub, k, mirror=mirror and 0 < k < m) for k in range(m + 1)]
             dchunk = None if dsub is None else dsub[i:i + chunk]
-            seeds = _seeds(sub, faces[0], quantity, dchunk)
+            seeds = _seeds(sub, faces[0], quantity, dchunk, faces[1] if m == 1 else None)
             for sense in ("min", "max"):
                 searched[sense].append(_extreme(sub, faces, seeds, quantity, sense, dchunk, tol, levels,
                                                 _MAX_LIVE_PER_POSE))
