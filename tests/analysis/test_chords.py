@@ -114,8 +114,8 @@ def test_interval_bounds_hold_the_truth(did, load, k, quantity):
             q1, q2 = np.empty(CK.Q_SIZE), np.empty(CK.Q_SIZE)
             CK._point(face, v1, offset, basis, WE, cw, code, pk, q1)
             CK._point(face, v2, offset, basis, WE, cw, code, pk, q2)
-            up = CK._interval_bound(face, v1, v2, q1, q2, offset, basis, WE, cw, code, 1.0, pk)
-            down = CK._interval_bound(face, v1, v2, q1, q2, offset, basis, WE, cw, code, -1.0, pk)
+            up = CK._interval_bound(face, v1, v2, q1, q2, offset, basis, WE, cw, code, 1.0, pk)[0]
+            down = CK._interval_bound(face, v1, v2, q1, q2, offset, basis, WE, cw, code, -1.0, pk)[0]
             v = np.linspace(v1, v2, 201)
             z = f.z0[face] + f.T[face, :, 0] * v[:, None]
             K = spring_state(ss, np.full(v.size, f.owner[face]), z, energy=False, derivatives=False).K
@@ -246,11 +246,7 @@ def test_ratio_curvature_encloses_the_second_derivative(did, load):
         t1, t2 = np.hypot(q1[0], q1[1]) / q1[2], np.hypot(q2[0], q2[1]) / q2[2]
         t_lo, t_hi = sorted((t1, t2))
         t_lo *= 0.9
-        M = 0.0
-        for j in range(offset.shape[1]):
-            ta, tz = offset[face, j] + basis[face, j] * v1, offset[face, j] + basis[face, j] * v2
-            c = CK.curvature_bounds(*pk[:5], pk[6], pk[7], pk[8], pk[9][j], min(ta, tz), max(ta, tz))
-            M += max(abs(c[0]), abs(c[1])) * basis[face, j] ** 2 * WE[face, j, 2]
+        M = CK._interval_bound(face, v1, v2, q1, q2, offset, basis, WE, cw, code, 1.0, pk)[1]
         lo, hi = CK._ratio_curvature(face, v1, v2, q1, q2, offset, basis, WE, pk, t_lo, t_hi, M)
         if not np.isfinite(lo):
             continue
@@ -292,9 +288,10 @@ def test_closure_bounds_hold_the_truth(did, load):
             q1, q2 = np.empty(CK.Q_SIZE), np.empty(CK.Q_SIZE)
             CK._point(face, a, offset, basis, WE, cw, code, pk, q1)
             CK._point(face, b, offset, basis, WE, cw, code, pk, q2)
-            o = sign * CK._interval_bound(face, a, b, q1, q2, offset, basis, WE, cw, code, sign, pk)
+            o, M = CK._interval_bound(face, a, b, q1, q2, offset, basis, WE, cw, code, sign, pk)
+            o *= sign
             qm, qs = np.empty(CK.Q_SIZE), np.empty(CK.Q_SIZE)
-            cb, cv, cr = CK._closure_bound(face, a, b, q1, q2, o, offset, basis, WE, cw, pk, sign,
+            cb, cv, cr = CK._closure_bound(face, a, b, q1, q2, o, M, offset, basis, WE, cw, pk, sign,
                                            bool(rng.uniform() < 0.5), qm, qs)
             if not np.isfinite(cr):
                 continue

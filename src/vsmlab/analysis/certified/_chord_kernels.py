@@ -36,7 +36,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import cell_errors, cos_range, curvature_bounds, imul, mn, mx, table_bounds, value_slope
+from ._kernels import cell_errors, cos_range, curvature_bounds, imul, mn, mx, rel_angle, table_bounds, value_slope
 
 __all__ = ["chord_face_search", "load_chord_kernels", "chord_kernels_cached", "QUANTITY_CODES", "C_KDIR",
            "C_LAMBDA_MAX", "C_LAMBDA_MIN", "C_ANISOTROPY"]
@@ -186,7 +186,9 @@ def _torque_curvature(f, j, v1, v2, offset, basis, pk):
 def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk):
     """The bound on the searched side (``sign`` +1: above, -1: below) of the quantity over ``[v1, v2]`` on face
     ``f``, from the chord of the ends' entries ``q1``, ``q2`` (``Q_SIZE``,); where the quantity's rate keeps its
-    sign over the interval, its extreme there is an end's value."""
+    sign over the interval, its extreme there is an end's value.  Returns the bound and ``M``, the springs'
+    curvature bounds summed with the quantity's weights (``mh_s`` for the eigenvalues and the anisotropy: what
+    :func:`_closure_bound` reads; NaN where a torque range crosses a kink and the bound is infinite)."""
     S = offset.shape[1]
     D = v2 - v1
     # lambda_min's maximum and lambda_max's minimum: the eigenvalue is concave (convex) in K, so at every point it is
@@ -228,7 +230,7 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
             continue
         c_lo, c_hi, smooth = _torque_curvature(f, j, v1, v2, offset, basis, pk)[2:]
         if not smooth:
-            return np.inf if sign > 0 else -np.inf
+            return (np.inf if sign > 0 else -np.inf), np.nan
         curv = mx(np.abs(c_lo), np.abs(c_hi))
         wgt = cw[f, j] if quantity == C_KDIR else WE[f, j, 2]
         M += curv * b * b * wgt
@@ -267,7 +269,7 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
         # widened by 1e-12 of M for the round-off of the middles' sums
         Mw = mn(M, np.hypot(wm0, wm1) + rad + 1e-12 * M)
         Mmu = mn(M, np.abs(mm) + rad + 1e-12 * M)
-        return _anisotropy_bound(v1, v2, q1, q2, M, Mw, Mmu, sign)
+        return _anisotropy_bound(v1, v2, q1, q2, M, Mw, Mmu, sign), M
     ue = 0.0  # an eigenvalue's rate reads w / |w| at the ends: its error from w's moves it by |w'| e / |w|
     if quantity == C_KDIR:
         Mg = M
@@ -288,8 +290,8 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
         if lo - wide > 0.0 or hi + wide < 0.0:
             up = lo - wide > 0.0  # increasing: the maximum at v2, the minimum at v1
             if (sign > 0) == up:
-                return f2 + sign * (e2 + 1e-12 * np.abs(f2))
-            return f1 + sign * (e1 + 1e-12 * np.abs(f1))
+                return f2 + sign * (e2 + 1e-12 * np.abs(f2)), M
+            return f1 + sign * (e1 + 1e-12 * np.abs(f1)), M
     # the quantity's move off the chord's (the signed sags above), and the ends' table errors
     err = sag + mx(e1, e2)
     if quantity == C_KDIR:
@@ -310,7 +312,7 @@ def _interval_bound(f, v1, v2, q1, q2, offset, basis, WE, cw, quantity, sign, pk
             else:
                 ext = mn(f1, f2)  # concave along the chord: an end
     # widened by 1e-12 of the terms for the round-off of the chord's extreme
-    return ext + sign * (err + 1e-12 * scale)
+    return ext + sign * (err + 1e-12 * scale), M
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -417,10 +419,8 @@ def _ratio_curvature(f, v1, v2, q1, q2, offset, basis, WE, pk, t_lo, t_hi, M):
     near = _chord_nearest(q1, q2)[0]
     if not (near - delta > 0.0):
         return np.nan, np.nan
-    two_pi = 2.0 * np.pi
     th1 = np.arctan2(q1[Q_W1], q1[Q_W0])
-    dth = np.arctan2(q2[Q_W1], q2[Q_W0]) - th1
-    dth = dth - two_pi * np.floor((dth + np.pi) / two_pi)  # the shorter arc (the chord misses w = 0)
+    dth = rel_angle(q2[Q_W1], q2[Q_W0], th1)  # the shorter arc (the chord misses w = 0)
     beta = np.arcsin(mn(delta / near, 1.0)) * (1.0 + 1e-12) + 1e-15
     a_lo = mn(th1, th1 + dth) - beta
     a_hi = mx(th1, th1 + dth) + beta
@@ -547,11 +547,12 @@ def _closure(f, v1, v2, q1, q2, A, B, offset, basis, WE, cw, pk, sign, M, t_lo, 
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _closure_bound(f, v1, v2, q1, q2, o, offset, basis, WE, cw, pk, sign, ends, qm, qs):
+def _closure_bound(f, v1, v2, q1, q2, o, M, offset, basis, WE, cw, pk, sign, ends, qm, qs):
     """:func:`_closure` of the anisotropy's interval ``[v1, v2]`` whose chord bound ``o`` (the optimistic score,
-    ``sign`` times the anisotropy) did not settle it: where its extreme lies if ``|w| - t_0 mu`` is convex (concave)
-    over it (the critical point between ends whose rates bracket one; an end whose rate is 0 or, with ``ends``, points
-    away from the extreme), the range of ``t`` there and ``M``; NaN, NaN, NaN where it does not apply."""
+    ``sign`` times the anisotropy) did not settle it, with ``M`` as :func:`_interval_bound` gave it: where its extreme
+    lies if ``|w| - t_0 mu`` is convex (concave) over it (the critical point between ends whose rates bracket one; an
+    end whose rate is 0 or, with ``ends``, points away from the extreme) and the range of ``t`` there; NaN, NaN, NaN
+    where it does not apply."""
     A = _rate(q1, C_ANISOTROPY)
     B = _rate(q2, C_ANISOTROPY)
     if not (np.isfinite(A) and np.isfinite(B)):
@@ -583,15 +584,8 @@ def _closure_bound(f, v1, v2, q1, q2, o, offset, basis, WE, cw, pk, sign, ends, 
         else:
             t_lo = mx(r1, r2)
             t_hi = mn(tb, 1.0)
-    if mode < 0 or not (t_lo <= t_hi):
+    if mode < 0 or not (t_lo <= t_hi) or not np.isfinite(M):
         return np.nan, np.nan, np.nan
-    M = 0.0  # as _interval_bound's
-    for j in range(offset.shape[1]):
-        b = basis[f, j]
-        if b == 0.0:
-            continue
-        c_lo, c_hi = _torque_curvature(f, j, v1, v2, offset, basis, pk)[2:4]
-        M += mx(np.abs(c_lo), np.abs(c_hi)) * b * b * WE[f, j, 2]
     return _closure(f, v1, v2, q1, q2, A, B, offset, basis, WE, cw, pk, sign, M, t_lo, t_hi, mode, qm, qs)
 
 
@@ -705,15 +699,15 @@ def chord_face_search(C, valid, offset, basis, caps, WE, cw, quantity, sign, flo
             margin = tol * np.abs(s_best) if (s_best - s_best) == 0.0 else np.inf
             alive = 0
             for i in range(n):
-                o = sign * _interval_bound(fa[i], va[i], vb[i], qa[i], qb[i], offset, basis, WE, cw, quantity, sign,
-                                           pk)
+                o, M = _interval_bound(fa[i], va[i], vb[i], qa[i], qb[i], offset, basis, WE, cw, quantity, sign, pk)
+                o *= sign
                 counts[P] += 1
                 if quantity == C_ANISOTROPY and not (o <= s_best + margin):
                     # an interval about a smooth extreme on which |w| - t mu is convex (concave) closes at once
                     # (_closure), where the chord's second-order bound would halve it until its sag fell within the
                     # tolerance; its point is feasible, a candidate
-                    cb, cv, cr = _closure_bound(fa[i], va[i], vb[i], qa[i], qb[i], o, offset, basis, WE, cw, pk, sign,
-                                                level >= _CLOSURE_END_LEVEL, qm, qs)
+                    cb, cv, cr = _closure_bound(fa[i], va[i], vb[i], qa[i], qb[i], o, M, offset, basis, WE, cw, pk,
+                                                sign, level >= _CLOSURE_END_LEVEL, qm, qs)
                     if np.isfinite(cr):
                         counts[P] += 1
                         if sign * cr > best[P]:

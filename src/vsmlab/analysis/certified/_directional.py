@@ -501,7 +501,7 @@ def _isotropy_steps(ss: SpringSpace, quantity, sign, rows, z, score, steps: int)
                 step[ok] = np.linalg.solve(JtJ[ok] + damp[ok] + 1e-300 * np.eye(m), rhs[ok][..., None])[..., 0]
             except np.linalg.LinAlgError:
                 break
-        cand, top, _, _ = _best_fraction(ss, quantity, sign, p_act, z_act, step, ok, fractions, derivatives=False)
+        cand, top = _best_fraction(ss, quantity, sign, p_act, z_act, step, ok, fractions)
         better = top > score[act]
         taken = act[better]
         z[taken] = cand[better]
@@ -510,10 +510,11 @@ def _isotropy_steps(ss: SpringSpace, quantity, sign, rows, z, score, steps: int)
     return z, score
 
 
-def _best_fraction(ss: SpringSpace, quantity, sign, rows, z, step, ok, fractions, d=None, derivatives=True):
+def _best_fraction(ss: SpringSpace, quantity, sign, rows, z, step, ok, fractions, d=None):
     """The best of the steps ``z + f alpha step`` over the ``fractions`` ``f`` (F,) of every row (``alpha`` the
     ratio test's, :func:`feasibility_step`), scored ``sign * quantity`` (``-inf`` where infeasible, not ``ok`` or
-    NaN); the first fraction that does best.
+    NaN); the first fraction that does best.  The candidates' ``K`` comes without derivatives (a caller that steps
+    on evaluates them at the candidates it takes).
 
     Returns
     -------
@@ -521,22 +522,17 @@ def _best_fraction(ss: SpringSpace, quantity, sign, rows, z, step, ok, fractions
         Every row's best candidate.
     top : ndarray, shape (R,)
         Its score.
-    state : SpringState
-        Of all ``F R`` candidates (rows of fraction ``f`` at ``f R + r``), with derivatives if asked for.
-    chosen : ndarray of int, shape (R,)
-        Every row's best candidate's row in ``state``.
     """
     F_, R, m = fractions.size, rows.size, z.shape[1]
     alpha = feasibility_step(ss, rows, z, step)
     every = (z[None] + (fractions[:, None] * alpha[None, :])[..., None] * step[None]).reshape(-1, m)
     p_rep = np.tile(rows, F_)
-    state = spring_state(ss, p_rep, every, energy=False, derivatives=derivatives)
-    val = sign * quantity_values(state.K, quantity, None if d is None else np.tile(d, (F_, 1)))
+    K = spring_state(ss, p_rep, every, energy=False, derivatives=False).K
+    val = sign * quantity_values(K, quantity, None if d is None else np.tile(d, (F_, 1)))
     val = np.where(ss.feasible(p_rep, every, 1e-12) & np.tile(ok, F_), val, -np.inf).reshape(F_, R)
     val = np.where(np.isnan(val), -np.inf, val)
     pick = np.argmax(val, axis=0)
-    chosen = pick * R + np.arange(R)
-    return every[chosen], val[pick, np.arange(R)], state, chosen
+    return every[pick * R + np.arange(R)], val[pick, np.arange(R)]
 
 
 def isotropy_excluded(ss: SpringSpace) -> np.ndarray:
@@ -783,8 +779,7 @@ def _newton_steps(ss: SpringSpace, quantity, best, best_z, poses, d, steps: int,
         step = np.zeros_like(z_act)
         if np.any(ok):
             step[ok] = -np.linalg.solve(H[ok], g[ok][..., None])[..., 0]
-        cand, top, _, _ = _best_fraction(ss, quantity, -1.0, p_act, z_act, step, ok, fractions, d_act,
-                                         derivatives=False)
+        cand, top = _best_fraction(ss, quantity, -1.0, p_act, z_act, step, ok, fractions, d_act)
         # a step that gains less than 1e-15 of the value is round-off: the row has converged
         better = top > score[act] + 1e-15 * np.abs(score[act])
         taken = act[better]

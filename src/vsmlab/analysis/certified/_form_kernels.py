@@ -40,7 +40,7 @@ import numpy as np
 from numba import njit
 
 from ._kernels import (cell_errors, cell_value_error, contract_box, contract_scratch, cos_range, curvature_bounds, imul,
-                       mn, mx, table_bounds, table_scratch, torque_ranges, value_slope, weighted)
+                       mn, mx, rel_angle, table_bounds, table_scratch, torque_ranges, value_slope, weighted)
 
 __all__ = ["form_box_bounds", "form_tangent_bounds", "QUANTITY_CODES", "Q_KDIR", "Q_LAMBDA_MAX", "Q_LAMBDA_MIN",
            "Q_ANISOTROPY", "F_LO", "F_HI", "F_CENTRE", "B_KEEP", "B_FEASIBLE_CENTRE", "G_LO", "G_HI", "FORM_F_ROWS",
@@ -71,13 +71,6 @@ def _widen(lo, hi):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _rel_angle(y, x, centre):
-    """The angle of ``(x, y)`` relative to ``centre``, in ``[-pi, pi)`` (NumPy's ``%``: the divisor's sign)."""
-    t = np.arctan2(y, x) - centre + np.pi
-    return t - np.floor(t / _TWO_PI) * _TWO_PI - np.pi
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
 def _angle_range(x_lo, x_hi, y_lo, y_hi):
     """The range of ``atan2(y, x)`` over a rectangle that excludes the origin (``ok``).
 
@@ -86,10 +79,10 @@ def _angle_range(x_lo, x_hi, y_lo, y_hi):
     """
     ok = (x_lo > 0) or (x_hi < 0) or (y_lo > 0) or (y_hi < 0)
     centre = np.arctan2(0.5 * (y_lo + y_hi), 0.5 * (x_lo + x_hi))
-    r0 = _rel_angle(y_lo, x_lo, centre)
-    r1 = _rel_angle(y_hi, x_lo, centre)
-    r2 = _rel_angle(y_lo, x_hi, centre)
-    r3 = _rel_angle(y_hi, x_hi, centre)
+    r0 = rel_angle(y_lo, x_lo, centre)
+    r1 = rel_angle(y_hi, x_lo, centre)
+    r2 = rel_angle(y_lo, x_hi, centre)
+    r3 = rel_angle(y_hi, x_hi, centre)
     return ok, centre + mn(mn(r0, r1), mn(r2, r3)), centre + mx(mx(r0, r1), mx(r2, r3))
 
 
@@ -578,7 +571,7 @@ def _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, g,
                 da = -r[a] if (k >> a) & 1 else r[a]
                 x0 += da * 0.5 * (Gu[P, a, 0] - Gu[P, a, 2])
                 x1 += da * Gu[P, a, 1]
-        spread = mx(spread, np.abs(_rel_angle(x1, x0, centre)))
+        spread = mx(spread, np.abs(rel_angle(x1, x0, centre)))
     half = mn(0.5 * np.pi, 1.5 * spread + 1e-3)
     # psi is concave in u: along the arc its derivative falls through 0 once near the best angle.  The bracket
     # [a_lo, a_hi] has slope > 0 at a_lo and < 0 at a_hi where known (s_lo, s_hi; NaN: an end not evaluated)
@@ -587,7 +580,7 @@ def _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, g,
     else:
         a_lo, s_lo, a_hi, s_hi = centre - half, np.nan, centre, slope
     # the first step: towards the direction of w_e at the minimiser (where the derivative would vanish)
-    trial = centre + _rel_angle(np.sin(nxt), np.cos(nxt), centre)
+    trial = centre + rel_angle(np.sin(nxt), np.cos(nxt), centre)
     for _ in range(_QUADRATIC_STEPS):
         if not (trial > a_lo and trial < a_hi):
             trial = 0.5 * (a_lo + a_hi)
@@ -602,8 +595,8 @@ def _quadratic_isotropy_h(P, W, kc, basis, ty, tq, geometric, Gc, Gu, r, t_c, g,
         if np.isfinite(s_lo) and np.isfinite(s_hi) and s_lo > s_hi:
             trial = a_lo + (a_hi - a_lo) * s_lo / (s_lo - s_hi)  # the secant's zero of the derivative
         else:
-            trial = a_lo + _rel_angle(np.sin(nxt), np.cos(nxt), a_lo) if slope > 0.0 else \
-                a_hi + _rel_angle(np.sin(nxt), np.cos(nxt), a_hi)
+            trial = a_lo + rel_angle(np.sin(nxt), np.cos(nxt), a_lo) if slope > 0.0 else \
+                a_hi + rel_angle(np.sin(nxt), np.cos(nxt), a_hi)
     return best - slack
 
 

@@ -37,7 +37,7 @@ from ._kernel_cache import keep_current
 
 __all__ = ["PackedTables", "pack_tables", "box_bounds", "point_values", "hermite_values",
            "refined_values", "cone_newton", "contract_box", "contract_scratch", "table_scratch", "torque_ranges", "table_bounds",
-           "value_slope", "cell_value_error", "pchip_kappa", "weighted", "imul", "cos_range", "mn", "mx", "via_search",
+           "value_slope", "cell_value_error", "pchip_kappa", "weighted", "imul", "cos_range", "rel_angle", "mn", "mx", "via_search",
            "via_certificate", "update_level", "split_boxes", "anchor_split", "load_kernels", "kernels_cached",
            "BOX_F_ROWS", "BOX_B_ROWS", "BOX_T_ROWS"]
 
@@ -205,6 +205,14 @@ def cos_range(lo, hi):
     top = np.ceil(lo / two_pi) * two_pi <= hi  # a multiple of 2 pi inside: cos reaches 1
     bottom = np.ceil((lo - np.pi) / two_pi) * two_pi + np.pi <= hi  # an odd multiple of pi: -1
     return (-1.0 if bottom else mn(c1, c2)), (1.0 if top else mx(c1, c2))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def rel_angle(y, x, centre):
+    """The angle of ``(x, y)`` relative to ``centre``, in ``[-pi, pi)`` (NumPy's ``%``: the divisor's sign)."""
+    two_pi = 2.0 * np.pi
+    t = np.arctan2(y, x) - centre + np.pi
+    return t - np.floor(t / two_pi) * two_pi - np.pi
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
