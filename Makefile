@@ -41,9 +41,11 @@ bench: $(STAMP)
 # control ranges likewise per case and quantity (issue 23); make test runs the same tests on fewer poses
 # (1000 per case for ln det; tests/analysis/test_directional_bulk.py says how many for the control ranges).
 # ln det takes about 14 min on 2 cores; the control ranges' 68 pairs at 10^4 some 20 min more (1205 s at
-# b956778, most of it the brute force of the 2- and 3-D control spaces); one pair: -k, or its test id.
+# b956778, most of it the brute force of the 2- and 3-D control spaces); one pair: -k, or its test id. A
+# platform's control ranges (tests/analysis/test_platform_control.py: 10^4 poses per 1-D case, 200 for the 2-D one)
+# add some minutes.
 verify: $(STAMP)
-	VSMLAB_BULK_POSES=10000 $(PY) -m pytest -q -s tests/analysis/test_certified_bulk.py tests/analysis/test_directional_bulk.py
+	VSMLAB_BULK_POSES=10000 $(PY) -m pytest -q -s tests/analysis/test_certified_bulk.py tests/analysis/test_directional_bulk.py tests/analysis/test_platform_control.py
 
 # The documentation site (issue 26) into docs/_build/html: Sphinx, the PyData theme, numpydoc, sphinx-gallery
 # (examples/gallery/ runs), offline.  Always from scratch, so every example and every executed block of the user

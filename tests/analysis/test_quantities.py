@@ -22,7 +22,8 @@ def test_the_registry_is_the_one_definition_of_the_names():
     assert PLATFORM_MAP_QUANTITIES == ("orientation-range",)
     assert DIRECTION_QUANTITIES == ("kdir-range",)
     assert all(name == q.name for name, q in QUANTITY_REGISTRY.items())
-    assert {q.name for q in QUANTITY_REGISTRY.values() if q.two_dof} == set(CONTROL_MAP_QUANTITIES)
+    # every map quantity applies to a platform too (its control ranges since issue 23, SPEC section 12)
+    assert not any(q.two_dof for q in QUANTITY_REGISTRY.values())
 
 
 def test_labels_and_menu_texts_are_views_of_the_registry():
@@ -71,7 +72,10 @@ def test_only_the_quantities_that_need_a_direction_take_one():
         map_quantity(mech, (1, 1, 1), "sv", 9, direction=10.0)
 
 
-def test_a_two_dof_quantity_refuses_a_platform():
+def test_a_control_quantity_maps_a_platform():
+    """A platform's control range is that of its scaled 3x3 K' (SPEC section 12): the map is its span."""
     mech = design("4R^RR", platform=0.1)
-    with pytest.raises(vsmlab.errors.OptionError, match="2-DOF mechanisms only"):
-        map_quantity(mech, (1, 1, 1, 1), "lambda-min-range", 9)
+    ws, values, _, rng = map_quantity(mech, (1, 1, 1, 1), "lambda-min-range", 9, load=(0.0, -2.0))
+    assert ws.n_points > 0 and np.all(rng.certified)
+    np.testing.assert_array_equal(values, rng.maximum.value - rng.minimum.value)
+    assert rng.maximum.K.shape == (ws.n_points, 3, 3)

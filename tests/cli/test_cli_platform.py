@@ -40,6 +40,34 @@ def test_point_of_a_platform_in_text_and_a_characteristic_length(run_cli):
     assert out.count("], [") >= 4  # two 3x3 matrices
 
 
+def test_a_platforms_k_d_range_at_a_point(run_cli):
+    status, out, err = run_cli(*ACCEPTANCE, "--direction", "30")
+    assert status == 0, err
+    kd = json.loads(out)["kdir"]
+    assert kd["direction_deg"] == 30.0 and kd["certified"]
+    assert kd["min_bound"] <= kd["min"] < kd["max"] <= kd["max_bound"]
+    assert kd["max_bound"] - kd["max"] <= 1e-6 * kd["max"] and kd["min"] - kd["min_bound"] <= 1e-6 * kd["min"]
+    # a translation along d at a fixed orientation: d^T K_X d at the extremes' K_X lies in the range
+    import vsmlab
+    mech = vsmlab.design("4R^RR", r=0.4, l=0.4, platform=0.15)
+    cfg = vsmlab.configure(mech, [[0.05, -0.03, math.radians(11.5)]], (1, 2, 1, 1))
+    r = vsmlab.analysis.directional_range(cfg, "kdir", direction=30.0)
+    d = np.array([math.cos(math.radians(30.0)), math.sin(math.radians(30.0)), 0.0])
+    assert d @ r.maximum.K[0] @ d == pytest.approx(kd["max"], rel=1e-12)
+
+
+def test_a_control_map_of_a_platform(run_cli, tmp_path):
+    target = tmp_path / "lmin.png"
+    status, out, err = run_cli("map", "4R^RR", "--platform", "0.1", "--quantity", "lambda-min-range", "--cells", "24",
+                               "--load", "0,-2", "--output", str(target), "--data", str(tmp_path / "lmin.csv"))
+    assert status == 0, err
+    assert target.stat().st_size > 10_000
+    rows = [r.split(",") for r in (tmp_path / "lmin.csv").read_text().splitlines()]
+    head = rows[0]
+    assert len(rows) > 20 and head[-1] == "phi"
+    assert all(r[head.index("certified")] == "true" and float(r[-1]) == 0.0 for r in rows[1:])
+
+
 def test_table_of_platforms(run_cli):
     status, out, err = run_cli("table", "--platform", "0.1", "--orientation", "30", "--resolution", "31",
                                "--format", "json")
@@ -98,12 +126,10 @@ def test_sweep_of_platforms(run_cli, tmp_path):
     (["point", "--mechanism", "examples/4RhRR.toml", "--platform", "0.1", "--at", "0,0,0"], "sets its own"),
     (["point", "4R^RR", "--characteristic-length", "0.2", "--at", "0,0"], "applies to a platform"),
     (["point", "4R^RR", "--platform", "0.1", "--characteristic-length", "0", "--at", "0,0,0"], "positive"),
-    (["point", "4R^RR", "--platform", "0.1", "--at", "0,0,0", "--direction", "30"], "2-DOF mechanisms only"),
     (["point", "4R^RR", "--platform", "0.1", "--at", "0,0,nan"], "finite"),
     (["table", "--orientation", "30", "--resolution", "21"], "applies to a platform"),
     (["table", "--platform", "0.1", "--orientation", "x", "--resolution", "21"], "degrees"),
     (["table", "--platform", "0.1", "--design", "R^2RR+R^RR", "--resolution", "21"], "cannot hold a platform"),
-    (["map", "4R^RR", "--platform", "0.1", "--quantity", "kdir-range", "--direction", "30"], "2-DOF mechanisms only"),
     (["map", "4R^RR", "--quantity", "orientation-range"], "needs a platform"),
     (["map", "4R^RR", "--platform", "0.1", "--quantity", "orientation-range", "--cells", "50"], "do not apply"),
     (["draw", "4R^RR", "--platform", "0.1", "--at", "0,0,0", "--orientation", "10"], "has its own"),

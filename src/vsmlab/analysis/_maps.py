@@ -86,7 +86,7 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
         For ``kdir-range`` (and only for it): the direction in degrees from the x axis.
     orientation : float, optional
         For a platform: the orientation ``phi`` in radians of the constant-orientation workspace (default 0).
-        The control quantities are defined for 2-DOF mechanisms only.
+        A platform's control quantities are those of its scaled ``K' = D K_X D`` (SPEC section 12).
     progress : callable or bool, optional
         ``progress(done, total, what)`` as the computation proceeds: ``"extremes"`` (0 to 2) of the
         ``ln det`` range, ``"directional poses"`` of a control quantity's range (both extremes of every pose).
@@ -112,8 +112,7 @@ def map_quantity(mech: Mechanism, solution, quantity: str, resolution: int = DEF
     Raises
     ------
     OptionError
-        For an unknown quantity, a direction missing (``kdir-range``) or given to another quantity, or a
-        control quantity of a platform mechanism.
+        For an unknown quantity, or a direction missing (``kdir-range``) or given to another quantity.
     InputError
         For a NaN direction.
     EmptyWorkspaceError
@@ -160,7 +159,8 @@ def require_two_dof(mech: Mechanism, what: str) -> None:
     """
     if mech.platform is not None:
         raise OptionError(f"{what} is defined for 2-DOF mechanisms only; {mech.name} has a platform (3-DOF): "
-                          "its directional and control quantities are not implemented")
+                          "its control ranges (vsmlab map --quantity kdir-range, ..., vsmlab point --direction) are "
+                          "computed, the inverse problems (reach, preload) are not")
 
 
 def well_conditioned_pose(mech: Mechanism, solution=None, resolution: int = 41, *,

@@ -58,9 +58,11 @@ def _cmd_map(args):
               f"bound, some 50 us or more each: the map uses a {LOADED_CELLS}-cell grid (give --cells or "
               "--resolution for another)", file=sys.stderr)
     mech = mechanism_from_args(args)
-    if control:
-        from ..analysis import require_two_dof
-        require_two_dof(mech, f"--quantity {args.quantity}")
+    if control and mech.platform is not None and not loaded and args.cells is None and args.resolution is None:
+        cells = LOADED_CELLS
+        print(f"vsmlab: note: a platform's control range takes its uncompiled branch and bound at every point, "
+              f"milliseconds each: the map uses a {LOADED_CELLS}-cell grid (give --cells or --resolution for "
+              "another)", file=sys.stderr)
     sol = solution_from_args(args, mech)
     orientation = orientation_from_args(args, [mech])
     # the certified branch and bound (a control quantity; ln det under a load, with the geometric term or a law

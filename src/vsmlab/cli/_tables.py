@@ -316,14 +316,12 @@ def _point_data(mech, sol, x, cfg, res) -> dict:
 
 
 def _cmd_point(args):
-    from ..analysis import configure, require_two_dof, stiffness_range
+    from ..analysis import configure, stiffness_range
     mech = mechanism_from_args(args)
     sol = solution_from_args(args, mech)
     pose, x = parse_at(args.at, mech)
     load = load_from_args(args, mech.dof)
-    direction = direction_from_args(args)
-    if direction is not None:
-        require_two_dof(mech, "--direction (k_d = d^T K_x d)")
+    direction = direction_from_args(args)  # on a platform: a translation along d at a fixed orientation
     cfg = configure(mech, [pose], sol, strict=True)
     warn_if_slow([(mech, 1)], 0, load, args.geometric_stiffness, "this pose", poses=1, cores=1)
     res = stiffness_range(cfg, load=load, space=args.preload_space, geometric=args.geometric_stiffness,

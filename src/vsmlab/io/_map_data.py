@@ -136,12 +136,15 @@ def _stiffness_columns(ws, rng) -> dict:
     (from a directional range: the minimum, the maximum, their certificates' bounds, and the condition index)."""
     m = ws.n_points
     if hasattr(rng, "quantity"):  # a DirectionalRange (a control quantity, issue 12)
-        if np.shape(rng.x) != (m, 2) or not np.array_equal(rng.x, ws.points):
+        dof = ws.poses.shape[1]
+        if np.shape(rng.x) != (m, dof) or not np.array_equal(rng.x, ws.poses):
             raise InputError(f"the directional range ({len(rng.x)} poses) is not that of the {m} points of the "
                              "workspace; pass the range that map_quantity returned")
         q = rng.quantity.replace("-", "_")
         cols = {f"{q}_min": rng.minimum.value, f"{q}_max": rng.maximum.value, f"{q}_min_bound": rng.minimum.bound,
                 f"{q}_max_bound": rng.maximum.bound, "certified": rng.certified, "condition": ws.config.condition}
+        if dof == 3:  # a platform's orientation, as the ln det columns carry it
+            cols["phi"] = ws.poses[:, 2]
         return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
     lo, hi = rng.minimum, rng.maximum
     dof = ws.poses.shape[1]

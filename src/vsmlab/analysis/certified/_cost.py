@@ -23,6 +23,7 @@ __all__ = ["CostEstimate", "estimate_seconds", "BRANCH_AND_BOUND_SECONDS_PER_POS
            "NO_CONVEXITY_FACTOR", "GEOMETRIC_FACTOR", "COMPILE_SECONDS", "EXACT_SECONDS_PER_POSE",
            "DIRECTIONAL_SECONDS_PER_POSE",
            "DIRECTIONAL_LOAD_FACTOR", "DIRECTIONAL_DIMENSION_FACTOR", "PRELOAD_SECONDS_PER_POSE",
+           "PLATFORM_DIRECTIONAL_SECONDS_PER_POSE", "PLATFORM_CLOSED_SECONDS_PER_POSE",
            "control_dimension"]
 
 #: Seconds of the certified branch and bound per pose (both extremes, one core) by preload dimension; a
@@ -85,7 +86,8 @@ class CostEstimate:
     Attributes
     ----------
     search_seconds : float
-        The certified search's time on ``cores`` cores (0 where the exact path applies everywhere).
+        The certified search's time on ``cores`` cores (0 where the exact path applies everywhere); a platform's
+        control range runs in one process, so its part is not divided.
     table_seconds : float
         Time to tabulate the VIAs' spring laws (once per law and process).
     poses : int
@@ -160,6 +162,32 @@ def closed_forms_only(mech, load, geometric: bool) -> bool:
             and not all(c.joint.spring.is_stiffening for c in mech.actuated))
 
 
+#: Seconds per pose of a platform's directional range (:mod:`._platform_control`, NumPy in one process, both
+#: extremes) by control dimension ``m``, under a load (the slower case; without one ``k_d`` and the eigenvalues of
+#: a 1-D space are closed forms).  Measured on 2026-12-22 (``4R^RR``, ``2R^R^R`` with a platform: m = 1; a 5-leg
+#: platform: m = 2; ``3R^R^R`` with every joint sprung: m = 3), rounded up.
+PLATFORM_DIRECTIONAL_SECONDS_PER_POSE = {
+    "kdir": {0: 1e-5, 1: 1e-3, 2: 5e-3, 3: 0.2},
+    "lambda-min": {0: 1e-5, 1: 2e-3, 2: 6e-2, 3: 0.2},
+    "lambda-max": {0: 1e-5, 1: 1.5e-3, 2: 5e-3, 3: 0.4},
+    "anisotropy": {0: 1e-5, 1: 8e-3, 2: 0.4, 3: 2.0},
+}
+
+
+#: The same for ``k_d`` and the eigenvalues of a 1-D space without a load: its ends and ``z = 0``, evaluated
+#: (some 0.15 ms per pose measured: a 120-cell map of ``4R^RR`` with a platform, 11,405 poses, took 2.1 s).
+PLATFORM_CLOSED_SECONDS_PER_POSE = 3e-4
+
+
+def _platform_per_pose(quantity: str, m: int, loaded: bool) -> float:
+    """Seconds per pose of a platform's directional range (:data:`PLATFORM_DIRECTIONAL_SECONDS_PER_POSE`)."""
+    if not loaded and m <= 1 and quantity != "anisotropy":
+        return PLATFORM_CLOSED_SECONDS_PER_POSE
+    table = PLATFORM_DIRECTIONAL_SECONDS_PER_POSE[quantity]
+    top = max(table)
+    return table[m] if m in table else table[top] * DIRECTIONAL_DIMENSION_FACTOR ** max(0, m - top)
+
+
 def _per_pose(quantity: str, m: int, loaded: bool) -> float:
     """Seconds per pose of one directional range (:data:`DIRECTIONAL_SECONDS_PER_POSE`) or of ``preload_for``
     (``quantity="preload"``, :data:`PRELOAD_SECONDS_PER_POSE`, load or not)."""
@@ -215,6 +243,7 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
                        f"{', '.join(DIRECTIONAL_SECONDS_PER_POSE)}")
     loaded = bool(geometric) or (load is not None and bool(np.any(np.asarray(load, dtype=float) != 0)))
     search, exact_s, n_search, n_exact, why = 0.0, 0.0, 0, 0, ""
+    single = 0.0  # seconds of work that runs in one process whatever the cores (a platform's control range)
     compiled = False  # some pose takes a compiled kernel (not the closed forms alone)
     via_laws = set()
     for mech, n_solutions in mechanisms:
@@ -228,6 +257,11 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
             # shares (reachable_grid), and kept for its first cell, which is this workspace
             n = workspace_size(mech, sol, resolution) * n_solutions
         d = mech.null_dim
+        if quantity is not None and quantity != "preload" and mech.platform is not None:
+            n_search += n
+            single += n * _platform_per_pose(quantity, control_dimension(mech), loaded)
+            why = why or "a platform's 3x3 K_X has no compiled search: its branch and bound runs in NumPy, in one process"
+            continue
         if quantity is not None:
             n_search += n
             compiled = True
@@ -264,7 +298,7 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         # control=False): their cache does not decide whether it compiles
         cached = kernels_cached(control=quantity is not None)
         compile_needed = None if cached is None else not cached
-    return CostEstimate(search / cores, VIA_TABLE_SECONDS * len(via_laws), n_search, cores, why, compile_needed,
+    return CostEstimate(search / cores + single, VIA_TABLE_SECONDS * len(via_laws), n_search, cores, why, compile_needed,
                         exact_seconds=exact_s / cores, exact_poses=n_exact)
 
 

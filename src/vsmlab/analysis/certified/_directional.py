@@ -1227,7 +1227,10 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
     r"""Certified minimum and maximum of a directional stiffness quantity over the preload at every pose.
 
     The search runs over the preload and every VIA's co-contraction (SPEC section 11), subject to every
-    spring within ``|gamma| <= gamma_max``.
+    spring within ``|gamma| <= gamma_max``.  For a platform (3-DOF poses ``x, y, phi``) the quantities are those of
+    ``K' = D K_X D``, ``D = diag(1, 1, 1/L)`` with the characteristic length ``L``, ``k_d`` along
+    ``(cos a, sin a, 0)``, by an uncompiled branch and bound in this process (SPEC section 12; ``workers`` and
+    ``max_boxes`` do not apply); the reported ``K`` is ``K_X`` itself, 3x3.
 
     Parameters
     ----------
@@ -1239,7 +1242,7 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
         For ``kdir``: the direction ``d = (cos a, sin a)``, ``a`` in degrees from the x axis; one for all
         poses or one per pose.
     load : array-like, shape (2,), optional
-        End-effector load.
+        End-effector load (a platform's ``(fx, fy[, mz])``).
     space : {"consistent", "paper"}, optional
     geometric : bool, optional
         Include the geometric term.
@@ -1296,6 +1299,11 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
         if direction is not None:
             raise OptionError(f"{quantity} takes no direction (only kdir does)")
         ang, dvec = None, None
+    if config.A.shape[-1] == 3:
+        # a platform: its 3x3 K_X scaled by the characteristic length (SPEC section 12), searched in this
+        # process by its own branch and bound (the compiled forms are those of a 2x2 K_x)
+        return _platform_range(config, quantity, ang, load=load, space=space, geometric=geometric, tol=tol,
+                               levels=levels, progress=progress)
     if workers > 1:
         pooled = _in_processes(config, int(workers), progress, ang, quantity=quantity, load=load,
                                space=space, geometric=geometric, tol=tol, levels=levels, max_boxes=max_boxes)
@@ -1307,9 +1315,6 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
     m = ss.m
     levels = DEFAULT_LEVELS * max(m, 1) if levels is None else int(levels)
     dsub = None if dvec is None else dvec[valid]
-    out = {}
-    feasible = np.ones(n, dtype=bool)
-    certified = np.ones(n, dtype=bool)
     searched = {"min": [], "max": []}
     if m > 0:
         # chunks of poses (memory only: every pose's search is its own, budget included); the faces of a chunk
@@ -1325,6 +1330,57 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
                 searched[sense].append(_extreme(sub, faces, seeds, quantity, sense, dchunk, tol, levels,
                                                 _MAX_LIVE_PER_POSE))
             report_progress(progress, min(i + chunk, n), n, "directional poses")
+    parts = _search_parts(ss, searched)
+
+    def evaluate(pose, z):
+        K = spring_state(ss, pose, z, energy=False, derivatives=False).K
+        return K, quantity_values(K, quantity, None if dsub is None else dsub[pose])
+
+    return _assemble(config, quantity, ang, ss, parts, evaluate, tol)
+
+
+#: Poses per chunk of a platform's search (memory only: every pose's search is its own).
+_PLATFORM_CHUNK = 256
+
+
+def _platform_range(config: Configuration, quantity, ang, *, load, space, geometric, tol, levels,
+                    progress) -> DirectionalRange:
+    """:func:`directional_range` of a platform: the quantities of ``K' = D K_X D``, ``D = diag(1, 1, 1 / L)`` with
+    the characteristic length ``L``, and ``k_d`` along ``(cos a, sin a, 0)`` (SPEC section 12), by the branch and
+    bound of :mod:`._platform_control`; the reported ``K`` is ``K_X`` itself."""
+    from ._platform_control import platform_extremes, platform_values, scaled_space
+
+    valid = config.valid
+    raw = spring_space(config.subset(valid), space=space, load=load, geometric=geometric)
+    ss = scaled_space(raw, config.mechanism.characteristic_length)
+    n, m = ss.n_poses, ss.m
+    levels = DEFAULT_LEVELS * max(m, 1) if levels is None else int(levels)
+    d3 = None
+    if ang is not None:
+        a = np.deg2rad(ang[valid])
+        d3 = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=-1)
+    searched = {"min": [], "max": []}
+    if m > 0:
+        for i in range(0, n, _PLATFORM_CHUNK):
+            sub = ss.subset(slice(i, i + _PLATFORM_CHUNK))
+            dchunk = None if d3 is None else d3[i:i + _PLATFORM_CHUNK]
+            for sense in ("min", "max"):
+                searched[sense].append(platform_extremes(sub, quantity, sense, dchunk, tol, levels))
+            report_progress(progress, min(i + _PLATFORM_CHUNK, n), n, "directional poses")
+    parts = _search_parts(ss, searched)
+
+    def evaluate(pose, z):
+        Ks = spring_state(ss, pose, z, energy=False, derivatives=False).K
+        K = spring_state(raw, pose, z, energy=False, derivatives=False).K
+        return K, platform_values(Ks, quantity, None if d3 is None else d3[pose])
+
+    return _assemble(config, quantity, ang, ss, parts, evaluate, tol)
+
+
+def _search_parts(ss: SpringSpace, searched: dict) -> dict:
+    """Per sense ``(z, bound, feasible, certified)`` of every pose of ``ss`` from its chunks' searches
+    (``bound`` None for ``m = 0``: the value is the bound)."""
+    n, m = ss.n_poses, ss.m
     parts = {}
     for sense in ("min", "max"):
         if m == 0:
@@ -1336,10 +1392,22 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
             parts[sense] = tuple(np.concatenate([p[k] for p in done]) if done else
                                  np.zeros((0, m) if k == 0 else (0,), dtype=bool if k >= 2 else float)
                                  for k in range(4))
+    return parts
+
+
+def _assemble(config: Configuration, quantity, ang, ss: SpringSpace, parts: dict, evaluate, tol) -> DirectionalRange:
+    """The :class:`DirectionalRange` of the valid poses' searches ``parts`` (:func:`_search_parts`):
+    ``evaluate(pose, z) -> (K, value)`` gives the reported ``K_x`` and the quantity's exact value at rows ``z``."""
+    N = config.n_poses
+    valid = config.valid
+    n = ss.n_poses
+    dofs = ss.A.shape[-1]
+    feasible = np.ones(n, dtype=bool)
+    certified = np.ones(n, dtype=bool)
+    out = {}
     # the extremes' exact values, both senses in one evaluation (row by row: the same as one by one)
     zz = np.concatenate([np.where(np.isfinite(parts[s][0]), parts[s][0], 0.0) for s in ("min", "max")])
-    K2 = spring_state(ss, np.tile(np.arange(n), 2), zz, energy=False, derivatives=False).K if n else np.zeros((0, 2, 2))
-    v2 = quantity_values(K2, quantity, None if dsub is None else np.concatenate([dsub, dsub])) if n else np.zeros(0)
+    K2, v2 = evaluate(np.tile(np.arange(n), 2), zz) if n else (np.zeros((0, dofs, dofs)), np.zeros(0))
     for j, sense in enumerate(("min", "max")):
         z, bound, feas, cert = parts[sense]
         K, value = K2[j * n:(j + 1) * n], v2[j * n:(j + 1) * n]

@@ -42,8 +42,9 @@ class SpringSpace:
     kind : str
         The preload space (``"consistent"`` or ``"paper"``).
     load : ndarray, shape (2,)
+        ``(fx, fy)``; a platform's ``(fx, fy, mz)``, shape (3,).
     A : ndarray, shape (N, S, 2)
-        For every spring the row of ``A`` of its joint.
+        For every spring the row of ``A`` of its joint (N, S, 3 for a platform).
     basis : ndarray, shape (N, S, m)
         ``B``: ``m = d + v`` columns, the preload's ``d`` then one co-contraction per VIA.
     offset : ndarray, shape (N, S)
@@ -56,7 +57,7 @@ class SpringSpace:
     sign : ndarray, shape (S,)
         ``+1`` (an SEA, a VIA's first spring) or ``-1`` (a VIA's second spring): ``tau_j = sum sign_s t_s``.
     hessians : ndarray, shape (N, S, 2, 2), or None
-        ``sign_s H_{j(s)}`` with the geometric term, so that ``sum_s t_s H_s = sum_j tau_j H_j``.
+        (N, S, 3, 3) for a platform: ``sign_s H_{j(s)}`` with the geometric term, so that ``sum_s t_s H_s = sum_j tau_j H_j``.
     d : int
         Preload dimension.
     q : ndarray, shape (N, p)
@@ -127,6 +128,7 @@ def spring_space(config: Configuration, *, space: str = "consistent", load=None,
         Valid poses (others give NaN rows).
     space : {"consistent", "paper"}, optional
     load : array-like, shape (2,), optional
+        ``(fx, fy)``; on a platform ``(fx, fy[, mz])``.
     geometric : bool, optional
         Keep the Hessians of the geometric term.
 
@@ -135,7 +137,7 @@ def spring_space(config: Configuration, *, space: str = "consistent", load=None,
     SpringSpace
     """
     mech = config.mechanism
-    f = as_load(load)
+    f = as_load(load, config.A.shape[-1])  # a platform's (fx, fy[, mz])
     sp = preload_space(config, space, f)
     N, p, d = sp.basis.shape
     vias = [j for j, c in enumerate(mech.actuated) if isinstance(c.joint, VIA)]
@@ -191,7 +193,7 @@ class SpringState:
         Spring stiffness ``s'(gamma_s)`` and its torque derivative ``s''(gamma) / s'(gamma)`` (None without
         ``derivatives``).
     K : ndarray, shape (R, 2, 2)
-        Cartesian stiffness.
+        Cartesian stiffness ((R, 3, 3) for a platform).
     dK : ndarray, shape (R, m, 2, 2)
         ``d K / d z_a`` (None without ``derivatives``).
     energy : ndarray, shape (R,)
@@ -232,6 +234,8 @@ def spring_state(ss: SpringSpace, pose, z, *, energy: bool = True, derivatives: 
             dk[:, cols] = law.curvature(gg) / k[:, cols]
         U[:, cols] = law.energy(gg) if energy else np.nan
     A = ss.A[pose]
+    if A.shape[-1] == 3:
+        return _platform_state(ss, pose, t, g, k, dk, U, derivatives)
     a0, a1 = A[..., 0], A[..., 1]
     w = np.stack([a0 * a0, a0 * a1, a1 * a1], axis=-1)  # (R, S, 3)
     e = np.sum(k[..., None] * w, axis=1)
@@ -248,6 +252,32 @@ def spring_state(ss: SpringSpace, pose, z, *, energy: bool = True, derivatives: 
     if ss.hessians is not None:
         de = de + np.sum(B[..., None] * He[:, :, None, :], axis=1)
     dK = _matrix(de)
+    denergy = np.sum((t / k)[..., None] * B, axis=1)
+    return SpringState(t, g, k, dk, K, dK, energy, denergy)
+
+
+def _platform_state(ss: SpringSpace, pose, t, g, k, dk, U, derivatives: bool) -> SpringState:
+    """:func:`spring_state`'s stiffness of a platform: 3x3 ``K_X`` (rows ``x, y, phi``), summed spring by spring
+    (elementwise, so a row's value does not depend on the rows beside it)."""
+    A = ss.A[pose]
+    S = A.shape[1]
+    aa = A[..., :, None] * A[..., None, :]  # (R, S, 3, 3)
+    K = np.zeros(A.shape[:1] + (3, 3))
+    for s in range(S):
+        K = K + k[:, s, None, None] * aa[:, s]
+    Hs = None if ss.hessians is None else ss.hessians[pose]
+    if Hs is not None:
+        for s in range(S):
+            K = K + t[:, s, None, None] * Hs[:, s]
+    energy = np.sum(U, axis=-1)
+    if not derivatives:
+        return SpringState(t, g, k, None, K, None, energy, None)
+    B = ss.basis[pose]
+    dK = np.zeros(A.shape[:1] + (B.shape[-1], 3, 3))
+    for s in range(S):
+        dK = dK + (dk[:, s, None] * B[:, s])[..., None, None] * aa[:, s, None]
+        if Hs is not None:
+            dK = dK + B[:, s, :, None, None] * Hs[:, s, None]
     denergy = np.sum((t / k)[..., None] * B, axis=1)
     return SpringState(t, g, k, dk, K, dK, energy, denergy)
 
