@@ -98,6 +98,8 @@ GOALS_11 = {"table_loaded_both_s": 5.0, "per_pose_ratio": 1000.0, "geometric_ove
 CONTROL_DESIGNS = ("3R^RR", "4R^RR", "2R^R^R")
 CONTROL_LOADS = (None, (0.0, -5.0))
 CONTROL_QUANTITIES = (("kdir", 30.0), ("lambda-min", None), ("lambda-max", None), ("anisotropy", None))
+#: The platform radius of the control section's platform rows (4R^RR, geometry A).
+PLATFORM_RADIUS = 0.1
 CONTROL_MAP = ("4R^RR", "0.4,0.4,0.5")
 CONTROL_MAP_QUANTITIES = (("sv", ()), ("kdir-range", ("--direction", "30")), ("lambda-min-range", ()),
                           ("lambda-max-range", ()), ("anisotropy-range", ()))
@@ -511,6 +513,26 @@ def control_section(cfg: dict, log) -> dict:
                     else None,
                     "certified": float(np.mean(res.certified[res.feasible])) if np.any(res.feasible) else None}
             out["per_pose"][label] = case
+    # a platform's control ranges (SPEC section 12; not among the issue's goals, so apart from the cases above and
+    # from the cost model's calibration): 4R^RR at geometry A with a platform of radius 0.1, a 1-D control space
+    mech = design("4R^RR", r=r, l=l, e=e, platform=PLATFORM_RADIUS)
+    ws = workspace(mech, (1, 1, 1, 1), 201)
+    idx = np.sort(np.random.default_rng(cfg["seed"]).choice(ws.n_points, size=min(cfg["control_poses"], ws.n_points),
+                                                            replace=False))
+    conf = ws.config.subset(idx)
+    n = conf.n_poses
+    out["platform_per_pose"] = {}
+    for load in CONTROL_LOADS:
+        label = f"4R^RR, platform {PLATFORM_RADIUS:g}" + (f", load ({load[0]:g}, {load[1]:g})" if load else "")
+        log(f"control per pose {label}: ln det and the four control ranges on {n} poses")
+        stiffness_range(conf.subset(np.arange(2)), load=load)
+        lt = timed(lambda: stiffness_range(conf, load=load), repeats=cfg["repeats"])[0]
+        case = {"poses": n, "m": control_dimension(mech), "lndet_per_pose_s": lt / n, "quantities": {}}
+        for q, direction in CONTROL_QUANTITIES:
+            t_q, _, _, res = timed(lambda: directional_range(conf, q, direction=direction, load=load), repeats=1)
+            case["quantities"][q] = {"per_pose_s": t_q / n, "ratio": t_q / lt,
+                                     "certified": float(np.mean(res.certified[res.feasible]))}
+        out["platform_per_pose"][label] = case
     # the cost model's figures, from the cases above, in CPU time (a quiet machine's wall time for this one-core
     # work; steadier than the wall time of a shared one): per quantity and control dimension, the slowest
     # design without a load; each quantity's load factor, the largest over the designs of loaded / unloaded
@@ -616,6 +638,20 @@ def _control_lines(results: dict) -> list:
             cpu = f"; {_ratio(v['ratio_cpu'])} CPU" if v.get("ratio_cpu") else ""
             cells.append(f"{fmt_time(v['per_pose_s'])} ({_ratio(v['ratio'])}{cpu}{cert})")
         lines.append(f"| {label} | {c['m']} | {fmt_time(c['lndet_per_pose_s'])} | " + " | ".join(cells) + " |")
+    plat = ct.get("platform_per_pose", {})
+    if plat:
+        lines += ["", "A platform's control ranges (uncompiled branch and bound, SPEC section 12; information, no goal), "
+                      "per pose against its ln det range on the same poses (one run each after the ln det repeats):",
+                  "", "| case | m | ln det / pose | " + " | ".join(f"{q} / pose (ratio)" for q, _ in CONTROL_QUANTITIES)
+                  + " |", "|---|---|---|" + "---|" * len(CONTROL_QUANTITIES)]
+        for label, c in plat.items():
+            cells = []
+            for q, _ in CONTROL_QUANTITIES:
+                v = c["quantities"][q]
+                cert = "" if v["certified"] == 1.0 else f", {100 * v['certified']:.0f}% certified"
+                cells.append(f"{fmt_time(v['per_pose_s'])} ({_ratio(v['ratio'])}{cert})")
+            lines.append(f"| {label} ({c['poses']} poses) | {c['m']} | {fmt_time(c['lndet_per_pose_s'])} | "
+                         + " | ".join(cells) + " |")
     cal = ct["calibration"]
     lines += ["", f"- largest ratio {_ratio(worst)} (goal <= {goal['control_over_lndet']:g}x: "
                   f"{'met' if worst <= goal['control_over_lndet'] else 'NOT met'})",

@@ -124,8 +124,7 @@ def test_platform_ranges_against_brute_force(case):
                                                         math.sin(math.radians(direction)), 0.0], (config.n_poses, 1))
             np.testing.assert_array_equal(platform_values(K, quantity, d), ext.value)
             assert ext.K.shape == (config.n_poses, 3, 3)
-        if "m = 2" not in case:
-            assert np.all(rng_q.certified), f"{case} {quantity}: {np.count_nonzero(~rng_q.certified)} not certified"
+        assert np.all(rng_q.certified), f"{case} {quantity}: {np.count_nonzero(~rng_q.certified)} not certified"
         with np.errstate(invalid="ignore"):
             gap = np.fmax(rng_q.minimum.gap / np.abs(rng_q.minimum.value),
                           rng_q.maximum.gap / np.abs(rng_q.maximum.value))
@@ -144,8 +143,10 @@ def test_a_two_dimensional_platform_space_against_brute_force(quantity):
     rng_q = directional_range(config, quantity, load=load)
     lo, hi = _brute(config, quantity, None, load, geo, 4000, np.random.default_rng(3))
     assert np.all(lo >= rng_q.minimum.bound * (1 - EPS)) and np.all(hi <= rng_q.maximum.bound * (1 + EPS))
-    # a 2-D space may end on its budget (certified False, its gap reported); the bounds hold either way
     assert np.all(rng_q.minimum.bound <= rng_q.minimum.value) and np.all(rng_q.maximum.bound >= rng_q.maximum.value)
+    # within its budget (16,384 live boxes in 2-D, _platform_control.live_budget)
+    assert np.all(rng_q.certified), f"{np.count_nonzero(~rng_q.certified)} of {config.n_poses} not certified"
+    print(f"\nplatform 5R^RR (m = 2) {quantity}: {config.n_poses} poses; certified {int(rng_q.certified.sum())}")
 
 
 def test_a_pose_alone_equals_the_pose_in_a_batch():

@@ -1339,8 +1339,10 @@ def directional_range(config: Configuration, quantity: str = "kdir", *, directio
     return _assemble(config, quantity, ang, ss, parts, evaluate, tol)
 
 
-#: Poses per chunk of a platform's search (memory only: every pose's search is its own).
-_PLATFORM_CHUNK = 256
+#: Poses per chunk of a platform's search by control dimension (memory only: every pose's search is its own, and
+#: a 2-D or 3-D pose may hold up to 16,384 or 32,768 live boxes of some kB each).
+_PLATFORM_CHUNK = {0: 1024, 1: 256}
+_PLATFORM_CHUNK_ABOVE = 8
 
 
 def _platform_range(config: Configuration, quantity, ang, *, load, space, geometric, tol, levels,
@@ -1361,12 +1363,13 @@ def _platform_range(config: Configuration, quantity, ang, *, load, space, geomet
         d3 = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=-1)
     searched = {"min": [], "max": []}
     if m > 0:
-        for i in range(0, n, _PLATFORM_CHUNK):
-            sub = ss.subset(slice(i, i + _PLATFORM_CHUNK))
-            dchunk = None if d3 is None else d3[i:i + _PLATFORM_CHUNK]
+        chunk = _PLATFORM_CHUNK.get(m, _PLATFORM_CHUNK_ABOVE)
+        for i in range(0, n, chunk):
+            sub = ss.subset(slice(i, i + chunk))
+            dchunk = None if d3 is None else d3[i:i + chunk]
             for sense in ("min", "max"):
                 searched[sense].append(platform_extremes(sub, quantity, sense, dchunk, tol, levels))
-            report_progress(progress, min(i + _PLATFORM_CHUNK, n), n, "directional poses")
+            report_progress(progress, min(i + chunk, n), n, "directional poses")
     parts = _search_parts(ss, searched)
 
     def evaluate(pose, z):

@@ -46,10 +46,19 @@ import numpy as np
 
 from ._spring_space import SpringSpace, grid_points, initial_box, spring_state, _interval, _vertices
 
-__all__ = ["scaled_space", "platform_values", "platform_extremes", "PLATFORM_MAX_LIVE_PER_POSE"]
+__all__ = ["scaled_space", "platform_values", "platform_extremes", "spring_ties", "live_budget",
+           "PLATFORM_MAX_LIVE_PER_POSE"]
 
-#: A pose's budget of live boxes: beyond it the pose stops, not certified (decided per pose).
+#: A pose's budget of live boxes for a 1-D control space: beyond it the pose stops, not certified (decided per
+#: pose).  Each further dimension multiplies it by 4, up to 32,768: a 5-leg platform (m = 2), 36 poses at 10 deg,
+#: certified 97% / 75% (lambda_min / anisotropy) with 4,096 and all of them with 16,384, in 2.6 s / 16.4 s against
+#: 1.7 s / 14.8 s.
 PLATFORM_MAX_LIVE_PER_POSE = 4096
+
+
+def live_budget(m: int) -> int:
+    """A pose's budget of live boxes in a control space of dimension ``m``."""
+    return min(PLATFORM_MAX_LIVE_PER_POSE * 4 ** max(0, m - 1), 32_768)
 #: Round-off allowance of every bound, relative to the box's stiffness scale: eigvalsh and the sums of a few
 #: springs lose some 1e-15 relative; 1e-12 keeps a margin of 100 and stays six orders below the certificates.
 _ROUNDOFF = 1e-12
@@ -158,8 +167,8 @@ class _Boxes:
             self.Gc = np.zeros(self.KL.shape)
             self.Gu = np.zeros(self.KL.shape[:1] + (B.shape[-1], 3, 3))
             self.rho = np.zeros(len(pose))
-        self.scale = np.max(np.abs(np.linalg.eigvalsh(self.KU)), axis=1) + np.sum(self.khi * self.a2, axis=1) \
-            + self.rho
+        self.lamL, self.lamU = np.linalg.eigvalsh(self.KL), np.linalg.eigvalsh(self.KU)
+        self.scale = np.max(np.abs(self.lamU), axis=1) + np.sum(self.khi * self.a2, axis=1) + self.rho
         self.eps = _ROUNDOFF * self.scale
 
     def take(self, rows) -> "_Boxes":
@@ -225,7 +234,7 @@ class _Boxes:
             lo = np.einsum("ri,rij,rj->r", d, self.KL, d)
             hi = np.einsum("ri,rij,rj->r", d, self.KU, d)
             return lo - self.eps, hi + self.eps
-        lamL, lamU = np.linalg.eigvalsh(self.KL), np.linalg.eigvalsh(self.KU)
+        lamL, lamU = self.lamL, self.lamU
         if quantity == "lambda-min":
             return lamL[:, 0] - self.eps, lamU[:, 0] + self.eps
         if quantity == "lambda-max":
@@ -303,10 +312,13 @@ class _Boxes:
 
     def _group(self, x):
         """``x`` (R, S, ...) summed onto every spring's tie (the ties' rows; the others 0)."""
+        S = x.shape[1]
+        shape = (-1,) + (1,) * (x.ndim - 2)
         out = np.zeros_like(x)
-        rows = np.arange(x.shape[0])
-        for s in range(x.shape[1]):
-            np.add.at(out, (rows, self.ties[:, s]), x[:, s])
+        for s in range(S):
+            for q in range(s + 1):  # a tie is an earlier spring, or the spring itself
+                hit = (self.ties[:, s] == q).reshape(shape)
+                out[:, q] += np.where(hit, x[:, s], 0.0)
         return out
 
     def _mean_value(self, coef, gu):
@@ -373,10 +385,10 @@ class _Boxes:
             """``S`` of symmetric matrices ``M`` (..., 3, 3) in the boxes' rows (the leading axis)."""
             parts = []
             if VT is not None:
-                QT = np.einsum("rik,r...ij,rjl->r...kl", VT, M, VT)
+                QT = _congruence(VT, M)
                 parts.append(QT if VB is None else _kron_left(QT, len(bottom)))
             if VB is not None:
-                QB = np.einsum("rik,r...ij,rjl->r...kl", VB, M, VB)
+                QB = _congruence(VB, M)
                 term = -_expand_t0(t0, QB) if VT is None else -_expand_t0(t0, _kron_right(QB, len(top)))
                 parts.append(term)
             return parts[0] if len(parts) == 1 else parts[0] + parts[1]
@@ -395,7 +407,7 @@ class _Boxes:
         wT = np.sum(np.einsum("rsi,rik->rsk", self.A, VT) ** 2, axis=-1) if VT is not None else 0.0
         wB = np.sum(np.einsum("rsi,rik->rsk", self.A, VB) ** 2, axis=-1) if VB is not None else 0.0
         norm_s = wT + np.abs(t0)[:, None] * wB  # >= ||N_s||
-        norm_g = np.max(np.abs(np.linalg.eigvalsh(Ng)), axis=-1)
+        norm_g = np.sqrt(np.sum(Ng ** 2, axis=(-1, -2)))  # Frobenius: >= the spectral norm, without eigvalsh
         spread = np.sum(rad * self.tr * norm_g, axis=1) + np.sum(self._tied() * norm_s, axis=1)
         return np.where(ok, top_c + lin + spread + corr, np.nan)
 
@@ -482,6 +494,13 @@ class _Boxes:
             return np.where(has & (h < 0), t0, np.nan)
 
 
+def _congruence(V, M):
+    """``V^T M V`` of bases ``V`` (R, 3, k) and matrices ``M`` (R, ..., 3, 3): shape (R, ..., k, k)."""
+    extra = M.ndim - 3
+    Vx = V.reshape(V.shape[:1] + (1,) * extra + V.shape[1:])
+    return np.swapaxes(Vx, -1, -2) @ M @ Vx
+
+
 def _kron_left(Q, k: int):
     """``Q (x) I_k`` of matrices (..., a, a)."""
     if k == 1:
@@ -540,8 +559,7 @@ def _seeds(ss: SpringSpace):
     return grid_points(ss, 3, vertices=True)
 
 
-def platform_extremes(ss: SpringSpace, quantity, sense, d, tol, levels: int,
-                      max_live: int = PLATFORM_MAX_LIVE_PER_POSE):
+def platform_extremes(ss: SpringSpace, quantity, sense, d, tol, levels: int, max_live: int | None = None):
     """The certified extreme of ``quantity`` over ``z`` at every pose of a scaled platform space ``ss``.
 
     Parameters
@@ -557,7 +575,7 @@ def platform_extremes(ss: SpringSpace, quantity, sense, d, tol, levels: int,
     levels : int
         Halvings per pose.
     max_live : int, optional
-        A pose's budget of live boxes.
+        A pose's budget of live boxes (default :func:`live_budget`).
 
     Returns
     -------
@@ -569,6 +587,7 @@ def platform_extremes(ss: SpringSpace, quantity, sense, d, tol, levels: int,
     boxes : int
     """
     N, m = ss.n_poses, ss.m
+    max_live = live_budget(m) if max_live is None else int(max_live)
     sign = 1.0 if sense == "max" else -1.0
     tables = ss.tables
     best = np.full(N, -np.inf)
