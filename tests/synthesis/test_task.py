@@ -164,6 +164,9 @@ BAD = [
     ("[design]\ndesigns = ['2R^2RR']\nvariables = {platform = [0.0, 0.1]}\n[[objectives]]\nmaximise = 'wssm'",
      FileFormatError, "2R\\^2RR cannot hold a platform"),
     ("[design\ndesigns = 1", FileFormatError, "not valid TOML"),
+    # a platform's eigenvalues are of K' = D K_X D, D following the platform radius: not comparable across candidates
+    ("[design]\ndesigns = ['4R^RR']\nvariables = {platform = [0.05, 0.1]}\n[[objectives]]\nmaximise = 'lambda-min-max'",
+     FileFormatError, "not a synthesis objective on a platform"),
 ]
 
 

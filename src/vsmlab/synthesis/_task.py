@@ -597,9 +597,11 @@ def _goals(w, items, what, dof):
         elif direction is not None:
             raise w.error(f"{key}.direction", f"only kdir-min and kdir-max take a direction, not {quantity}")
         if quantity in DIRECTIONAL and dof == 3:
-            raise w.error(key, f"{quantity} is not a synthesis objective on a platform: a platform's control ranges "
-                               "run an uncompiled search, milliseconds to seconds per pose (SPEC section 12); "
-                               "vsmlab map and vsmlab point compute them")
+            raise w.error(key, f"{quantity} is not a synthesis objective on a platform: a platform's eigenvalues are "
+                               "those of K' = D K_X D with the characteristic length, which follows the platform "
+                               "radius, so they would not compare across candidates, and its search is uncompiled "
+                               "(milliseconds to seconds per pose; SPEC section 12); vsmlab map and vsmlab point "
+                               "compute them")
         lo = hi = None
         if sense is None:
             lo, hi = t.get("min"), t.get("max")
