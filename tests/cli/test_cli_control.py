@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 
 import numpy as np
 import pytest
@@ -182,8 +183,26 @@ def test_preload_path_csv_motors_are_unwrapped_and_continuous(run_cli, tmp_path)
     assert all(r["reachable"] == "true" for r in rows)
 
 
-@pytest.mark.parametrize("command", [["reach", "--at", "0,0"], ["preload", "--at", "0,0", "--target-lndet", "9"]])
-def test_reach_and_preload_refuse_a_platform_in_one_line(run_cli, examples_dir, command):
-    status, out, err = run_cli(command[0], "--mechanism", str(examples_dir / "4RhRR-platform.toml"), *command[1:])
+def test_preload_refuses_a_platform_in_one_line(run_cli, examples_dir):
+    status, out, err = run_cli("preload", "--mechanism", str(examples_dir / "4RhRR-platform.toml"), "--at", "0,0",
+                               "--target-lndet", "9")
     assert status == 2 and out == ""
     assert err.count("\n") == 1 and "defined for 2-DOF mechanisms only" in err
+
+
+def test_reach_of_a_platform(run_cli, examples_dir, tmp_path):
+    """k_d = d^T K_X d over translations at the pose's orientation, and the translational block's ellipses."""
+    png, data = tmp_path / "reach.png", tmp_path / "reach.csv"
+    status, out, err = run_cli("reach", "--mechanism", str(examples_dir / "4RhRR-platform.toml"), "--at",
+                               "0.05,-0.03,10", "--directions", "36", "--output", str(png), "--data", str(data))
+    assert status == 0, err
+    rows = [r.split(",") for r in data.read_text().splitlines()[1:]]
+    assert len(rows) == 36 and all(r[5] == "true" for r in rows)
+    import vsmlab
+    mech = vsmlab.load_mechanism(examples_dir / "4RhRR-platform.toml")
+    cfg = vsmlab.configure(mech, [[0.05, -0.03, math.radians(10.0)]], (1,) * mech.n_legs)
+    r = vsmlab.analysis.directional_range(cfg, "kdir", direction=float(rows[7][0]))
+    assert float(rows[7][2]) == r.maximum.value[0] and float(rows[7][1]) == r.minimum.value[0]
+    status, out, err = run_cli("reach", "--mechanism", str(examples_dir / "4RhRR-platform.toml"), "--at", "0,0",
+                               "--output", str(png))
+    assert status == 2 and "X,Y,PHI" in err

@@ -159,8 +159,8 @@ def require_two_dof(mech: Mechanism, what: str) -> None:
     """
     if mech.platform is not None:
         raise OptionError(f"{what} is defined for 2-DOF mechanisms only; {mech.name} has a platform (3-DOF): "
-                          "its control ranges (vsmlab map --quantity kdir-range, ..., vsmlab point --direction) are "
-                          "computed, the inverse problems (reach, preload) are not")
+                          "its control ranges (vsmlab map --quantity kdir-range, ..., vsmlab point --direction, "
+                          "vsmlab reach) are computed, the inverse problem (vsmlab preload) is not")
 
 
 def well_conditioned_pose(mech: Mechanism, solution=None, resolution: int = 41, *,

@@ -14,7 +14,8 @@ import sys
 
 from ..errors import FileFormatError, OptionError
 from ._options import (add_direction_arg, add_dpi_arg, add_pose_args, check_folder, direction_from_args, emit,
-                       load_from_args, mechanism_from_args, parse_floats, parse_pair, solution_from_args, warn_if_slow)
+                       load_from_args, mechanism_from_args, parse_at, parse_floats, parse_pair, solution_from_args,
+                       warn_if_slow)
 from ._progress import TqdmProgress
 
 __all__ = ["register", "PATH_COLUMNS"]
@@ -46,12 +47,11 @@ def _cmd_reach(args):
     if args.directions < 2 or args.directions > 3600:
         raise OptionError(f"--directions {args.directions} must be between 2 and 3600")
     mech = mechanism_from_args(args)
-    from ..analysis import require_two_dof
-    require_two_dof(mech, "vsmlab reach")
     sol = solution_from_args(args, mech)
-    x = parse_pair(args.at, "--at")
-    load = load_from_args(args)
-    cfg = configure(mech, [x], sol, strict=True)
+    # a platform's pose is X,Y,PHI; its envelope is that of k_d = d^T K_X d over translations at that orientation
+    pose, x = parse_at(args.at, mech)
+    load = load_from_args(args, mech.dof)
+    cfg = configure(mech, [pose], sol, strict=True)
     # the envelope is one certified k_d range per direction, in this process
     warn_if_slow([(mech, 1)], 0, load, args.geometric_stiffness, "this envelope", quantity="kdir",
                  poses=args.directions, cores=1)
@@ -301,8 +301,11 @@ def register(sub) -> None:
                        description="The envelope of the stiffness ellipses the preload can reach at one pose: for "
                        "every direction the certified min and max over the preload of k_d = d^T K_x d, drawn as "
                        "two closed curves (the hull of every reachable ellipse, and the set inside all of them), "
-                       "with a sample of reachable ellipses and k_d against the direction.")
-    add_pose_args(p, at_help="end-effector position")
+                       "with a sample of reachable ellipses and k_d against the direction.  On a platform: "
+                       "k_d = d^T K_X d for translations d = (cos a, sin a, 0) at the pose's orientation, and the "
+                       "ellipses of K_X's translational block.")
+    add_pose_args(p, at_help="end-effector position; for a platform X,Y,PHI, the centre and the orientation in "
+                  "degrees", platform=True)
     p.add_argument("--directions", type=int, default=180, metavar="D",
                    help="directions in [0, 180) degrees (default 180)")
     p.add_argument("--output", metavar="FILE", default="reach.png", help="picture: .png, .svg or .pdf (default reach.png)")

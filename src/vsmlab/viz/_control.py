@@ -113,10 +113,12 @@ def reach_figure(env: StiffnessEnvelope, *, mechanism=None, solution=None, index
     bx.grid(True, color="0.9", lw=0.6)
     if title is None:
         x = env.x[index]
-        title = f"reachable stiffness at ({x[0]:g}, {x[1]:g})"
+        at = f"({x[0]:g}, {x[1]:g})" if len(x) == 2 else f"({x[0]:g}, {x[1]:g}, phi = {np.degrees(x[2]):g} deg)"
+        title = f"reachable stiffness at {at}"
         if mechanism is not None:
             title = f"{mechanism.name}: {geometry_label(mechanism)}" + (
-                f", solution {solution_text(solution)}" if solution is not None else "") + "\n" + title
+                f", solution {solution_text(solution)}" if solution is not None else "") + (
+                f", platform a = {mechanism.platform_radius:g}" if mechanism.platform is not None else "") + "\n" + title
         if load is not None and np.any(np.asarray(load) != 0):
             title += f", load ({load[0]:g}, {load[1]:g})"
     fig.suptitle(title, fontsize=11)

@@ -1550,6 +1550,8 @@ def stiffness_envelope(config: Configuration, *, directions: int = 180, samples:
     Returns
     -------
     StiffnessEnvelope
+        For a platform: ``k_d`` along translations at the pose's orientation, and the sample ellipses of
+        ``K_X``'s translational block (``x, y``), whose support function that ``k_d`` is.
 
     Raises
     ------
@@ -1568,6 +1570,8 @@ def stiffness_envelope(config: Configuration, *, directions: int = 180, samples:
     ss = spring_space(config.subset(config.valid), space=space, load=load, geometric=geometric)
     gp, gz = grid_points(ss, samples)
     Ks = spring_state(ss, gp, gz, energy=False, derivatives=False).K if gp.size else np.zeros((0, 2, 2))
+    # a platform's ellipses are of its translational block: d^T K_X d for d = (cos a, sin a, 0) is k_d there
+    Ks = Ks[:, :2, :2]
     count = np.bincount(gp, minlength=ss.n_poses)
     S = int(count.max(initial=0))
     out = np.full((N, max(S, 1), 2, 2), np.nan)
