@@ -15,7 +15,7 @@ The search is a branch and bound over boxes of ``z`` in NumPy, all poses at once
   box's torque interval, and the geometric term within ``G(c) -+ rho I`` (``rho = sum_i r_i ||G_i||_2``, Weyl),
   so ``K_L <= K' <= K_U`` (Loewner).  ``k_d``, ``lambda_min`` and ``lambda_max`` are Loewner-monotone and the
   anisotropy lies in ``[lambda_max(K_L) / lambda_min(K_U), lambda_max(K_U) / lambda_min(K_L)]``.
-- **second order** (a box inside the feasible set, every law smooth on its torque intervals).  For a fixed unit
+- **Taylor** (a box inside the feasible set, every law smooth on its torque intervals).  For a fixed unit
   vector ``u`` the form ``f_u(z) = u^T K'(z) u`` is a sum of functions of one torque each, so along
   ``z = c + delta``
 
@@ -31,7 +31,17 @@ The search is a branch and bound over boxes of ``z`` in NumPy, all poses at once
   anisotropy's minimum is at least ``t0`` on a box where ``f_{v_3} - t0 f_{v_1} > 0`` (again a sum of functions
   of one torque each), its maximum at most ``t0`` where ``lambda_3 - t0 lambda_1 < 0``; ``t0`` is the pose's
   target (its incumbent moved by the tolerance).
+- **mean value** (every law, every box): the same forms with the slopes' enclosures instead of the curvature's,
+  spring by spring (:meth:`_Boxes._mean_value`).
+- **clusters** (the far sides, :meth:`_Boxes.cluster_upper`): the centre's eigenvectors split into a top and a
+  bottom cluster; the Schur complement of a cluster's block bounds its coupling to the rest, and
+  ``lambda_max(Q_T) - t0 lambda_min(Q_B)`` is the top eigenvalue of the Kronecker sum
+  ``Q_T (x) I - t0 I (x) Q_B``, linear in ``K'``.  A double eigenvalue (a symmetric pose) does not break them.
+- **ties** (:func:`spring_ties`): springs of one law whose torques are (nearly) equal or opposite share their
+  stiffness's change over a box, less a correction for what sets them apart.
 
+Beyond a capacity the tables hold the capacity's stiffness: a box across the feasible set's boundary is bounded
+as that extension, equal to ``K'`` on the box's feasible part (not by the Taylor forms, which need ``kappa''``).
 Every bound is widened by ``1e-12`` of the box's stiffness scale for round-off.  A pose stops when its best value
 and its bound are within ``tol`` relative, or when its budget of levels or live boxes is spent (not certified).
 The search is per pose (its budget too), so a pose gives the same result alone or in a batch.  It is not compiled:
@@ -44,7 +54,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ._spring_space import SpringSpace, grid_points, initial_box, spring_state, _interval, _vertices
+from ._spring_space import SpringSpace, grid_points, initial_box, spring_state, _interval
 
 __all__ = ["scaled_space", "platform_values", "platform_extremes", "spring_ties", "live_budget",
            "PLATFORM_MAX_LIVE_PER_POSE"]
