@@ -298,7 +298,9 @@ def estimate_seconds(mechanisms, resolution: int, load, geometric: bool, *, quan
         # control=False): their cache does not decide whether it compiles
         cached = kernels_cached(control=quantity is not None)
         compile_needed = None if cached is None else not cached
-    return CostEstimate(search / cores + single, VIA_TABLE_SECONDS * len(via_laws), n_search, cores, why, compile_needed,
+    # work that runs in one process alone (a platform's control range) is told as on one core
+    told = 1 if single and not search else cores
+    return CostEstimate(search / cores + single, VIA_TABLE_SECONDS * len(via_laws), n_search, told, why, compile_needed,
                         exact_seconds=exact_s / cores, exact_poses=n_exact)
 
 
