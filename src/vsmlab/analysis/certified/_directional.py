@@ -1373,6 +1373,8 @@ def _platform_range(config: Configuration, quantity, ang, *, load, space, geomet
     parts = _search_parts(ss, searched)
 
     def evaluate(pose, z):
+        # the value from the scaled space, as the search evaluated it (bit for bit); the reported K_X from the
+        # raw one, not D^-1 K' D^-1, which would differ from K_X in its last bits
         Ks = spring_state(ss, pose, z, energy=False, derivatives=False).K
         K = spring_state(raw, pose, z, energy=False, derivatives=False).K
         return K, platform_values(Ks, quantity, None if d3 is None else d3[pose])

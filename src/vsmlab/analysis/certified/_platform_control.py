@@ -272,28 +272,33 @@ class _Boxes:
         return self._st
 
     def _form(self, st, u):
-        """``f_u(c)``, ``sum_i |d f_u / d z_i| r_i`` and the remainder's enclosure ``[lo, hi]`` for unit ``u``."""
+        """``f_u(c)``, its gradient ``g`` (B, m), ``sum_i |g_i| r_i``, the Taylor remainder's enclosure ``[lo, hi]``,
+        and what the mean-value form reads: the springs' weights ``w_s = (u . a'_s)^2`` (B, S) and the geometric
+        term's rates ``u^T G_i u`` (B, m), for unit ``u``."""
         w = np.einsum("rsi,ri->rs", self.A, u) ** 2  # (u . a'_s)^2
         val = np.sum(st.kappa * w, axis=1) + np.einsum("ri,rij,rj->r", u, self.Gc, u)
-        g = np.einsum("rs,rsm->rm", st.dkappa * w, self.B) + np.einsum("ri,rmij,rj->rm", u, self.Gu, u)
+        gu = np.einsum("ri,rmij,rj->rm", u, self.Gu, u)
+        g = np.einsum("rs,rsm->rm", st.dkappa * w, self.B) + gu
         lin = np.sum(np.abs(g) * self.r, axis=1)
         R2 = self.tr ** 2
         rem_lo = 0.5 * np.sum(np.minimum(self.clo, 0.0) * R2 * w, axis=1)
         rem_hi = 0.5 * np.sum(np.maximum(self.chi, 0.0) * R2 * w, axis=1)
-        return val, g, lin, rem_lo, rem_hi
+        return val, g, lin, rem_lo, rem_hi, w, gu
 
     def _spread(self, st):
         """``P1 >= ||dK'/dt||`` along every segment from the centre, ``Delta >= ||K'(z) - K'(c)||`` over the box,
-        and the curvature sums ``sum_s min(kappa'', 0) R_s^2 |a_s|^2``, ``sum_s max(kappa'', 0) R_s^2 |a_s|^2``."""
-        slope = np.maximum(np.abs(self.dlo), np.abs(self.dhi))
-        grho = self.rho
-        P1 = np.sum(slope * self.tr * self.a2, axis=1) + grho
-        kc = st.kappa
-        Delta = np.sum(np.maximum(self.khi - kc, kc - self.klo) * self.a2, axis=1) + grho
-        R2 = self.tr ** 2
-        c_neg = np.sum(np.minimum(self.clo, 0.0) * R2 * self.a2, axis=1)
-        c_pos = np.sum(np.maximum(self.chi, 0.0) * R2 * self.a2, axis=1)
-        return P1, Delta, c_neg, c_pos
+        and the curvature sums ``sum_s min(kappa'', 0) R_s^2 |a_s|^2``, ``sum_s max(kappa'', 0) R_s^2 |a_s|^2``;
+        computed once (every cluster pair reads them), kept as row arrays that :meth:`take` slices."""
+        if not hasattr(self, "_P1"):
+            slope = np.maximum(np.abs(self.dlo), np.abs(self.dhi))
+            grho = self.rho
+            self._P1 = np.sum(slope * self.tr * self.a2, axis=1) + grho
+            kc = st.kappa
+            self._Delta = np.sum(np.maximum(self.khi - kc, kc - self.klo) * self.a2, axis=1) + grho
+            R2 = self.tr ** 2
+            self._c_neg = np.sum(np.minimum(self.clo, 0.0) * R2 * self.a2, axis=1)
+            self._c_pos = np.sum(np.maximum(self.chi, 0.0) * R2 * self.a2, axis=1)
+        return self._P1, self._Delta, self._c_neg, self._c_pos
 
     def _tied(self):
         """What the ties cost: per spring the bound ``L_s (2 |t_s(c) -+ t_q(c)| + sum_i |B_si -+ B_qi| r_i)`` of how far
@@ -443,9 +448,8 @@ class _Boxes:
 
         def rayleigh(u):
             """Bounds of ``f_u`` on the searched side: Taylor where smooth, mean value everywhere, the tighter."""
-            val, g, lin, rlo, rhi = self._form(st, u)
-            w = np.einsum("rsi,ri->rs", self.A, u) ** 2
-            mv = self._mean_value(w, np.einsum("ri,rmij,rj->rm", u, self.Gu, u))
+            val, g, lin, rlo, rhi, w, gu = self._form(st, u)
+            mv = self._mean_value(w, gu)
             if up:
                 return np.fmin(np.where(smooth, val + lin + rhi, np.inf), val + mv) + eps
             return np.fmax(np.where(smooth, val - lin + rlo, -np.inf), val - mv) - eps
@@ -460,30 +464,25 @@ class _Boxes:
         P1, Delta, c_neg, c_pos = self._spread(st)
         gap1 = lam[:, 1] - lam[:, 0] - 2.0 * Delta
         gap3 = lam[:, 2] - lam[:, 1] - 2.0 * Delta
-        w1 = np.einsum("rsi,ri->rs", self.A, v1) ** 2
-        w3 = np.einsum("rsi,ri->rs", self.A, v3) ** 2
-        gu1 = np.einsum("ri,rmij,rj->rm", v1, self.Gu, v1)
-        gu3 = np.einsum("ri,rmij,rj->rm", v3, self.Gu, v3)
         with np.errstate(divide="ignore", invalid="ignore"):
-            one, zero = np.ones(B), np.zeros(B)
             if quantity == "lambda-min":  # sense "min"
-                _, g, lin, _, _ = self._form(st, v1)
+                lin = self._form(st, v1)[2]
                 taylor = np.where(smooth & (gap1 > 0), lam[:, 0] - lin + 0.5 * (c_neg - 2.0 * P1 ** 2 / gap1),
                                   np.nan)
-                taylor = np.fmax(taylor, -self.clusters(st, lam, vec, one, "bottom"))
+                taylor = np.fmax(taylor, -self.clusters(st, lam, vec, np.ones(B), "bottom"))
                 return np.where(ok, taylor - eps, np.nan)
             if quantity == "lambda-max":  # sense "max"
-                _, g, lin, _, _ = self._form(st, v3)
+                lin = self._form(st, v3)[2]
                 taylor = np.where(smooth & (gap3 > 0), lam[:, 2] + lin + 0.5 * (c_pos + 2.0 * P1 ** 2 / gap3),
                                   np.nan)
-                taylor = np.fmin(taylor, self.clusters(st, lam, vec, zero, "top"))
+                taylor = np.fmin(taylor, self.clusters(st, lam, vec, np.zeros(B), "top"))
                 return np.where(ok, taylor + eps, np.nan)
             # the anisotropy: a test against the target t0 of the forms' combination h = f_3 - t0 f_1 (one
             # coefficient per spring: the gradients cancel near a critical point of the ratio)
             t0 = target
             has = ok & np.isfinite(t0) & (lam[:, 0] > 0)
-            _, g1, _, _, _ = self._form(st, v1)
-            _, g3, _, _, _ = self._form(st, v3)
+            _, g1, _, _, _, w1, gu1 = self._form(st, v1)
+            _, g3, _, _, _, w3, gu3 = self._form(st, v3)
             tt = t0[:, None]
             lin = np.sum(np.abs(g3 - tt * g1) * self.r, axis=1)
             coef = w3 - tt * w1
